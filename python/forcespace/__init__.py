@@ -13,5 +13,6 @@ except PackageNotFoundError:  # running from a source tree
     __version__ = "0.0.0+unknown"
 
 from .cell import Cell  # noqa: E402
+from .snapshot import FORCE_KINDS, Snapshot  # noqa: E402
 
-__all__ = ["Cell", "__version__"]
+__all__ = ["Cell", "FORCE_KINDS", "Snapshot", "__version__"]
