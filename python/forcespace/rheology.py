@@ -128,13 +128,13 @@ def fit_eq1(mu, eta, eta_err=None, *, mu_c: float | str = "lowest") -> Eq1Fit:
     """Fit Eq. 1, η = K μ (μ − μ_c)⁻², to simulated (μ, η) pairs (Fig. 1).
 
     ``mu`` (dimensionless stress anisotropy σ_xy/P) and ``eta`` (relative viscosity, η0) are
-    steady-state means over flowing states; non-finite η (shear-jammed points) are ignored.
+    steady-state means over flowing states; points with non-finite η or μ (shear jammed: no steady flowing state) are ignored.
     ``mu_c="lowest"`` (the supplement's choice, 0.285 there) takes the lowest observed μ, and that
     point itself (where Eq. 1 diverges) leaves the fit; a float fixes μ_c; ``"fit"`` fits μ_c
     too (nonlinear least squares, μ_c < min μ). K is fitted in ln η, weighted by
     ``eta_err/eta`` if given (otherwise unweighted, error from the residual scatter).
     """
-    mu = _array(mu, "mu")
+    mu = _array(mu, "mu", allow_nonfinite=True)
     eta = _array(eta, "eta", allow_nonfinite=True)
     if mu.shape != eta.shape:
         raise ValueError(f"mu and eta must have the same shape, got {mu.shape} and {eta.shape}")
@@ -144,7 +144,7 @@ def fit_eq1(mu, eta, eta_err=None, *, mu_c: float | str = "lowest") -> Eq1Fit:
         err = _array(eta_err, "eta_err", allow_nonfinite=True)
         if err.shape != eta.shape:
             raise ValueError("eta_err must have the shape of eta")
-    ok = np.isfinite(eta) & (eta > 0)
+    ok = np.isfinite(eta) & (eta > 0) & np.isfinite(mu)
     mu, eta, err = mu[ok], eta[ok], err[ok]
     if mu.size < 2:
         raise ValueError(f"fit_eq1 needs at least 2 flowing (finite η > 0) points, got {mu.size}")
@@ -507,7 +507,8 @@ def theory_flow(phi, sigma, mu, *, mu_c: float | str = "theory", K: float = 1.0,
     supplement's definition; bilinear in (φ, ln σ)); a float overrides it. ``K`` is the
     prefactor of Eq. 1 (η0; e.g. from :func:`fit_eq1`, 1 by default: Fig. 13's "∝").
     μ is interpolated along ln σ per φ (spline or pchip as in :func:`log_slope`, linear for 2
-    points) onto ``n_fine`` log-spaced stresses; η = K μ (μ − μ_c)⁻², ∞ where μ ≤ μ_c.
+    points) onto ``n_fine`` log-spaced stresses; η = K μ (μ − μ_c)⁻², ∞ where μ ≤ μ_c and at
+    every larger stress of that φ (no flowing state above the shear-jamming stress).
     The diagram: DST crossings of the analytic slope
     d ln η/d ln σ = (dμ/d ln σ)(1/μ − 2/(μ − μ_c)) on the flowing part, shear jamming where
     μ − μ_c crosses 0 (linear in ln σ between fine samples), φ_DST from max slope(φ) = 1, and
@@ -549,6 +550,12 @@ def theory_flow(phi, sigma, mu, *, mu_c: float | str = "theory", K: float = 1.0,
             else:
                 mu_f[k], dmu_f[k] = ip(xf), ip.derivative()(xf)
     eta = eq1_viscosity(mu_f, mc, K)
+    # above the first stress without a flowing state there is none (the shear-jamming boundary
+    # is the maximal flowing stress, Fig. 2): interpolation wiggles about μ_c do not re-open flow
+    for k in range(phi.size):
+        bad = np.flatnonzero(~np.isfinite(eta[k]))
+        if bad.size:
+            eta[k, bad[0]:] = np.inf
     n = phi.size
     on, end, smax, sj = (np.full(n, np.nan) for _ in range(4))
     br = np.full((n, 2), np.nan)
@@ -764,7 +771,7 @@ def fit_wyart_cates(phi, sigma, eta, eta_err=None, *, alpha: float = 2.0, stretc
         if err.shape != eta.shape:
             raise ValueError("eta_err must have the shape of eta")
         ok &= np.isfinite(err) & (err > 0)
-        sig_ln = (err / eta)[ok]
+        sig_ln = err[ok] / eta[ok]
     phi, sigma, eta = phi[ok], sigma[ok], eta[ok]
     if phi.size < 5:
         raise ValueError(f"fit_wyart_cates needs at least 5 flowing points, got {phi.size}")
