@@ -1,0 +1,846 @@
+"""The whole chain over a (φ, σ) grid: one point = one task, local process pool or Dask.
+
+Per point, in order (spec/architecture.md): ``simulation`` → ``tiling`` → ``g2`` → ``fit`` →
+``potential`` → ``montecarlo`` → ``theory``; then, once for the study, ``rheology`` (Eq. 1 fit,
+Wyart–Cates fit, flow curves, the DST phase diagram) and the figures.
+
+Files (``OUT`` is ``--out``)::
+
+    OUT/points/phi=<φ>_sigma=<σ>.h5   one results file per point: the durable store of a task
+    OUT/results.h5                    the study file: every point merged in, plus /rheology
+    OUT/config.toml                   the configuration that ran
+    OUT/figures/*.png                 the paper's figures (``forcespace plot``)
+
+Idempotence: each stage of a point is committed atomically to the point's file
+(:func:`forcespace.io.open_results`, mode ``"a"``) together with its status, recorded in the
+point group's JSON attribute ``pipeline_status``: ``{stage: {"status", "hash", "seconds",
+"reason", "run", "finished_utc"}}``. ``status`` is ``done``, ``imported``, ``unavailable`` (the
+engine is not installed: nothing is invented), ``blocked`` (an upstream stage did not finish) or
+``failed`` (the exception message). ``hash`` covers the configuration tables the stage and its
+upstream stages read: a rerun skips every stage that is ``done`` with the same hash and redoes
+the others, so an interrupted sweep loses at most the stage that was running. A finished point
+file is merged into the study file atomically (its group replaced as a whole).
+
+Starting from imported data: ``[input] file = "lfdem.h5"`` (from ``forcespace import-lfdem``, or
+any file with ``points/*/simulation/snapshots``) copies each point's ``simulation/`` group and
+starts at the tiling stage.
+
+Execution: a local :class:`concurrent.futures.ProcessPoolExecutor` (``spawn`` context,
+``[execution] workers``) by default, or a Dask distributed cluster given a scheduler address
+(``--scheduler tcp://host:8786``; dask-jobqueue clusters expose one). Workers must see ``OUT``
+(a shared file system) and have forcespace installed. Progress: one tqdm bar per stage and one
+overall; Ctrl-C cancels pending points, keeps every committed stage and merges finished points.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+import multiprocessing
+import os
+import time
+import traceback
+import uuid
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from . import io as fio
+from .config import Config, ConfigError, load_config
+
+__all__ = [
+    "PipelineError",
+    "Stage",
+    "POINT_STAGES",
+    "default_stages",
+    "stage_availability",
+    "run_point",
+    "merge_point",
+    "run_pipeline",
+    "estimate_cost",
+    "read_status",
+    "SweepReport",
+]
+
+#: Per-point stages in order (their groups are those of :data:`forcespace.io.POINT_STAGES`).
+POINT_STAGES = ("simulation", "tiling", "g2", "fit", "potential", "montecarlo", "theory")
+STATUS_ATTR = "pipeline_status"
+FINISHED = ("done", "imported")
+
+
+class PipelineError(RuntimeError):
+    """The sweep cannot run (unreachable scheduler, unreadable input, …); the message says why."""
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One per-point stage.
+
+    ``run(cfg, point, ctx)`` computes the stage for the open point group ``point`` (an h5py
+    group of the point's own file) and writes its records under ``point[name]``; it returns a
+    small dict of key results (kept in the status). ``ctx`` has ``phi``, ``sigma``, ``seed``
+    (this point's seed) and ``input_file``. ``available()`` returns None when the engine is
+    installed, else the reason. ``tables`` are the configuration tables it reads;
+    ``requires`` the stages whose records it reads. Module-level functions only (they are
+    pickled to the workers).
+    """
+
+    name: str
+    run: Callable
+    available: Callable
+    tables: tuple = ()
+    requires: tuple = ()
+
+
+# ----------------------------------------------------------------------------- engines
+def _missing(module: str, attrs: tuple, branch: str):
+    """None if ``forcespace.<module>`` has every attribute, else the reason (which branch)."""
+    import importlib
+
+    try:
+        m = importlib.import_module(f"forcespace.{module}")
+    except ImportError as e:
+        return f"engine forcespace.{module} is not installed ({e.msg}; it comes from branch {branch})"
+    lack = [a for a in attrs if not hasattr(m, a)]
+    if lack:
+        return f"forcespace.{module} lacks {', '.join(lack)} (branch {branch} not merged yet)"
+    return None
+
+
+def _avail_simulation():
+    return _missing("simulate", ("simulate",), "sim")
+
+
+def _avail_tiling():
+    return _missing("tiling", ("tile",), "tile")
+
+
+def _avail_g2():
+    return _missing("correlation", (), "tile")
+
+
+def _avail_fit():
+    return _missing("fitting", (), "tile")
+
+
+def _avail_potential():
+    return _missing("potential", (), "vg")
+
+
+def _avail_montecarlo():
+    return _missing("vertexgas", (), "vg")
+
+
+def _avail_theory():
+    return _missing("freeenergy", (), "vg")
+
+
+def _engine_stage(module: str, writer: str):
+    """The stage function of an engine: ``forcespace.<module>.<writer>(cfg, point, ctx)``.
+
+    Each engine owns its records (docs/results-file.md); the pipeline calls the engine's stage
+    entry point, which reads the upstream records of the open point group and writes its own.
+    """
+    import importlib
+
+    m = importlib.import_module(f"forcespace.{module}")
+    fn = getattr(m, writer, None)
+    if fn is None:
+        raise PipelineError(f"forcespace.{module} has no pipeline entry point {writer}(config, point, ctx)")
+    return fn
+
+
+def _run_simulation(cfg: Config, point, ctx: dict) -> dict:
+    if ctx.get("input_file"):
+        return _import_simulation(point, ctx)
+    return _engine_stage("simulate", "pipeline_stage")(cfg, point, ctx)
+
+
+def _import_simulation(point, ctx: dict) -> dict:
+    src_path = ctx["input_file"]
+    with fio.open_results(src_path, "r") as src:
+        name = fio.point_name(ctx["phi"], ctx["sigma"])
+        if "points" not in src or name not in src["points"] or "simulation" not in src["points"][name]:
+            raise PipelineError(f"{src_path}: no points/{name}/simulation to import")
+        if "simulation" in point:
+            del point["simulation"]
+        src.copy(src["points"][name]["simulation"], point, name="simulation")
+        n = len(point["simulation"].get("snapshots", {}))
+    return {"snapshots": n, "source": str(src_path), "_status": "imported"}
+
+
+def _run_tiling(cfg, point, ctx):
+    return _engine_stage("tiling", "pipeline_stage")(cfg, point, ctx)
+
+
+def _run_g2(cfg, point, ctx):
+    return _engine_stage("correlation", "pipeline_stage")(cfg, point, ctx)
+
+
+def _run_fit(cfg, point, ctx):
+    return _engine_stage("fitting", "pipeline_stage")(cfg, point, ctx)
+
+
+def _run_potential(cfg, point, ctx):
+    return _engine_stage("potential", "pipeline_stage")(cfg, point, ctx)
+
+
+def _run_montecarlo(cfg, point, ctx):
+    return _engine_stage("vertexgas", "pipeline_stage")(cfg, point, ctx)
+
+
+def _run_theory(cfg, point, ctx):
+    return _engine_stage("freeenergy", "pipeline_stage")(cfg, point, ctx)
+
+
+def _avail_always():
+    return None
+
+
+def default_stages(*, imported: bool = False) -> list[Stage]:
+    """The real stages, wired to the engines (``imported``: the simulation stage copies the
+    input file's records instead of simulating)."""
+    return [
+        Stage("simulation", _run_simulation, _avail_always if imported else _avail_simulation,
+              ("simulation", "input")),
+        Stage("tiling", _run_tiling, _avail_tiling, ("tiling",), ("simulation",)),
+        Stage("g2", _run_g2, _avail_g2, ("g2",), ("tiling",)),
+        Stage("fit", _run_fit, _avail_fit, (), ("g2",)),
+        Stage("potential", _run_potential, _avail_potential, ("potential",), ("g2",)),
+        Stage("montecarlo", _run_montecarlo, _avail_montecarlo, ("montecarlo",), ("potential", "tiling")),
+        Stage("theory", _run_theory, _avail_theory, ("rheology",), ("montecarlo",)),
+    ]
+
+
+def stage_availability(stages: list[Stage] | None = None) -> dict[str, str | None]:
+    """Stage name → None (engine installed) or the reason it is unavailable."""
+    return {s.name: s.available() for s in (stages or default_stages())}
+
+
+# ----------------------------------------------------------------------------- one point
+def _utc() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+def point_seed(base: int, phi: float, sigma: float) -> int:
+    """This point's seed: a hash of the study seed and the point's name (stable across runs,
+    independent of the grid and of the order the points run in)."""
+    import hashlib
+
+    h = hashlib.sha256(f"{int(base)}:{fio.point_name(phi, sigma)}".encode()).digest()
+    return int.from_bytes(h[:8], "little") >> 1
+
+
+def point_path(out_dir, phi: float, sigma: float) -> Path:
+    """``OUT/points/<point name>.h5``."""
+    return Path(out_dir) / "points" / f"{fio.point_name(phi, sigma)}.h5"
+
+
+def read_status(point) -> dict:
+    """The ``pipeline_status`` of an open point group (empty dict if none)."""
+    raw = point.attrs.get(STATUS_ATTR)
+    if raw is None:
+        return {}
+    if isinstance(raw, bytes):
+        raw = raw.decode()
+    return json.loads(raw)
+
+
+def _write_status(point, status: dict) -> None:
+    point.attrs[STATUS_ATTR] = json.dumps(status, sort_keys=True)
+
+
+def _stage_hashes(cfg: Config, stages: list[Stage]) -> dict[str, str]:
+    by = {s.name: s for s in stages}
+    out = {}
+
+    def tables(name, seen=()):
+        s = by.get(name)
+        if s is None or name in seen:
+            return set()
+        t = set(s.tables)
+        for r in s.requires:
+            t |= tables(r, seen + (name,))
+        return t
+
+    for s in stages:
+        out[s.name] = cfg.stage_hash(*sorted(tables(s.name)))
+    return out
+
+
+def _jsonable(d: dict) -> dict:
+    out = {}
+    for k, v in (d or {}).items():
+        if k.startswith("_"):
+            continue
+        if isinstance(v, (np.generic,)):
+            v = v.item()
+        if isinstance(v, float) and not math.isfinite(v):
+            v = repr(v)
+        if isinstance(v, (str, int, float, bool)) or v is None:
+            out[k] = v
+    return out
+
+
+def run_point(config_data: dict, phi: float, sigma: float, out_dir, *, stages: list[Stage] | None = None,
+              run_id: str = "", reporter: Callable | None = None) -> dict:
+    """Run (or resume) every stage of one (φ, σ) point; returns its final status dict.
+
+    ``config_data`` is :attr:`Config.data` (plain, picklable). Stages already ``done`` with the
+    current configuration hash are skipped. Each stage commits atomically; a failing stage is
+    recorded as ``failed`` with its message and blocks its dependents (the sweep goes on).
+    ``reporter(point_name, stage, status)`` is called after each stage (progress bars).
+    """
+    cfg = Config(config_data, "task")
+    imported = bool(cfg["input"]["file"])
+    stages = stages if stages is not None else default_stages(imported=imported)
+    hashes = _stage_hashes(cfg, stages)
+    path = point_path(out_dir, phi, sigma)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    name = fio.point_name(phi, sigma)
+    if not path.exists():
+        with fio.open_results(path, "w") as f:
+            fio.point_group(f, phi, sigma, create=True)
+            fio.write_provenance(f, cfg.data, {"study": cfg["study"]["seed"]}, stage="pipeline: point created")
+    with fio.open_results(path, "r") as f:
+        status = read_status(fio.point_group(f, phi, sigma))
+    ctx = {"phi": float(phi), "sigma": float(sigma), "seed": point_seed(cfg["study"]["seed"], phi, sigma),
+           "input_file": cfg["input"]["file"] or None, "run": run_id}
+    for st in stages:
+        prev = status.get(st.name, {})
+        up_ok = all(status.get(r, {}).get("status") in FINISHED for r in st.requires)
+        if prev.get("status") in FINISHED and prev.get("hash") == hashes[st.name] and up_ok:
+            if reporter:
+                reporter(name, st.name, "skipped")
+            continue
+        rec = {"hash": hashes[st.name], "run": run_id, "finished_utc": _utc()}
+        reason = None if up_ok else "needs " + ", ".join(
+            r for r in st.requires if status.get(r, {}).get("status") not in FINISHED)
+        if reason:
+            rec.update(status="blocked", reason=reason, seconds=0.0)
+        else:
+            why = st.available()
+            if why:
+                rec.update(status="unavailable", reason=why, seconds=0.0)
+        if "status" in rec:
+            status[st.name] = rec
+            with fio.open_results(path, "a") as f:
+                _write_status(fio.point_group(f, phi, sigma), status)
+            if reporter:
+                reporter(name, st.name, rec["status"])
+            continue
+        t0 = time.perf_counter()
+        try:
+            with fio.open_results(path, "a") as f:
+                g = fio.point_group(f, phi, sigma)
+                result = st.run(cfg, g, ctx) or {}
+                rec.update(status=result.get("_status", "done"), seconds=round(time.perf_counter() - t0, 3),
+                           results=_jsonable(result), finished_utc=_utc())
+                status[st.name] = rec
+                _write_status(g, status)
+                fio.write_provenance(f, {k: cfg.data[k] for k in st.tables if k in cfg.data},
+                                     {"point": ctx["seed"]}, stage=st.name)
+        except KeyboardInterrupt:
+            raise
+        except Exception as e:  # recorded, the sweep goes on
+            rec.update(status="failed", reason=f"{type(e).__name__}: {e}", seconds=round(time.perf_counter() - t0, 3),
+                       traceback=traceback.format_exc(limit=6)[-2000:])
+            status[st.name] = rec
+            with fio.open_results(path, "a") as f:
+                _write_status(fio.point_group(f, phi, sigma), status)
+        if reporter:
+            reporter(name, st.name, status[st.name]["status"])
+    return status
+
+
+def merge_point(study_path, point_file) -> None:
+    """Copy the point group of ``point_file`` into the study file (replacing it), atomically."""
+    study_path = Path(study_path)
+    mode = "a" if study_path.exists() else "w"
+    with fio.open_results(point_file, "r") as src, fio.open_results(study_path, mode) as dst:
+        pts = src["points"]
+        for name in pts:
+            root = dst.require_group("points")
+            if name in root:
+                del root[name]
+            src.copy(pts[name], root, name=name)
+
+
+# ----------------------------------------------------------------------------- cost
+#: Constants of :func:`estimate_cost` (rough, stated in docs/pipeline.md): simulator steps per unit
+#: strain (disp_max = 1e-3) and seconds per step per particle (LF_DEM: 56 steps/s at N = 500 on
+#: one core); Monte Carlo seconds per vertex move with a cut-off of 10 at σ = 15.
+COST_MODEL = {"steps_per_strain": 1.0e3, "step_seconds_per_particle": 1.0 / (56.0 * 500.0),
+              "mc_seconds_per_move": 2.0e-7, "tiling_seconds_per_particle": 2.0e-5}
+
+
+def estimate_cost(cfg: Config) -> dict:
+    """Rough CPU-time estimate (seconds) per stage and in total, from :data:`COST_MODEL`.
+
+    Simulation: points × strain × steps_per_strain × N × step_seconds_per_particle. Tiling and
+    g2: points × snapshots × N × tiling_seconds_per_particle. Monte Carlo: points × n_mu ×
+    (sweeps + n_mc) × N_v moves × mc_seconds_per_move. Divide by the number of workers for
+    wall time. A model, not a measurement: docs/pipeline.md says how it was calibrated.
+    """
+    c = COST_MODEL
+    n_pts = len(cfg.points)
+    sim = cfg["simulation"]
+    mc = cfg["montecarlo"]
+    t_sim = n_pts * sim["strain"] * c["steps_per_strain"] * sim["n_particles"] * c["step_seconds_per_particle"]
+    if cfg["input"]["file"]:
+        t_sim = 0.0
+    t_tile = n_pts * sim["snapshots"] * sim["n_particles"] * c["tiling_seconds_per_particle"]
+    t_mc = n_pts * mc["n_mu"] * (mc["sweeps"] + mc["n_mc"]) * mc["n_vertices"] * c["mc_seconds_per_move"] * mc["n_vertices"] / max(mc["threads"], 1)
+    total = t_sim + t_tile + t_mc
+    workers = cfg["execution"]["workers"]
+    return {"points": n_pts, "simulation_s": t_sim, "tiling_g2_s": t_tile, "montecarlo_s": t_mc,
+            "total_cpu_s": total, "wall_s_local": total / max(workers, 1), "workers": workers}
+
+
+def format_cost(est: dict) -> str:
+    """One paragraph for the terminal."""
+    def hms(s):
+        h, r = divmod(int(s), 3600)
+        return f"{h}h{r // 60:02d}m" if h else f"{r // 60}m{r % 60:02d}s"
+
+    return (f"estimated cost for {est['points']} points: simulation {hms(est['simulation_s'])}, "
+            f"tiling+g2 {hms(est['tiling_g2_s'])}, Monte Carlo {hms(est['montecarlo_s'])}; "
+            f"total {hms(est['total_cpu_s'])} CPU, about {hms(est['wall_s_local'])} wall on "
+            f"{est['workers']} local worker(s) (rough model, see docs/pipeline.md)")
+
+
+# ----------------------------------------------------------------------------- sweep
+@dataclass
+class SweepReport:
+    """What a sweep did: ``statuses`` point name → stage → status record, ``study_file``,
+    ``interrupted`` (Ctrl-C), ``unavailable`` stage → reason, ``rheology`` (the study-level
+    summary or the reason it could not run), ``figures`` (PNG paths)."""
+
+    study_file: Path
+    statuses: dict = field(default_factory=dict)
+    interrupted: bool = False
+    unavailable: dict = field(default_factory=dict)
+    rheology: dict = field(default_factory=dict)
+    figures: list = field(default_factory=list)
+
+    def counts(self) -> dict:
+        """stage → {status: number of points}."""
+        out: dict = {}
+        for st in self.statuses.values():
+            for stage, rec in st.items():
+                d = out.setdefault(stage, {})
+                d[rec["status"]] = d.get(rec["status"], 0) + 1
+        return out
+
+
+class _QueueReporter:
+    """Picklable progress reporter: puts (point, stage, status) on a queue."""
+
+    def __init__(self, q):
+        self.q = q
+
+    def __call__(self, point, stage, status):
+        try:
+            self.q.put((point, stage, status))
+        except Exception:  # progress is best effort; never fail a task for it
+            pass
+
+
+class _Bars:
+    def __init__(self, stage_names, n_points, enabled):
+        self.enabled = enabled
+        self.bars = {}
+        if not enabled:
+            return
+        from tqdm.auto import tqdm
+
+        self.overall = tqdm(total=n_points, desc="points", position=0, unit="pt")
+        for k, s in enumerate(stage_names):
+            self.bars[s] = tqdm(total=n_points, desc=f"  {s}", position=k + 1, unit="pt", leave=True)
+
+    def stage(self, stage, status):
+        if self.enabled and stage in self.bars:
+            b = self.bars[stage]
+            b.update(1)
+            if status not in ("done", "skipped", "imported"):
+                b.set_postfix_str(status)
+
+    def point(self):
+        if self.enabled:
+            self.overall.update(1)
+
+    def close(self):
+        if self.enabled:
+            for b in self.bars.values():
+                b.close()
+            self.overall.close()
+
+
+def _points_for(cfg: Config) -> list[tuple[float, float]]:
+    inp = cfg["input"]["file"]
+    if not inp:
+        return cfg.points
+    try:
+        with fio.open_results(inp, "r") as f:
+            pts = fio.list_points(f)
+    except fio.ResultsFileError as e:
+        raise PipelineError(f"input file: {e}") from None
+    want_phi, want_sig = cfg.phi, cfg.sigma
+    sel = [(p, s) for p, s in pts if (not want_phi or any(abs(p - q) < 1e-9 for q in want_phi))
+           and (not want_sig or any(abs(s - q) < 1e-9 * max(1, q) for q in want_sig))]
+    if not sel:
+        raise PipelineError(f"input file {inp} has no points matching the configured φ/σ (it holds {pts})")
+    return sel
+
+
+def _dask_client(address: str):
+    try:
+        from distributed import Client
+    except ImportError:
+        raise PipelineError("--scheduler needs dask.distributed: pip install 'forcespace[dask]'") from None
+    try:
+        return Client(address, timeout="5s")
+    except (OSError, TimeoutError) as e:
+        raise PipelineError(f"cannot reach the Dask scheduler at {address}: {e}") from None
+    except ValueError as e:
+        raise PipelineError(f"bad Dask scheduler address {address!r}: {e}") from None
+
+
+def run_pipeline(cfg: Config, out_dir, *, stages: list[Stage] | None = None, scheduler: str | None = None,
+                 progress: bool = True, workers: int | None = None, study: bool = True,
+                 plots: bool | None = None, log: Callable[[str], None] | None = None) -> SweepReport:
+    """Run the sweep of ``cfg`` into ``out_dir`` (see the module docstring).
+
+    ``scheduler`` (or ``[execution] scheduler``): a Dask address; otherwise a local process pool
+    of ``workers`` (or ``[execution] workers``; 1 runs in this process). Finished points are
+    merged into ``OUT/results.h5`` as they complete; then the study-level rheology stage runs
+    (``study=True``) and the figures are written (``plots``, default ``[execution] plots``).
+    Raises :class:`PipelineError` for a sweep that cannot start; a stage failing at one point is
+    recorded in that point's status instead.
+    """
+    log = log or (lambda s: None)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "points").mkdir(exist_ok=True)
+    imported = bool(cfg["input"]["file"])
+    if imported and not Path(cfg["input"]["file"]).exists():
+        raise PipelineError(f"input.file {cfg['input']['file']} does not exist")
+    stages = stages if stages is not None else default_stages(imported=imported)
+    points = _points_for(cfg)
+    (out / "config.toml").write_text(cfg.to_toml(), encoding="utf-8")
+    study_path = out / "results.h5"
+    report = SweepReport(study_path)
+    report.unavailable = {k: v for k, v in stage_availability(stages).items() if v}
+    for k, v in report.unavailable.items():
+        log(f"stage {k} unavailable: {v}")
+    run_id = uuid.uuid4().hex[:12]
+    scheduler = scheduler if scheduler is not None else (cfg["execution"]["scheduler"] or None)
+    n_workers = workers if workers is not None else cfg["execution"]["workers"]
+    bars = _Bars([s.name for s in stages], len(points), progress)
+    data = cfg.data
+    done_points = []
+
+    def finished(p, s, status):
+        report.statuses[fio.point_name(p, s)] = status
+        merge_point(study_path, point_path(out, p, s))
+        done_points.append((p, s))
+        bars.point()
+
+    def drain(q):
+        while True:
+            try:
+                _, stage, st = q.get_nowait()
+            except Exception:
+                return
+            bars.stage(stage, st)
+
+    try:
+        if scheduler:
+            client = _dask_client(scheduler)
+            try:
+                from distributed import as_completed
+
+                # per-stage bars advance when a point's task returns its statuses
+                futs = {client.submit(run_point, data, p, s, str(out.resolve()), stages=stages, run_id=run_id,
+                                      key=f"forcespace-{fio.point_name(p, s)}-{run_id}", pure=False): (p, s)
+                        for p, s in points}
+                for fut in as_completed(futs):
+                    p, s = futs[fut]
+                    status = fut.result()
+                    for stage, rec in status.items():
+                        bars.stage(stage, rec["status"] if rec.get("run") == run_id else "skipped")
+                    finished(p, s, status)
+            finally:
+                client.close()
+        elif n_workers <= 1:
+            for p, s in points:
+                status = run_point(data, p, s, out, stages=stages, run_id=run_id,
+                                   reporter=lambda _n, stage, st: bars.stage(stage, st))
+                finished(p, s, status)
+        else:
+            ctx = multiprocessing.get_context("spawn")
+            with ctx.Manager() as mgr:
+                q = mgr.Queue()
+                rep = _QueueReporter(q)
+                with ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx) as pool:
+                    futs = {pool.submit(run_point, data, p, s, out, stages=stages, run_id=run_id, reporter=rep): (p, s)
+                            for p, s in points}
+                    pending = set(futs)
+                    try:
+                        while pending:
+                            done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+                            drain(q)
+                            for fut in done:
+                                p, s = futs[fut]
+                                finished(p, s, fut.result())
+                    except KeyboardInterrupt:
+                        for fut in pending:
+                            fut.cancel()
+                        raise
+                drain(q)
+    except KeyboardInterrupt:
+        report.interrupted = True
+        log("interrupted: finished points are merged; rerun the same command to resume")
+    finally:
+        bars.close()
+    if report.interrupted:
+        return report
+    if study:
+        report.rheology = run_study_stage(study_path, cfg, log=log)
+        if plots if plots is not None else cfg["execution"]["plots"]:
+            from .plots.figures import write_figures
+
+            report.figures = [str(p) for p in write_figures(study_path, out / "figures", log=log)]
+    return report
+
+
+__all__ += ["point_seed", "point_path", "format_cost", "COST_MODEL", "ConfigError", "load_config"]
+
+
+# ----------------------------------------------------------------------------- study stage
+_FLOW_UNITS = {"phi": "1", "sigma": "sigma0", "eta": "eta0", "eta_err": "eta0", "mu": "1", "mu_err": "1",
+               "shear_rate": "F0/(6*pi*eta0*a^2)", "pressure": "sigma0", "jammed": "1"}
+
+
+def collect_flow(f, transient: float) -> tuple[dict, dict]:
+    """Steady-state flow data of every point of an open study file.
+
+    Per point with ``simulation/timeseries`` (the simulator's or an import's): η, μ and their
+    block errors and the jammed flag (:func:`forcespace.rheology.steady_state`; the flag from
+    ``simulation/summary`` attribute ``jammed`` when the simulator wrote one). Returns
+    ``(columns, skipped)``: columns as in ``/rheology/flow``; skipped point name → reason.
+    """
+    from . import rheology as rh
+
+    cols = {k: [] for k in _FLOW_UNITS}
+    skipped = {}
+    for phi, sig in fio.list_points(f):
+        g = fio.point_group(f, phi, sig)
+        name = fio.point_name(phi, sig)
+        if "simulation" not in g or "timeseries" not in g["simulation"]:
+            skipped[name] = "no simulation/timeseries"
+            continue
+        sim = g["simulation"]
+        table = fio.read_table(sim, "timeseries")
+        jam = None
+        if "summary" in sim:
+            a = fio.read_attrs(sim["summary"])
+            if "jammed" in a:
+                jam = bool(a["jammed"])
+        try:
+            ss = rh.steady_state(table, sig, transient=transient, jammed=jam)
+        except (ValueError, KeyError) as e:
+            skipped[name] = f"no steady state: {e}"
+            continue
+        for k, v in (("phi", phi), ("sigma", sig), ("eta", ss.eta), ("eta_err", ss.eta_err), ("mu", ss.mu),
+                     ("mu_err", ss.mu_err), ("shear_rate", ss.shear_rate), ("pressure", ss.pressure),
+                     ("jammed", float(ss.jammed))):
+            cols[k].append(v)
+    return {k: np.asarray(v, dtype=float) for k, v in cols.items()}, skipped
+
+
+def collect_theory(f) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """The theory's μ(φ, σ) on the study grid from ``<point>/theory`` (attribute ``mu_theory``),
+    as (phi, sigma, mu[φ, σ]); None unless every point of a rectangular grid has it."""
+    vals = {}
+    for phi, sig in fio.list_points(f):
+        g = fio.point_group(f, phi, sig)
+        if "theory" in g:
+            a = fio.read_attrs(g["theory"])
+            if "mu_theory" in a and np.isfinite(float(a["mu_theory"])):
+                vals[(phi, sig)] = float(a["mu_theory"])
+    if not vals:
+        return None
+    phis = np.array(sorted({p for p, _ in vals}))
+    sigs = np.array(sorted({s for _, s in vals}))
+    if len(vals) != phis.size * sigs.size or sigs.size < 2:
+        return None
+    mu = np.array([[vals[(p, s)] for s in sigs] for p in phis])
+    return phis, sigs, mu
+
+
+def _write_diagram(g, d) -> None:
+    sub = g.require_group(d.source)
+    for k in ("phi", "max_slope"):
+        fio.write_array(sub, k, getattr(d, k), "1")
+    for k in ("sigma_dst_onset", "sigma_dst_end", "sigma_sj", "sigma_sj_bracket"):
+        fio.write_array(sub, k, getattr(d, k), "sigma0")
+    fio.write_attrs(sub, {"phi_dst": d.phi_dst, "phi_j_mu": d.phi_j_mu, "phi_j_0": d.phi_j_0,
+                          "source": d.source, "meta": d.meta})
+
+
+def run_study_stage(study_path, cfg: Config, *, log: Callable[[str], None] | None = None) -> dict:
+    """The study-level rheology stage: reads every point of the study file, writes ``/rheology``.
+
+    ``/rheology/flow`` (table: φ, σ, η, μ with errors, γ̇, P, jammed), ``eq1`` (attrs of the
+    Eq. 1 fit, μ_c = lowest observed μ), ``wyart_cates`` (fit attrs and ``covariance``),
+    ``phase_diagram/<simulation|theory|wyart-cates>`` (DST onset/end, shear jamming, φ_DST,
+    φ_J^μ, φ_J^0), ``theory`` (Eq. 1 driven by μ_theory: fine σ grid, μ and η per φ). A part
+    whose data are missing is not written; ``/rheology`` attribute ``status`` (JSON) says which
+    parts ran and why the others did not. Returns that status.
+    """
+    from . import rheology as rh
+
+    log = log or (lambda s: None)
+    rc = cfg["rheology"]
+    status: dict = {}
+    with fio.open_results(study_path, "r") as f:
+        flow, skipped = collect_flow(f, cfg["simulation"]["transient"])
+        theory_grid = collect_theory(f)
+    status["skipped_points"] = skipped
+    n_flow = int(np.sum(flow["jammed"] == 0)) if flow["phi"].size else 0
+    eq1 = wc = None
+    if n_flow >= 2:
+        try:
+            eq1 = rh.fit_eq1(flow["mu"], flow["eta"], flow["eta_err"] if np.all(np.isfinite(flow["eta_err"][flow["jammed"] == 0])) else None)
+            status["eq1"] = "done"
+        except ValueError as e:
+            status["eq1"] = f"not fitted: {e}"
+    else:
+        status["eq1"] = f"not fitted: {n_flow} flowing points (needs 2)"
+    if n_flow >= 5 and np.unique(flow["phi"][flow["jammed"] == 0]).size >= 2:
+        try:
+            err = flow["eta_err"]
+            use_err = np.all(np.isfinite(err[flow["jammed"] == 0]) & (err[flow["jammed"] == 0] > 0))
+            wc = rh.fit_wyart_cates(flow["phi"], flow["sigma"], flow["eta"], err if use_err else None)
+            status["wyart_cates"] = "done"
+        except ValueError as e:
+            status["wyart_cates"] = f"not fitted: {e}"
+    else:
+        status["wyart_cates"] = f"not fitted: {n_flow} flowing points at ≥ 2 φ needed ≥ 5"
+    diagrams = []
+    if flow["phi"].size:
+        jam = flow["jammed"] > 0
+        d = rh.phase_diagram_from_curves(flow["phi"], flow["sigma"], np.where(jam, np.inf, flow["eta"]), jam,
+                                         method=rc["method"],
+                                         phi_j_mu=wc.model.phi_mu if wc else float("nan"),
+                                         phi_j_0=wc.model.phi_0 if wc else float("nan"))
+        diagrams.append(d)
+        status["phase_diagram_simulation"] = "done"
+    else:
+        status["phase_diagram_simulation"] = "no simulated flow data"
+    tf = None
+    if theory_grid is not None:
+        phis, sigs, mu = theory_grid
+        K = rc["K"]
+        if K == "fit":
+            K = eq1.K if eq1 is not None else 1.0
+            status["theory_K"] = "from the Eq. 1 fit" if eq1 is not None else "1 (no Eq. 1 fit available)"
+        try:
+            tf = rh.theory_flow(phis, sigs, mu, mu_c=rc["mu_c"], K=float(K), method=rc["method"],
+                                phi_j_0=wc.model.phi_0 if wc else float("nan"))
+            diagrams.append(tf.diagram)
+            status["theory"] = "done"
+        except ValueError as e:
+            status["theory"] = f"not computed: {e}"
+    else:
+        status["theory"] = "no μ_theory on a full (φ, σ) grid (theory stage missing at some points)"
+    if wc is not None:
+        diagrams.append(wc.model.phase_diagram(np.unique(flow["phi"])))
+    with fio.open_results(study_path, "a") as f:
+        if "rheology" in f:
+            del f["rheology"]
+        g = f.create_group("rheology")
+        if flow["phi"].size:
+            fio.write_table(g, "flow", flow, _FLOW_UNITS)
+        if eq1 is not None:
+            e = g.create_group("eq1")
+            fio.write_attrs(e, {"K": eq1.K, "K_err": eq1.K_err, "mu_c": eq1.mu_c, "mu_c_err": eq1.mu_c_err,
+                                "n_used": eq1.n_used, "chi2_red": eq1.chi2_red, "mu_c_mode": eq1.mu_c_mode,
+                                "units": json.dumps({"K": "eta0", "mu_c": "1"})})
+        if wc is not None:
+            w = g.create_group("wyart_cates")
+            m = wc.model
+            fio.write_attrs(w, {"phi_0": m.phi_0, "phi_mu": m.phi_mu, "sigma_star": m.sigma_star, "A": m.A,
+                                "alpha": m.alpha, "stretch": m.stretch, "errors": wc.errors,
+                                "chi2_red": wc.chi2_red, "n_used": wc.n_used,
+                                "units": json.dumps({"sigma_star": "sigma0", "A": "eta0"})})
+            fio.write_array(w, "covariance", wc.covariance, "1", order="phi_0, phi_mu, sigma_star, A")
+        pd = g.create_group("phase_diagram")
+        for d in diagrams:
+            _write_diagram(pd, d)
+        if tf is not None:
+            t = g.create_group("theory")
+            fio.write_array(t, "phi", tf.phi, "1")
+            fio.write_array(t, "sigma", tf.sigma, "sigma0")
+            fio.write_array(t, "mu", tf.mu, "1")
+            fio.write_array(t, "eta", tf.eta, "eta0")
+            fio.write_array(t, "phi_grid", theory_grid[0], "1")
+            fio.write_array(t, "sigma_grid", theory_grid[1], "sigma0")
+            fio.write_array(t, "mu_grid", theory_grid[2], "1")
+            fio.write_attrs(t, {"mu_c": tf.mu_c, "K": tf.K})
+        fio.write_attrs(g, {"status": status})
+    for k, v in status.items():
+        if k != "skipped_points":
+            log(f"rheology {k}: {v}")
+    return status
+
+
+def read_rheology(f) -> dict:
+    """The ``/rheology`` group of an open study file as analysis objects.
+
+    Keys: ``flow`` (dict of columns, or None), ``eq1`` (:class:`~forcespace.rheology.Eq1Fit` or
+    None), ``wyart_cates`` (:class:`~forcespace.rheology.WyartCates` or None) and
+    ``wyart_cates_errors``, ``diagrams`` (source → PhaseDiagram), ``theory``
+    (:class:`~forcespace.rheology.TheoryFlow` or None), ``status``.
+    """
+    from . import rheology as rh
+
+    out = {"flow": None, "eq1": None, "wyart_cates": None, "wyart_cates_errors": None, "diagrams": {},
+           "theory": None, "status": {}}
+    if "rheology" not in f:
+        return out
+    g = f["rheology"]
+    out["status"] = fio.read_attrs(g).get("status", {})
+    if "flow" in g:
+        out["flow"] = fio.read_table(g, "flow")
+    if "eq1" in g:
+        a = fio.read_attrs(g["eq1"])
+        out["eq1"] = rh.Eq1Fit(a["K"], a["K_err"], a["mu_c"], a["mu_c_err"], int(a["n_used"]), a["chi2_red"],
+                               a["mu_c_mode"])
+    if "wyart_cates" in g:
+        a = fio.read_attrs(g["wyart_cates"])
+        out["wyart_cates"] = rh.WyartCates(a["phi_0"], a["phi_mu"], a["sigma_star"], a["A"], a["alpha"], a["stretch"])
+        out["wyart_cates_errors"] = a["errors"]
+    if "phase_diagram" in g:
+        for name, sub in g["phase_diagram"].items():
+            a = fio.read_attrs(sub)
+            arr = {k: fio.read_array(sub, k)[0] for k in sub}
+            out["diagrams"][name] = rh.PhaseDiagram(a.get("source", name), arr["phi"], arr["sigma_dst_onset"],
+                                                    arr["sigma_dst_end"], arr["max_slope"], arr["sigma_sj"],
+                                                    arr["sigma_sj_bracket"], a["phi_dst"], a["phi_j_mu"], a["phi_j_0"],
+                                                    a.get("meta", {}))
+    if "theory" in g and "theory" in out["diagrams"]:
+        t = g["theory"]
+        a = fio.read_attrs(t)
+        arr = {k: fio.read_array(t, k)[0] for k in t}
+        out["theory"] = rh.TheoryFlow(arr["phi"], arr["sigma"], arr["mu"], arr["eta"], a["mu_c"], a["K"],
+                                      out["diagrams"]["theory"])
+    return out
+
+
+__all__ += ["run_study_stage", "read_rheology", "collect_flow", "collect_theory"]

@@ -1,0 +1,204 @@
+"""``forcespace plot FILE``: the paper's figures (supplement Figs. 1–15) from a results file.
+
+Each figure is drawn when its data exist in the file, and skipped with the reason otherwise:
+
+=======  ==========================================================  ==========================
+Fig.     content                                                      data
+=======  ==========================================================  ==========================
+1        η vs μ with the Eq. 1 fit                                    /rheology/flow, eq1
+2        the (φ, σ) DST phase diagram: simulation, theory, W–C         /rheology/phase_diagram
+3, 4, 5  𝒫, 𝒩1, ρ_v = N_v/A of the tilings vs σ per φ                 <point>/tiling summaries
+6        μ vs σ per φ (simulation, theory lines)                      /rheology/flow, theory
+7        g2(h) radial with the Eq. 18 fit (φ = 0.76, σ = 10σ0 or the   <point>/g2, fit
+         point nearest to it)
+8, 9, 10 ξ, H, I of the Eq. 18 fits vs σ per φ                        <point>/fit
+11       g2(h_x, h_y) (the "butterfly") at one point                  <point>/g2
+12       lobe angles θ1, θ2 vs σ per φ                                <point>/g2
+13       η(σ) from Eq. 1 driven by the theory's μ(φ, σ)               /rheology/theory
+14, 15   ε(μ, N_v) scaling collapse; ε series and convergence         <point>/montecarlo
+flow     simulated flow curves η(σ), γ̇(σ) with the Wyart–Cates fit   /rheology/flow
+=======  ==========================================================  ==========================
+
+Figures of the tiling and Monte Carlo stages come from :mod:`forcespace.plots.tiling` and
+:mod:`forcespace.plots.montecarlo` when those modules provide ``figure(number, results_file)``
+(returning a matplotlib Figure, or None when the data are missing); per-point scalars (Figs. 3–5,
+8–10, 12) are drawn here from the attributes named in :data:`SCALAR_FIGURES`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+__all__ = ["write_figures", "SCALAR_FIGURES", "FIGURE_NAMES"]
+
+#: Output file stem of each figure.
+FIGURE_NAMES = {
+    1: "fig01_eta_vs_mu", 2: "fig02_phase_diagram", 3: "fig03_P", 4: "fig04_N1", 5: "fig05_rho_v",
+    6: "fig06_mu", 7: "fig07_g2_fit", 8: "fig08_xi", 9: "fig09_H", 10: "fig10_I", 11: "fig11_g2_2d",
+    12: "fig12_lobe_angles", 13: "fig13_theory_viscosity", 14: "fig14_epsilon_collapse",
+    15: "fig15_epsilon_convergence", "flow": "flow_curves",
+}
+
+#: Per-point scalar figures: number → (stage group, [(attribute, label)], y label). The attribute
+#: is read with :func:`forcespace.io.read_attrs` from ``<point>/<stage>`` (value, and its error
+#: from ``<attribute>_err`` when present).
+SCALAR_FIGURES = {
+    3: ("tiling", [("P", "𝒫")], "𝒫 (mean edge force)"),
+    4: ("tiling", [("N1", "𝒩1")], "𝒩1 (mean edge force)"),
+    5: ("tiling", [("rho_v", "ρ_v")], "ρ_v = N_v / A"),
+    8: ("fit", [("xi", "ξ")], "ξ (Eq. 20)"),
+    9: ("fit", [("H", "H")], "H (Eq. 19)"),
+    10: ("fit", [("I", "I")], "I (Eq. 21)"),
+    12: ("g2", [("theta1", "θ1"), ("theta2", "θ2")], "lobe angle (degrees)"),
+}
+
+
+def _scalar_series(f, stage: str, key: str):
+    from .. import io as fio
+
+    rows = []
+    for phi, sig in fio.list_points(f):
+        g = fio.point_group(f, phi, sig)
+        if stage not in g:
+            continue
+        a = fio.read_attrs(g[stage])
+        if key in a:
+            try:
+                v = float(a[key])
+            except (TypeError, ValueError):
+                continue
+            e = a.get(f"{key}_err", np.nan)
+            try:
+                e = float(e)
+            except (TypeError, ValueError):
+                e = np.nan
+            rows.append((phi, sig, v, e))
+    return np.array(rows, dtype=float).reshape(-1, 4)
+
+
+def _scalar_figure(f, number: int):
+    import matplotlib.pyplot as plt
+
+    from .rheology import phi_colors
+
+    stage, keys, ylabel = SCALAR_FIGURES[number]
+    series = [(lab, _scalar_series(f, stage, k)) for k, lab in keys]
+    if not any(s.size for _, s in series):
+        return None, f"no {stage}/ attributes {', '.join(k for k, _ in keys)} in the file"
+    fig, ax = plt.subplots(figsize=(5.2, 4.0), constrained_layout=True)
+    markers = "os^v"
+    for m, (lab, s) in enumerate(series):
+        if not s.size:
+            continue
+        cols = phi_colors(s[:, 0])
+        for p, c in cols.items():
+            sel = s[:, 0] == p
+            o = np.argsort(s[sel, 1])
+            ax.errorbar(s[sel, 1][o], s[sel, 2][o], yerr=s[sel, 3][o], fmt=markers[m % 4] + "-", color=c, ms=5,
+                        lw=0.8, capsize=2, label=f"{lab}, φ = {p:.3f}")
+    ax.set_xscale("log")
+    ax.set_xlabel("σ_xy / σ0")
+    ax.set_ylabel(ylabel)
+    ax.set_title(f"Fig. {number}")
+    ax.legend(fontsize=7)
+    return fig, ""
+
+
+def _delegate(module: str, number: int, path):
+    import importlib
+
+    try:
+        m = importlib.import_module(f"forcespace.plots.{module}")
+    except ImportError:
+        return None, f"forcespace.plots.{module} is not installed"
+    fn = getattr(m, "figure", None)
+    if fn is None:
+        return None, f"forcespace.plots.{module} has no figure(number, results_file)"
+    fig = fn(number, path)
+    return fig, "" if fig is not None else f"forcespace.plots.{module}: no data for Fig. {number}"
+
+
+def write_figures(results_file, out_dir, *, figures=None, dpi: int = 120,
+                  log: Callable[[str], None] | None = None) -> list[Path]:
+    """Write the figures whose data exist as PNG files ``out_dir/<FIGURE_NAMES[n]>.png``.
+
+    ``figures``: which (numbers 1–15 and/or "flow"); default all. Returns the written paths;
+    each skipped figure is logged with its reason.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    from .. import io as fio
+    from ..pipeline import read_rheology
+    from . import rheology as pr
+
+    log = log or (lambda s: None)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    wanted = list(FIGURE_NAMES) if figures is None else list(figures)
+    for w in wanted:
+        if w not in FIGURE_NAMES:
+            raise ValueError(f"unknown figure {w!r}; allowed: 1–15 and 'flow'")
+    with fio.open_results(results_file, "r") as f:
+        r = read_rheology(f)
+        flow = r["flow"]
+        written = []
+        for n in wanted:
+            fig, why = None, ""
+            if n == 1:
+                if flow is not None and r["eq1"] is not None:
+                    fig = pr.plot_eq1(flow["phi"], flow["mu"], flow["eta"], r["eq1"], eta_err=flow["eta_err"]).figure
+                else:
+                    why = "no Eq. 1 fit in /rheology (needs ≥ 2 flowing simulated points)"
+            elif n == 2:
+                d = r["diagrams"]
+                if d:
+                    allsig = [flow["sigma"]] if flow is not None else []
+                    if r["theory"] is not None:
+                        allsig.append(r["theory"].sigma)
+                    srange = (1e-2, 1e3)
+                    if allsig:
+                        s = np.concatenate(allsig)
+                        srange = (s.min() / 5, s.max() * 5)
+                    fig = pr.plot_phase_diagram(d.get("simulation"), d.get("theory"), r["wyart_cates"],
+                                                sigma_range=srange).figure
+                else:
+                    why = "no phase diagram in /rheology"
+            elif n == 6:
+                if flow is not None and np.isfinite(flow["mu"]).any():
+                    fig = pr.plot_mu(flow["phi"], flow["sigma"], flow["mu"], flow["mu_err"], theory=r["theory"]).figure
+                else:
+                    why = "no simulated μ in /rheology/flow"
+            elif n == 13:
+                if r["theory"] is not None:
+                    fig = pr.plot_theory_viscosity(r["theory"]).figure
+                else:
+                    why = "no /rheology/theory (needs μ_theory at every point of the grid)"
+            elif n == "flow":
+                if flow is not None and flow["phi"].size:
+                    fig = pr.plot_flow_curves(flow["phi"], flow["sigma"], flow["eta"], flow["eta_err"],
+                                              wyart_cates=r["wyart_cates"])
+                else:
+                    why = "no /rheology/flow"
+            elif n in SCALAR_FIGURES:
+                fig, why = _scalar_figure(f, n)
+            elif n in (7, 11):
+                fig, why = _delegate("tiling", n, results_file)
+            elif n in (14, 15):
+                fig, why = _delegate("montecarlo", n, results_file)
+            if fig is None:
+                log(f"Fig. {n}: skipped ({why})")
+                continue
+            path = out / f"{FIGURE_NAMES[n]}.png"
+            tmp = path.with_name(f".{path.name}.tmp.png")
+            fig.savefig(tmp, dpi=dpi)
+            tmp.replace(path)
+            plt.close(fig)
+            written.append(path)
+            log(f"Fig. {n}: {path}")
+    return written

@@ -1,0 +1,1 @@
+"""Shipped pipeline presets (TOML): ``quick.toml`` (the defaults) and ``paper.toml``."""
