@@ -1,7 +1,7 @@
 //! Shared set-up code of the criterion benchmarks: seeded random configurations.
 
 use nalgebra::Vector2;
-use rand::{Rng, SeedableRng};
+use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 
 /// `n` points uniformly distributed in the parallelogram spanned by `a` and `b`

@@ -20,8 +20,9 @@ pub struct Pair {
     pub offset: [i32; 2],
 }
 
-/// A cell list over the reduced basis of a [`Cell`], with bins at least `cutoff` wide in both
-/// perpendicular directions. Valid for `0 < cutoff ≤ cell.max_cutoff()`: then every pair within
+/// A cell list over the reduced basis of a [`Cell`], with bins at least `cutoff/k` wide in both
+/// perpendicular directions and a `(2k+1)²` stencil (k = 1, 2 or 3, whichever costs least).
+/// Valid for `0 < cutoff ≤ cell.max_cutoff()`: then every pair within
 /// the cut-off has exactly one image within it, found by rounding reduced fractional
 /// coordinates.
 #[derive(Debug, Clone)]
@@ -55,20 +56,34 @@ impl CellList {
             }
         }
         let w = cell.widths();
-        // Bins at least the cut-off wide; cap the count so tiny cut-offs stay cheap in memory.
-        let cap = (4 * points.len()).max(16) as f64;
-        let mut na = ((w[0] / cutoff).floor() as usize).max(1);
-        let mut nb = ((w[1] / cutoff).floor() as usize).max(1);
-        while (na * nb) as f64 > cap {
-            if na >= nb { na = (na / 2).max(1) } else { nb = (nb / 2).max(1) }
+        // Bins at least cutoff/k wide, searched over a (2k+1)² stencil: k > 1 shrinks the area
+        // scanned when the cut-off is a sizeable fraction of the cell (the force box). Pick the k
+        // with the smallest scanned fraction; cap the bin count so tiny cut-offs stay cheap.
+        let cap = (4 * points.len()).max(16);
+        let mut best: Option<(f64, usize, [usize; 2])> = None;
+        for k in 1..=3usize {
+            let mut na = ((w[0] * k as f64 / cutoff).floor() as usize).max(1);
+            let mut nb = ((w[1] * k as f64 / cutoff).floor() as usize).max(1);
+            while na * nb > cap {
+                if na >= nb { na = (na / 2).max(1) } else { nb = (nb / 2).max(1) }
+            }
+            let span = |n: usize| ((2 * k + 1).min(n)) as f64 / n as f64;
+            // Cost per point: candidate points scanned + a per-bin overhead of ~2 candidates.
+            let visited = ((2 * k + 1).min(na) * (2 * k + 1).min(nb)) as f64;
+            let scanned = span(na) * span(nb) * points.len() as f64 + 2.0 * visited;
+            if best.is_none_or(|b| scanned < b.0) {
+                best = Some((scanned, k, [na, nb]));
+            }
         }
-        let nbins = [na, nb];
+        let (_, reach, nbins) = best.expect("k = 1 always evaluated");
+        let (na, nb) = (nbins[0], nbins[1]);
         let mut stencil = Vec::with_capacity(na * nb);
+        let kr = reach as i64;
         for ia in 0..na {
             for ib in 0..nb {
-                let mut s = Vec::with_capacity(9);
-                for da in -1i64..=1 {
-                    for db in -1i64..=1 {
+                let mut s = Vec::with_capacity((2 * reach + 1).pow(2));
+                for da in -kr..=kr {
+                    for db in -kr..=kr {
                         let ja = (ia as i64 + da).rem_euclid(na as i64) as usize;
                         let jb = (ib as i64 + db).rem_euclid(nb as i64) as usize;
                         let k = ja * nb + jb;
@@ -146,6 +161,7 @@ impl CellList {
     pub fn pairs(&self) -> Vec<Pair> {
         let mut out = Vec::new();
         for i in 0..self.points.len() {
+            let start = out.len();
             let xi = self.points[i];
             for &k in &self.stencil[self.bin_of[i]] {
                 for &j in &self.bins[k] {
@@ -159,8 +175,8 @@ impl CellList {
                     }
                 }
             }
+            out[start..].sort_unstable_by_key(|p| p.j);
         }
-        out.sort_unstable_by_key(|p| (p.i, p.j));
         out
     }
 
