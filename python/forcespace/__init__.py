@@ -14,5 +14,6 @@ except PackageNotFoundError:  # running from a source tree
 
 from .cell import Cell  # noqa: E402
 from .snapshot import FORCE_KINDS, Snapshot  # noqa: E402
+from .lfdem import read_lfdem  # noqa: E402
 
-__all__ = ["Cell", "FORCE_KINDS", "Snapshot", "__version__"]
+__all__ = ["Cell", "FORCE_KINDS", "Snapshot", "__version__", "read_lfdem"]

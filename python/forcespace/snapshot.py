@@ -187,3 +187,11 @@ class Snapshot:
             if k in self.forces:
                 out += self.forces[k]
         return out
+
+    def virial(self, kinds=None) -> np.ndarray:
+        """Pair virial ``Σ_ab = Σ_pairs r_a f_b`` (2, 2), in F0·a, with ``r`` the minimum image of
+        ``x_j − x_i`` and ``f`` the force of i on j summed over ``kinds`` (default: all present),
+        as in docs/conventions.md: positive diagonal for repulsion. Under shear with ``γ̇ > 0``
+        the off-diagonal ``Σ_xy`` is negative; the usual (tension-positive) shear stress in
+        σ0 = F0/(6πa²) is ``−6π Σ_xy / (Lx Ly)``."""
+        return np.einsum("ma,mb->ab", self.pair_vectors(), self.total_force(kinds))

@@ -1,0 +1,249 @@
+"""The ``forcespace`` command.
+
+Subcommands register themselves with :func:`command`; adding one (``pipeline``, ``plot``) is one
+small function::
+
+    @command("plot", help="draw the paper's figures from a results file",
+             arguments=[arg("file", help="results file (.h5)"), arg("--out", default="figures")])
+    def _plot(args) -> int:
+        ...
+        return 0
+
+Exit codes: 0 success, 1 the work failed (bad or refused file, invalid data: the message says
+why), 2 bad usage (argparse), 130 interrupted by Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: Registered subcommands, in the order they appear in ``forcespace --help``.
+COMMANDS: dict[str, "_Command"] = {}
+
+
+@dataclass
+class _Arg:
+    flags: tuple[str, ...]
+    kwargs: dict = field(default_factory=dict)
+
+
+def arg(*flags: str, **kwargs) -> _Arg:
+    """One argparse argument of a subcommand (same parameters as ``add_argument``)."""
+    return _Arg(flags, kwargs)
+
+
+@dataclass
+class _Command:
+    name: str
+    help: str
+    arguments: list[_Arg]
+    run: Callable[[argparse.Namespace], int]
+
+
+def command(name: str, *, help: str, arguments: Sequence[_Arg] = ()):
+    """Register the decorated ``run(args) -> int`` as subcommand ``name``."""
+
+    def deco(run):
+        if name in COMMANDS:
+            raise ValueError(f"subcommand {name!r} is registered twice")
+        COMMANDS[name] = _Command(name, help, list(arguments), run)
+        return run
+
+    return deco
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1 (bad values are usage errors, exit code 2)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
+    return value
+
+
+class CommandError(Exception):
+    """A failure a subcommand reports as a one-line message (exit code 1), no traceback."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="forcespace",
+        description="Dense frictional suspensions: simulation and force-space analysis.",
+    )
+    parser.add_argument("--version", action="version", version=f"forcespace {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for cmd in COMMANDS.values():
+        p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.help)
+        for a in cmd.arguments:
+            p.add_argument(*a.flags, **a.kwargs)
+        p.set_defaults(_run=cmd.run)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``forcespace`` command; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "_run", None) is None:
+        parser.print_usage(sys.stderr)
+        print("forcespace: error: choose a command (see forcespace --help)", file=sys.stderr)
+        return 2
+    try:
+        return int(args._run(args) or 0)
+    except KeyboardInterrupt:
+        print("forcespace: interrupted", file=sys.stderr)
+        return 130
+    except (CommandError, ValueError, KeyError, OSError) as e:
+        msg = e.args[0] if isinstance(e, KeyError) and e.args else e
+        print(f"forcespace {args.command}: error: {msg}", file=sys.stderr)
+        return 1
+
+
+# --------------------------------------------------------------------------------------------
+# info
+# --------------------------------------------------------------------------------------------
+
+
+@command(
+    "info",
+    help="print what a results file holds (provenance, schema, per point what each stage holds)",
+    arguments=[
+        arg("file", help="results file (.h5)"),
+        arg("--demo", action="store_true",
+            help="first write a small demo file to FILE (a random packing with repulsion forces), then print it"),
+        arg("--max-items", type=positive_int, default=8, metavar="K",
+            help="list at most K entries per group (default 8)"),
+    ],
+)
+def _info(args) -> int:
+    from . import io
+
+    if args.demo:
+        write_demo(args.file)
+    with io.open_results(args.file) as f:
+        for line in io.describe(f, max_items=args.max_items):
+            print(line)
+    return 0
+
+
+#: Parameters of the demo file (``forcespace info --demo``).
+DEMO_PARAMS = {"n_small": 24, "n_large": 16, "radius_large": 1.4, "phi": 0.45, "box_aspect": 1.0,
+               "strains": [0.0, 0.05, 0.1], "repulsion_length": 0.2, "pair_range_gap": 0.5}
+DEMO_SEED = 20180912
+
+
+def _random_packing(rng, radii: np.ndarray, lx: float, ly: float, max_tries: int = 100000) -> np.ndarray:
+    """Random sequential addition of non-overlapping disks in the periodic box [0, lx) × [0, ly)
+    (largest first); brute-force minimum image, fine for a few dozen disks."""
+    pos = np.zeros((len(radii), 2))
+    placed = np.zeros(len(radii), dtype=bool)
+    for k in np.argsort(-radii, kind="stable"):
+        for _ in range(max_tries):
+            x = rng.uniform((0.0, 0.0), (lx, ly))
+            d = pos[placed] - x
+            d -= np.round(d / (lx, ly)) * (lx, ly)
+            if np.all(np.hypot(d[:, 0], d[:, 1]) > radii[placed] + radii[k]):
+                break
+        else:
+            raise RuntimeError("random sequential addition failed: lower the area fraction")
+        pos[k] = x
+        placed[k] = True
+    return pos
+
+
+def demo_snapshots(seed: int = DEMO_SEED):
+    """The demo's snapshots: one random non-overlapping bidisperse packing (radii 1 and 1.4, in
+    ``a``), sheared affinely to each strain of ``DEMO_PARAMS["strains"]`` in its Lees–Edwards
+    box, with every pair of surface gap below 0.5 and its repulsion ``F0 (a_i a_j/(a_i + a_j))
+    exp(−g/λ)`` along +n (force of i on j, pushing j away from i; spec suspension-dynamics §4,
+    with a demo λ = 0.2 a so that the forces are visible). Returns ``(snapshots, box)``."""
+    from .cell import Cell
+    from .snapshot import Snapshot
+
+    p = DEMO_PARAMS
+    rng = np.random.default_rng(seed)
+    radii = np.r_[np.ones(p["n_small"]), np.full(p["n_large"], p["radius_large"])]
+    area = np.pi * np.sum(radii**2) / p["phi"]
+    ly = np.sqrt(area / p["box_aspect"])
+    lx = area / ly
+    base = _random_packing(rng, radii, lx, ly)
+    snaps = []
+    for strain in p["strains"]:
+        cell = Cell.lees_edwards(lx, ly, strain)
+        pos = base + np.c_[strain * base[:, 1], np.zeros(len(base))]
+        pairs = cell.pairs_within(pos, 2 * p["radius_large"] + p["pair_range_gap"])
+        gap = pairs.r - radii[pairs.i] - radii[pairs.j]
+        keep = gap < p["pair_range_gap"]
+        i, j, d, r, g = pairs.i[keep], pairs.j[keep], pairs.d[keep], pairs.r[keep], gap[keep]
+        ai, aj = radii[i], radii[j]
+        mag = ai * aj / (ai + aj) * np.exp(-np.maximum(g, 0.0) / p["repulsion_length"])
+        snaps.append(Snapshot.from_arrays(
+            pos, radii, cell, np.c_[i, j], {"repulsion": mag[:, None] * d / r[:, None]},
+            strain=strain, meta={"source": "forcespace info --demo", "seed": seed},
+        ))
+    return snaps, (lx, ly)
+
+
+# --------------------------------------------------------------------------------------------
+# import-lfdem
+# --------------------------------------------------------------------------------------------
+
+
+@command(
+    "import-lfdem",
+    help="convert an LF_DEM 2D run (par_/int_/data_/st_ files) into a results file",
+    arguments=[
+        arg("prefix", help="run prefix (directory/NAME for par_NAME.dat ...), one of its files, or its directory"),
+        arg("--out", required=True, help="results file to write or update (.h5)"),
+        arg("--phi", type=float, default=None, help="area fraction of the point (default: the files' VF)"),
+        arg("--stress", type=float, default=None, help="imposed stress σ in σ0 (default: the snapshots' target stress)"),
+    ],
+)
+def _import_lfdem(args) -> int:
+    from .lfdem import import_lfdem
+
+    summary = import_lfdem(args.prefix, args.out, phi=args.phi, stress=args.stress, progress=True)
+    print(summary)
+    return 0
+
+
+def write_demo(path) -> None:
+    """Write the demo results file: provenance, one point (φ = 0.45, σ = 0: a static packing
+    sheared affinely), its snapshots under ``simulation/snapshots`` and a ``simulation/timeseries``
+    table of the pair virial: shear stress ``−6πΣ_xy/(Lx Ly)`` and pressure
+    ``6π(Σ_xx + Σ_yy)/(2 Lx Ly)`` in σ0, pair count, strain."""
+    from . import io
+
+    snaps, (lx, ly) = demo_snapshots()
+    area = lx * ly
+    vir = np.array([s.virial() for s in snaps])
+    with io.open_results(path, "w") as f:
+        io.write_provenance(f, dict(DEMO_PARAMS, lx=lx, ly=ly), {"packing": DEMO_SEED}, stage="demo")
+        point = io.point_group(f, DEMO_PARAMS["phi"], 0.0, create=True)
+        sim = io.stage_group(point, "simulation", create=True)
+        io.write_attrs(sim, {"source": {"program": "forcespace info --demo"}})
+        shots = sim.require_group("snapshots")
+        for s in snaps:
+            io.write_snapshot(shots, s, io.next_record_name(shots))
+        io.write_table(
+            sim, "timeseries",
+            {"strain": [s.strain for s in snaps],
+             "shear_stress": -6 * np.pi * vir[:, 0, 1] / area,
+             "particle_pressure": 6 * np.pi * (vir[:, 0, 0] + vir[:, 1, 1]) / (2 * area),
+             "n_pairs": [s.n_pairs for s in snaps]},
+            {"strain": "1", "shear_stress": io.UNITS["stress"], "particle_pressure": io.UNITS["stress"],
+             "n_pairs": "1"},
+        )
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
