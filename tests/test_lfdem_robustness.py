@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 from pathlib import Path
 
@@ -34,19 +35,37 @@ def _lines(d: Path, kind: str) -> list[str]:
     return _path(d, kind).read_text().splitlines(keepends=True)
 
 
+def _assert_messages(record, *patterns):
+    messages = [str(w.message) for w in record]
+    assert len(messages) == len(patterns), messages
+    for pattern, message in zip(patterns, messages):
+        assert re.search(pattern, message), (pattern, message)
+
+
 def test_par_cut_off_mid_line_drops_the_last_snapshot(copy):
     text = _path(copy, "par").read_text()
     _path(copy, "par").write_text(text[: len(text) - 5000])  # mid-line inside the second snapshot
-    with pytest.warns(LFDEMWarning, match=r"par_.*:\d+: last snapshot cut off"):
+    with pytest.warns(LFDEMWarning) as record:
         run = read_lfdem(copy / NAME)
+    _assert_messages(record, r"par_.*:521: last snapshot cut off \(446 of 500 particles", r"int_.*1 snapshot\(s\) beyond")
     assert [s.strain for s in run.snapshots] == [0.9]
 
 
 def test_par_cut_off_at_a_line_end_drops_the_last_snapshot(copy):
     lines = _lines(copy, "par")
     _path(copy, "par").write_text("".join(lines[:-7]))
-    with pytest.warns(LFDEMWarning, match=r"493 of 500 particles"):
+    with pytest.warns(LFDEMWarning) as record:
         run = read_lfdem(copy / NAME)
+    _assert_messages(record, r"par_.*:521: last snapshot cut off \(493 of 500 particles", r"int_.*1 snapshot\(s\) beyond")
+    assert len(run.snapshots) == 1
+
+
+def test_par_cut_off_inside_a_snapshot_header(copy):
+    lines = _lines(copy, "par")
+    _path(copy, "par").write_text("".join(lines[:522]))  # "# cumulated strain" and "# shear disp" only
+    with pytest.warns(LFDEMWarning) as record:
+        run = read_lfdem(copy / NAME)
+    _assert_messages(record, r"par_.*:521: last snapshot cut off \(a partial header\)", r"int_.*beyond")
     assert len(run.snapshots) == 1
 
 
