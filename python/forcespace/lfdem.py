@@ -220,10 +220,12 @@ def _parse_rows(path: Path, lines: list[str], linenos: list[int], ncols: int, at
     if not lines:
         return np.empty((0, ncols)), False
     try:
-        flat = np.array(" ".join(lines).split(), dtype=np.float64)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # a partial read (bad token) must not pass silently
+            flat = np.fromstring(" ".join(lines), dtype=np.float64, sep=" ")
         if flat.size == len(lines) * ncols:
             return flat.reshape(len(lines), ncols), False
-    except ValueError:
+    except (ValueError, DeprecationWarning):
         pass
     for k, (line, lineno) in enumerate(zip(lines, linenos)):
         tokens = line.split()
@@ -303,11 +305,19 @@ def _read_file(path: Path, ncols: int | None, words: dict[int, str], blocks: boo
             out = feed(pending, lineno)
             if out is not None:
                 yield out
+        ready = not blocks or len(meta) == complete
+        append, append_no = lines.append, linenos.append
         for line in fh:
             lineno += 1
-            if not line.strip():
+            if line[0] != "#" and ready:  # fast path: a data line
+                if not line.isspace():
+                    append(line)
+                    append_no(lineno)
+                continue
+            if line.isspace():
                 continue
             out = feed(line, lineno)
+            ready = not blocks or len(meta) == complete
             if out is not None:
                 yield out
         if not blocks or len(meta) == complete:
