@@ -234,6 +234,25 @@ def test_truncated_file_is_refused(tmp_path, rng):
                 pass
 
 
+def test_damaged_bytes_are_refused(tmp_path, rng):
+    path = tmp_path / "damaged.h5"
+    with io.open_results(path, "w") as f:
+        io.write_array(f, "big", rng.normal(size=20000), "1")
+    with h5py.File(path, "r") as f:
+        offset = f["big"].id.get_chunk_info(0).byte_offset
+    data = bytearray(path.read_bytes())
+    data[offset + 100 : offset + 140] = bytes(40)  # damage the data chunk
+    path.write_bytes(bytes(data))
+    with io.open_results(path) as f:  # metadata intact: opens, but the checksum catches the chunk
+        with pytest.raises(io.ResultsFileError, match=r"damaged\.h5.*big is damaged"):
+            io.read_array(f, "big")
+    data[:8] = b"NOTHDF5!"  # the superblock signature
+    path.write_bytes(bytes(data))
+    with pytest.raises(io.ResultsFileError, match="not a readable HDF5"):
+        with io.open_results(path):
+            pass
+
+
 def test_non_hdf5_and_missing_files_are_refused(tmp_path):
     path = tmp_path / "notes.h5"
     path.write_text("this is not HDF5\n" * 50)

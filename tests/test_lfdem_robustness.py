@@ -194,3 +194,21 @@ def test_streaming_reader_yields_one_snapshot_at_a_time(copy):
     assert second.n_pairs == 1218 and np.isfinite(second.forces["lubrication"]).all()
     with pytest.raises(StopIteration):
         next(it)
+
+
+def test_reader_streams_snapshots_before_reading_the_rest(copy):
+    """Snapshots are yielded before the rest of the file is read (one snapshot of look-ahead):
+    with a malformed fourth snapshot the first two arrive, then the error; a reader that loads
+    everything first would fail at once."""
+    for kind in ("par", "int"):
+        text = _path(copy, kind).read_text()
+        body = text[text.index("# cumulated strain"):]
+        more = body.replace("strain : 0.9", "strain : 1.1", 1).replace("strain : 1\n", "strain : 1.2\n", 1)
+        lines = more.splitlines(keepends=True)
+        k = lines.index("# cumulated strain : 1.2\n")
+        lines[k + 6] = "1 2 3\n"  # a short line in the fourth snapshot
+        _path(copy, kind).write_text(text + "".join(lines))
+    it = iter_lfdem_snapshots(copy / NAME)
+    assert [next(it).strain, next(it).strain] == [0.9, 1.0]
+    with pytest.raises(LFDEMFormatError, match=r"par_.*:\d+: expected 15 numbers"):
+        list(it)

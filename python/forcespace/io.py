@@ -416,7 +416,8 @@ def _check_units(units, what: str) -> str:
 def write_array(group: h5py.Group, name: str, data, units: str, **attrs) -> h5py.Dataset:
     """Write ``data`` as dataset ``name`` of ``group`` (replacing an existing one) with attribute
     ``units`` (mandatory; ``"1"`` for dimensionless, see :data:`UNITS`) and extra ``attrs``
-    (stored as by :func:`write_attrs`). Arrays of 4096 elements or more are gzip-compressed."""
+    (stored as by :func:`write_attrs`). Arrays of 4096 elements or more are chunked, gzip-compressed
+    and Fletcher-32 checksummed (a damaged chunk raises on read instead of giving wrong numbers)."""
     _check_units(units, f"{group.name}/{name}")
     arr = np.asarray(data)
     if arr.dtype.kind not in "biuf":
@@ -425,7 +426,7 @@ def write_array(group: h5py.Group, name: str, data, units: str, **attrs) -> h5py
         del group[name]
     kwargs = {}
     if arr.ndim >= 1 and arr.size >= 4096:
-        kwargs = dict(compression="gzip", compression_opts=4, shuffle=True)
+        kwargs = dict(compression="gzip", compression_opts=4, shuffle=True, fletcher32=True)
     ds = group.create_dataset(name, data=arr, **kwargs)
     ds.attrs["units"] = units
     write_attrs(ds, attrs)
@@ -441,7 +442,11 @@ def read_array(group: h5py.Group, name: str) -> tuple[np.ndarray, str]:
         raise ResultsFileError(f"{group.file.filename}: {ds.name} is a group, not a dataset")
     if "units" not in ds.attrs:
         raise ResultsFileError(f"{group.file.filename}: dataset {ds.name} has no units attribute")
-    return ds[()], str(_decode_attr(ds.attrs["units"]))
+    try:
+        data = ds[()]
+    except OSError as e:
+        raise ResultsFileError(f"{group.file.filename}: dataset {ds.name} is damaged (checksum or read error): {e}") from None
+    return data, str(_decode_attr(ds.attrs["units"]))
 
 
 def write_table(group: h5py.Group, name: str, columns: Mapping, units: Mapping) -> h5py.Group:
