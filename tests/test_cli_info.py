@@ -104,3 +104,14 @@ def test_console_script_runs_without_traceback(tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 1
     assert "no such file" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_import_warnings_are_one_line_messages(tmp_path, capsys):
+    for kind in ("par", "int", "data", "st"):
+        (tmp_path / f"{kind}_{NAME}.dat").write_bytes((DATA / f"{kind}_{NAME}.dat").read_bytes())
+    par = tmp_path / f"par_{NAME}.dat"
+    par.write_text(par.read_text()[:-3000])
+    assert cli.main(["import-lfdem", str(tmp_path / NAME), "--out", str(tmp_path / "o.h5")]) == 0
+    err = capsys.readouterr().err
+    assert f"forcespace: warning: {par}:521: last snapshot cut off" in err
+    assert "LFDEMWarning" not in err

@@ -620,6 +620,9 @@ def import_lfdem(path_or_prefix, out, *, phi: float | None = None, stress: float
         bar = tqdm(desc="import-lfdem", unit="snapshot", disable=not progress)
         try:
             for snap in _chain(first, snaps):
+                if snap.stress != stress and np.isfinite(snap.stress):
+                    warnings.warn(f"{snap.meta['par_file']}:{snap.meta['par_line']}: snapshot target stress "
+                                  f"{snap.stress:g} differs from the point's {stress:g}", LFDEMWarning, stacklevel=2)
                 io.write_snapshot(shots, snap, f"{n:04d}")
                 n += 1
                 bar.update()
