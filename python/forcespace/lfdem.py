@@ -512,6 +512,8 @@ def read_lfdem_timeseries(files: dict) -> tuple[dict[str, np.ndarray], dict[str,
             if key in DATA_COLUMNS and DATA_COLUMNS[key][0] not in cols:
                 name, unit = DATA_COLUMNS[key]
                 cols[name], units[name] = rows[:, k], unit
+                if name == "n_interactions":  # a count
+                    cols[name] = rows[:, k].astype(np.int64)
         lengths["data"] = len(rows)
     if files.get("st") is not None:
         h, rows = _series(files["st"], {0: "time", 1: "strain", 2: "rate"})
