@@ -10,12 +10,14 @@ small function::
         return 0
 
 Exit codes: 0 success, 1 the work failed (bad or refused file, invalid data: the message says
-why), 2 bad usage (argparse), 130 interrupted by Ctrl-C.
+why), 2 bad usage (argparse), 130 interrupted by Ctrl-C. Set ``FORCESPACE_TRACEBACK=1`` to get
+the full traceback of a failure instead of the one-line message.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import warnings
 from collections.abc import Callable, Sequence
@@ -110,6 +112,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("forcespace: interrupted", file=sys.stderr)
         return 130
     except (CommandError, ValueError, KeyError, OSError) as e:
+        if os.environ.get("FORCESPACE_TRACEBACK"):
+            raise
         msg = e.args[0] if isinstance(e, KeyError) and e.args else e
         print(f"forcespace {args.command}: error: {msg}", file=sys.stderr)
         return 1
