@@ -104,7 +104,8 @@ def _encode_attr(key: str, value):
     if isinstance(value, (float, np.floating)):
         return float(value)
     if isinstance(value, str):
-        return _JSON_PREFIX + _dumps(value) if value.startswith(_JSON_PREFIX) else value
+        # JSON-escape what a plain HDF5 string cannot hold or would read back as JSON
+        return _JSON_PREFIX + _dumps(value) if value.startswith(_JSON_PREFIX) or "\x00" in value else value
     if isinstance(value, np.ndarray) and value.dtype.kind in "biuf":
         return value
     try:
