@@ -1,0 +1,39 @@
+"""Tilings of real networks: the LF_DEM sample (N = 500, φ = 0.78, σ = 10σ0)."""
+
+import numpy as np
+import pytest
+
+from forcespace.tiling import tile
+import lfdem_sample
+
+pytestmark = pytest.mark.skipif(lfdem_sample.sample_dir() is None, reason="LF_DEM sample not available")
+
+
+@pytest.mark.parametrize("k", [0, 1])
+def test_lfdem_network_embeds_on_the_torus_and_gamma_matches_its_stress(k):
+    snap = lfdem_sample.load(k)
+    t = tile(snap)
+    # every interacting pair: planar (checked inside), Euler's relation, no rattlers
+    assert t.euler_ok and t.n_vertices == t.n_edges - snap.n_particles
+    assert t.force_unit == pytest.approx(np.mean(np.linalg.norm(snap.total_force(), axis=1)))
+    # contact + repulsion + lubrication leave a small imbalance (spec: median 4–16 %)
+    assert 0.01 < np.nanmedian(t.imbalance_relative) < 0.16
+    # least squares Γ close to the virial's (not exact: the drag is not an edge force)
+    np.testing.assert_allclose(t.gamma_force, t.gamma_virial, atol=0.05 * np.abs(t.gamma).max())
+    assert t.mu == pytest.approx(t.mu_stress, rel=0.02)
+    # the stress of the edges is LF_DEM's total stress: σ_xz = 10σ0 (tension-positive), so
+    # σ_xy = −10σ0 in our compression-positive virial, P ≈ 26σ0 (st_ file: 25.7 and 26.3)
+    six_pi = 6 * np.pi
+    assert t.stress[0, 1] * six_pi == pytest.approx(-10.0, rel=0.03)
+    assert 0.5 * np.trace(t.stress) * six_pi == pytest.approx(26.0, rel=0.03)
+    assert t.sigma < 0 and t.p > 0 and 0.3 < t.mu < 0.45
+    # signed tile areas sum to det Γ for any heights (least squares included)
+    assert t.tile_areas.sum() == pytest.approx(np.linalg.det(t.gamma), rel=1e-9)
+
+
+def test_lfdem_contact_network_without_lubrication_is_less_balanced():
+    snap = lfdem_sample.load(1)
+    full = tile(snap)
+    cr = tile(snap, kinds=["contact_normal", "contact_tangential", "repulsion"], min_force=0.01)
+    assert cr.euler_ok and len(cr.removed) > 0
+    assert np.nanmedian(cr.imbalance_relative) > np.nanmedian(full.imbalance_relative)
