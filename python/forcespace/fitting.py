@@ -1,0 +1,181 @@
+"""Fits of the radial g2 at small h and the clustering measures H, ξ, I (supplement Eqs. 18–21,
+Figs. 7–10).
+
+* Eq. 18: ``g2(h) = 1 + C (exp(1/(a + b h²)) − 1)``, h = |h| in units of the mean edge force.
+* Eq. 19: peak height ``H = g2(0) − 1 = C (e^{1/a} − 1)``.
+* Eq. 20 (implemented as written): ``ξ = √(1 − a L) / √(b L)``, ``L = ln((e^{1/a} + 1)/2)``;
+  at ``h = ξ`` the excess ``g2 − 1`` is half its value at 0 (ξ is the half width at half maximum
+  of the excess, which the supplement calls the full width at half maximum).
+* Eq. 21: clustering intensity ``I = ∫₀^ξ g2(h) dh`` (height units).
+
+Fit parameters come with their covariance (weighted least squares, ``absolute_sigma``), and H, ξ,
+I with errors propagated linearly through their gradients (central differences).
+Check values (Fig. 7): C = 5.17576, a = 0.438877, b = 43.8752 → H = 45.352, ξ = 0.05950,
+I = 2.1969.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import quad
+from scipy.optimize import curve_fit
+
+__all__ = ["eq18", "peak_height", "clustering_length", "clustering_intensity", "Eq18Fit", "fit_eq18", "fit_g2"]
+
+
+def eq18(h, c, a, b):
+    """Eq. 18: ``1 + C (exp(1/(a + b h²)) − 1)`` (h in height units; a > 0, b > 0)."""
+    h = np.asarray(h, dtype=float)
+    return 1.0 + c * np.expm1(1.0 / (a + b * h * h))
+
+
+def _check_ab(a, b=None):
+    if not (np.isfinite(a) and a > 0):
+        raise ValueError(f"a must be finite and > 0, got {a}")
+    if b is not None and not (np.isfinite(b) and b > 0):
+        raise ValueError(f"b must be finite and > 0, got {b}")
+
+
+def peak_height(c, a) -> float:
+    """Eq. 19: ``H = C (e^{1/a} − 1)``."""
+    _check_ab(a)
+    return float(c * np.expm1(1.0 / a))
+
+
+def clustering_length(a, b) -> float:
+    """Eq. 20 as written: ``ξ = √(1 − a L)/√(b L)``, ``L = ln((e^{1/a} + 1)/2)`` (height units).
+    Uses ``L = 1/a + ln((1 + e^{−1/a})/2)`` to stay finite for small a."""
+    _check_ab(a, b)
+    lg = 1.0 / a + np.log1p(np.exp(-1.0 / a)) - np.log(2.0)
+    return float(np.sqrt(1.0 - a * lg) / np.sqrt(b * lg))
+
+
+def clustering_intensity(c, a, b) -> float:
+    """Eq. 21: ``I = ∫₀^ξ g2(h) dh`` with g2 of Eq. 18 and ξ of Eq. 20 (adaptive quadrature)."""
+    xi = clustering_length(a, b)
+    val, _ = quad(lambda h: float(eq18(h, c, a, b)), 0.0, xi, epsabs=0.0, epsrel=1e-12, limit=200)
+    return float(val)
+
+
+def _gradient(fun, p, rel=1e-6):
+    g = np.empty(len(p))
+    for k in range(len(p)):
+        step = rel * max(abs(p[k]), 1e-12)
+        up, dn = p.copy(), p.copy()
+        up[k] += step
+        dn[k] -= step
+        g[k] = (fun(up) - fun(dn)) / (2 * step)
+    return g
+
+
+@dataclass(frozen=True)
+class Eq18Fit:
+    """Result of :func:`fit_eq18`: parameters (C, a, b), their covariance, χ² and the derived
+    clustering measures with linearly propagated errors."""
+
+    params: np.ndarray
+    cov: np.ndarray
+    chi2: float
+    dof: int
+    n_points: int
+
+    @property
+    def errors(self) -> np.ndarray:
+        return np.sqrt(np.diag(self.cov))
+
+    @property
+    def c(self) -> float:
+        return float(self.params[0])
+
+    @property
+    def a(self) -> float:
+        return float(self.params[1])
+
+    @property
+    def b(self) -> float:
+        return float(self.params[2])
+
+    def _prop(self, fun):
+        val = fun(self.params)
+        g = _gradient(fun, self.params.astype(float))
+        return float(val), float(np.sqrt(max(g @ self.cov @ g, 0.0)))
+
+    @property
+    def H(self) -> tuple[float, float]:
+        """(H, error), Eq. 19."""
+        return self._prop(lambda p: peak_height(p[0], p[1]))
+
+    @property
+    def xi(self) -> tuple[float, float]:
+        """(ξ, error), Eq. 20."""
+        return self._prop(lambda p: clustering_length(p[1], p[2]))
+
+    @property
+    def I(self) -> tuple[float, float]:  # noqa: E743 (the paper's name)
+        """(I, error), Eq. 21."""
+        return self._prop(lambda p: clustering_intensity(p[0], p[1], p[2]))
+
+    def summary(self) -> dict:
+        e = self.errors
+        (h, dh), (x, dx), (i, di) = self.H, self.xi, self.I
+        return {"C": self.c, "C_err": e[0], "a": self.a, "a_err": e[1], "b": self.b, "b_err": e[2],
+                "H": h, "H_err": dh, "xi": x, "xi_err": dx, "I": i, "I_err": di,
+                "chi2": self.chi2, "dof": self.dof, "n_points": self.n_points}
+
+
+def fit_eq18(h, g2, err=None, h_max=None, p0=None) -> Eq18Fit:
+    """Weighted least-squares fit of Eq. 18 to radial g2 values.
+
+    ``h``: bin centres (height units); ``g2``; ``err``: standard errors (None: unweighted, the
+    covariance then scaled by χ²/dof); ``h_max``: use only ``h < h_max`` (the supplement fits
+    small h); ``p0``: starting (C, a, b), by default estimated from the data.
+    Bounds: a > 0, b > 0. Raises ``ValueError`` on bad input or when the fit fails."""
+    h = np.asarray(h, dtype=float).ravel()
+    y = np.asarray(g2, dtype=float).ravel()
+    if h.shape != y.shape:
+        raise ValueError(f"h and g2 must have the same length, got {h.shape} and {y.shape}")
+    sel = np.isfinite(h) & np.isfinite(y)
+    if err is not None:
+        s = np.asarray(err, dtype=float).ravel()
+        if s.shape != h.shape:
+            raise ValueError(f"err must have the length of h, got {s.shape}")
+        sel &= np.isfinite(s) & (s > 0)
+    if h_max is not None:
+        if not (np.isfinite(h_max) and h_max > 0):
+            raise ValueError(f"h_max must be finite and > 0, got {h_max}")
+        sel &= h < h_max
+    if np.any(h[sel] < 0):
+        raise ValueError("h must be >= 0 (radial distances)")
+    if sel.sum() < 4:
+        raise ValueError(f"need at least 4 usable points to fit Eq. 18 (3 parameters), got {int(sel.sum())}")
+    h, y = h[sel], y[sel]
+    s = None if err is None else np.asarray(err, dtype=float).ravel()[sel]
+    if p0 is None:
+        excess = max(float(y[np.argmin(h)] - 1.0), 1e-3)
+        a0 = 0.5
+        c0 = excess / np.expm1(1.0 / a0)
+        half = h[y - 1.0 < 0.5 * excess]
+        hw = float(half.min()) if half.size else float(h.max())
+        b0 = max((1.0 / np.log1p(0.5 * np.expm1(1.0 / a0)) - a0) / max(hw, 1e-6) ** 2, 1e-6)
+        p0 = (c0, a0, b0)
+    try:
+        popt, pcov = curve_fit(eq18, h, y, p0=p0, sigma=s, absolute_sigma=s is not None,
+                               bounds=([-np.inf, 1e-6, 1e-12], [np.inf, np.inf, np.inf]), maxfev=20000)
+    except (RuntimeError, ValueError) as e:
+        raise ValueError(f"the Eq. 18 fit failed: {e}") from None
+    if not np.all(np.isfinite(pcov)):
+        raise ValueError("the Eq. 18 fit is degenerate (infinite parameter covariance): use more points or a wider h range")
+    r = y - eq18(h, *popt)
+    chi2 = float(np.sum((r / s) ** 2)) if s is not None else float(np.sum(r**2))
+    return Eq18Fit(np.asarray(popt), np.asarray(pcov), chi2, int(len(h) - 3), int(len(h)))
+
+
+def fit_g2(radial, h_max=0.5, p0=None) -> Eq18Fit:
+    """Fit Eq. 18 to a radial :class:`forcespace.correlation.G2` (``radial_g2``) on its bins with
+    centres below ``h_max``, weighted by its errors."""
+    if radial.grid != "polar" or radial.g2.shape[1] != 1:
+        raise ValueError("fit_g2 needs a radial g2 (forcespace.correlation.radial_g2)")
+    r = radial.centers[0]
+    return fit_eq18(r, radial.g2[:, 0], radial.err[:, 0], h_max=h_max, p0=p0)
