@@ -6,8 +6,6 @@ import pytest
 from forcespace.tiling import tile
 import lfdem_sample
 
-pytestmark = pytest.mark.skipif(lfdem_sample.sample_dir() is None, reason="LF_DEM sample not available")
-
 
 @pytest.mark.parametrize("k", [0, 1])
 def test_lfdem_network_embeds_on_the_torus_and_gamma_matches_its_stress(k):
