@@ -30,7 +30,7 @@ import numpy as np
 from . import _core
 from .cell import Cell
 
-__all__ = ["G2", "g2", "radial_g2", "pair_counts", "pair_counts_numpy", "lobe_angles", "LobeAngles"]
+__all__ = ["G2", "g2", "radial_g2", "pair_counts", "pair_counts_numpy", "lobe_angles", "LobeAngles", "write_g2", "read_g2"]
 
 
 def _as_points(points) -> np.ndarray:
@@ -338,3 +338,47 @@ def lobe_angles(data, h_shell=(0.25, 2.0), n_theta=72, smooth=3) -> LobeAngles:
         e1, e2 = jerr(0, t1), jerr(1, t2)
     theta = (np.arange(n_theta) + 0.5) * 180.0 / n_theta
     return LobeAngles(float(t1), float(t2), e1, e2, theta, prof)
+
+
+# --------------------------------------------------------------------------------------------
+# Results file: <point>/g2/<name> (docs/results-file.md)
+# --------------------------------------------------------------------------------------------
+
+
+def write_g2(group, result: G2, name: str, height_units: str = "<|f|>"):
+    """Write a :class:`G2` as subgroup ``name`` of a point's ``g2/`` stage group (replacing it):
+    datasets ``g2``, ``err`` [1], ``counts`` [1], ``per_snapshot`` [1], ``edges0``, ``edges1``
+    (h_x, h_y edges [heights], or |h| edges [heights] and θ edges [rad]), ``bin_areas``
+    [heights²], ``n_vertices`` [1]; attributes ``record = "g2"``, ``grid``."""
+    from . import io
+
+    if not isinstance(result, G2):
+        raise ValueError(f"result must be a forcespace.correlation.G2, got {type(result).__name__}")
+    if name in group:
+        del group[name]
+    g = group.create_group(name)
+    io.write_array(g, "g2", result.g2, "1")
+    io.write_array(g, "err", result.err, "1")
+    io.write_array(g, "counts", result.counts, "1", counting="ordered pairs i != j")
+    io.write_array(g, "per_snapshot", result.per_snapshot, "1")
+    io.write_array(g, "edges0", result.edges[0], height_units)
+    io.write_array(g, "edges1", result.edges[1], height_units if result.grid == "cartesian" else "rad")
+    io.write_array(g, "bin_areas", result.areas, height_units + "^2")
+    io.write_array(g, "n_vertices", result.n_vertices, "1")
+    io.write_attrs(g, {"record": "g2", "grid": result.grid})
+    return g
+
+
+def read_g2(group) -> G2:
+    """Read a ``g2/<name>`` record written by :func:`write_g2`."""
+    from . import io
+
+    attrs = io.read_attrs(group)
+    if attrs.get("record") != "g2":
+        raise io.ResultsFileError(f"{group.file.filename}: {group.name} is not a g2 record")
+
+    def r(key):
+        return io.read_array(group, key)[0]
+
+    return G2(str(attrs["grid"]), (r("edges0"), r("edges1")), r("g2"), r("err"), r("counts"),
+              r("per_snapshot"), r("n_vertices"), r("bin_areas"))

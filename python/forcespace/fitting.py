@@ -22,7 +22,7 @@ import numpy as np
 from scipy.integrate import quad
 from scipy.optimize import curve_fit
 
-__all__ = ["eq18", "peak_height", "clustering_length", "clustering_intensity", "Eq18Fit", "fit_eq18", "fit_g2"]
+__all__ = ["eq18", "peak_height", "clustering_length", "clustering_intensity", "Eq18Fit", "fit_eq18", "fit_g2", "write_fit", "read_fit"]
 
 
 def eq18(h, c, a, b):
@@ -179,3 +179,48 @@ def fit_g2(radial, h_max=0.5, p0=None) -> Eq18Fit:
         raise ValueError("fit_g2 needs a radial g2 (forcespace.correlation.radial_g2)")
     r = radial.centers[0]
     return fit_eq18(r, radial.g2[:, 0], radial.err[:, 0], h_max=h_max, p0=p0)
+
+
+# --------------------------------------------------------------------------------------------
+# Results file: <point>/fit/<name> (docs/results-file.md)
+# --------------------------------------------------------------------------------------------
+
+def _fit_units(h: str) -> dict:
+    """Units of the Eq. 18 parameters and derived measures for heights in units ``h``."""
+    return {"C": "1", "a": "1", "b": f"{h}^-2", "H": "1", "xi": h, "I": h}
+
+
+def write_fit(group, fit: Eq18Fit, name: str = "eq18", height_units: str = "<|f|>"):
+    """Write an :class:`Eq18Fit` as subgroup ``name`` of a point's ``fit/`` stage group: a
+    one-row table ``values`` (C, a, b, H, ξ, I and their ``*_err``, with units), the covariance
+    ``cov`` (3×3, order C, a, b) and attributes ``chi2``, ``dof``, ``n_points``, ``record``."""
+    from . import io
+
+    if not isinstance(fit, Eq18Fit):
+        raise ValueError(f"fit must be a forcespace.fitting.Eq18Fit, got {type(fit).__name__}")
+    if name in group:
+        del group[name]
+    g = group.create_group(name)
+    s = fit.summary()
+    u = _fit_units(height_units)
+    cols, units = {}, {}
+    for k in ("C", "a", "b", "H", "xi", "I"):
+        cols[k], cols[k + "_err"] = np.array([s[k]]), np.array([s[k + "_err"]])
+        units[k] = units[k + "_err"] = u[k]
+    io.write_table(g, "values", cols, units)
+    io.write_array(g, "cov", fit.cov, f"products of (1, 1, {height_units}^-2)", order="C, a, b")
+    io.write_attrs(g, {"record": "fit_eq18", "chi2": fit.chi2, "dof": fit.dof, "n_points": fit.n_points})
+    return g
+
+
+def read_fit(group) -> Eq18Fit:
+    """Read a ``fit/<name>`` record written by :func:`write_fit`."""
+    from . import io
+
+    attrs = io.read_attrs(group)
+    if attrs.get("record") != "fit_eq18":
+        raise io.ResultsFileError(f"{group.file.filename}: {group.name} is not an Eq. 18 fit record")
+    v = io.read_table(group, "values")
+    cov, _ = io.read_array(group, "cov")
+    return Eq18Fit(np.array([v["C"][0], v["a"][0], v["b"][0]]), cov, float(attrs["chi2"]),
+                   int(attrs["dof"]), int(attrs["n_points"]))
