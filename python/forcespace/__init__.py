@@ -15,5 +15,9 @@ except PackageNotFoundError:  # running from a source tree
 from .cell import Cell  # noqa: E402
 from .snapshot import FORCE_KINDS, Snapshot  # noqa: E402
 from .lfdem import read_lfdem  # noqa: E402
+from .tiling import Tiling, tile  # noqa: E402
+from .correlation import g2, lobe_angles, radial_g2  # noqa: E402
+from .fitting import fit_eq18, fit_g2  # noqa: E402
 
 __all__ = ["Cell", "FORCE_KINDS", "Snapshot", "__version__", "read_lfdem"]
+__all__ += ["Tiling", "tile", "g2", "radial_g2", "lobe_angles", "fit_eq18", "fit_g2"]
