@@ -60,7 +60,12 @@ impl Cell {
             if m == 0.0 {
                 break;
             }
-            v -= m * u;
+            let w = v - m * u;
+            // At a tie (|u·v| = |u|²/2) the step does not shorten v: the basis is reduced.
+            if w.norm_squared() >= v.norm_squared() {
+                break;
+            }
+            v = w;
             let mi = m as i64;
             cv = [cv[0] - mi * cu[0], cv[1] - mi * cu[1]];
         }

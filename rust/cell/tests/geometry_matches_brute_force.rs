@@ -188,3 +188,18 @@ fn skewed_force_box_needs_more_than_rounding() {
     }
     assert!(naive_misses > 100, "naive rounding missed only {naive_misses} of 441");
 }
+
+#[test]
+fn reduction_terminates_on_ties() {
+    // |u| = |v| and u·v = |u|²/2 (hexagonal lattice) and u·v = −|u|²/2: ties of the rounding.
+    for b in [Vec2::new(0.5, 3f64.sqrt() / 2.0), Vec2::new(-0.5, 3f64.sqrt() / 2.0), Vec2::new(1.5, 1.0)] {
+        let cell = Cell::new(Vec2::new(1.0, 0.0), b).unwrap();
+        let (u, v) = cell.reduced_basis();
+        assert!(u.norm() <= v.norm() + 1e-12);
+        assert!(u.dot(&v).abs() <= 0.5 * u.norm_squared() + 1e-12);
+        let d = Vec2::new(0.37, 0.81);
+        let (fast, _) = cell.minimum_image(d);
+        let (slow, _) = cell.minimum_image_brute_force(d, 10).unwrap();
+        assert!((fast.norm() - slow.norm()).abs() < 1e-12);
+    }
+}
