@@ -1,0 +1,72 @@
+//! The paper's estimator (supplement Eq. 28): `ε = −ln( (1/N_MC) Σ_n e^{−U_n} )` over `N_MC`
+//! configurations of `N_v` vertices uniform in the unit square of scaled coordinates, `U_n` their
+//! pair energy in the box Γ(μ).
+
+use super::stats::{block_bootstrap, log_mean_exp};
+use crate::error::{Result, VertexGasError};
+use crate::geometry::ForceBox;
+use crate::potential::Potential;
+use crate::rng::{Purpose, stream};
+use crate::state::{check_range, total_energy_serial};
+use forcespace_cell::Vec2;
+use rand::RngExt;
+use rayon::prelude::*;
+
+/// Pair energies `U_n` of `n_mc` uniform configurations (configuration n from the stream
+/// `(seed, n)`, so the result does not depend on the threads). Configurations are computed in
+/// parallel in chunks of `chunk`; `progress(done)` after each chunk, `false` stops (the energies
+/// so far are returned).
+pub fn uniform_energies(
+    pot: &Potential,
+    mu: f64,
+    sigma: f64,
+    nv: usize,
+    n_mc: usize,
+    seed: u64,
+    chunk: usize,
+    progress: &mut dyn FnMut(usize) -> bool,
+) -> Result<Vec<f64>> {
+    if nv < 2 {
+        return Err(VertexGasError::CountOutOfRange { name: "n_vertices", value: nv, allowed: "n_vertices >= 2".into() });
+    }
+    if n_mc < 1 {
+        return Err(VertexGasError::CountOutOfRange { name: "n_mc", value: n_mc, allowed: "n_mc >= 1".into() });
+    }
+    let bx = ForceBox::new(mu, sigma)?;
+    check_range(&bx, pot)?;
+    let chunk = chunk.max(1);
+    let mut out = Vec::with_capacity(n_mc);
+    while out.len() < n_mc {
+        let lo = out.len();
+        let hi = (lo + chunk).min(n_mc);
+        let part: Vec<f64> = (lo..hi)
+            .into_par_iter()
+            .map(|n| {
+                let mut rng = stream(seed, n as u64, Purpose::Uniform, 0);
+                let t: Vec<Vec2> = (0..nv).map(|_| bx.t_of_s(Vec2::new(rng.random::<f64>(), rng.random::<f64>()))).collect();
+                total_energy_serial(&bx, pot, &t)
+            })
+            .collect();
+        out.extend(part);
+        if !progress(out.len()) {
+            break;
+        }
+    }
+    Ok(out)
+}
+
+/// Eq. 28 from the energies: `−ln mean e^{−U}`.
+pub fn eps_eq28(u: &[f64]) -> f64 {
+    let neg: Vec<f64> = u.iter().map(|v| -v).collect();
+    -log_mean_exp(&neg)
+}
+
+/// Bootstrap standard error of [`eps_eq28`] (independent configurations: blocks of 1).
+pub fn eps_eq28_error(u: &[f64], n_boot: usize, seed: u64) -> f64 {
+    block_bootstrap(u, 1, n_boot, seed, eps_eq28)
+}
+
+/// Eq. 28 on the first `n` energies for each `n` of `checkpoints` (Fig. 15b).
+pub fn eps_eq28_convergence(u: &[f64], checkpoints: &[usize]) -> Vec<f64> {
+    checkpoints.iter().map(|&n| eps_eq28(&u[..n.clamp(1, u.len())])).collect()
+}

@@ -1,0 +1,135 @@
+//! The force-space box of the vertex gas at 𝒩1 = 0 (spec force-space.md §4, docs/conventions.md).
+//!
+//! `Γ(μ)` is a 2×2 matrix whose **columns** are the height-space lattice vectors
+//! `Γx = (−σ, −σ/μ)` and `Γy = (σ/μ, σ)`; a vertex at scaled coordinates `s ∈ [0, 1)²` sits at
+//! `h = Γ s` (supplement Eq. 25); the area is `A = σ²(1/μ² − 1)` (Eq. 16), defined for
+//! `0 < μ < 1`. Heights are in units of the mean edge force of the tilings.
+//!
+//! Internally a vertex is stored by its fractional coordinates `t` in the Lagrange–Gauss reduced
+//! basis `R` of the lattice (`h = R t`): rounding `t_j − t_i` gives the exact minimum image of any
+//! pair closer than half the smallest width of the box, which is all the energy needs.
+
+use crate::error::{Result, VertexGasError, check_open, check_positive};
+use forcespace_cell::{Cell, Vec2};
+use nalgebra::Matrix2;
+
+/// The box matrix `Γ(μ)` (columns `Γx = (−σ, −σ/μ)`, `Γy = (σ/μ, σ)`), supplement Eq. 25 at 𝒩1 = 0.
+pub fn gamma_box(mu: f64, sigma: f64) -> Result<Matrix2<f64>> {
+    check_open("mu", mu, 0.0, 1.0)?;
+    check_positive("sigma", sigma)?;
+    Ok(Matrix2::new(-sigma, sigma / mu, -sigma / mu, sigma))
+}
+
+/// The area `A(μ) = σ²(1/μ² − 1)` of the box (Eq. 16).
+pub fn area(mu: f64, sigma: f64) -> f64 {
+    sigma * sigma * (1.0 / (mu * mu) - 1.0)
+}
+
+/// `|dA/dμ| = 2σ²/μ³`, the Jacobian of the map μ → A (the ensemble measure is dA).
+pub fn darea_dmu_abs(mu: f64, sigma: f64) -> f64 {
+    2.0 * sigma * sigma / (mu * mu * mu)
+}
+
+/// The inverse of [`area`]: `μ(A) = 1/√(1 + A/σ²)`.
+pub fn mu_of_area(a: f64, sigma: f64) -> f64 {
+    1.0 / (1.0 + a / (sigma * sigma)).sqrt()
+}
+
+/// The box `Γ(μ)` with its reduced basis, ready for minimum images and cell grids.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ForceBox {
+    mu: f64,
+    sigma: f64,
+    gamma: Matrix2<f64>,
+    gamma_inv: Matrix2<f64>,
+    /// Reduced basis (columns) and its inverse.
+    red: Matrix2<f64>,
+    red_inv: Matrix2<f64>,
+    cell: Cell,
+}
+
+impl ForceBox {
+    /// The box at shape parameter `mu ∈ (0, 1)` and `sigma > 0`.
+    pub fn new(mu: f64, sigma: f64) -> Result<ForceBox> {
+        let gamma = gamma_box(mu, sigma)?;
+        let cell = Cell::from_gamma(gamma.column(0).into(), gamma.column(1).into())?;
+        let (u, v) = cell.reduced_basis();
+        let red = Matrix2::from_columns(&[u, v]);
+        let gamma_inv = gamma.try_inverse().ok_or(VertexGasError::OutOfRange {
+            name: "mu",
+            value: mu,
+            allowed: "0 < mu < 1 (the box has zero area)".into(),
+        })?;
+        let red_inv = red.try_inverse().ok_or(VertexGasError::OutOfRange {
+            name: "mu",
+            value: mu,
+            allowed: "0 < mu < 1 (the box has zero area)".into(),
+        })?;
+        Ok(ForceBox { mu, sigma, gamma, gamma_inv, red, red_inv, cell })
+    }
+
+    /// The shape parameter μ.
+    pub fn mu(&self) -> f64 {
+        self.mu
+    }
+    /// σ = Γyy = −Γxx.
+    pub fn sigma(&self) -> f64 {
+        self.sigma
+    }
+    /// Γ(μ) (columns Γx, Γy).
+    pub fn gamma(&self) -> &Matrix2<f64> {
+        &self.gamma
+    }
+    /// The periodic cell spanned by Γx, Γy.
+    pub fn cell(&self) -> &Cell {
+        &self.cell
+    }
+    /// The area A(μ).
+    pub fn area(&self) -> f64 {
+        self.cell.area()
+    }
+    /// Perpendicular widths of the box along the two reduced fractional directions `t0`, `t1`.
+    pub fn widths(&self) -> [f64; 2] {
+        self.cell.widths()
+    }
+    /// The largest interaction range the box allows (half its smallest width).
+    pub fn max_range(&self) -> f64 {
+        self.cell.max_cutoff()
+    }
+    /// Cartesian height of reduced fractional coordinates `t`.
+    #[inline]
+    pub fn h_of_t(&self, t: Vec2) -> Vec2 {
+        self.red * t
+    }
+    /// Reduced fractional coordinates of a Cartesian vector (not wrapped).
+    #[inline]
+    pub fn t_of_h(&self, h: Vec2) -> Vec2 {
+        self.red_inv * h
+    }
+    /// Scaled coordinates `s ∈ [0, 1)²` (Eq. 25) of reduced coordinates `t`.
+    pub fn s_of_t(&self, t: Vec2) -> Vec2 {
+        wrap_unit(self.gamma_inv * (self.red * t))
+    }
+    /// Reduced coordinates `t ∈ [0, 1)²` of scaled coordinates `s`.
+    pub fn t_of_s(&self, s: Vec2) -> Vec2 {
+        wrap_unit(self.red_inv * (self.gamma * s))
+    }
+    /// The minimum image (Cartesian) of a reduced-coordinate difference `dt`, exact whenever
+    /// the true minimum image is shorter than [`ForceBox::max_range`].
+    #[inline]
+    pub fn image(&self, dt: Vec2) -> Vec2 {
+        self.red * Vec2::new(dt.x - dt.x.round(), dt.y - dt.y.round())
+    }
+}
+
+/// Wraps each component into `[0, 1)`.
+#[inline]
+pub fn wrap_unit(t: Vec2) -> Vec2 {
+    Vec2::new(wrap1(t.x), wrap1(t.y))
+}
+
+#[inline]
+fn wrap1(x: f64) -> f64 {
+    let w = x - x.floor();
+    if w >= 1.0 { 0.0 } else { w }
+}

@@ -1,0 +1,139 @@
+//! The pair potential of the vertex gas, supplement Eqs. 22–23:
+//! `V(h) = F(|h|) [V2(h) + V_HC(|h|)]` with the hard core `V_HC = exp((h_HC/|h|)²) − 1` (Eq. 22)
+//! and the Fermi cut-off `F = 1/(1 + exp(k(|h| − h_CO)))` (Eq. 23, `k = 3`), truncated to exactly
+//! zero at `|h| ≥ range`.
+//!
+//! `V2` is a [`Shape`]: a bilinear [`Table`] (from `V2 = −ln g2`, built by
+//! `forcespace.potential`), or an analytic form for tests. The hard core and the cut-off are
+//! evaluated analytically (a table cannot resolve the core's `exp(1/h²)` growth).
+//! Values are capped at [`V_CAP`] so that energies and their differences stay finite.
+//! `V` is the energy of one unordered pair in units of k_B T (β = 1), with `h = h_j − h_i`.
+
+mod table;
+
+pub use table::Table;
+
+use crate::error::{Result, check_positive};
+use forcespace_cell::Vec2;
+
+/// The largest pair energy: larger values (deep inside the hard core) are capped here.
+pub const V_CAP: f64 = 1e12;
+
+/// The anisotropic part `V2(h)` of the potential.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Shape {
+    /// `V2 = 0` (ideal gas, or the hard core alone).
+    Zero,
+    /// `V2 = amplitude · exp(−|h|²/(2 width²))` (isotropic; negative amplitude = attraction).
+    Gaussian {
+        /// Height at h = 0 (k_B T).
+        amplitude: f64,
+        /// Width (height units).
+        width: f64,
+    },
+    /// `V2 = amplitude · exp(−(h·e1)²/(2 w1²) − (h·e2)²/(2 w2²))`, `e1 = (cos θ, sin θ)`:
+    /// anisotropic Gaussian, for tests of orientation.
+    AnisotropicGaussian {
+        /// Height at h = 0.
+        amplitude: f64,
+        /// Width along e1.
+        w1: f64,
+        /// Width along e2 ⟂ e1.
+        w2: f64,
+        /// Angle of e1 from the h_x axis (radians).
+        theta: f64,
+    },
+    /// Bilinear table.
+    Table(Table),
+}
+
+impl Shape {
+    #[inline]
+    fn eval(&self, h: Vec2) -> f64 {
+        match self {
+            Shape::Zero => 0.0,
+            Shape::Gaussian { amplitude, width } => amplitude * (-h.norm_squared() / (2.0 * width * width)).exp(),
+            Shape::AnisotropicGaussian { amplitude, w1, w2, theta } => {
+                let (s, c) = theta.sin_cos();
+                let a = h.x * c + h.y * s;
+                let b = -h.x * s + h.y * c;
+                amplitude * (-(a * a) / (2.0 * w1 * w1) - (b * b) / (2.0 * w2 * w2)).exp()
+            }
+            Shape::Table(t) => t.eval(h),
+        }
+    }
+}
+
+/// The full pair potential (Eq. 23) with its truncation range.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Potential {
+    shape: Shape,
+    hard_core: Option<f64>,
+    fermi: Option<(f64, f64)>,
+    range: f64,
+}
+
+impl Potential {
+    /// `shape` plus an optional hard core `h_HC` (Eq. 22), an optional Fermi cut-off
+    /// `(h_CO, steepness)` (Eq. 23), truncated at `range` (`V = 0` for `|h| ≥ range`; `range = 0`
+    /// only for the ideal gas, no core and `Shape::Zero`).
+    pub fn new(shape: Shape, hard_core: Option<f64>, fermi: Option<(f64, f64)>, range: f64) -> Result<Potential> {
+        if let Some(h) = hard_core {
+            check_positive("h_hc", h)?;
+        }
+        if let Some((h, k)) = fermi {
+            check_positive("h_co", h)?;
+            check_positive("steepness", k)?;
+        }
+        match &shape {
+            Shape::Gaussian { amplitude, width } => {
+                crate::error::check_open("amplitude", *amplitude, -1e6, 1e6)?;
+                check_positive("width", *width)?;
+            }
+            Shape::AnisotropicGaussian { amplitude, w1, w2, theta } => {
+                crate::error::check_open("amplitude", *amplitude, -1e6, 1e6)?;
+                check_positive("w1", *w1)?;
+                check_positive("w2", *w2)?;
+                crate::error::check_open("theta", *theta, -1e6, 1e6)?;
+            }
+            _ => {}
+        }
+        let ideal = matches!(shape, Shape::Zero) && hard_core.is_none();
+        if !(range.is_finite() && (range > 0.0 || (ideal && range == 0.0))) {
+            return Err(crate::error::VertexGasError::OutOfRange {
+                name: "range",
+                value: range,
+                allowed: "0 < range < inf (range = 0 only for the ideal gas)".into(),
+            });
+        }
+        Ok(Potential { shape, hard_core, fermi, range })
+    }
+
+    /// The ideal gas `V = 0` (range 0).
+    pub fn zero() -> Potential {
+        Potential { shape: Shape::Zero, hard_core: None, fermi: None, range: 0.0 }
+    }
+
+    /// The truncation range: `V(h) = 0` for `|h| ≥ range`.
+    pub fn range(&self) -> f64 {
+        self.range
+    }
+
+    /// The pair energy `V(h)` (k_B T) of a pair at separation `h = h_j − h_i` (minimum image).
+    #[inline]
+    pub fn eval(&self, h: Vec2) -> f64 {
+        let r2 = h.norm_squared();
+        if r2 >= self.range * self.range {
+            return 0.0;
+        }
+        let mut v = self.shape.eval(h);
+        if let Some(hc) = self.hard_core {
+            let x = hc * hc / r2;
+            v += if x > 27.7 { V_CAP } else { x.exp_m1() };
+        }
+        if let Some((hco, k)) = self.fermi {
+            v /= 1.0 + (k * (r2.sqrt() - hco)).exp();
+        }
+        v.min(V_CAP)
+    }
+}

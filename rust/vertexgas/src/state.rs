@@ -1,0 +1,117 @@
+//! A vertex configuration in its box, and its pair energy (supplement Eq. 24 without the `N_v f_p* A`
+//! term: `U = Σ_{i<j} V(h_j − h_i)`, each unordered pair once, β = 1).
+
+use crate::error::{Result, VertexGasError};
+use crate::geometry::{ForceBox, wrap_unit};
+use crate::neighbors::Bins;
+use crate::potential::Potential;
+use forcespace_cell::Vec2;
+use rayon::prelude::*;
+
+/// Vertices of the gas: the box Γ(μ) and the reduced fractional coordinates `t ∈ [0, 1)²` of each
+/// vertex (`h = R t`, R the reduced basis of Γ; see [`crate::geometry`]).
+#[derive(Debug, Clone)]
+pub struct State {
+    /// The box.
+    pub bx: ForceBox,
+    /// Reduced fractional coordinates of the vertices.
+    pub t: Vec<Vec2>,
+}
+
+impl State {
+    /// A state from scaled coordinates `s` (Eq. 25, any real values: wrapped into `[0, 1)²`).
+    pub fn from_scaled(bx: ForceBox, s: &[Vec2]) -> Result<State> {
+        if s.len() < 2 {
+            return Err(VertexGasError::CountOutOfRange { name: "n_vertices", value: s.len(), allowed: "n_vertices >= 2".into() });
+        }
+        if let Some((k, p)) = s.iter().enumerate().find(|(_, p)| !(p.x.is_finite() && p.y.is_finite())) {
+            return Err(VertexGasError::NonFinite { name: "s", index: 2 * k, value: if p.x.is_finite() { p.y } else { p.x } });
+        }
+        let t = s.iter().map(|p| bx.t_of_s(wrap_unit(*p))).collect();
+        Ok(State { bx, t })
+    }
+
+    /// Number of vertices.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+    /// Never true (a state has at least two vertices).
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    /// Scaled coordinates `s ∈ [0, 1)²` of every vertex.
+    pub fn scaled(&self) -> Vec<Vec2> {
+        self.t.iter().map(|p| self.bx.s_of_t(*p)).collect()
+    }
+    /// Heights `h = Γ s` of every vertex, `s ∈ [0, 1)²`.
+    pub fn heights(&self) -> Vec<Vec2> {
+        self.scaled().iter().map(|s| self.bx.gamma() * s).collect()
+    }
+
+    /// The same vertices (same `s`) in another box: the affine transformation of a box move.
+    pub fn affine_to(&self, bx: ForceBox) -> State {
+        let t = self.t.iter().map(|p| bx.t_of_s(self.bx.s_of_t(*p))).collect();
+        State { bx, t }
+    }
+}
+
+/// Checks that the potential's range fits the box (no pair sees two images).
+pub fn check_range(bx: &ForceBox, pot: &Potential) -> Result<()> {
+    if pot.range() > bx.max_range() {
+        return Err(VertexGasError::RangeTooLarge { range: pot.range(), mu: bx.mu(), max: bx.max_range() });
+    }
+    Ok(())
+}
+
+/// Energy of vertex `i` at reduced position `ti` with the vertices found through `bins`, whose
+/// current positions `pos(j)` are given (vertex `i` itself skipped).
+#[inline]
+pub fn vertex_energy<P: Fn(usize) -> Vec2>(bx: &ForceBox, pot: &Potential, bins: &Bins, bin: usize, i: usize, ti: Vec2, pos: P) -> f64 {
+    let mut e = 0.0;
+    bins.for_each_near(bin, |j| {
+        if j != i {
+            e += pot.eval(bx.image(pos(j) - ti));
+        }
+    });
+    e
+}
+
+/// The total pair energy `U = Σ_{i<j} V(h_j − h_i)` with neighbour bins, per-vertex sums computed
+/// in parallel (rayon) and added in index order, so the result does not depend on the threads.
+pub fn total_energy(bx: &ForceBox, pot: &Potential, t: &[Vec2]) -> f64 {
+    if pot.range() == 0.0 {
+        return 0.0;
+    }
+    let bins = Bins::build(bx, t, pot.range());
+    let per: Vec<f64> = (0..t.len())
+        .into_par_iter()
+        .with_min_len(64)
+        .map(|i| vertex_energy(bx, pot, &bins, bins.bin_of(i), i, t[i], |j| t[j]))
+        .collect();
+    0.5 * per.iter().sum::<f64>()
+}
+
+/// The same energy, serially (for use inside an already parallel loop).
+pub fn total_energy_serial(bx: &ForceBox, pot: &Potential, t: &[Vec2]) -> f64 {
+    if pot.range() == 0.0 {
+        return 0.0;
+    }
+    let bins = Bins::build(bx, t, pot.range());
+    let s: f64 = (0..t.len()).map(|i| vertex_energy(bx, pot, &bins, bins.bin_of(i), i, t[i], |j| t[j])).sum();
+    0.5 * s
+}
+
+/// The reference: all pairs `i < j` with the exact minimum image of the periodic cell
+/// (`forcespace_cell::Cell::minimum_image`), O(N²). For tests.
+pub fn total_energy_all_pairs(state: &State, pot: &Potential) -> f64 {
+    let h = state.heights();
+    let cell = state.bx.cell();
+    let mut e = 0.0;
+    for i in 0..h.len() {
+        for j in (i + 1)..h.len() {
+            e += pot.eval(cell.minimum_image(h[j] - h[i]).0);
+        }
+    }
+    e
+}
