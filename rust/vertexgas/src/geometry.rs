@@ -45,16 +45,37 @@ pub struct ForceBox {
     /// Reduced basis (columns) and its inverse.
     red: Matrix2<f64>,
     red_inv: Matrix2<f64>,
-    cell: Cell,
+    area: f64,
+    widths: [f64; 2],
+}
+
+/// Lagrange–Gauss reduction of the basis `(a, b)`: returns `(u, v)` with `|u| ≤ |v|` and
+/// `|u·v| ≤ |u|²/2`, spanning the same lattice. Stops at ties (the box Γ(μ) is symmetric, so
+/// `u·v = ±|u|²/2` exactly occurs; a reduction that rounds ties both ways would cycle).
+pub fn lagrange_gauss(a: Vec2, b: Vec2) -> (Vec2, Vec2) {
+    let (mut u, mut v) = if a.norm_squared() <= b.norm_squared() { (a, b) } else { (b, a) };
+    for _ in 0..200 {
+        let m = (u.dot(&v) / u.norm_squared()).round();
+        v -= m * u;
+        if v.norm_squared() >= u.norm_squared() {
+            break;
+        }
+        std::mem::swap(&mut u, &mut v);
+    }
+    (u, v)
 }
 
 impl ForceBox {
     /// The box at shape parameter `mu ∈ (0, 1)` and `sigma > 0`.
     pub fn new(mu: f64, sigma: f64) -> Result<ForceBox> {
         let gamma = gamma_box(mu, sigma)?;
-        let cell = Cell::from_gamma(gamma.column(0).into(), gamma.column(1).into())?;
-        let (u, v) = cell.reduced_basis();
+        let (u, v) = lagrange_gauss(gamma.column(0).into(), gamma.column(1).into());
         let red = Matrix2::from_columns(&[u, v]);
+        let area = red.determinant().abs();
+        if !(area > 0.0) {
+            return Err(VertexGasError::OutOfRange { name: "mu", value: mu, allowed: "0 < mu < 1 (the box has zero area)".into() });
+        }
+        let widths = [area / v.norm(), area / u.norm()];
         let gamma_inv = gamma.try_inverse().ok_or(VertexGasError::OutOfRange {
             name: "mu",
             value: mu,
@@ -65,7 +86,7 @@ impl ForceBox {
             value: mu,
             allowed: "0 < mu < 1 (the box has zero area)".into(),
         })?;
-        Ok(ForceBox { mu, sigma, gamma, gamma_inv, red, red_inv, cell })
+        Ok(ForceBox { mu, sigma, gamma, gamma_inv, red, red_inv, area, widths })
     }
 
     /// The shape parameter μ.
@@ -80,21 +101,26 @@ impl ForceBox {
     pub fn gamma(&self) -> &Matrix2<f64> {
         &self.gamma
     }
-    /// The periodic cell spanned by Γx, Γy.
-    pub fn cell(&self) -> &Cell {
-        &self.cell
+    /// The periodic cell spanned by Γx, Γy (`forcespace_cell::Cell::from_gamma`; built on
+    /// demand, for exact minimum images outside the hot loops).
+    pub fn cell(&self) -> Result<Cell> {
+        Ok(Cell::from_gamma(self.gamma.column(0).into(), self.gamma.column(1).into())?)
+    }
+    /// The reduced basis `(u, v)` (`|u| ≤ |v|`) of the lattice.
+    pub fn reduced_basis(&self) -> (Vec2, Vec2) {
+        (self.red.column(0).into(), self.red.column(1).into())
     }
     /// The area A(μ).
     pub fn area(&self) -> f64 {
-        self.cell.area()
+        self.area
     }
     /// Perpendicular widths of the box along the two reduced fractional directions `t0`, `t1`.
     pub fn widths(&self) -> [f64; 2] {
-        self.cell.widths()
+        self.widths
     }
     /// The largest interaction range the box allows (half its smallest width).
     pub fn max_range(&self) -> f64 {
-        self.cell.max_cutoff()
+        0.5 * self.widths[0].min(self.widths[1])
     }
     /// Cartesian height of reduced fractional coordinates `t`.
     #[inline]
@@ -114,11 +140,24 @@ impl ForceBox {
     pub fn t_of_s(&self, s: Vec2) -> Vec2 {
         wrap_unit(self.red_inv * (self.gamma * s))
     }
-    /// The minimum image (Cartesian) of a reduced-coordinate difference `dt`, exact whenever
-    /// the true minimum image is shorter than [`ForceBox::max_range`].
+    /// The minimum image (Cartesian) of a reduced-coordinate difference `dt` of two wrapped
+    /// positions (components in `(−1, 1)`), exact whenever the true minimum image is shorter
+    /// than [`ForceBox::max_range`].
     #[inline]
     pub fn image(&self, dt: Vec2) -> Vec2 {
-        self.red * Vec2::new(dt.x - dt.x.round(), dt.y - dt.y.round())
+        self.red * Vec2::new(fold(dt.x), fold(dt.y))
+    }
+}
+
+/// `x − round(x)` for `x ∈ (−1, 1)` (falls back to `round` outside).
+#[inline]
+fn fold(x: f64) -> f64 {
+    if x > 0.5 {
+        if x < 1.5 { x - 1.0 } else { x - x.round() }
+    } else if x < -0.5 {
+        if x > -1.5 { x + 1.0 } else { x - x.round() }
+    } else {
+        x
     }
 }
 

@@ -147,7 +147,8 @@ impl Simulation {
 
     /// Runs `n_sweeps` sweeps, sampling the observables every `sample_every` sweeps. With `tune`,
     /// the vertex step and the box step adapt to their target acceptances after every sweep and
-    /// every box move (use for equilibration only: adapting breaks detailed balance).
+    /// every ten box moves (use for equilibration only: adapting breaks detailed balance); the
+    /// vertex step stays ≤ range/6 (the neighbour search grows with the step).
     /// `progress(sweeps_done_in_this_call)` is called every `chunk` sweeps; returning `false`
     /// stops the run cleanly (the trace so far is returned, `interrupted` set).
     pub fn run(
@@ -169,7 +170,8 @@ impl Simulation {
             tr.translate_attempted += st.attempted;
             tr.translate_accepted += st.accepted;
             if tune && st.attempted > 0 {
-                let max_step = 0.05 * self.state.bx.widths()[0].min(self.state.bx.widths()[1]);
+                let range = self.potential.range();
+                let max_step = if range > 0.0 { range / 6.0 } else { 0.5 * self.state.bx.max_range() };
                 self.translate.tune(st.accepted as f64 / st.attempted as f64, max_step);
             }
             self.sweeps_done += 1;

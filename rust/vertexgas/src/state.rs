@@ -104,14 +104,14 @@ pub fn total_energy_serial(bx: &ForceBox, pot: &Potential, t: &[Vec2]) -> f64 {
 
 /// The reference: all pairs `i < j` with the exact minimum image of the periodic cell
 /// (`forcespace_cell::Cell::minimum_image`), O(N²). For tests.
-pub fn total_energy_all_pairs(state: &State, pot: &Potential) -> f64 {
+pub fn total_energy_all_pairs(state: &State, pot: &Potential) -> Result<f64> {
     let h = state.heights();
-    let cell = state.bx.cell();
+    let cell = state.bx.cell()?;
     let mut e = 0.0;
     for i in 0..h.len() {
         for j in (i + 1)..h.len() {
             e += pot.eval(cell.minimum_image(h[j] - h[i]).0);
         }
     }
-    e
+    Ok(e)
 }

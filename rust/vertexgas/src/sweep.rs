@@ -42,13 +42,13 @@ pub struct SweepStats {
     pub delta_energy: f64,
 }
 
-/// Checkerboard cells per reduced direction: the largest even number with cells ≥ `range` wide
-/// (at most 256), at least 2.
+/// Checkerboard cells per reduced direction: the largest even number with cells ≥ `range` wide,
+/// at most 64 and at least 2 (2 for the ideal gas, `range = 0`).
 pub fn checkerboard_cells(bx: &ForceBox, range: f64) -> [usize; 2] {
     let w = bx.widths();
     [0, 1].map(|k| {
-        let n = if range > 0.0 { (w[k] / range).floor() as usize } else { 256 };
-        (n.min(256) / 2 * 2).max(2)
+        let n = if range > 0.0 { (w[k] / range).floor() as usize } else { 2 };
+        (n.min(64) / 2 * 2).max(2)
     })
 }
 

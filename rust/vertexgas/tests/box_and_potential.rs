@@ -123,7 +123,7 @@ proptest! {
         let s = forcespace_vertexgas::run::uniform_scaled(n, seed, 0);
         let st = State::from_scaled(bx, &s).unwrap();
         let a = total_energy(&st.bx, &pot, &st.t);
-        let b = total_energy_all_pairs(&st, &pot);
+        let b = total_energy_all_pairs(&st, &pot).unwrap();
         prop_assert!((a - b).abs() <= 1e-9 * (1.0 + b.abs()), "binned {} vs all pairs {}", a, b);
     }
 }
@@ -136,7 +136,7 @@ fn binned_energy_equals_all_pairs_at_the_largest_range_the_box_allows() {
         let pot = Potential::new(Shape::Gaussian { amplitude: 0.7, width: r / 3.0 }, None, None, r).unwrap();
         let s = forcespace_vertexgas::run::uniform_scaled(300, 7, 1);
         let st = State::from_scaled(bx, &s).unwrap();
-        let (a, b) = (total_energy(&st.bx, &pot, &st.t), total_energy_all_pairs(&st, &pot));
+        let (a, b) = (total_energy(&st.bx, &pot, &st.t), total_energy_all_pairs(&st, &pot).unwrap());
         assert!((a - b).abs() <= 1e-9 * (1.0 + b.abs()), "mu = {mu}: {a} vs {b}");
     }
 }
@@ -152,5 +152,25 @@ fn scaled_coordinates_round_trip_through_the_reduced_frame() {
     }
     for (h, s0) in st.heights().iter().zip(&s) {
         assert!((h - bx.gamma() * s0).norm() < 1e-9);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+    #[test]
+    fn reduced_basis_spans_the_box_lattice_and_is_reduced(mu in 0.02f64..0.98) {
+        let bx = ForceBox::new(mu, 15.0).unwrap();
+        let (u, v) = bx.reduced_basis();
+        prop_assert!(u.norm_squared() <= v.norm_squared() * (1.0 + 1e-12));
+        prop_assert!(2.0 * u.dot(&v).abs() <= u.norm_squared() * (1.0 + 1e-9));
+        // Same lattice: the coordinates of u and v in (Γx, Γy) are integers with determinant ±1.
+        let gi = bx.gamma().try_inverse().unwrap();
+        let (cu, cv) = (gi * u, gi * v);
+        for c in [cu.x, cu.y, cv.x, cv.y] {
+            prop_assert!((c - c.round()).abs() < 1e-6, "{}", c);
+        }
+        prop_assert!(((cu.x * cv.y - cu.y * cv.x).abs() - 1.0).abs() < 1e-6);
+        let cell = bx.cell().unwrap();
+        prop_assert!((cell.max_cutoff() - bx.max_range()).abs() <= 1e-9 * bx.max_range());
     }
 }

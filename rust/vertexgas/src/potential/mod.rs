@@ -47,19 +47,39 @@ pub enum Shape {
     Table(Table),
 }
 
-impl Shape {
-    #[inline]
-    fn eval(&self, h: Vec2) -> f64 {
-        match self {
-            Shape::Zero => 0.0,
-            Shape::Gaussian { amplitude, width } => amplitude * (-h.norm_squared() / (2.0 * width * width)).exp(),
+/// `Shape` with its constants precomputed for the hot loop.
+#[derive(Debug, Clone, PartialEq)]
+enum Kernel {
+    Zero,
+    Gaussian { amplitude: f64, k: f64 },
+    Anisotropic { amplitude: f64, c: f64, s: f64, k1: f64, k2: f64 },
+    Table(Table),
+}
+
+impl Kernel {
+    fn of(shape: &Shape) -> Kernel {
+        match shape {
+            Shape::Zero => Kernel::Zero,
+            Shape::Gaussian { amplitude, width } => Kernel::Gaussian { amplitude: *amplitude, k: 0.5 / (width * width) },
             Shape::AnisotropicGaussian { amplitude, w1, w2, theta } => {
                 let (s, c) = theta.sin_cos();
+                Kernel::Anisotropic { amplitude: *amplitude, c, s, k1: 0.5 / (w1 * w1), k2: 0.5 / (w2 * w2) }
+            }
+            Shape::Table(t) => Kernel::Table(t.clone()),
+        }
+    }
+
+    #[inline]
+    fn eval(&self, h: Vec2, r2: f64) -> f64 {
+        match self {
+            Kernel::Zero => 0.0,
+            Kernel::Gaussian { amplitude, k } => amplitude * (-k * r2).exp(),
+            Kernel::Anisotropic { amplitude, c, s, k1, k2 } => {
                 let a = h.x * c + h.y * s;
                 let b = -h.x * s + h.y * c;
-                amplitude * (-(a * a) / (2.0 * w1 * w1) - (b * b) / (2.0 * w2 * w2)).exp()
+                amplitude * (-k1 * a * a - k2 * b * b).exp()
             }
-            Shape::Table(t) => t.eval(h),
+            Kernel::Table(t) => t.eval(h),
         }
     }
 }
@@ -68,6 +88,7 @@ impl Shape {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Potential {
     shape: Shape,
+    kernel: Kernel,
     hard_core: Option<f64>,
     fermi: Option<(f64, f64)>,
     range: f64,
@@ -106,12 +127,25 @@ impl Potential {
                 allowed: "0 < range < inf (range = 0 only for the ideal gas)".into(),
             });
         }
-        Ok(Potential { shape, hard_core, fermi, range })
+        Ok(Potential { kernel: Kernel::of(&shape), shape, hard_core, fermi, range })
     }
 
     /// The ideal gas `V = 0` (range 0).
     pub fn zero() -> Potential {
-        Potential { shape: Shape::Zero, hard_core: None, fermi: None, range: 0.0 }
+        Potential { shape: Shape::Zero, kernel: Kernel::Zero, hard_core: None, fermi: None, range: 0.0 }
+    }
+
+    /// The anisotropic part V2.
+    pub fn shape(&self) -> &Shape {
+        &self.shape
+    }
+    /// The hard-core length h_HC (Eq. 22), if any.
+    pub fn hard_core(&self) -> Option<f64> {
+        self.hard_core
+    }
+    /// The Fermi cut-off (h_CO, steepness) (Eq. 23), if any.
+    pub fn fermi(&self) -> Option<(f64, f64)> {
+        self.fermi
     }
 
     /// The truncation range: `V(h) = 0` for `|h| ≥ range`.
@@ -126,7 +160,7 @@ impl Potential {
         if r2 >= self.range * self.range {
             return 0.0;
         }
-        let mut v = self.shape.eval(h);
+        let mut v = self.kernel.eval(h, r2);
         if let Some(hc) = self.hard_core {
             let x = hc * hc / r2;
             v += if x > 27.7 { V_CAP } else { x.exp_m1() };
