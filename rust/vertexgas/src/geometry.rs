@@ -1,7 +1,7 @@
 //! The force-space box of the vertex gas at 𝒩1 = 0 (spec force-space.md §4, docs/conventions.md).
 //!
-//! `Γ(μ)` is a 2×2 matrix whose **columns** are the height-space lattice vectors
-//! `Γx = (−σ, −σ/μ)` and `Γy = (σ/μ, σ)`; a vertex at scaled coordinates `s ∈ [0, 1)²` sits at
+//! `Γ(μ) = [[−σ, −σ/μ], [σ/μ, σ]]` is a 2×2 matrix whose **columns** are the height-space
+//! lattice vectors `Γx = (−σ, σ/μ)` and `Γy = (−σ/μ, σ)`; a vertex at scaled coordinates `s ∈ [0, 1)²` sits at
 //! `h = Γ s` (supplement Eq. 25); the area is `A = σ²(1/μ² − 1)` (Eq. 16), defined for
 //! `0 < μ < 1`. Heights are in units of the mean edge force of the tilings.
 //!
@@ -13,11 +13,12 @@ use crate::error::{Result, VertexGasError, check_open, check_positive};
 use forcespace_cell::{Cell, Vec2};
 use nalgebra::Matrix2;
 
-/// The box matrix `Γ(μ)` (columns `Γx = (−σ, −σ/μ)`, `Γy = (σ/μ, σ)`), supplement Eq. 25 at 𝒩1 = 0.
+/// The box matrix `Γ(μ) = [[−σ, −σ/μ], [σ/μ, σ]]` (columns `Γx = (−σ, σ/μ)`,
+/// `Γy = (−σ/μ, σ)`; docs/conventions.md), supplement Eq. 25 at 𝒩1 = 0.
 pub fn gamma_box(mu: f64, sigma: f64) -> Result<Matrix2<f64>> {
     check_open("mu", mu, 0.0, 1.0)?;
     check_positive("sigma", sigma)?;
-    Ok(Matrix2::new(-sigma, sigma / mu, -sigma / mu, sigma))
+    Ok(Matrix2::new(-sigma, -sigma / mu, sigma / mu, sigma))
 }
 
 /// The area `A(μ) = σ²(1/μ² − 1)` of the box (Eq. 16).

@@ -6,7 +6,7 @@ use forcespace_vertexgas::state::{State, total_energy, total_energy_all_pairs};
 use forcespace_vertexgas::{ForceBox, Potential, Shape, Table, VertexGasError, area, darea_dmu_abs, gamma_box, mu_of_area};
 use proptest::prelude::*;
 
-/// The tiling's box of a square real-space cell of side L from a stress tensor
+/// The tiling's box of a square real-space cell of side L from a tension-positive stress tensor
 /// (docs/conventions.md): Γxx = −Lσxy, Γyy = Lσxy, Γxy = Lσxx, Γyx = −Lσyy.
 fn tiling_box(l: f64, sxx: f64, syy: f64, sxy: f64) -> [[f64; 2]; 2] {
     [[-l * sxy, l * sxx], [-l * syy, l * sxy]]
@@ -14,13 +14,14 @@ fn tiling_box(l: f64, sxx: f64, syy: f64, sxy: f64) -> [[f64; 2]; 2] {
 
 #[test]
 fn monte_carlo_box_equals_the_tiling_box_at_mu_obs() {
-    // N1 = 0: σxx = σyy = p; μ_obs = 2σ/𝒫 = σxy/p; σ = L σxy.
+    // N1 = 0: σxx = σyy = −P (tension-positive, P > 0); 𝒫 = Γyx − Γxy = 2LP; μ_obs = 2σ_F/𝒫.
     let (l, p, sxy) = (2.3, 0.9, 0.3);
-    let t = tiling_box(l, p, p, sxy);
-    let sigma = l * sxy;
+    let t = tiling_box(l, -p, -p, sxy);
+    let sigma = (t[1][1] - t[0][0]) / 2.0;
     let n1 = t[0][1] + t[1][0];
     assert!(n1.abs() < 1e-14);
-    let pp = t[0][1] - t[1][0];
+    let pp = t[1][0] - t[0][1];
+    assert!(pp > 0.0);
     let mu_obs = 2.0 * sigma / pp;
     let g = gamma_box(mu_obs, sigma).unwrap();
     for a in 0..2 {
@@ -28,9 +29,9 @@ fn monte_carlo_box_equals_the_tiling_box_at_mu_obs() {
             assert!((g[(a, b)] - t[a][b]).abs() < 1e-12, "Γ[{a},{b}] = {} vs tiling {}", g[(a, b)], t[a][b]);
         }
     }
-    // Columns are the lattice vectors Γx = (−σ, −σ/μ), Γy = (σ/μ, σ).
-    assert_eq!(g.column(0).into_owned(), Vec2::new(-sigma, -sigma / mu_obs));
-    assert_eq!(g.column(1).into_owned(), Vec2::new(sigma / mu_obs, sigma));
+    // Columns are the lattice vectors Γx = (−σ, σ/μ), Γy = (−σ/μ, σ).
+    assert_eq!(g.column(0).into_owned(), Vec2::new(-sigma, sigma / mu_obs));
+    assert_eq!(g.column(1).into_owned(), Vec2::new(-sigma / mu_obs, sigma));
 }
 
 #[test]

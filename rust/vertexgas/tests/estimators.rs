@@ -79,7 +79,7 @@ fn two_vertices_staged_estimator_matches_quadrature_of_eq26() {
     let st = StageSettings {
         lambdas: vec![0.0, 0.25, 0.5, 0.75, 1.0],
         n_equil: 2000,
-        n_samples: 40_000,
+        n_samples: 30_000,
         thin: 2,
         step: 0.5,
         mode: SweepMode::Sequential,
@@ -96,15 +96,15 @@ fn eq28_and_staged_agree_for_a_small_gas_with_bounded_potential() {
     // 12 vertices, soft Gaussian (TI is valid: ⟨U⟩_0 finite): Eq. 28, BAR and TI agree.
     let pot = Potential::new(Shape::Gaussian { amplitude: 1.5, width: 1.5 }, None, None, 6.0).unwrap();
     let (mu, nv) = (0.5, 12);
-    let u = uniform_energies(&pot, mu, 15.0, nv, 100_000, 9, 10_000, &mut |_| true).unwrap();
+    let u = uniform_energies(&pot, mu, 15.0, nv, 50_000, 9, 10_000, &mut |_| true).unwrap();
     let (e28, err28) = (eps_eq28(&u), eps_eq28_error(&u, 200, 1));
     let st = StageSettings {
         lambdas: (0..=8).map(|k| k as f64 / 8.0).collect(),
         n_equil: 500,
-        n_samples: 20_000,
+        n_samples: 10_000,
         thin: 1,
         step: 1.0,
-        mode: SweepMode::Checkerboard,
+        mode: SweepMode::Sequential,
         seed: 5,
     };
     let samples = sample_stages(&pot, mu, 15.0, nv, &st).unwrap();

@@ -86,36 +86,51 @@ pub fn sample_stages(pot: &Potential, mu: f64, sigma: f64, nv: usize, st: &Stage
 
 /// Bennett's acceptance ratio: the free-energy difference `Δ = ε_b − ε_a` from work values
 /// `w_f = (λ_b − λ_a) U` sampled at a and `w_r = −(λ_b − λ_a) U` sampled at b. Solves
-/// `Σ_f 1/(1 + e^{M + w_f − Δ}) = Σ_r 1/(1 + e^{−M + w_r + Δ})`, `M = ln(n_f/n_r)`, by bisection.
+/// `Σ_f 1/(1 + e^{M + w_f − Δ}) = Σ_r 1/(1 + e^{−M + w_r + Δ})`, `M = ln(n_f/n_r)` (the left side
+/// minus the right increases with Δ) by Newton steps safeguarded by bisection, to 1e-10.
 pub fn bar(w_f: &[f64], w_r: &[f64]) -> f64 {
     let m = (w_f.len() as f64 / w_r.len() as f64).ln();
-    let g = |d: f64| -> f64 {
-        let a: f64 = w_f.iter().map(|w| 1.0 / (1.0 + (m + w - d).exp())).sum();
-        let b: f64 = w_r.iter().map(|w| 1.0 / (1.0 + (-m + w + d).exp())).sum();
-        a - b
+    // g(Δ) and g'(Δ).
+    let g = |d: f64| -> (f64, f64) {
+        let (mut v, mut dv) = (0.0, 0.0);
+        for w in w_f {
+            let p = 1.0 / (1.0 + (m + w - d).exp());
+            v += p;
+            dv += p * (1.0 - p);
+        }
+        for w in w_r {
+            let q = 1.0 / (1.0 + (-m + w + d).exp());
+            v -= q;
+            dv += q * (1.0 - q);
+        }
+        (v, dv)
     };
     let neg_f: Vec<f64> = w_f.iter().map(|w| -w).collect();
     let neg_r: Vec<f64> = w_r.iter().map(|w| -w).collect();
     let fwd = -log_mean_exp(&neg_f);
     let rev = log_mean_exp(&neg_r);
-    let (mut lo, mut hi) = (fwd.min(rev) - 10.0, fwd.max(rev) + 10.0);
+    let (mut lo, mut hi) = (fwd.min(rev) - 1.0, fwd.max(rev) + 1.0);
     let mut k = 0;
-    while g(lo) > 0.0 && k < 200 {
+    while g(lo).0 > 0.0 && k < 200 {
         lo -= 10.0 * (1.0 + lo.abs());
         k += 1;
     }
-    while g(hi) < 0.0 && k < 400 {
+    while g(hi).0 < 0.0 && k < 400 {
         hi += 10.0 * (1.0 + hi.abs());
         k += 1;
     }
+    let mut d = 0.5 * (lo + hi);
     for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if g(mid) < 0.0 { lo = mid } else { hi = mid }
-        if hi - lo <= 1e-12 * (1.0 + mid.abs()) {
-            break;
+        let (v, dv) = g(d);
+        if v < 0.0 { lo = d } else { hi = d }
+        let newton = if dv > 0.0 { d - v / dv } else { f64::NAN };
+        let next = if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+        if (next - d).abs() <= 1e-10 * (1.0 + d.abs()) || hi - lo <= 1e-10 * (1.0 + d.abs()) {
+            return next;
         }
+        d = next;
     }
-    0.5 * (lo + hi)
+    d
 }
 
 /// ε by BAR summed over the stages.
@@ -155,4 +170,16 @@ pub fn eps_staged(lambdas: &[f64], samples: &[Vec<f64>], join: Join, block: usiz
     let e = f(&refs);
     let err = block_bootstrap_groups(&refs, block, n_boot, seed, f);
     (e, err)
+}
+
+/// [`sample_stages`] for every μ of `mus`, the μ values in parallel (chain seeds offset by the
+/// μ index, so each μ is reproducible on its own).
+pub fn sample_stages_grid(pot: &Potential, mus: &[f64], sigma: f64, nv: usize, st: &StageSettings) -> Result<Vec<Vec<Vec<f64>>>> {
+    mus.par_iter()
+        .enumerate()
+        .map(|(k, &mu)| {
+            let s = StageSettings { seed: st.seed.wrapping_add(0x9E37_79B9 * k as u64), ..st.clone() };
+            sample_stages(pot, mu, sigma, nv, &s)
+        })
+        .collect()
 }

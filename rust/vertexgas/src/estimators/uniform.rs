@@ -70,3 +70,10 @@ pub fn eps_eq28_error(u: &[f64], n_boot: usize, seed: u64) -> f64 {
 pub fn eps_eq28_convergence(u: &[f64], checkpoints: &[usize]) -> Vec<f64> {
     checkpoints.iter().map(|&n| eps_eq28(&u[..n.clamp(1, u.len())])).collect()
 }
+
+/// [`uniform_energies`] for every μ of `mus`, in parallel over μ and configurations; the same
+/// configurations (seed) at every μ, so differences between μ values are correlated, as in a
+/// single scan.
+pub fn uniform_energies_grid(pot: &Potential, mus: &[f64], sigma: f64, nv: usize, n_mc: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
+    mus.par_iter().map(|&mu| uniform_energies(pot, mu, sigma, nv, n_mc, seed, n_mc, &mut |_| true)).collect()
+}

@@ -1,0 +1,249 @@
+"""Effective pair potential of the vertex gas (spec force-space §3, supplement Eqs. 22–23).
+
+``V(h) = F(|h|) · [V2(h) + V_HC(|h|)]`` for a pair of vertices at separation ``h = h_j − h_i``
+(heights in units of the mean edge force ``<|f|>``, energies in k_B T, β = 1), with
+
+* ``V2(h) = −ln g2(h)`` on the Cartesian grid of the measured g2 **[choice, spec §3]** (the potential
+  of mean force), symmetrised under ``h → −h``, low-count bins smoothed, empty bins a large
+  finite value; bilinear interpolation between bin centres, ``V2 = 0`` outside the grid;
+* the hard core ``V_HC = exp((h_HC/|h|)²) − 1``, ``h_HC = 0.02`` (Eq. 22);
+* the Fermi cut-off ``F = 1/(1 + exp(k(|h| − h_CO)))``, ``h_CO = 10``, ``k = 3`` (Eq. 23);
+* truncation: ``V = 0`` exactly for ``|h| ≥ range`` (default ``h_CO + 5`` where the cut-off is
+  ``< 3e-7``, capped by the table's reach); the engine needs ``range ≤`` half the box's
+  smallest width.
+
+The hard core and the cut-off are evaluated analytically in the Rust engine (a table cannot
+resolve the core's ``exp(1/h²)`` growth); values are capped at 1e12. ``iterative_boltzmann_inversion``
+refines V2 so that the Monte Carlo's g2 matches a target g2 (spec §3, optional).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _core
+
+__all__ = [
+    "hard_core",
+    "fermi_cutoff",
+    "v2_from_g2",
+    "PairPotential",
+    "iterative_boltzmann_inversion",
+    "write_potential",
+]
+
+H_HC = 0.02
+H_CO = 10.0
+STEEPNESS = 3.0
+
+
+def hard_core(r, h_hc: float = H_HC) -> np.ndarray:
+    """Eq. 22: ``exp((h_HC/|h|)²) − 1`` at distances ``r`` (height units), capped at 1e12."""
+    r = np.asarray(r, dtype=float)
+    with np.errstate(divide="ignore", over="ignore"):
+        x = (h_hc / r) ** 2
+        return np.where(x > 27.7, 1e12, np.expm1(np.minimum(x, 27.7)))
+
+
+def fermi_cutoff(r, h_co: float = H_CO, steepness: float = STEEPNESS) -> np.ndarray:
+    """The Fermi factor of Eq. 23: ``1/(1 + exp(k(|h| − h_CO)))``."""
+    r = np.asarray(r, dtype=float)
+    with np.errstate(over="ignore"):
+        return 1.0 / (1.0 + np.exp(steepness * (r - h_co)))
+
+
+def _uniform_centres(edges, name):
+    e = np.asarray(edges, dtype=float)
+    if e.ndim != 1 or len(e) < 3 or not np.all(np.isfinite(e)):
+        raise ValueError(f"{name} must be a finite 1D array of at least 3 bin edges, got shape {e.shape}")
+    d = np.diff(e)
+    if np.any(d <= 0) or np.max(np.abs(d - d.mean())) > 1e-9 * abs(d.mean()):
+        raise ValueError(f"{name} must be uniformly spaced and increasing")
+    if abs(e[0] + e[-1]) > 1e-9 * (1 + abs(e[-1])):
+        raise ValueError(f"{name} must be symmetric about 0 (g2(h) = g2(-h)), got [{e[0]}, {e[-1]}]")
+    return 0.5 * (e[1:] + e[:-1])
+
+
+def v2_from_g2(edges_x, edges_y, g2, counts=None, min_count: float = 10.0, smooth: float = 1.0,
+               empty_value: float = 20.0):
+    """``V2 = −ln g2`` on the bin centres of a Cartesian g2 histogram.
+
+    ``g2`` has shape ``(len(edges_x) − 1, len(edges_y) − 1)``, axis 0 = h_x (as
+    ``forcespace.correlation.g2(..., grid="cartesian")``); edges uniform and symmetric about 0.
+    The histogram is first symmetrised, ``(g2(h) + g2(−h))/2``. Where ``counts`` (the pair counts
+    behind each bin, same shape) are below ``min_count``, g2 is replaced by its count-weighted
+    Gaussian smoothing (width ``smooth`` bins); bins still at 0 get ``V2 = empty_value``.
+    Returns ``(x_nodes, y_nodes, v2)``; heights in the units of the edges, V2 in k_B T.
+    """
+    xc = _uniform_centres(edges_x, "edges_x")
+    yc = _uniform_centres(edges_y, "edges_y")
+    g = np.asarray(g2, dtype=float)
+    if g.shape != (len(xc), len(yc)):
+        raise ValueError(f"g2 must have shape (len(edges_x)-1, len(edges_y)-1) = {(len(xc), len(yc))}, got {g.shape}")
+    if not np.all(np.isfinite(g)) or np.any(g < 0):
+        raise ValueError("g2 must be finite and >= 0 everywhere (use counts/min_count for empty bins)")
+    if not (np.isfinite(empty_value) and empty_value > 0):
+        raise ValueError(f"empty_value must be finite and > 0, got {empty_value}")
+    g = 0.5 * (g + g[::-1, ::-1])
+    if counts is not None:
+        from scipy.ndimage import gaussian_filter
+
+        c = np.asarray(counts, dtype=float)
+        if c.shape != g.shape:
+            raise ValueError(f"counts must have the shape of g2 {g.shape}, got {c.shape}")
+        c = 0.5 * (c + c[::-1, ::-1])
+        if smooth > 0:
+            num = gaussian_filter(g * c, smooth, mode="nearest")
+            den = gaussian_filter(c, smooth, mode="nearest")
+            with np.errstate(invalid="ignore", divide="ignore"):
+                gs = np.where(den > 0, num / np.where(den > 0, den, 1), 0.0)
+            g = np.where(c < min_count, gs, g)
+    with np.errstate(divide="ignore"):
+        v2 = np.where(g > 0, -np.log(np.where(g > 0, g, 1.0)), empty_value)
+    v2 = np.minimum(v2, empty_value)
+    return xc, yc, v2
+
+
+class PairPotential:
+    """The vertex-gas pair potential ``V(h) = F(|h|)[V2(h) + V_HC(|h|)]`` (module docstring).
+
+    Build with :meth:`from_table`, :meth:`from_g2`, or an analytic V2 (:meth:`gaussian`,
+    :meth:`anisotropic_gaussian`, :meth:`ideal`). ``h_hc=None`` / ``h_co=None`` switch the hard
+    core / the cut-off off. Call it on separations ``h`` (shape (n, 2)) to evaluate V.
+    """
+
+    def __init__(self, core, description: dict, table=None):
+        self._core = core
+        self.description = dict(description)
+        self.table = table
+
+    @staticmethod
+    def _default_range(h_co, reach):
+        r = (h_co + 5.0) if h_co is not None else reach
+        return float(min(r, reach)) if reach is not None else float(r)
+
+    @classmethod
+    def from_table(cls, x_nodes, y_nodes, v2, *, h_hc=H_HC, h_co=H_CO, steepness=STEEPNESS, range=None):
+        """V2 on the nodes ``x_nodes × y_nodes`` (uniform, symmetric about 0; ``v2[i, j]`` at
+        ``(x_i, y_j)``), bilinear in between, 0 outside. ``range`` defaults to
+        ``min(h_CO + 5, largest |h| of the table)``."""
+        x = np.asarray(x_nodes, dtype=float)
+        y = np.asarray(y_nodes, dtype=float)
+        v = np.ascontiguousarray(v2, dtype=float)
+        if x.ndim != 1 or y.ndim != 1 or len(x) < 2 or len(y) < 2:
+            raise ValueError("x_nodes and y_nodes must be 1D with at least 2 nodes")
+        if v.shape != (len(x), len(y)):
+            raise ValueError(f"v2 must have shape (len(x_nodes), len(y_nodes)) = {(len(x), len(y))}, got {v.shape}")
+        dx, dy = np.diff(x), np.diff(y)
+        for name, d in (("x_nodes", dx), ("y_nodes", dy)):
+            if np.any(d <= 0) or np.max(np.abs(d - d.mean())) > 1e-9 * abs(d.mean()):
+                raise ValueError(f"{name} must be uniformly spaced and increasing")
+        reach = float(np.hypot(x[-1], y[-1]))
+        if range is None:
+            range = cls._default_range(h_co, reach)
+        core = _core.VertexGasPotential.table(float(x[0]), float(dx.mean()), float(y[0]), float(dy.mean()), v,
+                                              float(range), h_hc, h_co, float(steepness))
+        desc = dict(kind="table", h_hc=h_hc, h_co=h_co, steepness=steepness, range=float(range))
+        return cls(core, desc, table=(x, y, v))
+
+    @classmethod
+    def from_g2(cls, edges_x, edges_y, g2, counts=None, *, min_count=10.0, smooth=1.0, empty_value=20.0,
+                h_hc=H_HC, h_co=H_CO, steepness=STEEPNESS, range=None):
+        """``V2 = −ln g2`` (:func:`v2_from_g2`) plus Eqs. 22–23. ``g2`` may also be a
+        ``forcespace.correlation.G2`` (Cartesian grid) given as ``edges_x`` alone."""
+        if hasattr(edges_x, "g2") and hasattr(edges_x, "edges"):
+            res = edges_x
+            if getattr(res, "grid", "cartesian") != "cartesian":
+                raise ValueError("the potential needs a Cartesian g2 grid, got a polar one")
+            edges_x, edges_y, g2 = res.edges[0], res.edges[1], res.g2
+            counts = res.counts if counts is None else counts
+        x, y, v2 = v2_from_g2(edges_x, edges_y, g2, counts, min_count, smooth, empty_value)
+        return cls.from_table(x, y, v2, h_hc=h_hc, h_co=h_co, steepness=steepness, range=range)
+
+    @classmethod
+    def gaussian(cls, amplitude, width, range, *, h_hc=None, h_co=None, steepness=STEEPNESS):
+        """Analytic V2 = amplitude·exp(−|h|²/(2 width²)) (tests)."""
+        core = _core.VertexGasPotential.gaussian(float(amplitude), float(width), float(range), h_hc, h_co, float(steepness))
+        return cls(core, dict(kind="gaussian", amplitude=amplitude, width=width, range=range, h_hc=h_hc, h_co=h_co))
+
+    @classmethod
+    def anisotropic_gaussian(cls, amplitude, w1, w2, theta, range, *, h_hc=None, h_co=None, steepness=STEEPNESS):
+        """Analytic V2 = amplitude·exp(−(h·e1)²/(2w1²) − (h·e2)²/(2w2²)), e1 = (cos θ, sin θ)."""
+        core = _core.VertexGasPotential.anisotropic_gaussian(float(amplitude), float(w1), float(w2), float(theta),
+                                                             float(range), h_hc, h_co, float(steepness))
+        return cls(core, dict(kind="anisotropic_gaussian", amplitude=amplitude, w1=w1, w2=w2, theta=theta,
+                              range=range, h_hc=h_hc, h_co=h_co))
+
+    @classmethod
+    def ideal(cls):
+        """V = 0 (range 0): the ideal vertex gas."""
+        return cls(_core.VertexGasPotential.zero(0.0, None, None, STEEPNESS), dict(kind="ideal", range=0.0))
+
+    @property
+    def range(self) -> float:
+        """Truncation range: V = 0 for |h| ≥ range (height units)."""
+        return self._core.range
+
+    def __call__(self, h) -> np.ndarray:
+        """V at separations ``h`` (n, 2) (k_B T)."""
+        h = np.atleast_2d(np.asarray(h, dtype=float))
+        return np.asarray(self._core.eval(h))
+
+    def __repr__(self) -> str:
+        return f"PairPotential({self.description})"
+
+
+def iterative_boltzmann_inversion(target, mu, n_vertices, *, n_iter=5, n_sweeps=2000, n_equil=500,
+                                  snapshot_every=20, alpha=1.0, min_count=20.0, sigma=15.0, seed=0,
+                                  threads=1, h_hc=H_HC, h_co=H_CO, steepness=STEEPNESS, range=None,
+                                  progress=False):
+    """Iterative Boltzmann inversion (spec §3, optional): start from ``V2 = −ln g2_target`` and
+    repeat ``V2 ← V2 + alpha·ln(g2_MC/g2_target)`` (bins where both have ``≥ min_count`` counts)
+    with NVT Monte Carlo runs of ``n_vertices`` at box ``Γ(mu)``.
+
+    ``target``: a Cartesian ``forcespace.correlation.G2`` whose edges are
+    ``linspace(−h_max, h_max, bins + 1)``. Returns ``(potential, history)``; ``history`` lists,
+    per iteration, the count-weighted rms of ``ln(g2_MC/g2_target)`` of the potential used in it.
+    """
+    from .correlation import g2 as measure_g2
+    from .vertexgas import VertexGas
+
+    ex, ey = (np.asarray(e, dtype=float) for e in target.edges)
+    h_max, bins = float(ex[-1]), len(ex) - 1
+    tgt = 0.5 * (target.g2 + target.g2[::-1, ::-1])
+    x, y, v2 = v2_from_g2(ex, ey, target.g2, target.counts, min_count=min_count)
+    history = []
+    pot = None
+    for it in range(n_iter + 1):
+        pot = PairPotential.from_table(x, y, v2, h_hc=h_hc, h_co=h_co, steepness=steepness, range=range)
+        if it == n_iter:
+            break
+        gas = VertexGas(pot, mu, n_vertices, sigma=sigma, box_every=0, seed=seed + it, threads=threads)
+        gas.run(n_equil, sample_every=n_equil, tune=True, progress=False)
+        snaps = gas.run(n_sweeps, sample_every=snapshot_every, snapshot_every=snapshot_every, progress=progress).snapshots
+        res = measure_g2([(h, gas.gamma) for h in snaps], grid="cartesian", h_max=h_max, bins=bins)
+        g = 0.5 * (res.g2 + res.g2[::-1, ::-1])
+        c = 0.5 * (res.counts + res.counts[::-1, ::-1])
+        ok = (c >= min_count) & (tgt > 0) & (g > 0) & (target.counts >= min_count)
+        d = np.zeros_like(v2)
+        d[ok] = np.log(g[ok] / tgt[ok])
+        history.append(float(np.sqrt(np.sum(c[ok] * d[ok] ** 2) / max(np.sum(c[ok]), 1.0))))
+        v2 = v2 + alpha * d
+    return pot, history
+
+
+def write_potential(group, potential: PairPotential) -> None:
+    """Write a tabulated potential to a ``<point>/potential`` group (docs/results-file.md):
+    datasets ``x_nodes``, ``y_nodes`` [<|f|>], ``v2`` [1] (k_B T), attrs h_hc, h_co, steepness,
+    range (height units), interpolation = "bilinear"."""
+    from . import io
+
+    if potential.table is None:
+        raise ValueError("only tabulated potentials can be written (got an analytic one)")
+    x, y, v = potential.table
+    io.write_array(group, "x_nodes", x, "<|f|>")
+    io.write_array(group, "y_nodes", y, "<|f|>")
+    io.write_array(group, "v2", v, "1")
+    d = potential.description
+    io.write_attrs(group, dict(h_hc=d.get("h_hc"), h_co=d.get("h_co"), steepness=d.get("steepness"),
+                               range=d.get("range"), interpolation="bilinear", height_units="<|f|>"))

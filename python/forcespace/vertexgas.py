@@ -1,0 +1,198 @@
+"""Vertex-gas Monte Carlo in the force-space box (spec force-space §4, supplement Eqs. 24–25).
+
+The box at 𝒩1 = 0 (docs/conventions.md): ``Γ(μ) = [[−σ, −σ/μ], [σ/μ, σ]]`` with **columns**
+``Γx = (−σ, σ/μ)``, ``Γy = (−σ/μ, σ)``, ``σ = Γyy = 15`` by default, area
+``A = σ²(1/μ² − 1)`` (Eq. 16); vertices at ``h = Γ s``, ``s ∈ [0, 1)²`` (Eq. 25); heights in
+units of the mean edge force.
+
+Energy (Eq. 24) ``E = Σ_{i<j} V(h_j − h_i) + N_v f_p* A`` (each pair once **[choice]**, β = 1),
+``f_p* = 1/A_obs`` by default. Moves: single-vertex Gaussian displacements (standard deviation
+``step`` = 0.01 per component, variance 1e-4; adaptive during ``tune`` runs), and every
+``box_every`` (10) sweeps a box move in μ with affine vertex motion, accepted with
+``min(1, exp(−λΔU − N_v f_p* ΔA + N_v ln(A'/A) + ln(|dA/dμ|'/|dA/dμ|)))`` (measure dA).
+Sweeps are checkerboard-parallel (rayon; cells ≥ the potential's range wide along the box's
+reduced directions, grid shifted at random every sweep, one random stream per cell and sweep:
+identical results for a seed whatever ``threads``) or sequential.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _core
+from .potential import PairPotential
+
+__all__ = ["gamma_box", "box_area", "mu_of_area", "VertexGas", "Trace"]
+
+
+def gamma_box(mu: float, sigma: float = 15.0) -> np.ndarray:
+    """Γ(μ) as a 2×2 array, columns Γx = (−σ, σ/μ), Γy = (−σ/μ, σ); ``0 < mu < 1``."""
+    return np.asarray(_core.vg_gamma_box(float(mu), float(sigma)))
+
+
+def box_area(mu, sigma: float = 15.0):
+    """A(μ) = σ²(1/μ² − 1) (Eq. 16)."""
+    mu = np.asarray(mu, dtype=float)
+    return sigma**2 * (1.0 / mu**2 - 1.0)
+
+
+def mu_of_area(a, sigma: float = 15.0):
+    """Inverse of :func:`box_area`: μ = 1/√(1 + A/σ²)."""
+    return 1.0 / np.sqrt(1.0 + np.asarray(a, dtype=float) / sigma**2)
+
+
+@dataclass
+class Trace:
+    """Observables of a run, one entry per sample: ``sweep`` index, pair ``energy`` U (k_B T),
+    box ``mu`` and ``area``; acceptance ratios; ``snapshots`` (heights, (n, N_v, 2)) if asked."""
+
+    sweep: np.ndarray
+    energy: np.ndarray
+    mu: np.ndarray
+    area: np.ndarray
+    translate_acceptance: float
+    box_acceptance: float
+    interrupted: bool = False
+    snapshots: list = field(default_factory=list)
+
+    @property
+    def mean_mu(self) -> float:
+        """⟨μ⟩ over the samples."""
+        return float(np.mean(self.mu))
+
+    def mu_histogram(self, bins=50, range=None):
+        """Normalised histogram of μ: ``(density, edges)``."""
+        return np.histogram(self.mu, bins=bins, range=range, density=True)
+
+
+def _merge(parts):
+    cat = lambda k: np.concatenate([np.asarray(p[k]) for p in parts]) if parts else np.zeros(0)
+    ta = sum(p["translate_attempted"] for p in parts)
+    tacc = sum(p["translate_accepted"] for p in parts)
+    ba = sum(p["box_attempted"] for p in parts)
+    bacc = sum(p["box_accepted"] for p in parts)
+    return (cat("sweep").astype(np.int64), cat("energy"), cat("mu"), cat("area"),
+            tacc / ta if ta else float("nan"), bacc / ba if ba else float("nan"))
+
+
+class VertexGas:
+    """A vertex-gas Monte Carlo simulation (module docstring for the physics).
+
+    Parameters: ``potential`` (:class:`forcespace.potential.PairPotential`); ``mu`` ∈ (0, 1);
+    ``n_vertices`` (≥ 2, uniform random start) or ``s`` (scaled coordinates (N_v, 2));
+    ``sigma`` (15); ``pressure`` f_p* (default ``1/a_obs``, ``a_obs`` default A(μ));
+    ``lam`` ∈ [0, 1] (weight e^{−λU}); ``step`` (0.01); ``box_step`` (half-width in μ, 0.005);
+    ``box_every`` (10; 0 = fixed box, NVT); ``mode`` "checkerboard" | "sequential"; ``seed``;
+    ``threads`` (rayon threads of this simulation).
+    """
+
+    def __init__(self, potential: PairPotential, mu: float, n_vertices: int | None = None, s=None, *,
+                 sigma: float = 15.0, pressure: float | None = None, a_obs: float | None = None,
+                 lam: float = 1.0, step: float = 0.01, box_step: float = 0.005, box_every: int = 10,
+                 mode: str = "checkerboard", seed: int = 0, threads: int = 1):
+        if not (0.0 < mu < 1.0):
+            raise ValueError(f"mu must satisfy 0 < mu < 1, got {mu}")
+        if s is None:
+            if n_vertices is None or int(n_vertices) < 2:
+                raise ValueError(f"n_vertices must be >= 2, got {n_vertices}")
+            rng = np.random.default_rng(seed)
+            s = rng.random((int(n_vertices), 2))
+        s = np.ascontiguousarray(s, dtype=float)
+        if s.ndim != 2 or s.shape[1] != 2 or len(s) < 2:
+            raise ValueError(f"s must have shape (n_vertices >= 2, 2), got {s.shape}")
+        if pressure is None:
+            a = box_area(mu, sigma) if a_obs is None else a_obs
+            if not (a > 0):
+                raise ValueError(f"a_obs must be > 0, got {a}")
+            pressure = 1.0 / a
+        if int(threads) < 1:
+            raise ValueError(f"threads must be >= 1, got {threads}")
+        self.potential = potential
+        self.sigma = float(sigma)
+        self.pressure = float(pressure)
+        self._sim = _core.VertexGasSimulation(potential._core, float(mu), s, float(sigma), float(pressure), float(lam),
+                                             float(step), float(box_step), int(box_every), mode, int(seed), int(threads))
+        self.trace: Trace | None = None
+
+    @property
+    def mu(self) -> float:
+        """Current μ of the box."""
+        return self._sim.mu
+
+    @property
+    def gamma(self) -> np.ndarray:
+        """Current Γ(μ) (columns Γx, Γy)."""
+        return gamma_box(self.mu, self.sigma)
+
+    @property
+    def area(self) -> float:
+        return float(box_area(self.mu, self.sigma))
+
+    @property
+    def energy(self) -> float:
+        """The incrementally updated pair energy U (k_B T)."""
+        return self._sim.energy
+
+    @property
+    def step(self) -> float:
+        return self._sim.step
+
+    def full_energy(self) -> float:
+        """U recomputed from scratch."""
+        return self._sim.full_energy()
+
+    @property
+    def heights(self) -> np.ndarray:
+        """Vertex heights h = Γ s, (N_v, 2)."""
+        return np.asarray(self._sim.heights())
+
+    @property
+    def scaled(self) -> np.ndarray:
+        """Scaled coordinates s ∈ [0, 1)², (N_v, 2)."""
+        return np.asarray(self._sim.scaled())
+
+    def run(self, n_sweeps: int, sample_every: int = 1, tune: bool = False, snapshot_every: int = 0,
+            progress: bool = True) -> Trace:
+        """Runs ``n_sweeps`` sweeps (GIL released), sampling every ``sample_every`` sweeps and
+        keeping the heights every ``snapshot_every`` sweeps (0: none). ``tune`` adapts the steps
+        (equilibration only). Ctrl-C stops cleanly: the samples so far are kept in ``self.trace``
+        (``interrupted=True``) and ``KeyboardInterrupt`` is re-raised."""
+        n_sweeps, sample_every = int(n_sweeps), int(sample_every)
+        if n_sweeps < 0 or sample_every < 1 or snapshot_every < 0:
+            raise ValueError("need n_sweeps >= 0, sample_every >= 1, snapshot_every >= 0")
+        bar = None
+        if progress:
+            from tqdm.auto import tqdm
+
+            bar = tqdm(total=n_sweeps, desc="vertex gas", unit="sweep", leave=False)
+        chunk = snapshot_every if snapshot_every > 0 else max(1, min(n_sweeps, 100))
+        parts, snaps, done, err = [], [], 0, None
+        last = [0]
+
+        def cb(k):
+            if bar is not None:
+                bar.update(k - last[0])
+                last[0] = k
+
+        try:
+            while done < n_sweeps:
+                n = min(chunk, n_sweeps - done) if snapshot_every > 0 else n_sweeps - done
+                last[0] = 0
+                d = self._sim.run(n, sample_every, bool(tune), min(chunk, max(n, 1)), cb)
+                parts.append(d)
+                done += n
+                if "error" in d:
+                    err = d["error"]
+                    break
+                if snapshot_every > 0:
+                    snaps.append(self.heights)
+        finally:
+            if bar is not None:
+                bar.close()
+        sweep, energy, mu, area, ta, ba = _merge(parts)
+        self.trace = Trace(sweep, energy, mu, area, ta, ba, err is not None, snaps)
+        if err is not None:
+            raise err
+        return self.trace
