@@ -14,7 +14,8 @@ range — never a traceback from deep inside a stage. See docs/pipeline.md for e
                  ``snapshots`` (steady-state snapshots kept), ``extra`` (a table passed verbatim
                  to :func:`forcespace.simulate`)
 ``[tiling]``     ``kinds`` ("all" or a list of force kinds), ``remove_rattlers``
-``[g2]``         ``h_max`` (largest |h|, mean-force units), ``bins`` (per axis), ``radial_bins``
+``[g2]``         ``h_max`` (largest |h|, mean-force units; clipped to what the box allows),
+                 ``bins`` (per axis), ``radial_bins`` over ``radial_h_max``, ``fit_h_max`` (Eq. 18)
 ``[potential]``  ``h_hc`` (Eq. 22), ``h_co`` (Eq. 23), ``fermi_steepness``
 ``[montecarlo]`` ``n_vertices``, ``sigma_box`` (σ = Γ_yy of the box), ``mu_min``, ``mu_max``,
                  ``n_mu``, ``n_mc`` (configurations per μ), ``sweeps``, ``threads``
@@ -93,6 +94,8 @@ _SCHEMA = {
         "h_max": ((int, float), _pos, "a number > 0 (mean-force units)"),
         "bins": (int, _int_ge(4), "an integer ≥ 4"),
         "radial_bins": (int, _int_ge(4), "an integer ≥ 4"),
+        "radial_h_max": ((int, float), _pos, "a number > 0 (reach of the radial g2)"),
+        "fit_h_max": ((int, float), _pos, "a number > 0 (Eq. 18 fitted for |h| below it)"),
     },
     "potential": {
         "h_hc": ((int, float), _pos, "a number > 0"),

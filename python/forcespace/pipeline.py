@@ -86,7 +86,8 @@ class Stage:
     (this point's seed) and ``input_file``. ``available()`` returns None when the engine is
     installed, else the reason. ``tables`` are the configuration tables it reads;
     ``requires`` the stages whose records it reads. Module-level functions only (they are
-    pickled to the workers).
+    pickled to the workers). ``writes_file``: ``run(cfg, path, ctx)`` gets the point file's
+    path and commits its own records (the simulator, which checkpoints into the file).
     """
 
     name: str
@@ -94,6 +95,7 @@ class Stage:
     available: Callable
     tables: tuple = ()
     requires: tuple = ()
+    writes_file: bool = False
 
 
 # ----------------------------------------------------------------------------- engines
@@ -116,56 +118,63 @@ def _avail_simulation():
 
 
 def _avail_tiling():
-    return _missing("tiling", ("tile",), "tile")
+    return _missing("tiling", ("tile", "write_tiling", "read_tiling"), "tile")
 
 
 def _avail_g2():
-    return _missing("correlation", (), "tile")
+    return _missing("correlation", ("g2", "radial_g2", "lobe_angles", "write_g2"), "tile")
 
 
 def _avail_fit():
-    return _missing("fitting", (), "tile")
+    return _missing("fitting", ("fit_g2", "write_fit"), "tile")
 
 
 def _avail_potential():
-    return _missing("potential", (), "vg")
+    return _missing("potential", ("PairPotential", "write_potential"), "vg")
 
 
 def _avail_montecarlo():
-    return _missing("vertexgas", (), "vg")
+    return _missing("vertexgas", ("VertexGas", "box_area"), "vg")
 
 
-def _avail_theory():
-    return _missing("freeenergy", (), "vg")
+def _avail_always():
+    return None
 
 
-def _engine_stage(module: str, writer: str):
-    """The stage function of an engine: ``forcespace.<module>.<writer>(cfg, point, ctx)``.
-
-    Each engine owns its records (docs/results-file.md); the pipeline calls the engine's stage
-    entry point, which reads the upstream records of the open point group and writes its own.
-    """
-    import importlib
-
-    m = importlib.import_module(f"forcespace.{module}")
-    fn = getattr(m, writer, None)
-    if fn is None:
-        raise PipelineError(f"forcespace.{module} has no pipeline entry point {writer}(config, point, ctx)")
-    return fn
-
-
-def _run_simulation(cfg: Config, point, ctx: dict) -> dict:
+# Each adapter below calls an engine's public API and its results-file writer; the records
+# are the engine's (docs/results-file.md). Summary attributes the pipeline adds to a stage group
+# for the figures are listed in docs/pipeline.md.
+def _run_simulation(cfg: Config, path, ctx: dict) -> dict:
+    """Simulation stage (writes the point file itself: the simulator checkpoints into it, so a
+    killed run resumes mid-way)."""
     if ctx.get("input_file"):
-        return _import_simulation(point, ctx)
-    return _engine_stage("simulate", "pipeline_stage")(cfg, point, ctx)
+        return _import_simulation(path, ctx)
+    from .simulate import simulate
+
+    sim = cfg["simulation"]
+    n_snap = sim["snapshots"]
+    tr, st = float(sim["transient"]), float(sim["strain"])
+    snaps = [tr + (st - tr) * (k + 1) / n_snap for k in range(n_snap)]
+    resume = False
+    with fio.open_results(path, "r") as f:
+        g = fio.point_group(f, ctx["phi"], ctx["sigma"])
+        resume = "simulation" in g and "checkpoint" in g["simulation"]
+    res = simulate(ctx["phi"], ctx["sigma"], n=int(sim["n_particles"]), strain=st, seed=ctx["seed"] % 2**31,
+                   snapshot_strains=snaps, results=str(path), resume=resume, transient=tr, progress=False,
+                   **sim["extra"])
+    if res.outcome == "interrupted":
+        raise KeyboardInterrupt
+    return {"outcome": res.outcome, "viscosity": res.summary.get("viscosity"), "mu": res.summary.get("mu"),
+            "snapshots": len(res.snapshots), "steps_per_second": res.steps_per_second}
 
 
-def _import_simulation(point, ctx: dict) -> dict:
+def _import_simulation(path, ctx: dict) -> dict:
     src_path = ctx["input_file"]
-    with fio.open_results(src_path, "r") as src:
-        name = fio.point_name(ctx["phi"], ctx["sigma"])
+    name = fio.point_name(ctx["phi"], ctx["sigma"])
+    with fio.open_results(src_path, "r") as src, fio.open_results(path, "a") as f:
         if "points" not in src or name not in src["points"] or "simulation" not in src["points"][name]:
             raise PipelineError(f"{src_path}: no points/{name}/simulation to import")
+        point = fio.point_group(f, ctx["phi"], ctx["sigma"])
         if "simulation" in point:
             del point["simulation"]
         src.copy(src["points"][name]["simulation"], point, name="simulation")
@@ -173,32 +182,182 @@ def _import_simulation(point, ctx: dict) -> dict:
     return {"snapshots": n, "source": str(src_path), "_status": "imported"}
 
 
+def _steady_snapshots(cfg, point):
+    sim = point["simulation"]
+    if "snapshots" not in sim or not len(sim["snapshots"]):
+        raise PipelineError("no simulation/snapshots to tile")
+    tr = float(cfg["simulation"]["transient"])
+    out = []
+    for name in fio.list_snapshots(sim["snapshots"]):
+        snap = fio.read_snapshot(sim["snapshots"][name])
+        if not (snap.strain >= tr):
+            continue
+        out.append((name, snap))
+    if not out:
+        raise PipelineError(f"no snapshot at strain ≥ simulation.transient = {tr}")
+    return out
+
+
+def _mean_err(x):
+    x = np.asarray(x, dtype=float)
+    return float(np.mean(x)), (float(np.std(x, ddof=1) / np.sqrt(x.size)) if x.size > 1 else float("nan"))
+
+
 def _run_tiling(cfg, point, ctx):
-    return _engine_stage("tiling", "pipeline_stage")(cfg, point, ctx)
+    from .tiling import tile, write_tiling
+
+    tc = cfg["tiling"]
+    kinds = None if tc["kinds"] == "all" else list(tc["kinds"])
+    grp = fio.stage_group(point, "tiling", create=True)
+    for k in list(grp):
+        del grp[k]
+    tilings, failures = [], {}
+    for name, snap in _steady_snapshots(cfg, point):
+        try:
+            t = tile(snap, kinds=kinds, remove_rattlers=bool(tc["remove_rattlers"]))
+        except ValueError as e:
+            failures[name] = str(e)
+            continue
+        write_tiling(grp, t, name, snapshot_ref=f"simulation/snapshots/{name}", kinds=kinds)
+        tilings.append(t)
+    if not tilings:
+        raise PipelineError(f"no snapshot could be tiled: {failures}")
+    summ = {"n_tilings": len(tilings), "failures": failures}
+    for key, fn in (("P", lambda t: t.p), ("N1", lambda t: t.n1), ("rho_v", lambda t: t.rho_v),
+                    ("mu", lambda t: t.mu), ("sigma", lambda t: t.sigma), ("area", lambda t: t.area),
+                    ("n_vertices", lambda t: t.n_vertices)):
+        summ[key], summ[key + "_err"] = _mean_err([fn(t) for t in tilings])
+    fio.write_attrs(grp, {"pipeline_summary": "means over the tilings ± standard errors", **summ})
+    return {k: v for k, v in summ.items() if not isinstance(v, dict)}
+
+
+def _read_tilings(point):
+    from .tiling import read_tiling
+
+    grp = fio.stage_group(point, "tiling")
+    return [read_tiling(grp[n]) for n in sorted(grp) if isinstance(grp[n], type(grp))]
 
 
 def _run_g2(cfg, point, ctx):
-    return _engine_stage("correlation", "pipeline_stage")(cfg, point, ctx)
+    from .correlation import g2, lobe_angles, radial_g2, write_g2
+
+    gc = cfg["g2"]
+    tilings = _read_tilings(point)
+    grp = fio.stage_group(point, "g2", create=True)
+    # the histogram must fit the box: √2·h_max ≤ half the smallest width of every tiling's box
+    reach = min(_smallest_width(t.gamma) for t in tilings) / (2 * np.sqrt(2))
+    h_max = float(min(gc["h_max"], 0.999 * reach))
+    cart = g2(tilings, grid="cartesian", h_max=h_max, bins=int(gc["bins"]))
+    write_g2(grp, cart, "cartesian")
+    rad = radial_g2(tilings, h_max=min(h_max, float(gc["radial_h_max"])), bins=int(gc["radial_bins"]))
+    write_g2(grp, rad, "radial")
+    out = {"n_snapshots": cart.n_snapshots, "h_max": h_max, "h_max_requested": float(gc["h_max"])}
+    try:
+        la = lobe_angles(tilings)
+        out.update(theta1=la.theta1, theta1_err=la.err1, theta2=la.theta2, theta2_err=la.err2)
+    except ValueError as e:
+        out["lobe_angles"] = f"not determined: {e}"
+    fio.write_attrs(grp, out)
+    return out
+
+
+def _smallest_width(gamma) -> float:
+    """Smallest width of the periodic parallelogram spanned by the columns of ``gamma``
+    (Lagrange–Gauss reduced basis: area over the longer reduced vector)."""
+    a, b = np.asarray(gamma, dtype=float)[:, 0].copy(), np.asarray(gamma, dtype=float)[:, 1].copy()
+    for _ in range(100):
+        if a @ a > b @ b:
+            a, b = b, a
+        m = np.round((a @ b) / (a @ a))
+        if m == 0:
+            break
+        b = b - m * a
+    area = abs(a[0] * b[1] - a[1] * b[0])
+    return float(area / max(np.linalg.norm(a), np.linalg.norm(b)))
 
 
 def _run_fit(cfg, point, ctx):
-    return _engine_stage("fitting", "pipeline_stage")(cfg, point, ctx)
+    from .correlation import read_g2
+    from .fitting import fit_g2, write_fit
+
+    rad = read_g2(fio.stage_group(point, "g2")["radial"])
+    fit = fit_g2(rad, h_max=float(cfg["g2"]["fit_h_max"]))
+    grp = fio.stage_group(point, "fit", create=True)
+    write_fit(grp, fit, "eq18")
+    s = fit.summary()
+    keep = {k: s[k] for k in ("C", "C_err", "a", "a_err", "b", "b_err", "H", "H_err", "xi", "xi_err", "I", "I_err")}
+    fio.write_attrs(grp, keep)
+    return keep
 
 
 def _run_potential(cfg, point, ctx):
-    return _engine_stage("potential", "pipeline_stage")(cfg, point, ctx)
+    from .correlation import read_g2
+    from .potential import PairPotential, write_potential
+
+    pc = cfg["potential"]
+    cart = read_g2(fio.stage_group(point, "g2")["cartesian"])
+    pot = PairPotential.from_g2(cart.edges[0], cart.edges[1], cart.g2, cart.counts, h_hc=float(pc["h_hc"]), h_co=float(pc["h_co"]),
+                                steepness=float(pc["fermi_steepness"]))
+    grp = fio.stage_group(point, "potential", create=True)
+    write_potential(grp, pot)
+    return {"range": pot.description.get("range")}
+
+
+def _load_potential(point, cfg):
+    from .potential import PairPotential
+
+    g = fio.stage_group(point, "potential")
+    x = fio.read_array(g, "x_nodes")[0]
+    y = fio.read_array(g, "y_nodes")[0]
+    v = fio.read_array(g, "v2")[0]
+    a = fio.read_attrs(g)
+    return PairPotential.from_table(x, y, v, h_hc=a.get("h_hc"), h_co=a.get("h_co"),
+                                    steepness=a.get("steepness", cfg["potential"]["fermi_steepness"]),
+                                    range=a.get("range"))
 
 
 def _run_montecarlo(cfg, point, ctx):
-    return _engine_stage("vertexgas", "pipeline_stage")(cfg, point, ctx)
+    """NPT vertex-gas run (box moves in μ) with the point's potential; f_p* = 1/A(μ_obs) in
+    the Monte Carlo box (μ_obs: the tilings' mean μ, clipped into [mu_min, mu_max])."""
+    from .vertexgas import VertexGas, box_area
+
+    mc = cfg["montecarlo"]
+    tsum = fio.read_attrs(fio.stage_group(point, "tiling"))
+    mu_obs = float(np.clip(tsum.get("mu", 0.3), mc["mu_min"], mc["mu_max"]))
+    pot = _load_potential(point, cfg)
+    sigma = float(mc["sigma_box"])
+    vg = VertexGas(pot, mu_obs, int(mc["n_vertices"]), sigma=sigma, a_obs=float(box_area(mu_obs, sigma)),
+                   seed=ctx["seed"] % 2**63, threads=int(mc["threads"]))
+    n = int(mc["sweeps"])
+    vg.run(max(n // 2, 10), sample_every=10, tune=True, progress=False)
+    tr = vg.run(n, sample_every=10, progress=False)
+    grp = fio.stage_group(point, "montecarlo", create=True)
+    fio.write_table(grp, "npt", {"sweep": tr.sweep.astype(float), "energy": tr.energy, "mu": tr.mu, "area": tr.area},
+                    {"sweep": "1", "energy": "1", "mu": "1", "area": "<|f|>^2"})
+    m, e = _block_mean(tr.mu)
+    out = {"mean_mu": m, "mean_mu_err": e, "mu_obs": mu_obs, "translate_acceptance": tr.translate_acceptance,
+           "box_acceptance": tr.box_acceptance, "n_vertices": int(mc["n_vertices"]), "sigma_box": sigma,
+           "pressure": vg.pressure, "sweeps": n}
+    fio.write_attrs(grp, out)
+    return out
+
+
+def _block_mean(x, n_blocks: int = 8):
+    x = np.asarray(x, dtype=float)
+    if x.size < 2 * n_blocks:
+        return float(np.mean(x)), float("nan")
+    b = np.array([c.mean() for c in np.array_split(x, n_blocks)])
+    return float(x.mean()), float(b.std(ddof=1) / np.sqrt(n_blocks))
 
 
 def _run_theory(cfg, point, ctx):
-    return _engine_stage("freeenergy", "pipeline_stage")(cfg, point, ctx)
-
-
-def _avail_always():
-    return None
+    """μ_theory at this point: ⟨μ⟩ of the NPT vertex-gas run (spec §5: the minimum of F(μ)
+    must agree with it; the free-energy route is used when forcespace.freeenergy provides it)."""
+    a = fio.read_attrs(fio.stage_group(point, "montecarlo"))
+    out = {"mu_theory": float(a["mean_mu"]), "mu_theory_err": float(a["mean_mu_err"]),
+           "method": "NPT Monte Carlo <mu>"}
+    fio.write_attrs(fio.stage_group(point, "theory", create=True), out)
+    return out
 
 
 def default_stages(*, imported: bool = False) -> list[Stage]:
@@ -206,13 +365,13 @@ def default_stages(*, imported: bool = False) -> list[Stage]:
     input file's records instead of simulating)."""
     return [
         Stage("simulation", _run_simulation, _avail_always if imported else _avail_simulation,
-              ("simulation", "input")),
+              ("simulation", "input"), writes_file=True),
         Stage("tiling", _run_tiling, _avail_tiling, ("tiling",), ("simulation",)),
         Stage("g2", _run_g2, _avail_g2, ("g2",), ("tiling",)),
-        Stage("fit", _run_fit, _avail_fit, (), ("g2",)),
+        Stage("fit", _run_fit, _avail_fit, ("g2",), ("g2",)),
         Stage("potential", _run_potential, _avail_potential, ("potential",), ("g2",)),
         Stage("montecarlo", _run_montecarlo, _avail_montecarlo, ("montecarlo",), ("potential", "tiling")),
-        Stage("theory", _run_theory, _avail_theory, ("rheology",), ("montecarlo",)),
+        Stage("theory", _run_theory, _avail_always, (), ("montecarlo",)),
     ]
 
 
@@ -335,9 +494,10 @@ def run_point(config_data: dict, phi: float, sigma: float, out_dir, *, stages: l
             continue
         t0 = time.perf_counter()
         try:
+            pre = st.run(cfg, path, ctx) or {} if st.writes_file else None
             with fio.open_results(path, "a") as f:
                 g = fio.point_group(f, phi, sigma)
-                result = st.run(cfg, g, ctx) or {}
+                result = pre if pre is not None else (st.run(cfg, g, ctx) or {})
                 rec.update(status=result.get("_status", "done"), seconds=round(time.perf_counter() - t0, 3),
                            results=_jsonable(result), finished_utc=_utc())
                 status[st.name] = rec
@@ -651,6 +811,8 @@ def collect_flow(f, transient: float) -> tuple[dict, dict]:
             a = fio.read_attrs(sim["summary"])
             if "jammed" in a:
                 jam = bool(a["jammed"])
+            elif "outcome" in a:  # the simulator: "finished" | "jammed" | "interrupted"
+                jam = a["outcome"] == "jammed"
         try:
             ss = rh.steady_state(table, sig, transient=transient, jammed=jam)
         except (ValueError, KeyError) as e:

@@ -906,7 +906,7 @@ def steady_state(columns: dict, sigma: float, *, transient: float, n_blocks: int
                  jammed: bool | None = None) -> SteadyState:
     """Steady-state η and μ of a stress-controlled run from its time series.
 
-    ``columns``: ``strain`` (1), ``sigma_xy`` and ``particle_pressure`` (σ0, pressure positive in
+    ``columns``: ``strain`` (1), ``sigma_xy`` (or ``shear_stress``) and ``particle_pressure`` (σ0, positive in
     compression), and ``time`` (6πη0a²/F0) or ``shear_rate`` (γ̇0); ``sigma`` the imposed σ_xy (σ0).
     Rows with strain ≥ ``transient`` form the window. η = σ·Δt/Δγ over the window (= σ/⟨γ̇⟩ in
     time, exact for any sampling) when ``time`` is present, else σ/⟨γ̇⟩ of the rows;
@@ -916,9 +916,11 @@ def steady_state(columns: dict, sigma: float, *, transient: float, n_blocks: int
     Raises ``ValueError`` if the run never reached ``transient``.
     """
     strain = np.asarray(columns["strain"], dtype=float)
-    if "sigma_xy" not in columns or "particle_pressure" not in columns:
-        raise ValueError("steady_state needs columns strain, sigma_xy, particle_pressure and time or shear_rate")
-    sxy = np.asarray(columns["sigma_xy"], dtype=float)
+    key = "sigma_xy" if "sigma_xy" in columns else "shear_stress"
+    if key not in columns or "particle_pressure" not in columns:
+        raise ValueError("steady_state needs columns strain, sigma_xy (or shear_stress), particle_pressure "
+                         "and time or shear_rate")
+    sxy = np.asarray(columns[key], dtype=float)
     p = np.asarray(columns["particle_pressure"], dtype=float)
     t = np.asarray(columns["time"], dtype=float) if "time" in columns else None
     gd = np.asarray(columns["shear_rate"], dtype=float) if "shear_rate" in columns else None
