@@ -256,5 +256,44 @@ def write_demo(path) -> None:
         )
 
 
+# --------------------------------------------------------------------------------------------
+# pipeline and plot (python/forcespace/pipeline.py, python/forcespace/plots/figures.py)
+# --------------------------------------------------------------------------------------------
+
+
+@command(
+    "pipeline",
+    help="run the whole chain over a (phi, sigma) grid (simulate → tiling → g2/fit → potential → "
+         "Monte Carlo → mu_theory → rheology and figures); resumable",
+    arguments=[
+        arg("--preset", choices=["quick", "paper"], default=None, help="shipped configuration (default quick)"),
+        arg("--config", default=None, metavar="FILE", help="TOML configuration laid over the preset"),
+        arg("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler (tcp://host:8786); default: local processes"),
+        arg("--workers", type=positive_int, default=None, metavar="N", help="local worker processes"),
+        arg("--out", required=True, metavar="DIR", help="output directory (points/, results.h5, figures/)"),
+        arg("--no-plots", action="store_true", help="do not write the figures"),
+    ],
+)
+def _pipeline(args) -> int:
+    from .pipeline import cli_pipeline
+
+    return cli_pipeline(args, CommandError)
+
+
+@command(
+    "plot",
+    help="write the paper's figures (Figs. 1-15 where the data exist) from a results file as PNG",
+    arguments=[
+        arg("file", help="results file (.h5), e.g. OUT/results.h5 of a pipeline"),
+        arg("--out", default=None, metavar="DIR", help="directory for the PNGs (default: figures/ beside FILE)"),
+        arg("--fig", action="append", default=None, metavar="N", help="only figure N (1-15 or 'flow'); repeatable"),
+    ],
+)
+def _plot(args) -> int:
+    from .plots.figures import cli_plot
+
+    return cli_plot(args, CommandError)
+
+
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())

@@ -1006,3 +1006,48 @@ def read_rheology(f) -> dict:
 
 
 __all__ += ["run_study_stage", "read_rheology", "collect_flow", "collect_theory"]
+
+
+# ----------------------------------------------------------------------------- command line
+def cli_pipeline(args, command_error) -> int:
+    """``forcespace pipeline``: see :mod:`forcespace.cli`. Bad configuration or an unreachable
+    scheduler → ``command_error`` (a one-line message, exit code 1); Ctrl-C → exit code 130."""
+    import sys
+
+    try:
+        cfg = load_config(args.config, preset=args.preset)
+    except ConfigError as e:
+        raise command_error(str(e)) from None
+    est = estimate_cost(cfg)
+    if args.workers:
+        est["workers"] = args.workers
+        est["wall_s_local"] = est["total_cpu_s"] / args.workers
+    print(f"forcespace pipeline: {cfg['study']['name']} ({cfg.source}); {len(cfg.points) if not cfg['input']['file'] else 'imported'} points "
+          f"φ = {cfg.phi}, σ = {cfg.sigma} σ0 → {args.out}")
+    print(format_cost(est))
+    for k, v in stage_availability(default_stages(imported=bool(cfg["input"]["file"]))).items():
+        print(f"  stage {k:<10} {'ready' if v is None else 'UNAVAILABLE: ' + v}")
+    sys.stdout.flush()
+    try:
+        rep = run_pipeline(cfg, args.out, scheduler=args.scheduler, workers=args.workers,
+                           plots=False if args.no_plots else None, progress=True,
+                           log=lambda m: print(f"  {m}", file=sys.stderr))
+    except PipelineError as e:
+        raise command_error(str(e)) from None
+    print("per-stage results (points):")
+    for stage, c in rep.counts().items():
+        print(f"  {stage:<10} " + ", ".join(f"{n} {k}" for k, n in sorted(c.items())))
+    failed = [(p, st, r.get("reason", "")) for p, ss in rep.statuses.items() for st, r in ss.items()
+              if r["status"] == "failed"]
+    for p, st, why in failed[:10]:
+        print(f"  failed: {p} {st}: {why}")
+    print(f"study file: {rep.study_file}")
+    if rep.figures:
+        print(f"figures: {len(rep.figures)} in {Path(rep.figures[0]).parent}")
+    if rep.interrupted:
+        print("interrupted: rerun the same command to resume", file=sys.stderr)
+        return 130
+    return 0
+
+
+__all__ += ["cli_pipeline"]

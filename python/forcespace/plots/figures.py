@@ -46,8 +46,8 @@ FIGURE_NAMES = {
 #: is read with :func:`forcespace.io.read_attrs` from ``<point>/<stage>`` (value, and its error
 #: from ``<attribute>_err`` when present).
 SCALAR_FIGURES = {
-    3: ("tiling", [("P", "𝒫")], "𝒫 (mean edge force)"),
-    4: ("tiling", [("N1", "𝒩1")], "𝒩1 (mean edge force)"),
+    3: ("tiling", [("P", r"$\mathcal{P}$")], r"$\mathcal{P}$ (mean edge force)"),
+    4: ("tiling", [("N1", r"$\mathcal{N}_1$")], r"$\mathcal{N}_1$ (mean edge force)"),
     5: ("tiling", [("rho_v", "ρ_v")], "ρ_v = N_v / A"),
     8: ("fit", [("xi", "ξ")], "ξ (Eq. 20)"),
     9: ("fit", [("H", "H")], "H (Eq. 19)"),
@@ -165,8 +165,9 @@ def write_figures(results_file, out_dir, *, figures=None, dpi: int = 120,
                     if allsig:
                         s = np.concatenate(allsig)
                         srange = (s.min() / 5, s.max() * 5)
+                    pts = None if flow is None else (flow["phi"], flow["sigma"], flow["jammed"] > 0)
                     fig = pr.plot_phase_diagram(d.get("simulation"), d.get("theory"), r["wyart_cates"],
-                                                sigma_range=srange).figure
+                                                sigma_range=srange, points=pts).figure
                 else:
                     why = "no phase diagram in /rheology"
             elif n == 6:
@@ -202,3 +203,30 @@ def write_figures(results_file, out_dir, *, figures=None, dpi: int = 120,
             written.append(path)
             log(f"Fig. {n}: {path}")
     return written
+
+
+def cli_plot(args, command_error) -> int:
+    """``forcespace plot FILE [--out DIR] [--fig N ...]``."""
+    import sys
+
+    figs = None
+    if args.fig:
+        figs = []
+        for x in args.fig:
+            if x == "flow":
+                figs.append(x)
+                continue
+            try:
+                n = int(x)
+            except ValueError:
+                raise command_error(f"--fig {x!r}: expected a figure number 1-15 or 'flow'") from None
+            if n not in FIGURE_NAMES:
+                raise command_error(f"--fig {n}: expected a figure number 1-15 or 'flow'")
+            figs.append(n)
+    out = Path(args.out) if args.out else Path(args.file).resolve().parent / "figures"
+    paths = write_figures(args.file, out, figures=figs, log=lambda m: print(f"  {m}", file=sys.stderr))
+    print(f"wrote {len(paths)} figure(s) to {out}")
+    return 0
+
+
+__all__ += ["cli_plot"]

@@ -70,14 +70,16 @@ def plot_eq1(phi, mu, eta, fit: rh.Eq1Fit | None = None, *, eta_err=None, ax=Non
 
 def plot_phase_diagram(simulation: rh.PhaseDiagram | None = None, theory: rh.PhaseDiagram | None = None,
                        wyart_cates: rh.WyartCates | None = None, *, sigma_range=(1e-2, 1e3),
-                       phi_range=None, ax=None):
+                       phi_range=None, points=None, ax=None):
     """Fig. 2: the (φ, σ) DST phase diagram from simulation, theory and Wyart–Cates on one plot.
 
     Red: the DST locus (dγ̇/dσ = 0, d ln η/d ln σ = 1): simulation ▲ onset / ▼ end points,
     theory solid line, Wyart–Cates closed form φ_DST(σ) thin dashed. Blue: the shear-jamming
     boundary (no flowing state above it): simulation ■ with the bracketing stresses as error bars,
     theory solid, Wyart–Cates σ_SJ(φ) dashed. Black dashed / dash-dotted verticals: φ_J^μ and
-    φ_J^0 (from the Wyart–Cates fit or model); red dashed vertical: φ_DST.
+    φ_J^0 (from the Wyart–Cates fit or model); red dashed vertical: φ_DST. ``points`` =
+    (φ, σ, jammed) of the simulated state points, drawn as grey dots (flowing) and crosses
+    (shear jammed).
     """
     ax = _axes(ax, (7.8, 4.4))
     lo_s, hi_s = sigma_range
@@ -86,6 +88,13 @@ def plot_phase_diagram(simulation: rh.PhaseDiagram | None = None, theory: rh.Pha
         pts = np.concatenate(phis_all) if phis_all else np.array([0.70, 0.80])
         extra = [] if wyart_cates is None else [wyart_cates.phi_0 + 0.005]
         phi_range = (min(pts.min(), 0.74) - 0.005, max([pts.max() + 0.005] + extra))
+    if points is not None:
+        pp, ps, pj = (np.asarray(a) for a in points)
+        pj = pj.astype(bool)
+        if (~pj).any():
+            ax.plot(pp[~pj], ps[~pj], "o", color="0.6", ms=4, label="simulated: flowing")
+        if pj.any():
+            ax.plot(pp[pj], ps[pj], "x", color="0.3", ms=6, label="simulated: shear jammed")
     if wyart_cates is not None:
         s = np.logspace(np.log10(lo_s), np.log10(hi_s), 400)
         ax.plot(wyart_cates.dst_phi(s), s, "r--", lw=1, label="Wyart–Cates: DST")
@@ -136,7 +145,8 @@ def plot_phase_diagram(simulation: rh.PhaseDiagram | None = None, theory: rh.Pha
     ax.set_ylabel("σ_xy / σ0")
     ax.set_title("Fig. 2: DST phase diagram (CST left of φ_DST; right of φ_J^μ DST into shear jamming)",
                  fontsize=8)
-    ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     return ax
 
 
