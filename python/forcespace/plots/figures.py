@@ -21,8 +21,9 @@ flow     simulated flow curves η(σ), γ̇(σ) with the Wyart–Cates fit   /rh
 
 Figures of the tiling and Monte Carlo stages come from :mod:`forcespace.plots.tiling` and
 :mod:`forcespace.plots.montecarlo` when those modules provide ``figure(number, results_file)``
-(returning a matplotlib Figure, or None when the data are missing); per-point scalars (Figs. 3–5,
-8–10, 12) are drawn here from the attributes named in :data:`SCALAR_FIGURES`.
+(returning a matplotlib Figure, or None when the data are missing); otherwise Figs. 7 and 11 are
+drawn here from ``<point>/g2`` and ``<point>/fit``. Per-point scalars (Figs. 3–5, 8–10, 12) are
+drawn from the attributes named in :data:`SCALAR_FIGURES`.
 """
 
 from __future__ import annotations
@@ -104,6 +105,68 @@ def _scalar_figure(f, number: int):
     ax.set_ylabel(ylabel)
     ax.set_title(f"Fig. {number}")
     ax.legend(fontsize=7)
+    return fig, ""
+
+
+def _nearest_point_with(f, stage: str, record: str, target=(0.76, 10.0)):
+    from .. import io as fio
+
+    best = None
+    for phi, sig in fio.list_points(f):
+        g = fio.point_group(f, phi, sig)
+        if stage in g and record in g[stage]:
+            d = abs(phi - target[0]) / 0.01 + abs(np.log10(sig / target[1]))
+            if best is None or d < best[0]:
+                best = (d, phi, sig)
+    return None if best is None else best[1:]
+
+
+def _g2_figure(f, number: int):
+    """Fig. 7 (radial g2 with the Eq. 18 fit) or Fig. 11 (g2(h_x, h_y)) at the point nearest to
+    φ = 0.76, σ = 10σ0 (the supplement's example points)."""
+    import matplotlib.pyplot as plt
+
+    from .. import io as fio
+    from ..correlation import read_g2
+
+    if number == 7:
+        pt = _nearest_point_with(f, "g2", "radial")
+        if pt is None:
+            return None, "no <point>/g2/radial in the file"
+        g = fio.point_group(f, *pt)
+        rad = read_g2(g["g2"]["radial"])
+        h = rad.centers[0]
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.5, 3.8), constrained_layout=True)
+        for ax in (a1, a2):
+            ax.errorbar(h, rad.g2[:, 0], yerr=rad.err[:, 0], fmt=".", ms=4, label="g2 (tilings)")
+        if "fit" in g and "eq18" in g["fit"]:
+            from ..fitting import eq18, read_fit
+
+            fit = read_fit(g["fit"]["eq18"])
+            hf = np.linspace(max(h[0], 1e-3), h[-1], 400)
+            for ax in (a1, a2):
+                ax.plot(hf, eq18(hf, fit.c, fit.a, fit.b), "r-",
+                        label=f"Eq. 18: C = {fit.c:.3g}, a = {fit.a:.3g}, b = {fit.b:.3g}")
+        a2.set_xscale("log")
+        a2.set_yscale("log")
+        for ax in (a1, a2):
+            ax.set_xlabel("|h| (mean edge force)")
+            ax.set_ylabel("g2(|h|)")
+        a1.set_title(f"Fig. 7: φ = {pt[0]:.3f}, σ = {pt[1]:g}σ0")
+        a1.legend(fontsize=7)
+        return fig, ""
+    pt = _nearest_point_with(f, "g2", "cartesian", (0.77, 1.0))
+    if pt is None:
+        return None, "no <point>/g2/cartesian in the file"
+    cart = read_g2(fio.point_group(f, *pt)["g2"]["cartesian"])
+    fig, ax = plt.subplots(figsize=(5.2, 4.4), constrained_layout=True)
+    m = ax.pcolormesh(cart.edges[0], cart.edges[1], cart.g2.T, shading="flat", cmap="magma",
+                      vmin=0, vmax=max(2.0, float(np.percentile(cart.g2, 99))))
+    fig.colorbar(m, ax=ax, label="g2")
+    ax.set_aspect("equal")
+    ax.set_xlabel("h_x (mean edge force)")
+    ax.set_ylabel("h_y")
+    ax.set_title(f"Fig. 11: g2(h) at φ = {pt[0]:.3f}, σ = {pt[1]:g}σ0")
     return fig, ""
 
 
@@ -190,6 +253,9 @@ def write_figures(results_file, out_dir, *, figures=None, dpi: int = 120,
                 fig, why = _scalar_figure(f, n)
             elif n in (7, 11):
                 fig, why = _delegate("tiling", n, results_file)
+                if fig is None:
+                    fig, why2 = _g2_figure(f, n)
+                    why = why2 or why
             elif n in (14, 15):
                 fig, why = _delegate("montecarlo", n, results_file)
             if fig is None:
