@@ -220,3 +220,33 @@ def test_failing_stage_is_recorded_and_blocks_dependents(logdir, tmp_path):
     assert st["tiling"]["status"] == "failed" and "boom" in st["tiling"]["reason"]
     assert st["g2"]["status"] == "blocked" and "tiling" in st["g2"]["reason"]
     assert st["simulation"]["status"] == "done"
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_ctrl_c_stops_cleanly_keeping_finished_points(logdir, tmp_path, workers):
+    out = tmp_path / "out"
+    script = (
+        "import sys; sys.path.insert(0, %r)\n"
+        "import test_pipeline_orchestration as t\n"
+        "from forcespace import pipeline as pl\n"
+        "rep = pl.run_pipeline(t._cfg(), %r, stages=t._stages(), progress=False, workers=%d)\n"
+        "sys.exit(130 if rep.interrupted else 0)\n"
+    ) % (str(Path(__file__).parent), str(out), workers)
+    env = dict(os.environ, FS_TEST_HANG_AT="3.0")
+    proc = subprocess.Popen([sys.executable, "-c", script], env=env, start_new_session=True)
+    try:
+        deadline = time.time() + 90
+        while not (logdir / "hanging").exists():
+            assert time.time() < deadline and proc.poll() is None, "the sweep did not reach the hanging point"
+            time.sleep(0.05)
+        time.sleep(0.3)
+        os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C reaches the whole process group
+        rc = proc.wait(60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert rc == 130
+    with fio.open_results(out / "results.h5") as f:
+        pts = fio.list_points(f)
+        assert len(pts) >= 1 and (0.77, 3.0) not in pts
+    assert not list((out / "points").glob(".*.tmp"))  # no temporary file left behind

@@ -517,6 +517,35 @@ def run_point(config_data: dict, phi: float, sigma: float, out_dir, *, stages: l
     return status
 
 
+class _DeferSigint:
+    """Hold Ctrl-C (SIGINT) during a short critical section (a merge into the study file:
+    an interrupt inside h5py's callbacks surfaces as SystemError) and re-raise it after."""
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        self.got = False
+        self.old = None
+        if threading.current_thread() is threading.main_thread():
+            self.old = signal.getsignal(signal.SIGINT)
+
+            def handler(signum, frame):
+                self.got = True
+
+            signal.signal(signal.SIGINT, handler)
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+
+        if self.old is not None:
+            signal.signal(signal.SIGINT, self.old)
+        if self.got and exc[0] is None:
+            raise KeyboardInterrupt
+        return False
+
+
 def merge_point(study_path, point_file) -> None:
     """Copy the point group of ``point_file`` into the study file (replacing it), atomically."""
     study_path = Path(study_path)
@@ -706,7 +735,8 @@ def run_pipeline(cfg: Config, out_dir, *, stages: list[Stage] | None = None, sch
 
     def finished(p, s, status):
         report.statuses[fio.point_name(p, s)] = status
-        merge_point(study_path, point_path(out, p, s))
+        with _DeferSigint():
+            merge_point(study_path, point_path(out, p, s))
         done_points.append((p, s))
         bars.point()
 
