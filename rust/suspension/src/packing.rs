@@ -1,0 +1,128 @@
+//! Random non-overlapping bidisperse packings (spec §6 "Initial configurations").
+//!
+//! Radii 1 and 1.4 (in `a`) at equal total area of each species: `n_small = round(N·1.96/2.96)`
+//! (331 + 169 for N = 500, as LF_DEM). Square box `L = sqrt(Σπa²/φ)`. Algorithm (seeded,
+//! deterministic): random positions, then the radii are grown in stages from a dilute φ to the
+//! target (inflated by `1 + margin` so that the final configuration keeps a small positive gap),
+//! removing overlaps at each stage by iterated pairwise pushes (each overlapping pair is moved
+//! apart along its line of centres by a fraction of the overlap; a cell list finds the pairs).
+//! Fails with [`SimError::PackingFailed`] if overlaps cannot be removed within the iteration
+//! budget (near random close packing, φ ≈ 0.84 for this mixture).
+
+use crate::error::SimError;
+use forcespace_cell::{Cell, CellList, Vec2};
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg64;
+
+/// The largest φ the generator accepts.
+pub const PHI_MAX: f64 = 0.845;
+/// The radius of the large species.
+pub const LARGE_RADIUS: f64 = 1.4;
+
+/// A packing: square box side, positions in `[0, L)²`, radii.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Packing {
+    /// Box side (Lx = Ly), in `a`.
+    pub l: f64,
+    /// Positions.
+    pub positions: Vec<Vec2>,
+    /// Radii (1 or 1.4).
+    pub radii: Vec<f64>,
+}
+
+/// Radii of the bidisperse 1:1-by-area mixture: the small ones first.
+pub fn bidisperse_radii(n: usize) -> Vec<f64> {
+    let r2 = LARGE_RADIUS * LARGE_RADIUS;
+    let n_small = ((n as f64) * r2 / (1.0 + r2)).round() as usize;
+    (0..n).map(|k| if k < n_small { 1.0 } else { LARGE_RADIUS }).collect()
+}
+
+/// Box side of a square box holding `radii` at area fraction `phi`.
+pub fn box_side(radii: &[f64], phi: f64) -> f64 {
+    let area: f64 = radii.iter().map(|a| std::f64::consts::PI * a * a).sum();
+    (area / phi).sqrt()
+}
+
+/// Largest overlap `a_i + a_j − r` over all pairs with the radii scaled by `s` (0 if none).
+fn relax(cell: &Cell, pos: &mut [Vec2], radii: &[f64], s: f64, tol: f64, max_iter: usize) -> Result<f64, SimError> {
+    let cutoff = 2.0 * LARGE_RADIUS * s;
+    let mut worst = f64::INFINITY;
+    for _ in 0..max_iter {
+        let list = CellList::new(cell, cutoff, pos)?;
+        worst = 0.0;
+        let mut shift = vec![Vec2::zeros(); pos.len()];
+        for p in list.pairs() {
+            let ov = s * (radii[p.i] + radii[p.j]) - p.r;
+            if ov > 0.0 {
+                worst = f64::max(worst, ov);
+                let n = if p.r > 0.0 { p.d / p.r } else { Vec2::new(1.0, 0.0) };
+                // Push a bit beyond contact so that the iteration converges quickly.
+                let dx = 0.5 * (ov + 0.1 * tol) * n;
+                shift[p.i] -= dx * 0.5;
+                shift[p.j] += dx * 0.5;
+            }
+        }
+        if worst <= tol {
+            return Ok(worst);
+        }
+        for (x, d) in pos.iter_mut().zip(&shift) {
+            *x = cell.wrap_box(*x + d).0;
+        }
+    }
+    Ok(worst)
+}
+
+/// A seeded random packing of `n ≥ 2` particles at area fraction `0 < phi ≤` [`PHI_MAX`], with
+/// every surface gap `≥ margin·(a_i + a_j)/2·…` approximately: radii are inflated by
+/// `1 + margin` during the construction (`margin ≥ 0`, default used by the simulator 1e-3).
+pub fn random_packing(n: usize, phi: f64, seed: u64, margin: f64) -> Result<Packing, SimError> {
+    if n < 2 {
+        return Err(SimError::OutOfRange { name: "n", value: n as f64, allowed: "n >= 2".into() });
+    }
+    crate::error::check_range("phi", phi, phi > 0.0 && phi <= PHI_MAX, &format!("0 < phi <= {PHI_MAX}"))?;
+    let radii = bidisperse_radii(n);
+    let l = box_side(&radii, phi);
+    let cell = Cell::lees_edwards(l, l, 0.0)?;
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let mut pos: Vec<Vec2> = (0..n).map(|_| Vec2::new(rng.random::<f64>() * l, rng.random::<f64>() * l)).collect();
+    let target = 1.0 + margin;
+    // Grow in stages of the area fraction: φ_eff = φ s².
+    let phi0 = 0.3f64.min(phi);
+    let stages = 40usize;
+    for k in 0..=stages {
+        let f = phi0 + (phi - phi0) * (k as f64) / (stages as f64);
+        let s = (f / phi).sqrt() * target;
+        let tol = if k == stages { 1e-12 } else { 1e-3 };
+        let budget = if k == stages { 200_000 } else { 2_000 };
+        let worst = relax(&cell, &mut pos, &radii, s, tol, budget)?;
+        if k == stages && worst > tol {
+            let reached = phi * (1.0 - worst / 2.0).powi(2);
+            return Err(SimError::PackingFailed { phi, reached, max: PHI_MAX });
+        }
+    }
+    Ok(Packing { l, positions: pos, radii })
+}
+
+/// Checks that no two particles overlap in the Lees–Edwards box `cell`; returns the first
+/// overlapping pair as an error.
+pub fn check_no_overlap(cell: &Cell, pos: &[Vec2], radii: &[f64]) -> Result<(), SimError> {
+    let amax = radii.iter().cloned().fold(0.0, f64::max);
+    let list = CellList::new(cell, (2.0 * amax).min(cell.max_cutoff()), pos)?;
+    for p in list.pairs() {
+        let gap = p.r - radii[p.i] - radii[p.j];
+        if gap < 0.0 {
+            return Err(SimError::Overlap { i: p.i, j: p.j, gap });
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn composition_matches_lfdem() {
+        let r = bidisperse_radii(500);
+        assert_eq!(r.iter().filter(|&&a| a == 1.0).count(), 331);
+    }
+}
