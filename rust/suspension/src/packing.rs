@@ -85,6 +85,8 @@ pub fn random_packing(n: usize, phi: f64, seed: u64, margin: f64) -> Result<Pack
     let cell = Cell::lees_edwards(l, l, 0.0)?;
     let mut rng = Pcg64::seed_from_u64(seed);
     let mut pos: Vec<Vec2> = (0..n).map(|_| Vec2::new(rng.random::<f64>() * l, rng.random::<f64>() * l)).collect();
+    // Keep the inflated area fraction below random close packing of the mixture.
+    let margin = margin.min(((0.835 / phi).sqrt() - 1.0).max(0.0));
     let target = 1.0 + margin;
     // Grow in stages of the area fraction: φ_eff = φ s².
     let phi0 = 0.3f64.min(phi);

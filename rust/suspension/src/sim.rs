@@ -218,6 +218,9 @@ pub struct Simulation {
     jam_count: u64,
     /// Number of symbolic factorizations (pattern rebuilds).
     pub rebuilds: u64,
+    /// Wall seconds spent in: pair search + symbolic analysis, assembly (forces, blocks),
+    /// numeric factorization + solves, and the rest of the evaluation (residuals, stresses).
+    pub timings: [f64; 4],
     records: Vec<Record>,
     record_every: f64,
     next_record: f64,
@@ -273,6 +276,7 @@ impl Simulation {
             window_overlap: 0.0,
             jam_count: 0,
             rebuilds: 0,
+            timings: [0.0; 4],
             records: Vec::new(),
             record_every,
             next_record,
@@ -309,6 +313,7 @@ impl Simulation {
     /// Rebuilds the pattern (pairs within the lubrication range + skin) and its symbolic
     /// factorization, carrying contact stretches over.
     fn rebuild(&mut self) -> Result<(), SimError> {
+        let t0 = std::time::Instant::now();
         let cell = self.cell(self.st.strain)?;
         let list = CellList::new(&cell, self.pattern_range, &self.st.positions)?;
         let mut old: HashMap<(usize, usize), Vec2> = HashMap::new();
@@ -344,6 +349,7 @@ impl Simulation {
         self.disp.iter_mut().for_each(|d| *d = Vec2::zeros());
         self.strain_at_build = self.st.strain;
         self.rebuilds += 1;
+        self.timings[0] += t0.elapsed().as_secs_f64();
         Ok(())
     }
 
@@ -362,6 +368,7 @@ impl Simulation {
 
     /// One velocity evaluation at positions `x`, strain `strain`, stretches `stretch`.
     fn evaluate(&mut self, x: &[Vec2], strain: f64, stretch: &[Option<Vec2>]) -> Result<Eval, SimError> {
+        let t0 = std::time::Instant::now();
         let cell = self.cell(strain)?;
         let n = x.len();
         let p = &self.params;
@@ -430,6 +437,7 @@ impl Simulation {
             pairs[k] = pe;
         }
         let b_all = rhs.clone();
+        let t1 = std::time::Instant::now();
         sys.factor_solve(&mut rhs, 3).map_err(|detail| SimError::Factorization {
             step: self.st.step,
             strain,
@@ -438,6 +446,7 @@ impl Simulation {
             gap: worst.2,
             detail,
         })?;
+        let t2 = std::time::Instant::now();
         if rhs.iter().any(|v| !v.is_finite()) {
             return Err(SimError::NonFinite { what: "velocity", step: self.st.step, strain });
         }
@@ -555,6 +564,10 @@ impl Simulation {
         }
         let mut sigma_total = [0.0, gdot, 0.0];
         add3(&mut sigma_total, &s_tot, scale);
+        let t3 = std::time::Instant::now();
+        self.timings[1] += (t1 - t0).as_secs_f64();
+        self.timings[2] += (t2 - t1).as_secs_f64();
+        self.timings[3] += (t3 - t2).as_secs_f64();
         Ok(Eval {
             gdot,
             v,
@@ -805,6 +818,11 @@ impl Simulation {
     /// The last evaluation made by `advance`.
     pub fn last_eval(&self) -> Option<&Eval> {
         self.last.as_ref()
+    }
+
+    /// Stored entries of the matrix and of its Cholesky factor (0 before the first step).
+    pub fn matrix_sizes(&self) -> (usize, usize) {
+        self.system.as_ref().map(|s| (s.nnz(), s.factor_nnz())).unwrap_or((0, 0))
     }
 
     /// Number of particles.

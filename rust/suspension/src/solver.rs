@@ -9,6 +9,7 @@
 //! carry zero blocks. Sequential (`Par::Seq`): results are bitwise reproducible.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholesky, SymmetricOrdering,
 };
@@ -67,7 +68,12 @@ impl BlockSystem {
             sym,
             Side::Upper,
             SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
+            CholeskySymbolicParams {
+                // The factor of a 2D contact network is very sparse: the simplicial kernel is
+                // several times faster than the supernodal one here (benches/suspension_step).
+                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+                ..Default::default()
+            },
         )
         .map_err(|e| format!("symbolic Cholesky failed: {e:?}"))?;
         let req = symbolic
