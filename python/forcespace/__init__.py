@@ -14,6 +14,7 @@ except PackageNotFoundError:  # running from a source tree
 
 from .cell import Cell  # noqa: E402
 from .snapshot import FORCE_KINDS, Snapshot  # noqa: E402
+from .simulate import simulate  # noqa: E402
 from .lfdem import read_lfdem  # noqa: E402
 
-__all__ = ["Cell", "FORCE_KINDS", "Snapshot", "__version__", "read_lfdem"]
+__all__ = ["Cell", "FORCE_KINDS", "Snapshot", "__version__", "read_lfdem", "simulate"]
