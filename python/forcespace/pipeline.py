@@ -699,6 +699,19 @@ def _dask_client(address: str):
         raise PipelineError(f"bad Dask scheduler address {address!r}: {e}") from None
 
 
+def _interrupt_workers(pool) -> None:
+    """Forward Ctrl-C to the pool's worker processes (a terminal sends it to the whole process
+    group; ``kill -INT`` of the main process alone does not): each stops its stage cleanly
+    (the simulator keeps its checkpoint, open results files roll back)."""
+    import signal
+
+    for proc in list(getattr(pool, "_processes", {}).values()):
+        try:
+            os.kill(proc.pid, signal.SIGINT)
+        except (OSError, AttributeError):
+            pass
+
+
 def run_pipeline(cfg: Config, out_dir, *, stages: list[Stage] | None = None, scheduler: str | None = None,
                  progress: bool = True, workers: int | None = None, study: bool = True,
                  plots: bool | None = None, log: Callable[[str], None] | None = None) -> SweepReport:
@@ -790,6 +803,7 @@ def run_pipeline(cfg: Config, out_dir, *, stages: list[Stage] | None = None, sch
                     except KeyboardInterrupt:
                         for fut in pending:
                             fut.cancel()
+                        _interrupt_workers(pool)
                         raise
                 drain(q)
     except KeyboardInterrupt:
@@ -846,8 +860,13 @@ def collect_flow(f, transient: float) -> tuple[dict, dict]:
         try:
             ss = rh.steady_state(table, sig, transient=transient, jammed=jam)
         except (ValueError, KeyError) as e:
-            skipped[name] = f"no steady state: {e}"
-            continue
+            if not jam:
+                skipped[name] = f"no steady state: {e}"
+                continue
+            # shear jammed before the transient ended: a jammed state point without averages
+            nan = float("nan")
+            ss = rh.SteadyState(float("inf"), nan, nan, nan, 0.0, nan, (nan, nan), 0, True,
+                                f"jammed before the transient: {e}")
         for k, v in (("phi", phi), ("sigma", sig), ("eta", ss.eta), ("eta_err", ss.eta_err), ("mu", ss.mu),
                      ("mu_err", ss.mu_err), ("shear_rate", ss.shear_rate), ("pressure", ss.pressure),
                      ("jammed", float(ss.jammed))):
