@@ -113,3 +113,19 @@ def test_theory_mu_c_is_mu_at_080_and_100():
     assert tf.diagram.phi_j_mu == pytest.approx(0.80)
     with pytest.raises(ValueError, match="inside the grid"):
         rh.theory_flow(phis[:2], sig, mu[:2])
+
+
+def test_theory_flow_with_missing_points():
+    # NaN = no theory value (e.g. a shear-jammed point): curves only between finite points
+    phis = np.array([0.76, 0.78, 0.80])
+    sig = np.array([1.0, 10.0, 100.0])
+    mu = 0.5 - 0.1 * (phis[:, None] - 0.76) / 0.04 - 0.03 * np.log10(sig)[None, :]
+    full = rh.theory_flow(phis, sig, mu, mu_c=0.3)
+    mu[1, 2] = mu[2, 1] = mu[2, 2] = np.nan
+    tf = rh.theory_flow(phis, sig, mu, mu_c=0.3)
+    np.testing.assert_allclose(tf.eta[0], full.eta[0])  # a complete row is unchanged
+    assert np.all(np.isnan(tf.eta[2]))  # one finite point: no curve
+    inside = tf.sigma <= 10.0 * (1 + 1e-12)
+    assert np.all(np.isfinite(tf.eta[1][inside])) and np.all(np.isnan(tf.eta[1][~inside]))
+    with pytest.raises(ValueError, match="missing"):
+        rh.theory_flow(phis, sig, mu)  # μ(0.80, 100σ0) is not available

@@ -185,6 +185,9 @@ def _import_simulation(path, ctx: dict) -> dict:
 def _steady_snapshots(cfg, point):
     sim = point["simulation"]
     if "snapshots" not in sim or not len(sim["snapshots"]):
+        outcome = fio.read_attrs(sim["summary"]).get("outcome") if "summary" in sim else None
+        if outcome == "jammed":
+            raise PipelineError("shear jammed before the first snapshot: no flowing network to tile")
         raise PipelineError("no simulation/snapshots to tile")
     tr = float(cfg["simulation"]["transient"])
     out = []
@@ -876,7 +879,8 @@ def collect_flow(f, transient: float) -> tuple[dict, dict]:
 
 def collect_theory(f) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """The theory's μ(φ, σ) on the study grid from ``<point>/theory`` (attribute ``mu_theory``),
-    as (phi, sigma, mu[φ, σ]); None unless every point of a rectangular grid has it."""
+    as (phi, sigma, mu[φ, σ]) with NaN where a point has none (e.g. shear jammed: no snapshot
+    to tile); None when no point has it or fewer than 2 stresses."""
     vals = {}
     for phi, sig in fio.list_points(f):
         g = fio.point_group(f, phi, sig)
@@ -888,9 +892,9 @@ def collect_theory(f) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         return None
     phis = np.array(sorted({p for p, _ in vals}))
     sigs = np.array(sorted({s for _, s in vals}))
-    if len(vals) != phis.size * sigs.size or sigs.size < 2:
+    if sigs.size < 2:
         return None
-    mu = np.array([[vals[(p, s)] for s in sigs] for p in phis])
+    mu = np.array([[vals.get((p, s), np.nan) for s in sigs] for p in phis])
     return phis, sigs, mu
 
 
@@ -961,15 +965,22 @@ def run_study_stage(study_path, cfg: Config, *, log: Callable[[str], None] | Non
         if K == "fit":
             K = eq1.K if eq1 is not None else 1.0
             status["theory_K"] = "from the Eq. 1 fit" if eq1 is not None else "1 (no Eq. 1 fit available)"
+        mu_c = rc["mu_c"]
+        if mu_c == "theory":
+            try:
+                rh.theory_flow(phis, sigs, mu, mu_c="theory", K=1.0, n_fine=10)
+            except ValueError as e:
+                mu_c = float(np.nanmin(mu))
+                status["theory_mu_c"] = f"lowest μ_theory of the grid, {mu_c:.4g} ({e})"
         try:
-            tf = rh.theory_flow(phis, sigs, mu, mu_c=rc["mu_c"], K=float(K), method=rc["method"],
+            tf = rh.theory_flow(phis, sigs, mu, mu_c=mu_c, K=float(K), method=rc["method"],
                                 phi_j_0=wc.model.phi_0 if wc else float("nan"))
             diagrams.append(tf.diagram)
             status["theory"] = "done"
         except ValueError as e:
             status["theory"] = f"not computed: {e}"
     else:
-        status["theory"] = "no μ_theory on a full (φ, σ) grid (theory stage missing at some points)"
+        status["theory"] = "no μ_theory at ≥ 2 stresses (theory stage missing)"
     if wc is not None:
         diagrams.append(wc.model.phase_diagram(np.unique(flow["phi"])))
     with fio.open_results(study_path, "a") as f:

@@ -499,7 +499,11 @@ def _mu_c_from_grid(phi, sigma, mu) -> float:
     if sigma.size == 1:
         return float(np.interp(MU_C_PHI, phi, mu[:, 0]))
     ip = interpolate.RegularGridInterpolator((phi, np.log(sigma)), mu, method="linear")
-    return float(ip([[MU_C_PHI, np.log(MU_C_SIGMA)]])[0])
+    v = float(ip([[MU_C_PHI, np.log(MU_C_SIGMA)]])[0])
+    if not np.isfinite(v):
+        raise ValueError(f"mu_c='theory': μ is missing at φ = {MU_C_PHI}, σ = {MU_C_SIGMA}σ0 (or a grid "
+                         "neighbour); pass mu_c explicitly")
+    return v
 
 
 def theory_flow(phi, sigma, mu, *, mu_c: float | str = "theory", K: float = 1.0,
@@ -507,7 +511,8 @@ def theory_flow(phi, sigma, mu, *, mu_c: float | str = "theory", K: float = 1.0,
     """η(φ, σ) from Eq. 1 with the theory's μ(φ, σ) (supplement Fig. 13) and its phase diagram.
 
     ``phi`` (n_φ,) and ``sigma`` (n_σ,, σ0) span the grid of ``mu`` (n_φ, n_σ), the theory's μ
-    (the minimum of F(μ), spec §5). ``mu_c="theory"`` takes μ_c = μ(φ = 0.80, σ = 100σ0) (the
+    (the minimum of F(μ), spec §5); NaN marks points without a theory value (a φ keeps its curve
+    between its finite points, η NaN outside; fewer than 2 finite points: no curve). ``mu_c="theory"`` takes μ_c = μ(φ = 0.80, σ = 100σ0) (the
     supplement's definition; bilinear in (φ, ln σ)); a float overrides it. ``K`` is the
     prefactor of Eq. 1 (η0; e.g. from :func:`fit_eq1`, 1 by default: Fig. 13's "∝").
     μ is interpolated along ln σ per φ (spline or pchip as in :func:`log_slope`, linear for 2
@@ -521,7 +526,7 @@ def theory_flow(phi, sigma, mu, *, mu_c: float | str = "theory", K: float = 1.0,
     """
     phi = _array(phi, "phi")
     sigma = _array(sigma, "sigma", positive=True)
-    mu = _array(mu, "mu")
+    mu = _array(mu, "mu", allow_nonfinite=True)
     if mu.shape != (phi.size, sigma.size):
         raise ValueError(f"mu must have shape (len(phi), len(sigma)) = {(phi.size, sigma.size)}, got {mu.shape}")
     if np.any(np.diff(phi) <= 0) or np.any(np.diff(sigma) <= 0):
@@ -539,51 +544,61 @@ def theory_flow(phi, sigma, mu, *, mu_c: float | str = "theory", K: float = 1.0,
         raise ValueError(f"K must be finite and > 0, got {K}")
     x = np.log(sigma)
     xf = np.linspace(x[0], x[-1], max(int(n_fine), 10))
-    mu_f = np.empty((phi.size, xf.size))
-    dmu_f = np.empty_like(mu_f)
+    mu_f = np.full((phi.size, xf.size), np.nan)
+    dmu_f = np.full_like(mu_f, np.nan)
     for k in range(phi.size):
-        if method == "linear" or sigma.size == 2:
-            mu_f[k] = np.interp(xf, x, mu[k])
-            dmu_f[k] = np.interp(xf, 0.5 * (x[1:] + x[:-1]), np.diff(mu[k]) / np.diff(x)) if sigma.size > 2 else np.diff(mu[k])[0] / np.diff(x)[0]
+        ok = np.isfinite(mu[k])
+        if ok.sum() < 2:
+            continue  # a φ with fewer than 2 theory points has no curve
+        xk, mk = x[ok], mu[k][ok]
+        inside = (xf >= xk[0] - 1e-12) & (xf <= xk[-1] + 1e-12)
+        t = xf[inside]
+        if method == "linear" or xk.size == 2:
+            mu_f[k, inside] = np.interp(t, xk, mk)
+            sl = np.diff(mk) / np.diff(xk)
+            dmu_f[k, inside] = np.interp(t, 0.5 * (xk[1:] + xk[:-1]), sl) if sl.size > 1 else sl[0]
+        elif method == "pchip" or xk.size > 3:
+            ip = interpolate.PchipInterpolator(xk, mk) if method == "pchip" else interpolate.CubicSpline(xk, mk)
+            mu_f[k, inside], dmu_f[k, inside] = ip(t), ip.derivative()(t)
         else:
-            ip = interpolate.PchipInterpolator(x, mu[k]) if method == "pchip" else (
-                interpolate.CubicSpline(x, mu[k]) if sigma.size > 3 else None)
-            if ip is None:
-                c = np.polyfit(x, mu[k], 2)
-                mu_f[k], dmu_f[k] = np.polyval(c, xf), np.polyval(np.polyder(c), xf)
-            else:
-                mu_f[k], dmu_f[k] = ip(xf), ip.derivative()(xf)
-    eta = eq1_viscosity(mu_f, mc, K)
+            c = np.polyfit(xk, mk, 2)
+            mu_f[k, inside], dmu_f[k, inside] = np.polyval(c, t), np.polyval(np.polyder(c), t)
+    defined = np.isfinite(mu_f)
+    eta = np.where(defined, eq1_viscosity(np.where(defined, mu_f, 1.0), mc, K), np.nan)
     # above the first stress without a flowing state there is none (the shear-jamming boundary
     # is the maximal flowing stress, Fig. 2): interpolation wiggles about μ_c do not re-open flow
     for k in range(phi.size):
-        bad = np.flatnonzero(~np.isfinite(eta[k]))
+        bad = np.flatnonzero(defined[k] & ~np.isfinite(eta[k]))
         if bad.size:
-            eta[k, bad[0]:] = np.inf
+            eta[k, bad[0]:] = np.where(defined[k, bad[0]:], np.inf, np.nan)
     n = phi.size
     on, end, smax, sj = (np.full(n, np.nan) for _ in range(4))
     br = np.full((n, 2), np.nan)
     for k in range(n):
-        g = mu_f[k] - mc
+        idx = np.flatnonzero(defined[k])
+        if idx.size < 2:
+            continue
+        xs, ms, ds = xf[idx], mu_f[k, idx], dmu_f[k, idx]
+        g = ms - mc
         flow = g > 0
         jam_idx = np.flatnonzero(~flow)
-        last = xf.size - 1
+        last = xs.size - 1
         if jam_idx.size:
             j0 = int(jam_idx[0])
             if j0 > 0:
                 # linear root of μ − μ_c in ln σ between the last flowing and first jammed sample
                 a, b = g[j0 - 1], g[j0]
-                xr = xf[j0 - 1] + a * (xf[j0] - xf[j0 - 1]) / (a - b)
+                xr = xs[j0 - 1] + a * (xs[j0] - xs[j0 - 1]) / (a - b)
                 sj[k] = np.exp(xr)
-                br[k] = np.exp(xf[j0 - 1]), np.exp(xf[j0])
+                br[k] = np.exp(xs[j0 - 1]), np.exp(xs[j0])
                 last = j0 - 1
             else:
                 sj[k] = np.nan
-                br[k] = np.nan, np.exp(xf[0])
+                br[k] = np.nan, np.exp(xs[0])
                 smax[k] = np.inf
                 continue
-        m_k, d_k = mu_f[k, : last + 1], dmu_f[k, : last + 1]
-        t, v = xf[: last + 1], d_k * (1.0 / m_k - 2.0 / (m_k - mc))
+        m_k, d_k = ms[: last + 1], ds[: last + 1]
+        t, v = xs[: last + 1], d_k * (1.0 / m_k - 2.0 / (m_k - mc))
         if t.size >= 2:
             fs = lambda z, t=t, v=v: np.interp(z, t, v)  # noqa: E731
             up, down, m, _ = _crossings_of(fs, t[0], t[-1], t.size)
