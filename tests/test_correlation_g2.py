@@ -60,19 +60,19 @@ def test_g2_is_symmetric_under_h_to_minus_h():
 
 def test_square_lattice_has_g2_peaks_at_the_lattice_vectors_only():
     # 10 × 10 points of spacing 2 in a square box of side 20: every point sees 4 neighbours at
-    # distance 2, 4 at 2√2, 4 at 4, ...
+    # distance 2, 4 at 2√2, 4 at 4 and 8 at √20; rings of width 0.65 keep them off the edges
     x = 2.0 * np.arange(10) + 0.3
     pts = np.array([(a, b) for a in x for b in x])
     gamma = np.diag([20.0, 20.0])
-    c, areas, area = pair_counts(pts, gamma, "polar", 4.5, 9, 1)
-    dr = 0.5
-    want = np.zeros(9, dtype=np.int64)
-    want[int(2.0 / dr)] = 400  # 100 points × 4 at r = 2
-    want[int(2 * np.sqrt(2) / dr)] = 400
-    want[int(4.0 / dr)] = 400 + 800  # 4 at r = 4 and 8 at r = √20 ≈ 4.47, both in [4, 4.5)
+    dr = 0.65
+    c, areas, area = pair_counts(pts, gamma, "polar", 7 * dr, 7, 1)
+    want = np.zeros(7, dtype=np.int64)
+    want[3] = 400  # r = 2 in [1.95, 2.6)
+    want[4] = 400  # r = 2√2 in [2.6, 3.25)
+    want[6] = 400 + 800  # r = 4 and √20 in [3.9, 4.55)
     np.testing.assert_array_equal(c[:, 0], want)
-    r = radial_g2((pts, gamma), h_max=4.5, bins=9)
-    ring = np.pi * ((np.arange(1, 10) * dr) ** 2 - (np.arange(9) * dr) ** 2)
+    r = radial_g2((pts, gamma), h_max=7 * dr, bins=7)
+    ring = np.pi * ((np.arange(1, 8) * dr) ** 2 - (np.arange(7) * dr) ** 2)
     np.testing.assert_allclose(r.g2[:, 0], area / (100 * 99) * want / ring)
 
 

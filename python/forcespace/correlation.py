@@ -99,25 +99,26 @@ def _reduced_basis(b: np.ndarray) -> np.ndarray:
 
 
 def _minimum_image_numpy(d: np.ndarray, red: np.ndarray, red_inv: np.ndarray) -> np.ndarray:
-    t = d @ red_inv.T
-    base = -np.round(t)
-    best = None
-    best_n2 = None
-    for da in (-1, 0, 1):
-        for db in (-1, 0, 1):
-            m = base - np.array([da, db])
-            c = d + m @ red.T
-            n2 = np.einsum("ij,ij->i", c, c)
-            if best is None:
-                best, best_n2 = c, n2
-            else:
-                better = n2 < best_n2
-                best[better] = c[better]
-                best_n2[better] = n2[better]
-    return best
+    """Exact minimum image: the shortest of the 3×3 reduced-basis images around the rounded
+    reduced fractional coordinates (component arithmetic, no Rust)."""
+    dx, dy = d[:, 0], d[:, 1]
+    b0 = -np.round(red_inv[0, 0] * dx + red_inv[0, 1] * dy)
+    b1 = -np.round(red_inv[1, 0] * dx + red_inv[1, 1] * dy)
+    best_x, best_y, best_n2 = dx, dy, np.full(dx.shape, np.inf)
+    for da in (-1.0, 0.0, 1.0):
+        for db in (-1.0, 0.0, 1.0):
+            m0, m1 = b0 - da, b1 - db
+            cx = dx + red[0, 0] * m0 + red[0, 1] * m1
+            cy = dy + red[1, 0] * m0 + red[1, 1] * m1
+            n2 = cx * cx + cy * cy
+            better = n2 < best_n2
+            best_x = np.where(better, cx, best_x)
+            best_y = np.where(better, cy, best_y)
+            best_n2 = np.where(better, n2, best_n2)
+    return np.stack([best_x, best_y], axis=1)
 
 
-def pair_counts_numpy(heights, gamma, grid="cartesian", h_max=10.0, bins=100, n_theta=1, chunk=256):
+def pair_counts_numpy(heights, gamma, grid="cartesian", h_max=10.0, bins=100, n_theta=1, chunk=512):
     """Brute-force numpy twin of :func:`pair_counts`: all ``N (N − 1)`` ordered pairs, minimum
     image by Lagrange–Gauss reduction and the 3×3 nearest reduced images, same bin rules."""
     _check_grid(grid, h_max, bins, n_theta)

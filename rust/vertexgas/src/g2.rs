@@ -143,11 +143,18 @@ impl BinGrid {
                 Some(fx as usize * n + fy as usize)
             }
             BinGrid::Polar { r_max, n_r, n_theta } => {
-                let r = d.norm();
+                let r2 = d.norm_squared();
+                if r2 >= r_max * r_max {
+                    return None;
+                }
+                let r = r2.sqrt();
                 if r >= r_max {
                     return None;
                 }
                 let ir = ((r / r_max * n_r as f64) as usize).min(n_r - 1);
+                if n_theta == 1 {
+                    return Some(ir);
+                }
                 let th = d.y.atan2(d.x); // [−π, π]
                 let it = (((th + PI) / (2.0 * PI) * n_theta as f64) as usize).min(n_theta - 1);
                 Some(ir * n_theta + it)
@@ -217,39 +224,124 @@ fn check(cell: &Cell, points: &[Vec2], grid: &BinGrid) -> Result<(), G2Error> {
     Ok(())
 }
 
+/// How [`pair_histogram_with`] finds the pairs within the grid's cut-off.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PairSearch {
+    /// [`CellList`] when its 3×3 stencil covers less than a quarter of the cell, else
+    /// [`PairSearch::AllPairs`] (the force box is often only a few cut-offs wide).
+    Auto,
+    /// `forcespace_cell::CellList` with the grid's cut-off: O(N · neighbours).
+    CellList,
+    /// Every unordered pair, minimum image by rounding in the reduced basis (exact for
+    /// cut-offs up to [`Cell::max_cutoff`]): O(N²) with a branch-free inner loop.
+    AllPairs,
+}
+
+#[inline]
+fn add_pair(grid: &BinGrid, d: Vec2, h: &mut [u64]) {
+    if let BinGrid::Polar { n_theta: 1, .. } = grid {
+        if let Some(k) = grid.bin_of(d) {
+            h[k] += 2; // d and −d share the ring
+        }
+        return;
+    }
+    if let Some(k) = grid.bin_of(d) {
+        h[k] += 1;
+    }
+    // 0 − x (not −x) keeps +0.0 for zero components, as x_i − x_j computed directly would.
+    if let Some(k) = grid.bin_of(Vec2::new(0.0 - d.x, 0.0 - d.y)) {
+        h[k] += 1;
+    }
+}
+
+fn merge(mut a: Vec<u64>, b: Vec<u64>) -> Vec<u64> {
+    for (x, y) in a.iter_mut().zip(b) {
+        *x += y;
+    }
+    a
+}
+
 /// The pair histogram of `points` (Cartesian, any image) in `cell`, counting every ordered pair
-/// `i ≠ j` by the minimum image of `x_j − x_i`. Parallel over `i` (rayon), cell lists with the
-/// grid's cut-off. The grid's cut-off must not exceed [`Cell::max_cutoff`].
+/// `i ≠ j` by the minimum image of `x_j − x_i` (each unordered pair once, binned at `±d`).
+/// Parallel over `i` (rayon). The grid's cut-off must not exceed [`Cell::max_cutoff`].
+/// Same as [`pair_histogram_with`] with [`PairSearch::Auto`].
 pub fn pair_histogram(cell: &Cell, points: &[Vec2], grid: &BinGrid) -> Result<PairHistogram, G2Error> {
+    pair_histogram_with(cell, points, grid, PairSearch::Auto)
+}
+
+/// [`pair_histogram`] with an explicit pair search (results are identical, only the speed
+/// differs).
+pub fn pair_histogram_with(
+    cell: &Cell,
+    points: &[Vec2],
+    grid: &BinGrid,
+    search: PairSearch,
+) -> Result<PairHistogram, G2Error> {
     check(cell, points, grid)?;
-    let list = CellList::new(cell, grid.cutoff().min(cell.max_cutoff()), points)?;
+    let cutoff = grid.cutoff().min(cell.max_cutoff());
+    let list = CellList::new(cell, cutoff, points)?; // also validates the points
+    let search = match search {
+        PairSearch::Auto => {
+            let [na, nb] = list.nbins();
+            if 4 * 9 < na * nb { PairSearch::CellList } else { PairSearch::AllPairs }
+        }
+        s => s,
+    };
     let nb = grid.len();
-    let counts = points
-        .par_iter()
-        .enumerate()
-        .with_min_len(64)
-        .fold(
-            || vec![0u64; nb],
-            |mut h, (i, p)| {
-                list.for_each_neighbor(*p, |j, d, _r, _off| {
-                    if j != i {
-                        if let Some(k) = grid.bin_of(d) {
-                            h[k] += 1;
+    let counts = match search {
+        PairSearch::CellList => points
+            .par_iter()
+            .enumerate()
+            .with_min_len(64)
+            .fold(
+                || vec![0u64; nb],
+                |mut h, (i, p)| {
+                    list.for_each_neighbor(*p, |j, d, _r, _off| {
+                        if j > i {
+                            add_pair(grid, d, &mut h);
                         }
-                    }
-                });
-                h
-            },
-        )
-        .reduce(
-            || vec![0u64; nb],
-            |mut a, b| {
-                for (x, y) in a.iter_mut().zip(b) {
-                    *x += y;
-                }
-                a
-            },
-        );
+                    });
+                    h
+                },
+            )
+            .reduce(|| vec![0u64; nb], merge),
+        _ => {
+            let (u, v) = cell.reduced_basis();
+            let m = nalgebra::Matrix2::from_columns(&[u, v]);
+            let minv = m.try_inverse().expect("a valid cell has an invertible reduced basis");
+            let (tx, ty): (Vec<f64>, Vec<f64>) = points
+                .iter()
+                .map(|p| {
+                    let t = minv * p;
+                    (t.x, t.y)
+                })
+                .unzip();
+            let c2 = cutoff * cutoff;
+            let (m00, m01, m10, m11) = (m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]);
+            (0..points.len())
+                .into_par_iter()
+                .with_min_len(64)
+                .fold(
+                    || vec![0u64; nb],
+                    |mut h, i| {
+                        let (xi, yi) = (tx[i], ty[i]);
+                        for j in (i + 1)..tx.len() {
+                            let mut a = tx[j] - xi;
+                            let mut b = ty[j] - yi;
+                            a -= a.round_ties_even();
+                            b -= b.round_ties_even();
+                            let dx = m00 * a + m01 * b;
+                            let dy = m10 * a + m11 * b;
+                            if dx * dx + dy * dy < c2 {
+                                add_pair(grid, Vec2::new(dx, dy), &mut h);
+                            }
+                        }
+                        h
+                    },
+                )
+                .reduce(|| vec![0u64; nb], merge)
+        }
+    };
     Ok(PairHistogram { grid: *grid, counts, n_points: points.len(), area: cell.area() })
 }
 
@@ -299,10 +391,17 @@ mod tests {
     fn kernel_equals_brute_force_in_a_skewed_box() {
         let cell = mc_box(15.0, 0.3);
         let pts = uniform(&cell, 400, 7);
-        for grid in [BinGrid::cartesian(10.0, 37).unwrap(), BinGrid::polar(10.0, 23, 8).unwrap()] {
-            let a = pair_histogram(&cell, &pts, &grid).unwrap();
+        for grid in [
+            BinGrid::cartesian(10.0, 37).unwrap(),
+            BinGrid::polar(10.0, 23, 8).unwrap(),
+            BinGrid::polar(10.0, 23, 1).unwrap(),
+            BinGrid::cartesian(3.0, 12).unwrap(),
+        ] {
             let b = pair_histogram_brute_force(&cell, &pts, &grid).unwrap();
-            assert_eq!(a.counts, b.counts);
+            for search in [PairSearch::Auto, PairSearch::CellList, PairSearch::AllPairs] {
+                let a = pair_histogram_with(&cell, &pts, &grid, search).unwrap();
+                assert_eq!(a.counts, b.counts, "{search:?} {grid:?}");
+            }
         }
     }
 
