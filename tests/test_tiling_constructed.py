@@ -193,3 +193,21 @@ def test_kinds_select_the_edge_forces():
     t_c = tile(s2, kinds=["contact_normal"], force_unit="F0")
     np.testing.assert_allclose(t_all.gamma, gamma, atol=1e-10)
     np.testing.assert_allclose(t_c.gamma, 0.25 * gamma, atol=1e-10)
+
+
+def test_tile_all_tiles_every_snapshot_and_keeps_results_on_interrupt():
+    from forcespace.tiling import tile_all
+
+    snaps = [delaunay_network(30, seed=s, strain=0.1)[0] for s in (1, 2)]
+    ts = tile_all(snaps, progress=False, force_unit="F0")
+    assert [t.n_vertices for t in ts] == [tile(s, force_unit="F0").n_vertices for s in snaps]
+
+    def interrupted():
+        yield snaps[0]
+        raise KeyboardInterrupt
+
+    with pytest.warns(RuntimeWarning, match="returning the 1 tilings"):
+        part = tile_all(interrupted(), progress=False)
+    assert len(part) == 1
+    with pytest.raises(KeyboardInterrupt):
+        tile_all(interrupted(), progress=False, keep_on_interrupt=False)

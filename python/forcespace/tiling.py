@@ -47,7 +47,7 @@ from scipy.sparse.linalg import splu
 from .cell import Cell
 from .snapshot import FORCE_KINDS, Snapshot
 
-__all__ = ["Tiling", "tile", "gamma_from_virial", "find_crossings", "write_tiling", "read_tiling"]
+__all__ = ["Tiling", "tile", "tile_all", "gamma_from_virial", "find_crossings", "write_tiling", "read_tiling"]
 
 _ROT90 = np.array([[0.0, -1.0], [1.0, 0.0]])
 
@@ -544,6 +544,25 @@ def tile(
         tiles=tiles, tile_areas=areas, removed=removed, virial=virial,
         cell_matrix=np.array(snapshot.cell_matrix, dtype=float), n_total=n,
     )
+
+
+def tile_all(snapshots, *, progress: bool = True, keep_on_interrupt: bool = True, **kwargs) -> list[Tiling]:
+    """:func:`tile` every snapshot of an iterable (same keyword arguments), with a tqdm progress
+    bar. On Ctrl-C (``KeyboardInterrupt``) with ``keep_on_interrupt`` the tilings finished so far
+    are returned (a ``RuntimeWarning`` says how many); otherwise the interrupt propagates."""
+    import warnings
+
+    from tqdm.auto import tqdm
+
+    out: list[Tiling] = []
+    try:
+        for snap in tqdm(snapshots, desc="tiling", unit="snapshot", disable=not progress):
+            out.append(tile(snap, **kwargs))
+    except KeyboardInterrupt:
+        if not keep_on_interrupt:
+            raise
+        warnings.warn(f"interrupted: returning the {len(out)} tilings finished", RuntimeWarning, stacklevel=2)
+    return out
 
 
 # --------------------------------------------------------------------------------------------
