@@ -135,9 +135,10 @@ impl BinGrid {
         match *self {
             BinGrid::Cartesian { half_width, n } => {
                 let scale = n as f64 / (2.0 * half_width);
-                let fx = ((d.x + half_width) * scale).floor();
-                let fy = ((d.y + half_width) * scale).floor();
-                if fx < 0.0 || fy < 0.0 || fx >= n as f64 || fy >= n as f64 {
+                let fx = (d.x + half_width) * scale;
+                let fy = (d.y + half_width) * scale;
+                // In range, truncation is the floor (no libm call); NaN fails the test.
+                if !(fx >= 0.0 && fy >= 0.0 && fx < n as f64 && fy < n as f64) {
                     return None;
                 }
                 Some(fx as usize * n + fy as usize)
@@ -254,6 +255,14 @@ fn add_pair(grid: &BinGrid, d: Vec2, h: &mut [u64]) {
     }
 }
 
+/// Round to the nearest integer, ties to even, by the 1.5·2⁵² trick (exact for |x| < 2⁵¹, which
+/// fractional differences of wrapped-or-not points always are); no libm call on baseline x86-64.
+#[inline(always)]
+fn round_even(x: f64) -> f64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
+    (x + MAGIC) - MAGIC
+}
+
 fn merge(mut a: Vec<u64>, b: Vec<u64>) -> Vec<u64> {
     for (x, y) in a.iter_mut().zip(b) {
         *x += y;
@@ -328,8 +337,8 @@ pub fn pair_histogram_with(
                         for j in (i + 1)..tx.len() {
                             let mut a = tx[j] - xi;
                             let mut b = ty[j] - yi;
-                            a -= a.round_ties_even();
-                            b -= b.round_ties_even();
+                            a -= round_even(a);
+                            b -= round_even(b);
                             let dx = m00 * a + m01 * b;
                             let dy = m10 * a + m11 * b;
                             if dx * dx + dy * dy < c2 {
