@@ -10,13 +10,16 @@ small function::
         return 0
 
 Exit codes: 0 success, 1 the work failed (bad or refused file, invalid data: the message says
-why), 2 bad usage (argparse), 130 interrupted by Ctrl-C.
+why), 2 bad usage (argparse), 130 interrupted by Ctrl-C. Set ``FORCESPACE_TRACEBACK=1`` to get
+the full traceback of a failure instead of the one-line message.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -89,6 +92,10 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    print(f"forcespace: warning: {message}", file=sys.stderr if file is None else file)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``forcespace`` command; returns the exit code."""
     parser = build_parser()
@@ -98,11 +105,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("forcespace: error: choose a command (see forcespace --help)", file=sys.stderr)
         return 2
     try:
-        return int(args._run(args) or 0)
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            return int(args._run(args) or 0)
     except KeyboardInterrupt:
         print("forcespace: interrupted", file=sys.stderr)
         return 130
     except (CommandError, ValueError, KeyError, OSError) as e:
+        if os.environ.get("FORCESPACE_TRACEBACK"):
+            raise
         msg = e.args[0] if isinstance(e, KeyError) and e.args else e
         print(f"forcespace {args.command}: error: {msg}", file=sys.stderr)
         return 1

@@ -220,10 +220,12 @@ def _parse_rows(path: Path, lines: list[str], linenos: list[int], ncols: int, at
     if not lines:
         return np.empty((0, ncols)), False
     try:
-        flat = np.array(" ".join(lines).split(), dtype=np.float64)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # a partial read (bad token) must not pass silently
+            flat = np.fromstring(" ".join(lines), dtype=np.float64, sep=" ")
         if flat.size == len(lines) * ncols:
             return flat.reshape(len(lines), ncols), False
-    except ValueError:
+    except (ValueError, DeprecationWarning):
         pass
     for k, (line, lineno) in enumerate(zip(lines, linenos)):
         tokens = line.split()
@@ -303,11 +305,19 @@ def _read_file(path: Path, ncols: int | None, words: dict[int, str], blocks: boo
             out = feed(pending, lineno)
             if out is not None:
                 yield out
+        ready = not blocks or len(meta) == complete
+        append, append_no = lines.append, linenos.append
         for line in fh:
             lineno += 1
-            if not line.strip():
+            if line[0] != "#" and ready:  # fast path: a data line
+                if not line.isspace():
+                    append(line)
+                    append_no(lineno)
+                continue
+            if line.isspace():
                 continue
             out = feed(line, lineno)
+            ready = not blocks or len(meta) == complete
             if out is not None:
                 yield out
         if not blocks or len(meta) == complete:
@@ -502,6 +512,8 @@ def read_lfdem_timeseries(files: dict) -> tuple[dict[str, np.ndarray], dict[str,
             if key in DATA_COLUMNS and DATA_COLUMNS[key][0] not in cols:
                 name, unit = DATA_COLUMNS[key]
                 cols[name], units[name] = rows[:, k], unit
+                if name == "n_interactions":  # a count
+                    cols[name] = rows[:, k].astype(np.int64)
         lengths["data"] = len(rows)
     if files.get("st") is not None:
         h, rows = _series(files["st"], {0: "time", 1: "strain", 2: "rate"})
@@ -610,6 +622,9 @@ def import_lfdem(path_or_prefix, out, *, phi: float | None = None, stress: float
         bar = tqdm(desc="import-lfdem", unit="snapshot", disable=not progress)
         try:
             for snap in _chain(first, snaps):
+                if snap.stress != stress and np.isfinite(snap.stress):
+                    warnings.warn(f"{snap.meta['par_file']}:{snap.meta['par_line']}: snapshot target stress "
+                                  f"{snap.stress:g} differs from the point's {stress:g}", LFDEMWarning, stacklevel=2)
                 io.write_snapshot(shots, snap, f"{n:04d}")
                 n += 1
                 bar.update()
