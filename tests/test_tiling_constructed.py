@@ -67,11 +67,11 @@ def _check_balanced(res):
     np.testing.assert_allclose(t.imbalance, 0, atol=1e-10 * scale)
     # (c) Γ from the heights reproduces the virial Σ r ⊗ f (docs/conventions.md formula)
     np.testing.assert_allclose(gamma_from_virial(_virial(snap), snap.cell_matrix), t.gamma, atol=1e-10 * scale)
-    # and back: (Σ_yx, Σ_yy) = −Ly Γx, (Σ_xx, Σ_xy) = Lx Γy − Δ Γx for a Lees–Edwards cell
+    # and back: (Σ_yx, Σ_yy) = Ly Γx, (Σ_xx, Σ_xy) = Δ Γx − Lx Γy for a Lees–Edwards cell
     lx, delta, ly = snap.cell_matrix[0, 0], snap.cell_matrix[0, 1], snap.cell_matrix[1, 1]
     s = _virial(snap)
-    np.testing.assert_allclose(s[1], -ly * t.gamma[:, 0], atol=1e-9 * scale * ly)
-    np.testing.assert_allclose(s[0], lx * t.gamma[:, 1] - delta * t.gamma[:, 0], atol=1e-9 * scale * lx)
+    np.testing.assert_allclose(s[1], ly * t.gamma[:, 0], atol=1e-9 * scale * ly)
+    np.testing.assert_allclose(s[0], delta * t.gamma[:, 0] - lx * t.gamma[:, 1], atol=1e-9 * scale * lx)
     # (d) signed tile areas sum to det Γ (|Γx × Γy| in absolute value)
     assert t.tile_areas.sum() == pytest.approx(np.linalg.det(t.gamma), rel=1e-9, abs=1e-9 * scale**2)
     return t
@@ -98,15 +98,17 @@ def test_property_delaunay_networks_in_sheared_cells(n, seed, strain, aspect):
 
 
 def test_derived_quantities_follow_the_stress_of_the_edges():
-    # Balanced, square unsheared box: σ = L σ_xy etc. (docs/conventions.md), μ of Eq. 14 = τ/2P.
+    # Balanced, square unsheared box (docs/conventions.md): with the tension-positive stress
+    # σ = −Σ/L², σ_F = L σ_xy, 𝒩1 = L (σ_xx − σ_yy), 𝒫 = 2 L P; μ of Eq. 14 = τ/2P.
     res = delaunay_network(50, seed=5, strain=0.0, lx=10.0, ly=10.0,
                            gamma=np.array([[0.4, 3.0], [-2.5, -0.3]]))
     snap, gamma, _ = res
     t = tile(snap, force_unit="F0")
-    st_ = _virial(snap) / 100.0
+    st_ = -_virial(snap) / 100.0
     assert t.sigma == pytest.approx(10 * 0.5 * (st_[0, 1] + st_[1, 0]), rel=1e-10)
     assert t.n1 == pytest.approx(10 * (st_[0, 0] - st_[1, 1]), rel=1e-10)
-    assert t.p == pytest.approx(10 * (st_[0, 0] + st_[1, 1]), rel=1e-10)
+    assert t.p == pytest.approx(-10 * (st_[0, 0] + st_[1, 1]), rel=1e-10)
+    np.testing.assert_allclose(t.stress, st_, rtol=1e-12)
     assert t.mu == pytest.approx(t.mu_stress, rel=1e-10)
     assert t.area == pytest.approx(abs(np.linalg.det(gamma)), rel=1e-10)
     assert t.rho_v == pytest.approx(t.n_vertices / t.area)
@@ -165,7 +167,7 @@ def test_unbalanced_network_gives_least_squares_heights_and_the_imposed_imbalanc
         dh = rng.normal(size=t.heights.shape) * 1e-3
         dg = rng.normal(size=(2, 2)) * 1e-3
         h2, g2 = t.heights + dh, t.gamma + dg
-        r2 = h2[fl] - h2[fr] - t.edge_winding @ g2.T - t.edge_forces
+        r2 = h2[fr] - h2[fl] + t.edge_winding @ g2.T - t.edge_forces
         assert np.sum(r2**2) > base
     assert np.sum(t.residual**2) > 0
 

@@ -4,7 +4,7 @@
   honeycomb of side |f|).
 * :func:`delaunay_network`: a random periodic Delaunay triangulation in a (sheared) Lees–Edwards
   cell, with balanced forces built from random face heights and a chosen Γ:
-  f_c = h_left − h_right, computed from the geometric triangles of the replicated plane, without
+  f_c = h_right − h_left (docs/conventions.md), computed from the geometric triangles of the replicated plane, without
   any of the tiling code.
 """
 
@@ -116,7 +116,7 @@ def delaunay_network(n: int, seed: int, strain: float = 0.0, lx: float = 10.0, l
             if left is None or right is None:
                 return None
             pairs.append((i, j))
-            forces.append(tri_h[left] - tri_h[right])
+            forces.append(tri_h[right] - tri_h[left])  # h_R − h_L = f_c
     pairs = np.array(pairs)
     around = []
     for i in range(n):

@@ -11,18 +11,22 @@ Conventions (docs/conventions.md, followed exactly):
 
 * Edge ``c = (i → j)``: ``r_c`` = minimum image of ``x_j − x_i``; ``f_c`` = the **force of i on
   j** (sum of the selected kinds of :class:`forcespace.Snapshot`), repulsion along ``+r_c``.
-* Heights: crossing ``c`` from its right face to its left face ("left" seen looking along
-  ``r_c``) changes the height by ``f_c``: ``h_L − h_R = f_c`` (``convention="force"``; the
-  90°-rotated reading ``h_L − h_R = R₊₉₀ f_c`` is ``convention="rotated"``).
+* Heights: crossing ``c`` from its left face to its right face ("left" seen looking along
+  ``r_c`` from i to j) raises the height by ``f_c``: ``h_R − h_L = f_c``
+  (``convention="force"``; the 90°-rotated reading ``h_R − h_L = R₊₉₀ f_c`` is
+  ``convention="rotated"``). The tile of a particle then has as edges the forces its
+  neighbours exert on it, counter-clockwise.
 * **Γ is a 2×2 array whose columns are the height-space lattice vectors**:
   ``gamma[:, 0] = Γx`` (along ``a``), ``gamma[:, 1] = Γy`` (along ``b``); ``Γ_{αβ}`` is
-  component α of lattice vector β. For a square box of side L: ``Γxx = −Lσ_xy``,
-  ``Γyy = +Lσ_xy``, ``Γxy = +Lσ_xx``, ``Γyx = −Lσ_yy`` (the supplement's Eq. 7 with
-  ``Γ_supp = Γᵀ``). In general ``Γ = [Δh(a), Δh(b)]`` with
-  ``Δh(R) = [R_y (Σ_xx, Σ_xy) − R_x (Σ_yx, Σ_yy)] / (Lx Ly)``, ``Σ = Σ_c r_c ⊗ f_c``.
-* Derived (our indices): ``σ = (Γyy − Γxx)/2`` (Eq. 4), ``𝒩1 = Γxy + Γyx`` (Eq. 5),
-  ``𝒫 = Γxy − Γyx`` (Eq. 6), ``A = |det Γ|`` (Eq. 16), ``ρ_v = N_v/A``,
-  ``μ = √(𝒩1² + 4σ²)/𝒫`` (Eq. 14), ``μ ≈ 2σ/𝒫`` (Eq. 15).
+  component α of lattice vector β. In general ``Γ = [Δh(a), Δh(b)]`` with
+  ``Δh(R) = [R_x (Σ_yx, Σ_yy) − R_y (Σ_xx, Σ_xy)] / (Lx Ly)``, ``Σ = Σ_c r_c ⊗ f_c`` (the
+  compression-positive force moment); with the tension-positive stress ``σ = −Σ/(Lx Ly)``, for a
+  square box of side L: ``Γxx = −Lσ_xy``, ``Γyy = +Lσ_xy``, ``Γxy = Lσ_xx``, ``Γyx = −Lσ_yy``.
+* Derived (verbatim from the supplement, our indices): ``σ_F = (Γyy − Γxx)/2`` (Eq. 4, > 0 for
+  γ̇ > 0), ``𝒩1 = Γyx + Γxy`` (Eq. 5), ``𝒫 = Γyx − Γxy`` (Eq. 6, = 2 L P > 0),
+  ``A = |det Γ|`` (Eq. 16), ``ρ_v = N_v/A``, ``μ = √(𝒩1² + 4σ_F²)/𝒫`` (Eq. 14),
+  ``μ ≈ 2σ_F/𝒫`` (Eq. 15). The Monte Carlo box ``Γ(μ) = [[−σ_F, −σ_F/μ], [σ_F/μ, σ_F]]``
+  equals a measured box with 𝒩1 = 0.
 * Heights, Γ and tiles are in units of ``force_unit``: by default the mean edge-force magnitude
   ``⟨|f|⟩`` of the tiled edges **[spec choice]**, so that ``σ = Γyy ≈ 15`` at N = 2000.
 
@@ -55,7 +59,7 @@ _ROT90 = np.array([[0.0, -1.0], [1.0, 0.0]])
 def gamma_from_virial(virial, cell_matrix) -> np.ndarray:
     """Γ (2×2, columns Γx, Γy) that a balanced network with virial ``Σ = Σ_c r_c ⊗ f_c``
     (``Σ_ab = Σ r_a f_b``) in the cell with columns ``a``, ``b`` must have (docs/conventions.md):
-    ``Δh(R) = [R_y (Σ_xx, Σ_xy) − R_x (Σ_yx, Σ_yy)] / (Lx Ly)`` for ``R = a, b``, with
+    ``Δh(R) = [R_x (Σ_yx, Σ_yy) − R_y (Σ_xx, Σ_xy)] / (Lx Ly)`` for ``R = a, b``, with
     ``Lx Ly = |a × b|``. Units: those of Σ divided by a length."""
     s = np.asarray(virial, dtype=float)
     m = np.asarray(cell_matrix, dtype=float)
@@ -63,7 +67,7 @@ def gamma_from_virial(virial, cell_matrix) -> np.ndarray:
     out = np.empty((2, 2))
     for col in range(2):
         rx, ry = m[:, col]
-        out[:, col] = (ry * s[0, :] - rx * s[1, :]) / area
+        out[:, col] = (rx * s[1, :] - ry * s[0, :]) / area
     return out
 
 
@@ -124,7 +128,7 @@ class Tiling:
     gamma: np.ndarray
     #: F0 per height unit (the mean edge force ⟨|f|⟩ by default).
     force_unit: float
-    #: "force" (h_L − h_R = f_c) or "rotated" (h_L − h_R = R₊₉₀ f_c).
+    #: "force" (h_R − h_L = f_c) or "rotated" (h_R − h_L = R₊₉₀ f_c).
     convention: str
     #: (E, 2) tiled edges (i, j) (snapshot indices), and their index into ``snapshot.pairs``.
     edges: np.ndarray
@@ -135,9 +139,9 @@ class Tiling:
     edge_forces: np.ndarray
     #: (E, 2) faces left and right of each edge (looking along r_c).
     edge_faces: np.ndarray
-    #: (E, 2) integer winding m_c: h_L − h_R = f_c + Γ m_c holds for the stored face copies.
+    #: (E, 2) integer winding m_c: h_R − h_L + Γ m_c = f_c holds for the stored face copies.
     edge_winding: np.ndarray
-    #: (E, 2) least-squares misfit (h_L − h_R − Γ m_c) − f_c per edge, height units.
+    #: (E, 2) least-squares misfit (h_R − h_L + Γ m_c) − f_c per edge, height units.
     residual: np.ndarray
     #: faces as lists of particle indices around them (each face's boundary walk).
     faces: list = field(repr=False)
@@ -203,22 +207,22 @@ class Tiling:
 
     @property
     def sigma(self) -> float:
-        """σ = (Γyy − Γxx)/2 of :attr:`gamma_square` (Eq. 4; = L σ_xy), height units. With the
-        compression-positive virial of docs/conventions.md, σ < 0 for γ̇ > 0 (see the docs)."""
+        """σ_F = (Γyy − Γxx)/2 of :attr:`gamma_square` (Eq. 4; = L σ_xy of the tension-positive
+        stress, > 0 for γ̇ > 0), height units."""
         g = self.gamma_square
         return 0.5 * float(g[1, 1] - g[0, 0])
 
     @property
     def n1(self) -> float:
-        """𝒩1 = Γxy + Γyx of :attr:`gamma_square` (Eq. 5; = L N1)."""
+        """𝒩1 = Γyx + Γxy of :attr:`gamma_square` (Eq. 5; = L N1, N1 = σ_xx − σ_yy)."""
         g = self.gamma_square
         return float(g[0, 1] + g[1, 0])
 
     @property
     def p(self) -> float:
-        """𝒫 = Γxy − Γyx of :attr:`gamma_square` (Eq. 6; = 2 L P > 0 under compression)."""
+        """𝒫 = Γyx − Γxy of :attr:`gamma_square` (Eq. 6; = 2 L P > 0 under compression)."""
         g = self.gamma_square
-        return float(g[0, 1] - g[1, 0])
+        return float(g[1, 0] - g[0, 1])
 
     @property
     def area(self) -> float:
@@ -237,20 +241,22 @@ class Tiling:
 
     @property
     def mu_approx(self) -> float:
-        """μ ≈ 2|σ|/𝒫 (Eq. 15; |σ| because σ < 0 for γ̇ > 0 in our sign convention)."""
-        return 2 * abs(self.sigma) / self.p
+        """μ ≈ 2σ_F/𝒫 (Eq. 15)."""
+        return 2 * self.sigma / self.p
 
     @property
     def stress(self) -> np.ndarray:
-        """σ = Σ / (Lx Ly) of the tiled edges, F0 per length² (2D)."""
+        """Tension-positive stress of the tiled edges, ``σ = −Σ/(Lx Ly)`` (docs/conventions.md),
+        in F0/a² (times 6π for σ0)."""
         m = self.cell_matrix
-        return self.virial / abs(m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0])
+        return -self.virial / abs(m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0])
 
     @property
     def mu_stress(self) -> float:
-        """τ/(2P) of the symmetrised edge stress: √((σxx − σyy)² + (σxy + σyx)²)/(σxx + σyy)."""
+        """τ/(2P) of the symmetrised edge stress, ``P = −(σxx + σyy)/2``:
+        ``√((σxx − σyy)² + (σxy + σyx)²)/(−(σxx + σyy))``."""
         s = self.stress
-        return float(np.hypot(s[0, 0] - s[1, 1], s[0, 1] + s[1, 0]) / (s[0, 0] + s[1, 1]))
+        return float(np.hypot(s[0, 0] - s[1, 1], s[0, 1] + s[1, 0]) / -(s[0, 0] + s[1, 1]))
 
     @property
     def gamma_virial(self) -> np.ndarray:
@@ -430,7 +436,7 @@ def tile(
     min_force : float ≥ 0
         Drop pairs with ``|f_c| ≤ min_force · ⟨|f|⟩`` (all pairs) before tiling (default 0: keep all).
     convention : "force" or "rotated"
-        ``h_L − h_R = f_c`` or ``h_L − h_R = R₊₉₀ f_c``.
+        ``h_R − h_L = f_c`` (docs/conventions.md) or ``h_R − h_L = R₊₉₀ f_c``.
     check_planarity, check_euler : bool
         Raise ``ValueError`` when two edges cross, or when ``N_v ≠ N_edges − N_particles`` (the
         network does not embed cellularly on the torus, and Γ is not determined).
@@ -475,7 +481,8 @@ def tile(
         raise ValueError(f"force_unit must be > 0 (the mean edge force is {mean_f}), got {unit}")
 
     fh = f / unit
-    rhs = fh if convention == "force" else fh @ _ROT90.T
+    # The system below is written as h_L − h_R − Γ m_c = rhs, so rhs = −f̃ for h_R − h_L = f̃.
+    rhs = -(fh if convention == "force" else fh @ _ROT90.T)
 
     face, off, faces, windings, order, start = _trace_faces(n, edges, vec, steps)
     nv = len(faces)
@@ -515,7 +522,7 @@ def tile(
     gamma = x[nv - 1 :].T.copy()  # rows of x: Γ_{α,a}, Γ_{α,b} → columns
     shift = heights.mean(axis=0)
     heights = heights - shift
-    residual = (heights[fl] - heights[fr] - wind @ gamma.T) - rhs
+    residual = rhs - (heights[fl] - heights[fr] - wind @ gamma.T)  # = (h_R − h_L + Γ m) − f̃
 
     # Per-particle imbalance (F0) from the tiled edges: f acts on j, −f on i.
     net = np.zeros((n, 2))

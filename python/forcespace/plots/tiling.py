@@ -3,8 +3,8 @@ tiling, as people in the field draw it (supplement/main text, Fig. 1-style).
 
 Left panel: the particles (disks of their radii, in the Lees–Edwards box, units of a) and the
 tiled edges as segments from i to i + r_c (and from j − r_c to j where they cross the boundary),
-line width ∝ |f_c|. Right panel: every particle's tile (polygon of the forces it exerts,
-h_L − h_R = f_c, heights in units of ``tiling.force_unit``) and the force box spanned by Γx, Γy.
+line width ∝ |f_c|. Right panel: every particle's tile (polygon of the forces exerted on it,
+h_R − h_L = f_c, heights in units of ``tiling.force_unit``) and the force box spanned by Γx, Γy.
 """
 
 from __future__ import annotations
