@@ -17,8 +17,10 @@ Averages over snapshots (each with its own Γ and N_v) are plain means of the pe
 with the standard error of the mean; for one snapshot the error is the Poisson error of the counts
 (``√(m/c)·g2``, m = 2 when ±h fall in the same bin, i.e. radial bins, else 1).
 
-The pair loop runs in Rust (``forcespace._core.pair_histogram``: rayon, cell lists in the force
-box); :func:`pair_counts_numpy` is the brute-force numpy twin used by the tests.
+The pair loop runs in Rust (``forcespace._core.pair_histogram`` → ``forcespace_vertexgas::g2``:
+rayon over i; ``forcespace_cell::CellList`` when the box is many cut-offs wide, else every
+unordered pair with the reduced-basis minimum image; each pair binned at ±h);
+:func:`pair_counts_numpy` is the brute-force numpy twin used by the tests.
 """
 
 from __future__ import annotations
