@@ -564,9 +564,11 @@ def merge_point(study_path, point_file) -> None:
 
 # ----------------------------------------------------------------------------- cost
 #: Constants of :func:`estimate_cost` (rough, stated in docs/pipeline.md): simulator steps per unit
-#: strain (disp_max = 1e-3) and seconds per step per particle (LF_DEM: 56 steps/s at N = 500 on
-#: one core); Monte Carlo seconds per vertex move with a cut-off of 10 at σ = 15.
-COST_MODEL = {"steps_per_strain": 1.0e3, "step_seconds_per_particle": 1.0 / (56.0 * 500.0),
+#: strain (measured with the quick preset, N = 48–64: 8 000 at σ = 1σ0 to 70 000–100 000 at
+#: σ = 100σ0; 3e4 as a grid average) and seconds per step per particle (measured ≈ 1 000
+#: steps/s at N = 64 on one core, assumed linear in N); Monte Carlo seconds per pair evaluation
+#: of a vertex move (measured: 0.25 s for 300 sweeps of 64 vertices).
+COST_MODEL = {"steps_per_strain": 3.0e4, "step_seconds_per_particle": 1.0 / (1000.0 * 64.0),
               "mc_seconds_per_move": 2.0e-7, "tiling_seconds_per_particle": 2.0e-5}
 
 
@@ -574,9 +576,9 @@ def estimate_cost(cfg: Config) -> dict:
     """Rough CPU-time estimate (seconds) per stage and in total, from :data:`COST_MODEL`.
 
     Simulation: points × strain × steps_per_strain × N × step_seconds_per_particle. Tiling and
-    g2: points × snapshots × N × tiling_seconds_per_particle. Monte Carlo: points × n_mu ×
-    (sweeps + n_mc) × N_v moves × mc_seconds_per_move. Divide by the number of workers for
-    wall time. A model, not a measurement: docs/pipeline.md says how it was calibrated.
+    g2: points × snapshots × N × tiling_seconds_per_particle. Monte Carlo (the NPT run: 1.5 ×
+    sweeps): points × 1.5 sweeps × N_v moves × neighbours within h_co (at A(μ = 0.3)) ×
+    mc_seconds_per_move (per pair evaluation). Divide by the number of workers for wall time. A model, not a measurement: docs/pipeline.md says how it was calibrated.
     """
     c = COST_MODEL
     n_pts = len(cfg.points)
@@ -586,7 +588,10 @@ def estimate_cost(cfg: Config) -> dict:
     if cfg["input"]["file"]:
         t_sim = 0.0
     t_tile = n_pts * sim["snapshots"] * sim["n_particles"] * c["tiling_seconds_per_particle"]
-    t_mc = n_pts * mc["n_mu"] * (mc["sweeps"] + mc["n_mc"]) * mc["n_vertices"] * c["mc_seconds_per_move"] * mc["n_vertices"] / max(mc["threads"], 1)
+    nv = mc["n_vertices"]
+    area = mc["sigma_box"] ** 2 * (1 / 0.3**2 - 1)  # A(μ = 0.3), Eq. 16
+    neighbours = min(nv, nv * np.pi * cfg["potential"]["h_co"] ** 2 / area)
+    t_mc = n_pts * 1.5 * mc["sweeps"] * nv * neighbours * c["mc_seconds_per_move"] / max(mc["threads"], 1)
     total = t_sim + t_tile + t_mc
     workers = cfg["execution"]["workers"]
     return {"points": n_pts, "simulation_s": t_sim, "tiling_g2_s": t_tile, "montecarlo_s": t_mc,
