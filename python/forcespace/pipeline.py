@@ -707,6 +707,21 @@ def _dask_client(address: str):
         raise PipelineError(f"bad Dask scheduler address {address!r}: {e}") from None
 
 
+def _sigint_once(signum, frame):
+    """Worker SIGINT handler: the first Ctrl-C raises KeyboardInterrupt, later ones (the
+    terminal's and the forwarded one) are ignored so that the clean-up is not interrupted."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    raise KeyboardInterrupt
+
+
+def _worker_init() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, _sigint_once)
+
+
 def _interrupt_workers(pool) -> None:
     """Forward Ctrl-C to the pool's worker processes (a terminal sends it to the whole process
     group; ``kill -INT`` of the main process alone does not): each stops its stage cleanly
@@ -797,7 +812,7 @@ def run_pipeline(cfg: Config, out_dir, *, stages: list[Stage] | None = None, sch
             with ctx.Manager() as mgr:
                 q = mgr.Queue()
                 rep = _QueueReporter(q)
-                with ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx) as pool:
+                with ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx, initializer=_worker_init) as pool:
                     futs = {pool.submit(run_point, data, p, s, out, stages=stages, run_id=run_id, reporter=rep): (p, s)
                             for p, s in points}
                     pending = set(futs)
