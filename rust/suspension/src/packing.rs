@@ -43,7 +43,8 @@ pub fn box_side(radii: &[f64], phi: f64) -> f64 {
     (area / phi).sqrt()
 }
 
-/// Largest overlap `a_i + a_j − r` over all pairs with the radii scaled by `s` (0 if none).
+/// Pushes overlapping pairs apart (radii scaled by `s`) until the largest overlap
+/// `s(a_i + a_j) − r` is ≤ `tol` or `max_iter` sweeps; returns the largest overlap left.
 fn relax(cell: &Cell, pos: &mut [Vec2], radii: &[f64], s: f64, tol: f64, max_iter: usize) -> Result<f64, SimError> {
     let cutoff = 2.0 * LARGE_RADIUS * s;
     let mut worst = f64::INFINITY;
@@ -57,9 +58,9 @@ fn relax(cell: &Cell, pos: &mut [Vec2], radii: &[f64], s: f64, tol: f64, max_ite
                 worst = f64::max(worst, ov);
                 let n = if p.r > 0.0 { p.d / p.r } else { Vec2::new(1.0, 0.0) };
                 // Push a bit beyond contact so that the iteration converges quickly.
-                let dx = 0.5 * (ov + 0.1 * tol) * n;
-                shift[p.i] -= dx * 0.5;
-                shift[p.j] += dx * 0.5;
+                let dx = 0.4 * (ov + 0.1 * tol) * n;
+                shift[p.i] -= dx;
+                shift[p.j] += dx;
             }
         }
         if worst <= tol {
@@ -90,11 +91,12 @@ pub fn random_packing(n: usize, phi: f64, seed: u64, margin: f64) -> Result<Pack
     let target = 1.0 + margin;
     // Grow in stages of the area fraction: φ_eff = φ s².
     let phi0 = 0.3f64.min(phi);
-    let stages = 40usize;
+    let stages = 20usize;
     for k in 0..=stages {
         let f = phi0 + (phi - phi0) * (k as f64) / (stages as f64);
         let s = (f / phi).sqrt() * target;
-        let tol = if k == stages { 1e-12 } else { 1e-3 };
+        // Final stage: an inflated overlap ≤ margin leaves a real gap ≥ margin·(ρ − 1) > 0.
+        let tol = if k == stages { margin.max(1e-9) } else { 1e-3 };
         let budget = if k == stages { 200_000 } else { 2_000 };
         let worst = relax(&cell, &mut pos, &radii, s, tol, budget)?;
         if k == stages && worst > tol {
@@ -102,6 +104,7 @@ pub fn random_packing(n: usize, phi: f64, seed: u64, margin: f64) -> Result<Pack
             return Err(SimError::PackingFailed { phi, reached, max: PHI_MAX });
         }
     }
+    check_no_overlap(&cell, &pos, &radii).map_err(|_| SimError::PackingFailed { phi, reached: phi, max: PHI_MAX })?;
     Ok(Packing { l, positions: pos, radii })
 }
 

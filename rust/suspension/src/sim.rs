@@ -743,8 +743,9 @@ impl Simulation {
             let (e, dt) = self.step()?;
             if s0 >= self.next_record - 1e-12 {
                 self.record(&e, dt, s0, t0);
-                while self.next_record <= s0 + 1e-12 {
-                    self.next_record += self.record_every;
+                if self.next_record <= s0 + 1e-12 {
+                    let k = ((s0 + 1e-12 - self.next_record) / self.record_every).floor() + 1.0;
+                    self.next_record += k * self.record_every;
                 }
             }
             let jam = e.gdot <= self.params.stress / self.params.jam_eta;
