@@ -1,0 +1,34 @@
+//! Steps per second and strain per wall-minute of one run, one thread, as LF_DEM is measured:
+//! `cargo run --release -p forcespace-suspension --example steps_per_second -- N PHI SIGMA STRAIN [euler|pc] [KN]`
+//! (defaults 500 0.76 10 0.2 euler 1e4: the LF_DEM reference case).
+use forcespace_suspension::*;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let get = |k: usize, d: &str| args.get(k).cloned().unwrap_or_else(|| d.to_string());
+    let n: usize = get(1, "500").parse().unwrap();
+    let phi: f64 = get(2, "0.76").parse().unwrap();
+    let stress: f64 = get(3, "10").parse().unwrap();
+    let strain: f64 = get(4, "0.2").parse().unwrap();
+    let integ = get(5, "euler");
+    let kn: f64 = get(6, "1e4").parse().unwrap();
+    let skin: f64 = get(7, "0.15").parse().unwrap();
+    let p = random_packing(n, phi, 1, 5e-3).unwrap();
+    let mut params = Params::new(stress);
+    params.integrator = if integ == "pc" { Integrator::PredictorCorrector } else { Integrator::Euler };
+    params.stiffness = Stiffness::Fixed(kn);
+    params.skin = skin;
+    let mut sim = Simulation::new(params, initial_state(&p, kn), 0.01).unwrap();
+    let t = std::time::Instant::now();
+    let out = sim.advance(strain, u64::MAX).unwrap();
+    let el = t.elapsed().as_secs_f64();
+    let st = sim.state();
+    let tm = sim.timings;
+    let tot: f64 = tm.iter().sum();
+    println!(
+        "N={n} phi={phi} sigma={stress} {integ} kn={kn}: {out:?} strain {:.3} in {} steps, {el:.2} s -> {:.1} steps/s, {:.3} strain/wall-minute; \
+         split: search+symbolic {:.0}%, assembly {:.0}%, factor+solves {:.0}%, rest {:.0}%; symbolic analyses {}, matrix sizes {:?}",
+        st.strain, st.step, st.step as f64 / el, st.strain / el * 60.0,
+        100.0 * tm[0] / tot, 100.0 * tm[1] / tot, 100.0 * tm[2] / tot, 100.0 * tm[3] / tot, sim.rebuilds, sim.matrix_sizes()
+    );
+}
