@@ -114,6 +114,7 @@ class VertexGas:
         self.pressure = float(pressure)
         self._sim = _core.VertexGasSimulation(potential._core, float(mu), s, float(sigma), float(pressure), float(lam),
                                              float(step), float(box_step), int(box_every), mode, int(seed), int(threads))
+        self._n = len(s)
         self.trace: Trace | None = None
 
     @property
@@ -167,7 +168,10 @@ class VertexGas:
             from tqdm.auto import tqdm
 
             bar = tqdm(total=n_sweeps, desc="vertex gas", unit="sweep", leave=False)
-        chunk = snapshot_every if snapshot_every > 0 else max(1, min(n_sweeps, 100))
+        # Chunks of about 0.1-1 s: Ctrl-C is polled and the bar updated between them.
+        per_chunk = max(1, int(2e5 // max(self._n, 1)))
+        chunk = snapshot_every if snapshot_every > 0 else per_chunk
+        inner = min(chunk, per_chunk)
         parts, snaps, done, err = [], [], 0, None
         last = [0]
 
@@ -180,7 +184,7 @@ class VertexGas:
             while done < n_sweeps:
                 n = min(chunk, n_sweeps - done) if snapshot_every > 0 else n_sweeps - done
                 last[0] = 0
-                d = self._sim.run(n, sample_every, bool(tune), min(chunk, max(n, 1)), cb)
+                d = self._sim.run(n, sample_every, bool(tune), inner, cb)
                 parts.append(d)
                 done += n
                 if "error" in d:

@@ -122,43 +122,51 @@ impl PySimulation {
         Ok(PySimulation { inner, threads })
     }
 
-    /// Runs sweeps with the GIL released; `callback(done)` between chunks (after Ctrl-C checks).
-    /// Returns a dict of the trace; `interrupted` is True if Ctrl-C stopped it.
+    /// Runs sweeps in chunks of `chunk` with the GIL released; between chunks, on the calling
+    /// thread, Ctrl-C is polled and `callback(done)` called. Returns a dict of the trace;
+    /// `interrupted` is True (and `error` the exception) if Ctrl-C or the callback stopped it.
     #[pyo3(signature = (n_sweeps, sample_every, tune, chunk, callback=None))]
     fn run<'py>(&mut self, py: Python<'py>, n_sweeps: u64, sample_every: u64, tune: bool, chunk: u64, callback: Option<Py<PyAny>>) -> PyResult<Bound<'py, PyDict>> {
         let p = pool(self.threads)?;
-        let sim = &mut self.inner;
-        let mut cb_err: Option<PyErr> = None;
-        let tr = py.detach(|| {
-            p.install(|| {
-                sim.run(n_sweeps, sample_every, tune, chunk, &mut |done| {
-                    Python::attach(|py| {
-                        if let Err(e) = py.check_signals() {
-                            cb_err = Some(e);
-                            return false;
-                        }
-                        if let Some(cb) = &callback {
-                            if let Err(e) = cb.call1(py, (done,)) {
-                                cb_err = Some(e);
-                                return false;
-                            }
-                        }
-                        true
-                    })
-                })
-            })
-        });
+        let chunk = chunk.max(1);
+        let mut tr = forcespace_vertexgas::Trace::default();
+        let mut done = 0u64;
+        let mut err: Option<PyErr> = None;
+        while done < n_sweeps {
+            let n = chunk.min(n_sweeps - done);
+            let sim = &mut self.inner;
+            let part = py.detach(|| p.install(|| sim.run(n, sample_every, tune, u64::MAX, &mut |_| true)));
+            tr.sweep.extend(part.sweep);
+            tr.energy.extend(part.energy);
+            tr.mu.extend(part.mu);
+            tr.area.extend(part.area);
+            tr.translate_attempted += part.translate_attempted;
+            tr.translate_accepted += part.translate_accepted;
+            tr.box_attempted += part.box_attempted;
+            tr.box_accepted += part.box_accepted;
+            done += n;
+            if let Err(e) = py.check_signals() {
+                err = Some(e);
+                break;
+            }
+            if let Some(cb) = &callback {
+                if let Err(e) = cb.call1(py, (done,)) {
+                    err = Some(e);
+                    break;
+                }
+            }
+        }
         let d = PyDict::new(py);
-        d.set_item("sweep", Array1::from(tr.sweep.clone()).into_pyarray(py))?;
-        d.set_item("energy", Array1::from(tr.energy.clone()).into_pyarray(py))?;
-        d.set_item("mu", Array1::from(tr.mu.clone()).into_pyarray(py))?;
-        d.set_item("area", Array1::from(tr.area.clone()).into_pyarray(py))?;
+        d.set_item("sweep", Array1::from(tr.sweep).into_pyarray(py))?;
+        d.set_item("energy", Array1::from(tr.energy).into_pyarray(py))?;
+        d.set_item("mu", Array1::from(tr.mu).into_pyarray(py))?;
+        d.set_item("area", Array1::from(tr.area).into_pyarray(py))?;
         d.set_item("translate_attempted", tr.translate_attempted)?;
         d.set_item("translate_accepted", tr.translate_accepted)?;
         d.set_item("box_attempted", tr.box_attempted)?;
         d.set_item("box_accepted", tr.box_accepted)?;
-        d.set_item("interrupted", tr.interrupted)?;
-        if let Some(e) = cb_err {
+        d.set_item("interrupted", err.is_some())?;
+        if let Some(e) = err {
             d.set_item("error", e.into_value(py))?;
         }
         Ok(d)

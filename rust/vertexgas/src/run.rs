@@ -145,7 +145,9 @@ impl Simulation {
         &self.settings
     }
 
-    /// Runs `n_sweeps` sweeps, sampling the observables every `sample_every` sweeps. With `tune`,
+    /// Runs `n_sweeps` sweeps, sampling the observables after every sweep whose count since the
+    /// start of the simulation is a multiple of `sample_every` (so chunked runs sample the same
+    /// sweeps as one long run). With `tune`,
     /// the vertex step and the box step adapt to their target acceptances after every sweep and
     /// every ten box moves (use for equilibration only: adapting breaks detailed balance); the
     /// vertex step stays ≤ range/6 (the neighbour search grows with the step).
@@ -187,7 +189,7 @@ impl Simulation {
                     box_acc = 0;
                 }
             }
-            if (k + 1) % sample_every == 0 {
+            if self.sweeps_done % sample_every == 0 {
                 tr.sweep.push(self.sweeps_done);
                 tr.energy.push(self.energy);
                 tr.mu.push(self.state.bx.mu());

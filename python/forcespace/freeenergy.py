@@ -1,0 +1,258 @@
+"""The "energy" ε(μ, N_v), the free energy F(μ) and the theory's μ(φ, σ) (spec force-space §5,
+supplement Eqs. 26–28, Figs. 14–15).
+
+``ε(μ, N_v) = −ln ∫_{[0,1)^{2N_v}} Π ds_i exp(−Σ_{i<j} V(Γ(μ)(s_j − s_i)))`` (Eq. 26; each pair once).
+Two estimators, both over a μ grid in parallel (Rust, rayon):
+
+* :func:`epsilon_eq28` — the paper's Eq. 28: ``−ln mean_n e^{−U_n}`` over ``N_MC`` uniform
+  configurations (log-sum-exp), bootstrap error, convergence with N_MC (Fig. 15b). It is an
+  exponential average dominated by the rare lowest-U configurations: it converges only while
+  ``var(U)`` is O(1), i.e. for small N_v; for large N_v it returns ``≈ min_n U_n + ln N_MC`` and
+  its bootstrap error is a lower bound.
+* :func:`epsilon_staged` — Metropolis chains at couplings ``0 = λ_0 < … < λ_K = 1`` joined by
+  Bennett's acceptance ratio (default, ``join="bar"``) or the trapezoid ``∫⟨U⟩_λ dλ``
+  (``join="ti"``, only for bounded potentials), block-bootstrap errors.
+
+:func:`scaling_collapse` and :func:`extrapolate` implement Eq. 27 (``ε = N_v³ e(μ)``).
+**[choice, spec §5]** ``F(μ) = ε(μ, N_v) − N_v ln A(μ) + N_v f_p* A(μ) − ln|dA/dμ|`` — the −ln of
+the NPT ensemble's density of μ — and the theory's μ is its minimum (:func:`mu_theory`, which also
+gives ⟨μ⟩ under e^{−F}; compare with ⟨μ⟩ of a direct NPT run, :class:`forcespace.vertexgas.VertexGas`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _core
+from .potential import PairPotential
+from .vertexgas import box_area
+
+__all__ = [
+    "EpsilonScan",
+    "epsilon_eq28",
+    "epsilon_staged",
+    "default_lambdas",
+    "scaling_collapse",
+    "extrapolate",
+    "free_energy",
+    "mu_theory",
+    "write_montecarlo",
+    "write_theory",
+]
+
+
+@dataclass
+class EpsilonScan:
+    """ε(μ, N_v) on a μ grid: ``eps`` and its standard error ``err`` (k_B T), the estimator
+    (``"eq28"``, ``"bar"`` or ``"ti"``) and its settings; ``convergence`` (eq28 only):
+    ``(checkpoints, eps at each N_MC (len(mus), len(checkpoints)))``; ``energies``: the raw
+    U samples (eq28: (len(mus), N_MC); staged: (len(mus), K, n_samples))."""
+
+    mus: np.ndarray
+    n_vertices: int
+    eps: np.ndarray
+    err: np.ndarray
+    method: str
+    settings: dict
+    convergence: tuple | None = None
+    energies: np.ndarray | None = field(default=None, repr=False)
+
+
+def _check_common(mus, n_vertices, sigma, threads):
+    mus = np.atleast_1d(np.asarray(mus, dtype=float))
+    if mus.ndim != 1 or len(mus) == 0 or np.any(~(mus > 0)) or np.any(~(mus < 1)):
+        raise ValueError(f"mus must be a non-empty 1D array with 0 < mu < 1, got {mus}")
+    if int(n_vertices) < 2:
+        raise ValueError(f"n_vertices must be >= 2, got {n_vertices}")
+    if not (sigma > 0):
+        raise ValueError(f"sigma must be > 0, got {sigma}")
+    if int(threads) < 1:
+        raise ValueError(f"threads must be >= 1, got {threads}")
+    return mus
+
+
+def _chunks(n, size):
+    return [slice(i, min(i + size, n)) for i in range(0, n, size)]
+
+
+def epsilon_eq28(potential: PairPotential, mus, n_vertices: int, n_mc: int = 25000, *, sigma: float = 15.0,
+                 seed: int = 0, threads: int = 1, n_boot: int = 200, checkpoints=None,
+                 progress: bool = True, keep_energies: bool = False) -> EpsilonScan:
+    """The paper's Eq. 28 at every μ of ``mus`` (the same seeded uniform configurations at each
+    μ). ``checkpoints``: N_MC values for the convergence curve (default 10 log-spaced)."""
+    mus = _check_common(mus, n_vertices, sigma, threads)
+    if int(n_mc) < 2:
+        raise ValueError(f"n_mc must be >= 2, got {n_mc}")
+    if checkpoints is None:
+        checkpoints = np.unique(np.geomspace(min(100, n_mc), n_mc, 10).astype(int))
+    checkpoints = np.asarray(checkpoints, dtype=int)
+    bar = _bar(progress, len(mus), "eps eq28")
+    eps, err, conv, us = [], [], [], []
+    try:
+        for sl in _chunks(len(mus), max(1, int(threads))):
+            u = np.asarray(_core.vg_uniform_energies(potential._core, mus[sl], float(sigma), int(n_vertices),
+                                                     int(n_mc), int(seed), int(threads)))
+            for row in u:
+                e, s = _core.vg_eps_eq28(row, int(n_boot), int(seed))
+                eps.append(e)
+                err.append(s)
+                conv.append([_core.vg_eps_eq28(row[:c], 0, 0)[0] for c in checkpoints])
+                if keep_energies:
+                    us.append(row)
+            if bar is not None:
+                bar.update(sl.stop - sl.start)
+    finally:
+        if bar is not None:
+            bar.close()
+    return EpsilonScan(mus, int(n_vertices), np.array(eps), np.array(err), "eq28",
+                       dict(n_mc=int(n_mc), sigma=sigma, seed=seed, n_boot=n_boot),
+                       (checkpoints, np.array(conv)), np.array(us) if keep_energies else None)
+
+
+def default_lambdas(k: int = 16, power: float = 3.0) -> np.ndarray:
+    """λ_j = (j/k)^power, j = 0..k: dense near λ = 0 where the hard core makes ⟨U⟩_λ steep."""
+    if int(k) < 1 or not (power > 0):
+        raise ValueError(f"need k >= 1 and power > 0, got k={k}, power={power}")
+    return (np.arange(int(k) + 1) / int(k)) ** power
+
+
+def epsilon_staged(potential: PairPotential, mus, n_vertices: int, *, lambdas=None, n_equil: int = 500,
+                   n_samples: int = 2000, thin: int = 5, step: float = 0.01, join: str = "bar",
+                   block: int | None = None, n_boot: int = 100, mode: str = "checkerboard", sigma: float = 15.0,
+                   seed: int = 0, threads: int = 1, progress: bool = True, keep_energies: bool = False) -> EpsilonScan:
+    """λ-staged ε at every μ: chains of ``n_equil`` (step tuned) then ``n_samples`` samples
+    every ``thin`` sweeps at each λ (stage 0: exact uniform samples); ``join`` "bar" | "ti";
+    block-bootstrap error with blocks of ``block`` samples (default n_samples/20)."""
+    mus = _check_common(mus, n_vertices, sigma, threads)
+    if join not in ("bar", "ti"):
+        raise ValueError(f"join must be 'bar' or 'ti', got {join!r}")
+    lam = default_lambdas() if lambdas is None else np.asarray(lambdas, dtype=float)
+    block = max(1, int(n_samples) // 20) if block is None else int(block)
+    bar = _bar(progress, len(mus), f"eps {join}")
+    eps, err, us = [], [], []
+    try:
+        for sl in _chunks(len(mus), max(1, int(threads))):
+            u = np.asarray(_core.vg_sample_stages(potential._core, mus[sl], float(sigma), int(n_vertices), lam,
+                                                  int(n_equil), int(n_samples), int(thin), float(step), mode,
+                                                  int(seed), int(threads)))
+            for row in u:
+                e, s = _core.vg_eps_staged(lam, np.ascontiguousarray(row), join, block, int(n_boot), int(seed))
+                eps.append(e)
+                err.append(s)
+                if keep_energies:
+                    us.append(row)
+            if bar is not None:
+                bar.update(sl.stop - sl.start)
+    finally:
+        if bar is not None:
+            bar.close()
+    return EpsilonScan(mus, int(n_vertices), np.array(eps), np.array(err), join,
+                       dict(lambdas=lam.tolist(), n_equil=n_equil, n_samples=n_samples, thin=thin, step=step,
+                            block=block, n_boot=n_boot, mode=mode, sigma=sigma, seed=seed),
+                       None, np.array(us) if keep_energies else None)
+
+
+def _bar(progress, total, desc):
+    if not progress:
+        return None
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, unit="mu", leave=False)
+
+
+def scaling_collapse(scans) -> dict:
+    """Eq. 27: ``e(μ) = ε(μ, N_v)/N_v³`` for each scan: ``{N_v: (mus, e, e_err)}``."""
+    return {s.n_vertices: (s.mus, s.eps / s.n_vertices**3, s.err / s.n_vertices**3) for s in scans}
+
+
+def extrapolate(scans, n_target: int = 3000, use=None):
+    """ε(μ, n_target) from Eq. 27: ``n_target³ ē(μ)`` with ē the error-weighted mean of
+    ``ε/N_v³`` over the scans with N_v in ``use`` (default: the two largest). All scans must share
+    the μ grid. Returns ``(eps, err)``; err combines the weighted error with the spread of the
+    used N_v (the collapse's own inaccuracy)."""
+    scans = sorted(scans, key=lambda s: s.n_vertices)
+    if use is None:
+        use = [s.n_vertices for s in scans[-2:]]
+    sel = [s for s in scans if s.n_vertices in set(use)]
+    if not sel:
+        raise ValueError(f"no scan with N_v in {use}")
+    mus = sel[0].mus
+    if any(len(s.mus) != len(mus) or np.any(s.mus != mus) for s in sel):
+        raise ValueError("the scans must share the same mu grid")
+    e = np.array([s.eps / s.n_vertices**3 for s in sel])
+    w = np.array([1.0 / np.maximum(s.err / s.n_vertices**3, 1e-300) ** 2 for s in sel])
+    mean = np.sum(w * e, axis=0) / np.sum(w, axis=0)
+    stat = 1.0 / np.sqrt(np.sum(w, axis=0))
+    spread = np.std(e, axis=0, ddof=1) if len(sel) > 1 else np.zeros_like(mean)
+    return n_target**3 * mean, n_target**3 * np.hypot(stat, spread)
+
+
+def free_energy(mus, eps, n_vertices: int, pressure: float, sigma: float = 15.0) -> np.ndarray:
+    """**[choice, spec §5]** ``F(μ) = ε − N_v ln A(μ) + N_v f_p* A(μ) − ln|dA/dμ|`` (k_B T),
+    ``|dA/dμ| = 2σ²/μ³``; e^{−F} is the NPT density of μ."""
+    mus = np.asarray(mus, dtype=float)
+    a = box_area(mus, sigma)
+    return np.asarray(eps) - n_vertices * np.log(a) + n_vertices * pressure * a - np.log(2 * sigma**2 / mus**3)
+
+
+def mu_theory(mus, F, F_err=None, n_draws: int = 400, seed: int = 0) -> dict:
+    """The theory's μ from F on a grid: ``mu_min`` (parabola through the lowest grid point and
+    its neighbours) and ``mu_mean`` = ⟨μ⟩ under e^{−F} (trapezoid); with ``F_err`` (independent
+    Gaussian errors) their errors by resampling, ``mu_min_err``, ``mu_mean_err``."""
+    mus = np.asarray(mus, dtype=float)
+    F = np.asarray(F, dtype=float)
+    if len(mus) < 3 or F.shape != mus.shape or np.any(np.diff(mus) <= 0):
+        raise ValueError("need >= 3 increasing mus and F of the same shape")
+
+    def one(f):
+        k = int(np.clip(np.argmin(f), 1, len(f) - 2))
+        x, y = mus[k - 1:k + 2], f[k - 1:k + 2]
+        c = np.polyfit(x, y, 2)
+        m = -c[1] / (2 * c[0]) if c[0] > 0 else mus[np.argmin(f)]
+        m = float(np.clip(m, mus[0], mus[-1]))
+        p = np.exp(-(f - f.min()))
+        mean = float(np.trapezoid(mus * p, mus) / np.trapezoid(p, mus))
+        return m, mean
+
+    m, mean = one(F)
+    out = dict(mu_min=m, mu_mean=mean)
+    if F_err is not None:
+        rng = np.random.default_rng(seed)
+        draws = np.array([one(F + rng.normal(0, 1, F.shape) * np.asarray(F_err)) for _ in range(n_draws)])
+        out["mu_min_err"] = float(draws[:, 0].std(ddof=1))
+        out["mu_mean_err"] = float(draws[:, 1].std(ddof=1))
+    return out
+
+
+def write_montecarlo(group, scan: EpsilonScan, trace=None) -> None:
+    """Write an ε scan (and optionally an NPT trace) to a ``<point>/montecarlo`` group:
+    subgroup ``eps_<method>_nv<N_v>`` with ``mu`` [1], ``eps``, ``err`` [1] (k_B T), attrs
+    n_vertices, method, settings; ``convergence_n_mc``, ``convergence_eps`` for eq28; with a
+    trace, table ``npt`` (sweep, energy, mu, area) and attrs mean_mu, acceptances."""
+    from . import io
+
+    g = group.require_group(f"eps_{scan.method}_nv{scan.n_vertices}")
+    io.write_array(g, "mu", scan.mus, "1")
+    io.write_array(g, "eps", scan.eps, "1")
+    io.write_array(g, "err", scan.err, "1")
+    io.write_attrs(g, dict(n_vertices=scan.n_vertices, method=scan.method, settings=scan.settings))
+    if scan.convergence is not None:
+        io.write_array(g, "convergence_n_mc", np.asarray(scan.convergence[0]), "1")
+        io.write_array(g, "convergence_eps", np.asarray(scan.convergence[1]), "1")
+    if trace is not None:
+        io.write_table(group, "npt", dict(sweep=trace.sweep, energy=trace.energy, mu=trace.mu, area=trace.area),
+                       dict(sweep="1", energy="1", mu="1", area="<|f|>^2"))
+        io.write_attrs(group, dict(mean_mu=trace.mean_mu, translate_acceptance=trace.translate_acceptance,
+                                   box_acceptance=trace.box_acceptance))
+
+
+def write_theory(group, mus, F, result: dict, n_vertices: int, pressure: float) -> None:
+    """Write F(μ) and the theory's μ to a ``<point>/theory`` group: ``mu`` [1], ``F`` [1]
+    (k_B T), attrs of :func:`mu_theory` plus n_vertices, pressure."""
+    from . import io
+
+    io.write_array(group, "mu", np.asarray(mus), "1")
+    io.write_array(group, "F", np.asarray(F), "1")
+    io.write_attrs(group, dict(result, n_vertices=int(n_vertices), pressure=float(pressure)))
