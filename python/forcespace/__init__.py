@@ -21,3 +21,8 @@ from .fitting import fit_eq18, fit_g2  # noqa: E402
 
 __all__ = ["Cell", "FORCE_KINDS", "Snapshot", "__version__", "read_lfdem"]
 __all__ += ["Tiling", "tile", "g2", "radial_g2", "lobe_angles", "fit_eq18", "fit_g2"]
+from .potential import PairPotential  # noqa: E402
+from .vertexgas import VertexGas, gamma_box  # noqa: E402
+from .freeenergy import epsilon_eq28, epsilon_staged, free_energy, mu_theory  # noqa: E402
+
+__all__ += ["PairPotential", "VertexGas", "gamma_box", "epsilon_eq28", "epsilon_staged", "free_energy", "mu_theory"]
