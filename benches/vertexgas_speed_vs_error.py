@@ -1,0 +1,48 @@
+"""ε error against N_MC and wall time for both estimators (Eq. 28 and λ-staged BAR).
+
+Usage: python benches/vertexgas_speed_vs_error.py [--nv 32] [--mu 0.4] [--threads 2]
+Reference: a long staged run. Prints a Markdown table: estimator, budget, ε, bootstrap error,
+|ε − ε_ref|, wall time.
+"""
+
+import argparse
+import time
+
+import numpy as np
+
+from forcespace import freeenergy as fe
+from forcespace.potential import PairPotential
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--nv", type=int, default=32)
+    ap.add_argument("--mu", type=float, default=0.4)
+    ap.add_argument("--threads", type=int, default=2)
+    a = ap.parse_args()
+    # g2-like attractive well of the paper's scale with the hard core, cut at 2.
+    pot = PairPotential.anisotropic_gaussian(-2.0, 0.6, 0.25, 0.6, 2.0, h_hc=0.02, h_co=1.5)
+    lam = fe.default_lambdas(12, 2.0)
+    t = time.perf_counter()
+    ref = fe.epsilon_staged(pot, [a.mu], a.nv, lambdas=lam, n_equil=500, n_samples=20000, thin=2, step=0.1,
+                            threads=a.threads, progress=False)
+    t_ref = time.perf_counter() - t
+    print(f"N_v = {a.nv}, mu = {a.mu}; reference (BAR, 13 stages x 20000 samples): "
+          f"eps = {ref.eps[0]:.4f} +- {ref.err[0]:.4f} ({t_ref:.1f} s)\n")
+    print("| estimator | budget | eps | bootstrap err | abs(eps - ref) | wall s |")
+    print("|---|---|---|---|---|---|")
+    for n_mc in (1000, 10000, 100000):
+        t = time.perf_counter()
+        s = fe.epsilon_eq28(pot, [a.mu], a.nv, n_mc=n_mc, threads=a.threads, progress=False)
+        w = time.perf_counter() - t
+        print(f"| Eq. 28 | N_MC = {n_mc} | {s.eps[0]:.4f} | {s.err[0]:.4f} | {abs(s.eps[0] - ref.eps[0]):.4f} | {w:.2f} |")
+    for n in (250, 1000, 4000):
+        t = time.perf_counter()
+        s = fe.epsilon_staged(pot, [a.mu], a.nv, lambdas=lam, n_equil=200, n_samples=n, thin=2, step=0.1,
+                              threads=a.threads, seed=11, progress=False)
+        w = time.perf_counter() - t
+        print(f"| BAR (13 stages) | {n} samples/stage | {s.eps[0]:.4f} | {s.err[0]:.4f} | {abs(s.eps[0] - ref.eps[0]):.4f} | {w:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
