@@ -1,5 +1,7 @@
 """ε(μ, N_v) estimators, F(μ) and the theory's μ against exact values and the direct NPT run."""
 
+import os
+
 import numpy as np
 import pytest
 
@@ -85,3 +87,34 @@ def test_bad_input():
         fe.epsilon_staged(p, [0.5], 4, lambdas=[0.2, 1.0], progress=False)
     with pytest.raises(ValueError, match="join"):
         fe.epsilon_staged(p, [0.5], 4, join="x", progress=False)
+
+
+def test_results_file_stages_and_pictures_round_trip(tmp_path):
+    from forcespace import io
+    from forcespace.plots import montecarlo as pm
+    from forcespace.potential import write_potential
+
+    p = PairPotential.gaussian(1.0, 1.0, 3.0)
+    mus = np.array([0.3, 0.4, 0.5])
+    scan = fe.epsilon_eq28(p, mus, 8, n_mc=500, progress=False)
+    F = fe.free_energy(mus, scan.eps, 8, 1e-3)
+    th = fe.mu_theory(mus, F, scan.err, n_draws=20)
+    x = np.linspace(-1, 1, 11)
+    tab = PairPotential.from_table(x, x, np.zeros((11, 11)))
+    path = tmp_path / "r.h5"
+    with io.open_results(path, "w") as f:
+        pt = io.point_group(f, 0.76, 10.0, create=True)
+        write_potential(io.stage_group(pt, "potential", create=True), tab)
+        fe.write_montecarlo(io.stage_group(pt, "montecarlo", create=True), scan)
+        fe.write_theory(io.stage_group(pt, "theory", create=True), mus, F, th, 8, 1e-3)
+    with io.open_results(path, "r") as f:
+        pt = io.point_group(f, 0.76, 10.0)
+        eps, units = io.read_array(pt["montecarlo"]["eps_eq28_nv8"], "eps")
+        np.testing.assert_array_equal(eps, scan.eps)
+        assert units == "1"
+        assert io.read_attrs(pt["theory"])["mu_min"] == th["mu_min"]
+        np.testing.assert_array_equal(io.read_array(pt["potential"], "v2")[0], np.zeros((11, 11)))
+    out = pm.save_figure(pm.plot_free_energy(mus, F, th), tmp_path / "F.png")
+    assert os.path.getsize(out) > 1000
+    pm.save_figure(pm.plot_collapse([scan]), tmp_path / "c.png")
+    pm.save_figure(pm.plot_convergence(scan), tmp_path / "n.png")
