@@ -92,3 +92,21 @@ def test_low_density_potential_of_mean_force_reproduces_g2():
     z = (g - expected) / err
     assert np.all(np.abs(z) < 4), (g, err, expected)
     assert expected[0] > 2.5 and err[0] < 0.1 * expected[0]
+
+
+@pytest.mark.slow
+def test_ibi_matches_the_target_g2_at_higher_density():
+    # Target: g2 of a dense gas (1200 vertices in A = 2275) with a known soft repulsion (an
+    # attraction without a core collapses into clusters and has no reproducible g2). Then
+    # V2 = −ln g2_target misses it (density effects); IBI must reduce the mismatch.
+    from forcespace.correlation import g2 as measure_g2
+    from forcespace.potential import iterative_boltzmann_inversion
+
+    true = PairPotential.gaussian(2.5, 0.25, 1.2)
+    gas = VertexGas(true, 0.3, 1200, box_every=0, step=0.1, seed=1)
+    gas.run(300, sample_every=300, progress=False)
+    snaps = gas.run(3000, sample_every=3000, snapshot_every=10, progress=False).snapshots
+    target = measure_g2([(h, gas.gamma) for h in snaps], grid="cartesian", h_max=0.8, bins=16)
+    pot, history = iterative_boltzmann_inversion(target, 0.3, 1200, n_iter=4, n_sweeps=2000, n_equil=300,
+                                                 snapshot_every=10, alpha=0.5, h_hc=None, h_co=None, range=1.2, seed=3)
+    assert history[-1] < 0.7 * history[0], history

@@ -19,6 +19,8 @@ refines V2 so that the Monte Carlo's g2 matches a target g2 (spec §3, optional)
 
 from __future__ import annotations
 
+import builtins
+
 import numpy as np
 
 from . import _core
@@ -214,7 +216,7 @@ def iterative_boltzmann_inversion(target, mu, n_vertices, *, n_iter=5, n_sweeps=
     x, y, v2 = v2_from_g2(ex, ey, target.g2, target.counts, min_count=min_count)
     history = []
     pot = None
-    for it in range(n_iter + 1):
+    for it in builtins.range(n_iter + 1):
         pot = PairPotential.from_table(x, y, v2, h_hc=h_hc, h_co=h_co, steepness=steepness, range=range)
         if it == n_iter:
             break
