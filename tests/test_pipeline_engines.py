@@ -54,6 +54,11 @@ def test_pipeline_from_lfdem_import_runs_every_analysis_stage(imported, tmp_path
         assert fit["xi"] > 0 and fit["H"] > 0
         th = fio.read_attrs(g["theory"])
         assert 0 < th["mu_theory"] < 1
+        # the free-energy route (Eq. 28 → F(μ)) ran on the μ grid; its minimum lies inside it
+        assert th["free_energy_route"] == "done"
+        grid = fio.read_array(g["theory"], "mu_grid")[0]
+        assert grid.size >= 3 and grid[0] <= th["mu_F_min"] <= grid[-1]
+        assert np.all(np.isfinite(fio.read_array(g["theory"], "free_energy")[0]))
         mc = fio.read_table(g["montecarlo"], "npt")
         assert mc["mu"].size > 0 and np.all((mc["mu"] > 0) & (mc["mu"] < 1))
         r = pl.read_rheology(f)

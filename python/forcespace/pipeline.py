@@ -354,12 +354,49 @@ def _block_mean(x, n_blocks: int = 8):
 
 
 def _run_theory(cfg, point, ctx):
-    """μ_theory at this point: ⟨μ⟩ of the NPT vertex-gas run (spec §5: the minimum of F(μ)
-    must agree with it; the free-energy route is used when forcespace.freeenergy provides it)."""
+    """μ_theory at this point, by both routes of spec §5, in ``<point>/theory``:
+
+    * ``mu_theory`` = ⟨μ⟩ of the NPT vertex-gas run (the driver of Eq. 1 downstream: it samples
+      e^{−F} directly and has a controlled error);
+    * the free-energy route: ε(μ, N_v) by the paper's Eq. 28 on ``n_mu`` μ values in
+      ``[mu_min, mu_max]`` with ``n_mc`` uniform configurations each, ``F(μ)`` (spec §5 [choice],
+      f_p* = the NPT run's pressure), its minimum ``mu_F_min`` and ⟨μ⟩ under e^{−F}
+      ``mu_F_mean``, with resampling errors. The two routes agree only where Eq. 28 converges
+      (small N_v, weak potentials; docs/vertex-gas.md); both are recorded so the user can see.
+    """
+    from .cell import Cell
+    from .freeenergy import epsilon_eq28, free_energy, mu_theory
+    from .vertexgas import gamma_box
+
+    mc = cfg["montecarlo"]
     a = fio.read_attrs(fio.stage_group(point, "montecarlo"))
     out = {"mu_theory": float(a["mean_mu"]), "mu_theory_err": float(a["mean_mu_err"]),
            "method": "NPT Monte Carlo <mu>"}
-    fio.write_attrs(fio.stage_group(point, "theory", create=True), out)
+    pot = _load_potential(point, cfg)
+    sigma = float(mc["sigma_box"])
+    mus = np.linspace(float(mc["mu_min"]), float(mc["mu_max"]), int(mc["n_mu"]))
+    # Eq. 28 needs the potential's range within half the box width: drop the μ where it is not.
+    rng_h = float(pot.range() if callable(pot.range) else pot.range)
+    mus = np.array([m for m in mus if Cell.from_gamma(gamma_box(m, sigma)).max_cutoff >= rng_h])
+    grp = fio.stage_group(point, "theory", create=True)
+    if len(mus) < 3:
+        out["free_energy_route"] = (f"not computed: fewer than 3 μ in [{mc['mu_min']}, {mc['mu_max']}] "
+                                    f"have a box wider than twice the potential range {rng_h:.3g}")
+        fio.write_attrs(grp, out)
+        return out
+    scan = epsilon_eq28(pot, mus, int(mc["n_vertices"]), n_mc=int(mc["n_mc"]), sigma=sigma,
+                        seed=ctx["seed"] % 2**63, threads=int(mc["threads"]), progress=False)
+    F = free_energy(mus, scan.eps, int(mc["n_vertices"]), float(a["pressure"]), sigma)
+    fe = mu_theory(mus, F, F_err=np.asarray(scan.err), seed=ctx["seed"] % 2**32)
+    out["free_energy_route"] = "done"
+    out.update({"mu_F_min": fe["mu_min"], "mu_F_min_err": fe.get("mu_min_err", float("nan")),
+                "mu_F_mean": fe["mu_mean"], "mu_F_mean_err": fe.get("mu_mean_err", float("nan")),
+                "free_energy_estimator": f"Eq. 28, N_MC = {int(mc['n_mc'])}"})
+    fio.write_array(grp, "mu_grid", mus, "1")
+    fio.write_array(grp, "epsilon", np.asarray(scan.eps), "kT")
+    fio.write_array(grp, "epsilon_err", np.asarray(scan.err), "kT")
+    fio.write_array(grp, "free_energy", F, "kT")
+    fio.write_attrs(grp, out)
     return out
 
 
@@ -374,7 +411,7 @@ def default_stages(*, imported: bool = False) -> list[Stage]:
         Stage("fit", _run_fit, _avail_fit, ("g2",), ("g2",)),
         Stage("potential", _run_potential, _avail_potential, ("potential",), ("g2",)),
         Stage("montecarlo", _run_montecarlo, _avail_montecarlo, ("montecarlo",), ("potential", "tiling")),
-        Stage("theory", _run_theory, _avail_always, (), ("montecarlo",)),
+        Stage("theory", _run_theory, _avail_always, ("montecarlo", "potential"), ("montecarlo", "potential")),
     ]
 
 
