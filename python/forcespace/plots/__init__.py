@@ -10,3 +10,27 @@ The plotting functions take plain arrays or analysis objects and an optional mat
 they never read files themselves (the driver does). Importing this package does not import
 matplotlib's pyplot.
 """
+
+import os
+import tempfile
+
+
+def save_png(fig, path, dpi: int = 150):
+    """Save ``fig`` as PNG at ``path`` atomically (a temporary file in the same directory,
+    renamed over ``path``; removed if saving fails, Ctrl-C included) and close the figure.
+    Returns ``path``."""
+    import matplotlib.pyplot as plt
+
+    d = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=".forcespace-", suffix=".png", dir=d)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=dpi, format="png")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+    finally:
+        plt.close(fig)
+    return path

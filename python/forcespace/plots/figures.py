@@ -33,6 +33,8 @@ from typing import Callable
 
 import numpy as np
 
+from . import save_png
+
 __all__ = ["write_figures", "SCALAR_FIGURES", "FIGURE_NAMES"]
 
 #: Output file stem of each figure.
@@ -194,7 +196,6 @@ def write_figures(results_file, out_dir, *, figures=None, dpi: int = 120,
     import matplotlib
 
     matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
 
     from .. import io as fio
     from ..pipeline import read_rheology
@@ -262,10 +263,7 @@ def write_figures(results_file, out_dir, *, figures=None, dpi: int = 120,
                 log(f"Fig. {n}: skipped ({why})")
                 continue
             path = out / f"{FIGURE_NAMES[n]}.png"
-            tmp = path.with_name(f".{path.name}.tmp.png")
-            fig.savefig(tmp, dpi=dpi)
-            tmp.replace(path)
-            plt.close(fig)
+            save_png(fig, path, dpi)
             written.append(path)
             log(f"Fig. {n}: {path}")
     return written

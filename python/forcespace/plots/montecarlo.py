@@ -5,8 +5,6 @@ histogram of an NPT run. Inputs are the objects of ``forcespace.freeenergy`` and
 
 from __future__ import annotations
 
-import os
-import tempfile
 
 import numpy as np
 
@@ -72,19 +70,7 @@ def plot_free_energy(mus, F, result=None, trace=None, ax=None):
 
 
 def save_figure(fig, path, dpi=150):
-    """Save ``fig`` as PNG at ``path`` atomically (temporary file in the same directory, renamed
-    over ``path``) and close it."""
-    plt = _plt()
-    d = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".montecarlo.", suffix=".png", dir=d)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=dpi, format="png")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
-    finally:
-        plt.close(fig)
-    return path
+    """Save ``fig`` as PNG at ``path`` atomically and close it (:func:`forcespace.plots.save_png`)."""
+    from . import save_png
+
+    return save_png(fig, path, dpi)

@@ -9,8 +9,6 @@ h_R − h_L = f_c, heights in units of ``tiling.force_unit``) and the force box 
 
 from __future__ import annotations
 
-import os
-import tempfile
 
 import numpy as np
 
@@ -96,21 +94,8 @@ def plot_network_and_tiling(snapshot, tiling, *, color_by="radius", linewidth=2.
 
 
 def save_network_and_tiling(path, snapshot, tiling, dpi=150, **kw):
-    """Draw :func:`plot_network_and_tiling` and save it as PNG at ``path`` atomically (a
-    temporary file in the same directory, renamed over ``path``)."""
-    import matplotlib.pyplot as plt
+    """Draw :func:`plot_network_and_tiling` and save it as PNG at ``path`` atomically
+    (:func:`forcespace.plots.save_png`)."""
+    from . import save_png
 
-    fig = plot_network_and_tiling(snapshot, tiling, **kw)
-    d = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".tiling.", suffix=".png", dir=d)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=dpi, format="png")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
-    finally:
-        plt.close(fig)
-    return path
+    return save_png(plot_network_and_tiling(snapshot, tiling, **kw), path, dpi)
