@@ -1,6 +1,5 @@
 """notebooks/analysis.ipynb runs top to bottom (nbclient) on a small real results file."""
 
-import os
 from pathlib import Path
 
 import pytest

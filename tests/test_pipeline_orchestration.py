@@ -8,7 +8,6 @@ installed. Each stand-in appends a line to ``calls.log`` when it runs, so recomp
 visible.
 """
 
-import json
 import os
 import signal
 import subprocess
