@@ -14,6 +14,7 @@
 //! rotating pairs differ slightly from LF_DEM's.
 #![warn(missing_docs)]
 
+pub mod block_cholesky;
 pub mod contact;
 pub mod error;
 pub mod packing;

@@ -1,34 +1,26 @@
 //! The sparse symmetric positive definite resistance system `R_FU q = b` (spec §2), in a fixed
-//! 3×3-block pattern, factorized by faer's sparse Cholesky (LLᵀ).
+//! 3×3-block pattern, factorized `LLᵀ` by the block sparse Cholesky of
+//! [`crate::block_cholesky`].
 //!
-//! The block pattern is built once per pair set ([`BlockSystem::new`]): the upper triangle in
-//! compressed columns, one diagonal block per particle and one full 3×3 block per pattern pair
-//! `i < j` (rows of i, columns of j). The symbolic analysis (AMD ordering, elimination tree) is
+//! The block pattern is built once per pair set ([`BlockSystem::new`]): one diagonal block per
+//! particle and one full 3×3 block per pattern pair `i < j` (rows of i, columns of j). The
+//! symbolic analysis (AMD ordering of the particle graph, elimination tree, factor pattern) is
 //! computed there and reused by every numeric factorization ([`BlockSystem::factor_solve`])
 //! until the pattern changes. Pairs of the pattern that do not interact at a given step simply
-//! carry zero blocks. Sequential (`Par::Seq`): results are bitwise reproducible.
+//! carry zero blocks. Sequential: results are bitwise reproducible. faer's scalar sparse
+//! Cholesky, used before, is kept as the reference of the tests (it was ~5× slower here:
+//! docs/simulator.md, Speed).
 
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::SupernodalThreshold;
-use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholesky, SymmetricOrdering,
-};
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{Conj, MatMut, Par, Side};
+use crate::block_cholesky::{Block, BlockCholesky};
 
-/// The pattern, the values and the reusable factorization workspace.
+/// The pattern, the values and the reusable factorization.
 pub struct BlockSystem {
     n: usize,
-    col_ptr: Vec<usize>,
-    row_idx: Vec<usize>,
-    values: Vec<f64>,
-    /// Per pattern pair: slot of row `3i` in columns `3j, 3j+1, 3j+2` (rows 3i+1, 3i+2 follow).
-    pair_pos: Vec<[usize; 3]>,
-    /// Per particle: start of its diagonal block in its three columns.
-    diag_pos: Vec<[usize; 3]>,
-    symbolic: SymbolicCholesky<usize>,
-    l_values: Vec<f64>,
-    buffer: MemBuffer,
+    /// Diagonal blocks (symmetric, both triangles stored).
+    diag: Vec<Block>,
+    /// Per pattern pair `(i, j)`: the block with rows of i, columns of j.
+    off: Vec<Block>,
+    chol: BlockCholesky,
     max_rhs: usize,
 }
 
@@ -36,63 +28,8 @@ impl BlockSystem {
     /// Pattern for `n` particles and the pattern pairs `(i, j)`, `i < j` (each once, any order);
     /// `max_rhs` right-hand sides per solve at most.
     pub fn new(n: usize, pairs: &[(usize, usize)], max_rhs: usize) -> Result<BlockSystem, String> {
-        let mut lower: Vec<Vec<(usize, usize)>> = vec![Vec::new(); n];
-        for (p, &(i, j)) in pairs.iter().enumerate() {
-            debug_assert!(i < j && j < n);
-            lower[j].push((i, p));
-        }
-        for l in &mut lower {
-            l.sort_unstable();
-        }
-        let dim = 3 * n;
-        let mut col_ptr = Vec::with_capacity(dim + 1);
-        let mut row_idx = Vec::new();
-        let mut pair_pos = vec![[0usize; 3]; pairs.len()];
-        let mut diag_pos = vec![[0usize; 3]; n];
-        col_ptr.push(0);
-        for j in 0..n {
-            for b in 0..3 {
-                for &(i, p) in &lower[j] {
-                    pair_pos[p][b] = row_idx.len();
-                    row_idx.extend_from_slice(&[3 * i, 3 * i + 1, 3 * i + 2]);
-                }
-                diag_pos[j][b] = row_idx.len();
-                for a in 0..=b {
-                    row_idx.push(3 * j + a);
-                }
-                col_ptr.push(row_idx.len());
-            }
-        }
-        let sym = SymbolicSparseColMatRef::new_checked(dim, dim, &col_ptr, None, &row_idx);
-        let symbolic = factorize_symbolic_cholesky(
-            sym,
-            Side::Upper,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams {
-                // The factor of a 2D contact network is very sparse: the simplicial kernel is
-                // several times faster than the supernodal one here (benches/suspension_step).
-                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
-                ..Default::default()
-            },
-        )
-        .map_err(|e| format!("symbolic Cholesky failed: {e:?}"))?;
-        let req = symbolic
-            .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
-            .or(symbolic.solve_in_place_scratch::<f64>(max_rhs, Par::Seq));
-        let l_values = vec![0.0; symbolic.len_val()];
-        let nnz = row_idx.len();
-        Ok(BlockSystem {
-            n,
-            col_ptr,
-            row_idx,
-            values: vec![0.0; nnz],
-            pair_pos,
-            diag_pos,
-            symbolic,
-            l_values,
-            buffer: MemBuffer::new(req),
-            max_rhs,
-        })
+        let chol = BlockCholesky::new(n, pairs)?;
+        Ok(BlockSystem { n, diag: vec![[[0.0; 3]; 3]; n], off: vec![[[0.0; 3]; 3]; pairs.len()], chol, max_rhs })
     }
 
     /// Number of particles.
@@ -100,37 +37,43 @@ impl BlockSystem {
         self.n
     }
 
-    /// Number of stored entries of the upper triangle.
+    /// Number of stored entries of the upper triangle (9 per pair block, 6 per diagonal block).
     pub fn nnz(&self) -> usize {
-        self.row_idx.len()
+        9 * self.off.len() + 6 * self.n
     }
 
-    /// Entries of the Cholesky factor.
+    /// Entries of the Cholesky factor (lower triangle: 9 per off-diagonal block, 6 per
+    /// diagonal block).
     pub fn factor_nnz(&self) -> usize {
-        self.l_values.len()
+        9 * self.chol.factor_blocks() - 3 * self.n
     }
 
     /// Sets every value to zero.
     pub fn clear(&mut self) {
-        self.values.iter_mut().for_each(|v| *v = 0.0);
+        self.diag.iter_mut().for_each(|b| *b = [[0.0; 3]; 3]);
+        self.off.iter_mut().for_each(|b| *b = [[0.0; 3]; 3]);
     }
 
     /// Adds the 3×3 block `m` (rows of i, columns of j) of pattern pair `p = (i, j)`.
     pub fn add_pair(&mut self, p: usize, m: &[[f64; 3]; 3]) {
-        let pos = self.pair_pos[p];
-        for b in 0..3 {
-            for a in 0..3 {
-                self.values[pos[b] + a] += m[a][b];
+        let o = &mut self.off[p];
+        for a in 0..3 {
+            for b in 0..3 {
+                o[a][b] += m[a][b];
             }
         }
     }
 
-    /// Adds the upper triangle of the symmetric 3×3 block `m` to the diagonal block of `i`.
+    /// Adds the upper triangle of the symmetric 3×3 block `m` to the diagonal block of `i`
+    /// (mirrored into the lower triangle).
     pub fn add_diag(&mut self, i: usize, m: &[[f64; 3]; 3]) {
-        let pos = self.diag_pos[i];
+        let d = &mut self.diag[i];
         for b in 0..3 {
             for a in 0..=b {
-                self.values[pos[b] + a] += m[a][b];
+                d[a][b] += m[a][b];
+                if a != b {
+                    d[b][a] += m[a][b];
+                }
             }
         }
     }
@@ -139,24 +82,146 @@ impl BlockSystem {
     /// sides stored column-major in `rhs` (length `3n·k`, `k ≤ max_rhs`).
     pub fn factor_solve(&mut self, rhs: &mut [f64], k: usize) -> Result<(), String> {
         assert!(k <= self.max_rhs && rhs.len() == 3 * self.n * k);
-        let dim = 3 * self.n;
-        let sym = SymbolicSparseColMatRef::new_checked(dim, dim, &self.col_ptr, None, &self.row_idx);
-        let a = SparseColMatRef::new(sym, &self.values);
-        let stack = MemStack::new(&mut self.buffer);
-        let llt = self
-            .symbolic
-            .factorize_numeric_llt(
-                &mut self.l_values,
-                a,
-                Side::Upper,
-                Default::default(),
-                Par::Seq,
-                stack,
-                Default::default(),
-            )
-            .map_err(|e| format!("{e:?}"))?;
-        let x = MatMut::from_column_major_slice_mut(rhs, dim, k);
-        llt.solve_in_place_with_conj(Conj::No, x, Par::Seq, MemStack::new(&mut self.buffer));
+        self.chol
+            .factor(&self.diag, &self.off)
+            .map_err(|i| format!("matrix not positive definite (pivot block of particle {i})"))?;
+        self.chol.solve_in_place(rhs, k);
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, CholeskySymbolicParams, SymmetricOrdering};
+    use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+    use faer::{Conj, MatMut, Par, Side};
+    use rand::{RngExt, SeedableRng};
+    use rand_pcg::Pcg64;
+
+    /// Reference: faer's scalar sparse Cholesky of the same matrix (upper triangle in CSC).
+    fn faer_solve(n: usize, pairs: &[(usize, usize)], diag: &[Block], off: &[Block], rhs: &mut [f64], k: usize) {
+        let dim = 3 * n;
+        let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); dim];
+        for (p, &(i, j)) in pairs.iter().enumerate() {
+            for a in 0..3 {
+                for b in 0..3 {
+                    cols[3 * j + b].push((3 * i + a, off[p][a][b]));
+                }
+            }
+        }
+        for i in 0..n {
+            for b in 0..3 {
+                for a in 0..=b {
+                    cols[3 * i + b].push((3 * i + a, diag[i][a][b]));
+                }
+            }
+        }
+        let (mut cp, mut ri, mut v) = (vec![0usize], Vec::new(), Vec::new());
+        for c in &mut cols {
+            c.sort_by(|x, y| x.0.cmp(&y.0));
+            for &(r, x) in c.iter() {
+                ri.push(r);
+                v.push(x);
+            }
+            cp.push(ri.len());
+        }
+        let sym = SymbolicSparseColMatRef::new_checked(dim, dim, &cp, None, &ri);
+        let s = factorize_symbolic_cholesky(sym, Side::Upper, SymmetricOrdering::Amd, CholeskySymbolicParams::default())
+            .unwrap();
+        let req = s
+            .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
+            .or(s.solve_in_place_scratch::<f64>(k, Par::Seq));
+        let mut buf = MemBuffer::new(req);
+        let mut lv = vec![0.0; s.len_val()];
+        let a = SparseColMatRef::new(sym, &v);
+        let llt = s
+            .factorize_numeric_llt(&mut lv, a, Side::Upper, Default::default(), Par::Seq, MemStack::new(&mut buf), Default::default())
+            .unwrap();
+        llt.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(rhs, dim, k), Par::Seq, MemStack::new(&mut buf));
+    }
+
+    /// Random SPD block system: random pair blocks on a random graph, diagonal blocks made
+    /// dominant.
+    fn random_system(n: usize, npairs: usize, seed: u64) -> (Vec<(usize, usize)>, Vec<Block>, Vec<Block>) {
+        let mut rng = Pcg64::seed_from_u64(seed);
+        let mut set = std::collections::BTreeSet::new();
+        while set.len() < npairs {
+            let i = rng.random_range(0..n);
+            let j = rng.random_range(0..n);
+            if i != j {
+                set.insert((i.min(j), i.max(j)));
+            }
+        }
+        let pairs: Vec<(usize, usize)> = set.into_iter().collect();
+        let mut off = Vec::new();
+        let mut rowsum = vec![0.0f64; 3 * n];
+        for &(i, j) in &pairs {
+            let mut b = [[0.0; 3]; 3];
+            for a in 0..3 {
+                for c in 0..3 {
+                    b[a][c] = rng.random_range(-1.0f64..1.0);
+                    rowsum[3 * i + a] += b[a][c].abs();
+                    rowsum[3 * j + c] += b[a][c].abs();
+                }
+            }
+            off.push(b);
+        }
+        let mut diag = Vec::new();
+        for i in 0..n {
+            let mut d = [[0.0; 3]; 3];
+            for a in 0..3 {
+                for c in a + 1..3 {
+                    let x: f64 = rng.random_range(-0.5..0.5);
+                    d[a][c] = x;
+                    d[c][a] = x;
+                    rowsum[3 * i + a] += x.abs();
+                    rowsum[3 * i + c] += x.abs();
+                }
+            }
+            for a in 0..3 {
+                d[a][a] = rowsum[3 * i + a] + rng.random_range(1e-3..1.0);
+            }
+            diag.push(d);
+        }
+        (pairs, diag, off)
+    }
+
+    fn rel_diff(x: &[f64], y: &[f64]) -> f64 {
+        let d: f64 = x.iter().zip(y).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+        d / y.iter().map(|a| a * a).sum::<f64>().sqrt()
+    }
+
+    #[test]
+    fn block_cholesky_equals_faer_on_random_spd_systems() {
+        for (seed, &(n, m)) in [(1usize, 0usize), (2, 1), (7, 12), (60, 150), (300, 900), (400, 3000)].iter().enumerate() {
+            let (pairs, diag, off) = random_system(n, m, seed as u64);
+            let mut sys = BlockSystem::new(n, &pairs, 3).unwrap();
+            for (i, d) in diag.iter().enumerate() {
+                sys.add_diag(i, d);
+            }
+            for (p, b) in off.iter().enumerate() {
+                sys.add_pair(p, b);
+            }
+            let mut rng = Pcg64::seed_from_u64(100 + seed as u64);
+            let b: Vec<f64> = (0..9 * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let mut x = b.clone();
+            sys.factor_solve(&mut x, 3).unwrap();
+            let mut xr = b.clone();
+            faer_solve(n, &pairs, &diag, &off, &mut xr, 3);
+            let e = rel_diff(&x, &xr);
+            assert!(e < 1e-12, "n={n} pairs={m}: relative difference {e:e}");
+        }
+    }
+
+    #[test]
+    fn not_positive_definite_is_an_error() {
+        let mut sys = BlockSystem::new(2, &[(0, 1)], 1).unwrap();
+        sys.add_diag(0, &[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+        sys.add_diag(1, &[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+        sys.add_pair(0, &[[2.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]);
+        let mut b = vec![1.0; 6];
+        assert!(sys.factor_solve(&mut b, 1).is_err());
     }
 }

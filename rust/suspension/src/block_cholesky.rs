@@ -1,0 +1,310 @@
+//! Sparse Cholesky `A = L Lᵀ` on the particle graph with dense 3×3 blocks: the kernel behind
+//! [`crate::solver::BlockSystem`].
+//!
+//! Symbolic part ([`BlockCholesky::new`], once per pattern): an approximate-minimum-degree
+//! ordering of the `n`-node block graph (faer's AMD), the elimination tree of the permuted
+//! graph, and for every block row `k` of `L` its pattern (the etree reach of the entries of
+//! column `k` of `A`) with the storage slot of each block. Numeric part
+//! ([`BlockCholesky::factor`]): up-looking, row by row; every operation is a dense 3×3 block
+//! kernel (27 multiply-adds per index look-up instead of one for a scalar kernel). Solves
+//! ([`BlockCholesky::solve_in_place`]) take all right-hand sides at once. Everything is
+//! sequential and in a fixed order: results are bitwise reproducible.
+
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, CholeskySymbolicParams, SymmetricOrdering};
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::SymbolicSparseColMatRef;
+use faer::Side;
+
+/// A dense 3×3 block, `m[row][col]`.
+pub type Block = [[f64; 3]; 3];
+
+const ZERO: Block = [[0.0; 3]; 3];
+
+/// Symbolic structure, factor storage and workspace.
+pub struct BlockCholesky {
+    n: usize,
+    /// `perm[new] = old` (block indices).
+    perm: Vec<usize>,
+    /// Column `k` (new numbering) of the strict upper block triangle of `A`: rows `i < k`, each
+    /// with the index of its block in the caller's off-diagonal value array and whether the
+    /// stored block must be transposed.
+    a_ptr: Vec<usize>,
+    a_src: Vec<(usize, usize, bool)>,
+    /// Row `k` of `L` (strictly lower part): columns `i < k`, ascending, with the slot of `L_ki`.
+    r_ptr: Vec<usize>,
+    r_col: Vec<(usize, usize)>,
+    /// Columns of the strictly lower part of `L`: rows (ascending) and blocks `L_pi`.
+    l_ptr: Vec<usize>,
+    l_row: Vec<usize>,
+    l_val: Vec<Block>,
+    /// Diagonal blocks `L_kk` (lower triangular).
+    l_diag: Vec<Block>,
+    work: Vec<Block>,
+}
+
+/// `c -= a · b`.
+#[inline(always)]
+fn sub_mul(c: &mut Block, a: &Block, b: &Block) {
+    for r in 0..3 {
+        for s in 0..3 {
+            c[r][s] -= a[r][0] * b[0][s] + a[r][1] * b[1][s] + a[r][2] * b[2][s];
+        }
+    }
+}
+
+/// `c -= aᵀ · b`.
+#[inline(always)]
+fn sub_tmul(c: &mut Block, a: &Block, b: &Block) {
+    for r in 0..3 {
+        for s in 0..3 {
+            c[r][s] -= a[0][r] * b[0][s] + a[1][r] * b[1][s] + a[2][r] * b[2][s];
+        }
+    }
+}
+
+fn transpose(a: &Block) -> Block {
+    let mut t = ZERO;
+    for r in 0..3 {
+        for s in 0..3 {
+            t[r][s] = a[s][r];
+        }
+    }
+    t
+}
+
+/// Solves `l · z = y` in place (`l` lower triangular) for the 3 columns of `y`.
+#[inline(always)]
+fn lower_solve(l: &Block, y: &mut Block) {
+    for s in 0..3 {
+        y[0][s] /= l[0][0];
+        y[1][s] = (y[1][s] - l[1][0] * y[0][s]) / l[1][1];
+        y[2][s] = (y[2][s] - l[2][0] * y[0][s] - l[2][1] * y[1][s]) / l[2][2];
+    }
+}
+
+/// Dense Cholesky of the symmetric block `d` (lower triangle used); `None` if not positive.
+fn chol3(d: &Block) -> Option<Block> {
+    let mut l = ZERO;
+    for j in 0..3 {
+        let mut s = d[j][j];
+        for q in 0..j {
+            s -= l[j][q] * l[j][q];
+        }
+        if !(s > 0.0) {
+            return None;
+        }
+        l[j][j] = s.sqrt();
+        for i in j + 1..3 {
+            let mut t = d[i][j];
+            for q in 0..j {
+                t -= l[i][q] * l[j][q];
+            }
+            l[i][j] = t / l[j][j];
+        }
+    }
+    Some(l)
+}
+
+impl BlockCholesky {
+    /// Symbolic analysis for `n` blocks and the off-diagonal block pairs `(i, j)`, `i < j` (each
+    /// once; pair `p` refers to value `p` of [`BlockCholesky::factor`]'s `off`).
+    pub fn new(n: usize, pairs: &[(usize, usize)]) -> Result<BlockCholesky, String> {
+        // Ordering: faer's AMD on the n×n block graph (upper triangle, diagonal included).
+        let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for &(i, j) in pairs {
+            debug_assert!(i < j && j < n);
+            cols[j].push(i);
+        }
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::with_capacity(pairs.len() + n);
+        col_ptr.push(0);
+        for (j, c) in cols.iter_mut().enumerate() {
+            c.sort_unstable();
+            row_idx.extend_from_slice(c);
+            row_idx.push(j);
+            col_ptr.push(row_idx.len());
+        }
+        let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
+        let symbolic = factorize_symbolic_cholesky(
+            sym,
+            Side::Upper,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+                ..Default::default()
+            },
+        )
+        .map_err(|e| format!("symbolic analysis failed: {e:?}"))?;
+        let (perm, inv): (Vec<usize>, Vec<usize>) = match symbolic.perm() {
+            Some(p) => {
+                let (f, i) = p.arrays();
+                (f.to_vec(), i.to_vec())
+            }
+            None => ((0..n).collect(), (0..n).collect()),
+        };
+        // Upper block columns of the permuted A.
+        let mut acols: Vec<Vec<(usize, usize, bool)>> = vec![Vec::new(); n];
+        for (p, &(i, j)) in pairs.iter().enumerate() {
+            let (a, b) = (inv[i], inv[j]);
+            if a < b {
+                acols[b].push((a, p, false));
+            } else {
+                acols[a].push((b, p, true));
+            }
+        }
+        let mut a_ptr = vec![0];
+        let mut a_src = Vec::with_capacity(pairs.len());
+        for c in &mut acols {
+            c.sort_unstable();
+            a_src.extend_from_slice(c);
+            a_ptr.push(a_src.len());
+        }
+        // Elimination tree (with path compression).
+        let none = usize::MAX;
+        let mut parent = vec![none; n];
+        let mut ancestor = vec![none; n];
+        for k in 0..n {
+            for &(i0, _, _) in &a_src[a_ptr[k]..a_ptr[k + 1]] {
+                let mut i = i0;
+                while i != none && i < k {
+                    let next = ancestor[i];
+                    ancestor[i] = k;
+                    if next == none {
+                        parent[i] = k;
+                    }
+                    i = next;
+                }
+            }
+        }
+        // Row patterns by the etree reach.
+        let mut mark = vec![none; n];
+        let mut r_ptr = vec![0];
+        let mut r_cols: Vec<usize> = Vec::new();
+        let mut count = vec![0usize; n];
+        for k in 0..n {
+            mark[k] = k;
+            let start = r_cols.len();
+            for &(i0, _, _) in &a_src[a_ptr[k]..a_ptr[k + 1]] {
+                let mut i = i0;
+                while mark[i] != k {
+                    mark[i] = k;
+                    r_cols.push(i);
+                    count[i] += 1;
+                    i = parent[i];
+                }
+            }
+            r_cols[start..].sort_unstable();
+            r_ptr.push(r_cols.len());
+        }
+        let mut l_ptr = vec![0usize; n + 1];
+        for i in 0..n {
+            l_ptr[i + 1] = l_ptr[i] + count[i];
+        }
+        let mut next = l_ptr.clone();
+        let mut l_row = vec![0usize; l_ptr[n]];
+        let mut r_col = Vec::with_capacity(r_cols.len());
+        for k in 0..n {
+            for &i in &r_cols[r_ptr[k]..r_ptr[k + 1]] {
+                let s = next[i];
+                next[i] += 1;
+                l_row[s] = k;
+                r_col.push((i, s));
+            }
+        }
+        Ok(BlockCholesky {
+            n,
+            perm,
+            a_ptr,
+            a_src,
+            r_ptr,
+            r_col,
+            l_val: vec![ZERO; l_ptr[n]],
+            l_ptr,
+            l_row,
+            l_diag: vec![ZERO; n],
+            work: vec![ZERO; n],
+        })
+    }
+
+    /// Blocks of `L` (diagonal included): 9 stored values each.
+    pub fn factor_blocks(&self) -> usize {
+        self.l_val.len() + self.n
+    }
+
+    /// Numeric factorization of `A` given by its diagonal blocks `diag[i]` (symmetric, old
+    /// numbering) and off-diagonal blocks `off[p]` = block (rows i, columns j) of pair `p`.
+    /// On failure returns the particle (old numbering) whose pivot block was not positive.
+    pub fn factor(&mut self, diag: &[Block], off: &[Block]) -> Result<(), usize> {
+        let x = &mut self.work;
+        for k in 0..self.n {
+            let row = &self.r_col[self.r_ptr[k]..self.r_ptr[k + 1]];
+            for &(i, _) in row {
+                x[i] = ZERO;
+            }
+            for &(i, p, t) in &self.a_src[self.a_ptr[k]..self.a_ptr[k + 1]] {
+                x[i] = if t { transpose(&off[p]) } else { off[p] };
+            }
+            let mut d = diag[self.perm[k]];
+            for &(i, slot) in row {
+                // z = L_ii⁻¹ x_i = L_kiᵀ.
+                let mut z = x[i];
+                lower_solve(&self.l_diag[i], &mut z);
+                for s in self.l_ptr[i]..slot {
+                    sub_mul(&mut x[self.l_row[s]], &self.l_val[s], &z);
+                }
+                sub_tmul(&mut d, &z, &z);
+                self.l_val[slot] = transpose(&z);
+            }
+            self.l_diag[k] = chol3(&d).ok_or(self.perm[k])?;
+        }
+        Ok(())
+    }
+
+    /// Solves `A x = b` in place for the `k` right-hand sides stored column-major in `rhs`
+    /// (length `3n·k`, component `c` of block `i` of column `r` at `r·3n + 3i + c`).
+    pub fn solve_in_place(&self, rhs: &mut [f64], k: usize) {
+        let dim = 3 * self.n;
+        assert_eq!(rhs.len(), dim * k);
+        for c0 in (0..k).step_by(3) {
+            let m = (k - c0).min(3);
+            // y[new block][component][column]
+            let mut y = vec![ZERO; self.n];
+            for (new, &old) in self.perm.iter().enumerate() {
+                for r in 0..m {
+                    for c in 0..3 {
+                        y[new][c][r] = rhs[(c0 + r) * dim + 3 * old + c];
+                    }
+                }
+            }
+            for j in 0..self.n {
+                let mut yj = y[j];
+                lower_solve(&self.l_diag[j], &mut yj);
+                y[j] = yj;
+                for s in self.l_ptr[j]..self.l_ptr[j + 1] {
+                    sub_mul(&mut y[self.l_row[s]], &self.l_val[s], &yj);
+                }
+            }
+            for j in (0..self.n).rev() {
+                let mut yj = y[j];
+                for s in self.l_ptr[j]..self.l_ptr[j + 1] {
+                    sub_tmul(&mut yj, &self.l_val[s], &y[self.l_row[s]]);
+                }
+                // Lᵀ solve with the diagonal block: upper triangular Lⱼⱼᵀ.
+                let l = &self.l_diag[j];
+                for s in 0..3 {
+                    yj[2][s] /= l[2][2];
+                    yj[1][s] = (yj[1][s] - l[2][1] * yj[2][s]) / l[1][1];
+                    yj[0][s] = (yj[0][s] - l[1][0] * yj[1][s] - l[2][0] * yj[2][s]) / l[0][0];
+                }
+                y[j] = yj;
+            }
+            for (new, &old) in self.perm.iter().enumerate() {
+                for r in 0..m {
+                    for c in 0..3 {
+                        rhs[(c0 + r) * dim + 3 * old + c] = y[new][c][r];
+                    }
+                }
+            }
+        }
+    }
+}
