@@ -61,7 +61,7 @@ pub enum SimError {
         j: usize,
         /// Its reduced gap.
         gap: f64,
-        /// faer's message.
+        /// The solver's message.
         detail: String,
     },
     /// A non-finite value appeared in the state (never continued with).

@@ -1,11 +1,12 @@
 //! Stress-controlled 2D bidisperse suspension dynamics: lubrication (Jeffrey–Onishi singular
 //! terms), exponential repulsion, frictional spring–dashpot contacts, Lees–Edwards boundaries,
-//! faer sparse Cholesky. Physics and units: `shared/spec/suspension-dynamics.md`; user docs:
+//! 3×3-block sparse Cholesky. Physics and units: `shared/spec/suspension-dynamics.md`; user docs:
 //! `docs/simulator.md`.
 //!
 //! Modules, one per piece of physics or numerics: [`resistance`] (scalar resistance functions),
 //! [`pair`] (2D pair blocks, strain forces, stresslets), [`repulsion`], [`contact`] (springs,
-//! Coulomb), [`solver`] (block-sparse pattern + faer Cholesky with reused symbolic analysis),
+//! Coulomb), [`solver`] (block-sparse pattern with reused symbolic analysis), [`block_cholesky`] (its
+//! 3×3-block sparse Cholesky kernel),
 //! [`packing`] (initial configurations), [`params`], [`sim`] (stress control, time stepping,
 //! observables, snapshots).
 //!
