@@ -37,8 +37,8 @@ pub struct BlockCholesky {
     l_ptr: Vec<usize>,
     l_row: Vec<usize>,
     l_val: Vec<Block>,
-    /// Diagonal blocks `L_kk` (lower triangular).
-    l_diag: Vec<Block>,
+    /// Inverses of the diagonal blocks `L_kk⁻¹` (lower triangular).
+    l_dinv: Vec<Block>,
     work: Vec<Block>,
 }
 
@@ -80,6 +80,25 @@ fn lower_solve(l: &Block, y: &mut Block) {
         y[1][s] = (y[1][s] - l[1][0] * y[0][s]) / l[1][1];
         y[2][s] = (y[2][s] - l[2][0] * y[0][s] - l[2][1] * y[1][s]) / l[2][2];
     }
+}
+
+/// `c = a · b`.
+#[inline(always)]
+fn mul(a: &Block, b: &Block) -> Block {
+    let mut c = ZERO;
+    for r in 0..3 {
+        for s in 0..3 {
+            c[r][s] = a[r][0] * b[0][s] + a[r][1] * b[1][s] + a[r][2] * b[2][s];
+        }
+    }
+    c
+}
+
+/// Inverse of the lower triangular block `l` (lower triangular).
+fn lower_inverse(l: &Block) -> Block {
+    let mut e = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    lower_solve(l, &mut e);
+    e
 }
 
 /// Dense Cholesky of the symmetric block `d` (lower triangle used); `None` if not positive.
@@ -221,7 +240,7 @@ impl BlockCholesky {
             l_val: vec![ZERO; l_ptr[n]],
             l_ptr,
             l_row,
-            l_diag: vec![ZERO; n],
+            l_dinv: vec![ZERO; n],
             work: vec![ZERO; n],
         })
     }
@@ -247,15 +266,14 @@ impl BlockCholesky {
             let mut d = diag[self.perm[k]];
             for &(i, slot) in row {
                 // z = L_ii⁻¹ x_i = L_kiᵀ.
-                let mut z = x[i];
-                lower_solve(&self.l_diag[i], &mut z);
+                let z = mul(&self.l_dinv[i], &x[i]);
                 for s in self.l_ptr[i]..slot {
                     sub_mul(&mut x[self.l_row[s]], &self.l_val[s], &z);
                 }
                 sub_tmul(&mut d, &z, &z);
                 self.l_val[slot] = transpose(&z);
             }
-            self.l_diag[k] = chol3(&d).ok_or(self.perm[k])?;
+            self.l_dinv[k] = lower_inverse(&chol3(&d).ok_or(self.perm[k])?);
         }
         Ok(())
     }
@@ -277,8 +295,7 @@ impl BlockCholesky {
                 }
             }
             for j in 0..self.n {
-                let mut yj = y[j];
-                lower_solve(&self.l_diag[j], &mut yj);
+                let yj = mul(&self.l_dinv[j], &y[j]);
                 y[j] = yj;
                 for s in self.l_ptr[j]..self.l_ptr[j + 1] {
                     sub_mul(&mut y[self.l_row[s]], &self.l_val[s], &yj);
@@ -289,13 +306,10 @@ impl BlockCholesky {
                 for s in self.l_ptr[j]..self.l_ptr[j + 1] {
                     sub_tmul(&mut yj, &self.l_val[s], &y[self.l_row[s]]);
                 }
-                // Lᵀ solve with the diagonal block: upper triangular Lⱼⱼᵀ.
-                let l = &self.l_diag[j];
-                for s in 0..3 {
-                    yj[2][s] /= l[2][2];
-                    yj[1][s] = (yj[1][s] - l[2][1] * yj[2][s]) / l[1][1];
-                    yj[0][s] = (yj[0][s] - l[1][0] * yj[1][s] - l[2][0] * yj[2][s]) / l[0][0];
-                }
+                // yⱼ = L_jj⁻ᵀ yⱼ.
+                let mut t = ZERO;
+                sub_tmul(&mut t, &self.l_dinv[j], &yj);
+                let yj = t.map(|row| row.map(|v| -v));
                 y[j] = yj;
             }
             for (new, &old) in self.perm.iter().enumerate() {
