@@ -8,7 +8,8 @@
 //! computed there and reused by every numeric factorization ([`BlockSystem::factor_solve`])
 //! until the pattern changes. Pairs of the pattern that do not interact at a given step simply
 //! carry zero blocks. Sequential: results are bitwise reproducible. faer's scalar sparse
-//! Cholesky, used before, is kept as the reference of the tests (it was ~5× slower here:
+//! Cholesky, used before, is kept as the reference of the tests (factorization + solves were
+//! 2.7–3.6× slower with it at N = 500–2000:
 //! docs/simulator.md, Speed).
 
 use crate::block_cholesky::{Block, BlockCholesky};
