@@ -1,6 +1,7 @@
 """ε error against N_MC and wall time for both estimators (Eq. 28 and λ-staged BAR).
 
 Usage: python benches/vertexgas_speed_vs_error.py [--nv 32] [--mu 0.4] [--threads 2]
+       python benches/vertexgas_speed_vs_error.py --collapse   (Eq. 28 at N_v = 128…1024, ε/N_v³)
 Reference: a long staged run. Prints a Markdown table: estimator, budget, ε, bootstrap error,
 |ε − ε_ref|, wall time.
 """
@@ -19,9 +20,20 @@ def main():
     ap.add_argument("--nv", type=int, default=32)
     ap.add_argument("--mu", type=float, default=0.4)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--collapse", action="store_true")
     a = ap.parse_args()
     # g2-like attractive well of the paper's scale with the hard core, cut at 2.
     pot = PairPotential.anisotropic_gaussian(-2.0, 0.6, 0.25, 0.6, 2.0, h_hc=0.02, h_co=1.5)
+    if a.collapse:
+        mus = np.array([0.3, 0.35, 0.4, 0.45, 0.5])
+        scans = []
+        for nv in (128, 256, 512, 768, 1024):
+            t = time.perf_counter()
+            s = fe.epsilon_eq28(pot, mus, nv, n_mc=2000, threads=a.threads, progress=False)
+            scans.append(s)
+            print(nv, f"{time.perf_counter() - t:.1f}s", " ".join(f"{e / nv**3:.3e}+-{r / nv**3:.1e}" for e, r in zip(s.eps, s.err)))
+        print("extrapolated eps(3000):", *fe.extrapolate(scans, 3000))
+        return
     lam = fe.default_lambdas(12, 2.0)
     t = time.perf_counter()
     ref = fe.epsilon_staged(pot, [a.mu], a.nv, lambdas=lam, n_equil=500, n_samples=20000, thin=2, step=0.1,
