@@ -19,6 +19,10 @@ use forcespace_cell::Vec2;
 /// The largest pair energy: larger values (deep inside the hard core) are capped here.
 pub const V_CAP: f64 = 1e12;
 
+/// Below this argument `exp` underflows to exactly `0.0` in f64 (the true threshold is
+/// ≈ −745.13, where `e^x` is half the smallest subnormal): skipping the call there changes no bit.
+const EXP_UNDERFLOW: f64 = -746.0;
+
 /// The anisotropic part `V2(h)` of the potential.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Shape {
@@ -52,7 +56,8 @@ pub enum Shape {
 enum Kernel {
     Zero,
     Gaussian { amplitude: f64, k: f64 },
-    Anisotropic { amplitude: f64, c: f64, s: f64, k1: f64, k2: f64 },
+    /// `kmin = min(k1, k2)`: the exponent is at most `−kmin·|h|²`.
+    Anisotropic { amplitude: f64, c: f64, s: f64, k1: f64, k2: f64, kmin: f64 },
     Table(Table),
 }
 
@@ -63,18 +68,28 @@ impl Kernel {
             Shape::Gaussian { amplitude, width } => Kernel::Gaussian { amplitude: *amplitude, k: 0.5 / (width * width) },
             Shape::AnisotropicGaussian { amplitude, w1, w2, theta } => {
                 let (s, c) = theta.sin_cos();
-                Kernel::Anisotropic { amplitude: *amplitude, c, s, k1: 0.5 / (w1 * w1), k2: 0.5 / (w2 * w2) }
+                let (k1, k2) = (0.5 / (w1 * w1), 0.5 / (w2 * w2));
+                Kernel::Anisotropic { amplitude: *amplitude, c, s, k1, k2, kmin: k1.min(k2) }
             }
             Shape::Table(t) => Kernel::Table(t.clone()),
         }
     }
 
+    /// `V2(h)`; the Gaussians skip `exp` where it underflows to exactly zero (bit-identical).
     #[inline]
     fn eval(&self, h: Vec2, r2: f64) -> f64 {
         match self {
             Kernel::Zero => 0.0,
-            Kernel::Gaussian { amplitude, k } => amplitude * (-k * r2).exp(),
-            Kernel::Anisotropic { amplitude, c, s, k1, k2 } => {
+            Kernel::Gaussian { amplitude, k } => {
+                let x = -k * r2;
+                if x < EXP_UNDERFLOW { 0.0 } else { amplitude * x.exp() }
+            }
+            Kernel::Anisotropic { amplitude, c, s, k1, k2, kmin } => {
+                // k1 a² + k2 b² ≥ kmin (a² + b²) = kmin r2 up to round-off (margin 0.87 in the
+                // exponent), so beyond this the exponential below is exactly 0.
+                if -kmin * r2 < EXP_UNDERFLOW - 1.0 {
+                    return 0.0;
+                }
                 let a = h.x * c + h.y * s;
                 let b = -h.x * s + h.y * c;
                 amplitude * (-k1 * a * a - k2 * b * b).exp()
@@ -169,5 +184,40 @@ impl Potential {
             v /= 1.0 + (k * (r2.sqrt() - hco)).exp();
         }
         v.min(V_CAP)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The underflow shortcut of the Gaussian kernels changes no value: equal (==) to the same
+    /// formula without it at every distance, including the band where `exp` is subnormal.
+    #[test]
+    fn kernel_shortcut_equals_the_plain_formula() {
+        let shapes = [
+            Shape::Gaussian { amplitude: -2.0, width: 0.1 },
+            Shape::AnisotropicGaussian { amplitude: -2.0, w1: 0.15, w2: 0.06, theta: 0.6 },
+        ];
+        for shape in shapes {
+            let kernel = Kernel::of(&shape);
+            for n in 0..20000 {
+                let r = n as f64 * 5e-4;
+                let phi = n as f64 * 0.7311;
+                let h = Vec2::new(r * phi.cos(), r * phi.sin());
+                let plain = match &shape {
+                    Shape::Gaussian { amplitude, width } => amplitude * (-(0.5 / (width * width)) * h.norm_squared()).exp(),
+                    Shape::AnisotropicGaussian { amplitude, w1, w2, theta } => {
+                        let (s, c) = theta.sin_cos();
+                        let a = h.x * c + h.y * s;
+                        let b = -h.x * s + h.y * c;
+                        amplitude * (-(0.5 / (w1 * w1)) * a * a - (0.5 / (w2 * w2)) * b * b).exp()
+                    }
+                    _ => unreachable!(),
+                };
+                let fast = kernel.eval(h, h.norm_squared());
+                assert_eq!(fast, plain, "r = {r}");
+            }
+        }
     }
 }
