@@ -92,7 +92,8 @@ impl Kernel {
                 }
                 let a = h.x * c + h.y * s;
                 let b = -h.x * s + h.y * c;
-                amplitude * (-k1 * a * a - k2 * b * b).exp()
+                let x = -k1 * a * a - k2 * b * b;
+                if x < EXP_UNDERFLOW { 0.0 } else { amplitude * x.exp() }
             }
             Kernel::Table(t) => t.eval(h),
         }
