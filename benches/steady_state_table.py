@@ -24,7 +24,7 @@ def run_point(args):
     import forcespace as fs
 
     phi, stress, out, strain, n = args
-    path = Path(out) / f"table_phi{phi}_s{stress:g}.h5"
+    path = Path(out) / f"table_phi{float(phi)}_s{float(stress)}.h5"
     resume = path.exists()
     fs.simulate(phi=phi, stress=stress, n=n, strain=strain, seed=1, integrator="euler", disp_max=1e-3,
                 snapshot_strains=(0.6 * strain, 0.8 * strain, strain), results=str(path),
