@@ -77,19 +77,16 @@ pub fn vertex_energy<P: Fn(usize) -> Vec2>(bx: &ForceBox, pot: &Potential, bins:
     e
 }
 
-/// The total pair energy `U = Σ_{i<j} V(h_j − h_i)` with neighbour bins, per-vertex sums computed
-/// in parallel (rayon) and added in index order, so the result does not depend on the threads.
+/// The total pair energy `U = Σ_{i<j} V(h_j − h_i)` with neighbour bins: each pair once (from
+/// its lower index), per-vertex sums computed in parallel (rayon) and added in index order, so
+/// the result does not depend on the threads.
 pub fn total_energy(bx: &ForceBox, pot: &Potential, t: &[Vec2]) -> f64 {
     if pot.range() == 0.0 {
         return 0.0;
     }
     let bins = Bins::build(bx, t, pot.range());
-    let per: Vec<f64> = (0..t.len())
-        .into_par_iter()
-        .with_min_len(64)
-        .map(|i| vertex_energy(bx, pot, &bins, bins.bin_of(i), i, t[i], |j| t[j]))
-        .collect();
-    0.5 * per.iter().sum::<f64>()
+    let per: Vec<f64> = (0..t.len()).into_par_iter().with_min_len(64).map(|i| upper_energy(bx, pot, &bins, i, t)).collect();
+    per.iter().sum::<f64>()
 }
 
 /// The same energy, serially (for use inside an already parallel loop).
@@ -98,8 +95,20 @@ pub fn total_energy_serial(bx: &ForceBox, pot: &Potential, t: &[Vec2]) -> f64 {
         return 0.0;
     }
     let bins = Bins::build(bx, t, pot.range());
-    let s: f64 = (0..t.len()).map(|i| vertex_energy(bx, pot, &bins, bins.bin_of(i), i, t[i], |j| t[j])).sum();
-    0.5 * s
+    (0..t.len()).map(|i| upper_energy(bx, pot, &bins, i, t)).sum()
+}
+
+/// `Σ_{j>i} V(h_j − h_i)` over the neighbours of `i`.
+#[inline]
+fn upper_energy(bx: &ForceBox, pot: &Potential, bins: &Bins, i: usize, t: &[Vec2]) -> f64 {
+    let ti = t[i];
+    let mut e = 0.0;
+    bins.for_each_near(bins.bin_of(i), |j| {
+        if j > i {
+            e += pot.eval(bx.image(t[j] - ti));
+        }
+    });
+    e
 }
 
 /// The reference: all pairs `i < j` with the exact minimum image of the periodic cell

@@ -216,3 +216,22 @@ fn progress_callback_stops_the_run_cleanly() {
     assert_eq!(tr.energy.len(), 30);
     assert_eq!(sim.sweeps_done(), 30);
 }
+
+/// With the range at half the smallest box width (`range + cap > max_range`) a trial's cost
+/// images the old and new separations independently (the single-image shortcut needs
+/// `range + cap ≤ max_range`); the incremental energy must still equal the all-pairs energy.
+#[test]
+fn incremental_energy_holds_with_the_range_at_half_the_box_width() {
+    let bx = forcespace_vertexgas::geometry::ForceBox::new(0.5, 15.0).unwrap();
+    let range = bx.max_range();
+    for mode in [SweepMode::Checkerboard, SweepMode::Sequential] {
+        let s = Settings { box_every: 0, ..settings(mode, 21) };
+        let mut sim = Simulation::uniform(soft(range), s.clone(), 0.5, 80).unwrap();
+        sim.run(20, 20, false, u64::MAX, &mut |_| true);
+        let mut sim = Simulation::new(soft(range), s, 0.5, &sim.state.scaled()).unwrap();
+        let tr = sim.run(300, 300, false, u64::MAX, &mut |_| true);
+        assert!(tr.translate_accepted > 1000, "{tr:?}");
+        let brute = total_energy_all_pairs(&sim.state, sim.potential()).unwrap();
+        assert!((sim.energy() - brute).abs() <= 1e-9 * brute.abs(), "{mode:?}: incremental {} vs all pairs {brute}", sim.energy());
+    }
+}

@@ -51,7 +51,8 @@ pub struct Translate {
     pub step: f64,
     /// Target acceptance of [`Translate::tune`].
     pub target: f64,
-    trial: Option<(usize, Vec2)>,
+    /// The trial: vertex, new reduced position, displacement δh (height units).
+    trial: Option<(usize, Vec2, Vec2)>,
     delta: f64,
 }
 
@@ -83,28 +84,48 @@ impl Translate {
                 return false;
             }
         }
-        self.trial = Some((i, t_new));
+        self.trial = Some((i, t_new, d));
         true
     }
 
     /// `λ ΔU` of the proposed trial (ΔU summed over the neighbours of the vertex).
+    ///
+    /// When `range + cap ≤ max_range` (half the smallest box width) the old separation
+    /// `h_old = h_j − h_i` is imaged once and the new one is `h_old − δh`: this is then the
+    /// minimum image whenever it is within the range, and pairs with `|h_old| ≥ range + cap`
+    /// contribute nothing before or after (triangle inequality), so they are skipped. Otherwise
+    /// both separations are imaged independently.
     pub fn cost(&mut self, dom: &Domain<'_>) -> f64 {
-        let (i, t_new) = self.trial.expect("cost() after a successful propose()");
+        let (i, t_new, d) = self.trial.expect("cost() after a successful propose()");
         let t_old = dom.position(i);
+        let range = dom.pot.range();
+        let reach = range + d.norm();
         let mut du = 0.0;
-        dom.bins.for_each_near(dom.bins.bin_of(i), |j| {
-            if j != i {
-                let p = dom.position(j);
-                du += dom.pot.eval(dom.bx.image(p - t_new)) - dom.pot.eval(dom.bx.image(p - t_old));
-            }
-        });
+        if range + self.cap() <= dom.bx.max_range() {
+            let reach2 = reach * reach;
+            dom.bins.for_each_near(dom.bins.bin_of(i), |j| {
+                if j != i {
+                    let h_old = dom.bx.image(dom.position(j) - t_old);
+                    if h_old.norm_squared() < reach2 {
+                        du += dom.pot.eval(h_old - d) - dom.pot.eval(h_old);
+                    }
+                }
+            });
+        } else {
+            dom.bins.for_each_near(dom.bins.bin_of(i), |j| {
+                if j != i {
+                    let p = dom.position(j);
+                    du += dom.pot.eval(dom.bx.image(p - t_new)) - dom.pot.eval(dom.bx.image(p - t_old));
+                }
+            });
+        }
         self.delta = du;
         dom.lambda * du
     }
 
     /// Commits the trial; returns ΔU.
     pub fn apply(&mut self, dom: &mut Domain<'_>) -> f64 {
-        let (i, t_new) = self.trial.take().expect("apply() after propose()");
+        let (i, t_new, _) = self.trial.take().expect("apply() after propose()");
         let k = dom.slot[i] as usize;
         dom.local[k] = t_new;
         self.delta

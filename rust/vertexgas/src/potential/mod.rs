@@ -170,7 +170,7 @@ impl Potential {
     }
 
     /// The pair energy `V(h)` (k_B T) of a pair at separation `h = h_j − h_i` (minimum image).
-    #[inline]
+    #[inline(always)]
     pub fn eval(&self, h: Vec2) -> f64 {
         let r2 = h.norm_squared();
         if r2 >= self.range * self.range {
@@ -178,8 +178,7 @@ impl Potential {
         }
         let mut v = self.kernel.eval(h, r2);
         if let Some(hc) = self.hard_core {
-            let x = hc * hc / r2;
-            v += if x > 27.7 { V_CAP } else { x.exp_m1() };
+            v += hard_core(hc * hc / r2);
         }
         if let Some((hco, k)) = self.fermi {
             v /= 1.0 + (k * (r2.sqrt() - hco)).exp();
@@ -188,9 +187,43 @@ impl Potential {
     }
 }
 
+/// `V_HC = exp(x) − 1` of Eq. 22 at `x = (h_HC/|h|)²`, capped at [`V_CAP`]. Below
+/// [`SERIES_MAX`] a five-term Taylor series replaces `exp_m1` (the remainder `x⁶/720` is below
+/// 1.4e-18·x there, far under half an ulp, so the two agree to rounding, ≤ 2 ulp — tested); it is
+/// ~10× cheaper and covers all but the closest pairs (|h| > 32 h_HC).
+#[inline]
+fn hard_core(x: f64) -> f64 {
+    if x < SERIES_MAX {
+        x * (1.0 + x * (0.5 + x * (1.0 / 6.0 + x * (1.0 / 24.0 + x * (1.0 / 120.0)))))
+    } else if x > 27.7 {
+        V_CAP
+    } else {
+        x.exp_m1()
+    }
+}
+
+/// Largest `x` of the series branch of [`hard_core`].
+const SERIES_MAX: f64 = 1e-3;
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The series branch of the hard core equals `exp_m1` to 2 ulp over its whole range, and
+    /// the two branches meet continuously at the switch.
+    #[test]
+    fn hard_core_series_equals_exp_m1() {
+        let mut x = 1e-300;
+        while x < SERIES_MAX {
+            let (a, b) = (hard_core(x), x.exp_m1());
+            assert!((a - b).abs() <= 2.0 * f64::EPSILON * b, "x = {x}: {a} vs {b}");
+            x *= 1.01;
+        }
+        let below = hard_core(SERIES_MAX * (1.0 - 1e-15));
+        let above = hard_core(SERIES_MAX);
+        assert!((above - below).abs() <= 1e-14 * above);
+        assert_eq!(hard_core(30.0), V_CAP);
+    }
 
     /// The underflow shortcut of the Gaussian kernels changes no value: equal (==) to the same
     /// formula without it at every distance, including the band where `exp` is subnormal.
