@@ -34,6 +34,7 @@ __all__ = [
     "epsilon_eq28",
     "epsilon_staged",
     "default_lambdas",
+    "second_virial",
     "scaling_collapse",
     "extrapolate",
     "free_energy",
@@ -109,6 +110,40 @@ def epsilon_eq28(potential: PairPotential, mus, n_vertices: int, n_mc: int = 250
     return EpsilonScan(mus, int(n_vertices), np.array(eps), np.array(err), "eq28",
                        dict(n_mc=int(n_mc), sigma=sigma, seed=seed, n_boot=n_boot),
                        (checkpoints, np.array(conv)), np.array(us) if keep_energies else None)
+
+
+def second_virial(potential: PairPotential, mus, n_vertices: int, *, sigma: float = 15.0, n_grid: int = 2001) -> dict:
+    """The dilute-gas limit of Eq. 26 (second virial, every pair independent):
+    ``B = ∫ (e^{−V(h)} − 1) d²h`` (height units², over the disk |h| < range, midpoint rule on an
+    ``n_grid``² Cartesian grid), ``ε ≈ −M ln(1 + B/A(μ))`` and ``⟨U⟩ ≈ M (∫V e^{−V} d²h / A) /
+    (1 + B/A)`` with ``M = N_v(N_v − 1)/2`` pairs (k_B T).
+
+    An analytic reference for the estimators where it holds: the neglected cluster terms are
+    O(N_v³ (B/A)²). It fails — and so does every estimator that does not find it — when the
+    potential is not H-stable (an attraction with too thin a hard core, e.g. h_HC = 0.02 under a
+    −2 k_BT well): there the equilibrium of even a few dozen vertices is one collapsed cluster
+    (docs/vertex-gas.md, "Stability"). Returns ``{"B", "UV", "eps", "U"}`` (``eps``, ``U`` per μ)."""
+    mus = _check_common(mus, n_vertices, sigma, 1)
+    r = float(potential.range)
+    if not (r > 0):
+        raise ValueError("second_virial needs a potential with range > 0 (the ideal gas has B = 0)")
+    if int(n_grid) < 11:
+        raise ValueError(f"n_grid must be >= 11, got {n_grid}")
+    n = int(n_grid)
+    x = (np.arange(n) + 0.5) / n * 2 * r - r
+    da = (2 * r / n) ** 2
+    b = uv = 0.0
+    for xi in np.array_split(x, max(1, n // 200)):
+        hx, hy = np.meshgrid(xi, x, indexing="ij")
+        h = np.column_stack([hx.ravel(), hy.ravel()])
+        h = h[np.einsum("ij,ij->i", h, h) < r * r]
+        v = potential(h)
+        w = np.exp(-v)
+        b += float(np.sum(w - 1.0)) * da
+        uv += float(np.sum(v * w)) * da
+    a = box_area(mus, sigma)
+    m = int(n_vertices) * (int(n_vertices) - 1) / 2
+    return {"B": b, "UV": uv, "eps": -m * np.log1p(b / a), "U": m * (uv / a) / (1.0 + b / a)}
 
 
 def default_lambdas(k: int = 16, power: float = 3.0) -> np.ndarray:
