@@ -58,6 +58,11 @@ def test_pipeline_from_lfdem_import_runs_every_analysis_stage(imported, tmp_path
         assert th["free_energy_route"] == "done"
         grid = fio.read_array(g["theory"], "mu_grid")[0]
         assert grid.size >= 3 and grid[0] <= th["mu_F_min"] <= grid[-1]
+        # μ_theory is the free-energy route's minimum; the NPT ⟨μ⟩ and its stability check beside it
+        assert th["mu_theory"] == th["mu_F_min"] and th["method"].startswith("minimum of F")
+        assert 0 < th["mu_npt"] < 1
+        m_attrs = fio.read_attrs(g["montecarlo"])
+        assert m_attrs["energy_second_virial"] < 0 and isinstance(m_attrs["collapsing"], (bool, np.bool_))
         assert np.all(np.isfinite(fio.read_array(g["theory"], "free_energy")[0]))
         mc = fio.read_table(g["montecarlo"], "npt")
         assert mc["mu"].size > 0 and np.all((mc["mu"] > 0) & (mc["mu"] < 1))

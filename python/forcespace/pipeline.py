@@ -341,6 +341,14 @@ def _run_montecarlo(cfg, point, ctx):
     out = {"mean_mu": m, "mean_mu_err": e, "mu_obs": mu_obs, "translate_acceptance": tr.translate_acceptance,
            "box_acceptance": tr.box_acceptance, "n_vertices": int(mc["n_vertices"]), "sigma_box": sigma,
            "pressure": vg.pressure, "sweeps": n}
+    # Stability diagnostic (docs/vertex-gas.md, "Stability"): the dilute-gas ⟨U⟩ against the run's.
+    from .freeenergy import second_virial
+
+    u_vir = float(second_virial(pot, [mu_obs], int(mc["n_vertices"]), sigma=sigma)["U"][0])
+    half = np.asarray(tr.energy)[len(tr.energy) // 2:]
+    u_run = float(np.mean(half)) if half.size else float("nan")
+    out.update({"energy_second_virial": u_vir, "energy_mean_second_half": u_run,
+                "collapsing": bool(u_vir < 0 and u_run < 3.0 * u_vir)})
     fio.write_attrs(grp, out)
     return out
 
@@ -356,13 +364,17 @@ def _block_mean(x, n_blocks: int = 8):
 def _run_theory(cfg, point, ctx):
     """μ_theory at this point, by both routes of spec §5, in ``<point>/theory``:
 
-    * ``mu_theory`` = ⟨μ⟩ of the NPT vertex-gas run (the driver of Eq. 1 downstream: it samples
-      e^{−F} directly and has a controlled error);
-    * the free-energy route: ε(μ, N_v) by the paper's Eq. 28 on ``n_mu`` μ values in
-      ``[mu_min, mu_max]`` with ``n_mc`` uniform configurations each, ``F(μ)`` (spec §5 [choice],
-      f_p* = the NPT run's pressure), its minimum ``mu_F_min`` and ⟨μ⟩ under e^{−F}
-      ``mu_F_mean``, with resampling errors. The two routes agree only where Eq. 28 converges
-      (small N_v, weak potentials; docs/vertex-gas.md); both are recorded so the user can see.
+    * the free-energy route (the paper's, and the driver of Eq. 1 downstream: ``mu_theory``):
+      ε(μ, N_v) by Eq. 28 on ``n_mu`` μ values in ``[mu_min, mu_max]`` with ``n_mc`` uniform
+      configurations each, ``F(μ)`` (spec §5 [choice], f_p* = the NPT run's pressure), its
+      minimum ``mu_F_min`` (= ``mu_theory``) and ⟨μ⟩ under e^{−F} ``mu_F_mean``, with resampling
+      errors. Eq. 28 is well defined for any potential: it averages over uniform configurations,
+      i.e. it describes the (possibly metastable) vertex *gas*;
+    * ``mu_npt`` = ⟨μ⟩ of the NPT vertex-gas run, recorded beside it (and used only when fewer
+      than 3 μ allow the free-energy route). With V2 = −ln g2 attractive at small h and the
+      paper's thin hard core the gas is not H-stable and a long chain collapses into one cluster
+      (``montecarlo/`` attribute ``collapsing``; docs/vertex-gas.md), so ⟨μ⟩_NPT is not a
+      controlled estimate there.
     """
     from .cell import Cell
     from .freeenergy import epsilon_eq28, free_energy, mu_theory
@@ -370,8 +382,10 @@ def _run_theory(cfg, point, ctx):
 
     mc = cfg["montecarlo"]
     a = fio.read_attrs(fio.stage_group(point, "montecarlo"))
-    out = {"mu_theory": float(a["mean_mu"]), "mu_theory_err": float(a["mean_mu_err"]),
-           "method": "NPT Monte Carlo <mu>"}
+    out = {"mu_npt": float(a["mean_mu"]), "mu_npt_err": float(a["mean_mu_err"]),
+           "npt_collapsing": bool(a.get("collapsing", False)),
+           "mu_theory": float(a["mean_mu"]), "mu_theory_err": float(a["mean_mu_err"]),
+           "method": "NPT Monte Carlo <mu> (free-energy route not computable)"}
     pot = _load_potential(point, cfg)
     sigma = float(mc["sigma_box"])
     mus = np.linspace(float(mc["mu_min"]), float(mc["mu_max"]), int(mc["n_mu"]))
@@ -389,6 +403,8 @@ def _run_theory(cfg, point, ctx):
     F = free_energy(mus, scan.eps, int(mc["n_vertices"]), float(a["pressure"]), sigma)
     fe = mu_theory(mus, F, F_err=np.asarray(scan.err), seed=ctx["seed"] % 2**32)
     out["free_energy_route"] = "done"
+    out.update({"mu_theory": fe["mu_min"], "mu_theory_err": fe.get("mu_min_err", float("nan")),
+                "method": "minimum of F(mu), epsilon by Eq. 28"})
     out.update({"mu_F_min": fe["mu_min"], "mu_F_min_err": fe.get("mu_min_err", float("nan")),
                 "mu_F_mean": fe["mu_mean"], "mu_F_mean_err": fe.get("mu_mean_err", float("nan")),
                 "free_energy_estimator": f"Eq. 28, N_MC = {int(mc['n_mc'])}"})
