@@ -403,8 +403,11 @@ def _run_theory(cfg, point, ctx):
     F = free_energy(mus, scan.eps, int(mc["n_vertices"]), float(a["pressure"]), sigma)
     fe = mu_theory(mus, F, F_err=np.asarray(scan.err), seed=ctx["seed"] % 2**32)
     out["free_energy_route"] = "done"
+    edge = bool(np.argmin(F) in (0, len(F) - 1))
     out.update({"mu_theory": fe["mu_min"], "mu_theory_err": fe.get("mu_min_err", float("nan")),
-                "method": "minimum of F(mu), epsilon by Eq. 28"})
+                "method": "minimum of F(mu), epsilon by Eq. 28"
+                + (" (at the edge of the mu grid: the minimum may lie outside [mu_min, mu_max])" if edge else ""),
+                "mu_F_at_grid_edge": edge})
     out.update({"mu_F_min": fe["mu_min"], "mu_F_min_err": fe.get("mu_min_err", float("nan")),
                 "mu_F_mean": fe["mu_mean"], "mu_F_mean_err": fe.get("mu_mean_err", float("nan")),
                 "free_energy_estimator": f"Eq. 28, N_MC = {int(mc['n_mc'])}"})
