@@ -72,6 +72,15 @@ def test_pipeline_from_lfdem_import_runs_every_analysis_stage(imported, tmp_path
     assert r["flow"]["eta"][0] > 1
     assert any(p.endswith("fig02_phase_diagram.png") for p in rep.figures)
     assert any(p.endswith("fig09_H.png") for p in rep.figures)
+    # Figs. 14-15 from the theory stage: ε/N_v³, F(μ) and Eq. 28's convergence with N_MC
+    assert any(p.endswith("fig14_epsilon_collapse.png") for p in rep.figures)
+    assert any(p.endswith("fig15_epsilon_convergence.png") for p in rep.figures)
+    from forcespace.plots import montecarlo as pm
+
+    (label, scan, F, attrs), = pm._theory_points(tmp_path / "out" / "results.h5")
+    n_mc, conv = scan.convergence
+    assert conv.shape == (scan.mus.size, n_mc.size) and n_mc[-1] == cfg["montecarlo"]["n_mc"]
+    assert np.allclose(conv[:, -1], scan.eps)
 
 
 def test_rerun_from_import_recomputes_nothing(imported, tmp_path):

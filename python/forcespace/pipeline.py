@@ -415,6 +415,10 @@ def _run_theory(cfg, point, ctx):
     fio.write_array(grp, "epsilon", np.asarray(scan.eps), "kT")
     fio.write_array(grp, "epsilon_err", np.asarray(scan.err), "kT")
     fio.write_array(grp, "free_energy", F, "kT")
+    if scan.convergence is not None:
+        ch, conv = scan.convergence
+        fio.write_array(grp, "convergence_n_mc", np.asarray(ch, dtype=float), "1")
+        fio.write_array(grp, "convergence_epsilon", np.asarray(conv), "kT")
     fio.write_attrs(grp, out)
     return out
 

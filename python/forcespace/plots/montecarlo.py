@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["plot_collapse", "plot_convergence", "plot_free_energy", "save_figure"]
+__all__ = ["plot_collapse", "plot_convergence", "plot_free_energy", "save_figure", "figure"]
 
 
 def _plt():
@@ -66,6 +66,71 @@ def plot_free_energy(mus, F, result=None, trace=None, ax=None):
         tw.set_ylabel("density of μ")
         tw.legend(loc="upper right")
     ax.legend(loc="upper left")
+    return fig
+
+
+def _theory_points(results_file):
+    """Per point with a free-energy route in ``<point>/theory``: (label, EpsilonScan-like, F,
+    theory attrs)."""
+    from types import SimpleNamespace
+
+    from .. import io as fio
+
+    out = []
+    with fio.open_results(results_file) as f:
+        for phi, sig in fio.list_points(f):
+            g = fio.point_group(f, phi, sig)
+            if "theory" not in g or "epsilon" not in g["theory"]:
+                continue
+            t = g["theory"]
+            a = fio.read_attrs(t)
+            conv = None
+            if "convergence_n_mc" in t:
+                conv = (fio.read_array(t, "convergence_n_mc")[0], fio.read_array(t, "convergence_epsilon")[0])
+            nv = int(fio.read_attrs(g["montecarlo"]).get("n_vertices", 0)) if "montecarlo" in g else 0
+            scan = SimpleNamespace(mus=fio.read_array(t, "mu_grid")[0], eps=fio.read_array(t, "epsilon")[0],
+                                   err=fio.read_array(t, "epsilon_err")[0], n_vertices=nv, convergence=conv)
+            out.append((f"φ = {phi:g}, σ = {sig:g}σ0", scan, fio.read_array(t, "free_energy")[0], a))
+    return out
+
+
+def figure(number, results_file):
+    """Figs. 14 and 15 of the supplement from a pipeline results file (``forcespace plot``):
+    14 — ε/N_v³ against μ at every point (Eq. 27's scaled energy; one N_v per point here);
+    15 — (a) F(μ) − min F with μ_theory (dashed) and the NPT ⟨μ⟩ (dotted) per point, (b) the
+    convergence of Eq. 28 with N_MC (μ-averaged ε). ``None`` when no point has a free-energy route."""
+    pts = _theory_points(results_file)
+    if not pts or number not in (14, 15):
+        return None
+    plt = _plt()
+    if number == 14:
+        fig, ax = plt.subplots(figsize=(5.5, 4))
+        for label, scan, _, _ in pts:
+            n3 = float(max(scan.n_vertices, 1)) ** 3
+            ax.errorbar(scan.mus, scan.eps / n3, yerr=scan.err / n3, marker="o", ms=3, capsize=2,
+                        label=f"{label}, $N_v$ = {scan.n_vertices}")
+        ax.set_xlabel(r"$\mu$")
+        ax.set_ylabel(r"$\epsilon(\mu, N_v)/N_v^3$ (Eq. 28)")
+        ax.legend(fontsize=6)
+        fig.tight_layout()
+        return fig
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    for k, (label, scan, F, a) in enumerate(pts):
+        c = f"C{k % 10}"
+        a1.plot(scan.mus, F - np.min(F), "-", color=c, marker=".", label=label)
+        if "mu_theory" in a:
+            a1.axvline(float(a["mu_theory"]), color=c, ls="--", lw=0.8)
+        if "mu_npt" in a:
+            a1.axvline(float(a["mu_npt"]), color=c, ls=":", lw=0.8)
+        if scan.convergence is not None:
+            n_mc, eps = scan.convergence
+            a2.semilogx(n_mc, np.mean(eps, axis=0), marker="o", ms=3, color=c, label=label)
+    a1.set_xlabel(r"$\mu$")
+    a1.set_ylabel(r"$\mathcal{F} - \mathcal{F}_{min}$ ($k_BT$); -- $\mu_{theory}$, $\cdots$ NPT $\langle\mu\rangle$")
+    a1.legend(fontsize=6)
+    a2.set_xlabel(r"$N_{MC}$")
+    a2.set_ylabel(r"$\langle \epsilon \rangle_\mu$ (Eq. 28, $k_BT$)")
+    fig.tight_layout()
     return fig
 
 
