@@ -32,7 +32,8 @@ def main():
         wall = time.perf_counter() - t
         s = r.summary
         rows.append((integ, dm, wall, s["steps"], s["steps_per_second"], s["viscosity"], s["viscosity_err"], s["mu"], s["mu_err"]))
-        print(f"done {integ} {dm}: {wall:.1f}s", flush=True)
+        print(f"done {integ} {dm}: {wall:.1f}s, {s['steps']} steps, eta_r = {s['viscosity']:.2f} +- "
+              f"{s['viscosity_err']:.2f}, mu = {s['mu']:.4f} +- {s['mu_err']:.4f}", flush=True)
     ref = rows[0]
     print(f"\nphi={a.phi} sigma={a.stress} N={a.n} strain={a.strain} transient={a.transient} kn=1e4 seed={a.seed}")
     print("| integrator | disp_max | wall (s) | steps | steps/s | η_r | Δη_r/η_r(ref) | μ | Δμ/μ(ref) |")
