@@ -74,6 +74,19 @@ def _check_common(mus, n_vertices, sigma, threads):
     return mus
 
 
+def _rows(mus, threads, bar, sample):
+    """The rows of ``sample(mus[chunk])`` (one per μ), for chunks of ``threads`` μ values run
+    together in Rust; advances and finally closes the progress ``bar`` (or None)."""
+    try:
+        for sl in _chunks(len(mus), max(1, int(threads))):
+            yield from np.asarray(sample(mus[sl]))
+            if bar is not None:
+                bar.update(sl.stop - sl.start)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
 def _chunks(n, size):
     return [slice(i, min(i + size, n)) for i in range(0, n, size)]
 
@@ -89,24 +102,16 @@ def epsilon_eq28(potential: PairPotential, mus, n_vertices: int, n_mc: int = 250
     if checkpoints is None:
         checkpoints = np.unique(np.geomspace(min(100, n_mc), n_mc, 10).astype(int))
     checkpoints = np.asarray(checkpoints, dtype=int)
-    bar = _bar(progress, len(mus), "eps eq28")
     eps, err, conv, us = [], [], [], []
-    try:
-        for sl in _chunks(len(mus), max(1, int(threads))):
-            u = np.asarray(_core.vg_uniform_energies(potential._core, mus[sl], float(sigma), int(n_vertices),
-                                                     int(n_mc), int(seed), int(threads)))
-            for row in u:
-                e, s = _core.vg_eps_eq28(row, int(n_boot), int(seed))
-                eps.append(e)
-                err.append(s)
-                conv.append([_core.vg_eps_eq28(row[:c], 0, 0)[0] for c in checkpoints])
-                if keep_energies:
-                    us.append(row)
-            if bar is not None:
-                bar.update(sl.stop - sl.start)
-    finally:
-        if bar is not None:
-            bar.close()
+    sample = lambda m: _core.vg_uniform_energies(potential._core, m, float(sigma), int(n_vertices),  # noqa: E731
+                                                 int(n_mc), int(seed), int(threads))
+    for row in _rows(mus, threads, _bar(progress, len(mus), "eps eq28"), sample):
+        e, s = _core.vg_eps_eq28(row, int(n_boot), int(seed))
+        eps.append(e)
+        err.append(s)
+        conv.append([_core.vg_eps_eq28(row[:c], 0, 0)[0] for c in checkpoints])
+        if keep_energies:
+            us.append(row)
     return EpsilonScan(mus, int(n_vertices), np.array(eps), np.array(err), "eq28",
                        dict(n_mc=int(n_mc), sigma=sigma, seed=seed, n_boot=n_boot),
                        (checkpoints, np.array(conv)), np.array(us) if keep_energies else None)
@@ -165,24 +170,16 @@ def epsilon_staged(potential: PairPotential, mus, n_vertices: int, *, lambdas=No
         raise ValueError(f"join must be 'bar' or 'ti', got {join!r}")
     lam = default_lambdas() if lambdas is None else np.asarray(lambdas, dtype=float)
     block = max(1, int(n_samples) // 20) if block is None else int(block)
-    bar = _bar(progress, len(mus), f"eps {join}")
     eps, err, us = [], [], []
-    try:
-        for sl in _chunks(len(mus), max(1, int(threads))):
-            u = np.asarray(_core.vg_sample_stages(potential._core, mus[sl], float(sigma), int(n_vertices), lam,
-                                                  int(n_equil), int(n_samples), int(thin), float(step), mode,
-                                                  int(seed), int(threads)))
-            for row in u:
-                e, s = _core.vg_eps_staged(lam, np.ascontiguousarray(row), join, block, int(n_boot), int(seed))
-                eps.append(e)
-                err.append(s)
-                if keep_energies:
-                    us.append(row)
-            if bar is not None:
-                bar.update(sl.stop - sl.start)
-    finally:
-        if bar is not None:
-            bar.close()
+    sample = lambda m: _core.vg_sample_stages(potential._core, m, float(sigma), int(n_vertices), lam,  # noqa: E731
+                                              int(n_equil), int(n_samples), int(thin), float(step), mode,
+                                              int(seed), int(threads))
+    for row in _rows(mus, threads, _bar(progress, len(mus), f"eps {join}"), sample):
+        e, s = _core.vg_eps_staged(lam, np.ascontiguousarray(row), join, block, int(n_boot), int(seed))
+        eps.append(e)
+        err.append(s)
+        if keep_energies:
+            us.append(row)
     return EpsilonScan(mus, int(n_vertices), np.array(eps), np.array(err), join,
                        dict(lambdas=lam.tolist(), n_equil=n_equil, n_samples=n_samples, thin=thin, step=step,
                             block=block, n_boot=n_boot, mode=mode, sigma=sigma, seed=seed),

@@ -64,19 +64,6 @@ pub fn check_range(bx: &ForceBox, pot: &Potential) -> Result<()> {
     Ok(())
 }
 
-/// Energy of vertex `i` at reduced position `ti` with the vertices found through `bins`, whose
-/// current positions `pos(j)` are given (vertex `i` itself skipped).
-#[inline]
-pub fn vertex_energy<P: Fn(usize) -> Vec2>(bx: &ForceBox, pot: &Potential, bins: &Bins, bin: usize, i: usize, ti: Vec2, pos: P) -> f64 {
-    let mut e = 0.0;
-    bins.for_each_near(bin, |j| {
-        if j != i {
-            e += pot.eval(bx.image(pos(j) - ti));
-        }
-    });
-    e
-}
-
 /// The total pair energy `U = Σ_{i<j} V(h_j − h_i)` with neighbour bins: each pair once (from
 /// its lower index), per-vertex sums computed in parallel (rayon) and added in index order, so
 /// the result does not depend on the threads.
