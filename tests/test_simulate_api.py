@@ -7,7 +7,7 @@ import pytest
 
 import forcespace as fs
 from forcespace import io
-from forcespace.simulate import block_average
+from forcespace.simulate import TIMING_PARTS, block_average
 
 FAST = dict(n=40, progress=False)
 
@@ -118,6 +118,13 @@ def test_same_seed_same_result():
     b = fs.simulate(phi=0.76, stress=10.0, strain=0.03, seed=7, **FAST)
     assert np.array_equal(a.checkpoint["positions"], b.checkpoint["positions"])
     assert np.array_equal(a.timeseries["viscosity"], b.timeseries["viscosity"])
+    # The engine's timing split: every part of a step measured, and the parts add up to at most
+    # the call's wall time.
+    t = a.meta["timings_s"]
+    assert tuple(t) == TIMING_PARTS
+    assert all(v >= 0.0 for v in t.values()) and t["factorization"] > 0.0 and t["solves"] > 0.0
+    assert sum(t.values()) <= a.wall_time + 1e-3
+    assert a.meta["symbolic_analyses"] >= 1
 
 
 def test_block_average_of_white_noise():

@@ -56,6 +56,11 @@ TIMESERIES_UNITS = {
 SUMMARY_KEYS = ("viscosity", "viscosity_hydro", "viscosity_contact", "viscosity_repulsion", "shear_rate",
                 "mu", "particle_pressure", "N1", "contact_number", "frictional_fraction")
 
+#: Parts of a step timed by the engine (``SimulationResult.meta["timings_s"]``, wall seconds of
+#: this call's process): pair search + symbolic analysis, assembly of forces and blocks, numeric
+#: factorization, the three back-solves, the rest (residual check, stresses, γ̇).
+TIMING_PARTS = ("search_symbolic", "assembly", "factorization", "solves", "rest")
+
 
 @dataclass
 class SimulationResult:
@@ -67,7 +72,8 @@ class SimulationResult:
     ``n_rows``. ``snapshots``: :class:`forcespace.Snapshot` list at the requested strains.
     ``outcome``: ``"finished"``, ``"jammed"`` (γ̇ ≈ 0 under the imposed stress: shear jammed)
     or ``"interrupted"`` (Ctrl-C; everything computed so far is kept). ``checkpoint``: the state
-    to resume from. ``steps_per_second``, ``wall_time`` (s).
+    to resume from. ``steps_per_second``, ``wall_time`` (s). ``meta``: ``timings_s`` (wall seconds
+    by :data:`TIMING_PARTS`) and ``symbolic_analyses`` (pattern rebuilds).
     """
 
     timeseries: dict
@@ -307,7 +313,8 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
     sps = (int(ckpt["step"]) - step0) / wall if wall > 0 else float("nan")
     summary["steps_per_second"] = sps
     res = SimulationResult(timeseries, summary, snapshots, outcome, ckpt, params, sps, wall,
-                           meta={"timings_s": list(sim.timings()[0]), "symbolic_analyses": sim.timings()[1]})
+                           meta={"timings_s": dict(zip(TIMING_PARTS, sim.timings()[0])),
+                                 "symbolic_analyses": sim.timings()[1]})
     if results is not None:
         _write(results, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome=outcome)
     return res

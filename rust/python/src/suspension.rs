@@ -229,9 +229,9 @@ impl PySuspension {
         self.inner.state().strain
     }
 
-    /// Wall seconds in (pair search + symbolic, assembly, factorization + solves, the rest), and
+    /// Wall seconds in (pair search + symbolic, assembly, factorization, solves, the rest), and
     /// the number of symbolic analyses.
-    fn timings(&self) -> ([f64; 4], u64) {
+    fn timings(&self) -> ([f64; 5], u64) {
         (self.inner.timings, self.inner.rebuilds)
     }
 }

@@ -20,7 +20,7 @@ fn e_dot(v: Vec2) -> Vec2 {
 }
 
 /// The 3×3 blocks of one pair: `kii`, `kij` (= `kji`ᵀ), `kjj`, row-major on `(Ux, Uy, ω)`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PairBlocks {
     /// Block of i with itself.
     pub kii: [[f64; 3]; 3],

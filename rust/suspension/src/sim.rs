@@ -67,6 +67,10 @@ struct PairEval {
     n: Vec2,
     h: f64,
     res: PairResistance,
+    /// The pair's blocks of R_FU (assembled once, reused by the residual check and snapshots).
+    blocks: PairBlocks,
+    /// Strain stresslet at γ̇ = 1 (F0·a).
+    se: Sym2,
     /// Spring normal force magnitude and tangential force on i (contacts).
     fn_spring: f64,
     ft_spring: Vec2,
@@ -219,8 +223,9 @@ pub struct Simulation {
     /// Number of symbolic factorizations (pattern rebuilds).
     pub rebuilds: u64,
     /// Wall seconds spent in: pair search + symbolic analysis, assembly (forces, blocks),
-    /// numeric factorization + solves, and the rest of the evaluation (residuals, stresses).
-    pub timings: [f64; 4],
+    /// numeric factorization, solves (three right-hand sides), and the rest of the evaluation
+    /// (residual check, stresses, γ̇).
+    pub timings: [f64; 5],
     records: Vec<Record>,
     record_every: f64,
     next_record: f64,
@@ -276,7 +281,7 @@ impl Simulation {
             window_overlap: 0.0,
             jam_count: 0,
             rebuilds: 0,
-            timings: [0.0; 4],
+            timings: [0.0; 5],
             records: Vec::new(),
             record_every,
             next_record,
@@ -408,7 +413,8 @@ impl Simulation {
                 rhs[3 * i + c] += fe_i[c];
                 rhs[3 * j + c] += fe_j[c];
             }
-            let mut pe = PairEval { active: true, d, n: nv, h, res, ..Default::default() };
+            let se = pair::strain_stresslet(&res, nv);
+            let mut pe = PairEval { active: true, d, n: nv, h, res, blocks: b, se, ..Default::default() };
             if h <= 0.0 {
                 let xi0 = contact::project(stretch[k].unwrap_or_else(Vec2::zeros), nv);
                 let (cf, xi, stt) = contact::forces(&springs, rho, h, xi0);
@@ -438,7 +444,7 @@ impl Simulation {
         }
         let b_all = rhs.clone();
         let t1 = std::time::Instant::now();
-        sys.factor_solve(&mut rhs, 3).map_err(|detail| SimError::Factorization {
+        sys.factor().map_err(|detail| SimError::Factorization {
             step: self.st.step,
             strain,
             i: worst.0,
@@ -446,33 +452,37 @@ impl Simulation {
             gap: worst.2,
             detail,
         })?;
+        let t1s = std::time::Instant::now();
+        sys.solve(&mut rhs, 3);
         let t2 = std::time::Instant::now();
         if rhs.iter().any(|v| !v.is_finite()) {
             return Err(SimError::NonFinite { what: "velocity", step: self.st.step, strain });
         }
-        // Residuals of the three solves, by the pair blocks (independent of the factor).
+        // Residuals of the three solves, by the pair blocks (independent of the factor), all
+        // three columns in one pass over the pairs.
         let mut res_vec = vec![0.0; 3 * dim];
-        for col in 0..3 {
-            let xs = &rhs[col * dim..(col + 1) * dim];
-            let r = &mut res_vec[col * dim..(col + 1) * dim];
-            for (k, &a) in radii.iter().enumerate() {
-                let dg = drag(a);
+        for (k, &a) in radii.iter().enumerate() {
+            let dg = drag(a);
+            for col in 0..3 {
                 for c in 0..3 {
-                    r[3 * k + c] = dg[c] * xs[3 * k + c];
+                    res_vec[col * dim + 3 * k + c] = dg[c] * rhs[col * dim + 3 * k + c];
                 }
             }
-            for (k, pp) in self.pattern.iter().enumerate() {
-                let pe = &pairs[k];
-                if !pe.active {
-                    continue;
-                }
-                let b = PairBlocks::new(&pe.res, pe.n);
-                let qi = [xs[3 * pp.i], xs[3 * pp.i + 1], xs[3 * pp.i + 2]];
-                let qj = [xs[3 * pp.j], xs[3 * pp.j + 1], xs[3 * pp.j + 2]];
-                let (fi, fj) = b.apply(qi, qj);
+        }
+        for (k, pp) in self.pattern.iter().enumerate() {
+            let pe = &pairs[k];
+            if !pe.active {
+                continue;
+            }
+            let (oi, oj) = (3 * pp.i, 3 * pp.j);
+            for col in 0..3 {
+                let o = col * dim;
+                let qi = [rhs[o + oi], rhs[o + oi + 1], rhs[o + oi + 2]];
+                let qj = [rhs[o + oj], rhs[o + oj + 1], rhs[o + oj + 2]];
+                let (fi, fj) = pe.blocks.apply(qi, qj);
                 for c in 0..3 {
-                    r[3 * pp.i + c] += fi[c];
-                    r[3 * pp.j + c] += fj[c];
+                    res_vec[o + oi + c] += fi[c];
+                    res_vec[o + oj + c] += fj[c];
                 }
             }
         }
@@ -496,7 +506,7 @@ impl Simulation {
             if !pe.active {
                 continue;
             }
-            add3(&mut s_rate, &pair::strain_stresslet(&pe.res, pe.n), 1.0);
+            add3(&mut s_rate, &pe.se, 1.0);
             add3(&mut s_rate, &pair::velocity_stresslet(&pe.res, pe.n, q(0, pp.i), q(0, pp.j)), 1.0);
             add3(&mut s_c, &pair::velocity_stresslet(&pe.res, pe.n, q(1, pp.i), q(1, pp.j)), 1.0);
             add3(&mut s_r, &pair::velocity_stresslet(&pe.res, pe.n, q(2, pp.i), q(2, pp.j)), 1.0);
@@ -533,9 +543,7 @@ impl Simulation {
             }
             n_int += 1;
             min_gap = min_gap.min(pe.h);
-            let mut s = pair::strain_stresslet(&pe.res, pe.n);
-            s.iter_mut().for_each(|c| *c *= gdot);
-            add3(&mut s_tot, &s, 1.0);
+            add3(&mut s_tot, &pe.se, gdot);
             add3(&mut s_tot, &pair::velocity_stresslet(&pe.res, pe.n, v[pp.i], v[pp.j]), 1.0);
             if pe.h <= 0.0 {
                 n_contacts += 1;
@@ -566,8 +574,9 @@ impl Simulation {
         add3(&mut sigma_total, &s_tot, scale);
         let t3 = std::time::Instant::now();
         self.timings[1] += (t1 - t0).as_secs_f64();
-        self.timings[2] += (t2 - t1).as_secs_f64();
-        self.timings[3] += (t3 - t2).as_secs_f64();
+        self.timings[2] += (t1s - t1).as_secs_f64();
+        self.timings[3] += (t2 - t1s).as_secs_f64();
+        self.timings[4] += (t3 - t2).as_secs_f64();
         Ok(Eval {
             gdot,
             v,
@@ -794,8 +803,7 @@ impl Simulation {
             if !pe.active {
                 continue;
             }
-            let b = PairBlocks::new(&pe.res, pe.n);
-            let (_, kj) = b.apply(e.v[pp.i], e.v[pp.j]);
+            let (_, kj) = pe.blocks.apply(e.v[pp.i], e.v[pp.j]);
             let (_, fe_j) = pair::strain_forces(&pe.res, pe.n);
             let hydro_j = Vec2::new(e.gdot * fe_j[0] - kj[0], e.gdot * fe_j[1] - kj[1]);
             out.pairs.push((pp.i, pp.j));

@@ -79,14 +79,27 @@ impl BlockSystem {
         }
     }
 
-    /// Numeric factorization of the current values, then solves in place the `k` right-hand
-    /// sides stored column-major in `rhs` (length `3n·k`, `k ≤ max_rhs`).
-    pub fn factor_solve(&mut self, rhs: &mut [f64], k: usize) -> Result<(), String> {
-        assert!(k <= self.max_rhs && rhs.len() == 3 * self.n * k);
+    /// Numeric factorization of the current values (reused by [`BlockSystem::solve`] until the
+    /// values change). A pivot block that is not positive definite is an error naming the
+    /// particle.
+    pub fn factor(&mut self) -> Result<(), String> {
         self.chol
             .factor(&self.diag, &self.off)
-            .map_err(|i| format!("matrix not positive definite (pivot block of particle {i})"))?;
+            .map_err(|i| format!("matrix not positive definite (pivot block of particle {i})"))
+    }
+
+    /// Solves in place, with the last factorization, the `k` right-hand sides stored
+    /// column-major in `rhs` (length `3n·k`, `k ≤ max_rhs`).
+    pub fn solve(&mut self, rhs: &mut [f64], k: usize) {
+        assert!(k <= self.max_rhs && rhs.len() == 3 * self.n * k);
         self.chol.solve_in_place(rhs, k);
+    }
+
+    /// [`BlockSystem::factor`], then [`BlockSystem::solve`].
+    pub fn factor_solve(&mut self, rhs: &mut [f64], k: usize) -> Result<(), String> {
+        assert!(k <= self.max_rhs && rhs.len() == 3 * self.n * k);
+        self.factor()?;
+        self.solve(rhs, k);
         Ok(())
     }
 }
