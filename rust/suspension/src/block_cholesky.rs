@@ -245,6 +245,11 @@ impl BlockCholesky {
         })
     }
 
+    /// Off-diagonal blocks of each block column of `L`, in elimination order.
+    pub fn column_counts(&self) -> Vec<usize> {
+        (0..self.n).map(|i| self.l_ptr[i + 1] - self.l_ptr[i]).collect()
+    }
+
     /// Blocks of `L` (diagonal included): 9 stored values each.
     pub fn factor_blocks(&self) -> usize {
         self.l_val.len() + self.n
