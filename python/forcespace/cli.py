@@ -227,6 +227,58 @@ def _import_lfdem(args) -> int:
     return 0
 
 
+# --------------------------------------------------------------------------------------------
+# simulate (python/forcespace/simulate.py)
+# --------------------------------------------------------------------------------------------
+
+
+@command(
+    "simulate",
+    help="run one stress-controlled simulation (phi, sigma) into a results file; resumes from its "
+         "checkpoint, Ctrl-C stops cleanly (exit code 130) keeping what was computed",
+    arguments=[
+        arg("--phi", type=float, required=True, help="area fraction (0 < phi <= 0.845)"),
+        arg("--stress", type=float, required=True, help="imposed shear stress sigma_xy in sigma0 (> 0)"),
+        arg("--n", type=positive_int, default=2000, help="number of particles (default 2000)"),
+        arg("--strain", type=float, default=20.0, help="total strain to reach (default 20)"),
+        arg("--seed", type=int, default=0, help="seed of the initial packing (default 0)"),
+        arg("--out", required=True, metavar="FILE", help="results file (.h5); an existing checkpoint of the point is resumed"),
+        arg("--fresh", action="store_true", help="ignore a checkpoint in FILE and start from a new packing"),
+        arg("--integrator", choices=["pc", "euler"], default="pc", help="predictor-corrector (default) or Euler"),
+        arg("--disp-max", type=float, default=1e-3, help="largest non-affine displacement and strain per step, a (default 1e-3)"),
+        arg("--kn", type=float, default=None, help="fixed normal stiffness k_n in F0/a (default: adapted for <= 3%% overlap)"),
+        arg("--mu-f", type=float, default=1.0, help="friction coefficient (0: frictionless; default 1)"),
+        arg("--no-repulsion", action="store_true", help="switch the electrostatic repulsion off"),
+        arg("--snapshot", type=float, action="append", default=None, metavar="STRAIN",
+            help="store a snapshot (contact network with forces) at this strain; repeatable"),
+        arg("--transient", type=float, default=None, help="strain excluded from the steady-state summary (default: a third, >= 1)"),
+        arg("--checkpoint-every", type=float, default=1.0, help="strain between checkpoints (default 1)"),
+        arg("--quiet", action="store_true", help="no progress bar"),
+    ],
+)
+def _simulate(args) -> int:
+    from .simulate import simulate
+
+    r = simulate(phi=args.phi, stress=args.stress, n=args.n, strain=args.strain, seed=args.seed,
+                 results=args.out, resume=not args.fresh and os.path.exists(args.out),
+                 integrator=args.integrator, disp_max=args.disp_max, kn=args.kn, mu_f=args.mu_f,
+                 repulsion=not args.no_repulsion, snapshot_strains=args.snapshot or (),
+                 transient=args.transient, checkpoint_every=args.checkpoint_every, progress=not args.quiet)
+    s = r.summary
+
+    def pm(k, unit=""):
+        return f"{s[k]:.4g} ± {s[k + '_err']:.2g}{unit}"
+
+    print(f"phi = {args.phi:g}, sigma = {args.stress:g} sigma0, N = {args.n}: {r.outcome} at strain "
+          f"{s['final_strain']:.3f} ({s['steps']} steps, {r.steps_per_second:.0f} steps/s this call)")
+    if s.get("n_rows", 0) > 0:
+        print(f"steady state after strain {s['transient']:.2f} ({s['n_rows']} rows): eta_r = {pm('viscosity')}, "
+              f"mu = {pm('mu')}, P = {pm('particle_pressure', ' sigma0')}, Z = {pm('contact_number')}, "
+              f"max overlap {100 * s['max_overlap']:.2f}% of a")
+    print(f"written to {args.out}")
+    return 130 if r.outcome == "interrupted" else 0
+
+
 def write_demo(path) -> None:
     """Write the demo results file: provenance, one point (φ = 0.45, σ = 0: a static packing
     sheared affinely), its snapshots under ``simulation/snapshots`` and a ``simulation/timeseries``
