@@ -48,3 +48,17 @@ def test_simulate_bad_input_names_the_parameter(tmp_path, capsys):
     with pytest.raises(SystemExit) as e:  # argparse exits by itself: a usage error
         cli.main(["simulate", "--phi", "0.7", "--stress", "1", "--n", "0", "--out", path])
     assert e.value.code == 2
+
+
+def test_resume_with_other_physics_is_refused(tmp_path, capsys):
+    path = str(tmp_path / "run.h5")
+    assert cli.main(BASE + ["--strain", "0.02", "--out", path]) == 0
+    capsys.readouterr()
+    assert cli.main(["simulate", "--phi", "0.74", "--stress", "10", "--n", "50", "--seed", "3", "--quiet",
+                     "--strain", "0.04", "--out", path]) == 1
+    err = capsys.readouterr().err
+    assert "n = 50 (checkpoint: 40)" in err and "--fresh" in err
+    # The numerics may change on resume (here the integrator); the physics may not.
+    assert cli.main(BASE + ["--strain", "0.04", "--integrator", "euler", "--out", path]) == 0
+    assert cli.main(BASE + ["--strain", "0.06", "--mu-f", "0.5", "--out", path]) == 1
+    assert "mu_f = 0.5 (checkpoint: 1.0)" in capsys.readouterr().err

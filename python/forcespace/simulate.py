@@ -249,6 +249,8 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
         if results is None:
             raise ValueError("resume=True needs results (the path of the results file holding the checkpoint)")
         timeseries, state, snapshots = _read_checkpoint(results, phi, stress)
+        if state is not None:
+            _check_resume_params(state.pop("params", None), params, results)
     if state is None:
         if positions is None:
             pk = _core.random_packing(int(n), phi, int(seed))
@@ -353,6 +355,29 @@ def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outc
             io.write_provenance(f, params, {"packing": int(params["seed"])}, stage="simulation")
 
 
+#: Parameters a resumed run must share with its checkpoint (the system and its physics); the
+#: numerics (integrator, disp_max, dt_max, skin, record_every, jamming criterion) may change.
+RESUME_FIXED = ("n", "seed", "mu_f", "repulsion", "lambda_", "delta", "h_max", "kt_ratio", "kn_fixed", "max_overlap")
+
+
+def _check_resume_params(stored, params, path) -> None:
+    """ValueError naming every parameter of :data:`RESUME_FIXED` that differs from the checkpoint's."""
+    if not stored:
+        return
+    bad = []
+    for k in RESUME_FIXED:
+        if k in stored and k in params:
+            a, b = stored[k], params[k]
+            same = (a is None and b is None) or (a is not None and b is not None and
+                                                 (a == b or (isinstance(a, float) and isinstance(b, float)
+                                                             and math.isclose(a, b, rel_tol=1e-12))))
+            if not same:
+                bad.append(f"{k} = {b!r} (checkpoint: {a!r})")
+    if bad:
+        raise ValueError(f"resume: the checkpoint in {path} was run with other parameters: {'; '.join(bad)}; "
+                         "pass the checkpoint's values, or start afresh (resume=False, or forcespace simulate --fresh)")
+
+
 def _read_checkpoint(path, phi, stress):
     """(timeseries, state, snapshots) from a results file's checkpoint, or ({}, None, [])."""
     import os
@@ -373,7 +398,8 @@ def _read_checkpoint(path, phi, stress):
         state = dict(positions=io.read_array(c, "positions")[0], radii=io.read_array(c, "radii")[0],
                      lx=a["lx"], ly=a["ly"], strain=a["strain"], time=a["time"], step=a["step"], kn=a["kn"],
                      contact_pairs=io.read_array(c, "contact_pairs")[0].astype(np.int64).reshape(-1, 2),
-                     contact_stretch=io.read_array(c, "contact_stretch")[0].astype(np.float64).reshape(-1, 2))
+                     contact_stretch=io.read_array(c, "contact_stretch")[0].astype(np.float64).reshape(-1, 2),
+                     params=a.get("params"))
         ts = io.read_table(g, "timeseries") if "timeseries" in g else {}
         snaps = [io.read_snapshot(g["snapshots"][k]) for k in io.list_snapshots(g["snapshots"])] if "snapshots" in g else []
     return {k: np.asarray(v) for k, v in ts.items()}, state, snaps
