@@ -206,7 +206,8 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
     at least 1 strain unit when the run is longer than 2). With ``results`` (a path), everything
     is written under ``points/<φ, σ>/simulation/`` of the results file (docs/results-file.md),
     with a checkpoint every ``checkpoint_every`` strain; ``resume=True`` continues from the
-    checkpoint stored there. Progress bar (tqdm) when ``progress``; Ctrl-C stops cleanly
+    checkpoint stored there (the parameters of :data:`RESUME_FIXED` must equal the checkpoint's,
+    else ``ValueError`` naming them; the numerics may change). Progress bar (tqdm) when ``progress``; Ctrl-C stops cleanly
     (``outcome = "interrupted"``), keeping and writing what was computed.
 
     Raises ``ValueError`` naming the parameter for bad input.
