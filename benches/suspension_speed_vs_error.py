@@ -1,50 +1,106 @@
 """Speed against error of the simulator: φ = 0.76, σ = 10σ0 at several disp_max, Euler and
 predictor–corrector. Tabulates wall time, steps/s and the change of the steady η_r and μ
-relative to the finest setting, with their block-averaging errors.
+relative to the finest setting (predictor–corrector at the smallest disp_max), with their
+block-averaging errors.
 
-Usage: python benches/suspension_speed_vs_error.py [--n 500] [--strain 10] [--transient 3]
-Runs one simulation at a time (nice it: the machine is shared). Same seed for every setting.
+    python benches/suspension_speed_vs_error.py [--n 500] [--strain 10] [--transient 3]
+    python benches/suspension_speed_vs_error.py --n 100 --strain 3 --transient 1 --json runs/sve \\
+        --settings pc:5e-4 euler:1e-3          # some settings only, one JSON file each
+    python benches/suspension_speed_vs_error.py --json runs/sve --table-only   # table of the JSONs
+
+Each setting runs on its own (the same seed for every setting: the same initial packing); with
+--json each finished setting is written to DIR/<integrator>_<disp_max>.json at once, so that
+settings can be spread over processes or machines and the table assembled afterwards. Wall
+times are only comparable between settings run on equally loaded cores.
 """
 
 import argparse
+import json
 import math
 import time
-
-import forcespace as fs
+from pathlib import Path
 
 SETTINGS = [("pc", 2.5e-4), ("pc", 5e-4), ("pc", 1e-3), ("pc", 2e-3), ("euler", 5e-4), ("euler", 1e-3), ("euler", 2e-3)]
+KEYS = ("integrator", "disp_max", "wall", "steps", "steps_per_second", "viscosity", "viscosity_err", "mu", "mu_err")
+
+
+def setting(text):
+    integ, _, dm = text.partition(":")
+    if integ not in ("pc", "euler") or not dm:
+        raise argparse.ArgumentTypeError(f"expected pc:DISP_MAX or euler:DISP_MAX, got {text!r}")
+    return integ, float(dm)
+
+
+def run(a, integ, dm) -> dict:
+    import forcespace as fs
+
+    t = time.perf_counter()
+    r = fs.simulate(phi=a.phi, stress=a.stress, n=a.n, strain=a.strain, seed=a.seed, integrator=integ,
+                    disp_max=dm, kn=1e4, transient=a.transient, progress=False)
+    wall = time.perf_counter() - t
+    s = r.summary
+    return {"integrator": integ, "disp_max": dm, "wall": wall, "steps": int(s["steps"]),
+            "steps_per_second": float(s["steps_per_second"]), "viscosity": float(s["viscosity"]),
+            "viscosity_err": float(s["viscosity_err"]), "mu": float(s["mu"]), "mu_err": float(s["mu_err"]),
+            "case": {"phi": a.phi, "stress": a.stress, "n": a.n, "strain": a.strain, "transient": a.transient,
+                     "seed": a.seed, "kn": 1e4}}
+
+
+def table(rows, case) -> str:
+    order = {s: k for k, s in enumerate(SETTINGS)}
+    rows = sorted(rows, key=lambda r: (order.get((r["integrator"], r["disp_max"]), 99), r["disp_max"]))
+    ref = min((r for r in rows if r["integrator"] == "pc"), key=lambda r: r["disp_max"], default=rows[0])
+    out = [f"phi={case['phi']} sigma={case['stress']} N={case['n']} strain={case['strain']} "
+           f"transient={case['transient']} kn=1e4 seed={case['seed']}; reference: {ref['integrator']} at disp_max {ref['disp_max']:g}",
+           "| integrator | disp_max | wall (s) | steps | steps/s | η_r | Δη_r/η_r(ref) | μ | Δμ/μ(ref) |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        de = (r["viscosity"] - ref["viscosity"]) / ref["viscosity"]
+        dmu = (r["mu"] - ref["mu"]) / ref["mu"]
+        de_e = (0.0 if r is ref else math.hypot(r["viscosity_err"], ref["viscosity_err"])) / ref["viscosity"]
+        dmu_e = (0.0 if r is ref else math.hypot(r["mu_err"], ref["mu_err"])) / ref["mu"]
+        out.append(f"| {r['integrator']} | {r['disp_max']:g} | {r['wall']:.1f} | {r['steps']} | {r['steps_per_second']:.0f} "
+                   f"| {r['viscosity']:.2f} ± {r['viscosity_err']:.2f} | {de:+.3f} ± {de_e:.3f} "
+                   f"| {r['mu']:.3f} ± {r['mu_err']:.3f} | {dmu:+.3f} ± {dmu_e:.3f} |")
+    return "\n".join(out)
 
 
 def main():
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=500)
     ap.add_argument("--strain", type=float, default=10.0)
     ap.add_argument("--transient", type=float, default=3.0)
     ap.add_argument("--phi", type=float, default=0.76)
     ap.add_argument("--stress", type=float, default=10.0)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--settings", type=setting, nargs="+", default=None, metavar="INTEGRATOR:DISP_MAX",
+                    help="run only these settings (default: all seven)")
+    ap.add_argument("--json", type=Path, default=None, metavar="DIR", help="write each finished setting to DIR/*.json")
+    ap.add_argument("--table-only", action="store_true", help="only tabulate the JSON files in --json DIR")
     a = ap.parse_args()
     rows = []
-    for integ, dm in SETTINGS:
-        t = time.perf_counter()
-        r = fs.simulate(phi=a.phi, stress=a.stress, n=a.n, strain=a.strain, seed=a.seed, integrator=integ,
-                        disp_max=dm, kn=1e4, transient=a.transient, progress=False)
-        wall = time.perf_counter() - t
-        s = r.summary
-        rows.append((integ, dm, wall, s["steps"], s["steps_per_second"], s["viscosity"], s["viscosity_err"], s["mu"], s["mu_err"]))
-        print(f"done {integ} {dm}: {wall:.1f}s, {s['steps']} steps, eta_r = {s['viscosity']:.2f} +- "
-              f"{s['viscosity_err']:.2f}, mu = {s['mu']:.4f} +- {s['mu_err']:.4f}", flush=True)
-    ref = rows[0]
-    print(f"\nphi={a.phi} sigma={a.stress} N={a.n} strain={a.strain} transient={a.transient} kn=1e4 seed={a.seed}")
-    print("| integrator | disp_max | wall (s) | steps | steps/s | η_r | Δη_r/η_r(ref) | μ | Δμ/μ(ref) |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for integ, dm, wall, steps, sps, eta, eta_e, mu, mu_e in rows:
-        de = (eta - ref[5]) / ref[5]
-        dmu = (mu - ref[7]) / ref[7]
-        de_e = math.hypot(eta_e, ref[6]) / ref[5]
-        dmu_e = math.hypot(mu_e, ref[8]) / ref[7]
-        print(f"| {integ} | {dm:g} | {wall:.1f} | {steps} | {sps:.0f} | {eta:.2f} ± {eta_e:.2f} | {de:+.3f} ± {de_e:.3f} "
-              f"| {mu:.3f} ± {mu_e:.3f} | {dmu:+.3f} ± {dmu_e:.3f} |")
+    if not a.table_only:
+        for integ, dm in a.settings or SETTINGS:
+            r = run(a, integ, dm)
+            rows.append(r)
+            print(f"done {integ} {dm}: {r['wall']:.1f}s, {r['steps']} steps, eta_r = {r['viscosity']:.2f} +- "
+                  f"{r['viscosity_err']:.2f}, mu = {r['mu']:.4f} +- {r['mu_err']:.4f}", flush=True)
+            if a.json is not None:
+                a.json.mkdir(parents=True, exist_ok=True)
+                path = a.json / f"{integ}_{dm:g}.json"
+                tmp = path.with_suffix(".tmp")
+                tmp.write_text(json.dumps(r, indent=1))
+                tmp.replace(path)
+    if a.json is not None and a.json.exists():
+        case = {"phi": a.phi, "stress": a.stress, "n": a.n, "strain": a.strain, "transient": a.transient, "seed": a.seed}
+        found = [json.loads(p.read_text()) for p in sorted(a.json.glob("*.json"))]
+        rows = [r for r in found if all(r["case"][k] == case[k] for k in case)]
+        if len(rows) < len(found):
+            print(f"({len(found) - len(rows)} JSON files in {a.json} are of another case: left out)")
+    if not rows:
+        raise SystemExit("no results to tabulate")
+    print()
+    print(table(rows, rows[0]["case"]))
 
 
 if __name__ == "__main__":
