@@ -127,6 +127,23 @@ def test_same_seed_same_result():
     assert a.meta["symbolic_analyses"] >= 1
 
 
+def test_run_without_results_file_goes_past_the_checkpoint_interval():
+    # Regression: without a results file the checkpoint strain never advanced, so a run longer
+    # than checkpoint_every stopped stepping at the first checkpoint and looped forever.
+    def timeout(signum, frame):
+        raise TimeoutError("simulate did not finish: stuck at a checkpoint strain")
+
+    old = signal.signal(signal.SIGALRM, timeout)
+    signal.alarm(60)
+    try:
+        r = fs.simulate(phi=0.74, stress=10.0, strain=0.05, seed=3, checkpoint_every=0.01, **FAST)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    assert r.outcome == "finished" and r.checkpoint["strain"] >= 0.05
+    assert r.timeseries["strain"][-1] >= 0.04
+
+
 def test_block_average_of_white_noise():
     rng = np.random.default_rng(0)
     x = rng.normal(3.0, 2.0, 4096)

@@ -24,7 +24,7 @@ from . import _core
 from .snapshot import Snapshot
 
 #: Largest area fraction of the random packing generator.
-PHI_MAX = 0.845
+PHI_MAX = 0.83
 
 #: Units of every time-series column.
 TIMESERIES_UNITS = {
@@ -188,7 +188,7 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
     """Run a stress-controlled simulation up to ``strain`` and return a :class:`SimulationResult`.
 
     Configuration: a seeded random non-overlapping bidisperse packing of ``n`` particles (radii
-    1 and 1.4, equal area per species) at area fraction ``phi`` (0 < φ ≤ 0.845), or the user's
+    1 and 1.4, equal area per species) at area fraction ``phi`` (0 < φ ≤ 0.83), or the user's
     ``positions`` (n, 2), ``radii`` and ``box = (Lx, Ly)`` (no overlaps allowed; φ computed).
 
     Physics parameters (defaults of the supplement): ``stress`` σ_xy in σ0 (> 0); ``delta``
@@ -229,7 +229,7 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
         if n < 2:
             raise ValueError(f"n = {n} is out of range: n >= 2")
         if phi is None:
-            raise ValueError("phi must be given (0 < phi <= 0.845) unless positions are")
+            raise ValueError("phi must be given (0 < phi <= 0.83) unless positions are")
         phi = _check_number("phi", phi, lambda v: 0 < v <= PHI_MAX, f"0 < phi <= {PHI_MAX}")
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
@@ -294,8 +294,9 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
             if out == "jammed":
                 outcome = "jammed"
                 break
-            if results is not None and sim.strain >= next_ckpt:
-                _write(results, phi, stress, params, timeseries, sim.state(), snapshots, None, outcome="running")
+            if sim.strain >= next_ckpt:  # a checkpoint is due (written only with a results file)
+                if results is not None:
+                    _write(results, phi, stress, params, timeseries, sim.state(), snapshots, None, outcome="running")
                 next_ckpt = sim.strain + checkpoint_every
     except KeyboardInterrupt:
         outcome = "interrupted"
