@@ -1,0 +1,113 @@
+//! Our lubrication against LF_DEM's, pair by pair, on LF_DEM's own configurations and velocities
+//! (the sample run in tests/data/lfdem: N = 500, φ = 0.78, σ = 10σ0, δ = 1e-3, snapshots at
+//! strain 0.9 and 1.0). For every interacting pair that is not in contact, the hydrodynamic
+//! force on i from our resistance functions at LF_DEM's velocities,
+//! `F_i = γ̇ F^E_i − (K·(q_i, q_j))_i`, must equal the lubrication force LF_DEM printed,
+//! `−F_lub,n n + F_lub,t` (the sample README's convention). Axes: LF_DEM's (x, z) are our
+//! (x, y); its ω_y is our −ω_z.
+
+use forcespace_cell::{Cell, Vec2};
+use forcespace_suspension::pair::{strain_forces, PairBlocks};
+use forcespace_suspension::resistance::{PairResistance, Singular};
+use std::path::PathBuf;
+
+const NAME: &str = "D2N500VF0.78Bidi1.4_0.5Square_1__params_stress10r_shear";
+const DELTA: f64 = 1e-3;
+
+struct Snap {
+    strain: f64,
+    shear_disp: f64,
+    gdot: f64,
+    rows: Vec<Vec<f64>>,
+}
+
+fn data(kind: &str) -> String {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/lfdem").join(format!("{kind}_{NAME}.dat"));
+    std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+fn header(text: &str, key: &str) -> f64 {
+    text.lines()
+        .find_map(|l| l.strip_prefix(&format!("# {key} ")).map(|v| v.trim().parse::<f64>().unwrap()))
+        .unwrap_or_else(|| panic!("no header {key}"))
+}
+
+/// Snapshots of a par_/int_ file: the four meta lines, then the rows.
+fn snapshots(text: &str) -> Vec<Snap> {
+    let mut out: Vec<Snap> = Vec::new();
+    for line in text.lines() {
+        if let Some(rest) = line.strip_prefix("# cumulated strain :") {
+            out.push(Snap { strain: rest.trim().parse().unwrap(), shear_disp: 0.0, gdot: 0.0, rows: Vec::new() });
+        } else if let Some(rest) = line.strip_prefix("# shear disp :") {
+            out.last_mut().unwrap().shear_disp = rest.trim().parse().unwrap();
+        } else if let Some(rest) = line.strip_prefix("# shear rate :") {
+            out.last_mut().unwrap().gdot = rest.trim().parse().unwrap();
+        } else if !line.starts_with('#') && !line.trim().is_empty() {
+            let row: Vec<f64> = line.split_whitespace().map(|w| w.parse().unwrap()).collect();
+            out.last_mut().expect("rows before the first snapshot").rows.push(row);
+        }
+    }
+    out
+}
+
+#[test]
+fn lubrication_forces_equal_lfdem_on_its_configurations() {
+    let (par_text, int_text) = (data("par"), data("int"));
+    let (lx, lz) = (header(&par_text, "Lx"), header(&par_text, "Lz"));
+    let pars = snapshots(&par_text);
+    let ints = snapshots(&int_text);
+    assert_eq!(pars.len(), 2);
+    assert_eq!(ints.len(), 2);
+    let mut all_rel = Vec::new();
+    for (par, int) in pars.iter().zip(&ints) {
+        assert!((par.strain - int.strain).abs() < 1e-9);
+        let cell = Cell::lees_edwards(lx, lz, par.shear_disp / lz).unwrap();
+        let g = par.gdot;
+        let radii: Vec<f64> = par.rows.iter().map(|r| r[1]).collect();
+        let x: Vec<Vec2> = par.rows.iter().map(|r| Vec2::new(r[2], r[4])).collect();
+        // Non-affine velocities (U − γ̇ z x̂, ω − Ω∞) with Ω∞ = −γ̇/2 about our +z.
+        let q: Vec<[f64; 3]> = par.rows.iter().map(|r| [r[5] - g * r[4], r[7], -r[9] + 0.5 * g]).collect();
+        let mut rel = Vec::new();
+        let mut scale = 0.0f64;
+        for r in &int.rows {
+            let (i, j, state) = (r[0] as usize, r[1] as usize, r[2]);
+            if state != 0.0 {
+                continue;
+            }
+            // The pair (minimum image through the Lees–Edwards boundary) is LF_DEM's: the gap
+            // from the printed positions matches the printed gap to within one step's relative
+            // displacement (2·disp_max; the two files are not written at exactly the same
+            // positions, differences up to 1e-4 occur) ...
+            let (d, _) = cell.minimum_image(x[j] - x[i]);
+            let dist = d.norm();
+            let h_pos = 2.0 * dist / (radii[i] + radii[j]) - 2.0;
+            assert!((d.x / dist - r[3]).abs() < 2e-3 && (d.y / dist - r[5]).abs() < 2e-3, "pair ({i}, {j}) normal");
+            assert!((h_pos - r[6]).abs() < 2e-3, "pair ({i}, {j}) gap {h_pos} vs {}", r[6]);
+            // ... but near contact 1e-4 is 10% of h + δ: the model comparison uses the printed
+            // gap and normal (six significant digits), which are those LF_DEM's forces used.
+            let n = Vec2::new(r[3], r[5]) / (r[3] * r[3] + r[5] * r[5]).sqrt();
+            let h = r[6];
+            let res = PairResistance::new(radii[i], radii[j], Singular::at(h, DELTA));
+            let (ki, _) = PairBlocks::new(&res, n).apply(q[i], q[j]);
+            let (fe_i, _) = strain_forces(&res, n);
+            let ours = Vec2::new(g * fe_i[0] - ki[0], g * fe_i[1] - ki[1]);
+            let theirs = -r[7] * n + Vec2::new(r[8], r[10]);
+            scale = scale.max(theirs.norm());
+            rel.push((ours - theirs).norm() / theirs.norm().max(1e-12));
+            all_rel.push(((ours - theirs).norm(), theirs.norm(), h));
+        }
+        rel.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        let med = rel[rel.len() / 2];
+        let p99 = rel[(rel.len() * 99) / 100];
+        println!("strain {}: {} lubricated pairs, median relative difference {med:.2e}, 99th percentile {p99:.2e}, max {:.2e}; largest force {scale:.3}",
+                 par.strain, rel.len(), rel[rel.len() - 1]);
+        assert!(rel.len() > 500);
+        assert!(med < 1e-3, "median relative difference {med}");
+        assert!(p99 < 1e-2, "99th percentile of the relative difference {p99}");
+    }
+    // Worst pairs by absolute difference, with their gaps (printed for the docs).
+    all_rel.sort_by(|a, b| b.0.partial_cmp(&a.0).unwrap());
+    for (diff, f, h) in all_rel.iter().take(5) {
+        println!("  |ΔF| = {diff:.3e} of |F| = {f:.3e} at gap {h:.4}");
+    }
+}
