@@ -1,7 +1,9 @@
 """Speed against error of the simulator: φ = 0.76, σ = 10σ0 at several disp_max, Euler and
 predictor–corrector. Tabulates wall time, steps/s and the change of the steady η_r and μ
 relative to the finest setting (predictor–corrector at the smallest disp_max), with their
-block-averaging errors.
+block-averaging errors. η_r is given both as the time average of σ/γ̇ (the summary's) and as
+σ/⟨γ̇⟩ (the stress-controlled estimator that a rare γ̇ ≈ 0 row cannot swamp); the table also
+counts rows with γ̇ ≤ 0 (momentary jamming or an integration failure).
 
     python benches/suspension_speed_vs_error.py [--n 500] [--strain 10] [--transient 3]
     python benches/suspension_speed_vs_error.py --n 100 --strain 3 --transient 1 --json runs/sve \\
@@ -39,7 +41,13 @@ def run(a, integ, dm) -> dict:
                     disp_max=dm, kn=1e4, transient=a.transient, progress=False)
     wall = time.perf_counter() - t
     s = r.summary
+    import numpy as np
+
+    keep = np.asarray(r.timeseries["strain"]) >= a.transient
+    rate = np.asarray(r.timeseries["shear_rate"])
     return {"integrator": integ, "disp_max": dm, "wall": wall, "steps": int(s["steps"]),
+            "eta_rate": a.stress / s["shear_rate"], "eta_rate_err": a.stress * s["shear_rate_err"] / s["shear_rate"] ** 2,
+            "rows_nonpositive_rate": int(np.sum(rate[keep] <= 0.0)),
             "steps_per_second": float(s["steps_per_second"]), "viscosity": float(s["viscosity"]),
             "viscosity_err": float(s["viscosity_err"]), "mu": float(s["mu"]), "mu_err": float(s["mu_err"]),
             "case": {"phi": a.phi, "stress": a.stress, "n": a.n, "strain": a.strain, "transient": a.transient,
@@ -52,16 +60,17 @@ def table(rows, case) -> str:
     ref = min((r for r in rows if r["integrator"] == "pc"), key=lambda r: r["disp_max"], default=rows[0])
     out = [f"phi={case['phi']} sigma={case['stress']} N={case['n']} strain={case['strain']} "
            f"transient={case['transient']} kn=1e4 seed={case['seed']}; reference: {ref['integrator']} at disp_max {ref['disp_max']:g}",
-           "| integrator | disp_max | wall (s) | steps | steps/s | η_r | Δη_r/η_r(ref) | μ | Δμ/μ(ref) |",
-           "|---|---|---|---|---|---|---|---|---|"]
+           "| integrator | disp_max | wall (s) | steps | steps/s | ⟨σ/γ̇⟩ | σ/⟨γ̇⟩ | Δ(σ/⟨γ̇⟩)/ref | μ | Δμ/μ(ref) | rows γ̇ ≤ 0 |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        de = (r["viscosity"] - ref["viscosity"]) / ref["viscosity"]
+        de = (r["eta_rate"] - ref["eta_rate"]) / ref["eta_rate"]
         dmu = (r["mu"] - ref["mu"]) / ref["mu"]
-        de_e = (0.0 if r is ref else math.hypot(r["viscosity_err"], ref["viscosity_err"])) / ref["viscosity"]
+        de_e = (0.0 if r is ref else math.hypot(r["eta_rate_err"], ref["eta_rate_err"])) / ref["eta_rate"]
         dmu_e = (0.0 if r is ref else math.hypot(r["mu_err"], ref["mu_err"])) / ref["mu"]
         out.append(f"| {r['integrator']} | {r['disp_max']:g} | {r['wall']:.1f} | {r['steps']} | {r['steps_per_second']:.0f} "
-                   f"| {r['viscosity']:.2f} ± {r['viscosity_err']:.2f} | {de:+.3f} ± {de_e:.3f} "
-                   f"| {r['mu']:.3f} ± {r['mu_err']:.3f} | {dmu:+.3f} ± {dmu_e:.3f} |")
+                   f"| {r['viscosity']:.1f} ± {r['viscosity_err']:.1f} | {r['eta_rate']:.1f} ± {r['eta_rate_err']:.1f} "
+                   f"| {de:+.3f} ± {de_e:.3f} | {r['mu']:.3f} ± {r['mu_err']:.3f} | {dmu:+.3f} ± {dmu_e:.3f} "
+                   f"| {r['rows_nonpositive_rate']} |")
     return "\n".join(out)
 
 
@@ -84,7 +93,8 @@ def main():
             r = run(a, integ, dm)
             rows.append(r)
             print(f"done {integ} {dm}: {r['wall']:.1f}s, {r['steps']} steps, eta_r = {r['viscosity']:.2f} +- "
-                  f"{r['viscosity_err']:.2f}, mu = {r['mu']:.4f} +- {r['mu_err']:.4f}", flush=True)
+                  f"{r['viscosity_err']:.2f} (sigma/<rate> {r['eta_rate']:.2f} +- {r['eta_rate_err']:.2f}), "
+                  f"mu = {r['mu']:.4f} +- {r['mu_err']:.4f}, rows with rate <= 0: {r['rows_nonpositive_rate']}", flush=True)
             if a.json is not None:
                 a.json.mkdir(parents=True, exist_ok=True)
                 path = a.json / f"{integ}_{dm:g}.json"
