@@ -4,8 +4,9 @@ Euler, disp_max = 1e-3, k_n = 1e4, k_t = 0.5 k_n, μ_f = 1, δ = 1e-3, λ = 0.02
 random packing to strain 1.15 (the sample's length; it has not reached steady state).
 
 The two codes start from different random packings, so only statistics can be compared: for a
-strain window (default 0.3 … 1.15) the window means of η_r (as the mean of σ/γ̇ per row and as
-σ/⟨γ̇⟩), P, μ, N1 and Z of LF_DEM are set against the spread of the same window means over an
+strain window (default 0.3 … 1.15) the window means of η_r (rows are 0.01 strain apart in both
+codes, so the row mean of σ/γ̇ is σ/⟨γ̇⟩_time, the rheometer's viscosity; the row mean of γ̇ gives
+the less noisy σ/⟨γ̇⟩_γ), P, μ, N1 and Z of LF_DEM are set against the spread of the same window means over an
 ensemble of our runs (different seeds). A quantity agrees when LF_DEM lies within two ensemble
 standard deviations of the ensemble mean.
 
@@ -27,7 +28,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLE = ROOT / "tests" / "data" / "lfdem" / "D2N500VF0.78Bidi1.4_0.5Square_1__params_stress10r_shear"
 QUANTITIES = ("eta_row_mean", "eta_rate_mean", "particle_pressure", "mu", "N1", "contact_number")
-LABELS = {"eta_row_mean": "η_r = ⟨σ/γ̇⟩", "eta_rate_mean": "η_r = σ/⟨γ̇⟩", "particle_pressure": "P/σ0",
+LABELS = {"eta_row_mean": "η_r = σ/⟨γ̇⟩_time (row mean of σ/γ̇)", "eta_rate_mean": "σ/⟨γ̇⟩_γ (row mean of γ̇)", "particle_pressure": "P/σ0",
           "mu": "μ = ⟨σ_xy⟩/⟨P⟩", "N1": "N1/σ0", "contact_number": "Z"}
 
 

@@ -1,9 +1,12 @@
 """Speed against error of the simulator: φ = 0.76, σ = 10σ0 at several disp_max, Euler and
 predictor–corrector. Tabulates wall time, steps/s and the change of the steady η_r and μ
 relative to the finest setting (predictor–corrector at the smallest disp_max), with their
-block-averaging errors. η_r is given both as the time average of σ/γ̇ (the summary's) and as
-σ/⟨γ̇⟩ (the stress-controlled estimator that a rare γ̇ ≈ 0 row cannot swamp); the table also
-counts rows with γ̇ ≤ 0 (momentary jamming or an integration failure).
+block-averaging errors. Rows are recorded every 0.01 strain, so the row mean of σ/γ̇ (the
+summary's η_r) is σ·Δt/Δγ = σ/⟨γ̇⟩_time, the viscosity a constant-stress rheometer measures; slow
+episodes dominate it and its error. The row mean of γ̇ is the rate averaged per unit strain,
+σ/⟨γ̇⟩_γ ≤ σ/⟨γ̇⟩_time: not the rheometer's viscosity, but a less noisy statistic of the same
+steady state, so the setting-to-setting differences are given for it (and for μ). The table
+also counts rows with γ̇ ≤ 0 (momentary backward flow: an integration failure here).
 
     python benches/suspension_speed_vs_error.py [--n 500] [--strain 10] [--transient 3]
     python benches/suspension_speed_vs_error.py --n 100 --strain 3 --transient 1 --json runs/sve \\
@@ -60,7 +63,7 @@ def table(rows, case) -> str:
     ref = min((r for r in rows if r["integrator"] == "pc"), key=lambda r: r["disp_max"], default=rows[0])
     out = [f"phi={case['phi']} sigma={case['stress']} N={case['n']} strain={case['strain']} "
            f"transient={case['transient']} kn=1e4 seed={case['seed']}; reference: {ref['integrator']} at disp_max {ref['disp_max']:g}",
-           "| integrator | disp_max | wall (s) | steps | steps/s | ⟨σ/γ̇⟩ | σ/⟨γ̇⟩ | Δ(σ/⟨γ̇⟩)/ref | μ | Δμ/μ(ref) | rows γ̇ ≤ 0 |",
+           "| integrator | disp_max | wall (s) | steps | steps/s | η_r = σ/⟨γ̇⟩_time | σ/⟨γ̇⟩_γ | Δ(σ/⟨γ̇⟩_γ)/ref | μ | Δμ/μ(ref) | rows γ̇ ≤ 0 |",
            "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         de = (r["eta_rate"] - ref["eta_rate"]) / ref["eta_rate"]
