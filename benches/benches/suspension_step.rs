@@ -2,7 +2,9 @@
 //! k_n = 1e4 fixed, the LF_DEM reference settings), after 200 warm-up steps. Prints, besides
 //! criterion's step time, the split of the step into pair search + symbolic analysis,
 //! assembly, numeric factorization, solves, and the rest (residual check, stresses), and the
-//! steps per second and strain units per wall-minute of all the steps criterion ran.
+//! steps per second and strain units per wall-minute that this engine time per step gives
+//! (criterion's own time per step is within a few % of it; its warm-up and analysis between
+//! samples are not counted).
 //! Run: `cargo bench -p forcespace-benches --bench suspension_step`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -26,9 +28,7 @@ fn bench(c: &mut Criterion) {
         let t0 = s.timings;
         let st0 = s.state();
         let (steps0, strain0) = (st0.step, st0.strain);
-        let w0 = std::time::Instant::now();
         g.bench_function(format!("step_n{n}_phi0.78_sigma10_euler"), |b| b.iter(|| s.step().expect("step")));
-        let wall = w0.elapsed().as_secs_f64();
         let t = s.timings;
         let steps = (s.state().step - steps0) as f64;
         let strain_per_step = (s.state().strain - strain0) / steps;
@@ -37,10 +37,10 @@ fn bench(c: &mut Criterion) {
         let (nnz, lnnz) = s.matrix_sizes();
         println!(
             "N={n}: per step {total:.3} ms = search+symbolic {:.3} | assembly {:.3} | factorization {:.3} ({:.0}%) | solves {:.3} ({:.0}%) | rest {:.3}; \
-             over all {steps} steps run (criterion's warm-up included): {:.0} steps/s, {:.3} strain units per wall-minute \
+             {:.0} steps/s, {:.3} strain units per wall-minute over the {steps} steps run \
              (mean strain per step {strain_per_step:.3e}); \
              matrix nnz {nnz}, factor nnz {lnnz}, symbolic analyses {} over {} steps",
-            parts[0], parts[1], parts[2], 100.0 * parts[2] / total, parts[3], 100.0 * parts[3] / total, parts[4], steps / wall, 60.0 * steps / wall * strain_per_step, s.rebuilds, s.state().step
+            parts[0], parts[1], parts[2], 100.0 * parts[2] / total, parts[3], 100.0 * parts[3] / total, parts[4], 1e3 / total, 6e4 / total * strain_per_step, s.rebuilds, s.state().step
         );
     }
     g.finish();
