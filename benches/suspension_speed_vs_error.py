@@ -58,6 +58,11 @@ def run(a, integ, dm) -> dict:
 
 
 def table(rows, case) -> str:
+    nan = float("nan")
+    for r in rows:  # JSON files written before σ/⟨γ̇⟩_γ and the γ̇ ≤ 0 count were recorded
+        for k in ("eta_rate", "eta_rate_err"):
+            r.setdefault(k, nan)
+        r.setdefault("rows_nonpositive_rate", "?")
     order = {s: k for k, s in enumerate(SETTINGS)}
     rows = sorted(rows, key=lambda r: (order.get((r["integrator"], r["disp_max"]), 99), r["disp_max"]))
     ref = min((r for r in rows if r["integrator"] == "pc"), key=lambda r: r["disp_max"], default=rows[0])
