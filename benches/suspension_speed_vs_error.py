@@ -25,7 +25,10 @@ import math
 import time
 from pathlib import Path
 
-SETTINGS = [("pc", 2.5e-4), ("pc", 5e-4), ("pc", 1e-3), ("pc", 2e-3), ("euler", 5e-4), ("euler", 1e-3), ("euler", 2e-3)]
+# disp_max ≥ 2.5e-4 all sit at the stability limit of the contact springs at (0.76, 10σ0): dt saturates
+# at ≈ 6.5e-4; only disp_max ≤ 1e-4 is accuracy-controlled (dt ≈ 3.3 disp_max), hence the reference.
+SETTINGS = [("pc", 3e-5), ("pc", 1e-4), ("pc", 2.5e-4), ("pc", 5e-4), ("pc", 1e-3), ("pc", 2e-3),
+            ("euler", 3e-5), ("euler", 1e-4), ("euler", 5e-4), ("euler", 1e-3), ("euler", 2e-3)]
 KEYS = ("integrator", "disp_max", "wall", "steps", "steps_per_second", "viscosity", "viscosity_err", "mu", "mu_err")
 
 
@@ -91,7 +94,7 @@ def main():
     ap.add_argument("--stress", type=float, default=10.0)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--settings", type=setting, nargs="+", default=None, metavar="INTEGRATOR:DISP_MAX",
-                    help="run only these settings (default: all seven)")
+                    help="run only these settings (default: all of SETTINGS)")
     ap.add_argument("--json", type=Path, default=None, metavar="DIR", help="write each finished setting to DIR/*.json")
     ap.add_argument("--table-only", action="store_true", help="only tabulate the JSON files in --json DIR")
     a = ap.parse_args()
