@@ -8,10 +8,10 @@
 //! Run: `cargo bench -p forcespace-benches --bench suspension_step`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use forcespace_suspension::{initial_state, random_packing, Integrator, DEFAULT_MIN_GAP, Params, Simulation, Stiffness};
+use forcespace_suspension::{initial_state, random_packing, Integrator, Params, Simulation, Stiffness};
 
 fn make(n: usize) -> Simulation {
-    let p = random_packing(n, 0.78, 1, DEFAULT_MIN_GAP).expect("packing");
+    let p = random_packing(n, 0.78, 1, 5e-3).expect("packing");
     let mut params = Params::new(10.0);
     params.integrator = Integrator::Euler;
     params.stiffness = Stiffness::Fixed(1e4);

@@ -20,12 +20,11 @@ fn vec2_array(v: &[Vec2]) -> Array2<f64> {
     a
 }
 
-/// Seeded random bidisperse packing with every reduced gap ≥ `min_gap` (see
-/// `forcespace_suspension::random_packing`): `(positions (n,2), radii (n,), L)`.
+/// Seeded random non-overlapping bidisperse packing: `(positions (n,2), radii (n,), L)`.
 #[pyfunction]
-#[pyo3(signature = (n, phi, seed, min_gap = fs::DEFAULT_MIN_GAP))]
-fn random_packing<'py>(py: Python<'py>, n: usize, phi: f64, seed: u64, min_gap: f64) -> PyResult<Bound<'py, PyDict>> {
-    let p = py.detach(|| fs::random_packing(n, phi, seed, min_gap)).map_err(value_error)?;
+#[pyo3(signature = (n, phi, seed, margin = 5e-3))]
+fn random_packing<'py>(py: Python<'py>, n: usize, phi: f64, seed: u64, margin: f64) -> PyResult<Bound<'py, PyDict>> {
+    let p = py.detach(|| fs::random_packing(n, phi, seed, margin)).map_err(value_error)?;
     let d = PyDict::new(py);
     d.set_item("positions", vec2_array(&p.positions).into_pyarray(py))?;
     d.set_item("radii", Array1::from(p.radii.clone()).into_pyarray(py))?;

@@ -5,11 +5,11 @@
 //! `cargo run --release -p forcespace-suspension --example fill_stats -- N`
 use forcespace_cell::{Cell, CellList};
 use forcespace_suspension::block_cholesky::BlockCholesky;
-use forcespace_suspension::{random_packing, DEFAULT_MIN_GAP};
+use forcespace_suspension::random_packing;
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let n: usize = args.get(1).map(|a| a.parse().expect("N: a positive integer")).unwrap_or(500);
-    let p = random_packing(n, 0.78, 1, DEFAULT_MIN_GAP).unwrap();
+    let p = random_packing(n, 0.78, 1, 5e-3).unwrap();
     let cell = Cell::lees_edwards(p.l, p.l, 0.0).unwrap();
     let range = 2.0 * 1.4 * 1.25 + 0.15;
     let list = CellList::new(&cell, range, &p.positions).unwrap();

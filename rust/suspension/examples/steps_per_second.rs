@@ -13,7 +13,7 @@ fn main() {
     let integ = get(5, "euler");
     let kn: f64 = get(6, "1e4").parse().unwrap();
     let skin: f64 = get(7, "0.15").parse().unwrap();
-    let p = random_packing(n, phi, 1, DEFAULT_MIN_GAP).unwrap();
+    let p = random_packing(n, phi, 1, 5e-3).unwrap();
     let mut params = Params::new(stress);
     params.integrator = if integ == "pc" { Integrator::PredictorCorrector } else { Integrator::Euler };
     params.stiffness = Stiffness::Fixed(kn);

@@ -27,7 +27,7 @@ pub mod sim;
 pub mod solver;
 
 pub use error::SimError;
-pub use packing::{packing_min_gap, random_packing, Packing, DEFAULT_MIN_GAP};
+pub use packing::{random_packing, Packing};
 pub use params::{Integrator, Params, Stiffness};
 pub use sim::{Eval, Outcome, Record, Simulation, Snapshot, State};
 

@@ -3,22 +3,19 @@
 //! Radii 1 and 1.4 (in `a`) at equal total area of each species: `n_small = round(N·1.96/2.96)`
 //! (331 + 169 for N = 500, as LF_DEM). Square box `L = sqrt(Σπa²/φ)`. Algorithm (seeded,
 //! deterministic): random positions, then the radii are grown in stages from a dilute φ to the
-//! target, inflated by `s = 1 + min_gap/2` so that in the final configuration every reduced gap
-//! `h = 2r/(a_i + a_j) − 2` is at least `min_gap` (LF_DEM's initial configurations: 0.01),
+//! target (inflated by `1 + margin` so that the final configuration keeps a small positive gap),
 //! removing overlaps at each stage by iterated pairwise pushes (each overlapping pair is moved
-//! apart along its line of centres by a fraction of the overlap and a little beyond; a cell list
-//! finds the pairs).
+//! apart along its line of centres by a fraction of the overlap; a cell list finds the pairs).
 //! Fails with [`SimError::PackingFailed`] if overlaps cannot be removed within the iteration
-//! budget (near random close packing of this mixture, φ ≈ 0.835).
+//! budget (near random close packing, φ ≈ 0.84 for this mixture).
 
 use crate::error::SimError;
 use forcespace_cell::{Cell, CellList, Vec2};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 
-/// The largest φ the generator accepts (0.835 fails for N = 500; 0.83 takes 10–50 s at N = 500,
-/// ~2.5 min at N = 2000).
-pub const PHI_MAX: f64 = 0.83;
+/// The largest φ the generator accepts.
+pub const PHI_MAX: f64 = 0.845;
 /// The radius of the large species.
 pub const LARGE_RADIUS: f64 = 1.4;
 
@@ -47,9 +44,8 @@ pub fn box_side(radii: &[f64], phi: f64) -> f64 {
 }
 
 /// Pushes overlapping pairs apart (radii scaled by `s`) until the largest overlap
-/// `s(a_i + a_j) − r` is ≤ `tol` or `max_iter` sweeps; each push moves the pair apart by 0.8 of
-/// (overlap + `overshoot`). Returns the largest overlap left.
-fn relax(cell: &Cell, pos: &mut [Vec2], radii: &[f64], s: f64, tol: f64, overshoot: f64, max_iter: usize) -> Result<f64, SimError> {
+/// `s(a_i + a_j) − r` is ≤ `tol` or `max_iter` sweeps; returns the largest overlap left.
+fn relax(cell: &Cell, pos: &mut [Vec2], radii: &[f64], s: f64, tol: f64, max_iter: usize) -> Result<f64, SimError> {
     let cutoff = 2.0 * LARGE_RADIUS * s;
     let mut worst = f64::INFINITY;
     for _ in 0..max_iter {
@@ -62,7 +58,7 @@ fn relax(cell: &Cell, pos: &mut [Vec2], radii: &[f64], s: f64, tol: f64, oversho
                 worst = f64::max(worst, ov);
                 let n = if p.r > 0.0 { p.d / p.r } else { Vec2::new(1.0, 0.0) };
                 // Push a bit beyond contact so that the iteration converges quickly.
-                let dx = 0.4 * (ov + overshoot) * n;
+                let dx = 0.4 * (ov + 0.1 * tol) * n;
                 shift[p.i] -= dx;
                 shift[p.j] += dx;
             }
@@ -77,34 +73,32 @@ fn relax(cell: &Cell, pos: &mut [Vec2], radii: &[f64], s: f64, tol: f64, oversho
     Ok(worst)
 }
 
-/// A seeded random packing of `n ≥ 2` particles at area fraction `0 < phi ≤` [`PHI_MAX`] in
-/// which every reduced gap `h = 2r/(a_i + a_j) − 2` is at least `min_gap` (to 1e-4 relative;
-/// `0 ≤ min_gap ≤ 0.1`; the simulator uses [`DEFAULT_MIN_GAP`], LF_DEM's 0.01). Near random
-/// close packing the gap is reduced so that the inflated area fraction `φ(1 + min_gap/2)²` stays
-/// ≤ 0.835: [`packing_min_gap`] gives the gap guaranteed.
-pub fn random_packing(n: usize, phi: f64, seed: u64, min_gap: f64) -> Result<Packing, SimError> {
+/// A seeded random packing of `n ≥ 2` particles at area fraction `0 < phi ≤` [`PHI_MAX`], with
+/// every surface gap `≥ margin·(a_i + a_j)/2·…` approximately: radii are inflated by
+/// `1 + margin` during the construction (`margin ≥ 0`, default used by the simulator 1e-3).
+pub fn random_packing(n: usize, phi: f64, seed: u64, margin: f64) -> Result<Packing, SimError> {
     if n < 2 {
         return Err(SimError::OutOfRange { name: "n", value: n as f64, allowed: "n >= 2".into() });
     }
     crate::error::check_range("phi", phi, phi > 0.0 && phi <= PHI_MAX, &format!("0 < phi <= {PHI_MAX}"))?;
-    crate::error::check_range("min_gap", min_gap, (0.0..=0.1).contains(&min_gap), "0 <= min_gap <= 0.1")?;
     let radii = bidisperse_radii(n);
     let l = box_side(&radii, phi);
     let cell = Cell::lees_edwards(l, l, 0.0)?;
     let mut rng = Pcg64::seed_from_u64(seed);
     let mut pos: Vec<Vec2> = (0..n).map(|_| Vec2::new(rng.random::<f64>() * l, rng.random::<f64>() * l)).collect();
-    let gap = packing_min_gap(phi, min_gap);
-    let target = 1.0 + gap / 2.0;
+    // Keep the inflated area fraction below random close packing of the mixture.
+    let margin = margin.min(((0.835 / phi).sqrt() - 1.0).max(0.0));
+    let target = 1.0 + margin;
     // Grow in stages of the area fraction: φ_eff = φ s².
     let phi0 = 0.3f64.min(phi);
     let stages = 20usize;
     for k in 0..=stages {
         let f = phi0 + (phi - phi0) * (k as f64) / (stages as f64);
         let s = (f / phi).sqrt() * target;
-        // Final stage: an inflated overlap ≤ tol leaves h ≥ gap − 2·tol/ρ ≥ gap·(1 − 1e-4).
-        let (tol, overshoot) = if k == stages { ((0.5e-4 * gap).max(1e-9), (0.1 * gap).max(1e-10)) } else { (1e-3, 1e-4) };
+        // Final stage: an inflated overlap ≤ margin leaves a real gap ≥ margin·(ρ − 1) > 0.
+        let tol = if k == stages { margin.max(1e-9) } else { 1e-3 };
         let budget = if k == stages { 200_000 } else { 2_000 };
-        let worst = relax(&cell, &mut pos, &radii, s, tol, overshoot, budget)?;
+        let worst = relax(&cell, &mut pos, &radii, s, tol, budget)?;
         if k == stages && worst > tol {
             let reached = phi * (1.0 - worst / 2.0).powi(2);
             return Err(SimError::PackingFailed { phi, reached, max: PHI_MAX });
@@ -112,16 +106,6 @@ pub fn random_packing(n: usize, phi: f64, seed: u64, min_gap: f64) -> Result<Pac
     }
     check_no_overlap(&cell, &pos, &radii).map_err(|_| SimError::PackingFailed { phi, reached: phi, max: PHI_MAX })?;
     Ok(Packing { l, positions: pos, radii })
-}
-
-/// The default smallest reduced gap of the initial packings (LF_DEM's initial configurations).
-pub const DEFAULT_MIN_GAP: f64 = 0.01;
-
-/// The smallest reduced gap [`random_packing`] guarantees at `phi` when asked for `min_gap`:
-/// `min_gap`, reduced where needed so that `φ(1 + gap/2)² ≤ 0.835` (below random close packing
-/// of the mixture).
-pub fn packing_min_gap(phi: f64, min_gap: f64) -> f64 {
-    min_gap.min(2.0 * ((0.835 / phi).sqrt() - 1.0)).max(0.0)
 }
 
 /// Checks that no two particles overlap in the Lees–Edwards box `cell`; returns the first

@@ -14,7 +14,7 @@ use nalgebra::{DMatrix, DVector};
 #[test]
 fn block_cholesky_equals_dense_cholesky_on_simulator_matrices() {
     for (seed, phi) in [(3u64, 0.78), (4, 0.80)] {
-        let p = random_packing(120, phi, seed, 0.01).unwrap();
+        let p = random_packing(120, phi, seed, 5e-3).unwrap();
         let params = Params::new(10.0);
         let mut s = Simulation::new(params.clone(), initial_state(&p, initial_kn(&params)), 0.01).unwrap();
         s.advance(f64::INFINITY, 300).unwrap();

@@ -8,7 +8,7 @@ use forcespace_suspension::*;
 use nalgebra::DMatrix;
 
 fn sim(n: usize, phi: f64, stress: f64, seed: u64, f: impl FnOnce(&mut Params)) -> Simulation {
-    let p = random_packing(n, phi, seed, 0.01).unwrap();
+    let p = random_packing(n, phi, seed, 5e-3).unwrap();
     let mut params = Params::new(stress);
     f(&mut params);
     let st = initial_state(&p, initial_kn(&params));
@@ -117,7 +117,7 @@ fn lees_edwards_image_leaves_forces_unchanged() {
 #[test]
 fn tiny_gaps_still_solve_to_1e_8() {
     // Two particles squeezed to a gap of 1e-6 (δ = 1e-3) in a dense packing.
-    let p = random_packing(40, 0.76, 7, 0.01).unwrap();
+    let p = random_packing(40, 0.76, 7, 5e-3).unwrap();
     let cell = Cell::lees_edwards(p.l, p.l, 0.0).unwrap();
     let list = CellList::new(&cell, 3.0, &p.positions).unwrap();
     let mut pos = p.positions.clone();
@@ -180,7 +180,7 @@ fn frictionless_runs_carry_no_tangential_forces() {
 #[test]
 fn resistance_matrix_is_spd_on_random_configurations() {
     for seed in 0..4 {
-        let p = random_packing(40, 0.8, seed, 0.01).unwrap();
+        let p = random_packing(40, 0.8, seed, 5e-3).unwrap();
         let cell = Cell::lees_edwards(p.l, p.l, 0.1 * seed as f64).unwrap();
         let n = p.positions.len();
         let mut m = DMatrix::<f64>::zeros(3 * n, 3 * n);
@@ -218,47 +218,20 @@ fn resistance_matrix_is_spd_on_random_configurations() {
 
 #[test]
 fn packing_reaches_0_82_without_overlap_and_refuses_beyond_the_limit() {
-    let p = random_packing(60, 0.82, 11, 0.01).unwrap();
+    let p = random_packing(60, 0.82, 11, 5e-3).unwrap();
     let area: f64 = p.radii.iter().map(|a| std::f64::consts::PI * a * a).sum();
     assert!((area / (p.l * p.l) - 0.82).abs() < 1e-12);
     let cell = Cell::lees_edwards(p.l, p.l, 0.0).unwrap();
     packing::check_no_overlap(&cell, &p.positions, &p.radii).unwrap();
-    assert!(matches!(random_packing(60, 0.9, 1, 0.01), Err(SimError::OutOfRange { name: "phi", .. })));
-    assert!(matches!(random_packing(1, 0.5, 1, 0.01), Err(SimError::OutOfRange { name: "n", .. })));
-    let q = random_packing(60, 0.82, 11, 0.01).unwrap();
+    assert!(matches!(random_packing(60, 0.9, 1, 5e-3), Err(SimError::OutOfRange { name: "phi", .. })));
+    assert!(matches!(random_packing(1, 0.5, 1, 5e-3), Err(SimError::OutOfRange { name: "n", .. })));
+    let q = random_packing(60, 0.82, 11, 5e-3).unwrap();
     assert_eq!(p, q);
-}
-
-/// Smallest reduced gap `2r/(a_i + a_j) − 2` of a packing.
-fn smallest_gap(p: &Packing) -> f64 {
-    let cell = Cell::lees_edwards(p.l, p.l, 0.0).unwrap();
-    let list = CellList::new(&cell, 2.0 * 1.4 * 1.1, &p.positions).unwrap();
-    list.pairs().iter().map(|q| 2.0 * q.r / (p.radii[q.i] + p.radii[q.j]) - 2.0).fold(f64::INFINITY, f64::min)
-}
-
-#[test]
-fn packings_keep_the_requested_smallest_gap() {
-    for &(n, phi, seed) in &[(200usize, 0.70, 1u64), (300, 0.78, 2), (300, 0.82, 3)] {
-        let p = random_packing(n, phi, seed, DEFAULT_MIN_GAP).unwrap();
-        let h = smallest_gap(&p);
-        assert!(h >= DEFAULT_MIN_GAP * (1.0 - 1e-4), "n={n} phi={phi}: smallest gap {h}");
-        // ... and is not far above it at these densities (the gap is the construction's, not luck).
-        assert!(h < 2.0 * DEFAULT_MIN_GAP, "n={n} phi={phi}: smallest gap {h}");
-    }
-    // Near random close packing the guaranteed gap shrinks so that φ(1 + gap/2)² ≤ 0.835.
-    let g = packing_min_gap(0.845, DEFAULT_MIN_GAP);
-    assert_eq!(g, 0.0);
-    let g = packing_min_gap(0.83, DEFAULT_MIN_GAP);
-    assert!(g > 0.0 && g < DEFAULT_MIN_GAP && (0.83 * (1.0 + g / 2.0f64).powi(2) - 0.835).abs() < 1e-12);
-    let p = random_packing(200, 0.83, 4, DEFAULT_MIN_GAP).unwrap();
-    assert!(smallest_gap(&p) >= g * (1.0 - 1e-4));
-    assert!(matches!(random_packing(40, 0.5, 1, -0.01), Err(SimError::OutOfRange { name: "min_gap", .. })));
-    assert!(matches!(random_packing(40, 0.5, 1, f64::NAN), Err(SimError::OutOfRange { name: "min_gap", .. })));
 }
 
 #[test]
 fn bad_parameters_name_themselves() {
-    let p = random_packing(40, 0.5, 1, 0.01).unwrap();
+    let p = random_packing(40, 0.5, 1, 5e-3).unwrap();
     for (f, name) in [
         (Box::new(|p: &mut Params| p.stress = -1.0) as Box<dyn Fn(&mut Params)>, "stress"),
         (Box::new(|p: &mut Params| p.stress = f64::NAN), "stress"),
