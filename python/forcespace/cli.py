@@ -237,7 +237,7 @@ def _import_lfdem(args) -> int:
     help="run one stress-controlled simulation (phi, sigma) into a results file; resumes from its "
          "checkpoint, Ctrl-C stops cleanly (exit code 130) keeping what was computed",
     arguments=[
-        arg("--phi", type=float, required=True, help="area fraction (0 < phi <= 0.845)"),
+        arg("--phi", type=float, required=True, help="area fraction (0 < phi <= 0.83)"),
         arg("--stress", type=float, required=True, help="imposed shear stress sigma_xy in sigma0 (> 0)"),
         arg("--n", type=positive_int, default=2000, help="number of particles (default 2000)"),
         arg("--strain", type=float, default=20.0, help="total strain to reach (default 20)"),

@@ -370,10 +370,7 @@ def _check_resume_params(stored, params, path) -> None:
     for k in RESUME_FIXED:
         if k in stored and k in params:
             a, b = stored[k], params[k]
-            same = (a is None and b is None) or (a is not None and b is not None and
-                                                 (a == b or (isinstance(a, float) and isinstance(b, float)
-                                                             and math.isclose(a, b, rel_tol=1e-12))))
-            if not same:
+            if not (a == b or (isinstance(a, float) and isinstance(b, float) and math.isclose(a, b, rel_tol=1e-12))):
                 bad.append(f"{k} = {b!r} (checkpoint: {a!r})")
     if bad:
         raise ValueError(f"resume: the checkpoint in {path} was run with other parameters: {'; '.join(bad)}; "

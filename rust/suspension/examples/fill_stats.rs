@@ -5,16 +5,18 @@
 //! `cargo run --release -p forcespace-suspension --example fill_stats -- N`
 use forcespace_cell::{Cell, CellList};
 use forcespace_suspension::block_cholesky::BlockCholesky;
-use forcespace_suspension::random_packing;
+use forcespace_suspension::{random_packing, Params};
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let n: usize = args.get(1).map(|a| a.parse().expect("N: a positive integer")).unwrap_or(500);
     let p = random_packing(n, 0.78, 1, 5e-3).unwrap();
     let cell = Cell::lees_edwards(p.l, p.l, 0.0).unwrap();
-    let range = 2.0 * 1.4 * 1.25 + 0.15;
-    let list = CellList::new(&cell, range, &p.positions).unwrap();
+    // The simulator's pattern: pairs within the lubrication range (1 + h_max/2)·(a_i + a_j) + skin.
+    let params = Params::new(1.0);
+    let (reach, skin) = (1.0 + 0.5 * params.h_max, params.skin);
+    let list = CellList::new(&cell, 2.0 * 1.4 * reach + skin, &p.positions).unwrap();
     let pairs: Vec<(usize, usize)> = list.pairs().into_iter()
-        .filter(|q| q.r < (p.radii[q.i] + p.radii[q.j]) * 1.25 + 0.15)
+        .filter(|q| q.r < (p.radii[q.i] + p.radii[q.j]) * reach + skin)
         .map(|q| (q.i.min(q.j), q.i.max(q.j))).collect();
     let t = std::time::Instant::now();
     let c = BlockCholesky::new(n, &pairs).unwrap();

@@ -14,8 +14,8 @@ use forcespace_cell::{Cell, CellList, Vec2};
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 
-/// The largest φ the generator accepts.
-pub const PHI_MAX: f64 = 0.845;
+/// The largest φ the generator accepts (0.84 and 0.845 fail for N = 500 after ~70 s; 0.83 works).
+pub const PHI_MAX: f64 = 0.83;
 /// The radius of the large species.
 pub const LARGE_RADIUS: f64 = 1.4;
 

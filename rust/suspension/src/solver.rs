@@ -90,14 +90,13 @@ impl BlockSystem {
 
     /// Solves in place, with the last factorization, the `k` right-hand sides stored
     /// column-major in `rhs` (length `3n·k`, `k ≤ max_rhs`).
-    pub fn solve(&mut self, rhs: &mut [f64], k: usize) {
+    pub fn solve(&self, rhs: &mut [f64], k: usize) {
         assert!(k <= self.max_rhs && rhs.len() == 3 * self.n * k);
         self.chol.solve_in_place(rhs, k);
     }
 
     /// [`BlockSystem::factor`], then [`BlockSystem::solve`].
     pub fn factor_solve(&mut self, rhs: &mut [f64], k: usize) -> Result<(), String> {
-        assert!(k <= self.max_rhs && rhs.len() == 3 * self.n * k);
         self.factor()?;
         self.solve(rhs, k);
         Ok(())
