@@ -25,11 +25,11 @@ fn bench(c: &mut Criterion) {
     g.sample_size(20);
     for &n in &[500usize, 2000] {
         let mut s = make(n);
-        let t0 = s.timings;
+        let t0 = s.timings.as_array();
         let st0 = s.state();
         let (steps0, strain0) = (st0.step, st0.strain);
         g.bench_function(format!("step_n{n}_phi0.78_sigma10_euler"), |b| b.iter(|| s.step().expect("step")));
-        let t = s.timings;
+        let t = s.timings.as_array();
         let steps = (s.state().step - steps0) as f64;
         let strain_per_step = (s.state().strain - strain0) / steps;
         let parts: Vec<f64> = (0..5).map(|k| (t[k] - t0[k]) / steps * 1e3).collect();

@@ -232,7 +232,7 @@ impl PySuspension {
     /// Wall seconds in (pair search + symbolic, assembly, factorization, solves, the rest), and
     /// the number of symbolic analyses.
     fn timings(&self) -> ([f64; 5], u64) {
-        (self.inner.timings, self.inner.rebuilds)
+        (self.inner.timings.as_array(), self.inner.rebuilds)
     }
 }
 

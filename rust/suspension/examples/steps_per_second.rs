@@ -1,6 +1,7 @@
 //! Steps per second and strain per wall-minute of one run, one thread, as LF_DEM is measured:
-//! `cargo run --release -p forcespace-suspension --example steps_per_second -- N PHI SIGMA STRAIN [euler|pc] [KN]`
-//! (defaults 500 0.76 10 0.2 euler 1e4: the LF_DEM reference case).
+//! `cargo run --release -p forcespace-suspension --example steps_per_second -- N PHI SIGMA STRAIN [euler|pc] [KN] [SKIN] [key=value ...]`
+//! (defaults 500 0.76 10 0.2 euler 1e4 0.15: the LF_DEM reference case); keys: `dashpot=relaxation|lubrication`,
+//! `dt=lfdem|rim`, `threads=T`, `stresslet=yh|ym`, `seed=S` (defaults: the engine's, seed 1).
 use forcespace_suspension::*;
 
 fn main() {
@@ -13,8 +14,22 @@ fn main() {
     let integ = get(5, "euler");
     let kn: f64 = get(6, "1e4").parse().unwrap();
     let skin: f64 = get(7, "0.15").parse().unwrap();
-    let p = random_packing(n, phi, 1, 5e-3).unwrap();
+    let kv = |key: &str| args.iter().skip(8).find_map(|a| a.strip_prefix(&format!("{key}=")).map(str::to_string));
+    let seed: u64 = kv("seed").map(|v| v.parse().unwrap()).unwrap_or(1);
+    let p = random_packing(n, phi, seed, 5e-3).unwrap();
     let mut params = Params::new(stress);
+    if let Some(d) = kv("dashpot") {
+        params.dashpot = if d == "lubrication" { Dashpot::Lubrication } else { Dashpot::Relaxation { time: 1e-3 } };
+    }
+    if let Some(d) = kv("dt") {
+        params.dt_rule = if d == "rim" { DtRule::RimSpeed } else { DtRule::Lfdem };
+    }
+    if let Some(t) = kv("threads") {
+        params.threads = t.parse().unwrap();
+    }
+    if let Some(r) = kv("stresslet") {
+        params.rotation_stresslet = if r == "ym" { RotationStresslet::Ym } else { RotationStresslet::Yh };
+    }
     params.integrator = if integ == "pc" { Integrator::PredictorCorrector } else { Integrator::Euler };
     params.stiffness = Stiffness::Fixed(kn);
     params.skin = skin;
@@ -23,12 +38,13 @@ fn main() {
     let out = sim.advance(strain, u64::MAX).unwrap();
     let el = t.elapsed().as_secs_f64();
     let st = sim.state();
-    let tm = sim.timings;
+    eprintln!("checksum {:.17e}", st.positions.iter().map(|p| p.x + 2.0 * p.y).sum::<f64>());
+    let tm = sim.timings.as_array();
     let tot: f64 = tm.iter().sum();
     println!(
-        "N={n} phi={phi} sigma={stress} {integ} kn={kn}: {out:?} strain {:.3} in {} steps, {el:.2} s -> {:.1} steps/s, {:.3} strain/wall-minute; \
+        "N={n} phi={phi} sigma={stress} {integ} kn={kn} {:?} {:?} threads={}: {out:?} strain {:.3} in {} steps, {el:.2} s -> {:.1} steps/s, {:.3} strain/wall-minute; \
          split: search+symbolic {:.0}%, assembly {:.0}%, factorization {:.0}%, solves {:.0}%, rest {:.0}%; symbolic analyses {}, matrix sizes {:?}",
-        st.strain, st.step, st.step as f64 / el, st.strain / el * 60.0,
+        sim.params().dashpot, sim.params().dt_rule, sim.params().threads, st.strain, st.step, st.step as f64 / el, st.strain / el * 60.0,
         100.0 * tm[0] / tot, 100.0 * tm[1] / tot, 100.0 * tm[2] / tot, 100.0 * tm[3] / tot, 100.0 * tm[4] / tot, sim.rebuilds, sim.matrix_sizes()
     );
 }

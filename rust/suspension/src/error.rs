@@ -48,6 +48,25 @@ pub enum SimError {
     /// The periodic cell could not be built (box too small for the interaction range, ...).
     #[error("cell: {0}")]
     Cell(#[from] forcespace_cell::CellError),
+    /// The box is too small for the interaction range (at least one periodic image of a
+    /// particle would be within range of it).
+    #[error("n = {n}: the box (half width {half_width:.3} a) is too small for the interaction range {range:.3} a; use more particles")]
+    BoxTooSmall {
+        /// Particles.
+        n: usize,
+        /// Interaction range of the pattern (a).
+        range: f64,
+        /// Largest cut-off the cell supports (a).
+        half_width: f64,
+    },
+    /// The symbolic analysis of the resistance matrix failed.
+    #[error("symbolic analysis of the resistance matrix failed at step {step}: {detail}")]
+    SymbolicAnalysis {
+        /// Step number.
+        step: u64,
+        /// The solver's message.
+        detail: String,
+    },
     /// The resistance matrix could not be factorized (not numerically positive definite).
     #[error("Cholesky factorization failed at step {step}, strain {strain}: worst pair ({i}, {j}) with reduced gap {gap:.3e} ({detail})")]
     Factorization {

@@ -7,17 +7,22 @@
 //! [`pair`] (2D pair blocks, strain forces, stresslets), [`repulsion`], [`contact`] (springs,
 //! Coulomb), [`solver`] (block-sparse pattern with reused symbolic analysis), [`block_cholesky`] (its
 //! 3×3-block sparse Cholesky kernel),
-//! [`packing`] (initial configurations), [`params`], [`sim`] (stress control, time stepping,
-//! observables, snapshots).
+//! [`packing`] (initial configurations), [`params`], [`dashpot`] (the contact relaxation
+//! dashpot), [`interaction`] (one pair at one evaluation), [`eval`] (one velocity evaluation:
+//! assemble, solve, stresses, diagnostics), [`timestep`] (the dt rules), [`stress`] (tensors,
+//! virial), [`sim`] (the pattern, stepping, jamming, records, snapshots).
 //!
-//! Stresslet from rotations: this crate uses the YH functions (`R_SU = R_FEᵀ`, required by the
-//! reciprocal theorem); LF_DEM uses YM in that place, a long-standing slip, so stresses of
-//! rotating pairs differ slightly from LF_DEM's.
+//! Stresslet from rotations: by default this crate uses the YH functions (`R_SU = R_FEᵀ`,
+//! required by the reciprocal theorem); LF_DEM uses YM in that place
+//! ([`RotationStresslet::Ym`] reproduces it).
 #![warn(missing_docs)]
 
 pub mod block_cholesky;
 pub mod contact;
+pub mod dashpot;
 pub mod error;
+pub mod eval;
+pub mod interaction;
 pub mod packing;
 pub mod pair;
 pub mod params;
@@ -25,11 +30,15 @@ pub mod repulsion;
 pub mod resistance;
 pub mod sim;
 pub mod solver;
+pub mod stress;
+pub mod timestep;
 
 pub use error::SimError;
 pub use packing::{random_packing, Packing};
-pub use params::{Integrator, Params, Stiffness};
-pub use sim::{Eval, Outcome, Record, Simulation, Snapshot, State};
+pub use eval::{Eval, StressParts, Timings};
+pub use params::{Dashpot, DtRule, Integrator, Params, RotationStresslet, Stiffness};
+pub use sim::{Outcome, Record, Simulation, Snapshot, State};
+pub use solver::SolverError;
 
 /// A fresh state from a packing at stiffness `kn`.
 pub fn initial_state(p: &Packing, kn: f64) -> State {

@@ -11,6 +11,7 @@
 //! for σ0); the stresslets are the 3D traceless ones (the `−I/3` of Jeffrey–Onishi included in
 //! `xx` and `yy`).
 
+use crate::params::RotationStresslet;
 use crate::resistance::PairResistance;
 use forcespace_cell::Vec2;
 
@@ -121,15 +122,19 @@ pub fn strain_stresslet(r: &PairResistance, n: Vec2) -> [f64; 3] {
 }
 
 /// Pair stresslet produced by the non-affine velocities `qi`, `qj` (`−R_SU · q`), with
-/// `R_SU = R_FEᵀ` (reciprocal theorem; the rotation coupling uses YH, see the module docs of
-/// [`crate`] for the LF_DEM difference):
-/// `S = −Σ_k [XG_k (n·U_k)(nn − I/3) + YG_k (nU_k + U_k n − 2(n·U_k) nn) + YH_k ω_k (tn + nt)]`.
-pub fn velocity_stresslet(r: &PairResistance, n: Vec2, qi: [f64; 3], qj: [f64; 3]) -> [f64; 3] {
+/// `R_SU = R_FEᵀ` (reciprocal theorem) when `rot` is [`RotationStresslet::Yh`]:
+/// `S = −Σ_k [XG_k (n·U_k)(nn − I/3) + YG_k (nU_k + U_k n − 2(n·U_k) nn) + YH_k ω_k (tn + nt)]`;
+/// with [`RotationStresslet::Ym`] the rotation term takes the YM functions instead (LF_DEM).
+pub fn velocity_stresslet(r: &PairResistance, n: Vec2, qi: [f64; 3], qj: [f64; 3], rot: RotationStresslet) -> [f64; 3] {
     let t = Vec2::new(-n.y, n.x);
     let mut s = [0.0; 3];
+    let rc = match rot {
+        RotationStresslet::Yh => &r.yh,
+        RotationStresslet::Ym => &r.ym,
+    };
     for (q, xg, yg, yh) in [
-        (qi, on_i(&r.xg), on_i(&r.yg), on_i(&r.yh)),
-        (qj, on_j(&r.xg), on_j(&r.yg), on_j(&r.yh)),
+        (qi, on_i(&r.xg), on_i(&r.yg), on_i(rc)),
+        (qj, on_j(&r.xg), on_j(&r.yg), on_j(rc)),
     ] {
         let u = Vec2::new(q[0], q[1]);
         let nu = n.dot(&u);

@@ -11,6 +11,48 @@ pub enum Integrator {
     PredictorCorrector,
 }
 
+/// The dashpot of a pair in contact (reduced gap `h ≤ 0`), which replaces its lubrication
+/// (spec §4 "Contact dashpot").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Dashpot {
+    /// LF_DEM's default contact model: a contact relaxation time `t_r` (time units
+    /// 6πη0a²/F0). Normal: the leading XA term (prefactor g1, no logarithmic term) with the
+    /// singular factor `1/(h + δ)` replaced by `4 k_n t_r`, so that a contact relaxes in a time
+    /// of order `t_r` whatever `k_n` (the coefficient follows the adapted stiffness);
+    /// tangential: the leading YA/YB/YC terms with `ln(1/δ)`. No strain-driven lubrication
+    /// terms (XG, YG, YH, XM, YM): the dashpot acts on the total relative velocity, affine
+    /// flow included, and its stress is the virial of its force.
+    Relaxation {
+        /// Contact relaxation time `t_r` > 0 (LF_DEM's default 1e-3).
+        time: f64,
+    },
+    /// The lubrication resistance frozen at `h = 0` (`1/δ` and `ln(1/δ)`), strain terms and
+    /// stresslets included: continuous across contact (the first sessions' model; with
+    /// `δ = 1e-3` and `k_n = 1e4` its normal damping is 25× LF_DEM's).
+    Lubrication,
+}
+
+/// The rule that sets the adaptive time step (spec §6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DtRule {
+    /// LF_DEM's: `dt = disp_max / max(largest non-affine translational speed, largest sliding
+    /// speed at a contact)`, and `|γ̇| dt ≤ disp_max`.
+    Lfdem,
+    /// As `Lfdem`, the rim speed `a_i |ω_i − Ω∞|` of every particle counted too (the first
+    /// sessions' rule; smaller steps when particles spin).
+    RimSpeed,
+}
+
+/// Which resistance function couples a pair's rotation to its stresslet (`R_SU`'s rotation
+/// part). The reciprocal theorem requires YH (`R_SU = R_FEᵀ`); LF_DEM uses YM there.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RotationStresslet {
+    /// YH (reciprocal theorem; default).
+    Yh,
+    /// YM (LF_DEM's choice, for side-by-side comparisons).
+    Ym,
+}
+
 /// Contact stiffness control (spec §4 "Stiffness").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Stiffness {
@@ -48,8 +90,14 @@ pub struct Params {
     pub kt_ratio: f64,
     /// Stiffness control.
     pub stiffness: Stiffness,
+    /// Contact dashpot model.
+    pub dashpot: Dashpot,
+    /// Rotation term of the lubrication stresslet.
+    pub rotation_stresslet: RotationStresslet,
     /// Integrator.
     pub integrator: Integrator,
+    /// Time-step rule.
+    pub dt_rule: DtRule,
     /// Largest non-affine displacement (and strain) per step, in a (default 1e-3).
     pub disp_max: f64,
     /// Largest time step (time units 6πη0a²/F0).
@@ -62,12 +110,20 @@ pub struct Params {
     pub jam_eta: f64,
     /// See `jam_eta`.
     pub jam_steps: u64,
+    /// A stalled run (near jamming, γ̇ crawling): the run ends as stalled after `jam_steps`
+    /// consecutive steps with `γ̇ < min_shear_rate` (units F0/(6πη0a²)); 0 disables it.
+    pub min_shear_rate: f64,
+    /// Threads of the per-pair work of an evaluation (assembly, stresses, residual check);
+    /// results are bitwise identical for every thread count (per-pair work in parallel,
+    /// every sum in a fixed order). 1: no thread pool.
+    pub threads: usize,
 }
 
 impl Params {
     /// The supplement's parameters at imposed stress `stress` (σ0): δ = 1e-3, λ = 0.02,
     /// μ_f = 1, k_t = 0.5 k_n with automatic stiffness (start 1000·max(σ, 1), ≤ 3% overlap),
-    /// predictor–corrector, disp_max = 1e-3.
+    /// LF_DEM's contact relaxation dashpot (t_r = 1e-3), YH rotation stresslet,
+    /// predictor–corrector, LF_DEM's time-step rule, disp_max = 1e-3, one thread.
     pub fn new(stress: f64) -> Params {
         Params {
             stress,
@@ -78,12 +134,17 @@ impl Params {
             mu_f: 1.0,
             kt_ratio: 0.5,
             stiffness: Stiffness::Auto { kn: 1000.0 * stress.max(1.0), max_overlap: 0.03, window: 200 },
+            dashpot: Dashpot::Relaxation { time: 1e-3 },
+            rotation_stresslet: RotationStresslet::Yh,
             integrator: Integrator::PredictorCorrector,
+            dt_rule: DtRule::Lfdem,
             disp_max: 1e-3,
             dt_max: 0.05,
             skin: 0.15,
             jam_eta: 1e7,
             jam_steps: 5000,
+            min_shear_rate: 0.0,
+            threads: 1,
         }
     }
 
@@ -108,6 +169,11 @@ impl Params {
         check_range("skin", self.skin, self.skin >= 0.0 && self.skin <= 1.0, "0 <= skin <= 1")?;
         check_range("jam_eta", self.jam_eta, self.jam_eta > 1.0, "jam_eta > 1")?;
         check_range("jam_steps", self.jam_steps as f64, self.jam_steps > 0, "jam_steps >= 1")?;
+        if let Dashpot::Relaxation { time } = self.dashpot {
+            check_range("contact_relaxation_time", time, time > 0.0 && time <= 1.0, "0 < contact_relaxation_time <= 1 (6*pi*eta0*a^2/F0)")?;
+        }
+        check_range("min_shear_rate", self.min_shear_rate, self.min_shear_rate >= 0.0, "min_shear_rate >= 0 (0: off)")?;
+        check_range("threads", self.threads as f64, (1..=256).contains(&self.threads), "1 <= threads <= 256")?;
         Ok(())
     }
 }

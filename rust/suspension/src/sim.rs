@@ -1,6 +1,7 @@
-//! The stress-controlled simulation: one velocity evaluation (assembly, factorization, solves,
-//! stresses, γ̇ from the imposed stress), Euler / predictor–corrector steps with adaptive dt,
-//! stiffness adaptation, shear-jamming detection, observables and snapshots (spec §2, §3, §6).
+//! The stress-controlled simulation: the pattern of pairs and its symbolic analysis, Euler /
+//! predictor–corrector steps with adaptive dt, stiffness adaptation, shear-jamming and stall
+//! detection, the time series and snapshots (spec §2, §3, §6). One velocity evaluation is
+//! [`crate::eval`]; one pair of it [`crate::interaction`].
 //!
 //! Stress convention of every reported tensor: tensile positive (σ = 2η0E + stresslets −
 //! virial/area), so that `σ_xy` equals the imposed stress, `P = −(σ_xx + σ_yy)/2 > 0`,
@@ -8,26 +9,15 @@
 //! (spec §0); the solvent contributes `σ_xy = γ̇`. The virial of a pair force `f` of i on j is
 //! `r_ij ⊗ f` (docs/conventions.md); it enters σ with a minus sign (repulsion → P > 0).
 
-use crate::contact::{self, state, Springs};
+use crate::contact::state;
 use crate::error::SimError;
-use crate::pair::{self, PairBlocks};
+use crate::eval::{self, Context, Eval, Timings};
 use crate::params::{Integrator, Params, Stiffness};
-use crate::repulsion;
-use crate::resistance::{PairResistance, Singular};
 use crate::solver::BlockSystem;
+use crate::stress::Sym2;
+use crate::timestep;
 use forcespace_cell::{Cell, CellList, Vec2};
 use std::collections::HashMap;
-
-const SIX_PI: f64 = 6.0 * std::f64::consts::PI;
-
-/// A 2D symmetric tensor `[xx, xy, yy]`.
-pub type Sym2 = [f64; 3];
-
-fn add3(a: &mut Sym2, b: &Sym2, s: f64) {
-    for k in 0..3 {
-        a[k] += s * b[k];
-    }
-}
 
 /// The full state needed to continue a run (also the checkpoint).
 #[derive(Debug, Clone, PartialEq)]
@@ -52,70 +42,6 @@ pub struct State {
     pub contacts: Vec<(usize, usize, Vec2)>,
 }
 
-/// One pair of the matrix pattern.
-#[derive(Debug, Clone, Copy)]
-struct PatternPair {
-    i: usize,
-    j: usize,
-}
-
-/// Per-pair geometry and forces of one evaluation (active pairs only carry data).
-#[derive(Debug, Clone, Copy, Default)]
-struct PairEval {
-    active: bool,
-    d: Vec2,
-    n: Vec2,
-    h: f64,
-    res: PairResistance,
-    /// The pair's blocks of R_FU (assembled once, reused by the residual check and snapshots).
-    blocks: PairBlocks,
-    /// Strain stresslet at γ̇ = 1 (F0·a).
-    se: Sym2,
-    /// Spring normal force magnitude and tangential force on i (contacts).
-    fn_spring: f64,
-    ft_spring: Vec2,
-    f_rep: f64,
-    state: i8,
-    /// Stretch after Coulomb (contacts).
-    xi: Vec2,
-    /// Slip velocity of j relative to i (contacts).
-    slip: Vec2,
-}
-
-/// Everything one velocity evaluation produces.
-#[derive(Debug, Clone)]
-pub struct Eval {
-    /// Shear rate from the stress condition.
-    pub gdot: f64,
-    /// Non-affine velocities `(Ux − γ̇y, Uy, ω + γ̇/2)`.
-    pub v: Vec<[f64; 3]>,
-    /// Stress per unit γ̇ of the rate-proportional part (solvent included), σ0.
-    pub sigma_rate: Sym2,
-    /// Contact (spring virial + stresslet it induces), σ0.
-    pub sigma_contact: Sym2,
-    /// Repulsion (virial + induced stresslet), σ0.
-    pub sigma_rep: Sym2,
-    /// Total stress recomputed from the final velocities (independent check), σ0.
-    pub sigma_total: Sym2,
-    /// Largest relative residual `|R q − b|/|b|` of the solves.
-    pub residual: f64,
-    /// Number of contacts, of frictional (tangential force > 0) contacts, of interactions.
-    pub n_contacts: usize,
-    /// Frictional contacts.
-    pub n_frictional: usize,
-    /// Interacting pairs (h ≤ h_max).
-    pub n_interactions: usize,
-    /// Largest overlap `−h` (0 if none).
-    pub max_overlap: f64,
-    /// Smallest reduced gap.
-    pub min_gap: f64,
-    /// Largest slip speed.
-    pub max_slip: f64,
-    /// Largest Coulomb ratio |F_t|/(μ F_n) over contacts (≤ 1 + 1e-12).
-    pub max_coulomb: f64,
-    pairs: Vec<PairEval>,
-}
-
 /// One row of the time series.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Record {
@@ -125,14 +51,16 @@ pub struct Record {
     pub time: f64,
     /// γ̇ (F0/(6πη0a²)).
     pub gdot: f64,
-    /// η_r = σ_xy/γ̇ and its parts (hydro incl. solvent and dashpots, contact, repulsion).
+    /// η_r = σ_xy/γ̇ and its four additive parts (η = hydro + dashpot + contact + repulsion):
     pub eta: f64,
-    /// Hydrodynamic part.
+    /// the rate-proportional response (solvent and lubrication of the flow) without the dashpots;
     pub eta_hydro: f64,
-    /// Contact part.
+    /// the contact springs and the lubrication their forces induce, without the dashpots;
     pub eta_contact: f64,
-    /// Repulsion part.
+    /// the repulsion and the lubrication it induces, without the dashpots;
     pub eta_rep: f64,
+    /// the contact dashpots (whatever drives them).
+    pub eta_dashpot: f64,
     /// Total stress `[xx, xy, yy]` (σ0).
     pub sigma: Sym2,
     /// Pressure `−(σxx+σyy)/2`.
@@ -170,6 +98,8 @@ pub enum Outcome {
     Steps,
     /// Shear jammed (γ̇ ≈ 0 or negative for `jam_steps` steps).
     Jammed,
+    /// Stalled: γ̇ below `min_shear_rate` for `jam_steps` steps (a crawl near jamming).
+    Stalled,
 }
 
 /// A snapshot: every interacting pair with the force of i on j by kind (F0).
@@ -199,6 +129,9 @@ pub struct Snapshot {
     pub repulsion: Vec<Vec2>,
     /// Lubrication force of i on j (pairs not in contact).
     pub lubrication: Vec<Vec2>,
+    /// The dashpot's part of `contact_normal + contact_tangential` (pairs in contact; zero
+    /// otherwise), of i on j.
+    pub dashpot: Vec<Vec2>,
     /// Contact state (0..3).
     pub contact_state: Vec<i8>,
     /// One-body drag force on each particle, `−a_i (U_i − U∞)` (for balance checks).
@@ -209,36 +142,33 @@ pub struct Snapshot {
 pub struct Simulation {
     params: Params,
     st: State,
-    pattern: Vec<PatternPair>,
+    /// Pattern pairs `(i, j)`, `i < j`: within the lubrication range + skin at the last build.
+    pattern: Vec<(usize, usize)>,
     /// Stretch of contacts by pattern pair.
     stretch: Vec<Option<Vec2>>,
     system: Option<BlockSystem>,
-    /// Largest non-affine displacement since the pattern was built, and strain since then.
+    /// Non-affine displacement of each particle since the pattern was built.
     disp: Vec<Vec2>,
     strain_at_build: f64,
     pattern_range: f64,
     /// Largest overlap in the current stiffness window.
     window_overlap: f64,
     jam_count: u64,
+    stall_count: u64,
+    pool: Option<rayon::ThreadPool>,
     /// Number of symbolic factorizations (pattern rebuilds).
     pub rebuilds: u64,
-    /// Wall seconds spent in: pair search + symbolic analysis, assembly (forces, blocks),
-    /// numeric factorization, solves (three right-hand sides), and the rest of the evaluation
-    /// (residual check, stresses, γ̇).
-    pub timings: [f64; 5],
+    /// Wall seconds by part of the evaluations.
+    pub timings: Timings,
     records: Vec<Record>,
     record_every: f64,
     next_record: f64,
-    last: Option<Eval>,
-}
-
-/// Per-particle drag block: `a` on translation, `(4/3)a³` on rotation.
-fn drag(a: f64) -> [f64; 3] {
-    [a, a, 4.0 / 3.0 * a * a * a]
 }
 
 impl Simulation {
-    /// A simulation from a state (fresh or a checkpoint). Validates parameters and positions.
+    /// A simulation from a state (fresh, a checkpoint, or any configuration: overlapping pairs
+    /// start as contacts with unstretched tangential springs unless `st.contacts` gives their
+    /// stretch). Validates parameters and positions.
     pub fn new(params: Params, st: State, record_every: f64) -> Result<Simulation, SimError> {
         params.validate()?;
         let n = st.positions.len();
@@ -258,16 +188,29 @@ impl Simulation {
         }
         crate::error::check_range("kn", st.kn, st.kn > 0.0, "kn > 0")?;
         crate::error::check_range("record_every", record_every, record_every > 0.0, "record_every > 0")?;
+        crate::error::check_range("strain", st.strain, st.strain.is_finite(), "finite")?;
+        for &(i, j, xi) in &st.contacts {
+            if !(i < j && j < n) {
+                return Err(SimError::OutOfRange { name: "contact_pairs", value: j as f64, allowed: format!("0 <= i < j < n = {n}, got ({i}, {j})") });
+            }
+            crate::error::check_range("contact_stretch", xi.norm(), xi.x.is_finite() && xi.y.is_finite(), "finite")?;
+        }
         let cell = Cell::lees_edwards(st.lx, st.ly, st.strain)?;
         let amax = st.radii.iter().cloned().fold(0.0, f64::max);
         let range = 2.0 * amax * (1.0 + 0.5 * params.h_max) + params.skin;
         if range > cell.max_cutoff() {
-            return Err(SimError::OutOfRange {
-                name: "n",
-                value: n as f64,
-                allowed: format!("a box large enough for the interaction range {range:.3} (half width {:.3}): use more particles", cell.max_cutoff()),
-            });
+            return Err(SimError::BoxTooSmall { n, range, half_width: cell.max_cutoff() });
         }
+        let pool = if params.threads > 1 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(params.threads)
+                    .build()
+                    .map_err(|e| SimError::OutOfRange { name: "threads", value: params.threads as f64, allowed: format!("a thread pool could not be built: {e}") })?,
+            )
+        } else {
+            None
+        };
         let next_record = st.strain;
         Ok(Simulation {
             params,
@@ -280,12 +223,13 @@ impl Simulation {
             pattern_range: range,
             window_overlap: 0.0,
             jam_count: 0,
+            stall_count: 0,
+            pool,
             rebuilds: 0,
-            timings: [0.0; 5],
+            timings: Timings::default(),
             records: Vec::new(),
             record_every,
             next_record,
-            last: None,
         })
     }
 
@@ -297,12 +241,9 @@ impl Simulation {
     /// The current state (checkpoint).
     pub fn state(&self) -> State {
         let mut st = self.st.clone();
-        st.contacts = self
-            .pattern
-            .iter()
-            .zip(&self.stretch)
-            .filter_map(|(p, s)| s.map(|xi| (p.i, p.j, xi)))
-            .collect();
+        if self.system.is_some() {
+            st.contacts = self.pattern.iter().zip(&self.stretch).filter_map(|(&(i, j), s)| s.map(|xi| (i, j, xi))).collect();
+        }
         st
     }
 
@@ -322,9 +263,9 @@ impl Simulation {
         let cell = self.cell(self.st.strain)?;
         let list = CellList::new(&cell, self.pattern_range, &self.st.positions)?;
         let mut old: HashMap<(usize, usize), Vec2> = HashMap::new();
-        for (p, s) in self.pattern.iter().zip(&self.stretch) {
+        for (&p, s) in self.pattern.iter().zip(&self.stretch) {
             if let Some(xi) = s {
-                old.insert((p.i, p.j), *xi);
+                old.insert(p, *xi);
             }
         }
         for &(i, j, xi) in &self.st.contacts {
@@ -338,23 +279,16 @@ impl Simulation {
             .pairs()
             .into_iter()
             .filter(|p| p.r < (r[p.i] + r[p.j]) * (1.0 + hm) + skin)
-            .map(|p| PatternPair { i: p.i.min(p.j), j: p.i.max(p.j) })
+            .map(|p| (p.i.min(p.j), p.i.max(p.j)))
             .collect();
-        self.stretch = self.pattern.iter().map(|p| old.get(&(p.i, p.j)).copied()).collect();
-        let pairs: Vec<(usize, usize)> = self.pattern.iter().map(|p| (p.i, p.j)).collect();
-        let sys = BlockSystem::new(self.st.positions.len(), &pairs, 3).map_err(|detail| SimError::Factorization {
-            step: self.st.step,
-            strain: self.st.strain,
-            i: 0,
-            j: 0,
-            gap: f64::NAN,
-            detail,
-        })?;
+        self.stretch = self.pattern.iter().map(|p| old.get(p).copied()).collect();
+        let sys = BlockSystem::new(self.st.positions.len(), &self.pattern, 3)
+            .map_err(|e| SimError::SymbolicAnalysis { step: self.st.step, detail: e.to_string() })?;
         self.system = Some(sys);
         self.disp.iter_mut().for_each(|d| *d = Vec2::zeros());
         self.strain_at_build = self.st.strain;
         self.rebuilds += 1;
-        self.timings[0] += t0.elapsed().as_secs_f64();
+        self.timings.search_symbolic += t0.elapsed().as_secs_f64();
         Ok(())
     }
 
@@ -367,263 +301,35 @@ impl Simulation {
         2.0 * dmax + shear >= self.params.skin
     }
 
-    fn springs(&self) -> Springs {
-        Springs { kn: self.st.kn, kt: self.params.kt_ratio * self.st.kn, mu: self.params.mu_f }
-    }
-
     /// One velocity evaluation at positions `x`, strain `strain`, stretches `stretch`.
     fn evaluate(&mut self, x: &[Vec2], strain: f64, stretch: &[Option<Vec2>]) -> Result<Eval, SimError> {
-        let t0 = std::time::Instant::now();
-        let cell = self.cell(strain)?;
-        let n = x.len();
-        let p = &self.params;
-        let springs = self.springs();
-        let radii = &self.st.radii;
-        let mut pairs = vec![PairEval::default(); self.pattern.len()];
-        let sys = self.system.as_mut().expect("pattern built");
-        sys.clear();
-        let dim = 3 * n;
-        let mut rhs = vec![0.0; 3 * dim];
-        for (k, &a) in radii.iter().enumerate() {
-            let dg = drag(a);
-            sys.add_diag(k, &[[dg[0], 0.0, 0.0], [0.0, dg[1], 0.0], [0.0, 0.0, dg[2]]]);
-        }
-        let mut worst = (0usize, 0usize, f64::INFINITY);
-        for (k, pp) in self.pattern.iter().enumerate() {
-            let (i, j) = (pp.i, pp.j);
-            let (d, _) = cell.minimum_image(x[j] - x[i]);
-            let r = d.norm();
-            let (ai, aj) = (radii[i], radii[j]);
-            let rho = ai + aj;
-            let h = 2.0 * r / rho - 2.0;
-            if h > p.h_max {
-                continue;
-            }
-            if h < worst.2 {
-                worst = (i, j, h);
-            }
-            let nv = d / r;
-            let res = PairResistance::new(ai, aj, Singular::at(h, p.delta));
-            let b = PairBlocks::new(&res, nv);
-            sys.add_diag(i, &b.kii);
-            sys.add_diag(j, &b.kjj);
-            sys.add_pair(k, &b.kij);
-            let (fe_i, fe_j) = pair::strain_forces(&res, nv);
-            for c in 0..3 {
-                rhs[3 * i + c] += fe_i[c];
-                rhs[3 * j + c] += fe_j[c];
-            }
-            let se = pair::strain_stresslet(&res, nv);
-            let mut pe = PairEval { active: true, d, n: nv, h, res, blocks: b, se, ..Default::default() };
-            if h <= 0.0 {
-                let xi0 = contact::project(stretch[k].unwrap_or_else(Vec2::zeros), nv);
-                let (cf, xi, stt) = contact::forces(&springs, rho, h, xi0);
-                pe.fn_spring = cf.fn_mag;
-                pe.ft_spring = cf.ft;
-                pe.xi = xi;
-                pe.state = stt;
-                let t = Vec2::new(-nv.y, nv.x);
-                let fi = -cf.fn_mag * nv + cf.ft;
-                let tq = cf.ft.dot(&t);
-                rhs[dim + 3 * i] += fi.x;
-                rhs[dim + 3 * i + 1] += fi.y;
-                rhs[dim + 3 * i + 2] += ai * tq;
-                rhs[dim + 3 * j] -= fi.x;
-                rhs[dim + 3 * j + 1] -= fi.y;
-                rhs[dim + 3 * j + 2] += aj * tq;
-            }
-            if p.repulsion {
-                let fr = repulsion::magnitude(ai, aj, r - rho, p.lambda);
-                pe.f_rep = fr;
-                rhs[2 * dim + 3 * i] -= fr * nv.x;
-                rhs[2 * dim + 3 * i + 1] -= fr * nv.y;
-                rhs[2 * dim + 3 * j] += fr * nv.x;
-                rhs[2 * dim + 3 * j + 1] += fr * nv.y;
-            }
-            pairs[k] = pe;
-        }
-        let b_all = rhs.clone();
-        let t1 = std::time::Instant::now();
-        sys.factor().map_err(|detail| SimError::Factorization {
+        let ctx = Context {
+            params: &self.params,
+            radii: &self.st.radii,
+            pattern: &self.pattern,
+            pool: self.pool.as_ref(),
+            lx: self.st.lx,
+            ly: self.st.ly,
             step: self.st.step,
-            strain,
-            i: worst.0,
-            j: worst.1,
-            gap: worst.2,
-            detail,
-        })?;
-        let t1s = std::time::Instant::now();
-        sys.solve(&mut rhs, 3);
-        let t2 = std::time::Instant::now();
-        if rhs.iter().any(|v| !v.is_finite()) {
-            return Err(SimError::NonFinite { what: "velocity", step: self.st.step, strain });
-        }
-        // Residuals of the three solves, by the pair blocks (independent of the factor), all
-        // three columns in one pass over the pairs.
-        let mut res_vec = vec![0.0; 3 * dim];
-        for (k, &a) in radii.iter().enumerate() {
-            let dg = drag(a);
-            for col in 0..3 {
-                for c in 0..3 {
-                    res_vec[col * dim + 3 * k + c] = dg[c] * rhs[col * dim + 3 * k + c];
-                }
-            }
-        }
-        for (k, pp) in self.pattern.iter().enumerate() {
-            let pe = &pairs[k];
-            if !pe.active {
-                continue;
-            }
-            let (oi, oj) = (3 * pp.i, 3 * pp.j);
-            for col in 0..3 {
-                let o = col * dim;
-                let qi = [rhs[o + oi], rhs[o + oi + 1], rhs[o + oi + 2]];
-                let qj = [rhs[o + oj], rhs[o + oj + 1], rhs[o + oj + 2]];
-                let (fi, fj) = pe.blocks.apply(qi, qj);
-                for c in 0..3 {
-                    res_vec[o + oi + c] += fi[c];
-                    res_vec[o + oj + c] += fj[c];
-                }
-            }
-        }
-        let mut residual: f64 = 0.0;
-        for col in 0..3 {
-            let bn: f64 = b_all[col * dim..(col + 1) * dim].iter().map(|v| v * v).sum::<f64>().sqrt();
-            if bn > 0.0 {
-                let rn: f64 = (0..dim).map(|k| (res_vec[col * dim + k] - b_all[col * dim + k]).powi(2)).sum::<f64>().sqrt();
-                residual = residual.max(rn / bn);
-            }
-        }
-        // Stresses of each part.
-        let area = self.st.lx * self.st.ly;
-        let scale = SIX_PI / area;
-        let q = |col: usize, k: usize| [rhs[col * dim + 3 * k], rhs[col * dim + 3 * k + 1], rhs[col * dim + 3 * k + 2]];
-        let mut s_rate: Sym2 = [0.0; 3];
-        let mut s_c: Sym2 = [0.0; 3];
-        let mut s_r: Sym2 = [0.0; 3];
-        for (k, pp) in self.pattern.iter().enumerate() {
-            let pe = &pairs[k];
-            if !pe.active {
-                continue;
-            }
-            add3(&mut s_rate, &pe.se, 1.0);
-            add3(&mut s_rate, &pair::velocity_stresslet(&pe.res, pe.n, q(0, pp.i), q(0, pp.j)), 1.0);
-            add3(&mut s_c, &pair::velocity_stresslet(&pe.res, pe.n, q(1, pp.i), q(1, pp.j)), 1.0);
-            add3(&mut s_r, &pair::velocity_stresslet(&pe.res, pe.n, q(2, pp.i), q(2, pp.j)), 1.0);
-            if pe.h <= 0.0 {
-                let f = pe.fn_spring * pe.n - pe.ft_spring; // of i on j
-                add3(&mut s_c, &virial(pe.d, f), -1.0);
-            }
-            if pe.f_rep > 0.0 {
-                add3(&mut s_r, &virial(pe.d, pe.f_rep * pe.n), -1.0);
-            }
-        }
-        let mut sigma_rate = [0.0, 1.0, 0.0];
-        add3(&mut sigma_rate, &s_rate, scale);
-        let sigma_contact = s_c.map(|v| v * scale);
-        let sigma_rep = s_r.map(|v| v * scale);
-        let gdot = (p.stress - sigma_contact[1] - sigma_rep[1]) / sigma_rate[1];
-        if !gdot.is_finite() {
-            return Err(SimError::NonFinite { what: "shear rate", step: self.st.step, strain });
-        }
-        let v: Vec<[f64; 3]> = (0..n)
-            .map(|k| {
-                let (a, b, c) = (q(0, k), q(1, k), q(2, k));
-                [gdot * a[0] + b[0] + c[0], gdot * a[1] + b[1] + c[1], gdot * a[2] + b[2] + c[2]]
-            })
-            .collect();
-        // Independent recomputation of the total stress from the final velocities.
-        let mut s_tot: Sym2 = [0.0; 3];
-        let (mut n_contacts, mut n_fric, mut n_int) = (0, 0, 0);
-        let (mut max_ov, mut min_gap, mut max_slip, mut max_coul) = (0.0f64, f64::INFINITY, 0.0f64, 0.0f64);
-        for (k, pp) in self.pattern.iter().enumerate() {
-            let pe = &mut pairs[k];
-            if !pe.active {
-                continue;
-            }
-            n_int += 1;
-            min_gap = min_gap.min(pe.h);
-            add3(&mut s_tot, &pe.se, gdot);
-            add3(&mut s_tot, &pair::velocity_stresslet(&pe.res, pe.n, v[pp.i], v[pp.j]), 1.0);
-            if pe.h <= 0.0 {
-                n_contacts += 1;
-                max_ov = max_ov.max(-pe.h);
-                if pe.ft_spring.norm() > 0.0 {
-                    n_fric += 1;
-                }
-                if p.mu_f > 0.0 && pe.fn_spring > 0.0 {
-                    max_coul = max_coul.max(pe.ft_spring.norm() / (p.mu_f * pe.fn_spring));
-                }
-                add3(&mut s_tot, &virial(pe.d, pe.fn_spring * pe.n - pe.ft_spring), -1.0);
-                // Slip: total relative velocity of j's image and i, rotations total.
-                let du = Vec2::new(v[pp.j][0] - v[pp.i][0] + gdot * pe.d.y, v[pp.j][1] - v[pp.i][1]);
-                let wi = v[pp.i][2] - 0.5 * gdot;
-                let wj = v[pp.j][2] - 0.5 * gdot;
-                pe.slip = if p.mu_f > 0.0 {
-                    contact::slip_velocity(du, wi, wj, radii[pp.i], radii[pp.j], pe.n)
-                } else {
-                    Vec2::zeros()
-                };
-                max_slip = max_slip.max(pe.slip.norm());
-            }
-            if pe.f_rep > 0.0 {
-                add3(&mut s_tot, &virial(pe.d, pe.f_rep * pe.n), -1.0);
-            }
-        }
-        let mut sigma_total = [0.0, gdot, 0.0];
-        add3(&mut sigma_total, &s_tot, scale);
-        let t3 = std::time::Instant::now();
-        self.timings[1] += (t1 - t0).as_secs_f64();
-        self.timings[2] += (t1s - t1).as_secs_f64();
-        self.timings[3] += (t2 - t1s).as_secs_f64();
-        self.timings[4] += (t3 - t2).as_secs_f64();
-        Ok(Eval {
-            gdot,
-            v,
-            sigma_rate,
-            sigma_contact,
-            sigma_rep,
-            sigma_total,
-            residual,
-            n_contacts,
-            n_frictional: n_fric,
-            n_interactions: n_int,
-            max_overlap: max_ov,
-            min_gap,
-            max_slip,
-            max_coulomb: max_coul,
-            pairs,
-        })
-    }
-
-    fn time_step(&self, e: &Eval) -> f64 {
-        let p = &self.params;
-        let mut vmax = e.max_slip;
-        for (k, v) in e.v.iter().enumerate() {
-            vmax = vmax.max((v[0] * v[0] + v[1] * v[1]).sqrt()).max(self.st.radii[k] * v[2].abs());
-        }
-        let mut dt = p.dt_max;
-        if vmax > 0.0 {
-            dt = dt.min(p.disp_max / vmax);
-        }
-        if e.gdot.abs() > 0.0 {
-            dt = dt.min(p.disp_max / e.gdot.abs());
-        }
-        dt
+        };
+        let sys = self.system.as_mut().expect("pattern built");
+        eval::evaluate(&ctx, sys, x, strain, stretch, self.st.kn, &mut self.timings)
     }
 
     fn record(&mut self, e: &Eval, dt: f64, strain: f64, time: f64) {
         let n = self.st.positions.len() as f64;
         let sxy = e.sigma_total[1];
         let pressure = -(e.sigma_total[0] + e.sigma_total[2]) / 2.0;
+        let [d_rate, d_contact, d_rep] = e.dashpot_columns;
         self.records.push(Record {
             strain,
             time,
             gdot: e.gdot,
             eta: self.params.stress / e.gdot,
-            eta_hydro: e.sigma_rate[1],
-            eta_contact: e.sigma_contact[1] / e.gdot,
-            eta_rep: e.sigma_rep[1] / e.gdot,
+            eta_hydro: e.sigma_rate[1] - d_rate[1],
+            eta_contact: (e.sigma_contact[1] - d_contact[1]) / e.gdot,
+            eta_rep: (e.sigma_rep[1] - d_rep[1]) / e.gdot,
+            eta_dashpot: e.parts.dashpot[1] / e.gdot,
             sigma: e.sigma_total,
             pressure,
             mu: sxy / pressure,
@@ -653,15 +359,15 @@ impl Simulation {
         let x0 = self.st.positions.clone();
         let stretch0 = self.stretch.clone();
         let e0 = self.evaluate(&x0, self.st.strain, &stretch0)?;
-        let dt = self.time_step(&e0);
+        let dt = timestep::time_step(&self.params, &e0.v, &self.st.radii, e0.max_slip, e0.gdot);
         let mu_f = self.params.mu_f;
         let new_stretch = |e: &Eval, scale_dt: f64| -> Vec<Option<Vec2>> {
             e.pairs
                 .iter()
                 .map(|b| {
-                    if b.active && b.h <= 0.0 && mu_f > 0.0 {
+                    if b.in_contact() && mu_f > 0.0 {
                         Some(b.xi + b.slip * scale_dt)
-                    } else if b.active && b.h <= 0.0 {
+                    } else if b.in_contact() {
                         Some(Vec2::zeros())
                     } else {
                         None
@@ -697,8 +403,8 @@ impl Simulation {
                     .iter()
                     .zip(&ep.pairs)
                     .map(|(a, b)| {
-                        let c0 = a.active && a.h <= 0.0;
-                        let cp = b.active && b.h <= 0.0;
+                        let c0 = a.in_contact();
+                        let cp = b.in_contact();
                         if mu_f == 0.0 {
                             return if c0 || cp { Some(Vec2::zeros()) } else { None };
                         }
@@ -742,7 +448,8 @@ impl Simulation {
     }
 
     /// Steps until the strain reaches `target` (first step at or past it), at most `max_steps`
-    /// steps, or shear jamming. Records a time-series row at every multiple of `record_every`.
+    /// steps, shear jamming or a stall. Records a time-series row at every multiple of
+    /// `record_every`.
     pub fn advance(&mut self, target: f64, max_steps: u64) -> Result<Outcome, SimError> {
         for _ in 0..max_steps {
             if self.st.strain >= target {
@@ -759,9 +466,13 @@ impl Simulation {
             }
             let jam = e.gdot <= self.params.stress / self.params.jam_eta;
             self.jam_count = if jam { self.jam_count + 1 } else { 0 };
-            self.last = Some(e);
+            let stall = e.gdot < self.params.min_shear_rate;
+            self.stall_count = if stall { self.stall_count + 1 } else { 0 };
             if self.jam_count >= self.params.jam_steps {
                 return Ok(Outcome::Jammed);
+            }
+            if self.stall_count >= self.params.jam_steps {
+                return Ok(Outcome::Stalled);
             }
         }
         Ok(if self.st.strain >= target { Outcome::Reached } else { Outcome::Steps })
@@ -795,38 +506,35 @@ impl Simulation {
             contact_tangential: Vec::new(),
             repulsion: Vec::new(),
             lubrication: Vec::new(),
+            dashpot: Vec::new(),
             contact_state: Vec::new(),
             drag: self.st.radii.iter().zip(&e.v).map(|(a, q)| -*a * Vec2::new(q[0], q[1])).collect(),
         };
-        for (k, pp) in self.pattern.iter().enumerate() {
+        for (k, &(i, j)) in self.pattern.iter().enumerate() {
             let pe = &e.pairs[k];
-            if !pe.active {
+            if !pe.active() {
                 continue;
             }
-            let (_, kj) = pe.blocks.apply(e.v[pp.i], e.v[pp.j]);
-            let (_, fe_j) = pair::strain_forces(&pe.res, pe.n);
-            let hydro_j = Vec2::new(e.gdot * fe_j[0] - kj[0], e.gdot * fe_j[1] - kj[1]);
-            out.pairs.push((pp.i, pp.j));
+            let hj = pe.hydro_on_j(e.v[i], e.v[j], e.gdot);
+            let hydro_j = Vec2::new(hj[0], hj[1]);
+            out.pairs.push((i, j));
             out.repulsion.push(pe.f_rep * pe.n);
-            if pe.h <= 0.0 {
+            if pe.in_contact() {
                 let hn = hydro_j.dot(&pe.n) * pe.n;
                 out.contact_normal.push(pe.fn_spring * pe.n + hn);
                 out.contact_tangential.push(-pe.ft_spring + (hydro_j - hn));
                 out.lubrication.push(Vec2::zeros());
+                out.dashpot.push(hydro_j);
                 out.contact_state.push(pe.state);
             } else {
                 out.contact_normal.push(Vec2::zeros());
                 out.contact_tangential.push(Vec2::zeros());
                 out.lubrication.push(hydro_j);
+                out.dashpot.push(Vec2::zeros());
                 out.contact_state.push(state::NONE);
             }
         }
         Ok(out)
-    }
-
-    /// The last evaluation made by `advance`.
-    pub fn last_eval(&self) -> Option<&Eval> {
-        self.last.as_ref()
     }
 
     /// Stored entries of the matrix and of its Cholesky factor (0 before the first step).
@@ -834,13 +542,13 @@ impl Simulation {
         self.system.as_ref().map(|s| (s.nnz(), s.factor_nnz())).unwrap_or((0, 0))
     }
 
+    /// The block pattern: `(i, j)` pairs of the matrix (for fill statistics).
+    pub fn pattern(&self) -> &[(usize, usize)] {
+        &self.pattern
+    }
+
     /// Number of particles.
     pub fn n(&self) -> usize {
         self.st.positions.len()
     }
-}
-
-/// Virial `r ⊗ f` symmetrized, `[xx, xy, yy]`.
-fn virial(r: Vec2, f: Vec2) -> Sym2 {
-    [r.x * f.x, 0.5 * (r.x * f.y + r.y * f.x), r.y * f.y]
 }

@@ -13,6 +13,21 @@
 //! docs/simulator.md, Speed).
 
 use crate::block_cholesky::{Block, BlockCholesky};
+use thiserror::Error;
+
+/// Why the block system could not be analysed or factorized.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum SolverError {
+    /// The symbolic analysis (ordering, elimination tree) failed.
+    #[error("symbolic analysis failed: {0}")]
+    Symbolic(String),
+    /// A pivot block is not numerically positive definite.
+    #[error("matrix not positive definite (pivot block of particle {particle})")]
+    NotPositiveDefinite {
+        /// The particle whose pivot block failed.
+        particle: usize,
+    },
+}
 
 /// The pattern, the values and the reusable factorization.
 pub struct BlockSystem {
@@ -28,8 +43,8 @@ pub struct BlockSystem {
 impl BlockSystem {
     /// Pattern for `n` particles and the pattern pairs `(i, j)`, `i < j` (each once, any order);
     /// `max_rhs` right-hand sides per solve at most.
-    pub fn new(n: usize, pairs: &[(usize, usize)], max_rhs: usize) -> Result<BlockSystem, String> {
-        let chol = BlockCholesky::new(n, pairs)?;
+    pub fn new(n: usize, pairs: &[(usize, usize)], max_rhs: usize) -> Result<BlockSystem, SolverError> {
+        let chol = BlockCholesky::new(n, pairs).map_err(SolverError::Symbolic)?;
         Ok(BlockSystem { n, diag: vec![[[0.0; 3]; 3]; n], off: vec![[[0.0; 3]; 3]; pairs.len()], chol, max_rhs })
     }
 
@@ -82,10 +97,8 @@ impl BlockSystem {
     /// Numeric factorization of the current values (reused by [`BlockSystem::solve`] until the
     /// values change). A pivot block that is not positive definite is an error naming the
     /// particle.
-    pub fn factor(&mut self) -> Result<(), String> {
-        self.chol
-            .factor(&self.diag, &self.off)
-            .map_err(|i| format!("matrix not positive definite (pivot block of particle {i})"))
+    pub fn factor(&mut self) -> Result<(), SolverError> {
+        self.chol.factor(&self.diag, &self.off).map_err(|particle| SolverError::NotPositiveDefinite { particle })
     }
 
     /// Solves in place, with the last factorization, the `k` right-hand sides stored
@@ -96,7 +109,7 @@ impl BlockSystem {
     }
 
     /// [`BlockSystem::factor`], then [`BlockSystem::solve`].
-    pub fn factor_solve(&mut self, rhs: &mut [f64], k: usize) -> Result<(), String> {
+    pub fn factor_solve(&mut self, rhs: &mut [f64], k: usize) -> Result<(), SolverError> {
         self.factor()?;
         self.solve(rhs, k);
         Ok(())

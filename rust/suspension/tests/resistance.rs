@@ -204,7 +204,7 @@ proptest! {
         // Momentum: pair forces are equal and opposite.
         prop_assert!((fi[0] + fj[0]).abs() < 1e-9 * (1.0 + fi[0].abs()));
         let se = pair::strain_stresslet(&r, n);
-        let su = pair::velocity_stresslet(&r, n, ex(xi), ex(xj));
+        let su = pair::velocity_stresslet(&r, n, ex(xi), ex(xj), forcespace_suspension::RotationStresslet::Yh);
         for c in 0..3 {
             // velocity_stresslet returns −R_SU·q already.
             prop_assert!((se[c] - su[c]).abs() < 1e-9 * (1.0 + se[c].abs()), "S[{c}] {} vs {}", se[c], su[c]);
@@ -222,7 +222,7 @@ proptest! {
         let n = Vec2::new(theta.cos(), theta.sin());
         let qi = [q[0], q[1], q[2]];
         let qj = [q[3], q[4], q[5]];
-        let s = pair::velocity_stresslet(&r, n, qi, qj);
+        let s = pair::velocity_stresslet(&r, n, qi, qj, forcespace_suspension::RotationStresslet::Yh);
         let (fi, fj) = pair::strain_forces(&r, n);
         let lhs = 2.0 * s[1] * 0.5; // S : E with E_xy = E_yx = 1/2
         let rhs = -(0..3).map(|c| fi[c] * qi[c] + fj[c] * qj[c]).sum::<f64>();

@@ -1,0 +1,482 @@
+//! One velocity evaluation under stress control (spec §2–§3), in four parts:
+//! [`assemble`] (every pattern pair evaluated, R_FU and the three right-hand sides at γ̇ = 1
+//! built), [`solve`] (one factorization, three back-solves, the residual of each), [`stresses`]
+//! (the stress of each right-hand side, γ̇ from the imposed stress, the final velocities) and
+//! [`diagnostics`] (the total stress recomputed from the final velocities, its split by
+//! mechanism, contact statistics, slip velocities).
+//!
+//! Right-hand-side columns ([`Rhs`]): [`RATE`] (everything proportional to γ̇: strain forcing of
+//! lubrication, the dashpot's resistance to the affine flow), [`CONTACT`] (springs),
+//! [`REPULSION`]. Velocities are non-affine: `q = (Ux − γ̇y, Uy, ω − Ω∞)`, `Ω∞ = −γ̇/2`.
+//!
+//! Units: stresses in σ0 (a per-area sum in F0/a times 6π, spec §0), tensile positive; the
+//! solvent contributes `σ_xy = γ̇`. Per-pair work runs on the given thread pool when there is
+//! one; every sum is taken serially in pattern order, so results are bitwise identical for
+//! every thread count.
+
+use crate::error::SimError;
+use crate::interaction::{evaluate_pair, PairEval};
+use crate::params::Params;
+use crate::solver::BlockSystem;
+use crate::stress::{add_scaled, Sym2};
+use forcespace_cell::{Cell, Vec2};
+use rayon::prelude::*;
+
+const SIX_PI: f64 = 6.0 * std::f64::consts::PI;
+
+/// Column of the rate-proportional right-hand side (at γ̇ = 1).
+pub const RATE: usize = 0;
+/// Column of the contact springs.
+pub const CONTACT: usize = 1;
+/// Column of the repulsion.
+pub const REPULSION: usize = 2;
+
+/// Wall seconds spent in each part of the evaluations of a run.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Timings {
+    /// Pair search and symbolic analysis (pattern rebuilds).
+    pub search_symbolic: f64,
+    /// Pair evaluation and assembly of R_FU and the right-hand sides.
+    pub assembly: f64,
+    /// Numeric factorization.
+    pub factorization: f64,
+    /// The three back-solves.
+    pub solves: f64,
+    /// Residual check, stresses, γ̇, diagnostics.
+    pub rest: f64,
+}
+
+impl Timings {
+    /// `[search_symbolic, assembly, factorization, solves, rest]`.
+    pub fn as_array(&self) -> [f64; 5] {
+        [self.search_symbolic, self.assembly, self.factorization, self.solves, self.rest]
+    }
+}
+
+/// The three right-hand sides (then solutions), column-major, `3n` each.
+#[derive(Debug, Clone)]
+pub struct Rhs {
+    dim: usize,
+    data: Vec<f64>,
+}
+
+impl Rhs {
+    fn new(n: usize) -> Rhs {
+        Rhs { dim: 3 * n, data: vec![0.0; 9 * n] }
+    }
+    fn add(&mut self, col: usize, k: usize, f: [f64; 3]) {
+        let o = col * self.dim + 3 * k;
+        for c in 0..3 {
+            self.data[o + c] += f[c];
+        }
+    }
+    fn sub(&mut self, col: usize, k: usize, f: [f64; 3]) {
+        self.add(col, k, f.map(|v| -v));
+    }
+    /// Entry `(Fx, Fy, T)` or `(Ux, Uy, ω)` of particle `k` in column `col`.
+    pub fn get(&self, col: usize, k: usize) -> [f64; 3] {
+        let o = col * self.dim + 3 * k;
+        [self.data[o], self.data[o + 1], self.data[o + 2]]
+    }
+    fn column(&self, col: usize) -> &[f64] {
+        &self.data[col * self.dim..(col + 1) * self.dim]
+    }
+}
+
+/// The stress split by mechanism at the final velocities (σ0); the four parts sum to the total.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StressParts {
+    /// Solvent (`σ_xy = γ̇`) and lubrication of the pairs not in contact.
+    pub hydro: Sym2,
+    /// Contact dashpots (their virial, or the frozen-lubrication stresslets).
+    pub dashpot: Sym2,
+    /// Contact springs (virial).
+    pub contact: Sym2,
+    /// Repulsion (virial).
+    pub repulsion: Sym2,
+}
+
+/// Everything one velocity evaluation produces.
+#[derive(Debug, Clone)]
+pub struct Eval {
+    /// Shear rate from the stress condition.
+    pub gdot: f64,
+    /// Non-affine velocities `(Ux − γ̇y, Uy, ω + γ̇/2)`.
+    pub v: Vec<[f64; 3]>,
+    /// Stress per unit γ̇ of the rate-proportional column (solvent and dashpots included), σ0.
+    pub sigma_rate: Sym2,
+    /// Stress of the contact-spring column (spring virial + the hydrodynamic stress the
+    /// springs' velocities induce), σ0.
+    pub sigma_contact: Sym2,
+    /// Stress of the repulsion column, σ0.
+    pub sigma_rep: Sym2,
+    /// Of the three columns, the dashpots' share (rate column per unit γ̇), σ0.
+    pub dashpot_columns: [Sym2; 3],
+    /// Total stress recomputed from the final velocities (independent check), σ0.
+    pub sigma_total: Sym2,
+    /// The total by mechanism, σ0.
+    pub parts: StressParts,
+    /// Largest relative residual `|R q − b|/|b|` of the solves.
+    pub residual: f64,
+    /// Number of contacts.
+    pub n_contacts: usize,
+    /// Frictional contacts (tangential spring force > 0).
+    pub n_frictional: usize,
+    /// Interacting pairs (h ≤ h_max).
+    pub n_interactions: usize,
+    /// Largest overlap `−h` (0 if none).
+    pub max_overlap: f64,
+    /// Smallest reduced gap.
+    pub min_gap: f64,
+    /// Largest slip speed.
+    pub max_slip: f64,
+    /// Largest Coulomb ratio |F_t|/(μ F_n) over contacts (≤ 1 + 1e-12).
+    pub max_coulomb: f64,
+    /// Per pattern pair (inactive pairs carry no data).
+    pub pairs: Vec<PairEval>,
+}
+
+/// What an evaluation reads: the parameters, radii, pattern and the optional thread pool.
+pub struct Context<'a> {
+    /// Parameters.
+    pub params: &'a Params,
+    /// Radii.
+    pub radii: &'a [f64],
+    /// Pattern pairs `(i, j)`, `i < j`.
+    pub pattern: &'a [(usize, usize)],
+    /// Thread pool of the per-pair work (None: serial).
+    pub pool: Option<&'a rayon::ThreadPool>,
+    /// Box side Lx (a).
+    pub lx: f64,
+    /// Box side Ly (a).
+    pub ly: f64,
+    /// Step number (for error messages).
+    pub step: u64,
+}
+
+impl Context<'_> {
+    /// `f(k)` for every pattern pair `k`, in order (in parallel on the pool).
+    fn map_pairs<T: Send>(&self, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
+        let m = self.pattern.len();
+        match self.pool {
+            Some(pool) => pool.install(|| (0..m).into_par_iter().with_min_len(64).map(&f).collect()),
+            None => (0..m).map(f).collect(),
+        }
+    }
+}
+
+/// Per-particle drag block: `a` on translation, `(4/3)a³` on rotation.
+pub fn drag(a: f64) -> [f64; 3] {
+    [a, a, 4.0 / 3.0 * a * a * a]
+}
+
+/// Evaluates every pattern pair at positions `x` (strain `strain`, stretches `stretch`,
+/// stiffness `kn`) and assembles R_FU into `sys` and the right-hand sides at γ̇ = 1. Returns
+/// the pairs, the right-hand sides and the worst (smallest-gap) pair `(i, j, h)`.
+pub fn assemble(
+    ctx: &Context,
+    sys: &mut BlockSystem,
+    x: &[Vec2],
+    strain: f64,
+    stretch: &[Option<Vec2>],
+    kn: f64,
+) -> Result<(Vec<PairEval>, Rhs, (usize, usize, f64)), SimError> {
+    let cell = Cell::lees_edwards(ctx.lx, ctx.ly, strain)?;
+    let radii = ctx.radii;
+    let pairs = ctx.map_pairs(|k| {
+        let (i, j) = ctx.pattern[k];
+        evaluate_pair(i, j, x, radii, &cell, ctx.params, kn, stretch[k])
+    });
+    sys.clear();
+    let n = x.len();
+    let mut rhs = Rhs::new(n);
+    for (k, &a) in radii.iter().enumerate() {
+        let dg = drag(a);
+        sys.add_diag(k, &[[dg[0], 0.0, 0.0], [0.0, dg[1], 0.0], [0.0, 0.0, dg[2]]]);
+    }
+    let mut worst = (0usize, 0usize, f64::INFINITY);
+    for (k, pe) in pairs.iter().enumerate() {
+        if !pe.active() {
+            continue;
+        }
+        let (i, j) = ctx.pattern[k];
+        if pe.h < worst.2 {
+            worst = (i, j, pe.h);
+        }
+        sys.add_diag(i, &pe.blocks.kii);
+        sys.add_diag(j, &pe.blocks.kjj);
+        sys.add_pair(k, &pe.blocks.kij);
+        rhs.add(RATE, i, pe.fe.0);
+        rhs.add(RATE, j, pe.fe.1);
+        if pe.in_contact() {
+            let fi = pe.spring_on_i(radii[i]);
+            rhs.add(CONTACT, i, fi);
+            let t = Vec2::new(-pe.n.y, pe.n.x);
+            rhs.add(CONTACT, j, [-fi[0], -fi[1], radii[j] * pe.ft_spring.dot(&t)]);
+        }
+        if pe.f_rep > 0.0 {
+            let f = pe.f_rep * pe.n;
+            rhs.sub(REPULSION, i, [f.x, f.y, 0.0]);
+            rhs.add(REPULSION, j, [f.x, f.y, 0.0]);
+        }
+    }
+    Ok((pairs, rhs, worst))
+}
+
+/// Factorizes R_FU and solves the three columns in place; returns the largest relative
+/// residual `|R q − b|/|b|`, recomputed from the pair blocks (independent of the factor).
+/// Times the factorization and the solves into `timings`.
+pub fn solve(
+    ctx: &Context,
+    sys: &mut BlockSystem,
+    pairs: &[PairEval],
+    rhs: &mut Rhs,
+    worst: (usize, usize, f64),
+    strain: f64,
+    timings: &mut Timings,
+) -> Result<f64, SimError> {
+    let b = rhs.clone();
+    let t0 = std::time::Instant::now();
+    sys.factor().map_err(|e| SimError::Factorization {
+        step: ctx.step,
+        strain,
+        i: worst.0,
+        j: worst.1,
+        gap: worst.2,
+        detail: e.to_string(),
+    })?;
+    let t1 = std::time::Instant::now();
+    sys.solve(&mut rhs.data, 3);
+    let t2 = std::time::Instant::now();
+    timings.factorization += (t1 - t0).as_secs_f64();
+    timings.solves += (t2 - t1).as_secs_f64();
+    if rhs.data.iter().any(|v| !v.is_finite()) {
+        return Err(SimError::NonFinite { what: "velocity", step: ctx.step, strain });
+    }
+    // Residuals of the three columns in one pass over the pairs.
+    let n = ctx.radii.len();
+    let mut r = Rhs::new(n);
+    for (k, &a) in ctx.radii.iter().enumerate() {
+        let dg = drag(a);
+        for col in 0..3 {
+            let q = rhs.get(col, k);
+            r.add(col, k, [dg[0] * q[0], dg[1] * q[1], dg[2] * q[2]]);
+        }
+    }
+    let applied = ctx.map_pairs(|k| {
+        let pe = &pairs[k];
+        if !pe.active() {
+            return None;
+        }
+        let (i, j) = ctx.pattern[k];
+        Some([0, 1, 2].map(|col| pe.blocks.apply(rhs.get(col, i), rhs.get(col, j))))
+    });
+    for (k, a) in applied.iter().enumerate() {
+        if let Some(cols) = a {
+            let (i, j) = ctx.pattern[k];
+            for (col, (fi, fj)) in cols.iter().enumerate() {
+                r.add(col, i, *fi);
+                r.add(col, j, *fj);
+            }
+        }
+    }
+    let mut residual: f64 = 0.0;
+    let t3 = std::time::Instant::now();
+    for col in 0..3 {
+        let bn: f64 = b.column(col).iter().map(|v| v * v).sum::<f64>().sqrt();
+        if bn > 0.0 {
+            let rn: f64 = r.column(col).iter().zip(b.column(col)).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+            residual = residual.max(rn / bn);
+        }
+    }
+    timings.rest += t3.elapsed().as_secs_f64() + (t3 - t2).as_secs_f64();
+    Ok(residual)
+}
+
+/// The stresses of the three solved columns, γ̇ from the imposed stress, and the final
+/// non-affine velocities `v = γ̇ q_rate + q_contact + q_repulsion`. Returns
+/// `(gdot, v, [σ_rate per unit γ̇, σ_contact, σ_rep], dashpot shares of the three)`, σ0.
+#[allow(clippy::type_complexity)]
+pub fn stresses(
+    ctx: &Context,
+    pairs: &[PairEval],
+    q: &Rhs,
+    strain: f64,
+) -> Result<(f64, Vec<[f64; 3]>, [Sym2; 3], [Sym2; 3]), SimError> {
+    let p = ctx.params;
+    let rot = p.rotation_stresslet;
+    let per_pair = ctx.map_pairs(|k| {
+        let pe = &pairs[k];
+        if !pe.active() {
+            return None;
+        }
+        let (i, j) = ctx.pattern[k];
+        let h = [
+            pe.hydro_stress(q.get(RATE, i), q.get(RATE, j), 1.0, rot),
+            pe.hydro_stress(q.get(CONTACT, i), q.get(CONTACT, j), 0.0, rot),
+            pe.hydro_stress(q.get(REPULSION, i), q.get(REPULSION, j), 0.0, rot),
+        ];
+        Some((h, pe.spring_stress(), pe.repulsion_stress(), pe.in_contact()))
+    });
+    let mut cols: [Sym2; 3] = [[0.0; 3]; 3];
+    let mut dash: [Sym2; 3] = [[0.0; 3]; 3];
+    for (h, spring, rep, contact) in per_pair.iter().flatten() {
+        for c in 0..3 {
+            add_scaled(&mut cols[c], &h[c], 1.0);
+            if *contact {
+                add_scaled(&mut dash[c], &h[c], 1.0);
+            }
+        }
+        add_scaled(&mut cols[CONTACT], spring, 1.0);
+        add_scaled(&mut cols[REPULSION], rep, 1.0);
+    }
+    let scale = SIX_PI / (ctx.lx * ctx.ly);
+    let mut sigma_rate = [0.0, 1.0, 0.0];
+    add_scaled(&mut sigma_rate, &cols[RATE], scale);
+    let sigma_contact = cols[CONTACT].map(|v| v * scale);
+    let sigma_rep = cols[REPULSION].map(|v| v * scale);
+    let dash = dash.map(|d| d.map(|v| v * scale));
+    let gdot = (p.stress - sigma_contact[1] - sigma_rep[1]) / sigma_rate[1];
+    if !gdot.is_finite() {
+        return Err(SimError::NonFinite { what: "shear rate", step: ctx.step, strain });
+    }
+    let v: Vec<[f64; 3]> = (0..ctx.radii.len())
+        .map(|k| {
+            let (a, b, c) = (q.get(RATE, k), q.get(CONTACT, k), q.get(REPULSION, k));
+            [gdot * a[0] + b[0] + c[0], gdot * a[1] + b[1] + c[1], gdot * a[2] + b[2] + c[2]]
+        })
+        .collect();
+    Ok((gdot, v, [sigma_rate, sigma_contact, sigma_rep], dash))
+}
+
+/// Contact statistics, slip velocities (stored in `pairs`) and the total stress recomputed
+/// from the final velocities `v` at shear rate `gdot`, by mechanism (σ0).
+pub struct Diagnostics {
+    /// Total stress, σ0.
+    pub sigma_total: Sym2,
+    /// The total by mechanism, σ0.
+    pub parts: StressParts,
+    /// Contacts.
+    pub n_contacts: usize,
+    /// Frictional contacts.
+    pub n_frictional: usize,
+    /// Interacting pairs.
+    pub n_interactions: usize,
+    /// Largest overlap.
+    pub max_overlap: f64,
+    /// Smallest reduced gap.
+    pub min_gap: f64,
+    /// Largest slip speed.
+    pub max_slip: f64,
+    /// Largest Coulomb ratio.
+    pub max_coulomb: f64,
+}
+
+/// See [`Diagnostics`].
+pub fn diagnostics(ctx: &Context, pairs: &mut [PairEval], v: &[[f64; 3]], gdot: f64) -> Diagnostics {
+    let p = ctx.params;
+    let rot = p.rotation_stresslet;
+    let radii = ctx.radii;
+    let per_pair = ctx.map_pairs(|k| {
+        let pe = &pairs[k];
+        if !pe.active() {
+            return None;
+        }
+        let (i, j) = ctx.pattern[k];
+        let hydro = pe.hydro_stress(v[i], v[j], gdot, rot);
+        let slip = if pe.in_contact() && p.mu_f > 0.0 {
+            // Total relative velocity of j's image and i, total rotations.
+            let du = Vec2::new(v[j][0] - v[i][0] + gdot * pe.d.y, v[j][1] - v[i][1]);
+            crate::contact::slip_velocity(du, v[i][2] - 0.5 * gdot, v[j][2] - 0.5 * gdot, radii[i], radii[j], pe.n)
+        } else {
+            Vec2::zeros()
+        };
+        Some((hydro, pe.spring_stress(), pe.repulsion_stress(), slip))
+    });
+    let mut parts = StressParts { hydro: [0.0, gdot, 0.0], ..Default::default() };
+    let mut sums = StressParts::default();
+    let (mut n_contacts, mut n_fric, mut n_int) = (0, 0, 0);
+    let (mut max_ov, mut min_gap, mut max_slip, mut max_coul) = (0.0f64, f64::INFINITY, 0.0f64, 0.0f64);
+    for (k, item) in per_pair.into_iter().enumerate() {
+        let Some((hydro, spring, rep, slip)) = item else { continue };
+        let pe = &mut pairs[k];
+        n_int += 1;
+        min_gap = min_gap.min(pe.h);
+        if pe.in_contact() {
+            add_scaled(&mut sums.dashpot, &hydro, 1.0);
+            n_contacts += 1;
+            max_ov = max_ov.max(-pe.h);
+            if pe.ft_spring.norm() > 0.0 {
+                n_fric += 1;
+            }
+            if p.mu_f > 0.0 && pe.fn_spring > 0.0 {
+                max_coul = max_coul.max(pe.ft_spring.norm() / (p.mu_f * pe.fn_spring));
+            }
+            pe.slip = slip;
+            max_slip = max_slip.max(slip.norm());
+        } else {
+            add_scaled(&mut sums.hydro, &hydro, 1.0);
+        }
+        add_scaled(&mut sums.contact, &spring, 1.0);
+        add_scaled(&mut sums.repulsion, &rep, 1.0);
+    }
+    let scale = SIX_PI / (ctx.lx * ctx.ly);
+    add_scaled(&mut parts.hydro, &sums.hydro, scale);
+    parts.dashpot = sums.dashpot.map(|x| x * scale);
+    parts.contact = sums.contact.map(|x| x * scale);
+    parts.repulsion = sums.repulsion.map(|x| x * scale);
+    let mut sigma_total = [0.0; 3];
+    for s in [&parts.hydro, &parts.dashpot, &parts.contact, &parts.repulsion] {
+        add_scaled(&mut sigma_total, s, 1.0);
+    }
+    Diagnostics {
+        sigma_total,
+        parts,
+        n_contacts,
+        n_frictional: n_fric,
+        n_interactions: n_int,
+        max_overlap: max_ov,
+        min_gap,
+        max_slip,
+        max_coulomb: max_coul,
+    }
+}
+
+/// The whole evaluation: [`assemble`], [`solve`], [`stresses`], [`diagnostics`].
+pub fn evaluate(
+    ctx: &Context,
+    sys: &mut BlockSystem,
+    x: &[Vec2],
+    strain: f64,
+    stretch: &[Option<Vec2>],
+    kn: f64,
+    timings: &mut Timings,
+) -> Result<Eval, SimError> {
+    let t0 = std::time::Instant::now();
+    let (mut pairs, mut rhs, worst) = assemble(ctx, sys, x, strain, stretch, kn)?;
+    timings.assembly += t0.elapsed().as_secs_f64();
+    let residual = solve(ctx, sys, &pairs, &mut rhs, worst, strain, timings)?;
+    let t2 = std::time::Instant::now();
+    let (gdot, v, [sigma_rate, sigma_contact, sigma_rep], dashpot_columns) = stresses(ctx, &pairs, &rhs, strain)?;
+    let d = diagnostics(ctx, &mut pairs, &v, gdot);
+    timings.rest += t2.elapsed().as_secs_f64();
+    Ok(Eval {
+        gdot,
+        v,
+        sigma_rate,
+        sigma_contact,
+        sigma_rep,
+        dashpot_columns,
+        sigma_total: d.sigma_total,
+        parts: d.parts,
+        residual,
+        n_contacts: d.n_contacts,
+        n_frictional: d.n_frictional,
+        n_interactions: d.n_interactions,
+        max_overlap: d.max_overlap,
+        min_gap: d.min_gap,
+        max_slip: d.max_slip,
+        max_coulomb: d.max_coulomb,
+        pairs,
+    })
+}
