@@ -37,9 +37,16 @@ def test_bad_input_raises_value_error_naming_the_parameter(kwargs, name):
         fs.simulate(**args)
 
 
-def test_overlapping_positions_are_refused():
-    pos = np.array([[1.0, 1.0], [2.5, 1.0], [10.0, 10.0]])
-    with pytest.raises(ValueError, match="overlap"):
+def test_overlaps_start_as_contacts_and_centres_inside_are_refused():
+    # Overlap 20% of the radius (reduced gap -0.2): a contact with an unstretched spring.
+    pos = np.array([[1.0, 1.0], [2.8, 1.0], [10.0, 10.0]])
+    r = fs.simulate(positions=pos, radii=[1.0, 1.0, 1.0], box=(20.0, 20.0), strain=0.01, progress=False,
+                    kn=100.0, record_every=1e-4)
+    assert r.timeseries["max_overlap"][0] == pytest.approx(0.2, rel=1e-9)
+    assert r.timeseries["contact_number"][0] > 0
+    # Centres inside each other's mean radius (reduced gap -1.5): refused, naming the pair.
+    pos = np.array([[1.0, 1.0], [1.5, 1.0], [10.0, 10.0]])
+    with pytest.raises(ValueError, match="particles 0 and 1 overlap"):
         fs.simulate(positions=pos, radii=[1.0, 1.0, 1.0], box=(20.0, 20.0), strain=0.01, progress=False)
     with pytest.raises(ValueError, match="positions"):
         fs.simulate(positions=[[np.nan, 0.0], [5.0, 5.0]], radii=[1.0, 1.0], box=(20.0, 20.0), strain=0.01, progress=False)

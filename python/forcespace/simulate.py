@@ -35,6 +35,7 @@ TIMESERIES_UNITS = {
     "viscosity_hydro": "eta0",
     "viscosity_contact": "eta0",
     "viscosity_repulsion": "eta0",
+    "viscosity_dashpot": "eta0",
     "sigma_xx": "sigma0",
     "shear_stress": "sigma0",
     "sigma_yy": "sigma0",
@@ -53,7 +54,8 @@ TIMESERIES_UNITS = {
 }
 
 #: Quantities averaged in the steady-state summary.
-SUMMARY_KEYS = ("viscosity", "viscosity_hydro", "viscosity_contact", "viscosity_repulsion", "shear_rate",
+SUMMARY_KEYS = ("viscosity", "viscosity_hydro", "viscosity_contact", "viscosity_repulsion", "viscosity_dashpot",
+                "shear_rate",
                 "mu", "particle_pressure", "N1", "contact_number", "frictional_fraction")
 
 #: Parts of a step timed by the engine (``SimulationResult.meta["timings_s"]``, wall seconds of
@@ -70,8 +72,10 @@ class SimulationResult:
     units in :data:`TIMESERIES_UNITS`). ``summary``: steady-state means and errors
     (``<key>`` and ``<key>_err`` for :data:`SUMMARY_KEYS`), ``transient`` (strain discarded),
     ``n_rows``. ``snapshots``: :class:`forcespace.Snapshot` list at the requested strains.
-    ``outcome``: ``"finished"``, ``"jammed"`` (γ̇ ≈ 0 under the imposed stress: shear jammed)
-    or ``"interrupted"`` (Ctrl-C; everything computed so far is kept). ``checkpoint``: the state
+    ``outcome``: ``"finished"``, ``"jammed"`` (γ̇ ≈ 0 under the imposed stress: shear jammed),
+    ``"stalled"`` (γ̇ below ``min_shear_rate`` for ``jam_steps`` steps: a crawl near jamming),
+    ``"wall_limit"`` (``max_wall_s`` reached; resumable) or ``"interrupted"`` (Ctrl-C; everything
+    computed so far is kept). ``checkpoint``: the state
     to resume from. ``steps_per_second``, ``wall_time`` (s). ``meta``: ``timings_s`` (wall seconds
     by :data:`TIMING_PARTS`) and ``symbolic_analyses`` (pattern rebuilds).
     """
@@ -131,7 +135,7 @@ def steady_state_summary(timeseries: dict, transient: float) -> dict:
     return out
 
 
-def _validated_positions(positions, radii, box):
+def _validated_positions(positions, radii, box, shear_offset=0.0):
     pos = np.ascontiguousarray(np.asarray(positions, dtype=np.float64))
     if pos.ndim != 2 or pos.shape[1] != 2:
         raise ValueError(f"positions must have shape (n, 2), got {pos.shape}")
@@ -146,17 +150,22 @@ def _validated_positions(positions, radii, box):
         raise ValueError("radii must be finite and > 0")
     if box is None:
         raise ValueError("box = (Lx, Ly) must be given with positions")
-    lx, ly = (_check_number("box", b, lambda v: v > 0, "Lx, Ly > 0") for b in box)
-    cell = _core.Cell.lees_edwards(lx, ly, 0.0)
+    try:
+        lx, ly = (_check_number("box", b, lambda v: v > 0, "Lx, Ly > 0") for b in box)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"box must be (Lx, Ly) with Lx, Ly > 0: {e}") from None
+    offset = _check_number("shear_offset", shear_offset, lambda v: True, "a finite length (a)")
+    strain0 = (offset % lx) / ly
+    cell = _core.Cell.lees_edwards(lx, ly, strain0)
     cut = min(2.0 * rad.max(), cell.max_cutoff)
     i, j, _d, r, _o = cell.pairs_within(pos, cut)
-    gap = r - rad[i] - rad[j]
-    if gap.size and gap.min() < 0:
+    gap = (2.0 * r / (rad[i] + rad[j]) - 2.0) if r.size else np.zeros(0)
+    if gap.size and gap.min() <= -1.0:
         k = int(np.argmin(gap))
-        raise ValueError(f"positions: particles {int(i[k])} and {int(j[k])} overlap (surface gap {gap[k]:.3e}); "
-                         "initial positions must not overlap")
+        raise ValueError(f"positions: particles {int(i[k])} and {int(j[k])} overlap by a reduced gap {gap[k]:.3f} "
+                         "(allowed: > -1, i.e. the centres outside each other's mean radius)")
     wrapped, _ = cell.wrap(pos, True)
-    return wrapped, rad, lx, ly
+    return wrapped, rad, lx, ly, strain0
 
 
 def _snapshot_from(d: dict, stress: float, mu_f: float, repulsion: bool) -> Snapshot:
@@ -184,20 +193,37 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
              record_every=0.01, integrator="pc", disp_max=1e-3, mu_f=1.0, repulsion=True, lambda_=0.02,
              delta=1e-3, h_max=0.5, kt_ratio=0.5, kn=None, kn_initial=None, max_overlap=0.03,
              dt_max=0.05, skin=0.15, jam_eta=1e7, jam_steps=5000, progress=True,
-             chunk_steps=200) -> SimulationResult:
+             chunk_steps=200, dashpot="relaxation", contact_relaxation_time=1e-3, dt_rule="lfdem",
+             rotation_stresslet="yh", threads=1, min_shear_rate=0.0, max_wall_s=None, shear_offset=0.0,
+             contacts=None) -> SimulationResult:
     """Run a stress-controlled simulation up to ``strain`` and return a :class:`SimulationResult`.
 
     Configuration: a seeded random non-overlapping bidisperse packing of ``n`` particles (radii
-    1 and 1.4, equal area per species) at area fraction ``phi`` (0 < φ ≤ 0.83), or the user's
-    ``positions`` (n, 2), ``radii`` and ``box = (Lx, Ly)`` (no overlaps allowed; φ computed).
+    1 and 1.4, equal area per species) at area fraction ``phi`` (0 < φ ≤ 0.83), or any state:
+    the user's ``positions`` (n, 2), ``radii`` and ``box = (Lx, Ly)`` (φ computed), with the
+    Lees–Edwards ``shear_offset`` Δ (a; the +y image is shifted by Δ along x, the run starts at
+    strain Δ/Ly) and overlapping pairs allowed (reduced gap > −1): they start as contacts whose
+    tangential springs are unstretched, unless ``contacts = (pairs (m, 2), stretch (m, 2))``
+    gives their stretch (a checkpoint's ``contact_pairs``/``contact_stretch``).
 
     Physics parameters (defaults of the supplement): ``stress`` σ_xy in σ0 (> 0); ``delta``
     lubrication regularization; ``h_max`` lubrication range (reduced gap); ``repulsion`` on/off,
     ``lambda_`` its Debye length; ``mu_f`` friction (0: frictionless, no tangential springs);
     ``kt_ratio`` = k_t/k_n; stiffness: fixed ``kn`` (F0/a) or automatic (start ``kn_initial``,
     default 1000·max(σ, 1), raised to keep the overlap ≤ ``max_overlap`` of the mean radius).
+    Contact dashpot: ``dashpot="relaxation"`` (default; LF_DEM's contact relaxation time
+    ``contact_relaxation_time`` t_r, 6πη0a²/F0: normal coefficient 4·k_n·t_r in place of
+    1/(h + δ), tangential ln(1/δ), following the adapted k_n) or ``"lubrication"`` (the
+    lubrication frozen at h = 0; 25× LF_DEM's normal damping at k_n = 1e4). Rotation term of the
+    lubrication stresslet: ``rotation_stresslet="yh"`` (reciprocal theorem, default) or ``"ym"``
+    (LF_DEM's).
     Numerics: ``integrator`` "pc" (predictor–corrector) or "euler"; ``disp_max`` (largest
-    non-affine displacement and strain per step), ``dt_max``, ``skin`` (pattern skin, a).
+    non-affine displacement and strain per step), ``dt_rule`` "lfdem" (default: non-affine
+    translational and contact sliding speeds, LF_DEM's) or "rim" (rim speeds a|ω| too),
+    ``dt_max``, ``skin`` (pattern skin, a); ``threads`` for the per-pair work (results are
+    bitwise identical for any thread count).
+    End conditions besides ``strain``: ``min_shear_rate`` (F0/(6πη0a²); 0 = off) ends a crawl
+    as ``"stalled"``; ``max_wall_s`` (seconds of this call) ends it as ``"wall_limit"``.
     Shear jamming: the run ends with ``outcome = "jammed"`` after ``jam_steps`` consecutive steps
     with η_r = σ/γ̇ > ``jam_eta`` (or γ̇ ≤ 0).
 
@@ -218,11 +244,26 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
     checkpoint_every = _check_number("checkpoint_every", checkpoint_every, lambda v: v > 0, "checkpoint_every > 0")
     if integrator not in ("pc", "euler"):
         raise ValueError(f"integrator must be 'pc' or 'euler', got {integrator!r}")
+    if dashpot not in ("relaxation", "lubrication"):
+        raise ValueError(f"dashpot must be 'relaxation' or 'lubrication', got {dashpot!r}")
+    if dt_rule not in ("lfdem", "rim"):
+        raise ValueError(f"dt_rule must be 'lfdem' or 'rim', got {dt_rule!r}")
+    if rotation_stresslet not in ("yh", "ym"):
+        raise ValueError(f"rotation_stresslet must be 'yh' or 'ym', got {rotation_stresslet!r}")
+    contact_relaxation_time = _check_number("contact_relaxation_time", contact_relaxation_time,
+                                            lambda v: 0 < v <= 1, "0 < contact_relaxation_time <= 1 (6*pi*eta0*a^2/F0)")
+    min_shear_rate = _check_number("min_shear_rate", min_shear_rate, lambda v: v >= 0, "min_shear_rate >= 0 (0: off)")
+    if max_wall_s is not None:
+        max_wall_s = _check_number("max_wall_s", max_wall_s, lambda v: v > 0, "max_wall_s > 0 (seconds)")
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or not 1 <= threads <= 256:
+        raise ValueError(f"threads must be an integer in 1..256, got {threads!r}")
     snap_at = sorted(_check_number("snapshot_strains", s, lambda v: v >= 0, "each >= 0") for s in snapshot_strains)
     opts = dict(delta=delta, h_max=h_max, repulsion=bool(repulsion), lambda_=lambda_, mu_f=mu_f, kt_ratio=kt_ratio,
                 kn_fixed=None if kn is None else float(kn), kn_initial=None if kn_initial is None else float(kn_initial),
                 max_overlap=max_overlap, integrator=integrator, disp_max=disp_max, dt_max=dt_max, skin=skin,
-                jam_eta=jam_eta, jam_steps=int(jam_steps), record_every=record_every)
+                jam_eta=jam_eta, jam_steps=int(jam_steps), record_every=record_every, dashpot=dashpot,
+                contact_relaxation_time=contact_relaxation_time, dt_rule=dt_rule,
+                rotation_stresslet=rotation_stresslet, min_shear_rate=min_shear_rate)
     if positions is None:
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
             raise ValueError(f"n must be an integer >= 2, got {n!r}")
@@ -234,7 +275,7 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     else:
-        pos, rad, lx, ly = _validated_positions(positions, radii, box)
+        pos, rad, lx, ly, strain0 = _validated_positions(positions, radii, box, shear_offset)
         if pos.shape[0] < 2:
             raise ValueError(f"n = {pos.shape[0]} is out of range: n >= 2")
         phi = float(np.pi * np.sum(rad ** 2) / (lx * ly))
@@ -242,6 +283,15 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
             raise ValueError(f"phi = {phi} (from positions, radii, box) is out of range: 0 < phi < 1")
         n = pos.shape[0]
     params = dict(phi=phi, stress=stress, n=int(n), strain=strain, seed=int(seed), **opts)
+    cpairs, cstretch = None, None
+    if contacts is not None:
+        if positions is None:
+            raise ValueError("contacts (pairs, stretch) can only be given with positions")
+        try:
+            cpairs = np.ascontiguousarray(np.asarray(contacts[0], dtype=np.int64).reshape(-1, 2))
+            cstretch = np.ascontiguousarray(np.asarray(contacts[1], dtype=np.float64).reshape(-1, 2))
+        except (TypeError, ValueError, IndexError) as e:
+            raise ValueError(f"contacts must be (pairs (m, 2) int, stretch (m, 2) float): {e}") from None
 
     timeseries: dict = {}
     state = None
@@ -256,12 +306,12 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
         if positions is None:
             pk = _core.random_packing(int(n), phi, int(seed))
             pos, rad, lx, ly = pk["positions"], pk["radii"], pk["l"], pk["l"]
-        state = dict(positions=pos, radii=rad, lx=lx, ly=ly, strain=0.0, time=0.0, step=0, kn=None,
-                     contact_pairs=None, contact_stretch=None)
+        state = dict(positions=pos, radii=rad, lx=lx, ly=ly, strain=0.0 if positions is None else strain0,
+                     time=0.0, step=0, kn=None, contact_pairs=cpairs, contact_stretch=cstretch)
     sim = _core.Suspension(
         stress, state["positions"], state["radii"], state["lx"], state["ly"], strain=state["strain"],
         time=state["time"], step=int(state["step"]), kn=state["kn"], contact_pairs=state["contact_pairs"],
-        contact_stretch=state["contact_stretch"], **opts)
+        contact_stretch=state["contact_stretch"], threads=int(threads), **opts)
     snap_at = [s for s in snap_at if s >= state["strain"] - 1e-12 and not any(abs(x.strain - s) < record_every for x in snapshots)]
 
     bar = None
@@ -291,8 +341,11 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
                 bar.update(max(0.0, round(sim.strain - cur, 6)))
                 el = _time.perf_counter() - t0
                 bar.set_postfix(steps_per_s=f"{(sim.state()['step'] - step0) / max(el, 1e-9):.0f}")
-            if out == "jammed":
-                outcome = "jammed"
+            if out in ("jammed", "stalled"):
+                outcome = out
+                break
+            if max_wall_s is not None and _time.perf_counter() - t0 >= max_wall_s:
+                outcome = "wall_limit"
                 break
             if sim.strain >= next_ckpt:  # a checkpoint is due (written only with a results file)
                 if results is not None:
@@ -359,7 +412,11 @@ def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outc
 
 #: Parameters a resumed run must share with its checkpoint (the system and its physics); the
 #: numerics (integrator, disp_max, dt_max, skin, record_every, jamming criterion) may change.
-RESUME_FIXED = ("n", "seed", "mu_f", "repulsion", "lambda_", "delta", "h_max", "kt_ratio", "kn_fixed", "max_overlap")
+RESUME_FIXED = ("n", "seed", "mu_f", "repulsion", "lambda_", "delta", "h_max", "kt_ratio", "kn_fixed", "max_overlap",
+                "dashpot", "contact_relaxation_time", "rotation_stresslet")
+
+#: Values of parameters that results files written before they existed were run with.
+_RESUME_LEGACY = {"dashpot": "lubrication", "rotation_stresslet": "yh"}
 
 
 def _check_resume_params(stored, params, path) -> None:
@@ -367,7 +424,12 @@ def _check_resume_params(stored, params, path) -> None:
     if not stored:
         return
     bad = []
+    stored = {**_RESUME_LEGACY, **stored}
+    if stored.get("dashpot") != "relaxation":
+        stored.pop("contact_relaxation_time", None)  # not used by the other dashpot
     for k in RESUME_FIXED:
+        if k == "contact_relaxation_time" and params.get("dashpot") != "relaxation":
+            continue
         if k in stored and k in params:
             a, b = stored[k], params[k]
             if not (a == b or (isinstance(a, float) and isinstance(b, float) and math.isclose(a, b, rel_tol=1e-12))):

@@ -2,7 +2,7 @@
 //! No physics here: numpy ↔ Rust, errors → ValueError, the GIL released around stepping.
 
 use forcespace_cell::Vec2;
-use forcespace_suspension::{self as fs, Integrator, Outcome, Params, Simulation, State, Stiffness};
+use forcespace_suspension::{self as fs, Dashpot, DtRule, Integrator, Outcome, Params, RotationStresslet, Simulation, State, Stiffness};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -45,7 +45,9 @@ impl PySuspension {
         contact_pairs = None, contact_stretch = None, delta = 1e-3, h_max = 0.5, repulsion = true,
         lambda_ = 0.02, mu_f = 1.0, kt_ratio = 0.5, kn_fixed = None, kn_initial = None, max_overlap = 0.03,
         stiffness_window = 200, integrator = "pc", disp_max = 1e-3, dt_max = 0.05, skin = 0.15,
-        jam_eta = 1e7, jam_steps = 5000, record_every = 0.01))]
+        jam_eta = 1e7, jam_steps = 5000, record_every = 0.01, dashpot = "relaxation",
+        contact_relaxation_time = 1e-3, dt_rule = "lfdem", rotation_stresslet = "yh", threads = 1,
+        min_shear_rate = 0.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         stress: f64,
@@ -76,6 +78,12 @@ impl PySuspension {
         jam_eta: f64,
         jam_steps: u64,
         record_every: f64,
+        dashpot: &str,
+        contact_relaxation_time: f64,
+        dt_rule: &str,
+        rotation_stresslet: &str,
+        threads: usize,
+        min_shear_rate: f64,
     ) -> PyResult<Self> {
         let mut p = Params::new(stress);
         p.delta = delta;
@@ -97,6 +105,35 @@ impl PySuspension {
                 )));
             }
         };
+        p.dashpot = match dashpot {
+            "relaxation" => Dashpot::Relaxation { time: contact_relaxation_time },
+            "lubrication" => Dashpot::Lubrication,
+            other => {
+                return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                    "dashpot must be 'relaxation' (LF_DEM's contact relaxation time) or 'lubrication' (lubrication frozen at contact), got {other:?}"
+                )));
+            }
+        };
+        p.dt_rule = match dt_rule {
+            "lfdem" => DtRule::Lfdem,
+            "rim" => DtRule::RimSpeed,
+            other => {
+                return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                    "dt_rule must be 'lfdem' (non-affine and sliding speeds) or 'rim' (rim speeds too), got {other:?}"
+                )));
+            }
+        };
+        p.rotation_stresslet = match rotation_stresslet {
+            "yh" => RotationStresslet::Yh,
+            "ym" => RotationStresslet::Ym,
+            other => {
+                return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                    "rotation_stresslet must be 'yh' (reciprocal theorem) or 'ym' (LF_DEM), got {other:?}"
+                )));
+            }
+        };
+        p.threads = threads;
+        p.min_shear_rate = min_shear_rate;
         p.disp_max = disp_max;
         p.dt_max = dt_max;
         p.skin = skin;
@@ -125,8 +162,8 @@ impl PySuspension {
         Ok(PySuspension { inner })
     }
 
-    /// Steps (GIL released) until strain ≥ target, `max_steps` steps, or jamming; returns
-    /// "reached", "steps" or "jammed".
+    /// Steps (GIL released) until strain ≥ target, `max_steps` steps, jamming or a stall;
+    /// returns "reached", "steps", "jammed" or "stalled".
     fn advance(&mut self, py: Python<'_>, target: f64, max_steps: u64) -> PyResult<&'static str> {
         let sim = &mut self.inner;
         let out = py.detach(|| sim.advance(target, max_steps)).map_err(value_error)?;
@@ -134,6 +171,7 @@ impl PySuspension {
             Outcome::Reached => "reached",
             Outcome::Steps => "steps",
             Outcome::Jammed => "jammed",
+            Outcome::Stalled => "stalled",
         })
     }
 
@@ -153,6 +191,7 @@ impl PySuspension {
         col!("viscosity_hydro", |r| r.eta_hydro);
         col!("viscosity_contact", |r| r.eta_contact);
         col!("viscosity_repulsion", |r| r.eta_rep);
+        col!("viscosity_dashpot", |r| r.eta_dashpot);
         col!("sigma_xx", |r| r.sigma[0]);
         col!("shear_stress", |r| r.sigma[1]);
         col!("sigma_yy", |r| r.sigma[2]);
@@ -189,6 +228,7 @@ impl PySuspension {
         d.set_item("contact_tangential", vec2_array(&s.contact_tangential).into_pyarray(py))?;
         d.set_item("repulsion", vec2_array(&s.repulsion).into_pyarray(py))?;
         d.set_item("lubrication", vec2_array(&s.lubrication).into_pyarray(py))?;
+        d.set_item("dashpot", vec2_array(&s.dashpot).into_pyarray(py))?;
         d.set_item("contact_state", Array1::from(s.contact_state.clone()).into_pyarray(py))?;
         d.set_item("velocities", vec2_array(&s.velocities).into_pyarray(py))?;
         d.set_item("angular_velocities", Array1::from(s.omegas.clone()).into_pyarray(py))?;
