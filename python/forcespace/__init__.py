@@ -14,7 +14,7 @@ except PackageNotFoundError:  # running from a source tree
 
 from .cell import Cell  # noqa: E402
 from .snapshot import FORCE_KINDS, Snapshot  # noqa: E402
-from .simulate import simulate  # noqa: E402
+from .simulate import continue_from, simulate  # noqa: E402
 from .lfdem import read_lfdem  # noqa: E402
 from .tiling import Tiling, tile  # noqa: E402
 from .correlation import g2, lobe_angles, radial_g2  # noqa: E402
@@ -22,7 +22,7 @@ from .fitting import fit_eq18, fit_g2  # noqa: E402
 
 __all__ = ["Cell", "FORCE_KINDS", "Snapshot", "__version__", "read_lfdem"]
 __all__ += ["Tiling", "tile", "g2", "radial_g2", "lobe_angles", "fit_eq18", "fit_g2"]
-__all__ += ["simulate"]
+__all__ += ["simulate", "continue_from"]
 from .potential import PairPotential  # noqa: E402
 from .vertexgas import VertexGas, gamma_box  # noqa: E402
 from .freeenergy import epsilon_eq28, epsilon_staged, free_energy, mu_theory  # noqa: E402

@@ -237,13 +237,33 @@ def _import_lfdem(args) -> int:
     help="run one stress-controlled simulation (phi, sigma) into a results file; resumes from its "
          "checkpoint, Ctrl-C stops cleanly (exit code 130) keeping what was computed",
     arguments=[
-        arg("--phi", type=float, required=True, help="area fraction (0 < phi <= 0.83)"),
-        arg("--stress", type=float, required=True, help="imposed shear stress sigma_xy in sigma0 (> 0)"),
+        arg("--phi", type=float, default=None, help="area fraction (0 < phi <= 0.83); not with --from"),
+        arg("--stress", type=float, default=None,
+            help="imposed shear stress sigma_xy in sigma0 (> 0); with --from, default: the snapshot's"),
         arg("--n", type=positive_int, default=2000, help="number of particles (default 2000)"),
         arg("--strain", type=float, default=20.0, help="total strain to reach (default 20)"),
         arg("--seed", type=int, default=0, help="seed of the initial packing (default 0)"),
         arg("--out", required=True, metavar="FILE", help="results file (.h5); an existing checkpoint of the point is resumed"),
         arg("--fresh", action="store_true", help="ignore a checkpoint in FILE and start from a new packing"),
+        arg("--from", dest="from_file", default=None, metavar="FILE",
+            help="continue from a snapshot of this results file (ours or an imported LF_DEM run, "
+                 "forcespace import-lfdem); --strain is then the strain to add; tangential springs start unstretched"),
+        arg("--from-snapshot", type=int, default=-1, metavar="K",
+            help="which snapshot of --from FILE (index in strain order, default -1: the last)"),
+        arg("--from-point", type=float, nargs=2, default=None, metavar=("PHI", "SIGMA"),
+            help="the point of --from FILE holding the snapshot (needed if it has several)"),
+        arg("--dashpot", choices=["relaxation", "lubrication"], default="relaxation",
+            help="contact dashpot: LF_DEM's relaxation-time model (default) or the lubrication frozen at contact"),
+        arg("--contact-relaxation-time", type=float, default=1e-3,
+            help="contact relaxation time t_r of the relaxation dashpot, 6*pi*eta0*a^2/F0 (default 1e-3)"),
+        arg("--dt-rule", choices=["lfdem", "rim"], default="lfdem",
+            help="time-step rule: non-affine and sliding speeds (LF_DEM's, default) or rim speeds too"),
+        arg("--rotation-stresslet", choices=["yh", "ym"], default="yh",
+            help="rotation term of the lubrication stresslet: YH (reciprocal theorem, default) or YM (LF_DEM's)"),
+        arg("--threads", type=positive_int, default=1, help="threads for the per-pair work (default 1; results identical)"),
+        arg("--min-shear-rate", type=float, default=0.0,
+            help="end the run as 'stalled' when the shear rate stays below this (F0/(6 pi eta0 a^2); default 0: off)"),
+        arg("--max-wall-s", type=float, default=None, help="end the run (resumable) after this many seconds"),
         arg("--integrator", choices=["pc", "euler"], default="pc", help="predictor-corrector (default) or Euler"),
         arg("--disp-max", type=float, default=1e-3, help="largest non-affine displacement and strain per step, a (default 1e-3)"),
         arg("--kn", type=float, default=None, help="fixed normal stiffness k_n in F0/a (default: adapted for <= 3%% overlap)"),
@@ -256,14 +276,51 @@ def _import_lfdem(args) -> int:
         arg("--quiet", action="store_true", help="no progress bar"),
     ],
 )
-def _simulate(args) -> int:
-    from .simulate import simulate
+def _from_snapshot(path, index: int, point):
+    """Snapshot ``index`` (strain order) of the simulation stage of ``point`` in ``path``."""
+    from . import io
 
-    r = simulate(phi=args.phi, stress=args.stress, n=args.n, strain=args.strain, seed=args.seed,
-                 results=args.out, resume=not args.fresh and os.path.exists(args.out),
-                 integrator=args.integrator, disp_max=args.disp_max, kn=args.kn, mu_f=args.mu_f,
-                 repulsion=not args.no_repulsion, snapshot_strains=args.snapshot or (),
-                 transient=args.transient, checkpoint_every=args.checkpoint_every, progress=not args.quiet)
+    with io.open_results(path, "r") as f:
+        points = io.list_points(f)
+        if point is None:
+            if len(points) != 1:
+                raise ValueError(f"--from {path}: it holds {len(points)} points {points}; choose one with --from-point PHI SIGMA")
+            point = points[0]
+        try:
+            g = io.stage_group(io.point_group(f, *point), "simulation")
+            names = io.list_snapshots(g["snapshots"])
+        except KeyError:
+            raise ValueError(f"--from {path}: no simulation snapshots at point {tuple(point)}") from None
+        if not names:
+            raise ValueError(f"--from {path}: point {tuple(point)} has no snapshots")
+        if not -len(names) <= index < len(names):
+            raise ValueError(f"--from-snapshot = {index} is out of range: {-len(names)} <= K < {len(names)} ({path})")
+        return io.read_snapshot(g["snapshots"][names[index]])
+
+
+def _simulate(args) -> int:
+    from .simulate import continue_from, simulate
+
+    common = dict(results=args.out, resume=not args.fresh and os.path.exists(args.out),
+                  integrator=args.integrator, disp_max=args.disp_max, kn=args.kn, mu_f=args.mu_f,
+                  repulsion=not args.no_repulsion, snapshot_strains=args.snapshot or (),
+                  transient=args.transient, checkpoint_every=args.checkpoint_every, progress=not args.quiet,
+                  dashpot=args.dashpot, contact_relaxation_time=args.contact_relaxation_time,
+                  dt_rule=args.dt_rule, rotation_stresslet=args.rotation_stresslet, threads=args.threads,
+                  min_shear_rate=args.min_shear_rate, max_wall_s=args.max_wall_s)
+    if args.from_file is not None:
+        if args.phi is not None:
+            raise ValueError("--phi cannot be given with --from (the snapshot fixes it)")
+        snap = _from_snapshot(args.from_file, args.from_snapshot, args.from_point)
+        if common["resume"]:
+            raise ValueError(f"--out {args.out} exists: --from starts a new run; use --fresh to overwrite its point "
+                             "or another --out")
+        r = continue_from(snap, args.strain, stress=args.stress, **common)
+        args.phi, args.stress, args.n = r.params["phi"], r.params["stress"], r.params["n"]
+    else:
+        if args.phi is None or args.stress is None:
+            raise ValueError("--phi and --stress are required (unless --from FILE)")
+        r = simulate(phi=args.phi, stress=args.stress, n=args.n, strain=args.strain, seed=args.seed, **common)
     s = r.summary
 
     def pm(k, unit=""):

@@ -135,7 +135,7 @@ def steady_state_summary(timeseries: dict, transient: float) -> dict:
     return out
 
 
-def _validated_positions(positions, radii, box, shear_offset=0.0):
+def _validated_positions(positions, radii, box, shear_offset=0.0, start_strain=None):
     pos = np.ascontiguousarray(np.asarray(positions, dtype=np.float64))
     if pos.ndim != 2 or pos.shape[1] != 2:
         raise ValueError(f"positions must have shape (n, 2), got {pos.shape}")
@@ -156,6 +156,13 @@ def _validated_positions(positions, radii, box, shear_offset=0.0):
         raise ValueError(f"box must be (Lx, Ly) with Lx, Ly > 0: {e}") from None
     offset = _check_number("shear_offset", shear_offset, lambda v: True, "a finite length (a)")
     strain0 = (offset % lx) / ly
+    if start_strain is not None:
+        g = _check_number("start_strain", start_strain, lambda v: v >= 0, "start_strain >= 0")
+        mismatch = abs(((g * ly - offset + 0.5 * lx) % lx) - 0.5 * lx)
+        if mismatch > 1e-6 * lx:
+            raise ValueError(f"start_strain = {g!r} does not match shear_offset = {offset!r}: the Lees-Edwards "
+                             f"offset of strain {g} is {(g * ly) % lx:.6g} (mod Lx = {lx:g})")
+        strain0 = g
     cell = _core.Cell.lees_edwards(lx, ly, strain0)
     cut = min(2.0 * rad.max(), cell.max_cutoff)
     i, j, _d, r, _o = cell.pairs_within(pos, cut)
@@ -195,14 +202,15 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
              dt_max=0.05, skin=0.15, jam_eta=1e7, jam_steps=5000, progress=True,
              chunk_steps=200, dashpot="relaxation", contact_relaxation_time=1e-3, dt_rule="lfdem",
              rotation_stresslet="yh", threads=1, min_shear_rate=0.0, max_wall_s=None, shear_offset=0.0,
-             contacts=None) -> SimulationResult:
+             start_strain=None, contacts=None) -> SimulationResult:
     """Run a stress-controlled simulation up to ``strain`` and return a :class:`SimulationResult`.
 
     Configuration: a seeded random non-overlapping bidisperse packing of ``n`` particles (radii
     1 and 1.4, equal area per species) at area fraction ``phi`` (0 < φ ≤ 0.83), or any state:
     the user's ``positions`` (n, 2), ``radii`` and ``box = (Lx, Ly)`` (φ computed), with the
-    Lees–Edwards ``shear_offset`` Δ (a; the +y image is shifted by Δ along x, the run starts at
-    strain Δ/Ly) and overlapping pairs allowed (reduced gap > −1): they start as contacts whose
+    Lees–Edwards ``shear_offset`` Δ (a; the +y image is shifted by Δ along x; the run starts at
+    strain ``start_strain``, which must agree with Δ modulo Lx/Ly, default Δ/Ly) and overlapping
+    pairs allowed (reduced gap > −1): they start as contacts whose
     tangential springs are unstretched, unless ``contacts = (pairs (m, 2), stretch (m, 2))``
     gives their stretch (a checkpoint's ``contact_pairs``/``contact_stretch``).
 
@@ -275,7 +283,7 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     else:
-        pos, rad, lx, ly, strain0 = _validated_positions(positions, radii, box, shear_offset)
+        pos, rad, lx, ly, strain0 = _validated_positions(positions, radii, box, shear_offset, start_strain)
         if pos.shape[0] < 2:
             raise ValueError(f"n = {pos.shape[0]} is out of range: n >= 2")
         phi = float(np.pi * np.sum(rad ** 2) / (lx * ly))
@@ -375,6 +383,32 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
     if results is not None:
         _write(results, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome=outcome)
     return res
+
+
+def continue_from(snapshot: Snapshot, strain: float, *, stress=None, **kwargs) -> SimulationResult:
+    """Continue a run from ``snapshot`` (a :class:`forcespace.Snapshot`: ours, an imported
+    LF_DEM run's, or a user's) for ``strain`` more strain units: its positions, radii, box,
+    Lees–Edwards offset and strain, at its imposed ``stress`` unless given (σ0). Pairs that
+    overlap start as contacts with **unstretched tangential springs** (a snapshot does not hold
+    the springs' stretch; a checkpoint does), so the frictional forces rebuild over a strain of
+    order k_t-stretch/rate, ~1e-2. Other keywords go to :func:`simulate` (e.g. ``kn``,
+    ``results``, ``snapshot_strains``); the time series starts at the snapshot's strain.
+    Raises ``ValueError`` if the snapshot's cell is not a Lees–Edwards box."""
+    m = np.asarray(snapshot.cell_matrix, dtype=np.float64)
+    if abs(m[1, 0]) > 1e-12 * abs(m[1, 1]) or m[0, 0] <= 0 or m[1, 1] <= 0:
+        raise ValueError("snapshot: its cell must be a Lees-Edwards box with lattice vectors (Lx, 0) and (delta, Ly)")
+    lx, delta, ly = float(m[0, 0]), float(m[0, 1]), float(m[1, 1])
+    if stress is None:
+        stress = snapshot.stress
+    if stress is None or not math.isfinite(float(stress)):
+        raise ValueError("stress must be given: the snapshot has no imposed stress")
+    strain = _check_number("strain", strain, lambda v: v > 0, "strain > 0 (strain units to add)")
+    g0 = float(snapshot.strain) if np.isfinite(snapshot.strain) and snapshot.strain >= 0 else None
+    if g0 is not None and abs((((g0 * ly - delta) + 0.5 * lx) % lx) - 0.5 * lx) > 1e-6 * lx:
+        g0 = None  # strain and offset disagree (e.g. a file that wraps the offset differently)
+    start = g0 if g0 is not None else (delta % lx) / ly
+    return simulate(stress=float(stress), positions=snapshot.positions, radii=snapshot.radii, box=(lx, ly),
+                    shear_offset=delta, start_strain=start, strain=start + strain, **kwargs)
 
 
 def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome):

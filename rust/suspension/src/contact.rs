@@ -1,8 +1,10 @@
 //! Frictional spring contacts (spec §4): normal spring, tangential stretch, Coulomb sliding.
 //!
 //! A contact exists while the reduced gap `h = 2r/ρ − 2 ≤ 0`. Normal spring: the force on i is
-//! `−F_n n` with `F_n = k_n (ρ/2)(−h)` (= `k_n × overlap length`), so the force of i on j is
-//! `+F_n n`. Tangential spring: the force **on i** is `F_t = k_t (ρ/2) ξ`, with the stretch `ξ`
+//! `−F_n n` with `F_n = k_n (ρ/2) δ`, δ = `(ρ/2)(−h)` the overlap length (spec §4: "k_n ρ/2 ·
+//! overlap"; LF_DEM's `k_n (ρ/2)² (−h)`, checked against its output pair by pair), so the force
+//! of i on j is `+F_n n`. (Until 2026-12-17 this was `k_n δ`, softer by ρ/2 = 1.2–1.4 for pairs
+//! with a large sphere.) Tangential spring: the force **on i** is `F_t = k_t (ρ/2) ξ`, with the stretch `ξ`
 //! (a length, in the tangent plane) advanced by the slip of j relative to i. Torques:
 //! `T_i = a_i (n × F_t)_z = a_i F_t·t`, `T_j = a_j F_t·t`. Coulomb's law is applied to the spring
 //! forces: if `|F_t| > μ_f F_n`, ξ is rescaled onto the cone and the contact slides.
@@ -56,7 +58,7 @@ pub fn project(xi: Vec2, n: Vec2) -> Vec2 {
 /// plane). Applies Coulomb: returns the forces, the (possibly rescaled) stretch and the state.
 pub fn forces(s: &Springs, rho: f64, h: f64, xi: Vec2) -> (ContactForce, Vec2, i8) {
     let half = 0.5 * rho;
-    let fn_mag = s.kn * half * (-h).max(0.0);
+    let fn_mag = s.kn * half * half * (-h).max(0.0);
     if s.mu == 0.0 {
         return (ContactForce { fn_mag, ft: Vec2::zeros() }, Vec2::zeros(), state::FRICTIONLESS);
     }

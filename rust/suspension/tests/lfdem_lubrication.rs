@@ -111,3 +111,63 @@ fn lubrication_forces_equal_lfdem_on_its_configurations() {
         println!("  |ΔF| = {diff:.3e} of |F| = {f:.3e} at gap {h:.4}");
     }
 }
+
+#[test]
+fn contact_forces_equal_lfdem_on_its_configurations() {
+    // Every contact: the normal contact force LF_DEM printed (spring + dashpot, positive =
+    // compression) against ours at its printed gap and velocities, k_n = 1e4, t_r = 1e-3: the
+    // spring `k_n (ρ/2)(−h)(ρ/2)` (k_n times the overlap length times ρ/2) plus the relaxation
+    // dashpot's normal force. Sliding contacts (state 3) also pin the tangential dashpot: LF_DEM's
+    // tangential contact force minus our dashpot's is the spring on the Coulomb cone,
+    // |F_t,spring| = μ_f F_n,spring (μ_f = 1).
+    use forcespace_suspension::dashpot::{affine_forcing, relaxation_resistance};
+    let (par_text, int_text) = (data("par"), data("int"));
+    let (lx, lz) = (header(&par_text, "Lx"), header(&par_text, "Lz"));
+    let (kn, tr, mu_f) = (1e4, 1e-3, 1.0);
+    for (par, int) in snapshots(&par_text).iter().zip(&snapshots(&int_text)) {
+        let cell = Cell::lees_edwards(lx, lz, par.shear_disp / lz).unwrap();
+        let g = par.gdot;
+        let radii: Vec<f64> = par.rows.iter().map(|r| r[1]).collect();
+        let x: Vec<Vec2> = par.rows.iter().map(|r| Vec2::new(r[2], r[4])).collect();
+        let q: Vec<[f64; 3]> = par.rows.iter().map(|r| [r[5] - g * r[4], r[7], -r[9] + 0.5 * g]).collect();
+        let (mut normal, mut cone, mut big) = (Vec::new(), Vec::new(), 0);
+        for r in &int.rows {
+            let (i, j, state) = (r[0] as usize, r[1] as usize, r[2]);
+            if state == 0.0 {
+                continue;
+            }
+            let (d, _) = cell.minimum_image(x[j] - x[i]);
+            let n = Vec2::new(r[3], r[5]) / (r[3] * r[3] + r[5] * r[5]).sqrt();
+            let h = r[6];
+            let half = 0.5 * (radii[i] + radii[j]);
+            let contact = forcespace_suspension::contact::forces(
+                &forcespace_suspension::contact::Springs { kn, kt: 0.5 * kn, mu: mu_f }, 2.0 * half, h, Vec2::zeros());
+            let spring_n = contact.0.fn_mag;
+            let b = PairBlocks::new(&relaxation_resistance(radii[i], radii[j], kn, tr, DELTA), n);
+            let (ki, _) = b.apply(q[i], q[j]);
+            let (fe_i, _) = affine_forcing(&b, d);
+            let dash_i = Vec2::new(g * fe_i[0] - ki[0], g * fe_i[1] - ki[1]);
+            let dash_n = dash_i - dash_i.dot(&n) * n;
+            // Force on i: −F_n n + F_t (the sample README's convention).
+            normal.push(((spring_n - dash_i.dot(&n)) - r[11]).abs() / r[11].abs());
+            if half > 1.3 {
+                big += 1;
+            }
+            if state == 3.0 {
+                let ft_lf = Vec2::new(r[12], r[14]);
+                let spring_t = ft_lf - dash_n;
+                cone.push((spring_t.norm() - mu_f * spring_n).abs() / (mu_f * spring_n));
+            }
+        }
+        for v in [&mut normal, &mut cone] {
+            v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        }
+        let q = |v: &Vec<f64>, p: usize| v[(v.len() - 1) * p / 100];
+        println!("strain {}: {} contacts ({big} between large spheres): normal force relative difference median {:.1e}, \
+                  max {:.1e}; {} sliding: Coulomb cone relative difference median {:.1e}, max {:.1e}",
+                 par.strain, normal.len(), q(&normal, 50), q(&normal, 100), cone.len(), q(&cone, 50), q(&cone, 100));
+        assert!(normal.len() > 100 && big > 5 && cone.len() >= 3);
+        assert!(q(&normal, 100) < 1e-3, "normal contact force: worst relative difference {}", q(&normal, 100));
+        assert!(q(&cone, 50) < 1e-3 && q(&cone, 99) < 1e-2, "sliding contacts off the cone: median {}, 99th percentile {}", q(&cone, 50), q(&cone, 99));
+    }
+}
