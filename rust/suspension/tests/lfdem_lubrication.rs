@@ -1,4 +1,4 @@
-//! Our lubrication against LF_DEM's, pair by pair, on LF_DEM's own configurations and velocities
+//! Our lubrication, contact forces and stress against LF_DEM's, pair by pair, on LF_DEM's own configurations and velocities
 //! (the sample run in tests/data/lfdem: N = 500, φ = 0.78, σ = 10σ0, δ = 1e-3, snapshots at
 //! strain 0.9 and 1.0). For every interacting pair that is not in contact, the hydrodynamic
 //! force on i from our resistance functions at LF_DEM's velocities,
@@ -169,5 +169,46 @@ fn contact_forces_equal_lfdem_on_its_configurations() {
         assert!(normal.len() > 100 && big > 5 && cone.len() >= 3);
         assert!(q(&normal, 100) < 1e-3, "normal contact force: worst relative difference {}", q(&normal, 100));
         assert!(q(&cone, 50) < 1e-3 && q(&cone, 99) < 1e-2, "sliding contacts off the cone: median {}, 99th percentile {}", q(&cone, 50), q(&cone, 99));
+    }
+}
+
+#[test]
+fn stress_from_lfdem_state_equals_its_imposed_stress() {
+    // Our stress formulas on LF_DEM's state: solvent γ̇ + lubrication stresslets (R_SE:E and
+    // −R_SU·q at LF_DEM's velocities, printed gaps and normals, YM rotation term) + the virials
+    // of LF_DEM's printed contact and repulsive forces, per area, ×6π → must give σ_xy = 10σ0.
+    use forcespace_suspension::interaction::{PairEval, PairModel};
+    use forcespace_suspension::pair::strain_stresslet;
+    use forcespace_suspension::stress::virial;
+    use forcespace_suspension::RotationStresslet;
+    let (par_text, int_text) = (data("par"), data("int"));
+    let (lx, lz) = (header(&par_text, "Lx"), header(&par_text, "Lz"));
+    for (par, int) in snapshots(&par_text).iter().zip(&snapshots(&int_text)) {
+        let cell = Cell::lees_edwards(lx, lz, par.shear_disp / lz).unwrap();
+        let g = par.gdot;
+        let radii: Vec<f64> = par.rows.iter().map(|r| r[1]).collect();
+        let x: Vec<Vec2> = par.rows.iter().map(|r| Vec2::new(r[2], r[4])).collect();
+        let q: Vec<[f64; 3]> = par.rows.iter().map(|r| [r[5] - g * r[4], r[7], -r[9] + 0.5 * g]).collect();
+        let (mut hydro, mut contact, mut rep) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+        for r in &int.rows {
+            let (i, j, state) = (r[0] as usize, r[1] as usize, r[2]);
+            let (d, _) = cell.minimum_image(x[j] - x[i]);
+            let n = Vec2::new(r[3], r[5]) / (r[3] * r[3] + r[5] * r[5]).sqrt();
+            let add = |acc: &mut [f64; 3], s: [f64; 3]| (0..3).for_each(|c| acc[c] += s[c]);
+            if state == 0.0 {
+                let res = PairResistance::new(radii[i], radii[j], Singular::at(r[6], DELTA));
+                let pe = PairEval { model: PairModel::Lubrication, d, n, h: r[6], res, se: strain_stresslet(&res, n), ..Default::default() };
+                add(&mut hydro, pe.hydro_stress(q[i], q[j], g, RotationStresslet::Ym));
+            } else {
+                let f_ij = r[11] * n - Vec2::new(r[12], r[14]);
+                add(&mut contact, virial(d, f_ij).map(|v| -v));
+            }
+            add(&mut rep, virial(d, r[15] * n).map(|v| -v));
+        }
+        let s = 6.0 * std::f64::consts::PI / (lx * lz);
+        let tot: Vec<f64> = (0..3).map(|c| s * (hydro[c] + contact[c] + rep[c]) + if c == 1 { g } else { 0.0 }).collect();
+        println!("strain {}: sigma_xy = {:.5} (hydro {:.4}, contact {:.4}, repulsion {:.4}, solvent {:.4}); P = {:.4}",
+                 par.strain, tot[1], s * hydro[1], s * contact[1], s * rep[1], g, -(tot[0] + tot[2]) / 2.0);
+        assert!((tot[1] - 10.0).abs() < 1e-3, "sigma_xy from LF_DEM's state: {}", tot[1]);
     }
 }
