@@ -9,20 +9,56 @@
 //! kernel (27 multiply-adds per index look-up instead of one for a scalar kernel). Solves
 //! ([`BlockCholesky::solve_in_place`]) take all right-hand sides at once. Everything is
 //! sequential and in a fixed order: results are bitwise reproducible.
+//!
+//! Dense trailing block: the last block columns of the ordering (the top separators of the
+//! particle graph) fill in almost completely. With [`DenseTail::Auto`] the largest trailing set
+//! of `m ≥ 16` block columns whose strictly lower part is at least 85% filled is factorized as
+//! one dense `3m × 3m` matrix: the up-looking rows of that set only run over the sparse front
+//! columns, which leaves their Schur complement `S = A_TT − L_TF L_TFᵀ` in the accumulators;
+//! `S` is factorized by faer's dense (SIMD, cache-blocked) Cholesky and the solves use dense
+//! triangular solves there. On a sheared state at φ = 0.78 (`--example solver_compare`) this is
+//! the last 162 of 2000 block columns, and factorization + three solves run 1.28–1.31× faster
+//! than all-sparse (68 of 500 columns: 1.06–1.10×) (docs/simulator.md, Speed).
 
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch, LltRegularization};
+use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
 use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, CholeskySymbolicParams, SymmetricOrdering};
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::SymbolicSparseColMatRef;
-use faer::Side;
+use faer::{Mat, Par, Side};
 
 /// A dense 3×3 block, `m[row][col]`.
 pub type Block = [[f64; 3]; 3];
 
 const ZERO: Block = [[0.0; 3]; 3];
 
+/// Whether the trailing block columns are factorized as one dense matrix (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DenseTail {
+    /// Dense when the trailing set is large and filled enough (the default).
+    Auto,
+    /// Always sparse (the reference of the tests).
+    Off,
+    /// Exactly this many trailing block columns dense (clamped to n).
+    Columns(usize),
+}
+
+/// Smallest dense trailing block (block columns) worth a dense kernel.
+const DENSE_MIN: usize = 16;
+/// Fill of the strictly lower trailing block above which it is factorized densely.
+const DENSE_FILL: f64 = 0.85;
+
 /// Symbolic structure, factor storage and workspace.
 pub struct BlockCholesky {
     n: usize,
+    /// First block column (elimination order) of the dense trailing block; `n` if none.
+    front: usize,
+    /// The dense trailing block `S = L_TT L_TTᵀ` (lower triangle), `3(n − front)` square.
+    dense: Mat<f64>,
+    dense_scratch: MemBuffer,
+    /// Blocks of L the sparse pattern would store in the dense part (for statistics).
+    dense_pattern_blocks: usize,
     /// `perm[new] = old` (block indices).
     perm: Vec<usize>,
     /// Column `k` (new numbering) of the strict upper block triangle of `A`: rows `i < k`, each
@@ -128,6 +164,11 @@ impl BlockCholesky {
     /// Symbolic analysis for `n` blocks and the off-diagonal block pairs `(i, j)`, `i < j` (each
     /// once; pair `p` refers to value `p` of [`BlockCholesky::factor`]'s `off`).
     pub fn new(n: usize, pairs: &[(usize, usize)]) -> Result<BlockCholesky, String> {
+        Self::with_dense_tail(n, pairs, DenseTail::Auto)
+    }
+
+    /// [`BlockCholesky::new`] with a choice of the dense trailing block.
+    pub fn with_dense_tail(n: usize, pairs: &[(usize, usize)], tail: DenseTail) -> Result<BlockCholesky, String> {
         // Ordering: faer's AMD on the n×n block graph (upper triangle, diagonal included).
         let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
         for &(i, j) in pairs {
@@ -215,6 +256,47 @@ impl BlockCholesky {
             r_cols[start..].sort_unstable();
             r_ptr.push(r_cols.len());
         }
+        // Dense trailing block: entry (k, i) lies in the trailing m columns iff m ≥ n − i.
+        let front = match tail {
+            DenseTail::Off => n,
+            DenseTail::Columns(m) => n - m.min(n),
+            DenseTail::Auto => {
+                let mut hist = vec![0usize; n + 1];
+                for &i in &r_cols {
+                    hist[n - i] += 1;
+                }
+                let mut nnz = 0usize;
+                let mut best = 0usize;
+                for m in 1..=n {
+                    nnz += hist[m];
+                    if m >= DENSE_MIN && nnz as f64 >= DENSE_FILL * (m * (m - 1) / 2) as f64 {
+                        best = m;
+                    }
+                }
+                n - best
+            }
+        };
+        let mut dense_pattern_blocks = 0;
+        if front < n {
+            // Rows of the dense block keep only their front columns.
+            let mut new_ptr = vec![0];
+            let mut new_cols = Vec::with_capacity(r_cols.len());
+            for k in 0..n {
+                for &i in &r_cols[r_ptr[k]..r_ptr[k + 1]] {
+                    if k < front || i < front {
+                        new_cols.push(i);
+                    } else {
+                        count[i] -= 1;
+                        dense_pattern_blocks += 1;
+                    }
+                }
+                new_ptr.push(new_cols.len());
+            }
+            r_ptr = new_ptr;
+            r_cols = new_cols;
+        }
+        let m3 = 3 * (n - front);
+        let dense_scratch = MemBuffer::new(cholesky_in_place_scratch::<f64>(m3, Par::Seq, Default::default()));
         let mut l_ptr = vec![0usize; n + 1];
         for i in 0..n {
             l_ptr[i + 1] = l_ptr[i] + count[i];
@@ -232,6 +314,10 @@ impl BlockCholesky {
         }
         Ok(BlockCholesky {
             n,
+            front,
+            dense: Mat::zeros(m3, m3),
+            dense_scratch,
+            dense_pattern_blocks,
             perm,
             a_ptr,
             a_src,
@@ -245,25 +331,40 @@ impl BlockCholesky {
         })
     }
 
-    /// Off-diagonal blocks of each block column of `L`, in elimination order.
+    /// Off-diagonal blocks of each block column of `L`, in elimination order (the dense
+    /// trailing columns counted as full).
     pub fn column_counts(&self) -> Vec<usize> {
-        (0..self.n).map(|i| self.l_ptr[i + 1] - self.l_ptr[i]).collect()
+        (0..self.n)
+            .map(|i| self.l_ptr[i + 1] - self.l_ptr[i] + if i >= self.front { self.n - 1 - i } else { 0 })
+            .collect()
     }
 
-    /// Blocks of `L` (diagonal included): 9 stored values each.
+    /// Blocks of `L` (diagonal included; the dense trailing triangle counted in full): 9
+    /// stored values each.
     pub fn factor_blocks(&self) -> usize {
-        self.l_val.len() + self.n
+        let m = self.n - self.front;
+        self.l_val.len() + self.n + m * (m - 1) / 2
+    }
+
+    /// Block columns of the dense trailing block (0: none), and how many of its strictly lower
+    /// blocks the sparse pattern has (the rest are zeros the dense kernel carries).
+    pub fn dense_tail(&self) -> (usize, usize) {
+        (self.n - self.front, self.dense_pattern_blocks)
     }
 
     /// Numeric factorization of `A` given by its diagonal blocks `diag[i]` (symmetric, old
     /// numbering) and off-diagonal blocks `off[p]` = block (rows i, columns j) of pair `p`.
     /// On failure returns the particle (old numbering) whose pivot block was not positive.
     pub fn factor(&mut self, diag: &[Block], off: &[Block]) -> Result<(), usize> {
+        let f = self.front;
         let x = &mut self.work;
         for k in 0..self.n {
             let row = &self.r_col[self.r_ptr[k]..self.r_ptr[k + 1]];
             for &(i, _) in row {
                 x[i] = ZERO;
+            }
+            if k >= f {
+                x[f..k].iter_mut().for_each(|b| *b = ZERO);
             }
             for &(i, p, t) in &self.a_src[self.a_ptr[k]..self.a_ptr[k + 1]] {
                 x[i] = if t { transpose(&off[p]) } else { off[p] };
@@ -278,7 +379,38 @@ impl BlockCholesky {
                 sub_tmul(&mut d, &z, &z);
                 self.l_val[slot] = transpose(&z);
             }
-            self.l_dinv[k] = lower_inverse(&chol3(&d).ok_or(self.perm[k])?);
+            if k < f {
+                self.l_dinv[k] = lower_inverse(&chol3(&d).ok_or(self.perm[k])?);
+            } else {
+                // Row k of the Schur complement: S_kl = x_lᵀ (l < k), S_kk = d.
+                let rk = 3 * (k - f);
+                for l in f..k {
+                    let rl = 3 * (l - f);
+                    for a in 0..3 {
+                        for b in 0..3 {
+                            self.dense[(rk + a, rl + b)] = x[l][b][a];
+                        }
+                    }
+                }
+                for a in 0..3 {
+                    for b in 0..=a {
+                        self.dense[(rk + a, rk + b)] = d[a][b];
+                    }
+                }
+            }
+        }
+        if f < self.n {
+            cholesky_in_place(
+                self.dense.as_mut(),
+                LltRegularization::default(),
+                Par::Seq,
+                MemStack::new(&mut self.dense_scratch),
+                Default::default(),
+            )
+            .map_err(|e| {
+                let faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index } = e;
+                self.perm[f + index / 3]
+            })?;
         }
         Ok(())
     }
@@ -287,6 +419,7 @@ impl BlockCholesky {
     /// (length `3n·k`, component `c` of block `i` of column `r` at `r·3n + 3i + c`).
     pub fn solve_in_place(&self, rhs: &mut [f64], k: usize) {
         let dim = 3 * self.n;
+        let f = self.front;
         assert_eq!(rhs.len(), dim * k);
         for c0 in (0..k).step_by(3) {
             let m = (k - c0).min(3);
@@ -299,14 +432,33 @@ impl BlockCholesky {
                     }
                 }
             }
-            for j in 0..self.n {
+            for j in 0..f {
                 let yj = mul(&self.l_dinv[j], &y[j]);
                 y[j] = yj;
                 for s in self.l_ptr[j]..self.l_ptr[j + 1] {
                     sub_mul(&mut y[self.l_row[s]], &self.l_val[s], &yj);
                 }
             }
-            for j in (0..self.n).rev() {
+            if f < self.n {
+                let mut t = Mat::<f64>::zeros(3 * (self.n - f), m);
+                for j in f..self.n {
+                    for c in 0..3 {
+                        for r in 0..m {
+                            t[(3 * (j - f) + c, r)] = y[j][c][r];
+                        }
+                    }
+                }
+                solve_lower_triangular_in_place(self.dense.as_ref(), t.as_mut(), Par::Seq);
+                solve_upper_triangular_in_place(self.dense.as_ref().transpose(), t.as_mut(), Par::Seq);
+                for j in f..self.n {
+                    for c in 0..3 {
+                        for r in 0..m {
+                            y[j][c][r] = t[(3 * (j - f) + c, r)];
+                        }
+                    }
+                }
+            }
+            for j in (0..f).rev() {
                 let mut yj = y[j];
                 for s in self.l_ptr[j]..self.l_ptr[j + 1] {
                     sub_tmul(&mut yj, &self.l_val[s], &y[self.l_row[s]]);

@@ -12,7 +12,7 @@
 //! 2.7–3.6× slower with it at N = 500–2000:
 //! docs/simulator.md, Speed).
 
-use crate::block_cholesky::{Block, BlockCholesky};
+use crate::block_cholesky::{Block, BlockCholesky, DenseTail};
 use thiserror::Error;
 
 /// Why the block system could not be analysed or factorized.
@@ -44,7 +44,12 @@ impl BlockSystem {
     /// Pattern for `n` particles and the pattern pairs `(i, j)`, `i < j` (each once, any order);
     /// `max_rhs` right-hand sides per solve at most.
     pub fn new(n: usize, pairs: &[(usize, usize)], max_rhs: usize) -> Result<BlockSystem, SolverError> {
-        let chol = BlockCholesky::new(n, pairs).map_err(SolverError::Symbolic)?;
+        Self::with_dense_tail(n, pairs, max_rhs, DenseTail::Auto)
+    }
+
+    /// [`BlockSystem::new`] with a choice of the dense trailing block of the factor.
+    pub fn with_dense_tail(n: usize, pairs: &[(usize, usize)], max_rhs: usize, tail: DenseTail) -> Result<BlockSystem, SolverError> {
+        let chol = BlockCholesky::with_dense_tail(n, pairs, tail).map_err(SolverError::Symbolic)?;
         Ok(BlockSystem { n, diag: vec![[[0.0; 3]; 3]; n], off: vec![[[0.0; 3]; 3]; pairs.len()], chol, max_rhs })
     }
 
@@ -62,6 +67,11 @@ impl BlockSystem {
     /// diagonal block).
     pub fn factor_nnz(&self) -> usize {
         9 * self.chol.factor_blocks() - 3 * self.n
+    }
+
+    /// Block columns of the dense trailing block of the factor (0: none).
+    pub fn dense_tail(&self) -> usize {
+        self.chol.dense_tail().0
     }
 
     /// Sets every value to zero.
@@ -239,6 +249,40 @@ mod tests {
             let e = rel_diff(&x, &xr);
             assert!(e < 1e-12, "n={n} pairs={m}: relative difference {e:e}");
         }
+    }
+
+    #[test]
+    fn dense_trailing_block_gives_the_same_solution() {
+        for (seed, &(n, m)) in [(12usize, 40usize), (200, 700), (400, 3000)].iter().enumerate() {
+            let (pairs, diag, off) = random_system(n, m, 50 + seed as u64);
+            let mut rng = Pcg64::seed_from_u64(7 + seed as u64);
+            let b: Vec<f64> = (0..3 * n * 4).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let mut xr = b.clone();
+            faer_solve(n, &pairs, &diag, &off, &mut xr, 4);
+            for tail in [DenseTail::Off, DenseTail::Auto, DenseTail::Columns(1), DenseTail::Columns(7), DenseTail::Columns(n / 2), DenseTail::Columns(n)] {
+                let mut sys = BlockSystem::with_dense_tail(n, &pairs, 4, tail).unwrap();
+                for (i, d) in diag.iter().enumerate() {
+                    sys.add_diag(i, d);
+                }
+                for (p, blk) in off.iter().enumerate() {
+                    sys.add_pair(p, blk);
+                }
+                let mut x = b.clone();
+                sys.factor_solve(&mut x, 4).unwrap();
+                let e = rel_diff(&x, &xr);
+                assert!(e < 1e-12, "n={n} {tail:?} (dense {}): relative difference {e:e}", sys.dense_tail());
+            }
+        }
+    }
+
+    #[test]
+    fn not_positive_definite_in_the_dense_block_names_a_particle() {
+        let mut sys = BlockSystem::with_dense_tail(2, &[(0, 1)], 1, DenseTail::Columns(2)).unwrap();
+        sys.add_diag(0, &[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+        sys.add_diag(1, &[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+        sys.add_pair(0, &[[2.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]);
+        let mut b = vec![1.0; 6];
+        assert!(matches!(sys.factor_solve(&mut b, 1), Err(SolverError::NotPositiveDefinite { particle }) if particle < 2));
     }
 
     #[test]
