@@ -5,16 +5,19 @@
 //! steps per second and strain units per wall-minute that this engine time per step gives
 //! (criterion's own time per step is within a few % of it; its warm-up and analysis between
 //! samples are not counted).
+//! One thread and two (`FORCESPACE_BENCH_THREADS=1,2`, the default): per-pair work on a pool,
+//! results bitwise identical.
 //! Run: `cargo bench -p forcespace-benches --bench suspension_step`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use forcespace_suspension::{initial_state, random_packing, Integrator, Params, Simulation, Stiffness};
 
-fn make(n: usize) -> Simulation {
+fn make(n: usize, threads: usize) -> Simulation {
     let p = random_packing(n, 0.78, 1, 5e-3).expect("packing");
     let mut params = Params::new(10.0);
     params.integrator = Integrator::Euler;
     params.stiffness = Stiffness::Fixed(1e4);
+    params.threads = threads;
     let mut s = Simulation::new(params, initial_state(&p, 1e4), 0.01).expect("sim");
     s.advance(f64::INFINITY, 200).expect("warm-up");
     s
@@ -23,12 +26,16 @@ fn make(n: usize) -> Simulation {
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("suspension_step");
     g.sample_size(20);
+    let threads: Vec<usize> = std::env::var("FORCESPACE_BENCH_THREADS")
+        .map(|v| v.split(',').map(|t| t.trim().parse().expect("FORCESPACE_BENCH_THREADS: comma-separated counts")).collect())
+        .unwrap_or_else(|_| vec![1, 2]);
     for &n in &[500usize, 2000] {
-        let mut s = make(n);
+      for &th in &threads {
+        let mut s = make(n, th);
         let t0 = s.timings.as_array();
         let st0 = s.state();
         let (steps0, strain0) = (st0.step, st0.strain);
-        g.bench_function(format!("step_n{n}_phi0.78_sigma10_euler"), |b| b.iter(|| s.step().expect("step")));
+        g.bench_function(format!("step_n{n}_phi0.78_sigma10_euler_threads{th}"), |b| b.iter(|| s.step().expect("step")));
         let t = s.timings.as_array();
         let steps = (s.state().step - steps0) as f64;
         let strain_per_step = (s.state().strain - strain0) / steps;
@@ -36,12 +43,13 @@ fn bench(c: &mut Criterion) {
         let total: f64 = parts.iter().sum();
         let (nnz, lnnz) = s.matrix_sizes();
         println!(
-            "N={n}: per step {total:.3} ms = search+symbolic {:.3} | assembly {:.3} | factorization {:.3} ({:.0}%) | solves {:.3} ({:.0}%) | rest {:.3}; \
+            "N={n}, threads {th}: per step {total:.3} ms = search+symbolic {:.3} | assembly {:.3} | factorization {:.3} ({:.0}%) | solves {:.3} ({:.0}%) | rest {:.3}; \
              {:.0} steps/s, {:.3} strain units per wall-minute over the {steps} steps run \
              (mean strain per step {strain_per_step:.3e}); \
              matrix nnz {nnz}, factor nnz {lnnz}, symbolic analyses {} over {} steps",
             parts[0], parts[1], parts[2], 100.0 * parts[2] / total, parts[3], 100.0 * parts[3] / total, parts[4], 1e3 / total, 6e4 / total * strain_per_step, s.rebuilds, s.state().step
         );
+      }
     }
     g.finish();
 }
