@@ -59,6 +59,6 @@ def test_resume_with_other_physics_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "n = 50 (checkpoint: 40)" in err and "--fresh" in err
     # The numerics may change on resume (here the integrator); the physics may not.
-    assert cli.main(BASE + ["--strain", "0.04", "--integrator", "euler", "--out", path]) == 0
+    assert cli.main(BASE + ["--strain", "0.04", "--integrator", "pc", "--out", path]) == 0
     assert cli.main(BASE + ["--strain", "0.06", "--mu-f", "0.5", "--out", path]) == 1
     assert "mu_f = 0.5 (checkpoint: 1.0)" in capsys.readouterr().err

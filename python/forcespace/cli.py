@@ -232,6 +232,28 @@ def _import_lfdem(args) -> int:
 # --------------------------------------------------------------------------------------------
 
 
+def _from_snapshot(path, index: int, point):
+    """Snapshot ``index`` (strain order) of the simulation stage of ``point`` in ``path``."""
+    from . import io
+
+    with io.open_results(path, "r") as f:
+        points = io.list_points(f)
+        if point is None:
+            if len(points) != 1:
+                raise ValueError(f"--from {path}: it holds {len(points)} points {points}; choose one with --from-point PHI SIGMA")
+            point = points[0]
+        try:
+            g = io.stage_group(io.point_group(f, *point), "simulation")
+            names = io.list_snapshots(g["snapshots"])
+        except KeyError:
+            raise ValueError(f"--from {path}: no simulation snapshots at point {tuple(point)}") from None
+        if not names:
+            raise ValueError(f"--from {path}: point {tuple(point)} has no snapshots")
+        if not -len(names) <= index < len(names):
+            raise ValueError(f"--from-snapshot = {index} is out of range: {-len(names)} <= K < {len(names)} ({path})")
+        return io.read_snapshot(g["snapshots"][names[index]])
+
+
 @command(
     "simulate",
     help="run one stress-controlled simulation (phi, sigma) into a results file; resumes from its "
@@ -264,7 +286,7 @@ def _import_lfdem(args) -> int:
         arg("--min-shear-rate", type=float, default=0.0,
             help="end the run as 'stalled' when the shear rate stays below this (F0/(6 pi eta0 a^2); default 0: off)"),
         arg("--max-wall-s", type=float, default=None, help="end the run (resumable) after this many seconds"),
-        arg("--integrator", choices=["pc", "euler"], default="pc", help="predictor-corrector (default) or Euler"),
+        arg("--integrator", choices=["pc", "euler"], default="euler", help="Euler (default) or predictor-corrector"),
         arg("--disp-max", type=float, default=1e-3, help="largest non-affine displacement and strain per step, a (default 1e-3)"),
         arg("--kn", type=float, default=None, help="fixed normal stiffness k_n in F0/a (default: adapted for <= 3%% overlap)"),
         arg("--mu-f", type=float, default=1.0, help="friction coefficient (0: frictionless; default 1)"),
@@ -276,28 +298,6 @@ def _import_lfdem(args) -> int:
         arg("--quiet", action="store_true", help="no progress bar"),
     ],
 )
-def _from_snapshot(path, index: int, point):
-    """Snapshot ``index`` (strain order) of the simulation stage of ``point`` in ``path``."""
-    from . import io
-
-    with io.open_results(path, "r") as f:
-        points = io.list_points(f)
-        if point is None:
-            if len(points) != 1:
-                raise ValueError(f"--from {path}: it holds {len(points)} points {points}; choose one with --from-point PHI SIGMA")
-            point = points[0]
-        try:
-            g = io.stage_group(io.point_group(f, *point), "simulation")
-            names = io.list_snapshots(g["snapshots"])
-        except KeyError:
-            raise ValueError(f"--from {path}: no simulation snapshots at point {tuple(point)}") from None
-        if not names:
-            raise ValueError(f"--from {path}: point {tuple(point)} has no snapshots")
-        if not -len(names) <= index < len(names):
-            raise ValueError(f"--from-snapshot = {index} is out of range: {-len(names)} <= K < {len(names)} ({path})")
-        return io.read_snapshot(g["snapshots"][names[index]])
-
-
 def _simulate(args) -> int:
     from .simulate import continue_from, simulate
 

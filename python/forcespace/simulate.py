@@ -197,7 +197,7 @@ def _concat(a: dict, b: dict) -> dict:
 
 def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=None, radii=None, box=None,
              snapshot_strains=(), results=None, resume=False, checkpoint_every=1.0, transient=None,
-             record_every=0.01, integrator="pc", disp_max=1e-3, mu_f=1.0, repulsion=True, lambda_=0.02,
+             record_every=0.01, integrator="euler", disp_max=1e-3, mu_f=1.0, repulsion=True, lambda_=0.02,
              delta=1e-3, h_max=0.5, kt_ratio=0.5, kn=None, kn_initial=None, max_overlap=0.03,
              dt_max=0.05, skin=0.15, jam_eta=1e7, jam_steps=5000, progress=True,
              chunk_steps=200, dashpot="relaxation", contact_relaxation_time=1e-3, dt_rule="lfdem",
@@ -225,7 +225,7 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
     lubrication frozen at h = 0; 25× LF_DEM's normal damping at k_n = 1e4). Rotation term of the
     lubrication stresslet: ``rotation_stresslet="yh"`` (reciprocal theorem, default) or ``"ym"``
     (LF_DEM's).
-    Numerics: ``integrator`` "pc" (predictor–corrector) or "euler"; ``disp_max`` (largest
+    Numerics: ``integrator`` "euler" (default) or "pc" (predictor–corrector); ``disp_max`` (largest
     non-affine displacement and strain per step), ``dt_rule`` "lfdem" (default: non-affine
     translational and contact sliding speeds, LF_DEM's) or "rim" (rim speeds a|ω| too),
     ``dt_max``, ``skin`` (pattern skin, a); ``threads`` for the per-pair work (results are

@@ -44,7 +44,7 @@ impl PySuspension {
     #[pyo3(signature = (stress, positions, radii, lx, ly, *, strain = 0.0, time = 0.0, step = 0, kn = None,
         contact_pairs = None, contact_stretch = None, delta = 1e-3, h_max = 0.5, repulsion = true,
         lambda_ = 0.02, mu_f = 1.0, kt_ratio = 0.5, kn_fixed = None, kn_initial = None, max_overlap = 0.03,
-        stiffness_window = 200, integrator = "pc", disp_max = 1e-3, dt_max = 0.05, skin = 0.15,
+        stiffness_window = 200, integrator = "euler", disp_max = 1e-3, dt_max = 0.05, skin = 0.15,
         jam_eta = 1e7, jam_steps = 5000, record_every = 0.01, dashpot = "relaxation",
         contact_relaxation_time = 1e-3, dt_rule = "lfdem", rotation_stresslet = "yh", threads = 1,
         min_shear_rate = 0.0))]

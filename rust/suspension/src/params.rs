@@ -123,7 +123,9 @@ impl Params {
     /// The supplement's parameters at imposed stress `stress` (σ0): δ = 1e-3, λ = 0.02,
     /// μ_f = 1, k_t = 0.5 k_n with automatic stiffness (start 1000·max(σ, 1), ≤ 3% overlap),
     /// LF_DEM's contact relaxation dashpot (t_r = 1e-3), YH rotation stresslet,
-    /// predictor–corrector, LF_DEM's time-step rule, disp_max = 1e-3, one thread.
+    /// explicit Euler (LF_DEM's sample settings; half the cost of predictor–corrector per step,
+    /// and as accurate at disp_max = 1e-3 within the errors of docs/simulator.md's
+    /// speed-versus-error table), LF_DEM's time-step rule, disp_max = 1e-3, one thread.
     pub fn new(stress: f64) -> Params {
         Params {
             stress,
@@ -136,7 +138,7 @@ impl Params {
             stiffness: Stiffness::Auto { kn: 1000.0 * stress.max(1.0), max_overlap: 0.03, window: 200 },
             dashpot: Dashpot::Relaxation { time: 1e-3 },
             rotation_stresslet: RotationStresslet::Yh,
-            integrator: Integrator::PredictorCorrector,
+            integrator: Integrator::Euler,
             dt_rule: DtRule::Lfdem,
             disp_max: 1e-3,
             dt_max: 0.05,
