@@ -8,7 +8,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use forcespace_benches::uniform_points;
 use forcespace_cell::{Cell, Vec2};
-use forcespace_vertexgas::g2::{BinGrid, pair_histogram, pair_histogram_brute_force};
+use forcespace_analysis::g2::{BinGrid, pair_histogram, pair_histogram_brute_force};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {

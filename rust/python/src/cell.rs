@@ -5,24 +5,18 @@ use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 
-use crate::errors::value_error;
+use crate::errors::{Error, Result};
 
 /// Points of an `(n, 2)` float array.
-pub(crate) fn points_from(arr: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<Vec2>> {
+pub(crate) fn points_from(arr: &PyReadonlyArray2<'_, f64>, name: &str) -> Result<Vec<Vec2>> {
     let a = arr.as_array();
     if a.ncols() != 2 {
-        return Err(pyo3::exceptions::PyValueError::new_err(format!(
-            "{name} must have shape (n, 2), got {:?}",
-            a.shape()
-        )));
+        return Err(Error::parameter(format!("{name} must have shape (n, 2), got {:?}", a.shape())));
     }
     let mut out = Vec::with_capacity(a.nrows());
     for (k, row) in a.rows().into_iter().enumerate() {
         if !(row[0].is_finite() && row[1].is_finite()) {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                "{name}[{k}] is not finite: ({}, {})",
-                row[0], row[1]
-            )));
+            return Err(Error::parameter(format!("{name}[{k}] is not finite: ({}, {})", row[0], row[1])));
         }
         out.push(Vec2::new(row[0], row[1]));
     }
@@ -65,14 +59,14 @@ type PairArrays<'py> = (
 impl PyCell {
     /// Cell from lattice vectors a = (ax, ay), b = (bx, by).
     #[new]
-    fn new(ax: f64, ay: f64, bx: f64, by: f64) -> PyResult<Self> {
-        Cell::new(Vec2::new(ax, ay), Vec2::new(bx, by)).map(|inner| PyCell { inner }).map_err(value_error)
+    fn new(ax: f64, ay: f64, bx: f64, by: f64) -> Result<Self> {
+        Ok(PyCell { inner: Cell::new(Vec2::new(ax, ay), Vec2::new(bx, by))? })
     }
 
     /// Lees–Edwards box: a = (lx, 0), b = (strain·ly mod lx, ly).
     #[staticmethod]
-    fn lees_edwards(lx: f64, ly: f64, strain: f64) -> PyResult<Self> {
-        Cell::lees_edwards(lx, ly, strain).map(|inner| PyCell { inner }).map_err(value_error)
+    fn lees_edwards(lx: f64, ly: f64, strain: f64) -> Result<Self> {
+        Ok(PyCell { inner: Cell::lees_edwards(lx, ly, strain)? })
     }
 
     /// Lattice vectors as a 2×2 array whose columns are a and b.
@@ -105,7 +99,7 @@ impl PyCell {
         py: Python<'py>,
         points: PyReadonlyArray2<'py, f64>,
         box_domain: bool,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i32>>)> {
+    ) -> Result<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i32>>)> {
         let pts = points_from(&points, "points")?;
         let (w, o): (Vec<Vec2>, Vec<[i32; 2]>) = pts
             .iter()
@@ -119,7 +113,7 @@ impl PyCell {
         &self,
         py: Python<'py>,
         d: PyReadonlyArray2<'py, f64>,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i32>>)> {
+    ) -> Result<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i32>>)> {
         let pts = points_from(&d, "d")?;
         let (w, o): (Vec<Vec2>, Vec<[i32; 2]>) = pts.iter().map(|p| self.inner.minimum_image(*p)).unzip();
         Ok((to_array(&w).into_pyarray(py), offsets_to_array(&o).into_pyarray(py)))
@@ -131,12 +125,10 @@ impl PyCell {
         py: Python<'py>,
         points: PyReadonlyArray2<'py, f64>,
         cutoff: f64,
-    ) -> PyResult<PairArrays<'py>> {
+    ) -> Result<PairArrays<'py>> {
         let pts = points_from(&points, "points")?;
         let cell = self.inner.clone();
-        let pairs = py
-            .detach(move || CellList::new(&cell, cutoff, &pts).map(|l| l.pairs()))
-            .map_err(value_error)?;
+        let pairs = py.detach(move || CellList::new(&cell, cutoff, &pts).map(|l| l.pairs()))?;
         let i: Array1<i64> = pairs.iter().map(|p| p.i as i64).collect();
         let j: Array1<i64> = pairs.iter().map(|p| p.j as i64).collect();
         let d: Vec<Vec2> = pairs.iter().map(|p| p.d).collect();

@@ -1,13 +1,13 @@
-//! Bindings of the g2 pair-histogram kernel: `forcespace._core.pair_histogram`.
+//! Bindings of the g2 pair-histogram kernel of `forcespace-analysis`: `forcespace._core.pair_histogram`.
 
 use forcespace_cell::{Cell, Vec2};
-use forcespace_vertexgas::g2::{BinGrid, pair_histogram as kernel};
+use forcespace_analysis::g2::{BinGrid, pair_histogram as kernel};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 
 use crate::cell::points_from;
-use crate::errors::value_error;
+use crate::errors::{Error, Result};
 
 /// Ordered-pair counts of the minimum images `h_j − h_i` (i ≠ j) of `points` (n, 2) in the cell
 /// whose lattice vectors are the columns of `gamma` (2, 2).
@@ -26,28 +26,19 @@ fn pair_histogram<'py>(
     p0: f64,
     n0: usize,
     n1: usize,
-) -> PyResult<(Bound<'py, PyArray2<i64>>, Bound<'py, PyArray2<f64>>, f64)> {
+) -> Result<(Bound<'py, PyArray2<i64>>, Bound<'py, PyArray2<f64>>, f64)> {
     let g = gamma.as_array();
     if g.shape() != [2, 2] {
-        return Err(pyo3::exceptions::PyValueError::new_err(format!(
-            "gamma must have shape (2, 2), got {:?}",
-            g.shape()
-        )));
+        return Err(Error::parameter(format!("gamma must have shape (2, 2), got {:?}", g.shape())));
     }
-    let cell = Cell::from_gamma(Vec2::new(g[[0, 0]], g[[1, 0]]), Vec2::new(g[[0, 1]], g[[1, 1]]))
-        .map_err(value_error)?;
+    let cell = Cell::from_gamma(Vec2::new(g[[0, 0]], g[[1, 0]]), Vec2::new(g[[0, 1]], g[[1, 1]]))?;
     let pts = points_from(&points, "points")?;
     let bins = match grid {
         "cartesian" => BinGrid::cartesian(p0, n0),
         "polar" => BinGrid::polar(p0, n0, n1),
-        other => {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                "grid must be 'cartesian' or 'polar', got {other:?}"
-            )));
-        }
-    }
-    .map_err(value_error)?;
-    let hist = py.detach(move || kernel(&cell, &pts, &bins)).map_err(value_error)?;
+        other => return Err(Error::parameter(format!("grid must be 'cartesian' or 'polar', got {other:?}"))),
+    }?;
+    let hist = py.detach(move || kernel(&cell, &pts, &bins))?;
     let shape = hist.grid.shape();
     let counts = Array2::from_shape_vec((shape[0], shape[1]), hist.counts.iter().map(|&c| c as i64).collect())
         .expect("grid shape");

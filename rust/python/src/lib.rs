@@ -1,5 +1,7 @@
 //! `forcespace._core`: thin pyo3 bindings of the forcespace engines. No physics here: numpy in
-//! and out, errors mapped to Python exceptions once, the GIL released around long work.
+//! and out, errors mapped to Python exceptions once (`errors`: `ForcespaceError`,
+//! `ParameterError`, `NumericalError`), the GIL released around long work. The Python-facing
+//! signatures are declared for editors and type checkers in `python/forcespace/_core.pyi`.
 
 use pyo3::prelude::*;
 
@@ -13,6 +15,7 @@ mod vertexgas;
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    errors::register(m)?;
     cell::register(m)?;
     g2::register(m)?;
     suspension::register(m)?;

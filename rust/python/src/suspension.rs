@@ -1,15 +1,22 @@
-//! Bindings of the suspension engine: `forcespace._core.Suspension` and `random_packing`.
-//! No physics here: numpy ↔ Rust, errors → ValueError, the GIL released around stepping.
+//! Bindings of the suspension engine: `forcespace._core.Suspension`, `random_packing` and the
+//! simulator's parameter table. No physics here: numpy ↔ Rust, errors classified once
+//! (`crate::errors`), the GIL released around stepping.
+//!
+//! **One source of truth for the parameters.** Defaults come from `Params::new(stress)` and
+//! allowed ranges from `Params::validate()` (and the packing's and `Simulation::new`'s checks),
+//! read at run time: [`simulator_parameters`] hands them to Python (`forcespace.params`), from
+//! which `forcespace.simulate`, the CLI and the TOML configuration derive theirs. A new
+//! parameter of `Params` is one row of [`ROWS`] (name, units, description, get, set, probe).
 
 use forcespace_cell::Vec2;
-use forcespace_suspension::{self as fs, Integrator, Outcome, Params, Simulation, State, Stiffness};
+use forcespace_suspension::{self as fs, Integrator, Outcome, Params, SimError, Simulation, State, Stiffness};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 
 use crate::cell::points_from;
-use crate::errors::value_error;
+use crate::errors::{Error, Result};
 
 fn vec2_array(v: &[Vec2]) -> Array2<f64> {
     let mut a = Array2::zeros((v.len(), 2));
@@ -23,8 +30,8 @@ fn vec2_array(v: &[Vec2]) -> Array2<f64> {
 /// Seeded random non-overlapping bidisperse packing: `(positions (n,2), radii (n,), L)`.
 #[pyfunction]
 #[pyo3(signature = (n, phi, seed, margin = 5e-3))]
-fn random_packing<'py>(py: Python<'py>, n: usize, phi: f64, seed: u64, margin: f64) -> PyResult<Bound<'py, PyDict>> {
-    let p = py.detach(|| fs::random_packing(n, phi, seed, margin)).map_err(value_error)?;
+fn random_packing<'py>(py: Python<'py>, n: usize, phi: f64, seed: u64, margin: f64) -> Result<Bound<'py, PyDict>> {
+    let p = py.detach(|| fs::random_packing(n, phi, seed, margin))?;
     let d = PyDict::new(py);
     d.set_item("positions", vec2_array(&p.positions).into_pyarray(py))?;
     d.set_item("radii", Array1::from(p.radii.clone()).into_pyarray(py))?;
@@ -32,7 +39,469 @@ fn random_packing<'py>(py: Python<'py>, n: usize, phi: f64, seed: u64, margin: f
     Ok(d)
 }
 
+// ----------------------------------------------------------------------------- parameter table
+
+/// Strain between time-series rows when the caller gives none (a run option of the binding,
+/// not of `Params`).
+const RECORD_EVERY: f64 = 0.01;
+
+/// A parameter value as Python sees it.
+#[derive(Debug, Clone, PartialEq)]
+enum Value {
+    Float(f64),
+    Int(u64),
+    Bool(bool),
+    Text(&'static str),
+    Unset,
+}
+
+impl<'py> IntoPyObject<'py> for Value {
+    type Target = PyAny;
+    type Output = Bound<'py, PyAny>;
+    type Error = PyErr;
+
+    fn into_pyobject(self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        Ok(match self {
+            Value::Float(x) => x.into_pyobject(py)?.into_any(),
+            Value::Int(x) => x.into_pyobject(py)?.into_any(),
+            Value::Bool(x) => x.into_pyobject(py)?.to_owned().into_any(),
+            Value::Text(x) => x.into_pyobject(py)?.into_any(),
+            Value::Unset => py.None().into_bound(py),
+        })
+    }
+}
+
+/// How a keyword is read from Python.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    /// A float.
+    Float,
+    /// A float or None (None: the engine's automatic choice).
+    OptionalFloat,
+    /// A non-negative integer.
+    Int,
+    /// A boolean.
+    Bool,
+    /// One of the listed words.
+    Choice(&'static [&'static str]),
+}
+
+impl Kind {
+    fn name(&self) -> &'static str {
+        match self {
+            Kind::Float => "float",
+            Kind::OptionalFloat => "float or None",
+            Kind::Int => "int",
+            Kind::Bool => "bool",
+            Kind::Choice(_) => "str",
+        }
+    }
+}
+
+/// One parameter of `Params`: its Python keyword, units, one line of description, the kind of
+/// value, how to read its default from a `Params`, how to set it, and how to make it invalid so
+/// that `Params::validate()` reports its allowed range (`None`: no range).
+struct Row {
+    name: &'static str,
+    units: &'static str,
+    doc: &'static str,
+    kind: Kind,
+    get: fn(&Params) -> Value,
+    set: fn(&mut Params, Value),
+    probe: Option<fn(&mut Params)>,
+}
+
+const INTEGRATORS: &[&str] = &["pc", "euler"];
+
+fn float(v: Value) -> f64 {
+    match v {
+        Value::Float(x) => x,
+        _ => unreachable!("checked by the row's kind"),
+    }
+}
+
+fn int(v: Value) -> u64 {
+    match v {
+        Value::Int(x) => x,
+        _ => unreachable!("checked by the row's kind"),
+    }
+}
+
+fn auto_fields(p: &mut Params) -> Option<(&mut f64, &mut f64, &mut u64)> {
+    match &mut p.stiffness {
+        Stiffness::Auto { kn, max_overlap, window } => Some((kn, max_overlap, window)),
+        Stiffness::Fixed(_) => None,
+    }
+}
+
+/// The parameters of `Params`, in the order they are applied (`kn_fixed` last: it replaces the
+/// automatic stiffness).
+const ROWS: &[Row] = &[
+    Row {
+        name: "delta",
+        units: "1",
+        doc: "lubrication regularization δ of the reduced gap",
+        kind: Kind::Float,
+        get: |p| Value::Float(p.delta),
+        set: |p, v| p.delta = float(v),
+        probe: Some(|p| p.delta = f64::NAN),
+    },
+    Row {
+        name: "h_max",
+        units: "1",
+        doc: "lubrication range: pairs with reduced gap h <= h_max",
+        kind: Kind::Float,
+        get: |p| Value::Float(p.h_max),
+        set: |p, v| p.h_max = float(v),
+        probe: Some(|p| p.h_max = f64::NAN),
+    },
+    Row {
+        name: "repulsion",
+        units: "",
+        doc: "electrostatic (exponential) repulsion on/off",
+        kind: Kind::Bool,
+        get: |p| Value::Bool(p.repulsion),
+        set: |p, v| {
+            if let Value::Bool(b) = v {
+                p.repulsion = b
+            }
+        },
+        probe: None,
+    },
+    Row {
+        name: "lambda_",
+        units: "a",
+        doc: "Debye length λ of the repulsion",
+        kind: Kind::Float,
+        get: |p| Value::Float(p.lambda),
+        set: |p, v| p.lambda = float(v),
+        probe: Some(|p| p.lambda = f64::NAN),
+    },
+    Row {
+        name: "mu_f",
+        units: "1",
+        doc: "friction coefficient (0: frictionless, no tangential springs)",
+        kind: Kind::Float,
+        get: |p| Value::Float(p.mu_f),
+        set: |p, v| p.mu_f = float(v),
+        probe: Some(|p| p.mu_f = f64::NAN),
+    },
+    Row {
+        name: "kt_ratio",
+        units: "1",
+        doc: "tangential over normal stiffness k_t/k_n",
+        kind: Kind::Float,
+        get: |p| Value::Float(p.kt_ratio),
+        set: |p, v| p.kt_ratio = float(v),
+        probe: Some(|p| p.kt_ratio = f64::NAN),
+    },
+    Row {
+        name: "kn_initial",
+        units: "F0/a",
+        doc: "starting normal stiffness k_n of the automatic stiffness control",
+        kind: Kind::OptionalFloat,
+        get: |p| match p.stiffness {
+            Stiffness::Auto { kn, .. } => Value::Float(kn),
+            Stiffness::Fixed(_) => Value::Unset,
+        },
+        set: |p, v| {
+            if let (Value::Float(x), Some((kn, _, _))) = (v, auto_fields(p)) {
+                *kn = x
+            }
+        },
+        probe: Some(|p| {
+            if let Some((kn, _, _)) = auto_fields(p) {
+                *kn = f64::NAN
+            }
+        }),
+    },
+    Row {
+        name: "max_overlap",
+        units: "1",
+        doc: "largest overlap (reduced, -h) the automatic stiffness allows",
+        kind: Kind::Float,
+        get: |p| match p.stiffness {
+            Stiffness::Auto { max_overlap, .. } => Value::Float(max_overlap),
+            Stiffness::Fixed(_) => Value::Unset,
+        },
+        set: |p, v| {
+            if let Some((_, m, _)) = auto_fields(p) {
+                *m = float(v)
+            }
+        },
+        probe: Some(|p| {
+            if let Some((_, m, _)) = auto_fields(p) {
+                *m = f64::NAN
+            }
+        }),
+    },
+    Row {
+        name: "stiffness_window",
+        units: "steps",
+        doc: "steps between checks of the automatic stiffness",
+        kind: Kind::Int,
+        get: |p| match p.stiffness {
+            Stiffness::Auto { window, .. } => Value::Int(window),
+            Stiffness::Fixed(_) => Value::Unset,
+        },
+        set: |p, v| {
+            if let Some((_, _, w)) = auto_fields(p) {
+                *w = int(v)
+            }
+        },
+        probe: Some(|p| {
+            if let Some((_, _, w)) = auto_fields(p) {
+                *w = 0
+            }
+        }),
+    },
+    Row {
+        name: "kn_fixed",
+        units: "F0/a",
+        doc: "fixed normal stiffness k_n for the whole run (None: automatic)",
+        kind: Kind::OptionalFloat,
+        get: |p| match p.stiffness {
+            Stiffness::Fixed(kn) => Value::Float(kn),
+            Stiffness::Auto { .. } => Value::Unset,
+        },
+        set: |p, v| {
+            if let Value::Float(x) = v {
+                p.stiffness = Stiffness::Fixed(x)
+            }
+        },
+        probe: Some(|p| p.stiffness = Stiffness::Fixed(f64::NAN)),
+    },
+    Row {
+        name: "integrator",
+        units: "",
+        doc: "time integrator: pc (predictor-corrector) or euler",
+        kind: Kind::Choice(INTEGRATORS),
+        get: |p| {
+            Value::Text(match p.integrator {
+                Integrator::PredictorCorrector => "pc",
+                Integrator::Euler => "euler",
+            })
+        },
+        set: |p, v| {
+            if let Value::Text(t) = v {
+                p.integrator = if t == "euler" { Integrator::Euler } else { Integrator::PredictorCorrector }
+            }
+        },
+        probe: None,
+    },
+    Row {
+        name: "disp_max",
+        units: "a",
+        doc: "largest non-affine displacement and strain per step",
+        kind: Kind::Float,
+        get: |p| Value::Float(p.disp_max),
+        set: |p, v| p.disp_max = float(v),
+        probe: Some(|p| p.disp_max = f64::NAN),
+    },
+    Row {
+        name: "dt_max",
+        units: "6*pi*eta0*a^2/F0",
+        doc: "largest time step",
+        kind: Kind::Float,
+        get: |p| Value::Float(p.dt_max),
+        set: |p, v| p.dt_max = float(v),
+        probe: Some(|p| p.dt_max = f64::NAN),
+    },
+    Row {
+        name: "skin",
+        units: "a",
+        doc: "Verlet skin of the matrix pattern",
+        kind: Kind::Float,
+        get: |p| Value::Float(p.skin),
+        set: |p, v| p.skin = float(v),
+        probe: Some(|p| p.skin = f64::NAN),
+    },
+    Row {
+        name: "jam_eta",
+        units: "eta0",
+        doc: "shear jamming: viscosity above which a step counts as jammed",
+        kind: Kind::Float,
+        get: |p| Value::Float(p.jam_eta),
+        set: |p, v| p.jam_eta = float(v),
+        probe: Some(|p| p.jam_eta = f64::NAN),
+    },
+    Row {
+        name: "jam_steps",
+        units: "steps",
+        doc: "shear jamming: consecutive jammed steps that end the run",
+        kind: Kind::Int,
+        get: |p| Value::Int(p.jam_steps),
+        set: |p, v| p.jam_steps = int(v),
+        probe: Some(|p| p.jam_steps = 0),
+    },
+];
+
+/// The allowed range `validate()` reports once `probe` made the parameter invalid.
+fn allowed_of(base: &Params, probe: fn(&mut Params)) -> Option<(String, String)> {
+    let mut p = base.clone();
+    probe(&mut p);
+    match p.validate() {
+        Err(SimError::OutOfRange { name, allowed, .. }) => Some((name.to_string(), allowed)),
+        _ => None,
+    }
+}
+
+/// Bounds parsed from an allowed-range text of the engine (`"0 < h_max <= 2"`, `"mu_f >= 0"`,
+/// `"stress > 0 (units of sigma0)"`): `(min, min inclusive, max, max inclusive)`, each `None`
+/// when the text does not state it.
+fn bounds(name: &str, allowed: &str) -> (Option<f64>, bool, Option<f64>, bool) {
+    let text = allowed.split('(').next().unwrap_or("");
+    let tok: Vec<&str> = text.split_whitespace().collect();
+    let (mut lo, mut lo_inc, mut hi, mut hi_inc) = (None, false, None, false);
+    if let Some(k) = tok.iter().position(|t| *t == name) {
+        if k >= 2 {
+            if let Ok(x) = tok[k - 2].parse::<f64>() {
+                match tok[k - 1] {
+                    "<" => lo = Some(x),
+                    "<=" => (lo, lo_inc) = (Some(x), true),
+                    _ => {}
+                }
+            }
+        }
+        if k + 2 < tok.len() {
+            if let Ok(x) = tok[k + 2].parse::<f64>() {
+                match tok[k + 1] {
+                    "<" => hi = Some(x),
+                    "<=" => (hi, hi_inc) = (Some(x), true),
+                    ">" => lo = Some(x),
+                    ">=" => (lo, lo_inc) = (Some(x), true),
+                    _ => {}
+                }
+            }
+        }
+    }
+    (lo, lo_inc, hi, hi_inc)
+}
+
+fn row_dict<'py>(
+    py: Python<'py>,
+    default: Value,
+    allowed: Option<(String, String)>,
+    units: &str,
+    doc: &str,
+    kind: Kind,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("default", default)?;
+    d.set_item("units", units)?;
+    d.set_item("doc", doc)?;
+    d.set_item("type", kind.name())?;
+    if let Kind::Choice(c) = kind {
+        d.set_item("choices", PyList::new(py, c.iter())?)?;
+    }
+    // The engine names the parameter as it spells it (`lambda` for the keyword `lambda_`).
+    let (lo, lo_inc, hi, hi_inc) = allowed.as_ref().map_or((None, false, None, false), |(n, a)| bounds(n, a));
+    d.set_item("allowed", allowed.map(|(_, a)| a))?;
+    d.set_item("min", lo)?;
+    d.set_item("min_inclusive", lo_inc)?;
+    d.set_item("max", hi)?;
+    d.set_item("max_inclusive", hi_inc)?;
+    Ok(d)
+}
+
+fn out_of_range_text(e: SimError) -> Option<(String, String)> {
+    match e {
+        SimError::OutOfRange { name, allowed, .. } => Some((name.to_string(), allowed)),
+        _ => None,
+    }
+}
+
+/// The simulator's parameters at imposed stress `stress` (σ0): keyword → dict with `default`
+/// (from `Params::new(stress)`; None where the engine chooses), `allowed` (the engine's own
+/// range text, None for unbounded), `min`/`max` with `min_inclusive`/`max_inclusive` parsed
+/// from it, `units`, `doc`, `type` and `choices`. Besides the `Params` keywords: `stress`,
+/// `phi` and `n` (the packing's checks) and `record_every` (`Simulation::new`'s check).
+#[pyfunction]
+#[pyo3(signature = (stress = 1.0))]
+fn simulator_parameters<'py>(py: Python<'py>, stress: f64) -> Result<Bound<'py, PyDict>> {
+    let base = Params::new(stress);
+    let out = PyDict::new(py);
+    let mut stress_p = base.clone();
+    stress_p.stress = f64::NAN;
+    let stress_allowed = stress_p.validate().err().and_then(out_of_range_text);
+    out.set_item(
+        "stress",
+        row_dict(py, Value::Unset, stress_allowed, "sigma0", "imposed shear stress σ_xy", Kind::Float)?,
+    )?;
+    let phi_allowed = fs::random_packing(2, f64::NAN, 0, 0.0).err().and_then(out_of_range_text);
+    out.set_item(
+        "phi",
+        row_dict(py, Value::Unset, phi_allowed, "1", "area fraction of the random packing", Kind::Float)?,
+    )?;
+    let n_allowed = fs::random_packing(0, 0.5, 0, 0.0).err().and_then(out_of_range_text);
+    out.set_item("n", row_dict(py, Value::Unset, n_allowed, "1", "number of particles", Kind::Int)?)?;
+    for row in ROWS {
+        let allowed = row.probe.and_then(|pr| allowed_of(&base, pr));
+        out.set_item(row.name, row_dict(py, (row.get)(&base), allowed, row.units, row.doc, row.kind)?)?;
+    }
+    let st = State {
+        lx: 100.0,
+        ly: 100.0,
+        strain: 0.0,
+        time: 0.0,
+        step: 0,
+        positions: vec![Vec2::new(10.0, 10.0), Vec2::new(50.0, 50.0)],
+        radii: vec![1.0, 1.0],
+        kn: fs::initial_kn(&base),
+        contacts: Vec::new(),
+    };
+    let rec_allowed = Simulation::new(base.clone(), st, f64::NAN).err().and_then(out_of_range_text);
+    out.set_item(
+        "record_every",
+        row_dict(py, Value::Float(RECORD_EVERY), rec_allowed, "1", "strain between time-series rows", Kind::Float)?,
+    )?;
+    Ok(out)
+}
+
+/// `Params::new(stress)` with the given keywords applied (None or absent: the default). Unknown
+/// keywords and wrong types are a `ParameterError` naming them; ranges are checked by
+/// `Params::validate()` when the simulation is built.
+fn params_from(stress: f64, kwargs: Option<&Bound<'_, PyDict>>) -> Result<Params> {
+    let mut p = Params::new(stress);
+    let Some(kw) = kwargs else { return Ok(p) };
+    for key in kw.keys() {
+        let k: String = key.extract()?;
+        if !ROWS.iter().any(|r| r.name == k) {
+            let names: Vec<&str> = ROWS.iter().map(|r| r.name).collect();
+            return Err(Error::parameter(format!("unknown simulator parameter {k:?}; allowed: {}", names.join(", "))));
+        }
+    }
+    for row in ROWS {
+        let Some(v) = kw.get_item(row.name)? else { continue };
+        if v.is_none() {
+            if row.kind == Kind::OptionalFloat {
+                continue;
+            }
+            return Err(Error::parameter(format!("{} must be a {}, got None", row.name, row.kind.name())));
+        }
+        let bad = || Error::parameter(format!("{} must be a {}, got {}", row.name, row.kind.name(), v.repr().map(|r| r.to_string()).unwrap_or_default()));
+        let value = match row.kind {
+            Kind::Float | Kind::OptionalFloat => Value::Float(v.extract::<f64>().map_err(|_| bad())?),
+            Kind::Int => Value::Int(v.extract::<u64>().map_err(|_| bad())?),
+            Kind::Bool => Value::Bool(v.extract::<bool>().map_err(|_| bad())?),
+            Kind::Choice(choices) => {
+                let t: String = v.extract().map_err(|_| bad())?;
+                match choices.iter().find(|c| **c == t) {
+                    Some(c) => Value::Text(c),
+                    None => {
+                        return Err(Error::parameter(format!("{} must be one of {}, got {t:?}", row.name, choices.join(", "))));
+                    }
+                }
+            }
+        };
+        (row.set)(&mut p, value);
+    }
+    Ok(p)
+}
+
 /// A running stress-controlled simulation (see `forcespace.simulate` for the documented API).
+///
+/// Keywords after the state are those of [`simulator_parameters`] (their defaults: the engine's).
 #[pyclass(name = "Suspension", module = "forcespace._core")]
 pub struct PySuspension {
     inner: Simulation,
@@ -42,10 +511,7 @@ pub struct PySuspension {
 impl PySuspension {
     #[new]
     #[pyo3(signature = (stress, positions, radii, lx, ly, *, strain = 0.0, time = 0.0, step = 0, kn = None,
-        contact_pairs = None, contact_stretch = None, delta = 1e-3, h_max = 0.5, repulsion = true,
-        lambda_ = 0.02, mu_f = 1.0, kt_ratio = 0.5, kn_fixed = None, kn_initial = None, max_overlap = 0.03,
-        stiffness_window = 200, integrator = "pc", disp_max = 1e-3, dt_max = 0.05, skin = 0.15,
-        jam_eta = 1e7, jam_steps = 5000, record_every = 0.01))]
+        contact_pairs = None, contact_stretch = None, record_every = None, **params))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         stress: f64,
@@ -59,49 +525,10 @@ impl PySuspension {
         kn: Option<f64>,
         contact_pairs: Option<PyReadonlyArray2<'_, i64>>,
         contact_stretch: Option<PyReadonlyArray2<'_, f64>>,
-        delta: f64,
-        h_max: f64,
-        repulsion: bool,
-        lambda_: f64,
-        mu_f: f64,
-        kt_ratio: f64,
-        kn_fixed: Option<f64>,
-        kn_initial: Option<f64>,
-        max_overlap: f64,
-        stiffness_window: u64,
-        integrator: &str,
-        disp_max: f64,
-        dt_max: f64,
-        skin: f64,
-        jam_eta: f64,
-        jam_steps: u64,
-        record_every: f64,
-    ) -> PyResult<Self> {
-        let mut p = Params::new(stress);
-        p.delta = delta;
-        p.h_max = h_max;
-        p.repulsion = repulsion;
-        p.lambda = lambda_;
-        p.mu_f = mu_f;
-        p.kt_ratio = kt_ratio;
-        p.stiffness = match kn_fixed {
-            Some(k) => Stiffness::Fixed(k),
-            None => Stiffness::Auto { kn: kn_initial.unwrap_or(1000.0 * stress.max(1.0)), max_overlap, window: stiffness_window },
-        };
-        p.integrator = match integrator {
-            "euler" => Integrator::Euler,
-            "pc" => Integrator::PredictorCorrector,
-            other => {
-                return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                    "integrator must be 'euler' or 'pc' (predictor-corrector), got {other:?}"
-                )));
-            }
-        };
-        p.disp_max = disp_max;
-        p.dt_max = dt_max;
-        p.skin = skin;
-        p.jam_eta = jam_eta;
-        p.jam_steps = jam_steps;
+        record_every: Option<f64>,
+        params: Option<&Bound<'_, PyDict>>,
+    ) -> Result<Self> {
+        let p = params_from(stress, params)?;
         let pos = points_from(&positions, "positions")?;
         let rad: Vec<f64> = radii.as_array().iter().copied().collect();
         let mut contacts = Vec::new();
@@ -109,27 +536,27 @@ impl PySuspension {
             let cp = cp.as_array();
             let cs = cs.as_array();
             if cp.nrows() != cs.nrows() || cp.ncols() != 2 || cs.ncols() != 2 {
-                return Err(pyo3::exceptions::PyValueError::new_err("contact_pairs and contact_stretch must both have shape (m, 2)"));
+                return Err(Error::parameter("contact_pairs and contact_stretch must both have shape (m, 2)"));
             }
             for k in 0..cp.nrows() {
                 let (i, j) = (cp[[k, 0]], cp[[k, 1]]);
                 if i < 0 || j < 0 || i as usize >= pos.len() || j as usize >= pos.len() || i >= j {
-                    return Err(pyo3::exceptions::PyValueError::new_err(format!("contact_pairs[{k}] = ({i}, {j}) must satisfy 0 <= i < j < n")));
+                    return Err(Error::parameter(format!("contact_pairs[{k}] = ({i}, {j}) must satisfy 0 <= i < j < n")));
                 }
                 contacts.push((i as usize, j as usize, Vec2::new(cs[[k, 0]], cs[[k, 1]])));
             }
         }
         let kn0 = kn.unwrap_or_else(|| fs::initial_kn(&p));
         let st = State { lx, ly, strain, time, step, positions: pos, radii: rad, kn: kn0, contacts };
-        let inner = Simulation::new(p, st, record_every).map_err(value_error)?;
+        let inner = Simulation::new(p, st, record_every.unwrap_or(RECORD_EVERY))?;
         Ok(PySuspension { inner })
     }
 
     /// Steps (GIL released) until strain ≥ target, `max_steps` steps, or jamming; returns
     /// "reached", "steps" or "jammed".
-    fn advance(&mut self, py: Python<'_>, target: f64, max_steps: u64) -> PyResult<&'static str> {
+    fn advance(&mut self, py: Python<'_>, target: f64, max_steps: u64) -> Result<&'static str> {
         let sim = &mut self.inner;
-        let out = py.detach(|| sim.advance(target, max_steps)).map_err(value_error)?;
+        let out = py.detach(|| sim.advance(target, max_steps))?;
         Ok(match out {
             Outcome::Reached => "reached",
             Outcome::Steps => "steps",
@@ -172,9 +599,9 @@ impl PySuspension {
     }
 
     /// The current configuration with every interacting pair (force of i on j by kind).
-    fn snapshot<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    fn snapshot<'py>(&mut self, py: Python<'py>) -> Result<Bound<'py, PyDict>> {
         let sim = &mut self.inner;
-        let s = py.detach(|| sim.snapshot()).map_err(value_error)?;
+        let s = py.detach(|| sim.snapshot())?;
         let d = PyDict::new(py);
         d.set_item("positions", vec2_array(&s.positions).into_pyarray(py))?;
         d.set_item("radii", Array1::from(s.radii.clone()).into_pyarray(py))?;
@@ -239,5 +666,7 @@ impl PySuspension {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySuspension>()?;
     m.add_function(wrap_pyfunction!(random_packing, m)?)?;
+    m.add_function(wrap_pyfunction!(simulator_parameters, m)?)?;
+    m.add("PHI_MAX", fs::packing::PHI_MAX)?;
     Ok(())
 }

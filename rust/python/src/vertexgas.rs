@@ -7,25 +7,38 @@ use forcespace_vertexgas::estimators::{staged, uniform};
 use forcespace_vertexgas::{Potential, Settings, Shape, Simulation, SweepMode, Table, gamma_box};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::cell::points_from;
-use crate::errors::value_error;
+use crate::errors::{Error, Result};
 
-fn pool(threads: usize) -> PyResult<rayon::ThreadPool> {
+/// Worker pools by thread count, built once per process and shared by every call (a pool costs
+/// a thread spawn per worker; the Monte Carlo calls it once per chunk of sweeps).
+static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();
+
+/// The shared pool of `threads` workers (results do not depend on it: one random stream per
+/// checkerboard cell and sweep).
+fn pool(threads: usize) -> Result<Arc<rayon::ThreadPool>> {
     if threads == 0 {
-        return Err(PyValueError::new_err("threads must be >= 1, got 0"));
+        return Err(Error::parameter("threads must be >= 1, got 0"));
     }
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(value_error)
+    let mut pools = POOLS.get_or_init(|| Mutex::new(HashMap::new())).lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(p) = pools.get(&threads) {
+        return Ok(Arc::clone(p));
+    }
+    let p = Arc::new(rayon::ThreadPoolBuilder::new().num_threads(threads).build()?);
+    pools.insert(threads, Arc::clone(&p));
+    Ok(p)
 }
 
-fn mode_of(mode: &str) -> PyResult<SweepMode> {
+fn mode_of(mode: &str) -> Result<SweepMode> {
     match mode {
         "checkerboard" => Ok(SweepMode::Checkerboard),
         "sequential" => Ok(SweepMode::Sequential),
-        _ => Err(PyValueError::new_err(format!("mode must be 'checkerboard' or 'sequential', got {mode:?}"))),
+        _ => Err(Error::parameter(format!("mode must be 'checkerboard' or 'sequential', got {mode:?}"))),
     }
 }
 
@@ -54,20 +67,20 @@ impl PyPotential {
     #[staticmethod]
     #[pyo3(signature = (x0, dx, y0, dy, values, range, h_hc=None, h_co=None, steepness=3.0))]
     #[allow(clippy::too_many_arguments)]
-    fn table(x0: f64, dx: f64, y0: f64, dy: f64, values: PyReadonlyArray2<'_, f64>, range: f64, h_hc: Option<f64>, h_co: Option<f64>, steepness: f64) -> PyResult<Self> {
+    fn table(x0: f64, dx: f64, y0: f64, dy: f64, values: PyReadonlyArray2<'_, f64>, range: f64, h_hc: Option<f64>, h_co: Option<f64>, steepness: f64) -> Result<Self> {
         let v = values.as_array();
         let (nx, ny) = (v.nrows(), v.ncols());
         let flat: Vec<f64> = v.iter().cloned().collect();
-        let t = Table::new(x0, dx, nx, y0, dy, ny, flat).map_err(value_error)?;
-        let inner = Potential::new(Shape::Table(t), h_hc, fermi_of(h_co, steepness), range).map_err(value_error)?;
+        let t = Table::new(x0, dx, nx, y0, dy, ny, flat)?;
+        let inner = Potential::new(Shape::Table(t), h_hc, fermi_of(h_co, steepness), range)?;
         Ok(PyPotential { inner })
     }
 
     /// Isotropic Gaussian V2 = amplitude exp(-|h|²/(2 width²)).
     #[staticmethod]
     #[pyo3(signature = (amplitude, width, range, h_hc=None, h_co=None, steepness=3.0))]
-    fn gaussian(amplitude: f64, width: f64, range: f64, h_hc: Option<f64>, h_co: Option<f64>, steepness: f64) -> PyResult<Self> {
-        let inner = Potential::new(Shape::Gaussian { amplitude, width }, h_hc, fermi_of(h_co, steepness), range).map_err(value_error)?;
+    fn gaussian(amplitude: f64, width: f64, range: f64, h_hc: Option<f64>, h_co: Option<f64>, steepness: f64) -> Result<Self> {
+        let inner = Potential::new(Shape::Gaussian { amplitude, width }, h_hc, fermi_of(h_co, steepness), range)?;
         Ok(PyPotential { inner })
     }
 
@@ -75,22 +88,22 @@ impl PyPotential {
     #[staticmethod]
     #[pyo3(signature = (amplitude, w1, w2, theta, range, h_hc=None, h_co=None, steepness=3.0))]
     #[allow(clippy::too_many_arguments)]
-    fn anisotropic_gaussian(amplitude: f64, w1: f64, w2: f64, theta: f64, range: f64, h_hc: Option<f64>, h_co: Option<f64>, steepness: f64) -> PyResult<Self> {
+    fn anisotropic_gaussian(amplitude: f64, w1: f64, w2: f64, theta: f64, range: f64, h_hc: Option<f64>, h_co: Option<f64>, steepness: f64) -> Result<Self> {
         let inner = Potential::new(Shape::AnisotropicGaussian { amplitude, w1, w2, theta }, h_hc, fermi_of(h_co, steepness), range)
-            .map_err(value_error)?;
+            ?;
         Ok(PyPotential { inner })
     }
 
     /// Only the hard core (and cut-off), V2 = 0; `range = 0` with no core is the ideal gas.
     #[staticmethod]
     #[pyo3(signature = (range=0.0, h_hc=None, h_co=None, steepness=3.0))]
-    fn zero(range: f64, h_hc: Option<f64>, h_co: Option<f64>, steepness: f64) -> PyResult<Self> {
-        let inner = Potential::new(Shape::Zero, h_hc, fermi_of(h_co, steepness), range).map_err(value_error)?;
+    fn zero(range: f64, h_hc: Option<f64>, h_co: Option<f64>, steepness: f64) -> Result<Self> {
+        let inner = Potential::new(Shape::Zero, h_hc, fermi_of(h_co, steepness), range)?;
         Ok(PyPotential { inner })
     }
 
     /// V at separations h (n, 2).
-    fn eval<'py>(&self, py: Python<'py>, h: PyReadonlyArray2<'py, f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn eval<'py>(&self, py: Python<'py>, h: PyReadonlyArray2<'py, f64>) -> Result<Bound<'py, PyArray1<f64>>> {
         let pts = points_from(&h, "h")?;
         let v: Array1<f64> = pts.iter().map(|p| self.inner.eval(*p)).collect();
         Ok(v.into_pyarray(py))
@@ -106,7 +119,7 @@ impl PyPotential {
 #[pyclass(name = "VertexGasSimulation", module = "forcespace._core")]
 pub struct PySimulation {
     inner: Simulation,
-    threads: usize,
+    pool: Arc<rayon::ThreadPool>,
 }
 
 #[pymethods]
@@ -114,20 +127,20 @@ impl PySimulation {
     #[new]
     #[pyo3(signature = (potential, mu, s, sigma, pressure, lam, step, box_step, box_every, mode, seed, threads))]
     #[allow(clippy::too_many_arguments)]
-    fn new(potential: &PyPotential, mu: f64, s: PyReadonlyArray2<'_, f64>, sigma: f64, pressure: f64, lam: f64, step: f64, box_step: f64, box_every: u64, mode: &str, seed: u64, threads: usize) -> PyResult<Self> {
+    fn new(potential: &PyPotential, mu: f64, s: PyReadonlyArray2<'_, f64>, sigma: f64, pressure: f64, lam: f64, step: f64, box_step: f64, box_every: u64, mode: &str, seed: u64, threads: usize) -> Result<Self> {
         let pts = points_from(&s, "s")?;
         let settings = Settings { sigma, pressure, lambda: lam, step, box_step, box_every, mode: mode_of(mode)?, seed };
-        let p = pool(threads)?;
-        let inner = p.install(|| Simulation::new(potential.inner.clone(), settings, mu, &pts)).map_err(value_error)?;
-        Ok(PySimulation { inner, threads })
+        let pool = pool(threads)?;
+        let inner = pool.install(|| Simulation::new(potential.inner.clone(), settings, mu, &pts))?;
+        Ok(PySimulation { inner, pool })
     }
 
     /// Runs sweeps in chunks of `chunk` with the GIL released; between chunks, on the calling
     /// thread, Ctrl-C is polled and `callback(done)` called. Returns a dict of the trace;
     /// `interrupted` is True (and `error` the exception) if Ctrl-C or the callback stopped it.
     #[pyo3(signature = (n_sweeps, sample_every, tune, chunk, callback=None))]
-    fn run<'py>(&mut self, py: Python<'py>, n_sweeps: u64, sample_every: u64, tune: bool, chunk: u64, callback: Option<Py<PyAny>>) -> PyResult<Bound<'py, PyDict>> {
-        let p = pool(self.threads)?;
+    fn run<'py>(&mut self, py: Python<'py>, n_sweeps: u64, sample_every: u64, tune: bool, chunk: u64, callback: Option<Py<PyAny>>) -> Result<Bound<'py, PyDict>> {
+        let p = Arc::clone(&self.pool);
         let chunk = chunk.max(1);
         let mut tr = forcespace_vertexgas::Trace::default();
         let mut done = 0u64;
@@ -197,17 +210,17 @@ impl PySimulation {
         self.inner.box_step()
     }
     /// The pair energy recomputed from scratch.
-    fn full_energy(&self, py: Python<'_>) -> PyResult<f64> {
-        let p = pool(self.threads)?;
+    fn full_energy(&self, py: Python<'_>) -> f64 {
+        let p = Arc::clone(&self.pool);
         let sim = &self.inner;
-        Ok(py.detach(|| p.install(|| sim.full_energy())))
+        py.detach(|| p.install(|| sim.full_energy()))
     }
 }
 
 /// Γ(μ) (columns Γx, Γy).
 #[pyfunction]
-fn vg_gamma_box<'py>(py: Python<'py>, mu: f64, sigma: f64) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let g = gamma_box(mu, sigma).map_err(value_error)?;
+fn vg_gamma_box<'py>(py: Python<'py>, mu: f64, sigma: f64) -> Result<Bound<'py, PyArray2<f64>>> {
+    let g = gamma_box(mu, sigma)?;
     let a = Array2::from_shape_vec((2, 2), vec![g[(0, 0)], g[(0, 1)], g[(1, 0)], g[(1, 1)]]).expect("2x2");
     Ok(a.into_pyarray(py))
 }
@@ -215,11 +228,11 @@ fn vg_gamma_box<'py>(py: Python<'py>, mu: f64, sigma: f64) -> PyResult<Bound<'py
 /// Pair energies of n_mc uniform configurations at each μ: (len(mus), n_mc).
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-fn vg_uniform_energies<'py>(py: Python<'py>, potential: &PyPotential, mus: PyReadonlyArray1<'py, f64>, sigma: f64, nv: usize, n_mc: usize, seed: u64, threads: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn vg_uniform_energies<'py>(py: Python<'py>, potential: &PyPotential, mus: PyReadonlyArray1<'py, f64>, sigma: f64, nv: usize, n_mc: usize, seed: u64, threads: usize) -> Result<Bound<'py, PyArray2<f64>>> {
     let mus: Vec<f64> = mus.as_array().to_vec();
     let p = pool(threads)?;
     let pot = potential.inner.clone();
-    let out = py.detach(|| p.install(|| uniform::uniform_energies_grid(&pot, &mus, sigma, nv, n_mc, seed))).map_err(value_error)?;
+    let out = py.detach(|| p.install(|| uniform::uniform_energies_grid(&pot, &mus, sigma, nv, n_mc, seed)))?;
     let mut a = Array2::zeros((mus.len(), n_mc));
     for (k, row) in out.iter().enumerate() {
         for (n, v) in row.iter().enumerate() {
@@ -246,12 +259,12 @@ fn vg_sample_stages<'py>(
     mode: &str,
     seed: u64,
     threads: usize,
-) -> PyResult<Bound<'py, numpy::PyArray3<f64>>> {
+) -> Result<Bound<'py, numpy::PyArray3<f64>>> {
     let mus: Vec<f64> = mus.as_array().to_vec();
     let st = staged::StageSettings { lambdas: lambdas.as_array().to_vec(), n_equil, n_samples, thin, step, mode: mode_of(mode)?, seed };
     let p = pool(threads)?;
     let pot = potential.inner.clone();
-    let out = py.detach(|| p.install(|| staged::sample_stages_grid(&pot, &mus, sigma, nv, &st))).map_err(value_error)?;
+    let out = py.detach(|| p.install(|| staged::sample_stages_grid(&pot, &mus, sigma, nv, &st)))?;
     let k = st.lambdas.len();
     let mut a = numpy::ndarray::Array3::zeros((mus.len(), k, n_samples));
     for (i, stages) in out.iter().enumerate() {
@@ -273,16 +286,16 @@ fn vg_eps_eq28(u: PyReadonlyArray1<'_, f64>, n_boot: usize, seed: u64) -> (f64, 
 
 /// Staged ε and its block-bootstrap error; join = "bar" or "ti".
 #[pyfunction]
-fn vg_eps_staged(lambdas: PyReadonlyArray1<'_, f64>, samples: PyReadonlyArray2<'_, f64>, join: &str, block: usize, n_boot: usize, seed: u64) -> PyResult<(f64, f64)> {
+fn vg_eps_staged(lambdas: PyReadonlyArray1<'_, f64>, samples: PyReadonlyArray2<'_, f64>, join: &str, block: usize, n_boot: usize, seed: u64) -> Result<(f64, f64)> {
     let join = match join {
         "bar" => staged::Join::Bar,
         "ti" => staged::Join::Ti,
-        _ => return Err(PyValueError::new_err(format!("join must be 'bar' or 'ti', got {join:?}"))),
+        _ => return Err(Error::parameter(format!("join must be 'bar' or 'ti', got {join:?}"))),
     };
     let l = lambdas.as_array().to_vec();
     let s = samples.as_array();
     if s.nrows() != l.len() || s.ncols() < 2 {
-        return Err(PyValueError::new_err(format!("samples must have shape (len(lambdas) = {}, n >= 2), got {:?}", l.len(), s.shape())));
+        return Err(Error::parameter(format!("samples must have shape (len(lambdas) = {}, n >= 2), got {:?}", l.len(), s.shape())));
     }
     let rows: Vec<Vec<f64>> = s.rows().into_iter().map(|r| r.to_vec()).collect();
     Ok(staged::eps_staged(&l, &rows, join, block, n_boot, seed))

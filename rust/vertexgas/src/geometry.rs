@@ -53,6 +53,14 @@ pub struct ForceBox {
 /// Lagrange–Gauss reduction of the basis `(a, b)`: returns `(u, v)` with `|u| ≤ |v|` and
 /// `|u·v| ≤ |u|²/2`, spanning the same lattice. Stops at ties (the box Γ(μ) is symmetric, so
 /// `u·v = ±|u|²/2` exactly occurs; a reduction that rounds ties both ways would cycle).
+///
+/// Why not `forcespace_cell::Cell::reduced_basis`: both reduce the same lattice, but they part
+/// at exactly those ties, and Γ(μ) sits on one for every μ above 2 − √3 (after `v ← v − u`,
+/// `u·v = −|u|²/2` up to rounding). This rule applies the rounded step and stops when `v` is no
+/// shorter than `u`; the cell's stops before a step that does not shorten `v`. The reduced
+/// basis fixes the checkerboard of the sweeps, so switching would change every Monte Carlo
+/// trajectory (checked: the two differ for about half of μ ∈ (0, 1)). One reduction for the
+/// workspace needs this tie rule as an option of the cell crate.
 pub fn lagrange_gauss(a: Vec2, b: Vec2) -> (Vec2, Vec2) {
     let (mut u, mut v) = if a.norm_squared() <= b.norm_squared() { (a, b) } else { (b, a) };
     for _ in 0..200 {

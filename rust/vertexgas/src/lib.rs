@@ -1,6 +1,6 @@
 //! The vertex gas of the force tiling: tabulated anisotropic pair potential, checkerboard
-//! rayon-parallel Metropolis with affine box moves (NPT), ε(μ, N_v) estimators, and the pair
-//! correlation g2 of vertex configurations (also used on tilings).
+//! rayon-parallel Metropolis with affine box moves (NPT), ε(μ, N_v) estimators. (The g2 pair
+//! histogram of configurations, which also serves the tilings, is `forcespace-analysis`.)
 //!
 //! Layers (no module imports upward): [`geometry`] (the box Γ(μ), Eq. 16, 25) and [`potential`]
 //! (Eqs. 22–23) at the bottom; [`neighbors`] and [`state`] (configurations, Eq. 24 energy) above;
@@ -10,7 +10,6 @@
 
 pub mod error;
 pub mod estimators;
-pub mod g2;
 pub mod geometry;
 pub mod moves;
 pub mod neighbors;

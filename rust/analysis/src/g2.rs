@@ -14,7 +14,7 @@
 //! Use from Rust (e.g. on Monte Carlo configurations):
 //! ```
 //! use forcespace_cell::{Cell, Vec2};
-//! use forcespace_vertexgas::g2::{pair_histogram, BinGrid};
+//! use forcespace_analysis::g2::{pair_histogram, BinGrid};
 //! let cell = Cell::from_gamma(Vec2::new(-15.0, -50.0), Vec2::new(50.0, 15.0)).unwrap();
 //! let pts: Vec<Vec2> = (0..100).map(|k| cell.to_cartesian(Vec2::new(0.37 * k as f64 % 1.0, 0.61 * k as f64 % 1.0))).collect();
 //! let grid = BinGrid::polar(10.0, 20, 1).unwrap();
@@ -24,28 +24,10 @@
 //! # assert_eq!(g2.len(), 20);
 //! ```
 
+use crate::error::{AnalysisError, Result};
 use forcespace_cell::{Cell, CellError, CellList, Vec2};
 use rayon::prelude::*;
 use std::f64::consts::PI;
-use thiserror::Error;
-
-/// Why a pair histogram could not be computed.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum G2Error {
-    /// The cell or the cell list rejected its input (non-finite points, bad cut-off).
-    #[error(transparent)]
-    Cell(#[from] CellError),
-    /// A grid parameter is outside its allowed range.
-    #[error("{name} = {value} is out of range; allowed: {allowed}")]
-    BadParameter {
-        /// The parameter's name.
-        name: &'static str,
-        /// Its value, formatted.
-        value: String,
-        /// The allowed range, in words.
-        allowed: String,
-    },
-}
 
 /// The bins of a pair histogram, in the points' length unit (heights: mean edge force).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,13 +54,13 @@ pub enum BinGrid {
     },
 }
 
-fn bad(name: &'static str, value: impl ToString, allowed: &str) -> G2Error {
-    G2Error::BadParameter { name, value: value.to_string(), allowed: allowed.to_string() }
+fn bad(name: &'static str, value: impl ToString, allowed: &str) -> AnalysisError {
+    AnalysisError::BadParameter { name, value: value.to_string(), allowed: allowed.to_string() }
 }
 
 impl BinGrid {
     /// A Cartesian grid; `half_width` finite and > 0, `n ≥ 1`.
-    pub fn cartesian(half_width: f64, n: usize) -> Result<BinGrid, G2Error> {
+    pub fn cartesian(half_width: f64, n: usize) -> Result<BinGrid> {
         if !(half_width.is_finite() && half_width > 0.0) {
             return Err(bad("half_width", half_width, "finite and > 0"));
         }
@@ -89,7 +71,7 @@ impl BinGrid {
     }
 
     /// A polar grid; `r_max` finite and > 0, `n_r ≥ 1`, `n_theta ≥ 1`.
-    pub fn polar(r_max: f64, n_r: usize, n_theta: usize) -> Result<BinGrid, G2Error> {
+    pub fn polar(r_max: f64, n_r: usize, n_theta: usize) -> Result<BinGrid> {
         if !(r_max.is_finite() && r_max > 0.0) {
             return Err(bad("r_max", r_max, "finite and > 0"));
         }
@@ -206,7 +188,7 @@ impl PairHistogram {
     }
 }
 
-fn check(cell: &Cell, points: &[Vec2], grid: &BinGrid) -> Result<(), G2Error> {
+fn check(cell: &Cell, points: &[Vec2], grid: &BinGrid) -> Result<()> {
     if points.len() < 2 {
         return Err(bad("points", format!("{} points", points.len()), "at least 2 points"));
     }
@@ -274,7 +256,7 @@ fn merge(mut a: Vec<u64>, b: Vec<u64>) -> Vec<u64> {
 /// `i ≠ j` by the minimum image of `x_j − x_i` (each unordered pair once, binned at `±d`).
 /// Parallel over `i` (rayon). The grid's cut-off must not exceed [`Cell::max_cutoff`].
 /// Same as [`pair_histogram_with`] with [`PairSearch::Auto`].
-pub fn pair_histogram(cell: &Cell, points: &[Vec2], grid: &BinGrid) -> Result<PairHistogram, G2Error> {
+pub fn pair_histogram(cell: &Cell, points: &[Vec2], grid: &BinGrid) -> Result<PairHistogram> {
     pair_histogram_with(cell, points, grid, PairSearch::Auto)
 }
 
@@ -285,7 +267,7 @@ pub fn pair_histogram_with(
     points: &[Vec2],
     grid: &BinGrid,
     search: PairSearch,
-) -> Result<PairHistogram, G2Error> {
+) -> Result<PairHistogram> {
     check(cell, points, grid)?;
     let cutoff = grid.cutoff().min(cell.max_cutoff());
     let list = CellList::new(cell, cutoff, points)?; // also validates the points
@@ -356,7 +338,7 @@ pub fn pair_histogram_with(
 
 /// The same histogram by brute force: all `N (N − 1)` ordered pairs with
 /// [`Cell::minimum_image`], serially. O(N²): the reference of the tests.
-pub fn pair_histogram_brute_force(cell: &Cell, points: &[Vec2], grid: &BinGrid) -> Result<PairHistogram, G2Error> {
+pub fn pair_histogram_brute_force(cell: &Cell, points: &[Vec2], grid: &BinGrid) -> Result<PairHistogram> {
     check(cell, points, grid)?;
     for p in points {
         if !(p.x.is_finite() && p.y.is_finite()) {
