@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from forcespace import cli, io
+from forcespace import store
 from forcespace.lfdem import read_lfdem
 
 DATA = Path(__file__).parent / "data" / "lfdem"
@@ -61,10 +62,10 @@ def test_import_lfdem_round_trips_through_the_results_file(tmp_path, capsys):
     with io.open_results(out) as f:
         assert io.list_points(f) == [(0.78, 10.0)]
         sim = io.stage_group(io.point_group(f, 0.78, 10.0), "simulation")
-        names = io.list_snapshots(sim["snapshots"])
+        names = store.list_snapshots(sim["snapshots"])
         assert names == ["0000", "0001"]
         for name, s in zip(names, run.snapshots):
-            back = io.read_snapshot(sim["snapshots"][name])
+            back = store.read_snapshot(sim["snapshots"][name])
             np.testing.assert_array_equal(back.positions, s.positions)
             for kind in s.forces:
                 np.testing.assert_array_equal(back.forces[kind], s.forces[kind])

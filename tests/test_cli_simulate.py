@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import forcespace as fs
+from forcespace import store
 from forcespace import cli, io
 
 BASE = ["simulate", "--phi", "0.74", "--stress", "10", "--n", "40", "--seed", "3", "--quiet"]
@@ -14,7 +15,7 @@ BASE = ["simulate", "--phi", "0.74", "--stress", "10", "--n", "40", "--seed", "3
 def _series(path):
     with io.open_results(path) as f:
         g = io.stage_group(io.point_group(f, 0.74, 10.0), "simulation")
-        return io.read_table(g, "timeseries"), io.read_attrs(g["checkpoint"]), len(io.list_snapshots(g["snapshots"]))
+        return io.read_table(g, "timeseries"), io.read_attrs(g["checkpoint"]), len(store.list_snapshots(g["snapshots"]))
 
 
 def test_simulate_writes_resumes_and_matches_the_api(tmp_path, capsys):

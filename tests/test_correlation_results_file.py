@@ -3,7 +3,8 @@
 import numpy as np
 
 from forcespace import io
-from forcespace.correlation import g2, radial_g2, read_g2, write_g2
+from forcespace.correlation import g2, radial_g2
+from forcespace.store import read_g2, write_g2
 
 
 def test_g2_record_round_trip(tmp_path):

@@ -3,7 +3,8 @@
 import numpy as np
 
 from forcespace import io
-from forcespace.fitting import eq18, fit_eq18, read_fit, write_fit
+from forcespace.fitting import eq18, fit_eq18
+from forcespace.store import read_fit, write_fit
 
 
 def test_fit_record_round_trip(tmp_path):

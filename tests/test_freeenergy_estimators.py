@@ -92,7 +92,8 @@ def test_bad_input():
 def test_results_file_stages_and_pictures_round_trip(tmp_path):
     from forcespace import io
     from forcespace.plots import montecarlo as pm
-    from forcespace.potential import write_potential
+    from forcespace import store
+    from forcespace.store import write_potential
 
     p = PairPotential.gaussian(1.0, 1.0, 3.0)
     mus = np.array([0.3, 0.4, 0.5])
@@ -105,8 +106,8 @@ def test_results_file_stages_and_pictures_round_trip(tmp_path):
     with io.open_results(path, "w") as f:
         pt = io.point_group(f, 0.76, 10.0, create=True)
         write_potential(io.stage_group(pt, "potential", create=True), tab)
-        fe.write_montecarlo(io.stage_group(pt, "montecarlo", create=True), scan)
-        fe.write_theory(io.stage_group(pt, "theory", create=True), mus, F, th, 8, 1e-3)
+        store.write_montecarlo(io.stage_group(pt, "montecarlo", create=True), scan)
+        store.write_free_energy(io.stage_group(pt, "theory", create=True), mus, F, th, 8, 1e-3)
     with io.open_results(path, "r") as f:
         pt = io.point_group(f, 0.76, 10.0)
         eps, units = io.read_array(pt["montecarlo"]["eps_eq28_nv8"], "eps")

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import forcespace
+from forcespace import store
 from forcespace import io
 from forcespace.snapshot import FORCE_KINDS, Snapshot
 
@@ -153,12 +154,12 @@ def test_snapshot_round_trip_all_force_kinds(tmp_path, rng):
         sim = io.stage_group(io.point_group(f, 0.78, 10.0, create=True), "simulation", create=True)
         shots = sim.require_group("snapshots")
         for s in snaps:
-            io.write_snapshot(shots, s, io.next_record_name(shots))
+            store.write_snapshot(shots, s, io.next_record_name(shots))
     with io.open_results(path) as f:
         shots = f["points"][io.point_name(0.78, 10.0)]["simulation/snapshots"]
-        assert io.list_snapshots(shots) == ["0000", "0001"]
-        for name, s in zip(io.list_snapshots(shots), snaps):
-            back = io.read_snapshot(shots[name])
+        assert store.list_snapshots(shots) == ["0000", "0001"]
+        for name, s in zip(store.list_snapshots(shots), snaps):
+            back = store.read_snapshot(shots[name])
             _assert_snapshots_equal(s, back)
         assert shots["0000/forces/repulsion"].attrs["units"] == "F0"
         assert shots["0000/positions"].attrs["units"] == "a"
@@ -168,8 +169,8 @@ def test_snapshot_with_no_pairs_round_trips(tmp_path):
     s = Snapshot.from_arrays([[0.0, 0.0], [5.0, 5.0]], [1.0, 1.0], (10.0, 10.0), np.zeros((0, 2)),
                              {"repulsion": np.zeros((0, 2))})
     with io.open_results(tmp_path / "s.h5", "w") as f:
-        io.write_snapshot(f, s, "only")
-        _assert_snapshots_equal(s, io.read_snapshot(f["only"]))
+        store.write_snapshot(f, s, "only")
+        _assert_snapshots_equal(s, store.read_snapshot(f["only"]))
 
 
 def test_attrs_round_trip_nested_values(tmp_path):
@@ -225,7 +226,7 @@ def test_truncated_file_is_refused(tmp_path, rng):
     path = tmp_path / "cut.h5"
     with io.open_results(path, "w") as f:
         io.write_array(f, "big", rng.normal(size=20000), "1")
-        io.write_snapshot(f, _snapshot(rng), "snap")
+        store.write_snapshot(f, _snapshot(rng), "snap")
     data = path.read_bytes()
     for keep in (len(data) // 2, len(data) - 100, 600):
         path.write_bytes(data[:keep])

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import forcespace as fs
+from forcespace import store
 from forcespace import io
 from forcespace.simulate import TIMING_PARTS, block_average
 
@@ -61,7 +62,7 @@ def test_run_writes_results_and_resumes(tmp_path):
         assert np.allclose(t["viscosity"], ts["viscosity"])
         assert io.read_table_units(g, "timeseries")["shear_rate"] == "F0/(6*pi*eta0*a^2)"
         assert "checkpoint" in g and "summary" in g
-        snap = io.read_snapshot(g["snapshots"]["0000"])
+        snap = store.read_snapshot(g["snapshots"]["0000"])
         assert snap.n_pairs == r.snapshots[0].n_pairs
     r2 = fs.simulate(phi=0.74, stress=10.0, strain=0.1, seed=3, results=path, resume=True, **FAST)
     assert r2.outcome == "finished"

@@ -3,7 +3,8 @@
 import numpy as np
 
 from forcespace import io
-from forcespace.tiling import read_tiling, tile, write_tiling
+from forcespace.store import read_tiling, write_tiling
+from forcespace.tiling import tile
 import lfdem_sample
 
 

@@ -1,30 +1,34 @@
 """forcespace: rheology of dense frictional suspensions, explained in force space.
 
 Pipeline stages (one module each): ``simulate`` → ``tiling`` → ``correlation`` / ``fitting`` →
-``potential`` → ``freeenergy`` (vertex-gas Monte Carlo) → ``rheology``; ``io`` is the HDF5
-results file, ``pipeline`` and ``cli`` run the whole chain.
+``potential`` → ``freeenergy`` (vertex-gas Monte Carlo) → ``rheology``; ``store`` writes and
+reads every group of the HDF5 results file (on ``io``'s primitives), ``pipeline`` and ``cli``
+run the whole chain. The layers and who owns what: docs/architecture.md.
 """
 
-from importlib.metadata import PackageNotFoundError, version as _version
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as _version
 
 try:
     __version__ = _version("forcespace")
 except PackageNotFoundError:  # running from a source tree
     __version__ = "0.0.0+unknown"
 
+from .errors import ForcespaceError, NumericalError, ParameterError  # noqa: E402
 from .cell import Cell  # noqa: E402
-from .snapshot import FORCE_KINDS, Snapshot  # noqa: E402
-from .simulate import simulate  # noqa: E402
-from .lfdem import read_lfdem  # noqa: E402
-from .tiling import Tiling, tile  # noqa: E402
 from .correlation import g2, lobe_angles, radial_g2  # noqa: E402
 from .fitting import fit_eq18, fit_g2  # noqa: E402
+from .lfdem import read_lfdem  # noqa: E402
+from .simulate import simulate  # noqa: E402
+from .snapshot import FORCE_KINDS, Snapshot  # noqa: E402
+from .tiling import Tiling, tile  # noqa: E402
 
 __all__ = ["Cell", "FORCE_KINDS", "Snapshot", "__version__", "read_lfdem"]
+__all__ += ["ForcespaceError", "ParameterError", "NumericalError"]
 __all__ += ["Tiling", "tile", "g2", "radial_g2", "lobe_angles", "fit_eq18", "fit_g2"]
 __all__ += ["simulate"]
+from .freeenergy import epsilon_eq28, epsilon_staged, free_energy, mu_theory  # noqa: E402
 from .potential import PairPotential  # noqa: E402
 from .vertexgas import VertexGas, gamma_box  # noqa: E402
-from .freeenergy import epsilon_eq28, epsilon_staged, free_energy, mu_theory  # noqa: E402
 
 __all__ += ["PairPotential", "VertexGas", "gamma_box", "epsilon_eq28", "epsilon_staged", "free_energy", "mu_theory"]

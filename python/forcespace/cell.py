@@ -8,6 +8,11 @@ Conventions (shared with the Rust crate ``forcespace-cell``):
 * An image offset ``(n_a, n_b)`` refers to the lattice vectors as given: the minimum image of
   ``d`` is ``d + n_a a + n_b b``. For the Lees–Edwards box ``n_b`` counts crossings of the sheared
   boundary: the x velocity of j's image is ``U_j,x + n_b γ̇ Ly``.
+
+:class:`Cell` wraps the Rust cell (its Lagrange–Gauss reduction gives the exact minimum image).
+:func:`reduced_basis` is the one numpy lattice reduction of the package: the brute-force twin
+used by ``correlation.pair_counts_numpy`` and, through :func:`smallest_width`, by the pipeline
+to fit the g2 histogram into a tiling's box.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
+from .errors import ParameterError
 
 
 @dataclass(frozen=True)
@@ -34,12 +40,36 @@ class Pairs:
         return len(self.i)
 
 
+def reduced_basis(basis) -> np.ndarray:
+    """Lagrange–Gauss reduction of the columns of ``basis`` (2×2; numpy): columns ``u``, ``v``
+    with ``|u| ≤ |v|`` and ``|u·v| ≤ |u|²/2``, spanning the same lattice."""
+    b = np.asarray(basis, dtype=float)
+    u, v = b[:, 0].copy(), b[:, 1].copy()
+    if u @ u > v @ v:
+        u, v = v, u
+    while True:
+        m = np.round((u @ v) / (u @ u))
+        v = v - m * u
+        if v @ v >= u @ u:
+            return np.stack([u, v], axis=1)
+        u, v = v, u
+
+
+def smallest_width(basis) -> float:
+    """Smallest perpendicular width of the periodic parallelogram spanned by the columns of
+    ``basis``: the area over the longer reduced basis vector (:func:`reduced_basis`)."""
+    r = reduced_basis(basis)
+    u, v = r[:, 0], r[:, 1]
+    area = abs(u[0] * v[1] - u[1] * v[0])
+    return float(area / max(np.linalg.norm(u), np.linalg.norm(v)))
+
+
 def _points(x, name: str) -> np.ndarray:
     arr = np.ascontiguousarray(np.asarray(x, dtype=np.float64))
     if arr.ndim == 1 and arr.shape == (2,):
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != 2:
-        raise ValueError(f"{name} must have shape (n, 2), got {arr.shape}")
+        raise ParameterError(f"{name} must have shape (n, 2), got {arr.shape}")
     return arr
 
 
@@ -74,7 +104,7 @@ class Cell:
         i.e. ``gamma[:, 0]`` and ``gamma[:, 1]``; heights in units of the mean edge force."""
         g = np.asarray(gamma, dtype=np.float64)
         if g.shape != (2, 2):
-            raise ValueError(f"gamma must have shape (2, 2), got {g.shape}")
+            raise ParameterError(f"gamma must have shape (2, 2), got {g.shape}")
         return cls(g[:, 0], g[:, 1], _kind="force-box")
 
     @property
@@ -96,6 +126,11 @@ class Cell:
         return self._core.area
 
     @property
+    def widths(self) -> tuple[float, float]:
+        """Perpendicular widths of the cell along its two reduced directions (length)."""
+        return tuple(self._core.widths)
+
+    @property
     def max_cutoff(self) -> float:
         """Half the smallest perpendicular width: the largest allowed pair cut-off."""
         return self._core.max_cutoff
@@ -108,7 +143,7 @@ class Cell:
         if domain is None:
             domain = "box" if self._kind == "lees-edwards" else "parallelogram"
         if domain not in ("box", "parallelogram"):
-            raise ValueError(f"domain must be 'box' or 'parallelogram', got {domain!r}")
+            raise ParameterError(f"domain must be 'box' or 'parallelogram', got {domain!r}")
         return self._core.wrap(_points(points, "points"), domain == "box")
 
     def minimum_image(self, d) -> tuple[np.ndarray, np.ndarray]:

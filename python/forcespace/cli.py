@@ -9,9 +9,14 @@ small function::
         ...
         return 0
 
-Exit codes: 0 success, 1 the work failed (bad or refused file, invalid data: the message says
-why), 2 bad usage (argparse), 130 interrupted by Ctrl-C. Set ``FORCESPACE_TRACEBACK=1`` to get
-the full traceback of a failure instead of the one-line message.
+Exit codes: 0 success, 1 the work failed (bad or refused file, invalid data, a
+:class:`~forcespace.errors.ForcespaceError`: the message says why), 2 bad usage (argparse), 130
+interrupted by Ctrl-C. Set ``FORCESPACE_TRACEBACK=1`` to get the full traceback of a failure
+instead of the one-line message.
+
+Every handler lives here (the modules it calls take plain arguments and raise the package's
+errors); the ``simulate`` options, their defaults and help texts come from the engine's
+parameter table (:mod:`forcespace.params`).
 """
 
 from __future__ import annotations
@@ -22,8 +27,12 @@ import sys
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
+
+from . import params as _params
+from .errors import ForcespaceError
 
 #: Registered subcommands, in the order they appear in ``forcespace --help``.
 COMMANDS: dict[str, "_Command"] = {}
@@ -111,7 +120,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("forcespace: interrupted", file=sys.stderr)
         return 130
-    except (CommandError, ValueError, KeyError, OSError) as e:
+    except (CommandError, ForcespaceError, ValueError, KeyError, OSError) as e:
         if os.environ.get("FORCESPACE_TRACEBACK"):
             raise
         msg = e.args[0] if isinstance(e, KeyError) and e.args else e
@@ -137,11 +146,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 )
 def _info(args) -> int:
     from . import io
+    from .store import describe
 
     if args.demo:
         write_demo(args.file)
     with io.open_results(args.file) as f:
-        for line in io.describe(f, max_items=args.max_items):
+        for line in describe(f, max_items=args.max_items):
             print(line)
     return 0
 
@@ -232,29 +242,44 @@ def _import_lfdem(args) -> int:
 # --------------------------------------------------------------------------------------------
 
 
-@command(
-    "simulate",
-    help="run one stress-controlled simulation (phi, sigma) into a results file; resumes from its "
-         "checkpoint, Ctrl-C stops cleanly (exit code 130) keeping what was computed",
-    arguments=[
-        arg("--phi", type=float, required=True, help="area fraction (0 < phi <= 0.83)"),
+def _engine_help(name: str, text: str) -> str:
+    """Help text of an engine parameter with its range and default from the engine's table."""
+    p = _params.PARAMETERS[name]
+    default = "" if p.default is None else f"; default {p.default:g}" if isinstance(p.default, float) else f"; default {p.default}"
+    return f"{text} ({p.range_text}{default})".replace("%", "%%")
+
+
+def _simulate_arguments() -> list:
+    p = _params.PARAMETERS
+    return [
+        arg("--phi", type=float, required=True, help=f"area fraction ({p['phi'].range_text})"),
         arg("--stress", type=float, required=True, help="imposed shear stress sigma_xy in sigma0 (> 0)"),
         arg("--n", type=positive_int, default=2000, help="number of particles (default 2000)"),
         arg("--strain", type=float, default=20.0, help="total strain to reach (default 20)"),
         arg("--seed", type=int, default=0, help="seed of the initial packing (default 0)"),
         arg("--out", required=True, metavar="FILE", help="results file (.h5); an existing checkpoint of the point is resumed"),
         arg("--fresh", action="store_true", help="ignore a checkpoint in FILE and start from a new packing"),
-        arg("--integrator", choices=["pc", "euler"], default="pc", help="predictor-corrector (default) or Euler"),
-        arg("--disp-max", type=float, default=1e-3, help="largest non-affine displacement and strain per step, a (default 1e-3)"),
-        arg("--kn", type=float, default=None, help="fixed normal stiffness k_n in F0/a (default: adapted for <= 3%% overlap)"),
-        arg("--mu-f", type=float, default=1.0, help="friction coefficient (0: frictionless; default 1)"),
+        arg("--integrator", choices=list(p["integrator"].choices), default=None,
+            help=f"predictor-corrector or Euler (default {p['integrator'].default})"),
+        arg("--disp-max", type=float, default=None,
+            help=_engine_help("disp_max", "largest non-affine displacement and strain per step, a")),
+        arg("--kn", type=float, default=None, help="fixed normal stiffness k_n in F0/a (default: adapted for the overlap "
+                                                   f"to stay <= max_overlap = {p['max_overlap'].default:g})"),
+        arg("--mu-f", type=float, default=None, help=_engine_help("mu_f", "friction coefficient (0: frictionless)")),
         arg("--no-repulsion", action="store_true", help="switch the electrostatic repulsion off"),
         arg("--snapshot", type=float, action="append", default=None, metavar="STRAIN",
             help="store a snapshot (contact network with forces) at this strain; repeatable"),
         arg("--transient", type=float, default=None, help="strain excluded from the steady-state summary (default: a third, >= 1)"),
         arg("--checkpoint-every", type=float, default=1.0, help="strain between checkpoints (default 1)"),
         arg("--quiet", action="store_true", help="no progress bar"),
-    ],
+    ]
+
+
+@command(
+    "simulate",
+    help="run one stress-controlled simulation (phi, sigma) into a results file; resumes from its "
+         "checkpoint, Ctrl-C stops cleanly (exit code 130) keeping what was computed",
+    arguments=_simulate_arguments(),
 )
 def _simulate(args) -> int:
     from .simulate import simulate
@@ -262,7 +287,7 @@ def _simulate(args) -> int:
     r = simulate(phi=args.phi, stress=args.stress, n=args.n, strain=args.strain, seed=args.seed,
                  results=args.out, resume=not args.fresh and os.path.exists(args.out),
                  integrator=args.integrator, disp_max=args.disp_max, kn=args.kn, mu_f=args.mu_f,
-                 repulsion=not args.no_repulsion, snapshot_strains=args.snapshot or (),
+                 repulsion=False if args.no_repulsion else None, snapshot_strains=args.snapshot or (),
                  transient=args.transient, checkpoint_every=args.checkpoint_every, progress=not args.quiet)
     s = r.summary
 
@@ -285,6 +310,7 @@ def write_demo(path) -> None:
     table of the pair virial: shear stress ``−6πΣ_xy/(Lx Ly)`` and pressure
     ``6π(Σ_xx + Σ_yy)/(2 Lx Ly)`` in σ0, pair count, strain."""
     from . import io
+    from .store import write_snapshot
 
     snaps, (lx, ly) = demo_snapshots()
     area = lx * ly
@@ -296,7 +322,7 @@ def write_demo(path) -> None:
         io.write_attrs(sim, {"source": {"program": "forcespace info --demo"}})
         shots = sim.require_group("snapshots")
         for s in snaps:
-            io.write_snapshot(shots, s, io.next_record_name(shots))
+            write_snapshot(shots, s, io.next_record_name(shots))
         io.write_table(
             sim, "timeseries",
             {"strain": [s.strain for s in snaps],
@@ -327,9 +353,46 @@ def write_demo(path) -> None:
     ],
 )
 def _pipeline(args) -> int:
-    from .pipeline import cli_pipeline
+    """``forcespace pipeline``: bad configuration or an unreachable scheduler → a one-line
+    message (exit code 1); Ctrl-C → exit code 130 (rerun to resume)."""
+    from .config import ConfigError, load_config
+    from .pipeline import PipelineError, default_stages, estimate_cost, format_cost, run_pipeline, stage_availability
 
-    return cli_pipeline(args, CommandError)
+    try:
+        cfg = load_config(args.config, preset=args.preset)
+    except ConfigError as e:
+        raise CommandError(str(e)) from None
+    est = estimate_cost(cfg)
+    if args.workers:
+        est["workers"] = args.workers
+        est["wall_s_local"] = est["total_cpu_s"] / args.workers
+    n_points = len(cfg.points) if not cfg.input.file else "imported"
+    print(f"forcespace pipeline: {cfg.study.name} ({cfg.source}); {n_points} points "
+          f"φ = {cfg.phi}, σ = {cfg.sigma} σ0 → {args.out}")
+    print(format_cost(est))
+    for k, v in stage_availability(default_stages(imported=bool(cfg.input.file))).items():
+        print(f"  stage {k:<10} {'ready' if v is None else 'UNAVAILABLE: ' + v}")
+    sys.stdout.flush()
+    try:
+        rep = run_pipeline(cfg, args.out, scheduler=args.scheduler, workers=args.workers,
+                           plots=False if args.no_plots else None, progress=True,
+                           log=lambda m: print(f"  {m}", file=sys.stderr))
+    except PipelineError as e:
+        raise CommandError(str(e)) from None
+    print("per-stage results (points):")
+    for stage, c in rep.counts().items():
+        print(f"  {stage:<10} " + ", ".join(f"{n} {k}" for k, n in sorted(c.items())))
+    failed = [(p, st, r.get("reason", "")) for p, ss in rep.statuses.items() for st, r in ss.items()
+              if r["status"] == "failed"]
+    for p, st, why in failed[:10]:
+        print(f"  failed: {p} {st}: {why}")
+    print(f"study file: {rep.study_file}")
+    if rep.figures:
+        print(f"figures: {len(rep.figures)} in {Path(rep.figures[0]).parent}")
+    if rep.interrupted:
+        print("interrupted: rerun the same command to resume", file=sys.stderr)
+        return 130
+    return 0
 
 
 @command(
@@ -342,9 +405,45 @@ def _pipeline(args) -> int:
     ],
 )
 def _plot(args) -> int:
-    from .plots.figures import cli_plot
+    """``forcespace plot FILE [--out DIR] [--fig N ...]``."""
+    from .plots.figures import FIGURE_NAMES, write_figures
 
-    return cli_plot(args, CommandError)
+    figs = None
+    if args.fig:
+        figs = []
+        for x in args.fig:
+            if x == "flow":
+                figs.append(x)
+                continue
+            try:
+                n = int(x)
+            except ValueError:
+                raise CommandError(f"--fig {x!r}: expected a figure number 1-15 or 'flow'") from None
+            if n not in FIGURE_NAMES:
+                raise CommandError(f"--fig {n}: expected a figure number 1-15 or 'flow'")
+            figs.append(n)
+    out = Path(args.out) if args.out else Path(args.file).resolve().parent / "figures"
+    paths = write_figures(args.file, out, figures=figs, log=lambda m: print(f"  {m}", file=sys.stderr))
+    print(f"wrote {len(paths)} figure(s) to {out}")
+    return 0
+
+
+# --------------------------------------------------------------------------------------------
+# migrate
+# --------------------------------------------------------------------------------------------
+
+
+@command(
+    "migrate",
+    help="upgrade a results file of an older schema version in place (atomically)",
+    arguments=[arg("file", help="results file (.h5)")],
+)
+def _migrate(args) -> int:
+    from .store import migrate
+
+    old, new = migrate(args.file)
+    print(f"{args.file}: schema version {old}" + (" (current, unchanged)" if old == new else f" → {new}"))
+    return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,18 +1,29 @@
-"""Pipeline configuration: TOML files and the shipped presets ``quick`` and ``paper``.
+"""Pipeline configuration: TOML files, the shipped presets ``quick`` and ``paper``, and one frozen
+dataclass per TOML table.
 
 A configuration is a TOML document with the tables below (every key optional; defaults are the
-``quick`` preset). Unknown tables or keys, wrong types and out-of-range values raise
-:class:`ConfigError` (a ``ValueError``) whose message names the key, the value and the allowed
-range — never a traceback from deep inside a stage. See docs/pipeline.md for every key.
+``quick`` preset, ``python/forcespace/presets/quick.toml``). Each table is declared once, as a
+frozen dataclass whose fields carry their type and allowed range (HOOMD's ``ParameterDict``
+habit): :class:`Study`, :class:`Input`, :class:`Simulation`, :class:`Tiling`, :class:`G2`,
+:class:`Potential`, :class:`MonteCarlo`, :class:`Rheology`, :class:`Execution`. Unknown tables or
+keys, wrong types and out-of-range values raise :class:`ConfigError` (a
+:class:`~forcespace.errors.ParameterError`) whose message names the key, the value and the
+allowed range — never a traceback from deep inside a stage. The simulator's limits (the largest
+φ, the ranges of ``[simulation.extra]``) are the engine's own (:mod:`forcespace.params`).
 
-``[study]``      ``name``, ``phi`` (list of area fractions), ``sigma`` (list of imposed shear
-                 stresses, σ0), ``seed`` (the base seed; each point derives its own)
+``cfg.montecarlo.n_vertices`` is an ``int``, ``cfg.g2.h_max`` a ``float``, …: the stages read the
+typed tables. ``cfg.data`` is the validated plain dict (table → key → value; picklable, hashed for
+the stages' idempotence, written back as ``config.toml``); ``cfg["montecarlo"]`` is that plain
+table.
+
+``[study]``      ``name``, ``phi`` (area fractions), ``sigma`` (imposed shear stresses, σ0),
+                 ``seed`` (the base seed; each point derives its own)
 ``[input]``      ``file``: an existing results file (e.g. ``forcespace import-lfdem``) whose points'
                  ``simulation/`` groups are used instead of simulating: the pipeline starts at
                  the tiling stage; ``[study] phi``/``sigma`` then select points (empty: all)
 ``[simulation]`` ``n_particles``, ``strain`` (total), ``transient`` (strain discarded),
-                 ``snapshots`` (steady-state snapshots kept), ``extra`` (a table passed verbatim
-                 to :func:`forcespace.simulate`)
+                 ``snapshots`` (steady-state snapshots kept), ``extra`` (keyword arguments of
+                 :func:`forcespace.simulate`, checked against the engine's ranges)
 ``[tiling]``     ``kinds`` ("all" or a list of force kinds), ``remove_rattlers``
 ``[g2]``         ``h_max`` (largest |h|, mean-force units; clipped to what the box allows),
                  ``bins`` (per axis), ``radial_bins`` over ``radial_h_max``, ``fit_h_max`` (Eq. 18)
@@ -28,31 +39,66 @@ range — never a traceback from deep inside a stage. See docs/pipeline.md for e
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
 import json
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
-__all__ = ["ConfigError", "Config", "PRESETS", "load_config", "preset_text", "PHI_RANGE", "SIGMA_RANGE"]
+from . import params as _params
+from .errors import ParameterError
+from .snapshot import FORCE_KINDS
 
-#: Allowed area fractions: a dilute bound and the close packing of equal disks (π/√12).
-PHI_RANGE = (0.05, 0.9069)
+__all__ = [
+    "ConfigError",
+    "Config",
+    "PRESETS",
+    "load_config",
+    "preset_text",
+    "PHI_RANGE",
+    "SIGMA_RANGE",
+    "TABLES",
+    "Study",
+    "Input",
+    "Simulation",
+    "Tiling",
+    "G2",
+    "Potential",
+    "MonteCarlo",
+    "Rheology",
+    "Execution",
+]
+
+#: Area fractions a simulated study may use: a dilute bound and the random packing's largest φ
+#: (the engine's, :data:`forcespace.params.PHI_MAX`), both included.
+PHI_RANGE = (0.05, _params.PHI_MAX)
+#: Area fractions of points taken from an input file (any packing: open interval).
+INPUT_PHI_RANGE = (0.0, 1.0)
 #: Allowed imposed shear stresses, σ0.
 SIGMA_RANGE = (1e-4, 1e5)
 #: Shipped presets (``python/forcespace/presets/<name>.toml``).
 PRESETS = ("quick", "paper")
 
-_FORCE_KINDS = ("contact_normal", "contact_tangential", "repulsion", "lubrication")
+_FORCE_KINDS = tuple(FORCE_KINDS)  # in the order of forcespace.snapshot.FORCE_KINDS
+#: Keywords of :func:`forcespace.simulate` that ``[simulation.extra]`` may set besides the engine's.
+EXTRA_RUN_KEYWORDS = ("kn", "checkpoint_every", "chunk_steps")
 
 
-class ConfigError(ValueError):
+class ConfigError(ParameterError):
     """A configuration that cannot be run; the message names the key and the allowed values."""
 
 
-# schema: table -> key -> (type(s), validator or None, description of the allowed range)
+# ----------------------------------------------------------------------------- declarations
+def _key(types, allowed: str, ok=None, convert=None):
+    """A TOML key: accepted Python ``types`` (booleans only where ``bool`` is listed), the
+    allowed range in words, a range check ``ok(value)`` and the conversion to the typed field."""
+    return field(metadata={"types": types if isinstance(types, tuple) else (types,), "allowed": allowed, "ok": ok,
+                           "convert": convert})
+
+
 def _pos(x):
     return x > 0
 
@@ -69,62 +115,115 @@ def _frac(x):
     return 0 < x < 1
 
 
-_SCHEMA = {
-    "study": {
-        "name": (str, None, "a string"),
-        "phi": (list, None, f"a list of area fractions in [{PHI_RANGE[0]}, {PHI_RANGE[1]})"),
-        "sigma": (list, None, f"a list of stresses in [{SIGMA_RANGE[0]:g}, {SIGMA_RANGE[1]:g}] σ0"),
-        "seed": (int, _nonneg, "an integer ≥ 0"),
-    },
-    "input": {
-        "file": (str, None, "a path to a results file ('' for none)"),
-    },
-    "simulation": {
-        "n_particles": (int, _int_ge(8), "an integer ≥ 8"),
-        "strain": ((int, float), _pos, "a number > 0 (total strain)"),
-        "transient": ((int, float), _nonneg, "a number ≥ 0, below strain"),
-        "snapshots": (int, _int_ge(1), "an integer ≥ 1"),
-        "extra": (dict, None, "a table of extra keyword arguments for forcespace.simulate"),
-    },
-    "tiling": {
-        "kinds": ((str, list), None, f"'all' or a list among {_FORCE_KINDS}"),
-        "remove_rattlers": (bool, None, "true or false"),
-    },
-    "g2": {
-        "h_max": ((int, float), _pos, "a number > 0 (mean-force units)"),
-        "bins": (int, _int_ge(4), "an integer ≥ 4"),
-        "radial_bins": (int, _int_ge(4), "an integer ≥ 4"),
-        "radial_h_max": ((int, float), _pos, "a number > 0 (reach of the radial g2)"),
-        "fit_h_max": ((int, float), _pos, "a number > 0 (Eq. 18 fitted for |h| below it)"),
-    },
-    "potential": {
-        "h_hc": ((int, float), _pos, "a number > 0"),
-        "h_co": ((int, float), _pos, "a number > 0"),
-        "fermi_steepness": ((int, float), _pos, "a number > 0"),
-    },
-    "montecarlo": {
-        "n_vertices": (int, _int_ge(2), "an integer ≥ 2"),
-        "sigma_box": ((int, float), _pos, "a number > 0"),
-        "mu_min": ((int, float), _frac, "a number in (0, 1)"),
-        "mu_max": ((int, float), _frac, "a number in (0, 1)"),
-        "n_mu": (int, _int_ge(3), "an integer ≥ 3"),
-        "n_mc": (int, _int_ge(1), "an integer ≥ 1"),
-        "sweeps": (int, _int_ge(1), "an integer ≥ 1"),
-        "threads": (int, _int_ge(1), "an integer ≥ 1"),
-    },
-    "rheology": {
-        "method": (str, lambda m: m in ("spline", "pchip", "linear"), "one of spline, pchip, linear"),
-        "mu_c": ((str, int, float), None, "'theory' or a number in (0, 1)"),
-        "K": ((str, int, float), None, "'fit' or a number > 0"),
-    },
-    "execution": {
-        "workers": (int, _int_ge(1), "an integer ≥ 1"),
-        "scheduler": (str, None, "a Dask scheduler address like tcp://host:8786 ('' for local)"),
-        "plots": (bool, None, "true or false"),
-    },
-}
+_NUM = (int, float)
 
 
+@dataclass(frozen=True)
+class Study:
+    """``[study]``: the grid and its seed."""
+
+    name: str = _key(str, "a string")
+    phi: tuple = _key(list, f"a list of area fractions in [{PHI_RANGE[0]}, {PHI_RANGE[1]}]", convert=tuple)
+    sigma: tuple = _key(list, f"a list of stresses in [{SIGMA_RANGE[0]:g}, {SIGMA_RANGE[1]:g}] σ0", convert=tuple)
+    seed: int = _key(int, "an integer ≥ 0", _nonneg)
+
+
+@dataclass(frozen=True)
+class Input:
+    """``[input]``: a results file to start from at the tiling stage ("" = simulate)."""
+
+    file: str = _key(str, "a path to a results file ('' for none)")
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """``[simulation]``: the simulator's run at each point (units: strains dimensionless)."""
+
+    n_particles: int = _key(int, "an integer ≥ 8", _int_ge(8))
+    strain: float = _key(_NUM, "a number > 0 (total strain)", _pos, float)
+    transient: float = _key(_NUM, "a number ≥ 0, below strain", _nonneg, float)
+    snapshots: int = _key(int, "an integer ≥ 1", _int_ge(1))
+    extra: dict = _key(dict, "a table of extra keyword arguments for forcespace.simulate", convert=dict)
+
+
+@dataclass(frozen=True)
+class Tiling:
+    """``[tiling]``: which pair forces are tiled (``kinds``: None = all) and rattler removal."""
+
+    kinds: tuple | None = _key((str, list), f"'all' or a list among {_FORCE_KINDS}",
+                               convert=lambda v: None if v == "all" else tuple(v))
+    remove_rattlers: bool = _key(bool, "true or false")
+
+
+@dataclass(frozen=True)
+class G2:
+    """``[g2]``: the g2 histograms (heights in mean edge forces)."""
+
+    h_max: float = _key(_NUM, "a number > 0 (mean-force units)", _pos, float)
+    bins: int = _key(int, "an integer ≥ 4", _int_ge(4))
+    radial_bins: int = _key(int, "an integer ≥ 4", _int_ge(4))
+    radial_h_max: float = _key(_NUM, "a number > 0 (reach of the radial g2)", _pos, float)
+    fit_h_max: float = _key(_NUM, "a number > 0 (Eq. 18 fitted for |h| below it)", _pos, float)
+
+
+@dataclass(frozen=True)
+class Potential:
+    """``[potential]``: hard core (Eq. 22) and Fermi cut-off (Eq. 23), heights in mean edge forces."""
+
+    h_hc: float = _key(_NUM, "a number > 0", _pos, float)
+    h_co: float = _key(_NUM, "a number > 0", _pos, float)
+    fermi_steepness: float = _key(_NUM, "a number > 0", _pos, float)
+
+
+@dataclass(frozen=True)
+class MonteCarlo:
+    """``[montecarlo]``: the vertex gas (NPT run and the Eq. 28 scan)."""
+
+    n_vertices: int = _key(int, "an integer ≥ 2", _int_ge(2))
+    sigma_box: float = _key(_NUM, "a number > 0", _pos, float)
+    mu_min: float = _key(_NUM, "a number in (0, 1)", _frac, float)
+    mu_max: float = _key(_NUM, "a number in (0, 1)", _frac, float)
+    n_mu: int = _key(int, "an integer ≥ 3", _int_ge(3))
+    n_mc: int = _key(int, "an integer ≥ 1", _int_ge(1))
+    sweeps: int = _key(int, "an integer ≥ 1", _int_ge(1))
+    threads: int = _key(int, "an integer ≥ 1", _int_ge(1))
+
+
+@dataclass(frozen=True)
+class Rheology:
+    """``[rheology]``: the study-level analysis (``mu_c``: "theory" or a number; ``K``: "fit" or
+    a number, η0)."""
+
+    method: str = _key(str, "one of spline, pchip, linear", lambda m: m in ("spline", "pchip", "linear"))
+    mu_c: float | str = _key((str, int, float), "'theory' or a number in (0, 1)")
+    K: float | str = _key((str, int, float), "'fit' or a number > 0")
+
+
+@dataclass(frozen=True)
+class Execution:
+    """``[execution]``: where the points run."""
+
+    workers: int = _key(int, "an integer ≥ 1", _int_ge(1))
+    scheduler: str = _key(str, "a Dask scheduler address like tcp://host:8786 ('' for local)")
+    plots: bool = _key(bool, "true or false")
+
+
+#: TOML table → its dataclass.
+TABLES = {"study": Study, "input": Input, "simulation": Simulation, "tiling": Tiling, "g2": G2,
+          "potential": Potential, "montecarlo": MonteCarlo, "rheology": Rheology, "execution": Execution}
+
+
+def _typed(table: str, values: dict):
+    cls = TABLES[table]
+    kw = {}
+    for f in dataclasses.fields(cls):
+        conv = f.metadata["convert"]
+        v = values[f.name]
+        kw[f.name] = conv(v) if conv is not None else v
+    return cls(**kw)
+
+
+# ----------------------------------------------------------------------------- loading
 def preset_text(name: str) -> str:
     """The TOML text of a shipped preset."""
     if name not in PRESETS:
@@ -139,29 +238,33 @@ def _parse(text: str, where: str) -> dict:
         raise ConfigError(f"{where}: not valid TOML: {e}") from None
 
 
+def _keys(table: str) -> list[str]:
+    return [f.name for f in dataclasses.fields(TABLES[table])]
+
+
 def _merge(base: dict, over: dict, where: str) -> dict:
     out = copy.deepcopy(base)
     for table, values in over.items():
-        if table not in _SCHEMA:
-            raise ConfigError(f"{where}: unknown table [{table}]; allowed: {', '.join('[' + t + ']' for t in _SCHEMA)}")
+        if table not in TABLES:
+            raise ConfigError(f"{where}: unknown table [{table}]; allowed: {', '.join('[' + t + ']' for t in TABLES)}")
         if not isinstance(values, dict):
             raise ConfigError(f"{where}: {table} must be a table ([{table}]), got {type(values).__name__}")
         for key, v in values.items():
-            if key not in _SCHEMA[table]:
+            if key not in _keys(table):
                 raise ConfigError(
-                    f"{where}: unknown key {table}.{key}; allowed in [{table}]: {', '.join(_SCHEMA[table])}"
+                    f"{where}: unknown key {table}.{key}; allowed in [{table}]: {', '.join(_keys(table))}"
                 )
             out.setdefault(table, {})[key] = copy.deepcopy(v)
     return out
 
 
 def _check_types(d: dict, where: str) -> None:
-    for table, keys in _SCHEMA.items():
-        for key, (types, ok, allowed) in keys.items():
+    for table, cls in TABLES.items():
+        for f in dataclasses.fields(cls):
+            key, tt, ok, allowed = f.name, f.metadata["types"], f.metadata["ok"], f.metadata["allowed"]
             if key not in d.get(table, {}):
                 raise ConfigError(f"{where}: missing {table}.{key} ({allowed})")
             v = d[table][key]
-            tt = types if isinstance(types, tuple) else (types,)
             if isinstance(v, bool) and bool not in tt:
                 raise ConfigError(f"{where}: {table}.{key} = {v!r} must be {allowed}")
             if not isinstance(v, tt):
@@ -172,16 +275,16 @@ def _check_types(d: dict, where: str) -> None:
                 raise ConfigError(f"{where}: {table}.{key} = {v!r} must be {allowed}")
 
 
-def _numbers(v, key: str, where: str, lo: float, hi: float, hi_open: bool, unit: str) -> list[float]:
+def _numbers(v, key: str, where: str, lo: float, hi: float, lo_open: bool, hi_open: bool, unit: str) -> list[float]:
     if not isinstance(v, list):
         raise ConfigError(f"{where}: {key} must be a list")
     out = []
     for x in v:
         if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
             raise ConfigError(f"{where}: {key} contains {x!r}; it must hold finite numbers")
-        bad = x < lo or (x >= hi if hi_open else x > hi)
+        bad = (x <= lo if lo_open else x < lo) or (x >= hi if hi_open else x > hi)
         if bad:
-            rng = f"[{lo:g}, {hi:g}{')' if hi_open else ']'}"
+            rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
             raise ConfigError(f"{where}: {key} value {x:g}{unit} out of range: allowed {rng}{unit}")
         out.append(float(x))
     if len(set(out)) != len(out):
@@ -189,13 +292,39 @@ def _numbers(v, key: str, where: str, lo: float, hi: float, hi_open: bool, unit:
     return sorted(out)
 
 
+def _check_extra(extra: dict, where: str) -> None:
+    """``[simulation.extra]``: keywords of :func:`forcespace.simulate`, values in the engine's ranges."""
+    allowed = _params.ENGINE_KEYWORDS + EXTRA_RUN_KEYWORDS
+    for k, v in extra.items():
+        if k not in allowed:
+            raise ConfigError(f"{where}: unknown key simulation.extra.{k}; allowed: {', '.join(allowed)}")
+        name = "kn_fixed" if k == "kn" else k
+        if name in _params.PARAMETERS:
+            try:
+                _params.check(name, v)
+            except ParameterError as e:
+                raise ConfigError(f"{where}: simulation.extra.{k}: {e}") from None
+
+
 @dataclass(frozen=True)
 class Config:
-    """A validated configuration: ``data`` (table → key → value, every key present),
-    ``source`` (where it came from), plus the grid ``phi`` and ``sigma`` (sorted)."""
+    """A validated configuration: ``data`` (table → key → value, every key present; plain and
+    picklable), ``source`` (where it came from), the grid ``phi``, ``sigma`` and ``points``
+    (sorted), and one typed table per TOML table: ``study``, ``input``, ``simulation``,
+    ``tiling``, ``g2``, ``potential``, ``montecarlo``, ``rheology``, ``execution``."""
 
     data: dict
     source: str
+    _tables: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "_tables", {t: _typed(t, self.data[t]) for t in TABLES})
+
+    def __getattr__(self, name: str):
+        tables = self.__dict__.get("_tables")
+        if tables is not None and name in tables:
+            return tables[name]
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @property
     def phi(self) -> list[float]:
@@ -213,6 +342,8 @@ class Config:
         return [(p, s) for p in self.phi for s in self.sigma]
 
     def __getitem__(self, table: str) -> dict:
+        """The plain validated table (``cfg["montecarlo"]["n_vertices"]``); prefer the typed
+        attribute (``cfg.montecarlo.n_vertices``)."""
         return self.data[table]
 
     def stage_hash(self, *tables: str) -> str:
@@ -276,13 +407,15 @@ def load_config(path=None, *, preset: str | None = None, overrides: dict | None 
     _check_types(base, where)
     st = base["study"]
     has_input = bool(base["input"]["file"])
-    st["phi"] = _numbers(st["phi"], "study.phi", where, PHI_RANGE[0], PHI_RANGE[1], True, "")
-    st["sigma"] = _numbers(st["sigma"], "study.sigma", where, SIGMA_RANGE[0], SIGMA_RANGE[1], False, " σ0")
+    lo, hi = INPUT_PHI_RANGE if has_input else PHI_RANGE
+    st["phi"] = _numbers(st["phi"], "study.phi", where, lo, hi, has_input, has_input, "")
+    st["sigma"] = _numbers(st["sigma"], "study.sigma", where, SIGMA_RANGE[0], SIGMA_RANGE[1], False, False, " σ0")
     if not has_input and (not st["phi"] or not st["sigma"]):
         raise ConfigError(f"{where}: study.phi and study.sigma must each hold at least one value")
     sim = base["simulation"]
     if sim["transient"] >= sim["strain"]:
         raise ConfigError(f"{where}: simulation.transient = {sim['transient']} must be below simulation.strain = {sim['strain']}")
+    _check_extra(sim["extra"], where)
     kinds = base["tiling"]["kinds"]
     if isinstance(kinds, str):
         if kinds != "all":

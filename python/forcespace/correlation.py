@@ -17,7 +17,7 @@ Averages over snapshots (each with its own Γ and N_v) are plain means of the pe
 with the standard error of the mean; for one snapshot the error is the Poisson error of the counts
 (``√(m/c)·g2``, m = 2 when ±h fall in the same bin, i.e. radial bins, else 1).
 
-The pair loop runs in Rust (``forcespace._core.pair_histogram`` → ``forcespace_vertexgas::g2``:
+The pair loop runs in Rust (``forcespace._core.pair_histogram`` → ``forcespace_analysis::g2``:
 rayon over i; ``forcespace_cell::CellList`` when the box is many cut-offs wide, else every
 unordered pair with the reduced-basis minimum image; each pair binned at ±h);
 :func:`pair_counts_numpy` is the brute-force numpy twin used by the tests.
@@ -30,40 +30,42 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
-from .cell import Cell
+from .cell import Cell, reduced_basis
+from .deprecation import moved
+from .errors import ParameterError
 
-__all__ = ["G2", "g2", "radial_g2", "pair_counts", "pair_counts_numpy", "lobe_angles", "LobeAngles", "write_g2", "read_g2"]
+__all__ = ["G2", "g2", "radial_g2", "pair_counts", "pair_counts_numpy", "lobe_angles", "LobeAngles"]
 
 
 def _as_points(points) -> np.ndarray:
     p = np.ascontiguousarray(np.asarray(points, dtype=np.float64))
     if p.ndim != 2 or p.shape[1] != 2:
-        raise ValueError(f"heights must have shape (n, 2), got {p.shape}")
+        raise ParameterError(f"heights must have shape (n, 2), got {p.shape}")
     if p.shape[0] < 2:
-        raise ValueError(f"heights must hold at least 2 vertices, got {p.shape[0]}")
+        raise ParameterError(f"heights must hold at least 2 vertices, got {p.shape[0]}")
     if not np.all(np.isfinite(p)):
-        raise ValueError("heights must be finite")
+        raise ParameterError("heights must be finite")
     return p
 
 
 def _as_gamma(gamma) -> np.ndarray:
     g = np.ascontiguousarray(np.asarray(gamma, dtype=np.float64))
     if g.shape != (2, 2) or not np.all(np.isfinite(g)):
-        raise ValueError(f"gamma must be a finite (2, 2) array (columns Γx, Γy), got shape {g.shape}")
+        raise ParameterError(f"gamma must be a finite (2, 2) array (columns Γx, Γy), got shape {g.shape}")
     if abs(np.linalg.det(g)) == 0:
-        raise ValueError("gamma has zero area (|det Γ| = 0)")
+        raise ParameterError("gamma has zero area (|det Γ| = 0)")
     return g
 
 
 def _check_grid(grid, h_max, bins, n_theta):
     if grid not in ("cartesian", "polar"):
-        raise ValueError(f"grid must be 'cartesian' or 'polar', got {grid!r}")
+        raise ParameterError(f"grid must be 'cartesian' or 'polar', got {grid!r}")
     if not (np.isfinite(h_max) and h_max > 0):
-        raise ValueError(f"h_max must be finite and > 0, got {h_max}")
+        raise ParameterError(f"h_max must be finite and > 0, got {h_max}")
     if int(bins) != bins or bins < 1:
-        raise ValueError(f"bins must be an integer >= 1, got {bins}")
+        raise ParameterError(f"bins must be an integer >= 1, got {bins}")
     if int(n_theta) != n_theta or n_theta < 1:
-        raise ValueError(f"n_theta must be an integer >= 1, got {n_theta}")
+        raise ParameterError(f"n_theta must be an integer >= 1, got {n_theta}")
 
 
 def pair_counts(heights, gamma, grid="cartesian", h_max=10.0, bins=100, n_theta=1):
@@ -81,23 +83,10 @@ def _check_fits(g: np.ndarray, grid: str, h_max: float) -> None:
     max_cut = Cell.from_gamma(g).max_cutoff
     lim = max_cut / np.sqrt(2) if grid == "cartesian" else max_cut
     if h_max > lim * (1 + 1e-12):
-        raise ValueError(
+        raise ParameterError(
             f"h_max = {h_max} is out of range for this box; allowed: 0 < h_max <= {lim:.6g} "
             f"({'√2·' if grid == 'cartesian' else ''}h_max must not exceed half the box's smallest width)"
         )
-
-
-def _reduced_basis(b: np.ndarray) -> np.ndarray:
-    """Lagrange–Gauss reduction of the columns of ``b`` (numpy, for the brute-force twin)."""
-    u, v = b[:, 0].copy(), b[:, 1].copy()
-    if u @ u > v @ v:
-        u, v = v, u
-    while True:
-        m = np.round((u @ v) / (u @ u))
-        v = v - m * u
-        if v @ v >= u @ u:
-            return np.stack([u, v], axis=1)
-        u, v = v, u
 
 
 def _minimum_image_numpy(d: np.ndarray, red: np.ndarray, red_inv: np.ndarray) -> np.ndarray:
@@ -127,7 +116,7 @@ def pair_counts_numpy(heights, gamma, grid="cartesian", h_max=10.0, bins=100, n_
     p = _as_points(heights)
     g = _as_gamma(gamma)
     area = abs(float(np.linalg.det(g)))
-    red = _reduced_basis(g)
+    red = reduced_basis(g)
     red_inv = np.linalg.inv(red)
     _check_fits(g, grid, h_max)
     cutoff = h_max * np.sqrt(2) if grid == "cartesian" else h_max
@@ -206,7 +195,7 @@ def _snapshots(data):
             h, g = item
             out.append((h, g))
     if not out:
-        raise ValueError("no snapshots given")
+        raise ParameterError("no snapshots given")
     return out
 
 
@@ -217,7 +206,7 @@ def g2(data, grid="cartesian", h_max=10.0, bins=100, n_theta=1, method="rust") -
     pairs (heights (N_v, 2) and Γ (2, 2), columns Γx, Γy, same height unit). ``h_max`` and the
     bins in height units. ``method="numpy"`` uses the brute-force twin (slow, for checks)."""
     if method not in ("rust", "numpy"):
-        raise ValueError(f"method must be 'rust' or 'numpy', got {method!r}")
+        raise ParameterError(f"method must be 'rust' or 'numpy', got {method!r}")
     count = pair_counts if method == "rust" else pair_counts_numpy
     snaps = _snapshots(data)
     per, total, nv = [], None, []
@@ -276,7 +265,7 @@ def _two_maxima(profile: np.ndarray, smooth: int):
     left, right = np.roll(profile, 1), np.roll(profile, -1)
     peaks = np.flatnonzero((profile > left) & (profile >= right))
     if len(peaks) < 2:
-        raise ValueError("the angular profile of g2 − 1 has fewer than two maxima in the shell: no butterfly lobes")
+        raise ParameterError("the angular profile of g2 − 1 has fewer than two maxima in the shell: no butterfly lobes")
     top = peaks[np.argsort(profile[peaks])[::-1][:2]]
     out = []
     for p in top:
@@ -298,11 +287,11 @@ def lobe_angles(data, h_shell=(0.25, 2.0), n_theta=72, smooth=3) -> LobeAngles:
     counter-clockwise from the +h_x axis; θ1 < θ2. Errors: jackknife over snapshots."""
     h0, h1 = float(h_shell[0]), float(h_shell[1])
     if not (0 <= h0 < h1 and np.isfinite(h1)):
-        raise ValueError(f"h_shell must be (h_in, h_out) with 0 <= h_in < h_out, got {h_shell}")
+        raise ParameterError(f"h_shell must be (h_in, h_out) with 0 <= h_in < h_out, got {h_shell}")
     if int(n_theta) != n_theta or n_theta < 4:
-        raise ValueError(f"n_theta must be an integer >= 4, got {n_theta}")
+        raise ParameterError(f"n_theta must be an integer >= 4, got {n_theta}")
     if int(smooth) != smooth or smooth < 1:
-        raise ValueError(f"smooth must be an integer >= 1, got {smooth}")
+        raise ParameterError(f"smooth must be an integer >= 1, got {smooth}")
     snaps = _snapshots(data)
     # Rings of width h0 .. h1: one ring [0, h1) minus [0, h0) by a two-ring grid when h0 > 0.
     profs = []
@@ -343,45 +332,5 @@ def lobe_angles(data, h_shell=(0.25, 2.0), n_theta=72, smooth=3) -> LobeAngles:
     return LobeAngles(float(t1), float(t2), e1, e2, theta, prof)
 
 
-# --------------------------------------------------------------------------------------------
-# Results file: <point>/g2/<name> (docs/results-file.md)
-# --------------------------------------------------------------------------------------------
-
-
-def write_g2(group, result: G2, name: str, height_units: str = "<|f|>"):
-    """Write a :class:`G2` as subgroup ``name`` of a point's ``g2/`` stage group (replacing it):
-    datasets ``g2``, ``err`` [1], ``counts`` [1], ``per_snapshot`` [1], ``edges0``, ``edges1``
-    (h_x, h_y edges [heights], or |h| edges [heights] and θ edges [rad]), ``bin_areas``
-    [heights²], ``n_vertices`` [1]; attributes ``record = "g2"``, ``grid``."""
-    from . import io
-
-    if not isinstance(result, G2):
-        raise ValueError(f"result must be a forcespace.correlation.G2, got {type(result).__name__}")
-    if name in group:
-        del group[name]
-    g = group.create_group(name)
-    io.write_array(g, "g2", result.g2, "1")
-    io.write_array(g, "err", result.err, "1")
-    io.write_array(g, "counts", result.counts, "1", counting="ordered pairs i != j")
-    io.write_array(g, "per_snapshot", result.per_snapshot, "1")
-    io.write_array(g, "edges0", result.edges[0], height_units)
-    io.write_array(g, "edges1", result.edges[1], height_units if result.grid == "cartesian" else "rad")
-    io.write_array(g, "bin_areas", result.areas, height_units + "^2")
-    io.write_array(g, "n_vertices", result.n_vertices, "1")
-    io.write_attrs(g, {"record": "g2", "grid": result.grid})
-    return g
-
-
-def read_g2(group) -> G2:
-    """Read a ``g2/<name>`` record written by :func:`write_g2`."""
-    from . import io
-
-    attrs = io.read_attrs(group)
-    if attrs.get("record") != "g2":
-        raise io.ResultsFileError(f"{group.file.filename}: {group.name} is not a g2 record")
-
-    def r(key):
-        return io.read_array(group, key)[0]
-
-    return G2(str(attrs["grid"]), (r("edges0"), r("edges1")), r("g2"), r("err"), r("counts"),
-              r("per_snapshot"), r("n_vertices"), r("bin_areas"))
+# The results-file record (g2/<name>) is forcespace.store.g2; the old names here:
+__getattr__ = moved(__name__, {"write_g2": "forcespace.store.g2", "read_g2": "forcespace.store.g2"})

@@ -22,7 +22,10 @@ import numpy as np
 from scipy.integrate import quad
 from scipy.optimize import curve_fit
 
-__all__ = ["eq18", "peak_height", "clustering_length", "clustering_intensity", "Eq18Fit", "fit_eq18", "fit_g2", "write_fit", "read_fit"]
+from .deprecation import moved
+from .errors import ParameterError
+
+__all__ = ["eq18", "peak_height", "clustering_length", "clustering_intensity", "Eq18Fit", "fit_eq18", "fit_g2"]
 
 
 def eq18(h, c, a, b):
@@ -33,9 +36,9 @@ def eq18(h, c, a, b):
 
 def _check_ab(a, b=None):
     if not (np.isfinite(a) and a > 0):
-        raise ValueError(f"a must be finite and > 0, got {a}")
+        raise ParameterError(f"a must be finite and > 0, got {a}")
     if b is not None and not (np.isfinite(b) and b > 0):
-        raise ValueError(f"b must be finite and > 0, got {b}")
+        raise ParameterError(f"b must be finite and > 0, got {b}")
 
 
 def peak_height(c, a) -> float:
@@ -135,21 +138,21 @@ def fit_eq18(h, g2, err=None, h_max=None, p0=None) -> Eq18Fit:
     h = np.asarray(h, dtype=float).ravel()
     y = np.asarray(g2, dtype=float).ravel()
     if h.shape != y.shape:
-        raise ValueError(f"h and g2 must have the same length, got {h.shape} and {y.shape}")
+        raise ParameterError(f"h and g2 must have the same length, got {h.shape} and {y.shape}")
     sel = np.isfinite(h) & np.isfinite(y)
     if err is not None:
         s = np.asarray(err, dtype=float).ravel()
         if s.shape != h.shape:
-            raise ValueError(f"err must have the length of h, got {s.shape}")
+            raise ParameterError(f"err must have the length of h, got {s.shape}")
         sel &= np.isfinite(s) & (s > 0)
     if h_max is not None:
         if not (np.isfinite(h_max) and h_max > 0):
-            raise ValueError(f"h_max must be finite and > 0, got {h_max}")
+            raise ParameterError(f"h_max must be finite and > 0, got {h_max}")
         sel &= h < h_max
     if np.any(h[sel] < 0):
-        raise ValueError("h must be >= 0 (radial distances)")
+        raise ParameterError("h must be >= 0 (radial distances)")
     if sel.sum() < 4:
-        raise ValueError(f"need at least 4 usable points to fit Eq. 18 (3 parameters), got {int(sel.sum())}")
+        raise ParameterError(f"need at least 4 usable points to fit Eq. 18 (3 parameters), got {int(sel.sum())}")
     h, y = h[sel], y[sel]
     s = None if err is None else np.asarray(err, dtype=float).ravel()[sel]
     if p0 is None:
@@ -164,9 +167,9 @@ def fit_eq18(h, g2, err=None, h_max=None, p0=None) -> Eq18Fit:
         popt, pcov = curve_fit(eq18, h, y, p0=p0, sigma=s, absolute_sigma=s is not None,
                                bounds=([-np.inf, 1e-6, 1e-12], [np.inf, np.inf, np.inf]), maxfev=20000)
     except (RuntimeError, ValueError) as e:
-        raise ValueError(f"the Eq. 18 fit failed: {e}") from None
+        raise ParameterError(f"the Eq. 18 fit failed: {e}") from None
     if not np.all(np.isfinite(pcov)):
-        raise ValueError("the Eq. 18 fit is degenerate (infinite parameter covariance): use more points or a wider h range")
+        raise ParameterError("the Eq. 18 fit is degenerate (infinite parameter covariance): use more points or a wider h range")
     r = y - eq18(h, *popt)
     chi2 = float(np.sum((r / s) ** 2)) if s is not None else float(np.sum(r**2))
     return Eq18Fit(np.asarray(popt), np.asarray(pcov), chi2, int(len(h) - 3), int(len(h)))
@@ -176,51 +179,10 @@ def fit_g2(radial, h_max=0.5, p0=None) -> Eq18Fit:
     """Fit Eq. 18 to a radial :class:`forcespace.correlation.G2` (``radial_g2``) on its bins with
     centres below ``h_max``, weighted by its errors."""
     if radial.grid != "polar" or radial.g2.shape[1] != 1:
-        raise ValueError("fit_g2 needs a radial g2 (forcespace.correlation.radial_g2)")
+        raise ParameterError("fit_g2 needs a radial g2 (forcespace.correlation.radial_g2)")
     r = radial.centers[0]
     return fit_eq18(r, radial.g2[:, 0], radial.err[:, 0], h_max=h_max, p0=p0)
 
 
-# --------------------------------------------------------------------------------------------
-# Results file: <point>/fit/<name> (docs/results-file.md)
-# --------------------------------------------------------------------------------------------
-
-def _fit_units(h: str) -> dict:
-    """Units of the Eq. 18 parameters and derived measures for heights in units ``h``."""
-    return {"C": "1", "a": "1", "b": f"{h}^-2", "H": "1", "xi": h, "I": h}
-
-
-def write_fit(group, fit: Eq18Fit, name: str = "eq18", height_units: str = "<|f|>"):
-    """Write an :class:`Eq18Fit` as subgroup ``name`` of a point's ``fit/`` stage group: a
-    one-row table ``values`` (C, a, b, H, ξ, I and their ``*_err``, with units), the covariance
-    ``cov`` (3×3, order C, a, b) and attributes ``chi2``, ``dof``, ``n_points``, ``record``."""
-    from . import io
-
-    if not isinstance(fit, Eq18Fit):
-        raise ValueError(f"fit must be a forcespace.fitting.Eq18Fit, got {type(fit).__name__}")
-    if name in group:
-        del group[name]
-    g = group.create_group(name)
-    s = fit.summary()
-    u = _fit_units(height_units)
-    cols, units = {}, {}
-    for k in ("C", "a", "b", "H", "xi", "I"):
-        cols[k], cols[k + "_err"] = np.array([s[k]]), np.array([s[k + "_err"]])
-        units[k] = units[k + "_err"] = u[k]
-    io.write_table(g, "values", cols, units)
-    io.write_array(g, "cov", fit.cov, f"products of (1, 1, {height_units}^-2)", order="C, a, b")
-    io.write_attrs(g, {"record": "fit_eq18", "chi2": fit.chi2, "dof": fit.dof, "n_points": fit.n_points})
-    return g
-
-
-def read_fit(group) -> Eq18Fit:
-    """Read a ``fit/<name>`` record written by :func:`write_fit`."""
-    from . import io
-
-    attrs = io.read_attrs(group)
-    if attrs.get("record") != "fit_eq18":
-        raise io.ResultsFileError(f"{group.file.filename}: {group.name} is not an Eq. 18 fit record")
-    v = io.read_table(group, "values")
-    cov, _ = io.read_array(group, "cov")
-    return Eq18Fit(np.array([v["C"][0], v["a"][0], v["b"][0]]), cov, float(attrs["chi2"]),
-                   int(attrs["dof"]), int(attrs["n_points"]))
+# The results-file record (fit/<name>) is forcespace.store.fit; the old names here:
+__getattr__ = moved(__name__, {"write_fit": "forcespace.store.fit", "read_fit": "forcespace.store.fit"})

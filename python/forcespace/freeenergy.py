@@ -26,8 +26,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
+from .deprecation import moved
+from .errors import ParameterError
+from .forcebox import box_area, darea_dmu
 from .potential import PairPotential
-from .vertexgas import box_area
 
 __all__ = [
     "EpsilonScan",
@@ -39,8 +41,7 @@ __all__ = [
     "extrapolate",
     "free_energy",
     "mu_theory",
-    "write_montecarlo",
-    "write_theory",
+    "TheoryResult",
 ]
 
 
@@ -64,13 +65,13 @@ class EpsilonScan:
 def _check_common(mus, n_vertices, sigma, threads):
     mus = np.atleast_1d(np.asarray(mus, dtype=float))
     if mus.ndim != 1 or len(mus) == 0 or np.any(~(mus > 0)) or np.any(~(mus < 1)):
-        raise ValueError(f"mus must be a non-empty 1D array with 0 < mu < 1, got {mus}")
+        raise ParameterError(f"mus must be a non-empty 1D array with 0 < mu < 1, got {mus}")
     if int(n_vertices) < 2:
-        raise ValueError(f"n_vertices must be >= 2, got {n_vertices}")
+        raise ParameterError(f"n_vertices must be >= 2, got {n_vertices}")
     if not (sigma > 0):
-        raise ValueError(f"sigma must be > 0, got {sigma}")
+        raise ParameterError(f"sigma must be > 0, got {sigma}")
     if int(threads) < 1:
-        raise ValueError(f"threads must be >= 1, got {threads}")
+        raise ParameterError(f"threads must be >= 1, got {threads}")
     return mus
 
 
@@ -98,7 +99,7 @@ def epsilon_eq28(potential: PairPotential, mus, n_vertices: int, n_mc: int = 250
     μ). ``checkpoints``: N_MC values for the convergence curve (default 10 log-spaced)."""
     mus = _check_common(mus, n_vertices, sigma, threads)
     if int(n_mc) < 2:
-        raise ValueError(f"n_mc must be >= 2, got {n_mc}")
+        raise ParameterError(f"n_mc must be >= 2, got {n_mc}")
     if checkpoints is None:
         checkpoints = np.unique(np.geomspace(min(100, n_mc), n_mc, 10).astype(int))
     checkpoints = np.asarray(checkpoints, dtype=int)
@@ -131,9 +132,9 @@ def second_virial(potential: PairPotential, mus, n_vertices: int, *, sigma: floa
     mus = _check_common(mus, n_vertices, sigma, 1)
     r = float(potential.range)
     if not (r > 0):
-        raise ValueError("second_virial needs a potential with range > 0 (the ideal gas has B = 0)")
+        raise ParameterError("second_virial needs a potential with range > 0 (the ideal gas has B = 0)")
     if int(n_grid) < 11:
-        raise ValueError(f"n_grid must be >= 11, got {n_grid}")
+        raise ParameterError(f"n_grid must be >= 11, got {n_grid}")
     n = int(n_grid)
     x = (np.arange(n) + 0.5) / n * 2 * r - r
     da = (2 * r / n) ** 2
@@ -154,7 +155,7 @@ def second_virial(potential: PairPotential, mus, n_vertices: int, *, sigma: floa
 def default_lambdas(k: int = 16, power: float = 3.0) -> np.ndarray:
     """λ_j = (j/k)^power, j = 0..k: dense near λ = 0 where the hard core makes ⟨U⟩_λ steep."""
     if int(k) < 1 or not (power > 0):
-        raise ValueError(f"need k >= 1 and power > 0, got k={k}, power={power}")
+        raise ParameterError(f"need k >= 1 and power > 0, got k={k}, power={power}")
     return (np.arange(int(k) + 1) / int(k)) ** power
 
 
@@ -167,7 +168,7 @@ def epsilon_staged(potential: PairPotential, mus, n_vertices: int, *, lambdas=No
     block-bootstrap error with blocks of ``block`` samples (default n_samples/20)."""
     mus = _check_common(mus, n_vertices, sigma, threads)
     if join not in ("bar", "ti"):
-        raise ValueError(f"join must be 'bar' or 'ti', got {join!r}")
+        raise ParameterError(f"join must be 'bar' or 'ti', got {join!r}")
     lam = default_lambdas() if lambdas is None else np.asarray(lambdas, dtype=float)
     block = max(1, int(n_samples) // 20) if block is None else int(block)
     eps, err, us = [], [], []
@@ -209,10 +210,10 @@ def extrapolate(scans, n_target: int = 3000, use=None):
         use = [s.n_vertices for s in scans[-2:]]
     sel = [s for s in scans if s.n_vertices in set(use)]
     if not sel:
-        raise ValueError(f"no scan with N_v in {use}")
+        raise ParameterError(f"no scan with N_v in {use}")
     mus = sel[0].mus
     if any(len(s.mus) != len(mus) or np.any(s.mus != mus) for s in sel):
-        raise ValueError("the scans must share the same mu grid")
+        raise ParameterError("the scans must share the same mu grid")
     e = np.array([s.eps / s.n_vertices**3 for s in sel])
     w = np.array([1.0 / np.maximum(s.err / s.n_vertices**3, 1e-300) ** 2 for s in sel])
     mean = np.sum(w * e, axis=0) / np.sum(w, axis=0)
@@ -226,7 +227,7 @@ def free_energy(mus, eps, n_vertices: int, pressure: float, sigma: float = 15.0)
     ``|dA/dμ| = 2σ²/μ³``; e^{−F} is the NPT density of μ."""
     mus = np.asarray(mus, dtype=float)
     a = box_area(mus, sigma)
-    return np.asarray(eps) - n_vertices * np.log(a) + n_vertices * pressure * a - np.log(2 * sigma**2 / mus**3)
+    return np.asarray(eps) - n_vertices * np.log(a) + n_vertices * pressure * a - np.log(darea_dmu(mus, sigma))
 
 
 def mu_theory(mus, F, F_err=None, n_draws: int = 400, seed: int = 0) -> dict:
@@ -236,7 +237,7 @@ def mu_theory(mus, F, F_err=None, n_draws: int = 400, seed: int = 0) -> dict:
     mus = np.asarray(mus, dtype=float)
     F = np.asarray(F, dtype=float)
     if len(mus) < 3 or F.shape != mus.shape or np.any(np.diff(mus) <= 0):
-        raise ValueError("need >= 3 increasing mus and F of the same shape")
+        raise ParameterError("need >= 3 increasing mus and F of the same shape")
 
     def one(f):
         k = int(np.clip(np.argmin(f), 1, len(f) - 2))
@@ -258,33 +259,31 @@ def mu_theory(mus, F, F_err=None, n_draws: int = 400, seed: int = 0) -> dict:
     return out
 
 
-def write_montecarlo(group, scan: EpsilonScan, trace=None) -> None:
-    """Write an ε scan (and optionally an NPT trace) to a ``<point>/montecarlo`` group:
-    subgroup ``eps_<method>_nv<N_v>`` with ``mu`` [1], ``eps``, ``err`` [1] (k_B T), attrs
-    n_vertices, method, settings; ``convergence_n_mc``, ``convergence_eps`` for eq28; with a
-    trace, table ``npt`` (sweep, energy, mu, area) and attrs mean_mu, acceptances."""
-    from . import io
+@dataclass(frozen=True)
+class TheoryResult:
+    """μ_theory at one (φ, σ) point and the free-energy curve it comes from (``<point>/theory``,
+    :mod:`forcespace.store.theory`).
 
-    g = group.require_group(f"eps_{scan.method}_nv{scan.n_vertices}")
-    io.write_array(g, "mu", scan.mus, "1")
-    io.write_array(g, "eps", scan.eps, "1")
-    io.write_array(g, "err", scan.err, "1")
-    io.write_attrs(g, dict(n_vertices=scan.n_vertices, method=scan.method, settings=scan.settings))
-    if scan.convergence is not None:
-        io.write_array(g, "convergence_n_mc", np.asarray(scan.convergence[0]), "1")
-        io.write_array(g, "convergence_eps", np.asarray(scan.convergence[1]), "1")
-    if trace is not None:
-        io.write_table(group, "npt", dict(sweep=trace.sweep, energy=trace.energy, mu=trace.mu, area=trace.area),
-                       dict(sweep="1", energy="1", mu="1", area="<|f|>^2"))
-        io.write_attrs(group, dict(mean_mu=trace.mean_mu, translate_acceptance=trace.translate_acceptance,
-                                   box_acceptance=trace.box_acceptance))
+    ``summary``: the scalars — ``mu_theory`` (the value that drives Eq. 1), ``mu_theory_err``,
+    ``method``, and the route's ``mu_F_min``, ``mu_F_mean`` (with ``_err``), ``mu_npt``, … (keys in
+    docs/pipeline.md, "Stage summaries"). ``mu_grid`` [1], ``epsilon`` and ``epsilon_err``
+    (Eq. 28, k_B T), ``free_energy`` (F(μ), k_B T) and ``convergence`` (``(N_MC checkpoints,
+    ε at each, shape (len(mu_grid), len(checkpoints)))``): None where not computed."""
+
+    summary: dict
+    mu_grid: np.ndarray | None = None
+    epsilon: np.ndarray | None = None
+    epsilon_err: np.ndarray | None = None
+    free_energy: np.ndarray | None = None
+    convergence: tuple | None = None
+
+    @property
+    def mu_theory(self) -> float:
+        """The theory's μ at this point (NaN if none)."""
+        return float(self.summary.get("mu_theory", float("nan")))
 
 
-def write_theory(group, mus, F, result: dict, n_vertices: int, pressure: float) -> None:
-    """Write F(μ) and the theory's μ to a ``<point>/theory`` group: ``mu`` [1], ``F`` [1]
-    (k_B T), attrs of :func:`mu_theory` plus n_vertices, pressure."""
-    from . import io
-
-    io.write_array(group, "mu", np.asarray(mus), "1")
-    io.write_array(group, "F", np.asarray(F), "1")
-    io.write_attrs(group, dict(result, n_vertices=int(n_vertices), pressure=float(pressure)))
+# The results-file records are forcespace.store.montecarlo and forcespace.store.theory (one
+# layout each); the old writers here, routed there:
+__getattr__ = moved(__name__, {"write_montecarlo": "forcespace.store.montecarlo",
+                               "write_theory": "forcespace.store.theory:write_free_energy"})

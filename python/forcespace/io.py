@@ -1,6 +1,7 @@
-"""The HDF5 results file: one file per study, a versioned schema, atomic writes, provenance.
-
-The schema is documented in ``docs/results-file.md``. In short::
+"""HDF5 primitives of the results file: attributes, arrays, tables, points, provenance, atomic
+writes and the schema version. The layout is in ``docs/results-file.md``; the records of each
+stage (snapshots, tilings, g2, fits, …) are written and read by :mod:`forcespace.store`, one
+module per group, on top of these primitives. In short::
 
     /                               attrs: schema_version, file_kind, package_version, created_utc,
                                            hostname, python/numpy/h5py/hdf5 versions
@@ -18,6 +19,9 @@ the same directory (a copy of the existing file for ``"a"``) and renames it over
 when the ``with`` block exits cleanly, so a crash or Ctrl-C never leaves a half-written file.
 Concurrent writers of one file are not merged: the last to finish wins (the pipeline writes one
 file per task and merges them).
+
+Files of an older schema version are refused with the command that upgrades them
+(``forcespace migrate FILE``, :func:`forcespace.store.migrate`); newer ones are refused.
 """
 
 from __future__ import annotations
@@ -38,10 +42,14 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from .snapshot import FORCE_KINDS, Snapshot
+from .deprecation import moved
+from .errors import ParameterError
 
-#: Version of the layout described in docs/results-file.md. Files of another version are refused.
-SCHEMA_VERSION = 1
+#: Version of the layout described in docs/results-file.md. Older files are refused with the
+#: command that migrates them (``forcespace migrate``); newer ones are refused. Version 2: the
+#: pipeline's status attribute is a JSON attribute like every other (``json:`` prefix), and
+#: ``theory/`` has one layout (``mu_grid``, ``free_energy``, …).
+SCHEMA_VERSION = 2
 
 #: Value of the root attribute ``file_kind`` that marks a forcespace results file.
 FILE_KIND = "forcespace-results"
@@ -70,9 +78,10 @@ _JSON_PREFIX = "json:"
 _POINT_RE = re.compile(r"^phi=([0-9.]+)_sigma=(.+)$")
 
 
-class ResultsFileError(ValueError):
+class ResultsFileError(ParameterError):
     """A results file that cannot be used: missing, not HDF5, truncated or corrupt, of another
-    schema version, or holding a record that breaks the schema. The message names the file."""
+    schema version, or holding a record that breaks the schema. The message names the file.
+    A :class:`~forcespace.errors.ParameterError` (so a ``ValueError``)."""
 
 
 # --------------------------------------------------------------------------------------------
@@ -111,7 +120,7 @@ def _encode_attr(key: str, value):
     try:
         return _JSON_PREFIX + _dumps(value)
     except (TypeError, ValueError) as e:
-        raise ValueError(f"attribute {key!r}: value of type {type(value).__name__} cannot be stored ({e})") from None
+        raise ParameterError(f"attribute {key!r}: value of type {type(value).__name__} cannot be stored ({e})") from None
 
 
 def _decode_attr(value):
@@ -133,13 +142,23 @@ def write_attrs(group: h5py.Group | h5py.Dataset, mapping: Mapping) -> None:
     """
     for key, value in mapping.items():
         if not isinstance(key, str) or not key:
-            raise ValueError(f"attribute names must be non-empty strings, got {key!r}")
+            raise ParameterError(f"attribute names must be non-empty strings, got {key!r}")
         group.attrs[key] = _encode_attr(key, value)
 
 
 def read_attrs(group: h5py.Group | h5py.Dataset) -> dict:
     """All attributes of ``group`` as Python values (JSON ones decoded, numpy scalars unboxed)."""
     return {k: _decode_attr(v) for k, v in group.attrs.items()}
+
+
+def read_attr(group: h5py.Group | h5py.Dataset, name: str, default=None):
+    """One attribute as :func:`read_attrs` decodes it, or ``default`` when absent."""
+    return _decode_attr(group.attrs[name]) if name in group.attrs else default
+
+
+def to_json(value) -> str:
+    """``value`` as the JSON text the attributes use (sorted keys; numpy values as Python's)."""
+    return _dumps(value)
 
 
 # --------------------------------------------------------------------------------------------
@@ -172,15 +191,15 @@ def _file_provenance() -> dict:
     }
 
 
-def _check_readable(path: Path) -> None:
-    """Refuse anything that is not an intact results file of this schema version."""
+def _check_readable(path: Path, versions: tuple = (SCHEMA_VERSION,)) -> None:
+    """Refuse anything that is not an intact results file of one of ``versions``."""
     if not path.exists():
         raise ResultsFileError(f"{path}: no such file")
     if not path.is_file():
         raise ResultsFileError(f"{path}: not a regular file")
     try:
         with h5py.File(path, "r") as f:
-            _check_schema(f, path)
+            _check_schema(f, path, versions)
             _walk_metadata(f, path)
     except ResultsFileError:
         raise
@@ -188,17 +207,30 @@ def _check_readable(path: Path) -> None:
         raise ResultsFileError(f"{path}: not a readable HDF5 file (truncated, corrupt or not HDF5): {e}") from None
 
 
-def _check_schema(f: h5py.File, path: Path) -> None:
+def schema_version(f: h5py.File) -> int:
+    """The ``schema_version`` of an open file (``ResultsFileError`` if it has none)."""
+    path = f.filename
     if "schema_version" not in f.attrs:
         raise ResultsFileError(f"{path}: not a forcespace results file (no 'schema_version' attribute)")
     try:
-        version = int(f.attrs["schema_version"])
+        return int(f.attrs["schema_version"])
     except (TypeError, ValueError):
         raise ResultsFileError(f"{path}: invalid schema_version {f.attrs['schema_version']!r}") from None
-    if version != SCHEMA_VERSION:
+
+
+def _check_schema(f: h5py.File, path: Path, versions: tuple = (SCHEMA_VERSION,)) -> None:
+    version = schema_version(f)
+    if version in versions:
+        return
+    if version < SCHEMA_VERSION:
         raise ResultsFileError(
-            f"{path}: schema version {version}, but this forcespace reads version {SCHEMA_VERSION}"
+            f"{path}: schema version {version}, but this forcespace reads version {SCHEMA_VERSION}; "
+            f"upgrade the file with `forcespace migrate {path}` (forcespace.store.migrate)"
         )
+    raise ResultsFileError(
+        f"{path}: schema version {version}, but this forcespace reads version {SCHEMA_VERSION} "
+        "(written by a newer forcespace)"
+    )
 
 
 def _walk_metadata(f: h5py.File, path: Path) -> None:
@@ -234,7 +266,7 @@ def _fsync_path(path: str, directory: bool = False) -> None:
 
 
 @contextlib.contextmanager
-def open_results(path, mode: str = "r") -> Iterator[h5py.File]:
+def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None) -> Iterator[h5py.File]:
     """Open a results file; a context manager yielding an :class:`h5py.File`.
 
     ``mode``: ``"r"`` read-only; ``"w"`` a new file (replacing any existing one when the block
@@ -249,19 +281,22 @@ def open_results(path, mode: str = "r") -> Iterator[h5py.File]:
     ``"r"`` mode, a non-HDF5, truncated or corrupt file, or a file of another schema version.
     New files get the provenance attributes of :func:`_file_provenance` (package version,
     creation time UTC, hostname, Python/numpy/h5py/HDF5 versions) and ``schema_version``.
+    ``schema_versions``: the versions accepted (default: this one; the migration opens older
+    files with it).
     """
     if mode not in ("r", "w", "a"):
-        raise ValueError(f"mode must be 'r', 'w' or 'a', got {mode!r}")
+        raise ParameterError(f"mode must be 'r', 'w' or 'a', got {mode!r}")
+    versions = (SCHEMA_VERSION,) if schema_versions is None else tuple(schema_versions)
     path = Path(os.fspath(path))
     if mode == "r":
-        _check_readable(path)
+        _check_readable(path, versions)
         with h5py.File(path, "r") as f:
             yield f
         return
 
     exists = path.exists()
     if mode == "a" and exists:
-        _check_readable(path)
+        _check_readable(path, versions)
     directory = path.parent if str(path.parent) else Path(".")
     if not directory.is_dir():
         raise ResultsFileError(f"{path}: directory {directory} does not exist")
@@ -306,9 +341,9 @@ def write_provenance(f: h5py.File, params: dict, seeds: dict, *, stage: str = ""
     ``seeds`` (JSON), ``stage`` (which part of the pipeline ran), ``time_utc``,
     ``package_version`` and ``hostname``. Returns the new group."""
     if not isinstance(params, Mapping):
-        raise ValueError(f"params must be a dict, got {type(params).__name__}")
+        raise ParameterError(f"params must be a dict, got {type(params).__name__}")
     if not isinstance(seeds, Mapping):
-        raise ValueError(f"seeds must be a dict, got {type(seeds).__name__}")
+        raise ParameterError(f"seeds must be a dict, got {type(seeds).__name__}")
     root = f.require_group("provenance")
     g = root.create_group(f"{len(root):04d}")
     g.attrs["params"] = _dumps(dict(params))
@@ -357,9 +392,9 @@ def point_group(f: h5py.File, phi: float, stress: float, create: bool = False) -
     phi = float(phi)
     stress = float(stress)
     if not (0.0 < phi < 1.0):
-        raise ValueError(f"phi must be an area fraction in (0, 1), got {phi}")
+        raise ParameterError(f"phi must be an area fraction in (0, 1), got {phi}")
     if not np.isfinite(stress):
-        raise ValueError(f"stress must be finite (in sigma0), got {stress}")
+        raise ParameterError(f"stress must be finite (in sigma0), got {stress}")
     name = point_name(phi, stress)
     if "points" in f and name in f["points"]:
         g = f["points"][name]
@@ -392,10 +427,21 @@ def list_points(f: h5py.File) -> list[tuple[float, float]]:
     return sorted(out)
 
 
+def copy_points(src: h5py.File, dst: h5py.File) -> None:
+    """Copy every point group of ``src`` into ``dst``, replacing points of the same name."""
+    if "points" not in src:
+        return
+    root = dst.require_group("points")
+    for name in src["points"]:
+        if name in root:
+            del root[name]
+        src.copy(src["points"][name], root, name=name)
+
+
 def stage_group(point: h5py.Group, stage: str, create: bool = False) -> h5py.Group:
     """The stage group ``stage`` (one of :data:`POINT_STAGES`) under a point group."""
     if stage not in POINT_STAGES:
-        raise ValueError(f"stage must be one of {POINT_STAGES}, got {stage!r}")
+        raise ParameterError(f"stage must be one of {POINT_STAGES}, got {stage!r}")
     if create:
         return point.require_group(stage)
     if stage not in point:
@@ -410,7 +456,7 @@ def stage_group(point: h5py.Group, stage: str, create: bool = False) -> h5py.Gro
 
 def _check_units(units, what: str) -> str:
     if not isinstance(units, str) or not units.strip():
-        raise ValueError(f"{what}: units must be a non-empty string ('1' for dimensionless), got {units!r}")
+        raise ParameterError(f"{what}: units must be a non-empty string ('1' for dimensionless), got {units!r}")
     return units
 
 
@@ -422,7 +468,7 @@ def write_array(group: h5py.Group, name: str, data, units: str, **attrs) -> h5py
     _check_units(units, f"{group.name}/{name}")
     arr = np.asarray(data)
     if arr.dtype.kind not in "biuf":
-        raise ValueError(f"{group.name}/{name}: only numeric or boolean arrays can be stored, got dtype {arr.dtype}")
+        raise ParameterError(f"{group.name}/{name}: only numeric or boolean arrays can be stored, got dtype {arr.dtype}")
     if name in group:
         del group[name]
     kwargs = {}
@@ -455,24 +501,24 @@ def write_table(group: h5py.Group, name: str, columns: Mapping, units: Mapping) 
     the same length, each with its units (``units[column]``, mandatory). Column order is kept
     (attribute ``columns``); ``n_rows`` is stored. Replaces an existing table of that name."""
     if not columns:
-        raise ValueError(f"{group.name}/{name}: a table needs at least one column")
+        raise ParameterError(f"{group.name}/{name}: a table needs at least one column")
     arrays = {}
     for col, data in columns.items():
         if not isinstance(col, str) or not col or "/" in col:
-            raise ValueError(f"{group.name}/{name}: column names must be non-empty strings without '/', got {col!r}")
+            raise ParameterError(f"{group.name}/{name}: column names must be non-empty strings without '/', got {col!r}")
         if col not in units:
-            raise ValueError(f"{group.name}/{name}: column {col!r} has no units (give units[{col!r}], '1' if dimensionless)")
+            raise ParameterError(f"{group.name}/{name}: column {col!r} has no units (give units[{col!r}], '1' if dimensionless)")
         _check_units(units[col], f"{group.name}/{name}/{col}")
         arr = np.asarray(data)
         if arr.ndim != 1:
-            raise ValueError(f"{group.name}/{name}: column {col!r} must be 1D, got shape {arr.shape}")
+            raise ParameterError(f"{group.name}/{name}: column {col!r} must be 1D, got shape {arr.shape}")
         arrays[col] = arr
     lengths = {c: len(a) for c, a in arrays.items()}
     if len(set(lengths.values())) > 1:
-        raise ValueError(f"{group.name}/{name}: columns must have equal lengths, got {lengths}")
+        raise ParameterError(f"{group.name}/{name}: columns must have equal lengths, got {lengths}")
     extra = sorted(set(units) - set(arrays))
     if extra:
-        raise ValueError(f"{group.name}/{name}: units given for missing columns {extra}")
+        raise ParameterError(f"{group.name}/{name}: units given for missing columns {extra}")
     if name in group:
         del group[name]
     g = group.create_group(name)
@@ -508,237 +554,22 @@ def _read_table_full(group: h5py.Group, name: str) -> dict[str, tuple[np.ndarray
     return out
 
 
-# --------------------------------------------------------------------------------------------
-# Snapshots
-# --------------------------------------------------------------------------------------------
-
-#: Units of the scalar attributes of a snapshot group.
-SNAPSHOT_SCALAR_UNITS = {"strain": UNITS["dimensionless"], "shear_rate": UNITS["rate"], "stress": UNITS["stress"]}
-
-
-def write_snapshot(group: h5py.Group, snapshot: Snapshot, name: str) -> h5py.Group:
-    """Write ``snapshot`` as subgroup ``name`` of ``group`` (replacing an existing one).
-
-    Layout: datasets ``positions`` (N, 2) [a], ``radii`` (N,) [a], ``cell_matrix`` (2, 2) [a]
-    (columns are the lattice vectors), ``pairs`` (M, 2) [1], ``forces/<kind>`` (M, 2) [F0] (force
-    of i on j, one dataset per kind present), ``contact_state`` (M,) [1], optional
-    ``velocities`` (N, 2) [F0/(6πη0a)] and ``angular_velocities`` (N,) [F0/(6πη0a²)];
-    attributes ``strain`` [1], ``shear_rate`` [F0/(6πη0a²)], ``stress`` [σ0] (their units in
-    attribute ``scalar_units``), ``meta`` (JSON) and ``record = "snapshot"``.
-    """
-    if not isinstance(snapshot, Snapshot):
-        raise ValueError(f"snapshot must be a forcespace.Snapshot, got {type(snapshot).__name__}")
-    if name in group:
-        del group[name]
-    g = group.create_group(name)
-    write_array(g, "positions", snapshot.positions, UNITS["length"])
-    write_array(g, "radii", snapshot.radii, UNITS["length"])
-    write_array(g, "cell_matrix", snapshot.cell_matrix, UNITS["length"])
-    write_array(g, "pairs", np.asarray(snapshot.pairs, dtype=np.int64).reshape(-1, 2), UNITS["dimensionless"])
-    fg = g.create_group("forces")
-    for kind, arr in snapshot.forces.items():
-        if kind not in FORCE_KINDS:
-            raise ValueError(f"unknown force kind {kind!r}; allowed: {sorted(FORCE_KINDS)}")
-        write_array(fg, kind, np.asarray(arr, dtype=np.float64).reshape(-1, 2), UNITS["force"],
-                    convention="force of i on j")
-    write_array(g, "contact_state", np.asarray(snapshot.contact_state, dtype=np.int8), UNITS["dimensionless"],
-                codes="0 none, 1 frictionless, 2 sticking, 3 sliding")
-    if snapshot.velocities is not None:
-        write_array(g, "velocities", snapshot.velocities, UNITS["velocity"])
-    if snapshot.angular_velocities is not None:
-        write_array(g, "angular_velocities", snapshot.angular_velocities, UNITS["angular_velocity"])
-    g.attrs["strain"] = float(snapshot.strain)
-    g.attrs["shear_rate"] = float(snapshot.shear_rate)
-    g.attrs["stress"] = float(snapshot.stress)
-    g.attrs["scalar_units"] = _JSON_PREFIX + _dumps(SNAPSHOT_SCALAR_UNITS)
-    g.attrs["meta"] = _JSON_PREFIX + _dumps(dict(snapshot.meta))
-    g.attrs["record"] = "snapshot"
-    return g
-
-
-def read_snapshot(group: h5py.Group) -> Snapshot:
-    """Read a snapshot group written by :func:`write_snapshot` (validated by
-    :meth:`Snapshot.from_arrays`)."""
-    fname = group.file.filename
-    if not isinstance(group, h5py.Group) or _decode_attr(group.attrs.get("record", "")) != "snapshot":
-        raise ResultsFileError(f"{fname}: {group.name} is not a snapshot record")
-    expected = {"positions": UNITS["length"], "radii": UNITS["length"], "cell_matrix": UNITS["length"],
-                "pairs": UNITS["dimensionless"], "contact_state": UNITS["dimensionless"]}
-    data = {}
-    for key, unit in expected.items():
-        arr, u = read_array(group, key)
-        if u != unit:
-            raise ResultsFileError(f"{fname}: {group.name}/{key} is in {u!r}, expected {unit!r}")
-        data[key] = arr
-    forces = {}
-    if "forces" in group:
-        for kind in group["forces"]:
-            arr, u = read_array(group["forces"], kind)
-            if u != UNITS["force"]:
-                raise ResultsFileError(f"{fname}: {group.name}/forces/{kind} is in {u!r}, expected 'F0'")
-            forces[kind] = arr
-    opt = {}
-    for key, unit in (("velocities", UNITS["velocity"]), ("angular_velocities", UNITS["angular_velocity"])):
-        if key in group:
-            arr, u = read_array(group, key)
-            if u != unit:
-                raise ResultsFileError(f"{fname}: {group.name}/{key} is in {u!r}, expected {unit!r}")
-            opt[key] = arr
-    try:
-        return Snapshot.from_arrays(
-            data["positions"], data["radii"], data["cell_matrix"], data["pairs"], forces,
-            data["contact_state"],
-            strain=float(group.attrs.get("strain", 0.0)),
-            shear_rate=float(group.attrs.get("shear_rate", np.nan)),
-            stress=float(group.attrs.get("stress", np.nan)),
-            meta=_decode_attr(group.attrs.get("meta", _JSON_PREFIX + "{}")),
-            **opt,
-        )
-    except ValueError as e:
-        raise ResultsFileError(f"{fname}: snapshot {group.name} is invalid: {e}") from None
-
-
 def next_record_name(group: h5py.Group) -> str:
     """The next free numbered name ``NNNN`` in ``group`` (for ``snapshots/NNNN``, ``tiling/NNNN``)."""
     taken = [int(k) for k in group if k.isdigit()]
     return f"{(max(taken) + 1) if taken else 0:04d}"
 
 
-def list_snapshots(group: h5py.Group) -> list[str]:
-    """Names of the snapshot records directly under ``group``, in order."""
-    return sorted(k for k, v in group.items()
-                  if isinstance(v, h5py.Group) and _decode_attr(v.attrs.get("record", "")) == "snapshot")
+def record_kind(group) -> str:
+    """The ``record`` attribute of a group (``"snapshot"``, ``"table"``, ``"tiling"``, …; "" if none)."""
+    return str(read_attr(group, "record", ""))
 
 
-# --------------------------------------------------------------------------------------------
-# Description (forcespace info)
-# --------------------------------------------------------------------------------------------
-
-_ROOT_KEYS = ("file_kind", "schema_version", "package_version", "created_utc", "hostname", "platform",
-              "python_version", "numpy_version", "h5py_version", "hdf5_version")
-_INTERNAL_ATTRS = {"record", "columns", "n_rows", "scalar_units", "units", "stress_units", "meta"}
-
-
-def _fmt(value) -> str:
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    if isinstance(value, np.ndarray):
-        return np.array2string(value, precision=4, threshold=6) if value.size <= 6 else f"array{value.shape}"
-    text = str(value)
-    return text if len(text) <= 100 else text[:97] + "..."
-
-
-def _scalar_units(g) -> dict:
-    units = {}
-    if "scalar_units" in g.attrs:
-        units.update(_decode_attr(g.attrs["scalar_units"]))
-    for k in g.attrs:
-        if k.endswith("_units"):
-            units[k[: -len("_units")]] = str(_decode_attr(g.attrs[k]))
-    return units
-
-
-def _describe_attrs(g, indent: str) -> list[str]:
-    units = _scalar_units(g)
-    out = []
-    for k, v in read_attrs(g).items():
-        if k in _INTERNAL_ATTRS or k.endswith("_units"):
-            continue
-        u = f" [{units[k]}]" if k in units else ""
-        out.append(f"{indent}{k} = {_fmt(v)}{u}")
-    return out
-
-
-def _describe_dataset(name: str, ds: h5py.Dataset, indent: str) -> str:
-    units = _decode_attr(ds.attrs.get("units", "?"))
-    if ds.size == 1:
-        return f"{indent}{name} = {_fmt(ds[()].item() if ds.shape else ds[()])} [{units}]"
-    return f"{indent}{name}: {ds.dtype} {ds.shape} [{units}]"
-
-
-def _describe_table(name: str, g: h5py.Group, indent: str) -> list[str]:
-    cols = _decode_attr(g.attrs["columns"])
-    n = int(g.attrs.get("n_rows", 0))
-    out = [f"{indent}{name}: table, {n} rows x {len(cols)} columns"]
-    for c in cols:
-        ds = g[c]
-        line = f"{indent}  {c} [{_decode_attr(ds.attrs.get('units', '?'))}]"
-        if n and ds.dtype.kind in "biuf":
-            col = ds[()]
-            line += f": {_fmt(float(np.min(col)))} .. {_fmt(float(np.max(col)))}"
-            if n > 1:
-                line += f" (mean {_fmt(float(np.mean(col)))}, last {_fmt(float(col[-1]))})"
-        out.append(line)
-    return out
-
-
-def _describe_snapshots(name: str, g: h5py.Group, names: list[str], indent: str) -> list[str]:
-    shots = [g[k] for k in names]
-    n = sorted({s["positions"].shape[0] for s in shots})
-    m = [s["pairs"].shape[0] for s in shots]
-    strain = [float(s.attrs.get("strain", np.nan)) for s in shots]
-    kinds = sorted({k for s in shots if "forces" in s for k in s["forces"]})
-    contacts = [int(np.count_nonzero(s["contact_state"][()])) for s in shots]
-    return [
-        f"{indent}{name}: {len(shots)} snapshots, N = {', '.join(map(str, n))} particles, "
-        f"{min(m)}..{max(m)} pairs, {min(contacts)}..{max(contacts)} contacts, strain {_fmt(min(strain))}..{_fmt(max(strain))} [1]",
-        f"{indent}  force kinds (force of i on j) [F0]: {', '.join(kinds) or 'none'}",
-    ]
-
-
-def _describe_group(g: h5py.Group, indent: str, max_items: int, depth: int) -> list[str]:
-    out = _describe_attrs(g, indent)
-    snap_names = list_snapshots(g)
-    if snap_names:
-        out += _describe_snapshots("snapshots", g, snap_names, indent)
-    children = [(k, v) for k, v in g.items() if k not in snap_names]
-    for k, v in children[:max_items]:
-        if isinstance(v, h5py.Dataset):
-            out.append(_describe_dataset(k, v, indent))
-        elif _decode_attr(v.attrs.get("record", "")) == "table":
-            out += _describe_table(k, v, indent)
-        elif _decode_attr(v.attrs.get("record", "")) == "snapshot":
-            out += _describe_snapshots(k, g, [k], indent)
-        elif list_snapshots(v) and len(list_snapshots(v)) == len(v):
-            out += _describe_snapshots(k + "/", v, list_snapshots(v), indent)
-        elif depth <= 0:
-            out.append(f"{indent}{k}/: {len(v)} entries")
-        else:
-            out.append(f"{indent}{k}/")
-            out += _describe_group(v, indent + "  ", max_items, depth - 1)
-    if len(children) > max_items:
-        out.append(f"{indent}... and {len(children) - max_items} more")
-    return out
-
-
-def describe(f: h5py.File, max_items: int = 8) -> list[str]:
-    """Lines describing a results file (what ``forcespace info`` prints): provenance, schema,
-    the recorded runs, and per point what each stage holds (counts, shapes, key scalars with
-    units)."""
-    attrs = read_attrs(f)
-    out = [f"file: {f.filename}"]
-    for k in _ROOT_KEYS:
-        if k in attrs:
-            out.append(f"  {k}: {attrs[k]}")
-    runs = read_provenance(f)
-    out.append(f"runs: {len(runs)}")
-    for r in runs[-max_items:]:
-        stage = f" {r['stage']}" if r.get("stage") else ""
-        out.append(f"  {r.get('time_utc', '?')}{stage}: params {_fmt(_dumps(r['params']))}; seeds {_fmt(_dumps(r['seeds']))}")
-    points = list_points(f)
-    out.append(f"points: {len(points)}")
-    for phi, stress in points:
-        g = point_group(f, phi, stress)
-        out.append(f"  phi = {phi:.4f}, sigma = {stress:.6g} [sigma0]")
-        stages = [s for s in POINT_STAGES if s in g]
-        others = [k for k in g if k not in POINT_STAGES]
-        if not stages and not others:
-            out.append("    (empty)")
-        for s in stages + others:
-            out.append(f"    {s}/")
-            out += _describe_group(g[s], "      ", max_items, depth=2)
-    for s in STUDY_STAGES:
-        if s in f:
-            out.append(f"{s}/")
-            out += _describe_group(f[s], "  ", max_items, depth=2)
-    return out
+# Records of the stages live in forcespace.store (one module per group); the old names here:
+__getattr__ = moved(__name__, {
+    "write_snapshot": "forcespace.store.snapshot",
+    "read_snapshot": "forcespace.store.snapshot",
+    "list_snapshots": "forcespace.store.snapshot",
+    "SNAPSHOT_SCALAR_UNITS": "forcespace.store.snapshot",
+    "describe": "forcespace.store.describe",
+})

@@ -41,6 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import ParameterError
 from .snapshot import Snapshot
 
 _KINDS = ("par", "int", "data", "st")
@@ -79,7 +80,7 @@ DATA_COLUMNS = {
 _ST_PARTS = ("total", "contact", "dashpot", "hydro", "repulsion")
 
 
-class LFDEMFormatError(ValueError):
+class LFDEMFormatError(ParameterError):
     """An LF_DEM file that cannot be read; the message names the file and line."""
 
 
@@ -596,7 +597,7 @@ def import_lfdem(path_or_prefix, out, *, phi: float | None = None, stress: float
     replaced. Ctrl-C leaves ``out`` as it was. Returns a one-paragraph summary."""
     from tqdm import tqdm
 
-    from . import io
+    from . import io, store
 
     files = lfdem_files(path_or_prefix)
     header = _first_header(files["par"])
@@ -611,31 +612,23 @@ def import_lfdem(path_or_prefix, out, *, phi: float | None = None, stress: float
     stress = first.stress if stress is None else float(stress)
     if not np.isfinite(stress):
         raise LFDEMFormatError(f"{files['par']}: no target stress in the snapshots; give stress")
-    n = 0
-    with io.open_results(out, "a") as f:
-        point = io.point_group(f, phi, stress, create=True)
-        sim = io.stage_group(point, "simulation", create=True)
-        for name in ("snapshots", "timeseries"):
-            if name in sim:
-                del sim[name]
-        shots = sim.create_group("snapshots")
-        bar = tqdm(desc="import-lfdem", unit="snapshot", disable=not progress)
-        try:
-            for snap in _chain(first, snaps):
-                if snap.stress != stress and np.isfinite(snap.stress):
-                    warnings.warn(f"{snap.meta['par_file']}:{snap.meta['par_line']}: snapshot target stress "
-                                  f"{snap.stress:g} differs from the point's {stress:g}", LFDEMWarning, stacklevel=2)
-                io.write_snapshot(shots, snap, f"{n:04d}")
-                n += 1
-                bar.update()
-        finally:
-            bar.close()
-        if ts:
-            io.write_table(sim, "timeseries", ts, units)
-        src = {"program": "LF_DEM", **header.as_dict(), "files": {k: str(v) if v else None for k, v in files.items()}}
-        io.write_attrs(sim, {"source": src})
-        io.write_provenance(f, {"import": "lfdem", "prefix": str(path_or_prefix), **header.as_dict()}, {},
-                            stage="import-lfdem")
+    src = {"program": "LF_DEM", **header.as_dict(), "files": {k: str(v) if v else None for k, v in files.items()}}
+    bar = tqdm(desc="import-lfdem", unit="snapshot", disable=not progress)
+
+    def check(snap):
+        if snap.stress != stress and np.isfinite(snap.stress):
+            warnings.warn(f"{snap.meta['par_file']}:{snap.meta['par_line']}: snapshot target stress "
+                          f"{snap.stress:g} differs from the point's {stress:g}", LFDEMWarning, stacklevel=4)
+        bar.update()
+
+    try:
+        with io.open_results(out, "a") as f:
+            point = io.point_group(f, phi, stress, create=True)
+            n = store.write_import(point, _chain(first, snaps), ts, units, src, on_snapshot=check)
+            io.write_provenance(f, {"import": "lfdem", "prefix": str(path_or_prefix), **header.as_dict()}, {},
+                                stage="import-lfdem")
+    finally:
+        bar.close()
     rows = len(next(iter(ts.values()))) if ts else 0
     return (f"imported {n} snapshots and a {rows}-row time series of LF_DEM run {files['par'].name} "
             f"into {out} at point {io.point_name(phi, stress)}")

@@ -13,25 +13,27 @@
   smallest width.
 
 The hard core and the cut-off are evaluated analytically in the Rust engine (a table cannot
-resolve the core's ``exp(1/h²)`` growth); values are capped at 1e12. ``iterative_boltzmann_inversion``
-refines V2 so that the Monte Carlo's g2 matches a target g2 (spec §3, optional).
+resolve the core's ``exp(1/h²)`` growth); values are capped at 1e12.
+:func:`forcespace.boltzmann_inversion.iterative_boltzmann_inversion` refines V2 so that the
+Monte Carlo's g2 matches a target g2 (spec §3, optional).
 """
 
 from __future__ import annotations
 
-import builtins
-
 import numpy as np
 
 from . import _core
+from .deprecation import moved
+from .errors import ParameterError
 
 __all__ = [
     "hard_core",
     "fermi_cutoff",
     "v2_from_g2",
     "PairPotential",
-    "iterative_boltzmann_inversion",
-    "write_potential",
+    "H_HC",
+    "H_CO",
+    "STEEPNESS",
 ]
 
 H_HC = 0.02
@@ -57,12 +59,12 @@ def fermi_cutoff(r, h_co: float = H_CO, steepness: float = STEEPNESS) -> np.ndar
 def _uniform_centres(edges, name):
     e = np.asarray(edges, dtype=float)
     if e.ndim != 1 or len(e) < 3 or not np.all(np.isfinite(e)):
-        raise ValueError(f"{name} must be a finite 1D array of at least 3 bin edges, got shape {e.shape}")
+        raise ParameterError(f"{name} must be a finite 1D array of at least 3 bin edges, got shape {e.shape}")
     d = np.diff(e)
     if np.any(d <= 0) or np.max(np.abs(d - d.mean())) > 1e-9 * abs(d.mean()):
-        raise ValueError(f"{name} must be uniformly spaced and increasing")
+        raise ParameterError(f"{name} must be uniformly spaced and increasing")
     if abs(e[0] + e[-1]) > 1e-9 * (1 + abs(e[-1])):
-        raise ValueError(f"{name} must be symmetric about 0 (g2(h) = g2(-h)), got [{e[0]}, {e[-1]}]")
+        raise ParameterError(f"{name} must be symmetric about 0 (g2(h) = g2(-h)), got [{e[0]}, {e[-1]}]")
     return 0.5 * (e[1:] + e[:-1])
 
 
@@ -81,18 +83,18 @@ def v2_from_g2(edges_x, edges_y, g2, counts=None, min_count: float = 10.0, smoot
     yc = _uniform_centres(edges_y, "edges_y")
     g = np.asarray(g2, dtype=float)
     if g.shape != (len(xc), len(yc)):
-        raise ValueError(f"g2 must have shape (len(edges_x)-1, len(edges_y)-1) = {(len(xc), len(yc))}, got {g.shape}")
+        raise ParameterError(f"g2 must have shape (len(edges_x)-1, len(edges_y)-1) = {(len(xc), len(yc))}, got {g.shape}")
     if not np.all(np.isfinite(g)) or np.any(g < 0):
-        raise ValueError("g2 must be finite and >= 0 everywhere (use counts/min_count for empty bins)")
+        raise ParameterError("g2 must be finite and >= 0 everywhere (use counts/min_count for empty bins)")
     if not (np.isfinite(empty_value) and empty_value > 0):
-        raise ValueError(f"empty_value must be finite and > 0, got {empty_value}")
+        raise ParameterError(f"empty_value must be finite and > 0, got {empty_value}")
     g = 0.5 * (g + g[::-1, ::-1])
     if counts is not None:
         from scipy.ndimage import gaussian_filter
 
         c = np.asarray(counts, dtype=float)
         if c.shape != g.shape:
-            raise ValueError(f"counts must have the shape of g2 {g.shape}, got {c.shape}")
+            raise ParameterError(f"counts must have the shape of g2 {g.shape}, got {c.shape}")
         c = 0.5 * (c + c[::-1, ::-1])
         if smooth > 0:
             num = gaussian_filter(g * c, smooth, mode="nearest")
@@ -133,13 +135,13 @@ class PairPotential:
         y = np.asarray(y_nodes, dtype=float)
         v = np.ascontiguousarray(v2, dtype=float)
         if x.ndim != 1 or y.ndim != 1 or len(x) < 2 or len(y) < 2:
-            raise ValueError("x_nodes and y_nodes must be 1D with at least 2 nodes")
+            raise ParameterError("x_nodes and y_nodes must be 1D with at least 2 nodes")
         if v.shape != (len(x), len(y)):
-            raise ValueError(f"v2 must have shape (len(x_nodes), len(y_nodes)) = {(len(x), len(y))}, got {v.shape}")
+            raise ParameterError(f"v2 must have shape (len(x_nodes), len(y_nodes)) = {(len(x), len(y))}, got {v.shape}")
         dx, dy = np.diff(x), np.diff(y)
         for name, d in (("x_nodes", dx), ("y_nodes", dy)):
             if np.any(d <= 0) or np.max(np.abs(d - d.mean())) > 1e-9 * abs(d.mean()):
-                raise ValueError(f"{name} must be uniformly spaced and increasing")
+                raise ParameterError(f"{name} must be uniformly spaced and increasing")
         reach = float(np.hypot(x[-1], y[-1]))
         if range is None:
             range = cls._default_range(h_co, reach)
@@ -156,7 +158,7 @@ class PairPotential:
         if hasattr(edges_x, "g2") and hasattr(edges_x, "edges"):
             res = edges_x
             if getattr(res, "grid", "cartesian") != "cartesian":
-                raise ValueError("the potential needs a Cartesian g2 grid, got a polar one")
+                raise ParameterError("the potential needs a Cartesian g2 grid, got a polar one")
             edges_x, edges_y, g2 = res.edges[0], res.edges[1], res.g2
             counts = res.counts if counts is None else counts
         x, y, v2 = v2_from_g2(edges_x, edges_y, g2, counts, min_count, smooth, empty_value)
@@ -195,57 +197,7 @@ class PairPotential:
         return f"PairPotential({self.description})"
 
 
-def iterative_boltzmann_inversion(target, mu, n_vertices, *, n_iter=5, n_sweeps=2000, n_equil=500,
-                                  snapshot_every=20, alpha=1.0, min_count=20.0, sigma=15.0, seed=0,
-                                  threads=1, h_hc=H_HC, h_co=H_CO, steepness=STEEPNESS, range=None,
-                                  progress=False):
-    """Iterative Boltzmann inversion (spec §3, optional): start from ``V2 = −ln g2_target`` and
-    repeat ``V2 ← V2 + alpha·ln(g2_MC/g2_target)`` (bins where both have ``≥ min_count`` counts)
-    with NVT Monte Carlo runs of ``n_vertices`` at box ``Γ(mu)``.
-
-    ``target``: a Cartesian ``forcespace.correlation.G2`` whose edges are
-    ``linspace(−h_max, h_max, bins + 1)``. Returns ``(potential, history)``; ``history`` lists,
-    per iteration, the count-weighted rms of ``ln(g2_MC/g2_target)`` of the potential used in it.
-    """
-    from .correlation import g2 as measure_g2
-    from .vertexgas import VertexGas
-
-    ex, ey = (np.asarray(e, dtype=float) for e in target.edges)
-    h_max, bins = float(ex[-1]), len(ex) - 1
-    tgt = 0.5 * (target.g2 + target.g2[::-1, ::-1])
-    x, y, v2 = v2_from_g2(ex, ey, target.g2, target.counts, min_count=min_count)
-    history = []
-    pot = None
-    for it in builtins.range(n_iter + 1):
-        pot = PairPotential.from_table(x, y, v2, h_hc=h_hc, h_co=h_co, steepness=steepness, range=range)
-        if it == n_iter:
-            break
-        gas = VertexGas(pot, mu, n_vertices, sigma=sigma, box_every=0, seed=seed + it, threads=threads)
-        gas.run(n_equil, sample_every=n_equil, tune=True, progress=False)
-        snaps = gas.run(n_sweeps, sample_every=snapshot_every, snapshot_every=snapshot_every, progress=progress).snapshots
-        res = measure_g2([(h, gas.gamma) for h in snaps], grid="cartesian", h_max=h_max, bins=bins)
-        g = 0.5 * (res.g2 + res.g2[::-1, ::-1])
-        c = 0.5 * (res.counts + res.counts[::-1, ::-1])
-        ok = (c >= min_count) & (tgt > 0) & (g > 0) & (target.counts >= min_count)
-        d = np.zeros_like(v2)
-        d[ok] = np.log(g[ok] / tgt[ok])
-        history.append(float(np.sqrt(np.sum(c[ok] * d[ok] ** 2) / max(np.sum(c[ok]), 1.0))))
-        v2 = v2 + alpha * d
-    return pot, history
-
-
-def write_potential(group, potential: PairPotential) -> None:
-    """Write a tabulated potential to a ``<point>/potential`` group (docs/results-file.md):
-    datasets ``x_nodes``, ``y_nodes`` [<|f|>], ``v2`` [1] (k_B T), attrs h_hc, h_co, steepness,
-    range (height units), interpolation = "bilinear"."""
-    from . import io
-
-    if potential.table is None:
-        raise ValueError("only tabulated potentials can be written (got an analytic one)")
-    x, y, v = potential.table
-    io.write_array(group, "x_nodes", x, "<|f|>")
-    io.write_array(group, "y_nodes", y, "<|f|>")
-    io.write_array(group, "v2", v, "1")
-    d = potential.description
-    io.write_attrs(group, dict(h_hc=d.get("h_hc"), h_co=d.get("h_co"), steepness=d.get("steepness"),
-                               range=d.get("range"), interpolation="bilinear", height_units="<|f|>"))
+# The results-file record (potential/) is forcespace.store.potential and the IBI refinement
+# forcespace.boltzmann_inversion (it runs the vertex gas, a layer above); the old names here:
+__getattr__ = moved(__name__, {"write_potential": "forcespace.store.potential",
+                               "iterative_boltzmann_inversion": "forcespace.boltzmann_inversion"})

@@ -16,136 +16,74 @@ from __future__ import annotations
 
 import math
 import time as _time
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import _core
+from . import params as _params
+from .averages import block_average
+from .errors import ParameterError
 from .snapshot import Snapshot
+from .trajectory import (
+    SUMMARY_KEYS,
+    TIMESERIES_UNITS,
+    TIMING_PARTS,
+    SimulationResult,
+    default_transient,
+    steady_state_summary,
+)
 
-#: Largest area fraction of the random packing generator.
-PHI_MAX = 0.83
+__all__ = ["simulate", "SimulationResult", "TIMESERIES_UNITS", "SUMMARY_KEYS", "TIMING_PARTS", "RESUME_FIXED",
+           "PHI_MAX", "block_average", "steady_state_summary", "engine_options"]
 
-#: Units of every time-series column.
-TIMESERIES_UNITS = {
-    "strain": "1",
-    "time": "6*pi*eta0*a^2/F0",
-    "shear_rate": "F0/(6*pi*eta0*a^2)",
-    "viscosity": "eta0",
-    "viscosity_hydro": "eta0",
-    "viscosity_contact": "eta0",
-    "viscosity_repulsion": "eta0",
-    "sigma_xx": "sigma0",
-    "shear_stress": "sigma0",
-    "sigma_yy": "sigma0",
-    "particle_pressure": "sigma0",
-    "mu": "1",
-    "N1": "sigma0",
-    "contact_number": "1",
-    "frictional_fraction": "1",
-    "max_overlap": "1",
-    "min_gap": "1",
-    "dt": "6*pi*eta0*a^2/F0",
-    "kn": "F0/a",
-    "solve_residual": "1",
-    "stress_error": "1",
-    "coulomb_ratio": "1",
-}
-
-#: Quantities averaged in the steady-state summary.
-SUMMARY_KEYS = ("viscosity", "viscosity_hydro", "viscosity_contact", "viscosity_repulsion", "shear_rate",
-                "mu", "particle_pressure", "N1", "contact_number", "frictional_fraction")
-
-#: Parts of a step timed by the engine (``SimulationResult.meta["timings_s"]``, wall seconds of
-#: this call's process): pair search + symbolic analysis, assembly of forces and blocks, numeric
-#: factorization, the three back-solves, the rest (residual check, stresses, γ̇).
-TIMING_PARTS = ("search_symbolic", "assembly", "factorization", "solves", "rest")
-
-
-@dataclass
-class SimulationResult:
-    """What :func:`simulate` returns.
-
-    ``timeseries``: dict column → 1D array (one row every ``record_every`` strain; columns and
-    units in :data:`TIMESERIES_UNITS`). ``summary``: steady-state means and errors
-    (``<key>`` and ``<key>_err`` for :data:`SUMMARY_KEYS`), ``transient`` (strain discarded),
-    ``n_rows``. ``snapshots``: :class:`forcespace.Snapshot` list at the requested strains.
-    ``outcome``: ``"finished"``, ``"jammed"`` (γ̇ ≈ 0 under the imposed stress: shear jammed)
-    or ``"interrupted"`` (Ctrl-C; everything computed so far is kept). ``checkpoint``: the state
-    to resume from. ``steps_per_second``, ``wall_time`` (s). ``meta``: ``timings_s`` (wall seconds
-    by :data:`TIMING_PARTS`) and ``symbolic_analyses`` (pattern rebuilds).
-    """
-
-    timeseries: dict
-    summary: dict
-    snapshots: list
-    outcome: str
-    checkpoint: dict
-    params: dict
-    steps_per_second: float = float("nan")
-    wall_time: float = 0.0
-    meta: dict = field(default_factory=dict)
+#: Largest area fraction of the random packing generator (the engine's, ``forcespace.params``).
+PHI_MAX = _params.PHI_MAX
 
 
 def _check_number(name, value, ok, allowed):
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number ({allowed}), got {value!r}") from None
+        raise ParameterError(f"{name} must be a number ({allowed}), got {value!r}") from None
     if not math.isfinite(v) or not ok(v):
-        raise ValueError(f"{name} = {value!r} is out of range: {allowed}")
+        raise ParameterError(f"{name} = {value!r} is out of range: {allowed}")
     return v
 
 
-def block_average(x, min_blocks: int = 8):
-    """Mean and its standard error by block averaging (Flyvbjerg–Petersen): the largest error
-    estimate over block sizes 1, 2, 4, … that leave at least ``min_blocks`` blocks. Returns
-    ``(mean, error)``; the error is NaN with fewer than ``min_blocks`` samples."""
-    x = np.asarray(x, dtype=np.float64)
-    x = x[np.isfinite(x)]
-    if x.size == 0:
-        return float("nan"), float("nan")
-    mean = float(x.mean())
-    if x.size < min_blocks:
-        return mean, float("nan")
-    best = 0.0
-    b = 1
-    while x.size // b >= min_blocks:
-        nb = x.size // b
-        blocks = x[: nb * b].reshape(nb, b).mean(axis=1)
-        best = max(best, float(blocks.std(ddof=1) / math.sqrt(nb)))
-        b *= 2
-    return mean, best
-
-
-def steady_state_summary(timeseries: dict, transient: float) -> dict:
-    """Means ± block-averaging errors of :data:`SUMMARY_KEYS` over rows with strain ≥
-    ``transient``."""
-    s = np.asarray(timeseries.get("strain", []))
-    keep = s >= transient
-    out = {"transient": float(transient), "n_rows": int(keep.sum())}
-    for k in SUMMARY_KEYS:
-        m, e = block_average(np.asarray(timeseries[k])[keep]) if keep.any() else (float("nan"), float("nan"))
-        out[k] = m
-        out[k + "_err"] = e
+def engine_options(given: dict) -> dict:
+    """The engine's keywords (:data:`forcespace.params.ENGINE_KEYWORDS`, in the engine's order)
+    with the values in ``given`` (None or absent: the engine's default; None stays None where
+    the engine chooses, e.g. ``kn_fixed``, ``kn_initial``), each checked against the engine's
+    range. Unknown keywords raise :class:`~forcespace.errors.ParameterError` naming them."""
+    unknown = sorted(set(given) - set(_params.ENGINE_KEYWORDS))
+    if unknown:
+        raise ParameterError(f"unknown simulator parameter(s) {', '.join(unknown)}; "
+                             f"allowed: {', '.join(_params.ENGINE_KEYWORDS)}")
+    out = {}
+    for k in _params.ENGINE_KEYWORDS:
+        p = _params.PARAMETERS[k]
+        v = given.get(k)
+        if v is None:
+            v = None if p.type == "float or None" else p.default
+        out[k] = _params.check(k, v)
     return out
 
 
 def _validated_positions(positions, radii, box):
     pos = np.ascontiguousarray(np.asarray(positions, dtype=np.float64))
     if pos.ndim != 2 or pos.shape[1] != 2:
-        raise ValueError(f"positions must have shape (n, 2), got {pos.shape}")
+        raise ParameterError(f"positions must have shape (n, 2), got {pos.shape}")
     if not np.all(np.isfinite(pos)):
-        raise ValueError("positions must be finite")
+        raise ParameterError("positions must be finite")
     if radii is None:
-        raise ValueError("radii must be given with positions")
+        raise ParameterError("radii must be given with positions")
     rad = np.ascontiguousarray(np.asarray(radii, dtype=np.float64))
     if rad.shape != (pos.shape[0],):
-        raise ValueError(f"radii must have shape ({pos.shape[0]},), got {rad.shape}")
+        raise ParameterError(f"radii must have shape ({pos.shape[0]},), got {rad.shape}")
     if not np.all(np.isfinite(rad)) or not np.all(rad > 0):
-        raise ValueError("radii must be finite and > 0")
+        raise ParameterError("radii must be finite and > 0")
     if box is None:
-        raise ValueError("box = (Lx, Ly) must be given with positions")
+        raise ParameterError("box = (Lx, Ly) must be given with positions")
     lx, ly = (_check_number("box", b, lambda v: v > 0, "Lx, Ly > 0") for b in box)
     cell = _core.Cell.lees_edwards(lx, ly, 0.0)
     cut = min(2.0 * rad.max(), cell.max_cutoff)
@@ -153,7 +91,7 @@ def _validated_positions(positions, radii, box):
     gap = r - rad[i] - rad[j]
     if gap.size and gap.min() < 0:
         k = int(np.argmin(gap))
-        raise ValueError(f"positions: particles {int(i[k])} and {int(j[k])} overlap (surface gap {gap[k]:.3e}); "
+        raise ParameterError(f"positions: particles {int(i[k])} and {int(j[k])} overlap (surface gap {gap[k]:.3e}); "
                          "initial positions must not overlap")
     wrapped, _ = cell.wrap(pos, True)
     return wrapped, rad, lx, ly
@@ -181,21 +119,27 @@ def _concat(a: dict, b: dict) -> dict:
 
 def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=None, radii=None, box=None,
              snapshot_strains=(), results=None, resume=False, checkpoint_every=1.0, transient=None,
-             record_every=0.01, integrator="pc", disp_max=1e-3, mu_f=1.0, repulsion=True, lambda_=0.02,
-             delta=1e-3, h_max=0.5, kt_ratio=0.5, kn=None, kn_initial=None, max_overlap=0.03,
-             dt_max=0.05, skin=0.15, jam_eta=1e7, jam_steps=5000, progress=True,
-             chunk_steps=200) -> SimulationResult:
+             record_every=None, integrator=None, disp_max=None, mu_f=None, repulsion=None, lambda_=None,
+             delta=None, h_max=None, kt_ratio=None, kn=None, kn_initial=None, max_overlap=None,
+             dt_max=None, skin=None, jam_eta=None, jam_steps=None, progress=True,
+             chunk_steps=200, **engine) -> SimulationResult:
     """Run a stress-controlled simulation up to ``strain`` and return a :class:`SimulationResult`.
 
     Configuration: a seeded random non-overlapping bidisperse packing of ``n`` particles (radii
-    1 and 1.4, equal area per species) at area fraction ``phi`` (0 < φ ≤ 0.83), or the user's
-    ``positions`` (n, 2), ``radii`` and ``box = (Lx, Ly)`` (no overlaps allowed; φ computed).
+    1 and 1.4, equal area per species) at area fraction ``phi`` (0 < φ ≤ :data:`PHI_MAX`), or the
+    user's ``positions`` (n, 2), ``radii`` and ``box = (Lx, Ly)`` (no overlaps allowed; φ computed).
+
+    Every engine parameter defaults to the engine's value (None: ``Params::new`` in
+    ``rust/suspension``; the table with ranges and units is :data:`forcespace.params.PARAMETERS`)
+    and is checked against the engine's range before anything runs. Parameters the engine has
+    beyond those named here are accepted as keywords (``**engine``).
 
     Physics parameters (defaults of the supplement): ``stress`` σ_xy in σ0 (> 0); ``delta``
     lubrication regularization; ``h_max`` lubrication range (reduced gap); ``repulsion`` on/off,
     ``lambda_`` its Debye length; ``mu_f`` friction (0: frictionless, no tangential springs);
     ``kt_ratio`` = k_t/k_n; stiffness: fixed ``kn`` (F0/a) or automatic (start ``kn_initial``,
-    default 1000·max(σ, 1), raised to keep the overlap ≤ ``max_overlap`` of the mean radius).
+    default the engine's at this stress, raised to keep the overlap ≤ ``max_overlap`` of the
+    mean radius).
     Numerics: ``integrator`` "pc" (predictor–corrector) or "euler"; ``disp_max`` (largest
     non-affine displacement and strain per step), ``dt_max``, ``skin`` (pattern skin, a).
     Shear jamming: the run ends with ``outcome = "jammed"`` after ``jam_steps`` consecutive steps
@@ -210,36 +154,36 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
     else ``ValueError`` naming them; the numerics may change). Progress bar (tqdm) when ``progress``; Ctrl-C stops cleanly
     (``outcome = "interrupted"``), keeping and writing what was computed.
 
-    Raises ``ValueError`` naming the parameter for bad input.
+    Raises :class:`~forcespace.errors.ParameterError` (a ``ValueError``) naming the parameter
+    for bad input.
     """
-    stress = _check_number("stress", stress, lambda v: v > 0, "stress > 0 (units of sigma0)")
+    table = _params.PARAMETERS
+    stress = _check_number("stress", stress, table["stress"].contains, table["stress"].range_text)
     strain = _check_number("strain", strain, lambda v: v > 0, "strain > 0")
-    record_every = _check_number("record_every", record_every, lambda v: v > 0, "record_every > 0")
     checkpoint_every = _check_number("checkpoint_every", checkpoint_every, lambda v: v > 0, "checkpoint_every > 0")
-    if integrator not in ("pc", "euler"):
-        raise ValueError(f"integrator must be 'pc' or 'euler', got {integrator!r}")
     snap_at = sorted(_check_number("snapshot_strains", s, lambda v: v >= 0, "each >= 0") for s in snapshot_strains)
-    opts = dict(delta=delta, h_max=h_max, repulsion=bool(repulsion), lambda_=lambda_, mu_f=mu_f, kt_ratio=kt_ratio,
-                kn_fixed=None if kn is None else float(kn), kn_initial=None if kn_initial is None else float(kn_initial),
-                max_overlap=max_overlap, integrator=integrator, disp_max=disp_max, dt_max=dt_max, skin=skin,
-                jam_eta=jam_eta, jam_steps=int(jam_steps), record_every=record_every)
+    opts = engine_options(dict(
+        engine, delta=delta, h_max=h_max, repulsion=repulsion, lambda_=lambda_, mu_f=mu_f, kt_ratio=kt_ratio,
+        kn_fixed=kn, kn_initial=kn_initial, max_overlap=max_overlap, integrator=integrator, disp_max=disp_max,
+        dt_max=dt_max, skin=skin, jam_eta=jam_eta, jam_steps=jam_steps, record_every=record_every))
+    record_every = opts["record_every"]
     if positions is None:
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
-            raise ValueError(f"n must be an integer >= 2, got {n!r}")
-        if n < 2:
-            raise ValueError(f"n = {n} is out of range: n >= 2")
+            raise ParameterError(f"n must be an integer ({table['n'].range_text}), got {n!r}")
+        if not table["n"].contains(n):
+            raise ParameterError(f"n = {n} is out of range: {table['n'].range_text}")
         if phi is None:
-            raise ValueError("phi must be given (0 < phi <= 0.83) unless positions are")
-        phi = _check_number("phi", phi, lambda v: 0 < v <= PHI_MAX, f"0 < phi <= {PHI_MAX}")
+            raise ParameterError(f"phi must be given ({table['phi'].range_text}) unless positions are")
+        phi = _check_number("phi", phi, table["phi"].contains, table["phi"].range_text)
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-            raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+            raise ParameterError(f"seed must be a non-negative integer, got {seed!r}")
     else:
         pos, rad, lx, ly = _validated_positions(positions, radii, box)
         if pos.shape[0] < 2:
-            raise ValueError(f"n = {pos.shape[0]} is out of range: n >= 2")
+            raise ParameterError(f"n = {pos.shape[0]} is out of range: {table['n'].range_text}")
         phi = float(np.pi * np.sum(rad ** 2) / (lx * ly))
         if not 0 < phi < 1:
-            raise ValueError(f"phi = {phi} (from positions, radii, box) is out of range: 0 < phi < 1")
+            raise ParameterError(f"phi = {phi} (from positions, radii, box) is out of range: 0 < phi < 1")
         n = pos.shape[0]
     params = dict(phi=phi, stress=stress, n=int(n), strain=strain, seed=int(seed), **opts)
 
@@ -248,7 +192,7 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
     snapshots: list = []
     if resume:
         if results is None:
-            raise ValueError("resume=True needs results (the path of the results file holding the checkpoint)")
+            raise ParameterError("resume=True needs results (the path of the results file holding the checkpoint)")
         timeseries, state, snapshots = _read_checkpoint(results, phi, stress)
         if state is not None:
             _check_resume_params(state.pop("params", None), params, results)
@@ -285,7 +229,7 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
             out = sim.advance(target, int(chunk_steps))
             timeseries = _concat(timeseries, sim.take_records())
             while snap_at and sim.strain >= snap_at[0]:
-                snapshots.append(_snapshot_from(sim.snapshot(), stress, mu_f, repulsion))
+                snapshots.append(_snapshot_from(sim.snapshot(), stress, opts["mu_f"], opts["repulsion"]))
                 snap_at.pop(0)
             if bar is not None:
                 bar.update(max(0.0, round(sim.strain - cur, 6)))
@@ -307,7 +251,7 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
     wall = _time.perf_counter() - t0
     ckpt = sim.state()
     if transient is None:
-        transient = strain / 3.0 if strain <= 3.0 else max(1.0, strain / 3.0)
+        transient = default_transient(strain)
     summary = steady_state_summary(timeseries, float(transient)) if timeseries else {"transient": float(transient), "n_rows": 0}
     summary["outcome"] = outcome
     summary["final_strain"] = float(ckpt["strain"])
@@ -325,36 +269,13 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
 
 
 def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome):
-    """Write the simulation section (atomic: forcespace.io.open_results)."""
-    from . import io
+    """Write the simulation section through the store (atomic: forcespace.io.open_results)."""
+    from . import io, store
 
     with io.open_results(path, "a") as f:
         point = io.point_group(f, phi, stress, create=True)
-        g = io.stage_group(point, "simulation", create=True)
-        if timeseries:
-            io.write_table(g, "timeseries", timeseries, {k: TIMESERIES_UNITS[k] for k in timeseries})
-        sg = g.require_group("snapshots")
-        for k, s in enumerate(snapshots):
-            name = f"{k:04d}"
-            if name not in sg:
-                io.write_snapshot(sg, s, name)
-        if "checkpoint" in g:
-            del g["checkpoint"]
-        c = g.create_group("checkpoint")
-        io.write_array(c, "positions", ckpt["positions"], "a")
-        io.write_array(c, "radii", ckpt["radii"], "a")
-        io.write_array(c, "contact_pairs", np.asarray(ckpt["contact_pairs"], dtype=np.int64).reshape(-1, 2), "1")
-        io.write_array(c, "contact_stretch", np.asarray(ckpt["contact_stretch"]).reshape(-1, 2), "a")
-        io.write_attrs(c, {"lx": float(ckpt["lx"]), "ly": float(ckpt["ly"]), "strain": float(ckpt["strain"]),
-                           "time": float(ckpt["time"]), "step": int(ckpt["step"]), "kn": float(ckpt["kn"]),
-                           "params": dict(params)})
-        io.write_attrs(g, {"outcome": outcome, "params": dict(params)})
-        if summary is not None:
-            if "summary" in g:
-                del g["summary"]
-            s = g.create_group("summary")
-            io.write_attrs(s, summary)
-            io.write_provenance(f, params, {"packing": int(params["seed"])}, stage="simulation")
+        store.write_simulation(point, params=params, timeseries=timeseries, checkpoint=ckpt, snapshots=snapshots,
+                               summary=summary, outcome=outcome)
 
 
 #: Parameters a resumed run must share with its checkpoint (the system and its physics); the
@@ -373,7 +294,7 @@ def _check_resume_params(stored, params, path) -> None:
             if not (a == b or (isinstance(a, float) and isinstance(b, float) and math.isclose(a, b, rel_tol=1e-12))):
                 bad.append(f"{k} = {b!r} (checkpoint: {a!r})")
     if bad:
-        raise ValueError(f"resume: the checkpoint in {path} was run with other parameters: {'; '.join(bad)}; "
+        raise ParameterError(f"resume: the checkpoint in {path} was run with other parameters: {'; '.join(bad)}; "
                          "pass the checkpoint's values, or start afresh (resume=False, or forcespace simulate --fresh)")
 
 
@@ -381,24 +302,19 @@ def _read_checkpoint(path, phi, stress):
     """(timeseries, state, snapshots) from a results file's checkpoint, or ({}, None, [])."""
     import os
 
-    from . import io
+    from . import io, store
 
     if not os.path.exists(path):
         return {}, None, []
     with io.open_results(path, "r") as f:
         try:
-            g = io.stage_group(io.point_group(f, phi, stress), "simulation")
+            point = io.point_group(f, phi, stress)
         except KeyError:
             return {}, None, []
-        if "checkpoint" not in g:
+        state = store.read_checkpoint(point)
+        if state is None:
             return {}, None, []
-        c = g["checkpoint"]
-        a = io.read_attrs(c)
-        state = dict(positions=io.read_array(c, "positions")[0], radii=io.read_array(c, "radii")[0],
-                     lx=a["lx"], ly=a["ly"], strain=a["strain"], time=a["time"], step=a["step"], kn=a["kn"],
-                     contact_pairs=io.read_array(c, "contact_pairs")[0].astype(np.int64).reshape(-1, 2),
-                     contact_stretch=io.read_array(c, "contact_stretch")[0].astype(np.float64).reshape(-1, 2),
-                     params=a.get("params"))
-        ts = io.read_table(g, "timeseries") if "timeseries" in g else {}
-        snaps = [io.read_snapshot(g["snapshots"][k]) for k in io.list_snapshots(g["snapshots"])] if "snapshots" in g else []
-    return {k: np.asarray(v) for k, v in ts.items()}, state, snaps
+        ts = store.read_timeseries(point)
+        g = point["simulation"]
+        snaps = [s for _, s in store.read_snapshots(g["snapshots"])] if "snapshots" in g else []
+    return ts, state, snaps

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .cell import Cell
+from .errors import ParameterError
 
 #: Force kinds of a pair, with their meaning. Each is the force of i on j, in F0.
 FORCE_KINDS = {
@@ -41,13 +42,13 @@ def _float_array(x, name: str, shape_tail: tuple[int, ...]) -> np.ndarray:
     try:
         arr = np.ascontiguousarray(np.asarray(x, dtype=np.float64))
     except (TypeError, ValueError) as e:
-        raise ValueError(f"{name} must be a numeric array: {e}") from None
+        raise ParameterError(f"{name} must be a numeric array: {e}") from None
     if arr.ndim != 1 + len(shape_tail) or arr.shape[1:] != shape_tail:
         want = "(n" + "".join(f", {s}" for s in shape_tail) + ")"
-        raise ValueError(f"{name} must have shape {want}, got {arr.shape}")
+        raise ParameterError(f"{name} must have shape {want}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         k = int(np.flatnonzero(~np.isfinite(arr.reshape(arr.shape[0], -1)).any(axis=1))[0])
-        raise ValueError(f"{name}[{k}] is not finite")
+        raise ParameterError(f"{name}[{k}] is not finite")
     return arr
 
 
@@ -97,9 +98,9 @@ class Snapshot:
         n = pos.shape[0]
         rad = _float_array(radii, "radii", ())
         if rad.shape[0] != n:
-            raise ValueError(f"radii must have length {n} (one per particle), got {rad.shape[0]}")
+            raise ParameterError(f"radii must have length {n} (one per particle), got {rad.shape[0]}")
         if n and not np.all(rad > 0):
-            raise ValueError("radii must be > 0")
+            raise ParameterError("radii must be > 0")
         if isinstance(cell, Cell):
             mat = cell.matrix
         else:
@@ -111,50 +112,50 @@ class Snapshot:
             elif c.shape == (3,):
                 mat = np.array([[c[0], c[2]], [0.0, c[1]]])
             else:
-                raise ValueError(
+                raise ParameterError(
                     f"cell must be a Cell, a (2, 2) lattice matrix, (Lx, Ly) or (Lx, Ly, delta); got shape {c.shape}"
                 )
         Cell(mat[:, 0], mat[:, 1])  # validates (finite, non-zero area)
         try:
             pr = np.ascontiguousarray(np.asarray(pairs, dtype=np.int64))
         except (TypeError, ValueError) as e:
-            raise ValueError(f"pairs must be an integer array of shape (m, 2): {e}") from None
+            raise ParameterError(f"pairs must be an integer array of shape (m, 2): {e}") from None
         if pr.size == 0:
             pr = pr.reshape(0, 2)
         if pr.ndim != 2 or pr.shape[1] != 2:
-            raise ValueError(f"pairs must have shape (m, 2), got {pr.shape}")
+            raise ParameterError(f"pairs must have shape (m, 2), got {pr.shape}")
         m = pr.shape[0]
         if m and (pr.min() < 0 or pr.max() >= n):
             bad = int(np.flatnonzero((pr < 0).any(axis=1) | (pr >= n).any(axis=1))[0])
-            raise ValueError(f"pairs[{bad}] = {tuple(pr[bad])} has an index out of range 0..{n - 1}")
+            raise ParameterError(f"pairs[{bad}] = {tuple(pr[bad])} has an index out of range 0..{n - 1}")
         if m and np.any(pr[:, 0] == pr[:, 1]):
             bad = int(np.flatnonzero(pr[:, 0] == pr[:, 1])[0])
-            raise ValueError(f"pairs[{bad}] pairs particle {pr[bad, 0]} with itself")
+            raise ParameterError(f"pairs[{bad}] pairs particle {pr[bad, 0]} with itself")
         if not isinstance(forces_by_kind, dict) or not forces_by_kind:
-            raise ValueError(f"forces_by_kind must be a non-empty dict with keys among {sorted(FORCE_KINDS)}")
+            raise ParameterError(f"forces_by_kind must be a non-empty dict with keys among {sorted(FORCE_KINDS)}")
         forces = {}
         for kind, f in forces_by_kind.items():
             if kind not in FORCE_KINDS:
-                raise ValueError(f"unknown force kind {kind!r}; allowed: {sorted(FORCE_KINDS)}")
+                raise ParameterError(f"unknown force kind {kind!r}; allowed: {sorted(FORCE_KINDS)}")
             arr = _float_array(f, f"forces_by_kind[{kind!r}]", (2,))
             if arr.shape[0] != m:
-                raise ValueError(f"forces_by_kind[{kind!r}] must have {m} rows (one per pair), got {arr.shape[0]}")
+                raise ParameterError(f"forces_by_kind[{kind!r}] must have {m} rows (one per pair), got {arr.shape[0]}")
             forces[kind] = arr
         if contact_state is None:
             cs = np.zeros(m, dtype=np.int8)
         else:
             cs = np.asarray(contact_state)
             if cs.shape != (m,):
-                raise ValueError(f"contact_state must have shape ({m},), got {cs.shape}")
+                raise ParameterError(f"contact_state must have shape ({m},), got {cs.shape}")
             if cs.size and (cs.min() < 0 or cs.max() > 3):
-                raise ValueError("contact_state values must be 0 (none), 1 (frictionless), 2 (sticking) or 3 (sliding)")
+                raise ParameterError("contact_state values must be 0 (none), 1 (frictionless), 2 (sticking) or 3 (sliding)")
             cs = cs.astype(np.int8)
         vel = None if velocities is None else _float_array(velocities, "velocities", (2,))
         if vel is not None and vel.shape[0] != n:
-            raise ValueError(f"velocities must have {n} rows, got {vel.shape[0]}")
+            raise ParameterError(f"velocities must have {n} rows, got {vel.shape[0]}")
         om = None if angular_velocities is None else _float_array(angular_velocities, "angular_velocities", ())
         if om is not None and om.shape[0] != n:
-            raise ValueError(f"angular_velocities must have length {n}, got {om.shape[0]}")
+            raise ParameterError(f"angular_velocities must have length {n}, got {om.shape[0]}")
         return cls(pos, rad, np.array(mat, dtype=np.float64), pr, forces, cs, vel, om,
                    float(strain), float(shear_rate), float(stress), dict(meta or {}))
 
@@ -181,7 +182,7 @@ class Snapshot:
         kinds = list(self.forces) if kinds is None else list(kinds)
         for k in kinds:
             if k not in FORCE_KINDS:
-                raise ValueError(f"unknown force kind {k!r}; allowed: {sorted(FORCE_KINDS)}")
+                raise ParameterError(f"unknown force kind {k!r}; allowed: {sorted(FORCE_KINDS)}")
         out = np.zeros((self.n_pairs, 2))
         for k in kinds:
             if k in self.forces:

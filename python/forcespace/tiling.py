@@ -49,9 +49,11 @@ from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 
 from .cell import Cell
+from .deprecation import moved
+from .errors import ParameterError
 from .snapshot import FORCE_KINDS, Snapshot
 
-__all__ = ["Tiling", "tile", "tile_all", "gamma_from_virial", "find_crossings", "write_tiling", "read_tiling"]
+__all__ = ["Tiling", "tile", "tile_all", "gamma_from_virial", "find_crossings"]
 
 _ROT90 = np.array([[0.0, -1.0], [1.0, 0.0]])
 
@@ -292,47 +294,47 @@ class Tiling:
 
 def _select_edges(snapshot: Snapshot, kinds, min_force: float):
     if not isinstance(snapshot, Snapshot):
-        raise ValueError(f"snapshot must be a forcespace.Snapshot, got {type(snapshot).__name__}")
+        raise ParameterError(f"snapshot must be a forcespace.Snapshot, got {type(snapshot).__name__}")
     n = snapshot.n_particles
     pairs = np.asarray(snapshot.pairs)
     if pairs.ndim != 2 or pairs.shape[1] != 2:
-        raise ValueError(f"snapshot.pairs must have shape (m, 2), got {pairs.shape}")
+        raise ParameterError(f"snapshot.pairs must have shape (m, 2), got {pairs.shape}")
     if pairs.shape[0] == 0:
-        raise ValueError("the snapshot has no contacts (no pairs): nothing to tile")
+        raise ParameterError("the snapshot has no contacts (no pairs): nothing to tile")
     if pairs.min() < 0 or pairs.max() >= n:
         bad = int(np.flatnonzero((pairs < 0).any(axis=1) | (pairs >= n).any(axis=1))[0])
-        raise ValueError(f"snapshot.pairs[{bad}] = {tuple(map(int, pairs[bad]))} has an index out of range 0..{n - 1}")
+        raise ParameterError(f"snapshot.pairs[{bad}] = {tuple(map(int, pairs[bad]))} has an index out of range 0..{n - 1}")
     if np.any(pairs[:, 0] == pairs[:, 1]):
         bad = int(np.flatnonzero(pairs[:, 0] == pairs[:, 1])[0])
-        raise ValueError(f"snapshot.pairs[{bad}] pairs particle {pairs[bad, 0]} with itself")
+        raise ParameterError(f"snapshot.pairs[{bad}] pairs particle {pairs[bad, 0]} with itself")
     key = np.sort(pairs, axis=1)
     _, first, counts = np.unique(key, axis=0, return_index=True, return_counts=True)
     if np.any(counts > 1):
         bad = int(first[np.flatnonzero(counts > 1)[0]])
-        raise ValueError(f"snapshot.pairs lists the pair {tuple(map(int, pairs[bad]))} more than once")
+        raise ParameterError(f"snapshot.pairs lists the pair {tuple(map(int, pairs[bad]))} more than once")
     if kinds is not None:
         kinds = [kinds] if isinstance(kinds, str) else list(kinds)
         if not kinds:
-            raise ValueError(f"kinds must be None (all) or a non-empty list among {sorted(FORCE_KINDS)}")
+            raise ParameterError(f"kinds must be None (all) or a non-empty list among {sorted(FORCE_KINDS)}")
         missing = [k for k in kinds if k in FORCE_KINDS and k not in snapshot.forces]
         if missing and len(missing) == len(kinds):
-            raise ValueError(f"the snapshot has none of the kinds {kinds}; it has {sorted(snapshot.forces)}")
+            raise ParameterError(f"the snapshot has none of the kinds {kinds}; it has {sorted(snapshot.forces)}")
     f = snapshot.total_force(kinds)
     if not np.all(np.isfinite(f)):
         bad = int(np.flatnonzero(~np.isfinite(f).all(axis=1))[0])
-        raise ValueError(f"the force of pair {bad} {tuple(map(int, pairs[bad]))} is not finite: {f[bad]}")
+        raise ParameterError(f"the force of pair {bad} {tuple(map(int, pairs[bad]))} is not finite: {f[bad]}")
     pos = np.asarray(snapshot.positions, dtype=float)
     if not np.all(np.isfinite(pos)):
-        raise ValueError("snapshot.positions must be finite")
+        raise ParameterError("snapshot.positions must be finite")
     mag = np.linalg.norm(f, axis=1)
     if not (min_force >= 0 and np.isfinite(min_force)):
-        raise ValueError(f"min_force must be finite and >= 0 (fraction of the mean |f|), got {min_force}")
+        raise ParameterError(f"min_force must be finite and >= 0 (fraction of the mean |f|), got {min_force}")
     keep = np.ones(len(f), dtype=bool)
     if min_force > 0:
         keep = mag > min_force * mag.mean()
     idx = np.flatnonzero(keep)
     if idx.size == 0:
-        raise ValueError("no pair carries a force above min_force: nothing to tile")
+        raise ParameterError("no pair carries a force above min_force: nothing to tile")
     return idx, pairs[idx], f[idx]
 
 
@@ -348,7 +350,7 @@ def _prune(n: int, edges: np.ndarray, remove_rattlers: bool, largest_component: 
                 break
             keep &= ~drop
     if not keep.any():
-        raise ValueError("every particle is a rattler (fewer than 2 edges, removed repeatedly): nothing to tile")
+        raise ParameterError("every particle is a rattler (fewer than 2 edges, removed repeatedly): nothing to tile")
     if largest_component:
         e = edges[keep]
         g = sp.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n))
@@ -446,7 +448,7 @@ def tile(
     Tiling
     """
     if convention not in ("force", "rotated"):
-        raise ValueError(f"convention must be 'force' or 'rotated', got {convention!r}")
+        raise ParameterError(f"convention must be 'force' or 'rotated', got {convention!r}")
     idx, edges, f = _select_edges(snapshot, kinds, float(min_force))
     n = snapshot.n_particles
     keep = _prune(n, edges, remove_rattlers, largest_component)
@@ -457,12 +459,12 @@ def tile(
     steps = steps.astype(np.int64)
     if np.any(np.linalg.norm(vec, axis=1) == 0):
         bad = int(np.flatnonzero(np.linalg.norm(vec, axis=1) == 0)[0])
-        raise ValueError(f"pair {tuple(map(int, edges[bad]))} joins two particles at the same position")
+        raise ParameterError(f"pair {tuple(map(int, edges[bad]))} joins two particles at the same position")
     if check_planarity:
         cr = find_crossings(cell, pos, edges, vec)
         if len(cr):
             shown = ", ".join(f"{tuple(map(int, edges[a]))}×{tuple(map(int, edges[b]))}" for a, b in cr[:5])
-            raise ValueError(
+            raise ParameterError(
                 f"the network is not planar: {len(cr)} pairs of edges cross (e.g. {shown}); "
                 "select fewer pairs (kinds, min_force) or pass check_planarity=False"
             )
@@ -474,11 +476,11 @@ def tile(
         elif force_unit == "F0":
             unit = 1.0
         else:
-            raise ValueError(f"force_unit must be 'mean', 'F0' or a float > 0, got {force_unit!r}")
+            raise ParameterError(f"force_unit must be 'mean', 'F0' or a float > 0, got {force_unit!r}")
     else:
         unit = float(force_unit)
     if not (np.isfinite(unit) and unit > 0):
-        raise ValueError(f"force_unit must be > 0 (the mean edge force is {mean_f}), got {unit}")
+        raise ParameterError(f"force_unit must be > 0 (the mean edge force is {mean_f}), got {unit}")
 
     fh = f / unit
     # The system below is written as h_L − h_R − Γ m_c = rhs, so rhs = −f̃ for h_R − h_L = f̃.
@@ -493,7 +495,7 @@ def tile(
     ne = len(edges)
     if check_euler and nv != ne - n_part:
         wrapped = int(np.sum(np.any(windings != 0, axis=1)))
-        raise ValueError(
+        raise ParameterError(
             f"Euler check failed: N_v = {nv} faces but N_edges − N_particles = {ne} − {n_part} = "
             f"{ne - n_part} ({wrapped} faces wind around the torus): the network does not span the "
             "periodic cell as a cellular embedding, so Γ is not determined"
@@ -511,13 +513,13 @@ def tile(
     try:
         lu = splu(ata)
     except RuntimeError as e:
-        raise ValueError(f"the height equations are singular ({e}): the network does not determine Γ") from None
+        raise ParameterError(f"the height equations are singular ({e}): the network does not determine Γ") from None
     x = lu.solve(a.T @ rhs)
     for _ in range(2):  # iterative refinement: least squares to round-off
         r = rhs - a @ x
         x = x + lu.solve(a.T @ r)
     if not np.all(np.isfinite(x)):
-        raise ValueError("the height equations are singular: the network does not determine Γ")
+        raise ParameterError("the height equations are singular: the network does not determine Γ")
     heights = np.vstack([np.zeros((1, 2)), x[: nv - 1]])
     gamma = x[nv - 1 :].T.copy()  # rows of x: Γ_{α,a}, Γ_{α,b} → columns
     shift = heights.mean(axis=0)
@@ -572,96 +574,5 @@ def tile_all(snapshots, *, progress: bool = True, keep_on_interrupt: bool = True
     return out
 
 
-# --------------------------------------------------------------------------------------------
-# Results file: <point>/tiling/NNNN (docs/results-file.md)
-# --------------------------------------------------------------------------------------------
-
-
-def _height_units(unit: float, mean_unit: bool) -> str:
-    if mean_unit:
-        return "<|f|>"
-    return "F0" if unit == 1.0 else f"{unit!r}*F0"
-
-
-def _ragged(arrays, width=None):
-    """Concatenate a list of arrays (None = empty) with CSR offsets."""
-    lens = [0 if a is None else len(a) for a in arrays]
-    offsets = np.concatenate([[0], np.cumsum(lens)]).astype(np.int64)
-    parts = [np.asarray(a) for a in arrays if a is not None and len(a)]
-    if width is None:
-        flat = np.concatenate(parts).astype(np.int64) if parts else np.zeros(0, np.int64)
-    else:
-        flat = np.concatenate(parts) if parts else np.zeros((0, width))
-    return flat, offsets
-
-
-def write_tiling(group, tiling: Tiling, name: str | None = None, *, mean_unit: bool | None = None,
-                 snapshot_ref: str = "", kinds=None):
-    """Write ``tiling`` as record ``name`` (default: the next free ``NNNN``) of ``group`` (a
-    point's ``tiling/`` stage group). Layout in docs/results-file.md (``tiling/NNNN``).
-    ``mean_unit``: whether ``force_unit`` is the mean edge force (units ``<|f|>``); by default
-    guessed from the edge forces (mean |f| = 1 in height units)."""
-    from . import io
-
-    if not isinstance(tiling, Tiling):
-        raise ValueError(f"tiling must be a forcespace.tiling.Tiling, got {type(tiling).__name__}")
-    if name is None:
-        name = io.next_record_name(group)
-    if mean_unit is None:
-        mean_unit = bool(np.isclose(np.mean(np.linalg.norm(tiling.edge_forces, axis=1)), 1.0, rtol=1e-9))
-    hu = _height_units(tiling.force_unit, mean_unit)
-    if name in group:
-        del group[name]
-    g = group.create_group(name)
-    w = io.write_array
-    w(g, "heights", tiling.heights, hu)
-    w(g, "gamma", tiling.gamma, hu, layout="columns are Gamma_x (along a), Gamma_y (along b)")
-    w(g, "edges", tiling.edges, "1")
-    w(g, "edge_index", tiling.edge_index, "1")
-    w(g, "edge_vectors", tiling.edge_vectors, "a")
-    w(g, "edge_forces", tiling.edge_forces, hu, convention="force of i on j")
-    w(g, "edge_faces", tiling.edge_faces, "1", layout="left, right face seen along r_c")
-    w(g, "edge_winding", tiling.edge_winding, "1")
-    w(g, "residual", tiling.residual, hu)
-    w(g, "imbalance", tiling.imbalance, "F0", convention="net force on the particle; NaN if removed")
-    w(g, "imbalance_relative", tiling.imbalance_relative, "1")
-    tv, to = _ragged(tiling.tiles, width=2)
-    w(g, "tile_vertices", tv, hu)
-    w(g, "tile_offsets", to, "1")
-    w(g, "tile_areas", tiling.tile_areas, hu + "^2")
-    fp, fo = _ragged(tiling.faces)
-    w(g, "face_particles", fp, "1")
-    w(g, "face_offsets", fo, "1")
-    w(g, "removed", tiling.removed.astype(np.int64), "1")
-    w(g, "virial", tiling.virial, "F0*a")
-    w(g, "cell_matrix", tiling.cell_matrix, "a")
-    io.write_attrs(g, {"record": "tiling", "convention": tiling.convention,
-                       "force_unit": float(tiling.force_unit), "force_unit_units": "F0",
-                       "n_total": int(tiling.n_total), "snapshot": snapshot_ref,
-                       "kinds": None if kinds is None else list(kinds), "summary": tiling.summary()})
-    return g
-
-
-def read_tiling(group) -> Tiling:
-    """Read a ``tiling/NNNN`` record written by :func:`write_tiling`."""
-    from . import io
-
-    attrs = io.read_attrs(group)
-    if attrs.get("record") != "tiling":
-        raise io.ResultsFileError(f"{group.file.filename}: {group.name} is not a tiling record")
-
-    def r(key):
-        return io.read_array(group, key)[0]
-
-    tv, to = r("tile_vertices"), r("tile_offsets")
-    tiles = [tv[to[k]:to[k + 1]] if to[k + 1] > to[k] else None for k in range(len(to) - 1)]
-    fp, fo = r("face_particles"), r("face_offsets")
-    faces = [list(map(int, fp[fo[k]:fo[k + 1]])) for k in range(len(fo) - 1)]
-    return Tiling(
-        heights=r("heights"), gamma=r("gamma"), force_unit=float(attrs["force_unit"]),
-        convention=str(attrs["convention"]), edges=r("edges"), edge_index=r("edge_index"),
-        edge_vectors=r("edge_vectors"), edge_forces=r("edge_forces"), edge_faces=r("edge_faces"),
-        edge_winding=r("edge_winding"), residual=r("residual"), faces=faces, imbalance=r("imbalance"),
-        imbalance_relative=r("imbalance_relative"), tiles=tiles, tile_areas=r("tile_areas"),
-        removed=r("removed"), virial=r("virial"), cell_matrix=r("cell_matrix"), n_total=int(attrs["n_total"]),
-    )
+# The results-file record (tiling/NNNN) is forcespace.store.tiling; the old names here:
+__getattr__ = moved(__name__, {"write_tiling": "forcespace.store.tiling", "read_tiling": "forcespace.store.tiling"})

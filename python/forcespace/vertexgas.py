@@ -22,25 +22,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
+from .errors import ParameterError
+from .forcebox import box_area, gamma_box, mu_of_area
 from .potential import PairPotential
 
 __all__ = ["gamma_box", "box_area", "mu_of_area", "VertexGas", "Trace"]
-
-
-def gamma_box(mu: float, sigma: float = 15.0) -> np.ndarray:
-    """Γ(μ) as a 2×2 array, columns Γx = (−σ, σ/μ), Γy = (−σ/μ, σ); ``0 < mu < 1``."""
-    return np.asarray(_core.vg_gamma_box(float(mu), float(sigma)))
-
-
-def box_area(mu, sigma: float = 15.0):
-    """A(μ) = σ²(1/μ² − 1) (Eq. 16)."""
-    mu = np.asarray(mu, dtype=float)
-    return sigma**2 * (1.0 / mu**2 - 1.0)
-
-
-def mu_of_area(a, sigma: float = 15.0):
-    """Inverse of :func:`box_area`: μ = 1/√(1 + A/σ²)."""
-    return 1.0 / np.sqrt(1.0 + np.asarray(a, dtype=float) / sigma**2)
 
 
 @dataclass
@@ -93,22 +79,22 @@ class VertexGas:
                  lam: float = 1.0, step: float = 0.01, box_step: float = 0.005, box_every: int = 10,
                  mode: str = "checkerboard", seed: int = 0, threads: int = 1):
         if not (0.0 < mu < 1.0):
-            raise ValueError(f"mu must satisfy 0 < mu < 1, got {mu}")
+            raise ParameterError(f"mu must satisfy 0 < mu < 1, got {mu}")
         if s is None:
             if n_vertices is None or int(n_vertices) < 2:
-                raise ValueError(f"n_vertices must be >= 2, got {n_vertices}")
+                raise ParameterError(f"n_vertices must be >= 2, got {n_vertices}")
             rng = np.random.default_rng(seed)
             s = rng.random((int(n_vertices), 2))
         s = np.ascontiguousarray(s, dtype=float)
         if s.ndim != 2 or s.shape[1] != 2 or len(s) < 2:
-            raise ValueError(f"s must have shape (n_vertices >= 2, 2), got {s.shape}")
+            raise ParameterError(f"s must have shape (n_vertices >= 2, 2), got {s.shape}")
         if pressure is None:
             a = box_area(mu, sigma) if a_obs is None else a_obs
             if not (a > 0):
-                raise ValueError(f"a_obs must be > 0, got {a}")
+                raise ParameterError(f"a_obs must be > 0, got {a}")
             pressure = 1.0 / a
         if int(threads) < 1:
-            raise ValueError(f"threads must be >= 1, got {threads}")
+            raise ParameterError(f"threads must be >= 1, got {threads}")
         self.potential = potential
         self.sigma = float(sigma)
         self.pressure = float(pressure)
@@ -162,7 +148,7 @@ class VertexGas:
         (``interrupted=True``) and ``KeyboardInterrupt`` is re-raised."""
         n_sweeps, sample_every = int(n_sweeps), int(sample_every)
         if n_sweeps < 0 or sample_every < 1 or snapshot_every < 0:
-            raise ValueError("need n_sweeps >= 0, sample_every >= 1, snapshot_every >= 0")
+            raise ParameterError("need n_sweeps >= 0, sample_every >= 1, snapshot_every >= 0")
         bar = None
         if progress:
             from tqdm.auto import tqdm

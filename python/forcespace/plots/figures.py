@@ -19,11 +19,10 @@ Fig.     content                                                      data
 flow     simulated flow curves η(σ), γ̇(σ) with the Wyart–Cates fit   /rheology/flow
 =======  ==========================================================  ==========================
 
-Figures of the tiling and Monte Carlo stages come from :mod:`forcespace.plots.tiling` and
-:mod:`forcespace.plots.montecarlo` when those modules provide ``figure(number, results_file)``
-(returning a matplotlib Figure, or None when the data are missing); otherwise Figs. 7 and 11 are
-drawn here from ``<point>/g2`` and ``<point>/fit``. Per-point scalars (Figs. 3–5, 8–10, 12) are
-drawn from the attributes named in :data:`SCALAR_FIGURES`.
+Figs. 14 and 15 come from :func:`forcespace.plots.montecarlo.figure`; Figs. 7 and 11 are drawn
+here from ``<point>/g2`` and ``<point>/fit``. Per-point scalars (Figs. 3–5, 8–10, 12) are drawn
+from the stage summaries named in :data:`SCALAR_FIGURES`. Everything is read through
+:mod:`forcespace.store`.
 """
 
 from __future__ import annotations
@@ -33,6 +32,8 @@ from typing import Callable
 
 import numpy as np
 
+from .. import io as fio
+from .. import store
 from . import save_png
 
 __all__ = ["write_figures", "SCALAR_FIGURES", "FIGURE_NAMES"]
@@ -45,9 +46,9 @@ FIGURE_NAMES = {
     15: "fig15_epsilon_convergence", "flow": "flow_curves",
 }
 
-#: Per-point scalar figures: number → (stage group, [(attribute, label)], y label). The attribute
-#: is read with :func:`forcespace.io.read_attrs` from ``<point>/<stage>`` (value, and its error
-#: from ``<attribute>_err`` when present).
+#: Per-point scalar figures: number → (stage group, [(attribute, label)], y label). The value is
+#: read from the stage's summary (:data:`_SUMMARY_READERS`), its error from ``<attribute>_err``
+#: when present.
 SCALAR_FIGURES = {
     3: ("tiling", [("P", r"$\mathcal{P}$")], r"$\mathcal{P}$ (mean edge force)"),
     4: ("tiling", [("N1", r"$\mathcal{N}_1$")], r"$\mathcal{N}_1$ (mean edge force)"),
@@ -59,15 +60,17 @@ SCALAR_FIGURES = {
 }
 
 
-def _scalar_series(f, stage: str, key: str):
-    from .. import io as fio
+#: The store's reader of each stage summary used by :data:`SCALAR_FIGURES`.
+_SUMMARY_READERS = {"tiling": store.read_tiling_summary, "fit": store.read_fit_summary, "g2": store.read_g2_summary}
 
+
+def _scalar_series(f, stage: str, key: str):
     rows = []
     for phi, sig in fio.list_points(f):
         g = fio.point_group(f, phi, sig)
         if stage not in g:
             continue
-        a = fio.read_attrs(g[stage])
+        a = _SUMMARY_READERS[stage](g[stage])
         if key in a:
             try:
                 v = float(a[key])
@@ -111,8 +114,6 @@ def _scalar_figure(f, number: int):
 
 
 def _nearest_point_with(f, stage: str, record: str, target=(0.76, 10.0)):
-    from .. import io as fio
-
     best = None
     for phi, sig in fio.list_points(f):
         g = fio.point_group(f, phi, sig)
@@ -128,23 +129,20 @@ def _g2_figure(f, number: int):
     φ = 0.76, σ = 10σ0 (the supplement's example points)."""
     import matplotlib.pyplot as plt
 
-    from .. import io as fio
-    from ..correlation import read_g2
-
     if number == 7:
         pt = _nearest_point_with(f, "g2", "radial")
         if pt is None:
             return None, "no <point>/g2/radial in the file"
         g = fio.point_group(f, *pt)
-        rad = read_g2(g["g2"]["radial"])
+        rad = store.read_g2(g["g2"]["radial"])
         h = rad.centers[0]
         fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.5, 3.8), constrained_layout=True)
         for ax in (a1, a2):
             ax.errorbar(h, rad.g2[:, 0], yerr=rad.err[:, 0], fmt=".", ms=4, label="g2 (tilings)")
         if "fit" in g and "eq18" in g["fit"]:
-            from ..fitting import eq18, read_fit
+            from ..fitting import eq18
 
-            fit = read_fit(g["fit"]["eq18"])
+            fit = store.read_fit(g["fit"]["eq18"])
             hf = np.linspace(max(h[0], 1e-3), h[-1], 400)
             for ax in (a1, a2):
                 ax.plot(hf, eq18(hf, fit.c, fit.a, fit.b), "r-",
@@ -160,7 +158,7 @@ def _g2_figure(f, number: int):
     pt = _nearest_point_with(f, "g2", "cartesian", (0.77, 1.0))
     if pt is None:
         return None, "no <point>/g2/cartesian in the file"
-    cart = read_g2(fio.point_group(f, *pt)["g2"]["cartesian"])
+    cart = store.read_g2(fio.point_group(f, *pt)["g2"]["cartesian"])
     fig, ax = plt.subplots(figsize=(5.2, 4.4), constrained_layout=True)
     m = ax.pcolormesh(cart.edges[0], cart.edges[1], cart.g2.T, shading="flat", cmap="magma",
                       vmin=0, vmax=max(2.0, float(np.percentile(cart.g2, 99))))
@@ -172,18 +170,11 @@ def _g2_figure(f, number: int):
     return fig, ""
 
 
-def _delegate(module: str, number: int, path):
-    import importlib
+def _montecarlo_figure(number: int, f):
+    from . import montecarlo
 
-    try:
-        m = importlib.import_module(f"forcespace.plots.{module}")
-    except ImportError:
-        return None, f"forcespace.plots.{module} is not installed"
-    fn = getattr(m, "figure", None)
-    if fn is None:
-        return None, f"forcespace.plots.{module} has no figure(number, results_file)"
-    fig = fn(number, path)
-    return fig, "" if fig is not None else f"forcespace.plots.{module}: no data for Fig. {number}"
+    fig = montecarlo.figure(number, f)
+    return fig, "" if fig is not None else f"no free-energy route in any <point>/theory for Fig. {number}"
 
 
 def write_figures(results_file, out_dir, *, figures=None, dpi: int = 120,
@@ -197,8 +188,6 @@ def write_figures(results_file, out_dir, *, figures=None, dpi: int = 120,
 
     matplotlib.use("Agg", force=False)
 
-    from .. import io as fio
-    from ..pipeline import read_rheology
     from . import rheology as pr
 
     log = log or (lambda s: None)
@@ -209,7 +198,7 @@ def write_figures(results_file, out_dir, *, figures=None, dpi: int = 120,
         if w not in FIGURE_NAMES:
             raise ValueError(f"unknown figure {w!r}; allowed: 1–15 and 'flow'")
     with fio.open_results(results_file, "r") as f:
-        r = read_rheology(f)
+        r = store.read_rheology(f)
         flow = r["flow"]
         written = []
         for n in wanted:
@@ -253,12 +242,9 @@ def write_figures(results_file, out_dir, *, figures=None, dpi: int = 120,
             elif n in SCALAR_FIGURES:
                 fig, why = _scalar_figure(f, n)
             elif n in (7, 11):
-                fig, why = _delegate("tiling", n, results_file)
-                if fig is None:
-                    fig, why2 = _g2_figure(f, n)
-                    why = why2 or why
+                fig, why = _g2_figure(f, n)
             elif n in (14, 15):
-                fig, why = _delegate("montecarlo", n, results_file)
+                fig, why = _montecarlo_figure(n, f)
             if fig is None:
                 log(f"Fig. {n}: skipped ({why})")
                 continue
@@ -267,30 +253,3 @@ def write_figures(results_file, out_dir, *, figures=None, dpi: int = 120,
             written.append(path)
             log(f"Fig. {n}: {path}")
     return written
-
-
-def cli_plot(args, command_error) -> int:
-    """``forcespace plot FILE [--out DIR] [--fig N ...]``."""
-    import sys
-
-    figs = None
-    if args.fig:
-        figs = []
-        for x in args.fig:
-            if x == "flow":
-                figs.append(x)
-                continue
-            try:
-                n = int(x)
-            except ValueError:
-                raise command_error(f"--fig {x!r}: expected a figure number 1-15 or 'flow'") from None
-            if n not in FIGURE_NAMES:
-                raise command_error(f"--fig {n}: expected a figure number 1-15 or 'flow'")
-            figs.append(n)
-    out = Path(args.out) if args.out else Path(args.file).resolve().parent / "figures"
-    paths = write_figures(args.file, out, figures=figs, log=lambda m: print(f"  {m}", file=sys.stderr))
-    print(f"wrote {len(paths)} figure(s) to {out}")
-    return 0
-
-
-__all__ += ["cli_plot"]

@@ -5,7 +5,6 @@ histogram of an NPT run. Inputs are the objects of ``forcespace.freeenergy`` and
 
 from __future__ import annotations
 
-
 import numpy as np
 
 __all__ = ["plot_collapse", "plot_convergence", "plot_free_energy", "save_figure", "figure"]
@@ -69,33 +68,33 @@ def plot_free_energy(mus, F, result=None, trace=None, ax=None):
     return fig
 
 
-def _theory_points(results_file):
-    """Per point with a free-energy route in ``<point>/theory``: (label, EpsilonScan-like, F,
-    theory attrs)."""
+def _theory_points(f):
+    """Per point with a free-energy route in ``<point>/theory`` of the results file ``f`` (a path
+    or an open file): (label, EpsilonScan-like, F, theory summary)."""
     from types import SimpleNamespace
 
     from .. import io as fio
+    from .. import store
 
+    if isinstance(f, (str, bytes)) or hasattr(f, "__fspath__"):
+        with fio.open_results(f) as opened:
+            return _theory_points(opened)
     out = []
-    with fio.open_results(results_file) as f:
-        for phi, sig in fio.list_points(f):
-            g = fio.point_group(f, phi, sig)
-            if "theory" not in g or "epsilon" not in g["theory"]:
-                continue
-            t = g["theory"]
-            a = fio.read_attrs(t)
-            conv = None
-            if "convergence_n_mc" in t:
-                conv = (fio.read_array(t, "convergence_n_mc")[0], fio.read_array(t, "convergence_epsilon")[0])
-            nv = int(fio.read_attrs(g["montecarlo"]).get("n_vertices", 0)) if "montecarlo" in g else 0
-            scan = SimpleNamespace(mus=fio.read_array(t, "mu_grid")[0], eps=fio.read_array(t, "epsilon")[0],
-                                   err=fio.read_array(t, "epsilon_err")[0], n_vertices=nv, convergence=conv)
-            out.append((f"φ = {phi:g}, σ = {sig:g}σ0", scan, fio.read_array(t, "free_energy")[0], a))
+    for phi, sig in fio.list_points(f):
+        g = fio.point_group(f, phi, sig)
+        if "theory" not in g or "epsilon" not in g["theory"]:
+            continue
+        th = store.read_theory(g["theory"])
+        nv = int(store.read_npt(g["montecarlo"])[1].get("n_vertices", 0)) if "montecarlo" in g else 0
+        scan = SimpleNamespace(mus=th.mu_grid, eps=th.epsilon, err=th.epsilon_err, n_vertices=nv,
+                               convergence=th.convergence)
+        out.append((f"φ = {phi:g}, σ = {sig:g}σ0", scan, th.free_energy, th.summary))
     return out
 
 
 def figure(number, results_file):
-    """Figs. 14 and 15 of the supplement from a pipeline results file (``forcespace plot``):
+    """Figs. 14 and 15 of the supplement from a pipeline results file (``forcespace plot``; a path
+    or an open file):
     14 — ε/N_v³ against μ at every point (Eq. 27's scaled energy; one N_v per point here);
     15 — (a) F(μ) − min F with μ_theory (dashed) and the NPT ⟨μ⟩ (dotted) per point, (b) the
     convergence of Eq. 28 with N_MC (μ-averaged ε). ``None`` when no point has a free-energy route."""

@@ -9,7 +9,6 @@ h_R − h_L = f_c, heights in units of ``tiling.force_unit``) and the force box 
 
 from __future__ import annotations
 
-
 import numpy as np
 
 __all__ = ["plot_network_and_tiling", "save_network_and_tiling"]

@@ -1,0 +1,67 @@
+"""Means and their errors from correlated samples: the block averages of every stage.
+
+One place for the estimators that were spread over the simulator, the pipeline and the
+rheology (they differ on purpose, each documented where it is used):
+
+* :func:`mean_error` — mean and standard error of independent samples (``ddof = 1``), e.g. the
+  means over the tilings of a point.
+* :func:`block_mean` — mean and standard error over ``n_blocks`` consecutive blocks of
+  (almost) equal size (``numpy.array_split``), e.g. ⟨μ⟩ of a Monte Carlo trace.
+* :func:`block_ranges` — the same blocks as index arrays, for ratio estimators that need more
+  than one column per block (η = σ Δt/Δγ and μ = ⟨σ_xy⟩/⟨P⟩ of ``rheology.steady_state``).
+* :func:`block_average` — Flyvbjerg–Petersen: the largest standard error over block sizes
+  1, 2, 4, … that leave at least ``min_blocks`` blocks (the simulator's steady-state summary).
+
+All return Python floats; errors are NaN when too few samples are given.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["mean_error", "block_mean", "block_ranges", "block_average"]
+
+
+def mean_error(x) -> tuple[float, float]:
+    """``(mean, standard error)`` of independent samples; the error is NaN for fewer than 2."""
+    x = np.asarray(x, dtype=float)
+    return float(np.mean(x)), (float(np.std(x, ddof=1) / np.sqrt(x.size)) if x.size > 1 else float("nan"))
+
+
+def block_ranges(indices, n_blocks: int) -> list[np.ndarray]:
+    """``indices`` cut into ``n_blocks`` consecutive blocks of (almost) equal size."""
+    return np.array_split(np.asarray(indices), int(n_blocks))
+
+
+def block_mean(x, n_blocks: int = 8) -> tuple[float, float]:
+    """``(mean, error)`` from ``n_blocks`` consecutive blocks: the standard error of the block
+    means. The error is NaN when there are fewer than ``2 n_blocks`` samples."""
+    x = np.asarray(x, dtype=float)
+    if x.size < 2 * n_blocks:
+        return float(np.mean(x)), float("nan")
+    b = np.array([c.mean() for c in block_ranges(x, n_blocks)])
+    return float(x.mean()), float(b.std(ddof=1) / np.sqrt(n_blocks))
+
+
+def block_average(x, min_blocks: int = 8) -> tuple[float, float]:
+    """Mean and its standard error by block averaging (Flyvbjerg–Petersen): the largest error
+    estimate over block sizes 1, 2, 4, … that leave at least ``min_blocks`` blocks. Non-finite
+    samples are dropped. Returns ``(mean, error)``; the error is NaN with fewer than
+    ``min_blocks`` samples."""
+    x = np.asarray(x, dtype=np.float64)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return float("nan"), float("nan")
+    mean = float(x.mean())
+    if x.size < min_blocks:
+        return mean, float("nan")
+    best = 0.0
+    b = 1
+    while x.size // b >= min_blocks:
+        nb = x.size // b
+        blocks = x[: nb * b].reshape(nb, b).mean(axis=1)
+        best = max(best, float(blocks.std(ddof=1) / math.sqrt(nb)))
+        b *= 2
+    return mean, best

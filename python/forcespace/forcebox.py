@@ -1,0 +1,44 @@
+"""The force-space box of the vertex gas at 𝒩1 = 0 (spec force-space §4, supplement Eqs. 16, 25).
+
+``Γ(μ) = [[−σ, −σ/μ], [σ/μ, σ]]``: **columns** ``Γx = (−σ, σ/μ)``, ``Γy = (−σ/μ, σ)``
+(docs/conventions.md), ``σ = Γyy`` (15 by default, the supplement's value at N = 2000), area
+``A(μ) = σ²(1/μ² − 1)`` (Eq. 16) for ``0 < μ < 1``, vertices at ``h = Γ s``, ``s ∈ [0, 1)²``
+(Eq. 25). Heights in units of the mean edge force ⟨|f|⟩.
+
+The one place for A(μ), its inverse and its Jacobian on the Python side (the engine's are in
+``rust/vertexgas/src/geometry.rs``); the Monte Carlo, the free energy and the cost model use
+these.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _core
+
+__all__ = ["SIGMA", "gamma_box", "box_area", "mu_of_area", "darea_dmu"]
+
+#: Default σ = Γyy of the box (height units).
+SIGMA = 15.0
+
+
+def gamma_box(mu: float, sigma: float = SIGMA) -> np.ndarray:
+    """Γ(μ) as a 2×2 array, columns Γx = (−σ, σ/μ), Γy = (−σ/μ, σ); ``0 < mu < 1``."""
+    return np.asarray(_core.vg_gamma_box(float(mu), float(sigma)))
+
+
+def box_area(mu, sigma: float = SIGMA):
+    """A(μ) = σ²(1/μ² − 1) (Eq. 16), height units²."""
+    mu = np.asarray(mu, dtype=float)
+    return sigma**2 * (1.0 / mu**2 - 1.0)
+
+
+def mu_of_area(a, sigma: float = SIGMA):
+    """Inverse of :func:`box_area`: μ = 1/√(1 + A/σ²)."""
+    return 1.0 / np.sqrt(1.0 + np.asarray(a, dtype=float) / sigma**2)
+
+
+def darea_dmu(mu, sigma: float = SIGMA):
+    """|dA/dμ| = 2σ²/μ³, the Jacobian of μ → A (the NPT ensemble's measure is dA)."""
+    mu = np.asarray(mu, dtype=float)
+    return 2 * sigma**2 / mu**3

@@ -1,0 +1,127 @@
+"""The simulator's parameters: one source of truth, the Rust engine.
+
+Defaults come from ``Params::new(stress)`` and allowed ranges from ``Params::validate()`` (and the
+random packing's and ``Simulation::new``'s checks) in ``rust/suspension``, read at import time
+through the binding (``forcespace._core.simulator_parameters``). :func:`forcespace.simulate`, the
+``forcespace simulate`` command and the ``[simulation]`` table of the TOML configuration derive
+their defaults, ranges and help texts from here, so a parameter the engine gains appears in all
+three without code here.
+
+:data:`PARAMETERS` maps each keyword of :func:`forcespace.simulate` that reaches the engine
+(``delta``, ``h_max``, ``repulsion``, ``lambda_``, ``mu_f``, ``kt_ratio``, ``kn_initial``,
+``max_overlap``, ``stiffness_window``, ``kn_fixed``, ``integrator``, ``disp_max``, ``dt_max``,
+``skin``, ``jam_eta``, ``jam_steps``, ``record_every``; plus ``stress``, ``phi`` and ``n`` for
+their ranges) to a :class:`Parameter`. Units as in docs/conventions.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from . import _core
+from .errors import ParameterError
+
+__all__ = ["Parameter", "PARAMETERS", "ENGINE_KEYWORDS", "PHI_MAX", "parameters", "check", "defaults"]
+
+#: Largest area fraction of the random packing generator (``rust/suspension/src/packing.rs``).
+PHI_MAX: float = float(_core.PHI_MAX)
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One parameter of the simulator: ``default`` (None: required, or chosen by the engine),
+    ``allowed`` (the engine's range text, None if unbounded), ``min``/``max`` with
+    inclusivity, ``units``, ``doc``, ``type`` (``float``, ``int``, ``bool``, ``str``,
+    ``float or None``) and ``choices`` (words, for ``str``)."""
+
+    name: str
+    default: object
+    allowed: str | None
+    min: float | None
+    min_inclusive: bool
+    max: float | None
+    max_inclusive: bool
+    units: str
+    doc: str
+    type: str
+    choices: tuple = ()
+
+    def contains(self, value) -> bool:
+        """Whether a number lies in the allowed range."""
+        v = float(value)
+        if not math.isfinite(v):
+            return False
+        if self.min is not None and (v < self.min or (v == self.min and not self.min_inclusive)):
+            return False
+        if self.max is not None and (v > self.max or (v == self.max and not self.max_inclusive)):
+            return False
+        return True
+
+    @property
+    def range_text(self) -> str:
+        """The allowed range in words (the engine's text, or the choices)."""
+        if self.choices:
+            return "one of " + ", ".join(self.choices)
+        return self.allowed or "any value"
+
+
+def parameters(stress: float = 1.0) -> dict[str, Parameter]:
+    """The table at imposed stress ``stress`` (σ0; only stress-dependent defaults differ, e.g.
+    ``kn_initial`` = the engine's starting stiffness at that stress)."""
+    out = {}
+    for name, row in _core.simulator_parameters(float(stress)).items():
+        out[name] = Parameter(name=name, default=row["default"], allowed=row["allowed"], min=row["min"],
+                              min_inclusive=row["min_inclusive"], max=row["max"], max_inclusive=row["max_inclusive"],
+                              units=row["units"], doc=row["doc"], type=row["type"],
+                              choices=tuple(row.get("choices", ())))
+    return out
+
+
+#: The table at σ = 1σ0.
+PARAMETERS: dict[str, Parameter] = parameters()
+
+#: Keywords of the engine (everything in the table but the run's ``stress``, ``phi`` and ``n``).
+ENGINE_KEYWORDS: tuple[str, ...] = tuple(k for k in PARAMETERS if k not in ("stress", "phi", "n"))
+
+
+def defaults(stress: float = 1.0) -> dict:
+    """Engine keyword → default at imposed stress ``stress`` (None: the engine chooses)."""
+    table = parameters(stress)
+    return {k: table[k].default for k in ENGINE_KEYWORDS}
+
+
+def check(name: str, value, table: dict[str, Parameter] | None = None):
+    """``value`` checked against the engine's type and range of parameter ``name``; returns it
+    converted (float, int, bool, str). Raises :class:`~forcespace.errors.ParameterError`
+    naming the parameter and the allowed range, before anything runs."""
+    p = (table or PARAMETERS).get(name)
+    if p is None:
+        raise ParameterError(f"unknown simulator parameter {name!r}; allowed: {', '.join(ENGINE_KEYWORDS)}")
+    if value is None:
+        if p.type == "float or None":
+            return None
+        raise ParameterError(f"{name} must be given ({p.range_text})")
+    if p.type == "bool":
+        if not isinstance(value, (bool, int)) or isinstance(value, int) and value not in (0, 1):
+            raise ParameterError(f"{name} must be true or false, got {value!r}")
+        return bool(value)
+    if p.type == "str":
+        if value not in p.choices:
+            raise ParameterError(f"{name} must be {p.range_text}, got {value!r}")
+        return str(value)
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number ({p.range_text}), got {value!r}") from None
+    if isinstance(value, bool):
+        raise ParameterError(f"{name} must be a number ({p.range_text}), got {value!r}")
+    if p.type == "int":
+        if v != int(v):
+            raise ParameterError(f"{name} must be an integer ({p.range_text}), got {value!r}")
+        if not p.contains(v):
+            raise ParameterError(f"{name} = {value!r} is out of range: {p.range_text}")
+        return int(v)
+    if not p.contains(v):
+        raise ParameterError(f"{name} = {value!r} is out of range: {p.range_text}")
+    return v

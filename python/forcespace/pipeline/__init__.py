@@ -1,0 +1,72 @@
+"""The whole chain over a (φ, σ) grid: one point = one task, local process pool or Dask.
+
+Per point, in order (spec/architecture.md): ``simulation`` → ``tiling`` → ``g2`` → ``fit`` →
+``potential`` → ``montecarlo`` → ``theory``; then, once for the study, ``rheology`` (Eq. 1 fit,
+Wyart–Cates fit, flow curves, the DST phase diagram) and the figures.
+
+Files (``OUT`` is ``--out``)::
+
+    OUT/points/phi=<φ>_sigma=<σ>.h5   one results file per point: the durable store of a task
+    OUT/results.h5                    the study file: every point merged in, plus /rheology
+    OUT/config.toml                   the configuration that ran
+    OUT/figures/*.png                 the paper's figures (``forcespace plot``)
+
+Idempotence: each stage of a point is committed atomically to the point's file together with
+its status (``pipeline_status``, :mod:`forcespace.store.status`); a rerun skips every stage that
+is ``done`` with the same configuration hash, so an interrupted sweep loses at most the stage
+that was running (:mod:`~forcespace.pipeline.runner`). A finished point file is merged into the
+study file atomically (its group replaced as a whole).
+
+Modules: :mod:`~forcespace.pipeline.stages` (the stage adapters: read inputs from the store →
+call the engine → write through the store), :mod:`~forcespace.pipeline.runner` (one point:
+statuses, seeds, configuration hashes, merging), :mod:`~forcespace.pipeline.executors` (local
+pool, Dask, signals, progress), :mod:`~forcespace.pipeline.cost` (the cost model),
+:mod:`~forcespace.pipeline.study` (the study-level rheology stage). The command line is
+``forcespace pipeline`` (:mod:`forcespace.cli`).
+
+Starting from imported data: ``[input] file = "lfdem.h5"`` (from ``forcespace import-lfdem``, or
+any file with ``points/*/simulation/snapshots``) copies each point's ``simulation/`` group and
+starts at the tiling stage.
+
+Execution: a local :class:`concurrent.futures.ProcessPoolExecutor` (``spawn`` context,
+``[execution] workers``) by default, or a Dask distributed cluster given a scheduler address
+(``--scheduler tcp://host:8786``; dask-jobqueue clusters expose one). Workers must see ``OUT``
+(a shared file system) and have forcespace installed. Progress: one tqdm bar per stage and one
+overall; Ctrl-C cancels pending points, keeps every committed stage and merges finished points.
+"""
+
+from __future__ import annotations
+
+from ..config import ConfigError, load_config
+from ..store import read_rheology, read_status
+from .cost import COST_MODEL, estimate_cost, format_cost
+from .executors import SweepReport, run_pipeline
+from .runner import FINISHED, merge_point, point_path, point_seed, run_point, stage_hashes
+from .stages import POINT_STAGES, PipelineError, Stage, default_stages, stage_availability
+from .study import collect_flow, collect_theory, run_study_stage
+
+__all__ = [
+    "PipelineError",
+    "Stage",
+    "POINT_STAGES",
+    "FINISHED",
+    "default_stages",
+    "stage_availability",
+    "run_point",
+    "merge_point",
+    "run_pipeline",
+    "estimate_cost",
+    "format_cost",
+    "COST_MODEL",
+    "read_status",
+    "SweepReport",
+    "point_seed",
+    "point_path",
+    "stage_hashes",
+    "ConfigError",
+    "load_config",
+    "run_study_stage",
+    "read_rheology",
+    "collect_flow",
+    "collect_theory",
+]

@@ -1,0 +1,166 @@
+"""One point of the sweep: run (or resume) its stages in order, each committed atomically to the
+point's own file with its status; seeds and configuration hashes; merging a finished point into
+the study file.
+
+Idempotence (docs/pipeline.md): each stage of a point is committed atomically to the point's file
+(:func:`forcespace.io.open_results`, mode ``"a"``) together with its status, the point group's
+``pipeline_status`` (:mod:`forcespace.store.status`): ``{stage: {"status", "hash", "seconds",
+"reason", "run", "finished_utc", "results"}}``. ``status`` is ``done``, ``imported``,
+``unavailable`` (the engine cannot be used: nothing is invented), ``blocked`` (an upstream
+stage did not finish) or ``failed`` (the exception message). ``hash`` covers the configuration
+tables the stage and its upstream stages read: a rerun skips every stage that is ``done`` with
+the same hash and redoes the others.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import math
+import time
+import traceback
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .. import io, store
+from ..config import Config
+from .stages import Stage, default_stages
+
+__all__ = ["FINISHED", "point_seed", "point_path", "stage_hashes", "run_point", "merge_point"]
+
+#: Statuses of a stage that its dependents may build on.
+FINISHED = ("done", "imported")
+
+
+def _utc() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+def point_seed(base: int, phi: float, sigma: float) -> int:
+    """This point's seed: a hash of the study seed and the point's name (stable across runs,
+    independent of the grid and of the order the points run in)."""
+    h = hashlib.sha256(f"{int(base)}:{io.point_name(phi, sigma)}".encode()).digest()
+    return int.from_bytes(h[:8], "little") >> 1
+
+
+def point_path(out_dir, phi: float, sigma: float) -> Path:
+    """``OUT/points/<point name>.h5``."""
+    return Path(out_dir) / "points" / f"{io.point_name(phi, sigma)}.h5"
+
+
+def stage_hashes(cfg: Config, stages: list[Stage]) -> dict[str, str]:
+    """Stage name → hash of the configuration tables it and its upstream stages read."""
+    by = {s.name: s for s in stages}
+    out = {}
+
+    def tables(name, seen=()):
+        s = by.get(name)
+        if s is None or name in seen:
+            return set()
+        t = set(s.tables)
+        for r in s.requires:
+            t |= tables(r, seen + (name,))
+        return t
+
+    for s in stages:
+        out[s.name] = cfg.stage_hash(*sorted(tables(s.name)))
+    return out
+
+
+def _jsonable(d: dict) -> dict:
+    out = {}
+    for k, v in (d or {}).items():
+        if k.startswith("_"):
+            continue
+        if isinstance(v, (np.generic,)):
+            v = v.item()
+        if isinstance(v, float) and not math.isfinite(v):
+            v = repr(v)
+        if isinstance(v, (str, int, float, bool)) or v is None:
+            out[k] = v
+    return out
+
+
+def _commit_status(path, phi, sigma, status: dict) -> None:
+    with io.open_results(path, "a") as f:
+        store.write_status(io.point_group(f, phi, sigma), status)
+
+
+def run_point(config_data: dict, phi: float, sigma: float, out_dir, *, stages: list[Stage] | None = None,
+              run_id: str = "", reporter: Callable | None = None) -> dict:
+    """Run (or resume) every stage of one (φ, σ) point; returns its final status dict.
+
+    ``config_data`` is :attr:`Config.data` (plain, picklable). Stages already ``done`` with the
+    current configuration hash are skipped. Each stage commits atomically; a failing stage is
+    recorded as ``failed`` with its message and blocks its dependents (the sweep goes on).
+    ``reporter(point_name, stage, status)`` is called after each stage (progress bars).
+    """
+    cfg = Config(config_data, "task")
+    imported = bool(cfg.input.file)
+    stages = stages if stages is not None else default_stages(imported=imported)
+    hashes = stage_hashes(cfg, stages)
+    path = point_path(out_dir, phi, sigma)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    name = io.point_name(phi, sigma)
+    if not path.exists():
+        with io.open_results(path, "w") as f:
+            io.point_group(f, phi, sigma, create=True)
+            io.write_provenance(f, cfg.data, {"study": cfg.study.seed}, stage="pipeline: point created")
+    with io.open_results(path, "r") as f:
+        status = store.read_status(io.point_group(f, phi, sigma))
+    ctx = {"phi": float(phi), "sigma": float(sigma), "seed": point_seed(cfg.study.seed, phi, sigma),
+           "input_file": cfg.input.file or None, "run": run_id}
+    for st in stages:
+        prev = status.get(st.name, {})
+        up_ok = all(status.get(r, {}).get("status") in FINISHED for r in st.requires)
+        if prev.get("status") in FINISHED and prev.get("hash") == hashes[st.name] and up_ok:
+            if reporter:
+                reporter(name, st.name, "skipped")
+            continue
+        rec = {"hash": hashes[st.name], "run": run_id, "finished_utc": _utc()}
+        reason = None if up_ok else "needs " + ", ".join(
+            r for r in st.requires if status.get(r, {}).get("status") not in FINISHED)
+        if reason:
+            rec.update(status="blocked", reason=reason, seconds=0.0)
+        else:
+            why = st.available()
+            if why:
+                rec.update(status="unavailable", reason=why, seconds=0.0)
+        if "status" in rec:
+            status[st.name] = rec
+            _commit_status(path, phi, sigma, status)
+            if reporter:
+                reporter(name, st.name, rec["status"])
+            continue
+        t0 = time.perf_counter()
+        try:
+            pre = st.run(cfg, path, ctx) or {} if st.writes_file else None
+            with io.open_results(path, "a") as f:
+                g = io.point_group(f, phi, sigma)
+                result = pre if pre is not None else (st.run(cfg, g, ctx) or {})
+                rec.update(status=result.get("_status", "done"), seconds=round(time.perf_counter() - t0, 3),
+                           results=_jsonable(result), finished_utc=_utc())
+                status[st.name] = rec
+                store.write_status(g, status)
+                io.write_provenance(f, {k: cfg.data[k] for k in st.tables if k in cfg.data},
+                                    {"point": ctx["seed"]}, stage=st.name)
+        except KeyboardInterrupt:
+            raise
+        except Exception as e:  # recorded, the sweep goes on
+            rec.update(status="failed", reason=f"{type(e).__name__}: {e}", seconds=round(time.perf_counter() - t0, 3),
+                       traceback=traceback.format_exc(limit=6)[-2000:])
+            status[st.name] = rec
+            _commit_status(path, phi, sigma, status)
+        if reporter:
+            reporter(name, st.name, status[st.name]["status"])
+    return status
+
+
+def merge_point(study_path, point_file) -> None:
+    """Copy the point group of ``point_file`` into the study file (replacing it), atomically."""
+    study_path = Path(study_path)
+    mode = "a" if study_path.exists() else "w"
+    with io.open_results(point_file, "r") as src, io.open_results(study_path, mode) as dst:
+        io.copy_points(src, dst)

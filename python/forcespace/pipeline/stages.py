@@ -1,0 +1,331 @@
+"""The per-point stages of the pipeline: each reads its inputs from the store, calls an engine and
+writes through the store (docs/pipeline.md).
+
+``simulation`` (:func:`forcespace.simulate`, or a copy of an input file's records) → ``tiling``
+(:func:`forcespace.tiling.tile` of every steady-state snapshot) → ``g2`` (Cartesian and radial
+g2, lobe angles) → ``fit`` (Eq. 18) → ``potential`` (V2 = −ln g2 + hard core + Fermi cut-off) →
+``montecarlo`` (NPT vertex gas) → ``theory`` (μ_theory from F(μ), Eq. 28).
+
+A :class:`Stage` is plain data (picklable: module-level functions only), so a stage list can be
+sent to process-pool or Dask workers; tests pass stand-in stages of their own.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .. import io, store
+from ..cell import Cell, smallest_width
+from ..config import Config
+from ..errors import NumericalError
+
+__all__ = ["PipelineError", "Stage", "POINT_STAGES", "default_stages", "stage_availability"]
+
+#: Per-point stages in order (their groups are those of :data:`forcespace.io.POINT_STAGES`).
+POINT_STAGES = ("simulation", "tiling", "g2", "fit", "potential", "montecarlo", "theory")
+
+
+class PipelineError(NumericalError):
+    """The sweep or a stage cannot go on (unreachable scheduler, unreadable input, nothing to
+    tile, …); the message says why. A :class:`~forcespace.errors.NumericalError` (so a
+    ``RuntimeError``)."""
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One per-point stage.
+
+    ``run(cfg, point, ctx)`` computes the stage for the open point group ``point`` (an h5py
+    group of the point's own file) and writes its records under ``point[name]``; it returns a
+    small dict of key results (kept in the status). ``ctx`` has ``phi``, ``sigma``, ``seed``
+    (this point's seed) and ``input_file``. ``available()`` returns None when the engine can be
+    used, else the reason. ``tables`` are the configuration tables it reads; ``requires`` the
+    stages whose records it reads. Module-level functions only (they are pickled to the
+    workers). ``writes_file``: ``run(cfg, path, ctx)`` gets the point file's path and commits its
+    own records (the simulator, which checkpoints into the file).
+    """
+
+    name: str
+    run: Callable
+    available: Callable
+    tables: tuple = ()
+    requires: tuple = ()
+    writes_file: bool = False
+
+
+# ----------------------------------------------------------------------------- availability
+def _importable(module: str):
+    """None if ``forcespace.<module>`` imports, else the reason (a broken installation)."""
+    try:
+        importlib.import_module(f"forcespace.{module}")
+    except ImportError as e:
+        return f"forcespace.{module} cannot be imported: {e}"
+    return None
+
+
+def _avail_simulation():
+    return _importable("simulate")
+
+
+def _avail_analysis():
+    return _importable("tiling") or _importable("correlation") or _importable("fitting")
+
+
+def _avail_vertexgas():
+    return _importable("vertexgas") or _importable("freeenergy")
+
+
+def _avail_always():
+    return None
+
+
+# ----------------------------------------------------------------------------- simulation
+def run_simulation(cfg: Config, path, ctx: dict) -> dict:
+    """Simulation stage (writes the point file itself: the simulator checkpoints into it, so a
+    killed run resumes mid-way)."""
+    if ctx.get("input_file"):
+        return import_simulation(path, ctx)
+    from ..simulate import simulate
+
+    sim = cfg.simulation
+    tr, st = sim.transient, sim.strain
+    snaps = [tr + (st - tr) * (k + 1) / sim.snapshots for k in range(sim.snapshots)]
+    with io.open_results(path, "r") as f:
+        resume = store.has_checkpoint(io.point_group(f, ctx["phi"], ctx["sigma"]))
+    res = simulate(ctx["phi"], ctx["sigma"], n=sim.n_particles, strain=st, seed=ctx["seed"] % 2**31,
+                   snapshot_strains=snaps, results=str(path), resume=resume, transient=tr, progress=False,
+                   **sim.extra)
+    if res.outcome == "interrupted":
+        raise KeyboardInterrupt
+    return {"outcome": res.outcome, "viscosity": res.summary.get("viscosity"), "mu": res.summary.get("mu"),
+            "snapshots": len(res.snapshots), "steps_per_second": res.steps_per_second}
+
+
+def import_simulation(path, ctx: dict) -> dict:
+    """Copy the input file's ``simulation/`` group of this point (an import: the pipeline starts
+    at the tiling stage)."""
+    src_path = ctx["input_file"]
+    name = io.point_name(ctx["phi"], ctx["sigma"])
+    with io.open_results(src_path, "r") as src, io.open_results(path, "a") as f:
+        if "points" not in src or name not in src["points"] or "simulation" not in src["points"][name]:
+            raise PipelineError(f"{src_path}: no points/{name}/simulation to import")
+        n = store.copy_simulation(src["points"][name], io.point_group(f, ctx["phi"], ctx["sigma"]))
+    return {"snapshots": n, "source": str(src_path), "_status": "imported"}
+
+
+# ----------------------------------------------------------------------------- tiling
+def _steady_snapshots(cfg: Config, point) -> list:
+    sim = point["simulation"]
+    if "snapshots" not in sim or not len(sim["snapshots"]):
+        if store.read_summary(point).get("outcome") == "jammed":
+            raise PipelineError("shear jammed before the first snapshot: no flowing network to tile")
+        raise PipelineError("no simulation/snapshots to tile")
+    tr = cfg.simulation.transient
+    out = store.steady_snapshots(point, tr)
+    if not out:
+        raise PipelineError(f"no snapshot at strain ≥ simulation.transient = {tr}")
+    return out
+
+
+_TILING_SUMMARY = (("P", lambda t: t.p), ("N1", lambda t: t.n1), ("rho_v", lambda t: t.rho_v),
+                   ("mu", lambda t: t.mu), ("sigma", lambda t: t.sigma), ("area", lambda t: t.area),
+                   ("n_vertices", lambda t: t.n_vertices))
+
+
+def run_tiling(cfg: Config, point, ctx: dict) -> dict:
+    """Tile every steady-state snapshot; the summary: means ± standard errors over the tilings."""
+    from ..averages import mean_error
+    from ..tiling import tile
+
+    kinds = None if cfg.tiling.kinds is None else list(cfg.tiling.kinds)
+    grp = io.stage_group(point, "tiling", create=True)
+    store.clear_tilings(grp)
+    tilings, failures = [], {}
+    for name, snap in _steady_snapshots(cfg, point):
+        try:
+            t = tile(snap, kinds=kinds, remove_rattlers=cfg.tiling.remove_rattlers)
+        except ValueError as e:
+            failures[name] = str(e)
+            continue
+        store.write_tiling(grp, t, name, snapshot_ref=f"simulation/snapshots/{name}", kinds=kinds)
+        tilings.append(t)
+    if not tilings:
+        raise PipelineError(f"no snapshot could be tiled: {failures}")
+    summ = {"n_tilings": len(tilings), "failures": failures}
+    for key, fn in _TILING_SUMMARY:
+        summ[key], summ[key + "_err"] = mean_error([fn(t) for t in tilings])
+    store.write_tiling_summary(grp, summ)
+    return {k: v for k, v in summ.items() if not isinstance(v, dict)}
+
+
+# ----------------------------------------------------------------------------- g2 and fit
+def run_g2(cfg: Config, point, ctx: dict) -> dict:
+    """Cartesian g2 on |h| ≤ h_max (clipped so that √2·h_max ≤ half the smallest width of every
+    tiling's box), radial g2 on |h| ≤ radial_h_max, lobe angles."""
+    from ..correlation import g2, lobe_angles, radial_g2
+
+    gc = cfg.g2
+    tilings = store.read_tilings(io.stage_group(point, "tiling"))
+    grp = io.stage_group(point, "g2", create=True)
+    reach = min(smallest_width(t.gamma) for t in tilings) / (2 * np.sqrt(2))
+    h_max = float(min(gc.h_max, 0.999 * reach))
+    cart = g2(tilings, grid="cartesian", h_max=h_max, bins=gc.bins)
+    store.write_g2(grp, cart, "cartesian")
+    rad = radial_g2(tilings, h_max=min(h_max, gc.radial_h_max), bins=gc.radial_bins)
+    store.write_g2(grp, rad, "radial")
+    out = {"n_snapshots": cart.n_snapshots, "h_max": h_max, "h_max_requested": gc.h_max}
+    try:
+        la = lobe_angles(tilings)
+        out.update(theta1=la.theta1, theta1_err=la.err1, theta2=la.theta2, theta2_err=la.err2)
+    except ValueError as e:
+        out["lobe_angles"] = f"not determined: {e}"
+    store.write_g2_summary(grp, out)
+    return out
+
+
+_FIT_KEYS = ("C", "C_err", "a", "a_err", "b", "b_err", "H", "H_err", "xi", "xi_err", "I", "I_err")
+
+
+def run_fit(cfg: Config, point, ctx: dict) -> dict:
+    """Eq. 18 fit of the radial g2 on |h| < fit_h_max."""
+    from ..fitting import fit_g2
+
+    rad = store.read_g2(io.stage_group(point, "g2")["radial"])
+    fit = fit_g2(rad, h_max=cfg.g2.fit_h_max)
+    grp = io.stage_group(point, "fit", create=True)
+    store.write_fit(grp, fit, "eq18")
+    s = fit.summary()
+    keep = {k: s[k] for k in _FIT_KEYS}
+    store.write_fit_summary(grp, keep)
+    return keep
+
+
+# ----------------------------------------------------------------------------- potential
+def run_potential(cfg: Config, point, ctx: dict) -> dict:
+    """V2 = −ln g2 of the Cartesian g2, with the hard core (Eq. 22) and the cut-off (Eq. 23)."""
+    from ..potential import PairPotential
+
+    pc = cfg.potential
+    cart = store.read_g2(io.stage_group(point, "g2")["cartesian"])
+    pot = PairPotential.from_g2(cart.edges[0], cart.edges[1], cart.g2, cart.counts, h_hc=pc.h_hc, h_co=pc.h_co,
+                                steepness=pc.fermi_steepness)
+    store.write_potential(io.stage_group(point, "potential", create=True), pot)
+    return {"range": pot.description.get("range")}
+
+
+def _load_potential(cfg: Config, point):
+    return store.read_potential(io.stage_group(point, "potential"), steepness=cfg.potential.fermi_steepness)
+
+
+# ----------------------------------------------------------------------------- Monte Carlo
+def run_montecarlo(cfg: Config, point, ctx: dict) -> dict:
+    """NPT vertex-gas run (box moves in μ) with the point's potential; f_p* = 1/A(μ_obs) in the
+    Monte Carlo box (μ_obs: the tilings' mean μ, clipped into [mu_min, mu_max]). Records the
+    stability check of docs/vertex-gas.md: the dilute-gas ⟨U⟩ against the run's."""
+    from ..averages import block_mean
+    from ..forcebox import box_area
+    from ..freeenergy import second_virial
+    from ..vertexgas import VertexGas
+
+    mc = cfg.montecarlo
+    tsum = store.read_tiling_summary(io.stage_group(point, "tiling"))
+    mu_obs = float(np.clip(tsum.get("mu", 0.3), mc.mu_min, mc.mu_max))
+    pot = _load_potential(cfg, point)
+    sigma = mc.sigma_box
+    vg = VertexGas(pot, mu_obs, mc.n_vertices, sigma=sigma, a_obs=float(box_area(mu_obs, sigma)),
+                   seed=ctx["seed"] % 2**63, threads=mc.threads)
+    n = mc.sweeps
+    vg.run(max(n // 2, 10), sample_every=10, tune=True, progress=False)
+    tr = vg.run(n, sample_every=10, progress=False)
+    m, e = block_mean(tr.mu)
+    out = {"mean_mu": m, "mean_mu_err": e, "mu_obs": mu_obs, "translate_acceptance": tr.translate_acceptance,
+           "box_acceptance": tr.box_acceptance, "n_vertices": mc.n_vertices, "sigma_box": sigma,
+           "pressure": vg.pressure, "sweeps": n}
+    u_vir = float(second_virial(pot, [mu_obs], mc.n_vertices, sigma=sigma)["U"][0])
+    half = np.asarray(tr.energy)[len(tr.energy) // 2:]
+    u_run = float(np.mean(half)) if half.size else float("nan")
+    out.update({"energy_second_virial": u_vir, "energy_mean_second_half": u_run,
+                "collapsing": bool(u_vir < 0 and u_run < 3.0 * u_vir)})
+    store.write_npt(io.stage_group(point, "montecarlo", create=True), tr, out)
+    return out
+
+
+# ----------------------------------------------------------------------------- theory
+def run_theory(cfg: Config, point, ctx: dict) -> dict:
+    """μ_theory at this point, by both routes of spec §5, in ``<point>/theory``:
+
+    * the free-energy route (the paper's, and the driver of Eq. 1 downstream: ``mu_theory``):
+      ε(μ, N_v) by Eq. 28 on ``n_mu`` μ values in ``[mu_min, mu_max]`` with ``n_mc`` uniform
+      configurations each, ``F(μ)`` (spec §5 [choice], f_p* = the NPT run's pressure), its
+      minimum ``mu_F_min`` (= ``mu_theory``) and ⟨μ⟩ under e^{−F} ``mu_F_mean``, with resampling
+      errors. Eq. 28 is well defined for any potential: it averages over uniform configurations,
+      i.e. it describes the (possibly metastable) vertex *gas*;
+    * ``mu_npt`` = ⟨μ⟩ of the NPT vertex-gas run, recorded beside it (and used only when fewer
+      than 3 μ allow the free-energy route). With V2 = −ln g2 attractive at small h and the
+      paper's thin hard core the gas is not H-stable and a long chain collapses into one cluster
+      (``montecarlo/`` attribute ``collapsing``; docs/vertex-gas.md), so ⟨μ⟩_NPT is not a
+      controlled estimate there.
+    """
+    from ..forcebox import gamma_box
+    from ..freeenergy import TheoryResult, epsilon_eq28, free_energy, mu_theory
+
+    mc = cfg.montecarlo
+    _, a = store.read_npt(io.stage_group(point, "montecarlo"))
+    out = {"mu_npt": float(a["mean_mu"]), "mu_npt_err": float(a["mean_mu_err"]),
+           "npt_collapsing": bool(a.get("collapsing", False)),
+           "mu_theory": float(a["mean_mu"]), "mu_theory_err": float(a["mean_mu_err"]),
+           "method": "NPT Monte Carlo <mu> (free-energy route not computable)"}
+    pot = _load_potential(cfg, point)
+    sigma = mc.sigma_box
+    mus = np.linspace(mc.mu_min, mc.mu_max, mc.n_mu)
+    # Eq. 28 needs the potential's range within half the box width: drop the μ where it is not.
+    rng_h = float(pot.range() if callable(pot.range) else pot.range)
+    mus = np.array([m for m in mus if Cell.from_gamma(gamma_box(m, sigma)).max_cutoff >= rng_h])
+    grp = io.stage_group(point, "theory", create=True)
+    if len(mus) < 3:
+        out["free_energy_route"] = (f"not computed: fewer than 3 μ in [{mc.mu_min}, {mc.mu_max}] "
+                                    f"have a box wider than twice the potential range {rng_h:.3g}")
+        store.write_theory(grp, TheoryResult(summary=out))
+        return out
+    scan = epsilon_eq28(pot, mus, mc.n_vertices, n_mc=mc.n_mc, sigma=sigma, seed=ctx["seed"] % 2**63,
+                        threads=mc.threads, progress=False)
+    F = free_energy(mus, scan.eps, mc.n_vertices, float(a["pressure"]), sigma)
+    fe = mu_theory(mus, F, F_err=np.asarray(scan.err), seed=ctx["seed"] % 2**32)
+    out["free_energy_route"] = "done"
+    edge = bool(np.argmin(F) in (0, len(F) - 1))
+    out.update({"mu_theory": fe["mu_min"], "mu_theory_err": fe.get("mu_min_err", float("nan")),
+                "method": "minimum of F(mu), epsilon by Eq. 28"
+                + (" (at the edge of the mu grid: the minimum may lie outside [mu_min, mu_max])" if edge else ""),
+                "mu_F_at_grid_edge": edge})
+    out.update({"mu_F_min": fe["mu_min"], "mu_F_min_err": fe.get("mu_min_err", float("nan")),
+                "mu_F_mean": fe["mu_mean"], "mu_F_mean_err": fe.get("mu_mean_err", float("nan")),
+                "free_energy_estimator": f"Eq. 28, N_MC = {mc.n_mc}"})
+    store.write_theory(grp, TheoryResult(summary=out, mu_grid=mus, epsilon=np.asarray(scan.eps),
+                                         epsilon_err=np.asarray(scan.err), free_energy=F,
+                                         convergence=scan.convergence))
+    return out
+
+
+# ----------------------------------------------------------------------------- the list
+def default_stages(*, imported: bool = False) -> list[Stage]:
+    """The real stages, wired to the engines (``imported``: the simulation stage copies the
+    input file's records instead of simulating)."""
+    return [
+        Stage("simulation", run_simulation, _avail_always if imported else _avail_simulation,
+              ("simulation", "input"), writes_file=True),
+        Stage("tiling", run_tiling, _avail_analysis, ("tiling",), ("simulation",)),
+        Stage("g2", run_g2, _avail_analysis, ("g2",), ("tiling",)),
+        Stage("fit", run_fit, _avail_analysis, ("g2",), ("g2",)),
+        Stage("potential", run_potential, _avail_vertexgas, ("potential",), ("g2",)),
+        Stage("montecarlo", run_montecarlo, _avail_vertexgas, ("montecarlo",), ("potential", "tiling")),
+        Stage("theory", run_theory, _avail_always, ("montecarlo", "potential"), ("montecarlo", "potential")),
+    ]
+
+
+def stage_availability(stages: list[Stage] | None = None) -> dict[str, str | None]:
+    """Stage name → None (engine usable) or the reason it is unavailable."""
+    return {s.name: s.available() for s in (stages or default_stages())}

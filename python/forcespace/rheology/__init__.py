@@ -1,0 +1,69 @@
+"""Rheology: Eq. 1, flow curves, the DST locus, shear jamming, Wyart–Cates and μ(I_v).
+
+Units: stresses σ (shear stress σ_xy) in σ0 = F0/(6πa²); viscosities η relative to the solvent
+η0 (η_r = σ_xy/(η0 γ̇)); shear rates γ̇ = σ/η in γ̇0 = F0/(6πη0a²); μ = σ_xy/P (the stress
+anisotropy, dimensionless). Packing fractions φ are area fractions. See docs/rheology.md and
+``spec/force-space.md`` §6.
+
+Modules (one concept each; every name is importable from ``forcespace.rheology``)
+------------------------------------------------------------------------------------
+* :mod:`~forcespace.rheology.eq1` — **Eq. 1 of the supplement**, η = K μ (μ − μ_c)⁻²:
+  :func:`eq1_viscosity`, :func:`fit_eq1` (μ_c = the lowest observed μ by default, K fitted with
+  its error; Fig. 1).
+* :mod:`~forcespace.rheology.theory` — :func:`theory_flow` (Eq. 1 driven by a theory μ(φ, σ)
+  with μ_c = μ(φ = 0.80, σ = 100σ0); Fig. 13).
+* :mod:`~forcespace.rheology.flow` — **flow curves and the DST locus**: :func:`log_slope`
+  (d ln η/d ln σ by a documented interpolation), :func:`dst_crossings` (where d ln η/d ln σ = 1,
+  i.e. dγ̇/dσ = 0), :func:`shear_jamming_stress`, :func:`phase_diagram_from_curves` (DST locus,
+  shear-jamming boundary, φ_DST).
+* :mod:`~forcespace.rheology.wyart_cates` — :class:`WyartCates` (f(σ), φ_J(σ), η(φ, σ), the
+  closed-form DST line φ_DST(σ) = φ_J²/(φ_J + α σ|dφ_J/dσ|), its minimum, shear jamming
+  σ_SJ(φ) = σ* ln[(φ0 − φμ)/(φ − φμ)]) and :func:`fit_wyart_cates` (φ0, φμ, σ*, A with errors).
+* :mod:`~forcespace.rheology.bgp` — **Boyer–Guazzelli–Pouliquen** μ(I_v) rheology:
+  :class:`BoyerGuazzelliPouliquen`.
+* :mod:`~forcespace.rheology.steady` — **steady state** of a stress-controlled run (η, μ with
+  block errors, jammed flag): :func:`steady_state`.
+* :mod:`~forcespace.rheology.study` — the **study-level analysis** of a (φ, σ) grid: the flow
+  table, the fits, the phase diagrams and the theory's flow curves in one
+  :class:`StudyRheology` (the pipeline's last stage reads its inputs and writes it through
+  :mod:`forcespace.store.rheology`).
+
+The DST interpolation (the documented choice) is described in :mod:`forcespace.rheology.flow`.
+"""
+
+from __future__ import annotations
+
+from .bgp import BoyerGuazzelliPouliquen
+from .eq1 import Eq1Fit, eq1_viscosity, fit_eq1
+from .flow import DSTCrossings, PhaseDiagram, dst_crossings, log_slope, phase_diagram_from_curves, shear_jamming_stress, shear_rate
+from .steady import SteadyState, steady_state
+from .study import FLOW_UNITS, StudyRheology, analyse_study, flow_row
+from .theory import MU_C_PHI, MU_C_SIGMA, TheoryFlow, theory_flow
+from .wyart_cates import WyartCates, WyartCatesFit, fit_wyart_cates
+
+__all__ = [
+    "eq1_viscosity",
+    "Eq1Fit",
+    "fit_eq1",
+    "TheoryFlow",
+    "theory_flow",
+    "shear_rate",
+    "log_slope",
+    "DSTCrossings",
+    "dst_crossings",
+    "shear_jamming_stress",
+    "PhaseDiagram",
+    "phase_diagram_from_curves",
+    "WyartCates",
+    "WyartCatesFit",
+    "fit_wyart_cates",
+    "BoyerGuazzelliPouliquen",
+    "MU_C_PHI",
+    "MU_C_SIGMA",
+    "SteadyState",
+    "steady_state",
+    "StudyRheology",
+    "analyse_study",
+    "flow_row",
+    "FLOW_UNITS",
+]

@@ -1,0 +1,145 @@
+"""Eq. 1 of the supplement, η = K μ (μ − μ_c)⁻²: the viscosity and its fit to simulated
+(μ, η) points (μ_c = the lowest observed μ by default, K fitted with its error; Fig. 1).
+
+Units: stresses σ in σ0 = F0/(6πa²); viscosities η relative to the solvent η0; shear rates
+γ̇ = σ/η in γ̇0 = F0/(6πη0a²); μ = σ_xy/P dimensionless; φ area fractions (docs/rheology.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import optimize
+
+from ..errors import ParameterError
+from .validate import _array
+
+
+def eq1_viscosity(mu, mu_c: float, K: float = 1.0) -> np.ndarray:
+    """Supplement Eq. 1: η = K μ (μ − μ_c)⁻² (relative viscosity, units of η0).
+
+    Valid for μ → μ_c⁺. Where μ ≤ μ_c there is no flowing state (shear jammed): ``inf``.
+    """
+    mu = np.asarray(mu, dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        eta = K * mu / (mu - mu_c) ** 2
+    return np.where(mu > mu_c, eta, np.inf)
+
+
+@dataclass(frozen=True)
+class Eq1Fit:
+    """Result of :func:`fit_eq1`.
+
+    ``K`` and ``K_err`` (1σ, from the scatter of ln η about the model, or the given errors),
+    ``mu_c`` (and ``mu_c_err``, 0 unless μ_c was fitted), ``n_used`` points entering the fit
+    (points at μ ≤ μ_c are excluded: Eq. 1 has no flowing state there), ``chi2_red`` the reduced
+    χ² of ln η (≈ 1 when ``eta_err`` is right), ``mu_c_mode`` "lowest", "given" or "fit".
+    """
+
+    K: float
+    K_err: float
+    mu_c: float
+    mu_c_err: float
+    n_used: int
+    chi2_red: float
+    mu_c_mode: str
+
+    def viscosity(self, mu) -> np.ndarray:
+        """η(μ) of the fitted Eq. 1."""
+        return eq1_viscosity(mu, self.mu_c, self.K)
+
+
+def fit_eq1(mu, eta, eta_err=None, *, mu_c: float | str = "lowest") -> Eq1Fit:
+    """Fit Eq. 1, η = K μ (μ − μ_c)⁻², to simulated (μ, η) pairs (Fig. 1).
+
+    ``mu`` (dimensionless stress anisotropy σ_xy/P) and ``eta`` (relative viscosity, η0) are
+    steady-state means over flowing states; points with non-finite η or μ (shear jammed: no steady flowing state) are ignored.
+    ``mu_c="lowest"`` (the supplement's choice, 0.285 there) takes the lowest observed μ, and that
+    point itself (where Eq. 1 diverges) leaves the fit; a float fixes μ_c; ``"fit"`` fits μ_c
+    too (nonlinear least squares, μ_c < min μ). K is fitted in ln η, weighted by
+    ``eta_err/eta`` if given (otherwise unweighted, error from the residual scatter).
+    """
+    mu = _array(mu, "mu", allow_nonfinite=True)
+    eta = _array(eta, "eta", allow_nonfinite=True)
+    if mu.shape != eta.shape:
+        raise ParameterError(f"mu and eta must have the same shape, got {mu.shape} and {eta.shape}")
+    if eta_err is None:
+        err = np.full_like(eta, np.nan)
+    else:
+        err = _array(eta_err, "eta_err", allow_nonfinite=True)
+        if err.shape != eta.shape:
+            raise ParameterError("eta_err must have the shape of eta")
+    ok = np.isfinite(eta) & (eta > 0) & np.isfinite(mu)
+    mu, eta, err = mu[ok], eta[ok], err[ok]
+    if mu.size < 2:
+        raise ParameterError(f"fit_eq1 needs at least 2 flowing (finite η > 0) points, got {mu.size}")
+    weighted = eta_err is not None and np.all(np.isfinite(err) & (err > 0))
+    sig_ln = err / eta if weighted else np.ones_like(eta)
+
+    if isinstance(mu_c, str):
+        if mu_c not in ("lowest", "fit"):
+            raise ParameterError(f"mu_c must be 'lowest', 'fit' or a float, got {mu_c!r}")
+        mode = mu_c
+    else:
+        mode = "given"
+        mu_c = float(mu_c)
+        if not np.isfinite(mu_c):
+            raise ParameterError("mu_c must be finite")
+
+    def lnK_given(mc):
+        use = mu > mc
+        g = np.log(mu[use] / (mu[use] - mc) ** 2)
+        w = 1.0 / sig_ln[use] ** 2
+        y = np.log(eta[use]) - g
+        lnK = np.sum(w * y) / np.sum(w)
+        return lnK, use, y, w
+
+    if mode in ("lowest", "given"):
+        mc = float(mu.min()) if mode == "lowest" else mu_c
+        lnK, use, y, w = lnK_given(mc)
+        n = int(use.sum())
+        if n < 1:
+            raise ParameterError(f"no point has μ > μ_c = {mc:g}")
+        res = (y - lnK) * np.sqrt(w)
+        dof = n - 1
+        chi2 = float(np.sum(res**2) / dof) if dof > 0 else float("nan")
+        if weighted:
+            var_lnK = 1.0 / np.sum(w)
+        else:
+            var_lnK = (np.sum((y - lnK) ** 2) / dof / n) if dof > 0 else float("nan")
+        K = float(np.exp(lnK))
+        return Eq1Fit(K, K * float(np.sqrt(var_lnK)), mc, 0.0, n, chi2, mode)
+
+    # mode == "fit": ln η = ln K + ln μ − 2 ln(μ − μ_c), μ_c < min μ
+    lo_mu = float(mu.min())
+    if mu.size < 3:
+        raise ParameterError("fitting μ_c needs at least 3 flowing points")
+
+    def resid(p):
+        lnK, mc = p
+        return (np.log(eta) - lnK - np.log(mu) + 2 * np.log(mu - mc)) / sig_ln
+
+    span = float(np.ptp(mu)) or 0.1
+    best = None
+    for frac in (0.05, 0.2, 0.5, 1.0):
+        mc0 = lo_mu - frac * span
+        lnK0 = float(np.mean(np.log(eta) - np.log(mu / (mu - mc0) ** 2)))
+        try:
+            r = optimize.least_squares(resid, [lnK0, mc0], bounds=([-np.inf, -np.inf], [np.inf, lo_mu - 1e-12 * max(1, abs(lo_mu))]))
+        except ValueError:
+            continue
+        if best is None or r.cost < best.cost:
+            best = r
+    if best is None:
+        raise ValueError("Eq. 1 fit with free μ_c did not converge")
+    n = mu.size
+    dof = n - 2
+    J = best.jac
+    cov = np.linalg.pinv(J.T @ J)
+    chi2 = float(2 * best.cost / dof) if dof > 0 else float("nan")
+    if not weighted and dof > 0:
+        cov = cov * chi2
+    lnK, mc = best.x
+    K = float(np.exp(lnK))
+    return Eq1Fit(K, K * float(np.sqrt(cov[0, 0])), float(mc), float(np.sqrt(cov[1, 1])), n, chi2, "fit")

@@ -1,0 +1,149 @@
+"""What ``forcespace info`` prints: a walk over a results file (provenance, schema, per point
+what each stage holds: counts, shapes, key scalars with units)."""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+
+from .. import io
+from ..io import (
+    POINT_STAGES,
+    STUDY_STAGES,
+    list_points,
+    point_group,
+    read_attrs,
+    read_provenance,
+)
+from .snapshot import list_snapshots
+
+__all__ = ["describe"]
+
+_ROOT_KEYS = ("file_kind", "schema_version", "package_version", "created_utc", "hostname", "platform",
+              "python_version", "numpy_version", "h5py_version", "hdf5_version")
+_INTERNAL_ATTRS = {"record", "columns", "n_rows", "scalar_units", "units", "stress_units", "meta"}
+
+
+def _fmt(value) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, np.ndarray):
+        return np.array2string(value, precision=4, threshold=6) if value.size <= 6 else f"array{value.shape}"
+    text = str(value)
+    return text if len(text) <= 100 else text[:97] + "..."
+
+
+def _scalar_units(g) -> dict:
+    units = {}
+    if "scalar_units" in g.attrs:
+        units.update(io.read_attr(g, "scalar_units"))
+    for k in g.attrs:
+        if k.endswith("_units"):
+            units[k[: -len("_units")]] = str(io.read_attr(g, k))
+    return units
+
+
+def _describe_attrs(g, indent: str) -> list[str]:
+    units = _scalar_units(g)
+    out = []
+    for k, v in read_attrs(g).items():
+        if k in _INTERNAL_ATTRS or k.endswith("_units"):
+            continue
+        u = f" [{units[k]}]" if k in units else ""
+        out.append(f"{indent}{k} = {_fmt(v)}{u}")
+    return out
+
+
+def _describe_dataset(name: str, ds: h5py.Dataset, indent: str) -> str:
+    units = io.read_attr(ds, "units", "?")
+    if ds.size == 1:
+        return f"{indent}{name} = {_fmt(ds[()].item() if ds.shape else ds[()])} [{units}]"
+    return f"{indent}{name}: {ds.dtype} {ds.shape} [{units}]"
+
+
+def _describe_table(name: str, g: h5py.Group, indent: str) -> list[str]:
+    cols = io.read_attr(g, "columns")
+    n = int(g.attrs.get("n_rows", 0))
+    out = [f"{indent}{name}: table, {n} rows x {len(cols)} columns"]
+    for c in cols:
+        ds = g[c]
+        line = f"{indent}  {c} [{io.read_attr(ds, 'units', '?')}]"
+        if n and ds.dtype.kind in "biuf":
+            col = ds[()]
+            line += f": {_fmt(float(np.min(col)))} .. {_fmt(float(np.max(col)))}"
+            if n > 1:
+                line += f" (mean {_fmt(float(np.mean(col)))}, last {_fmt(float(col[-1]))})"
+        out.append(line)
+    return out
+
+
+def _describe_snapshots(name: str, g: h5py.Group, names: list[str], indent: str) -> list[str]:
+    shots = [g[k] for k in names]
+    n = sorted({s["positions"].shape[0] for s in shots})
+    m = [s["pairs"].shape[0] for s in shots]
+    strain = [float(s.attrs.get("strain", np.nan)) for s in shots]
+    kinds = sorted({k for s in shots if "forces" in s for k in s["forces"]})
+    contacts = [int(np.count_nonzero(s["contact_state"][()])) for s in shots]
+    return [
+        f"{indent}{name}: {len(shots)} snapshots, N = {', '.join(map(str, n))} particles, "
+        f"{min(m)}..{max(m)} pairs, {min(contacts)}..{max(contacts)} contacts, strain {_fmt(min(strain))}..{_fmt(max(strain))} [1]",
+        f"{indent}  force kinds (force of i on j) [F0]: {', '.join(kinds) or 'none'}",
+    ]
+
+
+def _describe_group(g: h5py.Group, indent: str, max_items: int, depth: int) -> list[str]:
+    out = _describe_attrs(g, indent)
+    snap_names = list_snapshots(g)
+    if snap_names:
+        out += _describe_snapshots("snapshots", g, snap_names, indent)
+    children = [(k, v) for k, v in g.items() if k not in snap_names]
+    for k, v in children[:max_items]:
+        if isinstance(v, h5py.Dataset):
+            out.append(_describe_dataset(k, v, indent))
+        elif io.record_kind(v) == "table":
+            out += _describe_table(k, v, indent)
+        elif io.record_kind(v) == "snapshot":
+            out += _describe_snapshots(k, g, [k], indent)
+        elif list_snapshots(v) and len(list_snapshots(v)) == len(v):
+            out += _describe_snapshots(k + "/", v, list_snapshots(v), indent)
+        elif depth <= 0:
+            out.append(f"{indent}{k}/: {len(v)} entries")
+        else:
+            out.append(f"{indent}{k}/")
+            out += _describe_group(v, indent + "  ", max_items, depth - 1)
+    if len(children) > max_items:
+        out.append(f"{indent}... and {len(children) - max_items} more")
+    return out
+
+
+def describe(f: h5py.File, max_items: int = 8) -> list[str]:
+    """Lines describing a results file (what ``forcespace info`` prints): provenance, schema,
+    the recorded runs, and per point what each stage holds (counts, shapes, key scalars with
+    units)."""
+    attrs = read_attrs(f)
+    out = [f"file: {f.filename}"]
+    for k in _ROOT_KEYS:
+        if k in attrs:
+            out.append(f"  {k}: {attrs[k]}")
+    runs = read_provenance(f)
+    out.append(f"runs: {len(runs)}")
+    for r in runs[-max_items:]:
+        stage = f" {r['stage']}" if r.get("stage") else ""
+        out.append(f"  {r.get('time_utc', '?')}{stage}: params {_fmt(io.to_json(r['params']))}; seeds {_fmt(io.to_json(r['seeds']))}")
+    points = list_points(f)
+    out.append(f"points: {len(points)}")
+    for phi, stress in points:
+        g = point_group(f, phi, stress)
+        out.append(f"  phi = {phi:.4f}, sigma = {stress:.6g} [sigma0]")
+        stages = [s for s in POINT_STAGES if s in g]
+        others = [k for k in g if k not in POINT_STAGES]
+        if not stages and not others:
+            out.append("    (empty)")
+        for s in stages + others:
+            out.append(f"    {s}/")
+            out += _describe_group(g[s], "      ", max_items, depth=2)
+    for s in STUDY_STAGES:
+        if s in f:
+            out.append(f"{s}/")
+            out += _describe_group(f[s], "  ", max_items, depth=2)
+    return out

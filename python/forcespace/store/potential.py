@@ -1,0 +1,42 @@
+"""``<point>/potential/``: the tabulated pair potential V2 of the vertex gas (docs/results-file.md,
+"potential/"; docs/vertex-gas.md): datasets ``x_nodes``, ``y_nodes`` [<|f|>] (uniform,
+symmetric about 0), ``v2`` [1] (V2 = −ln g2 in k_B T at the nodes, axis 0 = h_x); attributes
+``h_hc``, ``h_co``, ``steepness`` (Eqs. 22–23; None = off), ``range`` (V = 0 beyond, heights),
+``interpolation = "bilinear"``, ``height_units``.
+"""
+
+from __future__ import annotations
+
+import h5py
+
+from .. import io
+from ..errors import ParameterError
+from ..potential import STEEPNESS, PairPotential
+
+__all__ = ["write_potential", "read_potential"]
+
+
+def write_potential(group, potential: PairPotential) -> None:
+    """Write a tabulated potential to a ``<point>/potential`` group (docs/results-file.md):
+    datasets ``x_nodes``, ``y_nodes`` [<|f|>], ``v2`` [1] (k_B T), attrs h_hc, h_co, steepness,
+    range (height units), interpolation = "bilinear"."""
+    if potential.table is None:
+        raise ParameterError("only tabulated potentials can be written (got an analytic one)")
+    x, y, v = potential.table
+    io.write_array(group, "x_nodes", x, "<|f|>")
+    io.write_array(group, "y_nodes", y, "<|f|>")
+    io.write_array(group, "v2", v, "1")
+    d = potential.description
+    io.write_attrs(group, dict(h_hc=d.get("h_hc"), h_co=d.get("h_co"), steepness=d.get("steepness"),
+                               range=d.get("range"), interpolation="bilinear", height_units="<|f|>"))
+
+
+def read_potential(group: h5py.Group, *, steepness: float = STEEPNESS) -> PairPotential:
+    """The tabulated potential written by :func:`write_potential` (``steepness``: the Fermi
+    steepness when the record has none, as files written before it was stored)."""
+    x = io.read_array(group, "x_nodes")[0]
+    y = io.read_array(group, "y_nodes")[0]
+    v = io.read_array(group, "v2")[0]
+    a = io.read_attrs(group)
+    return PairPotential.from_table(x, y, v, h_hc=a.get("h_hc"), h_co=a.get("h_co"),
+                                    steepness=a.get("steepness", steepness), range=a.get("range"))

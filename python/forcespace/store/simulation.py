@@ -1,0 +1,164 @@
+"""``<point>/simulation/``: the simulator's (or an import's) output (docs/results-file.md).
+
+* ``timeseries`` — table, one row per output step (units: :data:`forcespace.trajectory.TIMESERIES_UNITS`
+  for the simulator, the importer's own for LF_DEM);
+* ``summary`` — group whose attributes are the steady-state summary (``outcome``, means and
+  block errors, …);
+* ``snapshots/NNNN`` — snapshot records (:mod:`forcespace.store.snapshot`);
+* ``checkpoint`` — the state a run resumes from: datasets ``positions`` [a], ``radii`` [a],
+  ``contact_pairs`` [1], ``contact_stretch`` [a]; attributes ``lx``, ``ly``, ``strain``,
+  ``time``, ``step``, ``kn``, ``params``;
+* attributes ``outcome``, ``params`` (the simulator) or ``source`` (an import).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import h5py
+import numpy as np
+
+from .. import io
+from ..trajectory import TIMESERIES_UNITS, SimulationResult
+from .snapshot import list_snapshots, read_snapshot, read_snapshots, write_snapshot
+
+__all__ = ["write_simulation", "read_simulation", "read_checkpoint", "read_timeseries", "read_summary",
+           "read_outcome", "write_import", "copy_simulation", "has_checkpoint", "steady_snapshots"]
+
+
+def _stage(point: h5py.Group, create: bool = False) -> h5py.Group:
+    return io.stage_group(point, "simulation", create=create)
+
+
+def write_simulation(point: h5py.Group, *, params: dict, timeseries: dict, checkpoint: dict, snapshots: list,
+                     summary: dict | None, outcome: str) -> h5py.Group:
+    """Write (or update) the simulator's records of ``point``: the time series (units of
+    :data:`~forcespace.trajectory.TIMESERIES_UNITS`), the snapshots not yet stored (numbered in
+    order), the checkpoint (replaced), the attributes ``outcome`` and ``params`` and, when
+    ``summary`` is given (the run ended), the ``summary`` group and a provenance record."""
+    g = _stage(point, create=True)
+    if timeseries:
+        io.write_table(g, "timeseries", timeseries, {k: TIMESERIES_UNITS[k] for k in timeseries})
+    sg = g.require_group("snapshots")
+    for k, s in enumerate(snapshots):
+        name = f"{k:04d}"
+        if name not in sg:
+            write_snapshot(sg, s, name)
+    if "checkpoint" in g:
+        del g["checkpoint"]
+    c = g.create_group("checkpoint")
+    io.write_array(c, "positions", checkpoint["positions"], "a")
+    io.write_array(c, "radii", checkpoint["radii"], "a")
+    io.write_array(c, "contact_pairs", np.asarray(checkpoint["contact_pairs"], dtype=np.int64).reshape(-1, 2), "1")
+    io.write_array(c, "contact_stretch", np.asarray(checkpoint["contact_stretch"]).reshape(-1, 2), "a")
+    io.write_attrs(c, {"lx": float(checkpoint["lx"]), "ly": float(checkpoint["ly"]),
+                       "strain": float(checkpoint["strain"]), "time": float(checkpoint["time"]),
+                       "step": int(checkpoint["step"]), "kn": float(checkpoint["kn"]), "params": dict(params)})
+    io.write_attrs(g, {"outcome": outcome, "params": dict(params)})
+    if summary is not None:
+        if "summary" in g:
+            del g["summary"]
+        io.write_attrs(g.create_group("summary"), summary)
+        io.write_provenance(point.file, params, {"packing": int(params["seed"])}, stage="simulation")
+    return g
+
+
+def has_checkpoint(point: h5py.Group) -> bool:
+    """Whether the point holds a simulator checkpoint to resume from."""
+    return "simulation" in point and "checkpoint" in point["simulation"]
+
+
+def read_checkpoint(point: h5py.Group) -> dict | None:
+    """The checkpoint state of ``point`` (keys ``positions``, ``radii``, ``lx``, ``ly``,
+    ``strain``, ``time``, ``step``, ``kn``, ``contact_pairs``, ``contact_stretch``, ``params``),
+    or None when there is none."""
+    if not has_checkpoint(point):
+        return None
+    c = point["simulation"]["checkpoint"]
+    a = io.read_attrs(c)
+    return dict(positions=io.read_array(c, "positions")[0], radii=io.read_array(c, "radii")[0],
+                lx=a["lx"], ly=a["ly"], strain=a["strain"], time=a["time"], step=a["step"], kn=a["kn"],
+                contact_pairs=io.read_array(c, "contact_pairs")[0].astype(np.int64).reshape(-1, 2),
+                contact_stretch=io.read_array(c, "contact_stretch")[0].astype(np.float64).reshape(-1, 2),
+                params=a.get("params"))
+
+
+def read_timeseries(point: h5py.Group) -> dict[str, np.ndarray]:
+    """Column → 1D array of ``simulation/timeseries`` (empty dict when absent)."""
+    g = point.get("simulation")
+    if g is None or "timeseries" not in g:
+        return {}
+    return {k: np.asarray(v) for k, v in io.read_table(g, "timeseries").items()}
+
+
+def read_summary(point: h5py.Group) -> dict:
+    """The attributes of ``simulation/summary`` (empty dict when absent)."""
+    g = point.get("simulation")
+    return io.read_attrs(g["summary"]) if g is not None and "summary" in g else {}
+
+
+def read_outcome(point: h5py.Group) -> bool | None:
+    """Whether the run shear jammed: the summary's ``jammed`` flag when an importer or a stand-in
+    wrote one, else ``outcome == "jammed"`` (the simulator); None when neither is recorded."""
+    a = read_summary(point)
+    if "jammed" in a:
+        return bool(a["jammed"])
+    if "outcome" in a:  # the simulator: "finished" | "jammed" | "interrupted"
+        return a["outcome"] == "jammed"
+    return None
+
+
+def read_simulation(point: h5py.Group) -> SimulationResult:
+    """The simulator's records of ``point`` as a :class:`~forcespace.trajectory.SimulationResult`
+    (time series, summary, snapshots, outcome, checkpoint state, parameters)."""
+    g = _stage(point)
+    snaps = [s for _, s in read_snapshots(g["snapshots"])] if "snapshots" in g else []
+    attrs = io.read_attrs(g)
+    summary = read_summary(point)
+    return SimulationResult(read_timeseries(point), summary, snaps, str(summary.get("outcome", attrs.get("outcome", ""))),
+                            read_checkpoint(point) or {}, dict(attrs.get("params") or {}),
+                            float(summary.get("steps_per_second", float("nan"))))
+
+
+def steady_snapshots(point: h5py.Group, transient: float) -> list[tuple[str, object]]:
+    """``(name, Snapshot)`` of every snapshot at strain ≥ ``transient``, in order."""
+    g = _stage(point)
+    if "snapshots" not in g:
+        return []
+    out = []
+    for name in list_snapshots(g["snapshots"]):
+        snap = read_snapshot(g["snapshots"][name])
+        if snap.strain >= transient:
+            out.append((name, snap))
+    return out
+
+
+def write_import(point: h5py.Group, snapshots: Iterable, timeseries: dict, units: dict, source: dict,
+                 *, on_snapshot=None) -> int:
+    """Replace ``point``'s ``simulation/`` snapshots and time series with imported ones
+    (snapshots streamed one at a time, numbered from 0000; ``on_snapshot(snapshot)`` is called
+    before each is written) and set its ``source`` attribute. Returns the number of snapshots."""
+    sim = _stage(point, create=True)
+    for name in ("snapshots", "timeseries"):
+        if name in sim:
+            del sim[name]
+    shots = sim.create_group("snapshots")
+    n = 0
+    for snap in snapshots:
+        if on_snapshot is not None:
+            on_snapshot(snap)
+        write_snapshot(shots, snap, f"{n:04d}")
+        n += 1
+    if timeseries:
+        io.write_table(sim, "timeseries", timeseries, units)
+    io.write_attrs(sim, {"source": source})
+    return n
+
+
+def copy_simulation(src_point: h5py.Group, dst_point: h5py.Group) -> int:
+    """Copy the whole ``simulation/`` group of ``src_point`` (another file) into ``dst_point``,
+    replacing it; returns the number of snapshots copied."""
+    if "simulation" in dst_point:
+        del dst_point["simulation"]
+    src_point.file.copy(src_point["simulation"], dst_point, name="simulation")
+    return len(dst_point["simulation"].get("snapshots", {}))

@@ -1,0 +1,59 @@
+"""``<point>/theory/``: the theory's μ at a point and the free energy it comes from
+(docs/results-file.md, "theory/"): datasets ``mu_grid`` [1], ``epsilon``, ``epsilon_err``
+(Eq. 28) and ``free_energy`` [kT], ``convergence_n_mc`` [1] and ``convergence_epsilon`` [kT]
+(Fig. 15b) — where computed — and the summary as attributes (``mu_theory``, ``mu_theory_err``,
+``method``, …). Read back as a :class:`forcespace.freeenergy.TheoryResult`.
+"""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+
+from .. import io
+from ..freeenergy import TheoryResult
+
+__all__ = ["write_theory", "read_theory", "read_mu_theory", "write_free_energy"]
+
+_ARRAYS = (("mu_grid", "1"), ("epsilon", "kT"), ("epsilon_err", "kT"), ("free_energy", "kT"))
+
+
+def write_theory(stage: h5py.Group, theory: TheoryResult) -> None:
+    """Write a :class:`~forcespace.freeenergy.TheoryResult` into the ``theory/`` stage group."""
+    for name, units in _ARRAYS:
+        value = getattr(theory, name)
+        if value is not None:
+            io.write_array(stage, name, np.asarray(value), units)
+    if theory.convergence is not None:
+        ch, conv = theory.convergence
+        io.write_array(stage, "convergence_n_mc", np.asarray(ch, dtype=float), "1")
+        io.write_array(stage, "convergence_epsilon", np.asarray(conv), "kT")
+    io.write_attrs(stage, theory.summary)
+
+
+def read_theory(stage: h5py.Group) -> TheoryResult:
+    """The record :func:`write_theory` wrote."""
+    arrays = {name: io.read_array(stage, name)[0] if name in stage else None for name, _ in _ARRAYS}
+    conv = None
+    if "convergence_n_mc" in stage:
+        conv = (io.read_array(stage, "convergence_n_mc")[0], io.read_array(stage, "convergence_epsilon")[0])
+    return TheoryResult(summary=io.read_attrs(stage), convergence=conv, **arrays)
+
+
+def read_mu_theory(point: h5py.Group) -> float | None:
+    """``mu_theory`` of a point group (None when the point has no finite one)."""
+    if "theory" not in point:
+        return None
+    v = io.read_attr(point["theory"], "mu_theory")
+    if v is None:
+        return None
+    v = float(v)
+    return v if np.isfinite(v) else None
+
+
+def write_free_energy(stage: h5py.Group, mus, F, result: dict, n_vertices: int, pressure: float) -> None:
+    """F(μ) on a grid and the minimum of :func:`forcespace.freeenergy.mu_theory` (``result``)
+    with ``n_vertices`` and ``pressure`` as a theory record (the former
+    ``forcespace.freeenergy.write_theory``; same layout as :func:`write_theory`)."""
+    write_theory(stage, TheoryResult(summary=dict(result, n_vertices=int(n_vertices), pressure=float(pressure)),
+                                     mu_grid=np.asarray(mus), free_energy=np.asarray(F)))

@@ -1,0 +1,98 @@
+"""A simulation's output as objects: the time-series columns and their units, the steady-state
+summary, the checkpoint state and :class:`SimulationResult` (what :func:`forcespace.simulate`
+returns and :func:`forcespace.store.read_simulation` reads back).
+
+Units (docs/conventions.md): lengths in ``a``, time in ``6πη0a²/F0``, rates in ``F0/(6πη0a²)``,
+stresses in ``σ0`` (tension-positive: ``shear_stress`` = σ_xy, ``particle_pressure`` =
+−(σ_xx + σ_yy)/2 > 0), viscosities in ``η0``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .averages import block_average
+
+__all__ = ["TIMESERIES_UNITS", "SUMMARY_KEYS", "TIMING_PARTS", "SimulationResult", "steady_state_summary",
+           "default_transient"]
+
+#: Units of every time-series column.
+TIMESERIES_UNITS = {
+    "strain": "1",
+    "time": "6*pi*eta0*a^2/F0",
+    "shear_rate": "F0/(6*pi*eta0*a^2)",
+    "viscosity": "eta0",
+    "viscosity_hydro": "eta0",
+    "viscosity_contact": "eta0",
+    "viscosity_repulsion": "eta0",
+    "sigma_xx": "sigma0",
+    "shear_stress": "sigma0",
+    "sigma_yy": "sigma0",
+    "particle_pressure": "sigma0",
+    "mu": "1",
+    "N1": "sigma0",
+    "contact_number": "1",
+    "frictional_fraction": "1",
+    "max_overlap": "1",
+    "min_gap": "1",
+    "dt": "6*pi*eta0*a^2/F0",
+    "kn": "F0/a",
+    "solve_residual": "1",
+    "stress_error": "1",
+    "coulomb_ratio": "1",
+}
+
+#: Quantities averaged in the steady-state summary.
+SUMMARY_KEYS = ("viscosity", "viscosity_hydro", "viscosity_contact", "viscosity_repulsion", "shear_rate",
+                "mu", "particle_pressure", "N1", "contact_number", "frictional_fraction")
+
+#: Parts of a step timed by the engine (``SimulationResult.meta["timings_s"]``, wall seconds of
+#: this call's process): pair search + symbolic analysis, assembly of forces and blocks, numeric
+#: factorization, the three back-solves, the rest (residual check, stresses, γ̇).
+TIMING_PARTS = ("search_symbolic", "assembly", "factorization", "solves", "rest")
+
+
+@dataclass
+class SimulationResult:
+    """What :func:`forcespace.simulate` returns.
+
+    ``timeseries``: dict column → 1D array (one row every ``record_every`` strain; columns and
+    units in :data:`TIMESERIES_UNITS`). ``summary``: steady-state means and errors
+    (``<key>`` and ``<key>_err`` for :data:`SUMMARY_KEYS`), ``transient`` (strain discarded),
+    ``n_rows``. ``snapshots``: :class:`forcespace.Snapshot` list at the requested strains.
+    ``outcome``: ``"finished"``, ``"jammed"`` (γ̇ ≈ 0 under the imposed stress: shear jammed)
+    or ``"interrupted"`` (Ctrl-C; everything computed so far is kept). ``checkpoint``: the state
+    to resume from. ``steps_per_second``, ``wall_time`` (s). ``meta``: ``timings_s`` (wall seconds
+    by :data:`TIMING_PARTS`) and ``symbolic_analyses`` (pattern rebuilds).
+    """
+
+    timeseries: dict
+    summary: dict
+    snapshots: list
+    outcome: str
+    checkpoint: dict
+    params: dict
+    steps_per_second: float = float("nan")
+    wall_time: float = 0.0
+    meta: dict = field(default_factory=dict)
+
+
+def default_transient(strain: float) -> float:
+    """The strain excluded from the summary when none is given: a third of the run, at least 1
+    strain unit when the run is longer than 3."""
+    return strain / 3.0 if strain <= 3.0 else max(1.0, strain / 3.0)
+
+
+def steady_state_summary(timeseries: dict, transient: float) -> dict:
+    """Means ± block-averaging errors (:func:`forcespace.averages.block_average`) of
+    :data:`SUMMARY_KEYS` over rows with strain ≥ ``transient``."""
+    s = np.asarray(timeseries.get("strain", []))
+    keep = s >= transient
+    out = {"transient": float(transient), "n_rows": int(keep.sum())}
+    for k in SUMMARY_KEYS:
+        m, e = block_average(np.asarray(timeseries[k])[keep]) if keep.any() else (float("nan"), float("nan"))
+        out[k] = m
+        out[k + "_err"] = e
+    return out
