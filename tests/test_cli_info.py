@@ -9,8 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from forcespace import cli, io
-from forcespace import store
+from forcespace import cli, io, store
 from forcespace.lfdem import read_lfdem
 
 DATA = Path(__file__).parent / "data" / "lfdem"

@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 import forcespace as fs
-from forcespace import store
-from forcespace import cli, io
+from forcespace import cli, io, store
 
 BASE = ["simulate", "--phi", "0.74", "--stress", "10", "--n", "40", "--seed", "3", "--quiet"]
 

@@ -97,6 +97,7 @@ def test_grid_larger_than_the_box_is_rejected_naming_h_max():
 
 def test_average_over_tilings_uses_each_snapshot_box():
     from tiling_networks import delaunay_network
+
     from forcespace.tiling import tile
 
     tilings = [tile(delaunay_network(60, seed=s, strain=0.2,

@@ -4,8 +4,7 @@ import numpy as np
 import pytest
 
 from forcespace.correlation import G2
-from forcespace.fitting import (clustering_intensity, clustering_length, eq18, fit_eq18, fit_g2,
-                                peak_height)
+from forcespace.fitting import clustering_intensity, clustering_length, eq18, fit_eq18, fit_g2, peak_height
 
 FIG7 = (5.17576, 0.438877, 43.8752)
 

@@ -5,9 +5,9 @@ import os
 import numpy as np
 import pytest
 
+from forcespace import Cell
 from forcespace import freeenergy as fe
 from forcespace.potential import PairPotential
-from forcespace import Cell
 from forcespace.vertexgas import VertexGas, box_area, gamma_box
 
 
@@ -90,9 +90,8 @@ def test_bad_input():
 
 
 def test_results_file_stages_and_pictures_round_trip(tmp_path):
-    from forcespace import io
+    from forcespace import io, store
     from forcespace.plots import montecarlo as pm
-    from forcespace import store
     from forcespace.store import write_potential
 
     p = PairPotential.gaussian(1.0, 1.0, 3.0)

@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 
 import forcespace
-from forcespace import store
-from forcespace import io
+from forcespace import io, store
 from forcespace.snapshot import FORCE_KINDS, Snapshot
 
 

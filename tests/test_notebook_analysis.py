@@ -7,9 +7,10 @@ import pytest
 nbformat = pytest.importorskip("nbformat")
 nbclient = pytest.importorskip("nbclient")
 
+from lfdem_sample import DATA  # noqa: E402
+
 from forcespace import pipeline as pl  # noqa: E402
 from forcespace.config import load_config  # noqa: E402
-from lfdem_sample import DATA  # noqa: E402
 
 NOTEBOOK = Path(__file__).resolve().parent.parent / "notebooks" / "analysis.ipynb"
 

@@ -7,11 +7,11 @@ simulator is installed, a tiny simulated point runs too.
 
 import numpy as np
 import pytest
+from lfdem_sample import DATA as SAMPLE_PREFIX  # tests/lfdem_sample.py (io engineer)
 
 from forcespace import io as fio
 from forcespace import pipeline as pl
 from forcespace.config import load_config
-from lfdem_sample import DATA as SAMPLE_PREFIX  # tests/lfdem_sample.py (io engineer)
 
 
 @pytest.fixture(scope="module")

@@ -99,8 +99,8 @@ def test_ibi_matches_the_target_g2_at_higher_density():
     # Target: g2 of a dense gas (1200 vertices in A = 2275) with a known soft repulsion (an
     # attraction without a core collapses into clusters and has no reproducible g2). Then
     # V2 = −ln g2_target misses it (density effects); IBI must reduce the mismatch.
-    from forcespace.correlation import g2 as measure_g2
     from forcespace.boltzmann_inversion import iterative_boltzmann_inversion
+    from forcespace.correlation import g2 as measure_g2
 
     true = PairPotential.gaussian(2.5, 0.25, 1.2)
     gas = VertexGas(true, 0.3, 1200, box_every=0, step=0.1, seed=1)

@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 import forcespace as fs
-from forcespace import store
-from forcespace import io
+from forcespace import io, store
 from forcespace.simulate import TIMING_PARTS, block_average
 
 FAST = dict(n=40, progress=False)

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+from tiling_networks import delaunay_network, triangular_lattice
 
 from forcespace import Snapshot
 from forcespace.tiling import gamma_from_virial, tile
-from tiling_networks import delaunay_network, triangular_lattice
 
 
 def _virial(snap):

@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
+from tiling_networks import delaunay_network, triangular_lattice
 
 from forcespace import Snapshot
 from forcespace.tiling import find_crossings, tile
-from tiling_networks import delaunay_network, triangular_lattice
 
 
 @pytest.fixture(scope="module")

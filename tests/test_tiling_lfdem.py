@@ -1,10 +1,10 @@
 """Tilings of real networks: the LF_DEM sample (N = 500, φ = 0.78, σ = 10σ0)."""
 
+import lfdem_sample
 import numpy as np
 import pytest
 
 from forcespace.tiling import tile
-import lfdem_sample
 
 
 @pytest.mark.parametrize("k", [0, 1])

@@ -2,12 +2,12 @@
 
 import os
 
+import lfdem_sample
 import numpy as np
 import pytest
 
 from forcespace.plots.tiling import plot_network_and_tiling, save_network_and_tiling
 from forcespace.tiling import tile
-import lfdem_sample
 
 
 def test_picture_of_the_lfdem_sample(tmp_path):

@@ -1,11 +1,11 @@
 """tiling/NNNN records of the results file: a tiling survives the round trip."""
 
+import lfdem_sample
 import numpy as np
 
 from forcespace import io
 from forcespace.store import read_tiling, write_tiling
 from forcespace.tiling import tile
-import lfdem_sample
 
 
 def test_tiling_record_round_trip(tmp_path):

@@ -14,9 +14,9 @@ try:
 except PackageNotFoundError:  # running from a source tree
     __version__ = "0.0.0+unknown"
 
-from .errors import ForcespaceError, NumericalError, ParameterError  # noqa: E402
 from .cell import Cell  # noqa: E402
 from .correlation import g2, lobe_angles, radial_g2  # noqa: E402
+from .errors import ForcespaceError, NumericalError, ParameterError  # noqa: E402
 from .fitting import fit_eq18, fit_g2  # noqa: E402
 from .lfdem import read_lfdem  # noqa: E402
 from .simulate import simulate  # noqa: E402

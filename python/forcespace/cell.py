@@ -88,7 +88,7 @@ class Cell:
         self._kind = _kind
 
     @classmethod
-    def lees_edwards(cls, lx: float, ly: float, strain: float = 0.0) -> "Cell":
+    def lees_edwards(cls, lx: float, ly: float, strain: float = 0.0) -> Cell:
         """Lees–Edwards box ``a = (Lx, 0)``, ``b = (Δ, Ly)``, ``Δ = strain·Ly mod Lx``.
 
         ``lx``, ``ly`` in units of the small radius ``a``; ``strain`` (γ) dimensionless.
@@ -99,7 +99,7 @@ class Cell:
         return self
 
     @classmethod
-    def from_gamma(cls, gamma) -> "Cell":
+    def from_gamma(cls, gamma) -> Cell:
         """Force-space box from Γ (2×2): columns ``Γx = (Γxx, Γyx)`` and ``Γy = (Γxy, Γyy)``,
         i.e. ``gamma[:, 0]`` and ``gamma[:, 1]``; heights in units of the mean edge force."""
         g = np.asarray(gamma, dtype=np.float64)

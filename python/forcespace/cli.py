@@ -35,7 +35,7 @@ from . import params as _params
 from .errors import ForcespaceError
 
 #: Registered subcommands, in the order they appear in ``forcespace --help``.
-COMMANDS: dict[str, "_Command"] = {}
+COMMANDS: dict[str, _Command] = {}
 
 
 @dataclass

@@ -85,7 +85,7 @@ class Snapshot:
         shear_rate: float = float("nan"),
         stress: float = float("nan"),
         meta: dict | None = None,
-    ) -> "Snapshot":
+    ) -> Snapshot:
         """Build and validate a snapshot from plain arrays.
 
         ``cell`` is a :class:`forcespace.Cell`, a (2, 2) matrix whose columns are the lattice

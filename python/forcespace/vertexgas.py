@@ -54,7 +54,9 @@ class Trace:
 
 
 def _merge(parts):
-    cat = lambda k: np.concatenate([np.asarray(p[k]) for p in parts]) if parts else np.zeros(0)
+    def cat(k):
+        return np.concatenate([np.asarray(p[k]) for p in parts]) if parts else np.zeros(0)
+
     ta = sum(p["translate_attempted"] for p in parts)
     tacc = sum(p["translate_accepted"] for p in parts)
     ba = sum(p["box_attempted"] for p in parts)

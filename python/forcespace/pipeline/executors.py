@@ -10,10 +10,10 @@ from __future__ import annotations
 import multiprocessing
 import os
 import uuid
+from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 from .. import io
 from ..config import Config

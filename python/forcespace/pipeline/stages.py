@@ -13,8 +13,8 @@ sent to process-pool or Dask workers; tests pass stand-in stages of their own.
 from __future__ import annotations
 
 import importlib
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 

@@ -4,7 +4,7 @@ theory's flow curves) and write ``/rheology`` (:func:`forcespace.store.write_rhe
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

@@ -27,8 +27,8 @@ from the stage summaries named in :data:`SCALAR_FIGURES`. Everything is read thr
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 

@@ -35,7 +35,15 @@ from __future__ import annotations
 
 from .bgp import BoyerGuazzelliPouliquen
 from .eq1 import Eq1Fit, eq1_viscosity, fit_eq1
-from .flow import DSTCrossings, PhaseDiagram, dst_crossings, log_slope, phase_diagram_from_curves, shear_jamming_stress, shear_rate
+from .flow import (
+    DSTCrossings,
+    PhaseDiagram,
+    dst_crossings,
+    log_slope,
+    phase_diagram_from_curves,
+    shear_jamming_stress,
+    shear_rate,
+)
 from .steady import SteadyState, steady_state
 from .study import FLOW_UNITS, StudyRheology, analyse_study, flow_row
 from .theory import MU_C_PHI, MU_C_SIGMA, TheoryFlow, theory_flow

@@ -19,8 +19,8 @@ linearly interpolated: robust for noisy data, first-order accurate.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 from scipy import interpolate, optimize
