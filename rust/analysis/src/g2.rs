@@ -201,7 +201,10 @@ fn check(cell: &Cell, points: &[Vec2], grid: &BinGrid) -> Result<()> {
         return Err(bad(
             name,
             value,
-            &format!("0 < {name} <= {lim} (half the cell's smallest width{})", if name == "half_width" { " over √2" } else { "" }),
+            &format!(
+                "0 < {name} <= {lim} (half the cell's smallest width{})",
+                if name == "half_width" { " over √2" } else { "" }
+            ),
         ));
     }
     Ok(())
@@ -262,12 +265,7 @@ pub fn pair_histogram(cell: &Cell, points: &[Vec2], grid: &BinGrid) -> Result<Pa
 
 /// [`pair_histogram`] with an explicit pair search (results are identical, only the speed
 /// differs).
-pub fn pair_histogram_with(
-    cell: &Cell,
-    points: &[Vec2],
-    grid: &BinGrid,
-    search: PairSearch,
-) -> Result<PairHistogram> {
+pub fn pair_histogram_with(cell: &Cell, points: &[Vec2], grid: &BinGrid, search: PairSearch) -> Result<PairHistogram> {
     check(cell, points, grid)?;
     let cutoff = grid.cutoff().min(cell.max_cutoff());
     let list = CellList::new(cell, cutoff, points)?; // also validates the points

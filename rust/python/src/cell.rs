@@ -47,6 +47,9 @@ pub struct PyCell {
     pub(crate) inner: Cell,
 }
 
+/// Wrapped points (or minimum images) and their lattice offsets.
+type ImageArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i32>>);
+
 type PairArrays<'py> = (
     Bound<'py, PyArray1<i64>>,
     Bound<'py, PyArray1<i64>>,
@@ -99,21 +102,15 @@ impl PyCell {
         py: Python<'py>,
         points: PyReadonlyArray2<'py, f64>,
         box_domain: bool,
-    ) -> Result<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i32>>)> {
+    ) -> Result<ImageArrays<'py>> {
         let pts = points_from(&points, "points")?;
-        let (w, o): (Vec<Vec2>, Vec<[i32; 2]>) = pts
-            .iter()
-            .map(|p| if box_domain { self.inner.wrap_box(*p) } else { self.inner.wrap(*p) })
-            .unzip();
+        let (w, o): (Vec<Vec2>, Vec<[i32; 2]>) =
+            pts.iter().map(|p| if box_domain { self.inner.wrap_box(*p) } else { self.inner.wrap(*p) }).unzip();
         Ok((to_array(&w).into_pyarray(py), offsets_to_array(&o).into_pyarray(py)))
     }
 
     /// Exact minimum image of differences d (n,2). Returns (images (n,2), offsets (n,2)).
-    fn minimum_image<'py>(
-        &self,
-        py: Python<'py>,
-        d: PyReadonlyArray2<'py, f64>,
-    ) -> Result<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i32>>)> {
+    fn minimum_image<'py>(&self, py: Python<'py>, d: PyReadonlyArray2<'py, f64>) -> Result<ImageArrays<'py>> {
         let pts = points_from(&d, "d")?;
         let (w, o): (Vec<Vec2>, Vec<[i32; 2]>) = pts.iter().map(|p| self.inner.minimum_image(*p)).unzip();
         Ok((to_array(&w).into_pyarray(py), offsets_to_array(&o).into_pyarray(py)))

@@ -1,7 +1,7 @@
 //! Bindings of the g2 pair-histogram kernel of `forcespace-analysis`: `forcespace._core.pair_histogram`.
 
-use forcespace_cell::{Cell, Vec2};
 use forcespace_analysis::g2::{BinGrid, pair_histogram as kernel};
+use forcespace_cell::{Cell, Vec2};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;

@@ -479,7 +479,14 @@ fn params_from(stress: f64, kwargs: Option<&Bound<'_, PyDict>>) -> Result<Params
             }
             return Err(Error::parameter(format!("{} must be a {}, got None", row.name, row.kind.name())));
         }
-        let bad = || Error::parameter(format!("{} must be a {}, got {}", row.name, row.kind.name(), v.repr().map(|r| r.to_string()).unwrap_or_default()));
+        let bad = || {
+            Error::parameter(format!(
+                "{} must be a {}, got {}",
+                row.name,
+                row.kind.name(),
+                v.repr().map(|r| r.to_string()).unwrap_or_default()
+            ))
+        };
         let value = match row.kind {
             Kind::Float | Kind::OptionalFloat => Value::Float(v.extract::<f64>().map_err(|_| bad())?),
             Kind::Int => Value::Int(v.extract::<u64>().map_err(|_| bad())?),
@@ -489,7 +496,11 @@ fn params_from(stress: f64, kwargs: Option<&Bound<'_, PyDict>>) -> Result<Params
                 match choices.iter().find(|c| **c == t) {
                     Some(c) => Value::Text(c),
                     None => {
-                        return Err(Error::parameter(format!("{} must be one of {}, got {t:?}", row.name, choices.join(", "))));
+                        return Err(Error::parameter(format!(
+                            "{} must be one of {}, got {t:?}",
+                            row.name,
+                            choices.join(", ")
+                        )));
                     }
                 }
             }
@@ -541,7 +552,9 @@ impl PySuspension {
             for k in 0..cp.nrows() {
                 let (i, j) = (cp[[k, 0]], cp[[k, 1]]);
                 if i < 0 || j < 0 || i as usize >= pos.len() || j as usize >= pos.len() || i >= j {
-                    return Err(Error::parameter(format!("contact_pairs[{k}] = ({i}, {j}) must satisfy 0 <= i < j < n")));
+                    return Err(Error::parameter(format!(
+                        "contact_pairs[{k}] = ({i}, {j}) must satisfy 0 <= i < j < n"
+                    )));
                 }
                 contacts.push((i as usize, j as usize, Vec2::new(cs[[k, 0]], cs[[k, 1]])));
             }

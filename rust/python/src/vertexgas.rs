@@ -67,7 +67,17 @@ impl PyPotential {
     #[staticmethod]
     #[pyo3(signature = (x0, dx, y0, dy, values, range, h_hc=None, h_co=None, steepness=3.0))]
     #[allow(clippy::too_many_arguments)]
-    fn table(x0: f64, dx: f64, y0: f64, dy: f64, values: PyReadonlyArray2<'_, f64>, range: f64, h_hc: Option<f64>, h_co: Option<f64>, steepness: f64) -> Result<Self> {
+    fn table(
+        x0: f64,
+        dx: f64,
+        y0: f64,
+        dy: f64,
+        values: PyReadonlyArray2<'_, f64>,
+        range: f64,
+        h_hc: Option<f64>,
+        h_co: Option<f64>,
+        steepness: f64,
+    ) -> Result<Self> {
         let v = values.as_array();
         let (nx, ny) = (v.nrows(), v.ncols());
         let flat: Vec<f64> = v.iter().cloned().collect();
@@ -79,7 +89,14 @@ impl PyPotential {
     /// Isotropic Gaussian V2 = amplitude exp(-|h|²/(2 width²)).
     #[staticmethod]
     #[pyo3(signature = (amplitude, width, range, h_hc=None, h_co=None, steepness=3.0))]
-    fn gaussian(amplitude: f64, width: f64, range: f64, h_hc: Option<f64>, h_co: Option<f64>, steepness: f64) -> Result<Self> {
+    fn gaussian(
+        amplitude: f64,
+        width: f64,
+        range: f64,
+        h_hc: Option<f64>,
+        h_co: Option<f64>,
+        steepness: f64,
+    ) -> Result<Self> {
         let inner = Potential::new(Shape::Gaussian { amplitude, width }, h_hc, fermi_of(h_co, steepness), range)?;
         Ok(PyPotential { inner })
     }
@@ -88,9 +105,22 @@ impl PyPotential {
     #[staticmethod]
     #[pyo3(signature = (amplitude, w1, w2, theta, range, h_hc=None, h_co=None, steepness=3.0))]
     #[allow(clippy::too_many_arguments)]
-    fn anisotropic_gaussian(amplitude: f64, w1: f64, w2: f64, theta: f64, range: f64, h_hc: Option<f64>, h_co: Option<f64>, steepness: f64) -> Result<Self> {
-        let inner = Potential::new(Shape::AnisotropicGaussian { amplitude, w1, w2, theta }, h_hc, fermi_of(h_co, steepness), range)
-            ?;
+    fn anisotropic_gaussian(
+        amplitude: f64,
+        w1: f64,
+        w2: f64,
+        theta: f64,
+        range: f64,
+        h_hc: Option<f64>,
+        h_co: Option<f64>,
+        steepness: f64,
+    ) -> Result<Self> {
+        let inner = Potential::new(
+            Shape::AnisotropicGaussian { amplitude, w1, w2, theta },
+            h_hc,
+            fermi_of(h_co, steepness),
+            range,
+        )?;
         Ok(PyPotential { inner })
     }
 
@@ -127,7 +157,20 @@ impl PySimulation {
     #[new]
     #[pyo3(signature = (potential, mu, s, sigma, pressure, lam, step, box_step, box_every, mode, seed, threads))]
     #[allow(clippy::too_many_arguments)]
-    fn new(potential: &PyPotential, mu: f64, s: PyReadonlyArray2<'_, f64>, sigma: f64, pressure: f64, lam: f64, step: f64, box_step: f64, box_every: u64, mode: &str, seed: u64, threads: usize) -> Result<Self> {
+    fn new(
+        potential: &PyPotential,
+        mu: f64,
+        s: PyReadonlyArray2<'_, f64>,
+        sigma: f64,
+        pressure: f64,
+        lam: f64,
+        step: f64,
+        box_step: f64,
+        box_every: u64,
+        mode: &str,
+        seed: u64,
+        threads: usize,
+    ) -> Result<Self> {
         let pts = points_from(&s, "s")?;
         let settings = Settings { sigma, pressure, lambda: lam, step, box_step, box_every, mode: mode_of(mode)?, seed };
         let pool = pool(threads)?;
@@ -139,7 +182,15 @@ impl PySimulation {
     /// thread, Ctrl-C is polled and `callback(done)` called. Returns a dict of the trace;
     /// `interrupted` is True (and `error` the exception) if Ctrl-C or the callback stopped it.
     #[pyo3(signature = (n_sweeps, sample_every, tune, chunk, callback=None))]
-    fn run<'py>(&mut self, py: Python<'py>, n_sweeps: u64, sample_every: u64, tune: bool, chunk: u64, callback: Option<Py<PyAny>>) -> Result<Bound<'py, PyDict>> {
+    fn run<'py>(
+        &mut self,
+        py: Python<'py>,
+        n_sweeps: u64,
+        sample_every: u64,
+        tune: bool,
+        chunk: u64,
+        callback: Option<Py<PyAny>>,
+    ) -> Result<Bound<'py, PyDict>> {
         let p = Arc::clone(&self.pool);
         let chunk = chunk.max(1);
         let mut tr = forcespace_vertexgas::Trace::default();
@@ -228,7 +279,16 @@ fn vg_gamma_box<'py>(py: Python<'py>, mu: f64, sigma: f64) -> Result<Bound<'py, 
 /// Pair energies of n_mc uniform configurations at each μ: (len(mus), n_mc).
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
-fn vg_uniform_energies<'py>(py: Python<'py>, potential: &PyPotential, mus: PyReadonlyArray1<'py, f64>, sigma: f64, nv: usize, n_mc: usize, seed: u64, threads: usize) -> Result<Bound<'py, PyArray2<f64>>> {
+fn vg_uniform_energies<'py>(
+    py: Python<'py>,
+    potential: &PyPotential,
+    mus: PyReadonlyArray1<'py, f64>,
+    sigma: f64,
+    nv: usize,
+    n_mc: usize,
+    seed: u64,
+    threads: usize,
+) -> Result<Bound<'py, PyArray2<f64>>> {
     let mus: Vec<f64> = mus.as_array().to_vec();
     let p = pool(threads)?;
     let pot = potential.inner.clone();
@@ -261,7 +321,15 @@ fn vg_sample_stages<'py>(
     threads: usize,
 ) -> Result<Bound<'py, numpy::PyArray3<f64>>> {
     let mus: Vec<f64> = mus.as_array().to_vec();
-    let st = staged::StageSettings { lambdas: lambdas.as_array().to_vec(), n_equil, n_samples, thin, step, mode: mode_of(mode)?, seed };
+    let st = staged::StageSettings {
+        lambdas: lambdas.as_array().to_vec(),
+        n_equil,
+        n_samples,
+        thin,
+        step,
+        mode: mode_of(mode)?,
+        seed,
+    };
     let p = pool(threads)?;
     let pot = potential.inner.clone();
     let out = py.detach(|| p.install(|| staged::sample_stages_grid(&pot, &mus, sigma, nv, &st)))?;
@@ -286,7 +354,14 @@ fn vg_eps_eq28(u: PyReadonlyArray1<'_, f64>, n_boot: usize, seed: u64) -> (f64, 
 
 /// Staged ε and its block-bootstrap error; join = "bar" or "ti".
 #[pyfunction]
-fn vg_eps_staged(lambdas: PyReadonlyArray1<'_, f64>, samples: PyReadonlyArray2<'_, f64>, join: &str, block: usize, n_boot: usize, seed: u64) -> Result<(f64, f64)> {
+fn vg_eps_staged(
+    lambdas: PyReadonlyArray1<'_, f64>,
+    samples: PyReadonlyArray2<'_, f64>,
+    join: &str,
+    block: usize,
+    n_boot: usize,
+    seed: u64,
+) -> Result<(f64, f64)> {
     let join = match join {
         "bar" => staged::Join::Bar,
         "ti" => staged::Join::Ti,
@@ -295,7 +370,11 @@ fn vg_eps_staged(lambdas: PyReadonlyArray1<'_, f64>, samples: PyReadonlyArray2<'
     let l = lambdas.as_array().to_vec();
     let s = samples.as_array();
     if s.nrows() != l.len() || s.ncols() < 2 {
-        return Err(Error::parameter(format!("samples must have shape (len(lambdas) = {}, n >= 2), got {:?}", l.len(), s.shape())));
+        return Err(Error::parameter(format!(
+            "samples must have shape (len(lambdas) = {}, n >= 2), got {:?}",
+            l.len(),
+            s.shape()
+        )));
     }
     let rows: Vec<Vec<f64>> = s.rows().into_iter().map(|r| r.to_vec()).collect();
     Ok(staged::eps_staged(&l, &rows, join, block, n_boot, seed))

@@ -19,7 +19,13 @@ fn main() {
     };
     let sweeps: u64 = a.get(3).map_or(20, |s| s.parse().expect("SWEEPS"));
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-    let pot = Potential::new(Shape::AnisotropicGaussian { amplitude: -2.0, w1: 0.15, w2: 0.06, theta: 0.6 }, Some(0.02), Some((8.0, 3.0)), 10.0).unwrap();
+    let pot = Potential::new(
+        Shape::AnisotropicGaussian { amplitude: -2.0, w1: 0.15, w2: 0.06, theta: 0.6 },
+        Some(0.02),
+        Some((8.0, 3.0)),
+        10.0,
+    )
+    .unwrap();
     let s = Settings { box_every: 0, mode, seed: 1, ..Settings::default() };
     let nv = 3000;
     pool.install(|| {
@@ -28,7 +34,12 @@ fn main() {
         let t = Instant::now();
         let tr = sim.run(sweeps, sweeps, false, u64::MAX, &mut |_| true);
         let dt = t.elapsed().as_secs_f64();
-        println!("threads {threads} mode {mode:?}: {:.0} trials/s ({} trials in {dt:.2} s, acceptance {:.3}, U = {:.6e})",
-            tr.translate_attempted as f64 / dt, tr.translate_attempted, tr.translate_accepted as f64 / tr.translate_attempted as f64, sim.energy());
+        println!(
+            "threads {threads} mode {mode:?}: {:.0} trials/s ({} trials in {dt:.2} s, acceptance {:.3}, U = {:.6e})",
+            tr.translate_attempted as f64 / dt,
+            tr.translate_attempted,
+            tr.translate_accepted as f64 / tr.translate_attempted as f64,
+            sim.energy()
+        );
     });
 }

@@ -51,7 +51,9 @@ pub enum VertexGasError {
         detail: String,
     },
     /// The interaction range does not fit in the box (a pair would see two images).
-    #[error("potential range {range} exceeds half the smallest width of the box at mu = {mu} ({max}); use a larger box (smaller mu) or a shorter range")]
+    #[error(
+        "potential range {range} exceeds half the smallest width of the box at mu = {mu} ({max}); use a larger box (smaller mu) or a shorter range"
+    )]
     RangeTooLarge {
         /// The potential's range.
         range: f64,

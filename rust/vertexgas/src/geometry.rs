@@ -82,7 +82,11 @@ impl ForceBox {
         let red = Matrix2::from_columns(&[u, v]);
         let area = red.determinant().abs();
         if !(area > 0.0) {
-            return Err(VertexGasError::OutOfRange { name: "mu", value: mu, allowed: "0 < mu < 1 (the box has zero area)".into() });
+            return Err(VertexGasError::OutOfRange {
+                name: "mu",
+                value: mu,
+                allowed: "0 < mu < 1 (the box has zero area)".into(),
+            });
         }
         let widths = [area / v.norm(), area / u.norm()];
         let gamma_inv = gamma.try_inverse().ok_or(VertexGasError::OutOfRange {

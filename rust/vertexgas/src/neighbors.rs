@@ -22,9 +22,8 @@ impl Bins {
     /// Bins of the reduced coordinates `t` (each in `[0, 1)²`) for neighbours within `search`.
     pub fn build(bx: &ForceBox, t: &[Vec2], search: f64) -> Bins {
         let w = bx.widths();
-        let n = [0, 1].map(|k| {
-            if search > 0.0 { ((w[k] * REACH as f64 / search).floor() as usize).clamp(1, 4096) } else { 1 }
-        });
+        let n = [0, 1]
+            .map(|k| if search > 0.0 { ((w[k] * REACH as f64 / search).floor() as usize).clamp(1, 4096) } else { 1 });
         let nbins = n[0] * n[1];
         let bin_of: Vec<u32> = t.iter().map(|p| Self::index(n, *p) as u32).collect();
         let mut start = vec![0u32; nbins + 1];

@@ -53,7 +53,11 @@ impl Settings {
         check_positive("sigma", self.sigma)?;
         check_positive("pressure", self.pressure)?;
         if !(self.lambda >= 0.0 && self.lambda <= 1.0) {
-            return Err(VertexGasError::OutOfRange { name: "lambda", value: self.lambda, allowed: "0 <= lambda <= 1".into() });
+            return Err(VertexGasError::OutOfRange {
+                name: "lambda",
+                value: self.lambda,
+                allowed: "0 <= lambda <= 1".into(),
+            });
         }
         check_positive("step", self.step)?;
         check_open("box_step", self.box_step, 0.0, 0.5 + 1e-12)?;
@@ -167,7 +171,15 @@ impl Simulation {
         let (mut box_tries, mut box_acc) = (0u64, 0u64);
         for k in 0..n_sweeps {
             let idx = self.sweeps_done;
-            let st = sweep(&mut self.state, &self.potential, &self.translate, self.settings.mode, self.settings.lambda, self.settings.seed, idx);
+            let st = sweep(
+                &mut self.state,
+                &self.potential,
+                &self.translate,
+                self.settings.mode,
+                self.settings.lambda,
+                self.settings.seed,
+                idx,
+            );
             self.energy += st.delta_energy;
             tr.translate_attempted += st.attempted;
             tr.translate_accepted += st.accepted;

@@ -22,10 +22,18 @@ impl State {
     /// A state from scaled coordinates `s` (Eq. 25, any real values: wrapped into `[0, 1)²`).
     pub fn from_scaled(bx: ForceBox, s: &[Vec2]) -> Result<State> {
         if s.len() < 2 {
-            return Err(VertexGasError::CountOutOfRange { name: "n_vertices", value: s.len(), allowed: "n_vertices >= 2".into() });
+            return Err(VertexGasError::CountOutOfRange {
+                name: "n_vertices",
+                value: s.len(),
+                allowed: "n_vertices >= 2".into(),
+            });
         }
         if let Some((k, p)) = s.iter().enumerate().find(|(_, p)| !(p.x.is_finite() && p.y.is_finite())) {
-            return Err(VertexGasError::NonFinite { name: "s", index: 2 * k, value: if p.x.is_finite() { p.y } else { p.x } });
+            return Err(VertexGasError::NonFinite {
+                name: "s",
+                index: 2 * k,
+                value: if p.x.is_finite() { p.y } else { p.x },
+            });
         }
         let t = s.iter().map(|p| bx.t_of_s(wrap_unit(*p))).collect();
         Ok(State { bx, t })
@@ -72,7 +80,8 @@ pub fn total_energy(bx: &ForceBox, pot: &Potential, t: &[Vec2]) -> f64 {
         return 0.0;
     }
     let bins = Bins::build(bx, t, pot.range());
-    let per: Vec<f64> = (0..t.len()).into_par_iter().with_min_len(64).map(|i| upper_energy(bx, pot, &bins, i, t)).collect();
+    let per: Vec<f64> =
+        (0..t.len()).into_par_iter().with_min_len(64).map(|i| upper_energy(bx, pot, &bins, i, t)).collect();
     per.iter().sum::<f64>()
 }
 

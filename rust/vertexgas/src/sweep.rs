@@ -53,7 +53,15 @@ pub fn checkerboard_cells(bx: &ForceBox, range: f64) -> [usize; 2] {
 }
 
 /// Runs one sweep of `mv` on `state` (energy change returned in the stats).
-pub fn sweep(state: &mut State, pot: &Potential, mv: &Translate, mode: SweepMode, lambda: f64, seed: u64, index: u64) -> SweepStats {
+pub fn sweep(
+    state: &mut State,
+    pot: &Potential,
+    mv: &Translate,
+    mode: SweepMode,
+    lambda: f64,
+    seed: u64,
+    index: u64,
+) -> SweepStats {
     let search = if pot.range() > 0.0 { pot.range() + 2.0 * mv.cap() } else { 0.0 };
     let bins = Bins::build(&state.bx, &state.t, search);
     let mut rng = stream(seed, index, Purpose::Sweep, 0);

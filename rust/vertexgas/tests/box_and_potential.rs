@@ -3,7 +3,9 @@
 
 use forcespace_cell::Vec2;
 use forcespace_vertexgas::state::{State, total_energy, total_energy_all_pairs};
-use forcespace_vertexgas::{ForceBox, Potential, Shape, Table, VertexGasError, area, darea_dmu_abs, gamma_box, mu_of_area};
+use forcespace_vertexgas::{
+    ForceBox, Potential, Shape, Table, VertexGasError, area, darea_dmu_abs, gamma_box, mu_of_area,
+};
 use proptest::prelude::*;
 
 /// The tiling's box of a square real-space cell of side L from a tension-positive stress tensor
@@ -95,7 +97,8 @@ fn bad_tables_are_rejected() {
 
 #[test]
 fn hard_core_and_fermi_cut_off_follow_eqs_22_23() {
-    let p = Potential::new(Shape::Gaussian { amplitude: -1.0, width: 0.5 }, Some(0.02), Some((10.0, 3.0)), 14.0).unwrap();
+    let p =
+        Potential::new(Shape::Gaussian { amplitude: -1.0, width: 0.5 }, Some(0.02), Some((10.0, 3.0)), 14.0).unwrap();
     for &r in &[0.01, 0.05, 0.3, 9.5, 10.0, 12.0] {
         let h = Vec2::new(r * 0.6, r * 0.8);
         let v2 = -(-r * r / 0.5).exp();
@@ -105,13 +108,23 @@ fn hard_core_and_fermi_cut_off_follow_eqs_22_23() {
     }
     assert_eq!(p.eval(Vec2::new(14.0, 0.0)), 0.0);
     let capped = p.eval(Vec2::new(1e-5, 0.0));
-    assert!(capped.is_finite() && capped > 0.999 * forcespace_vertexgas::potential::V_CAP && capped <= forcespace_vertexgas::potential::V_CAP);
+    assert!(
+        capped.is_finite()
+            && capped > 0.999 * forcespace_vertexgas::potential::V_CAP
+            && capped <= forcespace_vertexgas::potential::V_CAP
+    );
     assert!(Potential::new(Shape::Zero, None, None, -1.0).unwrap_err().to_string().contains("range"));
     assert!(Potential::new(Shape::Zero, Some(-0.1), None, 1.0).unwrap_err().to_string().contains("h_hc"));
 }
 
 fn aniso() -> Potential {
-    Potential::new(Shape::AnisotropicGaussian { amplitude: 1.5, w1: 1.2, w2: 0.4, theta: 0.7 }, Some(0.05), Some((3.0, 3.0)), 4.5).unwrap()
+    Potential::new(
+        Shape::AnisotropicGaussian { amplitude: 1.5, w1: 1.2, w2: 0.4, theta: 0.7 },
+        Some(0.05),
+        Some((3.0, 3.0)),
+        4.5,
+    )
+    .unwrap()
 }
 
 proptest! {

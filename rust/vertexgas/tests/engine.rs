@@ -6,7 +6,13 @@ use forcespace_vertexgas::state::{State, total_energy_all_pairs};
 use forcespace_vertexgas::{Potential, Settings, Shape, Simulation, SweepMode, area};
 
 fn soft(range: f64) -> Potential {
-    Potential::new(Shape::AnisotropicGaussian { amplitude: 2.0, w1: 0.9, w2: 0.35, theta: 0.4 }, Some(0.02), Some((range - 1.0, 3.0)), range).unwrap()
+    Potential::new(
+        Shape::AnisotropicGaussian { amplitude: 2.0, w1: 0.9, w2: 0.35, theta: 0.4 },
+        Some(0.02),
+        Some((range - 1.0, 3.0)),
+        range,
+    )
+    .unwrap()
 }
 
 fn settings(mode: SweepMode, seed: u64) -> Settings {
@@ -36,7 +42,11 @@ fn incremental_energy_equals_full_recomputation_after_1e5_moves() {
         assert!(tr.box_attempted == 25 && tr.box_accepted > 0, "{tr:?}");
         let full = sim.full_energy();
         let brute = total_energy_all_pairs(&sim.state, sim.potential()).unwrap();
-        assert!((sim.energy() - full).abs() <= 1e-9 * full.abs(), "{mode:?}: incremental {} vs full {full}", sim.energy());
+        assert!(
+            (sim.energy() - full).abs() <= 1e-9 * full.abs(),
+            "{mode:?}: incremental {} vs full {full}",
+            sim.energy()
+        );
         assert!((brute - full).abs() <= 1e-9 * full.abs());
     }
 }
@@ -85,7 +95,14 @@ fn ideal_gas_area_follows_the_gamma_law() {
     // V = 0: A ~ Gamma(shape N_v + 1, rate N_v f): mean (N_v+1)/(N_v f), variance (N_v+1)/(N_v f)².
     let nv = 5usize;
     let f = 1.0 / 1500.0;
-    let s = Settings { pressure: f, box_every: 1, box_step: 0.1, seed: 3, mode: SweepMode::Sequential, ..Settings::default() };
+    let s = Settings {
+        pressure: f,
+        box_every: 1,
+        box_step: 0.1,
+        seed: 3,
+        mode: SweepMode::Sequential,
+        ..Settings::default()
+    };
     let mut sim = Simulation::uniform(Potential::zero(), s, 0.4, nv).unwrap();
     sim.run(2000, 2000, true, u64::MAX, &mut |_| true);
     let tr = sim.run(200_000, 1, false, u64::MAX, &mut |_| true);
@@ -100,7 +117,8 @@ fn ideal_gas_area_follows_the_gamma_law() {
     // ⟨ln A⟩ = ψ(k) − ln(rate); ψ(6) = 1 + 1/2 + 1/3 + 1/4 + 1/5 − γ.
     let digamma6 = 1.0 + 0.5 + 1.0 / 3.0 + 0.25 + 0.2 - 0.577_215_664_901_532_9;
     let exact_l = digamma6 - rate.ln();
-    for (what, got, err, exact) in [("<A>", m, em, exact_m), ("<A^2>", m2, em2, exact_m2), ("<ln A>", ml, eml, exact_l)] {
+    for (what, got, err, exact) in [("<A>", m, em, exact_m), ("<A^2>", m2, em2, exact_m2), ("<ln A>", ml, eml, exact_l)]
+    {
         assert!((got - exact).abs() < 4.0 * err, "{what}: {got} ± {err} vs exact {exact}");
         assert!(err < 0.02 * exact.abs(), "{what}: error {err} too large");
     }
@@ -144,20 +162,32 @@ fn two_vertices_npt_matches_the_exact_area_distribution() {
     };
     let exact = moments(i_int);
     let ideal = moments(0.0);
-    let s = Settings { pressure: f, box_every: 1, box_step: 0.05, step: 1.0, seed: 8, mode: SweepMode::Sequential, ..Settings::default() };
+    let s = Settings {
+        pressure: f,
+        box_every: 1,
+        box_step: 0.05,
+        step: 1.0,
+        seed: 8,
+        mode: SweepMode::Sequential,
+        ..Settings::default()
+    };
     let mut sim = Simulation::uniform(pot, s, 0.5, 2).unwrap();
     sim.run(5000, 5000, true, u64::MAX, &mut |_| true);
     let tr = sim.run(200_000, 1, false, u64::MAX, &mut |_| true);
     let (m, em) = batch_mean(&tr.area, 40);
     assert!((exact - ideal).abs() > 5.0 * em, "test not sensitive to V: exact {exact}, ideal {ideal}, err {em}");
-    assert!((m - exact).abs() < 4.0 * em, "<A> = {m} ± {em}, exact {exact}, ideal {ideal} (I = {i_int}, A_min = {a_min})");
+    assert!(
+        (m - exact).abs() < 4.0 * em,
+        "<A> = {m} ± {em}, exact {exact}, ideal {ideal} (I = {i_int}, A_min = {a_min})"
+    );
 }
 
 #[test]
 fn dense_small_box_and_steep_core_stay_finite() {
     // μ = 0.9 (A = 52.8) with 150 vertices and a steep core h_HC = 0.5: random start full of
     // overlaps (capped energies), no NaN, energy falls and stays consistent.
-    let pot = Potential::new(Shape::Gaussian { amplitude: -1.0, width: 0.3 }, Some(0.5), Some((0.8, 3.0)), 1.1).unwrap();
+    let pot =
+        Potential::new(Shape::Gaussian { amplitude: -1.0, width: 0.3 }, Some(0.5), Some((0.8, 3.0)), 1.1).unwrap();
     let s = Settings { pressure: 1.0 / 52.8, box_step: 0.005, step: 0.05, seed: 4, ..Settings::default() };
     let mut sim = Simulation::uniform(pot, s, 0.9, 150).unwrap();
     let e0 = sim.energy();
@@ -232,6 +262,10 @@ fn incremental_energy_holds_with_the_range_at_half_the_box_width() {
         let tr = sim.run(300, 300, false, u64::MAX, &mut |_| true);
         assert!(tr.translate_accepted > 1000, "{tr:?}");
         let brute = total_energy_all_pairs(&sim.state, sim.potential()).unwrap();
-        assert!((sim.energy() - brute).abs() <= 1e-9 * brute.abs(), "{mode:?}: incremental {} vs all pairs {brute}", sim.energy());
+        assert!(
+            (sim.energy() - brute).abs() <= 1e-9 * brute.abs(),
+            "{mode:?}: incremental {} vs all pairs {brute}",
+            sim.energy()
+        );
     }
 }

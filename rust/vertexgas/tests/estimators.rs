@@ -24,7 +24,13 @@ fn eps_two_vertices(pot: &Potential, mu: f64) -> f64 {
 }
 
 fn aniso_attractive() -> Potential {
-    Potential::new(Shape::AnisotropicGaussian { amplitude: -3.0, w1: 2.0, w2: 0.8, theta: 0.5 }, Some(0.05), Some((4.0, 3.0)), 5.0).unwrap()
+    Potential::new(
+        Shape::AnisotropicGaussian { amplitude: -3.0, w1: 2.0, w2: 0.8, theta: 0.5 },
+        Some(0.05),
+        Some((4.0, 3.0)),
+        5.0,
+    )
+    .unwrap()
 }
 
 #[test]
@@ -39,11 +45,13 @@ fn bar_is_exact_for_gaussian_work() {
     // Gaussian work with variance s² at a, shifted by −s² at b: Δ = mean − s²/2 exactly.
     let (m, s) = (2.0, 0.5);
     let n = 20000;
-    let z: Vec<f64> = (0..n).map(|k| {
-        // deterministic normal quantiles
-        let p = (k as f64 + 0.5) / n as f64;
-        inv_norm(p)
-    }).collect();
+    let z: Vec<f64> = (0..n)
+        .map(|k| {
+            // deterministic normal quantiles
+            let p = (k as f64 + 0.5) / n as f64;
+            inv_norm(p)
+        })
+        .collect();
     let wf: Vec<f64> = z.iter().map(|x| m + s * x).collect();
     let wr: Vec<f64> = z.iter().map(|x| -(m - s * s) + s * x).collect();
     let d = bar(&wf, &wr);
@@ -55,7 +63,8 @@ fn inv_norm(p: f64) -> f64 {
     // of Abramowitz–Stegun 26.2.23 (|error| < 4.5e-4).
     let (q, sign) = if p < 0.5 { (p, -1.0) } else { (1.0 - p, 1.0) };
     let t = (-2.0 * q.ln()).sqrt();
-    sign * (t - (2.515517 + 0.802853 * t + 0.010328 * t * t) / (1.0 + 1.432788 * t + 0.189269 * t * t + 0.001308 * t * t * t))
+    sign * (t
+        - (2.515517 + 0.802853 * t + 0.010328 * t * t) / (1.0 + 1.432788 * t + 0.189269 * t * t + 0.001308 * t * t * t))
 }
 
 #[test]
@@ -114,14 +123,27 @@ fn eq28_and_staged_agree_for_a_small_gas_with_bounded_potential() {
     let z = |a: f64, ea: f64, b: f64, eb: f64| (a - b) / (ea * ea + eb * eb).sqrt();
     assert!(z(e28, err28, eb, errb).abs() < 4.0, "Eq.28 {e28} ± {err28} vs BAR {eb} ± {errb}");
     // TI carries a quadrature bias of the 8-interval trapezoid; allow it on top of the noise.
-    assert!((et - eb).abs() < 4.0 * (errt * errt + errb * errb).sqrt() + 0.02 * eb.abs(), "TI {et} ± {errt} vs BAR {eb}");
+    assert!(
+        (et - eb).abs() < 4.0 * (errt * errt + errb * errb).sqrt() + 0.02 * eb.abs(),
+        "TI {et} ± {errt} vs BAR {eb}"
+    );
 }
 
 #[test]
 fn estimators_reject_bad_input() {
     let pot = aniso_attractive();
-    assert!(uniform_energies(&pot, 0.6, 15.0, 1, 10, 0, 10, &mut |_| true).unwrap_err().to_string().contains("n_vertices"));
+    assert!(
+        uniform_energies(&pot, 0.6, 15.0, 1, 10, 0, 10, &mut |_| true).unwrap_err().to_string().contains("n_vertices")
+    );
     assert!(uniform_energies(&pot, 1.0, 15.0, 5, 10, 0, 10, &mut |_| true).unwrap_err().to_string().contains("mu"));
-    let st = StageSettings { lambdas: vec![0.0, 0.5], n_equil: 1, n_samples: 10, thin: 1, step: 0.1, mode: SweepMode::Sequential, seed: 0 };
+    let st = StageSettings {
+        lambdas: vec![0.0, 0.5],
+        n_equil: 1,
+        n_samples: 10,
+        thin: 1,
+        step: 0.1,
+        mode: SweepMode::Sequential,
+        seed: 0,
+    };
     assert!(sample_stages(&pot, 0.6, 15.0, 5, &st).unwrap_err().to_string().contains("lambdas"));
 }

@@ -6,6 +6,7 @@
 //!   `0 = λ_0 < … < λ_K = 1` (weight `e^{−λ U}`), joined by Bennett's acceptance ratio (default)
 //!   or by thermodynamic integration `ε = ∫ ⟨U⟩_λ dλ` (trapezoid; valid for bounded potentials);
 //!   block-bootstrap errors.
+//!
 //! [`stats`] holds the shared statistics.
 
 pub mod staged;

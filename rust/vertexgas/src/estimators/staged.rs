@@ -47,10 +47,18 @@ impl StageSettings {
             });
         }
         if self.n_samples < 2 {
-            return Err(VertexGasError::CountOutOfRange { name: "n_samples", value: self.n_samples, allowed: "n_samples >= 2".into() });
+            return Err(VertexGasError::CountOutOfRange {
+                name: "n_samples",
+                value: self.n_samples,
+                allowed: "n_samples >= 2".into(),
+            });
         }
         if self.thin < 1 {
-            return Err(VertexGasError::CountOutOfRange { name: "thin", value: self.thin as usize, allowed: "thin >= 1".into() });
+            return Err(VertexGasError::CountOutOfRange {
+                name: "thin",
+                value: self.thin as usize,
+                allowed: "thin >= 1".into(),
+            });
         }
         Ok(())
     }
@@ -122,7 +130,11 @@ pub fn bar(w_f: &[f64], w_r: &[f64]) -> f64 {
     let mut d = 0.5 * (lo + hi);
     for _ in 0..200 {
         let (v, dv) = g(d);
-        if v < 0.0 { lo = d } else { hi = d }
+        if v < 0.0 {
+            lo = d
+        } else {
+            hi = d
+        }
         let newton = if dv > 0.0 { d - v / dv } else { f64::NAN };
         let next = if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
         if (next - d).abs() <= 1e-10 * (1.0 + d.abs()) || hi - lo <= 1e-10 * (1.0 + d.abs()) {
@@ -161,7 +173,14 @@ pub enum Join {
 }
 
 /// ε and its block-bootstrap error from the stage samples.
-pub fn eps_staged(lambdas: &[f64], samples: &[Vec<f64>], join: Join, block: usize, n_boot: usize, seed: u64) -> (f64, f64) {
+pub fn eps_staged(
+    lambdas: &[f64],
+    samples: &[Vec<f64>],
+    join: Join,
+    block: usize,
+    n_boot: usize,
+    seed: u64,
+) -> (f64, f64) {
     let refs: Vec<&[f64]> = samples.iter().map(|v| v.as_slice()).collect();
     let f = |g: &[&[f64]]| match join {
         Join::Bar => eps_bar(lambdas, g),
@@ -174,7 +193,13 @@ pub fn eps_staged(lambdas: &[f64], samples: &[Vec<f64>], join: Join, block: usiz
 
 /// [`sample_stages`] for every μ of `mus`, the μ values in parallel (chain seeds offset by the
 /// μ index, so each μ is reproducible on its own).
-pub fn sample_stages_grid(pot: &Potential, mus: &[f64], sigma: f64, nv: usize, st: &StageSettings) -> Result<Vec<Vec<Vec<f64>>>> {
+pub fn sample_stages_grid(
+    pot: &Potential,
+    mus: &[f64],
+    sigma: f64,
+    nv: usize,
+    st: &StageSettings,
+) -> Result<Vec<Vec<Vec<f64>>>> {
     mus.par_iter()
         .enumerate()
         .map(|(k, &mu)| {

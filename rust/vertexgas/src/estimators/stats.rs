@@ -19,14 +19,26 @@ pub fn log_mean_exp(x: &[f64]) -> f64 {
 /// Resamples `samples` by non-overlapping blocks of length `block` (with replacement, keeping the
 /// length), `n_boot` times, and returns the standard deviation of `stat` over the resamples.
 /// Each resample `r` draws from the stream `(seed, r)`, so the result is reproducible.
-pub fn block_bootstrap<F: Fn(&[f64]) -> f64 + Sync>(samples: &[f64], block: usize, n_boot: usize, seed: u64, stat: F) -> f64 {
+pub fn block_bootstrap<F: Fn(&[f64]) -> f64 + Sync>(
+    samples: &[f64],
+    block: usize,
+    n_boot: usize,
+    seed: u64,
+    stat: F,
+) -> f64 {
     let groups = [samples];
     block_bootstrap_groups(&groups, block, n_boot, seed, |g| stat(g[0]))
 }
 
 /// Block bootstrap of a statistic of several independent sample groups (each resampled on its
 /// own, blocks of `block`): the standard deviation of `stat` over `n_boot` resamples.
-pub fn block_bootstrap_groups<F: Fn(&[&[f64]]) -> f64 + Sync>(groups: &[&[f64]], block: usize, n_boot: usize, seed: u64, stat: F) -> f64 {
+pub fn block_bootstrap_groups<F: Fn(&[&[f64]]) -> f64 + Sync>(
+    groups: &[&[f64]],
+    block: usize,
+    n_boot: usize,
+    seed: u64,
+    stat: F,
+) -> f64 {
     use rayon::prelude::*;
     let block = block.max(1);
     let values: Vec<f64> = (0..n_boot)

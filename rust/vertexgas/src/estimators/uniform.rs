@@ -27,7 +27,11 @@ pub fn uniform_energies(
     progress: &mut dyn FnMut(usize) -> bool,
 ) -> Result<Vec<f64>> {
     if nv < 2 {
-        return Err(VertexGasError::CountOutOfRange { name: "n_vertices", value: nv, allowed: "n_vertices >= 2".into() });
+        return Err(VertexGasError::CountOutOfRange {
+            name: "n_vertices",
+            value: nv,
+            allowed: "n_vertices >= 2".into(),
+        });
     }
     if n_mc < 1 {
         return Err(VertexGasError::CountOutOfRange { name: "n_mc", value: n_mc, allowed: "n_mc >= 1".into() });
@@ -43,7 +47,8 @@ pub fn uniform_energies(
             .into_par_iter()
             .map(|n| {
                 let mut rng = stream(seed, n as u64, Purpose::Uniform, 0);
-                let t: Vec<Vec2> = (0..nv).map(|_| bx.t_of_s(Vec2::new(rng.random::<f64>(), rng.random::<f64>()))).collect();
+                let t: Vec<Vec2> =
+                    (0..nv).map(|_| bx.t_of_s(Vec2::new(rng.random::<f64>(), rng.random::<f64>()))).collect();
                 total_energy_serial(&bx, pot, &t)
             })
             .collect();
@@ -74,6 +79,13 @@ pub fn eps_eq28_convergence(u: &[f64], checkpoints: &[usize]) -> Vec<f64> {
 /// [`uniform_energies`] for every μ of `mus`, in parallel over μ and configurations; the same
 /// configurations (seed) at every μ, so differences between μ values are correlated, as in a
 /// single scan.
-pub fn uniform_energies_grid(pot: &Potential, mus: &[f64], sigma: f64, nv: usize, n_mc: usize, seed: u64) -> Result<Vec<Vec<f64>>> {
+pub fn uniform_energies_grid(
+    pot: &Potential,
+    mus: &[f64],
+    sigma: f64,
+    nv: usize,
+    n_mc: usize,
+    seed: u64,
+) -> Result<Vec<Vec<f64>>> {
     mus.par_iter().map(|&mu| uniform_energies(pot, mu, sigma, nv, n_mc, seed, n_mc, &mut |_| true)).collect()
 }

@@ -51,7 +51,8 @@ impl Resize {
         let (a0, a1) = (state.bx.area(), new.bx.area());
         let (m0, m1) = (state.bx.mu(), new.bx.mu());
         let s = state.bx.sigma();
-        lambda * (u - energy) + n * pressure * (a1 - a0) - n * (a1 / a0).ln()
+        lambda * (u - energy) + n * pressure * (a1 - a0)
+            - n * (a1 / a0).ln()
             - (darea_dmu_abs(m1, s) / darea_dmu_abs(m0, s)).ln()
     }
 

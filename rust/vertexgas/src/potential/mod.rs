@@ -55,9 +55,19 @@ pub enum Shape {
 #[derive(Debug, Clone, PartialEq)]
 enum Kernel {
     Zero,
-    Gaussian { amplitude: f64, k: f64 },
+    Gaussian {
+        amplitude: f64,
+        k: f64,
+    },
     /// `kmin = min(k1, k2)`: the exponent is at most `−kmin·|h|²`.
-    Anisotropic { amplitude: f64, c: f64, s: f64, k1: f64, k2: f64, kmin: f64 },
+    Anisotropic {
+        amplitude: f64,
+        c: f64,
+        s: f64,
+        k1: f64,
+        k2: f64,
+        kmin: f64,
+    },
     Table(Table),
 }
 
@@ -65,7 +75,9 @@ impl Kernel {
     fn of(shape: &Shape) -> Kernel {
         match shape {
             Shape::Zero => Kernel::Zero,
-            Shape::Gaussian { amplitude, width } => Kernel::Gaussian { amplitude: *amplitude, k: 0.5 / (width * width) },
+            Shape::Gaussian { amplitude, width } => {
+                Kernel::Gaussian { amplitude: *amplitude, k: 0.5 / (width * width) }
+            }
             Shape::AnisotropicGaussian { amplitude, w1, w2, theta } => {
                 let (s, c) = theta.sin_cos();
                 let (k1, k2) = (0.5 / (w1 * w1), 0.5 / (w2 * w2));
@@ -240,7 +252,9 @@ mod tests {
                 let phi = n as f64 * 0.7311;
                 let h = Vec2::new(r * phi.cos(), r * phi.sin());
                 let plain = match &shape {
-                    Shape::Gaussian { amplitude, width } => amplitude * (-(0.5 / (width * width)) * h.norm_squared()).exp(),
+                    Shape::Gaussian { amplitude, width } => {
+                        amplitude * (-(0.5 / (width * width)) * h.norm_squared()).exp()
+                    }
                     Shape::AnisotropicGaussian { amplitude, w1, w2, theta } => {
                         let (s, c) = theta.sin_cos();
                         let a = h.x * c + h.y * s;
