@@ -22,6 +22,10 @@ file per task and merges them).
 
 Files of an older schema version are refused with the command that upgrades them
 (``forcespace migrate FILE``, :func:`forcespace.store.migrate`); newer ones are refused.
+
+Length: about 580 lines, one concern — the on-disk primitives every record relies on (atomic
+writes and refusals, typed attributes, arrays with units and checksums, tables, points,
+provenance); splitting them would scatter the rules of the format.
 """
 
 from __future__ import annotations

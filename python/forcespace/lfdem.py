@@ -29,6 +29,10 @@ Reading is streaming (one snapshot in memory at a time with :func:`iter_lfdem_sn
 strict: a malformed file raises :class:`LFDEMFormatError` naming the file and line; a file cut
 off in its last snapshot or row (a run killed while writing) drops that snapshot or row with an
 :class:`LFDEMWarning` naming the file and line.
+
+Length: about 640 lines, one foreign file format — four file kinds with their headers and
+column layouts, the streaming block reader and the time-series columns are read together and
+share their checks.
 """
 
 from __future__ import annotations

@@ -37,6 +37,10 @@ system), trace faces through half-edges (after ``u → v`` comes ``v → w``, ``
 ``N_v = N_edges − N_particles``, and solve for all heights and Γ together by sparse linear least
 squares (exact for a balanced network; otherwise the misfit of every edge is reported with the
 per-particle force imbalance).
+
+Length: about 580 lines, one algorithm — its steps (edge selection, pruning, the crossing check,
+face tracing, the height solve, the tiles) share private arrays and are tested together. The
+results record is :mod:`forcespace.store.tiling`.
 """
 
 from __future__ import annotations

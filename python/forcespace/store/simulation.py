@@ -115,9 +115,10 @@ def read_simulation(point: h5py.Group) -> SimulationResult:
     snaps = [s for _, s in read_snapshots(g["snapshots"])] if "snapshots" in g else []
     attrs = io.read_attrs(g)
     summary = read_summary(point)
-    return SimulationResult(read_timeseries(point), summary, snaps, str(summary.get("outcome", attrs.get("outcome", ""))),
-                            read_checkpoint(point) or {}, dict(attrs.get("params") or {}),
-                            float(summary.get("steps_per_second", float("nan"))))
+    return SimulationResult(timeseries=read_timeseries(point), summary=summary, snapshots=snaps,
+                            outcome=str(summary.get("outcome", attrs.get("outcome", ""))),
+                            checkpoint=read_checkpoint(point) or {}, params=dict(attrs.get("params") or {}),
+                            steps_per_second=float(summary.get("steps_per_second", float("nan"))))
 
 
 def steady_snapshots(point: h5py.Group, transient: float) -> list[tuple[str, object]]:

@@ -1,0 +1,82 @@
+"""One source of truth for the simulator's parameters: the engine's Params::new and validate(),
+read through the binding; simulate, the CLI and the configuration derive theirs from it."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+import forcespace as fs
+from forcespace import _core, params
+from forcespace.config import ConfigError, load_config
+
+
+def test_table_holds_every_engine_keyword_with_default_range_and_units():
+    t = params.PARAMETERS
+    for k in ("delta", "h_max", "repulsion", "lambda_", "mu_f", "kt_ratio", "kn_fixed", "kn_initial", "max_overlap",
+              "stiffness_window", "integrator", "disp_max", "dt_max", "skin", "jam_eta", "jam_steps", "record_every"):
+        assert k in params.ENGINE_KEYWORDS and t[k].units is not None and t[k].doc
+    assert t["delta"].default == 1e-3 and t["delta"].allowed == "0 < delta < 1"
+    assert (t["h_max"].min, t["h_max"].min_inclusive, t["h_max"].max, t["h_max"].max_inclusive) == (0.0, False, 2.0, True)
+    assert t["integrator"].choices == ("pc", "euler") and t["integrator"].default == "pc"
+    assert t["kn_fixed"].default is None and t["kn_fixed"].type == "float or None"
+
+
+def test_stress_dependent_default_comes_from_the_engine():
+    assert params.parameters(10.0)["kn_initial"].default == 1000.0 * 10.0
+    assert params.parameters(0.1)["kn_initial"].default == 1000.0
+
+
+def test_the_packing_limit_is_the_engines():
+    assert params.PHI_MAX == _core.PHI_MAX == fs.simulate.__globals__["PHI_MAX"]
+    assert params.PARAMETERS["phi"].allowed == f"0 < phi <= {params.PHI_MAX:g}"
+
+
+def test_check_names_the_parameter_and_the_engines_range():
+    assert params.check("disp_max", 1e-3) == 1e-3
+    with pytest.raises(fs.ParameterError, match=r"disp_max = 0.5 is out of range: 0 < disp_max <= 0.1"):
+        params.check("disp_max", 0.5)
+    with pytest.raises(fs.ParameterError, match="integrator must be one of pc, euler"):
+        params.check("integrator", "rk4")
+    with pytest.raises(fs.ParameterError, match="jam_steps must be an integer"):
+        params.check("jam_steps", 2.5)
+    with pytest.raises(fs.ParameterError, match="unknown simulator parameter 'dashpot'"):
+        params.check("dashpot", 1.0)
+
+
+def test_simulate_records_the_engines_defaults_and_refuses_unknown_keywords():
+    r = fs.simulate(phi=0.74, stress=10.0, n=40, strain=0.01, seed=3, progress=False)
+    for k, p in params.PARAMETERS.items():
+        if k in params.ENGINE_KEYWORDS:
+            want = None if p.type == "float or None" else p.default
+            assert r.params[k] == want, k
+    with pytest.raises(fs.ParameterError, match="unknown simulator parameter"):
+        fs.simulate(phi=0.74, stress=10.0, n=40, strain=0.01, progress=False, dashpot="lfdem")
+
+
+def test_configuration_limits_follow_the_engine():
+    with pytest.raises(ConfigError, match=r"study.phi value 0.85 out of range: allowed \[0.05, 0.83\]"):
+        load_config(overrides={"study": {"phi": [0.85]}})
+    assert load_config(overrides={"study": {"phi": [0.83]}}).study.phi == (0.83,)
+    with pytest.raises(ConfigError, match=r"simulation.extra.disp_max: disp_max = 1.0 is out of range"):
+        load_config(overrides={"simulation": {"extra": {"disp_max": 1.0}}})
+    with pytest.raises(ConfigError, match="unknown key simulation.extra.nonsense"):
+        load_config(overrides={"simulation": {"extra": {"nonsense": 1}}})
+    # imported data may hold any packing
+    cfg = load_config(overrides={"input": {"file": "x.h5"}, "study": {"phi": [0.85], "sigma": []}})
+    assert cfg.study.phi == (0.85,)
+
+
+def test_typed_tables_replace_conversions_at_each_use():
+    cfg = load_config()
+    assert isinstance(cfg.montecarlo.n_vertices, int) and isinstance(cfg.simulation.strain, float)
+    assert cfg.tiling.kinds is None and cfg["tiling"]["kinds"] == "all"
+    assert cfg.study.phi == tuple(cfg.phi)
+
+
+def test_cli_help_shows_the_engines_ranges_and_defaults():
+    out = subprocess.run([sys.executable, "-m", "forcespace.cli", "simulate", "--help"], capture_output=True,
+                         text=True, timeout=60).stdout
+    assert f"0 < phi <= {params.PHI_MAX:g}" in out and "0 < disp_max <= 0.1; default 0.001" in " ".join(out.split())
