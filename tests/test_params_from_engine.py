@@ -16,7 +16,8 @@ from forcespace.config import ConfigError, load_config
 def test_table_holds_every_engine_keyword_with_default_range_and_units():
     t = params.PARAMETERS
     for k in ("delta", "h_max", "repulsion", "lambda_", "mu_f", "kt_ratio", "kn_fixed", "kn_initial", "max_overlap",
-              "stiffness_window", "integrator", "disp_max", "dt_max", "skin", "jam_eta", "jam_steps", "record_every"):
+              "stiffness_window", "integrator", "disp_max", "dt_max", "skin", "jam_eta", "jam_steps", "record_every",
+              "dashpot", "contact_relaxation_time", "dt_rule", "rotation_stresslet", "min_shear_rate", "threads"):
         assert k in params.ENGINE_KEYWORDS and t[k].units is not None and t[k].doc
     assert t["delta"].default == 1e-3 and t["delta"].allowed == "0 < delta < 1"
     assert (t["h_max"].min, t["h_max"].min_inclusive, t["h_max"].max, t["h_max"].max_inclusive) == (0.0, False, 2.0, True)
@@ -42,18 +43,20 @@ def test_check_names_the_parameter_and_the_engines_range():
         params.check("integrator", "rk4")
     with pytest.raises(fs.ParameterError, match="jam_steps must be an integer"):
         params.check("jam_steps", 2.5)
-    with pytest.raises(fs.ParameterError, match="unknown simulator parameter 'dashpot'"):
-        params.check("dashpot", 1.0)
+    with pytest.raises(fs.ParameterError, match="unknown simulator parameter 'warp_drive'"):
+        params.check("warp_drive", 1.0)
 
 
 def test_simulate_records_the_engines_defaults_and_refuses_unknown_keywords():
+    from forcespace.simulate import NOT_RECORDED
+
     r = fs.simulate(phi=0.74, stress=10.0, n=40, strain=0.01, seed=3, progress=False)
     for k, p in params.PARAMETERS.items():
-        if k in params.ENGINE_KEYWORDS:
+        if k in params.ENGINE_KEYWORDS and k not in NOT_RECORDED:
             want = None if p.type == "float or None" else p.default
             assert r.params[k] == want, k
     with pytest.raises(fs.ParameterError, match="unknown simulator parameter"):
-        fs.simulate(phi=0.74, stress=10.0, n=40, strain=0.01, progress=False, dashpot="lfdem")
+        fs.simulate(phi=0.74, stress=10.0, n=40, strain=0.01, progress=False, warp_drive="on")
 
 
 def test_configuration_limits_follow_the_engine():

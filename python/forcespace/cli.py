@@ -29,9 +29,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from . import params as _params
+from .demo import DEMO_PARAMS, DEMO_SEED, demo_snapshots, write_demo  # noqa: F401 (forcespace info --demo)
 from .errors import ForcespaceError
 
 #: Registered subcommands, in the order they appear in ``forcespace --help``.
@@ -156,64 +155,6 @@ def _info(args) -> int:
     return 0
 
 
-#: Parameters of the demo file (``forcespace info --demo``).
-DEMO_PARAMS = {"n_small": 24, "n_large": 16, "radius_large": 1.4, "phi": 0.45, "box_aspect": 1.0,
-               "strains": [0.0, 0.05, 0.1], "repulsion_length": 0.2, "pair_range_gap": 0.5}
-DEMO_SEED = 20180912
-
-
-def _random_packing(rng, radii: np.ndarray, lx: float, ly: float, max_tries: int = 100000) -> np.ndarray:
-    """Random sequential addition of non-overlapping disks in the periodic box [0, lx) × [0, ly)
-    (largest first); brute-force minimum image, fine for a few dozen disks."""
-    pos = np.zeros((len(radii), 2))
-    placed = np.zeros(len(radii), dtype=bool)
-    for k in np.argsort(-radii, kind="stable"):
-        for _ in range(max_tries):
-            x = rng.uniform((0.0, 0.0), (lx, ly))
-            d = pos[placed] - x
-            d -= np.round(d / (lx, ly)) * (lx, ly)
-            if np.all(np.hypot(d[:, 0], d[:, 1]) > radii[placed] + radii[k]):
-                break
-        else:
-            raise RuntimeError("random sequential addition failed: lower the area fraction")
-        pos[k] = x
-        placed[k] = True
-    return pos
-
-
-def demo_snapshots(seed: int = DEMO_SEED):
-    """The demo's snapshots: one random non-overlapping bidisperse packing (radii 1 and 1.4, in
-    ``a``), sheared affinely to each strain of ``DEMO_PARAMS["strains"]`` in its Lees–Edwards
-    box, with every pair of surface gap below 0.5 and its repulsion ``F0 (a_i a_j/(a_i + a_j))
-    exp(−g/λ)`` along +n (force of i on j, pushing j away from i; spec suspension-dynamics §4,
-    with a demo λ = 0.2 a so that the forces are visible). Returns ``(snapshots, box)``."""
-    from .cell import Cell
-    from .snapshot import Snapshot
-
-    p = DEMO_PARAMS
-    rng = np.random.default_rng(seed)
-    radii = np.r_[np.ones(p["n_small"]), np.full(p["n_large"], p["radius_large"])]
-    area = np.pi * np.sum(radii**2) / p["phi"]
-    ly = np.sqrt(area / p["box_aspect"])
-    lx = area / ly
-    base = _random_packing(rng, radii, lx, ly)
-    snaps = []
-    for strain in p["strains"]:
-        cell = Cell.lees_edwards(lx, ly, strain)
-        pos = base + np.c_[strain * base[:, 1], np.zeros(len(base))]
-        pairs = cell.pairs_within(pos, 2 * p["radius_large"] + p["pair_range_gap"])
-        gap = pairs.r - radii[pairs.i] - radii[pairs.j]
-        keep = gap < p["pair_range_gap"]
-        i, j, d, r, g = pairs.i[keep], pairs.j[keep], pairs.d[keep], pairs.r[keep], gap[keep]
-        ai, aj = radii[i], radii[j]
-        mag = ai * aj / (ai + aj) * np.exp(-np.maximum(g, 0.0) / p["repulsion_length"])
-        snaps.append(Snapshot.from_arrays(
-            pos, radii, cell, np.c_[i, j], {"repulsion": mag[:, None] * d / r[:, None]},
-            strain=strain, meta={"source": "forcespace info --demo", "seed": seed},
-        ))
-    return snaps, (lx, ly)
-
-
 # --------------------------------------------------------------------------------------------
 # import-lfdem
 # --------------------------------------------------------------------------------------------
@@ -245,22 +186,53 @@ def _import_lfdem(args) -> int:
 def _engine_help(name: str, text: str) -> str:
     """Help text of an engine parameter with its range and default from the engine's table."""
     p = _params.PARAMETERS[name]
-    default = "" if p.default is None else f"; default {p.default:g}" if isinstance(p.default, float) else f"; default {p.default}"
+    if p.default is None or isinstance(p.default, bool):
+        default = ""
+    elif isinstance(p.default, float):
+        default = f"; default {p.default:g}"
+    else:
+        default = f"; default {p.default}"
     return f"{text} ({p.range_text}{default})".replace("%", "%%")
+
+
+def _choice(name: str, text: str):
+    """An option choosing among the engine's words for parameter ``name`` (default: the engine's)."""
+    p = _params.PARAMETERS[name]
+    return dict(choices=list(p.choices), default=None, help=f"{text} (default {p.default})")
 
 
 def _simulate_arguments() -> list:
     p = _params.PARAMETERS
     return [
-        arg("--phi", type=float, required=True, help=f"area fraction ({p['phi'].range_text})"),
-        arg("--stress", type=float, required=True, help="imposed shear stress sigma_xy in sigma0 (> 0)"),
+        arg("--phi", type=float, default=None, help=f"area fraction ({p['phi'].range_text}); not with --from"),
+        arg("--stress", type=float, default=None,
+            help="imposed shear stress sigma_xy in sigma0 (> 0); with --from, default: the snapshot's"),
         arg("--n", type=positive_int, default=2000, help="number of particles (default 2000)"),
         arg("--strain", type=float, default=20.0, help="total strain to reach (default 20)"),
         arg("--seed", type=int, default=0, help="seed of the initial packing (default 0)"),
         arg("--out", required=True, metavar="FILE", help="results file (.h5); an existing checkpoint of the point is resumed"),
         arg("--fresh", action="store_true", help="ignore a checkpoint in FILE and start from a new packing"),
-        arg("--integrator", choices=list(p["integrator"].choices), default=None,
-            help=f"predictor-corrector or Euler (default {p['integrator'].default})"),
+        arg("--from", dest="from_file", default=None, metavar="FILE",
+            help="continue from a snapshot of this results file (ours or an imported LF_DEM run, "
+                 "forcespace import-lfdem); --strain is then the strain to add; tangential springs start unstretched"),
+        arg("--from-snapshot", type=int, default=-1, metavar="K",
+            help="which snapshot of --from FILE (index in strain order, default -1: the last)"),
+        arg("--from-point", type=float, nargs=2, default=None, metavar=("PHI", "SIGMA"),
+            help="the point of --from FILE holding the snapshot (needed if it has several)"),
+        arg("--dashpot", **_choice("dashpot", "contact dashpot: LF_DEM's relaxation-time model or the lubrication "
+                                              "frozen at contact")),
+        arg("--contact-relaxation-time", type=float, default=None,
+            help=_engine_help("contact_relaxation_time", "contact relaxation time t_r of the relaxation dashpot")),
+        arg("--dt-rule", **_choice("dt_rule", "time-step rule: non-affine and sliding speeds (LF_DEM's) or rim speeds too")),
+        arg("--rotation-stresslet", **_choice("rotation_stresslet", "rotation term of the lubrication stresslet: YH "
+                                                                    "(reciprocal theorem) or YM (LF_DEM's)")),
+        arg("--threads", type=positive_int, default=None,
+            help=_engine_help("threads", "threads for the per-pair work (results identical)")),
+        arg("--min-shear-rate", type=float, default=None,
+            help=_engine_help("min_shear_rate", "end the run as 'stalled' when the shear rate stays below this, "
+                                                "F0/(6 pi eta0 a^2)")),
+        arg("--max-wall-s", type=float, default=None, help="end the run (resumable) after this many seconds"),
+        arg("--integrator", **_choice("integrator", "predictor-corrector or Euler")),
         arg("--disp-max", type=float, default=None,
             help=_engine_help("disp_max", "largest non-affine displacement and strain per step, a")),
         arg("--kn", type=float, default=None, help="fixed normal stiffness k_n in F0/a (default: adapted for the overlap "
@@ -275,6 +247,29 @@ def _simulate_arguments() -> list:
     ]
 
 
+def _from_snapshot(path, index: int, point):
+    """Snapshot ``index`` (strain order) of the simulation stage of ``point`` in ``path``."""
+    from . import io, store
+
+    with io.open_results(path, "r") as f:
+        points = io.list_points(f)
+        if point is None:
+            if len(points) != 1:
+                raise CommandError(f"--from {path}: it holds {len(points)} points {points}; choose one with "
+                                   "--from-point PHI SIGMA")
+            point = points[0]
+        try:
+            g = io.stage_group(io.point_group(f, *point), "simulation")
+            names = store.list_snapshots(g["snapshots"])
+        except KeyError:
+            raise CommandError(f"--from {path}: no simulation snapshots at point {tuple(point)}") from None
+        if not names:
+            raise CommandError(f"--from {path}: point {tuple(point)} has no snapshots")
+        if not -len(names) <= index < len(names):
+            raise CommandError(f"--from-snapshot = {index} is out of range: {-len(names)} <= K < {len(names)} ({path})")
+        return store.read_snapshot(g["snapshots"][names[index]])
+
+
 @command(
     "simulate",
     help="run one stress-controlled simulation (phi, sigma) into a results file; resumes from its "
@@ -282,13 +277,28 @@ def _simulate_arguments() -> list:
     arguments=_simulate_arguments(),
 )
 def _simulate(args) -> int:
-    from .simulate import simulate
+    from .simulate import continue_from, simulate
 
-    r = simulate(phi=args.phi, stress=args.stress, n=args.n, strain=args.strain, seed=args.seed,
-                 results=args.out, resume=not args.fresh and os.path.exists(args.out),
-                 integrator=args.integrator, disp_max=args.disp_max, kn=args.kn, mu_f=args.mu_f,
-                 repulsion=False if args.no_repulsion else None, snapshot_strains=args.snapshot or (),
-                 transient=args.transient, checkpoint_every=args.checkpoint_every, progress=not args.quiet)
+    common = dict(results=args.out, resume=not args.fresh and os.path.exists(args.out),
+                  integrator=args.integrator, disp_max=args.disp_max, kn=args.kn, mu_f=args.mu_f,
+                  repulsion=False if args.no_repulsion else None, snapshot_strains=args.snapshot or (),
+                  transient=args.transient, checkpoint_every=args.checkpoint_every, progress=not args.quiet,
+                  dashpot=args.dashpot, contact_relaxation_time=args.contact_relaxation_time,
+                  dt_rule=args.dt_rule, rotation_stresslet=args.rotation_stresslet, threads=args.threads,
+                  min_shear_rate=args.min_shear_rate, max_wall_s=args.max_wall_s)
+    if args.from_file is not None:
+        if args.phi is not None:
+            raise CommandError("--phi cannot be given with --from (the snapshot fixes it)")
+        snap = _from_snapshot(args.from_file, args.from_snapshot, args.from_point)
+        if common["resume"]:
+            raise CommandError(f"--out {args.out} exists: --from starts a new run; use --fresh to overwrite its point "
+                               "or another --out")
+        r = continue_from(snap, args.strain, stress=args.stress, **common)
+        args.phi, args.stress, args.n = r.params["phi"], r.params["stress"], r.params["n"]
+    else:
+        if args.phi is None or args.stress is None:
+            raise CommandError("--phi and --stress are required (unless --from FILE)")
+        r = simulate(phi=args.phi, stress=args.stress, n=args.n, strain=args.strain, seed=args.seed, **common)
     s = r.summary
 
     def pm(k, unit=""):
@@ -302,36 +312,6 @@ def _simulate(args) -> int:
               f"max overlap {100 * s['max_overlap']:.2f}% of a")
     print(f"written to {args.out}")
     return 130 if r.outcome == "interrupted" else 0
-
-
-def write_demo(path) -> None:
-    """Write the demo results file: provenance, one point (φ = 0.45, σ = 0: a static packing
-    sheared affinely), its snapshots under ``simulation/snapshots`` and a ``simulation/timeseries``
-    table of the pair virial: shear stress ``−6πΣ_xy/(Lx Ly)`` and pressure
-    ``6π(Σ_xx + Σ_yy)/(2 Lx Ly)`` in σ0, pair count, strain."""
-    from . import io
-    from .store import write_snapshot
-
-    snaps, (lx, ly) = demo_snapshots()
-    area = lx * ly
-    vir = np.array([s.virial() for s in snaps])
-    with io.open_results(path, "w") as f:
-        io.write_provenance(f, dict(DEMO_PARAMS, lx=lx, ly=ly), {"packing": DEMO_SEED}, stage="demo")
-        point = io.point_group(f, DEMO_PARAMS["phi"], 0.0, create=True)
-        sim = io.stage_group(point, "simulation", create=True)
-        io.write_attrs(sim, {"source": {"program": "forcespace info --demo"}})
-        shots = sim.require_group("snapshots")
-        for s in snaps:
-            write_snapshot(shots, s, io.next_record_name(shots))
-        io.write_table(
-            sim, "timeseries",
-            {"strain": [s.strain for s in snaps],
-             "shear_stress": -6 * np.pi * vir[:, 0, 1] / area,
-             "particle_pressure": 6 * np.pi * (vir[:, 0, 0] + vir[:, 1, 1]) / (2 * area),
-             "n_pairs": [s.n_pairs for s in snaps]},
-            {"strain": "1", "shear_stress": io.UNITS["stress"], "particle_pressure": io.UNITS["stress"],
-             "n_pairs": "1"},
-        )
 
 
 # --------------------------------------------------------------------------------------------

@@ -33,11 +33,15 @@ from .trajectory import (
     steady_state_summary,
 )
 
-__all__ = ["simulate", "SimulationResult", "TIMESERIES_UNITS", "SUMMARY_KEYS", "TIMING_PARTS", "RESUME_FIXED",
-           "PHI_MAX", "block_average", "steady_state_summary", "engine_options"]
+__all__ = ["simulate", "continue_from", "SimulationResult", "TIMESERIES_UNITS", "SUMMARY_KEYS", "TIMING_PARTS",
+           "RESUME_FIXED", "PHI_MAX", "block_average", "steady_state_summary", "engine_options"]
 
 #: Largest area fraction of the random packing generator (the engine's, ``forcespace.params``).
 PHI_MAX = _params.PHI_MAX
+
+#: Engine keywords that cannot change the results (bitwise identical for any value): passed to
+#: the engine but not recorded in ``params``.
+NOT_RECORDED = ("threads",)
 
 
 def _check_number(name, value, ok, allowed):
@@ -69,7 +73,7 @@ def engine_options(given: dict) -> dict:
     return out
 
 
-def _validated_positions(positions, radii, box):
+def _validated_positions(positions, radii, box, shear_offset=0.0, start_strain=None):
     pos = np.ascontiguousarray(np.asarray(positions, dtype=np.float64))
     if pos.ndim != 2 or pos.shape[1] != 2:
         raise ParameterError(f"positions must have shape (n, 2), got {pos.shape}")
@@ -84,17 +88,29 @@ def _validated_positions(positions, radii, box):
         raise ParameterError("radii must be finite and > 0")
     if box is None:
         raise ParameterError("box = (Lx, Ly) must be given with positions")
-    lx, ly = (_check_number("box", b, lambda v: v > 0, "Lx, Ly > 0") for b in box)
-    cell = _core.Cell.lees_edwards(lx, ly, 0.0)
+    try:
+        lx, ly = (_check_number("box", b, lambda v: v > 0, "Lx, Ly > 0") for b in box)
+    except (TypeError, ValueError) as e:
+        raise ParameterError(f"box must be (Lx, Ly) with Lx, Ly > 0: {e}") from None
+    offset = _check_number("shear_offset", shear_offset, lambda v: True, "a finite length (a)")
+    strain0 = (offset % lx) / ly
+    if start_strain is not None:
+        g = _check_number("start_strain", start_strain, lambda v: v >= 0, "start_strain >= 0")
+        mismatch = abs(((g * ly - offset + 0.5 * lx) % lx) - 0.5 * lx)
+        if mismatch > 1e-6 * lx:
+            raise ParameterError(f"start_strain = {g!r} does not match shear_offset = {offset!r}: the Lees-Edwards "
+                             f"offset of strain {g} is {(g * ly) % lx:.6g} (mod Lx = {lx:g})")
+        strain0 = g
+    cell = _core.Cell.lees_edwards(lx, ly, strain0)
     cut = min(2.0 * rad.max(), cell.max_cutoff)
     i, j, _d, r, _o = cell.pairs_within(pos, cut)
-    gap = r - rad[i] - rad[j]
-    if gap.size and gap.min() < 0:
+    gap = (2.0 * r / (rad[i] + rad[j]) - 2.0) if r.size else np.zeros(0)
+    if gap.size and gap.min() <= -1.0:
         k = int(np.argmin(gap))
-        raise ParameterError(f"positions: particles {int(i[k])} and {int(j[k])} overlap (surface gap {gap[k]:.3e}); "
-                         "initial positions must not overlap")
+        raise ParameterError(f"positions: particles {int(i[k])} and {int(j[k])} overlap by a reduced gap {gap[k]:.3f} "
+                         "(allowed: > -1, i.e. the centres outside each other's mean radius)")
     wrapped, _ = cell.wrap(pos, True)
-    return wrapped, rad, lx, ly
+    return wrapped, rad, lx, ly, strain0
 
 
 def _snapshot_from(d: dict, stress: float, mu_f: float, repulsion: bool) -> Snapshot:
@@ -122,12 +138,19 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
              record_every=None, integrator=None, disp_max=None, mu_f=None, repulsion=None, lambda_=None,
              delta=None, h_max=None, kt_ratio=None, kn=None, kn_initial=None, max_overlap=None,
              dt_max=None, skin=None, jam_eta=None, jam_steps=None, progress=True,
-             chunk_steps=200, **engine) -> SimulationResult:
+             chunk_steps=200, dashpot=None, contact_relaxation_time=None, dt_rule=None,
+             rotation_stresslet=None, threads=None, min_shear_rate=None, max_wall_s=None, shear_offset=0.0,
+             start_strain=None, contacts=None, **engine) -> SimulationResult:
     """Run a stress-controlled simulation up to ``strain`` and return a :class:`SimulationResult`.
 
     Configuration: a seeded random non-overlapping bidisperse packing of ``n`` particles (radii
-    1 and 1.4, equal area per species) at area fraction ``phi`` (0 < φ ≤ :data:`PHI_MAX`), or the
-    user's ``positions`` (n, 2), ``radii`` and ``box = (Lx, Ly)`` (no overlaps allowed; φ computed).
+    1 and 1.4, equal area per species) at area fraction ``phi`` (0 < φ ≤ 0.83), or any state:
+    the user's ``positions`` (n, 2), ``radii`` and ``box = (Lx, Ly)`` (φ computed), with the
+    Lees–Edwards ``shear_offset`` Δ (a; the +y image is shifted by Δ along x; the run starts at
+    strain ``start_strain``, which must agree with Δ modulo Lx/Ly, default Δ/Ly) and overlapping
+    pairs allowed (reduced gap > −1): they start as contacts whose
+    tangential springs are unstretched, unless ``contacts = (pairs (m, 2), stretch (m, 2))``
+    gives their stretch (a checkpoint's ``contact_pairs``/``contact_stretch``).
 
     Every engine parameter defaults to the engine's value (None: ``Params::new`` in
     ``rust/suspension``; the table with ranges and units is :data:`forcespace.params.PARAMETERS`)
@@ -140,8 +163,19 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
     ``kt_ratio`` = k_t/k_n; stiffness: fixed ``kn`` (F0/a) or automatic (start ``kn_initial``,
     default the engine's at this stress, raised to keep the overlap ≤ ``max_overlap`` of the
     mean radius).
+    Contact dashpot: ``dashpot="relaxation"`` (default; LF_DEM's contact relaxation time
+    ``contact_relaxation_time`` t_r, 6πη0a²/F0: normal coefficient 4·k_n·t_r in place of
+    1/(h + δ), tangential ln(1/δ), following the adapted k_n) or ``"lubrication"`` (the
+    lubrication frozen at h = 0; 25× LF_DEM's normal damping at k_n = 1e4). Rotation term of the
+    lubrication stresslet: ``rotation_stresslet="yh"`` (reciprocal theorem, default) or ``"ym"``
+    (LF_DEM's).
     Numerics: ``integrator`` "pc" (predictor–corrector) or "euler"; ``disp_max`` (largest
-    non-affine displacement and strain per step), ``dt_max``, ``skin`` (pattern skin, a).
+    non-affine displacement and strain per step), ``dt_rule`` "lfdem" (default: non-affine
+    translational and contact sliding speeds, LF_DEM's) or "rim" (rim speeds a|ω| too),
+    ``dt_max``, ``skin`` (pattern skin, a); ``threads`` for the per-pair work (results are
+    bitwise identical for any thread count).
+    End conditions besides ``strain``: ``min_shear_rate`` (F0/(6πη0a²); 0 = off) ends a crawl
+    as ``"stalled"``; ``max_wall_s`` (seconds of this call) ends it as ``"wall_limit"``.
     Shear jamming: the run ends with ``outcome = "jammed"`` after ``jam_steps`` consecutive steps
     with η_r = σ/γ̇ > ``jam_eta`` (or γ̇ ≤ 0).
 
@@ -161,11 +195,15 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
     stress = _check_number("stress", stress, table["stress"].contains, table["stress"].range_text)
     strain = _check_number("strain", strain, lambda v: v > 0, "strain > 0")
     checkpoint_every = _check_number("checkpoint_every", checkpoint_every, lambda v: v > 0, "checkpoint_every > 0")
+    if max_wall_s is not None:
+        max_wall_s = _check_number("max_wall_s", max_wall_s, lambda v: v > 0, "max_wall_s > 0 (seconds)")
     snap_at = sorted(_check_number("snapshot_strains", s, lambda v: v >= 0, "each >= 0") for s in snapshot_strains)
     opts = engine_options(dict(
         engine, delta=delta, h_max=h_max, repulsion=repulsion, lambda_=lambda_, mu_f=mu_f, kt_ratio=kt_ratio,
         kn_fixed=kn, kn_initial=kn_initial, max_overlap=max_overlap, integrator=integrator, disp_max=disp_max,
-        dt_max=dt_max, skin=skin, jam_eta=jam_eta, jam_steps=jam_steps, record_every=record_every))
+        dt_max=dt_max, skin=skin, jam_eta=jam_eta, jam_steps=jam_steps, record_every=record_every, dashpot=dashpot,
+        contact_relaxation_time=contact_relaxation_time, dt_rule=dt_rule, rotation_stresslet=rotation_stresslet,
+        threads=threads, min_shear_rate=min_shear_rate))
     record_every = opts["record_every"]
     if positions is None:
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
@@ -178,14 +216,24 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
             raise ParameterError(f"seed must be a non-negative integer, got {seed!r}")
     else:
-        pos, rad, lx, ly = _validated_positions(positions, radii, box)
+        pos, rad, lx, ly, strain0 = _validated_positions(positions, radii, box, shear_offset, start_strain)
         if pos.shape[0] < 2:
             raise ParameterError(f"n = {pos.shape[0]} is out of range: {table['n'].range_text}")
         phi = float(np.pi * np.sum(rad ** 2) / (lx * ly))
         if not 0 < phi < 1:
             raise ParameterError(f"phi = {phi} (from positions, radii, box) is out of range: 0 < phi < 1")
         n = pos.shape[0]
-    params = dict(phi=phi, stress=stress, n=int(n), strain=strain, seed=int(seed), **opts)
+    params = dict(phi=phi, stress=stress, n=int(n), strain=strain, seed=int(seed),
+                  **{k: v for k, v in opts.items() if k not in NOT_RECORDED})
+    cpairs, cstretch = None, None
+    if contacts is not None:
+        if positions is None:
+            raise ParameterError("contacts (pairs, stretch) can only be given with positions")
+        try:
+            cpairs = np.ascontiguousarray(np.asarray(contacts[0], dtype=np.int64).reshape(-1, 2))
+            cstretch = np.ascontiguousarray(np.asarray(contacts[1], dtype=np.float64).reshape(-1, 2))
+        except (TypeError, ValueError, IndexError) as e:
+            raise ParameterError(f"contacts must be (pairs (m, 2) int, stretch (m, 2) float): {e}") from None
 
     timeseries: dict = {}
     state = None
@@ -200,8 +248,8 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
         if positions is None:
             pk = _core.random_packing(int(n), phi, int(seed))
             pos, rad, lx, ly = pk["positions"], pk["radii"], pk["l"], pk["l"]
-        state = dict(positions=pos, radii=rad, lx=lx, ly=ly, strain=0.0, time=0.0, step=0, kn=None,
-                     contact_pairs=None, contact_stretch=None)
+        state = dict(positions=pos, radii=rad, lx=lx, ly=ly, strain=0.0 if positions is None else strain0,
+                     time=0.0, step=0, kn=None, contact_pairs=cpairs, contact_stretch=cstretch)
     sim = _core.Suspension(
         stress, state["positions"], state["radii"], state["lx"], state["ly"], strain=state["strain"],
         time=state["time"], step=int(state["step"]), kn=state["kn"], contact_pairs=state["contact_pairs"],
@@ -235,8 +283,11 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
                 bar.update(max(0.0, round(sim.strain - cur, 6)))
                 el = _time.perf_counter() - t0
                 bar.set_postfix(steps_per_s=f"{(sim.state()['step'] - step0) / max(el, 1e-9):.0f}")
-            if out == "jammed":
-                outcome = "jammed"
+            if out in ("jammed", "stalled"):
+                outcome = out
+                break
+            if max_wall_s is not None and _time.perf_counter() - t0 >= max_wall_s:
+                outcome = "wall_limit"
                 break
             if sim.strain >= next_ckpt:  # a checkpoint is due (written only with a results file)
                 if results is not None:
@@ -268,6 +319,32 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
     return res
 
 
+def continue_from(snapshot: Snapshot, strain: float, *, stress=None, **kwargs) -> SimulationResult:
+    """Continue a run from ``snapshot`` (a :class:`forcespace.Snapshot`: ours, an imported
+    LF_DEM run's, or a user's) for ``strain`` more strain units: its positions, radii, box,
+    Lees–Edwards offset and strain, at its imposed ``stress`` unless given (σ0). Pairs that
+    overlap start as contacts with **unstretched tangential springs** (a snapshot does not hold
+    the springs' stretch; a checkpoint does), so the frictional forces rebuild over a strain of
+    order k_t-stretch/rate, ~1e-2. Other keywords go to :func:`simulate` (e.g. ``kn``,
+    ``results``, ``snapshot_strains``); the time series starts at the snapshot's strain.
+    Raises ``ValueError`` if the snapshot's cell is not a Lees–Edwards box."""
+    m = np.asarray(snapshot.cell_matrix, dtype=np.float64)
+    if abs(m[1, 0]) > 1e-12 * abs(m[1, 1]) or m[0, 0] <= 0 or m[1, 1] <= 0:
+        raise ParameterError("snapshot: its cell must be a Lees-Edwards box with lattice vectors (Lx, 0) and (delta, Ly)")
+    lx, delta, ly = float(m[0, 0]), float(m[0, 1]), float(m[1, 1])
+    if stress is None:
+        stress = snapshot.stress
+    if stress is None or not math.isfinite(float(stress)):
+        raise ParameterError("stress must be given: the snapshot has no imposed stress")
+    strain = _check_number("strain", strain, lambda v: v > 0, "strain > 0 (strain units to add)")
+    g0 = float(snapshot.strain) if np.isfinite(snapshot.strain) and snapshot.strain >= 0 else None
+    if g0 is not None and abs((((g0 * ly - delta) + 0.5 * lx) % lx) - 0.5 * lx) > 1e-6 * lx:
+        g0 = None  # strain and offset disagree (e.g. a file that wraps the offset differently)
+    start = g0 if g0 is not None else (delta % lx) / ly
+    return simulate(stress=float(stress), positions=snapshot.positions, radii=snapshot.radii, box=(lx, ly),
+                    shear_offset=delta, start_strain=start, strain=start + strain, **kwargs)
+
+
 def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome):
     """Write the simulation section through the store (atomic: forcespace.io.open_results)."""
     from . import io, store
@@ -280,7 +357,11 @@ def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outc
 
 #: Parameters a resumed run must share with its checkpoint (the system and its physics); the
 #: numerics (integrator, disp_max, dt_max, skin, record_every, jamming criterion) may change.
-RESUME_FIXED = ("n", "seed", "mu_f", "repulsion", "lambda_", "delta", "h_max", "kt_ratio", "kn_fixed", "max_overlap")
+RESUME_FIXED = ("n", "seed", "mu_f", "repulsion", "lambda_", "delta", "h_max", "kt_ratio", "kn_fixed", "max_overlap",
+                "dashpot", "contact_relaxation_time", "rotation_stresslet")
+
+#: Values of parameters that results files written before they existed were run with.
+_RESUME_LEGACY = {"dashpot": "lubrication", "rotation_stresslet": "yh"}
 
 
 def _check_resume_params(stored, params, path) -> None:
@@ -288,7 +369,12 @@ def _check_resume_params(stored, params, path) -> None:
     if not stored:
         return
     bad = []
+    stored = {**_RESUME_LEGACY, **stored}
+    if stored.get("dashpot") != "relaxation":
+        stored.pop("contact_relaxation_time", None)  # not used by the other dashpot
     for k in RESUME_FIXED:
+        if k == "contact_relaxation_time" and params.get("dashpot") != "relaxation":
+            continue
         if k in stored and k in params:
             a, b = stored[k], params[k]
             if not (a == b or (isinstance(a, float) and isinstance(b, float) and math.isclose(a, b, rel_tol=1e-12))):

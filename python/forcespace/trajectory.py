@@ -27,6 +27,7 @@ TIMESERIES_UNITS = {
     "viscosity_hydro": "eta0",
     "viscosity_contact": "eta0",
     "viscosity_repulsion": "eta0",
+    "viscosity_dashpot": "eta0",
     "sigma_xx": "sigma0",
     "shear_stress": "sigma0",
     "sigma_yy": "sigma0",
@@ -45,7 +46,8 @@ TIMESERIES_UNITS = {
 }
 
 #: Quantities averaged in the steady-state summary.
-SUMMARY_KEYS = ("viscosity", "viscosity_hydro", "viscosity_contact", "viscosity_repulsion", "shear_rate",
+SUMMARY_KEYS = ("viscosity", "viscosity_hydro", "viscosity_contact", "viscosity_repulsion", "viscosity_dashpot",
+                "shear_rate",
                 "mu", "particle_pressure", "N1", "contact_number", "frictional_fraction")
 
 #: Parts of a step timed by the engine (``SimulationResult.meta["timings_s"]``, wall seconds of
@@ -62,8 +64,10 @@ class SimulationResult:
     units in :data:`TIMESERIES_UNITS`). ``summary``: steady-state means and errors
     (``<key>`` and ``<key>_err`` for :data:`SUMMARY_KEYS`), ``transient`` (strain discarded),
     ``n_rows``. ``snapshots``: :class:`forcespace.Snapshot` list at the requested strains.
-    ``outcome``: ``"finished"``, ``"jammed"`` (γ̇ ≈ 0 under the imposed stress: shear jammed)
-    or ``"interrupted"`` (Ctrl-C; everything computed so far is kept). ``checkpoint``: the state
+    ``outcome``: ``"finished"``, ``"jammed"`` (γ̇ ≈ 0 under the imposed stress: shear jammed),
+    ``"stalled"`` (γ̇ below ``min_shear_rate`` for ``jam_steps`` steps: a crawl near jamming),
+    ``"wall_limit"`` (``max_wall_s`` reached; resumable) or ``"interrupted"`` (Ctrl-C; everything
+    computed so far is kept). ``checkpoint``: the state
     to resume from. ``steps_per_second``, ``wall_time`` (s). ``meta``: ``timings_s`` (wall seconds
     by :data:`TIMING_PARTS`) and ``symbolic_analyses`` (pattern rebuilds).
     """

@@ -160,12 +160,15 @@ impl From<SimError> for Error {
     /// Exhaustive on purpose: a new variant of the simulator's error must be classified here.
     fn from(e: SimError) -> Error {
         match e {
-            SimError::OutOfRange { .. } | SimError::BadLength { .. } | SimError::Overlap { .. } | SimError::Cell(_) => {
-                Error::Parameter(e.to_string())
-            }
-            SimError::PackingFailed { .. } | SimError::Factorization { .. } | SimError::NonFinite { .. } => {
-                Error::Numerical(e.to_string())
-            }
+            SimError::OutOfRange { .. }
+            | SimError::BadLength { .. }
+            | SimError::Overlap { .. }
+            | SimError::Cell(_)
+            | SimError::BoxTooSmall { .. } => Error::Parameter(e.to_string()),
+            SimError::PackingFailed { .. }
+            | SimError::SymbolicAnalysis { .. }
+            | SimError::Factorization { .. }
+            | SimError::NonFinite { .. } => Error::Numerical(e.to_string()),
         }
     }
 }

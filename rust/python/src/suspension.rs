@@ -9,7 +9,9 @@
 //! parameter of `Params` is one row of [`ROWS`] (name, units, description, get, set, probe).
 
 use forcespace_cell::Vec2;
-use forcespace_suspension::{self as fs, Integrator, Outcome, Params, SimError, Simulation, State, Stiffness};
+use forcespace_suspension::{
+    self as fs, Dashpot, DtRule, Integrator, Outcome, Params, RotationStresslet, SimError, Simulation, State, Stiffness,
+};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -112,6 +114,9 @@ struct Row {
 }
 
 const INTEGRATORS: &[&str] = &["pc", "euler"];
+const DASHPOTS: &[&str] = &["relaxation", "lubrication"];
+const DT_RULES: &[&str] = &["lfdem", "rim"];
+const ROTATION_STRESSLETS: &[&str] = &["yh", "ym"];
 
 fn float(v: Value) -> f64 {
     match v {
@@ -333,6 +338,103 @@ const ROWS: &[Row] = &[
         get: |p| Value::Int(p.jam_steps),
         set: |p, v| p.jam_steps = int(v),
         probe: Some(|p| p.jam_steps = 0),
+    },
+    Row {
+        name: "dashpot",
+        units: "",
+        doc: "contact dashpot: relaxation (LF_DEM's contact relaxation time) or lubrication (frozen at contact)",
+        kind: Kind::Choice(DASHPOTS),
+        get: |p| {
+            Value::Text(match p.dashpot {
+                Dashpot::Relaxation { .. } => "relaxation",
+                Dashpot::Lubrication => "lubrication",
+            })
+        },
+        set: |p, v| {
+            if let Value::Text(t) = v {
+                p.dashpot = match (t, p.dashpot) {
+                    ("lubrication", _) => Dashpot::Lubrication,
+                    (_, Dashpot::Relaxation { time }) => Dashpot::Relaxation { time },
+                    // back to the relaxation dashpot: the engine's default time
+                    _ => Params::new(p.stress).dashpot,
+                }
+            }
+        },
+        probe: None,
+    },
+    Row {
+        name: "contact_relaxation_time",
+        units: "6*pi*eta0*a^2/F0",
+        doc: "contact relaxation time t_r of the relaxation dashpot",
+        kind: Kind::Float,
+        get: |p| match p.dashpot {
+            Dashpot::Relaxation { time } => Value::Float(time),
+            Dashpot::Lubrication => Value::Unset,
+        },
+        set: |p, v| {
+            if let Dashpot::Relaxation { time } = &mut p.dashpot {
+                *time = float(v)
+            }
+        },
+        probe: Some(|p| {
+            if let Dashpot::Relaxation { time } = &mut p.dashpot {
+                *time = f64::NAN
+            }
+        }),
+    },
+    Row {
+        name: "dt_rule",
+        units: "",
+        doc: "time-step rule: lfdem (non-affine and sliding speeds) or rim (rim speeds too)",
+        kind: Kind::Choice(DT_RULES),
+        get: |p| {
+            Value::Text(match p.dt_rule {
+                DtRule::Lfdem => "lfdem",
+                DtRule::RimSpeed => "rim",
+            })
+        },
+        set: |p, v| {
+            if let Value::Text(t) = v {
+                p.dt_rule = if t == "rim" { DtRule::RimSpeed } else { DtRule::Lfdem }
+            }
+        },
+        probe: None,
+    },
+    Row {
+        name: "rotation_stresslet",
+        units: "",
+        doc: "rotation term of the lubrication stresslet: yh (reciprocal theorem) or ym (LF_DEM's)",
+        kind: Kind::Choice(ROTATION_STRESSLETS),
+        get: |p| {
+            Value::Text(match p.rotation_stresslet {
+                RotationStresslet::Yh => "yh",
+                RotationStresslet::Ym => "ym",
+            })
+        },
+        set: |p, v| {
+            if let Value::Text(t) = v {
+                p.rotation_stresslet = if t == "ym" { RotationStresslet::Ym } else { RotationStresslet::Yh }
+            }
+        },
+        probe: None,
+    },
+    Row {
+        name: "min_shear_rate",
+        units: "F0/(6*pi*eta0*a^2)",
+        doc: "a run whose shear rate stays below this for jam_steps steps ends as stalled (0: off)",
+        kind: Kind::Float,
+        get: |p| Value::Float(p.min_shear_rate),
+        set: |p, v| p.min_shear_rate = float(v),
+        probe: Some(|p| p.min_shear_rate = f64::NAN),
+    },
+    Row {
+        name: "threads",
+        units: "",
+        doc: "threads of the per-pair work (results bitwise identical for any count)",
+        kind: Kind::Int,
+        get: |p| Value::Int(p.threads as u64),
+        set: |p, v| p.threads = int(v) as usize,
+        probe: Some(|p| p.threads = 0),
     },
 ];
 
@@ -565,8 +667,8 @@ impl PySuspension {
         Ok(PySuspension { inner })
     }
 
-    /// Steps (GIL released) until strain ≥ target, `max_steps` steps, or jamming; returns
-    /// "reached", "steps" or "jammed".
+    /// Steps (GIL released) until strain ≥ target, `max_steps` steps, jamming or a stall;
+    /// returns "reached", "steps", "jammed" or "stalled".
     fn advance(&mut self, py: Python<'_>, target: f64, max_steps: u64) -> Result<&'static str> {
         let sim = &mut self.inner;
         let out = py.detach(|| sim.advance(target, max_steps))?;
@@ -574,6 +676,7 @@ impl PySuspension {
             Outcome::Reached => "reached",
             Outcome::Steps => "steps",
             Outcome::Jammed => "jammed",
+            Outcome::Stalled => "stalled",
         })
     }
 
@@ -593,6 +696,7 @@ impl PySuspension {
         col!("viscosity_hydro", |r| r.eta_hydro);
         col!("viscosity_contact", |r| r.eta_contact);
         col!("viscosity_repulsion", |r| r.eta_rep);
+        col!("viscosity_dashpot", |r| r.eta_dashpot);
         col!("sigma_xx", |r| r.sigma[0]);
         col!("shear_stress", |r| r.sigma[1]);
         col!("sigma_yy", |r| r.sigma[2]);
@@ -629,6 +733,7 @@ impl PySuspension {
         d.set_item("contact_tangential", vec2_array(&s.contact_tangential).into_pyarray(py))?;
         d.set_item("repulsion", vec2_array(&s.repulsion).into_pyarray(py))?;
         d.set_item("lubrication", vec2_array(&s.lubrication).into_pyarray(py))?;
+        d.set_item("dashpot", vec2_array(&s.dashpot).into_pyarray(py))?;
         d.set_item("contact_state", Array1::from(s.contact_state.clone()).into_pyarray(py))?;
         d.set_item("velocities", vec2_array(&s.velocities).into_pyarray(py))?;
         d.set_item("angular_velocities", Array1::from(s.omegas.clone()).into_pyarray(py))?;
@@ -672,7 +777,7 @@ impl PySuspension {
     /// Wall seconds in (pair search + symbolic, assembly, factorization, solves, the rest), and
     /// the number of symbolic analyses.
     fn timings(&self) -> ([f64; 5], u64) {
-        (self.inner.timings, self.inner.rebuilds)
+        (self.inner.timings.as_array(), self.inner.rebuilds)
     }
 }
 
