@@ -15,8 +15,23 @@ from forcespace import _core
 PACKAGE = Path(forcespace.__file__).resolve().parent
 
 #: Modules that compute and never open files (freud's rule): no import of io, store or h5py.
-ANALYSIS = ("cell", "snapshot", "forcebox", "averages", "trajectory", "tiling", "correlation", "fitting",
-            "potential", "vertexgas", "freeenergy", "boltzmann_inversion", "rheology", "params", "errors")
+ANALYSIS = (
+    "cell",
+    "snapshot",
+    "forcebox",
+    "averages",
+    "trajectory",
+    "tiling",
+    "correlation",
+    "fitting",
+    "potential",
+    "vertexgas",
+    "freeenergy",
+    "boltzmann_inversion",
+    "rheology",
+    "params",
+    "errors",
+)
 #: The only modules that may import h5py.
 H5PY_OWNERS = ("io", "store")
 #: Longest module without a "Length:" paragraph in its docstring saying why.
@@ -130,9 +145,14 @@ def test_only_io_and_store_import_h5py():
     for mod, path in _modules().items():
         top = mod.split(".")[1] if "." in mod else ""
         tree = ast.parse(path.read_text(encoding="utf-8"))
-        uses = any(isinstance(n, ast.Import) and any(a.name.split(".")[0] == "h5py" for a in n.names)
-                   or isinstance(n, ast.ImportFrom) and (n.module or "").split(".")[0] == "h5py" and n.level == 0
-                   for n in ast.walk(tree))
+        uses = any(
+            isinstance(n, ast.Import)
+            and any(a.name.split(".")[0] == "h5py" for a in n.names)
+            or isinstance(n, ast.ImportFrom)
+            and (n.module or "").split(".")[0] == "h5py"
+            and n.level == 0
+            for n in ast.walk(tree)
+        )
         if uses:
             assert top in H5PY_OWNERS, f"{mod} imports h5py"
 
@@ -165,17 +185,22 @@ def test_the_stub_declares_every_name_of_the_compiled_core():
         assert runtime - members == set(), cls
 
 
-@pytest.mark.parametrize("old, new", [
-    ("forcespace.tiling:write_tiling", "forcespace.store.tiling:write_tiling"),
-    ("forcespace.correlation:read_g2", "forcespace.store.g2:read_g2"),
-    ("forcespace.fitting:write_fit", "forcespace.store.fit:write_fit"),
-    ("forcespace.potential:write_potential", "forcespace.store.potential:write_potential"),
-    ("forcespace.potential:iterative_boltzmann_inversion",
-     "forcespace.boltzmann_inversion:iterative_boltzmann_inversion"),
-    ("forcespace.freeenergy:write_theory", "forcespace.store.theory:write_free_energy"),
-    ("forcespace.io:write_snapshot", "forcespace.store.snapshot:write_snapshot"),
-    ("forcespace.io:describe", "forcespace.store.describe:describe"),
-])
+@pytest.mark.parametrize(
+    "old, new",
+    [
+        ("forcespace.tiling:write_tiling", "forcespace.store.tiling:write_tiling"),
+        ("forcespace.correlation:read_g2", "forcespace.store.g2:read_g2"),
+        ("forcespace.fitting:write_fit", "forcespace.store.fit:write_fit"),
+        ("forcespace.potential:write_potential", "forcespace.store.potential:write_potential"),
+        (
+            "forcespace.potential:iterative_boltzmann_inversion",
+            "forcespace.boltzmann_inversion:iterative_boltzmann_inversion",
+        ),
+        ("forcespace.freeenergy:write_theory", "forcespace.store.theory:write_free_energy"),
+        ("forcespace.io:write_snapshot", "forcespace.store.snapshot:write_snapshot"),
+        ("forcespace.io:describe", "forcespace.store.describe:describe"),
+    ],
+)
 def test_moved_names_still_resolve_with_a_deprecation_warning(old, new):
     import importlib
 

@@ -88,8 +88,9 @@ def test_bad_files_give_a_message_and_exit_code_1(tmp_path, capsys):
     assert "missing required file" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("argv", [[], ["info"], ["info", "--max-items", "0", "x.h5"], ["frobnicate"],
-                                  ["import-lfdem", "prefix"]])
+@pytest.mark.parametrize(
+    "argv", [[], ["info"], ["info", "--max-items", "0", "x.h5"], ["frobnicate"], ["import-lfdem", "prefix"]]
+)
 def test_bad_usage_exits_with_code_2(argv, capsys):
     try:
         code = cli.main(argv)
@@ -100,8 +101,12 @@ def test_bad_usage_exits_with_code_2(argv, capsys):
 
 
 def test_console_script_runs_without_traceback(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "forcespace.cli", "info", str(tmp_path / "absent.h5")],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "forcespace.cli", "info", str(tmp_path / "absent.h5")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 1
     assert "no such file" in proc.stderr and "Traceback" not in proc.stderr
 

@@ -54,8 +54,27 @@ def test_resume_with_other_physics_is_refused(tmp_path, capsys):
     path = str(tmp_path / "run.h5")
     assert cli.main(BASE + ["--strain", "0.02", "--out", path]) == 0
     capsys.readouterr()
-    assert cli.main(["simulate", "--phi", "0.74", "--stress", "10", "--n", "50", "--seed", "3", "--quiet",
-                     "--strain", "0.04", "--out", path]) == 1
+    assert (
+        cli.main(
+            [
+                "simulate",
+                "--phi",
+                "0.74",
+                "--stress",
+                "10",
+                "--n",
+                "50",
+                "--seed",
+                "3",
+                "--quiet",
+                "--strain",
+                "0.04",
+                "--out",
+                path,
+            ]
+        )
+        == 1
+    )
     err = capsys.readouterr().err
     assert "n = 50 (checkpoint: 40)" in err and "--fresh" in err
     # The numerics may change on resume (here the integrator); the physics may not.

@@ -16,8 +16,9 @@ def uniform(gamma, n, rng):
     return rng.random((n, 2)) @ np.asarray(gamma).T
 
 
-@pytest.mark.parametrize("grid,kw", [("cartesian", dict(h_max=10.0, bins=41)),
-                                     ("polar", dict(h_max=10.0, bins=17, n_theta=12))])
+@pytest.mark.parametrize(
+    "grid,kw", [("cartesian", dict(h_max=10.0, bins=41)), ("polar", dict(h_max=10.0, bins=17, n_theta=12))]
+)
 @pytest.mark.parametrize("gamma", [mc_box(), np.array([[40.0, 14.0], [2.0, 36.0]])])
 def test_rust_kernel_equals_numpy_brute_force(grid, kw, gamma):
     rng = np.random.default_rng(0)
@@ -100,8 +101,10 @@ def test_average_over_tilings_uses_each_snapshot_box():
 
     from forcespace.tiling import tile
 
-    tilings = [tile(delaunay_network(60, seed=s, strain=0.2,
-                                     gamma=np.array([[-6.0, 14.0], [-14.0, 6.0]]))[0]) for s in (1, 2, 3)]
+    tilings = [
+        tile(delaunay_network(60, seed=s, strain=0.2, gamma=np.array([[-6.0, 14.0], [-14.0, 6.0]]))[0])
+        for s in (1, 2, 3)
+    ]
     hmax = min(t.box.max_cutoff for t in tilings) * 0.9
     res = radial_g2(tilings, h_max=hmax, bins=6)
     each = [radial_g2(t, h_max=hmax, bins=6).g2 for t in tilings]

@@ -24,17 +24,40 @@ def test_the_classes_are_the_bindings_and_keep_the_builtin_bases():
     assert issubclass(PipelineError, errors.NumericalError)
 
 
-@pytest.mark.parametrize("call, match", [
-    (lambda: _core.random_packing(1, 0.5, 0), "n = 1 is out of range: n >= 2"),
-    (lambda: _core.Cell(1.0, 0.0, 2.0, 0.0), "area"),
-    (lambda: _core.pair_histogram(np.eye(2) * 10, np.zeros((3, 2)), "hexagonal", 1.0, 4), "grid must be"),
-    (lambda: _core.vg_gamma_box(1.5, 15.0), "mu"),
-    (lambda: _core.VertexGasSimulation(fs.PairPotential.ideal()._core, 0.3, np.zeros((4, 2)), 15.0, 0.0, 1.0, 0.01,
-                                       0.01, 10, "checkerboard", 0, 0), "threads must be >= 1"),
-    (lambda: _core.Suspension(10.0, np.zeros((2, 2)), np.ones(2), 50.0, 50.0, warp=1.0), "unknown simulator parameter"),
-    (lambda: _core.Suspension(10.0, np.array([[5.0, 5.0], [20.0, 20.0]]), np.ones(2), 50.0, 50.0, delta=2.0),
-     "delta = 2 is out of range"),
-])
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda: _core.random_packing(1, 0.5, 0), "n = 1 is out of range: n >= 2"),
+        (lambda: _core.Cell(1.0, 0.0, 2.0, 0.0), "area"),
+        (lambda: _core.pair_histogram(np.eye(2) * 10, np.zeros((3, 2)), "hexagonal", 1.0, 4), "grid must be"),
+        (lambda: _core.vg_gamma_box(1.5, 15.0), "mu"),
+        (
+            lambda: _core.VertexGasSimulation(
+                fs.PairPotential.ideal()._core,
+                0.3,
+                np.zeros((4, 2)),
+                15.0,
+                0.0,
+                1.0,
+                0.01,
+                0.01,
+                10,
+                "checkerboard",
+                0,
+                0,
+            ),
+            "threads must be >= 1",
+        ),
+        (
+            lambda: _core.Suspension(10.0, np.zeros((2, 2)), np.ones(2), 50.0, 50.0, warp=1.0),
+            "unknown simulator parameter",
+        ),
+        (
+            lambda: _core.Suspension(10.0, np.array([[5.0, 5.0], [20.0, 20.0]]), np.ones(2), 50.0, 50.0, delta=2.0),
+            "delta = 2 is out of range",
+        ),
+    ],
+)
 def test_engine_errors_are_parameter_errors_naming_the_cause(call, match):
     with pytest.raises(errors.ParameterError, match=match):
         call()

@@ -73,8 +73,16 @@ def test_fit_of_a_poisson_histogram_from_eq18():
     counts = rng.poisson(lam)
     g = counts / (density * ring)
     err = g * np.sqrt(1.0 / np.maximum(counts, 1))
-    res = G2("polar", (edges, np.array([-np.pi, np.pi])), g[:, None], err[:, None], counts[:, None],
-             g[None, :, None], np.array([1000]), ring[:, None])
+    res = G2(
+        "polar",
+        (edges, np.array([-np.pi, np.pi])),
+        g[:, None],
+        err[:, None],
+        counts[:, None],
+        g[None, :, None],
+        np.array([1000]),
+        ring[:, None],
+    )
     fit = fit_g2(res, h_max=0.6)
     z = (fit.params - np.array(FIG7)) / fit.errors
     assert np.all(np.abs(z) < 4), z

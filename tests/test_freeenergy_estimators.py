@@ -32,8 +32,19 @@ def test_two_vertices_both_estimators_match_the_quadrature_of_eq26():
     e28 = fe.epsilon_eq28(p, mus, 2, n_mc=100_000, threads=2, progress=False)
     assert np.all(np.abs(exact) > 10 * e28.err)
     assert np.all(np.abs(e28.eps - exact) < 4 * e28.err), (e28.eps, e28.err, exact)
-    bar = fe.epsilon_staged(p, mus, 2, lambdas=[0, 0.25, 0.5, 1.0], n_equil=1000, n_samples=20_000, thin=2,
-                            step=0.5, mode="sequential", threads=2, progress=False)
+    bar = fe.epsilon_staged(
+        p,
+        mus,
+        2,
+        lambdas=[0, 0.25, 0.5, 1.0],
+        n_equil=1000,
+        n_samples=20_000,
+        thin=2,
+        step=0.5,
+        mode="sequential",
+        threads=2,
+        progress=False,
+    )
     assert np.all(np.abs(bar.eps - exact) < 4 * bar.err), (bar.eps, bar.err, exact)
     ch, conv = e28.convergence
     assert conv.shape == (2, len(ch)) and conv[0, -1] == pytest.approx(e28.eps[0])
@@ -69,7 +80,9 @@ def test_free_energy_gives_the_mean_mu_of_the_direct_npt_run():
 
 def test_scaling_collapse_and_extrapolation_of_eq27():
     mus = np.array([0.3, 0.4])
-    scans = [fe.EpsilonScan(mus, n, 2e-6 * n**3 * np.array([1.0, 2.0]), 1e-3 * np.ones(2), "bar", {}) for n in (512, 1024)]
+    scans = [
+        fe.EpsilonScan(mus, n, 2e-6 * n**3 * np.array([1.0, 2.0]), 1e-3 * np.ones(2), "bar", {}) for n in (512, 1024)
+    ]
     col = fe.scaling_collapse(scans)
     np.testing.assert_allclose(col[512][1], col[1024][1])
     eps, err = fe.extrapolate(scans, 3000)

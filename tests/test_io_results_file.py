@@ -26,10 +26,18 @@ def _snapshot(rng, n=12, m=20, with_velocities=True) -> Snapshot:
     j = (i + 1 + rng.integers(0, n - 1, size=m)) % n
     forces = {k: rng.normal(size=(m, 2)) for k in FORCE_KINDS}
     return Snapshot.from_arrays(
-        pos, rad, (lx, ly, delta), np.stack([i, j], axis=1), forces, rng.integers(0, 4, size=m),
+        pos,
+        rad,
+        (lx, ly, delta),
+        np.stack([i, j], axis=1),
+        forces,
+        rng.integers(0, 4, size=m),
         velocities=rng.normal(size=(n, 2)) if with_velocities else None,
         angular_velocities=rng.normal(size=n) if with_velocities else None,
-        strain=0.9, shear_rate=0.0193, stress=10.0, meta={"source": "test", "nested": {"a": [1, 2]}},
+        strain=0.9,
+        shear_rate=0.0193,
+        stress=10.0,
+        meta={"source": "test", "nested": {"a": [1, 2]}},
     )
 
 
@@ -165,17 +173,27 @@ def test_snapshot_round_trip_all_force_kinds(tmp_path, rng):
 
 
 def test_snapshot_with_no_pairs_round_trips(tmp_path):
-    s = Snapshot.from_arrays([[0.0, 0.0], [5.0, 5.0]], [1.0, 1.0], (10.0, 10.0), np.zeros((0, 2)),
-                             {"repulsion": np.zeros((0, 2))})
+    s = Snapshot.from_arrays(
+        [[0.0, 0.0], [5.0, 5.0]], [1.0, 1.0], (10.0, 10.0), np.zeros((0, 2)), {"repulsion": np.zeros((0, 2))}
+    )
     with io.open_results(tmp_path / "s.h5", "w") as f:
         store.write_snapshot(f, s, "only")
         _assert_snapshots_equal(s, store.read_snapshot(f["only"]))
 
 
 def test_attrs_round_trip_nested_values(tmp_path):
-    values = {"i": 3, "x": 0.25, "b": True, "s": "text", "tricky": "json:not-json", "none": None,
-              "list": [1, 2.5, "a"], "nested": {"mu": [0.3, 0.5], "ok": False}, "arr": np.arange(4.0),
-              "np_scalar": np.float32(1.5)}
+    values = {
+        "i": 3,
+        "x": 0.25,
+        "b": True,
+        "s": "text",
+        "tricky": "json:not-json",
+        "none": None,
+        "list": [1, 2.5, "a"],
+        "nested": {"mu": [0.3, 0.5], "ok": False},
+        "arr": np.arange(4.0),
+        "np_scalar": np.float32(1.5),
+    }
     with io.open_results(tmp_path / "a.h5", "w") as f:
         g = f.create_group("g")
         io.write_attrs(g, values)

@@ -47,7 +47,9 @@ def test_par_cut_off_mid_line_drops_the_last_snapshot(copy):
     _path(copy, "par").write_text(text[: len(text) - 5000])  # mid-line inside the second snapshot
     with pytest.warns(LFDEMWarning) as record:
         run = read_lfdem(copy / NAME)
-    _assert_messages(record, r"par_.*:521: last snapshot cut off \(446 of 500 particles", r"int_.*1 snapshot\(s\) beyond")
+    _assert_messages(
+        record, r"par_.*:521: last snapshot cut off \(446 of 500 particles", r"int_.*1 snapshot\(s\) beyond"
+    )
     assert [s.strain for s in run.snapshots] == [0.9]
 
 
@@ -56,7 +58,9 @@ def test_par_cut_off_at_a_line_end_drops_the_last_snapshot(copy):
     _path(copy, "par").write_text("".join(lines[:-7]))
     with pytest.warns(LFDEMWarning) as record:
         run = read_lfdem(copy / NAME)
-    _assert_messages(record, r"par_.*:521: last snapshot cut off \(493 of 500 particles", r"int_.*1 snapshot\(s\) beyond")
+    _assert_messages(
+        record, r"par_.*:521: last snapshot cut off \(493 of 500 particles", r"int_.*1 snapshot\(s\) beyond"
+    )
     assert len(run.snapshots) == 1
 
 
@@ -175,7 +179,10 @@ def test_data_before_snapshot_header_is_an_error(copy):
     k = next(k for k, line in enumerate(lines) if line.startswith("# shear rate"))
     del lines[k]
     _path(copy, "par").write_text("".join(lines))
-    with pytest.raises(LFDEMFormatError, match=rf"par_{NAME}\.dat:\d+: data line before a complete snapshot header \(missing shear_rate\)"):
+    with pytest.raises(
+        LFDEMFormatError,
+        match=rf"par_{NAME}\.dat:\d+: data line before a complete snapshot header \(missing shear_rate\)",
+    ):
         read_lfdem(copy / NAME)
 
 
@@ -202,7 +209,7 @@ def test_reader_streams_snapshots_before_reading_the_rest(copy):
     everything first would fail at once."""
     for kind in ("par", "int"):
         text = _path(copy, kind).read_text()
-        body = text[text.index("# cumulated strain"):]
+        body = text[text.index("# cumulated strain") :]
         more = body.replace("strain : 0.9", "strain : 1.1", 1).replace("strain : 1\n", "strain : 1.2\n", 1)
         lines = more.splitlines(keepends=True)
         k = lines.index("# cumulated strain : 1.2\n")

@@ -107,8 +107,10 @@ def test_pair_virial_gives_the_files_shear_stress_and_pressure(run):
         vir = s.virial()
         shear = -6 * np.pi * vir[0, 1] / area + s.shear_rate
         pressure = 6 * np.pi * (vir[0, 0] + vir[1, 1]) / (2 * area)
-        print(f"strain {s.strain}: shear {shear:.5f} vs {ts['shear_stress'][k]}, "
-              f"pressure {pressure:.5f} vs {ts['particle_pressure'][k]:.5f}")
+        print(
+            f"strain {s.strain}: shear {shear:.5f} vs {ts['shear_stress'][k]}, "
+            f"pressure {pressure:.5f} vs {ts['particle_pressure'][k]:.5f}"
+        )
         assert shear == pytest.approx(ts["shear_stress"][k], rel=1e-2)
         assert pressure == pytest.approx(ts["particle_pressure"][k], rel=1e-2)
         assert ts["shear_stress"][k] == pytest.approx(10.0)

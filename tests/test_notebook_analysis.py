@@ -20,14 +20,23 @@ def test_analysis_notebook_executes_on_a_small_results_file(tmp_path, monkeypatc
 
     src = tmp_path / "lfdem.h5"
     import_lfdem(DATA, src, progress=False)
-    cfg = load_config(overrides={"input": {"file": str(src)}, "study": {"phi": [], "sigma": []},
-                                 "g2": {"bins": 24, "radial_bins": 30}, "simulation": {"transient": 0.5},
-                                 "montecarlo": {"n_vertices": 32, "sweeps": 40}, "execution": {"plots": False}})
+    cfg = load_config(
+        overrides={
+            "input": {"file": str(src)},
+            "study": {"phi": [], "sigma": []},
+            "g2": {"bins": 24, "radial_bins": 30},
+            "simulation": {"transient": 0.5},
+            "montecarlo": {"n_vertices": 32, "sweeps": 40},
+            "execution": {"plots": False},
+        }
+    )
     pl.run_pipeline(cfg, tmp_path / "out", progress=False, workers=1)
     monkeypatch.setenv("FORCESPACE_RESULTS", str(tmp_path / "out" / "results.h5"))
     monkeypatch.setenv("FORCESPACE_FIGDIR", str(tmp_path / "figs"))
     nb = nbformat.read(NOTEBOOK, as_version=4)
-    client = nbclient.NotebookClient(nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}})
+    client = nbclient.NotebookClient(
+        nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+    )
     client.execute()
     out = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []))
     assert "tiling=done" in out and "theory=done" in out

@@ -15,12 +15,39 @@ from forcespace.config import ConfigError, load_config
 
 def test_table_holds_every_engine_keyword_with_default_range_and_units():
     t = params.PARAMETERS
-    for k in ("delta", "h_max", "repulsion", "lambda_", "mu_f", "kt_ratio", "kn_fixed", "kn_initial", "max_overlap",
-              "stiffness_window", "integrator", "disp_max", "dt_max", "skin", "jam_eta", "jam_steps", "record_every",
-              "dashpot", "contact_relaxation_time", "dt_rule", "rotation_stresslet", "min_shear_rate", "threads"):
+    for k in (
+        "delta",
+        "h_max",
+        "repulsion",
+        "lambda_",
+        "mu_f",
+        "kt_ratio",
+        "kn_fixed",
+        "kn_initial",
+        "max_overlap",
+        "stiffness_window",
+        "integrator",
+        "disp_max",
+        "dt_max",
+        "skin",
+        "jam_eta",
+        "jam_steps",
+        "record_every",
+        "dashpot",
+        "contact_relaxation_time",
+        "dt_rule",
+        "rotation_stresslet",
+        "min_shear_rate",
+        "threads",
+    ):
         assert k in params.ENGINE_KEYWORDS and t[k].units is not None and t[k].doc
     assert t["delta"].default == 1e-3 and t["delta"].allowed == "0 < delta < 1"
-    assert (t["h_max"].min, t["h_max"].min_inclusive, t["h_max"].max, t["h_max"].max_inclusive) == (0.0, False, 2.0, True)
+    assert (t["h_max"].min, t["h_max"].min_inclusive, t["h_max"].max, t["h_max"].max_inclusive) == (
+        0.0,
+        False,
+        2.0,
+        True,
+    )
     assert t["integrator"].choices == ("pc", "euler") and t["integrator"].default == "pc"
     assert t["kn_fixed"].default is None and t["kn_fixed"].type == "float or None"
 
@@ -80,6 +107,7 @@ def test_typed_tables_replace_conversions_at_each_use():
 
 
 def test_cli_help_shows_the_engines_ranges_and_defaults():
-    out = subprocess.run([sys.executable, "-m", "forcespace.cli", "simulate", "--help"], capture_output=True,
-                         text=True, timeout=60).stdout
+    out = subprocess.run(
+        [sys.executable, "-m", "forcespace.cli", "simulate", "--help"], capture_output=True, text=True, timeout=60
+    ).stdout
     assert f"0 < phi <= {params.PHI_MAX:g}" in out and "0 < disp_max <= 0.1; default 0.001" in " ".join(out.split())

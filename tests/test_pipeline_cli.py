@@ -9,18 +9,22 @@ from forcespace.config import ConfigError, load_config
 
 
 def _cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "forcespace.cli", *args], capture_output=True, text=True,
-                          cwd=cwd, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "forcespace.cli", *args], capture_output=True, text=True, cwd=cwd, timeout=120
+    )
 
 
-@pytest.mark.parametrize("toml,needle", [
-    ("[study]\nphi = [0.76]\nfoo = 1\n", "unknown key study.foo"),
-    ("[study]\nphi = [0.95]\n", "study.phi value 0.95 out of range"),
-    ("[study]\nsigma = [-1.0]\n", "study.sigma value -1 σ0 out of range"),
-    ("[montecarlo]\nn_vertices = 1.5\n", "montecarlo.n_vertices = 1.5 must be an integer"),
-    ("[nonsense]\nx = 1\n", "unknown table [nonsense]"),
-    ("[study\n", "not valid TOML"),
-])
+@pytest.mark.parametrize(
+    "toml,needle",
+    [
+        ("[study]\nphi = [0.76]\nfoo = 1\n", "unknown key study.foo"),
+        ("[study]\nphi = [0.95]\n", "study.phi value 0.95 out of range"),
+        ("[study]\nsigma = [-1.0]\n", "study.sigma value -1 σ0 out of range"),
+        ("[montecarlo]\nn_vertices = 1.5\n", "montecarlo.n_vertices = 1.5 must be an integer"),
+        ("[nonsense]\nx = 1\n", "unknown table [nonsense]"),
+        ("[study\n", "not valid TOML"),
+    ],
+)
 def test_bad_configuration_gives_a_clear_message(tmp_path, toml, needle):
     cfg = tmp_path / "bad.toml"
     cfg.write_text(toml)

@@ -24,8 +24,12 @@ def imported(tmp_path_factory):
     return path
 
 
-TINY = {"g2": {"bins": 24, "radial_bins": 30}, "montecarlo": {"n_vertices": 32, "sweeps": 60},
-        "execution": {"plots": True}, "simulation": {"transient": 0.5}}
+TINY = {
+    "g2": {"bins": 24, "radial_bins": 30},
+    "montecarlo": {"n_vertices": 32, "sweeps": 60},
+    "execution": {"plots": True},
+    "simulation": {"transient": 0.5},
+}
 
 
 def _tiny(**extra):
@@ -38,12 +42,12 @@ def _tiny(**extra):
 def test_pipeline_from_lfdem_import_runs_every_analysis_stage(imported, tmp_path):
     cfg = _tiny(input={"file": str(imported)}, study={"phi": [], "sigma": []})
     rep = pl.run_pipeline(cfg, tmp_path / "out", progress=False, workers=1)
-    (name, st), = rep.statuses.items()
+    ((name, st),) = rep.statuses.items()
     assert st["simulation"]["status"] == "imported"
     for stage in ("tiling", "g2", "fit", "potential", "montecarlo", "theory"):
         assert st[stage]["status"] == "done", (stage, st[stage])
     with fio.open_results(tmp_path / "out" / "results.h5") as f:
-        (phi, sig), = fio.list_points(f)
+        ((phi, sig),) = fio.list_points(f)
         assert (phi, sig) == (0.78, 10.0)
         g = fio.point_group(f, phi, sig)
         for stage in pl.POINT_STAGES:
@@ -77,7 +81,7 @@ def test_pipeline_from_lfdem_import_runs_every_analysis_stage(imported, tmp_path
     assert any(p.endswith("fig15_epsilon_convergence.png") for p in rep.figures)
     from forcespace.plots import montecarlo as pm
 
-    (label, scan, F, attrs), = pm._theory_points(tmp_path / "out" / "results.h5")
+    ((label, scan, F, attrs),) = pm._theory_points(tmp_path / "out" / "results.h5")
     n_mc, conv = scan.convergence
     assert conv.shape == (scan.mus.size, n_mc.size) and n_mc[-1] == cfg["montecarlo"]["n_mc"]
     assert np.allclose(conv[:, -1], scan.eps)
@@ -95,9 +99,11 @@ def test_rerun_from_import_recomputes_nothing(imported, tmp_path):
 def test_tiny_simulated_point_when_the_simulator_is_installed(tmp_path):
     if pl.stage_availability()["simulation"] is not None:
         pytest.skip(pl.stage_availability()["simulation"])
-    cfg = _tiny(study={"phi": [0.70], "sigma": [10.0]},
-                simulation={"n_particles": 24, "strain": 0.3, "transient": 0.1, "snapshots": 2},
-                execution={"plots": False})
+    cfg = _tiny(
+        study={"phi": [0.70], "sigma": [10.0]},
+        simulation={"n_particles": 24, "strain": 0.3, "transient": 0.1, "snapshots": 2},
+        execution={"plots": False},
+    )
     rep = pl.run_pipeline(cfg, tmp_path / "out", progress=False, workers=1)
     (st,) = rep.statuses.values()
     assert st["simulation"]["status"] == "done", st["simulation"]

@@ -49,10 +49,24 @@ def stand_in_simulation(cfg, point, ctx):
     dt = np.diff(strain) / np.where(gd[1:] > 0, gd[1:], 1.0)
     time_ = np.concatenate([[0.0], np.cumsum(dt)])
     sim = point.require_group("simulation")
-    fio.write_table(sim, "timeseries", {"time": time_, "strain": strain, "shear_rate": gd,
-                                        "sigma_xy": np.full(n, ctx["sigma"]), "particle_pressure": np.full(n, p)},
-                    {"time": "6*pi*eta0*a^2/F0", "strain": "1", "shear_rate": "F0/(6*pi*eta0*a^2)",
-                     "sigma_xy": "sigma0", "particle_pressure": "sigma0"})
+    fio.write_table(
+        sim,
+        "timeseries",
+        {
+            "time": time_,
+            "strain": strain,
+            "shear_rate": gd,
+            "sigma_xy": np.full(n, ctx["sigma"]),
+            "particle_pressure": np.full(n, p),
+        },
+        {
+            "time": "6*pi*eta0*a^2/F0",
+            "strain": "1",
+            "shear_rate": "F0/(6*pi*eta0*a^2)",
+            "sigma_xy": "sigma0",
+            "particle_pressure": "sigma0",
+        },
+    )
     fio.write_attrs(sim.require_group("summary"), {"jammed": bool(jammed)})
     return {"eta": eta}
 
@@ -95,8 +109,11 @@ def logdir(tmp_path, monkeypatch):
 
 
 def _cfg(**over):
-    base = {"study": {"phi": [0.74, 0.77, 0.80], "sigma": [0.3, 3.0, 100.0]},
-            "simulation": {"strain": 2.0, "transient": 0.5}, "execution": {"plots": False}}
+    base = {
+        "study": {"phi": [0.74, 0.77, 0.80], "sigma": [0.3, 3.0, 100.0]},
+        "simulation": {"strain": 2.0, "transient": 0.5},
+        "execution": {"plots": False},
+    }
     for k, v in over.items():
         base.setdefault(k, {}).update(v)
     return load_config(overrides=base)
@@ -142,9 +159,10 @@ def test_rerun_recomputes_nothing_and_config_change_redoes_dependents(logdir, tm
     pl.run_pipeline(_cfg(simulation={"strain": 2.5}), out, stages=_stages(), progress=False, workers=1)
     assert len(_calls(logdir)) == n1 + 18
     # a changed [rheology] table redoes only the theory stage
-    pl.run_pipeline(_cfg(simulation={"strain": 2.5}, rheology={"method": "pchip"}), out, stages=_stages(),
-                    progress=False, workers=1)
-    new = _calls(logdir)[n1 + 18:]
+    pl.run_pipeline(
+        _cfg(simulation={"strain": 2.5}, rheology={"method": "pchip"}), out, stages=_stages(), progress=False, workers=1
+    )
+    new = _calls(logdir)[n1 + 18 :]
     assert len(new) == 9 and all(c.startswith("theory") for c in new)
 
 
@@ -184,19 +202,23 @@ def test_hard_kill_midway_then_resume(logdir, tmp_path):
     with fio.open_results(out / "results.h5") as f:  # the study file is intact and holds them
         assert len(fio.list_points(f)) == 4
     pl.run_pipeline(_cfg(), out, stages=_stages(), progress=False, workers=1)
-    rerun = _calls(logdir)[len(first):]
+    rerun = _calls(logdir)[len(first) :]
     redone = {tuple(c.split()[1:3]) for c in rerun}
     assert not (redone & finished_before)  # finished points not recomputed
     assert len(redone) == 5
     with fio.open_results(out / "results.h5") as f:
         assert len(fio.list_points(f)) == 9
-        assert all(pl.read_status(fio.point_group(f, p, s))["theory"]["status"] == "done" for p, s in fio.list_points(f))
+        assert all(
+            pl.read_status(fio.point_group(f, p, s))["theory"]["status"] == "done" for p, s in fio.list_points(f)
+        )
 
 
 def test_dask_local_cluster(logdir, tmp_path):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cl:
-        rep = pl.run_pipeline(_cfg(), tmp_path / "out", stages=_stages(), progress=False, scheduler=cl.scheduler_address)
+        rep = pl.run_pipeline(
+            _cfg(), tmp_path / "out", stages=_stages(), progress=False, scheduler=cl.scheduler_address
+        )
     assert len(rep.statuses) == 9
     assert all(s["theory"]["status"] == "done" for s in rep.statuses.values())
     with fio.open_results(tmp_path / "out" / "results.h5") as f:
@@ -212,9 +234,12 @@ def test_unreachable_scheduler_is_a_clear_error(logdir, tmp_path):
 def test_failing_stage_is_recorded_and_blocks_dependents(logdir, tmp_path):
     def _fail(cfg, point, ctx):
         raise RuntimeError("boom")
-    stages = [pl.Stage("simulation", stand_in_simulation, _avail, ("simulation",)),
-              pl.Stage("tiling", _fail, _avail, ("tiling",), ("simulation",)),
-              pl.Stage("g2", _noop, _avail, ("g2",), ("tiling",))]
+
+    stages = [
+        pl.Stage("simulation", stand_in_simulation, _avail, ("simulation",)),
+        pl.Stage("tiling", _fail, _avail, ("tiling",), ("simulation",)),
+        pl.Stage("g2", _noop, _avail, ("g2",), ("tiling",)),
+    ]
     st = pl.run_point(_cfg().data, 0.74, 0.3, tmp_path / "out", stages=stages)
     assert st["tiling"]["status"] == "failed" and "boom" in st["tiling"]["reason"]
     assert st["g2"]["status"] == "blocked" and "tiling" in st["g2"]["reason"]

@@ -29,7 +29,9 @@ def test_eqs_22_23_and_the_table_at_its_nodes():
     # bilinear: midway between two nodes along x is the mean
     mid = np.array([[0.5 * (x[10] + x[11]), y[5]]])
     rm = np.hypot(*mid[0])
-    np.testing.assert_allclose(pot(mid), fermi_cutoff(rm, 1.5) * (0.5 * (v2[10, 5] + v2[11, 5]) + hard_core(rm)), rtol=1e-10)
+    np.testing.assert_allclose(
+        pot(mid), fermi_cutoff(rm, 1.5) * (0.5 * (v2[10, 5] + v2[11, 5]) + hard_core(rm)), rtol=1e-10
+    )
     assert pot(np.array([[3.0, 0.0]]))[0] == 0.0
     assert hard_core(0.02) == pytest.approx(np.e - 1)
     assert fermi_cutoff(10.0) == pytest.approx(0.5)
@@ -107,6 +109,18 @@ def test_ibi_matches_the_target_g2_at_higher_density():
     gas.run(300, sample_every=300, progress=False)
     snaps = gas.run(3000, sample_every=3000, snapshot_every=10, progress=False).snapshots
     target = measure_g2([(h, gas.gamma) for h in snaps], grid="cartesian", h_max=0.8, bins=16)
-    pot, history = iterative_boltzmann_inversion(target, 0.3, 1200, n_iter=4, n_sweeps=2000, n_equil=300,
-                                                 snapshot_every=10, alpha=0.5, h_hc=None, h_co=None, range=1.2, seed=3)
+    pot, history = iterative_boltzmann_inversion(
+        target,
+        0.3,
+        1200,
+        n_iter=4,
+        n_sweeps=2000,
+        n_equil=300,
+        snapshot_every=10,
+        alpha=0.5,
+        h_hc=None,
+        h_co=None,
+        range=1.2,
+        seed=3,
+    )
     assert history[-1] < 0.7 * history[0], history

@@ -40,8 +40,9 @@ def test_bad_input_raises_value_error_naming_the_parameter(kwargs, name):
 def test_overlaps_start_as_contacts_and_centres_inside_are_refused():
     # Overlap 20% of the radius (reduced gap -0.2): a contact with an unstretched spring.
     pos = np.array([[1.0, 1.0], [2.8, 1.0], [10.0, 10.0]])
-    r = fs.simulate(positions=pos, radii=[1.0, 1.0, 1.0], box=(20.0, 20.0), strain=0.01, progress=False,
-                    kn=100.0, record_every=1e-4)
+    r = fs.simulate(
+        positions=pos, radii=[1.0, 1.0, 1.0], box=(20.0, 20.0), strain=0.01, progress=False, kn=100.0, record_every=1e-4
+    )
     assert r.timeseries["max_overlap"][0] == pytest.approx(0.2, rel=1e-9)
     assert r.timeseries["contact_number"][0] > 0
     # Centres inside each other's mean radius (reduced gap -1.5): refused, naming the pair.
@@ -49,13 +50,16 @@ def test_overlaps_start_as_contacts_and_centres_inside_are_refused():
     with pytest.raises(ValueError, match="particles 0 and 1 overlap"):
         fs.simulate(positions=pos, radii=[1.0, 1.0, 1.0], box=(20.0, 20.0), strain=0.01, progress=False)
     with pytest.raises(ValueError, match="positions"):
-        fs.simulate(positions=[[np.nan, 0.0], [5.0, 5.0]], radii=[1.0, 1.0], box=(20.0, 20.0), strain=0.01, progress=False)
+        fs.simulate(
+            positions=[[np.nan, 0.0], [5.0, 5.0]], radii=[1.0, 1.0], box=(20.0, 20.0), strain=0.01, progress=False
+        )
 
 
 def test_run_writes_results_and_resumes(tmp_path):
     path = tmp_path / "r.h5"
-    r = fs.simulate(phi=0.74, stress=10.0, strain=0.06, seed=3, snapshot_strains=[0.03], results=path,
-                    checkpoint_every=0.02, **FAST)
+    r = fs.simulate(
+        phi=0.74, stress=10.0, strain=0.06, seed=3, snapshot_strains=[0.03], results=path, checkpoint_every=0.02, **FAST
+    )
     assert r.outcome == "finished"
     ts = r.timeseries
     assert np.all(np.abs(ts["shear_stress"] - 10.0) <= 1e-8 * 10.0)
@@ -95,7 +99,9 @@ def test_snapshot_pair_forces_balance_the_drag():
 
 
 def test_frictionless_and_repulsionless_runs_store_only_their_kinds():
-    r = fs.simulate(phi=0.7, stress=10.0, strain=0.02, seed=5, mu_f=0.0, repulsion=False, snapshot_strains=[0.02], **FAST)
+    r = fs.simulate(
+        phi=0.7, stress=10.0, strain=0.02, seed=5, mu_f=0.0, repulsion=False, snapshot_strains=[0.02], **FAST
+    )
     assert set(r.snapshots[0].forces) == {"contact_normal", "lubrication"}
 
 

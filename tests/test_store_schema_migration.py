@@ -56,8 +56,12 @@ def test_every_group_round_trips_through_its_store_module(tmp_path):
     from forcespace.rheology import FLOW_UNITS, StudyRheology
 
     path = tmp_path / "r.h5"
-    th = TheoryResult(summary={"mu_theory": 0.4, "method": "test"}, mu_grid=np.array([0.3, 0.4, 0.5]),
-                      free_energy=np.array([1.0, 0.0, 1.0]), convergence=(np.array([10.0, 20.0]), np.ones((3, 2))))
+    th = TheoryResult(
+        summary={"mu_theory": 0.4, "method": "test"},
+        mu_grid=np.array([0.3, 0.4, 0.5]),
+        free_energy=np.array([1.0, 0.0, 1.0]),
+        convergence=(np.array([10.0, 20.0]), np.ones((3, 2))),
+    )
     flow = {k: np.array([0.78]) for k in FLOW_UNITS}
     with io.open_results(path, "w") as f:
         point = io.point_group(f, 0.78, 10.0, create=True)

@@ -10,8 +10,9 @@ from forcespace import io, store
 
 def test_read_simulation_returns_the_run(tmp_path):
     path = tmp_path / "r.h5"
-    r = fs.simulate(phi=0.74, stress=10.0, n=40, strain=0.03, seed=3, snapshot_strains=[0.02], results=path,
-                    progress=False)
+    r = fs.simulate(
+        phi=0.74, stress=10.0, n=40, strain=0.03, seed=3, snapshot_strains=[0.02], results=path, progress=False
+    )
     with io.open_results(path) as f:
         point = io.point_group(f, 0.74, 10.0)
         back = store.read_simulation(point)

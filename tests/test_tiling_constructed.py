@@ -100,8 +100,7 @@ def test_property_delaunay_networks_in_sheared_cells(n, seed, strain, aspect):
 def test_derived_quantities_follow_the_stress_of_the_edges():
     # Balanced, square unsheared box (docs/conventions.md): with the tension-positive stress
     # σ = −Σ/L², σ_F = L σ_xy, 𝒩1 = L (σ_xx − σ_yy), 𝒫 = 2 L P; μ of Eq. 14 = τ/2P.
-    res = delaunay_network(50, seed=5, strain=0.0, lx=10.0, ly=10.0,
-                           gamma=np.array([[0.4, 3.0], [-2.5, -0.3]]))
+    res = delaunay_network(50, seed=5, strain=0.0, lx=10.0, ly=10.0, gamma=np.array([[0.4, 3.0], [-2.5, -0.3]]))
     snap, gamma, _ = res
     t = tile(snap, force_unit="F0")
     st_ = -_virial(snap) / 100.0
@@ -115,8 +114,7 @@ def test_derived_quantities_follow_the_stress_of_the_edges():
 
 
 def test_sheared_cell_derived_quantities_use_the_square_cell_gamma():
-    res = delaunay_network(50, seed=8, strain=0.45, lx=10.0, ly=10.0,
-                           gamma=np.array([[0.4, 3.0], [-2.5, -0.3]]))
+    res = delaunay_network(50, seed=8, strain=0.45, lx=10.0, ly=10.0, gamma=np.array([[0.4, 3.0], [-2.5, -0.3]]))
     t = tile(res[0], force_unit="F0")
     assert t.mu == pytest.approx(t.mu_stress, rel=1e-10)
     np.testing.assert_allclose(t.gamma_square, gamma_from_virial(t.virial, np.eye(2) * 10.0), rtol=1e-10)
@@ -140,8 +138,7 @@ def test_unbalanced_network_gives_least_squares_heights_and_the_imposed_imbalanc
     df = np.zeros_like(f)
     hit = rng.choice(len(f), 10, replace=False)
     df[hit] = rng.normal(size=(10, 2)) * 0.3
-    bad = Snapshot.from_arrays(snap.positions, snap.radii, snap.cell_matrix, snap.pairs,
-                               {"contact_normal": f + df})
+    bad = Snapshot.from_arrays(snap.positions, snap.radii, snap.cell_matrix, snap.pairs, {"contact_normal": f + df})
     t = tile(bad, force_unit="F0")
     # the imbalance is the net injected force: +δf on j, −δf on i
     want = np.zeros((bad.n_particles, 2))
@@ -189,8 +186,9 @@ def test_rattlers_are_removed_repeatedly_and_reported():
 def test_kinds_select_the_edge_forces():
     snap, gamma, _ = delaunay_network(40, seed=6, strain=0.0)
     f = snap.total_force()
-    s2 = Snapshot.from_arrays(snap.positions, snap.radii, snap.cell_matrix, snap.pairs,
-                              {"contact_normal": 0.25 * f, "lubrication": 0.75 * f})
+    s2 = Snapshot.from_arrays(
+        snap.positions, snap.radii, snap.cell_matrix, snap.pairs, {"contact_normal": 0.25 * f, "lubrication": 0.75 * f}
+    )
     t_all = tile(s2, force_unit="F0")
     t_c = tile(s2, kinds=["contact_normal"], force_unit="F0")
     np.testing.assert_allclose(t_all.gamma, gamma, atol=1e-10)

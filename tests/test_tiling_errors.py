@@ -17,8 +17,14 @@ def _raw(snap, pairs=None, f=None):
     """A Snapshot built directly (bypassing from_arrays' validation), as a user might."""
     pairs = snap.pairs if pairs is None else pairs
     f = snap.total_force() if f is None else f
-    return Snapshot(snap.positions, snap.radii, snap.cell_matrix, np.asarray(pairs),
-                    {"contact_normal": np.asarray(f, dtype=float)}, np.zeros(len(pairs), np.int8))
+    return Snapshot(
+        snap.positions,
+        snap.radii,
+        snap.cell_matrix,
+        np.asarray(pairs),
+        {"contact_normal": np.asarray(f, dtype=float)},
+        np.zeros(len(pairs), np.int8),
+    )
 
 
 def test_index_out_of_range(snap):
@@ -36,16 +42,18 @@ def test_non_finite_force(snap):
 
 
 def test_no_contacts(snap):
-    empty = Snapshot.from_arrays(snap.positions, snap.radii, snap.cell_matrix, np.zeros((0, 2)),
-                                 {"contact_normal": np.zeros((0, 2))})
+    empty = Snapshot.from_arrays(
+        snap.positions, snap.radii, snap.cell_matrix, np.zeros((0, 2)), {"contact_normal": np.zeros((0, 2))}
+    )
     with pytest.raises(ValueError, match="no contacts"):
         tile(empty)
 
 
 def test_every_particle_a_rattler():
     pos = np.array([[1.0, 1.0], [2.0, 1.0], [5.0, 5.0], [6.0, 5.0]])
-    s = Snapshot.from_arrays(pos, np.full(4, 0.5), (10.0, 10.0), [[0, 1], [2, 3]],
-                             {"repulsion": [[1.0, 0.0], [1.0, 0.0]]})
+    s = Snapshot.from_arrays(
+        pos, np.full(4, 0.5), (10.0, 10.0), [[0, 1], [2, 3]], {"repulsion": [[1.0, 0.0], [1.0, 0.0]]}
+    )
     with pytest.raises(ValueError, match="every particle is a rattler"):
         tile(s)
 

@@ -84,9 +84,14 @@ def test_ctrl_c_stops_cleanly_and_keeps_the_samples():
 
 def test_bad_input_is_a_value_error_naming_the_parameter():
     pot = soft()
-    for kwargs, word in [(dict(mu=1.0, n_vertices=10), "mu"), (dict(mu=0.3, n_vertices=1), "n_vertices"),
-                         (dict(mu=0.3, n_vertices=10, mode="x"), "mode"), (dict(mu=0.3, n_vertices=10, threads=0), "threads"),
-                         (dict(mu=0.3, n_vertices=10, lam=1.5), "lambda"), (dict(mu=0.3, n_vertices=10, pressure=-1), "pressure")]:
+    for kwargs, word in [
+        (dict(mu=1.0, n_vertices=10), "mu"),
+        (dict(mu=0.3, n_vertices=1), "n_vertices"),
+        (dict(mu=0.3, n_vertices=10, mode="x"), "mode"),
+        (dict(mu=0.3, n_vertices=10, threads=0), "threads"),
+        (dict(mu=0.3, n_vertices=10, lam=1.5), "lambda"),
+        (dict(mu=0.3, n_vertices=10, pressure=-1), "pressure"),
+    ]:
         with pytest.raises(ValueError, match=word):
             VertexGas(pot, **kwargs)
     with pytest.raises(ValueError, match="range"):

@@ -47,8 +47,9 @@ def _periodic_delaunay(pts, cell_matrix):
     return allp, img, Delaunay(allp).simplices
 
 
-def delaunay_network(n: int, seed: int, strain: float = 0.0, lx: float = 10.0, ly: float = 10.0,
-                     gamma=None, height_scale: float = 1.0):
+def delaunay_network(
+    n: int, seed: int, strain: float = 0.0, lx: float = 10.0, ly: float = 10.0, gamma=None, height_scale: float = 1.0
+):
     """A random balanced network on the torus from random face heights.
 
     Returns ``(snapshot, gamma, face_heights_by_particle)`` where ``face_heights_by_particle[i]``

@@ -19,10 +19,26 @@ from .vertexgas import VertexGas
 __all__ = ["iterative_boltzmann_inversion"]
 
 
-def iterative_boltzmann_inversion(target, mu, n_vertices, *, n_iter=5, n_sweeps=2000, n_equil=500,
-                                  snapshot_every=20, alpha=1.0, min_count=20.0, sigma=15.0, seed=0,
-                                  threads=1, h_hc=H_HC, h_co=H_CO, steepness=STEEPNESS, range=None,
-                                  progress=False):
+def iterative_boltzmann_inversion(
+    target,
+    mu,
+    n_vertices,
+    *,
+    n_iter=5,
+    n_sweeps=2000,
+    n_equil=500,
+    snapshot_every=20,
+    alpha=1.0,
+    min_count=20.0,
+    sigma=15.0,
+    seed=0,
+    threads=1,
+    h_hc=H_HC,
+    h_co=H_CO,
+    steepness=STEEPNESS,
+    range=None,
+    progress=False,
+):
     """Iterative Boltzmann inversion (spec §3, optional): start from ``V2 = −ln g2_target`` and
     repeat ``V2 ← V2 + alpha·ln(g2_MC/g2_target)`` (bins where both have ``≥ min_count`` counts)
     with NVT Monte Carlo runs of ``n_vertices`` at box ``Γ(mu)``.
@@ -43,7 +59,9 @@ def iterative_boltzmann_inversion(target, mu, n_vertices, *, n_iter=5, n_sweeps=
             break
         gas = VertexGas(pot, mu, n_vertices, sigma=sigma, box_every=0, seed=seed + it, threads=threads)
         gas.run(n_equil, sample_every=n_equil, tune=True, progress=False)
-        snaps = gas.run(n_sweeps, sample_every=snapshot_every, snapshot_every=snapshot_every, progress=progress).snapshots
+        snaps = gas.run(
+            n_sweeps, sample_every=snapshot_every, snapshot_every=snapshot_every, progress=progress
+        ).snapshots
         res = measure_g2([(h, gas.gamma) for h in snaps], grid="cartesian", h_max=h_max, bins=bins)
         g = 0.5 * (res.g2 + res.g2[::-1, ::-1])
         c = 0.5 * (res.counts + res.counts[::-1, ::-1])

@@ -17,6 +17,10 @@ instead of the one-line message.
 Every handler lives here (the modules it calls take plain arguments and raise the package's
 errors); the ``simulate`` options, their defaults and help texts come from the engine's
 parameter table (:mod:`forcespace.params`).
+
+Length: about 550 lines (formatted), one handler per command (``info``, ``import-lfdem``,
+``simulate``, ``pipeline``, ``plot``, ``migrate``) beside the registry: the handlers are the
+command line's only code, kept together so that exit codes and messages stay uniform.
 """
 
 from __future__ import annotations
@@ -137,10 +141,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     help="print what a results file holds (provenance, schema, per point what each stage holds)",
     arguments=[
         arg("file", help="results file (.h5)"),
-        arg("--demo", action="store_true",
-            help="first write a small demo file to FILE (a random packing with repulsion forces), then print it"),
-        arg("--max-items", type=positive_int, default=8, metavar="K",
-            help="list at most K entries per group (default 8)"),
+        arg(
+            "--demo",
+            action="store_true",
+            help="first write a small demo file to FILE (a random packing with repulsion forces), then print it",
+        ),
+        arg(
+            "--max-items",
+            type=positive_int,
+            default=8,
+            metavar="K",
+            help="list at most K entries per group (default 8)",
+        ),
     ],
 )
 def _info(args) -> int:
@@ -167,7 +179,9 @@ def _info(args) -> int:
         arg("prefix", help="run prefix (directory/NAME for par_NAME.dat ...), one of its files, or its directory"),
         arg("--out", required=True, help="results file to write or update (.h5)"),
         arg("--phi", type=float, default=None, help="area fraction of the point (default: the files' VF)"),
-        arg("--stress", type=float, default=None, help="imposed stress σ in σ0 (default: the snapshots' target stress)"),
+        arg(
+            "--stress", type=float, default=None, help="imposed stress σ in σ0 (default: the snapshots' target stress)"
+        ),
     ],
 )
 def _import_lfdem(args) -> int:
@@ -205,43 +219,113 @@ def _simulate_arguments() -> list:
     p = _params.PARAMETERS
     return [
         arg("--phi", type=float, default=None, help=f"area fraction ({p['phi'].range_text}); not with --from"),
-        arg("--stress", type=float, default=None,
-            help="imposed shear stress sigma_xy in sigma0 (> 0); with --from, default: the snapshot's"),
+        arg(
+            "--stress",
+            type=float,
+            default=None,
+            help="imposed shear stress sigma_xy in sigma0 (> 0); with --from, default: the snapshot's",
+        ),
         arg("--n", type=positive_int, default=2000, help="number of particles (default 2000)"),
         arg("--strain", type=float, default=20.0, help="total strain to reach (default 20)"),
         arg("--seed", type=int, default=0, help="seed of the initial packing (default 0)"),
-        arg("--out", required=True, metavar="FILE", help="results file (.h5); an existing checkpoint of the point is resumed"),
+        arg(
+            "--out",
+            required=True,
+            metavar="FILE",
+            help="results file (.h5); an existing checkpoint of the point is resumed",
+        ),
         arg("--fresh", action="store_true", help="ignore a checkpoint in FILE and start from a new packing"),
-        arg("--from", dest="from_file", default=None, metavar="FILE",
+        arg(
+            "--from",
+            dest="from_file",
+            default=None,
+            metavar="FILE",
             help="continue from a snapshot of this results file (ours or an imported LF_DEM run, "
-                 "forcespace import-lfdem); --strain is then the strain to add; tangential springs start unstretched"),
-        arg("--from-snapshot", type=int, default=-1, metavar="K",
-            help="which snapshot of --from FILE (index in strain order, default -1: the last)"),
-        arg("--from-point", type=float, nargs=2, default=None, metavar=("PHI", "SIGMA"),
-            help="the point of --from FILE holding the snapshot (needed if it has several)"),
-        arg("--dashpot", **_choice("dashpot", "contact dashpot: LF_DEM's relaxation-time model or the lubrication "
-                                              "frozen at contact")),
-        arg("--contact-relaxation-time", type=float, default=None,
-            help=_engine_help("contact_relaxation_time", "contact relaxation time t_r of the relaxation dashpot")),
-        arg("--dt-rule", **_choice("dt_rule", "time-step rule: non-affine and sliding speeds (LF_DEM's) or rim speeds too")),
-        arg("--rotation-stresslet", **_choice("rotation_stresslet", "rotation term of the lubrication stresslet: YH "
-                                                                    "(reciprocal theorem) or YM (LF_DEM's)")),
-        arg("--threads", type=positive_int, default=None,
-            help=_engine_help("threads", "threads for the per-pair work (results identical)")),
-        arg("--min-shear-rate", type=float, default=None,
-            help=_engine_help("min_shear_rate", "end the run as 'stalled' when the shear rate stays below this, "
-                                                "F0/(6 pi eta0 a^2)")),
+            "forcespace import-lfdem); --strain is then the strain to add; tangential springs start unstretched",
+        ),
+        arg(
+            "--from-snapshot",
+            type=int,
+            default=-1,
+            metavar="K",
+            help="which snapshot of --from FILE (index in strain order, default -1: the last)",
+        ),
+        arg(
+            "--from-point",
+            type=float,
+            nargs=2,
+            default=None,
+            metavar=("PHI", "SIGMA"),
+            help="the point of --from FILE holding the snapshot (needed if it has several)",
+        ),
+        arg(
+            "--dashpot",
+            **_choice(
+                "dashpot", "contact dashpot: LF_DEM's relaxation-time model or the lubrication frozen at contact"
+            ),
+        ),
+        arg(
+            "--contact-relaxation-time",
+            type=float,
+            default=None,
+            help=_engine_help("contact_relaxation_time", "contact relaxation time t_r of the relaxation dashpot"),
+        ),
+        arg(
+            "--dt-rule",
+            **_choice("dt_rule", "time-step rule: non-affine and sliding speeds (LF_DEM's) or rim speeds too"),
+        ),
+        arg(
+            "--rotation-stresslet",
+            **_choice(
+                "rotation_stresslet",
+                "rotation term of the lubrication stresslet: YH (reciprocal theorem) or YM (LF_DEM's)",
+            ),
+        ),
+        arg(
+            "--threads",
+            type=positive_int,
+            default=None,
+            help=_engine_help("threads", "threads for the per-pair work (results identical)"),
+        ),
+        arg(
+            "--min-shear-rate",
+            type=float,
+            default=None,
+            help=_engine_help(
+                "min_shear_rate", "end the run as 'stalled' when the shear rate stays below this, F0/(6 pi eta0 a^2)"
+            ),
+        ),
         arg("--max-wall-s", type=float, default=None, help="end the run (resumable) after this many seconds"),
         arg("--integrator", **_choice("integrator", "predictor-corrector or Euler")),
-        arg("--disp-max", type=float, default=None,
-            help=_engine_help("disp_max", "largest non-affine displacement and strain per step, a")),
-        arg("--kn", type=float, default=None, help="fixed normal stiffness k_n in F0/a (default: adapted for the overlap "
-                                                   f"to stay <= max_overlap = {p['max_overlap'].default:g})"),
+        arg(
+            "--disp-max",
+            type=float,
+            default=None,
+            help=_engine_help("disp_max", "largest non-affine displacement and strain per step, a"),
+        ),
+        arg(
+            "--kn",
+            type=float,
+            default=None,
+            help="fixed normal stiffness k_n in F0/a (default: adapted for the overlap "
+            f"to stay <= max_overlap = {p['max_overlap'].default:g})",
+        ),
         arg("--mu-f", type=float, default=None, help=_engine_help("mu_f", "friction coefficient (0: frictionless)")),
         arg("--no-repulsion", action="store_true", help="switch the electrostatic repulsion off"),
-        arg("--snapshot", type=float, action="append", default=None, metavar="STRAIN",
-            help="store a snapshot (contact network with forces) at this strain; repeatable"),
-        arg("--transient", type=float, default=None, help="strain excluded from the steady-state summary (default: a third, >= 1)"),
+        arg(
+            "--snapshot",
+            type=float,
+            action="append",
+            default=None,
+            metavar="STRAIN",
+            help="store a snapshot (contact network with forces) at this strain; repeatable",
+        ),
+        arg(
+            "--transient",
+            type=float,
+            default=None,
+            help="strain excluded from the steady-state summary (default: a third, >= 1)",
+        ),
         arg("--checkpoint-every", type=float, default=1.0, help="strain between checkpoints (default 1)"),
         arg("--quiet", action="store_true", help="no progress bar"),
     ]
@@ -255,8 +339,9 @@ def _from_snapshot(path, index: int, point):
         points = io.list_points(f)
         if point is None:
             if len(points) != 1:
-                raise CommandError(f"--from {path}: it holds {len(points)} points {points}; choose one with "
-                                   "--from-point PHI SIGMA")
+                raise CommandError(
+                    f"--from {path}: it holds {len(points)} points {points}; choose one with --from-point PHI SIGMA"
+                )
             point = points[0]
         try:
             g = io.stage_group(io.point_group(f, *point), "simulation")
@@ -273,26 +358,40 @@ def _from_snapshot(path, index: int, point):
 @command(
     "simulate",
     help="run one stress-controlled simulation (phi, sigma) into a results file; resumes from its "
-         "checkpoint, Ctrl-C stops cleanly (exit code 130) keeping what was computed",
+    "checkpoint, Ctrl-C stops cleanly (exit code 130) keeping what was computed",
     arguments=_simulate_arguments(),
 )
 def _simulate(args) -> int:
     from .simulate import continue_from, simulate
 
-    common = dict(results=args.out, resume=not args.fresh and os.path.exists(args.out),
-                  integrator=args.integrator, disp_max=args.disp_max, kn=args.kn, mu_f=args.mu_f,
-                  repulsion=False if args.no_repulsion else None, snapshot_strains=args.snapshot or (),
-                  transient=args.transient, checkpoint_every=args.checkpoint_every, progress=not args.quiet,
-                  dashpot=args.dashpot, contact_relaxation_time=args.contact_relaxation_time,
-                  dt_rule=args.dt_rule, rotation_stresslet=args.rotation_stresslet, threads=args.threads,
-                  min_shear_rate=args.min_shear_rate, max_wall_s=args.max_wall_s)
+    common = dict(
+        results=args.out,
+        resume=not args.fresh and os.path.exists(args.out),
+        integrator=args.integrator,
+        disp_max=args.disp_max,
+        kn=args.kn,
+        mu_f=args.mu_f,
+        repulsion=False if args.no_repulsion else None,
+        snapshot_strains=args.snapshot or (),
+        transient=args.transient,
+        checkpoint_every=args.checkpoint_every,
+        progress=not args.quiet,
+        dashpot=args.dashpot,
+        contact_relaxation_time=args.contact_relaxation_time,
+        dt_rule=args.dt_rule,
+        rotation_stresslet=args.rotation_stresslet,
+        threads=args.threads,
+        min_shear_rate=args.min_shear_rate,
+        max_wall_s=args.max_wall_s,
+    )
     if args.from_file is not None:
         if args.phi is not None:
             raise CommandError("--phi cannot be given with --from (the snapshot fixes it)")
         snap = _from_snapshot(args.from_file, args.from_snapshot, args.from_point)
         if common["resume"]:
-            raise CommandError(f"--out {args.out} exists: --from starts a new run; use --fresh to overwrite its point "
-                               "or another --out")
+            raise CommandError(
+                f"--out {args.out} exists: --from starts a new run; use --fresh to overwrite its point or another --out"
+            )
         r = continue_from(snap, args.strain, stress=args.stress, **common)
         args.phi, args.stress, args.n = r.params["phi"], r.params["stress"], r.params["n"]
     else:
@@ -304,12 +403,16 @@ def _simulate(args) -> int:
     def pm(k, unit=""):
         return f"{s[k]:.4g} ± {s[k + '_err']:.2g}{unit}"
 
-    print(f"phi = {args.phi:g}, sigma = {args.stress:g} sigma0, N = {args.n}: {r.outcome} at strain "
-          f"{s['final_strain']:.3f} ({s['steps']} steps, {r.steps_per_second:.0f} steps/s this call)")
+    print(
+        f"phi = {args.phi:g}, sigma = {args.stress:g} sigma0, N = {args.n}: {r.outcome} at strain "
+        f"{s['final_strain']:.3f} ({s['steps']} steps, {r.steps_per_second:.0f} steps/s this call)"
+    )
     if s.get("n_rows", 0) > 0:
-        print(f"steady state after strain {s['transient']:.2f} ({s['n_rows']} rows): eta_r = {pm('viscosity')}, "
-              f"mu = {pm('mu')}, P = {pm('particle_pressure', ' sigma0')}, Z = {pm('contact_number')}, "
-              f"max overlap {100 * s['max_overlap']:.2f}% of a")
+        print(
+            f"steady state after strain {s['transient']:.2f} ({s['n_rows']} rows): eta_r = {pm('viscosity')}, "
+            f"mu = {pm('mu')}, P = {pm('particle_pressure', ' sigma0')}, Z = {pm('contact_number')}, "
+            f"max overlap {100 * s['max_overlap']:.2f}% of a"
+        )
     print(f"written to {args.out}")
     return 130 if r.outcome == "interrupted" else 0
 
@@ -322,11 +425,16 @@ def _simulate(args) -> int:
 @command(
     "pipeline",
     help="run the whole chain over a (phi, sigma) grid (simulate → tiling → g2/fit → potential → "
-         "Monte Carlo → mu_theory → rheology and figures); resumable",
+    "Monte Carlo → mu_theory → rheology and figures); resumable",
     arguments=[
         arg("--preset", choices=["quick", "paper"], default=None, help="shipped configuration (default quick)"),
         arg("--config", default=None, metavar="FILE", help="TOML configuration laid over the preset"),
-        arg("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler (tcp://host:8786); default: local processes"),
+        arg(
+            "--scheduler",
+            default=None,
+            metavar="ADDRESS",
+            help="Dask scheduler (tcp://host:8786); default: local processes",
+        ),
         arg("--workers", type=positive_int, default=None, metavar="N", help="local worker processes"),
         arg("--out", required=True, metavar="DIR", help="output directory (points/, results.h5, figures/)"),
         arg("--no-plots", action="store_true", help="do not write the figures"),
@@ -347,23 +455,35 @@ def _pipeline(args) -> int:
         est["workers"] = args.workers
         est["wall_s_local"] = est["total_cpu_s"] / args.workers
     n_points = len(cfg.points) if not cfg.input.file else "imported"
-    print(f"forcespace pipeline: {cfg.study.name} ({cfg.source}); {n_points} points "
-          f"φ = {cfg.phi}, σ = {cfg.sigma} σ0 → {args.out}")
+    print(
+        f"forcespace pipeline: {cfg.study.name} ({cfg.source}); {n_points} points "
+        f"φ = {cfg.phi}, σ = {cfg.sigma} σ0 → {args.out}"
+    )
     print(format_cost(est))
     for k, v in stage_availability(default_stages(imported=bool(cfg.input.file))).items():
         print(f"  stage {k:<10} {'ready' if v is None else 'UNAVAILABLE: ' + v}")
     sys.stdout.flush()
     try:
-        rep = run_pipeline(cfg, args.out, scheduler=args.scheduler, workers=args.workers,
-                           plots=False if args.no_plots else None, progress=True,
-                           log=lambda m: print(f"  {m}", file=sys.stderr))
+        rep = run_pipeline(
+            cfg,
+            args.out,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            plots=False if args.no_plots else None,
+            progress=True,
+            log=lambda m: print(f"  {m}", file=sys.stderr),
+        )
     except PipelineError as e:
         raise CommandError(str(e)) from None
     print("per-stage results (points):")
     for stage, c in rep.counts().items():
         print(f"  {stage:<10} " + ", ".join(f"{n} {k}" for k, n in sorted(c.items())))
-    failed = [(p, st, r.get("reason", "")) for p, ss in rep.statuses.items() for st, r in ss.items()
-              if r["status"] == "failed"]
+    failed = [
+        (p, st, r.get("reason", ""))
+        for p, ss in rep.statuses.items()
+        for st, r in ss.items()
+        if r["status"] == "failed"
+    ]
     for p, st, why in failed[:10]:
         print(f"  failed: {p} {st}: {why}")
     print(f"study file: {rep.study_file}")

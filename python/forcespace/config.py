@@ -95,8 +95,14 @@ class ConfigError(ParameterError):
 def _key(types, allowed: str, ok=None, convert=None):
     """A TOML key: accepted Python ``types`` (booleans only where ``bool`` is listed), the
     allowed range in words, a range check ``ok(value)`` and the conversion to the typed field."""
-    return field(metadata={"types": types if isinstance(types, tuple) else (types,), "allowed": allowed, "ok": ok,
-                           "convert": convert})
+    return field(
+        metadata={
+            "types": types if isinstance(types, tuple) else (types,),
+            "allowed": allowed,
+            "ok": ok,
+            "convert": convert,
+        }
+    )
 
 
 def _pos(x):
@@ -150,8 +156,9 @@ class Simulation:
 class Tiling:
     """``[tiling]``: which pair forces are tiled (``kinds``: None = all) and rattler removal."""
 
-    kinds: tuple | None = _key((str, list), f"'all' or a list among {_FORCE_KINDS}",
-                               convert=lambda v: None if v == "all" else tuple(v))
+    kinds: tuple | None = _key(
+        (str, list), f"'all' or a list among {_FORCE_KINDS}", convert=lambda v: None if v == "all" else tuple(v)
+    )
     remove_rattlers: bool = _key(bool, "true or false")
 
 
@@ -209,8 +216,17 @@ class Execution:
 
 
 #: TOML table → its dataclass.
-TABLES = {"study": Study, "input": Input, "simulation": Simulation, "tiling": Tiling, "g2": G2,
-          "potential": Potential, "montecarlo": MonteCarlo, "rheology": Rheology, "execution": Execution}
+TABLES = {
+    "study": Study,
+    "input": Input,
+    "simulation": Simulation,
+    "tiling": Tiling,
+    "g2": G2,
+    "potential": Potential,
+    "montecarlo": MonteCarlo,
+    "rheology": Rheology,
+    "execution": Execution,
+}
 
 
 def _typed(table: str, values: dict):
@@ -414,7 +430,9 @@ def load_config(path=None, *, preset: str | None = None, overrides: dict | None 
         raise ConfigError(f"{where}: study.phi and study.sigma must each hold at least one value")
     sim = base["simulation"]
     if sim["transient"] >= sim["strain"]:
-        raise ConfigError(f"{where}: simulation.transient = {sim['transient']} must be below simulation.strain = {sim['strain']}")
+        raise ConfigError(
+            f"{where}: simulation.transient = {sim['transient']} must be below simulation.strain = {sim['strain']}"
+        )
     _check_extra(sim["extra"], where)
     kinds = base["tiling"]["kinds"]
     if isinstance(kinds, str):

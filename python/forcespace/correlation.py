@@ -308,7 +308,7 @@ def lobe_angles(data, h_shell=(0.25, 2.0), n_theta=72, smooth=3) -> LobeAngles:
         n = len(h)
         sector = np.pi * (h1**2 - h0**2) / nb
         g = area / (n * (n - 1.0)) * c / sector
-        profs.append(0.5 * (g[: n_theta] + g[n_theta:]) - 1.0)
+        profs.append(0.5 * (g[:n_theta] + g[n_theta:]) - 1.0)
     profs = np.array(profs)
     # sectors of the folded profile start at θ = −π, i.e. sector k covers [k, k+1)·π/n_theta − π;
     # shift by π (a multiple of the π period) so that sector k covers [k, k + 1)·180°/n_theta.

@@ -10,8 +10,16 @@ __all__ = ["DEMO_PARAMS", "DEMO_SEED", "demo_snapshots", "write_demo"]
 
 
 #: Parameters of the demo file (``forcespace info --demo``).
-DEMO_PARAMS = {"n_small": 24, "n_large": 16, "radius_large": 1.4, "phi": 0.45, "box_aspect": 1.0,
-               "strains": [0.0, 0.05, 0.1], "repulsion_length": 0.2, "pair_range_gap": 0.5}
+DEMO_PARAMS = {
+    "n_small": 24,
+    "n_large": 16,
+    "radius_large": 1.4,
+    "phi": 0.45,
+    "box_aspect": 1.0,
+    "strains": [0.0, 0.05, 0.1],
+    "repulsion_length": 0.2,
+    "pair_range_gap": 0.5,
+}
 DEMO_SEED = 20180912
 
 
@@ -60,10 +68,17 @@ def demo_snapshots(seed: int = DEMO_SEED):
         i, j, d, r, g = pairs.i[keep], pairs.j[keep], pairs.d[keep], pairs.r[keep], gap[keep]
         ai, aj = radii[i], radii[j]
         mag = ai * aj / (ai + aj) * np.exp(-np.maximum(g, 0.0) / p["repulsion_length"])
-        snaps.append(Snapshot.from_arrays(
-            pos, radii, cell, np.c_[i, j], {"repulsion": mag[:, None] * d / r[:, None]},
-            strain=strain, meta={"source": "forcespace info --demo", "seed": seed},
-        ))
+        snaps.append(
+            Snapshot.from_arrays(
+                pos,
+                radii,
+                cell,
+                np.c_[i, j],
+                {"repulsion": mag[:, None] * d / r[:, None]},
+                strain=strain,
+                meta={"source": "forcespace info --demo", "seed": seed},
+            )
+        )
     return snaps, (lx, ly)
 
 
@@ -87,11 +102,18 @@ def write_demo(path) -> None:
         for s in snaps:
             write_snapshot(shots, s, io.next_record_name(shots))
         io.write_table(
-            sim, "timeseries",
-            {"strain": [s.strain for s in snaps],
-             "shear_stress": -6 * np.pi * vir[:, 0, 1] / area,
-             "particle_pressure": 6 * np.pi * (vir[:, 0, 0] + vir[:, 1, 1]) / (2 * area),
-             "n_pairs": [s.n_pairs for s in snaps]},
-            {"strain": "1", "shear_stress": io.UNITS["stress"], "particle_pressure": io.UNITS["stress"],
-             "n_pairs": "1"},
+            sim,
+            "timeseries",
+            {
+                "strain": [s.strain for s in snaps],
+                "shear_stress": -6 * np.pi * vir[:, 0, 1] / area,
+                "particle_pressure": 6 * np.pi * (vir[:, 0, 0] + vir[:, 1, 1]) / (2 * area),
+                "n_pairs": [s.n_pairs for s in snaps],
+            },
+            {
+                "strain": "1",
+                "shear_stress": io.UNITS["stress"],
+                "particle_pressure": io.UNITS["stress"],
+                "n_pairs": "1",
+            },
         )

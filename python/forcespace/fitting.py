@@ -123,9 +123,23 @@ class Eq18Fit:
     def summary(self) -> dict:
         e = self.errors
         (h, dh), (x, dx), (i, di) = self.H, self.xi, self.I
-        return {"C": self.c, "C_err": e[0], "a": self.a, "a_err": e[1], "b": self.b, "b_err": e[2],
-                "H": h, "H_err": dh, "xi": x, "xi_err": dx, "I": i, "I_err": di,
-                "chi2": self.chi2, "dof": self.dof, "n_points": self.n_points}
+        return {
+            "C": self.c,
+            "C_err": e[0],
+            "a": self.a,
+            "a_err": e[1],
+            "b": self.b,
+            "b_err": e[2],
+            "H": h,
+            "H_err": dh,
+            "xi": x,
+            "xi_err": dx,
+            "I": i,
+            "I_err": di,
+            "chi2": self.chi2,
+            "dof": self.dof,
+            "n_points": self.n_points,
+        }
 
 
 def fit_eq18(h, g2, err=None, h_max=None, p0=None) -> Eq18Fit:
@@ -164,12 +178,22 @@ def fit_eq18(h, g2, err=None, h_max=None, p0=None) -> Eq18Fit:
         b0 = max((1.0 / np.log1p(0.5 * np.expm1(1.0 / a0)) - a0) / max(hw, 1e-6) ** 2, 1e-6)
         p0 = (c0, a0, b0)
     try:
-        popt, pcov = curve_fit(eq18, h, y, p0=p0, sigma=s, absolute_sigma=s is not None,
-                               bounds=([-np.inf, 1e-6, 1e-12], [np.inf, np.inf, np.inf]), maxfev=20000)
+        popt, pcov = curve_fit(
+            eq18,
+            h,
+            y,
+            p0=p0,
+            sigma=s,
+            absolute_sigma=s is not None,
+            bounds=([-np.inf, 1e-6, 1e-12], [np.inf, np.inf, np.inf]),
+            maxfev=20000,
+        )
     except (RuntimeError, ValueError) as e:
         raise ParameterError(f"the Eq. 18 fit failed: {e}") from None
     if not np.all(np.isfinite(pcov)):
-        raise ParameterError("the Eq. 18 fit is degenerate (infinite parameter covariance): use more points or a wider h range")
+        raise ParameterError(
+            "the Eq. 18 fit is degenerate (infinite parameter covariance): use more points or a wider h range"
+        )
     r = y - eq18(h, *popt)
     chi2 = float(np.sum((r / s) ** 2)) if s is not None else float(np.sum(r**2))
     return Eq18Fit(np.asarray(popt), np.asarray(pcov), chi2, int(len(h) - 3), int(len(h)))

@@ -92,9 +92,20 @@ def _chunks(n, size):
     return [slice(i, min(i + size, n)) for i in range(0, n, size)]
 
 
-def epsilon_eq28(potential: PairPotential, mus, n_vertices: int, n_mc: int = 25000, *, sigma: float = 15.0,
-                 seed: int = 0, threads: int = 1, n_boot: int = 200, checkpoints=None,
-                 progress: bool = True, keep_energies: bool = False) -> EpsilonScan:
+def epsilon_eq28(
+    potential: PairPotential,
+    mus,
+    n_vertices: int,
+    n_mc: int = 25000,
+    *,
+    sigma: float = 15.0,
+    seed: int = 0,
+    threads: int = 1,
+    n_boot: int = 200,
+    checkpoints=None,
+    progress: bool = True,
+    keep_energies: bool = False,
+) -> EpsilonScan:
     """The paper's Eq. 28 at every μ of ``mus`` (the same seeded uniform configurations at each
     μ). ``checkpoints``: N_MC values for the convergence curve (default 10 log-spaced)."""
     mus = _check_common(mus, n_vertices, sigma, threads)
@@ -104,8 +115,12 @@ def epsilon_eq28(potential: PairPotential, mus, n_vertices: int, n_mc: int = 250
         checkpoints = np.unique(np.geomspace(min(100, n_mc), n_mc, 10).astype(int))
     checkpoints = np.asarray(checkpoints, dtype=int)
     eps, err, conv, us = [], [], [], []
-    sample = lambda m: _core.vg_uniform_energies(potential._core, m, float(sigma), int(n_vertices),  # noqa: E731
-                                                 int(n_mc), int(seed), int(threads))
+
+    def sample(m):
+        return _core.vg_uniform_energies(
+            potential._core, m, float(sigma), int(n_vertices), int(n_mc), int(seed), int(threads)
+        )
+
     for row in _rows(mus, threads, _bar(progress, len(mus), "eps eq28"), sample):
         e, s = _core.vg_eps_eq28(row, int(n_boot), int(seed))
         eps.append(e)
@@ -113,9 +128,16 @@ def epsilon_eq28(potential: PairPotential, mus, n_vertices: int, n_mc: int = 250
         conv.append([_core.vg_eps_eq28(row[:c], 0, 0)[0] for c in checkpoints])
         if keep_energies:
             us.append(row)
-    return EpsilonScan(mus, int(n_vertices), np.array(eps), np.array(err), "eq28",
-                       dict(n_mc=int(n_mc), sigma=sigma, seed=seed, n_boot=n_boot),
-                       (checkpoints, np.array(conv)), np.array(us) if keep_energies else None)
+    return EpsilonScan(
+        mus,
+        int(n_vertices),
+        np.array(eps),
+        np.array(err),
+        "eq28",
+        dict(n_mc=int(n_mc), sigma=sigma, seed=seed, n_boot=n_boot),
+        (checkpoints, np.array(conv)),
+        np.array(us) if keep_energies else None,
+    )
 
 
 def second_virial(potential: PairPotential, mus, n_vertices: int, *, sigma: float = 15.0, n_grid: int = 2001) -> dict:
@@ -159,10 +181,26 @@ def default_lambdas(k: int = 16, power: float = 3.0) -> np.ndarray:
     return (np.arange(int(k) + 1) / int(k)) ** power
 
 
-def epsilon_staged(potential: PairPotential, mus, n_vertices: int, *, lambdas=None, n_equil: int = 500,
-                   n_samples: int = 2000, thin: int = 5, step: float = 0.01, join: str = "bar",
-                   block: int | None = None, n_boot: int = 100, mode: str = "checkerboard", sigma: float = 15.0,
-                   seed: int = 0, threads: int = 1, progress: bool = True, keep_energies: bool = False) -> EpsilonScan:
+def epsilon_staged(
+    potential: PairPotential,
+    mus,
+    n_vertices: int,
+    *,
+    lambdas=None,
+    n_equil: int = 500,
+    n_samples: int = 2000,
+    thin: int = 5,
+    step: float = 0.01,
+    join: str = "bar",
+    block: int | None = None,
+    n_boot: int = 100,
+    mode: str = "checkerboard",
+    sigma: float = 15.0,
+    seed: int = 0,
+    threads: int = 1,
+    progress: bool = True,
+    keep_energies: bool = False,
+) -> EpsilonScan:
     """λ-staged ε at every μ: chains of ``n_equil`` (step tuned) then ``n_samples`` samples
     every ``thin`` sweeps at each λ (stage 0: exact uniform samples); ``join`` "bar" | "ti";
     block-bootstrap error with blocks of ``block`` samples (default n_samples/20)."""
@@ -172,19 +210,50 @@ def epsilon_staged(potential: PairPotential, mus, n_vertices: int, *, lambdas=No
     lam = default_lambdas() if lambdas is None else np.asarray(lambdas, dtype=float)
     block = max(1, int(n_samples) // 20) if block is None else int(block)
     eps, err, us = [], [], []
-    sample = lambda m: _core.vg_sample_stages(potential._core, m, float(sigma), int(n_vertices), lam,  # noqa: E731
-                                              int(n_equil), int(n_samples), int(thin), float(step), mode,
-                                              int(seed), int(threads))
+
+    def sample(m):
+        return _core.vg_sample_stages(
+            potential._core,
+            m,
+            float(sigma),
+            int(n_vertices),
+            lam,
+            int(n_equil),
+            int(n_samples),
+            int(thin),
+            float(step),
+            mode,
+            int(seed),
+            int(threads),
+        )
+
     for row in _rows(mus, threads, _bar(progress, len(mus), f"eps {join}"), sample):
         e, s = _core.vg_eps_staged(lam, np.ascontiguousarray(row), join, block, int(n_boot), int(seed))
         eps.append(e)
         err.append(s)
         if keep_energies:
             us.append(row)
-    return EpsilonScan(mus, int(n_vertices), np.array(eps), np.array(err), join,
-                       dict(lambdas=lam.tolist(), n_equil=n_equil, n_samples=n_samples, thin=thin, step=step,
-                            block=block, n_boot=n_boot, mode=mode, sigma=sigma, seed=seed),
-                       None, np.array(us) if keep_energies else None)
+    return EpsilonScan(
+        mus,
+        int(n_vertices),
+        np.array(eps),
+        np.array(err),
+        join,
+        dict(
+            lambdas=lam.tolist(),
+            n_equil=n_equil,
+            n_samples=n_samples,
+            thin=thin,
+            step=step,
+            block=block,
+            n_boot=n_boot,
+            mode=mode,
+            sigma=sigma,
+            seed=seed,
+        ),
+        None,
+        np.array(us) if keep_energies else None,
+    )
 
 
 def _bar(progress, total, desc):
@@ -241,7 +310,7 @@ def mu_theory(mus, F, F_err=None, n_draws: int = 400, seed: int = 0) -> dict:
 
     def one(f):
         k = int(np.clip(np.argmin(f), 1, len(f) - 2))
-        x, y = mus[k - 1:k + 2], f[k - 1:k + 2]
+        x, y = mus[k - 1 : k + 2], f[k - 1 : k + 2]
         c = np.polyfit(x, y, 2)
         m = -c[1] / (2 * c[0]) if c[0] > 0 else mus[np.argmin(f)]
         m = float(np.clip(m, mus[0], mus[-1]))
@@ -285,5 +354,7 @@ class TheoryResult:
 
 # The results-file records are forcespace.store.montecarlo and forcespace.store.theory (one
 # layout each); the old writers here, routed there:
-__getattr__ = moved(__name__, {"write_montecarlo": "forcespace.store.montecarlo",
-                               "write_theory": "forcespace.store.theory:write_free_energy"})
+__getattr__ = moved(
+    __name__,
+    {"write_montecarlo": "forcespace.store.montecarlo", "write_theory": "forcespace.store.theory:write_free_energy"},
+)

@@ -124,14 +124,16 @@ def _encode_attr(key: str, value):
     try:
         return _JSON_PREFIX + _dumps(value)
     except (TypeError, ValueError) as e:
-        raise ParameterError(f"attribute {key!r}: value of type {type(value).__name__} cannot be stored ({e})") from None
+        raise ParameterError(
+            f"attribute {key!r}: value of type {type(value).__name__} cannot be stored ({e})"
+        ) from None
 
 
 def _decode_attr(value):
     if isinstance(value, bytes):
         value = value.decode("utf-8")
     if isinstance(value, str):
-        return json.loads(value[len(_JSON_PREFIX):]) if value.startswith(_JSON_PREFIX) else value
+        return json.loads(value[len(_JSON_PREFIX) :]) if value.startswith(_JSON_PREFIX) else value
     if isinstance(value, np.generic):
         return value.item()
     return value
@@ -472,7 +474,9 @@ def write_array(group: h5py.Group, name: str, data, units: str, **attrs) -> h5py
     _check_units(units, f"{group.name}/{name}")
     arr = np.asarray(data)
     if arr.dtype.kind not in "biuf":
-        raise ParameterError(f"{group.name}/{name}: only numeric or boolean arrays can be stored, got dtype {arr.dtype}")
+        raise ParameterError(
+            f"{group.name}/{name}: only numeric or boolean arrays can be stored, got dtype {arr.dtype}"
+        )
     if name in group:
         del group[name]
     kwargs = {}
@@ -496,7 +500,9 @@ def read_array(group: h5py.Group, name: str) -> tuple[np.ndarray, str]:
     try:
         data = ds[()]
     except OSError as e:
-        raise ResultsFileError(f"{group.file.filename}: dataset {ds.name} is damaged (checksum or read error): {e}") from None
+        raise ResultsFileError(
+            f"{group.file.filename}: dataset {ds.name} is damaged (checksum or read error): {e}"
+        ) from None
     return data, str(_decode_attr(ds.attrs["units"]))
 
 
@@ -509,9 +515,13 @@ def write_table(group: h5py.Group, name: str, columns: Mapping, units: Mapping) 
     arrays = {}
     for col, data in columns.items():
         if not isinstance(col, str) or not col or "/" in col:
-            raise ParameterError(f"{group.name}/{name}: column names must be non-empty strings without '/', got {col!r}")
+            raise ParameterError(
+                f"{group.name}/{name}: column names must be non-empty strings without '/', got {col!r}"
+            )
         if col not in units:
-            raise ParameterError(f"{group.name}/{name}: column {col!r} has no units (give units[{col!r}], '1' if dimensionless)")
+            raise ParameterError(
+                f"{group.name}/{name}: column {col!r} has no units (give units[{col!r}], '1' if dimensionless)"
+            )
         _check_units(units[col], f"{group.name}/{name}/{col}")
         arr = np.asarray(data)
         if arr.ndim != 1:
@@ -570,10 +580,13 @@ def record_kind(group) -> str:
 
 
 # Records of the stages live in forcespace.store (one module per group); the old names here:
-__getattr__ = moved(__name__, {
-    "write_snapshot": "forcespace.store.snapshot",
-    "read_snapshot": "forcespace.store.snapshot",
-    "list_snapshots": "forcespace.store.snapshot",
-    "SNAPSHOT_SCALAR_UNITS": "forcespace.store.snapshot",
-    "describe": "forcespace.store.describe",
-})
+__getattr__ = moved(
+    __name__,
+    {
+        "write_snapshot": "forcespace.store.snapshot",
+        "read_snapshot": "forcespace.store.snapshot",
+        "list_snapshots": "forcespace.store.snapshot",
+        "SNAPSHOT_SCALAR_UNITS": "forcespace.store.snapshot",
+        "describe": "forcespace.store.describe",
+    },
+)

@@ -52,14 +52,30 @@ _KINDS = ("par", "int", "data", "st")
 _FILE_RE = re.compile(r"^(par|int|data|st)_(.+)\.dat$")
 _COLUMN_RE = re.compile(r"^#\s*(\d+)(?:\s*-\s*(\d+))?\s*:\s*(.*)$")
 _SNAP_RE = re.compile(r"^#\s*(cumulated strain|shear disp|shear rate|target stress)\s*:\s*(\S+)\s*$")
-_SNAP_KEYS = {"cumulated strain": "strain", "shear disp": "shear_disp", "shear rate": "shear_rate",
-              "target stress": "target_stress"}
+_SNAP_KEYS = {
+    "cumulated strain": "strain",
+    "shear disp": "shear_disp",
+    "shear rate": "shear_rate",
+    "target stress": "target_stress",
+}
 
 #: Expected column layout: (number of columns, {0-based column: word its description contains}).
 PAR_COLUMNS = (15, {0: "index", 1: "radius", 2: "position", 5: "velocity", 8: "angular velocity"})
-INT_COLUMNS = (17, {0: "label", 1: "label", 2: "contact state", 3: "normal vector", 6: "gap",
-                    7: "lubrication", 8: "lubrication", 11: "contact force", 12: "contact force",
-                    15: "repulsive"})
+INT_COLUMNS = (
+    17,
+    {
+        0: "label",
+        1: "label",
+        2: "contact state",
+        3: "normal vector",
+        6: "gap",
+        7: "lubrication",
+        8: "lubrication",
+        11: "contact force",
+        12: "contact force",
+        15: "repulsive",
+    },
+)
 
 #: data_ columns kept in the time series: LF_DEM description → (our name, units).
 DATA_COLUMNS = {
@@ -107,8 +123,15 @@ class LFDEMHeader:
     columns: list[str] = field(default_factory=list)  # one description per column
 
     def as_dict(self) -> dict:
-        return {"version": self.version, "np": self.n_particles, "VF": self.volume_fraction,
-                "Lx": self.lx, "Ly": self.ly, "Lz": self.lz, "flow_type": self.flow_type}
+        return {
+            "version": self.version,
+            "np": self.n_particles,
+            "VF": self.volume_fraction,
+            "Lx": self.lx,
+            "Ly": self.ly,
+            "Lz": self.lz,
+            "flow_type": self.flow_type,
+        }
 
 
 @dataclass
@@ -139,7 +162,9 @@ def lfdem_files(path_or_prefix) -> dict[str, Path | None]:
         runs = sorted(p.glob("par_*.dat"))
         if len(runs) != 1:
             found = ", ".join(r.name for r in runs) or "none"
-            raise LFDEMFormatError(f"{p}: expected exactly one LF_DEM run (par_*.dat) in the directory, found {found}; give the prefix")
+            raise LFDEMFormatError(
+                f"{p}: expected exactly one LF_DEM run (par_*.dat) in the directory, found {found}; give the prefix"
+            )
         p = runs[0]
     m = _FILE_RE.match(p.name)
     if m:
@@ -166,7 +191,9 @@ def _header_line(h: LFDEMHeader, line: str, lineno: int) -> None:
         lo = int(m.group(1))
         hi = int(m.group(2) or lo)
         if lo != len(h.columns) + 1 or hi < lo:
-            raise LFDEMFormatError(f"{h.path}:{lineno}: column description #{m.group(1)} out of order (expected #{len(h.columns) + 1})")
+            raise LFDEMFormatError(
+                f"{h.path}:{lineno}: column description #{m.group(1)} out of order (expected #{len(h.columns) + 1})"
+            )
         h.columns += [m.group(3).strip()] * (hi - lo + 1)
         return
     tokens = line.lstrip("#").split()
@@ -193,13 +220,17 @@ def _check_header(h: LFDEMHeader, ncols: int | None, words: dict[int, str]) -> N
         if getattr(h, name) is None:
             raise LFDEMFormatError(f"{h.path}: header lacks '# {dict(n_particles='np').get(name, name.capitalize())}'")
     if h.ly != 0.0:
-        raise LFDEMFormatError(f"{h.path}: a 3D LF_DEM run (Ly = {h.ly:g}); only 2D runs (x–z plane, Ly = 0) are supported")
+        raise LFDEMFormatError(
+            f"{h.path}: a 3D LF_DEM run (Ly = {h.ly:g}); only 2D runs (x–z plane, Ly = 0) are supported"
+        )
     if h.flow_type and h.flow_type != "shear":
         raise LFDEMFormatError(f"{h.path}: flow_type {h.flow_type!r}; only simple shear is supported")
     if not (h.lx > 0 and h.lz > 0 and h.n_particles > 0):
         raise LFDEMFormatError(f"{h.path}: invalid header np = {h.n_particles}, Lx = {h.lx}, Lz = {h.lz}")
     if ncols is not None and len(h.columns) != ncols:
-        raise LFDEMFormatError(f"{h.path}: header describes {len(h.columns)} columns, expected {ncols} (another LF_DEM output format?)")
+        raise LFDEMFormatError(
+            f"{h.path}: header describes {len(h.columns)} columns, expected {ncols} (another LF_DEM output format?)"
+        )
     for col, word in words.items():
         if col >= len(h.columns) or word not in h.columns[col].lower():
             got = h.columns[col] if col < len(h.columns) else "nothing"
@@ -295,13 +326,17 @@ def _read_file(path: Path, ncols: int | None, words: dict[int, str], blocks: boo
                 try:
                     meta[key] = float(m.group(2))
                 except ValueError:
-                    raise LFDEMFormatError(f"{path}:{lineno}: cannot read {m.group(1)!r} value {m.group(2)!r}") from None
+                    raise LFDEMFormatError(
+                        f"{path}:{lineno}: cannot read {m.group(1)!r} value {m.group(2)!r}"
+                    ) from None
                 return out
             if line.startswith("#"):
                 return None
             if blocks and len(meta) != complete:
                 missing = sorted(set(_SNAP_KEYS.values()) - set(meta))
-                raise LFDEMFormatError(f"{path}:{lineno}: data line before a complete snapshot header (missing {', '.join(missing)})")
+                raise LFDEMFormatError(
+                    f"{path}:{lineno}: data line before a complete snapshot header (missing {', '.join(missing)})"
+                )
             lines.append(line)
             linenos.append(lineno)
             return None
@@ -361,7 +396,9 @@ class _Peek:
 def _check_same_run(a: LFDEMHeader, b: LFDEMHeader) -> None:
     for name in ("n_particles", "lx", "lz"):
         if getattr(a, name) != getattr(b, name):
-            raise LFDEMFormatError(f"{b.path}: {name} = {getattr(b, name)} differs from {a.path} ({getattr(a, name)}): not the same run")
+            raise LFDEMFormatError(
+                f"{b.path}: {name} = {getattr(b, name)} differs from {a.path} ({getattr(a, name)}): not the same run"
+            )
 
 
 def _snapshot(par: _Block, inter: _Block, h: LFDEMHeader, files: dict) -> Snapshot:
@@ -371,12 +408,15 @@ def _snapshot(par: _Block, inter: _Block, h: LFDEMHeader, files: dict) -> Snapsh
     if not np.array_equal(rows[:, 0], np.arange(n)):
         raise LFDEMFormatError(f"{where}: particle indices are not 0..{n - 1} in order")
     if np.any(rows[:, 3] != 0.0) or np.any(rows[:, 6] != 0.0):
-        raise LFDEMFormatError(f"{where}: non-zero y positions or velocities: a 3D run; only 2D (x–z plane) is supported")
+        raise LFDEMFormatError(
+            f"{where}: non-zero y positions or velocities: a 3D run; only 2D (x–z plane) is supported"
+        )
     for key in ("strain", "shear_disp"):
         if not np.isclose(par.meta[key], inter.meta[key], rtol=1e-9, atol=1e-9):
             raise LFDEMFormatError(
                 f"{files['int']}:{inter.first_line}: snapshot {key} {inter.meta[key]} does not match "
-                f"{where} ({par.meta[key]}): par_ and int_ files out of step")
+                f"{where} ({par.meta[key]}): par_ and int_ files out of step"
+            )
     radii = rows[:, 1]
     pos = rows[:, [2, 4]]
     vel = rows[:, [5, 7]]
@@ -402,11 +442,27 @@ def _snapshot(par: _Block, inter: _Block, h: LFDEMHeader, files: dict) -> Snapsh
     }
     cell = np.array([[h.lx, par.meta["shear_disp"]], [0.0, h.lz]])
     snap = Snapshot.from_arrays(
-        pos, radii, cell, pairs, forces, state.astype(np.int8), velocities=vel, angular_velocities=omega,
-        strain=par.meta["strain"], shear_rate=par.meta["shear_rate"], stress=par.meta["target_stress"],
-        meta={"source": "LF_DEM", "lfdem_version": h.version, "par_file": str(files["par"]),
-              "par_line": par.first_line, "int_file": str(files["int"]), "int_line": inter.first_line,
-              "volume_fraction": h.volume_fraction, "origin": "centred (LF_DEM origin_zero_flow)"},
+        pos,
+        radii,
+        cell,
+        pairs,
+        forces,
+        state.astype(np.int8),
+        velocities=vel,
+        angular_velocities=omega,
+        strain=par.meta["strain"],
+        shear_rate=par.meta["shear_rate"],
+        stress=par.meta["target_stress"],
+        meta={
+            "source": "LF_DEM",
+            "lfdem_version": h.version,
+            "par_file": str(files["par"]),
+            "par_line": par.first_line,
+            "int_file": str(files["int"]),
+            "int_line": inter.first_line,
+            "volume_fraction": h.volume_fraction,
+            "origin": "centred (LF_DEM origin_zero_flow)",
+        },
     )
     if snap.n_pairs:
         d = snap.pair_vectors()
@@ -417,12 +473,15 @@ def _snapshot(par: _Block, inter: _Block, h: LFDEMHeader, files: dict) -> Snapsh
             warnings.warn(
                 f"{files['int']}: snapshot at line {inter.first_line}: pair {tuple(pairs[k])} normal differs from the "
                 f"positions' minimum image by {mismatch:.3g} (geometry convention or data problem)",
-                LFDEMWarning, stacklevel=3)
+                LFDEMWarning,
+                stacklevel=3,
+            )
     return snap
 
 
-def iter_lfdem_snapshots(path_or_prefix, files: dict | None = None,
-                         n_interactions: dict[float, int] | None = None) -> Iterator[Snapshot]:
+def iter_lfdem_snapshots(
+    path_or_prefix, files: dict | None = None, n_interactions: dict[float, int] | None = None
+) -> Iterator[Snapshot]:
     """Stream the snapshots of an LF_DEM run (par_ + int_ files), one :class:`Snapshot` at a
     time (see the module docstring for the mapping).
 
@@ -442,27 +501,40 @@ def iter_lfdem_snapshots(path_or_prefix, files: dict | None = None,
         got = "a partial header" if par.rows is None else f"{len(par.rows)} of {n} particles"
         if par.cut_off or len(par.rows) < n:
             if last:
-                warnings.warn(f"{files['par']}:{par.first_line}: last snapshot cut off ({got}); dropped",
-                              LFDEMWarning, stacklevel=2)
+                warnings.warn(
+                    f"{files['par']}:{par.first_line}: last snapshot cut off ({got}); dropped",
+                    LFDEMWarning,
+                    stacklevel=2,
+                )
                 break
             raise LFDEMFormatError(f"{files['par']}:{par.first_line}: snapshot has {got}")
         if len(par.rows) > n:
-            raise LFDEMFormatError(f"{files['par']}:{par.first_line}: snapshot has {len(par.rows)} particles, expected {n}")
+            raise LFDEMFormatError(
+                f"{files['par']}:{par.first_line}: snapshot has {len(par.rows)} particles, expected {n}"
+            )
         inter = next(int_it, None)
         if inter is None:
-            warnings.warn(f"{files['int']}: ends before the snapshot at strain {par.meta['strain']:g} "
-                          f"({files['par']}:{par.first_line}); dropped", LFDEMWarning, stacklevel=2)
+            warnings.warn(
+                f"{files['int']}: ends before the snapshot at strain {par.meta['strain']:g} "
+                f"({files['par']}:{par.first_line}); dropped",
+                LFDEMWarning,
+                stacklevel=2,
+            )
             break
         int_last = int_it.at_end()
         if inter.cut_off:
             if not int_last:  # cannot happen: a malformed line before the end is an error
                 raise LFDEMFormatError(f"{files['int']}:{inter.first_line}: malformed snapshot")  # pragma: no cover
-            warnings.warn(f"{files['int']}:{inter.first_line}: last snapshot cut off; dropped", LFDEMWarning, stacklevel=2)
+            warnings.warn(
+                f"{files['int']}:{inter.first_line}: last snapshot cut off; dropped", LFDEMWarning, stacklevel=2
+            )
             break
         expected = None if n_interactions is None else _lookup(n_interactions, inter.meta["strain"])
         if expected is not None and expected != len(inter.rows):
-            msg = (f"{files['int']}:{inter.first_line}: snapshot at strain {inter.meta['strain']:g} lists "
-                   f"{len(inter.rows)} pairs, {files['data']} reports {expected} interactions")
+            msg = (
+                f"{files['int']}:{inter.first_line}: snapshot at strain {inter.meta['strain']:g} lists "
+                f"{len(inter.rows)} pairs, {files['data']} reports {expected} interactions"
+            )
             if int_last:
                 warnings.warn(msg + " (file cut off?); dropped", LFDEMWarning, stacklevel=2)
                 break
@@ -470,8 +542,11 @@ def iter_lfdem_snapshots(path_or_prefix, files: dict | None = None,
         yield _snapshot(par, inter, hp, files)
     rest = sum(1 for _ in int_it)
     if rest:
-        warnings.warn(f"{files['int']}: {rest} snapshot(s) beyond the last complete one of {files['par']}; dropped",
-                      LFDEMWarning, stacklevel=2)
+        warnings.warn(
+            f"{files['int']}: {rest} snapshot(s) beyond the last complete one of {files['par']}; dropped",
+            LFDEMWarning,
+            stacklevel=2,
+        )
 
 
 def _lookup(table: dict[float, int], strain: float) -> int | None:
@@ -544,19 +619,28 @@ def read_lfdem_timeseries(files: dict) -> tuple[dict[str, np.ndarray], dict[str,
         if "data" in lengths:
             n = min(n_st, lengths["data"])
             if n_st != lengths["data"]:
-                warnings.warn(f"{files['data']} has {lengths['data']} rows, {files['st']} {n_st}: keeping the first {n}",
-                              LFDEMWarning, stacklevel=2)
+                warnings.warn(
+                    f"{files['data']} has {lengths['data']} rows, {files['st']} {n_st}: keeping the first {n}",
+                    LFDEMWarning,
+                    stacklevel=2,
+                )
             if not np.allclose(cols["strain"][:n], st["strain"][:n], rtol=1e-6, atol=1e-9):
                 k = int(np.flatnonzero(~np.isclose(cols["strain"][:n], st["strain"][:n], rtol=1e-6, atol=1e-9))[0])
-                raise LFDEMFormatError(f"{files['st']}: row {k + 1} is at strain {st['strain'][k]:g}, "
-                                       f"{files['data']} row {k + 1} at {cols['strain'][k]:g}: files out of step")
+                raise LFDEMFormatError(
+                    f"{files['st']}: row {k + 1} is at strain {st['strain'][k]:g}, "
+                    f"{files['data']} row {k + 1} at {cols['strain'][k]:g}: files out of step"
+                )
             cols = {c: a[:n] for c, a in cols.items()}
             st = {c: a[:n] for c, a in st.items()}
         for name, arr in st.items():
             if name not in cols:
                 cols[name] = arr
-                units[name] = {"time": DATA_COLUMNS["time"][1], "strain": "1",
-                               "shear_rate": DATA_COLUMNS["shear rate"][1], "N1": "sigma0"}.get(name, "sigma0")
+                units[name] = {
+                    "time": DATA_COLUMNS["time"][1],
+                    "strain": "1",
+                    "shear_rate": DATA_COLUMNS["shear rate"][1],
+                    "N1": "sigma0",
+                }.get(name, "sigma0")
     return cols, units
 
 
@@ -592,8 +676,9 @@ def _first_header(path: Path) -> LFDEMHeader:
     return next(_read_file(path, *PAR_COLUMNS, blocks=True))
 
 
-def import_lfdem(path_or_prefix, out, *, phi: float | None = None, stress: float | None = None,
-                 progress: bool = False) -> str:
+def import_lfdem(
+    path_or_prefix, out, *, phi: float | None = None, stress: float | None = None, progress: bool = False
+) -> str:
     """Convert an LF_DEM run into the results file ``out`` (created or updated atomically):
     point ``(phi, stress)`` (default: the header's VF and the snapshots' target stress), its
     ``simulation/snapshots/NNNN`` (streamed one at a time), ``simulation/timeseries`` and the
@@ -621,21 +706,28 @@ def import_lfdem(path_or_prefix, out, *, phi: float | None = None, stress: float
 
     def check(snap):
         if snap.stress != stress and np.isfinite(snap.stress):
-            warnings.warn(f"{snap.meta['par_file']}:{snap.meta['par_line']}: snapshot target stress "
-                          f"{snap.stress:g} differs from the point's {stress:g}", LFDEMWarning, stacklevel=4)
+            warnings.warn(
+                f"{snap.meta['par_file']}:{snap.meta['par_line']}: snapshot target stress "
+                f"{snap.stress:g} differs from the point's {stress:g}",
+                LFDEMWarning,
+                stacklevel=4,
+            )
         bar.update()
 
     try:
         with io.open_results(out, "a") as f:
             point = io.point_group(f, phi, stress, create=True)
             n = store.write_import(point, _chain(first, snaps), ts, units, src, on_snapshot=check)
-            io.write_provenance(f, {"import": "lfdem", "prefix": str(path_or_prefix), **header.as_dict()}, {},
-                                stage="import-lfdem")
+            io.write_provenance(
+                f, {"import": "lfdem", "prefix": str(path_or_prefix), **header.as_dict()}, {}, stage="import-lfdem"
+            )
     finally:
         bar.close()
     rows = len(next(iter(ts.values()))) if ts else 0
-    return (f"imported {n} snapshots and a {rows}-row time series of LF_DEM run {files['par'].name} "
-            f"into {out} at point {io.point_name(phi, stress)}")
+    return (
+        f"imported {n} snapshots and a {rows}-row time series of LF_DEM run {files['par'].name} "
+        f"into {out} at point {io.point_name(phi, stress)}"
+    )
 
 
 def _chain(first, rest):

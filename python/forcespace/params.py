@@ -71,10 +71,19 @@ def parameters(stress: float = 1.0) -> dict[str, Parameter]:
     ``kn_initial`` = the engine's starting stiffness at that stress)."""
     out = {}
     for name, row in _core.simulator_parameters(float(stress)).items():
-        out[name] = Parameter(name=name, default=row["default"], allowed=row["allowed"], min=row["min"],
-                              min_inclusive=row["min_inclusive"], max=row["max"], max_inclusive=row["max_inclusive"],
-                              units=row["units"], doc=row["doc"], type=row["type"],
-                              choices=tuple(row.get("choices", ())))
+        out[name] = Parameter(
+            name=name,
+            default=row["default"],
+            allowed=row["allowed"],
+            min=row["min"],
+            min_inclusive=row["min_inclusive"],
+            max=row["max"],
+            max_inclusive=row["max_inclusive"],
+            units=row["units"],
+            doc=row["doc"],
+            type=row["type"],
+            choices=tuple(row.get("choices", ())),
+        )
     return out
 
 

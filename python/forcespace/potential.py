@@ -68,8 +68,9 @@ def _uniform_centres(edges, name):
     return 0.5 * (e[1:] + e[:-1])
 
 
-def v2_from_g2(edges_x, edges_y, g2, counts=None, min_count: float = 10.0, smooth: float = 1.0,
-               empty_value: float = 20.0):
+def v2_from_g2(
+    edges_x, edges_y, g2, counts=None, min_count: float = 10.0, smooth: float = 1.0, empty_value: float = 20.0
+):
     """``V2 = −ln g2`` on the bin centres of a Cartesian g2 histogram.
 
     ``g2`` has shape ``(len(edges_x) − 1, len(edges_y) − 1)``, axis 0 = h_x (as
@@ -83,7 +84,9 @@ def v2_from_g2(edges_x, edges_y, g2, counts=None, min_count: float = 10.0, smoot
     yc = _uniform_centres(edges_y, "edges_y")
     g = np.asarray(g2, dtype=float)
     if g.shape != (len(xc), len(yc)):
-        raise ParameterError(f"g2 must have shape (len(edges_x)-1, len(edges_y)-1) = {(len(xc), len(yc))}, got {g.shape}")
+        raise ParameterError(
+            f"g2 must have shape (len(edges_x)-1, len(edges_y)-1) = {(len(xc), len(yc))}, got {g.shape}"
+        )
     if not np.all(np.isfinite(g)) or np.any(g < 0):
         raise ParameterError("g2 must be finite and >= 0 everywhere (use counts/min_count for empty bins)")
     if not (np.isfinite(empty_value) and empty_value > 0):
@@ -145,14 +148,28 @@ class PairPotential:
         reach = float(np.hypot(x[-1], y[-1]))
         if range is None:
             range = cls._default_range(h_co, reach)
-        core = _core.VertexGasPotential.table(float(x[0]), float(dx.mean()), float(y[0]), float(dy.mean()), v,
-                                              float(range), h_hc, h_co, float(steepness))
+        core = _core.VertexGasPotential.table(
+            float(x[0]), float(dx.mean()), float(y[0]), float(dy.mean()), v, float(range), h_hc, h_co, float(steepness)
+        )
         desc = dict(kind="table", h_hc=h_hc, h_co=h_co, steepness=steepness, range=float(range))
         return cls(core, desc, table=(x, y, v))
 
     @classmethod
-    def from_g2(cls, edges_x, edges_y, g2, counts=None, *, min_count=10.0, smooth=1.0, empty_value=20.0,
-                h_hc=H_HC, h_co=H_CO, steepness=STEEPNESS, range=None):
+    def from_g2(
+        cls,
+        edges_x,
+        edges_y,
+        g2,
+        counts=None,
+        *,
+        min_count=10.0,
+        smooth=1.0,
+        empty_value=20.0,
+        h_hc=H_HC,
+        h_co=H_CO,
+        steepness=STEEPNESS,
+        range=None,
+    ):
         """``V2 = −ln g2`` (:func:`v2_from_g2`) plus Eqs. 22–23. ``g2`` may also be a
         ``forcespace.correlation.G2`` (Cartesian grid) given as ``edges_x`` alone."""
         if hasattr(edges_x, "g2") and hasattr(edges_x, "edges"):
@@ -167,16 +184,30 @@ class PairPotential:
     @classmethod
     def gaussian(cls, amplitude, width, range, *, h_hc=None, h_co=None, steepness=STEEPNESS):
         """Analytic V2 = amplitude·exp(−|h|²/(2 width²)) (tests)."""
-        core = _core.VertexGasPotential.gaussian(float(amplitude), float(width), float(range), h_hc, h_co, float(steepness))
+        core = _core.VertexGasPotential.gaussian(
+            float(amplitude), float(width), float(range), h_hc, h_co, float(steepness)
+        )
         return cls(core, dict(kind="gaussian", amplitude=amplitude, width=width, range=range, h_hc=h_hc, h_co=h_co))
 
     @classmethod
     def anisotropic_gaussian(cls, amplitude, w1, w2, theta, range, *, h_hc=None, h_co=None, steepness=STEEPNESS):
         """Analytic V2 = amplitude·exp(−(h·e1)²/(2w1²) − (h·e2)²/(2w2²)), e1 = (cos θ, sin θ)."""
-        core = _core.VertexGasPotential.anisotropic_gaussian(float(amplitude), float(w1), float(w2), float(theta),
-                                                             float(range), h_hc, h_co, float(steepness))
-        return cls(core, dict(kind="anisotropic_gaussian", amplitude=amplitude, w1=w1, w2=w2, theta=theta,
-                              range=range, h_hc=h_hc, h_co=h_co))
+        core = _core.VertexGasPotential.anisotropic_gaussian(
+            float(amplitude), float(w1), float(w2), float(theta), float(range), h_hc, h_co, float(steepness)
+        )
+        return cls(
+            core,
+            dict(
+                kind="anisotropic_gaussian",
+                amplitude=amplitude,
+                w1=w1,
+                w2=w2,
+                theta=theta,
+                range=range,
+                h_hc=h_hc,
+                h_co=h_co,
+            ),
+        )
 
     @classmethod
     def ideal(cls):
@@ -199,5 +230,10 @@ class PairPotential:
 
 # The results-file record (potential/) is forcespace.store.potential and the IBI refinement
 # forcespace.boltzmann_inversion (it runs the vertex gas, a layer above); the old names here:
-__getattr__ = moved(__name__, {"write_potential": "forcespace.store.potential",
-                               "iterative_boltzmann_inversion": "forcespace.boltzmann_inversion"})
+__getattr__ = moved(
+    __name__,
+    {
+        "write_potential": "forcespace.store.potential",
+        "iterative_boltzmann_inversion": "forcespace.boltzmann_inversion",
+    },
+)

@@ -10,6 +10,11 @@ Units (docs/conventions.md): lengths in the small radius ``a``, forces in F0, st
 σ0 = F0/(6πa²), rates in F0/(6πη0a²), viscosities relative to η0. Stresses are tension-positive:
 ``shear_stress`` = σ_xy = imposed σ, ``particle_pressure`` = −(σ_xx + σ_yy)/2 > 0,
 ``mu`` = σ_xy/P, ``N1`` = σ_xx − σ_yy. Snapshot pair forces are the **force of i on j**.
+
+Length: about 570 lines, one run of the engine — its input checks (the engine's table,
+:mod:`forcespace.params`), any starting state, the stepping loop with snapshots and
+checkpoints, resume and :func:`continue_from` share the run's state. The objects are in
+:mod:`forcespace.trajectory`, the records in :mod:`forcespace.store.simulation`.
 """
 
 from __future__ import annotations
@@ -33,8 +38,19 @@ from .trajectory import (
     steady_state_summary,
 )
 
-__all__ = ["simulate", "continue_from", "SimulationResult", "TIMESERIES_UNITS", "SUMMARY_KEYS", "TIMING_PARTS",
-           "RESUME_FIXED", "PHI_MAX", "block_average", "steady_state_summary", "engine_options"]
+__all__ = [
+    "simulate",
+    "continue_from",
+    "SimulationResult",
+    "TIMESERIES_UNITS",
+    "SUMMARY_KEYS",
+    "TIMING_PARTS",
+    "RESUME_FIXED",
+    "PHI_MAX",
+    "block_average",
+    "steady_state_summary",
+    "engine_options",
+]
 
 #: Largest area fraction of the random packing generator (the engine's, ``forcespace.params``).
 PHI_MAX = _params.PHI_MAX
@@ -61,8 +77,9 @@ def engine_options(given: dict) -> dict:
     range. Unknown keywords raise :class:`~forcespace.errors.ParameterError` naming them."""
     unknown = sorted(set(given) - set(_params.ENGINE_KEYWORDS))
     if unknown:
-        raise ParameterError(f"unknown simulator parameter(s) {', '.join(unknown)}; "
-                             f"allowed: {', '.join(_params.ENGINE_KEYWORDS)}")
+        raise ParameterError(
+            f"unknown simulator parameter(s) {', '.join(unknown)}; allowed: {', '.join(_params.ENGINE_KEYWORDS)}"
+        )
     out = {}
     for k in _params.ENGINE_KEYWORDS:
         p = _params.PARAMETERS[k]
@@ -98,8 +115,10 @@ def _validated_positions(positions, radii, box, shear_offset=0.0, start_strain=N
         g = _check_number("start_strain", start_strain, lambda v: v >= 0, "start_strain >= 0")
         mismatch = abs(((g * ly - offset + 0.5 * lx) % lx) - 0.5 * lx)
         if mismatch > 1e-6 * lx:
-            raise ParameterError(f"start_strain = {g!r} does not match shear_offset = {offset!r}: the Lees-Edwards "
-                             f"offset of strain {g} is {(g * ly) % lx:.6g} (mod Lx = {lx:g})")
+            raise ParameterError(
+                f"start_strain = {g!r} does not match shear_offset = {offset!r}: the Lees-Edwards "
+                f"offset of strain {g} is {(g * ly) % lx:.6g} (mod Lx = {lx:g})"
+            )
         strain0 = g
     cell = _core.Cell.lees_edwards(lx, ly, strain0)
     cut = min(2.0 * rad.max(), cell.max_cutoff)
@@ -107,8 +126,10 @@ def _validated_positions(positions, radii, box, shear_offset=0.0, start_strain=N
     gap = (2.0 * r / (rad[i] + rad[j]) - 2.0) if r.size else np.zeros(0)
     if gap.size and gap.min() <= -1.0:
         k = int(np.argmin(gap))
-        raise ParameterError(f"positions: particles {int(i[k])} and {int(j[k])} overlap by a reduced gap {gap[k]:.3f} "
-                         "(allowed: > -1, i.e. the centres outside each other's mean radius)")
+        raise ParameterError(
+            f"positions: particles {int(i[k])} and {int(j[k])} overlap by a reduced gap {gap[k]:.3f} "
+            "(allowed: > -1, i.e. the centres outside each other's mean radius)"
+        )
     wrapped, _ = cell.wrap(pos, True)
     return wrapped, rad, lx, ly, strain0
 
@@ -120,9 +141,17 @@ def _snapshot_from(d: dict, stress: float, mu_f: float, repulsion: bool) -> Snap
     if repulsion:
         forces["repulsion"] = d["repulsion"]
     return Snapshot.from_arrays(
-        d["positions"], d["radii"], d["cell"], d["pairs"], forces, d["contact_state"],
-        velocities=d["velocities"], angular_velocities=d["angular_velocities"],
-        strain=d["strain"], shear_rate=d["shear_rate"], stress=stress,
+        d["positions"],
+        d["radii"],
+        d["cell"],
+        d["pairs"],
+        forces,
+        d["contact_state"],
+        velocities=d["velocities"],
+        angular_velocities=d["angular_velocities"],
+        strain=d["strain"],
+        shear_rate=d["shear_rate"],
+        stress=stress,
         meta={"source": "forcespace.simulate"},
     )
 
@@ -133,14 +162,51 @@ def _concat(a: dict, b: dict) -> dict:
     return {k: np.concatenate([np.asarray(a[k]), np.asarray(b[k])]) for k in a}
 
 
-def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=None, radii=None, box=None,
-             snapshot_strains=(), results=None, resume=False, checkpoint_every=1.0, transient=None,
-             record_every=None, integrator=None, disp_max=None, mu_f=None, repulsion=None, lambda_=None,
-             delta=None, h_max=None, kt_ratio=None, kn=None, kn_initial=None, max_overlap=None,
-             dt_max=None, skin=None, jam_eta=None, jam_steps=None, progress=True,
-             chunk_steps=200, dashpot=None, contact_relaxation_time=None, dt_rule=None,
-             rotation_stresslet=None, threads=None, min_shear_rate=None, max_wall_s=None, shear_offset=0.0,
-             start_strain=None, contacts=None, **engine) -> SimulationResult:
+def simulate(
+    phi=None,
+    stress=10.0,
+    n=2000,
+    strain=20.0,
+    seed=0,
+    *,
+    positions=None,
+    radii=None,
+    box=None,
+    snapshot_strains=(),
+    results=None,
+    resume=False,
+    checkpoint_every=1.0,
+    transient=None,
+    record_every=None,
+    integrator=None,
+    disp_max=None,
+    mu_f=None,
+    repulsion=None,
+    lambda_=None,
+    delta=None,
+    h_max=None,
+    kt_ratio=None,
+    kn=None,
+    kn_initial=None,
+    max_overlap=None,
+    dt_max=None,
+    skin=None,
+    jam_eta=None,
+    jam_steps=None,
+    progress=True,
+    chunk_steps=200,
+    dashpot=None,
+    contact_relaxation_time=None,
+    dt_rule=None,
+    rotation_stresslet=None,
+    threads=None,
+    min_shear_rate=None,
+    max_wall_s=None,
+    shear_offset=0.0,
+    start_strain=None,
+    contacts=None,
+    **engine,
+) -> SimulationResult:
     """Run a stress-controlled simulation up to ``strain`` and return a :class:`SimulationResult`.
 
     Configuration: a seeded random non-overlapping bidisperse packing of ``n`` particles (radii
@@ -198,12 +264,33 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
     if max_wall_s is not None:
         max_wall_s = _check_number("max_wall_s", max_wall_s, lambda v: v > 0, "max_wall_s > 0 (seconds)")
     snap_at = sorted(_check_number("snapshot_strains", s, lambda v: v >= 0, "each >= 0") for s in snapshot_strains)
-    opts = engine_options(dict(
-        engine, delta=delta, h_max=h_max, repulsion=repulsion, lambda_=lambda_, mu_f=mu_f, kt_ratio=kt_ratio,
-        kn_fixed=kn, kn_initial=kn_initial, max_overlap=max_overlap, integrator=integrator, disp_max=disp_max,
-        dt_max=dt_max, skin=skin, jam_eta=jam_eta, jam_steps=jam_steps, record_every=record_every, dashpot=dashpot,
-        contact_relaxation_time=contact_relaxation_time, dt_rule=dt_rule, rotation_stresslet=rotation_stresslet,
-        threads=threads, min_shear_rate=min_shear_rate))
+    opts = engine_options(
+        dict(
+            engine,
+            delta=delta,
+            h_max=h_max,
+            repulsion=repulsion,
+            lambda_=lambda_,
+            mu_f=mu_f,
+            kt_ratio=kt_ratio,
+            kn_fixed=kn,
+            kn_initial=kn_initial,
+            max_overlap=max_overlap,
+            integrator=integrator,
+            disp_max=disp_max,
+            dt_max=dt_max,
+            skin=skin,
+            jam_eta=jam_eta,
+            jam_steps=jam_steps,
+            record_every=record_every,
+            dashpot=dashpot,
+            contact_relaxation_time=contact_relaxation_time,
+            dt_rule=dt_rule,
+            rotation_stresslet=rotation_stresslet,
+            threads=threads,
+            min_shear_rate=min_shear_rate,
+        )
+    )
     record_every = opts["record_every"]
     if positions is None:
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
@@ -219,12 +306,18 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
         pos, rad, lx, ly, strain0 = _validated_positions(positions, radii, box, shear_offset, start_strain)
         if pos.shape[0] < 2:
             raise ParameterError(f"n = {pos.shape[0]} is out of range: {table['n'].range_text}")
-        phi = float(np.pi * np.sum(rad ** 2) / (lx * ly))
+        phi = float(np.pi * np.sum(rad**2) / (lx * ly))
         if not 0 < phi < 1:
             raise ParameterError(f"phi = {phi} (from positions, radii, box) is out of range: 0 < phi < 1")
         n = pos.shape[0]
-    params = dict(phi=phi, stress=stress, n=int(n), strain=strain, seed=int(seed),
-                  **{k: v for k, v in opts.items() if k not in NOT_RECORDED})
+    params = dict(
+        phi=phi,
+        stress=stress,
+        n=int(n),
+        strain=strain,
+        seed=int(seed),
+        **{k: v for k, v in opts.items() if k not in NOT_RECORDED},
+    )
     cpairs, cstretch = None, None
     if contacts is not None:
         if positions is None:
@@ -248,20 +341,50 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
         if positions is None:
             pk = _core.random_packing(int(n), phi, int(seed))
             pos, rad, lx, ly = pk["positions"], pk["radii"], pk["l"], pk["l"]
-        state = dict(positions=pos, radii=rad, lx=lx, ly=ly, strain=0.0 if positions is None else strain0,
-                     time=0.0, step=0, kn=None, contact_pairs=cpairs, contact_stretch=cstretch)
+        state = dict(
+            positions=pos,
+            radii=rad,
+            lx=lx,
+            ly=ly,
+            strain=0.0 if positions is None else strain0,
+            time=0.0,
+            step=0,
+            kn=None,
+            contact_pairs=cpairs,
+            contact_stretch=cstretch,
+        )
     sim = _core.Suspension(
-        stress, state["positions"], state["radii"], state["lx"], state["ly"], strain=state["strain"],
-        time=state["time"], step=int(state["step"]), kn=state["kn"], contact_pairs=state["contact_pairs"],
-        contact_stretch=state["contact_stretch"], **opts)
-    snap_at = [s for s in snap_at if s >= state["strain"] - 1e-12 and not any(abs(x.strain - s) < record_every for x in snapshots)]
+        stress,
+        state["positions"],
+        state["radii"],
+        state["lx"],
+        state["ly"],
+        strain=state["strain"],
+        time=state["time"],
+        step=int(state["step"]),
+        kn=state["kn"],
+        contact_pairs=state["contact_pairs"],
+        contact_stretch=state["contact_stretch"],
+        **opts,
+    )
+    snap_at = [
+        s
+        for s in snap_at
+        if s >= state["strain"] - 1e-12 and not any(abs(x.strain - s) < record_every for x in snapshots)
+    ]
 
     bar = None
     if progress:
         try:
             from tqdm.auto import tqdm
-            bar = tqdm(total=round(strain, 6), initial=round(state["strain"], 6), unit="strain",
-                       desc=f"phi={phi:.3f} sigma={stress:g}", leave=False)
+
+            bar = tqdm(
+                total=round(strain, 6),
+                initial=round(state["strain"], 6),
+                unit="strain",
+                desc=f"phi={phi:.3f} sigma={stress:g}",
+                leave=False,
+            )
         except ImportError:  # pragma: no cover
             bar = None
     outcome = "finished"
@@ -303,7 +426,11 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
     ckpt = sim.state()
     if transient is None:
         transient = default_transient(strain)
-    summary = steady_state_summary(timeseries, float(transient)) if timeseries else {"transient": float(transient), "n_rows": 0}
+    summary = (
+        steady_state_summary(timeseries, float(transient))
+        if timeseries
+        else {"transient": float(transient), "n_rows": 0}
+    )
     summary["outcome"] = outcome
     summary["final_strain"] = float(ckpt["strain"])
     summary["steps"] = int(ckpt["step"])
@@ -311,9 +438,17 @@ def simulate(phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *, positions=No
     summary["kn_final"] = float(ckpt["kn"])
     sps = (int(ckpt["step"]) - step0) / wall if wall > 0 else float("nan")
     summary["steps_per_second"] = sps
-    res = SimulationResult(timeseries, summary, snapshots, outcome, ckpt, params, sps, wall,
-                           meta={"timings_s": dict(zip(TIMING_PARTS, sim.timings()[0])),
-                                 "symbolic_analyses": sim.timings()[1]})
+    res = SimulationResult(
+        timeseries,
+        summary,
+        snapshots,
+        outcome,
+        ckpt,
+        params,
+        sps,
+        wall,
+        meta={"timings_s": dict(zip(TIMING_PARTS, sim.timings()[0])), "symbolic_analyses": sim.timings()[1]},
+    )
     if results is not None:
         _write(results, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome=outcome)
     return res
@@ -330,7 +465,9 @@ def continue_from(snapshot: Snapshot, strain: float, *, stress=None, **kwargs) -
     Raises ``ValueError`` if the snapshot's cell is not a Lees–Edwards box."""
     m = np.asarray(snapshot.cell_matrix, dtype=np.float64)
     if abs(m[1, 0]) > 1e-12 * abs(m[1, 1]) or m[0, 0] <= 0 or m[1, 1] <= 0:
-        raise ParameterError("snapshot: its cell must be a Lees-Edwards box with lattice vectors (Lx, 0) and (delta, Ly)")
+        raise ParameterError(
+            "snapshot: its cell must be a Lees-Edwards box with lattice vectors (Lx, 0) and (delta, Ly)"
+        )
     lx, delta, ly = float(m[0, 0]), float(m[0, 1]), float(m[1, 1])
     if stress is None:
         stress = snapshot.stress
@@ -341,8 +478,16 @@ def continue_from(snapshot: Snapshot, strain: float, *, stress=None, **kwargs) -
     if g0 is not None and abs((((g0 * ly - delta) + 0.5 * lx) % lx) - 0.5 * lx) > 1e-6 * lx:
         g0 = None  # strain and offset disagree (e.g. a file that wraps the offset differently)
     start = g0 if g0 is not None else (delta % lx) / ly
-    return simulate(stress=float(stress), positions=snapshot.positions, radii=snapshot.radii, box=(lx, ly),
-                    shear_offset=delta, start_strain=start, strain=start + strain, **kwargs)
+    return simulate(
+        stress=float(stress),
+        positions=snapshot.positions,
+        radii=snapshot.radii,
+        box=(lx, ly),
+        shear_offset=delta,
+        start_strain=start,
+        strain=start + strain,
+        **kwargs,
+    )
 
 
 def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome):
@@ -351,14 +496,34 @@ def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outc
 
     with io.open_results(path, "a") as f:
         point = io.point_group(f, phi, stress, create=True)
-        store.write_simulation(point, params=params, timeseries=timeseries, checkpoint=ckpt, snapshots=snapshots,
-                               summary=summary, outcome=outcome)
+        store.write_simulation(
+            point,
+            params=params,
+            timeseries=timeseries,
+            checkpoint=ckpt,
+            snapshots=snapshots,
+            summary=summary,
+            outcome=outcome,
+        )
 
 
 #: Parameters a resumed run must share with its checkpoint (the system and its physics); the
 #: numerics (integrator, disp_max, dt_max, skin, record_every, jamming criterion) may change.
-RESUME_FIXED = ("n", "seed", "mu_f", "repulsion", "lambda_", "delta", "h_max", "kt_ratio", "kn_fixed", "max_overlap",
-                "dashpot", "contact_relaxation_time", "rotation_stresslet")
+RESUME_FIXED = (
+    "n",
+    "seed",
+    "mu_f",
+    "repulsion",
+    "lambda_",
+    "delta",
+    "h_max",
+    "kt_ratio",
+    "kn_fixed",
+    "max_overlap",
+    "dashpot",
+    "contact_relaxation_time",
+    "rotation_stresslet",
+)
 
 #: Values of parameters that results files written before they existed were run with.
 _RESUME_LEGACY = {"dashpot": "lubrication", "rotation_stresslet": "yh"}
@@ -380,8 +545,10 @@ def _check_resume_params(stored, params, path) -> None:
             if not (a == b or (isinstance(a, float) and isinstance(b, float) and math.isclose(a, b, rel_tol=1e-12))):
                 bad.append(f"{k} = {b!r} (checkpoint: {a!r})")
     if bad:
-        raise ParameterError(f"resume: the checkpoint in {path} was run with other parameters: {'; '.join(bad)}; "
-                         "pass the checkpoint's values, or start afresh (resume=False, or forcespace simulate --fresh)")
+        raise ParameterError(
+            f"resume: the checkpoint in {path} was run with other parameters: {'; '.join(bad)}; "
+            "pass the checkpoint's values, or start afresh (resume=False, or forcespace simulate --fresh)"
+        )
 
 
 def _read_checkpoint(path, phi, stress):

@@ -148,7 +148,9 @@ class Snapshot:
             if cs.shape != (m,):
                 raise ParameterError(f"contact_state must have shape ({m},), got {cs.shape}")
             if cs.size and (cs.min() < 0 or cs.max() > 3):
-                raise ParameterError("contact_state values must be 0 (none), 1 (frictionless), 2 (sticking) or 3 (sliding)")
+                raise ParameterError(
+                    "contact_state values must be 0 (none), 1 (frictionless), 2 (sticking) or 3 (sliding)"
+                )
             cs = cs.astype(np.int8)
         vel = None if velocities is None else _float_array(velocities, "velocities", (2,))
         if vel is not None and vel.shape[0] != n:
@@ -156,8 +158,20 @@ class Snapshot:
         om = None if angular_velocities is None else _float_array(angular_velocities, "angular_velocities", ())
         if om is not None and om.shape[0] != n:
             raise ParameterError(f"angular_velocities must have length {n}, got {om.shape[0]}")
-        return cls(pos, rad, np.array(mat, dtype=np.float64), pr, forces, cs, vel, om,
-                   float(strain), float(shear_rate), float(stress), dict(meta or {}))
+        return cls(
+            pos,
+            rad,
+            np.array(mat, dtype=np.float64),
+            pr,
+            forces,
+            cs,
+            vel,
+            om,
+            float(strain),
+            float(shear_rate),
+            float(stress),
+            dict(meta or {}),
+        )
 
     @property
     def n_particles(self) -> int:

@@ -109,8 +109,10 @@ def find_crossings(cell: Cell, positions, edges, vectors) -> np.ndarray:
         a, b = np.triu_indices(len(edges), 1)
         dm = cell.minimum_image(mid[b] - mid[a])[0]
     share = (
-        (edges[a, 0] == edges[b, 0]) | (edges[a, 0] == edges[b, 1])
-        | (edges[a, 1] == edges[b, 0]) | (edges[a, 1] == edges[b, 1])
+        (edges[a, 0] == edges[b, 0])
+        | (edges[a, 0] == edges[b, 1])
+        | (edges[a, 1] == edges[b, 0])
+        | (edges[a, 1] == edges[b, 1])
     )
     a, b, dm = a[~share], b[~share], dm[~share]
     p1 = -0.5 * vec[a]
@@ -283,12 +285,24 @@ class Tiling:
         """The scalar results as a dict (for reports and the results file)."""
         rel = self.imbalance_relative[np.isfinite(self.imbalance_relative)]
         return {
-            "n_particles": self.n_particles, "n_removed": int(len(self.removed)),
-            "n_edges": self.n_edges, "n_vertices": self.n_vertices, "euler_ok": self.euler_ok,
-            "force_unit": self.force_unit, "gamma_xx": float(self.gamma[0, 0]),
-            "gamma_yx": float(self.gamma[1, 0]), "gamma_xy": float(self.gamma[0, 1]),
-            "gamma_yy": float(self.gamma[1, 1]), "gamma_square_yy": self.gamma_yy, "sigma": self.sigma, "n1": self.n1, "p": self.p,
-            "area": self.area, "rho_v": self.rho_v, "mu": self.mu, "mu_approx": self.mu_approx,
+            "n_particles": self.n_particles,
+            "n_removed": int(len(self.removed)),
+            "n_edges": self.n_edges,
+            "n_vertices": self.n_vertices,
+            "euler_ok": self.euler_ok,
+            "force_unit": self.force_unit,
+            "gamma_xx": float(self.gamma[0, 0]),
+            "gamma_yx": float(self.gamma[1, 0]),
+            "gamma_xy": float(self.gamma[0, 1]),
+            "gamma_yy": float(self.gamma[1, 1]),
+            "gamma_square_yy": self.gamma_yy,
+            "sigma": self.sigma,
+            "n1": self.n1,
+            "p": self.p,
+            "area": self.area,
+            "rho_v": self.rho_v,
+            "mu": self.mu,
+            "mu_approx": self.mu_approx,
             "mu_stress": self.mu_stress,
             "imbalance_median": float(np.median(rel)) if rel.size else float("nan"),
             "imbalance_max": float(np.max(rel)) if rel.size else float("nan"),
@@ -307,7 +321,9 @@ def _select_edges(snapshot: Snapshot, kinds, min_force: float):
         raise ParameterError("the snapshot has no contacts (no pairs): nothing to tile")
     if pairs.min() < 0 or pairs.max() >= n:
         bad = int(np.flatnonzero((pairs < 0).any(axis=1) | (pairs >= n).any(axis=1))[0])
-        raise ParameterError(f"snapshot.pairs[{bad}] = {tuple(map(int, pairs[bad]))} has an index out of range 0..{n - 1}")
+        raise ParameterError(
+            f"snapshot.pairs[{bad}] = {tuple(map(int, pairs[bad]))} has an index out of range 0..{n - 1}"
+        )
     if np.any(pairs[:, 0] == pairs[:, 1]):
         bad = int(np.flatnonzero(pairs[:, 0] == pairs[:, 1])[0])
         raise ParameterError(f"snapshot.pairs[{bad}] pairs particle {pairs[bad, 0]} with itself")
@@ -551,11 +567,26 @@ def tile(
 
     virial = vec.T @ f
     return Tiling(
-        heights=heights, gamma=gamma, force_unit=unit, convention=convention, edges=edges,
-        edge_index=idx, edge_vectors=vec, edge_forces=fh, edge_faces=np.stack([fl, fr], axis=1),
-        edge_winding=wind, residual=residual, faces=faces, imbalance=net, imbalance_relative=rel,
-        tiles=tiles, tile_areas=areas, removed=removed, virial=virial,
-        cell_matrix=np.array(snapshot.cell_matrix, dtype=float), n_total=n,
+        heights=heights,
+        gamma=gamma,
+        force_unit=unit,
+        convention=convention,
+        edges=edges,
+        edge_index=idx,
+        edge_vectors=vec,
+        edge_forces=fh,
+        edge_faces=np.stack([fl, fr], axis=1),
+        edge_winding=wind,
+        residual=residual,
+        faces=faces,
+        imbalance=net,
+        imbalance_relative=rel,
+        tiles=tiles,
+        tile_areas=areas,
+        removed=removed,
+        virial=virial,
+        cell_matrix=np.array(snapshot.cell_matrix, dtype=float),
+        n_total=n,
     )
 
 

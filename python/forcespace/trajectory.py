@@ -15,8 +15,14 @@ import numpy as np
 
 from .averages import block_average
 
-__all__ = ["TIMESERIES_UNITS", "SUMMARY_KEYS", "TIMING_PARTS", "SimulationResult", "steady_state_summary",
-           "default_transient"]
+__all__ = [
+    "TIMESERIES_UNITS",
+    "SUMMARY_KEYS",
+    "TIMING_PARTS",
+    "SimulationResult",
+    "steady_state_summary",
+    "default_transient",
+]
 
 #: Units of every time-series column.
 TIMESERIES_UNITS = {
@@ -46,9 +52,19 @@ TIMESERIES_UNITS = {
 }
 
 #: Quantities averaged in the steady-state summary.
-SUMMARY_KEYS = ("viscosity", "viscosity_hydro", "viscosity_contact", "viscosity_repulsion", "viscosity_dashpot",
-                "shear_rate",
-                "mu", "particle_pressure", "N1", "contact_number", "frictional_fraction")
+SUMMARY_KEYS = (
+    "viscosity",
+    "viscosity_hydro",
+    "viscosity_contact",
+    "viscosity_repulsion",
+    "viscosity_dashpot",
+    "shear_rate",
+    "mu",
+    "particle_pressure",
+    "N1",
+    "contact_number",
+    "frictional_fraction",
+)
 
 #: Parts of a step timed by the engine (``SimulationResult.meta["timings_s"]``, wall seconds of
 #: this call's process): pair search + symbolic analysis, assembly of forces and blocks, numeric

@@ -61,8 +61,14 @@ def _merge(parts):
     tacc = sum(p["translate_accepted"] for p in parts)
     ba = sum(p["box_attempted"] for p in parts)
     bacc = sum(p["box_accepted"] for p in parts)
-    return (cat("sweep").astype(np.int64), cat("energy"), cat("mu"), cat("area"),
-            tacc / ta if ta else float("nan"), bacc / ba if ba else float("nan"))
+    return (
+        cat("sweep").astype(np.int64),
+        cat("energy"),
+        cat("mu"),
+        cat("area"),
+        tacc / ta if ta else float("nan"),
+        bacc / ba if ba else float("nan"),
+    )
 
 
 class VertexGas:
@@ -76,10 +82,24 @@ class VertexGas:
     ``threads`` (rayon threads of this simulation).
     """
 
-    def __init__(self, potential: PairPotential, mu: float, n_vertices: int | None = None, s=None, *,
-                 sigma: float = 15.0, pressure: float | None = None, a_obs: float | None = None,
-                 lam: float = 1.0, step: float = 0.01, box_step: float = 0.005, box_every: int = 10,
-                 mode: str = "checkerboard", seed: int = 0, threads: int = 1):
+    def __init__(
+        self,
+        potential: PairPotential,
+        mu: float,
+        n_vertices: int | None = None,
+        s=None,
+        *,
+        sigma: float = 15.0,
+        pressure: float | None = None,
+        a_obs: float | None = None,
+        lam: float = 1.0,
+        step: float = 0.01,
+        box_step: float = 0.005,
+        box_every: int = 10,
+        mode: str = "checkerboard",
+        seed: int = 0,
+        threads: int = 1,
+    ):
         if not (0.0 < mu < 1.0):
             raise ParameterError(f"mu must satisfy 0 < mu < 1, got {mu}")
         if s is None:
@@ -100,8 +120,20 @@ class VertexGas:
         self.potential = potential
         self.sigma = float(sigma)
         self.pressure = float(pressure)
-        self._sim = _core.VertexGasSimulation(potential._core, float(mu), s, float(sigma), float(pressure), float(lam),
-                                             float(step), float(box_step), int(box_every), mode, int(seed), int(threads))
+        self._sim = _core.VertexGasSimulation(
+            potential._core,
+            float(mu),
+            s,
+            float(sigma),
+            float(pressure),
+            float(lam),
+            float(step),
+            float(box_step),
+            int(box_every),
+            mode,
+            int(seed),
+            int(threads),
+        )
         self._n = len(s)
         self.trace: Trace | None = None
 
@@ -142,8 +174,9 @@ class VertexGas:
         """Scaled coordinates s ∈ [0, 1)², (N_v, 2)."""
         return np.asarray(self._sim.scaled())
 
-    def run(self, n_sweeps: int, sample_every: int = 1, tune: bool = False, snapshot_every: int = 0,
-            progress: bool = True) -> Trace:
+    def run(
+        self, n_sweeps: int, sample_every: int = 1, tune: bool = False, snapshot_every: int = 0, progress: bool = True
+    ) -> Trace:
         """Runs ``n_sweeps`` sweeps (GIL released), sampling every ``sample_every`` sweeps and
         keeping the heights every ``snapshot_every`` sweeps (0: none). ``tune`` adapts the steps
         (equilibration only). Ctrl-C stops cleanly: the samples so far are kept in ``self.trace``

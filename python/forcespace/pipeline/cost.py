@@ -16,8 +16,12 @@ __all__ = ["COST_MODEL", "estimate_cost", "format_cost"]
 #: σ = 100σ0; 3e4 as a grid average) and seconds per step per particle (measured ≈ 1 000
 #: steps/s at N = 64 on one core, assumed linear in N); Monte Carlo seconds per pair evaluation
 #: of a vertex move (measured: 0.25 s for 300 sweeps of 64 vertices).
-COST_MODEL = {"steps_per_strain": 3.0e4, "step_seconds_per_particle": 1.0 / (1000.0 * 64.0),
-              "mc_seconds_per_move": 2.0e-7, "tiling_seconds_per_particle": 2.0e-5}
+COST_MODEL = {
+    "steps_per_strain": 3.0e4,
+    "step_seconds_per_particle": 1.0 / (1000.0 * 64.0),
+    "mc_seconds_per_move": 2.0e-7,
+    "tiling_seconds_per_particle": 2.0e-5,
+}
 
 #: μ at which the Monte Carlo box's area sets the neighbour count of the model.
 _MU_COST = 0.3
@@ -40,21 +44,31 @@ def estimate_cost(cfg: Config) -> dict:
     t_tile = n_pts * sim.snapshots * sim.n_particles * c["tiling_seconds_per_particle"]
     nv = mc.n_vertices
     area = float(box_area(_MU_COST, mc.sigma_box))
-    neighbours = min(nv, nv * np.pi * cfg.potential.h_co ** 2 / area)
+    neighbours = min(nv, nv * np.pi * cfg.potential.h_co**2 / area)
     t_mc = n_pts * 1.5 * mc.sweeps * nv * neighbours * c["mc_seconds_per_move"] / max(mc.threads, 1)
     total = t_sim + t_tile + t_mc
     workers = cfg.execution.workers
-    return {"points": n_pts, "simulation_s": t_sim, "tiling_g2_s": t_tile, "montecarlo_s": t_mc,
-            "total_cpu_s": total, "wall_s_local": total / max(workers, 1), "workers": workers}
+    return {
+        "points": n_pts,
+        "simulation_s": t_sim,
+        "tiling_g2_s": t_tile,
+        "montecarlo_s": t_mc,
+        "total_cpu_s": total,
+        "wall_s_local": total / max(workers, 1),
+        "workers": workers,
+    }
 
 
 def format_cost(est: dict) -> str:
     """One paragraph for the terminal."""
+
     def hms(s):
         h, r = divmod(int(s), 3600)
         return f"{h}h{r // 60:02d}m" if h else f"{r // 60}m{r % 60:02d}s"
 
-    return (f"estimated cost for {est['points']} points: simulation {hms(est['simulation_s'])}, "
-            f"tiling+g2 {hms(est['tiling_g2_s'])}, Monte Carlo {hms(est['montecarlo_s'])}; "
-            f"total {hms(est['total_cpu_s'])} CPU, about {hms(est['wall_s_local'])} wall on "
-            f"{est['workers']} local worker(s) (rough model, see docs/pipeline.md)")
+    return (
+        f"estimated cost for {est['points']} points: simulation {hms(est['simulation_s'])}, "
+        f"tiling+g2 {hms(est['tiling_g2_s'])}, Monte Carlo {hms(est['montecarlo_s'])}; "
+        f"total {hms(est['total_cpu_s'])} CPU, about {hms(est['wall_s_local'])} wall on "
+        f"{est['workers']} local worker(s) (rough model, see docs/pipeline.md)"
+    )

@@ -53,7 +53,6 @@ class _DeferSigint:
         return False
 
 
-
 @dataclass
 class SweepReport:
     """What a sweep did: ``statuses`` point name → stage → status record, ``study_file``,
@@ -130,8 +129,12 @@ def _points_for(cfg: Config) -> list[tuple[float, float]]:
     except io.ResultsFileError as e:
         raise PipelineError(f"input file: {e}") from None
     want_phi, want_sig = cfg.phi, cfg.sigma
-    sel = [(p, s) for p, s in pts if (not want_phi or any(abs(p - q) < 1e-9 for q in want_phi))
-           and (not want_sig or any(abs(s - q) < 1e-9 * max(1, q) for q in want_sig))]
+    sel = [
+        (p, s)
+        for p, s in pts
+        if (not want_phi or any(abs(p - q) < 1e-9 for q in want_phi))
+        and (not want_sig or any(abs(s - q) < 1e-9 * max(1, q) for q in want_sig))
+    ]
     if not sel:
         raise PipelineError(f"input file {inp} has no points matching the configured φ/σ (it holds {pts})")
     return sel
@@ -178,9 +181,18 @@ def _interrupt_workers(pool) -> None:
             pass
 
 
-def run_pipeline(cfg: Config, out_dir, *, stages: list[Stage] | None = None, scheduler: str | None = None,
-                 progress: bool = True, workers: int | None = None, study: bool = True,
-                 plots: bool | None = None, log: Callable[[str], None] | None = None) -> SweepReport:
+def run_pipeline(
+    cfg: Config,
+    out_dir,
+    *,
+    stages: list[Stage] | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    workers: int | None = None,
+    study: bool = True,
+    plots: bool | None = None,
+    log: Callable[[str], None] | None = None,
+) -> SweepReport:
     """Run the sweep of ``cfg`` into ``out_dir`` (see the module docstring).
 
     ``scheduler`` (or ``[execution] scheduler``): a Dask address; otherwise a local process pool
@@ -234,9 +246,20 @@ def run_pipeline(cfg: Config, out_dir, *, stages: list[Stage] | None = None, sch
                 from distributed import as_completed
 
                 # per-stage bars advance when a point's task returns its statuses
-                futs = {client.submit(run_point, data, p, s, str(out.resolve()), stages=stages, run_id=run_id,
-                                      key=f"forcespace-{io.point_name(p, s)}-{run_id}", pure=False): (p, s)
-                        for p, s in points}
+                futs = {
+                    client.submit(
+                        run_point,
+                        data,
+                        p,
+                        s,
+                        str(out.resolve()),
+                        stages=stages,
+                        run_id=run_id,
+                        key=f"forcespace-{io.point_name(p, s)}-{run_id}",
+                        pure=False,
+                    ): (p, s)
+                    for p, s in points
+                }
                 for fut in as_completed(futs):
                     p, s = futs[fut]
                     status = fut.result()
@@ -247,8 +270,9 @@ def run_pipeline(cfg: Config, out_dir, *, stages: list[Stage] | None = None, sch
                 client.close()
         elif n_workers <= 1:
             for p, s in points:
-                status = run_point(data, p, s, out, stages=stages, run_id=run_id,
-                                   reporter=lambda _n, stage, st: bars.stage(stage, st))
+                status = run_point(
+                    data, p, s, out, stages=stages, run_id=run_id, reporter=lambda _n, stage, st: bars.stage(stage, st)
+                )
                 finished(p, s, status)
         else:
             ctx = multiprocessing.get_context("spawn")
@@ -256,8 +280,10 @@ def run_pipeline(cfg: Config, out_dir, *, stages: list[Stage] | None = None, sch
                 q = mgr.Queue()
                 rep = _QueueReporter(q)
                 with ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx, initializer=_worker_init) as pool:
-                    futs = {pool.submit(run_point, data, p, s, out, stages=stages, run_id=run_id, reporter=rep): (p, s)
-                            for p, s in points}
+                    futs = {
+                        pool.submit(run_point, data, p, s, out, stages=stages, run_id=run_id, reporter=rep): (p, s)
+                        for p, s in points
+                    }
                     pending = set(futs)
                     try:
                         while pending:

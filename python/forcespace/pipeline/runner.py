@@ -88,8 +88,16 @@ def _commit_status(path, phi, sigma, status: dict) -> None:
         store.write_status(io.point_group(f, phi, sigma), status)
 
 
-def run_point(config_data: dict, phi: float, sigma: float, out_dir, *, stages: list[Stage] | None = None,
-              run_id: str = "", reporter: Callable | None = None) -> dict:
+def run_point(
+    config_data: dict,
+    phi: float,
+    sigma: float,
+    out_dir,
+    *,
+    stages: list[Stage] | None = None,
+    run_id: str = "",
+    reporter: Callable | None = None,
+) -> dict:
     """Run (or resume) every stage of one (φ, σ) point; returns its final status dict.
 
     ``config_data`` is :attr:`Config.data` (plain, picklable). Stages already ``done`` with the
@@ -110,8 +118,13 @@ def run_point(config_data: dict, phi: float, sigma: float, out_dir, *, stages: l
             io.write_provenance(f, cfg.data, {"study": cfg.study.seed}, stage="pipeline: point created")
     with io.open_results(path, "r") as f:
         status = store.read_status(io.point_group(f, phi, sigma))
-    ctx = {"phi": float(phi), "sigma": float(sigma), "seed": point_seed(cfg.study.seed, phi, sigma),
-           "input_file": cfg.input.file or None, "run": run_id}
+    ctx = {
+        "phi": float(phi),
+        "sigma": float(sigma),
+        "seed": point_seed(cfg.study.seed, phi, sigma),
+        "input_file": cfg.input.file or None,
+        "run": run_id,
+    }
     for st in stages:
         prev = status.get(st.name, {})
         up_ok = all(status.get(r, {}).get("status") in FINISHED for r in st.requires)
@@ -120,8 +133,11 @@ def run_point(config_data: dict, phi: float, sigma: float, out_dir, *, stages: l
                 reporter(name, st.name, "skipped")
             continue
         rec = {"hash": hashes[st.name], "run": run_id, "finished_utc": _utc()}
-        reason = None if up_ok else "needs " + ", ".join(
-            r for r in st.requires if status.get(r, {}).get("status") not in FINISHED)
+        reason = (
+            None
+            if up_ok
+            else "needs " + ", ".join(r for r in st.requires if status.get(r, {}).get("status") not in FINISHED)
+        )
         if reason:
             rec.update(status="blocked", reason=reason, seconds=0.0)
         else:
@@ -140,17 +156,26 @@ def run_point(config_data: dict, phi: float, sigma: float, out_dir, *, stages: l
             with io.open_results(path, "a") as f:
                 g = io.point_group(f, phi, sigma)
                 result = pre if pre is not None else (st.run(cfg, g, ctx) or {})
-                rec.update(status=result.get("_status", "done"), seconds=round(time.perf_counter() - t0, 3),
-                           results=_jsonable(result), finished_utc=_utc())
+                rec.update(
+                    status=result.get("_status", "done"),
+                    seconds=round(time.perf_counter() - t0, 3),
+                    results=_jsonable(result),
+                    finished_utc=_utc(),
+                )
                 status[st.name] = rec
                 store.write_status(g, status)
-                io.write_provenance(f, {k: cfg.data[k] for k in st.tables if k in cfg.data},
-                                    {"point": ctx["seed"]}, stage=st.name)
+                io.write_provenance(
+                    f, {k: cfg.data[k] for k in st.tables if k in cfg.data}, {"point": ctx["seed"]}, stage=st.name
+                )
         except KeyboardInterrupt:
             raise
         except Exception as e:  # recorded, the sweep goes on
-            rec.update(status="failed", reason=f"{type(e).__name__}: {e}", seconds=round(time.perf_counter() - t0, 3),
-                       traceback=traceback.format_exc(limit=6)[-2000:])
+            rec.update(
+                status="failed",
+                reason=f"{type(e).__name__}: {e}",
+                seconds=round(time.perf_counter() - t0, 3),
+                traceback=traceback.format_exc(limit=6)[-2000:],
+            )
             status[st.name] = rec
             _commit_status(path, phi, sigma, status)
         if reporter:

@@ -96,13 +96,28 @@ def run_simulation(cfg: Config, path, ctx: dict) -> dict:
     snaps = [tr + (st - tr) * (k + 1) / sim.snapshots for k in range(sim.snapshots)]
     with io.open_results(path, "r") as f:
         resume = store.has_checkpoint(io.point_group(f, ctx["phi"], ctx["sigma"]))
-    res = simulate(ctx["phi"], ctx["sigma"], n=sim.n_particles, strain=st, seed=ctx["seed"] % 2**31,
-                   snapshot_strains=snaps, results=str(path), resume=resume, transient=tr, progress=False,
-                   **sim.extra)
+    res = simulate(
+        ctx["phi"],
+        ctx["sigma"],
+        n=sim.n_particles,
+        strain=st,
+        seed=ctx["seed"] % 2**31,
+        snapshot_strains=snaps,
+        results=str(path),
+        resume=resume,
+        transient=tr,
+        progress=False,
+        **sim.extra,
+    )
     if res.outcome == "interrupted":
         raise KeyboardInterrupt
-    return {"outcome": res.outcome, "viscosity": res.summary.get("viscosity"), "mu": res.summary.get("mu"),
-            "snapshots": len(res.snapshots), "steps_per_second": res.steps_per_second}
+    return {
+        "outcome": res.outcome,
+        "viscosity": res.summary.get("viscosity"),
+        "mu": res.summary.get("mu"),
+        "snapshots": len(res.snapshots),
+        "steps_per_second": res.steps_per_second,
+    }
 
 
 def import_simulation(path, ctx: dict) -> dict:
@@ -131,9 +146,15 @@ def _steady_snapshots(cfg: Config, point) -> list:
     return out
 
 
-_TILING_SUMMARY = (("P", lambda t: t.p), ("N1", lambda t: t.n1), ("rho_v", lambda t: t.rho_v),
-                   ("mu", lambda t: t.mu), ("sigma", lambda t: t.sigma), ("area", lambda t: t.area),
-                   ("n_vertices", lambda t: t.n_vertices))
+_TILING_SUMMARY = (
+    ("P", lambda t: t.p),
+    ("N1", lambda t: t.n1),
+    ("rho_v", lambda t: t.rho_v),
+    ("mu", lambda t: t.mu),
+    ("sigma", lambda t: t.sigma),
+    ("area", lambda t: t.area),
+    ("n_vertices", lambda t: t.n_vertices),
+)
 
 
 def run_tiling(cfg: Config, point, ctx: dict) -> dict:
@@ -211,8 +232,9 @@ def run_potential(cfg: Config, point, ctx: dict) -> dict:
 
     pc = cfg.potential
     cart = store.read_g2(io.stage_group(point, "g2")["cartesian"])
-    pot = PairPotential.from_g2(cart.edges[0], cart.edges[1], cart.g2, cart.counts, h_hc=pc.h_hc, h_co=pc.h_co,
-                                steepness=pc.fermi_steepness)
+    pot = PairPotential.from_g2(
+        cart.edges[0], cart.edges[1], cart.g2, cart.counts, h_hc=pc.h_hc, h_co=pc.h_co, steepness=pc.fermi_steepness
+    )
     store.write_potential(io.stage_group(point, "potential", create=True), pot)
     return {"range": pot.description.get("range")}
 
@@ -236,20 +258,40 @@ def run_montecarlo(cfg: Config, point, ctx: dict) -> dict:
     mu_obs = float(np.clip(tsum.get("mu", 0.3), mc.mu_min, mc.mu_max))
     pot = _load_potential(cfg, point)
     sigma = mc.sigma_box
-    vg = VertexGas(pot, mu_obs, mc.n_vertices, sigma=sigma, a_obs=float(box_area(mu_obs, sigma)),
-                   seed=ctx["seed"] % 2**63, threads=mc.threads)
+    vg = VertexGas(
+        pot,
+        mu_obs,
+        mc.n_vertices,
+        sigma=sigma,
+        a_obs=float(box_area(mu_obs, sigma)),
+        seed=ctx["seed"] % 2**63,
+        threads=mc.threads,
+    )
     n = mc.sweeps
     vg.run(max(n // 2, 10), sample_every=10, tune=True, progress=False)
     tr = vg.run(n, sample_every=10, progress=False)
     m, e = block_mean(tr.mu)
-    out = {"mean_mu": m, "mean_mu_err": e, "mu_obs": mu_obs, "translate_acceptance": tr.translate_acceptance,
-           "box_acceptance": tr.box_acceptance, "n_vertices": mc.n_vertices, "sigma_box": sigma,
-           "pressure": vg.pressure, "sweeps": n}
+    out = {
+        "mean_mu": m,
+        "mean_mu_err": e,
+        "mu_obs": mu_obs,
+        "translate_acceptance": tr.translate_acceptance,
+        "box_acceptance": tr.box_acceptance,
+        "n_vertices": mc.n_vertices,
+        "sigma_box": sigma,
+        "pressure": vg.pressure,
+        "sweeps": n,
+    }
     u_vir = float(second_virial(pot, [mu_obs], mc.n_vertices, sigma=sigma)["U"][0])
-    half = np.asarray(tr.energy)[len(tr.energy) // 2:]
+    half = np.asarray(tr.energy)[len(tr.energy) // 2 :]
     u_run = float(np.mean(half)) if half.size else float("nan")
-    out.update({"energy_second_virial": u_vir, "energy_mean_second_half": u_run,
-                "collapsing": bool(u_vir < 0 and u_run < 3.0 * u_vir)})
+    out.update(
+        {
+            "energy_second_virial": u_vir,
+            "energy_mean_second_half": u_run,
+            "collapsing": bool(u_vir < 0 and u_run < 3.0 * u_vir),
+        }
+    )
     store.write_npt(io.stage_group(point, "montecarlo", create=True), tr, out)
     return out
 
@@ -275,10 +317,14 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
 
     mc = cfg.montecarlo
     _, a = store.read_npt(io.stage_group(point, "montecarlo"))
-    out = {"mu_npt": float(a["mean_mu"]), "mu_npt_err": float(a["mean_mu_err"]),
-           "npt_collapsing": bool(a.get("collapsing", False)),
-           "mu_theory": float(a["mean_mu"]), "mu_theory_err": float(a["mean_mu_err"]),
-           "method": "NPT Monte Carlo <mu> (free-energy route not computable)"}
+    out = {
+        "mu_npt": float(a["mean_mu"]),
+        "mu_npt_err": float(a["mean_mu_err"]),
+        "npt_collapsing": bool(a.get("collapsing", False)),
+        "mu_theory": float(a["mean_mu"]),
+        "mu_theory_err": float(a["mean_mu_err"]),
+        "method": "NPT Monte Carlo <mu> (free-energy route not computable)",
+    }
     pot = _load_potential(cfg, point)
     sigma = mc.sigma_box
     mus = np.linspace(mc.mu_min, mc.mu_max, mc.n_mu)
@@ -287,26 +333,48 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
     mus = np.array([m for m in mus if Cell.from_gamma(gamma_box(m, sigma)).max_cutoff >= rng_h])
     grp = io.stage_group(point, "theory", create=True)
     if len(mus) < 3:
-        out["free_energy_route"] = (f"not computed: fewer than 3 μ in [{mc.mu_min}, {mc.mu_max}] "
-                                    f"have a box wider than twice the potential range {rng_h:.3g}")
+        out["free_energy_route"] = (
+            f"not computed: fewer than 3 μ in [{mc.mu_min}, {mc.mu_max}] "
+            f"have a box wider than twice the potential range {rng_h:.3g}"
+        )
         store.write_theory(grp, TheoryResult(summary=out))
         return out
-    scan = epsilon_eq28(pot, mus, mc.n_vertices, n_mc=mc.n_mc, sigma=sigma, seed=ctx["seed"] % 2**63,
-                        threads=mc.threads, progress=False)
+    scan = epsilon_eq28(
+        pot, mus, mc.n_vertices, n_mc=mc.n_mc, sigma=sigma, seed=ctx["seed"] % 2**63, threads=mc.threads, progress=False
+    )
     F = free_energy(mus, scan.eps, mc.n_vertices, float(a["pressure"]), sigma)
     fe = mu_theory(mus, F, F_err=np.asarray(scan.err), seed=ctx["seed"] % 2**32)
     out["free_energy_route"] = "done"
     edge = bool(np.argmin(F) in (0, len(F) - 1))
-    out.update({"mu_theory": fe["mu_min"], "mu_theory_err": fe.get("mu_min_err", float("nan")),
-                "method": "minimum of F(mu), epsilon by Eq. 28"
-                + (" (at the edge of the mu grid: the minimum may lie outside [mu_min, mu_max])" if edge else ""),
-                "mu_F_at_grid_edge": edge})
-    out.update({"mu_F_min": fe["mu_min"], "mu_F_min_err": fe.get("mu_min_err", float("nan")),
-                "mu_F_mean": fe["mu_mean"], "mu_F_mean_err": fe.get("mu_mean_err", float("nan")),
-                "free_energy_estimator": f"Eq. 28, N_MC = {mc.n_mc}"})
-    store.write_theory(grp, TheoryResult(summary=out, mu_grid=mus, epsilon=np.asarray(scan.eps),
-                                         epsilon_err=np.asarray(scan.err), free_energy=F,
-                                         convergence=scan.convergence))
+    out.update(
+        {
+            "mu_theory": fe["mu_min"],
+            "mu_theory_err": fe.get("mu_min_err", float("nan")),
+            "method": "minimum of F(mu), epsilon by Eq. 28"
+            + (" (at the edge of the mu grid: the minimum may lie outside [mu_min, mu_max])" if edge else ""),
+            "mu_F_at_grid_edge": edge,
+        }
+    )
+    out.update(
+        {
+            "mu_F_min": fe["mu_min"],
+            "mu_F_min_err": fe.get("mu_min_err", float("nan")),
+            "mu_F_mean": fe["mu_mean"],
+            "mu_F_mean_err": fe.get("mu_mean_err", float("nan")),
+            "free_energy_estimator": f"Eq. 28, N_MC = {mc.n_mc}",
+        }
+    )
+    store.write_theory(
+        grp,
+        TheoryResult(
+            summary=out,
+            mu_grid=mus,
+            epsilon=np.asarray(scan.eps),
+            epsilon_err=np.asarray(scan.err),
+            free_energy=F,
+            convergence=scan.convergence,
+        ),
+    )
     return out
 
 
@@ -315,8 +383,13 @@ def default_stages(*, imported: bool = False) -> list[Stage]:
     """The real stages, wired to the engines (``imported``: the simulation stage copies the
     input file's records instead of simulating)."""
     return [
-        Stage("simulation", run_simulation, _avail_always if imported else _avail_simulation,
-              ("simulation", "input"), writes_file=True),
+        Stage(
+            "simulation",
+            run_simulation,
+            _avail_always if imported else _avail_simulation,
+            ("simulation", "input"),
+            writes_file=True,
+        ),
         Stage("tiling", run_tiling, _avail_analysis, ("tiling",), ("simulation",)),
         Stage("g2", run_g2, _avail_analysis, ("g2",), ("tiling",)),
         Stage("fit", run_fit, _avail_analysis, ("g2",), ("g2",)),

@@ -40,10 +40,22 @@ __all__ = ["write_figures", "SCALAR_FIGURES", "FIGURE_NAMES"]
 
 #: Output file stem of each figure.
 FIGURE_NAMES = {
-    1: "fig01_eta_vs_mu", 2: "fig02_phase_diagram", 3: "fig03_P", 4: "fig04_N1", 5: "fig05_rho_v",
-    6: "fig06_mu", 7: "fig07_g2_fit", 8: "fig08_xi", 9: "fig09_H", 10: "fig10_I", 11: "fig11_g2_2d",
-    12: "fig12_lobe_angles", 13: "fig13_theory_viscosity", 14: "fig14_epsilon_collapse",
-    15: "fig15_epsilon_convergence", "flow": "flow_curves",
+    1: "fig01_eta_vs_mu",
+    2: "fig02_phase_diagram",
+    3: "fig03_P",
+    4: "fig04_N1",
+    5: "fig05_rho_v",
+    6: "fig06_mu",
+    7: "fig07_g2_fit",
+    8: "fig08_xi",
+    9: "fig09_H",
+    10: "fig10_I",
+    11: "fig11_g2_2d",
+    12: "fig12_lobe_angles",
+    13: "fig13_theory_viscosity",
+    14: "fig14_epsilon_collapse",
+    15: "fig15_epsilon_convergence",
+    "flow": "flow_curves",
 }
 
 #: Per-point scalar figures: number → (stage group, [(attribute, label)], y label). The value is
@@ -103,8 +115,17 @@ def _scalar_figure(f, number: int):
         for p, c in cols.items():
             sel = s[:, 0] == p
             o = np.argsort(s[sel, 1])
-            ax.errorbar(s[sel, 1][o], s[sel, 2][o], yerr=s[sel, 3][o], fmt=markers[m % 4] + "-", color=c, ms=5,
-                        lw=0.8, capsize=2, label=f"{lab}, φ = {p:.3f}")
+            ax.errorbar(
+                s[sel, 1][o],
+                s[sel, 2][o],
+                yerr=s[sel, 3][o],
+                fmt=markers[m % 4] + "-",
+                color=c,
+                ms=5,
+                lw=0.8,
+                capsize=2,
+                label=f"{lab}, φ = {p:.3f}",
+            )
     ax.set_xscale("log")
     ax.set_xlabel("σ_xy / σ0")
     ax.set_ylabel(ylabel)
@@ -145,8 +166,12 @@ def _g2_figure(f, number: int):
             fit = store.read_fit(g["fit"]["eq18"])
             hf = np.linspace(max(h[0], 1e-3), h[-1], 400)
             for ax in (a1, a2):
-                ax.plot(hf, eq18(hf, fit.c, fit.a, fit.b), "r-",
-                        label=f"Eq. 18: C = {fit.c:.3g}, a = {fit.a:.3g}, b = {fit.b:.3g}")
+                ax.plot(
+                    hf,
+                    eq18(hf, fit.c, fit.a, fit.b),
+                    "r-",
+                    label=f"Eq. 18: C = {fit.c:.3g}, a = {fit.a:.3g}, b = {fit.b:.3g}",
+                )
         a2.set_xscale("log")
         a2.set_yscale("log")
         for ax in (a1, a2):
@@ -160,8 +185,15 @@ def _g2_figure(f, number: int):
         return None, "no <point>/g2/cartesian in the file"
     cart = store.read_g2(fio.point_group(f, *pt)["g2"]["cartesian"])
     fig, ax = plt.subplots(figsize=(5.2, 4.4), constrained_layout=True)
-    m = ax.pcolormesh(cart.edges[0], cart.edges[1], cart.g2.T, shading="flat", cmap="magma",
-                      vmin=0, vmax=max(2.0, float(np.percentile(cart.g2, 99))))
+    m = ax.pcolormesh(
+        cart.edges[0],
+        cart.edges[1],
+        cart.g2.T,
+        shading="flat",
+        cmap="magma",
+        vmin=0,
+        vmax=max(2.0, float(np.percentile(cart.g2, 99))),
+    )
     fig.colorbar(m, ax=ax, label="g2")
     ax.set_aspect("equal")
     ax.set_xlabel("h_x (mean edge force)")
@@ -177,8 +209,9 @@ def _montecarlo_figure(number: int, f):
     return fig, "" if fig is not None else f"no free-energy route in any <point>/theory for Fig. {number}"
 
 
-def write_figures(results_file, out_dir, *, figures=None, dpi: int = 120,
-                  log: Callable[[str], None] | None = None) -> list[Path]:
+def write_figures(
+    results_file, out_dir, *, figures=None, dpi: int = 120, log: Callable[[str], None] | None = None
+) -> list[Path]:
     """Write the figures whose data exist as PNG files ``out_dir/<FIGURE_NAMES[n]>.png``.
 
     ``figures``: which (numbers 1–15 and/or "flow"); default all. Returns the written paths;
@@ -219,8 +252,9 @@ def write_figures(results_file, out_dir, *, figures=None, dpi: int = 120,
                         s = np.concatenate(allsig)
                         srange = (s.min() / 5, s.max() * 5)
                     pts = None if flow is None else (flow["phi"], flow["sigma"], flow["jammed"] > 0)
-                    fig = pr.plot_phase_diagram(d.get("simulation"), d.get("theory"), r["wyart_cates"],
-                                                sigma_range=srange, points=pts).figure
+                    fig = pr.plot_phase_diagram(
+                        d.get("simulation"), d.get("theory"), r["wyart_cates"], sigma_range=srange, points=pts
+                    ).figure
                 else:
                     why = "no phase diagram in /rheology"
             elif n == 6:
@@ -235,8 +269,9 @@ def write_figures(results_file, out_dir, *, figures=None, dpi: int = 120,
                     why = "no /rheology/theory (needs μ_theory at every point of the grid)"
             elif n == "flow":
                 if flow is not None and flow["phi"].size:
-                    fig = pr.plot_flow_curves(flow["phi"], flow["sigma"], flow["eta"], flow["eta_err"],
-                                              wyart_cates=r["wyart_cates"])
+                    fig = pr.plot_flow_curves(
+                        flow["phi"], flow["sigma"], flow["eta"], flow["eta_err"], wyart_cates=r["wyart_cates"]
+                    )
                 else:
                     why = "no /rheology/flow"
             elif n in SCALAR_FIGURES:

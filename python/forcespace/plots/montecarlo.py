@@ -86,8 +86,9 @@ def _theory_points(f):
             continue
         th = store.read_theory(g["theory"])
         nv = int(store.read_npt(g["montecarlo"])[1].get("n_vertices", 0)) if "montecarlo" in g else 0
-        scan = SimpleNamespace(mus=th.mu_grid, eps=th.epsilon, err=th.epsilon_err, n_vertices=nv,
-                               convergence=th.convergence)
+        scan = SimpleNamespace(
+            mus=th.mu_grid, eps=th.epsilon, err=th.epsilon_err, n_vertices=nv, convergence=th.convergence
+        )
         out.append((f"φ = {phi:g}, σ = {sig:g}σ0", scan, th.free_energy, th.summary))
     return out
 
@@ -106,8 +107,15 @@ def figure(number, results_file):
         fig, ax = plt.subplots(figsize=(5.5, 4))
         for label, scan, _, _ in pts:
             n3 = float(max(scan.n_vertices, 1)) ** 3
-            ax.errorbar(scan.mus, scan.eps / n3, yerr=scan.err / n3, marker="o", ms=3, capsize=2,
-                        label=f"{label}, $N_v$ = {scan.n_vertices}")
+            ax.errorbar(
+                scan.mus,
+                scan.eps / n3,
+                yerr=scan.err / n3,
+                marker="o",
+                ms=3,
+                capsize=2,
+                label=f"{label}, $N_v$ = {scan.n_vertices}",
+            )
         ax.set_xlabel(r"$\mu$")
         ax.set_ylabel(r"$\epsilon(\mu, N_v)/N_v^3$ (Eq. 28)")
         ax.legend(fontsize=6)

@@ -53,12 +53,21 @@ def plot_eq1(phi, mu, eta, fit: rh.Eq1Fit | None = None, *, eta_err=None, ax=Non
     for p, c in cols.items():
         s = ok & (phi == p)
         if s.any():
-            ax.errorbar(mu[s], eta[s], yerr=None if err is None else err[s], fmt="o", color=c, ms=5,
-                        capsize=2, label=f"φ = {p:.3f}")
+            ax.errorbar(
+                mu[s],
+                eta[s],
+                yerr=None if err is None else err[s],
+                fmt="o",
+                color=c,
+                ms=5,
+                capsize=2,
+                label=f"φ = {p:.3f}",
+            )
     if fit is not None and ok.any():
         m = np.linspace(fit.mu_c + 1e-3 * max(np.ptp(mu[ok]), 1e-3), max(mu[ok].max(), fit.mu_c + 0.05), 300)
-        ax.plot(m, fit.viscosity(m), "k-", lw=1.2,
-                label=f"Eq. 1: μ_c = {fit.mu_c:.3f}, K = {fit.K:.3g} ± {fit.K_err:.2g}")
+        ax.plot(
+            m, fit.viscosity(m), "k-", lw=1.2, label=f"Eq. 1: μ_c = {fit.mu_c:.3f}, K = {fit.K:.3g} ± {fit.K_err:.2g}"
+        )
         ax.axvline(fit.mu_c, color="k", ls=":", lw=0.8)
     ax.set_yscale("log")
     ax.set_xlabel("μ = σ_xy / P")
@@ -68,9 +77,16 @@ def plot_eq1(phi, mu, eta, fit: rh.Eq1Fit | None = None, *, eta_err=None, ax=Non
     return ax
 
 
-def plot_phase_diagram(simulation: rh.PhaseDiagram | None = None, theory: rh.PhaseDiagram | None = None,
-                       wyart_cates: rh.WyartCates | None = None, *, sigma_range=(1e-2, 1e3),
-                       phi_range=None, points=None, ax=None):
+def plot_phase_diagram(
+    simulation: rh.PhaseDiagram | None = None,
+    theory: rh.PhaseDiagram | None = None,
+    wyart_cates: rh.WyartCates | None = None,
+    *,
+    sigma_range=(1e-2, 1e3),
+    phi_range=None,
+    points=None,
+    ax=None,
+):
     """Fig. 2: the (φ, σ) DST phase diagram from simulation, theory and Wyart–Cates on one plot.
 
     Red: the DST locus (dγ̇/dσ = 0, d ln η/d ln σ = 1): simulation ▲ onset / ▼ end points,
@@ -102,8 +118,11 @@ def plot_phase_diagram(simulation: rh.PhaseDiagram | None = None, theory: rh.Pha
         ax.plot(p, wyart_cates.shear_jamming_sigma(p), "b--", lw=1, label="Wyart–Cates: shear jamming")
     if theory is not None:
         d = theory
-        for arr, style, lab in ((d.sigma_dst_onset, "r-", "theory: DST"), (d.sigma_dst_end, "r-", None),
-                                (d.sigma_sj, "b-", "theory: shear jamming")):
+        for arr, style, lab in (
+            (d.sigma_dst_onset, "r-", "theory: DST"),
+            (d.sigma_dst_end, "r-", None),
+            (d.sigma_sj, "b-", "theory: shear jamming"),
+        ):
             ok = np.isfinite(arr)
             if ok.any():
                 ax.plot(d.phi[ok], arr[ok], style, lw=2, marker=".", label=lab)
@@ -123,17 +142,31 @@ def plot_phase_diagram(simulation: rh.PhaseDiagram | None = None, theory: rh.Pha
         ok = np.isfinite(d.sigma_sj)
         if ok.any():
             yerr = np.vstack([d.sigma_sj[ok] - br[ok, 0], br[ok, 1] - d.sigma_sj[ok]])
-            ax.errorbar(d.phi[ok], d.sigma_sj[ok], yerr=yerr, fmt="bs", ms=6, mfc="none", capsize=3,
-                        label="simulation: shear jamming")
+            ax.errorbar(
+                d.phi[ok],
+                d.sigma_sj[ok],
+                yerr=yerr,
+                fmt="bs",
+                ms=6,
+                mfc="none",
+                capsize=3,
+                label="simulation: shear jamming",
+            )
         only_first = ~np.isfinite(br[:, 0]) & np.isfinite(br[:, 1])
         if only_first.any():
             ax.plot(d.phi[only_first], br[only_first, 1], "bs", ms=6, label="simulation: jammed at lowest σ")
         if np.isfinite(d.phi_dst):
             ax.axvline(d.phi_dst, color="r", ls="--", lw=1.2, label=f"φ_DST = {d.phi_dst:.3f}")
-    pj_mu = simulation.phi_j_mu if simulation is not None and np.isfinite(simulation.phi_j_mu) else (
-        wyart_cates.phi_mu if wyart_cates is not None else np.nan)
-    pj_0 = simulation.phi_j_0 if simulation is not None and np.isfinite(simulation.phi_j_0) else (
-        wyart_cates.phi_0 if wyart_cates is not None else np.nan)
+    pj_mu = (
+        simulation.phi_j_mu
+        if simulation is not None and np.isfinite(simulation.phi_j_mu)
+        else (wyart_cates.phi_mu if wyart_cates is not None else np.nan)
+    )
+    pj_0 = (
+        simulation.phi_j_0
+        if simulation is not None and np.isfinite(simulation.phi_j_0)
+        else (wyart_cates.phi_0 if wyart_cates is not None else np.nan)
+    )
     if np.isfinite(pj_mu):
         ax.axvline(pj_mu, color="k", ls="--", lw=1, label=f"φ_J^μ = {pj_mu:.3f}")
     if np.isfinite(pj_0):
@@ -143,8 +176,7 @@ def plot_phase_diagram(simulation: rh.PhaseDiagram | None = None, theory: rh.Pha
     ax.set_xlim(*phi_range)
     ax.set_xlabel("φ")
     ax.set_ylabel("σ_xy / σ0")
-    ax.set_title("Fig. 2: DST phase diagram (CST left of φ_DST; right of φ_J^μ DST into shear jamming)",
-                 fontsize=8)
+    ax.set_title("Fig. 2: DST phase diagram (CST left of φ_DST; right of φ_J^μ DST into shear jamming)", fontsize=8)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     return ax
@@ -161,8 +193,17 @@ def plot_mu(phi, sigma, mu, mu_err=None, *, theory: rh.TheoryFlow | None = None,
     for p in sorted(set(phi.tolist())):
         s = (phi == p) & np.isfinite(mu)
         o = np.argsort(sigma[s])
-        ax.errorbar(sigma[s][o], mu[s][o], yerr=None if err is None else err[s][o], fmt="o-", color=cols[p],
-                    ms=5, lw=0.8, capsize=2, label=f"φ = {p:.3f}")
+        ax.errorbar(
+            sigma[s][o],
+            mu[s][o],
+            yerr=None if err is None else err[s][o],
+            fmt="o-",
+            color=cols[p],
+            ms=5,
+            lw=0.8,
+            capsize=2,
+            label=f"φ = {p:.3f}",
+        )
     if theory is not None:
         for k, p in enumerate(theory.phi):
             ax.plot(theory.sigma, theory.mu[k], "-", color=cols[float(p)], lw=1.8, alpha=0.6)
@@ -187,8 +228,14 @@ def plot_theory_viscosity(theory: rh.TheoryFlow, *, ax=None):
         ax.plot(theory.sigma[ok], theory.eta[k][ok], "-", color=c, lw=1.5, label=f"φ = {p:.3f}")
         for s_, mk in ((d.sigma_dst_onset[k], "^"), (d.sigma_dst_end[k], "v")):
             if np.isfinite(s_):
-                ax.plot([s_], [np.interp(np.log(s_), np.log(theory.sigma[ok]), theory.eta[k][ok])], mk,
-                        color=c, ms=7, mec="k")
+                ax.plot(
+                    [s_],
+                    [np.interp(np.log(s_), np.log(theory.sigma[ok]), theory.eta[k][ok])],
+                    mk,
+                    color=c,
+                    ms=7,
+                    mec="k",
+                )
     fin = theory.eta[np.isfinite(theory.eta)]
     if fin.size:
         s = theory.sigma
@@ -225,8 +272,17 @@ def plot_flow_curves(phi, sigma, eta, eta_err=None, *, wyart_cates: rh.WyartCate
         sg, et = sigma[s][o], eta[s][o]
         er = None if err is None else err[s][o]
         ok = np.isfinite(et)
-        a1.errorbar(sg[ok], et[ok], yerr=None if er is None else er[ok], fmt="o-", color=c, ms=5, lw=0.8,
-                    capsize=2, label=f"φ = {p:.3f}")
+        a1.errorbar(
+            sg[ok],
+            et[ok],
+            yerr=None if er is None else er[ok],
+            fmt="o-",
+            color=c,
+            ms=5,
+            lw=0.8,
+            capsize=2,
+            label=f"φ = {p:.3f}",
+        )
         a2.plot(sg[ok] / et[ok], sg[ok], "o-", color=c, ms=5, lw=0.8)
         if (~ok).any():
             a2.plot(np.full((~ok).sum(), flowing_gd.min() / 3), sg[~ok], "x", color=c, ms=8)

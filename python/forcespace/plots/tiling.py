@@ -40,7 +40,9 @@ def plot_network_and_tiling(snapshot, tiling, *, color_by="radius", linewidth=2.
     used[tiling.removed] = False
     face = np.where(small, "#9ecae1", "#fdae6b")
     disks = [Circle(p, r) for p, r in zip(pos, rad)]
-    ax0.add_collection(PatchCollection(disks, facecolor=np.where(used, face, "#eeeeee"), edgecolor="#777777", linewidth=0.3))
+    ax0.add_collection(
+        PatchCollection(disks, facecolor=np.where(used, face, "#eeeeee"), edgecolor="#777777", linewidth=0.3)
+    )
     i, j = tiling.edges[:, 0], tiling.edges[:, 1]
     r = tiling.edge_vectors
     segs = np.concatenate([np.stack([pos[i], pos[i] + r], axis=1), np.stack([pos[j] - r, pos[j]], axis=1)])
@@ -81,7 +83,11 @@ def plot_network_and_tiling(snapshot, tiling, *, color_by="radius", linewidth=2.
     ax1.set_xlim(pts[:, 0].min() - pad, pts[:, 0].max() + pad)
     ax1.set_ylim(pts[:, 1].min() - pad, pts[:, 1].max() + pad)
     ax1.set_aspect("equal")
-    unit = "⟨|f|⟩" if np.isclose(np.mean(np.linalg.norm(tiling.edge_forces, axis=1)), 1.0) else f"{tiling.force_unit:.3g} F0"
+    unit = (
+        "⟨|f|⟩"
+        if np.isclose(np.mean(np.linalg.norm(tiling.edge_forces, axis=1)), 1.0)
+        else f"{tiling.force_unit:.3g} F0"
+    )
     ax1.set_xlabel(f"h_x / {unit}")
     ax1.set_ylabel(f"h_y / {unit}")
     ax1.set_title(f"force tiling: N_v = {tiling.n_vertices}, σ = {tiling.sigma:.3g}, μ = {tiling.mu:.3f}")

@@ -126,7 +126,9 @@ def fit_eq1(mu, eta, eta_err=None, *, mu_c: float | str = "lowest") -> Eq1Fit:
         mc0 = lo_mu - frac * span
         lnK0 = float(np.mean(np.log(eta) - np.log(mu / (mu - mc0) ** 2)))
         try:
-            r = optimize.least_squares(resid, [lnK0, mc0], bounds=([-np.inf, -np.inf], [np.inf, lo_mu - 1e-12 * max(1, abs(lo_mu))]))
+            r = optimize.least_squares(
+                resid, [lnK0, mc0], bounds=([-np.inf, -np.inf], [np.inf, lo_mu - 1e-12 * max(1, abs(lo_mu))])
+            )
         except ValueError:
             continue
         if best is None or r.cost < best.cost:

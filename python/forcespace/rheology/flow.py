@@ -218,9 +218,17 @@ def _phi_dst_from_slopes(phi: np.ndarray, smax: np.ndarray) -> float:
     return float(p0 + (1.0 - s0) * (p1 - p0) / (s1 - s0))
 
 
-def phase_diagram_from_curves(phi, sigma, eta, jammed=None, *, method: str = "spline",
-                              source: str = "simulation", phi_j_mu: float = float("nan"),
-                              phi_j_0: float = float("nan")) -> PhaseDiagram:
+def phase_diagram_from_curves(
+    phi,
+    sigma,
+    eta,
+    jammed=None,
+    *,
+    method: str = "spline",
+    source: str = "simulation",
+    phi_j_mu: float = float("nan"),
+    phi_j_0: float = float("nan"),
+) -> PhaseDiagram:
     """Phase diagram from flow curves on a (φ, σ) set of points.
 
     ``phi``, ``sigma`` (σ0), ``eta`` (η0) are equal-length 1D arrays, one entry per state point;
@@ -261,5 +269,16 @@ def phase_diagram_from_curves(phi, sigma, eta, jammed=None, *, method: str = "sp
             smax[k] = np.inf
         if np.isfinite(br[k, 1]) and not np.isfinite(on[k]) and np.isfinite(smax[k]):
             smax[k] = np.inf  # the curve diverges before the jammed point: DST into SJ
-    return PhaseDiagram(source, phis, on, end, smax, sj, br, _phi_dst_from_slopes(phis, smax),
-                        float(phi_j_mu), float(phi_j_0), {"method": method})
+    return PhaseDiagram(
+        source,
+        phis,
+        on,
+        end,
+        smax,
+        sj,
+        br,
+        _phi_dst_from_slopes(phis, smax),
+        float(phi_j_mu),
+        float(phi_j_0),
+        {"method": method},
+    )

@@ -36,8 +36,9 @@ class SteadyState:
     reason: str = ""
 
 
-def steady_state(columns: dict, sigma: float, *, transient: float, n_blocks: int = 5,
-                 jammed: bool | None = None) -> SteadyState:
+def steady_state(
+    columns: dict, sigma: float, *, transient: float, n_blocks: int = 5, jammed: bool | None = None
+) -> SteadyState:
     """Steady-state η and μ of a stress-controlled run from its time series.
 
     ``columns``: ``strain`` (1), ``sigma_xy`` (or ``shear_stress``) and ``particle_pressure`` (σ0, positive in
@@ -52,8 +53,9 @@ def steady_state(columns: dict, sigma: float, *, transient: float, n_blocks: int
     strain = np.asarray(columns["strain"], dtype=float)
     key = "sigma_xy" if "sigma_xy" in columns else "shear_stress"
     if key not in columns or "particle_pressure" not in columns:
-        raise ParameterError("steady_state needs columns strain, sigma_xy (or shear_stress), particle_pressure "
-                         "and time or shear_rate")
+        raise ParameterError(
+            "steady_state needs columns strain, sigma_xy (or shear_stress), particle_pressure and time or shear_rate"
+        )
     sxy = np.asarray(columns[key], dtype=float)
     p = np.asarray(columns["particle_pressure"], dtype=float)
     t = np.asarray(columns["time"], dtype=float) if "time" in columns else None
@@ -62,7 +64,9 @@ def steady_state(columns: dict, sigma: float, *, transient: float, n_blocks: int
         raise ParameterError("steady_state needs a time or a shear_rate column")
     w = strain >= transient
     if w.sum() < 2:
-        raise ParameterError(f"the run never passed the transient strain {transient} (max strain {strain.max() if strain.size else 'n/a'})")
+        raise ParameterError(
+            f"the run never passed the transient strain {transient} (max strain {strain.max() if strain.size else 'n/a'})"
+        )
     idx = np.flatnonzero(w)
     window = (float(strain[idx[0]]), float(strain[idx[-1]]))
 
@@ -90,6 +94,16 @@ def steady_state(columns: dict, sigma: float, *, transient: float, n_blocks: int
     else:
         eta_err = mu_err = float("nan")
     if is_jammed:
-        return SteadyState(float("inf"), float("nan"), mu, mu_err, 0.0, p_all, window, len(blocks), True,
-                           "reported jammed by the run" if jammed else "mean shear rate ≤ 0 over the window")
+        return SteadyState(
+            float("inf"),
+            float("nan"),
+            mu,
+            mu_err,
+            0.0,
+            p_all,
+            window,
+            len(blocks),
+            True,
+            "reported jammed by the run" if jammed else "mean shear rate ≤ 0 over the window",
+        )
     return SteadyState(float(sigma / g_all), eta_err, mu, mu_err, float(g_all), p_all, window, len(blocks), False)

@@ -24,8 +24,17 @@ from .wyart_cates import WyartCatesFit, fit_wyart_cates
 __all__ = ["FLOW_UNITS", "StudyRheology", "flow_row", "analyse_study"]
 
 #: Columns of the flow table (``/rheology/flow``) and their units.
-FLOW_UNITS = {"phi": "1", "sigma": "sigma0", "eta": "eta0", "eta_err": "eta0", "mu": "1", "mu_err": "1",
-              "shear_rate": "F0/(6*pi*eta0*a^2)", "pressure": "sigma0", "jammed": "1"}
+FLOW_UNITS = {
+    "phi": "1",
+    "sigma": "sigma0",
+    "eta": "eta0",
+    "eta_err": "eta0",
+    "mu": "1",
+    "mu_err": "1",
+    "shear_rate": "F0/(6*pi*eta0*a^2)",
+    "pressure": "sigma0",
+    "jammed": "1",
+}
 
 
 @dataclass
@@ -56,15 +65,40 @@ def flow_row(phi: float, sigma: float, timeseries: dict, *, transient: float, ja
         if not jammed:
             return f"no steady state: {e}"
         nan = float("nan")
-        ss = SteadyState(eta=float("inf"), eta_err=nan, mu=nan, mu_err=nan, shear_rate=0.0, pressure=nan,
-                         strain_window=(nan, nan), n_blocks=0, jammed=True,
-                         reason=f"jammed before the transient: {e}")
-    return {"phi": phi, "sigma": sigma, "eta": ss.eta, "eta_err": ss.eta_err, "mu": ss.mu, "mu_err": ss.mu_err,
-            "shear_rate": ss.shear_rate, "pressure": ss.pressure, "jammed": float(ss.jammed)}
+        ss = SteadyState(
+            eta=float("inf"),
+            eta_err=nan,
+            mu=nan,
+            mu_err=nan,
+            shear_rate=0.0,
+            pressure=nan,
+            strain_window=(nan, nan),
+            n_blocks=0,
+            jammed=True,
+            reason=f"jammed before the transient: {e}",
+        )
+    return {
+        "phi": phi,
+        "sigma": sigma,
+        "eta": ss.eta,
+        "eta_err": ss.eta_err,
+        "mu": ss.mu,
+        "mu_err": ss.mu_err,
+        "shear_rate": ss.shear_rate,
+        "pressure": ss.pressure,
+        "jammed": float(ss.jammed),
+    }
 
 
-def analyse_study(flow: dict, skipped: dict, theory_grid: tuple | None, *, method: str = "spline",
-                  mu_c: float | str = "theory", K: float | str = "fit") -> StudyRheology:
+def analyse_study(
+    flow: dict,
+    skipped: dict,
+    theory_grid: tuple | None,
+    *,
+    method: str = "spline",
+    mu_c: float | str = "theory",
+    K: float | str = "fit",
+) -> StudyRheology:
     """The study-level analysis of a flow table (``flow``: columns of :data:`FLOW_UNITS`) and the
     theory's μ on the grid (``theory_grid`` = (φ, σ, μ[φ, σ]) or None).
 
@@ -82,8 +116,11 @@ def analyse_study(flow: dict, skipped: dict, theory_grid: tuple | None, *, metho
     eq1 = wc = None
     if n_flow >= 2:
         try:
-            eq1 = fit_eq1(flow["mu"], flow["eta"],
-                          flow["eta_err"] if np.all(np.isfinite(flow["eta_err"][flow["jammed"] == 0])) else None)
+            eq1 = fit_eq1(
+                flow["mu"],
+                flow["eta"],
+                flow["eta_err"] if np.all(np.isfinite(flow["eta_err"][flow["jammed"] == 0])) else None,
+            )
             status["eq1"] = "done"
         except ValueError as e:
             status["eq1"] = f"not fitted: {e}"
@@ -102,9 +139,15 @@ def analyse_study(flow: dict, skipped: dict, theory_grid: tuple | None, *, metho
     diagrams: list[PhaseDiagram] = []
     if flow["phi"].size:
         jam = flow["jammed"] > 0
-        d = phase_diagram_from_curves(flow["phi"], flow["sigma"], np.where(jam, np.inf, flow["eta"]), jam,
-                                      method=method, phi_j_mu=wc.model.phi_mu if wc else float("nan"),
-                                      phi_j_0=wc.model.phi_0 if wc else float("nan"))
+        d = phase_diagram_from_curves(
+            flow["phi"],
+            flow["sigma"],
+            np.where(jam, np.inf, flow["eta"]),
+            jam,
+            method=method,
+            phi_j_mu=wc.model.phi_mu if wc else float("nan"),
+            phi_j_0=wc.model.phi_0 if wc else float("nan"),
+        )
         diagrams.append(d)
         status["phase_diagram_simulation"] = "done"
     else:
@@ -122,8 +165,9 @@ def analyse_study(flow: dict, skipped: dict, theory_grid: tuple | None, *, metho
                 mu_c = float(np.nanmin(mu))
                 status["theory_mu_c"] = f"lowest μ_theory of the grid, {mu_c:.4g} ({e})"
         try:
-            tf = theory_flow(phis, sigs, mu, mu_c=mu_c, K=float(K), method=method,
-                             phi_j_0=wc.model.phi_0 if wc else float("nan"))
+            tf = theory_flow(
+                phis, sigs, mu, mu_c=mu_c, K=float(K), method=method, phi_j_0=wc.model.phi_0 if wc else float("nan")
+            )
             diagrams.append(tf.diagram)
             status["theory"] = "done"
         except ValueError as e:

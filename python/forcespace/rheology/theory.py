@@ -64,13 +64,24 @@ def _mu_c_from_grid(phi, sigma, mu) -> float:
     ip = interpolate.RegularGridInterpolator((phi, np.log(sigma)), mu, method="linear")
     v = float(ip([[MU_C_PHI, np.log(MU_C_SIGMA)]])[0])
     if not np.isfinite(v):
-        raise ParameterError(f"mu_c='theory': μ is missing at φ = {MU_C_PHI}, σ = {MU_C_SIGMA}σ0 (or a grid "
-                         "neighbour); pass mu_c explicitly")
+        raise ParameterError(
+            f"mu_c='theory': μ is missing at φ = {MU_C_PHI}, σ = {MU_C_SIGMA}σ0 (or a grid "
+            "neighbour); pass mu_c explicitly"
+        )
     return v
 
 
-def theory_flow(phi, sigma, mu, *, mu_c: float | str = "theory", K: float = 1.0,
-                n_fine: int = 400, method: str = "spline", phi_j_0: float = float("nan")) -> TheoryFlow:
+def theory_flow(
+    phi,
+    sigma,
+    mu,
+    *,
+    mu_c: float | str = "theory",
+    K: float = 1.0,
+    n_fine: int = 400,
+    method: str = "spline",
+    phi_j_0: float = float("nan"),
+) -> TheoryFlow:
     """η(φ, σ) from Eq. 1 with the theory's μ(φ, σ) (supplement Fig. 13) and its phase diagram.
 
     ``phi`` (n_φ,) and ``sigma`` (n_σ,, σ0) span the grid of ``mu`` (n_φ, n_σ), the theory's μ
@@ -133,7 +144,7 @@ def theory_flow(phi, sigma, mu, *, mu_c: float | str = "theory", K: float = 1.0,
     for k in range(phi.size):
         bad = np.flatnonzero(defined[k] & ~np.isfinite(eta[k]))
         if bad.size:
-            eta[k, bad[0]:] = np.where(defined[k, bad[0]:], np.inf, np.nan)
+            eta[k, bad[0] :] = np.where(defined[k, bad[0] :], np.inf, np.nan)
     n = phi.size
     on, end, smax, sj = (np.full(n, np.nan) for _ in range(4))
     br = np.full((n, 2), np.nan)
@@ -180,6 +191,17 @@ def theory_flow(phi, sigma, mu, *, mu_c: float | str = "theory", K: float = 1.0,
     else:
         if n and top[-1] == 0:
             pj = float(phi[-1])
-    diag = PhaseDiagram("theory", phi, on, end, smax, sj, br, _phi_dst_from_slopes(phi, smax), pj,
-                        float(phi_j_0), {"method": method, "mu_c": mc, "K": float(K)})
+    diag = PhaseDiagram(
+        "theory",
+        phi,
+        on,
+        end,
+        smax,
+        sj,
+        br,
+        _phi_dst_from_slopes(phi, smax),
+        pj,
+        float(phi_j_0),
+        {"method": method, "mu_c": mc, "K": float(K)},
+    )
     return TheoryFlow(phi, np.exp(xf), mu_f, eta, mc, float(K), diag)

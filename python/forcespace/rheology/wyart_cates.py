@@ -92,8 +92,11 @@ class WyartCates:
         g = lambda x: float(self.dst_phi(np.exp(x)))  # noqa: E731
         xs = np.linspace(ls - 6, ls + 6, 241)
         k = int(np.argmin([g(x) for x in xs]))
-        r = optimize.minimize_scalar(g, bracket=(xs[max(k - 1, 0)], xs[k], xs[min(k + 1, xs.size - 1)]),
-                                     tol=1e-12) if 0 < k < xs.size - 1 else None
+        r = (
+            optimize.minimize_scalar(g, bracket=(xs[max(k - 1, 0)], xs[k], xs[min(k + 1, xs.size - 1)]), tol=1e-12)
+            if 0 < k < xs.size - 1
+            else None
+        )
         if r is None:
             return g(xs[k]), float(np.exp(xs[k]))
         return float(r.fun), float(np.exp(r.x))
@@ -144,8 +147,19 @@ class WyartCates:
         sj = self.shear_jamming_sigma(phi)
         pmin, smin = self.dst_minimum()
         smax = np.full(phi.size, np.nan)
-        return PhaseDiagram("wyart-cates", phi, on, end, smax, sj, np.column_stack([sj, sj]), pmin,
-                            self.phi_mu, self.phi_0, {"sigma_at_phi_dst": smin})
+        return PhaseDiagram(
+            "wyart-cates",
+            phi,
+            on,
+            end,
+            smax,
+            sj,
+            np.column_stack([sj, sj]),
+            pmin,
+            self.phi_mu,
+            self.phi_0,
+            {"sigma_at_phi_dst": smin},
+        )
 
 
 @dataclass(frozen=True)
@@ -160,8 +174,9 @@ class WyartCatesFit:
     n_used: int
 
 
-def fit_wyart_cates(phi, sigma, eta, eta_err=None, *, alpha: float = 2.0, stretch: float = 1.0,
-                    p0: dict | None = None) -> WyartCatesFit:
+def fit_wyart_cates(
+    phi, sigma, eta, eta_err=None, *, alpha: float = 2.0, stretch: float = 1.0, p0: dict | None = None
+) -> WyartCatesFit:
     """Fit the Wyart–Cates model (φ_0, φ_μ, σ*, A) to flow curves, in ln η.
 
     ``phi``, ``sigma`` (σ0), ``eta`` (η0) are equal-length arrays of state points; non-finite η
@@ -196,7 +211,7 @@ def fit_wyart_cates(phi, sigma, eta, eta_err=None, *, alpha: float = 2.0, stretc
 
     def model_ln(p):
         phi0, phimu, lss, lnA = p
-        f = -np.expm1(-(sigma / np.exp(lss)) ** stretch)
+        f = -np.expm1(-((sigma / np.exp(lss)) ** stretch))
         pj = f * phimu + (1 - f) * phi0
         gap = 1 - phi / pj
         # barrier: the model needs gap > 0; below eps, ln(gap) is continued linearly (C¹, finite)
@@ -209,8 +224,14 @@ def fit_wyart_cates(phi, sigma, eta, eta_err=None, *, alpha: float = 2.0, stretc
     hi = [0.999, 0.999, np.log(sigma.max()) + 5, 20]
     starts = []
     if p0:
-        starts.append([p0.get("phi_0", pmax + 0.05), p0.get("phi_mu", pmax - 0.01),
-                       np.log(p0.get("sigma_star", np.sqrt(sigma.min() * sigma.max()))), np.log(p0.get("A", 1.0))])
+        starts.append(
+            [
+                p0.get("phi_0", pmax + 0.05),
+                p0.get("phi_mu", pmax - 0.01),
+                np.log(p0.get("sigma_star", np.sqrt(sigma.min() * sigma.max()))),
+                np.log(p0.get("A", 1.0)),
+            ]
+        )
     for d0 in (0.02, 0.06, 0.12):
         for lss in np.log(sigma.min()) + np.linspace(0, np.log(sigma.max() / sigma.min()), 4):
             for dm in (0.01, 0.04):

@@ -19,8 +19,18 @@ from .snapshot import list_snapshots
 
 __all__ = ["describe"]
 
-_ROOT_KEYS = ("file_kind", "schema_version", "package_version", "created_utc", "hostname", "platform",
-              "python_version", "numpy_version", "h5py_version", "hdf5_version")
+_ROOT_KEYS = (
+    "file_kind",
+    "schema_version",
+    "package_version",
+    "created_utc",
+    "hostname",
+    "platform",
+    "python_version",
+    "numpy_version",
+    "h5py_version",
+    "hdf5_version",
+)
 _INTERNAL_ATTRS = {"record", "columns", "n_rows", "scalar_units", "units", "stress_units", "meta"}
 
 
@@ -129,7 +139,9 @@ def describe(f: h5py.File, max_items: int = 8) -> list[str]:
     out.append(f"runs: {len(runs)}")
     for r in runs[-max_items:]:
         stage = f" {r['stage']}" if r.get("stage") else ""
-        out.append(f"  {r.get('time_utc', '?')}{stage}: params {_fmt(io.to_json(r['params']))}; seeds {_fmt(io.to_json(r['seeds']))}")
+        out.append(
+            f"  {r.get('time_utc', '?')}{stage}: params {_fmt(io.to_json(r['params']))}; seeds {_fmt(io.to_json(r['seeds']))}"
+        )
     points = list_points(f)
     out.append(f"points: {len(points)}")
     for phi, stress in points:

@@ -50,8 +50,13 @@ def read_fit(group) -> Eq18Fit:
         raise ResultsFileError(f"{group.file.filename}: {group.name} is not an Eq. 18 fit record")
     v = io.read_table(group, "values")
     cov, _ = io.read_array(group, "cov")
-    return Eq18Fit(params=np.array([v["C"][0], v["a"][0], v["b"][0]]), cov=cov, chi2=float(attrs["chi2"]),
-                   dof=int(attrs["dof"]), n_points=int(attrs["n_points"]))
+    return Eq18Fit(
+        params=np.array([v["C"][0], v["a"][0], v["b"][0]]),
+        cov=cov,
+        chi2=float(attrs["chi2"]),
+        dof=int(attrs["dof"]),
+        n_points=int(attrs["n_points"]),
+    )
 
 
 def write_fit_summary(stage: h5py.Group, summary: dict) -> None:

@@ -16,8 +16,6 @@ from ..io import ResultsFileError
 __all__ = ["write_g2", "read_g2", "write_g2_summary", "read_g2_summary"]
 
 
-
-
 def write_g2(group, result: G2, name: str, height_units: str = "<|f|>"):
     """Write a :class:`G2` as subgroup ``name`` of a point's ``g2/`` stage group (replacing it):
     datasets ``g2``, ``err`` [1], ``counts`` [1], ``per_snapshot`` [1], ``edges0``, ``edges1``
@@ -49,8 +47,16 @@ def read_g2(group) -> G2:
     def r(key):
         return io.read_array(group, key)[0]
 
-    return G2(grid=str(attrs["grid"]), edges=(r("edges0"), r("edges1")), g2=r("g2"), err=r("err"),
-              counts=r("counts"), per_snapshot=r("per_snapshot"), n_vertices=r("n_vertices"), areas=r("bin_areas"))
+    return G2(
+        grid=str(attrs["grid"]),
+        edges=(r("edges0"), r("edges1")),
+        g2=r("g2"),
+        err=r("err"),
+        counts=r("counts"),
+        per_snapshot=r("per_snapshot"),
+        n_vertices=r("n_vertices"),
+        areas=r("bin_areas"),
+    )
 
 
 def write_g2_summary(stage: h5py.Group, summary: dict) -> None:

@@ -19,8 +19,7 @@ import numpy as np
 from .. import io
 from ..freeenergy import EpsilonScan
 
-__all__ = ["write_npt", "read_npt", "write_epsilon_scan", "read_epsilon_scans", "write_montecarlo",
-           "NPT_UNITS"]
+__all__ = ["write_npt", "read_npt", "write_epsilon_scan", "read_epsilon_scans", "write_montecarlo", "NPT_UNITS"]
 
 #: Units of the columns of the ``npt`` table.
 NPT_UNITS = {"sweep": "1", "energy": "1", "mu": "1", "area": "<|f|>^2"}
@@ -29,8 +28,12 @@ NPT_UNITS = {"sweep": "1", "energy": "1", "mu": "1", "area": "<|f|>^2"}
 def write_npt(stage: h5py.Group, trace, summary: dict) -> None:
     """The NPT trace (a :class:`forcespace.vertexgas.Trace`) as table ``npt`` and ``summary`` as
     the attributes of the stage group."""
-    io.write_table(stage, "npt", {"sweep": np.asarray(trace.sweep).astype(float), "energy": trace.energy,
-                                  "mu": trace.mu, "area": trace.area}, NPT_UNITS)
+    io.write_table(
+        stage,
+        "npt",
+        {"sweep": np.asarray(trace.sweep).astype(float), "energy": trace.energy, "mu": trace.mu, "area": trace.area},
+        NPT_UNITS,
+    )
     io.write_attrs(stage, summary)
 
 
@@ -68,9 +71,17 @@ def read_epsilon_scans(stage: h5py.Group) -> list[EpsilonScan]:
         conv = None
         if "convergence_n_mc" in g:
             conv = (io.read_array(g, "convergence_n_mc")[0], io.read_array(g, "convergence_eps")[0])
-        out.append(EpsilonScan(mus=io.read_array(g, "mu")[0], n_vertices=int(a["n_vertices"]),
-                               eps=io.read_array(g, "eps")[0], err=io.read_array(g, "err")[0],
-                               method=str(a["method"]), settings=dict(a.get("settings") or {}), convergence=conv))
+        out.append(
+            EpsilonScan(
+                mus=io.read_array(g, "mu")[0],
+                n_vertices=int(a["n_vertices"]),
+                eps=io.read_array(g, "eps")[0],
+                err=io.read_array(g, "err")[0],
+                method=str(a["method"]),
+                settings=dict(a.get("settings") or {}),
+                convergence=conv,
+            )
+        )
     return out
 
 
@@ -80,5 +91,12 @@ def write_montecarlo(group: h5py.Group, scan: EpsilonScan, trace=None) -> None:
     ``forcespace.freeenergy.write_montecarlo``)."""
     write_epsilon_scan(group, scan)
     if trace is not None:
-        write_npt(group, trace, dict(mean_mu=trace.mean_mu, translate_acceptance=trace.translate_acceptance,
-                                     box_acceptance=trace.box_acceptance))
+        write_npt(
+            group,
+            trace,
+            dict(
+                mean_mu=trace.mean_mu,
+                translate_acceptance=trace.translate_acceptance,
+                box_acceptance=trace.box_acceptance,
+            ),
+        )

@@ -27,8 +27,17 @@ def write_potential(group, potential: PairPotential) -> None:
     io.write_array(group, "y_nodes", y, "<|f|>")
     io.write_array(group, "v2", v, "1")
     d = potential.description
-    io.write_attrs(group, dict(h_hc=d.get("h_hc"), h_co=d.get("h_co"), steepness=d.get("steepness"),
-                               range=d.get("range"), interpolation="bilinear", height_units="<|f|>"))
+    io.write_attrs(
+        group,
+        dict(
+            h_hc=d.get("h_hc"),
+            h_co=d.get("h_co"),
+            steepness=d.get("steepness"),
+            range=d.get("range"),
+            interpolation="bilinear",
+            height_units="<|f|>",
+        ),
+    )
 
 
 def read_potential(group: h5py.Group, *, steepness: float = STEEPNESS) -> PairPotential:
@@ -38,5 +47,6 @@ def read_potential(group: h5py.Group, *, steepness: float = STEEPNESS) -> PairPo
     y = io.read_array(group, "y_nodes")[0]
     v = io.read_array(group, "v2")[0]
     a = io.read_attrs(group)
-    return PairPotential.from_table(x, y, v, h_hc=a.get("h_hc"), h_co=a.get("h_co"),
-                                    steepness=a.get("steepness", steepness), range=a.get("range"))
+    return PairPotential.from_table(
+        x, y, v, h_hc=a.get("h_hc"), h_co=a.get("h_co"), steepness=a.get("steepness", steepness), range=a.get("range")
+    )

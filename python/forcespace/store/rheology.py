@@ -26,8 +26,14 @@ from ..rheology import FLOW_UNITS, Eq1Fit, PhaseDiagram, StudyRheology, TheoryFl
 
 __all__ = ["write_rheology", "read_rheology"]
 
-_DIAGRAM_UNITS = {"phi": "1", "max_slope": "1", "sigma_dst_onset": "sigma0", "sigma_dst_end": "sigma0",
-                  "sigma_sj": "sigma0", "sigma_sj_bracket": "sigma0"}
+_DIAGRAM_UNITS = {
+    "phi": "1",
+    "max_slope": "1",
+    "sigma_dst_onset": "sigma0",
+    "sigma_dst_end": "sigma0",
+    "sigma_sj": "sigma0",
+    "sigma_sj_bracket": "sigma0",
+}
 
 
 def _write_diagram(g: h5py.Group, d: PhaseDiagram) -> None:
@@ -36,8 +42,9 @@ def _write_diagram(g: h5py.Group, d: PhaseDiagram) -> None:
         io.write_array(sub, k, getattr(d, k), "1")
     for k in ("sigma_dst_onset", "sigma_dst_end", "sigma_sj", "sigma_sj_bracket"):
         io.write_array(sub, k, getattr(d, k), "sigma0")
-    io.write_attrs(sub, {"phi_dst": d.phi_dst, "phi_j_mu": d.phi_j_mu, "phi_j_0": d.phi_j_0,
-                         "source": d.source, "meta": d.meta})
+    io.write_attrs(
+        sub, {"phi_dst": d.phi_dst, "phi_j_mu": d.phi_j_mu, "phi_j_0": d.phi_j_0, "source": d.source, "meta": d.meta}
+    )
 
 
 def write_rheology(f: h5py.File, result: StudyRheology) -> h5py.Group:
@@ -52,17 +59,38 @@ def write_rheology(f: h5py.File, result: StudyRheology) -> h5py.Group:
     eq1 = result.eq1
     if eq1 is not None:
         e = g.create_group("eq1")
-        io.write_attrs(e, {"K": eq1.K, "K_err": eq1.K_err, "mu_c": eq1.mu_c, "mu_c_err": eq1.mu_c_err,
-                           "n_used": eq1.n_used, "chi2_red": eq1.chi2_red, "mu_c_mode": eq1.mu_c_mode,
-                           "units": json.dumps({"K": "eta0", "mu_c": "1"})})
+        io.write_attrs(
+            e,
+            {
+                "K": eq1.K,
+                "K_err": eq1.K_err,
+                "mu_c": eq1.mu_c,
+                "mu_c_err": eq1.mu_c_err,
+                "n_used": eq1.n_used,
+                "chi2_red": eq1.chi2_red,
+                "mu_c_mode": eq1.mu_c_mode,
+                "units": json.dumps({"K": "eta0", "mu_c": "1"}),
+            },
+        )
     wc = result.wyart_cates
     if wc is not None:
         w = g.create_group("wyart_cates")
         m = wc.model
-        io.write_attrs(w, {"phi_0": m.phi_0, "phi_mu": m.phi_mu, "sigma_star": m.sigma_star, "A": m.A,
-                           "alpha": m.alpha, "stretch": m.stretch, "errors": wc.errors,
-                           "chi2_red": wc.chi2_red, "n_used": wc.n_used,
-                           "units": json.dumps({"sigma_star": "sigma0", "A": "eta0"})})
+        io.write_attrs(
+            w,
+            {
+                "phi_0": m.phi_0,
+                "phi_mu": m.phi_mu,
+                "sigma_star": m.sigma_star,
+                "A": m.A,
+                "alpha": m.alpha,
+                "stretch": m.stretch,
+                "errors": wc.errors,
+                "chi2_red": wc.chi2_red,
+                "n_used": wc.n_used,
+                "units": json.dumps({"sigma_star": "sigma0", "A": "eta0"}),
+            },
+        )
         io.write_array(w, "covariance", wc.covariance, "1", order="phi_0, phi_mu, sigma_star, A")
     pd = g.create_group("phase_diagram")
     for d in result.diagrams:
@@ -97,8 +125,15 @@ def read_rheology(f: h5py.File) -> dict:
     ``wyart_cates_errors``, ``diagrams`` (source → PhaseDiagram), ``theory``
     (:class:`~forcespace.rheology.TheoryFlow` or None), ``status``.
     """
-    out = {"flow": None, "eq1": None, "wyart_cates": None, "wyart_cates_errors": None, "diagrams": {},
-           "theory": None, "status": {}}
+    out = {
+        "flow": None,
+        "eq1": None,
+        "wyart_cates": None,
+        "wyart_cates_errors": None,
+        "diagrams": {},
+        "theory": None,
+        "status": {},
+    }
     if "rheology" not in f:
         return out
     g = f["rheology"]
@@ -117,13 +152,24 @@ def read_rheology(f: h5py.File) -> dict:
         for name, sub in g["phase_diagram"].items():
             a = io.read_attrs(sub)
             arr = {k: io.read_array(sub, k)[0] for k in sub}
-            out["diagrams"][name] = PhaseDiagram(**_fields(PhaseDiagram, {
-                **arr, "source": a.get("source", name), "phi_dst": a["phi_dst"], "phi_j_mu": a["phi_j_mu"],
-                "phi_j_0": a["phi_j_0"], "meta": a.get("meta", {})}))
+            out["diagrams"][name] = PhaseDiagram(
+                **_fields(
+                    PhaseDiagram,
+                    {
+                        **arr,
+                        "source": a.get("source", name),
+                        "phi_dst": a["phi_dst"],
+                        "phi_j_mu": a["phi_j_mu"],
+                        "phi_j_0": a["phi_j_0"],
+                        "meta": a.get("meta", {}),
+                    },
+                )
+            )
     if "theory" in g and "theory" in out["diagrams"]:
         t = g["theory"]
         a = io.read_attrs(t)
         arr = {k: io.read_array(t, k)[0] for k in t}
-        out["theory"] = TheoryFlow(**_fields(TheoryFlow, {**arr, "mu_c": a["mu_c"], "K": a["K"],
-                                                          "diagram": out["diagrams"]["theory"]}))
+        out["theory"] = TheoryFlow(
+            **_fields(TheoryFlow, {**arr, "mu_c": a["mu_c"], "K": a["K"], "diagram": out["diagrams"]["theory"]})
+        )
     return out

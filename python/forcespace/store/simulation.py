@@ -22,16 +22,34 @@ from .. import io
 from ..trajectory import TIMESERIES_UNITS, SimulationResult
 from .snapshot import list_snapshots, read_snapshot, read_snapshots, write_snapshot
 
-__all__ = ["write_simulation", "read_simulation", "read_checkpoint", "read_timeseries", "read_summary",
-           "read_outcome", "write_import", "copy_simulation", "has_checkpoint", "steady_snapshots"]
+__all__ = [
+    "write_simulation",
+    "read_simulation",
+    "read_checkpoint",
+    "read_timeseries",
+    "read_summary",
+    "read_outcome",
+    "write_import",
+    "copy_simulation",
+    "has_checkpoint",
+    "steady_snapshots",
+]
 
 
 def _stage(point: h5py.Group, create: bool = False) -> h5py.Group:
     return io.stage_group(point, "simulation", create=create)
 
 
-def write_simulation(point: h5py.Group, *, params: dict, timeseries: dict, checkpoint: dict, snapshots: list,
-                     summary: dict | None, outcome: str) -> h5py.Group:
+def write_simulation(
+    point: h5py.Group,
+    *,
+    params: dict,
+    timeseries: dict,
+    checkpoint: dict,
+    snapshots: list,
+    summary: dict | None,
+    outcome: str,
+) -> h5py.Group:
     """Write (or update) the simulator's records of ``point``: the time series (units of
     :data:`~forcespace.trajectory.TIMESERIES_UNITS`), the snapshots not yet stored (numbered in
     order), the checkpoint (replaced), the attributes ``outcome`` and ``params`` and, when
@@ -51,9 +69,18 @@ def write_simulation(point: h5py.Group, *, params: dict, timeseries: dict, check
     io.write_array(c, "radii", checkpoint["radii"], "a")
     io.write_array(c, "contact_pairs", np.asarray(checkpoint["contact_pairs"], dtype=np.int64).reshape(-1, 2), "1")
     io.write_array(c, "contact_stretch", np.asarray(checkpoint["contact_stretch"]).reshape(-1, 2), "a")
-    io.write_attrs(c, {"lx": float(checkpoint["lx"]), "ly": float(checkpoint["ly"]),
-                       "strain": float(checkpoint["strain"]), "time": float(checkpoint["time"]),
-                       "step": int(checkpoint["step"]), "kn": float(checkpoint["kn"]), "params": dict(params)})
+    io.write_attrs(
+        c,
+        {
+            "lx": float(checkpoint["lx"]),
+            "ly": float(checkpoint["ly"]),
+            "strain": float(checkpoint["strain"]),
+            "time": float(checkpoint["time"]),
+            "step": int(checkpoint["step"]),
+            "kn": float(checkpoint["kn"]),
+            "params": dict(params),
+        },
+    )
     io.write_attrs(g, {"outcome": outcome, "params": dict(params)})
     if summary is not None:
         if "summary" in g:
@@ -76,11 +103,19 @@ def read_checkpoint(point: h5py.Group) -> dict | None:
         return None
     c = point["simulation"]["checkpoint"]
     a = io.read_attrs(c)
-    return dict(positions=io.read_array(c, "positions")[0], radii=io.read_array(c, "radii")[0],
-                lx=a["lx"], ly=a["ly"], strain=a["strain"], time=a["time"], step=a["step"], kn=a["kn"],
-                contact_pairs=io.read_array(c, "contact_pairs")[0].astype(np.int64).reshape(-1, 2),
-                contact_stretch=io.read_array(c, "contact_stretch")[0].astype(np.float64).reshape(-1, 2),
-                params=a.get("params"))
+    return dict(
+        positions=io.read_array(c, "positions")[0],
+        radii=io.read_array(c, "radii")[0],
+        lx=a["lx"],
+        ly=a["ly"],
+        strain=a["strain"],
+        time=a["time"],
+        step=a["step"],
+        kn=a["kn"],
+        contact_pairs=io.read_array(c, "contact_pairs")[0].astype(np.int64).reshape(-1, 2),
+        contact_stretch=io.read_array(c, "contact_stretch")[0].astype(np.float64).reshape(-1, 2),
+        params=a.get("params"),
+    )
 
 
 def read_timeseries(point: h5py.Group) -> dict[str, np.ndarray]:
@@ -115,10 +150,15 @@ def read_simulation(point: h5py.Group) -> SimulationResult:
     snaps = [s for _, s in read_snapshots(g["snapshots"])] if "snapshots" in g else []
     attrs = io.read_attrs(g)
     summary = read_summary(point)
-    return SimulationResult(timeseries=read_timeseries(point), summary=summary, snapshots=snaps,
-                            outcome=str(summary.get("outcome", attrs.get("outcome", ""))),
-                            checkpoint=read_checkpoint(point) or {}, params=dict(attrs.get("params") or {}),
-                            steps_per_second=float(summary.get("steps_per_second", float("nan"))))
+    return SimulationResult(
+        timeseries=read_timeseries(point),
+        summary=summary,
+        snapshots=snaps,
+        outcome=str(summary.get("outcome", attrs.get("outcome", ""))),
+        checkpoint=read_checkpoint(point) or {},
+        params=dict(attrs.get("params") or {}),
+        steps_per_second=float(summary.get("steps_per_second", float("nan"))),
+    )
 
 
 def steady_snapshots(point: h5py.Group, transient: float) -> list[tuple[str, object]]:
@@ -134,8 +174,9 @@ def steady_snapshots(point: h5py.Group, transient: float) -> list[tuple[str, obj
     return out
 
 
-def write_import(point: h5py.Group, snapshots: Iterable, timeseries: dict, units: dict, source: dict,
-                 *, on_snapshot=None) -> int:
+def write_import(
+    point: h5py.Group, snapshots: Iterable, timeseries: dict, units: dict, source: dict, *, on_snapshot=None
+) -> int:
     """Replace ``point``'s ``simulation/`` snapshots and time series with imported ones
     (snapshots streamed one at a time, numbered from 0000; ``on_snapshot(snapshot)`` is called
     before each is written) and set its ``source`` attribute. Returns the number of snapshots."""

@@ -44,10 +44,16 @@ def write_snapshot(group: h5py.Group, snapshot: Snapshot, name: str) -> h5py.Gro
     for kind, arr in snapshot.forces.items():
         if kind not in FORCE_KINDS:
             raise ParameterError(f"unknown force kind {kind!r}; allowed: {sorted(FORCE_KINDS)}")
-        io.write_array(fg, kind, np.asarray(arr, dtype=np.float64).reshape(-1, 2), UNITS["force"],
-                    convention="force of i on j")
-    io.write_array(g, "contact_state", np.asarray(snapshot.contact_state, dtype=np.int8), UNITS["dimensionless"],
-                codes="0 none, 1 frictionless, 2 sticking, 3 sliding")
+        io.write_array(
+            fg, kind, np.asarray(arr, dtype=np.float64).reshape(-1, 2), UNITS["force"], convention="force of i on j"
+        )
+    io.write_array(
+        g,
+        "contact_state",
+        np.asarray(snapshot.contact_state, dtype=np.int8),
+        UNITS["dimensionless"],
+        codes="0 none, 1 frictionless, 2 sticking, 3 sliding",
+    )
     if snapshot.velocities is not None:
         io.write_array(g, "velocities", snapshot.velocities, UNITS["velocity"])
     if snapshot.angular_velocities is not None:
@@ -65,8 +71,13 @@ def read_snapshot(group: h5py.Group) -> Snapshot:
     fname = group.file.filename
     if not isinstance(group, h5py.Group) or io.record_kind(group) != "snapshot":
         raise ResultsFileError(f"{fname}: {group.name} is not a snapshot record")
-    expected = {"positions": UNITS["length"], "radii": UNITS["length"], "cell_matrix": UNITS["length"],
-                "pairs": UNITS["dimensionless"], "contact_state": UNITS["dimensionless"]}
+    expected = {
+        "positions": UNITS["length"],
+        "radii": UNITS["length"],
+        "cell_matrix": UNITS["length"],
+        "pairs": UNITS["dimensionless"],
+        "contact_state": UNITS["dimensionless"],
+    }
     data = {}
     for key, unit in expected.items():
         arr, u = io.read_array(group, key)
@@ -89,7 +100,11 @@ def read_snapshot(group: h5py.Group) -> Snapshot:
             opt[key] = arr
     try:
         return Snapshot.from_arrays(
-            data["positions"], data["radii"], data["cell_matrix"], data["pairs"], forces,
+            data["positions"],
+            data["radii"],
+            data["cell_matrix"],
+            data["pairs"],
+            forces,
             data["contact_state"],
             strain=float(group.attrs.get("strain", 0.0)),
             shear_rate=float(group.attrs.get("shear_rate", np.nan)),
@@ -103,9 +118,7 @@ def read_snapshot(group: h5py.Group) -> Snapshot:
 
 def list_snapshots(group: h5py.Group) -> list[str]:
     """Names of the snapshot records directly under ``group``, in order."""
-    return sorted(k for k, v in group.items()
-                  if isinstance(v, h5py.Group) and io.record_kind(v) == "snapshot")
-
+    return sorted(k for k, v in group.items() if isinstance(v, h5py.Group) and io.record_kind(v) == "snapshot")
 
 
 def read_snapshots(group: h5py.Group) -> list[tuple[str, Snapshot]]:

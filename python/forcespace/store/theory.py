@@ -55,5 +55,11 @@ def write_free_energy(stage: h5py.Group, mus, F, result: dict, n_vertices: int, 
     """F(μ) on a grid and the minimum of :func:`forcespace.freeenergy.mu_theory` (``result``)
     with ``n_vertices`` and ``pressure`` as a theory record (the former
     ``forcespace.freeenergy.write_theory``; same layout as :func:`write_theory`)."""
-    write_theory(stage, TheoryResult(summary=dict(result, n_vertices=int(n_vertices), pressure=float(pressure)),
-                                     mu_grid=np.asarray(mus), free_energy=np.asarray(F)))
+    write_theory(
+        stage,
+        TheoryResult(
+            summary=dict(result, n_vertices=int(n_vertices), pressure=float(pressure)),
+            mu_grid=np.asarray(mus),
+            free_energy=np.asarray(F),
+        ),
+    )

@@ -16,10 +16,14 @@ from ..errors import ParameterError
 from ..io import ResultsFileError
 from ..tiling import Tiling
 
-__all__ = ["write_tiling", "read_tiling", "read_tilings", "clear_tilings", "write_tiling_summary",
-           "read_tiling_summary"]
-
-
+__all__ = [
+    "write_tiling",
+    "read_tiling",
+    "read_tilings",
+    "clear_tilings",
+    "write_tiling_summary",
+    "read_tiling_summary",
+]
 
 
 def _height_units(unit: float, mean_unit: bool) -> str:
@@ -40,8 +44,9 @@ def _ragged(arrays, width=None):
     return flat, offsets
 
 
-def write_tiling(group, tiling: Tiling, name: str | None = None, *, mean_unit: bool | None = None,
-                 snapshot_ref: str = "", kinds=None):
+def write_tiling(
+    group, tiling: Tiling, name: str | None = None, *, mean_unit: bool | None = None, snapshot_ref: str = "", kinds=None
+):
     """Write ``tiling`` as record ``name`` (default: the next free ``NNNN``) of ``group`` (a
     point's ``tiling/`` stage group). Layout in docs/results-file.md (``tiling/NNNN``).
     ``mean_unit``: whether ``force_unit`` is the mean edge force (units ``<|f|>``); by default
@@ -78,10 +83,19 @@ def write_tiling(group, tiling: Tiling, name: str | None = None, *, mean_unit: b
     w(g, "removed", tiling.removed.astype(np.int64), "1")
     w(g, "virial", tiling.virial, "F0*a")
     w(g, "cell_matrix", tiling.cell_matrix, "a")
-    io.write_attrs(g, {"record": "tiling", "convention": tiling.convention,
-                       "force_unit": float(tiling.force_unit), "force_unit_units": "F0",
-                       "n_total": int(tiling.n_total), "snapshot": snapshot_ref,
-                       "kinds": None if kinds is None else list(kinds), "summary": tiling.summary()})
+    io.write_attrs(
+        g,
+        {
+            "record": "tiling",
+            "convention": tiling.convention,
+            "force_unit": float(tiling.force_unit),
+            "force_unit_units": "F0",
+            "n_total": int(tiling.n_total),
+            "snapshot": snapshot_ref,
+            "kinds": None if kinds is None else list(kinds),
+            "summary": tiling.summary(),
+        },
+    )
     return g
 
 
@@ -95,16 +109,30 @@ def read_tiling(group) -> Tiling:
         return io.read_array(group, key)[0]
 
     tv, to = r("tile_vertices"), r("tile_offsets")
-    tiles = [tv[to[k]:to[k + 1]] if to[k + 1] > to[k] else None for k in range(len(to) - 1)]
+    tiles = [tv[to[k] : to[k + 1]] if to[k + 1] > to[k] else None for k in range(len(to) - 1)]
     fp, fo = r("face_particles"), r("face_offsets")
-    faces = [list(map(int, fp[fo[k]:fo[k + 1]])) for k in range(len(fo) - 1)]
+    faces = [list(map(int, fp[fo[k] : fo[k + 1]])) for k in range(len(fo) - 1)]
     return Tiling(
-        heights=r("heights"), gamma=r("gamma"), force_unit=float(attrs["force_unit"]),
-        convention=str(attrs["convention"]), edges=r("edges"), edge_index=r("edge_index"),
-        edge_vectors=r("edge_vectors"), edge_forces=r("edge_forces"), edge_faces=r("edge_faces"),
-        edge_winding=r("edge_winding"), residual=r("residual"), faces=faces, imbalance=r("imbalance"),
-        imbalance_relative=r("imbalance_relative"), tiles=tiles, tile_areas=r("tile_areas"),
-        removed=r("removed"), virial=r("virial"), cell_matrix=r("cell_matrix"), n_total=int(attrs["n_total"]),
+        heights=r("heights"),
+        gamma=r("gamma"),
+        force_unit=float(attrs["force_unit"]),
+        convention=str(attrs["convention"]),
+        edges=r("edges"),
+        edge_index=r("edge_index"),
+        edge_vectors=r("edge_vectors"),
+        edge_forces=r("edge_forces"),
+        edge_faces=r("edge_faces"),
+        edge_winding=r("edge_winding"),
+        residual=r("residual"),
+        faces=faces,
+        imbalance=r("imbalance"),
+        imbalance_relative=r("imbalance_relative"),
+        tiles=tiles,
+        tile_areas=r("tile_areas"),
+        removed=r("removed"),
+        virial=r("virial"),
+        cell_matrix=r("cell_matrix"),
+        n_total=int(attrs["n_total"]),
     )
 
 
