@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from forcespace import cli, io
+from forcespace import cli, io, store
 from forcespace.lfdem import read_lfdem
 
 DATA = Path(__file__).parent / "data" / "lfdem"
@@ -61,10 +61,10 @@ def test_import_lfdem_round_trips_through_the_results_file(tmp_path, capsys):
     with io.open_results(out) as f:
         assert io.list_points(f) == [(0.78, 10.0)]
         sim = io.stage_group(io.point_group(f, 0.78, 10.0), "simulation")
-        names = io.list_snapshots(sim["snapshots"])
+        names = store.list_snapshots(sim["snapshots"])
         assert names == ["0000", "0001"]
         for name, s in zip(names, run.snapshots):
-            back = io.read_snapshot(sim["snapshots"][name])
+            back = store.read_snapshot(sim["snapshots"][name])
             np.testing.assert_array_equal(back.positions, s.positions)
             for kind in s.forces:
                 np.testing.assert_array_equal(back.forces[kind], s.forces[kind])
@@ -88,8 +88,9 @@ def test_bad_files_give_a_message_and_exit_code_1(tmp_path, capsys):
     assert "missing required file" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("argv", [[], ["info"], ["info", "--max-items", "0", "x.h5"], ["frobnicate"],
-                                  ["import-lfdem", "prefix"]])
+@pytest.mark.parametrize(
+    "argv", [[], ["info"], ["info", "--max-items", "0", "x.h5"], ["frobnicate"], ["import-lfdem", "prefix"]]
+)
 def test_bad_usage_exits_with_code_2(argv, capsys):
     try:
         code = cli.main(argv)
@@ -100,8 +101,12 @@ def test_bad_usage_exits_with_code_2(argv, capsys):
 
 
 def test_console_script_runs_without_traceback(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "forcespace.cli", "info", str(tmp_path / "absent.h5")],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "forcespace.cli", "info", str(tmp_path / "absent.h5")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 1
     assert "no such file" in proc.stderr and "Traceback" not in proc.stderr
 

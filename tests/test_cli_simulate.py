@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import forcespace as fs
-from forcespace import cli, io
+from forcespace import cli, io, store
 
 BASE = ["simulate", "--phi", "0.74", "--stress", "10", "--n", "40", "--seed", "3", "--quiet"]
 
@@ -14,7 +14,7 @@ BASE = ["simulate", "--phi", "0.74", "--stress", "10", "--n", "40", "--seed", "3
 def _series(path):
     with io.open_results(path) as f:
         g = io.stage_group(io.point_group(f, 0.74, 10.0), "simulation")
-        return io.read_table(g, "timeseries"), io.read_attrs(g["checkpoint"]), len(io.list_snapshots(g["snapshots"]))
+        return io.read_table(g, "timeseries"), io.read_attrs(g["checkpoint"]), len(store.list_snapshots(g["snapshots"]))
 
 
 def test_simulate_writes_resumes_and_matches_the_api(tmp_path, capsys):
@@ -54,8 +54,27 @@ def test_resume_with_other_physics_is_refused(tmp_path, capsys):
     path = str(tmp_path / "run.h5")
     assert cli.main(BASE + ["--strain", "0.02", "--out", path]) == 0
     capsys.readouterr()
-    assert cli.main(["simulate", "--phi", "0.74", "--stress", "10", "--n", "50", "--seed", "3", "--quiet",
-                     "--strain", "0.04", "--out", path]) == 1
+    assert (
+        cli.main(
+            [
+                "simulate",
+                "--phi",
+                "0.74",
+                "--stress",
+                "10",
+                "--n",
+                "50",
+                "--seed",
+                "3",
+                "--quiet",
+                "--strain",
+                "0.04",
+                "--out",
+                path,
+            ]
+        )
+        == 1
+    )
     err = capsys.readouterr().err
     assert "n = 50 (checkpoint: 40)" in err and "--fresh" in err
     # The numerics may change on resume (here the integrator); the physics may not.

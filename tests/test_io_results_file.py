@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import forcespace
-from forcespace import io
+from forcespace import io, store
 from forcespace.snapshot import FORCE_KINDS, Snapshot
 
 
@@ -26,10 +26,18 @@ def _snapshot(rng, n=12, m=20, with_velocities=True) -> Snapshot:
     j = (i + 1 + rng.integers(0, n - 1, size=m)) % n
     forces = {k: rng.normal(size=(m, 2)) for k in FORCE_KINDS}
     return Snapshot.from_arrays(
-        pos, rad, (lx, ly, delta), np.stack([i, j], axis=1), forces, rng.integers(0, 4, size=m),
+        pos,
+        rad,
+        (lx, ly, delta),
+        np.stack([i, j], axis=1),
+        forces,
+        rng.integers(0, 4, size=m),
         velocities=rng.normal(size=(n, 2)) if with_velocities else None,
         angular_velocities=rng.normal(size=n) if with_velocities else None,
-        strain=0.9, shear_rate=0.0193, stress=10.0, meta={"source": "test", "nested": {"a": [1, 2]}},
+        strain=0.9,
+        shear_rate=0.0193,
+        stress=10.0,
+        meta={"source": "test", "nested": {"a": [1, 2]}},
     )
 
 
@@ -153,29 +161,39 @@ def test_snapshot_round_trip_all_force_kinds(tmp_path, rng):
         sim = io.stage_group(io.point_group(f, 0.78, 10.0, create=True), "simulation", create=True)
         shots = sim.require_group("snapshots")
         for s in snaps:
-            io.write_snapshot(shots, s, io.next_record_name(shots))
+            store.write_snapshot(shots, s, io.next_record_name(shots))
     with io.open_results(path) as f:
         shots = f["points"][io.point_name(0.78, 10.0)]["simulation/snapshots"]
-        assert io.list_snapshots(shots) == ["0000", "0001"]
-        for name, s in zip(io.list_snapshots(shots), snaps):
-            back = io.read_snapshot(shots[name])
+        assert store.list_snapshots(shots) == ["0000", "0001"]
+        for name, s in zip(store.list_snapshots(shots), snaps):
+            back = store.read_snapshot(shots[name])
             _assert_snapshots_equal(s, back)
         assert shots["0000/forces/repulsion"].attrs["units"] == "F0"
         assert shots["0000/positions"].attrs["units"] == "a"
 
 
 def test_snapshot_with_no_pairs_round_trips(tmp_path):
-    s = Snapshot.from_arrays([[0.0, 0.0], [5.0, 5.0]], [1.0, 1.0], (10.0, 10.0), np.zeros((0, 2)),
-                             {"repulsion": np.zeros((0, 2))})
+    s = Snapshot.from_arrays(
+        [[0.0, 0.0], [5.0, 5.0]], [1.0, 1.0], (10.0, 10.0), np.zeros((0, 2)), {"repulsion": np.zeros((0, 2))}
+    )
     with io.open_results(tmp_path / "s.h5", "w") as f:
-        io.write_snapshot(f, s, "only")
-        _assert_snapshots_equal(s, io.read_snapshot(f["only"]))
+        store.write_snapshot(f, s, "only")
+        _assert_snapshots_equal(s, store.read_snapshot(f["only"]))
 
 
 def test_attrs_round_trip_nested_values(tmp_path):
-    values = {"i": 3, "x": 0.25, "b": True, "s": "text", "tricky": "json:not-json", "none": None,
-              "list": [1, 2.5, "a"], "nested": {"mu": [0.3, 0.5], "ok": False}, "arr": np.arange(4.0),
-              "np_scalar": np.float32(1.5)}
+    values = {
+        "i": 3,
+        "x": 0.25,
+        "b": True,
+        "s": "text",
+        "tricky": "json:not-json",
+        "none": None,
+        "list": [1, 2.5, "a"],
+        "nested": {"mu": [0.3, 0.5], "ok": False},
+        "arr": np.arange(4.0),
+        "np_scalar": np.float32(1.5),
+    }
     with io.open_results(tmp_path / "a.h5", "w") as f:
         g = f.create_group("g")
         io.write_attrs(g, values)
@@ -225,7 +243,7 @@ def test_truncated_file_is_refused(tmp_path, rng):
     path = tmp_path / "cut.h5"
     with io.open_results(path, "w") as f:
         io.write_array(f, "big", rng.normal(size=20000), "1")
-        io.write_snapshot(f, _snapshot(rng), "snap")
+        store.write_snapshot(f, _snapshot(rng), "snap")
     data = path.read_bytes()
     for keep in (len(data) // 2, len(data) - 100, 600):
         path.write_bytes(data[:keep])

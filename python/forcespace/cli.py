@@ -9,9 +9,18 @@ small function::
         ...
         return 0
 
-Exit codes: 0 success, 1 the work failed (bad or refused file, invalid data: the message says
-why), 2 bad usage (argparse), 130 interrupted by Ctrl-C. Set ``FORCESPACE_TRACEBACK=1`` to get
-the full traceback of a failure instead of the one-line message.
+Exit codes: 0 success, 1 the work failed (bad or refused file, invalid data, a
+:class:`~forcespace.errors.ForcespaceError`: the message says why), 2 bad usage (argparse), 130
+interrupted by Ctrl-C. Set ``FORCESPACE_TRACEBACK=1`` to get the full traceback of a failure
+instead of the one-line message.
+
+Every handler lives here (the modules it calls take plain arguments and raise the package's
+errors); the ``simulate`` options, their defaults and help texts come from the engine's
+parameter table (:mod:`forcespace.params`).
+
+Length: about 550 lines (formatted), one handler per command (``info``, ``import-lfdem``,
+``simulate``, ``pipeline``, ``plot``, ``migrate``) beside the registry: the handlers are the
+command line's only code, kept together so that exit codes and messages stay uniform.
 """
 
 from __future__ import annotations
@@ -22,11 +31,14 @@ import sys
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
-import numpy as np
+from . import params as _params
+from .demo import DEMO_PARAMS, DEMO_SEED, demo_snapshots, write_demo  # noqa: F401 (forcespace info --demo)
+from .errors import ForcespaceError
 
 #: Registered subcommands, in the order they appear in ``forcespace --help``.
-COMMANDS: dict[str, "_Command"] = {}
+COMMANDS: dict[str, _Command] = {}
 
 
 @dataclass
@@ -111,7 +123,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("forcespace: interrupted", file=sys.stderr)
         return 130
-    except (CommandError, ValueError, KeyError, OSError) as e:
+    except (CommandError, ForcespaceError, ValueError, KeyError, OSError) as e:
         if os.environ.get("FORCESPACE_TRACEBACK"):
             raise
         msg = e.args[0] if isinstance(e, KeyError) and e.args else e
@@ -129,79 +141,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     help="print what a results file holds (provenance, schema, per point what each stage holds)",
     arguments=[
         arg("file", help="results file (.h5)"),
-        arg("--demo", action="store_true",
-            help="first write a small demo file to FILE (a random packing with repulsion forces), then print it"),
-        arg("--max-items", type=positive_int, default=8, metavar="K",
-            help="list at most K entries per group (default 8)"),
+        arg(
+            "--demo",
+            action="store_true",
+            help="first write a small demo file to FILE (a random packing with repulsion forces), then print it",
+        ),
+        arg(
+            "--max-items",
+            type=positive_int,
+            default=8,
+            metavar="K",
+            help="list at most K entries per group (default 8)",
+        ),
     ],
 )
 def _info(args) -> int:
     from . import io
+    from .store import describe
 
     if args.demo:
         write_demo(args.file)
     with io.open_results(args.file) as f:
-        for line in io.describe(f, max_items=args.max_items):
+        for line in describe(f, max_items=args.max_items):
             print(line)
     return 0
-
-
-#: Parameters of the demo file (``forcespace info --demo``).
-DEMO_PARAMS = {"n_small": 24, "n_large": 16, "radius_large": 1.4, "phi": 0.45, "box_aspect": 1.0,
-               "strains": [0.0, 0.05, 0.1], "repulsion_length": 0.2, "pair_range_gap": 0.5}
-DEMO_SEED = 20180912
-
-
-def _random_packing(rng, radii: np.ndarray, lx: float, ly: float, max_tries: int = 100000) -> np.ndarray:
-    """Random sequential addition of non-overlapping disks in the periodic box [0, lx) × [0, ly)
-    (largest first); brute-force minimum image, fine for a few dozen disks."""
-    pos = np.zeros((len(radii), 2))
-    placed = np.zeros(len(radii), dtype=bool)
-    for k in np.argsort(-radii, kind="stable"):
-        for _ in range(max_tries):
-            x = rng.uniform((0.0, 0.0), (lx, ly))
-            d = pos[placed] - x
-            d -= np.round(d / (lx, ly)) * (lx, ly)
-            if np.all(np.hypot(d[:, 0], d[:, 1]) > radii[placed] + radii[k]):
-                break
-        else:
-            raise RuntimeError("random sequential addition failed: lower the area fraction")
-        pos[k] = x
-        placed[k] = True
-    return pos
-
-
-def demo_snapshots(seed: int = DEMO_SEED):
-    """The demo's snapshots: one random non-overlapping bidisperse packing (radii 1 and 1.4, in
-    ``a``), sheared affinely to each strain of ``DEMO_PARAMS["strains"]`` in its Lees–Edwards
-    box, with every pair of surface gap below 0.5 and its repulsion ``F0 (a_i a_j/(a_i + a_j))
-    exp(−g/λ)`` along +n (force of i on j, pushing j away from i; spec suspension-dynamics §4,
-    with a demo λ = 0.2 a so that the forces are visible). Returns ``(snapshots, box)``."""
-    from .cell import Cell
-    from .snapshot import Snapshot
-
-    p = DEMO_PARAMS
-    rng = np.random.default_rng(seed)
-    radii = np.r_[np.ones(p["n_small"]), np.full(p["n_large"], p["radius_large"])]
-    area = np.pi * np.sum(radii**2) / p["phi"]
-    ly = np.sqrt(area / p["box_aspect"])
-    lx = area / ly
-    base = _random_packing(rng, radii, lx, ly)
-    snaps = []
-    for strain in p["strains"]:
-        cell = Cell.lees_edwards(lx, ly, strain)
-        pos = base + np.c_[strain * base[:, 1], np.zeros(len(base))]
-        pairs = cell.pairs_within(pos, 2 * p["radius_large"] + p["pair_range_gap"])
-        gap = pairs.r - radii[pairs.i] - radii[pairs.j]
-        keep = gap < p["pair_range_gap"]
-        i, j, d, r, g = pairs.i[keep], pairs.j[keep], pairs.d[keep], pairs.r[keep], gap[keep]
-        ai, aj = radii[i], radii[j]
-        mag = ai * aj / (ai + aj) * np.exp(-np.maximum(g, 0.0) / p["repulsion_length"])
-        snaps.append(Snapshot.from_arrays(
-            pos, radii, cell, np.c_[i, j], {"repulsion": mag[:, None] * d / r[:, None]},
-            strain=strain, meta={"source": "forcespace info --demo", "seed": seed},
-        ))
-    return snaps, (lx, ly)
 
 
 # --------------------------------------------------------------------------------------------
@@ -216,7 +179,9 @@ def demo_snapshots(seed: int = DEMO_SEED):
         arg("prefix", help="run prefix (directory/NAME for par_NAME.dat ...), one of its files, or its directory"),
         arg("--out", required=True, help="results file to write or update (.h5)"),
         arg("--phi", type=float, default=None, help="area fraction of the point (default: the files' VF)"),
-        arg("--stress", type=float, default=None, help="imposed stress σ in σ0 (default: the snapshots' target stress)"),
+        arg(
+            "--stress", type=float, default=None, help="imposed stress σ in σ0 (default: the snapshots' target stress)"
+        ),
     ],
 )
 def _import_lfdem(args) -> int:
@@ -232,137 +197,224 @@ def _import_lfdem(args) -> int:
 # --------------------------------------------------------------------------------------------
 
 
+def _engine_help(name: str, text: str) -> str:
+    """Help text of an engine parameter with its range and default from the engine's table."""
+    p = _params.PARAMETERS[name]
+    if p.default is None or isinstance(p.default, bool):
+        default = ""
+    elif isinstance(p.default, float):
+        default = f"; default {p.default:g}"
+    else:
+        default = f"; default {p.default}"
+    return f"{text} ({p.range_text}{default})".replace("%", "%%")
+
+
+def _choice(name: str, text: str):
+    """An option choosing among the engine's words for parameter ``name`` (default: the engine's)."""
+    p = _params.PARAMETERS[name]
+    return dict(choices=list(p.choices), default=None, help=f"{text} (default {p.default})")
+
+
+def _simulate_arguments() -> list:
+    p = _params.PARAMETERS
+    return [
+        arg("--phi", type=float, default=None, help=f"area fraction ({p['phi'].range_text}); not with --from"),
+        arg(
+            "--stress",
+            type=float,
+            default=None,
+            help="imposed shear stress sigma_xy in sigma0 (> 0); with --from, default: the snapshot's",
+        ),
+        arg("--n", type=positive_int, default=2000, help="number of particles (default 2000)"),
+        arg("--strain", type=float, default=20.0, help="total strain to reach (default 20)"),
+        arg("--seed", type=int, default=0, help="seed of the initial packing (default 0)"),
+        arg(
+            "--out",
+            required=True,
+            metavar="FILE",
+            help="results file (.h5); an existing checkpoint of the point is resumed",
+        ),
+        arg("--fresh", action="store_true", help="ignore a checkpoint in FILE and start from a new packing"),
+        arg(
+            "--from",
+            dest="from_file",
+            default=None,
+            metavar="FILE",
+            help="continue from a snapshot of this results file (ours or an imported LF_DEM run, "
+            "forcespace import-lfdem); --strain is then the strain to add; tangential springs start unstretched",
+        ),
+        arg(
+            "--from-snapshot",
+            type=int,
+            default=-1,
+            metavar="K",
+            help="which snapshot of --from FILE (index in strain order, default -1: the last)",
+        ),
+        arg(
+            "--from-point",
+            type=float,
+            nargs=2,
+            default=None,
+            metavar=("PHI", "SIGMA"),
+            help="the point of --from FILE holding the snapshot (needed if it has several)",
+        ),
+        arg(
+            "--dashpot",
+            **_choice(
+                "dashpot", "contact dashpot: LF_DEM's relaxation-time model or the lubrication frozen at contact"
+            ),
+        ),
+        arg(
+            "--contact-relaxation-time",
+            type=float,
+            default=None,
+            help=_engine_help("contact_relaxation_time", "contact relaxation time t_r of the relaxation dashpot"),
+        ),
+        arg(
+            "--dt-rule",
+            **_choice("dt_rule", "time-step rule: non-affine and sliding speeds (LF_DEM's) or rim speeds too"),
+        ),
+        arg(
+            "--rotation-stresslet",
+            **_choice(
+                "rotation_stresslet",
+                "rotation term of the lubrication stresslet: YH (reciprocal theorem) or YM (LF_DEM's)",
+            ),
+        ),
+        arg(
+            "--threads",
+            type=positive_int,
+            default=None,
+            help=_engine_help("threads", "threads for the per-pair work (results identical)"),
+        ),
+        arg(
+            "--min-shear-rate",
+            type=float,
+            default=None,
+            help=_engine_help(
+                "min_shear_rate", "end the run as 'stalled' when the shear rate stays below this, F0/(6 pi eta0 a^2)"
+            ),
+        ),
+        arg("--max-wall-s", type=float, default=None, help="end the run (resumable) after this many seconds"),
+        arg("--integrator", **_choice("integrator", "predictor-corrector or Euler")),
+        arg(
+            "--disp-max",
+            type=float,
+            default=None,
+            help=_engine_help("disp_max", "largest non-affine displacement and strain per step, a"),
+        ),
+        arg(
+            "--kn",
+            type=float,
+            default=None,
+            help="fixed normal stiffness k_n in F0/a (default: adapted for the overlap "
+            f"to stay <= max_overlap = {p['max_overlap'].default:g})",
+        ),
+        arg("--mu-f", type=float, default=None, help=_engine_help("mu_f", "friction coefficient (0: frictionless)")),
+        arg("--no-repulsion", action="store_true", help="switch the electrostatic repulsion off"),
+        arg(
+            "--snapshot",
+            type=float,
+            action="append",
+            default=None,
+            metavar="STRAIN",
+            help="store a snapshot (contact network with forces) at this strain; repeatable",
+        ),
+        arg(
+            "--transient",
+            type=float,
+            default=None,
+            help="strain excluded from the steady-state summary (default: a third, >= 1)",
+        ),
+        arg("--checkpoint-every", type=float, default=1.0, help="strain between checkpoints (default 1)"),
+        arg("--quiet", action="store_true", help="no progress bar"),
+    ]
+
+
 def _from_snapshot(path, index: int, point):
     """Snapshot ``index`` (strain order) of the simulation stage of ``point`` in ``path``."""
-    from . import io
+    from . import io, store
 
     with io.open_results(path, "r") as f:
         points = io.list_points(f)
         if point is None:
             if len(points) != 1:
-                raise ValueError(f"--from {path}: it holds {len(points)} points {points}; choose one with --from-point PHI SIGMA")
+                raise CommandError(
+                    f"--from {path}: it holds {len(points)} points {points}; choose one with --from-point PHI SIGMA"
+                )
             point = points[0]
         try:
             g = io.stage_group(io.point_group(f, *point), "simulation")
-            names = io.list_snapshots(g["snapshots"])
+            names = store.list_snapshots(g["snapshots"])
         except KeyError:
-            raise ValueError(f"--from {path}: no simulation snapshots at point {tuple(point)}") from None
+            raise CommandError(f"--from {path}: no simulation snapshots at point {tuple(point)}") from None
         if not names:
-            raise ValueError(f"--from {path}: point {tuple(point)} has no snapshots")
+            raise CommandError(f"--from {path}: point {tuple(point)} has no snapshots")
         if not -len(names) <= index < len(names):
-            raise ValueError(f"--from-snapshot = {index} is out of range: {-len(names)} <= K < {len(names)} ({path})")
-        return io.read_snapshot(g["snapshots"][names[index]])
+            raise CommandError(f"--from-snapshot = {index} is out of range: {-len(names)} <= K < {len(names)} ({path})")
+        return store.read_snapshot(g["snapshots"][names[index]])
 
 
 @command(
     "simulate",
     help="run one stress-controlled simulation (phi, sigma) into a results file; resumes from its "
-         "checkpoint, Ctrl-C stops cleanly (exit code 130) keeping what was computed",
-    arguments=[
-        arg("--phi", type=float, default=None, help="area fraction (0 < phi <= 0.83); not with --from"),
-        arg("--stress", type=float, default=None,
-            help="imposed shear stress sigma_xy in sigma0 (> 0); with --from, default: the snapshot's"),
-        arg("--n", type=positive_int, default=2000, help="number of particles (default 2000)"),
-        arg("--strain", type=float, default=20.0, help="total strain to reach (default 20)"),
-        arg("--seed", type=int, default=0, help="seed of the initial packing (default 0)"),
-        arg("--out", required=True, metavar="FILE", help="results file (.h5); an existing checkpoint of the point is resumed"),
-        arg("--fresh", action="store_true", help="ignore a checkpoint in FILE and start from a new packing"),
-        arg("--from", dest="from_file", default=None, metavar="FILE",
-            help="continue from a snapshot of this results file (ours or an imported LF_DEM run, "
-                 "forcespace import-lfdem); --strain is then the strain to add; tangential springs start unstretched"),
-        arg("--from-snapshot", type=int, default=-1, metavar="K",
-            help="which snapshot of --from FILE (index in strain order, default -1: the last)"),
-        arg("--from-point", type=float, nargs=2, default=None, metavar=("PHI", "SIGMA"),
-            help="the point of --from FILE holding the snapshot (needed if it has several)"),
-        arg("--dashpot", choices=["relaxation", "lubrication"], default="relaxation",
-            help="contact dashpot: LF_DEM's relaxation-time model (default) or the lubrication frozen at contact"),
-        arg("--contact-relaxation-time", type=float, default=1e-3,
-            help="contact relaxation time t_r of the relaxation dashpot, 6*pi*eta0*a^2/F0 (default 1e-3)"),
-        arg("--dt-rule", choices=["lfdem", "rim"], default="lfdem",
-            help="time-step rule: non-affine and sliding speeds (LF_DEM's, default) or rim speeds too"),
-        arg("--rotation-stresslet", choices=["yh", "ym"], default="yh",
-            help="rotation term of the lubrication stresslet: YH (reciprocal theorem, default) or YM (LF_DEM's)"),
-        arg("--threads", type=positive_int, default=1, help="threads for the per-pair work (default 1; results identical)"),
-        arg("--min-shear-rate", type=float, default=0.0,
-            help="end the run as 'stalled' when the shear rate stays below this (F0/(6 pi eta0 a^2); default 0: off)"),
-        arg("--max-wall-s", type=float, default=None, help="end the run (resumable) after this many seconds"),
-        arg("--integrator", choices=["pc", "euler"], default="euler", help="Euler (default) or predictor-corrector"),
-        arg("--disp-max", type=float, default=1e-3, help="largest non-affine displacement and strain per step, a (default 1e-3)"),
-        arg("--kn", type=float, default=None, help="fixed normal stiffness k_n in F0/a (default: adapted for <= 3%% overlap)"),
-        arg("--mu-f", type=float, default=1.0, help="friction coefficient (0: frictionless; default 1)"),
-        arg("--no-repulsion", action="store_true", help="switch the electrostatic repulsion off"),
-        arg("--snapshot", type=float, action="append", default=None, metavar="STRAIN",
-            help="store a snapshot (contact network with forces) at this strain; repeatable"),
-        arg("--transient", type=float, default=None, help="strain excluded from the steady-state summary (default: a third, >= 1)"),
-        arg("--checkpoint-every", type=float, default=1.0, help="strain between checkpoints (default 1)"),
-        arg("--quiet", action="store_true", help="no progress bar"),
-    ],
+    "checkpoint, Ctrl-C stops cleanly (exit code 130) keeping what was computed",
+    arguments=_simulate_arguments(),
 )
 def _simulate(args) -> int:
     from .simulate import continue_from, simulate
 
-    common = dict(results=args.out, resume=not args.fresh and os.path.exists(args.out),
-                  integrator=args.integrator, disp_max=args.disp_max, kn=args.kn, mu_f=args.mu_f,
-                  repulsion=not args.no_repulsion, snapshot_strains=args.snapshot or (),
-                  transient=args.transient, checkpoint_every=args.checkpoint_every, progress=not args.quiet,
-                  dashpot=args.dashpot, contact_relaxation_time=args.contact_relaxation_time,
-                  dt_rule=args.dt_rule, rotation_stresslet=args.rotation_stresslet, threads=args.threads,
-                  min_shear_rate=args.min_shear_rate, max_wall_s=args.max_wall_s)
+    common = dict(
+        results=args.out,
+        resume=not args.fresh and os.path.exists(args.out),
+        integrator=args.integrator,
+        disp_max=args.disp_max,
+        kn=args.kn,
+        mu_f=args.mu_f,
+        repulsion=False if args.no_repulsion else None,
+        snapshot_strains=args.snapshot or (),
+        transient=args.transient,
+        checkpoint_every=args.checkpoint_every,
+        progress=not args.quiet,
+        dashpot=args.dashpot,
+        contact_relaxation_time=args.contact_relaxation_time,
+        dt_rule=args.dt_rule,
+        rotation_stresslet=args.rotation_stresslet,
+        threads=args.threads,
+        min_shear_rate=args.min_shear_rate,
+        max_wall_s=args.max_wall_s,
+    )
     if args.from_file is not None:
         if args.phi is not None:
-            raise ValueError("--phi cannot be given with --from (the snapshot fixes it)")
+            raise CommandError("--phi cannot be given with --from (the snapshot fixes it)")
         snap = _from_snapshot(args.from_file, args.from_snapshot, args.from_point)
         if common["resume"]:
-            raise ValueError(f"--out {args.out} exists: --from starts a new run; use --fresh to overwrite its point "
-                             "or another --out")
+            raise CommandError(
+                f"--out {args.out} exists: --from starts a new run; use --fresh to overwrite its point or another --out"
+            )
         r = continue_from(snap, args.strain, stress=args.stress, **common)
         args.phi, args.stress, args.n = r.params["phi"], r.params["stress"], r.params["n"]
     else:
         if args.phi is None or args.stress is None:
-            raise ValueError("--phi and --stress are required (unless --from FILE)")
+            raise CommandError("--phi and --stress are required (unless --from FILE)")
         r = simulate(phi=args.phi, stress=args.stress, n=args.n, strain=args.strain, seed=args.seed, **common)
     s = r.summary
 
     def pm(k, unit=""):
         return f"{s[k]:.4g} ± {s[k + '_err']:.2g}{unit}"
 
-    print(f"phi = {args.phi:g}, sigma = {args.stress:g} sigma0, N = {args.n}: {r.outcome} at strain "
-          f"{s['final_strain']:.3f} ({s['steps']} steps, {r.steps_per_second:.0f} steps/s this call)")
+    print(
+        f"phi = {args.phi:g}, sigma = {args.stress:g} sigma0, N = {args.n}: {r.outcome} at strain "
+        f"{s['final_strain']:.3f} ({s['steps']} steps, {r.steps_per_second:.0f} steps/s this call)"
+    )
     if s.get("n_rows", 0) > 0:
-        print(f"steady state after strain {s['transient']:.2f} ({s['n_rows']} rows): eta_r = {pm('viscosity')}, "
-              f"mu = {pm('mu')}, P = {pm('particle_pressure', ' sigma0')}, Z = {pm('contact_number')}, "
-              f"max overlap {100 * s['max_overlap']:.2f}% of a")
+        print(
+            f"steady state after strain {s['transient']:.2f} ({s['n_rows']} rows): eta_r = {pm('viscosity')}, "
+            f"mu = {pm('mu')}, P = {pm('particle_pressure', ' sigma0')}, Z = {pm('contact_number')}, "
+            f"max overlap {100 * s['max_overlap']:.2f}% of a"
+        )
     print(f"written to {args.out}")
     return 130 if r.outcome == "interrupted" else 0
-
-
-def write_demo(path) -> None:
-    """Write the demo results file: provenance, one point (φ = 0.45, σ = 0: a static packing
-    sheared affinely), its snapshots under ``simulation/snapshots`` and a ``simulation/timeseries``
-    table of the pair virial: shear stress ``−6πΣ_xy/(Lx Ly)`` and pressure
-    ``6π(Σ_xx + Σ_yy)/(2 Lx Ly)`` in σ0, pair count, strain."""
-    from . import io
-
-    snaps, (lx, ly) = demo_snapshots()
-    area = lx * ly
-    vir = np.array([s.virial() for s in snaps])
-    with io.open_results(path, "w") as f:
-        io.write_provenance(f, dict(DEMO_PARAMS, lx=lx, ly=ly), {"packing": DEMO_SEED}, stage="demo")
-        point = io.point_group(f, DEMO_PARAMS["phi"], 0.0, create=True)
-        sim = io.stage_group(point, "simulation", create=True)
-        io.write_attrs(sim, {"source": {"program": "forcespace info --demo"}})
-        shots = sim.require_group("snapshots")
-        for s in snaps:
-            io.write_snapshot(shots, s, io.next_record_name(shots))
-        io.write_table(
-            sim, "timeseries",
-            {"strain": [s.strain for s in snaps],
-             "shear_stress": -6 * np.pi * vir[:, 0, 1] / area,
-             "particle_pressure": 6 * np.pi * (vir[:, 0, 0] + vir[:, 1, 1]) / (2 * area),
-             "n_pairs": [s.n_pairs for s in snaps]},
-            {"strain": "1", "shear_stress": io.UNITS["stress"], "particle_pressure": io.UNITS["stress"],
-             "n_pairs": "1"},
-        )
 
 
 # --------------------------------------------------------------------------------------------
@@ -373,20 +425,74 @@ def write_demo(path) -> None:
 @command(
     "pipeline",
     help="run the whole chain over a (phi, sigma) grid (simulate → tiling → g2/fit → potential → "
-         "Monte Carlo → mu_theory → rheology and figures); resumable",
+    "Monte Carlo → mu_theory → rheology and figures); resumable",
     arguments=[
         arg("--preset", choices=["quick", "paper"], default=None, help="shipped configuration (default quick)"),
         arg("--config", default=None, metavar="FILE", help="TOML configuration laid over the preset"),
-        arg("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler (tcp://host:8786); default: local processes"),
+        arg(
+            "--scheduler",
+            default=None,
+            metavar="ADDRESS",
+            help="Dask scheduler (tcp://host:8786); default: local processes",
+        ),
         arg("--workers", type=positive_int, default=None, metavar="N", help="local worker processes"),
         arg("--out", required=True, metavar="DIR", help="output directory (points/, results.h5, figures/)"),
         arg("--no-plots", action="store_true", help="do not write the figures"),
     ],
 )
 def _pipeline(args) -> int:
-    from .pipeline import cli_pipeline
+    """``forcespace pipeline``: bad configuration or an unreachable scheduler → a one-line
+    message (exit code 1); Ctrl-C → exit code 130 (rerun to resume)."""
+    from .config import ConfigError, load_config
+    from .pipeline import PipelineError, default_stages, estimate_cost, format_cost, run_pipeline, stage_availability
 
-    return cli_pipeline(args, CommandError)
+    try:
+        cfg = load_config(args.config, preset=args.preset)
+    except ConfigError as e:
+        raise CommandError(str(e)) from None
+    est = estimate_cost(cfg)
+    if args.workers:
+        est["workers"] = args.workers
+        est["wall_s_local"] = est["total_cpu_s"] / args.workers
+    n_points = len(cfg.points) if not cfg.input.file else "imported"
+    print(
+        f"forcespace pipeline: {cfg.study.name} ({cfg.source}); {n_points} points "
+        f"φ = {cfg.phi}, σ = {cfg.sigma} σ0 → {args.out}"
+    )
+    print(format_cost(est))
+    for k, v in stage_availability(default_stages(imported=bool(cfg.input.file))).items():
+        print(f"  stage {k:<10} {'ready' if v is None else 'UNAVAILABLE: ' + v}")
+    sys.stdout.flush()
+    try:
+        rep = run_pipeline(
+            cfg,
+            args.out,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            plots=False if args.no_plots else None,
+            progress=True,
+            log=lambda m: print(f"  {m}", file=sys.stderr),
+        )
+    except PipelineError as e:
+        raise CommandError(str(e)) from None
+    print("per-stage results (points):")
+    for stage, c in rep.counts().items():
+        print(f"  {stage:<10} " + ", ".join(f"{n} {k}" for k, n in sorted(c.items())))
+    failed = [
+        (p, st, r.get("reason", ""))
+        for p, ss in rep.statuses.items()
+        for st, r in ss.items()
+        if r["status"] == "failed"
+    ]
+    for p, st, why in failed[:10]:
+        print(f"  failed: {p} {st}: {why}")
+    print(f"study file: {rep.study_file}")
+    if rep.figures:
+        print(f"figures: {len(rep.figures)} in {Path(rep.figures[0]).parent}")
+    if rep.interrupted:
+        print("interrupted: rerun the same command to resume", file=sys.stderr)
+        return 130
+    return 0
 
 
 @command(
@@ -399,9 +505,45 @@ def _pipeline(args) -> int:
     ],
 )
 def _plot(args) -> int:
-    from .plots.figures import cli_plot
+    """``forcespace plot FILE [--out DIR] [--fig N ...]``."""
+    from .plots.figures import FIGURE_NAMES, write_figures
 
-    return cli_plot(args, CommandError)
+    figs = None
+    if args.fig:
+        figs = []
+        for x in args.fig:
+            if x == "flow":
+                figs.append(x)
+                continue
+            try:
+                n = int(x)
+            except ValueError:
+                raise CommandError(f"--fig {x!r}: expected a figure number 1-15 or 'flow'") from None
+            if n not in FIGURE_NAMES:
+                raise CommandError(f"--fig {n}: expected a figure number 1-15 or 'flow'")
+            figs.append(n)
+    out = Path(args.out) if args.out else Path(args.file).resolve().parent / "figures"
+    paths = write_figures(args.file, out, figures=figs, log=lambda m: print(f"  {m}", file=sys.stderr))
+    print(f"wrote {len(paths)} figure(s) to {out}")
+    return 0
+
+
+# --------------------------------------------------------------------------------------------
+# migrate
+# --------------------------------------------------------------------------------------------
+
+
+@command(
+    "migrate",
+    help="upgrade a results file of an older schema version in place (atomically)",
+    arguments=[arg("file", help="results file (.h5)")],
+)
+def _migrate(args) -> int:
+    from .store import migrate
+
+    old, new = migrate(args.file)
+    print(f"{args.file}: schema version {old}" + (" (current, unchanged)" if old == new else f" → {new}"))
+    return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -22,25 +22,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
+from .errors import ParameterError
+from .forcebox import box_area, gamma_box, mu_of_area
 from .potential import PairPotential
 
 __all__ = ["gamma_box", "box_area", "mu_of_area", "VertexGas", "Trace"]
-
-
-def gamma_box(mu: float, sigma: float = 15.0) -> np.ndarray:
-    """Γ(μ) as a 2×2 array, columns Γx = (−σ, σ/μ), Γy = (−σ/μ, σ); ``0 < mu < 1``."""
-    return np.asarray(_core.vg_gamma_box(float(mu), float(sigma)))
-
-
-def box_area(mu, sigma: float = 15.0):
-    """A(μ) = σ²(1/μ² − 1) (Eq. 16)."""
-    mu = np.asarray(mu, dtype=float)
-    return sigma**2 * (1.0 / mu**2 - 1.0)
-
-
-def mu_of_area(a, sigma: float = 15.0):
-    """Inverse of :func:`box_area`: μ = 1/√(1 + A/σ²)."""
-    return 1.0 / np.sqrt(1.0 + np.asarray(a, dtype=float) / sigma**2)
 
 
 @dataclass
@@ -68,13 +54,21 @@ class Trace:
 
 
 def _merge(parts):
-    cat = lambda k: np.concatenate([np.asarray(p[k]) for p in parts]) if parts else np.zeros(0)
+    def cat(k):
+        return np.concatenate([np.asarray(p[k]) for p in parts]) if parts else np.zeros(0)
+
     ta = sum(p["translate_attempted"] for p in parts)
     tacc = sum(p["translate_accepted"] for p in parts)
     ba = sum(p["box_attempted"] for p in parts)
     bacc = sum(p["box_accepted"] for p in parts)
-    return (cat("sweep").astype(np.int64), cat("energy"), cat("mu"), cat("area"),
-            tacc / ta if ta else float("nan"), bacc / ba if ba else float("nan"))
+    return (
+        cat("sweep").astype(np.int64),
+        cat("energy"),
+        cat("mu"),
+        cat("area"),
+        tacc / ta if ta else float("nan"),
+        bacc / ba if ba else float("nan"),
+    )
 
 
 class VertexGas:
@@ -88,32 +82,58 @@ class VertexGas:
     ``threads`` (rayon threads of this simulation).
     """
 
-    def __init__(self, potential: PairPotential, mu: float, n_vertices: int | None = None, s=None, *,
-                 sigma: float = 15.0, pressure: float | None = None, a_obs: float | None = None,
-                 lam: float = 1.0, step: float = 0.01, box_step: float = 0.005, box_every: int = 10,
-                 mode: str = "checkerboard", seed: int = 0, threads: int = 1):
+    def __init__(
+        self,
+        potential: PairPotential,
+        mu: float,
+        n_vertices: int | None = None,
+        s=None,
+        *,
+        sigma: float = 15.0,
+        pressure: float | None = None,
+        a_obs: float | None = None,
+        lam: float = 1.0,
+        step: float = 0.01,
+        box_step: float = 0.005,
+        box_every: int = 10,
+        mode: str = "checkerboard",
+        seed: int = 0,
+        threads: int = 1,
+    ):
         if not (0.0 < mu < 1.0):
-            raise ValueError(f"mu must satisfy 0 < mu < 1, got {mu}")
+            raise ParameterError(f"mu must satisfy 0 < mu < 1, got {mu}")
         if s is None:
             if n_vertices is None or int(n_vertices) < 2:
-                raise ValueError(f"n_vertices must be >= 2, got {n_vertices}")
+                raise ParameterError(f"n_vertices must be >= 2, got {n_vertices}")
             rng = np.random.default_rng(seed)
             s = rng.random((int(n_vertices), 2))
         s = np.ascontiguousarray(s, dtype=float)
         if s.ndim != 2 or s.shape[1] != 2 or len(s) < 2:
-            raise ValueError(f"s must have shape (n_vertices >= 2, 2), got {s.shape}")
+            raise ParameterError(f"s must have shape (n_vertices >= 2, 2), got {s.shape}")
         if pressure is None:
             a = box_area(mu, sigma) if a_obs is None else a_obs
             if not (a > 0):
-                raise ValueError(f"a_obs must be > 0, got {a}")
+                raise ParameterError(f"a_obs must be > 0, got {a}")
             pressure = 1.0 / a
         if int(threads) < 1:
-            raise ValueError(f"threads must be >= 1, got {threads}")
+            raise ParameterError(f"threads must be >= 1, got {threads}")
         self.potential = potential
         self.sigma = float(sigma)
         self.pressure = float(pressure)
-        self._sim = _core.VertexGasSimulation(potential._core, float(mu), s, float(sigma), float(pressure), float(lam),
-                                             float(step), float(box_step), int(box_every), mode, int(seed), int(threads))
+        self._sim = _core.VertexGasSimulation(
+            potential._core,
+            float(mu),
+            s,
+            float(sigma),
+            float(pressure),
+            float(lam),
+            float(step),
+            float(box_step),
+            int(box_every),
+            mode,
+            int(seed),
+            int(threads),
+        )
         self._n = len(s)
         self.trace: Trace | None = None
 
@@ -154,15 +174,16 @@ class VertexGas:
         """Scaled coordinates s ∈ [0, 1)², (N_v, 2)."""
         return np.asarray(self._sim.scaled())
 
-    def run(self, n_sweeps: int, sample_every: int = 1, tune: bool = False, snapshot_every: int = 0,
-            progress: bool = True) -> Trace:
+    def run(
+        self, n_sweeps: int, sample_every: int = 1, tune: bool = False, snapshot_every: int = 0, progress: bool = True
+    ) -> Trace:
         """Runs ``n_sweeps`` sweeps (GIL released), sampling every ``sample_every`` sweeps and
         keeping the heights every ``snapshot_every`` sweeps (0: none). ``tune`` adapts the steps
         (equilibration only). Ctrl-C stops cleanly: the samples so far are kept in ``self.trace``
         (``interrupted=True``) and ``KeyboardInterrupt`` is re-raised."""
         n_sweeps, sample_every = int(n_sweeps), int(sample_every)
         if n_sweeps < 0 or sample_every < 1 or snapshot_every < 0:
-            raise ValueError("need n_sweeps >= 0, sample_every >= 1, snapshot_every >= 0")
+            raise ParameterError("need n_sweeps >= 0, sample_every >= 1, snapshot_every >= 0")
         bar = None
         if progress:
             from tqdm.auto import tqdm
