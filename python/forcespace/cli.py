@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import params as _params
+from .config import PRESETS
 from .demo import DEMO_PARAMS, DEMO_SEED, demo_snapshots, write_demo  # noqa: F401 (forcespace info --demo)
 from .errors import ForcespaceError
 
@@ -427,7 +428,7 @@ def _simulate(args) -> int:
     help="run the whole chain over a (phi, sigma) grid (simulate → tiling → g2/fit → potential → "
     "Monte Carlo → mu_theory → rheology and figures); resumable",
     arguments=[
-        arg("--preset", choices=["quick", "paper"], default=None, help="shipped configuration (default quick)"),
+        arg("--preset", choices=list(PRESETS), default=None, help="shipped configuration (default quick)"),
         arg("--config", default=None, metavar="FILE", help="TOML configuration laid over the preset"),
         arg(
             "--scheduler",

@@ -80,7 +80,7 @@ INPUT_PHI_RANGE = (0.0, 1.0)
 #: Allowed imposed shear stresses, σ0.
 SIGMA_RANGE = (1e-4, 1e5)
 #: Shipped presets (``python/forcespace/presets/<name>.toml``).
-PRESETS = ("quick", "paper")
+PRESETS = ("quick", "paper", "reference")
 
 _FORCE_KINDS = tuple(FORCE_KINDS)  # in the order of forcespace.snapshot.FORCE_KINDS
 #: Keywords of :func:`forcespace.simulate` that ``[simulation.extra]`` may set besides the engine's.

@@ -149,6 +149,7 @@ def _snapshot_from(d: dict, stress: float, mu_f: float, repulsion: bool) -> Snap
         d["contact_state"],
         velocities=d["velocities"],
         angular_velocities=d["angular_velocities"],
+        contact_dashpot=d["dashpot"],
         strain=d["strain"],
         shear_rate=d["shear_rate"],
         stress=stress,

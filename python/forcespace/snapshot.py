@@ -13,6 +13,9 @@ or a user's own contact network):
   opposite on i) in units of F0, for the kinds in :data:`FORCE_KINDS`. Missing kinds are absent.
 * ``contact_state`` (M,) int8: 0 no contact, 1 frictionless contact, 2 sticking, 3 sliding
   (LF_DEM's code).
+* optional ``contact_dashpot`` (M, 2): the contact dashpot's part of ``contact_normal +
+  contact_tangential`` (force of i on j, F0; zero for pairs not in contact): the springs' part
+  is the difference. Not a force kind of its own (it is already in the contact kinds).
 * optional ``velocities`` (N, 2) and ``angular_velocities`` (N,), in F0/(6πη0a) and
   F0/(6πη0a²); ``strain`` (γ), ``shear_rate`` (γ̇, in F0/(6πη0a²)), ``stress`` (σ_xy target, σ0).
 
@@ -68,6 +71,7 @@ class Snapshot:
     shear_rate: float = float("nan")
     stress: float = float("nan")
     meta: dict = field(default_factory=dict)
+    contact_dashpot: np.ndarray | None = None
 
     @classmethod
     def from_arrays(
@@ -81,6 +85,7 @@ class Snapshot:
         *,
         velocities=None,
         angular_velocities=None,
+        contact_dashpot=None,
         strain: float = 0.0,
         shear_rate: float = float("nan"),
         stress: float = float("nan"),
@@ -158,6 +163,9 @@ class Snapshot:
         om = None if angular_velocities is None else _float_array(angular_velocities, "angular_velocities", ())
         if om is not None and om.shape[0] != n:
             raise ParameterError(f"angular_velocities must have length {n}, got {om.shape[0]}")
+        dash = None if contact_dashpot is None else _float_array(contact_dashpot, "contact_dashpot", (2,))
+        if dash is not None and dash.shape[0] != pr.shape[0]:
+            raise ParameterError(f"contact_dashpot must have {pr.shape[0]} rows (one per pair), got {dash.shape[0]}")
         return cls(
             pos,
             rad,
@@ -171,6 +179,7 @@ class Snapshot:
             float(shear_rate),
             float(stress),
             dict(meta or {}),
+            dash,
         )
 
     @property

@@ -27,7 +27,8 @@ def write_snapshot(group: h5py.Group, snapshot: Snapshot, name: str) -> h5py.Gro
     Layout: datasets ``positions`` (N, 2) [a], ``radii`` (N,) [a], ``cell_matrix`` (2, 2) [a]
     (columns are the lattice vectors), ``pairs`` (M, 2) [1], ``forces/<kind>`` (M, 2) [F0] (force
     of i on j, one dataset per kind present), ``contact_state`` (M,) [1], optional
-    ``velocities`` (N, 2) [F0/(6πη0a)] and ``angular_velocities`` (N,) [F0/(6πη0a²)];
+    ``velocities`` (N, 2) [F0/(6πη0a)], ``angular_velocities`` (N,) [F0/(6πη0a²)] and
+    ``contact_dashpot`` (M, 2) [F0] (the dashpot part of the contact forces);
     attributes ``strain`` [1], ``shear_rate`` [F0/(6πη0a²)], ``stress`` [σ0] (their units in
     attribute ``scalar_units``), ``meta`` (JSON) and ``record = "snapshot"``.
     """
@@ -54,6 +55,8 @@ def write_snapshot(group: h5py.Group, snapshot: Snapshot, name: str) -> h5py.Gro
         UNITS["dimensionless"],
         codes="0 none, 1 frictionless, 2 sticking, 3 sliding",
     )
+    if snapshot.contact_dashpot is not None:
+        io.write_array(g, "contact_dashpot", snapshot.contact_dashpot, "F0")
     if snapshot.velocities is not None:
         io.write_array(g, "velocities", snapshot.velocities, UNITS["velocity"])
     if snapshot.angular_velocities is not None:
@@ -92,7 +95,11 @@ def read_snapshot(group: h5py.Group) -> Snapshot:
                 raise ResultsFileError(f"{fname}: {group.name}/forces/{kind} is in {u!r}, expected 'F0'")
             forces[kind] = arr
     opt = {}
-    for key, unit in (("velocities", UNITS["velocity"]), ("angular_velocities", UNITS["angular_velocity"])):
+    for key, unit in (
+        ("velocities", UNITS["velocity"]),
+        ("angular_velocities", UNITS["angular_velocity"]),
+        ("contact_dashpot", "F0"),
+    ):
         if key in group:
             arr, u = io.read_array(group, key)
             if u != unit:

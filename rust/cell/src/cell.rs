@@ -199,22 +199,30 @@ impl Cell {
     }
 
     /// The exact minimum image of a difference `d = x_j − x_i`: the shortest `d + n_a a + n_b b`
-    /// over all integers, and the offset `n`. Exact for every cell shape.
+    /// over all integers, and the offset `n`. Exact for every cell shape. Ties (images of equal
+    /// length to 1e-12 relative, e.g. `d` exactly half a box) go to the image with the shortest
+    /// shift `|n_a a + n_b b|`, which makes the map odd: `minimum_image(−d) = −minimum_image(d)`,
+    /// so a pair gives opposite vectors seen from either end.
     pub fn minimum_image(&self, d: Vec2) -> (Vec2, [i32; 2]) {
         let t = self.to_reduced_fractional(d);
         let (r0, r1) = (t.x.round(), t.y.round());
         let mut best = d;
         let mut best_m = [0i64, 0];
         let mut best_n2 = f64::INFINITY;
+        let mut best_shift = f64::INFINITY;
         for da in -1..=1 {
             for db in -1..=1 {
                 let m = Vec2::new(-(r0 + da as f64), -(r1 + db as f64));
-                let c = d + self.reduced_to_cartesian(m);
+                let shift = self.reduced_to_cartesian(m);
+                let c = d + shift;
                 let n2 = c.norm_squared();
-                if n2 < best_n2 {
+                let tie = (n2 - best_n2).abs() <= 1e-12 * n2.max(best_n2);
+                let s2 = shift.norm_squared();
+                if (n2 < best_n2 && !tie) || (tie && s2 < best_shift) {
                     best_n2 = n2;
                     best = c;
                     best_m = [m.x as i64, m.y as i64];
+                    best_shift = s2;
                 }
             }
         }

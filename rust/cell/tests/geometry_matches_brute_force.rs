@@ -58,6 +58,16 @@ proptest! {
     }
 
     #[test]
+    fn minimum_image_is_odd_even_at_ties(cell in any_cell(), s in -3.0f64..3.0, t in -3.0f64..3.0, half in 0usize..4) {
+        // Random differences and differences exactly half a lattice vector away (ties).
+        let f = match half { 0 => Vec2::new(s, t), 1 => Vec2::new(0.5, t), 2 => Vec2::new(s, 0.5), _ => Vec2::new(0.5, 0.5) };
+        let d = cell.to_cartesian(f);
+        let (a, _) = cell.minimum_image(d);
+        let (b, _) = cell.minimum_image(-d);
+        prop_assert!((a + b).norm() <= 1e-12 * (1.0 + a.norm()), "m(d) = {a:?}, m(-d) = {b:?}");
+    }
+
+    #[test]
     fn cell_list_pairs_equal_brute_force(
         cell in any_cell(),
         fr in prop::collection::vec((0.0f64..1.0, 0.0f64..1.0), 2..60),

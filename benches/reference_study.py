@@ -1,0 +1,136 @@
+"""Run the simulations of the reference study (the ``reference`` preset) point by point, with the
+pipeline's own simulation stage (same seeds, same snapshot strains, same keywords as
+``forcespace pipeline --preset reference``), resumably, and report each point's state.
+
+    python benches/reference_study.py run --out runs/ref [--workers 2] [--max-wall-s 3600] \\
+        [--point 0.76 10 ...] [--order cost|grid]
+    python benches/reference_study.py status --out runs/ref
+
+Each point is ``OUT/points/<point>.h5`` (the pipeline's layout) with a checkpoint every strain
+unit; rerunning continues every unfinished point. ``--max-wall-s`` ends a call of one point
+after that many seconds (outcome ``wall_limit``, resumable), so that no single slow point holds
+a worker for the whole session; ``--point`` restricts the run to given points, in the order
+given. The wall time, steps and outcome of every call are logged in ``OUT/log.jsonl``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+
+def _cfg():
+    from forcespace.config import load_config
+
+    return load_config(preset="reference")
+
+
+def _ctx(cfg, phi, sigma):
+    from forcespace.pipeline.runner import point_seed
+
+    return {"phi": phi, "sigma": sigma, "seed": point_seed(cfg.study.seed, phi, sigma), "input_file": ""}
+
+
+def run_point(job):
+    phi, sigma, out, max_wall_s = job
+    import dataclasses
+
+    from forcespace import io
+    from forcespace.pipeline.runner import point_path
+    from forcespace.pipeline.stages import run_simulation
+
+    cfg = _cfg()
+    if max_wall_s:
+        extra = dict(cfg.simulation.extra, max_wall_s=max_wall_s)
+        cfg = dataclasses.replace(cfg, simulation=dataclasses.replace(cfg.simulation, extra=extra))
+    path = point_path(out, phi, sigma)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not path.exists():
+        with io.open_results(path, "a"):
+            pass
+    t0 = time.perf_counter()
+    res = run_simulation(cfg, path, _ctx(cfg, phi, sigma))
+    wall = time.perf_counter() - t0
+    with io.open_results(path, "r") as f:
+        g = io.point_group(f, phi, sigma)["simulation"]
+        ck = g["checkpoint"].attrs
+        strain, steps = float(ck["strain"]), int(ck["step"])
+    rec = {"phi": phi, "sigma": sigma, "wall_s": wall, "outcome": res["outcome"], "strain": strain, "steps": steps,
+           "time": time.strftime("%Y-%m-%dT%H:%M:%S")}
+    with open(Path(out) / "log.jsonl", "a") as log:
+        log.write(json.dumps(rec) + "\n")
+    return rec
+
+
+def _state(out, phi, sigma):
+    from forcespace import io
+    from forcespace.pipeline.runner import point_path
+
+    path = point_path(out, phi, sigma)
+    if not path.exists():
+        return None
+    try:
+        with io.open_results(path, "r") as f:
+            g = io.point_group(f, phi, sigma)["simulation"]
+            return {"outcome": io.read_attrs(g).get("outcome", "?"), "strain": float(g["checkpoint"].attrs["strain"])}
+    except (KeyError, OSError):
+        return None
+
+
+# Rough cost order (cheap first): stresses then area fractions ascending; the points of the
+# simulator's steady-state table (issue 12) first of all.
+FIRST = [(0.76, 1.0), (0.76, 10.0), (0.78, 1.0), (0.78, 10.0), (0.76, 100.0), (0.78, 100.0)]
+
+
+def cmd_run(a):
+    cfg = _cfg()
+    points = [tuple(p) for p in a.point] if a.point else [(phi, s) for phi in cfg.study.phi for s in cfg.study.sigma]
+    if not a.point and a.order == "cost":
+        points = [p for p in FIRST if p in points] + sorted((p for p in points if p not in FIRST), key=lambda p: (p[1], p[0]))
+    todo = []
+    for phi, s in points:
+        st = _state(a.out, phi, s)
+        if st and st["outcome"] in ("finished", "jammed", "stalled"):
+            continue
+        todo.append((phi, s, str(a.out), a.max_wall_s))
+    print(f"{len(todo)} points to run", flush=True)
+    with ProcessPoolExecutor(a.workers) as ex:
+        futs = {ex.submit(run_point, j): j for j in todo}
+        for fu in as_completed(futs):
+            try:
+                print(json.dumps(fu.result()), flush=True)
+            except Exception as e:  # report and go on with the other points
+                print(f"point {futs[fu][:2]} failed: {e!r}", flush=True)
+
+
+def cmd_status(a):
+    cfg = _cfg()
+    for phi in cfg.study.phi:
+        row = []
+        for s in cfg.study.sigma:
+            st = _state(a.out, phi, s)
+            row.append("      -     " if st is None else f"{st['outcome'][:8]:>8} {st['strain']:5.2f}")
+        print(f"{phi:.2f}: " + " | ".join(row))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run")
+    r.add_argument("--out", type=Path, required=True)
+    r.add_argument("--workers", type=int, default=max(1, os.cpu_count() or 1))
+    r.add_argument("--max-wall-s", type=float, default=None)
+    r.add_argument("--point", nargs=2, type=float, action="append", default=[], metavar=("PHI", "SIGMA"))
+    r.add_argument("--order", choices=["cost", "grid"], default="cost")
+    s = sub.add_parser("status")
+    s.add_argument("--out", type=Path, required=True)
+    a = ap.parse_args()
+    (cmd_run if a.cmd == "run" else cmd_status)(a)
+
+
+if __name__ == "__main__":
+    main()
