@@ -37,21 +37,22 @@ def _ctx(cfg, phi, sigma):
 
 def run_point(job):
     phi, sigma, out, max_wall_s = job
-    import dataclasses
+    import copy
 
     from forcespace import io
+    from forcespace.config import Config
     from forcespace.pipeline.runner import point_path
     from forcespace.pipeline.stages import run_simulation
 
     cfg = _cfg()
-    if max_wall_s:
-        extra = dict(cfg.simulation.extra, max_wall_s=max_wall_s)
-        cfg = dataclasses.replace(cfg, simulation=dataclasses.replace(cfg.simulation, extra=extra))
+    if max_wall_s:  # a limit of this call, not part of the configuration (nor of its hash)
+        data = copy.deepcopy(cfg.data)
+        data["simulation"]["extra"]["max_wall_s"] = max_wall_s
+        cfg = Config(data, cfg.source)
     path = point_path(out, phi, sigma)
     path.parent.mkdir(parents=True, exist_ok=True)
-    if not path.exists():
-        with io.open_results(path, "a"):
-            pass
+    with io.open_results(path, "a") as f:
+        io.point_group(f, phi, sigma, create=True)
     t0 = time.perf_counter()
     res = run_simulation(cfg, path, _ctx(cfg, phi, sigma))
     wall = time.perf_counter() - t0
