@@ -6,9 +6,9 @@
 //! numpy brute force is `benches/g2.py`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use forcespace_analysis::g2::{BinGrid, pair_histogram, pair_histogram_brute_force};
 use forcespace_benches::uniform_points;
 use forcespace_cell::{Cell, Vec2};
-use forcespace_analysis::g2::{BinGrid, pair_histogram, pair_histogram_brute_force};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {

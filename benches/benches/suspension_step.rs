@@ -9,8 +9,8 @@
 //! results bitwise identical.
 //! Run: `cargo bench -p forcespace-benches --bench suspension_step`.
 
-use criterion::{criterion_group, criterion_main, Criterion};
-use forcespace_suspension::{initial_state, random_packing, Integrator, Params, Simulation, Stiffness};
+use criterion::{Criterion, criterion_group, criterion_main};
+use forcespace_suspension::{Integrator, Params, Simulation, Stiffness, initial_state, random_packing};
 
 fn make(n: usize, threads: usize) -> Simulation {
     let p = random_packing(n, 0.78, 1, 5e-3).expect("packing");
@@ -27,29 +27,43 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("suspension_step");
     g.sample_size(20);
     let threads: Vec<usize> = std::env::var("FORCESPACE_BENCH_THREADS")
-        .map(|v| v.split(',').map(|t| t.trim().parse().expect("FORCESPACE_BENCH_THREADS: comma-separated counts")).collect())
+        .map(|v| {
+            v.split(',').map(|t| t.trim().parse().expect("FORCESPACE_BENCH_THREADS: comma-separated counts")).collect()
+        })
         .unwrap_or_else(|_| vec![1, 2]);
     for &n in &[500usize, 2000] {
-      for &th in &threads {
-        let mut s = make(n, th);
-        let t0 = s.timings.as_array();
-        let st0 = s.state();
-        let (steps0, strain0) = (st0.step, st0.strain);
-        g.bench_function(format!("step_n{n}_phi0.78_sigma10_euler_threads{th}"), |b| b.iter(|| s.step().expect("step")));
-        let t = s.timings.as_array();
-        let steps = (s.state().step - steps0) as f64;
-        let strain_per_step = (s.state().strain - strain0) / steps;
-        let parts: Vec<f64> = (0..5).map(|k| (t[k] - t0[k]) / steps * 1e3).collect();
-        let total: f64 = parts.iter().sum();
-        let (nnz, lnnz) = s.matrix_sizes();
-        println!(
-            "N={n}, threads {th}: per step {total:.3} ms = search+symbolic {:.3} | assembly {:.3} | factorization {:.3} ({:.0}%) | solves {:.3} ({:.0}%) | rest {:.3}; \
+        for &th in &threads {
+            let mut s = make(n, th);
+            let t0 = s.timings.as_array();
+            let st0 = s.state();
+            let (steps0, strain0) = (st0.step, st0.strain);
+            g.bench_function(format!("step_n{n}_phi0.78_sigma10_euler_threads{th}"), |b| {
+                b.iter(|| s.step().expect("step"))
+            });
+            let t = s.timings.as_array();
+            let steps = (s.state().step - steps0) as f64;
+            let strain_per_step = (s.state().strain - strain0) / steps;
+            let parts: Vec<f64> = (0..5).map(|k| (t[k] - t0[k]) / steps * 1e3).collect();
+            let total: f64 = parts.iter().sum();
+            let (nnz, lnnz) = s.matrix_sizes();
+            println!(
+                "N={n}, threads {th}: per step {total:.3} ms = search+symbolic {:.3} | assembly {:.3} | factorization {:.3} ({:.0}%) | solves {:.3} ({:.0}%) | rest {:.3}; \
              {:.0} steps/s, {:.3} strain units per wall-minute over the {steps} steps run \
              (mean strain per step {strain_per_step:.3e}); \
              matrix nnz {nnz}, factor nnz {lnnz}, symbolic analyses {} over {} steps",
-            parts[0], parts[1], parts[2], 100.0 * parts[2] / total, parts[3], 100.0 * parts[3] / total, parts[4], 1e3 / total, 6e4 / total * strain_per_step, s.rebuilds, s.state().step
-        );
-      }
+                parts[0],
+                parts[1],
+                parts[2],
+                100.0 * parts[2] / total,
+                parts[3],
+                100.0 * parts[3] / total,
+                parts[4],
+                1e3 / total,
+                6e4 / total * strain_per_step,
+                s.rebuilds,
+                s.state().step
+            );
+        }
     }
     g.finish();
 }

@@ -15,7 +15,13 @@ const NV: usize = 3000;
 fn potential() -> Potential {
     // A g2-like well (Eq. 18 shape scale ~0.1), hard core and Fermi cut-off as in the paper,
     // truncated at 10.
-    Potential::new(Shape::AnisotropicGaussian { amplitude: -2.0, w1: 0.15, w2: 0.06, theta: 0.6 }, Some(0.02), Some((8.0, 3.0)), 10.0).unwrap()
+    Potential::new(
+        Shape::AnisotropicGaussian { amplitude: -2.0, w1: 0.15, w2: 0.06, theta: 0.6 },
+        Some(0.02),
+        Some((8.0, 3.0)),
+        10.0,
+    )
+    .unwrap()
 }
 
 fn sim(mode: SweepMode) -> Simulation {
@@ -55,7 +61,9 @@ fn bench(c: &mut Criterion) {
     for threads in [1usize, 2] {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         let mut s = sim(SweepMode::Checkerboard);
-        g.bench_function(format!("checkerboard_{threads}_threads"), |b| b.iter(|| pool.install(|| s.run(1, 1, false, u64::MAX, &mut |_| true))));
+        g.bench_function(format!("checkerboard_{threads}_threads"), |b| {
+            b.iter(|| pool.install(|| s.run(1, 1, false, u64::MAX, &mut |_| true)))
+        });
     }
     let mut s = sim(SweepMode::Sequential);
     g.bench_function("sequential_1_thread", |b| b.iter(|| s.run(1, 1, false, u64::MAX, &mut |_| true)));

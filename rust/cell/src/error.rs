@@ -29,7 +29,9 @@ pub enum CellError {
     },
     /// The cut-off exceeds half the smallest perpendicular width of the cell, where pairs could
     /// see two images of each other.
-    #[error("cutoff = {cutoff} is larger than half the smallest perpendicular width of the cell ({max}); allowed range 0 < cutoff <= {max}")]
+    #[error(
+        "cutoff = {cutoff} is larger than half the smallest perpendicular width of the cell ({max}); allowed range 0 < cutoff <= {max}"
+    )]
     CutoffTooLarge {
         /// The requested cut-off.
         cutoff: f64,

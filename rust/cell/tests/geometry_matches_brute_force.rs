@@ -171,10 +171,7 @@ fn invalid_cells_and_cutoffs_are_refused() {
     assert!(matches!(err, CellError::CutoffTooLarge { .. }));
     assert!(err.to_string().contains("cutoff"));
     assert!(matches!(CellList::new(&cell, -1.0, &[]), Err(CellError::NotPositive { .. })));
-    assert!(matches!(
-        CellList::new(&cell, 1.0, &[Vec2::new(f64::NAN, 0.0)]),
-        Err(CellError::NonFinite { .. })
-    ));
+    assert!(matches!(CellList::new(&cell, 1.0, &[Vec2::new(f64::NAN, 0.0)]), Err(CellError::NonFinite { .. })));
 }
 
 #[test]

@@ -5,7 +5,7 @@
 //! `cargo run --release -p forcespace-suspension --example fill_stats -- N`
 use forcespace_cell::{Cell, CellList};
 use forcespace_suspension::block_cholesky::BlockCholesky;
-use forcespace_suspension::{random_packing, Params};
+use forcespace_suspension::{Params, random_packing};
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let n: usize = args.get(1).map(|a| a.parse().expect("N: a positive integer")).unwrap_or(500);
@@ -15,21 +15,31 @@ fn main() {
     let params = Params::new(1.0);
     let (reach, skin) = (1.0 + 0.5 * params.h_max, params.skin);
     let list = CellList::new(&cell, 2.0 * 1.4 * reach + skin, &p.positions).unwrap();
-    let pairs: Vec<(usize, usize)> = list.pairs().into_iter()
+    let pairs: Vec<(usize, usize)> = list
+        .pairs()
+        .into_iter()
         .filter(|q| q.r < (p.radii[q.i] + p.radii[q.j]) * reach + skin)
-        .map(|q| (q.i.min(q.j), q.i.max(q.j))).collect();
+        .map(|q| (q.i.min(q.j), q.i.max(q.j)))
+        .collect();
     let t = std::time::Instant::now();
     let c = BlockCholesky::new(n, &pairs).unwrap();
-    println!("symbolic {:.2} ms, pairs {}", t.elapsed().as_secs_f64()*1e3, pairs.len());
+    println!("symbolic {:.2} ms, pairs {}", t.elapsed().as_secs_f64() * 1e3, pairs.len());
     let cc = c.column_counts();
     let fl: Vec<f64> = cc.iter().map(|&k| (k * k) as f64).collect();
     let tot: f64 = fl.iter().sum();
     let nnz: usize = cc.iter().sum();
     println!("L: {nnz} off-diagonal blocks, {:.1} per column, work {tot:.0} block products", nnz as f64 / n as f64);
     for m in [10, 20, 30, 40, 60, 80, 120, 200] {
-        if m > n { break; }
+        if m > n {
+            break;
+        }
         let tail: f64 = fl[n - m..].iter().sum();
         let tail_nnz: usize = cc[n - m..].iter().sum();
-        println!("last {m:4} columns: {:.1}% of the work, {} blocks in them (dense trailing triangle: {})", 100.0 * tail / tot, tail_nnz, m * (m - 1) / 2);
+        println!(
+            "last {m:4} columns: {:.1}% of the work, {} blocks in them (dense trailing triangle: {})",
+            100.0 * tail / tot,
+            tail_nnz,
+            m * (m - 1) / 2
+        );
     }
 }

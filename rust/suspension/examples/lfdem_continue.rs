@@ -1,6 +1,6 @@
 use forcespace_cell::{Cell, Vec2};
-use forcespace_suspension::pair::PairBlocks;
 use forcespace_suspension::dashpot::{affine_forcing, relaxation_resistance};
+use forcespace_suspension::pair::PairBlocks;
 use forcespace_suspension::*;
 use std::path::PathBuf;
 const NAME: &str = "D2N500VF0.78Bidi1.4_0.5Square_1__params_stress10r_shear";
@@ -42,7 +42,6 @@ fn snapshots(text: &str) -> Vec<Snap> {
     out
 }
 
-
 fn main() {
     let reconstruct = std::env::args().nth(1).map(|a| a == "stretch").unwrap_or(false);
     let strain_add: f64 = std::env::args().nth(2).map(|a| a.parse().unwrap()).unwrap_or(0.25);
@@ -62,7 +61,9 @@ fn main() {
     if reconstruct {
         for r in &int.rows {
             let (i, j, state) = (r[0] as usize, r[1] as usize, r[2]);
-            if state == 0.0 { continue; }
+            if state == 0.0 {
+                continue;
+            }
             let (d, _) = cell.minimum_image(x[j] - x[i]);
             let n = Vec2::new(r[3], r[5]) / (r[3] * r[3] + r[5] * r[5]).sqrt();
             let half = 0.5 * (radii[i] + radii[j]);
@@ -88,7 +89,13 @@ fn main() {
     let eta: f64 = recs.iter().map(|r| r.eta).sum::<f64>() / m;
     let pr: f64 = recs.iter().map(|r| r.pressure).sum::<f64>() / m;
     let z: f64 = recs.iter().map(|r| r.z).sum::<f64>() / m;
-    println!("stretch reconstructed: {reconstruct}; rows {m}; first eta {:.1}; mean eta {eta:.1}, P {pr:.2}, Z {z:.3}; steps {}", recs[0].eta, sim.state().step);
-    for r in recs.iter().step_by(2) { print!("{:.0} ", r.eta); }
+    println!(
+        "stretch reconstructed: {reconstruct}; rows {m}; first eta {:.1}; mean eta {eta:.1}, P {pr:.2}, Z {z:.3}; steps {}",
+        recs[0].eta,
+        sim.state().step
+    );
+    for r in recs.iter().step_by(2) {
+        print!("{:.0} ", r.eta);
+    }
     println!();
 }

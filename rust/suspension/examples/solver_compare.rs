@@ -3,8 +3,8 @@
 //! sheared state at φ = 0.78, σ = 10σ0.
 //! `cargo run --release -p forcespace-suspension --example solver_compare -- N`
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, CholeskySymbolicParams, SymmetricOrdering};
 use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::cholesky::{CholeskySymbolicParams, SymmetricOrdering, factorize_symbolic_cholesky};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 use forcespace_cell::{Cell, CellList};
@@ -32,7 +32,8 @@ fn main() {
         Err(_) => forcespace_suspension::block_cholesky::DenseTail::Auto,
     };
     let mut sys = BlockSystem::with_dense_tail(n, &pairs, 3, tail).unwrap();
-    let mut sys_off = BlockSystem::with_dense_tail(n, &pairs, 3, forcespace_suspension::block_cholesky::DenseTail::Off).unwrap();
+    let mut sys_off =
+        BlockSystem::with_dense_tail(n, &pairs, 3, forcespace_suspension::block_cholesky::DenseTail::Off).unwrap();
     let mut diag = vec![[[0.0; 3]; 3]; n];
     let mut off = vec![[[0.0; 3]; 3]; pairs.len()];
     for (k, &a) in r.iter().enumerate() {
@@ -79,8 +80,13 @@ fn main() {
     }
     let t_off = t.elapsed().as_secs_f64() / reps as f64;
     let d_off: f64 = x.iter().zip(&x_off).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
-    println!("N={n}: block with dense tail ({} block columns) {:.3} ms, all sparse {:.3} ms (ratio {:.2}); max |dx| {d_off:.1e}",
-             sys.dense_tail(), t_block * 1e3, t_off * 1e3, t_off / t_block);
+    println!(
+        "N={n}: block with dense tail ({} block columns) {:.3} ms, all sparse {:.3} ms (ratio {:.2}); max |dx| {d_off:.1e}",
+        sys.dense_tail(),
+        t_block * 1e3,
+        t_off * 1e3,
+        t_off / t_block
+    );
     // faer: upper triangle in CSC.
     let dim = 3 * n;
     let mut cols: Vec<Vec<(usize, f64)>> = vec![Vec::new(); dim];
@@ -108,10 +114,21 @@ fn main() {
         cp.push(ri.len());
     }
     let sym = SymbolicSparseColMatRef::new_checked(dim, dim, &cp, None, &ri);
-    for (name, thr) in [("simplicial", SupernodalThreshold::FORCE_SIMPLICIAL), ("supernodal", SupernodalThreshold::FORCE_SUPERNODAL), ("auto", SupernodalThreshold::AUTO)] {
-        let sy = factorize_symbolic_cholesky(sym, Side::Upper, SymmetricOrdering::Amd,
-            CholeskySymbolicParams { supernodal_flop_ratio_threshold: thr, ..Default::default() }).unwrap();
-        let req = sy.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()).or(sy.solve_in_place_scratch::<f64>(3, Par::Seq));
+    for (name, thr) in [
+        ("simplicial", SupernodalThreshold::FORCE_SIMPLICIAL),
+        ("supernodal", SupernodalThreshold::FORCE_SUPERNODAL),
+        ("auto", SupernodalThreshold::AUTO),
+    ] {
+        let sy = factorize_symbolic_cholesky(
+            sym,
+            Side::Upper,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams { supernodal_flop_ratio_threshold: thr, ..Default::default() },
+        )
+        .unwrap();
+        let req = sy
+            .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
+            .or(sy.solve_in_place_scratch::<f64>(3, Par::Seq));
         let mut buf = MemBuffer::new(req);
         let mut lv = vec![0.0; sy.len_val()];
         let a = SparseColMatRef::new(sym, &v);
@@ -119,11 +136,31 @@ fn main() {
         let mut xr = b.clone();
         for _ in 0..reps {
             xr.copy_from_slice(&b);
-            let llt = sy.factorize_numeric_llt(&mut lv, a, Side::Upper, Default::default(), Par::Seq, MemStack::new(&mut buf), Default::default()).unwrap();
-            llt.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(&mut xr, dim, 3), Par::Seq, MemStack::new(&mut buf));
+            let llt = sy
+                .factorize_numeric_llt(
+                    &mut lv,
+                    a,
+                    Side::Upper,
+                    Default::default(),
+                    Par::Seq,
+                    MemStack::new(&mut buf),
+                    Default::default(),
+                )
+                .unwrap();
+            llt.solve_in_place_with_conj(
+                Conj::No,
+                MatMut::from_column_major_slice_mut(&mut xr, dim, 3),
+                Par::Seq,
+                MemStack::new(&mut buf),
+            );
         }
         let tf = t.elapsed().as_secs_f64() / reps as f64;
         let diff: f64 = x.iter().zip(&xr).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
-        println!("N={n}: block {:.3} ms; faer {name} {:.3} ms (ratio {:.2}); max |dx| {diff:.1e}", t_block * 1e3, tf * 1e3, tf / t_block);
+        println!(
+            "N={n}: block {:.3} ms; faer {name} {:.3} ms (ratio {:.2}); max |dx| {diff:.1e}",
+            t_block * 1e3,
+            tf * 1e3,
+            tf / t_block
+        );
     }
 }

@@ -44,7 +44,19 @@ fn main() {
     println!(
         "N={n} phi={phi} sigma={stress} {integ} kn={kn} {:?} {:?} threads={}: {out:?} strain {:.3} in {} steps, {el:.2} s -> {:.1} steps/s, {:.3} strain/wall-minute; \
          split: search+symbolic {:.0}%, assembly {:.0}%, factorization {:.0}%, solves {:.0}%, rest {:.0}%; symbolic analyses {}, matrix sizes {:?}",
-        sim.params().dashpot, sim.params().dt_rule, sim.params().threads, st.strain, st.step, st.step as f64 / el, st.strain / el * 60.0,
-        100.0 * tm[0] / tot, 100.0 * tm[1] / tot, 100.0 * tm[2] / tot, 100.0 * tm[3] / tot, 100.0 * tm[4] / tot, sim.rebuilds, sim.matrix_sizes()
+        sim.params().dashpot,
+        sim.params().dt_rule,
+        sim.params().threads,
+        st.strain,
+        st.step,
+        st.step as f64 / el,
+        st.strain / el * 60.0,
+        100.0 * tm[0] / tot,
+        100.0 * tm[1] / tot,
+        100.0 * tm[2] / tot,
+        100.0 * tm[3] / tot,
+        100.0 * tm[4] / tot,
+        sim.rebuilds,
+        sim.matrix_sizes()
     );
 }

@@ -36,7 +36,9 @@ pub enum SimError {
         gap: f64,
     },
     /// The random packing could not reach the requested area fraction.
-    #[error("phi = {phi} could not be reached by the random packing (reached {reached:.4}); allowed range 0 < phi <= {max} (random bidisperse packing limit of the generator)")]
+    #[error(
+        "phi = {phi} could not be reached by the random packing (reached {reached:.4}); allowed range 0 < phi <= {max} (random bidisperse packing limit of the generator)"
+    )]
     PackingFailed {
         /// Requested φ.
         phi: f64,
@@ -50,7 +52,9 @@ pub enum SimError {
     Cell(#[from] forcespace_cell::CellError),
     /// The box is too small for the interaction range (at least one periodic image of a
     /// particle would be within range of it).
-    #[error("n = {n}: the box (half width {half_width:.3} a) is too small for the interaction range {range:.3} a; use more particles")]
+    #[error(
+        "n = {n}: the box (half width {half_width:.3} a) is too small for the interaction range {range:.3} a; use more particles"
+    )]
     BoxTooSmall {
         /// Particles.
         n: usize,
@@ -68,7 +72,9 @@ pub enum SimError {
         detail: String,
     },
     /// The resistance matrix could not be factorized (not numerically positive definite).
-    #[error("Cholesky factorization failed at step {step}, strain {strain}: worst pair ({i}, {j}) with reduced gap {gap:.3e} ({detail})")]
+    #[error(
+        "Cholesky factorization failed at step {step}, strain {strain}: worst pair ({i}, {j}) with reduced gap {gap:.3e} ({detail})"
+    )]
     Factorization {
         /// Step number.
         step: u64,

@@ -15,10 +15,10 @@
 //! every thread count.
 
 use crate::error::SimError;
-use crate::interaction::{evaluate_pair, PairEval};
+use crate::interaction::{PairEval, evaluate_pair};
 use crate::params::Params;
 use crate::solver::BlockSystem;
-use crate::stress::{add_scaled, Sym2};
+use crate::stress::{Sym2, add_scaled};
 use forcespace_cell::{Cell, Vec2};
 use rayon::prelude::*;
 
@@ -170,6 +170,10 @@ pub fn drag(a: f64) -> [f64; 3] {
     [a, a, 4.0 / 3.0 * a * a * a]
 }
 
+/// What [`assemble`] returns: every pattern pair, the right-hand sides at γ̇ = 1, and the worst
+/// (smallest-gap) pair `(i, j, h)` for error messages.
+pub type Assembled = (Vec<PairEval>, Rhs, (usize, usize, f64));
+
 /// Evaluates every pattern pair at positions `x` (strain `strain`, stretches `stretch`,
 /// stiffness `kn`) and assembles R_FU into `sys` and the right-hand sides at γ̇ = 1. Returns
 /// the pairs, the right-hand sides and the worst (smallest-gap) pair `(i, j, h)`.
@@ -180,7 +184,7 @@ pub fn assemble(
     strain: f64,
     stretch: &[Option<Vec2>],
     kn: f64,
-) -> Result<(Vec<PairEval>, Rhs, (usize, usize, f64)), SimError> {
+) -> Result<Assembled, SimError> {
     let cell = Cell::lees_edwards(ctx.lx, ctx.ly, strain)?;
     let radii = ctx.radii;
     let pairs = ctx.map_pairs(|k| {

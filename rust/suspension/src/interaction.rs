@@ -15,7 +15,7 @@ use crate::pair::{self, PairBlocks};
 use crate::params::{Dashpot, Params, RotationStresslet};
 use crate::repulsion;
 use crate::resistance::{PairResistance, Singular};
-use crate::stress::{virial, Sym2};
+use crate::stress::{Sym2, virial};
 use forcespace_cell::{Cell, Vec2};
 
 /// Which hydrodynamic model acts on a pair.
@@ -115,11 +115,7 @@ impl PairEval {
 
     /// Virial stress of the repulsion (F0·a).
     pub fn repulsion_stress(&self) -> Sym2 {
-        if self.f_rep > 0.0 {
-            virial(self.d, self.f_rep * self.n).map(|v| -v)
-        } else {
-            [0.0; 3]
-        }
+        if self.f_rep > 0.0 { virial(self.d, self.f_rep * self.n).map(|v| -v) } else { [0.0; 3] }
     }
 
     /// Spring force and torque on i (contact column of the right-hand side); on j the force
@@ -161,7 +157,9 @@ pub fn evaluate_pair(
         (PairModel::Lubrication, PairResistance::new(ai, aj, Singular::at(h, params.delta)))
     } else {
         match params.dashpot {
-            Dashpot::Lubrication => (PairModel::FrozenLubrication, PairResistance::new(ai, aj, Singular::at(h, params.delta))),
+            Dashpot::Lubrication => {
+                (PairModel::FrozenLubrication, PairResistance::new(ai, aj, Singular::at(h, params.delta)))
+            }
             Dashpot::Relaxation { time } => {
                 (PairModel::RelaxationDashpot, dashpot::relaxation_resistance(ai, aj, kn, time, params.delta))
             }

@@ -16,6 +16,9 @@
 //! required by the reciprocal theorem); LF_DEM uses YM in that place
 //! ([`RotationStresslet::Ym`] reproduces it).
 #![warn(missing_docs)]
+// 3×3 block kernels index several arrays by the same component index: explicit index loops read
+// as the formulas do.
+#![allow(clippy::needless_range_loop)]
 
 pub mod block_cholesky;
 pub mod contact;
@@ -34,8 +37,8 @@ pub mod stress;
 pub mod timestep;
 
 pub use error::SimError;
-pub use packing::{random_packing, Packing};
 pub use eval::{Eval, StressParts, Timings};
+pub use packing::{Packing, random_packing};
 pub use params::{Dashpot, DtRule, Integrator, Params, RotationStresslet, Stiffness};
 pub use sim::{Outcome, Record, Simulation, Snapshot, State};
 pub use solver::SolverError;

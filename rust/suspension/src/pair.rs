@@ -132,10 +132,7 @@ pub fn velocity_stresslet(r: &PairResistance, n: Vec2, qi: [f64; 3], qj: [f64; 3
         RotationStresslet::Yh => &r.yh,
         RotationStresslet::Ym => &r.ym,
     };
-    for (q, xg, yg, yh) in [
-        (qi, on_i(&r.xg), on_i(&r.yg), on_i(rc)),
-        (qj, on_j(&r.xg), on_j(&r.yg), on_j(rc)),
-    ] {
+    for (q, xg, yg, yh) in [(qi, on_i(&r.xg), on_i(&r.yg), on_i(rc)), (qj, on_j(&r.xg), on_j(&r.yg), on_j(rc))] {
         let u = Vec2::new(q[0], q[1]);
         let nu = n.dot(&u);
         add_nn_traceless(&mut s, n, -xg * nu);

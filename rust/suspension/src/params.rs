@@ -1,6 +1,6 @@
 //! Simulation parameters, with validation that names the parameter and its allowed range.
 
-use crate::error::{check_range, SimError};
+use crate::error::{SimError, check_range};
 
 /// Time integrator (spec §6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -172,7 +172,12 @@ impl Params {
         check_range("jam_eta", self.jam_eta, self.jam_eta > 1.0, "jam_eta > 1")?;
         check_range("jam_steps", self.jam_steps as f64, self.jam_steps > 0, "jam_steps >= 1")?;
         if let Dashpot::Relaxation { time } = self.dashpot {
-            check_range("contact_relaxation_time", time, time > 0.0 && time <= 1.0, "0 < contact_relaxation_time <= 1 (6*pi*eta0*a^2/F0)")?;
+            check_range(
+                "contact_relaxation_time",
+                time,
+                time > 0.0 && time <= 1.0,
+                "0 < contact_relaxation_time <= 1 (6*pi*eta0*a^2/F0)",
+            )?;
         }
         check_range("min_shear_rate", self.min_shear_rate, self.min_shear_rate >= 0.0, "min_shear_rate >= 0 (0: off)")?;
         check_range("threads", self.threads as f64, (1..=256).contains(&self.threads), "1 <= threads <= 256")?;

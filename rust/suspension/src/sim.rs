@@ -180,7 +180,11 @@ impl Simulation {
         }
         for (k, p) in st.positions.iter().enumerate() {
             if !(p.x.is_finite() && p.y.is_finite()) {
-                return Err(SimError::OutOfRange { name: "positions", value: if p.x.is_finite() { p.y } else { p.x }, allowed: format!("finite (row {k})") });
+                return Err(SimError::OutOfRange {
+                    name: "positions",
+                    value: if p.x.is_finite() { p.y } else { p.x },
+                    allowed: format!("finite (row {k})"),
+                });
             }
         }
         for &a in &st.radii {
@@ -191,7 +195,11 @@ impl Simulation {
         crate::error::check_range("strain", st.strain, st.strain.is_finite(), "finite")?;
         for &(i, j, xi) in &st.contacts {
             if !(i < j && j < n) {
-                return Err(SimError::OutOfRange { name: "contact_pairs", value: j as f64, allowed: format!("0 <= i < j < n = {n}, got ({i}, {j})") });
+                return Err(SimError::OutOfRange {
+                    name: "contact_pairs",
+                    value: j as f64,
+                    allowed: format!("0 <= i < j < n = {n}, got ({i}, {j})"),
+                });
             }
             crate::error::check_range("contact_stretch", xi.norm(), xi.x.is_finite() && xi.y.is_finite(), "finite")?;
         }
@@ -202,12 +210,13 @@ impl Simulation {
             return Err(SimError::BoxTooSmall { n, range, half_width: cell.max_cutoff() });
         }
         let pool = if params.threads > 1 {
-            Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(params.threads)
-                    .build()
-                    .map_err(|e| SimError::OutOfRange { name: "threads", value: params.threads as f64, allowed: format!("a thread pool could not be built: {e}") })?,
-            )
+            Some(rayon::ThreadPoolBuilder::new().num_threads(params.threads).build().map_err(|e| {
+                SimError::OutOfRange {
+                    name: "threads",
+                    value: params.threads as f64,
+                    allowed: format!("a thread pool could not be built: {e}"),
+                }
+            })?)
         } else {
             None
         };
@@ -242,7 +251,8 @@ impl Simulation {
     pub fn state(&self) -> State {
         let mut st = self.st.clone();
         if self.system.is_some() {
-            st.contacts = self.pattern.iter().zip(&self.stretch).filter_map(|(&(i, j), s)| s.map(|xi| (i, j, xi))).collect();
+            st.contacts =
+                self.pattern.iter().zip(&self.stretch).filter_map(|(&(i, j), s)| s.map(|xi| (i, j, xi))).collect();
         }
         st
     }
@@ -414,7 +424,8 @@ impl Simulation {
                         }
                     })
                     .collect();
-                let vb: Vec<Vec2> = e0.v.iter().zip(&ep.v).map(|(a, b)| 0.5 * Vec2::new(a[0] + b[0], a[1] + b[1])).collect();
+                let vb: Vec<Vec2> =
+                    e0.v.iter().zip(&ep.v).map(|(a, b)| 0.5 * Vec2::new(a[0] + b[0], a[1] + b[1])).collect();
                 (x1, self.st.strain + 0.5 * (e0.gdot + ep.gdot) * dt, s1, vb)
             }
         };

@@ -48,7 +48,12 @@ impl BlockSystem {
     }
 
     /// [`BlockSystem::new`] with a choice of the dense trailing block of the factor.
-    pub fn with_dense_tail(n: usize, pairs: &[(usize, usize)], max_rhs: usize, tail: DenseTail) -> Result<BlockSystem, SolverError> {
+    pub fn with_dense_tail(
+        n: usize,
+        pairs: &[(usize, usize)],
+        max_rhs: usize,
+        tail: DenseTail,
+    ) -> Result<BlockSystem, SolverError> {
         let chol = BlockCholesky::with_dense_tail(n, pairs, tail).map_err(SolverError::Symbolic)?;
         Ok(BlockSystem { n, diag: vec![[[0.0; 3]; 3]; n], off: vec![[[0.0; 3]; 3]; pairs.len()], chol, max_rhs })
     }
@@ -130,7 +135,7 @@ impl BlockSystem {
 mod tests {
     use super::*;
     use faer::dyn_stack::{MemBuffer, MemStack};
-    use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, CholeskySymbolicParams, SymmetricOrdering};
+    use faer::sparse::linalg::cholesky::{CholeskySymbolicParams, SymmetricOrdering, factorize_symbolic_cholesky};
     use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
     use faer::{Conj, MatMut, Par, Side};
     use rand::{RngExt, SeedableRng};
@@ -156,7 +161,7 @@ mod tests {
         }
         let (mut cp, mut ri, mut v) = (vec![0usize], Vec::new(), Vec::new());
         for c in &mut cols {
-            c.sort_by(|x, y| x.0.cmp(&y.0));
+            c.sort_by_key(|x| x.0);
             for &(r, x) in c.iter() {
                 ri.push(r);
                 v.push(x);
@@ -164,8 +169,9 @@ mod tests {
             cp.push(ri.len());
         }
         let sym = SymbolicSparseColMatRef::new_checked(dim, dim, &cp, None, &ri);
-        let s = factorize_symbolic_cholesky(sym, Side::Upper, SymmetricOrdering::Amd, CholeskySymbolicParams::default())
-            .unwrap();
+        let s =
+            factorize_symbolic_cholesky(sym, Side::Upper, SymmetricOrdering::Amd, CholeskySymbolicParams::default())
+                .unwrap();
         let req = s
             .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default())
             .or(s.solve_in_place_scratch::<f64>(k, Par::Seq));
@@ -173,9 +179,22 @@ mod tests {
         let mut lv = vec![0.0; s.len_val()];
         let a = SparseColMatRef::new(sym, &v);
         let llt = s
-            .factorize_numeric_llt(&mut lv, a, Side::Upper, Default::default(), Par::Seq, MemStack::new(&mut buf), Default::default())
+            .factorize_numeric_llt(
+                &mut lv,
+                a,
+                Side::Upper,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(&mut buf),
+                Default::default(),
+            )
             .unwrap();
-        llt.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(rhs, dim, k), Par::Seq, MemStack::new(&mut buf));
+        llt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(rhs, dim, k),
+            Par::Seq,
+            MemStack::new(&mut buf),
+        );
     }
 
     /// Random SPD block system: random pair blocks on a random graph, diagonal blocks made
@@ -231,7 +250,9 @@ mod tests {
 
     #[test]
     fn block_cholesky_equals_faer_on_random_spd_systems() {
-        for (seed, &(n, m)) in [(1usize, 0usize), (2, 1), (7, 12), (60, 150), (300, 900), (400, 3000)].iter().enumerate() {
+        for (seed, &(n, m)) in
+            [(1usize, 0usize), (2, 1), (7, 12), (60, 150), (300, 900), (400, 3000)].iter().enumerate()
+        {
             let (pairs, diag, off) = random_system(n, m, seed as u64);
             let mut sys = BlockSystem::new(n, &pairs, 3).unwrap();
             for (i, d) in diag.iter().enumerate() {
@@ -259,7 +280,14 @@ mod tests {
             let b: Vec<f64> = (0..3 * n * 4).map(|_| rng.random_range(-1.0..1.0)).collect();
             let mut xr = b.clone();
             faer_solve(n, &pairs, &diag, &off, &mut xr, 4);
-            for tail in [DenseTail::Off, DenseTail::Auto, DenseTail::Columns(1), DenseTail::Columns(7), DenseTail::Columns(n / 2), DenseTail::Columns(n)] {
+            for tail in [
+                DenseTail::Off,
+                DenseTail::Auto,
+                DenseTail::Columns(1),
+                DenseTail::Columns(7),
+                DenseTail::Columns(n / 2),
+                DenseTail::Columns(n),
+            ] {
                 let mut sys = BlockSystem::with_dense_tail(n, &pairs, 4, tail).unwrap();
                 for (i, d) in diag.iter().enumerate() {
                     sys.add_diag(i, d);
@@ -282,7 +310,9 @@ mod tests {
         sys.add_diag(1, &[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
         sys.add_pair(0, &[[2.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]);
         let mut b = vec![1.0; 6];
-        assert!(matches!(sys.factor_solve(&mut b, 1), Err(SolverError::NotPositiveDefinite { particle }) if particle < 2));
+        assert!(
+            matches!(sys.factor_solve(&mut b, 1), Err(SolverError::NotPositiveDefinite { particle }) if particle < 2)
+        );
     }
 
     #[test]

@@ -22,7 +22,17 @@ fn params(stress: f64, dashpot: Dashpot) -> Params {
 }
 
 fn pair_state(xi: Vec2, xj: Vec2) -> State {
-    State { lx: 24.0, ly: 24.0, strain: 0.0, time: 0.0, step: 0, positions: vec![xi, xj], radii: vec![1.0, 1.0], kn: KN, contacts: Vec::new() }
+    State {
+        lx: 24.0,
+        ly: 24.0,
+        strain: 0.0,
+        time: 0.0,
+        step: 0,
+        positions: vec![xi, xj],
+        radii: vec![1.0, 1.0],
+        kn: KN,
+        contacts: Vec::new(),
+    }
 }
 
 /// Rate of the exponential relaxation of the overlap of an isolated contact: `2 k_n/(a + 2X)`.
@@ -32,7 +42,8 @@ fn relaxation_rate(x: f64) -> f64 {
 
 /// Fits the decay rate of the overlap −h(t) over the records with overlap in (lo, hi).
 fn fitted_rate(recs: &[Record], lo: f64, hi: f64) -> f64 {
-    let pts: Vec<(f64, f64)> = recs.iter().filter(|r| -r.min_gap > lo && -r.min_gap < hi).map(|r| (r.time, (-r.min_gap).ln())).collect();
+    let pts: Vec<(f64, f64)> =
+        recs.iter().filter(|r| -r.min_gap > lo && -r.min_gap < hi).map(|r| (r.time, (-r.min_gap).ln())).collect();
     assert!(pts.len() > 50, "{} points", pts.len());
     let m = pts.len() as f64;
     let (st, sy) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
@@ -127,7 +138,9 @@ fn the_pair_force_entering_contact_follows_each_dashpot() {
             Dashpot::Relaxation { time } => KN * time,
         };
         let want_a = -xd * ua / (1.0 + 2.0 * xd);
-        eprintln!("{dashpot:?}: before h = {hb:.2e} F = {fb:.6} (formula {want_b:.6}); in contact h = {ha:.2e} F = {fa:.6} (formula {want_a:.6})");
+        eprintln!(
+            "{dashpot:?}: before h = {hb:.2e} F = {fb:.6} (formula {want_b:.6}); in contact h = {ha:.2e} F = {fa:.6} (formula {want_a:.6})"
+        );
         assert!((fa / want_a - 1.0).abs() < 2e-2, "{dashpot:?} after: {fa} vs {want_a} (h {ha})");
         if dashpot == Dashpot::Lubrication {
             assert!((fa / fb - 1.0).abs() < 3e-2, "frozen lubrication is continuous: {fb} → {fa}");
@@ -203,7 +216,10 @@ fn rotation_stresslet_choice_changes_only_the_stress_of_rotating_pairs() {
     let r = PairResistance::new(1.0, 1.4, Singular::at(0.01, DELTA));
     let n = Vec2::new(0.8, 0.6);
     let (qi, qj) = ([0.3, -0.1, 0.0], [-0.2, 0.4, 0.0]);
-    assert_eq!(velocity_stresslet(&r, n, qi, qj, RotationStresslet::Yh), velocity_stresslet(&r, n, qi, qj, RotationStresslet::Ym));
+    assert_eq!(
+        velocity_stresslet(&r, n, qi, qj, RotationStresslet::Yh),
+        velocity_stresslet(&r, n, qi, qj, RotationStresslet::Ym)
+    );
     let (qi, qj) = ([0.3, -0.1, 0.7], [-0.2, 0.4, -0.5]);
     let a = velocity_stresslet(&r, n, qi, qj, RotationStresslet::Yh);
     let b = velocity_stresslet(&r, n, qi, qj, RotationStresslet::Ym);

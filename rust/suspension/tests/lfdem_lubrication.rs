@@ -7,7 +7,7 @@
 //! (x, y); its ω_y is our −ω_z.
 
 use forcespace_cell::{Cell, Vec2};
-use forcespace_suspension::pair::{strain_forces, PairBlocks};
+use forcespace_suspension::pair::{PairBlocks, strain_forces};
 use forcespace_suspension::resistance::{PairResistance, Singular};
 use std::path::PathBuf;
 
@@ -99,8 +99,12 @@ fn lubrication_forces_equal_lfdem_on_its_configurations() {
         rel.sort_by(|a, b| a.partial_cmp(b).unwrap());
         let med = rel[rel.len() / 2];
         let p99 = rel[(rel.len() * 99) / 100];
-        println!("strain {}: {} lubricated pairs, median relative difference {med:.2e}, 99th percentile {p99:.2e}, max {:.2e}; largest force {scale:.3}",
-                 par.strain, rel.len(), rel[rel.len() - 1]);
+        println!(
+            "strain {}: {} lubricated pairs, median relative difference {med:.2e}, 99th percentile {p99:.2e}, max {:.2e}; largest force {scale:.3}",
+            par.strain,
+            rel.len(),
+            rel[rel.len() - 1]
+        );
         assert!(rel.len() > 500);
         assert!(med < 1e-3, "median relative difference {med}");
         assert!(p99 < 1e-2, "99th percentile of the relative difference {p99}");
@@ -141,7 +145,11 @@ fn contact_forces_equal_lfdem_on_its_configurations() {
             let h = r[6];
             let half = 0.5 * (radii[i] + radii[j]);
             let contact = forcespace_suspension::contact::forces(
-                &forcespace_suspension::contact::Springs { kn, kt: 0.5 * kn, mu: mu_f }, 2.0 * half, h, Vec2::zeros());
+                &forcespace_suspension::contact::Springs { kn, kt: 0.5 * kn, mu: mu_f },
+                2.0 * half,
+                h,
+                Vec2::zeros(),
+            );
             let spring_n = contact.0.fn_mag;
             let b = PairBlocks::new(&relaxation_resistance(radii[i], radii[j], kn, tr, DELTA), n);
             let (ki, _) = b.apply(q[i], q[j]);
@@ -163,12 +171,25 @@ fn contact_forces_equal_lfdem_on_its_configurations() {
             v.sort_by(|a, b| a.partial_cmp(b).unwrap());
         }
         let q = |v: &Vec<f64>, p: usize| v[(v.len() - 1) * p / 100];
-        println!("strain {}: {} contacts ({big} between large spheres): normal force relative difference median {:.1e}, \
+        println!(
+            "strain {}: {} contacts ({big} between large spheres): normal force relative difference median {:.1e}, \
                   max {:.1e}; {} sliding: Coulomb cone relative difference median {:.1e}, max {:.1e}",
-                 par.strain, normal.len(), q(&normal, 50), q(&normal, 100), cone.len(), q(&cone, 50), q(&cone, 100));
+            par.strain,
+            normal.len(),
+            q(&normal, 50),
+            q(&normal, 100),
+            cone.len(),
+            q(&cone, 50),
+            q(&cone, 100)
+        );
         assert!(normal.len() > 100 && big > 5 && cone.len() >= 3);
         assert!(q(&normal, 100) < 1e-3, "normal contact force: worst relative difference {}", q(&normal, 100));
-        assert!(q(&cone, 50) < 1e-3 && q(&cone, 99) < 1e-2, "sliding contacts off the cone: median {}, 99th percentile {}", q(&cone, 50), q(&cone, 99));
+        assert!(
+            q(&cone, 50) < 1e-3 && q(&cone, 99) < 1e-2,
+            "sliding contacts off the cone: median {}, 99th percentile {}",
+            q(&cone, 50),
+            q(&cone, 99)
+        );
     }
 }
 
@@ -177,10 +198,10 @@ fn stress_from_lfdem_state_equals_its_imposed_stress() {
     // Our stress formulas on LF_DEM's state: solvent γ̇ + lubrication stresslets (R_SE:E and
     // −R_SU·q at LF_DEM's velocities, printed gaps and normals, YM rotation term) + the virials
     // of LF_DEM's printed contact and repulsive forces, per area, ×6π → must give σ_xy = 10σ0.
+    use forcespace_suspension::RotationStresslet;
     use forcespace_suspension::interaction::{PairEval, PairModel};
     use forcespace_suspension::pair::strain_stresslet;
     use forcespace_suspension::stress::virial;
-    use forcespace_suspension::RotationStresslet;
     let (par_text, int_text) = (data("par"), data("int"));
     let (lx, lz) = (header(&par_text, "Lx"), header(&par_text, "Lz"));
     for (par, int) in snapshots(&par_text).iter().zip(&snapshots(&int_text)) {
@@ -197,7 +218,15 @@ fn stress_from_lfdem_state_equals_its_imposed_stress() {
             let add = |acc: &mut [f64; 3], s: [f64; 3]| (0..3).for_each(|c| acc[c] += s[c]);
             if state == 0.0 {
                 let res = PairResistance::new(radii[i], radii[j], Singular::at(r[6], DELTA));
-                let pe = PairEval { model: PairModel::Lubrication, d, n, h: r[6], res, se: strain_stresslet(&res, n), ..Default::default() };
+                let pe = PairEval {
+                    model: PairModel::Lubrication,
+                    d,
+                    n,
+                    h: r[6],
+                    res,
+                    se: strain_stresslet(&res, n),
+                    ..Default::default()
+                };
                 add(&mut hydro, pe.hydro_stress(q[i], q[j], g, RotationStresslet::Ym));
             } else {
                 let f_ij = r[11] * n - Vec2::new(r[12], r[14]);
@@ -206,9 +235,18 @@ fn stress_from_lfdem_state_equals_its_imposed_stress() {
             add(&mut rep, virial(d, r[15] * n).map(|v| -v));
         }
         let s = 6.0 * std::f64::consts::PI / (lx * lz);
-        let tot: Vec<f64> = (0..3).map(|c| s * (hydro[c] + contact[c] + rep[c]) + if c == 1 { g } else { 0.0 }).collect();
-        println!("strain {}: sigma_xy = {:.5} (hydro {:.4}, contact {:.4}, repulsion {:.4}, solvent {:.4}); P = {:.4}",
-                 par.strain, tot[1], s * hydro[1], s * contact[1], s * rep[1], g, -(tot[0] + tot[2]) / 2.0);
+        let tot: Vec<f64> =
+            (0..3).map(|c| s * (hydro[c] + contact[c] + rep[c]) + if c == 1 { g } else { 0.0 }).collect();
+        println!(
+            "strain {}: sigma_xy = {:.5} (hydro {:.4}, contact {:.4}, repulsion {:.4}, solvent {:.4}); P = {:.4}",
+            par.strain,
+            tot[1],
+            s * hydro[1],
+            s * contact[1],
+            s * rep[1],
+            g,
+            -(tot[0] + tot[2]) / 2.0
+        );
         assert!((tot[1] - 10.0).abs() < 1e-3, "sigma_xy from LF_DEM's state: {}", tot[1]);
     }
 }

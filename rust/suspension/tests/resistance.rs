@@ -2,7 +2,7 @@
 
 use forcespace_cell::Vec2;
 use forcespace_suspension::pair::{self, PairBlocks};
-use forcespace_suspension::resistance::{g, PairResistance, Singular};
+use forcespace_suspension::resistance::{PairResistance, Singular, g};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 use proptest::prelude::*;
 
@@ -54,11 +54,12 @@ fn jo(kind: &str, a1: f64, a2: f64) -> [f64; 4] {
             _ => unreachable!(),
         }
     }(a1, a1 + a2);
-    let d22 = d11 * (a2 / a1).powi(match kind {
-        "XA" | "YA" => 1,
-        "YB" | "XG" | "YG" => 2,
-        _ => 3,
-    });
+    let d22 = d11
+        * (a2 / a1).powi(match kind {
+            "XA" | "YA" => 1,
+            "YB" | "XG" | "YG" => 2,
+            _ => 3,
+        });
     let sign = if matches!(kind, "YB" | "XG" | "YG") { -1.0 } else { 1.0 };
     let l = a2 / a1;
     [d11 * f11(l), d12 * f12(l), sign * d12 * f12(1.0 / l), sign * d22 * f11(1.0 / l)]

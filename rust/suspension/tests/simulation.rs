@@ -198,7 +198,8 @@ fn resistance_matrix_is_spd_on_random_configurations() {
                 continue;
             }
             npairs += 1;
-            let b = PairBlocks::new(&PairResistance::new(p.radii[pr.i], p.radii[pr.j], Singular::at(h, 1e-3)), pr.d / pr.r);
+            let b =
+                PairBlocks::new(&PairResistance::new(p.radii[pr.i], p.radii[pr.j], Singular::at(h, 1e-3)), pr.d / pr.r);
             for a in 0..3 {
                 for c in 0..3 {
                     m[(3 * pr.i + a, 3 * pr.i + c)] += b.kii[a][c];
