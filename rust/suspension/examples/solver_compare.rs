@@ -106,7 +106,7 @@ fn main() {
     }
     let (mut cp, mut ri, mut v) = (vec![0usize], Vec::new(), Vec::new());
     for c in &mut cols {
-        c.sort_by(|x, y| x.0.cmp(&y.0));
+        c.sort_by_key(|x| x.0);
         for &(rr, xx) in c.iter() {
             ri.push(rr);
             v.push(xx);

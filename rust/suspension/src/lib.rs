@@ -16,9 +16,6 @@
 //! required by the reciprocal theorem); LF_DEM uses YM in that place
 //! ([`RotationStresslet::Ym`] reproduces it).
 #![warn(missing_docs)]
-// 3×3 block kernels index several arrays by the same component index: explicit index loops read
-// as the formulas do.
-#![allow(clippy::needless_range_loop)]
 
 pub mod block_cholesky;
 pub mod contact;

@@ -45,15 +45,14 @@ fn jo(kind: &str, a1: f64, a2: f64) -> [f64; 4] {
             _ => unreachable!(),
         }
     };
-    let (d11, d12) = |a: f64, s: f64| -> (f64, f64) {
-        match kind {
-            "XA" | "YA" => (a, s / 2.0),
-            "YB" | "XG" | "YG" => (2.0 / 3.0 * a * a, s * s / 6.0),
-            "YC" | "YH" => (4.0 / 3.0 * a * a * a, s * s * s / 6.0),
-            "XM" | "YM" => (10.0 / 9.0 * a * a * a, 5.0 / 36.0 * s * s * s),
-            _ => unreachable!(),
-        }
-    }(a1, a1 + a2);
+    let (a, s) = (a1, a1 + a2);
+    let (d11, d12) = match kind {
+        "XA" | "YA" => (a, s / 2.0),
+        "YB" | "XG" | "YG" => (2.0 / 3.0 * a * a, s * s / 6.0),
+        "YC" | "YH" => (4.0 / 3.0 * a * a * a, s * s * s / 6.0),
+        "XM" | "YM" => (10.0 / 9.0 * a * a * a, 5.0 / 36.0 * s * s * s),
+        _ => unreachable!(),
+    };
     let d22 = d11
         * (a2 / a1).powi(match kind {
             "XA" | "YA" => 1,

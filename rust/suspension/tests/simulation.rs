@@ -66,8 +66,8 @@ fn dilute_suspension_has_the_solvent_viscosity() {
         s.take_records().iter().map(|r| r.eta - 1.0).fold(0.0, f64::max)
     };
     let (a, b) = (excess(0.02), excess(0.002));
-    assert!(a >= 0.0 && a < 0.02, "phi=0.02: eta-1 = {a}");
-    assert!(b >= 0.0 && b < 1e-6, "phi=0.002: eta-1 = {b}");
+    assert!((0.0..0.02).contains(&a), "phi=0.02: eta-1 = {a}");
+    assert!((0.0..1e-6).contains(&b), "phi=0.002: eta-1 = {b}");
 }
 
 #[test]
@@ -171,7 +171,7 @@ fn frictionless_runs_carry_no_tangential_forces() {
     s.advance(f64::INFINITY, 300).unwrap();
     let sn = s.snapshot().unwrap();
     assert!(sn.contact_state.iter().all(|&c| c <= 1));
-    assert!(sn.contact_state.iter().any(|&c| c == 1));
+    assert!(sn.contact_state.contains(&1));
     for r in s.take_records() {
         assert_eq!(r.frictional_fraction, 0.0);
     }
