@@ -206,6 +206,7 @@ def simulate(
     shear_offset=0.0,
     start_strain=None,
     contacts=None,
+    contact_forces=None,
     **engine,
 ) -> SimulationResult:
     """Run a stress-controlled simulation up to ``strain`` and return a :class:`SimulationResult`.
@@ -217,7 +218,11 @@ def simulate(
     strain ``start_strain``, which must agree with Δ modulo Lx/Ly, default Δ/Ly) and overlapping
     pairs allowed (reduced gap > −1): they start as contacts whose
     tangential springs are unstretched, unless ``contacts = (pairs (m, 2), stretch (m, 2))``
-    gives their stretch (a checkpoint's ``contact_pairs``/``contact_stretch``).
+    gives their stretch (a checkpoint's ``contact_pairs``/``contact_stretch``), or
+    ``contact_forces = (velocities (n, 3), shear_rate, pairs (m, 2), tangential (m, 2))`` recovers
+    it from a snapshot's tangential contact forces (of i on j, F0) at its non-affine velocities
+    (``Ux − γ̇y, Uy, ω + γ̇/2``): the dashpot's part is recomputed and the rest is the spring
+    (:func:`continue_from` does this for a snapshot with velocities).
 
     Every engine parameter defaults to the engine's value (None: ``Params::new`` in
     ``rust/suspension``; the table with ranges and units is :data:`forcespace.params.PARAMETERS`)
@@ -368,6 +373,19 @@ def simulate(
         contact_stretch=state["contact_stretch"],
         **opts,
     )
+    if contact_forces is not None and int(state["step"]) == 0 and state["contact_stretch"] is None:
+        try:
+            v_na, g_snap, fpairs, ftan = contact_forces
+            sim.set_stretch_from_forces(
+                np.ascontiguousarray(np.asarray(v_na, dtype=np.float64).reshape(-1, 3)),
+                float(g_snap),
+                np.ascontiguousarray(np.asarray(fpairs, dtype=np.int64).reshape(-1, 2)),
+                np.ascontiguousarray(np.asarray(ftan, dtype=np.float64).reshape(-1, 2)),
+            )
+        except (TypeError, ValueError) as e:
+            raise ParameterError(
+                f"contact_forces must be (velocities (n, 3), shear_rate, pairs (m, 2), tangential (m, 2)): {e}"
+            ) from None
     snap_at = [
         s
         for s in snap_at
@@ -455,14 +473,19 @@ def simulate(
     return res
 
 
-def continue_from(snapshot: Snapshot, strain: float, *, stress=None, **kwargs) -> SimulationResult:
+def continue_from(snapshot: Snapshot, strain: float, *, stress=None, stretch=None, **kwargs) -> SimulationResult:
     """Continue a run from ``snapshot`` (a :class:`forcespace.Snapshot`: ours, an imported
     LF_DEM run's, or a user's) for ``strain`` more strain units: its positions, radii, box,
     Lees–Edwards offset and strain, at its imposed ``stress`` unless given (σ0). Pairs that
-    overlap start as contacts with **unstretched tangential springs** (a snapshot does not hold
-    the springs' stretch; a checkpoint does), so the frictional forces rebuild over a strain of
-    order k_t-stretch/rate, ~1e-2. Other keywords go to :func:`simulate` (e.g. ``kn``,
-    ``results``, ``snapshot_strains``); the time series starts at the snapshot's strain.
+    overlap start as contacts. A snapshot does not hold the tangential springs' stretch (a
+    checkpoint does): with ``stretch="from_forces"`` (the default when the snapshot has
+    velocities, angular velocities, a shear rate and tangential contact forces) it is recovered
+    from the tangential contact forces minus the dashpot's part at the snapshot's velocities, as
+    exactly as the snapshot's precision allows (LF_DEM prints six digits); with
+    ``stretch="zero"`` (or without those data) the springs start **unstretched** and the
+    frictional stress rebuilds over a strain of ~1e-2. Use the snapshot's own physics
+    (``kn``, dashpot, …) for a faithful continuation. Other keywords go to :func:`simulate` (e.g.
+    ``kn``, ``results``, ``snapshot_strains``); the time series starts at the snapshot's strain.
     Raises ``ValueError`` if the snapshot's cell is not a Lees–Edwards box."""
     m = np.asarray(snapshot.cell_matrix, dtype=np.float64)
     if abs(m[1, 0]) > 1e-12 * abs(m[1, 1]) or m[0, 0] <= 0 or m[1, 1] <= 0:
@@ -479,6 +502,27 @@ def continue_from(snapshot: Snapshot, strain: float, *, stress=None, **kwargs) -
     if g0 is not None and abs((((g0 * ly - delta) + 0.5 * lx) % lx) - 0.5 * lx) > 1e-6 * lx:
         g0 = None  # strain and offset disagree (e.g. a file that wraps the offset differently)
     start = g0 if g0 is not None else (delta % lx) / ly
+    has = (
+        snapshot.velocities is not None
+        and snapshot.angular_velocities is not None
+        and np.isfinite(snapshot.shear_rate)
+        and "contact_tangential" in snapshot.forces
+    )
+    if stretch is None:
+        stretch = "from_forces" if has else "zero"
+    if stretch not in ("from_forces", "zero"):
+        raise ParameterError(f"stretch must be 'from_forces' or 'zero', got {stretch!r}")
+    if stretch == "from_forces":
+        if not has:
+            raise ParameterError(
+                "stretch='from_forces' needs the snapshot's velocities, angular velocities, shear rate and "
+                "tangential contact forces"
+            )
+        g = float(snapshot.shear_rate)
+        v = snapshot.velocities
+        v_na = np.c_[v[:, 0] - g * snapshot.positions[:, 1], v[:, 1], snapshot.angular_velocities + 0.5 * g]
+        c = snapshot.contact_state >= 2
+        kwargs["contact_forces"] = (v_na, g, snapshot.pairs[c], snapshot.forces["contact_tangential"][c])
     return simulate(
         stress=float(stress),
         positions=snapshot.positions,

@@ -768,6 +768,37 @@ impl PySuspension {
         Ok(d)
     }
 
+    /// Sets the tangential spring stretches of the current contacts from a snapshot's
+    /// tangential contact forces (of i on j, F0) at its non-affine velocities `velocities`
+    /// (n, 3: `Ux − γ̇y, Uy, ω + γ̇/2`) and shear rate `gdot`; returns how many were set
+    /// (`Simulation::set_stretch_from_forces`).
+    fn set_stretch_from_forces(
+        &mut self,
+        velocities: PyReadonlyArray2<'_, f64>,
+        gdot: f64,
+        pairs: PyReadonlyArray2<'_, i64>,
+        tangential: PyReadonlyArray2<'_, f64>,
+    ) -> Result<usize> {
+        let v = velocities.as_array();
+        if v.ncols() != 3 {
+            return Err(Error::parameter(format!("velocities must have shape (n, 3), got {:?}", v.shape())));
+        }
+        let v: Vec<[f64; 3]> = v.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect();
+        let (p, t) = (pairs.as_array(), tangential.as_array());
+        if p.ncols() != 2 || t.ncols() != 2 || p.nrows() != t.nrows() {
+            return Err(Error::parameter("pairs and tangential must both have shape (m, 2)".to_string()));
+        }
+        let mut forces = Vec::with_capacity(p.nrows());
+        for k in 0..p.nrows() {
+            let (i, j) = (p[[k, 0]], p[[k, 1]]);
+            if i < 0 || j < 0 || i == j {
+                return Err(Error::parameter(format!("pairs[{k}] = ({i}, {j}) must be two different particles >= 0")));
+            }
+            forces.push((i as usize, j as usize, Vec2::new(t[[k, 0]], t[[k, 1]])));
+        }
+        Ok(self.inner.set_stretch_from_forces(&v, gdot, &forces)?)
+    }
+
     /// Accumulated strain.
     #[getter]
     fn strain(&self) -> f64 {

@@ -489,6 +489,66 @@ impl Simulation {
         Ok(if self.st.strain >= target { Outcome::Reached } else { Outcome::Steps })
     }
 
+    /// Sets the tangential spring stretch of the current contacts from their total tangential
+    /// contact force, as a snapshot records it (ours, or LF_DEM's `int_` files): for each
+    /// `(i, j, f)` with `f` the tangential contact force **of i on j** (F0, springs + dashpot),
+    /// the dashpot's part is recomputed from the non-affine velocities `v` (`(Ux − γ̇y, Uy,
+    /// ω − Ω∞)` per particle, the snapshot's) and shear rate `gdot`, and the rest is the spring:
+    /// `ξ = F_t,spring/(k_t ρ/2)`, with `F_t,spring` on i. Pairs not in contact at the current
+    /// positions are skipped. Returns how many stretches were set. (The stretch is the one state
+    /// variable a snapshot does not hold; without this a continued run starts with unstretched
+    /// springs and loses its frictional stress for the first ~1e-2 strain.)
+    pub fn set_stretch_from_forces(
+        &mut self,
+        v: &[[f64; 3]],
+        gdot: f64,
+        forces: &[(usize, usize, Vec2)],
+    ) -> Result<usize, SimError> {
+        let n = self.st.positions.len();
+        if v.len() != n {
+            return Err(SimError::BadLength { name: "velocities", got: v.len(), expected: n });
+        }
+        if self.needs_rebuild() {
+            self.rebuild()?;
+        }
+        let cell = self.cell(self.st.strain)?;
+        let index: HashMap<(usize, usize), usize> = self.pattern.iter().enumerate().map(|(k, &p)| (p, k)).collect();
+        let mut set = 0;
+        for &(a, b, f) in forces {
+            let (i, j, f) = if a < b { (a, b, f) } else { (b, a, -f) };
+            if j >= n {
+                return Err(SimError::OutOfRange {
+                    name: "pairs",
+                    value: j as f64,
+                    allowed: format!("particle indices < n = {n}"),
+                });
+            }
+            let Some(&k) = index.get(&(i, j)) else { continue };
+            let pe = crate::interaction::evaluate_pair(
+                i,
+                j,
+                &self.st.positions,
+                &self.st.radii,
+                &cell,
+                &self.params,
+                self.st.kn,
+                None,
+            );
+            if !pe.in_contact() || self.params.mu_f == 0.0 || self.params.kt_ratio == 0.0 {
+                continue;
+            }
+            let h = pe.hydro_on_j(v[i], v[j], gdot);
+            let hj = Vec2::new(h[0], h[1]);
+            let ht = hj - hj.dot(&pe.n) * pe.n;
+            let ft = f - f.dot(&pe.n) * pe.n;
+            let spring_on_i = ht - ft;
+            let half = 0.5 * (self.st.radii[i] + self.st.radii[j]);
+            self.stretch[k] = Some(spring_on_i / (self.params.kt_ratio * self.st.kn * half));
+            set += 1;
+        }
+        Ok(set)
+    }
+
     /// The evaluation at the current state (no step), e.g. for diagnostics.
     pub fn evaluate_now(&mut self) -> Result<Eval, SimError> {
         if self.needs_rebuild() {

@@ -267,3 +267,42 @@ fn a_crawl_below_the_shear_rate_floor_ends_as_stalled() {
     assert_eq!(s.advance(f64::INFINITY, 1000).unwrap(), Outcome::Stalled);
     assert_eq!(s.state().step, 20);
 }
+
+#[test]
+fn stretches_recovered_from_a_snapshot_give_back_its_velocities() {
+    // A sheared state's snapshot (positions, velocities, tangential contact forces): a new run
+    // from its positions without stretches, then the stretches set from the forces, evaluates
+    // to the same shear rate and velocities; with unstretched springs it does not.
+    for dashpot in [Dashpot::Relaxation { time: TR }, Dashpot::Lubrication] {
+        let mut s = dense(60, 1, |p| {
+            p.dashpot = dashpot;
+            p.stiffness = Stiffness::Fixed(1e4);
+        });
+        s.advance(f64::INFINITY, 400).unwrap();
+        let e = s.evaluate_now().unwrap();
+        let sn = s.snapshot().unwrap();
+        let forces: Vec<(usize, usize, Vec2)> = sn
+            .pairs
+            .iter()
+            .zip(&sn.contact_tangential)
+            .zip(&sn.contact_state)
+            .filter(|(_, c)| **c >= 2)
+            .map(|((&(i, j), &f), _)| (i, j, f))
+            .collect();
+        assert!(forces.len() > 10);
+        let mut st = s.state();
+        st.contacts.clear();
+        let mut fresh = Simulation::new(s.params().clone(), st.clone(), 1.0).unwrap();
+        let bare = fresh.evaluate_now().unwrap();
+        let mut r = Simulation::new(s.params().clone(), st, 1.0).unwrap();
+        let set = r.set_stretch_from_forces(&e.v, e.gdot, &forces).unwrap();
+        assert_eq!(set, forces.len());
+        let back = r.evaluate_now().unwrap();
+        assert!((back.gdot / e.gdot - 1.0).abs() < 1e-9, "{dashpot:?}: rate {} vs {}", back.gdot, e.gdot);
+        let vmax = e.v.iter().map(|q| q[0].abs().max(q[1].abs())).fold(0.0, f64::max);
+        for (a, b) in back.v.iter().zip(&e.v) {
+            assert!((a[0] - b[0]).abs() < 1e-8 * vmax && (a[1] - b[1]).abs() < 1e-8 * vmax);
+        }
+        assert!((bare.gdot / e.gdot - 1.0).abs() > 1e-3, "unstretched springs change the state");
+    }
+}
