@@ -5,12 +5,21 @@ pipeline's own simulation stage (same seeds, same snapshot strains, same keyword
     python benches/reference_study.py run --out runs/ref [--workers 2] [--max-wall-s 3600] \\
         [--point 0.76 10 ...] [--order cost|grid]
     python benches/reference_study.py status --out runs/ref
+    python benches/reference_study.py pack --out runs/ref [--to data/reference-n500/points]
+    python benches/reference_study.py assemble [--points data/reference-n500/points] \
+        [--to python/forcespace/data/reference-n500.h5] [--max-snapshots 10]
 
 Each point is ``OUT/points/<point>.h5`` (the pipeline's layout) with a checkpoint every strain
 unit; rerunning continues every unfinished point. ``--max-wall-s`` ends a call of one point
 after that many seconds (outcome ``wall_limit``, resumable), so that no single slow point holds
 a worker for the whole session; ``--point`` restricts the run to given points, in the order
 given. The wall time, steps and outcome of every call are logged in ``OUT/log.jsonl``.
+
+``pack`` converts every point that ended (finished, jammed, stalled) and is not packed yet into a
+shipped point file (:func:`forcespace.store.reference.pack_point`: the series thinned to 0.05
+strain, the summary from the full series, the steady-state snapshots in float32), kept in the
+repository outside the package; ``assemble`` joins them into the package's study file with at
+most ``--max-snapshots`` snapshots per point (the size budget of the wheel).
 """
 
 from __future__ import annotations
@@ -108,6 +117,67 @@ def cmd_run(a):
                 print(f"point {futs[fu][:2]} failed: {e!r}", flush=True)
 
 
+def _costs(out) -> dict:
+    cost = {}
+    log = Path(out) / "log.jsonl"
+    if log.exists():
+        for line in log.read_text().splitlines():
+            r = json.loads(line)
+            cost[(r["phi"], r["sigma"])] = cost.get((r["phi"], r["sigma"]), 0.0) + r["wall_s"]
+    return cost
+
+
+def cmd_pack(a):
+    from forcespace import io
+    from forcespace.pipeline.runner import point_path
+    from forcespace.store.reference import pack_point
+
+    cfg = _cfg()
+    a.to.mkdir(parents=True, exist_ok=True)
+    cost = _costs(a.out)
+    for phi in cfg.study.phi:
+        for s in cfg.study.sigma:
+            st = _state(a.out, phi, s)
+            dst = a.to / f"{io.point_name(phi, s)}.h5"
+            if st is None or st["outcome"] not in ("finished", "jammed", "stalled") or dst.exists():
+                continue
+            ctx = _ctx(cfg, phi, s)
+            m = pack_point(point_path(a.out, phi, s), dst, phi, s, transient=cfg.simulation.transient,
+                           cost_s=cost.get((phi, s), float("nan")), seeds={"packing": ctx["seed"] % 2**31})
+            print(f"packed {dst.name}: {m['outcome']} at strain {m['final_strain']:.2f}, eta_r = "
+                  f"{m['viscosity']:.4g} ± {m['viscosity_err']:.2g}, mu = {m['mu']:.3f} ± {m['mu_err']:.3f}, "
+                  f"{m['n_snapshots']} snapshots, {dst.stat().st_size / 1e6:.2f} MB", flush=True)
+
+
+def cmd_assemble(a):
+    import tempfile
+
+    import forcespace
+    from forcespace import io
+    from forcespace.store.reference import assemble, pack_point
+
+    cfg = _cfg()
+    study = {"name": cfg.study.name, "phi": list(cfg.study.phi), "sigma": list(cfg.study.sigma),
+             "seed": cfg.study.seed, "simulation": cfg.data["simulation"], "package_version": forcespace.__version__,
+             "regenerate": "forcespace pipeline --preset reference --out DIR  (docs/reference-study.md)"}
+    paths = sorted(a.points.glob("*.h5"))
+    if a.max_snapshots is None:
+        out = paths
+    else:  # re-pack with fewer snapshots (the packed points hold them all)
+        tmp = Path(tempfile.mkdtemp())
+        out = []
+        for p in paths:
+            with io.open_results(p, "r") as f:
+                (phi, s), = io.list_points(f)
+                tr = float(io.read_attrs(io.point_group(f, phi, s)["simulation"]["summary"])["transient"])
+            q = tmp / p.name
+            summary = pack_point(p, q, phi, s, transient=tr, stride=1, max_snapshots=a.max_snapshots)
+            out.append(q)
+            del summary
+    n = assemble(out, a.to, study)
+    print(f"{a.to}: {n} points, {a.to.stat().st_size / 1e6:.1f} MB")
+
+
 def cmd_status(a):
     cfg = _cfg()
     for phi in cfg.study.phi:
@@ -129,8 +199,15 @@ def main():
     r.add_argument("--order", choices=["cost", "grid"], default="cost")
     s = sub.add_parser("status")
     s.add_argument("--out", type=Path, required=True)
+    p = sub.add_parser("pack")
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--to", type=Path, default=Path("data/reference-n500/points"))
+    m = sub.add_parser("assemble")
+    m.add_argument("--points", type=Path, default=Path("data/reference-n500/points"))
+    m.add_argument("--to", type=Path, default=Path("python/forcespace/data/reference-n500.h5"))
+    m.add_argument("--max-snapshots", type=int, default=None)
     a = ap.parse_args()
-    (cmd_run if a.cmd == "run" else cmd_status)(a)
+    {"run": cmd_run, "status": cmd_status, "pack": cmd_pack, "assemble": cmd_assemble}[a.cmd](a)
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ module                 group                                   objects
 ``store.theory``       ``<point>/theory/``                     :class:`forcespace.freeenergy.TheoryResult`
 ``store.rheology``     ``/rheology/``                          :class:`forcespace.rheology.StudyRheology`
 ``store.status``       ``<point>`` attr ``pipeline_status``    dict (the pipeline's status)
+``store.reference``    the shipped reference study file        packing and assembling its points
 ``store.describe``     the whole file                          lines for ``forcespace info``
 ``store.migration``    the whole file                          upgrades older schema versions
 =====================  ======================================  =================================
