@@ -31,7 +31,17 @@ fn main() {
         Ok(v) => forcespace_suspension::block_cholesky::DenseTail::Columns(v.parse().unwrap()),
         Err(_) => forcespace_suspension::block_cholesky::DenseTail::Auto,
     };
-    let mut sys = BlockSystem::with_dense_tail(n, &pairs, 3, tail).unwrap();
+    let nd = std::env::var("ORDERING").map(|v| v == "nd").unwrap_or(false);
+    let perm = nd.then(|| forcespace_suspension::ordering::nested_dissection(n, &pairs, &st.positions, 8));
+    let t_sym = std::time::Instant::now();
+    let mut sys = BlockSystem::with_ordering(n, &pairs, 3, tail, perm.as_deref()).unwrap();
+    println!(
+        "ordering {}: symbolic {:.2} ms, factor entries {}, dense tail {} block columns",
+        if nd { "nested dissection" } else { "AMD" },
+        t_sym.elapsed().as_secs_f64() * 1e3,
+        sys.factor_nnz(),
+        sys.dense_tail()
+    );
     let mut sys_off =
         BlockSystem::with_dense_tail(n, &pairs, 3, forcespace_suspension::block_cholesky::DenseTail::Off).unwrap();
     let mut diag = vec![[[0.0; 3]; 3]; n];

@@ -169,7 +169,39 @@ impl BlockCholesky {
 
     /// [`BlockCholesky::new`] with a choice of the dense trailing block.
     pub fn with_dense_tail(n: usize, pairs: &[(usize, usize)], tail: DenseTail) -> Result<BlockCholesky, String> {
-        // Ordering: faer's AMD on the n×n block graph (upper triangle, diagonal included).
+        Self::with_ordering(n, pairs, tail, None)
+    }
+
+    /// [`BlockCholesky::with_dense_tail`] with a given elimination order `perm` (`perm[new] =
+    /// old`, e.g. [`crate::ordering::nested_dissection`]); `None`: faer's AMD.
+    pub fn with_ordering(
+        n: usize,
+        pairs: &[(usize, usize)],
+        tail: DenseTail,
+        perm: Option<&[usize]>,
+    ) -> Result<BlockCholesky, String> {
+        let (perm, inv) = match perm {
+            Some(p) => {
+                if p.len() != n {
+                    return Err(format!("ordering has {} entries for {n} blocks", p.len()));
+                }
+                let mut inv = vec![usize::MAX; n];
+                for (new, &old) in p.iter().enumerate() {
+                    if old >= n || inv[old] != usize::MAX {
+                        return Err(format!("ordering is not a permutation of 0..{n}"));
+                    }
+                    inv[old] = new;
+                }
+                (p.to_vec(), inv)
+            }
+            None => Self::amd(n, pairs)?,
+        };
+        Self::with_permutation(n, pairs, tail, perm, inv)
+    }
+
+    /// faer's AMD ordering of the n×n block graph (upper triangle, diagonal included):
+    /// `(perm, inverse)`.
+    fn amd(n: usize, pairs: &[(usize, usize)]) -> Result<(Vec<usize>, Vec<usize>), String> {
         let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
         for &(i, j) in pairs {
             debug_assert!(i < j && j < n);
@@ -195,13 +227,22 @@ impl BlockCholesky {
             },
         )
         .map_err(|e| format!("symbolic analysis failed: {e:?}"))?;
-        let (perm, inv): (Vec<usize>, Vec<usize>) = match symbolic.perm() {
+        Ok(match symbolic.perm() {
             Some(p) => {
                 let (f, i) = p.arrays();
                 (f.to_vec(), i.to_vec())
             }
             None => ((0..n).collect(), (0..n).collect()),
-        };
+        })
+    }
+
+    fn with_permutation(
+        n: usize,
+        pairs: &[(usize, usize)],
+        tail: DenseTail,
+        perm: Vec<usize>,
+        inv: Vec<usize>,
+    ) -> Result<BlockCholesky, String> {
         // Upper block columns of the permuted A.
         let mut acols: Vec<Vec<(usize, usize, bool)>> = vec![Vec::new(); n];
         for (p, &(i, j)) in pairs.iter().enumerate() {

@@ -23,6 +23,7 @@ pub mod dashpot;
 pub mod error;
 pub mod eval;
 pub mod interaction;
+pub mod ordering;
 pub mod packing;
 pub mod pair;
 pub mod params;

@@ -54,7 +54,19 @@ impl BlockSystem {
         max_rhs: usize,
         tail: DenseTail,
     ) -> Result<BlockSystem, SolverError> {
-        let chol = BlockCholesky::with_dense_tail(n, pairs, tail).map_err(SolverError::Symbolic)?;
+        Self::with_ordering(n, pairs, max_rhs, tail, None)
+    }
+
+    /// [`BlockSystem::with_dense_tail`] with a given elimination order (`perm[new] = old`;
+    /// `None`: AMD).
+    pub fn with_ordering(
+        n: usize,
+        pairs: &[(usize, usize)],
+        max_rhs: usize,
+        tail: DenseTail,
+        perm: Option<&[usize]>,
+    ) -> Result<BlockSystem, SolverError> {
+        let chol = BlockCholesky::with_ordering(n, pairs, tail, perm).map_err(SolverError::Symbolic)?;
         Ok(BlockSystem { n, diag: vec![[[0.0; 3]; 3]; n], off: vec![[[0.0; 3]; 3]; pairs.len()], chol, max_rhs })
     }
 
