@@ -69,8 +69,15 @@ def run_point(job):
         g = io.point_group(f, phi, sigma)["simulation"]
         ck = g["checkpoint"].attrs
         strain, steps = float(ck["strain"]), int(ck["step"])
-    rec = {"phi": phi, "sigma": sigma, "wall_s": wall, "outcome": res["outcome"], "strain": strain, "steps": steps,
-           "time": time.strftime("%Y-%m-%dT%H:%M:%S")}
+    rec = {
+        "phi": phi,
+        "sigma": sigma,
+        "wall_s": wall,
+        "outcome": res["outcome"],
+        "strain": strain,
+        "steps": steps,
+        "time": time.strftime("%Y-%m-%dT%H:%M:%S"),
+    }
     with open(Path(out) / "log.jsonl", "a") as log:
         log.write(json.dumps(rec) + "\n")
     return rec
@@ -100,7 +107,9 @@ def cmd_run(a):
     cfg = _cfg()
     points = [tuple(p) for p in a.point] if a.point else [(phi, s) for phi in cfg.study.phi for s in cfg.study.sigma]
     if not a.point and a.order == "cost":
-        points = [p for p in FIRST if p in points] + sorted((p for p in points if p not in FIRST), key=lambda p: (p[1], p[0]))
+        points = [p for p in FIRST if p in points] + sorted(
+            (p for p in points if p not in FIRST), key=lambda p: (p[1], p[0])
+        )
     todo = []
     for phi, s in points:
         st = _state(a.out, phi, s)
@@ -142,39 +151,39 @@ def cmd_pack(a):
             if st is None or st["outcome"] not in ("finished", "jammed", "stalled") or dst.exists():
                 continue
             ctx = _ctx(cfg, phi, s)
-            m = pack_point(point_path(a.out, phi, s), dst, phi, s, transient=cfg.simulation.transient,
-                           cost_s=cost.get((phi, s), float("nan")), seeds={"packing": ctx["seed"] % 2**31})
-            print(f"packed {dst.name}: {m['outcome']} at strain {m['final_strain']:.2f}, eta_r = "
-                  f"{m['viscosity']:.4g} ± {m['viscosity_err']:.2g}, mu = {m['mu']:.3f} ± {m['mu_err']:.3f}, "
-                  f"{m['n_snapshots']} snapshots, {dst.stat().st_size / 1e6:.2f} MB", flush=True)
+            m = pack_point(
+                point_path(a.out, phi, s),
+                dst,
+                phi,
+                s,
+                transient=cfg.simulation.transient,
+                cost_s=cost.get((phi, s), float("nan")),
+                seeds={"packing": ctx["seed"] % 2**31},
+            )
+            print(
+                f"packed {dst.name}: {m['outcome']} at strain {m['final_strain']:.2f}, eta_r = "
+                f"{m['viscosity']:.4g} ± {m['viscosity_err']:.2g}, mu = {m['mu']:.3f} ± {m['mu_err']:.3f}, "
+                f"{m['n_snapshots']} snapshots, {dst.stat().st_size / 1e6:.2f} MB",
+                flush=True,
+            )
 
 
 def cmd_assemble(a):
-    import tempfile
-
     import forcespace
-    from forcespace import io
-    from forcespace.store.reference import assemble, pack_point
+    from forcespace.store.reference import assemble
 
     cfg = _cfg()
-    study = {"name": cfg.study.name, "phi": list(cfg.study.phi), "sigma": list(cfg.study.sigma),
-             "seed": cfg.study.seed, "simulation": cfg.data["simulation"], "package_version": forcespace.__version__,
-             "regenerate": "forcespace pipeline --preset reference --out DIR  (docs/reference-study.md)"}
-    paths = sorted(a.points.glob("*.h5"))
-    if a.max_snapshots is None:
-        out = paths
-    else:  # re-pack with fewer snapshots (the packed points hold them all)
-        tmp = Path(tempfile.mkdtemp())
-        out = []
-        for p in paths:
-            with io.open_results(p, "r") as f:
-                (phi, s), = io.list_points(f)
-                tr = float(io.read_attrs(io.point_group(f, phi, s)["simulation"]["summary"])["transient"])
-            q = tmp / p.name
-            summary = pack_point(p, q, phi, s, transient=tr, stride=1, max_snapshots=a.max_snapshots)
-            out.append(q)
-            del summary
-    n = assemble(out, a.to, study)
+    study = {
+        "name": cfg.study.name,
+        "phi": list(cfg.study.phi),
+        "sigma": list(cfg.study.sigma),
+        "seed": cfg.study.seed,
+        "simulation": cfg.data["simulation"],
+        "package_version": forcespace.__version__,
+        "regenerate": "forcespace pipeline --preset reference --out DIR  (docs/reference-study.md)",
+    }
+    a.to.parent.mkdir(parents=True, exist_ok=True)
+    n = assemble(sorted(a.points.glob("*.h5")), a.to, study, max_snapshots=a.max_snapshots)
     print(f"{a.to}: {n} points, {a.to.stat().st_size / 1e6:.1f} MB")
 
 

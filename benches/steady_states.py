@@ -44,13 +44,21 @@ def run_point(job):
     label, phi, stress, out, kwargs, max_wall_s = job
     path = path_for(Path(out), label, phi, stress)
     t0 = time.perf_counter()
-    r = fs.simulate(phi=phi, stress=stress, results=str(path), resume=path.exists(), progress=False,
-                    max_wall_s=max_wall_s, **kwargs)
+    r = fs.simulate(
+        phi=phi, stress=stress, results=str(path), resume=path.exists(), progress=False, max_wall_s=max_wall_s, **kwargs
+    )
     wall = time.perf_counter() - t0
     side = path.with_suffix(".json")
     log = json.loads(side.read_text()) if side.exists() else {"calls": []}
-    log["calls"].append({"wall_s": wall, "outcome": r.outcome, "strain": r.summary["final_strain"],
-                         "steps": r.summary["steps"], "timings_s": r.meta["timings_s"]})
+    log["calls"].append(
+        {
+            "wall_s": wall,
+            "outcome": r.outcome,
+            "strain": r.summary["final_strain"],
+            "steps": r.summary["steps"],
+            "timings_s": r.meta["timings_s"],
+        }
+    )
     log["settings"] = {k: v for k, v in kwargs.items()}
     tmp = side.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(log, indent=1))
@@ -77,7 +85,7 @@ def summarize(path: Path, transient: float | None):
     from forcespace.simulate import steady_state_summary
 
     with fio.open_results(path) as f:
-        (phi, s), = fio.list_points(f)
+        ((phi, s),) = fio.list_points(f)
         g = fio.point_group(f, phi, s)["simulation"]
         ts = {k: v for k, v in fio.read_table(g, "timeseries").items()}
         attrs = fio.read_attrs(g)
@@ -89,14 +97,24 @@ def summarize(path: Path, transient: float | None):
     wall = sum(c["wall_s"] for c in log["calls"])
     steps = log["calls"][-1]["steps"] if log["calls"] else float("nan")
     strain0 = float(ts["strain"][0])
-    return dict(phi=phi, stress=s, outcome=attrs.get("outcome", "?"), reached=reached, transient=tr, m=m,
-                params=attrs.get("params", {}), steps_per_strain=steps / max(reached - strain0, 1e-12),
-                wall_per_strain=wall / max(reached - strain0, 1e-12))
+    return dict(
+        phi=phi,
+        stress=s,
+        outcome=attrs.get("outcome", "?"),
+        reached=reached,
+        transient=tr,
+        m=m,
+        params=attrs.get("params", {}),
+        steps_per_strain=steps / max(reached - strain0, 1e-12),
+        wall_per_strain=wall / max(reached - strain0, 1e-12),
+    )
 
 
 def cmd_table(a):
-    rows = ["| file | φ | σ/σ0 | outcome | strain | transient | η_r | μ | P/σ0 | N1/σ0 | Z | steps/strain | wall s/strain |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    rows = [
+        "| file | φ | σ/σ0 | outcome | strain | transient | η_r | μ | P/σ0 | N1/σ0 | Z | steps/strain | wall s/strain |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for path in sorted(a.out.glob("*.h5")):
         try:
             d = summarize(path, a.transient)
@@ -108,9 +126,11 @@ def cmd_table(a):
         def v(k, digits=3):
             return f"{m[k]:.{digits}g} ± {m[k + '_err']:.2g}"
 
-        rows.append(f"| {path.stem} | {d['phi']} | {d['stress']:g} | {d['outcome']} | {d['reached']:.2f} | "
-                    f"{d['transient']:.2f} | {v('viscosity', 4)} | {v('mu')} | {v('particle_pressure')} | {v('N1', 2)} | "
-                    f"{v('contact_number')} | {d['steps_per_strain']:.3g} | {d['wall_per_strain']:.3g} |")
+        rows.append(
+            f"| {path.stem} | {d['phi']} | {d['stress']:g} | {d['outcome']} | {d['reached']:.2f} | "
+            f"{d['transient']:.2f} | {v('viscosity', 4)} | {v('mu')} | {v('particle_pressure')} | {v('N1', 2)} | "
+            f"{v('contact_number')} | {d['steps_per_strain']:.3g} | {d['wall_per_strain']:.3g} |"
+        )
     print("\n".join(rows))
 
 

@@ -32,3 +32,6 @@ from .potential import PairPotential  # noqa: E402
 from .vertexgas import VertexGas, gamma_box  # noqa: E402
 
 __all__ += ["PairPotential", "VertexGas", "gamma_box", "epsilon_eq28", "epsilon_staged", "free_energy", "mu_theory"]
+from .reference import reference_study  # noqa: E402
+
+__all__ += ["reference_study"]

@@ -28,6 +28,7 @@ simulator's driver, the importers and the plots read and write through here.
 from __future__ import annotations
 
 from ..io import SCHEMA_VERSION
+from . import reference
 from .describe import describe
 from .fit import read_fit, read_fit_summary, write_fit, write_fit_summary
 from .g2 import read_g2, read_g2_summary, write_g2, write_g2_summary
@@ -54,6 +55,7 @@ from .tiling import clear_tilings, read_tiling, read_tiling_summary, read_tiling
 
 __all__ = [
     "SCHEMA_VERSION",
+    "reference",
     "migrate",
     "describe",
     "write_snapshot",

@@ -139,19 +139,32 @@ def pack_point(
     return summary
 
 
-def assemble(point_paths, dst_path, study: dict) -> int:
+def assemble(point_paths, dst_path, study: dict, *, max_snapshots: int | None = None) -> int:
     """Copy the shipped point files ``point_paths`` into one study file ``dst_path`` (written
     atomically) with the attribute ``study`` (JSON: grid, seed, settings, the regenerating
-    command) and their provenance records. Returns the number of points."""
+    command) and their provenance records, keeping at most ``max_snapshots`` snapshots per point
+    (evenly spaced in strain; the summary, computed before, is kept and records both counts).
+    Returns the number of points."""
     n = 0
     with io.open_results(dst_path, "w") as out:
         io.write_attrs(out, {"study": dict(study)})
         for path in point_paths:
             with io.open_results(path, "r") as f:
                 for phi, sigma in io.list_points(f):
-                    src = io.point_group(f, phi, sigma)
-                    dst = io.point_group(out, phi, sigma, create=True)
-                    f.copy(src["simulation"], dst, name="simulation")
+                    src = io.point_group(f, phi, sigma)["simulation"]
+                    dst = io.stage_group(io.point_group(out, phi, sigma, create=True), "simulation", create=True)
+                    for key, val in src.attrs.items():
+                        dst.attrs[key] = val
+                    f.copy(src["timeseries"], dst, name="timeseries")
+                    f.copy(src["summary"], dst, name="summary")
+                    names = sorted(src["snapshots"]) if "snapshots" in src else []
+                    if max_snapshots is not None and len(names) > max_snapshots:
+                        idx = np.unique(np.round(np.linspace(0, len(names) - 1, max_snapshots)).astype(int))
+                        names = [names[k] for k in idx]
+                    shots = dst.create_group("snapshots")
+                    for k, name in enumerate(names):
+                        f.copy(src["snapshots"][name], shots, name=f"{k:04d}")
+                    dst["summary"].attrs["n_snapshots"] = len(names)
                     n += 1
                 for rec in io.read_provenance(f):
                     io.write_provenance(out, rec.get("params", {}), rec.get("seeds", {}), stage=rec.get("stage", ""))

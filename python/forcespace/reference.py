@@ -1,0 +1,101 @@
+"""The reference study shipped with the package: N = 500 steady states over a (φ, σ) grid, with
+their time series and steady-state snapshots (docs/reference-study.md).
+
+    import forcespace as fs
+    ref = fs.reference_study()
+    ref.points                      # [(φ, σ), ...]
+    ref.summary(0.76, 10.0)         # η_r, μ, P, N1, Z, ... with block-averaging errors
+    ref.timeseries(0.76, 10.0)      # the series every 0.05 strain (column → array)
+    ref.snapshots(0.76, 10.0)       # forcespace.Snapshot list (strain ≥ the transient)
+    ref.table()                     # one dict per point: the summary with φ and σ
+
+The file is a results file in the package's layout (``forcespace.store``), so every stage of the
+pipeline can start from it: ``[input] file = "reference"`` in a configuration (the ``quick``
+preset does). Units as everywhere: stresses in σ0, rates in F0/(6πη0a²), viscosities in η0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from . import io, store
+from .errors import ParameterError
+from .snapshot import Snapshot
+
+__all__ = ["reference_study", "reference_study_path", "ReferenceStudy", "REFERENCE_FILE"]
+
+#: File name of the shipped study inside ``forcespace/data``.
+REFERENCE_FILE = "reference-n500.h5"
+
+
+def reference_study_path() -> Path:
+    """Path of the shipped study file (``forcespace/data/reference-n500.h5``)."""
+    p = Path(str(resources.files("forcespace") / "data" / REFERENCE_FILE))
+    if not p.exists():
+        raise FileNotFoundError(
+            f"{p}: the reference study is not installed with this copy of forcespace "
+            "(regenerate it: docs/reference-study.md)"
+        )
+    return p
+
+
+@dataclass(frozen=True)
+class ReferenceStudy:
+    """Read access to a study file (by default the shipped one). Every method opens the file
+    for the call (no handle is kept open)."""
+
+    path: Path
+
+    @property
+    def info(self) -> dict:
+        """The study's grid, seed, simulation settings and the command that regenerates it."""
+        with io.open_results(self.path, "r") as f:
+            return store.reference.study_info(f)
+
+    @property
+    def points(self) -> list[tuple[float, float]]:
+        """The (φ, σ) points, sorted."""
+        with io.open_results(self.path, "r") as f:
+            return sorted(io.list_points(f))
+
+    def _point(self, f, phi: float, sigma: float):
+        try:
+            return io.point_group(f, phi, sigma)
+        except KeyError:
+            raise ParameterError(
+                f"({phi}, {sigma}) is not a point of the reference study; points: {sorted(io.list_points(f))}"
+            ) from None
+
+    def summary(self, phi: float, sigma: float) -> dict:
+        """The steady-state summary of a point: means and block-averaging errors (``<key>`` and
+        ``<key>_err``) of the viscosity and its parts, γ̇, μ, P, N1, Z, the frictional fraction;
+        ``transient``, ``outcome``, ``final_strain``, ``cost_s`` (one core), snapshot counts."""
+        with io.open_results(self.path, "r") as f:
+            return store.read_summary(self._point(f, phi, sigma))
+
+    def timeseries(self, phi: float, sigma: float) -> dict:
+        """The point's time series (column → array; units in ``forcespace.trajectory.TIMESERIES_UNITS``)."""
+        with io.open_results(self.path, "r") as f:
+            return store.read_timeseries(self._point(f, phi, sigma))
+
+    def snapshots(self, phi: float, sigma: float) -> list[Snapshot]:
+        """The point's steady-state snapshots."""
+        with io.open_results(self.path, "r") as f:
+            pt = self._point(f, phi, sigma)
+            tr = float(store.read_summary(pt).get("transient", 0.0))
+            return [s for _, s in store.steady_snapshots(pt, tr)]
+
+    def table(self) -> list[dict]:
+        """One row per point: ``phi``, ``sigma`` and the summary."""
+        with io.open_results(self.path, "r") as f:
+            return [
+                dict(phi=p, sigma=s, **store.read_summary(io.point_group(f, p, s)))
+                for p, s in sorted(io.list_points(f))
+            ]
+
+
+def reference_study(path=None) -> ReferenceStudy:
+    """Open the shipped reference study (or the study file at ``path``)."""
+    return ReferenceStudy(Path(path) if path is not None else reference_study_path())
