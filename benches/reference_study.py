@@ -187,6 +187,26 @@ def cmd_assemble(a):
     print(f"{a.to}: {n} points, {a.to.stat().st_size / 1e6:.1f} MB")
 
 
+def cmd_table(a):
+    import forcespace as fs
+    from forcespace.store.reference import assemble
+
+    paths = sorted(a.points.glob("*.h5"))
+    import tempfile
+
+    tmp = Path(tempfile.mkdtemp()) / "all.h5"
+    assemble(paths, tmp, {"name": "table"}, max_snapshots=0)
+    rows = []
+    for r in fs.reference_study(tmp).table():
+        def v(k, d=3):
+            return f"{r[k]:.{d}g} ± {r[k + '_err']:.2g}"
+
+        cost = r.get("cost_s", float("nan")) / 60.0
+        rows.append(f"| {r['phi']:.2f} | {r['sigma']:g} | {r['outcome']} | {r['final_strain']:.2f} | {v('viscosity', 4)} | "
+                    f"{v('mu')} | {v('particle_pressure')} | {v('N1', 2)} | {v('contact_number')} | {cost:.1f} |")
+    print("\n".join(rows))
+
+
 def cmd_status(a):
     cfg = _cfg()
     for phi in cfg.study.phi:
@@ -215,8 +235,10 @@ def main():
     m.add_argument("--points", type=Path, default=Path("data/reference-n500/points"))
     m.add_argument("--to", type=Path, default=Path("python/forcespace/data/reference-n500.h5"))
     m.add_argument("--max-snapshots", type=int, default=None)
+    t = sub.add_parser("table")
+    t.add_argument("--points", type=Path, default=Path("data/reference-n500/points"))
     a = ap.parse_args()
-    {"run": cmd_run, "status": cmd_status, "pack": cmd_pack, "assemble": cmd_assemble}[a.cmd](a)
+    {"run": cmd_run, "status": cmd_status, "pack": cmd_pack, "assemble": cmd_assemble, "table": cmd_table}[a.cmd](a)
 
 
 if __name__ == "__main__":
