@@ -91,6 +91,7 @@ class Suspension:
         contact_pairs: I64 | None = None,
         contact_stretch: F64 | None = None,
         record_every: float | None = None,
+        next_record: float | None = None,
         **params: Any,
     ) -> None: ...
     def advance(self, target: float, max_steps: int) -> Literal["reached", "steps", "jammed", "stalled"]: ...

@@ -624,7 +624,7 @@ pub struct PySuspension {
 impl PySuspension {
     #[new]
     #[pyo3(signature = (stress, positions, radii, lx, ly, *, strain = 0.0, time = 0.0, step = 0, kn = None,
-        contact_pairs = None, contact_stretch = None, record_every = None, **params))]
+        contact_pairs = None, contact_stretch = None, record_every = None, next_record = None, **params))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         stress: f64,
@@ -639,6 +639,7 @@ impl PySuspension {
         contact_pairs: Option<PyReadonlyArray2<'_, i64>>,
         contact_stretch: Option<PyReadonlyArray2<'_, f64>>,
         record_every: Option<f64>,
+        next_record: Option<f64>,
         params: Option<&Bound<'_, PyDict>>,
     ) -> Result<Self> {
         let p = params_from(stress, params)?;
@@ -663,7 +664,10 @@ impl PySuspension {
         }
         let kn0 = kn.unwrap_or_else(|| fs::initial_kn(&p));
         let st = State { lx, ly, strain, time, step, positions: pos, radii: rad, kn: kn0, contacts };
-        let inner = Simulation::new(p, st, record_every.unwrap_or(RECORD_EVERY))?;
+        let mut inner = Simulation::new(p, st, record_every.unwrap_or(RECORD_EVERY))?;
+        if let Some(next) = next_record {
+            inner.set_next_record(next)?;
+        }
         Ok(PySuspension { inner })
     }
 

@@ -242,6 +242,16 @@ impl Simulation {
         })
     }
 
+    /// Continues the record grid of an earlier run: the next time-series row is recorded at the
+    /// first step at or past strain `next_record` (then every `record_every`), instead of at the
+    /// strain this simulation was constructed at — so a resumed run records the rows an
+    /// uninterrupted one would. `next_record` must be finite.
+    pub fn set_next_record(&mut self, next_record: f64) -> Result<(), SimError> {
+        crate::error::check_range("next_record", next_record, next_record.is_finite(), "finite")?;
+        self.next_record = next_record;
+        Ok(())
+    }
+
     /// Parameters.
     pub fn params(&self) -> &Params {
         &self.params

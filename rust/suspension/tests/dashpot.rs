@@ -306,3 +306,28 @@ fn stretches_recovered_from_a_snapshot_give_back_its_velocities() {
         assert!((bare.gdot / e.gdot - 1.0).abs() > 1e-3, "unstretched springs change the state");
     }
 }
+
+#[test]
+fn a_continued_record_grid_records_the_rows_an_uninterrupted_run_does() {
+    let mut a = dense(40, 1, |_| {});
+    a.advance(0.03, u64::MAX).unwrap();
+    let st = a.state();
+    let rows_a: Vec<f64> = {
+        let mut b = dense(40, 1, |_| {});
+        b = Simulation::new(b.params().clone(), b.state(), 0.01).unwrap();
+        b.advance(0.06, u64::MAX).unwrap();
+        b.take_records().iter().map(|r| r.strain).collect()
+    };
+    // Resume at strain ~0.03 with the grid continued at the next multiple of 0.01.
+    let mut r = Simulation::new(a.params().clone(), st.clone(), 0.01).unwrap();
+    r.set_next_record(0.04).unwrap();
+    r.advance(0.06, u64::MAX).unwrap();
+    let rows_r: Vec<f64> = r.take_records().iter().map(|x| x.strain).collect();
+    assert!(rows_r.iter().all(|&s| s >= 0.04 - 1e-12), "no off-grid row at the resume strain {}", st.strain);
+    assert_eq!(rows_r.len(), rows_a.iter().filter(|&&s| s >= 0.04 - 1e-12).count());
+    // Without it the first row is the resume state itself (off the grid).
+    let mut plain = Simulation::new(a.params().clone(), st.clone(), 0.01).unwrap();
+    plain.advance(0.05, u64::MAX).unwrap();
+    assert!((plain.take_records()[0].strain - st.strain).abs() < 1e-15);
+    assert!(r.set_next_record(f64::NAN).is_err());
+}
