@@ -115,7 +115,7 @@ struct Row {
 
 const INTEGRATORS: &[&str] = &["pc", "euler"];
 const DASHPOTS: &[&str] = &["relaxation", "lubrication"];
-const DT_RULES: &[&str] = &["lfdem", "rim"];
+const DT_RULES: &[&str] = &["lfdem", "rim", "lfdem-lagged"];
 const ROTATION_STRESSLETS: &[&str] = &["yh", "ym"];
 
 fn float(v: Value) -> f64 {
@@ -385,17 +385,22 @@ const ROWS: &[Row] = &[
     Row {
         name: "dt_rule",
         units: "",
-        doc: "time-step rule: lfdem (non-affine and sliding speeds) or rim (rim speeds too)",
+        doc: "time-step rule: lfdem (non-affine and sliding speeds), rim (rim speeds too) or lfdem-lagged (the sliding speed of the previous step, as LF_DEM's code)",
         kind: Kind::Choice(DT_RULES),
         get: |p| {
             Value::Text(match p.dt_rule {
                 DtRule::Lfdem => "lfdem",
                 DtRule::RimSpeed => "rim",
+                DtRule::LfdemLagged => "lfdem-lagged",
             })
         },
         set: |p, v| {
             if let Value::Text(t) = v {
-                p.dt_rule = if t == "rim" { DtRule::RimSpeed } else { DtRule::Lfdem }
+                p.dt_rule = match t {
+                    "rim" => DtRule::RimSpeed,
+                    "lfdem-lagged" => DtRule::LfdemLagged,
+                    _ => DtRule::Lfdem,
+                }
             }
         },
         probe: None,

@@ -41,6 +41,11 @@ pub enum DtRule {
     /// As `Lfdem`, the rim speed `a_i |ω_i − Ω∞|` of every particle counted too (the first
     /// sessions' rule; smaller steps when particles spin).
     RimSpeed,
+    /// LF_DEM's rule as LF_DEM's code applies it: the largest sliding speed is the one of the
+    /// **previous** step (LF_DEM measures it while it updates the tangential springs, after the
+    /// move), the non-affine speed the current one. Lets the step outrun the tangential
+    /// contact modes (for comparisons with LF_DEM; docs/simulator.md).
+    LfdemLagged,
 }
 
 /// Which resistance function couples a pair's rotation to its stresslet (`R_SU`'s rotation

@@ -155,6 +155,8 @@ pub struct Simulation {
     window_overlap: f64,
     jam_count: u64,
     stall_count: u64,
+    /// Largest contact slip speed of the previous step (for [`crate::params::DtRule::LfdemLagged`]).
+    prev_max_slip: f64,
     pool: Option<rayon::ThreadPool>,
     /// Number of symbolic factorizations (pattern rebuilds).
     pub rebuilds: u64,
@@ -233,6 +235,7 @@ impl Simulation {
             window_overlap: 0.0,
             jam_count: 0,
             stall_count: 0,
+            prev_max_slip: 0.0,
             pool,
             rebuilds: 0,
             timings: Timings::default(),
@@ -379,7 +382,9 @@ impl Simulation {
         let x0 = self.st.positions.clone();
         let stretch0 = self.stretch.clone();
         let e0 = self.evaluate(&x0, self.st.strain, &stretch0)?;
-        let dt = timestep::time_step(&self.params, &e0.v, &self.st.radii, e0.max_slip, e0.gdot);
+        let slip_for_dt = if self.params.dt_rule == crate::params::DtRule::LfdemLagged { self.prev_max_slip } else { e0.max_slip };
+        let dt = timestep::time_step(&self.params, &e0.v, &self.st.radii, slip_for_dt, e0.gdot);
+        self.prev_max_slip = e0.max_slip;
         let mu_f = self.params.mu_f;
         let new_stretch = |e: &Eval, scale_dt: f64| -> Vec<Option<Vec2>> {
             e.pairs

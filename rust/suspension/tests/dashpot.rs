@@ -331,3 +331,34 @@ fn a_continued_record_grid_records_the_rows_an_uninterrupted_run_does() {
     assert!((plain.take_records()[0].strain - st.strain).abs() < 1e-15);
     assert!(r.set_next_record(f64::NAN).is_err());
 }
+
+#[test]
+fn the_lagged_lfdem_rule_takes_its_sliding_speed_from_the_previous_step() {
+    // LF_DEM's code measures the sliding speeds while it updates the springs after the move, so
+    // its step uses the previous step's largest sliding speed: on the first step none (a larger
+    // step than the current-speed rule whenever a contact slides faster than any particle
+    // moves), afterwards the one of the step before.
+    let state = {
+        let mut s = dense(60, 1, |p| p.stiffness = Stiffness::Fixed(1e4));
+        s.advance(f64::INFINITY, 300).unwrap();
+        s.state()
+    };
+    let first_dt = |rule| {
+        let mut p = Params::new(10.0);
+        p.stiffness = Stiffness::Fixed(1e4);
+        p.dt_rule = rule;
+        let mut s = Simulation::new(p, state.clone(), 1e-12).unwrap();
+        let e = s.evaluate_now().unwrap();
+        s.advance(f64::INFINITY, 2).unwrap();
+        let recs = s.take_records();
+        (e, recs[0].dt, recs[1].dt)
+    };
+    let (e, lfdem, _) = first_dt(DtRule::Lfdem);
+    let (_, lagged0, _) = first_dt(DtRule::LfdemLagged);
+    let vmax = e.v.iter().map(|q| (q[0] * q[0] + q[1] * q[1]).sqrt()).fold(0.0, f64::max);
+    assert!(e.max_slip > vmax, "a contact slides faster than any particle moves ({} vs {vmax})", e.max_slip);
+    let p = Params::new(10.0);
+    assert!((lfdem - p.disp_max / e.max_slip).abs() < 1e-12 * lfdem);
+    assert!((lagged0 - (p.disp_max / vmax).min(p.disp_max / e.gdot.abs()).min(p.dt_max)).abs() < 1e-12 * lagged0);
+    assert!(lagged0 > lfdem);
+}

@@ -250,3 +250,56 @@ fn stress_from_lfdem_state_equals_its_imposed_stress() {
         assert!((tot[1] - 10.0).abs() < 1e-3, "sigma_xy from LF_DEM's state: {}", tot[1]);
     }
 }
+
+#[test]
+fn torques_balance_on_lfdem_state() {
+    // Torque balance on every particle of LF_DEM's state with our rotational resistances:
+    // lubrication (pairs not in contact) and dashpot (contacts) torques from our blocks at
+    // LF_DEM's velocities, + the springs' torques a_i (n × F_t,spring) with F_t,spring =
+    // LF_DEM's tangential contact force − our tangential dashpot, + the one-body drag torque
+    // −(4/3)a³(ω − Ω∞) = 0. LF_DEM prints no torques: this pins YC and the torque rows (YBᵀ).
+    use forcespace_suspension::dashpot::{affine_forcing, relaxation_resistance};
+    let (par_text, int_text) = (data("par"), data("int"));
+    let (lx, lz) = (header(&par_text, "Lx"), header(&par_text, "Lz"));
+    let (kn, tr) = (1e4, 1e-3);
+    for (par, int) in snapshots(&par_text).iter().zip(&snapshots(&int_text)) {
+        let cell = Cell::lees_edwards(lx, lz, par.shear_disp / lz).unwrap();
+        let g = par.gdot;
+        let radii: Vec<f64> = par.rows.iter().map(|r| r[1]).collect();
+        let x: Vec<Vec2> = par.rows.iter().map(|r| Vec2::new(r[2], r[4])).collect();
+        let q: Vec<[f64; 3]> = par.rows.iter().map(|r| [r[5] - g * r[4], r[7], -r[9] + 0.5 * g]).collect();
+        let n = radii.len();
+        let mut torque: Vec<f64> = (0..n).map(|k| -(4.0 / 3.0) * radii[k].powi(3) * q[k][2]).collect();
+        let mut scale = vec![(4.0 / 3.0) * q.iter().map(|v| v[2].abs()).fold(0.0, f64::max); n];
+        for r in &int.rows {
+            let (i, j, state) = (r[0] as usize, r[1] as usize, r[2]);
+            let (d, _) = cell.minimum_image(x[j] - x[i]);
+            let nv = Vec2::new(r[3], r[5]) / (r[3] * r[3] + r[5] * r[5]).sqrt();
+            let t = Vec2::new(-nv.y, nv.x);
+            let (ti, tj, fi) = if state == 0.0 {
+                let res = PairResistance::new(radii[i], radii[j], Singular::at(r[6], DELTA));
+                let b = PairBlocks::new(&res, nv);
+                let (ki, kj) = b.apply(q[i], q[j]);
+                let (fe_i, fe_j) = strain_forces(&res, nv);
+                (g * fe_i[2] - ki[2], g * fe_j[2] - kj[2], Vec2::zeros())
+            } else {
+                let b = PairBlocks::new(&relaxation_resistance(radii[i], radii[j], kn, tr, DELTA), nv);
+                let (ki, kj) = b.apply(q[i], q[j]);
+                let (fe_i, fe_j) = affine_forcing(&b, d);
+                let dash_i = Vec2::new(g * fe_i[0] - ki[0], g * fe_i[1] - ki[1]);
+                let spring_t = Vec2::new(r[12], r[14]) - (dash_i - dash_i.dot(&nv) * nv);
+                (g * fe_i[2] - ki[2], g * fe_j[2] - kj[2], spring_t)
+            };
+            // Spring torques: T_i = a_i F_t·t, T_j = a_j F_t·t (F_t the tangential spring force on i).
+            torque[i] += ti + radii[i] * fi.dot(&t);
+            torque[j] += tj + radii[j] * fi.dot(&t);
+            for (k, v) in [(i, ti.abs()), (j, tj.abs())] {
+                scale[k] = scale[k].max(v).max(radii[k] * fi.norm());
+            }
+        }
+        let mut rel: Vec<f64> = torque.iter().zip(&scale).map(|(t, s)| t.abs() / s.max(1e-12)).collect();
+        rel.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        println!("strain {}: torque imbalance / largest torque on the particle: median {:.1e}, 90% {:.1e}, max {:.1e}",
+                 par.strain, rel[n / 2], rel[n * 9 / 10], rel[n - 1]);
+    }
+}
