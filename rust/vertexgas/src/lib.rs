@@ -21,7 +21,7 @@ pub mod sweep;
 
 pub use error::{Result, VertexGasError};
 pub use geometry::{ForceBox, area, darea_dmu_abs, gamma_box, mu_of_area};
-pub use potential::{Potential, Shape, Table};
+pub use potential::{Compiled, Potential, Shape, Table, default_levels};
 pub use run::{Settings, Simulation, Trace};
 pub use state::State;
 pub use sweep::SweepMode;

@@ -80,6 +80,8 @@ pub struct Trace {
     pub translate_attempted: u64,
     /// See `translate_attempted`.
     pub translate_accepted: u64,
+    /// Pair evaluations of V in the vertex trials (two per neighbour within reach).
+    pub pairs: u64,
     /// Box trials made / accepted over the whole run.
     pub box_attempted: u64,
     /// See `box_attempted`.
@@ -183,6 +185,7 @@ impl Simulation {
             self.energy += st.delta_energy;
             tr.translate_attempted += st.attempted;
             tr.translate_accepted += st.accepted;
+            tr.pairs += st.pairs;
             if tune && st.attempted > 0 {
                 let range = self.potential.range();
                 let max_step = if range > 0.0 { range / 6.0 } else { 0.5 * self.state.bx.max_range() };

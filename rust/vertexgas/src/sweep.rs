@@ -12,7 +12,7 @@
 //! **Sequential**: the vertices in a random order, one stream per sweep, no cell restriction.
 
 use crate::geometry::ForceBox;
-use crate::moves::{Domain, Translate, metropolis};
+use crate::moves::{Domain, Shared, Translate, metropolis};
 use crate::neighbors::Bins;
 use crate::potential::Potential;
 use crate::rng::{Purpose, stream};
@@ -40,6 +40,8 @@ pub struct SweepStats {
     pub accepted: u64,
     /// Change of the pair energy U.
     pub delta_energy: f64,
+    /// Pair evaluations of V (two per neighbour within reach of a trial: old and new).
+    pub pairs: u64,
 }
 
 /// Checkerboard cells per reduced direction: the largest even number with cells ≥ `range` wide,
@@ -64,31 +66,21 @@ pub fn sweep(
 ) -> SweepStats {
     let search = if pot.range() > 0.0 { pot.range() + 2.0 * mv.cap() } else { 0.0 };
     let bins = Bins::build(&state.bx, &state.t, search);
+    let shared = Shared::new(&bins);
     let mut rng = stream(seed, index, Purpose::Sweep, 0);
-    match mode {
+    let stats = match mode {
         SweepMode::Sequential => {
             let n = state.len();
-            let domain_of = vec![0u32; n];
-            let slot: Vec<u32> = (0..n as u32).collect();
+            // The same visiting order as before the slot layout: a shuffle of the vertex indices.
             let mut order: Vec<usize> = (0..n).collect();
             order.shuffle(&mut rng);
-            let frozen = state.t.clone();
-            let mut dom = Domain {
-                bx: &state.bx,
-                pot,
-                bins: &bins,
-                frozen: &frozen,
-                domain_of: &domain_of,
-                slot: &slot,
-                id: 0,
-                local: frozen.clone(),
-                cell_of: None,
-                lambda,
-            };
+            let slots: Vec<usize> = order.iter().map(|&i| bins.slot_of(i)).collect();
+            let mut dom =
+                Domain { bx: &state.bx, pot, bins: &bins, pos: &shared, id: 0, cell_of: None, lambda, pairs: 0 };
             let mut m = mv.clone();
-            let stats = run_domain(&mut m, &mut dom, &order, &mut rng);
-            state.t = dom.local;
-            stats
+            let mut st = run_domain(&mut m, &mut dom, &slots, &mut rng);
+            st.pairs = dom.pairs;
+            st
         }
         SweepMode::Checkerboard => {
             let n = checkerboard_cells(&state.bx, pot.range());
@@ -99,12 +91,10 @@ pub fn sweep(
                 (a * n[1] + b) as u32
             };
             let ncells = n[0] * n[1];
-            let domain_of: Vec<u32> = state.t.iter().map(|p| cell_of(*p)).collect();
+            // Members of each cell by vertex index (the order the streams shuffle), as slots.
             let mut members: Vec<Vec<u32>> = vec![Vec::new(); ncells];
-            let mut slot = vec![0u32; state.len()];
-            for (i, &c) in domain_of.iter().enumerate() {
-                slot[i] = members[c as usize].len() as u32;
-                members[c as usize].push(i as u32);
+            for (i, p) in state.t.iter().enumerate() {
+                members[cell_of(*p) as usize].push(i as u32);
             }
             let mut colours = [0usize, 1, 2, 3];
             colours.shuffle(&mut rng);
@@ -112,50 +102,52 @@ pub fn sweep(
             for colour in colours {
                 let cells: Vec<usize> =
                     (0..ncells).filter(|c| ((c / n[1]) % 2) * 2 + (c % n[1]) % 2 == colour).collect();
-                let frozen = &state.t;
                 let bx = &state.bx;
-                let results: Vec<(Vec<Vec2>, SweepStats)> = cells
+                let (bins_ref, shared_ref, members_ref) = (&bins, &shared, &members);
+                let results: Vec<SweepStats> = cells
                     .par_iter()
                     .map(|&c| {
                         let mut crng = stream(seed, index, Purpose::Cell, c as u64);
-                        let mut order: Vec<usize> = members[c].iter().map(|&i| i as usize).collect();
+                        let mut order: Vec<usize> = members_ref[c].iter().map(|&i| i as usize).collect();
                         order.shuffle(&mut crng);
+                        let slots: Vec<usize> = order.iter().map(|&i| bins_ref.slot_of(i)).collect();
                         let mut dom = Domain {
                             bx,
                             pot,
-                            bins: &bins,
-                            frozen,
-                            domain_of: &domain_of,
-                            slot: &slot,
+                            bins: bins_ref,
+                            pos: shared_ref,
                             id: c as u32,
-                            local: members[c].iter().map(|&i| frozen[i as usize]).collect(),
                             cell_of: Some(&cell_of),
                             lambda,
+                            pairs: 0,
                         };
                         let mut m = mv.clone();
-                        let st = run_domain(&mut m, &mut dom, &order, &mut crng);
-                        (dom.local, st)
+                        let mut st = run_domain(&mut m, &mut dom, &slots, &mut crng);
+                        st.pairs = dom.pairs;
+                        st
                     })
                     .collect();
-                for (&c, (local, st)) in cells.iter().zip(results) {
-                    for (k, &i) in members[c].iter().enumerate() {
-                        state.t[i as usize] = local[k];
-                    }
+                for st in results {
                     total.attempted += st.attempted;
                     total.accepted += st.accepted;
                     total.delta_energy += st.delta_energy;
+                    total.pairs += st.pairs;
                 }
             }
             total
         }
+    };
+    for slot in 0..shared.len() {
+        state.t[bins.item(slot)] = shared.get(slot);
     }
+    stats
 }
 
 fn run_domain<R: rand::Rng>(mv: &mut Translate, dom: &mut Domain<'_>, order: &[usize], rng: &mut R) -> SweepStats {
     let mut st = SweepStats::default();
-    for &i in order {
+    for &slot in order {
         st.attempted += 1;
-        if !mv.propose(dom, i, rng) {
+        if !mv.propose(dom, slot, rng) {
             continue;
         }
         let c = mv.cost(dom);

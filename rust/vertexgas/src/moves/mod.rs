@@ -8,7 +8,7 @@ mod resize;
 mod translate;
 
 pub use resize::Resize;
-pub use translate::{Domain, Translate};
+pub use translate::{Domain, Shared, Translate};
 
 use rand::RngExt;
 

@@ -7,10 +7,54 @@ use crate::potential::Potential;
 use forcespace_cell::Vec2;
 use rand::RngExt;
 use rand_distr::StandardNormal;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// The positions of one sweep in the bins' slot order (structure of arrays), shared by the
+/// domains that run in parallel. A domain writes only its own vertices; it may read a vertex of
+/// another domain of the same colour only when that vertex is farther than the range from both
+/// the old and the new position of the trial vertex (same-colour checkerboard cells are at least
+/// one cell, ≥ range, apart), where the pair contributes exactly 0 whichever value it reads — so
+/// the results are the same for any schedule. Relaxed atomics make those reads defined; on
+/// x86-64 they are plain loads and stores.
+pub struct Shared {
+    x: Vec<AtomicU64>,
+    y: Vec<AtomicU64>,
+}
+
+impl Shared {
+    /// From the bins' positions (slot order).
+    pub fn new(bins: &Bins) -> Shared {
+        let (xs, ys) = bins.positions();
+        Shared {
+            x: xs.iter().map(|v| AtomicU64::new(v.to_bits())).collect(),
+            y: ys.iter().map(|v| AtomicU64::new(v.to_bits())).collect(),
+        }
+    }
+    /// Position in `slot`.
+    #[inline(always)]
+    pub fn get(&self, slot: usize) -> Vec2 {
+        Vec2::new(
+            f64::from_bits(self.x[slot].load(Ordering::Relaxed)),
+            f64::from_bits(self.y[slot].load(Ordering::Relaxed)),
+        )
+    }
+    #[inline(always)]
+    fn set(&self, slot: usize, p: Vec2) {
+        self.x[slot].store(p.x.to_bits(), Ordering::Relaxed);
+        self.y[slot].store(p.y.to_bits(), Ordering::Relaxed);
+    }
+    /// Number of slots.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    /// True when empty.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+}
 
 /// What one translate pass may read and write: the vertices of one domain (a checkerboard cell,
-/// or the whole system in a sequential sweep) with private current positions, everything else
-/// frozen.
+/// or the whole system in a sequential sweep); vertices are addressed by their slot in `bins`.
 pub struct Domain<'a> {
     /// The box.
     pub bx: &'a ForceBox,
@@ -18,28 +62,16 @@ pub struct Domain<'a> {
     pub pot: &'a Potential,
     /// Neighbour bins built at the start of the sweep with search radius `range + 2·cap`.
     pub bins: &'a Bins,
-    /// Positions (reduced coordinates) of all vertices at the start of this pass.
-    pub frozen: &'a [Vec2],
-    /// `domain_of[j]`: the domain of vertex j.
-    pub domain_of: &'a [u32],
-    /// `slot[j]`: index of j inside its domain's `local`.
-    pub slot: &'a [u32],
-    /// This domain's id.
+    /// Current positions of all vertices, by slot.
+    pub pos: &'a Shared,
+    /// This domain's id (its checkerboard cell).
     pub id: u32,
-    /// Current positions of this domain's vertices (by slot).
-    pub local: Vec<Vec2>,
     /// The checkerboard cell of a reduced position (`None`: no restriction).
     pub cell_of: Option<&'a (dyn Fn(Vec2) -> u32 + Sync)>,
     /// Coupling λ: trials are accepted with `e^{−λ ΔU}`.
     pub lambda: f64,
-}
-
-impl Domain<'_> {
-    /// Current position of vertex `j`.
-    #[inline]
-    pub fn position(&self, j: usize) -> Vec2 {
-        if self.domain_of[j] == self.id { self.local[self.slot[j] as usize] } else { self.frozen[j] }
-    }
+    /// Pair evaluations of V made so far (two per neighbour within reach: old and new).
+    pub pairs: u64,
 }
 
 /// The Gaussian single-vertex move: `δh ~ N(0, step² I)` in height units, truncated at
@@ -51,18 +83,28 @@ pub struct Translate {
     pub step: f64,
     /// Target acceptance of [`Translate::tune`].
     pub target: f64,
-    /// The trial: vertex, new reduced position, displacement δh (height units).
+    /// The trial: slot, new reduced position, displacement δh (height units).
     trial: Option<(usize, Vec2, Vec2)>,
     delta: f64,
+    /// Scratch: separations of the stencil vertices within reach (structure of arrays).
+    hx: Vec<f64>,
+    hy: Vec<f64>,
 }
 
 /// Truncation of the Gaussian in units of `step`.
 pub const CAP_FACTOR: f64 = 6.0;
 
+/// `x − round(x)` for `x ∈ (−1.5, 1.5)` without branches (equal to the geometry's `fold`
+/// there, up to the sign of a zero).
+#[inline(always)]
+fn fold_fast(x: f64) -> f64 {
+    x - ((x > 0.5) as i32 as f64) + ((x < -0.5) as i32 as f64)
+}
+
 impl Translate {
     /// A move with standard deviation `step` per component.
     pub fn new(step: f64) -> Translate {
-        Translate { step, target: 0.5, trial: None, delta: 0.0 }
+        Translate { step, target: 0.5, trial: None, delta: 0.0, hx: Vec::new(), hy: Vec::new() }
     }
 
     /// Largest displacement of one trial.
@@ -70,21 +112,21 @@ impl Translate {
         CAP_FACTOR * self.step
     }
 
-    /// Draws a trial position for vertex `i`; `false` when it is rejected outright (beyond the
-    /// cap, or leaving the domain's checkerboard cell).
-    pub fn propose<R: rand::Rng>(&mut self, dom: &Domain<'_>, i: usize, rng: &mut R) -> bool {
+    /// Draws a trial position for the vertex in `slot`; `false` when it is rejected outright
+    /// (beyond the cap, or leaving the domain's checkerboard cell).
+    pub fn propose<R: rand::Rng>(&mut self, dom: &Domain<'_>, slot: usize, rng: &mut R) -> bool {
         let d = Vec2::new(rng.sample::<f64, _>(StandardNormal), rng.sample::<f64, _>(StandardNormal)) * self.step;
         self.trial = None;
         if d.norm() > self.cap() {
             return false;
         }
-        let t_new = wrap_unit(dom.position(i) + dom.bx.t_of_h(d));
+        let t_new = wrap_unit(dom.pos.get(slot) + dom.bx.t_of_h(d));
         if let Some(cell_of) = dom.cell_of {
             if cell_of(t_new) != dom.id {
                 return false;
             }
         }
-        self.trial = Some((i, t_new, d));
+        self.trial = Some((slot, t_new, d));
         true
     }
 
@@ -92,42 +134,77 @@ impl Translate {
     ///
     /// When `range + cap ≤ max_range` (half the smallest box width) the old separation
     /// `h_old = h_j − h_i` is imaged once and the new one is `h_old − δh`: this is then the
-    /// minimum image whenever it is within the range, and pairs with `|h_old| ≥ range + cap`
+    /// minimum image whenever it is within the range, and pairs with `|h_old| ≥ range + |δh|`
     /// contribute nothing before or after (triangle inequality), so they are skipped. Otherwise
     /// both separations are imaged independently.
-    pub fn cost(&mut self, dom: &Domain<'_>) -> f64 {
-        let (i, t_new, d) = self.trial.expect("cost() after a successful propose()");
-        let t_old = dom.position(i);
-        let range = dom.pot.range();
+    pub fn cost(&mut self, dom: &mut Domain<'_>) -> f64 {
+        let (ki, t_new, d) = self.trial.expect("cost() after a successful propose()");
+        let t_old = dom.pos.get(ki);
+        let pot = dom.pot;
+        let range = pot.range();
         let reach = range + d.norm();
+        let (r00, r01, r10, r11) = {
+            let (u, v) = dom.bx.reduced_basis();
+            (u.x, v.x, u.y, v.y)
+        };
         let mut du = 0.0;
+        let mut pairs = 0u64;
+        let pos = dom.pos;
         if range + self.cap() <= dom.bx.max_range() {
+            // Two passes per slot range: (a) image every stencil vertex and keep, without
+            // branches, those within reach (SoA scratch); (b) evaluate V at the kept old and new
+            // separations. Accumulation order: the stencil's slot order, as a single pass.
             let reach2 = reach * reach;
-            dom.bins.for_each_near(dom.bins.bin_of(i), |j| {
-                if j != i {
-                    let h_old = dom.bx.image(dom.position(j) - t_old);
-                    if h_old.norm_squared() < reach2 {
-                        du += dom.pot.eval(h_old - d) - dom.pot.eval(h_old);
-                    }
+            let (hx, hy) = (&mut self.hx, &mut self.hy);
+            dom.bins.for_each_range(dom.bins.bin_of_slot(ki), |lo, hi| {
+                let len = hi - lo;
+                if hx.len() < len + 1 {
+                    hx.resize(len + 1, 0.0);
+                    hy.resize(len + 1, 0.0);
                 }
+                let mut m = 0usize;
+                let (px, py) = (&pos.x[lo..hi], &pos.y[lo..hi]);
+                let (ox, oy) = (&mut hx[..len + 1], &mut hy[..len + 1]);
+                let skip = ki.wrapping_sub(lo);
+                for (q, (ax, ay)) in px.iter().zip(py).enumerate() {
+                    let a = fold_fast(f64::from_bits(ax.load(Ordering::Relaxed)) - t_old.x);
+                    let b = fold_fast(f64::from_bits(ay.load(Ordering::Relaxed)) - t_old.y);
+                    let x = r00 * a + r01 * b;
+                    let y = r10 * a + r11 * b;
+                    // m ≤ q < len, so the stores stay inside the scratch.
+                    ox[m.min(len)] = x;
+                    oy[m.min(len)] = y;
+                    m += ((x * x + y * y < reach2) & (q != skip)) as usize;
+                }
+                let mut acc = 0.0;
+                for q in 0..m {
+                    let h_old = Vec2::new(hx[q], hy[q]);
+                    acc += pot.eval(h_old - d) - pot.eval(h_old);
+                }
+                du += acc;
+                pairs += 2 * m as u64;
             });
         } else {
-            dom.bins.for_each_near(dom.bins.bin_of(i), |j| {
-                if j != i {
-                    let p = dom.position(j);
-                    du += dom.pot.eval(dom.bx.image(p - t_new)) - dom.pot.eval(dom.bx.image(p - t_old));
+            dom.bins.for_each_range(dom.bins.bin_of_slot(ki), |lo, hi| {
+                for k in lo..hi {
+                    if k == ki {
+                        continue;
+                    }
+                    let p = pos.get(k);
+                    du += pot.eval(dom.bx.image(p - t_new)) - pot.eval(dom.bx.image(p - t_old));
+                    pairs += 2;
                 }
             });
         }
+        dom.pairs += pairs;
         self.delta = du;
         dom.lambda * du
     }
 
     /// Commits the trial; returns ΔU.
     pub fn apply(&mut self, dom: &mut Domain<'_>) -> f64 {
-        let (i, t_new, _) = self.trial.take().expect("apply() after propose()");
-        let k = dom.slot[i] as usize;
-        dom.local[k] = t_new;
+        let (ki, t_new, _) = self.trial.take().expect("apply() after propose()");
+        dom.pos.set(ki, t_new);
         self.delta
     }
 

@@ -9,8 +9,10 @@
 //! Values are capped at [`V_CAP`] so that energies and their differences stay finite.
 //! `V` is the energy of one unordered pair in units of k_B T (β = 1), with `h = h_j − h_i`.
 
+mod compiled;
 mod table;
 
+pub use compiled::Compiled;
 pub use table::Table;
 
 use crate::error::{Result, check_positive};
@@ -112,7 +114,9 @@ impl Kernel {
     }
 }
 
-/// The full pair potential (Eq. 23) with its truncation range.
+/// The full pair potential (Eq. 23) with its truncation range, an optional hard wall
+/// (`V = V_CAP` for `|h| < wall`: a core taken from the data's smallest separations) and an
+/// optional compiled table for the hot loop ([`Potential::compile`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Potential {
     shape: Shape,
@@ -120,7 +124,30 @@ pub struct Potential {
     hard_core: Option<f64>,
     fermi: Option<(f64, f64)>,
     range: f64,
+    range2: f64,
+    wall: Option<f64>,
+    wall2: f64,
+    compiled: Option<Compiled>,
 }
+
+/// Default levels of [`Potential::compile`]: `(extent, spacing)` = (0.4, 0.01), (2, 0.025),
+/// (range, 0.1), clipped to the range (the finest level that reaches the range is the last).
+pub fn default_levels(range: f64) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    for (e, d) in [(0.4, 0.01), (2.0, 0.025)] {
+        if e < range {
+            out.push((e, d));
+        } else {
+            out.push((range, d));
+            return out;
+        }
+    }
+    out.push((range, 0.1));
+    out
+}
+
+/// Largest number of table nodes of a compiled potential (all levels): 2^23 (64 MiB).
+pub const MAX_COMPILED_NODES: usize = 1 << 23;
 
 impl Potential {
     /// `shape` plus an optional hard core `h_HC` (Eq. 22), an optional Fermi cut-off
@@ -155,12 +182,107 @@ impl Potential {
                 allowed: "0 < range < inf (range = 0 only for the ideal gas)".into(),
             });
         }
-        Ok(Potential { kernel: Kernel::of(&shape), shape, hard_core, fermi, range })
+        Ok(Potential {
+            kernel: Kernel::of(&shape),
+            shape,
+            hard_core,
+            fermi,
+            range,
+            range2: range * range,
+            wall: None,
+            wall2: 0.0,
+            compiled: None,
+        })
     }
 
     /// The ideal gas `V = 0` (range 0).
     pub fn zero() -> Potential {
-        Potential { shape: Shape::Zero, kernel: Kernel::Zero, hard_core: None, fermi: None, range: 0.0 }
+        Potential {
+            shape: Shape::Zero,
+            kernel: Kernel::Zero,
+            hard_core: None,
+            fermi: None,
+            range: 0.0,
+            range2: 0.0,
+            wall: None,
+            wall2: 0.0,
+            compiled: None,
+        }
+    }
+
+    /// The same potential with a hard wall: `V = V_CAP` (an excluded pair) for `|h| < wall`,
+    /// `0 < wall < range`. (A core consistent with the data: below the smallest separation the
+    /// data's configurations show, so that they keep a finite energy.) Drops a compiled table.
+    pub fn with_wall(mut self, wall: f64) -> Result<Potential> {
+        crate::error::check_open("wall", wall, 0.0, self.range.max(0.0))?;
+        self.wall = Some(wall);
+        self.wall2 = wall * wall;
+        self.compiled = None;
+        Ok(self)
+    }
+
+    /// The hard-wall radius, if any.
+    pub fn wall(&self) -> Option<f64> {
+        self.wall
+    }
+
+    /// The compiled table, if any.
+    pub fn compiled(&self) -> Option<&Compiled> {
+        self.compiled.as_ref()
+    }
+
+    /// The same potential with a compiled table ([`Compiled`]) on `levels` = `(extent, spacing)`
+    /// (extents increasing, the last ≥ the range; [`default_levels`]): the hot loop then reads
+    /// the table instead of evaluating `exp` and `sqrt`. Nodes are aligned with a tabulated V2's
+    /// nodes, so a table without hard core and cut-off is reproduced exactly (to rounding); with
+    /// the hard core (Eq. 22) the exact form is kept below `10 h_HC + √2·dx₀` (dx₀ the finest
+    /// spacing), where its curvature is too large for the finest grid; the Fermi factor (Eq. 23)
+    /// is interpolated (error ≤ (dx²/8)·k²/4·|V2 + V_HC|, `k` the steepness).
+    pub fn compile(&self, levels: &[(f64, f64)]) -> Result<Potential> {
+        if self.range == 0.0 {
+            return Ok(self.clone());
+        }
+        if levels.is_empty() {
+            return Err(crate::error::VertexGasError::Shape {
+                name: "levels",
+                detail: "need at least one (extent, spacing) level".into(),
+            });
+        }
+        let mut last = 0.0;
+        for &(e, d) in levels {
+            check_positive("level spacing", d)?;
+            if !(e > last && e.is_finite()) {
+                return Err(crate::error::VertexGasError::Shape {
+                    name: "levels",
+                    detail: format!("extents must increase: {levels:?}"),
+                });
+            }
+            last = e;
+        }
+        if last < self.range {
+            return Err(crate::error::VertexGasError::Shape {
+                name: "levels",
+                detail: format!("the last extent {last} must reach the range {}", self.range),
+            });
+        }
+        let nodes: f64 = levels.iter().map(|&(e, d)| ((2.0 * e) / d + 4.0).powi(2)).sum();
+        if nodes > MAX_COMPILED_NODES as f64 {
+            return Err(crate::error::VertexGasError::CountOutOfRange {
+                name: "compiled table nodes",
+                value: nodes as usize,
+                allowed: format!("<= {MAX_COMPILED_NODES} (coarser levels)"),
+            });
+        }
+        let align = match &self.shape {
+            Shape::Table(t) => Some(t.grid()),
+            _ => None,
+        };
+        let finest = levels.iter().map(|l| l.1).fold(f64::INFINITY, f64::min);
+        let inner = self.hard_core.map_or(0.0, |hc| 10.0 * hc + std::f64::consts::SQRT_2 * finest);
+        let plain = Potential { wall: None, wall2: 0.0, compiled: None, ..self.clone() };
+        let f = |h: Vec2| plain.eval_exact(h, h.norm_squared());
+        let c = Compiled::build(&f, levels, align, inner);
+        Ok(Potential { compiled: Some(c), ..self.clone() })
     }
 
     /// The anisotropic part V2.
@@ -181,13 +303,29 @@ impl Potential {
         self.range
     }
 
-    /// The pair energy `V(h)` (k_B T) of a pair at separation `h = h_j − h_i` (minimum image).
+    /// The pair energy `V(h)` (k_B T) of a pair at separation `h = h_j − h_i` (minimum image):
+    /// 0 beyond the range, `V_CAP` inside the wall, the compiled table where there is one (and
+    /// `|h|` is beyond its inner radius), else the exact form.
     #[inline(always)]
     pub fn eval(&self, h: Vec2) -> f64 {
         let r2 = h.norm_squared();
-        if r2 >= self.range * self.range {
+        if r2 >= self.range2 {
             return 0.0;
         }
+        if r2 < self.wall2 {
+            return V_CAP;
+        }
+        if let Some(c) = &self.compiled {
+            if r2 >= c.inner2 {
+                return c.eval(h, r2);
+            }
+        }
+        self.eval_exact(h, r2)
+    }
+
+    /// The exact form `F(|h|)[V2(h) + V_HC(|h|)]` capped at `V_CAP` (no range, wall or table).
+    #[inline]
+    pub fn eval_exact(&self, h: Vec2, r2: f64) -> f64 {
         let mut v = self.kernel.eval(h, r2);
         if let Some(hc) = self.hard_core {
             v += hard_core(hc * hc / r2);

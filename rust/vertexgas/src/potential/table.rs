@@ -63,6 +63,11 @@ impl Table {
         Ok(Table { x0, y0, dx, dy, nx, ny, values })
     }
 
+    /// `(x0, dx, y0, dy)` of the node grid.
+    pub fn grid(&self) -> (f64, f64, f64, f64) {
+        (self.x0, self.dx, self.y0, self.dy)
+    }
+
     /// The largest |h| at which the table can be non-zero (its corner distance).
     pub fn extent(&self) -> f64 {
         Vec2::new(self.x0, self.y0).norm()

@@ -1,0 +1,125 @@
+//! The compiled pair potential: the exact `V(h)` sampled once on nested uniform Cartesian grids
+//! and evaluated by bilinear interpolation — the hot loop's table (no `exp`, no `sqrt`, no
+//! branches on the potential's kind).
+//!
+//! **Layout.** Each level is a row-major `f64` array of node values (`v[i·ny + j]` at
+//! `(x0 + i·dx, y0 + j·dy)`), so the four corners of a cell are two pairs of adjacent doubles:
+//! two 16-byte loads, and the interpolation along `y` of both pairs is one 2-wide SIMD operation
+//! (SSE2, the x86-64 baseline). Levels are nested discs `|h| < e_k` with spacings growing
+//! outwards (fine where the potential varies fast, near `h = 0`; coarse far out where most pairs
+//! are), each small enough for the L2 cache; a separation is looked up in the first level whose
+//! disc holds it (one comparison of `|h|²` per level).
+//!
+//! **Exactness.** Nodes are aligned with a tabulated V2's own nodes (`align`), so a bilinear
+//! table without analytic factors is reproduced exactly (up to rounding). Analytic parts (the
+//! hard core, the Fermi factor) are smooth outside `inner`, where the bilinear error is
+//! `≤ (dx²/8) max|∂²V|`; inside `inner` the caller evaluates the exact potential.
+
+use forcespace_cell::Vec2;
+
+/// One nested grid.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Level {
+    /// `e²`: the level serves separations with `|h|² < e2`.
+    e2: f64,
+    x0: f64,
+    y0: f64,
+    inv_dx: f64,
+    inv_dy: f64,
+    ny: usize,
+    v: Vec<f64>,
+}
+
+/// The compiled table (see the module documentation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Compiled {
+    /// Below this `|h|²` the caller uses the exact potential.
+    pub(crate) inner2: f64,
+    levels: Vec<Level>,
+    /// `(extent, dx, dy)` of each level, for reports.
+    spec: Vec<(f64, f64, f64)>,
+}
+
+/// The first node `x0 ≤ lo` of a grid of spacing `d` that contains the node `a0`.
+fn aligned_origin(a0: f64, d: f64, lo: f64) -> f64 {
+    a0 + d * ((lo - a0) / d).floor()
+}
+
+impl Compiled {
+    /// Samples `f` on levels `(extent e_k, target spacing)` (increasing extents; the last one
+    /// must cover the potential's range). With `align = Some((ax0, adx, ay0, ady))` the spacing
+    /// of each level is `adx / ceil(adx / target)` (and the same in y), its nodes on the grid of
+    /// `(ax0, adx)`: every node of the aligned table is a node of every level.
+    pub(crate) fn build(
+        f: &dyn Fn(Vec2) -> f64,
+        levels: &[(f64, f64)],
+        align: Option<(f64, f64, f64, f64)>,
+        inner: f64,
+    ) -> Compiled {
+        let mut out = Vec::with_capacity(levels.len());
+        let mut spec = Vec::with_capacity(levels.len());
+        for &(e, target) in levels {
+            let (dx, dy, ax, ay) = match align {
+                Some((ax0, adx, ay0, ady)) => (adx / (adx / target).ceil(), ady / (ady / target).ceil(), ax0, ay0),
+                None => (target, target, 0.0, 0.0),
+            };
+            // One spare cell on each side: the cell of any |h| < e lies wholly inside the grid.
+            let x0 = aligned_origin(ax, dx, -e - dx);
+            let y0 = aligned_origin(ay, dy, -e - dy);
+            let nx = ((e + dx - x0) / dx).ceil() as usize + 2;
+            let ny = ((e + dy - y0) / dy).ceil() as usize + 2;
+            let mut v = vec![0.0; nx * ny];
+            for i in 0..nx {
+                let x = x0 + i as f64 * dx;
+                for j in 0..ny {
+                    v[i * ny + j] = f(Vec2::new(x, y0 + j as f64 * dy));
+                }
+            }
+            out.push(Level { e2: e * e, x0, y0, inv_dx: 1.0 / dx, inv_dy: 1.0 / dy, ny, v });
+            spec.push((e, dx, dy));
+        }
+        Compiled { inner2: inner * inner, levels: out, spec }
+    }
+
+    /// `(extent, dx, dy)` of every level.
+    pub fn levels(&self) -> &[(f64, f64, f64)] {
+        &self.spec
+    }
+
+    /// Radius below which the exact potential is used.
+    pub fn inner(&self) -> f64 {
+        self.inner2.sqrt()
+    }
+
+    /// Bytes of node values (all levels).
+    pub fn bytes(&self) -> usize {
+        self.levels.iter().map(|l| l.v.len() * 8).sum()
+    }
+
+    /// Bilinear value at `h` with `r2 = |h|²` below the last level's extent².
+    #[inline(always)]
+    pub(crate) fn eval(&self, h: Vec2, r2: f64) -> f64 {
+        let mut lv = &self.levels[self.levels.len() - 1];
+        for l in &self.levels {
+            if r2 < l.e2 {
+                lv = l;
+                break;
+            }
+        }
+        let fx = (h.x - lv.x0) * lv.inv_dx;
+        let fy = (h.y - lv.y0) * lv.inv_dy;
+        // fx, fy ≥ 1 by construction (one spare cell), so truncation is floor.
+        let i = fx as usize;
+        let j = fy as usize;
+        let u = fx - i as f64;
+        let w = fy - j as f64;
+        let k = i * lv.ny + j;
+        let v = &lv.v;
+        // Two adjacent pairs (v00, v01), (v10, v11): interpolate both along y, then along x.
+        let (a0, a1) = (v[k], v[k + 1]);
+        let (b0, b1) = (v[k + lv.ny], v[k + lv.ny + 1]);
+        let a = a0 + w * (a1 - a0);
+        let b = b0 + w * (b1 - b0);
+        a + u * (b - a)
+    }
+}
