@@ -6,7 +6,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use forcespace_cell::Vec2;
 use forcespace_vertexgas::moves::metropolis;
 use forcespace_vertexgas::rng::{Purpose, stream};
-use forcespace_vertexgas::{Potential, Settings, Shape, Simulation, SweepMode};
+use forcespace_vertexgas::{Potential, Settings, Shape, Simulation, SweepMode, default_levels};
 use rand::RngExt;
 use rand_distr::StandardNormal;
 
@@ -19,8 +19,12 @@ fn potential() -> Potential {
 }
 
 fn sim(mode: SweepMode) -> Simulation {
+    sim_with(mode, potential())
+}
+
+fn sim_with(mode: SweepMode, pot: Potential) -> Simulation {
     let s = Settings { box_every: 0, mode, seed: 1, ..Settings::default() };
-    let mut sim = Simulation::uniform(potential(), s, 0.3, NV).unwrap();
+    let mut sim = Simulation::uniform(pot, s, 0.3, NV).unwrap();
     sim.run(5, 5, false, u64::MAX, &mut |_| true);
     sim
 }
@@ -56,6 +60,14 @@ fn bench(c: &mut Criterion) {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         let mut s = sim(SweepMode::Checkerboard);
         g.bench_function(format!("checkerboard_{threads}_threads"), |b| b.iter(|| pool.install(|| s.run(1, 1, false, u64::MAX, &mut |_| true))));
+    }
+    for threads in [1usize, 2] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pot = potential().compile(&default_levels(10.0)).unwrap();
+        let mut s = sim_with(SweepMode::Checkerboard, pot);
+        g.bench_function(format!("checkerboard_compiled_{threads}_threads"), |b| {
+            b.iter(|| pool.install(|| s.run(1, 1, false, u64::MAX, &mut |_| true)))
+        });
     }
     let mut s = sim(SweepMode::Sequential);
     g.bench_function("sequential_1_thread", |b| b.iter(|| s.run(1, 1, false, u64::MAX, &mut |_| true)));

@@ -130,10 +130,30 @@ class PairPotential:
         return float(min(r, reach)) if reach is not None else float(r)
 
     @classmethod
-    def from_table(cls, x_nodes, y_nodes, v2, *, h_hc=H_HC, h_co=H_CO, steepness=STEEPNESS, range=None):
+    def from_table(
+        cls,
+        x_nodes,
+        y_nodes,
+        v2,
+        *,
+        h_hc=H_HC,
+        h_co=H_CO,
+        steepness=STEEPNESS,
+        range=None,
+        wall=None,
+        compile=False,
+        levels=None,
+    ):
         """V2 on the nodes ``x_nodes × y_nodes`` (uniform, symmetric about 0; ``v2[i, j]`` at
         ``(x_i, y_j)``), bilinear in between, 0 outside. ``range`` defaults to
-        ``min(h_CO + 5, largest |h| of the table)``."""
+        ``min(h_CO + 5, largest |h| of the table)``.
+
+        ``wall``: a hard wall, ``V = 1e12`` (an excluded pair) for ``|h| < wall`` (a core taken
+        from the data's smallest separations, instead of or beside Eq. 22). ``compile``: the
+        engine evaluates V through its compiled table (nested bilinear grids aligned with these
+        nodes, ``levels`` = ``[(extent, spacing), ...]``, default (0.4, 0.01), (2, 0.025),
+        (range, 0.1)): exact for a plain table; with Eqs. 22–23 within ~1e-3 k_BT (the exact
+        form is kept below ``10 h_HC``); the hot loop then needs no ``exp``."""
         x = np.asarray(x_nodes, dtype=float)
         y = np.asarray(y_nodes, dtype=float)
         v = np.ascontiguousarray(v2, dtype=float)
@@ -149,17 +169,36 @@ class PairPotential:
         if range is None:
             range = cls._default_range(h_co, reach)
         core = _core.VertexGasPotential.table(
-            float(x[0]), float(dx.mean()), float(y[0]), float(dy.mean()), v, float(range), h_hc, h_co, float(steepness)
+            float(x[0]),
+            float(dx.mean()),
+            float(y[0]),
+            float(dy.mean()),
+            v,
+            float(range),
+            h_hc,
+            h_co,
+            float(steepness),
+            None if wall is None else float(wall),
+            bool(compile),
+            None if levels is None else [(float(e), float(d)) for e, d in levels],
         )
-        desc = dict(kind="table", h_hc=h_hc, h_co=h_co, steepness=steepness, range=float(range))
+        desc = dict(
+            kind="table",
+            h_hc=h_hc,
+            h_co=h_co,
+            steepness=steepness,
+            range=float(range),
+            wall=None if wall is None else float(wall),
+            compiled=bool(compile),
+        )
         return cls(core, desc, table=(x, y, v))
 
     @classmethod
     def from_g2(
         cls,
         edges_x,
-        edges_y,
-        g2,
+        edges_y=None,
+        g2=None,
         counts=None,
         *,
         min_count=10.0,
@@ -169,8 +208,12 @@ class PairPotential:
         h_co=H_CO,
         steepness=STEEPNESS,
         range=None,
+        wall=None,
+        compile=False,
+        levels=None,
     ):
-        """``V2 = −ln g2`` (:func:`v2_from_g2`) plus Eqs. 22–23. ``g2`` may also be a
+        """``V2 = −ln g2`` (:func:`v2_from_g2`) plus Eqs. 22–23 (``wall``, ``compile``, ``levels``:
+        as :meth:`from_table`). ``g2`` may also be a
         ``forcespace.correlation.G2`` (Cartesian grid) given as ``edges_x`` alone."""
         if hasattr(edges_x, "g2") and hasattr(edges_x, "edges"):
             res = edges_x
@@ -179,7 +222,9 @@ class PairPotential:
             edges_x, edges_y, g2 = res.edges[0], res.edges[1], res.g2
             counts = res.counts if counts is None else counts
         x, y, v2 = v2_from_g2(edges_x, edges_y, g2, counts, min_count, smooth, empty_value)
-        return cls.from_table(x, y, v2, h_hc=h_hc, h_co=h_co, steepness=steepness, range=range)
+        return cls.from_table(
+            x, y, v2, h_hc=h_hc, h_co=h_co, steepness=steepness, range=range, wall=wall, compile=compile, levels=levels
+        )
 
     @classmethod
     def gaussian(cls, amplitude, width, range, *, h_hc=None, h_co=None, steepness=STEEPNESS):

@@ -42,6 +42,8 @@ class Trace:
     box_acceptance: float
     interrupted: bool = False
     snapshots: list = field(default_factory=list)
+    #: pair evaluations of V in the vertex trials (two per neighbour within reach)
+    pairs: int = 0
 
     @property
     def mean_mu(self) -> float:
@@ -68,6 +70,7 @@ def _merge(parts):
         cat("area"),
         tacc / ta if ta else float("nan"),
         bacc / ba if ba else float("nan"),
+        sum(int(p.get("pairs", 0)) for p in parts),
     )
 
 
@@ -164,6 +167,11 @@ class VertexGas:
         """U recomputed from scratch."""
         return self._sim.full_energy()
 
+    def energy_at(self, mu: float) -> float:
+        """U of the current configuration (same scaled coordinates) in the box Γ(mu): the
+        affine deformation of a box move, without making it (k_B T)."""
+        return self._sim.energy_at(float(mu))
+
     @property
     def heights(self) -> np.ndarray:
         """Vertex heights h = Γ s, (N_v, 2)."""
@@ -216,8 +224,8 @@ class VertexGas:
         finally:
             if bar is not None:
                 bar.close()
-        sweep, energy, mu, area, ta, ba = _merge(parts)
-        self.trace = Trace(sweep, energy, mu, area, ta, ba, err is not None, snaps)
+        sweep, energy, mu, area, ta, ba, pairs = _merge(parts)
+        self.trace = Trace(sweep, energy, mu, area, ta, ba, err is not None, snaps, pairs)
         if err is not None:
             raise err
         return self.trace

@@ -4,7 +4,8 @@ writes through the store (docs/pipeline.md).
 ``simulation`` (:func:`forcespace.simulate`, or a copy of an input file's records) → ``tiling``
 (:func:`forcespace.tiling.tile` of every steady-state snapshot) → ``g2`` (Cartesian and radial
 g2, lobe angles) → ``fit`` (Eq. 18) → ``potential`` (V2 = −ln g2 + hard core + Fermi cut-off) →
-``montecarlo`` (NPT vertex gas) → ``theory`` (μ_theory from F(μ), Eq. 28).
+``montecarlo`` (NPT vertex gas) → ``theory`` (the paper's route, uncontrolled, with its diagnostics;
+the controlled μ is study-level: ``benches/theory_validation.py``).
 
 A :class:`Stage` is plain data (picklable: module-level functions only), so a stage list can be
 sent to process-pool or Dask workers; tests pass stand-in stages of their own.
@@ -298,19 +299,22 @@ def run_montecarlo(cfg: Config, point, ctx: dict) -> dict:
 
 # ----------------------------------------------------------------------------- theory
 def run_theory(cfg: Config, point, ctx: dict) -> dict:
-    """μ_theory at this point, by both routes of spec §5, in ``<point>/theory``:
+    """The theory at this point, in ``<point>/theory`` (docs/theory-validation.md):
 
-    * the free-energy route (the paper's, and the driver of Eq. 1 downstream: ``mu_theory``):
-      ε(μ, N_v) by Eq. 28 on ``n_mu`` μ values in ``[mu_min, mu_max]`` with ``n_mc`` uniform
-      configurations each, ``F(μ)`` (spec §5 [choice], f_p* = the NPT run's pressure), its
-      minimum ``mu_F_min`` (= ``mu_theory``) and ⟨μ⟩ under e^{−F} ``mu_F_mean``, with resampling
-      errors. Eq. 28 is well defined for any potential: it averages over uniform configurations,
-      i.e. it describes the (possibly metastable) vertex *gas*;
-    * ``mu_npt`` = ⟨μ⟩ of the NPT vertex-gas run, recorded beside it (and used only when fewer
-      than 3 μ allow the free-energy route). With V2 = −ln g2 attractive at small h and the
-      paper's thin hard core the gas is not H-stable and a long chain collapses into one cluster
-      (``montecarlo/`` attribute ``collapsing``; docs/vertex-gas.md), so ⟨μ⟩_NPT is not a
-      controlled estimate there.
+    * **the paper's route, labelled uncontrolled** (``route_paper = "uncontrolled"``): ε(μ, N_v)
+      by Eq. 28 on ``n_mu`` μ in ``[mu_min, mu_max]`` (``n_mc`` uniform configurations each),
+      F(μ) (spec §5, f_p* = the NPT run's pressure), its minimum ``mu_paper`` (``mu_F_min``) and
+      ⟨μ⟩ under e^{−F} (``mu_F_mean``), with its diagnostics computed and stored every time:
+      ``sd_U`` (s.d. of U over the uniform configurations, per μ), ``eq28_gap`` (per μ,
+      abs(ε − (min U + ln N_MC)): 0 means ε is the lowest sample, an extreme-value statistic),
+      ``mu_F_at_grid_edge``, ``data_energy_max`` (the largest U of the data's own vertex
+      configurations under the potential: finite or not), ``mu_npt`` and ``npt_collapsing``;
+      the convergence with N_MC (Fig. 15b);
+    * **``mu_theory`` = NaN, ``method`` "undefined: …"**: the controlled route needs one pressure
+      for the whole study chosen by leave-one-out, so it is a study-level computation
+      (``benches/theory_validation.py``, :mod:`forcespace.controlled`); a single point never
+      reports a controlled number. Eq. 1 and the phase diagram are therefore not driven by the
+      paper's uncontrolled μ.
     """
     from ..forcebox import gamma_box
     from ..freeenergy import TheoryResult, epsilon_eq28, free_energy, mu_theory
@@ -321,11 +325,21 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
         "mu_npt": float(a["mean_mu"]),
         "mu_npt_err": float(a["mean_mu_err"]),
         "npt_collapsing": bool(a.get("collapsing", False)),
-        "mu_theory": float(a["mean_mu"]),
-        "mu_theory_err": float(a["mean_mu_err"]),
-        "method": "NPT Monte Carlo <mu> (free-energy route not computable)",
+        "mu_theory": float("nan"),
+        "mu_theory_err": float("nan"),
+        "method": "undefined: the controlled route is study-level (leave-one-out pressure), "
+        "see benches/theory_validation.py; the paper's route below is uncontrolled",
+        "route_paper": "uncontrolled",
     }
     pot = _load_potential(cfg, point)
+    try:
+        tilings = store.read_tilings(io.stage_group(point, "tiling"))
+        ud = [_configuration_energy(pot, t) for t in tilings]
+        out["data_energy_max"] = float(np.max(ud)) if ud else float("nan")
+        out["data_energy_finite"] = bool(ud and np.all(np.asarray(ud) < 1e6))
+    except (KeyError, ValueError) as e:
+        out["data_energy_max"] = float("nan")
+        out["data_energy_note"] = f"not computed: {e}"
     sigma = mc.sigma_box
     mus = np.linspace(mc.mu_min, mc.mu_max, mc.n_mu)
     # Eq. 28 needs the potential's range within half the box width: drop the μ where it is not.
@@ -340,28 +354,33 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
         store.write_theory(grp, TheoryResult(summary=out))
         return out
     scan = epsilon_eq28(
-        pot, mus, mc.n_vertices, n_mc=mc.n_mc, sigma=sigma, seed=ctx["seed"] % 2**63, threads=mc.threads, progress=False
+        pot,
+        mus,
+        mc.n_vertices,
+        n_mc=mc.n_mc,
+        sigma=sigma,
+        seed=ctx["seed"] % 2**63,
+        threads=mc.threads,
+        progress=False,
+        keep_energies=True,
     )
+    u = np.asarray(scan.energies)
     F = free_energy(mus, scan.eps, mc.n_vertices, float(a["pressure"]), sigma)
     fe = mu_theory(mus, F, F_err=np.asarray(scan.err), seed=ctx["seed"] % 2**32)
-    out["free_energy_route"] = "done"
     edge = bool(np.argmin(F) in (0, len(F) - 1))
     out.update(
         {
-            "mu_theory": fe["mu_min"],
-            "mu_theory_err": fe.get("mu_min_err", float("nan")),
-            "method": "minimum of F(mu), epsilon by Eq. 28"
-            + (" (at the edge of the mu grid: the minimum may lie outside [mu_min, mu_max])" if edge else ""),
+            "free_energy_route": "done",
+            "mu_paper": fe["mu_min"],
+            "mu_paper_err": fe.get("mu_min_err", float("nan")),
             "mu_F_at_grid_edge": edge,
-        }
-    )
-    out.update(
-        {
             "mu_F_min": fe["mu_min"],
             "mu_F_min_err": fe.get("mu_min_err", float("nan")),
             "mu_F_mean": fe["mu_mean"],
             "mu_F_mean_err": fe.get("mu_mean_err", float("nan")),
-            "free_energy_estimator": f"Eq. 28, N_MC = {mc.n_mc}",
+            "free_energy_estimator": f"Eq. 28, N_MC = {mc.n_mc} (uncontrolled)",
+            "sd_U": u.std(axis=1).tolist(),
+            "eq28_gap": np.abs(np.asarray(scan.eps) - (u.min(axis=1) + np.log(u.shape[1]))).tolist(),
         }
     )
     store.write_theory(
@@ -376,6 +395,14 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
         ),
     )
     return out
+
+
+def _configuration_energy(pot, tiling) -> float:
+    """U of a tiling's vertex configuration under ``pot`` (every pair within the range, minimum
+    image in the tiling's box): finite only if no pair sits inside the hard core."""
+    cell = Cell.from_gamma(tiling.gamma)
+    pr = cell.pairs_within(tiling.heights, min(float(pot.range), 0.999 * cell.max_cutoff))
+    return float(np.sum(pot(np.asarray(pr.d)))) if len(pr.i) else 0.0
 
 
 # ----------------------------------------------------------------------------- the list

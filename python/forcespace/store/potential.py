@@ -2,6 +2,7 @@
 "potential/"; docs/vertex-gas.md): datasets ``x_nodes``, ``y_nodes`` [<|f|>] (uniform,
 symmetric about 0), ``v2`` [1] (V2 = −ln g2 in k_B T at the nodes, axis 0 = h_x); attributes
 ``h_hc``, ``h_co``, ``steepness`` (Eqs. 22–23; None = off), ``range`` (V = 0 beyond, heights),
+``wall`` (hard wall radius or None), ``compiled`` (evaluated through the engine's compiled table),
 ``interpolation = "bilinear"``, ``height_units``.
 """
 
@@ -34,6 +35,8 @@ def write_potential(group, potential: PairPotential) -> None:
             h_co=d.get("h_co"),
             steepness=d.get("steepness"),
             range=d.get("range"),
+            wall=d.get("wall"),
+            compiled=bool(d.get("compiled", False)),
             interpolation="bilinear",
             height_units="<|f|>",
         ),
@@ -48,5 +51,13 @@ def read_potential(group: h5py.Group, *, steepness: float = STEEPNESS) -> PairPo
     v = io.read_array(group, "v2")[0]
     a = io.read_attrs(group)
     return PairPotential.from_table(
-        x, y, v, h_hc=a.get("h_hc"), h_co=a.get("h_co"), steepness=a.get("steepness", steepness), range=a.get("range")
+        x,
+        y,
+        v,
+        h_hc=a.get("h_hc"),
+        h_co=a.get("h_co"),
+        steepness=a.get("steepness", steepness),
+        range=a.get("range"),
+        wall=a.get("wall"),
+        compile=bool(a.get("compiled", False)),
     )

@@ -4,7 +4,7 @@
 
 use forcespace_cell::Vec2;
 use forcespace_vertexgas::estimators::{staged, uniform};
-use forcespace_vertexgas::{Potential, Settings, Shape, Simulation, SweepMode, Table, gamma_box};
+use forcespace_vertexgas::{Potential, Settings, Shape, Simulation, SweepMode, Table, default_levels, gamma_box};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -61,11 +61,27 @@ fn fermi_of(h_co: Option<f64>, steepness: f64) -> Option<(f64, f64)> {
     h_co.map(|h| (h, steepness))
 }
 
+/// The potential with an optional hard wall and, with `compile`, its compiled table (`levels`:
+/// `(extent, spacing)` pairs, default `default_levels(range)`).
+fn finish(p: Potential, wall: Option<f64>, compile: bool, levels: Option<Vec<(f64, f64)>>) -> Result<Potential> {
+    let p = match wall {
+        Some(w) => p.with_wall(w)?,
+        None => p,
+    };
+    if !compile {
+        return Ok(p);
+    }
+    let lv = levels.unwrap_or_else(|| default_levels(p.range()));
+    Ok(p.compile(&lv)?)
+}
+
 #[pymethods]
 impl PyPotential {
     /// V2 tabulated on nodes x0 + i dx, y0 + j dy; values (nx, ny), first index x; bilinear.
     #[staticmethod]
-    #[pyo3(signature = (x0, dx, y0, dy, values, range, h_hc=None, h_co=None, steepness=3.0))]
+    /// `wall`: V = V_CAP for |h| < wall; `compile`: evaluate through the compiled table
+    /// (`levels` = [(extent, spacing), ...], default the engine's `default_levels(range)`).
+    #[pyo3(signature = (x0, dx, y0, dy, values, range, h_hc=None, h_co=None, steepness=3.0, wall=None, compile=false, levels=None))]
     #[allow(clippy::too_many_arguments)]
     fn table(
         x0: f64,
@@ -77,13 +93,27 @@ impl PyPotential {
         h_hc: Option<f64>,
         h_co: Option<f64>,
         steepness: f64,
+        wall: Option<f64>,
+        compile: bool,
+        levels: Option<Vec<(f64, f64)>>,
     ) -> Result<Self> {
         let v = values.as_array();
         let (nx, ny) = (v.nrows(), v.ncols());
         let flat: Vec<f64> = v.iter().cloned().collect();
         let t = Table::new(x0, dx, nx, y0, dy, ny, flat)?;
         let inner = Potential::new(Shape::Table(t), h_hc, fermi_of(h_co, steepness), range)?;
-        Ok(PyPotential { inner })
+        Ok(PyPotential { inner: finish(inner, wall, compile, levels)? })
+    }
+
+    /// The compiled table's levels [(extent, dx, dy)], inner radius and bytes, or None.
+    fn compiled_info(&self) -> Option<(Vec<(f64, f64, f64)>, f64, usize)> {
+        self.inner.compiled().map(|c| (c.levels().to_vec(), c.inner(), c.bytes()))
+    }
+
+    /// The hard-wall radius, if any.
+    #[getter]
+    fn wall(&self) -> Option<f64> {
+        self.inner.wall()
     }
 
     /// Isotropic Gaussian V2 = amplitude exp(-|h|²/(2 width²)).
@@ -206,6 +236,7 @@ impl PySimulation {
             tr.area.extend(part.area);
             tr.translate_attempted += part.translate_attempted;
             tr.translate_accepted += part.translate_accepted;
+            tr.pairs += part.pairs;
             tr.box_attempted += part.box_attempted;
             tr.box_accepted += part.box_accepted;
             done += n;
@@ -227,6 +258,7 @@ impl PySimulation {
         d.set_item("area", Array1::from(tr.area).into_pyarray(py))?;
         d.set_item("translate_attempted", tr.translate_attempted)?;
         d.set_item("translate_accepted", tr.translate_accepted)?;
+        d.set_item("pairs", tr.pairs)?;
         d.set_item("box_attempted", tr.box_attempted)?;
         d.set_item("box_accepted", tr.box_accepted)?;
         d.set_item("interrupted", err.is_some())?;
@@ -260,6 +292,18 @@ impl PySimulation {
     fn box_step(&self) -> f64 {
         self.inner.box_step()
     }
+    /// The pair energy of the current configuration (same scaled coordinates s) in the box
+    /// Γ(mu) (the affine deformation of a box move, without making it); errors when the range
+    /// does not fit that box.
+    fn energy_at(&self, py: Python<'_>, mu: f64) -> Result<f64> {
+        let p = Arc::clone(&self.pool);
+        let sim = &self.inner;
+        let bx = forcespace_vertexgas::ForceBox::new(mu, sim.state.bx.sigma())?;
+        forcespace_vertexgas::state::check_range(&bx, sim.potential())?;
+        let st = sim.state.affine_to(bx);
+        Ok(py.detach(|| p.install(|| forcespace_vertexgas::state::total_energy(&st.bx, sim.potential(), &st.t))))
+    }
+
     /// The pair energy recomputed from scratch.
     fn full_energy(&self, py: Python<'_>) -> f64 {
         let p = Arc::clone(&self.pool);
