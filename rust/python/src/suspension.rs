@@ -624,7 +624,7 @@ pub struct PySuspension {
 impl PySuspension {
     #[new]
     #[pyo3(signature = (stress, positions, radii, lx, ly, *, strain = 0.0, time = 0.0, step = 0, kn = None,
-        contact_pairs = None, contact_stretch = None, record_every = None, **params))]
+        contact_pairs = None, contact_stretch = None, record_every = None, next_record = None, **params))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         stress: f64,
@@ -639,6 +639,7 @@ impl PySuspension {
         contact_pairs: Option<PyReadonlyArray2<'_, i64>>,
         contact_stretch: Option<PyReadonlyArray2<'_, f64>>,
         record_every: Option<f64>,
+        next_record: Option<f64>,
         params: Option<&Bound<'_, PyDict>>,
     ) -> Result<Self> {
         let p = params_from(stress, params)?;
@@ -663,7 +664,10 @@ impl PySuspension {
         }
         let kn0 = kn.unwrap_or_else(|| fs::initial_kn(&p));
         let st = State { lx, ly, strain, time, step, positions: pos, radii: rad, kn: kn0, contacts };
-        let inner = Simulation::new(p, st, record_every.unwrap_or(RECORD_EVERY))?;
+        let mut inner = Simulation::new(p, st, record_every.unwrap_or(RECORD_EVERY))?;
+        if let Some(next) = next_record {
+            inner.set_next_record(next)?;
+        }
         Ok(PySuspension { inner })
     }
 
@@ -766,6 +770,37 @@ impl PySuspension {
         d.set_item("contact_pairs", cp.into_pyarray(py))?;
         d.set_item("contact_stretch", cs.into_pyarray(py))?;
         Ok(d)
+    }
+
+    /// Sets the tangential spring stretches of the current contacts from a snapshot's
+    /// tangential contact forces (of i on j, F0) at its non-affine velocities `velocities`
+    /// (n, 3: `Ux − γ̇y, Uy, ω + γ̇/2`) and shear rate `gdot`; returns how many were set
+    /// (`Simulation::set_stretch_from_forces`).
+    fn set_stretch_from_forces(
+        &mut self,
+        velocities: PyReadonlyArray2<'_, f64>,
+        gdot: f64,
+        pairs: PyReadonlyArray2<'_, i64>,
+        tangential: PyReadonlyArray2<'_, f64>,
+    ) -> Result<usize> {
+        let v = velocities.as_array();
+        if v.ncols() != 3 {
+            return Err(Error::parameter(format!("velocities must have shape (n, 3), got {:?}", v.shape())));
+        }
+        let v: Vec<[f64; 3]> = v.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect();
+        let (p, t) = (pairs.as_array(), tangential.as_array());
+        if p.ncols() != 2 || t.ncols() != 2 || p.nrows() != t.nrows() {
+            return Err(Error::parameter("pairs and tangential must both have shape (m, 2)".to_string()));
+        }
+        let mut forces = Vec::with_capacity(p.nrows());
+        for k in 0..p.nrows() {
+            let (i, j) = (p[[k, 0]], p[[k, 1]]);
+            if i < 0 || j < 0 || i == j {
+                return Err(Error::parameter(format!("pairs[{k}] = ({i}, {j}) must be two different particles >= 0")));
+            }
+            forces.push((i as usize, j as usize, Vec2::new(t[[k, 0]], t[[k, 1]])));
+        }
+        Ok(self.inner.set_stretch_from_forces(&v, gdot, &forces)?)
     }
 
     /// Accumulated strain.

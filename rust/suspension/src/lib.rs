@@ -23,6 +23,7 @@ pub mod dashpot;
 pub mod error;
 pub mod eval;
 pub mod interaction;
+pub mod ordering;
 pub mod packing;
 pub mod pair;
 pub mod params;
@@ -34,8 +35,8 @@ pub mod stress;
 pub mod timestep;
 
 pub use error::SimError;
-pub use packing::{random_packing, Packing};
 pub use eval::{Eval, StressParts, Timings};
+pub use packing::{Packing, random_packing};
 pub use params::{Dashpot, DtRule, Integrator, Params, RotationStresslet, Stiffness};
 pub use sim::{Outcome, Record, Simulation, Snapshot, State};
 pub use solver::SolverError;

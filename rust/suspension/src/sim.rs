@@ -180,7 +180,11 @@ impl Simulation {
         }
         for (k, p) in st.positions.iter().enumerate() {
             if !(p.x.is_finite() && p.y.is_finite()) {
-                return Err(SimError::OutOfRange { name: "positions", value: if p.x.is_finite() { p.y } else { p.x }, allowed: format!("finite (row {k})") });
+                return Err(SimError::OutOfRange {
+                    name: "positions",
+                    value: if p.x.is_finite() { p.y } else { p.x },
+                    allowed: format!("finite (row {k})"),
+                });
             }
         }
         for &a in &st.radii {
@@ -191,7 +195,11 @@ impl Simulation {
         crate::error::check_range("strain", st.strain, st.strain.is_finite(), "finite")?;
         for &(i, j, xi) in &st.contacts {
             if !(i < j && j < n) {
-                return Err(SimError::OutOfRange { name: "contact_pairs", value: j as f64, allowed: format!("0 <= i < j < n = {n}, got ({i}, {j})") });
+                return Err(SimError::OutOfRange {
+                    name: "contact_pairs",
+                    value: j as f64,
+                    allowed: format!("0 <= i < j < n = {n}, got ({i}, {j})"),
+                });
             }
             crate::error::check_range("contact_stretch", xi.norm(), xi.x.is_finite() && xi.y.is_finite(), "finite")?;
         }
@@ -202,12 +210,13 @@ impl Simulation {
             return Err(SimError::BoxTooSmall { n, range, half_width: cell.max_cutoff() });
         }
         let pool = if params.threads > 1 {
-            Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(params.threads)
-                    .build()
-                    .map_err(|e| SimError::OutOfRange { name: "threads", value: params.threads as f64, allowed: format!("a thread pool could not be built: {e}") })?,
-            )
+            Some(rayon::ThreadPoolBuilder::new().num_threads(params.threads).build().map_err(|e| {
+                SimError::OutOfRange {
+                    name: "threads",
+                    value: params.threads as f64,
+                    allowed: format!("a thread pool could not be built: {e}"),
+                }
+            })?)
         } else {
             None
         };
@@ -233,6 +242,16 @@ impl Simulation {
         })
     }
 
+    /// Continues the record grid of an earlier run: the next time-series row is recorded at the
+    /// first step at or past strain `next_record` (then every `record_every`), instead of at the
+    /// strain this simulation was constructed at — so a resumed run records the rows an
+    /// uninterrupted one would. `next_record` must be finite.
+    pub fn set_next_record(&mut self, next_record: f64) -> Result<(), SimError> {
+        crate::error::check_range("next_record", next_record, next_record.is_finite(), "finite")?;
+        self.next_record = next_record;
+        Ok(())
+    }
+
     /// Parameters.
     pub fn params(&self) -> &Params {
         &self.params
@@ -242,7 +261,8 @@ impl Simulation {
     pub fn state(&self) -> State {
         let mut st = self.st.clone();
         if self.system.is_some() {
-            st.contacts = self.pattern.iter().zip(&self.stretch).filter_map(|(&(i, j), s)| s.map(|xi| (i, j, xi))).collect();
+            st.contacts =
+                self.pattern.iter().zip(&self.stretch).filter_map(|(&(i, j), s)| s.map(|xi| (i, j, xi))).collect();
         }
         st
     }
@@ -414,7 +434,8 @@ impl Simulation {
                         }
                     })
                     .collect();
-                let vb: Vec<Vec2> = e0.v.iter().zip(&ep.v).map(|(a, b)| 0.5 * Vec2::new(a[0] + b[0], a[1] + b[1])).collect();
+                let vb: Vec<Vec2> =
+                    e0.v.iter().zip(&ep.v).map(|(a, b)| 0.5 * Vec2::new(a[0] + b[0], a[1] + b[1])).collect();
                 (x1, self.st.strain + 0.5 * (e0.gdot + ep.gdot) * dt, s1, vb)
             }
         };
@@ -476,6 +497,66 @@ impl Simulation {
             }
         }
         Ok(if self.st.strain >= target { Outcome::Reached } else { Outcome::Steps })
+    }
+
+    /// Sets the tangential spring stretch of the current contacts from their total tangential
+    /// contact force, as a snapshot records it (ours, or LF_DEM's `int_` files): for each
+    /// `(i, j, f)` with `f` the tangential contact force **of i on j** (F0, springs + dashpot),
+    /// the dashpot's part is recomputed from the non-affine velocities `v` (`(Ux − γ̇y, Uy,
+    /// ω − Ω∞)` per particle, the snapshot's) and shear rate `gdot`, and the rest is the spring:
+    /// `ξ = F_t,spring/(k_t ρ/2)`, with `F_t,spring` on i. Pairs not in contact at the current
+    /// positions are skipped. Returns how many stretches were set. (The stretch is the one state
+    /// variable a snapshot does not hold; without this a continued run starts with unstretched
+    /// springs and loses its frictional stress for the first ~1e-2 strain.)
+    pub fn set_stretch_from_forces(
+        &mut self,
+        v: &[[f64; 3]],
+        gdot: f64,
+        forces: &[(usize, usize, Vec2)],
+    ) -> Result<usize, SimError> {
+        let n = self.st.positions.len();
+        if v.len() != n {
+            return Err(SimError::BadLength { name: "velocities", got: v.len(), expected: n });
+        }
+        if self.needs_rebuild() {
+            self.rebuild()?;
+        }
+        let cell = self.cell(self.st.strain)?;
+        let index: HashMap<(usize, usize), usize> = self.pattern.iter().enumerate().map(|(k, &p)| (p, k)).collect();
+        let mut set = 0;
+        for &(a, b, f) in forces {
+            let (i, j, f) = if a < b { (a, b, f) } else { (b, a, -f) };
+            if j >= n {
+                return Err(SimError::OutOfRange {
+                    name: "pairs",
+                    value: j as f64,
+                    allowed: format!("particle indices < n = {n}"),
+                });
+            }
+            let Some(&k) = index.get(&(i, j)) else { continue };
+            let pe = crate::interaction::evaluate_pair(
+                i,
+                j,
+                &self.st.positions,
+                &self.st.radii,
+                &cell,
+                &self.params,
+                self.st.kn,
+                None,
+            );
+            if !pe.in_contact() || self.params.mu_f == 0.0 || self.params.kt_ratio == 0.0 {
+                continue;
+            }
+            let h = pe.hydro_on_j(v[i], v[j], gdot);
+            let hj = Vec2::new(h[0], h[1]);
+            let ht = hj - hj.dot(&pe.n) * pe.n;
+            let ft = f - f.dot(&pe.n) * pe.n;
+            let spring_on_i = ht - ft;
+            let half = 0.5 * (self.st.radii[i] + self.st.radii[j]);
+            self.stretch[k] = Some(spring_on_i / (self.params.kt_ratio * self.st.kn * half));
+            set += 1;
+        }
+        Ok(set)
     }
 
     /// The evaluation at the current state (no step), e.g. for diagnostics.
