@@ -57,13 +57,20 @@ def test_pipeline_from_lfdem_import_runs_every_analysis_stage(imported, tmp_path
         fit = fio.read_attrs(g["fit"])
         assert fit["xi"] > 0 and fit["H"] > 0
         th = fio.read_attrs(g["theory"])
-        assert 0 < th["mu_theory"] < 1
+        # a single point never reports a controlled μ (issue 17: the controlled route is
+        # study-level); the paper's route is recorded, labelled uncontrolled, with diagnostics
+        assert np.isnan(th["mu_theory"]) and th["method"].startswith("undefined")
+        assert th["route_paper"] == "uncontrolled"
         # the free-energy route (Eq. 28 → F(μ)) ran on the μ grid; its minimum lies inside it
         assert th["free_energy_route"] == "done"
         grid = fio.read_array(g["theory"], "mu_grid")[0]
         assert grid.size >= 3 and grid[0] <= th["mu_F_min"] <= grid[-1]
-        # μ_theory is the free-energy route's minimum; the NPT ⟨μ⟩ and its stability check beside it
-        assert th["mu_theory"] == th["mu_F_min"] and th["method"].startswith("minimum of F")
+        assert th["mu_paper"] == th["mu_F_min"]
+        # its diagnostics: s.d. of U and abs(ε − (min U + ln N_MC)) per μ, the data's energy under V
+        assert len(th["sd_U"]) == grid.size and len(th["eq28_gap"]) == grid.size
+        assert all(x >= 0 for x in th["eq28_gap"])
+        # the paper's hard core h_HC = 0.02 gives the data's own configurations an enormous energy
+        assert th["data_energy_max"] > 1e6 and th["data_energy_finite"] is False
         assert 0 < th["mu_npt"] < 1
         m_attrs = fio.read_attrs(g["montecarlo"])
         assert m_attrs["energy_second_virial"] < 0 and isinstance(m_attrs["collapsing"], (bool, np.bool_))
