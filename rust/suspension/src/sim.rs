@@ -382,7 +382,8 @@ impl Simulation {
         let x0 = self.st.positions.clone();
         let stretch0 = self.stretch.clone();
         let e0 = self.evaluate(&x0, self.st.strain, &stretch0)?;
-        let slip_for_dt = if self.params.dt_rule == crate::params::DtRule::LfdemLagged { self.prev_max_slip } else { e0.max_slip };
+        let slip_for_dt =
+            if self.params.dt_rule == crate::params::DtRule::LfdemLagged { self.prev_max_slip } else { e0.max_slip };
         let dt = timestep::time_step(&self.params, &e0.v, &self.st.radii, slip_for_dt, e0.gdot);
         self.prev_max_slip = e0.max_slip;
         let mu_f = self.params.mu_f;

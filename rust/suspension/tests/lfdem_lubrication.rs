@@ -299,7 +299,14 @@ fn torques_balance_on_lfdem_state() {
         }
         let mut rel: Vec<f64> = torque.iter().zip(&scale).map(|(t, s)| t.abs() / s.max(1e-12)).collect();
         rel.sort_by(|a, b| a.partial_cmp(b).unwrap());
-        println!("strain {}: torque imbalance / largest torque on the particle: median {:.1e}, 90% {:.1e}, max {:.1e}",
-                 par.strain, rel[n / 2], rel[n * 9 / 10], rel[n - 1]);
+        println!(
+            "strain {}: torque imbalance / largest torque on the particle: median {:.1e}, 90% {:.1e}, max {:.1e}",
+            par.strain,
+            rel[n / 2],
+            rel[n * 9 / 10],
+            rel[n - 1]
+        );
+        // Limited by the printed digits of the velocities (as the force comparisons above).
+        assert!(rel[n / 2] < 1e-3 && rel[n * 9 / 10] < 1e-2 && rel[n - 1] < 5e-2, "torques do not balance");
     }
 }
