@@ -75,6 +75,9 @@ fn finish(p: Potential, wall: Option<f64>, compile: bool, levels: Option<Vec<(f6
     Ok(p.compile(&lv)?)
 }
 
+/// A compiled table's levels [(extent, dx, dy)] (h units), inner radius (h units) and size (bytes).
+type CompiledInfo = (Vec<(f64, f64, f64)>, f64, usize);
+
 #[pymethods]
 impl PyPotential {
     /// V2 tabulated on nodes x0 + i dx, y0 + j dy; values (nx, ny), first index x; bilinear.
@@ -106,7 +109,7 @@ impl PyPotential {
     }
 
     /// The compiled table's levels [(extent, dx, dy)], inner radius and bytes, or None.
-    fn compiled_info(&self) -> Option<(Vec<(f64, f64, f64)>, f64, usize)> {
+    fn compiled_info(&self) -> Option<CompiledInfo> {
         self.inner.compiled().map(|c| (c.levels().to_vec(), c.inner(), c.bytes()))
     }
 
