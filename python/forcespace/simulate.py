@@ -338,6 +338,7 @@ def simulate(
         timeseries, state, snapshots = _read_checkpoint(results, phi, stress)
         if state is not None:
             _check_resume_params(state.pop("params", None), params, results)
+    replace = state is None  # a new run replaces whatever the point held (one run per group)
     if state is None:
         if positions is None:
             pk = _core.random_packing(int(n), phi, int(seed))
@@ -415,7 +416,10 @@ def simulate(
                 break
             if sim.strain >= next_ckpt:  # a checkpoint is due (written only with a results file)
                 if results is not None:
-                    _write(results, phi, stress, params, timeseries, sim.state(), snapshots, None, outcome="running")
+                    _write(
+                        results, phi, stress, params, timeseries, sim.state(), snapshots, None, "running", replace
+                    )
+                    replace = False  # the group is this run's from now on
                 next_ckpt = sim.strain + checkpoint_every
     except KeyboardInterrupt:
         outcome = "interrupted"
@@ -451,7 +455,7 @@ def simulate(
         meta={"timings_s": dict(zip(TIMING_PARTS, sim.timings()[0])), "symbolic_analyses": sim.timings()[1]},
     )
     if results is not None:
-        _write(results, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome=outcome)
+        _write(results, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome=outcome, replace=replace)
     return res
 
 
@@ -491,8 +495,9 @@ def continue_from(snapshot: Snapshot, strain: float, *, stress=None, **kwargs) -
     )
 
 
-def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome):
-    """Write the simulation section through the store (atomic: forcespace.io.open_results)."""
+def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome, replace=False):
+    """Write the simulation section through the store (atomic: forcespace.io.open_results);
+    ``replace``: the point's ``simulation/`` group is replaced as a whole (a new run)."""
     from . import io, store
 
     with io.open_results(path, "a") as f:
@@ -505,6 +510,7 @@ def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outc
             snapshots=snapshots,
             summary=summary,
             outcome=outcome,
+            replace=replace,
         )
 
 
@@ -553,7 +559,9 @@ def _check_resume_params(stored, params, path) -> None:
 
 
 def _read_checkpoint(path, phi, stress):
-    """(timeseries, state, snapshots) from a results file's checkpoint, or ({}, None, [])."""
+    """(timeseries, state, snapshots) from a results file's checkpoint, or ({}, None, []) when
+    the point has no simulation. A simulation without a checkpoint (an import) is refused: a
+    point's ``simulation/`` group holds one run, whole, so it cannot be continued by another."""
     import os
 
     from . import io, store
@@ -567,6 +575,14 @@ def _read_checkpoint(path, phi, stress):
             return {}, None, []
         state = store.read_checkpoint(point)
         if state is None:
+            if "simulation" in point and len(point["simulation"]):
+                source = io.read_attr(point["simulation"], "source") or {}
+                what = f"an import of a {source['program']} run" if source.get("program") else "a run"
+                raise ParameterError(
+                    f"resume: point {io.point_name(phi, stress)} of {path} holds {what} without a checkpoint: "
+                    "nothing to resume; replace it with a new run (resume=False, or forcespace simulate --fresh) "
+                    "or write to another results file"
+                )
             return {}, None, []
         ts = store.read_timeseries(point)
         g = point["simulation"]

@@ -49,11 +49,16 @@ def write_simulation(
     snapshots: list,
     summary: dict | None,
     outcome: str,
+    replace: bool = False,
 ) -> h5py.Group:
     """Write (or update) the simulator's records of ``point``: the time series (units of
     :data:`~forcespace.trajectory.TIMESERIES_UNITS`), the snapshots not yet stored (numbered in
     order), the checkpoint (replaced), the attributes ``outcome`` and ``params`` and, when
-    ``summary`` is given (the run ended), the ``summary`` group and a provenance record."""
+    ``summary`` is given (the run ended), the ``summary`` group and a provenance record.
+    ``replace``: delete the whole ``simulation/`` group first (a new run: no record of an
+    earlier run or an import is kept beside it)."""
+    if replace and "simulation" in point:
+        del point["simulation"]
     g = _stage(point, create=True)
     if timeseries:
         io.write_table(g, "timeseries", timeseries, {k: TIMESERIES_UNITS[k] for k in timeseries})

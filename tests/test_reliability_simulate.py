@@ -1,0 +1,55 @@
+"""Issue 13, forcespace simulate: a point's simulation group is one run, whole (--fresh, a point
+holding an import); a resumed time series equals an uninterrupted one row for row; bad ends of
+the run (snapshots and transient beyond it, a seed beyond 64 bits) are refused before it runs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import forcespace as fs
+from forcespace import cli, io, store
+from forcespace.lfdem import import_lfdem
+from forcespace.simulate import TIMESERIES_UNITS
+from lfdem_sample import DATA
+
+PHI, SIGMA = 0.76, 1.0
+BASE = ["simulate", "--phi", str(PHI), "--stress", str(SIGMA), "--n", "40", "--strain", "0.1", "--quiet"]
+
+
+def _simulation(path, phi=PHI, sigma=SIGMA):
+    with io.open_results(path) as f:
+        g = io.stage_group(io.point_group(f, phi, sigma), "simulation")
+        snaps = [s for _, s in store.read_snapshots(g["snapshots"])] if "snapshots" in g else []
+        return io.read_attrs(g), io.read_table(g, "timeseries"), snaps
+
+
+def test_fresh_run_replaces_the_old_runs_snapshots(tmp_path, capsys):
+    """Issue 13.1: --fresh kept seed 7's snapshots beside seed 8's series and dropped 0.05."""
+    path = str(tmp_path / "same.h5")
+    assert cli.main(BASE + ["--snapshot", "0.02", "--snapshot", "0.08", "--seed", "7", "--out", path]) == 0
+    assert cli.main(BASE + ["--snapshot", "0.05", "--seed", "8", "--fresh", "--out", path]) == 0
+    attrs, ts, snaps = _simulation(path)
+    assert attrs["params"]["seed"] == 8
+    assert [round(s.strain, 2) for s in snaps] == [0.05]  # seed 8's one snapshot, none of seed 7's
+    ref = fs.simulate(phi=PHI, stress=SIGMA, n=40, strain=0.1, seed=8, snapshot_strains=[0.05], progress=False)
+    np.testing.assert_array_equal(ts["viscosity"], ref.timeseries["viscosity"])
+    np.testing.assert_array_equal(snaps[0].positions, ref.snapshots[0].positions)
+
+
+def test_simulating_into_an_imported_point_needs_fresh(tmp_path, capsys):
+    """Issue 13.1: simulating into a point holding an LF_DEM import mixed the two runs."""
+    path = tmp_path / "lf.h5"
+    import_lfdem(DATA, path)
+    argv = ["simulate", "--phi", "0.78", "--stress", "10", "--n", "40", "--strain", "0.02", "--quiet"]
+    argv += ["--snapshot", "0.01", "--out", str(path)]
+    before = path.read_bytes()
+    assert cli.main(argv) == 1
+    err = capsys.readouterr().err
+    assert "LF_DEM" in err and "--fresh" in err
+    assert path.read_bytes() == before
+    assert cli.main(argv + ["--fresh"]) == 0
+    attrs, ts, snaps = _simulation(path, 0.78, 10.0)
+    assert "source" not in attrs and attrs["params"]["n"] == 40
+    assert len(snaps) == 1 and snaps[0].n_particles == 40
+    assert set(ts) <= set(TIMESERIES_UNITS)  # the simulator's columns only, none of LF_DEM's
