@@ -53,3 +53,30 @@ def test_simulating_into_an_imported_point_needs_fresh(tmp_path, capsys):
     assert "source" not in attrs and attrs["params"]["n"] == 40
     assert len(snaps) == 1 and snaps[0].n_particles == 40
     assert set(ts) <= set(TIMESERIES_UNITS)  # the simulator's columns only, none of LF_DEM's
+
+
+def _grid_index(strain, start, every):
+    """The record multiple each row belongs to (rows are the first step at or past each)."""
+    return np.floor((np.asarray(strain) - start) / every + 1e-9).astype(int)
+
+
+def test_resumed_series_equals_an_uninterrupted_one_row_for_row(tmp_path):
+    """Issue 13.7: a resume added an off-grid row (the state it resumed from) next to the last
+    recorded one, and the rows after it were off the record grid."""
+    kw = dict(phi=PHI, stress=10.0, n=40, strain=0.1, seed=3, progress=False)
+    full = fs.simulate(**kw)
+    path = tmp_path / "r.h5"
+    # stopped after 37 steps, four times (between two records, at an arbitrary step), then finished
+    for _ in range(4):
+        r = fs.simulate(**kw, results=path, resume=path.exists(), max_wall_s=1e-9, chunk_steps=37)
+        assert r.outcome == "wall_limit"
+    r = fs.simulate(**kw, results=path, resume=True)
+    assert r.outcome == "finished"
+    a, b = full.timeseries, r.timeseries
+    assert len(b["strain"]) == len(a["strain"])
+    np.testing.assert_array_equal(_grid_index(b["strain"], 0.0, 0.01), np.arange(len(b["strain"])))
+    np.testing.assert_allclose(b["strain"], a["strain"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b["viscosity"], a["viscosity"], rtol=1e-6)
+    with io.open_results(path) as f:
+        stored = store.read_timeseries(io.point_group(f, PHI, 10.0))
+    np.testing.assert_array_equal(stored["strain"], b["strain"])

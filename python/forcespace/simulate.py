@@ -157,6 +157,53 @@ def _snapshot_from(d: dict, stress: float, mu_f: float, repulsion: bool) -> Snap
     )
 
 
+#: ``record_every`` given to the engine on a resumed run: below any step's strain increment, so
+#: that the engine records every step and :class:`_RecordGrid` keeps the rows of the run's grid.
+_EVERY_STEP = 1e-13
+
+
+class _RecordGrid:
+    """The engine's record rule (``Simulation::advance`` in rust/suspension/src/sim.rs): a row is
+    the state at the start of the first step whose strain is at or past the next multiple, which
+    then moves past that strain by whole ``every``. The engine starts its grid at the strain it
+    is constructed at; a resumed run must go on with the grid of its stored rows instead (else it
+    records the resumed state, off the grid, next to the last row, and every row after it is
+    shifted). So a resumed run records every step (:data:`_EVERY_STEP`) and keeps, here, the rows
+    that an uninterrupted run would have recorded."""
+
+    def __init__(self, next_record: float, every: float):
+        self.next = float(next_record)
+        self.every = float(every)
+
+    def _take(self, s0: float) -> bool:
+        if s0 < self.next - 1e-12:
+            return False
+        if self.next <= s0 + 1e-12:
+            self.next += (math.floor((s0 + 1e-12 - self.next) / self.every) + 1.0) * self.every
+        return True
+
+    @classmethod
+    def after(cls, strains, every: float) -> _RecordGrid:
+        """The grid after the stored rows ``strains`` (the first row is the run's start)."""
+        grid = cls(strains[0], every)
+        for s0 in strains:
+            grid._take(float(s0))
+        return grid
+
+    def keep(self, rows: dict) -> dict:
+        """The rows of the grid among ``rows`` (one per step, in order)."""
+        if not rows:
+            return rows
+        mask = np.array([self._take(float(s0)) for s0 in rows["strain"]], dtype=bool)
+        return {k: np.asarray(v)[mask] for k, v in rows.items()}
+
+
+def _rows(sim, grid: _RecordGrid | None) -> dict:
+    """The time-series rows the engine recorded since the last call (on the run's grid)."""
+    rows = sim.take_records()
+    return rows if grid is None else grid.keep(rows)
+
+
 def _concat(a: dict, b: dict) -> dict:
     if not a:
         return {k: np.asarray(v) for k, v in b.items()}
@@ -339,6 +386,8 @@ def simulate(
         if state is not None:
             _check_resume_params(state.pop("params", None), params, results)
     replace = state is None  # a new run replaces whatever the point held (one run per group)
+    # A resumed run keeps the record grid of the rows already stored (see _RecordGrid).
+    grid = None if state is None or not timeseries else _RecordGrid.after(timeseries["strain"], record_every)
     if state is None:
         if positions is None:
             pk = _core.random_packing(int(n), phi, int(seed))
@@ -367,7 +416,7 @@ def simulate(
         kn=state["kn"],
         contact_pairs=state["contact_pairs"],
         contact_stretch=state["contact_stretch"],
-        **opts,
+        **dict(opts, record_every=_EVERY_STEP) if grid is not None else opts,
     )
     snap_at = [
         s
@@ -400,7 +449,7 @@ def simulate(
                 break
             target = min([strain, next_ckpt] + [s for s in snap_at if s > cur - 1e-15])
             out = sim.advance(target, int(chunk_steps))
-            timeseries = _concat(timeseries, sim.take_records())
+            timeseries = _concat(timeseries, _rows(sim, grid))
             while snap_at and sim.strain >= snap_at[0]:
                 snapshots.append(_snapshot_from(sim.snapshot(), stress, opts["mu_f"], opts["repulsion"]))
                 snap_at.pop(0)
@@ -423,7 +472,7 @@ def simulate(
                 next_ckpt = sim.strain + checkpoint_every
     except KeyboardInterrupt:
         outcome = "interrupted"
-        timeseries = _concat(timeseries, sim.take_records())
+        timeseries = _concat(timeseries, _rows(sim, grid))
     finally:
         if bar is not None:
             bar.close()
