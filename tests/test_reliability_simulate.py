@@ -5,13 +5,12 @@ the run (snapshots and transient beyond it, a seed beyond 64 bits) are refused b
 from __future__ import annotations
 
 import numpy as np
-import pytest
+from lfdem_sample import DATA
 
 import forcespace as fs
 from forcespace import cli, io, store
 from forcespace.lfdem import import_lfdem
 from forcespace.simulate import TIMESERIES_UNITS
-from lfdem_sample import DATA
 
 PHI, SIGMA = 0.76, 1.0
 BASE = ["simulate", "--phi", str(PHI), "--stress", str(SIGMA), "--n", "40", "--strain", "0.1", "--quiet"]

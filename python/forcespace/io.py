@@ -32,6 +32,8 @@ from __future__ import annotations
 
 import contextlib
 import datetime as _dt
+import errno as _errno
+import functools
 import json
 import os
 import platform
@@ -47,7 +49,7 @@ import h5py
 import numpy as np
 
 from .deprecation import moved
-from .errors import ParameterError
+from .errors import ForcespaceError, ParameterError
 
 #: Version of the layout described in docs/results-file.md. Older files are refused with the
 #: command that migrates them (``forcespace migrate``); newer ones are refused. Version 2: the
@@ -86,6 +88,12 @@ class ResultsFileError(ParameterError):
     """A results file that cannot be used: missing, not HDF5, truncated or corrupt, of another
     schema version, or holding a record that breaks the schema. The message names the file.
     A :class:`~forcespace.errors.ParameterError` (so a ``ValueError``)."""
+
+
+class ResultsWriteError(ForcespaceError, OSError):
+    """A results file that could not be written: a full disk (or quota, or file size limit), a
+    read-only or missing directory, an I/O error. The message names the file and says that it
+    was left as it was. A :class:`~forcespace.errors.ForcespaceError` and an ``OSError``."""
 
 
 # --------------------------------------------------------------------------------------------
@@ -271,6 +279,170 @@ def _fsync_path(path: str, directory: bool = False) -> None:
         os.close(fd)
 
 
+def _complete(method):
+    """Run a file-object call HDF5 makes to its end even when Ctrl-C (or SIGTERM, which the
+    command line turns into the same ``KeyboardInterrupt``) arrives inside it: the call is
+    redone (each is idempotent: positioned reads and writes) and the interrupt kept in
+    ``deferred``, so HDF5 never sees a half-done call or an error."""
+
+    @functools.wraps(method)
+    def call(self, *args):
+        pos = self.pos
+        while True:
+            try:
+                return method(self, *args)
+            except KeyboardInterrupt as e:  # re-raised when the session ends
+                if self.deferred is None:
+                    self.deferred = e
+                self.pos = pos
+
+    return call
+
+
+class _SessionFile:
+    """The temporary file of a write session, handed to h5py as its file object.
+
+    Writes go to the disk until the disk refuses one (no space, quota, file size limit, an I/O
+    error); from then on they go to memory pages, so that HDF5 never sees a failed write: after
+    one, HDF5 1.14 cannot close the file and the process crashes (a segfault in the next flush
+    or at exit). :func:`open_results` then raises :class:`ResultsWriteError` and deletes the
+    file. ``repr`` is the target's path: h5py names the file by it (``File.filename``), so
+    messages name the results file, not the temporary one."""
+
+    _PAGE = 1 << 16
+
+    def __init__(self, fd: int, label: str):
+        self.fd = fd
+        self.label = label
+        self.pos = 0
+        self.size = os.fstat(fd).st_size
+        self.error: OSError | None = None
+        self.pages: dict[int, bytearray] | None = None
+        #: A KeyboardInterrupt raised while HDF5 was calling us: the call is completed and the
+        #: interrupt re-raised when the session ends (:func:`_complete`).
+        self.deferred: BaseException | None = None
+
+    def __repr__(self) -> str:
+        return self.label
+
+    def seek(self, offset: int, whence: int = 0) -> int:
+        self.pos = offset if whence == 0 else self.pos + offset if whence == 1 else self.size + offset
+        return self.pos
+
+    def tell(self) -> int:
+        return self.pos
+
+    def _disk(self, offset: int, n: int) -> bytes:
+        out = bytearray()
+        while len(out) < n:
+            b = os.pread(self.fd, n - len(out), offset + len(out))
+            if not b:
+                break
+            out += b
+        return bytes(out)
+
+    def _page(self, k: int) -> bytearray:
+        page = self.pages.get(k)
+        if page is None:
+            page = bytearray(self._disk(k * self._PAGE, self._PAGE).ljust(self._PAGE, b"\0"))
+            self.pages[k] = page
+        return page
+
+    def _pread(self, offset: int, n: int) -> bytes:
+        n = max(0, min(n, self.size - offset))
+        if self.pages is None:
+            return self._disk(offset, n)
+        out = bytearray()
+        while len(out) < n:
+            k, o = divmod(offset + len(out), self._PAGE)
+            m = min(n - len(out), self._PAGE - o)
+            page = self.pages.get(k)
+            out += page[o : o + m] if page is not None else self._disk(offset + len(out), m).ljust(m, b"\0")
+        return bytes(out)
+
+    @_complete
+    def read(self, n: int = -1) -> bytes:
+        b = self._pread(self.pos, self.size - self.pos if n is None or n < 0 else n)
+        self.pos += len(b)
+        return b
+
+    @_complete
+    def readinto(self, buf) -> int:
+        b = self._pread(self.pos, len(buf))
+        memoryview(buf).cast("B")[: len(b)] = b
+        self.pos += len(b)
+        return len(b)
+
+    @_complete
+    def write(self, data) -> int:
+        mv = memoryview(data).cast("B")
+        if self.pages is None:
+            try:
+                done = 0
+                while done < len(mv):
+                    done += os.pwrite(self.fd, mv[done:], self.pos + done)
+            except OSError as e:
+                self.error = e
+                self.pages = {}
+        if self.pages is not None:
+            done = 0
+            while done < len(mv):
+                k, o = divmod(self.pos + done, self._PAGE)
+                m = min(len(mv) - done, self._PAGE - o)
+                self._page(k)[o : o + m] = mv[done : done + m]
+                done += m
+        self.pos += len(mv)
+        self.size = max(self.size, self.pos)
+        return len(mv)
+
+    @_complete
+    def truncate(self, size: int | None = None) -> int:
+        size = self.pos if size is None else size
+        if self.pages is None:
+            try:
+                os.ftruncate(self.fd, size)
+            except OSError as e:
+                self.error = e
+                self.pages = {}
+        self.size = size
+        return size
+
+    def flush(self) -> None:
+        pass
+
+
+def _write_error(path: Path, directory: Path, e: OSError, existed: bool) -> ResultsWriteError:
+    """The one-line error of a failed write session (the target is left as it was)."""
+    what = e.strerror or str(e)
+    if e.errno in (_errno.ENOSPC, _errno.EDQUOT):
+        with contextlib.suppress(OSError):
+            what += f" ({shutil.disk_usage(directory).free / 1024:.0f} KiB free in {directory})"
+    elif e.errno == _errno.EFBIG:
+        what += " (the file size limit, ulimit -f, was reached)"
+    kept = "left unchanged" if existed else "not created"
+    err = ResultsWriteError(f"{path}: cannot write: {what}; {path} was {kept}")
+    err.errno = e.errno
+    return err
+
+
+def check_writable(path) -> None:
+    """Refuse, before any work, a results file that could not be written: its directory must
+    exist and take a new file (one is created and removed, so a read-only mount is found as well
+    as a missing permission). Raises :class:`ResultsWriteError` naming the file."""
+    path = Path(os.fspath(path))
+    directory = path.parent if str(path.parent) else Path(".")
+    if not directory.is_dir():
+        raise ResultsWriteError(f"{path}: cannot write: directory {directory} does not exist")
+    if path.exists() and not path.is_file():
+        raise ResultsWriteError(f"{path}: cannot write: not a regular file")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".h5.tmp", dir=directory)
+    except OSError as e:
+        raise ResultsWriteError(f"{path}: cannot write into {directory}: {e.strerror or e}") from None
+    os.close(fd)
+    os.unlink(probe)
+
+
 @contextlib.contextmanager
 def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None) -> Iterator[h5py.File]:
     """Open a results file; a context manager yielding an :class:`h5py.File`.
@@ -281,7 +453,10 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
     Writes are atomic: the block works on a temporary file ``.<name>.<random>.h5.tmp`` in the same
     directory (a copy of the existing file for ``"a"``); on clean exit it is flushed, fsync'ed and
     renamed over ``path`` (``os.replace``); on any exception, ``KeyboardInterrupt`` included, the
-    temporary file is deleted and ``path`` is untouched.
+    temporary file is deleted and ``path`` is untouched. A write the disk refuses (full disk,
+    quota, file size limit, read-only directory) raises :class:`ResultsWriteError` when the block
+    ends, naming ``path``, which is left as it was (HDF5 itself never sees the failed write:
+    :class:`_SessionFile`).
 
     Raises :class:`ResultsFileError` (naming the file and the reason) for a missing file in
     ``"r"`` mode, a non-HDF5, truncated or corrupt file, or a file of another schema version.
@@ -305,33 +480,55 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
         _check_readable(path, versions)
     directory = path.parent if str(path.parent) else Path(".")
     if not directory.is_dir():
-        raise ResultsFileError(f"{path}: directory {directory} does not exist")
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".h5.tmp", dir=directory)
+        raise ResultsWriteError(f"{path}: cannot write: directory {directory} does not exist")
+    try:
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".h5.tmp", dir=directory)
+    except OSError as e:
+        raise _write_error(path, directory, e, exists) from None
     os.close(fd)
     tmp = Path(tmp_name)
     f = None
+    handle = None
     try:
+        try:
+            if mode == "a" and exists:
+                shutil.copyfile(path, tmp)
+                shutil.copymode(path, tmp)
+            else:
+                umask = os.umask(0)
+                os.umask(umask)
+                os.chmod(tmp, 0o666 & ~umask)
+            handle = _SessionFile(os.open(tmp, os.O_RDWR), str(path))
+        except OSError as e:
+            raise _write_error(path, directory, e, exists) from None
         if mode == "a" and exists:
-            shutil.copyfile(path, tmp)
-            shutil.copymode(path, tmp)
-            f = h5py.File(tmp, "r+")
+            f = h5py.File(handle, "r+")
         else:
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(tmp, 0o666 & ~umask)
-            f = h5py.File(tmp, "w")
+            f = h5py.File(handle, "w")
             write_attrs(f, _file_provenance())
         yield f
         f.flush()
         f.close()
         f = None
-        _fsync_path(tmp_name)
-        os.replace(tmp, path)
+        if handle.deferred is not None:
+            raise handle.deferred
+        if handle.error is not None:
+            raise _write_error(path, directory, handle.error, exists)
+        try:
+            os.fsync(handle.fd)
+            os.close(handle.fd)
+            handle = None
+            os.replace(tmp, path)
+        except OSError as e:
+            raise _write_error(path, directory, e, exists) from None
         _fsync_path(str(directory), directory=True)
     except BaseException:
         if f is not None:
             with contextlib.suppress(Exception):
                 f.close()
+        if handle is not None:
+            with contextlib.suppress(OSError):
+                os.close(handle.fd)
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
         raise

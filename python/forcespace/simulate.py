@@ -376,6 +376,10 @@ def simulate(
         except (TypeError, ValueError, IndexError) as e:
             raise ParameterError(f"contacts must be (pairs (m, 2) int, stretch (m, 2) float): {e}") from None
 
+    if results is not None:
+        from . import io
+
+        io.check_writable(results)  # before the run, not after it
     timeseries: dict = {}
     state = None
     snapshots: list = []
@@ -465,9 +469,7 @@ def simulate(
                 break
             if sim.strain >= next_ckpt:  # a checkpoint is due (written only with a results file)
                 if results is not None:
-                    _write(
-                        results, phi, stress, params, timeseries, sim.state(), snapshots, None, "running", replace
-                    )
+                    _write(results, phi, stress, params, timeseries, sim.state(), snapshots, None, "running", replace)
                     replace = False  # the group is this run's from now on
                 next_ckpt = sim.strain + checkpoint_every
     except KeyboardInterrupt:
@@ -549,18 +551,23 @@ def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outc
     ``replace``: the point's ``simulation/`` group is replaced as a whole (a new run)."""
     from . import io, store
 
-    with io.open_results(path, "a") as f:
-        point = io.point_group(f, phi, stress, create=True)
-        store.write_simulation(
-            point,
-            params=params,
-            timeseries=timeseries,
-            checkpoint=ckpt,
-            snapshots=snapshots,
-            summary=summary,
-            outcome=outcome,
-            replace=replace,
-        )
+    try:
+        with io.open_results(path, "a") as f:
+            point = io.point_group(f, phi, stress, create=True)
+            store.write_simulation(
+                point,
+                params=params,
+                timeseries=timeseries,
+                checkpoint=ckpt,
+                snapshots=snapshots,
+                summary=summary,
+                outcome=outcome,
+                replace=replace,
+            )
+    except io.ResultsWriteError as e:
+        err = io.ResultsWriteError(f"{e} (the run stopped at strain {float(ckpt['strain']):.4g})")
+        err.errno = e.errno
+        raise err from None
 
 
 #: Parameters a resumed run must share with its checkpoint (the system and its physics); the
