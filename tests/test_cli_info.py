@@ -18,7 +18,7 @@ NAME = "D2N500VF0.78Bidi1.4_0.5Square_1__params_stress10r_shear"
 
 def test_demo_file_is_written_and_described(tmp_path, capsys):
     path = tmp_path / "demo.h5"
-    assert cli.main(["info", "--demo", str(path)]) == 0
+    assert cli.main(["info", "--demo", "--all", str(path)]) == 0
     out = capsys.readouterr().out
     assert f"schema_version: {io.SCHEMA_VERSION}" in out
     assert "phi = 0.4500, sigma = 0 [sigma0]" in out
@@ -27,8 +27,13 @@ def test_demo_file_is_written_and_described(tmp_path, capsys):
     assert "shear_stress [sigma0]" in out
     assert "runs: 1" in out and "demo" in out
     # a second call on the existing file describes the same content
-    assert cli.main(["info", str(path)]) == 0
+    assert cli.main(["info", "--all", str(path)]) == 0
     assert "snapshots/: 3 snapshots" in capsys.readouterr().out
+    # without --all: a short summary
+    assert cli.main(["info", str(path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) < 10 and "forcespace info --all" in lines[-1]
+    assert "phi = 0.4500, sigma = 0: forcespace info --demo import (3 snapshots, 3 rows)" in "\n".join(lines)
 
 
 def test_demo_snapshots_are_a_real_repulsive_packing():
@@ -73,7 +78,7 @@ def test_import_lfdem_round_trips_through_the_results_file(tmp_path, capsys):
         assert io.read_table_units(sim, "timeseries") == run.timeseries_units
         np.testing.assert_array_equal(ts["shear_stress"], run.timeseries["shear_stress"])
         assert len(io.read_provenance(f)) == 2
-    assert cli.main(["info", str(out)]) == 0
+    assert cli.main(["info", "--all", str(out)]) == 0
     text = capsys.readouterr().out
     assert "phi = 0.7800, sigma = 10 [sigma0]" in text and "1212..1218 pairs" in text
 

@@ -9,10 +9,13 @@ small function::
         ...
         return 0
 
-Exit codes: 0 success, 1 the work failed (bad or refused file, invalid data, a
-:class:`~forcespace.errors.ForcespaceError`: the message says why), 2 bad usage (argparse), 130
-interrupted by Ctrl-C. Set ``FORCESPACE_TRACEBACK=1`` to get the full traceback of a failure
-instead of the one-line message.
+Exit codes: 0 success (also when the reader of the output goes away: ``forcespace info FILE |
+head -1``), 1 the work failed (bad or refused file, invalid data, a full disk, a
+:class:`~forcespace.errors.ForcespaceError`: the message says why; for ``pipeline``, any point
+whose stage failed), 2 bad usage (argparse), 130 interrupted by Ctrl-C, 143 stopped by SIGTERM
+(handled like Ctrl-C: the run stops cleanly and keeps what it computed). Set
+``FORCESPACE_TRACEBACK=1`` to get the full traceback of a failure instead of the one-line
+message.
 
 Every handler lives here (the modules it calls take plain arguments and raise the package's
 errors); the ``simulate`` options, their defaults and help texts come from the engine's
@@ -106,7 +109,55 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
-    print(f"forcespace: warning: {message}", file=sys.stderr if file is None else file)
+    """Warnings as one line each, written above any progress bar (not glued onto it)."""
+    text = f"forcespace: warning: {message}"
+    try:
+        from tqdm import tqdm
+
+        tqdm.write(text, file=sys.stderr if file is None else file)
+    except ImportError:  # pragma: no cover
+        print(text, file=sys.stderr if file is None else file)
+
+
+class _Termination:
+    """SIGTERM during a command: the first one stops it like Ctrl-C (a ``KeyboardInterrupt``:
+    the run stops cleanly and writes what it computed), later ones are ignored while it does;
+    the exit code is then 143 instead of 130."""
+
+    def __init__(self):
+        self.received = False
+        self.old = None
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            self.old = signal.signal(signal.SIGTERM, self._handler)
+        return self
+
+    def _handler(self, signum, frame):
+        if not self.received:
+            self.received = True
+            raise KeyboardInterrupt
+
+    def __exit__(self, *exc):
+        import signal
+
+        if self.old is not None:
+            signal.signal(signal.SIGTERM, self.old)
+        return False
+
+
+def _quiet_stdout() -> None:
+    """The reader of stdout went away (``forcespace info FILE | head -1``): send the rest of
+    the output nowhere, so that the interpreter's last flush does not fail either."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):  # pragma: no cover
+        pass
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -117,11 +168,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_usage(sys.stderr)
         print("forcespace: error: choose a command (see forcespace --help)", file=sys.stderr)
         return 2
+    term = _Termination()
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), term:
             warnings.showwarning = _show_warning
-            return int(args._run(args) or 0)
+            rc = int(args._run(args) or 0)
+            sys.stdout.flush()  # a closed pipe shows here, not at exit
+        if term.received and rc == 130:
+            print("forcespace: terminated (SIGTERM)", file=sys.stderr)
+            return 143
+        return rc
+    except BrokenPipeError:
+        _quiet_stdout()
+        return 0
     except KeyboardInterrupt:
+        if term.received:
+            print("forcespace: terminated (SIGTERM)", file=sys.stderr)
+            return 143
         print("forcespace: interrupted", file=sys.stderr)
         return 130
     except (CommandError, ForcespaceError, ValueError, KeyError, OSError) as e:
@@ -139,7 +202,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 @command(
     "info",
-    help="print what a results file holds (provenance, schema, per point what each stage holds)",
+    help="summarise a results file (per point: what each stage holds, the pipeline's status); --all for everything",
     arguments=[
         arg("file", help="results file (.h5)"),
         arg(
@@ -147,23 +210,27 @@ def main(argv: Sequence[str] | None = None) -> int:
             action="store_true",
             help="first write a small demo file to FILE (a random packing with repulsion forces), then print it",
         ),
+        arg("--all", action="store_true", help="everything the file holds, group by group (default: a summary)"),
         arg(
             "--max-items",
             type=positive_int,
             default=8,
             metavar="K",
-            help="list at most K entries per group (default 8)",
+            help="with --all: list at most K entries per group (default 8)",
         ),
     ],
 )
 def _info(args) -> int:
     from . import io
-    from .store import describe
+    from .store import describe, summarize
 
     if args.demo:
+        if os.path.exists(args.file):
+            raise CommandError(f"{args.file} exists: --demo writes a new file; remove it or choose another name")
         write_demo(args.file)
     with io.open_results(args.file) as f:
-        for line in describe(f, max_items=args.max_items):
+        lines = describe(f, max_items=args.max_items) if args.all else summarize(f)
+        for line in lines:
             print(line)
     return 0
 
@@ -186,7 +253,14 @@ def _info(args) -> int:
     ],
 )
 def _import_lfdem(args) -> int:
+    import math
+
     from .lfdem import import_lfdem
+
+    if args.stress is not None and not (math.isfinite(args.stress) and args.stress > 0):
+        raise CommandError(f"--stress = {args.stress:g} must be a finite number > 0 (the imposed stress, sigma0)")
+    if args.phi is not None and not 0 < args.phi < 1:
+        raise CommandError(f"--phi = {args.phi:g} must be an area fraction in (0, 1)")
 
     summary = import_lfdem(args.prefix, args.out, phi=args.phi, stress=args.stress, progress=True)
     print(summary)

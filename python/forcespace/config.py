@@ -415,6 +415,10 @@ def load_config(path=None, *, preset: str | None = None, overrides: dict | None 
             text = p.read_text(encoding="utf-8")
         except OSError as e:
             raise ConfigError(f"cannot read configuration file {p}: {e.strerror or e}") from None
+        except UnicodeDecodeError as e:
+            raise ConfigError(
+                f"{p}: not a text (UTF-8) file, so not TOML: {e.reason} (byte 0x{e.object[e.start]:02x})"
+            ) from None
         base = _merge(base, _parse(text, str(p)), str(p))
         where = str(p)
     if overrides:

@@ -33,7 +33,6 @@ from __future__ import annotations
 import contextlib
 import datetime as _dt
 import errno as _errno
-import functools
 import json
 import os
 import platform
@@ -279,26 +278,6 @@ def _fsync_path(path: str, directory: bool = False) -> None:
         os.close(fd)
 
 
-def _complete(method):
-    """Run a file-object call HDF5 makes to its end even when Ctrl-C (or SIGTERM, which the
-    command line turns into the same ``KeyboardInterrupt``) arrives inside it: the call is
-    redone (each is idempotent: positioned reads and writes) and the interrupt kept in
-    ``deferred``, so HDF5 never sees a half-done call or an error."""
-
-    @functools.wraps(method)
-    def call(self, *args):
-        pos = self.pos
-        while True:
-            try:
-                return method(self, *args)
-            except KeyboardInterrupt as e:  # re-raised when the session ends
-                if self.deferred is None:
-                    self.deferred = e
-                self.pos = pos
-
-    return call
-
-
 class _SessionFile:
     """The temporary file of a write session, handed to h5py as its file object.
 
@@ -318,9 +297,6 @@ class _SessionFile:
         self.size = os.fstat(fd).st_size
         self.error: OSError | None = None
         self.pages: dict[int, bytearray] | None = None
-        #: A KeyboardInterrupt raised while HDF5 was calling us: the call is completed and the
-        #: interrupt re-raised when the session ends (:func:`_complete`).
-        self.deferred: BaseException | None = None
 
     def __repr__(self) -> str:
         return self.label
@@ -360,20 +336,17 @@ class _SessionFile:
             out += page[o : o + m] if page is not None else self._disk(offset + len(out), m).ljust(m, b"\0")
         return bytes(out)
 
-    @_complete
     def read(self, n: int = -1) -> bytes:
         b = self._pread(self.pos, self.size - self.pos if n is None or n < 0 else n)
         self.pos += len(b)
         return b
 
-    @_complete
     def readinto(self, buf) -> int:
         b = self._pread(self.pos, len(buf))
         memoryview(buf).cast("B")[: len(b)] = b
         self.pos += len(b)
         return len(b)
 
-    @_complete
     def write(self, data) -> int:
         mv = memoryview(data).cast("B")
         if self.pages is None:
@@ -395,7 +368,6 @@ class _SessionFile:
         self.size = max(self.size, self.pos)
         return len(mv)
 
-    @_complete
     def truncate(self, size: int | None = None) -> int:
         size = self.pos if size is None else size
         if self.pages is None:
@@ -409,6 +381,103 @@ class _SessionFile:
 
     def flush(self) -> None:
         pass
+
+
+#: Code objects of the calls HDF5 makes into a session file (see :class:`_SignalGuard`).
+_CALLBACK_CODES = frozenset(v.__code__ for v in vars(_SessionFile).values() if hasattr(v, "__code__"))
+
+
+class _SignalGuard:
+    """Ctrl-C (SIGINT) and SIGTERM during a write session, in the main thread: a signal that
+    arrives while HDF5 is calling the session file (its read, write, seek, … methods: Python
+    code, where signal handlers run) is held until HDF5 has returned — raised inside the call
+    it would reach HDF5 as a failed I/O, which HDF5 cannot recover from — and then handled by
+    the handler installed before (``KeyboardInterrupt`` by default): a timer re-raises it every
+    20 ms until it lands outside those calls, or the session ends."""
+
+    _SIGNALS = ("SIGINT", "SIGTERM")
+    _RETRY_S = 0.02
+
+    def __init__(self):
+        import signal
+        import threading
+
+        self.old: dict = {}
+        self.pending: set = set()
+        self.lock = threading.Lock()
+        self.timer = None
+        self.active = False
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for name in self._SIGNALS:
+            sig = getattr(signal, name)
+            old = signal.getsignal(sig)
+            if old is None:  # installed outside Python: leave it
+                continue
+            self.old[sig] = old
+            signal.signal(sig, self._handler)
+        self.active = bool(self.old)
+
+    def _handler(self, signum, frame):
+        import signal
+        import threading
+
+        f = frame
+        while f is not None:
+            if f.f_code in _CALLBACK_CODES:
+                with self.lock:
+                    self.pending.add(signum)
+                    if self.active and (self.timer is None or not self.timer.is_alive()):
+                        self.timer = threading.Timer(self._RETRY_S, self._retry)
+                        self.timer.daemon = True
+                        self.timer.start()
+                return
+            f = f.f_back
+        self.pending.discard(signum)
+        old = self.old.get(signum)
+        if callable(old):
+            old(signum, frame)
+        elif old == signal.SIG_DFL:  # the default action (SIGTERM: terminate)
+            signal.signal(signum, signal.SIG_DFL)
+            signal.raise_signal(signum)
+
+    def _retry(self):
+        import signal
+
+        with self.lock:
+            if not self.active:
+                return
+            pending = list(self.pending)
+        for sig in pending:
+            signal.raise_signal(sig)
+
+    def release(self) -> None:
+        """Put the handlers back; a signal still held is raised again for them."""
+        import signal
+
+        with self.lock:
+            if not self.active:
+                return
+            self.active = False
+            if self.timer is not None:
+                self.timer.cancel()
+        for sig, h in self.old.items():
+            signal.signal(sig, h)
+        pending, self.pending = self.pending, set()
+        for sig in pending:
+            signal.raise_signal(sig)
+
+
+def _interrupted(e: BaseException) -> bool:
+    """Whether ``e`` is a ``KeyboardInterrupt`` raised inside one of h5py's own callbacks (an
+    attribute or object iteration), which h5py reports as another error (``SystemError``)."""
+    seen = 0
+    while e is not None and seen < 8:
+        if isinstance(e, KeyboardInterrupt):
+            return True
+        e = e.__cause__ or e.__context__
+        seen += 1
+    return False
 
 
 def _write_error(path: Path, directory: Path, e: OSError, existed: bool) -> ResultsWriteError:
@@ -456,7 +525,8 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
     temporary file is deleted and ``path`` is untouched. A write the disk refuses (full disk,
     quota, file size limit, read-only directory) raises :class:`ResultsWriteError` when the block
     ends, naming ``path``, which is left as it was (HDF5 itself never sees the failed write:
-    :class:`_SessionFile`).
+    :class:`_SessionFile`); a Ctrl-C that arrives while HDF5 writes is raised when it is done
+    (:class:`_SignalGuard`).
 
     Raises :class:`ResultsFileError` (naming the file and the reason) for a missing file in
     ``"r"`` mode, a non-HDF5, truncated or corrupt file, or a file of another schema version.
@@ -470,14 +540,24 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
     versions = (SCHEMA_VERSION,) if schema_versions is None else tuple(schema_versions)
     path = Path(os.fspath(path))
     if mode == "r":
-        _check_readable(path, versions)
-        with h5py.File(path, "r") as f:
-            yield f
+        try:
+            _check_readable(path, versions)
+            with h5py.File(path, "r") as f:
+                yield f
+        except Exception as e:
+            if _interrupted(e):
+                raise KeyboardInterrupt from e
+            raise
         return
 
     exists = path.exists()
     if mode == "a" and exists:
-        _check_readable(path, versions)
+        try:
+            _check_readable(path, versions)
+        except Exception as e:
+            if _interrupted(e):
+                raise KeyboardInterrupt from e
+            raise
     directory = path.parent if str(path.parent) else Path(".")
     if not directory.is_dir():
         raise ResultsWriteError(f"{path}: cannot write: directory {directory} does not exist")
@@ -489,6 +569,7 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
     tmp = Path(tmp_name)
     f = None
     handle = None
+    guard = _SignalGuard()
     try:
         try:
             if mode == "a" and exists:
@@ -510,8 +591,7 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
         f.flush()
         f.close()
         f = None
-        if handle.deferred is not None:
-            raise handle.deferred
+        guard.release()  # HDF5 is done with the file: a signal held meanwhile is handled now
         if handle.error is not None:
             raise _write_error(path, directory, handle.error, exists)
         try:
@@ -522,7 +602,7 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
         except OSError as e:
             raise _write_error(path, directory, e, exists) from None
         _fsync_path(str(directory), directory=True)
-    except BaseException:
+    except BaseException as e:
         if f is not None:
             with contextlib.suppress(Exception):
                 f.close()
@@ -531,6 +611,9 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
                 os.close(handle.fd)
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
+        guard.release()
+        if not isinstance(e, KeyboardInterrupt) and _interrupted(e):
+            raise KeyboardInterrupt from e
         raise
 
 

@@ -281,7 +281,17 @@ def _parse_rows(path: Path, lines: list[str], linenos: list[int], ncols: int, at
 
 def _read_file(path: Path, ncols: int | None, words: dict[int, str], blocks: bool):
     """Yield the header, then (``blocks=True``) one :class:`_Block` per snapshot or
-    (``blocks=False``) one block of all rows. ``ncols=None``: the header's column count."""
+    (``blocks=False``) one block of all rows. ``ncols=None``: the header's column count. A file
+    that is not UTF-8 text is refused naming it."""
+    try:
+        yield from _read_text_file(path, ncols, words, blocks)
+    except UnicodeDecodeError as e:
+        raise LFDEMFormatError(
+            f"{path}: not a text (UTF-8) file: {e.reason} (byte 0x{e.object[e.start]:02x})"
+        ) from None
+
+
+def _read_text_file(path: Path, ncols: int | None, words: dict[int, str], blocks: bool):
     header = LFDEMHeader(path)
     with open(path, encoding="utf-8") as fh:
         lineno = 0
@@ -688,6 +698,10 @@ def import_lfdem(
 
     from . import io, store
 
+    if stress is not None and not (np.isfinite(float(stress)) and float(stress) > 0):
+        raise ParameterError(f"stress = {float(stress):g} must be a finite number > 0 (the imposed stress, sigma0)")
+    if phi is not None and not 0 < float(phi) < 1:
+        raise ParameterError(f"phi = {float(phi):g} must be an area fraction in (0, 1)")
     files = lfdem_files(path_or_prefix)
     header = _first_header(files["par"])
     ts, units = read_lfdem_timeseries(files)

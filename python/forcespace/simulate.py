@@ -312,6 +312,20 @@ def simulate(
     if max_wall_s is not None:
         max_wall_s = _check_number("max_wall_s", max_wall_s, lambda v: v > 0, "max_wall_s > 0 (seconds)")
     snap_at = sorted(_check_number("snapshot_strains", s, lambda v: v >= 0, "each >= 0") for s in snapshot_strains)
+    if snap_at and snap_at[-1] > strain:
+        raise ParameterError(
+            f"snapshot_strains: {snap_at[-1]:g} is beyond the end of the run (strain = {strain:g}); "
+            "the snapshots are taken at strains up to it"
+        )
+    if transient is not None:
+        transient = _check_number("transient", transient, lambda v: v >= 0, "transient >= 0")
+        if transient >= strain:
+            raise ParameterError(
+                f"transient = {transient:g} must be below the end of the run (strain = {strain:g}): "
+                "the steady state is the strain after it"
+            )
+    if isinstance(chunk_steps, bool) or not isinstance(chunk_steps, (int, np.integer)) or chunk_steps < 1:
+        raise ParameterError(f"chunk_steps must be an integer >= 1 (steps between checks), got {chunk_steps!r}")
     opts = engine_options(
         dict(
             engine,
@@ -348,8 +362,8 @@ def simulate(
         if phi is None:
             raise ParameterError(f"phi must be given ({table['phi'].range_text}) unless positions are")
         phi = _check_number("phi", phi, table["phi"].contains, table["phi"].range_text)
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-            raise ParameterError(f"seed must be a non-negative integer, got {seed!r}")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**64:
+            raise ParameterError(f"seed must be an integer in [0, 2^64), got {seed!r}")
     else:
         pos, rad, lx, ly, strain0 = _validated_positions(positions, radii, box, shear_offset, start_strain)
         if pos.shape[0] < 2:
@@ -358,6 +372,12 @@ def simulate(
         if not 0 < phi < 1:
             raise ParameterError(f"phi = {phi} (from positions, radii, box) is out of range: 0 < phi < 1")
         n = pos.shape[0]
+        if strain <= strain0:
+            raise ParameterError(f"strain = {strain:g} must be beyond the start of the run (strain {strain0:g})")
+        if snap_at and snap_at[0] < strain0 - 1e-12:
+            raise ParameterError(
+                f"snapshot_strains: {snap_at[0]:g} is before the start of the run (strain {strain0:g})"
+            )
     params = dict(
         phi=phi,
         stress=stress,

@@ -16,7 +16,7 @@ module                 group                                   objects
 ``store.theory``       ``<point>/theory/``                     :class:`forcespace.freeenergy.TheoryResult`
 ``store.rheology``     ``/rheology/``                          :class:`forcespace.rheology.StudyRheology`
 ``store.status``       ``<point>`` attr ``pipeline_status``    dict (the pipeline's status)
-``store.describe``     the whole file                          lines for ``forcespace info``
+``store.describe``     the whole file                          lines for ``forcespace info`` (``--all``)
 ``store.migration``    the whole file                          upgrades older schema versions
 =====================  ======================================  =================================
 
@@ -27,7 +27,7 @@ simulator's driver, the importers and the plots read and write through here.
 from __future__ import annotations
 
 from ..io import SCHEMA_VERSION
-from .describe import describe
+from .describe import describe, summarize
 from .fit import read_fit, read_fit_summary, write_fit, write_fit_summary
 from .g2 import read_g2, read_g2_summary, write_g2, write_g2_summary
 from .migration import migrate
@@ -55,6 +55,7 @@ __all__ = [
     "SCHEMA_VERSION",
     "migrate",
     "describe",
+    "summarize",
     "write_snapshot",
     "read_snapshot",
     "read_snapshots",

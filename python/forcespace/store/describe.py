@@ -1,5 +1,7 @@
-"""What ``forcespace info`` prints: a walk over a results file (provenance, schema, per point
-what each stage holds: counts, shapes, key scalars with units)."""
+"""What ``forcespace info`` prints: by default a summary (:func:`summarize`: the file, its runs,
+the pipeline's status per stage, one line per point), with ``--all`` a walk over the whole file
+(:func:`describe`: provenance, schema, per point what each stage holds: counts, shapes, key
+scalars with units)."""
 
 from __future__ import annotations
 
@@ -15,9 +17,15 @@ from ..io import (
     read_attrs,
     read_provenance,
 )
+from .simulation import read_summary
 from .snapshot import list_snapshots
+from .status import read_status
+from .theory import read_mu_theory
 
-__all__ = ["describe"]
+__all__ = ["describe", "summarize"]
+
+#: Points listed one per line by :func:`summarize` (the rest are counted).
+SUMMARY_POINTS = 60
 
 _ROOT_KEYS = (
     "file_kind",
@@ -158,4 +166,97 @@ def describe(f: h5py.File, max_items: int = 8) -> list[str]:
         if s in f:
             out.append(f"{s}/")
             out += _describe_group(f[s], "  ", max_items, depth=2)
+    return out
+
+
+def _simulation_line(g) -> str:
+    """One phrase for a point's ``simulation/`` group: the simulator's run or an import."""
+    if "simulation" not in g:
+        return "no simulation"
+    sim = g["simulation"]
+    n_snap = len(list_snapshots(sim["snapshots"])) if "snapshots" in sim else 0
+    rows = int(sim["timeseries"].attrs.get("n_rows", 0)) if "timeseries" in sim else 0
+    source = io.read_attr(sim, "source")
+    if source:
+        program = source.get("program", "?") if isinstance(source, dict) else str(source)
+        return f"{program} import ({n_snap} snapshots, {rows} rows)"
+    summ = read_summary(g)
+    outcome = summ.get("outcome") or io.read_attr(sim, "outcome", "?")
+    strain = summ.get("final_strain")
+    if strain is None and "checkpoint" in sim:
+        strain = io.read_attr(sim["checkpoint"], "strain")
+    text = f"{outcome}" + (f" at strain {float(strain):.4g}" if strain is not None else "")
+    text += f" ({rows} rows, {n_snap} snapshots)"
+    if "viscosity" in summ and np.isfinite(summ["viscosity"]):
+        err = float(summ.get("viscosity_err", np.nan))
+        text += f", eta_r = {summ['viscosity']:.4g}" + (f" ± {err:.2g}" if np.isfinite(err) else "")
+    if "mu" in summ and np.isfinite(summ["mu"]):
+        text += f", mu = {summ['mu']:.3g}"
+    return text
+
+
+def _status_phrase(status: dict) -> str:
+    """The pipeline's stages of a point in a few words: what is not done, and why."""
+    done = [k for k, r in status.items() if r.get("status") in ("done", "imported")]
+    rest = [(k, r) for k, r in status.items() if r.get("status") not in ("done", "imported")]
+    parts = [f"{len(done)}/{len(status)} stages done"]
+    for k, r in rest:
+        why = str(r.get("reason") or "")
+        why = why if len(why) <= 60 else why[:57] + "..."
+        parts.append(f"{k} {r.get('status')}" + (f" ({why})" if why else ""))
+    return "; ".join(parts)
+
+
+def summarize(f: h5py.File) -> list[str]:
+    """A short summary of a results file (what ``forcespace info`` prints by default): the file
+    and its runs, the pipeline's status (points per stage and status), then one line per point
+    (the simulation's outcome and steady η_r, μ; the stages not done and why; μ_theory), and the
+    study-level rheology. ``forcespace info --all`` prints everything (:func:`describe`)."""
+    attrs = read_attrs(f)
+    out = [
+        f"file: {f.filename} (schema version {attrs.get('schema_version', '?')}, forcespace "
+        f"{attrs.get('package_version', '?')}, created {attrs.get('created_utc', '?')} on {attrs.get('hostname', '?')})"
+    ]
+    runs = read_provenance(f)
+    if runs:
+        last = runs[-1]
+        out.append(f"runs: {len(runs)} recorded, the last {last.get('time_utc', '?')} ({last.get('stage') or '?'})")
+    points = list_points(f)
+    if points:
+        phis = sorted({p for p, _ in points})
+        sigs = sorted({s for _, s in points})
+
+        def span(v, unit=""):
+            return f"{_fmt(v[0])}{unit}" if len(v) == 1 else f"{_fmt(v[0])}..{_fmt(v[-1])}{unit} ({len(v)} values)"
+
+        out.append(f"points: {len(points)} (phi {span(phis)}; sigma {span(sigs, ' sigma0')})")
+    else:
+        out.append("points: none")
+    statuses = {pt: read_status(point_group(f, *pt)) for pt in points}
+    counts: dict = {}
+    for st in statuses.values():
+        for stage, rec in st.items():
+            c = counts.setdefault(stage, {})
+            c[rec.get("status")] = c.get(rec.get("status"), 0) + 1
+    if counts:
+        out.append("pipeline (points per stage):")
+        for stage, c in counts.items():
+            out.append(f"  {stage:<10} " + ", ".join(f"{n} {k}" for k, n in sorted(c.items())))
+    for k, pt in enumerate(points):
+        if k == SUMMARY_POINTS:
+            out.append(f"  ... and {len(points) - SUMMARY_POINTS} more points (--all lists them)")
+            break
+        g = point_group(f, *pt)
+        line = f"  phi = {pt[0]:.4f}, sigma = {pt[1]:.6g}: {_simulation_line(g)}"
+        if statuses[pt]:
+            line += f"; {_status_phrase(statuses[pt])}"
+        mu = read_mu_theory(g)
+        if mu is not None:
+            line += f"; mu_theory = {mu:.4g}"
+        out.append(line)
+    if "rheology" in f:
+        status = io.read_attr(f["rheology"], "status") or {}
+        parts = [f"{k}: {_fmt(v)}" for k, v in status.items() if k != "skipped_points"]
+        out.append("rheology: " + ("; ".join(parts) if parts else ", ".join(f["rheology"])))
+    out.append(f"(forcespace info --all {f.filename}: everything, group by group)")
     return out
