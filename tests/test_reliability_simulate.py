@@ -5,6 +5,7 @@ the run (snapshots and transient beyond it, a seed beyond 64 bits) are refused b
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from lfdem_sample import DATA
 
 import forcespace as fs
@@ -79,3 +80,21 @@ def test_resumed_series_equals_an_uninterrupted_one_row_for_row(tmp_path):
     with io.open_results(path) as f:
         stored = store.read_timeseries(io.point_group(f, PHI, 10.0))
     np.testing.assert_array_equal(stored["strain"], b["strain"])
+
+
+def test_check_only_sees_the_engines_packing_box():
+    """simulate(check_only=True), which the configuration uses before the first task, checks the
+    engine's box (radii and side of its packing) against the interaction range without packing."""
+    from forcespace import _core
+    from forcespace.simulate import _packing_radii_and_box
+
+    for n in (8, 13, 40, 77, 500):
+        pk = _core.random_packing(n, 0.7, 1)
+        radii, side = _packing_radii_and_box(n, 0.7)
+        np.testing.assert_array_equal(np.sort(pk["radii"]), np.sort(radii))
+        assert side == pytest.approx(pk["l"], rel=1e-14)
+    assert fs.simulate(phi=0.76, n=48, strain=1.0, check_only=True) is None
+    with pytest.raises(fs.ParameterError, match="too small for the interaction range"):
+        fs.simulate(phi=0.76, n=8, strain=1.0, check_only=True)
+    with pytest.raises(fs.ParameterError, match="kn = 10.0 and kn_fixed = 20.0"):
+        fs.simulate(phi=0.76, n=48, strain=1.0, kn=10.0, kn_fixed=20.0, check_only=True)

@@ -322,6 +322,38 @@ def _check_extra(extra: dict, where: str) -> None:
                 raise ConfigError(f"{where}: simulation.extra.{k}: {e}") from None
 
 
+def _check_simulation(d: dict, where: str) -> None:
+    """Every point's simulation as the pipeline will run it, checked by the simulator itself
+    (:func:`forcespace.simulate` with ``check_only=True``: its arguments, the engine's parameters
+    together, the box of ``n_particles`` at each φ against the interaction range), so that a
+    configuration that cannot run fails here, before the first task, not at each point."""
+    from .simulate import simulate
+
+    sim = d["simulation"]
+    tr, st = float(sim["transient"]), float(sim["strain"])
+    snaps = [tr + (st - tr) * (k + 1) / sim["snapshots"] for k in range(sim["snapshots"])]
+    sigmas = sorted(d["study"]["sigma"])
+    for phi in d["study"]["phi"]:
+        for sigma in sigmas[:1] + sigmas[-1:] if len(sigmas) > 1 else sigmas:  # σ enters only via k_n
+            try:
+                simulate(
+                    phi,
+                    sigma,
+                    n=sim["n_particles"],
+                    strain=st,
+                    seed=0,
+                    snapshot_strains=snaps,
+                    transient=tr,
+                    progress=False,
+                    check_only=True,
+                    **sim["extra"],
+                )
+            except ParameterError as e:
+                raise ConfigError(f"{where}: [simulation] at phi = {phi:g}, sigma = {sigma:g}: {e}") from None
+            except TypeError as e:  # a keyword simulate takes twice (e.g. a table key and extra)
+                raise ConfigError(f"{where}: [simulation.extra]: {e}") from None
+
+
 @dataclass(frozen=True)
 class Config:
     """A validated configuration: ``data`` (table → key → value, every key present; plain and
@@ -438,6 +470,8 @@ def load_config(path=None, *, preset: str | None = None, overrides: dict | None 
             f"{where}: simulation.transient = {sim['transient']} must be below simulation.strain = {sim['strain']}"
         )
     _check_extra(sim["extra"], where)
+    if not has_input:
+        _check_simulation(base, where)
     kinds = base["tiling"]["kinds"]
     if isinstance(kinds, str):
         if kinds != "all":

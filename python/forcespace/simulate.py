@@ -134,6 +134,15 @@ def _validated_positions(positions, radii, box, shear_offset=0.0, start_strain=N
     return wrapped, rad, lx, ly, strain0
 
 
+def _packing_radii_and_box(n: int, phi: float) -> tuple[np.ndarray, float]:
+    """The radii and the square box's side of the engine's packing of ``n`` particles at ``phi``
+    (``bidisperse_radii`` and ``box_side`` in rust/suspension/src/packing.rs: radii 1 and 1.4,
+    equal area per species), without packing them (``simulate(check_only=True)``)."""
+    n_small = math.floor(n * 1.96 / 2.96 + 0.5)
+    radii = np.where(np.arange(n) < n_small, 1.0, 1.4)
+    return radii, math.sqrt(float(np.sum(np.pi * radii**2)) / phi)
+
+
 def _snapshot_from(d: dict, stress: float, mu_f: float, repulsion: bool) -> Snapshot:
     forces = {"contact_normal": d["contact_normal"], "lubrication": d["lubrication"]}
     if mu_f > 0:
@@ -253,8 +262,9 @@ def simulate(
     shear_offset=0.0,
     start_strain=None,
     contacts=None,
+    check_only=False,
     **engine,
-) -> SimulationResult:
+) -> SimulationResult | None:
     """Run a stress-controlled simulation up to ``strain`` and return a :class:`SimulationResult`.
 
     Configuration: a seeded random non-overlapping bidisperse packing of ``n`` particles (radii
@@ -303,7 +313,9 @@ def simulate(
     (``outcome = "interrupted"``), keeping and writing what was computed.
 
     Raises :class:`~forcespace.errors.ParameterError` (a ``ValueError``) naming the parameter
-    for bad input.
+    for bad input; ``check_only=True`` does every check (the engine's own included: its
+    parameters together and the box against the interaction range, on a placeholder state of
+    the engine's radii and box, without the packing) and returns None without running.
     """
     table = _params.PARAMETERS
     stress = _check_number("stress", stress, table["stress"].contains, table["stress"].range_text)
@@ -326,6 +338,10 @@ def simulate(
             )
     if isinstance(chunk_steps, bool) or not isinstance(chunk_steps, (int, np.integer)) or chunk_steps < 1:
         raise ParameterError(f"chunk_steps must be an integer >= 1 (steps between checks), got {chunk_steps!r}")
+    if kn is not None and engine.get("kn_fixed") is not None:
+        raise ParameterError(
+            f"kn = {kn!r} and kn_fixed = {engine['kn_fixed']!r}: give one of them (the same parameter)"
+        )
     opts = engine_options(
         dict(
             engine,
@@ -396,6 +412,12 @@ def simulate(
         except (TypeError, ValueError, IndexError) as e:
             raise ParameterError(f"contacts must be (pairs (m, 2) int, stretch (m, 2) float): {e}") from None
 
+    if check_only:
+        if positions is None:
+            rad, side = _packing_radii_and_box(int(n), phi)
+            pos, lx, ly, strain0 = np.zeros((int(n), 2)), side, side, 0.0
+        _core.Suspension(stress, pos, rad, lx, ly, strain=strain0, **opts)  # the engine's checks
+        return None
     if results is not None:
         from . import io
 

@@ -19,20 +19,24 @@ study file atomically (its group replaced as a whole).
 
 Modules: :mod:`~forcespace.pipeline.stages` (the stage adapters: read inputs from the store →
 call the engine → write through the store), :mod:`~forcespace.pipeline.runner` (one point:
-statuses, seeds, configuration hashes, merging), :mod:`~forcespace.pipeline.executors` (local
-pool, Dask, signals, progress), :mod:`~forcespace.pipeline.cost` (the cost model),
-:mod:`~forcespace.pipeline.study` (the study-level rheology stage). The command line is
-``forcespace pipeline`` (:mod:`forcespace.cli`).
+statuses, seeds, configuration hashes, merging), :mod:`~forcespace.pipeline.executors` (the
+checks before the first task, in-process or Dask execution, the report),
+:mod:`~forcespace.pipeline.pool` (local worker processes: Ctrl-C, parent-death watch),
+:mod:`~forcespace.pipeline.locks` (one pipeline per study directory),
+:mod:`~forcespace.pipeline.cost` (the cost model), :mod:`~forcespace.pipeline.study` (the
+study-level rheology stage). The command line is ``forcespace pipeline`` (:mod:`forcespace.cli`).
 
 Starting from imported data: ``[input] file = "lfdem.h5"`` (from ``forcespace import-lfdem``, or
 any file with ``points/*/simulation/snapshots``) copies each point's ``simulation/`` group and
 starts at the tiling stage.
 
-Execution: a local :class:`concurrent.futures.ProcessPoolExecutor` (``spawn`` context,
-``[execution] workers``) by default, or a Dask distributed cluster given a scheduler address
-(``--scheduler tcp://host:8786``; dask-jobqueue clusters expose one). Workers must see ``OUT``
-(a shared file system) and have forcespace installed. Progress: one tqdm bar per stage and one
-overall; Ctrl-C cancels pending points, keeps every committed stage and merges finished points.
+Execution: local worker processes (``spawn``, ``[execution] workers``; 1 runs in this process)
+by default, or a Dask distributed cluster given a scheduler address (``--scheduler
+tcp://host:8786``; dask-jobqueue clusters expose one). Workers must see ``OUT`` (a shared file
+system) and have forcespace installed. Progress: one tqdm bar per stage and one overall. Ctrl-C
+(or SIGTERM) stops every worker within seconds — nothing more starts, every committed stage is
+kept, finished points are merged —, a second Ctrl-C kills them; the local workers die with the
+main process, however it dies; ``OUT`` is locked by the pipeline running on it.
 """
 
 from __future__ import annotations
@@ -41,12 +45,19 @@ from ..config import ConfigError, load_config
 from ..store import read_rheology, read_status
 from .cost import COST_MODEL, estimate_cost, format_cost
 from .executors import SweepReport, run_pipeline
+from .locks import LOCK_NAME, StudyLock
+from .pool import PoolOutcome, run_local_pool
 from .runner import FINISHED, merge_point, point_path, point_seed, run_point, stage_hashes
-from .stages import POINT_STAGES, PipelineError, Stage, default_stages, stage_availability
+from .stages import POINT_STAGES, NotApplicable, PipelineError, Stage, default_stages, stage_availability
 from .study import collect_flow, collect_theory, run_study_stage
 
 __all__ = [
     "PipelineError",
+    "NotApplicable",
+    "StudyLock",
+    "LOCK_NAME",
+    "PoolOutcome",
+    "run_local_pool",
     "Stage",
     "POINT_STAGES",
     "FINISHED",

@@ -1,22 +1,30 @@
-"""Where the points run: in this process, on a local process pool (spawn) or on a Dask cluster;
-progress bars; Ctrl-C (signals forwarded to the workers, merges deferred past the interrupt).
+"""Where the points run: in this process, on local worker processes
+(:mod:`~forcespace.pipeline.pool`) or on a Dask cluster; the study directory's lock
+(:mod:`~forcespace.pipeline.locks`); progress bars; Ctrl-C and SIGTERM.
+
+Before the first task: the configuration is valid (:func:`forcespace.config.load_config`), the
+input file (``[input] file``) is a readable results file with the points asked for, ``OUT`` can
+be written, no other pipeline runs on it (its lock) and no worker of an earlier one is left;
+temporary files that a killed run left are removed. Nothing is created under ``OUT`` before
+these checks pass.
 
 Finished points are merged into ``OUT/results.h5`` as they complete; then the study-level
-rheology stage runs and the figures are written (docs/pipeline.md, "Execution").
+rheology stage runs and the figures are written (docs/pipeline.md, "Execution"). Interrupted
+(Ctrl-C, SIGTERM): every committed stage is kept, the finished points are merged, and the report
+says what was kept (:attr:`SweepReport.kept`); rerun to resume.
 """
 
 from __future__ import annotations
 
-import multiprocessing
-import os
 import uuid
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import io
+from .. import io, store
 from ..config import Config
+from .locks import StudyLock, remove_temporaries, wait_for_workers
+from .pool import run_local_pool
 from .runner import merge_point, point_path, run_point
 from .stages import PipelineError, Stage, default_stages, stage_availability
 from .study import run_study_stage
@@ -25,8 +33,8 @@ __all__ = ["SweepReport", "run_pipeline"]
 
 
 class _DeferSigint:
-    """Hold Ctrl-C (SIGINT) during a short critical section (a merge into the study file:
-    an interrupt inside h5py's callbacks surfaces as SystemError) and re-raise it after."""
+    """Hold Ctrl-C (SIGINT) during a short critical section of the in-process sweep (a merge
+    into the study file) and re-raise it after."""
 
     def __enter__(self):
         import signal
@@ -53,18 +61,54 @@ class _DeferSigint:
         return False
 
 
+class _Terminate:
+    """SIGTERM of an in-process sweep: handled like Ctrl-C (``KeyboardInterrupt``), once."""
+
+    def __init__(self):
+        self.received = False
+        self.old = None
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            self.old = signal.signal(signal.SIGTERM, self._handler)
+        return self
+
+    def _handler(self, signum, frame):
+        if not self.received:
+            self.received = True
+            raise KeyboardInterrupt
+
+    def __exit__(self, *exc):
+        import signal
+
+        if self.old is not None:
+            signal.signal(signal.SIGTERM, self.old)
+        return False
+
+
 @dataclass
 class SweepReport:
-    """What a sweep did: ``statuses`` point name → stage → status record, ``study_file``,
-    ``interrupted`` (Ctrl-C), ``unavailable`` stage → reason, ``rheology`` (the study-level
-    summary or the reason it could not run), ``figures`` (PNG paths)."""
+    """What a sweep did: ``statuses`` point name → stage → status record (every point with a
+    point file, read back at the end), ``study_file`` (None until a point was merged),
+    ``interrupted`` (Ctrl-C or SIGTERM: ``signal`` names it), ``unavailable`` stage → reason,
+    ``rheology`` (the study-level summary or the reason it could not run), ``figures`` (PNG
+    paths), ``failed`` point name → "stage: reason" of every stage that failed, ``kept`` (after
+    an interrupt: point name → the stages kept, in words), ``fatal`` (the error that stopped
+    the sweep, e.g. a full disk, or "")."""
 
-    study_file: Path
+    study_file: Path | None
     statuses: dict = field(default_factory=dict)
     interrupted: bool = False
+    signal: str = ""
     unavailable: dict = field(default_factory=dict)
     rheology: dict = field(default_factory=dict)
     figures: list = field(default_factory=list)
+    failed: dict = field(default_factory=dict)
+    kept: dict = field(default_factory=dict)
+    fatal: str = ""
 
     def counts(self) -> dict:
         """stage → {status: number of points}."""
@@ -74,19 +118,6 @@ class SweepReport:
                 d = out.setdefault(stage, {})
                 d[rec["status"]] = d.get(rec["status"], 0) + 1
         return out
-
-
-class _QueueReporter:
-    """Picklable progress reporter: puts (point, stage, status) on a queue."""
-
-    def __init__(self, q):
-        self.q = q
-
-    def __call__(self, point, stage, status):
-        try:
-            self.q.put((point, stage, status))
-        except Exception:  # progress is best effort; never fail a task for it
-            pass
 
 
 class _Bars:
@@ -153,32 +184,46 @@ def _dask_client(address: str):
         raise PipelineError(f"bad Dask scheduler address {address!r}: {e}") from None
 
 
-def _sigint_once(signum, frame):
-    """Worker SIGINT handler: the first Ctrl-C raises KeyboardInterrupt, later ones (the
-    terminal's and the forwarded one) are ignored so that the clean-up is not interrupted."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    raise KeyboardInterrupt
-
-
-def _worker_init() -> None:
-    import signal
-
-    signal.signal(signal.SIGINT, _sigint_once)
-
-
-def _interrupt_workers(pool) -> None:
-    """Forward Ctrl-C to the pool's worker processes (a terminal sends it to the whole process
-    group; ``kill -INT`` of the main process alone does not): each stops its stage cleanly
-    (the simulator keeps its checkpoint, open results files roll back)."""
-    import signal
-
-    for proc in list(getattr(pool, "_processes", {}).values()):
+def _read_point_statuses(out: Path, points) -> dict:
+    """Point name → its status dict, for every point of ``points`` with a point file."""
+    statuses = {}
+    for p, s in points:
+        path = point_path(out, p, s)
+        if not path.exists():
+            continue
         try:
-            os.kill(proc.pid, signal.SIGINT)
-        except (OSError, AttributeError):
-            pass
+            with io.open_results(path, "r") as f:
+                statuses[io.point_name(p, s)] = store.read_status(io.point_group(f, p, s))
+        except (io.ResultsFileError, KeyError):
+            continue
+    return statuses
+
+
+def _kept_phrase(out: Path, point, status: dict) -> str:
+    """The stages of a point that an interrupted sweep kept, in words."""
+    parts = []
+    for stage, rec in status.items():
+        text = f"{stage} {rec.get('status')}"
+        if stage == "simulation" and rec.get("status") == "started":
+            try:
+                with io.open_results(point_path(out, *point), "r") as f:
+                    ck = store.read_checkpoint(io.point_group(f, *point))
+                text += " (no checkpoint yet)" if ck is None else f" (its checkpoint at strain {ck['strain']:.4g} kept)"
+            except (io.ResultsFileError, KeyError):
+                pass
+        parts.append(text)
+    return ", ".join(parts) or "nothing committed"
+
+
+def _failures(statuses: dict) -> dict:
+    """Point name → "stage: reason" of every stage recorded ``failed``."""
+    return {
+        name: "; ".join(
+            f"{stage}: {rec.get('reason', '')}" for stage, rec in st.items() if rec.get("status") == "failed"
+        )
+        for name, st in statuses.items()
+        if any(rec.get("status") == "failed" for rec in st.values())
+    }
 
 
 def run_pipeline(
@@ -192,123 +237,159 @@ def run_pipeline(
     study: bool = True,
     plots: bool | None = None,
     log: Callable[[str], None] | None = None,
+    stop_grace_s: float = 30.0,
+    worker_wait_s: float = 15.0,
 ) -> SweepReport:
     """Run the sweep of ``cfg`` into ``out_dir`` (see the module docstring).
 
-    ``scheduler`` (or ``[execution] scheduler``): a Dask address; otherwise a local process pool
-    of ``workers`` (or ``[execution] workers``; 1 runs in this process). Finished points are
-    merged into ``OUT/results.h5`` as they complete; then the study-level rheology stage runs
-    (``study=True``) and the figures are written (``plots``, default ``[execution] plots``).
-    Raises :class:`PipelineError` for a sweep that cannot start; a stage failing at one point is
-    recorded in that point's status instead.
+    ``scheduler`` (or ``[execution] scheduler``): a Dask address; otherwise local worker
+    processes, ``workers`` of them (or ``[execution] workers``; 1 runs in this process).
+    Finished points are merged into ``OUT/results.h5`` as they complete; then the study-level
+    rheology stage runs (``study=True``) and the figures are written (``plots``, default
+    ``[execution] plots``). Ctrl-C or SIGTERM: the workers stop within seconds (at most
+    ``stop_grace_s``, then they are killed; a second Ctrl-C kills them at once), nothing more
+    starts, every committed stage is kept. Raises :class:`PipelineError` for a sweep that cannot
+    start (a bad input file, ``OUT`` in use by another pipeline or not writable, an unreachable
+    scheduler), before anything is created under ``OUT``; a stage failing at one point is
+    recorded in that point's status (:attr:`SweepReport.failed`) and the sweep goes on.
     """
     log = log or (lambda s: None)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "points").mkdir(exist_ok=True)
     imported = bool(cfg.input.file)
     if imported and not Path(cfg.input.file).exists():
         raise PipelineError(f"input.file {cfg.input.file} does not exist")
     stages = stages if stages is not None else default_stages(imported=imported)
     points = _points_for(cfg)
-    (out / "config.toml").write_text(cfg.to_toml(), encoding="utf-8")
+    scheduler = scheduler if scheduler is not None else (cfg.execution.scheduler or None)
+    n_workers = workers if workers is not None else cfg.execution.workers
+    client = _dask_client(scheduler) if scheduler else None
+    try:
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            io.check_writable(out / "results.h5")
+        except (OSError, io.ResultsWriteError) as e:
+            raise PipelineError(f"cannot write the output directory {out}: {e}") from None
+        with StudyLock(out).acquire(log):
+            wait_for_workers(out, worker_wait_s)
+            n_tmp = remove_temporaries(out)
+            if n_tmp:
+                log(f"removed {n_tmp} temporary file(s) that a killed run left in {out}")
+            (out / "points").mkdir(exist_ok=True)
+            (out / "config.toml").write_text(cfg.to_toml(), encoding="utf-8")
+            return _sweep(cfg, out, stages, points, client, n_workers, progress, study, plots, log, stop_grace_s)
+    finally:
+        if client is not None:
+            client.close()
+
+
+def _sweep(cfg, out, stages, points, client, n_workers, progress, study, plots, log, grace_s) -> SweepReport:
     study_path = out / "results.h5"
-    report = SweepReport(study_path)
+    report = SweepReport(study_path if study_path.exists() else None)
     report.unavailable = {k: v for k, v in stage_availability(stages).items() if v}
     for k, v in report.unavailable.items():
         log(f"stage {k} unavailable: {v}")
     run_id = uuid.uuid4().hex[:12]
-    scheduler = scheduler if scheduler is not None else (cfg.execution.scheduler or None)
-    n_workers = workers if workers is not None else cfg.execution.workers
     bars = _Bars([s.name for s in stages], len(points), progress)
     data = cfg.data
-    done_points = []
 
-    def finished(p, s, status):
-        report.statuses[io.point_name(p, s)] = status
-        with _DeferSigint():
-            merge_point(study_path, point_path(out, p, s))
-        done_points.append((p, s))
+    def merge(p, s):
+        merge_point(study_path, point_path(out, p, s))
+        report.study_file = study_path
         bars.point()
 
-    def drain(q):
-        while True:
-            try:
-                _, stage, st = q.get_nowait()
-            except Exception:
-                return
-            bars.stage(stage, st)
-
     try:
-        if scheduler:
-            client = _dask_client(scheduler)
-            try:
-                from distributed import as_completed
-
-                # per-stage bars advance when a point's task returns its statuses
-                futs = {
-                    client.submit(
-                        run_point,
-                        data,
-                        p,
-                        s,
-                        str(out.resolve()),
-                        stages=stages,
-                        run_id=run_id,
-                        key=f"forcespace-{io.point_name(p, s)}-{run_id}",
-                        pure=False,
-                    ): (p, s)
-                    for p, s in points
-                }
-                for fut in as_completed(futs):
-                    p, s = futs[fut]
-                    status = fut.result()
-                    for stage, rec in status.items():
-                        bars.stage(stage, rec["status"] if rec.get("run") == run_id else "skipped")
-                    finished(p, s, status)
-            finally:
-                client.close()
+        if client is not None:
+            _run_dask(client, data, points, out, stages, run_id, bars, merge)
         elif n_workers <= 1:
-            for p, s in points:
-                status = run_point(
-                    data, p, s, out, stages=stages, run_id=run_id, reporter=lambda _n, stage, st: bars.stage(stage, st)
-                )
-                finished(p, s, status)
+            with _Terminate() as term:
+                try:
+                    for p, s in points:
+                        run_point(
+                            data,
+                            p,
+                            s,
+                            out,
+                            stages=stages,
+                            run_id=run_id,
+                            reporter=lambda _n, stage, st: st != "started" and bars.stage(stage, st),
+                        )
+                        with _DeferSigint():
+                            merge(p, s)
+                except KeyboardInterrupt:
+                    report.interrupted = True
+                    report.signal = "SIGTERM" if term.received else "SIGINT"
         else:
-            ctx = multiprocessing.get_context("spawn")
-            with ctx.Manager() as mgr:
-                q = mgr.Queue()
-                rep = _QueueReporter(q)
-                with ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx, initializer=_worker_init) as pool:
-                    futs = {
-                        pool.submit(run_point, data, p, s, out, stages=stages, run_id=run_id, reporter=rep): (p, s)
-                        for p, s in points
-                    }
-                    pending = set(futs)
-                    try:
-                        while pending:
-                            done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-                            drain(q)
-                            for fut in done:
-                                p, s = futs[fut]
-                                finished(p, s, fut.result())
-                    except KeyboardInterrupt:
-                        for fut in pending:
-                            fut.cancel()
-                        _interrupt_workers(pool)
-                        raise
-                drain(q)
-    except KeyboardInterrupt:
-        report.interrupted = True
-        log("interrupted: finished points are merged; rerun the same command to resume")
+            res = run_local_pool(
+                points,
+                n_workers,
+                out,
+                data,
+                stages,
+                run_id,
+                on_stage=lambda _p, stage, st: bars.stage(stage, st),
+                on_done=lambda p, _st: merge(*p),
+                log=log,
+                grace_s=grace_s,
+            )
+            if res.signals:
+                report.interrupted, report.signal = True, res.signals[0]
+            report.fatal = res.fatal
+            for name, why in {**res.errors, **res.died}.items():
+                report.failed[name] = why
+    except KeyboardInterrupt:  # the Dask client's loop
+        report.interrupted, report.signal = True, report.signal or "SIGINT"
+    except io.ResultsWriteError as e:
+        report.fatal = str(e)
     finally:
         bars.close()
-    if report.interrupted:
+    report.statuses = _read_point_statuses(out, points)
+    report.failed = {**_failures(report.statuses), **report.failed}
+    if report.interrupted or report.fatal:
+        report.kept = {
+            io.point_name(p, s): _kept_phrase(out, (p, s), report.statuses[io.point_name(p, s)])
+            for p, s in points
+            if io.point_name(p, s) in report.statuses
+        }
+        if report.interrupted:
+            log(
+                "interrupted: every committed stage is kept, finished points are merged; rerun the same command to resume"
+            )
         return report
     if study:
-        report.rheology = run_study_stage(study_path, cfg, log=log)
+        report.rheology = run_study_stage(study_path, cfg, log=log) if study_path.exists() else {}
         if plots if plots is not None else cfg.execution.plots:
             from ..plots.figures import write_figures
 
             report.figures = [str(p) for p in write_figures(study_path, out / "figures", log=log)]
     return report
+
+
+def _run_dask(client, data, points, out, stages, run_id, bars, merge) -> None:
+    """Each point is one Dask task; Ctrl-C cancels the tasks not finished."""
+    from distributed import as_completed
+
+    futs = {
+        client.submit(
+            run_point,
+            data,
+            p,
+            s,
+            str(out.resolve()),
+            stages=stages,
+            run_id=run_id,
+            key=f"forcespace-{io.point_name(p, s)}-{run_id}",
+            pure=False,
+        ): (p, s)
+        for p, s in points
+    }
+    try:
+        for fut in as_completed(futs):
+            p, s = futs[fut]
+            status = fut.result()
+            for stage, rec in status.items():
+                bars.stage(stage, rec["status"] if rec.get("run") == run_id else "skipped")
+            with _DeferSigint():
+                merge(p, s)
+    except KeyboardInterrupt:
+        client.cancel(list(futs))
+        raise

@@ -10,6 +10,14 @@ Idempotence (docs/pipeline.md): each stage of a point is committed atomically to
 stage did not finish) or ``failed`` (the exception message). ``hash`` covers the configuration
 tables the stage and its upstream stages read: a rerun skips every stage that is ``done`` with
 the same hash and redoes the others.
+
+A stage that writes the point file itself (the simulation, which checkpoints into it) is
+recorded ``started`` (with its hash) before it runs, in the same commit that — when its
+configuration changed since the run its records come from — deletes its group: the simulation
+then starts over (a changed ``[simulation]`` table: ``n_particles``, ``strain``, ``transient``,
+``snapshots``, ``extra``, or the study seed), while an interrupted run of the same configuration
+resumes from its checkpoint. A point whose simulation has no status record (written by something
+else than the pipeline) is resumed if it can be, never deleted.
 """
 
 from __future__ import annotations
@@ -26,7 +34,7 @@ import numpy as np
 
 from .. import io, store
 from ..config import Config
-from .stages import Stage, default_stages
+from .stages import NotApplicable, Stage, default_stages
 
 __all__ = ["FINISHED", "point_seed", "point_path", "stage_hashes", "run_point", "merge_point"]
 
@@ -97,13 +105,19 @@ def run_point(
     stages: list[Stage] | None = None,
     run_id: str = "",
     reporter: Callable | None = None,
+    stop: Callable[[], bool] | None = None,
 ) -> dict:
     """Run (or resume) every stage of one (φ, σ) point; returns its final status dict.
 
     ``config_data`` is :attr:`Config.data` (plain, picklable). Stages already ``done`` with the
     current configuration hash are skipped. Each stage commits atomically; a failing stage is
-    recorded as ``failed`` with its message and blocks its dependents (the sweep goes on).
-    ``reporter(point_name, stage, status)`` is called after each stage (progress bars).
+    recorded as ``failed`` with its message and blocks its dependents (the sweep goes on); one
+    with nothing to do here (:class:`~forcespace.pipeline.stages.NotApplicable`: shear jammed
+    before its first snapshot) as ``not_applicable``. ``reporter(point_name, stage, status)`` is
+    called with ``"started"`` before a stage runs and with its status after (progress bars).
+    ``stop()`` (a Ctrl-C seen by the caller) is checked before each stage: True raises
+    ``KeyboardInterrupt``, as does any failure while it is True. A results file that cannot be
+    written (:class:`forcespace.io.ResultsWriteError`) is raised, not recorded.
     """
     cfg = Config(config_data, "task")
     imported = bool(cfg.input.file)
@@ -126,6 +140,8 @@ def run_point(
         "run": run_id,
     }
     for st in stages:
+        if stop is not None and stop():
+            raise KeyboardInterrupt
         prev = status.get(st.name, {})
         up_ok = all(status.get(r, {}).get("status") in FINISHED for r in st.requires)
         if prev.get("status") in FINISHED and prev.get("hash") == hashes[st.name] and up_ok:
@@ -150,6 +166,10 @@ def run_point(
             if reporter:
                 reporter(name, st.name, rec["status"])
             continue
+        if reporter:
+            reporter(name, st.name, "started")
+        if st.writes_file:
+            _start_over_if_changed(path, phi, sigma, status, st.name, prev, rec)
         t0 = time.perf_counter()
         try:
             pre = st.run(cfg, path, ctx) or {} if st.writes_file else None
@@ -167,9 +187,15 @@ def run_point(
                 io.write_provenance(
                     f, {k: cfg.data[k] for k in st.tables if k in cfg.data}, {"point": ctx["seed"]}, stage=st.name
                 )
-        except KeyboardInterrupt:
+        except (KeyboardInterrupt, io.ResultsWriteError):
             raise
+        except NotApplicable as e:
+            rec.update(status="not_applicable", reason=str(e), seconds=round(time.perf_counter() - t0, 3))
+            status[st.name] = rec
+            _commit_status(path, phi, sigma, status)
         except Exception as e:  # recorded, the sweep goes on
+            if stop is not None and stop():  # a Ctrl-C that surfaced as another error
+                raise KeyboardInterrupt from e
             rec.update(
                 status="failed",
                 reason=f"{type(e).__name__}: {e}",
@@ -181,6 +207,18 @@ def run_point(
         if reporter:
             reporter(name, st.name, status[st.name]["status"])
     return status
+
+
+def _start_over_if_changed(path, phi, sigma, status: dict, name: str, prev: dict, rec: dict) -> None:
+    """Record a file-writing stage ``started`` before it runs; if the records in its group come
+    from another configuration (a status record with another hash), delete the group in the
+    same commit, so that the stage starts over and a later resume never continues them."""
+    with io.open_results(path, "a") as f:
+        g = io.point_group(f, phi, sigma)
+        if prev and prev.get("hash") != rec["hash"] and name in g:
+            del g[name]
+        status[name] = {**rec, "status": "started", "seconds": 0.0}
+        store.write_status(g, status)
 
 
 def merge_point(study_path, point_file) -> None:

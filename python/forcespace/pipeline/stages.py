@@ -23,7 +23,7 @@ from ..cell import Cell, smallest_width
 from ..config import Config
 from ..errors import NumericalError
 
-__all__ = ["PipelineError", "Stage", "POINT_STAGES", "default_stages", "stage_availability"]
+__all__ = ["PipelineError", "NotApplicable", "Stage", "POINT_STAGES", "default_stages", "stage_availability"]
 
 #: Per-point stages in order (their groups are those of :data:`forcespace.io.POINT_STAGES`).
 POINT_STAGES = ("simulation", "tiling", "g2", "fit", "potential", "montecarlo", "theory")
@@ -33,6 +33,12 @@ class PipelineError(NumericalError):
     """The sweep or a stage cannot go on (unreachable scheduler, unreadable input, nothing to
     tile, …); the message says why. A :class:`~forcespace.errors.NumericalError` (so a
     ``RuntimeError``)."""
+
+
+class NotApplicable(PipelineError):
+    """The stage has nothing to do at this point (e.g. the run shear jammed before its first
+    snapshot: no flowing network to tile). Recorded ``not_applicable``, not ``failed``: an
+    outcome of the physics, not a fault; the stages that need it are ``blocked``."""
 
 
 @dataclass(frozen=True)
@@ -136,8 +142,8 @@ def import_simulation(path, ctx: dict) -> dict:
 def _steady_snapshots(cfg: Config, point) -> list:
     sim = point["simulation"]
     if "snapshots" not in sim or not len(sim["snapshots"]):
-        if store.read_summary(point).get("outcome") == "jammed":
-            raise PipelineError("shear jammed before the first snapshot: no flowing network to tile")
+        if store.read_outcome(point):
+            raise NotApplicable("shear jammed before the first snapshot: no flowing network to tile")
         raise PipelineError("no simulation/snapshots to tile")
     tr = cfg.simulation.transient
     out = store.steady_snapshots(point, tr)
