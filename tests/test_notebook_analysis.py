@@ -1,5 +1,8 @@
-"""notebooks/analysis.ipynb runs top to bottom (nbclient) on a small real results file."""
+"""notebooks/analysis.ipynb runs top to bottom (nbclient) on a small real results file: named by
+FORCESPACE_RESULTS, and found relative to the notebook itself (../quick-out/results.h5) wherever
+Jupyter was started (issue 13: it used to work only from the repository root)."""
 
+import shutil
 from pathlib import Path
 
 import pytest
@@ -15,10 +18,12 @@ from forcespace.config import load_config  # noqa: E402
 NOTEBOOK = Path(__file__).resolve().parent.parent / "notebooks" / "analysis.ipynb"
 
 
-def test_analysis_notebook_executes_on_a_small_results_file(tmp_path, monkeypatch):
+@pytest.fixture(scope="module")
+def study_file(tmp_path_factory):
     from forcespace.lfdem import import_lfdem
 
-    src = tmp_path / "lfdem.h5"
+    tmp = tmp_path_factory.mktemp("notebook")
+    src = tmp / "lfdem.h5"
     import_lfdem(DATA, src, progress=False)
     cfg = load_config(
         overrides={
@@ -30,16 +35,38 @@ def test_analysis_notebook_executes_on_a_small_results_file(tmp_path, monkeypatc
             "execution": {"plots": False},
         }
     )
-    pl.run_pipeline(cfg, tmp_path / "out", progress=False, workers=1)
-    monkeypatch.setenv("FORCESPACE_RESULTS", str(tmp_path / "out" / "results.h5"))
-    monkeypatch.setenv("FORCESPACE_FIGDIR", str(tmp_path / "figs"))
+    pl.run_pipeline(cfg, tmp / "out", progress=False, workers=1)
+    return tmp / "out" / "results.h5"
+
+
+def _execute(path: Path):
     nb = nbformat.read(NOTEBOOK, as_version=4)
     client = nbclient.NotebookClient(
-        nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+        nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(path)}}
     )
     client.execute()
-    out = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []))
+    return "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []))
+
+
+def test_analysis_notebook_executes_on_a_small_results_file(study_file, tmp_path, monkeypatch):
+    monkeypatch.setenv("FORCESPACE_RESULTS", str(study_file))
+    monkeypatch.setenv("FORCESPACE_FIGDIR", str(tmp_path / "figs"))
+    out = _execute(tmp_path)
     assert "tiling=done" in out and "theory=done" in out
     assert (tmp_path / "figs" / "fig02.png").stat().st_size > 5000
     assert (tmp_path / "figs" / "g2.png").exists()
     assert any((tmp_path / "figs" / "all").glob("fig09_H.png"))
+
+
+def test_the_notebook_finds_the_quick_study_relative_to_itself(study_file, tmp_path, monkeypatch):
+    """No environment variable, the kernel in the notebook's directory (as Jupyter starts it),
+    the study file at ../quick-out/results.h5 as the README's main job writes it."""
+    monkeypatch.delenv("FORCESPACE_RESULTS", raising=False)
+    monkeypatch.delenv("FORCESPACE_FIGDIR", raising=False)
+    repo = tmp_path / "repo"
+    (repo / "notebooks").mkdir(parents=True)
+    (repo / "quick-out").mkdir()
+    shutil.copy(study_file, repo / "quick-out" / "results.h5")
+    out = _execute(repo / "notebooks")
+    assert "tiling=done" in out
+    assert (repo / "quick-out" / "notebook-figures" / "fig02.png").exists()

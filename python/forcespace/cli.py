@@ -634,11 +634,18 @@ def _confirm_cost(args, est: dict) -> bool:
 
 @command(
     "plot",
-    help="write the paper's figures (Figs. 1-15 where the data exist) from a results file as PNG",
+    help="write the paper's figures (Figs. 1-15 where the data exist) from a results file as PNG; "
+    "for one simulation's file (no rheology): its time series and snapshots",
     arguments=[
         arg("file", help="results file (.h5), e.g. OUT/results.h5 of a pipeline"),
         arg("--out", default=None, metavar="DIR", help="directory for the PNGs (default: figures/ beside FILE)"),
-        arg("--fig", action="append", default=None, metavar="N", help="only figure N (1-15 or 'flow'); repeatable"),
+        arg(
+            "--fig",
+            action="append",
+            default=None,
+            metavar="N",
+            help="only figure N (1-15, 'flow', or 'sim': each point's time series and snapshots); repeatable",
+        ),
     ],
 )
 def _plot(args) -> int:
@@ -649,15 +656,15 @@ def _plot(args) -> int:
     if args.fig:
         figs = []
         for x in args.fig:
-            if x == "flow":
+            if x in ("flow", "sim"):
                 figs.append(x)
                 continue
             try:
                 n = int(x)
             except ValueError:
-                raise CommandError(f"--fig {x!r}: expected a figure number 1-15 or 'flow'") from None
+                raise CommandError(f"--fig {x!r}: expected a figure number 1-15, 'flow' or 'sim'") from None
             if n not in FIGURE_NAMES:
-                raise CommandError(f"--fig {n}: expected a figure number 1-15 or 'flow'")
+                raise CommandError(f"--fig {n}: expected a figure number 1-15, 'flow' or 'sim'")
             figs.append(n)
     out = Path(args.out) if args.out else Path(args.file).resolve().parent / "figures"
     paths = write_figures(args.file, out, figures=figs, log=lambda m: print(f"  {m}", file=sys.stderr))

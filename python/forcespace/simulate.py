@@ -476,11 +476,12 @@ def simulate(
             from tqdm.auto import tqdm
 
             bar = tqdm(
-                total=round(strain, 6),
-                initial=round(state["strain"], 6),
-                unit="strain",
+                total=strain,
+                initial=min(state["strain"], strain),
                 desc=f"phi={phi:.3f} sigma={stress:g}",
-                leave=False,
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| strain {n:.3f}/{total:.3f} "
+                "[{elapsed}<{remaining}{postfix}]",
+                leave=True,
             )
         except ImportError:  # pragma: no cover
             bar = None
@@ -499,8 +500,8 @@ def simulate(
             while snap_at and sim.strain >= snap_at[0]:
                 snapshots.append(_snapshot_from(sim.snapshot(), stress, opts["mu_f"], opts["repulsion"]))
                 snap_at.pop(0)
-            if bar is not None:
-                bar.update(max(0.0, round(sim.strain - cur, 6)))
+            if bar is not None:  # the strain shown never passes the end (tqdm would warn)
+                bar.update(max(0.0, min(sim.strain, strain) - bar.n))
                 el = _time.perf_counter() - t0
                 bar.set_postfix(steps_per_s=f"{(sim.state()['step'] - step0) / max(el, 1e-9):.0f}")
             if out in ("jammed", "stalled"):

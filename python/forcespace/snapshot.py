@@ -182,6 +182,21 @@ class Snapshot:
             dash,
         )
 
+    def __repr__(self) -> str:
+        """One line: sizes, kinds and scalars (not the arrays)."""
+        kinds = ", ".join(self.forces) or "none"
+        contacts = int(np.count_nonzero(self.contact_state))
+        extra = "".join(
+            f", {name}"
+            for name in ("velocities", "angular_velocities", "contact_dashpot")
+            if getattr(self, name) is not None
+        )
+        return (
+            f"Snapshot({self.n_particles} particles, {self.n_pairs} pairs ({contacts} in contact), "
+            f"forces: {kinds}{extra}; strain {self.strain:.6g}, shear_rate {self.shear_rate:.6g}, "
+            f"stress {self.stress:.6g}; cell {np.array2string(np.asarray(self.cell_matrix), precision=4, separator=', ')})"
+        ).replace("\n", "")
+
     @property
     def n_particles(self) -> int:
         return self.positions.shape[0]

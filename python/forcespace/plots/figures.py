@@ -36,7 +36,7 @@ from .. import io as fio
 from .. import store
 from . import save_png
 
-__all__ = ["write_figures", "SCALAR_FIGURES", "FIGURE_NAMES"]
+__all__ = ["write_figures", "write_simulation_figures", "SCALAR_FIGURES", "FIGURE_NAMES"]
 
 #: Output file stem of each figure.
 FIGURE_NAMES = {
@@ -209,14 +209,77 @@ def _montecarlo_figure(number: int, f):
     return fig, "" if fig is not None else f"no free-energy route in any <point>/theory for Fig. {number}"
 
 
+#: Snapshots drawn per point by :func:`write_simulation_figures` (evenly spread over the run).
+MAX_SNAPSHOT_FIGURES = 12
+
+
+def write_simulation_figures(results_file, out_dir, *, dpi: int = 120, log: Callable[[str], None] | None = None):
+    """Per point with a ``simulation/`` group: its time series
+    (``sim_<point>_timeseries.png``, :func:`forcespace.plots.simulation.plot_timeseries`) and
+    its snapshots (``sim_<point>_snapshot_<NNNN>.png``, at most :data:`MAX_SNAPSHOT_FIGURES`).
+    What ``forcespace plot`` draws for a results file of one simulation (no ``/rheology``)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from . import simulation as ps
+
+    log = log or (lambda s: None)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    with fio.open_results(results_file, "r") as f:
+        for phi, sig in fio.list_points(f):
+            g = fio.point_group(f, phi, sig)
+            if "simulation" not in g:
+                continue
+            name = fio.point_name(phi, sig)
+            summ = store.read_summary(g)
+            fig = ps.plot_timeseries(
+                store.read_timeseries(g), transient=summ.get("transient"), title=f"φ = {phi:.4g}, σ = {sig:g} σ0"
+            )
+            if fig is not None:
+                written.append(save_png(fig, out / f"sim_{name}_timeseries.png", dpi))
+                log(f"time series of {name}: {written[-1]}")
+            sim = g["simulation"]
+            names = store.list_snapshots(sim["snapshots"]) if "snapshots" in sim else []
+            if len(names) > MAX_SNAPSHOT_FIGURES:
+                keep = np.unique(np.linspace(0, len(names) - 1, MAX_SNAPSHOT_FIGURES).round().astype(int))
+                log(f"{name}: {len(keep)} of its {len(names)} snapshots drawn")
+                names = [names[k] for k in keep]
+            for k in names:
+                snap = store.read_snapshot(sim["snapshots"][k])
+                fig = ps.plot_snapshot(snap, title=f"φ = {phi:.4g}, σ = {sig:g} σ0, snapshot {k}, ")
+                written.append(save_png(fig, out / f"sim_{name}_snapshot_{k}.png", dpi))
+                log(f"snapshot {k} of {name}: {written[-1]}")
+    return written
+
+
 def write_figures(
     results_file, out_dir, *, figures=None, dpi: int = 120, log: Callable[[str], None] | None = None
 ) -> list[Path]:
     """Write the figures whose data exist as PNG files ``out_dir/<FIGURE_NAMES[n]>.png``.
 
-    ``figures``: which (numbers 1–15 and/or "flow"); default all. Returns the written paths;
-    each skipped figure is logged with its reason.
+    ``figures``: which (numbers 1–15, "flow" and/or "sim"); default all the paper's figures,
+    and for a file without ``/rheology`` (one simulation, an import) the simulation figures of
+    :func:`write_simulation_figures` ("sim"). Returns the written paths; each skipped figure is
+    logged with its reason.
     """
+    wanted_sim = figures is not None and "sim" in figures
+    if figures is None:
+        with fio.open_results(results_file, "r") as f:
+            wanted_sim = "rheology" not in f
+        if wanted_sim:
+            return write_simulation_figures(results_file, out_dir, dpi=dpi, log=log)
+    figures = None if figures is None else [x for x in figures if x != "sim"]
+    written = write_simulation_figures(results_file, out_dir, dpi=dpi, log=log) if wanted_sim else []
+    if figures == []:
+        return written
+    return written + _write_paper_figures(results_file, out_dir, figures=figures, dpi=dpi, log=log)
+
+
+def _write_paper_figures(
+    results_file, out_dir, *, figures=None, dpi: int = 120, log: Callable[[str], None] | None = None
+) -> list[Path]:
     import matplotlib
 
     matplotlib.use("Agg", force=False)
