@@ -360,3 +360,43 @@ def test_the_paper_preset_asks_before_it_starts(tmp_path, monkeypatch):
     monkeypatch.setattr(pl, "run_pipeline", fake)
     assert cli.main(["pipeline", "--preset", "paper", "--yes", "--out", str(tmp_path / "o")]) == 0
     assert called["points"] == 110
+
+
+def test_a_full_disk_stops_the_sweep_with_one_clear_error(study):
+    """Every write past 80 kB fails (RLIMIT_FSIZE, as a full disk): the study file cannot take
+    the next point; the sweep stops, exit code 1, the files as they were, no traceback."""
+    from fsfaults import file_size_limit
+
+    tmp, log, cfg = study
+    out = tmp / "out"
+    r = subprocess.run(
+        [sys.executable, str(HERE / "pipeline_standins.py"), "pipeline", "--config", str(cfg), "--out", str(out)],
+        env={**os.environ, "FS_TEST_LOG_DIR": str(log)},
+        capture_output=True,
+        text=True,
+        timeout=120,
+        preexec_fn=file_size_limit(80_000),
+    )
+    assert r.returncode == 1, r.stderr[-2000:]
+    assert "Traceback" not in r.stderr and "results.h5: cannot write: File too large" in r.stderr
+    assert "stopped: " in r.stderr and "kept in" in r.stdout
+    with fio.open_results(out / "results.h5") as f:  # intact, with the points merged before
+        assert 1 <= len(fio.list_points(f)) < 9
+    assert not list(out.glob(".*.tmp")) and not list((out / "points").glob(".*.tmp"))
+
+
+def _jammed_simulation(cfg, point, ctx):
+    fio.write_attrs(point.require_group("simulation").require_group("summary"), {"outcome": "jammed"})
+    return {"outcome": "jammed"}
+
+
+def test_a_point_jammed_before_its_first_snapshot_is_not_a_failure(tmp_path):
+    """The tiling of a point that shear jammed before its first snapshot is ``not_applicable``
+    (it used to be ``failed``, which the exit code now reports), the later stages ``blocked``."""
+    real = {s.name: s for s in pl.default_stages()}
+    stages = [pl.Stage("simulation", _jammed_simulation, ps._avail, ("simulation",)), real["tiling"], real["g2"]]
+    cfg = load_config(overrides={"study": {"phi": [0.8], "sigma": [100.0]}, "execution": {"plots": False}})
+    rep = pl.run_pipeline(cfg, tmp_path / "out", stages=stages, progress=False, workers=1)
+    st = rep.statuses["phi=0.8000_sigma=100"]
+    assert st["tiling"]["status"] == "not_applicable" and "shear jammed" in st["tiling"]["reason"]
+    assert st["g2"]["status"] == "blocked" and not rep.failed

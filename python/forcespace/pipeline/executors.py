@@ -356,7 +356,11 @@ def _sweep(cfg, out, stages, points, client, n_workers, progress, study, plots, 
             )
         return report
     if study:
-        report.rheology = run_study_stage(study_path, cfg, log=log) if study_path.exists() else {}
+        try:
+            report.rheology = run_study_stage(study_path, cfg, log=log) if study_path.exists() else {}
+        except io.ResultsWriteError as e:
+            report.fatal = str(e)
+            return report
         if plots if plots is not None else cfg.execution.plots:
             from ..plots.figures import write_figures
 

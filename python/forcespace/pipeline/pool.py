@@ -262,7 +262,10 @@ def run_local_pool(
                 on_stage(point, stage, status)
         elif kind == "done":
             w.point, w.stage = None, None
-            on_done(point, msg[2])
+            try:
+                on_done(point, msg[2])
+            except io.ResultsWriteError as e:  # the study file cannot take it: stop the sweep
+                out.fatal = out.fatal or str(e)
         elif kind == "interrupted":
             out.interrupted.append(point)
             w.point, w.stage, w.exiting = None, None, True
@@ -317,11 +320,14 @@ def run_local_pool(
             )
             for w in alive:
                 if w.conn in ready or w.proc.sentinel in ready:
-                    try:  # the last messages of a worker that ended may still be in the pipe
-                        while w.conn.poll():
-                            handle(w, w.conn.recv())
-                    except (EOFError, OSError):
-                        pass
+                    while True:  # the last messages of a worker that ended may still be in the pipe
+                        try:
+                            if not w.conn.poll():
+                                break
+                            msg = w.conn.recv()
+                        except (EOFError, OSError):
+                            break
+                        handle(w, msg)
                 if w.proc.sentinel not in ready:
                     continue
                 w.proc.join()
