@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from fsfaults import file_size_limit, fill, free_kib, is_root, small_tmpfs
 
+import forcespace as fs
 from forcespace import io
 
 SIM = ["simulate", "--phi", "0.76", "--stress", "1", "--n", "48", "--seed", "2", "--quiet"]
@@ -128,7 +129,7 @@ def test_injected_enospc_inside_a_session_leaves_the_file(tmp_path, monkeypatch)
             for k in range(20):
                 io.write_array(f, f"y{k}", np.random.default_rng(k).random(5000), "1")
             assert f.filename == str(path)
-    assert isinstance(e.value, OSError) and e.value.errno == errno.ENOSPC
+    assert isinstance(e.value, OSError) and isinstance(e.value, fs.ForcespaceError) and e.value.errno == errno.ENOSPC
     monkeypatch.setattr(os, "pwrite", real)
     assert path.read_bytes() == before
     assert [p.name for p in tmp_path.iterdir()] == ["r.h5"]

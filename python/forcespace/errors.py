@@ -7,8 +7,11 @@
     │   ├── ConfigError          (forcespace.config)  a configuration that cannot run
     │   ├── ResultsFileError     (forcespace.io)      a results file that cannot be used
     │   └── LFDEMFormatError     (forcespace.lfdem)   an LF_DEM file that cannot be read
-    └── NumericalError(ForcespaceError, RuntimeError) a computation that could not go on
-        └── PipelineError        (forcespace.pipeline) a sweep that cannot run
+    ├── NumericalError(ForcespaceError, RuntimeError) a computation that could not go on
+    │   └── PipelineError        (forcespace.pipeline) a sweep that cannot run
+    │       └── NotApplicable    (forcespace.pipeline) a stage with nothing to do at a point
+    └── ResultsWriteError(ForcespaceError, OSError)   (forcespace.io) a results file that could
+                                                      not be written (full disk, read-only)
 
 ``ForcespaceError``, ``ParameterError`` and ``NumericalError`` are made by the Rust bindings
 (``rust/python/src/errors.rs``), which raise them for every engine error; the Python modules

@@ -1,7 +1,7 @@
 """The pipeline's status of a point: the JSON attribute ``pipeline_status`` on the point group
 (docs/pipeline.md, "Idempotence and resuming"): ``{stage: {status, hash, seconds, reason, run,
-finished_utc, results}}``, status one of ``done``, ``imported``, ``unavailable``, ``blocked``,
-``failed``.
+finished_utc, results}}``, status one of ``done``, ``imported``, ``started`` (the simulation
+began: running, or interrupted), ``unavailable``, ``blocked``, ``not_applicable``, ``failed``.
 """
 
 from __future__ import annotations
