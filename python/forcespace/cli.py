@@ -21,9 +21,10 @@ Every handler lives here (the modules it calls take plain arguments and raise th
 errors); the ``simulate`` options, their defaults and help texts come from the engine's
 parameter table (:mod:`forcespace.params`).
 
-Length: about 550 lines (formatted), one handler per command (``info``, ``import-lfdem``,
-``simulate``, ``pipeline``, ``plot``, ``migrate``) beside the registry: the handlers are the
-command line's only code, kept together so that exit codes and messages stay uniform.
+Length: about 700 lines (formatted), one handler per command (``info``, ``import-lfdem``,
+``simulate``, ``pipeline``, ``plot``, ``migrate``) beside the registry and the process-wide
+handling of SIGTERM, closed pipes and warnings: the handlers are the command line's only code,
+kept together so that exit codes and messages stay uniform.
 """
 
 from __future__ import annotations
@@ -140,9 +141,13 @@ class _Termination:
         return self
 
     def _handler(self, signum, frame):
-        if not self.received:
-            self.received = True
-            raise KeyboardInterrupt
+        from . import interrupts
+
+        if self.received and not interrupts.redelivered(signum):
+            return
+        self.received = True
+        interrupts.raising(signum)
+        raise KeyboardInterrupt
 
     def __exit__(self, *exc):
         import signal
@@ -171,6 +176,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_usage(sys.stderr)
         print("forcespace: error: choose a command (see forcespace --help)", file=sys.stderr)
         return 2
+    from . import interrupts
+
+    interrupts.install()  # a Ctrl-C or SIGTERM swallowed by a destructor is delivered again
     term = _Termination()
     try:
         with warnings.catch_warnings(), term:

@@ -11,9 +11,9 @@ Units (docs/conventions.md): lengths in the small radius ``a``, forces in F0, st
 ``shear_stress`` = σ_xy = imposed σ, ``particle_pressure`` = −(σ_xx + σ_yy)/2 > 0,
 ``mu`` = σ_xy/P, ``N1`` = σ_xx − σ_yy. Snapshot pair forces are the **force of i on j**.
 
-Length: about 570 lines, one run of the engine — its input checks (the engine's table,
-:mod:`forcespace.params`), any starting state, the stepping loop with snapshots and
-checkpoints, resume and :func:`continue_from` share the run's state. The objects are in
+Length: about 690 lines, one run of the engine — its input checks (the engine's table,
+:mod:`forcespace.params`; ``check_only``), any starting state, the stepping loop with snapshots
+and checkpoints, resume (with its record grid) and :func:`continue_from` share the run's state. The objects are in
 :mod:`forcespace.trajectory`, the records in :mod:`forcespace.store.simulation`.
 """
 

@@ -21,7 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import io, store
+from .. import interrupts, io, store
 from ..config import Config
 from .locks import StudyLock, remove_temporaries, wait_for_workers
 from .pool import run_local_pool
@@ -77,9 +77,11 @@ class _Terminate:
         return self
 
     def _handler(self, signum, frame):
-        if not self.received:
-            self.received = True
-            raise KeyboardInterrupt
+        if self.received and not interrupts.redelivered(signum):
+            return
+        self.received = True
+        interrupts.raising(signum)
+        raise KeyboardInterrupt
 
     def __exit__(self, *exc):
         import signal

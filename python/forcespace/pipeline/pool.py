@@ -40,7 +40,7 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from .. import io, store
+from .. import interrupts, io, store
 from .locks import hold_workers_lock
 from .runner import point_path, run_point
 
@@ -82,10 +82,13 @@ def _worker_main(conn, data, out_dir, stages, run_id) -> None:
     stop = threading.Event()
 
     def on_signal(signum, frame):
-        if stop.is_set():  # the clean-up of the first one goes on
+        if stop.is_set() and not interrupts.redelivered(signum):  # the clean-up of the first one goes on
             return
         stop.set()
+        interrupts.raising(signum)
         raise KeyboardInterrupt
+
+    interrupts.install()
 
     for sig in _SIGNALS:
         signal.signal(sig, on_signal)
