@@ -138,7 +138,7 @@ class SessionFile:
         pass
 
 
-#: Code objects of the calls HDF5 makes into a session file (see :class:`_SignalGuard`).
+#: Code objects of the calls HDF5 makes into a session file (see :class:`SignalGuard`).
 CALLBACK_CODES = frozenset(v.__code__ for v in vars(SessionFile).values() if hasattr(v, "__code__"))
 
 
