@@ -6,7 +6,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use forcespace_cell::Vec2;
 use forcespace_vertexgas::moves::metropolis;
 use forcespace_vertexgas::rng::{Purpose, stream};
-use forcespace_vertexgas::{Potential, Settings, Shape, Simulation, SweepMode};
+use forcespace_vertexgas::{Potential, Settings, Shape, Simulation, SweepMode, default_levels};
 use rand::RngExt;
 use rand_distr::StandardNormal;
 
@@ -15,12 +15,22 @@ const NV: usize = 3000;
 fn potential() -> Potential {
     // A g2-like well (Eq. 18 shape scale ~0.1), hard core and Fermi cut-off as in the paper,
     // truncated at 10.
-    Potential::new(Shape::AnisotropicGaussian { amplitude: -2.0, w1: 0.15, w2: 0.06, theta: 0.6 }, Some(0.02), Some((8.0, 3.0)), 10.0).unwrap()
+    Potential::new(
+        Shape::AnisotropicGaussian { amplitude: -2.0, w1: 0.15, w2: 0.06, theta: 0.6 },
+        Some(0.02),
+        Some((8.0, 3.0)),
+        10.0,
+    )
+    .unwrap()
 }
 
 fn sim(mode: SweepMode) -> Simulation {
+    sim_with(mode, potential())
+}
+
+fn sim_with(mode: SweepMode, pot: Potential) -> Simulation {
     let s = Settings { box_every: 0, mode, seed: 1, ..Settings::default() };
-    let mut sim = Simulation::uniform(potential(), s, 0.3, NV).unwrap();
+    let mut sim = Simulation::uniform(pot, s, 0.3, NV).unwrap();
     sim.run(5, 5, false, u64::MAX, &mut |_| true);
     sim
 }
@@ -55,7 +65,17 @@ fn bench(c: &mut Criterion) {
     for threads in [1usize, 2] {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         let mut s = sim(SweepMode::Checkerboard);
-        g.bench_function(format!("checkerboard_{threads}_threads"), |b| b.iter(|| pool.install(|| s.run(1, 1, false, u64::MAX, &mut |_| true))));
+        g.bench_function(format!("checkerboard_{threads}_threads"), |b| {
+            b.iter(|| pool.install(|| s.run(1, 1, false, u64::MAX, &mut |_| true)))
+        });
+    }
+    for threads in [1usize, 2] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pot = potential().compile(&default_levels(10.0)).unwrap();
+        let mut s = sim_with(SweepMode::Checkerboard, pot);
+        g.bench_function(format!("checkerboard_compiled_{threads}_threads"), |b| {
+            b.iter(|| pool.install(|| s.run(1, 1, false, u64::MAX, &mut |_| true)))
+        });
     }
     let mut s = sim(SweepMode::Sequential);
     g.bench_function("sequential_1_thread", |b| b.iter(|| s.run(1, 1, false, u64::MAX, &mut |_| true)));

@@ -1,6 +1,6 @@
 //! Simulation parameters, with validation that names the parameter and its allowed range.
 
-use crate::error::{check_range, SimError};
+use crate::error::{SimError, check_range};
 
 /// Time integrator (spec §6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -41,6 +41,11 @@ pub enum DtRule {
     /// As `Lfdem`, the rim speed `a_i |ω_i − Ω∞|` of every particle counted too (the first
     /// sessions' rule; smaller steps when particles spin).
     RimSpeed,
+    /// LF_DEM's rule as LF_DEM's code applies it: the largest sliding speed is the one of the
+    /// **previous** step (LF_DEM measures it while it updates the tangential springs, after the
+    /// move), the non-affine speed the current one. Lets the step outrun the tangential
+    /// contact modes (for comparisons with LF_DEM; docs/simulator.md).
+    LfdemLagged,
 }
 
 /// Which resistance function couples a pair's rotation to its stresslet (`R_SU`'s rotation
@@ -172,7 +177,12 @@ impl Params {
         check_range("jam_eta", self.jam_eta, self.jam_eta > 1.0, "jam_eta > 1")?;
         check_range("jam_steps", self.jam_steps as f64, self.jam_steps > 0, "jam_steps >= 1")?;
         if let Dashpot::Relaxation { time } = self.dashpot {
-            check_range("contact_relaxation_time", time, time > 0.0 && time <= 1.0, "0 < contact_relaxation_time <= 1 (6*pi*eta0*a^2/F0)")?;
+            check_range(
+                "contact_relaxation_time",
+                time,
+                time > 0.0 && time <= 1.0,
+                "0 < contact_relaxation_time <= 1 (6*pi*eta0*a^2/F0)",
+            )?;
         }
         check_range("min_shear_rate", self.min_shear_rate, self.min_shear_rate >= 0.0, "min_shear_rate >= 0 (0: off)")?;
         check_range("threads", self.threads as f64, (1..=256).contains(&self.threads), "1 <= threads <= 256")?;

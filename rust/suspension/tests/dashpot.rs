@@ -22,7 +22,17 @@ fn params(stress: f64, dashpot: Dashpot) -> Params {
 }
 
 fn pair_state(xi: Vec2, xj: Vec2) -> State {
-    State { lx: 24.0, ly: 24.0, strain: 0.0, time: 0.0, step: 0, positions: vec![xi, xj], radii: vec![1.0, 1.0], kn: KN, contacts: Vec::new() }
+    State {
+        lx: 24.0,
+        ly: 24.0,
+        strain: 0.0,
+        time: 0.0,
+        step: 0,
+        positions: vec![xi, xj],
+        radii: vec![1.0, 1.0],
+        kn: KN,
+        contacts: Vec::new(),
+    }
 }
 
 /// Rate of the exponential relaxation of the overlap of an isolated contact: `2 k_n/(a + 2X)`.
@@ -32,7 +42,8 @@ fn relaxation_rate(x: f64) -> f64 {
 
 /// Fits the decay rate of the overlap −h(t) over the records with overlap in (lo, hi).
 fn fitted_rate(recs: &[Record], lo: f64, hi: f64) -> f64 {
-    let pts: Vec<(f64, f64)> = recs.iter().filter(|r| -r.min_gap > lo && -r.min_gap < hi).map(|r| (r.time, (-r.min_gap).ln())).collect();
+    let pts: Vec<(f64, f64)> =
+        recs.iter().filter(|r| -r.min_gap > lo && -r.min_gap < hi).map(|r| (r.time, (-r.min_gap).ln())).collect();
     assert!(pts.len() > 50, "{} points", pts.len());
     let m = pts.len() as f64;
     let (st, sy) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
@@ -127,7 +138,9 @@ fn the_pair_force_entering_contact_follows_each_dashpot() {
             Dashpot::Relaxation { time } => KN * time,
         };
         let want_a = -xd * ua / (1.0 + 2.0 * xd);
-        eprintln!("{dashpot:?}: before h = {hb:.2e} F = {fb:.6} (formula {want_b:.6}); in contact h = {ha:.2e} F = {fa:.6} (formula {want_a:.6})");
+        eprintln!(
+            "{dashpot:?}: before h = {hb:.2e} F = {fb:.6} (formula {want_b:.6}); in contact h = {ha:.2e} F = {fa:.6} (formula {want_a:.6})"
+        );
         assert!((fa / want_a - 1.0).abs() < 2e-2, "{dashpot:?} after: {fa} vs {want_a} (h {ha})");
         if dashpot == Dashpot::Lubrication {
             assert!((fa / fb - 1.0).abs() < 3e-2, "frozen lubrication is continuous: {fb} → {fa}");
@@ -203,7 +216,10 @@ fn rotation_stresslet_choice_changes_only_the_stress_of_rotating_pairs() {
     let r = PairResistance::new(1.0, 1.4, Singular::at(0.01, DELTA));
     let n = Vec2::new(0.8, 0.6);
     let (qi, qj) = ([0.3, -0.1, 0.0], [-0.2, 0.4, 0.0]);
-    assert_eq!(velocity_stresslet(&r, n, qi, qj, RotationStresslet::Yh), velocity_stresslet(&r, n, qi, qj, RotationStresslet::Ym));
+    assert_eq!(
+        velocity_stresslet(&r, n, qi, qj, RotationStresslet::Yh),
+        velocity_stresslet(&r, n, qi, qj, RotationStresslet::Ym)
+    );
     let (qi, qj) = ([0.3, -0.1, 0.7], [-0.2, 0.4, -0.5]);
     let a = velocity_stresslet(&r, n, qi, qj, RotationStresslet::Yh);
     let b = velocity_stresslet(&r, n, qi, qj, RotationStresslet::Ym);
@@ -250,4 +266,99 @@ fn a_crawl_below_the_shear_rate_floor_ends_as_stalled() {
     });
     assert_eq!(s.advance(f64::INFINITY, 1000).unwrap(), Outcome::Stalled);
     assert_eq!(s.state().step, 20);
+}
+
+#[test]
+fn stretches_recovered_from_a_snapshot_give_back_its_velocities() {
+    // A sheared state's snapshot (positions, velocities, tangential contact forces): a new run
+    // from its positions without stretches, then the stretches set from the forces, evaluates
+    // to the same shear rate and velocities; with unstretched springs it does not.
+    for dashpot in [Dashpot::Relaxation { time: TR }, Dashpot::Lubrication] {
+        let mut s = dense(60, 1, |p| {
+            p.dashpot = dashpot;
+            p.stiffness = Stiffness::Fixed(1e4);
+        });
+        s.advance(f64::INFINITY, 400).unwrap();
+        let e = s.evaluate_now().unwrap();
+        let sn = s.snapshot().unwrap();
+        let forces: Vec<(usize, usize, Vec2)> = sn
+            .pairs
+            .iter()
+            .zip(&sn.contact_tangential)
+            .zip(&sn.contact_state)
+            .filter(|(_, c)| **c >= 2)
+            .map(|((&(i, j), &f), _)| (i, j, f))
+            .collect();
+        assert!(forces.len() > 10);
+        let mut st = s.state();
+        st.contacts.clear();
+        let mut fresh = Simulation::new(s.params().clone(), st.clone(), 1.0).unwrap();
+        let bare = fresh.evaluate_now().unwrap();
+        let mut r = Simulation::new(s.params().clone(), st, 1.0).unwrap();
+        let set = r.set_stretch_from_forces(&e.v, e.gdot, &forces).unwrap();
+        assert_eq!(set, forces.len());
+        let back = r.evaluate_now().unwrap();
+        assert!((back.gdot / e.gdot - 1.0).abs() < 1e-9, "{dashpot:?}: rate {} vs {}", back.gdot, e.gdot);
+        let vmax = e.v.iter().map(|q| q[0].abs().max(q[1].abs())).fold(0.0, f64::max);
+        for (a, b) in back.v.iter().zip(&e.v) {
+            assert!((a[0] - b[0]).abs() < 1e-8 * vmax && (a[1] - b[1]).abs() < 1e-8 * vmax);
+        }
+        assert!((bare.gdot / e.gdot - 1.0).abs() > 1e-3, "unstretched springs change the state");
+    }
+}
+
+#[test]
+fn a_continued_record_grid_records_the_rows_an_uninterrupted_run_does() {
+    let mut a = dense(40, 1, |_| {});
+    a.advance(0.03, u64::MAX).unwrap();
+    let st = a.state();
+    let rows_a: Vec<f64> = {
+        let mut b = dense(40, 1, |_| {});
+        b = Simulation::new(b.params().clone(), b.state(), 0.01).unwrap();
+        b.advance(0.06, u64::MAX).unwrap();
+        b.take_records().iter().map(|r| r.strain).collect()
+    };
+    // Resume at strain ~0.03 with the grid continued at the next multiple of 0.01.
+    let mut r = Simulation::new(a.params().clone(), st.clone(), 0.01).unwrap();
+    r.set_next_record(0.04).unwrap();
+    r.advance(0.06, u64::MAX).unwrap();
+    let rows_r: Vec<f64> = r.take_records().iter().map(|x| x.strain).collect();
+    assert!(rows_r.iter().all(|&s| s >= 0.04 - 1e-12), "no off-grid row at the resume strain {}", st.strain);
+    assert_eq!(rows_r.len(), rows_a.iter().filter(|&&s| s >= 0.04 - 1e-12).count());
+    // Without it the first row is the resume state itself (off the grid).
+    let mut plain = Simulation::new(a.params().clone(), st.clone(), 0.01).unwrap();
+    plain.advance(0.05, u64::MAX).unwrap();
+    assert!((plain.take_records()[0].strain - st.strain).abs() < 1e-15);
+    assert!(r.set_next_record(f64::NAN).is_err());
+}
+
+#[test]
+fn the_lagged_lfdem_rule_takes_its_sliding_speed_from_the_previous_step() {
+    // LF_DEM's code measures the sliding speeds while it updates the springs after the move, so
+    // its step uses the previous step's largest sliding speed: on the first step none (a larger
+    // step than the current-speed rule whenever a contact slides faster than any particle
+    // moves), afterwards the one of the step before.
+    let state = {
+        let mut s = dense(60, 1, |p| p.stiffness = Stiffness::Fixed(1e4));
+        s.advance(f64::INFINITY, 300).unwrap();
+        s.state()
+    };
+    let first_dt = |rule| {
+        let mut p = Params::new(10.0);
+        p.stiffness = Stiffness::Fixed(1e4);
+        p.dt_rule = rule;
+        let mut s = Simulation::new(p, state.clone(), 1e-12).unwrap();
+        let e = s.evaluate_now().unwrap();
+        s.advance(f64::INFINITY, 2).unwrap();
+        let recs = s.take_records();
+        (e, recs[0].dt, recs[1].dt)
+    };
+    let (e, lfdem, _) = first_dt(DtRule::Lfdem);
+    let (_, lagged0, _) = first_dt(DtRule::LfdemLagged);
+    let vmax = e.v.iter().map(|q| (q[0] * q[0] + q[1] * q[1]).sqrt()).fold(0.0, f64::max);
+    assert!(e.max_slip > vmax, "a contact slides faster than any particle moves ({} vs {vmax})", e.max_slip);
+    let p = Params::new(10.0);
+    assert!((lfdem - p.disp_max / e.max_slip).abs() < 1e-12 * lfdem);
+    assert!((lagged0 - (p.disp_max / vmax).min(p.disp_max / e.gdot.abs()).min(p.dt_max)).abs() < 1e-12 * lagged0);
+    assert!(lagged0 > lfdem);
 }

@@ -7,7 +7,7 @@
 //! (x, y); its ω_y is our −ω_z.
 
 use forcespace_cell::{Cell, Vec2};
-use forcespace_suspension::pair::{strain_forces, PairBlocks};
+use forcespace_suspension::pair::{PairBlocks, strain_forces};
 use forcespace_suspension::resistance::{PairResistance, Singular};
 use std::path::PathBuf;
 
@@ -99,8 +99,12 @@ fn lubrication_forces_equal_lfdem_on_its_configurations() {
         rel.sort_by(|a, b| a.partial_cmp(b).unwrap());
         let med = rel[rel.len() / 2];
         let p99 = rel[(rel.len() * 99) / 100];
-        println!("strain {}: {} lubricated pairs, median relative difference {med:.2e}, 99th percentile {p99:.2e}, max {:.2e}; largest force {scale:.3}",
-                 par.strain, rel.len(), rel[rel.len() - 1]);
+        println!(
+            "strain {}: {} lubricated pairs, median relative difference {med:.2e}, 99th percentile {p99:.2e}, max {:.2e}; largest force {scale:.3}",
+            par.strain,
+            rel.len(),
+            rel[rel.len() - 1]
+        );
         assert!(rel.len() > 500);
         assert!(med < 1e-3, "median relative difference {med}");
         assert!(p99 < 1e-2, "99th percentile of the relative difference {p99}");
@@ -141,7 +145,11 @@ fn contact_forces_equal_lfdem_on_its_configurations() {
             let h = r[6];
             let half = 0.5 * (radii[i] + radii[j]);
             let contact = forcespace_suspension::contact::forces(
-                &forcespace_suspension::contact::Springs { kn, kt: 0.5 * kn, mu: mu_f }, 2.0 * half, h, Vec2::zeros());
+                &forcespace_suspension::contact::Springs { kn, kt: 0.5 * kn, mu: mu_f },
+                2.0 * half,
+                h,
+                Vec2::zeros(),
+            );
             let spring_n = contact.0.fn_mag;
             let b = PairBlocks::new(&relaxation_resistance(radii[i], radii[j], kn, tr, DELTA), n);
             let (ki, _) = b.apply(q[i], q[j]);
@@ -163,12 +171,25 @@ fn contact_forces_equal_lfdem_on_its_configurations() {
             v.sort_by(|a, b| a.partial_cmp(b).unwrap());
         }
         let q = |v: &Vec<f64>, p: usize| v[(v.len() - 1) * p / 100];
-        println!("strain {}: {} contacts ({big} between large spheres): normal force relative difference median {:.1e}, \
+        println!(
+            "strain {}: {} contacts ({big} between large spheres): normal force relative difference median {:.1e}, \
                   max {:.1e}; {} sliding: Coulomb cone relative difference median {:.1e}, max {:.1e}",
-                 par.strain, normal.len(), q(&normal, 50), q(&normal, 100), cone.len(), q(&cone, 50), q(&cone, 100));
+            par.strain,
+            normal.len(),
+            q(&normal, 50),
+            q(&normal, 100),
+            cone.len(),
+            q(&cone, 50),
+            q(&cone, 100)
+        );
         assert!(normal.len() > 100 && big > 5 && cone.len() >= 3);
         assert!(q(&normal, 100) < 1e-3, "normal contact force: worst relative difference {}", q(&normal, 100));
-        assert!(q(&cone, 50) < 1e-3 && q(&cone, 99) < 1e-2, "sliding contacts off the cone: median {}, 99th percentile {}", q(&cone, 50), q(&cone, 99));
+        assert!(
+            q(&cone, 50) < 1e-3 && q(&cone, 99) < 1e-2,
+            "sliding contacts off the cone: median {}, 99th percentile {}",
+            q(&cone, 50),
+            q(&cone, 99)
+        );
     }
 }
 
@@ -177,10 +198,10 @@ fn stress_from_lfdem_state_equals_its_imposed_stress() {
     // Our stress formulas on LF_DEM's state: solvent γ̇ + lubrication stresslets (R_SE:E and
     // −R_SU·q at LF_DEM's velocities, printed gaps and normals, YM rotation term) + the virials
     // of LF_DEM's printed contact and repulsive forces, per area, ×6π → must give σ_xy = 10σ0.
+    use forcespace_suspension::RotationStresslet;
     use forcespace_suspension::interaction::{PairEval, PairModel};
     use forcespace_suspension::pair::strain_stresslet;
     use forcespace_suspension::stress::virial;
-    use forcespace_suspension::RotationStresslet;
     let (par_text, int_text) = (data("par"), data("int"));
     let (lx, lz) = (header(&par_text, "Lx"), header(&par_text, "Lz"));
     for (par, int) in snapshots(&par_text).iter().zip(&snapshots(&int_text)) {
@@ -197,7 +218,15 @@ fn stress_from_lfdem_state_equals_its_imposed_stress() {
             let add = |acc: &mut [f64; 3], s: [f64; 3]| (0..3).for_each(|c| acc[c] += s[c]);
             if state == 0.0 {
                 let res = PairResistance::new(radii[i], radii[j], Singular::at(r[6], DELTA));
-                let pe = PairEval { model: PairModel::Lubrication, d, n, h: r[6], res, se: strain_stresslet(&res, n), ..Default::default() };
+                let pe = PairEval {
+                    model: PairModel::Lubrication,
+                    d,
+                    n,
+                    h: r[6],
+                    res,
+                    se: strain_stresslet(&res, n),
+                    ..Default::default()
+                };
                 add(&mut hydro, pe.hydro_stress(q[i], q[j], g, RotationStresslet::Ym));
             } else {
                 let f_ij = r[11] * n - Vec2::new(r[12], r[14]);
@@ -206,9 +235,71 @@ fn stress_from_lfdem_state_equals_its_imposed_stress() {
             add(&mut rep, virial(d, r[15] * n).map(|v| -v));
         }
         let s = 6.0 * std::f64::consts::PI / (lx * lz);
-        let tot: Vec<f64> = (0..3).map(|c| s * (hydro[c] + contact[c] + rep[c]) + if c == 1 { g } else { 0.0 }).collect();
-        println!("strain {}: sigma_xy = {:.5} (hydro {:.4}, contact {:.4}, repulsion {:.4}, solvent {:.4}); P = {:.4}",
-                 par.strain, tot[1], s * hydro[1], s * contact[1], s * rep[1], g, -(tot[0] + tot[2]) / 2.0);
+        let tot: Vec<f64> =
+            (0..3).map(|c| s * (hydro[c] + contact[c] + rep[c]) + if c == 1 { g } else { 0.0 }).collect();
+        println!(
+            "strain {}: sigma_xy = {:.5} (hydro {:.4}, contact {:.4}, repulsion {:.4}, solvent {:.4}); P = {:.4}",
+            par.strain,
+            tot[1],
+            s * hydro[1],
+            s * contact[1],
+            s * rep[1],
+            g,
+            -(tot[0] + tot[2]) / 2.0
+        );
         assert!((tot[1] - 10.0).abs() < 1e-3, "sigma_xy from LF_DEM's state: {}", tot[1]);
+    }
+}
+
+#[test]
+fn torques_balance_on_lfdem_state() {
+    // Torque balance on every particle of LF_DEM's state with our rotational resistances:
+    // lubrication (pairs not in contact) and dashpot (contacts) torques from our blocks at
+    // LF_DEM's velocities, + the springs' torques a_i (n × F_t,spring) with F_t,spring =
+    // LF_DEM's tangential contact force − our tangential dashpot, + the one-body drag torque
+    // −(4/3)a³(ω − Ω∞) = 0. LF_DEM prints no torques: this pins YC and the torque rows (YBᵀ).
+    use forcespace_suspension::dashpot::{affine_forcing, relaxation_resistance};
+    let (par_text, int_text) = (data("par"), data("int"));
+    let (lx, lz) = (header(&par_text, "Lx"), header(&par_text, "Lz"));
+    let (kn, tr) = (1e4, 1e-3);
+    for (par, int) in snapshots(&par_text).iter().zip(&snapshots(&int_text)) {
+        let cell = Cell::lees_edwards(lx, lz, par.shear_disp / lz).unwrap();
+        let g = par.gdot;
+        let radii: Vec<f64> = par.rows.iter().map(|r| r[1]).collect();
+        let x: Vec<Vec2> = par.rows.iter().map(|r| Vec2::new(r[2], r[4])).collect();
+        let q: Vec<[f64; 3]> = par.rows.iter().map(|r| [r[5] - g * r[4], r[7], -r[9] + 0.5 * g]).collect();
+        let n = radii.len();
+        let mut torque: Vec<f64> = (0..n).map(|k| -(4.0 / 3.0) * radii[k].powi(3) * q[k][2]).collect();
+        let mut scale = vec![(4.0 / 3.0) * q.iter().map(|v| v[2].abs()).fold(0.0, f64::max); n];
+        for r in &int.rows {
+            let (i, j, state) = (r[0] as usize, r[1] as usize, r[2]);
+            let (d, _) = cell.minimum_image(x[j] - x[i]);
+            let nv = Vec2::new(r[3], r[5]) / (r[3] * r[3] + r[5] * r[5]).sqrt();
+            let t = Vec2::new(-nv.y, nv.x);
+            let (ti, tj, fi) = if state == 0.0 {
+                let res = PairResistance::new(radii[i], radii[j], Singular::at(r[6], DELTA));
+                let b = PairBlocks::new(&res, nv);
+                let (ki, kj) = b.apply(q[i], q[j]);
+                let (fe_i, fe_j) = strain_forces(&res, nv);
+                (g * fe_i[2] - ki[2], g * fe_j[2] - kj[2], Vec2::zeros())
+            } else {
+                let b = PairBlocks::new(&relaxation_resistance(radii[i], radii[j], kn, tr, DELTA), nv);
+                let (ki, kj) = b.apply(q[i], q[j]);
+                let (fe_i, fe_j) = affine_forcing(&b, d);
+                let dash_i = Vec2::new(g * fe_i[0] - ki[0], g * fe_i[1] - ki[1]);
+                let spring_t = Vec2::new(r[12], r[14]) - (dash_i - dash_i.dot(&nv) * nv);
+                (g * fe_i[2] - ki[2], g * fe_j[2] - kj[2], spring_t)
+            };
+            // Spring torques: T_i = a_i F_t·t, T_j = a_j F_t·t (F_t the tangential spring force on i).
+            torque[i] += ti + radii[i] * fi.dot(&t);
+            torque[j] += tj + radii[j] * fi.dot(&t);
+            for (k, v) in [(i, ti.abs()), (j, tj.abs())] {
+                scale[k] = scale[k].max(v).max(radii[k] * fi.norm());
+            }
+        }
+        let mut rel: Vec<f64> = torque.iter().zip(&scale).map(|(t, s)| t.abs() / s.max(1e-12)).collect();
+        rel.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        println!("strain {}: torque imbalance / largest torque on the particle: median {:.1e}, 90% {:.1e}, max {:.1e}",
+                 par.strain, rel[n / 2], rel[n * 9 / 10], rel[n - 1]);
     }
 }
