@@ -7,7 +7,8 @@ Idempotence (docs/pipeline.md): each stage of a point is committed atomically to
 ``pipeline_status`` (:mod:`forcespace.store.status`): ``{stage: {"status", "hash", "seconds",
 "reason", "run", "finished_utc", "results"}}``. ``status`` is ``done``, ``imported``,
 ``unavailable`` (the engine cannot be used: nothing is invented), ``blocked`` (an upstream
-stage did not finish) or ``failed`` (the exception message). ``hash`` covers the configuration
+stage did not finish), ``not_applicable`` (nothing to do at this point: shear jammed before the
+first snapshot), ``started`` (below) or ``failed`` (the exception message). ``hash`` covers the configuration
 tables the stage and its upstream stages read: a rerun skips every stage that is ``done`` with
 the same hash and redoes the others.
 
