@@ -9,18 +9,22 @@ small function::
         ...
         return 0
 
-Exit codes: 0 success, 1 the work failed (bad or refused file, invalid data, a
-:class:`~forcespace.errors.ForcespaceError`: the message says why), 2 bad usage (argparse), 130
-interrupted by Ctrl-C. Set ``FORCESPACE_TRACEBACK=1`` to get the full traceback of a failure
-instead of the one-line message.
+Exit codes: 0 success (also when the reader of the output goes away: ``forcespace info FILE |
+head -1``), 1 the work failed (bad or refused file, invalid data, a full disk, a
+:class:`~forcespace.errors.ForcespaceError`: the message says why; for ``pipeline``, any point
+whose stage failed), 2 bad usage (argparse), 130 interrupted by Ctrl-C, 143 stopped by SIGTERM
+(handled like Ctrl-C: the run stops cleanly and keeps what it computed). Set
+``FORCESPACE_TRACEBACK=1`` to get the full traceback of a failure instead of the one-line
+message.
 
 Every handler lives here (the modules it calls take plain arguments and raise the package's
 errors); the ``simulate`` options, their defaults and help texts come from the engine's
 parameter table (:mod:`forcespace.params`).
 
-Length: about 550 lines (formatted), one handler per command (``info``, ``import-lfdem``,
-``simulate``, ``pipeline``, ``plot``, ``migrate``) beside the registry: the handlers are the
-command line's only code, kept together so that exit codes and messages stay uniform.
+Length: about 700 lines (formatted), one handler per command (``info``, ``import-lfdem``,
+``simulate``, ``pipeline``, ``plot``, ``migrate``) beside the registry and the process-wide
+handling of SIGTERM, closed pipes and warnings: the handlers are the command line's only code,
+kept together so that exit codes and messages stay uniform.
 """
 
 from __future__ import annotations
@@ -37,6 +41,9 @@ from . import params as _params
 from .config import PRESETS
 from .demo import DEMO_PARAMS, DEMO_SEED, demo_snapshots, write_demo  # noqa: F401 (forcespace info --demo)
 from .errors import ForcespaceError
+
+#: ``forcespace pipeline`` asks before sweeps estimated above this many CPU hours (--yes).
+CONFIRM_CPU_HOURS_TEXT = "10"
 
 #: Registered subcommands, in the order they appear in ``forcespace --help``.
 COMMANDS: dict[str, _Command] = {}
@@ -106,7 +113,59 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
-    print(f"forcespace: warning: {message}", file=sys.stderr if file is None else file)
+    """Warnings as one line each, written above any progress bar (not glued onto it)."""
+    text = f"forcespace: warning: {message}"
+    try:
+        from tqdm import tqdm
+
+        tqdm.write(text, file=sys.stderr if file is None else file)
+    except ImportError:  # pragma: no cover
+        print(text, file=sys.stderr if file is None else file)
+
+
+class _Termination:
+    """SIGTERM during a command: the first one stops it like Ctrl-C (a ``KeyboardInterrupt``:
+    the run stops cleanly and writes what it computed), later ones are ignored while it does;
+    the exit code is then 143 instead of 130."""
+
+    def __init__(self):
+        self.received = False
+        self.old = None
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            self.old = signal.signal(signal.SIGTERM, self._handler)
+        return self
+
+    def _handler(self, signum, frame):
+        from . import interrupts
+
+        if self.received and not interrupts.redelivered(signum):
+            return
+        self.received = True
+        interrupts.raising(signum)
+        raise KeyboardInterrupt
+
+    def __exit__(self, *exc):
+        import signal
+
+        if self.old is not None:
+            signal.signal(signal.SIGTERM, self.old)
+        return False
+
+
+def _quiet_stdout() -> None:
+    """The reader of stdout went away (``forcespace info FILE | head -1``): send the rest of
+    the output nowhere, so that the interpreter's last flush does not fail either."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):  # pragma: no cover
+        pass
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -117,11 +176,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_usage(sys.stderr)
         print("forcespace: error: choose a command (see forcespace --help)", file=sys.stderr)
         return 2
+    from . import interrupts
+
+    interrupts.install()  # a Ctrl-C or SIGTERM swallowed by a destructor is delivered again
+    term = _Termination()
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), term:
             warnings.showwarning = _show_warning
-            return int(args._run(args) or 0)
+            rc = int(args._run(args) or 0)
+            sys.stdout.flush()  # a closed pipe shows here, not at exit
+        if term.received and rc == 130:
+            print("forcespace: terminated (SIGTERM)", file=sys.stderr)
+            return 143
+        return rc
+    except BrokenPipeError:
+        _quiet_stdout()
+        return 0
     except KeyboardInterrupt:
+        if term.received:
+            print("forcespace: terminated (SIGTERM)", file=sys.stderr)
+            return 143
         print("forcespace: interrupted", file=sys.stderr)
         return 130
     except (CommandError, ForcespaceError, ValueError, KeyError, OSError) as e:
@@ -139,7 +213,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 @command(
     "info",
-    help="print what a results file holds (provenance, schema, per point what each stage holds)",
+    help="summarise a results file (per point: what each stage holds, the pipeline's status); --all for everything",
     arguments=[
         arg("file", help="results file (.h5)"),
         arg(
@@ -147,23 +221,27 @@ def main(argv: Sequence[str] | None = None) -> int:
             action="store_true",
             help="first write a small demo file to FILE (a random packing with repulsion forces), then print it",
         ),
+        arg("--all", action="store_true", help="everything the file holds, group by group (default: a summary)"),
         arg(
             "--max-items",
             type=positive_int,
             default=8,
             metavar="K",
-            help="list at most K entries per group (default 8)",
+            help="with --all: list at most K entries per group (default 8)",
         ),
     ],
 )
 def _info(args) -> int:
     from . import io
-    from .store import describe
+    from .store import describe, summarize
 
     if args.demo:
+        if os.path.exists(args.file):
+            raise CommandError(f"{args.file} exists: --demo writes a new file; remove it or choose another name")
         write_demo(args.file)
     with io.open_results(args.file) as f:
-        for line in describe(f, max_items=args.max_items):
+        lines = describe(f, max_items=args.max_items) if args.all else summarize(f)
+        for line in lines:
             print(line)
     return 0
 
@@ -186,7 +264,14 @@ def _info(args) -> int:
     ],
 )
 def _import_lfdem(args) -> int:
+    import math
+
     from .lfdem import import_lfdem
+
+    if args.stress is not None and not (math.isfinite(args.stress) and args.stress > 0):
+        raise CommandError(f"--stress = {args.stress:g} must be a finite number > 0 (the imposed stress, sigma0)")
+    if args.phi is not None and not 0 < args.phi < 1:
+        raise CommandError(f"--phi = {args.phi:g} must be an area fraction in (0, 1)")
 
     summary = import_lfdem(args.prefix, args.out, phi=args.phi, stress=args.stress, progress=True)
     print(summary)
@@ -439,11 +524,18 @@ def _simulate(args) -> int:
         arg("--workers", type=positive_int, default=None, metavar="N", help="local worker processes"),
         arg("--out", required=True, metavar="DIR", help="output directory (points/, results.h5, figures/)"),
         arg("--no-plots", action="store_true", help="do not write the figures"),
+        arg(
+            "--yes",
+            action="store_true",
+            help=f"start without asking, even when the cost estimate is above {CONFIRM_CPU_HOURS_TEXT} CPU hours",
+        ),
     ],
 )
 def _pipeline(args) -> int:
-    """``forcespace pipeline``: bad configuration or an unreachable scheduler → a one-line
-    message (exit code 1); Ctrl-C → exit code 130 (rerun to resume)."""
+    """``forcespace pipeline``: bad configuration, an unusable input file, ``OUT`` in use by
+    another pipeline or an unreachable scheduler → a one-line message before anything runs
+    (exit code 1); a point whose stage failed → the failures listed, exit code 1; Ctrl-C →
+    what was kept, exit code 130 (SIGTERM: 143); rerun to resume."""
     from .config import ConfigError, load_config
     from .pipeline import PipelineError, default_stages, estimate_cost, format_cost, run_pipeline, stage_availability
 
@@ -461,6 +553,9 @@ def _pipeline(args) -> int:
         f"φ = {cfg.phi}, σ = {cfg.sigma} σ0 → {args.out}"
     )
     print(format_cost(est))
+    if not _confirm_cost(args, est):
+        print("not started (pass --yes to start without asking)", file=sys.stderr)
+        return 1
     for k, v in stage_availability(default_stages(imported=bool(cfg.input.file))).items():
         print(f"  stage {k:<10} {'ready' if v is None else 'UNAVAILABLE: ' + v}")
     sys.stdout.flush()
@@ -472,37 +567,93 @@ def _pipeline(args) -> int:
             workers=args.workers,
             plots=False if args.no_plots else None,
             progress=True,
-            log=lambda m: print(f"  {m}", file=sys.stderr),
+            log=_log_line,
         )
     except PipelineError as e:
         raise CommandError(str(e)) from None
     print("per-stage results (points):")
     for stage, c in rep.counts().items():
         print(f"  {stage:<10} " + ", ".join(f"{n} {k}" for k, n in sorted(c.items())))
-    failed = [
-        (p, st, r.get("reason", ""))
-        for p, ss in rep.statuses.items()
-        for st, r in ss.items()
-        if r["status"] == "failed"
-    ]
-    for p, st, why in failed[:10]:
-        print(f"  failed: {p} {st}: {why}")
-    print(f"study file: {rep.study_file}")
+    for name, why in list(rep.failed.items())[:10]:
+        print(f"  failed: {name}: {why}")
+    if len(rep.failed) > 10:
+        print(f"  ... and {len(rep.failed) - 10} more failed points (forcespace info {args.out}/results.h5)")
+    if rep.study_file is not None and Path(rep.study_file).exists():
+        print(f"study file: {rep.study_file}")
+    else:
+        print("study file: none yet (no point finished)")
     if rep.figures:
         print(f"figures: {len(rep.figures)} in {Path(rep.figures[0]).parent}")
+    if rep.interrupted or rep.fatal:
+        if rep.kept:
+            print(f"kept in {Path(args.out) / 'points'} (every committed stage):")
+            for name, what in list(rep.kept.items())[:20]:
+                print(f"  {name}: {what}")
+            if len(rep.kept) > 20:
+                print(f"  ... and {len(rep.kept) - 20} more points")
+        else:
+            print("kept: nothing (no stage had been committed)")
+    if rep.fatal:
+        raise CommandError(f"stopped: {rep.fatal}; rerun the same command to resume once it is fixed")
     if rep.interrupted:
-        print("interrupted: rerun the same command to resume", file=sys.stderr)
-        return 130
+        how = "terminated (SIGTERM)" if rep.signal == "SIGTERM" else "interrupted"
+        print(f"{how}: rerun the same command to resume", file=sys.stderr)
+        return 143 if rep.signal == "SIGTERM" else 130
+    if rep.failed:
+        print(
+            f"forcespace pipeline: {len(rep.failed)} point(s) failed (see above; their other stages are kept): "
+            "exit code 1",
+            file=sys.stderr,
+        )
+        return 1
     return 0
+
+
+def _log_line(message: str) -> None:
+    """A pipeline message on stderr, above the progress bars."""
+    try:
+        from tqdm import tqdm
+
+        tqdm.write(f"  {message}", file=sys.stderr)
+    except ImportError:  # pragma: no cover
+        print(f"  {message}", file=sys.stderr)
+
+
+#: Estimated CPU hours above which ``forcespace pipeline`` asks before it starts (``--yes``).
+CONFIRM_CPU_HOURS = float(CONFIRM_CPU_HOURS_TEXT)
+
+
+def _confirm_cost(args, est: dict) -> bool:
+    """Ask before a sweep of more than :data:`CONFIRM_CPU_HOURS` CPU hours (the ``paper``
+    preset: about 574) unless ``--yes``; without a terminal to ask, refuse."""
+    hours = est["total_cpu_s"] / 3600.0
+    if args.yes or hours <= CONFIRM_CPU_HOURS:
+        return True
+    question = f"this sweep is estimated at {hours:.0f} CPU hours; start it? [y/N] "
+    if not sys.stdin or not sys.stdin.isatty():
+        print(f"{question}(no terminal to answer: pass --yes)", file=sys.stderr)
+        return False
+    try:
+        answer = input(question)
+    except EOFError:
+        return False
+    return answer.strip().lower() in ("y", "yes")
 
 
 @command(
     "plot",
-    help="write the paper's figures (Figs. 1-15 where the data exist) from a results file as PNG",
+    help="write the paper's figures (Figs. 1-15 where the data exist) from a results file as PNG; "
+    "for one simulation's file (no rheology): its time series and snapshots",
     arguments=[
         arg("file", help="results file (.h5), e.g. OUT/results.h5 of a pipeline"),
         arg("--out", default=None, metavar="DIR", help="directory for the PNGs (default: figures/ beside FILE)"),
-        arg("--fig", action="append", default=None, metavar="N", help="only figure N (1-15 or 'flow'); repeatable"),
+        arg(
+            "--fig",
+            action="append",
+            default=None,
+            metavar="N",
+            help="only figure N (1-15, 'flow', or 'sim': each point's time series and snapshots); repeatable",
+        ),
     ],
 )
 def _plot(args) -> int:
@@ -513,15 +664,15 @@ def _plot(args) -> int:
     if args.fig:
         figs = []
         for x in args.fig:
-            if x == "flow":
+            if x in ("flow", "sim"):
                 figs.append(x)
                 continue
             try:
                 n = int(x)
             except ValueError:
-                raise CommandError(f"--fig {x!r}: expected a figure number 1-15 or 'flow'") from None
+                raise CommandError(f"--fig {x!r}: expected a figure number 1-15, 'flow' or 'sim'") from None
             if n not in FIGURE_NAMES:
-                raise CommandError(f"--fig {n}: expected a figure number 1-15 or 'flow'")
+                raise CommandError(f"--fig {n}: expected a figure number 1-15, 'flow' or 'sim'")
             figs.append(n)
     out = Path(args.out) if args.out else Path(args.file).resolve().parent / "figures"
     paths = write_figures(args.file, out, figures=figs, log=lambda m: print(f"  {m}", file=sys.stderr))

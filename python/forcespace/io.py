@@ -23,7 +23,7 @@ file per task and merges them).
 Files of an older schema version are refused with the command that upgrades them
 (``forcespace migrate FILE``, :func:`forcespace.store.migrate`); newer ones are refused.
 
-Length: about 580 lines, one concern — the on-disk primitives every record relies on (atomic
+Length: about 610 lines, one concern — the on-disk primitives every record relies on (atomic
 writes and refusals, typed attributes, arrays with units and checksums, tables, points,
 provenance); splitting them would scatter the rules of the format.
 """
@@ -48,6 +48,14 @@ import numpy as np
 
 from .deprecation import moved
 from .errors import ParameterError
+from .writesession import (  # ResultsWriteError and check_writable are io's API too
+    ResultsWriteError,
+    SessionFile,
+    SignalGuard,
+    interrupted,
+    write_error,
+)
+from .writesession import check_writable as check_writable
 
 #: Version of the layout described in docs/results-file.md. Older files are refused with the
 #: command that migrates them (``forcespace migrate``); newer ones are refused. Version 2: the
@@ -281,7 +289,11 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
     Writes are atomic: the block works on a temporary file ``.<name>.<random>.h5.tmp`` in the same
     directory (a copy of the existing file for ``"a"``); on clean exit it is flushed, fsync'ed and
     renamed over ``path`` (``os.replace``); on any exception, ``KeyboardInterrupt`` included, the
-    temporary file is deleted and ``path`` is untouched.
+    temporary file is deleted and ``path`` is untouched. A write the disk refuses (full disk,
+    quota, file size limit, read-only directory) raises :class:`ResultsWriteError` when the block
+    ends, naming ``path``, which is left as it was (HDF5 itself never sees the failed write:
+    :class:`forcespace.writesession.SessionFile`); a Ctrl-C that arrives while HDF5 writes is raised when it is done
+    (:class:`forcespace.writesession.SignalGuard`).
 
     Raises :class:`ResultsFileError` (naming the file and the reason) for a missing file in
     ``"r"`` mode, a non-HDF5, truncated or corrupt file, or a file of another schema version.
@@ -295,45 +307,80 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
     versions = (SCHEMA_VERSION,) if schema_versions is None else tuple(schema_versions)
     path = Path(os.fspath(path))
     if mode == "r":
-        _check_readable(path, versions)
-        with h5py.File(path, "r") as f:
-            yield f
+        try:
+            _check_readable(path, versions)
+            with h5py.File(path, "r") as f:
+                yield f
+        except Exception as e:
+            if interrupted(e):
+                raise KeyboardInterrupt from e
+            raise
         return
 
     exists = path.exists()
     if mode == "a" and exists:
-        _check_readable(path, versions)
+        try:
+            _check_readable(path, versions)
+        except Exception as e:
+            if interrupted(e):
+                raise KeyboardInterrupt from e
+            raise
     directory = path.parent if str(path.parent) else Path(".")
     if not directory.is_dir():
-        raise ResultsFileError(f"{path}: directory {directory} does not exist")
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".h5.tmp", dir=directory)
+        raise ResultsWriteError(f"{path}: cannot write: directory {directory} does not exist")
+    try:
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".h5.tmp", dir=directory)
+    except OSError as e:
+        raise write_error(path, directory, e, exists) from None
     os.close(fd)
     tmp = Path(tmp_name)
     f = None
+    handle = None
+    guard = SignalGuard()
     try:
+        try:
+            if mode == "a" and exists:
+                shutil.copyfile(path, tmp)
+                shutil.copymode(path, tmp)
+            else:
+                umask = os.umask(0)
+                os.umask(umask)
+                os.chmod(tmp, 0o666 & ~umask)
+            handle = SessionFile(os.open(tmp, os.O_RDWR), str(path))
+        except OSError as e:
+            raise write_error(path, directory, e, exists) from None
         if mode == "a" and exists:
-            shutil.copyfile(path, tmp)
-            shutil.copymode(path, tmp)
-            f = h5py.File(tmp, "r+")
+            f = h5py.File(handle, "r+")
         else:
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(tmp, 0o666 & ~umask)
-            f = h5py.File(tmp, "w")
+            f = h5py.File(handle, "w")
             write_attrs(f, _file_provenance())
         yield f
         f.flush()
         f.close()
         f = None
-        _fsync_path(tmp_name)
-        os.replace(tmp, path)
+        guard.release()  # HDF5 is done with the file: a signal held meanwhile is handled now
+        if handle.error is not None:
+            raise write_error(path, directory, handle.error, exists)
+        try:
+            os.fsync(handle.fd)
+            os.close(handle.fd)
+            handle = None
+            os.replace(tmp, path)
+        except OSError as e:
+            raise write_error(path, directory, e, exists) from None
         _fsync_path(str(directory), directory=True)
-    except BaseException:
+    except BaseException as e:
         if f is not None:
             with contextlib.suppress(Exception):
                 f.close()
+        if handle is not None:
+            with contextlib.suppress(OSError):
+                os.close(handle.fd)
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
+        guard.release()
+        if not isinstance(e, KeyboardInterrupt) and interrupted(e):
+            raise KeyboardInterrupt from e
         raise
 
 

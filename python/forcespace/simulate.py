@@ -11,9 +11,9 @@ Units (docs/conventions.md): lengths in the small radius ``a``, forces in F0, st
 ``shear_stress`` = σ_xy = imposed σ, ``particle_pressure`` = −(σ_xx + σ_yy)/2 > 0,
 ``mu`` = σ_xy/P, ``N1`` = σ_xx − σ_yy. Snapshot pair forces are the **force of i on j**.
 
-Length: about 570 lines, one run of the engine — its input checks (the engine's table,
-:mod:`forcespace.params`), any starting state, the stepping loop with snapshots and
-checkpoints, resume and :func:`continue_from` share the run's state. The objects are in
+Length: about 690 lines, one run of the engine — its input checks (the engine's table,
+:mod:`forcespace.params`; ``check_only``), any starting state, the stepping loop with snapshots
+and checkpoints, resume (with its record grid) and :func:`continue_from` share the run's state. The objects are in
 :mod:`forcespace.trajectory`, the records in :mod:`forcespace.store.simulation`.
 """
 
@@ -134,6 +134,15 @@ def _validated_positions(positions, radii, box, shear_offset=0.0, start_strain=N
     return wrapped, rad, lx, ly, strain0
 
 
+def _packing_radii_and_box(n: int, phi: float) -> tuple[np.ndarray, float]:
+    """The radii and the square box's side of the engine's packing of ``n`` particles at ``phi``
+    (``bidisperse_radii`` and ``box_side`` in rust/suspension/src/packing.rs: radii 1 and 1.4,
+    equal area per species), without packing them (``simulate(check_only=True)``)."""
+    n_small = math.floor(n * 1.96 / 2.96 + 0.5)
+    radii = np.where(np.arange(n) < n_small, 1.0, 1.4)
+    return radii, math.sqrt(float(np.sum(np.pi * radii**2)) / phi)
+
+
 def _snapshot_from(d: dict, stress: float, mu_f: float, repulsion: bool) -> Snapshot:
     forces = {"contact_normal": d["contact_normal"], "lubrication": d["lubrication"]}
     if mu_f > 0:
@@ -155,6 +164,35 @@ def _snapshot_from(d: dict, stress: float, mu_f: float, repulsion: bool) -> Snap
         stress=stress,
         meta={"source": "forcespace.simulate"},
     )
+
+
+class _RecordGrid:
+    """The engine's record rule (``Simulation::advance`` in rust/suspension/src/sim.rs): a row is
+    the state at the start of the first step whose strain is at or past the next multiple, which
+    then moves past that strain by whole ``every``. The engine starts its grid at the strain it
+    is constructed at; a resumed run must go on with the grid of its stored rows instead (else it
+    records the resumed state, off the grid, next to the last row, and every row after it is
+    shifted): :meth:`after` replays the rule over the stored rows, and the engine is constructed
+    with the next multiple (``next_record``)."""
+
+    def __init__(self, next_record: float, every: float):
+        self.next = float(next_record)
+        self.every = float(every)
+
+    def _take(self, s0: float) -> bool:
+        if s0 < self.next - 1e-12:
+            return False
+        if self.next <= s0 + 1e-12:
+            self.next += (math.floor((s0 + 1e-12 - self.next) / self.every) + 1.0) * self.every
+        return True
+
+    @classmethod
+    def after(cls, strains, every: float) -> _RecordGrid:
+        """The grid after the stored rows ``strains`` (the first row is the run's start)."""
+        grid = cls(strains[0], every)
+        for s0 in strains:
+            grid._take(float(s0))
+        return grid
 
 
 def _concat(a: dict, b: dict) -> dict:
@@ -207,8 +245,9 @@ def simulate(
     start_strain=None,
     contacts=None,
     contact_forces=None,
+    check_only=False,
     **engine,
-) -> SimulationResult:
+) -> SimulationResult | None:
     """Run a stress-controlled simulation up to ``strain`` and return a :class:`SimulationResult`.
 
     Configuration: a seeded random non-overlapping bidisperse packing of ``n`` particles (radii
@@ -261,7 +300,9 @@ def simulate(
     (``outcome = "interrupted"``), keeping and writing what was computed.
 
     Raises :class:`~forcespace.errors.ParameterError` (a ``ValueError``) naming the parameter
-    for bad input.
+    for bad input; ``check_only=True`` does every check (the engine's own included: its
+    parameters together and the box against the interaction range, on a placeholder state of
+    the engine's radii and box, without the packing) and returns None without running.
     """
     table = _params.PARAMETERS
     stress = _check_number("stress", stress, table["stress"].contains, table["stress"].range_text)
@@ -270,6 +311,24 @@ def simulate(
     if max_wall_s is not None:
         max_wall_s = _check_number("max_wall_s", max_wall_s, lambda v: v > 0, "max_wall_s > 0 (seconds)")
     snap_at = sorted(_check_number("snapshot_strains", s, lambda v: v >= 0, "each >= 0") for s in snapshot_strains)
+    if snap_at and snap_at[-1] > strain:
+        raise ParameterError(
+            f"snapshot_strains: {snap_at[-1]:g} is beyond the end of the run (strain = {strain:g}); "
+            "the snapshots are taken at strains up to it"
+        )
+    if transient is not None:
+        transient = _check_number("transient", transient, lambda v: v >= 0, "transient >= 0")
+        if transient >= strain:
+            raise ParameterError(
+                f"transient = {transient:g} must be below the end of the run (strain = {strain:g}): "
+                "the steady state is the strain after it"
+            )
+    if isinstance(chunk_steps, bool) or not isinstance(chunk_steps, (int, np.integer)) or chunk_steps < 1:
+        raise ParameterError(f"chunk_steps must be an integer >= 1 (steps between checks), got {chunk_steps!r}")
+    if kn is not None and engine.get("kn_fixed") is not None:
+        raise ParameterError(
+            f"kn = {kn!r} and kn_fixed = {engine['kn_fixed']!r}: give one of them (the same parameter)"
+        )
     opts = engine_options(
         dict(
             engine,
@@ -306,8 +365,8 @@ def simulate(
         if phi is None:
             raise ParameterError(f"phi must be given ({table['phi'].range_text}) unless positions are")
         phi = _check_number("phi", phi, table["phi"].contains, table["phi"].range_text)
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-            raise ParameterError(f"seed must be a non-negative integer, got {seed!r}")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**64:
+            raise ParameterError(f"seed must be an integer in [0, 2^64), got {seed!r}")
     else:
         pos, rad, lx, ly, strain0 = _validated_positions(positions, radii, box, shear_offset, start_strain)
         if pos.shape[0] < 2:
@@ -316,6 +375,12 @@ def simulate(
         if not 0 < phi < 1:
             raise ParameterError(f"phi = {phi} (from positions, radii, box) is out of range: 0 < phi < 1")
         n = pos.shape[0]
+        if strain <= strain0:
+            raise ParameterError(f"strain = {strain:g} must be beyond the start of the run (strain {strain0:g})")
+        if snap_at and snap_at[0] < strain0 - 1e-12:
+            raise ParameterError(
+                f"snapshot_strains: {snap_at[0]:g} is before the start of the run (strain {strain0:g})"
+            )
     params = dict(
         phi=phi,
         stress=stress,
@@ -334,6 +399,16 @@ def simulate(
         except (TypeError, ValueError, IndexError) as e:
             raise ParameterError(f"contacts must be (pairs (m, 2) int, stretch (m, 2) float): {e}") from None
 
+    if check_only:
+        if positions is None:
+            rad, side = _packing_radii_and_box(int(n), phi)
+            pos, lx, ly, strain0 = np.zeros((int(n), 2)), side, side, 0.0
+        _core.Suspension(stress, pos, rad, lx, ly, strain=strain0, **opts)  # the engine's checks
+        return None
+    if results is not None:
+        from . import io
+
+        io.check_writable(results)  # before the run, not after it
     timeseries: dict = {}
     state = None
     snapshots: list = []
@@ -343,6 +418,9 @@ def simulate(
         timeseries, state, snapshots = _read_checkpoint(results, phi, stress)
         if state is not None:
             _check_resume_params(state.pop("params", None), params, results)
+    replace = state is None  # a new run replaces whatever the point held (one run per group)
+    # A resumed run keeps the record grid of the rows already stored (see _RecordGrid).
+    grid = None if state is None or not timeseries else _RecordGrid.after(timeseries["strain"], record_every)
     if state is None:
         if positions is None:
             pk = _core.random_packing(int(n), phi, int(seed))
@@ -371,6 +449,7 @@ def simulate(
         kn=state["kn"],
         contact_pairs=state["contact_pairs"],
         contact_stretch=state["contact_stretch"],
+        next_record=None if grid is None else grid.next,
         **opts,
     )
     if contact_forces is not None and int(state["step"]) == 0 and state["contact_stretch"] is None:
@@ -398,11 +477,12 @@ def simulate(
             from tqdm.auto import tqdm
 
             bar = tqdm(
-                total=round(strain, 6),
-                initial=round(state["strain"], 6),
-                unit="strain",
+                total=strain,
+                initial=min(state["strain"], strain),
                 desc=f"phi={phi:.3f} sigma={stress:g}",
-                leave=False,
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| strain {n:.3f}/{total:.3f} "
+                "[{elapsed}<{remaining}{postfix}]",
+                leave=True,
             )
         except ImportError:  # pragma: no cover
             bar = None
@@ -421,8 +501,8 @@ def simulate(
             while snap_at and sim.strain >= snap_at[0]:
                 snapshots.append(_snapshot_from(sim.snapshot(), stress, opts["mu_f"], opts["repulsion"]))
                 snap_at.pop(0)
-            if bar is not None:
-                bar.update(max(0.0, round(sim.strain - cur, 6)))
+            if bar is not None:  # the strain shown never passes the end (tqdm would warn)
+                bar.update(max(0.0, min(sim.strain, strain) - bar.n))
                 el = _time.perf_counter() - t0
                 bar.set_postfix(steps_per_s=f"{(sim.state()['step'] - step0) / max(el, 1e-9):.0f}")
             if out in ("jammed", "stalled"):
@@ -433,7 +513,8 @@ def simulate(
                 break
             if sim.strain >= next_ckpt:  # a checkpoint is due (written only with a results file)
                 if results is not None:
-                    _write(results, phi, stress, params, timeseries, sim.state(), snapshots, None, outcome="running")
+                    _write(results, phi, stress, params, timeseries, sim.state(), snapshots, None, "running", replace)
+                    replace = False  # the group is this run's from now on
                 next_ckpt = sim.strain + checkpoint_every
     except KeyboardInterrupt:
         outcome = "interrupted"
@@ -469,7 +550,7 @@ def simulate(
         meta={"timings_s": dict(zip(TIMING_PARTS, sim.timings()[0])), "symbolic_analyses": sim.timings()[1]},
     )
     if results is not None:
-        _write(results, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome=outcome)
+        _write(results, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome=outcome, replace=replace)
     return res
 
 
@@ -535,21 +616,28 @@ def continue_from(snapshot: Snapshot, strain: float, *, stress=None, stretch=Non
     )
 
 
-def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome):
-    """Write the simulation section through the store (atomic: forcespace.io.open_results)."""
+def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome, replace=False):
+    """Write the simulation section through the store (atomic: forcespace.io.open_results);
+    ``replace``: the point's ``simulation/`` group is replaced as a whole (a new run)."""
     from . import io, store
 
-    with io.open_results(path, "a") as f:
-        point = io.point_group(f, phi, stress, create=True)
-        store.write_simulation(
-            point,
-            params=params,
-            timeseries=timeseries,
-            checkpoint=ckpt,
-            snapshots=snapshots,
-            summary=summary,
-            outcome=outcome,
-        )
+    try:
+        with io.open_results(path, "a") as f:
+            point = io.point_group(f, phi, stress, create=True)
+            store.write_simulation(
+                point,
+                params=params,
+                timeseries=timeseries,
+                checkpoint=ckpt,
+                snapshots=snapshots,
+                summary=summary,
+                outcome=outcome,
+                replace=replace,
+            )
+    except io.ResultsWriteError as e:
+        err = io.ResultsWriteError(f"{e} (the run stopped at strain {float(ckpt['strain']):.4g})")
+        err.errno = e.errno
+        raise err from None
 
 
 #: Parameters a resumed run must share with its checkpoint (the system and its physics); the
@@ -597,7 +685,9 @@ def _check_resume_params(stored, params, path) -> None:
 
 
 def _read_checkpoint(path, phi, stress):
-    """(timeseries, state, snapshots) from a results file's checkpoint, or ({}, None, [])."""
+    """(timeseries, state, snapshots) from a results file's checkpoint, or ({}, None, []) when
+    the point has no simulation. A simulation without a checkpoint (an import) is refused: a
+    point's ``simulation/`` group holds one run, whole, so it cannot be continued by another."""
     import os
 
     from . import io, store
@@ -611,6 +701,14 @@ def _read_checkpoint(path, phi, stress):
             return {}, None, []
         state = store.read_checkpoint(point)
         if state is None:
+            if "simulation" in point and len(point["simulation"]):
+                source = io.read_attr(point["simulation"], "source") or {}
+                what = f"an import of a {source['program']} run" if source.get("program") else "a run"
+                raise ParameterError(
+                    f"resume: point {io.point_name(phi, stress)} of {path} holds {what} without a checkpoint: "
+                    "nothing to resume; replace it with a new run (resume=False, or forcespace simulate --fresh) "
+                    "or write to another results file"
+                )
             return {}, None, []
         ts = store.read_timeseries(point)
         g = point["simulation"]

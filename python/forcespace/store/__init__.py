@@ -17,7 +17,7 @@ module                 group                                   objects
 ``store.rheology``     ``/rheology/``                          :class:`forcespace.rheology.StudyRheology`
 ``store.status``       ``<point>`` attr ``pipeline_status``    dict (the pipeline's status)
 ``store.reference``    the shipped reference study file        packing and assembling its points
-``store.describe``     the whole file                          lines for ``forcespace info``
+``store.describe``     the whole file                          lines for ``forcespace info`` (``--all``)
 ``store.migration``    the whole file                          upgrades older schema versions
 =====================  ======================================  =================================
 
@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from ..io import SCHEMA_VERSION
 from . import reference
-from .describe import describe
+from .describe import describe, summarize
 from .fit import read_fit, read_fit_summary, write_fit, write_fit_summary
 from .g2 import read_g2, read_g2_summary, write_g2, write_g2_summary
 from .migration import migrate
@@ -58,6 +58,7 @@ __all__ = [
     "reference",
     "migrate",
     "describe",
+    "summarize",
     "write_snapshot",
     "read_snapshot",
     "read_snapshots",
