@@ -43,7 +43,7 @@ PINNED_COLUMNS = (
 
 def _digest(r) -> str:
     h = hashlib.sha256()
-    for k in PINNED_COLUMNS:
+    for k in sorted(PINNED_COLUMNS):
         h.update(k.encode())
         h.update(np.ascontiguousarray(r.timeseries[k], dtype=np.float64).tobytes())
     for k in ("positions", "contact_pairs", "contact_stretch"):
