@@ -17,6 +17,7 @@
 use crate::error::SimError;
 use crate::interaction::{PairEval, evaluate_pair};
 use crate::params::Params;
+use crate::protocol::Control;
 use crate::solver::BlockSystem;
 use crate::stress::{Sym2, add_scaled};
 use forcespace_cell::{Cell, Vec2};
@@ -99,7 +100,9 @@ pub struct StressParts {
 /// Everything one velocity evaluation produces.
 #[derive(Debug, Clone)]
 pub struct Eval {
-    /// Shear rate from the stress condition.
+    /// What was imposed (the stress, or the shear rate).
+    pub control: Control,
+    /// Shear rate: from the stress condition, or the imposed one.
     pub gdot: f64,
     /// Non-affine velocities `(Ux − γ̇y, Uy, ω + γ̇/2)`.
     pub v: Vec<[f64; 3]>,
@@ -138,6 +141,8 @@ pub struct Eval {
 
 /// What an evaluation reads: the parameters, radii, pattern and the optional thread pool.
 pub struct Context<'a> {
+    /// What is imposed in this evaluation (stress control at `params.stress` by default).
+    pub control: Control,
     /// Parameters.
     pub params: &'a Params,
     /// Radii.
@@ -297,7 +302,8 @@ pub fn solve(
     Ok(residual)
 }
 
-/// The stresses of the three solved columns, γ̇ from the imposed stress, and the final
+/// The stresses of the three solved columns, γ̇ from the imposed stress (or the imposed γ̇
+/// under rate control, `ctx.control`), and the final
 /// non-affine velocities `v = γ̇ q_rate + q_contact + q_repulsion`. Returns
 /// `(gdot, v, [σ_rate per unit γ̇, σ_contact, σ_rep], dashpot shares of the three)`, σ0.
 #[allow(clippy::type_complexity)]
@@ -340,7 +346,10 @@ pub fn stresses(
     let sigma_contact = cols[CONTACT].map(|v| v * scale);
     let sigma_rep = cols[REPULSION].map(|v| v * scale);
     let dash = dash.map(|d| d.map(|v| v * scale));
-    let gdot = (p.stress - sigma_contact[1] - sigma_rep[1]) / sigma_rate[1];
+    let gdot = match ctx.control {
+        Control::Stress(stress) => (stress - sigma_contact[1] - sigma_rep[1]) / sigma_rate[1],
+        Control::Rate(rate) => rate,
+    };
     if !gdot.is_finite() {
         return Err(SimError::NonFinite { what: "shear rate", step: ctx.step, strain });
     }
@@ -465,6 +474,7 @@ pub fn evaluate(
     let d = diagnostics(ctx, &mut pairs, &v, gdot);
     timings.rest += t2.elapsed().as_secs_f64();
     Ok(Eval {
+        control: ctx.control,
         gdot,
         v,
         sigma_rate,

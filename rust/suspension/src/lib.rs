@@ -10,7 +10,8 @@
 //! [`packing`] (initial configurations), [`params`], [`dashpot`] (the contact relaxation
 //! dashpot), [`interaction`] (one pair at one evaluation), [`eval`] (one velocity evaluation:
 //! assemble, solve, stresses, diagnostics), [`timestep`] (the dt rules), [`stress`] (tensors,
-//! virial), [`sim`] (the pattern, stepping, jamming, records, snapshots).
+//! virial), [`sim`] (the pattern, stepping, jamming, records, snapshots), [`protocol`] (the
+//! shear protocols: steady stress or rate, reversal, oscillation, ramps; one module each).
 //!
 //! Stresslet from rotations: by default this crate uses the YH functions (`R_SU = R_FEᵀ`,
 //! required by the reciprocal theorem); LF_DEM uses YM in that place
@@ -27,6 +28,7 @@ pub mod ordering;
 pub mod packing;
 pub mod pair;
 pub mod params;
+pub mod protocol;
 pub mod repulsion;
 pub mod resistance;
 pub mod sim;
@@ -38,6 +40,7 @@ pub use error::SimError;
 pub use eval::{Eval, StressParts, Timings};
 pub use packing::{Packing, random_packing};
 pub use params::{Dashpot, DtRule, Integrator, Params, RotationStresslet, Stiffness};
+pub use protocol::{Control, Drive, Protocol};
 pub use sim::{Outcome, Record, Simulation, Snapshot, State};
 pub use solver::SolverError;
 

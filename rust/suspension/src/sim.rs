@@ -13,6 +13,7 @@ use crate::contact::state;
 use crate::error::SimError;
 use crate::eval::{self, Context, Eval, Timings};
 use crate::params::{Integrator, Params, Stiffness};
+use crate::protocol::{Control, Drive, Protocol};
 use crate::solver::BlockSystem;
 use crate::stress::Sym2;
 use crate::timestep;
@@ -87,6 +88,12 @@ pub struct Record {
     pub stress_error: f64,
     /// Largest |F_t|/(μ_f F_n).
     pub coulomb: f64,
+    /// Protocol strain Γ (strain along the imposed direction; = `strain` for a steady run).
+    pub protocol_strain: f64,
+    /// The protocol's clock (Γ, or cycles for oscillatory shear).
+    pub clock: f64,
+    /// The imposed value of the step: σ (σ0) under stress control, γ̇ under rate control.
+    pub imposed: f64,
 }
 
 /// How an `advance` call ended.
@@ -163,6 +170,13 @@ pub struct Simulation {
     records: Vec<Record>,
     record_every: f64,
     next_record: f64,
+    /// The regular record grid (every `record_every` of the clock); `next_record` may come
+    /// earlier where the protocol records densely.
+    next_regular: f64,
+    /// The shear protocol (default: steady shear at `params.stress`).
+    protocol: Protocol,
+    /// Protocol strain Γ (crate::protocol).
+    protocol_strain: f64,
 }
 
 impl Simulation {
@@ -221,6 +235,8 @@ impl Simulation {
             None
         };
         let next_record = st.strain;
+        let protocol = Protocol::stress(params.stress);
+        let protocol_strain = st.strain;
         Ok(Simulation {
             params,
             st,
@@ -239,7 +255,41 @@ impl Simulation {
             records: Vec::new(),
             record_every,
             next_record,
+            next_regular: next_record,
+            protocol,
+            protocol_strain,
         })
+    }
+
+    /// Drives the run by `protocol` instead of steady shear at `params.stress` (issue 15), from
+    /// protocol strain `protocol_strain` (Γ; `None`: the cell's strain, as a fresh run starts).
+    /// The record grid restarts at the protocol's clock. `params.stress` then only sets the
+    /// defaults derived from it (the initial k_n).
+    pub fn set_protocol(&mut self, protocol: Protocol, protocol_strain: Option<f64>) -> Result<(), SimError> {
+        protocol.validate()?;
+        let g = protocol_strain.unwrap_or(self.st.strain);
+        crate::error::check_range("protocol_strain", g, g.is_finite(), "finite")?;
+        self.protocol = protocol;
+        self.protocol_strain = g;
+        self.next_record = self.clock();
+        self.next_regular = self.next_record;
+        Ok(())
+    }
+
+    /// The shear protocol.
+    pub fn protocol(&self) -> &Protocol {
+        &self.protocol
+    }
+
+    /// Protocol strain Γ: the strain along the imposed direction (crate::protocol).
+    pub fn protocol_strain(&self) -> f64 {
+        self.protocol_strain
+    }
+
+    /// The protocol's clock now (Γ, or cycles of an oscillation): what [`Simulation::advance`]
+    /// counts to.
+    pub fn clock(&self) -> f64 {
+        self.protocol.clock(self.st.time, self.protocol_strain)
     }
 
     /// Continues the record grid of an earlier run: the next time-series row is recorded at the
@@ -249,6 +299,7 @@ impl Simulation {
     pub fn set_next_record(&mut self, next_record: f64) -> Result<(), SimError> {
         crate::error::check_range("next_record", next_record, next_record.is_finite(), "finite")?;
         self.next_record = next_record;
+        self.next_regular = next_record;
         Ok(())
     }
 
@@ -321,9 +372,17 @@ impl Simulation {
         2.0 * dmax + shear >= self.params.skin
     }
 
-    /// One velocity evaluation at positions `x`, strain `strain`, stretches `stretch`.
-    fn evaluate(&mut self, x: &[Vec2], strain: f64, stretch: &[Option<Vec2>]) -> Result<Eval, SimError> {
+    /// One velocity evaluation at positions `x`, strain `strain`, stretches `stretch`, under
+    /// `control`.
+    fn evaluate(
+        &mut self,
+        x: &[Vec2],
+        strain: f64,
+        stretch: &[Option<Vec2>],
+        control: Control,
+    ) -> Result<Eval, SimError> {
         let ctx = Context {
+            control,
             params: &self.params,
             radii: &self.st.radii,
             pattern: &self.pattern,
@@ -336,16 +395,26 @@ impl Simulation {
         eval::evaluate(&ctx, sys, x, strain, stretch, self.st.kn, &mut self.timings)
     }
 
-    fn record(&mut self, e: &Eval, dt: f64, strain: f64, time: f64) {
+    fn record(&mut self, e: &Eval, dt: f64, strain: f64, time: f64, protocol_strain: f64, clock: f64) {
         let n = self.st.positions.len() as f64;
         let sxy = e.sigma_total[1];
         let pressure = -(e.sigma_total[0] + e.sigma_total[2]) / 2.0;
         let [d_rate, d_contact, d_rep] = e.dashpot_columns;
+        // η_r = σ/γ̇ with σ the imposed stress (stress control) or the measured one (rate
+        // control); the stress error compares the recomputed σ_xy with the imposed stress, or
+        // under rate control with the stress of the three solved columns.
+        let (eta, stress_error) = match e.control {
+            Control::Stress(s) => (s / e.gdot, (sxy - s).abs() / s.abs()),
+            Control::Rate(_) => {
+                let cols = e.gdot * e.sigma_rate[1] + e.sigma_contact[1] + e.sigma_rep[1];
+                (sxy / e.gdot, (sxy - cols).abs() / sxy.abs().max(f64::MIN_POSITIVE))
+            }
+        };
         self.records.push(Record {
             strain,
             time,
             gdot: e.gdot,
-            eta: self.params.stress / e.gdot,
+            eta,
             eta_hydro: e.sigma_rate[1] - d_rate[1],
             eta_contact: (e.sigma_contact[1] - d_contact[1]) / e.gdot,
             eta_rep: (e.sigma_rep[1] - d_rep[1]) / e.gdot,
@@ -361,8 +430,11 @@ impl Simulation {
             dt,
             kn: self.st.kn,
             residual: e.residual,
-            stress_error: (sxy - self.params.stress).abs() / self.params.stress,
+            stress_error,
             coulomb: e.max_coulomb,
+            protocol_strain,
+            clock,
+            imposed: e.control.value(),
         });
     }
 
@@ -378,8 +450,10 @@ impl Simulation {
         }
         let x0 = self.st.positions.clone();
         let stretch0 = self.stretch.clone();
-        let e0 = self.evaluate(&x0, self.st.strain, &stretch0)?;
-        let dt = timestep::time_step(&self.params, &e0.v, &self.st.radii, e0.max_slip, e0.gdot);
+        let control0 = self.protocol.control(self.st.time, self.protocol_strain);
+        let e0 = self.evaluate(&x0, self.st.strain, &stretch0, control0)?;
+        let dt = timestep::time_step(&self.params, &e0.v, &self.st.radii, e0.max_slip, e0.gdot)
+            .min(self.protocol.dt_limit());
         let mu_f = self.params.mu_f;
         let new_stretch = |e: &Eval, scale_dt: f64| -> Vec<Option<Vec2>> {
             e.pairs
@@ -395,17 +469,22 @@ impl Simulation {
                 })
                 .collect()
         };
-        let (x1, strain1, stretch1, vbar) = match self.params.integrator {
+        // The strain increment of the step, dγ; the protocol strain advances by d·dγ with d the
+        // imposed direction at the start of the step (d = 1 for a steady run: Γ = γ bitwise).
+        let (x1, dstrain, stretch1, vbar) = match self.params.integrator {
             Integrator::Euler => {
                 let x1 = Self::displaced(&x0, &e0.v, e0.gdot, dt);
                 let s1 = new_stretch(&e0, dt);
                 let vb: Vec<Vec2> = e0.v.iter().map(|q| Vec2::new(q[0], q[1])).collect();
-                (x1, self.st.strain + e0.gdot * dt, s1, vb)
+                (x1, e0.gdot * dt, s1, vb)
             }
             Integrator::PredictorCorrector => {
                 let xp = Self::displaced(&x0, &e0.v, e0.gdot, dt);
                 let sp = new_stretch(&e0, dt);
-                let ep = self.evaluate(&xp, self.st.strain + e0.gdot * dt, &sp)?;
+                let controlp = self
+                    .protocol
+                    .control(self.st.time + dt, self.protocol_strain + control0.direction() * (e0.gdot * dt));
+                let ep = self.evaluate(&xp, self.st.strain + e0.gdot * dt, &sp, controlp)?;
                 // x1 = x0 + ½(U0(x0) + Up(xp)) dt, with the affine parts at their own positions.
                 let x1: Vec<Vec2> = x0
                     .iter()
@@ -436,9 +515,10 @@ impl Simulation {
                     .collect();
                 let vb: Vec<Vec2> =
                     e0.v.iter().zip(&ep.v).map(|(a, b)| 0.5 * Vec2::new(a[0] + b[0], a[1] + b[1])).collect();
-                (x1, self.st.strain + 0.5 * (e0.gdot + ep.gdot) * dt, s1, vb)
+                (x1, 0.5 * (e0.gdot + ep.gdot) * dt, s1, vb)
             }
         };
+        let strain1 = self.st.strain + dstrain;
         let cell1 = self.cell(strain1)?;
         for (k, p) in x1.iter().enumerate() {
             if !(p.x.is_finite() && p.y.is_finite()) {
@@ -449,6 +529,7 @@ impl Simulation {
         }
         self.stretch = stretch1;
         self.st.strain = strain1;
+        self.protocol_strain += control0.direction() * dstrain;
         self.st.time += dt;
         self.st.step += 1;
         self.adapt_stiffness(&e0);
@@ -473,21 +554,33 @@ impl Simulation {
     /// `record_every`.
     pub fn advance(&mut self, target: f64, max_steps: u64) -> Result<Outcome, SimError> {
         for _ in 0..max_steps {
-            if self.st.strain >= target {
+            if self.clock() >= target {
                 return Ok(Outcome::Reached);
             }
-            let (s0, t0) = (self.st.strain, self.st.time);
+            let (s0, t0, g0) = (self.st.strain, self.st.time, self.protocol_strain);
+            let c0 = self.clock();
             let (e, dt) = self.step()?;
-            if s0 >= self.next_record - 1e-12 {
-                self.record(&e, dt, s0, t0);
-                if self.next_record <= s0 + 1e-12 {
-                    let k = ((s0 + 1e-12 - self.next_record) / self.record_every).floor() + 1.0;
-                    self.next_record += k * self.record_every;
+            if c0 >= self.next_record - 1e-12 {
+                self.record(&e, dt, s0, t0, g0, c0);
+                if self.next_regular <= c0 + 1e-12 {
+                    let k = ((c0 + 1e-12 - self.next_regular) / self.record_every).floor() + 1.0;
+                    self.next_regular += k * self.record_every;
                 }
+                self.next_record = self.protocol.next_record(c0, self.next_regular);
             }
-            let jam = e.gdot <= self.params.stress / self.params.jam_eta;
+            if !self.protocol.detects_jamming() {
+                continue;
+            }
+            // Along the imposed direction d: stress control jams when d·γ̇ ≤ |σ|/jam_eta (γ̇ ≈ 0
+            // or backwards), rate control when the stress diverges, d·σ_xy ≥ jam_eta·|γ̇|.
+            let d = e.control.direction();
+            let (jam, stall) = match e.control {
+                Control::Stress(s) => {
+                    (d * e.gdot <= s.abs() / self.params.jam_eta, d * e.gdot < self.params.min_shear_rate)
+                }
+                Control::Rate(g) => (d * e.sigma_total[1] >= self.params.jam_eta * g.abs(), false),
+            };
             self.jam_count = if jam { self.jam_count + 1 } else { 0 };
-            let stall = e.gdot < self.params.min_shear_rate;
             self.stall_count = if stall { self.stall_count + 1 } else { 0 };
             if self.jam_count >= self.params.jam_steps {
                 return Ok(Outcome::Jammed);
@@ -496,7 +589,7 @@ impl Simulation {
                 return Ok(Outcome::Stalled);
             }
         }
-        Ok(if self.st.strain >= target { Outcome::Reached } else { Outcome::Steps })
+        Ok(if self.clock() >= target { Outcome::Reached } else { Outcome::Steps })
     }
 
     /// Sets the tangential spring stretch of the current contacts from their total tangential
@@ -566,7 +659,8 @@ impl Simulation {
         }
         let x = self.st.positions.clone();
         let s = self.stretch.clone();
-        self.evaluate(&x, self.st.strain, &s)
+        let control = self.protocol.control(self.st.time, self.protocol_strain);
+        self.evaluate(&x, self.st.strain, &s, control)
     }
 
     /// A snapshot of the current state: every interacting pair (h ≤ h_max) with the force of i
