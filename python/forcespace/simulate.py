@@ -26,6 +26,7 @@ import numpy as np
 
 from . import _core
 from . import params as _params
+from . import protocols as _protocols
 from .averages import block_average
 from .errors import ParameterError
 from .snapshot import Snapshot
@@ -207,6 +208,7 @@ def simulate(
     start_strain=None,
     contacts=None,
     contact_forces=None,
+    protocol=None,
     **engine,
 ) -> SimulationResult:
     """Run a stress-controlled simulation up to ``strain`` and return a :class:`SimulationResult`.
@@ -260,9 +262,33 @@ def simulate(
     else ``ValueError`` naming them; the numerics may change). Progress bar (tqdm) when ``progress``; Ctrl-C stops cleanly
     (``outcome = "interrupted"``), keeping and writing what was computed.
 
+    Shear protocol (``protocol``, :mod:`forcespace.protocols`; default: steady shear at the
+    imposed ``stress``, bitwise the path of a run without one): :class:`~forcespace.protocols.RateControl`
+    (imposed γ̇; ``stress`` is then nominal: the point's name and the k_n default),
+    :class:`~forcespace.protocols.Reversal`, :class:`~forcespace.protocols.Oscillation`,
+    :class:`~forcespace.protocols.Ramp`. Under a protocol ``strain``, ``snapshot_strains``,
+    ``checkpoint_every``, ``record_every`` and ``transient`` count the protocol's clock — the
+    protocol strain Γ (strain along the imposed direction, which keeps growing through a
+    reversal while the cell's strain goes back), or cycles of an oscillation — and the end is
+    the protocol's (an oscillation's ``cycles``, a ramp's last step); the time series gains
+    ``protocol_strain``, ``imposed_stress`` or ``imposed_shear_rate`` (and ``cycle``), the
+    summary ``shear_stress``, and :attr:`SimulationResult.protocol` holds the protocol's own
+    results (moduli, reversal transients, ramp steps), also stored under
+    ``simulation/protocol/``. The protocol is stored with the run (``params["protocol"]``);
+    ``resume=True`` refuses another one.
+
     Raises :class:`~forcespace.errors.ParameterError` (a ``ValueError``) naming the parameter
     for bad input.
     """
+    proto = _protocols.StressControl() if protocol is None else protocol
+    if not isinstance(proto, _protocols._Protocol):
+        raise ParameterError(
+            f"protocol must be one of forcespace.protocols' StressControl, RateControl, Reversal, Oscillation, "
+            f"Ramp, got {protocol!r}"
+        )
+    default_path = isinstance(proto, _protocols.StressControl)
+    if record_every is None and not default_path:
+        record_every = proto.default_record_every()
     table = _params.PARAMETERS
     stress = _check_number("stress", stress, table["stress"].contains, table["stress"].range_text)
     strain = _check_number("strain", strain, lambda v: v > 0, "strain > 0")
@@ -324,6 +350,7 @@ def simulate(
         seed=int(seed),
         **{k: v for k, v in opts.items() if k not in NOT_RECORDED},
     )
+    stored_protocol = None
     cpairs, cstretch = None, None
     if contacts is not None:
         if positions is None:
@@ -342,7 +369,9 @@ def simulate(
             raise ParameterError("resume=True needs results (the path of the results file holding the checkpoint)")
         timeseries, state, snapshots = _read_checkpoint(results, phi, stress)
         if state is not None:
-            _check_resume_params(state.pop("params", None), params, results)
+            stored = state.pop("params", None)
+            _check_resume_params(stored, params, results)
+            stored_protocol = _resume_protocol(stored, proto, results)
     if state is None:
         if positions is None:
             pk = _core.random_packing(int(n), phi, int(seed))
@@ -359,6 +388,12 @@ def simulate(
             contact_pairs=cpairs,
             contact_stretch=cstretch,
         )
+    proto = stored_protocol or proto.resolved(float(state["time"]), float(state["strain"]))
+    proto_kw = {}
+    if not default_path:
+        params["protocol"] = proto.describe()
+        proto_kw = dict(protocol=proto.engine(stress=stress), protocol_strain=state.get("protocol_strain"))
+    end = proto.end(strain)
     sim = _core.Suspension(
         stress,
         state["positions"],
@@ -371,6 +406,7 @@ def simulate(
         kn=state["kn"],
         contact_pairs=state["contact_pairs"],
         contact_stretch=state["contact_stretch"],
+        **proto_kw,
         **opts,
     )
     if contact_forces is not None and int(state["step"]) == 0 and state["contact_stretch"] is None:
@@ -386,10 +422,11 @@ def simulate(
             raise ParameterError(
                 f"contact_forces must be (velocities (n, 3), shear_rate, pairs (m, 2), tangential (m, 2)): {e}"
             ) from None
+    clock0 = sim.clock  # = the strain of a steady run
     snap_at = [
         s
         for s in snap_at
-        if s >= state["strain"] - 1e-12 and not any(abs(x.strain - s) < record_every for x in snapshots)
+        if s >= clock0 - 1e-12 and not any(abs(_snapshot_clock(x) - s) < record_every for x in snapshots)
     ]
 
     bar = None
@@ -398,9 +435,9 @@ def simulate(
             from tqdm.auto import tqdm
 
             bar = tqdm(
-                total=round(strain, 6),
-                initial=round(state["strain"], 6),
-                unit="strain",
+                total=round(end, 6),
+                initial=round(clock0, 6),
+                unit="cycle" if proto.clock_column() == "cycle" else "strain",
                 desc=f"phi={phi:.3f} sigma={stress:g}",
                 leave=False,
             )
@@ -409,20 +446,23 @@ def simulate(
     outcome = "finished"
     t0 = _time.perf_counter()
     step0 = int(state["step"])
-    next_ckpt = state["strain"] + checkpoint_every
+    next_ckpt = clock0 + checkpoint_every
     try:
         while True:
-            cur = sim.strain
-            if cur >= strain:
+            cur = sim.clock
+            if cur >= end:
                 break
-            target = min([strain, next_ckpt] + [s for s in snap_at if s > cur - 1e-15])
+            target = min([end, next_ckpt] + [s for s in snap_at if s > cur - 1e-15])
             out = sim.advance(target, int(chunk_steps))
             timeseries = _concat(timeseries, sim.take_records())
-            while snap_at and sim.strain >= snap_at[0]:
-                snapshots.append(_snapshot_from(sim.snapshot(), stress, opts["mu_f"], opts["repulsion"]))
+            while snap_at and sim.clock >= snap_at[0]:
+                snap = _snapshot_from(sim.snapshot(), stress, opts["mu_f"], opts["repulsion"])
+                if not default_path:
+                    snap.meta["clock"] = float(sim.clock)
+                snapshots.append(snap)
                 snap_at.pop(0)
             if bar is not None:
-                bar.update(max(0.0, round(sim.strain - cur, 6)))
+                bar.update(max(0.0, round(sim.clock - cur, 6)))
                 el = _time.perf_counter() - t0
                 bar.set_postfix(steps_per_s=f"{(sim.state()['step'] - step0) / max(el, 1e-9):.0f}")
             if out in ("jammed", "stalled"):
@@ -431,10 +471,12 @@ def simulate(
             if max_wall_s is not None and _time.perf_counter() - t0 >= max_wall_s:
                 outcome = "wall_limit"
                 break
-            if sim.strain >= next_ckpt:  # a checkpoint is due (written only with a results file)
+            if sim.clock >= next_ckpt:  # a checkpoint is due (written only with a results file)
                 if results is not None:
-                    _write(results, phi, stress, params, timeseries, sim.state(), snapshots, None, outcome="running")
-                next_ckpt = sim.strain + checkpoint_every
+                    _write(
+                        results, phi, stress, params, timeseries, _state(sim, default_path), snapshots, None, "running"
+                    )
+                next_ckpt = sim.clock + checkpoint_every
     except KeyboardInterrupt:
         outcome = "interrupted"
         timeseries = _concat(timeseries, sim.take_records())
@@ -442,14 +484,17 @@ def simulate(
         if bar is not None:
             bar.close()
     wall = _time.perf_counter() - t0
-    ckpt = sim.state()
+    ckpt = _state(sim, default_path)
     if transient is None:
-        transient = default_transient(strain)
-    summary = (
-        steady_state_summary(timeseries, float(transient))
-        if timeseries
-        else {"transient": float(transient), "n_rows": 0}
-    )
+        transient = default_transient(end) if default_path else proto.default_transient(end)
+    if default_path:
+        summary = (
+            steady_state_summary(timeseries, float(transient))
+            if timeseries
+            else {"transient": float(transient), "n_rows": 0}
+        )
+    else:
+        summary, proto_results = _protocol_summary(proto, timeseries, float(transient), opts["integrator"])
     summary["outcome"] = outcome
     summary["final_strain"] = float(ckpt["strain"])
     summary["steps"] = int(ckpt["step"])
@@ -457,6 +502,9 @@ def simulate(
     summary["kn_final"] = float(ckpt["kn"])
     sps = (int(ckpt["step"]) - step0) / wall if wall > 0 else float("nan")
     summary["steps_per_second"] = sps
+    if not default_path:
+        summary["final_protocol_strain"] = float(sim.protocol_strain)
+        summary["final_clock"] = float(sim.clock)
     res = SimulationResult(
         timeseries,
         summary,
@@ -468,9 +516,79 @@ def simulate(
         wall,
         meta={"timings_s": dict(zip(TIMING_PARTS, sim.timings()[0])), "symbolic_analyses": sim.timings()[1]},
     )
+    if not default_path:
+        res.protocol = {"description": proto.describe(), **proto_results}
     if results is not None:
-        _write(results, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome=outcome)
+        _write(
+            results,
+            phi,
+            stress,
+            params,
+            timeseries,
+            ckpt,
+            snapshots,
+            summary,
+            outcome,
+            None if default_path else res.protocol,
+        )
     return res
+
+
+def _state(sim, default_path: bool) -> dict:
+    """The checkpoint state; under a protocol with its protocol strain Γ."""
+    st = sim.state()
+    if not default_path:
+        st["protocol_strain"] = float(sim.protocol_strain)
+    return st
+
+
+def _snapshot_clock(snap) -> float:
+    """The protocol clock a snapshot was taken at (its strain for a steady run)."""
+    return float(snap.meta.get("clock", snap.strain)) if isinstance(snap.meta, dict) else float(snap.strain)
+
+
+def _protocol_summary(proto, timeseries: dict, transient: float, integrator: str) -> tuple[dict, dict]:
+    """The steady-state summary over rows whose protocol clock is ≥ ``transient`` (and the
+    mean shear stress, measured under rate control), and the protocol's own results."""
+    if not timeseries:
+        return {"transient": transient, "n_rows": 0}, {}
+    clocked = dict(timeseries, strain=timeseries[proto.clock_column()])
+    summary = steady_state_summary(clocked, transient)
+    keep = np.asarray(clocked["strain"]) >= transient
+    summary["shear_stress"], summary["shear_stress_err"] = (
+        block_average(np.asarray(timeseries["shear_stress"])[keep]) if keep.any() else (float("nan"),) * 2
+    )
+    return summary, proto.analyse(timeseries, transient, integrator)
+
+
+def _resume_protocol(stored_params, proto, path):
+    """The stored protocol when ``proto`` is the same one (its start filled in from the stored
+    one), else ParameterError: a resumed run keeps its protocol."""
+    stored = _protocols.from_description((stored_params or {}).get("protocol"))
+    mine = proto
+    if type(mine) is type(stored):
+        fill = {k: getattr(stored, k) for k in ("start", "start_time") if getattr(mine, k, 0) is None}
+        if fill:
+            from dataclasses import replace
+
+            mine = replace(mine, **fill)
+    a, b = mine.describe(), stored.describe()
+    same = a.keys() == b.keys() and all(
+        a[k] == b[k]
+        or (
+            isinstance(a[k], (int, float))
+            and isinstance(b[k], (int, float))
+            and math.isclose(a[k], b[k], rel_tol=1e-12)
+        )
+        or (isinstance(a[k], list) and isinstance(b[k], list) and np.allclose(a[k], b[k], rtol=1e-12, atol=0))
+        for k in a
+    )
+    if not same:
+        raise ParameterError(
+            f"resume: the checkpoint in {path} was run with protocol {b}, not {a}; pass the same protocol, "
+            "or start afresh (resume=False, or forcespace simulate --fresh)"
+        )
+    return stored
 
 
 def continue_from(snapshot: Snapshot, strain: float, *, stress=None, stretch=None, **kwargs) -> SimulationResult:
@@ -535,8 +653,9 @@ def continue_from(snapshot: Snapshot, strain: float, *, stress=None, stretch=Non
     )
 
 
-def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome):
-    """Write the simulation section through the store (atomic: forcespace.io.open_results)."""
+def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome, protocol=None):
+    """Write the simulation section through the store (atomic: forcespace.io.open_results);
+    ``protocol``: a protocol's results (``simulation/protocol/``)."""
     from . import io, store
 
     with io.open_results(path, "a") as f:
@@ -550,6 +669,8 @@ def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outc
             summary=summary,
             outcome=outcome,
         )
+        if protocol is not None and summary is not None:
+            store.write_protocol(point, protocol)
 
 
 #: Parameters a resumed run must share with its checkpoint (the system and its physics); the

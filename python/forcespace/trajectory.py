@@ -49,6 +49,11 @@ TIMESERIES_UNITS = {
     "solve_residual": "1",
     "stress_error": "1",
     "coulomb_ratio": "1",
+    # under a shear protocol (forcespace.protocols)
+    "protocol_strain": "1",
+    "imposed_stress": "sigma0",
+    "imposed_shear_rate": "F0/(6*pi*eta0*a^2)",
+    "cycle": "1",
 }
 
 #: Quantities averaged in the steady-state summary.
@@ -85,7 +90,9 @@ class SimulationResult:
     ``"wall_limit"`` (``max_wall_s`` reached; resumable) or ``"interrupted"`` (Ctrl-C; everything
     computed so far is kept). ``checkpoint``: the state
     to resume from. ``steps_per_second``, ``wall_time`` (s). ``meta``: ``timings_s`` (wall seconds
-    by :data:`TIMING_PARTS`) and ``symbolic_analyses`` (pattern rebuilds).
+    by :data:`TIMING_PARTS`) and ``symbolic_analyses`` (pattern rebuilds). ``protocol``: under a
+    shear protocol (:mod:`forcespace.protocols`) its ``description`` and its own results
+    (moduli, reversal transients or ramp steps); empty for the default steady shear.
     """
 
     timeseries: dict
@@ -97,6 +104,7 @@ class SimulationResult:
     steps_per_second: float = float("nan")
     wall_time: float = 0.0
     meta: dict = field(default_factory=dict)
+    protocol: dict = field(default_factory=dict)
 
 
 def default_transient(strain: float) -> float:

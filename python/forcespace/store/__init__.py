@@ -8,6 +8,7 @@ module                 group                                   objects
 ``store.snapshot``     ``simulation/snapshots/NNNN``           :class:`forcespace.Snapshot`
 ``store.simulation``   ``<point>/simulation/``                 time series, summary, checkpoint,
                                                                :class:`~forcespace.trajectory.SimulationResult`
+``store.protocol``     ``<point>/simulation/protocol/``        a shear protocol's results (dict)
 ``store.tiling``       ``<point>/tiling/NNNN``, summary        :class:`forcespace.tiling.Tiling`
 ``store.g2``           ``<point>/g2/<name>``, summary          :class:`forcespace.correlation.G2`
 ``store.fit``          ``<point>/fit/<name>``, summary         :class:`forcespace.fitting.Eq18Fit`
@@ -35,6 +36,7 @@ from .g2 import read_g2, read_g2_summary, write_g2, write_g2_summary
 from .migration import migrate
 from .montecarlo import read_epsilon_scans, read_npt, write_epsilon_scan, write_montecarlo, write_npt
 from .potential import read_potential, write_potential
+from .protocol import read_protocol, write_protocol
 from .rheology import read_rheology, write_rheology
 from .simulation import (
     copy_simulation,
@@ -73,6 +75,8 @@ __all__ = [
     "steady_snapshots",
     "write_import",
     "copy_simulation",
+    "write_protocol",
+    "read_protocol",
     "write_tiling",
     "read_tiling",
     "read_tilings",

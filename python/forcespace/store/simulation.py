@@ -20,6 +20,7 @@ import numpy as np
 
 from .. import io
 from ..trajectory import TIMESERIES_UNITS, SimulationResult
+from .protocol import read_protocol
 from .snapshot import list_snapshots, read_snapshot, read_snapshots, write_snapshot
 
 __all__ = [
@@ -81,6 +82,8 @@ def write_simulation(
             "params": dict(params),
         },
     )
+    if "protocol_strain" in checkpoint:  # under a shear protocol (forcespace.protocols)
+        io.write_attrs(c, {"protocol_strain": float(checkpoint["protocol_strain"])})
     io.write_attrs(g, {"outcome": outcome, "params": dict(params)})
     if summary is not None:
         if "summary" in g:
@@ -103,7 +106,9 @@ def read_checkpoint(point: h5py.Group) -> dict | None:
         return None
     c = point["simulation"]["checkpoint"]
     a = io.read_attrs(c)
+    extra = {"protocol_strain": a["protocol_strain"]} if "protocol_strain" in a else {}
     return dict(
+        **extra,
         positions=io.read_array(c, "positions")[0],
         radii=io.read_array(c, "radii")[0],
         lx=a["lx"],
@@ -158,6 +163,7 @@ def read_simulation(point: h5py.Group) -> SimulationResult:
         checkpoint=read_checkpoint(point) or {},
         params=dict(attrs.get("params") or {}),
         steps_per_second=float(summary.get("steps_per_second", float("nan"))),
+        protocol=read_protocol(point),
     )
 
 

@@ -9,8 +9,10 @@
 //! parameter of `Params` is one row of [`ROWS`] (name, units, description, get, set, probe).
 
 use forcespace_cell::Vec2;
+use forcespace_suspension::protocol::{Oscillation, Ramp, Reversal, Steady, Wave};
 use forcespace_suspension::{
-    self as fs, Dashpot, DtRule, Integrator, Outcome, Params, RotationStresslet, SimError, Simulation, State, Stiffness,
+    self as fs, Control, Dashpot, DtRule, Integrator, Outcome, Params, Protocol, RotationStresslet, SimError,
+    Simulation, State, Stiffness,
 };
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
@@ -612,19 +614,99 @@ fn params_from(stress: f64, kwargs: Option<&Bound<'_, PyDict>>) -> Result<Params
     Ok(p)
 }
 
-/// A running stress-controlled simulation (see `forcespace.simulate` for the documented API).
+// ----------------------------------------------------------------------------- protocols
+
+/// The words of a protocol dict's `kind`.
+const PROTOCOL_KINDS: &[&str] = &["stress", "rate", "reversal", "oscillation", "ramp"];
+
+fn item<'py, T: FromPyObjectOwned<'py>>(d: &Bound<'py, PyDict>, kind: &str, key: &str) -> Result<T> {
+    let v = d.get_item(key)?.ok_or_else(|| Error::parameter(format!("protocol {kind:?} needs {key:?}")))?;
+    v.extract::<T>().map_err(|_| {
+        Error::parameter(format!(
+            "protocol {kind:?}: {key} has the wrong type ({})",
+            v.repr().map(|r| r.to_string()).unwrap_or_default()
+        ))
+    })
+}
+
+fn word<'a>(d: &Bound<'_, PyDict>, kind: &str, key: &str, choices: &[&'a str]) -> Result<&'a str> {
+    let t: String = item(d, kind, key)?;
+    choices.iter().find(|c| **c == t).copied().ok_or_else(|| {
+        Error::parameter(format!("protocol {kind:?}: {key} must be one of {}, got {t:?}", choices.join(", ")))
+    })
+}
+
+/// The engine's protocol from the dict `forcespace.protocols` builds (`kind` and the fields
+/// of the protocol's struct: rust/suspension/src/protocol/). Unknown keys are refused.
+fn protocol_from(d: &Bound<'_, PyDict>) -> Result<Protocol> {
+    let kind = word(d, "protocol", "kind", PROTOCOL_KINDS)?;
+    let allowed: &[&str] = match kind {
+        "stress" => &["kind", "stress"],
+        "rate" => &["kind", "shear_rate"],
+        "reversal" => &["kind", "control", "value", "at", "dense_every", "dense_window"],
+        "oscillation" => &["kind", "wave", "amplitude", "omega", "start_time", "steps_per_cycle"],
+        _ => &["kind", "stresses", "hold", "start"],
+    };
+    for key in d.keys() {
+        let k: String = key.extract()?;
+        if !allowed.contains(&k.as_str()) {
+            return Err(Error::parameter(format!(
+                "protocol {kind:?}: unknown key {k:?}; allowed: {}",
+                allowed.join(", ")
+            )));
+        }
+    }
+    Ok(match kind {
+        "stress" => Protocol::Steady(Steady { control: Control::Stress(item(d, kind, "stress")?) }),
+        "rate" => Protocol::Steady(Steady { control: Control::Rate(item(d, kind, "shear_rate")?) }),
+        "reversal" => {
+            let value: f64 = item(d, kind, "value")?;
+            let control = match word(d, kind, "control", &["stress", "rate"])? {
+                "stress" => Control::Stress(value),
+                _ => Control::Rate(value),
+            };
+            Protocol::Reversal(Reversal {
+                control,
+                at: item(d, kind, "at")?,
+                dense_every: item(d, kind, "dense_every")?,
+                dense_window: item(d, kind, "dense_window")?,
+            })
+        }
+        "oscillation" => Protocol::Oscillation(Oscillation {
+            wave: match word(d, kind, "wave", &["strain", "stress"])? {
+                "strain" => Wave::Strain,
+                _ => Wave::Stress,
+            },
+            amplitude: item(d, kind, "amplitude")?,
+            omega: item(d, kind, "omega")?,
+            start_time: item(d, kind, "start_time")?,
+            steps_per_cycle: item(d, kind, "steps_per_cycle")?,
+        }),
+        _ => Protocol::Ramp(Ramp {
+            stresses: item(d, kind, "stresses")?,
+            hold: item(d, kind, "hold")?,
+            start: item(d, kind, "start")?,
+        }),
+    })
+}
+
+/// A running simulation (see `forcespace.simulate` for the documented API): steady shear at
+/// the imposed `stress`, or the shear `protocol` (a dict of `forcespace.protocols`).
 ///
 /// Keywords after the state are those of [`simulator_parameters`] (their defaults: the engine's).
 #[pyclass(name = "Suspension", module = "forcespace._core")]
 pub struct PySuspension {
     inner: Simulation,
+    /// Whether a protocol was given: the records then carry its columns.
+    protocol: bool,
 }
 
 #[pymethods]
 impl PySuspension {
     #[new]
     #[pyo3(signature = (stress, positions, radii, lx, ly, *, strain = 0.0, time = 0.0, step = 0, kn = None,
-        contact_pairs = None, contact_stretch = None, record_every = None, next_record = None, **params))]
+        contact_pairs = None, contact_stretch = None, record_every = None, next_record = None, protocol = None,
+        protocol_strain = None, **params))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         stress: f64,
@@ -640,6 +722,8 @@ impl PySuspension {
         contact_stretch: Option<PyReadonlyArray2<'_, f64>>,
         record_every: Option<f64>,
         next_record: Option<f64>,
+        protocol: Option<&Bound<'_, PyDict>>,
+        protocol_strain: Option<f64>,
         params: Option<&Bound<'_, PyDict>>,
     ) -> Result<Self> {
         let p = params_from(stress, params)?;
@@ -665,14 +749,20 @@ impl PySuspension {
         let kn0 = kn.unwrap_or_else(|| fs::initial_kn(&p));
         let st = State { lx, ly, strain, time, step, positions: pos, radii: rad, kn: kn0, contacts };
         let mut inner = Simulation::new(p, st, record_every.unwrap_or(RECORD_EVERY))?;
+        if let Some(d) = protocol {
+            inner.set_protocol(protocol_from(d)?, protocol_strain)?;
+        } else if protocol_strain.is_some() {
+            return Err(Error::parameter("protocol_strain needs a protocol"));
+        }
         if let Some(next) = next_record {
             inner.set_next_record(next)?;
         }
-        Ok(PySuspension { inner })
+        Ok(PySuspension { inner, protocol: protocol.is_some() })
     }
 
-    /// Steps (GIL released) until strain ≥ target, `max_steps` steps, jamming or a stall;
-    /// returns "reached", "steps", "jammed" or "stalled".
+    /// Steps (GIL released) until the protocol's clock (the strain of a steady run, the
+    /// protocol strain Γ, or cycles of an oscillation) ≥ target, `max_steps` steps, jamming or
+    /// a stall; returns "reached", "steps", "jammed" or "stalled".
     fn advance(&mut self, py: Python<'_>, target: f64, max_steps: u64) -> Result<&'static str> {
         let sim = &mut self.inner;
         let out = py.detach(|| sim.advance(target, max_steps))?;
@@ -716,6 +806,17 @@ impl PySuspension {
         col!("solve_residual", |r| r.residual);
         col!("stress_error", |r| r.stress_error);
         col!("coulomb_ratio", |r| r.coulomb);
+        if self.protocol {
+            col!("protocol_strain", |r| r.protocol_strain);
+            if self.inner.protocol().imposes_stress() {
+                col!("imposed_stress", |r| r.imposed);
+            } else {
+                col!("imposed_shear_rate", |r| r.imposed);
+            }
+            if let Protocol::Oscillation(_) = self.inner.protocol() {
+                col!("cycle", |r| r.clock);
+            }
+        }
         Ok(d)
     }
 
@@ -803,10 +904,22 @@ impl PySuspension {
         Ok(self.inner.set_stretch_from_forces(&v, gdot, &forces)?)
     }
 
-    /// Accumulated strain.
+    /// Accumulated strain (the Lees–Edwards cell's, signed).
     #[getter]
     fn strain(&self) -> f64 {
         self.inner.state().strain
+    }
+
+    /// Protocol strain Γ (strain along the imposed direction; = strain for a steady run).
+    #[getter]
+    fn protocol_strain(&self) -> f64 {
+        self.inner.protocol_strain()
+    }
+
+    /// The protocol's clock: what `advance` counts to (strain, Γ or cycles).
+    #[getter]
+    fn clock(&self) -> f64 {
+        self.inner.clock()
     }
 
     /// Wall seconds in (pair search + symbolic, assembly, factorization, solves, the rest), and

@@ -1,0 +1,570 @@
+"""Shear protocols (issue 15): what a run imposes — a stress or a shear rate — and how, and the
+analysis of what each records. Pass one to :func:`forcespace.simulate` as ``protocol=``:
+
+* :class:`RateControl` — steady shear at an imposed γ̇ (LF_DEM's ``-r``); the stress is measured
+  and shear jamming shows as a diverging stress (outcome ``"jammed"`` once η_r = σ_xy/γ̇ stays
+  above ``jam_eta`` for ``jam_steps`` steps).
+* :class:`Reversal` — steady shear (rate or stress control) reversed at given strains; the
+  transient after each reversal is recorded densely; :func:`reversal_transients`.
+* :class:`Oscillation` — strain- or stress-controlled oscillatory shear; :func:`oscillation_moduli`
+  gives G′, G″ from the first harmonic, the higher harmonics and the Lissajous data.
+* :class:`Ramp` — stress steps up (and down), each held for a given strain; :func:`ramp_steps`
+  gives the flow curve of each branch (the hysteresis).
+* :class:`StressControl` — the default (what ``simulate`` does without a protocol).
+
+**Strain.** The Lees–Edwards cell's strain γ (the time series' ``strain``) is the signed
+deformation: it goes back after a reversal and oscillates under oscillatory shear. Schedules
+(reversal strains, ramp steps), records, snapshots, checkpoints, ``transient`` and the end of the
+run count the **protocol strain** Γ = ∫ d(t) γ̇ dt, the strain along the imposed direction
+d = ±1 (column ``protocol_strain``): it keeps growing through a reversal, and equals γ for a
+steady run. Oscillatory shear counts **cycles** ω(t − t0)/2π instead (column ``cycle``).
+
+Units: stresses in σ0, rates and ω in F0/(6πη0a²), time in 6πη0a²/F0, moduli in σ0 (per unit
+strain), viscosities in η0. Protocol objects are frozen dataclasses validated on construction;
+``describe()`` is what the results file stores (``params["protocol"]``) and
+:func:`from_description` reads it back. This module computes and never opens files.
+
+Length: about 520 lines — the five protocols and the three analyses share the descriptions,
+the checks and the clock conventions above; split they would each repeat them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .averages import block_average, mean_error
+from .errors import ParameterError
+
+__all__ = [
+    "StressControl",
+    "RateControl",
+    "Reversal",
+    "Oscillation",
+    "Ramp",
+    "PROTOCOL_KINDS",
+    "from_description",
+    "parse_protocol",
+    "oscillation_moduli",
+    "reversal_transients",
+    "ramp_steps",
+    "harmonic",
+]
+
+#: The ``kind`` of every protocol's description.
+PROTOCOL_KINDS = ("stress", "rate", "reversal", "oscillation", "ramp")
+
+
+def _num(name, value, ok, allowed) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number ({allowed}), got {value!r}") from None
+    if not math.isfinite(v) or not ok(v):
+        raise ParameterError(f"{name} = {value!r} is out of range: {allowed}")
+    return v
+
+
+class _Protocol:
+    kind = ""
+
+    def describe(self) -> dict:
+        """The protocol as stored in the results file: ``kind`` and every parameter."""
+        d = {"kind": self.kind}
+        for k in self.__dataclass_fields__:
+            v = getattr(self, k)
+            d[k] = list(v) if isinstance(v, tuple) else v
+        return d
+
+    def end(self, strain: float) -> float:
+        """The clock value the run ends at, for ``simulate(strain=...)``."""
+        return strain
+
+    def resolved(self, start_time: float, start_strain: float):
+        """This protocol with the run's start (time of phase zero, start of a ramp) filled in
+        where it was left None (what is stored, so a resumed run keeps it)."""
+        return self
+
+    def default_transient(self, end: float) -> float:
+        """The clock left out of the summary when ``transient`` is not given."""
+        from .trajectory import default_transient
+
+        return default_transient(end)
+
+    def clock_column(self) -> str:
+        """The time-series column of the protocol's clock."""
+        return "protocol_strain"
+
+    def default_record_every(self):
+        """Clock between rows when ``record_every`` is not given (None: the engine's)."""
+        return None
+
+    def engine(self, *, stress: float) -> dict | None:
+        """The dict ``forcespace._core.Suspension(protocol=...)`` takes (None: the default path);
+        call it on a :meth:`resolved` protocol."""
+        raise NotImplementedError
+
+    def analyse(self, timeseries: dict, transient: float, integrator: str = "euler") -> dict:
+        """Protocol-specific results from the time series ({} if none); ``integrator``: the
+        run's (``"euler"`` or ``"pc"``)."""
+        return {}
+
+
+@dataclass(frozen=True)
+class StressControl(_Protocol):
+    """Steady shear at the imposed stress of :func:`forcespace.simulate` (the default). The run
+    takes exactly the path it takes without a protocol (bitwise)."""
+
+    kind = "stress"
+
+    def engine(self, *, stress):
+        return None
+
+
+@dataclass(frozen=True)
+class RateControl(_Protocol):
+    """Steady shear at imposed rate ``shear_rate`` γ̇ (F0/(6πη0a²), > 0). The ``stress`` of
+    :func:`forcespace.simulate` is then only nominal: it names the results-file point and sets
+    the defaults derived from it (the starting k_n, 1000·max(σ, 1))."""
+
+    shear_rate: float
+    kind = "rate"
+
+    def __post_init__(self):
+        _num("shear_rate", self.shear_rate, lambda v: v > 0, "shear_rate > 0 (F0/(6*pi*eta0*a^2))")
+
+    def engine(self, *, stress):
+        return {"kind": "rate", "shear_rate": float(self.shear_rate)}
+
+
+@dataclass(frozen=True)
+class Reversal(_Protocol):
+    """Steady shear reversed at protocol strains ``at`` (Γ, increasing; counted like
+    ``simulate``'s ``strain``, from the run's start strain). ``control``: ``"rate"`` (imposed
+    ``shear_rate``) or ``"stress"`` (the ``stress`` of :func:`forcespace.simulate`, or
+    ``value``). Rows every ``dense_every`` of Γ for ``dense_window`` after each reversal (and at
+    the reversal), every ``record_every`` elsewhere."""
+
+    at: tuple = ()
+    control: str = "rate"
+    shear_rate: float | None = None
+    stress: float | None = None
+    dense_every: float = 0.002
+    dense_window: float = 1.0
+    kind = "reversal"
+
+    def __post_init__(self):
+        try:
+            at = tuple(float(x) for x in np.atleast_1d(self.at))
+        except (TypeError, ValueError):
+            raise ParameterError(f"at must be a list of strains, got {self.at!r}") from None
+        if not at or any(not math.isfinite(x) or x <= 0 for x in at) or any(b <= a for a, b in zip(at, at[1:])):
+            raise ParameterError(f"at = {self.at!r}: reversal strains must be increasing, finite and > 0")
+        object.__setattr__(self, "at", at)
+        if self.control not in ("rate", "stress"):
+            raise ParameterError(f"control must be 'rate' or 'stress', got {self.control!r}")
+        if self.control == "rate":
+            if self.shear_rate is None:
+                raise ParameterError("Reversal(control='rate') needs shear_rate")
+            _num("shear_rate", self.shear_rate, lambda v: v > 0, "shear_rate > 0")
+        elif self.shear_rate is not None:
+            raise ParameterError("Reversal(control='stress') takes stress, not shear_rate")
+        if self.stress is not None:
+            if self.control != "stress":
+                raise ParameterError("Reversal(control='rate') takes shear_rate, not stress")
+            _num("stress", self.stress, lambda v: v > 0, "stress > 0 (sigma0)")
+        _num("dense_every", self.dense_every, lambda v: v > 0, "dense_every > 0")
+        _num("dense_window", self.dense_window, lambda v: v >= 0, "dense_window >= 0")
+
+    def engine(self, *, stress):
+        value = self.shear_rate if self.control == "rate" else (self.stress if self.stress is not None else stress)
+        return {
+            "kind": "reversal",
+            "control": self.control,
+            "value": float(value),
+            "at": [float(x) for x in self.at],
+            "dense_every": float(self.dense_every),
+            "dense_window": float(self.dense_window),
+        }
+
+    def analyse(self, timeseries, transient, integrator="euler"):
+        return {"reversals": reversal_transients(timeseries, self.at)}
+
+
+@dataclass(frozen=True)
+class Oscillation(_Protocol):
+    """Oscillatory shear: ``wave="strain"``: γ(t) − γ(t0) = ``amplitude``·sin ω(t − t0) (imposed
+    through the rate γ0ω cos ω(t − t0)); ``wave="stress"``: σ(t) = ``amplitude``·sin ω(t − t0)
+    (σ0). ``omega`` ω in F0/(6πη0a²); ``cycles`` to run (the run's end; ``simulate``'s ``strain``
+    is not used); ``points_per_cycle`` rows per cycle; every cycle resolved by at least
+    ``steps_per_cycle`` steps; the first ``transient_cycles`` are left out of the moduli.
+    ``start_time``: time of phase zero (None: the run's start). Snapshots, checkpoints and
+    ``transient`` count cycles, from 0 at ``start_time``."""
+
+    amplitude: float = 0.1
+    omega: float = 1.0
+    cycles: float = 5.0
+    wave: str = "strain"
+    points_per_cycle: int = 200
+    steps_per_cycle: float = 1000.0
+    transient_cycles: float = 1.0
+    start_time: float | None = None
+    kind = "oscillation"
+
+    def __post_init__(self):
+        if self.wave not in ("strain", "stress"):
+            raise ParameterError(f"wave must be 'strain' or 'stress', got {self.wave!r}")
+        _num("amplitude", self.amplitude, lambda v: v > 0, "amplitude > 0")
+        _num("omega", self.omega, lambda v: v > 0, "omega > 0 (F0/(6*pi*eta0*a^2))")
+        _num("cycles", self.cycles, lambda v: v > 0, "cycles > 0")
+        _num("points_per_cycle", self.points_per_cycle, lambda v: v >= 8 and v == int(v), "an integer >= 8")
+        _num(
+            "steps_per_cycle",
+            self.steps_per_cycle,
+            lambda v: v >= self.points_per_cycle,
+            "steps_per_cycle >= points_per_cycle",
+        )
+        _num(
+            "transient_cycles", self.transient_cycles, lambda v: 0 <= v < self.cycles, "0 <= transient_cycles < cycles"
+        )
+
+    def end(self, strain):
+        # half a row past the last cycle: its closing row is recorded too
+        return float(self.cycles) + 0.5 / int(self.points_per_cycle)
+
+    def resolved(self, start_time, start_strain):
+        return self if self.start_time is not None else replace(self, start_time=float(start_time))
+
+    def clock_column(self):
+        return "cycle"
+
+    def default_transient(self, end):
+        return float(self.transient_cycles)
+
+    def default_record_every(self):
+        return 1.0 / int(self.points_per_cycle)
+
+    def engine(self, *, stress):
+        return {
+            "kind": "oscillation",
+            "wave": self.wave,
+            "amplitude": float(self.amplitude),
+            "omega": float(self.omega),
+            "start_time": float(self.start_time),
+            "steps_per_cycle": float(self.steps_per_cycle),
+        }
+
+    def analyse(self, timeseries, transient, integrator="euler"):
+        return oscillation_moduli(
+            timeseries, self.omega, transient_cycles=max(transient, self.transient_cycles), euler=integrator == "euler"
+        )
+
+
+@dataclass(frozen=True)
+class Ramp(_Protocol):
+    """Stress steps ``stresses`` (σ0, > 0), each held for ``hold`` of protocol strain; with
+    ``down=True`` the ramp comes back down through the same stresses (σ_1 … σ_n … σ_1, the peak
+    once). The run's end is the ramp's (``simulate``'s ``strain`` is not used). Each step's
+    first ``discard`` fraction is left out of its means (:func:`ramp_steps`). ``start``: the
+    protocol strain the first step starts at (None: the run's start)."""
+
+    stresses: tuple = ()
+    hold: float = 2.0
+    down: bool = True
+    discard: float = 0.5
+    start: float | None = None
+    kind = "ramp"
+
+    def __post_init__(self):
+        try:
+            s = tuple(float(x) for x in np.atleast_1d(self.stresses))
+        except (TypeError, ValueError):
+            raise ParameterError(f"stresses must be a list of stresses, got {self.stresses!r}") from None
+        if not s or any(not math.isfinite(x) or x <= 0 for x in s):
+            raise ParameterError(f"stresses = {self.stresses!r}: at least one, each finite and > 0 (sigma0)")
+        object.__setattr__(self, "stresses", s)
+        _num("hold", self.hold, lambda v: v > 0, "hold > 0 (strain)")
+        _num("discard", self.discard, lambda v: 0 <= v < 1, "0 <= discard < 1")
+
+    def sequence(self) -> tuple:
+        """The stresses in the order they are imposed."""
+        return self.stresses + (self.stresses[-2::-1] if self.down else ())
+
+    def end(self, strain):
+        return (self.start or 0.0) + self.hold * len(self.sequence())
+
+    def resolved(self, start_time, start_strain):
+        return self if self.start is not None else replace(self, start=float(start_strain))
+
+    def engine(self, *, stress):
+        return {"kind": "ramp", "stresses": list(self.sequence()), "hold": float(self.hold), "start": float(self.start)}
+
+    def analyse(self, timeseries, transient, integrator="euler"):
+        return {"steps": ramp_steps(timeseries, self.sequence(), self.hold, self.start or 0.0, self.discard)}
+
+
+_CLASSES = {
+    "stress": StressControl,
+    "rate": RateControl,
+    "reversal": Reversal,
+    "oscillation": Oscillation,
+    "ramp": Ramp,
+}
+
+
+def from_description(d: dict | None):
+    """The protocol object of a stored description (None or {}: :class:`StressControl`)."""
+    if not d:
+        return StressControl()
+    d = dict(d)
+    kind = d.pop("kind", None)
+    if kind not in _CLASSES:
+        raise ParameterError(f"unknown protocol kind {kind!r}; known: {', '.join(PROTOCOL_KINDS)}")
+    cls = _CLASSES[kind]
+    try:
+        return cls(**{k: v for k, v in d.items() if k in cls.__dataclass_fields__})
+    except TypeError as e:
+        raise ParameterError(f"protocol {kind!r}: {e}") from None
+
+
+def _floats(text: str) -> list[float]:
+    try:
+        return [float(x) for x in text.replace(",", " ").split()]
+    except ValueError:
+        raise ParameterError(f"expected numbers separated by commas, got {text!r}") from None
+
+
+def parse_protocol(
+    kind: str | None,
+    *,
+    shear_rate=None,
+    reverse_at=None,
+    control=None,
+    amplitude=None,
+    omega=None,
+    cycles=None,
+    wave=None,
+    ramp=None,
+    hold=None,
+    up_only=False,
+):
+    """The protocol of the command line's options (``forcespace simulate --protocol KIND``)."""
+    if kind in (None, "stress"):
+        return StressControl()
+    if kind == "rate":
+        if shear_rate is None:
+            raise ParameterError("--protocol rate needs --shear-rate")
+        return RateControl(shear_rate)
+    if kind == "reversal":
+        if not reverse_at:
+            raise ParameterError("--protocol reversal needs --reverse-at STRAINS")
+        ctl = control or ("rate" if shear_rate is not None else "stress")
+        return Reversal(at=tuple(_floats(reverse_at)), control=ctl, shear_rate=shear_rate)
+    if kind == "oscillation":
+        kw = {
+            k: v for k, v in dict(amplitude=amplitude, omega=omega, cycles=cycles, wave=wave).items() if v is not None
+        }
+        return Oscillation(**kw)
+    if kind == "ramp":
+        if not ramp:
+            raise ParameterError("--protocol ramp needs --ramp STRESSES")
+        kw = {"hold": hold} if hold is not None else {}
+        return Ramp(stresses=tuple(_floats(ramp)), down=not up_only, **kw)
+    raise ParameterError(f"unknown protocol {kind!r}; known: {', '.join(PROTOCOL_KINDS)}")
+
+
+# --------------------------------------------------------------------------------------------
+# analysis
+# --------------------------------------------------------------------------------------------
+
+
+def harmonic(t, x, omega: float, k: int = 1) -> complex:
+    """Complex amplitude of the k-th harmonic of ``x(t)`` over whole cycles: ĉ_k = i (2/T) ∫ x
+    e^{−ikωt} dt (trapezoidal on the given, not necessarily uniform, times), so that x = A sin(kωt
+    + φ) gives ĉ_k = A e^{iφ}. ``t`` should span whole cycles."""
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    w = x * np.exp(-1j * k * omega * t)
+    integral = np.sum(0.5 * (w[1:] + w[:-1]) * np.diff(t))
+    return complex(1j * 2.0 * integral / (t[-1] - t[0]))
+
+
+def oscillation_moduli(
+    timeseries: dict, omega: float, *, transient_cycles: float = 1.0, harmonics: int = 7, euler: bool = True
+) -> dict:
+    """G′, G″ and the higher harmonics of an oscillatory run's records, one value per whole cycle
+    after ``transient_cycles``: G* = ĉ_1(σ_xy)/ĉ_1(γ) (:func:`harmonic`), G′ = Re G*,
+    G″ = Im G* (σ0; with γ = γ0 sin ωt, σ = γ0 (G′ sin ωt + G″ cos ωt)); η′ = G″/ω (η0); the
+    harmonics |ĉ_k(σ)|/|ĉ_1(σ)| for k = 2 … ``harmonics``. Means and standard errors over the
+    cycles. γ is the cell's strain as integrated (what deformed the suspension); a row holds the
+    state at the start of its step, and under Euler (``euler``) the strain at the row's time to
+    second order is γ + γ̇ dt/2 (the left Riemann sum's half-step bias, which would otherwise
+    shift the phase by ω dt/2 and give G′ ≈ −G″ ω dt/2 for a purely viscous suspension). Each
+    cycle's window runs from phase m to m + 1 exactly (values interpolated linearly at both
+    ends).
+
+    Returns ``{"cycles": table (cycle, G_prime, G_double_prime, strain_amplitude,
+    stress_amplitude, I2/I1 …), "lissajous": table of the last whole cycle (cycle phase, strain
+    about its mean, shear_rate, shear_stress), and the means: G_prime, G_prime_err,
+    G_double_prime, G_double_prime_err, eta_prime, eta_prime_err, tan_delta, I<k>_I1 (+ _err),
+    strain_amplitude, stress_amplitude, omega, n_cycles}``.
+    """
+    c = np.asarray(timeseries["cycle"], dtype=float)
+    t = np.asarray(timeseries["time"], dtype=float)
+    gam = np.asarray(timeseries["strain"], dtype=float)
+    if euler:
+        gam = gam + 0.5 * np.asarray(timeseries["shear_rate"], dtype=float) * np.asarray(timeseries["dt"], dtype=float)
+    sig = np.asarray(timeseries["shear_stress"], dtype=float)
+    first = int(math.ceil(transient_cycles - 1e-9))
+    last = int(math.floor(c[-1])) if c.size else 0
+    rows: dict[str, list] = {
+        "cycle": [],
+        "G_prime": [],
+        "G_double_prime": [],
+        "strain_amplitude": [],
+        "stress_amplitude": [],
+    }
+    for k in range(2, harmonics + 1):
+        rows[f"I{k}_I1"] = []
+    for m in range(first, last):
+        inner = np.nonzero((c > m) & (c < m + 1))[0]
+        if inner.size < 8 or c[0] > m or c[-1] < m + 1:
+            continue
+        # the window [m, m + 1] exactly: the inner rows and values interpolated at both ends
+        tt = np.r_[np.interp(m, c, t), t[inner], np.interp(m + 1, c, t)]
+
+        def cut(x):
+            return np.r_[np.interp(m, c, x), x[inner], np.interp(m + 1, c, x)]  # noqa: B023
+
+        g1 = harmonic(tt, cut(gam), omega)
+        s_h = [harmonic(tt, cut(sig), omega, k) for k in range(1, harmonics + 1)]
+        gs = s_h[0] / g1
+        rows["cycle"].append(float(m))
+        rows["G_prime"].append(gs.real)
+        rows["G_double_prime"].append(gs.imag)
+        rows["strain_amplitude"].append(abs(g1))
+        rows["stress_amplitude"].append(abs(s_h[0]))
+        for k in range(2, harmonics + 1):
+            rows[f"I{k}_I1"].append(abs(s_h[k - 1]) / abs(s_h[0]))
+    table = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
+    out: dict = {"cycles": table, "omega": float(omega), "n_cycles": int(table["cycle"].size)}
+    for k in rows:
+        if k == "cycle":
+            continue
+        m, e = mean_error(table[k]) if table[k].size else (float("nan"), float("nan"))
+        out[k], out[k + "_err"] = m, e
+    out["eta_prime"] = out["G_double_prime"] / omega
+    out["eta_prime_err"] = out["G_double_prime_err"] / omega
+    out["tan_delta"] = out["G_double_prime"] / out["G_prime"] if out["G_prime"] != 0 else float("inf")
+    if table["cycle"].size:
+        m = int(table["cycle"][-1])
+        sel = (c >= m - 1e-9) & (c <= m + 1 + 1e-9)
+        out["lissajous"] = {
+            "phase": c[sel] - m,
+            "strain": gam[sel] - np.mean(gam[sel]),
+            "shear_rate": np.asarray(timeseries["shear_rate"], dtype=float)[sel],
+            "shear_stress": sig[sel],
+        }
+    return out
+
+
+def reversal_transients(timeseries: dict, at, *, before: float = 1.0, settle: float = 0.5) -> dict:
+    """One row per reversal at protocol strain Γ_r (``at``): the viscosity |σ_xy/γ̇| before it
+    (mean ± block error over the ``before`` strain preceding it), right after it (the first
+    recorded row, and the minimum of the rows within 0.2 strain), its value once recovered
+    (mean over the last ``settle`` of strain before the next reversal or the end), the
+    recovery strain (the first Γ − Γ_r at which the viscosity, smoothed over 0.05 strain,
+    is back within 10% of that recovered value), and the signs of σ_xy and γ̇ before and after.
+    Columns: reversal, protocol_strain, viscosity_before (+_err), viscosity_first_after,
+    viscosity_min_after, strain_of_min, viscosity_recovered (+_err), recovery_strain,
+    sign_stress_before, sign_stress_after, sign_rate_before, sign_rate_after."""
+    g = np.asarray(timeseries["protocol_strain"], dtype=float)
+    eta = np.abs(np.asarray(timeseries["viscosity"], dtype=float))
+    sxy = np.asarray(timeseries["shear_stress"], dtype=float)
+    gd = np.asarray(timeseries["shear_rate"], dtype=float)
+    at = [float(x) for x in at]
+    ends = at[1:] + [float(g[-1]) + 1e-12 if g.size else 0.0]
+    cols = (
+        "reversal",
+        "protocol_strain",
+        "viscosity_before",
+        "viscosity_before_err",
+        "viscosity_first_after",
+        "viscosity_min_after",
+        "strain_of_min",
+        "viscosity_recovered",
+        "viscosity_recovered_err",
+        "recovery_strain",
+        "sign_stress_before",
+        "sign_stress_after",
+        "sign_rate_before",
+        "sign_rate_after",
+    )
+    rows: dict[str, list] = {k: [] for k in cols}
+    for k, (gr, ge) in enumerate(zip(at, ends)):
+        pre = (g >= gr - before) & (g < gr)
+        post = np.nonzero((g >= gr) & (g < ge))[0]
+        if not pre.any() or post.size < 2:
+            continue
+        grr = g[post[0]]  # the reversal happens at the first step at or past Γ_r
+        b, be = block_average(eta[pre])
+        near = post[g[post] - grr <= 0.2]
+        kmin = near[np.argmin(eta[near])]
+        late = post[g[post] >= ge - settle]
+        rec, rec_e = block_average(eta[late]) if late.size else (float("nan"), float("nan"))
+        smooth = np.array([eta[post][(g[post] >= x - 0.025) & (g[post] <= x + 0.025)].mean() for x in g[post]])
+        back = np.nonzero((np.abs(smooth - rec) <= 0.1 * rec) & (g[post] >= g[kmin]))[0]
+        mid = lambda sel: float(np.sign(np.median(sel)))  # noqa: E731
+        after = post[g[post] - grr <= 0.2]
+        vals = dict(
+            reversal=k,
+            protocol_strain=grr,
+            viscosity_before=b,
+            viscosity_before_err=be,
+            viscosity_first_after=eta[post[0]],
+            viscosity_min_after=eta[kmin],
+            strain_of_min=g[kmin] - grr,
+            viscosity_recovered=rec,
+            viscosity_recovered_err=rec_e,
+            recovery_strain=float(g[post][back[0]] - grr) if back.size else float("nan"),
+            sign_stress_before=mid(sxy[pre]),
+            sign_stress_after=mid(sxy[after]),
+            sign_rate_before=mid(gd[pre]),
+            sign_rate_after=mid(gd[after]),
+        )
+        for c_ in cols:
+            rows[c_].append(float(vals[c_]))
+    return {k: np.asarray(v, dtype=float) for k, v in rows.items()}
+
+
+#: Quantities averaged per ramp step (time-series columns).
+RAMP_KEYS = ("shear_rate", "viscosity", "mu", "particle_pressure", "N1", "contact_number")
+
+
+def ramp_steps(timeseries: dict, stresses, hold: float, start: float = 0.0, discard: float = 0.5) -> dict:
+    """One row per ramp step: its stress, branch (+1 up, −1 down, 0 the peak), and the means ±
+    block errors of :data:`RAMP_KEYS` over the step's rows after its first ``discard`` fraction.
+    The viscosity is σ/⟨γ̇⟩_time of the step (σ times the step's elapsed time over its strain;
+    the rows are evenly spaced in strain, so the row mean of σ/γ̇ is the same number), as a
+    stress-controlled rheometer measures it. Columns: step, branch, stress, rows, and
+    ``<key>``, ``<key>_err``."""
+    g = np.asarray(timeseries["protocol_strain"], dtype=float)
+    stresses = [float(s) for s in stresses]
+    peak = int(np.argmax(stresses))
+    rows: dict[str, list] = {"step": [], "branch": [], "stress": [], "rows": []}
+    for k in RAMP_KEYS:
+        rows[k], rows[k + "_err"] = [], []
+    for i, s in enumerate(stresses):
+        lo = start + i * hold
+        sel = (g >= lo + discard * hold) & (g < lo + hold)
+        rows["step"].append(i)
+        rows["branch"].append(0 if i == peak else (1 if i < peak else -1))
+        rows["stress"].append(s)
+        rows["rows"].append(int(sel.sum()))
+        for k in RAMP_KEYS:
+            m, e = block_average(np.asarray(timeseries[k], dtype=float)[sel]) if sel.any() else (float("nan"),) * 2
+            rows[k].append(m)
+            rows[k + "_err"].append(e)
+    return {k: np.asarray(v, dtype=float) for k, v in rows.items()}
