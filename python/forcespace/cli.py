@@ -329,6 +329,62 @@ def _simulate_arguments() -> list:
         ),
         arg("--checkpoint-every", type=float, default=1.0, help="strain between checkpoints (default 1)"),
         arg("--quiet", action="store_true", help="no progress bar"),
+        *_protocol_arguments(),
+    ]
+
+
+def _protocol_arguments() -> list:
+    """The shear-protocol options of ``simulate`` (forcespace.protocols; docs/simulator.md)."""
+    return [
+        arg(
+            "--protocol",
+            choices=["stress", "rate", "reversal", "oscillation", "ramp"],
+            default="stress",
+            help="shear protocol: steady imposed stress (default), imposed shear rate, reversals, oscillatory "
+            "shear, stress ramp; strains, snapshots, checkpoints and the transient then count the protocol "
+            "strain (strain along the imposed direction) or, for oscillations, cycles",
+        ),
+        arg(
+            "--shear-rate",
+            type=float,
+            default=None,
+            help="imposed shear rate, F0/(6 pi eta0 a^2) (--protocol rate, or reversal under rate control); "
+            "--stress is then nominal (the point's name and the k_n default)",
+        ),
+        arg(
+            "--reverse-at",
+            default=None,
+            metavar="STRAINS",
+            help="reversal strains, comma-separated protocol strains (--protocol reversal)",
+        ),
+        arg(
+            "--control",
+            choices=["rate", "stress"],
+            default=None,
+            help="reversal under rate or stress control (default: rate if --shear-rate is given)",
+        ),
+        arg(
+            "--wave",
+            choices=["strain", "stress"],
+            default=None,
+            help="oscillation: strain- (default) or stress-controlled",
+        ),
+        arg(
+            "--amplitude",
+            type=float,
+            default=None,
+            help="oscillation amplitude: strain, or stress in sigma0 (default 0.1)",
+        ),
+        arg("--omega", type=float, default=None, help="oscillation angular frequency, F0/(6 pi eta0 a^2) (default 1)"),
+        arg("--cycles", type=float, default=None, help="oscillation cycles to run (default 5; --strain is not used)"),
+        arg(
+            "--ramp",
+            default=None,
+            metavar="STRESSES",
+            help="ramp stresses in sigma0, comma-separated (--protocol ramp)",
+        ),
+        arg("--hold", type=float, default=None, help="ramp: protocol strain each step is held for (default 2)"),
+        arg("--up-only", action="store_true", help="ramp: only up (default: up and back down)"),
     ]
 
 
@@ -363,8 +419,26 @@ def _from_snapshot(path, index: int, point):
     arguments=_simulate_arguments(),
 )
 def _simulate(args) -> int:
+    from .protocols import parse_protocol
     from .simulate import continue_from, simulate
 
+    protocol = parse_protocol(
+        args.protocol,
+        shear_rate=args.shear_rate,
+        reverse_at=args.reverse_at,
+        control=args.control,
+        amplitude=args.amplitude,
+        omega=args.omega,
+        cycles=args.cycles,
+        wave=args.wave,
+        ramp=args.ramp,
+        hold=args.hold,
+        up_only=args.up_only,
+    )
+    if args.stress is None and args.protocol == "ramp":
+        args.stress = max(protocol.stresses)  # the point is named by the ramp's largest stress
+    if args.stress is None and args.protocol == "oscillation" and protocol.wave == "stress":
+        args.stress = protocol.amplitude
     common = dict(
         results=args.out,
         resume=not args.fresh and os.path.exists(args.out),
@@ -384,6 +458,7 @@ def _simulate(args) -> int:
         threads=args.threads,
         min_shear_rate=args.min_shear_rate,
         max_wall_s=args.max_wall_s,
+        protocol=None if args.protocol == "stress" else protocol,
     )
     if args.from_file is not None:
         if args.phi is not None:
@@ -397,7 +472,10 @@ def _simulate(args) -> int:
         args.phi, args.stress, args.n = r.params["phi"], r.params["stress"], r.params["n"]
     else:
         if args.phi is None or args.stress is None:
-            raise CommandError("--phi and --stress are required (unless --from FILE)")
+            raise CommandError(
+                "--phi and --stress are required (unless --from FILE; under rate control --stress is the "
+                "nominal stress naming the point and setting the k_n default)"
+            )
         r = simulate(phi=args.phi, stress=args.stress, n=args.n, strain=args.strain, seed=args.seed, **common)
     s = r.summary
 
@@ -408,14 +486,48 @@ def _simulate(args) -> int:
         f"phi = {args.phi:g}, sigma = {args.stress:g} sigma0, N = {args.n}: {r.outcome} at strain "
         f"{s['final_strain']:.3f} ({s['steps']} steps, {r.steps_per_second:.0f} steps/s this call)"
     )
-    if s.get("n_rows", 0) > 0:
+    if s.get("n_rows", 0) > 0 and args.protocol in ("stress", "rate"):
         print(
             f"steady state after strain {s['transient']:.2f} ({s['n_rows']} rows): eta_r = {pm('viscosity')}, "
             f"mu = {pm('mu')}, P = {pm('particle_pressure', ' sigma0')}, Z = {pm('contact_number')}, "
             f"max overlap {100 * s['max_overlap']:.2f}% of a"
         )
+        if args.protocol == "rate":
+            print(f"rate control at {args.shear_rate:g}: sigma_xy = {pm('shear_stress', ' sigma0')}")
+    for line in _protocol_lines(r):
+        print(line)
     print(f"written to {args.out}")
     return 130 if r.outcome == "interrupted" else 0
+
+
+def _protocol_lines(r) -> list[str]:
+    """The protocol's own results in a few lines (forcespace.protocols)."""
+    p = r.protocol
+    kind = p.get("description", {}).get("kind")
+    out = []
+    if kind == "oscillation":
+        out.append(
+            f"{p['n_cycles']} cycles analysed: G' = {p['G_prime']:.4g} ± {p['G_prime_err']:.2g}, G'' = "
+            f"{p['G_double_prime']:.4g} ± {p['G_double_prime_err']:.2g} sigma0, eta' = G''/omega = "
+            f"{p['eta_prime']:.4g} ± {p['eta_prime_err']:.2g}, I3/I1 = {p['I3_I1']:.3g}, I5/I1 = {p['I5_I1']:.3g}"
+        )
+    elif kind == "reversal":
+        t = p["reversals"]
+        for k in range(len(t["reversal"])):
+            out.append(
+                f"reversal at strain {t['protocol_strain'][k]:.3f}: eta_r {t['viscosity_before'][k]:.4g} before, "
+                f"{t['viscosity_min_after'][k]:.4g} at its minimum (strain {t['strain_of_min'][k]:.3f} after), "
+                f"{t['viscosity_recovered'][k]:.4g} recovered (within 10% after {t['recovery_strain'][k]:.3f})"
+            )
+    elif kind == "ramp":
+        t = p["steps"]
+        out.append("step branch sigma/sigma0 shear_rate eta_r mu Z")
+        for k in range(len(t["step"])):
+            out.append(
+                f"{int(t['step'][k]):4d} {int(t['branch'][k]):+d} {t['stress'][k]:9.4g} {t['shear_rate'][k]:10.4g} "
+                f"{t['viscosity'][k]:9.4g} ± {t['viscosity_err'][k]:.2g} {t['mu'][k]:7.3g} {t['contact_number'][k]:6.3g}"
+            )
+    return out
 
 
 # --------------------------------------------------------------------------------------------

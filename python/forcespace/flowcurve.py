@@ -1,0 +1,340 @@
+"""Steady flow curves in one call: ``forcespace flowcurve --phi 0.78 --stress 0.1:100:8 --n 500
+--strain 12 --out fc.h5`` (docs/simulator.md, "Flow curves").
+
+Every (φ, σ) point is one stress-controlled :func:`forcespace.simulate` run from a fresh packing
+(the same ``seed`` for every point) into its own results file ``<out stem>.points/<point>.h5``
+(checkpointed, so a killed sweep resumes mid-point); points run in parallel on a local process
+pool (``workers``) or a Dask cluster (``scheduler``), and each finished point is merged into
+``out`` with the flow-curve table ``/flowcurve/points`` and the DST crossings ``/flowcurve/dst``
+rewritten. Rerunning the same call resumes: finished (or jammed, stalled) points with the same
+parameters are kept, the others continue from their checkpoints. :func:`run_point` is also the
+pipeline's simulation stage (``forcespace.pipeline.stages.run_simulation``).
+
+Per point: the steady η_r = σ/⟨γ̇⟩_time, γ̇, μ, P, N1, Z and their block-averaging errors after
+the transient (:func:`forcespace.trajectory.steady_state_summary`). Per φ: the local slope
+d ln γ̇/d ln σ = 1 − d ln η/d ln σ between neighbouring stresses and the DST stresses where it
+crosses 0 (:func:`forcespace.rheology.dst_crossings`, linear interpolation of the midpoint
+slopes: onset where γ̇ starts to fall with σ, end where it rises again).
+
+Units: σ in σ0, η in η0, γ̇ in F0/(6πη0a²), P and N1 in σ0.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import io, store
+from .errors import ParameterError
+from .rheology import dst_crossings
+
+__all__ = ["FlowCurve", "flowcurve", "run_point", "parse_stresses", "point_file", "FLOW_KEYS", "read_flowcurve"]
+
+#: Steady-state quantities of each point (summary keys; each with ``<key>_err``).
+FLOW_KEYS = ("viscosity", "shear_rate", "mu", "particle_pressure", "N1", "contact_number")
+
+#: Outcomes after which a point is not run again.
+DONE = ("finished", "jammed", "stalled")
+
+
+def parse_stresses(text) -> list[float]:
+    """``"0.1:100:8"`` → 8 stresses log-spaced from 0.1 to 100 σ0 (ends included);
+    ``"1,3,10"`` → those; a list of numbers → itself. Each must be > 0."""
+    if isinstance(text, (list, tuple, np.ndarray)):
+        vals = [float(x) for x in text]
+    else:
+        t = str(text).strip()
+        try:
+            if ":" in t:
+                a, b, k = t.split(":")
+                a, b, k = float(a), float(b), int(k)
+                if k < 1 or a <= 0 or b <= 0:
+                    raise ValueError
+                vals = list(np.geomspace(a, b, k)) if k > 1 else [a]
+            else:
+                vals = [float(x) for x in t.replace(",", " ").split()]
+        except ValueError:
+            raise ParameterError(f"stresses: expected LO:HI:COUNT (log-spaced) or a comma list, got {text!r}") from None
+    vals = [float(f"{v:.6g}") for v in vals]  # the point names keep 6 digits
+    if not vals or any(not math.isfinite(v) or v <= 0 for v in vals):
+        raise ParameterError(f"stresses must be finite and > 0 (sigma0), got {text!r}")
+    return sorted(set(vals))
+
+
+def point_file(out, phi: float, sigma: float) -> Path:
+    """The results file of one point: ``<out without .h5>.points/<point name>.h5``."""
+    out = Path(out)
+    return out.with_name(out.stem + ".points") / f"{io.point_name(phi, sigma)}.h5"
+
+
+def _stored(path, phi, sigma) -> tuple[dict, dict]:
+    """(summary, params) of a point file ({} where absent)."""
+    if not Path(path).exists():
+        return {}, {}
+    with io.open_results(path, "r") as f:
+        try:
+            point = io.point_group(f, phi, sigma)
+        except KeyError:
+            return {}, {}
+        g = point.get("simulation")
+        params = io.read_attrs(g).get("params", {}) if g is not None else {}
+        return store.read_summary(point), params or {}
+
+
+def _same(a: dict, b: dict, keys) -> bool:
+    for k in keys:
+        x, y = a.get(k), b.get(k)
+        if isinstance(x, float) and isinstance(y, float):
+            if not math.isclose(x, y, rel_tol=1e-9):
+                return False
+        elif x != y:
+            return False
+    return True
+
+
+def run_point(
+    phi: float,
+    sigma: float,
+    *,
+    path,
+    n: int,
+    strain: float,
+    seed: int,
+    transient: float | None = None,
+    snapshot_strains=(),
+    progress: bool = False,
+    **engine,
+) -> dict:
+    """One steady stress-controlled point into its own results file ``path``: resumed from the
+    checkpoint there (unless it finished, jammed or stalled with the same ``n``, ``strain``,
+    ``seed``, in which case the stored summary is returned). Returns the summary with ``phi``,
+    ``sigma``, ``outcome``. Raises KeyboardInterrupt when the run was interrupted (its
+    checkpoint is kept)."""
+    from .simulate import simulate
+
+    summary, params = _stored(path, phi, sigma)
+    want = {"n": int(n), "strain": float(strain), "seed": int(seed)}
+    if summary.get("outcome") in DONE and _same(params, want, want):
+        return {"phi": float(phi), "sigma": float(sigma), **summary}
+    with io.open_results(path, "a" if Path(path).exists() else "w") as f:
+        io.point_group(f, phi, sigma, create=True)
+        resume = store.has_checkpoint(io.point_group(f, phi, sigma))
+    res = simulate(
+        phi,
+        sigma,
+        n=n,
+        strain=strain,
+        seed=seed,
+        snapshot_strains=snapshot_strains,
+        results=str(path),
+        resume=resume,
+        transient=transient,
+        progress=progress,
+        **engine,
+    )
+    if res.outcome == "interrupted":
+        raise KeyboardInterrupt
+    return {"phi": float(phi), "sigma": float(sigma), **res.summary}
+
+
+@dataclass
+class FlowCurve:
+    """A flow-curve table: one row per point (``phi``, ``sigma``, ``outcome``, ``final_strain``,
+    and :data:`FLOW_KEYS` with ``_err``), and per φ the DST crossings ``dst[φ] = {"onset": [...],
+    "end": [...], "max_slope": d ln η/d ln σ max}`` (stresses in σ0) and the midpoint slopes
+    ``slopes[φ] = (σ_mid, d ln γ̇/d ln σ)``."""
+
+    rows: list = field(default_factory=list)
+    dst: dict = field(default_factory=dict)
+    slopes: dict = field(default_factory=dict)
+
+    def table(self) -> dict:
+        """Column → array (sorted by φ, then σ)."""
+        rows = sorted(self.rows, key=lambda r: (r["phi"], r["sigma"]))
+        cols = ["phi", "sigma", "final_strain"] + [k + e for k in FLOW_KEYS for e in ("", "_err")]
+        out = {c: np.array([float(r.get(c, np.nan)) for r in rows]) for c in cols}
+        out["jammed"] = np.array([1.0 if r.get("outcome") == "jammed" else 0.0 for r in rows])
+        out["finished"] = np.array([1.0 if r.get("outcome") == "finished" else 0.0 for r in rows])
+        return out
+
+    def analyse(self) -> FlowCurve:
+        """Fill ``dst`` and ``slopes`` from the flowing points of each φ; returns self."""
+        t = self.table()
+        self.dst, self.slopes = {}, {}
+        for phi in sorted(set(t["phi"])):
+            k = (t["phi"] == phi) & (t["jammed"] == 0) & np.isfinite(t["viscosity"]) & (t["viscosity"] > 0)
+            s, eta = t["sigma"][k], t["viscosity"][k]
+            if s.size < 2:
+                continue
+            x, y = np.log(s), np.log(s / eta)
+            self.slopes[float(phi)] = (np.exp(0.5 * (x[1:] + x[:-1])), np.diff(y) / np.diff(x))
+            c = dst_crossings(s, eta, method="linear")
+            self.dst[float(phi)] = {
+                "onset": [float(v) for v in c.onset],
+                "end": [float(v) for v in c.end],
+                "max_slope": float(c.max_slope),
+                "sigma_max_slope": float(c.sigma_max_slope),
+            }
+        return self
+
+
+def write_flowcurve(path, fc: FlowCurve) -> None:
+    """``/flowcurve/points`` (table) and ``/flowcurve/dst`` (attributes: JSON per φ) of ``path``."""
+    rate = "F0/(6*pi*eta0*a^2)"
+    units = {"phi": "1", "sigma": "sigma0", "final_strain": "1", "jammed": "1", "finished": "1"}
+    for k in FLOW_KEYS:
+        u = {"viscosity": "eta0", "shear_rate": rate, "particle_pressure": "sigma0", "N1": "sigma0"}.get(k, "1")
+        units[k] = units[k + "_err"] = u
+    with io.open_results(path, "a" if Path(path).exists() else "w") as f:
+        g = f.require_group("flowcurve")
+        io.write_table(g, "points", fc.table(), units)
+        io.write_attrs(
+            g,
+            {
+                "dst": {f"{p:.4f}": d for p, d in fc.dst.items()},
+                "slopes": {f"{p:.4f}": [list(map(float, a)), list(map(float, b))] for p, (a, b) in fc.slopes.items()},
+                "criterion": "d ln(shear_rate)/d ln(sigma) = 0 (d ln eta/d ln sigma = 1), linear interpolation",
+            },
+        )
+
+
+def read_flowcurve(path) -> FlowCurve:
+    """The flow curve stored in ``path`` (``/flowcurve``), analysed."""
+    with io.open_results(path, "r") as f:
+        if "flowcurve" not in f:
+            raise ParameterError(f"{path}: no /flowcurve (run forcespace flowcurve)")
+        t = io.read_table(f["flowcurve"], "points")
+    rows = []
+    for i in range(len(t["phi"])):
+        r = {k: float(v[i]) for k, v in t.items()}
+        r["outcome"] = "jammed" if r.pop("jammed") else ("finished" if r.pop("finished") else "other")
+        rows.append(r)
+    return FlowCurve(rows).analyse()
+
+
+def _merge(out, point_path, fc: FlowCurve) -> None:
+    with io.open_results(point_path, "r") as src, io.open_results(out, "a" if Path(out).exists() else "w") as dst:
+        io.copy_points(src, dst)
+    write_flowcurve(out, fc.analyse())
+
+
+def _dask_client(address: str):
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ParameterError("--scheduler needs dask.distributed: pip install 'forcespace[dask]'") from None
+    try:
+        return Client(address, timeout="5s")
+    except (OSError, TimeoutError, ValueError) as e:
+        raise ParameterError(f"cannot reach the Dask scheduler at {address}: {e}") from None
+
+
+def flowcurve(
+    phi,
+    stresses,
+    *,
+    n: int = 500,
+    strain: float = 12.0,
+    out="fc.h5",
+    seed: int = 0,
+    transient: float | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    fresh: bool = False,
+    figure: bool = True,
+    log: Callable[[str], None] | None = None,
+    **engine,
+) -> FlowCurve:
+    """Run (or resume) the steady flow curves at every φ in ``phi`` (a number or a list) and σ in
+    ``stresses`` (:func:`parse_stresses`) into ``out`` (see the module docstring); returns the
+    :class:`FlowCurve` (also in ``out``'s ``/flowcurve``), with the figure ``<out stem>.png``
+    (η_r and γ̇ against σ, the DST criterion marked) when ``figure``. ``workers``: local
+    processes (default: one per point up to the CPU count; 1 runs in this process);
+    ``scheduler``: a Dask address instead. ``fresh``: drop the point files first. ``engine``:
+    simulator keywords (``forcespace.simulate``). A point failing is reported through ``log``
+    and the others go on."""
+    log = log or (lambda m: None)
+    phis = sorted({float(p) for p in np.atleast_1d(phi)})
+    sig = parse_stresses(stresses)
+    points = [(p, s) for p in phis for s in sig]
+    out = Path(out)
+    pdir = out.with_name(out.stem + ".points")
+    if fresh:
+        for p, s in points:
+            point_file(out, p, s).unlink(missing_ok=True)
+        if out.exists():
+            out.unlink()
+    pdir.mkdir(parents=True, exist_ok=True)
+    kw = dict(n=int(n), strain=float(strain), seed=int(seed), transient=transient, **engine)
+    fc = FlowCurve()
+
+    def done(p, s, row):
+        fc.rows = [r for r in fc.rows if (r["phi"], r["sigma"]) != (p, s)] + [row]
+        _merge(out, point_file(out, p, s), fc)
+        e = row.get("viscosity_err", float("nan"))
+        log(
+            f"phi = {p:g}, sigma = {s:g}: {row.get('outcome')}, eta_r = {row.get('viscosity', float('nan')):.4g} ± {e:.2g}"
+        )
+
+    def failed(p, s, e):
+        log(f"phi = {p:g}, sigma = {s:g}: failed: {type(e).__name__}: {e}")
+
+    n_workers = workers if workers is not None else min(len(points), os.cpu_count() or 1)
+    if scheduler:
+        from distributed import as_completed
+
+        client = _dask_client(scheduler)
+        try:
+            futs = {
+                client.submit(run_point, p, s, path=str(point_file(out, p, s).resolve()), pure=False, **kw): (p, s)
+                for p, s in points
+            }
+            for fut in as_completed(futs):
+                p, s = futs[fut]
+                try:
+                    done(p, s, fut.result())
+                except Exception as e:  # noqa: BLE001 (reported, the sweep goes on)
+                    failed(p, s, e)
+        finally:
+            client.close()
+    elif n_workers <= 1:
+        for p, s in points:
+            try:
+                done(p, s, run_point(p, s, path=point_file(out, p, s), **kw))
+            except (ParameterError, RuntimeError) as e:
+                failed(p, s, e)
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx) as pool:
+            futs = {pool.submit(run_point, p, s, path=point_file(out, p, s), **kw): (p, s) for p, s in points}
+            pending = set(futs)
+            try:
+                while pending:
+                    fin, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+                    for fut in fin:
+                        p, s = futs[fut]
+                        try:
+                            done(p, s, fut.result())
+                        except KeyboardInterrupt:
+                            raise
+                        except Exception as e:  # noqa: BLE001
+                            failed(p, s, e)
+            except KeyboardInterrupt:
+                for fut in pending:
+                    fut.cancel()
+                raise
+    fc.analyse()
+    if figure and fc.rows:
+        from .plots.protocols import plot_flowcurve
+
+        path = out.with_suffix(".png")
+        plot_flowcurve(fc, path)
+        log(f"figure: {path}")
+    return fc
