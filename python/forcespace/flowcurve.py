@@ -40,9 +40,6 @@ __all__ = ["FlowCurve", "flowcurve", "run_point", "parse_stresses", "point_file"
 #: Steady-state quantities of each point (summary keys; each with ``<key>_err``).
 FLOW_KEYS = ("viscosity", "shear_rate", "mu", "particle_pressure", "N1", "contact_number")
 
-#: Outcomes after which a point is not run again.
-DONE = ("finished", "jammed", "stalled")
-
 
 def parse_stresses(text) -> list[float]:
     """``"0.1:100:8"`` → 8 stresses log-spaced from 0.1 to 100 σ0 (ends included);
@@ -112,16 +109,17 @@ def run_point(
     progress: bool = False,
     **engine,
 ) -> dict:
-    """One steady stress-controlled point into its own results file ``path``: resumed from the
-    checkpoint there (unless it finished, jammed or stalled with the same ``n``, ``strain``,
-    ``seed``, in which case the stored summary is returned). Returns the summary with ``phi``,
-    ``sigma``, ``outcome``. Raises KeyboardInterrupt when the run was interrupted (its
-    checkpoint is kept)."""
+    """One steady stress-controlled point into its own results file ``path``, resumed from the
+    checkpoint there (a finished run returns at once with its summary recomputed for this
+    ``transient``; one that jammed or stalled with the same ``n``, ``strain`` and ``seed`` is not
+    run on: its stored summary is returned). Returns the summary with ``phi``, ``sigma``,
+    ``outcome``. Raises KeyboardInterrupt when the run was interrupted (its checkpoint is
+    kept)."""
     from .simulate import simulate
 
     summary, params = _stored(path, phi, sigma)
     want = {"n": int(n), "strain": float(strain), "seed": int(seed)}
-    if summary.get("outcome") in DONE and _same(params, want, want):
+    if summary.get("outcome") in ("jammed", "stalled") and _same(params, want, want):
         return {"phi": float(phi), "sigma": float(sigma), **summary}
     with io.open_results(path, "a" if Path(path).exists() else "w") as f:
         io.point_group(f, phi, sigma, create=True)

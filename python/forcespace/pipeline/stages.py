@@ -89,34 +89,31 @@ def run_simulation(cfg: Config, path, ctx: dict) -> dict:
     killed run resumes mid-way)."""
     if ctx.get("input_file"):
         return import_simulation(path, ctx)
-    from ..simulate import simulate
+    from ..flowcurve import run_point  # the same point code as forcespace flowcurve
 
     sim = cfg.simulation
     tr, st = sim.transient, sim.strain
     snaps = [tr + (st - tr) * (k + 1) / sim.snapshots for k in range(sim.snapshots)]
-    with io.open_results(path, "r") as f:
-        resume = store.has_checkpoint(io.point_group(f, ctx["phi"], ctx["sigma"]))
-    res = simulate(
+    res = run_point(
         ctx["phi"],
         ctx["sigma"],
+        path=path,
         n=sim.n_particles,
         strain=st,
         seed=ctx["seed"] % 2**31,
         snapshot_strains=snaps,
-        results=str(path),
-        resume=resume,
         transient=tr,
-        progress=False,
         **sim.extra,
     )
-    if res.outcome == "interrupted":
-        raise KeyboardInterrupt
+    with io.open_results(path, "r") as f:
+        g = io.stage_group(io.point_group(f, ctx["phi"], ctx["sigma"]), "simulation")
+        n_snap = len(store.list_snapshots(g["snapshots"])) if "snapshots" in g else 0
     return {
-        "outcome": res.outcome,
-        "viscosity": res.summary.get("viscosity"),
-        "mu": res.summary.get("mu"),
-        "snapshots": len(res.snapshots),
-        "steps_per_second": res.steps_per_second,
+        "outcome": res.get("outcome"),
+        "viscosity": res.get("viscosity"),
+        "mu": res.get("mu"),
+        "snapshots": n_snap,
+        "steps_per_second": res.get("steps_per_second"),
     }
 
 
