@@ -73,8 +73,9 @@ def random_packing(n: int, phi: float, seed: int, margin: float = 5e-3) -> dict[
     """``{"positions": (n, 2), "radii": (n,), "l": box side}``."""
 
 class Suspension:
-    """A running stress-controlled simulation; ``**params``: the keywords of
-    :func:`simulator_parameters` (absent or None: the engine's default)."""
+    """A running simulation (steady imposed stress, or a shear ``protocol`` dict of
+    :mod:`forcespace.protocols`); ``**params``: the keywords of :func:`simulator_parameters`
+    (absent or None: the engine's default)."""
 
     def __init__(
         self,
@@ -92,6 +93,8 @@ class Suspension:
         contact_stretch: F64 | None = None,
         record_every: float | None = None,
         next_record: float | None = None,
+        protocol: dict[str, Any] | None = None,
+        protocol_strain: float | None = None,
         **params: Any,
     ) -> None: ...
     def advance(self, target: float, max_steps: int) -> Literal["reached", "steps", "jammed", "stalled"]: ...
@@ -101,6 +104,10 @@ class Suspension:
     def set_stretch_from_forces(self, velocities: F64, gdot: float, pairs: I64, tangential: F64) -> int: ...
     @property
     def strain(self) -> float: ...
+    @property
+    def protocol_strain(self) -> float: ...
+    @property
+    def clock(self) -> float: ...
     def timings(self) -> tuple[list[float], int]: ...
 
 # ----------------------------------------------------------------------------- vertex gas
