@@ -32,14 +32,20 @@ def main():
     sigma, mu = 15.0, 0.3
     gamma = np.array([[-sigma, sigma / mu], [-sigma / mu, sigma]])
     pts = np.random.default_rng(0).random((args.n, 2)) @ gamma.T
-    print(f"N = {args.n}, mu = {mu}, sigma = {sigma}, |h| <= 10, RAYON_NUM_THREADS = "
-          f"{os.environ.get('RAYON_NUM_THREADS', 'default')}, cpus = {os.cpu_count()}")
-    for name, grid, kw in (("radial 200", "polar", dict(h_max=10.0, bins=200, n_theta=1)),
-                           ("2D 200x200", "cartesian", dict(h_max=10.0, bins=200))):
+    print(
+        f"N = {args.n}, mu = {mu}, sigma = {sigma}, |h| <= 10, RAYON_NUM_THREADS = "
+        f"{os.environ.get('RAYON_NUM_THREADS', 'default')}, cpus = {os.cpu_count()}"
+    )
+    for name, grid, kw in (
+        ("radial 200", "polar", dict(h_max=10.0, bins=200, n_theta=1)),
+        ("2D 200x200", "cartesian", dict(h_max=10.0, bins=200)),
+    ):
         tr, (cr, _, _) = best_of(lambda: pair_counts(pts, gamma, grid, **kw), args.repeat)
         tn, (cn, _, _) = best_of(lambda: pair_counts_numpy(pts, gamma, grid, **kw), max(1, args.repeat - 2))
         same = np.array_equal(cr, cn)
-        print(f"{name:>11}: rust {tr * 1e3:8.2f} ms   numpy {tn * 1e3:9.1f} ms   ratio {tn / tr:7.1f}x   counts equal: {same}")
+        print(
+            f"{name:>11}: rust {tr * 1e3:8.2f} ms   numpy {tn * 1e3:9.1f} ms   ratio {tn / tr:7.1f}x   counts equal: {same}"
+        )
 
 
 if __name__ == "__main__":

@@ -28,8 +28,14 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLE = ROOT / "tests" / "data" / "lfdem" / "D2N500VF0.78Bidi1.4_0.5Square_1__params_stress10r_shear"
 QUANTITIES = ("eta_row_mean", "eta_rate_mean", "particle_pressure", "mu", "N1", "contact_number")
-LABELS = {"eta_row_mean": "η_r = σ/⟨γ̇⟩_time (row mean of σ/γ̇)", "eta_rate_mean": "σ/⟨γ̇⟩_γ (row mean of γ̇)", "particle_pressure": "P/σ0",
-          "mu": "μ = ⟨σ_xy⟩/⟨P⟩", "N1": "N1/σ0", "contact_number": "Z"}
+LABELS = {
+    "eta_row_mean": "η_r = σ/⟨γ̇⟩_time (row mean of σ/γ̇)",
+    "eta_rate_mean": "σ/⟨γ̇⟩_γ (row mean of γ̇)",
+    "particle_pressure": "P/σ0",
+    "mu": "μ = ⟨σ_xy⟩/⟨P⟩",
+    "N1": "N1/σ0",
+    "contact_number": "Z",
+}
 
 
 def window_means(strain, stress, shear_rate, pressure, n1, z, lo, hi) -> dict:
@@ -39,17 +45,31 @@ def window_means(strain, stress, shear_rate, pressure, n1, z, lo, hi) -> dict:
     if m.sum() < 5:
         raise ValueError(f"only {int(m.sum())} rows in the strain window [{lo}, {hi}]")
     eta = stress[m] / shear_rate[m]
-    return {"eta_row_mean": float(np.mean(eta)), "eta_rate_mean": float(np.mean(stress[m]) / np.mean(shear_rate[m])),
-            "particle_pressure": float(np.mean(pressure[m])), "mu": float(np.mean(stress[m]) / np.mean(pressure[m])),
-            "N1": float(np.mean(n1[m])), "contact_number": float(np.mean(z[m])), "rows": int(m.sum())}
+    return {
+        "eta_row_mean": float(np.mean(eta)),
+        "eta_rate_mean": float(np.mean(stress[m]) / np.mean(shear_rate[m])),
+        "particle_pressure": float(np.mean(pressure[m])),
+        "mu": float(np.mean(stress[m]) / np.mean(pressure[m])),
+        "N1": float(np.mean(n1[m])),
+        "contact_number": float(np.mean(z[m])),
+        "rows": int(m.sum()),
+    }
 
 
 def lfdem_window(lo, hi) -> dict:
     from forcespace.lfdem import lfdem_files, read_lfdem_timeseries
 
     cols, _ = read_lfdem_timeseries(lfdem_files(SAMPLE))
-    return window_means(cols["strain"], cols["shear_stress"], cols["shear_rate"], cols["particle_pressure"],
-                        cols["N1"], cols["contact_number"], lo, hi)
+    return window_means(
+        cols["strain"],
+        cols["shear_stress"],
+        cols["shear_rate"],
+        cols["particle_pressure"],
+        cols["N1"],
+        cols["contact_number"],
+        lo,
+        hi,
+    )
 
 
 def run_seed(args):
@@ -59,9 +79,23 @@ def run_seed(args):
     path = Path(out) / f"lfdem_case_seed{seed}.h5"
     done = path.with_suffix(".done")
     if not done.exists():
-        fs.simulate(phi=0.78, stress=10.0, n=500, strain=strain, seed=seed, integrator="euler", disp_max=1e-3,
-                    kn=1e4, kt_ratio=0.5, mu_f=1.0, delta=1e-3, lambda_=0.02, results=str(path),
-                    resume=path.exists(), progress=False)
+        fs.simulate(
+            phi=0.78,
+            stress=10.0,
+            n=500,
+            strain=strain,
+            seed=seed,
+            integrator="euler",
+            disp_max=1e-3,
+            kn=1e4,
+            kt_ratio=0.5,
+            mu_f=1.0,
+            delta=1e-3,
+            lambda_=0.02,
+            results=str(path),
+            resume=path.exists(),
+            progress=False,
+        )
         done.write_text("finished\n")
     return str(path)
 
@@ -70,10 +104,18 @@ def our_window(path, lo, hi) -> dict:
     from forcespace import io as fio
 
     with fio.open_results(path) as f:
-        (phi, s), = fio.list_points(f)
+        ((phi, s),) = fio.list_points(f)
         ts = fio.read_table(fio.point_group(f, phi, s)["simulation"], "timeseries")
-    return window_means(ts["strain"], ts["shear_stress"], ts["shear_rate"], ts["particle_pressure"], ts["N1"],
-                        ts["contact_number"], lo, hi)
+    return window_means(
+        ts["strain"],
+        ts["shear_stress"],
+        ts["shear_rate"],
+        ts["particle_pressure"],
+        ts["N1"],
+        ts["contact_number"],
+        lo,
+        hi,
+    )
 
 
 def main():
@@ -91,9 +133,15 @@ def main():
         paths = list(ex.map(run_seed, jobs))
     ref = lfdem_window(lo, hi)
     ours = [our_window(p, lo, hi) for p in paths]
-    print(f"Strain window [{lo}, {hi}]: LF_DEM sample ({ref['rows']} rows) against {len(ours)} runs of ours "
-          f"(seeds {', '.join(map(str, a.seeds))}), N = 500, φ = 0.78, σ = 10σ0, Euler, disp_max = 1e-3, k_n = 1e4\n")
-    head = "| quantity | LF_DEM | ours: " + " | ".join(f"seed {s}" for s in a.seeds) + " | ours: mean ± sd | (LF_DEM − mean)/sd |"
+    print(
+        f"Strain window [{lo}, {hi}]: LF_DEM sample ({ref['rows']} rows) against {len(ours)} runs of ours "
+        f"(seeds {', '.join(map(str, a.seeds))}), N = 500, φ = 0.78, σ = 10σ0, Euler, disp_max = 1e-3, k_n = 1e4\n"
+    )
+    head = (
+        "| quantity | LF_DEM | ours: "
+        + " | ".join(f"seed {s}" for s in a.seeds)
+        + " | ours: mean ± sd | (LF_DEM − mean)/sd |"
+    )
     print(head)
     print("|" + "---|" * (4 + len(a.seeds)))
     for q in QUANTITIES:

@@ -36,8 +36,10 @@ def main() -> None:
             warnings.simplefilter("ignore")  # no data_/st_ companions here
             n = sum(1 for _ in iter_lfdem_snapshots(Path(d) / NAME))
         wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-    print(f"{n} snapshots, {lines} lines (par_ + int_): wall {wall:.2f} s, cpu {cpu:.2f} s, "
-          f"{lines / cpu:.3g} lines per cpu second")
+    print(
+        f"{n} snapshots, {lines} lines (par_ + int_): wall {wall:.2f} s, cpu {cpu:.2f} s, "
+        f"{lines / cpu:.3g} lines per cpu second"
+    )
 
 
 if __name__ == "__main__":

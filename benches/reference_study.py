@@ -198,12 +198,15 @@ def cmd_table(a):
     assemble(paths, tmp, {"name": "table"}, max_snapshots=0)
     rows = []
     for r in fs.reference_study(tmp).table():
+
         def v(k, d=3):
             return f"{r[k]:.{d}g} ± {r[k + '_err']:.2g}"
 
         cost = r.get("cost_s", float("nan")) / 60.0
-        rows.append(f"| {r['phi']:.2f} | {r['sigma']:g} | {r['outcome']} | {r['final_strain']:.2f} | {v('viscosity', 4)} | "
-                    f"{v('mu')} | {v('particle_pressure')} | {v('N1', 2)} | {v('contact_number')} | {cost:.1f} |")
+        rows.append(
+            f"| {r['phi']:.2f} | {r['sigma']:g} | {r['outcome']} | {r['final_strain']:.2f} | {v('viscosity', 4)} | "
+            f"{v('mu')} | {v('particle_pressure')} | {v('N1', 2)} | {v('contact_number')} | {cost:.1f} |"
+        )
     print("\n".join(rows))
 
 

@@ -26,9 +26,19 @@ def run_point(args):
     phi, stress, out, strain, n = args
     path = Path(out) / f"table_phi{float(phi)}_s{float(stress)}.h5"
     resume = path.exists()
-    fs.simulate(phi=phi, stress=stress, n=n, strain=strain, seed=1, integrator="euler", disp_max=1e-3,
-                snapshot_strains=(0.6 * strain, 0.8 * strain, strain), results=str(path),
-                resume=resume, progress=False)
+    fs.simulate(
+        phi=phi,
+        stress=stress,
+        n=n,
+        strain=strain,
+        seed=1,
+        integrator="euler",
+        disp_max=1e-3,
+        snapshot_strains=(0.6 * strain, 0.8 * strain, strain),
+        results=str(path),
+        resume=resume,
+        progress=False,
+    )
     return str(path)
 
 
@@ -36,11 +46,13 @@ def table(out: Path) -> str:
     from forcespace import io as fio
     from forcespace.simulate import steady_state_summary
 
-    lines = ["| φ | σ/σ0 | outcome | strain reached | transient | η_r | μ | P/σ0 | Z |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| φ | σ/σ0 | outcome | strain reached | transient | η_r | μ | P/σ0 | Z |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for path in sorted(out.glob("table_phi*.h5")):
         with fio.open_results(path) as f:
-            (phi, s), = fio.list_points(f)
+            ((phi, s),) = fio.list_points(f)
             g = fio.point_group(f, phi, s)["simulation"]
             ts = fio.read_table(g, "timeseries")
             reached = float(ts["strain"][-1])
@@ -51,8 +63,10 @@ def table(out: Path) -> str:
         def v(k, d=3):
             return f"{m[k]:.{d}g} ± {m[k + '_err']:.2g}"
 
-        lines.append(f"| {phi} | {s:g} | {outcome} | {reached:.2f} | {tr:.2f} | {v('viscosity', 4)} | {v('mu')} "
-                     f"| {v('particle_pressure')} | {v('contact_number')} |")
+        lines.append(
+            f"| {phi} | {s:g} | {outcome} | {reached:.2f} | {tr:.2f} | {v('viscosity', 4)} | {v('mu')} "
+            f"| {v('particle_pressure')} | {v('contact_number')} |"
+        )
     return "\n".join(lines)
 
 

@@ -27,8 +27,19 @@ from pathlib import Path
 
 # disp_max ≥ 2.5e-4 all sit at the stability limit of the contact springs at (0.76, 10σ0): dt saturates
 # at ≈ 6.5e-4; only disp_max ≤ 1e-4 is accuracy-controlled (dt ≈ 3.3 disp_max), hence the reference.
-SETTINGS = [("pc", 3e-5), ("pc", 1e-4), ("pc", 2.5e-4), ("pc", 5e-4), ("pc", 1e-3), ("pc", 2e-3),
-            ("euler", 3e-5), ("euler", 1e-4), ("euler", 5e-4), ("euler", 1e-3), ("euler", 2e-3)]
+SETTINGS = [
+    ("pc", 3e-5),
+    ("pc", 1e-4),
+    ("pc", 2.5e-4),
+    ("pc", 5e-4),
+    ("pc", 1e-3),
+    ("pc", 2e-3),
+    ("euler", 3e-5),
+    ("euler", 1e-4),
+    ("euler", 5e-4),
+    ("euler", 1e-3),
+    ("euler", 2e-3),
+]
 KEYS = ("integrator", "disp_max", "wall", "steps", "steps_per_second", "viscosity", "viscosity_err", "mu", "mu_err")
 
 
@@ -43,21 +54,47 @@ def run(a, integ, dm) -> dict:
     import forcespace as fs
 
     t = time.perf_counter()
-    r = fs.simulate(phi=a.phi, stress=a.stress, n=a.n, strain=a.strain, seed=a.seed, integrator=integ,
-                    disp_max=dm, kn=1e4, transient=a.transient, progress=False)
+    r = fs.simulate(
+        phi=a.phi,
+        stress=a.stress,
+        n=a.n,
+        strain=a.strain,
+        seed=a.seed,
+        integrator=integ,
+        disp_max=dm,
+        kn=1e4,
+        transient=a.transient,
+        progress=False,
+    )
     wall = time.perf_counter() - t
     s = r.summary
     import numpy as np
 
     keep = np.asarray(r.timeseries["strain"]) >= a.transient
     rate = np.asarray(r.timeseries["shear_rate"])
-    return {"integrator": integ, "disp_max": dm, "wall": wall, "steps": int(s["steps"]),
-            "eta_rate": a.stress / s["shear_rate"], "eta_rate_err": a.stress * s["shear_rate_err"] / s["shear_rate"] ** 2,
-            "rows_nonpositive_rate": int(np.sum(rate[keep] <= 0.0)),
-            "steps_per_second": float(s["steps_per_second"]), "viscosity": float(s["viscosity"]),
-            "viscosity_err": float(s["viscosity_err"]), "mu": float(s["mu"]), "mu_err": float(s["mu_err"]),
-            "case": {"phi": a.phi, "stress": a.stress, "n": a.n, "strain": a.strain, "transient": a.transient,
-                     "seed": a.seed, "kn": 1e4}}
+    return {
+        "integrator": integ,
+        "disp_max": dm,
+        "wall": wall,
+        "steps": int(s["steps"]),
+        "eta_rate": a.stress / s["shear_rate"],
+        "eta_rate_err": a.stress * s["shear_rate_err"] / s["shear_rate"] ** 2,
+        "rows_nonpositive_rate": int(np.sum(rate[keep] <= 0.0)),
+        "steps_per_second": float(s["steps_per_second"]),
+        "viscosity": float(s["viscosity"]),
+        "viscosity_err": float(s["viscosity_err"]),
+        "mu": float(s["mu"]),
+        "mu_err": float(s["mu_err"]),
+        "case": {
+            "phi": a.phi,
+            "stress": a.stress,
+            "n": a.n,
+            "strain": a.strain,
+            "transient": a.transient,
+            "seed": a.seed,
+            "kn": 1e4,
+        },
+    }
 
 
 def table(rows, case) -> str:
@@ -69,19 +106,23 @@ def table(rows, case) -> str:
     order = {s: k for k, s in enumerate(SETTINGS)}
     rows = sorted(rows, key=lambda r: (order.get((r["integrator"], r["disp_max"]), 99), r["disp_max"]))
     ref = min((r for r in rows if r["integrator"] == "pc"), key=lambda r: r["disp_max"], default=rows[0])
-    out = [f"phi={case['phi']} sigma={case['stress']} N={case['n']} strain={case['strain']} "
-           f"transient={case['transient']} kn=1e4 seed={case['seed']}; reference: {ref['integrator']} at disp_max {ref['disp_max']:g}",
-           "| integrator | disp_max | wall (s) | steps | steps/s | η_r = σ/⟨γ̇⟩_time | σ/⟨γ̇⟩_γ | Δ(σ/⟨γ̇⟩_γ)/ref | μ | Δμ/μ(ref) | rows γ̇ ≤ 0 |",
-           "|---|---|---|---|---|---|---|---|---|---|---|"]
+    out = [
+        f"phi={case['phi']} sigma={case['stress']} N={case['n']} strain={case['strain']} "
+        f"transient={case['transient']} kn=1e4 seed={case['seed']}; reference: {ref['integrator']} at disp_max {ref['disp_max']:g}",
+        "| integrator | disp_max | wall (s) | steps | steps/s | η_r = σ/⟨γ̇⟩_time | σ/⟨γ̇⟩_γ | Δ(σ/⟨γ̇⟩_γ)/ref | μ | Δμ/μ(ref) | rows γ̇ ≤ 0 |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         de = (r["eta_rate"] - ref["eta_rate"]) / ref["eta_rate"]
         dmu = (r["mu"] - ref["mu"]) / ref["mu"]
         de_e = (0.0 if r is ref else math.hypot(r["eta_rate_err"], ref["eta_rate_err"])) / ref["eta_rate"]
         dmu_e = (0.0 if r is ref else math.hypot(r["mu_err"], ref["mu_err"])) / ref["mu"]
-        out.append(f"| {r['integrator']} | {r['disp_max']:g} | {r['wall']:.1f} | {r['steps']} | {r['steps_per_second']:.0f} "
-                   f"| {r['viscosity']:.1f} ± {r['viscosity_err']:.1f} | {r['eta_rate']:.1f} ± {r['eta_rate_err']:.1f} "
-                   f"| {de:+.3f} ± {de_e:.3f} | {r['mu']:.3f} ± {r['mu_err']:.3f} | {dmu:+.3f} ± {dmu_e:.3f} "
-                   f"| {r['rows_nonpositive_rate']} |")
+        out.append(
+            f"| {r['integrator']} | {r['disp_max']:g} | {r['wall']:.1f} | {r['steps']} | {r['steps_per_second']:.0f} "
+            f"| {r['viscosity']:.1f} ± {r['viscosity_err']:.1f} | {r['eta_rate']:.1f} ± {r['eta_rate_err']:.1f} "
+            f"| {de:+.3f} ± {de_e:.3f} | {r['mu']:.3f} ± {r['mu_err']:.3f} | {dmu:+.3f} ± {dmu_e:.3f} "
+            f"| {r['rows_nonpositive_rate']} |"
+        )
     return "\n".join(out)
 
 
@@ -93,8 +134,14 @@ def main():
     ap.add_argument("--phi", type=float, default=0.76)
     ap.add_argument("--stress", type=float, default=10.0)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--settings", type=setting, nargs="+", default=None, metavar="INTEGRATOR:DISP_MAX",
-                    help="run only these settings (default: all of SETTINGS)")
+    ap.add_argument(
+        "--settings",
+        type=setting,
+        nargs="+",
+        default=None,
+        metavar="INTEGRATOR:DISP_MAX",
+        help="run only these settings (default: all of SETTINGS)",
+    )
     ap.add_argument("--json", type=Path, default=None, metavar="DIR", help="write each finished setting to DIR/*.json")
     ap.add_argument("--table-only", action="store_true", help="only tabulate the JSON files in --json DIR")
     a = ap.parse_args()
@@ -103,9 +150,12 @@ def main():
         for integ, dm in a.settings or SETTINGS:
             r = run(a, integ, dm)
             rows.append(r)
-            print(f"done {integ} {dm}: {r['wall']:.1f}s, {r['steps']} steps, eta_r = {r['viscosity']:.2f} +- "
-                  f"{r['viscosity_err']:.2f} (sigma/<rate> {r['eta_rate']:.2f} +- {r['eta_rate_err']:.2f}), "
-                  f"mu = {r['mu']:.4f} +- {r['mu_err']:.4f}, rows with rate <= 0: {r['rows_nonpositive_rate']}", flush=True)
+            print(
+                f"done {integ} {dm}: {r['wall']:.1f}s, {r['steps']} steps, eta_r = {r['viscosity']:.2f} +- "
+                f"{r['viscosity_err']:.2f} (sigma/<rate> {r['eta_rate']:.2f} +- {r['eta_rate_err']:.2f}), "
+                f"mu = {r['mu']:.4f} +- {r['mu_err']:.4f}, rows with rate <= 0: {r['rows_nonpositive_rate']}",
+                flush=True,
+            )
             if a.json is not None:
                 a.json.mkdir(parents=True, exist_ok=True)
                 path = a.json / f"{integ}_{dm:g}.json"
@@ -113,7 +163,14 @@ def main():
                 tmp.write_text(json.dumps(r, indent=1))
                 tmp.replace(path)
     if a.json is not None and a.json.exists():
-        case = {"phi": a.phi, "stress": a.stress, "n": a.n, "strain": a.strain, "transient": a.transient, "seed": a.seed}
+        case = {
+            "phi": a.phi,
+            "stress": a.stress,
+            "n": a.n,
+            "strain": a.strain,
+            "transient": a.transient,
+            "seed": a.seed,
+        }
         found = [json.loads(p.read_text()) for p in sorted(a.json.glob("*.json"))]
         rows = [r for r in found if all(r["case"][k] == case[k] for k in case)]
         if len(rows) < len(found):

@@ -43,8 +43,10 @@ def main():
     t0 = time.perf_counter()
     big = fe.epsilon_eq28(pot, mus, a.nv, n_mc=a.n_mc, threads=a.threads, seed=a.seed, progress=False)
     t_big = time.perf_counter() - t0
-    print(f"N_v = {a.nv}, {len(mus)} μ values, N_MC = {a.n_mc} each, {a.threads} threads: "
-          f"{t_big:.1f} s wall ({t_big / 60:.2f} min)\n")
+    print(
+        f"N_v = {a.nv}, {len(mus)} μ values, N_MC = {a.n_mc} each, {a.threads} threads: "
+        f"{t_big:.1f} s wall ({t_big / 60:.2f} min)\n"
+    )
 
     small = []
     for nv in [int(x) for x in a.small.split(",") if x.strip()]:

@@ -36,23 +36,41 @@ def main():
             t = time.perf_counter()
             s = fe.epsilon_eq28(pot, mus, nv, n_mc=2000, threads=a.threads, progress=False)
             scans.append(s)
-            print(nv, f"{time.perf_counter() - t:.1f}s", " ".join(f"{e / nv**3:.3e}+-{r / nv**3:.1e}" for e, r in zip(s.eps, s.err)))
+            print(
+                nv,
+                f"{time.perf_counter() - t:.1f}s",
+                " ".join(f"{e / nv**3:.3e}+-{r / nv**3:.1e}" for e, r in zip(s.eps, s.err)),
+            )
         print("extrapolated eps(3000):", *fe.extrapolate(scans, 3000))
         return
     lam = fe.default_lambdas(12, 2.0)
     vir = fe.second_virial(pot, [a.mu], a.nv)["eps"][0]
     t = time.perf_counter()
-    ref = fe.epsilon_staged(pot, [a.mu], a.nv, lambdas=lam, n_equil=500, n_samples=20000, thin=2, step=1.0,
-                            threads=a.threads, progress=False)
+    ref = fe.epsilon_staged(
+        pot,
+        [a.mu],
+        a.nv,
+        lambdas=lam,
+        n_equil=500,
+        n_samples=20000,
+        thin=2,
+        step=1.0,
+        threads=a.threads,
+        progress=False,
+    )
     t_ref = time.perf_counter() - t
-    print(f"N_v = {a.nv}, mu = {a.mu}; second virial: eps = {vir:.4f}; reference (BAR, 13 stages x 20000 "
-          f"samples): eps = {ref.eps[0]:.4f} +- {ref.err[0]:.4f} ({t_ref:.1f} s)\n")
+    print(
+        f"N_v = {a.nv}, mu = {a.mu}; second virial: eps = {vir:.4f}; reference (BAR, 13 stages x 20000 "
+        f"samples): eps = {ref.eps[0]:.4f} +- {ref.err[0]:.4f} ({t_ref:.1f} s)\n"
+    )
     print("| estimator | budget | eps | bootstrap err | abs(eps - virial) | abs(eps - BAR ref) | wall s |")
     print("|---|---|---|---|---|---|---|")
 
     def row(name, budget, s, w):
         e = s.eps[0]
-        print(f"| {name} | {budget} | {e:.4f} | {s.err[0]:.4f} | {abs(e - vir):.4f} | {abs(e - ref.eps[0]):.4f} | {w:.2f} |")
+        print(
+            f"| {name} | {budget} | {e:.4f} | {s.err[0]:.4f} | {abs(e - vir):.4f} | {abs(e - ref.eps[0]):.4f} | {w:.2f} |"
+        )
 
     for n_mc in (1000, 10000, 100000):
         t = time.perf_counter()
@@ -60,9 +78,21 @@ def main():
         row("Eq. 28", f"N_MC = {n_mc}", s, time.perf_counter() - t)
     for n in (250, 1000, 4000):
         t = time.perf_counter()
-        s = fe.epsilon_staged(pot, [a.mu], a.nv, lambdas=lam, n_equil=200, n_samples=n, thin=2, step=1.0,
-                              threads=a.threads, seed=11, progress=False)
+        s = fe.epsilon_staged(
+            pot,
+            [a.mu],
+            a.nv,
+            lambdas=lam,
+            n_equil=200,
+            n_samples=n,
+            thin=2,
+            step=1.0,
+            threads=a.threads,
+            seed=11,
+            progress=False,
+        )
         row("BAR (13 stages)", f"{n} samples/stage", s, time.perf_counter() - t)
+
 
 if __name__ == "__main__":
     main()

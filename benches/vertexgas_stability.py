@@ -23,7 +23,7 @@ def chain(pot, mu, nv, step, sweeps, seed=3):
     g.run(2000, progress=False)
     e = np.asarray(g.run(sweeps, sample_every=10, progress=False).energy)
     b = e[: len(e) // 20 * 20].reshape(20, -1).mean(axis=1)
-    return e.mean(), b.std(ddof=1) / np.sqrt(20), e[-len(e) // 10:].mean()
+    return e.mean(), b.std(ddof=1) / np.sqrt(20), e[-len(e) // 10 :].mean()
 
 
 def report(name, pot, mu, nv, sweeps):
@@ -32,7 +32,9 @@ def report(name, pot, mu, nv, sweeps):
     for step in (0.1, 1.0):
         t = time.perf_counter()
         m, err, last = chain(pot, mu, nv, step, sweeps)
-        print(f"  chain step {step}: <U> = {m:.3f} +- {err:.3f} (last tenth {last:.2f}; {time.perf_counter() - t:.1f} s)")
+        print(
+            f"  chain step {step}: <U> = {m:.3f} +- {err:.3f} (last tenth {last:.2f}; {time.perf_counter() - t:.1f} s)"
+        )
 
 
 def main():
@@ -54,8 +56,13 @@ def main():
                     continue
                 pot = _load_potential(g, {"potential": {"fermi_steepness": 3.0}})
                 mu = float(g["montecarlo"].attrs["mu_obs"])
-                report(f"{k} (mu_obs = {mu:.3f}, range {pot.range:.3g})", pot, mu, int(g["montecarlo"].attrs["n_vertices"]),
-                       a.sweeps // 30)
+                report(
+                    f"{k} (mu_obs = {mu:.3f}, range {pot.range:.3g})",
+                    pot,
+                    mu,
+                    int(g["montecarlo"].attrs["n_vertices"]),
+                    a.sweeps // 30,
+                )
         return
     for hc in (0.02, 0.15):
         pot = PairPotential.anisotropic_gaussian(-2.0, 0.6, 0.25, 0.6, 2.0, h_hc=hc, h_co=1.5)

@@ -517,7 +517,7 @@ def _protocol_lines(r) -> list[str]:
             out.append(
                 f"reversal at strain {t['protocol_strain'][k]:.3f}: eta_r {t['viscosity_before'][k]:.4g} before, "
                 f"{t['viscosity_min_after'][k]:.4g} at its minimum (strain {t['strain_of_min'][k]:.3f} after), "
-                f"{t['viscosity_recovered'][k]:.4g} recovered (within 10% after {t['recovery_strain'][k]:.3f})"
+                f"{t['viscosity_recovered'][k]:.4g} recovered (half-way back after {t['half_recovery_strain'][k]:.3f})"
             )
     elif kind == "ramp":
         t = p["steps"]

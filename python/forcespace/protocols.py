@@ -470,69 +470,76 @@ def oscillation_moduli(
     return out
 
 
-def reversal_transients(timeseries: dict, at, *, before: float = 1.0, settle: float = 0.5) -> dict:
-    """One row per reversal at protocol strain Γ_r (``at``): the viscosity |σ_xy/γ̇| before it
-    (mean ± block error over the ``before`` strain preceding it), right after it (the first
-    recorded row, and the minimum of the rows within 0.2 strain), its value once recovered
-    (mean over the last ``settle`` of strain before the next reversal or the end), the
-    recovery strain (the first Γ − Γ_r at which the viscosity, smoothed over 0.05 strain,
-    is back within 10% of that recovered value), and the signs of σ_xy and γ̇ before and after.
-    Columns: reversal, protocol_strain, viscosity_before (+_err), viscosity_first_after,
-    viscosity_min_after, strain_of_min, viscosity_recovered (+_err), recovery_strain,
-    sign_stress_before, sign_stress_after, sign_rate_before, sign_rate_after."""
+def _running_mean(g, x, width):
+    """Mean of ``x`` over the rows within ``width``/2 of each row's ``g``."""
+    lo = np.searchsorted(g, g - 0.5 * width, side="left")
+    hi = np.searchsorted(g, g + 0.5 * width, side="right")
+    c = np.r_[0.0, np.cumsum(x)]
+    return (c[hi] - c[lo]) / (hi - lo)
+
+
+def reversal_transients(
+    timeseries: dict, at, *, before: float = 1.0, settle: float = 0.5, recoil: float = 0.02
+) -> dict:
+    """One row per reversal (``at``: the protocol strains Γ_r; the reversal is the first row at
+    or past each): the viscosity η = σ_xy/γ̇ (positive when the stress follows the flow)
+    before it (mean ± block error over the ``before`` strain preceding it), on the first row
+    after it (the elastic recoil of the contact springs: σ_xy still has the old sign, so η < 0
+    there), its minimum (of the running mean over 0.05 strain, after the first ``recoil``
+    strain and within 1 strain), its recovered value (mean ± block error over the last
+    ``settle`` of strain before the next reversal or the end), and the half-recovery strain:
+    the first Γ − Γ_r past the minimum at which the running mean over 0.2 strain is back
+    halfway from the minimum to the recovered value; and the signs (medians) of σ_xy and γ̇
+    over the ``before`` strain and the first 0.2 strain after. Columns: reversal,
+    protocol_strain, viscosity_before (+_err), viscosity_first_after, viscosity_min_after,
+    strain_of_min, viscosity_recovered (+_err), half_recovery_strain, sign_stress_before,
+    sign_stress_after, sign_rate_before, sign_rate_after."""
     g = np.asarray(timeseries["protocol_strain"], dtype=float)
-    eta = np.abs(np.asarray(timeseries["viscosity"], dtype=float))
+    eta = np.asarray(timeseries["viscosity"], dtype=float)
     sxy = np.asarray(timeseries["shear_stress"], dtype=float)
     gd = np.asarray(timeseries["shear_rate"], dtype=float)
     at = [float(x) for x in at]
     ends = at[1:] + [float(g[-1]) + 1e-12 if g.size else 0.0]
     cols = (
-        "reversal",
-        "protocol_strain",
-        "viscosity_before",
-        "viscosity_before_err",
-        "viscosity_first_after",
-        "viscosity_min_after",
-        "strain_of_min",
-        "viscosity_recovered",
-        "viscosity_recovered_err",
-        "recovery_strain",
-        "sign_stress_before",
-        "sign_stress_after",
-        "sign_rate_before",
-        "sign_rate_after",
-    )
+        "reversal", "protocol_strain", "viscosity_before", "viscosity_before_err", "viscosity_first_after",
+        "viscosity_min_after", "strain_of_min", "viscosity_recovered", "viscosity_recovered_err",
+        "half_recovery_strain", "sign_stress_before", "sign_stress_after", "sign_rate_before", "sign_rate_after",
+    )  # fmt: skip
     rows: dict[str, list] = {k: [] for k in cols}
     for k, (gr, ge) in enumerate(zip(at, ends)):
         pre = (g >= gr - before) & (g < gr)
         post = np.nonzero((g >= gr) & (g < ge))[0]
-        if not pre.any() or post.size < 2:
+        if not pre.any() or post.size < 4:
             continue
-        grr = g[post[0]]  # the reversal happens at the first step at or past Γ_r
+        gp, ep = g[post], eta[post]
+        grr = gp[0]
         b, be = block_average(eta[pre])
-        near = post[g[post] - grr <= 0.2]
-        kmin = near[np.argmin(eta[near])]
-        late = post[g[post] >= ge - settle]
-        rec, rec_e = block_average(eta[late]) if late.size else (float("nan"), float("nan"))
-        smooth = np.array([eta[post][(g[post] >= x - 0.025) & (g[post] <= x + 0.025)].mean() for x in g[post]])
-        back = np.nonzero((np.abs(smooth - rec) <= 0.1 * rec) & (g[post] >= g[kmin]))[0]
-        mid = lambda sel: float(np.sign(np.median(sel)))  # noqa: E731
-        after = post[g[post] - grr <= 0.2]
+        fine = _running_mean(gp, ep, 0.05)
+        win = np.nonzero((gp - grr >= recoil) & (gp - grr <= 1.0))[0]
+        if not win.size:
+            continue
+        kmin = win[np.argmin(fine[win])]
+        late = gp >= ge - settle
+        rec, rec_e = block_average(ep[late]) if late.any() else (float("nan"), float("nan"))
+        coarse = _running_mean(gp, ep, 0.2)
+        half = fine[kmin] + 0.5 * (rec - fine[kmin])
+        back = np.nonzero((np.arange(gp.size) >= kmin) & (coarse >= half))[0]
+        after = post[gp - grr <= 0.2]
         vals = dict(
             reversal=k,
             protocol_strain=grr,
             viscosity_before=b,
             viscosity_before_err=be,
-            viscosity_first_after=eta[post[0]],
-            viscosity_min_after=eta[kmin],
-            strain_of_min=g[kmin] - grr,
+            viscosity_first_after=ep[0],
+            viscosity_min_after=fine[kmin],
+            strain_of_min=gp[kmin] - grr,
             viscosity_recovered=rec,
             viscosity_recovered_err=rec_e,
-            recovery_strain=float(g[post][back[0]] - grr) if back.size else float("nan"),
-            sign_stress_before=mid(sxy[pre]),
-            sign_stress_after=mid(sxy[after]),
-            sign_rate_before=mid(gd[pre]),
-            sign_rate_after=mid(gd[after]),
+            half_recovery_strain=float(gp[back[0]] - grr) if back.size else float("nan"),
+            sign_stress_before=np.sign(np.median(sxy[pre])),
+            sign_stress_after=np.sign(np.median(sxy[after])),
+            sign_rate_before=np.sign(np.median(gd[pre])),
+            sign_rate_after=np.sign(np.median(gd[after])),
         )
         for c_ in cols:
             rows[c_].append(float(vals[c_]))
