@@ -35,7 +35,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .averages import block_average, mean_error
+from .averages import block_average, block_ranges, mean_error
 from .errors import ParameterError
 
 __all__ = [
@@ -546,18 +546,35 @@ def reversal_transients(
     return {k: np.asarray(v, dtype=float) for k, v in rows.items()}
 
 
-#: Quantities averaged per ramp step (time-series columns).
+#: Quantities averaged per ramp step (time-series columns; the first two as time averages).
 RAMP_KEYS = ("shear_rate", "viscosity", "mu", "particle_pressure", "N1", "contact_number")
 
 
+def _time_rate(t, g, idx, n_blocks: int = 8) -> tuple[float, float]:
+    """⟨γ̇⟩_time = Δγ/Δt over the rows ``idx`` (consecutive), and the standard error of the
+    same ratio over ``n_blocks`` consecutive blocks (NaN with fewer than 2 rows per block)."""
+    if idx.size < 2:
+        return float("nan"), float("nan")
+    rate = float((g[idx[-1]] - g[idx[0]]) / (t[idx[-1]] - t[idx[0]]))
+    if idx.size < 2 * n_blocks:
+        return rate, float("nan")
+    b = []
+    for blk in block_ranges(idx, n_blocks):
+        j = np.r_[blk, min(blk[-1] + 1, idx[-1])]
+        b.append((g[j[-1]] - g[j[0]]) / (t[j[-1]] - t[j[0]]))
+    return rate, float(np.std(b, ddof=1) / np.sqrt(n_blocks))
+
+
 def ramp_steps(timeseries: dict, stresses, hold: float, start: float = 0.0, discard: float = 0.5) -> dict:
-    """One row per ramp step: its stress, branch (+1 up, −1 down, 0 the peak), and the means ±
-    block errors of :data:`RAMP_KEYS` over the step's rows after its first ``discard`` fraction.
-    The viscosity is σ/⟨γ̇⟩_time of the step (σ times the step's elapsed time over its strain;
-    the rows are evenly spaced in strain, so the row mean of σ/γ̇ is the same number), as a
-    stress-controlled rheometer measures it. Columns: step, branch, stress, rows, and
+    """One row per ramp step: its stress, branch (+1 up, −1 down, 0 the peak), and over the
+    step's rows after its first ``discard`` fraction: the time-averaged shear rate ⟨γ̇⟩_time =
+    Δγ/Δt and the viscosity σ/⟨γ̇⟩_time (what a stress-controlled rheometer measures; a row
+    mean of σ/γ̇ would be ruined by the momentary backward flow near jamming), with errors of
+    the same ratios over 8 blocks; and the means ± block errors of the other
+    :data:`RAMP_KEYS` (rows evenly spaced in strain). Columns: step, branch, stress, rows, and
     ``<key>``, ``<key>_err``."""
     g = np.asarray(timeseries["protocol_strain"], dtype=float)
+    t = np.asarray(timeseries["time"], dtype=float)
     stresses = [float(s) for s in stresses]
     peak = int(np.argmax(stresses))
     rows: dict[str, list] = {"step": [], "branch": [], "stress": [], "rows": []}
@@ -565,13 +582,18 @@ def ramp_steps(timeseries: dict, stresses, hold: float, start: float = 0.0, disc
         rows[k], rows[k + "_err"] = [], []
     for i, s in enumerate(stresses):
         lo = start + i * hold
-        sel = (g >= lo + discard * hold) & (g < lo + hold)
+        idx = np.nonzero((g >= lo + discard * hold) & (g < lo + hold))[0]
         rows["step"].append(i)
         rows["branch"].append(0 if i == peak else (1 if i < peak else -1))
         rows["stress"].append(s)
-        rows["rows"].append(int(sel.sum()))
-        for k in RAMP_KEYS:
-            m, e = block_average(np.asarray(timeseries[k], dtype=float)[sel]) if sel.any() else (float("nan"),) * 2
+        rows["rows"].append(int(idx.size))
+        rate, rate_e = _time_rate(t, g, idx)
+        rows["shear_rate"].append(rate)
+        rows["shear_rate_err"].append(rate_e)
+        rows["viscosity"].append(s / rate if rate else float("nan"))
+        rows["viscosity_err"].append(s * rate_e / rate**2 if rate else float("nan"))
+        for k in RAMP_KEYS[2:]:
+            m, e = block_average(np.asarray(timeseries[k], dtype=float)[idx]) if idx.size else (float("nan"),) * 2
             rows[k].append(m)
             rows[k + "_err"].append(e)
     return {k: np.asarray(v, dtype=float) for k, v in rows.items()}

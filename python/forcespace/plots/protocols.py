@@ -109,6 +109,7 @@ def plot_oscillation(timeseries: dict, moduli: dict, path, *, title=""):
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.0, 4.0), constrained_layout=True)
     a1.plot(li["strain"], li["shear_stress"], lw=1.2)
     a2.plot(li["shear_rate"], li["shear_stress"], lw=1.2)
+    a2.locator_params(axis="x", nbins=5)
     a1.set_xlabel("γ − ⟨γ⟩")
     a2.set_xlabel("γ̇ (F0/6πη0a²)")
     for a in (a1, a2):
