@@ -12,7 +12,9 @@ The case (issue 12): φ = 0.76, σ = 10σ0, Euler, disp_max = 1e-3, k_n = 1e4 fi
 the reference study, N = 500) every setting continues its last snapshot (steady state, strain
 12; springs recovered from the stored forces) for ``--strain`` strain units. With ``--n`` a
 fresh packing of that size is sheared for ``--warmup`` strain first (the Z of the steady state
-needs ≈ 1.5 strain at φ = 0.76) and every setting continues the state reached.
+needs ≈ 1.5 strain at φ = 0.76) and every setting continues the state reached; with
+``--warmup-file F`` the warm-up is stored in F (and reused when F exists), so that it can run
+apart (``--warmup-only``, e.g. under ``nice``) from the timed part.
 
 LF_DEM on this machine (issue 12's measurement, one core): ≈ 0.2 strain per wall-minute at
 N = 500 (≈ 25k steps per strain) and 5–8 steps/s at N = 2000. The ratios printed use those.
@@ -46,6 +48,11 @@ def start_snapshot(a):
         study = reference_study(a.point)
         (phi, sigma), *_ = study.points
         return study.snapshots(phi, sigma)[-1]
+    if a.warmup_file is not None and a.warmup_file.exists():
+        from forcespace import io, store
+
+        with io.open_results(a.warmup_file, "r") as f:
+            return store.read_simulation(io.point_group(f, 0.76, 10.0)).snapshots[-1]
     r = fs.simulate(
         phi=0.76,
         stress=10.0,
@@ -57,6 +64,7 @@ def start_snapshot(a):
         disp_max=1e-3,
         snapshot_strains=[a.warmup],
         progress=True,
+        results=a.warmup_file,
     )
     return r.snapshots[-1]
 
@@ -89,6 +97,8 @@ def main():
     ap.add_argument("--point", type=Path, default=Path("data/reference-n500/points/phi=0.7600_sigma=10.h5"))
     ap.add_argument("--n", type=int, default=None)
     ap.add_argument("--warmup", type=float, default=1.5)
+    ap.add_argument("--warmup-file", type=Path, default=None)
+    ap.add_argument("--warmup-only", action="store_true")
     ap.add_argument("--seed", type=int, default=2)
     ap.add_argument("--kn", type=float, default=1e4)
     ap.add_argument("--strain", type=float, default=0.3)
@@ -96,6 +106,8 @@ def main():
     ap.add_argument("--json", type=Path, default=None)
     a = ap.parse_args()
     snap = start_snapshot(a)
+    if a.warmup_only:
+        return
     n = len(snap.radii)
     rows = []
     for rep in range(a.repeats):

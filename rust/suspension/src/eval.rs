@@ -119,8 +119,9 @@ pub struct Eval {
     pub sigma_total: Sym2,
     /// The total by mechanism, σ0.
     pub parts: StressParts,
-    /// Largest relative residual `|R q − b|/|b|` of the solves.
-    pub residual: f64,
+    /// Largest relative residual `|R q − b|/|b|` of the solves (None when not checked:
+    /// [`Context::check_residual`]).
+    pub residual: Option<f64>,
     /// Number of contacts.
     pub n_contacts: usize,
     /// Frictional contacts (tangential spring force > 0).
@@ -157,6 +158,9 @@ pub struct Context<'a> {
     pub ly: f64,
     /// Step number (for error messages).
     pub step: u64,
+    /// Whether [`solve`] checks its residual (a pass over the pairs, ~10% of a step at N = 500):
+    /// for evaluations that are recorded or returned, not for every step.
+    pub check_residual: bool,
 }
 
 impl Context<'_> {
@@ -233,7 +237,8 @@ pub fn assemble(
 }
 
 /// Factorizes R_FU and solves the three columns in place; returns the largest relative
-/// residual `|R q − b|/|b|`, recomputed from the pair blocks (independent of the factor).
+/// residual `|R q − b|/|b|`, recomputed from the pair blocks (independent of the factor), when
+/// `ctx.check_residual` (else None; non-finite velocities are an error either way).
 /// Times the factorization and the solves into `timings`.
 pub fn solve(
     ctx: &Context,
@@ -243,8 +248,8 @@ pub fn solve(
     worst: (usize, usize, f64),
     strain: f64,
     timings: &mut Timings,
-) -> Result<f64, SimError> {
-    let b = rhs.clone();
+) -> Result<Option<f64>, SimError> {
+    let b = if ctx.check_residual { Some(rhs.clone()) } else { None };
     let t0 = std::time::Instant::now();
     sys.factor().map_err(|e| SimError::Factorization {
         step: ctx.step,
@@ -262,6 +267,9 @@ pub fn solve(
     if rhs.data.iter().any(|v| !v.is_finite()) {
         return Err(SimError::NonFinite { what: "velocity", step: ctx.step, strain });
     }
+    let Some(b) = b else {
+        return Ok(None);
+    };
     // Residuals of the three columns in one pass over the pairs.
     let n = ctx.radii.len();
     let mut r = Rhs::new(n);
@@ -299,7 +307,7 @@ pub fn solve(
         }
     }
     timings.rest += t3.elapsed().as_secs_f64() + (t3 - t2).as_secs_f64();
-    Ok(residual)
+    Ok(Some(residual))
 }
 
 /// The stresses of the three solved columns, γ̇ from the imposed stress (or the imposed γ̇

@@ -383,6 +383,7 @@ impl Simulation {
         strain: f64,
         stretch: &[Option<Vec2>],
         control: Control,
+        check_residual: bool,
     ) -> Result<Eval, SimError> {
         let ctx = Context {
             control,
@@ -393,6 +394,7 @@ impl Simulation {
             lx: self.st.lx,
             ly: self.st.ly,
             step: self.st.step,
+            check_residual,
         };
         let sys = self.system.as_mut().expect("pattern built");
         eval::evaluate(&ctx, sys, x, strain, stretch, self.st.kn, &mut self.timings)
@@ -432,7 +434,7 @@ impl Simulation {
             min_gap: e.min_gap,
             dt,
             kn: self.st.kn,
-            residual: e.residual,
+            residual: e.residual.unwrap_or(f64::NAN),
             stress_error,
             coulomb: e.max_coulomb,
             protocol_strain,
@@ -446,15 +448,22 @@ impl Simulation {
         x.iter().zip(v).map(|(p, q)| Vec2::new(p.x + (q[0] + gdot * p.y) * dt, p.y + q[1] * dt)).collect()
     }
 
-    /// One step; returns the evaluation at the start of the step and the dt taken.
+    /// One step; returns the evaluation at the start of the step (its solve residual checked)
+    /// and the dt taken.
     pub fn step(&mut self) -> Result<(Eval, f64), SimError> {
+        self.step_checked(true)
+    }
+
+    /// One step, checking the start evaluation's solve residual only if `check_residual` (the
+    /// steps that are recorded; the check costs ~10% of a step).
+    fn step_checked(&mut self, check_residual: bool) -> Result<(Eval, f64), SimError> {
         if self.needs_rebuild() {
             self.rebuild()?;
         }
         let x0 = self.st.positions.clone();
         let stretch0 = self.stretch.clone();
         let control0 = self.protocol.control(self.st.time, self.protocol_strain);
-        let e0 = self.evaluate(&x0, self.st.strain, &stretch0, control0)?;
+        let e0 = self.evaluate(&x0, self.st.strain, &stretch0, control0, check_residual)?;
         let slip_for_dt =
             if self.params.dt_rule == crate::params::DtRule::LfdemLagged { self.prev_max_slip } else { e0.max_slip };
         let dt = timestep::time_step(&self.params, &e0.v, &self.st.radii, slip_for_dt, e0.gdot)
@@ -490,7 +499,7 @@ impl Simulation {
                 let controlp = self
                     .protocol
                     .control(self.st.time + dt, self.protocol_strain + control0.direction() * (e0.gdot * dt));
-                let ep = self.evaluate(&xp, self.st.strain + e0.gdot * dt, &sp, controlp)?;
+                let ep = self.evaluate(&xp, self.st.strain + e0.gdot * dt, &sp, controlp, false)?;
                 // x1 = x0 + ½(U0(x0) + Up(xp)) dt, with the affine parts at their own positions.
                 let x1: Vec<Vec2> = x0
                     .iter()
@@ -565,8 +574,9 @@ impl Simulation {
             }
             let (s0, t0, g0) = (self.st.strain, self.st.time, self.protocol_strain);
             let c0 = self.clock();
-            let (e, dt) = self.step()?;
-            if c0 >= self.next_record - 1e-12 {
+            let recorded = c0 >= self.next_record - 1e-12;
+            let (e, dt) = self.step_checked(recorded)?;
+            if recorded {
                 self.record(&e, dt, s0, t0, g0, c0);
                 if self.next_regular <= c0 + 1e-12 {
                     let k = ((c0 + 1e-12 - self.next_regular) / self.record_every).floor() + 1.0;
@@ -666,7 +676,7 @@ impl Simulation {
         let x = self.st.positions.clone();
         let s = self.stretch.clone();
         let control = self.protocol.control(self.st.time, self.protocol_strain);
-        self.evaluate(&x, self.st.strain, &s, control)
+        self.evaluate(&x, self.st.strain, &s, control, true)
     }
 
     /// A snapshot of the current state: every interacting pair (h ≤ h_max) with the force of i

@@ -145,7 +145,8 @@ fn tiny_gaps_still_solve_to_1e_8() {
     let mut s = Simulation::new(Params::new(10.0), st, 1e-12).unwrap();
     let e = s.evaluate_now().unwrap();
     assert!(e.min_gap < 2e-6, "min gap {}", e.min_gap);
-    assert!(e.residual <= 1e-8, "residual {}", e.residual);
+    let res = e.residual.expect("evaluate_now checks the solve residual");
+    assert!(res <= 1e-8, "residual {res}");
     s.advance(f64::INFINITY, 50).unwrap();
     check_records(&s.take_records(), "tiny gaps");
 }
