@@ -7,6 +7,8 @@
 //! samples are not counted).
 //! One thread and two (`FORCESPACE_BENCH_THREADS=1,2`, the default): per-pair work on a pool,
 //! results bitwise identical.
+//! Each iteration is one step of `advance` (as a run steps: the solve residual is checked on
+//! the recorded steps only, every 0.01 strain).
 //! Run: `cargo bench -p forcespace-benches --bench suspension_step`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -38,7 +40,7 @@ fn bench(c: &mut Criterion) {
             let st0 = s.state();
             let (steps0, strain0) = (st0.step, st0.strain);
             g.bench_function(format!("step_n{n}_phi0.78_sigma10_euler_threads{th}"), |b| {
-                b.iter(|| s.step().expect("step"))
+                b.iter(|| s.advance(f64::INFINITY, 1).expect("step"))
             });
             let t = s.timings.as_array();
             let steps = (s.state().step - steps0) as f64;
