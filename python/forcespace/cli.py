@@ -731,7 +731,13 @@ def _flowcurve(args) -> int:
     help="run the whole chain over a (phi, sigma) grid (simulate → tiling → g2/fit → potential → "
     "Monte Carlo → mu_theory → rheology and figures); resumable",
     arguments=[
-        arg("--preset", choices=list(PRESETS), default=None, help="shipped configuration (default quick)"),
+        arg(
+            "--preset",
+            choices=list(PRESETS),
+            default=None,
+            help="shipped configuration: quick (every analysis stage on the shipped N = 500 study, plus one "
+            "live run), smoke (the tiny whole chain), reference, paper; default: smoke's values",
+        ),
         arg("--config", default=None, metavar="FILE", help="TOML configuration laid over the preset"),
         arg(
             "--scheduler",
@@ -755,21 +761,40 @@ def _pipeline(args) -> int:
     (exit code 1); a point whose stage failed → the failures listed, exit code 1; Ctrl-C →
     what was kept, exit code 130 (SIGTERM: 143); rerun to resume."""
     from .config import ConfigError, load_config
-    from .pipeline import PipelineError, default_stages, estimate_cost, format_cost, run_pipeline, stage_availability
+    from .pipeline import (
+        PipelineError,
+        default_stages,
+        estimate_cost,
+        format_cost,
+        format_live_check,
+        points_for,
+        run_pipeline,
+        stage_availability,
+    )
 
     try:
         cfg = load_config(args.config, preset=args.preset)
     except ConfigError as e:
         raise CommandError(str(e)) from None
+    try:
+        points = points_for(cfg)
+    except PipelineError as e:
+        raise CommandError(str(e)) from None
     est = estimate_cost(cfg)
     if args.workers:
         est["workers"] = args.workers
-        est["wall_s_local"] = est["total_cpu_s"] / args.workers
-    n_points = len(cfg.points) if not cfg.input.file else "imported"
-    print(
-        f"forcespace pipeline: {cfg.study.name} ({cfg.source}); {n_points} points "
-        f"φ = {cfg.phi}, σ = {cfg.sigma} σ0 → {args.out}"
-    )
+        est["wall_s_local"] = (est["total_cpu_s"] - est.get("live_s", 0.0)) / args.workers + est.get("live_s", 0.0)
+    if cfg.input.file:
+        phis, sigmas = sorted({p for p, _ in points}), sorted({s for _, s in points})
+        print(
+            f"forcespace pipeline: {cfg.study.name} ({cfg.source}); {len(points)} points imported from "
+            f"{cfg.input_file} (φ = {phis}, σ = {sigmas} σ0) → {args.out}"
+        )
+    else:
+        print(
+            f"forcespace pipeline: {cfg.study.name} ({cfg.source}); {len(points)} points "
+            f"φ = {cfg.phi}, σ = {cfg.sigma} σ0 → {args.out}"
+        )
     print(format_cost(est))
     if not _confirm_cost(args, est):
         print("not started (pass --yes to start without asking)", file=sys.stderr)
@@ -796,6 +821,11 @@ def _pipeline(args) -> int:
         print(f"  failed: {name}: {why}")
     if len(rep.failed) > 10:
         print(f"  ... and {len(rep.failed) - 10} more failed points (forcespace info {args.out}/results.h5)")
+    if rep.live:
+        for line in format_live_check(rep.live):
+            print(line)
+    if rep.live_error:
+        print(f"live check failed: {rep.live_error}")
     if rep.study_file is not None and Path(rep.study_file).exists():
         print(f"study file: {rep.study_file}")
     else:
@@ -823,6 +853,9 @@ def _pipeline(args) -> int:
             "exit code 1",
             file=sys.stderr,
         )
+        return 1
+    if rep.live_error:
+        print("forcespace pipeline: the live check failed (see above): exit code 1", file=sys.stderr)
         return 1
     return 0
 

@@ -1,11 +1,12 @@
-"""Pipeline configuration: TOML files, the shipped presets ``quick`` and ``paper``, and one frozen
-dataclass per TOML table.
+"""Pipeline configuration: TOML files, the shipped presets (``smoke``, ``quick``, ``reference``,
+``paper``), and one frozen dataclass per TOML table.
 
 A configuration is a TOML document with the tables below (every key optional; defaults are the
-``quick`` preset, ``python/forcespace/presets/quick.toml``). Each table is declared once, as a
+``smoke`` preset, ``python/forcespace/presets/smoke.toml``, which every other preset is laid
+over). Each table is declared once, as a
 frozen dataclass whose fields carry their type and allowed range (HOOMD's ``ParameterDict``
 habit): :class:`Study`, :class:`Input`, :class:`Simulation`, :class:`Tiling`, :class:`G2`,
-:class:`Potential`, :class:`MonteCarlo`, :class:`Rheology`, :class:`Execution`. Unknown tables or
+:class:`Potential`, :class:`MonteCarlo`, :class:`Live`, :class:`Rheology`, :class:`Execution`. Unknown tables or
 keys, wrong types and out-of-range values raise :class:`ConfigError` (a
 :class:`~forcespace.errors.ParameterError`) whose message names the key, the value and the
 allowed range — never a traceback from deep inside a stage. The simulator's limits (the largest
@@ -20,16 +21,23 @@ table.
                  ``seed`` (the base seed; each point derives its own)
 ``[input]``      ``file``: an existing results file (e.g. ``forcespace import-lfdem``) whose points'
                  ``simulation/`` groups are used instead of simulating: the pipeline starts at
-                 the tiling stage; ``[study] phi``/``sigma`` then select points (empty: all)
+                 the tiling stage; ``[study] phi``/``sigma`` then select points (empty: all).
+                 The special value ``"reference"`` is the study shipped with the package
+                 (:func:`forcespace.reference_study_path`; :data:`REFERENCE_INPUT`)
 ``[simulation]`` ``n_particles``, ``strain`` (total), ``transient`` (strain discarded),
                  ``snapshots`` (steady-state snapshots kept), ``extra`` (keyword arguments of
                  :func:`forcespace.simulate`, checked against the engine's ranges)
-``[tiling]``     ``kinds`` ("all" or a list of force kinds), ``remove_rattlers``
+``[tiling]``     ``kinds`` ("all" or a list of force kinds), ``remove_rattlers``, ``snapshots``
+                 (steady-state snapshots tiled per point, evenly spaced in strain; 0: all)
 ``[g2]``         ``h_max`` (largest |h|, mean-force units; clipped to what the box allows),
                  ``bins`` (per axis), ``radial_bins`` over ``radial_h_max``, ``fit_h_max`` (Eq. 18)
 ``[potential]``  ``h_hc`` (Eq. 22), ``h_co`` (Eq. 23), ``fermi_steepness``
 ``[montecarlo]`` ``n_vertices``, ``sigma_box`` (σ = Γ_yy of the box), ``mu_min``, ``mu_max``,
                  ``n_mu``, ``n_mc`` (configurations per μ), ``sweeps``, ``threads``
+``[live]``       ``strain`` (0: off), ``phi``, ``sigma``, ``threads``: one live run of the
+                 simulator continuing the input file's point (φ, σ) from its last snapshot for
+                 ``strain``, its mean P and μ compared with the input's steady-state series
+                 (:mod:`forcespace.pipeline.live`; needs ``[input] file``)
 ``[rheology]``   ``method`` (DST interpolation: spline | pchip | linear), ``mu_c`` ("theory"
                  or a number), ``K`` ("fit": from the Eq. 1 fit of the simulation, or a number)
 ``[execution]``  ``workers`` (local processes), ``scheduler`` (Dask address; empty: local),
@@ -61,6 +69,8 @@ __all__ = [
     "PHI_RANGE",
     "SIGMA_RANGE",
     "TABLES",
+    "REFERENCE_INPUT",
+    "resolve_input",
     "Study",
     "Input",
     "Simulation",
@@ -68,6 +78,7 @@ __all__ = [
     "G2",
     "Potential",
     "MonteCarlo",
+    "Live",
     "Rheology",
     "Execution",
 ]
@@ -79,8 +90,11 @@ PHI_RANGE = (0.05, _params.PHI_MAX)
 INPUT_PHI_RANGE = (0.0, 1.0)
 #: Allowed imposed shear stresses, σ0.
 SIGMA_RANGE = (1e-4, 1e5)
-#: Shipped presets (``python/forcespace/presets/<name>.toml``).
-PRESETS = ("quick", "paper", "reference")
+#: Shipped presets (``python/forcespace/presets/<name>.toml``); the first (``smoke``) holds every
+#: default and the others are laid over it.
+PRESETS = ("smoke", "quick", "reference", "paper")
+#: The value of ``[input] file`` that names the reference study shipped with the package.
+REFERENCE_INPUT = "reference"
 
 _FORCE_KINDS = tuple(FORCE_KINDS)  # in the order of forcespace.snapshot.FORCE_KINDS
 #: Keywords of :func:`forcespace.simulate` that ``[simulation.extra]`` may set besides the engine's.
@@ -138,7 +152,7 @@ class Study:
 class Input:
     """``[input]``: a results file to start from at the tiling stage ("" = simulate)."""
 
-    file: str = _key(str, "a path to a results file ('' for none)")
+    file: str = _key(str, "a path to a results file, 'reference' (the shipped study) or '' for none")
 
 
 @dataclass(frozen=True)
@@ -160,6 +174,7 @@ class Tiling:
         (str, list), f"'all' or a list among {_FORCE_KINDS}", convert=lambda v: None if v == "all" else tuple(v)
     )
     remove_rattlers: bool = _key(bool, "true or false")
+    snapshots: int = _key(int, "an integer ≥ 0 (snapshots tiled per point; 0: all)", _nonneg)
 
 
 @dataclass(frozen=True)
@@ -197,6 +212,19 @@ class MonteCarlo:
 
 
 @dataclass(frozen=True)
+class Live:
+    """``[live]``: one short live simulation continuing the input point (``phi``, ``sigma``)
+    from its last snapshot for ``strain`` (0: none), checked against the input's time series."""
+
+    strain: float = _key(_NUM, "a number in [0, 5] (strain of the live run; 0: none)", lambda x: 0 <= x <= 5, float)
+    phi: float = _key(_NUM, "an area fraction in (0, 1) (a point of the input file)", _frac, float)
+    sigma: float = _key(
+        _NUM, f"a stress in [{SIGMA_RANGE[0]:g}, {SIGMA_RANGE[1]:g}] σ0", lambda x: SIGMA_RANGE[0] <= x <= SIGMA_RANGE[1], float
+    )
+    threads: int = _key(int, "an integer ≥ 1", _int_ge(1))
+
+
+@dataclass(frozen=True)
 class Rheology:
     """``[rheology]``: the study-level analysis (``mu_c``: "theory" or a number; ``K``: "fit" or
     a number, η0)."""
@@ -224,6 +252,7 @@ TABLES = {
     "g2": G2,
     "potential": Potential,
     "montecarlo": MonteCarlo,
+    "live": Live,
     "rheology": Rheology,
     "execution": Execution,
 }
@@ -237,6 +266,29 @@ def _typed(table: str, values: dict):
         v = values[f.name]
         kw[f.name] = conv(v) if conv is not None else v
     return cls(**kw)
+
+
+# ----------------------------------------------------------------------------- input file
+def resolve_input(value: str) -> str:
+    """The path that ``[input] file = value`` names: ``""`` → ``""`` (simulate),
+    :data:`REFERENCE_INPUT` (``"reference"``) → the study shipped with the package
+    (``forcespace/data/reference-n500.h5``, :func:`forcespace.reference_study_path`), anything
+    else → itself (a path, relative to the working directory). Raises :class:`ConfigError`
+    saying how to get the shipped study when it is not installed."""
+    if value != REFERENCE_INPUT:
+        return value
+    from .reference import REFERENCE_FILE, reference_study_path
+
+    try:
+        return str(reference_study_path())
+    except FileNotFoundError:
+        raise ConfigError(
+            f"input.file = {REFERENCE_INPUT!r} names the reference study shipped with the package "
+            f"(forcespace/data/{REFERENCE_FILE}), but this copy of forcespace has none: install a release "
+            "wheel (it ships the file), or in a source checkout assemble it with "
+            "`python benches/reference_study.py assemble --max-snapshots 10` (docs/reference-study.md); "
+            "or set [input] file to a study file's path, or use --preset smoke (simulates, needs no data)"
+        ) from None
 
 
 # ----------------------------------------------------------------------------- loading
@@ -358,8 +410,9 @@ def _check_simulation(d: dict, where: str) -> None:
 class Config:
     """A validated configuration: ``data`` (table → key → value, every key present; plain and
     picklable), ``source`` (where it came from), the grid ``phi``, ``sigma`` and ``points``
-    (sorted), and one typed table per TOML table: ``study``, ``input``, ``simulation``,
-    ``tiling``, ``g2``, ``potential``, ``montecarlo``, ``rheology``, ``execution``."""
+    (sorted), ``input_file`` (the input file's path, ``"reference"`` resolved; "" for none), and
+    one typed table per TOML table: ``study``, ``input``, ``simulation``, ``tiling``, ``g2``,
+    ``potential``, ``montecarlo``, ``live``, ``rheology``, ``execution``."""
 
     data: dict
     source: str
@@ -373,6 +426,12 @@ class Config:
         if tables is not None and name in tables:
             return tables[name]
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    @property
+    def input_file(self) -> str:
+        """The path of ``[input] file`` (:func:`resolve_input`: ``"reference"`` is the shipped
+        study); "" when the pipeline simulates."""
+        return resolve_input(self.data["input"]["file"])
 
     @property
     def phi(self) -> list[float]:
@@ -432,12 +491,13 @@ def _toml_value(v) -> str:
 def load_config(path=None, *, preset: str | None = None, overrides: dict | None = None) -> Config:
     """Build a validated :class:`Config`.
 
-    The ``quick`` preset gives every default; ``preset`` (``"quick"`` or ``"paper"``) is laid
-    over it, then the TOML file at ``path``, then ``overrides`` (a nested dict, e.g. from the
-    command line or a test). Raises :class:`ConfigError` naming the key and the allowed range.
+    The ``smoke`` preset gives every default; ``preset`` (one of :data:`PRESETS`) is laid over
+    it, then the TOML file at ``path``, then ``overrides`` (a nested dict, e.g. from the command
+    line or a test). Raises :class:`ConfigError` naming the key and the allowed range, and for
+    ``[input] file = "reference"`` when the shipped study is not installed (how to get it).
     """
-    base = _parse(preset_text("quick"), "preset quick")
-    where = "preset quick"
+    base = _parse(preset_text("smoke"), "preset smoke")
+    where = "preset smoke"
     if preset is not None:
         base = _merge(base, _parse(preset_text(preset), f"preset {preset}"), f"preset {preset}")
         where = f"preset {preset}"
@@ -459,6 +519,16 @@ def load_config(path=None, *, preset: str | None = None, overrides: dict | None 
     _check_types(base, where)
     st = base["study"]
     has_input = bool(base["input"]["file"])
+    if has_input:
+        try:
+            resolve_input(base["input"]["file"])
+        except ConfigError as e:
+            raise ConfigError(f"{where}: {e}") from None
+    if base["live"]["strain"] > 0 and not has_input:
+        raise ConfigError(
+            f"{where}: live.strain = {base['live']['strain']} needs [input] file (the live run continues one of "
+            "its points); set live.strain = 0 or an input file"
+        )
     lo, hi = INPUT_PHI_RANGE if has_input else PHI_RANGE
     st["phi"] = _numbers(st["phi"], "study.phi", where, lo, hi, has_input, has_input, "")
     st["sigma"] = _numbers(st["sigma"], "study.sigma", where, SIGMA_RANGE[0], SIGMA_RANGE[1], False, False, " σ0")

@@ -27,8 +27,10 @@ checks before the first task, in-process or Dask execution, the report),
 study-level rheology stage). The command line is ``forcespace pipeline`` (:mod:`forcespace.cli`).
 
 Starting from imported data: ``[input] file = "lfdem.h5"`` (from ``forcespace import-lfdem``, or
-any file with ``points/*/simulation/snapshots``) copies each point's ``simulation/`` group and
-starts at the tiling stage.
+any file with ``points/*/simulation/snapshots``; ``"reference"``: the study shipped with the
+package) copies each point's ``simulation/`` group and starts at the tiling stage. ``[live]``
+adds one short live simulation continuing an input point, checked against its stored series
+(:mod:`~forcespace.pipeline.live`; the ``quick`` preset does both).
 
 Execution: local worker processes (``spawn``, ``[execution] workers``; 1 runs in this process)
 by default, or a Dask distributed cluster given a scheduler address (``--scheduler
@@ -44,7 +46,8 @@ from __future__ import annotations
 from ..config import ConfigError, load_config
 from ..store import read_rheology, read_status
 from .cost import COST_MODEL, estimate_cost, format_cost
-from .executors import SweepReport, run_pipeline
+from .executors import SweepReport, points_for, run_pipeline
+from .live import compare_to_series, format_live_check, run_live_check
 from .locks import LOCK_NAME, StudyLock
 from .pool import PoolOutcome, run_local_pool
 from .runner import FINISHED, merge_point, point_path, point_seed, run_point, stage_hashes
@@ -66,6 +69,10 @@ __all__ = [
     "run_point",
     "merge_point",
     "run_pipeline",
+    "points_for",
+    "run_live_check",
+    "compare_to_series",
+    "format_live_check",
     "estimate_cost",
     "format_cost",
     "COST_MODEL",

@@ -30,33 +30,65 @@ _MU_COST = 0.3
 def estimate_cost(cfg: Config) -> dict:
     """Rough CPU-time estimate (seconds) per stage and in total, from :data:`COST_MODEL`.
 
-    Simulation: points × strain × steps_per_strain × N × step_seconds_per_particle. Tiling and
-    g2: points × snapshots × N × tiling_seconds_per_particle. Monte Carlo (the NPT run: 1.5 ×
+    Points: the grid, or the input file's selected points (``[input] file``; no simulation
+    then). Simulation: points × strain × steps_per_strain × N × step_seconds_per_particle; the
+    live check (``[live]``): its strain × the stored point's own cost per strain (its summary's
+    ``cost_s``/``final_strain``, one core) when recorded, else the model. Tiling and g2: points
+    × snapshots tiled (``[tiling] snapshots`` caps ``[simulation] snapshots``) × N ×
+    tiling_seconds_per_particle. Monte Carlo (the NPT run: 1.5 ×
     sweeps): points × 1.5 sweeps × N_v moves × neighbours within h_co (at A(μ = 0.3), Eq. 16) ×
     mc_seconds_per_move (per pair evaluation). Divide by the number of workers for wall time.
     """
     c = COST_MODEL
-    n_pts = len(cfg.points)
     sim, mc = cfg.simulation, cfg.montecarlo
-    t_sim = n_pts * sim.strain * c["steps_per_strain"] * sim.n_particles * c["step_seconds_per_particle"]
+    step_s = c["steps_per_strain"] * sim.n_particles * c["step_seconds_per_particle"]  # per strain
+    t_live = 0.0
     if cfg.input.file:
+        from .executors import points_for
+        from .stages import PipelineError
+
+        try:
+            n_pts = len(points_for(cfg))
+        except PipelineError:
+            n_pts = len(cfg.points)
         t_sim = 0.0
-    t_tile = n_pts * sim.snapshots * sim.n_particles * c["tiling_seconds_per_particle"]
+        if cfg.live.strain > 0:
+            t_live = cfg.live.strain * _stored_cost_per_strain(cfg, step_s)
+    else:
+        n_pts = len(cfg.points)
+        t_sim = n_pts * sim.strain * step_s
+    n_snap = min(sim.snapshots, cfg.tiling.snapshots) if cfg.tiling.snapshots else sim.snapshots
+    t_tile = n_pts * n_snap * sim.n_particles * c["tiling_seconds_per_particle"]
     nv = mc.n_vertices
     area = float(box_area(_MU_COST, mc.sigma_box))
     neighbours = min(nv, nv * np.pi * cfg.potential.h_co**2 / area)
     t_mc = n_pts * 1.5 * mc.sweeps * nv * neighbours * c["mc_seconds_per_move"] / max(mc.threads, 1)
-    total = t_sim + t_tile + t_mc
+    total = t_sim + t_live + t_tile + t_mc
     workers = cfg.execution.workers
     return {
         "points": n_pts,
         "simulation_s": t_sim,
+        "live_s": t_live,
         "tiling_g2_s": t_tile,
         "montecarlo_s": t_mc,
         "total_cpu_s": total,
-        "wall_s_local": total / max(workers, 1),
+        "wall_s_local": (total - t_live) / max(workers, 1) + t_live,
         "workers": workers,
     }
+
+
+def _stored_cost_per_strain(cfg: Config, model_s: float) -> float:
+    """One core's seconds per strain of the live check's point as stored (its summary's
+    ``cost_s``/``final_strain``); ``model_s`` when the file does not record it."""
+    from .. import io, store
+
+    try:
+        with io.open_results(cfg.input_file, "r") as f:
+            s = store.read_summary(io.point_group(f, cfg.live.phi, cfg.live.sigma))
+        cost, strain = float(s.get("cost_s", "nan")), float(s.get("final_strain", "nan"))
+    except (KeyError, OSError, ValueError, io.ResultsFileError):
+        return model_s
+    return cost / strain if np.isfinite(cost) and np.isfinite(strain) and strain > 0 else model_s
 
 
 def format_cost(est: dict) -> str:
@@ -68,7 +100,8 @@ def format_cost(est: dict) -> str:
 
     return (
         f"estimated cost for {est['points']} points: simulation {hms(est['simulation_s'])}, "
-        f"tiling+g2 {hms(est['tiling_g2_s'])}, Monte Carlo {hms(est['montecarlo_s'])}; "
+        + (f"live check {hms(est['live_s'])}, " if est.get("live_s") else "")
+        + f"tiling+g2 {hms(est['tiling_g2_s'])}, Monte Carlo {hms(est['montecarlo_s'])}; "
         f"total {hms(est['total_cpu_s'])} CPU, about {hms(est['wall_s_local'])} wall on "
         f"{est['workers']} local worker(s) (rough model, see docs/pipeline.md)"
     )

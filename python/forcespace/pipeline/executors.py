@@ -8,8 +8,10 @@ be written, no other pipeline runs on it (its lock) and no worker of an earlier 
 temporary files that a killed run left are removed. Nothing is created under ``OUT`` before
 these checks pass.
 
-Finished points are merged into ``OUT/results.h5`` as they complete; then the study-level
-rheology stage runs and the figures are written (docs/pipeline.md, "Execution"). Interrupted
+Finished points are merged into ``OUT/results.h5`` as they complete; then the live check runs
+when ``[live] strain`` > 0 (:mod:`~forcespace.pipeline.live`: one short simulation continuing an
+input point, written to ``/live_check``), the study-level rheology stage runs and the figures are
+written (docs/pipeline.md, "Execution"). Interrupted
 (Ctrl-C, SIGTERM): every committed stage is kept, the finished points are merged, and the report
 says what was kept (:attr:`SweepReport.kept`); rerun to resume.
 """
@@ -22,7 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import interrupts, io, store
-from ..config import Config
+from ..config import Config, ConfigError
 from .locks import StudyLock, remove_temporaries, wait_for_workers
 from .pool import run_local_pool
 from .runner import merge_point, point_path, run_point
@@ -99,7 +101,8 @@ class SweepReport:
     ``rheology`` (the study-level summary or the reason it could not run), ``figures`` (PNG
     paths), ``failed`` point name → "stage: reason" of every stage that failed, ``kept`` (after
     an interrupt: point name → the stages kept, in words), ``fatal`` (the error that stopped
-    the sweep, e.g. a full disk, or "")."""
+    the sweep, e.g. a full disk, or ""), ``live`` (the live check's record,
+    :mod:`forcespace.store.livecheck`; empty when none ran) and ``live_error`` (why it failed)."""
 
     study_file: Path | None
     statuses: dict = field(default_factory=dict)
@@ -111,6 +114,8 @@ class SweepReport:
     failed: dict = field(default_factory=dict)
     kept: dict = field(default_factory=dict)
     fatal: str = ""
+    live: dict = field(default_factory=dict)
+    live_error: str = ""
 
     def counts(self) -> dict:
         """stage → {status: number of points}."""
@@ -152,8 +157,14 @@ class _Bars:
             self.overall.close()
 
 
-def _points_for(cfg: Config) -> list[tuple[float, float]]:
-    inp = cfg.input.file
+def points_for(cfg: Config) -> list[tuple[float, float]]:
+    """The points a sweep of ``cfg`` runs: the grid, or the input file's points that ``[study]
+    phi``/``sigma`` select (empty lists: all). Raises :class:`PipelineError` for an unreadable
+    input file or one without matching points."""
+    try:
+        inp = cfg.input_file
+    except ConfigError as e:
+        raise PipelineError(str(e)) from None
     if not inp:
         return cfg.points
     try:
@@ -258,10 +269,14 @@ def run_pipeline(
     log = log or (lambda s: None)
     out = Path(out_dir)
     imported = bool(cfg.input.file)
-    if imported and not Path(cfg.input.file).exists():
-        raise PipelineError(f"input.file {cfg.input.file} does not exist")
+    try:
+        inp = cfg.input_file
+    except ConfigError as e:
+        raise PipelineError(str(e)) from None
+    if imported and not Path(inp).exists():
+        raise PipelineError(f"input.file {inp} does not exist")
     stages = stages if stages is not None else default_stages(imported=imported)
-    points = _points_for(cfg)
+    points = points_for(cfg)
     scheduler = scheduler if scheduler is not None else (cfg.execution.scheduler or None)
     n_workers = workers if workers is not None else cfg.execution.workers
     client = _dask_client(scheduler) if scheduler else None
@@ -357,6 +372,20 @@ def _sweep(cfg, out, stages, points, client, n_workers, progress, study, plots, 
                 "interrupted: every committed stage is kept, finished points are merged; rerun the same command to resume"
             )
         return report
+    if cfg.live.strain > 0 and cfg.input.file:
+        from .live import run_live_check
+
+        try:
+            report.live = run_live_check(cfg, study_path, log=log)
+        except io.ResultsWriteError as e:
+            report.fatal = str(e)
+            return report
+        except KeyboardInterrupt:
+            report.interrupted, report.signal = True, "SIGINT"
+            return report
+        except (PipelineError, ValueError, RuntimeError, OSError) as e:
+            report.live_error = str(e)
+            log(f"live check failed: {e}")
     if study:
         try:
             report.rheology = run_study_stage(study_path, cfg, log=log) if study_path.exists() else {}

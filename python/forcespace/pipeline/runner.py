@@ -137,7 +137,7 @@ def run_point(
         "phi": float(phi),
         "sigma": float(sigma),
         "seed": point_seed(cfg.study.seed, phi, sigma),
-        "input_file": cfg.input.file or None,
+        "input_file": cfg.input_file or None,
         "run": run_id,
     }
     for st in stages:

@@ -147,6 +147,10 @@ def _steady_snapshots(cfg: Config, point) -> list:
     out = store.steady_snapshots(point, tr)
     if not out:
         raise PipelineError(f"no snapshot at strain ≥ simulation.transient = {tr}")
+    k = cfg.tiling.snapshots
+    if k and len(out) > k:  # at most k, evenly spaced in the list (first and last kept)
+        idx = np.unique(np.round(np.linspace(0, len(out) - 1, k)).astype(int))
+        out = [out[i] for i in idx]
     return out
 
 
@@ -162,7 +166,8 @@ _TILING_SUMMARY = (
 
 
 def run_tiling(cfg: Config, point, ctx: dict) -> dict:
-    """Tile every steady-state snapshot; the summary: means ± standard errors over the tilings."""
+    """Tile every steady-state snapshot (at most ``[tiling] snapshots`` of them, evenly spaced;
+    0: all); the summary: means ± standard errors over the tilings."""
     from ..averages import mean_error
     from ..tiling import tile
 

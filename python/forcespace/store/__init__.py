@@ -16,6 +16,7 @@ module                 group                                   objects
 ``store.montecarlo``   ``<point>/montecarlo/``                 NPT trace and summary, ε scans
 ``store.theory``       ``<point>/theory/``                     :class:`forcespace.freeenergy.TheoryResult`
 ``store.rheology``     ``/rheology/``                          :class:`forcespace.rheology.StudyRheology`
+``store.livecheck``    ``/live_check/``                        the pipeline's live check (dict)
 ``store.status``       ``<point>`` attr ``pipeline_status``    dict (the pipeline's status)
 ``store.reference``    the shipped reference study file        packing and assembling its points
 ``store.describe``     the whole file                          lines for ``forcespace info`` (``--all``)
@@ -33,6 +34,7 @@ from . import reference
 from .describe import describe, summarize
 from .fit import read_fit, read_fit_summary, write_fit, write_fit_summary
 from .g2 import read_g2, read_g2_summary, write_g2, write_g2_summary
+from .livecheck import read_live_check, write_live_check
 from .migration import migrate
 from .montecarlo import read_epsilon_scans, read_npt, write_epsilon_scan, write_montecarlo, write_npt
 from .potential import read_potential, write_potential
@@ -57,6 +59,8 @@ from .tiling import clear_tilings, read_tiling, read_tiling_summary, read_tiling
 
 __all__ = [
     "SCHEMA_VERSION",
+    "write_live_check",
+    "read_live_check",
     "reference",
     "migrate",
     "describe",
