@@ -876,7 +876,7 @@ CONFIRM_CPU_HOURS = float(CONFIRM_CPU_HOURS_TEXT)
 
 def _confirm_cost(args, est: dict) -> bool:
     """Ask before a sweep of more than :data:`CONFIRM_CPU_HOURS` CPU hours (the ``paper``
-    preset: about 574) unless ``--yes``; without a terminal to ask, refuse."""
+    preset: about 860 by the model) unless ``--yes``; without a terminal to ask, refuse."""
     hours = est["total_cpu_s"] / 3600.0
     if args.yes or hours <= CONFIRM_CPU_HOURS:
         return True

@@ -219,7 +219,10 @@ class Live:
     strain: float = _key(_NUM, "a number in [0, 5] (strain of the live run; 0: none)", lambda x: 0 <= x <= 5, float)
     phi: float = _key(_NUM, "an area fraction in (0, 1) (a point of the input file)", _frac, float)
     sigma: float = _key(
-        _NUM, f"a stress in [{SIGMA_RANGE[0]:g}, {SIGMA_RANGE[1]:g}] σ0", lambda x: SIGMA_RANGE[0] <= x <= SIGMA_RANGE[1], float
+        _NUM,
+        f"a stress in [{SIGMA_RANGE[0]:g}, {SIGMA_RANGE[1]:g}] σ0",
+        lambda x: SIGMA_RANGE[0] <= x <= SIGMA_RANGE[1],
+        float,
     )
     threads: int = _key(int, "an integer ≥ 1", _int_ge(1))
 

@@ -15,12 +15,17 @@ __all__ = ["COST_MODEL", "estimate_cost", "format_cost"]
 #: strain (measured with the quick preset, N = 48–64: 8 000 at σ = 1σ0 to 70 000–100 000 at
 #: σ = 100σ0; 3e4 as a grid average) and seconds per step per particle (measured ≈ 1 000
 #: steps/s at N = 64 on one core, assumed linear in N); Monte Carlo seconds per pair evaluation
-#: of a vertex move (measured: 0.25 s for 300 sweeps of 64 vertices).
+#: of a vertex move (measured: 0.25 s for 300 sweeps of 64 vertices; 0.9 s for 300 sweeps of 128
+#: in the quick preset, so 7e-7 with its overhead); seconds per particle of a snapshot for
+#: tiling + g2 + fit + potential (measured with the quick preset, N = 500, 10 snapshots: 2.3 s
+#: per point on the shared 2-core machine); seconds per pair evaluation of the Eq. 28 scan's
+#: uniform configurations (quick preset: 1.2 s for 9 × 500 configurations of 128 vertices).
 COST_MODEL = {
     "steps_per_strain": 3.0e4,
     "step_seconds_per_particle": 1.0 / (1000.0 * 64.0),
-    "mc_seconds_per_move": 2.0e-7,
-    "tiling_seconds_per_particle": 2.0e-5,
+    "mc_seconds_per_move": 7.0e-7,
+    "tiling_seconds_per_particle": 4.0e-4,
+    "eq28_seconds_per_pair": 1.2e-7,
 }
 
 #: μ at which the Monte Carlo box's area sets the neighbour count of the model.
@@ -37,7 +42,9 @@ def estimate_cost(cfg: Config) -> dict:
     × snapshots tiled (``[tiling] snapshots`` caps ``[simulation] snapshots``) × N ×
     tiling_seconds_per_particle. Monte Carlo (the NPT run: 1.5 ×
     sweeps): points × 1.5 sweeps × N_v moves × neighbours within h_co (at A(μ = 0.3), Eq. 16) ×
-    mc_seconds_per_move (per pair evaluation). Divide by the number of workers for wall time.
+    mc_seconds_per_move (per pair evaluation), plus the Eq. 28 scan: points × n_mu × n_mc × N_v
+    × neighbours × eq28_seconds_per_pair. Divide by the number of workers for wall time (the
+    live check runs alone).
     """
     c = COST_MODEL
     sim, mc = cfg.simulation, cfg.montecarlo
@@ -63,6 +70,7 @@ def estimate_cost(cfg: Config) -> dict:
     area = float(box_area(_MU_COST, mc.sigma_box))
     neighbours = min(nv, nv * np.pi * cfg.potential.h_co**2 / area)
     t_mc = n_pts * 1.5 * mc.sweeps * nv * neighbours * c["mc_seconds_per_move"] / max(mc.threads, 1)
+    t_mc += n_pts * mc.n_mu * mc.n_mc * nv * neighbours * c["eq28_seconds_per_pair"]
     total = t_sim + t_live + t_tile + t_mc
     workers = cfg.execution.workers
     return {
