@@ -90,7 +90,7 @@ def test_pipeline_simulation_stage_uses_the_flowcurve_point(monkeypatch, tmp_pat
         return {"outcome": "finished", "viscosity": 2.0, "mu": 0.5}
 
     monkeypatch.setattr(fcm, "run_point", fake)
-    cfg = load_config(None, preset="quick")
+    cfg = load_config(None, preset="smoke")
     path = tmp_path / "pt.h5"
     with io.open_results(path, "w") as f:
         io.point_group(f, 0.7, 1.0, create=True)

@@ -48,11 +48,12 @@ def test_paper_preset_prints_its_cost_and_presets_load():
     assert paper["simulation"]["n_particles"] == 2000 and len(paper.points) == 110
     assert min(paper.phi) == 0.70 and max(paper.phi) == 0.80
     assert min(paper.sigma) == 0.1 and max(paper.sigma) == 100.0
-    quick = load_config()
-    assert len(quick.phi) == 3 and len(quick.sigma) == 3
+    smoke = load_config(preset="smoke")
+    assert smoke.data == load_config().data  # the smoke preset holds every default
+    assert len(smoke.phi) == 3 and len(smoke.sigma) == 3 and smoke.simulation.n_particles == 48
     from forcespace.pipeline import estimate_cost, format_cost
 
-    assert estimate_cost(paper)["total_cpu_s"] > 100 * estimate_cost(quick)["total_cpu_s"]
+    assert estimate_cost(paper)["total_cpu_s"] > 100 * estimate_cost(smoke)["total_cpu_s"]
     assert "estimated cost for 110 points" in format_cost(estimate_cost(paper))
 
 

@@ -45,7 +45,7 @@ def test_plot_of_a_single_simulation_draws_its_time_series_and_snapshots(tmp_pat
 
 
 def test_info_is_a_short_summary_with_the_pipeline_status(tmp_path, capsys):
-    """``forcespace info`` of the quick study printed 1600 lines and not the pipeline status."""
+    """``forcespace info`` of the smoke study printed 1600 lines and not the pipeline status."""
     cfg = load_config(overrides={"study": {"phi": [0.74, 0.77, 0.8], "sigma": [0.3, 3.0, 100.0]}})
     pl.run_pipeline(cfg, tmp_path / "out", stages=ps.stages(), progress=False, workers=1, plots=False)
     study = str(tmp_path / "out" / "results.h5")
