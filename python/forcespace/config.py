@@ -23,7 +23,7 @@ table.
                  ``simulation/`` groups are used instead of simulating: the pipeline starts at
                  the tiling stage; ``[study] phi``/``sigma`` then select points (empty: all).
                  The special value ``"reference"`` is the study shipped with the package
-                 (:func:`forcespace.reference_study_path`; :data:`REFERENCE_INPUT`)
+                 (:func:`forcespace.reference.reference_study_path`; :data:`REFERENCE_INPUT`)
 ``[simulation]`` ``n_particles``, ``strain`` (total), ``transient`` (strain discarded),
                  ``snapshots`` (steady-state snapshots kept), ``extra`` (keyword arguments of
                  :func:`forcespace.simulate`, checked against the engine's ranges)
@@ -275,7 +275,7 @@ def _typed(table: str, values: dict):
 def resolve_input(value: str) -> str:
     """The path that ``[input] file = value`` names: ``""`` → ``""`` (simulate),
     :data:`REFERENCE_INPUT` (``"reference"``) → the study shipped with the package
-    (``forcespace/data/reference-n500.h5``, :func:`forcespace.reference_study_path`), anything
+    (``forcespace/data/reference-n500.h5``, :func:`forcespace.reference.reference_study_path`), anything
     else → itself (a path, relative to the working directory). Raises :class:`ConfigError`
     saying how to get the shipped study when it is not installed."""
     if value != REFERENCE_INPUT:
