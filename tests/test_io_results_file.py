@@ -271,6 +271,36 @@ def test_damaged_bytes_are_refused(tmp_path, rng):
             pass
 
 
+def test_an_intact_file_is_walked_once_and_a_change_walks_it_again(tmp_path, rng, monkeypatch):
+    """The metadata walk is skipped for a file this process wrote or checked and whose bytes did
+    not change (the pipeline opens its input and study files once per point); a change in place,
+    even of the same size within the file system's timestamp tick, is caught."""
+    walks = []
+    real = io._walk_metadata
+    monkeypatch.setattr(io, "_walk_metadata", lambda f, p: (walks.append(p), real(f, p)))
+    path = tmp_path / "c.h5"
+    with io.open_results(path, "w") as f:
+        io.write_array(f, "big", rng.normal(size=20000), "1")
+    for _ in range(2):
+        with io.open_results(path) as f:
+            assert f["big"].shape == (20000,)
+    assert walks == []  # written whole by this process
+    data = bytearray(path.read_bytes())
+    data[:8] = b"NOTHDF5!"  # same size, at once
+    path.write_bytes(bytes(data))
+    with pytest.raises(io.ResultsFileError, match="not a readable HDF5"):
+        with io.open_results(path):
+            pass
+    other = tmp_path / "plain.h5"
+    with h5py.File(other, "w") as f:  # not written through open_results: walked, then trusted
+        f.attrs["schema_version"] = io.SCHEMA_VERSION
+        f["x"] = 1
+    for _ in range(2):
+        with io.open_results(other):
+            pass
+    assert walks == [other]
+
+
 def test_non_hdf5_and_missing_files_are_refused(tmp_path):
     path = tmp_path / "notes.h5"
     path.write_text("this is not HDF5\n" * 50)

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import contextlib
 import datetime as _dt
+import hashlib
 import json
 import os
 import platform
@@ -205,12 +206,72 @@ def _file_provenance() -> dict:
     }
 
 
+#: Files this process has checked (or written) whole: resolved path → ((inode, size, mtime_ns,
+#: ctime_ns), schema versions accepted, BLAKE2 digest of the bytes). Opening one again whose
+#: identity and bytes are unchanged skips the walk over every object header
+#: (:func:`_walk_metadata`: seconds for a study file of 35 points, which the pipeline opens once
+#: per point and per merge; hashing its bytes takes a few hundredths of that); any change walks it
+#: again.
+_VERIFIED: dict[str, tuple] = {}
+
+
+def _identity(path: Path) -> tuple[str, tuple] | None:
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return str(path.resolve()), (st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+
+
+def _digest(path: Path) -> str | None:
+    h = hashlib.blake2b(digest_size=16)
+    try:
+        with open(path, "rb") as fh:
+            for chunk in iter(lambda: fh.read(1 << 20), b""):
+                h.update(chunk)
+    except OSError:
+        return None
+    return h.hexdigest()
+
+
+def _remember_verified(path: Path, versions: tuple, ident=None) -> None:
+    ident = ident or _identity(path)
+    if ident is None:
+        return
+    digest = _digest(path)
+    if digest is not None and _identity(path) == ident:  # unchanged while it was hashed
+        _VERIFIED[ident[0]] = (ident[1], tuple(versions), digest)
+
+
+def _remember_written(path: Path) -> None:
+    """A file this process just wrote whole (renamed into place): remembered as intact when it
+    is of this schema version (a writer may have set another one)."""
+    try:
+        with h5py.File(path, "r") as f:
+            ok = schema_version(f) == SCHEMA_VERSION
+    except (OSError, ResultsFileError):
+        return
+    if ok:
+        _remember_verified(path, (SCHEMA_VERSION,))
+
+
+def _known_intact(path: Path, versions: tuple, ident) -> bool:
+    if ident is None:
+        return False
+    rec = _VERIFIED.get(ident[0])
+    return rec is not None and rec[:2] == (ident[1], tuple(versions)) and _digest(path) == rec[2]
+
+
 def _check_readable(path: Path, versions: tuple = (SCHEMA_VERSION,)) -> None:
-    """Refuse anything that is not an intact results file of one of ``versions``."""
+    """Refuse anything that is not an intact results file of one of ``versions`` (a file this
+    process checked or wrote and that has not changed since is not walked again)."""
     if not path.exists():
         raise ResultsFileError(f"{path}: no such file")
     if not path.is_file():
         raise ResultsFileError(f"{path}: not a regular file")
+    ident = _identity(path)
+    if _known_intact(path, versions, ident):
+        return
     try:
         with h5py.File(path, "r") as f:
             _check_schema(f, path, versions)
@@ -219,6 +280,8 @@ def _check_readable(path: Path, versions: tuple = (SCHEMA_VERSION,)) -> None:
         raise
     except OSError as e:
         raise ResultsFileError(f"{path}: not a readable HDF5 file (truncated, corrupt or not HDF5): {e}") from None
+    if ident is not None and _identity(path) == ident:  # unchanged while it was walked
+        _remember_verified(path, versions, ident)
 
 
 def schema_version(f: h5py.File) -> int:
@@ -369,6 +432,7 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
         except OSError as e:
             raise write_error(path, directory, e, exists) from None
         _fsync_path(str(directory), directory=True)
+        _remember_written(path)
     except BaseException as e:
         if f is not None:
             with contextlib.suppress(Exception):
