@@ -42,6 +42,11 @@ table.
                  or a number), ``K`` ("fit": from the Eq. 1 fit of the simulation, or a number)
 ``[execution]``  ``workers`` (local processes), ``scheduler`` (Dask address; empty: local),
                  ``plots`` (write the figures at the end)
+
+Length: about 570 lines, one dataclass per table with its keys' types and ranges, the preset
+chain and the cross-table checks (the engine's parameters, the packing limit, the input file)
+that must all pass before the first task; splitting them would split the one place a key is
+defined.
 """
 
 from __future__ import annotations
