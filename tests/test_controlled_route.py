@@ -91,6 +91,23 @@ def test_criteria_say_undefined_and_name_the_failed_criterion():
     assert [f[:5] for f in crit["failed"]] == ["(i) s", "(ii) ", "(iii)"]
 
 
+def test_a_start_whose_box_cannot_hold_the_range_fails_criterion_i_instead_of_raising():
+    # Range 3 at sigma_F = 8: the box at mu = 0.85 is narrower than 6 (twice the range), at 0.45
+    # it is not. The high start is reported (mu NaN, the engine's reason), the others run, and
+    # (i) fails naming it: "undefined", never an exception out of the study.
+    basis = C.PolarBasis()
+    pot = basis.potential(np.zeros(basis.n_features), wall=1e-6)
+    sigma, n = 8.0, 150
+    starts = C.npt_starts(
+        pot, 0.75, sigma, n, n / box_area(0.75, sigma), offsets=(-0.3, 0.1), n_equil=50, n_sweeps=100, seed=5
+    )
+    assert np.isfinite(starts[0]["mu"]) and starts[0]["trace"] is not None
+    assert np.isnan(starts[1]["mu"]) and "range" in starts[1]["error"]
+    crit = C.criteria(starts, chi2=1.0, data_energies=[0.0])
+    assert not crit["i"] and crit["mu"] is None
+    assert "cannot run" in crit["failed"][0] and "0.850" in crit["failed"][0]
+
+
 def test_wall_from_the_data_keeps_the_data_energy_finite():
     import forcespace as fs
     from forcespace.tiling import tile

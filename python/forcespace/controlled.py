@@ -371,24 +371,39 @@ def npt_starts(
 ):
     """NPT chains (Π = ``pressure``: f_p* = Π/N_v) from ``mu_obs + offset``, run in parallel
     threads (the engine releases the GIL). Returns per start ``{"mu0", "mu", "mu_err", "u1",
-    "u2", "u_err", "trace"}`` (production halves' ⟨U⟩ for the plateau test)."""
+    "u2", "u_err", "trace"}`` (production halves' ⟨U⟩ for the plateau test). A start the gas
+    cannot take (its box at ``mu0`` narrower than twice the potential's range: large μ, small
+    σ_F) is returned with ``mu`` NaN and ``error`` saying why; :func:`criteria` fails (i) on it."""
     from .averages import block_mean
     from .vertexgas import VertexGas
 
     def one(k):
         mu0 = float(np.clip(mu_obs + offsets[k], 0.05, 0.95))
-        vg = VertexGas(
-            pot,
-            mu0,
-            n_vertices,
-            s=s0,
-            sigma=sigma,
-            pressure=float(pressure) / n_vertices,
-            step=0.05,
-            box_step=0.01,
-            seed=seed + 104729 * k,
-            threads=1,
-        )
+        try:
+            vg = VertexGas(
+                pot,
+                mu0,
+                n_vertices,
+                s=s0,
+                sigma=sigma,
+                pressure=float(pressure) / n_vertices,
+                step=0.05,
+                box_step=0.01,
+                seed=seed + 104729 * k,
+                threads=1,
+            )
+        except ParameterError as e:  # the box at mu0 cannot hold the potential's range
+            nan = float("nan")
+            return {
+                "mu0": mu0,
+                "mu": nan,
+                "mu_err": nan,
+                "u1": nan,
+                "u2": nan,
+                "u_err": nan,
+                "trace": None,
+                "error": str(e),
+            }
         vg.run(n_equil, sample_every=10, tune=True, progress=False)
         tr = vg.run(n_sweeps, sample_every=10, progress=False)
         m, e = block_mean(tr.mu)
@@ -416,17 +431,22 @@ def mode_of(mus, bins: int = 40) -> float:
 def criteria(starts, chi2: float, data_energies, *, chi2_max: float = 2.0) -> dict:
     """Criteria (i)–(iii) (module docstring) → ``{"i", "ii", "iii", "failed", "mu", "mu_err"}``;
     ``mu`` is the mode of the pooled chains when all pass, else None."""
-    mus = [s["mu"] for s in starts]
-    spread = float(max(mus) - min(mus))
-    plateau = all(abs(s["u2"] - s["u1"]) <= max(3 * np.sqrt(2) * s["u_err"], 0.01 * abs(s["u2"])) for s in starts)
-    i_ok = bool(spread <= 0.01 and plateau)
+    ran = [s for s in starts if s.get("trace") is not None or np.isfinite(s["mu"])]
+    unrun = [s for s in starts if s not in ran]
+    mus = [s["mu"] for s in ran]
+    spread = float(max(mus) - min(mus)) if mus else float("nan")
+    plateau = all(abs(s["u2"] - s["u1"]) <= max(3 * np.sqrt(2) * s["u_err"], 0.01 * abs(s["u2"])) for s in ran)
+    i_ok = bool(not unrun and spread <= 0.01 and plateau)
+    why_i = f"starts spread {spread:.3f} in <mu>" + ("" if plateau else ", <U> not on a plateau")
+    if unrun:
+        why_i += "; " + "; ".join(f"the start from mu = {s['mu0']:.3f} cannot run ({s['error']})" for s in unrun)
     ii_ok = bool(np.isfinite(chi2) and chi2 <= chi2_max)
     u = np.asarray(data_energies, dtype=float)
     iii_ok = bool(len(u) and np.all(np.isfinite(u)) and np.all(u < 1e6))
     failed = [
         name
         for name, ok, why in (
-            ("i", i_ok, f"starts spread {spread:.3f} in <mu>" + ("" if plateau else ", <U> not on a plateau")),
+            ("i", i_ok, why_i),
             ("ii", ii_ok, f"g2 chi2/dof = {chi2:.2f} > {chi2_max}"),
             ("iii", iii_ok, f"data energy max {np.max(u) if len(u) else float('nan'):.3g}"),
         )
