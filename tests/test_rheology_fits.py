@@ -116,3 +116,35 @@ def test_wyart_cates_fit_pull_distribution():
 def test_wyart_cates_fit_needs_enough_points():
     with pytest.raises(ValueError, match="at least 5"):
         rh.fit_wyart_cates([0.7, 0.7], [1.0, 2.0], [10.0, 12.0])
+
+
+def test_wyart_cates_fit_says_when_the_data_do_not_identify_it():
+    # A grid that determines the model is identified (nothing on a bound).
+    rng = np.random.default_rng(7)
+    P, S, eta, err = _wc_data(rng)
+    assert rh.fit_wyart_cates(P, S, eta, err).identified
+    # The reference study's first five points (three φ, a flow curve at one of them only): one
+    # degree of freedom, and φ_μ runs to its bound — a fit the pipeline must not draw or use.
+    P = [0.70, 0.76, 0.76, 0.76, 0.78]
+    S = [0.1, 0.1, 1.0, 10.0, 1.0]
+    eta = [17.54, 51.8, 42.65, 273.7, 74.21]
+    err = [0.39, 0.84, 1.1, 12.0, 1.8]
+    fit = rh.fit_wyart_cates(P, S, eta, err)
+    assert not fit.identified
+    assert "phi_mu" in fit.why_not_identified()
+
+
+def test_study_rheology_does_not_use_an_unidentified_wyart_cates_fit():
+    from forcespace.rheology.study import analyse_study
+
+    flow = {
+        "phi": np.array([0.70, 0.76, 0.76, 0.76, 0.78]),
+        "sigma": np.array([0.1, 0.1, 1.0, 10.0, 1.0]),
+        "eta": np.array([17.54, 51.8, 42.65, 273.7, 74.21]),
+        "eta_err": np.array([0.39, 0.84, 1.1, 12.0, 1.8]),
+        "mu": np.array([0.719, 0.395, 0.579, 0.485, 0.47]),
+        "jammed": np.zeros(5, dtype=int),
+    }
+    out = analyse_study(flow, {}, None)
+    assert out.status["wyart_cates"].startswith("not identified")
+    assert out.wyart_cates is None

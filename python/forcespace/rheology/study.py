@@ -131,7 +131,11 @@ def analyse_study(
             err = flow["eta_err"]
             use_err = np.all(np.isfinite(err[flow["jammed"] == 0]) & (err[flow["jammed"] == 0] > 0))
             wc = fit_wyart_cates(flow["phi"], flow["sigma"], flow["eta"], err if use_err else None)
-            status["wyart_cates"] = "done"
+            if wc.identified:
+                status["wyart_cates"] = "done"
+            else:  # not drawn, not used for φ_J: the data do not determine it
+                status["wyart_cates"] = f"not identified: {wc.why_not_identified()}"
+                wc = None
         except ValueError as e:
             status["wyart_cates"] = f"not fitted: {e}"
     else:

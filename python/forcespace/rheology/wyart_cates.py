@@ -165,13 +165,35 @@ class WyartCates:
 @dataclass(frozen=True)
 class WyartCatesFit:
     """Result of :func:`fit_wyart_cates`: ``model`` (best fit), ``errors`` (1σ of phi_0, phi_mu,
-    sigma_star, A), ``covariance`` (4×4, that order), ``chi2_red`` (of ln η), ``n_used``."""
+    sigma_star, A), ``covariance`` (4×4, that order), ``chi2_red`` (of ln η), ``n_used``,
+    ``at_bounds`` (the parameters the optimum left on a bound of the search box: φ_0 just above
+    the densest flowing φ, φ_μ at 0.3 or 0.999, σ* five e-folds outside the stresses, A at e^±20).
+    :attr:`identified` is False when the data do not determine the four parameters: fewer than
+    five points (no degree of freedom), a parameter on its bound, or a non-finite error."""
 
     model: WyartCates
     errors: dict
     covariance: np.ndarray
     chi2_red: float
     n_used: int
+    at_bounds: tuple = ()
+
+    @property
+    def identified(self) -> bool:
+        """Whether the data determine (φ_0, φ_μ, σ*, A): ≥ 1 degree of freedom, no parameter on
+        its bound, every error finite."""
+        return bool(self.n_used > 4 and not self.at_bounds and all(np.isfinite(v) for v in self.errors.values()))
+
+    def why_not_identified(self) -> str:
+        """One line saying why :attr:`identified` is False ('' when it is True)."""
+        why = []
+        if self.n_used <= 4:
+            why.append(f"{self.n_used} points for 4 parameters")
+        if self.at_bounds:
+            why.append("on the bound of the search: " + ", ".join(self.at_bounds))
+        if not all(np.isfinite(v) for v in self.errors.values()):
+            why.append("non-finite errors")
+        return "; ".join(why)
 
 
 def fit_wyart_cates(
@@ -254,6 +276,13 @@ def fit_wyart_cates(
     chi2 = float(2 * best.cost / dof) if dof > 0 else float("nan")
     if not weighted and dof > 0:
         cov_t = cov_t * chi2
+    names = ("phi_0", "phi_mu", "sigma_star", "A")
+    span = np.array(hi) - np.array(lo)
+    at_bounds = tuple(
+        f"{k} = {v:.4g}" if k in ("phi_0", "phi_mu") else k
+        for k, v, a, b, w in zip(names, best.x, lo, hi, span)
+        if min(v - a, b - v) <= 1e-6 * w
+    )
     phi0, phimu, lss, lnA = best.x
     ss, A = float(np.exp(lss)), float(np.exp(lnA))
     jac_back = np.diag([1.0, 1.0, ss, A])
@@ -262,4 +291,4 @@ def fit_wyart_cates(
         phimu, phi0 = min(phimu, phi0 - 1e-9), phi0
     model = WyartCates(float(phi0), float(phimu), ss, A, alpha, stretch)
     e = np.sqrt(np.clip(np.diag(cov), 0, None))
-    return WyartCatesFit(model, dict(zip(("phi_0", "phi_mu", "sigma_star", "A"), map(float, e))), cov, chi2, n)
+    return WyartCatesFit(model, dict(zip(names, map(float, e))), cov, chi2, n, at_bounds)
