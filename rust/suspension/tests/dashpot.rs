@@ -173,6 +173,24 @@ fn results_are_bitwise_identical_for_every_thread_count() {
 }
 
 #[test]
+fn a_dense_factorization_tail_on_two_threads_is_reproducible_and_matches_one_thread() {
+    // N = 500: the factorization has a dense trailing block (serial; the per-pair work runs on
+    // the pool's threads).
+    let run = |threads| {
+        let mut s = dense(500, threads, |_| {});
+        s.advance(f64::INFINITY, 40).unwrap();
+        (s.state(), s.take_records())
+    };
+    let (a, ra) = run(2);
+    let (b, rb) = run(2);
+    assert_eq!(a, b, "two runs on 2 threads");
+    assert_eq!(ra, rb, "records of two runs on 2 threads");
+    let (c, rc) = run(1);
+    assert_eq!(a, c, "2 threads against 1");
+    assert_eq!(ra, rc, "records, 2 threads against 1");
+}
+
+#[test]
 fn viscosity_parts_add_up_and_the_dashpot_part_is_reported() {
     for dashpot in [Dashpot::Relaxation { time: TR }, Dashpot::Lubrication] {
         let mut s = dense(60, 1, |p| p.dashpot = dashpot);
