@@ -199,14 +199,20 @@ def cmd_table(a):
     rows = []
     for r in fs.reference_study(tmp).table():
 
-        def v(k, d=3):
+        def v(k, d=3, r=r):
             return f"{r[k]:.{d}g} ± {r[k + '_err']:.2g}"
 
         cost = r.get("cost_s", float("nan")) / 60.0
+        steps = r.get("steps", float("nan"))
         rows.append(
             f"| {r['phi']:.2f} | {r['sigma']:g} | {r['outcome']} | {r['final_strain']:.2f} | {v('viscosity', 4)} | "
-            f"{v('mu')} | {v('particle_pressure')} | {v('N1', 2)} | {v('contact_number')} | {cost:.1f} |"
+            f"{v('mu')} | {v('particle_pressure')} | {v('N1', 2)} | {v('contact_number')} | {steps / 1e3:.0f}k | "
+            f"{cost:.1f} |"
         )
+    print(
+        "| φ | σ/σ0 | outcome | strain | η_r | μ | P/σ0 | N1/σ0 | Z | steps | wall (core-min, shared machine) |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|"
+    )
     print("\n".join(rows))
 
 
