@@ -156,7 +156,7 @@ def plot_phase_diagram(
         if only_first.any():
             ax.plot(d.phi[only_first], br[only_first, 1], "bs", ms=6, label="simulation: jammed at lowest σ")
         if np.isfinite(d.phi_dst):
-            ax.axvline(d.phi_dst, color="r", ls="--", lw=1.2, label=f"φ_DST = {d.phi_dst:.3f}")
+            ax.axvline(d.phi_dst, color="r", ls="--", lw=1.2, label=f"simulation: φ_DST = {d.phi_dst:.3f}")
     pj_mu = (
         simulation.phi_j_mu
         if simulation is not None and np.isfinite(simulation.phi_j_mu)
