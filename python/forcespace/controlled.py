@@ -41,6 +41,10 @@ Conventions: heights in units of the mean edge force ⟨|f|⟩ of the tilings, e
   ``μ = [1 + N_v/(ρ* σ_F²)]^(−1/2)``, with ρ* the mean ρ_v of the *other* points.
 
 Analysis only: no file I/O (the study driver is ``benches/theory_validation.py``).
+
+Length: about 500 lines, one route — the basis, the inversion, the pressure, the NPT starts, the
+criteria and the null model share the route's conventions (heights in mean edge forces, the
+bonded/non-bonded split, the box family at fixed σ_F) and are only meaningful together.
 """
 
 from __future__ import annotations

@@ -92,8 +92,10 @@ def _worker_main(conn, data, out_dir, stages, run_id) -> None:
 
     for sig in _SIGNALS:
         signal.signal(sig, on_signal)
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, _SIGNALS)  # blocked while the main process spawned us
     try:
+        # Blocked while the main process spawned us: a stop that came meanwhile is delivered
+        # here, at the unblock, and ends the worker quietly like one that comes later.
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, _SIGNALS)
         while not stop.is_set():
             msg = conn.recv()
             if msg is None:
