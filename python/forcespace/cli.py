@@ -123,40 +123,6 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
         print(text, file=sys.stderr if file is None else file)
 
 
-class _Termination:
-    """SIGTERM during a command: the first one stops it like Ctrl-C (a ``KeyboardInterrupt``:
-    the run stops cleanly and writes what it computed), later ones are ignored while it does;
-    the exit code is then 143 instead of 130."""
-
-    def __init__(self):
-        self.received = False
-        self.old = None
-
-    def __enter__(self):
-        import signal
-        import threading
-
-        if threading.current_thread() is threading.main_thread():
-            self.old = signal.signal(signal.SIGTERM, self._handler)
-        return self
-
-    def _handler(self, signum, frame):
-        from . import interrupts
-
-        if self.received and not interrupts.redelivered(signum):
-            return
-        self.received = True
-        interrupts.raising(signum)
-        raise KeyboardInterrupt
-
-    def __exit__(self, *exc):
-        import signal
-
-        if self.old is not None:
-            signal.signal(signal.SIGTERM, self.old)
-        return False
-
-
 def _quiet_stdout() -> None:
     """The reader of stdout went away (``forcespace info FILE | head -1``): send the rest of
     the output nowhere, so that the interpreter's last flush does not fail either."""
@@ -179,7 +145,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     from . import interrupts
 
     interrupts.install()  # a Ctrl-C or SIGTERM swallowed by a destructor is delivered again
-    term = _Termination()
+    from .interrupts import SigtermAsInterrupt
+
+    term = SigtermAsInterrupt()
     try:
         with warnings.catch_warnings(), term:
             warnings.showwarning = _show_warning

@@ -61,3 +61,31 @@ def install() -> None:
     if sys.unraisablehook is not _hook:
         _state["previous"] = sys.unraisablehook
         sys.unraisablehook = _hook
+
+
+class SigtermAsInterrupt:
+    """Context manager: a SIGTERM during the block stops it like Ctrl-C (a ``KeyboardInterrupt``:
+    the run stops cleanly and writes what it computed); later ones are ignored while it does.
+    ``received`` says whether one came (the CLI then exits 143 instead of 130). Installed only
+    in the main thread; the previous handler is restored on exit."""
+
+    def __init__(self):
+        self.received = False
+        self.old = None
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            self.old = signal.signal(signal.SIGTERM, self._handler)
+        return self
+
+    def _handler(self, signum, frame):
+        if self.received and not redelivered(signum):
+            return
+        self.received = True
+        raising(signum)
+        raise KeyboardInterrupt
+
+    def __exit__(self, *exc):
+        if self.old is not None:
+            signal.signal(signal.SIGTERM, self.old)
+        return False

@@ -63,36 +63,6 @@ class _DeferSigint:
         return False
 
 
-class _Terminate:
-    """SIGTERM of an in-process sweep: handled like Ctrl-C (``KeyboardInterrupt``), once."""
-
-    def __init__(self):
-        self.received = False
-        self.old = None
-
-    def __enter__(self):
-        import signal
-        import threading
-
-        if threading.current_thread() is threading.main_thread():
-            self.old = signal.signal(signal.SIGTERM, self._handler)
-        return self
-
-    def _handler(self, signum, frame):
-        if self.received and not interrupts.redelivered(signum):
-            return
-        self.received = True
-        interrupts.raising(signum)
-        raise KeyboardInterrupt
-
-    def __exit__(self, *exc):
-        import signal
-
-        if self.old is not None:
-            signal.signal(signal.SIGTERM, self.old)
-        return False
-
-
 @dataclass
 class SweepReport:
     """What a sweep did: ``statuses`` point name → stage → status record (every point with a
@@ -318,7 +288,7 @@ def _sweep(cfg, out, stages, points, client, n_workers, progress, study, plots, 
         if client is not None:
             _run_dask(client, data, points, out, stages, run_id, bars, merge)
         elif n_workers <= 1:
-            with _Terminate() as term:
+            with interrupts.SigtermAsInterrupt() as term:
                 try:
                     for p, s in points:
                         run_point(
