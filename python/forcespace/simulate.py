@@ -489,6 +489,7 @@ def simulate(
         kn=state["kn"],
         contact_pairs=state["contact_pairs"],
         contact_stretch=state["contact_stretch"],
+        carry=state.get("carry"),
         next_record=None if grid is None else grid.next,
         **proto_kw,
         **opts,

@@ -7,7 +7,10 @@
 * ``snapshots/NNNN`` — snapshot records (:mod:`forcespace.store.snapshot`);
 * ``checkpoint`` — the state a run resumes from: datasets ``positions`` [a], ``radii`` [a],
   ``contact_pairs`` [1], ``contact_stretch`` [a]; attributes ``lx``, ``ly``, ``strain``,
-  ``time``, ``step``, ``kn``, ``params``;
+  ``time``, ``step``, ``kn``, ``params``, and the step history the next step reads
+  (``carry_dt_last``, ``carry_prev_max_slip``, ``carry_window_overlap``, ``carry_soften_windows``,
+  ``carry_soften_overlap``, ``carry_jam_count``, ``carry_stall_count``; absent in files written
+  before 2026-12-21: a resume then starts that history afresh);
 * attributes ``outcome``, ``params`` (the simulator) or ``source`` (an import).
 """
 
@@ -87,6 +90,8 @@ def write_simulation(
             "params": dict(params),
         },
     )
+    if checkpoint.get("carry"):
+        io.write_attrs(c, {f"carry_{k}": v for k, v in checkpoint["carry"].items()})
     if "protocol_strain" in checkpoint:  # under a shear protocol (forcespace.protocols)
         io.write_attrs(c, {"protocol_strain": float(checkpoint["protocol_strain"])})
     io.write_attrs(g, {"outcome": outcome, "params": dict(params)})
@@ -105,13 +110,16 @@ def has_checkpoint(point: h5py.Group) -> bool:
 
 def read_checkpoint(point: h5py.Group) -> dict | None:
     """The checkpoint state of ``point`` (keys ``positions``, ``radii``, ``lx``, ``ly``,
-    ``strain``, ``time``, ``step``, ``kn``, ``contact_pairs``, ``contact_stretch``, ``params``),
-    or None when there is none."""
+    ``strain``, ``time``, ``step``, ``kn``, ``contact_pairs``, ``contact_stretch``, ``params``,
+    and ``carry`` — the step history — where the file has it), or None when there is none."""
     if not has_checkpoint(point):
         return None
     c = point["simulation"]["checkpoint"]
     a = io.read_attrs(c)
     extra = {"protocol_strain": a["protocol_strain"]} if "protocol_strain" in a else {}
+    carry = {k[len("carry_") :]: a[k] for k in a if k.startswith("carry_")}
+    if carry:
+        extra["carry"] = carry
     return dict(
         **extra,
         positions=io.read_array(c, "positions")[0],

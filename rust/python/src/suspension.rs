@@ -12,7 +12,7 @@ use forcespace_cell::Vec2;
 use forcespace_suspension::protocol::{Oscillation, Ramp, Reversal, Steady, Wave};
 use forcespace_suspension::{
     self as fs, Control, Dashpot, DtRule, Integrator, Outcome, Params, Protocol, RotationStresslet, SimError,
-    Simulation, State, Stiffness,
+    Carry, Simulation, State, Stiffness,
 };
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
@@ -115,7 +115,7 @@ struct Row {
     probe: Option<fn(&mut Params)>,
 }
 
-const INTEGRATORS: &[&str] = &["pc", "euler"];
+const INTEGRATORS: &[&str] = &["pc", "euler", "implicit"];
 const DASHPOTS: &[&str] = &["relaxation", "lubrication"];
 const DT_RULES: &[&str] = &["lfdem", "rim", "lfdem-lagged"];
 const ROTATION_STRESSLETS: &[&str] = &["yh", "ym"];
@@ -263,6 +263,24 @@ const ROWS: &[Row] = &[
         }),
     },
     Row {
+        name: "min_overlap",
+        units: "1",
+        doc: "lower end of the automatic stiffness's overlap band: k_n is softened while the largest overlap stays below it (0: never softened)",
+        kind: Kind::Float,
+        get: |p| Value::Float(p.min_overlap),
+        set: |p, v| p.min_overlap = float(v),
+        probe: Some(|p| p.min_overlap = f64::NAN),
+    },
+    Row {
+        name: "stiffness_freeze_strain",
+        units: "1",
+        doc: "strain from which the automatic stiffness stops adapting (inf: never)",
+        kind: Kind::Float,
+        get: |p| Value::Float(p.stiffness_freeze_strain),
+        set: |p, v| p.stiffness_freeze_strain = float(v),
+        probe: Some(|p| p.stiffness_freeze_strain = f64::NAN),
+    },
+    Row {
         name: "kn_fixed",
         units: "F0/a",
         doc: "fixed normal stiffness k_n for the whole run (None: automatic)",
@@ -281,17 +299,22 @@ const ROWS: &[Row] = &[
     Row {
         name: "integrator",
         units: "",
-        doc: "time integrator: pc (predictor-corrector) or euler",
+        doc: "time integrator: euler (explicit), pc (predictor-corrector) or implicit (backward Euler for the contact springs)",
         kind: Kind::Choice(INTEGRATORS),
         get: |p| {
             Value::Text(match p.integrator {
                 Integrator::PredictorCorrector => "pc",
                 Integrator::Euler => "euler",
+                Integrator::Implicit => "implicit",
             })
         },
         set: |p, v| {
             if let Value::Text(t) = v {
-                p.integrator = if t == "euler" { Integrator::Euler } else { Integrator::PredictorCorrector }
+                p.integrator = match t {
+                    "euler" => Integrator::Euler,
+                    "implicit" => Integrator::Implicit,
+                    _ => Integrator::PredictorCorrector,
+                }
             }
         },
         probe: None,
@@ -558,6 +581,7 @@ fn simulator_parameters<'py>(py: Python<'py>, stress: f64) -> Result<Bound<'py, 
         radii: vec![1.0, 1.0],
         kn: fs::initial_kn(&base),
         contacts: Vec::new(),
+        carry: Default::default(),
     };
     let rec_allowed = Simulation::new(base.clone(), st, f64::NAN).err().and_then(out_of_range_text);
     out.set_item(
@@ -711,7 +735,7 @@ impl PySuspension {
     #[new]
     #[pyo3(signature = (stress, positions, radii, lx, ly, *, strain = 0.0, time = 0.0, step = 0, kn = None,
         contact_pairs = None, contact_stretch = None, record_every = None, next_record = None, protocol = None,
-        protocol_strain = None, **params))]
+        protocol_strain = None, carry = None, **params))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         stress: f64,
@@ -729,6 +753,7 @@ impl PySuspension {
         next_record: Option<f64>,
         protocol: Option<&Bound<'_, PyDict>>,
         protocol_strain: Option<f64>,
+        carry: Option<&Bound<'_, PyDict>>,
         params: Option<&Bound<'_, PyDict>>,
     ) -> Result<Self> {
         let p = params_from(stress, params)?;
@@ -752,7 +777,11 @@ impl PySuspension {
             }
         }
         let kn0 = kn.unwrap_or_else(|| fs::initial_kn(&p));
-        let st = State { lx, ly, strain, time, step, positions: pos, radii: rad, kn: kn0, contacts };
+        let carry = match carry {
+            Some(d) => carry_from(d)?,
+            None => Carry::default(),
+        };
+        let st = State { lx, ly, strain, time, step, positions: pos, radii: rad, kn: kn0, contacts, carry };
         let mut inner = Simulation::new(p, st, record_every.unwrap_or(RECORD_EVERY))?;
         if let Some(d) = protocol {
             inner.set_protocol(protocol_from(d)?, protocol_strain)?;
@@ -875,6 +904,16 @@ impl PySuspension {
         }
         d.set_item("contact_pairs", cp.into_pyarray(py))?;
         d.set_item("contact_stretch", cs.into_pyarray(py))?;
+        let c = PyDict::new(py);
+        let k = &st.carry;
+        c.set_item("dt_last", k.dt_last)?;
+        c.set_item("prev_max_slip", k.prev_max_slip)?;
+        c.set_item("window_overlap", k.window_overlap)?;
+        c.set_item("soften_windows", k.soften_windows)?;
+        c.set_item("soften_overlap", k.soften_overlap)?;
+        c.set_item("jam_count", k.jam_count)?;
+        c.set_item("stall_count", k.stall_count)?;
+        d.set_item("carry", c)?;
         Ok(d)
     }
 
@@ -932,6 +971,41 @@ impl PySuspension {
     fn timings(&self) -> ([f64; 5], u64) {
         (self.inner.timings.as_array(), self.inner.rebuilds)
     }
+}
+
+/// The step history of a checkpoint (`state()["carry"]`): every key of [`Carry`], each
+/// optional (absent: zero, a fresh start's); unknown keys are an error.
+fn carry_from(d: &Bound<'_, PyDict>) -> Result<Carry> {
+    let mut c = Carry::default();
+    for (k, v) in d.iter() {
+        let key: String = k.extract().map_err(|_| Error::parameter("carry keys must be strings"))?;
+        let f = || -> Result<f64> {
+            let x: f64 = v.extract().map_err(|_| Error::parameter(format!("carry[{key:?}] must be a number")))?;
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(Error::parameter(format!("carry[{key:?}] = {x} must be finite and >= 0")));
+            }
+            Ok(x)
+        };
+        let u = || -> Result<u64> {
+            v.extract().map_err(|_| Error::parameter(format!("carry[{key:?}] must be an integer >= 0")))
+        };
+        match key.as_str() {
+            "dt_last" => c.dt_last = f()?,
+            "prev_max_slip" => c.prev_max_slip = f()?,
+            "window_overlap" => c.window_overlap = f()?,
+            "soften_windows" => c.soften_windows = u()?,
+            "soften_overlap" => c.soften_overlap = f()?,
+            "jam_count" => c.jam_count = u()?,
+            "stall_count" => c.stall_count = u()?,
+            _ => {
+                return Err(Error::parameter(format!(
+                    "carry: unknown key {key:?} (dt_last, prev_max_slip, window_overlap, soften_windows, \
+                     soften_overlap, jam_count, stall_count)"
+                )));
+            }
+        }
+    }
+    Ok(c)
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

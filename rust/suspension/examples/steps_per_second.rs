@@ -1,7 +1,7 @@
 //! Steps per second and strain per wall-minute of one run, one thread, as LF_DEM is measured:
-//! `cargo run --release -p forcespace-suspension --example steps_per_second -- N PHI SIGMA STRAIN [euler|pc] [KN] [SKIN] [key=value ...]`
+//! `cargo run --release -p forcespace-suspension --example steps_per_second -- N PHI SIGMA STRAIN [euler|pc|implicit] [KN] [SKIN] [key=value ...]`
 //! (defaults 500 0.76 10 0.2 euler 1e4 0.15: the LF_DEM reference case); keys: `dashpot=relaxation|lubrication`,
-//! `dt=lfdem|rim`, `threads=T`, `stresslet=yh|ym`, `seed=S` (defaults: the engine's, seed 1).
+//! `dt=lfdem|rim`, `disp_max=D`, `threads=T`, `stresslet=yh|ym`, `seed=S` (defaults: the engine's, seed 1).
 use forcespace_suspension::*;
 
 fn main() {
@@ -30,7 +30,14 @@ fn main() {
     if let Some(r) = kv("stresslet") {
         params.rotation_stresslet = if r == "ym" { RotationStresslet::Ym } else { RotationStresslet::Yh };
     }
-    params.integrator = if integ == "pc" { Integrator::PredictorCorrector } else { Integrator::Euler };
+    params.integrator = match integ.as_str() {
+        "pc" => Integrator::PredictorCorrector,
+        "implicit" => Integrator::Implicit,
+        _ => Integrator::Euler,
+    };
+    if let Some(d) = kv("disp_max") {
+        params.disp_max = d.parse().unwrap();
+    }
     params.stiffness = Stiffness::Fixed(kn);
     params.skin = skin;
     let mut sim = Simulation::new(params, initial_state(&p, kn), 0.01).unwrap();
@@ -38,6 +45,19 @@ fn main() {
     let out = sim.advance(strain, u64::MAX).unwrap();
     let el = t.elapsed().as_secs_f64();
     let st = sim.state();
+    let recs = sim.take_records();
+    let late: Vec<&Record> = recs.iter().filter(|r| r.strain >= 0.5 * strain).collect();
+    let m = late.len().max(1) as f64;
+    eprintln!(
+        "second half: sigma/<gdot>_time {:.2}, <mu> {:.4}, <P> {:.3}, <Z> {:.3}, <max overlap> {:.4}, <dt> {:.3e}, rows {}",
+        late.iter().map(|r| r.dt).sum::<f64>() * stress / late.iter().map(|r| r.gdot * r.dt).sum::<f64>(),
+        late.iter().map(|r| r.mu).sum::<f64>() / m,
+        late.iter().map(|r| r.pressure).sum::<f64>() / m,
+        late.iter().map(|r| r.z).sum::<f64>() / m,
+        late.iter().map(|r| r.max_overlap).sum::<f64>() / m,
+        late.iter().map(|r| r.dt).sum::<f64>() / m,
+        late.len()
+    );
     eprintln!("checksum {:.17e}", st.positions.iter().map(|p| p.x + 2.0 * p.y).sum::<f64>());
     let tm = sim.timings.as_array();
     let tot: f64 = tm.iter().sum();

@@ -15,7 +15,7 @@
 //! every thread count.
 
 use crate::error::SimError;
-use crate::interaction::{PairEval, evaluate_pair};
+use crate::interaction::{PairEval, evaluate_pair, with_implicit_springs};
 use crate::params::Params;
 use crate::protocol::Control;
 use crate::solver::BlockSystem;
@@ -91,7 +91,8 @@ pub struct StressParts {
     pub hydro: Sym2,
     /// Contact dashpots (their virial, or the frozen-lubrication stresslets).
     pub dashpot: Sym2,
-    /// Contact springs (virial).
+    /// Contact springs (virial; with the implicit step, of the springs' forces over the step,
+    /// `F(x) − dt K U`).
     pub contact: Sym2,
     /// Repulsion (virial).
     pub repulsion: Sym2,
@@ -115,6 +116,9 @@ pub struct Eval {
     pub sigma_rep: Sym2,
     /// Of the three columns, the dashpots' share (rate column per unit γ̇), σ0.
     pub dashpot_columns: [Sym2; 3],
+    /// Of the three columns, the implicit spring increments' share (rate column per unit γ̇;
+    /// zero for an explicit evaluation), σ0: part of the contact stress.
+    pub implicit_columns: [Sym2; 3],
     /// Total stress recomputed from the final velocities (independent check), σ0.
     pub sigma_total: Sym2,
     /// The total by mechanism, σ0.
@@ -161,6 +165,10 @@ pub struct Context<'a> {
     /// Whether [`solve`] checks its residual (a pass over the pairs, ~10% of a step at N = 500):
     /// for evaluations that are recorded or returned, not for every step.
     pub check_residual: bool,
+    /// Step length of the implicit spring step (6πη0a²/F0): the contact springs' stiffness
+    /// times it enters the matrix ([`crate::interaction::with_implicit_springs`]); 0: an
+    /// explicit evaluation.
+    pub dt_implicit: f64,
 }
 
 impl Context<'_> {
@@ -198,7 +206,9 @@ pub fn assemble(
     let radii = ctx.radii;
     let pairs = ctx.map_pairs(|k| {
         let (i, j) = ctx.pattern[k];
-        evaluate_pair(i, j, x, radii, &cell, ctx.params, kn, stretch[k])
+        let mut pe = evaluate_pair(i, j, x, radii, &cell, ctx.params, kn, stretch[k]);
+        with_implicit_springs(&mut pe, radii[i], radii[j], ctx.params, kn, ctx.dt_implicit);
+        pe
     });
     sys.clear();
     let n = x.len();
@@ -221,6 +231,13 @@ pub fn assemble(
         sys.add_pair(k, &pe.blocks.kij);
         rhs.add(RATE, i, pe.fe.0);
         rhs.add(RATE, j, pe.fe.1);
+        if pe.implicit {
+            sys.add_diag(i, &pe.ks.kii);
+            sys.add_diag(j, &pe.ks.kjj);
+            sys.add_pair(k, &pe.ks.kij);
+            rhs.add(RATE, i, pe.fes.0);
+            rhs.add(RATE, j, pe.fes.1);
+        }
         if pe.in_contact() {
             let fi = pe.spring_on_i(radii[i]);
             rhs.add(CONTACT, i, fi);
@@ -286,7 +303,18 @@ pub fn solve(
             return None;
         }
         let (i, j) = ctx.pattern[k];
-        Some([0, 1, 2].map(|col| pe.blocks.apply(rhs.get(col, i), rhs.get(col, j))))
+        Some([0, 1, 2].map(|col| {
+            let (qi, qj) = (rhs.get(col, i), rhs.get(col, j));
+            let (mut fi, mut fj) = pe.blocks.apply(qi, qj);
+            if pe.implicit {
+                let (si, sj) = pe.ks.apply(qi, qj);
+                for c in 0..3 {
+                    fi[c] += si[c];
+                    fj[c] += sj[c];
+                }
+            }
+            (fi, fj)
+        }))
     });
     for (k, a) in applied.iter().enumerate() {
         if let Some(cols) = a {
@@ -312,15 +340,8 @@ pub fn solve(
 
 /// The stresses of the three solved columns, γ̇ from the imposed stress (or the imposed γ̇
 /// under rate control, `ctx.control`), and the final
-/// non-affine velocities `v = γ̇ q_rate + q_contact + q_repulsion`. Returns
-/// `(gdot, v, [σ_rate per unit γ̇, σ_contact, σ_rep], dashpot shares of the three)`, σ0.
-#[allow(clippy::type_complexity)]
-pub fn stresses(
-    ctx: &Context,
-    pairs: &[PairEval],
-    q: &Rhs,
-    strain: f64,
-) -> Result<(f64, Vec<[f64; 3]>, [Sym2; 3], [Sym2; 3]), SimError> {
+/// non-affine velocities `v = γ̇ q_rate + q_contact + q_repulsion`.
+pub fn stresses(ctx: &Context, pairs: &[PairEval], q: &Rhs, strain: f64) -> Result<ColumnStresses, SimError> {
     let p = ctx.params;
     let rot = p.rotation_stresslet;
     let per_pair = ctx.map_pairs(|k| {
@@ -334,15 +355,29 @@ pub fn stresses(
             pe.hydro_stress(q.get(CONTACT, i), q.get(CONTACT, j), 0.0, rot),
             pe.hydro_stress(q.get(REPULSION, i), q.get(REPULSION, j), 0.0, rot),
         ];
-        Some((h, pe.spring_stress(), pe.repulsion_stress(), pe.in_contact()))
+        let inc = if pe.implicit {
+            Some([
+                pe.spring_increment_stress(q.get(RATE, i), q.get(RATE, j), 1.0),
+                pe.spring_increment_stress(q.get(CONTACT, i), q.get(CONTACT, j), 0.0),
+                pe.spring_increment_stress(q.get(REPULSION, i), q.get(REPULSION, j), 0.0),
+            ])
+        } else {
+            None
+        };
+        Some((h, pe.spring_stress(), pe.repulsion_stress(), pe.in_contact(), inc))
     });
     let mut cols: [Sym2; 3] = [[0.0; 3]; 3];
     let mut dash: [Sym2; 3] = [[0.0; 3]; 3];
-    for (h, spring, rep, contact) in per_pair.iter().flatten() {
+    let mut imp: [Sym2; 3] = [[0.0; 3]; 3];
+    for (h, spring, rep, contact, inc) in per_pair.iter().flatten() {
         for c in 0..3 {
             add_scaled(&mut cols[c], &h[c], 1.0);
             if *contact {
                 add_scaled(&mut dash[c], &h[c], 1.0);
+            }
+            if let Some(inc) = inc {
+                add_scaled(&mut cols[c], &inc[c], 1.0);
+                add_scaled(&mut imp[c], &inc[c], 1.0);
             }
         }
         add_scaled(&mut cols[CONTACT], spring, 1.0);
@@ -354,6 +389,7 @@ pub fn stresses(
     let sigma_contact = cols[CONTACT].map(|v| v * scale);
     let sigma_rep = cols[REPULSION].map(|v| v * scale);
     let dash = dash.map(|d| d.map(|v| v * scale));
+    let imp = imp.map(|d| d.map(|v| v * scale));
     let gdot = match ctx.control {
         Control::Stress(stress) => (stress - sigma_contact[1] - sigma_rep[1]) / sigma_rate[1],
         Control::Rate(rate) => rate,
@@ -367,7 +403,21 @@ pub fn stresses(
             [gdot * a[0] + b[0] + c[0], gdot * a[1] + b[1] + c[1], gdot * a[2] + b[2] + c[2]]
         })
         .collect();
-    Ok((gdot, v, [sigma_rate, sigma_contact, sigma_rep], dash))
+    Ok(ColumnStresses { gdot, v, columns: [sigma_rate, sigma_contact, sigma_rep], dashpot: dash, implicit: imp })
+}
+
+/// What [`stresses`] returns (σ0).
+pub struct ColumnStresses {
+    /// Shear rate.
+    pub gdot: f64,
+    /// Final non-affine velocities.
+    pub v: Vec<[f64; 3]>,
+    /// `[σ_rate per unit γ̇ (solvent included), σ_contact, σ_rep]`: the stress of each column.
+    pub columns: [Sym2; 3],
+    /// The dashpots' share of each column.
+    pub dashpot: [Sym2; 3],
+    /// The implicit spring increments' share of each column.
+    pub implicit: [Sym2; 3],
 }
 
 /// Contact statistics, slip velocities (stored in `pairs`) and the total stress recomputed
@@ -412,7 +462,11 @@ pub fn diagnostics(ctx: &Context, pairs: &mut [PairEval], v: &[[f64; 3]], gdot: 
         } else {
             Vec2::zeros()
         };
-        Some((hydro, pe.spring_stress(), pe.repulsion_stress(), slip))
+        let mut spring = pe.spring_stress();
+        if pe.implicit {
+            add_scaled(&mut spring, &pe.spring_increment_stress(v[i], v[j], gdot), 1.0);
+        }
+        Some((hydro, spring, pe.repulsion_stress(), slip))
     });
     let mut parts = StressParts { hydro: [0.0, gdot, 0.0], ..Default::default() };
     let mut sums = StressParts::default();
@@ -478,7 +532,8 @@ pub fn evaluate(
     timings.assembly += t0.elapsed().as_secs_f64();
     let residual = solve(ctx, sys, &pairs, &mut rhs, worst, strain, timings)?;
     let t2 = std::time::Instant::now();
-    let (gdot, v, [sigma_rate, sigma_contact, sigma_rep], dashpot_columns) = stresses(ctx, &pairs, &rhs, strain)?;
+    let ColumnStresses { gdot, v, columns: [sigma_rate, sigma_contact, sigma_rep], dashpot: dashpot_columns, implicit } =
+        stresses(ctx, &pairs, &rhs, strain)?;
     let d = diagnostics(ctx, &mut pairs, &v, gdot);
     timings.rest += t2.elapsed().as_secs_f64();
     Ok(Eval {
@@ -489,6 +544,7 @@ pub fn evaluate(
         sigma_contact,
         sigma_rep,
         dashpot_columns,
+        implicit_columns: implicit,
         sigma_total: d.sigma_total,
         parts: d.parts,
         residual,

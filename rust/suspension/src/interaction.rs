@@ -64,6 +64,14 @@ pub struct PairEval {
     pub xi: Vec2,
     /// Slip velocity of j relative to i (contacts; set after the solve).
     pub slip: Vec2,
+    /// Whether the implicit spring step acts on the pair ([`with_implicit_springs`]): then
+    /// `ks` and `fes` are set.
+    pub implicit: bool,
+    /// `dt K`: the contact springs' linearised stiffness times the implicit step length
+    /// ([`crate::contact_stiffness`]), in the resistance's units.
+    pub ks: PairBlocks,
+    /// `−dt K q∞` on i and j at γ̇ = 1: the springs' response to the affine flow over the step.
+    pub fes: ([f64; 3], [f64; 3]),
 }
 
 impl PairEval {
@@ -105,6 +113,27 @@ impl PairEval {
         }
     }
 
+    /// The implicit step's spring force increment on j, `γ̇ fes_j − (dt K q)_j` (the force of
+    /// i on j, and the torque on j), at non-affine velocities `qi`, `qj` and shear rate `gdot`;
+    /// zero unless [`PairEval::implicit`].
+    pub fn spring_increment_on_j(&self, qi: [f64; 3], qj: [f64; 3], gdot: f64) -> [f64; 3] {
+        if !self.implicit {
+            return [0.0; 3];
+        }
+        let (_, kj) = self.ks.apply(qi, qj);
+        [gdot * self.fes.1[0] - kj[0], gdot * self.fes.1[1] - kj[1], gdot * self.fes.1[2] - kj[2]]
+    }
+
+    /// Virial stress (F0·a) of [`PairEval::spring_increment_on_j`]: `−d ⊗ ΔF_ij` (its forces on
+    /// i and j are equal and opposite).
+    pub fn spring_increment_stress(&self, qi: [f64; 3], qj: [f64; 3], gdot: f64) -> Sym2 {
+        if !self.implicit {
+            return [0.0; 3];
+        }
+        let f = self.spring_increment_on_j(qi, qj, gdot);
+        virial(self.d, Vec2::new(f[0], f[1])).map(|v| -v)
+    }
+
     /// Virial stress of the springs (F0·a): `−d ⊗ (F_n n − F_t)`.
     pub fn spring_stress(&self) -> Sym2 {
         if !self.in_contact() {
@@ -130,6 +159,23 @@ impl PairEval {
 /// The contact springs at stiffness `kn`.
 pub fn springs(params: &Params, kn: f64) -> Springs {
     Springs { kn, kt: params.kt_ratio * kn, mu: params.mu_f }
+}
+
+/// Puts the implicit spring step into a contact pair `pe` (i, j with radii `ai`, `aj`) at
+/// stiffness `kn` and step length `dt` (6πη0a²/F0): `pe.ks = dt K`, `pe.fes = −dt K q∞`, with
+/// the normal stiffness `k_n ρ/2` and, for a sticking frictional contact, the tangential
+/// `k_t ρ/2` ([`crate::contact_stiffness`]: sliding contacts get none). Pairs not in contact,
+/// and `dt ≤ 0`, are left explicit.
+pub fn with_implicit_springs(pe: &mut PairEval, ai: f64, aj: f64, params: &Params, kn: f64, dt: f64) {
+    if !pe.in_contact() || dt <= 0.0 {
+        return;
+    }
+    let half = 0.5 * (ai + aj);
+    let kt_eff = if pe.state == contact::state::STICKING { params.kt_ratio * kn * half } else { 0.0 };
+    let k = crate::contact_stiffness::blocks(ai, aj, pe.n, kn * half, kt_eff);
+    pe.ks = crate::contact_stiffness::scaled(&k, dt);
+    pe.fes = dashpot::affine_forcing(&pe.ks, pe.d);
+    pe.implicit = true;
 }
 
 /// Evaluates pattern pair `(i, j)` at positions `x` in `cell`, with the pair's stretch

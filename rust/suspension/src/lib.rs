@@ -5,7 +5,7 @@
 //!
 //! Modules, one per piece of physics or numerics: [`resistance`] (scalar resistance functions),
 //! [`pair`] (2D pair blocks, strain forces, stresslets), [`repulsion`], [`contact`] (springs,
-//! Coulomb), [`solver`] (block-sparse pattern with reused symbolic analysis), [`block_cholesky`] (its
+//! Coulomb), [`contact_stiffness`] (their linearised stiffness, for the implicit step), [`solver`] (block-sparse pattern with reused symbolic analysis), [`block_cholesky`] (its
 //! 3×3-block sparse Cholesky kernel),
 //! [`packing`] (initial configurations), [`params`], [`dashpot`] (the contact relaxation
 //! dashpot), [`interaction`] (one pair at one evaluation), [`eval`] (one velocity evaluation:
@@ -20,6 +20,7 @@
 
 pub mod block_cholesky;
 pub mod contact;
+pub mod contact_stiffness;
 pub mod dashpot;
 pub mod error;
 pub mod eval;
@@ -41,7 +42,7 @@ pub use eval::{Eval, StressParts, Timings};
 pub use packing::{Packing, random_packing};
 pub use params::{Dashpot, DtRule, Integrator, Params, RotationStresslet, Stiffness};
 pub use protocol::{Control, Drive, Protocol};
-pub use sim::{Outcome, Record, Simulation, Snapshot, State};
+pub use sim::{Carry, Outcome, Record, Simulation, Snapshot, State};
 pub use solver::SolverError;
 
 /// A fresh state from a packing at stiffness `kn`.
@@ -56,6 +57,7 @@ pub fn initial_state(p: &Packing, kn: f64) -> State {
         radii: p.radii.clone(),
         kn,
         contacts: Vec::new(),
+        carry: Carry::default(),
     }
 }
 

@@ -9,7 +9,19 @@ pub enum Integrator {
     Euler,
     /// Predictor–corrector (Heun): predict with Euler, correct with the mean of both velocities.
     PredictorCorrector,
+    /// Backward Euler for the contact springs, explicit Euler for the rest: the springs'
+    /// linearised stiffness times the step enters the solve, `(R + dt_m K) U = F`
+    /// ([`crate::contact_stiffness`]), so the step is limited by `disp_max` (accuracy), not by
+    /// the stiff contact modes. `dt_m` is the previous step's dt; the step taken is at most
+    /// [`IMPLICIT_DT_GROWTH`] times it (a θ-scheme with θ = dt_m/dt ≥ 1/growth > 1/2: stable
+    /// whatever the ratio), and the first step of a run is explicit.
+    Implicit,
 }
+
+/// Largest ratio of a step's dt to the previous one under [`Integrator::Implicit`]: the solve
+/// uses the previous dt, and θ = dt_m/dt ≥ 1/1.25 keeps the spring step A-stable and within
+/// 25% of backward Euler.
+pub const IMPLICIT_DT_GROWTH: f64 = 1.25;
 
 /// The dashpot of a pair in contact (reduced gap `h ≤ 0`), which replaces its lubrication
 /// (spec §4 "Contact dashpot").
@@ -63,9 +75,12 @@ pub enum RotationStresslet {
 pub enum Stiffness {
     /// Fixed `k_n` (F0/a) for the whole run.
     Fixed(f64),
-    /// Start at `kn` and multiply it (never decrease) whenever the largest overlap (reduced,
-    /// `−h`) seen over `window` steps exceeds `0.9 · max_overlap`, by
-    /// `clamp(overlap/(0.6·max_overlap), 1.25, 4)`.
+    /// Start at `kn` and multiply it whenever the largest overlap (reduced, `−h`) seen over
+    /// `window` steps exceeds `0.9 · max_overlap`, by `clamp(overlap/(0.6·max_overlap), 1.25, 4)`;
+    /// and, when [`Params::min_overlap`] > 0, divide it when the largest overlap over
+    /// [`SOFTEN_WINDOWS`] windows stays below `min_overlap` (contacts present), by the factor
+    /// that brings it to the middle of `[min_overlap, max_overlap]` (at most 2 per decrease).
+    /// No change once the strain reaches [`Params::stiffness_freeze_strain`].
     Auto {
         /// Initial k_n.
         kn: f64,
@@ -75,6 +90,12 @@ pub enum Stiffness {
         window: u64,
     },
 }
+
+/// Windows of [`Stiffness::Auto`] whose largest overlap must all stay below
+/// [`Params::min_overlap`] before k_n is softened (a decrease looks at a longer stretch than an
+/// increase, so that the steady state's largest overlap, the extreme of many windows, stays
+/// below `max_overlap`).
+pub const SOFTEN_WINDOWS: u64 = 10;
 
 /// Every parameter of a run. Units: spec §0 (lengths in a, forces in F0, stresses in σ0).
 #[derive(Debug, Clone, PartialEq)]
@@ -95,6 +116,12 @@ pub struct Params {
     pub kt_ratio: f64,
     /// Stiffness control.
     pub stiffness: Stiffness,
+    /// Lower end of the automatic stiffness's overlap band (reduced, `−h`): k_n is softened
+    /// while the largest overlap stays below it ([`Stiffness::Auto`]); 0: never softened.
+    pub min_overlap: f64,
+    /// Strain (the cell's, accumulated) from which the automatic stiffness stops adapting and
+    /// k_n stays fixed (the averaging window; `f64::INFINITY`: adapts throughout).
+    pub stiffness_freeze_strain: f64,
     /// Contact dashpot model.
     pub dashpot: Dashpot,
     /// Rotation term of the lubrication stresslet.
@@ -141,6 +168,8 @@ impl Params {
             mu_f: 1.0,
             kt_ratio: 0.5,
             stiffness: Stiffness::Auto { kn: 1000.0 * stress.max(1.0), max_overlap: 0.03, window: 200 },
+            min_overlap: 0.0,
+            stiffness_freeze_strain: f64::INFINITY,
             dashpot: Dashpot::Relaxation { time: 1e-3 },
             rotation_stresslet: RotationStresslet::Yh,
             integrator: Integrator::Euler,
@@ -170,6 +199,23 @@ impl Params {
                 check_range("max_overlap", max_overlap, max_overlap > 0.0 && max_overlap < 1.0, "0 < max_overlap < 1")?;
                 check_range("stiffness_window", window as f64, window > 0, "stiffness_window >= 1")?;
             }
+        }
+        check_range(
+            "min_overlap",
+            self.min_overlap,
+            self.min_overlap >= 0.0
+                && match self.stiffness {
+                    Stiffness::Auto { max_overlap, .. } => self.min_overlap < 0.9 * max_overlap,
+                    Stiffness::Fixed(_) => true,
+                },
+            "0 <= min_overlap < 0.9 max_overlap (0: k_n never softened)",
+        )?;
+        if self.stiffness_freeze_strain.is_nan() || self.stiffness_freeze_strain == f64::NEG_INFINITY {
+            return Err(SimError::OutOfRange {
+                name: "stiffness_freeze_strain",
+                value: self.stiffness_freeze_strain,
+                allowed: "a finite strain, or inf (never frozen)".into(),
+            });
         }
         check_range("disp_max", self.disp_max, self.disp_max > 0.0 && self.disp_max <= 0.1, "0 < disp_max <= 0.1")?;
         check_range("dt_max", self.dt_max, self.dt_max > 0.0, "dt_max > 0")?;

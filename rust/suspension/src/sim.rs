@@ -12,7 +12,7 @@
 use crate::contact::state;
 use crate::error::SimError;
 use crate::eval::{self, Context, Eval, Timings};
-use crate::params::{Integrator, Params, Stiffness};
+use crate::params::{IMPLICIT_DT_GROWTH, Integrator, Params, SOFTEN_WINDOWS, Stiffness};
 use crate::protocol::{Control, Drive, Protocol};
 use crate::solver::BlockSystem;
 use crate::stress::Sym2;
@@ -41,6 +41,28 @@ pub struct State {
     pub kn: f64,
     /// Contacts with their tangential stretch: `(i, j, ξ)`, `i < j`.
     pub contacts: Vec<(usize, usize, Vec2)>,
+    /// What the next step depends on besides the configuration (zero for a fresh start).
+    pub carry: Carry,
+}
+
+/// The history a step reads (part of the checkpoint, so that a resumed run takes the steps an
+/// uninterrupted one takes).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Carry {
+    /// The last step's dt (0: none yet); the implicit step's matrix uses it.
+    pub dt_last: f64,
+    /// Largest contact slip speed of the previous step ([`crate::params::DtRule::LfdemLagged`]).
+    pub prev_max_slip: f64,
+    /// Largest overlap so far in the current stiffness window.
+    pub window_overlap: f64,
+    /// Consecutive stiffness windows whose largest overlap stayed below `min_overlap`.
+    pub soften_windows: u64,
+    /// The largest overlap over those windows.
+    pub soften_overlap: f64,
+    /// Consecutive steps that met the jamming criterion.
+    pub jam_count: u64,
+    /// Consecutive steps that met the stall criterion.
+    pub stall_count: u64,
 }
 
 /// One row of the time series.
@@ -158,12 +180,6 @@ pub struct Simulation {
     disp: Vec<Vec2>,
     strain_at_build: f64,
     pattern_range: f64,
-    /// Largest overlap in the current stiffness window.
-    window_overlap: f64,
-    jam_count: u64,
-    stall_count: u64,
-    /// Largest contact slip speed of the previous step (for [`crate::params::DtRule::LfdemLagged`]).
-    prev_max_slip: f64,
     pool: Option<rayon::ThreadPool>,
     /// Number of symbolic factorizations (pattern rebuilds).
     pub rebuilds: u64,
@@ -248,10 +264,6 @@ impl Simulation {
             disp: vec![Vec2::zeros(); n],
             strain_at_build: 0.0,
             pattern_range: range,
-            window_overlap: 0.0,
-            jam_count: 0,
-            stall_count: 0,
-            prev_max_slip: 0.0,
             pool,
             rebuilds: 0,
             timings: Timings::default(),
@@ -384,6 +396,7 @@ impl Simulation {
         stretch: &[Option<Vec2>],
         control: Control,
         check_residual: bool,
+        dt_implicit: f64,
     ) -> Result<Eval, SimError> {
         let ctx = Context {
             control,
@@ -395,6 +408,7 @@ impl Simulation {
             ly: self.st.ly,
             step: self.st.step,
             check_residual,
+            dt_implicit,
         };
         let sys = self.system.as_mut().expect("pattern built");
         eval::evaluate(&ctx, sys, x, strain, stretch, self.st.kn, &mut self.timings)
@@ -405,6 +419,8 @@ impl Simulation {
         let sxy = e.sigma_total[1];
         let pressure = -(e.sigma_total[0] + e.sigma_total[2]) / 2.0;
         let [d_rate, d_contact, d_rep] = e.dashpot_columns;
+        // The implicit spring increments of each column belong to the contact part.
+        let [i_rate, _, i_rep] = e.implicit_columns;
         // η_r = σ/γ̇ with σ the imposed stress (stress control) or the measured one (rate
         // control); the stress error compares the recomputed σ_xy with the imposed stress, or
         // under rate control with the stress of the three solved columns.
@@ -420,9 +436,9 @@ impl Simulation {
             time,
             gdot: e.gdot,
             eta,
-            eta_hydro: e.sigma_rate[1] - d_rate[1],
-            eta_contact: (e.sigma_contact[1] - d_contact[1]) / e.gdot,
-            eta_rep: (e.sigma_rep[1] - d_rep[1]) / e.gdot,
+            eta_hydro: e.sigma_rate[1] - d_rate[1] - i_rate[1],
+            eta_contact: (e.sigma_contact[1] - d_contact[1] + e.gdot * i_rate[1] + i_rep[1]) / e.gdot,
+            eta_rep: (e.sigma_rep[1] - d_rep[1] - i_rep[1]) / e.gdot,
             eta_dashpot: e.parts.dashpot[1] / e.gdot,
             sigma: e.sigma_total,
             pressure,
@@ -463,12 +479,20 @@ impl Simulation {
         let x0 = self.st.positions.clone();
         let stretch0 = self.stretch.clone();
         let control0 = self.protocol.control(self.st.time, self.protocol_strain);
-        let e0 = self.evaluate(&x0, self.st.strain, &stretch0, control0, check_residual)?;
-        let slip_for_dt =
-            if self.params.dt_rule == crate::params::DtRule::LfdemLagged { self.prev_max_slip } else { e0.max_slip };
-        let dt = timestep::time_step(&self.params, &e0.v, &self.st.radii, slip_for_dt, e0.gdot)
+        let implicit = self.params.integrator == Integrator::Implicit;
+        let dt_m = if implicit { self.st.carry.dt_last } else { 0.0 };
+        let e0 = self.evaluate(&x0, self.st.strain, &stretch0, control0, check_residual, dt_m)?;
+        let slip_for_dt = if self.params.dt_rule == crate::params::DtRule::LfdemLagged {
+            self.st.carry.prev_max_slip
+        } else {
+            e0.max_slip
+        };
+        let mut dt = timestep::time_step(&self.params, &e0.v, &self.st.radii, slip_for_dt, e0.gdot)
             .min(self.protocol.dt_limit());
-        self.prev_max_slip = e0.max_slip;
+        if dt_m > 0.0 {
+            dt = dt.min(IMPLICIT_DT_GROWTH * dt_m);
+        }
+        self.st.carry.prev_max_slip = e0.max_slip;
         let mu_f = self.params.mu_f;
         let new_stretch = |e: &Eval, scale_dt: f64| -> Vec<Option<Vec2>> {
             e.pairs
@@ -487,7 +511,7 @@ impl Simulation {
         // The strain increment of the step, dγ; the protocol strain advances by d·dγ with d the
         // imposed direction at the start of the step (d = 1 for a steady run: Γ = γ bitwise).
         let (x1, dstrain, stretch1, vbar) = match self.params.integrator {
-            Integrator::Euler => {
+            Integrator::Euler | Integrator::Implicit => {
                 let x1 = Self::displaced(&x0, &e0.v, e0.gdot, dt);
                 let s1 = new_stretch(&e0, dt);
                 let vb: Vec<Vec2> = e0.v.iter().map(|q| Vec2::new(q[0], q[1])).collect();
@@ -499,7 +523,7 @@ impl Simulation {
                 let controlp = self
                     .protocol
                     .control(self.st.time + dt, self.protocol_strain + control0.direction() * (e0.gdot * dt));
-                let ep = self.evaluate(&xp, self.st.strain + e0.gdot * dt, &sp, controlp, false)?;
+                let ep = self.evaluate(&xp, self.st.strain + e0.gdot * dt, &sp, controlp, false, 0.0)?;
                 // x1 = x0 + ½(U0(x0) + Up(xp)) dt, with the affine parts at their own positions.
                 let x1: Vec<Vec2> = x0
                     .iter()
@@ -547,20 +571,48 @@ impl Simulation {
         self.protocol_strain += control0.direction() * dstrain;
         self.st.time += dt;
         self.st.step += 1;
+        self.st.carry.dt_last = dt;
         self.adapt_stiffness(&e0);
         Ok((e0, dt))
     }
 
+    /// The automatic stiffness ([`Stiffness::Auto`]): stiffer at once when a window's largest
+    /// overlap passes 0.9·max_overlap, softer when [`SOFTEN_WINDOWS`] windows in a row stay
+    /// below `min_overlap` with contacts present; nothing from `stiffness_freeze_strain` on.
     fn adapt_stiffness(&mut self, e: &Eval) {
-        if let Stiffness::Auto { max_overlap, window, .. } = self.params.stiffness {
-            self.window_overlap = self.window_overlap.max(e.max_overlap);
-            if self.st.step % window == 0 {
-                if self.window_overlap > 0.9 * max_overlap {
-                    let f = (self.window_overlap / (0.6 * max_overlap)).clamp(1.25, 4.0);
-                    self.st.kn *= f;
-                }
-                self.window_overlap = 0.0;
+        let Stiffness::Auto { max_overlap, window, .. } = self.params.stiffness else { return };
+        if self.st.strain >= self.params.stiffness_freeze_strain {
+            return;
+        }
+        let c = &mut self.st.carry;
+        c.window_overlap = c.window_overlap.max(e.max_overlap);
+        if self.st.step % window != 0 {
+            return;
+        }
+        let w = c.window_overlap;
+        c.window_overlap = 0.0;
+        if w > 0.9 * max_overlap {
+            let f = (w / (0.6 * max_overlap)).clamp(1.25, 4.0);
+            self.st.kn *= f;
+            c.soften_windows = 0;
+            c.soften_overlap = 0.0;
+            return;
+        }
+        let min_overlap = self.params.min_overlap;
+        if min_overlap > 0.0 && w > 0.0 && w < min_overlap {
+            c.soften_windows += 1;
+            c.soften_overlap = c.soften_overlap.max(w);
+            if c.soften_windows >= SOFTEN_WINDOWS {
+                // The overlap of a contact at a given force scales as 1/k_n.
+                let target = 0.5 * (min_overlap + max_overlap);
+                let f = (c.soften_overlap / target).clamp(0.5, 1.0);
+                self.st.kn *= f;
+                c.soften_windows = 0;
+                c.soften_overlap = 0.0;
             }
+        } else {
+            c.soften_windows = 0;
+            c.soften_overlap = 0.0;
         }
     }
 
@@ -596,12 +648,13 @@ impl Simulation {
                 }
                 Control::Rate(g) => (d * e.sigma_total[1] >= self.params.jam_eta * g.abs(), false),
             };
-            self.jam_count = if jam { self.jam_count + 1 } else { 0 };
-            self.stall_count = if stall { self.stall_count + 1 } else { 0 };
-            if self.jam_count >= self.params.jam_steps {
+            let c = &mut self.st.carry;
+            c.jam_count = if jam { c.jam_count + 1 } else { 0 };
+            c.stall_count = if stall { c.stall_count + 1 } else { 0 };
+            if c.jam_count >= self.params.jam_steps {
                 return Ok(Outcome::Jammed);
             }
-            if self.stall_count >= self.params.jam_steps {
+            if c.stall_count >= self.params.jam_steps {
                 return Ok(Outcome::Stalled);
             }
         }
@@ -668,7 +721,9 @@ impl Simulation {
         Ok(set)
     }
 
-    /// The evaluation at the current state (no step), e.g. for diagnostics.
+    /// The evaluation at the current state (no step), e.g. for diagnostics: always explicit
+    /// (the springs' forces at the current positions, balanced by the velocities it returns),
+    /// whatever the integrator.
     pub fn evaluate_now(&mut self) -> Result<Eval, SimError> {
         if self.needs_rebuild() {
             self.rebuild()?;
@@ -676,7 +731,7 @@ impl Simulation {
         let x = self.st.positions.clone();
         let s = self.stretch.clone();
         let control = self.protocol.control(self.st.time, self.protocol_strain);
-        self.evaluate(&x, self.st.strain, &s, control, true)
+        self.evaluate(&x, self.st.strain, &s, control, true, 0.0)
     }
 
     /// A snapshot of the current state: every interacting pair (h ≤ h_max) with the force of i

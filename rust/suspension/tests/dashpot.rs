@@ -32,6 +32,7 @@ fn pair_state(xi: Vec2, xj: Vec2) -> State {
         radii: vec![1.0, 1.0],
         kn: KN,
         contacts: Vec::new(),
+        carry: Carry::default(),
     }
 }
 
@@ -359,7 +360,9 @@ fn the_lagged_lfdem_rule_takes_its_sliding_speed_from_the_previous_step() {
     let state = {
         let mut s = dense(60, 1, |p| p.stiffness = Stiffness::Fixed(1e4));
         s.advance(f64::INFINITY, 300).unwrap();
-        s.state()
+        // A fresh start from this configuration: no step history (a checkpoint's carry would
+        // hand the lagged rule the previous step's sliding speed).
+        State { carry: Carry::default(), ..s.state() }
     };
     let first_dt = |rule| {
         let mut p = Params::new(10.0);
