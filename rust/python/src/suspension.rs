@@ -274,11 +274,15 @@ const ROWS: &[Row] = &[
     Row {
         name: "stiffness_freeze_strain",
         units: "1",
-        doc: "strain from which the automatic stiffness stops adapting (inf: never)",
-        kind: Kind::Float,
-        get: |p| Value::Float(p.stiffness_freeze_strain),
-        set: |p, v| p.stiffness_freeze_strain = float(v),
-        probe: Some(|p| p.stiffness_freeze_strain = f64::NAN),
+        doc: "strain from which the automatic stiffness stops adapting (None: never)",
+        kind: Kind::OptionalFloat,
+        get: |p| p.stiffness_freeze_strain.map_or(Value::Unset, Value::Float),
+        set: |p, v| {
+            if let Value::Float(x) = v {
+                p.stiffness_freeze_strain = Some(x)
+            }
+        },
+        probe: Some(|p| p.stiffness_freeze_strain = Some(f64::NAN)),
     },
     Row {
         name: "kn_fixed",

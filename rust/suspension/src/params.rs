@@ -120,8 +120,8 @@ pub struct Params {
     /// while the largest overlap stays below it ([`Stiffness::Auto`]); 0: never softened.
     pub min_overlap: f64,
     /// Strain (the cell's, accumulated) from which the automatic stiffness stops adapting and
-    /// k_n stays fixed (the averaging window; `f64::INFINITY`: adapts throughout).
-    pub stiffness_freeze_strain: f64,
+    /// k_n stays fixed (the averaging window; None: adapts throughout).
+    pub stiffness_freeze_strain: Option<f64>,
     /// Contact dashpot model.
     pub dashpot: Dashpot,
     /// Rotation term of the lubrication stresslet.
@@ -169,7 +169,7 @@ impl Params {
             kt_ratio: 0.5,
             stiffness: Stiffness::Auto { kn: 1000.0 * stress.max(1.0), max_overlap: 0.03, window: 200 },
             min_overlap: 0.0,
-            stiffness_freeze_strain: f64::INFINITY,
+            stiffness_freeze_strain: None,
             dashpot: Dashpot::Relaxation { time: 1e-3 },
             rotation_stresslet: RotationStresslet::Yh,
             integrator: Integrator::Euler,
@@ -210,12 +210,8 @@ impl Params {
                 },
             "0 <= min_overlap < 0.9 max_overlap (0: k_n never softened)",
         )?;
-        if self.stiffness_freeze_strain.is_nan() || self.stiffness_freeze_strain == f64::NEG_INFINITY {
-            return Err(SimError::OutOfRange {
-                name: "stiffness_freeze_strain",
-                value: self.stiffness_freeze_strain,
-                allowed: "a finite strain, or inf (never frozen)".into(),
-            });
+        if let Some(g) = self.stiffness_freeze_strain {
+            check_range("stiffness_freeze_strain", g, true, "a finite strain, or None (never frozen)")?;
         }
         check_range("disp_max", self.disp_max, self.disp_max > 0.0 && self.disp_max <= 0.1, "0 < disp_max <= 0.1")?;
         check_range("dt_max", self.dt_max, self.dt_max > 0.0, "dt_max > 0")?;

@@ -581,7 +581,7 @@ impl Simulation {
     /// below `min_overlap` with contacts present; nothing from `stiffness_freeze_strain` on.
     fn adapt_stiffness(&mut self, e: &Eval) {
         let Stiffness::Auto { max_overlap, window, .. } = self.params.stiffness else { return };
-        if self.st.strain >= self.params.stiffness_freeze_strain {
+        if self.params.stiffness_freeze_strain.is_some_and(|g| self.st.strain >= g) {
             return;
         }
         let c = &mut self.st.carry;

@@ -1,0 +1,208 @@
+"""Speed against error of the integrators on the hard points (issue 20): every setting continues
+the same steady state — the shipped reference study's last snapshot (strain 12, N = 500) of the
+point — for ``--strain`` strain units at the study's k_n (fixed), and reports η_r = σ/⟨γ̇⟩_time
+with its block error (the study's estimator: the summary of :func:`forcespace.simulate`), μ, P,
+Z, the fraction of contacts that slide (contact state 3, from snapshots every 0.25 strain),
+steps per strain and wall time. Each finished setting is written at once to
+``DIR/<phi>_<sigma>_<integrator>_<disp_max>.json`` (resumable: finished settings are skipped).
+
+    python benches/implicit_convergence.py --out data/convergence --points 0.76:10 0.76:100 \\
+        --settings euler:1e-4 euler:1e-3 implicit:1e-3 implicit:3e-3 implicit:1e-2 --strain 4
+    python benches/implicit_convergence.py --out data/convergence --table     # markdown table
+    python benches/implicit_convergence.py --out data/convergence --figure docs/implicit-convergence.png
+
+The settings follow their own trajectories from the common start, so they agree only
+statistically: a difference within two combined errors is not a discretisation error. Wall
+times compare only between settings run on equally loaded cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _point(text):
+    phi, _, sig = text.partition(":")
+    return float(phi), float(sig)
+
+
+def _setting(text):
+    integ, _, dm = text.partition(":")
+    if integ not in ("euler", "pc", "implicit") or not dm:
+        raise argparse.ArgumentTypeError(f"expected euler|pc|implicit:DISP_MAX, got {text!r}")
+    return integ, float(dm)
+
+
+def _name(phi, sig, integ, dm):
+    return f"{phi:.2f}_{sig:g}_{integ}_{dm:g}.json"
+
+
+def run(phi, sig, integ, dm, strain, transient) -> dict:
+    """One setting from the shipped study's last snapshot of (phi, sig); returns its row."""
+    import forcespace as fs
+
+    ref = fs.reference_study()
+    snap = ref.snapshots(phi, sig)[-1]
+    kn = float(ref.timeseries(phi, sig)["kn"][-1])
+    g0 = float(snap.strain)
+    snaps = [g0 + 0.25 * k for k in range(1, int(strain / 0.25) + 1) if 0.25 * k <= strain]
+    t = time.perf_counter()
+    r = fs.continue_from(
+        snap,
+        strain,
+        kn=kn,
+        integrator=integ,
+        disp_max=dm,
+        transient=g0 + transient,
+        snapshot_strains=snaps,
+        progress=False,
+    )
+    wall = time.perf_counter() - t
+    s = r.summary
+    sliding = []
+    for sn in r.snapshots:
+        st = np.asarray(sn.contact_state)
+        c = int(np.sum(st >= 1))
+        if c:
+            sliding.append(float(np.sum(st == 3)) / c)
+    steps = int(s["steps"])
+    return dict(
+        phi=phi,
+        sigma=sig,
+        integrator=integ,
+        disp_max=dm,
+        kn=kn,
+        strain=strain,
+        transient=transient,
+        wall_s=wall,
+        steps=steps,
+        steps_per_strain=steps / strain,
+        viscosity=s["viscosity"],
+        viscosity_err=s["viscosity_err"],
+        mu=s["mu"],
+        mu_err=s["mu_err"],
+        pressure=s["particle_pressure"],
+        pressure_err=s["particle_pressure_err"],
+        z=s["contact_number"],
+        z_err=s["contact_number_err"],
+        sliding_fraction=float(np.mean(sliding)) if sliding else float("nan"),
+        sliding_fraction_err=float(np.std(sliding, ddof=1) / math.sqrt(len(sliding))) if len(sliding) > 1 else float("nan"),
+        max_overlap=float(np.max(r.timeseries["max_overlap"])),
+        median_dt=float(np.median(r.timeseries["dt"])),
+        outcome=r.outcome,
+    )
+
+
+def _rows(out: Path) -> list[dict]:
+    return [json.loads(p.read_text()) for p in sorted(out.glob("*.json"))]
+
+
+def _f(x, e=None, d=3):
+    if x is None or not math.isfinite(x):
+        return "—"
+    s = f"{x:.{d}g}" if abs(x) >= 100 else f"{x:.{d}f}"
+    return s if e is None or not math.isfinite(e) else f"{s} ± {e:.2g}"
+
+
+def table(rows: list[dict]) -> str:
+    """Markdown: one line per (point, setting); Δη is against the point's finest explicit row."""
+    out = [
+        "| φ | σ/σ0 | k_n | integrator | disp_max | strain | η_r | Δη_r/η_ref | μ | Δμ | P | Z | sliding | steps/strain | median dt | wall (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    rows = sorted(rows, key=lambda r: (r["phi"], r["sigma"], r["integrator"] != "euler", r["integrator"], r["disp_max"]))
+    for r in rows:
+        same = [q for q in rows if q["phi"] == r["phi"] and q["sigma"] == r["sigma"] and q["integrator"] == "euler"]
+        ref = min(same, key=lambda q: q["disp_max"]) if same else None
+        if ref is not None and ref is not r:
+            de = r["viscosity"] / ref["viscosity"] - 1
+            dee = math.hypot(r["viscosity_err"] / ref["viscosity"], ref["viscosity_err"] * r["viscosity"] / ref["viscosity"] ** 2)
+            dmu, dmue = r["mu"] - ref["mu"], math.hypot(r["mu_err"], ref["mu_err"])
+            d1, d2 = f"{de:+.3f} ± {dee:.3f}", f"{dmu:+.3f} ± {dmue:.3f}"
+        else:
+            d1 = d2 = "(ref)" if ref is r else "—"
+        out.append(
+            f"| {r['phi']:.2f} | {r['sigma']:g} | {r['kn']:.3g} | {r['integrator']} | {r['disp_max']:g} | {r['strain']:g} | "
+            f"{_f(r['viscosity'], r['viscosity_err'])} | {d1} | {_f(r['mu'], r['mu_err'])} | {d2} | "
+            f"{_f(r['pressure'], r['pressure_err'])} | {_f(r['z'], r['z_err'])} | {_f(r['sliding_fraction'], r['sliding_fraction_err'])} | "
+            f"{r['steps_per_strain']:.3g} | {r['median_dt']:.2g} | {r['wall_s']:.0f} |"
+        )
+    return "\n".join(out)
+
+
+def figure(rows: list[dict], path: Path) -> None:
+    """Cost (steps per strain) against |Δη_r|/η_ref with its error bar, one marker per scheme."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    points = sorted({(r["phi"], r["sigma"]) for r in rows})
+    colors = dict(zip(points, ["C0", "C1", "C2", "C3", "C4"]))
+    for (phi, sig) in points:
+        same = [r for r in rows if (r["phi"], r["sigma"]) == (phi, sig)]
+        exp = [r for r in same if r["integrator"] == "euler"]
+        if not exp:
+            continue
+        ref = min(exp, key=lambda q: q["disp_max"])
+        for r in same:
+            if r is ref:
+                continue
+            de = r["viscosity"] / ref["viscosity"] - 1
+            dee = math.hypot(r["viscosity_err"] / ref["viscosity"], ref["viscosity_err"] * r["viscosity"] / ref["viscosity"] ** 2)
+            m = "o" if r["integrator"] == "implicit" else "s"
+            ax.errorbar(r["steps_per_strain"], de, yerr=dee, fmt=m, color=colors[(phi, sig)], capsize=3)
+            ax.annotate(f"{r['disp_max']:g}", (r["steps_per_strain"], de), fontsize=7, xytext=(3, 3), textcoords="offset points")
+        ax.axvline(ref["steps_per_strain"], color=colors[(phi, sig)], ls=":", lw=1)
+        ax.plot([], [], color=colors[(phi, sig)], ls="-", label=f"φ = {phi:.2f}, σ = {sig:g}σ0 (dotted: finest explicit)")
+    ax.axhspan(-0.05, 0.05, color="0.9", zorder=0)
+    ax.set_xscale("log")
+    ax.set_xlabel("steps per strain")
+    ax.set_ylabel("η_r / η_r(finest explicit) − 1")
+    ax.set_title("circles: implicit springs; squares: explicit Euler (label: disp_max)", fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, required=True, help="directory of the per-setting JSON files")
+    ap.add_argument("--points", type=_point, nargs="*", default=[], help="PHI:SIGMA of the shipped study")
+    ap.add_argument("--settings", type=_setting, nargs="*", default=[], help="INTEGRATOR:DISP_MAX")
+    ap.add_argument("--strain", type=float, default=4.0, help="strain units per setting (default 4)")
+    ap.add_argument("--transient", type=float, default=0.3, help="strain discarded at the start (default 0.3)")
+    ap.add_argument("--table", action="store_true", help="print the markdown table of DIR and exit")
+    ap.add_argument("--figure", type=Path, help="draw cost against error of DIR into this PNG and exit")
+    a = ap.parse_args(argv)
+    a.out.mkdir(parents=True, exist_ok=True)
+    if a.table or a.figure:
+        rows = _rows(a.out)
+        if a.table:
+            print(table(rows))
+        if a.figure:
+            figure(rows, a.figure)
+        return 0
+    for phi, sig in a.points:
+        for integ, dm in a.settings:
+            path = a.out / _name(phi, sig, integ, dm)
+            if path.exists():
+                continue
+            row = run(phi, sig, integ, dm, a.strain, a.transient)
+            tmp = path.with_suffix(".tmp")
+            tmp.write_text(json.dumps(row, indent=1))
+            os.replace(tmp, path)
+            print(json.dumps(row), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
