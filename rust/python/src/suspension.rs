@@ -910,7 +910,7 @@ impl PySuspension {
         d.set_item("contact_stretch", cs.into_pyarray(py))?;
         let c = PyDict::new(py);
         let k = &st.carry;
-        c.set_item("dt_last", k.dt_last)?;
+        c.set_item("dt_next", k.dt_next)?;
         c.set_item("prev_max_slip", k.prev_max_slip)?;
         c.set_item("window_overlap", k.window_overlap)?;
         c.set_item("soften_windows", k.soften_windows)?;
@@ -994,7 +994,7 @@ fn carry_from(d: &Bound<'_, PyDict>) -> Result<Carry> {
             v.extract().map_err(|_| Error::parameter(format!("carry[{key:?}] must be an integer >= 0")))
         };
         match key.as_str() {
-            "dt_last" => c.dt_last = f()?,
+            "dt_next" => c.dt_next = f()?,
             "prev_max_slip" => c.prev_max_slip = f()?,
             "window_overlap" => c.window_overlap = f()?,
             "soften_windows" => c.soften_windows = u()?,
@@ -1003,7 +1003,7 @@ fn carry_from(d: &Bound<'_, PyDict>) -> Result<Carry> {
             "stall_count" => c.stall_count = u()?,
             _ => {
                 return Err(Error::parameter(format!(
-                    "carry: unknown key {key:?} (dt_last, prev_max_slip, window_overlap, soften_windows, \
+                    "carry: unknown key {key:?} (dt_next, prev_max_slip, window_overlap, soften_windows, \
                      soften_overlap, jam_count, stall_count)"
                 )));
             }

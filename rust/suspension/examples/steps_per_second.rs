@@ -49,7 +49,8 @@ fn main() {
     let late: Vec<&Record> = recs.iter().filter(|r| r.strain >= 0.5 * strain).collect();
     let m = late.len().max(1) as f64;
     eprintln!(
-        "second half: sigma/<gdot>_time {:.2}, <mu> {:.4}, <P> {:.3}, <Z> {:.3}, <max overlap> {:.4}, <dt> {:.3e}, rows {}",
+        "[{integ} {}] second half: sigma/<gdot>_time {:.2}, <mu> {:.4}, <P> {:.3}, <Z> {:.3}, <max overlap> {:.4}, <dt> {:.3e}, rows {}",
+        sim.params().disp_max,
         late.iter().map(|r| r.dt).sum::<f64>() * stress / late.iter().map(|r| r.gdot * r.dt).sum::<f64>(),
         late.iter().map(|r| r.mu).sum::<f64>() / m,
         late.iter().map(|r| r.pressure).sum::<f64>() / m,
@@ -62,8 +63,9 @@ fn main() {
     let tm = sim.timings.as_array();
     let tot: f64 = tm.iter().sum();
     println!(
-        "N={n} phi={phi} sigma={stress} {integ} kn={kn} {:?} {:?} threads={}: {out:?} strain {:.3} in {} steps, {el:.2} s -> {:.1} steps/s, {:.3} strain/wall-minute; \
+        "N={n} phi={phi} sigma={stress} {integ} disp_max={} kn={kn} {:?} {:?} threads={}: {out:?} strain {:.3} in {} steps, {el:.2} s -> {:.1} steps/s, {:.3} strain/wall-minute; \
          split: search+symbolic {:.0}%, assembly {:.0}%, factorization {:.0}%, solves {:.0}%, rest {:.0}%; symbolic analyses {}, matrix sizes {:?}",
+        sim.params().disp_max,
         sim.params().dashpot,
         sim.params().dt_rule,
         sim.params().threads,

@@ -40,7 +40,7 @@ pub mod timestep;
 pub use error::SimError;
 pub use eval::{Eval, StressParts, Timings};
 pub use packing::{Packing, random_packing};
-pub use params::{Dashpot, DtRule, Integrator, Params, RotationStresslet, Stiffness};
+pub use params::{Dashpot, DtRule, IMPLICIT_DT_GROWTH, Integrator, Params, RotationStresslet, Stiffness};
 pub use protocol::{Control, Drive, Protocol};
 pub use sim::{Carry, Outcome, Record, Simulation, Snapshot, State};
 pub use solver::SolverError;

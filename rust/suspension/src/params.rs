@@ -10,17 +10,17 @@ pub enum Integrator {
     /// Predictor–corrector (Heun): predict with Euler, correct with the mean of both velocities.
     PredictorCorrector,
     /// Backward Euler for the contact springs, explicit Euler for the rest: the springs'
-    /// linearised stiffness times the step enters the solve, `(R + dt_m K) U = F`
+    /// linearised stiffness times the step enters the solve, `(R + dt K) U = F`
     /// ([`crate::contact_stiffness`]), so the step is limited by `disp_max` (accuracy), not by
-    /// the stiff contact modes. `dt_m` is the previous step's dt; the step taken is at most
-    /// [`IMPLICIT_DT_GROWTH`] times it (a θ-scheme with θ = dt_m/dt ≥ 1/growth > 1/2: stable
-    /// whatever the ratio), and the first step of a run is explicit.
+    /// the stiff contact modes. The dt of a step is the time-step rule's on the previous step's
+    /// velocities, at most [`IMPLICIT_DT_GROWTH`] times the previous dt, and shorter (the solve
+    /// redone) when the solved velocities would move something by more than 2·disp_max
+    /// (`Simulation`'s implicit evaluation). Without a previous step (a fresh start, a state
+    /// without its history) the explicit evaluation proposes the first dt.
     Implicit,
 }
 
-/// Largest ratio of a step's dt to the previous one under [`Integrator::Implicit`]: the solve
-/// uses the previous dt, and θ = dt_m/dt ≥ 1/1.25 keeps the spring step A-stable and within
-/// 25% of backward Euler.
+/// Largest ratio of a step's dt to the previous one under [`Integrator::Implicit`].
 pub const IMPLICIT_DT_GROWTH: f64 = 1.25;
 
 /// The dashpot of a pair in contact (reduced gap `h ≤ 0`), which replaces its lubrication
@@ -79,7 +79,8 @@ pub enum Stiffness {
     /// `window` steps exceeds `0.9 · max_overlap`, by `clamp(overlap/(0.6·max_overlap), 1.25, 4)`;
     /// and, when [`Params::min_overlap`] > 0, divide it when the largest overlap over
     /// [`SOFTEN_WINDOWS`] windows stays below `min_overlap` (contacts present), by the factor
-    /// that brings it to the middle of `[min_overlap, max_overlap]` (at most 2 per decrease).
+    /// that brings it to the middle of `[min_overlap, max_overlap]` (overlaps scale as 1/k_n;
+    /// at most 10 per decrease: too soft is corrected at once by the increase).
     /// No change once the strain reaches [`Params::stiffness_freeze_strain`].
     Auto {
         /// Initial k_n.

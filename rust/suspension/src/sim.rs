@@ -49,8 +49,10 @@ pub struct State {
 /// uninterrupted one takes).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Carry {
-    /// The last step's dt (0: none yet); the implicit step's matrix uses it.
-    pub dt_last: f64,
+    /// The dt the next implicit step is solved with and takes (0: none yet, a fresh start):
+    /// the time-step rule on the last step's velocities, at most
+    /// [`IMPLICIT_DT_GROWTH`] times the last dt.
+    pub dt_next: f64,
     /// Largest contact slip speed of the previous step ([`crate::params::DtRule::LfdemLagged`]).
     pub prev_max_slip: f64,
     /// Largest overlap so far in the current stiffness window.
@@ -480,18 +482,19 @@ impl Simulation {
         let stretch0 = self.stretch.clone();
         let control0 = self.protocol.control(self.st.time, self.protocol_strain);
         let implicit = self.params.integrator == Integrator::Implicit;
-        let dt_m = if implicit { self.st.carry.dt_last } else { 0.0 };
-        let e0 = self.evaluate(&x0, self.st.strain, &stretch0, control0, check_residual, dt_m)?;
-        let slip_for_dt = if self.params.dt_rule == crate::params::DtRule::LfdemLagged {
-            self.st.carry.prev_max_slip
+        let (e0, dt) = if implicit {
+            self.implicit_evaluation(&x0, &stretch0, control0, check_residual)?
         } else {
-            e0.max_slip
+            let e0 = self.evaluate(&x0, self.st.strain, &stretch0, control0, check_residual, 0.0)?;
+            let slip_for_dt = if self.params.dt_rule == crate::params::DtRule::LfdemLagged {
+                self.st.carry.prev_max_slip
+            } else {
+                e0.max_slip
+            };
+            let dt = timestep::time_step(&self.params, &e0.v, &self.st.radii, slip_for_dt, e0.gdot)
+                .min(self.protocol.dt_limit());
+            (e0, dt)
         };
-        let mut dt = timestep::time_step(&self.params, &e0.v, &self.st.radii, slip_for_dt, e0.gdot)
-            .min(self.protocol.dt_limit());
-        if dt_m > 0.0 {
-            dt = dt.min(IMPLICIT_DT_GROWTH * dt_m);
-        }
         self.st.carry.prev_max_slip = e0.max_slip;
         let mu_f = self.params.mu_f;
         let new_stretch = |e: &Eval, scale_dt: f64| -> Vec<Option<Vec2>> {
@@ -571,9 +574,46 @@ impl Simulation {
         self.protocol_strain += control0.direction() * dstrain;
         self.st.time += dt;
         self.st.step += 1;
-        self.st.carry.dt_last = dt;
         self.adapt_stiffness(&e0);
         Ok((e0, dt))
+    }
+
+    /// The implicit step's evaluation and dt: solved with `dt_m` = the carried `dt_next` (a
+    /// fresh start: the dt the explicit evaluation proposes) and taking exactly that dt, so
+    /// that the springs' step is backward Euler (θ = 1: the overlap of an isolated contact
+    /// shrinks by `1/(1 + λ dt)`, never overshoots). If the solved velocities would move
+    /// something by more than 2·disp_max in that dt, the solve is redone with the rule's dt
+    /// (at most 3 times). The next step's dt is the rule's on these velocities, at most
+    /// [`IMPLICIT_DT_GROWTH`] times this one.
+    fn implicit_evaluation(
+        &mut self,
+        x0: &[Vec2],
+        stretch0: &[Option<Vec2>],
+        control0: Control,
+        check_residual: bool,
+    ) -> Result<(Eval, f64), SimError> {
+        let strain = self.st.strain;
+        let limit = self.protocol.dt_limit();
+        let rule = |p: &Params, e: &Eval, radii: &[f64]| {
+            timestep::time_step(p, &e.v, radii, e.max_slip, e.gdot).min(limit)
+        };
+        let mut dt_m = self.st.carry.dt_next.min(limit);
+        if dt_m <= 0.0 {
+            let e = self.evaluate(x0, strain, stretch0, control0, false, 0.0)?;
+            dt_m = rule(&self.params, &e, &self.st.radii);
+        }
+        let mut e = self.evaluate(x0, strain, stretch0, control0, check_residual, dt_m)?;
+        let mut dt_rule = rule(&self.params, &e, &self.st.radii);
+        for _ in 0..3 {
+            if dt_rule >= 0.5 * dt_m {
+                break;
+            }
+            dt_m = dt_rule;
+            e = self.evaluate(x0, strain, stretch0, control0, check_residual, dt_m)?;
+            dt_rule = rule(&self.params, &e, &self.st.radii);
+        }
+        self.st.carry.dt_next = dt_rule.min(IMPLICIT_DT_GROWTH * dt_m);
+        Ok((e, dt_m))
     }
 
     /// The automatic stiffness ([`Stiffness::Auto`]): stiffer at once when a window's largest
@@ -605,7 +645,7 @@ impl Simulation {
             if c.soften_windows >= SOFTEN_WINDOWS {
                 // The overlap of a contact at a given force scales as 1/k_n.
                 let target = 0.5 * (min_overlap + max_overlap);
-                let f = (c.soften_overlap / target).clamp(0.5, 1.0);
+                let f = (c.soften_overlap / target).clamp(0.1, 1.0);
                 self.st.kn *= f;
                 c.soften_windows = 0;
                 c.soften_overlap = 0.0;
