@@ -407,6 +407,10 @@ def simulate(
             raise ParameterError(
                 f"snapshot_strains: {snap_at[0]:g} is before the start of the run (strain {strain0:g})"
             )
+    if default_path and opts["kn_fixed"] is None and opts["min_overlap"] > 0 and opts["stiffness_freeze_strain"] is None:
+        # The stiffness rule adapts during the transient and keeps k_n fixed over the averaging
+        # window (docs/simulator.md, "Stiffness").
+        opts["stiffness_freeze_strain"] = float(transient) if transient is not None else default_transient(strain)
     params = dict(
         phi=phi,
         stress=stress,
@@ -490,6 +494,9 @@ def simulate(
         contact_pairs=state["contact_pairs"],
         contact_stretch=state["contact_stretch"],
         carry=state.get("carry"),
+        pattern_pairs=state.get("pattern_pairs"),
+        pattern_disp=state.get("pattern_disp"),
+        pattern_strain=state.get("pattern_strain"),
         next_record=None if grid is None else grid.next,
         **proto_kw,
         **opts,
@@ -597,6 +604,7 @@ def simulate(
     summary["steps"] = int(ckpt["step"])
     summary["max_overlap"] = float(np.max(timeseries["max_overlap"])) if timeseries else float("nan")
     summary["kn_final"] = float(ckpt["kn"])
+    summary.update(_stiffness_summary(timeseries, float(transient), proto.clock_column() if not default_path else "strain"))
     sps = (int(ckpt["step"]) - step0) / wall if wall > 0 else float("nan")
     summary["steps_per_second"] = sps
     if not default_path:
@@ -630,6 +638,25 @@ def simulate(
             protocol=None if default_path else res.protocol,
         )
     return res
+
+
+def _stiffness_summary(timeseries: dict, transient: float, clock: str = "strain") -> dict:
+    """The stiffness over the averaging window (rows with ``clock`` ≥ ``transient``): ``kn_steady``
+    (F0/a, its value at the window's first row), ``kn_changes_steady`` (how many times it changed
+    inside the window: 0 when the stiffness rule froze it at the transient, as it does by
+    default) and ``max_overlap_steady`` (the largest overlap there, reduced: a fraction of the
+    pair's mean radius)."""
+    if not timeseries or clock not in timeseries:
+        return {}
+    keep = np.asarray(timeseries[clock]) >= transient
+    if not keep.any():
+        return {}
+    kn = np.asarray(timeseries["kn"])[keep]
+    return {
+        "kn_steady": float(kn[0]),
+        "kn_changes_steady": int(np.count_nonzero(np.diff(kn))),
+        "max_overlap_steady": float(np.max(np.asarray(timeseries["max_overlap"])[keep])),
+    }
 
 
 def _state(sim, default_path: bool) -> dict:
@@ -791,13 +818,14 @@ RESUME_FIXED = (
     "kt_ratio",
     "kn_fixed",
     "max_overlap",
+    "min_overlap",
     "dashpot",
     "contact_relaxation_time",
     "rotation_stresslet",
 )
 
 #: Values of parameters that results files written before they existed were run with.
-_RESUME_LEGACY = {"dashpot": "lubrication", "rotation_stresslet": "yh"}
+_RESUME_LEGACY = {"dashpot": "lubrication", "rotation_stresslet": "yh", "min_overlap": 0.0}
 
 
 def _check_resume_params(stored, params, path) -> None:

@@ -8,9 +8,11 @@
 * ``checkpoint`` — the state a run resumes from: datasets ``positions`` [a], ``radii`` [a],
   ``contact_pairs`` [1], ``contact_stretch`` [a]; attributes ``lx``, ``ly``, ``strain``,
   ``time``, ``step``, ``kn``, ``params``, and the step history the next step reads
-  (``carry_dt_last``, ``carry_prev_max_slip``, ``carry_window_overlap``, ``carry_soften_windows``,
-  ``carry_soften_overlap``, ``carry_jam_count``, ``carry_stall_count``; absent in files written
-  before 2026-12-21: a resume then starts that history afresh);
+  (``carry_dt_next``, ``carry_prev_max_slip``, ``carry_window_overlap``, ``carry_soften_windows``,
+  ``carry_soften_overlap``, ``carry_jam_count``, ``carry_stall_count``) and the matrix pattern
+  in use (datasets ``pattern_pairs`` [1], ``pattern_disp`` [a], attribute ``pattern_strain``):
+  with them a resumed run is bitwise the uninterrupted one; absent in files written before
+  2026-12-21 (a resume then rebuilds them and continues statistically, not bitwise);
 * attributes ``outcome``, ``params`` (the simulator) or ``source`` (an import).
 """
 
@@ -92,6 +94,10 @@ def write_simulation(
     )
     if checkpoint.get("carry"):
         io.write_attrs(c, {f"carry_{k}": v for k, v in checkpoint["carry"].items()})
+    if checkpoint.get("pattern_pairs") is not None:
+        io.write_array(c, "pattern_pairs", np.asarray(checkpoint["pattern_pairs"], dtype=np.int64).reshape(-1, 2), "1")
+        io.write_array(c, "pattern_disp", np.asarray(checkpoint["pattern_disp"], dtype=np.float64).reshape(-1, 2), "a")
+        io.write_attrs(c, {"pattern_strain": float(checkpoint["pattern_strain"])})
     if "protocol_strain" in checkpoint:  # under a shear protocol (forcespace.protocols)
         io.write_attrs(c, {"protocol_strain": float(checkpoint["protocol_strain"])})
     io.write_attrs(g, {"outcome": outcome, "params": dict(params)})
@@ -111,7 +117,9 @@ def has_checkpoint(point: h5py.Group) -> bool:
 def read_checkpoint(point: h5py.Group) -> dict | None:
     """The checkpoint state of ``point`` (keys ``positions``, ``radii``, ``lx``, ``ly``,
     ``strain``, ``time``, ``step``, ``kn``, ``contact_pairs``, ``contact_stretch``, ``params``,
-    and ``carry`` — the step history — where the file has it), or None when there is none."""
+    and ``carry`` — the step history — and ``pattern_pairs``, ``pattern_disp``,
+    ``pattern_strain`` — the matrix pattern — where the file has them), or None when there is
+    none."""
     if not has_checkpoint(point):
         return None
     c = point["simulation"]["checkpoint"]
@@ -120,6 +128,10 @@ def read_checkpoint(point: h5py.Group) -> dict | None:
     carry = {k[len("carry_") :]: a[k] for k in a if k.startswith("carry_")}
     if carry:
         extra["carry"] = carry
+    if "pattern_pairs" in c and "pattern_strain" in a:
+        extra["pattern_pairs"] = io.read_array(c, "pattern_pairs")[0].astype(np.int64).reshape(-1, 2)
+        extra["pattern_disp"] = io.read_array(c, "pattern_disp")[0].astype(np.float64).reshape(-1, 2)
+        extra["pattern_strain"] = float(a["pattern_strain"])
     return dict(
         **extra,
         positions=io.read_array(c, "positions")[0],

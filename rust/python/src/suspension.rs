@@ -12,7 +12,7 @@ use forcespace_cell::Vec2;
 use forcespace_suspension::protocol::{Oscillation, Ramp, Reversal, Steady, Wave};
 use forcespace_suspension::{
     self as fs, Control, Dashpot, DtRule, Integrator, Outcome, Params, Protocol, RotationStresslet, SimError,
-    Carry, Simulation, State, Stiffness,
+    Carry, Pattern, Simulation, State, Stiffness,
 };
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
@@ -586,6 +586,7 @@ fn simulator_parameters<'py>(py: Python<'py>, stress: f64) -> Result<Bound<'py, 
         kn: fs::initial_kn(&base),
         contacts: Vec::new(),
         carry: Default::default(),
+        pattern: None,
     };
     let rec_allowed = Simulation::new(base.clone(), st, f64::NAN).err().and_then(out_of_range_text);
     out.set_item(
@@ -739,7 +740,8 @@ impl PySuspension {
     #[new]
     #[pyo3(signature = (stress, positions, radii, lx, ly, *, strain = 0.0, time = 0.0, step = 0, kn = None,
         contact_pairs = None, contact_stretch = None, record_every = None, next_record = None, protocol = None,
-        protocol_strain = None, carry = None, **params))]
+        protocol_strain = None, carry = None, pattern_pairs = None, pattern_disp = None, pattern_strain = None,
+        **params))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         stress: f64,
@@ -758,6 +760,9 @@ impl PySuspension {
         protocol: Option<&Bound<'_, PyDict>>,
         protocol_strain: Option<f64>,
         carry: Option<&Bound<'_, PyDict>>,
+        pattern_pairs: Option<PyReadonlyArray2<'_, i64>>,
+        pattern_disp: Option<PyReadonlyArray2<'_, f64>>,
+        pattern_strain: Option<f64>,
         params: Option<&Bound<'_, PyDict>>,
     ) -> Result<Self> {
         let p = params_from(stress, params)?;
@@ -785,7 +790,31 @@ impl PySuspension {
             Some(d) => carry_from(d)?,
             None => Carry::default(),
         };
-        let st = State { lx, ly, strain, time, step, positions: pos, radii: rad, kn: kn0, contacts, carry };
+        let pattern = match (pattern_pairs, pattern_disp, pattern_strain) {
+            (None, None, None) => None,
+            (Some(pp), Some(pd), Some(ps)) => {
+                let (pp, pd) = (pp.as_array(), pd.as_array());
+                if pp.ncols() != 2 || pd.ncols() != 2 {
+                    return Err(Error::parameter("pattern_pairs and pattern_disp must have shape (m, 2) and (n, 2)"));
+                }
+                let mut pairs = Vec::with_capacity(pp.nrows());
+                for k in 0..pp.nrows() {
+                    let (i, j) = (pp[[k, 0]], pp[[k, 1]]);
+                    if i < 0 || j < 0 {
+                        return Err(Error::parameter(format!("pattern_pairs[{k}] = ({i}, {j}) must be >= 0")));
+                    }
+                    pairs.push((i as usize, j as usize));
+                }
+                let disp = pd.rows().into_iter().map(|r| Vec2::new(r[0], r[1])).collect();
+                Some(Pattern { pairs, strain_at_build: ps, disp })
+            }
+            _ => {
+                return Err(Error::parameter(
+                    "pattern_pairs, pattern_disp and pattern_strain come together (a checkpoint's) or not at all",
+                ));
+            }
+        };
+        let st = State { lx, ly, strain, time, step, positions: pos, radii: rad, kn: kn0, contacts, carry, pattern };
         let mut inner = Simulation::new(p, st, record_every.unwrap_or(RECORD_EVERY))?;
         if let Some(d) = protocol {
             inner.set_protocol(protocol_from(d)?, protocol_strain)?;
@@ -918,6 +947,16 @@ impl PySuspension {
         c.set_item("jam_count", k.jam_count)?;
         c.set_item("stall_count", k.stall_count)?;
         d.set_item("carry", c)?;
+        if let Some(pat) = &st.pattern {
+            let mut pp = Array2::<i64>::zeros((pat.pairs.len(), 2));
+            for (k, &(i, j)) in pat.pairs.iter().enumerate() {
+                pp[[k, 0]] = i as i64;
+                pp[[k, 1]] = j as i64;
+            }
+            d.set_item("pattern_pairs", pp.into_pyarray(py))?;
+            d.set_item("pattern_disp", vec2_array(&pat.disp).into_pyarray(py))?;
+            d.set_item("pattern_strain", pat.strain_at_build)?;
+        }
         Ok(d)
     }
 

@@ -42,7 +42,7 @@ pub use eval::{Eval, StressParts, Timings};
 pub use packing::{Packing, random_packing};
 pub use params::{Dashpot, DtRule, IMPLICIT_DT_GROWTH, Integrator, Params, RotationStresslet, Stiffness};
 pub use protocol::{Control, Drive, Protocol};
-pub use sim::{Carry, Outcome, Record, Simulation, Snapshot, State};
+pub use sim::{Carry, Outcome, Pattern, Record, Simulation, Snapshot, State};
 pub use solver::SolverError;
 
 /// A fresh state from a packing at stiffness `kn`.
@@ -58,6 +58,7 @@ pub fn initial_state(p: &Packing, kn: f64) -> State {
         kn,
         contacts: Vec::new(),
         carry: Carry::default(),
+        pattern: None,
     }
 }
 

@@ -43,6 +43,21 @@ pub struct State {
     pub contacts: Vec<(usize, usize, Vec2)>,
     /// What the next step depends on besides the configuration (zero for a fresh start).
     pub carry: Carry,
+    /// The matrix pattern in use (None: built at the first step). A checkpoint holds it so
+    /// that a resumed run keeps the uninterrupted run's pattern, and with it its sums' order.
+    pub pattern: Option<Pattern>,
+}
+
+/// The matrix pattern of a running simulation: its pairs in order, the strain it was built
+/// at, and each particle's non-affine displacement since (which decides the next rebuild).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pattern {
+    /// Pairs `(i, j)`, `i < j`, in the order of the matrix.
+    pub pairs: Vec<(usize, usize)>,
+    /// Strain at the build.
+    pub strain_at_build: f64,
+    /// Non-affine displacement of each particle since the build (a).
+    pub disp: Vec<Vec2>,
 }
 
 /// The history a step reads (part of the checkpoint, so that a resumed run takes the steps an
@@ -254,6 +269,24 @@ impl Simulation {
         } else {
             None
         };
+        if let Some(pat) = &st.pattern {
+            if pat.disp.len() != n {
+                return Err(SimError::BadLength { name: "pattern_disp", got: pat.disp.len(), expected: n });
+            }
+            for &(i, j) in &pat.pairs {
+                if !(i < j && j < n) {
+                    return Err(SimError::OutOfRange {
+                        name: "pattern_pairs",
+                        value: j as f64,
+                        allowed: format!("0 <= i < j < n = {n}, got ({i}, {j})"),
+                    });
+                }
+            }
+            for d in &pat.disp {
+                crate::error::check_range("pattern_disp", d.norm(), d.x.is_finite() && d.y.is_finite(), "finite")?;
+            }
+            crate::error::check_range("pattern_strain", pat.strain_at_build, true, "finite")?;
+        }
         let next_record = st.strain;
         let protocol = Protocol::stress(params.stress);
         let protocol_strain = st.strain;
@@ -325,12 +358,14 @@ impl Simulation {
         &self.params
     }
 
-    /// The current state (checkpoint).
+    /// The current state (checkpoint), the matrix pattern in use included.
     pub fn state(&self) -> State {
         let mut st = self.st.clone();
         if self.system.is_some() {
             st.contacts =
                 self.pattern.iter().zip(&self.stretch).filter_map(|(&(i, j), s)| s.map(|xi| (i, j, xi))).collect();
+            st.pattern =
+                Some(Pattern { pairs: self.pattern.clone(), strain_at_build: self.strain_at_build, disp: self.disp.clone() });
         }
         st
     }
@@ -345,8 +380,12 @@ impl Simulation {
     }
 
     /// Rebuilds the pattern (pairs within the lubrication range + skin) and its symbolic
-    /// factorization, carrying contact stretches over.
+    /// factorization, carrying contact stretches over; or, the first time, adopts the pattern
+    /// the state came with (a checkpoint's).
     fn rebuild(&mut self) -> Result<(), SimError> {
+        if let Some(pat) = self.st.pattern.take() {
+            return self.adopt(pat);
+        }
         let t0 = std::time::Instant::now();
         let cell = self.cell(self.st.strain)?;
         let list = CellList::new(&cell, self.pattern_range, &self.st.positions)?;
@@ -375,6 +414,24 @@ impl Simulation {
         self.system = Some(sys);
         self.disp.iter_mut().for_each(|d| *d = Vec2::zeros());
         self.strain_at_build = self.st.strain;
+        self.rebuilds += 1;
+        self.timings.search_symbolic += t0.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// Uses a stored pattern as it was: its pairs in order (the stretches of `st.contacts`
+    /// assigned to them), its build strain and displacements.
+    fn adopt(&mut self, pat: Pattern) -> Result<(), SimError> {
+        let t0 = std::time::Instant::now();
+        let old: HashMap<(usize, usize), Vec2> = self.st.contacts.iter().map(|&(i, j, xi)| ((i, j), xi)).collect();
+        self.st.contacts.clear();
+        self.stretch = pat.pairs.iter().map(|p| old.get(p).copied()).collect();
+        let sys = BlockSystem::new(self.st.positions.len(), &pat.pairs, 3)
+            .map_err(|e| SimError::SymbolicAnalysis { step: self.st.step, detail: e.to_string() })?;
+        self.pattern = pat.pairs;
+        self.system = Some(sys);
+        self.disp = pat.disp;
+        self.strain_at_build = pat.strain_at_build;
         self.rebuilds += 1;
         self.timings.search_symbolic += t0.elapsed().as_secs_f64();
         Ok(())

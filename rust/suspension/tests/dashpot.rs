@@ -33,6 +33,7 @@ fn pair_state(xi: Vec2, xj: Vec2) -> State {
         kn: KN,
         contacts: Vec::new(),
         carry: Carry::default(),
+        pattern: None,
     }
 }
 

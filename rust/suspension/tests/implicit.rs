@@ -33,6 +33,7 @@ fn pair_sim(integrator: Integrator, disp_max: f64) -> Simulation {
         kn: KN,
         contacts: Vec::new(),
         carry: Carry::default(),
+        pattern: None,
     };
     Simulation::new(p, st, 1e-12).unwrap()
 }
@@ -166,25 +167,40 @@ fn the_implicit_step_is_stable_ten_times_beyond_the_explicit_limit_and_accurate_
 }
 
 #[test]
-fn a_resumed_implicit_run_takes_the_steps_of_an_uninterrupted_one() {
-    // The step history (the implicit matrix's dt, the lagged slip, the stiffness window) is
-    // part of the checkpoint; the resumed run's first step is then the uninterrupted one's.
-    let mut a = network_rec(Integrator::Implicit, 3e-3, None, 1e-12);
-    a.advance(f64::INFINITY, 300).unwrap();
-    let mid = a.state();
-    assert!(mid.carry.dt_next > 0.0);
-    a.take_records();
-    a.advance(f64::INFINITY, 1).unwrap();
-    let ra = a.take_records();
-    let mut b = network_rec(Integrator::Implicit, 3e-3, Some(mid.clone()), 1e-12);
-    b.advance(f64::INFINITY, 1).unwrap();
-    let rb = b.take_records();
-    assert_eq!(ra[0].dt.to_bits(), rb[0].dt.to_bits(), "dt of the first resumed step");
-    assert_eq!(ra[0].gdot.to_bits(), rb[0].gdot.to_bits());
-    // Without the history the first step is an explicit one: a different step.
-    let mut c = network_rec(Integrator::Implicit, 3e-3, Some(State { carry: Carry::default(), ..mid }), 1e-12);
-    c.advance(f64::INFINITY, 1).unwrap();
-    assert_ne!(c.take_records()[0].gdot.to_bits(), ra[0].gdot.to_bits());
+fn a_resumed_run_is_bitwise_the_uninterrupted_one() {
+    // The checkpoint holds the step history (the implicit dt, the lagged slip, the stiffness
+    // window, jam counts) and the matrix pattern (its pairs in order, build strain and
+    // displacements): a run resumed from it takes the uninterrupted run's steps bit for bit,
+    // through pattern rebuilds and stiffness changes.
+    for integ in [Integrator::Implicit, Integrator::Euler] {
+        let mk = |st: Option<State>| {
+            let pk = random_packing(100, 0.76, 11, 5e-3).unwrap();
+            let mut p = Params::new(10.0);
+            p.stiffness = Stiffness::Auto { kn: 1e5, max_overlap: 0.03, window: 50 };
+            p.min_overlap = 0.015;
+            p.integrator = integ;
+            p.disp_max = 3e-3;
+            Simulation::new(p, st.unwrap_or_else(|| initial_state(&pk, 1e5)), 1e-12).unwrap()
+        };
+        let mut a = mk(None);
+        a.advance(f64::INFINITY, 700).unwrap();
+        let mid = a.state();
+        assert!(mid.pattern.is_some());
+        a.take_records();
+        let r0 = a.rebuilds;
+        a.advance(f64::INFINITY, 1500).unwrap();
+        assert!(a.rebuilds > r0, "{integ:?}: no pattern rebuild after the resume point: the test does not test it");
+        let ra = a.take_records();
+        assert!(ra.windows(2).any(|w| w[0].kn != w[1].kn), "{integ:?}: no stiffness change: the test does not test it");
+        let mut b = mk(Some(mid.clone()));
+        b.advance(f64::INFINITY, 1500).unwrap();
+        assert_eq!(ra, b.take_records(), "{integ:?}: resumed records");
+        assert_eq!(a.state(), b.state(), "{integ:?}: resumed state");
+        // Without the history and pattern the resumed run is another trajectory.
+        let mut c = mk(Some(State { carry: Carry::default(), pattern: None, ..mid }));
+        c.advance(f64::INFINITY, 1500).unwrap();
+        assert_ne!(ra, c.take_records());
+    }
 }
 
 #[test]
