@@ -25,6 +25,7 @@ ANALYSIS = (
     "correlation",
     "fitting",
     "potential",
+    "spinodal",
     "vertexgas",
     "freeenergy",
     "boltzmann_inversion",

@@ -31,7 +31,8 @@ table.
                  (steady-state snapshots tiled per point, evenly spaced in strain; 0: all)
 ``[g2]``         ``h_max`` (largest |h|, mean-force units; clipped to what the box allows),
                  ``bins`` (per axis), ``radial_bins`` over ``radial_h_max``, ``fit_h_max`` (Eq. 18)
-``[potential]``  ``h_hc`` (Eq. 22), ``h_co`` (Eq. 23), ``fermi_steepness``
+``[potential]``  ``h_hc`` (Eq. 22), ``h_co`` (Eq. 23), ``fermi_steepness``, ``n_boot`` (bootstrap
+                 resamples of g2 for the error of the spinodal diagnosis ρ_v·B)
 ``[montecarlo]`` ``n_vertices``, ``sigma_box`` (σ = Γ_yy of the box), ``mu_min``, ``mu_max``,
                  ``n_mu``, ``n_mc`` (configurations per μ), ``sweeps``, ``threads``
 ``[live]``       ``strain`` (0: off), ``phi``, ``sigma``, ``threads``: one live run of the
@@ -200,6 +201,7 @@ class Potential:
     h_hc: float = _key(_NUM, "a number > 0", _pos, float)
     h_co: float = _key(_NUM, "a number > 0", _pos, float)
     fermi_steepness: float = _key(_NUM, "a number > 0", _pos, float)
+    n_boot: int = _key(int, "an integer ≥ 0 (bootstrap resamples for the error of ρ_v·B; 0 or 1: none)", _nonneg)
 
 
 @dataclass(frozen=True)

@@ -236,16 +236,39 @@ def run_fit(cfg: Config, point, ctx: dict) -> dict:
 
 # ----------------------------------------------------------------------------- potential
 def run_potential(cfg: Config, point, ctx: dict) -> dict:
-    """V2 = −ln g2 of the Cartesian g2, with the hard core (Eq. 22) and the cut-off (Eq. 23)."""
+    """V2 = −ln g2 of the Cartesian g2, with the hard core (Eq. 22) and the cut-off (Eq. 23);
+    and its spinodal diagnosis (:func:`forcespace.spinodal.diagnose`, ``potential/spinodal``):
+    ``B = ∫(e^{−V} − 1) d²h`` [<|f|>²] over the range and ρ_v·B at the tilings' mean ρ_v, its
+    error from ``[potential] n_boot`` bootstrap resamples of the g2 over snapshots and the
+    standard error of ρ_v."""
     from ..potential import PairPotential
+    from ..spinodal import diagnose
 
     pc = cfg.potential
     cart = store.read_g2(io.stage_group(point, "g2")["cartesian"])
     pot = PairPotential.from_g2(
         cart.edges[0], cart.edges[1], cart.g2, cart.counts, h_hc=pc.h_hc, h_co=pc.h_co, steepness=pc.fermi_steepness
     )
-    store.write_potential(io.stage_group(point, "potential", create=True), pot)
-    return {"range": pot.description.get("range")}
+    grp = io.stage_group(point, "potential", create=True)
+    store.write_potential(grp, pot)
+    tsum = store.read_tiling_summary(io.stage_group(point, "tiling"))
+    sp = diagnose(
+        pot,
+        float(tsum["rho_v"]),
+        float(tsum.get("rho_v_err", 0.0) or 0.0),
+        g2=cart if pc.n_boot >= 2 else None,
+        n_boot=max(pc.n_boot, 2),
+        seed=ctx["seed"] % 2**32,
+    )
+    store.write_spinodal(grp, sp)
+    return {
+        "range": pot.description.get("range"),
+        "B": sp.B,
+        "B_err": sp.B_err,
+        "rho_v_B": sp.rho_v_B,
+        "rho_v_B_err": sp.rho_v_B_err,
+        "spinodal": sp.reason(),
+    }
 
 
 def _load_potential(cfg: Config, point):
@@ -428,7 +451,7 @@ def default_stages(*, imported: bool = False) -> list[Stage]:
         Stage("tiling", run_tiling, _avail_analysis, ("tiling",), ("simulation",)),
         Stage("g2", run_g2, _avail_analysis, ("g2",), ("tiling",)),
         Stage("fit", run_fit, _avail_analysis, ("g2",), ("g2",)),
-        Stage("potential", run_potential, _avail_vertexgas, ("potential",), ("g2",)),
+        Stage("potential", run_potential, _avail_vertexgas, ("potential",), ("g2", "tiling")),
         Stage("montecarlo", run_montecarlo, _avail_vertexgas, ("montecarlo",), ("potential", "tiling")),
         Stage("theory", run_theory, _avail_always, ("montecarlo", "potential"), ("montecarlo", "potential")),
     ]

@@ -12,7 +12,8 @@ module                 group                                   objects
 ``store.tiling``       ``<point>/tiling/NNNN``, summary        :class:`forcespace.tiling.Tiling`
 ``store.g2``           ``<point>/g2/<name>``, summary          :class:`forcespace.correlation.G2`
 ``store.fit``          ``<point>/fit/<name>``, summary         :class:`forcespace.fitting.Eq18Fit`
-``store.potential``    ``<point>/potential/``                  :class:`forcespace.potential.PairPotential`
+``store.potential``    ``<point>/potential/``, ``spinodal``    :class:`forcespace.potential.PairPotential`,
+                                                               :class:`forcespace.spinodal.Spinodal`
 ``store.montecarlo``   ``<point>/montecarlo/``                 NPT trace and summary, ε scans
 ``store.theory``       ``<point>/theory/``                     :class:`forcespace.freeenergy.TheoryResult`
 ``store.rheology``     ``/rheology/``                          :class:`forcespace.rheology.StudyRheology`
@@ -37,7 +38,7 @@ from .g2 import read_g2, read_g2_summary, write_g2, write_g2_summary
 from .livecheck import read_live_check, write_live_check
 from .migration import migrate
 from .montecarlo import read_epsilon_scans, read_npt, write_epsilon_scan, write_montecarlo, write_npt
-from .potential import read_potential, write_potential
+from .potential import read_potential, read_spinodal, write_potential, write_spinodal
 from .protocol import read_protocol, write_protocol
 from .rheology import read_rheology, write_rheology
 from .simulation import (
@@ -98,6 +99,8 @@ __all__ = [
     "read_fit_summary",
     "write_potential",
     "read_potential",
+    "write_spinodal",
+    "read_spinodal",
     "write_npt",
     "read_npt",
     "write_epsilon_scan",

@@ -4,6 +4,13 @@ symmetric about 0), ``v2`` [1] (V2 = −ln g2 in k_B T at the nodes, axis 0 = h_
 ``h_hc``, ``h_co``, ``steepness`` (Eqs. 22–23; None = off), ``range`` (V = 0 beyond, heights),
 ``wall`` (hard wall radius or None), ``compiled`` (evaluated through the engine's compiled table),
 ``interpolation = "bilinear"``, ``height_units``.
+
+``<point>/potential/spinodal`` (optional: written by the pipeline's potential stage since issue
+22; absent in files written before, where :func:`read_spinodal` returns None — no schema bump,
+as for other optional records): the spinodal diagnosis of :mod:`forcespace.spinodal` as
+attributes ``B``, ``B_err`` [<|f|>^2] (convention ``B = ∫ (e^{−V} − 1) d²h``, attraction > 0),
+``rho_v``, ``rho_v_err`` [<|f|>^-2], ``rho_v_B``, ``rho_v_B_err`` [1], ``n_boot``, ``range``
+[<|f|>], ``convention``, ``past`` (ρ_v·B > 1), ``reason`` (the one-line verdict).
 """
 
 from __future__ import annotations
@@ -13,8 +20,20 @@ import h5py
 from .. import io
 from ..errors import ParameterError
 from ..potential import STEEPNESS, PairPotential
+from ..spinodal import Spinodal
 
-__all__ = ["write_potential", "read_potential"]
+__all__ = ["write_potential", "read_potential", "write_spinodal", "read_spinodal"]
+
+#: Units of the spinodal record's scalars (stored as the JSON attribute ``scalar_units``).
+SPINODAL_UNITS = {
+    "B": "<|f|>^2",
+    "B_err": "<|f|>^2",
+    "rho_v": "<|f|>^-2",
+    "rho_v_err": "<|f|>^-2",
+    "rho_v_B": "1",
+    "rho_v_B_err": "1",
+    "range": "<|f|>",
+}
 
 
 def write_potential(group, potential: PairPotential) -> None:
@@ -61,3 +80,20 @@ def read_potential(group: h5py.Group, *, steepness: float = STEEPNESS) -> PairPo
         wall=a.get("wall"),
         compile=bool(a.get("compiled", False)),
     )
+
+
+def write_spinodal(stage: h5py.Group, spinodal: Spinodal) -> None:
+    """Write a :class:`forcespace.spinodal.Spinodal` as ``<point>/potential/spinodal``
+    (replacing it): attributes of :meth:`Spinodal.as_dict` and ``scalar_units``."""
+    if "spinodal" in stage:
+        del stage["spinodal"]
+    g = stage.create_group("spinodal")
+    io.write_attrs(g, dict(spinodal.as_dict(), record="spinodal", scalar_units=SPINODAL_UNITS))
+
+
+def read_spinodal(stage: h5py.Group) -> Spinodal | None:
+    """The record :func:`write_spinodal` wrote, or None where the potential has none (a file
+    written before the record existed)."""
+    if "spinodal" not in stage:
+        return None
+    return Spinodal.from_dict(io.read_attrs(stage["spinodal"]))
