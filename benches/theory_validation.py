@@ -2,15 +2,22 @@
 sample), μ_sim, μ_tiling, the null model μ_null (leave-one-out ρ*), the paper's route with its
 diagnostics (uncontrolled) and the controlled route (or ``undefined`` and why), with errors.
 
-    python benches/theory_validation.py [--points /work/runs/ref/points] [--lfdem tests/data/lfdem] \\
+    python benches/theory_validation.py [--points reference|STUDY.h5|DIR] [--lfdem tests/data/lfdem] \\
         [--out runs-theory] [--doc docs/theory-validation.md] [--threads 2] [--quick]
+
+``--points``: ``reference`` (the default) is the study shipped with the package
+(``forcespace.reference_study()``, every point of it); a results file uses every finished
+point in it; a directory of full runs (one point per ``*.h5``, e.g. the reference preset's
+``points/``) every finished one.
 
 Resumable and incremental: each point's per-point work (tilings, the paper's route, the
 inversion, Π_obs) is cached as ``OUT/points/<name>.json`` and only new points are computed;
 the study-level part (leave-one-out ρ* and Π*, the NPT chains at Π*, criteria, the table) is
 redone every call. The table is written between the markers of ``--doc`` (so rerunning when
 more points land regenerates it) and as ``OUT/table.json``; figures go to ``OUT/figures``.
-Every number comes from ``forcespace.controlled`` and ``forcespace.freeenergy``.
+Every number comes from ``forcespace.controlled`` (the per-point fit, the leave-one-out null model
+and prediction: the same functions the pipeline's theory stage and verdict use) and
+``forcespace.freeenergy``.
 """
 
 from __future__ import annotations
@@ -32,20 +39,38 @@ def _log(*a):
 
 
 # ----------------------------------------------------------------------------- inputs
-def reference_points(directory, cache):
-    """Finished points of the reference study: (name, phi, sigma, path of a private copy)."""
+def _finished(g, io):
+    return "simulation" in g and io.read_attrs(g["simulation"]).get("outcome") == "finished"
+
+
+def reference_points(source, cache):
+    """Finished points of a study: (name, phi, sigma, path). ``source``: "reference" (the
+    shipped study, ``forcespace.reference_study()``), a results file (its points, read in
+    place), or a directory of one-point runs (each copied into ``cache`` first, as they may be
+    written while we read)."""
     from forcespace import io
 
     out = []
-    for p in sorted(Path(directory).glob("*.h5")):
+    if source == "reference" or Path(source).is_file():
+        if source == "reference":
+            import forcespace
+
+            path = forcespace.reference_study().path
+        else:
+            path = Path(source)
+        with io.open_results(path, "r") as f:
+            for phi, sig in sorted(io.list_points(f)):
+                if _finished(io.point_group(f, phi, sig), io):
+                    out.append((io.point_name(phi, sig), float(phi), float(sig), path))
+        return out
+    for p in sorted(Path(source).glob("*.h5")):
         try:
             with io.open_results(p, "r") as f:
                 pts = io.list_points(f)
                 if len(pts) != 1:
                     continue
                 phi, sig = pts[0]
-                g = io.point_group(f, phi, sig)
-                if "simulation" not in g or io.read_attrs(g["simulation"]).get("outcome") != "finished":
+                if not _finished(io.point_group(f, phi, sig), io):
                     continue
         except Exception as e:  # a file being written: skip this call
             _log(f"skip {p.name}: {e}")
@@ -178,45 +203,17 @@ def paper_route(tilings, args, seed):
 
 
 def controlled_point(tilings, xi, args, seed):
-    """Per-point part of the controlled route: the inversion at the data's box, criterion (ii)
-    and (iii) ingredients, Π_obs."""
+    """Per-point part of the controlled route (``forcespace.controlled.fit_point``)."""
     from forcespace import controlled as C
 
-    sig = float(np.mean([t.sigma for t in tilings]))
-    mu_obs = float(np.mean([t.mu for t in tilings]))
-    basis = C.PolarBasis()
-    r_edges = np.arange(0.0, 3.0001, 0.1)
-    data = C.pair_structure(basis, tilings, r_edges)
-    wall = C.data_core(data)
-    t0 = time.time()
-    coef, hist, (vg, tr, st, _) = C.inverse_monte_carlo(
-        basis,
-        data,
-        mu_obs,
-        sig,
-        wall=wall,
+    return C.fit_point(
+        tilings,
+        xi,
         n_iter=args.imc_iter,
         n_sweeps=args.imc_sweeps,
         seed=seed,
         progress=lambda i, h: _log(f"  IMC {i}: rms {h['rms']:.2f} chi2 {h['chi2']:.2f} <U> {h['energy']:.4g}"),
     )
-    imc_s = time.time() - t0
-    pot = basis.potential(coef, wall)
-    chi2 = C.g2_chi2(st, data, 2 * xi)
-    ud = C.data_energy(pot, tilings, nonbonded=True)
-    pr = C.pressure_at_data(vg, tr, mu_obs, sig)
-    return {
-        "wall": wall,
-        "bonded_fraction_below_0.066": data.bonded_fraction_small,
-        "coef": coef.tolist(),
-        "imc_history": hist,
-        "imc_seconds": imc_s,
-        "chi2_ii": chi2,
-        "data_energy_nb": ud.tolist(),
-        "mc_energy": float(np.mean(tr.energy)),
-        "pressure_obs": pr,
-        "s_last": vg.scaled.tolist(),
-    }
 
 
 def point_record(kind, src, phi, sig, args):
@@ -257,7 +254,7 @@ def study(records, args):
     names = sorted(records)
     rho = np.array([records[n]["rho_v"] for n in names])
     pobs = np.array([records[n]["controlled"]["pressure_obs"]["pressure"] for n in names])
-    rho_loo = C.loo_means(rho)
+    null = C.null_model(rho, [records[n]["n_vertices"] for n in names], [records[n]["sigma_F"] for n in names])
     p_loo = C.loo_means(pobs)
     rows = []
     for k, n in enumerate(names):
@@ -278,15 +275,10 @@ def study(records, args):
                 )
             }
         )
-        row["rho_star_loo"] = float(rho_loo[k])
-        row["mu_null"] = (
-            float(C.mu_null(r["n_vertices"], r["sigma_F"], rho_loo[k])) if np.isfinite(rho_loo[k]) else float("nan")
-        )
-        # The null's error from the spread of the other points' ρ_v.
-        others = np.delete(rho, k)
-        if len(others) > 1:
-            se = others.std(ddof=1) / np.sqrt(len(others))
-            row["mu_null_err"] = float(abs(C.mu_null(r["n_vertices"], r["sigma_F"], rho_loo[k] + se) - row["mu_null"]))
+        row["rho_star_loo"] = float(null["rho_star"][k])
+        row["mu_null"] = float(null["mu_null"][k])
+        if np.isfinite(null["mu_null_err"][k]):
+            row["mu_null_err"] = float(null["mu_null_err"][k])
         p = r["paper"]
         row["paper"] = {
             "mu_eq27": p.get("routes", {}).get("eq27", {}).get("mu"),
@@ -315,28 +307,16 @@ def study(records, args):
         row["chi2_ii"] = c["chi2_ii"]
         row["wall"] = c["wall"]
         # NPT at Π*_{-k} from three starts (criterion i), in parallel threads.
-        if np.isfinite(p_loo[k]):
-            basis = C.PolarBasis()
-            pot = basis.potential(np.array(c["coef"]), c["wall"])
-            starts = C.npt_starts(
-                pot,
-                r["mu_tiling"],
-                r["sigma_F"],
-                int(round(r["n_vertices"])),
-                p_loo[k],
-                n_equil=args.npt_equil,
-                n_sweeps=args.npt_sweeps,
-                seed=7 + k,
-            )
-            crit = C.criteria(starts, c["chi2_ii"], c["data_energy_nb"])
-            row["starts"] = [{key: s[key] for key in ("mu0", "mu", "mu_err", "u1", "u2", "u_err")} for s in starts]
-            row["criteria"] = {key: crit[key] for key in ("i", "ii", "iii", "spread", "plateau", "failed")}
-            row["mu_controlled"] = crit["mu"]
-            row["mu_controlled_err"] = crit.get("mu_err")
-            _log(f"{n}: starts {[round(s['mu'], 3) for s in starts]} failed {crit['failed']}")
-        else:
-            row["mu_controlled"] = None
-            row["criteria"] = {"failed": ["(loo) fewer than two points: no leave-one-out pressure"]}
+        fit = {"mu_obs": r["mu_tiling"], "sigma_F": r["sigma_F"], "n_vertices": int(round(r["n_vertices"])), **c}
+        pred = C.predict_point(
+            fit, p_loo[k], mu_start=r["mu_tiling"], n_equil=args.npt_equil, n_sweeps=args.npt_sweeps, seed=7 + k
+        )
+        row["criteria"] = {"failed": pred["failed"], **pred.get("criteria", {})}
+        row["mu_controlled"] = pred["mu"]
+        row["mu_controlled_err"] = pred.get("mu_err")
+        if "starts" in pred:
+            row["starts"] = pred["starts"]
+            _log(f"{n}: starts {[round(s['mu'], 3) for s in pred['starts']]} failed {pred['failed']}")
         rows.append(row)
     return rows
 
@@ -410,7 +390,12 @@ def write_doc(doc, text):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--points", default="/work/runs/ref/points")
+    ap.add_argument(
+        "--points",
+        default="reference",
+        help="'reference' (default: the shipped study, forcespace.reference_study()), a study file, "
+        "or a directory of one-point runs",
+    )
     ap.add_argument("--lfdem", default="tests/data/lfdem")
     ap.add_argument("--out", default="runs-theory")
     ap.add_argument("--doc", default="docs/theory-validation.md")
@@ -429,6 +414,7 @@ def main(argv=None):
     (out / "cache").mkdir(parents=True, exist_ok=True)
     todo = [("lfdem_phi0.78_sigma10", "lfdem", args.lfdem, 0.78, 10.0)] if args.lfdem else []
     todo += [(n, "reference", p, phi, s) for n, phi, s, p in reference_points(args.points, out / "cache")]
+    _log(f"{len(todo)} points ({args.points!r} and the LF_DEM sample)")
     records, new = {}, 0
     for name, kind, src, phi, sig in todo:
         f = out / "points" / f"{name}.json"

@@ -6,7 +6,7 @@ A configuration is a TOML document with the tables below (every key optional; de
 over). Each table is declared once, as a
 frozen dataclass whose fields carry their type and allowed range (HOOMD's ``ParameterDict``
 habit): :class:`Study`, :class:`Input`, :class:`Simulation`, :class:`Tiling`, :class:`G2`,
-:class:`Potential`, :class:`MonteCarlo`, :class:`Live`, :class:`Rheology`, :class:`Execution`. Unknown tables or
+:class:`Potential`, :class:`MonteCarlo`, :class:`Theory`, :class:`Live`, :class:`Rheology`, :class:`Execution`. Unknown tables or
 keys, wrong types and out-of-range values raise :class:`ConfigError` (a
 :class:`~forcespace.errors.ParameterError`) whose message names the key, the value and the
 allowed range — never a traceback from deep inside a stage. The simulator's limits (the largest
@@ -35,6 +35,8 @@ table.
                  resamples of g2 for the error of the spinodal diagnosis ρ_v·B)
 ``[montecarlo]`` ``n_vertices``, ``sigma_box`` (σ = Γ_yy of the box), ``mu_min``, ``mu_max``,
                  ``n_mu``, ``n_mc`` (configurations per μ), ``sweeps``, ``threads``
+``[theory]``     ``controlled`` (run the controlled route: minutes per point), ``imc_iter``,
+                 ``imc_sweeps`` (its inversion), ``npt_equil``, ``npt_sweeps`` (its NPT chains)
 ``[live]``       ``strain`` (0: off), ``phi``, ``sigma``, ``threads``: one live run of the
                  simulator continuing the input file's point (φ, σ) from its last snapshot for
                  ``strain``, its mean P and μ compared with the input's steady-state series
@@ -84,6 +86,7 @@ __all__ = [
     "G2",
     "Potential",
     "MonteCarlo",
+    "Theory",
     "Live",
     "Rheology",
     "Execution",
@@ -219,6 +222,21 @@ class MonteCarlo:
 
 
 @dataclass(frozen=True)
+class Theory:
+    """``[theory]``: the routes of the theory stage (docs/theory-validation.md). ``controlled``:
+    run the controlled route (per point: the inverse Monte Carlo at the data's N_v, ``imc_iter``
+    iterations of ``imc_sweeps`` NVT sweeps; per study: NPT chains of ``npt_equil`` +
+    ``npt_sweeps`` sweeps from three starts at the leave-one-out pressure) — about 2–4 min per
+    point at N_v ≈ 700 on one core, so off in the ``quick`` preset."""
+
+    controlled: bool = _key(bool, "true or false")
+    imc_iter: int = _key(int, "an integer ≥ 0 (inverse Monte Carlo iterations)", _nonneg)
+    imc_sweeps: int = _key(int, "an integer ≥ 10 (NVT sweeps per iteration)", _int_ge(10))
+    npt_equil: int = _key(int, "an integer ≥ 1 (NPT equilibration sweeps per start)", _int_ge(1))
+    npt_sweeps: int = _key(int, "an integer ≥ 10 (NPT production sweeps per start)", _int_ge(10))
+
+
+@dataclass(frozen=True)
 class Live:
     """``[live]``: one short live simulation continuing the input point (``phi``, ``sigma``)
     from its last snapshot for ``strain`` (0: none), checked against the input's time series."""
@@ -262,6 +280,7 @@ TABLES = {
     "g2": G2,
     "potential": Potential,
     "montecarlo": MonteCarlo,
+    "theory": Theory,
     "live": Live,
     "rheology": Rheology,
     "execution": Execution,

@@ -42,7 +42,13 @@ Conventions: heights in units of the mean edge force ⟨|f|⟩ of the tilings, e
 
 Analysis only: no file I/O (the study driver is ``benches/theory_validation.py``).
 
-Length: about 500 lines, one route — the basis, the inversion, the pressure, the NPT starts, the
+The three steps the study driver (``benches/theory_validation.py``) and the pipeline
+(``forcespace.pipeline``: the theory stage and the study-level verdict) share are
+:func:`fit_point` (per point: the inversion, criterion (ii)'s χ², the data's energies, Π_obs),
+:func:`predict_point` (per point at the leave-one-out pressure: the NPT starts and the
+criteria) and :func:`null_model` (the leave-one-out null model of a study).
+
+Length: about 600 lines, one route — the basis, the inversion, the pressure, the NPT starts, the
 criteria and the null model share the route's conventions (heights in mean edge forces, the
 bonded/non-bonded split, the box family at fixed σ_F) and are only meaningful together.
 """
@@ -71,7 +77,14 @@ __all__ = [
     "criteria",
     "mu_null",
     "loo_means",
+    "null_model",
+    "fit_point",
+    "predict_point",
+    "R_EDGES",
 ]
+
+#: Radial bin edges of the polar g2 of criterion (ii) (height units): 0.1 wide up to 3.
+R_EDGES = np.arange(0.0, 3.0001, 0.1)
 
 #: Radial knots of the basis (height units): fine below 0.1 where the non-bonded g2 varies fast.
 KNOTS = np.array(
@@ -505,3 +518,93 @@ def loo_means(values) -> np.ndarray:
 def darea(mu, sigma):
     """|dA/dμ| (re-exported for the driver)."""
     return darea_dmu(mu, sigma)
+
+
+def null_model(rho_v, n_vertices, sigma_f) -> dict:
+    """The null model of a study (module docstring), per point: ``rho_star`` (the mean ρ_v
+    [<|f|>⁻²] of the *other* points, :func:`loo_means`), ``mu_null`` [1] at it and
+    ``mu_null_err`` (the change of μ_null when ρ* moves by the standard error of the others'
+    mean; NaN with fewer than 3 points). Inputs: one value per point (ρ_v, N_v, σ_F [<|f|>])."""
+    rho = np.asarray(rho_v, dtype=float)
+    nv = np.asarray(n_vertices, dtype=float)
+    sf = np.asarray(sigma_f, dtype=float)
+    if not (rho.shape == nv.shape == sf.shape and rho.ndim == 1):
+        raise ParameterError("rho_v, n_vertices and sigma_f need one value per point")
+    star = loo_means(rho)
+    mu = np.where(np.isfinite(star), mu_null(nv, sf, np.where(np.isfinite(star), star, 1.0)), np.nan)
+    err = np.full(len(rho), np.nan)
+    for k in range(len(rho)):
+        others = np.delete(rho, k)
+        others = others[np.isfinite(others)]
+        if len(others) > 1 and np.isfinite(star[k]):
+            se = others.std(ddof=1) / np.sqrt(len(others))
+            err[k] = abs(float(mu_null(nv[k], sf[k], star[k] + se)) - mu[k])
+    return {"rho_star": star, "mu_null": mu, "mu_null_err": err}
+
+
+def fit_point(
+    tilings, xi: float, *, n_iter: int = 8, n_sweeps: int = 1000, seed: int = 0, progress=None, basis=None
+) -> dict:
+    """The per-point part of the controlled route on one point's ``tilings`` (heights in
+    <|f|>): the non-bonded structure, the wall (:func:`data_core`), the inversion at the data's
+    box and N_v (:func:`inverse_monte_carlo`, ``n_iter`` × ``n_sweeps``), criterion (ii)'s χ²/dof
+    for |h| ≥ 2``xi`` (ξ of Eq. 20, <|f|>), the data's non-bonded energies (criterion iii,
+    k_BT) and Π_obs (:func:`pressure_at_data`, k_BT/<|f|>²). Returns a JSON-able dict: ``wall``,
+    ``coef`` (the basis coefficients, k_BT), ``chi2_ii``, ``data_energy_nb``, ``pressure_obs``
+    (dict), ``imc_history``, ``imc_seconds``, ``mu_obs``, ``sigma_F``, ``n_vertices``,
+    ``bonded_fraction_below_0.066``, ``mc_energy``, ``s_last``."""
+    import time
+
+    basis = basis or PolarBasis()
+    sig = float(np.mean([t.sigma for t in tilings]))
+    mu_obs = float(np.mean([t.mu for t in tilings]))
+    data = pair_structure(basis, tilings, R_EDGES)
+    wall = data_core(data)
+    t0 = time.time()
+    coef, hist, (vg, tr, st, _) = inverse_monte_carlo(
+        basis, data, mu_obs, sig, wall=wall, n_iter=n_iter, n_sweeps=n_sweeps, seed=seed, progress=progress
+    )
+    pot = basis.potential(coef, wall)
+    return {
+        "wall": wall,
+        "bonded_fraction_below_0.066": data.bonded_fraction_small,
+        "coef": coef.tolist(),
+        "imc_history": hist,
+        "imc_seconds": time.time() - t0,
+        "chi2_ii": g2_chi2(st, data, 2 * xi),
+        "data_energy_nb": data_energy(pot, tilings, nonbonded=True).tolist(),
+        "mc_energy": float(np.mean(tr.energy)),
+        "pressure_obs": pressure_at_data(vg, tr, mu_obs, sig),
+        "s_last": vg.scaled.tolist(),
+        "mu_obs": mu_obs,
+        "sigma_F": sig,
+        "n_vertices": int(round(float(np.mean(data.n_vertices)))),
+    }
+
+
+def predict_point(
+    fit: dict, pressure: float, *, mu_start: float | None = None, n_equil: int = 1500, n_sweeps: int = 3000, seed=0
+) -> dict:
+    """The controlled μ of one point at the study-wide ``pressure`` Π (k_BT/<|f|>²; the
+    leave-one-out Π* of the other points' Π_obs): NPT chains from ``mu_start`` (default the
+    fit's μ_obs) − 0.1, +0, + 0.1 (:func:`npt_starts`, ``n_equil`` + ``n_sweeps`` sweeps), then
+    :func:`criteria` with the fit's χ² and data energies. Returns ``{"mu", "mu_err"}`` (None when
+    undefined), ``"failed"`` (the failed criteria, each with why), ``"criteria"`` (i, ii, iii,
+    spread, plateau) and ``"starts"`` (per start mu0, mu, mu_err, u1, u2, u_err). ``pressure``
+    not finite: undefined, "(loo) fewer than two points: no leave-one-out pressure"."""
+    if not np.isfinite(pressure):
+        return {"mu": None, "mu_err": None, "failed": ["(loo) fewer than two points: no leave-one-out pressure"]}
+    basis = PolarBasis()
+    pot = basis.potential(np.asarray(fit["coef"], dtype=float), fit["wall"])
+    mu0 = float(fit["mu_obs"] if mu_start is None else mu_start)
+    starts = npt_starts(
+        pot, mu0, fit["sigma_F"], int(fit["n_vertices"]), pressure, n_equil=n_equil, n_sweeps=n_sweeps, seed=seed
+    )
+    crit = criteria(starts, fit["chi2_ii"], fit["data_energy_nb"])
+    return {
+        "mu": crit["mu"],
+        "mu_err": crit.get("mu_err"),
+        "failed": crit["failed"],
+        "criteria": {k: crit[k] for k in ("i", "ii", "iii", "spread", "plateau")},
+        "starts": [{k: st[k] for k in ("mu0", "mu", "mu_err", "u1", "u2", "u_err")} for st in starts],
+    }

@@ -341,11 +341,20 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
       ``mu_F_at_grid_edge``, ``data_energy_max`` (the largest U of the data's own vertex
       configurations under the potential: finite or not), ``mu_npt`` and ``npt_collapsing``;
       the convergence with N_MC (Fig. 15b);
-    * **``mu_theory`` = NaN, ``method`` "undefined: …"**: the controlled route needs one pressure
-      for the whole study chosen by leave-one-out, so it is a study-level computation
-      (``benches/theory_validation.py``, :mod:`forcespace.controlled`); a single point never
-      reports a controlled number. Eq. 1 and the phase diagram are therefore not driven by the
-      paper's uncontrolled μ.
+    * **its verdict** (:func:`forcespace.verdict.paper_verdict`): ``paper_verdict`` (one line:
+      "μ = … (uncontrolled; passes p1–p3)" or "undefined: " with the failed criteria (p1) an
+      interior minimum of F, (p2) finite data energies, (p3) Eq. 28 resting on ≥ 10
+      configurations) and ``paper_failed``; a failed (p1) quotes the spinodal diagnosis;
+    * **the spinodal diagnosis** of the potential stage (``potential/spinodal``): ``rho_v_B``,
+      ``rho_v_B_err``, ``spinodal`` (its one-line reason);
+    * **the controlled route**, when ``[theory] controlled``: its per-point part
+      (:func:`forcespace.controlled.fit_point`: the inversion, criterion (ii)'s χ², the data's
+      energies, Π_obs) in ``theory/controlled``; ``controlled`` says "fitted" or "off";
+    * **``mu_theory`` = NaN, ``method`` "undefined: …"** at this stage: the controlled μ needs
+      one pressure for the whole study chosen by leave-one-out, so the study stage
+      (:func:`forcespace.pipeline.study.run_verdict_stage`) predicts it and writes it into the
+      study file's ``<point>/theory`` where the criteria pass. Eq. 1 and the phase diagram are
+      never driven by the paper's uncontrolled μ.
     """
     from ..forcebox import gamma_box
     from ..freeenergy import TheoryResult, epsilon_eq28, free_energy, mu_theory
@@ -382,6 +391,7 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
             f"not computed: fewer than 3 μ in [{mc.mu_min}, {mc.mu_max}] "
             f"have a box wider than twice the potential range {rng_h:.3g}"
         )
+        _theory_verdicts(cfg, point, ctx, out, mus, grp)
         store.write_theory(grp, TheoryResult(summary=out))
         return out
     scan = epsilon_eq28(
@@ -410,10 +420,12 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
             "mu_F_mean": fe["mu_mean"],
             "mu_F_mean_err": fe.get("mu_mean_err", float("nan")),
             "free_energy_estimator": f"Eq. 28, N_MC = {mc.n_mc} (uncontrolled)",
+            "n_mc": int(u.shape[1]),
             "sd_U": u.std(axis=1).tolist(),
             "eq28_gap": np.abs(np.asarray(scan.eps) - (u.min(axis=1) + np.log(u.shape[1]))).tolist(),
         }
     )
+    _theory_verdicts(cfg, point, ctx, out, mus, grp)
     store.write_theory(
         grp,
         TheoryResult(
@@ -426,6 +438,50 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
         ),
     )
     return out
+
+
+def _theory_verdicts(cfg: Config, point, ctx: dict, out: dict, mus, grp) -> None:
+    """The paper route's verdict, the spinodal diagnosis and (``[theory] controlled``) the
+    controlled route's per-point fit, into ``out`` (and ``theory/controlled``)."""
+    from ..forcebox import box_area
+    from ..verdict import paper_verdict
+
+    sp = store.read_spinodal(io.stage_group(point, "potential"))
+    if sp is not None:
+        out.update(rho_v_B=sp.rho_v_B, rho_v_B_err=sp.rho_v_B_err, spinodal=sp.reason())
+    else:
+        out["spinodal"] = "not recorded (potential stage of an older version)"
+    mc = cfg.montecarlo
+    areas = box_area(np.asarray(mus, dtype=float), mc.sigma_box) if len(mus) else None
+    pv = paper_verdict(out, np.asarray(mus), areas, n_vertices=mc.n_vertices, spinodal=sp)
+    out.update(paper_verdict=pv["verdict"], paper_failed=pv["failed"], paper_defined=pv["mu"] is not None)
+    th = cfg.theory
+    if not th.controlled:
+        out["controlled"] = "off: [theory] controlled = false (minutes per point; docs/theory-validation.md)"
+        return
+    from .. import controlled as C
+
+    tilings = store.read_tilings(io.stage_group(point, "tiling"))
+    try:  # criterion (ii) starts at 2ξ (Eq. 20); without a fit it starts at 0
+        xi = float(store.read_fit_summary(io.stage_group(point, "fit")).get("xi", 0.0))
+    except KeyError:
+        xi = 0.0
+    try:
+        fit = C.fit_point(
+            tilings,
+            xi if np.isfinite(xi) else 0.0,
+            n_iter=th.imc_iter,
+            n_sweeps=th.imc_sweeps,
+            seed=ctx["seed"] % 2**31,
+        )
+    except (ValueError, RuntimeError) as e:  # no non-bonded pair, no finite dU/dA, …
+        out["controlled"] = f"undefined: the per-point fit failed: {e}"
+        return
+    store.write_controlled(grp, fit)
+    out["controlled"] = (
+        f"fitted: χ²/dof (ii) = {fit['chi2_ii']:.2f}, Π_obs = {fit['pressure_obs']['pressure']:.3f}; "
+        "μ at the study's leave-one-out pressure (study stage)"
+    )
 
 
 def _configuration_energy(pot, tiling) -> float:
@@ -453,7 +509,13 @@ def default_stages(*, imported: bool = False) -> list[Stage]:
         Stage("fit", run_fit, _avail_analysis, ("g2",), ("g2",)),
         Stage("potential", run_potential, _avail_vertexgas, ("potential",), ("g2", "tiling")),
         Stage("montecarlo", run_montecarlo, _avail_vertexgas, ("montecarlo",), ("potential", "tiling")),
-        Stage("theory", run_theory, _avail_always, ("montecarlo", "potential"), ("montecarlo", "potential")),
+        Stage(
+            "theory",
+            run_theory,
+            _avail_always,
+            ("montecarlo", "potential", "theory"),
+            ("montecarlo", "potential"),
+        ),
     ]
 
 

@@ -4,6 +4,8 @@
 * :mod:`forcespace.plots.tiling`: the contact network beside its force tiling (tiling stage).
 * :mod:`forcespace.plots.montecarlo`: vertex-gas Monte Carlo figures (Figs. 14, 15).
 * :mod:`forcespace.plots.simulation`: one simulation's time series and snapshots.
+* :mod:`forcespace.plots.verdict`: the theory's verdict per point (μ of every route beside μ_sim,
+  ρ_v·B against the spinodal).
 * :mod:`forcespace.plots.figures`: the ``forcespace plot FILE`` driver, Figs. 1–15 from a results
   file where the data exist.
 

@@ -17,6 +17,8 @@ Fig.     content                                                      data
 13       η(σ) from Eq. 1 driven by the theory's μ(φ, σ)               /rheology/theory
 14, 15   ε(μ, N_v) scaling collapse; ε series and convergence         <point>/montecarlo
 flow     simulated flow curves η(σ), γ̇(σ) with the Wyart–Cates fit   /rheology/flow
+verdict  per point μ_sim, μ_null, the paper's and the controlled       /verdict
+         route's μ (or undefined), ρ_v·B with the spinodal at 1
 =======  ==========================================================  ==========================
 
 Figs. 14 and 15 come from :func:`forcespace.plots.montecarlo.figure`; Figs. 7 and 11 are drawn
@@ -56,6 +58,7 @@ FIGURE_NAMES = {
     14: "fig14_epsilon_collapse",
     15: "fig15_epsilon_convergence",
     "flow": "flow_curves",
+    "verdict": "theory_verdict",
 }
 
 #: Per-point scalar figures: number → (stage group, [(attribute, label)], y label). The value is
@@ -292,7 +295,7 @@ def _write_paper_figures(
     wanted = list(FIGURE_NAMES) if figures is None else list(figures)
     for w in wanted:
         if w not in FIGURE_NAMES:
-            raise ValueError(f"unknown figure {w!r}; allowed: 1–15 and 'flow'")
+            raise ValueError(f"unknown figure {w!r}; allowed: 1–15, 'flow' and 'verdict'")
     with fio.open_results(results_file, "r") as f:
         r = store.read_rheology(f)
         flow = r["flow"]
@@ -337,6 +340,14 @@ def _write_paper_figures(
                     )
                 else:
                     why = "no /rheology/flow"
+            elif n == "verdict":
+                v = store.read_verdict(f)
+                if v is not None and v[0]:
+                    from .verdict import plot_verdict
+
+                    fig = plot_verdict(v[0], v[1])
+                else:
+                    why = "no /verdict (the study stage's theory verdict)"
             elif n in SCALAR_FIGURES:
                 fig, why = _scalar_figure(f, n)
             elif n in (7, 11):

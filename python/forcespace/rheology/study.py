@@ -98,6 +98,7 @@ def analyse_study(
     method: str = "spline",
     mu_c: float | str = "theory",
     K: float | str = "fit",
+    theory_reason: str | None = None,
 ) -> StudyRheology:
     """The study-level analysis of a flow table (``flow``: columns of :data:`FLOW_UNITS`) and the
     theory's μ on the grid (``theory_grid`` = (φ, σ, μ[φ, σ]) or None).
@@ -107,7 +108,9 @@ def analyse_study(
     theory's flow curves (``mu_c`` "theory" = μ(0.80, 100σ0), falling back to the grid's lowest
     μ_theory when that point has none; ``K`` "fit" = the Eq. 1 fit's, or 1 without one) and their
     phase diagram; the Wyart–Cates phase diagram. A part whose data are missing is skipped and
-    ``status`` says why.
+    ``status`` says why; without a theory grid ``status["theory"]`` is ``theory_reason`` (the
+    theory's own account, e.g. the verdict's "theory gives no μ at any point: past its spinodal
+    …") when given, else that no point has μ_theory at ≥ 2 stresses.
     """
     out = StudyRheology(flow=flow, skipped=skipped, theory_grid=theory_grid)
     status = out.status
@@ -177,7 +180,11 @@ def analyse_study(
         except ValueError as e:
             status["theory"] = f"not computed: {e}"
     else:
-        status["theory"] = "no μ_theory at ≥ 2 stresses (theory stage missing)"
+        status["theory"] = (
+            f"no μ_theory at ≥ 2 stresses: {theory_reason}"
+            if theory_reason
+            else "no μ_theory at ≥ 2 stresses (no point has a theory record with a μ)"
+        )
     if wc is not None:
         diagrams.append(wc.model.phase_diagram(np.unique(flow["phi"])))
     out.eq1, out.wyart_cates, out.diagrams, out.theory = eq1, wc, diagrams, tf

@@ -17,6 +17,7 @@ module                 group                                   objects
 ``store.montecarlo``   ``<point>/montecarlo/``                 NPT trace and summary, ε scans
 ``store.theory``       ``<point>/theory/``                     :class:`forcespace.freeenergy.TheoryResult`
 ``store.rheology``     ``/rheology/``                          :class:`forcespace.rheology.StudyRheology`
+``store.verdict``      ``/verdict/``                           :class:`forcespace.verdict.PointVerdict` list
 ``store.livecheck``    ``/live_check/``                        the pipeline's live check (dict)
 ``store.status``       ``<point>`` attr ``pipeline_status``    dict (the pipeline's status)
 ``store.reference``    the shipped reference study file        packing and assembling its points
@@ -55,8 +56,9 @@ from .simulation import (
 )
 from .snapshot import SNAPSHOT_SCALAR_UNITS, list_snapshots, read_snapshot, read_snapshots, write_snapshot
 from .status import read_status, write_status
-from .theory import read_mu_theory, read_theory, write_free_energy, write_theory
+from .theory import read_controlled, read_mu_theory, read_theory, write_controlled, write_free_energy, write_theory
 from .tiling import clear_tilings, read_tiling, read_tiling_summary, read_tilings, write_tiling, write_tiling_summary
+from .verdict import read_verdict, write_verdict
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -109,9 +111,13 @@ __all__ = [
     "write_theory",
     "read_theory",
     "read_mu_theory",
+    "write_controlled",
+    "read_controlled",
     "write_free_energy",
     "write_rheology",
     "read_rheology",
+    "write_verdict",
+    "read_verdict",
     "write_status",
     "read_status",
 ]

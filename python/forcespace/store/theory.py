@@ -3,6 +3,13 @@
 (Eq. 28) and ``free_energy`` [kT], ``convergence_n_mc`` [1] and ``convergence_epsilon`` [kT]
 (Fig. 15b) — where computed — and the summary as attributes (``mu_theory``, ``mu_theory_err``,
 ``method``, …). Read back as a :class:`forcespace.freeenergy.TheoryResult`.
+
+``<point>/theory/controlled`` (optional, ``[theory] controlled``): the controlled route's
+per-point fit (:func:`forcespace.controlled.fit_point`): dataset ``coef`` [kT] (the polar
+basis's coefficients), attributes ``wall``, ``sigma_F`` [<|f|>], ``mu_obs``, ``n_vertices``,
+``chi2_ii`` [1], ``data_energy_nb`` [kT] (per tiling), ``pressure_obs`` (JSON: ``pressure``,
+``pressure_err``, ``ideal`` [kT/<|f|>^2], ``dUdA``, ``n``), ``imc_history`` (JSON),
+``imc_seconds``, ``mc_energy`` [kT].
 """
 
 from __future__ import annotations
@@ -13,7 +20,7 @@ import numpy as np
 from .. import io
 from ..freeenergy import TheoryResult
 
-__all__ = ["write_theory", "read_theory", "read_mu_theory", "write_free_energy"]
+__all__ = ["write_theory", "read_theory", "read_mu_theory", "write_free_energy", "write_controlled", "read_controlled"]
 
 _ARRAYS = (("mu_grid", "1"), ("epsilon", "kT"), ("epsilon_err", "kT"), ("free_energy", "kT"))
 
@@ -63,3 +70,23 @@ def write_free_energy(stage: h5py.Group, mus, F, result: dict, n_vertices: int, 
             free_energy=np.asarray(F),
         ),
     )
+
+
+def write_controlled(stage: h5py.Group, fit: dict) -> None:
+    """The controlled route's per-point fit (a :func:`forcespace.controlled.fit_point` result)
+    as ``theory/controlled`` (replacing it); the final configuration ``s_last`` is not kept."""
+    if "controlled" in stage:
+        del stage["controlled"]
+    g = stage.create_group("controlled")
+    io.write_array(g, "coef", np.asarray(fit["coef"], dtype=float), "kT")
+    io.write_attrs(g, {k: v for k, v in fit.items() if k not in ("coef", "s_last")})
+
+
+def read_controlled(stage: h5py.Group) -> dict | None:
+    """The fit :func:`write_controlled` wrote (``coef`` as a list), or None without one."""
+    if "controlled" not in stage:
+        return None
+    g = stage["controlled"]
+    out = io.read_attrs(g)
+    out["coef"] = io.read_array(g, "coef")[0].tolist()
+    return out
