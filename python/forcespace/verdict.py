@@ -146,7 +146,8 @@ def summary_line(points: list[PointVerdict]) -> str:
         lead = "theory gives no μ at any point"
         if past:
             x = [p.spinodal.rho_v_B for p in past]
-            lead += f": past its spinodal at {len(past)} of {n} (ρ_v·B {min(x):.2g}–{max(x):.2g})"
+            span = f"{min(x):.2g}" if f"{min(x):.2g}" == f"{max(x):.2g}" else f"{min(x):.2g}–{max(x):.2g}"
+            lead += f": past its spinodal at {len(past)} of {n} (ρ_v·B {span})"
         parts.append(lead)
         if all(p.controlled.startswith("off") for p in points):
             parts.append("controlled route off ([theory] controlled = false)")
