@@ -135,6 +135,13 @@ def paper_route(tilings, args, seed):
     fit = fit_g2(radial_g2(tilings, h_max=min(2.0, reach), bins=40), h_max=1.0)
     xi = float(fit.summary()["xi"])
     out = {"sigma_F": sig, "mu_obs": mu_obs, "n_vertices": nv, "area_obs": a_obs, "xi": xi, "range": float(pot.range)}
+    # The spinodal diagnosis at the data's density (forcespace.spinodal, as the pipeline's potential stage).
+    from forcespace.spinodal import diagnose
+
+    rho = np.array([t.rho_v for t in tilings])
+    out["spinodal"] = diagnose(
+        pot, float(rho.mean()), float(rho.std(ddof=1) / np.sqrt(len(rho))), g2=cart, n_boot=100, seed=seed
+    ).as_dict()
     # f_p* = 1/A_obs (spec §4 verbatim: circular, see the findings).
     pressure = 1.0 / a_obs
     from forcespace.cell import Cell
@@ -280,6 +287,8 @@ def study(records, args):
         if np.isfinite(null["mu_null_err"][k]):
             row["mu_null_err"] = float(null["mu_null_err"][k])
         p = r["paper"]
+        sp = p.get("spinodal")
+        row["rho_v_B"] = None if sp is None else [sp["rho_v_B"], sp["rho_v_B_err"]]
         row["paper"] = {
             "mu_eq27": p.get("routes", {}).get("eq27", {}).get("mu"),
             "mu_direct": p.get("routes", {}).get("direct", {}).get("mu"),
@@ -330,8 +339,8 @@ def _f(x, e=None, d=3):
 
 def markdown(rows):
     lines = [
-        "| point | N_v | σ_F | μ_sim | μ_tiling | μ_null (LOO ρ*) | paper: μ (Eq. 27 / direct) | paper diagnostics | Π_obs (ideal N_v/A) | Π*_LOO | controlled μ |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| point | N_v | σ_F | μ_sim | μ_tiling | μ_null (LOO ρ*) | ρ_v·B | paper: μ (Eq. 27 / direct) | paper diagnostics | Π_obs (ideal N_v/A) | Π*_LOO | controlled μ |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         p = r["paper"]
@@ -352,7 +361,8 @@ def markdown(rows):
         lines.append(
             f"| φ = {r['phi']:.2f}, σ = {r['sigma']:g}σ0 ({r['kind']}) | {r['n_vertices']:.0f} | {r['sigma_F']:.2f} | "
             f"{_f(r['mu_sim'], r['mu_sim_err'])} | {_f(r['mu_tiling'], r['mu_tiling_err'])} | "
-            f"{_f(r['mu_null'], r.get('mu_null_err'))} (ρ* = {r['rho_star_loo']:.3f}) | {pm} | {diag} | "
+            f"{_f(r['mu_null'], r.get('mu_null_err'))} (ρ* = {r['rho_star_loo']:.3f}) | "
+            f"{_f(*r['rho_v_B'], d=2) if r.get('rho_v_B') else '—'} | {pm} | {diag} | "
             f"{r['pressure_obs']:.3f} ({r['pressure_ideal']:.3f}) | {_f(r['pressure_loo'])} | {ctrl} |"
         )
     mus = np.array([r["mu_sim"] for r in rows])

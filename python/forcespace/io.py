@@ -85,7 +85,7 @@ UNITS = {
 #: Stage groups under a point (docs/results-file.md has one section per stage).
 POINT_STAGES = ("simulation", "tiling", "g2", "fit", "potential", "montecarlo", "theory")
 #: Study-level groups at the root.
-STUDY_STAGES = ("rheology",)
+STUDY_STAGES = ("verdict", "rheology")
 
 _JSON_PREFIX = "json:"
 _POINT_RE = re.compile(r"^phi=([0-9.]+)_sigma=(.+)$")

@@ -1,8 +1,9 @@
 """The whole chain over a (φ, σ) grid: one point = one task, local process pool or Dask.
 
 Per point, in order (spec/architecture.md): ``simulation`` → ``tiling`` → ``g2`` → ``fit`` →
-``potential`` → ``montecarlo`` → ``theory``; then, once for the study, ``rheology`` (Eq. 1 fit,
-Wyart–Cates fit, flow curves, the DST phase diagram) and the figures.
+``potential`` → ``montecarlo`` → ``theory``; then, once for the study, the theory's verdict
+(``/verdict``: the null model, the controlled prediction, every route's μ or why not; issue 22),
+``rheology`` (Eq. 1 fit, Wyart–Cates fit, flow curves, the DST phase diagram) and the figures.
 
 Files (``OUT`` is ``--out``)::
 
@@ -52,7 +53,7 @@ from .locks import LOCK_NAME, StudyLock
 from .pool import PoolOutcome, run_local_pool
 from .runner import FINISHED, merge_point, point_path, point_seed, run_point, stage_hashes
 from .stages import POINT_STAGES, NotApplicable, PipelineError, Stage, default_stages, stage_availability
-from .study import collect_flow, collect_theory, run_study_stage
+from .study import collect_flow, collect_theory, collect_verdict, run_study_stage, run_verdict_stage
 
 __all__ = [
     "PipelineError",
@@ -84,6 +85,8 @@ __all__ = [
     "ConfigError",
     "load_config",
     "run_study_stage",
+    "run_verdict_stage",
+    "collect_verdict",
     "read_rheology",
     "collect_flow",
     "collect_theory",

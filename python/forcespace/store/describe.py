@@ -17,6 +17,7 @@ from ..io import (
     read_attrs,
     read_provenance,
 )
+from .potential import read_spinodal
 from .simulation import read_summary
 from .snapshot import list_snapshots
 from .status import read_status
@@ -210,8 +211,8 @@ def _status_phrase(status: dict) -> str:
 def summarize(f: h5py.File) -> list[str]:
     """A short summary of a results file (what ``forcespace info`` prints by default): the file
     and its runs, the pipeline's status (points per stage and status), then one line per point
-    (the simulation's outcome and steady η_r, μ; the stages not done and why; μ_theory), and the
-    study-level rheology. ``forcespace info --all`` prints everything (:func:`describe`)."""
+    (the simulation's outcome and steady η_r, μ; the stages not done and why; μ_theory; ρ_v·B of
+    the spinodal diagnosis), the theory's verdict (``/verdict``) and the study-level rheology. ``forcespace info --all`` prints everything (:func:`describe`)."""
     attrs = read_attrs(f)
     out = [
         f"file: {f.filename} (schema version {attrs.get('schema_version', '?')}, forcespace "
@@ -253,7 +254,12 @@ def summarize(f: h5py.File) -> list[str]:
         mu = read_mu_theory(g)
         if mu is not None:
             line += f"; mu_theory = {mu:.4g}"
+        sp = read_spinodal(g["potential"]) if "potential" in g else None
+        if sp is not None:
+            line += f"; rho_v*B = {sp.rho_v_B:.3g} ± {sp.rho_v_B_err:.2g}"
         out.append(line)
+    if "verdict" in f:
+        out.append("theory verdict: " + str(io.read_attr(f["verdict"], "summary") or "?"))
     if "rheology" in f:
         status = io.read_attr(f["rheology"], "status") or {}
         parts = [f"{k}: {_fmt(v)}" for k, v in status.items() if k != "skipped_points"]
