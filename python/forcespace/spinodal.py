@@ -60,19 +60,20 @@ CONVENTION = "B = integral of (exp(-V) - 1) d^2h over |h| < range (attraction: B
 
 # Radial pieces of the quadrature: (outer radius, ring width); fine near 0 for the hard core
 # (h_HC = 0.02) and the small-|h| peak of g2, coarser where the table's bins are.
-_RINGS = ((0.1, 0.002), (0.5, 0.005), (3.0, 0.02), (np.inf, 0.1))
+_RINGS = ((0.1, 0.002), (0.5, 0.005), (3.0, 0.05), (np.inf, 0.1))
 
 
 def quadrature(r_max: float) -> tuple[np.ndarray, np.ndarray]:
     """Nodes ``(n, 2)`` [height units] and weights ``(n,)`` [height units²] of a polar midpoint
-        rule on the disk ``|h| < r_max``: rings of width 0.002 below |h| = 0.1, 0.005 to 0.5, 0.02
-        to 3, 0.1 beyond (ring edges on multiples of the width in each piece, a last narrower ring
-    up to ``r_max``), and on each ring
-        ``max(32, 2π r / width)`` equally spaced angles (a random-free, fixed offset of half a
-        step). The weights sum to π r_max² to round-off. Ring edges at round radii make a step of V
-        at such a radius (a hard wall of diameter 0.5, 1, …) integrate exactly; elsewhere a step at
-        radius d costs at most 2π d × the local ring width. On the pipeline's potentials (range ≈
-        4–12) B agrees with a grid 2.5× finer in every piece to 2e-4 relative (~0.015 s per B)."""
+        rule on the disk ``|h| < r_max``: rings of width 0.002 below |h| = 0.1 (the hard core), 0.005
+    to 0.5, 0.05 to 3, 0.1 beyond (ring edges on multiples of the width in each piece, a last
+    narrower ring up to ``r_max``), and on each ring ``max(32, 2π r / width)`` equally spaced
+    angles (fixed offset of half a step). The weights sum to π r_max² to round-off. Ring edges at
+    round radii make a step of V at such a radius (a hard wall of diameter 0.5, 1, …) integrate
+    exactly; elsewhere a step at radius d costs at most 2π d × the local ring width. On the
+    pipeline's potentials of the shipped study (range 4–12, bilinear tables of 0.35-wide bins)
+    B agrees with a grid 4–10× finer in every piece to 0.3 % (the bootstrap errors are 15–50 %),
+    at ~75 000 nodes for range 9.6."""
     r_max = float(r_max)
     if not (np.isfinite(r_max) and r_max > 0):
         raise ParameterError(f"r_max must be finite and > 0, got {r_max}")
