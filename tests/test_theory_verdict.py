@@ -165,6 +165,7 @@ def test_the_pipeline_stores_every_routes_verdict_and_rho_b(two_points):
         # the null model with two points: each at the other's ρ_v
         other = [q for q in pts if q is not p][0]
         assert p.mu_null == pytest.approx(float(C.mu_null(p.n_vertices, p.sigma_F, other.rho_v)))
+        assert th["mu_null"] == pytest.approx(p.mu_null) and th["controlled_verdict"] == p.controlled
         # the paper route: a number whatever its verdict, the verdict with its criteria
         assert np.isfinite(p.mu_paper) and p.paper == th["paper_verdict"]
         assert p.paper.startswith("μ = ") or p.paper.startswith("undefined: (p")

@@ -109,8 +109,9 @@ def run_verdict_stage(study_path, cfg: Config, *, log: Callable[[str], None] | N
     controlled``) and at least 2 points have a fit, each such point's μ at the leave-one-out
     pressure Π* of the others' Π_obs (:func:`forcespace.controlled.predict_point`: three NPT
     chains of ``[theory] npt_equil`` + ``npt_sweeps`` sweeps) with criteria (i)–(iii). Writes
-    ``/verdict`` and, where the controlled μ is defined, ``mu_theory`` (± err, ``method``) into
-    that point's ``theory/`` in the study file (it drives Eq. 1). Returns the one-line summary."""
+    ``/verdict``; into every point's ``theory/`` in the study file ``mu_null``, ``mu_null_err``,
+    ``rho_star_loo`` and ``controlled_verdict``, and where the controlled μ is defined
+    ``mu_theory`` (± err, ``method``: it drives Eq. 1). Returns the one-line summary."""
     from ..controlled import loo_means, predict_point
 
     log = log or (lambda s: None)
@@ -134,9 +135,18 @@ def run_verdict_stage(study_path, cfg: Config, *, log: Callable[[str], None] | N
     with io.open_results(study_path, "a") as f:
         store.write_verdict(f, points, line)
         for p in points:
+            th = io.stage_group(io.point_group(f, p.phi, p.sigma), "theory")
+            io.write_attrs(
+                th,
+                {
+                    "mu_null": p.mu_null,
+                    "mu_null_err": p.mu_null_err,
+                    "rho_star_loo": p.rho_star,
+                    "controlled_verdict": p.controlled,
+                },
+            )
             if p.mu_controlled is None:
                 continue
-            th = io.stage_group(io.point_group(f, p.phi, p.sigma), "theory")
             err = p.mu_controlled_err
             io.write_attrs(
                 th,
