@@ -113,7 +113,9 @@ def test_the_rheology_reports_the_theorys_reason_not_a_missing_stage():
     }
     why = "theory gives no μ at any point: past its spinodal at 7 of 8 (ρ_v·B 2.2–10)"
     st = analyse_study(flow, {}, None, theory_reason=why).status
-    assert st["theory"] == "no μ_theory at ≥ 2 stresses: " + why
+    assert st["theory"] == why
+    one = "controlled μ at 1 of 8 points; paper's route (uncontrolled) passes its criteria at 0 of 8"
+    assert analyse_study(flow, {}, None, theory_reason=one).status["theory"] == "no μ_theory at ≥ 2 stresses: " + one
     assert "theory stage missing" not in analyse_study(flow, {}, None).status["theory"]
 
 
@@ -186,3 +188,47 @@ def test_the_verdict_figure_is_drawn(two_points, tmp_path):
     out, _, _ = two_points
     (path,) = write_figures(out / "results.h5", tmp_path, figures=["verdict"])
     assert path.name == "theory_verdict.png" and path.stat().st_size > 10_000
+
+
+def test_the_verdict_record_round_trips(tmp_path):
+    pts = [
+        PointVerdict(
+            phi=0.76,
+            sigma=1.0,
+            mu_sim=0.58,
+            mu_null=0.53,
+            mu_paper=0.6,
+            paper="undefined: (p2) …",
+            controlled="undefined: (i) …",
+            spinodal=_sp(10.2, 1.4),
+        ),
+        PointVerdict(
+            phi=0.78,
+            sigma=0.1,
+            mu_sim=0.30,
+            mu_null=0.36,
+            mu_paper=0.3,
+            paper_defined=True,
+            paper="μ = 0.300 (uncontrolled; passes p1–p3)",
+            mu_controlled=0.31,
+            mu_controlled_err=0.01,
+            controlled="μ = 0.310 (controlled; passes (i)–(iii))",
+        ),
+    ]
+    with io.open_results(tmp_path / "v.h5", "w") as f:
+        assert store.read_verdict(f) is None
+        store.write_verdict(f, pts, "a line")
+    with io.open_results(tmp_path / "v.h5") as f:
+        back, line = store.read_verdict(f)
+    assert line == "a line" and len(back) == 2
+    a, b = back
+    assert a.mu_controlled is None and a.spinodal.rho_v_B == 10.2 and a.spinodal.reason() == pts[0].spinodal.reason()
+    assert b.spinodal is None and b.paper_defined and b.mu_controlled == 0.31 and b.mu_controlled_err == 0.01
+    assert (a.phi, a.sigma, a.mu_sim, a.mu_null, a.paper, a.controlled) == (
+        0.76,
+        1.0,
+        0.58,
+        0.53,
+        pts[0].paper,
+        pts[0].controlled,
+    )

@@ -332,7 +332,10 @@ def _write_paper_figures(
                 if r["theory"] is not None:
                     fig = pr.plot_theory_viscosity(r["theory"]).figure
                 else:
-                    why = "no /rheology/theory (needs μ_theory at every point of the grid)"
+                    v = store.read_verdict(f)
+                    why = "no /rheology/theory (needs μ_theory at every point of the grid)" + (
+                        f": {v[1]}" if v is not None and v[1] else ""
+                    )
             elif n == "flow":
                 if flow is not None and flow["phi"].size:
                     fig = pr.plot_flow_curves(

@@ -180,11 +180,12 @@ def analyse_study(
         except ValueError as e:
             status["theory"] = f"not computed: {e}"
     else:
-        status["theory"] = (
-            f"no μ_theory at ≥ 2 stresses: {theory_reason}"
-            if theory_reason
-            else "no μ_theory at ≥ 2 stresses (no point has a theory record with a μ)"
-        )
+        if not theory_reason:
+            status["theory"] = "no μ_theory at ≥ 2 stresses (no point has a theory record with a μ)"
+        elif theory_reason.startswith("theory gives no μ"):
+            status["theory"] = theory_reason
+        else:
+            status["theory"] = f"no μ_theory at ≥ 2 stresses: {theory_reason}"
     if wc is not None:
         diagrams.append(wc.model.phase_diagram(np.unique(flow["phi"])))
     out.eq1, out.wyart_cates, out.diagrams, out.theory = eq1, wc, diagrams, tf
