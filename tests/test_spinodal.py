@@ -165,3 +165,16 @@ def test_the_record_round_trips_and_is_optional(tmp_path):
     assert attrs["reason"] == "past its spinodal: ρ_v·B = 4.8 ± 0.6 > 1, F(A) has no minimum"
     assert attrs["past"] is True or attrs["past"] == 1
     assert attrs["scalar_units"]["B"] == "<|f|>^2" and attrs["convention"].startswith("B = integral of (exp(-V) - 1)")
+
+
+def test_b_is_the_b_of_the_free_energy_routes_second_virial():
+    """The same B as forcespace.freeenergy.second_virial (its Cartesian midpoint rule) on a
+    g2-like attraction with the paper's hard core and Fermi cut-off: one convention throughout."""
+    from forcespace.freeenergy import second_virial
+
+    x, r = _grid(3.0, 0.02)
+    v2 = -np.log1p(3.0 * np.exp(-(r**2) / (2 * 0.4**2)))  # V2 = −ln g2 of a bump, attractive
+    pot = PairPotential.from_table(x, x, v2, h_hc=0.02, h_co=2.5, steepness=3.0)
+    b = second_virial_b(pot)
+    assert b > 0
+    assert b == pytest.approx(second_virial(pot, [0.4], 64, n_grid=3001)["B"], rel=5e-3)
