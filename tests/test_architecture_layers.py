@@ -26,6 +26,7 @@ ANALYSIS = (
     "fitting",
     "potential",
     "spinodal",
+    "verdict",
     "vertexgas",
     "freeenergy",
     "boltzmann_inversion",
