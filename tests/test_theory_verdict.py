@@ -119,27 +119,31 @@ def test_the_rheology_reports_the_theorys_reason_not_a_missing_stage():
     assert "theory stage missing" not in analyse_study(flow, {}, None).status["theory"]
 
 
-@pytest.fixture(scope="module")
-def two_points(tmp_path_factory):
-    """The quick preset on two shipped points, the controlled route on at tiny size."""
+def _two_point_config(controlled: bool):
     from forcespace.config import load_config
-    from forcespace.pipeline import run_pipeline
 
-    out = tmp_path_factory.mktemp("verdict") / "out"
-    cfg = load_config(
+    return load_config(
         preset="quick",
         overrides={
             "study": {"phi": [0.76], "sigma": [1.0, 10.0]},
             "tiling": {"snapshots": 4},
             "potential": {"n_boot": 20},
             "montecarlo": {"n_vertices": 64, "sweeps": 40, "n_mc": 200},
-            "theory": {"controlled": True, "imc_iter": 1, "imc_sweeps": 30, "npt_equil": 20, "npt_sweeps": 40},
+            "theory": {"controlled": controlled, "imc_iter": 1, "imc_sweeps": 30, "npt_equil": 20, "npt_sweeps": 40},
             "live": {"strain": 0.0},
             "execution": {"workers": 1, "plots": False},
         },
     )
+
+
+@pytest.fixture(scope="module")
+def two_points(tmp_path_factory):
+    """The quick preset on two shipped points, the controlled route on at tiny size."""
+    from forcespace.pipeline import run_pipeline
+
+    out = tmp_path_factory.mktemp("verdict") / "out"
     logs = []
-    rep = run_pipeline(cfg, out, progress=False, log=logs.append)
+    rep = run_pipeline(_two_point_config(True), out, progress=False, log=logs.append)
     return out, rep, logs
 
 
@@ -232,3 +236,25 @@ def test_the_verdict_record_round_trips(tmp_path):
         pts[0].paper,
         pts[0].controlled,
     )
+
+
+def test_switching_the_controlled_route_off_reruns_the_theory_and_drops_its_fit(two_points, tmp_path):
+    import shutil
+
+    from forcespace.pipeline import run_pipeline
+
+    out, _, _ = two_points
+    copy = tmp_path / "out"
+    shutil.copytree(out, copy)
+    logs = []
+    run_pipeline(_two_point_config(False), copy, progress=False, log=logs.append)
+    with io.open_results(copy / "results.h5") as f:
+        pts, line = store.read_verdict(f)
+        for phi, sig in io.list_points(f):
+            g = io.point_group(f, phi, sig)
+            assert store.read_controlled(g["theory"]) is None
+            assert (
+                store.read_status(g)["potential"]["run"] != store.read_status(g)["theory"]["run"]
+            )  # only theory reran
+    assert all(p.controlled.startswith("off: [theory] controlled = false") for p in pts)
+    assert "controlled route off ([theory] controlled = false)" in line

@@ -871,7 +871,8 @@ def _confirm_cost(args, est: dict) -> bool:
             action="append",
             default=None,
             metavar="N",
-            help="only figure N (1-15, 'flow', or 'sim': each point's time series and snapshots); repeatable",
+            help="only figure N (1-15, 'flow', 'verdict': the theory's verdict per point, or 'sim': each "
+            "point's time series and snapshots); repeatable",
         ),
     ],
 )
@@ -883,15 +884,15 @@ def _plot(args) -> int:
     if args.fig:
         figs = []
         for x in args.fig:
-            if x in ("flow", "sim"):
+            if x in ("flow", "sim", "verdict"):
                 figs.append(x)
                 continue
             try:
                 n = int(x)
             except ValueError:
-                raise CommandError(f"--fig {x!r}: expected a figure number 1-15, 'flow' or 'sim'") from None
+                raise CommandError(f"--fig {x!r}: expected a figure number 1-15, 'flow', 'verdict' or 'sim'") from None
             if n not in FIGURE_NAMES:
-                raise CommandError(f"--fig {n}: expected a figure number 1-15, 'flow' or 'sim'")
+                raise CommandError(f"--fig {n}: expected a figure number 1-15, 'flow', 'verdict' or 'sim'")
             figs.append(n)
     out = Path(args.out) if args.out else Path(args.file).resolve().parent / "figures"
     paths = write_figures(args.file, out, figures=figs, log=lambda m: print(f"  {m}", file=sys.stderr))

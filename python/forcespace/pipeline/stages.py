@@ -462,6 +462,8 @@ def _theory_verdicts(cfg: Config, point, ctx: dict, out: dict, mus, grp) -> None
     pv = paper_verdict(out, np.asarray(mus), areas, n_vertices=mc.n_vertices, spinodal=sp)
     out.update(paper_verdict=pv["verdict"], paper_failed=pv["failed"], paper_defined=pv["mu"] is not None)
     th = cfg.theory
+    if "controlled" in grp:  # a fit of an earlier run (another configuration) never survives a rerun
+        del grp["controlled"]
     if not th.controlled:
         out["controlled"] = "off: [theory] controlled = false (minutes per point; docs/theory-validation.md)"
         return
