@@ -34,10 +34,12 @@ def plot_verdict(points, summary: str = ""):
     )
     paper = col("mu_paper")
     ok = np.array([p.paper_defined for p in pts], dtype=bool)
-    ax.plot(x[ok] - 0.12, paper[ok], "D", color="tab:orange", label="paper's route (passes p1–p3)")
-    ax.plot(
-        x[~ok] - 0.12, paper[~ok], "D", mfc="none", color="tab:orange", label="paper's route, undefined (F-minimum)"
-    )
+    if ok.any():
+        ax.plot(x[ok] - 0.12, paper[ok], "D", color="tab:orange", label="paper's route (passes p1–p3)")
+    if (~ok).any():
+        ax.plot(
+            x[~ok] - 0.12, paper[~ok], "D", mfc="none", color="tab:orange", label="paper's route, undefined (F-minimum)"
+        )
     ctrl = col("mu_controlled")
     if np.isfinite(ctrl).any():
         ax.errorbar(x + 0.24, ctrl, yerr=col("mu_controlled_err"), fmt="^", color="tab:green", label="controlled μ")
