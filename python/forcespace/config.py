@@ -226,7 +226,7 @@ class Theory:
     """``[theory]``: the routes of the theory stage (docs/theory-validation.md). ``controlled``:
     run the controlled route (per point: the inverse Monte Carlo at the data's N_v, ``imc_iter``
     iterations of ``imc_sweeps`` NVT sweeps; per study: NPT chains of ``npt_equil`` +
-    ``npt_sweeps`` sweeps from three starts at the leave-one-out pressure) — about 2–4 min per
+    ``npt_sweeps`` sweeps from three starts at the leave-one-out pressure) — about 5 min per
     point at N_v ≈ 700 on one core, so off in the ``quick`` preset."""
 
     controlled: bool = _key(bool, "true or false")
