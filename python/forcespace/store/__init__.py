@@ -12,10 +12,12 @@ module                 group                                   objects
 ``store.tiling``       ``<point>/tiling/NNNN``, summary        :class:`forcespace.tiling.Tiling`
 ``store.g2``           ``<point>/g2/<name>``, summary          :class:`forcespace.correlation.G2`
 ``store.fit``          ``<point>/fit/<name>``, summary         :class:`forcespace.fitting.Eq18Fit`
-``store.potential``    ``<point>/potential/``                  :class:`forcespace.potential.PairPotential`
+``store.potential``    ``<point>/potential/``, ``spinodal``    :class:`forcespace.potential.PairPotential`,
+                                                               :class:`forcespace.spinodal.Spinodal`
 ``store.montecarlo``   ``<point>/montecarlo/``                 NPT trace and summary, ε scans
 ``store.theory``       ``<point>/theory/``                     :class:`forcespace.freeenergy.TheoryResult`
 ``store.rheology``     ``/rheology/``                          :class:`forcespace.rheology.StudyRheology`
+``store.verdict``      ``/verdict/``                           :class:`forcespace.verdict.PointVerdict` list
 ``store.livecheck``    ``/live_check/``                        the pipeline's live check (dict)
 ``store.status``       ``<point>`` attr ``pipeline_status``    dict (the pipeline's status)
 ``store.reference``    the shipped reference study file        packing and assembling its points
@@ -37,7 +39,7 @@ from .g2 import read_g2, read_g2_summary, write_g2, write_g2_summary
 from .livecheck import read_live_check, write_live_check
 from .migration import migrate
 from .montecarlo import read_epsilon_scans, read_npt, write_epsilon_scan, write_montecarlo, write_npt
-from .potential import read_potential, write_potential
+from .potential import read_potential, read_spinodal, write_potential, write_spinodal
 from .protocol import read_protocol, write_protocol
 from .rheology import read_rheology, write_rheology
 from .simulation import (
@@ -54,8 +56,9 @@ from .simulation import (
 )
 from .snapshot import SNAPSHOT_SCALAR_UNITS, list_snapshots, read_snapshot, read_snapshots, write_snapshot
 from .status import read_status, write_status
-from .theory import read_mu_theory, read_theory, write_free_energy, write_theory
+from .theory import read_controlled, read_mu_theory, read_theory, write_controlled, write_free_energy, write_theory
 from .tiling import clear_tilings, read_tiling, read_tiling_summary, read_tilings, write_tiling, write_tiling_summary
+from .verdict import read_verdict, write_verdict
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -98,6 +101,8 @@ __all__ = [
     "read_fit_summary",
     "write_potential",
     "read_potential",
+    "write_spinodal",
+    "read_spinodal",
     "write_npt",
     "read_npt",
     "write_epsilon_scan",
@@ -106,9 +111,13 @@ __all__ = [
     "write_theory",
     "read_theory",
     "read_mu_theory",
+    "write_controlled",
+    "read_controlled",
     "write_free_energy",
     "write_rheology",
     "read_rheology",
+    "write_verdict",
+    "read_verdict",
     "write_status",
     "read_status",
 ]
