@@ -93,7 +93,9 @@ def run(phi, sig, integ, dm, strain, transient) -> dict:
         z=s["contact_number"],
         z_err=s["contact_number_err"],
         sliding_fraction=float(np.mean(sliding)) if sliding else float("nan"),
-        sliding_fraction_err=float(np.std(sliding, ddof=1) / math.sqrt(len(sliding))) if len(sliding) > 1 else float("nan"),
+        sliding_fraction_err=float(np.std(sliding, ddof=1) / math.sqrt(len(sliding)))
+        if len(sliding) > 1
+        else float("nan"),
         max_overlap=float(np.max(r.timeseries["max_overlap"])),
         median_dt=float(np.median(r.timeseries["dt"])),
         outcome=r.outcome,
@@ -117,13 +119,17 @@ def table(rows: list[dict]) -> str:
         "| φ | σ/σ0 | k_n | integrator | disp_max | strain | η_r | Δη_r/η_ref | μ | Δμ | P | Z | sliding | steps/strain | median dt | wall (s) |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    rows = sorted(rows, key=lambda r: (r["phi"], r["sigma"], r["integrator"] != "euler", r["integrator"], r["disp_max"]))
+    rows = sorted(
+        rows, key=lambda r: (r["phi"], r["sigma"], r["integrator"] != "euler", r["integrator"], r["disp_max"])
+    )
     for r in rows:
         same = [q for q in rows if q["phi"] == r["phi"] and q["sigma"] == r["sigma"] and q["integrator"] == "euler"]
         ref = min(same, key=lambda q: q["disp_max"]) if same else None
         if ref is not None and ref is not r:
             de = r["viscosity"] / ref["viscosity"] - 1
-            dee = math.hypot(r["viscosity_err"] / ref["viscosity"], ref["viscosity_err"] * r["viscosity"] / ref["viscosity"] ** 2)
+            dee = math.hypot(
+                r["viscosity_err"] / ref["viscosity"], ref["viscosity_err"] * r["viscosity"] / ref["viscosity"] ** 2
+            )
             dmu, dmue = r["mu"] - ref["mu"], math.hypot(r["mu_err"], ref["mu_err"])
             d1, d2 = f"{de:+.3f} ± {dee:.3f}", f"{dmu:+.3f} ± {dmue:.3f}"
         else:
@@ -147,7 +153,7 @@ def figure(rows: list[dict], path: Path) -> None:
     fig, ax = plt.subplots(figsize=(6, 4.2))
     points = sorted({(r["phi"], r["sigma"]) for r in rows})
     colors = dict(zip(points, ["C0", "C1", "C2", "C3", "C4"]))
-    for (phi, sig) in points:
+    for phi, sig in points:
         same = [r for r in rows if (r["phi"], r["sigma"]) == (phi, sig)]
         exp = [r for r in same if r["integrator"] == "euler"]
         if not exp:
@@ -157,12 +163,18 @@ def figure(rows: list[dict], path: Path) -> None:
             if r is ref:
                 continue
             de = r["viscosity"] / ref["viscosity"] - 1
-            dee = math.hypot(r["viscosity_err"] / ref["viscosity"], ref["viscosity_err"] * r["viscosity"] / ref["viscosity"] ** 2)
+            dee = math.hypot(
+                r["viscosity_err"] / ref["viscosity"], ref["viscosity_err"] * r["viscosity"] / ref["viscosity"] ** 2
+            )
             m = "o" if r["integrator"] == "implicit" else "s"
             ax.errorbar(r["steps_per_strain"], de, yerr=dee, fmt=m, color=colors[(phi, sig)], capsize=3)
-            ax.annotate(f"{r['disp_max']:g}", (r["steps_per_strain"], de), fontsize=7, xytext=(3, 3), textcoords="offset points")
+            ax.annotate(
+                f"{r['disp_max']:g}", (r["steps_per_strain"], de), fontsize=7, xytext=(3, 3), textcoords="offset points"
+            )
         ax.axvline(ref["steps_per_strain"], color=colors[(phi, sig)], ls=":", lw=1)
-        ax.plot([], [], color=colors[(phi, sig)], ls="-", label=f"φ = {phi:.2f}, σ = {sig:g}σ0 (dotted: finest explicit)")
+        ax.plot(
+            [], [], color=colors[(phi, sig)], ls="-", label=f"φ = {phi:.2f}, σ = {sig:g}σ0 (dotted: finest explicit)"
+        )
     ax.axhspan(-0.05, 0.05, color="0.9", zorder=0)
     ax.set_xscale("log")
     ax.set_xlabel("steps per strain")

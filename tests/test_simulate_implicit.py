@@ -45,14 +45,18 @@ def test_a_checkpoint_without_history_or_pattern_still_resumes(tmp_path):
 
 
 def test_the_implicit_step_holds_the_stress_condition_and_coulombs_cone():
-    r = fs.simulate(phi=0.78, stress=10.0, n=60, strain=0.4, seed=1, progress=False, integrator="implicit", disp_max=3e-3)
+    r = fs.simulate(
+        phi=0.78, stress=10.0, n=60, strain=0.4, seed=1, progress=False, integrator="implicit", disp_max=1e-3
+    )
     ts = r.timeseries
     assert np.max(ts["stress_error"]) < 1e-8
     assert np.max(ts["solve_residual"]) < 1e-8
     assert np.max(ts["coulomb_ratio"]) <= 1 + 1e-12
     assert np.all(np.asarray(ts["shear_rate"]) > 0)
     # The viscosity's parts add up to the whole (the implicit increments are contact stress).
-    parts = sum(np.asarray(ts[k]) for k in ("viscosity_hydro", "viscosity_contact", "viscosity_repulsion", "viscosity_dashpot"))
+    parts = sum(
+        np.asarray(ts[k]) for k in ("viscosity_hydro", "viscosity_contact", "viscosity_repulsion", "viscosity_dashpot")
+    )
     assert np.allclose(parts, ts["viscosity"], rtol=1e-9)
 
 

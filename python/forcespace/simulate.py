@@ -388,6 +388,7 @@ def simulate(
             raise ParameterError(f"n must be an integer ({table['n'].range_text}), got {n!r}")
         if not table["n"].contains(n):
             raise ParameterError(f"n = {n} is out of range: {table['n'].range_text}")
+        check_size(int(n), announce=bool(progress) and not check_only)
         if phi is None:
             raise ParameterError(f"phi must be given ({table['phi'].range_text}) unless positions are")
         phi = _check_number("phi", phi, table["phi"].contains, table["phi"].range_text)
@@ -401,13 +402,19 @@ def simulate(
         if not 0 < phi < 1:
             raise ParameterError(f"phi = {phi} (from positions, radii, box) is out of range: 0 < phi < 1")
         n = pos.shape[0]
+        check_size(int(n), announce=bool(progress) and not check_only)
         if strain <= strain0:
             raise ParameterError(f"strain = {strain:g} must be beyond the start of the run (strain {strain0:g})")
         if snap_at and snap_at[0] < strain0 - 1e-12:
             raise ParameterError(
                 f"snapshot_strains: {snap_at[0]:g} is before the start of the run (strain {strain0:g})"
             )
-    if default_path and opts["kn_fixed"] is None and opts["min_overlap"] > 0 and opts["stiffness_freeze_strain"] is None:
+    if (
+        default_path
+        and opts["kn_fixed"] is None
+        and opts["min_overlap"] > 0
+        and opts["stiffness_freeze_strain"] is None
+    ):
         # The stiffness rule adapts during the transient and keeps k_n fixed over the averaging
         # window (docs/simulator.md, "Stiffness").
         opts["stiffness_freeze_strain"] = float(transient) if transient is not None else default_transient(strain)
@@ -461,7 +468,7 @@ def simulate(
     )
     if state is None:
         if positions is None:
-            pk = _core.random_packing(int(n), phi, int(seed))
+            pk = _packing(int(n), phi, int(seed), progress)
             pos, rad, lx, ly = pk["positions"], pk["radii"], pk["l"], pk["l"]
         state = dict(
             positions=pos,
@@ -604,7 +611,9 @@ def simulate(
     summary["steps"] = int(ckpt["step"])
     summary["max_overlap"] = float(np.max(timeseries["max_overlap"])) if timeseries else float("nan")
     summary["kn_final"] = float(ckpt["kn"])
-    summary.update(_stiffness_summary(timeseries, float(transient), proto.clock_column() if not default_path else "strain"))
+    summary.update(
+        _stiffness_summary(timeseries, float(transient), proto.clock_column() if not default_path else "strain")
+    )
     sps = (int(ckpt["step"]) - step0) / wall if wall > 0 else float("nan")
     summary["steps_per_second"] = sps
     if not default_path:
@@ -638,6 +647,80 @@ def simulate(
             protocol=None if default_path else res.protocol,
         )
     return res
+
+
+#: Memory a simulation holds per particle (bytes): its pattern pairs' blocks (~4 pairs per
+#: particle, ~1 KB each) and the Cholesky factor (~12–20 3×3 blocks per particle), measured
+#: at N = 500 and 2000 (docs/reliability.md, "Size").
+BYTES_PER_PARTICLE = 10_000
+#: Wall seconds of one step per particle on one core at N = 2000 (8.3 ms/step; the
+#: factorization's fill grows it slowly with N: a lower bound for larger N).
+STEP_SECONDS_PER_PARTICLE = 4.2e-6
+
+
+def size_estimate(n: int) -> tuple[float, float]:
+    """``(bytes, seconds per step)`` a run of ``n`` particles needs, roughly (lower bounds for
+    n ≫ 2000)."""
+    return BYTES_PER_PARTICLE * n, STEP_SECONDS_PER_PARTICLE * n
+
+
+def _available_memory() -> float | None:
+    """Bytes of memory available now (Linux: MemAvailable), or None where unknown."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024
+    except OSError:
+        return None
+    return None
+
+
+def check_size(n: int, *, announce: bool = True) -> None:
+    """Refuses (``ParameterError``) a run of ``n`` particles whose estimated memory exceeds the
+    memory available now, and for ``n`` ≥ 20000 prints the estimate (memory, seconds per step)
+    to stderr first when ``announce``."""
+    mem, per_step = size_estimate(n)
+    avail = _available_memory()
+    if avail is not None and mem > avail:
+        raise ParameterError(
+            f"n = {n}: a run needs about {mem / 2**30:.1f} GiB of memory and {avail / 2**30:.1f} GiB are available; "
+            "use fewer particles"
+        )
+    if announce and n >= 20_000:
+        import sys
+
+        print(
+            f"forcespace: n = {n} needs about {mem / 2**30:.2f} GiB and {per_step:.2g} s per step "
+            f"(~{per_step * 4e4 / 3600:.2g} h per strain unit at 4·10⁴ steps per strain)",
+            file=sys.stderr,
+        )
+
+
+def _packing(n: int, phi: float, seed: int, progress: bool) -> dict:
+    """The engine's random packing, with a progress bar of its growth stages when ``progress``
+    (a Ctrl-C or SIGTERM stops it at once: the engine delivers signals while it packs)."""
+    bar = None
+    cb = None
+    if progress:
+        try:
+            from tqdm.auto import tqdm
+        except ImportError:  # pragma: no cover - tqdm is a dependency
+            tqdm = None
+        if tqdm is not None:
+
+            def cb(stage, stages):
+                nonlocal bar
+                if bar is None:
+                    bar = tqdm(total=stages, desc=f"packing N = {n} at φ = {phi:g}", unit="stage", leave=False)
+                bar.n = stage
+                bar.refresh()
+
+    try:
+        return _core.random_packing(n, phi, seed, progress=cb)
+    finally:
+        if bar is not None:
+            bar.close()
 
 
 def _stiffness_summary(timeseries: dict, transient: float, clock: str = "strain") -> dict:

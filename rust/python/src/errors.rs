@@ -168,7 +168,8 @@ impl From<SimError> for Error {
             SimError::PackingFailed { .. }
             | SimError::SymbolicAnalysis { .. }
             | SimError::Factorization { .. }
-            | SimError::NonFinite { .. } => Error::Numerical(e.to_string()),
+            | SimError::NonFinite { .. }
+            | SimError::Interrupted { .. } => Error::Numerical(e.to_string()),
         }
     }
 }

@@ -11,8 +11,8 @@
 use forcespace_cell::Vec2;
 use forcespace_suspension::protocol::{Oscillation, Ramp, Reversal, Steady, Wave};
 use forcespace_suspension::{
-    self as fs, Control, Dashpot, DtRule, Integrator, Outcome, Params, Protocol, RotationStresslet, SimError,
-    Carry, Pattern, Simulation, State, Stiffness,
+    self as fs, Carry, Control, Dashpot, DtRule, Integrator, Outcome, Params, Pattern, Protocol, RotationStresslet,
+    SimError, Simulation, State, Stiffness,
 };
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
@@ -32,10 +32,44 @@ fn vec2_array(v: &[Vec2]) -> Array2<f64> {
 }
 
 /// Seeded random non-overlapping bidisperse packing: `(positions (n,2), radii (n,), L)`.
+/// Runs without the GIL; every few sweeps it takes the GIL to deliver signals (a Ctrl-C or a
+/// SIGTERM handler's exception stops it at once and is raised here) and, if `progress` is a
+/// callable, calls `progress(stage, stages)` (the growth stage, 0..=stages).
 #[pyfunction]
-#[pyo3(signature = (n, phi, seed, margin = 5e-3))]
-fn random_packing<'py>(py: Python<'py>, n: usize, phi: f64, seed: u64, margin: f64) -> Result<Bound<'py, PyDict>> {
-    let p = py.detach(|| fs::random_packing(n, phi, seed, margin))?;
+#[pyo3(signature = (n, phi, seed, margin = 5e-3, progress = None))]
+fn random_packing<'py>(
+    py: Python<'py>,
+    n: usize,
+    phi: f64,
+    seed: u64,
+    margin: f64,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let progress = progress.map(|p| p.unbind());
+    let mut raised: Option<PyErr> = None;
+    let mut last_stage = usize::MAX;
+    let out = py.detach(|| {
+        fs::packing::random_packing_observed(n, phi, seed, margin, &mut |stage, stages| {
+            Python::attach(|py| {
+                let r = py.check_signals().and_then(|()| match &progress {
+                    Some(cb) if stage != last_stage => cb.call1(py, (stage, stages)).map(|_| ()),
+                    _ => Ok(()),
+                });
+                last_stage = stage;
+                match r {
+                    Ok(()) => true,
+                    Err(e) => {
+                        raised = Some(e);
+                        false
+                    }
+                }
+            })
+        })
+    });
+    let p = match out {
+        Ok(p) => p,
+        Err(e) => return Err(raised.unwrap_or_else(|| Error::from(e).into())),
+    };
     let d = PyDict::new(py);
     d.set_item("positions", vec2_array(&p.positions).into_pyarray(py))?;
     d.set_item("radii", Array1::from(p.radii.clone()).into_pyarray(py))?;

@@ -132,7 +132,11 @@ mod tests {
                 let fd = -(fp[p] - fm[p]) / (2.0 * eps);
                 // Geometric terms (rotation of n) are dropped: they are of relative size
                 // F_n/(k_n ρ/2 r) ~ overlap, here 1%.
-                assert!((fd - k6(p, q)).abs() <= 0.02 * (s.kn * rho / 2.0) + 1e-6, "K[{p}][{q}] {} vs fd {fd}", k6(p, q));
+                assert!(
+                    (fd - k6(p, q)).abs() <= 0.02 * (s.kn * rho / 2.0) + 1e-6,
+                    "K[{p}][{q}] {} vs fd {fd}",
+                    k6(p, q)
+                );
             }
         }
     }

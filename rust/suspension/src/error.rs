@@ -99,6 +99,12 @@ pub enum SimError {
         /// Accumulated strain.
         strain: f64,
     },
+    /// The caller asked a long computation to stop (its observer answered `false`).
+    #[error("interrupted during {during}")]
+    Interrupted {
+        /// What was running.
+        during: &'static str,
+    },
 }
 
 /// Checks `lo < value < hi` style ranges; `Err` names the parameter.

@@ -16,6 +16,10 @@ use rand_pcg::Pcg64;
 
 /// The largest φ the generator accepts (0.84 and 0.845 fail for N = 500 after ~70 s; 0.83 works).
 pub const PHI_MAX: f64 = 0.83;
+/// The largest number of particles: a simulation holds ~10 KB per particle (its pairs' blocks
+/// and the Cholesky factor), so 10⁶ particles need ~10 GB, and a step at that size takes tens of
+/// seconds; the bound keeps a mistyped `n` from exhausting memory.
+pub const N_MAX: usize = 1_000_000;
 /// The radius of the large species.
 pub const LARGE_RADIUS: f64 = 1.4;
 
@@ -45,10 +49,21 @@ pub fn box_side(radii: &[f64], phi: f64) -> f64 {
 
 /// Pushes overlapping pairs apart (radii scaled by `s`) until the largest overlap
 /// `s(a_i + a_j) − r` is ≤ `tol` or `max_iter` sweeps; returns the largest overlap left.
-fn relax(cell: &Cell, pos: &mut [Vec2], radii: &[f64], s: f64, tol: f64, max_iter: usize) -> Result<f64, SimError> {
+fn relax(
+    cell: &Cell,
+    pos: &mut [Vec2],
+    radii: &[f64],
+    s: f64,
+    tol: f64,
+    max_iter: usize,
+    go_on: &mut dyn FnMut() -> bool,
+) -> Result<f64, SimError> {
     let cutoff = 2.0 * LARGE_RADIUS * s;
     let mut worst = f64::INFINITY;
-    for _ in 0..max_iter {
+    for it in 0..max_iter {
+        if it % 20 == 19 && !go_on() {
+            return Err(SimError::Interrupted { during: "packing" });
+        }
         let list = CellList::new(cell, cutoff, pos)?;
         worst = 0.0;
         let mut shift = vec![Vec2::zeros(); pos.len()];
@@ -77,8 +92,25 @@ fn relax(cell: &Cell, pos: &mut [Vec2], radii: &[f64], s: f64, tol: f64, max_ite
 /// every surface gap `≥ margin·(a_i + a_j)/2·…` approximately: radii are inflated by
 /// `1 + margin` during the construction (`margin ≥ 0`, default used by the simulator 1e-3).
 pub fn random_packing(n: usize, phi: f64, seed: u64, margin: f64) -> Result<Packing, SimError> {
-    if n < 2 {
-        return Err(SimError::OutOfRange { name: "n", value: n as f64, allowed: "n >= 2".into() });
+    random_packing_observed(n, phi, seed, margin, &mut |_, _| true)
+}
+
+/// [`random_packing`], calling `observe(stage, stages)` at the start of each of its growth
+/// stages and every 20 overlap-removal sweeps within one (`stage` ≤ `stages`): a `false`
+/// answer stops it with [`SimError::Interrupted`] (a caller's Ctrl-C, a progress display).
+pub fn random_packing_observed(
+    n: usize,
+    phi: f64,
+    seed: u64,
+    margin: f64,
+    observe: &mut dyn FnMut(usize, usize) -> bool,
+) -> Result<Packing, SimError> {
+    if !(2..=N_MAX).contains(&n) {
+        return Err(SimError::OutOfRange {
+            name: "n",
+            value: n as f64,
+            allowed: format!("2 <= n <= {N_MAX} (about 10 KB of memory per particle)"),
+        });
     }
     crate::error::check_range("phi", phi, phi > 0.0 && phi <= PHI_MAX, &format!("0 < phi <= {PHI_MAX}"))?;
     let radii = bidisperse_radii(n);
@@ -93,12 +125,15 @@ pub fn random_packing(n: usize, phi: f64, seed: u64, margin: f64) -> Result<Pack
     let phi0 = 0.3f64.min(phi);
     let stages = 20usize;
     for k in 0..=stages {
+        if !observe(k, stages) {
+            return Err(SimError::Interrupted { during: "packing" });
+        }
         let f = phi0 + (phi - phi0) * (k as f64) / (stages as f64);
         let s = (f / phi).sqrt() * target;
         // Final stage: an inflated overlap ≤ margin leaves a real gap ≥ margin·(ρ − 1) > 0.
         let tol = if k == stages { margin.max(1e-9) } else { 1e-3 };
         let budget = if k == stages { 200_000 } else { 2_000 };
-        let worst = relax(&cell, &mut pos, &radii, s, tol, budget)?;
+        let worst = relax(&cell, &mut pos, &radii, s, tol, budget, &mut || observe(k, stages))?;
         if k == stages && worst > tol {
             let reached = phi * (1.0 - worst / 2.0).powi(2);
             return Err(SimError::PackingFailed { phi, reached, max: PHI_MAX });

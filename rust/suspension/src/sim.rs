@@ -364,8 +364,11 @@ impl Simulation {
         if self.system.is_some() {
             st.contacts =
                 self.pattern.iter().zip(&self.stretch).filter_map(|(&(i, j), s)| s.map(|xi| (i, j, xi))).collect();
-            st.pattern =
-                Some(Pattern { pairs: self.pattern.clone(), strain_at_build: self.strain_at_build, disp: self.disp.clone() });
+            st.pattern = Some(Pattern {
+                pairs: self.pattern.clone(),
+                strain_at_build: self.strain_at_build,
+                disp: self.disp.clone(),
+            });
         }
         st
     }
@@ -651,9 +654,8 @@ impl Simulation {
     ) -> Result<(Eval, f64), SimError> {
         let strain = self.st.strain;
         let limit = self.protocol.dt_limit();
-        let rule = |p: &Params, e: &Eval, radii: &[f64]| {
-            timestep::time_step(p, &e.v, radii, e.max_slip, e.gdot).min(limit)
-        };
+        let rule =
+            |p: &Params, e: &Eval, radii: &[f64]| timestep::time_step(p, &e.v, radii, e.max_slip, e.gdot).min(limit);
         let mut dt_m = self.st.carry.dt_next.min(limit);
         if dt_m <= 0.0 {
             let e = self.evaluate(x0, strain, stretch0, control0, false, 0.0)?;

@@ -136,7 +136,12 @@ fn the_implicit_step_is_stable_ten_times_beyond_the_explicit_limit_and_accurate_
     let ov_exp = er.iter().map(|r| r.max_overlap).fold(0.0, f64::max);
     let check_rows = |rs: &[Record]| {
         for r in rs {
-            assert!(r.max_overlap < 3.0 * ov_exp.max(1e-3), "strain {}: overlap {} (explicit ≤ {ov_exp})", r.strain, r.max_overlap);
+            assert!(
+                r.max_overlap < 3.0 * ov_exp.max(1e-3),
+                "strain {}: overlap {} (explicit ≤ {ov_exp})",
+                r.strain,
+                r.max_overlap
+            );
             assert!(r.pressure.is_finite() && r.gdot.is_finite() && r.gdot > 0.0, "strain {}: {r:?}", r.strain);
             assert!(r.coulomb <= 1.0 + 1e-12, "Coulomb ratio {}", r.coulomb);
             assert!(r.stress_error < 1e-8, "stress condition {}", r.stress_error);
@@ -162,7 +167,10 @@ fn the_implicit_step_is_stable_ten_times_beyond_the_explicit_limit_and_accurate_
     for (name, f) in [("P", (|r: &Record| r.pressure) as fn(&Record) -> f64), ("mu", |r: &Record| r.mu)] {
         let (me, se) = mean_err(&le.iter().map(f).collect::<Vec<_>>(), 8);
         let (mi, si) = mean_err(&li.iter().map(f).collect::<Vec<_>>(), 8);
-        assert!((me - mi).abs() < 3.0 * (se * se + si * si).sqrt(), "{name}: explicit {me} ± {se}, implicit {mi} ± {si}");
+        assert!(
+            (me - mi).abs() < 3.0 * (se * se + si * si).sqrt(),
+            "{name}: explicit {me} ± {se}, implicit {mi} ± {si}"
+        );
     }
 }
 
