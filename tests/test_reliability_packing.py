@@ -14,7 +14,6 @@ import time
 import pytest
 
 import forcespace as fs
-
 from forcespace.errors import ParameterError
 
 sim_mod = importlib.import_module("forcespace.simulate")  # the module (forcespace.simulate is the function)
