@@ -19,13 +19,17 @@ import tempfile
 def save_png(fig, path, dpi: int = 150):
     """Save ``fig`` as PNG at ``path`` atomically (a temporary file in the same directory,
     renamed over ``path``; removed if saving fails, Ctrl-C included) and close the figure.
-    Returns ``path``."""
+    The file gets the permissions of any new file, ``0o666 & ~umask`` (the temporary file's
+    0600 would otherwise stay). Returns ``path``."""
     import matplotlib.pyplot as plt
 
     d = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(prefix=".forcespace-", suffix=".png", dir=d)
     os.close(fd)
     try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         fig.savefig(tmp, dpi=dpi, format="png")
         os.replace(tmp, path)
     except BaseException:
