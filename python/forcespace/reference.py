@@ -60,13 +60,28 @@ class ReferenceStudy:
         with io.open_results(self.path, "r") as f:
             return sorted(io.list_points(f))
 
+    #: Relative tolerance of :meth:`_point`'s match of (φ, σ): a float32 φ = 0.76 is
+    #: 0.7599999904632568, 1.3e-8 away; neighbouring points of the grid are ≥ 1e-3 apart.
+    MATCH_RTOL = 1e-6
+
     def _point(self, f, phi: float, sigma: float):
+        """The point group whose stored (φ, σ) equal ``phi``, ``sigma`` within
+        :attr:`MATCH_RTOL` (relative; any real number type: a numpy float32 too); a
+        :class:`~forcespace.errors.ParameterError` listing the points otherwise."""
         try:
-            return io.point_group(f, phi, sigma)
-        except KeyError:
-            raise ParameterError(
-                f"({phi}, {sigma}) is not a point of the reference study; points: {sorted(io.list_points(f))}"
-            ) from None
+            p, s = float(phi), float(sigma)
+        except (TypeError, ValueError):
+            raise ParameterError(f"phi and sigma must be numbers, got {phi!r}, {sigma!r}") from None
+        points = sorted(io.list_points(f))
+        tol = self.MATCH_RTOL
+        for q, t in points:
+            if abs(q - p) <= tol * abs(q) and abs(t - s) <= tol * abs(t):
+                return io.point_group(f, q, t)
+        have = ", ".join(f"({q:g}, {t:g})" for q, t in points)
+        raise ParameterError(
+            f"no point phi = {p:g}, sigma = {s:g} sigma0 in the reference study {self.path.name} "
+            f"(matched within a relative {tol:g}); its points (phi, sigma/sigma0): {have}"
+        )
 
     def summary(self, phi: float, sigma: float) -> dict:
         """The steady-state summary of a point: means and block-averaging errors (``<key>`` and
