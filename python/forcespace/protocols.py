@@ -336,6 +336,21 @@ def _floats(text: str) -> list[float]:
         raise ParameterError(f"expected numbers separated by commas, got {text!r}") from None
 
 
+#: The protocols that take each option of :func:`parse_protocol`.
+_OPTION_PROTOCOLS = {
+    "shear_rate": ("rate", "reversal"),
+    "reverse_at": ("reversal",),
+    "control": ("reversal",),
+    "amplitude": ("oscillation",),
+    "omega": ("oscillation",),
+    "cycles": ("oscillation",),
+    "wave": ("oscillation",),
+    "ramp": ("ramp",),
+    "hold": ("ramp",),
+    "up_only": ("ramp",),
+}
+
+
 def parse_protocol(
     kind: str | None,
     *,
@@ -350,7 +365,32 @@ def parse_protocol(
     hold=None,
     up_only=False,
 ):
-    """The protocol of the command line's options (``forcespace simulate --protocol KIND``)."""
+    """The protocol of the command line's options (``forcespace simulate --protocol KIND``).
+
+    An option of another protocol than ``kind`` (``--shear-rate``, ``--reverse-at``, ``--ramp``,
+    … without ``--protocol``, which is a steady stress-controlled run) is refused with a
+    :class:`~forcespace.errors.ParameterError` naming it and the protocols that take it: it
+    would be silently ignored otherwise."""
+    given = dict(
+        shear_rate=shear_rate,
+        reverse_at=reverse_at,
+        control=control,
+        amplitude=amplitude,
+        omega=omega,
+        cycles=cycles,
+        wave=wave,
+        ramp=ramp,
+        hold=hold,
+        up_only=up_only or None,
+    )
+    name = "stress" if kind is None else kind
+    for option, value in given.items():
+        takers = _OPTION_PROTOCOLS[option]
+        if value is not None and name in PROTOCOL_KINDS and name not in takers:
+            flag = "--" + option.replace("_", "-")
+            also = " or ".join(f"--protocol {t}" for t in takers)
+            what = "a steady stress-controlled run (no --protocol)" if name == "stress" else f"--protocol {name}"
+            raise ParameterError(f"{flag} is an option of {also}, not of {what}, which would ignore it")
     if kind in (None, "stress"):
         return StressControl()
     if kind == "rate":
