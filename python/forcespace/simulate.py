@@ -144,6 +144,34 @@ def _packing_radii_and_box(n: int, phi: float) -> tuple[np.ndarray, float]:
     return radii, math.sqrt(float(np.sum(np.pi * radii**2)) / phi)
 
 
+def _check_packing_box(stress: float, n: int, phi: float, opts: dict) -> None:
+    """The engine's checks of a run from the packing of ``n`` particles at ``phi`` (its
+    parameters together, and the box against the interaction range) on a placeholder state of
+    the packing's radii and box. A box too small for the interaction range raises a
+    :class:`~forcespace.errors.ParameterError` that names the smallest ``n`` at this φ (the box
+    side grows as √n)."""
+
+    def check(k: int) -> None:
+        rad, side = _packing_radii_and_box(k, phi)
+        _core.Suspension(stress, np.zeros((k, 2)), rad, side, side, strain=0.0, **opts)
+
+    try:
+        check(n)
+    except ParameterError as e:
+        if not str(e).startswith(f"n = {n}: the box"):
+            raise
+        smallest = None
+        for k in range(n + 1, n + 100_000):
+            try:
+                check(k)
+            except ParameterError:
+                continue
+            smallest = k
+            break
+        hint = f": at phi = {phi:g} the smallest is n = {smallest}" if smallest is not None else ""
+        raise ParameterError(f"{e}{hint}") from None
+
+
 def _snapshot_from(d: dict, stress: float, mu_f: float, repulsion: bool) -> Snapshot:
     forces = {"contact_normal": d["contact_normal"], "lubrication": d["lubrication"]}
     if mu_f > 0:
@@ -349,6 +377,12 @@ def simulate(
                 f"transient = {transient:g} must be below the end of the run (strain = {strain:g}): "
                 "the steady state is the strain after it"
             )
+    if isinstance(proto, _protocols.Reversal) and proto.at[-1] >= proto.end(strain):
+        raise ParameterError(
+            f"reversal strains: {proto.at[-1]:g} is not before the end of the run (strain = {strain:g}, "
+            "the protocol strain the run stops at): that reversal would never happen; give a larger strain "
+            "or reversals before it"
+        )
     if isinstance(chunk_steps, bool) or not isinstance(chunk_steps, (int, np.integer)) or chunk_steps < 1:
         raise ParameterError(f"chunk_steps must be an integer >= 1 (steps between checks), got {chunk_steps!r}")
     if kn is not None and engine.get("kn_fixed") is not None:
@@ -426,11 +460,11 @@ def simulate(
         except (TypeError, ValueError, IndexError) as e:
             raise ParameterError(f"contacts must be (pairs (m, 2) int, stretch (m, 2) float): {e}") from None
 
+    if positions is None:  # the engine's checks on the packing's box, before packing (cheap)
+        _check_packing_box(stress, int(n), phi, opts)
     if check_only:
-        if positions is None:
-            rad, side = _packing_radii_and_box(int(n), phi)
-            pos, lx, ly, strain0 = np.zeros((int(n), 2)), side, side, 0.0
-        _core.Suspension(stress, pos, rad, lx, ly, strain=strain0, **opts)  # the engine's checks
+        if positions is not None:
+            _core.Suspension(stress, pos, rad, lx, ly, strain=strain0, **opts)  # the engine's checks
         return None
     if results is not None:
         from . import io
@@ -507,6 +541,8 @@ def simulate(
                 f"contact_forces must be (velocities (n, 3), shear_rate, pairs (m, 2), tangential (m, 2)): {e}"
             ) from None
     clock0 = sim.clock  # = the strain of a steady run
+    if not replace and clock0 > end + 1e-9 * max(1.0, abs(end)):
+        return _beyond_the_end(results, phi, stress, clock0, end, proto)
     snap_at = [
         s
         for s in snap_at
@@ -628,6 +664,31 @@ def simulate(
             replace=replace,
             protocol=None if default_path else res.protocol,
         )
+    return res
+
+
+def _beyond_the_end(path, phi, stress, clock, end, proto) -> SimulationResult:
+    """A resumed run whose checkpoint is already past the ``end`` asked for (a finished run
+    rerun with a shorter ``strain``): nothing is run and the file is left as it is (its
+    summary, over its own transient, is not recomputed); a warning says so. Returns the stored
+    records (``meta["unchanged"] = True``)."""
+    import warnings
+
+    from . import io, store
+
+    with io.open_results(path, "r") as f:
+        res = store.read_simulation(io.point_group(f, phi, stress))
+    res.meta["unchanged"] = True
+    res.summary.setdefault("final_strain", float(res.checkpoint.get("strain", float("nan"))))
+    res.summary.setdefault("steps", int(res.checkpoint.get("step", 0)))
+    what = "cycle" if proto.clock_column() == "cycle" else "strain"
+    warnings.warn(
+        f"{path}: point {io.point_name(phi, stress)} already holds a run to {what} {clock:.4g} "
+        f"({res.outcome or 'no outcome'}), beyond the {what} {end:g} asked for: nothing was run and the file "
+        f"is left unchanged (its summary is the stored one); ask for {what} >= {clock:.4g} to continue it, "
+        "or start afresh (resume=False, forcespace simulate --fresh)",
+        stacklevel=3,
+    )
     return res
 
 
