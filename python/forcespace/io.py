@@ -50,10 +50,11 @@ import numpy as np
 from .deprecation import moved
 from .errors import ParameterError
 from .writesession import (  # ResultsWriteError and check_writable are io's API too
-    ResultsWriteError,
+    ResultsWriteError,  # noqa: F401
     SessionFile,
     SignalGuard,
     interrupted,
+    missing_directory,
     write_error,
 )
 from .writesession import check_writable as check_writable
@@ -390,7 +391,7 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
             raise
     directory = path.parent if str(path.parent) else Path(".")
     if not directory.is_dir():
-        raise ResultsWriteError(f"{path}: cannot write: directory {directory} does not exist")
+        raise missing_directory(path, directory)
     try:
         fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".h5.tmp", dir=directory)
     except OSError as e:

@@ -24,7 +24,15 @@ from pathlib import Path
 
 from .errors import ForcespaceError
 
-__all__ = ["ResultsWriteError", "SessionFile", "SignalGuard", "interrupted", "write_error", "check_writable"]
+__all__ = [
+    "ResultsWriteError",
+    "SessionFile",
+    "SignalGuard",
+    "interrupted",
+    "write_error",
+    "missing_directory",
+    "check_writable",
+]
 
 
 class ResultsWriteError(ForcespaceError, OSError):
@@ -249,6 +257,17 @@ def write_error(path: Path, directory: Path, e: OSError, existed: bool) -> Resul
     return err
 
 
+def missing_directory(path: Path, directory: Path) -> ResultsWriteError:
+    """The one-line error for a target whose directory is not a usable directory: absent, or a
+    file (or anything else) in its place."""
+    above = next((d for d in (directory, *directory.parents) if d.exists() or d.is_symlink()), None)
+    if above is not None and not above.is_dir():
+        what = f"{above} is a file, not a directory" if above.is_file() else f"{above} is not a directory"
+    else:
+        what = f"directory {directory} does not exist"
+    return ResultsWriteError(f"{path}: cannot write: {what}")
+
+
 def check_writable(path) -> None:
     """Refuse, before any work, a results file that could not be written: its directory must
     exist and take a new file (one is created and removed, so a read-only mount is found as well
@@ -256,7 +275,7 @@ def check_writable(path) -> None:
     path = Path(os.fspath(path))
     directory = path.parent if str(path.parent) else Path(".")
     if not directory.is_dir():
-        raise ResultsWriteError(f"{path}: cannot write: directory {directory} does not exist")
+        raise missing_directory(path, directory)
     if path.exists() and not path.is_file():
         raise ResultsWriteError(f"{path}: cannot write: not a regular file")
     try:
