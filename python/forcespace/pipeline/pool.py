@@ -1,5 +1,8 @@
 """Local worker processes for the sweep: each runs one point at a time; Ctrl-C and SIGTERM stop
-every worker within seconds; the workers die with the main process, however it dies.
+every worker within seconds; the workers die with the main process, however it dies. The pool
+itself is :func:`forcespace.workerpool.run_pool` (``forcespace flowcurve`` uses it too); this
+module gives it the pipeline's job (:func:`pipeline_job`: every stage of a point), the
+workers' lock and the record of a stage whose worker died.
 
 Why not :class:`concurrent.futures.ProcessPoolExecutor`: it queues ``max_workers + 1`` calls at
 the workers, so a point queued at the moment of Ctrl-C still starts and runs all its stages; a
@@ -30,134 +33,30 @@ sweep stops).
 
 from __future__ import annotations
 
-import multiprocessing
-import multiprocessing.connection
-import os
-import signal
-import threading
-import time
-from collections import deque
+import functools
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
-from .. import interrupts, io, store
+from .. import io, store
+from ..workerpool import PARENT_DIED_EXIT, PoolOutcome, run_pool
 from .locks import hold_workers_lock
 from .runner import point_path, run_point
 
-__all__ = ["PoolOutcome", "run_local_pool", "PARENT_DIED_EXIT"]
-
-#: Exit status of a worker that ended because its main process died.
-PARENT_DIED_EXIT = 75
-_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+__all__ = ["PoolOutcome", "run_local_pool", "run_pool", "pipeline_job", "PARENT_DIED_EXIT"]
 
 
-# ----------------------------------------------------------------------------- the worker
-def _watch_parent() -> None:
-    """End this worker at once when the main process dies (module docstring)."""
-    parent = multiprocessing.parent_process()
-    sentinel = getattr(parent, "sentinel", None)
-    if sentinel is None:
-        return
-
-    def watch():
-        multiprocessing.connection.wait([sentinel])
-        os._exit(PARENT_DIED_EXIT)
-
-    threading.Thread(target=watch, name="forcespace-parent-watch", daemon=True).start()
-
-
-def _send(conn, msg) -> None:
-    """Send one message whole: a Ctrl-C is held until it is out (a half-sent message would
-    leave the main process waiting for the rest)."""
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
-    try:
-        conn.send(msg)
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
-
-
-def _worker_main(conn, data, out_dir, stages, run_id) -> None:
-    _watch_parent()
-    lock_fd = hold_workers_lock(out_dir)  # noqa: F841 - held until the process ends
-    stop = threading.Event()
-
-    def on_signal(signum, frame):
-        if stop.is_set() and not interrupts.redelivered(signum):  # the clean-up of the first one goes on
-            return
-        stop.set()
-        interrupts.raising(signum)
-        raise KeyboardInterrupt
-
-    interrupts.install()
-
-    for sig in _SIGNALS:
-        signal.signal(sig, on_signal)
-    try:
-        # Blocked while the main process spawned us: a stop that came meanwhile is delivered
-        # here, at the unblock, and ends the worker quietly like one that comes later.
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, _SIGNALS)
-        while not stop.is_set():
-            msg = conn.recv()
-            if msg is None:
-                return
-            phi, sigma = msg
-
-            def report(_name, stage, status, phi=phi, sigma=sigma):
-                _send(conn, ("stage", (phi, sigma), stage, status))
-
-            try:
-                status = run_point(
-                    data, phi, sigma, out_dir, stages=stages, run_id=run_id, reporter=report, stop=stop.is_set
-                )
-            except KeyboardInterrupt:
-                _send(conn, ("interrupted", (phi, sigma)))
-                return
-            except io.ResultsWriteError as e:
-                _send(conn, ("fatal", (phi, sigma), str(e)))
-                return
-            except Exception as e:  # run_point itself failed (not a stage): the sweep goes on
-                _send(conn, ("error", (phi, sigma), f"{type(e).__name__}: {e}"))
-                continue
-            _send(conn, ("done", (phi, sigma), status))
-    except (KeyboardInterrupt, EOFError, OSError):
-        return
-
-
-# ----------------------------------------------------------------------------- the main process
-@dataclass
-class PoolOutcome:
-    """What the pool did: ``signals`` received (names, in order), points ``interrupted`` (their
-    running stage rolled back), ``killed`` (their worker killed after the grace time or a
-    second Ctrl-C), ``died`` point → reason (a worker died on its own), ``errors`` point →
-    message, ``fatal`` (the message that stopped the sweep, or "")."""
-
-    signals: list = field(default_factory=list)
-    interrupted: list = field(default_factory=list)
-    killed: list = field(default_factory=list)
-    died: dict = field(default_factory=dict)
-    errors: dict = field(default_factory=dict)
-    fatal: str = ""
-
-
-@dataclass
-class _Worker:
-    proc: multiprocessing.Process
-    conn: object
-    point: tuple | None = None
-    stage: str | None = None
-    alive: bool = True
-    exiting: bool = False
-
-
-def _signal_name(code: int | None) -> str:
-    if code is None:
-        return "unknown"
-    if code < 0:
-        try:
-            return f"killed by {signal.Signals(-code).name}"
-        except ValueError:
-            return f"killed by signal {-code}"
-    return f"exit code {code}"
+def pipeline_job(data, out_dir, stages, run_id, phi, sigma, report, stop) -> dict:
+    """The pipeline's job of a worker: every stage of point (φ, σ) (:func:`runner.run_point`);
+    ``report(stage, status)``, ``stop()`` as :func:`run_pool` passes them."""
+    return run_point(
+        data,
+        phi,
+        sigma,
+        out_dir,
+        stages=stages,
+        run_id=run_id,
+        reporter=lambda _name, stage, status: report(stage, status),
+        stop=stop,
+    )
 
 
 def _record_death(out_dir, point, stage, reason) -> None:
@@ -190,174 +89,17 @@ def run_local_pool(
     log: Callable[[str], None],
     grace_s: float = 30.0,
 ) -> PoolOutcome:
-    """Run ``points`` on ``n_workers`` spawned worker processes (module docstring). ``on_stage(point,
-    stage, status)`` for every stage message, ``on_done(point, status)`` when a point is done;
-    both run in this process (merges into the study file, progress bars)."""
-    ctx = multiprocessing.get_context("spawn")
-    out = PoolOutcome()
-    queue = deque(points)
-    workers: list[_Worker] = []
-    stop_at = None
-    killed_all = False
-
-    def on_signal(signum, frame):
-        out.signals.append(signal.Signals(signum).name)
-
-    def start_worker():
-        parent_conn, child_conn = ctx.Pipe()
-        proc = ctx.Process(
-            target=_worker_main,
-            args=(child_conn, data, str(out_dir), stages, run_id),
-            name="forcespace-worker",
-            daemon=True,
-        )
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)  # the child starts with them blocked
-        try:
-            proc.start()
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
-        child_conn.close()
-        workers.append(_Worker(proc, parent_conn))
-
-    def begin_stop(why: str):
-        nonlocal stop_at
-        stop_at = time.monotonic()
-        busy = [w for w in workers if w.alive and w.point is not None]
-        log(
-            f"{why}: stopping {len(busy)} running point(s) (their running stage rolls back; "
-            f"at most {grace_s:.0f} s, Ctrl-C again to kill them now); no new point is started"
-        )
-        for w in workers:
-            if not w.alive:
-                continue
-            if w.point is not None:
-                try:
-                    os.kill(w.proc.pid, signal.SIGINT)
-                except OSError:
-                    pass
-            elif not w.exiting:
-                w.exiting = True
-                try:
-                    w.conn.send(None)
-                except OSError:
-                    pass
-
-    def kill_all(why: str):
-        nonlocal killed_all
-        killed_all = True
-        for w in workers:
-            if w.alive and w.proc.is_alive():
-                if w.point is not None:
-                    out.killed.append(w.point)
-                try:
-                    os.kill(w.proc.pid, signal.SIGKILL)
-                except OSError:
-                    pass
-        if out.killed:
-            log(f"{why}: killed the workers of {len(out.killed)} point(s) (their running stage is lost)")
-
-    def handle(w: _Worker, msg):
-        kind, point = msg[0], msg[1]
-        if kind == "stage":
-            stage, status = msg[2], msg[3]
-            if status == "started":
-                w.stage = stage
-            else:
-                w.stage = None
-                on_stage(point, stage, status)
-        elif kind == "done":
-            w.point, w.stage = None, None
-            try:
-                on_done(point, msg[2])
-            except io.ResultsWriteError as e:  # the study file cannot take it: stop the sweep
-                out.fatal = out.fatal or str(e)
-        elif kind == "interrupted":
-            out.interrupted.append(point)
-            w.point, w.stage, w.exiting = None, None, True
-        elif kind == "error":
-            out.errors[io.point_name(*point)] = msg[2]
-            w.point, w.stage = None, None
-        elif kind == "fatal":
-            out.fatal = out.fatal or msg[2]
-            w.point, w.stage, w.exiting = None, None, True
-
-    old_handlers = {}
-    if threading.current_thread() is threading.main_thread():
-        for sig in _SIGNALS:
-            old_handlers[sig] = signal.signal(sig, on_signal)
-    starts_left = 2 * n_workers + len(points)  # replacements for workers that die; not a crash loop
-    try:
-        while True:
-            if out.signals and stop_at is None:
-                begin_stop(f"{out.signals[0]} received")
-            elif out.fatal and stop_at is None:
-                begin_stop(f"cannot go on: {out.fatal}")
-            if stop_at is not None and not killed_all:
-                if len(out.signals) >= 2:
-                    kill_all(f"a second {out.signals[1]}")
-                elif time.monotonic() - stop_at > grace_s:
-                    kill_all(f"still running after {grace_s:.0f} s")
-            if stop_at is None:
-                working = [w for w in workers if w.alive and not w.exiting]
-                for _ in range(min(n_workers - len(working), len(queue) - sum(w.point is None for w in working))):
-                    if starts_left <= 0:
-                        out.fatal = out.fatal or "worker processes keep dying at start (see the messages above)"
-                        break
-                    starts_left -= 1
-                    start_worker()
-                for w in workers:
-                    if w.alive and w.point is None and not w.exiting:
-                        if queue:
-                            w.point = queue.popleft()
-                        else:
-                            w.exiting = True
-                        try:
-                            w.conn.send(w.point)
-                        except OSError:
-                            pass
-            alive = [w for w in workers if w.alive]
-            if not alive:
-                if stop_at is None and queue and not out.fatal:
-                    continue  # all died: start new ones
-                break
-            ready = multiprocessing.connection.wait(
-                [w.conn for w in alive] + [w.proc.sentinel for w in alive], timeout=0.2
-            )
-            for w in alive:
-                if w.conn in ready or w.proc.sentinel in ready:
-                    while True:  # the last messages of a worker that ended may still be in the pipe
-                        try:
-                            if not w.conn.poll():
-                                break
-                            msg = w.conn.recv()
-                        except (EOFError, OSError):
-                            break
-                        handle(w, msg)
-                if w.proc.sentinel not in ready:
-                    continue
-                w.proc.join()
-                w.alive = False
-                w.conn.close()
-                point, w.point = w.point, None
-                if point is None or killed_all or point in out.killed:
-                    continue
-                if stop_at is not None:
-                    out.interrupted.append(point)
-                elif w.proc.exitcode == 0:  # ended cleanly before taking it (an early Ctrl-C)
-                    queue.appendleft(point)
-                else:
-                    reason = f"the worker process died ({_signal_name(w.proc.exitcode)}) during this stage"
-                    out.died[io.point_name(*point)] = f"{w.stage or 'between stages'}: {reason}"
-                    _record_death(out_dir, point, w.stage, reason)
-                    log(f"{io.point_name(*point)}: {w.stage or 'worker'}: {reason}")
-    finally:
-        for sig, h in old_handlers.items():
-            signal.signal(sig, h)
-        for w in workers:  # nothing survives this call
-            if w.alive and w.proc.is_alive():
-                try:
-                    os.kill(w.proc.pid, signal.SIGKILL)
-                except OSError:
-                    pass
-                w.proc.join(5)
-    return out
+    """Run the pipeline's ``points`` on ``n_workers`` spawned worker processes (module docstring):
+    :func:`run_pool` with :func:`pipeline_job`, the workers' lock in ``out_dir``, and the stage
+    of a worker that died recorded ``failed`` in its point file."""
+    return run_pool(
+        points,
+        n_workers,
+        functools.partial(pipeline_job, data, str(out_dir), stages, run_id),
+        setup=functools.partial(hold_workers_lock, str(out_dir)),
+        on_stage=on_stage,
+        on_done=on_done,
+        on_death=lambda point, stage, reason: _record_death(out_dir, point, stage, reason),
+        log=log,
+        grace_s=grace_s,
+    )
