@@ -138,6 +138,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``forcespace`` command; returns the exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    args._argv = list(sys.argv[1:] if argv is None else argv)
     if getattr(args, "_run", None) is None:
         parser.print_usage(sys.stderr)
         print("forcespace: error: choose a command (see forcespace --help)", file=sys.stderr)
@@ -148,6 +149,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .interrupts import SigtermAsInterrupt
 
     term = SigtermAsInterrupt()
+    args._term = term
     try:
         with warnings.catch_warnings(), term:
             warnings.showwarning = _show_warning
@@ -279,7 +281,13 @@ def _simulate_arguments() -> list:
             default=None,
             help="imposed shear stress sigma_xy in sigma0 (> 0); with --from, default: the snapshot's",
         ),
-        arg("--n", type=positive_int, default=2000, help="number of particles (default 2000)"),
+        arg(
+            "--n",
+            type=int,
+            default=2000,
+            help=f"number of particles ({p['n'].range_text}, and enough for the box to be wider than the "
+            "interaction range at this phi; default 2000)",
+        ),
         arg("--strain", type=float, default=20.0, help="total strain to reach (default 20)"),
         arg("--seed", type=int, default=0, help="seed of the initial packing (default 0)"),
         arg(
@@ -608,7 +616,7 @@ def _phi_list(text: str) -> list[float]:
             metavar="LO:HI:K|S1,S2,...",
             help="stresses in sigma0: K log-spaced from LO to HI, or a list",
         ),
-        arg("--n", type=positive_int, default=500, help="number of particles (default 500)"),
+        arg("--n", type=int, default=500, help="number of particles (checked like simulate's --n; default 500)"),
         arg("--strain", type=float, default=12.0, help="strain of each point (default 12)"),
         arg("--transient", type=float, default=None, help="strain left out of the averages (default: a third, >= 1)"),
         arg("--seed", type=int, default=0, help="seed of the packing, the same for every point (default 0)"),
@@ -638,7 +646,7 @@ def _phi_list(text: str) -> list[float]:
     ],
 )
 def _flowcurve(args) -> int:
-    from .flowcurve import flowcurve
+    from .flowcurve import FlowCurveInterrupted, flowcurve, format_value
 
     phis = sorted({p for group in args.phi for p in group})
     engine = {
@@ -652,27 +660,30 @@ def _flowcurve(args) -> int:
         ).items()
         if v is not None
     }
-    fc = flowcurve(
-        phis,
-        args.stress,
-        n=args.n,
-        strain=args.strain,
-        out=args.out,
-        seed=args.seed,
-        transient=args.transient,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        fresh=args.fresh,
-        figure=not args.no_figure,
-        log=lambda m: print(f"  {m}", file=sys.stderr),
-        **engine,
-    )
+    try:
+        fc = flowcurve(
+            phis,
+            args.stress,
+            n=args.n,
+            strain=args.strain,
+            out=args.out,
+            seed=args.seed,
+            transient=args.transient,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            fresh=args.fresh,
+            figure=not args.no_figure,
+            log=lambda m: print(f"  {m}", file=sys.stderr, flush=True),
+            **engine,
+        )
+    except FlowCurveInterrupted as e:
+        return _flowcurve_interrupted(args, e)
     t = fc.table()
     print("phi sigma/sigma0 outcome eta_r shear_rate mu P/sigma0 N1/sigma0 Z")
     for i in range(len(t["phi"])):
 
         def pm(k, i=i):
-            return f"{t[k][i]:.4g} ± {t[k + '_err'][i]:.2g}"
+            return format_value({k: t[k][i], k + "_err": t[k + "_err"][i]}, k)
 
         outcome = "jammed" if t["jammed"][i] else ("finished" if t["finished"][i] else "unfinished")
         print(
@@ -686,7 +697,37 @@ def _flowcurve(args) -> int:
             f"phi = {phi:g}: DST (d ln gdot/d ln sigma = 0) onset at sigma = {on}, end at {end}; max d ln eta/d ln sigma = {d['max_slope']:.3g}"
         )
     print(f"written to {args.out}")
+    if fc.failed:
+        for name, why in fc.failed.items():
+            print(f"  failed: {name}: {why}", file=sys.stderr)
+        print(
+            f"forcespace flowcurve: {len(fc.failed)} of {len(fc.failed) + len(fc.rows)} point(s) failed "
+            "(listed above; the others are in the file): exit code 1",
+            file=sys.stderr,
+        )
+        return 1
     return 0
+
+
+def _resume_command(args) -> str:
+    """The command line that resumes this one (as typed, without ``--fresh``)."""
+    import shlex
+
+    argv = [a for a in (getattr(args, "_argv", None) or [args.command]) if a != "--fresh"]
+    return shlex.join(["forcespace", *argv])
+
+
+def _flowcurve_interrupted(args, e) -> int:
+    """What an interrupted ``flowcurve`` kept, per point, and the command that resumes it."""
+    term = e.signal == "SIGTERM" or getattr(getattr(args, "_term", None), "received", False)
+    how = "terminated (SIGTERM)" if term else "interrupted"
+    print(f"forcespace flowcurve: {how}; kept:", file=sys.stderr)
+    for name, what in e.kept.items():
+        print(f"  {name}: {what}", file=sys.stderr)
+    if e.flowcurve.rows:
+        print(f"  the finished points are in {args.out}", file=sys.stderr)
+    print(f"resume with: {_resume_command(args)}", file=sys.stderr)
+    return 143 if term else 130
 
 
 # --------------------------------------------------------------------------------------------

@@ -21,11 +21,10 @@ Units: σ in σ0, η in η0, γ̇ in F0/(6πη0a²), P and N1 in σ0.
 
 from __future__ import annotations
 
+import functools
 import math
-import multiprocessing
 import os
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -35,7 +34,17 @@ from . import io, store
 from .errors import ParameterError
 from .rheology import dst_crossings
 
-__all__ = ["FlowCurve", "flowcurve", "run_point", "parse_stresses", "point_file", "FLOW_KEYS", "read_flowcurve"]
+__all__ = [
+    "FlowCurve",
+    "FlowCurveInterrupted",
+    "flowcurve",
+    "run_point",
+    "parse_stresses",
+    "point_file",
+    "FLOW_KEYS",
+    "read_flowcurve",
+    "format_value",
+]
 
 #: Steady-state quantities of each point (summary keys; each with ``<key>_err``).
 FLOW_KEYS = ("viscosity", "shear_rate", "mu", "particle_pressure", "N1", "contact_number")
@@ -152,6 +161,8 @@ class FlowCurve:
     rows: list = field(default_factory=list)
     dst: dict = field(default_factory=dict)
     slopes: dict = field(default_factory=dict)
+    #: Point name → why it failed (its row is absent).
+    failed: dict = field(default_factory=dict)
 
     def table(self) -> dict:
         """Column → array (sorted by φ, then σ)."""
@@ -234,6 +245,64 @@ def _dask_client(address: str):
         raise ParameterError(f"cannot reach the Dask scheduler at {address}: {e}") from None
 
 
+class FlowCurveInterrupted(KeyboardInterrupt):
+    """A flow-curve sweep stopped by Ctrl-C or SIGTERM (a ``KeyboardInterrupt``): every
+    running point wrote its checkpoint, finished points are merged into ``out``.
+    ``flowcurve``: the :class:`FlowCurve` of the finished points; ``signal``: ``"SIGINT"``,
+    ``"SIGTERM"`` or ``""`` (unknown: an interrupt in this process); ``kept``: point name → what
+    its point file keeps (``"finished (merged)"``, ``"checkpoint at strain 3.2"``, ``"not
+    started"``)."""
+
+    def __init__(self, flowcurve: FlowCurve, signal: str, kept: dict):
+        super().__init__("interrupted")
+        self.flowcurve, self.signal, self.kept = flowcurve, signal, kept
+
+
+def _point_job(kw, out, phi, sigma, report, stop) -> dict:
+    """One flow-curve point in a worker of :func:`forcespace.workerpool.run_pool`."""
+    report("simulation", "started")
+    row = run_point(phi, sigma, path=point_file(out, phi, sigma), **kw)
+    report("simulation", str(row.get("outcome")))
+    return row
+
+
+def _kept(out, points, fc: FlowCurve) -> dict:
+    """Point name → what its file keeps after an interrupted sweep (:class:`FlowCurveInterrupted`)."""
+    merged = {(r["phi"], r["sigma"]) for r in fc.rows}
+    kept = {}
+    for p, s in points:
+        name = io.point_name(p, s)
+        if (p, s) in merged:
+            kept[name] = "finished (merged)"
+            continue
+        what = "not started"
+        path = point_file(out, p, s)
+        try:
+            if path.exists():
+                with io.open_results(path, "r") as f:
+                    state = store.read_checkpoint(io.point_group(f, p, s))
+                if state is not None:
+                    what = f"checkpoint at strain {float(state['strain']):.3g} kept in {path}"
+        except (OSError, KeyError, ValueError):
+            what = f"unreadable point file {path}"
+        kept[name] = what
+    return kept
+
+
+def _check_out(out: Path, pdir: Path) -> None:
+    """Refuse, before any work, an ``out`` (and its point directory) that cannot be written: one
+    line naming it (:class:`forcespace.io.ResultsWriteError`)."""
+    above = next((d for d in (out.parent, *out.parent.parents) if d.exists() or d.is_symlink()), Path("."))
+    if not above.is_dir():
+        raise io.missing_directory(out, out.parent)
+    if out.exists() and not out.is_file():
+        raise io.ResultsWriteError(f"{out}: cannot write: not a regular file")
+    if pdir.exists() and not pdir.is_dir():
+        raise io.ResultsWriteError(f"{pdir}: cannot write the point files: it is not a directory")
+    if not os.access(above, os.W_OK | os.X_OK):
+        raise io.ResultsWriteError(f"{out}: cannot write into {above}: Permission denied")
+
+
 def flowcurve(
     phi,
     stresses,
@@ -256,33 +325,61 @@ def flowcurve(
     (η_r and γ̇ against σ, the DST criterion marked) when ``figure``. ``workers``: local
     processes (default: one per point up to the CPU count; 1 runs in this process);
     ``scheduler``: a Dask address instead. ``fresh``: drop the point files first. ``engine``:
-    simulator keywords (``forcespace.simulate``). A point failing is reported through ``log``
-    and the others go on."""
+    simulator keywords (``forcespace.simulate``).
+
+    Every point's parameters are checked first, as the simulator will run them
+    (``simulate(..., check_only=True)``), and ``out`` must be writable: a
+    :class:`~forcespace.errors.ParameterError` (or ``ResultsWriteError``) names the parameter
+    before anything is created. ``log`` gets a line as each point starts and as it ends. A point
+    failing is reported through ``log``, the others go on, and it is listed in
+    :attr:`FlowCurve.failed`. Ctrl-C or SIGTERM (to the process group or to this process alone)
+    stops every worker, which writes its checkpoint; finished points are merged; raises
+    :class:`FlowCurveInterrupted` saying what each point file keeps (rerun to resume)."""
+    from .simulate import simulate
+
     log = log or (lambda m: None)
-    phis = sorted({float(p) for p in np.atleast_1d(phi)})
+    try:
+        phis = sorted({float(p) for p in np.atleast_1d(phi)})
+    except (TypeError, ValueError):
+        raise ParameterError(f"phi must be area fractions (numbers), got {phi!r}") from None
     sig = parse_stresses(stresses)
     points = [(p, s) for p in phis for s in sig]
+    try:
+        kw = dict(n=int(n), strain=float(strain), seed=int(seed), transient=transient, **engine)
+    except (TypeError, ValueError):
+        raise ParameterError(f"n, strain and seed must be numbers, got {n!r}, {strain!r}, {seed!r}") from None
+    for p, s in points:  # every check of the simulator, before anything is created
+        simulate(p, s, check_only=True, progress=False, **kw)
     out = Path(out)
     pdir = out.with_name(out.stem + ".points")
+    _check_out(out, pdir)
     if fresh:
         for p, s in points:
             point_file(out, p, s).unlink(missing_ok=True)
         if out.exists():
             out.unlink()
-    pdir.mkdir(parents=True, exist_ok=True)
-    kw = dict(n=int(n), strain=float(strain), seed=int(seed), transient=transient, **engine)
+    try:
+        pdir.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise io.ResultsWriteError(f"{pdir}: cannot create the point directory: {e.strerror or e}") from None
+    io.check_writable(out)
     fc = FlowCurve()
+
+    def started(p, s):
+        log(f"phi = {p:g}, sigma = {s:g}: started (N = {int(n)}, strain {float(strain):g})")
 
     def done(p, s, row):
         fc.rows = [r for r in fc.rows if (r["phi"], r["sigma"]) != (p, s)] + [row]
         _merge(out, point_file(out, p, s), fc)
-        e = row.get("viscosity_err", float("nan"))
-        log(
-            f"phi = {p:g}, sigma = {s:g}: {row.get('outcome')}, eta_r = {row.get('viscosity', float('nan')):.4g} ± {e:.2g}"
-        )
+        log(f"phi = {p:g}, sigma = {s:g}: {row.get('outcome')}, eta_r = {format_value(row, 'viscosity')}")
 
-    def failed(p, s, e):
-        log(f"phi = {p:g}, sigma = {s:g}: failed: {type(e).__name__}: {e}")
+    def failed(p, s, message):
+        fc.failed[io.point_name(p, s)] = message
+        log(f"phi = {p:g}, sigma = {s:g}: failed: {message}")
+
+    def interrupted(signal_name):
+        fc.analyse()
+        return FlowCurveInterrupted(fc, signal_name, _kept(out, points, fc))
 
     n_workers = workers if workers is not None else min(len(points), os.cpu_count() or 1)
     if scheduler:
@@ -294,40 +391,49 @@ def flowcurve(
                 client.submit(run_point, p, s, path=str(point_file(out, p, s).resolve()), pure=False, **kw): (p, s)
                 for p, s in points
             }
+            log(f"{len(futs)} point(s) submitted to {scheduler}")
             for fut in as_completed(futs):
                 p, s = futs[fut]
                 try:
                     done(p, s, fut.result())
                 except Exception as e:  # noqa: BLE001 (reported, the sweep goes on)
-                    failed(p, s, e)
+                    failed(p, s, f"{type(e).__name__}: {e}")
+        except KeyboardInterrupt:
+            raise interrupted("") from None
         finally:
             client.close()
     elif n_workers <= 1:
-        for p, s in points:
-            try:
-                done(p, s, run_point(p, s, path=point_file(out, p, s), **kw))
-            except (ParameterError, RuntimeError) as e:
-                failed(p, s, e)
+        try:
+            for p, s in points:
+                started(p, s)
+                try:
+                    row = run_point(p, s, path=point_file(out, p, s), **kw)
+                except (ParameterError, RuntimeError) as e:
+                    failed(p, s, f"{type(e).__name__}: {e}")
+                    continue
+                done(p, s, row)
+        except KeyboardInterrupt:
+            raise interrupted("") from None
     else:
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx) as pool:
-            futs = {pool.submit(run_point, p, s, path=point_file(out, p, s), **kw): (p, s) for p, s in points}
-            pending = set(futs)
-            try:
-                while pending:
-                    fin, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
-                    for fut in fin:
-                        p, s = futs[fut]
-                        try:
-                            done(p, s, fut.result())
-                        except KeyboardInterrupt:
-                            raise
-                        except Exception as e:  # noqa: BLE001
-                            failed(p, s, e)
-            except KeyboardInterrupt:
-                for fut in pending:
-                    fut.cancel()
-                raise
+        from .workerpool import run_pool
+
+        res = run_pool(
+            points,
+            n_workers,
+            functools.partial(_point_job, kw, str(out)),
+            on_start=lambda point, _stage: started(*point),
+            on_stage=lambda point, stage, status: None,
+            on_done=lambda point, row: done(*point, row),
+            log=log,
+        )
+        for name, why in {**res.errors, **res.died}.items():
+            fc.failed[name] = why
+            if name in res.died:
+                log(f"{name}: failed: {why}")
+        if res.fatal:
+            raise io.ResultsWriteError(res.fatal)
+        if res.signals:
+            raise interrupted(res.signals[0])
     fc.analyse()
     if figure and fc.rows:
         from .plots.protocols import plot_flowcurve
@@ -336,3 +442,14 @@ def flowcurve(
         plot_flowcurve(fc, path)
         log(f"figure: {path}")
     return fc
+
+
+def format_value(row: dict, key: str) -> str:
+    """``"<value> ± <error>"`` of ``row[key]`` and ``row[key + "_err"]``, or ``"<value> (no error
+    estimate: run too short)"`` where the error is not finite (too few rows after the transient
+    for block averaging)."""
+    v = float(row.get(key, float("nan")))
+    e = float(row.get(key + "_err", float("nan")))
+    if math.isfinite(e):
+        return f"{v:.4g} ± {e:.2g}"
+    return f"{v:.4g} (no error estimate: run too short)"
