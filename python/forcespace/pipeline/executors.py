@@ -112,9 +112,9 @@ class _Bars:
     def stage(self, stage, status):
         if self.enabled and stage in self.bars:
             b = self.bars[stage]
-            b.update(1)
             if status not in ("done", "skipped", "imported"):
-                b.set_postfix_str(status)
+                b.set_postfix_str(status, refresh=False)  # shown by the update: one line per update in a file
+            b.update(1)
 
     def point(self):
         if self.enabled:
