@@ -538,14 +538,23 @@ def _simulate(args) -> int:
                 "nominal stress naming the point and setting the k_n default)"
             )
         r = simulate(phi=args.phi, stress=args.stress, n=args.n, strain=args.strain, seed=args.seed, **common)
+    from .flowcurve import format_value
+
     s = r.summary
 
     def pm(k, unit=""):
-        return f"{s[k]:.4g} ± {s[k + '_err']:.2g}{unit}"
+        text = format_value(s, k)
+        return text.replace(" (no error", f"{unit} (no error") if " (no error" in text else text + unit
 
+    if r.meta.get("unchanged"):
+        print(
+            f"phi = {args.phi:g}, sigma = {args.stress:g} sigma0, N = {args.n}: nothing run, {args.out} left "
+            f"unchanged ({r.outcome} at {_clock_text(r)}, beyond the end asked for; see the warning above)"
+        )
+        return 0
     print(
-        f"phi = {args.phi:g}, sigma = {args.stress:g} sigma0, N = {args.n}: {r.outcome} at strain "
-        f"{s['final_strain']:.3f} ({s['steps']} steps, {r.steps_per_second:.0f} steps/s this call)"
+        f"phi = {args.phi:g}, sigma = {args.stress:g} sigma0, N = {args.n}: {r.outcome} at {_clock_text(r)} "
+        f"({s['steps']} steps, {r.steps_per_second:.0f} steps/s this call)"
     )
     if s.get("n_rows", 0) > 0 and args.protocol in ("stress", "rate"):
         print(
@@ -559,6 +568,18 @@ def _simulate(args) -> int:
         print(line)
     print(f"written to {args.out}")
     return 130 if r.outcome == "interrupted" else 0
+
+
+def _clock_text(r) -> str:
+    """Where run ``r`` stopped, on its protocol's clock: ``strain 3.000`` for a steady run,
+    ``protocol strain 4.000`` under a protocol (the strain along the imposed direction: the
+    cell's strain goes back after a reversal and oscillates), ``cycle 5.000`` for oscillatory
+    shear."""
+    s = r.summary
+    if "final_clock" not in s:
+        return f"strain {float(s.get('final_strain', float('nan'))):.3f}"
+    kind = (r.params.get("protocol") or {}).get("kind")
+    return f"{'cycle' if kind == 'oscillation' else 'protocol strain'} {float(s['final_clock']):.3f}"
 
 
 def _protocol_lines(r) -> list[str]:

@@ -56,6 +56,9 @@ __all__ = [
 #: Largest area fraction of the random packing generator (the engine's, ``forcespace.params``).
 PHI_MAX = _params.PHI_MAX
 
+#: How far a ``phi`` given with ``positions`` may be from their area fraction (absolute).
+PHI_MATCH_ATOL = 1e-6
+
 #: Engine keywords that cannot change the results (bitwise identical for any value): passed to
 #: the engine but not recorded in ``params``.
 NOT_RECORDED = ("threads",)
@@ -92,6 +95,9 @@ def engine_options(given: dict) -> dict:
 
 
 def _validated_positions(positions, radii, box, shear_offset=0.0, start_strain=None):
+    for name, value in (("positions", positions), ("radii", radii)):
+        if value is not None and np.iscomplexobj(value):
+            raise ParameterError(f"{name} must be real numbers (a), got complex values")
     pos = np.ascontiguousarray(np.asarray(positions, dtype=np.float64))
     if pos.ndim != 2 or pos.shape[1] != 2:
         raise ParameterError(f"positions must have shape (n, 2), got {pos.shape}")
@@ -282,7 +288,8 @@ def simulate(
 
     Configuration: a seeded random non-overlapping bidisperse packing of ``n`` particles (radii
     1 and 1.4, equal area per species) at area fraction ``phi`` (0 < φ ≤ 0.83), or any state:
-    the user's ``positions`` (n, 2), ``radii`` and ``box = (Lx, Ly)`` (φ computed), with the
+    the user's ``positions`` (n, 2, real), ``radii`` and ``box = (Lx, Ly)`` (φ computed; a ``phi``
+    given as well must agree within :data:`PHI_MATCH_ATOL`), with the
     Lees–Edwards ``shear_offset`` Δ (a; the +y image is shifted by Δ along x; the run starts at
     strain ``start_strain``, which must agree with Δ modulo Lx/Ly, default Δ/Ly) and overlapping
     pairs allowed (reduced gap > −1): they start as contacts whose
@@ -431,9 +438,17 @@ def simulate(
         pos, rad, lx, ly, strain0 = _validated_positions(positions, radii, box, shear_offset, start_strain)
         if pos.shape[0] < 2:
             raise ParameterError(f"n = {pos.shape[0]} is out of range: {table['n'].range_text}")
+        phi_given = phi
         phi = float(np.pi * np.sum(rad**2) / (lx * ly))
         if not 0 < phi < 1:
             raise ParameterError(f"phi = {phi} (from positions, radii, box) is out of range: 0 < phi < 1")
+        if phi_given is not None:
+            given = _check_number("phi", phi_given, lambda v: True, "an area fraction")
+            if abs(given - phi) > PHI_MATCH_ATOL:
+                raise ParameterError(
+                    f"phi = {given:g} disagrees with the positions, radii and box given (their area fraction "
+                    f"is {phi:.6g}): with positions phi is computed, give phi = None (or their value)"
+                )
         n = pos.shape[0]
         if strain <= strain0:
             raise ParameterError(f"strain = {strain:g} must be beyond the start of the run (strain {strain0:g})")
@@ -584,9 +599,14 @@ def simulate(
                 snapshots.append(snap)
                 snap_at.pop(0)
             if bar is not None:  # the clock shown never passes the end (tqdm would warn)
-                bar.update(max(0.0, min(sim.clock, end) - bar.n))
                 el = _time.perf_counter() - t0
-                bar.set_postfix(steps_per_s=f"{(sim.state()['step'] - step0) / max(el, 1e-9):.0f}")
+                # the postfix first, without a refresh: one display per update (a bar written to a
+                # file showed every update twice); at the end the bar's close shows it, once
+                bar.set_postfix(steps_per_s=f"{(sim.state()['step'] - step0) / max(el, 1e-9):.0f}", refresh=False)
+                if sim.clock >= end:
+                    bar.n = round(end, 6)
+                else:
+                    bar.update(max(0.0, min(sim.clock, end) - bar.n))
             if out in ("jammed", "stalled"):
                 outcome = out
                 break
@@ -811,6 +831,15 @@ def continue_from(snapshot: Snapshot, strain: float, *, stress=None, stretch=Non
     )
 
 
+def _this_process() -> dict:
+    """``{"pid", "host"}`` of this process (the ``running_process`` attribute of a checkpoint
+    written mid-run)."""
+    import os
+    import socket
+
+    return {"pid": os.getpid(), "host": socket.gethostname()}
+
+
 def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome, replace=False, protocol=None):
     """Write the simulation section through the store (atomic: forcespace.io.open_results);
     ``replace``: the point's ``simulation/`` group is replaced as a whole (a new run);
@@ -830,6 +859,8 @@ def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outc
                 outcome=outcome,
                 replace=replace,
             )
+            if outcome == "running":  # who runs it: forcespace info tells a killed run from a running one
+                io.write_attrs(point["simulation"], {"running_process": _this_process()})
             if protocol is not None and summary is not None:
                 store.write_protocol(point, protocol)
     except io.ResultsWriteError as e:

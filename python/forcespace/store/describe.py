@@ -169,6 +169,27 @@ def describe(f: h5py.File, max_items: int = 8) -> list[str]:
     return out
 
 
+def _running_phrase(process) -> str:
+    """A run whose last commit is a mid-run checkpoint (outcome ``running``): still running, or
+    killed (SIGKILL, a crash, a power cut: it never wrote its outcome). Told apart by the
+    process that wrote it (``running_process = {pid, host}``) where it ran on this host."""
+    import os
+    import socket
+
+    if not isinstance(process, dict) or "pid" not in process:
+        return "running or killed (no process recorded; if killed, rerun the command to resume)"
+    pid, host = int(process["pid"]), str(process.get("host", ""))
+    if host != socket.gethostname():
+        return f"running on {host} (PID {pid}) or killed there"
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return f"killed (its process {pid} is gone; rerun the command to resume)"
+    except PermissionError:
+        pass  # alive, another user's
+    return f"running (PID {pid})"
+
+
 def _simulation_line(g) -> str:
     """One phrase for a point's ``simulation/`` group: the simulator's run or an import."""
     if "simulation" not in g:
@@ -182,6 +203,8 @@ def _simulation_line(g) -> str:
         return f"{program} import ({n_snap} snapshots, {rows} rows)"
     summ = read_summary(g)
     outcome = summ.get("outcome") or io.read_attr(sim, "outcome", "?")
+    if outcome == "running":
+        outcome = _running_phrase(io.read_attr(sim, "running_process"))
     strain = summ.get("final_strain")
     if strain is None and "checkpoint" in sim:
         strain = io.read_attr(sim["checkpoint"], "strain")
