@@ -958,6 +958,9 @@ def _plot(args) -> int:
     out = Path(args.out) if args.out else Path(args.file).resolve().parent / "figures"
     paths = write_figures(args.file, out, figures=figs, log=lambda m: print(f"  {m}", file=sys.stderr))
     print(f"wrote {len(paths)} figure(s) to {out}")
+    if figs and not paths:
+        asked = ", ".join(f"--fig {x}" for x in args.fig)
+        raise CommandError(f"none of the figures asked for ({asked}) could be drawn from {args.file} (why: above)")
     return 0
 
 

@@ -43,6 +43,7 @@ __all__ = [
     "point_file",
     "FLOW_KEYS",
     "read_flowcurve",
+    "flowcurve_of",
     "format_value",
 ]
 
@@ -219,7 +220,12 @@ def read_flowcurve(path) -> FlowCurve:
     with io.open_results(path, "r") as f:
         if "flowcurve" not in f:
             raise ParameterError(f"{path}: no /flowcurve (run forcespace flowcurve)")
-        t = io.read_table(f["flowcurve"], "points")
+        return flowcurve_of(f)
+
+
+def flowcurve_of(f) -> FlowCurve:
+    """The flow curve of an open results file's ``/flowcurve`` group, analysed."""
+    t = io.read_table(f["flowcurve"], "points")
     rows = []
     for i in range(len(t["phi"])):
         r = {k: float(v[i]) for k, v in t.items()}

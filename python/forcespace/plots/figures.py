@@ -36,7 +36,7 @@ from .. import io as fio
 from .. import store
 from . import save_png
 
-__all__ = ["write_figures", "write_simulation_figures", "SCALAR_FIGURES", "FIGURE_NAMES"]
+__all__ = ["write_figures", "write_simulation_figures", "figure_directory", "SCALAR_FIGURES", "FIGURE_NAMES"]
 
 #: Output file stem of each figure.
 FIGURE_NAMES = {
@@ -213,6 +213,46 @@ def _montecarlo_figure(number: int, f):
 MAX_SNAPSHOT_FIGURES = 12
 
 
+def figure_directory(out_dir) -> Path:
+    """``out_dir`` created if needed and checked writable (a file is created and removed in it);
+    one line naming it otherwise (:class:`forcespace.io.ResultsWriteError`), before any figure is
+    drawn."""
+    import os
+    import tempfile
+
+    out = Path(out_dir)
+    above = next((d for d in (out, *out.parents) if d.exists() or d.is_symlink()), None)
+    if above is not None and not above.is_dir():
+        raise fio.ResultsWriteError(f"{out}: cannot write the figures there: {above} is a file, not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".forcespace-", suffix=".png", dir=out)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as e:
+        raise fio.ResultsWriteError(f"{out}: cannot write the figures there: {e.strerror or e}") from None
+    return out
+
+
+def _protocol_figure(point, timeseries: dict, stem: Path, dpi: int):
+    """The figure of a shear protocol's own results (``simulation/protocol/``), or None:
+    ``<stem>_lissajous.png`` (oscillation: the Lissajous curves with G′, G″), ``<stem>_reversal.png``
+    (η_r and Z against the strain since each reversal), ``<stem>_ramp.png`` (the ramp's
+    hysteresis)."""
+    from . import protocols as pp
+
+    res = store.read_protocol(point)
+    desc = res.get("description") or {}
+    kind = desc.get("kind")
+    if kind == "oscillation" and isinstance(res.get("lissajous"), dict) and "G_prime" in res:
+        return pp.plot_oscillation(timeseries, res, Path(f"{stem}_lissajous.png"), dpi=dpi)
+    if kind == "reversal" and desc.get("at") and "protocol_strain" in timeseries:
+        return pp.plot_reversal(timeseries, desc["at"], Path(f"{stem}_reversal.png"), dpi=dpi)
+    if kind == "ramp" and isinstance(res.get("steps"), dict):
+        return pp.plot_ramp(res["steps"], Path(f"{stem}_ramp.png"), dpi=dpi)
+    return None
+
+
 def write_simulation_figures(results_file, out_dir, *, dpi: int = 120, log: Callable[[str], None] | None = None):
     """Per point with a ``simulation/`` group: its time series
     (``sim_<point>_timeseries.png``, :func:`forcespace.plots.simulation.plot_timeseries`) and
@@ -224,8 +264,7 @@ def write_simulation_figures(results_file, out_dir, *, dpi: int = 120, log: Call
     from . import simulation as ps
 
     log = log or (lambda s: None)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = figure_directory(out_dir)
     written = []
     with fio.open_results(results_file, "r") as f:
         for phi, sig in fio.list_points(f):
@@ -240,6 +279,10 @@ def write_simulation_figures(results_file, out_dir, *, dpi: int = 120, log: Call
             if fig is not None:
                 written.append(save_png(fig, out / f"sim_{name}_timeseries.png", dpi))
                 log(f"time series of {name}: {written[-1]}")
+            path = _protocol_figure(g, store.read_timeseries(g), out / f"sim_{name}", dpi)
+            if path is not None:
+                written.append(path)
+                log(f"protocol of {name}: {path}")
             sim = g["simulation"]
             names = store.list_snapshots(sim["snapshots"]) if "snapshots" in sim else []
             if len(names) > MAX_SNAPSHOT_FIGURES:
@@ -287,8 +330,7 @@ def _write_paper_figures(
     from . import rheology as pr
 
     log = log or (lambda s: None)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = figure_directory(out_dir)
     wanted = list(FIGURE_NAMES) if figures is None else list(figures)
     for w in wanted:
         if w not in FIGURE_NAMES:
@@ -335,8 +377,16 @@ def _write_paper_figures(
                     fig = pr.plot_flow_curves(
                         flow["phi"], flow["sigma"], flow["eta"], flow["eta_err"], wyart_cates=r["wyart_cates"]
                     )
+                elif "flowcurve" in f:  # a forcespace flowcurve file: its figure, with the DST criterion
+                    from ..flowcurve import flowcurve_of
+                    from .protocols import plot_flowcurve
+
+                    path = plot_flowcurve(flowcurve_of(f), out / f"{FIGURE_NAMES[n]}.png")
+                    written.append(path)
+                    log(f"Fig. {n}: {path} (forcespace flowcurve's table)")
+                    continue
                 else:
-                    why = "no /rheology/flow"
+                    why = "no /rheology/flow nor /flowcurve"
             elif n in SCALAR_FIGURES:
                 fig, why = _scalar_figure(f, n)
             elif n in (7, 11):

@@ -76,7 +76,7 @@ def plot_flowcurve(fc, path):
     return save_png(fig, path)
 
 
-def plot_reversal(timeseries: dict, at, path, *, window=(-1.0, 3.0)):
+def plot_reversal(timeseries: dict, at, path, *, window=(-1.0, 3.0), dpi: int = 150):
     """η_r (total and contact part) and the contact number Z against the strain since each
     reversal Γ − Γ_r (one curve per reversal), from a run's time series."""
     plt = _plt()
@@ -98,10 +98,10 @@ def plot_reversal(timeseries: dict, at, path, *, window=(-1.0, 3.0)):
     a2.set_ylabel("Z")
     a2.set_xlabel("strain since reversal Γ − Γ_r")
     a1.legend(fontsize=8)
-    return save_png(fig, path)
+    return save_png(fig, path, dpi)
 
 
-def plot_oscillation(timeseries: dict, moduli: dict, path, *, title=""):
+def plot_oscillation(timeseries: dict, moduli: dict, path, *, title="", dpi: int = 150):
     """Elastic (σ against γ) and viscous (σ against γ̇) Lissajous curves of the last analysed
     cycle, with G′, G″ and I3/I1 from :func:`forcespace.protocols.oscillation_moduli`."""
     plt = _plt()
@@ -121,10 +121,10 @@ def plot_oscillation(timeseries: dict, moduli: dict, path, *, title=""):
         f"{moduli['G_double_prime_err']:.2g} σ0, I3/I1 = {moduli['I3_I1']:.2g}",
         fontsize=9,
     )
-    return save_png(fig, path)
+    return save_png(fig, path, dpi)
 
 
-def plot_ramp(steps: dict, path, *, title=""):
+def plot_ramp(steps: dict, path, *, title="", dpi: int = 150):
     """η_r and γ̇ of each ramp step against its σ, up (filled) and down (open): the hysteresis
     loop of the flow curve."""
     plt = _plt()
@@ -158,4 +158,4 @@ def plot_ramp(steps: dict, path, *, title=""):
     a2.set_ylabel("γ̇ (F0/6πη0a²)")
     a1.legend()
     fig.suptitle(title, fontsize=9)
-    return save_png(fig, path)
+    return save_png(fig, path, dpi)

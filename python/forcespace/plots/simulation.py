@@ -1,7 +1,8 @@
 """One simulation's figures: its time series and its snapshots (``forcespace plot FILE`` of a
 results file written by ``forcespace simulate`` or ``forcespace import-lfdem``).
 
-* :func:`plot_timeseries` — the steady-state observables against strain, one panel each where
+* :func:`plot_timeseries` — the steady-state observables against the run's clock (strain, or
+  under a shear protocol the protocol strain or cycles), one panel each where
   the column exists: η_r = σ/γ̇ [η0], γ̇ [F0/(6πη0a²)], μ = σ_xy/P [1] (or the pressure P
   [σ0]), the contact number Z [1]; the transient (excluded from the summary) shaded.
 * :func:`plot_snapshot` — the particles (disks of their radii in the Lees–Edwards box, units of
@@ -17,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["plot_timeseries", "plot_snapshot", "TIMESERIES_PANELS"]
+__all__ = ["plot_timeseries", "plot_snapshot", "TIMESERIES_PANELS", "CLOCKS"]
 
 #: Panels of :func:`plot_timeseries`: (column candidates, y label, log scale).
 TIMESERIES_PANELS = (
@@ -29,14 +30,23 @@ TIMESERIES_PANELS = (
 )
 
 
+#: The clock a time series is drawn against: (column, axis label), the first present. Under a
+#: shear protocol the cell's strain γ goes back and forth (a reversal, an oscillation) and the
+#: curves would fold; the protocol's clock keeps growing, and ``transient`` counts it.
+CLOCKS = (("cycle", "cycles ω(t − t0)/2π"), ("protocol_strain", "protocol strain Γ"), ("strain", "strain γ"))
+
+
 def plot_timeseries(timeseries: dict, *, transient: float | None = None, title: str = ""):
-    """A Figure of the time series (module docstring); None when it has no ``strain`` column
-    or none of the panels' columns."""
+    """A Figure of the time series (module docstring) against its clock (:data:`CLOCKS`: cycles
+    of an oscillation, the protocol strain Γ under another protocol, else the strain γ), with
+    the ``transient`` (on that clock) shaded; None when it has no clock column or none of the
+    panels' columns."""
     import matplotlib.pyplot as plt
 
-    if "strain" not in timeseries:
+    clock = next(((c, lab) for c, lab in CLOCKS if c in timeseries), None)
+    if clock is None:
         return None
-    x = np.asarray(timeseries["strain"], dtype=float)
+    x = np.asarray(timeseries[clock[0]], dtype=float)
     panels = []
     for names, label, log in TIMESERIES_PANELS:
         col = next((timeseries[n] for n in names if n in timeseries), None)
@@ -53,7 +63,7 @@ def plot_timeseries(timeseries: dict, *, transient: float | None = None, title: 
         ax.set_ylabel(label, fontsize=8)
         if transient is not None and transient > x.min():
             ax.axvspan(x.min(), min(transient, x.max()), color="0.9", zorder=0)
-    axes[-1, 0].set_xlabel("strain γ")
+    axes[-1, 0].set_xlabel(clock[1])
     axes[0, 0].set_title(title + (" (shaded: transient)" if transient is not None else ""), fontsize=9)
     fig.tight_layout()
     return fig
