@@ -359,6 +359,26 @@ def flowcurve(
     out = Path(out)
     pdir = out.with_name(out.stem + ".points")
     _check_out(out, pdir)
+    fc = FlowCurve()
+    try:
+        _sweep(fc, points, out, pdir, kw, n_workers=workers, scheduler=scheduler, fresh=fresh, log=log)
+    except FlowCurveInterrupted:
+        raise
+    except KeyboardInterrupt:  # before or between the points, outside the pool
+        fc.analyse()
+        raise FlowCurveInterrupted(fc, "", _kept(out, points, fc)) from None
+    fc.analyse()
+    if figure and fc.rows:
+        from .plots.protocols import plot_flowcurve
+
+        path = out.with_suffix(".png")
+        plot_flowcurve(fc, path)
+        log(f"figure: {path}")
+    return fc
+
+
+def _sweep(fc: FlowCurve, points, out: Path, pdir: Path, kw: dict, *, n_workers, scheduler, fresh, log) -> None:
+    """The points of :func:`flowcurve` (checked already) into ``fc`` and ``out``."""
     if fresh:
         for p, s in points:
             point_file(out, p, s).unlink(missing_ok=True)
@@ -369,7 +389,7 @@ def flowcurve(
     except OSError as e:
         raise io.ResultsWriteError(f"{pdir}: cannot create the point directory: {e.strerror or e}") from None
     io.check_writable(out)
-    fc = FlowCurve()
+    n, strain = kw["n"], kw["strain"]
 
     def started(p, s):
         log(f"phi = {p:g}, sigma = {s:g}: started (N = {int(n)}, strain {float(strain):g})")
@@ -387,7 +407,7 @@ def flowcurve(
         fc.analyse()
         return FlowCurveInterrupted(fc, signal_name, _kept(out, points, fc))
 
-    n_workers = workers if workers is not None else min(len(points), os.cpu_count() or 1)
+    n_workers = n_workers if n_workers is not None else min(len(points), os.cpu_count() or 1)
     if scheduler:
         from distributed import as_completed
 
@@ -440,14 +460,6 @@ def flowcurve(
             raise io.ResultsWriteError(res.fatal)
         if res.signals:
             raise interrupted(res.signals[0])
-    fc.analyse()
-    if figure and fc.rows:
-        from .plots.protocols import plot_flowcurve
-
-        path = out.with_suffix(".png")
-        plot_flowcurve(fc, path)
-        log(f"figure: {path}")
-    return fc
 
 
 def format_value(row: dict, key: str) -> str:
