@@ -253,9 +253,9 @@ def test_ctrl_c_while_the_workers_start_is_quiet(tmp_path):
     p, out = _flowcurve_proc(tmp_path)
     try:
         deadline = time.time() + 60
-        while not out.with_name("fc.points").exists():  # validated; the workers are being spawned
+        while not _children(p.pid):  # validated; the workers are being spawned (still importing)
             assert time.time() < deadline and p.poll() is None
-            time.sleep(0.01)
+            time.sleep(0.005)
         os.killpg(p.pid, signal.SIGINT)
         _, err = p.communicate(timeout=60)
     finally:
