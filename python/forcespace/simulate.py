@@ -488,12 +488,14 @@ def simulate(
     timeseries: dict = {}
     state = None
     snapshots: list = []
+    stored_strain = None  # the strain the stored run was asked for
     if resume:
         if results is None:
             raise ParameterError("resume=True needs results (the path of the results file holding the checkpoint)")
         timeseries, state, snapshots = _read_checkpoint(results, phi, stress)
         if state is not None:
             stored = state.pop("params", None)
+            stored_strain = (stored or {}).get("strain")
             _check_resume_params(stored, params, results)
             stored_protocol = _resume_protocol(stored, proto, results)
     replace = state is None  # a new run replaces whatever the point held (one run per group)
@@ -556,7 +558,11 @@ def simulate(
                 f"contact_forces must be (velocities (n, 3), shear_rate, pairs (m, 2), tangential (m, 2)): {e}"
             ) from None
     clock0 = sim.clock  # = the strain of a steady run
-    if not replace and clock0 > end + 1e-9 * max(1.0, abs(end)):
+    # Asked for less than the stored run was (its last step always passes its own end a little:
+    # a rerun with the same strain goes on as before, recomputing the summary).
+    stored_end = proto.end(float(stored_strain)) if stored_strain is not None else end
+    tol = 1e-9 * max(1.0, abs(end))
+    if not replace and clock0 > end + tol and end < stored_end - tol:
         return _beyond_the_end(results, phi, stress, clock0, end, proto)
     snap_at = [
         s
