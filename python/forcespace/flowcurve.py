@@ -10,6 +10,14 @@ rewritten. Rerunning the same call resumes: finished (or jammed, stalled) points
 parameters are kept, the others continue from their checkpoints. :func:`run_point` is also the
 pipeline's simulation stage (``forcespace.pipeline.stages.run_simulation``).
 
+Before anything is created every point is checked as the simulator will run it
+(``simulate(check_only=True)``) and ``out`` must be writable. Local workers are the pipeline's
+pool (:func:`forcespace.workerpool.run_pool`): a line as each point starts and ends; Ctrl-C or
+SIGTERM — to the process group or to the main process alone — stops every worker at its next
+chunk of steps (each writes its checkpoint), finished points are merged, and
+:class:`FlowCurveInterrupted` says what each point file keeps; failed points are listed in
+:attr:`FlowCurve.failed` (the command's exit code 1).
+
 Per point: the steady η_r = σ/⟨γ̇⟩_time, γ̇, μ, P, N1, Z and their block-averaging errors after
 the transient (:func:`forcespace.trajectory.steady_state_summary`). Per φ: the local slope
 d ln γ̇/d ln σ = 1 − d ln η/d ln σ between neighbouring stresses and the DST stresses where it
