@@ -45,8 +45,11 @@ def test_simulate_bad_input_names_the_parameter(tmp_path, capsys):
     assert "phi" in capsys.readouterr().err
     assert cli.main(["simulate", "--phi", "0.7", "--stress", "-1", "--n", "40", "--out", path, "--quiet"]) == 1
     assert "stress" in capsys.readouterr().err
-    with pytest.raises(SystemExit) as e:  # argparse exits by itself: a usage error
-        cli.main(["simulate", "--phi", "0.7", "--stress", "1", "--n", "0", "--out", path])
+    # --n out of range is one line naming it, like --n 1 (issue 23.10: --n 0 printed the usage block)
+    assert cli.main(["simulate", "--phi", "0.7", "--stress", "1", "--n", "0", "--out", path]) == 1
+    assert "n = 0 is out of range" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as e:  # argparse exits by itself: a usage error (not a number)
+        cli.main(["simulate", "--phi", "0.7", "--stress", "1", "--n", "many", "--out", path])
     assert e.value.code == 2
 
 

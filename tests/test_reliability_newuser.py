@@ -94,10 +94,11 @@ def test_a_reversal_beyond_the_end_of_the_run_is_refused(tmp_path, capsys):
     out = tmp_path / "r.h5"
     argv = SIM + ["--strain", "0.3", "--protocol", "reversal", "--reverse-at", "0.1,0.5", "--shear-rate", "0.05"]
     assert cli.main(argv + ["--out", str(out)]) == 1
-    _one_line_error(capsys.readouterr().err, "0.5 is not before the end of the run (strain = 0.3")
+    _one_line_error(capsys.readouterr().err, "--reverse-at: 0.5 is not before the end of the run (--strain 0.3")
     assert not out.exists()
-    with pytest.raises(ParameterError, match="would never happen"):
-        fs.simulate(phi=0.6, n=30, strain=0.3, protocol=Reversal(at=(0.3,), shear_rate=0.05), progress=False)
+    # simulate() may run in segments (resumed to a larger strain later): a warning there
+    with pytest.warns(UserWarning, match="happen only if the run is resumed to a larger strain"):
+        fs.simulate(phi=0.6, n=30, strain=0.3, protocol=Reversal(at=(0.3,), shear_rate=0.05), check_only=True)
 
 
 # ------------------------------------------------------------------------------------ item 5
@@ -280,7 +281,7 @@ def test_the_reference_study_matches_points_numerically():
     phi, sigma = ref.points[0]
     assert ref.summary(np.float32(phi), np.float32(sigma)) == ref.summary(phi, sigma)
     assert ref.summary(phi * (1 + 1e-9), sigma) == ref.summary(phi, sigma)
-    with pytest.raises(ParameterError, match=r"no point phi = 0\.7612, sigma = 10 sigma0 in the reference study"):
+    with pytest.raises(ParameterError, match=r"phi = 0\.7612, sigma = 10 sigma0 is not a point of the reference study"):
         ref.summary(0.7612, 10.0)
 
 

@@ -497,6 +497,12 @@ def _simulate(args) -> int:
         hold=args.hold,
         up_only=args.up_only,
     )
+    if args.protocol == "reversal" and args.from_file is None and protocol.at[-1] >= args.strain:
+        raise CommandError(
+            f"--reverse-at: {protocol.at[-1]:g} is not before the end of the run (--strain {args.strain:g}, the "
+            "protocol strain the run stops at): that reversal would never happen; give a larger --strain or "
+            "reversals before it"
+        )
     if args.stress is None and args.protocol == "ramp":
         args.stress = max(protocol.stresses)  # the point is named by the ramp's largest stress
     if args.stress is None and args.protocol == "oscillation" and protocol.wave == "stress":

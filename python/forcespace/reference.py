@@ -79,8 +79,8 @@ class ReferenceStudy:
                 return io.point_group(f, q, t)
         have = ", ".join(f"({q:g}, {t:g})" for q, t in points)
         raise ParameterError(
-            f"no point phi = {p:g}, sigma = {s:g} sigma0 in the reference study {self.path.name} "
-            f"(matched within a relative {tol:g}); its points (phi, sigma/sigma0): {have}"
+            f"phi = {p:g}, sigma = {s:g} sigma0 is not a point of the reference study {self.path.name} "
+            f"(no point within a relative {tol:g}); its points (phi, sigma/sigma0): {have}"
         )
 
     def summary(self, phi: float, sigma: float) -> dict:

@@ -385,10 +385,13 @@ def simulate(
                 "the steady state is the strain after it"
             )
     if isinstance(proto, _protocols.Reversal) and proto.at[-1] >= proto.end(strain):
-        raise ParameterError(
-            f"reversal strains: {proto.at[-1]:g} is not before the end of the run (strain = {strain:g}, "
-            "the protocol strain the run stops at): that reversal would never happen; give a larger strain "
-            "or reversals before it"
+        import warnings
+
+        late = ", ".join(f"{x:g}" for x in proto.at if x >= proto.end(strain))
+        warnings.warn(
+            f"reversal strains {late} are not before the end of this run (strain = {strain:g}): they happen "
+            "only if the run is resumed to a larger strain",
+            stacklevel=2,
         )
     if isinstance(chunk_steps, bool) or not isinstance(chunk_steps, (int, np.integer)) or chunk_steps < 1:
         raise ParameterError(f"chunk_steps must be an integer >= 1 (steps between checks), got {chunk_steps!r}")
