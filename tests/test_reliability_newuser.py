@@ -256,6 +256,19 @@ def test_flowcurve_says_what_starts_and_a_sigint_to_the_main_process_alone_stops
                 assert store.read_checkpoint(io.point_group(f, 0.6, s))["strain"] > 0
 
 
+def test_flowcurve_on_workers_prints_the_progress_of_the_running_points(tmp_path, monkeypatch):
+    """23.8: nothing was printed while the points ran."""
+    monkeypatch.setattr(fcm, "PROGRESS_EVERY_S", 0.3)
+    lines = []
+    kw = dict(n=40, strain=3.0, seed=1, workers=2, figure=False, log=lines.append)
+    fc = fcm.flowcurve(0.6, "1,2", out=tmp_path / "fc.h5", **kw)
+    assert len(fc.rows) == 2
+    progress = [x for x in lines if x.startswith("running: ")]
+    assert progress and all("phi=0.6000_sigma=" in x for x in progress), lines
+    assert any(" of 3 (checkpoint)" in x for x in progress), progress
+    assert lines.index(progress[0]) < max(i for i, x in enumerate(lines) if "finished" in x)
+
+
 def test_ctrl_c_while_the_workers_start_is_quiet(tmp_path):
     """23.8: a Ctrl-C (SIGINT to the process group) while the workers started printed two tracebacks."""
     p, out = _flowcurve_proc(tmp_path)

@@ -32,6 +32,7 @@ from __future__ import annotations
 import functools
 import math
 import os
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -280,6 +281,31 @@ def _point_job(kw, out, phi, sigma, report, stop) -> dict:
     return row
 
 
+#: Seconds between two progress lines of a sweep on local workers (the running points' last
+#: checkpoints).
+PROGRESS_EVERY_S = 30.0
+
+
+def _progress(out, points, strain: float) -> dict:
+    """Point name → ``"at strain X of <strain> (checkpoint)"`` of each running point (its point
+    file's last checkpoint; ``"starting"`` before the first)."""
+    what = {}
+    for p, s in points:
+        text = "starting"
+        path = point_file(out, p, s)
+        try:
+            if path.exists():
+                with io.open_results(path, "r") as f:
+                    g = io.point_group(f, p, s)
+                    if store.has_checkpoint(g):
+                        at = io.read_attr(g["simulation"]["checkpoint"], "strain")
+                        text = f"at strain {float(at):.3g} of {strain:g} (checkpoint)"
+        except (OSError, KeyError, ValueError):
+            pass
+        what[io.point_name(p, s)] = text
+    return what
+
+
 def _kept(out, points, fc: FlowCurve) -> dict:
     """Point name → what its file keeps after an interrupted sweep (:class:`FlowCurveInterrupted`)."""
     merged = {(r["phi"], r["sigma"]) for r in fc.rows}
@@ -451,6 +477,14 @@ def _sweep(fc: FlowCurve, points, out: Path, pdir: Path, kw: dict, *, n_workers,
     else:
         from .workerpool import run_pool
 
+        last = [time.monotonic()]
+
+        def tick(running):
+            if running and time.monotonic() - last[0] >= PROGRESS_EVERY_S:
+                last[0] = time.monotonic()
+                now = _progress(out, running, kw["strain"])
+                log("running: " + "; ".join(f"{name} {what}" for name, what in now.items()))
+
         res = run_pool(
             points,
             n_workers,
@@ -458,6 +492,7 @@ def _sweep(fc: FlowCurve, points, out: Path, pdir: Path, kw: dict, *, n_workers,
             on_start=lambda point, _stage: started(*point),
             on_stage=lambda point, stage, status: None,
             on_done=lambda point, row: done(*point, row),
+            on_tick=tick,
             log=log,
         )
         for name, why in {**res.errors, **res.died}.items():

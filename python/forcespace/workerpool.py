@@ -166,6 +166,7 @@ def run_pool(
     on_stage: Callable[[tuple, str, str], None],
     on_done: Callable[[tuple, dict], None],
     on_death: Callable[[tuple, str | None, str], None] | None = None,
+    on_tick: Callable[[list], None] | None = None,
     log: Callable[[str], None],
     grace_s: float = 30.0,
 ) -> PoolOutcome:
@@ -177,7 +178,8 @@ def run_pool(
     ``on_start(point, stage)`` for every ``"started"``, ``on_stage(point, stage, status)`` for
     every other stage message, ``on_done(point, status)`` when a point is done,
     ``on_death(point, stage, reason)`` when its worker died during a stage (the pipeline marks
-    it failed). ``setup()``: called first in each worker (picklable), what it returns is kept
+    it failed), ``on_tick(points)`` about every 0.2 s with the points being worked on (progress
+    lines). ``setup()``: called first in each worker (picklable), what it returns is kept
     for the worker's life (the pipeline's workers' lock)."""
     ctx = multiprocessing.get_context("spawn")
     out = PoolOutcome()
@@ -308,6 +310,8 @@ def run_pool(
                 if stop_at is None and queue and not out.fatal:
                     continue  # all died: start new ones
                 break
+            if on_tick is not None and stop_at is None:
+                on_tick([w.point for w in alive if w.point is not None])
             ready = multiprocessing.connection.wait(
                 [w.conn for w in alive] + [w.proc.sentinel for w in alive], timeout=0.2
             )
