@@ -159,7 +159,8 @@ def test_protocol_is_stored_and_resume_keeps_it_or_refuses(tmp_path):
     path = tmp_path / "rev.h5"
     proto = Reversal(at=(0.3,), shear_rate=0.05, dense_window=0.05)
     kw = dict(phi=0.7, stress=1.0, n=30, seed=2, progress=False, results=str(path), checkpoint_every=0.1)
-    a = fs.simulate(strain=0.2, protocol=proto, **kw)
+    with pytest.warns(UserWarning, match="resumed to a larger strain"):  # the reversal is in the next segment
+        a = fs.simulate(strain=0.2, protocol=proto, **kw)
     assert a.params["protocol"] == proto.describe()
     b = fs.simulate(strain=0.45, protocol=proto, resume=True, **kw)
     g = b.timeseries["protocol_strain"]
@@ -180,7 +181,7 @@ def test_protocol_is_stored_and_resume_keeps_it_or_refuses(tmp_path):
         fs.simulate(strain=0.6, resume=True, **kw)  # the default (stress control) is another protocol
     plain = tmp_path / "plain.h5"
     fs.simulate(phi=0.7, stress=1.0, n=30, seed=2, progress=False, results=str(plain), strain=0.1)
-    with pytest.raises(ParameterError, match="protocol"):
+    with pytest.raises(ParameterError, match="protocol"), pytest.warns(UserWarning, match="larger strain"):
         fs.simulate(
             phi=0.7,
             stress=1.0,
