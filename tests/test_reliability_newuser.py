@@ -212,9 +212,13 @@ def _children(pid: int) -> list[int]:
         return []
 
 
-def test_flowcurve_says_what_starts_and_a_sigint_to_the_main_process_alone_stops_everything(tmp_path):
+@pytest.mark.parametrize(
+    "sig, rc, how", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated (SIGTERM)")]
+)
+def test_flowcurve_says_what_starts_and_a_sigint_to_the_main_process_alone_stops_everything(tmp_path, sig, rc, how):
     """23.8: nothing was printed until the first point ended; a SIGINT to the main process alone
-    let the workers run on and merged nothing; the interrupt said only 'forcespace: interrupted'."""
+    let the workers run on and merged nothing; the interrupt said only 'forcespace: interrupted'.
+    SIGTERM: the same, exit code 143."""
     import psutil
 
     p, out = _flowcurve_proc(tmp_path)
@@ -235,15 +239,15 @@ def test_flowcurve_says_what_starts_and_a_sigint_to_the_main_process_alone_stops
         while not any(fcm.point_file(out, 0.6, s).exists() for s in (1.0, 2.0)):  # a checkpoint is written
             assert time.time() < deadline, err
             time.sleep(0.1)
-        p.send_signal(signal.SIGINT)  # the main process alone, not its group
+        p.send_signal(sig)  # the main process alone, not its group
         os.set_blocking(p.stderr.fileno(), True)
         rest, errtail = p.communicate(timeout=60)
     finally:
         if p.poll() is None:
             os.killpg(p.pid, signal.SIGKILL)
     err += errtail
-    assert p.returncode == 130, err
-    assert "Traceback" not in err
+    assert p.returncode == rc, err
+    assert "Traceback" not in err and f"forcespace flowcurve: {how}; kept:" in err
     assert "kept:" in err and "checkpoint at strain" in err and "phi=0.6000_sigma=3: not started" in err
     assert "resume with: forcespace flowcurve --n 40 --seed 1 --phi 0.6 --stress 1,2,3" in err
     time.sleep(1.0)
