@@ -10,11 +10,12 @@ small function::
         return 0
 
 Exit codes: 0 success (also when the reader of the output goes away: ``forcespace info FILE |
-head -1``), 1 the work failed (bad or refused file, invalid data, a full disk, a
+head -1``), 1 the work failed (bad or refused file, invalid data or parameters, a full disk, a
 :class:`~forcespace.errors.ForcespaceError`: the message says why; for ``pipeline``, any point
 whose stage failed; for ``flowcurve``, any point that failed; for ``plot --fig``, none of the
-figures asked for could be drawn), 2 bad usage (argparse: an option that is not a number), 130 interrupted by Ctrl-C, 143 stopped by SIGTERM
-(handled like Ctrl-C: the run stops cleanly and keeps what it computed). Set
+figures asked for could be drawn), 2 bad usage (argparse: an unknown option, a value that is
+not a number), 130 interrupted by Ctrl-C, 143 stopped by SIGTERM (handled like Ctrl-C: the run
+stops cleanly and keeps what it computed). Set
 ``FORCESPACE_TRACEBACK=1`` to get the full traceback of a failure instead of the one-line
 message.
 
@@ -23,8 +24,8 @@ errors); the ``simulate`` options, their defaults and help texts come from the e
 parameter table (:mod:`forcespace.params`).
 
 Length: about 990 lines (formatted), one handler per command (``info``, ``import-lfdem``,
-``simulate``, ``flowcurve``, ``pipeline``, ``plot``, ``migrate``) beside the registry and the process-wide
-handling of SIGTERM, closed pipes and warnings: the handlers are the command line's only code,
+``simulate``, ``flowcurve``, ``pipeline``, ``plot``, ``migrate``) beside the registry and the
+process-wide handling of SIGTERM, closed pipes and warnings: the handlers are the command line's only code,
 kept together so that exit codes and messages stay uniform.
 """
 
