@@ -111,7 +111,7 @@ def _worker_main(conn, job, setup) -> None:
             except io.ResultsWriteError as e:
                 _send(conn, ("fatal", (phi, sigma), str(e)))
                 return
-            except Exception as e:  # run_point itself failed (not a stage): the sweep goes on
+            except Exception as e:  # the job itself failed (not a stage): the sweep goes on
                 _send(conn, ("error", (phi, sigma), f"{type(e).__name__}: {e}"))
                 continue
             _send(conn, ("done", (phi, sigma), status))
