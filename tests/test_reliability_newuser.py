@@ -203,13 +203,22 @@ def _flowcurve_proc(tmp_path, *extra):
     return p, out
 
 
-def _children(pid: int) -> list[int]:
+def _children(pid: int, workers_only: bool = False) -> list[int]:
+    """The child processes of ``pid``; ``workers_only``: its spawned multiprocessing workers (not,
+    e.g., the ``uname -p`` that ``platform.processor()`` runs while h5py is imported)."""
     import psutil
 
+    out = []
     try:
-        return [c.pid for c in psutil.Process(pid).children(recursive=True)]
+        for c in psutil.Process(pid).children(recursive=True):
+            try:
+                if not workers_only or "spawn_main" in " ".join(c.cmdline()):
+                    out.append(c.pid)
+            except psutil.Error:
+                continue
     except psutil.NoSuchProcess:
-        return []
+        pass
+    return out
 
 
 @pytest.mark.parametrize(
@@ -278,7 +287,7 @@ def test_ctrl_c_while_the_workers_start_is_quiet(tmp_path):
     p, out = _flowcurve_proc(tmp_path)
     try:
         deadline = time.time() + 60
-        while not _children(p.pid):  # validated; the workers are being spawned (still importing)
+        while not _children(p.pid, workers_only=True):  # validated; the workers are being spawned (importing)
             assert time.time() < deadline and p.poll() is None
             time.sleep(0.005)
         os.killpg(p.pid, signal.SIGINT)
