@@ -351,6 +351,14 @@ def test_a_short_run_says_it_has_no_error_estimate(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "nan" not in out and "(no error estimate: run too short)" in out
     assert fcm.format_value({"x": 1.5, "x_err": 0.25}, "x") == "1.5 ± 0.25"
+    # a protocol's results too: an oscillation of one analysed cycle, of none
+    argv = SIM + ["--protocol", "oscillation", "--amplitude", "0.05", "--omega", "1"]
+    assert cli.main(argv + ["--cycles", "3", "--out", str(tmp_path / "o3.h5")]) == 0
+    out = capsys.readouterr().out
+    assert "nan" not in out and "G' = 0." in out and "(no error estimate: one cycle)" in out
+    assert cli.main(argv + ["--cycles", "2", "--out", str(tmp_path / "o2.h5")]) == 0
+    out = capsys.readouterr().out
+    assert "nan" not in out and "0 cycles analysed (none whole after the transient cycles)" in out
 
 
 def test_phi_with_positions_and_complex_positions_are_refused():

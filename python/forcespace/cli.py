@@ -592,14 +592,23 @@ def _clock_text(r) -> str:
 
 def _protocol_lines(r) -> list[str]:
     """The protocol's own results in a few lines (forcespace.protocols)."""
+    from .flowcurve import format_value
+
     p = r.protocol
     kind = p.get("description", {}).get("kind")
     out = []
-    if kind == "oscillation":
+    if kind == "oscillation" and not p.get("n_cycles"):
         out.append(
-            f"{p['n_cycles']} cycles analysed: G' = {p['G_prime']:.4g} ± {p['G_prime_err']:.2g}, G'' = "
-            f"{p['G_double_prime']:.4g} ± {p['G_double_prime_err']:.2g} sigma0, eta' = G''/omega = "
-            f"{p['eta_prime']:.4g} ± {p['eta_prime_err']:.2g}, I3/I1 = {p['I3_I1']:.3g}, I5/I1 = {p['I5_I1']:.3g}"
+            "0 cycles analysed (none whole after the transient cycles): G' = G'' = not measured; run more --cycles"
+        )
+    elif kind == "oscillation":
+
+        def pm(k):
+            return format_value(p, k, "one cycle")
+
+        out.append(
+            f"{p['n_cycles']} cycles analysed: G' = {pm('G_prime')}, G'' = {pm('G_double_prime')} sigma0, "
+            f"eta' = G''/omega = {pm('eta_prime')}, I3/I1 = {p['I3_I1']:.3g}, I5/I1 = {p['I5_I1']:.3g}"
         )
     elif kind == "reversal":
         t = p["reversals"]
@@ -615,7 +624,8 @@ def _protocol_lines(r) -> list[str]:
         for k in range(len(t["step"])):
             out.append(
                 f"{int(t['step'][k]):4d} {int(t['branch'][k]):+d} {t['stress'][k]:9.4g} {t['shear_rate'][k]:10.4g} "
-                f"{t['viscosity'][k]:9.4g} ± {t['viscosity_err'][k]:.2g} {t['mu'][k]:7.3g} {t['contact_number'][k]:6.3g}"
+                f"{format_value({'v': t['viscosity'][k], 'v_err': t['viscosity_err'][k]}, 'v', 'step too short')} "
+                f"{t['mu'][k]:7.3g} {t['contact_number'][k]:6.3g}"
             )
     return out
 

@@ -505,12 +505,12 @@ def _sweep(fc: FlowCurve, points, out: Path, pdir: Path, kw: dict, *, n_workers,
             raise interrupted(res.signals[0])
 
 
-def format_value(row: dict, key: str) -> str:
+def format_value(row: dict, key: str, why: str = "run too short") -> str:
     """``"<value> ± <error>"`` of ``row[key]`` and ``row[key + "_err"]``, or ``"<value> (no error
-    estimate: run too short)"`` where the error is not finite (too few rows after the transient
-    for block averaging)."""
+    estimate: <why>)"`` where the error is not finite (too few rows after the transient for
+    block averaging, too few cycles, ...)."""
     v = float(row.get(key, float("nan")))
     e = float(row.get(key + "_err", float("nan")))
     if math.isfinite(e):
         return f"{v:.4g} ± {e:.2g}"
-    return f"{v:.4g} (no error estimate: run too short)"
+    return f"{v:.4g} (no error estimate: {why})"
