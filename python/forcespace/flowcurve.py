@@ -25,6 +25,10 @@ crosses 0 (:func:`forcespace.rheology.dst_crossings`, linear interpolation of th
 slopes: onset where γ̇ starts to fall with σ, end where it rises again).
 
 Units: σ in σ0, η in η0, γ̇ in F0/(6πη0a²), P and N1 in σ0.
+
+Length: about 520 lines — one sweep: its checks, the point runner the pipeline shares, the
+table and its file, and the three ways to run the points (this process, local workers with
+their progress and interrupts, Dask) share the sweep's state and messages.
 """
 
 from __future__ import annotations
