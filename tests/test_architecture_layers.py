@@ -25,6 +25,8 @@ ANALYSIS = (
     "correlation",
     "fitting",
     "potential",
+    "spinodal",
+    "verdict",
     "vertexgas",
     "freeenergy",
     "boltzmann_inversion",

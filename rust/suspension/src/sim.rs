@@ -12,7 +12,7 @@
 use crate::contact::state;
 use crate::error::SimError;
 use crate::eval::{self, Context, Eval, Timings};
-use crate::params::{Integrator, Params, Stiffness};
+use crate::params::{IMPLICIT_DT_GROWTH, Integrator, Params, SOFTEN_WINDOWS, Stiffness};
 use crate::protocol::{Control, Drive, Protocol};
 use crate::solver::BlockSystem;
 use crate::stress::Sym2;
@@ -41,6 +41,45 @@ pub struct State {
     pub kn: f64,
     /// Contacts with their tangential stretch: `(i, j, ξ)`, `i < j`.
     pub contacts: Vec<(usize, usize, Vec2)>,
+    /// What the next step depends on besides the configuration (zero for a fresh start).
+    pub carry: Carry,
+    /// The matrix pattern in use (None: built at the first step). A checkpoint holds it so
+    /// that a resumed run keeps the uninterrupted run's pattern, and with it its sums' order.
+    pub pattern: Option<Pattern>,
+}
+
+/// The matrix pattern of a running simulation: its pairs in order, the strain it was built
+/// at, and each particle's non-affine displacement since (which decides the next rebuild).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pattern {
+    /// Pairs `(i, j)`, `i < j`, in the order of the matrix.
+    pub pairs: Vec<(usize, usize)>,
+    /// Strain at the build.
+    pub strain_at_build: f64,
+    /// Non-affine displacement of each particle since the build (a).
+    pub disp: Vec<Vec2>,
+}
+
+/// The history a step reads (part of the checkpoint, so that a resumed run takes the steps an
+/// uninterrupted one takes).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Carry {
+    /// The dt the next implicit step is solved with and takes (0: none yet, a fresh start):
+    /// the time-step rule on the last step's velocities, at most
+    /// [`IMPLICIT_DT_GROWTH`] times the last dt.
+    pub dt_next: f64,
+    /// Largest contact slip speed of the previous step ([`crate::params::DtRule::LfdemLagged`]).
+    pub prev_max_slip: f64,
+    /// Largest overlap so far in the current stiffness window.
+    pub window_overlap: f64,
+    /// Consecutive stiffness windows whose largest overlap stayed below `min_overlap`.
+    pub soften_windows: u64,
+    /// The largest overlap over those windows.
+    pub soften_overlap: f64,
+    /// Consecutive steps that met the jamming criterion.
+    pub jam_count: u64,
+    /// Consecutive steps that met the stall criterion.
+    pub stall_count: u64,
 }
 
 /// One row of the time series.
@@ -158,12 +197,6 @@ pub struct Simulation {
     disp: Vec<Vec2>,
     strain_at_build: f64,
     pattern_range: f64,
-    /// Largest overlap in the current stiffness window.
-    window_overlap: f64,
-    jam_count: u64,
-    stall_count: u64,
-    /// Largest contact slip speed of the previous step (for [`crate::params::DtRule::LfdemLagged`]).
-    prev_max_slip: f64,
     pool: Option<rayon::ThreadPool>,
     /// Number of symbolic factorizations (pattern rebuilds).
     pub rebuilds: u64,
@@ -236,6 +269,24 @@ impl Simulation {
         } else {
             None
         };
+        if let Some(pat) = &st.pattern {
+            if pat.disp.len() != n {
+                return Err(SimError::BadLength { name: "pattern_disp", got: pat.disp.len(), expected: n });
+            }
+            for &(i, j) in &pat.pairs {
+                if !(i < j && j < n) {
+                    return Err(SimError::OutOfRange {
+                        name: "pattern_pairs",
+                        value: j as f64,
+                        allowed: format!("0 <= i < j < n = {n}, got ({i}, {j})"),
+                    });
+                }
+            }
+            for d in &pat.disp {
+                crate::error::check_range("pattern_disp", d.norm(), d.x.is_finite() && d.y.is_finite(), "finite")?;
+            }
+            crate::error::check_range("pattern_strain", pat.strain_at_build, true, "finite")?;
+        }
         let next_record = st.strain;
         let protocol = Protocol::stress(params.stress);
         let protocol_strain = st.strain;
@@ -248,10 +299,6 @@ impl Simulation {
             disp: vec![Vec2::zeros(); n],
             strain_at_build: 0.0,
             pattern_range: range,
-            window_overlap: 0.0,
-            jam_count: 0,
-            stall_count: 0,
-            prev_max_slip: 0.0,
             pool,
             rebuilds: 0,
             timings: Timings::default(),
@@ -311,12 +358,14 @@ impl Simulation {
         &self.params
     }
 
-    /// The current state (checkpoint).
+    /// The current state (checkpoint), the matrix pattern in use included.
     pub fn state(&self) -> State {
         let mut st = self.st.clone();
         if self.system.is_some() {
             st.contacts =
                 self.pattern.iter().zip(&self.stretch).filter_map(|(&(i, j), s)| s.map(|xi| (i, j, xi))).collect();
+            st.pattern =
+                Some(Pattern { pairs: self.pattern.clone(), strain_at_build: self.strain_at_build, disp: self.disp.clone() });
         }
         st
     }
@@ -331,8 +380,12 @@ impl Simulation {
     }
 
     /// Rebuilds the pattern (pairs within the lubrication range + skin) and its symbolic
-    /// factorization, carrying contact stretches over.
+    /// factorization, carrying contact stretches over; or, the first time, adopts the pattern
+    /// the state came with (a checkpoint's).
     fn rebuild(&mut self) -> Result<(), SimError> {
+        if let Some(pat) = self.st.pattern.take() {
+            return self.adopt(pat);
+        }
         let t0 = std::time::Instant::now();
         let cell = self.cell(self.st.strain)?;
         let list = CellList::new(&cell, self.pattern_range, &self.st.positions)?;
@@ -366,6 +419,24 @@ impl Simulation {
         Ok(())
     }
 
+    /// Uses a stored pattern as it was: its pairs in order (the stretches of `st.contacts`
+    /// assigned to them), its build strain and displacements.
+    fn adopt(&mut self, pat: Pattern) -> Result<(), SimError> {
+        let t0 = std::time::Instant::now();
+        let old: HashMap<(usize, usize), Vec2> = self.st.contacts.iter().map(|&(i, j, xi)| ((i, j), xi)).collect();
+        self.st.contacts.clear();
+        self.stretch = pat.pairs.iter().map(|p| old.get(p).copied()).collect();
+        let sys = BlockSystem::new(self.st.positions.len(), &pat.pairs, 3)
+            .map_err(|e| SimError::SymbolicAnalysis { step: self.st.step, detail: e.to_string() })?;
+        self.pattern = pat.pairs;
+        self.system = Some(sys);
+        self.disp = pat.disp;
+        self.strain_at_build = pat.strain_at_build;
+        self.rebuilds += 1;
+        self.timings.search_symbolic += t0.elapsed().as_secs_f64();
+        Ok(())
+    }
+
     fn needs_rebuild(&self) -> bool {
         if self.system.is_none() {
             return true;
@@ -384,6 +455,7 @@ impl Simulation {
         stretch: &[Option<Vec2>],
         control: Control,
         check_residual: bool,
+        dt_implicit: f64,
     ) -> Result<Eval, SimError> {
         let ctx = Context {
             control,
@@ -395,6 +467,7 @@ impl Simulation {
             ly: self.st.ly,
             step: self.st.step,
             check_residual,
+            dt_implicit,
         };
         let sys = self.system.as_mut().expect("pattern built");
         eval::evaluate(&ctx, sys, x, strain, stretch, self.st.kn, &mut self.timings)
@@ -405,6 +478,8 @@ impl Simulation {
         let sxy = e.sigma_total[1];
         let pressure = -(e.sigma_total[0] + e.sigma_total[2]) / 2.0;
         let [d_rate, d_contact, d_rep] = e.dashpot_columns;
+        // The implicit spring increments of each column belong to the contact part.
+        let [i_rate, _, i_rep] = e.implicit_columns;
         // η_r = σ/γ̇ with σ the imposed stress (stress control) or the measured one (rate
         // control); the stress error compares the recomputed σ_xy with the imposed stress, or
         // under rate control with the stress of the three solved columns.
@@ -420,9 +495,9 @@ impl Simulation {
             time,
             gdot: e.gdot,
             eta,
-            eta_hydro: e.sigma_rate[1] - d_rate[1],
-            eta_contact: (e.sigma_contact[1] - d_contact[1]) / e.gdot,
-            eta_rep: (e.sigma_rep[1] - d_rep[1]) / e.gdot,
+            eta_hydro: e.sigma_rate[1] - d_rate[1] - i_rate[1],
+            eta_contact: (e.sigma_contact[1] - d_contact[1] + e.gdot * i_rate[1] + i_rep[1]) / e.gdot,
+            eta_rep: (e.sigma_rep[1] - d_rep[1] - i_rep[1]) / e.gdot,
             eta_dashpot: e.parts.dashpot[1] / e.gdot,
             sigma: e.sigma_total,
             pressure,
@@ -463,12 +538,21 @@ impl Simulation {
         let x0 = self.st.positions.clone();
         let stretch0 = self.stretch.clone();
         let control0 = self.protocol.control(self.st.time, self.protocol_strain);
-        let e0 = self.evaluate(&x0, self.st.strain, &stretch0, control0, check_residual)?;
-        let slip_for_dt =
-            if self.params.dt_rule == crate::params::DtRule::LfdemLagged { self.prev_max_slip } else { e0.max_slip };
-        let dt = timestep::time_step(&self.params, &e0.v, &self.st.radii, slip_for_dt, e0.gdot)
-            .min(self.protocol.dt_limit());
-        self.prev_max_slip = e0.max_slip;
+        let implicit = self.params.integrator == Integrator::Implicit;
+        let (e0, dt) = if implicit {
+            self.implicit_evaluation(&x0, &stretch0, control0, check_residual)?
+        } else {
+            let e0 = self.evaluate(&x0, self.st.strain, &stretch0, control0, check_residual, 0.0)?;
+            let slip_for_dt = if self.params.dt_rule == crate::params::DtRule::LfdemLagged {
+                self.st.carry.prev_max_slip
+            } else {
+                e0.max_slip
+            };
+            let dt = timestep::time_step(&self.params, &e0.v, &self.st.radii, slip_for_dt, e0.gdot)
+                .min(self.protocol.dt_limit());
+            (e0, dt)
+        };
+        self.st.carry.prev_max_slip = e0.max_slip;
         let mu_f = self.params.mu_f;
         let new_stretch = |e: &Eval, scale_dt: f64| -> Vec<Option<Vec2>> {
             e.pairs
@@ -487,7 +571,7 @@ impl Simulation {
         // The strain increment of the step, dγ; the protocol strain advances by d·dγ with d the
         // imposed direction at the start of the step (d = 1 for a steady run: Γ = γ bitwise).
         let (x1, dstrain, stretch1, vbar) = match self.params.integrator {
-            Integrator::Euler => {
+            Integrator::Euler | Integrator::Implicit => {
                 let x1 = Self::displaced(&x0, &e0.v, e0.gdot, dt);
                 let s1 = new_stretch(&e0, dt);
                 let vb: Vec<Vec2> = e0.v.iter().map(|q| Vec2::new(q[0], q[1])).collect();
@@ -499,7 +583,7 @@ impl Simulation {
                 let controlp = self
                     .protocol
                     .control(self.st.time + dt, self.protocol_strain + control0.direction() * (e0.gdot * dt));
-                let ep = self.evaluate(&xp, self.st.strain + e0.gdot * dt, &sp, controlp, false)?;
+                let ep = self.evaluate(&xp, self.st.strain + e0.gdot * dt, &sp, controlp, false, 0.0)?;
                 // x1 = x0 + ½(U0(x0) + Up(xp)) dt, with the affine parts at their own positions.
                 let x1: Vec<Vec2> = x0
                     .iter()
@@ -551,16 +635,81 @@ impl Simulation {
         Ok((e0, dt))
     }
 
-    fn adapt_stiffness(&mut self, e: &Eval) {
-        if let Stiffness::Auto { max_overlap, window, .. } = self.params.stiffness {
-            self.window_overlap = self.window_overlap.max(e.max_overlap);
-            if self.st.step % window == 0 {
-                if self.window_overlap > 0.9 * max_overlap {
-                    let f = (self.window_overlap / (0.6 * max_overlap)).clamp(1.25, 4.0);
-                    self.st.kn *= f;
-                }
-                self.window_overlap = 0.0;
+    /// The implicit step's evaluation and dt: solved with `dt_m` = the carried `dt_next` (a
+    /// fresh start: the dt the explicit evaluation proposes) and taking exactly that dt, so
+    /// that the springs' step is backward Euler (θ = 1: the overlap of an isolated contact
+    /// shrinks by `1/(1 + λ dt)`, never overshoots). If the solved velocities would move
+    /// something by more than 2·disp_max in that dt, the solve is redone with the rule's dt
+    /// (at most 3 times). The next step's dt is the rule's on these velocities, at most
+    /// [`IMPLICIT_DT_GROWTH`] times this one.
+    fn implicit_evaluation(
+        &mut self,
+        x0: &[Vec2],
+        stretch0: &[Option<Vec2>],
+        control0: Control,
+        check_residual: bool,
+    ) -> Result<(Eval, f64), SimError> {
+        let strain = self.st.strain;
+        let limit = self.protocol.dt_limit();
+        let rule = |p: &Params, e: &Eval, radii: &[f64]| {
+            timestep::time_step(p, &e.v, radii, e.max_slip, e.gdot).min(limit)
+        };
+        let mut dt_m = self.st.carry.dt_next.min(limit);
+        if dt_m <= 0.0 {
+            let e = self.evaluate(x0, strain, stretch0, control0, false, 0.0)?;
+            dt_m = rule(&self.params, &e, &self.st.radii);
+        }
+        let mut e = self.evaluate(x0, strain, stretch0, control0, check_residual, dt_m)?;
+        let mut dt_rule = rule(&self.params, &e, &self.st.radii);
+        for _ in 0..3 {
+            if dt_rule >= 0.5 * dt_m {
+                break;
             }
+            dt_m = dt_rule;
+            e = self.evaluate(x0, strain, stretch0, control0, check_residual, dt_m)?;
+            dt_rule = rule(&self.params, &e, &self.st.radii);
+        }
+        self.st.carry.dt_next = dt_rule.min(IMPLICIT_DT_GROWTH * dt_m);
+        Ok((e, dt_m))
+    }
+
+    /// The automatic stiffness ([`Stiffness::Auto`]): stiffer at once when a window's largest
+    /// overlap passes 0.9·max_overlap, softer when [`SOFTEN_WINDOWS`] windows in a row stay
+    /// below `min_overlap` with contacts present; nothing from `stiffness_freeze_strain` on.
+    fn adapt_stiffness(&mut self, e: &Eval) {
+        let Stiffness::Auto { max_overlap, window, .. } = self.params.stiffness else { return };
+        if self.params.stiffness_freeze_strain.is_some_and(|g| self.st.strain >= g) {
+            return;
+        }
+        let c = &mut self.st.carry;
+        c.window_overlap = c.window_overlap.max(e.max_overlap);
+        if self.st.step % window != 0 {
+            return;
+        }
+        let w = c.window_overlap;
+        c.window_overlap = 0.0;
+        if w > 0.9 * max_overlap {
+            let f = (w / (0.6 * max_overlap)).clamp(1.25, 4.0);
+            self.st.kn *= f;
+            c.soften_windows = 0;
+            c.soften_overlap = 0.0;
+            return;
+        }
+        let min_overlap = self.params.min_overlap;
+        if min_overlap > 0.0 && w > 0.0 && w < min_overlap {
+            c.soften_windows += 1;
+            c.soften_overlap = c.soften_overlap.max(w);
+            if c.soften_windows >= SOFTEN_WINDOWS {
+                // The overlap of a contact at a given force scales as 1/k_n.
+                let target = 0.5 * (min_overlap + max_overlap);
+                let f = (c.soften_overlap / target).clamp(0.1, 1.0);
+                self.st.kn *= f;
+                c.soften_windows = 0;
+                c.soften_overlap = 0.0;
+            }
+        } else {
+            c.soften_windows = 0;
+            c.soften_overlap = 0.0;
         }
     }
 
@@ -596,12 +745,13 @@ impl Simulation {
                 }
                 Control::Rate(g) => (d * e.sigma_total[1] >= self.params.jam_eta * g.abs(), false),
             };
-            self.jam_count = if jam { self.jam_count + 1 } else { 0 };
-            self.stall_count = if stall { self.stall_count + 1 } else { 0 };
-            if self.jam_count >= self.params.jam_steps {
+            let c = &mut self.st.carry;
+            c.jam_count = if jam { c.jam_count + 1 } else { 0 };
+            c.stall_count = if stall { c.stall_count + 1 } else { 0 };
+            if c.jam_count >= self.params.jam_steps {
                 return Ok(Outcome::Jammed);
             }
-            if self.stall_count >= self.params.jam_steps {
+            if c.stall_count >= self.params.jam_steps {
                 return Ok(Outcome::Stalled);
             }
         }
@@ -668,7 +818,9 @@ impl Simulation {
         Ok(set)
     }
 
-    /// The evaluation at the current state (no step), e.g. for diagnostics.
+    /// The evaluation at the current state (no step), e.g. for diagnostics: always explicit
+    /// (the springs' forces at the current positions, balanced by the velocities it returns),
+    /// whatever the integrator.
     pub fn evaluate_now(&mut self) -> Result<Eval, SimError> {
         if self.needs_rebuild() {
             self.rebuild()?;
@@ -676,7 +828,7 @@ impl Simulation {
         let x = self.st.positions.clone();
         let s = self.stretch.clone();
         let control = self.protocol.control(self.st.time, self.protocol_strain);
-        self.evaluate(&x, self.st.strain, &s, control, true)
+        self.evaluate(&x, self.st.strain, &s, control, true, 0.0)
     }
 
     /// A snapshot of the current state: every interacting pair (h ≤ h_max) with the force of i
