@@ -10,10 +10,12 @@ small function::
         return 0
 
 Exit codes: 0 success (also when the reader of the output goes away: ``forcespace info FILE |
-head -1``), 1 the work failed (bad or refused file, invalid data, a full disk, a
+head -1``), 1 the work failed (bad or refused file, invalid data or parameters, a full disk, a
 :class:`~forcespace.errors.ForcespaceError`: the message says why; for ``pipeline``, any point
-whose stage failed), 2 bad usage (argparse), 130 interrupted by Ctrl-C, 143 stopped by SIGTERM
-(handled like Ctrl-C: the run stops cleanly and keeps what it computed). Set
+whose stage failed; for ``flowcurve``, any point that failed; for ``plot --fig``, none of the
+figures asked for could be drawn), 2 bad usage (argparse: an unknown option, a value that is
+not a number), 130 interrupted by Ctrl-C, 143 stopped by SIGTERM (handled like Ctrl-C: the run
+stops cleanly and keeps what it computed). Set
 ``FORCESPACE_TRACEBACK=1`` to get the full traceback of a failure instead of the one-line
 message.
 
@@ -21,9 +23,9 @@ Every handler lives here (the modules it calls take plain arguments and raise th
 errors); the ``simulate`` options, their defaults and help texts come from the engine's
 parameter table (:mod:`forcespace.params`).
 
-Length: about 700 lines (formatted), one handler per command (``info``, ``import-lfdem``,
-``simulate``, ``pipeline``, ``plot``, ``migrate``) beside the registry and the process-wide
-handling of SIGTERM, closed pipes and warnings: the handlers are the command line's only code,
+Length: about 990 lines (formatted), one handler per command (``info``, ``import-lfdem``,
+``simulate``, ``flowcurve``, ``pipeline``, ``plot``, ``migrate``) beside the registry and the
+process-wide handling of SIGTERM, closed pipes and warnings: the handlers are the command line's only code,
 kept together so that exit codes and messages stay uniform.
 """
 
@@ -138,6 +140,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``forcespace`` command; returns the exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    args._argv = list(sys.argv[1:] if argv is None else argv)
     if getattr(args, "_run", None) is None:
         parser.print_usage(sys.stderr)
         print("forcespace: error: choose a command (see forcespace --help)", file=sys.stderr)
@@ -148,6 +151,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .interrupts import SigtermAsInterrupt
 
     term = SigtermAsInterrupt()
+    args._term = term
     try:
         with warnings.catch_warnings(), term:
             warnings.showwarning = _show_warning
@@ -279,7 +283,13 @@ def _simulate_arguments() -> list:
             default=None,
             help="imposed shear stress sigma_xy in sigma0 (> 0); with --from, default: the snapshot's",
         ),
-        arg("--n", type=positive_int, default=2000, help="number of particles (default 2000)"),
+        arg(
+            "--n",
+            type=int,
+            default=2000,
+            help=f"number of particles ({p['n'].range_text}, and enough for the box to be wider than the "
+            "interaction range at this phi; default 2000)",
+        ),
         arg("--strain", type=float, default=20.0, help="total strain to reach (default 20)"),
         arg("--seed", type=int, default=0, help="seed of the initial packing (default 0)"),
         arg(
@@ -488,6 +498,12 @@ def _simulate(args) -> int:
         hold=args.hold,
         up_only=args.up_only,
     )
+    if args.protocol == "reversal" and args.from_file is None and protocol.at[-1] >= args.strain:
+        raise CommandError(
+            f"--reverse-at: {protocol.at[-1]:g} is not before the end of the run (--strain {args.strain:g}, the "
+            "protocol strain the run stops at): that reversal would never happen; give a larger --strain or "
+            "reversals before it"
+        )
     if args.stress is None and args.protocol == "ramp":
         args.stress = max(protocol.stresses)  # the point is named by the ramp's largest stress
     if args.stress is None and args.protocol == "oscillation" and protocol.wave == "stress":
@@ -530,14 +546,23 @@ def _simulate(args) -> int:
                 "nominal stress naming the point and setting the k_n default)"
             )
         r = simulate(phi=args.phi, stress=args.stress, n=args.n, strain=args.strain, seed=args.seed, **common)
+    from .flowcurve import format_value
+
     s = r.summary
 
     def pm(k, unit=""):
-        return f"{s[k]:.4g} ± {s[k + '_err']:.2g}{unit}"
+        text = format_value(s, k)
+        return text.replace(" (no error", f"{unit} (no error") if " (no error" in text else text + unit
 
+    if r.meta.get("unchanged"):
+        print(
+            f"phi = {args.phi:g}, sigma = {args.stress:g} sigma0, N = {args.n}: nothing run, {args.out} left "
+            f"unchanged ({r.outcome} at {_clock_text(r)}, beyond the end asked for; see the warning above)"
+        )
+        return 0
     print(
-        f"phi = {args.phi:g}, sigma = {args.stress:g} sigma0, N = {args.n}: {r.outcome} at strain "
-        f"{s['final_strain']:.3f} ({s['steps']} steps, {r.steps_per_second:.0f} steps/s this call)"
+        f"phi = {args.phi:g}, sigma = {args.stress:g} sigma0, N = {args.n}: {r.outcome} at {_clock_text(r)} "
+        f"({s['steps']} steps, {r.steps_per_second:.0f} steps/s this call)"
     )
     if s.get("n_rows", 0) > 0 and args.protocol in ("stress", "rate"):
         print(
@@ -553,16 +578,37 @@ def _simulate(args) -> int:
     return 130 if r.outcome == "interrupted" else 0
 
 
+def _clock_text(r) -> str:
+    """Where run ``r`` stopped, on its protocol's clock: ``strain 3.000`` for a steady run,
+    ``protocol strain 4.000`` under a protocol (the strain along the imposed direction: the
+    cell's strain goes back after a reversal and oscillates), ``cycle 5.000`` for oscillatory
+    shear."""
+    s = r.summary
+    if "final_clock" not in s:
+        return f"strain {float(s.get('final_strain', float('nan'))):.3f}"
+    kind = (r.params.get("protocol") or {}).get("kind")
+    return f"{'cycle' if kind == 'oscillation' else 'protocol strain'} {float(s['final_clock']):.3f}"
+
+
 def _protocol_lines(r) -> list[str]:
     """The protocol's own results in a few lines (forcespace.protocols)."""
+    from .flowcurve import format_value
+
     p = r.protocol
     kind = p.get("description", {}).get("kind")
     out = []
-    if kind == "oscillation":
+    if kind == "oscillation" and not p.get("n_cycles"):
         out.append(
-            f"{p['n_cycles']} cycles analysed: G' = {p['G_prime']:.4g} ± {p['G_prime_err']:.2g}, G'' = "
-            f"{p['G_double_prime']:.4g} ± {p['G_double_prime_err']:.2g} sigma0, eta' = G''/omega = "
-            f"{p['eta_prime']:.4g} ± {p['eta_prime_err']:.2g}, I3/I1 = {p['I3_I1']:.3g}, I5/I1 = {p['I5_I1']:.3g}"
+            "0 cycles analysed (none whole after the transient cycles): G' = G'' = not measured; run more --cycles"
+        )
+    elif kind == "oscillation":
+
+        def pm(k):
+            return format_value(p, k, "one cycle")
+
+        out.append(
+            f"{p['n_cycles']} cycles analysed: G' = {pm('G_prime')}, G'' = {pm('G_double_prime')} sigma0, "
+            f"eta' = G''/omega = {pm('eta_prime')}, I3/I1 = {p['I3_I1']:.3g}, I5/I1 = {p['I5_I1']:.3g}"
         )
     elif kind == "reversal":
         t = p["reversals"]
@@ -578,7 +624,8 @@ def _protocol_lines(r) -> list[str]:
         for k in range(len(t["step"])):
             out.append(
                 f"{int(t['step'][k]):4d} {int(t['branch'][k]):+d} {t['stress'][k]:9.4g} {t['shear_rate'][k]:10.4g} "
-                f"{t['viscosity'][k]:9.4g} ± {t['viscosity_err'][k]:.2g} {t['mu'][k]:7.3g} {t['contact_number'][k]:6.3g}"
+                f"{format_value({'v': t['viscosity'][k], 'v_err': t['viscosity_err'][k]}, 'v', 'step too short')} "
+                f"{t['mu'][k]:7.3g} {t['contact_number'][k]:6.3g}"
             )
     return out
 
@@ -608,7 +655,7 @@ def _phi_list(text: str) -> list[float]:
             metavar="LO:HI:K|S1,S2,...",
             help="stresses in sigma0: K log-spaced from LO to HI, or a list",
         ),
-        arg("--n", type=positive_int, default=500, help="number of particles (default 500)"),
+        arg("--n", type=int, default=500, help="number of particles (checked like simulate's --n; default 500)"),
         arg("--strain", type=float, default=12.0, help="strain of each point (default 12)"),
         arg("--transient", type=float, default=None, help="strain left out of the averages (default: a third, >= 1)"),
         arg("--seed", type=int, default=0, help="seed of the packing, the same for every point (default 0)"),
@@ -638,7 +685,7 @@ def _phi_list(text: str) -> list[float]:
     ],
 )
 def _flowcurve(args) -> int:
-    from .flowcurve import flowcurve
+    from .flowcurve import FlowCurveInterrupted, flowcurve, format_value
 
     phis = sorted({p for group in args.phi for p in group})
     engine = {
@@ -652,27 +699,30 @@ def _flowcurve(args) -> int:
         ).items()
         if v is not None
     }
-    fc = flowcurve(
-        phis,
-        args.stress,
-        n=args.n,
-        strain=args.strain,
-        out=args.out,
-        seed=args.seed,
-        transient=args.transient,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        fresh=args.fresh,
-        figure=not args.no_figure,
-        log=lambda m: print(f"  {m}", file=sys.stderr),
-        **engine,
-    )
+    try:
+        fc = flowcurve(
+            phis,
+            args.stress,
+            n=args.n,
+            strain=args.strain,
+            out=args.out,
+            seed=args.seed,
+            transient=args.transient,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            fresh=args.fresh,
+            figure=not args.no_figure,
+            log=lambda m: print(f"  {m}", file=sys.stderr, flush=True),
+            **engine,
+        )
+    except FlowCurveInterrupted as e:
+        return _flowcurve_interrupted(args, e)
     t = fc.table()
     print("phi sigma/sigma0 outcome eta_r shear_rate mu P/sigma0 N1/sigma0 Z")
     for i in range(len(t["phi"])):
 
         def pm(k, i=i):
-            return f"{t[k][i]:.4g} ± {t[k + '_err'][i]:.2g}"
+            return format_value({k: t[k][i], k + "_err": t[k + "_err"][i]}, k)
 
         outcome = "jammed" if t["jammed"][i] else ("finished" if t["finished"][i] else "unfinished")
         print(
@@ -686,7 +736,37 @@ def _flowcurve(args) -> int:
             f"phi = {phi:g}: DST (d ln gdot/d ln sigma = 0) onset at sigma = {on}, end at {end}; max d ln eta/d ln sigma = {d['max_slope']:.3g}"
         )
     print(f"written to {args.out}")
+    if fc.failed:
+        for name, why in fc.failed.items():
+            print(f"  failed: {name}: {why}", file=sys.stderr)
+        print(
+            f"forcespace flowcurve: {len(fc.failed)} of {len(fc.failed) + len(fc.rows)} point(s) failed "
+            "(listed above; the others are in the file): exit code 1",
+            file=sys.stderr,
+        )
+        return 1
     return 0
+
+
+def _resume_command(args) -> str:
+    """The command line that resumes this one (as typed, without ``--fresh``)."""
+    import shlex
+
+    argv = [a for a in (getattr(args, "_argv", None) or [args.command]) if a != "--fresh"]
+    return shlex.join(["forcespace", *argv])
+
+
+def _flowcurve_interrupted(args, e) -> int:
+    """What an interrupted ``flowcurve`` kept, per point, and the command that resumes it."""
+    term = e.signal == "SIGTERM" or getattr(getattr(args, "_term", None), "received", False)
+    how = "terminated (SIGTERM)" if term else "interrupted"
+    print(f"forcespace flowcurve: {how}; kept:", file=sys.stderr)
+    for name, what in e.kept.items():
+        print(f"  {name}: {what}", file=sys.stderr)
+    if e.flowcurve.rows:
+        print(f"  the finished points are in {args.out}", file=sys.stderr)
+    print(f"resume with: {_resume_command(args)}", file=sys.stderr)
+    return 143 if term else 130
 
 
 # --------------------------------------------------------------------------------------------
@@ -897,6 +977,9 @@ def _plot(args) -> int:
     out = Path(args.out) if args.out else Path(args.file).resolve().parent / "figures"
     paths = write_figures(args.file, out, figures=figs, log=lambda m: print(f"  {m}", file=sys.stderr))
     print(f"wrote {len(paths)} figure(s) to {out}")
+    if figs and not paths:
+        asked = ", ".join(f"--fig {x}" for x in args.fig)
+        raise CommandError(f"none of the figures asked for ({asked}) could be drawn from {args.file} (why: above)")
     return 0
 
 

@@ -10,6 +10,14 @@ rewritten. Rerunning the same call resumes: finished (or jammed, stalled) points
 parameters are kept, the others continue from their checkpoints. :func:`run_point` is also the
 pipeline's simulation stage (``forcespace.pipeline.stages.run_simulation``).
 
+Before anything is created every point is checked as the simulator will run it
+(``simulate(check_only=True)``) and ``out`` must be writable. Local workers are the pipeline's
+pool (:func:`forcespace.workerpool.run_pool`): a line as each point starts and ends; Ctrl-C or
+SIGTERM — to the process group or to the main process alone — stops every worker at its next
+chunk of steps (each writes its checkpoint), finished points are merged, and
+:class:`FlowCurveInterrupted` says what each point file keeps; failed points are listed in
+:attr:`FlowCurve.failed` (the command's exit code 1).
+
 Per point: the steady η_r = σ/⟨γ̇⟩_time, γ̇, μ, P, N1, Z and their block-averaging errors after
 the transient (:func:`forcespace.trajectory.steady_state_summary`). Per φ: the local slope
 d ln γ̇/d ln σ = 1 − d ln η/d ln σ between neighbouring stresses and the DST stresses where it
@@ -17,15 +25,19 @@ crosses 0 (:func:`forcespace.rheology.dst_crossings`, linear interpolation of th
 slopes: onset where γ̇ starts to fall with σ, end where it rises again).
 
 Units: σ in σ0, η in η0, γ̇ in F0/(6πη0a²), P and N1 in σ0.
+
+Length: about 520 lines — one sweep: its checks, the point runner the pipeline shares, the
+table and its file, and the three ways to run the points (this process, local workers with
+their progress and interrupts, Dask) share the sweep's state and messages.
 """
 
 from __future__ import annotations
 
+import functools
 import math
-import multiprocessing
 import os
+import time
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -35,7 +47,18 @@ from . import io, store
 from .errors import ParameterError
 from .rheology import dst_crossings
 
-__all__ = ["FlowCurve", "flowcurve", "run_point", "parse_stresses", "point_file", "FLOW_KEYS", "read_flowcurve"]
+__all__ = [
+    "FlowCurve",
+    "FlowCurveInterrupted",
+    "flowcurve",
+    "run_point",
+    "parse_stresses",
+    "point_file",
+    "FLOW_KEYS",
+    "read_flowcurve",
+    "flowcurve_of",
+    "format_value",
+]
 
 #: Steady-state quantities of each point (summary keys; each with ``<key>_err``).
 FLOW_KEYS = ("viscosity", "shear_rate", "mu", "particle_pressure", "N1", "contact_number")
@@ -152,6 +175,8 @@ class FlowCurve:
     rows: list = field(default_factory=list)
     dst: dict = field(default_factory=dict)
     slopes: dict = field(default_factory=dict)
+    #: Point name → why it failed (its row is absent).
+    failed: dict = field(default_factory=dict)
 
     def table(self) -> dict:
         """Column → array (sorted by φ, then σ)."""
@@ -208,7 +233,12 @@ def read_flowcurve(path) -> FlowCurve:
     with io.open_results(path, "r") as f:
         if "flowcurve" not in f:
             raise ParameterError(f"{path}: no /flowcurve (run forcespace flowcurve)")
-        t = io.read_table(f["flowcurve"], "points")
+        return flowcurve_of(f)
+
+
+def flowcurve_of(f) -> FlowCurve:
+    """The flow curve of an open results file's ``/flowcurve`` group, analysed."""
+    t = io.read_table(f["flowcurve"], "points")
     rows = []
     for i in range(len(t["phi"])):
         r = {k: float(v[i]) for k, v in t.items()}
@@ -234,6 +264,89 @@ def _dask_client(address: str):
         raise ParameterError(f"cannot reach the Dask scheduler at {address}: {e}") from None
 
 
+class FlowCurveInterrupted(KeyboardInterrupt):
+    """A flow-curve sweep stopped by Ctrl-C or SIGTERM (a ``KeyboardInterrupt``): every
+    running point wrote its checkpoint, finished points are merged into ``out``.
+    ``flowcurve``: the :class:`FlowCurve` of the finished points; ``signal``: ``"SIGINT"``,
+    ``"SIGTERM"`` or ``""`` (unknown: an interrupt in this process); ``kept``: point name → what
+    its point file keeps (``"finished (merged)"``, ``"checkpoint at strain 3.2"``, ``"not
+    started"``)."""
+
+    def __init__(self, flowcurve: FlowCurve, signal: str, kept: dict):
+        super().__init__("interrupted")
+        self.flowcurve, self.signal, self.kept = flowcurve, signal, kept
+
+
+def _point_job(kw, out, phi, sigma, report, stop) -> dict:
+    """One flow-curve point in a worker of :func:`forcespace.workerpool.run_pool`."""
+    report("simulation", "started")
+    row = run_point(phi, sigma, path=point_file(out, phi, sigma), **kw)
+    report("simulation", str(row.get("outcome")))
+    return row
+
+
+#: Seconds between two progress lines of a sweep on local workers (the running points' last
+#: checkpoints).
+PROGRESS_EVERY_S = 30.0
+
+
+def _progress(out, points, strain: float) -> dict:
+    """Point name → ``"at strain X of <strain> (checkpoint)"`` of each running point (its point
+    file's last checkpoint; ``"starting"`` before the first)."""
+    what = {}
+    for p, s in points:
+        text = "starting"
+        path = point_file(out, p, s)
+        try:
+            if path.exists():
+                with io.open_results(path, "r") as f:
+                    g = io.point_group(f, p, s)
+                    if store.has_checkpoint(g):
+                        at = io.read_attr(g["simulation"]["checkpoint"], "strain")
+                        text = f"at strain {float(at):.3g} of {strain:g} (checkpoint)"
+        except (OSError, KeyError, ValueError):
+            pass
+        what[io.point_name(p, s)] = text
+    return what
+
+
+def _kept(out, points, fc: FlowCurve) -> dict:
+    """Point name → what its file keeps after an interrupted sweep (:class:`FlowCurveInterrupted`)."""
+    merged = {(r["phi"], r["sigma"]) for r in fc.rows}
+    kept = {}
+    for p, s in points:
+        name = io.point_name(p, s)
+        if (p, s) in merged:
+            kept[name] = "finished (merged)"
+            continue
+        what = "not started"
+        path = point_file(out, p, s)
+        try:
+            if path.exists():
+                with io.open_results(path, "r") as f:
+                    state = store.read_checkpoint(io.point_group(f, p, s))
+                if state is not None:
+                    what = f"checkpoint at strain {float(state['strain']):.3g} kept in {path}"
+        except (OSError, KeyError, ValueError):
+            what = f"unreadable point file {path}"
+        kept[name] = what
+    return kept
+
+
+def _check_out(out: Path, pdir: Path) -> None:
+    """Refuse, before any work, an ``out`` (and its point directory) that cannot be written: one
+    line naming it (:class:`forcespace.io.ResultsWriteError`)."""
+    above = next((d for d in (out.parent, *out.parent.parents) if d.exists() or d.is_symlink()), Path("."))
+    if not above.is_dir():
+        raise io.missing_directory(out, out.parent)
+    if out.exists() and not out.is_file():
+        raise io.ResultsWriteError(f"{out}: cannot write: not a regular file")
+    if pdir.exists() and not pdir.is_dir():
+        raise io.ResultsWriteError(f"{pdir}: cannot write the point files: it is not a directory")
+    if not os.access(above, os.W_OK | os.X_OK):
+        raise io.ResultsWriteError(f"{out}: cannot write into {above}: Permission denied")
+
+
 def flowcurve(
     phi,
     stresses,
@@ -256,35 +369,83 @@ def flowcurve(
     (η_r and γ̇ against σ, the DST criterion marked) when ``figure``. ``workers``: local
     processes (default: one per point up to the CPU count; 1 runs in this process);
     ``scheduler``: a Dask address instead. ``fresh``: drop the point files first. ``engine``:
-    simulator keywords (``forcespace.simulate``). A point failing is reported through ``log``
-    and the others go on."""
+    simulator keywords (``forcespace.simulate``).
+
+    Every point's parameters are checked first, as the simulator will run them
+    (``simulate(..., check_only=True)``), and ``out`` must be writable: a
+    :class:`~forcespace.errors.ParameterError` (or ``ResultsWriteError``) names the parameter
+    before anything is created. ``log`` gets a line as each point starts and as it ends. A point
+    failing is reported through ``log``, the others go on, and it is listed in
+    :attr:`FlowCurve.failed`. Ctrl-C or SIGTERM (to the process group or to this process alone)
+    stops every worker, which writes its checkpoint; finished points are merged; raises
+    :class:`FlowCurveInterrupted` saying what each point file keeps (rerun to resume)."""
+    from .simulate import simulate
+
     log = log or (lambda m: None)
-    phis = sorted({float(p) for p in np.atleast_1d(phi)})
+    try:
+        phis = sorted({float(p) for p in np.atleast_1d(phi)})
+    except (TypeError, ValueError):
+        raise ParameterError(f"phi must be area fractions (numbers), got {phi!r}") from None
     sig = parse_stresses(stresses)
     points = [(p, s) for p in phis for s in sig]
+    try:
+        kw = dict(n=int(n), strain=float(strain), seed=int(seed), transient=transient, **engine)
+    except (TypeError, ValueError):
+        raise ParameterError(f"n, strain and seed must be numbers, got {n!r}, {strain!r}, {seed!r}") from None
+    for p, s in points:  # every check of the simulator, before anything is created
+        simulate(p, s, check_only=True, progress=False, **kw)
     out = Path(out)
     pdir = out.with_name(out.stem + ".points")
+    _check_out(out, pdir)
+    fc = FlowCurve()
+    try:
+        _sweep(fc, points, out, pdir, kw, n_workers=workers, scheduler=scheduler, fresh=fresh, log=log)
+    except FlowCurveInterrupted:
+        raise
+    except KeyboardInterrupt:  # before or between the points, outside the pool
+        fc.analyse()
+        raise FlowCurveInterrupted(fc, "", _kept(out, points, fc)) from None
+    fc.analyse()
+    if figure and fc.rows:
+        from .plots.protocols import plot_flowcurve
+
+        path = out.with_suffix(".png")
+        plot_flowcurve(fc, path)
+        log(f"figure: {path}")
+    return fc
+
+
+def _sweep(fc: FlowCurve, points, out: Path, pdir: Path, kw: dict, *, n_workers, scheduler, fresh, log) -> None:
+    """The points of :func:`flowcurve` (checked already) into ``fc`` and ``out``."""
     if fresh:
         for p, s in points:
             point_file(out, p, s).unlink(missing_ok=True)
         if out.exists():
             out.unlink()
-    pdir.mkdir(parents=True, exist_ok=True)
-    kw = dict(n=int(n), strain=float(strain), seed=int(seed), transient=transient, **engine)
-    fc = FlowCurve()
+    try:
+        pdir.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise io.ResultsWriteError(f"{pdir}: cannot create the point directory: {e.strerror or e}") from None
+    io.check_writable(out)
+    n, strain = kw["n"], kw["strain"]
+
+    def started(p, s):
+        log(f"phi = {p:g}, sigma = {s:g}: started (N = {int(n)}, strain {float(strain):g})")
 
     def done(p, s, row):
         fc.rows = [r for r in fc.rows if (r["phi"], r["sigma"]) != (p, s)] + [row]
         _merge(out, point_file(out, p, s), fc)
-        e = row.get("viscosity_err", float("nan"))
-        log(
-            f"phi = {p:g}, sigma = {s:g}: {row.get('outcome')}, eta_r = {row.get('viscosity', float('nan')):.4g} ± {e:.2g}"
-        )
+        log(f"phi = {p:g}, sigma = {s:g}: {row.get('outcome')}, eta_r = {format_value(row, 'viscosity')}")
 
-    def failed(p, s, e):
-        log(f"phi = {p:g}, sigma = {s:g}: failed: {type(e).__name__}: {e}")
+    def failed(p, s, message):
+        fc.failed[io.point_name(p, s)] = message
+        log(f"phi = {p:g}, sigma = {s:g}: failed: {message}")
 
-    n_workers = workers if workers is not None else min(len(points), os.cpu_count() or 1)
+    def interrupted(signal_name):
+        fc.analyse()
+        return FlowCurveInterrupted(fc, signal_name, _kept(out, points, fc))
+
+    n_workers = n_workers if n_workers is not None else min(len(points), os.cpu_count() or 1)
     if scheduler:
         from distributed import as_completed
 
@@ -294,45 +455,66 @@ def flowcurve(
                 client.submit(run_point, p, s, path=str(point_file(out, p, s).resolve()), pure=False, **kw): (p, s)
                 for p, s in points
             }
+            log(f"{len(futs)} point(s) submitted to {scheduler}")
             for fut in as_completed(futs):
                 p, s = futs[fut]
                 try:
                     done(p, s, fut.result())
                 except Exception as e:  # noqa: BLE001 (reported, the sweep goes on)
-                    failed(p, s, e)
+                    failed(p, s, f"{type(e).__name__}: {e}")
+        except KeyboardInterrupt:
+            raise interrupted("") from None
         finally:
             client.close()
     elif n_workers <= 1:
-        for p, s in points:
-            try:
-                done(p, s, run_point(p, s, path=point_file(out, p, s), **kw))
-            except (ParameterError, RuntimeError) as e:
-                failed(p, s, e)
+        try:
+            for p, s in points:
+                started(p, s)
+                try:
+                    row = run_point(p, s, path=point_file(out, p, s), **kw)
+                except (ParameterError, RuntimeError) as e:
+                    failed(p, s, f"{type(e).__name__}: {e}")
+                    continue
+                done(p, s, row)
+        except KeyboardInterrupt:
+            raise interrupted("") from None
     else:
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx) as pool:
-            futs = {pool.submit(run_point, p, s, path=point_file(out, p, s), **kw): (p, s) for p, s in points}
-            pending = set(futs)
-            try:
-                while pending:
-                    fin, pending = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
-                    for fut in fin:
-                        p, s = futs[fut]
-                        try:
-                            done(p, s, fut.result())
-                        except KeyboardInterrupt:
-                            raise
-                        except Exception as e:  # noqa: BLE001
-                            failed(p, s, e)
-            except KeyboardInterrupt:
-                for fut in pending:
-                    fut.cancel()
-                raise
-    fc.analyse()
-    if figure and fc.rows:
-        from .plots.protocols import plot_flowcurve
+        from .workerpool import run_pool
 
-        path = out.with_suffix(".png")
-        plot_flowcurve(fc, path)
-        log(f"figure: {path}")
-    return fc
+        last = [time.monotonic()]
+
+        def tick(running):
+            if running and time.monotonic() - last[0] >= PROGRESS_EVERY_S:
+                last[0] = time.monotonic()
+                now = _progress(out, running, kw["strain"])
+                log("running: " + "; ".join(f"{name} {what}" for name, what in now.items()))
+
+        res = run_pool(
+            points,
+            n_workers,
+            functools.partial(_point_job, kw, str(out)),
+            on_start=lambda point, _stage: started(*point),
+            on_stage=lambda point, stage, status: None,
+            on_done=lambda point, row: done(*point, row),
+            on_tick=tick,
+            log=log,
+        )
+        for name, why in {**res.errors, **res.died}.items():
+            fc.failed[name] = why
+            if name in res.died:
+                log(f"{name}: failed: {why}")
+        if res.fatal:
+            raise io.ResultsWriteError(res.fatal)
+        if res.signals:
+            raise interrupted(res.signals[0])
+
+
+def format_value(row: dict, key: str, why: str = "run too short") -> str:
+    """``"<value> ± <error>"`` of ``row[key]`` and ``row[key + "_err"]``, or ``"<value> (no error
+    estimate: <why>)"`` where the error is not finite (too few rows after the transient for
+    block averaging, too few cycles, ...)."""
+    v = float(row.get(key, float("nan")))
+    e = float(row.get(key + "_err", float("nan")))
+    if math.isfinite(e):
+        return f"{v:.4g} ± {e:.2g}"
+    return f"{v:.4g} (no error estimate: {why})"

@@ -56,6 +56,9 @@ __all__ = [
 #: Largest area fraction of the random packing generator (the engine's, ``forcespace.params``).
 PHI_MAX = _params.PHI_MAX
 
+#: How far a ``phi`` given with ``positions`` may be from their area fraction (absolute).
+PHI_MATCH_ATOL = 1e-6
+
 #: Engine keywords that cannot change the results (bitwise identical for any value): passed to
 #: the engine but not recorded in ``params``.
 NOT_RECORDED = ("threads",)
@@ -92,6 +95,9 @@ def engine_options(given: dict) -> dict:
 
 
 def _validated_positions(positions, radii, box, shear_offset=0.0, start_strain=None):
+    for name, value in (("positions", positions), ("radii", radii)):
+        if value is not None and np.iscomplexobj(value):
+            raise ParameterError(f"{name} must be real numbers (a), got complex values")
     pos = np.ascontiguousarray(np.asarray(positions, dtype=np.float64))
     if pos.ndim != 2 or pos.shape[1] != 2:
         raise ParameterError(f"positions must have shape (n, 2), got {pos.shape}")
@@ -142,6 +148,34 @@ def _packing_radii_and_box(n: int, phi: float) -> tuple[np.ndarray, float]:
     n_small = math.floor(n * 1.96 / 2.96 + 0.5)
     radii = np.where(np.arange(n) < n_small, 1.0, 1.4)
     return radii, math.sqrt(float(np.sum(np.pi * radii**2)) / phi)
+
+
+def _check_packing_box(stress: float, n: int, phi: float, opts: dict) -> None:
+    """The engine's checks of a run from the packing of ``n`` particles at ``phi`` (its
+    parameters together, and the box against the interaction range) on a placeholder state of
+    the packing's radii and box. A box too small for the interaction range raises a
+    :class:`~forcespace.errors.ParameterError` that names the smallest ``n`` at this φ (the box
+    side grows as √n)."""
+
+    def check(k: int) -> None:
+        rad, side = _packing_radii_and_box(k, phi)
+        _core.Suspension(stress, np.zeros((k, 2)), rad, side, side, strain=0.0, **opts)
+
+    try:
+        check(n)
+    except ParameterError as e:
+        if not str(e).startswith(f"n = {n}: the box"):
+            raise
+        smallest = None
+        for k in range(n + 1, n + 100_000):
+            try:
+                check(k)
+            except ParameterError:
+                continue
+            smallest = k
+            break
+        hint = f": at phi = {phi:g} the smallest is n = {smallest}" if smallest is not None else ""
+        raise ParameterError(f"{e}{hint}") from None
 
 
 def _snapshot_from(d: dict, stress: float, mu_f: float, repulsion: bool) -> Snapshot:
@@ -254,7 +288,8 @@ def simulate(
 
     Configuration: a seeded random non-overlapping bidisperse packing of ``n`` particles (radii
     1 and 1.4, equal area per species) at area fraction ``phi`` (0 < φ ≤ 0.83), or any state:
-    the user's ``positions`` (n, 2), ``radii`` and ``box = (Lx, Ly)`` (φ computed), with the
+    the user's ``positions`` (n, 2, real), ``radii`` and ``box = (Lx, Ly)`` (φ computed; a ``phi``
+    given as well must agree within :data:`PHI_MATCH_ATOL`), with the
     Lees–Edwards ``shear_offset`` Δ (a; the +y image is shifted by Δ along x; the run starts at
     strain ``start_strain``, which must agree with Δ modulo Lx/Ly, default Δ/Ly) and overlapping
     pairs allowed (reduced gap > −1): they start as contacts whose
@@ -349,6 +384,15 @@ def simulate(
                 f"transient = {transient:g} must be below the end of the run (strain = {strain:g}): "
                 "the steady state is the strain after it"
             )
+    if isinstance(proto, _protocols.Reversal) and proto.at[-1] >= proto.end(strain):
+        import warnings
+
+        late = ", ".join(f"{x:g}" for x in proto.at if x >= proto.end(strain))
+        warnings.warn(
+            f"reversal strains {late} are not before the end of this run (strain = {strain:g}): they happen "
+            "only if the run is resumed to a larger strain",
+            stacklevel=2,
+        )
     if isinstance(chunk_steps, bool) or not isinstance(chunk_steps, (int, np.integer)) or chunk_steps < 1:
         raise ParameterError(f"chunk_steps must be an integer >= 1 (steps between checks), got {chunk_steps!r}")
     if kn is not None and engine.get("kn_fixed") is not None:
@@ -398,9 +442,17 @@ def simulate(
         pos, rad, lx, ly, strain0 = _validated_positions(positions, radii, box, shear_offset, start_strain)
         if pos.shape[0] < 2:
             raise ParameterError(f"n = {pos.shape[0]} is out of range: {table['n'].range_text}")
+        phi_given = phi
         phi = float(np.pi * np.sum(rad**2) / (lx * ly))
         if not 0 < phi < 1:
             raise ParameterError(f"phi = {phi} (from positions, radii, box) is out of range: 0 < phi < 1")
+        if phi_given is not None:
+            given = _check_number("phi", phi_given, lambda v: True, "an area fraction")
+            if abs(given - phi) > PHI_MATCH_ATOL:
+                raise ParameterError(
+                    f"phi = {given:g} disagrees with the positions, radii and box given (their area fraction "
+                    f"is {phi:.6g}): with positions phi is computed, give phi = None (or their value)"
+                )
         n = pos.shape[0]
         check_size(int(n), announce=bool(progress) and not check_only)
         if strain <= strain0:
@@ -437,11 +489,11 @@ def simulate(
         except (TypeError, ValueError, IndexError) as e:
             raise ParameterError(f"contacts must be (pairs (m, 2) int, stretch (m, 2) float): {e}") from None
 
+    if positions is None:  # the engine's checks on the packing's box, before packing (cheap)
+        _check_packing_box(stress, int(n), phi, opts)
     if check_only:
-        if positions is None:
-            rad, side = _packing_radii_and_box(int(n), phi)
-            pos, lx, ly, strain0 = np.zeros((int(n), 2)), side, side, 0.0
-        _core.Suspension(stress, pos, rad, lx, ly, strain=strain0, **opts)  # the engine's checks
+        if positions is not None:
+            _core.Suspension(stress, pos, rad, lx, ly, strain=strain0, **opts)  # the engine's checks
         return None
     if results is not None:
         from . import io
@@ -450,12 +502,14 @@ def simulate(
     timeseries: dict = {}
     state = None
     snapshots: list = []
+    stored_strain = None  # the strain the stored run was asked for
     if resume:
         if results is None:
             raise ParameterError("resume=True needs results (the path of the results file holding the checkpoint)")
         timeseries, state, snapshots = _read_checkpoint(results, phi, stress)
         if state is not None:
             stored = state.pop("params", None)
+            stored_strain = (stored or {}).get("strain")
             _check_resume_params(stored, params, results)
             stored_protocol = _resume_protocol(stored, proto, results)
     replace = state is None  # a new run replaces whatever the point held (one run per group)
@@ -522,6 +576,12 @@ def simulate(
                 f"contact_forces must be (velocities (n, 3), shear_rate, pairs (m, 2), tangential (m, 2)): {e}"
             ) from None
     clock0 = sim.clock  # = the strain of a steady run
+    # Asked for less than the stored run was (its last step always passes its own end a little:
+    # a rerun with the same strain goes on as before, recomputing the summary).
+    stored_end = proto.end(float(stored_strain)) if stored_strain is not None else end
+    tol = 1e-9 * max(1.0, abs(end))
+    if not replace and clock0 > end + tol and end < stored_end - tol:
+        return _beyond_the_end(results, phi, stress, clock0, end, proto)
     snap_at = [
         s
         for s in snap_at
@@ -563,9 +623,14 @@ def simulate(
                 snapshots.append(snap)
                 snap_at.pop(0)
             if bar is not None:  # the clock shown never passes the end (tqdm would warn)
-                bar.update(max(0.0, min(sim.clock, end) - bar.n))
                 el = _time.perf_counter() - t0
-                bar.set_postfix(steps_per_s=f"{(sim.state()['step'] - step0) / max(el, 1e-9):.0f}")
+                # the postfix first, without a refresh: one display per update (a bar written to a
+                # file showed every update twice); at the end the bar's close shows it, once
+                bar.set_postfix(steps_per_s=f"{(sim.state()['step'] - step0) / max(el, 1e-9):.0f}", refresh=False)
+                if sim.clock >= end:
+                    bar.n = round(end, 6)
+                else:
+                    bar.update(max(0.0, min(sim.clock, end) - bar.n))
             if out in ("jammed", "stalled"):
                 outcome = out
                 break
@@ -723,6 +788,31 @@ def _packing(n: int, phi: float, seed: int, progress: bool) -> dict:
             bar.close()
 
 
+def _beyond_the_end(path, phi, stress, clock, end, proto) -> SimulationResult:
+    """A resumed run whose checkpoint is already past the ``end`` asked for (a finished run
+    rerun with a shorter ``strain``): nothing is run and the file is left as it is (its
+    summary, over its own transient, is not recomputed); a warning says so. Returns the stored
+    records (``meta["unchanged"] = True``)."""
+    import warnings
+
+    from . import io, store
+
+    with io.open_results(path, "r") as f:
+        res = store.read_simulation(io.point_group(f, phi, stress))
+    res.meta["unchanged"] = True
+    res.summary.setdefault("final_strain", float(res.checkpoint.get("strain", float("nan"))))
+    res.summary.setdefault("steps", int(res.checkpoint.get("step", 0)))
+    what = "cycle" if proto.clock_column() == "cycle" else "strain"
+    warnings.warn(
+        f"{path}: point {io.point_name(phi, stress)} already holds a run to {what} {clock:.4g} "
+        f"({res.outcome or 'no outcome'}), beyond the {what} {end:g} asked for: nothing was run and the file "
+        f"is left unchanged (its summary is the stored one); ask for {what} >= {clock:.4g} to continue it, "
+        "or start afresh (resume=False, forcespace simulate --fresh)",
+        stacklevel=3,
+    )
+    return res
+
+
 def _stiffness_summary(timeseries: dict, transient: float, clock: str = "strain") -> dict:
     """The stiffness over the averaging window (rows with ``clock`` ≥ ``transient``): ``kn_steady``
     (F0/a, its value at the window's first row), ``kn_changes_steady`` (how many times it changed
@@ -861,6 +951,15 @@ def continue_from(snapshot: Snapshot, strain: float, *, stress=None, stretch=Non
     )
 
 
+def _this_process() -> dict:
+    """``{"pid", "host"}`` of this process (the ``running_process`` attribute of a checkpoint
+    written mid-run)."""
+    import os
+    import socket
+
+    return {"pid": os.getpid(), "host": socket.gethostname()}
+
+
 def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome, replace=False, protocol=None):
     """Write the simulation section through the store (atomic: forcespace.io.open_results);
     ``replace``: the point's ``simulation/`` group is replaced as a whole (a new run);
@@ -880,6 +979,8 @@ def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outc
                 outcome=outcome,
                 replace=replace,
             )
+            if outcome == "running":  # who runs it: forcespace info tells a killed run from a running one
+                io.write_attrs(point["simulation"], {"running_process": _this_process()})
             if protocol is not None and summary is not None:
                 store.write_protocol(point, protocol)
     except io.ResultsWriteError as e:
