@@ -64,7 +64,7 @@ def test_the_stiffness_rule_softens_then_freezes_over_the_averaging_window():
     # k_n starts 10x too stiff (1e4 at 1 sigma0 where ~1e2-1e3 keeps the overlap in the band);
     # min_overlap switches the rule's softening on; k_n is frozen from the transient on.
     r = fs.simulate(
-        phi=0.78,
+        phi=0.76,
         stress=10.0,
         n=60,
         strain=1.2,
@@ -77,6 +77,7 @@ def test_the_stiffness_rule_softens_then_freezes_over_the_averaging_window():
         stiffness_window=50,
         transient=0.8,
     )
+    assert r.outcome == "finished", r.outcome
     assert r.params["stiffness_freeze_strain"] == 0.8
     kn = np.asarray(r.timeseries["kn"])
     assert kn[-1] < 0.3e5, kn[-1]
