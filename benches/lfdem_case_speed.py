@@ -33,10 +33,12 @@ LFDEM_STEPS_PER_S_N2000 = (5.0, 8.0)
 
 
 def settings():
+    """(label, keywords) of each setting; every one at disp_max = 1e-3, k_n fixed (``--kn``)."""
     return [
-        ("lfdem rule, 1 thread", {"dt_rule": "lfdem", "threads": 1}),
-        ("lfdem rule, 2 threads", {"dt_rule": "lfdem", "threads": 2}),
-        ("lagged rule, 1 thread", {"dt_rule": "lfdem-lagged", "threads": 1}),
+        ("implicit springs, 1 thread", {"integrator": "implicit", "dt_rule": "lfdem", "threads": 1}),
+        ("explicit Euler, lfdem rule, 1 thread", {"integrator": "euler", "dt_rule": "lfdem", "threads": 1}),
+        ("explicit Euler, lfdem rule, 2 threads", {"integrator": "euler", "dt_rule": "lfdem", "threads": 2}),
+        ("explicit Euler, lagged rule, 1 thread", {"integrator": "euler", "dt_rule": "lfdem-lagged", "threads": 1}),
     ]
 
 
@@ -73,7 +75,7 @@ def measure(snap, label, kw, a):
     import forcespace as fs
 
     t0 = time.perf_counter()
-    r = fs.continue_from(snap, a.strain, kn=a.kn, integrator="euler", disp_max=1e-3, progress=False, **kw)
+    r = fs.continue_from(snap, a.strain, kn=a.kn, disp_max=1e-3, progress=False, **kw)
     wall = time.perf_counter() - t0
     steps = int(r.summary["steps"])  # a continued run counts its steps from 0
     timings = r.meta["timings_s"]

@@ -313,7 +313,8 @@ def test_the_reference_study_matches_points_numerically():
 
 # ------------------------------------------------------------------------------------ item 10
 @pytest.mark.parametrize(
-    "n, needle", [("0", "n = 0 is out of range: n >= 2"), ("1", "n = 1 is out of range"), ("2", "the smallest is n = ")]
+    "n, needle",
+    [("0", "n = 0 is out of range: 2 <= n <= 1000000"), ("1", "n = 1 is out of range"), ("2", "the smallest is n = ")],
 )
 def test_bad_n_is_one_line_naming_the_minimum(tmp_path, capsys, n, needle):
     """23.10: --n 2 explained a cell cut-off; --n 0 printed the usage block (exit 2), --n 1 one line."""

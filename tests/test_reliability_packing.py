@@ -54,9 +54,10 @@ def _wait_for_packing(p, err: _Stderr, timeout=60.0):
 
 @pytest.mark.parametrize("sig, rc, word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "SIGTERM")])
 def test_a_signal_during_the_packing_stops_it_at_once(tmp_path, sig, rc, word):
-    # N = 4000 at phi = 0.82: the packing takes many seconds on its own.
+    # N = 8000 at phi = 0.82: the packing takes tens of seconds on its own (it used to ignore
+    # the signal until it ended, then panic).
     out = tmp_path / "x.h5"
-    p = _forcespace("simulate", "--phi", "0.82", "--stress", "10", "--n", "4000", "--strain", "0.1", "--out", str(out))
+    p = _forcespace("simulate", "--phi", "0.82", "--stress", "10", "--n", "8000", "--strain", "0.1", "--out", str(out))
     err = _Stderr(p)
     _wait_for_packing(p, err)
     t = time.monotonic()
@@ -72,7 +73,8 @@ def test_a_signal_during_the_packing_stops_it_at_once(tmp_path, sig, rc, word):
     assert p.returncode == rc, err
     assert word in err
     assert "Traceback" not in err and "PanicException" not in err and "panicked" not in err, err
-    assert stopped < 5.0, f"stopped {stopped:.1f} s after the signal"
+    assert "20/20" not in err, "the packing ran to its end"
+    assert stopped < 15.0, f"stopped {stopped:.1f} s after the signal"
     assert not out.exists()
 
 

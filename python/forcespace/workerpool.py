@@ -199,10 +199,19 @@ def run_pool(
             name="forcespace-worker",
             daemon=True,
         )
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)  # the child starts with them blocked
+        # The child starts with the stop signals blocked and ignored: a spawned interpreter's
+        # start-up may unblock them (a Ctrl-C to the process group then raised KeyboardInterrupt
+        # with a traceback in the child's bootstrap imports), but an ignored disposition
+        # survives exec and Python keeps it until the worker installs its own handlers. The
+        # main process's handlers are back before its mask is (a signal in that window of
+        # ~1 ms, blocked and ignored, is dropped: the next one is not).
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
+        handlers = {sig: signal.signal(sig, signal.SIG_IGN) for sig in _SIGNALS}
         try:
             proc.start()
         finally:
+            for sig, h in handlers.items():
+                signal.signal(sig, h)
             signal.pthread_sigmask(signal.SIG_SETMASK, old)
         child_conn.close()
         workers.append(_Worker(proc, parent_conn))
