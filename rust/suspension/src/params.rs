@@ -154,7 +154,9 @@ pub struct Params {
 
 impl Params {
     /// The supplement's parameters at imposed stress `stress` (σ0): δ = 1e-3, λ = 0.02,
-    /// μ_f = 1, k_t = 0.5 k_n with automatic stiffness (start 1000·max(σ, 1), ≤ 3% overlap),
+    /// μ_f = 1, k_t = 0.5 k_n with the supplement's stiffness rule (start 1000·max(σ, 1), then
+    /// the softest k_n whose largest overlap stays in [1.5%, 3%]: `min_overlap` = 0.015,
+    /// `max_overlap` = 0.03; `forcespace.simulate` freezes it at the transient),
     /// LF_DEM's contact relaxation dashpot (t_r = 1e-3), YH rotation stresslet,
     /// explicit Euler (LF_DEM's sample settings; half the cost of predictor–corrector per step,
     /// and as accurate at disp_max = 1e-3 within the errors of docs/simulator.md's
@@ -169,7 +171,7 @@ impl Params {
             mu_f: 1.0,
             kt_ratio: 0.5,
             stiffness: Stiffness::Auto { kn: 1000.0 * stress.max(1.0), max_overlap: 0.03, window: 200 },
-            min_overlap: 0.0,
+            min_overlap: 0.015,
             stiffness_freeze_strain: None,
             dashpot: Dashpot::Relaxation { time: 1e-3 },
             rotation_stresslet: RotationStresslet::Yh,

@@ -23,6 +23,9 @@ fn checksum(integrator: Integrator, strain: f64) -> (u64, u64, usize) {
     let p = random_packing(40, 0.78, 3, 5e-3).unwrap();
     let mut params = Params::new(10.0);
     params.integrator = integrator;
+    // The pinned path: the stiffness control of commit e0ed0e8 (raised only, never softened;
+    // the default since 2026-12-21 softens it into the supplement's band).
+    params.min_overlap = 0.0;
     let st = initial_state(&p, initial_kn(&params));
     let mut s = Simulation::new(params, st, 0.005).unwrap();
     assert_eq!(s.advance(strain, u64::MAX).unwrap(), Outcome::Reached);

@@ -235,6 +235,7 @@ fn the_stiffness_rule_softens_stiff_springs_into_its_band_and_freezes() {
     // Never softened without min_overlap (the old rule).
     let mut q = Params::new(10.0);
     q.stiffness = Stiffness::Auto { kn: 1e5, max_overlap: 0.03, window: 100 };
+    q.min_overlap = 0.0;
     q.integrator = Integrator::Implicit;
     q.disp_max = 3e-3;
     let mut s = Simulation::new(q, initial_state(&pk, 1e5), 0.01).unwrap();
