@@ -69,8 +69,11 @@ class ParameterRow(TypedDict):
 def simulator_parameters(stress: float = 1.0) -> dict[str, ParameterRow]:
     """The simulator's parameters: defaults of ``Params::new(stress)``, ranges of ``validate()``."""
 
-def random_packing(n: int, phi: float, seed: int, margin: float = 5e-3) -> dict[str, Any]:
-    """``{"positions": (n, 2), "radii": (n,), "l": box side}``."""
+def random_packing(
+    n: int, phi: float, seed: int, margin: float = 5e-3, progress: Callable[[int, int], Any] | None = None
+) -> dict[str, Any]:
+    """``{"positions": (n, 2), "radii": (n,), "l": box side}``; signals are delivered while it
+    packs (a KeyboardInterrupt stops it), ``progress(stage, stages)`` is called per growth stage."""
 
 class Suspension:
     """A running simulation (steady imposed stress, or a shear ``protocol`` dict of
@@ -95,6 +98,10 @@ class Suspension:
         next_record: float | None = None,
         protocol: dict[str, Any] | None = None,
         protocol_strain: float | None = None,
+        carry: dict[str, float] | None = None,
+        pattern_pairs: I64 | None = None,
+        pattern_disp: F64 | None = None,
+        pattern_strain: float | None = None,
         **params: Any,
     ) -> None: ...
     def advance(self, target: float, max_steps: int) -> Literal["reached", "steps", "jammed", "stalled"]: ...

@@ -360,7 +360,19 @@ def _simulate_arguments() -> list:
             ),
         ),
         arg("--max-wall-s", type=float, default=None, help="end the run (resumable) after this many seconds"),
-        arg("--integrator", **_choice("integrator", "predictor-corrector or Euler")),
+        arg(
+            "--min-overlap",
+            type=float,
+            default=None,
+            help=_engine_help(
+                "min_overlap",
+                "lower end of the stiffness rule's overlap band: k_n is softened while the largest overlap "
+                "stays below it (0: k_n only raised, the rule before 2026-12-21)",
+            ),
+        ),
+        arg(
+            "--integrator", **_choice("integrator", "explicit Euler, predictor-corrector, or implicit contact springs")
+        ),
         arg(
             "--disp-max",
             type=float,
@@ -514,6 +526,7 @@ def _simulate(args) -> int:
         integrator=args.integrator,
         disp_max=args.disp_max,
         kn=args.kn,
+        min_overlap=args.min_overlap,
         mu_f=args.mu_f,
         repulsion=False if args.no_repulsion else None,
         snapshot_strains=args.snapshot or (),
@@ -679,7 +692,9 @@ def _phi_list(text: str) -> list[float]:
         arg("--no-figure", action="store_true", help="do not write the figure (FILE with .png)"),
         arg("--kn", type=float, default=None, help="fixed normal stiffness k_n in F0/a (default: adapted)"),
         arg("--mu-f", type=float, default=None, help="friction coefficient (default 1)"),
-        arg("--integrator", **_choice("integrator", "predictor-corrector or Euler")),
+        arg(
+            "--integrator", **_choice("integrator", "explicit Euler, predictor-corrector, or implicit contact springs")
+        ),
         arg("--disp-max", type=float, default=None, help="largest non-affine displacement per step, a"),
         arg("--min-shear-rate", type=float, default=None, help="end a point as 'stalled' below this shear rate"),
     ],
