@@ -84,3 +84,16 @@ def test_the_stiffness_rule_softens_then_freezes_over_the_averaging_window():
     assert r.summary["kn_changes_steady"] == 0
     assert r.summary["kn_steady"] == kn[-1]
     assert 0 < r.summary["max_overlap_steady"] <= np.max(r.timeseries["max_overlap"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sigma", [10.0, 100.0])
+def test_the_stiffness_rule_puts_the_steady_states_largest_overlap_in_its_band(sigma):
+    # The supplement's rule, as the default runs it (N = 500, phi = 0.76, from a packing; k_n
+    # adapted over the transient, frozen after): the largest overlap over the averaging window
+    # lies in [1.5%, 3%] (measured: 1.55% at 10 sigma0 with k_n 1580 from 1e4; docs/simulator.md).
+    r = fs.simulate(phi=0.76, stress=sigma, n=500, strain=4.0, seed=1, transient=2.0, progress=False)
+    assert r.outcome == "finished"
+    assert r.summary["kn_changes_steady"] == 0
+    assert 0.015 <= r.summary["max_overlap_steady"] <= 0.03, r.summary["max_overlap_steady"]
+    assert r.summary["kn_steady"] < 1000.0 * sigma  # softer than the old start
