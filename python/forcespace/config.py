@@ -27,7 +27,9 @@ table.
 ``[simulation]`` ``n_particles``, ``strain`` (total), ``transient`` (strain discarded),
                  ``snapshots`` (steady-state snapshots kept), ``extra`` (keyword arguments of
                  :func:`forcespace.simulate`, checked against the engine's ranges)
-``[tiling]``     ``kinds`` ("all" or a list of force kinds), ``remove_rattlers``, ``snapshots``
+``[tiling]``     ``edges`` (the edge set: "all" | "contact+repulsion" | {threshold = F}, F a
+                 fraction of the mean |f|; :func:`forcespace.tiling.tile`), ``kinds`` ("all" or a
+                 list of force kinds; only with edges = "all"), ``remove_rattlers``, ``snapshots``
                  (steady-state snapshots tiled per point, evenly spaced in strain; 0: all)
 ``[g2]``         ``h_max`` (largest |h|, mean-force units; clipped to what the box allows),
                  ``bins`` (per axis), ``radial_bins`` over ``radial_h_max``, ``fit_h_max`` (Eq. 18)
@@ -115,6 +117,12 @@ class ConfigError(ParameterError):
 
 
 # ----------------------------------------------------------------------------- declarations
+def _edge_label(v) -> str:
+    from .tiling import edge_set_label
+
+    return edge_set_label(v)
+
+
 def _key(types, allowed: str, ok=None, convert=None):
     """A TOML key: accepted Python ``types`` (booleans only where ``bool`` is listed), the
     allowed range in words, a range check ``ok(value)`` and the conversion to the typed field."""
@@ -177,8 +185,16 @@ class Simulation:
 
 @dataclass(frozen=True)
 class Tiling:
-    """``[tiling]``: which pair forces are tiled (``kinds``: None = all) and rattler removal."""
+    """``[tiling]``: which pair forces are tiled — ``edges``, the edge set of
+    :func:`forcespace.tiling.tile` as its canonical label ("all", "contact+repulsion",
+    "threshold=F"), or with ``edges = "all"`` the explicit ``kinds`` (None = all) — and rattler
+    removal."""
 
+    edges: str = _key(
+        (str, dict),
+        "'all', 'contact+repulsion' or {threshold = F} (F >= 0: fraction of the mean |f|)",
+        convert=lambda v: _edge_label(v),
+    )
     kinds: tuple | None = _key(
         (str, list), f"'all' or a list among {_FORCE_KINDS}", convert=lambda v: None if v == "all" else tuple(v)
     )
@@ -571,7 +587,16 @@ def load_config(path=None, *, preset: str | None = None, overrides: dict | None 
     _check_extra(sim["extra"], where)
     if not has_input:
         _check_simulation(base, where)
+    try:
+        _edge_label(base["tiling"]["edges"])
+    except ParameterError as e:
+        raise ConfigError(f"{where}: tiling.edges = {base['tiling']['edges']!r}: {e}") from None
     kinds = base["tiling"]["kinds"]
+    if _edge_label(base["tiling"]["edges"]) != "all" and kinds != "all":
+        raise ConfigError(
+            f"{where}: tiling.edges = {base['tiling']['edges']!r} selects the force kinds itself; "
+            f"tiling.kinds = {kinds!r} must then be 'all'"
+        )
     if isinstance(kinds, str):
         if kinds != "all":
             raise ConfigError(f"{where}: tiling.kinds = {kinds!r} must be 'all' or a list among {_FORCE_KINDS}")

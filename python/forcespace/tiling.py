@@ -57,7 +57,17 @@ from .deprecation import moved
 from .errors import ParameterError
 from .snapshot import FORCE_KINDS, Snapshot
 
-__all__ = ["Tiling", "tile", "tile_all", "gamma_from_virial", "find_crossings"]
+__all__ = ["Tiling", "tile", "tile_all", "gamma_from_virial", "find_crossings", "EDGE_SETS", "edge_set_label"]
+
+#: The named edge sets of :func:`tile` (``edges=``), besides ``{"threshold": F}``:
+#: ``"all"`` every interacting pair with its total pair force (spec §1 default);
+#: ``"contact+repulsion"`` the contact (normal + tangential) and repulsion force of the pairs
+#: whose contact + repulsion force exceeds 1 % of the mean contact force (spec §1 units: σ_F ≈ 7.2
+#: at N = 500, the supplement's σ = 15 at N = 2000); lubrication is not tiled.
+EDGE_SETS = ("all", "contact+repulsion")
+_CONTACT_REPULSION = ("contact_normal", "contact_tangential", "repulsion")
+#: threshold of "contact+repulsion": this fraction of the mean |f| of the contact pairs.
+CONTACT_REPULSION_THRESHOLD = 0.01
 
 _ROT90 = np.array([[0.0, -1.0], [1.0, 0.0]])
 
@@ -169,6 +179,9 @@ class Tiling:
     cell_matrix: np.ndarray = field(repr=False)
     #: number of particles of the snapshot.
     n_total: int = 0
+    #: the edge set tiled (:func:`edge_set_label`): "all", "contact+repulsion", "threshold=F"
+    #: or "kinds=[...],min_force=F" for an explicit selection.
+    edge_set: str = "all"
 
     # ----- sizes -----
     @property
@@ -289,6 +302,7 @@ class Tiling:
             "n_removed": int(len(self.removed)),
             "n_edges": self.n_edges,
             "n_vertices": self.n_vertices,
+            "edge_set": self.edge_set,
             "euler_ok": self.euler_ok,
             "force_unit": self.force_unit,
             "gamma_xx": float(self.gamma[0, 0]),
@@ -310,7 +324,56 @@ class Tiling:
         }
 
 
-def _select_edges(snapshot: Snapshot, kinds, min_force: float):
+def edge_set_label(edges) -> str:
+    """The canonical name of an edge set (``edges=`` of :func:`tile`): ``"all"``,
+    ``"contact+repulsion"`` or ``"threshold=F"`` (F as ``repr(float)``); raises
+    :class:`~forcespace.errors.ParameterError` for anything else."""
+    if isinstance(edges, str):
+        if edges in EDGE_SETS:
+            return edges
+        if edges.startswith("threshold="):
+            return edge_set_label({"threshold": edges.split("=", 1)[1]})
+    elif isinstance(edges, dict) and set(edges) == {"threshold"}:
+        try:
+            f = float(edges["threshold"])
+        except (TypeError, ValueError):
+            f = float("nan")
+        if np.isfinite(f) and f >= 0:
+            return f"threshold={f!r}"
+        raise ParameterError(
+            f"edges threshold must be a number >= 0 (fraction of the mean |f|), got {edges['threshold']!r}"
+        )
+    raise ParameterError(
+        f"edges must be one of {list(EDGE_SETS)} or {{'threshold': F}} (F >= 0, fraction of the mean |f| of "
+        f"all pairs), got {edges!r}"
+    )
+
+
+def _resolve_edges(snapshot: Snapshot, edges, kinds, min_force):
+    """(kinds, absolute force threshold in F0, label) of an edge set. ``edges=None``: the
+    explicit ``kinds``/``min_force`` (relative to the mean |f| of the selected kinds)."""
+    if edges is None:
+        label = "all" if kinds is None and min_force == 0 else f"kinds={kinds!r},min_force={float(min_force)!r}"
+        return kinds, None, float(min_force), label
+    if kinds is not None or min_force != 0:
+        raise ParameterError("pass either edges= or kinds=/min_force=, not both")
+    label = edge_set_label(edges)
+    if label == "all":
+        return None, None, 0.0, label
+    if label == "contact+repulsion":
+        present = [k for k in _CONTACT_REPULSION if k in snapshot.forces]
+        contact = [k for k in ("contact_normal", "contact_tangential") if k in snapshot.forces]
+        if not contact:
+            raise ParameterError(
+                f"edges='contact+repulsion' needs contact forces; the snapshot has {sorted(snapshot.forces)}"
+            )
+        fc = np.linalg.norm(snapshot.total_force(contact), axis=1)
+        ref = float(fc[fc > 0].mean()) if np.any(fc > 0) else 0.0
+        return present, CONTACT_REPULSION_THRESHOLD * ref, 0.0, label
+    return None, None, float(label.split("=", 1)[1]), label
+
+
+def _select_edges(snapshot: Snapshot, kinds, min_force: float, abs_force: float | None = None):
     if not isinstance(snapshot, Snapshot):
         raise ParameterError(f"snapshot must be a forcespace.Snapshot, got {type(snapshot).__name__}")
     n = snapshot.n_particles
@@ -352,6 +415,8 @@ def _select_edges(snapshot: Snapshot, kinds, min_force: float):
     keep = np.ones(len(f), dtype=bool)
     if min_force > 0:
         keep = mag > min_force * mag.mean()
+    if abs_force is not None:
+        keep &= mag > abs_force
     idx = np.flatnonzero(keep)
     if idx.size == 0:
         raise ParameterError("no pair carries a force above min_force: nothing to tile")
@@ -438,6 +503,7 @@ def tile(
     convention: str = "force",
     check_planarity: bool = True,
     check_euler: bool = True,
+    edges=None,
 ) -> Tiling:
     """The force tiling of a snapshot (spec force-space §1; conventions in the module docstring).
 
@@ -445,6 +511,14 @@ def tile(
     ----------
     snapshot : forcespace.Snapshot
         Positions, cell, pairs (i, j) and the force of i on j by kind (F0).
+    edges : None, "all", "contact+repulsion" or {"threshold": F}
+        The edge set (recorded as :attr:`Tiling.edge_set`): ``"all"`` every interacting pair with
+        its total force; ``"contact+repulsion"`` contact + repulsion forces of the pairs where
+        they exceed 1 % of the mean contact force (:data:`EDGE_SETS`); ``{"threshold": F}``
+        every pair with its total force when ``|f| > F·⟨|f|⟩`` (mean over all pairs). In each
+        case Γ is the Γ of the stress of exactly the tiled forces (Σ_c r_c ⊗ f_c of the edges
+        kept), not of the snapshot's total stress. ``None`` (default): ``kinds`` and
+        ``min_force`` below (both left at their defaults = ``"all"``).
     kinds : None or list of str
         Force kinds summed into the edge force; ``None`` (default, spec choice): every kind
         present, i.e. every interacting pair with its total pair force.
@@ -469,7 +543,8 @@ def tile(
     """
     if convention not in ("force", "rotated"):
         raise ParameterError(f"convention must be 'force' or 'rotated', got {convention!r}")
-    idx, edges, f = _select_edges(snapshot, kinds, float(min_force))
+    kinds, abs_force, min_force, edge_set = _resolve_edges(snapshot, edges, kinds, min_force)
+    idx, edges, f = _select_edges(snapshot, kinds, float(min_force), abs_force)
     n = snapshot.n_particles
     keep = _prune(n, edges, remove_rattlers, largest_component)
     idx, edges, f = idx[keep], edges[keep], f[keep]
@@ -587,6 +662,7 @@ def tile(
         virial=virial,
         cell_matrix=np.array(snapshot.cell_matrix, dtype=float),
         n_total=n,
+        edge_set=edge_set,
     )
 
 

@@ -183,7 +183,10 @@ def run_tiling(cfg: Config, point, ctx: dict) -> dict:
     tilings, failures = [], {}
     for name, snap in _steady_snapshots(cfg, point):
         try:
-            t = tile(snap, kinds=kinds, remove_rattlers=cfg.tiling.remove_rattlers)
+            if cfg.tiling.edges == "all":
+                t = tile(snap, kinds=kinds, remove_rattlers=cfg.tiling.remove_rattlers)
+            else:
+                t = tile(snap, edges=cfg.tiling.edges, remove_rattlers=cfg.tiling.remove_rattlers)
         except ValueError as e:
             failures[name] = str(e)
             continue

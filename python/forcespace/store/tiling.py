@@ -93,6 +93,7 @@ def write_tiling(
             "n_total": int(tiling.n_total),
             "snapshot": snapshot_ref,
             "kinds": None if kinds is None else list(kinds),
+            "edges": tiling.edge_set,
             "summary": tiling.summary(),
         },
     )
@@ -133,6 +134,7 @@ def read_tiling(group) -> Tiling:
         virial=r("virial"),
         cell_matrix=r("cell_matrix"),
         n_total=int(attrs["n_total"]),
+        edge_set=str(attrs.get("edges", "all")),
     )
 
 
