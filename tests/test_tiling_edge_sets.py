@@ -71,8 +71,8 @@ def _mixed_network(seed=3):
     }
     snap = Snapshot.from_arrays(snap0.positions, snap0.radii, snap0.cell_matrix, t0.edges, kinds)
     # every pair outside S (T) is above the thresholds, so exactly S (T) is left out
-    fc = np.linalg.norm(kinds["contact_normal"] + kinds["contact_tangential"], axis=1)
-    assert np.linalg.norm(f_cr, axis=1)[~s_mask].min() > 0.01 * fc[fc > 0].mean()
+    mag_cr = np.linalg.norm(f_cr, axis=1)
+    assert mag_cr[~s_mask].min() > 0.01 * mag_cr.mean()
     mag = np.linalg.norm(f_tot, axis=1)
     assert mag[~t_mask].min() > 0.01 * mag.mean()
     return snap, t0, g1, gtot, s_mask, t_mask
@@ -131,13 +131,13 @@ def test_edge_set_labels_and_bad_input():
 
 
 def test_lfdem_contact_repulsion_edges_are_the_spec_network_and_are_recorded(tmp_path):
-    # spec §1: contact + repulsion above 1 % of the mean contact force: N_v ≈ 330–380,
-    # σ_F ≈ 7 at N = 500 (against N_v ≈ 715, σ_F ≈ 10 with every interacting pair)
+    # spec §1: contact + repulsion above 1 % of the mean: N_v ≈ 330–380, σ_F ≈ 7.2 at
+    # N = 500 (against N_v ≈ 715, σ_F ≈ 10 with every interacting pair)
     snap = lfdem_sample.load(1)
     t = tile(snap, edges="contact+repulsion")
     t_all = tile(snap)
     assert 330 <= t.n_vertices <= 380 and t_all.n_vertices > 700
-    assert 6.5 < t.sigma < 7.5 < 9.5 < t_all.sigma
+    assert 7.0 < t.sigma < 7.4 < 9.5 < t_all.sigma
     # the tiled forces exclude lubrication: the edges carry the contact + repulsion force only
     f = snap.total_force(["contact_normal", "contact_tangential", "repulsion"])[t.edge_index]
     np.testing.assert_allclose(t.edge_forces * t.force_unit, f, rtol=1e-12)

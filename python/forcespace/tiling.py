@@ -62,11 +62,13 @@ __all__ = ["Tiling", "tile", "tile_all", "gamma_from_virial", "find_crossings", 
 #: The named edge sets of :func:`tile` (``edges=``), besides ``{"threshold": F}``:
 #: ``"all"`` every interacting pair with its total pair force (spec §1 default);
 #: ``"contact+repulsion"`` the contact (normal + tangential) and repulsion force of the pairs
-#: whose contact + repulsion force exceeds 1 % of the mean contact force (spec §1 units: σ_F ≈ 7.2
-#: at N = 500, the supplement's σ = 15 at N = 2000); lubrication is not tiled.
+#: whose contact + repulsion force exceeds 1 % of its mean over all pairs (spec §1 units: σ_F ≈
+#: 7.2 at N = 500, the supplement's σ = 15 at N = 2000); lubrication is not tiled. **[choice]**
+#: The spec's "1 % of the mean contact force" is undefined where no pair is in contact (the
+#: study's 0.1σ0 points), so the mean is over the contact + repulsion force of every pair.
 EDGE_SETS = ("all", "contact+repulsion")
 _CONTACT_REPULSION = ("contact_normal", "contact_tangential", "repulsion")
-#: threshold of "contact+repulsion": this fraction of the mean |f| of the contact pairs.
+#: threshold of "contact+repulsion": this fraction of the mean contact + repulsion |f| (all pairs).
 CONTACT_REPULSION_THRESHOLD = 0.01
 
 _ROT90 = np.array([[0.0, -1.0], [1.0, 0.0]])
@@ -350,30 +352,27 @@ def edge_set_label(edges) -> str:
 
 
 def _resolve_edges(snapshot: Snapshot, edges, kinds, min_force):
-    """(kinds, absolute force threshold in F0, label) of an edge set. ``edges=None``: the
-    explicit ``kinds``/``min_force`` (relative to the mean |f| of the selected kinds)."""
+    """(kinds, min_force, label) of an edge set; ``min_force`` is relative to the mean |f| of
+    the selected kinds over all pairs. ``edges=None``: the explicit ``kinds``/``min_force``."""
     if edges is None:
         label = "all" if kinds is None and min_force == 0 else f"kinds={kinds!r},min_force={float(min_force)!r}"
-        return kinds, None, float(min_force), label
+        return kinds, float(min_force), label
     if kinds is not None or min_force != 0:
         raise ParameterError("pass either edges= or kinds=/min_force=, not both")
     label = edge_set_label(edges)
     if label == "all":
-        return None, None, 0.0, label
+        return None, 0.0, label
     if label == "contact+repulsion":
         present = [k for k in _CONTACT_REPULSION if k in snapshot.forces]
-        contact = [k for k in ("contact_normal", "contact_tangential") if k in snapshot.forces]
-        if not contact:
+        if not present:
             raise ParameterError(
-                f"edges='contact+repulsion' needs contact forces; the snapshot has {sorted(snapshot.forces)}"
+                f"edges='contact+repulsion' needs contact or repulsion forces; the snapshot has {sorted(snapshot.forces)}"
             )
-        fc = np.linalg.norm(snapshot.total_force(contact), axis=1)
-        ref = float(fc[fc > 0].mean()) if np.any(fc > 0) else 0.0
-        return present, CONTACT_REPULSION_THRESHOLD * ref, 0.0, label
-    return None, None, float(label.split("=", 1)[1]), label
+        return present, CONTACT_REPULSION_THRESHOLD, label
+    return None, float(label.split("=", 1)[1]), label
 
 
-def _select_edges(snapshot: Snapshot, kinds, min_force: float, abs_force: float | None = None):
+def _select_edges(snapshot: Snapshot, kinds, min_force: float):
     if not isinstance(snapshot, Snapshot):
         raise ParameterError(f"snapshot must be a forcespace.Snapshot, got {type(snapshot).__name__}")
     n = snapshot.n_particles
@@ -415,8 +414,6 @@ def _select_edges(snapshot: Snapshot, kinds, min_force: float, abs_force: float 
     keep = np.ones(len(f), dtype=bool)
     if min_force > 0:
         keep = mag > min_force * mag.mean()
-    if abs_force is not None:
-        keep &= mag > abs_force
     idx = np.flatnonzero(keep)
     if idx.size == 0:
         raise ParameterError("no pair carries a force above min_force: nothing to tile")
@@ -514,7 +511,7 @@ def tile(
     edges : None, "all", "contact+repulsion" or {"threshold": F}
         The edge set (recorded as :attr:`Tiling.edge_set`): ``"all"`` every interacting pair with
         its total force; ``"contact+repulsion"`` contact + repulsion forces of the pairs where
-        they exceed 1 % of the mean contact force (:data:`EDGE_SETS`); ``{"threshold": F}``
+        they exceed 1 % of their mean over all pairs (:data:`EDGE_SETS`); ``{"threshold": F}``
         every pair with its total force when ``|f| > F·⟨|f|⟩`` (mean over all pairs). In each
         case Γ is the Γ of the stress of exactly the tiled forces (Σ_c r_c ⊗ f_c of the edges
         kept), not of the snapshot's total stress. ``None`` (default): ``kinds`` and
@@ -543,8 +540,8 @@ def tile(
     """
     if convention not in ("force", "rotated"):
         raise ParameterError(f"convention must be 'force' or 'rotated', got {convention!r}")
-    kinds, abs_force, min_force, edge_set = _resolve_edges(snapshot, edges, kinds, min_force)
-    idx, edges, f = _select_edges(snapshot, kinds, float(min_force), abs_force)
+    kinds, min_force, edge_set = _resolve_edges(snapshot, edges, kinds, min_force)
+    idx, edges, f = _select_edges(snapshot, kinds, float(min_force))
     n = snapshot.n_particles
     keep = _prune(n, edges, remove_rattlers, largest_component)
     idx, edges, f = idx[keep], edges[keep], f[keep]
