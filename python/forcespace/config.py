@@ -34,9 +34,11 @@ table.
 ``[g2]``         ``h_max`` (largest |h|, mean-force units; clipped to what the box allows),
                  ``bins`` (per axis), ``radial_bins`` over ``radial_h_max``, ``fit_h_max`` (Eq. 18)
 ``[potential]``  ``h_hc`` (Eq. 22), ``h_co`` (Eq. 23), ``fermi_steepness``, ``n_boot`` (bootstrap
-                 resamples of g2 for the error of the spinodal diagnosis ρ_v·B)
+                 resamples of g2 for the error of the spinodal diagnosis ρ_v·B), ``pairs`` ("all"
+                 | "non-bonded": the vertex pairs that enter g2), ``range`` (0: h_co + 5 capped)
 ``[montecarlo]`` ``n_vertices``, ``sigma_box`` (σ = Γ_yy of the box), ``mu_min``, ``mu_max``,
-                 ``n_mu``, ``n_mc`` (configurations per μ), ``sweeps``, ``threads``
+                 ``n_mu``, ``n_mc`` (configurations per μ), ``sweeps``, ``threads``, ``mu_grid``
+                 ("config" | "paper": [0.15, 0.85] in a box that fits the full range)
 ``[theory]``     ``controlled`` (run the controlled route: minutes per point), ``imc_iter``,
                  ``imc_sweeps`` (its inversion), ``npt_equil``, ``npt_sweeps`` (its NPT chains)
 ``[live]``       ``strain`` (0: off), ``phi``, ``sigma``, ``threads``: one live run of the
@@ -221,6 +223,12 @@ class Potential:
     h_co: float = _key(_NUM, "a number > 0", _pos, float)
     fermi_steepness: float = _key(_NUM, "a number > 0", _pos, float)
     n_boot: int = _key(int, "an integer ≥ 0 (bootstrap resamples for the error of ρ_v·B; 0 or 1: none)", _nonneg)
+    pairs: str = _key(
+        str, "'all' or 'non-bonded' (the vertex pairs that enter g2)", lambda v: v in ("all", "non-bonded")
+    )
+    range: float = _key(
+        _NUM, "a number >= 0 (the potential's range, <|f|>; 0: h_co + 5 capped by the table)", _nonneg, float
+    )
 
 
 @dataclass(frozen=True)
@@ -235,6 +243,12 @@ class MonteCarlo:
     n_mc: int = _key(int, "an integer ≥ 1", _int_ge(1))
     sweeps: int = _key(int, "an integer ≥ 1", _int_ge(1))
     threads: int = _key(int, "an integer ≥ 1", _int_ge(1))
+    mu_grid: str = _key(
+        str,
+        "'config' (n_mu on [mu_min, mu_max] in the sigma_box box, μ whose box is narrower than twice the range "
+        "dropped) or 'paper' (n_mu on [0.15, 0.85], the box grown until every μ fits the full range)",
+        lambda v: v in ("config", "paper"),
+    )
 
 
 @dataclass(frozen=True)

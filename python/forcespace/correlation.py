@@ -34,7 +34,17 @@ from .cell import Cell, reduced_basis
 from .deprecation import moved
 from .errors import ParameterError
 
-__all__ = ["G2", "g2", "radial_g2", "pair_counts", "pair_counts_numpy", "lobe_angles", "LobeAngles"]
+__all__ = [
+    "G2",
+    "g2",
+    "radial_g2",
+    "pair_counts",
+    "pair_counts_numpy",
+    "bonded_pair_counts",
+    "lobe_angles",
+    "LobeAngles",
+    "PAIRS",
+]
 
 
 def _as_points(points) -> np.ndarray:
@@ -109,6 +119,45 @@ def _minimum_image_numpy(d: np.ndarray, red: np.ndarray, red_inv: np.ndarray) ->
     return np.stack([best_x, best_y], axis=1)
 
 
+def _bin_separations(d, grid, h_max, bins, n_theta) -> np.ndarray:
+    """Flat counts (row-major over the grid) of the separations ``d`` (k, 2), the kernel's bin
+    rules: Cartesian ``floor((h + h_max)·bins/(2 h_max))`` per axis; polar rings of ``|h|`` on
+    ``[0, h_max)`` × sectors of θ ∈ [−π, π)."""
+    size = bins * bins if grid == "cartesian" else bins * n_theta
+    if grid == "cartesian":
+        scale = bins / (2.0 * h_max)
+        fx = np.floor((d[:, 0] + h_max) * scale)
+        fy = np.floor((d[:, 1] + h_max) * scale)
+        ok = (fx >= 0) & (fy >= 0) & (fx < bins) & (fy < bins)
+        k = fx[ok].astype(np.int64) * bins + fy[ok].astype(np.int64)
+    else:
+        r = np.hypot(d[:, 0], d[:, 1])
+        ok = r < h_max
+        ir = np.minimum((r[ok] / h_max * bins).astype(np.int64), bins - 1)
+        th = np.arctan2(d[ok, 1], d[ok, 0])
+        it = np.minimum(((th + np.pi) / (2 * np.pi) * n_theta).astype(np.int64), n_theta - 1)
+        k = ir * n_theta + it
+    return np.bincount(k, minlength=size)
+
+
+def bonded_pair_counts(tiling, grid="cartesian", h_max=10.0, bins=100, n_theta=1) -> np.ndarray:
+    """Ordered-pair counts of the **bonded** vertex pairs of a tiling on the grid of
+    :func:`pair_counts`: the faces left and right of an edge (``tiling.edge_faces``), each
+    unordered pair once (two faces sharing several edges are one pair), both orders (±h), with
+    the exact minimum image of ``h_j − h_i`` in the box Γ (height units). Subtracted from the
+    all-pair counts they give the non-bonded counts (``g2(..., pairs="non-bonded")``)."""
+    _check_grid(grid, h_max, bins, n_theta)
+    g = _as_gamma(tiling.gamma)
+    red = reduced_basis(g)
+    ef = np.sort(np.asarray(tiling.edge_faces, dtype=np.int64), axis=1)
+    ef = np.unique(ef[ef[:, 0] != ef[:, 1]], axis=0)
+    h = _as_points(tiling.heights)
+    d = _minimum_image_numpy(h[ef[:, 1]] - h[ef[:, 0]], red, np.linalg.inv(red))
+    c = _bin_separations(np.vstack([d, -d]), grid, h_max, bins, n_theta)
+    shape = (bins, bins) if grid == "cartesian" else (bins, n_theta)
+    return c.reshape(shape)
+
+
 def pair_counts_numpy(heights, gamma, grid="cartesian", h_max=10.0, bins=100, n_theta=1, chunk=512):
     """Brute-force numpy twin of :func:`pair_counts`: all ``N (N − 1)`` ordered pairs, minimum
     image by Lagrange–Gauss reduction and the 3×3 nearest reduced images, same bin rules."""
@@ -130,20 +179,7 @@ def pair_counts_numpy(heights, gamma, grid="cartesian", h_max=10.0, bins=100, n_
         d = _minimum_image_numpy(d[not_self], red, red_inv)
         r = np.hypot(d[:, 0], d[:, 1])
         d = d[r < cutoff]
-        if grid == "cartesian":
-            scale = bins / (2.0 * h_max)
-            fx = np.floor((d[:, 0] + h_max) * scale)
-            fy = np.floor((d[:, 1] + h_max) * scale)
-            ok = (fx >= 0) & (fy >= 0) & (fx < bins) & (fy < bins)
-            k = fx[ok].astype(np.int64) * bins + fy[ok].astype(np.int64)
-        else:
-            r = np.hypot(d[:, 0], d[:, 1])
-            ok = r < h_max
-            ir = np.minimum((r[ok] / h_max * bins).astype(np.int64), bins - 1)
-            th = np.arctan2(d[ok, 1], d[ok, 0])
-            it = np.minimum(((th + np.pi) / (2 * np.pi) * n_theta).astype(np.int64), n_theta - 1)
-            k = ir * n_theta + it
-        counts += np.bincount(k, minlength=counts.size)
+        counts += _bin_separations(d, grid, h_max, bins, n_theta)
     if grid == "cartesian":
         dx = 2.0 * h_max / bins
         areas = np.full(shape, dx * dx)
@@ -160,7 +196,8 @@ class G2:
 
     ``g2``, ``err`` have the grid's shape; ``edges`` = ``(h_x edges, h_y edges)`` for the
     Cartesian grid or ``(|h| edges, θ edges)`` for the polar grid (height units, radians).
-    ``per_snapshot`` holds every snapshot's g2, ``counts`` the summed ordered-pair counts."""
+    ``per_snapshot`` holds every snapshot's g2, ``counts`` the summed ordered-pair counts.
+    ``pairs``: which vertex pairs were counted, ``"all"`` or ``"non-bonded"`` (:func:`g2`)."""
 
     grid: str
     edges: tuple
@@ -170,6 +207,7 @@ class G2:
     per_snapshot: np.ndarray
     n_vertices: np.ndarray
     areas: np.ndarray
+    pairs: str = "all"
 
     @property
     def n_snapshots(self) -> int:
@@ -199,20 +237,41 @@ def _snapshots(data):
     return out
 
 
-def g2(data, grid="cartesian", h_max=10.0, bins=100, n_theta=1, method="rust") -> G2:
+PAIRS = ("all", "non-bonded")
+
+
+def g2(data, grid="cartesian", h_max=10.0, bins=100, n_theta=1, method="rust", pairs="all") -> G2:
     """g2(h) of tiling vertices, averaged over snapshots (spec §2, Figs. 2 and 11).
 
     ``data``: a :class:`forcespace.tiling.Tiling`, a list of them, or ``(heights, gamma)``
     pairs (heights (N_v, 2) and Γ (2, 2), columns Γx, Γy, same height unit). ``h_max`` and the
-    bins in height units. ``method="numpy"`` uses the brute-force twin (slow, for checks)."""
+    bins in height units. ``method="numpy"`` uses the brute-force twin (slow, for checks).
+
+    ``pairs``: ``"all"`` (default, Eq. 17: every ordered pair i ≠ j) or ``"non-bonded"``
+    (issue 22, reading (b)): the pairs of faces that share an edge — whose separation is that
+    edge's force, 60–65 % of the pairs at |h| < 0.066 — are left out
+    (:func:`bonded_pair_counts`; needs Tilings). The normalisation stays ``A/(N_v(N_v − 1))``,
+    so ``g2_nb = g2 − g2_bonded`` is the non-bonded part of g2 and → 1 where no bonded pair
+    reaches (|h| beyond the largest edge force)."""
     if method not in ("rust", "numpy"):
         raise ParameterError(f"method must be 'rust' or 'numpy', got {method!r}")
+    if pairs not in PAIRS:
+        raise ParameterError(f"pairs must be one of {list(PAIRS)}, got {pairs!r}")
     count = pair_counts if method == "rust" else pair_counts_numpy
     snaps = _snapshots(data)
+    tilings = None
+    if pairs == "non-bonded":
+        tilings = [data] if hasattr(data, "edge_faces") else list(data)
+        if not all(hasattr(t, "edge_faces") for t in tilings):
+            raise ParameterError("pairs='non-bonded' needs Tilings (their edge_faces name the bonded pairs)")
     per, total, nv = [], None, []
     areas = None
-    for h, gm in snaps:
+    for k, (h, gm) in enumerate(snaps):
         c, a, area = count(h, gm, grid, h_max, bins, n_theta)
+        if tilings is not None:
+            c = c - bonded_pair_counts(tilings[k], grid, h_max, bins, n_theta)
+            if np.any(c < 0):
+                raise ParameterError("bonded pair counts exceed the all-pair counts: inconsistent minimum images")
         n = len(h)
         per.append(area / (n * (n - 1.0)) * c / a)
         total = c if total is None else total + c
@@ -231,13 +290,13 @@ def g2(data, grid="cartesian", h_max=10.0, bins=100, n_theta=1, method="rust") -
         edges = (e, e.copy())
     else:
         edges = (np.linspace(0, h_max, bins + 1), np.linspace(-np.pi, np.pi, n_theta + 1))
-    return G2(grid, edges, mean, err, total, per, np.array(nv), areas)
+    return G2(grid, edges, mean, err, total, per, np.array(nv), areas, pairs)
 
 
-def radial_g2(data, h_max=10.0, bins=200, method="rust") -> G2:
+def radial_g2(data, h_max=10.0, bins=200, method="rust", pairs="all") -> G2:
     """The radial g2(|h|) of Eq. 17 (rings of equal width on ``[0, h_max)``): a polar
     :func:`g2` with one sector. ``result.g2`` and ``result.err`` have shape (bins, 1)."""
-    return g2(data, grid="polar", h_max=h_max, bins=bins, n_theta=1, method=method)
+    return g2(data, grid="polar", h_max=h_max, bins=bins, n_theta=1, method=method, pairs=pairs)
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,10 @@ import numpy as np
 
 from . import _core
 
-__all__ = ["SIGMA", "gamma_box", "box_area", "mu_of_area", "darea_dmu"]
+__all__ = ["SIGMA", "gamma_box", "box_area", "mu_of_area", "darea_dmu", "PAPER_MU_RANGE", "paper_mu_grid"]
+
+#: The μ range of the paper's route (supplement Fig. 15: μ from 0.15 to 0.85).
+PAPER_MU_RANGE = (0.15, 0.85)
 
 #: Default σ = Γyy of the box (height units).
 SIGMA = 15.0
@@ -42,3 +45,22 @@ def darea_dmu(mu, sigma: float = SIGMA):
     """|dA/dμ| = 2σ²/μ³, the Jacobian of μ → A (the NPT ensemble's measure is dA)."""
     mu = np.asarray(mu, dtype=float)
     return 2 * sigma**2 / mu**3
+
+
+def paper_mu_grid(range_h: float, sigma: float = SIGMA, n_mu: int = 15, mu_range=PAPER_MU_RANGE):
+    """The paper's μ grid, not clipped: ``n_mu`` values evenly on ``mu_range`` (default
+    [0.15, 0.85]), and the smallest σ ≥ ``sigma`` at which **every** box Γ(μ) of the grid is at
+    least twice the potential's range ``range_h`` wide (the vertex gas needs
+    ``range ≤`` half the smallest width; widths grow ∝ σ, the narrowest box is the largest μ).
+    Returns ``(mus, sigma_box)``; height units. Where ``sigma_box > sigma`` the caller keeps the
+    data's density by scaling N_v with the box area (A ∝ σ²)."""
+    from .cell import Cell
+
+    lo, hi = float(mu_range[0]), float(mu_range[1])
+    if not (0 < lo < hi < 1) or int(n_mu) < 3 or not (range_h > 0 and np.isfinite(range_h)):
+        raise ValueError(
+            f"paper_mu_grid needs 0 < mu_min < mu_max < 1, n_mu >= 3, range > 0; got {mu_range}, {n_mu}, {range_h}"
+        )
+    mus = np.linspace(lo, hi, int(n_mu))
+    need = max(range_h / Cell.from_gamma(gamma_box(m, 1.0)).max_cutoff for m in mus)
+    return mus, float(max(sigma, need * (1 + 1e-9)))

@@ -211,20 +211,36 @@ class PairPotential:
         wall=None,
         compile=False,
         levels=None,
+        pairs=None,
     ):
         """``V2 = −ln g2`` (:func:`v2_from_g2`) plus Eqs. 22–23 (``wall``, ``compile``, ``levels``:
         as :meth:`from_table`). ``g2`` may also be a
-        ``forcespace.correlation.G2`` (Cartesian grid) given as ``edges_x`` alone."""
+        ``forcespace.correlation.G2`` (Cartesian grid) given as ``edges_x`` alone.
+
+        ``pairs`` (recorded as ``description["g2_pairs"]``): which vertex pairs entered g2,
+        ``"all"`` (Eq. 17, the paper's V2) or ``"non-bonded"`` (issue 22, reading (b): faces
+        sharing an edge left out, :func:`forcespace.correlation.g2` ``pairs=``); default: the
+        G2's own ``pairs``, else ``"all"``. With a G2 given, a different ``pairs`` is an error."""
+        g2_pairs = "all"
         if hasattr(edges_x, "g2") and hasattr(edges_x, "edges"):
             res = edges_x
             if getattr(res, "grid", "cartesian") != "cartesian":
                 raise ParameterError("the potential needs a Cartesian g2 grid, got a polar one")
             edges_x, edges_y, g2 = res.edges[0], res.edges[1], res.g2
             counts = res.counts if counts is None else counts
+            g2_pairs = getattr(res, "pairs", "all")
+            if pairs is not None and pairs != g2_pairs:
+                raise ParameterError(f"pairs={pairs!r} but the g2 given counts {g2_pairs!r} pairs")
+        elif pairs is not None:
+            g2_pairs = pairs
+        if g2_pairs not in ("all", "non-bonded"):
+            raise ParameterError(f"pairs must be 'all' or 'non-bonded', got {g2_pairs!r}")
         x, y, v2 = v2_from_g2(edges_x, edges_y, g2, counts, min_count, smooth, empty_value)
-        return cls.from_table(
+        pot = cls.from_table(
             x, y, v2, h_hc=h_hc, h_co=h_co, steepness=steepness, range=range, wall=wall, compile=compile, levels=levels
         )
+        pot.description["g2_pairs"] = g2_pairs
+        return pot
 
     @classmethod
     def gaussian(cls, amplitude, width, range, *, h_hc=None, h_co=None, steepness=STEEPNESS):

@@ -255,11 +255,23 @@ def run_potential(cfg: Config, point, ctx: dict) -> dict:
 
     pc = cfg.potential
     cart = store.read_g2(io.stage_group(point, "g2")["cartesian"])
+    if pc.pairs == "non-bonded":  # the g2 stage's grid, the bonded face pairs left out
+        from ..correlation import g2
+
+        tilings = store.read_tilings(io.stage_group(point, "tiling"))
+        h_max = float(cart.edges[0][-1])
+        cart = g2(tilings, grid="cartesian", h_max=h_max, bins=len(cart.edges[0]) - 1, pairs="non-bonded")
     pot = PairPotential.from_g2(
-        cart.edges[0], cart.edges[1], cart.g2, cart.counts, h_hc=pc.h_hc, h_co=pc.h_co, steepness=pc.fermi_steepness
+        cart,
+        h_hc=pc.h_hc,
+        h_co=pc.h_co,
+        steepness=pc.fermi_steepness,
+        range=pc.range if pc.range > 0 else None,
     )
     grp = io.stage_group(point, "potential", create=True)
     store.write_potential(grp, pot)
+    if pc.pairs == "non-bonded":
+        store.write_g2(grp, cart, "g2_nonbonded")
     tsum = store.read_tiling_summary(io.stage_group(point, "tiling"))
     sp = diagnose(
         pot,
@@ -272,6 +284,7 @@ def run_potential(cfg: Config, point, ctx: dict) -> dict:
     store.write_spinodal(grp, sp)
     return {
         "range": pot.description.get("range"),
+        "g2_pairs": pc.pairs,
         "B": sp.B,
         "B_err": sp.B_err,
         "rho_v_B": sp.rho_v_B,
@@ -390,10 +403,20 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
         out["data_energy_max"] = float("nan")
         out["data_energy_note"] = f"not computed: {e}"
     sigma = mc.sigma_box
-    mus = np.linspace(mc.mu_min, mc.mu_max, mc.n_mu)
-    # Eq. 28 needs the potential's range within half the box width: drop the μ where it is not.
+    n_vertices = mc.n_vertices
     rng_h = float(pot.range() if callable(pot.range) else pot.range)
-    mus = np.array([m for m in mus if Cell.from_gamma(gamma_box(m, sigma)).max_cutoff >= rng_h])
+    if mc.mu_grid == "paper":
+        # [0.15, 0.85], not clipped: the box grown until every μ fits the full range, N_v
+        # scaled with the area so that the gas keeps its density.
+        from ..forcebox import paper_mu_grid
+
+        mus, sigma = paper_mu_grid(rng_h, mc.sigma_box, mc.n_mu)
+        n_vertices = int(round(mc.n_vertices * (sigma / mc.sigma_box) ** 2))
+        out.update(mu_grid="paper", sigma_box=sigma, n_vertices_eq28=n_vertices)
+    else:
+        mus = np.linspace(mc.mu_min, mc.mu_max, mc.n_mu)
+        # Eq. 28 needs the potential's range within half the box width: drop the μ where it is not.
+        mus = np.array([m for m in mus if Cell.from_gamma(gamma_box(m, sigma)).max_cutoff >= rng_h])
     grp = io.stage_group(point, "theory", create=True)
     if len(mus) < 3:
         out["free_energy_route"] = (
@@ -406,7 +429,7 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
     scan = epsilon_eq28(
         pot,
         mus,
-        mc.n_vertices,
+        n_vertices,
         n_mc=mc.n_mc,
         sigma=sigma,
         seed=ctx["seed"] % 2**63,
@@ -415,7 +438,7 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
         keep_energies=True,
     )
     u = np.asarray(scan.energies)
-    F = free_energy(mus, scan.eps, mc.n_vertices, float(a["pressure"]), sigma)
+    F = free_energy(mus, scan.eps, n_vertices, float(a["pressure"]), sigma)
     fe = mu_theory(mus, F, F_err=np.asarray(scan.err), seed=ctx["seed"] % 2**32)
     edge = bool(np.argmin(F) in (0, len(F) - 1))
     out.update(
@@ -461,8 +484,11 @@ def _theory_verdicts(cfg: Config, point, ctx: dict, out: dict, mus, grp) -> None
     else:
         out["spinodal"] = "not recorded (potential stage of an older version)"
     mc = cfg.montecarlo
-    areas = box_area(np.asarray(mus, dtype=float), mc.sigma_box) if len(mus) else None
-    pv = paper_verdict(out, np.asarray(mus), areas, n_vertices=mc.n_vertices, spinodal=sp)
+    sigma = float(out.get("sigma_box", mc.sigma_box))  # the grown box of mu_grid = "paper"
+    areas = box_area(np.asarray(mus, dtype=float), sigma) if len(mus) else None
+    pv = paper_verdict(
+        out, np.asarray(mus), areas, n_vertices=int(out.get("n_vertices_eq28", mc.n_vertices)), spinodal=sp
+    )
     out.update(paper_verdict=pv["verdict"], paper_failed=pv["failed"], paper_defined=pv["mu"] is not None)
     th = cfg.theory
     if "controlled" in grp:  # a fit of an earlier run (another configuration) never survives a rerun

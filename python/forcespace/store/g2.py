@@ -20,7 +20,7 @@ def write_g2(group, result: G2, name: str, height_units: str = "<|f|>"):
     """Write a :class:`G2` as subgroup ``name`` of a point's ``g2/`` stage group (replacing it):
     datasets ``g2``, ``err`` [1], ``counts`` [1], ``per_snapshot`` [1], ``edges0``, ``edges1``
     (h_x, h_y edges [heights], or |h| edges [heights] and θ edges [rad]), ``bin_areas``
-    [heights²], ``n_vertices`` [1]; attributes ``record = "g2"``, ``grid``."""
+    [heights²], ``n_vertices`` [1]; attributes ``record = "g2"``, ``grid``, ``pairs`` ("all" | "non-bonded")."""
     if not isinstance(result, G2):
         raise ParameterError(f"result must be a forcespace.correlation.G2, got {type(result).__name__}")
     if name in group:
@@ -34,7 +34,7 @@ def write_g2(group, result: G2, name: str, height_units: str = "<|f|>"):
     io.write_array(g, "edges1", result.edges[1], height_units if result.grid == "cartesian" else "rad")
     io.write_array(g, "bin_areas", result.areas, height_units + "^2")
     io.write_array(g, "n_vertices", result.n_vertices, "1")
-    io.write_attrs(g, {"record": "g2", "grid": result.grid})
+    io.write_attrs(g, {"record": "g2", "grid": result.grid, "pairs": result.pairs})
     return g
 
 
@@ -56,6 +56,7 @@ def read_g2(group) -> G2:
         per_snapshot=r("per_snapshot"),
         n_vertices=r("n_vertices"),
         areas=r("bin_areas"),
+        pairs=str(attrs.get("pairs", "all")),
     )
 
 

@@ -39,7 +39,8 @@ SPINODAL_UNITS = {
 def write_potential(group, potential: PairPotential) -> None:
     """Write a tabulated potential to a ``<point>/potential`` group (docs/results-file.md):
     datasets ``x_nodes``, ``y_nodes`` [<|f|>], ``v2`` [1] (k_B T), attrs h_hc, h_co, steepness,
-    range (height units), interpolation = "bilinear"."""
+    range (height units), g2_pairs ("all" | "non-bonded": which vertex pairs entered g2),
+    interpolation = "bilinear"."""
     if potential.table is None:
         raise ParameterError("only tabulated potentials can be written (got an analytic one)")
     x, y, v = potential.table
@@ -56,6 +57,7 @@ def write_potential(group, potential: PairPotential) -> None:
             range=d.get("range"),
             wall=d.get("wall"),
             compiled=bool(d.get("compiled", False)),
+            g2_pairs=d.get("g2_pairs", "all"),
             interpolation="bilinear",
             height_units="<|f|>",
         ),
@@ -69,7 +71,7 @@ def read_potential(group: h5py.Group, *, steepness: float = STEEPNESS) -> PairPo
     y = io.read_array(group, "y_nodes")[0]
     v = io.read_array(group, "v2")[0]
     a = io.read_attrs(group)
-    return PairPotential.from_table(
+    pot = PairPotential.from_table(
         x,
         y,
         v,
@@ -80,6 +82,8 @@ def read_potential(group: h5py.Group, *, steepness: float = STEEPNESS) -> PairPo
         wall=a.get("wall"),
         compile=bool(a.get("compiled", False)),
     )
+    pot.description["g2_pairs"] = str(a.get("g2_pairs", "all"))
+    return pot
 
 
 def write_spinodal(stage: h5py.Group, spinodal: Spinodal) -> None:
