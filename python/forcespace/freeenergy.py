@@ -34,6 +34,8 @@ from .potential import PairPotential
 __all__ = [
     "EpsilonScan",
     "epsilon_eq28",
+    "stationary_pressure",
+    "loo_pressure_route",
     "epsilon_staged",
     "default_lambdas",
     "second_virial",
@@ -297,6 +299,71 @@ def free_energy(mus, eps, n_vertices: int, pressure: float, sigma: float = 15.0)
     mus = np.asarray(mus, dtype=float)
     a = box_area(mus, sigma)
     return np.asarray(eps) - n_vertices * np.log(a) + n_vertices * pressure * a - np.log(darea_dmu(mus, sigma))
+
+
+def stationary_pressure(mus, eps, n_vertices: int, sigma: float, mu_target: float, half_width: int = 2) -> float:
+    """The pressure ``Π = N_v f_p*`` (k_B T per height unit², heights in <|f|>) at which F(μ)
+    (:func:`free_energy`) is stationary at ``mu_target``:
+    ``dF/dμ = ε′ − N_v A′/A + Π A′ + 3/μ = 0`` (``A = σ²(1/μ² − 1)``, ``A′ = −2σ²/μ³``,
+    ``−ln|A′|`` contributes ``+3/μ``), so ``Π = (N_v A′/A − ε′ − 3/μ)/A′``; ε′ from a quadratic
+    through the ``2·half_width + 1`` grid points nearest ``mu_target`` (exact for ε quadratic
+    in μ). For ε = 0 it is the ideal gas's ``N_v/A + 3μ²/(2σ²)``. NaN when ``mu_target`` is
+    outside the grid or ε is not finite there."""
+    mus = np.asarray(mus, dtype=float)
+    eps = np.asarray(eps, dtype=float)
+    m = float(mu_target)
+    if not (mus[0] <= m <= mus[-1]) or len(mus) < 3:
+        return float("nan")
+    k = np.argsort(np.abs(mus - m))[: min(len(mus), 2 * half_width + 1)]
+    if not np.all(np.isfinite(eps[k])):
+        return float("nan")
+    c = np.polyfit(mus[k] - m, eps[k], 2)
+    de = float(c[1])
+    a = float(box_area(m, sigma))
+    ap = -2.0 * sigma**2 / m**3
+    return (n_vertices * ap / a - de - 3.0 / m) / ap
+
+
+def loo_pressure_route(points) -> dict:
+    """The paper's route with **one pressure for the study, by leave-one-out** (issue 22): each
+    point ``j`` (a dict with ``mus``, ``eps`` (ε on them, k_B T), ``n_vertices``, ``sigma``
+    (the route's box, <|f|>) and ``mu_target`` (its measured μ)) gives the pressure
+    ``Π_j`` at which its F is stationary at its own μ (:func:`stationary_pressure`); the
+    prediction at point k uses ``Π*_{−k}``, the mean of the other points' Π_j, and
+    ``f_p* = Π*_{−k}/N_v,k`` — point k's own μ never enters its prediction. Returns
+    ``pressure_obs`` (Π_j), ``pressure_loo`` (Π*_{−k}), ``fp_star_loo`` (f_p*), ``mu`` (the
+    minimum of F_k at it, :func:`mu_theory`), ``at_edge`` (that minimum on the grid's edge:
+    no prediction) and ``pressure_study`` (the mean of all Π_j, the study's one value)."""
+    pts = list(points)
+    if len(pts) < 2:
+        raise ParameterError("the leave-one-out pressure needs at least 2 points")
+    pobs = np.array([stationary_pressure(p["mus"], p["eps"], p["n_vertices"], p["sigma"], p["mu_target"]) for p in pts])
+    ok = np.isfinite(pobs)
+    tot, n = float(np.sum(pobs[ok])), int(np.sum(ok))
+    loo = np.array(
+        [(tot - (x if np.isfinite(x) else 0.0)) / (n - int(np.isfinite(x))) if n > 1 else np.nan for x in pobs]
+    )
+    mu, edge, fp = [], [], []
+    for p, pi in zip(pts, loo):
+        nv = int(p["n_vertices"])
+        if not np.isfinite(pi):
+            mu.append(float("nan"))
+            edge.append(True)
+            fp.append(float("nan"))
+            continue
+        F = free_energy(p["mus"], p["eps"], nv, pi / nv, p["sigma"])
+        r = mu_theory(p["mus"], F)
+        mu.append(float(r["mu_min"]))
+        edge.append(bool(np.argmin(F) in (0, len(F) - 1)))
+        fp.append(float(pi / nv))
+    return {
+        "pressure_obs": pobs,
+        "pressure_loo": loo,
+        "fp_star_loo": np.array(fp),
+        "mu": np.array(mu),
+        "at_edge": np.array(edge),
+        "pressure_study": float(np.mean(pobs[ok])) if n else float("nan"),
+    }
 
 
 def mu_theory(mus, F, F_err=None, n_draws: int = 400, seed: int = 0) -> dict:
