@@ -4,6 +4,7 @@ diagnostics (uncontrolled) and the controlled route (or ``undefined`` and why), 
 
     python benches/theory_validation.py [--points reference|STUDY.h5|DIR] [--lfdem tests/data/lfdem] \\
         [--out runs-theory] [--doc docs/theory-validation.md] [--threads 2] [--quick]
+    python benches/theory_validation.py --readings [options of benches/theory_readings.py]
 
 ``--points``: ``reference`` (the default) is the study shipped with the package
 (``forcespace.reference_study()``, every point of it); a results file uses every finished
@@ -399,6 +400,12 @@ def write_doc(doc, text):
 
 
 def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["--readings"]:  # issue 22: the table per reading of the supplement
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        import theory_readings
+
+        return theory_readings.main(argv[1:])
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument(
         "--points",
