@@ -19,7 +19,7 @@ cost: ≈ 5 min per point and reading); its standing verdict is in docs/theory-v
     nice -n 15 python benches/theory_readings.py [--out runs-readings] [--snapshots 10] \\
         [--n-mc 300] [--n-mu 15] [--n-boot 50] [--threads 2] [--doc docs/theory-validation.md]
 
-Per-point work is cached in ``OUT/<reading>/<point>.json``; the study part (null model, LOO
+Per-point work is cached in ``OUT/<today|a|b|a+b>/<point>.json``; the study part (null model, LOO
 pressure, verdicts, the table) is redone every call and written between the ``readings``
 markers of ``--doc``.
 """
@@ -39,6 +39,8 @@ READINGS = {
     "(b)": ("all", "non-bonded"),
     "(a)+(b)": ("contact+repulsion", "non-bonded"),
 }
+#: cache directory of each reading under ``--out``.
+DIRS = {"today": "today", "(a)": "a", "(b)": "b", "(a)+(b)": "a+b"}
 BEGIN, END = "<!-- readings:begin -->", "<!-- readings:end -->"
 
 
@@ -109,7 +111,7 @@ def study_rows(recs, summaries):
     from forcespace.spinodal import Spinodal
     from forcespace.verdict import paper_verdict
 
-    names = sorted(recs)
+    names = list(recs)  # the study's order (φ, then σ)
     r = [recs[n] for n in names]
     null = C.null_model([x["rho_v"] for x in r], [x["n_vertices"] for x in r], [x["sigma_F"] for x in r])
     pts = [
@@ -168,7 +170,23 @@ def predicts(rows) -> dict:
     close = ok & (np.abs(mu - sim) < 0.03)
     rms = float(np.sqrt(np.mean((mu[ok] - sim[ok]) ** 2))) if ok.any() else float("nan")
     rms_null = float(np.sqrt(np.nanmean((null - sim) ** 2)))
+    # beside the criterion: the uncontrolled F-minimum (whatever its verdict) and the null
+    # model against μ_sim and against the tilings' own μ (what the theory models)
+    fmin = np.array([r["mu_paper"] for r in rows])
+    til = np.array([r["mu_tiling"] for r in rows])
+
+    def _rms(a, b):
+        ok = np.isfinite(a) & np.isfinite(b)
+        return float(np.sqrt(np.mean((a[ok] - b[ok]) ** 2))) if ok.any() else float("nan")
+
+    extra = {
+        "rms_fmin_sim": _rms(fmin, sim),
+        "rms_fmin_tiling": _rms(fmin, til),
+        "rms_null_tiling": _rms(null, til),
+        "interior": int(sum(not r["paper_failed"] or "(p1)" not in r["paper_failed"] for r in rows)),
+    }
     return {
+        **extra,
         "defined": int(ok.sum()),
         "close": int(close.sum()),
         "n": len(rows),
@@ -203,7 +221,9 @@ def markdown(all_rows, settings):
         b = [r["rho_v_B"][0] for r in rows]
         verdicts.append(
             f"- **{reading}**: paper's route defined at {v['defined']}/{v['n']} points, within 0.03 of μ_sim at "
-            f"{v['close']}/{v['n']}; rms(μ_null − μ_sim) = {v['rms_null']:.3f}; ρ_v·B > 1 at "
+            f"{v['close']}/{v['n']}; F has an interior minimum at {v['interior']}/{v['n']}, the uncontrolled "
+            f"F-minimum's rms against μ_sim {v['rms_fmin_sim']:.3f}, against μ_tiling {v['rms_fmin_tiling']:.3f}; "
+            f"rms(μ_null − μ_sim) = {v['rms_null']:.3f}, against μ_tiling {v['rms_null_tiling']:.3f}; ρ_v·B > 1 at "
             f"{sum(x > 1 for x in b)}/{len(b)} points ({min(b):.1f}–{max(b):.1f}): "
             + ("**predicts**" if v["predicts"] else "no prediction")
         )
@@ -230,7 +250,7 @@ def main(argv=None):
     all_rows = {}
     for reading in args.readings.split(","):
         edges, pairs = READINGS[reading]
-        d = Path(args.out) / reading.replace("+", "_").strip("()")
+        d = Path(args.out) / DIRS[reading]
         d.mkdir(parents=True, exist_ok=True)
         recs = {}
         for k, (p, s) in enumerate(points):
