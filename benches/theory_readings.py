@@ -79,7 +79,7 @@ def point_record(study, phi, sig, edges, pairs, args, seed):
     )
     reach = min(smallest_width(t.gamma) for t in tilings) / (2 * np.sqrt(2))
     cart = g2(tilings, grid="cartesian", h_max=float(min(10.0, 0.999 * reach)), bins=40, pairs=pairs)
-    rng = args.range_b if pairs == "non-bonded" else None
+    rng = args.range_b if pairs == "non-bonded" else (args.range_all or None)
     pot = PairPotential.from_g2(cart, compile=True, range=rng)
     rec["range"] = float(pot.range)
     sp = diagnose(pot, rec["rho_v"], rec["rho_v_err"], g2=cart, n_boot=args.n_boot, seed=seed)
@@ -240,7 +240,13 @@ def main(argv=None):
     ap.add_argument("--n-mc", type=int, default=300)
     ap.add_argument("--n-mu", type=int, default=15)
     ap.add_argument("--n-boot", type=int, default=50)
-    ap.add_argument("--range-b", type=float, default=3.0)
+    ap.add_argument("--range-b", type=float, default=3.0, help="range of the non-bonded potential (<|f|>)")
+    ap.add_argument(
+        "--range-all",
+        type=float,
+        default=0.0,
+        help="range of the all-pair potential (<|f|>; 0: the table's reach, 5–6 here: N_v(Eq. 28) ∝ range²)",
+    )
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--readings", default=",".join(READINGS))
     args = ap.parse_args(argv)
@@ -270,10 +276,11 @@ def main(argv=None):
                 f"N_v(eq28) {rec['n_vertices_eq28']} ({rec['seconds']:.0f} s)"
             )
         all_rows[reading] = study_rows(recs, summaries)
+    reach = f"{args.range_all:g}" if args.range_all else "the table's reach"
     settings = (
         f"Settings: {args.snapshots} steady-state snapshots per point (evenly spaced), Cartesian g2 of 40×40 bins "
-        f"on |h| ≤ min(10, 0.999·reach), V2 = −ln g2 with Eqs. 22–23 (h_HC = 0.02, h_CO = 10), range: the table's "
-        f"reach (all pairs) or {args.range_b:g} (non-bonded); ρ_v·B with {args.n_boot} bootstrap resamples; Eq. 28 "
+        f"on |h| ≤ min(10, 0.999·reach), V2 = −ln g2 with Eqs. 22–23 (h_HC = 0.02, h_CO = 10), range: {reach} "
+        f"(all pairs) or {args.range_b:g} (non-bonded); ρ_v·B with {args.n_boot} bootstrap resamples; Eq. 28 "
         f"with N_MC = {args.n_mc} on {args.n_mu} μ in [0.15, 0.85] at the data's ρ_v in the smallest box that holds "
         "the range at μ = 0.85 (N_v(Eq. 28) = ρ_v A(μ_tiling)), directly at that N_v (no Eq. 27 extrapolation); "
         "one pressure for the study by leave-one-out (Π at which each other point's F is stationary at its "
