@@ -27,14 +27,18 @@ table.
 ``[simulation]`` ``n_particles``, ``strain`` (total), ``transient`` (strain discarded),
                  ``snapshots`` (steady-state snapshots kept), ``extra`` (keyword arguments of
                  :func:`forcespace.simulate`, checked against the engine's ranges)
-``[tiling]``     ``kinds`` ("all" or a list of force kinds), ``remove_rattlers``, ``snapshots``
+``[tiling]``     ``edges`` (the edge set: "all" | "contact+repulsion" | {threshold = F}, F a
+                 fraction of the mean |f|; :func:`forcespace.tiling.tile`), ``kinds`` ("all" or a
+                 list of force kinds; only with edges = "all"), ``remove_rattlers``, ``snapshots``
                  (steady-state snapshots tiled per point, evenly spaced in strain; 0: all)
 ``[g2]``         ``h_max`` (largest |h|, mean-force units; clipped to what the box allows),
                  ``bins`` (per axis), ``radial_bins`` over ``radial_h_max``, ``fit_h_max`` (Eq. 18)
 ``[potential]``  ``h_hc`` (Eq. 22), ``h_co`` (Eq. 23), ``fermi_steepness``, ``n_boot`` (bootstrap
-                 resamples of g2 for the error of the spinodal diagnosis ρ_v·B)
+                 resamples of g2 for the error of the spinodal diagnosis ρ_v·B), ``pairs`` ("all"
+                 | "non-bonded": the vertex pairs that enter g2), ``range`` (0: h_co + 5 capped)
 ``[montecarlo]`` ``n_vertices``, ``sigma_box`` (σ = Γ_yy of the box), ``mu_min``, ``mu_max``,
-                 ``n_mu``, ``n_mc`` (configurations per μ), ``sweeps``, ``threads``
+                 ``n_mu``, ``n_mc`` (configurations per μ), ``sweeps``, ``threads``, ``mu_grid``
+                 ("config" | "paper": [0.15, 0.85] in a box that fits the full range)
 ``[theory]``     ``controlled`` (run the controlled route: minutes per point), ``imc_iter``,
                  ``imc_sweeps`` (its inversion), ``npt_equil``, ``npt_sweeps`` (its NPT chains)
 ``[live]``       ``strain`` (0: off), ``phi``, ``sigma``, ``threads``: one live run of the
@@ -115,6 +119,12 @@ class ConfigError(ParameterError):
 
 
 # ----------------------------------------------------------------------------- declarations
+def _edge_label(v) -> str:
+    from .tiling import edge_set_label
+
+    return edge_set_label(v)
+
+
 def _key(types, allowed: str, ok=None, convert=None):
     """A TOML key: accepted Python ``types`` (booleans only where ``bool`` is listed), the
     allowed range in words, a range check ``ok(value)`` and the conversion to the typed field."""
@@ -177,8 +187,16 @@ class Simulation:
 
 @dataclass(frozen=True)
 class Tiling:
-    """``[tiling]``: which pair forces are tiled (``kinds``: None = all) and rattler removal."""
+    """``[tiling]``: which pair forces are tiled — ``edges``, the edge set of
+    :func:`forcespace.tiling.tile` as its canonical label ("all", "contact+repulsion",
+    "threshold=F"), or with ``edges = "all"`` the explicit ``kinds`` (None = all) — and rattler
+    removal."""
 
+    edges: str = _key(
+        (str, dict),
+        "'all', 'contact+repulsion' or {threshold = F} (F >= 0: fraction of the mean |f|)",
+        convert=lambda v: _edge_label(v),
+    )
     kinds: tuple | None = _key(
         (str, list), f"'all' or a list among {_FORCE_KINDS}", convert=lambda v: None if v == "all" else tuple(v)
     )
@@ -205,6 +223,12 @@ class Potential:
     h_co: float = _key(_NUM, "a number > 0", _pos, float)
     fermi_steepness: float = _key(_NUM, "a number > 0", _pos, float)
     n_boot: int = _key(int, "an integer ≥ 0 (bootstrap resamples for the error of ρ_v·B; 0 or 1: none)", _nonneg)
+    pairs: str = _key(
+        str, "'all' or 'non-bonded' (the vertex pairs that enter g2)", lambda v: v in ("all", "non-bonded")
+    )
+    range: float = _key(
+        _NUM, "a number >= 0 (the potential's range, <|f|>; 0: h_co + 5 capped by the table)", _nonneg, float
+    )
 
 
 @dataclass(frozen=True)
@@ -219,6 +243,12 @@ class MonteCarlo:
     n_mc: int = _key(int, "an integer ≥ 1", _int_ge(1))
     sweeps: int = _key(int, "an integer ≥ 1", _int_ge(1))
     threads: int = _key(int, "an integer ≥ 1", _int_ge(1))
+    mu_grid: str = _key(
+        str,
+        "'config' (n_mu on [mu_min, mu_max] in the sigma_box box, μ whose box is narrower than twice the range "
+        "dropped) or 'paper' (n_mu on [0.15, 0.85], the box grown until every μ fits the full range)",
+        lambda v: v in ("config", "paper"),
+    )
 
 
 @dataclass(frozen=True)
@@ -571,7 +601,16 @@ def load_config(path=None, *, preset: str | None = None, overrides: dict | None 
     _check_extra(sim["extra"], where)
     if not has_input:
         _check_simulation(base, where)
+    try:
+        _edge_label(base["tiling"]["edges"])
+    except ParameterError as e:
+        raise ConfigError(f"{where}: tiling.edges = {base['tiling']['edges']!r}: {e}") from None
     kinds = base["tiling"]["kinds"]
+    if _edge_label(base["tiling"]["edges"]) != "all" and kinds != "all":
+        raise ConfigError(
+            f"{where}: tiling.edges = {base['tiling']['edges']!r} selects the force kinds itself; "
+            f"tiling.kinds = {kinds!r} must then be 'all'"
+        )
     if isinstance(kinds, str):
         if kinds != "all":
             raise ConfigError(f"{where}: tiling.kinds = {kinds!r} must be 'all' or a list among {_FORCE_KINDS}")
