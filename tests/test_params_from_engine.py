@@ -48,7 +48,7 @@ def test_table_holds_every_engine_keyword_with_default_range_and_units():
         2.0,
         True,
     )
-    assert t["integrator"].choices == ("pc", "euler") and t["integrator"].default == "euler"
+    assert t["integrator"].choices == ("pc", "euler", "implicit") and t["integrator"].default == "euler"
     assert t["kn_fixed"].default is None and t["kn_fixed"].type == "float or None"
 
 
@@ -81,6 +81,9 @@ def test_simulate_records_the_engines_defaults_and_refuses_unknown_keywords():
     for k, p in params.PARAMETERS.items():
         if k in params.ENGINE_KEYWORDS and k not in NOT_RECORDED:
             want = None if p.type == "float or None" else p.default
+            if k == "stiffness_freeze_strain":
+                # simulate() freezes the stiffness rule at the transient (a third of 0.01 here).
+                want = r.summary["transient"]
             assert r.params[k] == want, k
     with pytest.raises(fs.ParameterError, match="unknown simulator parameter"):
         fs.simulate(phi=0.74, stress=10.0, n=40, strain=0.01, progress=False, warp_drive="on")
