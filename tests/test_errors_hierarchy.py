@@ -27,7 +27,7 @@ def test_the_classes_are_the_bindings_and_keep_the_builtin_bases():
 @pytest.mark.parametrize(
     "call, match",
     [
-        (lambda: _core.random_packing(1, 0.5, 0), "n = 1 is out of range: n >= 2"),
+        (lambda: _core.random_packing(1, 0.5, 0), "n = 1 is out of range: 2 <= n <= 1000000"),
         (lambda: _core.Cell(1.0, 0.0, 2.0, 0.0), "area"),
         (lambda: _core.pair_histogram(np.eye(2) * 10, np.zeros((3, 2)), "hexagonal", 1.0, 4), "grid must be"),
         (lambda: _core.vg_gamma_box(1.5, 15.0), "mu"),

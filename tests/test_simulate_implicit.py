@@ -15,7 +15,9 @@ KW = dict(phi=0.76, stress=1.0, n=48, seed=3, progress=False, checkpoint_every=0
 
 @pytest.mark.parametrize("integrator", ["implicit", "euler"])
 def test_a_resumed_run_is_bitwise_the_uninterrupted_one(tmp_path, integrator):
-    kw = dict(KW, integrator=integrator)
+    # The transient is given: by default it is a third of the run's end, and the stiffness rule
+    # freezes there, so a run to 0.2 continued to 0.4 would have frozen earlier than a run to 0.4.
+    kw = dict(KW, integrator=integrator, transient=0.1)
     a = fs.simulate(strain=0.4, results=tmp_path / "a.h5", **kw)
     fs.simulate(strain=0.2, results=tmp_path / "b.h5", **kw)
     b = fs.simulate(strain=0.4, results=tmp_path / "b.h5", resume=True, **kw)
