@@ -22,6 +22,16 @@ use pyo3::types::{PyDict, PyList};
 use crate::cell::points_from;
 use crate::errors::{Error, Result};
 
+/// Pairs `(i, j)` as an `(m, 2)` int64 array.
+fn pairs_array(pairs: &[(usize, usize)]) -> Array2<i64> {
+    let mut a = Array2::<i64>::zeros((pairs.len(), 2));
+    for (k, &(i, j)) in pairs.iter().enumerate() {
+        a[[k, 0]] = i as i64;
+        a[[k, 1]] = j as i64;
+    }
+    a
+}
+
 fn vec2_array(v: &[Vec2]) -> Array2<f64> {
     let mut a = Array2::zeros((v.len(), 2));
     for (k, p) in v.iter().enumerate() {
@@ -929,12 +939,7 @@ impl PySuspension {
         d.set_item("positions", vec2_array(&s.positions).into_pyarray(py))?;
         d.set_item("radii", Array1::from(s.radii.clone()).into_pyarray(py))?;
         d.set_item("cell", (s.cell[0], s.cell[1], s.cell[2]))?;
-        let mut pairs = Array2::<i64>::zeros((s.pairs.len(), 2));
-        for (k, &(i, j)) in s.pairs.iter().enumerate() {
-            pairs[[k, 0]] = i as i64;
-            pairs[[k, 1]] = j as i64;
-        }
-        d.set_item("pairs", pairs.into_pyarray(py))?;
+        d.set_item("pairs", pairs_array(&s.pairs).into_pyarray(py))?;
         d.set_item("contact_normal", vec2_array(&s.contact_normal).into_pyarray(py))?;
         d.set_item("contact_tangential", vec2_array(&s.contact_tangential).into_pyarray(py))?;
         d.set_item("repulsion", vec2_array(&s.repulsion).into_pyarray(py))?;
@@ -982,12 +987,7 @@ impl PySuspension {
         c.set_item("stall_count", k.stall_count)?;
         d.set_item("carry", c)?;
         if let Some(pat) = &st.pattern {
-            let mut pp = Array2::<i64>::zeros((pat.pairs.len(), 2));
-            for (k, &(i, j)) in pat.pairs.iter().enumerate() {
-                pp[[k, 0]] = i as i64;
-                pp[[k, 1]] = j as i64;
-            }
-            d.set_item("pattern_pairs", pp.into_pyarray(py))?;
+            d.set_item("pattern_pairs", pairs_array(&pat.pairs).into_pyarray(py))?;
             d.set_item("pattern_disp", vec2_array(&pat.disp).into_pyarray(py))?;
             d.set_item("pattern_strain", pat.strain_at_build)?;
         }
