@@ -40,17 +40,39 @@ def _setting(text):
     return integ, float(dm)
 
 
-def _name(phi, sig, integ, dm):
-    return f"{phi:.2f}_{sig:g}_{integ}_{dm:g}.json"
+def _name(phi, sig, integ, dm, kn_factor=1.0):
+    tail = "" if kn_factor == 1.0 else f"_kn{kn_factor:g}x"
+    return f"{phi:.2f}_{sig:g}_{integ}_{dm:g}{tail}.json"
 
 
-def run(phi, sig, integ, dm, strain, transient) -> dict:
-    """One setting from the shipped study's last snapshot of (phi, sig); returns its row."""
+def _study(path):
+    """The study the settings start from: the package's file (None), a study file, or a directory
+    of packed points (``data/reference-n500/points``), assembled into a temporary file."""
+    import tempfile
+
     import forcespace as fs
 
-    ref = fs.reference_study()
+    if path is None:
+        return fs.reference_study()
+    path = Path(path)
+    if path.is_dir():
+        from forcespace.store.reference import assemble
+
+        tmp = Path(tempfile.mkdtemp()) / "study.h5"
+        assemble(sorted(path.glob("*.h5")), tmp, {"name": "convergence start states"}, max_snapshots=None)
+        path = tmp
+    return fs.reference_study(path)
+
+
+def run(phi, sig, integ, dm, strain, transient, study=None, kn_factor=1.0) -> dict:
+    """One setting from the last snapshot of (phi, sig) of ``study`` (see :func:`_study`) at that
+    point's last k_n (the stiffness the rule froze) times ``kn_factor`` (k_t = k_n/2), fixed;
+    returns its row."""
+    import forcespace as fs
+
+    ref = _study(study)
     snap = ref.snapshots(phi, sig)[-1]
-    kn = float(ref.timeseries(phi, sig)["kn"][-1])
+    kn = float(ref.timeseries(phi, sig)["kn"][-1]) * kn_factor
     g0 = float(snap.strain)
     snaps = [g0 + 0.25 * k for k in range(1, int(strain / 0.25) + 1) if 0.25 * k <= strain]
     t = time.perf_counter()
@@ -79,6 +101,7 @@ def run(phi, sig, integ, dm, strain, transient) -> dict:
         integrator=integ,
         disp_max=dm,
         kn=kn,
+        kn_factor=kn_factor,
         strain=strain,
         transient=transient,
         wall_s=wall,
@@ -113,17 +136,28 @@ def _f(x, e=None, d=3):
     return s if e is None or not math.isfinite(e) else f"{s} ± {e:.2g}"
 
 
+def _base(row) -> bool:
+    """A row at the start state's own k_n (not a ``--kn-factor`` check)."""
+    return row.get("kn_factor", 1.0) == 1.0
+
+
 def table(rows: list[dict]) -> str:
-    """Markdown: one line per (point, setting); Δη is against the point's finest explicit row."""
+    """Markdown: one line per (point, setting); Δη is against the point's finest explicit row at
+    the start state's k_n (a ``--kn-factor`` row's Δ is then the stiffness's effect)."""
     out = [
         "| φ | σ/σ0 | k_n | integrator | disp_max | strain | η_r | Δη_r/η_ref | μ | Δμ | P | Z | sliding | steps/strain | median dt | wall (s) |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     rows = sorted(
-        rows, key=lambda r: (r["phi"], r["sigma"], r["integrator"] != "euler", r["integrator"], r["disp_max"])
+        rows,
+        key=lambda r: (r["phi"], r["sigma"], not _base(r), r["integrator"] != "euler", r["integrator"], r["disp_max"]),
     )
     for r in rows:
-        same = [q for q in rows if q["phi"] == r["phi"] and q["sigma"] == r["sigma"] and q["integrator"] == "euler"]
+        same = [
+            q
+            for q in rows
+            if q["phi"] == r["phi"] and q["sigma"] == r["sigma"] and q["integrator"] == "euler" and _base(q)
+        ]
         ref = min(same, key=lambda q: q["disp_max"]) if same else None
         if ref is not None and ref is not r:
             de = r["viscosity"] / ref["viscosity"] - 1
@@ -155,12 +189,12 @@ def figure(rows: list[dict], path: Path) -> None:
     colors = dict(zip(points, ["C0", "C1", "C2", "C3", "C4"]))
     for phi, sig in points:
         same = [r for r in rows if (r["phi"], r["sigma"]) == (phi, sig)]
-        exp = [r for r in same if r["integrator"] == "euler"]
+        exp = [r for r in same if r["integrator"] == "euler" and _base(r)]
         if not exp:
             continue
         ref = min(exp, key=lambda q: q["disp_max"])
         for r in same:
-            if r is ref:
+            if r is ref or not _base(r):
                 continue
             de = r["viscosity"] / ref["viscosity"] - 1
             dee = math.hypot(
@@ -192,6 +226,18 @@ def main(argv=None):
     ap.add_argument("--settings", type=_setting, nargs="*", default=[], help="INTEGRATOR:DISP_MAX")
     ap.add_argument("--strain", type=float, default=4.0, help="strain units per setting (default 4)")
     ap.add_argument("--transient", type=float, default=0.3, help="strain discarded at the start (default 0.3)")
+    ap.add_argument(
+        "--study",
+        type=Path,
+        default=None,
+        help="start states: a study file or a directory of packed points (default: the package's study file)",
+    )
+    ap.add_argument(
+        "--kn-factor",
+        type=float,
+        default=1.0,
+        help="k_n = this times the start state's (the stiffness rule's check at 10x, issue 20 item 3)",
+    )
     ap.add_argument("--table", action="store_true", help="print the markdown table of DIR and exit")
     ap.add_argument("--figure", type=Path, help="draw cost against error of DIR into this PNG and exit")
     a = ap.parse_args(argv)
@@ -205,10 +251,10 @@ def main(argv=None):
         return 0
     for phi, sig in a.points:
         for integ, dm in a.settings:
-            path = a.out / _name(phi, sig, integ, dm)
+            path = a.out / _name(phi, sig, integ, dm, a.kn_factor)
             if path.exists():
                 continue
-            row = run(phi, sig, integ, dm, a.strain, a.transient)
+            row = run(phi, sig, integ, dm, a.strain, a.transient, a.study, a.kn_factor)
             tmp = path.with_suffix(".tmp")
             tmp.write_text(json.dumps(row, indent=1))
             os.replace(tmp, path)

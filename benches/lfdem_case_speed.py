@@ -3,7 +3,7 @@ steps per second, steps per strain and the split of a step, for one and two thre
 both time-step rules, measured in one run (alternating settings, so that the machine's load
 affects all alike).
 
-    python benches/lfdem_case_speed.py [--point data/reference-n500/points/phi=0.7600_sigma=10.h5]
+    python benches/lfdem_case_speed.py [--point data/reference-n500/points-v1/phi=0.7600_sigma=10.h5]
         [--strain 0.3] [--repeats 2] [--kn 1e4] [--json runs/speed.json]
     python benches/lfdem_case_speed.py --n 2000 --warmup 1.5 --strain 0.05   # a larger system
 
@@ -96,7 +96,7 @@ def measure(snap, label, kw, a):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--point", type=Path, default=Path("data/reference-n500/points/phi=0.7600_sigma=10.h5"))
+    ap.add_argument("--point", type=Path, default=Path("data/reference-n500/points-v1/phi=0.7600_sigma=10.h5"))
     ap.add_argument("--n", type=int, default=None)
     ap.add_argument("--warmup", type=float, default=1.5)
     ap.add_argument("--warmup-file", type=Path, default=None)

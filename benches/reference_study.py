@@ -38,14 +38,26 @@ def _cfg():
     return load_config(preset="reference")
 
 
-def _ctx(cfg, phi, sigma):
+def _ctx(cfg, phi, sigma, seed_index=0):
+    """The pipeline's context of one point; ``seed_index`` k > 0 is the point's (k+1)-th seed
+    (the study seed + k through the same hash), for the second seeds near the DST onset."""
     from forcespace.pipeline.runner import point_seed
 
-    return {"phi": phi, "sigma": sigma, "seed": point_seed(cfg.study.seed, phi, sigma), "input_file": ""}
+    seed = point_seed(cfg.study.seed + seed_index, phi, sigma)
+    return {"phi": phi, "sigma": sigma, "seed": seed, "input_file": ""}
+
+
+# Points beyond the preset's grid that the study runs too (issue 21): σ = 2 and 5σ0 where the
+# viscosity thickens, at the three area fractions of the DST onset.
+EXTRA = [(phi, s) for phi in (0.76, 0.77, 0.78) for s in (2.0, 5.0)]
+
+
+def _all_points(cfg):
+    return [(phi, s) for phi in cfg.study.phi for s in cfg.study.sigma] + [p for p in EXTRA]
 
 
 def run_point(job):
-    phi, sigma, out, max_wall_s = job
+    phi, sigma, out, max_wall_s, seed_index = job
     import copy
 
     from forcespace import io
@@ -63,7 +75,7 @@ def run_point(job):
     with io.open_results(path, "a") as f:
         io.point_group(f, phi, sigma, create=True)
     t0 = time.perf_counter()
-    res = run_simulation(cfg, path, _ctx(cfg, phi, sigma))
+    res = run_simulation(cfg, path, _ctx(cfg, phi, sigma, seed_index))
     wall = time.perf_counter() - t0
     with io.open_results(path, "r") as f:
         g = io.point_group(f, phi, sigma)["simulation"]
@@ -76,6 +88,7 @@ def run_point(job):
         "outcome": res["outcome"],
         "strain": strain,
         "steps": steps,
+        "seed_index": seed_index,
         "time": time.strftime("%Y-%m-%dT%H:%M:%S"),
     }
     with open(Path(out) / "log.jsonl", "a") as log:
@@ -105,7 +118,7 @@ FIRST = [(0.76, 1.0), (0.76, 10.0), (0.78, 1.0), (0.78, 10.0), (0.76, 100.0), (0
 
 def cmd_run(a):
     cfg = _cfg()
-    points = [tuple(p) for p in a.point] if a.point else [(phi, s) for phi in cfg.study.phi for s in cfg.study.sigma]
+    points = [tuple(p) for p in a.point] if a.point else _all_points(cfg)
     if not a.point and a.order == "cost":
         points = [p for p in FIRST if p in points] + sorted(
             (p for p in points if p not in FIRST), key=lambda p: (p[1], p[0])
@@ -115,7 +128,7 @@ def cmd_run(a):
         st = _state(a.out, phi, s)
         if st and st["outcome"] in ("finished", "jammed", "stalled"):
             continue
-        todo.append((phi, s, str(a.out), a.max_wall_s))
+        todo.append((phi, s, str(a.out), a.max_wall_s, a.seed_index))
     print(f"{len(todo)} points to run", flush=True)
     with ProcessPoolExecutor(a.workers) as ex:
         futs = {ex.submit(run_point, j): j for j in todo}
@@ -144,28 +157,27 @@ def cmd_pack(a):
     cfg = _cfg()
     a.to.mkdir(parents=True, exist_ok=True)
     cost = _costs(a.out)
-    for phi in cfg.study.phi:
-        for s in cfg.study.sigma:
-            st = _state(a.out, phi, s)
-            dst = a.to / f"{io.point_name(phi, s)}.h5"
-            if st is None or st["outcome"] not in ("finished", "jammed", "stalled") or dst.exists():
-                continue
-            ctx = _ctx(cfg, phi, s)
-            m = pack_point(
-                point_path(a.out, phi, s),
-                dst,
-                phi,
-                s,
-                transient=cfg.simulation.transient,
-                cost_s=cost.get((phi, s), float("nan")),
-                seeds={"packing": ctx["seed"] % 2**31},
-            )
-            print(
-                f"packed {dst.name}: {m['outcome']} at strain {m['final_strain']:.2f}, eta_r = "
-                f"{m['viscosity']:.4g} ± {m['viscosity_err']:.2g}, mu = {m['mu']:.3f} ± {m['mu_err']:.3f}, "
-                f"{m['n_snapshots']} snapshots, {dst.stat().st_size / 1e6:.2f} MB",
-                flush=True,
-            )
+    for phi, s in _all_points(cfg):
+        st = _state(a.out, phi, s)
+        dst = a.to / f"{io.point_name(phi, s)}.h5"
+        if st is None or st["outcome"] not in ("finished", "jammed", "stalled") or dst.exists():
+            continue
+        ctx = _ctx(cfg, phi, s, a.seed_index)
+        m = pack_point(
+            point_path(a.out, phi, s),
+            dst,
+            phi,
+            s,
+            transient=cfg.simulation.transient,
+            cost_s=cost.get((phi, s), float("nan")),
+            seeds={"packing": ctx["seed"] % 2**31},
+        )
+        print(
+            f"packed {dst.name}: {m['outcome']} at strain {m['final_strain']:.2f}, eta_r = "
+            f"{m['viscosity']:.4g} ± {m['viscosity_err']:.2g}, mu = {m['mu']:.3f} ± {m['mu_err']:.3f}, "
+            f"{m['n_snapshots']} snapshots, {dst.stat().st_size / 1e6:.2f} MB",
+            flush=True,
+        )
 
 
 def cmd_assemble(a):
@@ -175,8 +187,8 @@ def cmd_assemble(a):
     cfg = _cfg()
     study = {
         "name": cfg.study.name,
-        "phi": list(cfg.study.phi),
-        "sigma": list(cfg.study.sigma),
+        "phi": sorted({p for p, _ in _all_points(cfg)}),
+        "sigma": sorted({s for _, s in _all_points(cfg)}),
         "seed": cfg.study.seed,
         "simulation": cfg.data["simulation"],
         "package_version": forcespace.__version__,
@@ -204,25 +216,28 @@ def cmd_table(a):
 
         cost = r.get("cost_s", float("nan")) / 60.0
         steps = r.get("steps", float("nan"))
+        kn, ov = r.get("kn_steady", float("nan")), r.get("max_overlap_steady", float("nan"))
         rows.append(
             f"| {r['phi']:.2f} | {r['sigma']:g} | {r['outcome']} | {r['final_strain']:.2f} | {v('viscosity', 4)} | "
-            f"{v('mu')} | {v('particle_pressure')} | {v('N1', 2)} | {v('contact_number')} | {steps / 1e3:.0f}k | "
-            f"{cost:.1f} |"
+            f"{v('mu')} | {v('particle_pressure')} | {v('N1', 2)} | {v('contact_number')} | {kn:.4g} | "
+            f"{100 * ov:.2f}% | {r.get('seed', '—')} | {steps / 1e3:.0f}k | {cost:.1f} |"
         )
     print(
-        "| φ | σ/σ0 | outcome | strain | η_r | μ | P/σ0 | N1/σ0 | Z | steps | wall (core-min, shared machine) |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|"
+        "| φ | σ/σ0 | outcome | strain | η_r | μ | P/σ0 | N1/σ0 | Z | k_n | largest overlap | seed | steps | wall (core-min) |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     )
     print("\n".join(rows))
 
 
 def cmd_status(a):
     cfg = _cfg()
+    sigmas = sorted({s for _, s in _all_points(cfg)})
+    print("      " + " | ".join(f"{s:>14g}" for s in sigmas))
     for phi in cfg.study.phi:
         row = []
-        for s in cfg.study.sigma:
-            st = _state(a.out, phi, s)
-            row.append("      -     " if st is None else f"{st['outcome'][:8]:>8} {st['strain']:5.2f}")
+        for s in sigmas:
+            st = _state(a.out, phi, s) if (phi, s) in _all_points(cfg) else None
+            row.append("       -      " if st is None else f"{st['outcome'][:8]:>8} {st['strain']:5.2f}")
         print(f"{phi:.2f}: " + " | ".join(row))
 
 
@@ -235,11 +250,13 @@ def main():
     r.add_argument("--max-wall-s", type=float, default=None)
     r.add_argument("--point", nargs=2, type=float, action="append", default=[], metavar=("PHI", "SIGMA"))
     r.add_argument("--order", choices=["cost", "grid"], default="cost")
+    r.add_argument("--seed-index", type=int, default=0, help="0: the study's seed; k > 0: a (k+1)-th seed (own --out)")
     s = sub.add_parser("status")
     s.add_argument("--out", type=Path, required=True)
     p = sub.add_parser("pack")
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--to", type=Path, default=Path("data/reference-n500/points"))
+    p.add_argument("--seed-index", type=int, default=0, help="the --seed-index the points ran with")
     m = sub.add_parser("assemble")
     m.add_argument("--points", type=Path, default=Path("data/reference-n500/points"))
     m.add_argument("--to", type=Path, default=Path("python/forcespace/data/reference-n500.h5"))

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 import forcespace as fs
-from forcespace.averages import block_average
+from forcespace.rheology.steady import steady_state
 from forcespace.store import reference as ref
+from forcespace.trajectory import steady_state_summary
 
 
 @pytest.fixture(scope="module")
@@ -34,8 +35,8 @@ def test_pack_and_assemble_keep_the_full_resolution_summary_and_thin_the_rest(po
 
     with io.open_results(point_file) as f:
         ts = store.read_timeseries(io.point_group(f, 0.76, 10.0))
-    keep = ts["strain"] >= 0.2
-    m, e = block_average(ts["viscosity"][keep])
+    full = steady_state_summary(ts, 0.2)
+    m, e = full["viscosity"], full["viscosity_err"]
     assert s["viscosity"] == pytest.approx(m) and s["viscosity_err"] == pytest.approx(e)
     assert s["n_snapshots"] == 5 and s["cost_s"] == 12.5 and s["outcome"] == "finished"
     out = tmp_path / "study.h5"
@@ -46,8 +47,14 @@ def test_pack_and_assemble_keep_the_full_resolution_summary_and_thin_the_rest(po
     back = study.summary(0.76, 10.0)
     assert back["viscosity"] == pytest.approx(m) and back["n_snapshots"] == 3
     thin = study.timeseries(0.76, 10.0)
-    np.testing.assert_array_equal(thin["strain"], ts["strain"][::5])
+    sel = sorted({*range(0, ts["strain"].size, 5), int(np.argmax(ts["strain"] >= 0.2)), ts["strain"].size - 1})
+    np.testing.assert_array_equal(thin["strain"], ts["strain"][sel])
     assert thin["viscosity"].dtype == np.float32
+    # one point, one number: the rheology's estimator on the thinned series (strain and time
+    # kept in float64, the window's first and last rows kept) gives the summary's η and μ
+    ss = steady_state(thin, 10.0, transient=0.2)
+    assert ss.eta == pytest.approx(m, rel=1e-9)
+    assert ss.mu == pytest.approx(full["mu"], rel=0.05)
     snaps = study.snapshots(0.76, 10.0)
     assert [round(x.strain, 2) for x in snaps] == [0.2, 0.3, 0.4]
     with io.open_results(point_file) as f:

@@ -16,7 +16,7 @@ import pytest
 import forcespace as fs
 from forcespace.errors import ParameterError
 
-sim_mod = importlib.import_module("forcespace.simulate")  # the module (forcespace.simulate is the function)
+sim_mod = importlib.import_module("forcespace.run.size")  # the size bound (forcespace.simulate re-exports it)
 
 
 def _forcespace(*args):

@@ -86,7 +86,7 @@ def test_check_only_sees_the_engines_packing_box():
     """simulate(check_only=True), which the configuration uses before the first task, checks the
     engine's box (radii and side of its packing) against the interaction range without packing."""
     from forcespace import _core
-    from forcespace.simulate import _packing_radii_and_box
+    from forcespace.run.start import packing_radii_and_box as _packing_radii_and_box
 
     for n in (8, 13, 40, 77, 500):
         pk = _core.random_packing(n, 0.7, 1)

@@ -146,5 +146,5 @@ def test_study_rheology_does_not_use_an_unidentified_wyart_cates_fit():
         "jammed": np.zeros(5, dtype=int),
     }
     out = analyse_study(flow, {}, None)
-    assert out.status["wyart_cates"].startswith("not identified")
+    assert out.status["wyart_cates"].startswith(("not drawn", "not fitted"))
     assert out.wyart_cates is None

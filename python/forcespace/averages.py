@@ -11,6 +11,10 @@ rheology (they differ on purpose, each documented where it is used):
   than one column per block (η = σ Δt/Δγ and μ = ⟨σ_xy⟩/⟨P⟩ of ``rheology.steady_state``).
 * :func:`block_average` — Flyvbjerg–Petersen: the largest standard error over block sizes
   1, 2, 4, … that leave at least ``min_blocks`` blocks (the simulator's steady-state summary).
+* :func:`ratio_block_average` — the same for a ratio of sums Σa/Σb (η = σ Σdt/Σdγ,
+  μ = Σσ_xy/ΣP): **the study's one estimator of a steady state** (issue 21), used by the
+  simulator's summary and by ``rheology.steady_state`` alike, so that a point has one η_r and
+  one error wherever it is reported.
 
 All return Python floats; errors are NaN when too few samples are given.
 """
@@ -21,7 +25,7 @@ import math
 
 import numpy as np
 
-__all__ = ["mean_error", "block_mean", "block_ranges", "block_average"]
+__all__ = ["mean_error", "block_mean", "block_ranges", "block_average", "ratio_block_average"]
 
 
 def mean_error(x) -> tuple[float, float]:
@@ -65,3 +69,34 @@ def block_average(x, min_blocks: int = 8) -> tuple[float, float]:
         best = max(best, float(blocks.std(ddof=1) / math.sqrt(nb)))
         b *= 2
     return mean, best
+
+
+def ratio_block_average(a, b, min_blocks: int = 8) -> tuple[float, float]:
+    """``(Σa/Σb, error)`` of a ratio of sums over consecutive samples (a_i, b_i), the error by
+    Flyvbjerg–Petersen blocking: for block sizes 1, 2, 4, … that leave at least ``min_blocks``
+    blocks, the standard error of the mean of the blocks' ratios Σ_block a/Σ_block b; the largest
+    of them. With b_i equal (rows at equal strain increments, η = σ Σdt/Σdγ) the mean of the
+    block ratios is the ratio itself. Pairs with a non-finite member are dropped; the error is
+    NaN with fewer than ``min_blocks`` pairs, the ratio NaN when Σb = 0."""
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    ok = np.isfinite(a) & np.isfinite(b)
+    a, b = a[ok], b[ok]
+    sb = float(b.sum())
+    ratio = float(a.sum() / sb) if a.size and sb != 0 else float("nan")
+    if a.size < min_blocks:
+        return ratio, float("nan")
+    best = 0.0
+    size = 1
+    while a.size // size >= min_blocks:
+        nb = a.size // size
+        ab = a[: nb * size].reshape(nb, size).sum(axis=1)
+        bb = b[: nb * size].reshape(nb, size).sum(axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = ab / bb
+        if not np.all(np.isfinite(r)):
+            size *= 2
+            continue
+        best = max(best, float(r.std(ddof=1) / math.sqrt(nb)))
+        size *= 2
+    return ratio, best

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from . import _core
 from .errors import ParameterError
 
-__all__ = ["Parameter", "PARAMETERS", "ENGINE_KEYWORDS", "PHI_MAX", "parameters", "check", "defaults"]
+__all__ = ["Parameter", "PARAMETERS", "ENGINE_KEYWORDS", "PHI_MAX", "parameters", "check", "check_number", "defaults"]
 
 #: Largest area fraction of the random packing generator (``rust/suspension/src/packing.rs``).
 PHI_MAX: float = float(_core.PHI_MAX)
@@ -133,4 +133,18 @@ def check(name: str, value, table: dict[str, Parameter] | None = None):
         return int(v)
     if not p.contains(v):
         raise ParameterError(f"{name} = {value!r} is out of range: {p.range_text}")
+    return v
+
+
+def check_number(name: str, value, ok, allowed: str) -> float:
+    """``value`` as a finite float for which ``ok(value)`` holds, else a
+    :class:`~forcespace.errors.ParameterError` naming ``name`` and the range ``allowed`` (in
+    words): the check of the run's own numbers (``strain``, ``transient``, a protocol's
+    ``shear_rate`` …) that are not in the engine's table."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number ({allowed}), got {value!r}") from None
+    if not math.isfinite(v) or not ok(v):
+        raise ParameterError(f"{name} = {value!r} is out of range: {allowed}")
     return v

@@ -37,6 +37,7 @@ import numpy as np
 
 from .averages import block_average, block_ranges, mean_error
 from .errors import ParameterError
+from .params import check_number as _num
 
 __all__ = [
     "StressControl",
@@ -46,6 +47,7 @@ __all__ = [
     "Ramp",
     "PROTOCOL_KINDS",
     "from_description",
+    "ends_itself",
     "parse_protocol",
     "oscillation_moduli",
     "reversal_transients",
@@ -55,16 +57,6 @@ __all__ = [
 
 #: The ``kind`` of every protocol's description.
 PROTOCOL_KINDS = ("stress", "rate", "reversal", "oscillation", "ramp")
-
-
-def _num(name, value, ok, allowed) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a number ({allowed}), got {value!r}") from None
-    if not math.isfinite(v) or not ok(v):
-        raise ParameterError(f"{name} = {value!r} is out of range: {allowed}")
-    return v
 
 
 class _Protocol:
@@ -327,6 +319,12 @@ def from_description(d: dict | None):
         return cls(**{k: v for k, v in d.items() if k in cls.__dataclass_fields__})
     except TypeError as e:
         raise ParameterError(f"protocol {kind!r}: {e}") from None
+
+
+def ends_itself(protocol) -> bool:
+    """Whether ``protocol`` ends the run at an end of its own (an :class:`Oscillation`'s cycles, a
+    :class:`Ramp`'s last step), so that ``simulate``'s ``strain`` is not used."""
+    return isinstance(protocol, (Oscillation, Ramp))
 
 
 def _floats(text: str) -> list[float]:

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .averages import block_average
+from .averages import block_average, ratio_block_average
 
 __all__ = [
     "TIMESERIES_UNITS",
@@ -115,12 +115,40 @@ def default_transient(strain: float) -> float:
 
 def steady_state_summary(timeseries: dict, transient: float) -> dict:
     """Means ± block-averaging errors (:func:`forcespace.averages.block_average`) of
-    :data:`SUMMARY_KEYS` over rows with strain ≥ ``transient``."""
+    :data:`SUMMARY_KEYS` over rows with strain ≥ ``transient`` (NaN for a column the series
+    lacks) — except, for a steady
+    stress-controlled run (a series with ``time`` and no ``protocol_strain``), η, γ̇ and μ, which
+    are the study's one estimator (:func:`forcespace.rheology.steady_state`, issue 21):
+    η = ⟨σ_xy⟩ Δt/Δγ over the window (σ/⟨γ̇⟩ in time, exact from the cumulative strain and time,
+    not the row mean of the instantaneous σ/γ̇, which samples 1/γ̇ and is noisy near jamming),
+    γ̇ = Δγ/Δt, μ = Σσ_xy/ΣP, errors by Flyvbjerg–Petersen blocking of the ratios
+    (:func:`forcespace.averages.ratio_block_average`). η is ∞ (error NaN) when the window did
+    not flow (Δγ ≤ 0). The viscosity's parts (``viscosity_hydro`` …) stay row means of the
+    instantaneous parts: their sum is the row mean of σ/γ̇, an estimate of the same η."""
     s = np.asarray(timeseries.get("strain", []))
     keep = s >= transient
     out = {"transient": float(transient), "n_rows": int(keep.sum())}
     for k in SUMMARY_KEYS:
-        m, e = block_average(np.asarray(timeseries[k])[keep]) if keep.any() else (float("nan"), float("nan"))
+        ok = keep.any() and k in timeseries
+        m, e = block_average(np.asarray(timeseries[k])[keep]) if ok else (float("nan"), float("nan"))
         out[k] = m
         out[k + "_err"] = e
+    need = ("time", "shear_stress", "particle_pressure")
+    steady = all(k in timeseries for k in need) and "protocol_strain" not in timeseries
+    if steady and keep.sum() >= 2:
+        idx = np.flatnonzero(keep)
+        dg = np.diff(s[idx])
+        dt = np.diff(np.asarray(timeseries["time"], dtype=float)[idx])
+        sxy = np.asarray(timeseries["shear_stress"], dtype=float)[idx]
+        sig = float(np.mean(sxy))
+        if np.sum(dg) > 0 and np.sum(dt) > 0:
+            inv, inv_err = ratio_block_average(dt, dg)
+            out["viscosity"], out["viscosity_err"] = sig * inv, abs(sig) * inv_err
+            rate, rate_err = ratio_block_average(dg, dt)
+            out["shear_rate"], out["shear_rate_err"] = rate, rate_err
+        else:
+            out["viscosity"], out["viscosity_err"] = float("inf"), float("nan")
+            out["shear_rate"] = float(np.sum(dg) / np.sum(dt)) if np.sum(dt) > 0 else float("nan")
+        p = np.asarray(timeseries["particle_pressure"], dtype=float)[idx]
+        out["mu"], out["mu_err"] = ratio_block_average(sxy, p)
     return out

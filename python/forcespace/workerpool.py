@@ -180,7 +180,12 @@ def run_pool(
     ``on_death(point, stage, reason)`` when its worker died during a stage (the pipeline marks
     it failed), ``on_tick(points)`` about every 0.2 s with the points being worked on (progress
     lines). ``setup()``: called first in each worker (picklable), what it returns is kept
-    for the worker's life (the pipeline's workers' lock)."""
+    for the worker's life (the pipeline's workers' lock).
+
+    Length: about 200 lines: the nested handlers (signals, starting a worker, the stop and its
+    grace period, each message) share the pool's state — the queue, the workers, the stop
+    deadline — and the signal handlers installed for the pool's life; split into functions they
+    would pass all of it around."""
     ctx = multiprocessing.get_context("spawn")
     out = PoolOutcome()
     queue = deque(points)

@@ -36,6 +36,7 @@ import numpy as np
 
 from .. import io as fio
 from .. import store
+from ..rheology.study import Z_FRICTIONAL
 from . import save_png
 
 __all__ = ["write_figures", "write_simulation_figures", "figure_directory", "SCALAR_FIGURES", "FIGURE_NAMES"]
@@ -345,10 +346,18 @@ def _write_paper_figures(
         for n in wanted:
             fig, why = None, ""
             if n == 1:
-                if flow is not None and r["eq1"] is not None:
-                    fig = pr.plot_eq1(flow["phi"], flow["mu"], flow["eta"], r["eq1"], eta_err=flow["eta_err"]).figure
+                if flow is not None and (r["eq1"] is not None or r.get("eq1_free") is not None):
+                    fig = pr.plot_eq1(
+                        flow["phi"],
+                        flow["mu"],
+                        flow["eta"],
+                        eta_err=flow["eta_err"],
+                        fits=[r["eq1"], r.get("eq1_free")],
+                        z=flow.get("contact_number"),
+                        z_min=Z_FRICTIONAL,
+                    ).figure
                 else:
-                    why = "no Eq. 1 fit in /rheology (needs ≥ 2 flowing simulated points)"
+                    why = "no Eq. 1 fit in /rheology (needs ≥ 2 flowing points on the frictional branch)"
             elif n == 2:
                 d = r["diagrams"]
                 if d:

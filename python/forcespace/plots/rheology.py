@@ -40,40 +40,69 @@ def phi_colors(phis) -> dict:
     return {p: cmap(0.9 * k / n) for k, p in enumerate(phis)}
 
 
-def plot_eq1(phi, mu, eta, fit: rh.Eq1Fit | None = None, *, eta_err=None, ax=None):
-    """Fig. 1: η vs μ per φ (symbols) and the fitted Eq. 1, η = K μ (μ − μ_c)⁻² (line).
+def plot_eq1(phi, mu, eta, fit: rh.Eq1Fit | None = None, *, eta_err=None, ax=None, fits=None, z=None, z_min=None):
+    """Fig. 1: η vs μ per φ (symbols) and the fitted Eq. 1, η = K μ (μ − μ_c)⁻² (lines).
 
     ``phi``, ``mu``, ``eta`` (η0), optional ``eta_err``: state points (flowing ones are drawn).
+    ``fit`` and/or ``fits`` (a list of :class:`~forcespace.rheology.Eq1Fit`): each is drawn only
+    when :attr:`~forcespace.rheology.Eq1Fit.drawn` (solid for μ_c = lowest μ, dashed for μ_c
+    fitted; the label carries μ_c, K and χ²_red); a fit that is not drawn is listed in the
+    corner with why. With ``z`` and ``z_min``, points off the frictional branch (Z < z_min) are
+    drawn open.
     """
     ax = _axes(ax)
     phi, mu, eta = (np.asarray(a, dtype=float) for a in (phi, mu, eta))
     err = None if eta_err is None else np.asarray(eta_err, dtype=float)
     cols = phi_colors(phi)
     ok = np.isfinite(eta) & np.isfinite(mu)
+    on = np.ones(phi.shape, bool) if z is None or z_min is None else np.asarray(z, dtype=float) >= z_min
     for p, c in cols.items():
-        s = ok & (phi == p)
-        if s.any():
-            ax.errorbar(
-                mu[s],
-                eta[s],
-                yerr=None if err is None else err[s],
-                fmt="o",
-                color=c,
-                ms=5,
-                capsize=2,
-                label=f"φ = {p:.3f}",
-            )
-    if fit is not None and ok.any():
-        m = np.linspace(fit.mu_c + 1e-3 * max(np.ptp(mu[ok]), 1e-3), max(mu[ok].max(), fit.mu_c + 0.05), 300)
+        labelled = False
+        for branch, face in ((True, c), (False, "none")):
+            s = ok & (phi == p) & (on == branch)
+            if s.any():
+                ax.errorbar(
+                    mu[s],
+                    eta[s],
+                    yerr=None if err is None else err[s],
+                    fmt="o",
+                    color=c,
+                    mfc=face,
+                    ms=5,
+                    capsize=2,
+                    label=None if labelled else f"φ = {p:.3f}",
+                )
+                labelled = True
+    all_fits = ([fit] if fit is not None else []) + [f for f in (fits or []) if f is not None]
+    notes = []
+    for f in all_fits:
+        name = "μ_c fitted" if f.mu_c_mode == "fit" else "μ_c = lowest μ"
+        if not f.drawn:
+            notes.append(f"Eq. 1 ({name}) not drawn: {f.why_not_drawn()}")
+            continue
+        if not ok.any():
+            continue
+        m = np.linspace(f.mu_c + 1e-3 * max(np.ptp(mu[ok]), 1e-3), max(mu[ok].max(), f.mu_c + 0.05), 300)
+        ls = "--" if f.mu_c_mode == "fit" else "-"
+        c_txt = f"{f.mu_c:.3f}" + (f" ± {f.mu_c_err:.2g}" if f.mu_c_mode == "fit" else "")
         ax.plot(
-            m, fit.viscosity(m), "k-", lw=1.2, label=f"Eq. 1: μ_c = {fit.mu_c:.3f}, K = {fit.K:.3g} ± {fit.K_err:.2g}"
+            m,
+            f.viscosity(m),
+            "k" + ls,
+            lw=1.2,
+            label=f"Eq. 1: μ_c = {c_txt}, K = {f.K:.3g} ± {f.K_err:.2g}, χ²_red = {f.chi2_red:.2g}",
         )
-        ax.axvline(fit.mu_c, color="k", ls=":", lw=0.8)
+        ax.axvline(f.mu_c, color="k", ls=":", lw=0.8)
+    if notes:
+        ax.text(0.02, 0.02, "\n".join(notes), transform=ax.transAxes, fontsize=6, va="bottom", wrap=True)
     ax.set_yscale("log")
     ax.set_xlabel("μ = σ_xy / P")
     ax.set_ylabel("η / η0")
-    ax.set_title("Fig. 1: viscosity vs stress anisotropy")
-    ax.legend(fontsize=7)
+    title = "Fig. 1: viscosity vs stress anisotropy"
+    if z is not None and z_min is not None:
+        title += f" (open: Z < {z_min:g}, off the frictional branch)"
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=6)
     return ax
 
 

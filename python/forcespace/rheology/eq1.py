@@ -13,6 +13,7 @@ import numpy as np
 from scipy import optimize
 
 from ..errors import ParameterError
+from .fitquality import scale_covariance, why_not_drawn
 from .validate import _array
 
 
@@ -31,10 +32,13 @@ def eq1_viscosity(mu, mu_c: float, K: float = 1.0) -> np.ndarray:
 class Eq1Fit:
     """Result of :func:`fit_eq1`.
 
-    ``K`` and ``K_err`` (1σ, from the scatter of ln η about the model, or the given errors),
-    ``mu_c`` (and ``mu_c_err``, 0 unless μ_c was fitted), ``n_used`` points entering the fit
-    (points at μ ≤ μ_c are excluded: Eq. 1 has no flowing state there), ``chi2_red`` the reduced
-    χ² of ln η (≈ 1 when ``eta_err`` is right), ``mu_c_mode`` "lowest", "given" or "fit".
+    ``K`` and ``K_err`` (1σ, from the scatter of ln η about the model, or the given errors —
+    then × √χ²_red when χ²_red > 1, ``errors_scaled``), ``mu_c`` (and ``mu_c_err``, 0 unless μ_c
+    was fitted), ``n_used`` points entering the fit (points at μ ≤ μ_c are excluded: Eq. 1 has no
+    flowing state there), ``chi2_red`` the reduced χ² of ln η (≈ 1 when ``eta_err`` is right),
+    ``dof`` its degrees of freedom, ``weighted`` whether η errors weighted it, ``mu_c_mode`` "lowest", "given" or "fit", ``branch`` which
+    points were offered (e.g. "Z ≥ 1", set by the caller). :attr:`drawn` follows
+    :mod:`forcespace.rheology.fitquality`.
     """
 
     K: float
@@ -44,6 +48,20 @@ class Eq1Fit:
     n_used: int
     chi2_red: float
     mu_c_mode: str
+    dof: int = 0
+    errors_scaled: bool = False
+    branch: str = ""
+    weighted: bool = True
+
+    @property
+    def drawn(self) -> bool:
+        """Whether the fit is drawn (:func:`forcespace.rheology.fitquality.why_not_drawn`)."""
+        return not self.why_not_drawn()
+
+    def why_not_drawn(self) -> str:
+        """One line: why the fit is not drawn ('' when it is)."""
+        errs = [self.K_err] + ([self.mu_c_err] if self.mu_c_mode == "fit" else [])
+        return why_not_drawn(self.chi2_red, self.dof, errs, weighted=self.weighted)
 
     def viscosity(self, mu) -> np.ndarray:
         """η(μ) of the fitted Eq. 1."""
@@ -89,6 +107,8 @@ def fit_eq1(mu, eta, eta_err=None, *, mu_c: float | str = "lowest") -> Eq1Fit:
 
     def lnK_given(mc):
         use = mu > mc
+        if not use.any():
+            raise ParameterError(f"no point has μ > μ_c = {mc:g}")
         g = np.log(mu[use] / (mu[use] - mc) ** 2)
         w = 1.0 / sig_ln[use] ** 2
         y = np.log(eta[use]) - g
@@ -105,11 +125,13 @@ def fit_eq1(mu, eta, eta_err=None, *, mu_c: float | str = "lowest") -> Eq1Fit:
         dof = n - 1
         chi2 = float(np.sum(res**2) / dof) if dof > 0 else float("nan")
         if weighted:
-            var_lnK = 1.0 / np.sum(w)
+            var_lnK, scaled = scale_covariance(1.0 / np.sum(w), chi2, True)
         else:
-            var_lnK = (np.sum((y - lnK) ** 2) / dof / n) if dof > 0 else float("nan")
+            var_lnK, scaled = ((np.sum((y - lnK) ** 2) / dof / n) if dof > 0 else float("nan")), False
         K = float(np.exp(lnK))
-        return Eq1Fit(K, K * float(np.sqrt(var_lnK)), mc, 0.0, n, chi2, mode)
+        return Eq1Fit(
+            K, K * float(np.sqrt(var_lnK)), mc, 0.0, n, chi2, mode, max(dof, 0), bool(scaled), "", bool(weighted)
+        )
 
     # mode == "fit": ln η = ln K + ln μ − 2 ln(μ − μ_c), μ_c < min μ
     lo_mu = float(mu.min())
@@ -141,7 +163,21 @@ def fit_eq1(mu, eta, eta_err=None, *, mu_c: float | str = "lowest") -> Eq1Fit:
     cov = np.linalg.pinv(J.T @ J)
     chi2 = float(2 * best.cost / dof) if dof > 0 else float("nan")
     if not weighted and dof > 0:
-        cov = cov * chi2
+        cov, scaled = cov * chi2, False
+    else:
+        cov, scaled = scale_covariance(cov, chi2, weighted)
     lnK, mc = best.x
     K = float(np.exp(lnK))
-    return Eq1Fit(K, K * float(np.sqrt(cov[0, 0])), float(mc), float(np.sqrt(cov[1, 1])), n, chi2, "fit")
+    return Eq1Fit(
+        K,
+        K * float(np.sqrt(cov[0, 0])),
+        float(mc),
+        float(np.sqrt(cov[1, 1])),
+        n,
+        chi2,
+        "fit",
+        max(dof, 0),
+        scaled,
+        "",
+        bool(weighted),
+    )

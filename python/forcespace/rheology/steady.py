@@ -1,5 +1,5 @@
-"""The steady state of one stress-controlled run from its time series: η, μ with block errors
-(:func:`forcespace.averages.block_ranges`) and the jammed flag.
+"""The steady state of one stress-controlled run from its time series: η, μ with
+Flyvbjerg–Petersen errors (:func:`forcespace.averages.ratio_block_average`) and the jammed flag.
 
 Units: stresses σ in σ0 = F0/(6πa²); viscosities η relative to the solvent η0; shear rates
 γ̇ = σ/η in γ̇0 = F0/(6πη0a²); μ = σ_xy/P dimensionless; φ area fractions (docs/rheology.md).
@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..averages import block_ranges
+from ..averages import ratio_block_average
 from ..errors import ParameterError
 
 
@@ -20,7 +20,8 @@ class SteadyState:
     """Steady-state averages of one stress-controlled run (see :func:`steady_state`).
 
     ``eta`` (η0) and ``eta_err``, ``mu`` (σ_xy/P) and ``mu_err``, ``shear_rate`` (γ̇0),
-    ``pressure`` (σ0), ``strain_window`` (start, end), ``n_blocks``, ``jammed`` (no flowing steady
+    ``pressure`` (σ0), ``strain_window`` (start, end), ``n_blocks`` (the intervals the
+    error's blocking started from; 0 without an error), ``jammed`` (no flowing steady
     state: the mean γ̇ ≤ 0 over the window, or the run said so) and ``reason`` (why, or "").
     """
 
@@ -37,16 +38,19 @@ class SteadyState:
 
 
 def steady_state(
-    columns: dict, sigma: float, *, transient: float, n_blocks: int = 5, jammed: bool | None = None
+    columns: dict, sigma: float, *, transient: float, min_blocks: int = 8, jammed: bool | None = None
 ) -> SteadyState:
-    """Steady-state η and μ of a stress-controlled run from its time series.
+    """Steady-state η and μ of a stress-controlled run from its time series — the study's one
+    estimator (the simulator's summary uses the same, :func:`forcespace.averages.ratio_block_average`).
 
     ``columns``: ``strain`` (1), ``sigma_xy`` (or ``shear_stress``) and ``particle_pressure`` (σ0, positive in
     compression), and ``time`` (6πη0a²/F0) or ``shear_rate`` (γ̇0); ``sigma`` the imposed σ_xy (σ0).
     Rows with strain ≥ ``transient`` form the window. η = σ·Δt/Δγ over the window (= σ/⟨γ̇⟩ in
-    time, exact for any sampling) when ``time`` is present, else σ/⟨γ̇⟩ of the rows;
-    μ = ⟨σ_xy⟩/⟨P⟩. Errors: standard error over ``n_blocks`` consecutive blocks of the window
-    (NaN with fewer than 2 blocks). ``jammed`` forces the flag (e.g. from the simulator);
+    time, exact for any sampling of the cumulative strain and time, so a thinned series gives the
+    full series' value) when ``time`` is present, else σ/⟨γ̇⟩ of the rows;
+    μ = ⟨σ_xy⟩/⟨P⟩ (rows). Errors: Flyvbjerg–Petersen blocking of the ratio of sums over the
+    window's intervals (η) or rows (μ), the largest standard error over block sizes that leave
+    ≥ ``min_blocks`` blocks (NaN with fewer). ``jammed`` forces the flag (e.g. from the simulator);
     otherwise a window with Δγ ≤ 0 or mean γ̇ ≤ 0 is jammed (η = ∞, γ̇ = 0).
     Raises ``ValueError`` if the run never reached ``transient``.
     """
@@ -69,30 +73,21 @@ def steady_state(
         )
     idx = np.flatnonzero(w)
     window = (float(strain[idx[0]]), float(strain[idx[-1]]))
-
-    def block_stats(sel):
-        if t is not None:
-            dg = strain[sel[-1]] - strain[sel[0]]
-            dt = t[sel[-1]] - t[sel[0]]
-            g = dg / dt if dt > 0 else float("nan")
-        else:
-            g = float(np.mean(gd[sel]))
-        return g, float(np.mean(sxy[sel])), float(np.mean(p[sel]))
-
-    g_all, s_all, p_all = block_stats(idx)
-    is_jammed = bool(jammed) if jammed is not None else not (np.isfinite(g_all) and g_all > 0)
-    mu = s_all / p_all if p_all != 0 else float("nan")
-    nb = int(min(n_blocks, idx.size // 2))
-    blocks = [b for b in block_ranges(idx, nb) if b.size >= 2] if nb >= 2 else []
-    if len(blocks) >= 2:
-        st = np.array([block_stats(b) for b in blocks])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            eta_b = sigma / st[:, 0]
-            mu_b = st[:, 1] / st[:, 2]
-        eta_err = float(np.std(eta_b, ddof=1) / np.sqrt(len(blocks)))
-        mu_err = float(np.std(mu_b, ddof=1) / np.sqrt(len(blocks)))
+    sigma = float(sigma)
+    if t is not None:  # η = σ Σdt / Σdγ over the window's intervals; γ̇ = Σdγ/Σdt
+        dg, dt = np.diff(strain[idx]), np.diff(t[idx])
+        inv, inv_err = ratio_block_average(dt, dg, min_blocks)  # 1/γ̇ = Δt/Δγ
+        g_all = float(np.sum(dg) / np.sum(dt)) if np.sum(dt) > 0 else float("nan")
+        eta, eta_err = sigma * inv, abs(sigma) * inv_err
+        n_int = dg.size
     else:
-        eta_err = mu_err = float("nan")
+        g_all = float(np.mean(gd[idx]))
+        eta, eta_err = ratio_block_average(np.full(idx.size, sigma), gd[idx], min_blocks)
+        n_int = idx.size
+    mu, mu_err = ratio_block_average(sxy[idx], p[idx], min_blocks)
+    p_all = float(np.mean(p[idx]))
+    n_blk = n_int if n_int >= min_blocks else 0
+    is_jammed = bool(jammed) if jammed is not None else not (np.isfinite(g_all) and g_all > 0)
     if is_jammed:
         return SteadyState(
             float("inf"),
@@ -102,8 +97,8 @@ def steady_state(
             0.0,
             p_all,
             window,
-            len(blocks),
+            n_blk,
             True,
             "reported jammed by the run" if jammed else "mean shear rate ≤ 0 over the window",
         )
-    return SteadyState(float(sigma / g_all), eta_err, mu, mu_err, float(g_all), p_all, window, len(blocks), False)
+    return SteadyState(float(eta), float(eta_err), mu, mu_err, float(g_all), p_all, window, n_blk, False)

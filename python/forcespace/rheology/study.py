@@ -11,17 +11,18 @@ Units: σ in σ0, η in η0, γ̇ in F0/(6πη0a²), P in σ0, μ and φ dimensi
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..averages import block_average
 from .eq1 import Eq1Fit, fit_eq1
 from .flow import PhaseDiagram, phase_diagram_from_curves
 from .steady import SteadyState, steady_state
 from .theory import TheoryFlow, theory_flow
 from .wyart_cates import WyartCatesFit, fit_wyart_cates
 
-__all__ = ["FLOW_UNITS", "StudyRheology", "flow_row", "analyse_study"]
+__all__ = ["FLOW_UNITS", "Z_FRICTIONAL", "StudyRheology", "flow_row", "analyse_study", "above_thinning"]
 
 #: Columns of the flow table (``/rheology/flow``) and their units.
 FLOW_UNITS = {
@@ -33,24 +34,37 @@ FLOW_UNITS = {
     "mu_err": "1",
     "shear_rate": "F0/(6*pi*eta0*a^2)",
     "pressure": "sigma0",
+    "contact_number": "1",
+    "contact_number_err": "1",
     "jammed": "1",
 }
+
+#: The frictional branch of Eq. 1 (issue 21): points whose mean contact number Z (contacts per
+#: particle, the simulator's ``contact_number``) is at least this. Our frictionless,
+#: repulsion-dominated states have Z ≤ 0.4 (≤ 1σ0) and the frictional ones Z ≈ 1.9–2.5
+#: (≥ 10σ0); Z = 1 (every particle in one contact on average) lies in the gap between the two
+#: clusters, so the branch does not depend on its exact value.
+Z_FRICTIONAL = 1.0
 
 
 @dataclass
 class StudyRheology:
     """What :func:`analyse_study` finds: ``flow`` (column → array, :data:`FLOW_UNITS`),
-    ``skipped`` (point name → why it has no row), ``eq1``, ``wyart_cates`` (None where not
-    fitted), ``diagrams`` (one :class:`~forcespace.rheology.PhaseDiagram` per source),
+    ``skipped`` (point name → why it has no row), ``eq1`` (the supplement's μ_c: the lowest
+    observed μ) and ``eq1_free`` (μ_c fitted), both on the frictional branch, ``wyart_cates``
+    (None where not fitted or not drawn: :mod:`~forcespace.rheology.fitquality`), ``diagrams`` (one :class:`~forcespace.rheology.PhaseDiagram` per source),
+    ``wyart_cates_rejected`` (a Wyart–Cates fit that was made but not drawn, for its report),
     ``theory`` (Eq. 1 driven by μ_theory, or None), ``theory_grid`` ((φ, σ, μ[φ, σ]) or None)
     and ``status`` (part → "done" or why not; ``skipped_points``)."""
 
     flow: dict
     skipped: dict = field(default_factory=dict)
     eq1: Eq1Fit | None = None
+    eq1_free: Eq1Fit | None = None
     wyart_cates: WyartCatesFit | None = None
     diagrams: list = field(default_factory=list)
     theory: TheoryFlow | None = None
+    wyart_cates_rejected: WyartCatesFit | None = None
     theory_grid: tuple | None = None
     status: dict = field(default_factory=dict)
 
@@ -77,6 +91,11 @@ def flow_row(phi: float, sigma: float, timeseries: dict, *, transient: float, ja
             jammed=True,
             reason=f"jammed before the transient: {e}",
         )
+    z = z_err = float("nan")
+    if "contact_number" in timeseries and "strain" in timeseries:
+        keep = np.asarray(timeseries["strain"]) >= transient
+        if keep.any():
+            z, z_err = block_average(np.asarray(timeseries["contact_number"], dtype=float)[keep])
     return {
         "phi": phi,
         "sigma": sigma,
@@ -86,6 +105,8 @@ def flow_row(phi: float, sigma: float, timeseries: dict, *, transient: float, ja
         "mu_err": ss.mu_err,
         "shear_rate": ss.shear_rate,
         "pressure": ss.pressure,
+        "contact_number": z,
+        "contact_number_err": z_err,
         "jammed": float(ss.jammed),
     }
 
@@ -99,12 +120,15 @@ def analyse_study(
     mu_c: float | str = "theory",
     K: float | str = "fit",
     theory_reason: str | None = None,
+    z_min: float = Z_FRICTIONAL,
 ) -> StudyRheology:
     """The study-level analysis of a flow table (``flow``: columns of :data:`FLOW_UNITS`) and the
     theory's μ on the grid (``theory_grid`` = (φ, σ, μ[φ, σ]) or None).
 
-    Eq. 1 fit (μ_c = lowest observed μ) with ≥ 2 flowing points; Wyart–Cates fit with ≥ 5
-    flowing points at ≥ 2 φ; the simulated phase diagram (``method``: DST interpolation); the
+    Eq. 1 on the frictional branch (Z ≥ ``z_min``, :data:`Z_FRICTIONAL`) twice: μ_c = the lowest
+    observed μ (the supplement's definition) and μ_c free; Wyart–Cates on the flowing points at
+    or above each φ's repulsive thinning (:func:`above_thinning`), with ≥ 5 of them at ≥ 2 φ, used
+    (drawn, φ_J) only when :attr:`~forcespace.rheology.WyartCatesFit.drawn`; the simulated phase diagram (``method``: DST interpolation); the
     theory's flow curves (``mu_c`` "theory" = μ(0.80, 100σ0), falling back to the grid's lowest
     μ_theory when that point has none; ``K`` "fit" = the Eq. 1 fit's, or 1 without one) and their
     phase diagram; the Wyart–Cates phase diagram. A part whose data are missing is skipped and
@@ -116,33 +140,29 @@ def analyse_study(
     status = out.status
     status["skipped_points"] = skipped
     n_flow = int(np.sum(flow["jammed"] == 0)) if flow["phi"].size else 0
-    eq1 = wc = None
-    if n_flow >= 2:
+    eq1, eq1_free = _fit_eq1_branch(flow, z_min, status)
+    wc = None
+    keep = above_thinning(flow["phi"], flow["sigma"], flow["eta"]) & (flow["jammed"] == 0)
+    n_wc = int(keep.sum())
+    if n_wc >= 5 and np.unique(flow["phi"][keep]).size >= 2:
         try:
-            eq1 = fit_eq1(
-                flow["mu"],
-                flow["eta"],
-                flow["eta_err"] if np.all(np.isfinite(flow["eta_err"][flow["jammed"] == 0])) else None,
-            )
-            status["eq1"] = "done"
-        except ValueError as e:
-            status["eq1"] = f"not fitted: {e}"
-    else:
-        status["eq1"] = f"not fitted: {n_flow} flowing points (needs 2)"
-    if n_flow >= 5 and np.unique(flow["phi"][flow["jammed"] == 0]).size >= 2:
-        try:
-            err = flow["eta_err"]
-            use_err = np.all(np.isfinite(err[flow["jammed"] == 0]) & (err[flow["jammed"] == 0] > 0))
-            wc = fit_wyart_cates(flow["phi"], flow["sigma"], flow["eta"], err if use_err else None)
-            if wc.identified:
-                status["wyart_cates"] = "done"
-            else:  # not drawn, not used for φ_J: the data do not determine it
-                status["wyart_cates"] = f"not identified: {wc.why_not_identified()}"
+            err = flow["eta_err"][keep]
+            use_err = np.all(np.isfinite(err) & (err > 0))
+            wc = fit_wyart_cates(flow["phi"][keep], flow["sigma"][keep], flow["eta"][keep], err if use_err else None)
+            wc = replace(wc, branch=f"{n_wc} of {n_flow} flowing points: stresses above the repulsive thinning")
+            if wc.drawn:
+                status["wyart_cates"] = (
+                    f"done: φ_0 = {wc.model.phi_0:.4f} ± {wc.errors['phi_0']:.2g}, χ²_red = {wc.chi2_red:.3g}"
+                    f" ({wc.branch})"
+                )
+            else:  # not drawn, not used for φ_J: the data do not determine it or it misses them
+                status["wyart_cates"] = f"not drawn: {wc.why_not_drawn()} ({wc.branch})"
+                out.wyart_cates_rejected = wc
                 wc = None
         except ValueError as e:
             status["wyart_cates"] = f"not fitted: {e}"
     else:
-        status["wyart_cates"] = f"not fitted: {n_flow} flowing points at ≥ 2 φ needed ≥ 5"
+        status["wyart_cates"] = f"not fitted: {n_wc} flowing points above the thinning at ≥ 2 φ, needs ≥ 5"
     diagrams: list[PhaseDiagram] = []
     if flow["phi"].size:
         jam = flow["jammed"] > 0
@@ -188,5 +208,54 @@ def analyse_study(
             status["theory"] = f"no μ_theory at ≥ 2 stresses: {theory_reason}"
     if wc is not None:
         diagrams.append(wc.model.phase_diagram(np.unique(flow["phi"])))
-    out.eq1, out.wyart_cates, out.diagrams, out.theory = eq1, wc, diagrams, tf
+    out.eq1, out.eq1_free, out.wyart_cates, out.diagrams, out.theory = eq1, eq1_free, wc, diagrams, tf
     return out
+
+
+def above_thinning(phi, sigma, eta) -> np.ndarray:
+    """Mask of the points at or above the repulsive thinning of their φ: at each φ, the stresses
+    from the one of lowest η up (the low-stress thinning, where the repulsion sets the scale, is
+    outside the Wyart–Cates model, which has η rise monotonically with σ). Non-finite η
+    (jammed) are kept."""
+    phi, sigma, eta = (np.asarray(a, dtype=float) for a in (phi, sigma, eta))
+    keep = np.ones(phi.shape, dtype=bool)
+    for p in np.unique(phi):
+        sel = np.flatnonzero((phi == p) & np.isfinite(eta))
+        if sel.size:
+            s_min = sigma[sel[np.argmin(eta[sel])]]
+            keep[(phi == p) & (sigma < s_min)] = False
+    return keep
+
+
+def _fit_eq1_branch(flow: dict, z_min: float, status: dict) -> tuple:
+    """Eq. 1 on the frictional branch (Z ≥ ``z_min``; every flowing point when the flow table
+    has no Z): with the supplement's μ_c, the lowest μ observed over all flowing points, and with
+    μ_c free. Writes ``status['eq1']`` and ``status['eq1_free']``."""
+    flowing = (flow["jammed"] == 0) & np.isfinite(flow["eta"]) & np.isfinite(flow["mu"])
+    z = flow.get("contact_number", np.full(flow["phi"].shape, np.nan))
+    if np.any(np.isfinite(z[flowing])):
+        branch_mask = flowing & (z >= z_min)
+        branch = f"Z ≥ {z_min:g} ({int(branch_mask.sum())} of {int(flowing.sum())} flowing points)"
+    else:
+        branch_mask, branch = flowing, f"all {int(flowing.sum())} flowing points (no Z in the flow table)"
+    err = flow["eta_err"][branch_mask]
+    err = err if np.all(np.isfinite(err) & (err > 0)) else None
+    mu, eta = flow["mu"][branch_mask], flow["eta"][branch_mask]
+    fits = []
+    for key, mode in (("eq1", "lowest"), ("eq1_free", "fit")):
+        try:
+            if mode == "lowest":
+                if not flowing.any():
+                    raise ValueError("no flowing points")
+                mu_c = float(np.min(flow["mu"][flowing]))
+                f = replace(fit_eq1(mu, eta, err, mu_c=mu_c), mu_c_mode="lowest", branch=branch)
+            else:
+                f = replace(fit_eq1(mu, eta, err, mu_c="fit"), branch=branch)
+            c = f"μ_c = {f.mu_c:.4f}" + (f" ± {f.mu_c_err:.2g}" if mode == "fit" else " (lowest μ observed)")
+            head = f"{c}, K = {f.K:.4g} ± {f.K_err:.2g}, χ²_red = {f.chi2_red:.3g}, on {branch}"
+            status[key] = f"done: {head}" if f.drawn else f"not drawn: {f.why_not_drawn()}; {head}"
+            fits.append(f)
+        except ValueError as e:
+            status[key] = f"not fitted: {e} (on {branch})"
+            fits.append(None)
+    return fits[0], fits[1]

@@ -14,6 +14,7 @@ import numpy as np
 from scipy import optimize
 
 from ..errors import ParameterError
+from .fitquality import scale_covariance, why_not_drawn
 from .flow import PhaseDiagram
 from .validate import _array
 
@@ -177,6 +178,20 @@ class WyartCatesFit:
     chi2_red: float
     n_used: int
     at_bounds: tuple = ()
+    errors_scaled: bool = False
+    branch: str = ""
+    weighted: bool = True
+
+    @property
+    def drawn(self) -> bool:
+        """Identified and χ²_red ≤ :data:`~forcespace.rheology.fitquality.CHI2_RED_MAX`
+        (:mod:`forcespace.rheology.fitquality`): only then drawn and used for φ_J."""
+        return not self.why_not_drawn()
+
+    def why_not_drawn(self) -> str:
+        """One line: why the fit is not drawn ('' when it is)."""
+        errs = list(self.errors.values())
+        return why_not_drawn(self.chi2_red, self.n_used - 4, errs, self.at_bounds, self.weighted)
 
     @property
     def identified(self) -> bool:
@@ -207,7 +222,8 @@ def fit_wyart_cates(
     ``stretch`` are held fixed. A flowing point needs φ < φ_J(σ) ≤ φ_0: the fit keeps φ_0 above
     every flowing φ (bound) and penalises φ ≥ φ_J smoothly (a steep barrier in the residual).
     ``p0`` optional starting values (keys phi_0, phi_mu, sigma_star, A).
-    Errors: square roots of the diagonal of (JᵀJ)⁻¹ (× χ²_red when unweighted), with σ* fitted
+    Errors: square roots of the diagonal of (JᵀJ)⁻¹ (× χ²_red when unweighted, and when weighted
+    with χ²_red > 1: :mod:`forcespace.rheology.fitquality`), with σ* fitted
     in ln σ* and A in ln A and propagated back (δσ* = σ* δ ln σ*).
     """
     phi = _array(phi, "phi")
@@ -275,7 +291,9 @@ def fit_wyart_cates(
     cov_t = np.linalg.pinv(J.T @ J)
     chi2 = float(2 * best.cost / dof) if dof > 0 else float("nan")
     if not weighted and dof > 0:
-        cov_t = cov_t * chi2
+        cov_t, scaled = cov_t * chi2, False
+    else:  # a weighted fit that scatters more than its error bars: errors × √χ²_red
+        cov_t, scaled = scale_covariance(cov_t, chi2, weighted)
     names = ("phi_0", "phi_mu", "sigma_star", "A")
     span = np.array(hi) - np.array(lo)
     at_bounds = tuple(
@@ -291,4 +309,4 @@ def fit_wyart_cates(
         phimu, phi0 = min(phimu, phi0 - 1e-9), phi0
     model = WyartCates(float(phi0), float(phimu), ss, A, alpha, stretch)
     e = np.sqrt(np.clip(np.diag(cov), 0, None))
-    return WyartCatesFit(model, dict(zip(names, map(float, e))), cov, chi2, n, at_bounds)
+    return WyartCatesFit(model, dict(zip(names, map(float, e))), cov, chi2, n, at_bounds, scaled, "", bool(weighted))

@@ -9,7 +9,8 @@ Per point ``points/<name>/simulation/``:
 * ``summary`` — attributes: the steady-state means and block-averaging errors over strain ≥
   ``transient`` computed from the **full-resolution** series before thinning, ``transient``,
   ``outcome`` (``finished``, ``jammed``, ``stalled``, ``wall_limit``), ``final_strain``,
-  ``steps``, ``cost_s`` (wall seconds of one core, all calls), ``jam_strain``/``jam_stress``
+  ``steps``, ``cost_s`` (wall seconds of one core, all calls), ``kn_steady``, ``kn_changes_steady``
+  and ``max_overlap_steady`` (the stiffness over the window and its largest overlap), ``jam_strain``/``jam_stress``
   for a shear-jammed point;
 * ``snapshots/NNNN`` — the steady-state snapshots (strain ≥ transient) with positions, forces,
   velocities and the dashpot share in float32, pairs as uint16 (N < 65536): the same records as
@@ -29,8 +30,7 @@ import h5py
 import numpy as np
 
 from .. import io
-from ..averages import block_average
-from ..trajectory import SUMMARY_KEYS, TIMESERIES_UNITS
+from ..trajectory import TIMESERIES_UNITS, steady_state_summary
 from .simulation import read_checkpoint, read_timeseries, steady_snapshots
 
 __all__ = ["pack_point", "assemble", "study_info", "FLOAT64_COLUMNS"]
@@ -40,16 +40,8 @@ FLOAT64_COLUMNS = ("strain", "time")
 
 
 def _summary(ts: dict, transient: float) -> dict:
-    keep = np.asarray(ts["strain"]) >= transient
-    out = {"transient": float(transient), "n_rows": int(keep.sum())}
-    for k in SUMMARY_KEYS:
-        if k in ts and keep.any():
-            m, e = block_average(np.asarray(ts[k])[keep])
-        else:
-            m, e = float("nan"), float("nan")
-        out[k] = m
-        out[k + "_err"] = e
-    return out
+    """The simulator's own summary (one estimator: :func:`forcespace.trajectory.steady_state_summary`)."""
+    return steady_state_summary(ts, transient)
 
 
 def _write_snapshot32(group: h5py.Group, snap, name: str) -> None:
@@ -95,7 +87,8 @@ def pack_point(
     seeds: dict | None = None,
 ) -> dict:
     """Pack point ``(phi, sigma)`` of the pipeline point file ``src_path`` into a shipped point
-    file ``dst_path`` (written atomically): the series thinned to every ``stride``-th row, the
+    file ``dst_path`` (written atomically): the series thinned to every ``stride``-th row (and
+    the window's first and the run's last row, so that η over the window is the full series'), the
     summary over strain ≥ ``transient`` (from the full series), at most ``max_snapshots``
     steady-state snapshots (evenly spaced; all by default), float32 as the module docstring says.
     Returns the summary."""
@@ -109,6 +102,14 @@ def pack_point(
     outcome = str(attrs.get("outcome", "?"))
     summary = _summary(ts, transient)
     strain = np.asarray(ts["strain"])
+    keep = strain >= transient
+    if keep.any() and "kn" in ts and "max_overlap" in ts:  # the stiffness the rule froze (issue 20)
+        kn = np.asarray(ts["kn"])[keep]
+        summary.update(
+            kn_steady=float(kn[0]),
+            kn_changes_steady=int(np.count_nonzero(np.diff(kn))),
+            max_overlap_steady=float(np.max(np.asarray(ts["max_overlap"])[keep])),
+        )
     summary.update(
         outcome=outcome,
         final_strain=float(ckpt.get("strain", strain[-1] if strain.size else 0.0)),
@@ -116,6 +117,8 @@ def pack_point(
         cost_s=float(cost_s),
         n_snapshots_run=len(snaps),
     )
+    if seeds and "packing" in seeds:
+        summary["seed"] = int(seeds["packing"])
     if outcome == "jammed" and strain.size:
         summary["jam_strain"] = float(strain[-1])
         summary["jam_stress"] = float(sigma)
@@ -123,7 +126,15 @@ def pack_point(
         idx = np.unique(np.round(np.linspace(0, len(snaps) - 1, max_snapshots)).astype(int))
         snaps = [snaps[k] for k in idx]
     summary["n_snapshots"] = len(snaps)
-    thin = {k: np.asarray(v)[::stride] for k, v in ts.items()}
+    # every stride-th row, plus the window's first and the run's last row: the study's estimator
+    # (η = σ Δt/Δγ from the cumulative strain and time, kept in float64) then gives the same η on
+    # the thinned series as the summary on the full one
+    n_rows = strain.size
+    extra = [n_rows - 1] if n_rows else []
+    if n_rows and np.any(strain >= transient):
+        extra.append(int(np.argmax(strain >= transient)))
+    sel = np.unique(np.r_[np.arange(0, n_rows, stride), extra]).astype(int)
+    thin = {k: np.asarray(v)[sel] for k, v in ts.items()}
     thin = {k: (v if k in FLOAT64_COLUMNS else v.astype(np.float32)) for k, v in thin.items()}
     with io.open_results(dst_path, "w") as f:
         p = io.point_group(f, phi, sigma, create=True)

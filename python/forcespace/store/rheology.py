@@ -1,10 +1,13 @@
 """``/rheology/``: the study-level results (docs/results-file.md, "/rheology/"; docs/rheology.md).
 
 * ``flow`` — table, one row per simulated point (:data:`forcespace.rheology.FLOW_UNITS`);
-* ``eq1/`` — attributes of the Eq. 1 fit (``K``, ``K_err`` [η0], ``mu_c``, ``mu_c_err``,
-  ``n_used``, ``chi2_red``, ``mu_c_mode``);
+* ``eq1/`` and ``eq1_free/`` — attributes of the Eq. 1 fits on the frictional branch, μ_c the
+  lowest observed μ and μ_c fitted (``K``, ``K_err`` [η0], ``mu_c``, ``mu_c_err``, ``n_used``,
+  ``chi2_red``, ``dof``, ``errors_scaled``, ``mu_c_mode``, ``branch``, ``drawn``,
+  ``why_not_drawn``: forcespace.rheology.fitquality);
 * ``wyart_cates/`` — attributes of the Wyart–Cates fit (``phi_0``, ``phi_mu``, ``sigma_star``
-  [σ0], ``A`` [η0], ``alpha``, ``stretch``, ``errors``, ``chi2_red``, ``n_used``) and dataset
+  [σ0], ``A`` [η0], ``alpha``, ``stretch``, ``errors``, ``chi2_red``, ``n_used``,
+  ``errors_scaled``, ``branch``; written only when drawn) and dataset
   ``covariance`` (4×4, order φ_0, φ_μ, σ*, A);
 * ``phase_diagram/<simulation|theory|wyart-cates>/`` — ``phi`` [1], ``sigma_dst_onset``,
   ``sigma_dst_end``, ``sigma_sj``, ``sigma_sj_bracket`` [σ0], ``max_slope`` [1]; attributes
@@ -56,22 +59,27 @@ def write_rheology(f: h5py.File, result: StudyRheology) -> h5py.Group:
     flow = result.flow
     if flow["phi"].size:
         io.write_table(g, "flow", flow, FLOW_UNITS)
-    eq1 = result.eq1
-    if eq1 is not None:
-        e = g.create_group("eq1")
-        io.write_attrs(
-            e,
-            {
-                "K": eq1.K,
-                "K_err": eq1.K_err,
-                "mu_c": eq1.mu_c,
-                "mu_c_err": eq1.mu_c_err,
-                "n_used": eq1.n_used,
-                "chi2_red": eq1.chi2_red,
-                "mu_c_mode": eq1.mu_c_mode,
-                "units": json.dumps({"K": "eta0", "mu_c": "1"}),
-            },
-        )
+    for name, fit in (("eq1", result.eq1), ("eq1_free", result.eq1_free)):
+        if fit is not None:
+            io.write_attrs(
+                g.create_group(name),
+                {
+                    "K": fit.K,
+                    "K_err": fit.K_err,
+                    "mu_c": fit.mu_c,
+                    "mu_c_err": fit.mu_c_err,
+                    "n_used": fit.n_used,
+                    "chi2_red": fit.chi2_red,
+                    "mu_c_mode": fit.mu_c_mode,
+                    "dof": fit.dof,
+                    "errors_scaled": fit.errors_scaled,
+                    "weighted": fit.weighted,
+                    "branch": fit.branch,
+                    "drawn": fit.drawn,
+                    "why_not_drawn": fit.why_not_drawn(),
+                    "units": json.dumps({"K": "eta0", "mu_c": "1"}),
+                },
+            )
     wc = result.wyart_cates
     if wc is not None:
         w = g.create_group("wyart_cates")
@@ -88,6 +96,8 @@ def write_rheology(f: h5py.File, result: StudyRheology) -> h5py.Group:
                 "errors": wc.errors,
                 "chi2_red": wc.chi2_red,
                 "n_used": wc.n_used,
+                "errors_scaled": wc.errors_scaled,
+                "branch": wc.branch,
                 "units": json.dumps({"sigma_star": "sigma0", "A": "eta0"}),
             },
         )
@@ -120,14 +130,15 @@ def _fields(cls, values: dict) -> dict:
 def read_rheology(f: h5py.File) -> dict:
     """The ``/rheology`` group of an open study file as analysis objects.
 
-    Keys: ``flow`` (dict of columns, or None), ``eq1`` (:class:`~forcespace.rheology.Eq1Fit` or
-    None), ``wyart_cates`` (:class:`~forcespace.rheology.WyartCates` or None) and
+    Keys: ``flow`` (dict of columns, or None), ``eq1`` and ``eq1_free``
+    (:class:`~forcespace.rheology.Eq1Fit` or None), ``wyart_cates`` (:class:`~forcespace.rheology.WyartCates` or None) and
     ``wyart_cates_errors``, ``diagrams`` (source → PhaseDiagram), ``theory``
     (:class:`~forcespace.rheology.TheoryFlow` or None), ``status``.
     """
     out = {
         "flow": None,
         "eq1": None,
+        "eq1_free": None,
         "wyart_cates": None,
         "wyart_cates_errors": None,
         "diagrams": {},
@@ -140,10 +151,14 @@ def read_rheology(f: h5py.File) -> dict:
     out["status"] = io.read_attrs(g).get("status", {})
     if "flow" in g:
         out["flow"] = io.read_table(g, "flow")
-    if "eq1" in g:
-        a = io.read_attrs(g["eq1"])
-        a["n_used"] = int(a["n_used"])
-        out["eq1"] = Eq1Fit(**_fields(Eq1Fit, a))
+    for name in ("eq1", "eq1_free"):
+        if name in g:
+            a = io.read_attrs(g[name])
+            a["n_used"] = int(a["n_used"])
+            a["dof"] = int(a.get("dof", max(a["n_used"] - 1, 0)))
+            a["errors_scaled"] = bool(a.get("errors_scaled", False))
+            a["weighted"] = bool(a.get("weighted", True))
+            out[name] = Eq1Fit(**_fields(Eq1Fit, a))
     if "wyart_cates" in g:
         a = io.read_attrs(g["wyart_cates"])
         out["wyart_cates"] = WyartCates(**_fields(WyartCates, a))

@@ -1,0 +1,134 @@
+"""``forcespace flowcurve``: steady flow curves at one or more φ, the points in parallel (:mod:`forcespace.flowcurve`)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .registry import arg, choice, command, positive_int, resume_command
+
+
+def _phi_list(text: str) -> list[float]:
+    try:
+        return [float(x) for x in text.replace(",", " ").split()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected area fractions, got {text!r}") from None
+
+
+@command(
+    "flowcurve",
+    help="steady flow curves eta_r(sigma), shear rate, mu, P, N1, Z with errors at one or more phi: the "
+    "points in parallel (local processes or --scheduler for Dask), resumable, one figure with the DST "
+    "criterion d ln(shear rate)/d ln(sigma) = 0 marked",
+    arguments=[
+        arg("--phi", type=_phi_list, nargs="+", required=True, help="area fraction(s), e.g. 0.78 or 0.76,0.78"),
+        arg(
+            "--stress",
+            required=True,
+            metavar="LO:HI:K|S1,S2,...",
+            help="stresses in sigma0: K log-spaced from LO to HI, or a list",
+        ),
+        arg("--n", type=int, default=500, help="number of particles (checked like simulate's --n; default 500)"),
+        arg("--strain", type=float, default=12.0, help="strain of each point (default 12)"),
+        arg("--transient", type=float, default=None, help="strain left out of the averages (default: a third, >= 1)"),
+        arg("--seed", type=int, default=0, help="seed of the packing, the same for every point (default 0)"),
+        arg(
+            "--out", required=True, metavar="FILE", help="results file (.h5); point files go to FILE's stem + .points/"
+        ),
+        arg(
+            "--workers",
+            type=positive_int,
+            default=None,
+            metavar="N",
+            help="local worker processes (default: one per point, <= CPUs)",
+        ),
+        arg(
+            "--scheduler",
+            default=None,
+            metavar="ADDRESS",
+            help="Dask scheduler (tcp://host:8786) instead of local processes",
+        ),
+        arg("--fresh", action="store_true", help="drop the point files and start every point afresh"),
+        arg("--no-figure", action="store_true", help="do not write the figure (FILE with .png)"),
+        arg("--kn", type=float, default=None, help="fixed normal stiffness k_n in F0/a (default: adapted)"),
+        arg("--mu-f", type=float, default=None, help="friction coefficient (default 1)"),
+        arg("--integrator", **choice("integrator", "explicit Euler, predictor-corrector, or implicit contact springs")),
+        arg("--disp-max", type=float, default=None, help="largest non-affine displacement per step, a"),
+        arg("--min-shear-rate", type=float, default=None, help="end a point as 'stalled' below this shear rate"),
+    ],
+)
+def _flowcurve(args) -> int:
+    from ..flowcurve import FlowCurveInterrupted, flowcurve, format_value
+
+    phis = sorted({p for group in args.phi for p in group})
+    engine = {
+        k: v
+        for k, v in dict(
+            kn=args.kn,
+            mu_f=args.mu_f,
+            integrator=args.integrator,
+            disp_max=args.disp_max,
+            min_shear_rate=args.min_shear_rate,
+        ).items()
+        if v is not None
+    }
+    try:
+        fc = flowcurve(
+            phis,
+            args.stress,
+            n=args.n,
+            strain=args.strain,
+            out=args.out,
+            seed=args.seed,
+            transient=args.transient,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            fresh=args.fresh,
+            figure=not args.no_figure,
+            log=lambda m: print(f"  {m}", file=sys.stderr, flush=True),
+            **engine,
+        )
+    except FlowCurveInterrupted as e:
+        return _flowcurve_interrupted(args, e)
+    t = fc.table()
+    print("phi sigma/sigma0 outcome eta_r shear_rate mu P/sigma0 N1/sigma0 Z")
+    for i in range(len(t["phi"])):
+
+        def pm(k, i=i):
+            return format_value({k: t[k][i], k + "_err": t[k + "_err"][i]}, k)
+
+        outcome = "jammed" if t["jammed"][i] else ("finished" if t["finished"][i] else "unfinished")
+        print(
+            f"{t['phi'][i]:.4g} {t['sigma'][i]:.4g} {outcome} {pm('viscosity')} {pm('shear_rate')} {pm('mu')} "
+            f"{pm('particle_pressure')} {pm('N1')} {pm('contact_number')}"
+        )
+    for phi, d in fc.dst.items():
+        on = ", ".join(f"{x:.3g}" for x in d["onset"]) or "none"
+        end = ", ".join(f"{x:.3g}" for x in d["end"]) or "none"
+        print(
+            f"phi = {phi:g}: DST (d ln gdot/d ln sigma = 0) onset at sigma = {on}, end at {end}; max d ln eta/d ln sigma = {d['max_slope']:.3g}"
+        )
+    print(f"written to {args.out}")
+    if fc.failed:
+        for name, why in fc.failed.items():
+            print(f"  failed: {name}: {why}", file=sys.stderr)
+        print(
+            f"forcespace flowcurve: {len(fc.failed)} of {len(fc.failed) + len(fc.rows)} point(s) failed "
+            "(listed above; the others are in the file): exit code 1",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
+
+
+def _flowcurve_interrupted(args, e) -> int:
+    """What an interrupted ``flowcurve`` kept, per point, and the command that resumes it."""
+    term = e.signal == "SIGTERM" or getattr(getattr(args, "_term", None), "received", False)
+    how = "terminated (SIGTERM)" if term else "interrupted"
+    print(f"forcespace flowcurve: {how}; kept:", file=sys.stderr)
+    for name, what in e.kept.items():
+        print(f"  {name}: {what}", file=sys.stderr)
+    if e.flowcurve.rows:
+        print(f"  the finished points are in {args.out}", file=sys.stderr)
+    print(f"resume with: {resume_command(args)}", file=sys.stderr)
+    return 143 if term else 130
