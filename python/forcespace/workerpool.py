@@ -10,7 +10,8 @@ tracebacks; a SIGINT to the main process alone is not passed on; and nothing end
 
 * a worker holds at most one point; the main process hands it the next one when it is done;
 * the workers start with SIGINT and SIGTERM blocked, unblocked once their handler is installed:
-  a stop that comes while they start ends them quietly;
+  a stop that comes while they start ends them quietly (and a worker that a stop reached tells
+  the main process, which stops as if it had received it);
 * the first Ctrl-C or SIGTERM (to the process group or to the main process alone): nothing more
   is handed out, every worker gets SIGINT (its job rolls back; the simulator writes its
   checkpoint first) and exits; the main process waits at most ``grace_s`` seconds, then kills
@@ -21,7 +22,9 @@ tracebacks; a SIGINT to the main process alone is not passed on; and nothing end
 * a worker that dies on its own (an engine crash, a kill by someone else) is reported
   (``on_death``, :attr:`PoolOutcome.died`), and a new worker takes the next point.
 
-Messages from a worker to the main process (a pipe per worker): ``("stage", point, stage,
+Messages from a worker to the main process (a pipe per worker): ``("signal", None, name)``
+(a Ctrl-C or SIGTERM reached the worker: the main process, which may have dropped one that came
+while it spawned a worker, stops as if it had received it), ``("stage", point, stage,
 status)`` (``status`` ``"started"`` before a stage runs, then its outcome), ``("done", point,
 status)``, ``("interrupted", point)``, ``("error", point, message)`` (the job itself failed:
 the sweep goes on), ``("fatal", point, message)`` (a results file could not be written: the
@@ -39,6 +42,7 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from multiprocessing import resource_tracker
 
 from . import interrupts, io
 
@@ -78,13 +82,26 @@ def _worker_main(conn, job, setup) -> None:
     _watch_parent()
     held = setup() if setup is not None else None  # noqa: F841 - held until the process ends (a lock)
     stop = threading.Event()
+    got = []  # the stop signals that reached this worker, first first
 
     def on_signal(signum, frame):
+        got.append(signal.Signals(signum).name)
         if stop.is_set() and not interrupts.redelivered(signum):  # the clean-up of the first one goes on
             return
         stop.set()
         interrupts.raising(signum)
         raise KeyboardInterrupt
+
+    def tell_signal():
+        # The main process may have missed it: a stop to the process group while it spawned a
+        # worker comes while its disposition is SIG_IGN, and another thread of it (OpenBLAS's,
+        # rayon's: their masks are not ours to set) takes it and drops it. This worker, blocked
+        # meanwhile, has it; the main process stops on its word (run_pool, "signal").
+        if got:
+            try:
+                _send(conn, ("signal", None, got[0]))
+            except (OSError, ValueError):
+                pass
 
     interrupts.install()
 
@@ -106,6 +123,7 @@ def _worker_main(conn, job, setup) -> None:
             try:
                 status = job(phi, sigma, report, stop.is_set)
             except KeyboardInterrupt:
+                tell_signal()
                 _send(conn, ("interrupted", (phi, sigma)))
                 return
             except io.ResultsWriteError as e:
@@ -115,7 +133,10 @@ def _worker_main(conn, job, setup) -> None:
                 _send(conn, ("error", (phi, sigma), f"{type(e).__name__}: {e}"))
                 continue
             _send(conn, ("done", (phi, sigma), status))
-    except (KeyboardInterrupt, EOFError, OSError):
+    except KeyboardInterrupt:
+        tell_signal()
+        return
+    except (EOFError, OSError):
         return
 
 
@@ -204,19 +225,16 @@ def run_pool(
             name="forcespace-worker",
             daemon=True,
         )
-        # The child starts with the stop signals blocked and ignored: a spawned interpreter's
-        # start-up may unblock them (a Ctrl-C to the process group then raised KeyboardInterrupt
-        # with a traceback in the child's bootstrap imports), but an ignored disposition
-        # survives exec and Python keeps it until the worker installs its own handlers. The
-        # main process's handlers are back before its mask is (a signal in that window of
-        # ~1 ms, blocked and ignored, is dropped: the next one is not).
+        # The child starts with the stop signals blocked (the mask survives fork and exec; it
+        # is unblocked once the worker's handlers are in): a stop that comes meanwhile waits in
+        # the child, and in this process it is handled (by another thread's delivery, or here
+        # at the unblock). No disposition is changed: with SIG_IGN here, a stop in this window
+        # taken by another thread of this process (OpenBLAS's, rayon's) was dropped, and the
+        # child, unblocked by the resource tracker's start (below), dropped it too: Ctrl-C lost.
         old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
-        handlers = {sig: signal.signal(sig, signal.SIG_IGN) for sig in _SIGNALS}
         try:
             proc.start()
         finally:
-            for sig, h in handlers.items():
-                signal.signal(sig, h)
             signal.pthread_sigmask(signal.SIG_SETMASK, old)
         child_conn.close()
         workers.append(_Worker(proc, parent_conn))
@@ -284,7 +302,15 @@ def run_pool(
         elif kind == "fatal":
             out.fatal = out.fatal or msg[2]
             w.point, w.stage, w.exiting = None, None, True
+        elif kind == "signal":  # a stop signal reached the worker; the main process may have missed it
+            if stop_at is None and not out.signals:
+                out.signals.append(msg[2])
 
+    # The first spawn starts multiprocessing's resource tracker, and its start *unblocks* SIGINT
+    # and SIGTERM in this thread (resource_tracker.ensure_running: SIG_BLOCK, spawn,
+    # SIG_UNBLOCK): inside start_worker's window it unblocked them for the first worker too,
+    # which then died of (or dropped) a Ctrl-C during its start-up. Started here, before any window.
+    resource_tracker.ensure_running()
     old_handlers = {}
     if threading.current_thread() is threading.main_thread():
         for sig in _SIGNALS:
