@@ -50,11 +50,15 @@ def report(path: Path) -> str:
             if k != "skipped_points":
                 out.append(f"- **{k}**: {v}")
         for name, d in r["diagrams"].items():
-            out.append(f"- diagram **{name}**: φ_DST = {d.phi_dst:.4g}, φ_J^μ = {d.phi_j_mu:.4g}, φ_J^0 = {d.phi_j_0:.4g}")
+            out.append(
+                f"- diagram **{name}**: φ_DST = {d.phi_dst:.4g}, φ_J^μ = {d.phi_j_mu:.4g}, φ_J^0 = {d.phi_j_0:.4g}"
+            )
             for p, on, end, ms in zip(d.phi, d.sigma_dst_onset, d.sigma_dst_end, d.max_slope):
                 out.append(f"  - φ = {p:.3f}: DST onset σ = {on:.3g}, end {end:.3g}, max d ln η/d ln σ = {ms:.3g}")
         out.append("\n## Per point: tiling, g2 fit (Eq. 18), lobe angles\n")
-        out.append("| φ | σ/σ0 | μ_sim | μ_tiling | ρ_v | H | ξ | I | θ1 (°) | θ2 (°) |\n|---|---|---|---|---|---|---|---|---|---|")
+        out.append(
+            "| φ | σ/σ0 | μ_sim | μ_tiling | ρ_v | H | ξ | I | θ1 (°) | θ2 (°) |\n|---|---|---|---|---|---|---|---|---|---|"
+        )
         for name in sorted(f["points"]):
             p = f["points"][name]
             sim = store.read_summary(p) if "simulation" in p else {}
@@ -66,7 +70,9 @@ def report(path: Path) -> str:
                 if k not in d or d[k] is None or not np.isfinite(float(d[k])):
                     return "—"
                 e = d.get(k + "_err")
-                return f"{float(d[k]):{fmt}}" + (f" ± {float(e):.2g}" if e is not None and np.isfinite(float(e)) else "")
+                return f"{float(d[k]):{fmt}}" + (
+                    f" ± {float(e):.2g}" if e is not None and np.isfinite(float(e)) else ""
+                )
 
             phi, sig = name.split("_")
             out.append(

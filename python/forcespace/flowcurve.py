@@ -60,6 +60,12 @@ __all__ = [
     "format_value",
 ]
 
+#: Default wall-clock limit of one call of one point (seconds): a point still running then ends
+#: as ``wall_limit`` (its checkpoint kept; rerunning continues it). At N = 500 the densest
+#: flowing points of the reference study cost ≤ 15 core-minutes, so this is ~16× that; a crawl
+#: the jam rules miss cannot hold a worker for hours.
+DEFAULT_MAX_WALL_S = 4 * 3600.0
+
 #: Steady-state quantities of each point (summary keys; each with ``<key>_err``).
 FLOW_KEYS = ("viscosity", "shear_rate", "mu", "particle_pressure", "N1", "contact_number")
 
@@ -185,14 +191,17 @@ class FlowCurve:
         out = {c: np.array([float(r.get(c, np.nan)) for r in rows]) for c in cols}
         out["jammed"] = np.array([1.0 if r.get("outcome") == "jammed" else 0.0 for r in rows])
         out["finished"] = np.array([1.0 if r.get("outcome") == "finished" else 0.0 for r in rows])
+        out["wall_limit"] = np.array([1.0 if r.get("outcome") == "wall_limit" else 0.0 for r in rows])
         return out
 
     def analyse(self) -> FlowCurve:
-        """Fill ``dst`` and ``slopes`` from the flowing points of each φ; returns self."""
+        """Fill ``dst`` and ``slopes`` from the flowing points of each φ (not jammed, not stopped
+        at the wall limit before their end); returns self."""
         t = self.table()
         self.dst, self.slopes = {}, {}
         for phi in sorted(set(t["phi"])):
-            k = (t["phi"] == phi) & (t["jammed"] == 0) & np.isfinite(t["viscosity"]) & (t["viscosity"] > 0)
+            k = (t["phi"] == phi) & (t["jammed"] == 0) & (t["wall_limit"] == 0)
+            k &= np.isfinite(t["viscosity"]) & (t["viscosity"] > 0)
             s, eta = t["sigma"][k], t["viscosity"][k]
             if s.size < 2:
                 continue
@@ -211,7 +220,7 @@ class FlowCurve:
 def write_flowcurve(path, fc: FlowCurve) -> None:
     """``/flowcurve/points`` (table) and ``/flowcurve/dst`` (attributes: JSON per φ) of ``path``."""
     rate = "F0/(6*pi*eta0*a^2)"
-    units = {"phi": "1", "sigma": "sigma0", "final_strain": "1", "jammed": "1", "finished": "1"}
+    units = {"phi": "1", "sigma": "sigma0", "final_strain": "1", "jammed": "1", "finished": "1", "wall_limit": "1"}
     for k in FLOW_KEYS:
         u = {"viscosity": "eta0", "shear_rate": rate, "particle_pressure": "sigma0", "N1": "sigma0"}.get(k, "1")
         units[k] = units[k + "_err"] = u
@@ -242,7 +251,12 @@ def flowcurve_of(f) -> FlowCurve:
     rows = []
     for i in range(len(t["phi"])):
         r = {k: float(v[i]) for k, v in t.items()}
-        r["outcome"] = "jammed" if r.pop("jammed") else ("finished" if r.pop("finished") else "other")
+        jammed, finished, wall = (
+            r.pop("jammed"),
+            r.pop("finished"),
+            r.pop("wall_limit", 0.0),
+        )  # (older files: no wall_limit)
+        r["outcome"] = "jammed" if jammed else ("finished" if finished else ("wall_limit" if wall else "other"))
         rows.append(r)
     return FlowCurve(rows).analyse()
 
@@ -360,6 +374,7 @@ def flowcurve(
     scheduler: str | None = None,
     fresh: bool = False,
     figure: bool = True,
+    max_wall_s: float | None = DEFAULT_MAX_WALL_S,
     log: Callable[[str], None] | None = None,
     **engine,
 ) -> FlowCurve:
@@ -392,6 +407,14 @@ def flowcurve(
         kw = dict(n=int(n), strain=float(strain), seed=int(seed), transient=transient, **engine)
     except (TypeError, ValueError):
         raise ParameterError(f"n, strain and seed must be numbers, got {n!r}, {strain!r}, {seed!r}") from None
+    if max_wall_s is not None:
+        try:
+            max_wall_s = float(max_wall_s)
+        except (TypeError, ValueError):
+            max_wall_s = float("nan")
+        if not (math.isfinite(max_wall_s) and max_wall_s > 0):
+            raise ParameterError(f"max_wall_s = {max_wall_s!r} is out of range: max_wall_s > 0 (seconds), or None")
+        kw["max_wall_s"] = max_wall_s
     for p, s in points:  # every check of the simulator, before anything is created
         simulate(p, s, check_only=True, progress=False, **kw)
     out = Path(out)
@@ -435,6 +458,13 @@ def _sweep(fc: FlowCurve, points, out: Path, pdir: Path, kw: dict, *, n_workers,
     def done(p, s, row):
         fc.rows = [r for r in fc.rows if (r["phi"], r["sigma"]) != (p, s)] + [row]
         _merge(out, point_file(out, p, s), fc)
+        if row.get("outcome") == "wall_limit":
+            log(
+                f"phi = {p:g}, sigma = {s:g}: wall_limit: stopped after {kw.get('max_wall_s', 0):g} s at strain "
+                f"{float(row.get('final_strain', float('nan'))):.4g} of {float(strain):g} (checkpoint kept; "
+                "rerun to continue, or a larger --max-wall-s)"
+            )
+            return
         log(f"phi = {p:g}, sigma = {s:g}: {row.get('outcome')}, eta_r = {format_value(row, 'viscosity')}")
 
     def failed(p, s, message):

@@ -48,6 +48,14 @@ def _phi_list(text: str) -> list[float]:
             metavar="ADDRESS",
             help="Dask scheduler (tcp://host:8786) instead of local processes",
         ),
+        arg(
+            "--max-wall-s",
+            type=float,
+            default=None,
+            metavar="S",
+            help="wall-clock limit of each point in this call, seconds (default 14400 = 4 h; 0: none); "
+            "a point then ends as wall_limit, its checkpoint kept: rerun to continue",
+        ),
         arg("--fresh", action="store_true", help="drop the point files and start every point afresh"),
         arg("--no-figure", action="store_true", help="do not write the figure (FILE with .png)"),
         arg("--kn", type=float, default=None, help="fixed normal stiffness k_n in F0/a (default: adapted)"),
@@ -85,6 +93,7 @@ def _flowcurve(args) -> int:
             scheduler=args.scheduler,
             fresh=args.fresh,
             figure=not args.no_figure,
+            **({} if args.max_wall_s is None else {"max_wall_s": args.max_wall_s or None}),
             log=lambda m: print(f"  {m}", file=sys.stderr, flush=True),
             **engine,
         )
@@ -97,7 +106,11 @@ def _flowcurve(args) -> int:
         def pm(k, i=i):
             return format_value({k: t[k][i], k + "_err": t[k + "_err"][i]}, k)
 
-        outcome = "jammed" if t["jammed"][i] else ("finished" if t["finished"][i] else "unfinished")
+        outcome = (
+            "jammed"
+            if t["jammed"][i]
+            else ("finished" if t["finished"][i] else ("wall_limit" if t["wall_limit"][i] else "unfinished"))
+        )
         print(
             f"{t['phi'][i]:.4g} {t['sigma'][i]:.4g} {outcome} {pm('viscosity')} {pm('shear_rate')} {pm('mu')} "
             f"{pm('particle_pressure')} {pm('N1')} {pm('contact_number')}"

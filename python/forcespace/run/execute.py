@@ -16,6 +16,7 @@ import numpy as np
 from .. import _core
 from ..snapshot import Snapshot
 from ..trajectory import TIMING_PARTS, SimulationResult
+from .jamwindow import WindowedJam
 from .results import ResultsWriter, beyond_the_end, read_resume
 from .size import announce_size
 from .summary import run_summary
@@ -102,6 +103,7 @@ class Run:
         self.proto = desc.protocol
         self.writer = None
         self.sim = None
+        self.jam_criterion = ""  # the rule that ended a jammed run: "consecutive steps" or "window mean"
 
     def execute(self) -> SimulationResult:
         """Start (or resume), step to the end, summarise and write."""
@@ -224,6 +226,11 @@ class Run:
         t0 = _time.perf_counter()
         step0 = int(self.state["step"])
         next_ckpt = clock0 + rec.checkpoint_every
+        # the window-mean jam rule (run/jamwindow.py) beside the engine's consecutive one, on a
+        # stress-controlled steady run (a protocol's engine has its own ends)
+        window = WindowedJam(d.stress, self.opts["jam_eta"], self.opts["jam_steps"]) if d.default_path else None
+        if window is not None:
+            window.feed(sim.step, sim.time, sim.clock)
         try:
             while True:
                 cur = sim.clock
@@ -249,6 +256,10 @@ class Run:
                         bar.update(max(0.0, min(sim.clock, end) - bar.n))
                 if out in ("jammed", "stalled"):
                     outcome = out
+                    self.jam_criterion = "consecutive steps" if out == "jammed" else ""
+                    break
+                if window is not None and sim.clock < end and window.feed(sim.step, sim.time, sim.clock):
+                    outcome, self.jam_criterion = "jammed", "window mean"
                     break
                 if num.max_wall_s is not None and _time.perf_counter() - t0 >= num.max_wall_s:
                     outcome = "wall_limit"
@@ -271,6 +282,8 @@ class Run:
         ckpt = self._state()
         sps = (int(ckpt["step"]) - step0) / wall if wall > 0 else float("nan")
         summary, proto_results = run_summary(d, self.proto, self.timeseries, ckpt, outcome, sps, sim)
+        if outcome == "jammed":
+            summary["jam_criterion"] = self.jam_criterion
         res = SimulationResult(
             self.timeseries,
             summary,

@@ -1031,6 +1031,18 @@ impl PySuspension {
         self.inner.state().strain
     }
 
+    /// Steps taken since the run began (a resumed run counts on from its checkpoint).
+    #[getter]
+    fn step(&self) -> u64 {
+        self.inner.state().step
+    }
+
+    /// Simulated time, in t0 = η0/σ0 (a resumed run counts on from its checkpoint).
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.state().time
+    }
+
     /// Protocol strain Γ (strain along the imposed direction; = strain for a steady run).
     #[getter]
     fn protocol_strain(&self) -> f64 {
