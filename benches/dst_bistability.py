@@ -14,10 +14,10 @@ block errors over strain ≥ ``--transient`` of the run; steps). Resumable by fi
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import time
 from pathlib import Path
+
+from _rows import run_rows
 
 
 def run(phi, sig, rate, kn, strain, transient, study=None) -> dict:
@@ -66,15 +66,13 @@ def main(argv=None):
     ap.add_argument("--out", type=Path, required=True)
     a = ap.parse_args(argv)
     a.out.mkdir(parents=True, exist_ok=True)
-    for sig in a.from_sigma:
-        path = a.out / f"{a.phi:.2f}_{sig:g}_{a.rate:g}.json"
-        if path.exists():
-            continue
-        row = run(a.phi, sig, a.rate, a.kn, a.strain, a.transient, a.study)
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(row, indent=1))
-        os.replace(tmp, path)
-        print(json.dumps(row), flush=True)
+    run_rows(
+        (
+            a.out / f"{a.phi:.2f}_{sig:g}_{a.rate:g}.json",
+            lambda sig=sig: run(a.phi, sig, a.rate, a.kn, a.strain, a.transient, a.study),
+        )
+        for sig in a.from_sigma
+    )
     return 0
 
 

@@ -21,11 +21,11 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import time
 from pathlib import Path
 
 import numpy as np
+from _rows import run_rows
 
 
 def _point(text):
@@ -249,16 +249,16 @@ def main(argv=None):
         if a.figure:
             figure(rows, a.figure)
         return 0
-    for phi, sig in a.points:
-        for integ, dm in a.settings:
-            path = a.out / _name(phi, sig, integ, dm, a.kn_factor)
-            if path.exists():
-                continue
-            row = run(phi, sig, integ, dm, a.strain, a.transient, a.study, a.kn_factor)
-            tmp = path.with_suffix(".tmp")
-            tmp.write_text(json.dumps(row, indent=1))
-            os.replace(tmp, path)
-            print(json.dumps(row), flush=True)
+    run_rows(
+        (
+            a.out / _name(phi, sig, integ, dm, a.kn_factor),
+            lambda phi=phi, sig=sig, integ=integ, dm=dm: run(
+                phi, sig, integ, dm, a.strain, a.transient, a.study, a.kn_factor
+            ),
+        )
+        for phi, sig in a.points
+        for integ, dm in a.settings
+    )
     return 0
 
 

@@ -49,6 +49,21 @@ def block_mean(x, n_blocks: int = 8) -> tuple[float, float]:
     return float(x.mean()), float(b.std(ddof=1) / np.sqrt(n_blocks))
 
 
+def _blocked_error(block_values, n: int, min_blocks: int) -> float:
+    """The Flyvbjerg–Petersen error of ``n`` consecutive samples: over block sizes 1, 2, 4, …
+    that leave at least ``min_blocks`` blocks, the standard error of the mean of
+    ``block_values(size, n_blocks)`` (one value per block; a size whose values are not all
+    finite is skipped); the largest of them (0 when none is finite)."""
+    best, size = 0.0, 1
+    while n // size >= min_blocks:
+        nb = n // size
+        v = block_values(size, nb)
+        if np.all(np.isfinite(v)):
+            best = max(best, float(v.std(ddof=1) / math.sqrt(nb)))
+        size *= 2
+    return best
+
+
 def block_average(x, min_blocks: int = 8) -> tuple[float, float]:
     """Mean and its standard error by block averaging (Flyvbjerg–Petersen): the largest error
     estimate over block sizes 1, 2, 4, … that leave at least ``min_blocks`` blocks. Non-finite
@@ -61,14 +76,7 @@ def block_average(x, min_blocks: int = 8) -> tuple[float, float]:
     mean = float(x.mean())
     if x.size < min_blocks:
         return mean, float("nan")
-    best = 0.0
-    b = 1
-    while x.size // b >= min_blocks:
-        nb = x.size // b
-        blocks = x[: nb * b].reshape(nb, b).mean(axis=1)
-        best = max(best, float(blocks.std(ddof=1) / math.sqrt(nb)))
-        b *= 2
-    return mean, best
+    return mean, _blocked_error(lambda size, nb: x[: nb * size].reshape(nb, size).mean(axis=1), x.size, min_blocks)
 
 
 def ratio_block_average(a, b, min_blocks: int = 8) -> tuple[float, float]:
@@ -86,17 +94,11 @@ def ratio_block_average(a, b, min_blocks: int = 8) -> tuple[float, float]:
     ratio = float(a.sum() / sb) if a.size and sb != 0 else float("nan")
     if a.size < min_blocks:
         return ratio, float("nan")
-    best = 0.0
-    size = 1
-    while a.size // size >= min_blocks:
-        nb = a.size // size
+
+    def block_ratios(size, nb):
         ab = a[: nb * size].reshape(nb, size).sum(axis=1)
         bb = b[: nb * size].reshape(nb, size).sum(axis=1)
         with np.errstate(divide="ignore", invalid="ignore"):
-            r = ab / bb
-        if not np.all(np.isfinite(r)):
-            size *= 2
-            continue
-        best = max(best, float(r.std(ddof=1) / math.sqrt(nb)))
-        size *= 2
-    return ratio, best
+            return ab / bb
+
+    return ratio, _blocked_error(block_ratios, a.size, min_blocks)
