@@ -70,13 +70,14 @@ fn main() {
         println!(
             "threads {threads} mode {mode:?} pot {kind} nv {nv} mu {mu}: {:.0} trials/s, {:.3e} pair evals/s wall \
              ({:.0} trials/s, {:.3e} pairs/s per CPU second; {:.1} neighbours within reach per trial); \
-             {} trials in {dt:.2} s wall, {dc:.2} s CPU; acceptance {:.3}; U = {:.17e}",
+             {} trials and {} pair evaluations in {dt:.2} s wall, {dc:.2} s CPU; acceptance {:.3}; U = {:.17e}",
             n / dt,
             p / dt,
             n / dc.max(1e-9),
             p / dc.max(1e-9),
             p / n / 2.0,
             tr.translate_attempted,
+            tr.pairs,
             tr.translate_accepted as f64 / n,
             sim.energy()
         );

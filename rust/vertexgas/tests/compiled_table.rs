@@ -143,3 +143,41 @@ fn compiled_runs_are_identical_for_any_thread_count() {
     assert_eq!(a, c);
     assert_eq!(sa, sc);
 }
+
+/// `Potential::sum_delta` (the hot loop's form) is bit for bit the loop over `Potential::eval`:
+/// exact, compiled (every level, the inner exact disc, beyond the range) and walled potentials.
+#[test]
+fn sum_delta_is_bit_identical_to_the_loop_over_eval() {
+    let analytic = Potential::new(
+        Shape::AnisotropicGaussian { amplitude: -2.0, w1: 0.15, w2: 0.06, theta: 0.6 },
+        Some(0.02),
+        Some((8.0, 3.0)),
+        10.0,
+    )
+    .unwrap();
+    let table = Potential::new(Shape::Table(v2_table()), Some(0.02), Some((2.5, 3.0)), 3.0).unwrap();
+    let pots = [
+        analytic.compile(&default_levels(10.0)).unwrap(),
+        table.compile(&default_levels(3.0)).unwrap(),
+        table.compile(&[(3.0, 0.05)]).unwrap(),
+        table.clone().with_wall(0.05).unwrap(),
+        table.compile(&default_levels(3.0)).unwrap().with_wall(0.05).unwrap(),
+        analytic,
+        table,
+    ];
+    for (k, pot) in pots.iter().enumerate() {
+        let r = pot.range() * 1.05;
+        for (s, scale) in [(1u64, 1.0), (2, 0.1), (3, 0.02)] {
+            let h: Vec<Vec2> = points(4000, r * scale, 10 * k as u64 + s);
+            let (hx, hy): (Vec<f64>, Vec<f64>) = h.iter().map(|p| (p.x, p.y)).unzip();
+            for d in [Vec2::new(0.013, -0.007), Vec2::new(-0.05, 0.03), Vec2::new(0.0, 0.0)] {
+                let mut want = 0.0;
+                for p in &h {
+                    want += pot.eval(*p - d) - pot.eval(*p);
+                }
+                let got = pot.sum_delta(&hx, &hy, d);
+                assert_eq!(got.to_bits(), want.to_bits(), "potential {k}, scale {scale}, d {d:?}: {got} vs {want}");
+            }
+        }
+    }
+}

@@ -101,6 +101,38 @@ fn fold_fast(x: f64) -> f64 {
     x - ((x > 0.5) as i32 as f64) + ((x < -0.5) as i32 as f64)
 }
 
+/// Images the positions `(px, py)` (reduced coordinates) relative to `t = (tx, ty)` with the
+/// reduced basis `[r00, r01, r10, r11]` and appends, without branches, those closer than
+/// `√reach2` to `(ox, oy)` from index `m` on; returns the new count. `ox`, `oy` must hold at least
+/// `m + px.len() + 1` entries (a rejected separation is written at `m` and overwritten next).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn image_within(
+    px: &[AtomicU64],
+    py: &[AtomicU64],
+    (tx, ty): (f64, f64),
+    [r00, r01, r10, r11]: [f64; 4],
+    reach2: f64,
+    ox: &mut [f64],
+    oy: &mut [f64],
+    mut m: usize,
+) -> usize {
+    let n = px.len().min(py.len());
+    let last = ox.len().min(oy.len()) - 1;
+    for q in 0..n {
+        let a = fold_fast(f64::from_bits(px[q].load(Ordering::Relaxed)) - tx);
+        let b = fold_fast(f64::from_bits(py[q].load(Ordering::Relaxed)) - ty);
+        let x = r00 * a + r01 * b;
+        let y = r10 * a + r11 * b;
+        // m ≤ m₀ + q < len, so the min never binds; it only spares the bounds checks.
+        let at = m.min(last);
+        ox[at] = x;
+        oy[at] = y;
+        m += (x * x + y * y < reach2) as usize;
+    }
+    m
+}
+
 impl Translate {
     /// A move with standard deviation `step` per component.
     pub fn new(step: f64) -> Translate {
@@ -153,35 +185,31 @@ impl Translate {
         if range + self.cap() <= dom.bx.max_range() {
             // Two passes per slot range: (a) image every stencil vertex and keep, without
             // branches, those within reach (SoA scratch); (b) evaluate V at the kept old and new
-            // separations. Accumulation order: the stencil's slot order, as a single pass.
+            // separations ([`Potential::sum_delta`]). Accumulation order: the stencil's slot
+            // order, as a single pass. The vertex itself is left out by splitting its range.
             let reach2 = reach * reach;
+            let (tx, ty) = (t_old.x, t_old.y);
+            let trim = reach + self.cap();
             let (hx, hy) = (&mut self.hx, &mut self.hy);
-            dom.bins.for_each_range(dom.bins.bin_of_slot(ki), |lo, hi| {
+            // Bins wholly beyond reach + cap of t_old are not visited: their vertices were there at
+            // the build and have moved by ≤ cap since, so none is within reach (same vertices,
+            // same order: bit-identical).
+            let g = [r00 * r00 + r10 * r10, r00 * r01 + r10 * r11, r01 * r01 + r11 * r11];
+            dom.bins.for_each_range_near(dom.bins.bin_of_slot(ki), t_old, g, trim, |lo, hi| {
                 let len = hi - lo;
                 if hx.len() < len + 1 {
                     hx.resize(len + 1, 0.0);
                     hy.resize(len + 1, 0.0);
                 }
-                let mut m = 0usize;
-                let (px, py) = (&pos.x[lo..hi], &pos.y[lo..hi]);
                 let (ox, oy) = (&mut hx[..len + 1], &mut hy[..len + 1]);
-                let skip = ki.wrapping_sub(lo);
-                for (q, (ax, ay)) in px.iter().zip(py).enumerate() {
-                    let a = fold_fast(f64::from_bits(ax.load(Ordering::Relaxed)) - t_old.x);
-                    let b = fold_fast(f64::from_bits(ay.load(Ordering::Relaxed)) - t_old.y);
-                    let x = r00 * a + r01 * b;
-                    let y = r10 * a + r11 * b;
-                    // m ≤ q < len, so the stores stay inside the scratch.
-                    ox[m.min(len)] = x;
-                    oy[m.min(len)] = y;
-                    m += ((x * x + y * y < reach2) & (q != skip)) as usize;
-                }
-                let mut acc = 0.0;
-                for q in 0..m {
-                    let h_old = Vec2::new(hx[q], hy[q]);
-                    acc += pot.eval(h_old - d) - pot.eval(h_old);
-                }
-                du += acc;
+                let basis = [r00, r01, r10, r11];
+                let m = if (lo..hi).contains(&ki) {
+                    let m = image_within(&pos.x[lo..ki], &pos.y[lo..ki], (tx, ty), basis, reach2, ox, oy, 0);
+                    image_within(&pos.x[ki + 1..hi], &pos.y[ki + 1..hi], (tx, ty), basis, reach2, ox, oy, m)
+                } else {
+                    image_within(&pos.x[lo..hi], &pos.y[lo..hi], (tx, ty), basis, reach2, ox, oy, 0)
+                };
+                du += pot.sum_delta(&ox[..m], &oy[..m], d);
                 pairs += 2 * m as u64;
             });
         } else {

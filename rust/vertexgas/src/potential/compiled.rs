@@ -68,6 +68,7 @@ impl Compiled {
             let y0 = aligned_origin(ay, dy, -e - dy);
             let nx = ((e + dx - x0) / dx).ceil() as usize + 2;
             let ny = ((e + dy - y0) / dy).ceil() as usize + 2;
+            assert!(ny < u32::MAX as usize, "compiled level too large");
             let mut v = vec![0.0; nx * ny];
             for i in 0..nx {
                 let x = x0 + i as f64 * dx;
@@ -99,25 +100,76 @@ impl Compiled {
     /// Bilinear value at `h` with `r2 = |h|²` below the last level's extent².
     #[inline(always)]
     pub(crate) fn eval(&self, h: Vec2, r2: f64) -> f64 {
-        let mut lv = &self.levels[self.levels.len() - 1];
-        for l in &self.levels {
-            if r2 < l.e2 {
-                lv = l;
-                break;
-            }
-        }
-        let fx = (h.x - lv.x0) * lv.inv_dx;
-        let fy = (h.y - lv.y0) * lv.inv_dy;
-        // fx, fy ≥ 1 by construction (one spare cell), so truncation is floor.
-        let i = fx as usize;
-        let j = fy as usize;
-        let u = fx - i as f64;
-        let w = fy - j as f64;
-        let k = i * lv.ny + j;
-        let v = &lv.v;
-        // Two adjacent pairs (v00, v01), (v10, v11): interpolate both along y, then along x.
-        let (a0, a1) = (v[k], v[k + 1]);
-        let (b0, b1) = (v[k + lv.ny], v[k + lv.ny + 1]);
+        let hot = self.hot();
+        if r2 >= hot.split { hot.outer.eval(h) } else { self.inner_level(r2).eval(h) }
+    }
+
+    /// The hot-loop view: the outermost level's grid by value and the `|h|²` from which on it
+    /// is the level of a separation.
+    #[inline(always)]
+    pub(crate) fn hot(&self) -> Hot<'_> {
+        let n = self.levels.len();
+        let split = if n > 1 { self.levels[n - 2].e2 } else { f64::NEG_INFINITY };
+        Hot { outer: self.levels[n - 1].grid(), split }
+    }
+
+    /// The grid of the first level whose disc holds `|h|² = r2` (the last one when none does).
+    #[inline]
+    pub(crate) fn inner_level(&self, r2: f64) -> Grid<'_> {
+        let n = self.levels.len();
+        self.levels[..n - 1].iter().find(|l| r2 < l.e2).unwrap_or(&self.levels[n - 1]).grid()
+    }
+}
+
+/// See [`Compiled::hot`].
+#[derive(Clone, Copy)]
+pub(crate) struct Hot<'a> {
+    /// The outermost level.
+    pub(crate) outer: Grid<'a>,
+    /// Separations with `|h|² ≥ split` are served by `outer` (the extents increase, so no inner
+    /// disc holds them).
+    pub(crate) split: f64,
+}
+
+/// One level's grid by value (so that a hot loop keeps it in registers).
+#[derive(Clone, Copy)]
+pub(crate) struct Grid<'a> {
+    x0: f64,
+    y0: f64,
+    inv_dx: f64,
+    inv_dy: f64,
+    ny: u32,
+    v: &'a [f64],
+}
+
+impl Level {
+    #[inline(always)]
+    fn grid(&self) -> Grid<'_> {
+        Grid { x0: self.x0, y0: self.y0, inv_dx: self.inv_dx, inv_dy: self.inv_dy, ny: self.ny as u32, v: &self.v }
+    }
+}
+
+impl Grid<'_> {
+    /// Bilinear value at `h` (inside the level's disc). The arithmetic, and so every bit of the
+    /// result, is that of the plain formula: `i = ⌊fx⌋`, `u = fx − i`, the interpolation along
+    /// `y` of both node pairs, then along `x`.
+    #[inline(always)]
+    pub(crate) fn eval(self, h: Vec2) -> f64 {
+        let fx = (h.x - self.x0) * self.inv_dx;
+        let fy = (h.y - self.y0) * self.inv_dy;
+        // 1 ≤ fx, fy < nx − 1, ny − 1 by construction (one spare cell on each side), so the
+        // truncation is the floor.
+        let i = fx as i32;
+        let j = fy as i32;
+        let u = fx - f64::from(i);
+        let w = fy - f64::from(j);
+        let ny = self.ny as usize;
+        let k = i as usize * ny + j as usize;
+        // One bounds check for the four corners: (v00, v01) = c[0..2], (v10, v11) = c[ny..ny + 2].
+        let c = &self.v[k..][..ny + 2];
+        let (a0, a1) = (c[0], c[1]);
+        let (b0, b1) = (c[ny], c[ny + 1]);
+        // Interpolate both pairs along y, then along x.
         let a = a0 + w * (a1 - a0);
         let b = b0 + w * (b1 - b0);
         a + u * (b - a)

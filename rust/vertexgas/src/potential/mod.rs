@@ -323,6 +323,73 @@ impl Potential {
         self.eval_exact(h, r2)
     }
 
+    /// `Σ_q [V(h_q − d) − V(h_q)]` over the separations `h_q = (hx[q], hy[q])`, added in the
+    /// order of `q` (as `acc += V(h_q − d) − V(h_q)`): the energy change of a trial move `d` of
+    /// one vertex against the neighbours at `h_q`, `2·len` evaluations of V.
+    ///
+    /// Bit for bit the same as the loop over [`Potential::eval`] (tested): the same
+    /// value of every V (same tests in the same order: range, wall, compiled table beyond its
+    /// inner radius, exact form), the same order of the sum. It only hoists out of the loop
+    /// what `eval` decides per pair: whether there is a table, and the kind of V2.
+    #[inline]
+    pub fn sum_delta(&self, hx: &[f64], hy: &[f64], d: Vec2) -> f64 {
+        let n = hx.len().min(hy.len());
+        let (hx, hy) = (&hx[..n], &hy[..n]);
+        let mut acc = 0.0;
+        match &self.compiled {
+            Some(c) => {
+                let (inner2, hot) = (c.inner2, c.hot());
+                for q in 0..n {
+                    let h_old = Vec2::new(hx[q], hy[q]);
+                    let new = self.eval_compiled(c, hot, inner2, h_old - d);
+                    let old = self.eval_compiled(c, hot, inner2, h_old);
+                    acc += new - old;
+                }
+            }
+            None => {
+                for q in 0..n {
+                    let h_old = Vec2::new(hx[q], hy[q]);
+                    let new = self.eval_plain(h_old - d);
+                    let old = self.eval_plain(h_old);
+                    acc += new - old;
+                }
+            }
+        }
+        acc
+    }
+
+    /// [`Potential::eval`] with the compiled table `c` (its `hot` view and `inner2` hoisted):
+    /// range, wall, the table beyond the inner radius (outermost level first, as
+    /// `Compiled::eval`), else the exact form.
+    #[inline(always)]
+    fn eval_compiled(&self, c: &Compiled, hot: compiled::Hot<'_>, inner2: f64, h: Vec2) -> f64 {
+        let r2 = h.norm_squared();
+        if r2 >= self.range2 {
+            0.0
+        } else if r2 < self.wall2 {
+            V_CAP
+        } else if r2 >= hot.split && r2 >= inner2 {
+            hot.outer.eval(h)
+        } else if r2 >= inner2 {
+            c.inner_level(r2).eval(h)
+        } else {
+            self.eval_exact(h, r2)
+        }
+    }
+
+    /// [`Potential::eval`] without a compiled table.
+    #[inline(always)]
+    fn eval_plain(&self, h: Vec2) -> f64 {
+        let r2 = h.norm_squared();
+        if r2 >= self.range2 {
+            0.0
+        } else if r2 < self.wall2 {
+            V_CAP
+        } else {
+            self.eval_exact(h, r2)
+        }
+    }
+
     /// The exact form `F(|h|)[V2(h) + V_HC(|h|)]` capped at `V_CAP` (no range, wall or table).
     #[inline]
     pub fn eval_exact(&self, h: Vec2, r2: f64) -> f64 {
