@@ -131,3 +131,21 @@ def test_lobe_angles_find_the_directions_of_an_anisotropic_dimer_gas():
     assert la.profile.shape == (90,) and la.profile.max() > 1.0
     with pytest.raises(ValueError, match="h_shell"):
         lobe_angles(snaps, h_shell=(2.0, 1.0))
+
+
+def test_a_lobe_at_the_wrap_of_180_degrees_keeps_a_small_jackknife_error():
+    """Issue 21: a lobe at 0° that some leave-one-out replicates find just below 180° swapped the
+    replicates' columns (they were sorted on [0, 180)): errors of 81° and 83° for lobes that
+    every replicate places within about 1°. Dimers with an 8° spread of their angles."""
+    rng = np.random.default_rng(1)
+    gamma = mc_box()
+
+    def gas(n=1500, spread=8.0):
+        c = uniform(gamma, n, rng)
+        th = np.deg2rad(np.where(np.arange(n) % 2 == 0, 60.0, 0.0) + rng.normal(0.0, spread, n))
+        d = 0.5 * np.stack([np.cos(th), np.sin(th)], axis=1)
+        return np.vstack([c - d, c + d])
+
+    la = lobe_angles([(gas(), gamma) for _ in range(10)], h_shell=(0.5, 1.5), n_theta=90, smooth=3)
+    assert la.theta1 == pytest.approx(0.0, abs=1.5) and la.theta2 == pytest.approx(60.0, abs=1.5)
+    assert la.err1 < 3.0 and la.err2 < 3.0, (la.err1, la.err2)

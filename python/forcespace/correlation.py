@@ -343,7 +343,11 @@ def lobe_angles(data, h_shell=(0.25, 2.0), n_theta=72, smooth=3) -> LobeAngles:
     fold θ and θ + π together (g2(h) = g2(−h), so the four lobes are two opposite pairs),
     normalise to g2 − 1 per sector, smooth circularly over ``smooth`` sectors, and take the
     two highest local maxima of the profile on [0°, 180°), refined by a parabola. θ is measured
-    counter-clockwise from the +h_x axis; θ1 < θ2. Errors: jackknife over snapshots."""
+    counter-clockwise from the +h_x axis; θ1 < θ2. Errors: jackknife over snapshots, each
+    leave-one-out replicate's two maxima matched to θ1, θ2 by the smaller sum of axial
+    distances (they were matched by order, so a lobe near 180° that a replicate put near 0°
+    swapped columns: 58° where the matched error is 2.4°, issue 21). The two highest maxima
+    are taken however weak the second is: a large error says it is not identified."""
     h0, h1 = float(h_shell[0]), float(h_shell[1])
     if not (0 <= h0 < h1 and np.isfinite(h1)):
         raise ParameterError(f"h_shell must be (h_in, h_out) with 0 <= h_in < h_out, got {h_shell}")
@@ -375,11 +379,19 @@ def lobe_angles(data, h_shell=(0.25, 2.0), n_theta=72, smooth=3) -> LobeAngles:
     e1 = e2 = float("nan")
     k = len(profs)
     if k > 1:
+
+        def circ(x, y):  # distance of two axial angles (degrees, period 180)
+            return abs((x - y + 90.0) % 180.0 - 90.0)
+
         jk = []
         for drop in range(k):
             m = np.delete(profs, drop, axis=0).mean(axis=0)
-            a, _ = _two_maxima(m, int(smooth))
-            jk.append(a)
+            (a, b), _ = _two_maxima(m, int(smooth))
+            # each replicate's lobes matched to the full sample's, not by their order on [0, 180):
+            # a lobe near 180° that wraps to near 0° in a replicate would otherwise swap columns
+            if circ(a, t1) + circ(b, t2) > circ(a, t2) + circ(b, t1):
+                a, b = b, a
+            jk.append((a, b))
         jk = np.array(jk)
 
         def jerr(col, ref):

@@ -13,7 +13,7 @@ Fig.     content                                                      data
          point nearest to it)
 8, 9, 10 ξ, H, I of the Eq. 18 fits vs σ per φ                        <point>/fit
 11       g2(h_x, h_y) (the "butterfly") at one point                  <point>/g2
-12       lobe angles θ1, θ2 vs σ per φ                                <point>/g2
+12       lobe angles θ1, θ2 vs σ per φ (error < 10° only)             <point>/g2
 13       η(σ) from Eq. 1 driven by the theory's μ(φ, σ)               /rheology/theory
 14, 15   ε(μ, N_v) scaling collapse; ε series and convergence         <point>/montecarlo
 flow     simulated flow curves η(σ), γ̇(σ) with the Wyart–Cates fit   /rheology/flow
@@ -23,8 +23,9 @@ verdict  per point μ_sim, μ_null, the paper's and the controlled       /verdic
 
 Figs. 14 and 15 come from :func:`forcespace.plots.montecarlo.figure`; Figs. 7 and 11 are drawn
 here from ``<point>/g2`` and ``<point>/fit``. Per-point scalars (Figs. 3–5, 8–10, 12) are drawn
-from the stage summaries named in :data:`SCALAR_FIGURES`. Everything is read through
-:mod:`forcespace.store`.
+from the stage summaries named in :data:`SCALAR_FIGURES`; Fig. 12 draws only the lobe angles
+whose jackknife error is below :data:`LOBE_ANGLE_MAX_ERR` (10°) and writes in the figure how
+many it left out. Everything is read through :mod:`forcespace.store`.
 """
 
 from __future__ import annotations
@@ -39,7 +40,14 @@ from .. import store
 from ..rheology.study import Z_FRICTIONAL
 from . import save_png
 
-__all__ = ["write_figures", "write_simulation_figures", "figure_directory", "SCALAR_FIGURES", "FIGURE_NAMES"]
+__all__ = [
+    "write_figures",
+    "write_simulation_figures",
+    "figure_directory",
+    "SCALAR_FIGURES",
+    "FIGURE_NAMES",
+    "LOBE_ANGLE_MAX_ERR",
+]
 
 #: Output file stem of each figure.
 FIGURE_NAMES = {
@@ -76,6 +84,16 @@ SCALAR_FIGURES = {
 }
 
 
+#: Fig. 12 draws a lobe angle (θ1 or θ2 of a point) only when its jackknife error is below this
+#: many degrees (issue 21: where g2 has one lobe pair, or the second pair is within the noise, the
+#: lobe finder still returns two angles, with errors up to ±100°). Angles with a larger or an
+#: unknown (NaN: one snapshot) error are left out and counted in the figure.
+LOBE_ANGLE_MAX_ERR = 10.0
+
+#: Per-figure error threshold of :func:`_scalar_figure`: a value is drawn only if its error is
+#: below the threshold (the number left out is written in the figure).
+_MAX_ERR = {12: LOBE_ANGLE_MAX_ERR}
+
 #: The store's reader of each stage summary used by :data:`SCALAR_FIGURES`.
 _SUMMARY_READERS = {"tiling": store.read_tiling_summary, "fit": store.read_fit_summary, "g2": store.read_g2_summary}
 
@@ -102,6 +120,10 @@ def _scalar_series(f, stage: str, key: str):
 
 
 def _scalar_figure(f, number: int):
+    """A per-point scalar figure of :data:`SCALAR_FIGURES` vs σ per φ. For the figures of
+    :data:`_MAX_ERR` (Fig. 12: :data:`LOBE_ANGLE_MAX_ERR` = 10° by default) only the values whose
+    error is below the threshold are drawn; how many of each series were left out is written
+    in the figure."""
     import matplotlib.pyplot as plt
 
     from .rheology import phi_colors
@@ -110,6 +132,15 @@ def _scalar_figure(f, number: int):
     series = [(lab, _scalar_series(f, stage, k)) for k, lab in keys]
     if not any(s.size for _, s in series):
         return None, f"no {stage}/ attributes {', '.join(k for k, _ in keys)} in the file"
+    limit = _MAX_ERR.get(number)
+    note = ""
+    if limit is not None:
+        dropped = []
+        for i, (lab, s) in enumerate(series):
+            ok = s[:, 3] < limit  # NaN (unknown error) is not below the limit
+            dropped.append(f"{lab} {int((~ok).sum())} of {len(s)}")
+            series[i] = (lab, s[ok])
+        note = f"not drawn (error ≥ {limit:g}° or unknown): " + ", ".join(dropped)
     fig, ax = plt.subplots(figsize=(5.2, 4.0), constrained_layout=True)
     markers = "os^v"
     for m, (lab, s) in enumerate(series):
@@ -134,7 +165,10 @@ def _scalar_figure(f, number: int):
     ax.set_xlabel("σ_xy / σ0")
     ax.set_ylabel(ylabel)
     ax.set_title(f"Fig. {number}")
-    ax.legend(fontsize=7)
+    if note:
+        ax.text(0.02, 0.02, note, transform=ax.transAxes, fontsize=7, va="bottom", gid="left-out")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7)
     return fig, ""
 
 
