@@ -19,6 +19,9 @@ Modules (one concept each; every name is importable from ``forcespace.rheology``
 * :mod:`~forcespace.rheology.wyart_cates` — :class:`WyartCates` (f(σ), φ_J(σ), η(φ, σ), the
   closed-form DST line φ_DST(σ) = φ_J²/(φ_J + α σ|dφ_J/dσ|), its minimum, shear jamming
   σ_SJ(φ) = σ* ln[(φ0 − φμ)/(φ − φμ)]) and :func:`fit_wyart_cates` (φ0, φμ, σ*, A with errors).
+* :mod:`~forcespace.rheology.divergence` — φ_J(σ) from η_r^(−1/2) linear in φ at each stress
+  (:func:`divergence_fit`, :func:`divergence_by_stress`, :func:`jamming_fractions`: φ_J^μ and
+  φ_J^0 of the phase diagram where Wyart–Cates is not drawn).
 * :mod:`~forcespace.rheology.bgp` — **Boyer–Guazzelli–Pouliquen** μ(I_v) rheology:
   :class:`BoyerGuazzelliPouliquen`.
 * :mod:`~forcespace.rheology.steady` — **steady state** of a stress-controlled run (η, μ with
@@ -34,6 +37,7 @@ The DST interpolation (the documented choice) is described in :mod:`forcespace.r
 from __future__ import annotations
 
 from .bgp import BoyerGuazzelliPouliquen
+from .divergence import DivergenceFit, divergence_by_stress, divergence_fit, jamming_fractions
 from .eq1 import Eq1Fit, eq1_viscosity, fit_eq1
 from .flow import (
     DSTCrossings,
@@ -50,6 +54,10 @@ from .theory import MU_C_PHI, MU_C_SIGMA, TheoryFlow, theory_flow
 from .wyart_cates import WyartCates, WyartCatesFit, fit_wyart_cates
 
 __all__ = [
+    "DivergenceFit",
+    "divergence_fit",
+    "divergence_by_stress",
+    "jamming_fractions",
     "eq1_viscosity",
     "Eq1Fit",
     "fit_eq1",

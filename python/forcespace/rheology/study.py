@@ -16,6 +16,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..averages import block_average
+from .divergence import divergence_by_stress, jamming_fractions
 from .eq1 import Eq1Fit, fit_eq1
 from .flow import PhaseDiagram, phase_diagram_from_curves
 from .steady import SteadyState, steady_state
@@ -111,6 +112,24 @@ def flow_row(phi: float, sigma: float, timeseries: dict, *, transient: float, ja
     }
 
 
+def _jamming_fractions(flow: dict, jam, wc, status: dict) -> tuple[float, float, str]:
+    """(φ_J^μ, φ_J^0, where from) of the simulated phase diagram: Wyart–Cates' when it is drawn,
+    else the divergence of η_r at the highest and the lowest stress whose fit is drawn
+    (:mod:`~forcespace.rheology.divergence`); ``status["jamming_divergence"]`` lists φ_J(σ)."""
+    fits = divergence_by_stress(flow["phi"], flow["sigma"], flow["eta"], flow["eta_err"], jam)
+    status["jamming_divergence"] = "; ".join(
+        f"σ = {f.sigma:g}: φ_J = {f.phi_j:.4f} ± {f.err:.2g} (χ²_red {f.chi2_red:.2g}"
+        + (")" if f.drawn else f", not used: {f.why})")
+        for f in fits
+    )
+    if wc is not None:
+        return wc.model.phi_mu, wc.model.phi_0, "wyart-cates"
+    hi, lo = jamming_fractions(fits)
+    if hi is None:
+        return float("nan"), float("nan"), "none"
+    return hi.phi_j, lo.phi_j, f"divergence of eta_r at sigma = {hi.sigma:g} and {lo.sigma:g} sigma0"
+
+
 def analyse_study(
     flow: dict,
     skipped: dict,
@@ -166,15 +185,17 @@ def analyse_study(
     diagrams: list[PhaseDiagram] = []
     if flow["phi"].size:
         jam = flow["jammed"] > 0
+        phi_j_mu, phi_j_0, phi_j_from = _jamming_fractions(flow, jam, wc, status)
         d = phase_diagram_from_curves(
             flow["phi"],
             flow["sigma"],
             np.where(jam, np.inf, flow["eta"]),
             jam,
             method=method,
-            phi_j_mu=wc.model.phi_mu if wc else float("nan"),
-            phi_j_0=wc.model.phi_0 if wc else float("nan"),
+            phi_j_mu=phi_j_mu,
+            phi_j_0=phi_j_0,
         )
+        d.meta["phi_j_from"] = phi_j_from
         diagrams.append(d)
         status["phase_diagram_simulation"] = "done"
     else:
