@@ -122,7 +122,9 @@ def plot_phase_diagram(
     theory solid line, Wyart–Cates closed form φ_DST(σ) thin dashed. Blue: the shear-jamming
     boundary (no flowing state above it): simulation ■ with the bracketing stresses as error bars,
     theory solid, Wyart–Cates σ_SJ(φ) dashed. Black dashed / dash-dotted verticals: φ_J^μ and
-    φ_J^0 (from the Wyart–Cates fit or model); red dashed vertical: φ_DST. ``points`` =
+    φ_J^0 (the simulation's diagram's: Wyart–Cates' or the divergence of η_r,
+    :mod:`forcespace.rheology.divergence`; else the Wyart–Cates model's), inside the frame;
+    red dashed vertical: φ_DST. ``points`` =
     (φ, σ, jammed) of the simulated state points, drawn as grey dots (flowing) and crosses
     (shear jammed).
     """
@@ -132,6 +134,13 @@ def plot_phase_diagram(
     if phi_range is None:
         pts = np.concatenate(phis_all) if phis_all else np.array([0.70, 0.80])
         extra = [] if wyart_cates is None else [wyart_cates.phi_0 + 0.005]
+        extra += [
+            v + 0.005
+            for d in (simulation, theory)
+            if d is not None
+            for v in (d.phi_j_mu, d.phi_j_0)
+            if np.isfinite(v) and v < 1.0
+        ]  # the jamming verticals inside the frame
         phi_range = (min(pts.min(), 0.74) - 0.005, max([pts.max() + 0.005] + extra))
     if points is not None:
         pp, ps, pj = (np.asarray(a) for a in points)
