@@ -251,7 +251,12 @@ def main(argv=None):
     ap.add_argument("--readings", default=",".join(READINGS))
     args = ap.parse_args(argv)
     study = forcespace.reference_study()
-    points = study.points
+    # points with a steady state to tile: a point that shear-jammed before its transient ended
+    # has no snapshot (the theory has nothing to read there)
+    points = [(p, s) for p, s in study.points if len(study.snapshots(p, s)) > 0]
+    skipped = [(p, s) for p, s in study.points if (p, s) not in points]
+    if skipped:
+        _log("no snapshot (jammed before the steady state): " + ", ".join(_name(p, s) for p, s in skipped))
     summaries = {_name(p, s): study.summary(p, s) for p, s in points}
     all_rows = {}
     for reading in args.readings.split(","):
