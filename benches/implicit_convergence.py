@@ -40,8 +40,10 @@ def _setting(text):
     return integ, float(dm)
 
 
-def _name(phi, sig, integ, dm, kn_factor=1.0):
+def _name(phi, sig, integ, dm, kn_factor=1.0, start=None):
     tail = "" if kn_factor == 1.0 else f"_kn{kn_factor:g}x"
+    if start is not None:
+        tail += f"_from{start:g}"
     return f"{phi:.2f}_{sig:g}_{integ}_{dm:g}{tail}.json"
 
 
@@ -64,14 +66,16 @@ def _study(path):
     return fs.reference_study(path)
 
 
-def run(phi, sig, integ, dm, strain, transient, study=None, kn_factor=1.0) -> dict:
-    """One setting from the last snapshot of (phi, sig) of ``study`` (see :func:`_study`) at that
-    point's last k_n (the stiffness the rule froze) times ``kn_factor`` (k_t = k_n/2), fixed;
+def run(phi, sig, integ, dm, strain, transient, study=None, kn_factor=1.0, start=None) -> dict:
+    """One setting from the last snapshot of (phi, sig) of ``study`` (see :func:`_study`) — or,
+    with ``start``, the snapshot nearest that strain — at that point's last k_n (the stiffness
+    the rule froze, fixed after the study's transient) times ``kn_factor`` (k_t = k_n/2), fixed;
     returns its row."""
     import forcespace as fs
 
     ref = _study(study)
-    snap = ref.snapshots(phi, sig)[-1]
+    shots = ref.snapshots(phi, sig)
+    snap = shots[-1] if start is None else min(shots, key=lambda s: abs(float(s.strain) - start))
     kn = float(ref.timeseries(phi, sig)["kn"][-1]) * kn_factor
     g0 = float(snap.strain)
     snaps = [g0 + 0.25 * k for k in range(1, int(strain / 0.25) + 1) if 0.25 * k <= strain]
@@ -102,6 +106,7 @@ def run(phi, sig, integ, dm, strain, transient, study=None, kn_factor=1.0) -> di
         disp_max=dm,
         kn=kn,
         kn_factor=kn_factor,
+        start_strain=g0,
         strain=strain,
         transient=transient,
         wall_s=wall,
@@ -136,27 +141,46 @@ def _f(x, e=None, d=3):
     return s if e is None or not math.isfinite(e) else f"{s} ± {e:.2g}"
 
 
+def _start(row) -> float:
+    """The strain of the row's start state (rows written before ``--start-strain`` started from
+    the study's last snapshot, strain 12)."""
+    return round(float(row.get("start_strain", 12.0)), 1)
+
+
 def _base(row) -> bool:
     """A row at the start state's own k_n (not a ``--kn-factor`` check)."""
     return row.get("kn_factor", 1.0) == 1.0
 
 
 def table(rows: list[dict]) -> str:
-    """Markdown: one line per (point, setting); Δη is against the point's finest explicit row at
-    the start state's k_n (a ``--kn-factor`` row's Δ is then the stiffness's effect)."""
+    """Markdown: one line per (point, start, setting); Δη is against the point's finest explicit
+    row from the same start at the start state's k_n (a ``--kn-factor`` row's Δ is then the
+    stiffness's effect)."""
     out = [
-        "| φ | σ/σ0 | k_n | integrator | disp_max | strain | η_r | Δη_r/η_ref | μ | Δμ | P | Z | sliding | steps/strain | median dt | wall (s) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| φ | σ/σ0 | start | k_n | integrator | disp_max | strain | η_r | Δη_r/η_ref | μ | Δμ | P | Z | sliding | steps/strain | median dt | wall (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     rows = sorted(
         rows,
-        key=lambda r: (r["phi"], r["sigma"], not _base(r), r["integrator"] != "euler", r["integrator"], r["disp_max"]),
+        key=lambda r: (
+            r["phi"],
+            r["sigma"],
+            _start(r),
+            not _base(r),
+            r["integrator"] != "euler",
+            r["integrator"],
+            r["disp_max"],
+        ),
     )
     for r in rows:
         same = [
             q
             for q in rows
-            if q["phi"] == r["phi"] and q["sigma"] == r["sigma"] and q["integrator"] == "euler" and _base(q)
+            if q["phi"] == r["phi"]
+            and q["sigma"] == r["sigma"]
+            and q["integrator"] == "euler"
+            and _base(q)
+            and _start(q) == _start(r)
         ]
         ref = min(same, key=lambda q: q["disp_max"]) if same else None
         if ref is not None and ref is not r:
@@ -169,7 +193,7 @@ def table(rows: list[dict]) -> str:
         else:
             d1 = d2 = "(ref)" if ref is r else "—"
         out.append(
-            f"| {r['phi']:.2f} | {r['sigma']:g} | {r['kn']:.3g} | {r['integrator']} | {r['disp_max']:g} | {r['strain']:g} | "
+            f"| {r['phi']:.2f} | {r['sigma']:g} | {_start(r):g} | {r['kn']:.3g} | {r['integrator']} | {r['disp_max']:g} | {r['strain']:g} | "
             f"{_f(r['viscosity'], r['viscosity_err'])} | {d1} | {_f(r['mu'], r['mu_err'])} | {d2} | "
             f"{_f(r['pressure'], r['pressure_err'])} | {_f(r['z'], r['z_err'])} | {_f(r['sliding_fraction'], r['sliding_fraction_err'])} | "
             f"{r['steps_per_strain']:.3g} | {r['median_dt']:.2g} | {r['wall_s']:.0f} |"
@@ -238,6 +262,13 @@ def main(argv=None):
         default=1.0,
         help="k_n = this times the start state's (the stiffness rule's check at 10x, issue 20 item 3)",
     )
+    ap.add_argument(
+        "--start-strain",
+        type=float,
+        default=None,
+        help="start from the study's snapshot nearest this strain (default: its last); a second start "
+        "of the same settings, for points whose slow fluctuations outlast one window (rows named _from<strain>)",
+    )
     ap.add_argument("--table", action="store_true", help="print the markdown table of DIR and exit")
     ap.add_argument("--figure", type=Path, help="draw cost against error of DIR into this PNG and exit")
     a = ap.parse_args(argv)
@@ -251,9 +282,9 @@ def main(argv=None):
         return 0
     run_rows(
         (
-            a.out / _name(phi, sig, integ, dm, a.kn_factor),
+            a.out / _name(phi, sig, integ, dm, a.kn_factor, a.start_strain),
             lambda phi=phi, sig=sig, integ=integ, dm=dm: run(
-                phi, sig, integ, dm, a.strain, a.transient, a.study, a.kn_factor
+                phi, sig, integ, dm, a.strain, a.transient, a.study, a.kn_factor, a.start_strain
             ),
         )
         for phi, sig in a.points
