@@ -343,7 +343,7 @@ def _f(x, e=None, d=3):
     return s + (f" ± {e:.{d}f}" if e is not None and np.isfinite(e) else "")
 
 
-def markdown(rows):
+def markdown(rows, failed=None):
     lines = [
         "| point | N_v | σ_F | μ_sim | μ_tiling | μ_null (LOO ρ*) | ρ_v·B | paper: μ (Eq. 27 / direct) | paper diagnostics | Π_obs (ideal N_v/A) | Π*_LOO | controlled μ |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
@@ -393,6 +393,11 @@ def markdown(rows):
         summary.append(
             f"Paper's route (Eq. 27, uncontrolled): rms(μ − μ_sim) = {np.sqrt(np.mean(d**2)):.3f} over {len(pap)} points."
         )
+    if failed:
+        summary.append(
+            f"Not computable at {len(failed)} more points (the per-point fit raised; the controlled route "
+            "is undefined there): " + "; ".join(f"{n}: {why}" for n, why in sorted(failed.items())) + "."
+        )
     return "\n".join(lines) + "\n\n" + " ".join(summary) + "\n"
 
 
@@ -441,6 +446,11 @@ def main(argv=None):
     ap.add_argument("--max-points", type=int, default=0, help="compute at most this many new points this call")
     ap.add_argument("--table-only", action="store_true", help="no new point: the table from the cached ones")
     ap.add_argument(
+        "--markdown-only",
+        action="store_true",
+        help="only rewrite the doc's table from OUT/table*.json (the last call's rows; no chain rerun)",
+    )
+    ap.add_argument(
         "--edges",
         default="all",
         choices=["all", "contact+repulsion"],
@@ -462,7 +472,13 @@ def main(argv=None):
     todo = [("lfdem_phi0.78_sigma10", "lfdem", args.lfdem, 0.78, 10.0)] if args.lfdem else []
     todo += [(n, "reference", p, phi, s) for n, phi, s, p in reference_points(args.points, out / "cache")]
     _log(f"{len(todo)} points ({args.points!r} and the LF_DEM sample)")
-    records, new = {}, 0
+    tname = "table.json" if args.edges == "all" else f"table-{args.edges}.json"
+    if args.markdown_only:  # the doc's table from the last call's rows, nothing recomputed
+        saved = json.loads((out / tname).read_text())
+        rows, failed = (saved["rows"], saved["failed"]) if isinstance(saved, dict) else (saved, {})
+        write_doc(args.doc, markdown(rows, failed), args.edges)
+        return 0
+    records, new, failed = {}, 0, {}
     for name, kind, src, phi, sig in todo:
         f = pdir / f"{name}.json"
         if f.exists():
@@ -475,6 +491,7 @@ def main(argv=None):
             rec = point_record(kind, src, phi, sig, args)
         except Exception as e:  # recorded, not hidden: the table says why
             _log(f"  failed: {e!r}")
+            failed[name] = f"{type(e).__name__}: {e}"
             continue
         f.write_text(json.dumps(rec))
         records[name] = rec
@@ -483,9 +500,8 @@ def main(argv=None):
         _log("no point")
         return 1
     rows = study(records, args)
-    tname = "table.json" if args.edges == "all" else f"table-{args.edges}.json"
-    (out / tname).write_text(json.dumps(rows, indent=1, default=float))
-    write_doc(args.doc, markdown(rows), args.edges)
+    (out / tname).write_text(json.dumps({"rows": rows, "failed": failed}, indent=1, default=float))
+    write_doc(args.doc, markdown(rows, failed), args.edges)
     _log(f"table: {len(rows)} points -> {args.doc}")
     return 0
 
