@@ -35,14 +35,19 @@ def cmd_pack(a):
 
     DATA.mkdir(parents=True, exist_ok=True)
     for src in sorted(Path(a.runs).glob("*.h5")):
-        with io.open_results(src, "r") as f:
-            pts = io.list_points(f)
-            if len(pts) != 1:
-                continue
-            phi, sig = pts[0]
-            g = io.point_group(f, phi, sig)["simulation"]
-            outcome = io.read_attrs(g).get("outcome")
-            params = json.loads(str(io.read_attrs(g).get("params", "{}")).removeprefix("json:") or "{}")
+        try:
+            with io.open_results(src, "r") as f:
+                pts = io.list_points(f)
+                if len(pts) != 1:
+                    continue
+                phi, sig = pts[0]
+                attrs = io.read_attrs(io.point_group(f, phi, sig)["simulation"])
+        except OSError:  # being written by its run
+            print(f"{src.name}: running")
+            continue
+        outcome, params = attrs.get("outcome"), attrs.get("params", {})
+        if isinstance(params, str):
+            params = json.loads(params.removeprefix("json:"))
         dst = DATA / f"{io.point_name(phi, sig)}.h5"
         if outcome not in ("finished", "jammed", "stalled") or dst.exists():
             print(f"{src.name}: {outcome or 'running'}{' (packed)' if dst.exists() else ''}")
