@@ -70,7 +70,11 @@ def _pipeline(input_file, points, out: Path):
         f'[input]\nfile = "{input_file}"\n\n[live]\nstrain = 0.0\n'
     )
     cmd = [str(Path(sys.executable).with_name("forcespace")), "pipeline", "--preset", "quick", "--config", str(cfg)]
-    subprocess.run([*cmd, "--out", str(out / "results")], check=True)
+    # Exit code 1 when a stage of a point failed (at N = 2000 the Monte Carlo stage refuses: the
+    # potential's range exceeds half the force-space box, docs/validation.md); the other stages stand.
+    rc = subprocess.run([*cmd, "--out", str(out / "results")]).returncode
+    if rc not in (0, 1):
+        raise SystemExit(f"forcespace pipeline exited with {rc}")
     return out / "results" / "results.h5"
 
 
