@@ -1,6 +1,8 @@
 //! One velocity evaluation under stress control (spec §2–§3), in four parts:
 //! [`assemble`] (every pattern pair evaluated, R_FU and the three right-hand sides at γ̇ = 1
-//! built), [`solve`] (one factorization, three back-solves, the residual of each), [`stresses`]
+//! built), [`solve`] (one factorization and three back-solves, or conjugate gradients
+//! preconditioned with an earlier factorization under [`Params::factor_reuse_tol`]; the residual
+//! of each), [`stresses`]
 //! (the stress of each right-hand side, γ̇ from the imposed stress, the final velocities) and
 //! [`diagnostics`] (the total stress recomputed from the final velocities, its split by
 //! mechanism, contact statistics, slip velocities).
@@ -17,6 +19,7 @@
 use crate::error::SimError;
 use crate::interaction::{PairEval, evaluate_pair, with_implicit_springs};
 use crate::params::Params;
+use crate::pcg::PcgFailure;
 use crate::protocol::Control;
 use crate::solver::BlockSystem;
 use crate::stress::{Sym2, add_scaled};
@@ -41,7 +44,8 @@ pub struct Timings {
     pub assembly: f64,
     /// Numeric factorization.
     pub factorization: f64,
-    /// The three back-solves.
+    /// The three back-solves, and the conjugate-gradient solves of a reused factorization
+    /// (their share: [`SolveCounts::pcg_seconds`]).
     pub solves: f64,
     /// Residual check, stresses, γ̇, diagnostics.
     pub rest: f64,
@@ -51,6 +55,51 @@ impl Timings {
     /// `[search_symbolic, assembly, factorization, solves, rest]`.
     pub fn as_array(&self) -> [f64; 5] {
         [self.search_symbolic, self.assembly, self.factorization, self.solves, self.rest]
+    }
+}
+
+/// What the linear solves of a run did (factorization reuse, issue 20 item 2).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SolveCounts {
+    /// Evaluations solved (each: three columns).
+    pub solves: u64,
+    /// Numeric factorizations.
+    pub factorizations: u64,
+    /// Evaluations solved by conjugate gradients with a reused factorization (converged).
+    pub pcg_solves: u64,
+    /// Conjugate-gradient iterations, over every attempt (the failed ones included).
+    pub pcg_iterations: u64,
+    /// Attempts that did not converge within `factor_reuse_max_iter` (or broke down): each
+    /// was followed by a factorization and a direct solve.
+    pub pcg_failures: u64,
+    /// Wall seconds of the conjugate-gradient attempts (part of [`Timings::solves`]).
+    pub pcg_seconds: f64,
+}
+
+/// What the solves carry from one evaluation to the next under factorization reuse: the
+/// previous solution (the initial guess of conjugate gradients) and whether the next
+/// evaluation must refactorize; the counters. The held factorization itself is the
+/// [`BlockSystem`]'s ([`BlockSystem::has_factor`]).
+#[derive(Debug, Clone, Default)]
+pub struct Reuse {
+    prev: Option<Vec<f64>>,
+    refactor_next: bool,
+    /// Counters of the run.
+    pub counts: SolveCounts,
+}
+
+impl Reuse {
+    /// Forgets the previous solution and any pending refactorization request (the counters
+    /// stay): the state of a fresh start.
+    pub fn reset(&mut self) {
+        self.prev = None;
+        self.refactor_next = false;
+    }
+
+    /// The next evaluation refactorizes (e.g. after a change of k_n, which scales the
+    /// relaxation dashpot's blocks).
+    pub fn request_refactor(&mut self) {
+        self.refactor_next = true;
     }
 }
 
@@ -169,6 +218,9 @@ pub struct Context<'a> {
     /// times it enters the matrix ([`crate::interaction::with_implicit_springs`]); 0: an
     /// explicit evaluation.
     pub dt_implicit: f64,
+    /// Whether [`solve`] may use the held factorization of an earlier evaluation (only with
+    /// [`Params::factor_reuse_tol`] > 0); false: factorize.
+    pub factor_reuse: bool,
 }
 
 impl Context<'_> {
@@ -257,6 +309,17 @@ pub fn assemble(
 /// residual `|R q − b|/|b|`, recomputed from the pair blocks (independent of the factor), when
 /// `ctx.check_residual` (else None; non-finite velocities are an error either way).
 /// Times the factorization and the solves into `timings`.
+///
+/// Factorization reuse ([`Params::factor_reuse_tol`] > 0 and `ctx.factor_reuse`): when `sys`
+/// holds a factorization (of an earlier evaluation on the same pattern: a new pattern has
+/// none) and no refactorization is pending, the columns are solved by conjugate gradients
+/// preconditioned with it ([`BlockSystem::pcg_solve`]), from the previous evaluation's solution
+/// of each column (zero at the first, or where it is worse than zero), to `factor_reuse_tol`;
+/// a solve that took more than `factor_reuse_refactor_iter` iterations makes the next
+/// evaluation refactorize; one that did not converge in `factor_reuse_max_iter` is redone by
+/// a factorization and a direct solve. Every decision depends on the evaluations' values
+/// only: bitwise reproducible.
+#[allow(clippy::too_many_arguments)]
 pub fn solve(
     ctx: &Context,
     sys: &mut BlockSystem,
@@ -265,22 +328,57 @@ pub fn solve(
     worst: (usize, usize, f64),
     strain: f64,
     timings: &mut Timings,
+    reuse: &mut Reuse,
 ) -> Result<Option<f64>, SimError> {
     let b = if ctx.check_residual { Some(rhs.clone()) } else { None };
-    let t0 = std::time::Instant::now();
-    sys.factor().map_err(|e| SimError::Factorization {
-        step: ctx.step,
-        strain,
-        i: worst.0,
-        j: worst.1,
-        gap: worst.2,
-        detail: e.to_string(),
-    })?;
-    let t1 = std::time::Instant::now();
-    sys.solve(&mut rhs.data, 3);
+    let p = ctx.params;
+    let reuse_on = ctx.factor_reuse && p.factor_reuse_tol > 0.0;
+    reuse.counts.solves += 1;
+    let mut solved = false;
+    let t_start = std::time::Instant::now();
+    let mut t1 = t_start;
+    if reuse_on && sys.has_factor() && !reuse.refactor_next {
+        let mut x = reuse.prev.take().unwrap_or_else(|| vec![0.0; rhs.data.len()]);
+        let out = sys.pcg_solve(&rhs.data, &mut x, 3, p.factor_reuse_tol, p.factor_reuse_max_iter as usize);
+        let its = match out {
+            Ok(it) => it,
+            Err(PcgFailure::NotConverged { iterations, .. } | PcgFailure::Breakdown { iterations }) => iterations,
+        };
+        reuse.counts.pcg_iterations += its as u64;
+        if out.is_ok() {
+            rhs.data.copy_from_slice(&x);
+            reuse.counts.pcg_solves += 1;
+            reuse.refactor_next = its > p.factor_reuse_refactor_iter as usize;
+            solved = true;
+        } else {
+            reuse.counts.pcg_failures += 1;
+        }
+        t1 = std::time::Instant::now();
+        let dt = (t1 - t_start).as_secs_f64();
+        reuse.counts.pcg_seconds += dt;
+        timings.solves += dt;
+    }
+    if !solved {
+        sys.factor().map_err(|e| SimError::Factorization {
+            step: ctx.step,
+            strain,
+            i: worst.0,
+            j: worst.1,
+            gap: worst.2,
+            detail: e.to_string(),
+        })?;
+        reuse.counts.factorizations += 1;
+        reuse.refactor_next = false;
+        let t2 = std::time::Instant::now();
+        sys.solve(&mut rhs.data, 3);
+        let t3 = std::time::Instant::now();
+        timings.factorization += (t2 - t1).as_secs_f64();
+        timings.solves += (t3 - t2).as_secs_f64();
+    }
     let t2 = std::time::Instant::now();
-    timings.factorization += (t1 - t0).as_secs_f64();
-    timings.solves += (t2 - t1).as_secs_f64();
+    if reuse_on {
+        reuse.prev = Some(rhs.data.clone());
+    }
     if rhs.data.iter().any(|v| !v.is_finite()) {
         return Err(SimError::NonFinite { what: "velocity", step: ctx.step, strain });
     }
@@ -517,7 +615,9 @@ pub fn diagnostics(ctx: &Context, pairs: &mut [PairEval], v: &[[f64; 3]], gdot: 
     }
 }
 
-/// The whole evaluation: [`assemble`], [`solve`], [`stresses`], [`diagnostics`].
+/// The whole evaluation: [`assemble`], [`solve`] (with `reuse`, the solves' carried state),
+/// [`stresses`], [`diagnostics`].
+#[allow(clippy::too_many_arguments)]
 pub fn evaluate(
     ctx: &Context,
     sys: &mut BlockSystem,
@@ -526,11 +626,12 @@ pub fn evaluate(
     stretch: &[Option<Vec2>],
     kn: f64,
     timings: &mut Timings,
+    reuse: &mut Reuse,
 ) -> Result<Eval, SimError> {
     let t0 = std::time::Instant::now();
     let (mut pairs, mut rhs, worst) = assemble(ctx, sys, x, strain, stretch, kn)?;
     timings.assembly += t0.elapsed().as_secs_f64();
-    let residual = solve(ctx, sys, &pairs, &mut rhs, worst, strain, timings)?;
+    let residual = solve(ctx, sys, &pairs, &mut rhs, worst, strain, timings, reuse)?;
     let t2 = std::time::Instant::now();
     let ColumnStresses { gdot, v, columns: [sigma_rate, sigma_contact, sigma_rep], dashpot: dashpot_columns, implicit } =
         stresses(ctx, &pairs, &rhs, strain)?;

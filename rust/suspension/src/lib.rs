@@ -5,7 +5,7 @@
 //!
 //! Modules, one per piece of physics or numerics: [`resistance`] (scalar resistance functions),
 //! [`pair`] (2D pair blocks, strain forces, stresslets), [`repulsion`], [`contact`] (springs,
-//! Coulomb), [`contact_stiffness`] (their linearised stiffness, for the implicit step), [`solver`] (block-sparse pattern with reused symbolic analysis), [`block_cholesky`] (its
+//! Coulomb), [`contact_stiffness`] (their linearised stiffness, for the implicit step), [`solver`] (block-sparse pattern with reused symbolic analysis), [`pcg`] (conjugate gradients preconditioned with a held factorization), [`block_cholesky`] (its
 //! 3×3-block sparse Cholesky kernel),
 //! [`packing`] (initial configurations), [`params`], [`dashpot`] (the contact relaxation
 //! dashpot), [`interaction`] (one pair at one evaluation), [`eval`] (one velocity evaluation:
@@ -29,6 +29,7 @@ pub mod ordering;
 pub mod packing;
 pub mod pair;
 pub mod params;
+pub mod pcg;
 pub mod protocol;
 pub mod repulsion;
 pub mod resistance;
@@ -38,7 +39,7 @@ pub mod stress;
 pub mod timestep;
 
 pub use error::SimError;
-pub use eval::{Eval, StressParts, Timings};
+pub use eval::{Eval, SolveCounts, StressParts, Timings};
 pub use packing::{Packing, random_packing};
 pub use params::{Dashpot, DtRule, IMPLICIT_DT_GROWTH, Integrator, Params, RotationStresslet, Stiffness};
 pub use protocol::{Control, Drive, Protocol};

@@ -150,6 +150,18 @@ pub struct Params {
     /// results are bitwise identical for every thread count (per-pair work in parallel,
     /// every sum in a fixed order). 1: no thread pool.
     pub threads: usize,
+    /// Factorization reuse (issue 20 item 2; docs/simulator.md, "Factorization reuse"): 0 (the
+    /// default) factorizes R_FU at every evaluation; > 0 solves an evaluation by conjugate
+    /// gradients preconditioned with the last factorization of the same pattern, to this
+    /// relative residual `|R q − b|/|b|` per column, refactorizing when that fails or took more
+    /// than `factor_reuse_refactor_iter` iterations ([`crate::sim::Simulation`]'s rule).
+    /// Results then differ from the direct solve's at the level of the tolerance.
+    pub factor_reuse_tol: f64,
+    /// Most conjugate-gradient iterations of a reused factorization before the evaluation is
+    /// refactorized and solved directly.
+    pub factor_reuse_max_iter: u64,
+    /// A solve that took more iterations than this refactorizes at the next evaluation.
+    pub factor_reuse_refactor_iter: u64,
 }
 
 impl Params {
@@ -184,6 +196,9 @@ impl Params {
             jam_steps: 5000,
             min_shear_rate: 0.0,
             threads: 1,
+            factor_reuse_tol: 0.0,
+            factor_reuse_max_iter: 8,
+            factor_reuse_refactor_iter: 4,
         }
     }
 
@@ -231,6 +246,24 @@ impl Params {
         }
         check_range("min_shear_rate", self.min_shear_rate, self.min_shear_rate >= 0.0, "min_shear_rate >= 0 (0: off)")?;
         check_range("threads", self.threads as f64, (1..=256).contains(&self.threads), "1 <= threads <= 256")?;
+        check_range(
+            "factor_reuse_tol",
+            self.factor_reuse_tol,
+            (0.0..=1e-4).contains(&self.factor_reuse_tol),
+            "0 <= factor_reuse_tol <= 1e-4 (0: off; a relative residual)",
+        )?;
+        check_range(
+            "factor_reuse_max_iter",
+            self.factor_reuse_max_iter as f64,
+            (1..=1000).contains(&self.factor_reuse_max_iter),
+            "1 <= factor_reuse_max_iter <= 1000",
+        )?;
+        check_range(
+            "factor_reuse_refactor_iter",
+            self.factor_reuse_refactor_iter as f64,
+            self.factor_reuse_refactor_iter >= 1 && self.factor_reuse_refactor_iter <= self.factor_reuse_max_iter,
+            "1 <= factor_reuse_refactor_iter <= factor_reuse_max_iter",
+        )?;
         Ok(())
     }
 }

@@ -11,7 +11,7 @@
 
 use crate::contact::state;
 use crate::error::SimError;
-use crate::eval::{self, Context, Eval, Timings};
+use crate::eval::{self, Context, Eval, Reuse, SolveCounts, Timings};
 use crate::params::{IMPLICIT_DT_GROWTH, Integrator, Params, SOFTEN_WINDOWS, Stiffness};
 use crate::protocol::{Control, Drive, Protocol};
 use crate::solver::BlockSystem;
@@ -202,6 +202,8 @@ pub struct Simulation {
     pub rebuilds: u64,
     /// Wall seconds by part of the evaluations.
     pub timings: Timings,
+    /// The solves' carried state under factorization reuse, and their counters.
+    reuse: Reuse,
     records: Vec<Record>,
     record_every: f64,
     next_record: f64,
@@ -302,6 +304,7 @@ impl Simulation {
             pool,
             rebuilds: 0,
             timings: Timings::default(),
+            reuse: Reuse::default(),
             records: Vec::new(),
             record_every,
             next_record,
@@ -450,8 +453,10 @@ impl Simulation {
     }
 
     /// One velocity evaluation at positions `x`, strain `strain`, stretches `stretch`, under
-    /// `control`.
-    fn evaluate(
+    /// `control`; `factor_reuse`: whether it may solve with the held factorization
+    /// ([`Params::factor_reuse_tol`]).
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate_with(
         &mut self,
         x: &[Vec2],
         strain: f64,
@@ -459,6 +464,7 @@ impl Simulation {
         control: Control,
         check_residual: bool,
         dt_implicit: f64,
+        factor_reuse: bool,
     ) -> Result<Eval, SimError> {
         let ctx = Context {
             control,
@@ -471,9 +477,30 @@ impl Simulation {
             step: self.st.step,
             check_residual,
             dt_implicit,
+            factor_reuse,
         };
         let sys = self.system.as_mut().expect("pattern built");
-        eval::evaluate(&ctx, sys, x, strain, stretch, self.st.kn, &mut self.timings)
+        eval::evaluate(&ctx, sys, x, strain, stretch, self.st.kn, &mut self.timings, &mut self.reuse)
+    }
+
+    /// A step's evaluation ([`Simulation::evaluate_with`], the held factorization reused where
+    /// the parameters ask for it).
+    fn evaluate(
+        &mut self,
+        x: &[Vec2],
+        strain: f64,
+        stretch: &[Option<Vec2>],
+        control: Control,
+        check_residual: bool,
+        dt_implicit: f64,
+    ) -> Result<Eval, SimError> {
+        self.evaluate_with(x, strain, stretch, control, check_residual, dt_implicit, true)
+    }
+
+    /// What the linear solves did so far: factorizations, conjugate-gradient solves of a
+    /// reused factorization, their iterations and failures ([`Params::factor_reuse_tol`]).
+    pub fn solve_counts(&self) -> SolveCounts {
+        self.reuse.counts
     }
 
     fn record(&mut self, e: &Eval, dt: f64, strain: f64, time: f64, protocol_strain: f64, clock: f64) {
@@ -679,6 +706,15 @@ impl Simulation {
     /// overlap passes 0.9·max_overlap, softer when [`SOFTEN_WINDOWS`] windows in a row stay
     /// below `min_overlap` with contacts present; nothing from `stiffness_freeze_strain` on.
     fn adapt_stiffness(&mut self, e: &Eval) {
+        let kn0 = self.st.kn;
+        self.adapt_kn(e);
+        if self.st.kn != kn0 {
+            // k_n scales the relaxation dashpot's blocks: a held factorization is stale.
+            self.reuse.request_refactor();
+        }
+    }
+
+    fn adapt_kn(&mut self, e: &Eval) {
         let Stiffness::Auto { max_overlap, window, .. } = self.params.stiffness else { return };
         if self.params.stiffness_freeze_strain.is_some_and(|g| self.st.strain >= g) {
             return;
@@ -718,7 +754,16 @@ impl Simulation {
     /// Steps until the strain reaches `target` (first step at or past it), at most `max_steps`
     /// steps, shear jamming or a stall. Records a time-series row at every multiple of
     /// `record_every`.
+    ///
+    /// Factorization reuse ([`Params::factor_reuse_tol`] > 0): every call starts without a
+    /// held factorization and without a previous solution, so the first evaluation of a call
+    /// factorizes. A run stepped in the same calls (checkpoints are written between calls) is
+    /// then bitwise the same whether it was resumed from a checkpoint or not.
     pub fn advance(&mut self, target: f64, max_steps: u64) -> Result<Outcome, SimError> {
+        if let Some(sys) = self.system.as_mut() {
+            sys.discard_factor();
+        }
+        self.reuse.reset();
         for _ in 0..max_steps {
             if self.clock() >= target {
                 return Ok(Outcome::Reached);
@@ -830,7 +875,8 @@ impl Simulation {
         let x = self.st.positions.clone();
         let s = self.stretch.clone();
         let control = self.protocol.control(self.st.time, self.protocol_strain);
-        self.evaluate(&x, self.st.strain, &s, control, true, 0.0)
+        // Always a factorization (exact to the direct solve's precision, whatever the reuse).
+        self.evaluate_with(&x, self.st.strain, &s, control, true, 0.0, false)
     }
 
     /// A snapshot of the current state: every interacting pair (h ≤ h_max) with the force of i

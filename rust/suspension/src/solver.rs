@@ -11,8 +11,14 @@
 //! Cholesky, used before, is kept as the reference of the tests (factorization + solves were
 //! 2.7–3.6× slower with it at N = 500–2000:
 //! docs/simulator.md, Speed).
+//!
+//! Factorization reuse (issue 20 item 2): the factor stays valid for its own values after the
+//! values change ([`BlockSystem::has_factor`]), and [`BlockSystem::pcg_solve`] solves the
+//! current values by conjugate gradients preconditioned with that (possibly stale) factor;
+//! [`BlockSystem::apply`] is the block matrix product it needs.
 
 use crate::block_cholesky::{Block, BlockCholesky, DenseTail};
+use crate::pcg::{PcgFailure, pcg};
 use thiserror::Error;
 
 /// Why the block system could not be analysed or factorized.
@@ -36,8 +42,12 @@ pub struct BlockSystem {
     diag: Vec<Block>,
     /// Per pattern pair `(i, j)`: the block with rows of i, columns of j.
     off: Vec<Block>,
+    /// The pattern pairs `(i, j)` of `off`.
+    pairs: Vec<(usize, usize)>,
     chol: BlockCholesky,
     max_rhs: usize,
+    /// Whether `chol` holds a successful factorization (of earlier or current values).
+    factored: bool,
 }
 
 impl BlockSystem {
@@ -67,7 +77,15 @@ impl BlockSystem {
         perm: Option<&[usize]>,
     ) -> Result<BlockSystem, SolverError> {
         let chol = BlockCholesky::with_ordering(n, pairs, tail, perm).map_err(SolverError::Symbolic)?;
-        Ok(BlockSystem { n, diag: vec![[[0.0; 3]; 3]; n], off: vec![[[0.0; 3]; 3]; pairs.len()], chol, max_rhs })
+        Ok(BlockSystem {
+            n,
+            diag: vec![[[0.0; 3]; 3]; n],
+            off: vec![[[0.0; 3]; 3]; pairs.len()],
+            pairs: pairs.to_vec(),
+            chol,
+            max_rhs,
+            factored: false,
+        })
     }
 
     /// Number of particles.
@@ -125,7 +143,71 @@ impl BlockSystem {
     /// values change). A pivot block that is not positive definite is an error naming the
     /// particle.
     pub fn factor(&mut self) -> Result<(), SolverError> {
-        self.chol.factor(&self.diag, &self.off).map_err(|particle| SolverError::NotPositiveDefinite { particle })
+        self.factored = false;
+        self.chol.factor(&self.diag, &self.off).map_err(|particle| SolverError::NotPositiveDefinite { particle })?;
+        self.factored = true;
+        Ok(())
+    }
+
+    /// Whether a factorization (of the current values or of earlier ones, since
+    /// [`BlockSystem::clear`] and the `add_*` calls do not touch it) is held: what
+    /// [`BlockSystem::pcg_solve`] preconditions with. False for a new pattern, after a failed
+    /// factorization and after [`BlockSystem::discard_factor`].
+    pub fn has_factor(&self) -> bool {
+        self.factored
+    }
+
+    /// Forgets the held factorization (the next solve must factorize).
+    pub fn discard_factor(&mut self) {
+        self.factored = false;
+    }
+
+    /// `y = R x` with the current values, for the `k` column-major vectors of `x` (length
+    /// `3n·k`, component `c` of particle `i` of column `r` at `r·3n + 3i + c`); `y` has the same
+    /// layout and is overwritten. Units: those of the values (for R_FU: forces from
+    /// velocities). Sequential, in pattern order: bitwise reproducible.
+    pub fn apply(&self, x: &[f64], y: &mut [f64], k: usize) {
+        let dim = 3 * self.n;
+        assert!(x.len() == dim * k && y.len() == dim * k, "apply: x and y must hold k columns of 3n");
+        for r in 0..k {
+            let (xc, yc) = (&x[r * dim..(r + 1) * dim], &mut y[r * dim..(r + 1) * dim]);
+            for (i, d) in self.diag.iter().enumerate() {
+                for a in 0..3 {
+                    yc[3 * i + a] = d[a][0] * xc[3 * i] + d[a][1] * xc[3 * i + 1] + d[a][2] * xc[3 * i + 2];
+                }
+            }
+            for (o, &(i, j)) in self.off.iter().zip(&self.pairs) {
+                // y_i += O x_j, y_j += Oᵀ x_i.
+                let (xi, xj) = ([xc[3 * i], xc[3 * i + 1], xc[3 * i + 2]], [xc[3 * j], xc[3 * j + 1], xc[3 * j + 2]]);
+                for a in 0..3 {
+                    yc[3 * i + a] += o[a][0] * xj[0] + o[a][1] * xj[1] + o[a][2] * xj[2];
+                    yc[3 * j + a] += o[0][a] * xi[0] + o[1][a] * xi[1] + o[2][a] * xi[2];
+                }
+            }
+        }
+    }
+
+    /// Solves the current values `R x = b` for the `k ≤ max_rhs` column-major right-hand sides
+    /// `b` (layout of [`BlockSystem::apply`]) by conjugate gradients preconditioned with the
+    /// held factorization ([`BlockSystem::has_factor`]; possibly of earlier values), all
+    /// columns together ([`crate::pcg::pcg`]): from the initial guess in `x` (a column whose
+    /// guess is worse than zero starts from zero), until every column has `|R x − b| ≤ rel_tol
+    /// |b|` (relative, dimensionless; `b = 0`: `x = 0`), at most `max_iter` iterations (one
+    /// triangular solve pair for all columns and one product each). Returns the iterations
+    /// (0: the guess was good enough), or why it did not converge (the last iterate in `x`).
+    /// Panics if no factorization is held (a programming error). Sequential: bitwise
+    /// reproducible.
+    pub fn pcg_solve(
+        &self,
+        b: &[f64],
+        x: &mut [f64],
+        k: usize,
+        rel_tol: f64,
+        max_iter: usize,
+    ) -> Result<usize, PcgFailure> {
+        assert!(self.factored, "pcg_solve needs a factorization");
+        assert!(k <= self.max_rhs && b.len() == 3 * self.n * k);
+        pcg(|v, out, k| self.apply(v, out, k), |v, k| self.chol.solve_in_place(v, k), b, x, k, rel_tol, max_iter)
     }
 
     /// Solves in place, with the last factorization, the `k` right-hand sides stored
@@ -313,6 +395,126 @@ mod tests {
                 assert!(e < 1e-12, "n={n} {tail:?} (dense {}): relative difference {e:e}", sys.dense_tail());
             }
         }
+    }
+
+    fn filled(n: usize, pairs: &[(usize, usize)], diag: &[Block], off: &[Block], k: usize) -> BlockSystem {
+        let mut sys = BlockSystem::new(n, pairs, k).unwrap();
+        for (i, d) in diag.iter().enumerate() {
+            sys.add_diag(i, d);
+        }
+        for (p, b) in off.iter().enumerate() {
+            sys.add_pair(p, b);
+        }
+        sys
+    }
+
+    /// Largest relative residual `|R x − b|/|b|` over the columns.
+    fn residual(sys: &BlockSystem, x: &[f64], b: &[f64], k: usize) -> f64 {
+        let mut y = vec![0.0; b.len()];
+        sys.apply(x, &mut y, k);
+        let dim = b.len() / k;
+        (0..k)
+            .map(|c| {
+                let r = c * dim..(c + 1) * dim;
+                let rn: f64 = r.clone().map(|i| (y[i] - b[i]).powi(2)).sum::<f64>().sqrt();
+                rn / r.map(|i| b[i] * b[i]).sum::<f64>().sqrt()
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn apply_is_the_matrix_the_factorization_inverts() {
+        let (pairs, diag, off) = random_system(120, 400, 31);
+        let mut sys = filled(120, &pairs, &diag, &off, 3);
+        let mut rng = Pcg64::seed_from_u64(3);
+        let b: Vec<f64> = (0..9 * 120).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let mut x = b.clone();
+        sys.factor_solve(&mut x, 3).unwrap();
+        assert!(residual(&sys, &x, &b, 3) < 1e-13);
+    }
+
+    #[test]
+    fn pcg_with_the_exact_factor_converges_in_one_iteration() {
+        let (pairs, diag, off) = random_system(300, 900, 11);
+        let mut sys = filled(300, &pairs, &diag, &off, 3);
+        sys.factor().unwrap();
+        let mut rng = Pcg64::seed_from_u64(5);
+        let mut b: Vec<f64> = (0..9 * 300).map(|_| rng.random_range(-1.0..1.0)).collect();
+        // A zero column is solved by zero.
+        b[900..1800].iter_mut().for_each(|v| *v = 0.0);
+        let mut x = vec![0.0; b.len()];
+        assert_eq!(sys.pcg_solve(&b, &mut x, 3, 1e-12, 10), Ok(1));
+        assert!(residual(&sys, &x[..900], &b[..900], 1) <= 1e-12);
+        assert!(x[900..1800].iter().all(|&v| v == 0.0));
+        // From the solution itself: nothing to do.
+        let mut y = x.clone();
+        assert_eq!(sys.pcg_solve(&b, &mut y, 3, 1e-12, 10), Ok(0));
+        assert_eq!(x, y);
+    }
+
+    #[test]
+    fn pcg_with_a_perturbed_matrix_factor_converges_to_the_direct_solution() {
+        let n = 400;
+        let (pairs, diag, off) = random_system(n, 3000, 21);
+        let mut rng = Pcg64::seed_from_u64(8);
+        // The factor of a matrix perturbed by up to 3% per entry (symmetric, still SPD).
+        let pert = |m: &Block, rng: &mut Pcg64, sym: bool| {
+            let mut o = *m;
+            for a in 0..3 {
+                for c in 0..3 {
+                    if !sym || c >= a {
+                        o[a][c] *= 1.0 + rng.random_range(-0.03..0.03);
+                    }
+                }
+            }
+            if sym {
+                for a in 0..3 {
+                    for c in 0..a {
+                        o[a][c] = o[c][a];
+                    }
+                }
+            }
+            o
+        };
+        let diag_p: Vec<Block> = diag.iter().map(|d| pert(d, &mut rng, true)).collect();
+        let off_p: Vec<Block> = off.iter().map(|o| pert(o, &mut rng, false)).collect();
+        let mut sys = filled(n, &pairs, &diag_p, &off_p, 3);
+        sys.factor().unwrap();
+        // The current values: the unperturbed matrix (the factor stays the perturbed one's).
+        sys.clear();
+        for (i, d) in diag.iter().enumerate() {
+            sys.add_diag(i, d);
+        }
+        for (p, b) in off.iter().enumerate() {
+            sys.add_pair(p, b);
+        }
+        assert!(sys.has_factor());
+        let b: Vec<f64> = (0..9 * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let tol = 1e-10;
+        let mut x = vec![0.0; b.len()];
+        let it = sys.pcg_solve(&b, &mut x, 3, tol, 50).unwrap();
+        assert!((2..=10).contains(&it), "{it} iterations");
+        assert!(residual(&sys, &x, &b, 3) <= tol);
+        let mut xd = b.clone();
+        faer_solve(n, &pairs, &diag, &off, &mut xd, 3);
+        let e = rel_diff(&x, &xd);
+        assert!(e < 100.0 * tol, "relative difference to the direct solve {e:e}");
+        // Reproducible bit for bit.
+        let mut x2 = vec![0.0; b.len()];
+        assert_eq!(sys.pcg_solve(&b, &mut x2, 3, tol, 50), Ok(it));
+        assert_eq!(x, x2);
+        // Too few iterations: reported, not hidden.
+        let mut x3 = vec![0.0; b.len()];
+        match sys.pcg_solve(&b, &mut x3, 3, 1e-14, 1) {
+            Err(PcgFailure::NotConverged { iterations: 1, residual }) => assert!(residual > 1e-14),
+            other => panic!("expected NotConverged, got {other:?}"),
+        }
+        // A new factorization of the current values: one iteration again.
+        sys.factor().unwrap();
+        let mut x4 = vec![0.0; b.len()];
+        assert_eq!(sys.pcg_solve(&b, &mut x4, 3, tol, 50), Ok(1));
+        sys.discard_factor();
+        assert!(!sys.has_factor());
     }
 
     #[test]
