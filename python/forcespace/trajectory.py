@@ -90,7 +90,9 @@ class SimulationResult:
     ``"wall_limit"`` (``max_wall_s`` reached; resumable) or ``"interrupted"`` (Ctrl-C; everything
     computed so far is kept). ``checkpoint``: the state
     to resume from. ``steps_per_second``, ``wall_time`` (s). ``meta``: ``timings_s`` (wall seconds
-    by :data:`TIMING_PARTS`) and ``symbolic_analyses`` (pattern rebuilds). ``protocol``: under a
+    by :data:`TIMING_PARTS`), ``symbolic_analyses`` (pattern rebuilds) and ``solve_counts`` (the linear
+    solves: ``solves``, ``factorizations``, ``pcg_solves``, ``pcg_iterations``, ``pcg_failures``,
+    ``pcg_seconds``; conjugate gradients of a reused factorization, ``factor_reuse_tol``). ``protocol``: under a
     shear protocol (:mod:`forcespace.protocols`) its ``description`` and its own results
     (moduli, reversal transients or ramp steps); empty for the default steady shear.
     """

@@ -92,6 +92,30 @@ def _simulate_arguments() -> list:
                 "min_shear_rate", "end the run as 'stalled' when the shear rate stays below this, F0/(6 pi eta0 a^2)"
             ),
         ),
+        arg(
+            "--factor-reuse-tol",
+            type=float,
+            default=None,
+            help=engine_help(
+                "factor_reuse_tol",
+                "reuse the last factorization as the preconditioner of conjugate gradients, solved to this "
+                "relative residual (0: off, a factorization every evaluation; docs/simulator.md, Factorization reuse)",
+            ),
+        ),
+        arg(
+            "--factor-reuse-max-iter",
+            type=int,
+            default=None,
+            help=engine_help("factor_reuse_max_iter", "conjugate-gradient iterations before a solve is refactorized"),
+        ),
+        arg(
+            "--factor-reuse-refactor-iter",
+            type=int,
+            default=None,
+            help=engine_help(
+                "factor_reuse_refactor_iter", "a solve that took more iterations refactorizes at the next evaluation"
+            ),
+        ),
         arg("--max-wall-s", type=float, default=None, help="end the run (resumable) after this many seconds"),
         arg(
             "--min-overlap",
@@ -267,6 +291,9 @@ def _description(args):
         rotation_stresslet=args.rotation_stresslet,
         threads=args.threads,
         min_shear_rate=args.min_shear_rate,
+        factor_reuse_tol=args.factor_reuse_tol,
+        factor_reuse_max_iter=args.factor_reuse_max_iter,
+        factor_reuse_refactor_iter=args.factor_reuse_refactor_iter,
         max_wall_s=args.max_wall_s,
         protocol=None if args.protocol == "stress" else protocol,
         n=args.n,

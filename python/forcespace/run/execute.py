@@ -293,7 +293,11 @@ class Run:
             self.params,
             sps,
             wall,
-            meta={"timings_s": dict(zip(TIMING_PARTS, sim.timings()[0])), "symbolic_analyses": sim.timings()[1]},
+            meta={
+                "timings_s": dict(zip(TIMING_PARTS, sim.timings()[0])),
+                "symbolic_analyses": sim.timings()[1],
+                "solve_counts": dict(sim.solve_counts()),
+            },
         )
         if not d.default_path:
             res.protocol = {"description": self.proto.describe(), **proto_results}

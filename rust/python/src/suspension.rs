@@ -514,6 +514,34 @@ const ROWS: &[Row] = &[
         set: |p, v| p.threads = int(v) as usize,
         probe: Some(|p| p.threads = 0),
     },
+    Row {
+        name: "factor_reuse_tol",
+        units: "1",
+        doc: "factorization reuse: conjugate gradients preconditioned with the last factorization, to this relative \
+              residual per solve (0: off, a factorization every evaluation)",
+        kind: Kind::Float,
+        get: |p| Value::Float(p.factor_reuse_tol),
+        set: |p, v| p.factor_reuse_tol = float(v),
+        probe: Some(|p| p.factor_reuse_tol = f64::NAN),
+    },
+    Row {
+        name: "factor_reuse_max_iter",
+        units: "iterations",
+        doc: "factorization reuse: iterations before a solve is redone by a factorization",
+        kind: Kind::Int,
+        get: |p| Value::Int(p.factor_reuse_max_iter),
+        set: |p, v| p.factor_reuse_max_iter = int(v),
+        probe: Some(|p| p.factor_reuse_max_iter = 0),
+    },
+    Row {
+        name: "factor_reuse_refactor_iter",
+        units: "iterations",
+        doc: "factorization reuse: a solve that took more iterations refactorizes at the next evaluation",
+        kind: Kind::Int,
+        get: |p| Value::Int(p.factor_reuse_refactor_iter),
+        set: |p, v| p.factor_reuse_refactor_iter = int(v),
+        probe: Some(|p| p.factor_reuse_refactor_iter = 0),
+    },
 ];
 
 /// The allowed range `validate()` reports once `probe` made the parameter invalid.
@@ -1059,6 +1087,23 @@ impl PySuspension {
     /// the number of symbolic analyses.
     fn timings(&self) -> ([f64; 5], u64) {
         (self.inner.timings.as_array(), self.inner.rebuilds)
+    }
+
+    /// What the linear solves did (factorization reuse, `factor_reuse_tol`): a dict of
+    /// `solves` (evaluations), `factorizations`, `pcg_solves` (solved with a reused
+    /// factorization), `pcg_iterations` (all attempts), `pcg_failures` (attempts redone by a
+    /// factorization) and `pcg_seconds` (wall seconds of the attempts, part of `solves` in
+    /// `timings()`).
+    fn solve_counts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let c = self.inner.solve_counts();
+        let d = PyDict::new(py);
+        d.set_item("solves", c.solves)?;
+        d.set_item("factorizations", c.factorizations)?;
+        d.set_item("pcg_solves", c.pcg_solves)?;
+        d.set_item("pcg_iterations", c.pcg_iterations)?;
+        d.set_item("pcg_failures", c.pcg_failures)?;
+        d.set_item("pcg_seconds", c.pcg_seconds)?;
+        Ok(d)
     }
 }
 
