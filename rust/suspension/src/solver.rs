@@ -172,16 +172,22 @@ impl BlockSystem {
         for r in 0..k {
             let (xc, yc) = (&x[r * dim..(r + 1) * dim], &mut y[r * dim..(r + 1) * dim]);
             for (i, d) in self.diag.iter().enumerate() {
+                let xi = [xc[3 * i], xc[3 * i + 1], xc[3 * i + 2]];
                 for a in 0..3 {
-                    yc[3 * i + a] = d[a][0] * xc[3 * i] + d[a][1] * xc[3 * i + 1] + d[a][2] * xc[3 * i + 2];
+                    yc[3 * i + a] = d[a][0] * xi[0] + d[a][1] * xi[1] + d[a][2] * xi[2];
                 }
             }
-            for (o, &(i, j)) in self.off.iter().zip(&self.pairs) {
+        }
+        // One pass over the pair blocks for all columns.
+        for (o, &(i, j)) in self.off.iter().zip(&self.pairs) {
+            for r in 0..k {
+                let (bi, bj) = (r * dim + 3 * i, r * dim + 3 * j);
+                let xi = [x[bi], x[bi + 1], x[bi + 2]];
+                let xj = [x[bj], x[bj + 1], x[bj + 2]];
                 // y_i += O x_j, y_j += Oᵀ x_i.
-                let (xi, xj) = ([xc[3 * i], xc[3 * i + 1], xc[3 * i + 2]], [xc[3 * j], xc[3 * j + 1], xc[3 * j + 2]]);
                 for a in 0..3 {
-                    yc[3 * i + a] += o[a][0] * xj[0] + o[a][1] * xj[1] + o[a][2] * xj[2];
-                    yc[3 * j + a] += o[0][a] * xi[0] + o[1][a] * xi[1] + o[2][a] * xi[2];
+                    y[bi + a] += o[a][0] * xj[0] + o[a][1] * xj[1] + o[a][2] * xj[2];
+                    y[bj + a] += o[0][a] * xi[0] + o[1][a] * xi[1] + o[2][a] * xi[2];
                 }
             }
         }
