@@ -201,6 +201,55 @@ def table(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
+def pooled(rows: list[dict]) -> str:
+    """Markdown, for points run from several starts: per setting (at the start states' own k_n)
+    the equal-weight mean over the starts of η_r and μ (error: the errors added in quadrature
+    over the number of starts — the starts are independent trajectories, and weighting by block
+    errors would trust most the window that fluctuated least), and Δ against the finest explicit
+    setting's pooled mean. Empty when no point has two starts."""
+    base = [r for r in rows if _base(r)]
+    out = []
+    for phi, sig in sorted({(r["phi"], r["sigma"]) for r in base}):
+        same = [r for r in base if (r["phi"], r["sigma"]) == (phi, sig)]
+        if len({_start(r) for r in same}) < 2:
+            continue
+        groups = {}
+        for r in same:
+            groups.setdefault((r["integrator"], r["disp_max"]), []).append(r)
+        stats = {}
+        for key, rs in groups.items():
+            n = len(rs)
+            stats[key] = (
+                n,
+                sum(r["viscosity"] for r in rs) / n,
+                math.sqrt(sum(r["viscosity_err"] ** 2 for r in rs)) / n,
+                sum(r["mu"] for r in rs) / n,
+                math.sqrt(sum(r["mu_err"] ** 2 for r in rs)) / n,
+                sorted(_start(r) for r in rs),
+            )
+        exp = [k for k in stats if k[0] == "euler" and stats[k][0] >= 2]
+        ref = min(exp, key=lambda k: k[1]) if exp else None
+        if not out:
+            out += [
+                "| φ | σ/σ0 | integrator | disp_max | starts | η_r (mean of starts) | Δη_r/η_ref | μ | Δμ |",
+                "|---|---|---|---|---|---|---|---|---|",
+            ]
+        for key in sorted(stats, key=lambda k: (k[0] != "euler", k[0], k[1])):
+            n, eta, eta_e, mu, mu_e, starts = stats[key]
+            if ref is not None and key != ref and n >= 2:
+                _, e0, e0e, m0, m0e, _ = stats[ref]
+                de = eta / e0 - 1
+                dee = math.hypot(eta_e / e0, e0e * eta / e0**2)
+                d1, d2 = f"{de:+.3f} ± {dee:.3f}", f"{mu - m0:+.3f} ± {math.hypot(mu_e, m0e):.3f}"
+            else:
+                d1 = d2 = "(ref)" if key == ref else "—"
+            out.append(
+                f"| {phi:.2f} | {sig:g} | {key[0]} | {key[1]:g} | {', '.join(f'{x:g}' for x in starts)} | "
+                f"{_f(eta, eta_e)} | {d1} | {_f(mu, mu_e)} | {d2} |"
+            )
+    return "\n".join(out)
+
+
 def figure(rows: list[dict], path: Path) -> None:
     """Cost (steps per strain) against |Δη_r|/η_ref with its error bar, one marker per scheme."""
     import matplotlib
@@ -277,6 +326,10 @@ def main(argv=None):
         rows = _rows(a.out)
         if a.table:
             print(table(rows))
+            pool = pooled(rows)
+            if pool:
+                print("\nPooled over the starts of points run from several:\n")
+                print(pool)
         if a.figure:
             figure(rows, a.figure)
         return 0
