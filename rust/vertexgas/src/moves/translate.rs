@@ -105,9 +105,37 @@ fn fold_fast(x: f64) -> f64 {
 /// reduced basis `[r00, r01, r10, r11]` and appends, without branches, those closer than
 /// `√reach2` to `(ox, oy)` from index `m` on; returns the new count. `ox`, `oy` must hold at least
 /// `m + px.len() + 1` entries (a rejected separation is written at `m` and overwritten next).
+///
+/// Every separation is `x = r00·a + r01·b`, `y = r10·a + r11·b` of the folded differences
+/// `a = fold(px − tx)`, `b = fold(py − ty)`, kept when `x² + y² < reach2`: on x86-64 two vertices
+/// at a time in SSE2 registers (the same IEEE operations in the same order per lane, so the same
+/// bits as [`image_within_scalar`], tested), elsewhere one at a time.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn image_within(
+    px: &[AtomicU64],
+    py: &[AtomicU64],
+    t: (f64, f64),
+    basis: [f64; 4],
+    reach2: f64,
+    ox: &mut [f64],
+    oy: &mut [f64],
+    m: usize,
+) -> usize {
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+    {
+        image_within_sse2(px, py, t, basis, reach2, ox, oy, m)
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
+    {
+        image_within_scalar(px, py, t, basis, reach2, ox, oy, m)
+    }
+}
+
+/// [`image_within`], one vertex at a time (the reference; the only form off x86-64).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn image_within_scalar(
     px: &[AtomicU64],
     py: &[AtomicU64],
     (tx, ty): (f64, f64),
@@ -129,6 +157,65 @@ fn image_within(
         ox[at] = x;
         oy[at] = y;
         m += (x * x + y * y < reach2) as usize;
+    }
+    m
+}
+
+/// [`image_within`] two vertices per iteration in SSE2 (the x86-64 baseline, so no runtime
+/// detection): the fold, the basis and `|h|²` of both lanes at once, then the kept lanes
+/// appended in order; an odd last vertex goes through [`image_within_scalar`].
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn image_within_sse2(
+    px: &[AtomicU64],
+    py: &[AtomicU64],
+    (tx, ty): (f64, f64),
+    [r00, r01, r10, r11]: [f64; 4],
+    reach2: f64,
+    ox: &mut [f64],
+    oy: &mut [f64],
+    mut m: usize,
+) -> usize {
+    use std::arch::x86_64::{
+        _mm_add_pd, _mm_and_pd, _mm_cmpgt_pd, _mm_cmplt_pd, _mm_cvtsd_f64, _mm_movemask_pd, _mm_mul_pd, _mm_set_pd,
+        _mm_set1_pd, _mm_sub_pd, _mm_unpackhi_pd,
+    };
+    let n = px.len().min(py.len());
+    // SAFETY: these intrinsics only need SSE2, which this build enables (the cfg above: part of
+    // the x86-64 baseline); none of them touches memory.
+    unsafe {
+        let last = ox.len().min(oy.len()) - 1;
+        let (vtx, vty) = (_mm_set1_pd(tx), _mm_set1_pd(ty));
+        let (half, mhalf, one) = (_mm_set1_pd(0.5), _mm_set1_pd(-0.5), _mm_set1_pd(1.0));
+        let (v00, v01, v10, v11) = (_mm_set1_pd(r00), _mm_set1_pd(r01), _mm_set1_pd(r10), _mm_set1_pd(r11));
+        let vr2 = _mm_set1_pd(reach2);
+        let ld = |s: &[AtomicU64], q: usize| f64::from_bits(s[q].load(Ordering::Relaxed));
+        // fold_fast per lane: (x − [x > 0.5]) + [x < −0.5].
+        let fold = |x| {
+            _mm_add_pd(_mm_sub_pd(x, _mm_and_pd(_mm_cmpgt_pd(x, half), one)), _mm_and_pd(_mm_cmplt_pd(x, mhalf), one))
+        };
+        let pairs = n / 2;
+        for k in 0..pairs {
+            let q = 2 * k;
+            let a = fold(_mm_sub_pd(_mm_set_pd(ld(px, q + 1), ld(px, q)), vtx));
+            let b = fold(_mm_sub_pd(_mm_set_pd(ld(py, q + 1), ld(py, q)), vty));
+            let x = _mm_add_pd(_mm_mul_pd(v00, a), _mm_mul_pd(v01, b));
+            let y = _mm_add_pd(_mm_mul_pd(v10, a), _mm_mul_pd(v11, b));
+            let keep = _mm_movemask_pd(_mm_cmplt_pd(_mm_add_pd(_mm_mul_pd(x, x), _mm_mul_pd(y, y)), vr2)) as usize;
+            // m ≤ m₀ + q < len, so the mins never bind; they only spare the bounds checks.
+            let at = m.min(last);
+            ox[at] = _mm_cvtsd_f64(x);
+            oy[at] = _mm_cvtsd_f64(y);
+            m += keep & 1;
+            let at = m.min(last);
+            ox[at] = _mm_cvtsd_f64(_mm_unpackhi_pd(x, x));
+            oy[at] = _mm_cvtsd_f64(_mm_unpackhi_pd(y, y));
+            m += keep >> 1;
+        }
+    }
+    if n % 2 == 1 {
+        m = image_within_scalar(&px[n - 1..n], &py[n - 1..n], (tx, ty), [r00, r01, r10, r11], reach2, ox, oy, m);
     }
     m
 }
@@ -245,5 +332,51 @@ impl Translate {
     /// within `[1e-6, max_step]`.
     pub fn tune(&mut self, acceptance: f64, max_step: f64) {
         self.step = tuned(self.step, acceptance, self.target).clamp(1e-6, max_step.max(1e-6));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The two-lane imaging is bit for bit the one-vertex form: same kept separations, same
+    /// values, same count — for even and odd lengths, a start offset, differences right at the
+    /// fold's ±0.5 and across the periodic edge, a sheared basis.
+    #[test]
+    fn two_lane_imaging_is_the_scalar_imaging_bit_for_bit() {
+        let mut s = 0x2545_F491_4F6C_DD1Du64;
+        let mut u = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let t = (0.3, 0.999);
+        for n in [0usize, 1, 2, 3, 17, 64, 301] {
+            let mut xs: Vec<f64> = (0..n).map(|_| u()).collect();
+            let ys: Vec<f64> = (0..n).map(|_| u()).collect();
+            if n > 3 {
+                xs[0] = t.0 + 0.5;
+                xs[1] = t.0 - 0.5;
+                xs[2] = 0.0;
+            }
+            let px: Vec<AtomicU64> = xs.iter().map(|v| AtomicU64::new(v.to_bits())).collect();
+            let py: Vec<AtomicU64> = ys.iter().map(|v| AtomicU64::new(v.to_bits())).collect();
+            for (basis, reach2) in
+                [([10.0, 0.0, 0.0, 10.0], 9.0), ([12.0, 3.7, 0.0, 8.1], 20.0), ([5.0, -1.0, 0.4, 6.0], 1e9)]
+            {
+                for m0 in [0usize, 3] {
+                    let (mut ax, mut ay) = (vec![0.0; m0 + n + 1], vec![0.0; m0 + n + 1]);
+                    let (mut bx, mut by) = (ax.clone(), ay.clone());
+                    let ma = image_within_scalar(&px, &py, t, basis, reach2, &mut ax, &mut ay, m0);
+                    let mb = image_within(&px, &py, t, basis, reach2, &mut bx, &mut by, m0);
+                    assert_eq!(ma, mb, "n {n}");
+                    for k in m0..ma {
+                        assert_eq!(ax[k].to_bits(), bx[k].to_bits(), "n {n} k {k}");
+                        assert_eq!(ay[k].to_bits(), by[k].to_bits(), "n {n} k {k}");
+                    }
+                }
+            }
+        }
     }
 }

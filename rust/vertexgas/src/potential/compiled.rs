@@ -100,8 +100,11 @@ impl Compiled {
     /// Bilinear value at `h` with `r2 = |h|²` below the last level's extent².
     #[inline(always)]
     pub(crate) fn eval(&self, h: Vec2, r2: f64) -> f64 {
+        assert!(r2 < self.levels[self.levels.len() - 1].e2, "|h|² = {r2} beyond the compiled table");
         let hot = self.hot();
-        if r2 >= hot.split { hot.outer.eval(h) } else { self.inner_level(r2).eval(h) }
+        // SAFETY: r2 < the last extent² (asserted); a level is chosen only by r2 < its e2 or as
+        // the last one (`inner_level`, `hot.split` = the last inner level's e2).
+        unsafe { if r2 >= hot.split { hot.outer.eval(h) } else { self.inner_level(r2).eval(h) } }
     }
 
     /// The hot-loop view: the outermost level's grid by value and the `|h|²` from which on it
@@ -150,28 +153,90 @@ impl Level {
 }
 
 impl Grid<'_> {
-    /// Bilinear value at `h` (inside the level's disc). The arithmetic, and so every bit of the
-    /// result, is that of the plain formula: `i = ⌊fx⌋`, `u = fx − i`, the interpolation along
-    /// `y` of both node pairs, then along `x`.
+    /// Bilinear value at `h`. The arithmetic, and so every bit of the result, is that of the
+    /// plain formula: `i = ⌊fx⌋`, `u = fx − i`, the interpolation along `y` of both node pairs,
+    /// then along `x`.
+    ///
+    /// # Safety
+    /// `h` must lie inside the level's disc: `|h|² < e²` with `|h|²` computed as
+    /// `h.x² + h.y²` (callers check this, or `|h|² <` range² `≤` the last extent², before they
+    /// choose the level). Then `h` is finite, `1 − 1e-15 < fx < nx − 3` and the same in `y` (one
+    /// spare cell on each side plus the two extra rows of [`Compiled::build`], far more than
+    /// rounding can take), so the truncations are exact floors in the range of `i32` (equal, bit
+    /// for bit, to the saturating `as i32`) and the four corners `k`, `k + 1`, `k + ny`,
+    /// `k + ny + 1` lie inside `v`. That lets the hot loop skip the saturating float→int
+    /// conversions (4 extra instructions each) and the bounds checks (5); test builds check it.
     #[inline(always)]
-    pub(crate) fn eval(self, h: Vec2) -> f64 {
+    pub(crate) unsafe fn eval(self, h: Vec2) -> f64 {
         let fx = (h.x - self.x0) * self.inv_dx;
         let fy = (h.y - self.y0) * self.inv_dy;
-        // 1 ≤ fx, fy < nx − 1, ny − 1 by construction (one spare cell on each side), so the
-        // truncation is the floor.
-        let i = fx as i32;
-        let j = fy as i32;
+        let ny = self.ny as usize;
+        debug_assert!(
+            fx >= 0.0 && fy >= 0.0 && (fy as usize) + 2 < ny && (fx as usize + 1) * ny + fy as usize + 1 < self.v.len(),
+            "separation {h:?} outside the compiled level (fx {fx}, fy {fy})"
+        );
+        // SAFETY: fx, fy finite and in [0, 2³¹) by the caller's contract (above).
+        let (i, j) = unsafe { (fx.to_int_unchecked::<i32>(), fy.to_int_unchecked::<i32>()) };
         let u = fx - f64::from(i);
         let w = fy - f64::from(j);
-        let ny = self.ny as usize;
         let k = i as usize * ny + j as usize;
-        // One bounds check for the four corners: (v00, v01) = c[0..2], (v10, v11) = c[ny..ny + 2].
-        let c = &self.v[k..][..ny + 2];
-        let (a0, a1) = (c[0], c[1]);
-        let (b0, b1) = (c[ny], c[ny + 1]);
+        // SAFETY: k + ny + 1 < v.len() by the caller's contract (above).
+        let (a0, a1, b0, b1) = unsafe {
+            (
+                *self.v.get_unchecked(k),
+                *self.v.get_unchecked(k + 1),
+                *self.v.get_unchecked(k + ny),
+                *self.v.get_unchecked(k + ny + 1),
+            )
+        };
         // Interpolate both pairs along y, then along x.
         let a = a0 + w * (a1 - a0);
         let b = b0 + w * (b1 - b0);
         a + u * (b - a)
+    }
+}
+
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+impl Grid<'_> {
+    /// `(eval(p), eval(q))`, both at once in the two lanes of SSE2 registers (the x86-64
+    /// baseline): the same IEEE operations in the same order per lane as [`Grid::eval`], so the
+    /// same bits (tested through `Potential::sum_delta`).
+    ///
+    /// # Safety
+    /// Both `p` and `q` inside the level's disc, as for [`Grid::eval`].
+    #[inline(always)]
+    pub(crate) unsafe fn eval2(self, p: Vec2, q: Vec2) -> (f64, f64) {
+        use std::arch::x86_64::{
+            _mm_add_pd, _mm_cvtepi32_pd, _mm_cvtsd_f64, _mm_cvtsi128_si32, _mm_cvttpd_epi32, _mm_loadu_pd, _mm_mul_pd,
+            _mm_set_pd, _mm_set1_pd, _mm_shuffle_epi32, _mm_sub_pd, _mm_unpackhi_pd, _mm_unpacklo_pd,
+        };
+        let ny = self.ny as usize;
+        debug_assert!(self.v.len() >= 2 * ny + 2);
+        // SAFETY: SSE2 is enabled (cfg); the four loads read v[k .. k + 2] and
+        // v[k + ny .. k + ny + 2] of each lane, inside `v` by the caller's contract (the same
+        // facts as in `eval`: fx, fy in [0, 2³¹), corners inside).
+        unsafe {
+            let fx = _mm_mul_pd(_mm_sub_pd(_mm_set_pd(q.x, p.x), _mm_set1_pd(self.x0)), _mm_set1_pd(self.inv_dx));
+            let fy = _mm_mul_pd(_mm_sub_pd(_mm_set_pd(q.y, p.y), _mm_set1_pd(self.y0)), _mm_set1_pd(self.inv_dy));
+            let (i, j) = (_mm_cvttpd_epi32(fx), _mm_cvttpd_epi32(fy));
+            let u = _mm_sub_pd(fx, _mm_cvtepi32_pd(i));
+            let w = _mm_sub_pd(fy, _mm_cvtepi32_pd(j));
+            let lane = |v, one: bool| {
+                (if one { _mm_cvtsi128_si32(_mm_shuffle_epi32::<1>(v)) } else { _mm_cvtsi128_si32(v) }) as u32 as usize
+            };
+            let kp = lane(i, false) * ny + lane(j, false);
+            let kq = lane(i, true) * ny + lane(j, true);
+            debug_assert!(kp + ny + 1 < self.v.len() && kq + ny + 1 < self.v.len());
+            let base = self.v.as_ptr();
+            let (ap, bp) = (_mm_loadu_pd(base.add(kp)), _mm_loadu_pd(base.add(kp + ny)));
+            let (aq, bq) = (_mm_loadu_pd(base.add(kq)), _mm_loadu_pd(base.add(kq + ny)));
+            // Lane 0 is p, lane 1 is q: (a0, a1) = v[k], v[k + 1]; (b0, b1) = v[k + ny], v[k + ny + 1].
+            let (a0, a1) = (_mm_unpacklo_pd(ap, aq), _mm_unpackhi_pd(ap, aq));
+            let (b0, b1) = (_mm_unpacklo_pd(bp, bq), _mm_unpackhi_pd(bp, bq));
+            let a = _mm_add_pd(a0, _mm_mul_pd(w, _mm_sub_pd(a1, a0)));
+            let b = _mm_add_pd(b0, _mm_mul_pd(w, _mm_sub_pd(b1, b0)));
+            let r = _mm_add_pd(a, _mm_mul_pd(u, _mm_sub_pd(b, a)));
+            (_mm_cvtsd_f64(r), _mm_cvtsd_f64(_mm_unpackhi_pd(r, r)))
+        }
     }
 }

@@ -339,10 +339,44 @@ impl Potential {
         match &self.compiled {
             Some(c) => {
                 let (inner2, hot) = (c.inner2, c.hot());
+                // The common case in one test: `lo ≤ |h|² < range²` is exactly the set where
+                // `eval_compiled` takes the outer level (not beyond the range, not inside the
+                // wall, `≥ split` and `≥ inner2`).
+                let lo = hot.split.max(inner2).max(self.wall2);
+                let range2 = self.range2;
+                #[inline(always)]
+                fn v(
+                    p: &Potential,
+                    c: &Compiled,
+                    hot: compiled::Hot<'_>,
+                    (lo, inner2, range2): (f64, f64, f64),
+                    h: Vec2,
+                ) -> f64 {
+                    let r2 = h.norm_squared();
+                    if r2 >= lo && r2 < range2 {
+                        // SAFETY: r2 < range² ≤ the last extent² (checked by `compile`).
+                        unsafe { hot.outer.eval(h) }
+                    } else {
+                        p.eval_compiled(c, hot, inner2, h)
+                    }
+                }
+                let lims = (lo, inner2, range2);
                 for q in 0..n {
                     let h_old = Vec2::new(hx[q], hy[q]);
-                    let new = self.eval_compiled(c, hot, inner2, h_old - d);
-                    let old = self.eval_compiled(c, hot, inner2, h_old);
+                    let h_new = h_old - d;
+                    // Both on the outer level (most pairs): both lookups at once.
+                    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+                    {
+                        let (rn, ro) = (h_new.norm_squared(), h_old.norm_squared());
+                        if (rn >= lo) & (rn < range2) & (ro >= lo) & (ro < range2) {
+                            // SAFETY: both below range² ≤ the last extent² (checked by `compile`).
+                            let (new, old) = unsafe { hot.outer.eval2(h_new, h_old) };
+                            acc += new - old;
+                            continue;
+                        }
+                    }
+                    let new = v(self, c, hot, lims, h_new);
+                    let old = v(self, c, hot, lims, h_old);
                     acc += new - old;
                 }
             }
@@ -369,9 +403,11 @@ impl Potential {
         } else if r2 < self.wall2 {
             V_CAP
         } else if r2 >= hot.split && r2 >= inner2 {
-            hot.outer.eval(h)
+            // SAFETY: r2 < range² ≤ the last extent² (checked by `compile`).
+            unsafe { hot.outer.eval(h) }
         } else if r2 >= inner2 {
-            c.inner_level(r2).eval(h)
+            // SAFETY: as above; `inner_level` picks a level whose disc holds r2, else the last.
+            unsafe { c.inner_level(r2).eval(h) }
         } else {
             self.eval_exact(h, r2)
         }
