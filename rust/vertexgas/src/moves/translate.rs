@@ -109,7 +109,8 @@ fn fold_fast(x: f64) -> f64 {
 /// Every separation is `x = r00·a + r01·b`, `y = r10·a + r11·b` of the folded differences
 /// `a = fold(px − tx)`, `b = fold(py − ty)`, kept when `x² + y² < reach2`: on x86-64 two vertices
 /// at a time in SSE2 registers (the same IEEE operations in the same order per lane, so the same
-/// bits as [`image_within_scalar`], tested), elsewhere one at a time.
+/// bits as [`image_within_scalar`], tested), four at a time in AVX2 registers where the CPU has
+/// AVX2 (detected at run time; no FMA, so again the same bits), elsewhere one at a time.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn image_within(
@@ -124,7 +125,12 @@ fn image_within(
 ) -> usize {
     #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
     {
-        image_within_sse2(px, py, t, basis, reach2, ox, oy, m)
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (detected at run time, cached by std).
+            unsafe { image_within_avx2(px, py, t, basis, reach2, ox, oy, m) }
+        } else {
+            image_within_sse2(px, py, t, basis, reach2, ox, oy, m)
+        }
     }
     #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
     {
@@ -335,15 +341,84 @@ impl Translate {
     }
 }
 
+/// [`image_within`] four vertices per iteration in AVX2 (called only where the CPU has it): as
+/// [`image_within_sse2`], the remaining one to three vertices through it.
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn image_within_avx2(
+    px: &[AtomicU64],
+    py: &[AtomicU64],
+    (tx, ty): (f64, f64),
+    [r00, r01, r10, r11]: [f64; 4],
+    reach2: f64,
+    ox: &mut [f64],
+    oy: &mut [f64],
+    mut m: usize,
+) -> usize {
+    use std::arch::x86_64::{
+        _CMP_GT_OQ, _CMP_LT_OQ, _mm_cvtsd_f64, _mm_unpackhi_pd, _mm256_add_pd, _mm256_and_pd, _mm256_castpd256_pd128,
+        _mm256_cmp_pd, _mm256_extractf128_pd, _mm256_movemask_pd, _mm256_mul_pd, _mm256_set_pd, _mm256_set1_pd,
+        _mm256_sub_pd,
+    };
+    let n = px.len().min(py.len());
+    let (px, py) = (&px[..n], &py[..n]);
+    let len = ox.len().min(oy.len());
+    assert!(len > m + n, "image_within: scratch of {len} for {m} + {n}");
+    let (ox, oy) = (&mut ox[..len], &mut oy[..len]);
+    let last = len - 1;
+    let (vtx, vty) = (_mm256_set1_pd(tx), _mm256_set1_pd(ty));
+    let (half, mhalf, one) = (_mm256_set1_pd(0.5), _mm256_set1_pd(-0.5), _mm256_set1_pd(1.0));
+    let (v00, v01, v10, v11) = (_mm256_set1_pd(r00), _mm256_set1_pd(r01), _mm256_set1_pd(r10), _mm256_set1_pd(r11));
+    let vr2 = _mm256_set1_pd(reach2);
+    let ld = |s: &[AtomicU64], q: usize| f64::from_bits(s[q].load(Ordering::Relaxed));
+    let quads = n / 4;
+    for k in 0..quads {
+        let q = 4 * k;
+        // fold_fast per lane: (x − [x > 0.5]) + [x < −0.5] (ordered comparisons, as `>`/`<`).
+        let fold = |x| {
+            _mm256_add_pd(
+                _mm256_sub_pd(x, _mm256_and_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(x, half), one)),
+                _mm256_and_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(x, mhalf), one),
+            )
+        };
+        let a = fold(_mm256_sub_pd(_mm256_set_pd(ld(px, q + 3), ld(px, q + 2), ld(px, q + 1), ld(px, q)), vtx));
+        let b = fold(_mm256_sub_pd(_mm256_set_pd(ld(py, q + 3), ld(py, q + 2), ld(py, q + 1), ld(py, q)), vty));
+        let x = _mm256_add_pd(_mm256_mul_pd(v00, a), _mm256_mul_pd(v01, b));
+        let y = _mm256_add_pd(_mm256_mul_pd(v10, a), _mm256_mul_pd(v11, b));
+        let r2 = _mm256_add_pd(_mm256_mul_pd(x, x), _mm256_mul_pd(y, y));
+        let keep = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(r2, vr2)) as usize;
+        let (xl, xh) = (_mm256_castpd256_pd128(x), _mm256_extractf128_pd::<1>(x));
+        let (yl, yh) = (_mm256_castpd256_pd128(y), _mm256_extractf128_pd::<1>(y));
+        let lanes = [
+            (_mm_cvtsd_f64(xl), _mm_cvtsd_f64(yl)),
+            (_mm_cvtsd_f64(_mm_unpackhi_pd(xl, xl)), _mm_cvtsd_f64(_mm_unpackhi_pd(yl, yl))),
+            (_mm_cvtsd_f64(xh), _mm_cvtsd_f64(yh)),
+            (_mm_cvtsd_f64(_mm_unpackhi_pd(xh, xh)), _mm_cvtsd_f64(_mm_unpackhi_pd(yh, yh))),
+        ];
+        for (l, (hx, hy)) in lanes.into_iter().enumerate() {
+            // m ≤ m₀ + q + l < len, so the min never binds; it only spares the bounds checks.
+            let at = m.min(last);
+            ox[at] = hx;
+            oy[at] = hy;
+            m += (keep >> l) & 1;
+        }
+    }
+    let q = 4 * quads;
+    image_within_sse2(&px[q..], &py[q..], (tx, ty), [r00, r01, r10, r11], reach2, ox, oy, m)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// The two-lane imaging is bit for bit the one-vertex form: same kept separations, same
+    type ImageFn = fn(&[AtomicU64], &[AtomicU64], (f64, f64), [f64; 4], f64, &mut [f64], &mut [f64], usize) -> usize;
+
+    /// The two- and four-lane imaging is bit for bit the one-vertex form: same kept separations, same
     /// values, same count — for even and odd lengths, a start offset, differences right at the
     /// fold's ±0.5 and across the periodic edge, a sheared basis.
     #[test]
-    fn two_lane_imaging_is_the_scalar_imaging_bit_for_bit() {
+    fn vector_imaging_is_the_scalar_imaging_bit_for_bit() {
         let mut s = 0x2545_F491_4F6C_DD1Du64;
         let mut u = || {
             s ^= s << 13;
@@ -369,11 +444,17 @@ mod tests {
                     let (mut ax, mut ay) = (vec![0.0; m0 + n + 1], vec![0.0; m0 + n + 1]);
                     let (mut bx, mut by) = (ax.clone(), ay.clone());
                     let ma = image_within_scalar(&px, &py, t, basis, reach2, &mut ax, &mut ay, m0);
-                    let mb = image_within(&px, &py, t, basis, reach2, &mut bx, &mut by, m0);
-                    assert_eq!(ma, mb, "n {n}");
-                    for k in m0..ma {
-                        assert_eq!(ax[k].to_bits(), bx[k].to_bits(), "n {n} k {k}");
-                        assert_eq!(ay[k].to_bits(), by[k].to_bits(), "n {n} k {k}");
+                    // The dispatched form (AVX2 where the CPU has it), and SSE2 explicitly.
+                    let mut forms: Vec<(&str, ImageFn)> = vec![("dispatched", image_within)];
+                    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+                    forms.push(("sse2", image_within_sse2));
+                    for (name, form) in forms {
+                        let mb = form(&px, &py, t, basis, reach2, &mut bx, &mut by, m0);
+                        assert_eq!(ma, mb, "{name} n {n}");
+                        for k in m0..ma {
+                            assert_eq!(ax[k].to_bits(), bx[k].to_bits(), "{name} n {n} k {k}");
+                            assert_eq!(ay[k].to_bits(), by[k].to_bits(), "{name} n {n} k {k}");
+                        }
                     }
                 }
             }
