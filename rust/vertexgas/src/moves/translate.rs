@@ -445,6 +445,7 @@ mod tests {
                     let (mut bx, mut by) = (ax.clone(), ay.clone());
                     let ma = image_within_scalar(&px, &py, t, basis, reach2, &mut ax, &mut ay, m0);
                     // The dispatched form (AVX2 where the CPU has it), and SSE2 explicitly.
+                    #[cfg_attr(not(all(target_arch = "x86_64", target_feature = "sse2")), allow(unused_mut))]
                     let mut forms: Vec<(&str, ImageFn)> = vec![("dispatched", image_within)];
                     #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
                     forms.push(("sse2", image_within_sse2));
