@@ -198,17 +198,22 @@ impl Grid<'_> {
 
 #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
 impl Grid<'_> {
-    /// `(eval(p), eval(q))`, both at once in the two lanes of SSE2 registers (the x86-64
-    /// baseline): the same IEEE operations in the same order per lane as [`Grid::eval`], so the
-    /// same bits (tested through `Potential::sum_delta`).
+    /// [`Grid::eval`] of the two separations `(x[l], y[l])`, `l = 0, 1`, in the lanes of the
+    /// result: both lookups at once in SSE2 registers (the x86-64 baseline), the same IEEE
+    /// operations in the same order per lane as [`Grid::eval`], so the same bits (tested through
+    /// `Potential::sum_delta`).
     ///
     /// # Safety
-    /// Both `p` and `q` inside the level's disc, as for [`Grid::eval`].
+    /// Both separations inside the level's disc, as for [`Grid::eval`].
     #[inline(always)]
-    pub(crate) unsafe fn eval2(self, p: Vec2, q: Vec2) -> (f64, f64) {
+    pub(crate) unsafe fn eval_lanes(
+        self,
+        x: std::arch::x86_64::__m128d,
+        y: std::arch::x86_64::__m128d,
+    ) -> std::arch::x86_64::__m128d {
         use std::arch::x86_64::{
-            _mm_add_pd, _mm_cvtepi32_pd, _mm_cvtsd_f64, _mm_cvtsi128_si32, _mm_cvttpd_epi32, _mm_loadu_pd, _mm_mul_pd,
-            _mm_set_pd, _mm_set1_pd, _mm_shuffle_epi32, _mm_sub_pd, _mm_unpackhi_pd, _mm_unpacklo_pd,
+            _mm_add_pd, _mm_cvtepi32_pd, _mm_cvtsi128_si32, _mm_cvttpd_epi32, _mm_loadu_pd, _mm_mul_pd, _mm_set1_pd,
+            _mm_shuffle_epi32, _mm_sub_pd, _mm_unpackhi_pd, _mm_unpacklo_pd,
         };
         let ny = self.ny as usize;
         debug_assert!(self.v.len() >= 2 * ny + 2);
@@ -216,8 +221,8 @@ impl Grid<'_> {
         // v[k + ny .. k + ny + 2] of each lane, inside `v` by the caller's contract (the same
         // facts as in `eval`: fx, fy in [0, 2³¹), corners inside).
         unsafe {
-            let fx = _mm_mul_pd(_mm_sub_pd(_mm_set_pd(q.x, p.x), _mm_set1_pd(self.x0)), _mm_set1_pd(self.inv_dx));
-            let fy = _mm_mul_pd(_mm_sub_pd(_mm_set_pd(q.y, p.y), _mm_set1_pd(self.y0)), _mm_set1_pd(self.inv_dy));
+            let fx = _mm_mul_pd(_mm_sub_pd(x, _mm_set1_pd(self.x0)), _mm_set1_pd(self.inv_dx));
+            let fy = _mm_mul_pd(_mm_sub_pd(y, _mm_set1_pd(self.y0)), _mm_set1_pd(self.inv_dy));
             let (i, j) = (_mm_cvttpd_epi32(fx), _mm_cvttpd_epi32(fy));
             let u = _mm_sub_pd(fx, _mm_cvtepi32_pd(i));
             let w = _mm_sub_pd(fy, _mm_cvtepi32_pd(j));
@@ -235,8 +240,7 @@ impl Grid<'_> {
             let (b0, b1) = (_mm_unpacklo_pd(bp, bq), _mm_unpackhi_pd(bp, bq));
             let a = _mm_add_pd(a0, _mm_mul_pd(w, _mm_sub_pd(a1, a0)));
             let b = _mm_add_pd(b0, _mm_mul_pd(w, _mm_sub_pd(b1, b0)));
-            let r = _mm_add_pd(a, _mm_mul_pd(u, _mm_sub_pd(b, a)));
-            (_mm_cvtsd_f64(r), _mm_cvtsd_f64(_mm_unpackhi_pd(r, r)))
+            _mm_add_pd(a, _mm_mul_pd(u, _mm_sub_pd(b, a)))
         }
     }
 }

@@ -361,21 +361,46 @@ impl Potential {
                     }
                 }
                 let lims = (lo, inner2, range2);
+                #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+                {
+                    use std::arch::x86_64::{
+                        _mm_and_pd, _mm_cmpge_pd, _mm_cmplt_pd, _mm_cvtsd_f64, _mm_movemask_pd, _mm_set_pd,
+                        _mm_set1_pd, _mm_unpackhi_pd,
+                    };
+                    // Lane 0 the new separation h − d, lane 1 the old one h − 0 = h (exact).
+                    // SAFETY: SSE2 is enabled (cfg); the intrinsics touch no memory.
+                    let (dx, dy, vlo, vr2) =
+                        unsafe { (_mm_set_pd(0.0, d.x), _mm_set_pd(0.0, d.y), _mm_set1_pd(lo), _mm_set1_pd(range2)) };
+                    for q in 0..n {
+                        // SAFETY: as above; `eval_lanes` is called only when both lanes have
+                        // lo ≤ |h|² < range² ≤ the last extent² (checked by `compile`).
+                        let fast = unsafe {
+                            let x = std::arch::x86_64::_mm_sub_pd(_mm_set1_pd(hx[q]), dx);
+                            let y = std::arch::x86_64::_mm_sub_pd(_mm_set1_pd(hy[q]), dy);
+                            let r2 = std::arch::x86_64::_mm_add_pd(
+                                std::arch::x86_64::_mm_mul_pd(x, x),
+                                std::arch::x86_64::_mm_mul_pd(y, y),
+                            );
+                            if _mm_movemask_pd(_mm_and_pd(_mm_cmpge_pd(r2, vlo), _mm_cmplt_pd(r2, vr2))) == 3 {
+                                let v = hot.outer.eval_lanes(x, y);
+                                Some(_mm_cvtsd_f64(v) - _mm_cvtsd_f64(_mm_unpackhi_pd(v, v)))
+                            } else {
+                                None
+                            }
+                        };
+                        acc += match fast {
+                            Some(delta) => delta,
+                            None => {
+                                let h_old = Vec2::new(hx[q], hy[q]);
+                                v(self, c, hot, lims, h_old - d) - v(self, c, hot, lims, h_old)
+                            }
+                        };
+                    }
+                }
+                #[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
                 for q in 0..n {
                     let h_old = Vec2::new(hx[q], hy[q]);
-                    let h_new = h_old - d;
-                    // Both on the outer level (most pairs): both lookups at once.
-                    #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
-                    {
-                        let (rn, ro) = (h_new.norm_squared(), h_old.norm_squared());
-                        if (rn >= lo) & (rn < range2) & (ro >= lo) & (ro < range2) {
-                            // SAFETY: both below range² ≤ the last extent² (checked by `compile`).
-                            let (new, old) = unsafe { hot.outer.eval2(h_new, h_old) };
-                            acc += new - old;
-                            continue;
-                        }
-                    }
-                    let new = v(self, c, hot, lims, h_new);
+                    let new = v(self, c, hot, lims, h_old - d);
                     let old = v(self, c, hot, lims, h_old);
                     acc += new - old;
                 }
