@@ -206,7 +206,8 @@ def pooled(rows: list[dict]) -> str:
     the equal-weight mean over the starts of η_r and μ (error: the errors added in quadrature
     over the number of starts — the starts are independent trajectories, and weighting by block
     errors would trust most the window that fluctuated least), and Δ against the finest explicit
-    setting's pooled mean. Empty when no point has two starts."""
+    setting's pooled mean, every setting pooled over the starts the reference has. Empty when no
+    point has two starts."""
     base = [r for r in rows if _base(r)]
     out = []
     for phi, sig in sorted({(r["phi"], r["sigma"]) for r in base}):
@@ -229,6 +230,22 @@ def pooled(rows: list[dict]) -> str:
             )
         exp = [k for k in stats if k[0] == "euler" and stats[k][0] >= 2]
         ref = min(exp, key=lambda k: k[1]) if exp else None
+        if ref is not None:
+            # Compare like with like: every setting pooled over the starts the reference has
+            # (a start whose fine row has not finished yet would otherwise bias the Δ).
+            common = set(stats[ref][5])
+            for key, rs in groups.items():
+                rs = [r for r in rs if _start(r) in common]
+                n = len(rs)
+                if n and key != ref:
+                    stats[key] = (
+                        n,
+                        sum(r["viscosity"] for r in rs) / n,
+                        math.sqrt(sum(r["viscosity_err"] ** 2 for r in rs)) / n,
+                        sum(r["mu"] for r in rs) / n,
+                        math.sqrt(sum(r["mu_err"] ** 2 for r in rs)) / n,
+                        sorted(_start(r) for r in rs),
+                    )
         if not out:
             out += [
                 "| φ | σ/σ0 | integrator | disp_max | starts | η_r (mean of starts) | Δη_r/η_ref | μ | Δμ |",
