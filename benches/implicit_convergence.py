@@ -201,6 +201,20 @@ def table(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
+def _pool(rs: list[dict]) -> tuple:
+    """(n, mean η_r, its error, mean μ, its error, starts) of one setting over the rows ``rs``
+    (equal weights; errors added in quadrature over n)."""
+    n = len(rs)
+    return (
+        n,
+        sum(r["viscosity"] for r in rs) / n,
+        math.sqrt(sum(r["viscosity_err"] ** 2 for r in rs)) / n,
+        sum(r["mu"] for r in rs) / n,
+        math.sqrt(sum(r["mu_err"] ** 2 for r in rs)) / n,
+        sorted(_start(r) for r in rs),
+    )
+
+
 def pooled(rows: list[dict]) -> str:
     """Markdown, for points run from several starts: per setting (at the start states' own k_n)
     the equal-weight mean over the starts of η_r and μ (error: the errors added in quadrature
@@ -217,17 +231,7 @@ def pooled(rows: list[dict]) -> str:
         groups = {}
         for r in same:
             groups.setdefault((r["integrator"], r["disp_max"]), []).append(r)
-        stats = {}
-        for key, rs in groups.items():
-            n = len(rs)
-            stats[key] = (
-                n,
-                sum(r["viscosity"] for r in rs) / n,
-                math.sqrt(sum(r["viscosity_err"] ** 2 for r in rs)) / n,
-                sum(r["mu"] for r in rs) / n,
-                math.sqrt(sum(r["mu_err"] ** 2 for r in rs)) / n,
-                sorted(_start(r) for r in rs),
-            )
+        stats = {key: _pool(rs) for key, rs in groups.items()}
         exp = [k for k in stats if k[0] == "euler" and stats[k][0] >= 2]
         ref = min(exp, key=lambda k: k[1]) if exp else None
         if ref is not None:
@@ -236,16 +240,8 @@ def pooled(rows: list[dict]) -> str:
             common = set(stats[ref][5])
             for key, rs in groups.items():
                 rs = [r for r in rs if _start(r) in common]
-                n = len(rs)
-                if n and key != ref:
-                    stats[key] = (
-                        n,
-                        sum(r["viscosity"] for r in rs) / n,
-                        math.sqrt(sum(r["viscosity_err"] ** 2 for r in rs)) / n,
-                        sum(r["mu"] for r in rs) / n,
-                        math.sqrt(sum(r["mu_err"] ** 2 for r in rs)) / n,
-                        sorted(_start(r) for r in rs),
-                    )
+                if rs and key != ref:
+                    stats[key] = _pool(rs)
         if not out:
             out += [
                 "| φ | σ/σ0 | integrator | disp_max | starts | η_r (mean of starts) | Δη_r/η_ref | μ | Δμ |",

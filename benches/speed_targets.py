@@ -32,9 +32,8 @@ def _snapshot(path, phi, sigma, near=None):
     study = reference_study(path)
     shots = study.snapshots(phi, sigma)
     snap = shots[-1] if near is None else min(shots, key=lambda s: abs(float(s.strain) - near))
-    kn = float(study.timeseries(phi, sigma)["kn"][-1])
     ts = study.timeseries(phi, sigma)
-    return snap, kn, ts
+    return snap, float(ts["kn"][-1]), ts
 
 
 def _run(snap, kn, strain, integrator):
