@@ -36,17 +36,18 @@ def _snapshot(path, phi, sigma, near=None):
     return snap, float(ts["kn"][-1]), ts
 
 
-def _run(snap, kn, strain, integrator):
+def _run(snap, kn, strain, integrator, threads=1):
     import forcespace as fs
 
     t0 = time.perf_counter()
-    r = fs.continue_from(snap, strain, kn=kn, integrator=integrator, progress=False)
+    r = fs.continue_from(snap, strain, kn=kn, integrator=integrator, threads=threads, progress=False)
     wall = time.perf_counter() - t0
     steps = int(r.summary["steps"])
     timings = r.meta["timings_s"]
     eng = sum(timings.values())
     return {
         "integrator": integrator,
+        "threads": threads,
         "kn": kn,
         "start_strain": float(snap.strain),
         "strain": strain,
@@ -68,6 +69,14 @@ def main():
     ap.add_argument("--start78", type=float, default=6.0)
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument(
+        "--threads2000",
+        type=int,
+        nargs="+",
+        default=[1],
+        help="thread counts of the N = 2000 case (default 1; the N = 500 case runs on one core)",
+    )
+    ap.add_argument("--only2000", action="store_true", help="run the N = 2000 case only")
     a = ap.parse_args()
     s2000, kn2000, _ = _snapshot(a.n2000, 0.76, 10.0)
     s78, kn78, ts78 = _snapshot(a.study, 0.78, 100.0, a.start78)
@@ -82,29 +91,35 @@ def main():
     study_sps = float(np.mean(1.0 / rate[sel])) if sel.sum() > 2 else None
     rows = []
     for rep in range(a.repeats):
-        for label, snap, kn, strain, integ in [
-            ("N=2000 (0.76, 10)", s2000, kn2000, a.strain2000, "euler"),
-            ("N=2000 (0.76, 10)", s2000, kn2000, a.strain2000, "implicit"),
-            ("N=500 (0.78, 100)", s78, kn78, a.strain500, "euler"),
-            ("N=500 (0.78, 100)", s78, kn78, a.strain500, "implicit"),
-        ]:
-            row = {"case": label, "repeat": rep, **_run(snap, kn, strain, integ)}
+        cases = [
+            ("N=2000 (0.76, 10)", s2000, kn2000, a.strain2000, integ, th)
+            for th in a.threads2000
+            for integ in ("euler", "implicit")
+        ]
+        if not a.only2000:
+            cases += [
+                ("N=500 (0.78, 100)", s78, kn78, a.strain500, "euler", 1),
+                ("N=500 (0.78, 100)", s78, kn78, a.strain500, "implicit", 1),
+            ]
+        for label, snap, kn, strain, integ, th in cases:
+            row = {"case": label, "repeat": rep, **_run(snap, kn, strain, integ, th)}
             rows.append(row)
             print(json.dumps({k: v for k, v in row.items() if k != "split"}), flush=True)
     print(f"\n(0.78, 100σ0): the study's steps per strain over strain 3–{float(s78.strain):.1f}: {study_sps}")
-    print("| case | integrator | k_n | steps/s | steps per strain | min per strain | target |")
-    print("|---|---|---|---|---|---|---|")
-    for case in ("N=2000 (0.76, 10)", "N=500 (0.78, 100)"):
-        for integ in ("euler", "implicit"):
-            rs = [r for r in rows if r["case"] == case and r["integrator"] == integ]
-            sps = " / ".join(f"{r['steps_per_s']:.0f}" for r in rs)
-            mps = " / ".join(f"{r['min_per_strain']:.2f}" for r in rs)
-            if case.startswith("N=2000"):
-                tgt = " / ".join(f"{LFDEM_MIN_PER_STRAIN_N2000 / r['min_per_strain']:.1f}× LF_DEM" for r in rs)
-            else:
-                per = study_sps if (study_sps and integ == "euler") else rs[0]["steps_per_strain"]
-                tgt = " / ".join(f"{12 * per / r['steps_per_s'] / 60:.1f} core-min to strain 12" for r in rs)
-            print(f"| {case} | {integ} | {rs[0]['kn']:.4g} | {sps} | {rs[0]['steps_per_strain']:.3g} | {mps} | {tgt} |")
+    print("| case | integrator | threads | k_n | steps/s | steps per strain | min per strain | target |")
+    print("|---|---|---|---|---|---|---|---|")
+    for case, th, integ in sorted({(r["case"], r.get("threads", 1), r["integrator"]) for r in rows}):
+        rs = [r for r in rows if r["case"] == case and r["integrator"] == integ and r.get("threads", 1) == th]
+        sps = " / ".join(f"{r['steps_per_s']:.0f}" for r in rs)
+        mps = " / ".join(f"{r['min_per_strain']:.2f}" for r in rs)
+        if case.startswith("N=2000"):
+            tgt = " / ".join(f"{LFDEM_MIN_PER_STRAIN_N2000 / r['min_per_strain']:.1f}× LF_DEM" for r in rs)
+        else:
+            per = study_sps if (study_sps and integ == "euler") else rs[0]["steps_per_strain"]
+            tgt = " / ".join(f"{12 * per / r['steps_per_s'] / 60:.1f} core-min to strain 12" for r in rs)
+        print(
+            f"| {case} | {integ} | {th} | {rs[0]['kn']:.4g} | {sps} | {rs[0]['steps_per_strain']:.3g} | {mps} | {tgt} |"
+        )
     if a.json:
         a.json.parent.mkdir(parents=True, exist_ok=True)
         tmp = a.json.with_suffix(".tmp")

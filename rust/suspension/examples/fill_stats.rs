@@ -42,4 +42,47 @@ fn main() {
             m * (m - 1) / 2
         );
     }
+    let (dense, _) = c.dense_tail();
+    for tasks in [2, 4] {
+        let (sub, top, tail) = c.schedule_split(tasks);
+        let all: u64 = sub.iter().sum::<u64>() + top + tail;
+        let par = sub.iter().max().copied().unwrap_or(0) + top + tail / tasks as u64;
+        println!(
+            "{tasks} tasks: subtrees {sub:?}, top {top}, dense-tail rows {tail} ({dense} columns): \
+             sparse part {all} -> {par} block updates ({:.2}x)",
+            all as f64 / par as f64
+        );
+    }
+    // Time one numeric factorization of a diagonally dominant matrix on this pattern,
+    // sequential and on a pool (medians of 30).
+    let off: Vec<[[f64; 3]; 3]> = (0..pairs.len()).map(|p| [[0.1 + 1e-3 * (p % 7) as f64; 3]; 3]).collect();
+    let diag: Vec<[[f64; 3]; 3]> = (0..n).map(|_| [[30.0, 0.1, 0.0], [0.1, 30.0, 0.0], [0.0, 0.0, 30.0]]).collect();
+    let mut c = c;
+    let time = |c: &mut BlockCholesky, pool: Option<&rayon::ThreadPool>| {
+        let mut t: Vec<f64> = (0..30)
+            .map(|_| {
+                let t0 = std::time::Instant::now();
+                c.factor_on(&diag, &off, pool).unwrap();
+                t0.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
+        t.sort_by(f64::total_cmp);
+        t[15]
+    };
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    for _ in 0..2 {
+        println!(
+            "numeric factorization: sequential {:.3} ms, 2 threads {:.3} ms",
+            time(&mut c, None),
+            time(&mut c, Some(&pool))
+        );
+    }
+    let dense = forcespace_suspension::block_cholesky::BlockCholesky::with_dense_tail(
+        n,
+        &pairs,
+        forcespace_suspension::block_cholesky::DenseTail::Off,
+    )
+    .unwrap();
+    let mut dense = dense;
+    println!("all-sparse (no dense tail), sequential {:.3} ms", time(&mut dense, None));
 }

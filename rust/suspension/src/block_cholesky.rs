@@ -75,8 +75,52 @@ pub struct BlockCholesky {
     l_val: Vec<Block>,
     /// Inverses of the diagonal blocks `L_kk⁻¹` (lower triangular).
     l_dinv: Vec<Block>,
-    work: Vec<Block>,
+    /// Per front column `i`: the first slot of column `i` whose row lies in the dense trailing
+    /// block (`l_ptr[i + 1]` if none; rows ascend within a column).
+    tail_start: Vec<usize>,
+    /// Elimination tree: parent of each block column (`usize::MAX` for a root).
+    parent: Vec<usize>,
+    /// Work of each row of the numeric factorization (3×3 block updates, for the schedule).
+    row_cost: Vec<u64>,
+    /// The parallel schedule of [`BlockCholesky::factor_on`] for its number of tasks (built on
+    /// first use).
+    schedule: Option<Schedule>,
+    /// Dense workspace rows, one per task (the first one serves the sequential path).
+    work: Vec<Vec<Block>>,
 }
+
+/// How [`BlockCholesky::factor_on`] splits the rows of one numeric factorization over `tasks`
+/// workers. Each row is computed by the same operations in the same order whichever worker
+/// runs it, so the factor is bitwise the sequential one.
+#[derive(Debug, Clone, PartialEq)]
+struct Schedule {
+    tasks: usize,
+    /// Front rows (`k < front`) of disjoint subtrees of the elimination tree, one list per task,
+    /// each ascending. A front row reads only rows and columns of its own subtree, so the lists
+    /// run concurrently.
+    subtrees: Vec<Vec<usize>>,
+    /// The other front rows (ancestors of those subtrees), ascending: run after them, in order.
+    top: Vec<usize>,
+    /// Boundaries of the contiguous ranges of dense-tail rows per task (`tasks + 1` entries,
+    /// from `front` to `n`): the tail rows read only the front columns and their own row, in
+    /// each of their two passes.
+    tail_ranges: Vec<usize>,
+}
+
+/// Where the rows write `L`: raw pointers into `l_val` and `l_dinv`, shared by the workers of
+/// one factorization. Every row writes only its own slots and pivot, and reads only slots and
+/// pivots that the schedule orders before it (see [`Schedule`]).
+#[derive(Clone, Copy)]
+struct FactorOut {
+    val: *mut Block,
+    dinv: *mut Block,
+}
+
+// SAFETY: the pointers are only dereferenced inside `BlockCholesky::factor_on` while the two
+// vectors they point into are owned by that call; concurrent rows write disjoint elements and
+// read only elements finished before the parallel phase that reads them (see `Schedule`).
+unsafe impl Send for FactorOut {}
+unsafe impl Sync for FactorOut {}
 
 /// `c -= a · b`.
 #[inline(always)]
@@ -353,6 +397,15 @@ impl BlockCholesky {
                 r_col.push((i, s));
             }
         }
+        let tail_start: Vec<usize> =
+            (0..n).map(|i| (l_ptr[i]..l_ptr[i + 1]).find(|&s| l_row[s] >= front).unwrap_or(l_ptr[i + 1])).collect();
+        let row_cost: Vec<u64> = (0..n)
+            .map(|k| {
+                let row = &r_col[r_ptr[k]..r_ptr[k + 1]];
+                let updates: usize = row.iter().map(|&(i, slot)| slot - l_ptr[i] + 1).sum();
+                (updates + k.saturating_sub(front) + 1) as u64
+            })
+            .collect();
         Ok(BlockCholesky {
             n,
             front,
@@ -368,7 +421,11 @@ impl BlockCholesky {
             l_ptr,
             l_row,
             l_dinv: vec![ZERO; n],
-            work: vec![ZERO; n],
+            tail_start,
+            parent,
+            row_cost,
+            schedule: None,
+            work: vec![vec![ZERO; n]],
         })
     }
 
@@ -396,51 +453,102 @@ impl BlockCholesky {
     /// Numeric factorization of `A` given by its diagonal blocks `diag[i]` (symmetric, old
     /// numbering) and off-diagonal blocks `off[p]` = block (rows i, columns j) of pair `p`.
     /// On failure returns the particle (old numbering) whose pivot block was not positive.
+    /// Sequential; [`BlockCholesky::factor_on`] with a pool gives the same bits.
     pub fn factor(&mut self, diag: &[Block], off: &[Block]) -> Result<(), usize> {
+        self.factor_on(diag, off, None)
+    }
+
+    /// [`BlockCholesky::factor`] on a thread pool (`None`, or a pool of one thread:
+    /// sequential). The rows are split by a [`Schedule`]: disjoint subtrees of the elimination
+    /// tree run concurrently, then their ancestors in order, then the rows of the dense
+    /// trailing block concurrently (first their front part, then their Schur-complement part),
+    /// then faer's dense Cholesky of that block (sequential). Every row is computed by the
+    /// same operations in the same order as in the sequential factorization, so the factor is
+    /// **bitwise the same for any number of threads**. A failed parallel factorization is
+    /// redone sequentially, so the reported particle is the sequential one too.
+    pub fn factor_on(&mut self, diag: &[Block], off: &[Block], pool: Option<&rayon::ThreadPool>) -> Result<(), usize> {
+        let tasks = pool.map_or(1, |p| p.current_num_threads()).max(1);
+        let mut l_val = std::mem::take(&mut self.l_val);
+        let mut l_dinv = std::mem::take(&mut self.l_dinv);
+        let mut work = std::mem::take(&mut self.work);
+        let mut dense = std::mem::replace(&mut self.dense, Mat::zeros(0, 0));
+        let out = FactorOut { val: l_val.as_mut_ptr(), dinv: l_dinv.as_mut_ptr() };
         let f = self.front;
-        let x = &mut self.work;
-        for k in 0..self.n {
-            let row = &self.r_col[self.r_ptr[k]..self.r_ptr[k + 1]];
-            for &(i, _) in row {
-                x[i] = ZERO;
-            }
-            if k >= f {
-                x[f..k].iter_mut().for_each(|b| *b = ZERO);
-            }
-            for &(i, p, t) in &self.a_src[self.a_ptr[k]..self.a_ptr[k + 1]] {
-                x[i] = if t { transpose(&off[p]) } else { off[p] };
-            }
-            let mut d = diag[self.perm[k]];
-            for &(i, slot) in row {
-                // z = L_ii⁻¹ x_i = L_kiᵀ.
-                let z = mul(&self.l_dinv[i], &x[i]);
-                for s in self.l_ptr[i]..slot {
-                    sub_mul(&mut x[self.l_row[s]], &self.l_val[s], &z);
+        let n = self.n;
+        let mut result = Ok(());
+        match pool {
+            Some(pool) if tasks > 1 && n > 1 => {
+                if self.schedule.as_ref().is_none_or(|s| s.tasks != tasks) {
+                    self.schedule = Some(self.build_schedule(tasks));
                 }
-                sub_tmul(&mut d, &z, &z);
-                self.l_val[slot] = transpose(&z);
-            }
-            if k < f {
-                self.l_dinv[k] = lower_inverse(&chol3(&d).ok_or(self.perm[k])?);
-            } else {
-                // Row k of the Schur complement: S_kl = x_lᵀ (l < k), S_kk = d.
-                let rk = 3 * (k - f);
-                for l in f..k {
-                    let rl = 3 * (l - f);
-                    for a in 0..3 {
-                        for b in 0..3 {
-                            self.dense[(rk + a, rl + b)] = x[l][b][a];
-                        }
+                work.resize_with(tasks, || vec![ZERO; n]);
+                let me = &*self;
+                let sched = me.schedule.as_ref().expect("built above");
+                let ok = pool.install(|| {
+                    use rayon::prelude::*;
+                    let front_ok = sched
+                        .subtrees
+                        .par_iter()
+                        .zip(work.par_iter_mut())
+                        .map(|(rows, x)| rows.iter().try_for_each(|&k| unsafe { me.front_row(k, x, out, diag, off) }))
+                        .collect::<Result<Vec<()>, usize>>()
+                        .is_ok();
+                    if !front_ok
+                        || sched
+                            .top
+                            .iter()
+                            .try_for_each(|&k| unsafe { me.front_row(k, &mut work[0], out, diag, off) })
+                            .is_err()
+                    {
+                        return false;
                     }
+                    let r = &sched.tail_ranges;
+                    work.par_iter_mut().enumerate().for_each(|(t, x)| {
+                        for k in r[t]..r[t + 1] {
+                            unsafe { me.tail_row_front(k, x, out, off) };
+                        }
+                    });
+                    let mut parts = Vec::with_capacity(tasks);
+                    let mut rest = dense.as_mut();
+                    for t in 0..tasks {
+                        let (head, tail) = rest.split_at_row_mut(3 * (r[t + 1] - r[t]));
+                        parts.push(head);
+                        rest = tail;
+                    }
+                    work.par_iter_mut().zip(parts.into_par_iter()).enumerate().for_each(|(t, (x, mut d))| {
+                        for k in r[t]..r[t + 1] {
+                            unsafe { me.tail_row_schur(k, x, out, diag, off, d.as_mut(), 3 * (k - r[t])) };
+                        }
+                    });
+                    true
+                });
+                if !ok {
+                    result = Err(usize::MAX);
                 }
-                for a in 0..3 {
-                    for b in 0..=a {
-                        self.dense[(rk + a, rk + b)] = d[a][b];
+            }
+            _ => {
+                let x = &mut work[0];
+                result = (0..f).try_for_each(|k| unsafe { self.front_row(k, x, out, diag, off) });
+                if result.is_ok() {
+                    for k in f..n {
+                        unsafe { self.tail_row_front(k, x, out, off) };
+                    }
+                    for k in f..n {
+                        unsafe { self.tail_row_schur(k, x, out, diag, off, dense.as_mut(), 3 * (k - f)) };
                     }
                 }
             }
         }
-        if f < self.n {
+        self.l_val = l_val;
+        self.l_dinv = l_dinv;
+        self.work = work;
+        self.dense = dense;
+        if result == Err(usize::MAX) {
+            // A pivot failed in the parallel phase: the sequential run names the particle.
+            return self.factor_on(diag, off, None);
+        }
+        result?;
+        if f < n {
             cholesky_in_place(
                 self.dense.as_mut(),
                 LltRegularization::default(),
@@ -454,6 +562,224 @@ impl BlockCholesky {
             })?;
         }
         Ok(())
+    }
+
+    /// Row `k < front` of `L` (up-looking): `L_ki` for the columns `i` of its pattern and the
+    /// pivot `L_kk⁻¹`; `Err(particle)` if the pivot block is not positive.
+    ///
+    /// # Safety
+    /// `out` points into this factor's `l_val` and `l_dinv`; no other thread writes row `k`'s
+    /// slots or pivot, or reads them, or writes the slots and pivots of `k`'s subtree of the
+    /// elimination tree (which this row reads) while it runs.
+    unsafe fn front_row(
+        &self,
+        k: usize,
+        x: &mut [Block],
+        out: FactorOut,
+        diag: &[Block],
+        off: &[Block],
+    ) -> Result<(), usize> {
+        let row = &self.r_col[self.r_ptr[k]..self.r_ptr[k + 1]];
+        for &(i, _) in row {
+            x[i] = ZERO;
+        }
+        for &(i, p, t) in &self.a_src[self.a_ptr[k]..self.a_ptr[k + 1]] {
+            x[i] = if t { transpose(&off[p]) } else { off[p] };
+        }
+        let mut d = diag[self.perm[k]];
+        for &(i, slot) in row {
+            // z = L_ii⁻¹ x_i = L_kiᵀ.
+            // SAFETY (all dereferences): i and every row of column i below k lie in k's subtree.
+            let z = mul(unsafe { &*out.dinv.add(i) }, &x[i]);
+            for s in self.l_ptr[i]..slot {
+                sub_mul(&mut x[self.l_row[s]], unsafe { &*out.val.add(s) }, &z);
+            }
+            sub_tmul(&mut d, &z, &z);
+            unsafe { *out.val.add(slot) = transpose(&z) };
+        }
+        let l = chol3(&d).ok_or(self.perm[k])?;
+        unsafe { *out.dinv.add(k) = lower_inverse(&l) };
+        Ok(())
+    }
+
+    /// First pass of a row `k ≥ front` of the dense trailing block: its blocks `L_ki` in the
+    /// front columns `i` (they need only the finished front and the row itself).
+    ///
+    /// # Safety
+    /// As [`BlockCholesky::front_row`], with "k's subtree" read as "the front rows": every
+    /// front row is finished, and only this call touches row `k`'s slots.
+    unsafe fn tail_row_front(&self, k: usize, x: &mut [Block], out: FactorOut, off: &[Block]) {
+        let f = self.front;
+        let row = &self.r_col[self.r_ptr[k]..self.r_ptr[k + 1]];
+        for &(i, _) in row {
+            x[i] = ZERO;
+        }
+        for &(i, p, t) in &self.a_src[self.a_ptr[k]..self.a_ptr[k + 1]] {
+            if i < f {
+                x[i] = if t { transpose(&off[p]) } else { off[p] };
+            }
+        }
+        for &(i, slot) in row {
+            // SAFETY: front pivots and front rows' slots are finished; slot is row k's.
+            let z = mul(unsafe { &*out.dinv.add(i) }, &x[i]);
+            for s in self.l_ptr[i]..slot.min(self.tail_start[i]) {
+                sub_mul(&mut x[self.l_row[s]], unsafe { &*out.val.add(s) }, &z);
+            }
+            unsafe { *out.val.add(slot) = transpose(&z) };
+        }
+    }
+
+    /// Second pass of a row `k ≥ front`: row `k` of the Schur complement
+    /// `S = A_TT − L_TF L_TFᵀ` (blocks `S_kl`, `front ≤ l ≤ k`, lower triangle) into rows
+    /// `r0..r0 + 3` of `dense` (the rows of `S` this worker holds). The updates of each
+    /// `S_kl` come in the order of the one-pass up-looking row: the same bits.
+    ///
+    /// # Safety
+    /// Every row's first pass ([`BlockCholesky::tail_row_front`]) is finished and nothing
+    /// writes `L` while this runs.
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn tail_row_schur(
+        &self,
+        k: usize,
+        x: &mut [Block],
+        out: FactorOut,
+        diag: &[Block],
+        off: &[Block],
+        mut dense: faer::MatMut<'_, f64>,
+        r0: usize,
+    ) {
+        let f = self.front;
+        x[f..k].iter_mut().for_each(|b| *b = ZERO);
+        for &(i, p, t) in &self.a_src[self.a_ptr[k]..self.a_ptr[k + 1]] {
+            if i >= f {
+                x[i] = if t { transpose(&off[p]) } else { off[p] };
+            }
+        }
+        let mut d = diag[self.perm[k]];
+        for &(i, slot) in &self.r_col[self.r_ptr[k]..self.r_ptr[k + 1]] {
+            // SAFETY: read-only phase.
+            let z = transpose(unsafe { &*out.val.add(slot) });
+            for s in self.tail_start[i]..slot {
+                sub_mul(&mut x[self.l_row[s]], unsafe { &*out.val.add(s) }, &z);
+            }
+            sub_tmul(&mut d, &z, &z);
+        }
+        // Row k of the Schur complement: S_kl = x_lᵀ (l < k), S_kk = d.
+        for l in f..k {
+            let rl = 3 * (l - f);
+            for a in 0..3 {
+                for b in 0..3 {
+                    dense[(r0 + a, rl + b)] = x[l][b][a];
+                }
+            }
+        }
+        let rk = 3 * (k - f);
+        for a in 0..3 {
+            for b in 0..=a {
+                dense[(r0 + a, rk + b)] = d[a][b];
+            }
+        }
+    }
+
+    /// How the parallel factorization splits its work for `tasks` workers, in 3×3 block
+    /// updates (the schedule's cost model): the work of each worker's subtrees, of the front
+    /// rows that run after them in order, and of the dense tail's rows (concurrent, in
+    /// `tasks` contiguous ranges); faer's dense Cholesky of the tail is not counted.
+    pub fn schedule_split(&self, tasks: usize) -> (Vec<u64>, u64, u64) {
+        let s = self.build_schedule(tasks.max(1));
+        let w = |rows: &[usize]| rows.iter().map(|&k| self.row_cost[k]).sum::<u64>();
+        (s.subtrees.iter().map(|r| w(r)).collect(), w(&s.top), self.row_cost[self.front..].iter().sum())
+    }
+
+    /// The [`Schedule`] for `tasks` workers. Front: starting from the roots of the front's
+    /// elimination forest, the most expensive subtree is split (its root moves to the
+    /// sequential top, its children become candidates) as long as that lowers the estimated
+    /// time — the largest worker's share (subtrees dealt largest first to the least loaded
+    /// worker) plus the top's work — keeping the best split seen, for at most 512 splits and
+    /// until 128 splits in a row brought no improvement.
+    /// Tail: contiguous ranges of equal work.
+    fn build_schedule(&self, tasks: usize) -> Schedule {
+        let (n, f) = (self.n, self.front);
+        let mut children: Vec<Vec<usize>> = vec![Vec::new(); f];
+        let mut weight: Vec<u64> = self.row_cost[..f].to_vec();
+        let mut roots = Vec::new();
+        for k in 0..f {
+            let p = self.parent[k];
+            if p < f {
+                children[p].push(k);
+                weight[p] += weight[k];
+            } else {
+                roots.push(k);
+            }
+        }
+        let deal = |cands: &[usize]| -> (u64, Vec<Vec<usize>>) {
+            let mut order = cands.to_vec();
+            order.sort_by_key(|&c| (std::cmp::Reverse(weight[c]), c));
+            let mut load = vec![0u64; tasks];
+            let mut bins = vec![Vec::new(); tasks];
+            for c in order {
+                let t = (0..tasks).min_by_key(|&t| (load[t], t)).expect("tasks >= 1");
+                load[t] += weight[c];
+                bins[t].push(c);
+            }
+            (load.into_iter().max().unwrap_or(0), bins)
+        };
+        let mut cands = roots;
+        let mut top: Vec<usize> = Vec::new();
+        let mut top_cost = 0u64;
+        let (m0, _) = deal(&cands);
+        let mut best = (m0 + top_cost, cands.clone(), top.clone());
+        let mut stale = 0;
+        for _ in 0..512 {
+            let Some((pos, &c)) = cands.iter().enumerate().max_by_key(|&(_, &c)| (weight[c], std::cmp::Reverse(c)))
+            else {
+                break;
+            };
+            cands.swap_remove(pos);
+            top.push(c);
+            top_cost += self.row_cost[c];
+            cands.extend_from_slice(&children[c]);
+            let (m, _) = deal(&cands);
+            if m + top_cost < best.0 {
+                best = (m + top_cost, cands.clone(), top.clone());
+                stale = 0;
+            } else {
+                stale += 1;
+            }
+            if top_cost >= best.0 || stale >= 128 {
+                break;
+            }
+        }
+        let (_, cands, mut top) = best;
+        let (_, bins) = deal(&cands);
+        let subtrees = bins
+            .into_iter()
+            .map(|roots| {
+                let mut rows = Vec::new();
+                let mut stack = roots;
+                while let Some(c) = stack.pop() {
+                    rows.push(c);
+                    stack.extend_from_slice(&children[c]);
+                }
+                rows.sort_unstable();
+                rows
+            })
+            .collect();
+        top.sort_unstable();
+        let total: u64 = self.row_cost[f..n].iter().sum();
+        let mut tail_ranges = vec![f];
+        let mut acc = 0u64;
+        let mut k = f;
+        for t in 1..tasks {
+            let target = total * t as u64 / tasks as u64;
+            while k < n && acc + self.row_cost[k] / 2 < target {
+                acc += self.row_cost[k];
+                k += 1;
+            }
+            tail_ranges.push(k);
+        }
+        tail_ranges.push(n);
+        Schedule { tasks, subtrees, top, tail_ranges }
     }
 
     /// Solves `A x = b` in place for the `k` right-hand sides stored column-major in `rhs`
@@ -518,5 +844,153 @@ impl BlockCholesky {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `(n, pairs, diag, off)`.
+    type System = (usize, Vec<(usize, usize)>, Vec<Block>, Vec<Block>);
+
+    /// A periodic `w × h` lattice with nearest and next-nearest neighbours (the pair graph of a
+    /// dense packing), SPD values from a seed.
+
+    fn lattice(w: usize, h: usize, seed: u64) -> System {
+        let n = w * h;
+        let mut set = std::collections::BTreeSet::new();
+        for y in 0..h {
+            for x in 0..w {
+                let i = y * w + x;
+                for (dx, dy) in [(1, 0), (0, 1), (1, 1), (w - 1, 1)] {
+                    let j = ((y + dy) % h) * w + (x + dx) % w;
+                    if i != j {
+                        set.insert((i.min(j), i.max(j)));
+                    }
+                }
+            }
+        }
+        let pairs: Vec<(usize, usize)> = set.into_iter().collect();
+        let mut s = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let mut rnd = move || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        let mut rowsum = vec![0.0f64; 3 * n];
+        let off: Vec<Block> = pairs
+            .iter()
+            .map(|&(i, j)| {
+                let mut b = ZERO;
+                for a in 0..3 {
+                    for c in 0..3 {
+                        b[a][c] = rnd();
+                        rowsum[3 * i + a] += b[a][c].abs();
+                        rowsum[3 * j + c] += b[a][c].abs();
+                    }
+                }
+                b
+            })
+            .collect();
+        let diag: Vec<Block> = (0..n)
+            .map(|i| {
+                let mut d = ZERO;
+                for a in 0..3 {
+                    d[a][a] = rowsum[3 * i + a] + 0.6 + rnd();
+                }
+                d
+            })
+            .collect();
+        (n, pairs, diag, off)
+    }
+
+    fn bits(c: &BlockCholesky) -> Vec<u64> {
+        let mut v: Vec<u64> = c.l_val.iter().chain(&c.l_dinv).flatten().flatten().map(|x| x.to_bits()).collect();
+        let m = c.dense.nrows();
+        for j in 0..m {
+            for i in j..m {
+                v.push(c.dense[(i, j)].to_bits());
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn the_schedule_covers_every_row_once_with_independent_subtrees() {
+        let (n, pairs, _, _) = lattice(40, 30, 1);
+        let mut c = BlockCholesky::new(n, &pairs).unwrap();
+        for tasks in [2, 3, 4] {
+            let s = c.build_schedule(tasks);
+            let f = c.front;
+            let mut owner = vec![usize::MAX; n];
+            for (t, rows) in s.subtrees.iter().enumerate() {
+                assert!(rows.windows(2).all(|w| w[0] < w[1]));
+                for &k in rows {
+                    assert_eq!(owner[k], usize::MAX, "row {k} twice");
+                    owner[k] = t;
+                }
+            }
+            for &k in &s.top {
+                assert_eq!(owner[k], usize::MAX, "row {k} twice");
+                owner[k] = tasks;
+            }
+            assert!((0..f).all(|k| owner[k] != usize::MAX), "a front row is missing");
+            assert!((f..n).all(|k| owner[k] == usize::MAX), "a tail row is in the front schedule");
+            // A subtree row reads only rows of its own list.
+            for (t, rows) in s.subtrees.iter().enumerate() {
+                for &k in rows {
+                    for &(i, _) in &c.r_col[c.r_ptr[k]..c.r_ptr[k + 1]] {
+                        assert_eq!(owner[i], t, "row {k} of task {t} reads row {i}");
+                    }
+                }
+            }
+            assert!(s.subtrees.iter().all(|r| !r.is_empty()), "{tasks} tasks: an idle task");
+            let work: Vec<u64> = s.subtrees.iter().map(|r| r.iter().map(|&k| c.row_cost[k]).sum()).collect();
+            let top: u64 = s.top.iter().map(|&k| c.row_cost[k]).sum();
+            let front: u64 = c.row_cost[..f].iter().sum();
+            // The parallel phase takes at most 0.75 of the front's sequential work on 2+ tasks.
+            assert!(work.iter().max().unwrap() + top <= front * 3 / 4, "{tasks}: {work:?} + {top} of {front}");
+            assert_eq!(s.tail_ranges.len(), tasks + 1);
+            assert_eq!((s.tail_ranges[0], s.tail_ranges[tasks]), (f, n));
+            assert!(s.tail_ranges.windows(2).all(|w| w[0] <= w[1]));
+            c.schedule = Some(s);
+        }
+    }
+
+    #[test]
+    fn the_parallel_factor_is_the_sequential_one_bit_for_bit() {
+        for (w, h, tail) in [
+            (40, 30, DenseTail::Auto),
+            (23, 17, DenseTail::Off),
+            (30, 30, DenseTail::Columns(50)),
+            (3, 2, DenseTail::Auto),
+        ] {
+            let (n, pairs, diag, off) = lattice(w, h, 7);
+            let mut c = BlockCholesky::with_dense_tail(n, &pairs, tail).unwrap();
+            c.factor(&diag, &off).unwrap();
+            let want = bits(&c);
+            for threads in [2, 3, 4] {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                for _ in 0..2 {
+                    c.factor_on(&diag, &off, Some(&pool)).unwrap();
+                    assert!(bits(&c) == want, "{w}x{h} {tail:?} on {threads} threads");
+                }
+            }
+            c.factor_on(&diag, &off, None).unwrap();
+            assert!(bits(&c) == want);
+        }
+    }
+
+    #[test]
+    fn a_failed_parallel_factor_names_the_sequential_particle() {
+        let (n, pairs, mut diag, off) = lattice(40, 30, 3);
+        // Two non-positive pivots in different places of the ordering.
+        for p in [37, 811] {
+            diag[p][1][1] = -1.0;
+        }
+        let mut c = BlockCholesky::new(n, &pairs).unwrap();
+        let want = c.factor(&diag, &off).unwrap_err();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
+        assert_eq!(c.factor_on(&diag, &off, Some(&pool)).unwrap_err(), want);
     }
 }

@@ -359,7 +359,7 @@ pub fn solve(
         timings.solves += dt;
     }
     if !solved {
-        sys.factor().map_err(|e| SimError::Factorization {
+        sys.factor_on(ctx.pool).map_err(|e| SimError::Factorization {
             step: ctx.step,
             strain,
             i: worst.0,

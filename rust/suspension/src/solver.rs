@@ -143,8 +143,16 @@ impl BlockSystem {
     /// values change). A pivot block that is not positive definite is an error naming the
     /// particle.
     pub fn factor(&mut self) -> Result<(), SolverError> {
+        self.factor_on(None)
+    }
+
+    /// [`BlockSystem::factor`] on a thread pool (`None`: sequential); bitwise the same factor
+    /// for any number of threads ([`BlockCholesky::factor_on`]).
+    pub fn factor_on(&mut self, pool: Option<&rayon::ThreadPool>) -> Result<(), SolverError> {
         self.factored = false;
-        self.chol.factor(&self.diag, &self.off).map_err(|particle| SolverError::NotPositiveDefinite { particle })?;
+        self.chol
+            .factor_on(&self.diag, &self.off, pool)
+            .map_err(|particle| SolverError::NotPositiveDefinite { particle })?;
         self.factored = true;
         Ok(())
     }
