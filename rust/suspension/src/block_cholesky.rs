@@ -856,7 +856,6 @@ mod tests {
 
     /// A periodic `w × h` lattice with nearest and next-nearest neighbours (the pair graph of a
     /// dense packing), SPD values from a seed.
-
     fn lattice(w: usize, h: usize, seed: u64) -> System {
         let n = w * h;
         let mut set = std::collections::BTreeSet::new();

@@ -226,11 +226,21 @@ pub struct Context<'a> {
 impl Context<'_> {
     /// `f(k)` for every pattern pair `k`, in order (in parallel on the pool).
     fn map_pairs<T: Send>(&self, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
+        self.map_pairs_into(Vec::new(), f)
+    }
+
+    /// [`Context::map_pairs`] into `out` (cleared first; its allocation is reused: the
+    /// per-pair evaluations of a step are megabytes at N ≥ 500, and allocating them afresh
+    /// for every evaluation costs page faults when the allocator returns the memory between
+    /// evaluations).
+    fn map_pairs_into<T: Send>(&self, mut out: Vec<T>, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
         let m = self.pattern.len();
+        out.clear();
         match self.pool {
-            Some(pool) => pool.install(|| (0..m).into_par_iter().with_min_len(64).map(&f).collect()),
-            None => (0..m).map(f).collect(),
+            Some(pool) => pool.install(|| (0..m).into_par_iter().with_min_len(64).map(&f).collect_into_vec(&mut out)),
+            None => out.extend((0..m).map(f)),
         }
+        out
     }
 }
 
@@ -245,7 +255,7 @@ pub type Assembled = (Vec<PairEval>, Rhs, (usize, usize, f64));
 
 /// Evaluates every pattern pair at positions `x` (strain `strain`, stretches `stretch`,
 /// stiffness `kn`) and assembles R_FU into `sys` and the right-hand sides at γ̇ = 1. Returns
-/// the pairs, the right-hand sides and the worst (smallest-gap) pair `(i, j, h)`.
+/// the pairs (in `buf`'s allocation, cleared first), the right-hand sides and the worst (smallest-gap) pair `(i, j, h)`.
 pub fn assemble(
     ctx: &Context,
     sys: &mut BlockSystem,
@@ -253,10 +263,11 @@ pub fn assemble(
     strain: f64,
     stretch: &[Option<Vec2>],
     kn: f64,
+    buf: Vec<PairEval>,
 ) -> Result<Assembled, SimError> {
     let cell = Cell::lees_edwards(ctx.lx, ctx.ly, strain)?;
     let radii = ctx.radii;
-    let pairs = ctx.map_pairs(|k| {
+    let pairs = ctx.map_pairs_into(buf, |k| {
         let (i, j) = ctx.pattern[k];
         let mut pe = evaluate_pair(i, j, x, radii, &cell, ctx.params, kn, stretch[k]);
         with_implicit_springs(&mut pe, radii[i], radii[j], ctx.params, kn, ctx.dt_implicit);
@@ -615,8 +626,9 @@ pub fn diagnostics(ctx: &Context, pairs: &mut [PairEval], v: &[[f64; 3]], gdot: 
     }
 }
 
-/// The whole evaluation: [`assemble`], [`solve`] (with `reuse`, the solves' carried state),
-/// [`stresses`], [`diagnostics`].
+/// The whole evaluation: [`assemble`] (into `buf`'s allocation, e.g. an earlier
+/// evaluation's `pairs`), [`solve`] (with `reuse`, the solves' carried state), [`stresses`],
+/// [`diagnostics`].
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate(
     ctx: &Context,
@@ -627,9 +639,10 @@ pub fn evaluate(
     kn: f64,
     timings: &mut Timings,
     reuse: &mut Reuse,
+    buf: Vec<PairEval>,
 ) -> Result<Eval, SimError> {
     let t0 = std::time::Instant::now();
-    let (mut pairs, mut rhs, worst) = assemble(ctx, sys, x, strain, stretch, kn)?;
+    let (mut pairs, mut rhs, worst) = assemble(ctx, sys, x, strain, stretch, kn, buf)?;
     timings.assembly += t0.elapsed().as_secs_f64();
     let residual = solve(ctx, sys, &pairs, &mut rhs, worst, strain, timings, reuse)?;
     let t2 = std::time::Instant::now();

@@ -20,6 +20,13 @@ use crate::timestep;
 use forcespace_cell::{Cell, CellList, Vec2};
 use std::collections::HashMap;
 
+use crate::interaction::PairEval;
+
+/// How many finished evaluations' per-pair allocations a simulation keeps for reuse (a
+/// predictor–corrector step holds two evaluations at once, an implicit step's redone solve
+/// one more).
+const SPARE_PAIR_BUFFERS: usize = 3;
+
 /// The full state needed to continue a run (also the checkpoint).
 #[derive(Debug, Clone, PartialEq)]
 pub struct State {
@@ -204,6 +211,9 @@ pub struct Simulation {
     pub timings: Timings,
     /// The solves' carried state under factorization reuse, and their counters.
     reuse: Reuse,
+    /// Allocations of finished evaluations' per-pair arrays, reused by the next evaluations
+    /// (at most [`SPARE_PAIR_BUFFERS`]).
+    spare_pairs: Vec<Vec<PairEval>>,
     records: Vec<Record>,
     record_every: f64,
     next_record: f64,
@@ -305,6 +315,7 @@ impl Simulation {
             rebuilds: 0,
             timings: Timings::default(),
             reuse: Reuse::default(),
+            spare_pairs: Vec::new(),
             records: Vec::new(),
             record_every,
             next_record,
@@ -480,7 +491,15 @@ impl Simulation {
             factor_reuse,
         };
         let sys = self.system.as_mut().expect("pattern built");
-        eval::evaluate(&ctx, sys, x, strain, stretch, self.st.kn, &mut self.timings, &mut self.reuse)
+        let buf = self.spare_pairs.pop().unwrap_or_default();
+        eval::evaluate(&ctx, sys, x, strain, stretch, self.st.kn, &mut self.timings, &mut self.reuse, buf)
+    }
+
+    /// Keeps a finished evaluation's per-pair allocation for the next evaluations.
+    fn recycle(&mut self, e: Eval) {
+        if self.spare_pairs.len() < SPARE_PAIR_BUFFERS {
+            self.spare_pairs.push(e.pairs);
+        }
     }
 
     /// A step's evaluation ([`Simulation::evaluate_with`], the held factorization reused where
@@ -644,7 +663,9 @@ impl Simulation {
                     .collect();
                 let vb: Vec<Vec2> =
                     e0.v.iter().zip(&ep.v).map(|(a, b)| 0.5 * Vec2::new(a[0] + b[0], a[1] + b[1])).collect();
-                (x1, 0.5 * (e0.gdot + ep.gdot) * dt, s1, vb)
+                let dstrain = 0.5 * (e0.gdot + ep.gdot) * dt;
+                self.recycle(ep);
+                (x1, dstrain, s1, vb)
             }
         };
         let strain1 = self.st.strain + dstrain;
@@ -695,7 +716,9 @@ impl Simulation {
                 break;
             }
             dt_m = dt_rule;
-            e = self.evaluate(x0, strain, stretch0, control0, check_residual, dt_m)?;
+            let redone = self.evaluate(x0, strain, stretch0, control0, check_residual, dt_m)?;
+            let old = std::mem::replace(&mut e, redone);
+            self.recycle(old);
             dt_rule = rule(&self.params, &e, &self.st.radii);
         }
         self.st.carry.dt_next = dt_rule.min(IMPLICIT_DT_GROWTH * dt_m);
@@ -780,17 +803,19 @@ impl Simulation {
                 }
                 self.next_record = self.protocol.next_record(c0, self.next_regular);
             }
+            let (control, gdot, sxy) = (e.control, e.gdot, e.sigma_total[1]);
+            self.recycle(e);
             if !self.protocol.detects_jamming() {
                 continue;
             }
             // Along the imposed direction d: stress control jams when d·γ̇ ≤ |σ|/jam_eta (γ̇ ≈ 0
             // or backwards), rate control when the stress diverges, d·σ_xy ≥ jam_eta·|γ̇|.
-            let d = e.control.direction();
-            let (jam, stall) = match e.control {
+            let d = control.direction();
+            let (jam, stall) = match control {
                 Control::Stress(s) => {
-                    (d * e.gdot <= s.abs() / self.params.jam_eta, d * e.gdot < self.params.min_shear_rate)
+                    (d * gdot <= s.abs() / self.params.jam_eta, d * gdot < self.params.min_shear_rate)
                 }
-                Control::Rate(g) => (d * e.sigma_total[1] >= self.params.jam_eta * g.abs(), false),
+                Control::Rate(g) => (d * sxy >= self.params.jam_eta * g.abs(), false),
             };
             let c = &mut self.st.carry;
             c.jam_count = if jam { c.jam_count + 1 } else { 0 };
