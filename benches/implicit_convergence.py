@@ -99,6 +99,8 @@ def run(phi, sig, integ, dm, strain, transient, study=None, kn_factor=1.0, start
         if c:
             sliding.append(float(np.sum(st == 3)) / c)
     steps = int(s["steps"])
+    # A run that shear-jams ends before g0 + strain: its steps per strain are over what it ran.
+    ran = float(s.get("final_strain", g0 + strain)) - g0
     return dict(
         phi=phi,
         sigma=sig,
@@ -111,7 +113,8 @@ def run(phi, sig, integ, dm, strain, transient, study=None, kn_factor=1.0, start
         transient=transient,
         wall_s=wall,
         steps=steps,
-        steps_per_strain=steps / strain,
+        steps_per_strain=steps / ran if ran > 0 else float("nan"),
+        final_strain=g0 + ran,
         viscosity=s["viscosity"],
         viscosity_err=s["viscosity_err"],
         mu=s["mu"],
@@ -145,6 +148,14 @@ def _start(row) -> float:
     """The strain of the row's start state (rows written before ``--start-strain`` started from
     the study's last snapshot, strain 12)."""
     return round(float(row.get("start_strain", 12.0)), 1)
+
+
+def _ran(row) -> str:
+    """The strain a row ran: its ``--strain``, or what it ran before it shear-jammed."""
+    if row.get("outcome") == "jammed":
+        end = row.get("final_strain")
+        return f"{end - row['start_strain']:.2g} (jammed)" if end is not None else "? (jammed)"
+    return f"{row['strain']:g}"
 
 
 def _base(row) -> bool:
@@ -193,7 +204,7 @@ def table(rows: list[dict]) -> str:
         else:
             d1 = d2 = "(ref)" if ref is r else "—"
         out.append(
-            f"| {r['phi']:.2f} | {r['sigma']:g} | {_start(r):g} | {r['kn']:.3g} | {r['integrator']} | {r['disp_max']:g} | {r['strain']:g} | "
+            f"| {r['phi']:.2f} | {r['sigma']:g} | {_start(r):g} | {r['kn']:.3g} | {r['integrator']} | {r['disp_max']:g} | {_ran(r)} | "
             f"{_f(r['viscosity'], r['viscosity_err'])} | {d1} | {_f(r['mu'], r['mu_err'])} | {d2} | "
             f"{_f(r['pressure'], r['pressure_err'])} | {_f(r['z'], r['z_err'])} | {_f(r['sliding_fraction'], r['sliding_fraction_err'])} | "
             f"{r['steps_per_strain']:.3g} | {r['median_dt']:.2g} | {r['wall_s']:.0f} |"
