@@ -226,15 +226,14 @@ def _pool(rs: list[dict]) -> tuple:
     )
 
 
-def pooled(rows: list[dict]) -> str:
-    """Markdown, for points run from several starts: per setting (at the start states' own k_n)
-    the equal-weight mean over the starts of η_r and μ (error: the errors added in quadrature
-    over the number of starts — the starts are independent trajectories, and weighting by block
-    errors would trust most the window that fluctuated least), and Δ against the finest explicit
-    setting's pooled mean, every setting pooled over the starts the reference has. Empty when no
-    point has two starts."""
+def _pooled_stats(rows: list[dict]) -> dict:
+    """Per point run from several starts: ``{(phi, sigma): (stats, ref, against)}`` with
+    ``stats[(integrator, disp_max)] = (n, η_r, err, μ, err, starts, steps per strain)`` pooled
+    over the starts (see :func:`pooled`), ``ref`` the finest explicit setting's key (None if no
+    explicit setting has two starts) and ``against[key]`` the reference pooled over the starts
+    that both have (the Δ of ``key`` compares like with like)."""
     base = [r for r in rows if _base(r)]
-    out = []
+    out = {}
     for phi, sig in sorted({(r["phi"], r["sigma"]) for r in base}):
         same = [r for r in base if (r["phi"], r["sigma"]) == (phi, sig)]
         if len({_start(r) for r in same}) < 2:
@@ -242,75 +241,119 @@ def pooled(rows: list[dict]) -> str:
         groups = {}
         for r in same:
             groups.setdefault((r["integrator"], r["disp_max"]), []).append(r)
-        stats = {key: _pool(rs) for key, rs in groups.items()}
+        stats = {key: _pool(rs) + (float(np.mean([r["steps_per_strain"] for r in rs])),) for key, rs in groups.items()}
         exp = [k for k in stats if k[0] == "euler" and stats[k][0] >= 2]
         ref = min(exp, key=lambda k: k[1]) if exp else None
+        against = {}
         if ref is not None:
-            # Compare like with like: every setting pooled over the starts the reference has
-            # (a start whose fine row has not finished yet would otherwise bias the Δ).
-            common = set(stats[ref][5])
+            # Compare like with like: every setting and the reference pooled over the starts
+            # both have (a start one of them has not finished would otherwise bias the Δ).
             for key, rs in groups.items():
+                common = set(stats[ref][5]) & {_start(r) for r in rs}
                 rs = [r for r in rs if _start(r) in common]
                 if rs and key != ref:
-                    stats[key] = _pool(rs)
+                    stats[key] = _pool(rs) + (float(np.mean([r["steps_per_strain"] for r in rs])),)
+                    against[key] = _pool([r for r in groups[ref] if _start(r) in common])
+        out[(phi, sig)] = (stats, ref, against)
+    return out
+
+
+def _delta(eta, eta_e, e0, e0e) -> tuple[float, float]:
+    """η/η0 − 1 and its error."""
+    return eta / e0 - 1, math.hypot(eta_e / e0, e0e * eta / e0**2)
+
+
+def pooled(rows: list[dict]) -> str:
+    """Markdown, for points run from several starts: per setting (at the start states' own k_n)
+    the equal-weight mean over the starts of η_r and μ (error: the errors added in quadrature
+    over the number of starts — the starts are independent trajectories, and weighting by block
+    errors would trust most the window that fluctuated least), and Δ against the finest explicit
+    setting's mean over the same starts (the starts both have). Empty when no point has two
+    starts."""
+    out = []
+    for (phi, sig), (stats, ref, against) in _pooled_stats(rows).items():
         if not out:
             out += [
-                "| φ | σ/σ0 | integrator | disp_max | starts | η_r (mean of starts) | Δη_r/η_ref | μ | Δμ |",
-                "|---|---|---|---|---|---|---|---|---|",
+                "| φ | σ/σ0 | integrator | disp_max | starts | η_r (mean of starts) | Δη_r/η_ref | μ | Δμ | steps/strain |",
+                "|---|---|---|---|---|---|---|---|---|---|",
             ]
         for key in sorted(stats, key=lambda k: (k[0] != "euler", k[0], k[1])):
-            n, eta, eta_e, mu, mu_e, starts = stats[key]
+            n, eta, eta_e, mu, mu_e, starts, sps = stats[key]
             if ref is not None and key != ref and n >= 2:
-                _, e0, e0e, m0, m0e, _ = stats[ref]
-                de = eta / e0 - 1
-                dee = math.hypot(eta_e / e0, e0e * eta / e0**2)
+                _, e0, e0e, m0, m0e, _ = against[key]
+                de, dee = _delta(eta, eta_e, e0, e0e)
                 d1, d2 = f"{de:+.3f} ± {dee:.3f}", f"{mu - m0:+.3f} ± {math.hypot(mu_e, m0e):.3f}"
             else:
                 d1 = d2 = "(ref)" if key == ref else "—"
             out.append(
                 f"| {phi:.2f} | {sig:g} | {key[0]} | {key[1]:g} | {', '.join(f'{x:g}' for x in starts)} | "
-                f"{_f(eta, eta_e)} | {d1} | {_f(mu, mu_e)} | {d2} |"
+                f"{_f(eta, eta_e)} | {d1} | {_f(mu, mu_e)} | {d2} | {sps:.3g} |"
             )
     return "\n".join(out)
 
 
+#: Evaluations (assembly + factorization + solves) per step of each integrator: the
+#: predictor–corrector evaluates twice; the implicit springs' rare redone solves are not counted.
+EVALS_PER_STEP = {"euler": 1, "implicit": 1, "pc": 2}
+
+
 def figure(rows: list[dict], path: Path) -> None:
-    """Cost (steps per strain) against |Δη_r|/η_ref with its error bar, one marker per scheme."""
+    """Cost (evaluations per strain) against Δη_r/η_ref with its error bar, one marker per
+    scheme: pooled over the starts where a point has several (:func:`_pooled_stats`), else
+    against the finest explicit row from the same start at the start's k_n. Jammed rows are
+    left out."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6, 4.2))
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    rows = [r for r in rows if r.get("outcome") != "jammed"]
     points = sorted({(r["phi"], r["sigma"]) for r in rows})
-    colors = dict(zip(points, ["C0", "C1", "C2", "C3", "C4"]))
+    colors = dict(zip(points, ["C0", "C1", "C2", "C3", "C4", "C5"]))
+    marker = {"euler": "s", "implicit": "o", "pc": "^"}
+    pooled_pts = _pooled_stats(rows)
     for phi, sig in points:
-        same = [r for r in rows if (r["phi"], r["sigma"]) == (phi, sig)]
-        exp = [r for r in same if r["integrator"] == "euler" and _base(r)]
-        if not exp:
-            continue
-        ref = min(exp, key=lambda q: q["disp_max"])
-        for r in same:
-            if r is ref or not _base(r):
+        c = colors[(phi, sig)]
+        marks = []  # (integrator, disp_max, evaluations per strain, Δ, err)
+        if (phi, sig) in pooled_pts and pooled_pts[(phi, sig)][1] is not None:
+            stats, ref, against = pooled_pts[(phi, sig)]
+            ref_cost = stats[ref][6]
+            for key, (n, eta, eta_e, _, _, _, sps) in stats.items():
+                if key != ref and n >= 2:
+                    _, e0, e0e, *_ = against[key]
+                    marks.append((key[0], key[1], sps * EVALS_PER_STEP[key[0]], *_delta(eta, eta_e, e0, e0e)))
+            label = f"φ = {phi:.2f}, σ = {sig:g}σ0 (pooled over starts)"
+        else:
+            same = [r for r in rows if (r["phi"], r["sigma"]) == (phi, sig) and _base(r)]
+            exp = [r for r in same if r["integrator"] == "euler"]
+            if not exp:
                 continue
-            de = r["viscosity"] / ref["viscosity"] - 1
-            dee = math.hypot(
-                r["viscosity_err"] / ref["viscosity"], ref["viscosity_err"] * r["viscosity"] / ref["viscosity"] ** 2
-            )
-            m = "o" if r["integrator"] == "implicit" else "s"
-            ax.errorbar(r["steps_per_strain"], de, yerr=dee, fmt=m, color=colors[(phi, sig)], capsize=3)
-            ax.annotate(
-                f"{r['disp_max']:g}", (r["steps_per_strain"], de), fontsize=7, xytext=(3, 3), textcoords="offset points"
-            )
-        ax.axvline(ref["steps_per_strain"], color=colors[(phi, sig)], ls=":", lw=1)
-        ax.plot(
-            [], [], color=colors[(phi, sig)], ls="-", label=f"φ = {phi:.2f}, σ = {sig:g}σ0 (dotted: finest explicit)"
-        )
+            start = _start(min(exp, key=lambda q: q["disp_max"]))
+            same = [r for r in same if _start(r) == start]
+            ref = min((r for r in same if r["integrator"] == "euler"), key=lambda q: q["disp_max"])
+            ref_cost = ref["steps_per_strain"]
+            for r in same:
+                if r is not ref:
+                    d = _delta(r["viscosity"], r["viscosity_err"], ref["viscosity"], ref["viscosity_err"])
+                    marks.append(
+                        (r["integrator"], r["disp_max"], r["steps_per_strain"] * EVALS_PER_STEP[r["integrator"]], *d)
+                    )
+            label = f"φ = {phi:.2f}, σ = {sig:g}σ0 (start {start:g})"
+        for integ, dm, cost, de, dee in marks:
+            ax.errorbar(cost, de, yerr=dee, fmt=marker[integ], color=c, capsize=3)
+            ax.annotate(f"{dm:g}", (cost, de), fontsize=7, xytext=(3, 3), textcoords="offset points")
+        ax.axvline(ref_cost, color=c, ls=":", lw=1)
+        ax.plot([], [], color=c, ls="-", label=label)
     ax.axhspan(-0.05, 0.05, color="0.9", zorder=0)
     ax.set_xscale("log")
-    ax.set_xlabel("steps per strain")
+    ax.set_xlabel("evaluations per strain (steps × 2 for the predictor–corrector)")
     ax.set_ylabel("η_r / η_r(finest explicit) − 1")
-    ax.set_title("circles: implicit springs; squares: explicit Euler (label: disp_max)", fontsize=9)
+    ax.set_title(
+        "squares: explicit Euler; circles: implicit springs; triangles: predictor–corrector\n"
+        "(label: disp_max; dotted: the finest explicit setting's cost)",
+        fontsize=8,
+    )
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
