@@ -508,7 +508,7 @@ const ROWS: &[Row] = &[
     Row {
         name: "threads",
         units: "",
-        doc: "threads of the per-pair work (results bitwise identical for any count)",
+        doc: "threads of the per-pair work and the factorization (results bitwise identical for any count)",
         kind: Kind::Int,
         get: |p| Value::Int(p.threads as u64),
         set: |p, v| p.threads = int(v) as usize,

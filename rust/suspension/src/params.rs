@@ -146,9 +146,11 @@ pub struct Params {
     /// A stalled run (near jamming, γ̇ crawling): the run ends as stalled after `jam_steps`
     /// consecutive steps with `γ̇ < min_shear_rate` (units F0/(6πη0a²)); 0 disables it.
     pub min_shear_rate: f64,
-    /// Threads of the per-pair work of an evaluation (assembly, stresses, residual check);
-    /// results are bitwise identical for every thread count (per-pair work in parallel,
-    /// every sum in a fixed order). 1: no thread pool.
+    /// Threads of the per-pair work of an evaluation (assembly, stresses, residual check) and
+    /// of the sparse factorization (subtrees of the elimination tree and the dense tail's rows,
+    /// [`crate::block_cholesky::BlockCholesky::factor_on`]); results are bitwise identical for
+    /// every thread count (per-pair work in parallel, every sum in a fixed order; every row of
+    /// the factor computed by the same operations). 1: no thread pool.
     pub threads: usize,
     /// Factorization reuse (issue 20 item 2; docs/simulator.md, "Factorization reuse"): 0 (the
     /// default) factorizes R_FU at every evaluation; > 0 solves an evaluation by conjugate
