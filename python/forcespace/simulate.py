@@ -90,8 +90,9 @@ def simulate(
     "lubrication"), ``rotation_stresslet`` ("yh" or "ym"). Numerics
     (:class:`forcespace.run.Numerics`): ``integrator``, ``disp_max``, ``dt_rule``, ``dt_max``,
     ``skin``, ``threads`` (the per-pair work and the factorization; results bitwise identical
-    for any count), ``chunk_steps``, the factorization reuse ``factor_reuse_tol`` (0, the default: off; results then differ from the
-    direct solve's at the tolerance; every ``advance`` chunk starts from a fresh factorization) with
+    for any count), ``chunk_steps``, the factorization reuse ``factor_reuse_tol`` (0, the
+    default: off; results then differ from the direct solve's at the tolerance; every
+    ``advance`` chunk starts from a fresh factorization) with
     ``factor_reuse_max_iter``/``factor_reuse_refactor_iter``; ends
     besides ``strain``: ``min_shear_rate`` ("stalled"), ``max_wall_s`` ("wall_limit"),
     ``jam_eta``/``jam_steps`` ("jammed").
