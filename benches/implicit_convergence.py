@@ -214,14 +214,24 @@ def table(rows: list[dict]) -> str:
 
 def _pool(rs: list[dict]) -> tuple:
     """(n, mean η_r, its error, mean μ, its error, starts) of one setting over the rows ``rs``
-    (equal weights; errors added in quadrature over n)."""
+    (equal weights). The error is the larger of the block errors added in quadrature over n and,
+    from three starts on, the standard error of the starts' scatter (sd/√n): next to DST the
+    state wanders between more and less frictional configurations over several strain units,
+    so one window's block error can understate how far its mean is from another window's."""
     n = len(rs)
+
+    def err(key, ekey):
+        block = math.sqrt(sum(r[ekey] ** 2 for r in rs)) / n
+        if n < 3:
+            return block
+        return max(block, float(np.std([r[key] for r in rs], ddof=1)) / math.sqrt(n))
+
     return (
         n,
         sum(r["viscosity"] for r in rs) / n,
-        math.sqrt(sum(r["viscosity_err"] ** 2 for r in rs)) / n,
+        err("viscosity", "viscosity_err"),
         sum(r["mu"] for r in rs) / n,
-        math.sqrt(sum(r["mu_err"] ** 2 for r in rs)) / n,
+        err("mu", "mu_err"),
         sorted(_start(r) for r in rs),
     )
 
@@ -265,9 +275,10 @@ def _delta(eta, eta_e, e0, e0e) -> tuple[float, float]:
 
 def pooled(rows: list[dict]) -> str:
     """Markdown, for points run from several starts: per setting (at the start states' own k_n)
-    the equal-weight mean over the starts of η_r and μ (error: the errors added in quadrature
-    over the number of starts — the starts are independent trajectories, and weighting by block
-    errors would trust most the window that fluctuated least), and Δ against the finest explicit
+    the equal-weight mean over the starts of η_r and μ (error: :func:`_pool`'s, the larger of the
+    block errors in quadrature and the starts' scatter — the starts are independent trajectories,
+    and weighting by block errors would trust most the window that fluctuated least), and Δ
+    against the finest explicit
     setting's mean over the same starts (the starts both have). Empty when no point has two
     starts."""
     out = []
