@@ -194,7 +194,10 @@ def table(rows: list[dict]) -> str:
             and _start(q) == _start(r)
         ]
         ref = min(same, key=lambda q: q["disp_max"]) if same else None
-        if ref is not None and ref is not r:
+        if ref is not None and "jammed" in (r.get("outcome"), ref.get("outcome")):
+            # A window that ends in shear jamming has no steady η_r to compare.
+            d1 = d2 = "— (jammed)"
+        elif ref is not None and ref is not r:
             de = r["viscosity"] / ref["viscosity"] - 1
             dee = math.hypot(
                 r["viscosity_err"] / ref["viscosity"], ref["viscosity_err"] * r["viscosity"] / ref["viscosity"] ** 2
