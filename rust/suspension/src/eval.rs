@@ -255,7 +255,8 @@ pub type Assembled = (Vec<PairEval>, Rhs, (usize, usize, f64));
 
 /// Evaluates every pattern pair at positions `x` (strain `strain`, stretches `stretch`,
 /// stiffness `kn`) and assembles R_FU into `sys` and the right-hand sides at γ̇ = 1. Returns
-/// the pairs (in `buf`'s allocation, cleared first), the right-hand sides and the worst (smallest-gap) pair `(i, j, h)`.
+/// the pairs (in `buf`'s allocation, cleared first), the right-hand sides and the worst
+/// (smallest-gap) pair `(i, j, h)`.
 pub fn assemble(
     ctx: &Context,
     sys: &mut BlockSystem,

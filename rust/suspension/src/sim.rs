@@ -12,6 +12,7 @@
 use crate::contact::state;
 use crate::error::SimError;
 use crate::eval::{self, Context, Eval, Reuse, SolveCounts, Timings};
+use crate::interaction::PairEval;
 use crate::params::{IMPLICIT_DT_GROWTH, Integrator, Params, SOFTEN_WINDOWS, Stiffness};
 use crate::protocol::{Control, Drive, Protocol};
 use crate::solver::BlockSystem;
@@ -19,8 +20,6 @@ use crate::stress::Sym2;
 use crate::timestep;
 use forcespace_cell::{Cell, CellList, Vec2};
 use std::collections::HashMap;
-
-use crate::interaction::PairEval;
 
 /// How many finished evaluations' per-pair allocations a simulation keeps for reuse (a
 /// predictor–corrector step holds two evaluations at once, an implicit step's redone solve
