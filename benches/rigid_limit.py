@@ -1,0 +1,190 @@
+"""The rigid limit where friction sets in (issue 30, item 0): at each (φ, σ) the steady state from
+a **fresh packing** at the stiffness rule's k_n (``kn=None``: adapted, frozen at the transient),
+at 10× and 100× the k_n the rule froze (fixed), and at LF_DEM's usual k_n = 1e4 (fixed); k_t =
+k_n/2 throughout. Each row reports η_r = σ/⟨γ̇⟩ with its block error, μ, P, Z (contacts per
+particle) with errors, the contact-state fractions (sticking, sliding; from snapshots every 0.5
+strain over the window), the largest overlap over the window, steps, steps per strain and wall
+time. Every finished row is written at once to ``DIR/<phi>_<sigma>_seed<seed>_<setting>.json``
+(resumable: finished rows are skipped; the 10×/100× rows wait for their rule row).
+
+    nice python benches/rigid_limit.py --out data/rigid-limit --points 0.76:1 0.78:1 \\
+        --settings rule x10 x100 kn1e4 --seeds 11 --strain 12 --transient 3
+    python benches/rigid_limit.py --out data/rigid-limit --table      # markdown table
+
+The settings run their own trajectories from the same packing, so they agree only statistically:
+a difference within two combined errors is not a stiffness effect.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+from _rows import run_rows
+
+SETTINGS = ("rule", "x10", "x100", "kn1e3", "kn1e4")
+
+
+def _point(text):
+    phi, _, sig = text.partition(":")
+    return float(phi), float(sig)
+
+
+def _name(phi, sig, seed, setting):
+    return f"{phi:.2f}_{sig:g}_seed{seed}_{setting}.json"
+
+
+def _kn(out: Path, phi, sig, seed, setting):
+    """The fixed k_n of ``setting`` (None for the rule); a multiple of the rule's frozen k_n reads
+    the rule row of the same packing (which must exist)."""
+    if setting == "rule":
+        return None
+    if setting.startswith("kn"):
+        return float(setting[2:])
+    rule = json.loads((out / _name(phi, sig, seed, "rule")).read_text())
+    return float(rule["kn"]) * float(setting[1:])
+
+
+def run(out: Path, phi, sig, seed, setting, strain, transient, n) -> dict:
+    """One row: ``forcespace.simulate`` from the seeded packing at ``setting``'s stiffness."""
+    import forcespace as fs
+
+    kn = _kn(out, phi, sig, seed, setting)
+    snaps = [transient + 0.5 * k for k in range(0, int((strain - transient) / 0.5) + 1)]
+    t = time.perf_counter()
+    r = fs.simulate(
+        phi=phi,
+        stress=sig,
+        n=n,
+        strain=strain,
+        transient=transient,
+        seed=seed,
+        kn=kn,
+        snapshot_strains=[s for s in snaps if s <= strain],
+        progress=False,
+    )
+    wall = time.perf_counter() - t
+    s = r.summary
+    fr = {1: [], 2: [], 3: []}
+    for sn in r.snapshots:
+        st = np.asarray(sn.contact_state)
+        c = int(np.sum(st >= 1))
+        for k in fr:
+            fr[k].append(float(np.sum(st == k)) / c if c else 0.0)
+
+    def mean_err(v):
+        if not v:
+            return float("nan"), float("nan")
+        e = float(np.std(v, ddof=1) / math.sqrt(len(v))) if len(v) > 1 else float("nan")
+        return float(np.mean(v)), e
+
+    steps = int(s["steps"])
+    ran = float(s.get("final_strain", strain))
+    stick, stick_e = mean_err(fr[2])
+    slide, slide_e = mean_err(fr[3])
+    return dict(
+        phi=phi,
+        sigma=sig,
+        n=n,
+        seed=seed,
+        setting=setting,
+        kn=float(s.get("kn_steady", kn if kn is not None else float("nan"))),
+        strain=strain,
+        transient=transient,
+        wall_s=wall,
+        steps=steps,
+        steps_per_strain=steps / ran if ran > 0 else float("nan"),
+        final_strain=ran,
+        viscosity=s.get("viscosity"),
+        viscosity_err=s.get("viscosity_err"),
+        mu=s.get("mu"),
+        mu_err=s.get("mu_err"),
+        pressure=s.get("particle_pressure"),
+        pressure_err=s.get("particle_pressure_err"),
+        z=s.get("contact_number"),
+        z_err=s.get("contact_number_err"),
+        sticking_fraction=stick,
+        sticking_fraction_err=stick_e,
+        sliding_fraction=slide,
+        sliding_fraction_err=slide_e,
+        max_overlap_steady=s.get("max_overlap_steady", float(np.max(r.timeseries["max_overlap"]))),
+        outcome=r.outcome,
+    )
+
+
+def _rows(out: Path) -> list[dict]:
+    return [json.loads(p.read_text()) for p in sorted(out.glob("*.json"))]
+
+
+def _f(x, e=None, d=3):
+    if x is None or not math.isfinite(x):
+        return "—"
+    s = f"{x:.{d}g}" if abs(x) >= 100 else f"{x:.{d}f}"
+    return s if e is None or not math.isfinite(e) else f"{s} ± {e:.2g}"
+
+
+def table(rows: list[dict]) -> str:
+    """Markdown: one line per (point, seed, setting), the setting's Δη_r against the stiffest row
+    of the same packing (the rigid-limit estimate) with the combined error."""
+    out = [
+        "| φ | σ/σ0 | seed | setting | k_n | η_r | Δη_r vs stiffest | μ | P | Z | sticking | sliding | max overlap | steps/strain | wall (min) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    rows = sorted(rows, key=lambda r: (r["phi"], r["sigma"], r["seed"], r["kn"]))
+    for r in rows:
+        same = [q for q in rows if (q["phi"], q["sigma"], q["seed"]) == (r["phi"], r["sigma"], r["seed"])]
+        ref = max(same, key=lambda q: q["kn"])
+        if ref is r or r["outcome"] != "finished" or ref["outcome"] != "finished":
+            d = "—"
+        else:
+            dv = r["viscosity"] / ref["viscosity"] - 1
+            de = abs(r["viscosity"] / ref["viscosity"]) * math.hypot(
+                r["viscosity_err"] / r["viscosity"], ref["viscosity_err"] / ref["viscosity"]
+            )
+            d = f"{100 * dv:+.1f}% ± {100 * de:.1f}%"
+        out.append(
+            f"| {r['phi']:.2f} | {r['sigma']:g} | {r['seed']} | {r['setting']} | {r['kn']:.3g} "
+            f"| {_f(r['viscosity'], r['viscosity_err'])} | {d} | {_f(r['mu'], r['mu_err'])} "
+            f"| {_f(r['pressure'], r['pressure_err'])} | {_f(r['z'], r['z_err'])} "
+            f"| {_f(r['sticking_fraction'])} | {_f(r['sliding_fraction'])} "
+            f"| {100 * r['max_overlap_steady']:.2f}% | {r['steps_per_strain']:.3g} | {r['wall_s'] / 60:.1f} |"
+        )
+    return "\n".join(out)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, required=True, help="directory of the JSON rows")
+    ap.add_argument("--points", type=_point, nargs="*", default=[], help="PHI:SIGMA (σ in σ0)")
+    ap.add_argument("--settings", nargs="*", default=["rule", "x10", "x100"], choices=SETTINGS)
+    ap.add_argument("--seeds", type=int, nargs="*", default=[11])
+    ap.add_argument("--n", type=int, default=500, help="particles (default 500)")
+    ap.add_argument("--strain", type=float, default=12.0, help="total strain (default 12)")
+    ap.add_argument("--transient", type=float, default=3.0, help="strain before the window (default 3)")
+    ap.add_argument("--table", action="store_true", help="print the markdown table and exit")
+    a = ap.parse_args(argv)
+    if a.table:
+        print(table(_rows(a.out)))
+        return
+    a.out.mkdir(parents=True, exist_ok=True)
+    jobs = []
+    for seed in a.seeds:
+        for phi, sig in a.points:
+            for setting in a.settings:
+                jobs.append(
+                    (
+                        a.out / _name(phi, sig, seed, setting),
+                        lambda phi=phi, sig=sig, seed=seed, setting=setting: run(
+                            a.out, phi, sig, seed, setting, a.strain, a.transient, a.n
+                        ),
+                    )
+                )
+    run_rows(jobs)
+
+
+if __name__ == "__main__":
+    main()
