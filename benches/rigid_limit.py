@@ -2,7 +2,8 @@
 a **fresh packing** at the stiffness rule's k_n (``kn=None``: adapted, frozen at the transient),
 at 10× and 100× the k_n the rule froze (fixed), and at LF_DEM's usual k_n = 1e4 (fixed); k_t =
 k_n/2 throughout. Each row reports η_r = σ/⟨γ̇⟩ with its block error, μ, P, Z (contacts per
-particle) with errors, the contact-state fractions (sticking, sliding; from snapshots every 0.5
+particle) with errors, the frictional fraction (the time series' mean; contacts whose friction
+is active) and the contact-state fractions (sticking, sliding; from snapshots every 0.5
 strain over the window), the largest overlap over the window, steps, steps per strain and wall
 time. Every finished row is written at once to ``DIR/<phi>_<sigma>_seed<seed>_<setting>.json``
 (resumable: finished rows are skipped; the 10×/100× rows wait for their rule row).
@@ -107,6 +108,8 @@ def run(out: Path, phi, sig, seed, setting, strain, transient, n) -> dict:
         pressure_err=s.get("particle_pressure_err"),
         z=s.get("contact_number"),
         z_err=s.get("contact_number_err"),
+        frictional_fraction=s.get("frictional_fraction"),
+        frictional_fraction_err=s.get("frictional_fraction_err"),
         sticking_fraction=stick,
         sticking_fraction_err=stick_e,
         sliding_fraction=slide,

@@ -23,7 +23,16 @@ from .steady import SteadyState, steady_state
 from .theory import TheoryFlow, theory_flow
 from .wyart_cates import WyartCatesFit, fit_wyart_cates
 
-__all__ = ["FLOW_UNITS", "Z_FRICTIONAL", "StudyRheology", "flow_row", "analyse_study", "above_thinning"]
+__all__ = [
+    "FLOW_UNITS",
+    "Z_FRICTIONAL",
+    "PHI_EQ1_LARGER",
+    "StudyRheology",
+    "flow_row",
+    "analyse_study",
+    "above_thinning",
+    "eq1_variants",
+]
 
 #: Columns of the flow table (``/rheology/flow``) and their units.
 FLOW_UNITS = {
@@ -46,6 +55,9 @@ FLOW_UNITS = {
 #: (≥ 10σ0); Z = 1 (every particle in one contact on average) lies in the gap between the two
 #: clusters, so the branch does not depend on its exact value.
 Z_FRICTIONAL = 1.0
+
+#: The supplement's subset for Eq. 1 ("describes the larger values of φ"): φ ≥ this.
+PHI_EQ1_LARGER = 0.77
 
 
 @dataclass
@@ -248,20 +260,71 @@ def above_thinning(phi, sigma, eta) -> np.ndarray:
     return keep
 
 
-def _fit_eq1_branch(flow: dict, z_min: float, status: dict) -> tuple:
-    """Eq. 1 on the frictional branch (Z ≥ ``z_min``; every flowing point when the flow table
-    has no Z): with the supplement's μ_c, the lowest μ observed over all flowing points, and with
-    μ_c free. Writes ``status['eq1']`` and ``status['eq1_free']``."""
+def _branch(flow: dict, z_min: float, phi_min: float | None = None) -> tuple[np.ndarray, np.ndarray, str]:
+    """(flowing mask, branch mask, description) of the frictional branch: flowing points with
+    Z ≥ ``z_min`` (every flowing point when the table has no Z), and φ ≥ ``phi_min`` if given."""
     flowing = (flow["jammed"] == 0) & np.isfinite(flow["eta"]) & np.isfinite(flow["mu"])
     z = flow.get("contact_number", np.full(flow["phi"].shape, np.nan))
+    sub = flowing if phi_min is None else flowing & (flow["phi"] >= phi_min - 1e-9)
+    where = "" if phi_min is None else f", φ ≥ {phi_min:g}"
     if np.any(np.isfinite(z[flowing])):
-        branch_mask = flowing & (z >= z_min)
-        branch = f"Z ≥ {z_min:g} ({int(branch_mask.sum())} of {int(flowing.sum())} flowing points)"
+        mask = sub & (z >= z_min)
+        text = f"Z ≥ {z_min:g}{where} ({int(mask.sum())} of {int(flowing.sum())} flowing points)"
     else:
-        branch_mask, branch = flowing, f"all {int(flowing.sum())} flowing points (no Z in the flow table)"
-    err = flow["eta_err"][branch_mask]
-    err = err if np.all(np.isfinite(err) & (err > 0)) else None
-    mu, eta = flow["mu"][branch_mask], flow["eta"][branch_mask]
+        mask = sub
+        text = f"{int(mask.sum())} of {int(flowing.sum())} flowing points{where} (no Z in the flow table)"
+    return flowing, mask, text
+
+
+def _errors(flow: dict, mask) -> tuple:
+    """(η errors, μ errors) of the masked points, each None unless finite and > 0 at every one."""
+    out = []
+    for key in ("eta_err", "mu_err"):
+        e = flow.get(key, np.full(flow["phi"].shape, np.nan))[mask]
+        out.append(e if e.size and np.all(np.isfinite(e) & (e > 0)) else None)
+    return out[0], out[1] if out[0] is not None else None
+
+
+def _fit_one(flow: dict, mask, mu_c) -> Eq1Fit:
+    """Eq. 1 on the masked points with both axes' errors where every point has them."""
+    eta_err, mu_err = _errors(flow, mask)
+    return fit_eq1(flow["mu"][mask], flow["eta"][mask], eta_err, mu_c=mu_c, mu_err=mu_err)
+
+
+def _describe(f: Eq1Fit, free: bool, branch: str) -> str:
+    c = f"μ_c = {f.mu_c:.4f}" + (f" ± {f.mu_c_err:.2g}" if free else "")
+    how = "errors on μ and η (orthogonal distance)" if f.errors_in_mu else "errors on η only"
+    head = f"{c}, K = {f.K:.4g} ± {f.K_err:.2g}, χ²_red = {f.chi2_red:.3g} ({how}), on {branch}"
+    return f"done: {head}" if f.drawn else f"not drawn: {f.why_not_drawn()}; {head}"
+
+
+def eq1_variants(flow: dict, z_min: float = Z_FRICTIONAL, phi_larger: float = PHI_EQ1_LARGER) -> dict:
+    """Eq. 1 four ways (issue 30, item 4), each with the errors on μ and η together: on the whole
+    frictional branch (Z ≥ ``z_min``) and on the supplement's subset (φ ≥ ``phi_larger``), with
+    μ_c free and μ_c = the lowest μ *of that branch* (whose own point then leaves the fit).
+    Returns ``{(subset, mu_c): Eq1Fit or the reason it was not fitted}`` with subset
+    "frictional" or "larger phi" and mu_c "free" or "lowest of branch"."""
+    out = {}
+    for subset, phi_min in (("frictional", None), ("larger phi", phi_larger)):
+        _, mask, branch = _branch(flow, z_min, phi_min)
+        for how in ("free", "lowest of branch"):
+            try:
+                if not mask.any():
+                    raise ValueError("no point on the branch")
+                mu_c = "fit" if how == "free" else float(np.min(flow["mu"][mask]))
+                f = _fit_one(flow, mask, mu_c)
+                out[(subset, how)] = replace(f, mu_c_mode="fit" if how == "free" else "lowest", branch=branch)
+            except ValueError as e:
+                out[(subset, how)] = f"not fitted: {e} (on {branch})"
+    return out
+
+
+def _fit_eq1_branch(flow: dict, z_min: float, status: dict) -> tuple:
+    """Eq. 1 on the frictional branch (Z ≥ ``z_min``; every flowing point when the flow table
+    has no Z), with the errors on μ and η together where every point has both: with the
+    supplement's μ_c, the lowest μ observed over all flowing points, and with μ_c free. Writes
+    ``status['eq1']``, ``status['eq1_free']`` and ``status['eq1_variants']`` (:func:`eq1_variants`)."""
+    flowing, branch_mask, branch = _branch(flow, z_min)
     fits = []
     for key, mode in (("eq1", "lowest"), ("eq1_free", "fit")):
         try:
@@ -269,14 +332,20 @@ def _fit_eq1_branch(flow: dict, z_min: float, status: dict) -> tuple:
                 if not flowing.any():
                     raise ValueError("no flowing points")
                 mu_c = float(np.min(flow["mu"][flowing]))
-                f = replace(fit_eq1(mu, eta, err, mu_c=mu_c), mu_c_mode="lowest", branch=branch)
+                f = replace(_fit_one(flow, branch_mask, mu_c), mu_c_mode="lowest", branch=branch)
+                status[key] = _describe(f, False, branch).replace(
+                    f"μ_c = {f.mu_c:.4f}", f"μ_c = {f.mu_c:.4f} (lowest μ observed)", 1
+                )
             else:
-                f = replace(fit_eq1(mu, eta, err, mu_c="fit"), branch=branch)
-            c = f"μ_c = {f.mu_c:.4f}" + (f" ± {f.mu_c_err:.2g}" if mode == "fit" else " (lowest μ observed)")
-            head = f"{c}, K = {f.K:.4g} ± {f.K_err:.2g}, χ²_red = {f.chi2_red:.3g}, on {branch}"
-            status[key] = f"done: {head}" if f.drawn else f"not drawn: {f.why_not_drawn()}; {head}"
+                f = replace(_fit_one(flow, branch_mask, "fit"), branch=branch)
+                status[key] = _describe(f, True, branch)
             fits.append(f)
         except ValueError as e:
             status[key] = f"not fitted: {e} (on {branch})"
             fits.append(None)
+    lines = []
+    for (subset, how), f in eq1_variants(flow, z_min).items():
+        text = f if isinstance(f, str) else _describe(f, how == "free", f.branch)
+        lines.append(f"{subset}, μ_c {how}: {text}")
+    status["eq1_variants"] = "; ".join(lines)
     return fits[0], fits[1]

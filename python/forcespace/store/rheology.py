@@ -74,6 +74,7 @@ def write_rheology(f: h5py.File, result: StudyRheology) -> h5py.Group:
                     "dof": fit.dof,
                     "errors_scaled": fit.errors_scaled,
                     "weighted": fit.weighted,
+                    "errors_in_mu": fit.errors_in_mu,
                     "branch": fit.branch,
                     "drawn": fit.drawn,
                     "why_not_drawn": fit.why_not_drawn(),
@@ -158,6 +159,7 @@ def read_rheology(f: h5py.File) -> dict:
             a["dof"] = int(a.get("dof", max(a["n_used"] - 1, 0)))
             a["errors_scaled"] = bool(a.get("errors_scaled", False))
             a["weighted"] = bool(a.get("weighted", True))
+            a["errors_in_mu"] = bool(a.get("errors_in_mu", False))
             out[name] = Eq1Fit(**_fields(Eq1Fit, a))
     if "wyart_cates" in g:
         a = io.read_attrs(g["wyart_cates"])
