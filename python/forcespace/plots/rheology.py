@@ -214,7 +214,10 @@ def plot_phase_diagram(
     ax.set_xlim(*phi_range)
     ax.set_xlabel("φ")
     ax.set_ylabel("σ_xy / σ0")
-    ax.set_title("Fig. 2: DST phase diagram (CST left of φ_DST; right of φ_J^μ DST into shear jamming)", fontsize=8)
+    # Say only what is drawn: where the interpolated slope d ln η/d ln σ reaches 1 (the DST
+    # onset and end), the shear-jammed points and the jamming fractions; not where shear
+    # jamming lies relative to φ_J^μ (the N = 500 study jams left of it).
+    ax.set_title("Fig. 2: (φ, σ) phase diagram: d ln η/d ln σ = 1 (DST onset, end), shear jamming, φ_J", fontsize=8)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     return ax
