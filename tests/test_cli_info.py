@@ -59,8 +59,8 @@ def test_demo_snapshots_are_a_real_repulsive_packing():
 
 def test_import_lfdem_round_trips_through_the_results_file(tmp_path, capsys):
     out = tmp_path / "lf.h5"
-    for _ in range(2):  # re-import replaces, does not duplicate
-        assert cli.main(["import-lfdem", str(DATA / NAME), "--out", str(out)]) == 0
+    for fresh in ([], ["--fresh"]):  # re-import (with --fresh: issue 32) replaces, does not duplicate
+        assert cli.main(["import-lfdem", str(DATA / NAME), "--out", str(out)] + fresh) == 0
     assert "imported 2 snapshots and a 116-row time series" in capsys.readouterr().out
     run = read_lfdem(DATA / NAME)
     with io.open_results(out) as f:

@@ -157,13 +157,14 @@ def test_a_finished_run_rerun_with_a_shorter_strain_is_left_untouched(tmp_path, 
     with pytest.warns(UserWarning, match="left unchanged"):
         r = fs.simulate(phi=0.6, stress=1.0, n=30, seed=1, strain=0.1, results=str(out), resume=True, progress=False)
     assert r.meta["unchanged"] and r.summary["final_strain"] >= 0.2 and out.read_bytes() == before
-    # the same strain again (its last step passed 0.2 a little) goes on as before: no warning
+    # the same strain again (its last step passed 0.2 a little): nothing to compute, no warning, and
+    # (issue 32.3) the file is left byte-identical too, its speed and parameters those of the run that ran
     import warnings
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         r = fs.simulate(phi=0.6, stress=1.0, n=30, seed=1, strain=0.2, results=str(out), resume=True, progress=False)
-    assert not r.meta.get("unchanged") and r.outcome == "finished"
+    assert r.meta.get("unchanged") and r.outcome == "finished" and out.read_bytes() == before
 
 
 # ------------------------------------------------------------------------------------ item 7

@@ -6,8 +6,12 @@ reads every group of the HDF5 results file (on ``io``'s primitives), ``pipeline`
 run the whole chain. The layers and who owns what: docs/architecture.md.
 """
 
-from importlib.metadata import PackageNotFoundError
-from importlib.metadata import version as _version
+from . import _startup
+
+_startup.begin()  # the ``forcespace`` command: a Ctrl-C or SIGTERM in the imports below is one line
+
+from importlib.metadata import PackageNotFoundError  # noqa: E402
+from importlib.metadata import version as _version  # noqa: E402
 
 try:
     __version__ = _version("forcespace")

@@ -24,6 +24,8 @@ import numpy as np
 from . import _core
 from .errors import ParameterError
 
+__all__ = ["Cell", "Pairs", "reduced_basis", "smallest_width"]
+
 
 @dataclass(frozen=True)
 class Pairs:

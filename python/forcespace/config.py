@@ -428,7 +428,7 @@ def _check_extra(extra: dict, where: str) -> None:
         name = "kn_fixed" if k == "kn" else k
         if name in _params.PARAMETERS:
             try:
-                _params.check(name, v)
+                _params.check(name, v, label=k)
             except ParameterError as e:
                 raise ConfigError(f"{where}: simulation.extra.{k}: {e}") from None
 
@@ -463,6 +463,21 @@ def _check_simulation(d: dict, where: str) -> None:
                 raise ConfigError(f"{where}: [simulation] at phi = {phi:g}, sigma = {sigma:g}: {e}") from None
             except TypeError as e:  # a keyword simulate takes twice (e.g. a table key and extra)
                 raise ConfigError(f"{where}: [simulation.extra]: {e}") from None
+
+
+def _check_montecarlo_size(mc: dict, ex: dict, where: str) -> None:
+    """``[montecarlo] n_vertices`` against the memory available now
+    (:func:`forcespace.run.size.check_vertex_gas`): each local worker runs one point's Monte
+    Carlo, whose Eq. 28 scan holds one configuration per thread (``threads`` μ at once)."""
+    from .run.size import check_vertex_gas
+
+    workers = 1 if ex["scheduler"] else ex["workers"]
+    per_point = min(mc["threads"], mc["n_mu"])
+    why = f"{workers} worker(s) × {per_point} thread(s) of the Eq. 28 scan"
+    try:
+        check_vertex_gas(mc["n_vertices"], workers * per_point, name="montecarlo.n_vertices", why=why)
+    except ParameterError as e:
+        raise ConfigError(f"{where}: {e}") from None
 
 
 @dataclass(frozen=True)
@@ -621,6 +636,7 @@ def load_config(path=None, *, preset: str | None = None, overrides: dict | None 
     mc = base["montecarlo"]
     if not mc["mu_min"] < mc["mu_max"]:
         raise ConfigError(f"{where}: montecarlo.mu_min = {mc['mu_min']} must be below mu_max = {mc['mu_max']}")
+    _check_montecarlo_size(mc, base["execution"], where)
     rh = base["rheology"]
     if isinstance(rh["mu_c"], str):
         if rh["mu_c"] != "theory":

@@ -34,6 +34,23 @@ def eq18(h, c, a, b):
     return 1.0 + c * np.expm1(1.0 / (a + b * h * h))
 
 
+#: Largest |g2| the fit's model returns as a number (:func:`_eq18_trial`).
+_TRIAL_CAP = 1e100
+
+
+def _eq18_trial(h, c, a, b):
+    """Eq. 18 as the optimizer's model: where a trial step makes it astronomically large (a
+    towards 0: ``e^{1/a}`` leaves the float range past a = 1/709, and long before that its
+    square in the optimizer's cost, ``0.5 f·f``, overflows: scipy's "overflow encountered in
+    dot"), it is ``inf``. The optimizer (least squares, ``trf``) takes a non-finite model as a
+    step too long and shortens it, which is what an overflowing cost made it do, with a
+    warning; no fit ends there (the data are g2 of order 1–100)."""
+    h = np.asarray(h, dtype=float)
+    with np.errstate(over="ignore"):  # e^{1/a} beyond the float range is inf: refused below
+        g = 1.0 + c * np.expm1(1.0 / (a + b * h * h))
+    return np.where(np.abs(g) <= _TRIAL_CAP, g, np.inf)
+
+
 def _check_ab(a, b=None):
     if not (np.isfinite(a) and a > 0):
         raise ParameterError(f"a must be finite and > 0, got {a}")
@@ -179,7 +196,7 @@ def fit_eq18(h, g2, err=None, h_max=None, p0=None) -> Eq18Fit:
         p0 = (c0, a0, b0)
     try:
         popt, pcov = curve_fit(
-            eq18,
+            _eq18_trial,
             h,
             y,
             p0=p0,
@@ -193,6 +210,14 @@ def fit_eq18(h, g2, err=None, h_max=None, p0=None) -> Eq18Fit:
     if not np.all(np.isfinite(pcov)):
         raise ParameterError(
             "the Eq. 18 fit is degenerate (infinite parameter covariance): use more points or a wider h range"
+        )
+    with np.errstate(over="ignore"):  # inf: refused here
+        height = float(popt[0] * np.expm1(1.0 / popt[1]))
+    if not np.isfinite(height):
+        raise ParameterError(
+            f"the Eq. 18 fit is degenerate: a = {popt[1]:.3g} (its lower bound is 1e-06), so the peak height "
+            "H = C (e^{1/a} - 1) is beyond the float range: the points (from h = "
+            f"{h.min():.3g}) do not fix g2 at h = 0; fit from smaller h (finer bins)"
         )
     r = y - eq18(h, *popt)
     chi2 = float(np.sum((r / s) ** 2)) if s is not None else float(np.sum(r**2))

@@ -10,8 +10,11 @@ rewritten. Rerunning the same call resumes: finished (or jammed, stalled) points
 parameters are kept, the others continue from their checkpoints. :func:`run_point` is also the
 pipeline's simulation stage (``forcespace.pipeline.stages.run_simulation``).
 
-Before anything is created every point is checked as the simulator will run it
-(``simulate(check_only=True)``) and ``out`` must be writable. Local workers are the pipeline's
+Before anything is created every φ is checked as the simulator will run it
+(``simulate(check_only=True)``, at the smallest and the largest σ), the sweep's size is
+estimated (:func:`flowcurve_estimate`: points, memory, CPU time; refused above the memory
+available now, before the stress grid is built), a Dask scheduler is reached, and ``out`` must
+be writable. Local workers are the pipeline's
 pool (:func:`forcespace.workerpool.run_pool`): a line as each point starts and ends; Ctrl-C or
 SIGTERM — to the process group or to the main process alone — stops every worker at its next
 chunk of steps (each writes its checkpoint), finished points are merged, and
@@ -26,7 +29,7 @@ slopes: onset where γ̇ starts to fall with σ, end where it rises again).
 
 Units: σ in σ0, η in η0, γ̇ in F0/(6πη0a²), P and N1 in σ0.
 
-Length: about 520 lines — one sweep: its checks, the point runner the pipeline shares, the
+Length: about 700 lines — one sweep: its checks and size estimate, the point runner the pipeline shares, the
 table and its file, and the three ways to run the points (this process, local workers with
 their progress and interrupts, Dask) share the sweep's state and messages.
 """
@@ -53,6 +56,8 @@ __all__ = [
     "flowcurve",
     "run_point",
     "parse_stresses",
+    "flowcurve_estimate",
+    "format_estimate",
     "point_file",
     "FLOW_KEYS",
     "read_flowcurve",
@@ -70,9 +75,12 @@ DEFAULT_MAX_WALL_S = 4 * 3600.0
 FLOW_KEYS = ("viscosity", "shear_rate", "mu", "particle_pressure", "N1", "contact_number")
 
 
-def parse_stresses(text) -> list[float]:
-    """``"0.1:100:8"`` → 8 stresses log-spaced from 0.1 to 100 σ0 (ends included);
-    ``"1,3,10"`` → those; a list of numbers → itself. Each must be > 0."""
+def _stress_spec(text) -> tuple[int, float, float, list[float] | None]:
+    """``(count, lowest, highest, values)`` of the stresses ``text`` asks for
+    (:func:`parse_stresses`), checked; for ``LO:HI:K`` without making them (``values`` None:
+    ``count`` is K, an upper bound once the 6-digit rounding merges neighbours), so that a
+    size check comes before a grid of any size is built."""
+    grid = None
     if isinstance(text, (list, tuple, np.ndarray)):
         vals = [float(x) for x in text]
     else:
@@ -80,18 +88,116 @@ def parse_stresses(text) -> list[float]:
         try:
             if ":" in t:
                 a, b, k = t.split(":")
-                a, b, k = float(a), float(b), int(k)
+                grid = a, b, k = float(a), float(b), int(k)
                 if k < 1 or a <= 0 or b <= 0:
                     raise ValueError
-                vals = list(np.geomspace(a, b, k)) if k > 1 else [a]
             else:
                 vals = [float(x) for x in t.replace(",", " ").split()]
         except ValueError:
             raise ParameterError(f"stresses: expected LO:HI:COUNT (log-spaced) or a comma list, got {text!r}") from None
-    vals = [float(f"{v:.6g}") for v in vals]  # the point names keep 6 digits
+    if grid is not None:
+        a, b, k = grid
+        if not (math.isfinite(a) and math.isfinite(b)):
+            raise ParameterError(f"stresses must be finite and > 0 (sigma0), got {text!r}")
+        lo, hi = (_round6(a), _round6(b)) if k > 1 else (_round6(a), _round6(a))
+        lo, hi = min(lo, hi), max(lo, hi)
+        return (1 if lo == hi else k), lo, hi, None
+    vals = [_round6(v) for v in vals]  # the point names keep 6 digits
     if not vals or any(not math.isfinite(v) or v <= 0 for v in vals):
         raise ParameterError(f"stresses must be finite and > 0 (sigma0), got {text!r}")
-    return sorted(set(vals))
+    vals = sorted(set(vals))
+    return len(vals), vals[0], vals[-1], vals
+
+
+def _round6(v: float) -> float:
+    return float(f"{v:.6g}")
+
+
+def parse_stresses(text) -> list[float]:
+    """``"0.1:100:8"`` → 8 stresses log-spaced from 0.1 to 100 σ0 (ends included);
+    ``"1,3,10"`` → those; a list of numbers → itself. Each must be > 0."""
+    count, lo, hi, vals = _stress_spec(text)
+    if vals is None:
+        a, b, k = (float(x) for x in str(text).strip().split(":"))
+        vals = sorted({_round6(v) for v in np.geomspace(a, b, int(k))}) if count > 1 else [lo]
+    if any(not math.isfinite(v) or v <= 0 for v in vals):
+        raise ParameterError(f"stresses must be finite and > 0 (sigma0), got {text!r}")
+    return vals
+
+
+#: Memory of the sweep's record of one point in the main process (bytes): its row (~30 summary
+#: values, measured ≈ 1–2 KB), its share of the table rewritten at each merge, the pool's records.
+POINT_BYTES = 4096
+#: Memory of one local worker process besides its simulation (bytes): Python with forcespace
+#: imported (measured ≈ 110 MB resident).
+WORKER_PROCESS_BYTES = 128 * 2**20
+
+
+def _phi_values(phi) -> list[float]:
+    try:
+        return sorted({float(p) for p in np.atleast_1d(phi)})
+    except (TypeError, ValueError):
+        raise ParameterError(f"phi must be area fractions (numbers), got {phi!r}") from None
+
+
+def flowcurve_estimate(phi, stresses, *, n: int = 500, strain: float = 12.0, workers=None, scheduler=None) -> dict:
+    """What a :func:`flowcurve` call will cost, before anything is made (the stress grid
+    included): ``points`` (φ × σ; for ``LO:HI:K`` with K σ), ``memory_bytes`` (the simulations
+    running at once, :func:`forcespace.run.size.size_estimate`, their worker processes, and
+    :data:`POINT_BYTES` per point in this process), ``cpu_s`` (one core's seconds by the sweep's
+    cost model, :func:`forcespace.run.size.run_seconds`: good to a factor of a few), ``wall_s``
+    on the local ``workers`` (default one per point up to the CPU count; none with a
+    ``scheduler``: the points run on its cluster)."""
+    from .run.size import run_seconds, size_estimate
+
+    phis = _phi_values(phi)
+    k = _stress_spec(stresses)[0]
+    try:
+        n, strain = int(n), float(strain)
+    except (TypeError, ValueError):
+        raise ParameterError(f"n and strain must be numbers, got {n!r}, {strain!r}") from None
+    points = len(phis) * k
+    local = 0 if scheduler else max(1, min(points, workers if workers is not None else (os.cpu_count() or 1)))
+    sim_bytes = size_estimate(max(n, 0))[0]
+    memory = local * sim_bytes + (local * WORKER_PROCESS_BYTES if local > 1 else 0) + points * POINT_BYTES
+    cpu = points * run_seconds(max(n, 0), strain)
+    return {
+        "points": points,
+        "phis": len(phis),
+        "stresses": k,
+        "n": n,
+        "strain": strain,
+        "workers": local,
+        "scheduler": scheduler,
+        "memory_bytes": float(memory),
+        "cpu_s": cpu,
+        "wall_s": cpu / local if local else float("nan"),
+    }
+
+
+def format_estimate(est: dict) -> str:
+    """One line: the points, CPU and wall time, memory of :func:`flowcurve_estimate`."""
+
+    def dur(s, what):
+        if not s < 3600:
+            return f"{s / 3600:.3g} {what} hours"
+        return f"{s / 60:.2g} {what} minutes" if s >= 60 else f"{max(s, 1):.0f} {what} s"
+
+    def count(k, one, many):
+        return f"{k} {one if k == 1 else many}"
+
+    where = (
+        f"on the cluster at {est['scheduler']}"
+        if est.get("scheduler")
+        else f"{dur(est['wall_s'], 'wall')} on {count(est['workers'], 'worker', 'workers')}"
+    )
+    mem = est["memory_bytes"]
+    mem_text = f"{mem / 2**30:.3g} GiB" if mem >= 2**30 else f"{max(mem / 2**20, 1):.0f} MiB"
+    return (
+        f"{count(est['points'], 'point', 'points')} ({count(est['phis'], 'phi', 'phi')} × "
+        f"{count(est['stresses'], 'stress', 'stresses')}) at N = {est['n']}, strain {est['strain']:g}: about "
+        f"{dur(est['cpu_s'], 'CPU')} ({where}; a rough model, docs/pipeline.md) and {mem_text} of memory"
+    )
 
 
 def point_file(out, phi: float, sigma: float) -> Path:
@@ -152,7 +258,8 @@ def run_point(
         return {"phi": float(phi), "sigma": float(sigma), **summary}
     with io.open_results(path, "a" if Path(path).exists() else "w") as f:
         io.point_group(f, phi, sigma, create=True)
-        resume = store.has_checkpoint(io.point_group(f, phi, sigma))
+        # data there are continued, never replaced (the one rule: data without a checkpoint are refused)
+        resume = store.simulation_held(io.point_group(f, phi, sigma)) is not None
     res = simulate(
         phi,
         sigma,
@@ -261,17 +368,47 @@ def flowcurve_of(f) -> FlowCurve:
     return FlowCurve(rows).analyse()
 
 
+def _check_merges(out: Path, points) -> None:
+    """Before any point runs: a point of ``out`` that holds another run than the one its point
+    file continues (or any run, when there is no point file yet) is refused — the merge would
+    replace it (the one rule of every writer, :func:`forcespace.store.merge_points`)."""
+    if not out.exists():
+        return
+    with io.open_results(out, "r") as f:
+        for p, s in points:
+            try:
+                dst = io.point_group(f, p, s)
+            except KeyError:
+                continue
+            theirs = None
+            if point_file(out, p, s).exists():
+                with io.open_results(point_file(out, p, s), "r") as g:
+                    if "points" in g and io.point_name(p, s) in g["points"]:
+                        theirs = store.lineage.run_id(io.point_group(g, p, s)) or ""
+            store.check_replace(
+                dst,
+                fresh=False,
+                how=f"the flow curve would replace it: write to another --out, or pass --fresh (fresh=True: "
+                f"every point afresh, {out} rewritten)",
+                same_run=theirs,
+            )
+
+
 def _merge(out, point_path, fc: FlowCurve) -> None:
     with io.open_results(point_path, "r") as src, io.open_results(out, "a" if Path(out).exists() else "w") as dst:
-        io.copy_points(src, dst)
+        store.merge_points(src, dst)  # a point of out holding another run is refused (store.lineage)
     write_flowcurve(out, fc.analyse())
 
 
-def _dask_client(address: str):
+def _dask_client(address: str | None):
+    """A Dask client of the scheduler at ``address`` (None: only check that dask.distributed is
+    installed); one-line ``ParameterError`` where it is not, or the scheduler cannot be reached."""
     try:
         from distributed import Client
     except ImportError:
         raise ParameterError("--scheduler needs dask.distributed: pip install 'forcespace[dask]'") from None
+    if address is None:
+        return None
     try:
         return Client(address, timeout="5s")
     except (OSError, TimeoutError, ValueError) as e:
@@ -376,6 +513,7 @@ def flowcurve(
     figure: bool = True,
     max_wall_s: float | None = DEFAULT_MAX_WALL_S,
     log: Callable[[str], None] | None = None,
+    confirm: Callable[[dict], object] | None = None,
     **engine,
 ) -> FlowCurve:
     """Run (or resume) the steady flow curves at every φ in ``phi`` (a number or a list) and σ in
@@ -389,20 +527,24 @@ def flowcurve(
     Every point's parameters are checked first, as the simulator will run them
     (``simulate(..., check_only=True)``), and ``out`` must be writable: a
     :class:`~forcespace.errors.ParameterError` (or ``ResultsWriteError``) names the parameter
-    before anything is created. ``log`` gets a line as each point starts and as it ends. A point
+    before anything is created. Then the sweep's size (:func:`flowcurve_estimate`: points, memory,
+    CPU time; the stress grid is not built before it) is refused above the memory available now,
+    and logged; ``confirm(estimate)``, when given, may stop here by raising (``forcespace
+    flowcurve`` asks above 10 CPU hours, or needs ``--yes``). A ``scheduler`` is reached (and
+    ``dask.distributed`` imported) before anything is created too. ``log`` gets a line as each
+    point starts and as it ends. A point
     failing is reported through ``log``, the others go on, and it is listed in
     :attr:`FlowCurve.failed`. Ctrl-C or SIGTERM (to the process group or to this process alone)
     stops every worker, which writes its checkpoint; finished points are merged; raises
     :class:`FlowCurveInterrupted` saying what each point file keeps (rerun to resume)."""
+    from .run.size import check_memory
     from .simulate import simulate
 
     log = log or (lambda m: None)
-    try:
-        phis = sorted({float(p) for p in np.atleast_1d(phi)})
-    except (TypeError, ValueError):
-        raise ParameterError(f"phi must be area fractions (numbers), got {phi!r}") from None
-    sig = parse_stresses(stresses)
-    points = [(p, s) for p in phis for s in sig]
+    if scheduler:
+        _dask_client(None)  # dask.distributed importable: one line before any other work
+    phis = _phi_values(phi)
+    count, lo, hi, _ = _stress_spec(stresses)  # the grid itself only once its size has passed
     try:
         kw = dict(n=int(n), strain=float(strain), seed=int(seed), transient=transient, **engine)
     except (TypeError, ValueError):
@@ -415,19 +557,46 @@ def flowcurve(
         if not (math.isfinite(max_wall_s) and max_wall_s > 0):
             raise ParameterError(f"max_wall_s = {max_wall_s!r} is out of range: max_wall_s > 0 (seconds), or None")
         kw["max_wall_s"] = max_wall_s
-    for p, s in points:  # every check of the simulator, before anything is created
-        simulate(p, s, check_only=True, progress=False, **kw)
+    # Every check of the simulator at each φ, at the smallest and the largest σ (σ enters the
+    # checks only through its range and k_n), before anything is created.
+    for p in phis:
+        for s in sorted({lo, hi}):
+            simulate(p, s, check_only=True, progress=False, **kw)
+    est = flowcurve_estimate(phis, stresses, n=kw["n"], strain=kw["strain"], workers=workers, scheduler=scheduler)
+    check_memory(
+        est["memory_bytes"],
+        f"{est['points']} points ({len(phis)} phi × {count} stresses) at n = {kw['n']}: the sweep",
+        "use fewer stresses or particles" + ("" if scheduler else ", or fewer --workers"),
+    )
     out = Path(out)
     pdir = out.with_name(out.stem + ".points")
     _check_out(out, pdir)
+    client = _dask_client(scheduler) if scheduler else None  # unreachable: one line before anything exists
+    try:
+        points = None
+        if not fresh and out.exists():  # a refusal is the one line (the grid fits: memory checked)
+            points = [(p, s) for p in phis for s in parse_stresses(stresses)]
+            _check_merges(out, points)
+        log(format_estimate(est))  # once the sweep is known to be runnable, before it is asked about
+        if confirm is not None:
+            confirm(est)
+        if points is None:
+            points = [(p, s) for p in phis for s in parse_stresses(stresses)]
+    except BaseException:
+        if client is not None:
+            client.close()
+        raise
     fc = FlowCurve()
     try:
-        _sweep(fc, points, out, pdir, kw, n_workers=workers, scheduler=scheduler, fresh=fresh, log=log)
+        _sweep(fc, points, out, pdir, kw, n_workers=workers, client=client, scheduler=scheduler, fresh=fresh, log=log)
     except FlowCurveInterrupted:
         raise
     except KeyboardInterrupt:  # before or between the points, outside the pool
         fc.analyse()
         raise FlowCurveInterrupted(fc, "", _kept(out, points, fc)) from None
+    finally:
+        if client is not None:
+            client.close()
     fc.analyse()
     if figure and fc.rows:
         from .plots.protocols import plot_flowcurve
@@ -438,8 +607,9 @@ def flowcurve(
     return fc
 
 
-def _sweep(fc: FlowCurve, points, out: Path, pdir: Path, kw: dict, *, n_workers, scheduler, fresh, log) -> None:
-    """The points of :func:`flowcurve` (checked already) into ``fc`` and ``out``."""
+def _sweep(fc: FlowCurve, points, out: Path, pdir: Path, kw: dict, *, n_workers, client, scheduler, fresh, log) -> None:
+    """The points of :func:`flowcurve` (checked already) into ``fc`` and ``out``: on the Dask
+    ``client`` (connected to ``scheduler``) when given."""
     if fresh:
         for p, s in points:
             point_file(out, p, s).unlink(missing_ok=True)
@@ -476,10 +646,9 @@ def _sweep(fc: FlowCurve, points, out: Path, pdir: Path, kw: dict, *, n_workers,
         return FlowCurveInterrupted(fc, signal_name, _kept(out, points, fc))
 
     n_workers = n_workers if n_workers is not None else min(len(points), os.cpu_count() or 1)
-    if scheduler:
+    if client is not None:
         from distributed import as_completed
 
-        client = _dask_client(scheduler)
         try:
             futs = {
                 client.submit(run_point, p, s, path=str(point_file(out, p, s).resolve()), pure=False, **kw): (p, s)
@@ -494,8 +663,6 @@ def _sweep(fc: FlowCurve, points, out: Path, pdir: Path, kw: dict, *, n_workers,
                     failed(p, s, f"{type(e).__name__}: {e}")
         except KeyboardInterrupt:
             raise interrupted("") from None
-        finally:
-            client.close()
     elif n_workers <= 1:
         try:
             for p, s in points:

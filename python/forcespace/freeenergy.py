@@ -74,6 +74,10 @@ def _check_common(mus, n_vertices, sigma, threads):
         raise ParameterError(f"sigma must be > 0, got {sigma}")
     if int(threads) < 1:
         raise ParameterError(f"threads must be >= 1, got {threads}")
+    from .run.size import check_vertex_gas
+
+    # ``threads`` μ values are sampled at once, each with its own configurations
+    check_vertex_gas(n_vertices, min(int(threads), len(mus)), why="one per thread")
     return mus
 
 

@@ -11,6 +11,12 @@ the handler runs once more in the main thread, and :func:`redelivered` tells it 
 raise although it has already raised once.
 
 Handlers that raise call :func:`raising` first. Standard library only (a foundation module).
+
+The ``forcespace`` command's start-up (≈ 2 s of imports: numpy, h5py, the engine) runs before
+any of its code could catch a ``KeyboardInterrupt``: :mod:`forcespace._startup` makes a Ctrl-C
+or SIGTERM there one line and exit 130 / 143; :func:`end_quiet_start_up`, called by
+:func:`forcespace.cli.main` where its own handling begins, puts Ctrl-C back to
+``KeyboardInterrupt``.
 """
 
 from __future__ import annotations
@@ -19,7 +25,7 @@ import signal
 import sys
 import threading
 
-__all__ = ["install", "raising", "redelivered"]
+__all__ = ["install", "raising", "redelivered", "end_quiet_start_up"]
 
 _state = {"signal": None, "redeliver": set(), "previous": None}
 #: Delay of a delivery again (seconds).
@@ -61,6 +67,15 @@ def install() -> None:
     if sys.unraisablehook is not _hook:
         _state["previous"] = sys.unraisablehook
         sys.unraisablehook = _hook
+
+
+def end_quiet_start_up() -> None:
+    """Ctrl-C raises ``KeyboardInterrupt`` again (:mod:`forcespace._startup`); SIGTERM keeps the
+    start-up's one-line handler until the command installs its own (:class:`SigtermAsInterrupt`,
+    which restores it when it ends)."""
+    from . import _startup
+
+    _startup.end()
 
 
 class SigtermAsInterrupt:

@@ -17,8 +17,9 @@ shared conventions (``docs/conventions.md``) are in :data:`UNITS`.
 Writes are atomic: :func:`open_results` in mode ``"w"`` or ``"a"`` works on a temporary file in
 the same directory (a copy of the existing file for ``"a"``) and renames it over the target only
 when the ``with`` block exits cleanly, so a crash or Ctrl-C never leaves a half-written file.
-Concurrent writers of one file are not merged: the last to finish wins (the pipeline writes one
-file per task and merges them).
+Concurrent writers of one file: each commit copies the file as it is then, so both writers' points
+are kept, but of two commits that overlap the one renamed last wins (the pipeline writes one file
+per task and merges them). Which writer may replace a point's data: :mod:`forcespace.store.lineage`.
 
 Files of an older schema version are refused with the command that upgrades them
 (``forcespace migrate FILE``, :func:`forcespace.store.migrate`); newer ones are refused.
@@ -53,11 +54,41 @@ from .writesession import (  # ResultsWriteError and check_writable are io's API
     ResultsWriteError,  # noqa: F401
     SessionFile,
     SignalGuard,
+    empty_path,
     interrupted,
     missing_directory,
     write_error,
 )
 from .writesession import check_writable as check_writable
+
+__all__ = [
+    "SCHEMA_VERSION",
+    "FILE_KIND",
+    "UNITS",
+    "POINT_STAGES",
+    "STUDY_STAGES",
+    "ResultsFileError",
+    "open_results",
+    "schema_version",
+    "write_attrs",
+    "read_attrs",
+    "read_attr",
+    "to_json",
+    "write_provenance",
+    "read_provenance",
+    "point_name",
+    "point_group",
+    "list_points",
+    "copy_points",
+    "stage_group",
+    "write_array",
+    "read_array",
+    "write_table",
+    "read_table",
+    "read_table_units",
+    "next_record_name",
+    "record_kind",
+]
 
 #: Version of the layout described in docs/results-file.md. Older files are refused with the
 #: command that migrates them (``forcespace migrate``); newer ones are refused. Version 2: the
@@ -312,16 +343,39 @@ def _check_schema(f: h5py.File, path: Path, versions: tuple = (SCHEMA_VERSION,))
 
 
 def _walk_metadata(f: h5py.File, path: Path) -> None:
-    """Touch every object header and attribute so that a damaged file fails here, not later."""
+    """Touch every object header and attribute so that a damaged file fails here, not later:
+    each object reachable by hard links, once (as ``visititems`` visits them), the names of its
+    attributes, a dataset's shape and type. On h5py's low-level API: the high-level walk (a
+    Group or Dataset and its attribute manager built per object) took 3 s of the 3.7 s of
+    ``forcespace info`` on the quick preset's study file (13,600 objects); this about a third."""
+    from h5py import h5a, h5d, h5g, h5l, h5o
 
-    def visit(name, obj):
-        list(obj.attrs.keys())
-        if isinstance(obj, h5py.Dataset):
-            obj.shape, obj.dtype  # noqa: B018 (reads the header)
+    def names(obj) -> None:
+        if h5a.get_num_attrs(obj):
+            h5a.iterate(obj, lambda name: None)
 
     try:
-        list(f.attrs.keys())
-        f.visititems(visit)
+        root = f.id
+        names(root)
+        seen, groups = {h5o.get_info(root).addr}, [root]
+        while groups:
+            group, hard = groups.pop(), []
+
+            def keep(name, info, hard=hard) -> None:
+                if info.type == h5l.TYPE_HARD:  # not soft or external links (nor visititems)
+                    hard.append(name)
+
+            group.links.iterate(keep, info=True)
+            for name in hard:
+                obj = h5o.open(group, name)
+                names(obj)
+                if isinstance(obj, h5d.DatasetID):
+                    obj.shape, obj.dtype  # noqa: B018 (reads the header)
+                elif isinstance(obj, h5g.GroupID):
+                    addr = h5o.get_info(obj).addr
+                    if addr not in seen:  # a group linked twice (or into its own ancestors) is walked once
+                        seen.add(addr)
+                        groups.append(obj)
     except (OSError, RuntimeError, KeyError, ValueError) as e:
         raise ResultsFileError(f"{path}: corrupt HDF5 file: {e}") from None
 
@@ -369,6 +423,10 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
     if mode not in ("r", "w", "a"):
         raise ParameterError(f"mode must be 'r', 'w' or 'a', got {mode!r}")
     versions = (SCHEMA_VERSION,) if schema_versions is None else tuple(schema_versions)
+    if empty_path(path):  # Path("") is ".": it read as ".: not a regular file"
+        raise (ResultsFileError if mode == "r" else ResultsWriteError)(
+            "'': the path of the results file is empty (name a file, e.g. run.h5)"
+        )
     path = Path(os.fspath(path))
     if mode == "r":
         try:
@@ -546,7 +604,9 @@ def list_points(f: h5py.File) -> list[tuple[float, float]]:
 
 
 def copy_points(src: h5py.File, dst: h5py.File) -> None:
-    """Copy every point group of ``src`` into ``dst``, replacing points of the same name."""
+    """Copy every point group of ``src`` into ``dst``, replacing points of the same name (a raw
+    copy: writers merge with :func:`forcespace.store.merge_points`, which refuses first to
+    replace another run's data)."""
     if "points" not in src:
         return
     root = dst.require_group("points")

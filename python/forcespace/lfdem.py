@@ -48,6 +48,18 @@ import numpy as np
 from .errors import ParameterError
 from .snapshot import Snapshot
 
+__all__ = [
+    "read_lfdem",
+    "import_lfdem",
+    "iter_lfdem_snapshots",
+    "read_lfdem_timeseries",
+    "lfdem_files",
+    "LFDEMRun",
+    "LFDEMHeader",
+    "LFDEMFormatError",
+    "LFDEMWarning",
+]
+
 _KINDS = ("par", "int", "data", "st")
 _FILE_RE = re.compile(r"^(par|int|data|st)_(.+)\.dat$")
 _COLUMN_RE = re.compile(r"^#\s*(\d+)(?:\s*-\s*(\d+))?\s*:\s*(.*)$")
@@ -687,13 +699,23 @@ def _first_header(path: Path) -> LFDEMHeader:
 
 
 def import_lfdem(
-    path_or_prefix, out, *, phi: float | None = None, stress: float | None = None, progress: bool = False
+    path_or_prefix,
+    out,
+    *,
+    phi: float | None = None,
+    stress: float | None = None,
+    progress: bool = False,
+    fresh: bool = False,
 ) -> str:
     """Convert an LF_DEM run into the results file ``out`` (created or updated atomically):
-    point ``(phi, stress)`` (default: the header's VF and the snapshots' target stress), its
-    ``simulation/snapshots/NNNN`` (streamed one at a time), ``simulation/timeseries`` and the
-    ``simulation`` attribute ``source``; a provenance record. An existing import at that point is
-    replaced. Ctrl-C leaves ``out`` as it was. Returns a one-paragraph summary."""
+    point ``(phi, stress)`` (default: the header's VF and the snapshots' target stress; σ in
+    σ0), its ``simulation/snapshots/NNNN`` (streamed one at a time), ``simulation/timeseries``
+    and the ``simulation`` attribute ``source``; a provenance record. A point of ``out`` that
+    already holds simulation data (a run of the simulator or another import) is refused with a
+    one-line :class:`~forcespace.errors.ParameterError` and ``out`` left as it was, unless
+    ``fresh``: then its whole ``simulation/`` group is replaced and every stage derived from it
+    (tilings, g2, …, their pipeline records) deleted (:mod:`forcespace.store.lineage`). Ctrl-C
+    leaves ``out`` as it was. Returns a one-paragraph summary."""
     from tqdm import tqdm
 
     from . import io, store
@@ -716,6 +738,10 @@ def import_lfdem(
     if not np.isfinite(stress):
         raise LFDEMFormatError(f"{files['par']}: no target stress in the snapshots; give stress")
     src = {"program": "LF_DEM", **header.as_dict(), "files": {k: str(v) if v else None for k, v in files.items()}}
+    if not fresh and Path(out).is_file():  # refused before any work (write_import checks it again)
+        with io.open_results(out, "r") as f:
+            if "points" in f and io.point_name(phi, stress) in f["points"]:
+                store.check_replace(io.point_group(f, phi, stress), fresh=False)
     bar = tqdm(desc="import-lfdem", unit="snapshot", disable=not progress)
 
     def check(snap):
@@ -731,7 +757,7 @@ def import_lfdem(
     try:
         with io.open_results(out, "a") as f:
             point = io.point_group(f, phi, stress, create=True)
-            n = store.write_import(point, _chain(first, snaps), ts, units, src, on_snapshot=check)
+            n = store.write_import(point, _chain(first, snaps), ts, units, src, on_snapshot=check, fresh=fresh)
             io.write_provenance(
                 f, {"import": "lfdem", "prefix": str(path_or_prefix), **header.as_dict()}, {}, stage="import-lfdem"
             )

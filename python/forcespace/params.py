@@ -17,14 +17,29 @@ their ranges) to a :class:`Parameter`. Units as in docs/conventions.md.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 
 from . import _core
 from .errors import ParameterError
 
-__all__ = ["Parameter", "PARAMETERS", "ENGINE_KEYWORDS", "PHI_MAX", "parameters", "check", "check_number", "defaults"]
+__all__ = [
+    "Parameter",
+    "PARAMETERS",
+    "ENGINE_KEYWORDS",
+    "PHI_MAX",
+    "parameters",
+    "check",
+    "check_number",
+    "defaults",
+    "packing_shortfall",
+]
 
-#: Largest area fraction of the random packing generator (``rust/suspension/src/packing.rs``).
+#: Largest area fraction of the random packing generator (``rust/suspension/src/packing.rs``):
+#: its limit, not a promise. Whether a packing gets there depends on ``n`` and the seed (at
+#: φ = 0.83, measured: n = 500, 6 seeds of 6; n = 300, 5 of 6; n = 150, 9 of 10; n = 100, 7 of
+#: 13; n = 48, 0 of 3, stopping at 0.806–0.821; n = 16, at 0.74–0.80), so a packing that falls
+#: short says how far it got at that ``n`` and seed (:func:`packing_shortfall`).
 PHI_MAX: float = float(_core.PHI_MAX)
 
 
@@ -100,13 +115,24 @@ def defaults(stress: float = 1.0) -> dict:
     return {k: table[k].default for k in ENGINE_KEYWORDS}
 
 
-def check(name: str, value, table: dict[str, Parameter] | None = None):
+def _out_of_range(name: str, value, v: float, allowed: str) -> ParameterError:
+    """The one-line error of a number outside its range; an infinite or NaN one is said to be
+    not finite (``stress = inf`` is not "out of range: stress > 0")."""
+    if not math.isfinite(v):
+        allowed = "any finite value" if allowed == "any value" else f"a finite number, {allowed}"
+        return ParameterError(f"{name} = {value!r} is not finite: {allowed}")
+    return ParameterError(f"{name} = {value!r} is out of range: {allowed}")
+
+
+def check(name: str, value, table: dict[str, Parameter] | None = None, *, label: str | None = None):
     """``value`` checked against the engine's type and range of parameter ``name``; returns it
     converted (float, int, bool, str). Raises :class:`~forcespace.errors.ParameterError`
-    naming the parameter and the allowed range, before anything runs."""
+    naming the parameter (``label``: the name the user gave it, e.g. ``kn`` for ``kn_fixed``)
+    and the allowed range, before anything runs."""
     p = (table or PARAMETERS).get(name)
     if p is None:
         raise ParameterError(f"unknown simulator parameter {name!r}; allowed: {', '.join(ENGINE_KEYWORDS)}")
+    name = label or name
     if value is None:
         if p.type == "float or None":
             return None
@@ -126,13 +152,15 @@ def check(name: str, value, table: dict[str, Parameter] | None = None):
     if isinstance(value, bool):
         raise ParameterError(f"{name} must be a number ({p.range_text}), got {value!r}")
     if p.type == "int":
+        if not math.isfinite(v):
+            raise _out_of_range(name, value, v, p.range_text)
         if v != int(v):
             raise ParameterError(f"{name} must be an integer ({p.range_text}), got {value!r}")
         if not p.contains(v):
-            raise ParameterError(f"{name} = {value!r} is out of range: {p.range_text}")
+            raise _out_of_range(name, value, v, p.range_text)
         return int(v)
     if not p.contains(v):
-        raise ParameterError(f"{name} = {value!r} is out of range: {p.range_text}")
+        raise _out_of_range(name, value, v, p.range_text)
     return v
 
 
@@ -146,5 +174,21 @@ def check_number(name: str, value, ok, allowed: str) -> float:
     except (TypeError, ValueError):
         raise ParameterError(f"{name} must be a number ({allowed}), got {value!r}") from None
     if not math.isfinite(v) or not ok(v):
-        raise ParameterError(f"{name} = {value!r} is out of range: {allowed}")
+        raise _out_of_range(name, value, v, allowed)
     return v
+
+
+def packing_shortfall(error, n: int, phi: float, seed: int) -> ParameterError | None:
+    """The error of a random packing of ``n`` particles (``seed``) that stopped short of ``phi``
+    (the engine's "could not be reached … (reached X)"), said as what is true: how far it got
+    at that ``n`` and seed, that :data:`PHI_MAX` is the generator's limit that small systems fall
+    short of, and what to change; None for any other error. (The engine's own text gave the
+    allowed range ``0 < phi <= 0.83`` as if 0.83 were in reach at every ``n``.)"""
+    m = re.search(r"could not be reached by the random packing \(reached ([0-9.]+)\)", str(error))
+    if m is None:
+        return None
+    return ParameterError(
+        f"phi = {phi:g} could not be reached by the random packing of n = {n} particles (seed {seed}): it got to "
+        f"phi ≈ {m.group(1)}. {PHI_MAX:g} is the generator's limit, which most seeds reach only from a few hundred "
+        "particles (fewer pack less densely); use a smaller phi, more particles or another seed"
+    )

@@ -79,11 +79,12 @@ class _Protocol:
         where it was left None (what is stored, so a resumed run keeps it)."""
         return self
 
-    def default_transient(self, end: float) -> float:
-        """The clock left out of the summary when ``transient`` is not given."""
+    def default_transient(self, end: float, start: float = 0.0) -> float:
+        """The clock left out of the summary when ``transient`` is not given: the first third
+        of the run from its ``start`` (a continuation's counts from its own start)."""
         from .trajectory import default_transient
 
-        return default_transient(end)
+        return default_transient(end, start)
 
     def clock_column(self) -> str:
         """The time-series column of the protocol's clock."""
@@ -232,8 +233,8 @@ class Oscillation(_Protocol):
     def clock_column(self):
         return "cycle"
 
-    def default_transient(self, end):
-        return float(self.transient_cycles)
+    def default_transient(self, end, start=0.0):
+        return float(self.transient_cycles)  # cycles of this run (its clock starts at 0)
 
     def default_record_every(self):
         return 1.0 / int(self.points_per_cycle)

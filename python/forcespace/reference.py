@@ -96,11 +96,14 @@ class ReferenceStudy:
             return store.read_timeseries(self._point(f, phi, sigma))
 
     def snapshots(self, phi: float, sigma: float) -> list[Snapshot]:
-        """The point's steady-state snapshots."""
+        """The point's steady-state snapshots, each with the physics of the run that took them
+        (``meta["physics"]``: :func:`forcespace.continue_from` keeps its k_n and contact model)."""
+        from .run.physics import with_physics
+
         with io.open_results(self.path, "r") as f:
             pt = self._point(f, phi, sigma)
             tr = float(store.read_summary(pt).get("transient", 0.0))
-            return [s for _, s in store.steady_snapshots(pt, tr)]
+            return with_physics(pt, [s for _, s in store.steady_snapshots(pt, tr)])
 
     def table(self) -> list[dict]:
         """One row per point: ``phi``, ``sigma`` and the summary."""

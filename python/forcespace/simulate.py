@@ -20,8 +20,11 @@ are in :mod:`forcespace.run`, the objects in :mod:`forcespace.trajectory`, the r
 
 from __future__ import annotations
 
+import os
+
 from . import params as _params
 from .averages import block_average
+from .errors import ParameterError
 from .run import RESUME_FIXED, Run, continuation, describe, engine_options
 from .run.description import NOT_RECORDED
 from .run.size import BYTES_PER_PARTICLE, STEP_SECONDS_PER_PARTICLE, check_size, size_estimate
@@ -63,7 +66,7 @@ PHI_MAX = _params.PHI_MAX
 
 def simulate(
     phi=None, stress=10.0, n=2000, strain=20.0, seed=0, *,
-    positions=None, radii=None, box=None, snapshot_strains=(), results=None, resume=False, checkpoint_every=1.0,
+    positions=None, radii=None, box=None, snapshot_strains=(), results=None, resume=False, fresh=False, checkpoint_every=1.0,
     transient=None, record_every=None, integrator=None, disp_max=None, mu_f=None, repulsion=None, lambda_=None,
     delta=None, h_max=None, kt_ratio=None, kn=None, kn_initial=None, max_overlap=None, dt_max=None, skin=None,
     jam_eta=None, jam_steps=None, progress=True, chunk_steps=200, dashpot=None, contact_relaxation_time=None,
@@ -98,10 +101,13 @@ def simulate(
     ``jam_eta``/``jam_steps`` ("jammed").
 
     Recording (:class:`forcespace.run.Recording`): rows every ``record_every``, snapshots at
-    ``snapshot_strains``, the steady-state summary after ``transient`` (default: a third, at
-    least 1 when the run is longer than 2); with ``results`` (a path) everything is written under
+    ``snapshot_strains``, the steady-state summary after ``transient`` (on the series' strain;
+    default: the first third of the run, from its start: 0.1 for ``strain=0.3`` from a packing,
+    12.017 for a continuation from strain 12 to 12.05); with ``results`` (a path) everything is written under
     ``points/<φ, σ>/simulation/`` (docs/results-file.md) with a checkpoint every
-    ``checkpoint_every``; ``resume=True`` continues from it (:data:`RESUME_FIXED` must equal the
+    ``checkpoint_every``; a point that already holds a run there is not replaced without asking:
+    ``resume=True`` continues it, ``fresh=True`` replaces it (else a ParameterError says so);
+    ``resume=True`` continues from it (:data:`RESUME_FIXED` must equal the
     checkpoint's; the numerics may change; bitwise the uninterrupted run). Progress bar when
     ``progress``; Ctrl-C stops cleanly (``outcome = "interrupted"``), writing what was computed.
 
@@ -127,20 +133,44 @@ def simulate(
     return Run(desc).execute()
 
 
-def continue_from(snapshot: Snapshot, strain: float, *, stress=None, stretch=None, **kwargs) -> SimulationResult:
-    """Continue a run from ``snapshot`` (a :class:`forcespace.Snapshot`: ours, an imported
-    LF_DEM run's, or a user's) for ``strain`` more strain units: its positions, radii, box,
-    Lees–Edwards offset and strain, at its imposed ``stress`` unless given (σ0). Pairs that
-    overlap start as contacts. A snapshot does not hold the tangential springs' stretch (a
-    checkpoint does): with ``stretch="from_forces"`` (the default when the snapshot has
-    velocities, angular velocities, a shear rate and tangential contact forces) it is recovered
-    from the tangential contact forces minus the dashpot's part at the snapshot's velocities, as
-    exactly as the snapshot's precision allows (LF_DEM prints six digits); with
-    ``stretch="zero"`` (or without those data) the springs start **unstretched** and the
-    frictional stress rebuilds over a strain of ~1e-2. Use the snapshot's own physics
-    (``kn``, dashpot, …) for a faithful continuation. Other keywords go to :func:`simulate` (e.g.
-    ``kn``, ``results``, ``snapshot_strains``); the time series starts at the snapshot's strain.
+def continue_from(
+    snapshot: Snapshot | str | os.PathLike, strain: float, *, stress=None, stretch=None, point=None, index=-1, **kwargs
+) -> SimulationResult | None:
+    """Continue a run from ``snapshot`` for ``strain`` more strain units: a
+    :class:`forcespace.Snapshot` (ours, an imported LF_DEM run's, or a user's), or the path of a
+    results file (``"reference"``: the study shipped with the package) and in it snapshot
+    ``index`` (strain order, default -1: the last) of ``point`` = (φ, σ) (needed when it holds
+    several). Its positions, radii, box, Lees–Edwards offset and strain, at its imposed ``stress``
+    unless given (σ0). Pairs that overlap start as contacts. A snapshot does not hold the
+    tangential springs' stretch (a checkpoint does): with ``stretch="from_forces"`` (the default
+    when the snapshot has velocities, angular velocities, a shear rate and tangential contact
+    forces) it is recovered from the tangential contact forces minus the dashpot's part at the
+    snapshot's velocities, as exactly as the snapshot's precision allows (LF_DEM prints six
+    digits); with ``stretch="zero"`` (or without those data) the springs start unstretched and
+    the frictional stress rebuilds over a strain of ~1e-2.
+
+    The physics is the stored run's where the snapshot records it (``meta["physics"]``: snapshots
+    of :func:`simulate`, of a results file, of :func:`forcespace.reference_study`;
+    :func:`forcespace.run.start.continued_physics`): its contact model, lubrication and
+    repulsion, and its k_n — fixed if it was, else the rule's k_n at the snapshot, kept frozen
+    if the stored run had frozen it. A keyword given wins (``kn=``, ``kn_initial=``,
+    ``mu_f=``, …). Without that record (an LF_DEM import, a user's state) the engine's defaults
+    apply: give the snapshot's own physics for a faithful continuation. Other keywords go to
+    :func:`simulate` (e.g. ``results``, ``snapshot_strains``, ``transient``: on the series'
+    strain, which starts at the snapshot's; by default the first third of the strain added).
     Under a protocol that ends itself (an oscillation, a ramp) ``strain`` is not used. Raises
-    ``ValueError`` if the snapshot's cell is not a Lees–Edwards box."""
+    :class:`~forcespace.errors.ParameterError` (a ``ValueError``) for anything else than a
+    snapshot or a results file's path, and if the snapshot's cell is not a Lees–Edwards box."""
+    from .run.start import continued_physics
+    from .run.stored import stored_snapshot
+
+    if isinstance(snapshot, (str, bytes, os.PathLike)):
+        snapshot = stored_snapshot(snapshot, point, index)
+    elif point is not None or index != -1:
+        raise ParameterError(
+            "point and index choose the snapshot of a results file: give its path (or 'reference') as snapshot"
+        )
     kw = continuation(snapshot, strain, stress=stress, stretch=stretch, protocol=kwargs.get("protocol"))
+    given = {k for k, v in kwargs.items() if v is not None}
+    kwargs.update(continued_physics(snapshot, given))
     return simulate(**kw, **kwargs)

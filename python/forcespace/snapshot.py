@@ -32,6 +32,8 @@ import numpy as np
 from .cell import Cell
 from .errors import ParameterError
 
+__all__ = ["Snapshot", "FORCE_KINDS"]
+
 #: Force kinds of a pair, with their meaning. Each is the force of i on j, in F0.
 FORCE_KINDS = {
     "contact_normal": "normal spring + dashpot of a contact",
@@ -50,7 +52,8 @@ def _float_array(x, name: str, shape_tail: tuple[int, ...]) -> np.ndarray:
         want = "(n" + "".join(f", {s}" for s in shape_tail) + ")"
         raise ParameterError(f"{name} must have shape {want}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        k = int(np.flatnonzero(~np.isfinite(arr.reshape(arr.shape[0], -1)).any(axis=1))[0])
+        bad_rows = (~np.isfinite(arr.reshape(arr.shape[0], -1))).any(axis=1)  # a non-finite entry (not: no finite)
+        k = int(np.flatnonzero(bad_rows)[0])
         raise ParameterError(f"{name}[{k}] is not finite")
     return arr
 

@@ -65,7 +65,7 @@ _RINGS = ((0.1, 0.002), (0.5, 0.005), (3.0, 0.05), (np.inf, 0.1))
 
 def quadrature(r_max: float) -> tuple[np.ndarray, np.ndarray]:
     """Nodes ``(n, 2)`` [height units] and weights ``(n,)`` [height units²] of a polar midpoint
-        rule on the disk ``|h| < r_max``: rings of width 0.002 below |h| = 0.1 (the hard core), 0.005
+    rule on the disk ``|h| < r_max``: rings of width 0.002 below |h| = 0.1 (the hard core), 0.005
     to 0.5, 0.05 to 3, 0.1 beyond (ring edges on multiples of the width in each piece, a last
     narrower ring up to ``r_max``), and on each ring ``max(32, 2π r / width)`` equally spaced
     angles (fixed offset of half a step). The weights sum to π r_max² to round-off. Ring edges at

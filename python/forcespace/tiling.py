@@ -403,7 +403,7 @@ def _select_edges(snapshot: Snapshot, kinds, min_force: float):
             raise ParameterError(f"the snapshot has none of the kinds {kinds}; it has {sorted(snapshot.forces)}")
     f = snapshot.total_force(kinds)
     if not np.all(np.isfinite(f)):
-        bad = int(np.flatnonzero(~np.isfinite(f).all(axis=1))[0])
+        bad = int(np.flatnonzero((~np.isfinite(f)).any(axis=1))[0])
         raise ParameterError(f"the force of pair {bad} {tuple(map(int, pairs[bad]))} is not finite: {f[bad]}")
     pos = np.asarray(snapshot.positions, dtype=float)
     if not np.all(np.isfinite(pos)):

@@ -109,10 +109,12 @@ class SimulationResult:
     protocol: dict = field(default_factory=dict)
 
 
-def default_transient(strain: float) -> float:
-    """The strain excluded from the summary when none is given: a third of the run, at least 1
-    strain unit when the run is longer than 3."""
-    return strain / 3.0 if strain <= 3.0 else max(1.0, strain / 3.0)
+def default_transient(strain: float, start: float = 0.0) -> float:
+    """The strain excluded from the summary when none is given: the first third of the run, from
+    its ``start`` to its end ``strain`` (``start + (strain - start) / 3``: 0.1 for a run to 0.3
+    from a packing; a continuation from strain 12 for 0.05 excludes up to 12.017, counted from
+    its own start)."""
+    return start + (strain - start) / 3.0
 
 
 def steady_state_summary(timeseries: dict, transient: float) -> dict:

@@ -82,7 +82,9 @@ class VertexGas:
     ``sigma`` (15); ``pressure`` f_p* (default ``1/a_obs``, ``a_obs`` default A(μ));
     ``lam`` ∈ [0, 1] (weight e^{−λU}); ``step`` (0.01); ``box_step`` (half-width in μ, 0.005);
     ``box_every`` (10; 0 = fixed box, NVT); ``mode`` "checkerboard" | "sequential"; ``seed``;
-    ``threads`` (rayon threads of this simulation).
+    ``threads`` (rayon threads of this simulation). A size whose memory (about
+    :data:`forcespace.run.size.BYTES_PER_VERTEX` per vertex) exceeds the memory available now
+    is refused (``ParameterError``) before anything is allocated.
     """
 
     def __init__(
@@ -108,6 +110,9 @@ class VertexGas:
         if s is None:
             if n_vertices is None or int(n_vertices) < 2:
                 raise ParameterError(f"n_vertices must be >= 2, got {n_vertices}")
+            from .run.size import check_vertex_gas
+
+            check_vertex_gas(n_vertices)  # before anything is allocated (docs/reliability.md, "Size")
             rng = np.random.default_rng(seed)
             s = rng.random((int(n_vertices), 2))
         s = np.ascontiguousarray(s, dtype=float)

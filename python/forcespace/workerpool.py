@@ -166,6 +166,18 @@ class _Worker:
     exiting: bool = False
 
 
+def _kill_now_hint(signals: list) -> str:
+    """How to kill the workers at once during the stop's grace period, in the terms of what
+    stopped the pool: a second signal of any kind kills them (``run_pool``); a Ctrl-C stop says
+    Ctrl-C again, a SIGTERM stop (a batch system, ``kill``: often no terminal) another SIGTERM,
+    a stop for an error (no signal yet) a Ctrl-C or a SIGTERM."""
+    if not signals:
+        return f"Ctrl-C or a SIGTERM (kill {os.getpid()}) kills them now"
+    if signals[0] == "SIGINT":
+        return "Ctrl-C again kills them now"
+    return f"a second {signals[0]} (kill {os.getpid()}) kills them now"
+
+
 def _signal_name(code: int | None) -> str:
     if code is None:
         return "unknown"
@@ -212,6 +224,7 @@ def run_pool(
     queue = deque(points)
     workers: list[_Worker] = []
     stop_at = None
+    stopped_on_signal = False
     killed_all = False
 
     def on_signal(signum, frame):
@@ -240,12 +253,13 @@ def run_pool(
         workers.append(_Worker(proc, parent_conn))
 
     def begin_stop(why: str):
-        nonlocal stop_at
+        nonlocal stop_at, stopped_on_signal
         stop_at = time.monotonic()
+        stopped_on_signal = bool(out.signals)  # else an error: the first signal kills the workers
         busy = [w for w in workers if w.alive and w.point is not None]
         log(
             f"{why}: stopping {len(busy)} running point(s) (their running stage rolls back; "
-            f"at most {grace_s:.0f} s, Ctrl-C again to kill them now); no new point is started"
+            f"at most {grace_s:.0f} s, {_kill_now_hint(out.signals)}); no new point is started"
         )
         for w in workers:
             if not w.alive:
@@ -323,8 +337,8 @@ def run_pool(
             elif out.fatal and stop_at is None:
                 begin_stop(f"cannot go on: {out.fatal}")
             if stop_at is not None and not killed_all:
-                if len(out.signals) >= 2:
-                    kill_all(f"a second {out.signals[1]}")
+                if len(out.signals) >= 2 or (out.signals and not stopped_on_signal):
+                    kill_all(f"a second {out.signals[1]}" if stopped_on_signal else f"{out.signals[0]} received")
                 elif time.monotonic() - stop_at > grace_s:
                     kill_all(f"still running after {grace_s:.0f} s")
             if stop_at is None:

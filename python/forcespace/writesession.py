@@ -32,6 +32,11 @@ __all__ = [
     "write_error",
     "missing_directory",
     "check_writable",
+    "check_output_directory",
+    "empty_path",
+    "note_failed_write",
+    "failed_write",
+    "clear_failed_write",
 ]
 
 
@@ -268,10 +273,19 @@ def missing_directory(path: Path, directory: Path) -> ResultsWriteError:
     return ResultsWriteError(f"{path}: cannot write: {what}")
 
 
+def empty_path(path) -> bool:
+    """Whether ``path`` is the empty string: ``Path("")`` is ``.``, the current directory, so an
+    empty ``--out ""`` read as "``.``: not a regular file" (a pipeline ran in the current
+    directory); callers refuse it, saying that it is empty."""
+    return not isinstance(path, bool) and isinstance(path, (str, bytes, os.PathLike)) and os.fspath(path) in ("", b"")
+
+
 def check_writable(path) -> None:
     """Refuse, before any work, a results file that could not be written: its directory must
     exist and take a new file (one is created and removed, so a read-only mount is found as well
     as a missing permission). Raises :class:`ResultsWriteError` naming the file."""
+    if empty_path(path):
+        raise ResultsWriteError("cannot write '': the path of the results file is empty (name a file, e.g. run.h5)")
     path = Path(os.fspath(path))
     directory = path.parent if str(path.parent) else Path(".")
     if not directory.is_dir():
@@ -284,3 +298,109 @@ def check_writable(path) -> None:
         raise ResultsWriteError(f"{path}: cannot write into {directory}: {e.strerror or e}") from None
     os.close(fd)
     os.unlink(probe)
+
+
+def check_output_directory(path, *, dirs: tuple = (), files: tuple = ()) -> Path:
+    """Refuse, before anything is created, an output directory that could not be used, with one
+    line naming the path and the problem in words (not ``[Errno 17] File exists``): an empty
+    path; a file (or anything else) in the place of the directory or of a directory above it;
+    the deepest existing directory not taking a new entry (a read-only mount, a missing
+    permission: a file is created and removed in it); one of ``dirs`` (directories the run
+    creates inside it) or ``files`` there as something else. Returns the path; raises
+    :class:`ResultsWriteError`. Nothing is left behind."""
+    if empty_path(path):
+        raise ResultsWriteError("cannot use '' as the output directory: the path is empty (name a directory, e.g. out)")
+    out = Path(os.fspath(path))
+    deepest = Path(".")
+    try:
+        for d in (out, *out.parents):
+            if d.exists() or d.is_symlink():
+                if not d.is_dir():
+                    kind = "a file" if d.is_file() else ("a broken link" if not d.exists() else "not a directory")
+                    where = "" if d == out else f" (above {out})"
+                    raise ResultsWriteError(
+                        f"cannot use {out} as the output directory: {d}{where} is {kind}, not a directory"
+                    )
+                deepest = d
+                break
+    except ResultsWriteError:
+        raise
+    except OSError as e:  # a directory above that cannot be searched
+        raise ResultsWriteError(f"cannot use {out} as the output directory: {e.strerror or e}: {e.filename}") from None
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".forcespace-probe.", dir=deepest)
+    except OSError as e:
+        what = "it" if deepest == out else f"{deepest}, where it would be created"
+        raise ResultsWriteError(
+            f"cannot use {out} as the output directory: cannot write into {what}: {e.strerror or e}"
+        ) from None
+    os.close(fd)
+    os.unlink(probe)
+    if deepest == out:
+        for name in dirs:
+            p = out / name
+            if (p.exists() or p.is_symlink()) and not p.is_dir():
+                raise ResultsWriteError(
+                    f"cannot use {out} as the output directory: {p} is {'a file' if p.is_file() else 'in the way'}, "
+                    "where a directory goes; move it away"
+                )
+        for name in files:
+            p = out / name
+            if p.exists() and not p.is_file():
+                raise ResultsWriteError(
+                    f"cannot use {out} as the output directory: {p} is {'a directory' if p.is_dir() else 'not a regular file'}, "
+                    "where a file goes; move it away"
+                )
+    return out
+
+
+# A run stopped by a failed write: its record ------------------------------------------------
+#
+# A run whose commit the disk refused leaves its results file as it was, so the file's last
+# commit is a mid-run checkpoint (``running_process = {pid, host}``), exactly as a SIGKILL leaves
+# it: from the file alone ``forcespace info`` called both "killed". Nothing more can go into the
+# file (a commit needs a copy of it), but the failed session has freed its temporary file, so a
+# line of JSON beside it fits: ``.<name>.write-failed.json``, written once the session is rolled
+# back (best effort: none if even that fails) and removed by the next commit that succeeds.
+
+
+def _failed_write_path(path) -> Path:
+    path = Path(os.fspath(path))
+    return path.with_name(f".{path.name}.write-failed.json")
+
+
+def note_failed_write(path, error: OSError, **details) -> None:
+    """Record beside results file ``path`` that this process stopped because a write to it
+    failed (``error``: the :class:`ResultsWriteError`; ``details``: e.g. the strain): its PID
+    and host, the errno, the reason in words, the time. Best effort: never raises."""
+    import json
+    import socket
+    import time
+
+    rec = {
+        "pid": os.getpid(),
+        "host": socket.gethostname(),
+        "errno": getattr(error, "errno", None),
+        "reason": os.strerror(error.errno) if getattr(error, "errno", None) else str(error),
+        "time_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        **details,
+    }
+    with contextlib.suppress(OSError, TypeError, ValueError):
+        _failed_write_path(path).write_text(json.dumps(rec) + "\n", encoding="utf-8")
+
+
+def failed_write(path) -> dict | None:
+    """The record of :func:`note_failed_write` beside ``path`` (None: none, or unreadable)."""
+    import json
+
+    try:
+        rec = json.loads(_failed_write_path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return rec if isinstance(rec, dict) and "pid" in rec else None
+
+
+def clear_failed_write(path) -> None:
+    """Remove the record of a failed write beside ``path`` (a commit to it succeeded)."""
+    with contextlib.suppress(OSError):
+        _failed_write_path(path).unlink()

@@ -15,7 +15,8 @@ head -1``), 1 the work failed (bad or refused file, invalid data or parameters, 
 whose stage failed; for ``flowcurve``, any point that failed; for ``plot --fig``, none of the
 figures asked for could be drawn), 2 bad usage (argparse: an unknown option, a value that is
 not a number), 130 interrupted by Ctrl-C, 143 stopped by SIGTERM (handled like Ctrl-C: the run
-stops cleanly and keeps what it computed). Set
+stops cleanly and keeps what it computed; during the start-up's imports too, in one line:
+:mod:`forcespace._startup`). Set
 ``FORCESPACE_TRACEBACK=1`` to get the full traceback of a failure instead of the one-line
 message.
 
@@ -104,6 +105,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     term = SigtermAsInterrupt()
     args._term = term
     try:
+        interrupts.end_quiet_start_up()  # from here a Ctrl-C is a KeyboardInterrupt, handled below
         with warnings.catch_warnings(), term:
             warnings.showwarning = _show_warning
             rc = int(args._run(args) or 0)

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
+from pathlib import Path
 
-from .registry import arg, choice, command, positive_int, resume_command
+from .registry import CommandError, arg, choice, command, positive_int, resume_command
 
 
 def _phi_list(text: str) -> list[float]:
@@ -21,7 +23,14 @@ def _phi_list(text: str) -> list[float]:
     "points in parallel (local processes or --scheduler for Dask), resumable, one figure with the DST "
     "criterion d ln(shear rate)/d ln(sigma) = 0 marked",
     arguments=[
-        arg("--phi", type=_phi_list, nargs="+", required=True, help="area fraction(s), e.g. 0.78 or 0.76,0.78"),
+        arg(
+            "--phi",
+            type=_phi_list,
+            nargs="+",
+            required=True,
+            help="area fraction(s), e.g. 0.78 or 0.76,0.78 (at most 0.83, the packing's limit, which it reaches "
+            "for most seeds from a few hundred particles; fewer pack less densely: the error says how far)",
+        ),
         arg(
             "--stress",
             required=True,
@@ -30,7 +39,12 @@ def _phi_list(text: str) -> list[float]:
         ),
         arg("--n", type=int, default=500, help="number of particles (checked like simulate's --n; default 500)"),
         arg("--strain", type=float, default=12.0, help="strain of each point (default 12)"),
-        arg("--transient", type=float, default=None, help="strain left out of the averages (default: a third, >= 1)"),
+        arg(
+            "--transient",
+            type=float,
+            default=None,
+            help="strain left out of the averages (default: the first third of each run: 0.1 for --strain 0.3)",
+        ),
         arg("--seed", type=int, default=0, help="seed of the packing, the same for every point (default 0)"),
         arg(
             "--out", required=True, metavar="FILE", help="results file (.h5); point files go to FILE's stem + .points/"
@@ -57,6 +71,11 @@ def _phi_list(text: str) -> list[float]:
             "a point then ends as wall_limit, its checkpoint kept: rerun to continue",
         ),
         arg("--fresh", action="store_true", help="drop the point files and start every point afresh"),
+        arg(
+            "--yes",
+            action="store_true",
+            help="start without asking, even when the cost estimate is above 10 CPU hours",
+        ),
         arg("--no-figure", action="store_true", help="do not write the figure (FILE with .png)"),
         arg("--kn", type=float, default=None, help="fixed normal stiffness k_n in F0/a (default: adapted)"),
         arg("--mu-f", type=float, default=None, help="friction coefficient (default 1)"),
@@ -95,15 +114,19 @@ def _flowcurve(args) -> int:
             figure=not args.no_figure,
             **({} if args.max_wall_s is None else {"max_wall_s": args.max_wall_s or None}),
             log=lambda m: print(f"  {m}", file=sys.stderr, flush=True),
+            confirm=lambda est: _confirm(args, est),
             **engine,
         )
     except FlowCurveInterrupted as e:
         return _flowcurve_interrupted(args, e)
     t = fc.table()
-    print("phi sigma/sigma0 outcome eta_r shear_rate mu P/sigma0 N1/sigma0 Z")
+    if fc.rows:
+        print("phi sigma/sigma0 outcome eta_r shear_rate mu P/sigma0 N1/sigma0 Z")
     for i in range(len(t["phi"])):
 
         def pm(k, i=i):
+            if not math.isfinite(t[k][i]):
+                return "n/a"  # a point stopped before its transient ended (wall_limit) has no steady value
             return format_value({k: t[k][i], k + "_err": t[k + "_err"][i]}, k)
 
         outcome = (
@@ -116,22 +139,44 @@ def _flowcurve(args) -> int:
             f"{pm('particle_pressure')} {pm('N1')} {pm('contact_number')}"
         )
     for phi, d in fc.dst.items():
-        on = ", ".join(f"{x:.3g}" for x in d["onset"]) or "none"
-        end = ", ".join(f"{x:.3g}" for x in d["end"]) or "none"
-        print(
-            f"phi = {phi:g}: DST (d ln gdot/d ln sigma = 0) onset at sigma = {on}, end at {end}; max d ln eta/d ln sigma = {d['max_slope']:.3g}"
-        )
-    print(f"written to {args.out}")
+        print(_dst_line(phi, d, t["sigma"][t["phi"] == phi]))
+    wrote = bool(fc.rows) and Path(args.out).is_file()
+    if wrote:
+        print(f"written to {args.out}")
     if fc.failed:
         for name, why in fc.failed.items():
             print(f"  failed: {name}: {why}", file=sys.stderr)
+        kept = f"the others are in {args.out}" if wrote else f"nothing was written to {args.out}"
         print(
             f"forcespace flowcurve: {len(fc.failed)} of {len(fc.failed) + len(fc.rows)} point(s) failed "
-            "(listed above; the others are in the file): exit code 1",
+            f"(listed above; {kept}): exit code 1",
             file=sys.stderr,
         )
         return 1
     return 0
+
+
+def _dst_line(phi: float, d: dict, sigmas) -> str:
+    """The DST summary of one φ: its crossings of d ln γ̇/d ln σ = 0, or that there is none in
+    the stresses run."""
+    span = f"sigma = {min(sigmas):g}-{max(sigmas):g}"
+    on = ", ".join(f"{x:.3g}" for x in d["onset"])
+    end = ", ".join(f"{x:.3g}" for x in d["end"])
+    if not on and not end:
+        what = f"no DST in {span} (d ln gdot/d ln sigma does not cross 0)"
+    else:
+        what = "DST (d ln gdot/d ln sigma = 0) " + (f"onset at sigma = {on}" if on else f"no onset in {span}")
+        what += f", end at sigma = {end}" if end else ", no end in the range"
+    return f"phi = {phi:g}: {what}; max d ln eta/d ln sigma = {d['max_slope']:.3g}"
+
+
+def _confirm(args, est: dict) -> None:
+    """Ask before a sweep estimated above the pipeline's 10 CPU hours unless ``--yes`` (without a
+    terminal: refused), as ``forcespace pipeline`` does."""
+    from .pipeline import _confirm_cost
+
+    if not _confirm_cost(args, {"total_cpu_s": est["cpu_s"]}):
+        raise CommandError("not started (pass --yes to start without asking)")
 
 
 def _flowcurve_interrupted(args, e) -> int:

@@ -37,7 +37,9 @@ def _info(args) -> int:
             raise CommandError(f"{args.file} exists: --demo writes a new file; remove it or choose another name")
         write_demo(args.file)
     with io.open_results(args.file) as f:
-        lines = describe(f, max_items=args.max_items) if args.all else summarize(f)
-        for line in lines:
-            print(line)
+        if args.all:
+            for line in describe(f, max_items=args.max_items):
+                print(line)
+        else:  # each line as it is made (a study file of many points takes seconds)
+            summarize(f, emit=lambda line: print(line, flush=True))
     return 0

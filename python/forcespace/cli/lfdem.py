@@ -15,6 +15,12 @@ from .registry import CommandError, arg, command
         arg(
             "--stress", type=float, default=None, help="imposed stress σ in σ0 (default: the snapshots' target stress)"
         ),
+        arg(
+            "--fresh",
+            action="store_true",
+            help="replace the point's simulation data if --out holds some (a run or an import), and the "
+            "stages derived from it; without it such a point is refused",
+        ),
     ],
 )
 def _import_lfdem(args) -> int:
@@ -27,6 +33,6 @@ def _import_lfdem(args) -> int:
     if args.phi is not None and not 0 < args.phi < 1:
         raise CommandError(f"--phi = {args.phi:g} must be an area fraction in (0, 1)")
 
-    summary = import_lfdem(args.prefix, args.out, phi=args.phi, stress=args.stress, progress=True)
+    summary = import_lfdem(args.prefix, args.out, phi=args.phi, stress=args.stress, progress=True, fresh=args.fresh)
     print(summary)
     return 0

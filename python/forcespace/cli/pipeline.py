@@ -57,10 +57,12 @@ def _pipeline(args) -> int:
         run_pipeline,
         stage_availability,
     )
+    from ..pipeline.executors import check_out_dir
 
     try:
         cfg = load_config(args.config, preset=args.preset)
-    except ConfigError as e:
+        check_out_dir(args.out)  # before the first line of work (was a raw [Errno 17] after the stage lines)
+    except (ConfigError, PipelineError) as e:
         raise CommandError(str(e)) from None
     try:
         points = points_for(cfg)

@@ -11,7 +11,8 @@ from .registry import CommandError, arg, command
 @command(
     "plot",
     help="write the paper's figures (Figs. 1-15 where the data exist) from a results file as PNG; "
-    "for one simulation's file (no rheology): its time series and snapshots",
+    "for one simulation's file (no rheology): its time series and snapshots, and for a flowcurve file its flow "
+    "curve too",
     arguments=[
         arg("file", help="results file (.h5), e.g. OUT/results.h5 of a pipeline"),
         arg("--out", default=None, metavar="DIR", help="directory for the PNGs (default: figures/ beside FILE)"),

@@ -40,7 +40,11 @@ def _simulate_arguments() -> list:
             default=None,
             metavar="FILE",
             help="continue from a snapshot of this results file (ours or an imported LF_DEM run, "
-            "forcespace import-lfdem); --strain is then the strain to add; tangential springs start unstretched",
+            "forcespace import-lfdem; 'reference': the study shipped with the package); --strain is then the "
+            "strain to add, --transient and --snapshot are on the series' strain, which starts at the snapshot's; "
+            "the tangential springs' stretch is recovered from the snapshot's tangential contact forces; the "
+            "stored run's physics (its k_n, fixed or the rule's at the snapshot, kept frozen if it was; contact "
+            "model, lubrication, repulsion) is kept unless an option sets it",
         ),
         arg(
             "--from-snapshot",
@@ -155,7 +159,8 @@ def _simulate_arguments() -> list:
             "--transient",
             type=float,
             default=None,
-            help="strain excluded from the steady-state summary (default: a third, >= 1)",
+            help="strain excluded from the steady-state summary, on the series' strain (default: the first third "
+            "of the run, from its start: 0.1 for --strain 0.3; with --from, the first third of the strain added)",
         ),
         arg("--checkpoint-every", type=float, default=1.0, help="strain between checkpoints (default 1)"),
         arg("--quiet", action="store_true", help="no progress bar"),
@@ -219,27 +224,17 @@ def _protocol_arguments() -> list:
 
 
 def _from_snapshot(path, index: int, point):
-    """Snapshot ``index`` (strain order) of the simulation stage of ``point`` in ``path``."""
-    from .. import io, store
+    """Snapshot ``index`` (strain order) of the simulation stage of ``point`` in ``path``
+    (``reference``: the shipped study), with its run's physics (:mod:`forcespace.run.stored`)."""
+    from ..errors import ParameterError
+    from ..run.stored import stored_snapshot
 
-    with io.open_results(path, "r") as f:
-        points = io.list_points(f)
-        if point is None:
-            if len(points) != 1:
-                raise CommandError(
-                    f"--from {path}: it holds {len(points)} points {points}; choose one with --from-point PHI SIGMA"
-                )
-            point = points[0]
-        try:
-            g = io.stage_group(io.point_group(f, *point), "simulation")
-            names = store.list_snapshots(g["snapshots"])
-        except KeyError:
-            raise CommandError(f"--from {path}: no simulation snapshots at point {tuple(point)}") from None
-        if not names:
-            raise CommandError(f"--from {path}: point {tuple(point)} has no snapshots")
-        if not -len(names) <= index < len(names):
-            raise CommandError(f"--from-snapshot = {index} is out of range: {-len(names)} <= K < {len(names)} ({path})")
-        return store.read_snapshot(g["snapshots"][names[index]])
+    try:
+        return stored_snapshot(
+            path, point, index, names=("--from-point PHI SIGMA", "--from-snapshot"), prefix=f"--from {path}"
+        )
+    except ParameterError as e:
+        raise CommandError(str(e)) from None
 
 
 def _description(args):
@@ -275,6 +270,7 @@ def _description(args):
     common = dict(
         results=args.out,
         resume=not args.fresh and os.path.exists(args.out),
+        fresh=bool(args.fresh),
         integrator=args.integrator,
         disp_max=args.disp_max,
         kn=args.kn,
@@ -316,7 +312,18 @@ def _description(args):
         raise CommandError(
             f"--out {args.out} exists: --from starts a new run; use --fresh to overwrite its point or another --out"
         )
-    return describe(**continuation(snap, args.strain, stress=args.stress, protocol=common["protocol"]), **common)
+    from ..run.start import continued_physics
+
+    kw = continuation(snap, args.strain, stress=args.stress, protocol=common["protocol"])
+    if args.transient is not None and 0 < args.transient < kw["start_strain"]:
+        raise CommandError(
+            f"--transient {args.transient:g} is before the start of the run (the snapshot's strain "
+            f"{kw['start_strain']:.6g}): it is on the series' strain; to leave out the first {args.transient:g} of "
+            f"the strain added, give --transient {kw['start_strain'] + args.transient:.6g}"
+        )
+    given = {k for k, v in common.items() if v is not None}
+    common.update(continued_physics(snap, given))
+    return describe(**kw, **common)
 
 
 @command(
@@ -342,25 +349,65 @@ def _simulate(args) -> int:
     if r.meta.get("unchanged"):
         print(
             f"phi = {args.phi:g}, sigma = {args.stress:g} sigma0, N = {args.n}: nothing run, {args.out} left "
-            f"unchanged ({r.outcome} at {_clock_text(r)}, beyond the end asked for; see the warning above)"
+            f"unchanged ({r.outcome} at {_clock_text(r)}, "
+            f"{r.meta.get('why_unchanged', 'beyond the end asked for; see the warning above')})"
         )
         return 0
     print(
         f"phi = {args.phi:g}, sigma = {args.stress:g} sigma0, N = {args.n}: {r.outcome} at {_clock_text(r)} "
         f"({s['steps']} steps, {r.steps_per_second:.0f} steps/s this call)"
     )
-    if s.get("n_rows", 0) > 0 and args.protocol in ("stress", "rate"):
-        print(
-            f"steady state after strain {s['transient']:.2f} ({s['n_rows']} rows): eta_r = {pm('viscosity')}, "
-            f"mu = {pm('mu')}, P = {pm('particle_pressure', ' sigma0')}, Z = {pm('contact_number')}, "
-            f"max overlap {100 * s['max_overlap']:.2f}% of a"
-        )
-        if args.protocol == "rate":
-            print(f"rate control at {args.shear_rate:g}: sigma_xy = {pm('shear_stress', ' sigma0')}")
+    if args.protocol in ("stress", "rate"):
+        for line in _steady_state_lines(r, desc, args, pm):
+            print(line)
     for line in _protocol_lines(r):
         print(line)
     print(f"written to {args.out}")
     return 130 if r.outcome == "interrupted" else 0
+
+
+def _steady_state_lines(r, desc, args, pm) -> list[str]:
+    """The summary of a steady run (stress or rate control) as what it is: the steady state of a
+    run that reached its end; the averages so far of one stopped before it (interrupted, wall
+    limit); no steady state for one that jammed or stalled (its averages, in the file's summary,
+    are of the approach to the jam, not of a flow: a jammed run's eta_r can be negative)."""
+    s, p = r.summary, r.params
+    if r.outcome in ("jammed", "stalled"):
+        at = f"strain {float(s.get('final_strain', float('nan'))):.3f}"
+        if r.outcome == "stalled":
+            why = (
+                f"its shear rate stayed below min_shear_rate = {p.get('min_shear_rate', float('nan')):g} for "
+                f"{p.get('jam_steps')} steps"
+            )
+            return [f"no steady state: the run stalled at {at} ({why}); its averages are not those of a steady flow"]
+        if s.get("jam_criterion") == "window mean":
+            why = f"the mean shear rate of its last {p.get('jam_steps')} steps or more fell to sigma/jam_eta or below"
+        else:
+            why = f"eta_r above jam_eta = {p.get('jam_eta', float('nan')):g} or a shear rate <= 0 for {p.get('jam_steps')} steps in a row"
+        return [
+            f"no steady state: the suspension shear-jammed at {at} ({why}): it does not flow at this phi and sigma; "
+            "the averages in the file's summary are of the approach to the jam, not of a flow"
+        ]
+    if s.get("n_rows", 0) <= 0:
+        return []
+    values = (
+        f"eta_r = {pm('viscosity')}, mu = {pm('mu')}, P = {pm('particle_pressure', ' sigma0')}, "
+        f"Z = {pm('contact_number')}, max overlap {100 * s['max_overlap']:.2f}% of a"
+    )
+    window = f"after strain {s['transient']:.2f} ({s['n_rows']} rows)"
+    if r.outcome == "finished":
+        out = [f"steady state {window}: {values}"]
+    else:
+        how = {"interrupted": "was interrupted", "wall_limit": "stopped at its wall limit"}.get(
+            r.outcome, f"ended ({r.outcome})"
+        )
+        out = [
+            f"not a steady state: the run {how} before its end (strain {desc.strain:g}; rerun the command to "
+            f"resume it); averages so far {window}: {values}"
+        ]
+    if args.protocol == "rate":
+        out.append(f"rate control at {args.shear_rate:g}: sigma_xy = {pm('shear_stress', ' sigma0')}")
+    return out
 
 
 def _clock_text(r) -> str:

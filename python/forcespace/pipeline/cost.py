@@ -8,6 +8,7 @@ import numpy as np
 
 from ..config import Config
 from ..forcebox import box_area
+from ..run import size as _size
 
 __all__ = ["COST_MODEL", "estimate_cost", "format_cost"]
 
@@ -20,9 +21,9 @@ __all__ = ["COST_MODEL", "estimate_cost", "format_cost"]
 #: tiling + g2 + fit + potential (measured with the quick preset, N = 500, 10 snapshots: 2.3 s
 #: per point on the shared 2-core machine); seconds per pair evaluation of the Eq. 28 scan's
 #: uniform configurations (quick preset: 1.2 s for 9 × 500 configurations of 128 vertices).
-COST_MODEL = {
-    "steps_per_strain": 3.0e4,
-    "step_seconds_per_particle": 1.0 / (1000.0 * 64.0),
+COST_MODEL = {  # the simulator's two: forcespace.run.size, which forcespace flowcurve's estimate uses too
+    "steps_per_strain": _size.STEPS_PER_STRAIN,
+    "step_seconds_per_particle": _size.SWEEP_STEP_SECONDS_PER_PARTICLE,
     "mc_seconds_per_move": 7.0e-7,
     "tiling_seconds_per_particle": 4.0e-4,
     "eq28_seconds_per_pair": 1.2e-7,

@@ -31,7 +31,25 @@ from .runner import merge_point, point_path, run_point
 from .stages import PipelineError, Stage, default_stages, stage_availability
 from .study import run_study_stage
 
-__all__ = ["SweepReport", "run_pipeline"]
+__all__ = ["SweepReport", "run_pipeline", "check_out_dir"]
+
+#: What the pipeline keeps in ``OUT``: its directories and its files (:func:`check_out_dir`).
+OUT_DIRS = ("points", "figures")
+OUT_FILES = ("results.h5", "config.toml")
+
+
+def check_out_dir(out_dir) -> Path:
+    """``OUT`` checked before anything is created (the command checks it before its first
+    line of work): :class:`PipelineError`, one line naming the path and the problem in words,
+    for an empty path (it ran in the current directory), a file in the place of ``OUT``, of a
+    directory above it or of ``OUT/points``, a directory that takes no new file (read-only,
+    permission) — these were raw ``[Errno 17]``/``[Errno 30]`` (io.check_output_directory)."""
+    from ..writesession import check_output_directory
+
+    try:
+        return check_output_directory(out_dir, dirs=OUT_DIRS, files=OUT_FILES)
+    except io.ResultsWriteError as e:
+        raise PipelineError(str(e)) from None
 
 
 class _DeferSigint:
@@ -237,7 +255,7 @@ def run_pipeline(
     recorded in that point's status (:attr:`SweepReport.failed`) and the sweep goes on.
     """
     log = log or (lambda s: None)
-    out = Path(out_dir)
+    out = check_out_dir(out_dir)
     imported = bool(cfg.input.file)
     try:
         inp = cfg.input_file
@@ -254,8 +272,10 @@ def run_pipeline(
         try:
             out.mkdir(parents=True, exist_ok=True)
             io.check_writable(out / "results.h5")
-        except (OSError, io.ResultsWriteError) as e:
+        except io.ResultsWriteError as e:
             raise PipelineError(f"cannot write the output directory {out}: {e}") from None
+        except OSError as e:  # changed since check_out_dir
+            raise PipelineError(f"cannot create the output directory {out}: {e.strerror or e}") from None
         with StudyLock(out).acquire(log):
             wait_for_workers(out, worker_wait_s)
             n_tmp = remove_temporaries(out)

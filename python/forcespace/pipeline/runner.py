@@ -10,7 +10,15 @@ Idempotence (docs/pipeline.md): each stage of a point is committed atomically to
 stage did not finish), ``not_applicable`` (nothing to do at this point: shear jammed before the
 first snapshot), ``started`` (below) or ``failed`` (the exception message). ``hash`` covers the configuration
 tables the stage and its upstream stages read: a rerun skips every stage that is ``done`` with
-the same hash and redoes the others.
+the same hash — and, for a stage derived from the simulation, the same data — and redoes the
+others.
+
+Records also carry the digest of the simulation data (:func:`forcespace.store.simulation_digest`):
+``input_digest`` those a derived stage read, ``data_digest`` those the simulation stage left. A
+derived stage whose data changed since is redone; a simulation whose data were replaced outside
+the pipeline (``forcespace simulate --fresh``, ``import-lfdem --fresh`` into the point file:
+writers that also delete the derived stages, :mod:`forcespace.store.lineage`) is kept as the
+point's, recorded ``imported``, never simulated over. Records written before digests are trusted.
 
 A stage that writes the point file itself (the simulation, which checkpoints into it) is
 recorded ``started`` (with its hash) before it runs, in the same commit that — when its
@@ -35,6 +43,7 @@ import numpy as np
 
 from .. import io, store
 from ..config import Config
+from ..store import lineage
 from .stages import NotApplicable, Stage, default_stages
 
 __all__ = ["FINISHED", "point_seed", "point_path", "stage_hashes", "run_point", "merge_point"]
@@ -132,7 +141,9 @@ def run_point(
             io.point_group(f, phi, sigma, create=True)
             io.write_provenance(f, cfg.data, {"study": cfg.study.seed}, stage="pipeline: point created")
     with io.open_results(path, "r") as f:
-        status = store.read_status(io.point_group(f, phi, sigma))
+        point = io.point_group(f, phi, sigma)
+        status = store.read_status(point)
+        data = store.simulation_digest(point)  # the simulation data every other stage derives from
     ctx = {
         "phi": float(phi),
         "sigma": float(sigma),
@@ -146,10 +157,19 @@ def run_point(
         prev = status.get(st.name, {})
         up_ok = all(status.get(r, {}).get("status") in FINISHED for r in st.requires)
         if prev.get("status") in FINISHED and prev.get("hash") == hashes[st.name] and up_ok:
-            if reporter:
-                reporter(name, st.name, "skipped")
-            continue
+            if not _data_changed(st, prev, data):
+                if reporter:
+                    reporter(name, st.name, "skipped")
+                continue
+            if not st.requires and data is not None:  # replaced outside the pipeline: kept, not redone
+                status[st.name] = _kept_as_imported(prev, data, run_id)
+                _commit_status(path, phi, sigma, status)
+                if reporter:
+                    reporter(name, st.name, "imported")
+                continue
         rec = {"hash": hashes[st.name], "run": run_id, "finished_utc": _utc()}
+        if st.requires:
+            rec["input_digest"] = data
         reason = (
             None
             if up_ok
@@ -183,6 +203,10 @@ def run_point(
                     results=_jsonable(result),
                     finished_utc=_utc(),
                 )
+                if not st.requires:  # the data the others derive from, as this stage left them
+                    rec["data_digest"] = data = store.simulation_digest(g)
+                if st.writes_file:  # its writes invalidated the stages derived from it (store.lineage)
+                    status = store.read_status(g)
                 status[st.name] = rec
                 store.write_status(g, status)
                 io.write_provenance(
@@ -210,21 +234,50 @@ def run_point(
     return status
 
 
+def _data_changed(st: Stage, prev: dict, data: str | None) -> bool:
+    """Whether the simulation data are no longer those of a finished stage's record: the digest
+    it derived from (``input_digest``), or for the stage that writes them (no ``requires``) the
+    digest it left (``data_digest``). Records written before digests are trusted."""
+    key = "input_digest" if st.requires else "data_digest"
+    return key in prev and prev[key] != data
+
+
+def _kept_as_imported(prev: dict, data: str, run_id: str) -> dict:
+    """The record of a simulation whose data were replaced outside the pipeline since it ran
+    (``forcespace simulate --fresh``, ``import-lfdem --fresh`` into the point file): the data
+    are kept as this point's (``imported``, never simulated over: the one rule), and the stages
+    derived from them are redone."""
+    return {
+        **{k: v for k, v in prev.items() if k != "results"},
+        "status": "imported",
+        "reason": "the simulation data were replaced outside the pipeline since it ran; kept as this point's",
+        "data_digest": data,
+        "run": run_id,
+        "finished_utc": _utc(),
+        "seconds": 0.0,
+    }
+
+
 def _start_over_if_changed(path, phi, sigma, status: dict, name: str, prev: dict, rec: dict) -> None:
     """Record a file-writing stage ``started`` before it runs; if the records in its group come
-    from another configuration (a status record with another hash), delete the group in the
-    same commit, so that the stage starts over and a later resume never continues them."""
+    from another configuration (a status record with another hash), delete the group — and the
+    stages derived from it, with their records (:func:`forcespace.store.lineage.discard`) — in
+    the same commit, so that the stage starts over and a later resume never continues them (a
+    changed configuration is the pipeline's ``--fresh``)."""
     with io.open_results(path, "a") as f:
         g = io.point_group(f, phi, sigma)
         if prev and prev.get("hash") != rec["hash"] and name in g:
-            del g[name]
+            for dropped in lineage.discard(g, name):
+                status.pop(dropped, None)
         status[name] = {**rec, "status": "started", "seconds": 0.0}
         store.write_status(g, status)
 
 
 def merge_point(study_path, point_file) -> None:
-    """Copy the point group of ``point_file`` into the study file (replacing it), atomically."""
+    """Copy the point group of ``point_file`` into the study file (replacing it), atomically.
+    The study file is the merge of the point files: its point is always replaced by the point
+    file's (``fresh=True`` of :func:`forcespace.store.merge_points`)."""
     study_path = Path(study_path)
     mode = "a" if study_path.exists() else "w"
     with io.open_results(point_file, "r") as src, io.open_results(study_path, mode) as dst:
-        io.copy_points(src, dst)
+        store.merge_points(src, dst, fresh=True)

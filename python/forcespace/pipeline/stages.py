@@ -132,13 +132,18 @@ def run_simulation(cfg: Config, path, ctx: dict) -> dict:
 
 def import_simulation(path, ctx: dict) -> dict:
     """Copy the input file's ``simulation/`` group of this point (an import: the pipeline starts
-    at the tiling stage)."""
+    at the tiling stage). A point file holding other simulation data (another run, written
+    outside the pipeline) is refused, not replaced (:mod:`forcespace.store.lineage`)."""
     src_path = ctx["input_file"]
     name = io.point_name(ctx["phi"], ctx["sigma"])
     with io.open_results(src_path, "r") as src, io.open_results(path, "a") as f:
         if "points" not in src or name not in src["points"] or "simulation" not in src["points"][name]:
             raise PipelineError(f"{src_path}: no points/{name}/simulation to import")
-        n = store.copy_simulation(src["points"][name], io.point_group(f, ctx["phi"], ctx["sigma"]))
+        n = store.copy_simulation(
+            src["points"][name],
+            io.point_group(f, ctx["phi"], ctx["sigma"]),
+            how=f"the pipeline replaces only data it wrote: move {path} away to import {src_path}'s",
+        )
     return {"snapshots": n, "source": str(src_path), "_status": "imported"}
 
 

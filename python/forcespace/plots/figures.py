@@ -342,15 +342,20 @@ def write_figures(
 
     ``figures``: which (numbers 1–15, "flow" and/or "sim"); default all the paper's figures,
     and for a file without ``/rheology`` (one simulation, an import) the simulation figures of
-    :func:`write_simulation_figures` ("sim"). Returns the written paths; each skipped figure is
+    :func:`write_simulation_figures` ("sim"), with the flow curve ("flow") of a ``forcespace
+    flowcurve`` file. Returns the written paths; each skipped figure is
     logged with its reason.
     """
     wanted_sim = figures is not None and "sim" in figures
     if figures is None:
         with fio.open_results(results_file, "r") as f:
             wanted_sim = "rheology" not in f
+            flow_curve = "flowcurve" in f
         if wanted_sim:
-            return write_simulation_figures(results_file, out_dir, dpi=dpi, log=log)
+            written = write_simulation_figures(results_file, out_dir, dpi=dpi, log=log)
+            if flow_curve:  # a forcespace flowcurve file: its flow curve, the figure it is for
+                written += _write_paper_figures(results_file, out_dir, figures=["flow"], dpi=dpi, log=log)
+            return written
     figures = None if figures is None else [x for x in figures if x != "sim"]
     written = write_simulation_figures(results_file, out_dir, dpi=dpi, log=log) if wanted_sim else []
     if figures == []:

@@ -28,30 +28,52 @@ def _plt():
 
 def plot_flowcurve(fc, path):
     """η_r(σ) and γ̇(σ), log–log, error bars, one colour per φ (a :class:`forcespace.flowcurve.
-    FlowCurve`); jammed points as crosses at the bottom of the γ̇ panel; the DST criterion
+    FlowCurve`); jammed points as crosses at the bottom of the γ̇ panel, points stopped at their
+    wall limit as open circles off the curve (none where they have no steady value yet: a panel
+    with nothing to draw says so, on a linear axis); the DST criterion
     d ln γ̇/d ln σ = 0 marked by dashed vertical lines at its crossings (onset and end) and
     shaded where the local slope is ≤ 0."""
     plt = _plt()
     t = fc.table()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10.5, 4.2), constrained_layout=True)
     cols = phi_colors(t["phi"])
+    eta, rate = t["viscosity"], t["shear_rate"]
+    # Only positive finite values can be drawn on the log axes: a point stopped at its wall limit
+    # before its transient ended has none (NaN), and a sweep of only such points drew nothing
+    # and failed ("Data cannot be log-scaled").
+    has = {"eta": np.isfinite(eta) & (eta > 0), "rate": np.isfinite(rate) & (rate > 0)}
+    on_curve = (t["jammed"] == 0) & (t["wall_limit"] == 0)  # the points the DST analysis uses
+    rate_lo = np.min(rate[has["rate"] & (t["jammed"] == 0)]) if (has["rate"] & (t["jammed"] == 0)).any() else 1e-4
     for phi, c in cols.items():
-        k = (t["phi"] == phi) & (t["jammed"] == 0)
-        a1.errorbar(
-            t["sigma"][k],
-            t["viscosity"][k],
-            t["viscosity_err"][k],
-            fmt="o-",
-            color=c,
-            ms=4,
-            capsize=2,
-            label=f"φ = {phi:g}",
-        )
-        a2.errorbar(t["sigma"][k], t["shear_rate"][k], t["shear_rate_err"][k], fmt="o-", color=c, ms=4, capsize=2)
-        j = (t["phi"] == phi) & (t["jammed"] == 1)
+        at = t["phi"] == phi
+        for a, y, key in ((a1, eta, "eta"), (a2, rate, "rate")):
+            k = at & on_curve & has[key]
+            err = t["viscosity_err" if key == "eta" else "shear_rate_err"]
+            a.errorbar(
+                t["sigma"][k],
+                y[k],
+                err[k],
+                fmt="o-",
+                color=c,
+                ms=4,
+                capsize=2,
+                label=f"φ = {phi:g}" if a is a1 and k.any() else None,
+            )
+            w = at & (t["wall_limit"] == 1) & has[key]  # unfinished: open markers, off the curve
+            if w.any():
+                a.plot(
+                    t["sigma"][w],
+                    y[w],
+                    "o",
+                    mfc="none",
+                    color=c,
+                    ms=6,
+                    label=f"wall limit (φ = {phi:g})" if a is a1 else None,
+                )
+        j = at & (t["jammed"] == 1)
         if j.any():
-            lo = np.nanmin(t["shear_rate"][t["jammed"] == 0]) if (t["jammed"] == 0).any() else 1e-4
-            a2.plot(t["sigma"][j], np.full(j.sum(), lo / 3), "x", color=c, ms=7, label=f"jammed (φ = {phi:g})")
+            a2.plot(t["sigma"][j], np.full(j.sum(), rate_lo / 3), "x", color=c, ms=7, label=f"jammed (φ = {phi:g})")
+        k = at & on_curve & has["eta"]
         d = fc.dst.get(float(phi), {})
         for s in d.get("onset", []):
             for a in (a1, a2):
@@ -63,15 +85,31 @@ def plot_flowcurve(fc, path):
             sm, sl = fc.slopes[float(phi)]
             sg = t["sigma"][k]
             for i, v in enumerate(sl):
-                if v <= 0:
+                if v <= 0 and i + 1 < sg.size:
                     a2.axvspan(sg[i], sg[i + 1], color=c, alpha=0.12, lw=0)
-    for a in (a1, a2):
-        a.set_xscale("log")
-        a.set_yscale("log")
+    outcomes = ", ".join(f"{o} ×{int(t[o].sum())}" for o in ("finished", "jammed", "wall_limit") if t[o].any())
+    for a, drawn in ((a1, has["eta"].any()), (a2, has["rate"].any() or (t["jammed"] == 1).any())):
+        if t["sigma"].size:
+            a.set_xscale("log")
+            a.set_xlim(t["sigma"].min() / 1.5, t["sigma"].max() * 1.5)
+        if drawn:
+            a.set_yscale("log")
+        else:
+            a.text(
+                0.5,
+                0.5,
+                f"no steady value to draw\n(points: {outcomes or 'none'})",
+                transform=a.transAxes,
+                ha="center",
+                va="center",
+                fontsize=9,
+            )
+            a.set_yticks([])
         a.set_xlabel("σ / σ0")
     a1.set_ylabel("η_r = σ/⟨γ̇⟩")
     a2.set_ylabel("γ̇ (F0/6πη0a²)")
-    a1.legend(fontsize=8)
+    if a1.get_legend_handles_labels()[0]:
+        a1.legend(fontsize=8)
     a2.set_title("dashed: d ln γ̇/d ln σ = 0 (DST onset); dotted: end; shaded: slope ≤ 0", fontsize=8)
     return save_png(fig, path)
 

@@ -123,8 +123,9 @@ class Recording:
     """What the run keeps: a row every ``record_every`` of the protocol's clock; snapshots at
     ``snapshot_strains`` (sorted); the summary after ``transient`` (None: the protocol's
     default); with ``results`` (a path) everything written there, a checkpoint every
-    ``checkpoint_every``, ``resume`` from the checkpoint stored there; a progress bar when
-    ``progress``."""
+    ``checkpoint_every``, ``resume`` from the checkpoint stored there (``fresh``: a new run may
+    replace a run stored at the point; without it, and without ``resume``, that is refused); a
+    progress bar when ``progress``."""
 
     record_every: float
     snapshot_strains: tuple[float, ...] = ()
@@ -133,6 +134,7 @@ class Recording:
     results: str | None = None
     resume: bool = False
     progress: bool = True
+    fresh: bool = False
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,6 +193,47 @@ class RunDescription:
         self.start.check_engine(self.stress, self.engine_options())
 
 
+def _strains(values) -> list:
+    """``snapshot_strains`` as a list of its items: a sequence (list, tuple, array) of strains;
+    a single number is one strain; None none. A string is refused as a whole (iterated,
+    ``"0.005"`` was the strains ``'0'``, ``'.'``, …), as is anything else that is not a sequence."""
+    if values is None:
+        return []
+    if isinstance(values, (str, bytes)):
+        raise ParameterError(
+            f"snapshot_strains must be a list of strains (numbers >= 0), got the string {values!r}; "
+            f"e.g. snapshot_strains=[{values.strip() if isinstance(values, str) else '0.5'}]"
+        )
+    if isinstance(values, np.ndarray):
+        return values.ravel().tolist()
+    if isinstance(values, (int, float, np.integer, np.floating)) and not isinstance(values, bool):
+        return [values]  # one strain
+    try:
+        return list(values)
+    except TypeError:
+        raise ParameterError(f"snapshot_strains must be a list of strains (numbers >= 0), got {values!r}") from None
+
+
+def _check_results(results) -> None:
+    """``results``: None (no file) or the path of a results file, a ``str`` or ``os.PathLike``;
+    anything else, or an empty path, is a ParameterError (an int reached ``os.fspath`` as a raw
+    TypeError when the run began; ``""`` is not the current directory)."""
+    import os
+
+    if results is None:
+        return
+    if not isinstance(results, (str, os.PathLike)):
+        raise ParameterError(
+            "results must be None or the path of a results file (a str or os.PathLike, e.g. 'run.h5'), "
+            f"got {results!r} ({type(results).__name__})"
+        )
+    path = os.fspath(results)
+    if not isinstance(path, str):
+        raise ParameterError(f"results must be a str or os.PathLike path (e.g. 'run.h5'), got the bytes {path!r}")
+    if not path:
+        raise ParameterError("results = '': the path of the results file is empty (name a file, e.g. run.h5)")
+
+
 def _refuse_unused(protocol, positions, strain: float, n, seed, start_options: dict) -> None:
     """ParameterError naming an option given that this run does not use: ``strain`` under a
     protocol that ends itself, a given state's ``start_options`` without ``positions``, the
@@ -237,6 +280,7 @@ def describe(
     snapshot_strains=(),
     results=None,
     resume=False,
+    fresh=False,
     checkpoint_every=1.0,
     transient=None,
     record_every=None,
@@ -268,9 +312,12 @@ def describe(
     given = dict(radii=radii, box=box, shear_offset=shear_offset, start_strain=start_strain)
     _refuse_unused(proto, positions, strain, n, seed, dict(given, contact_forces=contact_forces))
     checkpoint_every = check_number("checkpoint_every", checkpoint_every, lambda v: v > 0, "checkpoint_every > 0")
+    _check_results(results)
     if max_wall_s is not None:
         max_wall_s = check_number("max_wall_s", max_wall_s, lambda v: v > 0, "max_wall_s > 0 (seconds)")
-    snap_at = sorted(check_number("snapshot_strains", s, lambda v: v >= 0, "each >= 0") for s in snapshot_strains)
+    snap_at = sorted(
+        check_number("snapshot_strains", s, lambda v: v >= 0, "each >= 0") for s in _strains(snapshot_strains)
+    )
     if snap_at and snap_at[-1] > strain:
         raise ParameterError(
             f"snapshot_strains: {snap_at[-1]:g} is beyond the end of the run (strain = {strain:g}); "
@@ -298,8 +345,9 @@ def describe(
         raise ParameterError(
             f"kn = {kn!r} and kn_fixed = {engine['kn_fixed']!r}: give one of them (the same parameter)"
         )
-    # ``kn`` is the public name of ``kn_fixed``: either may be given (not both, above)
-    kn_fixed = kn if kn is not None else engine.get("kn_fixed")
+    # ``kn`` is the public name of ``kn_fixed``: either may be given (not both, above), and an
+    # error names the one given (``kn`` for ``kn=``, ``--kn``, a TOML ``kn``)
+    kn_fixed = _params.check("kn_fixed", kn, label="kn") if kn is not None else engine.get("kn_fixed")
     opts = engine_options(dict(engine, kn_fixed=kn_fixed, record_every=record_every))
     if positions is None:
         start = Packing.checked(n, phi, seed)
@@ -328,7 +376,9 @@ def describe(
     ):
         # The stiffness rule adapts during the transient and keeps k_n fixed over the averaging
         # window (docs/simulator.md, "Stiffness").
-        opts["stiffness_freeze_strain"] = float(transient) if transient is not None else default_transient(strain)
+        opts["stiffness_freeze_strain"] = (
+            float(transient) if transient is not None else default_transient(strain, float(start.strain))
+        )
     if contacts is not None and positions is None:
         raise ParameterError("contacts (pairs, stretch) can only be given with positions")
     desc = RunDescription(
@@ -341,7 +391,14 @@ def describe(
         protocol=proto,
         strain=strain,
         recording=Recording(
-            opts["record_every"], tuple(snap_at), transient, checkpoint_every, results, bool(resume), bool(progress)
+            opts["record_every"],
+            tuple(snap_at),
+            transient,
+            checkpoint_every,
+            results,
+            bool(resume),
+            bool(progress),
+            bool(fresh),
         ),
         start=start,
         seed=int(seed),

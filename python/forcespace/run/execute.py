@@ -17,7 +17,8 @@ from .. import _core
 from ..snapshot import Snapshot
 from ..trajectory import TIMING_PARTS, SimulationResult
 from .jamwindow import WindowedJam
-from .results import ResultsWriter, beyond_the_end, read_resume
+from .physics import snapshot_physics
+from .results import ResultsWriter, beyond_the_end, read_resume, stored_run
 from .size import announce_size
 from .summary import run_summary
 
@@ -134,6 +135,8 @@ class Run:
                 rec.results, d.phi, d.stress, self.params, d.protocol
             )
         replace = self.state is None  # a new run replaces whatever the point held (one run per group)
+        if replace and rec.results is not None and not rec.fresh:
+            _refuse_replacing(rec.results, d.phi, d.stress)
         # A resumed steady run keeps the record grid of the rows already stored (see _RecordGrid); a
         # protocol's engine adds its own rows (ramp steps, reversal), so its grid restarts there.
         grid = (
@@ -241,6 +244,8 @@ class Run:
                 self.timeseries = _concat(self.timeseries, sim.take_records())
                 while snap_at and sim.clock >= snap_at[0]:
                     snap = _snapshot_from(sim.snapshot(), d.stress, self.opts["mu_f"], self.opts["repulsion"])
+                    # the run's physics and k_n at the snapshot: a continuation from it keeps them
+                    snap.meta["physics"] = snapshot_physics(self.params, sim.state()["kn"])
                     if not d.default_path:
                         snap.meta["clock"] = float(sim.clock)
                     self.snapshots.append(snap)
@@ -276,6 +281,27 @@ class Run:
                 bar.close()
         return outcome, _time.perf_counter() - t0, step0
 
+    def _nothing_computed(self, summary: dict, outcome: str) -> SimulationResult | None:
+        """A resumed run that took no step (its checkpoint was at the end asked for): the run
+        that ran keeps its record. Its speed, parameters (integrator, disp_max, …) and, when
+        nothing else changed, the whole file stay as they are: returns the stored result
+        (``meta["unchanged"]``) when ``summary`` — recomputed from the stored rows — and
+        ``outcome`` say nothing new; else None, with ``summary`` and the parameters to write set
+        to the stored run's (a new ``transient`` rewrites the summary, nothing else)."""
+        from .. import io
+
+        stored = stored_run(self.desc.recording.results, self.desc.phi, self.desc.stress)
+        if stored is None:  # no summary yet (killed before its last write): this call writes it
+            return None
+        summary["steps_per_second"] = float(stored.summary.get("steps_per_second", float("nan")))
+        if stored.params:
+            self.params = self.writer.params = stored.params
+        if outcome == stored.outcome and io.to_json(summary) == io.to_json(stored.summary):
+            stored.meta["unchanged"] = True
+            stored.meta["why_unchanged"] = "already at the end asked for"
+            return stored
+        return None
+
     def _finish(self, outcome: str, wall: float, step0: int) -> SimulationResult:
         """The summary and the result, written to the results file."""
         d, sim = self.desc, self.sim
@@ -284,6 +310,11 @@ class Run:
         summary, proto_results = run_summary(d, self.proto, self.timeseries, ckpt, outcome, sps, sim)
         if outcome == "jammed":
             summary["jam_criterion"] = self.jam_criterion
+        if int(ckpt["step"]) == step0 and self.writer is not None and not self.writer.replace:
+            kept = self._nothing_computed(summary, outcome)
+            if kept is not None:
+                return kept
+            sps = summary["steps_per_second"]
         res = SimulationResult(
             self.timeseries,
             summary,
@@ -311,3 +342,24 @@ class Run:
                 protocol=None if d.default_path else res.protocol,
             )
         return res
+
+
+def _refuse_replacing(path, phi, stress) -> None:
+    """The one rule (:mod:`forcespace.store.lineage`) for a new run without ``fresh``: a point of
+    ``path`` that holds a run is not replaced (ParameterError naming it and the two options)."""
+    import os
+
+    from .. import io, store
+
+    if not os.path.exists(path):
+        return
+    with io.open_results(path, "r") as f:
+        try:
+            point = io.point_group(f, phi, stress)
+        except KeyError:
+            return
+        store.check_replace(
+            point,
+            fresh=False,
+            how="pass resume=True to continue its run, or fresh=True (forcespace simulate --fresh) to replace it",
+        )

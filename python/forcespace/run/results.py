@@ -15,7 +15,7 @@ from .. import protocols as _protocols
 from ..errors import ParameterError
 from ..trajectory import SimulationResult
 
-__all__ = ["RESUME_FIXED", "ResultsWriter", "read_resume", "beyond_the_end"]
+__all__ = ["RESUME_FIXED", "ResultsWriter", "read_resume", "beyond_the_end", "stored_run"]
 
 
 def beyond_the_end(path, phi, stress, clock, end, proto) -> SimulationResult:
@@ -41,6 +41,19 @@ def beyond_the_end(path, phi, stress, clock, end, proto) -> SimulationResult:
         stacklevel=5,  # simulate()'s caller (simulate → Run.execute → Run._start → here)
     )
     return res
+
+
+def stored_run(path, phi, stress) -> SimulationResult | None:
+    """The stored records of point (``phi``, ``stress``; σ in σ0) of results file ``path`` when
+    its run has ended (it has a summary), else None."""
+    from .. import io, store
+
+    with io.open_results(path, "r") as f:
+        try:
+            point = io.point_group(f, phi, stress)
+        except KeyError:
+            return None
+        return store.read_simulation(point) if store.read_summary(point) else None
 
 
 def _resume_protocol(stored_params, proto, path):
@@ -82,11 +95,30 @@ def _this_process() -> dict:
     return {"pid": os.getpid(), "host": socket.gethostname()}
 
 
+def _left_running(path, phi, stress) -> bool:
+    """Whether the last commit of point (``phi``, ``stress``) in ``path`` is a mid-run checkpoint
+    of this process (outcome ``running``, ``running_process`` this PID): the file a commit that
+    failed leaves, which alone reads like a killed run."""
+    import os
+
+    from .. import io
+
+    try:
+        with io.open_results(path, "r") as f:
+            sim = io.point_group(f, phi, stress)["simulation"]
+            proc = io.read_attr(sim, "running_process") or {}
+            mine = isinstance(proc, dict) and proc.get("pid") == os.getpid()
+            return io.read_attr(sim, "outcome") == "running" and mine
+    except (KeyError, OSError, ValueError):
+        return False
+
+
 def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outcome, replace=False, protocol=None):
     """Write the simulation section through the store (atomic: forcespace.io.open_results);
     ``replace``: the point's ``simulation/`` group is replaced as a whole (a new run);
     ``protocol``: a protocol's results (``simulation/protocol/``)."""
     from .. import io, store
+    from ..writesession import clear_failed_write, note_failed_write
 
     try:
         with io.open_results(path, "a") as f:
@@ -108,7 +140,10 @@ def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outc
     except io.ResultsWriteError as e:
         err = io.ResultsWriteError(f"{e} (the run stopped at strain {float(ckpt['strain']):.4g})")
         err.errno = e.errno
+        if _left_running(path, phi, stress):  # as a kill leaves it: forcespace info tells them apart
+            note_failed_write(path, e, phi=float(phi), stress=float(stress), strain=float(ckpt["strain"]))
         raise err from None
+    clear_failed_write(path)
 
 
 #: Parameters a resumed run must share with its checkpoint (the system and its physics); the
@@ -156,6 +191,13 @@ def _check_resume_params(stored, params, path) -> None:
         )
 
 
+#: What a resume of a point holding data without a checkpoint (an import) is told to do.
+_NOTHING_TO_RESUME = (
+    "nothing to resume: replace it with a new run (resume=False, or forcespace simulate --fresh) "
+    "or write to another results file"
+)
+
+
 def _read_checkpoint(path, phi, stress):
     """(timeseries, state, snapshots) from a results file's checkpoint, or ({}, None, []) when
     the point has no simulation. A simulation without a checkpoint (an import) is refused: a
@@ -172,15 +214,8 @@ def _read_checkpoint(path, phi, stress):
         except KeyError:
             return {}, None, []
         state = store.read_checkpoint(point)
-        if state is None:
-            if "simulation" in point and len(point["simulation"]):
-                source = io.read_attr(point["simulation"], "source") or {}
-                what = f"an import of a {source['program']} run" if source.get("program") else "a run"
-                raise ParameterError(
-                    f"resume: point {io.point_name(phi, stress)} of {path} holds {what} without a checkpoint: "
-                    "nothing to resume; replace it with a new run (resume=False, or forcespace simulate --fresh) "
-                    "or write to another results file"
-                )
+        if state is None:  # nothing to resume: a new run, which would replace any data there (the one rule)
+            store.check_replace(point, fresh=False, how=_NOTHING_TO_RESUME)
             return {}, None, []
         ts = store.read_timeseries(point)
         g = point["simulation"]

@@ -1,13 +1,31 @@
 """The size bound of a run: the memory and time a run of ``n`` particles needs, estimated, and
 a run refused before anything is allocated when the machine cannot hold it (docs/reliability.md,
 "Size"). :class:`forcespace.run.RunDescription` checks it as it is built; the run announces the
-estimate of a large run before it packs."""
+estimate of a large run before it packs.
+
+The one home of "memory available" (:func:`available_memory`) and of the refusal above it
+(:func:`check_memory`): the simulator's ``n`` here, the vertex gas's ``n_vertices``
+(:func:`check_vertex_gas`: ``forcespace.VertexGas``, the Eq. 28 scan, the ``[montecarlo]``
+table) and a flow curve's point count (``forcespace.flowcurve.flowcurve_estimate``)."""
 
 from __future__ import annotations
 
 from ..errors import ParameterError
 
-__all__ = ["BYTES_PER_PARTICLE", "STEP_SECONDS_PER_PARTICLE", "size_estimate", "check_size", "announce_size"]
+__all__ = [
+    "BYTES_PER_PARTICLE",
+    "STEP_SECONDS_PER_PARTICLE",
+    "BYTES_PER_VERTEX",
+    "STEPS_PER_STRAIN",
+    "SWEEP_STEP_SECONDS_PER_PARTICLE",
+    "run_seconds",
+    "size_estimate",
+    "check_size",
+    "announce_size",
+    "available_memory",
+    "check_memory",
+    "check_vertex_gas",
+]
 
 
 #: Memory a simulation holds per particle (bytes): its pattern pairs' blocks (~4 pairs per
@@ -17,12 +35,36 @@ BYTES_PER_PARTICLE = 10_000
 #: Wall seconds of one step per particle on one core at N = 2000 (8.3 ms/step; the
 #: factorization's fill grows it slowly with N: a lower bound for larger N).
 STEP_SECONDS_PER_PARTICLE = 4.2e-6
+#: Simulator steps per unit strain, a grid average (measured with the quick preset, N = 48–64:
+#: 8 000 at σ = 1σ0 to 70 000–100 000 at σ = 100σ0), and one core's seconds per step and
+#: particle at the sizes of a sweep (≈ 1 000 steps/s at N = 64, assumed linear in N; the per-step
+#: overhead makes it 4× :data:`STEP_SECONDS_PER_PARTICLE`): the cost model of a sweep
+#: (:func:`run_seconds`; ``forcespace.pipeline.COST_MODEL``, docs/pipeline.md, "Cost estimate").
+STEPS_PER_STRAIN = 3.0e4
+SWEEP_STEP_SECONDS_PER_PARTICLE = 1.0 / (1000.0 * 64.0)
+#: Memory a vertex-gas Monte Carlo holds per vertex (bytes): its scaled coordinates, the
+#: neighbour bins, a sweep's order and the start's copies; measured ≈ 90 B at N_v = 10⁵ through
+#: the construction and sweeps (48 B for the construction alone at 10⁶–4·10⁶), rounded up.
+BYTES_PER_VERTEX = 128
 
 
 def size_estimate(n: int) -> tuple[float, float]:
     """``(bytes, seconds per step)`` a run of ``n`` particles needs, roughly (lower bounds for
     n ≫ 2000)."""
     return BYTES_PER_PARTICLE * n, STEP_SECONDS_PER_PARTICLE * n
+
+
+def run_seconds(n: int, strain: float) -> float:
+    """One core's seconds a stress-controlled run of ``n`` particles over ``strain`` takes, by
+    the sweep's cost model (:data:`STEPS_PER_STRAIN`, :data:`SWEEP_STEP_SECONDS_PER_PARTICLE`;
+    good to a factor of a few: the steps per strain depend strongly on σ and φ)."""
+    return float(strain) * STEPS_PER_STRAIN * int(n) * SWEEP_STEP_SECONDS_PER_PARTICLE
+
+
+def available_memory() -> float | None:
+    """Bytes of memory available now (Linux: MemAvailable), or None where unknown: the one
+    source of every size check (:func:`check_memory`)."""
+    return _available_memory()
 
 
 def _available_memory() -> float | None:
@@ -42,14 +84,33 @@ def check_size(n: int, *, announce: bool = True) -> None:
     memory available now, and for ``n`` ≥ 20000 prints the estimate (memory, seconds per step)
     to stderr first when ``announce``."""
     mem, _ = size_estimate(n)
-    avail = _available_memory()
-    if avail is not None and mem > avail:
-        raise ParameterError(
-            f"n = {n}: a run needs about {mem / 2**30:.1f} GiB of memory and {avail / 2**30:.1f} GiB are available; "
-            "use fewer particles"
-        )
+    check_memory(mem, f"n = {n}: a run", "use fewer particles")
     if announce:
         announce_size(n)
+
+
+def check_memory(need: float, what: str, advice: str) -> None:
+    """Refuses (``ParameterError``: ``"<what> needs about X GiB of memory and Y GiB are
+    available; <advice>"``) a size whose estimated memory ``need`` (bytes) exceeds the memory
+    available now (:func:`available_memory`); nothing where that is unknown."""
+    avail = _available_memory()
+    if avail is not None and need > avail:
+        raise ParameterError(
+            f"{what} needs about {need / 2**30:.1f} GiB of memory and {avail / 2**30:.1f} GiB are available; {advice}"
+        )
+
+
+def check_vertex_gas(n_vertices: int, copies: int = 1, *, name: str = "n_vertices", why: str = "") -> None:
+    """Refuses (``ParameterError``) a vertex-gas Monte Carlo of ``n_vertices`` vertices, ``copies``
+    of them at once (threads of an Eq. 28 scan, workers of a pipeline: ``why`` says which),
+    whose memory (:data:`BYTES_PER_VERTEX` per vertex) exceeds the memory available now."""
+    n, copies = int(n_vertices), max(int(copies), 1)
+    at_once = f" ({copies} at once: {why})" if copies > 1 and why else (f" ({copies} at once)" if copies > 1 else "")
+    check_memory(
+        float(BYTES_PER_VERTEX) * n * copies,
+        f"{name} = {n}: the Monte Carlo{at_once}",
+        "use fewer vertices" + (" or fewer at once" if copies > 1 else ""),
+    )
 
 
 def announce_size(n: int) -> None:

@@ -1,7 +1,9 @@
 """The start state of a run (HOOMD-blue's *state*): a seeded random packing the engine makes
 (:class:`Packing`) or a state given by the user (:class:`GivenState`: positions, radii, box,
 Lees–Edwards offset and strain, and the contacts' springs), each checked as it is built, and
-:func:`continuation`, the given state of a snapshot (:func:`forcespace.continue_from`).
+:func:`continuation`, the given state of a snapshot (:func:`forcespace.continue_from`), with the
+physics of the run that took it (``Snapshot.meta["physics"]``, :mod:`forcespace.run.physics`;
+:func:`continued_physics`: a continuation keeps the stored k_n and contact model).
 
 Units (docs/conventions.md): lengths in the small radius ``a``, forces in F0, strains reduced.
 """
@@ -9,17 +11,25 @@ Units (docs/conventions.md): lengths in the small radius ``a``, forces in F0, st
 from __future__ import annotations
 
 import math
+import reprlib
 from dataclasses import dataclass
 
 import numpy as np
 
 from .. import _core
-from ..errors import ParameterError
-from ..params import PARAMETERS, check_number
+from ..errors import NumericalError, ParameterError
+from ..params import PARAMETERS, check_number, packing_shortfall
 from ..protocols import ends_itself
 from ..snapshot import Snapshot
 
-__all__ = ["Packing", "GivenState", "PHI_MATCH_ATOL", "continuation", "packing_radii_and_box"]
+__all__ = [
+    "Packing",
+    "GivenState",
+    "PHI_MATCH_ATOL",
+    "continuation",
+    "continued_physics",
+    "packing_radii_and_box",
+]
 
 #: How far a ``phi`` given with ``positions`` may be from their area fraction (absolute).
 PHI_MATCH_ATOL = 1e-6
@@ -124,6 +134,11 @@ class Packing:
 
         try:
             pk = _core.random_packing(self.n, self.phi, self.seed, progress=cb)
+        except NumericalError as e:  # stopped short of phi: how far it got at this n and seed
+            short = packing_shortfall(e, self.n, self.phi, self.seed)
+            if short is None:
+                raise
+            raise short from None
         finally:
             if bar is not None:
                 bar.close()
@@ -280,12 +295,54 @@ def _validated_positions(positions, radii, box, shear_offset=0.0, start_strain=N
     return wrapped, rad, lx, ly, strain0
 
 
+#: The keywords of the k_n rule that a continuation settles from the k_n at the snapshot
+#: (:func:`continued_physics`) instead of copying the stored run's values.
+_KN_KEYWORDS = ("kn_fixed", "kn_initial", "stiffness_freeze_strain")
+
+
+def continued_physics(snapshot: Snapshot, given=()) -> dict:
+    """The physics keywords of :func:`forcespace.simulate` that continue the run of ``snapshot``
+    as it ran (``snapshot.meta["physics"]``, :func:`forcespace.run.physics.snapshot_physics`;
+    ``{}`` when the snapshot does not record it: an LF_DEM import, a user's state): its contact
+    model, lubrication and repulsion as stored, and its k_n — fixed if it was fixed, else the
+    rule's k_n at the snapshot as ``kn_initial``, still frozen (the stored
+    ``stiffness_freeze_strain``, at or before the snapshot) if the stored run had frozen it by
+    then, else adapting until the continuation's own transient. The keywords named in ``given``
+    (the caller's; ``kn`` stands for ``kn_fixed``) are left out: the caller's values win, and a
+    ``kn``, ``kn_fixed`` or ``kn_initial`` given replaces the stored k_n and its freeze."""
+    phys = snapshot.meta.get("physics") if isinstance(snapshot.meta, dict) else None
+    if not isinstance(phys, dict) or not isinstance(phys.get("engine"), dict):
+        return {}
+    given = set(given) | ({"kn_fixed"} if "kn" in set(given) else set())
+    stored = dict(phys["engine"])
+    out = {k: v for k, v in stored.items() if k not in _KN_KEYWORDS and k not in given}
+    if given & {"kn_fixed", "kn_initial"}:
+        return out
+    kn = phys.get("kn")
+    if stored.get("kn_fixed") is not None:
+        out["kn_fixed"] = float(stored["kn_fixed"])
+    elif kn is not None and math.isfinite(float(kn)) and float(kn) > 0:
+        out["kn_initial"] = float(kn)
+        freeze = stored.get("stiffness_freeze_strain")
+        frozen = freeze is not None and float(snapshot.strain) >= float(freeze) - 1e-12
+        if frozen and "stiffness_freeze_strain" not in given:
+            out["stiffness_freeze_strain"] = float(freeze)  # frozen then: it stays so, from the same strain
+    return out
+
+
 def continuation(snapshot: Snapshot, strain: float, *, stress=None, stretch=None, protocol=None) -> dict:
     """The keywords of :func:`forcespace.simulate` that continue a run from ``snapshot`` for
     ``strain`` more strain units (see :func:`forcespace.continue_from`): ``stress``,
     ``positions``, ``radii``, ``box``, ``shear_offset``, ``start_strain``, ``strain`` (not under
     a ``protocol`` that ends itself: an oscillation, a ramp) and, with
-    ``stretch="from_forces"``, ``contact_forces``."""
+    ``stretch="from_forces"``, ``contact_forces``. The stored run's physics is
+    :func:`continued_physics`'s."""
+    if not isinstance(snapshot, Snapshot):
+        raise ParameterError(
+            "snapshot must be a forcespace.Snapshot (a SimulationResult's .snapshots[k], "
+            "forcespace.reference_study().snapshots(phi, sigma)[k], forcespace.Snapshot.from_arrays(...)) or the "
+            f"path of a results file holding one ('reference': the study shipped with the package), got {reprlib.repr(snapshot)}"
+        )
     m = np.asarray(snapshot.cell_matrix, dtype=np.float64)
     if abs(m[1, 0]) > 1e-12 * abs(m[1, 1]) or m[0, 0] <= 0 or m[1, 1] <= 0:
         raise ParameterError(

@@ -53,8 +53,9 @@ def run_summary(desc, proto, timeseries: dict, ckpt: dict, outcome: str, steps_p
     end = proto.end(desc.strain)
     transient = desc.recording.transient
     default_path = desc.default_path
-    if transient is None:
-        transient = default_transient(end) if default_path else proto.default_transient(end)
+    if transient is None:  # the first third of this run, from its own start (a continuation's too)
+        start = float(desc.start.strain)
+        transient = default_transient(end, start) if default_path else proto.default_transient(end, start)
     proto_results = None
     if default_path:
         summary = (

@@ -20,6 +20,9 @@ module                 group                                   objects
 ``store.verdict``      ``/verdict/``                           :class:`forcespace.verdict.PointVerdict` list
 ``store.livecheck``    ``/live_check/``                        the pipeline's live check (dict)
 ``store.status``       ``<point>`` attr ``pipeline_status``    dict (the pipeline's status)
+``store.lineage``      ``<point>/simulation/`` and its stages  the one rule of every writer: no
+                                                               replacing without ``fresh``,
+                                                               derived stages invalidated, digests
 ``store.reference``    the shipped reference study file        packing and assembling its points
 ``store.describe``     the whole file                          lines for ``forcespace info`` (``--all``)
 ``store.migration``    the whole file                          upgrades older schema versions
@@ -36,6 +39,7 @@ from . import reference
 from .describe import describe, summarize
 from .fit import read_fit, read_fit_summary, write_fit, write_fit_summary
 from .g2 import read_g2, read_g2_summary, write_g2, write_g2_summary
+from .lineage import check_replace, merge_points, replace_simulation, simulation_digest, simulation_held
 from .livecheck import read_live_check, write_live_check
 from .migration import migrate
 from .montecarlo import read_epsilon_scans, read_npt, write_epsilon_scan, write_montecarlo, write_npt
@@ -120,4 +124,9 @@ __all__ = [
     "read_verdict",
     "write_status",
     "read_status",
+    "check_replace",
+    "replace_simulation",
+    "merge_points",
+    "simulation_digest",
+    "simulation_held",
 ]

@@ -170,15 +170,42 @@ def describe(f: h5py.File, max_items: int = 8) -> list[str]:
     return out
 
 
-def _running_phrase(process) -> str:
-    """A run whose last commit is a mid-run checkpoint (outcome ``running``): still running, or
-    killed (SIGKILL, a crash, a power cut: it never wrote its outcome). Told apart by the
-    process that wrote it (``running_process = {pid, host}``) where it ran on this host."""
+def _stopped_on_a_failed_write(process, stopped) -> str | None:
+    """The phrase for a run whose process recorded, beside the file, that a write to it failed
+    (``stopped``: :func:`forcespace.writesession.failed_write`, for this point and process)."""
+    if not (isinstance(process, dict) and isinstance(stopped, dict)):
+        return None
+    if int(stopped.get("pid", -1)) != int(process.get("pid", -2)) or stopped.get("host") != process.get("host"):
+        return None  # the record of another run (an earlier one, or another point's)
+    import errno
+
+    at = f" at strain {float(stopped['strain']):.4g}" if isinstance(stopped.get("strain"), (int, float)) else ""
+    fix = {
+        errno.ENOSPC: "free space",
+        errno.EDQUOT: "free space within the quota",
+        errno.EFBIG: "raise the file size limit (ulimit -f)",
+    }
+    return (
+        f"stopped by a failed write, not killed (its commit{at} could not be written: "
+        f"{stopped.get('reason', '?')}, {stopped.get('time_utc', '?')}; "
+        f"{fix.get(stopped.get('errno'), 'make the file writable')}, then rerun the command to resume)"
+    )
+
+
+def _running_phrase(process, stopped=None) -> str:
+    """A run whose last commit is a mid-run checkpoint (outcome ``running``): still running,
+    stopped by a failed write (a full disk, a quota, a file size limit: ``stopped``, the record
+    its process left beside the file), or killed (SIGKILL, a crash, a power cut: it never wrote
+    its outcome). Told apart by the process that wrote it (``running_process = {pid, host}``)
+    where it ran on this host."""
     import os
     import socket
 
     if not isinstance(process, dict) or "pid" not in process:
         return "running or killed (no process recorded; if killed, rerun the command to resume)"
+    failed = _stopped_on_a_failed_write(process, stopped)
+    if failed is not None:  # before the PID: a pipeline's worker lives on after the point stopped
+        return failed
     pid, host = int(process["pid"]), str(process.get("host", ""))
     if host != socket.gethostname():
         return f"running on {host} (PID {pid}) or killed there"
@@ -189,6 +216,25 @@ def _running_phrase(process) -> str:
     except PermissionError:
         pass  # alive, another user's
     return f"running (PID {pid})"
+
+
+def _failed_write_of(g) -> dict | None:
+    """The record of a failed write beside the file of point group ``g``, when it is this
+    point's (:func:`forcespace.writesession.failed_write`)."""
+    import math
+
+    from ..writesession import failed_write
+
+    rec = failed_write(g.file.filename)
+    if rec is None:
+        return None
+    try:
+        phi, stress = float(g.attrs["phi"]), float(g.attrs["stress"])
+        same = math.isclose(float(rec["phi"]), phi, rel_tol=1e-9)
+        same = same and math.isclose(float(rec["stress"]), stress, rel_tol=1e-9)
+    except (KeyError, TypeError, ValueError):
+        return None
+    return rec if same else None
 
 
 def _simulation_line(g) -> str:
@@ -205,7 +251,7 @@ def _simulation_line(g) -> str:
     summ = read_summary(g)
     outcome = summ.get("outcome") or io.read_attr(sim, "outcome", "?")
     if outcome == "running":
-        outcome = _running_phrase(io.read_attr(sim, "running_process"))
+        outcome = _running_phrase(io.read_attr(sim, "running_process"), _failed_write_of(g))
     strain = summ.get("final_strain")
     if strain is None and "checkpoint" in sim:
         strain = io.read_attr(sim["checkpoint"], "strain")
@@ -231,16 +277,32 @@ def _status_phrase(status: dict) -> str:
     return "; ".join(parts)
 
 
-def summarize(f: h5py.File) -> list[str]:
+class _Lines(list):
+    """The lines of :func:`summarize`, each also handed to ``emit`` as it is added (``forcespace
+    info`` prints them as they come, not all at the end)."""
+
+    def __init__(self, emit):
+        super().__init__()
+        self.emit = emit
+
+    def append(self, line) -> None:
+        super().append(line)
+        if self.emit is not None:
+            self.emit(line)
+
+
+def summarize(f: h5py.File, emit=None) -> list[str]:
     """A short summary of a results file (what ``forcespace info`` prints by default): the file
     and its runs, the pipeline's status (points per stage and status), then one line per point
     (the simulation's outcome and steady η_r, μ; the stages not done and why; μ_theory; ρ_v·B of
-    the spinodal diagnosis), the theory's verdict (``/verdict``) and the study-level rheology. ``forcespace info --all`` prints everything (:func:`describe`)."""
+    the spinodal diagnosis), the theory's verdict (``/verdict``) and the study-level rheology. ``forcespace info --all`` prints everything (:func:`describe`).
+    ``emit``: called with each line as soon as it is made."""
     attrs = read_attrs(f)
-    out = [
+    out = _Lines(emit)
+    out.append(
         f"file: {f.filename} (schema version {attrs.get('schema_version', '?')}, forcespace "
         f"{attrs.get('package_version', '?')}, created {attrs.get('created_utc', '?')} on {attrs.get('hostname', '?')})"
-    ]
+    )
     runs = read_provenance(f)
     if runs:
         last = runs[-1]
@@ -288,4 +350,4 @@ def summarize(f: h5py.File) -> list[str]:
         parts = [f"{k}: {_fmt(v)}" for k, v in status.items() if k != "skipped_points"]
         out.append("rheology: " + ("; ".join(parts) if parts else ", ".join(f["rheology"])))
     out.append(f"(forcespace info --all {f.filename}: everything, group by group)")
-    return out
+    return list(out)

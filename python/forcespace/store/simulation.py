@@ -25,6 +25,7 @@ import numpy as np
 
 from .. import io
 from ..trajectory import TIMESERIES_UNITS, SimulationResult
+from .lineage import FRESH, check_replace, discard, replace_simulation, run_id
 from .protocol import read_protocol
 from .snapshot import list_snapshots, read_snapshot, read_snapshots, write_snapshot
 
@@ -62,10 +63,10 @@ def write_simulation(
     order), the checkpoint (replaced), the attributes ``outcome`` and ``params`` and, when
     ``summary`` is given (the run ended), the ``summary`` group and a provenance record.
     ``replace``: delete the whole ``simulation/`` group first (a new run: no record of an
-    earlier run or an import is kept beside it)."""
-    if replace and "simulation" in point:
-        del point["simulation"]
-    g = _stage(point, create=True)
+    earlier run or an import is kept beside it); else the run continues the one stored there.
+    Either way the stages derived from the simulation are invalidated (the one rule of every
+    writer: :func:`forcespace.store.lineage.replace_simulation`, called with ``fresh=replace``)."""
+    g = replace_simulation(point, fresh=replace, continues=not replace)
     if timeseries:
         io.write_table(g, "timeseries", timeseries, {k: TIMESERIES_UNITS[k] for k in timeseries})
     sg = g.require_group("snapshots")
@@ -206,15 +207,22 @@ def steady_snapshots(point: h5py.Group, transient: float) -> list[tuple[str, obj
 
 
 def write_import(
-    point: h5py.Group, snapshots: Iterable, timeseries: dict, units: dict, source: dict, *, on_snapshot=None
+    point: h5py.Group,
+    snapshots: Iterable,
+    timeseries: dict,
+    units: dict,
+    source: dict,
+    *,
+    on_snapshot=None,
+    fresh: bool = False,
 ) -> int:
-    """Replace ``point``'s ``simulation/`` snapshots and time series with imported ones
-    (snapshots streamed one at a time, numbered from 0000; ``on_snapshot(snapshot)`` is called
-    before each is written) and set its ``source`` attribute. Returns the number of snapshots."""
-    sim = _stage(point, create=True)
-    for name in ("snapshots", "timeseries"):
-        if name in sim:
-            del sim[name]
+    """Write an import as ``point``'s ``simulation/`` group: its snapshots (streamed one at a
+    time, numbered from 0000; ``on_snapshot(snapshot)`` is called before each is written), its
+    time series (columns in ``units``) and its ``source`` attribute. A point already holding
+    simulation data (a run or another import) is refused unless ``fresh``, which replaces the
+    whole group (:func:`forcespace.store.lineage.replace_simulation`; the stages derived from
+    it are invalidated). Returns the number of snapshots."""
+    sim = replace_simulation(point, fresh=fresh)
     shots = sim.create_group("snapshots")
     n = 0
     for snap in snapshots:
@@ -228,10 +236,13 @@ def write_import(
     return n
 
 
-def copy_simulation(src_point: h5py.Group, dst_point: h5py.Group) -> int:
+def copy_simulation(src_point: h5py.Group, dst_point: h5py.Group, *, fresh: bool = False, how: str = FRESH) -> int:
     """Copy the whole ``simulation/`` group of ``src_point`` (another file) into ``dst_point``,
-    replacing it; returns the number of snapshots copied."""
-    if "simulation" in dst_point:
-        del dst_point["simulation"]
+    replacing it; returns the number of snapshots copied. ``dst_point`` holding the data of
+    another run (another ``run_id``) is refused unless ``fresh``; the stages derived from its
+    simulation are invalidated (:mod:`forcespace.store.lineage`; ``how``: what the refusal says
+    to do instead)."""
+    check_replace(dst_point, fresh=fresh, how=how, same_run=run_id(src_point) or "")
+    discard(dst_point)
     src_point.file.copy(src_point["simulation"], dst_point, name="simulation")
     return len(dst_point["simulation"].get("snapshots", {}))
