@@ -30,18 +30,38 @@ from _rows import run_rows
 SETTINGS = ("rule", "x10", "x100", "kn1e3", "kn1e4")
 
 
+def _setting(text):
+    """``BASE[@DISP_MAX][:INTEGRATOR]``: a stiffness of :data:`SETTINGS`, optionally with its own
+    ``disp_max`` (the engine's default 1e-3 otherwise) and integrator (explicit Euler otherwise)."""
+    base, _, integ = text.partition(":")
+    base, _, dm = base.partition("@")
+    if base not in SETTINGS or integ not in ("", "euler", "pc", "implicit"):
+        raise argparse.ArgumentTypeError(f"expected one of {SETTINGS}[@DISP_MAX][:euler|pc|implicit], got {text!r}")
+    if dm:
+        float(dm)
+    return text
+
+
+def _split(setting):
+    """(stiffness, disp_max or None, integrator or None) of a setting's text."""
+    base, _, integ = setting.partition(":")
+    base, _, dm = base.partition("@")
+    return base, (float(dm) if dm else None), (integ or None)
+
+
 def _point(text):
     phi, _, sig = text.partition(":")
     return float(phi), float(sig)
 
 
 def _name(phi, sig, seed, setting):
-    return f"{phi:.2f}_{sig:g}_seed{seed}_{setting}.json"
+    return f"{phi:.2f}_{sig:g}_seed{seed}_{setting.replace(':', '_')}.json"
 
 
 def _kn(out: Path, phi, sig, seed, setting):
     """The fixed k_n of ``setting`` (None for the rule); a multiple of the rule's frozen k_n reads
     the rule row of the same packing (which must exist)."""
+    setting = _split(setting)[0]
     if setting == "rule":
         return None
     if setting.startswith("kn"):
@@ -55,6 +75,7 @@ def run(out: Path, phi, sig, seed, setting, strain, transient, n) -> dict:
     import forcespace as fs
 
     kn = _kn(out, phi, sig, seed, setting)
+    _, disp_max, integrator = _split(setting)
     snaps = [transient + 0.5 * k for k in range(0, int((strain - transient) / 0.5) + 1)]
     t = time.perf_counter()
     r = fs.simulate(
@@ -65,6 +86,8 @@ def run(out: Path, phi, sig, seed, setting, strain, transient, n) -> dict:
         transient=transient,
         seed=seed,
         kn=kn,
+        disp_max=disp_max,
+        integrator=integrator,
         snapshot_strains=[s for s in snaps if s <= strain],
         progress=False,
     )
@@ -93,6 +116,8 @@ def run(out: Path, phi, sig, seed, setting, strain, transient, n) -> dict:
         n=n,
         seed=seed,
         setting=setting,
+        disp_max=disp_max if disp_max is not None else 1e-3,
+        integrator=integrator or "euler",
         kn=float(s.get("kn_steady", kn if kn is not None else float("nan"))),
         strain=strain,
         transient=transient,
@@ -134,12 +159,19 @@ def table(rows: list[dict]) -> str:
     """Markdown: one line per (point, seed, setting), the setting's Δη_r against the stiffest row
     of the same packing (the rigid-limit estimate) with the combined error."""
     out = [
-        "| φ | σ/σ0 | seed | setting | k_n | η_r | Δη_r vs stiffest | μ | P | Z | sticking | sliding | max overlap | steps/strain | wall (min) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| φ | σ/σ0 | seed | setting | k_n | strain | η_r | Δη_r vs stiffest | μ | P | Z | sticking | sliding | max overlap | steps/strain | wall (min) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    rows = sorted(rows, key=lambda r: (r["phi"], r["sigma"], r["seed"], r["kn"]))
+    rows = sorted(rows, key=lambda r: (r["phi"], r["sigma"], r["seed"], r["kn"], -r.get("disp_max", 1e-3)))
     for r in rows:
-        same = [q for q in rows if (q["phi"], q["sigma"], q["seed"]) == (r["phi"], r["sigma"], r["seed"])]
+        same = [
+            q
+            for q in rows
+            if (q["phi"], q["sigma"], q["seed"]) == (r["phi"], r["sigma"], r["seed"])
+            and q.get("strain") == r.get("strain")
+            and q.get("disp_max", 1e-3) == 1e-3
+            and q.get("integrator", "euler") == "euler"
+        ] or [r]
         ref = max(same, key=lambda q: q["kn"])
         if ref is r or r["outcome"] != "finished" or ref["outcome"] != "finished":
             d = "—"
@@ -150,7 +182,7 @@ def table(rows: list[dict]) -> str:
             )
             d = f"{100 * dv:+.1f}% ± {100 * de:.1f}%"
         out.append(
-            f"| {r['phi']:.2f} | {r['sigma']:g} | {r['seed']} | {r['setting']} | {r['kn']:.3g} "
+            f"| {r['phi']:.2f} | {r['sigma']:g} | {r['seed']} | {r['setting']} | {r['kn']:.3g} | {r['strain']:g} "
             f"| {_f(r['viscosity'], r['viscosity_err'])} | {d} | {_f(r['mu'], r['mu_err'])} "
             f"| {_f(r['pressure'], r['pressure_err'])} | {_f(r['z'], r['z_err'])} "
             f"| {_f(r['sticking_fraction'])} | {_f(r['sliding_fraction'])} "
@@ -163,7 +195,13 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=Path, required=True, help="directory of the JSON rows")
     ap.add_argument("--points", type=_point, nargs="*", default=[], help="PHI:SIGMA (σ in σ0)")
-    ap.add_argument("--settings", nargs="*", default=["rule", "x10", "x100"], choices=SETTINGS)
+    ap.add_argument(
+        "--settings",
+        nargs="*",
+        type=_setting,
+        default=["rule", "x10", "x100"],
+        help="STIFFNESS[@DISP_MAX][:INTEGRATOR]",
+    )
     ap.add_argument("--seeds", type=int, nargs="*", default=[11])
     ap.add_argument("--n", type=int, default=500, help="particles (default 500)")
     ap.add_argument("--strain", type=float, default=12.0, help="total strain (default 12)")

@@ -131,6 +131,14 @@ def _simulate_arguments() -> list:
                 "stays below it (0: k_n only raised, the rule before 2026-12-21)",
             ),
         ),
+        arg(
+            "--kn-min",
+            type=float,
+            default=None,
+            help=engine_help(
+                "kn_min", "floor of the stiffness rule (F0/a): softening never takes k_n below it (0: none)"
+            ),
+        ),
         arg("--integrator", **choice("integrator", "explicit Euler, predictor-corrector, or implicit contact springs")),
         arg(
             "--disp-max",
@@ -275,6 +283,7 @@ def _description(args):
         disp_max=args.disp_max,
         kn=args.kn,
         min_overlap=args.min_overlap,
+        kn_min=args.kn_min,
         mu_f=args.mu_f,
         repulsion=False if args.no_repulsion else None,
         snapshot_strains=args.snapshot or (),

@@ -56,6 +56,7 @@ PHYSICS_KEYWORDS = (
     "kn_initial",
     "max_overlap",
     "min_overlap",
+    "kn_min",
     "stiffness_window",
     "stiffness_freeze_strain",
     "dashpot",

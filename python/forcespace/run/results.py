@@ -160,13 +160,14 @@ RESUME_FIXED = (
     "kn_fixed",
     "max_overlap",
     "min_overlap",
+    "kn_min",
     "dashpot",
     "contact_relaxation_time",
     "rotation_stresslet",
 )
 
 #: Values of parameters that results files written before they existed were run with.
-_RESUME_LEGACY = {"dashpot": "lubrication", "rotation_stresslet": "yh", "min_overlap": 0.0}
+_RESUME_LEGACY = {"dashpot": "lubrication", "rotation_stresslet": "yh", "min_overlap": 0.0, "kn_min": 0.0}
 
 
 def _check_resume_params(stored, params, path) -> None:

@@ -316,6 +316,15 @@ const ROWS: &[Row] = &[
         probe: Some(|p| p.min_overlap = f64::NAN),
     },
     Row {
+        name: "kn_min",
+        units: "F0/a",
+        doc: "floor of the automatic stiffness: softening never takes k_n below it (0: no floor)",
+        kind: Kind::Float,
+        get: |p| Value::Float(p.kn_min),
+        set: |p, v| p.kn_min = float(v),
+        probe: Some(|p| p.kn_min = f64::NAN),
+    },
+    Row {
         name: "stiffness_freeze_strain",
         units: "1",
         doc: "strain from which the automatic stiffness stops adapting (None: never)",

@@ -41,7 +41,9 @@ pub mod timestep;
 pub use error::SimError;
 pub use eval::{Eval, SolveCounts, StressParts, Timings};
 pub use packing::{Packing, random_packing};
-pub use params::{Dashpot, DtRule, IMPLICIT_DT_GROWTH, Integrator, Params, RotationStresslet, Stiffness};
+pub use params::{
+    Dashpot, DtRule, IMPLICIT_DT_GROWTH, Integrator, KN_MIN_DEFAULT, Params, RotationStresslet, Stiffness,
+};
 pub use protocol::{Control, Drive, Protocol};
 pub use sim::{Carry, Outcome, Pattern, Record, Simulation, Snapshot, State};
 pub use solver::SolverError;

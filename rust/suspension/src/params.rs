@@ -92,6 +92,9 @@ pub enum Stiffness {
     },
 }
 
+/// Default floor of the automatic stiffness, [`Params::kn_min`] (F0/a).
+pub const KN_MIN_DEFAULT: f64 = 0.0;
+
 /// Windows of [`Stiffness::Auto`] whose largest overlap must all stay below
 /// [`Params::min_overlap`] before k_n is softened (a decrease looks at a longer stretch than an
 /// increase, so that the steady state's largest overlap, the extreme of many windows, stays
@@ -120,6 +123,11 @@ pub struct Params {
     /// Lower end of the automatic stiffness's overlap band (reduced, `−h`): k_n is softened
     /// while the largest overlap stays below it ([`Stiffness::Auto`]); 0: never softened.
     pub min_overlap: f64,
+    /// Floor of the automatic stiffness (F0/a): softening never takes k_n below it (0: no
+    /// floor). The rigid limit where friction sets in (docs/simulator.md, "The rigid limit"):
+    /// at σ ≲ 5σ0 the softest springs the overlap band allows (k_n ≈ 60 at 1σ0) hold a contact
+    /// at an overlap comparable to the repulsion's Debye length and change η_r, Z and μ.
+    pub kn_min: f64,
     /// Strain (the cell's, accumulated) from which the automatic stiffness stops adapting and
     /// k_n stays fixed (the averaging window; None: adapts throughout).
     pub stiffness_freeze_strain: Option<f64>,
@@ -186,6 +194,7 @@ impl Params {
             kt_ratio: 0.5,
             stiffness: Stiffness::Auto { kn: 1000.0 * stress.max(1.0), max_overlap: 0.03, window: 200 },
             min_overlap: 0.015,
+            kn_min: KN_MIN_DEFAULT,
             stiffness_freeze_strain: None,
             dashpot: Dashpot::Relaxation { time: 1e-3 },
             rotation_stresslet: RotationStresslet::Yh,
@@ -229,6 +238,16 @@ impl Params {
                     Stiffness::Fixed(_) => true,
                 },
             "0 <= min_overlap < 0.9 max_overlap (0: k_n never softened)",
+        )?;
+        check_range(
+            "kn_min",
+            self.kn_min,
+            self.kn_min >= 0.0
+                && match self.stiffness {
+                    Stiffness::Auto { kn, .. } => kn >= self.kn_min,
+                    Stiffness::Fixed(_) => true,
+                },
+            "0 <= kn_min <= kn_initial (F0/a; 0: no floor)",
         )?;
         if let Some(g) = self.stiffness_freeze_strain {
             check_range("stiffness_freeze_strain", g, true, "a finite strain, or None (never frozen)")?;

@@ -763,7 +763,8 @@ impl Simulation {
                 // The overlap of a contact at a given force scales as 1/k_n.
                 let target = 0.5 * (min_overlap + max_overlap);
                 let f = (c.soften_overlap / target).clamp(0.1, 1.0);
-                self.st.kn *= f;
+                // Never below the floor (and never raised by it: k_n ≥ kn_min already).
+                self.st.kn = (self.st.kn * f).max(self.params.kn_min.min(self.st.kn));
                 c.soften_windows = 0;
                 c.soften_overlap = 0.0;
             }

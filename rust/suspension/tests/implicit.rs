@@ -242,3 +242,31 @@ fn the_stiffness_rule_softens_stiff_springs_into_its_band_and_freezes() {
     s.advance(0.3, u64::MAX).unwrap();
     assert!(s.take_records().iter().all(|r| r.kn == 1e5));
 }
+
+#[test]
+fn the_stiffness_floor_stops_the_softening_at_kn_min() {
+    // The same springs 10x too stiff for 3%: with a floor of 4e4 (above where the band alone
+    // takes them) the softening stops at the floor and never goes below it; the floor does not
+    // raise a k_n that starts at it, and a floor above the initial k_n is refused by name.
+    let pk = random_packing(100, 0.76, 11, 5e-3).unwrap();
+    let mk = |kn_min: f64| {
+        let mut p = Params::new(10.0);
+        p.stiffness = Stiffness::Auto { kn: 1e5, max_overlap: 0.03, window: 100 };
+        p.min_overlap = 0.015;
+        p.kn_min = kn_min;
+        p.integrator = Integrator::Implicit;
+        p.disp_max = 3e-3;
+        p
+    };
+    let mut s = Simulation::new(mk(4e4), initial_state(&pk, 1e5), 0.01).unwrap();
+    s.advance(1.0, u64::MAX).unwrap();
+    let recs = s.take_records();
+    assert!(
+        recs.iter().all(|r| r.kn >= 4e4),
+        "below the floor: {:?}",
+        recs.iter().map(|r| r.kn).fold(f64::MAX, f64::min)
+    );
+    assert!(recs.iter().any(|r| r.kn == 4e4), "the floor was never reached: the test does not test it");
+    let err = Simulation::new(mk(2e5), initial_state(&pk, 1e5), 0.01).err().expect("a floor above k_n accepted");
+    assert!(format!("{err}").contains("kn_min"), "{err}");
+}
