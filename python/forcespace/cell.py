@@ -116,10 +116,12 @@ class Cell:
 
     @property
     def a(self) -> np.ndarray:
+        """The first lattice vector (column 0 of ``matrix``), in the cell's length unit."""
         return self.matrix[:, 0]
 
     @property
     def b(self) -> np.ndarray:
+        """The second lattice vector (column 1 of ``matrix``), in the cell's length unit."""
         return self.matrix[:, 1]
 
     @property
@@ -153,7 +155,8 @@ class Cell:
         return self._core.minimum_image(_points(d, "d"))
 
     def pairs_within(self, points, cutoff: float) -> Pairs:
-        """All pairs ``i < j`` with minimum-image distance ``< cutoff`` (cell lists), sorted by
+        """All pairs ``i < j`` of ``points`` ((n, 2), the cell's length unit) with minimum-image
+        distance ``< cutoff`` (cell lists), sorted by
         ``(i, j)``. ``cutoff`` must lie in ``(0, max_cutoff]``."""
         return Pairs(*self._core.pairs_within(_points(points, "points"), float(cutoff)))
 

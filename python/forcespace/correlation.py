@@ -245,7 +245,9 @@ def g2(data, grid="cartesian", h_max=10.0, bins=100, n_theta=1, method="rust", p
 
     ``data``: a :class:`forcespace.tiling.Tiling`, a list of them, or ``(heights, gamma)``
     pairs (heights (N_v, 2) and Γ (2, 2), columns Γx, Γy, same height unit). ``h_max`` and the
-    bins in height units. ``method="numpy"`` uses the brute-force twin (slow, for checks).
+    bins in height units. ``grid``: ``"cartesian"`` (``bins`` × ``bins`` squares on
+    [−h_max, h_max]²) or ``"polar"`` (``bins`` rings × ``n_theta`` sectors of θ).
+    ``method="numpy"`` uses the brute-force twin (slow, for checks); ``"rust"`` the engine.
 
     ``pairs``: ``"all"`` (default, Eq. 17: every ordered pair i ≠ j) or ``"non-bonded"``
     (issue 22, reading (b)): the pairs of faces that share an edge — whose separation is that
@@ -295,7 +297,9 @@ def g2(data, grid="cartesian", h_max=10.0, bins=100, n_theta=1, method="rust", p
 
 def radial_g2(data, h_max=10.0, bins=200, method="rust", pairs="all") -> G2:
     """The radial g2(|h|) of Eq. 17 (rings of equal width on ``[0, h_max)``): a polar
-    :func:`g2` with one sector. ``result.g2`` and ``result.err`` have shape (bins, 1)."""
+    :func:`g2` with one sector. ``result.g2`` and ``result.err`` have shape (bins, 1).
+
+    ``data``, ``method`` and ``pairs`` as in :func:`g2`; ``h_max`` in height units (⟨|f|⟩)."""
     return g2(data, grid="polar", h_max=h_max, bins=bins, n_theta=1, method=method, pairs=pairs)
 
 
@@ -336,7 +340,8 @@ def _two_maxima(profile: np.ndarray, smooth: int):
 
 
 def lobe_angles(data, h_shell=(0.25, 2.0), n_theta=72, smooth=3) -> LobeAngles:
-    """Lobe angles θ1, θ2 of g2(h) (supplement Fig. 11–12).
+    """Lobe angles θ1, θ2 of g2(h) (supplement Fig. 11–12), in degrees, of ``data`` (tilings
+    as in :func:`g2`).
 
     **Definition [choice]**: take the ordered-pair counts in the shell
     ``h_shell[0] ≤ |h| < h_shell[1]`` (height units) on ``2·n_theta`` equal sectors of θ,

@@ -226,7 +226,8 @@ def fit_eq18(h, g2, err=None, h_max=None, p0=None) -> Eq18Fit:
 
 def fit_g2(radial, h_max=0.5, p0=None) -> Eq18Fit:
     """Fit Eq. 18 to a radial :class:`forcespace.correlation.G2` (``radial_g2``) on its bins with
-    centres below ``h_max``, weighted by its errors."""
+    centres below ``h_max`` (⟨|f|⟩), weighted by its errors. ``p0``: starting (C, a, b), default
+    from the data."""
     if radial.grid != "polar" or radial.g2.shape[1] != 1:
         raise ParameterError("fit_g2 needs a radial g2 (forcespace.correlation.radial_g2)")
     r = radial.centers[0]

@@ -26,7 +26,10 @@ SIGMA = 15.0
 
 
 def gamma_box(mu: float, sigma: float = SIGMA) -> np.ndarray:
-    """Γ(μ) as a 2×2 array, columns Γx = (−σ, σ/μ), Γy = (−σ/μ, σ); ``0 < mu < 1``."""
+    """Γ(μ) as a 2×2 array, columns Γx = (−σ, σ/μ), Γy = (−σ/μ, σ); ``0 < mu < 1``.
+
+    ``sigma`` is σ_F (heights in ⟨|f|⟩, default 15: the paper's N = 2000 box); ``mu``
+    dimensionless. Columns are the lattice vectors (docs/conventions.md, "Force space")."""
     return np.asarray(_core.vg_gamma_box(float(mu), float(sigma)))
 
 

@@ -113,7 +113,14 @@ def epsilon_eq28(
     keep_energies: bool = False,
 ) -> EpsilonScan:
     """The paper's Eq. 28 at every μ of ``mus`` (the same seeded uniform configurations at each
-    μ). ``checkpoints``: N_MC values for the convergence curve (default 10 log-spaced)."""
+    μ). ``checkpoints``: N_MC values for the convergence curve (default 10 log-spaced).
+
+    ``potential``: the :class:`~forcespace.potential.PairPotential` (heights in ⟨|f|⟩, V in
+    k_B T); ``n_vertices`` vertices in the box Γ(μ) of side ``sigma`` (σ_F, ⟨|f|⟩);
+    ``n_mc`` uniform configurations per μ; ``seed``; ``threads`` (results identical for any
+    count); ``n_boot`` bootstrap resamples for the errors; ``progress`` bar;
+    ``keep_energies``: keep every configuration's energy U (k_B T) in the result. ε is in
+    k_B T, μ dimensionless."""
     mus = _check_common(mus, n_vertices, sigma, threads)
     if int(n_mc) < 2:
         raise ParameterError(f"n_mc must be >= 2, got {n_mc}")
@@ -209,7 +216,13 @@ def epsilon_staged(
 ) -> EpsilonScan:
     """λ-staged ε at every μ: chains of ``n_equil`` (step tuned) then ``n_samples`` samples
     every ``thin`` sweeps at each λ (stage 0: exact uniform samples); ``join`` "bar" | "ti";
-    block-bootstrap error with blocks of ``block`` samples (default n_samples/20)."""
+    block-bootstrap error with blocks of ``block`` samples (default n_samples/20).
+
+    ``potential`` (V in k_B T, heights in ⟨|f|⟩), ``mus`` (dimensionless), ``n_vertices`` in
+    the box Γ(μ) of side ``sigma`` (⟨|f|⟩); ``lambdas``: the coupling stages 0 … 1 (default
+    :func:`default_lambdas`); ``step``: the initial move size (⟨|f|⟩); ``n_boot`` bootstrap resamples;
+    ``mode``: the sweep order, "checkerboard" (parallel) or "sequential"; ``seed``,
+    ``threads``, ``progress``; ``keep_energies`` keeps the sampled energies (k_B T)."""
     mus = _check_common(mus, n_vertices, sigma, threads)
     if join not in ("bar", "ti"):
         raise ParameterError(f"join must be 'bar' or 'ti', got {join!r}")
@@ -299,7 +312,10 @@ def extrapolate(scans, n_target: int = 3000, use=None):
 
 def free_energy(mus, eps, n_vertices: int, pressure: float, sigma: float = 15.0) -> np.ndarray:
     """**[choice, spec §5]** ``F(μ) = ε − N_v ln A(μ) + N_v f_p* A(μ) − ln|dA/dμ|`` (k_B T),
-    ``|dA/dμ| = 2σ²/μ³``; e^{−F} is the NPT density of μ."""
+    ``|dA/dμ| = 2σ²/μ³``; e^{−F} is the NPT density of μ.
+
+    ``mus`` (dimensionless) and ``eps`` (ε of Eq. 28 at each, k_B T), ``n_vertices`` N_v,
+    ``pressure`` f_p* (k_B T per ⟨|f|⟩², the NPT run's), ``sigma`` the box's σ_F (⟨|f|⟩)."""
     mus = np.asarray(mus, dtype=float)
     a = box_area(mus, sigma)
     return np.asarray(eps) - n_vertices * np.log(a) + n_vertices * pressure * a - np.log(darea_dmu(mus, sigma))
@@ -373,7 +389,10 @@ def loo_pressure_route(points) -> dict:
 def mu_theory(mus, F, F_err=None, n_draws: int = 400, seed: int = 0) -> dict:
     """The theory's μ from F on a grid: ``mu_min`` (parabola through the lowest grid point and
     its neighbours) and ``mu_mean`` = ⟨μ⟩ under e^{−F} (trapezoid); with ``F_err`` (independent
-    Gaussian errors) their errors by resampling, ``mu_min_err``, ``mu_mean_err``."""
+    Gaussian errors) their errors by resampling, ``mu_min_err``, ``mu_mean_err``.
+
+    ``mus`` the grid (dimensionless), ``F`` on it (k_B T); ``n_draws`` resamples of ``F_err``
+    with generator ``seed``."""
     mus = np.asarray(mus, dtype=float)
     F = np.asarray(F, dtype=float)
     if len(mus) < 3 or F.shape != mus.shape or np.any(np.diff(mus) <= 0):

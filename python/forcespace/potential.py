@@ -117,6 +117,10 @@ class PairPotential:
     Build with :meth:`from_table`, :meth:`from_g2`, or an analytic V2 (:meth:`gaussian`,
     :meth:`anisotropic_gaussian`, :meth:`ideal`). ``h_hc=None`` / ``h_co=None`` switch the hard
     core / the cut-off off. Call it on separations ``h`` (shape (n, 2)) to evaluate V.
+
+    The constructor is internal (``core``: the engine's potential, ``description``: the
+    parameters it was built with, recorded in the results file, ``table``: the V2 table, if
+    any); heights in ⟨|f|⟩, V in k_B T.
     """
 
     def __init__(self, core, description: dict, table=None):
@@ -146,7 +150,8 @@ class PairPotential:
     ):
         """V2 on the nodes ``x_nodes × y_nodes`` (uniform, symmetric about 0; ``v2[i, j]`` at
         ``(x_i, y_j)``), bilinear in between, 0 outside. ``range`` defaults to
-        ``min(h_CO + 5, largest |h| of the table)``.
+        ``min(h_CO + 5, largest |h| of the table)``. ``h_hc`` (Eq. 22), ``h_co`` and
+        ``steepness`` (Eq. 23), in ⟨|f|⟩ and 1/⟨|f|⟩; None switches the term off.
 
         ``wall``: a hard wall, ``V = 1e12`` (an excluded pair) for ``|h| < wall`` (a core taken
         from the data's smallest separations, instead of or beside Eq. 22). ``compile``: the
@@ -215,7 +220,11 @@ class PairPotential:
     ):
         """``V2 = −ln g2`` (:func:`v2_from_g2`) plus Eqs. 22–23 (``wall``, ``compile``, ``levels``:
         as :meth:`from_table`). ``g2`` may also be a
-        ``forcespace.correlation.G2`` (Cartesian grid) given as ``edges_x`` alone.
+        ``forcespace.correlation.G2`` (Cartesian grid) given as ``edges_x`` alone; otherwise
+        ``edges_x``, ``edges_y`` are its bin edges (⟨|f|⟩) and ``counts`` its pair counts per
+        bin. Bins with fewer than ``min_count`` counts are smoothed over ``smooth`` bins; empty
+        bins get V2 = ``empty_value`` (k_B T). ``h_hc``, ``h_co``, ``steepness`` and ``range``:
+        as :meth:`from_table`.
 
         ``pairs`` (recorded as ``description["g2_pairs"]``): which vertex pairs entered g2,
         ``"all"`` (Eq. 17, the paper's V2) or ``"non-bonded"`` (issue 22, reading (b): faces
@@ -244,7 +253,8 @@ class PairPotential:
 
     @classmethod
     def gaussian(cls, amplitude, width, range, *, h_hc=None, h_co=None, steepness=STEEPNESS):
-        """Analytic V2 = amplitude·exp(−|h|²/(2 width²)) (tests)."""
+        """Analytic V2 = amplitude·exp(−|h|²/(2 width²)) (tests): ``amplitude`` in k_B T,
+        ``width`` and ``range`` in ⟨|f|⟩; ``h_hc``, ``h_co``, ``steepness``: as :meth:`from_table`."""
         core = _core.VertexGasPotential.gaussian(
             float(amplitude), float(width), float(range), h_hc, h_co, float(steepness)
         )
@@ -252,7 +262,9 @@ class PairPotential:
 
     @classmethod
     def anisotropic_gaussian(cls, amplitude, w1, w2, theta, range, *, h_hc=None, h_co=None, steepness=STEEPNESS):
-        """Analytic V2 = amplitude·exp(−(h·e1)²/(2w1²) − (h·e2)²/(2w2²)), e1 = (cos θ, sin θ)."""
+        """Analytic V2 = amplitude·exp(−(h·e1)²/(2w1²) − (h·e2)²/(2w2²)), e1 = (cos θ, sin θ):
+        ``amplitude`` in k_B T, ``w1``, ``w2`` and ``range`` in ⟨|f|⟩, ``theta`` in radians;
+        ``h_hc``, ``h_co``, ``steepness``: as :meth:`from_table`."""
         core = _core.VertexGasPotential.anisotropic_gaussian(
             float(amplitude), float(w1), float(w2), float(theta), float(range), h_hc, h_co, float(steepness)
         )

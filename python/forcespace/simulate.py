@@ -155,7 +155,8 @@ def continue_from(
     repulsion, and its k_n — fixed if it was, else the rule's k_n at the snapshot, kept frozen
     if the stored run had frozen it. A keyword given wins (``kn=``, ``kn_initial=``,
     ``mu_f=``, …). Without that record (an LF_DEM import, a user's state) the engine's defaults
-    apply: give the snapshot's own physics for a faithful continuation. Other keywords go to
+    apply: give the snapshot's own physics for a faithful continuation. Other keywords
+    (``**kwargs``) go to
     :func:`simulate` (e.g. ``results``, ``snapshot_strains``, ``transient``: on the series'
     strain, which starts at the snapshot's; by default the first third of the strain added).
     Under a protocol that ends itself (an oscillation, a ramp) ``strain`` is not used. Raises

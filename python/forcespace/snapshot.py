@@ -60,7 +60,37 @@ def _float_array(x, name: str, shape_tail: tuple[int, ...]) -> np.ndarray:
 
 @dataclass
 class Snapshot:
-    """A configuration with its pair forces by kind (see the module docstring for units)."""
+    """A configuration with its pair forces by kind (see the module docstring for units).
+
+    Build it with :meth:`from_arrays`, which validates every field.
+
+    Attributes
+    ----------
+    positions : (N, 2) float64
+        Particle centres, in the small radius ``a``; any periodic image.
+    radii : (N,) float64
+        In ``a``.
+    cell_matrix : (2, 2) float64
+        Columns are the lattice vectors ``a = (Lx, 0)``, ``b = (Δ, Ly)`` (in ``a``).
+    pairs : (M, 2) int64
+        The interacting pairs ``(i, j)``, 0-based, each unordered pair once.
+    forces : dict
+        Kind of :data:`FORCE_KINDS` → (M, 2) force of i on j, in F0.
+    contact_state : (M,) int8
+        0 no contact, 1 frictionless, 2 sticking, 3 sliding.
+    velocities, angular_velocities : (N, 2) and (N,), optional
+        In F0/(6πη0a) and F0/(6πη0a²).
+    strain : float
+        The accumulated shear strain γ.
+    shear_rate : float
+        γ̇, in F0/(6πη0a²) (NaN if unknown).
+    stress : float
+        The imposed σ_xy, in σ0 (NaN if unknown).
+    meta : dict
+        Provenance and the run's physics (``meta["physics"]``).
+    contact_dashpot : (M, 2), optional
+        The dashpot's part of the contact force (F0).
+    """
 
     positions: np.ndarray
     radii: np.ndarray
@@ -96,7 +126,10 @@ class Snapshot:
     ) -> Snapshot:
         """Build and validate a snapshot from plain arrays.
 
-        ``cell`` is a :class:`forcespace.Cell`, a (2, 2) matrix whose columns are the lattice
+        ``positions``, ``radii``, ``pairs``, ``velocities``, ``angular_velocities``,
+        ``contact_dashpot``, ``strain``, ``shear_rate``, ``stress`` and ``meta``: as the fields
+        of the same name (class docstring: shapes and units). ``cell`` is a
+        :class:`forcespace.Cell`, a (2, 2) matrix whose columns are the lattice
         vectors, or ``(Lx, Ly)`` / ``(Lx, Ly, Δ)`` for a (sheared) Lees–Edwards box.
         ``forces_by_kind`` maps kinds of :data:`FORCE_KINDS` to (M, 2) arrays of the force of
         i on j (F0). ``contact_state`` defaults to 0 (no contact) for every pair.
@@ -202,10 +235,12 @@ class Snapshot:
 
     @property
     def n_particles(self) -> int:
+        """Number N of particles."""
         return self.positions.shape[0]
 
     @property
     def n_pairs(self) -> int:
+        """Number M of interacting pairs."""
         return self.pairs.shape[0]
 
     @property

@@ -152,6 +152,7 @@ class Tiling:
     convention: str
     #: (E, 2) tiled edges (i, j) (snapshot indices), and their index into ``snapshot.pairs``.
     edges: np.ndarray
+    #: (E,) each tiled edge's row in ``snapshot.pairs``.
     edge_index: np.ndarray
     #: (E, 2) edge vectors r_c (minimum image of x_j − x_i), in the snapshot's length unit.
     edge_vectors: np.ndarray
@@ -193,6 +194,7 @@ class Tiling:
 
     @property
     def n_edges(self) -> int:
+        """Number E of tiled edges."""
         return self.edges.shape[0]
 
     @property

@@ -157,6 +157,7 @@ class VertexGas:
 
     @property
     def area(self) -> float:
+        """The current box area A(μ) = |det Γ(μ)| (⟨|f|⟩²)."""
         return float(box_area(self.mu, self.sigma))
 
     @property
@@ -166,6 +167,7 @@ class VertexGas:
 
     @property
     def step(self) -> float:
+        """The current vertex move size (⟨|f|⟩), adapted while ``tune``."""
         return self._sim.step
 
     def full_energy(self) -> float:
@@ -192,7 +194,7 @@ class VertexGas:
     ) -> Trace:
         """Runs ``n_sweeps`` sweeps (GIL released), sampling every ``sample_every`` sweeps and
         keeping the heights every ``snapshot_every`` sweeps (0: none). ``tune`` adapts the steps
-        (equilibration only). Ctrl-C stops cleanly: the samples so far are kept in ``self.trace``
+        (equilibration only); ``progress`` shows a bar. Ctrl-C stops cleanly: the samples so far are kept in ``self.trace``
         (``interrupted=True``) and ``KeyboardInterrupt`` is re-raised."""
         n_sweeps, sample_every = int(n_sweeps), int(sample_every)
         if n_sweeps < 0 or sample_every < 1 or snapshot_every < 0:
