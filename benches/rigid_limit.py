@@ -140,6 +140,8 @@ def run(out: Path, phi, sig, seed, setting, strain, transient, n) -> dict:
         sliding_fraction=slide,
         sliding_fraction_err=slide_e,
         max_overlap_steady=s.get("max_overlap_steady", float(np.max(r.timeseries["max_overlap"]))),
+        contact_resolution=s.get("contact_resolution"),
+        contact_step_ratio=s.get("contact_step_ratio"),
         outcome=r.outcome,
     )
 
@@ -155,23 +157,34 @@ def _f(x, e=None, d=3):
     return s if e is None or not math.isfinite(e) else f"{s} ± {e:.2g}"
 
 
+def _resolution(r):
+    """Overlap / disp_max of an explicit row (rows written before the summary carried it)."""
+    if r.get("integrator", "euler") == "implicit":
+        return None
+    return r.get("contact_resolution") or r["max_overlap_steady"] / r.get("disp_max", 1e-3)
+
+
 def table(rows: list[dict]) -> str:
-    """Markdown: one line per (point, seed, setting), the setting's Δη_r against the stiffest row
-    of the same packing (the rigid-limit estimate) with the combined error."""
+    """Markdown: one line per (point, seed, setting), the setting's Δη_r against the rigid-limit
+    estimate of the same packing — its stiffest implicit row (stable at any step), else its
+    stiffest explicit row at disp_max = 1e-3 — with the combined error; the explicit rows' step
+    ratio (median dt / 2 τ_c) and overlap / disp_max (``contact_resolution``; > 1 and < 10
+    together: the contacts are not resolved)."""
     out = [
-        "| φ | σ/σ0 | seed | setting | k_n | strain | η_r | Δη_r vs stiffest | μ | P | Z | sticking | sliding | max overlap | steps/strain | wall (min) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| φ | σ/σ0 | seed | setting | k_n | strain | η_r | Δη_r vs rigid limit | μ | P | Z | sticking | sliding | max overlap | overlap/disp_max | dt/2τ_c | steps/strain | wall (min) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     rows = sorted(rows, key=lambda r: (r["phi"], r["sigma"], r["seed"], r["kn"], -r.get("disp_max", 1e-3)))
     for r in rows:
-        same = [
+        packing = [
             q
             for q in rows
-            if (q["phi"], q["sigma"], q["seed"]) == (r["phi"], r["sigma"], r["seed"])
-            and q.get("strain") == r.get("strain")
-            and q.get("disp_max", 1e-3) == 1e-3
-            and q.get("integrator", "euler") == "euler"
-        ] or [r]
+            if (q["phi"], q["sigma"], q["seed"]) == (r["phi"], r["sigma"], r["seed"]) and q["outcome"] == "finished"
+        ]
+        same = [q for q in packing if q.get("integrator") == "implicit"] or [
+            q for q in packing if q.get("disp_max", 1e-3) == 1e-3 and q.get("integrator", "euler") == "euler"
+        ]
+        same = same or [r]
         ref = max(same, key=lambda q: q["kn"])
         if ref is r or r["outcome"] != "finished" or ref["outcome"] != "finished":
             d = "—"
@@ -186,7 +199,8 @@ def table(rows: list[dict]) -> str:
             f"| {_f(r['viscosity'], r['viscosity_err'])} | {d} | {_f(r['mu'], r['mu_err'])} "
             f"| {_f(r['pressure'], r['pressure_err'])} | {_f(r['z'], r['z_err'])} "
             f"| {_f(r['sticking_fraction'])} | {_f(r['sliding_fraction'])} "
-            f"| {100 * r['max_overlap_steady']:.2f}% | {r['steps_per_strain']:.3g} | {r['wall_s'] / 60:.1f} |"
+            f"| {100 * r['max_overlap_steady']:.2f}% | {_f(_resolution(r), d=2)} "
+            f"| {_f(r.get('contact_step_ratio'), d=2)} | {r['steps_per_strain']:.3g} | {r['wall_s'] / 60:.1f} |"
         )
     return "\n".join(out)
 

@@ -20,7 +20,7 @@ from .jamwindow import WindowedJam
 from .physics import snapshot_physics
 from .results import ResultsWriter, beyond_the_end, read_resume, stored_run
 from .size import announce_size
-from .summary import run_summary
+from .summary import CONTACT_RESOLUTION_MIN, contact_resolution, contacts_unresolved, run_summary
 
 __all__ = ["Run"]
 
@@ -296,6 +296,9 @@ class Run:
         summary["steps_per_second"] = float(stored.summary.get("steps_per_second", float("nan")))
         if stored.params:
             self.params = self.writer.params = stored.params
+            for key in ("contact_resolution", "contact_step_ratio"):  # of the parameters that ran
+                summary.pop(key, None)
+            summary.update(contact_resolution(self.params, summary, self.timeseries))
         if outcome == stored.outcome and io.to_json(summary) == io.to_json(stored.summary):
             stored.meta["unchanged"] = True
             stored.meta["why_unchanged"] = "already at the end asked for"
@@ -308,6 +311,7 @@ class Run:
         ckpt = self._state()
         sps = (int(ckpt["step"]) - step0) / wall if wall > 0 else float("nan")
         summary, proto_results = run_summary(d, self.proto, self.timeseries, ckpt, outcome, sps, sim)
+        summary.update(contact_resolution(self.params, summary, self.timeseries))
         if outcome == "jammed":
             summary["jam_criterion"] = self.jam_criterion
         if int(ckpt["step"]) == step0 and self.writer is not None and not self.writer.replace:
@@ -315,6 +319,20 @@ class Run:
             if kept is not None:
                 return kept
             sps = summary["steps_per_second"]
+        window = float(summary.get("final_strain", 0.0)) - float(summary.get("transient", 0.0))
+        if contacts_unresolved(summary) and window >= 1.0:  # a steady state's values
+            import warnings
+
+            warnings.warn(
+                f"the explicit step ({self.params['integrator']}) does not resolve the contacts at this "
+                f"stiffness: its time step is {summary.get('contact_step_ratio', float('nan')):.2g} x twice the "
+                f"contact relaxation time and the largest overlap {summary['contact_resolution']:.2g} x disp_max "
+                f"(below {CONTACT_RESOLUTION_MIN:g}), so contacts chatter and Z, the contact stress and eta_r "
+                "may be wrong: use integrator='implicit', a smaller disp_max, or the stiffness rule's softer "
+                "springs (docs/simulator.md, 'The rigid limit where friction sets in')",
+                RuntimeWarning,
+                stacklevel=2,
+            )
         res = SimulationResult(
             self.timeseries,
             summary,
