@@ -29,13 +29,14 @@ def _run(stress=1.0, **kw):
     return r, [w for w in caught if "does not resolve the contacts" in str(w.message)]
 
 
-def test_the_unstable_step_is_the_relaxation_time_bound():
-    """dt > 2 tau_c, tau_c = t_r + 1/(2 k_n): the median window step against the bound."""
+def test_the_overshooting_step_is_beyond_the_contact_relaxation_time():
+    """dt > tau_c, tau_c = t_r + 1/(2 k_n): the median window step against the relaxation time
+    (above it an Euler step overshoots the equilibrium overlap)."""
     ts = {"strain": np.array([0.0, 1.0, 2.0, 3.0]), "dt": np.array([9.0, 4e-3, 4e-3, 4e-3]), "kn": np.full(4, 100.0)}
     s = {"max_overlap_steady": 2e-3, "contact_number": 1.0, "transient": 0.5}
     got = contact_resolution({"integrator": "euler", "disp_max": 1e-3}, s, ts)
-    assert got["contact_step_ratio"] == pytest.approx(4e-3 / (2 * (1e-3 + 0.5 / 100.0)))
-    assert not contacts_unresolved(got)  # stable (ratio 1/3) though the overlap is only 2 steps
+    assert got["contact_step_ratio"] == pytest.approx(4e-3 / (1e-3 + 0.5 / 100.0))
+    assert not contacts_unresolved(got)  # monotone (ratio 2/3) though the overlap is only 2 steps
     stiff = contact_resolution({"integrator": "euler", "disp_max": 1e-3}, s, {**ts, "kn": np.full(4, 1e4)})
     assert stiff["contact_step_ratio"] > 1 and contacts_unresolved(stiff)
 

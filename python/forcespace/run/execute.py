@@ -325,8 +325,8 @@ class Run:
 
             warnings.warn(
                 f"the explicit step ({self.params['integrator']}) does not resolve the contacts at this "
-                f"stiffness: its time step is {summary.get('contact_step_ratio', float('nan')):.2g} x twice the "
-                f"contact relaxation time and the largest overlap {summary['contact_resolution']:.2g} x disp_max "
+                f"stiffness: its time step is {summary.get('contact_step_ratio', float('nan')):.2g} x the contact "
+                f"relaxation time (it overshoots above 1) and the largest overlap {summary['contact_resolution']:.2g} x disp_max "
                 f"(below {CONTACT_RESOLUTION_MIN:g}), so contacts chatter and Z, the contact stress and eta_r "
                 "may be wrong: use integrator='implicit', a smaller disp_max, or the stiffness rule's softer "
                 "springs (docs/simulator.md, 'The rigid limit where friction sets in')",

@@ -13,18 +13,19 @@ from ..trajectory import default_transient, steady_state_summary
 __all__ = ["run_summary", "CONTACT_RESOLUTION_MIN", "contact_resolution", "contacts_unresolved"]
 
 #: Smallest ratio of the steady window's largest overlap to ``disp_max`` at which an explicit step
-#: (Euler, predictor–corrector) that is unstable on the contact relaxation still resolves the
+#: (Euler, predictor–corrector) that overshoots the contact relaxation still resolves the
 #: contacts. A contact relaxes towards its equilibrium overlap in τ_c = t_r + 1/(2 k_n) (the
 #: relaxation dashpot: ``(a + 2 XA11)/(2 k_n)`` with XA11 = k_n t_r; time in 6πη0a²/F0, k_n in
-#: F0/a); an explicit step is stable on that mode only while dt < 2 τ_c. LF_DEM's time step,
+#: F0/a); an Euler step multiplies the departure from equilibrium by 1 − dt/τ_c, which is
+#: negative for dt > τ_c (the overlap overshoots, and oscillates) and below −1 for dt > 2 τ_c
+#: (unstable, bounded only by the step's displacement ≈ disp_max). LF_DEM's time step,
 #: dt = disp_max/max|U|, is large at low shear rates, and stiff springs shorten τ_c towards t_r:
-#: where dt > 2 τ_c the contacts oscillate by about a step's displacement (≈ disp_max) around
-#: their equilibrium overlap, and where overlaps are not much larger than that they chatter open
-#: and shut, and η_r, Z and the sliding fraction are wrong. Measured at N = 500
-#: (docs/simulator.md, "The rigid limit where friction sets in"): at 10× the rule's k_n (overlap
-#: 3.4–5.1 × disp_max) Z reads 20–45% low against the implicit springs at the same k_n; at 100×
-#: (0.2–0.5 ×) the sliding fraction is 0.8–0.9 against 0.1; the rule's own springs (20–45 ×, dt
-#: below 2 τ_c at every shipped point with σ ≥ 1σ0) agree with the implicit ones.
+#: where dt > τ_c and the overlaps are not much larger than a step's displacement, contacts
+#: chatter open and shut, and η_r, Z and the sliding fraction are wrong. Measured at N = 500
+#: (docs/simulator.md, "The rigid limit where friction sets in"): at 10× the rule's k_n
+#: (overlap 3.1–5.1 × disp_max) Z reads 12–45% low against the implicit springs at the same
+#: k_n; at 100× (0.25–0.5 ×) the sliding fraction is 0.8–0.9 against 0.1; the rule's own springs
+#: (overlap 15–45 × disp_max at every shipped point with contacts, dt/τ_c 0.6–2.0) agree with them.
 CONTACT_RESOLUTION_MIN = 10.0
 #: Contacts per particle below which a window has no contacts to resolve (the reference study's
 #: points at σ ≤ 0.3σ0 have Z ≈ 1e-5: an occasional contact that carries no measurable stress).
@@ -38,11 +39,12 @@ def contact_resolution(params: dict, summary: dict, timeseries: dict | None = No
     {} otherwise (the implicit springs are stable at any step).
 
     ``contact_resolution``: the window's largest overlap (a) over ``disp_max`` (a per step).
-    ``contact_step_ratio``: the window's median time step over 2 τ_c, τ_c = t_r + 1/(2 k_n) the
+    ``contact_step_ratio``: the window's median time step over τ_c, τ_c = t_r + 1/(2 k_n) the
     contact relaxation time of the relaxation dashpot (6πη0a²/F0; k_n the window's median, F0/a);
-    > 1: the explicit step is unstable on the contact relaxation (only with ``timeseries`` and
-    the relaxation dashpot). Both ratios are dimensionless. The contacts are not resolved where
-    the step is unstable and the resolution is below :data:`CONTACT_RESOLUTION_MIN`."""
+    > 1: the explicit step overshoots the contact relaxation (> 2: unstable on it; only with
+    ``timeseries`` and the relaxation dashpot). Both ratios are dimensionless. The contacts are
+    not resolved where the step overshoots and the resolution is below
+    :data:`CONTACT_RESOLUTION_MIN`."""
     integ, dm = params.get("integrator"), params.get("disp_max")
     ov, z = summary.get("max_overlap_steady"), summary.get("contact_number")
     if integ not in ("euler", "pc") or not dm or ov is None or not np.isfinite(ov) or ov <= 0:
@@ -55,13 +57,13 @@ def contact_resolution(params: dict, summary: dict, timeseries: dict | None = No
         dt, kn = np.asarray(timeseries["dt"])[w], np.asarray(timeseries["kn"])[w]
         tr = float(params.get("contact_relaxation_time", 1e-3))
         if dt.size and np.all(np.isfinite(dt)) and np.median(kn) > 0:
-            out["contact_step_ratio"] = float(np.median(dt) / (2.0 * (tr + 0.5 / float(np.median(kn)))))
+            out["contact_step_ratio"] = float(np.median(dt) / (tr + 0.5 / float(np.median(kn))))
     return out
 
 
 def contacts_unresolved(resolution: dict) -> bool:
     """True where :func:`contact_resolution`'s ratios say the explicit step does not resolve
-    the contacts: unstable on their relaxation (step ratio > 1; assumed where unknown) and
+    the contacts: the step overshoots their relaxation (step ratio > 1; assumed where unknown) and
     overlaps below :data:`CONTACT_RESOLUTION_MIN` × disp_max."""
     r = resolution.get("contact_resolution")
     return r is not None and r < CONTACT_RESOLUTION_MIN and resolution.get("contact_step_ratio", 2.0) > 1.0
