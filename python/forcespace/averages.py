@@ -29,7 +29,8 @@ __all__ = ["mean_error", "block_mean", "block_ranges", "block_average", "ratio_b
 
 
 def mean_error(x) -> tuple[float, float]:
-    """``(mean, standard error)`` of independent samples; the error is NaN for fewer than 2."""
+    """``(mean, standard error)`` of independent samples ``x`` (a 1D array-like, any units; both
+    results in the units of ``x``); the error is NaN for fewer than 2."""
     x = np.asarray(x, dtype=float)
     return float(np.mean(x)), (float(np.std(x, ddof=1) / np.sqrt(x.size)) if x.size > 1 else float("nan"))
 
@@ -40,8 +41,9 @@ def block_ranges(indices, n_blocks: int) -> list[np.ndarray]:
 
 
 def block_mean(x, n_blocks: int = 8) -> tuple[float, float]:
-    """``(mean, error)`` from ``n_blocks`` consecutive blocks: the standard error of the block
-    means. The error is NaN when there are fewer than ``2 n_blocks`` samples."""
+    """``(mean, error)`` of the samples ``x`` (a 1D array-like in time order, any units; both
+    results in the units of ``x``) from ``n_blocks`` consecutive blocks: the standard error of
+    the block means. The error is NaN when there are fewer than ``2 n_blocks`` samples."""
     x = np.asarray(x, dtype=float)
     if x.size < 2 * n_blocks:
         return float(np.mean(x)), float("nan")
@@ -65,9 +67,10 @@ def _blocked_error(block_values, n: int, min_blocks: int) -> float:
 
 
 def block_average(x, min_blocks: int = 8) -> tuple[float, float]:
-    """Mean and its standard error by block averaging (Flyvbjerg–Petersen): the largest error
-    estimate over block sizes 1, 2, 4, … that leave at least ``min_blocks`` blocks. Non-finite
-    samples are dropped. Returns ``(mean, error)``; the error is NaN with fewer than
+    """Mean and its standard error of the samples ``x`` (a 1D array-like in time order, any
+    units; both results in the units of ``x``) by block averaging (Flyvbjerg–Petersen): the
+    largest error estimate over block sizes 1, 2, 4, … that leave at least ``min_blocks``
+    blocks. Non-finite samples are dropped. Returns ``(mean, error)``; the error is NaN with fewer than
     ``min_blocks`` samples."""
     x = np.asarray(x, dtype=np.float64)
     x = x[np.isfinite(x)]

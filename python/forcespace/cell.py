@@ -29,8 +29,10 @@ __all__ = ["Cell", "Pairs", "reduced_basis", "smallest_width"]
 
 @dataclass(frozen=True)
 class Pairs:
-    """Pairs ``i < j`` within a cut-off: indices, minimum-image ``d = x_j - x_i``, ``r = |d|``,
-    and the image offsets ``(n_a, n_b)``."""
+    """Pairs ``i < j`` within a cut-off: indices ``i``, ``j``, minimum-image ``d = x_j - x_i``
+    ((m, 2), pointing from i to j, in the cell's length unit), ``r = |d|``, and ``offset``
+    ((m, 2) integers ``(n_a, n_b)``): ``d = x_j - x_i + n_a a + n_b b`` with ``a``, ``b`` the
+    cell's lattice vectors."""
 
     i: np.ndarray
     j: np.ndarray

@@ -45,10 +45,12 @@ PHI_MAX: float = float(_core.PHI_MAX)
 
 @dataclass(frozen=True)
 class Parameter:
-    """One parameter of the simulator: ``default`` (None: required, or chosen by the engine),
-    ``allowed`` (the engine's range text, None if unbounded), ``min``/``max`` with
-    inclusivity, ``units``, ``doc``, ``type`` (``float``, ``int``, ``bool``, ``str``,
-    ``float or None``) and ``choices`` (words, for ``str``)."""
+    """One parameter of the simulator: ``name`` (the keyword of :func:`forcespace.simulate`),
+    ``default`` (None: required, or chosen by the engine), ``allowed`` (the engine's range
+    text, None if unbounded), ``min``/``max`` (None: unbounded) with ``min_inclusive`` /
+    ``max_inclusive`` (whether the bound itself is allowed), ``units``, ``doc``, ``type``
+    (``float``, ``int``, ``bool``, ``str``, ``float or None``) and ``choices`` (words, for
+    ``str``)."""
 
     name: str
     default: object
@@ -63,7 +65,9 @@ class Parameter:
     choices: tuple = ()
 
     def contains(self, value) -> bool:
-        """Whether a number lies in the allowed range."""
+        """Whether the number ``value`` (in the parameter's ``units``) is finite and lies in the
+        allowed range ``min``/``max`` (bounds included as ``min_inclusive``/``max_inclusive``
+        say)."""
         v = float(value)
         if not math.isfinite(v):
             return False
@@ -128,7 +132,9 @@ def check(name: str, value, table: dict[str, Parameter] | None = None, *, label:
     """``value`` checked against the engine's type and range of parameter ``name``; returns it
     converted (float, int, bool, str). Raises :class:`~forcespace.errors.ParameterError`
     naming the parameter (``label``: the name the user gave it, e.g. ``kn`` for ``kn_fixed``)
-    and the allowed range, before anything runs."""
+    and the allowed range, before anything runs. ``table``: the parameter table to check
+    against (name → :class:`Parameter`, e.g. ``parameters(stress)``); None: :data:`PARAMETERS`
+    (the table at 1 σ0)."""
     p = (table or PARAMETERS).get(name)
     if p is None:
         raise ParameterError(f"unknown simulator parameter {name!r}; allowed: {', '.join(ENGINE_KEYWORDS)}")

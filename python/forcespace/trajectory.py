@@ -89,7 +89,9 @@ class SimulationResult:
     ``"stalled"`` (γ̇ below ``min_shear_rate`` for ``jam_steps`` steps: a crawl near jamming),
     ``"wall_limit"`` (``max_wall_s`` reached; resumable) or ``"interrupted"`` (Ctrl-C; everything
     computed so far is kept). ``checkpoint``: the state
-    to resume from. ``steps_per_second``, ``wall_time`` (s). ``meta``: ``timings_s`` (wall seconds
+    to resume from. ``params``: the parameters recorded with the run (``phi``, ``stress`` in σ0,
+    ``n``, ``strain``, ``seed`` and the engine's options; the ``params`` attribute of the results
+    file). ``steps_per_second``, ``wall_time`` (s). ``meta``: ``timings_s`` (wall seconds
     by :data:`TIMING_PARTS`), ``symbolic_analyses`` (pattern rebuilds) and ``solve_counts`` (the linear
     solves: ``solves``, ``factorizations``, ``pcg_solves``, ``pcg_iterations``, ``pcg_failures``,
     ``pcg_seconds``; conjugate gradients of a reused factorization, ``factor_reuse_tol``). ``protocol``: under a
@@ -119,7 +121,9 @@ def default_transient(strain: float, start: float = 0.0) -> float:
 
 def steady_state_summary(timeseries: dict, transient: float) -> dict:
     """Means ± block-averaging errors (:func:`forcespace.averages.block_average`) of
-    :data:`SUMMARY_KEYS` over rows with strain ≥ ``transient`` (NaN for a column the series
+    :data:`SUMMARY_KEYS` in ``timeseries`` (dict column → 1D array, one row per record, with
+    a ``strain`` column; units of :data:`TIMESERIES_UNITS`, which the means keep) over rows
+    with strain ≥ ``transient`` (NaN for a column the series
     lacks) — except, for a steady
     stress-controlled run (a series with ``time`` and no ``protocol_strain``), η, γ̇ and μ, which
     are the study's one estimator (:func:`forcespace.rheology.steady_state`, issue 21):

@@ -38,7 +38,8 @@ def paper_verdict(summary: dict, mu_grid=None, areas=None, *, n_vertices: int | 
     """The paper route's verdict at one point from the theory stage's ``summary`` (keys
     ``free_energy_route``, ``mu_F_min``, ``mu_F_at_grid_edge``, ``data_energy_max``, ``eq28_gap``
     (per μ), ``n_mc``), its ``mu_grid`` [1] and box ``areas`` [<|f|>²] and ``n_vertices`` (the
-    route's gas) and the point's :class:`~forcespace.spinodal.Spinodal` (or None).
+    route's gas) and the point's ``spinodal`` (a :class:`~forcespace.spinodal.Spinodal`, or
+    None: no spinodal record, and (p1)'s reason then omits it).
 
     Returns ``{"mu": μ or None, "failed": [criterion with why, ...], "verdict": one line}``:
     ``"μ = 0.452 (uncontrolled; passes p1–p3)"`` or ``"undefined: (p1) …; (p2) …"``."""
@@ -78,11 +79,13 @@ def paper_verdict(summary: dict, mu_grid=None, areas=None, *, n_vertices: int | 
 @dataclass
 class PointVerdict:
     """One point's verdict: ``phi``, ``sigma`` [σ0], ``mu_sim`` (± ``mu_sim_err``, the
-    simulation's steady state), ``mu_tiling`` (± err), ``rho_v`` [<|f|>⁻²], ``n_vertices``,
+    simulation's steady state), ``mu_tiling`` (± ``mu_tiling_err``, the mean over the point's
+    tilings) [1], ``rho_v`` [<|f|>⁻²], ``n_vertices``,
     ``sigma_F`` [<|f|>]; ``rho_star``, ``mu_null``, ``mu_null_err`` (the leave-one-out null
     model); ``mu_paper`` (the paper route's F-minimum, whatever its verdict), ``paper`` (its
-    one-line verdict), ``paper_defined``; ``mu_controlled`` (± err, None when undefined),
-    ``controlled`` (its one-line verdict); ``spinodal`` (:class:`Spinodal` or None)."""
+    one-line verdict), ``paper_defined``; ``mu_controlled`` (± ``mu_controlled_err``, None when
+    undefined), ``controlled`` (its one-line verdict); ``spinodal`` (:class:`Spinodal` or None);
+    ``extra``: free-form further entries (empty by default; not written to ``/verdict/``)."""
 
     phi: float
     sigma: float
