@@ -199,7 +199,8 @@ def read_attrs(group: h5py.Group | h5py.Dataset) -> dict:
 
 
 def read_attr(group: h5py.Group | h5py.Dataset, name: str, default=None):
-    """One attribute as :func:`read_attrs` decodes it, or ``default`` when absent."""
+    """The attribute ``name`` of ``group`` (an h5py group or dataset) as :func:`read_attrs`
+    decodes it, or ``default`` when absent."""
     return _decode_attr(group.attrs[name]) if name in group.attrs else default
 
 
@@ -317,7 +318,8 @@ def _check_readable(path: Path, versions: tuple = (SCHEMA_VERSION,)) -> None:
 
 
 def schema_version(f: h5py.File) -> int:
-    """The ``schema_version`` of an open file (``ResultsFileError`` if it has none)."""
+    """The ``schema_version`` attribute of the open results file ``f`` (an ``h5py.File``), as
+    an int (``ResultsFileError`` if it has none or it is not an integer)."""
     path = f.filename
     if "schema_version" not in f.attrs:
         raise ResultsFileError(f"{path}: not a forcespace results file (no 'schema_version' attribute)")
@@ -513,7 +515,8 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
 
 
 def write_provenance(f: h5py.File, params: dict, seeds: dict, *, stage: str = "") -> h5py.Group:
-    """Append one run's provenance: group ``provenance/NNNN`` with attributes ``params`` and
+    """Append one run's provenance to the open results file ``f`` (an ``h5py.File`` opened for
+    writing): group ``provenance/NNNN`` with attributes ``params`` and
     ``seeds`` (JSON), ``stage`` (which part of the pipeline ran), ``time_utc``,
     ``package_version`` and ``hostname``. Returns the new group."""
     if not isinstance(params, Mapping):
@@ -532,7 +535,8 @@ def write_provenance(f: h5py.File, params: dict, seeds: dict, *, stage: str = ""
 
 
 def read_provenance(f: h5py.File) -> list[dict]:
-    """The runs recorded by :func:`write_provenance`, oldest first, each a dict with keys
+    """The runs recorded by :func:`write_provenance` in the open results file ``f``, oldest
+    first (an empty list when it has none), each a dict with keys
     ``params``, ``seeds`` (decoded), ``stage``, ``time_utc``, ``package_version``, ``hostname``."""
     if "provenance" not in f:
         return []
@@ -557,7 +561,8 @@ def point_name(phi: float, stress: float) -> str:
 
 
 def point_group(f: h5py.File, phi: float, stress: float, create: bool = False) -> h5py.Group:
-    """The group ``points/phi=<phi:.4f>_sigma=<stress:.6g>`` of the point (φ, σ).
+    """The group ``points/phi=<phi:.4f>_sigma=<stress:.6g>`` of the point (φ, σ) in the open
+    results file ``f``.
 
     ``phi`` is the area fraction (0 < φ < 1), ``stress`` the imposed shear stress σ in σ0
     (finite). The group carries attributes ``phi`` and ``stress`` (exact values) and
@@ -592,7 +597,8 @@ def point_group(f: h5py.File, phi: float, stress: float, create: bool = False) -
 
 
 def list_points(f: h5py.File) -> list[tuple[float, float]]:
-    """All (φ, σ) points of the file, sorted by φ then σ (σ in σ0)."""
+    """All (φ, σ) points of the open results file ``f`` (from the ``phi`` and ``stress``
+    attributes of its point groups), sorted by φ then σ (σ in σ0); empty when it has none."""
     if "points" not in f:
         return []
     out = []
@@ -617,7 +623,9 @@ def copy_points(src: h5py.File, dst: h5py.File) -> None:
 
 
 def stage_group(point: h5py.Group, stage: str, create: bool = False) -> h5py.Group:
-    """The stage group ``stage`` (one of :data:`POINT_STAGES`) under a point group."""
+    """The stage group ``stage`` (one of :data:`POINT_STAGES`) under the point group ``point``.
+    With ``create=False`` a missing stage raises ``KeyError``; with ``create=True`` it is
+    created (an existing one is returned as it is)."""
     if stage not in POINT_STAGES:
         raise ParameterError(f"stage must be one of {POINT_STAGES}, got {stage!r}")
     if create:
@@ -717,12 +725,14 @@ def write_table(group: h5py.Group, name: str, columns: Mapping, units: Mapping) 
 
 
 def read_table(group: h5py.Group, name: str) -> dict[str, np.ndarray]:
-    """Read a table written by :func:`write_table`: column name → 1D array, in column order."""
+    """Read the table ``name`` under ``group`` written by :func:`write_table`: column name → 1D
+    array, in column order (``KeyError`` if absent)."""
     return {c: a for c, (a, _) in _read_table_full(group, name).items()}
 
 
 def read_table_units(group: h5py.Group, name: str) -> dict[str, str]:
-    """Units of each column of the table ``name``."""
+    """Units of each column of the table ``name`` under ``group`` (column name → unit text, as
+    :func:`write_table` recorded them, e.g. ``"sigma0"``, ``"1"``)."""
     return {c: u for c, (_, u) in _read_table_full(group, name).items()}
 
 

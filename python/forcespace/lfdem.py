@@ -122,7 +122,13 @@ class LFDEMWarning(UserWarning):
 
 @dataclass
 class LFDEMHeader:
-    """The ``#`` header of an LF_DEM output file."""
+    """The ``#`` header of an LF_DEM output file: ``path`` (the file), ``version`` (the text
+    after ``# LF_DEM version``; "" if absent), ``n_particles`` (``# np``), ``volume_fraction``
+    (``# VF``, the area fraction of a 2D run), ``lx``, ``ly``, ``lz`` (``# Lx`` …, the box
+    lengths in a; a 2D run has ``ly = 0`` and lies in LF_DEM's x–z plane, so our box is
+    ``lx`` × ``lz``), ``flow_type`` (``# flow_type``; only ``"shear"`` is read) and ``columns``
+    (the header's description of each data column, one string per column in file order). None:
+    the header does not give it."""
 
     path: Path
     version: str = ""
@@ -135,6 +141,9 @@ class LFDEMHeader:
     columns: list[str] = field(default_factory=list)  # one description per column
 
     def as_dict(self) -> dict:
+        """The header under LF_DEM's own keys: ``version``, ``np``, ``VF``, ``Lx``, ``Ly``,
+        ``Lz`` (in a), ``flow_type`` (part of an import's ``source`` attribute; no ``path`` or
+        ``columns``)."""
         return {
             "version": self.version,
             "np": self.n_particles,
@@ -148,7 +157,12 @@ class LFDEMHeader:
 
 @dataclass
 class LFDEMRun:
-    """A whole LF_DEM run: snapshots (forcespace records) and the time series."""
+    """A whole LF_DEM run (what :func:`read_lfdem` returns): ``files`` (:func:`lfdem_files`'s
+    ``{"par", "int", "data", "st"} → Path``, None where missing), ``header`` (the ``par_``
+    file's header, :meth:`LFDEMHeader.as_dict`), ``snapshots`` (:class:`forcespace.Snapshot`
+    list, force of i on j, our x–y axes), ``timeseries`` (column → 1D array,
+    :func:`read_lfdem_timeseries`; stresses in σ0, tension-positive, see the module docstring)
+    and ``timeseries_units`` (column → unit text, e.g. ``"sigma0"``)."""
 
     files: dict[str, Path | None]
     header: dict
@@ -507,6 +521,10 @@ def iter_lfdem_snapshots(
     """Stream the snapshots of an LF_DEM run (par_ + int_ files), one :class:`Snapshot` at a
     time (see the module docstring for the mapping).
 
+    ``path_or_prefix``: as for :func:`read_lfdem` (``DIR/NAME``, one of the run's files, or a
+    directory holding one run); ``files``: the run's files as :func:`lfdem_files` gives them
+    (None: found from ``path_or_prefix``).
+
     A last snapshot cut off in either file (a run killed while writing) is dropped with an
     :class:`LFDEMWarning`. ``n_interactions`` (strain → the ``data_`` file's "number of
     interaction", read automatically by :func:`read_lfdem`) detects an ``int_`` snapshot that
@@ -707,7 +725,8 @@ def import_lfdem(
     progress: bool = False,
     fresh: bool = False,
 ) -> str:
-    """Convert an LF_DEM run into the results file ``out`` (created or updated atomically):
+    """Convert the LF_DEM run at ``path_or_prefix`` (as for :func:`read_lfdem`) into the results
+    file ``out`` (created or updated atomically):
     point ``(phi, stress)`` (default: the header's VF and the snapshots' target stress; σ in
     σ0), its ``simulation/snapshots/NNNN`` (streamed one at a time), ``simulation/timeseries``
     and the ``simulation`` attribute ``source``; a provenance record. A point of ``out`` that
@@ -715,7 +734,8 @@ def import_lfdem(
     one-line :class:`~forcespace.errors.ParameterError` and ``out`` left as it was, unless
     ``fresh``: then its whole ``simulation/`` group is replaced and every stage derived from it
     (tilings, g2, …, their pipeline records) deleted (:mod:`forcespace.store.lineage`). Ctrl-C
-    leaves ``out`` as it was. Returns a one-paragraph summary."""
+    leaves ``out`` as it was. ``progress``: show a progress bar (tqdm) of the snapshots
+    written. Returns a one-paragraph summary."""
     from tqdm import tqdm
 
     from . import io, store
