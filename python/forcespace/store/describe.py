@@ -136,9 +136,10 @@ def _describe_group(g: h5py.Group, indent: str, max_items: int, depth: int) -> l
 
 
 def describe(f: h5py.File, max_items: int = 8) -> list[str]:
-    """Lines describing a results file (what ``forcespace info`` prints): provenance, schema,
-    the recorded runs, and per point what each stage holds (counts, shapes, key scalars with
-    units)."""
+    """Lines describing the open results file ``f`` (what ``forcespace info --all`` prints):
+    provenance, schema, the recorded runs, and per point what each stage holds (counts, shapes,
+    key scalars with units). ``max_items``: at most this many of the latest runs, and of the
+    members of each group, are listed (the rest as "... and N more")."""
     attrs = read_attrs(f)
     out = [f"file: {f.filename}"]
     for k in _ROOT_KEYS:
@@ -292,7 +293,8 @@ class _Lines(list):
 
 
 def summarize(f: h5py.File, emit=None) -> list[str]:
-    """A short summary of a results file (what ``forcespace info`` prints by default): the file
+    """A short summary of the open results file ``f`` (what ``forcespace info`` prints by
+    default): the file
     and its runs, the pipeline's status (points per stage and status), then one line per point
     (the simulation's outcome and steady η_r, μ; the stages not done and why; μ_theory; ρ_v·B of
     the spinodal diagnosis), the theory's verdict (``/verdict``) and the study-level rheology. ``forcespace info --all`` prints everything (:func:`describe`).

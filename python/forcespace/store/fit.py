@@ -25,7 +25,9 @@ def _fit_units(h: str) -> dict:
 def write_fit(group, fit: Eq18Fit, name: str = "eq18", height_units: str = "<|f|>"):
     """Write an :class:`Eq18Fit` as subgroup ``name`` of a point's ``fit/`` stage group: a
     one-row table ``values`` (C, a, b, H, ξ, I and their ``*_err``, with units), the covariance
-    ``cov`` (3×3, order C, a, b) and attributes ``chi2``, ``dof``, ``n_points``, ``record``."""
+    ``cov`` (3×3, order C, a, b) and attributes ``chi2``, ``dof``, ``n_points``, ``record``.
+    ``height_units``: the unit text of the heights the fit was made in (default ``"<|f|>"``,
+    the mean edge-force magnitude): ``xi`` and ``I`` are in it, ``b`` in its inverse square."""
     if not isinstance(fit, Eq18Fit):
         raise ParameterError(f"fit must be a forcespace.fitting.Eq18Fit, got {type(fit).__name__}")
     if name in group:
@@ -44,7 +46,8 @@ def write_fit(group, fit: Eq18Fit, name: str = "eq18", height_units: str = "<|f|
 
 
 def read_fit(group) -> Eq18Fit:
-    """Read a ``fit/<name>`` record written by :func:`write_fit`."""
+    """Read the ``fit/<name>`` record ``group`` (an h5py group) written by :func:`write_fit`
+    (``ResultsFileError`` if it is not one)."""
     attrs = io.read_attrs(group)
     if attrs.get("record") != "fit_eq18":
         raise ResultsFileError(f"{group.file.filename}: {group.name} is not an Eq. 18 fit record")
@@ -60,10 +63,12 @@ def read_fit(group) -> Eq18Fit:
 
 
 def write_fit_summary(stage: h5py.Group, summary: dict) -> None:
-    """The pipeline's summary attributes on ``fit/``: ``C, a, b, H, xi, I`` and ``*_err``."""
+    """The pipeline's ``summary`` written as attributes of ``stage`` (the point's ``fit/``
+    group): ``C, a, b, H, xi, I`` and ``*_err``."""
     io.write_attrs(stage, summary)
 
 
 def read_fit_summary(stage: h5py.Group) -> dict:
-    """The attributes :func:`write_fit_summary` wrote."""
+    """The attributes :func:`write_fit_summary` wrote on ``stage`` (the point's ``fit/``
+    group), decoded."""
     return io.read_attrs(stage)

@@ -17,7 +17,9 @@ __all__ = ["write_g2", "read_g2", "write_g2_summary", "read_g2_summary"]
 
 
 def write_g2(group, result: G2, name: str, height_units: str = "<|f|>"):
-    """Write a :class:`G2` as subgroup ``name`` of a point's ``g2/`` stage group (replacing it):
+    """Write ``result`` (a :class:`~forcespace.correlation.G2`) as subgroup ``name`` of
+    ``group``, a point's ``g2/`` stage group (replacing it); heights in ``height_units``
+    (unit text, default ``"<|f|>"``, the mean edge-force magnitude):
     datasets ``g2``, ``err`` [1], ``counts`` [1], ``per_snapshot`` [1], ``edges0``, ``edges1``
     (h_x, h_y edges [heights], or |h| edges [heights] and θ edges [rad]), ``bin_areas``
     [heights²], ``n_vertices`` [1]; attributes ``record = "g2"``, ``grid``, ``pairs`` ("all" | "non-bonded")."""
@@ -39,7 +41,8 @@ def write_g2(group, result: G2, name: str, height_units: str = "<|f|>"):
 
 
 def read_g2(group) -> G2:
-    """Read a ``g2/<name>`` record written by :func:`write_g2`."""
+    """Read the ``g2/<name>`` record ``group`` (an h5py group) written by :func:`write_g2`
+    (``ResultsFileError`` if it is not one)."""
     attrs = io.read_attrs(group)
     if attrs.get("record") != "g2":
         raise ResultsFileError(f"{group.file.filename}: {group.name} is not a g2 record")
@@ -61,12 +64,14 @@ def read_g2(group) -> G2:
 
 
 def write_g2_summary(stage: h5py.Group, summary: dict) -> None:
-    """The pipeline's summary attributes on ``g2/``: ``n_snapshots``, ``h_max`` (used),
+    """The pipeline's ``summary`` written as attributes of ``stage`` (the point's ``g2/``
+    group): ``n_snapshots``, ``h_max`` (used),
     ``h_max_requested``, ``theta1``, ``theta2`` and their ``_err`` (degrees), or
     ``lobe_angles`` (why not determined)."""
     io.write_attrs(stage, summary)
 
 
 def read_g2_summary(stage: h5py.Group) -> dict:
-    """The attributes :func:`write_g2_summary` wrote."""
+    """The attributes :func:`write_g2_summary` wrote on ``stage`` (the point's ``g2/`` group),
+    decoded."""
     return io.read_attrs(stage)

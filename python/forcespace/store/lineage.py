@@ -167,7 +167,8 @@ def merge_points(src: h5py.File, dst: h5py.File, *, fresh: bool = False, how: st
     """Copy every point of ``src`` into ``dst`` (whole point groups, replacing those of the same
     name: :func:`forcespace.io.copy_points`), refusing first — before anything is copied — a
     point of ``dst`` that holds the data of another run than ``src``'s, unless ``fresh``
-    (:func:`check_replace`; the same run, a later state of it, is replaced)."""
+    (:func:`check_replace`; the same run, a later state of it, is replaced). ``how``: what the
+    refusal tells the user to do instead, the end of its message (default :data:`FRESH`)."""
     if "points" in src and "points" in dst:
         for name in src["points"]:
             if name in dst["points"]:

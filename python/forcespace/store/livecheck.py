@@ -28,7 +28,7 @@ GROUP = "live_check"
 
 
 def write_live_check(f: h5py.File, record: dict, timeseries: dict) -> h5py.Group:
-    """Replace ``/live_check`` of an open results file with ``record`` (attributes) and the live
+    """Replace ``/live_check`` of the open results file ``f`` with ``record`` (attributes) and the live
     run's ``timeseries`` (column → array). Open the file with :func:`forcespace.io.open_results`
     (``"a"``): the write is atomic."""
     if GROUP in f:
@@ -42,7 +42,8 @@ def write_live_check(f: h5py.File, record: dict, timeseries: dict) -> h5py.Group
 
 
 def read_live_check(f: h5py.File) -> tuple[dict, dict] | None:
-    """``(record, timeseries)`` of ``/live_check``, or None when the file has none."""
+    """``(record, timeseries)`` of ``/live_check`` of the open results file ``f``, or None when
+    the file has none."""
     if GROUP not in f:
         return None
     g = f[GROUP]

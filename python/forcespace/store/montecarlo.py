@@ -38,7 +38,8 @@ def write_npt(stage: h5py.Group, trace, summary: dict) -> None:
 
 
 def read_npt(stage: h5py.Group) -> tuple[dict, dict]:
-    """``(columns of the npt table (empty if none), summary attributes)``."""
+    """``(columns of the npt table (empty if none), summary attributes)`` of ``stage``, the
+    point's ``montecarlo/`` group (units: :data:`NPT_UNITS`)."""
     cols = io.read_table(stage, "npt") if "npt" in stage else {}
     return cols, io.read_attrs(stage)
 
@@ -48,7 +49,8 @@ def _scan_name(scan: EpsilonScan) -> str:
 
 
 def write_epsilon_scan(stage: h5py.Group, scan: EpsilonScan) -> h5py.Group:
-    """One ε scan as subgroup ``eps_<method>_nv<N_v>`` (replacing its datasets)."""
+    """One ε scan ``scan`` as subgroup ``eps_<method>_nv<N_v>`` of ``stage`` (the point's
+    ``montecarlo/`` group; replacing its datasets): ``mu`` [1], ``eps``, ``err`` [k_B T]."""
     g = stage.require_group(_scan_name(scan))
     io.write_array(g, "mu", scan.mus, "1")
     io.write_array(g, "eps", scan.eps, "1")
@@ -86,9 +88,10 @@ def read_epsilon_scans(stage: h5py.Group) -> list[EpsilonScan]:
 
 
 def write_montecarlo(group: h5py.Group, scan: EpsilonScan, trace=None) -> None:
-    """An ε scan and, optionally, an NPT trace (with ``mean_mu`` and the acceptances as its
-    summary): :func:`write_epsilon_scan` and :func:`write_npt` together (the former
-    ``forcespace.freeenergy.write_montecarlo``)."""
+    """An ε scan ``scan`` and, optionally, an NPT ``trace`` (a
+    :class:`forcespace.vertexgas.Trace`, with ``mean_mu`` and the acceptances as its summary;
+    None: none) into ``group`` (the point's ``montecarlo/`` group): :func:`write_epsilon_scan`
+    and :func:`write_npt` together (the former ``forcespace.freeenergy.write_montecarlo``)."""
     write_epsilon_scan(group, scan)
     if trace is not None:
         write_npt(

@@ -65,7 +65,8 @@ def write_potential(group, potential: PairPotential) -> None:
 
 
 def read_potential(group: h5py.Group, *, steepness: float = STEEPNESS) -> PairPotential:
-    """The tabulated potential written by :func:`write_potential` (``steepness``: the Fermi
+    """The tabulated potential written by :func:`write_potential` into ``group`` (heights in
+    ``<|f|>``, energies in k_B T; ``steepness``: the Fermi
     steepness when the record has none, as files written before it was stored)."""
     x = io.read_array(group, "x_nodes")[0]
     y = io.read_array(group, "y_nodes")[0]
@@ -87,8 +88,9 @@ def read_potential(group: h5py.Group, *, steepness: float = STEEPNESS) -> PairPo
 
 
 def write_spinodal(stage: h5py.Group, spinodal: Spinodal) -> None:
-    """Write a :class:`forcespace.spinodal.Spinodal` as ``<point>/potential/spinodal``
-    (replacing it): attributes of :meth:`Spinodal.as_dict` and ``scalar_units``."""
+    """Write ``spinodal`` (a :class:`forcespace.spinodal.Spinodal`) into ``stage``, the point's
+    ``potential/`` group, as ``<point>/potential/spinodal`` (replacing it): attributes of
+    :meth:`Spinodal.as_dict` and ``scalar_units``."""
     if "spinodal" in stage:
         del stage["spinodal"]
     g = stage.create_group("spinodal")
@@ -96,8 +98,8 @@ def write_spinodal(stage: h5py.Group, spinodal: Spinodal) -> None:
 
 
 def read_spinodal(stage: h5py.Group) -> Spinodal | None:
-    """The record :func:`write_spinodal` wrote, or None where the potential has none (a file
-    written before the record existed)."""
+    """The record :func:`write_spinodal` wrote in ``stage`` (the point's ``potential/`` group),
+    or None where the potential has none (a file written before the record existed)."""
     if "spinodal" not in stage:
         return None
     return Spinodal.from_dict(io.read_attrs(stage["spinodal"]))

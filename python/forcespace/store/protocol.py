@@ -38,7 +38,8 @@ def column_units(name: str) -> str:
 
 
 def write_protocol(point: h5py.Group, results: dict) -> h5py.Group:
-    """Write (replace) ``simulation/protocol/`` from :attr:`SimulationResult.protocol`
+    """Write (replace) ``simulation/protocol/`` of the point group ``point`` from ``results``,
+    a :attr:`SimulationResult.protocol`
     (``description`` and the protocol's results: dicts of 1D arrays become tables, numbers
     attributes)."""
     sim = io.stage_group(point, "simulation", create=True)

@@ -51,8 +51,8 @@ def _write_diagram(g: h5py.Group, d: PhaseDiagram) -> None:
 
 
 def write_rheology(f: h5py.File, result: StudyRheology) -> h5py.Group:
-    """Replace ``/rheology`` of an open study file with ``result``; parts that are None are not
-    written."""
+    """Replace ``/rheology`` of the open study file ``f`` with ``result`` (a
+    :class:`~forcespace.rheology.StudyRheology`); parts that are None are not written."""
     if "rheology" in f:
         del f["rheology"]
     g = f.create_group("rheology")
@@ -129,7 +129,7 @@ def _fields(cls, values: dict) -> dict:
 
 
 def read_rheology(f: h5py.File) -> dict:
-    """The ``/rheology`` group of an open study file as analysis objects.
+    """The ``/rheology`` group of the open study file ``f`` as analysis objects.
 
     Keys: ``flow`` (dict of columns, or None), ``eq1`` and ``eq1_free``
     (:class:`~forcespace.rheology.Eq1Fit` or None), ``wyart_cates`` (:class:`~forcespace.rheology.WyartCates` or None) and

@@ -58,7 +58,8 @@ def write_simulation(
     outcome: str,
     replace: bool = False,
 ) -> h5py.Group:
-    """Write (or update) the simulator's records of ``point``: the time series (units of
+    """Write (or update) the simulator's records of ``point``: the time series ``timeseries``
+    (column → 1D array, written as the table ``simulation/timeseries``; units of
     :data:`~forcespace.trajectory.TIMESERIES_UNITS`), the snapshots not yet stored (numbered in
     order), the checkpoint (replaced), the attributes ``outcome`` and ``params`` and, when
     ``summary`` is given (the run ended), the ``summary`` group and a provenance record.
@@ -150,7 +151,9 @@ def read_checkpoint(point: h5py.Group) -> dict | None:
 
 
 def read_timeseries(point: h5py.Group) -> dict[str, np.ndarray]:
-    """Column → 1D array of ``simulation/timeseries`` (empty dict when absent)."""
+    """Column → 1D array of ``simulation/timeseries`` of the point group ``point`` (empty dict
+    when absent; units of :data:`~forcespace.trajectory.TIMESERIES_UNITS` for the simulator's
+    runs, the table's own for an import)."""
     g = point.get("simulation")
     if g is None or "timeseries" not in g:
         return {}
@@ -158,13 +161,15 @@ def read_timeseries(point: h5py.Group) -> dict[str, np.ndarray]:
 
 
 def read_summary(point: h5py.Group) -> dict:
-    """The attributes of ``simulation/summary`` (empty dict when absent)."""
+    """The attributes of ``simulation/summary`` of the point group ``point``, decoded (empty
+    dict when absent)."""
     g = point.get("simulation")
     return io.read_attrs(g["summary"]) if g is not None and "summary" in g else {}
 
 
 def read_outcome(point: h5py.Group) -> bool | None:
-    """Whether the run shear jammed: the summary's ``jammed`` flag when an importer or a stand-in
+    """Whether the run of the point group ``point`` shear jammed: the summary's ``jammed`` flag
+    when an importer or a stand-in
     wrote one, else ``outcome == "jammed"`` (the simulator); None when neither is recorded."""
     a = read_summary(point)
     if "jammed" in a:
@@ -194,7 +199,8 @@ def read_simulation(point: h5py.Group) -> SimulationResult:
 
 
 def steady_snapshots(point: h5py.Group, transient: float) -> list[tuple[str, object]]:
-    """``(name, Snapshot)`` of every snapshot at strain ≥ ``transient``, in order."""
+    """``(name, Snapshot)`` of every snapshot of the point group ``point`` at strain ≥
+    ``transient`` (the strain excluded from the steady state), in order."""
     g = _stage(point)
     if "snapshots" not in g:
         return []
@@ -218,7 +224,8 @@ def write_import(
 ) -> int:
     """Write an import as ``point``'s ``simulation/`` group: its snapshots (streamed one at a
     time, numbered from 0000; ``on_snapshot(snapshot)`` is called before each is written), its
-    time series (columns in ``units``) and its ``source`` attribute. A point already holding
+    time series ``timeseries`` (column → 1D array, the table ``simulation/timeseries``; written
+    only when not empty) with the unit of each column in ``units``, and its ``source`` attribute. A point already holding
     simulation data (a run or another import) is refused unless ``fresh``, which replaces the
     whole group (:func:`forcespace.store.lineage.replace_simulation`; the stages derived from
     it are invalidated). Returns the number of snapshots."""

@@ -39,7 +39,8 @@ def write_theory(stage: h5py.Group, theory: TheoryResult) -> None:
 
 
 def read_theory(stage: h5py.Group) -> TheoryResult:
-    """The record :func:`write_theory` wrote."""
+    """The record :func:`write_theory` wrote in ``stage`` (the point's ``theory/`` group), as a
+    :class:`~forcespace.freeenergy.TheoryResult` (arrays absent from the record are None)."""
     arrays = {name: io.read_array(stage, name)[0] if name in stage else None for name, _ in _ARRAYS}
     conv = None
     if "convergence_n_mc" in stage:
@@ -59,8 +60,9 @@ def read_mu_theory(point: h5py.Group) -> float | None:
 
 
 def write_free_energy(stage: h5py.Group, mus, F, result: dict, n_vertices: int, pressure: float) -> None:
-    """F(μ) on a grid and the minimum of :func:`forcespace.freeenergy.mu_theory` (``result``)
-    with ``n_vertices`` and ``pressure`` as a theory record (the former
+    """F(μ) on a grid (``mus`` [1] and ``F`` [kT], same length) and the minimum of
+    :func:`forcespace.freeenergy.mu_theory` (``result``) with ``n_vertices`` and ``pressure``
+    as a theory record in ``stage``, the point's ``theory/`` group (the former
     ``forcespace.freeenergy.write_theory``; same layout as :func:`write_theory`)."""
     write_theory(
         stage,
@@ -73,8 +75,9 @@ def write_free_energy(stage: h5py.Group, mus, F, result: dict, n_vertices: int, 
 
 
 def write_controlled(stage: h5py.Group, fit: dict) -> None:
-    """The controlled route's per-point fit (a :func:`forcespace.controlled.fit_point` result)
-    as ``theory/controlled`` (replacing it); the final configuration ``s_last`` is not kept."""
+    """The controlled route's per-point ``fit`` (a :func:`forcespace.controlled.fit_point`
+    result) as ``theory/controlled`` under ``stage``, the point's ``theory/`` group (replacing
+    it); ``coef`` [kT], the final configuration ``s_last`` is not kept."""
     if "controlled" in stage:
         del stage["controlled"]
     g = stage.create_group("controlled")
@@ -83,7 +86,8 @@ def write_controlled(stage: h5py.Group, fit: dict) -> None:
 
 
 def read_controlled(stage: h5py.Group) -> dict | None:
-    """The fit :func:`write_controlled` wrote (``coef`` as a list), or None without one."""
+    """The fit :func:`write_controlled` wrote under ``stage`` (the point's ``theory/`` group;
+    ``coef`` [kT] as a list), or None without one."""
     if "controlled" not in stage:
         return None
     g = stage["controlled"]

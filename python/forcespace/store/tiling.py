@@ -2,8 +2,10 @@
 and the stage summary the pipeline writes on ``tiling/`` (means ± standard errors over the
 tilings, used by the figures).
 
-Height units ``H``: ``<|f|>`` (the mean edge force, the default ``force_unit="mean"``), ``F0``
-or ``<value>*F0``; edge vectors in ``a``; imbalances in ``F0``.
+Height units ``H``: ``<|f|>`` (the mean edge force, the default ``force_unit="mean"``),
+``sigma_xy*L2000/15`` (the supplement's unit, ``force_unit="supplement"``: Γyy = 15·√(N/2000)),
+``F0`` or ``<value>*F0``; the attribute ``unit_name`` names it (:data:`forcespace.tiling.FORCE_UNITS`)
+and ``force_unit`` gives its value in F0; edge vectors in ``a``; imbalances in ``F0``.
 """
 
 from __future__ import annotations
@@ -50,14 +52,17 @@ def write_tiling(
     """Write ``tiling`` as record ``name`` (default: the next free ``NNNN``) of ``group`` (a
     point's ``tiling/`` stage group). Layout in docs/results-file.md (``tiling/NNNN``).
     ``mean_unit``: whether ``force_unit`` is the mean edge force (units ``<|f|>``); by default
-    guessed from the edge forces (mean |f| = 1 in height units)."""
+    guessed from the edge forces (mean |f| = 1 in height units). ``snapshot_ref``: the path of
+    the tiled snapshot within the point (e.g. ``simulation/snapshots/0003``), stored as the
+    attribute ``snapshot``; ``kinds``: the force kinds that were tiled (stored as the attribute
+    ``kinds``; None: the tiler's default)."""
     if not isinstance(tiling, Tiling):
         raise ParameterError(f"tiling must be a forcespace.tiling.Tiling, got {type(tiling).__name__}")
     if name is None:
         name = io.next_record_name(group)
     if mean_unit is None:
         mean_unit = bool(np.isclose(np.mean(np.linalg.norm(tiling.edge_forces, axis=1)), 1.0, rtol=1e-9))
-    hu = _height_units(tiling.force_unit, mean_unit)
+    hu = "sigma_xy*L2000/15" if tiling.unit_name == "supplement" else _height_units(tiling.force_unit, mean_unit)
     if name in group:
         del group[name]
     g = group.create_group(name)
@@ -90,6 +95,7 @@ def write_tiling(
             "convention": tiling.convention,
             "force_unit": float(tiling.force_unit),
             "force_unit_units": "F0",
+            "unit_name": tiling.unit_name,
             "n_total": int(tiling.n_total),
             "snapshot": snapshot_ref,
             "kinds": None if kinds is None else list(kinds),
@@ -101,7 +107,8 @@ def write_tiling(
 
 
 def read_tiling(group) -> Tiling:
-    """Read a ``tiling/NNNN`` record written by :func:`write_tiling`."""
+    """Read the ``tiling/NNNN`` record ``group`` (an h5py group) written by
+    :func:`write_tiling` (``ResultsFileError`` if it is not one)."""
     attrs = io.read_attrs(group)
     if attrs.get("record") != "tiling":
         raise ResultsFileError(f"{group.file.filename}: {group.name} is not a tiling record")
@@ -135,7 +142,14 @@ def read_tiling(group) -> Tiling:
         cell_matrix=r("cell_matrix"),
         n_total=int(attrs["n_total"]),
         edge_set=str(attrs.get("edges", "all")),
+        unit_name=str(attrs["unit_name"]) if "unit_name" in attrs else _unit_name_of(group),
     )
+
+
+def _unit_name_of(group) -> str:
+    """The unit name of a record written before ``unit_name`` was stored: from its heights' units."""
+    hu = io.read_array(group, "heights")[1]
+    return {"<|f|>": "mean", "F0": "F0"}.get(str(hu), "custom")
 
 
 def clear_tilings(stage: h5py.Group) -> None:
@@ -150,12 +164,14 @@ def read_tilings(stage: h5py.Group) -> list[Tiling]:
 
 
 def write_tiling_summary(stage: h5py.Group, summary: dict) -> None:
-    """The pipeline's summary attributes on ``tiling/``: ``P``, ``N1``, ``rho_v``, ``mu``,
+    """The pipeline's ``summary`` written as attributes of ``stage`` (the point's ``tiling/``
+    group): ``P``, ``N1``, ``rho_v``, ``mu``,
     ``sigma``, ``area``, ``n_vertices`` (means over the tilings) with ``<key>_err`` (standard
     errors), ``n_tilings``, ``failures`` (snapshot name → why it could not be tiled)."""
     io.write_attrs(stage, {"pipeline_summary": "means over the tilings ± standard errors", **summary})
 
 
 def read_tiling_summary(stage: h5py.Group) -> dict:
-    """The attributes :func:`write_tiling_summary` wrote (empty dict if none)."""
+    """The attributes :func:`write_tiling_summary` wrote on ``stage`` (the point's ``tiling/``
+    group), decoded (empty dict if none)."""
     return io.read_attrs(stage)

@@ -56,7 +56,8 @@ def _num(x) -> float:
 
 
 def write_verdict(f: h5py.File, points: list[PointVerdict], summary: str) -> h5py.Group:
-    """Replace ``/verdict`` of an open study file with ``points`` and the study's ``summary``."""
+    """Replace ``/verdict`` of the open study file ``f`` with ``points`` (:class:`PointVerdict`
+    list; columns and units :data:`VERDICT_UNITS`) and the study's one-line ``summary``."""
     if "verdict" in f:
         del f["verdict"]
     g = f.create_group("verdict")
@@ -78,7 +79,8 @@ def write_verdict(f: h5py.File, points: list[PointVerdict], summary: str) -> h5p
 
 
 def read_verdict(f: h5py.File) -> tuple[list[PointVerdict], str] | None:
-    """``(points, summary)`` as :func:`write_verdict` wrote them, or None without ``/verdict``.
+    """``(points, summary)`` as :func:`write_verdict` wrote them in the open study file ``f``,
+    or None without ``/verdict``.
     The spinodal of a row is rebuilt from its columns (its bootstrap count and range are not
     kept here: ``<point>/potential/spinodal`` has them)."""
     if "verdict" not in f:
