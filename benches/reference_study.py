@@ -2,7 +2,7 @@
 pipeline's own simulation stage (same seeds, same snapshot strains, same keywords as
 ``forcespace pipeline --preset reference``), resumably, and report each point's state.
 
-    python benches/reference_study.py run --out runs/ref [--workers 2] [--max-wall-s 3600] \\
+    python benches/reference_study.py [--preset reference-n2000] run --out runs/ref [--workers 2] [--max-wall-s 3600] \\
         [--point 0.76 10 ...] [--order cost|grid]
     python benches/reference_study.py status --out runs/ref
     python benches/reference_study.py pack --out runs/ref [--to data/reference-n500/points]
@@ -31,11 +31,16 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
+# The study this call works on (``--preset``): the N = 500 reference study (the default) or the
+# N = 2000 study of the DST region (issue 30); set by main() before any worker starts, and passed
+# to the workers with each job.
+PRESET = "reference"
 
-def _cfg():
+
+def _cfg(preset=None):
     from forcespace.config import load_config
 
-    return load_config(preset="reference")
+    return load_config(preset=preset or PRESET)
 
 
 def _ctx(cfg, phi, sigma, seed_index=0):
@@ -49,15 +54,29 @@ def _ctx(cfg, phi, sigma, seed_index=0):
 
 # Points beyond the preset's grid that the study runs too (issue 21): σ = 2 and 5σ0 where the
 # viscosity thickens, at the three area fractions of the DST onset.
-EXTRA = [(phi, s) for phi in (0.76, 0.77, 0.78) for s in (2.0, 5.0)]
+# The N = 2000 study adds φ = 0.70 at 1, 10, 100 σ0 (a dilute anchor of the flow curves).
+EXTRA = {
+    "reference": [(phi, s) for phi in (0.76, 0.77, 0.78) for s in (2.0, 5.0)],
+    "reference-n2000": [(0.70, s) for s in (1.0, 10.0, 100.0)],
+}
+# Where each study's packed points (the repository) and assembled file (the package: the wheel
+# ships both; forcespace.reference_study("n2000") opens the second) live.
+POINTS = {"reference": Path("data/reference-n500/points"), "reference-n2000": Path("data/reference-n2000/points")}
+ASSEMBLED = {
+    "reference": Path("python/forcespace/data/reference-n500.h5"),
+    "reference-n2000": Path("python/forcespace/data/reference-n2000.h5"),
+}
+# Snapshots per point in the assembled file (the wheel's size budget, ≤ 60 MB in all).
+MAX_SNAPSHOTS = {"reference": None, "reference-n2000": 4}
 
 
 def _all_points(cfg):
-    return [(phi, s) for phi in cfg.study.phi for s in cfg.study.sigma] + [p for p in EXTRA]
+    grid = [(phi, s) for phi in cfg.study.phi for s in cfg.study.sigma]
+    return grid + [p for p in EXTRA.get(cfg.study.name, []) if p not in grid]
 
 
 def run_point(job):
-    phi, sigma, out, max_wall_s, seed_index = job
+    phi, sigma, out, max_wall_s, seed_index, preset = job
     import copy
 
     from forcespace import io
@@ -65,7 +84,7 @@ def run_point(job):
     from forcespace.pipeline.runner import point_path
     from forcespace.pipeline.stages import run_simulation
 
-    cfg = _cfg()
+    cfg = _cfg(preset)
     if max_wall_s:  # a limit of this call, not part of the configuration (nor of its hash)
         data = copy.deepcopy(cfg.data)
         data["simulation"]["extra"]["max_wall_s"] = max_wall_s
@@ -112,23 +131,42 @@ def _state(out, phi, sigma):
 
 
 # Rough cost order (cheap first): stresses then area fractions ascending; the points of the
-# simulator's steady-state table (issue 12) first of all.
-FIRST = [(0.76, 1.0), (0.76, 10.0), (0.78, 1.0), (0.78, 10.0), (0.76, 100.0), (0.78, 100.0)]
+# simulator's steady-state table (issue 12) first of all. At N = 2000: the DST onset (2–5 σ0 at
+# 0.77–0.78) and the shear-jamming candidates (0.79 at ≥ 10 σ0, 0.78 at 100 σ0) first.
+FIRST = {
+    "reference": [(0.76, 1.0), (0.76, 10.0), (0.78, 1.0), (0.78, 10.0), (0.76, 100.0), (0.78, 100.0)],
+    "reference-n2000": [
+        (0.78, 2.0),
+        (0.78, 5.0),
+        (0.77, 2.0),
+        (0.77, 5.0),
+        (0.79, 10.0),
+        (0.78, 3.0),
+        (0.77, 3.0),
+        (0.77, 1.0),
+        (0.77, 10.0),
+        (0.76, 2.0),
+        (0.76, 3.0),
+        (0.76, 5.0),
+        (0.79, 30.0),
+    ],
+}
 
 
 def cmd_run(a):
     cfg = _cfg()
     points = [tuple(p) for p in a.point] if a.point else _all_points(cfg)
     if not a.point and a.order == "cost":
-        points = [p for p in FIRST if p in points] + sorted(
-            (p for p in points if p not in FIRST), key=lambda p: (p[1], p[0])
+        first = FIRST.get(cfg.study.name, [])
+        points = [p for p in first if p in points] + sorted(
+            (p for p in points if p not in first), key=lambda p: (p[1], p[0])
         )
     todo = []
     for phi, s in points:
         st = _state(a.out, phi, s)
         if st and st["outcome"] in ("finished", "jammed", "stalled"):
             continue
-        todo.append((phi, s, str(a.out), a.max_wall_s, a.seed_index))
+        todo.append((phi, s, str(a.out), a.max_wall_s, a.seed_index, PRESET))
     print(f"{len(todo)} points to run", flush=True)
     with ProcessPoolExecutor(a.workers) as ex:
         futs = {ex.submit(run_point, j): j for j in todo}
@@ -192,10 +230,11 @@ def cmd_assemble(a):
         "seed": cfg.study.seed,
         "simulation": cfg.data["simulation"],
         "package_version": forcespace.__version__,
-        "regenerate": "forcespace pipeline --preset reference --out DIR  (docs/reference-study.md)",
+        "regenerate": f"forcespace pipeline --preset {cfg.study.name} --out DIR  (docs/reference-study.md)",
     }
     a.to.parent.mkdir(parents=True, exist_ok=True)
-    n = assemble(sorted(a.points.glob("*.h5")), a.to, study, max_snapshots=a.max_snapshots)
+    keep = a.max_snapshots if a.max_snapshots is not None else MAX_SNAPSHOTS.get(cfg.study.name)
+    n = assemble(sorted(a.points.glob("*.h5")), a.to, study, max_snapshots=keep)
     print(f"{a.to}: {n} points, {a.to.stat().st_size / 1e6:.1f} MB")
 
 
@@ -233,7 +272,7 @@ def cmd_status(a):
     cfg = _cfg()
     sigmas = sorted({s for _, s in _all_points(cfg)})
     print("      " + " | ".join(f"{s:>14g}" for s in sigmas))
-    for phi in cfg.study.phi:
+    for phi in sorted({p for p, _ in _all_points(cfg)}):
         row = []
         for s in sigmas:
             st = _state(a.out, phi, s) if (phi, s) in _all_points(cfg) else None
@@ -242,7 +281,11 @@ def cmd_status(a):
 
 
 def main():
+    global PRESET
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument(
+        "--preset", choices=sorted(EXTRA), default="reference", help="the study (default: reference, N = 500)"
+    )
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run")
     r.add_argument("--out", type=Path, required=True)
@@ -255,15 +298,19 @@ def main():
     s.add_argument("--out", type=Path, required=True)
     p = sub.add_parser("pack")
     p.add_argument("--out", type=Path, required=True)
-    p.add_argument("--to", type=Path, default=Path("data/reference-n500/points"))
+    p.add_argument("--to", type=Path, default=None, help="default: the preset's points directory")
     p.add_argument("--seed-index", type=int, default=0, help="the --seed-index the points ran with")
     m = sub.add_parser("assemble")
-    m.add_argument("--points", type=Path, default=Path("data/reference-n500/points"))
-    m.add_argument("--to", type=Path, default=Path("python/forcespace/data/reference-n500.h5"))
-    m.add_argument("--max-snapshots", type=int, default=None)
+    m.add_argument("--points", type=Path, default=None, help="default: the preset's points directory")
+    m.add_argument("--to", type=Path, default=None, help="default: the preset's study file")
+    m.add_argument("--max-snapshots", type=int, default=None, help="default: all (N = 500), 4 (N = 2000)")
     t = sub.add_parser("table")
-    t.add_argument("--points", type=Path, default=Path("data/reference-n500/points"))
+    t.add_argument("--points", type=Path, default=None, help="default: the preset's points directory")
     a = ap.parse_args()
+    PRESET = a.preset
+    for key, table in (("to", ASSEMBLED if a.cmd == "assemble" else POINTS), ("points", POINTS)):
+        if getattr(a, key, "") is None:
+            setattr(a, key, table[PRESET])
     {"run": cmd_run, "status": cmd_status, "pack": cmd_pack, "assemble": cmd_assemble, "table": cmd_table}[a.cmd](a)
 
 

@@ -78,3 +78,39 @@ def test_the_shipped_study_opens_when_installed():
     for row in study.table():
         assert row["outcome"] in ("finished", "jammed", "stalled")
         assert np.isfinite(row["viscosity"]) or row["outcome"] != "finished"
+
+
+# ------------------------------------------------------------------ the N = 2000 study (issue 30)
+N2000_POINTS = "data/n2000"  # two of the paper-size points shipped in the repository (issue 21)
+
+
+def test_a_two_point_n2000_study_opens_by_path_with_its_summaries(tmp_path):
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent.parent / N2000_POINTS
+    paths = [here / "phi=0.7800_sigma=10.h5", here / "phi=0.7600_sigma=1.h5"]
+    out = tmp_path / "n2000.h5"
+    assert ref.assemble(paths, out, {"name": "reference-n2000", "regenerate": "none"}, max_snapshots=4) == 2
+    study = fs.reference_study(out)
+    assert study.points == [(0.76, 1.0), (0.78, 10.0)]
+    s = study.summary(0.78, 10)
+    from forcespace import io, store
+
+    with io.open_results(paths[0]) as f:
+        packed = store.read_summary(io.point_group(f, 0.78, 10.0))
+    assert s["viscosity"] == pytest.approx(packed["viscosity"]) and s["n_snapshots"] <= 4
+    snaps = study.snapshots(0.78, 10)
+    assert 1 <= len(snaps) <= 4 and all(x.n_particles == 2000 for x in snaps)
+    assert all(x.strain >= s["transient"] for x in snaps)
+
+
+def test_the_study_names_open_the_shipped_files_or_say_how_to_assemble_them():
+    assert fs.reference_study("n500").path == fs.reference_study().path
+    with pytest.raises(fs.ParameterError, match="study name 'n1000'"):
+        fs.reference.reference_study_path("n1000")
+    try:
+        study = fs.reference_study("n2000")
+    except FileNotFoundError as e:  # a source checkout before the file is assembled
+        assert "--preset reference-n2000 assemble" in str(e)
+    else:
+        assert study.points and all(x.n_particles == 2000 for x in study.snapshots(*study.points[0]))

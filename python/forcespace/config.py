@@ -82,6 +82,7 @@ __all__ = [
     "SIGMA_RANGE",
     "TABLES",
     "REFERENCE_INPUT",
+    "REFERENCE_INPUTS",
     "resolve_input",
     "Study",
     "Input",
@@ -105,9 +106,11 @@ INPUT_PHI_RANGE = (0.0, 1.0)
 SIGMA_RANGE = (1e-4, 1e5)
 #: Shipped presets (``python/forcespace/presets/<name>.toml``); the first (``smoke``) holds every
 #: default and the others are laid over it.
-PRESETS = ("smoke", "quick", "reference", "paper")
+PRESETS = ("smoke", "quick", "quick-n2000", "reference", "reference-n2000", "paper")
 #: The value of ``[input] file`` that names the reference study shipped with the package.
 REFERENCE_INPUT = "reference"
+#: The ``[input] file`` values that name a shipped study (:data:`forcespace.reference.STUDIES`).
+REFERENCE_INPUTS = {REFERENCE_INPUT: "n500", "reference-n2000": "n2000"}
 
 _FORCE_KINDS = tuple(FORCE_KINDS)  # in the order of forcespace.snapshot.FORCE_KINDS
 #: Keywords of :func:`forcespace.simulate` that ``[simulation.extra]`` may set besides the engine's.
@@ -331,22 +334,21 @@ def _typed(table: str, values: dict):
 def resolve_input(value: str) -> str:
     """The path that ``[input] file = value`` names: ``""`` → ``""`` (simulate),
     :data:`REFERENCE_INPUT` (``"reference"``) → the study shipped with the package
-    (``forcespace/data/reference-n500.h5``, :func:`forcespace.reference.reference_study_path`), anything
+    (``forcespace/data/reference-n500.h5``, :func:`forcespace.reference.reference_study_path`),
+    ``"reference-n2000"`` → the shipped N = 2000 study (:data:`REFERENCE_INPUTS`), anything
     else → itself (a path, relative to the working directory). Raises :class:`ConfigError`
     saying how to get the shipped study when it is not installed."""
-    if value != REFERENCE_INPUT:
+    if value not in REFERENCE_INPUTS:
         return value
-    from .reference import REFERENCE_FILE, reference_study_path
+    from .reference import reference_study_path
 
     try:
-        return str(reference_study_path())
-    except FileNotFoundError:
+        return str(reference_study_path(REFERENCE_INPUTS[value]))
+    except FileNotFoundError as e:
         raise ConfigError(
-            f"input.file = {REFERENCE_INPUT!r} names the reference study shipped with the package "
-            f"(forcespace/data/{REFERENCE_FILE}), but this copy of forcespace has none: install a release "
-            "wheel (it ships the file), or in a source checkout assemble it with "
-            "`python benches/reference_study.py assemble --max-snapshots 10` (docs/reference-study.md); "
-            "or set [input] file to a study file's path, or use --preset smoke (simulates, needs no data)"
+            f"input.file = {value!r} names a study shipped with the package, but this copy of forcespace "
+            f"has none: {e}; install a release wheel (it ships the file), or set [input] file to a study "
+            "file's path, or use --preset smoke (simulates, needs no data)"
         ) from None
 
 

@@ -1,5 +1,6 @@
-"""The reference study shipped with the package: N = 500 steady states over a (φ, σ) grid, with
-their time series and steady-state snapshots (docs/reference-study.md).
+"""The reference studies shipped with the package: N = 500 steady states over a (φ, σ) grid, with
+their time series and steady-state snapshots (docs/reference-study.md), and the N = 2000 study of
+the DST region (``reference_study("n2000")``, docs/study-n2000.md).
 
     import forcespace as fs
     ref = fs.reference_study()
@@ -24,19 +25,33 @@ from . import io, store
 from .errors import ParameterError
 from .snapshot import Snapshot
 
-__all__ = ["reference_study", "reference_study_path", "ReferenceStudy", "REFERENCE_FILE"]
+__all__ = ["reference_study", "reference_study_path", "ReferenceStudy", "REFERENCE_FILE", "STUDIES"]
 
-#: File name of the shipped study inside ``forcespace/data``.
-REFERENCE_FILE = "reference-n500.h5"
+#: The studies shipped inside ``forcespace/data``, by name: ``"n500"`` the N = 500 reference
+#: study (the default; docs/reference-study.md), ``"n2000"`` the N = 2000 study of the DST region
+#: (docs/study-n2000.md; the points that have landed, ≤ 4 snapshots each).
+STUDIES = {"n500": "reference-n500.h5", "n2000": "reference-n2000.h5"}
+
+#: File name of the default shipped study (N = 500) inside ``forcespace/data``.
+REFERENCE_FILE = STUDIES["n500"]
+
+_ASSEMBLE = {
+    "n500": "`python benches/reference_study.py assemble --max-snapshots 10` (docs/reference-study.md)",
+    "n2000": "`python benches/reference_study.py --preset reference-n2000 assemble` (docs/study-n2000.md)",
+}
 
 
-def reference_study_path() -> Path:
-    """Path of the shipped study file (``forcespace/data/reference-n500.h5``)."""
-    p = Path(str(resources.files("forcespace") / "data" / REFERENCE_FILE))
+def reference_study_path(name: str = "n500") -> Path:
+    """Path of a shipped study file: ``name`` one of :data:`STUDIES` (``"n500"``:
+    ``forcespace/data/reference-n500.h5``; ``"n2000"``: ``forcespace/data/reference-n2000.h5``).
+    Raises ``FileNotFoundError`` saying how to assemble it where this copy has none."""
+    if name not in STUDIES:
+        raise ParameterError(f"study name {name!r}: expected one of {', '.join(map(repr, STUDIES))} (or a file's path)")
+    p = Path(str(resources.files("forcespace") / "data" / STUDIES[name]))
     if not p.exists():
         raise FileNotFoundError(
-            f"{p}: the reference study is not installed with this copy of forcespace "
-            "(regenerate it: docs/reference-study.md)"
+            f"{p}: the {name} study is not installed with this copy of forcespace "
+            f"(in a source checkout, assemble it from its points: {_ASSEMBLE[name]})"
         )
     return p
 
@@ -115,5 +130,9 @@ class ReferenceStudy:
 
 
 def reference_study(path=None) -> ReferenceStudy:
-    """Open the shipped reference study (or the study file at ``path``)."""
-    return ReferenceStudy(Path(path) if path is not None else reference_study_path())
+    """Open a study file: ``None`` the shipped N = 500 reference study, a name of :data:`STUDIES`
+    (``"n500"``, ``"n2000"``: the shipped N = 2000 study), or a study file's path (a path that
+    reads like a name is taken as the name: write ``./n2000`` for a file of that name)."""
+    if path is None or (isinstance(path, str) and path in STUDIES):
+        return ReferenceStudy(reference_study_path(path or "n500"))
+    return ReferenceStudy(Path(path))
