@@ -113,6 +113,8 @@ class StressControl(_Protocol):
     kind = "stress"
 
     def engine(self, *, stress):
+        """None: the engine's default path, steady shear at the imposed ``stress`` (σ0) that
+        :func:`forcespace.simulate` passes itself."""
         return None
 
 
@@ -129,6 +131,8 @@ class RateControl(_Protocol):
         _num("shear_rate", self.shear_rate, lambda v: v > 0, "shear_rate > 0 (F0/(6*pi*eta0*a^2))")
 
     def engine(self, *, stress):
+        """``{"kind": "rate", "shear_rate": γ̇}`` (F0/(6πη0a²)) for the engine; the nominal
+        ``stress`` (σ0) is not used."""
         return {"kind": "rate", "shear_rate": float(self.shear_rate)}
 
 
@@ -172,6 +176,9 @@ class Reversal(_Protocol):
         _num("dense_window", self.dense_window, lambda v: v >= 0, "dense_window >= 0")
 
     def engine(self, *, stress):
+        """The engine's reversal dict: ``control``, ``value`` (``shear_rate`` in F0/(6πη0a²)
+        under rate control; under stress control the protocol's ``stress``, else the run's
+        ``stress``, in σ0), ``at``, ``dense_every``, ``dense_window``."""
         value = self.shear_rate if self.control == "rate" else (self.stress if self.stress is not None else stress)
         return {
             "kind": "reversal",
@@ -183,6 +190,8 @@ class Reversal(_Protocol):
         }
 
     def analyse(self, timeseries, transient, integrator="euler"):
+        """``{"reversals": ...}``: :func:`reversal_transients` of ``timeseries`` at the reversal
+        strains ``at`` (``transient`` and ``integrator`` are not used)."""
         return {"reversals": reversal_transients(timeseries, self.at)}
 
 
@@ -224,22 +233,33 @@ class Oscillation(_Protocol):
         )
 
     def end(self, strain):
+        """The run ends at ``cycles`` plus half a row (so the last cycle's closing row is
+        recorded); ``simulate``'s ``strain`` is not used."""
         # half a row past the last cycle: its closing row is recorded too
         return float(self.cycles) + 0.5 / int(self.points_per_cycle)
 
     def resolved(self, start_time, start_strain):
+        """This oscillation with ``start_time`` (time of phase zero, 6πη0a²/F0) set to the
+        run's ``start_time`` where it was None (``start_strain`` is not used)."""
         return self if self.start_time is not None else replace(self, start_time=float(start_time))
 
     def clock_column(self):
+        """``"cycle"``: the clock is ω(t − t0)/2π, not the protocol strain."""
         return "cycle"
 
     def default_transient(self, end, start=0.0):
+        """``transient_cycles`` (cycles of this run, its clock starting at 0; ``end`` and
+        ``start`` are not used)."""
         return float(self.transient_cycles)  # cycles of this run (its clock starts at 0)
 
     def default_record_every(self):
+        """One row every ``1/points_per_cycle`` cycle."""
         return 1.0 / int(self.points_per_cycle)
 
     def engine(self, *, stress):
+        """The engine's oscillation dict: ``wave``, ``amplitude`` (strain, or σ0 for
+        ``wave="stress"``), ``omega`` (F0/(6πη0a²)), ``start_time`` (6πη0a²/F0; call on a
+        :meth:`resolved` protocol), ``steps_per_cycle``; the run's ``stress`` is not used."""
         return {
             "kind": "oscillation",
             "wave": self.wave,
@@ -250,6 +270,10 @@ class Oscillation(_Protocol):
         }
 
     def analyse(self, timeseries, transient, integrator="euler"):
+        """:func:`oscillation_moduli` of ``timeseries`` at ``omega``, leaving out the first
+        max(``transient``, ``transient_cycles``) cycles; ``integrator``: the run's
+        (``"euler"`` or ``"pc"``): under Euler each row's strain is moved to the row's time by
+        γ̇ dt/2 (see :func:`oscillation_moduli`)."""
         return oscillation_moduli(
             timeseries, self.omega, transient_cycles=max(transient, self.transient_cycles), euler=integrator == "euler"
         )
@@ -286,15 +310,25 @@ class Ramp(_Protocol):
         return self.stresses + (self.stresses[-2::-1] if self.down else ())
 
     def end(self, strain):
+        """The protocol strain the ramp ends at: ``start`` + ``hold`` × the number of steps
+        (``simulate``'s ``strain`` is not used)."""
         return (self.start or 0.0) + self.hold * len(self.sequence())
 
     def resolved(self, start_time, start_strain):
+        """This ramp with ``start`` set to the run's ``start_strain`` (protocol strain) where
+        it was None (``start_time`` is not used)."""
         return self if self.start is not None else replace(self, start=float(start_strain))
 
     def engine(self, *, stress):
+        """The engine's ramp dict: ``stresses`` (:meth:`sequence`, σ0), ``hold`` (protocol
+        strain), ``start`` (call on a :meth:`resolved` protocol); the run's ``stress`` is not
+        used."""
         return {"kind": "ramp", "stresses": list(self.sequence()), "hold": float(self.hold), "start": float(self.start)}
 
     def analyse(self, timeseries, transient, integrator="euler"):
+        """``{"steps": ...}``: :func:`ramp_steps` of ``timeseries`` over :meth:`sequence`
+        (``transient`` and ``integrator`` are not used; each step drops its ``discard``
+        fraction instead)."""
         return {"steps": ramp_steps(timeseries, self.sequence(), self.hold, self.start or 0.0, self.discard)}
 
 
@@ -308,7 +342,8 @@ _CLASSES = {
 
 
 def from_description(d: dict | None):
-    """The protocol object of a stored description (None or {}: :class:`StressControl`)."""
+    """The protocol object of a stored description ``d`` (the dict :meth:`describe` gave, as
+    ``params["protocol"]`` of the results file; None or {}: :class:`StressControl`)."""
     if not d:
         return StressControl()
     d = dict(d)
@@ -366,6 +401,16 @@ def parse_protocol(
 ):
     """The protocol of the command line's options (``forcespace simulate --protocol KIND``).
 
+    ``kind``: ``"stress"`` or None (steady stress control), ``"rate"``, ``"reversal"``,
+    ``"oscillation"`` or ``"ramp"``. Options (None: not given, the protocol's default):
+    ``shear_rate`` (γ̇, F0/(6πη0a²); rate and reversal), ``reverse_at`` (text of the protocol
+    strains of the reversals, separated by commas or spaces), ``control`` (a reversal's
+    ``"rate"`` or ``"stress"``; default rate if ``shear_rate`` is given, else stress),
+    ``amplitude`` (strain for ``wave="strain"``, σ0 for ``wave="stress"``), ``omega``
+    (F0/(6πη0a²)), ``cycles``, ``wave`` (``"strain"`` or ``"stress"``) of an oscillation;
+    ``ramp`` (text of the step stresses in σ0), ``hold`` (protocol strain each step is held
+    for) and ``up_only`` (no way back down) of a ramp.
+
     An option of another protocol than ``kind`` (``--shear-rate``, ``--reverse-at``, ``--ramp``,
     … without ``--protocol``, which is a steady stress-controlled run) is refused with a
     :class:`~forcespace.errors.ParameterError` naming it and the protocols that take it: it
@@ -422,7 +467,9 @@ def parse_protocol(
 def harmonic(t, x, omega: float, k: int = 1) -> complex:
     """Complex amplitude of the k-th harmonic of ``x(t)`` over whole cycles: ĉ_k = i (2/T) ∫ x
     e^{−ikωt} dt (trapezoidal on the given, not necessarily uniform, times), so that x = A sin(kωt
-    + φ) gives ĉ_k = A e^{iφ}. ``t`` should span whole cycles."""
+    + φ) gives ĉ_k = A e^{iφ}. ``t`` should span whole cycles; ``omega`` ω is the angular
+    frequency in the inverse units of ``t`` (F0/(6πη0a²) for the simulator's time); ĉ_k is in
+    the units of ``x``."""
     t = np.asarray(t, dtype=float)
     x = np.asarray(x, dtype=float)
     w = x * np.exp(-1j * k * omega * t)
@@ -433,7 +480,9 @@ def harmonic(t, x, omega: float, k: int = 1) -> complex:
 def oscillation_moduli(
     timeseries: dict, omega: float, *, transient_cycles: float = 1.0, harmonics: int = 7, euler: bool = True
 ) -> dict:
-    """G′, G″ and the higher harmonics of an oscillatory run's records, one value per whole cycle
+    """G′, G″ and the higher harmonics of an oscillatory run's records ``timeseries`` (columns
+    ``cycle``, ``time``, ``strain``, ``shear_stress`` [σ0], ``shear_rate``, ``dt``) at angular
+    frequency ``omega`` (F0/(6πη0a²)), one value per whole cycle
     after ``transient_cycles``: G* = ĉ_1(σ_xy)/ĉ_1(γ) (:func:`harmonic`), G′ = Re G*,
     G″ = Im G* (σ0; with γ = γ0 sin ωt, σ = γ0 (G′ sin ωt + G″ cos ωt)); η′ = G″/ω (η0); the
     harmonics |ĉ_k(σ)|/|ĉ_1(σ)| for k = 2 … ``harmonics``. Means and standard errors over the
@@ -520,7 +569,9 @@ def _running_mean(g, x, width):
 def reversal_transients(
     timeseries: dict, at, *, before: float = 1.0, settle: float = 0.5, recoil: float = 0.02
 ) -> dict:
-    """One row per reversal (``at``: the protocol strains Γ_r; the reversal is the first row at
+    """From ``timeseries`` (the run's columns ``protocol_strain``, ``viscosity`` [η0],
+    ``shear_stress`` [σ0], ``shear_rate`` [F0/(6πη0a²)]), one row per reversal (``at``: the
+    protocol strains Γ_r; the reversal is the first row at
     or past each): the viscosity η = σ_xy/γ̇ (positive when the stress follows the flow)
     before it (mean ± block error over the ``before`` strain preceding it), on the first row
     after it (the elastic recoil of the contact springs: σ_xy still has the old sign, so η < 0
@@ -605,7 +656,10 @@ def _time_rate(t, g, idx, n_blocks: int = 8) -> tuple[float, float]:
 
 
 def ramp_steps(timeseries: dict, stresses, hold: float, start: float = 0.0, discard: float = 0.5) -> dict:
-    """One row per ramp step: its stress, branch (+1 up, −1 down, 0 the peak), and over the
+    """From ``timeseries`` (the run's columns, with ``protocol_strain`` and ``time``), one row
+    per ramp step of ``stresses`` (σ0, in the order imposed), each held for ``hold`` of
+    protocol strain from ``start`` (the protocol strain of the first step): its stress, branch
+    (+1 up, −1 down, 0 the peak), and over the
     step's rows after its first ``discard`` fraction: the time-averaged shear rate ⟨γ̇⟩_time =
     Δγ/Δt and the viscosity σ/⟨γ̇⟩_time (what a stress-controlled rheometer measures; a row
     mean of σ/γ̇ would be ruined by the momentary backward flow near jamming), with errors of
