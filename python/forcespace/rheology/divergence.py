@@ -26,8 +26,9 @@ __all__ = ["DivergenceFit", "divergence_fit", "divergence_by_stress", "jamming_f
 
 @dataclass
 class DivergenceFit:
-    """φ_J at one stress ``sigma`` (σ0) from the φ used (``phi``), with ``err``, ``chi2_red``,
-    ``why`` ('' when drawn) and ``scaled`` (errors × √χ²_red)."""
+    """``phi_j`` φ_J (area fraction; NaN when not determined) at one stress ``sigma`` (σ0) from
+    the φ used (``phi``), with ``err`` (its 1σ error), ``chi2_red``, ``why`` ('' when drawn)
+    and ``scaled`` (errors × √χ²_red)."""
 
     sigma: float
     phi_j: float
@@ -39,12 +40,15 @@ class DivergenceFit:
 
     @property
     def drawn(self) -> bool:
+        """Whether the fit is drawn and used (``why`` is '')."""
         return not self.why
 
 
 def divergence_fit(sigma: float, phi, eta, eta_err, n_last: int = 3) -> DivergenceFit:
-    """The fit of the module docstring at one stress ``sigma`` on the flowing points (φ, η_r ±
-    δη_r) given (jammed or non-finite ones left out); fewer than 2 points: NaN with the reason."""
+    """The fit of the module docstring at one stress ``sigma`` (σ0) on the flowing points
+    given: area fractions ``phi``, relative viscosities ``eta`` (η0) and their 1σ errors
+    ``eta_err`` (equal-length arrays; points with a non-finite or non-positive η or error are
+    left out), using the ``n_last`` (≥ 2) highest φ; fewer than 2 points: NaN with the reason."""
     if int(n_last) < 2:
         raise ValueError(f"n_last = {n_last!r} is out of range: n_last >= 2")
     phi, eta, err = (np.asarray(x, dtype=np.float64) for x in (phi, eta, eta_err))
@@ -70,7 +74,11 @@ def divergence_fit(sigma: float, phi, eta, eta_err, n_last: int = 3) -> Divergen
 
 
 def divergence_by_stress(phi, sigma, eta, eta_err, jammed=None, n_last: int = 3) -> list[DivergenceFit]:
-    """:func:`divergence_fit` at every stress of a flow table (flowing points only), by σ."""
+    """:func:`divergence_fit` at every stress of a flow table (flowing points only), by σ.
+
+    ``phi`` (area fractions), ``sigma`` (σ0), ``eta`` (η0), ``eta_err`` (1σ of η): the table's
+    equal-length columns, one entry per point; ``jammed``: booleans, True for the points left
+    out as shear jammed (None: all flowing); ``n_last``: as for :func:`divergence_fit`."""
     phi, sigma, eta, eta_err = (np.asarray(x, dtype=np.float64) for x in (phi, sigma, eta, eta_err))
     flowing = np.ones(phi.shape, bool) if jammed is None else ~np.asarray(jammed, dtype=bool)
     out = []

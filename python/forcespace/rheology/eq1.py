@@ -26,7 +26,9 @@ from .validate import _array
 
 
 def eq1_viscosity(mu, mu_c: float, K: float = 1.0) -> np.ndarray:
-    """Supplement Eq. 1: η = K μ (μ − μ_c)⁻² (relative viscosity, units of η0).
+    """Supplement Eq. 1: η = K μ (μ − μ_c)⁻² (relative viscosity, units of η0) at the stress
+    anisotropies ``mu`` μ = σ_xy/P (dimensionless, array-like), with the critical anisotropy
+    ``mu_c`` μ_c (dimensionless) and the prefactor ``K`` (η0).
 
     Valid for μ → μ_c⁺. Where μ ≤ μ_c there is no flowing state (shear jammed): ``inf``.
     """
@@ -75,7 +77,7 @@ class Eq1Fit:
         return why_not_drawn(self.chi2_red, self.dof, errs, weighted=self.weighted)
 
     def viscosity(self, mu) -> np.ndarray:
-        """η(μ) of the fitted Eq. 1."""
+        """η(μ) (η0) of the fitted Eq. 1 at the stress anisotropies ``mu`` (dimensionless)."""
         return eq1_viscosity(mu, self.mu_c, self.K)
 
 

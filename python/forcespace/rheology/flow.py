@@ -30,7 +30,8 @@ from .validate import _array, _check_method
 
 
 def shear_rate(sigma, eta) -> np.ndarray:
-    """γ̇ = σ/η (σ in σ0, η in η0 → γ̇ in γ̇0 = σ0/η0). A jammed state (η = ∞) has γ̇ = 0."""
+    """γ̇ = σ/η of the stresses ``sigma`` (σ0) and viscosities ``eta`` (η0; array-likes that
+    broadcast) → γ̇ in γ̇0 = σ0/η0 = F0/(6πη0a²). A jammed state (η = ∞) has γ̇ = 0."""
     sigma = np.asarray(sigma, dtype=np.float64)
     eta = np.asarray(eta, dtype=np.float64)
     with np.errstate(divide="ignore"):
@@ -127,7 +128,8 @@ def dst_crossings(sigma, eta, *, method: str = "spline", n_fine: int = 200) -> D
     """DST points of one flow curve η(σ): roots of d ln η/d ln σ = 1 in the data range.
 
     ``sigma`` in σ0, ``eta`` in η0 (flowing states; at least 2). Interpolation per the module
-    docstring; ``n_fine`` samples per data interval bracket the roots, Brent refines them.
+    docstring (``method``: ``"spline"``, ``"pchip"`` or ``"linear"``); ``n_fine`` samples per
+    data interval bracket the roots, Brent refines them.
     """
     x, y = _sorted_curve(sigma, eta)
     s = _slope_function(x, y, method)
@@ -169,7 +171,10 @@ class PhaseDiagram:
     jamming estimate, σ0, NaN if none) with its bracket ``sigma_sj_bracket`` (n, 2).
     Scalars: ``phi_dst`` (lowest φ with DST: where max_slope(φ) = 1, linear interpolation in φ
     between the grid's φ; NaN if no curve or every curve reaches 1), ``phi_j_mu``, ``phi_j_0``
-    (frictional and frictionless jamming fractions, NaN when the source does not give them).
+    (frictional and frictionless jamming fractions, NaN when the source does not give them);
+    ``meta``: free-form further entries of the source (e.g. ``phi_j_from``, where the study's
+    φ_J came from; ``sigma_at_phi_dst``, σ0, of the Wyart–Cates diagram), stored with it in
+    the results file.
     """
 
     source: str
@@ -237,7 +242,9 @@ def phase_diagram_from_curves(
     (:func:`dst_crossings`) and shear-jamming stress (:func:`shear_jamming_stress`) are found.
     A φ whose curve diverges (a jammed point above flowing ones) has DST into shear jamming; its
     ``max_slope`` is ``inf`` when fewer than 2 flowing points are left. ``phi_j_mu``/``phi_j_0``
-    are passed through (e.g. from :func:`fit_wyart_cates`).
+    are passed through (e.g. from :func:`fit_wyart_cates`). ``method``: the interpolation of
+    :func:`dst_crossings` (``"spline"``, ``"pchip"`` or ``"linear"``); ``source``: the name of
+    the diagram's origin (``"simulation"``, ``"theory"``, ...), stored as its ``source``.
     """
     phi = _array(phi, "phi")
     sigma = _array(sigma, "sigma", positive=True)

@@ -83,7 +83,9 @@ class StudyRheology:
 
 
 def flow_row(phi: float, sigma: float, timeseries: dict, *, transient: float, jammed: bool | None) -> dict | str:
-    """One row of the flow table from a point's time series (:func:`steady_state`; ``jammed``
+    """One row of the flow table from the time series ``timeseries`` (column → 1D array, units
+    of :data:`forcespace.trajectory.TIMESERIES_UNITS`) of the point at area fraction ``phi`` and
+    imposed stress ``sigma`` (σ0) (:func:`steady_state` over strain ≥ ``transient``; ``jammed``
     the run's own flag, None if it has none), or the reason the point has no row. A run that
     shear jammed before the transient ended is a jammed row without averages."""
     try:

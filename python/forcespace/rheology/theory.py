@@ -89,8 +89,8 @@ def theory_flow(
     between its finite points, η NaN outside; fewer than 2 finite points: no curve). ``mu_c="theory"`` takes μ_c = μ(φ = 0.80, σ = 100σ0) (the
     supplement's definition; bilinear in (φ, ln σ)); a float overrides it. ``K`` is the
     prefactor of Eq. 1 (η0; e.g. from :func:`fit_eq1`, 1 by default: Fig. 13's "∝").
-    μ is interpolated along ln σ per φ (spline or pchip as in :func:`log_slope`, linear for 2
-    points) onto ``n_fine`` log-spaced stresses; η = K μ (μ − μ_c)⁻², ∞ where μ ≤ μ_c and at
+    μ is interpolated along ln σ per φ (``method``: ``"spline"`` or ``"pchip"`` as in
+    :func:`log_slope`, ``"linear"``; linear for 2 points) onto ``n_fine`` log-spaced stresses; η = K μ (μ − μ_c)⁻², ∞ where μ ≤ μ_c and at
     every larger stress of that φ (no flowing state above the shear-jamming stress).
     The diagram: DST crossings of the analytic slope
     d ln η/d ln σ = (dμ/d ln σ)(1/μ − 2/(μ − μ_c)) on the flowing part, shear jamming where

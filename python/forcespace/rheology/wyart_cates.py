@@ -25,8 +25,9 @@ class WyartCates:
 
     f(σ) = 1 − exp(−(σ/σ*)^β) (β = ``stretch``, 1: the plain exponential), the jamming fraction
     φ_J(σ) = f φ_μ + (1 − f) φ_0, and η_r = A (1 − φ/φ_J)^(−α) (α = ``alpha``, 2 by default),
-    σ and σ* in σ0, η in η0. φ_0 is the frictionless (φ_J^0), φ_μ the frictional (φ_J^μ) jamming
-    fraction, φ_μ < φ_0.
+    σ and σ* in σ0, η in η0. ``phi_0`` φ_0 is the frictionless (φ_J^0), ``phi_mu`` φ_μ the
+    frictional (φ_J^μ) jamming fraction, 0 < φ_μ < φ_0 < 1; ``sigma_star`` σ* (σ0, > 0) the
+    onset stress of friction; ``A`` the prefactor of η_r.
     """
 
     phi_0: float
@@ -47,28 +48,29 @@ class WyartCates:
             raise ParameterError("sigma_star, A, alpha and stretch must be > 0")
 
     def fraction(self, sigma) -> np.ndarray:
-        """f(σ), the fraction of frictional contacts."""
+        """f(σ), the fraction of frictional contacts, at stresses ``sigma`` (σ0; array-like)."""
         z = (np.asarray(sigma, dtype=np.float64) / self.sigma_star) ** self.stretch
         return -np.expm1(-z)
 
     def dfraction(self, sigma) -> np.ndarray:
-        """df/dσ (1/σ0)."""
+        """df/dσ (1/σ0) at stresses ``sigma`` (σ0)."""
         s = np.asarray(sigma, dtype=np.float64)
         b = self.stretch
         z = (s / self.sigma_star) ** b
         return b / self.sigma_star * (s / self.sigma_star) ** (b - 1) * np.exp(-z)
 
     def phi_j(self, sigma) -> np.ndarray:
-        """φ_J(σ) = f φ_μ + (1 − f) φ_0."""
+        """φ_J(σ) = f φ_μ + (1 − f) φ_0 at stresses ``sigma`` (σ0)."""
         f = self.fraction(sigma)
         return f * self.phi_mu + (1 - f) * self.phi_0
 
     def dphi_j(self, sigma) -> np.ndarray:
-        """dφ_J/dσ = −(φ_0 − φ_μ) f'(σ) (< 0), 1/σ0."""
+        """dφ_J/dσ = −(φ_0 − φ_μ) f'(σ) (< 0), 1/σ0, at stresses ``sigma`` (σ0)."""
         return -(self.phi_0 - self.phi_mu) * self.dfraction(sigma)
 
     def viscosity(self, phi, sigma) -> np.ndarray:
-        """η_r(φ, σ) = A (1 − φ/φ_J)^(−α); ∞ where φ ≥ φ_J (shear jammed)."""
+        """η_r(φ, σ) = A (1 − φ/φ_J)^(−α) (η0) at area fractions ``phi`` and stresses ``sigma``
+        (σ0; broadcast together); ∞ where φ ≥ φ_J (shear jammed)."""
         pj = self.phi_j(sigma)
         phi = np.asarray(phi, dtype=np.float64)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -76,13 +78,15 @@ class WyartCates:
         return np.where(phi < pj, eta, np.inf)
 
     def log_slope(self, phi, sigma) -> np.ndarray:
-        """Closed form d ln η/d ln σ = α φ σ |φ_J'| / (φ_J (φ_J − φ)) (flowing states)."""
+        """Closed form d ln η/d ln σ = α φ σ |φ_J'| / (φ_J (φ_J − φ)) (flowing states) at area
+        fractions ``phi`` and stresses ``sigma`` (σ0)."""
         pj = self.phi_j(sigma)
         s = np.asarray(sigma, dtype=np.float64)
         return self.alpha * phi * s * np.abs(self.dphi_j(s)) / (pj * (pj - phi))
 
     def dst_phi(self, sigma) -> np.ndarray:
-        """Closed-form DST line: φ_DST(σ) = φ_J² / (φ_J + α σ |dφ_J/dσ|) (slope = 1 there)."""
+        """Closed-form DST line: φ_DST(σ) = φ_J² / (φ_J + α σ |dφ_J/dσ|) (slope = 1 there), at
+        stresses ``sigma`` (σ0)."""
         pj = self.phi_j(sigma)
         s = np.asarray(sigma, dtype=np.float64)
         return pj**2 / (pj + self.alpha * s * np.abs(self.dphi_j(s)))
@@ -128,7 +132,8 @@ class WyartCates:
         return lo, hi
 
     def shear_jamming_sigma(self, phi) -> np.ndarray:
-        """σ_SJ(φ) = σ* [ln((φ_0 − φ_μ)/(φ − φ_μ))]^(1/β) for φ_μ < φ < φ_0; NaN otherwise.
+        """σ_SJ(φ) (σ0) = σ* [ln((φ_0 − φ_μ)/(φ − φ_μ))]^(1/β) at area fractions ``phi``, for
+        φ_μ < φ < φ_0; NaN otherwise.
 
         Above σ_SJ, φ ≥ φ_J(σ): no flowing state. (β = 1: the spec's closed form.)
         """
@@ -139,7 +144,8 @@ class WyartCates:
         return np.where((phi > self.phi_mu) & (phi < self.phi_0), out, np.nan)
 
     def phase_diagram(self, phi) -> PhaseDiagram:
-        """The Wyart–Cates diagram on the given φ values (closed forms)."""
+        """The Wyart–Cates diagram (a :class:`PhaseDiagram`, stresses in σ0) on the area
+        fractions ``phi`` (closed forms)."""
         phi = _array(phi, "phi")
         on = np.empty(phi.size)
         end = np.empty(phi.size)
@@ -170,7 +176,11 @@ class WyartCatesFit:
     ``at_bounds`` (the parameters the optimum left on a bound of the search box: φ_0 just above
     the densest flowing φ, φ_μ at 0.3 or 0.999, σ* five e-folds outside the stresses, A at e^±20).
     :attr:`identified` is False when the data do not determine the four parameters: fewer than
-    five points (no degree of freedom), a parameter on its bound, or a non-finite error."""
+    five points (no degree of freedom), a parameter on its bound, or a non-finite error.
+    ``errors_scaled``: whether the errors were multiplied by √χ²_red (a weighted fit that
+    scatters more than its error bars, χ²_red > 1); ``branch``: which points were fitted, in
+    words ("" when all the flowing points given); ``weighted``: whether the fit was weighted by
+    the viscosity errors (``eta_err`` given)."""
 
     model: WyartCates
     errors: dict
