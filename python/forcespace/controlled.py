@@ -108,6 +108,7 @@ class PolarBasis:
 
     @property
     def range(self) -> float:
+        """The range of the potential (height units, ⟨|f|⟩): the last knot, where V = 0."""
         return float(self.knots[-1])
 
     def _parts(self, h):
@@ -133,7 +134,9 @@ class PolarBasis:
         return out[: self.n_radial].ravel()
 
     def value(self, coef, h) -> np.ndarray:
-        """``V(h) = Σ c_k B_k(h)`` (0 beyond the range)."""
+        """``V(h) = Σ c_k B_k(h)`` (k_BT; 0 beyond the range) at the separations ``h`` ((n, 2),
+        ⟨|f|⟩) for the coefficients ``coef`` (``n_features`` values, k_BT, radial index major,
+        harmonic minor)."""
         c = np.asarray(coef, dtype=float).reshape(self.n_radial, N_HARMONICS)
         c = np.vstack([c, np.zeros((1, N_HARMONICS))])
         h = np.atleast_2d(np.asarray(h, dtype=float))
@@ -143,14 +146,16 @@ class PolarBasis:
         return out
 
     def ideal(self, n_grid: int = 801) -> np.ndarray:
-        """``∫ B_k d²h`` (the features of the ideal gas), by a midpoint rule."""
+        """``∫ B_k d²h`` (the features of the ideal gas, ⟨|f|⟩²), by a midpoint rule on
+        ``n_grid`` × ``n_grid`` points over [−range, range]²."""
         x = (np.arange(n_grid) + 0.5) / n_grid * 2 * self.range - self.range
         hx, hy = np.meshgrid(x, x, indexing="ij")
         return self.features(np.column_stack([hx.ravel(), hy.ravel()])) * (2 * self.range / n_grid) ** 2
 
     def potential(self, coef, wall: float, dx: float = 0.02) -> PairPotential:
-        """The potential ``V = Σ c_k B_k`` tabulated on a Cartesian grid of spacing ``dx`` over
-        the range, with the hard wall, no hard core and no Fermi factor (V = 0 at the range)."""
+        """The potential ``V = Σ c_k B_k`` (coefficients ``coef``, k_BT) tabulated on a Cartesian
+        grid of spacing ``dx`` (⟨|f|⟩) over the range, symmetrised (V(h) = V(−h)), with the hard
+        wall of radius ``wall`` (⟨|f|⟩), no hard core and no Fermi factor (V = 0 at the range)."""
         n = int(np.ceil(self.range / dx))
         x = np.arange(-n, n + 1) * dx
         hx, hy = np.meshgrid(x, x, indexing="ij")
@@ -165,7 +170,10 @@ class PairStructure:
 
     ``features`` (n, n_features) normalised as ``(A/M) Σ_pairs B_k``; ``g2`` (n, n_r, n_θ) on the
     polar grid ``r_edges`` × 12 sectors of θ mod π; ``min_sep`` the smallest non-bonded
-    separation; ``n_vertices`` and ``area`` per configuration."""
+    separation (⟨|f|⟩); ``n_vertices`` and ``area`` (⟨|f|⟩²) per configuration;
+    ``bonded_fraction_small``: the fraction of the pairs closer than 0.066 ⟨|f|⟩ that are
+    bonded (NaN when no bonded pairs were given or no pair is that close); ``extra``: free-form
+    further entries (empty by default)."""
 
     features: np.ndarray
     g2: np.ndarray
@@ -178,6 +186,8 @@ class PairStructure:
 
     @property
     def mean(self):
+        """The features averaged over the configurations, (n_features,): the target ⟨s⟩ of the
+        inversion."""
         return self.features.mean(axis=0)
 
 
@@ -241,13 +251,16 @@ def bonded_pairs(tiling) -> set:
 
 
 def pair_structure(basis: PolarBasis, tilings, r_edges) -> PairStructure:
-    """The data's non-bonded structure (module docstring) from the tilings of one point."""
+    """The data's non-bonded structure (module docstring) from the ``tilings`` of one point, in
+    the features of ``basis`` (a :class:`PolarBasis`) and on the polar g2 grid with radial
+    edges ``r_edges`` (⟨|f|⟩, e.g. :data:`R_EDGES`) × 12 sectors of θ mod π."""
     configs = [(t.heights, t.gamma) for t in tilings]
     return configuration_structure(basis, configs, r_edges, bonded=[bonded_pairs(t) for t in tilings])
 
 
 def data_core(structure: PairStructure, factor: float = 0.9) -> float:
-    """The wall radius: ``factor`` × the smallest non-bonded separation of the data."""
+    """The wall radius (⟨|f|⟩): ``factor`` × the smallest non-bonded separation of the data's
+    ``structure`` (its :class:`PairStructure`, :func:`pair_structure`)."""
     if not np.isfinite(structure.min_sep) or structure.min_sep <= 0:
         raise ParameterError("the data have no non-bonded pair within the range")
     return factor * structure.min_sep
@@ -295,7 +308,20 @@ def inverse_monte_carlo(
     ``N_v`` = the data's mean (module docstring). Returns ``(coef, history, last)``: history per
     iteration ``{"rms", "chi2"}`` (rms of (⟨s⟩ − s*)/σ over the features with data, and the
     criterion-(ii) χ²/dof of the polar g2), ``last`` the final NVT run's ``(vg, trace,
-    PairStructure)`` with the returned coefficients."""
+    PairStructure)`` with the returned coefficients.
+
+    ``basis``: the :class:`PolarBasis`; ``target``: the data's :class:`PairStructure`
+    (:func:`pair_structure`), whose mean features are matched; ``mu``, ``sigma`` (⟨|f|⟩): the
+    box; ``wall``: the hard-wall radius (⟨|f|⟩, :func:`data_core`); ``n_iter``: Newton steps
+    (``n_iter`` + 1 NVT runs); ``n_sweeps``: production sweeps of each NVT run (after
+    ``n_sweeps``/4, at least 100, tuning sweeps), a configuration stored ``every`` sweeps;
+    ``damping``: the factor on each Newton step; ``ridge``: the Tikhonov term, relative to the
+    mean diagonal of the response; ``max_step``: the largest change of a coefficient per step
+    (k_BT; the step is scaled as a whole, and the cap halved when a step makes χ² worse than
+    1.5 × the best); ``start``: ``"ideal"`` (V = 0) or ``"pmf"`` (−ln g2_nb projected on the
+    basis); ``seed``: of the NVT runs (iteration k uses ``seed + 7919 k``); ``progress``: None
+    or a callable ``progress(iteration, history_entry)`` called after each run. The best
+    iterate (lowest χ²) is returned."""
     n = int(round(float(np.mean(target.n_vertices))))
     s_star = target.mean
     s_err = target.features.std(axis=0, ddof=1) / np.sqrt(len(target.features)) if len(target.features) > 1 else None
@@ -359,8 +385,12 @@ def g2_chi2(model: PairStructure, data: PairStructure, r_min: float, block: int 
 def pressure_at_data(vg, trace, mu: float, sigma: float, dmu: float = 2e-5) -> dict:
     """``Π_obs = N_v/A − ⟨dU/dA⟩ + d ln|dA/dμ|/dA`` at ``mu`` (module docstring): ``⟨dU/dA⟩`` by
     a central difference of each stored configuration's energy along the box family (the
-    configurations are re-imposed on the run's engine one by one). Returns ``{"pressure",
-    "pressure_err", "dUdA", "n"}``."""
+    configurations are re-imposed on the run's engine one by one). ``vg``: the NVT
+    :class:`~forcespace.vertexgas.VertexGas` that ran at the data's box (its potential and
+    box), ``trace``: that run's trace (its stored configurations ``snapshots``, heights in
+    ⟨|f|⟩), ``mu`` and ``sigma`` (σ_F, ⟨|f|⟩): the box, ``dmu``: the half-step in μ of the
+    central difference. Returns ``{"pressure", "pressure_err", "dUdA", "n", "ideal"}``
+    (pressures and dU/dA in k_BT/⟨|f|⟩², ``ideal`` = N_v/A, ``n`` the configurations used)."""
     from .vertexgas import VertexGas
 
     n = len(vg.scaled)
@@ -390,7 +420,14 @@ def npt_starts(
     threads (the engine releases the GIL). Returns per start ``{"mu0", "mu", "mu_err", "u1",
     "u2", "u_err", "trace"}`` (production halves' ⟨U⟩ for the plateau test). A start the gas
     cannot take (its box at ``mu0`` narrower than twice the potential's range: large μ, small
-    σ_F) is returned with ``mu`` NaN and ``error`` saying why; :func:`criteria` fails (i) on it."""
+    σ_F) is returned with ``mu`` NaN and ``error`` saying why; :func:`criteria` fails (i) on it.
+
+    ``pot``: the fitted :class:`~forcespace.potential.PairPotential`; ``sigma``: σ_F (⟨|f|⟩);
+    ``n_vertices``: N_v; ``pressure``: Π (k_BT/⟨|f|⟩²); ``offsets``: the μ offsets of the
+    starts from ``mu_obs`` (each start clipped to [0.05, 0.95]); ``n_equil``: tuning sweeps,
+    ``n_sweeps``: production sweeps (sampled every 10); ``seed``: start k uses
+    ``seed + 104729 k``; ``s0``: the starting scaled coordinates ((N_v, 2) in [0, 1)²; None: a
+    uniform random start)."""
     from .averages import block_mean
     from .vertexgas import VertexGas
 
@@ -447,7 +484,10 @@ def mode_of(mus, bins: int = 40) -> float:
 
 def criteria(starts, chi2: float, data_energies, *, chi2_max: float = 2.0) -> dict:
     """Criteria (i)–(iii) (module docstring) → ``{"i", "ii", "iii", "failed", "mu", "mu_err"}``;
-    ``mu`` is the mode of the pooled chains when all pass, else None."""
+    ``mu`` is the mode of the pooled chains when all pass, else None. ``starts``: the NPT
+    chains of :func:`npt_starts`; ``chi2``: criterion (ii)'s χ²/dof of the polar g2
+    (:func:`g2_chi2`), passing when ≤ ``chi2_max``; ``data_energies``: the data's non-bonded
+    energy per tiling (k_BT, :func:`data_energy`), passing when all are finite and < 1e6."""
     ran = [s for s in starts if s.get("trace") is not None or np.isfinite(s["mu"])]
     unrun = [s for s in starts if s not in ran]
     mus = [s["mu"] for s in ran]
@@ -497,7 +537,8 @@ def data_energy(pot: PairPotential, tilings, *, nonbonded: bool = True) -> np.nd
 
 
 def mu_null(n_vertices, sigma_f, rho_star):
-    """The ideal-gas null model ``μ = [1 + N_v/(ρ* σ_F²)]^(−1/2)``."""
+    """The ideal-gas null model ``μ = [1 + N_v/(ρ* σ_F²)]^(−1/2)`` of ``n_vertices`` N_v,
+    ``sigma_f`` σ_F (⟨|f|⟩) and ``rho_star`` ρ* (⟨|f|⟩⁻²); array-likes, broadcast."""
     return 1.0 / np.sqrt(
         1.0
         + np.asarray(n_vertices, dtype=float)
@@ -524,7 +565,8 @@ def null_model(rho_v, n_vertices, sigma_f) -> dict:
     """The null model of a study (module docstring), per point: ``rho_star`` (the mean ρ_v
     [<|f|>⁻²] of the *other* points, :func:`loo_means`), ``mu_null`` [1] at it and
     ``mu_null_err`` (the change of μ_null when ρ* moves by the standard error of the others'
-    mean; NaN with fewer than 3 points). Inputs: one value per point (ρ_v, N_v, σ_F [<|f|>])."""
+    mean; NaN with fewer than 3 points). Inputs: one value per point: ``rho_v`` (ρ_v,
+    <|f|>⁻²), ``n_vertices`` (N_v), ``sigma_f`` (σ_F, <|f|>)."""
     rho = np.asarray(rho_v, dtype=float)
     nv = np.asarray(n_vertices, dtype=float)
     sf = np.asarray(sigma_f, dtype=float)
@@ -552,7 +594,9 @@ def fit_point(
     k_BT) and Π_obs (:func:`pressure_at_data`, k_BT/<|f|>²). Returns a JSON-able dict: ``wall``,
     ``coef`` (the basis coefficients, k_BT), ``chi2_ii``, ``data_energy_nb``, ``pressure_obs``
     (dict), ``imc_history``, ``imc_seconds``, ``mu_obs``, ``sigma_F``, ``n_vertices``,
-    ``bonded_fraction_below_0.066``, ``mc_energy``, ``s_last``."""
+    ``bonded_fraction_below_0.066``, ``mc_energy``, ``s_last``. ``seed``: of the inversion's
+    NVT runs; ``progress``: None or ``progress(iteration, history_entry)``, called after each
+    of them; ``basis``: the :class:`PolarBasis` (None: the default knots)."""
     import time
 
     basis = basis or PolarBasis()
@@ -591,7 +635,8 @@ def predict_point(
     :func:`criteria` with the fit's χ² and data energies. Returns ``{"mu", "mu_err"}`` (None when
     undefined), ``"failed"`` (the failed criteria, each with why), ``"criteria"`` (i, ii, iii,
     spread, plateau) and ``"starts"`` (per start mu0, mu, mu_err, u1, u2, u_err). ``pressure``
-    not finite: undefined, "(loo) fewer than two points: no leave-one-out pressure"."""
+    not finite: undefined, "(loo) fewer than two points: no leave-one-out pressure". ``seed``:
+    of the NPT chains (:func:`npt_starts`)."""
     if not np.isfinite(pressure):
         return {"mu": None, "mu_err": None, "failed": ["(loo) fewer than two points: no leave-one-out pressure"]}
     basis = PolarBasis()
