@@ -34,7 +34,8 @@ _MU_COST = 0.3
 
 
 def estimate_cost(cfg: Config) -> dict:
-    """Rough CPU-time estimate (seconds) per stage and in total, from :data:`COST_MODEL`.
+    """Rough CPU-time estimate (seconds) per stage and in total of the study configuration
+    ``cfg`` (a :class:`~forcespace.config.Config`), from :data:`COST_MODEL`.
 
     Points: the grid, or the input file's selected points (``[input] file``; no simulation
     then). Simulation: points × strain × steps_per_strain × N × step_seconds_per_particle; the
@@ -101,7 +102,8 @@ def _stored_cost_per_strain(cfg: Config, model_s: float) -> float:
 
 
 def format_cost(est: dict) -> str:
-    """One paragraph for the terminal."""
+    """One paragraph for the terminal from ``est``, the estimate :func:`estimate_cost` returned
+    (seconds, written as hours and minutes)."""
 
     def hms(s):
         h, r = divmod(int(s), 3600)

@@ -243,6 +243,12 @@ def run_pipeline(
 ) -> SweepReport:
     """Run the sweep of ``cfg`` into ``out_dir`` (see the module docstring).
 
+    ``stages``: the per-point stages to run (:class:`~forcespace.pipeline.stages.Stage` list;
+    None: the default ones, without the simulation for an ``[input] file``); ``progress``: show
+    progress bars; ``log``: called with each line of the report (None: silent);
+    ``worker_wait_s``: how long (s) to wait for the local workers of an earlier pipeline on
+    ``out_dir`` to end before refusing to start (:class:`PipelineError`).
+
     ``scheduler`` (or ``[execution] scheduler``): a Dask address; otherwise local worker
     processes, ``workers`` of them (or ``[execution] workers``; 1 runs in this process).
     Finished points are merged into ``OUT/results.h5`` as they complete; then the study-level

@@ -100,7 +100,8 @@ def run_live_check(cfg: Config, study_path, *, log=None) -> dict:
     """Run the live check of ``cfg`` (``[live]``; see the module docstring) and write it to
     ``study_path`` ``/live_check``; returns the record. A record already there with the same
     configuration hash is returned without running again (a rerun of the pipeline resumes).
-    Raises :class:`PipelineError` when the input file lacks the point or its snapshots."""
+    Raises :class:`PipelineError` when the input file lacks the point or its snapshots.
+    ``log``: called with each line of progress (None: silent)."""
     from ..simulate import continue_from
 
     log = log or (lambda s: None)
@@ -157,7 +158,9 @@ def run_live_check(cfg: Config, study_path, *, log=None) -> dict:
 
 
 def format_live_check(rec: dict) -> list[str]:
-    """Lines for the pipeline's report (the numbers of the record)."""
+    """Lines for the pipeline's report (the numbers of the record ``rec``, as
+    :func:`run_live_check` returned it or :func:`forcespace.store.read_live_check` read it:
+    φ, σ in σ0, strains, wall seconds, the compared means and their z)."""
     head = (
         f"live check: ({rec['phi']:g}, {rec['sigma']:g}σ0), N = {rec.get('n_particles', '?')}, continued from strain "
         f"{rec['start_strain']:.3f} for {rec['strain']:g} ({rec.get('steps', 0)} steps, {rec['wall_s']:.1f} s): "

@@ -59,8 +59,10 @@ def _owner_text(owner: dict) -> str:
 
 
 class StudyLock:
-    """The lock of a study directory (module docstring); ``acquire()`` or
-    :class:`~forcespace.pipeline.PipelineError` naming the pipeline that holds it."""
+    """The lock of the study directory ``out_dir`` (module docstring; the file
+    ``out_dir/.forcespace-pipeline.lock``); ``acquire()`` or
+    :class:`~forcespace.pipeline.PipelineError` naming the pipeline that holds it. A context
+    manager: leaving the ``with`` block releases it."""
 
     def __init__(self, out_dir):
         self.path = Path(out_dir) / LOCK_NAME
@@ -74,6 +76,11 @@ class StudyLock:
             return {}
 
     def acquire(self, log: Callable[[str], None] | None = None) -> StudyLock:
+        """Take the lock (an exclusive ``flock``; where the file system has none, the owner
+        recorded in the file, if it is a live process on this host, refuses) and record this
+        process as its owner (PID, host, start time, command); returns ``self``. Raises
+        :class:`~forcespace.pipeline.PipelineError` naming the pipeline that holds it. ``log``
+        is told when a stale lock of a pipeline no longer running is replaced."""
         log = log or (lambda s: None)
         fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
         try:
@@ -119,6 +126,7 @@ class StudyLock:
         return self
 
     def release(self) -> None:
+        """Give the lock up (the owner record is cleared); nothing when it is not held."""
         if self.fd is None:
             return
         with contextlib.suppress(OSError):

@@ -91,7 +91,14 @@ def run_local_pool(
 ) -> PoolOutcome:
     """Run the pipeline's ``points`` on ``n_workers`` spawned worker processes (module docstring):
     :func:`run_pool` with :func:`pipeline_job`, the workers' lock in ``out_dir``, and the stage
-    of a worker that died recorded ``failed`` in its point file."""
+    of a worker that died recorded ``failed`` in its point file.
+
+    ``data``: the configuration (:attr:`Config.data`, picklable); ``stages``: the per-point
+    stages; ``run_id``: this sweep's identifier, recorded with every stage it runs;
+    ``on_stage(point, stage, status)`` and ``on_done(point, status)``: called in this process
+    for each stage message and each finished point (:func:`run_pool`); ``log``: called with
+    each line of the pool's report; ``grace_s``: seconds the workers get to stop after a
+    Ctrl-C or SIGTERM before they are killed."""
     return run_pool(
         points,
         n_workers,

@@ -57,19 +57,22 @@ def _utc() -> str:
 
 
 def point_seed(base: int, phi: float, sigma: float) -> int:
-    """This point's seed: a hash of the study seed and the point's name (stable across runs,
-    independent of the grid and of the order the points run in)."""
+    """This point's seed: a hash of the study seed ``base`` and the name of the point (``phi``,
+    ``sigma`` in σ0) (stable across runs, independent of the grid and of the order the points
+    run in); a non-negative int below 2⁶³."""
     h = hashlib.sha256(f"{int(base)}:{io.point_name(phi, sigma)}".encode()).digest()
     return int.from_bytes(h[:8], "little") >> 1
 
 
 def point_path(out_dir, phi: float, sigma: float) -> Path:
-    """``OUT/points/<point name>.h5``."""
+    """``OUT/points/<point name>.h5``: the point file of (``phi``, ``sigma`` in σ0) under the
+    study directory ``out_dir``."""
     return Path(out_dir) / "points" / f"{io.point_name(phi, sigma)}.h5"
 
 
 def stage_hashes(cfg: Config, stages: list[Stage]) -> dict[str, str]:
-    """Stage name → hash of the configuration tables it and its upstream stages read."""
+    """Stage name → hash of the tables of the configuration ``cfg`` that it and its upstream
+    stages (``requires``, among ``stages``) read."""
     by = {s.name: s for s in stages}
     out = {}
 
@@ -117,7 +120,10 @@ def run_point(
     reporter: Callable | None = None,
     stop: Callable[[], bool] | None = None,
 ) -> dict:
-    """Run (or resume) every stage of one (φ, σ) point; returns its final status dict.
+    """Run (or resume) every stage of the point (``phi``, ``sigma`` in σ0) into its point file
+    under the study directory ``out_dir`` (:func:`point_path`); returns its final status dict.
+    ``stages``: the stages to run (None: the default ones, without the simulation for an
+    ``[input] file``); ``run_id``: the sweep's identifier, recorded with each stage it runs.
 
     ``config_data`` is :attr:`Config.data` (plain, picklable). Stages already ``done`` with the
     current configuration hash are skipped. Each stage commits atomically; a failing stage is
@@ -274,7 +280,8 @@ def _start_over_if_changed(path, phi, sigma, status: dict, name: str, prev: dict
 
 
 def merge_point(study_path, point_file) -> None:
-    """Copy the point group of ``point_file`` into the study file (replacing it), atomically.
+    """Copy the point group of ``point_file`` into the study file ``study_path`` (created if
+    absent; replacing the point), atomically.
     The study file is the merge of the point files: its point is always replaced by the point
     file's (``fresh=True`` of :func:`forcespace.store.merge_points`)."""
     study_path = Path(study_path)

@@ -20,7 +20,8 @@ __all__ = ["collect_flow", "collect_theory", "collect_verdict", "run_verdict_sta
 
 
 def collect_flow(f, transient: float) -> tuple[dict, dict]:
-    """Steady-state flow data of every point of an open study file.
+    """Steady-state flow data of every point of the open study file ``f``, averaged over the
+    rows with strain ≥ ``transient``.
 
     Per point with ``simulation/timeseries`` (the simulator's or an import's): η, μ and their
     block errors and the jammed flag (:func:`forcespace.rheology.flow_row`; the flag from
@@ -47,7 +48,8 @@ def collect_flow(f, transient: float) -> tuple[dict, dict]:
 
 
 def collect_theory(f) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """The theory's μ(φ, σ) on the study grid from ``<point>/theory`` (attribute ``mu_theory``),
+    """The theory's μ(φ, σ) on the study grid of the open study file ``f`` from
+    ``<point>/theory`` (attribute ``mu_theory``),
     as (phi, sigma, mu[φ, σ]) with NaN where a point has none (e.g. shear jammed: no snapshot
     to tile); None when no point has it or fewer than 2 stresses."""
     vals = {}
@@ -66,7 +68,7 @@ def collect_theory(f) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
 
 
 def collect_verdict(f) -> tuple[list[PointVerdict], dict]:
-    """Per point of an open study file with a ``theory/`` record: a
+    """Per point of the open study file ``f`` with a ``theory/`` record: a
     :class:`~forcespace.verdict.PointVerdict` from its simulation summary (μ_sim), tiling
     summary (μ_tiling, ρ_v, N_v, σ_F), theory summary (the paper route and its verdict, the
     controlled route's state) and ``potential/spinodal``; and the controlled fits (index →
@@ -111,7 +113,9 @@ def run_verdict_stage(study_path, cfg: Config, *, log: Callable[[str], None] | N
     chains of ``[theory] npt_equil`` + ``npt_sweeps`` sweeps) with criteria (i)–(iii). Writes
     ``/verdict``; into every point's ``theory/`` in the study file ``mu_null``, ``mu_null_err``,
     ``rho_star_loo`` and ``controlled_verdict``, and where the controlled μ is defined
-    ``mu_theory`` (± err, ``method``: it drives Eq. 1). Returns the one-line summary."""
+    ``mu_theory`` (± err, ``method``: it drives Eq. 1). Returns the one-line summary.
+    ``study_path``: the study file (``OUT/results.h5``); ``cfg``: the study configuration;
+    ``log``: called with each line of progress (None: silent)."""
     from ..controlled import loo_means, predict_point
 
     log = log or (lambda s: None)
@@ -174,7 +178,9 @@ def run_study_stage(study_path, cfg: Config, *, log: Callable[[str], None] | Non
     φ_J^μ, φ_J^0), ``theory`` (Eq. 1 driven by μ_theory: fine σ grid, μ and η per φ). A part
     whose data are missing is not written; ``/rheology`` attribute ``status`` (JSON) says which
     parts ran and why the others did not (for the theory: the verdict's line). Returns that
-    status.
+    status. ``study_path``: the study file (``OUT/results.h5``); ``cfg``: the study
+    configuration (its ``[rheology]`` table, and what the verdict stage reads); ``log``: called with each line
+    of progress (None: silent).
     """
     log = log or (lambda s: None)
     rc = cfg.rheology
