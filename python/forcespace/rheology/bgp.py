@@ -17,7 +17,7 @@ class BoyerGuazzelliPouliquen:
     K = ((5/2) φ_m)² (:meth:`eq1_limit`).
 
     Parameters (dimensionless): ``mu1`` μ1 (the quasi-static friction, μ(I → 0)), ``mu2`` μ2 (the
-    friction the middle term tends to at large I), ``I0`` (the crossover viscous number) and
+    limit of the first two terms at large I), ``I0`` (the crossover viscous number) and
     ``phi_m`` φ_m (the jamming fraction, φ(I → 0)). In the package's units I_v = γ̇/P with γ̇ in
     F0/(6πη0a²) and P in σ0 (η0 γ̇/P exactly, since σ0 = F0/(6πa²)).
     """
