@@ -27,8 +27,19 @@ Conventions (docs/conventions.md, followed exactly):
   ``A = |det Γ|`` (Eq. 16), ``ρ_v = N_v/A``, ``μ = √(𝒩1² + 4σ_F²)/𝒫`` (Eq. 14),
   ``μ ≈ 2σ_F/𝒫`` (Eq. 15). The Monte Carlo box ``Γ(μ) = [[−σ_F, −σ_F/μ], [σ_F/μ, σ_F]]``
   equals a measured box with 𝒩1 = 0.
-* Heights, Γ and tiles are in units of ``force_unit``: by default the mean edge-force magnitude
-  ``⟨|f|⟩`` of the tiled edges **[spec choice]**, so that ``σ = Γyy ≈ 15`` at N = 2000.
+* Heights, Γ and tiles are in units of ``force_unit`` (named in :attr:`Tiling.unit_name`), one
+  of :data:`FORCE_UNITS`, all defined in :func:`resolve_force_unit` (the one home of the unit):
+
+  - ``"mean"`` (the default of :func:`tile` and of the pipeline) — the mean edge-force magnitude
+    ``⟨|f|⟩`` of the tiled edges **[spec choice]**. The spec expected ``σ = Γyy ≈ 15`` at
+    N = 2000 in it; measured, the all-pair tilings of ``data/n2000`` have Γyy = 20–27 ⟨|f|⟩.
+  - ``"supplement"`` — the supplement's own unit (issue 31), a stress-based unit: heights in
+    ``σ_xy·ℓ`` with ``ℓ = L_2000/15``, ``L_2000 = L·√(2000/N)`` the side of an N = 2000 box at
+    the same φ (same size distribution), ``L = √(Lx Ly)``, ``σ_xy = Γyy[F0]/L`` the tiled edges'
+    shear stress of this snapshot. So **every tiling has Γyy = 15·√(N/2000)**: exactly the
+    supplement's σ = 15 "as observed from the data" at N = 2000, 7.5 at N = 500 (half the box
+    side). Used by every comparison with the supplement (docs/force-tiling.md, docs/validation.md).
+  - ``"F0"`` (1) or a float (that many F0).
 
 Algorithm: select edges, remove rattlers (fewer than 2 edges, repeatedly), keep the largest
 connected component, check that no two edges cross, sort each particle's edges by angle (rotation
@@ -45,7 +56,7 @@ results record is :mod:`forcespace.store.tiling`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -57,7 +68,20 @@ from .deprecation import moved
 from .errors import ParameterError
 from .snapshot import FORCE_KINDS, Snapshot
 
-__all__ = ["Tiling", "tile", "tile_all", "gamma_from_virial", "find_crossings", "EDGE_SETS", "edge_set_label"]
+__all__ = [
+    "Tiling",
+    "tile",
+    "tile_all",
+    "gamma_from_virial",
+    "find_crossings",
+    "EDGE_SETS",
+    "edge_set_label",
+    "FORCE_UNITS",
+    "SUPPLEMENT_N",
+    "SUPPLEMENT_GAMMA_YY",
+    "supplement_gamma_yy",
+    "resolve_force_unit",
+]
 
 #: The named edge sets of :func:`tile` (``edges=``), besides ``{"threshold": F}``:
 #: ``"all"`` every interacting pair with its total pair force (spec §1 default);
@@ -72,6 +96,89 @@ _CONTACT_REPULSION = ("contact_normal", "contact_tangential", "repulsion")
 CONTACT_REPULSION_THRESHOLD = 0.01
 
 _ROT90 = np.array([[0.0, -1.0], [1.0, 0.0]])
+
+#: The named height units of :func:`tile` (``force_unit=``), besides a float (that many F0):
+#: ``"mean"`` the mean edge force ⟨|f|⟩ of the tiled edges (default), ``"supplement"`` the
+#: supplement's stress-based unit σ_xy·L_2000/15 (Γyy = 15 at N = 2000), ``"F0"`` the force
+#: unit F0 itself. Defined in :func:`resolve_force_unit`.
+FORCE_UNITS = ("mean", "supplement", "F0")
+#: The supplement's system size: its N = 2000 tilings have Γyy = σ = :data:`SUPPLEMENT_GAMMA_YY`.
+SUPPLEMENT_N = 2000
+#: The supplement's σ = Γyy = −Γxx "as observed from the data" at N = :data:`SUPPLEMENT_N`
+#: (height units of the supplement, ``force_unit="supplement"``).
+SUPPLEMENT_GAMMA_YY = 15.0
+
+
+def supplement_gamma_yy(n_particles: int) -> float:
+    """Γyy [supplement height units] of every tiling of ``n_particles`` particles in the
+    supplement's unit: ``15·√(N/2000)`` (15 at N = 2000, 7.5 at N = 500), i.e. 15 × L/L_2000,
+    the box side over the N = 2000 box side at the same φ.
+
+    Parameters
+    ----------
+    n_particles : int
+        N, the snapshot's number of particles (rattlers included: they set the box side); >= 1.
+    """
+    n = int(n_particles)
+    if n != n_particles or n < 1:
+        raise ParameterError(f"n_particles must be an integer >= 1, got {n_particles!r}")
+    return SUPPLEMENT_GAMMA_YY * float(np.sqrt(n / SUPPLEMENT_N))
+
+
+def _square(gamma, convention: str, cell_matrix) -> np.ndarray:
+    """Γ of the unsheared square cell of the same area, in the "force" convention (the matrix of
+    :attr:`Tiling.gamma_square`)."""
+    g = gamma if convention == "force" else _ROT90.T @ gamma
+    c = np.asarray(cell_matrix, dtype=float)
+    return g @ np.linalg.inv(c) * np.sqrt(abs(np.linalg.det(c)))
+
+
+def resolve_force_unit(force_unit, *, mean_force: float, gamma_yy: float, n_particles: int) -> tuple[float, str]:
+    """The height unit, in F0, and its name: the one definition of every unit of :data:`FORCE_UNITS`.
+
+    Parameters
+    ----------
+    force_unit : "mean", "supplement", "F0" or float > 0
+        ``"mean"``: ``mean_force`` (⟨|f|⟩ of the tiled edges); ``"supplement"``: σ_xy·L_2000/15 =
+        ``gamma_yy / supplement_gamma_yy(n_particles)`` (module docstring); ``"F0"``: 1; a float:
+        that many F0 (named ``"custom"``).
+    mean_force : float
+        ⟨|f_c|⟩ of the tiled edges [F0].
+    gamma_yy : float
+        Γyy of the square cell (:attr:`Tiling.gamma_square`) [F0]: L σ_xy of the tiled edges; must
+        be > 0 (positive shear stress) for ``"supplement"``.
+    n_particles : int
+        N of the snapshot (for ``"supplement"``: L_2000 = L·√(2000/N)).
+
+    Returns
+    -------
+    (unit, name) : (float, str)
+        F0 per height unit, and ``"mean"``, ``"supplement"``, ``"F0"`` or ``"custom"``.
+    """
+    if isinstance(force_unit, str):
+        if force_unit == "mean":
+            unit, name = float(mean_force), "mean"
+        elif force_unit == "supplement":
+            if not (np.isfinite(gamma_yy) and gamma_yy > 0):
+                raise ParameterError(
+                    f"force_unit='supplement' needs a positive shear stress (Γyy > 0 in F0), got Γyy = {gamma_yy}: "
+                    "the unit is σ_xy·L_2000/15; use force_unit='mean' for an unsheared network"
+                )
+            unit, name = float(gamma_yy) / supplement_gamma_yy(n_particles), "supplement"
+        elif force_unit == "F0":
+            unit, name = 1.0, "F0"
+        else:
+            raise ParameterError(f"force_unit must be one of {list(FORCE_UNITS)} or a float > 0, got {force_unit!r}")
+    else:
+        try:
+            unit, name = float(force_unit), "custom"
+        except (TypeError, ValueError):
+            raise ParameterError(
+                f"force_unit must be one of {list(FORCE_UNITS)} or a float > 0, got {force_unit!r}"
+            ) from None
+    if not (np.isfinite(unit) and unit > 0):
+        raise ParameterError(f"force_unit must be > 0 F0 (the mean edge force is {mean_force} F0), got {unit}")
+    return unit, name
 
 
 def gamma_from_virial(virial, cell_matrix) -> np.ndarray:
@@ -185,6 +292,41 @@ class Tiling:
     #: the edge set tiled (:func:`edge_set_label`): "all", "contact+repulsion", "threshold=F"
     #: or "kinds=[...],min_force=F" for an explicit selection.
     edge_set: str = "all"
+    #: the height unit's name (:data:`FORCE_UNITS`, or "custom" for a float): "mean" (⟨|f|⟩),
+    #: "supplement" (σ_xy·L_2000/15: Γyy = 15·√(N/2000)), "F0"; :attr:`force_unit` is its value in F0.
+    unit_name: str = "mean"
+
+    def with_force_unit(self, force_unit) -> Tiling:
+        """This tiling in another height unit: heights, Γ, edge forces, residuals and tiles
+        multiplied by ``self.force_unit / new_unit`` (tile areas by its square); the network,
+        imbalances (F0) and virial (F0·a) unchanged.
+
+        Parameters
+        ----------
+        force_unit : "mean", "supplement", "F0" or float > 0
+            As in :func:`tile` (:func:`resolve_force_unit`); computed from this tiling (⟨|f|⟩ of
+            its edges, its Γyy), so ``tile(s).with_force_unit(u)`` equals ``tile(s, force_unit=u)``
+            to round-off.
+        """
+        u0 = float(self.force_unit)
+        unit, name = resolve_force_unit(
+            force_unit,
+            mean_force=float(np.mean(np.linalg.norm(self.edge_forces, axis=1))) * u0,
+            gamma_yy=self.gamma_yy * u0,
+            n_particles=self.n_total,
+        )
+        k = u0 / unit
+        return replace(
+            self,
+            heights=self.heights * k,
+            gamma=self.gamma * k,
+            force_unit=unit,
+            unit_name=name,
+            edge_forces=self.edge_forces * k,
+            residual=self.residual * k,
+            tiles=[None if t is None else t * k for t in self.tiles],
+            tile_areas=self.tile_areas * k * k,
+        )
 
     # ----- sizes -----
     @property
@@ -222,8 +364,7 @@ class Tiling:
         square box at zero shear offset Δ. **[choice]** The supplement's Eqs. 4–16 assume a
         square unsheared box (L = √(Lx Ly)); in a sheared Lees–Edwards cell Γy also contains
         −(Δ/Lx) Γx, so the derived quantities σ, 𝒩1, 𝒫, μ use this matrix (det is unchanged)."""
-        c = self.cell_matrix
-        return self.gamma_force @ np.linalg.inv(c) * np.sqrt(abs(np.linalg.det(c)))
+        return _square(self.gamma, self.convention, self.cell_matrix)
 
     @property
     def gamma_yy(self) -> float:
@@ -309,6 +450,7 @@ class Tiling:
             "edge_set": self.edge_set,
             "euler_ok": self.euler_ok,
             "force_unit": self.force_unit,
+            "unit_name": self.unit_name,
             "gamma_xx": float(self.gamma[0, 0]),
             "gamma_yx": float(self.gamma[1, 0]),
             "gamma_xy": float(self.gamma[0, 1]),
@@ -521,9 +663,11 @@ def tile(
     kinds : None or list of str
         Force kinds summed into the edge force; ``None`` (default, spec choice): every kind
         present, i.e. every interacting pair with its total pair force.
-    force_unit : "mean", "F0" or float > 0
-        Height unit: ``"mean"`` = the mean ``|f_c|`` of the tiled edges; ``"F0"`` = 1; a float =
-        that many F0.
+    force_unit : "mean", "supplement", "F0" or float > 0
+        Height unit (:func:`resolve_force_unit`, recorded as :attr:`Tiling.force_unit` [F0] and
+        :attr:`Tiling.unit_name`): ``"mean"`` (default) = the mean ``|f_c|`` of the tiled edges;
+        ``"supplement"`` = σ_xy·L_2000/15, so that Γyy = 15·√(N/2000) (15 at the supplement's
+        N = 2000; needs Γyy > 0); ``"F0"`` = 1; a float = that many F0.
     remove_rattlers : bool
         Remove particles with fewer than 2 edges, repeatedly (default True).
     largest_component : bool
@@ -568,21 +712,11 @@ def tile(
             )
 
     mean_f = float(np.mean(np.linalg.norm(f, axis=1)))
-    if isinstance(force_unit, str):
-        if force_unit == "mean":
-            unit = mean_f
-        elif force_unit == "F0":
-            unit = 1.0
-        else:
-            raise ParameterError(f"force_unit must be 'mean', 'F0' or a float > 0, got {force_unit!r}")
-    else:
-        unit = float(force_unit)
-    if not (np.isfinite(unit) and unit > 0):
-        raise ParameterError(f"force_unit must be > 0 (the mean edge force is {mean_f}), got {unit}")
-
-    fh = f / unit
+    if isinstance(force_unit, str) and force_unit not in FORCE_UNITS:
+        resolve_force_unit(force_unit, mean_force=mean_f, gamma_yy=1.0, n_particles=1)  # raises
+    # Solved in F0 (rhs = −f), then divided by the unit: "supplement" needs Γ in F0 first.
     # The system below is written as h_L − h_R − Γ m_c = rhs, so rhs = −f̃ for h_R − h_L = f̃.
-    rhs = -(fh if convention == "force" else fh @ _ROT90.T)
+    rhs = -(f if convention == "force" else f @ _ROT90.T)
 
     face, off, faces, windings, order, start = _trace_faces(n, edges, vec, steps)
     nv = len(faces)
@@ -623,6 +757,13 @@ def tile(
     shift = heights.mean(axis=0)
     heights = heights - shift
     residual = rhs - (heights[fl] - heights[fr] - wind @ gamma.T)  # = (h_R − h_L + Γ m) − f̃
+    unit, unit_name = resolve_force_unit(
+        force_unit,
+        mean_force=mean_f,
+        gamma_yy=float(_square(gamma, convention, snapshot.cell_matrix)[1, 1]),
+        n_particles=n,
+    )
+    heights, gamma, residual, fh = heights / unit, gamma / unit, residual / unit, f / unit
 
     # Per-particle imbalance (F0) from the tiled edges: f acts on j, −f on i.
     net = np.zeros((n, 2))
@@ -666,6 +807,7 @@ def tile(
         cell_matrix=np.array(snapshot.cell_matrix, dtype=float),
         n_total=n,
         edge_set=edge_set,
+        unit_name=unit_name,
     )
 
 

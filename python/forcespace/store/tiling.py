@@ -2,8 +2,10 @@
 and the stage summary the pipeline writes on ``tiling/`` (means ± standard errors over the
 tilings, used by the figures).
 
-Height units ``H``: ``<|f|>`` (the mean edge force, the default ``force_unit="mean"``), ``F0``
-or ``<value>*F0``; edge vectors in ``a``; imbalances in ``F0``.
+Height units ``H``: ``<|f|>`` (the mean edge force, the default ``force_unit="mean"``),
+``sigma_xy*L2000/15`` (the supplement's unit, ``force_unit="supplement"``: Γyy = 15·√(N/2000)),
+``F0`` or ``<value>*F0``; the attribute ``unit_name`` names it (:data:`forcespace.tiling.FORCE_UNITS`)
+and ``force_unit`` gives its value in F0; edge vectors in ``a``; imbalances in ``F0``.
 """
 
 from __future__ import annotations
@@ -60,7 +62,7 @@ def write_tiling(
         name = io.next_record_name(group)
     if mean_unit is None:
         mean_unit = bool(np.isclose(np.mean(np.linalg.norm(tiling.edge_forces, axis=1)), 1.0, rtol=1e-9))
-    hu = _height_units(tiling.force_unit, mean_unit)
+    hu = "sigma_xy*L2000/15" if tiling.unit_name == "supplement" else _height_units(tiling.force_unit, mean_unit)
     if name in group:
         del group[name]
     g = group.create_group(name)
@@ -93,6 +95,7 @@ def write_tiling(
             "convention": tiling.convention,
             "force_unit": float(tiling.force_unit),
             "force_unit_units": "F0",
+            "unit_name": tiling.unit_name,
             "n_total": int(tiling.n_total),
             "snapshot": snapshot_ref,
             "kinds": None if kinds is None else list(kinds),
@@ -139,7 +142,14 @@ def read_tiling(group) -> Tiling:
         cell_matrix=r("cell_matrix"),
         n_total=int(attrs["n_total"]),
         edge_set=str(attrs.get("edges", "all")),
+        unit_name=str(attrs["unit_name"]) if "unit_name" in attrs else _unit_name_of(group),
     )
+
+
+def _unit_name_of(group) -> str:
+    """The unit name of a record written before ``unit_name`` was stored: from its heights' units."""
+    hu = io.read_array(group, "heights")[1]
+    return {"<|f|>": "mean", "F0": "F0"}.get(str(hu), "custom")
 
 
 def clear_tilings(stage: h5py.Group) -> None:
