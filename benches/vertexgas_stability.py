@@ -45,22 +45,22 @@ def main():
     ap.add_argument("--results", help="a pipeline results file: check each point's potential at its mu_obs")
     a = ap.parse_args()
     if a.results:
-        import h5py
+        from forcespace import io, store
 
-        from forcespace.pipeline import _load_potential  # the pipeline's own reader
-
-        with h5py.File(a.results, "r") as f:
-            for k in f["points"]:
-                g = f["points"][k]
-                if "potential" not in g or "montecarlo" not in g:
+        with io.open_results(a.results, "r") as f:
+            for phi, sigma in io.list_points(f):
+                point = io.point_group(f, phi, sigma)
+                if "potential" not in point or "montecarlo" not in point:
                     continue
-                pot = _load_potential(g, {"potential": {"fermi_steepness": 3.0}})
-                mu = float(g["montecarlo"].attrs["mu_obs"])
+                # the pipeline's own reader (pipeline/stages.py), at the smoke preset's steepness
+                pot = store.read_potential(io.stage_group(point, "potential"), steepness=3.0)
+                mc = io.read_attrs(io.stage_group(point, "montecarlo"))
+                mu = float(mc["mu_obs"])
                 report(
-                    f"{k} (mu_obs = {mu:.3f}, range {pot.range:.3g})",
+                    f"{io.point_name(phi, sigma)} (mu_obs = {mu:.3f}, range {pot.range:.3g})",
                     pot,
                     mu,
-                    int(g["montecarlo"].attrs["n_vertices"]),
+                    int(mc["n_vertices"]),
                     a.sweeps // 30,
                 )
         return
