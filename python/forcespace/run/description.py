@@ -143,7 +143,8 @@ class RunDescription:
     """One run, whole and checked (build it with :func:`describe`): ``physics``, ``numerics``,
     ``protocol`` (a :mod:`forcespace.protocols` object; :class:`~forcespace.protocols.StressControl`
     is the default path), ``strain`` (the end on the protocol's clock; a self-ending protocol's
-    end is its own), ``recording`` and ``start`` (the packing or the given state)."""
+    end is its own), ``recording`` and ``start`` (the packing or the given state), and ``seed``
+    (the packing's seed, recorded in ``params``; 0 with a given state)."""
 
     physics: Physics
     numerics: Numerics
@@ -155,14 +156,17 @@ class RunDescription:
 
     @property
     def stress(self) -> float:
+        """The imposed shear stress σ_xy (σ0; nominal under rate control), the physics'."""
         return self.physics.stress
 
     @property
     def phi(self) -> float:
+        """The area fraction φ of the start state (the packing's; a given state's, computed)."""
         return self.start.phi
 
     @property
     def n(self) -> int:
+        """The number of particles of the start state."""
         return self.start.n
 
     @property
@@ -295,6 +299,42 @@ def describe(
     """The :class:`RunDescription` of ``simulate(...)`` with these keywords (the same names,
     meanings and defaults; ``kn`` is ``kn_fixed``; the rest are the engine's keywords), checked:
     ParameterError naming the first parameter that is wrong or that the run would not use.
+
+    Start state: the engine's packing of ``n`` particles (2 ≤ n ≤ 10⁶ and the size bound,
+    :func:`~forcespace.run.size.check_size`) at area fraction ``phi`` (0 < φ ≤ 0.83; required)
+    from the packing's ``seed`` (an integer in [0, 2⁶⁴)); or, with ``positions`` (n, 2) (a), a
+    given state (:meth:`~forcespace.run.start.GivenState.checked`): ``radii`` (n,) (a), ``box``
+    = (Lx, Ly) (a), the Lees–Edwards offset ``shear_offset`` Δ (a) and ``start_strain`` (default
+    (Δ mod Lx)/Ly; must agree with Δ modulo Lx/Ly), ``phi`` then optional (computed; a value
+    given must agree within :data:`~forcespace.run.start.PHI_MATCH_ATOL`), the tangential
+    springs from ``contacts`` = (pairs (m, 2), stretch (m, 2) in a; a checkpoint's) or recovered
+    from ``contact_forces`` = (non-affine velocities (n, 3): v_x − γ̇y, v_y in F0/(6πη0a) and
+    ω + γ̇/2 in F0/(6πη0a²); the shear rate γ̇ in F0/(6πη0a²); pairs (m, 2); tangential
+    contact forces (m, 2) in F0; a snapshot's, :func:`~forcespace.run.start.continuation`).
+    ``n`` (unless it equals the positions' count) and ``seed`` are refused with ``positions``;
+    the given state's options without them.
+
+    Physics and numerics: ``stress`` σ_xy (σ0, > 0; nominal under rate control), ``kn`` the
+    fixed normal stiffness k_n (F0/a; None: the engine's rule; not together with ``kn_fixed``),
+    ``**engine`` the other engine keywords (:data:`forcespace.params.PARAMETERS`: ranges and
+    units; None or absent: the engine's default). On the default path with k_n adapted
+    (``min_overlap`` > 0) and no ``stiffness_freeze_strain`` given, k_n freezes at the end of
+    the transient. ``chunk_steps`` (an integer ≥ 1): engine steps between the checks of
+    interrupts and the clock; ``max_wall_s`` (seconds, > 0; None: no limit): the run then ends
+    with ``"wall_limit"``.
+
+    The run and its recording, on the protocol's clock (strain for steady shear): ``protocol``
+    (a :mod:`forcespace.protocols` object; None: :class:`~forcespace.protocols.StressControl`,
+    steady shear at ``stress``), the end ``strain`` (> 0, beyond the start state's strain; the
+    absolute value, not an increment; refused unless left at its default under a protocol that
+    ends itself), rows every ``record_every`` (> 0; None: the engine's 0.01, or the protocol's
+    ``default_record_every()``), snapshots at ``snapshot_strains`` (a sequence of values ≥ 0
+    between the start and ``strain``, or a single number; sorted), the summary after
+    ``transient`` (≥ 0 and < ``strain``; None: the first third of the run from its start,
+    :func:`forcespace.trajectory.default_transient`), the results file ``results`` (a str or
+    ``os.PathLike`` path; None: none) with a checkpoint every ``checkpoint_every`` (> 0),
+    ``resume`` (continue the run stored there), ``fresh`` (replace it), and a progress bar when
+    ``progress``.
 
     Length: about 130 lines, the checks in the order :func:`forcespace.simulate` has always made
     them (the first error named is the same), each a line or two."""

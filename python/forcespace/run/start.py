@@ -54,7 +54,9 @@ def packing_radii_and_box(n: int, phi: float) -> tuple[np.ndarray, float]:
 @dataclass(frozen=True)
 class Packing:
     """The engine's seeded random non-overlapping bidisperse packing of ``n`` particles (radii 1
-    and 1.4, equal area per species) at area fraction ``phi`` (0 < φ ≤ 0.83), from strain 0."""
+    and 1.4, equal area per species) at area fraction ``phi`` (0 < φ ≤ 0.83), from strain 0,
+    drawn from the engine's random generator seeded with ``seed`` (an integer in [0, 2⁶⁴); the
+    same ``n``, ``phi`` and ``seed`` give the same packing)."""
 
     n: int
     phi: float
@@ -80,14 +82,17 @@ class Packing:
 
     @property
     def strain(self) -> float:
+        """The strain at the start: 0 (a packing is unsheared)."""
         return 0.0
 
     def check_engine(self, stress: float, opts: dict) -> None:
-        """The engine's checks of a run from this packing (its parameters together, and the box
-        against the interaction range) on a placeholder state of the packing's radii and box,
-        without packing. A box too small for the interaction range raises a
-        :class:`~forcespace.errors.ParameterError` that names the smallest ``n`` at this φ (the
-        box side grows as √n)."""
+        """The engine's checks of a run from this packing at the imposed shear stress ``stress``
+        (σ0) with the engine keywords ``opts`` (every one, as
+        :meth:`RunDescription.engine_options <forcespace.run.RunDescription.engine_options>`
+        gives them: its parameters together, and the box against the interaction range) on a
+        placeholder state of the packing's radii and box, without packing. A box too small for
+        the interaction range raises a :class:`~forcespace.errors.ParameterError` that names the
+        smallest ``n`` at this φ (the box side grows as √n)."""
         n, phi = self.n, self.phi
 
         def check(k: int) -> None:
@@ -181,6 +186,7 @@ class GivenState:
 
     @property
     def n(self) -> int:
+        """The number of particles (rows of ``positions``)."""
         return int(self.positions.shape[0])
 
     @classmethod
@@ -191,7 +197,14 @@ class GivenState:
         real values, overlaps (reduced gap > −1), ``start_strain`` against the offset
         ``shear_offset`` (Δ, a; modulo Lx/Ly; default Δ/Ly), ``phi`` (if given) against the area
         fraction within :data:`PHI_MATCH_ATOL`, the size bound, and ``contacts`` =
-        (pairs (m, 2), stretch (m, 2))."""
+        (pairs (m, 2), stretch (m, 2) in a).
+
+        ``positions`` (n, 2) and ``radii`` (shape (n,), each > 0) in a; ``box`` = (Lx, Ly) (a, each
+        > 0); the positions are wrapped into the Lees–Edwards box at the start strain.
+        ``contact_forces`` = (non-affine velocities (n, 3): v_x − γ̇y, v_y in F0/(6πη0a) and
+        ω + γ̇/2 in F0/(6πη0a²); the shear rate γ̇ in F0/(6πη0a²); pairs (m, 2); tangential
+        contact forces (m, 2) in F0), kept as given and read when the engine is built
+        (:meth:`set_stretch`); None: the springs from ``contacts``, else unstretched."""
         from .size import check_size
 
         pos, rad, lx, ly, strain0 = _validated_positions(positions, radii, box, shear_offset, start_strain)
@@ -220,12 +233,17 @@ class GivenState:
         return cls(_frozen(pos), _frozen(rad), lx, ly, strain0, phi, cpairs, cstretch, contact_forces)
 
     def check_engine(self, stress: float, opts: dict) -> None:
-        """The engine's own checks of a run from this state (its parameters together, the box
-        against the interaction range), without running."""
+        """The engine's own checks of a run from this state at the imposed shear stress
+        ``stress`` (σ0) with the engine keywords ``opts`` (every one, as
+        :meth:`RunDescription.engine_options <forcespace.run.RunDescription.engine_options>`
+        gives them: its parameters together, the box against the interaction range), without
+        running."""
         _core.Suspension(stress, self.positions, self.radii, self.lx, self.ly, strain=self.strain, **opts)
 
     def state(self, progress: bool) -> dict:
-        """The engine's state at the start."""
+        """The engine's state at the start (step 0 at the given strain, with the contacts'
+        springs given); ``progress`` is not used (there is nothing to pack: the same signature
+        as :meth:`Packing.state`)."""
         return _fresh(
             self.positions, self.radii, self.lx, self.ly, self.strain, self.contact_pairs, self.contact_stretch
         )
