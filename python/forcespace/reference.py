@@ -58,8 +58,11 @@ def reference_study_path(name: str = "n500") -> Path:
 
 @dataclass(frozen=True)
 class ReferenceStudy:
-    """Read access to a study file (by default the shipped one). Every method opens the file
-    for the call (no handle is kept open)."""
+    """Read access to the study file at ``path`` (a results file in the package's layout; by
+    default the shipped one, :func:`reference_study`). Every method opens the file for the call
+    (no handle is kept open). A point is named by its area fraction ``phi`` and its imposed shear
+    stress ``sigma`` (σ0), matched to the stored values within :attr:`MATCH_RTOL` (relative); a
+    pair that is not a point raises a :class:`~forcespace.errors.ParameterError` listing the points."""
 
     path: Path
 
@@ -99,19 +102,22 @@ class ReferenceStudy:
         )
 
     def summary(self, phi: float, sigma: float) -> dict:
-        """The steady-state summary of a point: means and block-averaging errors (``<key>`` and
-        ``<key>_err``) of the viscosity and its parts, γ̇, μ, P, N1, Z, the frictional fraction;
-        ``transient``, ``outcome``, ``final_strain``, ``cost_s`` (one core), snapshot counts."""
+        """The steady-state summary of the point (``phi``, ``sigma`` in σ0): means and
+        block-averaging errors (``<key>`` and ``<key>_err``) of the viscosity and its parts, γ̇,
+        μ, P, N1, Z, the frictional fraction; ``transient``, ``outcome``, ``final_strain``,
+        ``cost_s`` (one core), snapshot counts."""
         with io.open_results(self.path, "r") as f:
             return store.read_summary(self._point(f, phi, sigma))
 
     def timeseries(self, phi: float, sigma: float) -> dict:
-        """The point's time series (column → array; units in ``forcespace.trajectory.TIMESERIES_UNITS``)."""
+        """The time series of the point (``phi``, ``sigma`` in σ0): column → array, one row per
+        record (units in ``forcespace.trajectory.TIMESERIES_UNITS``)."""
         with io.open_results(self.path, "r") as f:
             return store.read_timeseries(self._point(f, phi, sigma))
 
     def snapshots(self, phi: float, sigma: float) -> list[Snapshot]:
-        """The point's steady-state snapshots, each with the physics of the run that took them
+        """The steady-state snapshots of the point (``phi``, ``sigma`` in σ0: those at strain ≥
+        its summary's ``transient``, in order), each with the physics of the run that took them
         (``meta["physics"]``: :func:`forcespace.continue_from` keeps its k_n and contact model)."""
         from .run.physics import with_physics
 

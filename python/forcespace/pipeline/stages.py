@@ -562,5 +562,7 @@ def default_stages(*, imported: bool = False) -> list[Stage]:
 
 
 def stage_availability(stages: list[Stage] | None = None) -> dict[str, str | None]:
-    """Stage name → None (engine usable) or the reason it is unavailable."""
+    """Stage name → None (engine usable) or the reason it is unavailable, for each of
+    ``stages`` (:class:`Stage` objects, in their order; None or empty: :func:`default_stages`),
+    from its ``available()``."""
     return {s.name: s.available() for s in (stages or default_stages())}
