@@ -4,7 +4,15 @@ import numpy as np
 import pytest
 
 from forcespace.correlation import G2
-from forcespace.fitting import clustering_intensity, clustering_length, eq18, fit_eq18, fit_g2, peak_height
+from forcespace.fitting import (
+    clustering_intensity,
+    clustering_length,
+    eq18,
+    eq18_ring_mean,
+    fit_eq18,
+    fit_g2,
+    peak_height,
+)
 
 FIG7 = (5.17576, 0.438877, 43.8752)
 
@@ -67,9 +75,8 @@ def test_fit_of_a_poisson_histogram_from_eq18():
     rng = np.random.default_rng(2)
     edges = np.linspace(0, 0.6, 121)
     ring = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
-    centre = 0.5 * (edges[1:] + edges[:-1])
     density = 4.0e6  # pairs per unit area per unit g2
-    lam = density * ring * eq18(centre, *FIG7)
+    lam = density * ring * eq18_ring_mean(edges, *FIG7)  # a bin holds the ring average
     counts = rng.poisson(lam)
     g = counts / (density * ring)
     err = g * np.sqrt(1.0 / np.maximum(counts, 1))
@@ -103,3 +110,67 @@ def test_bad_input():
         fit_eq18(h, eq18(h, *FIG7), h_max=0.25)
     with pytest.raises(ValueError, match="h_max"):
         fit_eq18(h, eq18(h, *FIG7), h_max=-1)
+
+
+def _ring_truth(edges):
+    """Ring averages of Eq. 18 (Fig. 7 parameters) by adaptive quadrature: independent of the
+    fit's Gauss–Legendre rule."""
+    from scipy.integrate import quad
+
+    out = []
+    for r0, r1 in zip(edges[:-1], edges[1:]):
+        v, _ = quad(lambda r: 2 * np.pi * r * float(eq18(r, *FIG7)), r0, r1, epsabs=0, epsrel=1e-12)
+        out.append(v / (np.pi * (r1 * r1 - r0 * r0)))
+    return np.array(out)
+
+
+def test_ring_mean_is_the_area_average_of_eq18_over_each_bin():
+    edges = np.array([0.0, 0.01, 0.05, 0.1, 0.3, 0.5])
+    np.testing.assert_allclose(eq18_ring_mean(edges, *FIG7), _ring_truth(edges), rtol=1e-9)
+    with pytest.raises(ValueError, match="edges must be an increasing"):
+        eq18_ring_mean([0.1, 0.0], *FIG7)
+
+
+def _radial(counts, edges, density):
+    ring = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
+    g = counts / (density * ring)
+    err = g * np.sqrt(2.0 / np.maximum(counts, 1))  # ±h pairs: each unordered pair counted twice
+    return G2(
+        "polar",
+        (edges, np.array([-np.pi, np.pi])),
+        g[:, None],
+        err[:, None],
+        counts[:, None],
+        g[None, :, None],
+        np.array([3000]),
+        ring[:, None],
+    )
+
+
+def test_h_xi_i_are_stable_under_halving_the_bins_where_the_centre_fit_is_biased():
+    # Pair counts of a radial histogram (expectation ∝ the ring average of g2, Fig. 7's
+    # parameters: ξ = 0.0595) on bins of 0.00625, merged into 0.0125, 0.025 and 0.05 — the
+    # same data, bins halved three times; each unordered pair counted at ±h (counts even).
+    rng = np.random.default_rng(7)
+    fine = np.linspace(0, 0.5, 81)
+    density = 2.0e5
+    lam = density * np.pi * (fine[1:] ** 2 - fine[:-1] ** 2) * _ring_truth(fine) / 2
+    pairs = rng.poisson(lam)
+    truth = {"H": 45.352, "xi": 0.05950, "I": 2.1969}
+    got = {}
+    for merge in (1, 2, 4, 8):
+        edges = fine[::merge]
+        counts = 2 * pairs.reshape(-1, merge).sum(axis=1)
+        s = fit_g2(_radial(counts, edges, density), h_max=0.5).summary()
+        for k, v in truth.items():
+            assert abs(s[k] - v) < 4 * s[k + "_err"], (merge, k, s[k], s[k + "_err"])
+        got[merge] = s
+    for k in truth:  # halving: the same values within the coarser fit's error
+        for m in (1, 2, 4):
+            assert abs(got[m][k] - got[2 * m][k]) < 2 * got[2 * m][k + "_err"], (k, m)
+    # the old reading (Eq. 18 at the bin centres) on 0.05 bins (≈ ξ) is biased: this test detects it
+    c = fit_g2(_radial(2 * pairs.reshape(-1, 8).sum(axis=1), fine[::8], density), h_max=0.5, model="centre")
+    h, dh = c.H
+    assert abs(h - truth["H"]) > 5 * dh, (h, dh)
+    with pytest.raises(ValueError, match="model must be one of"):
+        fit_g2(_radial(2 * pairs, fine, density), model="binned")

@@ -36,7 +36,9 @@ table.
 ``[potential]``  ``h_hc`` (Eq. 22), ``h_co`` (Eq. 23), ``fermi_steepness``, ``n_boot`` (bootstrap
                  resamples of g2 for the error of the spinodal diagnosis ρ_v·B), ``pairs`` ("all"
                  | "non-bonded": the vertex pairs that enter g2), ``range`` (0: h_co + 5 capped)
-``[montecarlo]`` ``n_vertices``, ``sigma_box`` (σ = Γ_yy of the box), ``mu_min``, ``mu_max``,
+``[montecarlo]`` ``n_vertices``, ``sigma_box`` (σ = Γ_yy of the box), ``box`` (where σ comes from:
+                 "config" = sigma_box | "data" = the point's σ_F | "supplement" = 15·√(N/2000) in
+                 the supplement's unit; :func:`forcespace.pipeline.stages.box_sigma`), ``mu_min``, ``mu_max``,
                  ``n_mu``, ``n_mc`` (configurations per μ), ``sweeps``, ``threads``, ``mu_grid``
                  ("config" | "paper": [0.15, 0.85] in a box that fits the full range)
 ``[theory]``     ``controlled`` (run the controlled route: minutes per point), ``imc_iter``,
@@ -240,6 +242,13 @@ class MonteCarlo:
 
     n_vertices: int = _key(int, "an integer ≥ 2", _int_ge(2))
     sigma_box: float = _key(_NUM, "a number > 0", _pos, float)
+    #: where σ of the box comes from (:func:`forcespace.pipeline.stages.box_sigma`).
+    box: str = _key(
+        str,
+        "'config' (σ = sigma_box, in the heights' unit), 'data' (each point's own σ_F of its tilings) or "
+        "'supplement' (σ = 15·√(N/2000) in the supplement's unit: the tilings' Γ_yy)",
+        lambda v: v in ("config", "data", "supplement"),
+    )
     mu_min: float = _key(_NUM, "a number in (0, 1)", _frac, float)
     mu_max: float = _key(_NUM, "a number in (0, 1)", _frac, float)
     n_mu: int = _key(int, "an integer ≥ 3", _int_ge(3))

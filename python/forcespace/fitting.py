@@ -8,6 +8,17 @@ Figs. 7–10).
   of the excess, which the supplement calls the full width at half maximum).
 * Eq. 21: clustering intensity ``I = ∫₀^ξ g2(h) dh`` (height units).
 
+Bin bias (issue 31, item 2). A radial histogram's bin holds the **ring average** of g2,
+``⟨g2⟩_ring = ∫ g2 d²h / ring area``, not g2 at the bin centre; near h = 0, where bins of
+0.05 are as wide as ξ, fitting the centre value biases H, ξ, I (H 196 → 268 at (0.78, 10σ0)
+going from 0.05 to 0.01 bins). :func:`fit_g2` therefore fits by default the ring average of
+Eq. 18 over each bin (``model="ring"``, :func:`eq18_ring_mean`: exact, a Gauss–Legendre rule in
+``u = h²``, in which the ring area is uniform), on the bins wholly below ``h_max``, so the result
+does not depend on the bin width beyond its statistics; ``model="centre"`` is the old reading.
+
+Units: h, ξ and I in the heights' unit (⟨|f|⟩, or the supplement's σ_xy·L_2000/15, see
+:mod:`forcespace.tiling`); H, C, a dimensionless; b in height units⁻².
+
 Fit parameters come with their covariance (weighted least squares, ``absolute_sigma``), and H, ξ,
 I with errors propagated linearly through their gradients (central differences).
 Check values (Fig. 7): C = 5.17576, a = 0.438877, b = 43.8752 → H = 45.352, ξ = 0.05950,
@@ -25,13 +36,63 @@ from scipy.optimize import curve_fit
 from .deprecation import moved
 from .errors import ParameterError
 
-__all__ = ["eq18", "peak_height", "clustering_length", "clustering_intensity", "Eq18Fit", "fit_eq18", "fit_g2"]
+__all__ = [
+    "eq18",
+    "eq18_ring_mean",
+    "FIT_MODELS",
+    "peak_height",
+    "clustering_length",
+    "clustering_intensity",
+    "Eq18Fit",
+    "fit_eq18",
+    "fit_g2",
+]
 
 
 def eq18(h, c, a, b):
     """Eq. 18: ``1 + C (exp(1/(a + b h²)) − 1)`` (h in height units; a > 0, b > 0)."""
     h = np.asarray(h, dtype=float)
     return 1.0 + c * np.expm1(1.0 / (a + b * h * h))
+
+
+#: Models of :func:`fit_g2`: "ring" (the ring average of Eq. 18 over each bin, default: no bin
+#: bias) and "centre" (Eq. 18 at the bin centres, biased where the bins are not ≪ ξ).
+FIT_MODELS = ("ring", "centre")
+
+# Gauss–Legendre nodes and weights on [0, 1] for the ring averages (in u = h²).
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
+_GL_X, _GL_W = 0.5 * (_GL_X + 1.0), 0.5 * _GL_W
+
+
+def _ring_mean(model, edges, c, a, b):
+    """Area-weighted mean of ``model(h, c, a, b)`` over each ring [edges[k], edges[k+1]): the
+    plain mean over u = h² (d²h = π du), by 16-point Gauss–Legendre in u."""
+    e = np.asarray(edges, dtype=float)
+    u0, u1 = e[:-1] ** 2, e[1:] ** 2
+    u = u0[:, None] + (u1 - u0)[:, None] * _GL_X[None, :]
+    return np.sum(model(np.sqrt(u), c, a, b) * _GL_W[None, :], axis=1)
+
+
+def eq18_ring_mean(edges, c, a, b):
+    """The ring average of Eq. 18 over each bin ``[edges[k], edges[k+1])`` of a radial
+    histogram: ``∫ g2 d²h / (π (r1² − r0²))`` — what a histogram bin estimates.
+
+    Parameters
+    ----------
+    edges : array (n + 1,)
+        Increasing ring edges |h| ≥ 0, height units.
+    c, a, b : float
+        Eq. 18's C [1], a [1] (> 0) and b [height units⁻²] (> 0).
+
+    Returns
+    -------
+    array (n,)
+        The ring means [1]; equal to :func:`eq18` at the centres only for bins ≪ ξ.
+    """
+    e = np.asarray(edges, dtype=float)
+    if e.ndim != 1 or e.size < 2 or np.any(np.diff(e) <= 0) or e[0] < 0:
+        raise ParameterError("edges must be an increasing 1-d array of ring radii >= 0 (at least 2)")
+    return _ring_mean(eq18, e, c, a, b)
 
 
 #: Largest |g2| the fit's model returns as a number (:func:`_eq18_trial`).
@@ -159,14 +220,25 @@ class Eq18Fit:
         }
 
 
-def fit_eq18(h, g2, err=None, h_max=None, p0=None) -> Eq18Fit:
+def fit_eq18(h, g2, err=None, h_max=None, p0=None, edges=None) -> Eq18Fit:
     """Weighted least-squares fit of Eq. 18 to radial g2 values.
 
     ``h``: bin centres (height units); ``g2``; ``err``: standard errors (None: unweighted, the
     covariance then scaled by χ²/dof); ``h_max``: use only ``h < h_max`` (the supplement fits
-    small h); ``p0``: starting (C, a, b), by default estimated from the data.
+    small h); ``p0``: starting (C, a, b), by default estimated from the data. ``edges``: None
+    (Eq. 18 at ``h``) or the ring edges (n + 1, height units) of the n bins whose centres are
+    ``h``: the model is then the ring average over each bin (:func:`eq18_ring_mean`), which is
+    what a histogram estimates (no bin bias).
     Bounds: a > 0, b > 0. Raises ``ValueError`` on bad input or when the fit fails."""
     h = np.asarray(h, dtype=float).ravel()
+    ring = None
+    if edges is not None:
+        ring = np.asarray(edges, dtype=float).ravel()
+        if ring.shape != (h.size + 1,) or np.any(np.diff(ring) <= 0) or ring[0] < 0:
+            raise ParameterError(
+                f"edges must hold the {h.size + 1} increasing ring edges (>= 0) of the {h.size} bins of h, "
+                f"got shape {ring.shape}"
+            )
     y = np.asarray(g2, dtype=float).ravel()
     if h.shape != y.shape:
         raise ParameterError(f"h and g2 must have the same length, got {h.shape} and {y.shape}")
@@ -184,8 +256,17 @@ def fit_eq18(h, g2, err=None, h_max=None, p0=None) -> Eq18Fit:
         raise ParameterError("h must be >= 0 (radial distances)")
     if sel.sum() < 4:
         raise ParameterError(f"need at least 4 usable points to fit Eq. 18 (3 parameters), got {int(sel.sum())}")
+    lo_hi = None if ring is None else np.stack([ring[:-1][sel], ring[1:][sel]], axis=1)
     h, y = h[sel], y[sel]
     s = None if err is None else np.asarray(err, dtype=float).ravel()[sel]
+    model = _eq18_trial
+    if lo_hi is not None:
+
+        def model(_h, c, a, b):  # the ring average of each selected bin (the x values are unused)
+            u0, u1 = lo_hi[:, 0:1] ** 2, lo_hi[:, 1:2] ** 2
+            u = u0 + (u1 - u0) * _GL_X[None, :]
+            return np.sum(_eq18_trial(np.sqrt(u), c, a, b) * _GL_W[None, :], axis=1)
+
     if p0 is None:
         excess = max(float(y[np.argmin(h)] - 1.0), 1e-3)
         a0 = 0.5
@@ -196,7 +277,7 @@ def fit_eq18(h, g2, err=None, h_max=None, p0=None) -> Eq18Fit:
         p0 = (c0, a0, b0)
     try:
         popt, pcov = curve_fit(
-            _eq18_trial,
+            model,
             h,
             y,
             p0=p0,
@@ -219,19 +300,41 @@ def fit_eq18(h, g2, err=None, h_max=None, p0=None) -> Eq18Fit:
             "H = C (e^{1/a} - 1) is beyond the float range: the points (from h = "
             f"{h.min():.3g}) do not fix g2 at h = 0; fit from smaller h (finer bins)"
         )
-    r = y - eq18(h, *popt)
+    r = y - model(h, *popt)
     chi2 = float(np.sum((r / s) ** 2)) if s is not None else float(np.sum(r**2))
     return Eq18Fit(np.asarray(popt), np.asarray(pcov), chi2, int(len(h) - 3), int(len(h)))
 
 
-def fit_g2(radial, h_max=0.5, p0=None) -> Eq18Fit:
-    """Fit Eq. 18 to a radial :class:`forcespace.correlation.G2` (``radial_g2``) on its bins with
-    centres below ``h_max`` (⟨|f|⟩), weighted by its errors. ``p0``: starting (C, a, b), default
-    from the data."""
+def fit_g2(radial, h_max=0.5, p0=None, model="ring") -> Eq18Fit:
+    """Fit Eq. 18 to a radial :class:`forcespace.correlation.G2` (``radial_g2``), weighted by its
+    errors.
+
+    Parameters
+    ----------
+    radial : forcespace.correlation.G2
+        A radial g2 (polar grid, one sector).
+    h_max : float > 0
+        Upper end of the fitted range, in the heights' unit (⟨|f|⟩ or the supplement's).
+    p0 : None or (C, a, b)
+        Starting parameters; default from the data.
+    model : "ring" or "centre"
+        ``"ring"`` (default, issue 31): the bins lying wholly below ``h_max``, each fitted by the
+        ring average of Eq. 18 over it (:func:`eq18_ring_mean`) — no bin bias, so H, ξ, I do not
+        move when the bins are halved (beyond their statistics); ``"centre"``: the bins with
+        centres below ``h_max``, Eq. 18 at the centres (biased for bins not ≪ ξ).
+    """
     if radial.grid != "polar" or radial.g2.shape[1] != 1:
         raise ParameterError("fit_g2 needs a radial g2 (forcespace.correlation.radial_g2)")
+    if model not in FIT_MODELS:
+        raise ParameterError(f"model must be one of {list(FIT_MODELS)}, got {model!r}")
     r = radial.centers[0]
-    return fit_eq18(r, radial.g2[:, 0], radial.err[:, 0], h_max=h_max, p0=p0)
+    if model == "centre":
+        return fit_eq18(r, radial.g2[:, 0], radial.err[:, 0], h_max=h_max, p0=p0)
+    if not (np.isfinite(h_max) and h_max > 0):
+        raise ParameterError(f"h_max must be finite and > 0, got {h_max}")
+    e = np.asarray(radial.edges[0], dtype=float)
+    k = int(np.sum(e[1:] <= h_max * (1 + 1e-9)))  # bins wholly below h_max
+    return fit_eq18(r[:k], radial.g2[:k, 0], radial.err[:k, 0], p0=p0, edges=e[: k + 1])
 
 
 # The results-file record (fit/<name>) is forcespace.store.fit; the old names here:

@@ -30,7 +30,16 @@ from ..cell import Cell, smallest_width
 from ..config import Config
 from ..errors import NumericalError
 
-__all__ = ["PipelineError", "NotApplicable", "Stage", "POINT_STAGES", "default_stages", "stage_availability"]
+__all__ = [
+    "PipelineError",
+    "NotApplicable",
+    "Stage",
+    "POINT_STAGES",
+    "MC_BOXES",
+    "box_sigma",
+    "default_stages",
+    "stage_availability",
+]
 
 #: Per-point stages in order (their groups are those of :data:`forcespace.io.POINT_STAGES`).
 POINT_STAGES = ("simulation", "tiling", "g2", "fit", "potential", "montecarlo", "theory")
@@ -235,15 +244,18 @@ _FIT_KEYS = ("C", "C_err", "a", "a_err", "b", "b_err", "H", "H_err", "xi", "xi_e
 
 
 def run_fit(cfg: Config, point, ctx: dict) -> dict:
-    """Eq. 18 fit of the radial g2 on |h| < fit_h_max."""
+    """Eq. 18 fit of the radial g2 on |h| < fit_h_max: the ring average of Eq. 18 over each bin
+    wholly below it (:func:`forcespace.fitting.fit_g2`, ``model="ring"``: no bin bias; issue
+    31), recorded as ``fit_model``. H [1], ξ and I in the tilings' height unit (⟨|f|⟩)."""
     from ..fitting import fit_g2
 
     rad = store.read_g2(io.stage_group(point, "g2")["radial"])
-    fit = fit_g2(rad, h_max=cfg.g2.fit_h_max)
+    fit = fit_g2(rad, h_max=cfg.g2.fit_h_max, model="ring")
     grp = io.stage_group(point, "fit", create=True)
     store.write_fit(grp, fit, "eq18")
     s = fit.summary()
     keep = {k: s[k] for k in _FIT_KEYS}
+    keep["fit_model"] = "ring"
     store.write_fit_summary(grp, keep)
     return keep
 
@@ -303,10 +315,63 @@ def _load_potential(cfg: Config, point):
 
 
 # ----------------------------------------------------------------------------- Monte Carlo
+#: The values of ``[montecarlo] box`` (:func:`box_sigma`).
+MC_BOXES = ("config", "data", "supplement")
+
+
+def box_sigma(cfg: Config, point) -> tuple[float, str]:
+    """σ = Γyy = −Γxx of the Monte Carlo box Γ(μ) at this point, in the tilings' height unit
+    (⟨|f|⟩ in the pipeline), from ``[montecarlo] box`` — the one place the box is chosen; the
+    Monte Carlo stage records it (``montecarlo`` attrs ``sigma_box``, ``box``) and the theory
+    stage reads it from there.
+
+    Parameters
+    ----------
+    cfg : forcespace.config.Config
+        Its ``[montecarlo]`` table: ``box`` = ``"config"`` (σ = ``sigma_box``, read in the
+        heights' unit: the behaviour before issue 31, the default), ``"data"`` (the point's own
+        σ_F = (Γyy − Γxx)/2, mean over its tilings; with μ_obs its own Γ) or ``"supplement"``
+        (the supplement's literal σ = 15 at N = 2000, 15·√(N/2000) at other N, in the
+        supplement's unit (:data:`forcespace.tiling.FORCE_UNITS`): by that unit's definition the
+        tilings' own Γyy, mean over them, expressed in their height unit).
+    point : h5py.Group
+        The point group (its ``tiling/`` summary and records).
+
+    Returns
+    -------
+    (sigma, how) : (float, str)
+        σ in height units, and one line saying where it came from.
+    """
+    mc = cfg.montecarlo
+    box = getattr(mc, "box", "config")
+    if box == "config":
+        return float(mc.sigma_box), f"config: sigma_box = {mc.sigma_box:g} (heights' unit)"
+    grp = io.stage_group(point, "tiling")
+    if box == "data":
+        sig = float(store.read_tiling_summary(grp)["sigma"])
+        how = f"data: the point's σ_F = {sig:.4g} (mean over its tilings)"
+    elif box == "supplement":
+        from ..tiling import supplement_gamma_yy
+
+        tilings = store.read_tilings(grp)
+        sig = float(np.mean([t.gamma_yy for t in tilings]))
+        n = tilings[0].n_total
+        how = (
+            f"supplement: σ = {supplement_gamma_yy(n):.4g} in the supplement's unit (15·√(N/2000), N = {n}) "
+            f"= the tilings' mean Γyy = {sig:.4g} in theirs"
+        )
+    else:
+        raise PipelineError(f"montecarlo.box = {box!r}: must be one of {list(MC_BOXES)}")
+    if not (np.isfinite(sig) and sig > 0):
+        raise PipelineError(f"montecarlo.box = {box!r} gives σ = {sig}: the tilings carry no positive shear stress")
+    return sig, how
+
+
 def run_montecarlo(cfg: Config, point, ctx: dict) -> dict:
     """NPT vertex-gas run (box moves in μ) with the point's potential; f_p* = 1/A(μ_obs) in the
-    Monte Carlo box (μ_obs: the tilings' mean μ, clipped into [mu_min, mu_max]). Records the
-    stability check of docs/vertex-gas.md: the dilute-gas ⟨U⟩ against the run's."""
+    Monte Carlo box (μ_obs: the tilings' mean μ, clipped into [mu_min, mu_max]; σ from
+    ``[montecarlo] box``, :func:`box_sigma`, recorded as ``sigma_box``, ``box``, ``box_how``).
+    Records the stability check of docs/vertex-gas.md: the dilute-gas ⟨U⟩ against the run's."""
     from ..averages import block_mean
     from ..forcebox import box_area
     from ..freeenergy import second_virial
@@ -316,7 +381,7 @@ def run_montecarlo(cfg: Config, point, ctx: dict) -> dict:
     tsum = store.read_tiling_summary(io.stage_group(point, "tiling"))
     mu_obs = float(np.clip(tsum.get("mu", 0.3), mc.mu_min, mc.mu_max))
     pot = _load_potential(cfg, point)
-    sigma = mc.sigma_box
+    sigma, how = box_sigma(cfg, point)
     vg = VertexGas(
         pot,
         mu_obs,
@@ -338,6 +403,8 @@ def run_montecarlo(cfg: Config, point, ctx: dict) -> dict:
         "box_acceptance": tr.box_acceptance,
         "n_vertices": mc.n_vertices,
         "sigma_box": sigma,
+        "box": getattr(mc, "box", "config"),
+        "box_how": how,
         "pressure": vg.pressure,
         "sweeps": n,
     }
@@ -407,7 +474,9 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
     except (KeyError, ValueError) as e:
         out["data_energy_max"] = float("nan")
         out["data_energy_note"] = f"not computed: {e}"
-    sigma = mc.sigma_box
+    # the box of the NPT run (:func:`box_sigma`, recorded by the Monte Carlo stage)
+    sigma = sigma0 = float(a.get("sigma_box", mc.sigma_box))
+    out["sigma_box"] = sigma
     n_vertices = mc.n_vertices
     rng_h = float(pot.range() if callable(pot.range) else pot.range)
     if mc.mu_grid == "paper":
@@ -415,8 +484,8 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
         # scaled with the area so that the gas keeps its density.
         from ..forcebox import paper_mu_grid
 
-        mus, sigma = paper_mu_grid(rng_h, mc.sigma_box, mc.n_mu)
-        n_vertices = int(round(mc.n_vertices * (sigma / mc.sigma_box) ** 2))
+        mus, sigma = paper_mu_grid(rng_h, sigma0, mc.n_mu)
+        n_vertices = int(round(mc.n_vertices * (sigma / sigma0) ** 2))
         out.update(mu_grid="paper", sigma_box=sigma, n_vertices_eq28=n_vertices)
     else:
         mus = np.linspace(mc.mu_min, mc.mu_max, mc.n_mu)
