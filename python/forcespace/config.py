@@ -164,7 +164,14 @@ _NUM = (int, float)
 
 @dataclass(frozen=True)
 class Study:
-    """``[study]``: the grid and its seed."""
+    """``[study]``: the grid and its seed — ``name`` (the study's label, printed by
+    ``forcespace pipeline``), ``phi`` (the area fractions, sorted, no repeats: in
+    :data:`PHI_RANGE` for a simulated study; any in (0, 1) for the points of an ``[input] file``,
+    where they select points and an empty list selects all), ``sigma`` (the imposed shear
+    stresses σ_xy in σ0, within :data:`SIGMA_RANGE`, sorted, no repeats; empty with an input
+    file: all) and ``seed`` (the base seed, an integer ≥ 0: each point's own is a hash of it and
+    the point's name, :func:`forcespace.pipeline.point_seed`; changing it redoes every
+    stage)."""
 
     name: str = _key(str, "a string")
     phi: tuple = _key(list, f"a list of area fractions in [{PHI_RANGE[0]}, {PHI_RANGE[1]}]", convert=tuple)
@@ -181,7 +188,15 @@ class Input:
 
 @dataclass(frozen=True)
 class Simulation:
-    """``[simulation]``: the simulator's run at each point (units: strains dimensionless)."""
+    """``[simulation]``: the simulator's run at each point (units: strains dimensionless) —
+    ``n_particles`` (N, an integer ≥ 8; for a simulated study checked at every φ against the
+    interaction range), ``strain`` (the total strain of the run, > 0), ``transient`` (the strain
+    discarded, ≥ 0 and below ``strain``: the summary's window starts there, and the analysis
+    stages use the snapshots at strain ≥ it, also for an ``[input] file``), ``snapshots`` (how
+    many snapshots, an integer ≥ 1, taken at the strains
+    ``transient + (strain − transient)·k/snapshots``, k = 1…snapshots) and ``extra`` (the ``[simulation.extra]`` table: keyword arguments of
+    :func:`forcespace.simulate`, any engine parameter of :mod:`forcespace.params` in its units
+    and range, and ``kn``, ``checkpoint_every``, ``chunk_steps``)."""
 
     n_particles: int = _key(int, "an integer ≥ 8", _int_ge(8))
     strain: float = _key(_NUM, "a number > 0 (total strain)", _pos, float)
@@ -194,8 +209,10 @@ class Simulation:
 class Tiling:
     """``[tiling]``: which pair forces are tiled — ``edges``, the edge set of
     :func:`forcespace.tiling.tile` as its canonical label ("all", "contact+repulsion",
-    "threshold=F"), or with ``edges = "all"`` the explicit ``kinds`` (None = all) — and rattler
-    removal."""
+    "threshold=F"), or with ``edges = "all"`` the explicit ``kinds`` (None = all) — rattler
+    removal (``remove_rattlers``: drop the particles with fewer than 2 edges, repeatedly, before
+    tiling) and ``snapshots`` (at most that many steady-state snapshots tiled per point, evenly
+    spaced in the list, the first and last kept; 0: all)."""
 
     edges: str = _key(
         (str, dict),
@@ -211,7 +228,11 @@ class Tiling:
 
 @dataclass(frozen=True)
 class G2:
-    """``[g2]``: the g2 histograms (heights in mean edge forces)."""
+    """``[g2]``: the g2 histograms (heights in the tilings' unit, the mean edge force ⟨|f|⟩) —
+    the Cartesian g2 on [−``h_max``, ``h_max``]² (> 0; clipped so that √2·h_max stays below half
+    the smallest width of every tiling's box) in ``bins`` × ``bins`` squares (an integer ≥ 4),
+    the radial g2 in ``radial_bins`` rings (≥ 4) on |h| < ``radial_h_max`` (> 0; at most the
+    clipped h_max), and the Eq. 18 fit of the radial g2 on |h| < ``fit_h_max`` (> 0)."""
 
     h_max: float = _key(_NUM, "a number > 0 (mean-force units)", _pos, float)
     bins: int = _key(int, "an integer ≥ 4", _int_ge(4))
@@ -222,7 +243,14 @@ class G2:
 
 @dataclass(frozen=True)
 class Potential:
-    """``[potential]``: hard core (Eq. 22) and Fermi cut-off (Eq. 23), heights in mean edge forces."""
+    """``[potential]``: V2 = −ln g2 (k_B T) with the hard core (Eq. 22) and the Fermi cut-off
+    (Eq. 23), heights in the tilings' unit (mean edge forces ⟨|f|⟩) — the hard-core height
+    ``h_hc`` (⟨|f|⟩, > 0), the cut-off height ``h_co`` (⟨|f|⟩, > 0) and its ``fermi_steepness``
+    (1/⟨|f|⟩, > 0) (:meth:`forcespace.potential.PairPotential.from_table`); ``n_boot``
+    (bootstrap resamples of the g2 over snapshots for the error of the spinodal diagnosis
+    ρ_v·B; 0 or 1: none); ``pairs`` (the vertex pairs that enter g2: "all", Eq. 17, or
+    "non-bonded", the pairs of faces sharing an edge left out); ``range`` (the potential's range,
+    ⟨|f|⟩, ≥ 0; 0: h_co + 5 capped by the g2 table)."""
 
     h_hc: float = _key(_NUM, "a number > 0", _pos, float)
     h_co: float = _key(_NUM, "a number > 0", _pos, float)
@@ -238,7 +266,18 @@ class Potential:
 
 @dataclass(frozen=True)
 class MonteCarlo:
-    """``[montecarlo]``: the vertex gas (NPT run and the Eq. 28 scan)."""
+    """``[montecarlo]``: the vertex gas (NPT run and the Eq. 28 scan), heights in the tilings'
+    unit (⟨|f|⟩) — ``n_vertices`` (N_v, an integer ≥ 2; checked against the memory available),
+    ``sigma_box`` (σ = Γ_yy = −Γ_xx of the Monte Carlo box Γ(μ), in the heights' unit, > 0),
+    ``mu_min`` < ``mu_max`` (in (0, 1): the NPT run starts at the tilings' mean μ clipped into
+    [mu_min, mu_max], and with ``mu_grid = "config"`` the Eq. 28 grid spans them), ``n_mu`` (μ
+    values of the Eq. 28 grid, ≥ 3), ``n_mc`` (uniform configurations per μ of Eq. 28, ≥ 1),
+    ``sweeps`` (the NPT run's production sweeps, ≥ 1, after max(sweeps/2, 10) tuned
+    equilibration sweeps), ``threads`` (of the NPT run and of the Eq. 28 scan, ≥ 1) and
+    ``mu_grid`` ("config": ``n_mu`` μ on [mu_min, mu_max] in the sigma_box box, the μ whose box
+    is narrower than twice the potential's range dropped; "paper": ``n_mu`` μ on [0.15, 0.85],
+    the box grown until every μ fits the full range and N_v scaled with its area,
+    :func:`forcespace.forcebox.paper_mu_grid`)."""
 
     n_vertices: int = _key(int, "an integer ≥ 2", _int_ge(2))
     sigma_box: float = _key(_NUM, "a number > 0", _pos, float)
@@ -281,7 +320,10 @@ class Theory:
 @dataclass(frozen=True)
 class Live:
     """``[live]``: one short live simulation continuing the input point (``phi``, ``sigma``)
-    from its last snapshot for ``strain`` (0: none), checked against the input's time series."""
+    from its last snapshot for ``strain`` (0: none), checked against the input's time series:
+    ``phi`` the point's area fraction, ``sigma`` its imposed shear stress (σ0), ``strain`` the
+    strain added (in [0, 5]), ``threads`` the simulator's threads (≥ 1; results bitwise
+    identical for any count)."""
 
     strain: float = _key(_NUM, "a number in [0, 5] (strain of the live run; 0: none)", lambda x: 0 <= x <= 5, float)
     phi: float = _key(_NUM, "an area fraction in (0, 1) (a point of the input file)", _frac, float)
@@ -296,8 +338,10 @@ class Live:
 
 @dataclass(frozen=True)
 class Rheology:
-    """``[rheology]``: the study-level analysis (``mu_c``: "theory" or a number; ``K``: "fit" or
-    a number, η0)."""
+    """``[rheology]``: the study-level analysis — ``method`` (the interpolation of η(σ) that
+    finds the DST points: "spline", "pchip" or "linear", :func:`forcespace.rheology.dst_crossings`),
+    ``mu_c`` (Eq. 1's μ_c, dimensionless: "theory" or a number in (0, 1)) and ``K`` (Eq. 1's
+    prefactor, η0: "fit", from the Eq. 1 fit of the simulation, or a number > 0)."""
 
     method: str = _key(str, "one of spline, pchip, linear", lambda m: m in ("spline", "pchip", "linear"))
     mu_c: float | str = _key((str, int, float), "'theory' or a number in (0, 1)")
@@ -306,7 +350,10 @@ class Rheology:
 
 @dataclass(frozen=True)
 class Execution:
-    """``[execution]``: where the points run."""
+    """``[execution]``: where the points run — ``workers`` (local processes, ≥ 1; 1: one after
+    the other in this process; not used with a scheduler), ``scheduler`` (the address of a Dask
+    scheduler, e.g. ``tcp://host:8786``; "": local) and ``plots`` (write the figures when the
+    sweep ends)."""
 
     workers: int = _key(int, "an integer ≥ 1", _int_ge(1))
     scheduler: str = _key(str, "a Dask scheduler address like tcp://host:8786 ('' for local)")
@@ -363,7 +410,8 @@ def resolve_input(value: str) -> str:
 
 # ----------------------------------------------------------------------------- loading
 def preset_text(name: str) -> str:
-    """The TOML text of a shipped preset."""
+    """The TOML text of the shipped preset ``name`` (one of :data:`PRESETS`;
+    ``python/forcespace/presets/<name>.toml``); another name raises :class:`ConfigError`."""
     if name not in PRESETS:
         raise ConfigError(f"unknown preset {name!r}; available: {', '.join(PRESETS)}")
     return resources.files("forcespace.presets").joinpath(f"{name}.toml").read_text(encoding="utf-8")
