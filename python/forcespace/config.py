@@ -268,15 +268,21 @@ class Potential:
 class MonteCarlo:
     """``[montecarlo]``: the vertex gas (NPT run and the Eq. 28 scan), heights in the tilings'
     unit (⟨|f|⟩) — ``n_vertices`` (N_v, an integer ≥ 2; checked against the memory available),
-    ``sigma_box`` (σ = Γ_yy = −Γ_xx of the Monte Carlo box Γ(μ), in the heights' unit, > 0),
+    ``sigma_box`` (σ = Γ_yy = −Γ_xx of the Monte Carlo box Γ(μ) when ``box = "config"``, in
+    the heights' unit, > 0), ``box`` (where σ comes from,
+    :func:`forcespace.pipeline.stages.box_sigma`: "config" = ``sigma_box``; "data" = the point's
+    own σ_F = (Γ_yy − Γ_xx)/2, mean over its tilings; "supplement" = the supplement's
+    15·√(N/2000) in its unit, i.e. the tilings' mean Γ_yy in theirs; the Monte Carlo stage
+    records the σ used and the theory stage reads it there),
     ``mu_min`` < ``mu_max`` (in (0, 1): the NPT run starts at the tilings' mean μ clipped into
     [mu_min, mu_max], and with ``mu_grid = "config"`` the Eq. 28 grid spans them), ``n_mu`` (μ
     values of the Eq. 28 grid, ≥ 3), ``n_mc`` (uniform configurations per μ of Eq. 28, ≥ 1),
     ``sweeps`` (the NPT run's production sweeps, ≥ 1, after max(sweeps/2, 10) tuned
     equilibration sweeps), ``threads`` (of the NPT run and of the Eq. 28 scan, ≥ 1) and
-    ``mu_grid`` ("config": ``n_mu`` μ on [mu_min, mu_max] in the sigma_box box, the μ whose box
-    is narrower than twice the potential's range dropped; "paper": ``n_mu`` μ on [0.15, 0.85],
-    the box grown until every μ fits the full range and N_v scaled with its area,
+    ``mu_grid`` ("config": ``n_mu`` μ on [mu_min, mu_max] in the box of that σ, the μ whose
+    box is narrower than twice the potential's range dropped; "paper": ``n_mu`` μ on
+    [0.15, 0.85], the box grown from that σ until every μ fits the full range and N_v scaled
+    with its area,
     :func:`forcespace.forcebox.paper_mu_grid`)."""
 
     n_vertices: int = _key(int, "an integer ≥ 2", _int_ge(2))
