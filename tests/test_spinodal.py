@@ -178,3 +178,28 @@ def test_b_is_the_b_of_the_free_energy_routes_second_virial():
     b = second_virial_b(pot)
     assert b > 0
     assert b == pytest.approx(second_virial(pot, [0.4], 64, n_grid=3001)["B"], rel=5e-3)
+
+
+def test_the_disc_fraction_of_the_cell_is_recorded_and_flagged_above_a_quarter(tmp_path):
+    # B over a disc that covers much of the cell is pulled towards 0 by g2's normalisation
+    # (∫(g2 − 1) = 0 over the cell): the fraction π range²/A_cell is recorded, flagged > 25 %.
+    x = np.linspace(-4, 4, 81)
+    pot = PairPotential.from_table(x, x, np.zeros((81, 81)), h_hc=None, h_co=None, wall=0.5, range=3.0)
+    small = diagnose(pot, 1.0, cell_area=4 * np.pi * 9.0)  # disc = 25 % of the cell: not flagged
+    big = diagnose(pot, 1.0, cell_area=2 * np.pi * 9.0)  # 50 %
+    assert small.disc_fraction == pytest.approx(0.25, rel=1e-12) and not small.disc_flagged
+    assert big.disc_fraction == pytest.approx(0.5, rel=1e-12) and big.disc_flagged
+    assert big.reason().endswith(
+        "not a diagnosis: the disc |h| < range covers 50% of the cell (> 25%), g2's normalisation pulls B towards 0"
+    )
+    assert "not a diagnosis" not in small.reason()
+    assert diagnose(pot, 1.0).disc_fraction is None
+    with pytest.raises(ValueError, match="cell_area must be None or finite and > 0"):
+        diagnose(pot, 1.0, cell_area=0.0)
+    path = tmp_path / "r.h5"
+    with io.open_results(path, "w") as f:
+        grp = io.stage_group(io.point_group(f, 0.76, 1.0, create=True), "potential", create=True)
+        store.write_spinodal(grp, big)
+    with io.open_results(path) as f:
+        back = store.read_spinodal(io.point_group(f, 0.76, 1.0)["potential"])
+    assert (back.disc_fraction, back.cell_area, back.reason()) == (big.disc_fraction, big.cell_area, big.reason())

@@ -25,6 +25,20 @@ the μ-parametrisation is O(1), not O(N_v), and does not change this). :func:`di
 ``ρ_v·B`` at the data's ρ_v with its statistical error; :meth:`Spinodal.reason` is the one-line
 reason a route quotes when F(μ) has no minimum.
 
+What is shown and what is heuristic. Shown: B and ρ_v·B of the potential the Monte Carlo
+samples, with their errors. Heuristic: that ρ_v·B > 1 rules out an F minimum — it is the
+second-virial (mean-field) reading; a potential that reproduces a homogeneous g2 can be stable
+with S(0) > 2, so it is a diagnosis, not a proof (docs/theory-validation.md).
+
+**The disc's fraction of the cell** (issue 31, item 5). With ``V = −ln g2`` alone, g2's
+normalisation (``A/(N_v(N_v − 1))`` over the whole periodic cell) makes ``∫(g2 − 1) d²h = 0``
+over the whole cell to O(1/N_v): a disc that covers a large part of the cell has its B pulled
+towards 0 by construction (at N = 500 the main job's range 9.3 covers ≈ 46 % of the cell; its
+"before the spinodal" points read ≫ 1 at N = 2000). :func:`diagnose` therefore records
+``disc_fraction = π range² / A_cell`` (``A_cell`` the data's mean |det Γ|) and
+:attr:`Spinodal.disc_flagged` where it exceeds :data:`DISC_FRACTION_LIMIT` = 25 %; the reason
+line then says so: such a reading is not a diagnosis either way.
+
 Errors: the bootstrap over snapshots of the Cartesian g2 (each resample's mean g2 becomes a
 potential by the same rule, :func:`forcespace.potential.v2_from_g2`, and its B is computed on the
 same quadrature) combined in quadrature with the relative standard error of ρ_v over the
@@ -46,6 +60,7 @@ from .potential import PairPotential, v2_from_g2
 
 __all__ = [
     "CONVENTION",
+    "DISC_FRACTION_LIMIT",
     "Spinodal",
     "quadrature",
     "second_virial_b",
@@ -57,6 +72,11 @@ __all__ = [
 
 #: The sign convention, as stored with every record.
 CONVENTION = "B = integral of (exp(-V) - 1) d^2h over |h| < range (attraction: B > 0); spinodal at rho_v*B = 1"
+
+#: Largest fraction π range²/A_cell of the data's cell that the disc of B may cover before the
+#: diagnosis is flagged (:attr:`Spinodal.disc_flagged`): beyond it g2's normalisation over the
+#: cell pulls B towards 0.
+DISC_FRACTION_LIMIT = 0.25
 
 # Radial pieces of the quadrature: (outer radius, ring width); fine near 0 for the hard core
 # (h_HC = 0.02) and the small-|h| peak of g2, coarser where the table's bins are.
@@ -161,7 +181,9 @@ class Spinodal:
     (``B_err``: the bootstrap standard deviation over snapshots, NaN without a bootstrap),
     ``rho_v``, ``rho_v_err`` [<|f|>⁻²] (the data's N_v/A and its standard error over tilings),
     ``rho_v_B``, ``rho_v_B_err`` [1], ``n_boot`` (resamples used), ``range`` [<|f|>] (the disk of
-    the integral), ``convention`` (:data:`CONVENTION`)."""
+    the integral), ``convention`` (:data:`CONVENTION`), ``cell_area`` [<|f|>²] (the data's mean
+    cell area |det Γ|; None if not given) and ``disc_fraction`` [1] (π range²/cell_area, the
+    disc's fraction of the cell; None if not given)."""
 
     B: float
     B_err: float
@@ -172,29 +194,47 @@ class Spinodal:
     n_boot: int
     range: float
     convention: str = CONVENTION
+    cell_area: float | None = None
+    disc_fraction: float | None = None
 
     @property
     def past(self) -> bool:
         """True when ``ρ_v·B > 1`` (the mean-field F(A) is concave at the data's density)."""
         return bool(self.rho_v_B > 1.0)
 
+    @property
+    def disc_flagged(self) -> bool:
+        """True when the disc of B covers more than :data:`DISC_FRACTION_LIMIT` of the data's
+        cell: B is then pulled towards 0 by g2's normalisation (module docstring)."""
+        return bool(self.disc_fraction is not None and self.disc_fraction > DISC_FRACTION_LIMIT)
+
     def reason(self) -> str:
         """One line for a route's verdict, e.g. "past its spinodal: ρ_v·B = 3.1 ± 0.4 > 1, F(A)
-        has no minimum" (or "before its spinodal: … < 1, the mean-field F(A) has a minimum")."""
+        has no minimum" (or "before its spinodal: … < 1, the mean-field F(A) has a minimum"); where
+        :attr:`disc_flagged`, followed by "; not a diagnosis: the disc |h| < range covers 46% of
+        the cell (> 25%), g2's normalisation pulls B towards 0"."""
         val = _pm(self.rho_v_B, self.rho_v_B_err)
         if self.past:
-            return f"past its spinodal: ρ_v·B = {val} > 1, F(A) has no minimum"
-        return f"before its spinodal: ρ_v·B = {val} < 1, the mean-field F(A) has a minimum"
+            out = f"past its spinodal: ρ_v·B = {val} > 1, F(A) has no minimum"
+        else:
+            out = f"before its spinodal: ρ_v·B = {val} < 1, the mean-field F(A) has a minimum"
+        if self.disc_flagged:
+            out += (
+                f"; not a diagnosis: the disc |h| < range covers {self.disc_fraction:.0%} of the cell "
+                f"(> {DISC_FRACTION_LIMIT:.0%}), g2's normalisation pulls B towards 0"
+            )
+        return out
 
     def as_dict(self) -> dict:
         """The record's attributes (``past`` and ``reason`` included)."""
-        return dict(asdict(self), past=self.past, reason=self.reason())
+        return dict(asdict(self), past=self.past, disc_flagged=self.disc_flagged, reason=self.reason())
 
     @classmethod
     def from_dict(cls, d: dict) -> Spinodal:
         """Back from :meth:`as_dict` (extra keys ignored)."""
         keys = ("B", "B_err", "rho_v", "rho_v_err", "rho_v_B", "rho_v_B_err", "n_boot", "range")
-        return cls(**{k: d[k] for k in keys}, convention=str(d.get("convention", CONVENTION)))
+        opt = {k: None if d.get(k) is None else float(d[k]) for k in ("cell_area", "disc_fraction")}
+        return cls(**{k: d[k] for k in keys}, convention=str(d.get("convention", CONVENTION)), **opt)
 
 
 def _pm(x: float, e: float) -> str:
@@ -217,14 +257,20 @@ def diagnose(
     n_boot: int = 200,
     seed: int = 0,
     v2_options: dict | None = None,
+    cell_area: float | None = None,
 ) -> Spinodal:
     """ρ_v·B of ``potential`` at the vertex density ``rho_v`` [<|f|>⁻²] (± ``rho_v_err``) with
     its error: the bootstrap of :func:`bootstrap_b` over the snapshots of ``g2`` (the Cartesian
     g2 the potential was built from; None: no bootstrap, B_err = NaN) and the error of ρ_v, in
-    quadrature. B itself is that of ``potential`` (:func:`second_virial_b`)."""
+    quadrature. B itself is that of ``potential`` (:func:`second_virial_b`). ``cell_area``
+    [<|f|>², > 0]: the data's mean cell area |det Γ|, for the disc's fraction of the cell
+    (:attr:`Spinodal.disc_fraction`, flagged above :data:`DISC_FRACTION_LIMIT`); None: not
+    recorded (None)."""
     rho_v, rho_v_err = float(rho_v), float(rho_v_err)
     if not (np.isfinite(rho_v) and rho_v > 0):
         raise ParameterError(f"rho_v must be finite and > 0, got {rho_v}")
+    if cell_area is not None and not (np.isfinite(cell_area) and cell_area > 0):
+        raise ParameterError(f"cell_area must be None or finite and > 0 (<|f|>^2), got {cell_area}")
     b = second_virial_b(potential)
     boots = bootstrap_b(potential, g2, n_boot=n_boot, seed=seed, v2_options=v2_options) if g2 is not None else []
     b_err = float(np.std(boots, ddof=1)) if len(boots) >= 2 else float("nan")
@@ -240,6 +286,8 @@ def diagnose(
         rho_v_B_err=x_err,
         n_boot=len(boots),
         range=float(potential.range),
+        cell_area=None if cell_area is None else float(cell_area),
+        disc_fraction=None if cell_area is None else float(np.pi * float(potential.range) ** 2 / cell_area),
     )
 
 

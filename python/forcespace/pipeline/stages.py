@@ -264,7 +264,8 @@ def run_fit(cfg: Config, point, ctx: dict) -> dict:
 def run_potential(cfg: Config, point, ctx: dict) -> dict:
     """V2 = −ln g2 of the Cartesian g2, with the hard core (Eq. 22) and the cut-off (Eq. 23);
     and its spinodal diagnosis (:func:`forcespace.spinodal.diagnose`, ``potential/spinodal``):
-    ``B = ∫(e^{−V} − 1) d²h`` [<|f|>²] over the range and ρ_v·B at the tilings' mean ρ_v, its
+    ``B = ∫(e^{−V} − 1) d²h`` [<|f|>²] over the range (its disc's fraction of the tilings' mean
+    cell, ``disc_fraction``, flagged above 25 %) and ρ_v·B at the tilings' mean ρ_v, its
     error from ``[potential] n_boot`` bootstrap resamples of the g2 over snapshots and the
     standard error of ρ_v."""
     from ..potential import PairPotential
@@ -297,6 +298,7 @@ def run_potential(cfg: Config, point, ctx: dict) -> dict:
         g2=cart if pc.n_boot >= 2 else None,
         n_boot=max(pc.n_boot, 2),
         seed=ctx["seed"] % 2**32,
+        cell_area=float(tsum["area"]) if float(tsum.get("area", 0.0) or 0.0) > 0 else None,
     )
     store.write_spinodal(grp, sp)
     return {
@@ -306,6 +308,7 @@ def run_potential(cfg: Config, point, ctx: dict) -> dict:
         "B_err": sp.B_err,
         "rho_v_B": sp.rho_v_B,
         "rho_v_B_err": sp.rho_v_B_err,
+        "disc_fraction": sp.disc_fraction,
         "spinodal": sp.reason(),
     }
 

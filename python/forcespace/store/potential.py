@@ -32,6 +32,8 @@ SPINODAL_UNITS = {
     "rho_v_err": "<|f|>^-2",
     "rho_v_B": "1",
     "rho_v_B_err": "1",
+    "disc_fraction": "1",
+    "cell_area": "<|f|>^2",
     "range": "<|f|>",
 }
 
