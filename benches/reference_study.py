@@ -5,6 +5,7 @@ pipeline's own simulation stage (same seeds, same snapshot strains, same keyword
     python benches/reference_study.py [--preset reference-n2000] run --out runs/ref [--workers 2] [--max-wall-s 3600] \\
         [--point 0.76 10 ...] [--order cost|grid]
     python benches/reference_study.py status --out runs/ref
+    python benches/reference_study.py --preset reference-n2000 cost [--out runs/n2000-study]
     python benches/reference_study.py pack --out runs/ref [--to data/reference-n500/points]
     python benches/reference_study.py assemble [--points data/reference-n500/points] \
         [--to python/forcespace/data/reference-n500.h5] [--max-snapshots 10]
@@ -268,6 +269,54 @@ def cmd_table(a):
     print("\n".join(rows))
 
 
+def cmd_cost(a):
+    """The study's cost before it runs (issue 35, item 4): per point, the N = 500 study's steps
+    per strain at the same (φ, σ) and defaults × the measured ratio of steps per strain at this
+    preset's N (``--steps-ratio``) × the preset's strain, at ``--steps-per-s`` per core; and, for
+    the points that ran (``OUT/log.jsonl``), the measured steps and wall. Markdown."""
+    import math
+
+    import forcespace as fs
+
+    cfg = _cfg()
+    ref = fs.reference_study()
+    strain = cfg.simulation.strain
+    cost = _costs(a.out) if a.out else {}
+    steps_done = {}
+    if a.out and (Path(a.out) / "log.jsonl").exists():
+        for line in (Path(a.out) / "log.jsonl").read_text().splitlines():
+            r = json.loads(line)
+            steps_done[(r["phi"], r["sigma"])] = (r["steps"], r["strain"], r["outcome"])
+    print(
+        f"| φ | σ/σ0 | N = 500 steps/strain | N = 500 outcome | estimate (core-min, {a.steps_per_s:g} steps/s, "
+        f"×{a.steps_ratio:g} steps) | measured steps/strain | measured wall (min) | outcome |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    total = 0.0
+    unknown = []
+    for phi, sig in sorted(_all_points(cfg)):
+        try:
+            r = ref.summary(phi, sig)
+            sps, out500 = r["steps"] / r["final_strain"], r["outcome"]
+        except Exception:  # not in the N = 500 study
+            sps, out500 = float("nan"), "—"
+        est = sps * a.steps_ratio * strain / a.steps_per_s / 60.0 if out500 == "finished" else float("nan")
+        if math.isfinite(est):
+            total += est
+        else:
+            unknown.append((phi, sig))
+        done = steps_done.get((phi, sig))
+        meas = f"{done[0] / done[1]:.3g}" if done and done[1] > 0 else "—"
+        wall = f"{cost[(phi, sig)] / 60:.1f}" if (phi, sig) in cost else "—"
+        print(
+            f"| {phi:.2f} | {sig:g} | {sps:.3g} | {out500} | {est:.1f} | {meas} | {wall} | {done[2] if done else '—'} |"
+        )
+    print(
+        f"\nestimated total: {total:.0f} core-min ({total / 60:.1f} core-hours) over {len(_all_points(cfg)) - len(unknown)} "
+        f"points; no estimate (jammed or absent at N = 500): {', '.join(f'({p:g}, {s:g})' for p, s in unknown)}"
+    )
+
+
 def cmd_status(a):
     cfg = _cfg()
     sigmas = sorted({s for _, s in _all_points(cfg)})
@@ -294,6 +343,12 @@ def main():
     r.add_argument("--point", nargs=2, type=float, action="append", default=[], metavar=("PHI", "SIGMA"))
     r.add_argument("--order", choices=["cost", "grid"], default="cost")
     r.add_argument("--seed-index", type=int, default=0, help="0: the study's seed; k > 0: a (k+1)-th seed (own --out)")
+    c = sub.add_parser("cost")
+    c.add_argument("--out", type=Path, default=None, help="the run directory (its log.jsonl: measured costs)")
+    c.add_argument("--steps-per-s", type=float, default=100.0, help="steps per second per core at this N")
+    c.add_argument(
+        "--steps-ratio", type=float, default=1.2, help="steps per strain at this N over N = 500's (measured 1.0–1.25)"
+    )
     s = sub.add_parser("status")
     s.add_argument("--out", type=Path, required=True)
     p = sub.add_parser("pack")
@@ -311,7 +366,14 @@ def main():
     for key, table in (("to", ASSEMBLED if a.cmd == "assemble" else POINTS), ("points", POINTS)):
         if getattr(a, key, "") is None:
             setattr(a, key, table[PRESET])
-    {"run": cmd_run, "status": cmd_status, "pack": cmd_pack, "assemble": cmd_assemble, "table": cmd_table}[a.cmd](a)
+    {
+        "run": cmd_run,
+        "cost": cmd_cost,
+        "status": cmd_status,
+        "pack": cmd_pack,
+        "assemble": cmd_assemble,
+        "table": cmd_table,
+    }[a.cmd](a)
 
 
 if __name__ == "__main__":
