@@ -43,7 +43,7 @@ def test_the_quick_preset_lists_every_shipped_point_at_n500():
 
 
 def test_a_missing_data_file_is_a_clear_error(monkeypatch, capsys, tmp_path):
-    monkeypatch.setattr(fref, "REFERENCE_FILE", "absent-study.h5")
+    monkeypatch.setitem(fref.STUDIES, "n500", "absent-study.h5")
     with pytest.raises(ConfigError, match="assemble --max-snapshots") as e:
         load_config(preset="quick")
     assert "input.file = 'reference'" in str(e.value) and "--preset smoke" in str(e.value)
