@@ -1,8 +1,10 @@
 """Pair correlation g2(h) of tiling vertices in the periodic force box (spec force-space §2,
 supplement Eq. 17, Figs. 2, 7, 11, 12).
 
-Definition (spec §2): for ``N_v`` vertices (heights, units of the mean edge force) in the
-parallelogram spanned by the columns Γx, Γy of Γ (area ``A = |det Γ|``),
+Definition (spec §2): for ``N_v`` vertices (heights, in the tiling's height unit: the mean edge
+force ⟨|f|⟩ by default, or the supplement's σ_xy·L_2000/15, see
+:func:`forcespace.tiling.resolve_force_unit`; every h, ``h_max`` and Γ below is in that unit) in
+the parallelogram spanned by the columns Γx, Γy of Γ (area ``A = |det Γ|``),
 
     g2(h) = A / (N_v (N_v − 1)) · ⟨Σ_{i≠j} δ(h − (h_j − h_i))⟩,
 
@@ -81,8 +83,15 @@ def _check_grid(grid, h_max, bins, n_theta):
 def pair_counts(heights, gamma, grid="cartesian", h_max=10.0, bins=100, n_theta=1):
     """Ordered-pair counts of minimum images ``h_j − h_i`` (Rust kernel).
 
-    Returns ``(counts (int64, (bins, bins) or (bins, n_theta)), bin_areas, A)``; units of the
-    heights. Raises ``ValueError`` if the grid does not fit in the box (see module docstring)."""
+    ``heights``: (N_v, 2) vertex heights (N_v ≥ 2); ``gamma``: the (2, 2) Γ of the box, columns
+    Γx, Γy (docs/conventions.md), in the same height unit (the tiling's: ⟨|f|⟩ by default);
+    ``grid``: ``"cartesian"`` (``bins`` × ``bins`` squares on [−h_max, h_max)², axis 0 = h_x) or
+    ``"polar"`` (``bins`` rings of |h| on [0, h_max) × ``n_theta`` sectors of
+    θ = atan2(h_y, h_x) ∈ [−π, π)); ``h_max`` (> 0) in height units.
+
+    Returns ``(counts (int64, (bins, bins) or (bins, n_theta)), bin_areas, A)``: each bin's area
+    (height units², the grid's shape) and A = |det Γ| (height units²). Raises ``ValueError``
+    if the grid does not fit in the box (see module docstring)."""
     _check_grid(grid, h_max, bins, n_theta)
     g = _as_gamma(gamma)
     _check_fits(g, grid, h_max)
@@ -145,7 +154,11 @@ def bonded_pair_counts(tiling, grid="cartesian", h_max=10.0, bins=100, n_theta=1
     :func:`pair_counts`: the faces left and right of an edge (``tiling.edge_faces``), each
     unordered pair once (two faces sharing several edges are one pair), both orders (±h), with
     the exact minimum image of ``h_j − h_i`` in the box Γ (height units). Subtracted from the
-    all-pair counts they give the non-bonded counts (``g2(..., pairs="non-bonded")``)."""
+    all-pair counts they give the non-bonded counts (``g2(..., pairs="non-bonded")``).
+
+    ``tiling``: a :class:`forcespace.tiling.Tiling` (its heights, Γ and edge_faces); ``grid``,
+    ``h_max`` (height units of the tiling, ⟨|f|⟩ by default), ``bins`` and ``n_theta`` as in
+    :func:`pair_counts`. Returns the int64 counts, shape (bins, bins) or (bins, n_theta)."""
     _check_grid(grid, h_max, bins, n_theta)
     g = _as_gamma(tiling.gamma)
     red = reduced_basis(g)
@@ -160,7 +173,12 @@ def bonded_pair_counts(tiling, grid="cartesian", h_max=10.0, bins=100, n_theta=1
 
 def pair_counts_numpy(heights, gamma, grid="cartesian", h_max=10.0, bins=100, n_theta=1, chunk=512):
     """Brute-force numpy twin of :func:`pair_counts`: all ``N (N − 1)`` ordered pairs, minimum
-    image by Lagrange–Gauss reduction and the 3×3 nearest reduced images, same bin rules."""
+    image by Lagrange–Gauss reduction and the 3×3 nearest reduced images, same bin rules.
+
+    ``heights``, ``gamma``, ``grid``, ``h_max``, ``bins``, ``n_theta``: as in :func:`pair_counts`
+    (height units); ``chunk``: how many vertices i are paired with every j per numpy batch
+    (memory ∝ chunk·N; the result does not depend on it). Returns what :func:`pair_counts`
+    returns."""
     _check_grid(grid, h_max, bins, n_theta)
     p = _as_points(heights)
     g = _as_gamma(gamma)
@@ -197,7 +215,10 @@ class G2:
     ``g2``, ``err`` have the grid's shape; ``edges`` = ``(h_x edges, h_y edges)`` for the
     Cartesian grid or ``(|h| edges, θ edges)`` for the polar grid (height units, radians).
     ``per_snapshot`` holds every snapshot's g2, ``counts`` the summed ordered-pair counts.
-    ``pairs``: which vertex pairs were counted, ``"all"`` or ``"non-bonded"`` (:func:`g2`)."""
+    ``n_vertices``: (n_snapshots,) N_v of each snapshot; ``areas``: the area of each bin (the
+    grid's shape, height units², the same for every snapshot), the divisor of the counts.
+    ``pairs``: which vertex pairs were counted, ``"all"`` or ``"non-bonded"`` (:func:`g2`).
+    Height units: those of the tilings (⟨|f|⟩ by default, or the supplement's unit)."""
 
     grid: str
     edges: tuple
@@ -211,6 +232,7 @@ class G2:
 
     @property
     def n_snapshots(self) -> int:
+        """The number of snapshots averaged (rows of ``per_snapshot``)."""
         return self.per_snapshot.shape[0]
 
     @property
@@ -237,6 +259,8 @@ def _snapshots(data):
     return out
 
 
+#: The vertex-pair sets of :func:`g2` (``pairs=``): ``"all"`` every ordered pair (Eq. 17),
+#: ``"non-bonded"`` without the pairs of faces that share an edge (:func:`bonded_pair_counts`).
 PAIRS = ("all", "non-bonded")
 
 
@@ -299,14 +323,20 @@ def radial_g2(data, h_max=10.0, bins=200, method="rust", pairs="all") -> G2:
     """The radial g2(|h|) of Eq. 17 (rings of equal width on ``[0, h_max)``): a polar
     :func:`g2` with one sector. ``result.g2`` and ``result.err`` have shape (bins, 1).
 
-    ``data``, ``method`` and ``pairs`` as in :func:`g2`; ``h_max`` in height units (⟨|f|⟩)."""
+    ``data``, ``method`` and ``pairs`` as in :func:`g2`; ``h_max`` in height units (the
+    tilings': ⟨|f|⟩ by default); ``bins`` the number of rings."""
     return g2(data, grid="polar", h_max=h_max, bins=bins, n_theta=1, method=method, pairs=pairs)
 
 
 @dataclass(frozen=True)
 class LobeAngles:
     """Lobe angles of the butterfly pattern (Fig. 11), degrees in [0, 180), θ1 < θ2, with
-    jackknife errors over snapshots (NaN for one snapshot); the angular profile used."""
+    jackknife errors over snapshots (NaN for one snapshot); the angular profile used.
+
+    ``theta1``, ``theta2``: θ1 < θ2 (degrees, counter-clockwise from +h_x, in [0, 180));
+    ``err1``, ``err2``: their jackknife errors (degrees; NaN for one snapshot); ``theta``:
+    (n_theta,) the sector centres of the folded profile (degrees, on [0, 180)); ``profile``:
+    (n_theta,) the snapshot-mean g2 − 1 in the shell per sector, smoothed as used."""
 
     theta1: float
     theta2: float

@@ -1,7 +1,7 @@
 """Fits of the radial g2 at small h and the clustering measures H, ξ, I (supplement Eqs. 18–21,
 Figs. 7–10).
 
-* Eq. 18: ``g2(h) = 1 + C (exp(1/(a + b h²)) − 1)``, h = |h| in units of the mean edge force.
+* Eq. 18: ``g2(h) = 1 + C (exp(1/(a + b h²)) − 1)``, h = |h| in the heights' unit (below).
 * Eq. 19: peak height ``H = g2(0) − 1 = C (e^{1/a} − 1)``.
 * Eq. 20 (implemented as written): ``ξ = √(1 − a L) / √(b L)``, ``L = ln((e^{1/a} + 1)/2)``;
   at ``h = ξ`` the excess ``g2 − 1`` is half its value at 0 (ξ is the half width at half maximum
@@ -50,7 +50,9 @@ __all__ = [
 
 
 def eq18(h, c, a, b):
-    """Eq. 18: ``1 + C (exp(1/(a + b h²)) − 1)`` (h in height units; a > 0, b > 0)."""
+    """Eq. 18: ``1 + C (exp(1/(a + b h²)) − 1)`` at ``h`` = |h| (array-like, height units: ⟨|f|⟩
+    or the supplement's unit), with ``c`` = C [1], ``a`` [1] (> 0) and ``b`` [height units⁻²]
+    (> 0). Returns g2 (dimensionless), the shape of ``h``."""
     h = np.asarray(h, dtype=float)
     return 1.0 + c * np.expm1(1.0 / (a + b * h * h))
 
@@ -120,7 +122,8 @@ def _check_ab(a, b=None):
 
 
 def peak_height(c, a) -> float:
-    """Eq. 19: ``H = C (e^{1/a} − 1)``."""
+    """Eq. 19: ``H = C (e^{1/a} − 1)`` (dimensionless) from Eq. 18's ``c`` = C [1] and ``a`` [1]
+    (> 0)."""
     _check_ab(a)
     return float(c * np.expm1(1.0 / a))
 
@@ -134,7 +137,9 @@ def clustering_length(a, b) -> float:
 
 
 def clustering_intensity(c, a, b) -> float:
-    """Eq. 21: ``I = ∫₀^ξ g2(h) dh`` with g2 of Eq. 18 and ξ of Eq. 20 (adaptive quadrature)."""
+    """Eq. 21: ``I = ∫₀^ξ g2(h) dh`` with g2 of Eq. 18 and ξ of Eq. 20 (adaptive quadrature),
+    from Eq. 18's ``c`` = C [1], ``a`` [1] (> 0) and ``b`` [height units⁻²] (> 0); I in height
+    units (those of h: ⟨|f|⟩ or the supplement's unit)."""
     xi = clustering_length(a, b)
     val, _ = quad(lambda h: float(eq18(h, c, a, b)), 0.0, xi, epsabs=0.0, epsrel=1e-12, limit=200)
     return float(val)
@@ -154,7 +159,13 @@ def _gradient(fun, p, rel=1e-6):
 @dataclass(frozen=True)
 class Eq18Fit:
     """Result of :func:`fit_eq18`: parameters (C, a, b), their covariance, χ² and the derived
-    clustering measures with linearly propagated errors."""
+    clustering measures with linearly propagated errors.
+
+    ``params``: (3,) the fitted (C [1], a [1], b [height units⁻²]); ``cov``: (3, 3) their
+    covariance (absolute with errors given; unweighted fits: scaled by χ²/dof); ``chi2``:
+    Σ ((g2 − model)/err)² over the fitted points (unweighted: Σ (g2 − model)²); ``dof``:
+    ``n_points − 3``; ``n_points``: the number of points fitted. Height units: those of the
+    fitted h (⟨|f|⟩ or the supplement's unit)."""
 
     params: np.ndarray
     cov: np.ndarray
@@ -164,18 +175,22 @@ class Eq18Fit:
 
     @property
     def errors(self) -> np.ndarray:
+        """(3,) 1σ errors of (C, a, b): √diag(cov)."""
         return np.sqrt(np.diag(self.cov))
 
     @property
     def c(self) -> float:
+        """Eq. 18's C (dimensionless)."""
         return float(self.params[0])
 
     @property
     def a(self) -> float:
+        """Eq. 18's a (dimensionless, > 0)."""
         return float(self.params[1])
 
     @property
     def b(self) -> float:
+        """Eq. 18's b (height units⁻², > 0)."""
         return float(self.params[2])
 
     def _prop(self, fun):
@@ -199,6 +214,8 @@ class Eq18Fit:
         return self._prop(lambda p: clustering_intensity(p[0], p[1], p[2]))
 
     def summary(self) -> dict:
+        """A flat dict of the fit: ``C``, ``a``, ``b``, ``H``, ``xi``, ``I``, each with its 1σ
+        error (``<name>_err``), and ``chi2``, ``dof``, ``n_points`` (units as in the class)."""
         e = self.errors
         (h, dh), (x, dx), (i, di) = self.H, self.xi, self.I
         return {

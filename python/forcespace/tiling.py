@@ -185,7 +185,12 @@ def gamma_from_virial(virial, cell_matrix) -> np.ndarray:
     """Γ (2×2, columns Γx, Γy) that a balanced network with virial ``Σ = Σ_c r_c ⊗ f_c``
     (``Σ_ab = Σ r_a f_b``) in the cell with columns ``a``, ``b`` must have (docs/conventions.md):
     ``Δh(R) = [R_x (Σ_yx, Σ_yy) − R_y (Σ_xx, Σ_xy)] / (Lx Ly)`` for ``R = a, b``, with
-    ``Lx Ly = |a × b|``. Units: those of Σ divided by a length."""
+    ``Lx Ly = |a × b|``. Units: those of Σ divided by a length.
+
+    ``virial``: the (2, 2) Σ (compression-positive, e.g. :attr:`Tiling.virial` in F0·a);
+    ``cell_matrix``: the (2, 2) real-space cell, columns the lattice vectors ``a = (Lx, 0)`` and
+    ``b = (Δ, Ly)`` (:attr:`Tiling.cell_matrix`, in a). Σ in F0·a gives Γ in F0, in the
+    "force" convention (``h_R − h_L = f_c``)."""
     s = np.asarray(virial, dtype=float)
     m = np.asarray(cell_matrix, dtype=float)
     area = abs(m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0])
@@ -210,8 +215,10 @@ def _segments_cross(p1, d1, p2, d2, eps=1e-12):
 
 def find_crossings(cell: Cell, positions, edges, vectors) -> np.ndarray:
     """Pairs of edges (indices into ``edges``, shape (k, 2)) whose straight segments cross in
-    the periodic cell. ``edges`` (E, 2) particle indices, ``vectors`` (E, 2) the edge vectors
-    ``r_c`` (minimum images, from ``edges[:, 0]`` to ``edges[:, 1]``). Edges sharing a particle
+    the periodic cell ``cell``. ``positions`` (N, 2) the particle positions (the snapshot's
+    length unit, a), ``edges`` (E, 2) particle indices (rows of ``positions``), ``vectors``
+    (E, 2) the edge vectors ``r_c`` (minimum images, from ``edges[:, 0]`` to ``edges[:, 1]``,
+    same unit); each segment runs from its first particle's position. Edges sharing a particle
     are not tested. Candidates come from a cell list on the midpoints (cut-off = longest edge)."""
     pos = np.asarray(positions, dtype=float)
     edges = np.asarray(edges)
@@ -812,8 +819,9 @@ def tile(
 
 
 def tile_all(snapshots, *, progress: bool = True, keep_on_interrupt: bool = True, **kwargs) -> list[Tiling]:
-    """:func:`tile` every snapshot of an iterable (same keyword arguments), with a tqdm progress
-    bar. On Ctrl-C (``KeyboardInterrupt``) with ``keep_on_interrupt`` the tilings finished so far
+    """:func:`tile` every snapshot of ``snapshots`` (an iterable of :class:`forcespace.Snapshot`),
+    each with the same keyword arguments ``**kwargs`` of :func:`tile` (``edges``, ``force_unit``,
+    ...), in order, with a tqdm progress bar (``progress=False``: none). On Ctrl-C (``KeyboardInterrupt``) with ``keep_on_interrupt`` the tilings finished so far
     are returned (a ``RuntimeWarning`` says how many); otherwise the interrupt propagates."""
     import warnings
 
