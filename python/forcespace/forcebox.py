@@ -3,7 +3,9 @@
 ``Γ(μ) = [[−σ, −σ/μ], [σ/μ, σ]]``: **columns** ``Γx = (−σ, σ/μ)``, ``Γy = (−σ/μ, σ)``
 (docs/conventions.md), ``σ = Γyy`` (15 by default, the supplement's value at N = 2000), area
 ``A(μ) = σ²(1/μ² − 1)`` (Eq. 16) for ``0 < μ < 1``, vertices at ``h = Γ s``, ``s ∈ [0, 1)²``
-(Eq. 25). Heights in units of the mean edge force ⟨|f|⟩.
+(Eq. 25). Heights (σ, h, A) in the tilings' height unit: ⟨|f|⟩, the mean edge force, by
+default, or the supplement's σ_xy·L_2000/15 (:func:`forcespace.tiling.resolve_force_unit`); the
+default σ = 15 is the supplement's Γyy at N = 2000, in its unit. μ is dimensionless.
 
 The one place for A(μ), its inverse and its Jacobian on the Python side (the engine's are in
 ``rust/vertexgas/src/geometry.rs``); the Monte Carlo, the free energy and the cost model use
@@ -21,7 +23,8 @@ __all__ = ["SIGMA", "gamma_box", "box_area", "mu_of_area", "darea_dmu", "PAPER_M
 #: The μ range of the paper's route (supplement Fig. 15: μ from 0.15 to 0.85).
 PAPER_MU_RANGE = (0.15, 0.85)
 
-#: Default σ = Γyy of the box (height units).
+#: Default σ = Γyy of the box (height units): the supplement's σ = 15 at N = 2000 (its unit,
+#: :data:`forcespace.tiling.SUPPLEMENT_GAMMA_YY`).
 SIGMA = 15.0
 
 
@@ -34,18 +37,24 @@ def gamma_box(mu: float, sigma: float = SIGMA) -> np.ndarray:
 
 
 def box_area(mu, sigma: float = SIGMA):
-    """A(μ) = σ²(1/μ² − 1) (Eq. 16), height units²."""
+    """A(μ) = σ²(1/μ² − 1) (Eq. 16), height units², at ``mu`` (array-like, dimensionless,
+    0 < μ < 1 for A > 0) for the box of ``sigma`` = σ = Γyy (height units, default
+    :data:`SIGMA`)."""
     mu = np.asarray(mu, dtype=float)
     return sigma**2 * (1.0 / mu**2 - 1.0)
 
 
 def mu_of_area(a, sigma: float = SIGMA):
-    """Inverse of :func:`box_area`: μ = 1/√(1 + A/σ²)."""
+    """Inverse of :func:`box_area`: μ = 1/√(1 + A/σ²) (dimensionless) at the areas ``a``
+    (array-like, height units², ≥ 0) for the box of ``sigma`` = σ = Γyy (height units, default
+    :data:`SIGMA`)."""
     return 1.0 / np.sqrt(1.0 + np.asarray(a, dtype=float) / sigma**2)
 
 
 def darea_dmu(mu, sigma: float = SIGMA):
-    """|dA/dμ| = 2σ²/μ³, the Jacobian of μ → A (the NPT ensemble's measure is dA)."""
+    """|dA/dμ| = 2σ²/μ³ (height units²), the Jacobian of μ → A (the NPT ensemble's measure is
+    dA), at ``mu`` (array-like, dimensionless, > 0) for the box of ``sigma`` = σ = Γyy (height
+    units, default :data:`SIGMA`)."""
     mu = np.asarray(mu, dtype=float)
     return 2 * sigma**2 / mu**3
 

@@ -1,7 +1,9 @@
 """Effective pair potential of the vertex gas (spec force-space §3, supplement Eqs. 22–23).
 
 ``V(h) = F(|h|) · [V2(h) + V_HC(|h|)]`` for a pair of vertices at separation ``h = h_j − h_i``
-(heights in units of the mean edge force ``<|f|>``, energies in k_B T, β = 1), with
+(heights in the tilings' height unit, the mean edge force ``<|f|>`` by default, or the
+supplement's σ_xy·L_2000/15, :func:`forcespace.tiling.resolve_force_unit`; energies in k_B T,
+β = 1), with
 
 * ``V2(h) = −ln g2(h)`` on the Cartesian grid of the measured g2 **[choice, spec §3]** (the potential
   of mean force), symmetrised under ``h → −h``, low-count bins smoothed, empty bins a large
@@ -36,13 +38,19 @@ __all__ = [
     "STEEPNESS",
 ]
 
+#: Default hard-core height h_HC of Eq. 22 (height units; the supplement's 0.02, which the
+#: pipeline's presets read in ⟨|f|⟩).
 H_HC = 0.02
+#: Default cut-off height h_CO of the Fermi factor, Eq. 23 (height units; the supplement's 10).
 H_CO = 10.0
+#: Default steepness k of the Fermi factor, Eq. 23 (per height unit; the supplement's 3).
 STEEPNESS = 3.0
 
 
 def hard_core(r, h_hc: float = H_HC) -> np.ndarray:
-    """Eq. 22: ``exp((h_HC/|h|)²) − 1`` at distances ``r`` (height units), capped at 1e12."""
+    """Eq. 22: ``exp((h_HC/|h|)²) − 1`` at distances ``r`` = |h| (array-like, height units),
+    capped at 1e12 (k_B T, dimensionless with β = 1), with the hard-core height ``h_hc`` = h_HC
+    (height units, default :data:`H_HC`)."""
     r = np.asarray(r, dtype=float)
     with np.errstate(divide="ignore", over="ignore"):
         x = (h_hc / r) ** 2
@@ -50,7 +58,10 @@ def hard_core(r, h_hc: float = H_HC) -> np.ndarray:
 
 
 def fermi_cutoff(r, h_co: float = H_CO, steepness: float = STEEPNESS) -> np.ndarray:
-    """The Fermi factor of Eq. 23: ``1/(1 + exp(k(|h| − h_CO)))``."""
+    """The Fermi factor of Eq. 23: ``1/(1 + exp(k(|h| − h_CO)))`` (dimensionless, in (0, 1)) at
+    distances ``r`` = |h| (array-like, height units), with the cut-off height ``h_co`` = h_CO
+    (height units, default :data:`H_CO`) and the ``steepness`` k (per height unit, default
+    :data:`STEEPNESS`)."""
     r = np.asarray(r, dtype=float)
     with np.errstate(over="ignore"):
         return 1.0 / (1.0 + np.exp(steepness * (r - h_co)))

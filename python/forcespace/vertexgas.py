@@ -3,7 +3,7 @@
 The box at 𝒩1 = 0 (docs/conventions.md): ``Γ(μ) = [[−σ, −σ/μ], [σ/μ, σ]]`` with **columns**
 ``Γx = (−σ, σ/μ)``, ``Γy = (−σ/μ, σ)``, ``σ = Γyy = 15`` by default, area
 ``A = σ²(1/μ² − 1)`` (Eq. 16); vertices at ``h = Γ s``, ``s ∈ [0, 1)²`` (Eq. 25); heights in
-units of the mean edge force.
+the tilings' height unit (the mean edge force ⟨|f|⟩ by default; :mod:`forcespace.forcebox`).
 
 Energy (Eq. 24) ``E = Σ_{i<j} V(h_j − h_i) + N_v f_p* A`` (each pair once **[choice]**, β = 1),
 ``f_p* = 1/A_obs`` by default. Moves: single-vertex Gaussian displacements (standard deviation
@@ -32,7 +32,13 @@ __all__ = ["gamma_box", "box_area", "mu_of_area", "VertexGas", "Trace"]
 @dataclass
 class Trace:
     """Observables of a run, one entry per sample: ``sweep`` index, pair ``energy`` U (k_B T),
-    box ``mu`` and ``area``; acceptance ratios; ``snapshots`` (heights, (n, N_v, 2)) if asked."""
+    box ``mu`` (dimensionless) and ``area`` (height units²); acceptance ratios; ``snapshots``
+    (heights, (n, N_v, 2)) if asked.
+
+    ``translate_acceptance``: accepted / attempted vertex moves over the run (NaN if none);
+    ``box_acceptance``: the same for the box moves (NaN if none, e.g. ``box_every = 0``);
+    ``interrupted``: True when the run stopped early (Ctrl-C or an error of the progress
+    callback), the samples up to then kept."""
 
     sweep: np.ndarray
     energy: np.ndarray
@@ -51,7 +57,9 @@ class Trace:
         return float(np.mean(self.mu))
 
     def mu_histogram(self, bins=50, range=None):
-        """Normalised histogram of μ: ``(density, edges)``."""
+        """Normalised histogram of μ: ``(density, edges)`` (``numpy.histogram`` with
+        ``density=True``): ``bins`` a number of bins or their edges, ``range`` (μ_min, μ_max) or
+        None (the samples' min and max)."""
         return np.histogram(self.mu, bins=bins, range=range, density=True)
 
 
