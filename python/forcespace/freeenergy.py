@@ -49,8 +49,10 @@ __all__ = [
 
 @dataclass
 class EpsilonScan:
-    """ε(μ, N_v) on a μ grid: ``eps`` and its standard error ``err`` (k_B T), the estimator
-    (``"eq28"``, ``"bar"`` or ``"ti"``) and its settings; ``convergence`` (eq28 only):
+    """ε(μ, N_v) on a μ grid ``mus`` (dimensionless) for ``n_vertices`` = N_v vertices: ``eps``
+    and its standard error ``err`` (k_B T, one per μ), the estimator ``method`` (``"eq28"``:
+    :func:`epsilon_eq28`; ``"bar"`` or ``"ti"``: :func:`epsilon_staged`'s join) and its
+    ``settings`` (the keyword values used; ``sigma`` in height units); ``convergence`` (eq28 only):
     ``(checkpoints, eps at each N_MC (len(mus), len(checkpoints)))``; ``energies``: the raw
     U samples (eq28: (len(mus), N_MC); staged: (len(mus), K, n_samples))."""
 
@@ -163,7 +165,13 @@ def second_virial(potential: PairPotential, mus, n_vertices: int, *, sigma: floa
     O(N_v³ (B/A)²). It fails — and so does every estimator that does not find it — when the
     potential is not H-stable (an attraction with too thin a hard core, e.g. h_HC = 0.02 under a
     −2 k_BT well): there the equilibrium of even a few dozen vertices is one collapsed cluster
-    (docs/vertex-gas.md, "Stability"). Returns ``{"B", "UV", "eps", "U"}`` (``eps``, ``U`` per μ)."""
+    (docs/vertex-gas.md, "Stability"). Returns ``{"B", "UV", "eps", "U"}`` (``eps``, ``U`` per μ).
+
+    ``potential``: the :class:`~forcespace.potential.PairPotential` (V in k_B T; range > 0);
+    ``mus``: the μ grid (dimensionless, 0 < μ < 1); ``n_vertices``: N_v (≥ 2); ``sigma``: σ_F =
+    Γyy of the box Γ(μ), A(μ) = σ²(1/μ² − 1) (height units, those of the potential: ⟨|f|⟩ in the
+    pipeline). ``B`` (height units²) and ``UV`` = ∫V e^{−V} d²h (k_B T · height units²) do not
+    depend on μ, N_v or σ."""
     mus = _check_common(mus, n_vertices, sigma, 1)
     r = float(potential.range)
     if not (r > 0):
@@ -284,7 +292,9 @@ def _bar(progress, total, desc):
 
 
 def scaling_collapse(scans) -> dict:
-    """Eq. 27: ``e(μ) = ε(μ, N_v)/N_v³`` for each scan: ``{N_v: (mus, e, e_err)}``."""
+    """Eq. 27: ``e(μ) = ε(μ, N_v)/N_v³`` for each scan of ``scans`` (an iterable of
+    :class:`EpsilonScan`, one per N_v; a later scan of the same N_v replaces an earlier one):
+    ``{N_v: (mus, e, e_err)}``, e and its error in k_B T."""
     return {s.n_vertices: (s.mus, s.eps / s.n_vertices**3, s.err / s.n_vertices**3) for s in scans}
 
 
@@ -328,7 +338,12 @@ def stationary_pressure(mus, eps, n_vertices: int, sigma: float, mu_target: floa
     ``−ln|A′|`` contributes ``+3/μ``), so ``Π = (N_v A′/A − ε′ − 3/μ)/A′``; ε′ from a quadratic
     through the ``2·half_width + 1`` grid points nearest ``mu_target`` (exact for ε quadratic
     in μ). For ε = 0 it is the ideal gas's ``N_v/A + 3μ²/(2σ²)``. NaN when ``mu_target`` is
-    outside the grid or ε is not finite there."""
+    outside the grid or ε is not finite there.
+
+    ``mus``: the increasing μ grid (dimensionless, at least 3 points); ``eps``: ε(μ, N_v) on it
+    (k_B T, e.g. :attr:`EpsilonScan.eps`); ``n_vertices``: N_v of the scan; ``sigma``: σ_F =
+    Γyy of the box Γ(μ) (height units, <|f|> in the pipeline); ``mu_target``: the μ
+    (dimensionless) at which F is to be stationary; ``half_width`` as above."""
     mus = np.asarray(mus, dtype=float)
     eps = np.asarray(eps, dtype=float)
     m = float(mu_target)

@@ -156,7 +156,9 @@ def bootstrap_b(
     each resample's mean g2 → V2 by :func:`~forcespace.potential.v2_from_g2` (``v2_options``:
     its ``min_count``, ``smooth``, ``empty_value``; the summed pair counts of the record stand
     in for each resample's) with ``potential``'s core, cut-off, range and wall → B on the same
-    quadrature. Returns the resampled B values (empty with fewer than 2 snapshots)."""
+    quadrature. The snapshots are drawn with ``numpy.random.default_rng(seed)`` (``seed``: an
+    int; the same seed gives the same resamples). Returns the resampled B values (empty with
+    fewer than 2 snapshots)."""
     if getattr(g2_record, "grid", "cartesian") != "cartesian":
         raise ParameterError("the bootstrap needs the Cartesian g2 the potential was built from")
     per = np.asarray(g2_record.per_snapshot, dtype=float)
@@ -231,7 +233,9 @@ class Spinodal:
 
     @classmethod
     def from_dict(cls, d: dict) -> Spinodal:
-        """Back from :meth:`as_dict` (extra keys ignored)."""
+        """Back from :meth:`as_dict`: ``d`` a dict (or a record's attributes) with the fields'
+        keys; ``convention``, ``cell_area`` and ``disc_fraction`` optional, extra keys (``past``,
+        ``disc_flagged``, ``reason``) ignored."""
         keys = ("B", "B_err", "rho_v", "rho_v_err", "rho_v_B", "rho_v_B_err", "n_boot", "range")
         opt = {k: None if d.get(k) is None else float(d[k]) for k in ("cell_area", "disc_fraction")}
         return cls(**{k: d[k] for k in keys}, convention=str(d.get("convention", CONVENTION)), **opt)
@@ -265,7 +269,10 @@ def diagnose(
     quadrature. B itself is that of ``potential`` (:func:`second_virial_b`). ``cell_area``
     [<|f|>², > 0]: the data's mean cell area |det Γ|, for the disc's fraction of the cell
     (:attr:`Spinodal.disc_fraction`, flagged above :data:`DISC_FRACTION_LIMIT`); None: not
-    recorded (None)."""
+    recorded (None). ``n_boot`` (≥ 2), ``seed`` and ``v2_options`` (the
+    :func:`~forcespace.potential.v2_from_g2` keywords ``min_count``, ``smooth``, ``empty_value``
+    the potential was built with; None: their defaults) go to :func:`bootstrap_b`, used only
+    with ``g2``; :attr:`Spinodal.n_boot` records the resamples actually drawn (0 without a bootstrap)."""
     rho_v, rho_v_err = float(rho_v), float(rho_v_err)
     if not (np.isfinite(rho_v) and rho_v > 0):
         raise ParameterError(f"rho_v must be finite and > 0, got {rho_v}")
@@ -295,7 +302,11 @@ def mean_field_curvature(area, n_vertices: int, b: float) -> np.ndarray:
     """``d²F/dA²`` [k_B T per <|f|>⁴] of the second-virial free energy
     ``F(A) = −M ln(1 + B/A) − N_v ln A + N_v f_p* A`` (the f_p* term is linear and drops out),
     exactly: ``N_v/A² − M B (2A + B) / (A² (A + B)²)``, ``M = N_v(N_v − 1)/2``; its sign is that of
-    ``1 − (N_v − 1) B / A`` to first order in B/A, i.e. negative past the spinodal ρ_v·B ≈ 1."""
+    ``1 − (N_v − 1) B / A`` to first order in B/A, i.e. negative past the spinodal ρ_v·B ≈ 1.
+
+    ``area``: the box areas A (array-like, <|f|>², i.e. height units², > 0); ``n_vertices``:
+    N_v; ``b``: the second-virial B (<|f|>², :func:`second_virial_b`'s sign: attraction > 0).
+    Returns one curvature per area."""
     a = np.asarray(area, dtype=float)
     n = float(n_vertices)
     m = n * (n - 1) / 2
@@ -304,9 +315,10 @@ def mean_field_curvature(area, n_vertices: int, b: float) -> np.ndarray:
 
 def range_reason(b: float, n_vertices: int, areas) -> str:
     """Where a route's own gas (``n_vertices`` in boxes of ``areas`` [<|f|>²], e.g. the μ grid of
-    the pipeline's Eq. 28 scan) sits relative to the spinodal: "ρ·B = 0.41–1.3 at the route's
-    N_v = 128 over its μ grid" with "past its spinodal" / "before its spinodal" / "crosses its
-    spinodal" in front."""
+    the pipeline's Eq. 28 scan), with the potential's second-virial ``b`` = B [<|f|>²,
+    :func:`second_virial_b`], sits relative to the spinodal ρ·B = N_v B / A = 1: "ρ·B =
+    0.41–1.3 at the route's N_v = 128 over its μ grid" with "past its spinodal" / "before its
+    spinodal" / "crosses its spinodal" in front."""
     a = np.atleast_1d(np.asarray(areas, dtype=float))
     x = float(n_vertices) * float(b) / a
     lo, hi = float(np.min(x)), float(np.max(x))
