@@ -267,6 +267,30 @@ def cmd_table(a):
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     )
     print("\n".join(rows))
+    if a.against:
+        _against(fs.reference_study(tmp), fs.reference_study(a.against), _cfg().simulation.n_particles)
+
+
+def _against(study, other, n_this) -> None:
+    """Markdown: each point of ``study`` beside the same point of ``other`` (η_r, μ, P, Z) and
+    their difference in combined errors (``study`` − ``other``)."""
+    import math
+
+    keys = (("viscosity", "η_r"), ("mu", "μ"), ("particle_pressure", "P/σ0"), ("contact_number", "Z"))
+    n_other = other.info.get("simulation", {}).get("n_particles", "?")
+    print(f"\n| φ | σ/σ0 | quantity | N = {n_this} | N = {n_other} | Δ (combined errors) |\n|---|---|---|---|---|---|")
+    for phi, sig in study.points:
+        try:
+            o = other.summary(phi, sig)
+        except Exception:
+            continue
+        t = study.summary(phi, sig)
+        for k, name in keys:
+            x, ex, y, ey = t[k], t[k + "_err"], o[k], o[k + "_err"]
+            d = (x - y) / math.hypot(ex, ey) if ex > 0 or ey > 0 else float("nan")
+            print(
+                f"| {phi:.2f} | {sig:g} | {name} | {x:.4g} ± {ex:.2g} | {y:.4g} ± {ey:.2g} | {100 * (x / y - 1):+.1f}% ({d:+.1f}σ) |"
+            )
 
 
 def cmd_cost(a):
@@ -361,6 +385,7 @@ def main():
     m.add_argument("--max-snapshots", type=int, default=None, help="default: all (N = 500), 4 (N = 2000)")
     t = sub.add_parser("table")
     t.add_argument("--points", type=Path, default=None, help="default: the preset's points directory")
+    t.add_argument("--against", default=None, help="another study (a name of forcespace.reference.STUDIES or a path)")
     a = ap.parse_args()
     PRESET = a.preset
     for key, table in (("to", ASSEMBLED if a.cmd == "assemble" else POINTS), ("points", POINTS)):
