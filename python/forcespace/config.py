@@ -599,32 +599,14 @@ class Config:
         return hashlib.sha256(json.dumps(sub, sort_keys=True).encode()).hexdigest()[:16]
 
     def to_toml(self) -> str:
-        """The configuration as TOML text (round-trips through :func:`load_config`)."""
-        lines = []
-        for table, vals in self.data.items():
-            simple = {k: v for k, v in vals.items() if not isinstance(v, dict)}
-            lines.append(f"[{table}]")
-            for k, v in simple.items():
-                lines.append(f"{k} = {_toml_value(v)}")
-            for k, v in vals.items():
-                if isinstance(v, dict):
-                    lines.append(f"[{table}.{k}]")
-                    for kk, vv in v.items():
-                        lines.append(f"{kk} = {_toml_value(vv)}")
-            lines.append("")
-        return "\n".join(lines)
+        """The configuration as TOML text (round-trips through :func:`load_config`), written by
+        ``tomli_w``. Raises :class:`ConfigError` for a value TOML cannot hold."""
+        import tomli_w
 
-
-def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, (int, float)):
-        return repr(v)
-    if isinstance(v, list):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    raise ConfigError(f"cannot write {v!r} as TOML")
+        try:
+            return tomli_w.dumps(self.data)
+        except TypeError as e:
+            raise ConfigError(f"cannot write the configuration as TOML: {e}") from None
 
 
 def load_config(path=None, *, preset: str | None = None, overrides: dict | None = None) -> Config:
