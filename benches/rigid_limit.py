@@ -164,10 +164,23 @@ def _resolution(r):
     return r.get("contact_resolution") or r["max_overlap_steady"] / r.get("disp_max", 1e-3)
 
 
+def _references(packing: list[dict]) -> list[dict]:
+    """The rows of one packing that estimate its rigid limit, best first: the fine explicit
+    step (disp_max < 1e-3: overlaps many steps deep and the step below the contact relaxation
+    time at 10x the rule's k_n), else the implicit rows whose overlaps are at least a step deep
+    (below that a step's tangential displacement, k_t·disp_max, exceeds the Coulomb limit μ_f·F_n
+    and the frictional contacts are not resolved either), else every implicit row."""
+    fine = [q for q in packing if q.get("integrator", "euler") != "implicit" and q.get("disp_max", 1e-3) < 1e-3]
+    if fine:
+        return fine
+    implicit = [q for q in packing if q.get("integrator") == "implicit"]
+    deep = [q for q in implicit if q["max_overlap_steady"] >= q.get("disp_max", 1e-3)]
+    return deep or implicit
+
+
 def table(rows: list[dict]) -> str:
     """Markdown: one line per (point, seed, setting), the setting's Δη_r against the rigid-limit
-    estimate of the same packing — its stiffest implicit row (stable at any step), else its
-    stiffest explicit row at disp_max = 1e-3 — with the combined error; the explicit rows' step
+    estimate of the same packing — the stiffest of :func:`_references` — with the combined error; the explicit rows' step
     ratio (median dt / 2 τ_c) and overlap / disp_max (``contact_resolution``; > 1 and < 10
     together: the contacts are not resolved)."""
     out = [
@@ -181,10 +194,7 @@ def table(rows: list[dict]) -> str:
             for q in rows
             if (q["phi"], q["sigma"], q["seed"]) == (r["phi"], r["sigma"], r["seed"]) and q["outcome"] == "finished"
         ]
-        same = [q for q in packing if q.get("integrator") == "implicit"] or [
-            q for q in packing if q.get("disp_max", 1e-3) == 1e-3 and q.get("integrator", "euler") == "euler"
-        ]
-        same = same or [r]
+        same = _references(packing) or [r]
         ref = max(same, key=lambda q: q["kn"])
         if ref is r or r["outcome"] != "finished" or ref["outcome"] != "finished":
             d = "—"
