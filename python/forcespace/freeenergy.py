@@ -113,6 +113,7 @@ def epsilon_eq28(
     checkpoints=None,
     progress: bool = True,
     keep_energies: bool = False,
+    images: bool = False,
 ) -> EpsilonScan:
     """The paper's Eq. 28 at every μ of ``mus`` (the same seeded uniform configurations at each
     μ). ``checkpoints``: N_MC values for the convergence curve (default 10 log-spaced).
@@ -121,8 +122,10 @@ def epsilon_eq28(
     k_B T); ``n_vertices`` vertices in the box Γ(μ) of side ``sigma`` (σ_F, ⟨|f|⟩);
     ``n_mc`` uniform configurations per μ; ``seed``; ``threads`` (results identical for any
     count); ``n_boot`` bootstrap resamples for the errors; ``progress`` bar;
-    ``keep_energies``: keep every configuration's energy U (k_B T) in the result. ε is in
-    k_B T, μ dimensionless."""
+    ``keep_energies``: keep every configuration's energy U (k_B T) in the result; ``images``
+    (False): allow boxes narrower than twice the potential's range with the sum over every
+    periodic image within it (:class:`forcespace.vertexgas.VertexGas`), instead of refusing
+    them. ε is in k_B T, μ dimensionless."""
     mus = _check_common(mus, n_vertices, sigma, threads)
     if int(n_mc) < 2:
         raise ParameterError(f"n_mc must be >= 2, got {n_mc}")
@@ -133,7 +136,7 @@ def epsilon_eq28(
 
     def sample(m):
         return _core.vg_uniform_energies(
-            potential._core, m, float(sigma), int(n_vertices), int(n_mc), int(seed), int(threads)
+            potential._core, m, float(sigma), int(n_vertices), int(n_mc), int(seed), int(threads), bool(images)
         )
 
     for row in _rows(mus, threads, _bar(progress, len(mus), "eps eq28"), sample):

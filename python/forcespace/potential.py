@@ -12,7 +12,10 @@ supplement's σ_xy·L_2000/15, :func:`forcespace.tiling.resolve_force_unit`; ene
 * the Fermi cut-off ``F = 1/(1 + exp(k(|h| − h_CO)))``, ``h_CO = 10``, ``k = 3`` (Eq. 23);
 * truncation: ``V = 0`` exactly for ``|h| ≥ range`` (default ``h_CO + 5`` where the cut-off is
   ``< 3e-7``, capped by the table's reach); the engine needs ``range ≤`` half the box's
-  smallest width.
+  smallest width, or the image sum (``VertexGas(..., images=True)``) where it is wider.
+
+:meth:`PairPotential.from_g2_anisotropy` builds the anisotropy-only ``V2 = −ln[g2/ḡ2(|h|)]``
+(ḡ2 the radial mean, :func:`ring_mean`; issue 31, item 4b).
 
 The hard core and the cut-off are evaluated analytically in the Rust engine (a table cannot
 resolve the core's ``exp(1/h²)`` growth); values are capped at 1e12.
@@ -32,6 +35,8 @@ __all__ = [
     "hard_core",
     "fermi_cutoff",
     "v2_from_g2",
+    "v2_anisotropy_from_g2",
+    "ring_mean",
     "PairPotential",
     "H_HC",
     "H_CO",
@@ -120,6 +125,63 @@ def v2_from_g2(
         v2 = np.where(g > 0, -np.log(np.where(g > 0, g, 1.0)), empty_value)
     v2 = np.minimum(v2, empty_value)
     return xc, yc, v2
+
+
+def ring_mean(x_nodes, y_nodes, values, ring_width=None):
+    """The radial mean of ``values`` on the nodes ``x_nodes × y_nodes`` (``values[i, j]`` at
+    ``(x_i, y_j)``, heights in any unit): the plain mean over the nodes whose ``|h|`` falls in each
+    ring ``[k w, (k + 1) w)`` of width ``ring_width`` ``w`` (default: the smaller node spacing),
+    each node standing for its equal-area bin. Returns ``(ring_index, mean)``: the ring of every
+    node (same shape as ``values``) and the mean of each ring (rings with no node are NaN).
+    This is the discretisation of ḡ2(|h|) in :func:`v2_anisotropy_from_g2`; rings beyond the
+    grid's inscribed circle are covered only in the grid's corners."""
+    x = np.asarray(x_nodes, dtype=float)
+    y = np.asarray(y_nodes, dtype=float)
+    v = np.asarray(values, dtype=float)
+    if v.shape != (len(x), len(y)):
+        raise ParameterError(f"values must have shape (len(x_nodes), len(y_nodes)) = {(len(x), len(y))}, got {v.shape}")
+    if ring_width is None:
+        ring_width = float(min(np.min(np.diff(x)), np.min(np.diff(y))))
+    if not (np.isfinite(ring_width) and ring_width > 0):
+        raise ParameterError(f"ring_width must be finite and > 0, got {ring_width}")
+    r = np.hypot(x[:, None], y[None, :])
+    ring = np.floor(r / ring_width * (1 + 1e-12)).astype(np.int64)
+    n = int(ring.max()) + 1
+    tot = np.bincount(ring.ravel(), weights=v.ravel(), minlength=n)
+    cnt = np.bincount(ring.ravel(), minlength=n)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.where(cnt > 0, tot / np.where(cnt > 0, cnt, 1), np.nan)
+    return ring, mean
+
+
+def v2_anisotropy_from_g2(
+    edges_x,
+    edges_y,
+    g2,
+    counts=None,
+    min_count: float = 10.0,
+    smooth: float = 1.0,
+    empty_value: float = 20.0,
+    mean: str = "arithmetic",
+):
+    """The anisotropy-only ``V2 = −ln[g2(h)/ḡ2(|h|)]`` (issue 31, item 4b) on the bin centres of
+    a Cartesian g2 histogram: g2 as in :func:`v2_from_g2` (symmetrised, low-count bins smoothed,
+    empty bins at ``e^{−empty_value}``; arguments ``edges_x``, ``edges_y``, ``g2``, ``counts``,
+    ``min_count``, ``smooth``, ``empty_value`` as there), divided by its radial mean ḡ2 over
+    rings one bin wide (:func:`ring_mean`). With ``mean="arithmetic"`` (the issue's ḡ2) the
+    ring mean of ``e^{−V2} − 1 = g2/ḡ2 − 1`` is 0 on every ring to round-off, so the second
+    virial coefficient of V2 alone is 0 by construction and only the angular structure (the
+    lobes) remains; the ring mean of V2 itself is then ≥ 0 (Jensen). With ``mean="geometric"``
+    (ḡ2 = exp of the ring mean of ln g2) the ring mean of V2 is 0 instead. Returns
+    ``(x_nodes, y_nodes, v2)``; heights in the units of the edges, V2 in k_B T."""
+    if mean not in ("arithmetic", "geometric"):
+        raise ParameterError(f"mean must be 'arithmetic' or 'geometric', got {mean!r}")
+    x, y, v2 = v2_from_g2(edges_x, edges_y, g2, counts, min_count, smooth, empty_value)
+    if mean == "arithmetic":
+        ring, gbar = ring_mean(x, y, np.exp(-v2))
+        return x, y, v2 + np.log(gbar[ring])
+    ring, vbar = ring_mean(x, y, v2)
+    return x, y, v2 - vbar[ring]
 
 
 class PairPotential:
@@ -260,6 +322,50 @@ class PairPotential:
             x, y, v2, h_hc=h_hc, h_co=h_co, steepness=steepness, range=range, wall=wall, compile=compile, levels=levels
         )
         pot.description["g2_pairs"] = g2_pairs
+        return pot
+
+    @classmethod
+    def from_g2_anisotropy(
+        cls,
+        edges_x,
+        edges_y=None,
+        g2=None,
+        counts=None,
+        *,
+        mean="arithmetic",
+        min_count=10.0,
+        smooth=1.0,
+        empty_value=20.0,
+        h_hc=H_HC,
+        h_co=H_CO,
+        steepness=STEEPNESS,
+        range=None,
+        wall=None,
+        compile=False,
+        levels=None,
+    ):
+        """The anisotropy-only potential ``V2 = −ln[g2/ḡ2(|h|)]`` (:func:`v2_anisotropy_from_g2`,
+        ``mean`` as there) plus Eqs. 22–23; its V2 has zero second virial coefficient by
+        construction, so in the supplement's literal box only the periodic images make the free
+        energy depend on μ beyond the area. ``g2`` may be a ``forcespace.correlation.G2``
+        (Cartesian grid) given as ``edges_x`` alone; otherwise ``edges_x``, ``edges_y`` are its
+        bin edges (⟨|f|⟩) and ``counts`` its pair counts. ``min_count``, ``smooth``,
+        ``empty_value``, ``h_hc``, ``h_co``, ``steepness``, ``range``, ``wall``, ``compile``,
+        ``levels``: as :meth:`from_g2`. Recorded as ``description["v2"] = "anisotropy-only"``
+        with ``description["radial_mean"]`` = ``mean``."""
+        g2_pairs = "all"
+        if hasattr(edges_x, "g2") and hasattr(edges_x, "edges"):
+            res = edges_x
+            if getattr(res, "grid", "cartesian") != "cartesian":
+                raise ParameterError("the potential needs a Cartesian g2 grid, got a polar one")
+            edges_x, edges_y, g2 = res.edges[0], res.edges[1], res.g2
+            counts = res.counts if counts is None else counts
+            g2_pairs = getattr(res, "pairs", "all")
+        x, y, v2 = v2_anisotropy_from_g2(edges_x, edges_y, g2, counts, min_count, smooth, empty_value, mean)
+        pot = cls.from_table(
+            x, y, v2, h_hc=h_hc, h_co=h_co, steepness=steepness, range=range, wall=wall, compile=compile, levels=levels
+        )
+        pot.description.update(g2_pairs=g2_pairs, v2="anisotropy-only", radial_mean=mean)
         return pot
 
     @classmethod

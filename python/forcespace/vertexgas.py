@@ -10,6 +10,8 @@ Energy (Eq. 24) ``E = Σ_{i<j} V(h_j − h_i) + N_v f_p* A`` (each pair once **[
 ``step`` = 0.01 per component, variance 1e-4; adaptive during ``tune`` runs), and every
 ``box_every`` (10) sweeps a box move in μ with affine vertex motion, accepted with
 ``min(1, exp(−λΔU − N_v f_p* ΔA + N_v ln(A'/A) + ln(|dA/dμ|'/|dA/dμ|)))`` (measure dA).
+With ``images=True`` a box narrower than twice the potential's range is simulated with the sum
+over every periodic image within the range (``E`` then includes each vertex with its own images).
 Sweeps are checkerboard-parallel (rayon; cells ≥ the potential's range wide along the box's
 reduced directions, grid shifted at random every sweep, one random stream per cell and sweep:
 identical results for a seed whatever ``threads``) or sequential.
@@ -90,7 +92,13 @@ class VertexGas:
     ``sigma`` (15); ``pressure`` f_p* (default ``1/a_obs``, ``a_obs`` default A(μ));
     ``lam`` ∈ [0, 1] (weight e^{−λU}); ``step`` (0.01); ``box_step`` (half-width in μ, 0.005);
     ``box_every`` (10; 0 = fixed box, NVT); ``mode`` "checkerboard" | "sequential"; ``seed``;
-    ``threads`` (rayon threads of this simulation). A size whose memory (about
+    ``threads`` (rayon threads of this simulation); ``images`` (False): where the potential's
+    range exceeds half the smallest width of the box Γ(μ) (the supplement's literal box, σ = 15
+    and h_CO = 10, at μ > 0.5), sum every periodic image within the range, each vertex's own
+    images included (``(N_v/2) Σ_{L≠0} V(L)``, which depends on the box shape), instead of
+    refusing the box (``ParameterError``) and walling box moves at it; where the range fits,
+    the run is the same bit for bit. Refused (``ParameterError``, with the numbers) only where
+    the image sum would need more than 1024 lattice images. A size whose memory (about
     :data:`forcespace.run.size.BYTES_PER_VERTEX` per vertex) exceeds the memory available now
     is refused (``ParameterError``) before anything is allocated.
     """
@@ -112,6 +120,7 @@ class VertexGas:
         mode: str = "checkerboard",
         seed: int = 0,
         threads: int = 1,
+        images: bool = False,
     ):
         if not (0.0 < mu < 1.0):
             raise ParameterError(f"mu must satisfy 0 < mu < 1, got {mu}")
@@ -149,8 +158,10 @@ class VertexGas:
             mode,
             int(seed),
             int(threads),
+            bool(images),
         )
         self._n = len(s)
+        self.images = bool(images)
         self.trace: Trace | None = None
 
     @property

@@ -151,6 +151,7 @@ impl From<VertexGasError> for Error {
             | VertexGasError::NonFinite { .. }
             | VertexGasError::Asymmetric { .. }
             | VertexGasError::RangeTooLarge { .. }
+            | VertexGasError::TooManyImages { .. }
             | VertexGasError::Cell(_) => Error::Parameter(e.to_string()),
         }
     }

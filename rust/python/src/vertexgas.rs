@@ -188,7 +188,7 @@ pub struct PySimulation {
 #[pymethods]
 impl PySimulation {
     #[new]
-    #[pyo3(signature = (potential, mu, s, sigma, pressure, lam, step, box_step, box_every, mode, seed, threads))]
+    #[pyo3(signature = (potential, mu, s, sigma, pressure, lam, step, box_step, box_every, mode, seed, threads, images=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         potential: &PyPotential,
@@ -203,9 +203,11 @@ impl PySimulation {
         mode: &str,
         seed: u64,
         threads: usize,
+        images: bool,
     ) -> Result<Self> {
         let pts = points_from(&s, "s")?;
-        let settings = Settings { sigma, pressure, lambda: lam, step, box_step, box_every, mode: mode_of(mode)?, seed };
+        let settings =
+            Settings { sigma, pressure, lambda: lam, step, box_step, box_every, mode: mode_of(mode)?, seed, images };
         let pool = pool(threads)?;
         let inner = pool.install(|| Simulation::new(potential.inner.clone(), settings, mu, &pts))?;
         Ok(PySimulation { inner, pool })
@@ -297,12 +299,16 @@ impl PySimulation {
     }
     /// The pair energy of the current configuration (same scaled coordinates s) in the box
     /// Γ(mu) (the affine deformation of a box move, without making it); errors when the range
-    /// does not fit that box.
+    /// does not fit that box (without images) or the image sum is unaffordable (with images).
     fn energy_at(&self, py: Python<'_>, mu: f64) -> Result<f64> {
         let p = Arc::clone(&self.pool);
         let sim = &self.inner;
         let bx = forcespace_vertexgas::ForceBox::new(mu, sim.state.bx.sigma())?;
-        forcespace_vertexgas::state::check_range(&bx, sim.potential())?;
+        if sim.settings().images {
+            forcespace_vertexgas::state::check_images(&bx, sim.potential())?;
+        } else {
+            forcespace_vertexgas::state::check_range(&bx, sim.potential())?;
+        }
         let st = sim.state.affine_to(bx);
         Ok(py.detach(|| p.install(|| forcespace_vertexgas::state::total_energy(&st.bx, sim.potential(), &st.t))))
     }
@@ -323,8 +329,10 @@ fn vg_gamma_box<'py>(py: Python<'py>, mu: f64, sigma: f64) -> Result<Bound<'py, 
     Ok(a.into_pyarray(py))
 }
 
-/// Pair energies of n_mc uniform configurations at each μ: (len(mus), n_mc).
+/// Pair energies of n_mc uniform configurations at each μ: (len(mus), n_mc); `images`: the
+/// image sum where the range exceeds half the box's smallest width.
 #[pyfunction]
+#[pyo3(signature = (potential, mus, sigma, nv, n_mc, seed, threads, images=false))]
 #[allow(clippy::too_many_arguments)]
 fn vg_uniform_energies<'py>(
     py: Python<'py>,
@@ -335,11 +343,13 @@ fn vg_uniform_energies<'py>(
     n_mc: usize,
     seed: u64,
     threads: usize,
+    images: bool,
 ) -> Result<Bound<'py, PyArray2<f64>>> {
     let mus: Vec<f64> = mus.as_array().to_vec();
     let p = pool(threads)?;
     let pot = potential.inner.clone();
-    let out = py.detach(|| p.install(|| uniform::uniform_energies_grid(&pot, &mus, sigma, nv, n_mc, seed)))?;
+    let out =
+        py.detach(|| p.install(|| uniform::uniform_energies_grid_with(&pot, &mus, sigma, nv, n_mc, seed, images)))?;
     let mut a = Array2::zeros((mus.len(), n_mc));
     for (k, row) in out.iter().enumerate() {
         for (n, v) in row.iter().enumerate() {

@@ -62,6 +62,24 @@ pub enum VertexGasError {
         /// The largest range this box allows.
         max: f64,
     },
+    /// The image sum would need more lattice images than the engine affords.
+    #[error(
+        "the image sum at mu = {mu} needs {images} periodic images within reach of range {range} (box area {area:.4}, half its smallest width {max:.4}); at most {limit} are summed: use a larger box (smaller mu or larger sigma) or a shorter range"
+    )]
+    TooManyImages {
+        /// The potential's range.
+        range: f64,
+        /// The box's μ.
+        mu: f64,
+        /// The box's area.
+        area: f64,
+        /// Half the smallest width of the box.
+        max: f64,
+        /// Images that would be needed.
+        images: usize,
+        /// The most the engine sums.
+        limit: usize,
+    },
     /// A periodic cell could not be built.
     #[error(transparent)]
     Cell(#[from] forcespace_cell::CellError),

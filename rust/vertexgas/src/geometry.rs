@@ -135,6 +135,55 @@ impl ForceBox {
     pub fn max_range(&self) -> f64 {
         0.5 * self.widths[0].min(self.widths[1])
     }
+    /// Whether a potential of range `range` needs the image sum in this box (`range` above
+    /// [`ForceBox::max_range`]: a pair may then interact through more than one image).
+    #[inline]
+    pub fn needs_images(&self, range: f64) -> bool {
+        range > self.max_range()
+    }
+    /// The lattice vectors `L = a·u + b·v` (reduced basis, `(a, b)` integers, `(0, 0)` first, then
+    /// `a` and `b` ascending) of every image within `reach` of a separation folded by
+    /// [`ForceBox::image`] (reduced components in `[−½, ½]`): every `L` with
+    /// `|L| ≤ reach + ρ`, `ρ = max(|u + v|, |u − v|)/2` the largest folded separation. The sum of
+    /// `V(h + L)` over this list is the sum over all images of `h` within `reach`. Its length
+    /// grows as `π (reach + ρ)² / A`: [`ForceBox::count_images`] first where that may be large.
+    pub fn lattice_images(&self, reach: f64) -> Vec<Vec2> {
+        let (u, v) = self.reduced_basis();
+        let (na, nb, lim2) = self.image_bounds(reach);
+        let mut out = vec![Vec2::zeros()];
+        for a in -na..=na {
+            for b in -nb..=nb {
+                let l = u * a as f64 + v * b as f64;
+                if (a, b) != (0, 0) && l.norm_squared() <= lim2 {
+                    out.push(l);
+                }
+            }
+        }
+        out
+    }
+    /// The length [`ForceBox::lattice_images`] would have, without building it.
+    pub fn count_images(&self, reach: f64) -> usize {
+        let (u, v) = self.reduced_basis();
+        let (na, nb, lim2) = self.image_bounds(reach);
+        if (2 * na + 1).saturating_mul(2 * nb + 1) > 1 << 26 {
+            return usize::MAX;
+        }
+        let mut n = 1;
+        for a in -na..=na {
+            for b in -nb..=nb {
+                n += ((a, b) != (0, 0) && (u * a as f64 + v * b as f64).norm_squared() <= lim2) as usize;
+            }
+        }
+        n
+    }
+    fn image_bounds(&self, reach: f64) -> (i64, i64, f64) {
+        let (u, v) = self.reduced_basis();
+        let rho = 0.5 * (u + v).norm().max((u - v).norm());
+        let lim = (reach.max(0.0) + rho) * (1.0 + 1e-12);
+        // |reduced component k| ≤ |h| / width_k.
+        let bound = |w: f64| (lim / w).ceil().min(1e7) as i64;
+        (bound(self.widths[0]), bound(self.widths[1]), lim * lim)
+    }
     /// Cartesian height of reduced fractional coordinates `t`.
     #[inline]
     pub fn h_of_t(&self, t: Vec2) -> Vec2 {

@@ -6,7 +6,7 @@ use crate::geometry::ForceBox;
 use crate::moves::{Resize, Translate, metropolis};
 use crate::potential::Potential;
 use crate::rng::{Purpose, stream};
-use crate::state::{State, check_range, total_energy};
+use crate::state::{State, check_images, check_range, total_energy};
 use crate::sweep::{SweepMode, sweep};
 use forcespace_cell::Vec2;
 use rand::RngExt;
@@ -30,6 +30,11 @@ pub struct Settings {
     pub mode: SweepMode,
     /// Seed of all random streams.
     pub seed: u64,
+    /// Sum every periodic image within the range where the range exceeds half the smallest
+    /// width of the box (the supplement's literal box: σ = 15, h_CO = 10 at μ > 0.5), instead of
+    /// refusing such a box (and walling box moves at it). Where the range fits, the run is the
+    /// same bit for bit either way. Default `false`.
+    pub images: bool,
 }
 
 impl Default for Settings {
@@ -43,6 +48,7 @@ impl Default for Settings {
             box_every: 10,
             mode: SweepMode::Checkerboard,
             seed: 0,
+            images: false,
         }
     }
 }
@@ -108,11 +114,16 @@ impl Simulation {
     pub fn new(potential: Potential, settings: Settings, mu: f64, s: &[Vec2]) -> Result<Simulation> {
         settings.validate()?;
         let bx = ForceBox::new(mu, settings.sigma)?;
-        check_range(&bx, &potential)?;
+        if settings.images {
+            check_images(&bx, &potential)?
+        } else {
+            check_range(&bx, &potential)?
+        }
         let state = State::from_scaled(bx, s)?;
         let energy = total_energy(&state.bx, &potential, &state.t);
         let translate = Translate::new(settings.step);
-        let resize = Resize::new(settings.box_step);
+        let mut resize = Resize::new(settings.box_step);
+        resize.images = settings.images;
         Ok(Simulation { state, potential, settings, translate, resize, energy, sweeps_done: 0 })
     }
 

@@ -67,6 +67,8 @@ pub fn sweep(
     let search = if pot.range() > 0.0 { pot.range() + 2.0 * mv.cap() } else { 0.0 };
     let bins = Bins::build(&state.bx, &state.t, search);
     let shared = Shared::new(&bins);
+    let images = if state.bx.needs_images(pot.range()) { state.bx.lattice_images(pot.range()) } else { Vec::new() };
+    let images = &images[..];
     let mut rng = stream(seed, index, Purpose::Sweep, 0);
     let stats = match mode {
         SweepMode::Sequential => {
@@ -75,8 +77,17 @@ pub fn sweep(
             let mut order: Vec<usize> = (0..n).collect();
             order.shuffle(&mut rng);
             let slots: Vec<usize> = order.iter().map(|&i| bins.slot_of(i)).collect();
-            let mut dom =
-                Domain { bx: &state.bx, pot, bins: &bins, pos: &shared, id: 0, cell_of: None, lambda, pairs: 0 };
+            let mut dom = Domain {
+                bx: &state.bx,
+                pot,
+                bins: &bins,
+                pos: &shared,
+                id: 0,
+                cell_of: None,
+                lambda,
+                pairs: 0,
+                images,
+            };
             let mut m = mv.clone();
             let mut st = run_domain(&mut m, &mut dom, &slots, &mut rng);
             st.pairs = dom.pairs;
@@ -120,6 +131,7 @@ pub fn sweep(
                             cell_of: Some(&cell_of),
                             lambda,
                             pairs: 0,
+                            images,
                         };
                         let mut m = mv.clone();
                         let mut st = run_domain(&mut m, &mut dom, &slots, &mut crng);

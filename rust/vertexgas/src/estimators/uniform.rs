@@ -7,7 +7,7 @@ use crate::error::{Result, VertexGasError};
 use crate::geometry::ForceBox;
 use crate::potential::Potential;
 use crate::rng::{Purpose, stream};
-use crate::state::{check_range, total_energy_serial};
+use crate::state::{check_images, check_range, total_energy_serial};
 use forcespace_cell::Vec2;
 use rand::RngExt;
 use rayon::prelude::*;
@@ -26,6 +26,25 @@ pub fn uniform_energies(
     chunk: usize,
     progress: &mut dyn FnMut(usize) -> bool,
 ) -> Result<Vec<f64>> {
+    uniform_energies_with(pot, mu, sigma, nv, n_mc, seed, chunk, false, progress)
+}
+
+/// [`uniform_energies`], and with `images` a box narrower than twice the range is allowed: the
+/// energies are then the image sum ([`crate::state::total_energy_images`]; refused only where
+/// it needs more than [`crate::state::MAX_IMAGES`] lattice images). Where the range fits, the
+/// same energies bit for bit.
+#[allow(clippy::too_many_arguments)]
+pub fn uniform_energies_with(
+    pot: &Potential,
+    mu: f64,
+    sigma: f64,
+    nv: usize,
+    n_mc: usize,
+    seed: u64,
+    chunk: usize,
+    images: bool,
+    progress: &mut dyn FnMut(usize) -> bool,
+) -> Result<Vec<f64>> {
     if nv < 2 {
         return Err(VertexGasError::CountOutOfRange {
             name: "n_vertices",
@@ -37,7 +56,11 @@ pub fn uniform_energies(
         return Err(VertexGasError::CountOutOfRange { name: "n_mc", value: n_mc, allowed: "n_mc >= 1".into() });
     }
     let bx = ForceBox::new(mu, sigma)?;
-    check_range(&bx, pot)?;
+    if images {
+        check_images(&bx, pot)?
+    } else {
+        check_range(&bx, pot)?
+    }
     let chunk = chunk.max(1);
     let mut out = Vec::with_capacity(n_mc);
     while out.len() < n_mc {
@@ -87,5 +110,20 @@ pub fn uniform_energies_grid(
     n_mc: usize,
     seed: u64,
 ) -> Result<Vec<Vec<f64>>> {
-    mus.par_iter().map(|&mu| uniform_energies(pot, mu, sigma, nv, n_mc, seed, n_mc, &mut |_| true)).collect()
+    uniform_energies_grid_with(pot, mus, sigma, nv, n_mc, seed, false)
+}
+
+/// [`uniform_energies_grid`] with the image sum allowed (`images`; [`uniform_energies_with`]).
+pub fn uniform_energies_grid_with(
+    pot: &Potential,
+    mus: &[f64],
+    sigma: f64,
+    nv: usize,
+    n_mc: usize,
+    seed: u64,
+    images: bool,
+) -> Result<Vec<Vec<f64>>> {
+    mus.par_iter()
+        .map(|&mu| uniform_energies_with(pot, mu, sigma, nv, n_mc, seed, n_mc, images, &mut |_| true))
+        .collect()
 }

@@ -11,20 +11,26 @@ use rand::RngExt;
 /// Uniform proposal `μ' = μ + step·u`, `u ~ U(−1, 1)`, all vertices moved affinely (their
 /// scaled coordinates `s` kept). Trials with `μ' ∉ (0, 1)` (the area would be ≤ 0: `μ → 1`
 /// means `A → 0`) or with a box too small for the potential's range are rejected before any
-/// energy is computed (a hard wall of the ensemble at `max_range(μ) = range`).
+/// energy is computed (a hard wall of the ensemble at `max_range(μ) = range`). With
+/// [`Resize::images`] set, boxes narrower than twice the range are allowed (the energy is the
+/// image sum, [`crate::state::total_energy`]) and the wall moves to the box where the image sum
+/// would need more than [`crate::state::MAX_IMAGES`] lattice images.
 #[derive(Debug, Clone)]
 pub struct Resize {
     /// Half-width of the uniform proposal in μ.
     pub step: f64,
     /// Target acceptance of [`Resize::tune`].
     pub target: f64,
+    /// Whether boxes narrower than twice the range are allowed (image sum); `false` keeps the
+    /// wall at `max_range(μ) = range`.
+    pub images: bool,
     trial: Option<(State, f64)>,
 }
 
 impl Resize {
     /// A box move of half-width `step` in μ.
     pub fn new(step: f64) -> Resize {
-        Resize { step, target: 0.4, trial: None }
+        Resize { step, target: 0.4, images: false, trial: None }
     }
 
     /// Draws a trial box; `false` when rejected outright.
@@ -35,7 +41,14 @@ impl Resize {
             return false;
         }
         let Ok(bx) = ForceBox::new(mu, state.bx.sigma()) else { return false };
-        if !(bx.area() > 0.0) || pot.range() > bx.max_range() {
+        if !(bx.area() > 0.0) {
+            return false;
+        }
+        if self.images {
+            if crate::state::check_images(&bx, pot).is_err() {
+                return false;
+            }
+        } else if pot.range() > bx.max_range() {
             return false;
         }
         let new = state.affine_to(bx);

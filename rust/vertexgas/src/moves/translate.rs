@@ -70,8 +70,12 @@ pub struct Domain<'a> {
     pub cell_of: Option<&'a (dyn Fn(Vec2) -> u32 + Sync)>,
     /// Coupling λ: trials are accepted with `e^{−λ ΔU}`.
     pub lambda: f64,
-    /// Pair evaluations of V made so far (two per neighbour within reach: old and new).
+    /// Pair evaluations of V made so far (two per neighbour within reach: old and new; times
+    /// the number of lattice images in the image sum).
     pub pairs: u64,
+    /// The lattice images of the range ([`ForceBox::lattice_images`]) where the range exceeds
+    /// half the smallest width of the box (the image sum); empty otherwise (minimum image).
+    pub images: &'a [Vec2],
 }
 
 /// The Gaussian single-vertex move: `δh ~ N(0, step² I)` in height units, truncated at
@@ -261,7 +265,8 @@ impl Translate {
     /// `h_old = h_j − h_i` is imaged once and the new one is `h_old − δh`: this is then the
     /// minimum image whenever it is within the range, and pairs with `|h_old| ≥ range + |δh|`
     /// contribute nothing before or after (triangle inequality), so they are skipped. Otherwise
-    /// both separations are imaged independently.
+    /// both separations are imaged independently, and where the range exceeds half the
+    /// smallest width (`dom.images` not empty) each is summed over its lattice images.
     pub fn cost(&mut self, dom: &mut Domain<'_>) -> f64 {
         let (ki, t_new, d) = self.trial.expect("cost() after a successful propose()");
         let t_old = dom.pos.get(ki);
@@ -304,6 +309,24 @@ impl Translate {
                 };
                 du += pot.sum_delta(&ox[..m], &oy[..m], d);
                 pairs += 2 * m as u64;
+            });
+        } else if dom.images.len() > 1 {
+            // The image sum (range above half the smallest width): each separation folded,
+            // then V summed over every lattice image within reach ([`ForceBox::lattice_images`]);
+            // a vertex's own images do not depend on its position and drop out of ΔU.
+            let images = dom.images;
+            dom.bins.for_each_range(dom.bins.bin_of_slot(ki), |lo, hi| {
+                for k in lo..hi {
+                    if k == ki {
+                        continue;
+                    }
+                    let p = pos.get(k);
+                    let (hn, ho) = (dom.bx.image(p - t_new), dom.bx.image(p - t_old));
+                    for l in images {
+                        du += pot.eval(hn + l) - pot.eval(ho + l);
+                    }
+                    pairs += 2 * images.len() as u64;
+                }
             });
         } else {
             dom.bins.for_each_range(dom.bins.bin_of_slot(ki), |lo, hi| {
