@@ -181,10 +181,10 @@ def _references(packing: list[dict]) -> list[dict]:
 def table(rows: list[dict]) -> str:
     """Markdown: one line per (point, seed, setting), the setting's Δη_r against the rigid-limit
     estimate of the same packing — the stiffest of :func:`_references` — with the combined error; the explicit rows' step
-    ratio (median dt / 2 τ_c) and overlap / disp_max (``contact_resolution``; > 1 and < 10
+    ratio (median dt / τ_c) and overlap / disp_max (``contact_resolution``; > 1 and < 10
     together: the contacts are not resolved)."""
     out = [
-        "| φ | σ/σ0 | seed | setting | k_n | strain | η_r | Δη_r vs rigid limit | μ | P | Z | sticking | sliding | max overlap | overlap/disp_max | dt/2τ_c | steps/strain | wall (min) |",
+        "| φ | σ/σ0 | seed | setting | k_n | strain | η_r | Δη_r vs rigid limit | μ | P | Z | sticking | sliding | max overlap | overlap/disp_max | dt/τ_c | steps/strain | wall (min) |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     rows = sorted(rows, key=lambda r: (r["phi"], r["sigma"], r["seed"], r["kn"], -r.get("disp_max", 1e-3)))
