@@ -157,7 +157,17 @@ def test_a_signal_during_the_start_up_is_one_line(tmp_path, launch, sig, rc, lin
     cmd = _console_command() if launch == "script" else [sys.executable, "-m", "forcespace.cli"]
     out = tmp_path / "s.h5"
     argv = ["simulate", "--phi", "0.7", "--stress", "1", "--n", "40", "--strain", "100", "--quiet", "--out", str(out)]
-    p = subprocess.Popen(cmd + argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    # a terminal's Ctrl-C: the default disposition, whatever this test process inherited (a
+    # background job of a non-interactive shell, e.g. `cmd &` or nohup, ignores SIGINT, and the
+    # command rightly keeps an ignored signal ignored)
+    p = subprocess.Popen(
+        cmd + argv,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=tmp_path,
+        preexec_fn=lambda: [signal.signal(s, signal.SIG_DFL) for s in (signal.SIGINT, signal.SIGTERM)],
+    )
     t0 = time.monotonic()
     while not _numpy_loaded(p.pid) and p.poll() is None and time.monotonic() - t0 < 60:
         time.sleep(0.002)
