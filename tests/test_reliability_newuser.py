@@ -274,12 +274,14 @@ def test_flowcurve_on_workers_prints_the_progress_of_the_running_points(tmp_path
     """23.8: nothing was printed while the points ran."""
     monkeypatch.setattr(fcm, "PROGRESS_EVERY_S", 0.3)
     lines = []
-    kw = dict(n=40, strain=3.0, seed=1, workers=2, figure=False, log=lines.append)
+    # long enough (a few seconds per point on a fast idle machine) for a 0.3 s poll to see a
+    # checkpoint while the points run: at strain 3 an idle machine finished both within two polls
+    kw = dict(n=40, strain=20.0, seed=1, workers=2, figure=False, log=lines.append)
     fc = fcm.flowcurve(0.6, "1,2", out=tmp_path / "fc.h5", **kw)
     assert len(fc.rows) == 2
     progress = [x for x in lines if x.startswith("running: ")]
     assert progress and all("phi=0.6000_sigma=" in x for x in progress), lines
-    assert any(" of 3 (checkpoint)" in x for x in progress), progress
+    assert any(" of 20 (checkpoint)" in x for x in progress), progress
     assert lines.index(progress[0]) < max(i for i, x in enumerate(lines) if "finished" in x)
 
 
