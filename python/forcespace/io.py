@@ -14,17 +14,20 @@ module per group, on top of these primitives. In short::
 Every dataset carries a ``units`` attribute (``"1"`` for dimensionless); the unit strings of the
 shared conventions (``docs/conventions.md``) are in :data:`UNITS`.
 
-Writes are atomic: :func:`open_results` in mode ``"w"`` or ``"a"`` works on a temporary file in
-the same directory (a copy of the existing file for ``"a"``) and renames it over the target only
-when the ``with`` block exits cleanly, so a crash or Ctrl-C never leaves a half-written file.
-Concurrent writers of one file: each commit copies the file as it is then, so both writers' points
-are kept, but of two commits that overlap the one renamed last wins (the pipeline writes one file
-per task and merges them). Which writer may replace a point's data: :mod:`forcespace.store.lineage`.
+Writes are atomic: :func:`open_results` in mode ``"w"`` (or ``"a"`` on a missing file) works on
+a temporary file in the same directory and renames it over the target only when the ``with``
+block exits cleanly; mode ``"a"`` on an existing file updates it in place under a rollback
+journal (:mod:`forcespace.journal`: the original bytes of every page it overwrites are saved and
+fsync'ed first, a later open rolls a killed session back), so a checkpoint writes what changed,
+not a copy of the file, and a crash, ``kill -9`` or Ctrl-C never leaves a half-written file.
+Concurrent writers of one file take turns (the journal is their lock), so no commit is lost;
+readers never see a commit half applied. Which writer may replace a point's data:
+:mod:`forcespace.store.lineage`.
 
 Files of an older schema version are refused with the command that upgrades them
 (``forcespace migrate FILE``, :func:`forcespace.store.migrate`); newer ones are refused.
 
-Length: about 610 lines, one concern — the on-disk primitives every record relies on (atomic
+Length: about 900 lines, one concern — the on-disk primitives every record relies on (atomic
 writes and refusals, typed attributes, arrays with units and checksums, tables, points,
 provenance); splitting them would scatter the rules of the format.
 """
@@ -48,6 +51,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from . import journal
 from .deprecation import moved
 from .errors import ParameterError
 from .writesession import (  # ResultsWriteError and check_writable are io's API too
@@ -84,6 +88,7 @@ __all__ = [
     "write_array",
     "read_array",
     "write_table",
+    "append_table",
     "read_table",
     "read_table_units",
     "next_record_name",
@@ -240,12 +245,19 @@ def _file_provenance() -> dict:
 
 
 #: Files this process has checked (or written) whole: resolved path → ((inode, size, mtime_ns,
-#: ctime_ns), schema versions accepted, BLAKE2 digest of the bytes). Opening one again whose
-#: identity and bytes are unchanged skips the walk over every object header
-#: (:func:`_walk_metadata`: seconds for a study file of 35 points, which the pipeline opens once
-#: per point and per merge; hashing its bytes takes a few hundredths of that); any change walks it
-#: again.
+#: ctime_ns), schema versions accepted, BLAKE2 digest of the bytes or None, whether this process
+#: committed them). Opening one again whose identity and bytes are unchanged skips the walk over
+#: every object header (:func:`_walk_metadata`: seconds for a study file of 35 points, which the
+#: pipeline opens once per point and per merge; hashing its bytes takes a few hundredths of
+#: that); any change walks it again. A writer (mode ``"a"``) re-opening a file it committed
+#: itself trusts its identity without hashing it (a run's checkpoints: hashing the whole file at
+#: each would make the run's I/O quadratic in its length); an in-place commit records no digest,
+#: so the next read-only open walks the file once.
 _VERIFIED: dict[str, tuple] = {}
+
+#: How long a writer waits for another process's session of the same file before it works on a
+#: copy instead (seconds; sessions are short: a checkpoint, a stage's records).
+_WRITER_WAIT_S = 60.0
 
 
 def _identity(path: Path) -> tuple[str, tuple] | None:
@@ -267,13 +279,21 @@ def _digest(path: Path) -> str | None:
     return h.hexdigest()
 
 
-def _remember_verified(path: Path, versions: tuple, ident=None) -> None:
+def _remember_verified(path: Path, versions: tuple, ident=None, own: bool = False) -> None:
     ident = ident or _identity(path)
     if ident is None:
         return
     digest = _digest(path)
     if digest is not None and _identity(path) == ident:  # unchanged while it was hashed
-        _VERIFIED[ident[0]] = (ident[1], tuple(versions), digest)
+        _VERIFIED[ident[0]] = (ident[1], tuple(versions), digest, own)
+
+
+def _remember_committed(path: Path) -> None:
+    """A file this process just committed in place (of this schema version): its identity,
+    without hashing it."""
+    ident = _identity(path)
+    if ident is not None:
+        _VERIFIED[ident[0]] = (ident[1], (SCHEMA_VERSION,), None, True)
 
 
 def _remember_written(path: Path) -> None:
@@ -285,25 +305,30 @@ def _remember_written(path: Path) -> None:
     except (OSError, ResultsFileError):
         return
     if ok:
-        _remember_verified(path, (SCHEMA_VERSION,))
+        _remember_verified(path, (SCHEMA_VERSION,), own=True)
 
 
-def _known_intact(path: Path, versions: tuple, ident) -> bool:
+def _known_intact(path: Path, versions: tuple, ident, own: bool = False) -> bool:
     if ident is None:
         return False
     rec = _VERIFIED.get(ident[0])
-    return rec is not None and rec[:2] == (ident[1], tuple(versions)) and _digest(path) == rec[2]
+    if rec is None or rec[:2] != (ident[1], tuple(versions)):
+        return False
+    if own and rec[3]:  # a writer re-opening its own commit: its identity is unchanged
+        return True
+    return rec[2] is not None and _digest(path) == rec[2]
 
 
-def _check_readable(path: Path, versions: tuple = (SCHEMA_VERSION,)) -> None:
+def _check_readable(path: Path, versions: tuple = (SCHEMA_VERSION,), own: bool = False) -> None:
     """Refuse anything that is not an intact results file of one of ``versions`` (a file this
-    process checked or wrote and that has not changed since is not walked again)."""
+    process checked or wrote and that has not changed since is not walked again; ``own``: a
+    writer's open, which trusts the identity of a file this process committed)."""
     if not path.exists():
         raise ResultsFileError(f"{path}: no such file")
     if not path.is_file():
         raise ResultsFileError(f"{path}: not a regular file")
     ident = _identity(path)
-    if _known_intact(path, versions, ident):
+    if _known_intact(path, versions, ident, own):
         return
     try:
         with h5py.File(path, "r") as f:
@@ -406,10 +431,16 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
     ``mode``: ``"r"`` read-only; ``"w"`` a new file (replacing any existing one when the block
     exits cleanly); ``"a"`` update an existing file, or create it.
 
-    Writes are atomic: the block works on a temporary file ``.<name>.<random>.h5.tmp`` in the same
-    directory (a copy of the existing file for ``"a"``); on clean exit it is flushed, fsync'ed and
-    renamed over ``path`` (``os.replace``); on any exception, ``KeyboardInterrupt`` included, the
-    temporary file is deleted and ``path`` is untouched. A write the disk refuses (full disk,
+    Writes are atomic. A new file (``"w"``, or ``"a"`` on a missing one) is written as a
+    temporary file ``.<name>.<random>.h5.tmp`` in the same directory, flushed, fsync'ed and
+    renamed over ``path`` (``os.replace``) on clean exit. ``"a"`` on an existing file updates it
+    in place under the rollback journal ``.<name>.journal`` (:mod:`forcespace.journal`): on clean
+    exit the original bytes of the pages it overwrites are saved and fsync'ed, the pages
+    written, the file fsync'ed and the journal deleted (the commit point); a killed session is
+    rolled back by the next open, byte for byte; another process's session of the file is waited
+    for (then, after a minute, a copy renamed into place, as when a reader of this process holds
+    the file). On any exception, ``KeyboardInterrupt`` included, ``path`` is left byte-identical
+    and no temporary file or journal remains. A write the disk refuses (full disk,
     quota, file size limit, read-only directory) raises :class:`ResultsWriteError` when the block
     ends, naming ``path``, which is left as it was (HDF5 itself never sees the failed write:
     :class:`forcespace.writesession.SessionFile`); a Ctrl-C that arrives while HDF5 writes is raised when it is done
@@ -432,9 +463,11 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
     path = Path(os.fspath(path))
     if mode == "r":
         try:
-            _check_readable(path, versions)
-            with h5py.File(path, "r") as f:
-                yield f
+            _recover(path)
+            with journal.reading(path):
+                _check_readable(path, versions)
+                with h5py.File(path, "r") as f:
+                    yield f
         except Exception as e:
             if interrupted(e):
                 raise KeyboardInterrupt from e
@@ -442,14 +475,26 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
         return
 
     exists = path.exists()
+    directory = path.parent if str(path.parent) else Path(".")
     if mode == "a" and exists:
+        writer = None
         try:
-            _check_readable(path, versions)
-        except Exception as e:
-            if interrupted(e):
+            try:
+                writer = journal.begin(path, _WRITER_WAIT_S)
+            except OSError as e:
+                _check_readable(path, versions)  # a damaged file is named as such first
+                raise write_error(path, directory, e, exists) from None
+            _check_readable(path, versions, own=writer is not None)
+        except BaseException as e:
+            if writer is not None:
+                journal.abort(writer)
+            if not isinstance(e, KeyboardInterrupt) and interrupted(e):
                 raise KeyboardInterrupt from e
             raise
-    directory = path.parent if str(path.parent) else Path(".")
+        if writer is not None:
+            with _update_in_place(path, directory, writer) as f:
+                yield f
+            return
     if not directory.is_dir():
         raise missing_directory(path, directory)
     try:
@@ -463,8 +508,9 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
     guard = SignalGuard()
     try:
         try:
-            if mode == "a" and exists:
-                shutil.copyfile(path, tmp)
+            if mode == "a" and exists:  # another writer kept the file: a copy (no half-applied commit)
+                with journal.reading(path):
+                    shutil.copyfile(path, tmp)
                 shutil.copymode(path, tmp)
             else:
                 umask = os.umask(0)
@@ -503,6 +549,57 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
                 os.close(handle.fd)
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
+        guard.release()
+        if not isinstance(e, KeyboardInterrupt) and interrupted(e):
+            raise KeyboardInterrupt from e
+        raise
+
+
+def _recover(path: Path) -> None:
+    """Roll back what a killed write session left in ``path`` (:func:`forcespace.journal.recover`)."""
+    try:
+        journal.recover(path)
+    except OSError as e:
+        raise ResultsFileError(
+            f"{path}: an interrupted write left {journal.journal_path(path)}, which cannot be rolled back "
+            f"here ({e.strerror or e}); open the file once where it can be written"
+        ) from None
+
+
+@contextlib.contextmanager
+def _update_in_place(path: Path, directory: Path, writer: journal.Writer) -> Iterator[h5py.File]:
+    """Mode ``"a"`` on an existing file: h5py works on the file itself through a
+    :class:`forcespace.journal.InPlaceFile`; a clean exit commits with the rollback journal
+    (:func:`forcespace.journal.commit`; by a copy renamed into place when the file cannot be had
+    alone), any exception leaves the file byte-identical (cut back to its length). Signals are
+    held during the commit as during HDF5's calls."""
+    handle = journal.InPlaceFile(writer.fd, str(path), writer.orig)
+    guard = SignalGuard()
+    f = None
+    try:
+        f = h5py.File(handle, "r+")
+        yield f
+        f.flush()
+        ours = False
+        with contextlib.suppress(ResultsFileError):
+            ours = schema_version(f) == SCHEMA_VERSION
+        f.close()
+        f = None
+        if handle.error is not None:
+            raise write_error(path, directory, handle.error, True)
+        try:
+            if not journal.commit(writer, handle):
+                journal.commit_by_copy(writer, handle)
+        except OSError as e:
+            raise write_error(path, directory, e, True) from None
+        guard.release()
+        if ours:
+            _remember_committed(path)
+    except BaseException as e:
+        if f is not None:
+            with contextlib.suppress(Exception):
+                f.close()
+        journal.abort(writer)
         guard.release()
         if not isinstance(e, KeyboardInterrupt) and interrupted(e):
             raise KeyboardInterrupt from e
@@ -721,6 +818,73 @@ def write_table(group: h5py.Group, name: str, columns: Mapping, units: Mapping) 
     g.attrs["columns"] = _JSON_PREFIX + _dumps(list(arrays))
     g.attrs["n_rows"] = next(iter(lengths.values()))
     g.attrs["record"] = "table"
+    return g
+
+
+#: Rows per chunk of a table written by :func:`append_table`.
+APPEND_CHUNK_ROWS = 1024
+
+
+def _appendable(g, columns: Mapping, units: Mapping) -> bool:
+    """Whether the stored table ``g`` can take ``columns`` by appending rows: the same columns
+    in the same order, extendible, of the same dtypes and units, no more rows than given, and its
+    first and last rows bitwise those of ``columns`` (the same series, grown)."""
+    if not isinstance(g, h5py.Group) or read_attr(g, "record") != "table":
+        return False
+    if read_attr(g, "columns") != list(columns):
+        return False
+    n_old = int(g.attrs.get("n_rows", -1))
+    for col, data in columns.items():
+        ds = g.get(col)
+        arr = np.asarray(data)
+        if not isinstance(ds, h5py.Dataset) or ds.maxshape != (None,) or ds.shape != (n_old,):
+            return False
+        if arr.ndim != 1 or arr.dtype != ds.dtype or len(arr) < n_old or read_attr(ds, "units") != units.get(col):
+            return False
+        if n_old and any(ds[i].tobytes() != arr[i].tobytes() for i in {0, n_old - 1}):
+            return False
+    return True
+
+
+def append_table(group: h5py.Group, name: str, columns: Mapping, units: Mapping) -> h5py.Group:
+    """Write the table ``name`` under ``group`` as :func:`write_table` does (``columns``: column
+    → 1D array; ``units``: column → unit text, mandatory), with extendible columns (chunks of
+    :data:`APPEND_CHUNK_ROWS` rows, gzip-compressed, Fletcher-32 checksummed), so that a later
+    call with the same series grown writes only its new rows: when the stored table holds the
+    first rows of ``columns`` (:func:`_appendable`) its columns are extended, else it is
+    written whole. A run's checkpoints write their time series this way: each writes its new
+    rows, not the whole series again. Read back by :func:`read_table` as any table."""
+    g = group.get(name)
+    if g is not None and _appendable(g, columns, units):
+        n_old = int(g.attrs["n_rows"])
+        n_new = len(next(iter(columns.values())))
+        if n_new > n_old:
+            for col, data in columns.items():
+                ds = g[col]
+                ds.resize((n_new,))
+                ds[n_old:] = np.asarray(data)[n_old:]
+            g.attrs["n_rows"] = n_new
+        return g
+    lengths = {c: np.shape(d)[:1] for c, d in columns.items()}
+    if len(set(lengths.values())) > 1:
+        raise ParameterError(f"{group.name}/{name}: columns must have equal lengths, got {lengths}")
+    g = write_table(group, name, {c: np.asarray(d)[:0] for c, d in columns.items()}, units)
+    for col, data in columns.items():
+        arr = np.asarray(data)
+        attrs = dict(g[col].attrs)
+        del g[col]
+        ds = g.create_dataset(
+            col,
+            data=arr,
+            maxshape=(None,),
+            chunks=(APPEND_CHUNK_ROWS,),
+            compression="gzip",
+            compression_opts=4,
+            shuffle=True,
+            fletcher32=True,
+        )
+        ds.attrs.update(attrs)
+    g.attrs["n_rows"] = len(next(iter(columns.values())))
     return g
 
 

@@ -69,7 +69,7 @@ def write_simulation(
     writer: :func:`forcespace.store.lineage.replace_simulation`, called with ``fresh=replace``)."""
     g = replace_simulation(point, fresh=replace, continues=not replace)
     if timeseries:
-        io.write_table(g, "timeseries", timeseries, {k: TIMESERIES_UNITS[k] for k in timeseries})
+        io.append_table(g, "timeseries", timeseries, {k: TIMESERIES_UNITS[k] for k in timeseries})
     sg = g.require_group("snapshots")
     for k, s in enumerate(snapshots):
         name = f"{k:04d}"
