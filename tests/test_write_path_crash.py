@@ -178,3 +178,27 @@ def test_a_run_killed_during_its_checkpoints_resumes_to_the_uninterrupted_series
     for key in a:
         assert a[key].dtype == b[key].dtype and a[key].tobytes() == b[key].tobytes(), key
     assert sorted(x.name for x in tmp_path.iterdir()) == ["killed.h5", "whole.h5"]
+
+
+def test_a_long_time_series_is_appended_not_rewritten(tmp_path):
+    """io.append_table: from APPEND_MIN_ROWS rows on, a grown series adds its new rows to
+    extendible columns; another series (not the start of the new one) is written whole."""
+    path = tmp_path / "t.h5"
+    rng = np.random.default_rng(5)
+    full = {"strain": np.cumsum(rng.random(3 * io.APPEND_MIN_ROWS)), "n": np.arange(3 * io.APPEND_MIN_ROWS)}
+    units = {"strain": "1", "n": "1"}
+    sizes = []
+    for end in (100, io.APPEND_MIN_ROWS, 2 * io.APPEND_MIN_ROWS, 3 * io.APPEND_MIN_ROWS):
+        with io.open_results(path, "a") as f:
+            io.append_table(f, "ts", {k: v[:end] for k, v in full.items()}, units)
+        with io.open_results(path) as f:
+            got = io.read_table(f, "ts")
+            assert all(got[k].tobytes() == full[k][:end].tobytes() for k in full)
+            assert f["ts"]["n"].maxshape == ((None,) if end >= io.APPEND_MIN_ROWS else (end,))
+        sizes.append(path.stat().st_size)
+    assert sizes[3] - sizes[2] < 2 * (sizes[2] - sizes[1])  # the new rows, not the whole series again
+    other = {k: v[::-1].copy() for k, v in full.items()}
+    with io.open_results(path, "a") as f:
+        io.append_table(f, "ts", other, units)
+    with io.open_results(path) as f:
+        assert io.read_table(f, "ts")["n"].tobytes() == other["n"].tobytes()

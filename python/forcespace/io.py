@@ -821,8 +821,11 @@ def write_table(group: h5py.Group, name: str, columns: Mapping, units: Mapping) 
     return g
 
 
-#: Rows per chunk of a table written by :func:`append_table`.
+#: Rows per chunk of a table written by :func:`append_table`, and the fewest rows it stores in
+#: extendible columns (a shorter table is written whole, contiguous, as by :func:`write_table`:
+#: a chunked column costs a few KiB of index, more than the rows of a short run).
 APPEND_CHUNK_ROWS = 1024
+APPEND_MIN_ROWS = 4096
 
 
 def _appendable(g, columns: Mapping, units: Mapping) -> bool:
@@ -848,8 +851,9 @@ def _appendable(g, columns: Mapping, units: Mapping) -> bool:
 
 def append_table(group: h5py.Group, name: str, columns: Mapping, units: Mapping) -> h5py.Group:
     """Write the table ``name`` under ``group`` as :func:`write_table` does (``columns``: column
-    → 1D array; ``units``: column → unit text, mandatory), with extendible columns (chunks of
-    :data:`APPEND_CHUNK_ROWS` rows, gzip-compressed, Fletcher-32 checksummed), so that a later
+    → 1D array; ``units``: column → unit text, mandatory); from :data:`APPEND_MIN_ROWS` rows on
+    with extendible columns (chunks of :data:`APPEND_CHUNK_ROWS` rows, gzip-compressed,
+    Fletcher-32 checksummed), so that a later
     call with the same series grown writes only its new rows: when the stored table holds the
     first rows of ``columns`` (:func:`_appendable`) its columns are extended, else it is
     written whole. A run's checkpoints write their time series this way: each writes its new
@@ -868,6 +872,8 @@ def append_table(group: h5py.Group, name: str, columns: Mapping, units: Mapping)
     lengths = {c: np.shape(d)[:1] for c, d in columns.items()}
     if len(set(lengths.values())) > 1:
         raise ParameterError(f"{group.name}/{name}: columns must have equal lengths, got {lengths}")
+    if next(iter(lengths.values()), (0,)) < (APPEND_MIN_ROWS,):
+        return write_table(group, name, columns, units)
     g = write_table(group, name, {c: np.asarray(d)[:0] for c, d in columns.items()}, units)
     for col, data in columns.items():
         arr = np.asarray(data)
