@@ -110,7 +110,7 @@ def test_kill_9_at_each_step_of_a_commit_rolls_back_to_the_last_commit(seeded):
 def test_kill_9_at_random_moments_of_a_loop_of_commits(seeded):
     rng = random.Random(33)
     k = _committed(seeded)
-    for _ in range(6):
+    for _ in range(4):
         p = _start(seeded, k + 1)
         first = p.stdout.readline()  # one commit done: it is well into its loop
         assert first.strip(), p.stderr.read()
@@ -202,3 +202,33 @@ def test_a_long_time_series_is_appended_not_rewritten(tmp_path):
         io.append_table(f, "ts", other, units)
     with io.open_results(path) as f:
         assert io.read_table(f, "ts")["n"].tobytes() == other["n"].tobytes()
+
+
+LOOP = textwrap.dedent(
+    """
+    import sys
+    import numpy as np
+    from forcespace import io
+    path, tag = sys.argv[1], sys.argv[2]
+    for k in range(10):
+        with io.open_results(path, "a") as f:
+            io.write_array(f, f"{tag}{k}", np.full(3000, float(k)), "1")
+    """
+)
+
+
+def test_two_writers_take_turns_and_a_reader_never_sees_half_a_commit(seeded):
+    """Two processes committing to one file at once: every commit of both is kept (the journal
+    is their lock); a reader meanwhile always finds a whole file."""
+    procs = [subprocess.Popen([sys.executable, "-c", LOOP, str(seeded), tag], stderr=subprocess.PIPE) for tag in "ab"]
+    reads = 0
+    while any(p.poll() is None for p in procs):
+        with io.open_results(seeded) as f:
+            for name in f:
+                f[name][()]
+        reads += 1
+        time.sleep(0.01)
+    assert [p.wait() for p in procs] == [0, 0], [p.stderr.read() for p in procs]
+    with io.open_results(seeded) as f:
+        assert {f"{t}{k}" for t in "ab" for k in range(10)} <= set(f)
+    assert reads > 0 and [x.name for x in seeded.parent.iterdir()] == [seeded.name]

@@ -539,6 +539,7 @@ def open_results(path, mode: str = "r", *, schema_versions: tuple | None = None)
         except OSError as e:
             raise write_error(path, directory, e, exists) from None
         _fsync_path(str(directory), directory=True)
+        journal.discard_stale(path)  # a killed session's journal of the file replaced
         _remember_written(path)
     except BaseException as e:
         if f is not None:

@@ -52,8 +52,8 @@ __all__ = [
     "commit_by_copy",
     "abort",
     "recover",
+    "discard_stale",
     "reading",
-    "reading_here",
 ]
 
 #: Granularity of the copy on write and of the journal's records (bytes).
@@ -443,6 +443,26 @@ def recover(path: Path) -> None:
         os.close(jfd)
 
 
+def discard_stale(path: Path) -> None:
+    """Delete a journal that a killed session left for the file that ``path`` named before a
+    new file was renamed into its place (it would otherwise wait for a file of the same inode
+    number); a live session's journal is left alone."""
+    jpath = journal_path(path)
+    if not os.path.lexists(jpath):
+        return
+    try:
+        jfd = os.open(jpath, os.O_RDWR)
+    except OSError:
+        return
+    try:
+        if _flock(jfd, fcntl.LOCK_EX, 0.0) and os.stat(jpath).st_ino == os.fstat(jfd).st_ino:
+            os.unlink(jpath)
+    except OSError:
+        pass
+    finally:
+        os.close(jfd)
+
+
 @contextlib.contextmanager
 def reading(path: Path, timeout: float = 30.0):
     """Hold a shared lock on results file ``path`` while it is read: an in-place commit waits
@@ -466,15 +486,6 @@ def reading(path: Path, timeout: float = 30.0):
                 del _READERS[key]
     finally:
         os.close(fd)
-
-
-def reading_here(path: Path) -> bool:
-    """Whether this process holds a read of ``path`` open (through :func:`reading`)."""
-    try:
-        st = os.stat(path)
-    except OSError:
-        return False
-    return bool(_READERS.get((st.st_dev, st.st_ino)))
 
 
 # Signals arriving in these calls are held until they return, as in the session file's own
