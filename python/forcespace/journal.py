@@ -257,6 +257,7 @@ def _roll_back(path: Path, jfd: int) -> None:
         return
     fd = os.open(path, os.O_RDWR)
     try:
+        _flock(fd, fcntl.LOCK_EX, 30.0)  # readers of a torn file let go of it (reading())
         for off, body in _records(data) or ():
             _pwrite_all(fd, body, off)
         if os.fstat(fd).st_size != orig:
@@ -463,20 +464,47 @@ def discard_stale(path: Path) -> None:
         os.close(jfd)
 
 
+def _torn(path: Path) -> bool:
+    """Whether ``path`` may be half rewritten: a complete journal of it is there, while no
+    commit holds the file (a killed commit's, or one being rolled back)."""
+    jpath = journal_path(path)
+    if not os.path.lexists(jpath):
+        return False
+    try:
+        with open(jpath, "rb") as fh:
+            data = fh.read()
+        st = os.stat(path)
+    except OSError:
+        return False
+    if len(data) < _HEAD.size:
+        return False
+    magic, _, dev, ino = _HEAD.unpack_from(data)
+    return magic == _MAGIC and (st.st_dev, st.st_ino) == (dev, ino) and _records(data) is not None
+
+
 @contextlib.contextmanager
 def reading(path: Path, timeout: float = 30.0):
     """Hold a shared lock on results file ``path`` while it is read: an in-place commit waits
     for it, and it for a commit under way (up to ``timeout`` s; then the read goes on and HDF5's
-    own lock refuses a file being committed)."""
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:
-        yield
-        return
+    own lock refuses a file being committed). A file a killed commit left half rewritten is
+    rolled back first (or its roll back waited for)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            fd = os.open(path, os.O_RDONLY)
+        except OSError:
+            yield
+            return
+        _flock(fd, fcntl.LOCK_SH, max(0.0, deadline - time.monotonic()))
+        if not _torn(path) or time.monotonic() >= deadline:
+            break
+        os.close(fd)
+        with contextlib.suppress(OSError):
+            recover(path)
+        time.sleep(0.01)
     try:
         st = os.fstat(fd)
         key = (st.st_dev, st.st_ino)
-        _flock(fd, fcntl.LOCK_SH, timeout)
         _READERS[key] += 1
         try:
             yield
