@@ -859,8 +859,8 @@ def append_table(group: h5py.Group, name: str, columns: Mapping, units: Mapping)
     first rows of ``columns`` (:func:`_appendable`) its columns are extended, else it is
     written whole. A run's checkpoints write their time series this way: each writes its new
     rows, not the whole series again. Read back by :func:`read_table` as any table."""
-    g = group.get(name)
-    if g is not None and _appendable(g, columns, units):
+    if name in group and _appendable(group[name], columns, units):
+        g = group[name]
         n_old = int(g.attrs["n_rows"])
         n_new = len(next(iter(columns.values())))
         if n_new > n_old:
