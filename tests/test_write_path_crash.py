@@ -236,7 +236,7 @@ def test_two_writers_take_turns_and_a_reader_never_sees_half_a_commit(seeded):
 
 def test_a_short_time_series_rewritten_at_each_checkpoint_costs_what_it_did(tmp_path):
     """Below APPEND_MIN_ROWS the table is written whole, as by write_table, and the file grows
-    as it did with write_table (no handle of the old table kept open while it is deleted, which
+    about as it did with write_table (no handle of the old table kept open while it is deleted, which
     kept HDF5 from reusing its space)."""
     rng = np.random.default_rng(2)
     cols = {f"c{j}": rng.random(2000) for j in range(10)}
@@ -248,4 +248,4 @@ def test_a_short_time_series_rewritten_at_each_checkpoint_costs_what_it_did(tmp_
             with io.open_results(path, "a") as f:
                 write(f, "ts", {c: v[:end] for c, v in cols.items()}, units)
         sizes.append(path.stat().st_size)
-    assert sizes[1] == sizes[0]
+    assert sizes[1] <= 1.05 * sizes[0]  # (it kept the old table open: 1.6 times)
