@@ -23,6 +23,10 @@ keeps it open, or the file was replaced meanwhile) writes the new state to a tem
 renames it into place instead (:func:`commit_by_copy`), as every session did before.
 
 No h5py here: plain files and locks that :mod:`forcespace.io` hands to h5py.
+
+Length: about 520 lines, one concern — the journal's file format, its commit and roll back, and
+the locks that order them; split, the argument that a kill at any moment is safe would be spread
+over several files.
 """
 
 from __future__ import annotations
