@@ -53,6 +53,21 @@ def _session_pids(sid: int) -> list[int]:
     return out
 
 
+def _assert_no_worker_left(sid: int) -> None:
+    """At the main process's exit its workers are gone (joined); the only process it may leave
+    for a moment is multiprocessing's resource tracker, which ends on its pipe's EOF (the main
+    process's exit) — within seconds on a loaded machine, never a worker's lifetime."""
+    left = {}
+    for pid in _session_pids(sid):
+        try:
+            left[pid] = (Path("/proc") / str(pid) / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+    workers = {pid: cmd for pid, cmd in left.items() if "resource_tracker" not in cmd}
+    assert not workers, f"worker processes outlived the pipeline: {workers}"
+    _wait_for(lambda: not _session_pids(sid), 5, None, "the resource tracker to end")
+
+
 def _wait_for(cond, timeout, proc=None, what=""):
     deadline = time.time() + timeout
     while not cond():
@@ -102,7 +117,7 @@ def test_ctrl_c_stops_the_workers_within_seconds_and_starts_nothing_new(study):
     assert wall < 10
     starts = [c for c in ps.calls(log) if c[0] == "start"]
     assert len(starts) == 2 and all(float(c[5]) < t_int for c in starts)  # no point started after ^C
-    assert not _session_pids(proc.pid)  # no worker left
+    _assert_no_worker_left(proc.pid)
     assert "study file: none yet (no point finished)" in out_text  # not a file that does not exist
     assert not (out / "results.h5").exists()
     assert "kept: nothing" in out_text or "kept in" in out_text
@@ -158,7 +173,7 @@ def test_a_second_ctrl_c_kills_workers_that_do_not_stop(study):
         _kill_session(proc)
     assert proc.returncode == 130 and wall < 5, err
     assert "killed the workers of 2 point(s)" in err
-    assert not _session_pids(proc.pid)
+    _assert_no_worker_left(proc.pid)
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
