@@ -8,6 +8,7 @@ use pyo3::prelude::*;
 mod cell;
 mod errors;
 mod g2;
+mod params;
 mod suspension;
 mod vertexgas;
 
@@ -18,6 +19,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     cell::register(m)?;
     g2::register(m)?;
+    params::register(m)?;
     suspension::register(m)?;
     vertexgas::register(m)?;
     Ok(())

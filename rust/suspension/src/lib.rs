@@ -28,6 +28,7 @@ pub mod interaction;
 pub mod ordering;
 pub mod packing;
 pub mod pair;
+pub mod param_table;
 pub mod params;
 pub mod pcg;
 pub mod protocol;

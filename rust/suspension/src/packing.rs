@@ -105,14 +105,8 @@ pub fn random_packing_observed(
     margin: f64,
     observe: &mut dyn FnMut(usize, usize) -> bool,
 ) -> Result<Packing, SimError> {
-    if !(2..=N_MAX).contains(&n) {
-        return Err(SimError::OutOfRange {
-            name: "n",
-            value: n as f64,
-            allowed: format!("2 <= n <= {N_MAX} (about 10 KB of memory per particle)"),
-        });
-    }
-    crate::error::check_range("phi", phi, phi > 0.0 && phi <= PHI_MAX, &format!("0 < phi <= {PHI_MAX}"))?;
+    crate::param_table::known("n").check_value(n as f64)?;
+    crate::param_table::known("phi").check_value(phi)?;
     let radii = bidisperse_radii(n);
     let l = box_side(&radii, phi);
     let cell = Cell::lees_edwards(l, l, 0.0)?;

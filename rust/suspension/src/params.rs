@@ -1,6 +1,6 @@
 //! Simulation parameters, with validation that names the parameter and its allowed range.
 
-use crate::error::{SimError, check_range};
+use crate::error::SimError;
 
 /// Time integrator (spec §6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -213,78 +213,9 @@ impl Params {
         }
     }
 
-    /// Checks every range; the error names the parameter.
+    /// Checks every range of the parameter table ([`crate::param_table::PARAMETERS`]), in its
+    /// order; the error names the parameter and its allowed range.
     pub fn validate(&self) -> Result<(), SimError> {
-        check_range("stress", self.stress, self.stress > 0.0, "stress > 0 (units of sigma0)")?;
-        check_range("delta", self.delta, self.delta > 0.0 && self.delta < 1.0, "0 < delta < 1")?;
-        check_range("h_max", self.h_max, self.h_max > 0.0 && self.h_max <= 2.0, "0 < h_max <= 2")?;
-        check_range("lambda", self.lambda, self.lambda > 0.0, "lambda > 0")?;
-        check_range("mu_f", self.mu_f, self.mu_f >= 0.0, "mu_f >= 0")?;
-        check_range("kt_ratio", self.kt_ratio, self.kt_ratio >= 0.0, "kt_ratio >= 0")?;
-        match self.stiffness {
-            Stiffness::Fixed(kn) => check_range("kn", kn, kn > 0.0, "kn > 0")?,
-            Stiffness::Auto { kn, max_overlap, window } => {
-                check_range("kn", kn, kn > 0.0, "kn > 0")?;
-                check_range("max_overlap", max_overlap, max_overlap > 0.0 && max_overlap < 1.0, "0 < max_overlap < 1")?;
-                check_range("stiffness_window", window as f64, window > 0, "stiffness_window >= 1")?;
-            }
-        }
-        check_range(
-            "min_overlap",
-            self.min_overlap,
-            self.min_overlap >= 0.0
-                && match self.stiffness {
-                    Stiffness::Auto { max_overlap, .. } => self.min_overlap < 0.9 * max_overlap,
-                    Stiffness::Fixed(_) => true,
-                },
-            "0 <= min_overlap < 0.9 max_overlap (0: k_n never softened)",
-        )?;
-        check_range(
-            "kn_min",
-            self.kn_min,
-            self.kn_min >= 0.0
-                && match self.stiffness {
-                    Stiffness::Auto { kn, .. } => kn >= self.kn_min,
-                    Stiffness::Fixed(_) => true,
-                },
-            "0 <= kn_min <= kn_initial (F0/a; 0: no floor)",
-        )?;
-        if let Some(g) = self.stiffness_freeze_strain {
-            check_range("stiffness_freeze_strain", g, true, "a finite strain, or None (never frozen)")?;
-        }
-        check_range("disp_max", self.disp_max, self.disp_max > 0.0 && self.disp_max <= 0.1, "0 < disp_max <= 0.1")?;
-        check_range("dt_max", self.dt_max, self.dt_max > 0.0, "dt_max > 0")?;
-        check_range("skin", self.skin, self.skin >= 0.0 && self.skin <= 1.0, "0 <= skin <= 1")?;
-        check_range("jam_eta", self.jam_eta, self.jam_eta > 1.0, "jam_eta > 1")?;
-        check_range("jam_steps", self.jam_steps as f64, self.jam_steps > 0, "jam_steps >= 1")?;
-        if let Dashpot::Relaxation { time } = self.dashpot {
-            check_range(
-                "contact_relaxation_time",
-                time,
-                time > 0.0 && time <= 1.0,
-                "0 < contact_relaxation_time <= 1 (6*pi*eta0*a^2/F0)",
-            )?;
-        }
-        check_range("min_shear_rate", self.min_shear_rate, self.min_shear_rate >= 0.0, "min_shear_rate >= 0 (0: off)")?;
-        check_range("threads", self.threads as f64, (1..=256).contains(&self.threads), "1 <= threads <= 256")?;
-        check_range(
-            "factor_reuse_tol",
-            self.factor_reuse_tol,
-            (0.0..=1e-4).contains(&self.factor_reuse_tol),
-            "0 <= factor_reuse_tol <= 1e-4 (0: off; a relative residual)",
-        )?;
-        check_range(
-            "factor_reuse_max_iter",
-            self.factor_reuse_max_iter as f64,
-            (1..=1000).contains(&self.factor_reuse_max_iter),
-            "1 <= factor_reuse_max_iter <= 1000",
-        )?;
-        check_range(
-            "factor_reuse_refactor_iter",
-            self.factor_reuse_refactor_iter as f64,
-            self.factor_reuse_refactor_iter >= 1 && self.factor_reuse_refactor_iter <= self.factor_reuse_max_iter,
-            "1 <= factor_reuse_refactor_iter <= factor_reuse_max_iter",
-        )?;
-        Ok(())
+        crate::param_table::validate(self)
     }
 }

@@ -251,7 +251,7 @@ impl Simulation {
             crate::error::check_range("radii", a, a > 0.0, "radii > 0")?;
         }
         crate::error::check_range("kn", st.kn, st.kn > 0.0, "kn > 0")?;
-        crate::error::check_range("record_every", record_every, record_every > 0.0, "record_every > 0")?;
+        crate::param_table::known("record_every").check_value(record_every)?;
         crate::error::check_range("strain", st.strain, st.strain.is_finite(), "finite")?;
         for &(i, j, xi) in &st.contacts {
             if !(i < j && j < n) {
