@@ -1,17 +1,19 @@
-"""The simulator's parameters: one source of truth, the Rust engine.
+"""The simulator's parameters: one source of truth, the Rust engine's parameter table.
 
-Defaults come from ``Params::new(stress)`` and allowed ranges from ``Params::validate()`` (and the
-random packing's and ``Simulation::new``'s checks) in ``rust/suspension``, read at import time
-through the binding (``forcespace._core.simulator_parameters``). :func:`forcespace.simulate`, the
+The table is ``rust/suspension/src/param_table.rs`` (``PARAMETERS``): for each parameter its
+keyword, type, default (``Params::new(stress)``), allowed range (one rule that checks a value and
+says what is allowed, ``Params::validate()`` and the packing's and ``Simulation::new``'s checks
+use it), units, description, kind (``physics``, ``numerics``, ``recording``) and resume rule
+(``fixed``: a resumed run must give the checkpoint's value; ``free``), read at import time through
+the binding (``forcespace._core.simulator_parameters``) as data. :func:`forcespace.simulate`, its
+split into physics, numerics and recording (:mod:`forcespace.run`), the resume check, the
 ``forcespace simulate`` command and the ``[simulation]`` table of the TOML configuration derive
-their defaults, ranges and help texts from here, so a parameter the engine gains appears in all
-three without code here.
+their names, defaults, ranges and help texts from here, so a parameter the engine gains appears in
+all of them without code here.
 
-:data:`PARAMETERS` maps each keyword of :func:`forcespace.simulate` that reaches the engine
-(``delta``, ``h_max``, ``repulsion``, ``lambda_``, ``mu_f``, ``kt_ratio``, ``kn_initial``,
-``max_overlap``, ``stiffness_window``, ``kn_fixed``, ``integrator``, ``disp_max``, ``dt_max``,
-``skin``, ``jam_eta``, ``jam_steps``, ``record_every``; plus ``stress``, ``phi`` and ``n`` for
-their ranges) to a :class:`Parameter`. Units as in docs/conventions.md.
+:data:`PARAMETERS` maps each parameter (the keywords of :func:`forcespace.simulate` that reach the
+engine, :data:`ENGINE_KEYWORDS`; plus ``stress``, ``phi`` and ``n`` for their ranges) to a
+:class:`Parameter`. Units as in docs/conventions.md.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ __all__ = [
     "check",
     "check_number",
     "defaults",
+    "keywords_of",
     "packing_shortfall",
 ]
 
@@ -45,29 +48,42 @@ PHI_MAX: float = float(_core.PHI_MAX)
 
 @dataclass(frozen=True)
 class Parameter:
-    """One parameter of the simulator: ``name`` (the keyword of :func:`forcespace.simulate`),
-    ``default`` (None: required, or chosen by the engine), ``allowed`` (the engine's range
-    text, None if unbounded), ``min``/``max`` (None: unbounded) with ``min_inclusive`` /
-    ``max_inclusive`` (whether the bound itself is allowed), ``units``, ``doc``, ``type``
-    (``float``, ``int``, ``bool``, ``str``, ``float or None``) and ``choices`` (words, for
-    ``str``)."""
+    """One parameter of the simulator, a row of the engine's table: ``name`` (the keyword of
+    :func:`forcespace.simulate`), ``default`` (None: required, or chosen by the engine),
+    ``allowed`` (the engine's range text, None if unbounded), ``min``/``max`` (constant ends;
+    None: unbounded, or relational) with ``min_inclusive`` / ``max_inclusive`` (whether the end
+    itself is allowed), ``min_of``/``max_of`` with ``min_factor``/``max_factor`` (a relational end:
+    factor × the value of parameter ``of``, e.g. ``min_overlap < 0.9 max_overlap``; the engine
+    checks it with the other parameter in force), ``units``, ``doc``, ``type`` (``float``,
+    ``int``, ``bool``, ``str``, ``float or None``), ``kind`` (``physics``, ``numerics``,
+    ``recording``), ``resume`` (``fixed`` or ``free`` on a resume), ``home`` (``params``,
+    ``simulation``: a keyword of the engine; ``stress``; ``packing``: the random packing's) and
+    ``choices`` (words, for ``str``)."""
 
     name: str
     default: object
     allowed: str | None
     min: float | None
     min_inclusive: bool
+    min_of: str | None
+    min_factor: float | None
     max: float | None
     max_inclusive: bool
+    max_of: str | None
+    max_factor: float | None
     units: str
     doc: str
     type: str
+    kind: str
+    resume: str
+    home: str
     choices: tuple = ()
 
     def contains(self, value) -> bool:
         """Whether the number ``value`` (in the parameter's ``units``) is finite and lies in the
         allowed range ``min``/``max`` (bounds included as ``min_inclusive``/``max_inclusive``
-        say)."""
+        say); a relational end (``min_of``/``max_of``) is the engine's to check, with the other
+        parameters of the run."""
         v = float(value)
         if not math.isfinite(v):
             return False
@@ -88,29 +104,26 @@ class Parameter:
 def parameters(stress: float = 1.0) -> dict[str, Parameter]:
     """The table at imposed stress ``stress`` (σ0; only stress-dependent defaults differ, e.g.
     ``kn_initial`` = the engine's starting stiffness at that stress)."""
-    out = {}
-    for name, row in _core.simulator_parameters(float(stress)).items():
-        out[name] = Parameter(
-            name=name,
-            default=row["default"],
-            allowed=row["allowed"],
-            min=row["min"],
-            min_inclusive=row["min_inclusive"],
-            max=row["max"],
-            max_inclusive=row["max_inclusive"],
-            units=row["units"],
-            doc=row["doc"],
-            type=row["type"],
-            choices=tuple(row.get("choices", ())),
-        )
-    return out
+    return {
+        name: Parameter(name=name, **{**row, "choices": tuple(row.get("choices", ()))})
+        for name, row in _core.simulator_parameters(float(stress)).items()
+    }
 
 
 #: The table at σ = 1σ0.
 PARAMETERS: dict[str, Parameter] = parameters()
 
-#: Keywords of the engine (everything in the table but the run's ``stress``, ``phi`` and ``n``).
-ENGINE_KEYWORDS: tuple[str, ...] = tuple(k for k in PARAMETERS if k not in ("stress", "phi", "n"))
+#: Keywords of the engine, in its order (the table's parameters at home in the engine's ``Params``
+#: or ``Simulation``; not the run's ``stress``, nor the packing's ``phi`` and ``n``).
+ENGINE_KEYWORDS: tuple[str, ...] = tuple(k for k, p in PARAMETERS.items() if p.home in ("params", "simulation"))
+
+
+def keywords_of(kind: str) -> tuple[str, ...]:
+    """The engine keywords (:data:`ENGINE_KEYWORDS`, in the engine's order) of kind ``kind``
+    (``physics``, ``numerics`` or ``recording``) in the engine's table."""
+    if kind not in {p.kind for p in PARAMETERS.values()}:
+        raise ParameterError(f"unknown kind of simulator parameter {kind!r}")
+    return tuple(k for k in ENGINE_KEYWORDS if PARAMETERS[k].kind == kind)
 
 
 def defaults(stress: float = 1.0) -> dict:

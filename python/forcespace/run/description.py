@@ -39,30 +39,18 @@ __all__ = [
     "describe",
     "engine_options",
     "PHYSICS_KEYWORDS",
+    "NUMERICS_KEYWORDS",
     "NOT_RECORDED",
     "DEFAULTS",
 ]
 
-#: Engine keywords of the suspension and its contact model (:class:`Physics`); every other
-#: engine keyword but ``record_every`` (:class:`Recording`) is a :class:`Numerics` one.
-PHYSICS_KEYWORDS = (
-    "delta",
-    "h_max",
-    "repulsion",
-    "lambda_",
-    "mu_f",
-    "kt_ratio",
-    "kn_fixed",
-    "kn_initial",
-    "max_overlap",
-    "min_overlap",
-    "kn_min",
-    "stiffness_window",
-    "stiffness_freeze_strain",
-    "dashpot",
-    "contact_relaxation_time",
-    "rotation_stresslet",
-)
+#: Engine keywords of the suspension and its contact model (:class:`Physics`): the engine
+#: table's physics parameters (:func:`forcespace.params.keywords_of`), in the engine's order.
+PHYSICS_KEYWORDS = _params.keywords_of("physics")
+
+#: Engine keywords of the integrator and the end conditions (:class:`Numerics`): the engine
+#: table's numerics parameters.
+NUMERICS_KEYWORDS = _params.keywords_of("numerics")
 
 #: Engine keywords that cannot change the results (bitwise identical for any value): passed to
 #: the engine but not recorded in ``params``.
@@ -425,7 +413,7 @@ def describe(
     desc = RunDescription(
         physics=Physics(stress, MappingProxyType({k: opts[k] for k in opts if k in PHYSICS_KEYWORDS})),
         numerics=Numerics(
-            MappingProxyType({k: opts[k] for k in opts if k not in PHYSICS_KEYWORDS and k != "record_every"}),
+            MappingProxyType({k: opts[k] for k in opts if k in NUMERICS_KEYWORDS}),
             int(chunk_steps),
             max_wall_s,
         ),

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from .. import params as _params
 from .. import protocols as _protocols
 from ..errors import ParameterError
 from ..trajectory import SimulationResult
@@ -148,19 +149,20 @@ def _write(path, phi, stress, params, timeseries, ckpt, snapshots, summary, outc
 
 
 #: Physics parameters (:data:`~forcespace.run.description.PHYSICS_KEYWORDS`) a resumed run may
-#: give differently: the starting stiffness (the checkpoint carries the current k_n, so
-#: ``kn_initial`` has no effect once a run has started) and the stiffness rule's freeze strain,
-#: whose default is the run's transient — a resume to a longer strain with the default transient
-#: (a third of the strain) moves both the statistics window and the freeze, as that run's own;
-#: pass ``transient=`` (``--transient``) to keep both where they were.
-RESUME_FREE_PHYSICS = ("kn_initial", "stiffness_freeze_strain")
+#: give differently: those the engine's table marks ``resume = "free"`` — the starting stiffness
+#: (the checkpoint carries the current k_n, so ``kn_initial`` has no effect once a run has
+#: started) and the stiffness rule's freeze strain, whose default is the run's transient — a
+#: resume to a longer strain with the default transient (a third of the strain) moves both the
+#: statistics window and the freeze, as that run's own; pass ``transient=`` (``--transient``) to
+#: keep both where they were.
+RESUME_FREE_PHYSICS = tuple(k for k in PHYSICS_KEYWORDS if _params.PARAMETERS[k].resume == "free")
 
 #: Parameters a resumed run must share with its checkpoint: the system (``n``, ``seed``) and
-#: every physics parameter but :data:`RESUME_FREE_PHYSICS` — read from
-#: :data:`~forcespace.run.description.PHYSICS_KEYWORDS`, their one list (the stiffness rule's
-#: ``stiffness_window`` included: it changes a trajectory that resumes before the freeze); the numerics (integrator, disp_max, dt_max, skin, record_every,
-#: jamming criterion) may change.
-RESUME_FIXED = ("n", "seed", *(k for k in PHYSICS_KEYWORDS if k not in RESUME_FREE_PHYSICS))
+#: every physics parameter the engine's table marks ``resume = "fixed"`` (the stiffness rule's
+#: ``stiffness_window`` included: it changes a trajectory that resumes before the freeze); the
+#: numerics and the recording (integrator, disp_max, dt_max, skin, record_every, jamming
+#: criterion) may change.
+RESUME_FIXED = ("n", "seed", *(k for k in PHYSICS_KEYWORDS if _params.PARAMETERS[k].resume == "fixed"))
 
 #: Values of parameters that results files written before they existed were run with.
 _RESUME_LEGACY = {"dashpot": "lubrication", "rotation_stresslet": "yh", "min_overlap": 0.0, "kn_min": 0.0}

@@ -42,8 +42,10 @@ fn end_items(d: &Bound<'_, PyDict>, side: &str, end: Option<End>) -> PyResult<()
 /// none), `min`/`max` (constant ends, None: unbounded or relational) with
 /// `min_inclusive`/`max_inclusive`, `min_of`/`max_of` and `min_factor`/`max_factor` (a
 /// relational end: `factor` times parameter `of`, e.g. `min_overlap < 0.9 max_overlap`),
-/// `units`, `doc`, `kind` (`physics`, `numerics`, `recording`) and `resume` (`fixed`: a resumed
-/// run must give the checkpoint's value; `free`).
+/// `units`, `doc`, `kind` (`physics`, `numerics`, `recording`), `resume` (`fixed`: a resumed
+/// run must give the checkpoint's value; `free`) and `home` (`params`: a keyword of
+/// `Suspension` read into `Params`; `simulation`: a keyword of `Suspension` beside them;
+/// `stress`: its first argument; `packing`: an argument of `random_packing`).
 #[pyfunction]
 #[pyo3(signature = (stress = 1.0))]
 pub fn simulator_parameters<'py>(py: Python<'py>, stress: f64) -> PyResult<Bound<'py, PyDict>> {
@@ -63,6 +65,7 @@ pub fn simulator_parameters<'py>(py: Python<'py>, stress: f64) -> PyResult<Bound
         end_items(&d, "max", p.range.and_then(|r| r.hi))?;
         d.set_item("kind", p.kind.name())?;
         d.set_item("resume", p.resume.name())?;
+        d.set_item("home", p.home.name())?;
         out.set_item(p.name, d)?;
     }
     Ok(out)

@@ -209,12 +209,10 @@ impl Range {
         if !value.is_finite() {
             return false;
         }
-        let lo_ok = self.lo.is_none_or(|b| {
-            b.value(other).is_none_or(|x| if b.inclusive { value >= x } else { value > x })
-        });
-        let hi_ok = self.hi.is_none_or(|b| {
-            b.value(other).is_none_or(|x| if b.inclusive { value <= x } else { value < x })
-        });
+        let lo_ok =
+            self.lo.is_none_or(|b| b.value(other).is_none_or(|x| if b.inclusive { value >= x } else { value > x }));
+        let hi_ok =
+            self.hi.is_none_or(|b| b.value(other).is_none_or(|x| if b.inclusive { value <= x } else { value < x }));
         lo_ok && hi_ok
     }
 
@@ -249,9 +247,23 @@ pub enum Home {
     },
     /// [`Params::stress`]: given on its own (no default), checked by [`Params::validate`].
     Stress,
-    /// A run's parameter outside [`Params`] (the packing's, [`crate::Simulation::new`]'s),
-    /// checked there; its default.
-    Run(Value),
+    /// An argument of the random packing ([`crate::packing::random_packing`]), checked there;
+    /// no default.
+    Packing,
+    /// An argument of [`crate::Simulation::new`] beside [`Params`], checked there; its default.
+    Simulation(Value),
+}
+
+impl Home {
+    /// `params`, `stress`, `packing` or `simulation`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Home::Field { .. } => "params",
+            Home::Stress => "stress",
+            Home::Packing => "packing",
+            Home::Simulation(_) => "simulation",
+        }
+    }
 }
 
 /// One parameter of the simulator.
@@ -284,8 +296,8 @@ impl Param {
     pub fn default_at(&self, base: &Params) -> Value {
         match self.home {
             Home::Field { get, .. } => get(base),
-            Home::Stress => Value::Unset,
-            Home::Run(v) => v,
+            Home::Stress | Home::Packing => Value::Unset,
+            Home::Simulation(v) => v,
         }
     }
 
@@ -315,7 +327,7 @@ impl Param {
         let value = match self.home {
             Home::Field { get, .. } => get(p),
             Home::Stress => Value::Float(p.stress),
-            Home::Run(_) => return Ok(()),
+            Home::Packing | Home::Simulation(_) => return Ok(()),
         };
         match value.number() {
             Some(x) => self.check_number(x, &|of| param(of).and_then(|q| q.value_in(p)).and_then(Value::number)),
@@ -328,7 +340,7 @@ impl Param {
         match self.home {
             Home::Field { get, .. } => Some(get(p)),
             Home::Stress => Some(Value::Float(p.stress)),
-            Home::Run(_) => None,
+            Home::Packing | Home::Simulation(_) => None,
         }
     }
 }
@@ -390,7 +402,17 @@ const fn physics(
     get: fn(&Params) -> Value,
     set: fn(&mut Params, Value),
 ) -> Param {
-    Param { name, label: name, ty, range, units, doc, kind: ParamKind::Physics, resume: Resume::Fixed, home: Home::Field { get, set } }
+    Param {
+        name,
+        label: name,
+        ty,
+        range,
+        units,
+        doc,
+        kind: ParamKind::Physics,
+        resume: Resume::Fixed,
+        home: Home::Field { get, set },
+    }
 }
 
 /// A numerics parameter (free on a resume).
@@ -403,7 +425,17 @@ const fn numerics(
     get: fn(&Params) -> Value,
     set: fn(&mut Params, Value),
 ) -> Param {
-    Param { name, label: name, ty, range, units, doc, kind: ParamKind::Numerics, resume: Resume::Free, home: Home::Field { get, set } }
+    Param {
+        name,
+        label: name,
+        ty,
+        range,
+        units,
+        doc,
+        kind: ParamKind::Numerics,
+        resume: Resume::Free,
+        home: Home::Field { get, set },
+    }
 }
 
 /// Every parameter of a run: first the system's (`stress`, `phi`, `n`), then the keywords of
@@ -431,7 +463,7 @@ pub static PARAMETERS: &[Param] = &[
         doc: "area fraction of the random packing",
         kind: ParamKind::Physics,
         resume: Resume::Fixed,
-        home: Home::Run(Value::Unset),
+        home: Home::Packing,
     },
     Param {
         name: "n",
@@ -445,7 +477,7 @@ pub static PARAMETERS: &[Param] = &[
         doc: "number of particles",
         kind: ParamKind::Physics,
         resume: Resume::Fixed,
-        home: Home::Run(Value::Unset),
+        home: Home::Packing,
     },
     physics(
         "delta",
@@ -800,9 +832,7 @@ pub static PARAMETERS: &[Param] = &[
     numerics(
         "factor_reuse_tol",
         ParamType::Float,
-        Some(
-            Range::between(Bound::closed(0.0), Bound::closed(1e-4)).with_note("0: off; a relative residual"),
-        ),
+        Some(Range::between(Bound::closed(0.0), Bound::closed(1e-4)).with_note("0: off; a relative residual")),
         "1",
         "factorization reuse: conjugate gradients preconditioned with the last factorization, to this relative \
          residual per solve (0: off, a factorization every evaluation)",
@@ -839,7 +869,7 @@ pub static PARAMETERS: &[Param] = &[
         doc: "strain between time-series rows",
         kind: ParamKind::Recording,
         resume: Resume::Free,
-        home: Home::Run(Value::Float(RECORD_EVERY_DEFAULT)),
+        home: Home::Simulation(Value::Float(RECORD_EVERY_DEFAULT)),
     },
 ];
 
@@ -951,7 +981,11 @@ mod tests {
         bad(|p| p.lambda = f64::NAN, "lambda", "lambda > 0");
         bad(|p| p.min_overlap = 0.027, "min_overlap", "0 <= min_overlap < 0.9 max_overlap (0: k_n never softened)");
         bad(|p| p.kn_min = 1000.5, "kn_min", "0 <= kn_min <= kn_initial (F0/a; 0: no floor)");
-        bad(|p| p.stiffness_freeze_strain = Some(f64::INFINITY), "stiffness_freeze_strain", "a finite strain, or None (never frozen)");
+        bad(
+            |p| p.stiffness_freeze_strain = Some(f64::INFINITY),
+            "stiffness_freeze_strain",
+            "a finite strain, or None (never frozen)",
+        );
         bad(|p| p.stiffness = Stiffness::Fixed(0.0), "kn", "kn > 0");
         bad(|p| p.threads = 0, "threads", "1 <= threads <= 256");
         bad(
