@@ -18,7 +18,9 @@ PACKAGE = pathlib.Path(fs.__file__).parent
 #: ``n`` are left out of the search: they are also the coordinates of a point and the size of a
 #: system everywhere in the results file, not only the simulator's parameters.
 ALLOWED = {
-    # the command's options: each one names the engine parameter it sets (its flag, help, choices)
+    # the commands' ENGINE_OPTIONS: which engine parameters each command offers as options (their
+    # flags, types and help from the table); simulate's report names the jamming criterion and
+    # --kn's help the default max_overlap
     "cli/simulate.py": {
         "dashpot",
         "contact_relaxation_time",
@@ -38,7 +40,7 @@ ALLOWED = {
         "jam_steps",
         "jam_eta",
     },
-    "cli/flowcurve.py": {"integrator"},  # its --integrator option
+    "cli/flowcurve.py": {"mu_f", "integrator", "disp_max", "min_shear_rate"},
     # [simulation.extra]'s `kn` is kn_fixed; [montecarlo] threads is the Monte Carlo's, a homonym
     "config.py": {"kn_fixed", "threads"},
     # the live check continues a stored run at the snapshot's k_n, on its own threads

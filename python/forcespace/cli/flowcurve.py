@@ -7,7 +7,7 @@ import math
 import sys
 from pathlib import Path
 
-from .registry import CommandError, arg, choice, command, positive_int, resume_command
+from .registry import CommandError, arg, command, engine_arguments, engine_values, positive_int, resume_command
 
 
 def _phi_list(text: str) -> list[float]:
@@ -15,6 +15,11 @@ def _phi_list(text: str) -> list[float]:
         return [float(x) for x in text.replace(",", " ").split()]
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected area fractions, got {text!r}") from None
+
+
+#: The engine parameters ``forcespace flowcurve`` offers as options (type, range, default and
+#: help from the engine's table; ``--kn`` is the fixed stiffness ``kn_fixed``).
+ENGINE_OPTIONS = ("mu_f", "integrator", "disp_max", "min_shear_rate")
 
 
 @command(
@@ -78,27 +83,14 @@ def _phi_list(text: str) -> list[float]:
         ),
         arg("--no-figure", action="store_true", help="do not write the figure (FILE with .png)"),
         arg("--kn", type=float, default=None, help="fixed normal stiffness k_n in F0/a (default: adapted)"),
-        arg("--mu-f", type=float, default=None, help="friction coefficient (default 1)"),
-        arg("--integrator", **choice("integrator", "explicit Euler, predictor-corrector, or implicit contact springs")),
-        arg("--disp-max", type=float, default=None, help="largest non-affine displacement per step, a"),
-        arg("--min-shear-rate", type=float, default=None, help="end a point as 'stalled' below this shear rate"),
+        *engine_arguments(ENGINE_OPTIONS),
     ],
 )
 def _flowcurve(args) -> int:
     from ..flowcurve import FlowCurveInterrupted, flowcurve, format_value
 
     phis = sorted({p for group in args.phi for p in group})
-    engine = {
-        k: v
-        for k, v in dict(
-            kn=args.kn,
-            mu_f=args.mu_f,
-            integrator=args.integrator,
-            disp_max=args.disp_max,
-            min_shear_rate=args.min_shear_rate,
-        ).items()
-        if v is not None
-    }
+    engine = {k: v for k, v in dict(kn=args.kn, **engine_values(args, ENGINE_OPTIONS)).items() if v is not None}
     try:
         fc = flowcurve(
             phis,

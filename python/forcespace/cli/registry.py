@@ -1,7 +1,8 @@
 """The registry of the ``forcespace`` subcommands: :func:`command` registers a handler, :func:`arg`
 describes one of its options, :class:`CommandError` is a failure reported as one line (exit code
-1); and the option helpers the subcommands share (:func:`engine_help`, :func:`choice` from the
-engine's parameter table, :func:`positive_int`, :func:`resume_command`)."""
+1); and the option helpers the subcommands share (:func:`engine_arguments`,
+:func:`engine_values`, :func:`engine_help`, :func:`choice` from the engine's parameter table,
+:func:`positive_int`, :func:`resume_command`)."""
 
 from __future__ import annotations
 
@@ -71,6 +72,34 @@ def engine_help(name: str, text: str) -> str:
     else:
         default = f"; default {p.default}"
     return f"{text} ({p.range_text}{default})".replace("%", "%%")
+
+
+def engine_arguments(names: Sequence[str]) -> list[_Arg]:
+    """The options ``--name-with-dashes`` setting the engine parameters ``names`` (keywords of
+    :data:`forcespace.params.ENGINE_KEYWORDS`): their type, choices, range, default and help
+    (the parameter's description and units) from the engine's table; default None (the engine's
+    own). An integer parameter whose range starts at 1 or above takes :func:`positive_int`."""
+    out = []
+    for name in names:
+        p = _params.PARAMETERS[name]
+        flag = "--" + name.replace("_", "-")
+        text = p.doc if p.units in ("", "1", "steps", "iterations") else f"{p.doc}, {p.units}"
+        if p.type == "str":
+            out.append(arg(flag, **choice(name, text)))
+        elif p.type == "int":
+            kind = positive_int if p.min is not None and p.min >= 1 else int
+            out.append(arg(flag, type=kind, default=None, help=engine_help(name, text)))
+        elif p.type in ("float", "float or None"):
+            out.append(arg(flag, type=float, default=None, help=engine_help(name, text)))
+        else:
+            raise ValueError(f"{name}: no command-line option for a parameter of type {p.type}")
+    return out
+
+
+def engine_values(args: argparse.Namespace, names: Sequence[str]) -> dict:
+    """The values of the options of :func:`engine_arguments` (``names``) in ``args``, keyword →
+    value (None: not given, the engine's default)."""
+    return {name: getattr(args, name) for name in names}
 
 
 def choice(name: str, text: str):

@@ -5,7 +5,28 @@ from __future__ import annotations
 import os
 
 from .. import params as _params
-from .registry import CommandError, arg, choice, command, engine_help, positive_int
+from .registry import CommandError, arg, command, engine_arguments, engine_values
+
+#: The engine parameters ``forcespace simulate`` offers as options (``--min-overlap`` for
+#: ``min_overlap``; type, range, default and help from the engine's table; the others: the
+#: dedicated options ``--kn``, ``--no-repulsion`` and the TOML configuration's
+#: ``[simulation.extra]``).
+ENGINE_OPTIONS = (
+    "dashpot",
+    "contact_relaxation_time",
+    "dt_rule",
+    "rotation_stresslet",
+    "threads",
+    "min_shear_rate",
+    "factor_reuse_tol",
+    "factor_reuse_max_iter",
+    "factor_reuse_refactor_iter",
+    "min_overlap",
+    "kn_min",
+    "integrator",
+    "disp_max",
+    "mu_f",
+)
 
 
 def _simulate_arguments() -> list:
@@ -61,91 +82,8 @@ def _simulate_arguments() -> list:
             metavar=("PHI", "SIGMA"),
             help="the point of --from FILE holding the snapshot (needed if it has several)",
         ),
-        arg(
-            "--dashpot",
-            **choice("dashpot", "contact dashpot: LF_DEM's relaxation-time model or the lubrication frozen at contact"),
-        ),
-        arg(
-            "--contact-relaxation-time",
-            type=float,
-            default=None,
-            help=engine_help("contact_relaxation_time", "contact relaxation time t_r of the relaxation dashpot"),
-        ),
-        arg(
-            "--dt-rule",
-            **choice("dt_rule", "time-step rule: non-affine and sliding speeds (LF_DEM's) or rim speeds too"),
-        ),
-        arg(
-            "--rotation-stresslet",
-            **choice(
-                "rotation_stresslet",
-                "rotation term of the lubrication stresslet: YH (reciprocal theorem) or YM (LF_DEM's)",
-            ),
-        ),
-        arg(
-            "--threads",
-            type=positive_int,
-            default=None,
-            help=engine_help("threads", "threads for the per-pair work (results identical)"),
-        ),
-        arg(
-            "--min-shear-rate",
-            type=float,
-            default=None,
-            help=engine_help(
-                "min_shear_rate", "end the run as 'stalled' when the shear rate stays below this, F0/(6 pi eta0 a^2)"
-            ),
-        ),
-        arg(
-            "--factor-reuse-tol",
-            type=float,
-            default=None,
-            help=engine_help(
-                "factor_reuse_tol",
-                "reuse the last factorization as the preconditioner of conjugate gradients, solved to this "
-                "relative residual (0: off, a factorization every evaluation; docs/simulator.md, Factorization reuse)",
-            ),
-        ),
-        arg(
-            "--factor-reuse-max-iter",
-            type=int,
-            default=None,
-            help=engine_help("factor_reuse_max_iter", "conjugate-gradient iterations before a solve is refactorized"),
-        ),
-        arg(
-            "--factor-reuse-refactor-iter",
-            type=int,
-            default=None,
-            help=engine_help(
-                "factor_reuse_refactor_iter", "a solve that took more iterations refactorizes at the next evaluation"
-            ),
-        ),
+        *engine_arguments(ENGINE_OPTIONS),
         arg("--max-wall-s", type=float, default=None, help="end the run (resumable) after this many seconds"),
-        arg(
-            "--min-overlap",
-            type=float,
-            default=None,
-            help=engine_help(
-                "min_overlap",
-                "lower end of the stiffness rule's overlap band: k_n is softened while the largest overlap "
-                "stays below it (0: k_n only raised, the rule before 2026-12-21)",
-            ),
-        ),
-        arg(
-            "--kn-min",
-            type=float,
-            default=None,
-            help=engine_help(
-                "kn_min", "floor of the stiffness rule (F0/a): softening never takes k_n below it (0: none)"
-            ),
-        ),
-        arg("--integrator", **choice("integrator", "explicit Euler, predictor-corrector, or implicit contact springs")),
-        arg(
-            "--disp-max",
-            type=float,
-            default=None,
-            help=engine_help("disp_max", "largest non-affine displacement and strain per step, a"),
-        ),
         arg(
             "--kn",
             type=float,
@@ -153,7 +91,6 @@ def _simulate_arguments() -> list:
             help="fixed normal stiffness k_n in F0/a (default: adapted for the overlap "
             f"to stay <= max_overlap = {p['max_overlap'].default:g})",
         ),
-        arg("--mu-f", type=float, default=None, help=engine_help("mu_f", "friction coefficient (0: frictionless)")),
         arg("--no-repulsion", action="store_true", help="switch the electrostatic repulsion off"),
         arg(
             "--snapshot",
@@ -279,26 +216,13 @@ def _description(args):
         results=args.out,
         resume=not args.fresh and os.path.exists(args.out),
         fresh=bool(args.fresh),
-        integrator=args.integrator,
-        disp_max=args.disp_max,
+        **engine_values(args, ENGINE_OPTIONS),
         kn=args.kn,
-        min_overlap=args.min_overlap,
-        kn_min=args.kn_min,
-        mu_f=args.mu_f,
         repulsion=False if args.no_repulsion else None,
         snapshot_strains=args.snapshot or (),
         transient=args.transient,
         checkpoint_every=args.checkpoint_every,
         progress=not args.quiet,
-        dashpot=args.dashpot,
-        contact_relaxation_time=args.contact_relaxation_time,
-        dt_rule=args.dt_rule,
-        rotation_stresslet=args.rotation_stresslet,
-        threads=args.threads,
-        min_shear_rate=args.min_shear_rate,
-        factor_reuse_tol=args.factor_reuse_tol,
-        factor_reuse_max_iter=args.factor_reuse_max_iter,
-        factor_reuse_refactor_iter=args.factor_reuse_refactor_iter,
         max_wall_s=args.max_wall_s,
         protocol=None if args.protocol == "stress" else protocol,
         n=args.n,
