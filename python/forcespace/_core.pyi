@@ -60,14 +60,23 @@ class ParameterRow(TypedDict):
     allowed: str | None
     min: float | None
     min_inclusive: bool
+    min_of: str | None
+    min_factor: float | None
     max: float | None
     max_inclusive: bool
+    max_of: str | None
+    max_factor: float | None
     units: str
     doc: str
     type: str
+    kind: Literal["physics", "numerics", "recording"]
+    resume: Literal["fixed", "free"]
+    home: Literal["params", "simulation", "stress", "packing"]
 
 def simulator_parameters(stress: float = 1.0) -> dict[str, ParameterRow]:
-    """The simulator's parameters: defaults of ``Params::new(stress)``, ranges of ``validate()``."""
+    """The engine's parameter table (``param_table::PARAMETERS``) at ``Params::new(stress)``: per
+    keyword its default, type (and ``choices``), range (constant ends ``min``/``max``, relational
+    ends ``*_of``/``*_factor``, the words ``allowed``), units, doc, kind, resume rule and home."""
 
 def random_packing(
     n: int, phi: float, seed: int, margin: float = 5e-3, progress: Callable[[int, int], Any] | None = None
