@@ -23,7 +23,18 @@ pub(crate) fn points_from(arr: &PyReadonlyArray2<'_, f64>, name: &str) -> Result
     Ok(out)
 }
 
-fn to_array(points: &[Vec2]) -> Array2<f64> {
+/// Pairs `(i, j)` as an `(m, 2)` int64 array.
+pub(crate) fn pairs_array(pairs: &[(usize, usize)]) -> Array2<i64> {
+    let mut a = Array2::<i64>::zeros((pairs.len(), 2));
+    for (k, &(i, j)) in pairs.iter().enumerate() {
+        a[[k, 0]] = i as i64;
+        a[[k, 1]] = j as i64;
+    }
+    a
+}
+
+/// Points as an `(n, 2)` float64 array.
+pub(crate) fn to_array(points: &[Vec2]) -> Array2<f64> {
     let mut a = Array2::zeros((points.len(), 2));
     for (k, p) in points.iter().enumerate() {
         a[[k, 0]] = p.x;

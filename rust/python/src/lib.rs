@@ -6,9 +6,12 @@
 use pyo3::prelude::*;
 
 mod cell;
+mod checkpoint;
 mod errors;
 mod g2;
+mod packing;
 mod params;
+mod protocol;
 mod suspension;
 mod vertexgas;
 
@@ -19,6 +22,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     cell::register(m)?;
     g2::register(m)?;
+    packing::register(m)?;
     params::register(m)?;
     suspension::register(m)?;
     vertexgas::register(m)?;

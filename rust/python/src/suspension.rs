@@ -1,160 +1,21 @@
-//! Bindings of the suspension engine: `forcespace._core.Suspension` and `random_packing`. No
-//! physics here: numpy ↔ Rust, errors classified once (`crate::errors`), the GIL released
-//! around stepping. The keywords of `Suspension` are the engine's parameter table's
-//! (`crate::params`, from `forcespace_suspension::param_table`).
+//! Binding of the suspension engine's simulation: `forcespace._core.Suspension`. No physics
+//! here: numpy ↔ Rust, errors classified once (`crate::errors`), the GIL released around
+//! stepping. Its keywords are the engine's parameter table's (`crate::params`), its protocol is
+//! read by `crate::protocol`, a checkpoint's step history by `crate::checkpoint`; the random
+//! packing is `crate::packing`.
 
 use forcespace_cell::Vec2;
-use forcespace_suspension::protocol::{Oscillation, Ramp, Reversal, Steady, Wave};
-use forcespace_suspension::{self as fs, Carry, Control, Outcome, Pattern, Protocol, Simulation, State};
+use forcespace_suspension::{self as fs, Carry, Outcome, Pattern, Protocol, Simulation, State};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::cell::points_from;
+use crate::cell::{pairs_array, points_from, to_array};
+use crate::checkpoint::carry_from;
 use crate::errors::{Error, Result};
 use crate::params::params_from;
-
-/// Pairs `(i, j)` as an `(m, 2)` int64 array.
-fn pairs_array(pairs: &[(usize, usize)]) -> Array2<i64> {
-    let mut a = Array2::<i64>::zeros((pairs.len(), 2));
-    for (k, &(i, j)) in pairs.iter().enumerate() {
-        a[[k, 0]] = i as i64;
-        a[[k, 1]] = j as i64;
-    }
-    a
-}
-
-fn vec2_array(v: &[Vec2]) -> Array2<f64> {
-    let mut a = Array2::zeros((v.len(), 2));
-    for (k, p) in v.iter().enumerate() {
-        a[[k, 0]] = p.x;
-        a[[k, 1]] = p.y;
-    }
-    a
-}
-
-/// Seeded random non-overlapping bidisperse packing: `(positions (n,2), radii (n,), L)`.
-/// Runs without the GIL; every few sweeps it takes the GIL to deliver signals (a Ctrl-C or a
-/// SIGTERM handler's exception stops it at once and is raised here) and, if `progress` is a
-/// callable, calls `progress(stage, stages)` (the growth stage, 0..=stages).
-#[pyfunction]
-#[pyo3(signature = (n, phi, seed, margin = 5e-3, progress = None))]
-fn random_packing<'py>(
-    py: Python<'py>,
-    n: usize,
-    phi: f64,
-    seed: u64,
-    margin: f64,
-    progress: Option<Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let progress = progress.map(|p| p.unbind());
-    let mut raised: Option<PyErr> = None;
-    let mut last_stage = usize::MAX;
-    let out = py.detach(|| {
-        fs::packing::random_packing_observed(n, phi, seed, margin, &mut |stage, stages| {
-            Python::attach(|py| {
-                let r = py.check_signals().and_then(|()| match &progress {
-                    Some(cb) if stage != last_stage => cb.call1(py, (stage, stages)).map(|_| ()),
-                    _ => Ok(()),
-                });
-                last_stage = stage;
-                match r {
-                    Ok(()) => true,
-                    Err(e) => {
-                        raised = Some(e);
-                        false
-                    }
-                }
-            })
-        })
-    });
-    let p = match out {
-        Ok(p) => p,
-        Err(e) => return Err(raised.unwrap_or_else(|| Error::from(e).into())),
-    };
-    let d = PyDict::new(py);
-    d.set_item("positions", vec2_array(&p.positions).into_pyarray(py))?;
-    d.set_item("radii", Array1::from(p.radii.clone()).into_pyarray(py))?;
-    d.set_item("l", p.l)?;
-    Ok(d)
-}
-
-// ----------------------------------------------------------------------------- protocols
-
-/// The words of a protocol dict's `kind`.
-const PROTOCOL_KINDS: &[&str] = &["stress", "rate", "reversal", "oscillation", "ramp"];
-
-fn item<'py, T: FromPyObjectOwned<'py>>(d: &Bound<'py, PyDict>, kind: &str, key: &str) -> Result<T> {
-    let v = d.get_item(key)?.ok_or_else(|| Error::parameter(format!("protocol {kind:?} needs {key:?}")))?;
-    v.extract::<T>().map_err(|_| {
-        Error::parameter(format!(
-            "protocol {kind:?}: {key} has the wrong type ({})",
-            v.repr().map(|r| r.to_string()).unwrap_or_default()
-        ))
-    })
-}
-
-fn word<'a>(d: &Bound<'_, PyDict>, kind: &str, key: &str, choices: &[&'a str]) -> Result<&'a str> {
-    let t: String = item(d, kind, key)?;
-    choices.iter().find(|c| **c == t).copied().ok_or_else(|| {
-        Error::parameter(format!("protocol {kind:?}: {key} must be one of {}, got {t:?}", choices.join(", ")))
-    })
-}
-
-/// The engine's protocol from the dict `forcespace.protocols` builds (`kind` and the fields
-/// of the protocol's struct: rust/suspension/src/protocol/). Unknown keys are refused.
-fn protocol_from(d: &Bound<'_, PyDict>) -> Result<Protocol> {
-    let kind = word(d, "protocol", "kind", PROTOCOL_KINDS)?;
-    let allowed: &[&str] = match kind {
-        "stress" => &["kind", "stress"],
-        "rate" => &["kind", "shear_rate"],
-        "reversal" => &["kind", "control", "value", "at", "dense_every", "dense_window"],
-        "oscillation" => &["kind", "wave", "amplitude", "omega", "start_time", "steps_per_cycle"],
-        _ => &["kind", "stresses", "hold", "start"],
-    };
-    for key in d.keys() {
-        let k: String = key.extract()?;
-        if !allowed.contains(&k.as_str()) {
-            return Err(Error::parameter(format!(
-                "protocol {kind:?}: unknown key {k:?}; allowed: {}",
-                allowed.join(", ")
-            )));
-        }
-    }
-    Ok(match kind {
-        "stress" => Protocol::Steady(Steady { control: Control::Stress(item(d, kind, "stress")?) }),
-        "rate" => Protocol::Steady(Steady { control: Control::Rate(item(d, kind, "shear_rate")?) }),
-        "reversal" => {
-            let value: f64 = item(d, kind, "value")?;
-            let control = match word(d, kind, "control", &["stress", "rate"])? {
-                "stress" => Control::Stress(value),
-                _ => Control::Rate(value),
-            };
-            Protocol::Reversal(Reversal {
-                control,
-                at: item(d, kind, "at")?,
-                dense_every: item(d, kind, "dense_every")?,
-                dense_window: item(d, kind, "dense_window")?,
-            })
-        }
-        "oscillation" => Protocol::Oscillation(Oscillation {
-            wave: match word(d, kind, "wave", &["strain", "stress"])? {
-                "strain" => Wave::Strain,
-                _ => Wave::Stress,
-            },
-            amplitude: item(d, kind, "amplitude")?,
-            omega: item(d, kind, "omega")?,
-            start_time: item(d, kind, "start_time")?,
-            steps_per_cycle: item(d, kind, "steps_per_cycle")?,
-        }),
-        _ => Protocol::Ramp(Ramp {
-            stresses: item(d, kind, "stresses")?,
-            hold: item(d, kind, "hold")?,
-            start: item(d, kind, "start")?,
-        }),
-    })
-}
+use crate::protocol::protocol_from;
 
 /// A running simulation (see `forcespace.simulate` for the documented API): steady shear at
 /// the imposed `stress`, or the shear `protocol` (a dict of `forcespace.protocols`).
@@ -324,19 +185,19 @@ impl PySuspension {
         let sim = &mut self.inner;
         let s = py.detach(|| sim.snapshot())?;
         let d = PyDict::new(py);
-        d.set_item("positions", vec2_array(&s.positions).into_pyarray(py))?;
+        d.set_item("positions", to_array(&s.positions).into_pyarray(py))?;
         d.set_item("radii", Array1::from(s.radii.clone()).into_pyarray(py))?;
         d.set_item("cell", (s.cell[0], s.cell[1], s.cell[2]))?;
         d.set_item("pairs", pairs_array(&s.pairs).into_pyarray(py))?;
-        d.set_item("contact_normal", vec2_array(&s.contact_normal).into_pyarray(py))?;
-        d.set_item("contact_tangential", vec2_array(&s.contact_tangential).into_pyarray(py))?;
-        d.set_item("repulsion", vec2_array(&s.repulsion).into_pyarray(py))?;
-        d.set_item("lubrication", vec2_array(&s.lubrication).into_pyarray(py))?;
-        d.set_item("dashpot", vec2_array(&s.dashpot).into_pyarray(py))?;
+        d.set_item("contact_normal", to_array(&s.contact_normal).into_pyarray(py))?;
+        d.set_item("contact_tangential", to_array(&s.contact_tangential).into_pyarray(py))?;
+        d.set_item("repulsion", to_array(&s.repulsion).into_pyarray(py))?;
+        d.set_item("lubrication", to_array(&s.lubrication).into_pyarray(py))?;
+        d.set_item("dashpot", to_array(&s.dashpot).into_pyarray(py))?;
         d.set_item("contact_state", Array1::from(s.contact_state.clone()).into_pyarray(py))?;
-        d.set_item("velocities", vec2_array(&s.velocities).into_pyarray(py))?;
+        d.set_item("velocities", to_array(&s.velocities).into_pyarray(py))?;
         d.set_item("angular_velocities", Array1::from(s.omegas.clone()).into_pyarray(py))?;
-        d.set_item("drag", vec2_array(&s.drag).into_pyarray(py))?;
+        d.set_item("drag", to_array(&s.drag).into_pyarray(py))?;
         d.set_item("strain", s.strain)?;
         d.set_item("shear_rate", s.gdot)?;
         Ok(d)
@@ -346,7 +207,7 @@ impl PySuspension {
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let st = self.inner.state();
         let d = PyDict::new(py);
-        d.set_item("positions", vec2_array(&st.positions).into_pyarray(py))?;
+        d.set_item("positions", to_array(&st.positions).into_pyarray(py))?;
         d.set_item("radii", Array1::from(st.radii.clone()).into_pyarray(py))?;
         d.set_item("lx", st.lx)?;
         d.set_item("ly", st.ly)?;
@@ -376,7 +237,7 @@ impl PySuspension {
         d.set_item("carry", c)?;
         if let Some(pat) = &st.pattern {
             d.set_item("pattern_pairs", pairs_array(&pat.pairs).into_pyarray(py))?;
-            d.set_item("pattern_disp", vec2_array(&pat.disp).into_pyarray(py))?;
+            d.set_item("pattern_disp", to_array(&pat.disp).into_pyarray(py))?;
             d.set_item("pattern_strain", pat.strain_at_build)?;
         }
         Ok(d)
@@ -467,44 +328,7 @@ impl PySuspension {
     }
 }
 
-/// The step history of a checkpoint (`state()["carry"]`): every key of [`Carry`], each
-/// optional (absent: zero, a fresh start's); unknown keys are an error.
-fn carry_from(d: &Bound<'_, PyDict>) -> Result<Carry> {
-    let mut c = Carry::default();
-    for (k, v) in d.iter() {
-        let key: String = k.extract().map_err(|_| Error::parameter("carry keys must be strings"))?;
-        let f = || -> Result<f64> {
-            let x: f64 = v.extract().map_err(|_| Error::parameter(format!("carry[{key:?}] must be a number")))?;
-            if !(x.is_finite() && x >= 0.0) {
-                return Err(Error::parameter(format!("carry[{key:?}] = {x} must be finite and >= 0")));
-            }
-            Ok(x)
-        };
-        let u = || -> Result<u64> {
-            v.extract().map_err(|_| Error::parameter(format!("carry[{key:?}] must be an integer >= 0")))
-        };
-        match key.as_str() {
-            "dt_next" => c.dt_next = f()?,
-            "prev_max_slip" => c.prev_max_slip = f()?,
-            "window_overlap" => c.window_overlap = f()?,
-            "soften_windows" => c.soften_windows = u()?,
-            "soften_overlap" => c.soften_overlap = f()?,
-            "jam_count" => c.jam_count = u()?,
-            "stall_count" => c.stall_count = u()?,
-            _ => {
-                return Err(Error::parameter(format!(
-                    "carry: unknown key {key:?} (dt_next, prev_max_slip, window_overlap, soften_windows, \
-                     soften_overlap, jam_count, stall_count)"
-                )));
-            }
-        }
-    }
-    Ok(c)
-}
-
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySuspension>()?;
-    m.add_function(wrap_pyfunction!(random_packing, m)?)?;
-    m.add("PHI_MAX", fs::packing::PHI_MAX)?;
     Ok(())
 }

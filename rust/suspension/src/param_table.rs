@@ -183,7 +183,7 @@ impl Bound {
     fn text(&self) -> String {
         match self.limit {
             Limit::Value(x) => number_text(x),
-            Limit::Times { factor, of } if factor == 1.0 => of.to_string(),
+            Limit::Times { factor: 1.0, of } => of.to_string(),
             Limit::Times { factor, of } => format!("{} {of}", number_text(factor)),
         }
     }
