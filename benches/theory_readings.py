@@ -50,13 +50,12 @@ def _log(*a):
 
 def point_record(study, phi, sig, edges, pairs, args, seed):
     """Per-point, per-reading work: tilings, g2, potential, spinodal, Eq. 28 on the paper's grid."""
-    from forcespace import controlled as C
     from forcespace.cell import smallest_width
     from forcespace.correlation import g2
     from forcespace.forcebox import box_area, paper_mu_grid
-    from forcespace.freeenergy import epsilon_eq28
     from forcespace.potential import PairPotential
     from forcespace.spinodal import diagnose
+    from forcespace.theory import DataEnergy, PaperRoute
     from forcespace.tiling import tile
 
     snaps = study.snapshots(phi, sig)
@@ -88,32 +87,30 @@ def point_record(study, phi, sig, edges, pairs, args, seed):
     nv = int(round(rec["rho_v"] * float(box_area(rec["mu_tiling"], sigma))))
     rec.update(mu_grid=mus.tolist(), sigma_box=sigma, n_vertices_eq28=nv)
     t0 = time.time()
-    sc = epsilon_eq28(
-        pot, mus, nv, n_mc=args.n_mc, sigma=sigma, seed=seed, threads=args.threads, progress=False, keep_energies=True
-    )
-    u = np.asarray(sc.energies)
+    # ε by Eq. 28 and its diagnostics only: the pressure is the study's leave-one-out one (study_rows).
+    sc = PaperRoute(nv, n_mc=args.n_mc, seed=seed, threads=args.threads).compute(pot, mus, sigma, None)
     rec.update(
-        eps=np.asarray(sc.eps).tolist(),
-        eq28_gap=np.abs(np.asarray(sc.eps) - (u.min(axis=1) + np.log(u.shape[1]))).tolist(),
-        sd_U=u.std(axis=1).tolist(),
-        n_mc=int(u.shape[1]),
+        eps=sc.epsilon.tolist(),
+        eq28_gap=sc.eq28_gap.tolist(),
+        sd_U=sc.sd_energy.tolist(),
+        n_mc=int(sc.energies.shape[1]),
         eq28_seconds=time.time() - t0,
     )
-    rec["data_energy_max"] = float(np.max(C.data_energy(pot, tilings, nonbonded=pairs == "non-bonded")))
+    rec["data_energy_max"] = DataEnergy(nonbonded=pairs == "non-bonded").compute(pot, tilings).max
     return rec
 
 
 def study_rows(recs, summaries):
     """The study-level part for one reading: null model, LOO pressure route, verdicts."""
-    from forcespace import controlled as C
     from forcespace.forcebox import box_area
     from forcespace.freeenergy import loo_pressure_route
     from forcespace.spinodal import Spinodal
+    from forcespace.theory import NullModel
     from forcespace.verdict import paper_verdict
 
     names = list(recs)  # the study's order (φ, then σ)
     r = [recs[n] for n in names]
-    null = C.null_model([x["rho_v"] for x in r], [x["n_vertices"] for x in r], [x["sigma_F"] for x in r])
+    null = NullModel().compute([x["rho_v"] for x in r], [x["n_vertices"] for x in r], [x["sigma_F"] for x in r])
     pts = [
         dict(
             mus=np.asarray(x["mu_grid"]),
@@ -145,7 +142,7 @@ def study_rows(recs, summaries):
                 "mu_sim_err": summaries[n].get("mu_err"),
                 **{kk: x[kk] for kk in ("mu_tiling", "n_vertices", "sigma_F", "rho_v", "range", "n_vertices_eq28")},
                 "sigma_box": x["sigma_box"],
-                "mu_null": float(null["mu_null"][k]),
+                "mu_null": float(null.mu_null[k]),
                 "rho_v_B": [x["spinodal"]["rho_v_B"], x["spinodal"]["rho_v_B_err"]],
                 "pressure_obs": float(loo["pressure_obs"][k]),
                 "pressure_loo": float(loo["pressure_loo"][k]),

@@ -123,8 +123,8 @@ def paper_route(tilings, args, seed):
     from forcespace.correlation import g2, radial_g2
     from forcespace.fitting import fit_g2
     from forcespace.forcebox import box_area
-    from forcespace.freeenergy import epsilon_eq28, free_energy, mu_theory
     from forcespace.potential import PairPotential
+    from forcespace.theory import DataEnergy, PaperRoute, mu_within_range
     from forcespace.vertexgas import VertexGas
 
     sig = float(np.mean([t.sigma for t in tilings]))
@@ -149,35 +149,32 @@ def paper_route(tilings, args, seed):
         out["route"] = "skipped (--paper-route skip: the readings table has the paper's route)"
         return out, pot, xi
     pressure = 1.0 / a_obs
-    from forcespace.cell import Cell
-    from forcespace.forcebox import gamma_box
-
     grid = np.linspace(mu_obs - 0.15, mu_obs + 0.15, 11)
-    grid = np.array([m for m in grid if 0.05 < m < 0.95 and Cell.from_gamma(gamma_box(m, sig)).max_cutoff >= pot.range])
+    grid = mu_within_range([m for m in grid if 0.05 < m < 0.95], sig, pot.range)
     out["mu_grid"] = grid.tolist()
     if len(grid) < 3:
         out["route"] = f"not computable: fewer than 3 mu of the grid fit the range {pot.range:.2f}"
         return out, pot, xi
     nvs = [64, 128, 256, 512, nv]
-    scans = {}
+    scans, direct = {}, None
     for n in nvs:
         n_mc = args.n_mc if n >= 512 else 2 * args.n_mc
-        sc = epsilon_eq28(
-            pot, grid, n, n_mc=n_mc, sigma=sig, seed=seed, threads=args.threads, progress=False, keep_energies=True
-        )
+        sc = PaperRoute(n, n_mc=n_mc, seed=seed, threads=args.threads, error_draws=0)
+        sc.compute(pot, grid, sig, pressure)
         u = sc.energies
         scans[n] = {
-            "eps": sc.eps.tolist(),
-            "err": sc.err.tolist(),
-            "sd_U": u.std(axis=1).tolist(),
-            "min_U_plus_ln_NMC_gap": np.abs(sc.eps - (u.min(axis=1) + np.log(u.shape[1]))).tolist(),
+            "eps": sc.epsilon.tolist(),
+            "err": sc.epsilon_err.tolist(),
+            "sd_U": sc.sd_energy.tolist(),
+            "min_U_plus_ln_NMC_gap": sc.eq28_gap.tolist(),
             "n_mc": int(u.shape[1]),
             "convergence_n_mc": np.asarray(sc.convergence[0]).tolist(),
             "convergence_eps": np.asarray(sc.convergence[1]).tolist(),
             "U_series_mid": u[len(grid) // 2, :500].tolist(),
         }
+        direct = sc if n == nv else direct
         _log(
-            f"  eq28 N_v = {n}: eps at mu_obs-ish {sc.eps[len(grid) // 2]:.3g}, sd U {u.std(axis=1)[len(grid) // 2]:.3g}"
+            f"  eq28 N_v = {n}: eps at mu_obs-ish {sc.epsilon[len(grid) // 2]:.3g}, sd U {sc.sd_energy[len(grid) // 2]:.3g}"
         )
     out["scans"] = {str(k): v for k, v in scans.items()}
     e = np.array([scans[n]["eps"] for n in nvs[:4]])
@@ -187,19 +184,17 @@ def paper_route(tilings, args, seed):
     out["local_exponent"] = np.nanmean(p, axis=1).tolist()
     # Eq. 27 verbatim: eps(N_v data) = N_v^3 * mean(eps/N_v^3 over 256 and 512).
     e27 = nv**3 * np.mean([np.asarray(scans[n]["eps"]) / n**3 for n in (256, 512)], axis=0)
-    routes = {}
-    for label, eps in (("eq27", e27), ("direct", np.asarray(scans[nv]["eps"]))):
-        F = free_energy(grid, eps, nv, pressure, sig)
-        r = mu_theory(grid, F)
-        routes[label] = {"mu": r["mu_min"], "F": F.tolist(), "at_edge": bool(np.argmin(F) in (0, len(F) - 1))}
-    out["routes"] = routes
+    eq27 = PaperRoute(nv, error_draws=0).compute(pot, grid, sig, pressure, epsilon=e27)
+    out["routes"] = {
+        label: {"mu": r.mu_min, "F": r.free_energy.tolist(), "at_edge": r.at_grid_edge}
+        for label, r in (("eq27", eq27), ("direct", direct))
+    }
     # The data's configurations under this potential (every pair: the paper's gas has no bonds).
-    ud = C.data_energy(pot, tilings, nonbonded=False)
-    out["data_energy"] = ud.tolist()
+    out["data_energy"] = DataEnergy(nonbonded=False).compute(pot, tilings).energies.tolist()
     # The Monte Carlo's g2 against the data's (total g2, as the supplement compares): NVT at
     # mu_obs, steps of 0.01 (the supplement's variance 1e-4).
     basis = C.PolarBasis()
-    r_edges = np.arange(0.0, 3.0001, 0.1)
+    r_edges = C.R_EDGES
     dat = C.configuration_structure(basis, [(t.heights, t.gamma) for t in tilings], r_edges)
     vg = VertexGas(pot, mu_obs, nv, sigma=sig, box_every=0, step=0.01, seed=seed, threads=args.threads)
     tr = vg.run(args.paper_sweeps, sample_every=10, snapshot_every=max(args.paper_sweeps // 20, 1), progress=False)
@@ -215,17 +210,15 @@ def paper_route(tilings, args, seed):
 
 
 def controlled_point(tilings, xi, args, seed):
-    """Per-point part of the controlled route (``forcespace.controlled.fit_point``)."""
-    from forcespace import controlled as C
+    """Per-point part of the controlled route (:class:`forcespace.theory.ControlledFit`)."""
+    from forcespace.theory import ControlledFit
 
-    return C.fit_point(
-        tilings,
-        xi,
+    return ControlledFit(
         n_iter=args.imc_iter,
         n_sweeps=args.imc_sweeps,
         seed=seed,
         progress=lambda i, h: _log(f"  IMC {i}: rms {h['rms']:.2f} chi2 {h['chi2']:.2f} <U> {h['energy']:.4g}"),
-    )
+    ).compute(tilings, xi).fit
 
 
 def point_record(kind, src, phi, sig, args):
@@ -262,13 +255,23 @@ def point_record(kind, src, phi, sig, args):
 # ----------------------------------------------------------------------------- study level
 def study(records, args):
     """Leave-one-out ρ* and Π*, NPT chains at Π* from three starts, the criteria."""
-    from forcespace import controlled as C
+    from forcespace.theory import ControlledPrediction, NullModel
 
     names = sorted(records)
     rho = np.array([records[n]["rho_v"] for n in names])
-    pobs = np.array([records[n]["controlled"]["pressure_obs"]["pressure"] for n in names])
-    null = C.null_model(rho, [records[n]["n_vertices"] for n in names], [records[n]["sigma_F"] for n in names])
-    p_loo = C.loo_means(pobs)
+    null = NullModel().compute(rho, [records[n]["n_vertices"] for n in names], [records[n]["sigma_F"] for n in names])
+    # NPT at Π*_{-k} from three starts (criterion i), the chains of a point in parallel threads.
+    fits = {
+        k: {
+            "mu_obs": records[n]["mu_tiling"],
+            "sigma_F": records[n]["sigma_F"],
+            "n_vertices": int(round(records[n]["n_vertices"])),
+            **records[n]["controlled"],
+        }
+        for k, n in enumerate(names)
+    }
+    pred = ControlledPrediction(n_equil=args.npt_equil, n_sweeps=args.npt_sweeps, seed=7)
+    pred.compute(fits, mu_start={k: records[n]["mu_tiling"] for k, n in enumerate(names)})
     rows = []
     for k, n in enumerate(names):
         r = records[n]
@@ -288,10 +291,10 @@ def study(records, args):
                 )
             }
         )
-        row["rho_star_loo"] = float(null["rho_star"][k])
-        row["mu_null"] = float(null["mu_null"][k])
-        if np.isfinite(null["mu_null_err"][k]):
-            row["mu_null_err"] = float(null["mu_null_err"][k])
+        row["rho_star_loo"] = float(null.rho_star[k])
+        row["mu_null"] = float(null.mu_null[k])
+        if np.isfinite(null.mu_null_err[k]):
+            row["mu_null_err"] = float(null.mu_null_err[k])
         p = r["paper"]
         sp = p.get("spinodal")
         row["rho_v_B"] = None if sp is None else [sp["rho_v_B"], sp["rho_v_B_err"]]
@@ -318,20 +321,16 @@ def study(records, args):
         c = r["controlled"]
         row["pressure_obs"] = c["pressure_obs"]["pressure"]
         row["pressure_ideal"] = c["pressure_obs"]["ideal"]
-        row["pressure_loo"] = float(p_loo[k])
+        row["pressure_loo"] = pred.pressure_loo[k]
         row["chi2_ii"] = c["chi2_ii"]
         row["wall"] = c["wall"]
-        # NPT at Π*_{-k} from three starts (criterion i), in parallel threads.
-        fit = {"mu_obs": r["mu_tiling"], "sigma_F": r["sigma_F"], "n_vertices": int(round(r["n_vertices"])), **c}
-        pred = C.predict_point(
-            fit, p_loo[k], mu_start=r["mu_tiling"], n_equil=args.npt_equil, n_sweeps=args.npt_sweeps, seed=7 + k
-        )
-        row["criteria"] = {"failed": pred["failed"], **pred.get("criteria", {})}
-        row["mu_controlled"] = pred["mu"]
-        row["mu_controlled_err"] = pred.get("mu_err")
-        if "starts" in pred:
-            row["starts"] = pred["starts"]
-            _log(f"{n}: starts {[round(s['mu'], 3) for s in pred['starts']]} failed {pred['failed']}")
+        pred_k = pred.predictions[k]
+        row["criteria"] = {"failed": pred_k["failed"], **pred_k.get("criteria", {})}
+        row["mu_controlled"] = pred_k["mu"]
+        row["mu_controlled_err"] = pred_k.get("mu_err")
+        if "starts" in pred_k:
+            row["starts"] = pred_k["starts"]
+            _log(f"{n}: starts {[round(s['mu'], 3) for s in pred_k['starts']]} failed {pred_k['failed']}")
         rows.append(row)
     return rows
 

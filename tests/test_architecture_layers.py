@@ -27,6 +27,8 @@ ANALYSIS = (
     "potential",
     "spinodal",
     "verdict",
+    "controlled",
+    "theory",
     "vertexgas",
     "freeenergy",
     "boltzmann_inversion",

@@ -51,6 +51,7 @@ DOCUMENTED = (
     "forcespace.vertexgas",
     "forcespace.freeenergy",
     "forcespace.controlled",
+    "forcespace.theory",
     "forcespace.spinodal",
     "forcespace.verdict",
     "forcespace.averages",

@@ -29,7 +29,8 @@ Conventions: heights in units of the mean edge force ⟨|f|⟩ of the tilings, e
   production agree within 3 combined standard errors or 1 %); (ii) the Monte Carlo's non-bonded
   g2 on a polar grid (|h| from 2ξ to the range, radial bins 0.1, 12 sectors of θ mod π)
   matches the data's: ``χ²/dof ≤ 2`` with both errors; (iii) the data's configurations have
-  finite energy (no pair inside the wall, U < 1e6 k_BT). Otherwise the controlled μ is
+  finite energy (no pair inside the wall, U below
+  :data:`forcespace.potential.ENERGY_FINITE`). Otherwise the controlled μ is
   ``undefined`` with the failed criteria — never a number.
 * **Pressure** (:func:`pressure_at_data`): the one study-wide parameter is the pressure
   ``Π = N_v f_p*`` of Eq. 24 (k_BT per height unit²; the paper's f_p* per vertex at each
@@ -40,13 +41,13 @@ Conventions: heights in units of the mean edge force ⟨|f|⟩ of the tilings, e
 * **Null model** (:func:`mu_null`): the ideal gas at one study-wide vertex density ρ*,
   ``μ = [1 + N_v/(ρ* σ_F²)]^(−1/2)``, with ρ* the mean ρ_v of the *other* points.
 
-Analysis only: no file I/O (the study driver is ``benches/theory_validation.py``).
-
-The three steps the study driver (``benches/theory_validation.py``) and the pipeline
-(``forcespace.pipeline``: the theory stage and the study-level verdict) share are
-:func:`fit_point` (per point: the inversion, criterion (ii)'s χ², the data's energies, Π_obs),
-:func:`predict_point` (per point at the leave-one-out pressure: the NPT starts and the
-criteria) and :func:`null_model` (the leave-one-out null model of a study).
+Analysis only: no file I/O. The compute objects of :mod:`forcespace.theory` are its interface
+(:class:`~forcespace.theory.ControlledFit`, :class:`~forcespace.theory.ControlledPrediction`,
+:class:`~forcespace.theory.NullModel`), used by the pipeline (the theory stage and the
+study-level verdict) and the theory-validation study (docs/theory-validation.md); they call the
+three steps here: :func:`fit_point` (per point: the inversion, criterion (ii)'s χ², the data's
+energies, Π_obs), :func:`predict_point` (per point at the leave-one-out pressure: the NPT starts
+and the criteria) and :func:`null_model` (the leave-one-out null model of a study).
 
 Length: about 600 lines, one route — the basis, the inversion, the pressure, the NPT starts, the
 criteria and the null model share the route's conventions (heights in mean edge forces, the
@@ -63,7 +64,7 @@ import numpy as np
 from .cell import Cell
 from .errors import ParameterError
 from .forcebox import box_area, darea_dmu
-from .potential import PairPotential
+from .potential import ENERGY_FINITE, PairPotential
 
 __all__ = [
     "KNOTS",
@@ -403,7 +404,7 @@ def pressure_at_data(vg, trace, mu: float, sigma: float, dmu: float = 2e-5) -> d
         probe = VertexGas(vg.potential, mu, s=s, sigma=sigma, box_every=0, threads=1)
         up, dn = probe.energy_at(mu - dmu), probe.energy_at(mu + dmu)  # μ − dμ has the larger area
         d = (up - dn) / da
-        if np.isfinite(d) and abs(up - dn) < 1e6:
+        if np.isfinite(d) and abs(up - dn) < ENERGY_FINITE:
             vals.append(d)
     vals = np.array(vals)
     if len(vals) < 2:
@@ -487,7 +488,8 @@ def criteria(starts, chi2: float, data_energies, *, chi2_max: float = 2.0) -> di
     ``mu`` is the mode of the pooled chains when all pass, else None. ``starts``: the NPT
     chains of :func:`npt_starts`; ``chi2``: criterion (ii)'s χ²/dof of the polar g2
     (:func:`g2_chi2`), passing when ≤ ``chi2_max``; ``data_energies``: the data's non-bonded
-    energy per tiling (k_BT, :func:`data_energy`), passing when all are finite and < 1e6."""
+    energy per tiling (k_BT, :func:`data_energy`), passing when all are finite and below
+    :data:`~forcespace.potential.ENERGY_FINITE`."""
     ran = [s for s in starts if s.get("trace") is not None or np.isfinite(s["mu"])]
     unrun = [s for s in starts if s not in ran]
     mus = [s["mu"] for s in ran]
@@ -499,7 +501,7 @@ def criteria(starts, chi2: float, data_energies, *, chi2_max: float = 2.0) -> di
         why_i += "; " + "; ".join(f"the start from mu = {s['mu0']:.3f} cannot run ({s['error']})" for s in unrun)
     ii_ok = bool(np.isfinite(chi2) and chi2 <= chi2_max)
     u = np.asarray(data_energies, dtype=float)
-    iii_ok = bool(len(u) and np.all(np.isfinite(u)) and np.all(u < 1e6))
+    iii_ok = bool(len(u) and np.all(np.isfinite(u)) and np.all(u < ENERGY_FINITE))
     failed = [
         name
         for name, ok, why in (

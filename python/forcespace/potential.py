@@ -41,6 +41,7 @@ __all__ = [
     "H_HC",
     "H_CO",
     "STEEPNESS",
+    "ENERGY_FINITE",
 ]
 
 #: Default hard-core height h_HC of Eq. 22 (height units; the supplement's 0.02, which the
@@ -50,6 +51,10 @@ H_HC = 0.02
 H_CO = 10.0
 #: Default steepness k of the Fermi factor, Eq. 23 (per height unit; the supplement's 3).
 STEEPNESS = 3.0
+#: A configuration energy below this (k_B T) is finite: no pair inside the hard core or the wall
+#: (an excluded pair costs at least the cap 1e12). The paper route's (p2) and the controlled
+#: route's (iii) read it (:mod:`forcespace.verdict`, :mod:`forcespace.controlled`).
+ENERGY_FINITE = 1e6
 
 
 def hard_core(r, h_hc: float = H_HC) -> np.ndarray:

@@ -9,9 +9,9 @@ are :mod:`forcespace.store.verdict` and ``<point>/theory``.
 
 **The paper's route** (uncontrolled: docs/theory-validation.md) gives a number only when
 (p1) F(μ) has its lowest value inside its μ grid (an interior minimum), (p2) the data's own
-vertex configurations have finite energy under the potential (U < 1e6 k_BT: no pair inside the
-hard core), and (p3) Eq. 28 is an average, not its single lowest sample: at every μ of the grid
-at least :data:`MIN_EFFECTIVE` configurations contribute: ``n_eff = exp(gap)`` with the stage's
+vertex configurations have finite energy under the potential (U below
+:data:`forcespace.potential.ENERGY_FINITE`, re-exported here: no pair inside the hard core),
+and (p3) Eq. 28 is an average, not its single lowest sample: at every μ of the grid at least :data:`MIN_EFFECTIVE` configurations contribute: ``n_eff = exp(gap)`` with the stage's
 ``gap = |ε − (min U + ln N_MC)| = ln Σ_n e^{−(U_n − min U)}`` (``n_eff`` = 1 when one
 configuration carries the whole average, N_MC when all weigh alike). A failed (p1) quotes the
 spinodal diagnosis (:mod:`forcespace.spinodal`): at the route's own gas (N_v, box) and at the
@@ -24,14 +24,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .potential import ENERGY_FINITE
 from .spinodal import Spinodal, range_reason
 
 __all__ = ["MIN_EFFECTIVE", "ENERGY_FINITE", "paper_verdict", "PointVerdict", "study_verdict", "summary_line"]
 
 #: (p3): the fewest uniform configurations Eq. 28's average may rest on.
 MIN_EFFECTIVE = 10.0
-#: (p2): a configuration energy below this (k_BT) is finite (no pair inside the core).
-ENERGY_FINITE = 1e6
 
 
 def paper_verdict(summary: dict, mu_grid=None, areas=None, *, n_vertices: int | None = None, spinodal=None) -> dict:

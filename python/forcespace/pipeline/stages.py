@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import io, store
-from ..cell import Cell, smallest_width
+from ..cell import smallest_width
 from ..config import Config
 from ..errors import NumericalError
 
@@ -427,183 +427,35 @@ def run_montecarlo(cfg: Config, point, ctx: dict) -> dict:
 
 # ----------------------------------------------------------------------------- theory
 def run_theory(cfg: Config, point, ctx: dict) -> dict:
-    """The theory at this point, in ``<point>/theory`` (docs/theory-validation.md):
+    """The theory at this point, in ``<point>/theory`` (docs/theory-validation.md): the paper's
+    route labelled uncontrolled with its diagnostics and verdict, the spinodal diagnosis it
+    quotes and, when ``[theory] controlled``, the controlled route's per-point fit in
+    ``theory/controlled`` — :class:`forcespace.theory.PointTheory` (its docstring lists what
+    each is); ``mu_theory`` is NaN here: the controlled μ is study-level
+    (:func:`forcespace.pipeline.study.run_verdict_stage`). The Monte Carlo box is the NPT run's
+    (:func:`box_sigma`, recorded by the Monte Carlo stage)."""
+    from ..theory import PointTheory
 
-    * **the paper's route, labelled uncontrolled** (``route_paper = "uncontrolled"``): ε(μ, N_v)
-      by Eq. 28 on ``n_mu`` μ in ``[mu_min, mu_max]`` (``n_mc`` uniform configurations each),
-      F(μ) (spec §5, f_p* = the NPT run's pressure), its minimum ``mu_paper`` (``mu_F_min``) and
-      ⟨μ⟩ under e^{−F} (``mu_F_mean``), with its diagnostics computed and stored every time:
-      ``sd_U`` (s.d. of U over the uniform configurations, per μ), ``eq28_gap`` (per μ,
-      abs(ε − (min U + ln N_MC)): 0 means ε is the lowest sample, an extreme-value statistic),
-      ``mu_F_at_grid_edge``, ``data_energy_max`` (the largest U of the data's own vertex
-      configurations under the potential: finite or not), ``mu_npt`` and ``npt_collapsing``;
-      the convergence with N_MC (Fig. 15b);
-    * **its verdict** (:func:`forcespace.verdict.paper_verdict`): ``paper_verdict`` (one line:
-      "μ = … (uncontrolled; passes p1–p3)" or "undefined: " with the failed criteria (p1) an
-      interior minimum of F, (p2) finite data energies, (p3) Eq. 28 resting on ≥ 10
-      configurations) and ``paper_failed``; a failed (p1) quotes the spinodal diagnosis;
-    * **the spinodal diagnosis** of the potential stage (``potential/spinodal``): ``rho_v_B``,
-      ``rho_v_B_err``, ``spinodal`` (its one-line reason);
-    * **the controlled route**, when ``[theory] controlled``: its per-point part
-      (:func:`forcespace.controlled.fit_point`: the inversion, criterion (ii)'s χ², the data's
-      energies, Π_obs) in ``theory/controlled``; ``controlled`` says "fitted" or "off";
-    * **``mu_theory`` = NaN, ``method`` "undefined: …"** at this stage: the controlled μ needs
-      one pressure for the whole study chosen by leave-one-out, so the study stage
-      (:func:`forcespace.pipeline.study.run_verdict_stage`) predicts it and writes it into the
-      study file's ``<point>/theory`` where the criteria pass. Eq. 1 and the phase diagram are
-      never driven by the paper's uncontrolled μ.
-    """
-    from ..forcebox import gamma_box
-    from ..freeenergy import TheoryResult, epsilon_eq28, free_energy, mu_theory
-
-    mc = cfg.montecarlo
-    _, a = store.read_npt(io.stage_group(point, "montecarlo"))
-    out = {
-        "mu_npt": float(a["mean_mu"]),
-        "mu_npt_err": float(a["mean_mu_err"]),
-        "npt_collapsing": bool(a.get("collapsing", False)),
-        "mu_theory": float("nan"),
-        "mu_theory_err": float("nan"),
-        "method": "undefined: the controlled route is study-level (leave-one-out pressure), "
-        "see benches/theory_validation.py; the paper's route below is uncontrolled",
-        "route_paper": "uncontrolled",
-    }
-    pot = _load_potential(cfg, point)
+    _, npt = store.read_npt(io.stage_group(point, "montecarlo"))
     try:
-        tilings = store.read_tilings(io.stage_group(point, "tiling"))
-        ud = [_configuration_energy(pot, t) for t in tilings]
-        out["data_energy_max"] = float(np.max(ud)) if ud else float("nan")
-        out["data_energy_finite"] = bool(ud and np.all(np.asarray(ud) < 1e6))
+        tilings, why = store.read_tilings(io.stage_group(point, "tiling")), None
     except (KeyError, ValueError) as e:
-        out["data_energy_max"] = float("nan")
-        out["data_energy_note"] = f"not computed: {e}"
-    # the box of the NPT run (:func:`box_sigma`, recorded by the Monte Carlo stage)
-    sigma = sigma0 = float(a.get("sigma_box", mc.sigma_box))
-    out["sigma_box"] = sigma
-    n_vertices = mc.n_vertices
-    rng_h = float(pot.range() if callable(pot.range) else pot.range)
-    if mc.mu_grid == "paper":
-        # [0.15, 0.85], not clipped: the box grown until every μ fits the full range, N_v
-        # scaled with the area so that the gas keeps its density.
-        from ..forcebox import paper_mu_grid
-
-        mus, sigma = paper_mu_grid(rng_h, sigma0, mc.n_mu)
-        n_vertices = int(round(mc.n_vertices * (sigma / sigma0) ** 2))
-        out.update(mu_grid="paper", sigma_box=sigma, n_vertices_eq28=n_vertices)
-    else:
-        mus = np.linspace(mc.mu_min, mc.mu_max, mc.n_mu)
-        # Eq. 28 needs the potential's range within half the box width: drop the μ where it is not.
-        mus = np.array([m for m in mus if Cell.from_gamma(gamma_box(m, sigma)).max_cutoff >= rng_h])
-    grp = io.stage_group(point, "theory", create=True)
-    if len(mus) < 3:
-        out["free_energy_route"] = (
-            f"not computed: fewer than 3 μ in [{mc.mu_min}, {mc.mu_max}] "
-            f"have a box wider than twice the potential range {rng_h:.3g}"
-        )
-        _theory_verdicts(cfg, point, ctx, out, mus, grp)
-        store.write_theory(grp, TheoryResult(summary=out))
-        return out
-    scan = epsilon_eq28(
-        pot,
-        mus,
-        n_vertices,
-        n_mc=mc.n_mc,
-        sigma=sigma,
-        seed=ctx["seed"] % 2**63,
-        threads=mc.threads,
-        progress=False,
-        keep_energies=True,
-    )
-    u = np.asarray(scan.energies)
-    F = free_energy(mus, scan.eps, n_vertices, float(a["pressure"]), sigma)
-    fe = mu_theory(mus, F, F_err=np.asarray(scan.err), seed=ctx["seed"] % 2**32)
-    edge = bool(np.argmin(F) in (0, len(F) - 1))
-    out.update(
-        {
-            "free_energy_route": "done",
-            "mu_paper": fe["mu_min"],
-            "mu_paper_err": fe.get("mu_min_err", float("nan")),
-            "mu_F_at_grid_edge": edge,
-            "mu_F_min": fe["mu_min"],
-            "mu_F_min_err": fe.get("mu_min_err", float("nan")),
-            "mu_F_mean": fe["mu_mean"],
-            "mu_F_mean_err": fe.get("mu_mean_err", float("nan")),
-            "free_energy_estimator": f"Eq. 28, N_MC = {mc.n_mc} (uncontrolled)",
-            "n_mc": int(u.shape[1]),
-            "sd_U": u.std(axis=1).tolist(),
-            "eq28_gap": np.abs(np.asarray(scan.eps) - (u.min(axis=1) + np.log(u.shape[1]))).tolist(),
-        }
-    )
-    _theory_verdicts(cfg, point, ctx, out, mus, grp)
-    store.write_theory(
-        grp,
-        TheoryResult(
-            summary=out,
-            mu_grid=mus,
-            epsilon=np.asarray(scan.eps),
-            epsilon_err=np.asarray(scan.err),
-            free_energy=F,
-            convergence=scan.convergence,
-        ),
-    )
-    return out
-
-
-def _theory_verdicts(cfg: Config, point, ctx: dict, out: dict, mus, grp) -> None:
-    """The paper route's verdict, the spinodal diagnosis and (``[theory] controlled``) the
-    controlled route's per-point fit, into ``out`` (and ``theory/controlled``)."""
-    from ..forcebox import box_area
-    from ..verdict import paper_verdict
-
+        tilings, why = None, str(e)
+    xi = 0.0  # criterion (ii) of the controlled route starts at 2ξ (Eq. 20); without a fit at 0
+    if cfg.theory.controlled and "fit" in point:
+        xi = float(store.read_fit_summary(point["fit"]).get("xi", 0.0))
     sp = store.read_spinodal(io.stage_group(point, "potential"))
-    if sp is not None:
-        out.update(rho_v_B=sp.rho_v_B, rho_v_B_err=sp.rho_v_B_err, spinodal=sp.reason())
-    else:
-        out["spinodal"] = "not recorded (potential stage of an older version)"
-    mc = cfg.montecarlo
-    sigma = float(out.get("sigma_box", mc.sigma_box))  # the grown box of mu_grid = "paper"
-    areas = box_area(np.asarray(mus, dtype=float), sigma) if len(mus) else None
-    pv = paper_verdict(
-        out, np.asarray(mus), areas, n_vertices=int(out.get("n_vertices_eq28", mc.n_vertices)), spinodal=sp
+    sigma = float(npt.get("sigma_box", cfg.montecarlo.sigma_box))
+    th = PointTheory.from_config(cfg, ctx["seed"]).compute(
+        _load_potential(cfg, point), tilings, npt, sigma, spinodal=sp, xi=xi, why=why
     )
-    out.update(paper_verdict=pv["verdict"], paper_failed=pv["failed"], paper_defined=pv["mu"] is not None)
-    th = cfg.theory
+    grp = io.stage_group(point, "theory", create=True)
     if "controlled" in grp:  # a fit of an earlier run (another configuration) never survives a rerun
         del grp["controlled"]
-    if not th.controlled:
-        out["controlled"] = "off: [theory] controlled = false (minutes per point; docs/theory-validation.md)"
-        return
-    from .. import controlled as C
-
-    tilings = store.read_tilings(io.stage_group(point, "tiling"))
-    try:  # criterion (ii) starts at 2ξ (Eq. 20); without a fit it starts at 0
-        xi = float(store.read_fit_summary(io.stage_group(point, "fit")).get("xi", 0.0))
-    except KeyError:
-        xi = 0.0
-    try:
-        fit = C.fit_point(
-            tilings,
-            xi if np.isfinite(xi) else 0.0,
-            n_iter=th.imc_iter,
-            n_sweeps=th.imc_sweeps,
-            seed=ctx["seed"] % 2**31,
-        )
-    except (ValueError, RuntimeError) as e:  # no non-bonded pair, no finite dU/dA, …
-        out["controlled"] = f"undefined: the per-point fit failed: {e}"
-        return
-    store.write_controlled(grp, fit)
-    out["controlled"] = (
-        f"fitted: χ²/dof (ii) = {fit['chi2_ii']:.2f}, Π_obs = {fit['pressure_obs']['pressure']:.3f}; "
-        "μ at the study's leave-one-out pressure (study stage)"
-    )
-
-
-def _configuration_energy(pot, tiling) -> float:
-    """U of a tiling's vertex configuration under ``pot`` (every pair within the range, minimum
-    image in the tiling's box): finite only if no pair sits inside the hard core."""
-    cell = Cell.from_gamma(tiling.gamma)
-    pr = cell.pairs_within(tiling.heights, min(float(pot.range), 0.999 * cell.max_cutoff))
-    return float(np.sum(pot(np.asarray(pr.d)))) if len(pr.i) else 0.0
+    if th.controlled_fit is not None:
+        store.write_controlled(grp, th.controlled_fit)
+    store.write_theory(grp, th.result)
+    return th.summary
 
 
 # ----------------------------------------------------------------------------- the list

@@ -109,31 +109,21 @@ def run_verdict_stage(study_path, cfg: Config, *, log: Callable[[str], None] | N
     """The theory's verdict for the study (:mod:`forcespace.verdict`): the leave-one-out null
     model at every point; where the theory stage fitted the controlled route (``[theory]
     controlled``) and at least 2 points have a fit, each such point's μ at the leave-one-out
-    pressure Π* of the others' Π_obs (:func:`forcespace.controlled.predict_point`: three NPT
+    pressure Π* of the others' Π_obs (:class:`forcespace.theory.ControlledPrediction`: three NPT
     chains of ``[theory] npt_equil`` + ``npt_sweeps`` sweeps) with criteria (i)–(iii). Writes
     ``/verdict``; into every point's ``theory/`` in the study file ``mu_null``, ``mu_null_err``,
     ``rho_star_loo`` and ``controlled_verdict``, and where the controlled μ is defined
     ``mu_theory`` (± err, ``method``: it drives Eq. 1). Returns the one-line summary.
     ``study_path``: the study file (``OUT/results.h5``); ``cfg``: the study configuration;
     ``log``: called with each line of progress (None: silent)."""
-    from ..controlled import loo_means, predict_point
+    from ..theory import ControlledPrediction
 
     log = log or (lambda s: None)
     with io.open_results(study_path, "r") as f:
         points, fits = collect_verdict(f)
-    preds = {}
-    if fits:
-        idx = sorted(fits)
-        pobs = np.array([float(fits[k]["pressure_obs"]["pressure"]) for k in idx])
-        ploo = loo_means(pobs) if len(idx) > 1 else np.array([np.nan])
-        for j, k in enumerate(idx):
-            preds[k] = predict_point(
-                fits[k],
-                float(ploo[j]),
-                n_equil=cfg.theory.npt_equil,
-                n_sweeps=cfg.theory.npt_sweeps,
-                seed=int(cfg.study.seed) + 7 + k,
-            )
+    th = cfg.theory
+    pred = ControlledPrediction(n_equil=th.npt_equil, n_sweeps=th.npt_sweeps, seed=int(cfg.study.seed) + 7)
+    preds = pred.compute(fits).predictions if fits else {}
     study_verdict(points, preds)
     line = summary_line(points)
     with io.open_results(study_path, "a") as f:
