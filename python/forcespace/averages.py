@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-__all__ = ["mean_error", "block_mean", "block_ranges", "block_average", "ratio_block_average"]
+__all__ = ["mean_error", "block_mean", "block_ranges", "block_average", "ratio_block_average", "format_pm"]
 
 
 def mean_error(x) -> tuple[float, float]:
@@ -105,3 +105,17 @@ def ratio_block_average(a, b, min_blocks: int = 8) -> tuple[float, float]:
             return ab / bb
 
     return ratio, _blocked_error(block_ratios, a.size, min_blocks)
+
+
+def format_pm(x: float, e: float) -> str:
+    """``"x ± e"`` with one significant digit of the error ``e`` (two when it starts with 1) and
+    the value ``x`` to the same decimal (e.g. ``1.234, 0.056`` → ``"1.23 ± 0.06"``); without a
+    positive finite error the value alone, to 2 significant digits below 10 and 3 above. Units:
+    those of ``x`` and ``e`` (the same)."""
+    if not np.isfinite(e) or e <= 0:
+        return f"{x:.2g}" if abs(x) < 10 else f"{x:.3g}"
+    d = -int(np.floor(np.log10(e)))
+    if f"{e:e}"[0] == "1":
+        d += 1
+    d = max(d, 0)
+    return f"{x:.{d}f} ± {e:.{d}f}"

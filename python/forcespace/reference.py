@@ -36,8 +36,8 @@ STUDIES = {"n500": "reference-n500.h5", "n2000": "reference-n2000.h5"}
 REFERENCE_FILE = STUDIES["n500"]
 
 _ASSEMBLE = {
-    "n500": "the reference study's `assemble --max-snapshots 10` step (docs/reference-study.md)",
-    "n2000": "the reference study's `--preset reference-n2000 assemble` step (docs/study-n2000.md)",
+    "n500": "`python studies/reference_study.py assemble --max-snapshots 10` (docs/reference-study.md)",
+    "n2000": "`python studies/reference_study.py --preset reference-n2000 assemble` (docs/study-n2000.md)",
 }
 
 

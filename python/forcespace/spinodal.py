@@ -55,6 +55,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from .averages import format_pm
 from .errors import ParameterError
 from .potential import PairPotential, v2_from_g2
 
@@ -215,7 +216,7 @@ class Spinodal:
         has no minimum" (or "before its spinodal: … < 1, the mean-field F(A) has a minimum"); where
         :attr:`disc_flagged`, followed by "; not a diagnosis: the disc |h| < range covers 46% of
         the cell (> 25%), g2's normalisation pulls B towards 0"."""
-        val = _pm(self.rho_v_B, self.rho_v_B_err)
+        val = format_pm(self.rho_v_B, self.rho_v_B_err)
         if self.past:
             out = f"past its spinodal: ρ_v·B = {val} > 1, F(A) has no minimum"
         else:
@@ -239,17 +240,6 @@ class Spinodal:
         keys = ("B", "B_err", "rho_v", "rho_v_err", "rho_v_B", "rho_v_B_err", "n_boot", "range")
         opt = {k: None if d.get(k) is None else float(d[k]) for k in ("cell_area", "disc_fraction")}
         return cls(**{k: d[k] for k in keys}, convention=str(d.get("convention", CONVENTION)), **opt)
-
-
-def _pm(x: float, e: float) -> str:
-    if not np.isfinite(e) or e <= 0:
-        return f"{x:.2g}" if abs(x) < 10 else f"{x:.3g}"
-    # one significant digit of the error (two when it starts with 1), the value to the same decimal
-    d = -int(np.floor(np.log10(e)))
-    if f"{e:e}"[0] == "1":
-        d += 1
-    d = max(d, 0)
-    return f"{x:.{d}f} ± {e:.{d}f}"
 
 
 def diagnose(

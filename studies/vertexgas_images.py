@@ -4,19 +4,24 @@ the cost per sweep against the minimum image. The potential is a stand-in (an an
 Gaussian V2 of range 10 ⟨|f|⟩, amplitude 1.2 k_BT), not a point's g2 potential; μ is the
 shipped N = 500 study's μ_obs at (0.70, 1σ0), the box the supplement's σ = 15.
 
-    python benches/vertexgas_images.py
+    python studies/vertexgas_images.py [--smoke]
 """
 
+import sys
 import time
+
+import _smoke
 
 from forcespace.errors import ParameterError
 from forcespace.potential import PairPotential
 from forcespace.vertexgas import VertexGas
 
 
-def main():
+def main(argv=None):
+    # --smoke: 60 vertices instead of 750 (the box, and so the refusal, does not depend on N_v)
+    smoke = _smoke.requested(sys.argv[1:] if argv is None else argv)
     pot = PairPotential.anisotropic_gaussian(1.2, 4.0, 1.5, 0.7, 10.0, h_hc=0.02, h_co=10.0)
-    mu, nv = 0.8574084277453351, 750
+    mu, nv = 0.8574084277453351, 60 if smoke else 750
     try:
         VertexGas(pot, mu, nv, sigma=15.0, seed=1)
     except ParameterError as e:

@@ -4,7 +4,7 @@ frictional branch), at one fixed k_n. Where the stress-controlled flow curve is 
 (d ln η/d ln σ > 1 between the two stresses), the two runs stay on different branches at the
 same rate (different σ_xy, Z) if both are stable, or meet if only one is.
 
-    python benches/dst_bistability.py --phi 0.78 --from-sigma 1 10 --rate 0.0105 --kn 1000 \\
+    python studies/dst_bistability.py --phi 0.78 --from-sigma 1 10 --rate 0.0105 --kn 1000 \\
         --strain 4 --out data/dst-bistability
 
 Each run is written at once to ``OUT/<phi>_<sigma>_<rate>.json`` (η_r = ⟨σ_xy⟩/γ̇, μ, P, Z with
@@ -14,9 +14,11 @@ block errors over strain ≥ ``--transient`` of the run; steps). Resumable by fi
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
+import _smoke
 from _rows import run_rows
 
 
@@ -55,6 +57,10 @@ def run(phi, sig, rate, kn, strain, transient, study=None) -> dict:
 
 
 def main(argv=None):
+    if _smoke.requested(sys.argv[1:] if argv is None else argv):  # one start, a few hundred steps
+        out = _smoke.workdir() / "dst"
+        return main(["--phi", "0.78", "--from-sigma", "3", "--rate", "0.004", "--kn", "157.8"]
+                    + ["--strain", "0.04", "--transient", "0.01", "--out", str(out)])
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--phi", type=float, required=True)
     ap.add_argument("--from-sigma", type=float, nargs="+", required=True, help="start states (σ0) of the study")

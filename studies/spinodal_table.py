@@ -1,7 +1,7 @@
 """ρ_v·B per point of a pipeline results file (issue 22; forcespace.spinodal), as a markdown table:
 
     forcespace pipeline --preset quick --out quick-out      # the shipped study, ~1-2 min
-    python benches/spinodal_table.py quick-out/results.h5
+    python studies/spinodal_table.py quick-out/results.h5
 
 Columns: N_v, ρ_v [<|f|>^-2] (tilings' mean), B = ∫(e^{-V} − 1) d²h [<|f|>^2] over the potential's
 range (attraction positive) with its bootstrap error, ρ_v·B and the one-line reason.
@@ -11,12 +11,16 @@ from __future__ import annotations
 
 import sys
 
+import _smoke
+
 from forcespace import io, store
-from forcespace.spinodal import _pm
+from forcespace.averages import format_pm as _pm
 
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
+    if _smoke.requested(argv):  # a one-point pipeline results file
+        argv = [str(_smoke.pipeline_results())]
     if len(argv) != 1:
         print(__doc__)
         return 2

@@ -3,7 +3,7 @@ oscillatory runs (small and large strain amplitude), a stress ramp up and down, 
 φ = 0.76, N = 100, seed 1 (Euler, the defaults). Every run is resumable (its results file in
 ``--out``); the figures go to ``--figures`` and the numbers quoted in the docs are printed.
 
-    nice -n 15 python benches/protocols_figures.py --out runs/protocol-figures --figures docs
+    nice -n 15 python studies/protocols_figures.py --out runs/protocol-figures --figures docs
 
 (A few core-minutes in all on the 2-core machine.) The flow-curve figure is ``forcespace
 flowcurve``'s own (docs/simulator.md gives its command).

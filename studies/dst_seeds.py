@@ -4,7 +4,7 @@ second (``data/reference-n500/points-seed2``, the points within a factor 3 of th
 each with its error from the points' block errors, and DST (slope ≥ 1) stated per φ and seed,
 and for the mean of the two seeds where both ran.
 
-    python benches/dst_seeds.py [--first data/reference-n500/points] \\
+    python studies/dst_seeds.py [--first data/reference-n500/points] \\
         [--second data/reference-n500/points-seed2]
 
 Error of a slope between (σ1, η1 ± e1) and (σ2, η2 ± e2): √((e1/η1)² + (e2/η2)²)/ln(σ2/σ1). The
@@ -16,7 +16,10 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
+
+import _smoke
 
 
 def _points(directory: Path) -> dict:
@@ -51,6 +54,10 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--first", type=Path, default=Path("data/reference-n500/points"))
     ap.add_argument("--second", type=Path, default=Path("data/reference-n500/points-seed2"))
+    argv = sys.argv[1:] if argv is None else argv
+    if _smoke.requested(argv):  # the stored seeds of data/ (reading only)
+        data = Path(__file__).resolve().parent.parent / "data" / "reference-n500"
+        argv = ["--first", str(data / "points"), "--second", str(data / "points-seed2")]
     a = ap.parse_args(argv)
     first, second = _points(a.first), _points(a.second)
     print("| φ | σ/σ0 | η_r seed 1 | η_r seed 2 | Z seed 1 | Z seed 2 |")

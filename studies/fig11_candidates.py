@@ -28,7 +28,7 @@ maxima of each sample and sorts them by angle, so a noise maximum or a lobe near
 the columns), and a scan over narrow shells of |h|. Writes
 ``<out>/fig11_candidates_{ab,c,d,e}.png``.
 
-    nice -n 10 python benches/fig11_candidates.py \\
+    nice -n 10 python studies/fig11_candidates.py \\
         [--point data/reference-n500/points/phi=0.7700_sigma=1.h5] [--out docs/validation]
 """
 

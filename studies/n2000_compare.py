@@ -4,8 +4,8 @@ the shipped N = 500 study, through the main job's own stages.
     # the runs (resumable; strain 8, transient 3, a fresh packing per point, the decided defaults)
     forcespace simulate --phi 0.76 --stress 1 --n 2000 --strain 8 --transient 3 --seed 2001 \\
         --snapshot 3.5 --snapshot 4 ... --snapshot 8 --out runs/n2000/phi0.76_s1.h5
-    python benches/n2000_compare.py pack --runs runs/n2000          # → data/n2000/<point>.h5
-    python benches/n2000_compare.py compare [--out runs/n2000-val]  # the table
+    python studies/n2000_compare.py pack --runs runs/n2000          # → data/n2000/<point>.h5
+    python studies/n2000_compare.py compare [--out runs/n2000-val]  # the table
 
 ``pack`` converts every finished run ``RUNS/*.h5`` (one point each) into a shipped point file
 (:func:`forcespace.store.reference.pack_point`: the series thinned, the summary over strain ≥ the

@@ -3,8 +3,8 @@ strain 10 (Euler, disp_max = 1e-3, the LF_DEM settings; k_n adapted for ≤ 3% o
 results file per point, run on a process pool; then a Markdown table of η_r, μ, P, Z with
 block-averaging errors after a transient of one third of the strain reached (≥ 1).
 
-    python benches/steady_state_table.py --out runs/ --workers 2        # run (resumes), then tabulate
-    python benches/steady_state_table.py --out runs/ --table-only       # tabulate what exists
+    python studies/steady_state_table.py --out runs/ --workers 2        # run (resumes), then tabulate
+    python studies/steady_state_table.py --out runs/ --table-only       # tabulate what exists
 
 A point that is still running (or was stopped) is tabulated from the strain it reached, and the
 table says so. Each N = 500, strain-10 run takes about 5–15 minutes of one core.

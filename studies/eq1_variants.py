@@ -4,14 +4,15 @@ branch (Z ≥ 1) and on the supplement's subset (φ ≥ 0.77, "the larger φ"), 
 regression, :func:`forcespace.rheology.fit_eq1` with ``mu_err``); then the pipeline's two
 default fits (μ_c = the lowest μ observed, μ_c free). η in η0, μ dimensionless.
 
-    python benches/eq1_variants.py                 # the shipped N = 500 study
-    python benches/eq1_variants.py n2000           # the shipped N = 2000 study (or a file's path)
+    python studies/eq1_variants.py                 # the shipped N = 500 study
+    python studies/eq1_variants.py n2000           # the shipped N = 2000 study (or a file's path)
 """
 
 from __future__ import annotations
 
 import sys
 
+import _smoke
 import numpy as np
 
 import forcespace as fs
@@ -20,6 +21,8 @@ from forcespace.rheology.study import analyse_study, eq1_variants, flow_row
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
+    if _smoke.requested(argv):  # the shipped N = 500 study (reading and fitting only)
+        argv = []
     ref = fs.reference_study(argv[0] if argv else None)
     rows = []
     for r in ref.table():

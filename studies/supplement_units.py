@@ -4,9 +4,9 @@ and ⟨|f|⟩, N_v and Γyy, the Eq. 18 fit (ring average over each bin, :func:`
 on bins of 0.02, 0.01 and 0.005 (halved twice) beside the bin-centre fit, and the Monte Carlo
 box of each ``[montecarlo] box`` at every N = 2000 point against the potential's range.
 
-    python benches/supplement_units.py fit --phi 0.76 --sigma 10 --jackknife   # H, ξ, I at both N
-    python benches/supplement_units.py boxes                             # the four N = 2000 points
-    python benches/supplement_units.py pipeline --box data               # the Monte Carlo there
+    python studies/supplement_units.py fit --phi 0.76 --sigma 10 --jackknife   # H, ξ, I at both N
+    python studies/supplement_units.py boxes                             # the four N = 2000 points
+    python studies/supplement_units.py pipeline --box data               # the Monte Carlo there
 
 Heights of the supplement's unit; H [1], ξ and I in that unit. The supplement (Fig. 7, N = 2000,
 (0.76, 10σ0)): H = 45.35, ξ = 0.0595, I = 2.197, N_v ≈ 3000, σ = Γyy = 15.

@@ -3,7 +3,7 @@ main job's results file holds, printed as markdown; with ``--figures DIR`` the j
 are copied to DIR (docs/validation/) for the page.
 
     forcespace pipeline --preset quick --out runs/val      # the main job on the shipped study
-    python benches/validation_report.py runs/val/results.h5 [--figures docs/validation]
+    python studies/validation_report.py runs/val/results.h5 [--figures docs/validation]
 
 Supplement values compared: Fig. 7 at (0.76, 10σ0) H = 45.35, ξ = 0.0595, I = 2.197
 (spec/reference-values.md, N = 2000); μ_c = 0.285 (Fig. 1, the lowest μ observed).
@@ -14,7 +14,10 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
+import sys
 from pathlib import Path
+
+import _smoke
 
 import numpy as np
 
@@ -87,6 +90,9 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("results", type=Path)
     ap.add_argument("--figures", type=Path, default=None)
+    argv = sys.argv[1:] if argv is None else argv
+    if _smoke.requested(argv):  # a one-point pipeline results file
+        argv = [str(_smoke.pipeline_results()), "--figures", str(_smoke.workdir() / "figures")]
     a = ap.parse_args(argv)
     print(report(a.results))
     if a.figures:

@@ -1,10 +1,10 @@
 """Steady states of the simulator at N = 500 (or any N) under named settings, resumable, one
 results file per (setting, φ, σ), and their Markdown table.
 
-    python benches/steady_states.py run --out runs/ss --label default --point 0.76 10 --strain 12
-    python benches/steady_states.py run --out runs/ss --label lfdem-kn --point 0.76 10 \\
+    python studies/steady_states.py run --out runs/ss --label default --point 0.76 10 --strain 12
+    python studies/steady_states.py run --out runs/ss --label lfdem-kn --point 0.76 10 \\
         --set integrator=euler --set kn=1e4 --seed 2 --strain 14
-    python benches/steady_states.py table --out runs/ss [--transient 3]
+    python studies/steady_states.py table --out runs/ss [--transient 3]
 
 ``--set key=value`` passes any keyword of ``forcespace.simulate`` (numbers are parsed; ``kn``
 may be ``auto``); ``--kn-per-stress`` sets a fixed k_n = 1e4 at σ ≤ 10σ0 and 1e5 above (the

@@ -2,8 +2,8 @@
 the N_v scaling behind Eq. 27: the same grid at smaller N_v, the N_v³ extrapolation to 3000 and a
 fitted power law ε ∝ N_v^p, both against the direct N_v = 3000 result.
 
-    python benches/vertexgas_eps_scan.py                       # defaults below, prints Markdown
-    python benches/vertexgas_eps_scan.py --n-mc 1000 --small 256,512,1024 --threads 2
+    python studies/vertexgas_eps_scan.py                       # defaults below, prints Markdown
+    python studies/vertexgas_eps_scan.py --n-mc 1000 --small 256,512,1024 --threads 2
 
 Potential: the benchmark case of `benches/benches/vertexgas.rs` (g2-like anisotropic well of
 amplitude −2 k_BT, widths 0.15 / 0.06 along θ = 0.6, hard core h_HC = 0.02, Fermi cut-off
@@ -16,7 +16,10 @@ bootstrap error); at N_v = 3000 the λ-staged estimator does not fit in the budg
 from __future__ import annotations
 
 import argparse
+import sys
 import time
+
+import _smoke
 
 import numpy as np
 
@@ -28,7 +31,10 @@ def potential() -> PairPotential:
     return PairPotential.anisotropic_gaussian(-2.0, 0.15, 0.06, 0.6, 10.0, h_hc=0.02, h_co=8.0)
 
 
-def main():
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    if _smoke.requested(argv):  # tiny N_v and N_MC
+        argv = ["--nv", "64", "--n-mc", "20", "--small", "16,32", "--small-n-mc", "20", "--threads", "1"]
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--nv", type=int, default=3000)
     ap.add_argument("--n-mc", type=int, default=1000, help="uniform configurations per μ at --nv")
@@ -36,7 +42,7 @@ def main():
     ap.add_argument("--small-n-mc", type=int, default=2000)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     mus = np.round(np.arange(0.12, 0.5001, 0.02), 4)
     pot = potential()
 

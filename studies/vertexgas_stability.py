@@ -2,15 +2,18 @@
 step sizes, for a −2 k_BT g2-like well under a thin (h_HC = 0.02, the paper's) and a thicker
 (0.15) hard core, N_v = 32, μ = 0.4 (docs/vertex-gas.md, "Stability").
 
-    python benches/vertexgas_stability.py [--nv 32] [--mu 0.4] [--sweeps 100000]
-    python benches/vertexgas_stability.py --results quick-out/results.h5   # the pipeline's potentials
+    python studies/vertexgas_stability.py [--nv 32] [--mu 0.4] [--sweeps 100000]
+    python studies/vertexgas_stability.py --results quick-out/results.h5   # the pipeline's potentials
+    python studies/vertexgas_stability.py --smoke                          # tiny, seconds (CI)
 
 A chain whose ⟨U⟩ runs far below the virial value is collapsing into one cluster.
 """
 
 import argparse
+import sys
 import time
 
+import _smoke
 import numpy as np
 
 from forcespace import freeenergy as fe
@@ -37,13 +40,17 @@ def report(name, pot, mu, nv, sweeps):
         )
 
 
-def main():
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    if _smoke.requested(argv):  # both modes, short chains; the second on a one-point pipeline file
+        main(["--nv", "16", "--sweeps", "400"])
+        return main(["--results", str(_smoke.pipeline_results()), "--sweeps", "6000"])
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--nv", type=int, default=32)
     ap.add_argument("--mu", type=float, default=0.4)
     ap.add_argument("--sweeps", type=int, default=100_000)
     ap.add_argument("--results", help="a pipeline results file: check each point's potential at its mu_obs")
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     if a.results:
         from forcespace import io, store
 

@@ -1,5 +1,5 @@
-"""One JSON file per finished row of a resumable bench (benches/implicit_convergence.py,
-benches/dst_bistability.py): a row whose file exists is not run again, and a file is written
+"""One JSON file per finished row of a resumable bench (studies/implicit_convergence.py,
+studies/dst_bistability.py): a row whose file exists is not run again, and a file is written
 whole (a temporary file renamed over it), so a bench killed mid-run resumes where it was."""
 
 from __future__ import annotations

@@ -10,7 +10,7 @@
 Both runs are resumable (rerun the same command); each writes its own results file under
 ``--out``. The N = 500, φ = 0.76, σ = 10σ0 check::
 
-    nice -n 15 python benches/protocols_rate_vs_stress.py --phi 0.76 --stress 10 --n 500 --strain 8 --seed 1 \\
+    nice -n 15 python studies/protocols_rate_vs_stress.py --phi 0.76 --stress 10 --n 500 --strain 8 --seed 1 \\
         --out runs/protocols
 
 (~2–4 core-minutes per strain unit and run.)

@@ -1,10 +1,10 @@
 """Rate-controlled flow curves (issue 21, item 2) as a table: the rows of one or more
-``benches/dst_bistability.py`` output directories (one rate per file), sorted by rate, with the
+``studies/dst_bistability.py`` output directories (one rate per file), sorted by rate, with the
 local slope s = d ln σ_xy / d ln γ̇ between neighbouring rates and its error (from the block errors
 of σ_xy; rates are imposed, exact). An S-shaped curve has a branch with s < 0; DST in the
 stress-controlled sense is s → ∞ (d ln η/d ln σ = 1 − 1/s ≥ 1 exactly when s < 0 or s = ∞).
 
-    python benches/dst_ratecurve_table.py data/dst-ratecurve-076-kn308 data/dst-ratecurve-kn158 ...
+    python studies/dst_ratecurve_table.py data/dst-ratecurve-076-kn308 data/dst-ratecurve-kn158 ...
 
 Per directory: one markdown table (γ̇, σ_xy/σ0, μ, Z, s to the next rate) and one verdict line:
 the largest slope with its error, and every negative slope with its significance.
@@ -16,6 +16,8 @@ import json
 import math
 import sys
 from pathlib import Path
+
+import _smoke
 
 
 def curve(d: Path) -> list[dict]:
@@ -70,7 +72,10 @@ def table(d: Path) -> str:
 
 
 def main(argv=None):
-    dirs = [Path(a) for a in (sys.argv[1:] if argv is None else argv)]
+    argv = sys.argv[1:] if argv is None else argv
+    if _smoke.requested(argv):  # one stored rate curve of data/
+        argv = [str(Path(__file__).resolve().parent.parent / "data" / "dst-ratecurve-kn158")]
+    dirs = [Path(a) for a in argv]
     if not dirs:
         print(__doc__)
         return 2

@@ -10,7 +10,7 @@ virial −Σ/(Lx Ly), in σ0 = F0/(6πa²)) of the total recorded stress. The re
 force carries (the hydrodynamic stresslets beyond the pair lubrication, the contact dashpot's
 part where the recorded total counts it differently, …).
 
-    nice -n 15 python benches/tiling_edge_sets.py [--snapshots 5] [--json OUT.json]
+    nice -n 15 python studies/tiling_edge_sets.py [--snapshots 5] [--json OUT.json]
 
 Prints one Markdown table (means over the snapshots of each point).
 """

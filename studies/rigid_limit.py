@@ -8,9 +8,9 @@ strain over the window), the largest overlap over the window, steps, steps per s
 time. Every finished row is written at once to ``DIR/<phi>_<sigma>_seed<seed>_<setting>.json``
 (resumable: finished rows are skipped; the 10×/100× rows wait for their rule row).
 
-    nice python benches/rigid_limit.py --out data/rigid-limit --points 0.76:1 0.78:1 \\
+    nice python studies/rigid_limit.py --out data/rigid-limit --points 0.76:1 0.78:1 \\
         --settings rule x10 x100 kn1e4 --seeds 11 --strain 12 --transient 3
-    python benches/rigid_limit.py --out data/rigid-limit --table      # markdown table
+    python studies/rigid_limit.py --out data/rigid-limit --table      # markdown table
 
 The settings run their own trajectories from the same packing, so they agree only statistically:
 a difference within two combined errors is not a stiffness effect.

@@ -7,7 +7,7 @@ an NVT run at each point's own box (``controlled.pressure_at_data``), one leave-
 plateau: production halves within 3 combined standard errors or 1 %); (ii) and (iii) are not
 evaluated here.
 
-    nice -n 15 python benches/theory_readings_npt.py      # ≈ 2 min; rows to /tmp/npt_ab.json
+    nice -n 15 python studies/theory_readings_npt.py      # ≈ 2 min; rows to /tmp/npt_ab.json
 """
 
 import json

@@ -2,12 +2,12 @@
 pipeline's own simulation stage (same seeds, same snapshot strains, same keywords as
 ``forcespace pipeline --preset reference``), resumably, and report each point's state.
 
-    python benches/reference_study.py [--preset reference-n2000] run --out runs/ref [--workers 2] [--max-wall-s 3600] \\
+    python studies/reference_study.py [--preset reference-n2000] run --out runs/ref [--workers 2] [--max-wall-s 3600] \\
         [--point 0.76 10 ...] [--order cost|grid]
-    python benches/reference_study.py status --out runs/ref
-    python benches/reference_study.py --preset reference-n2000 cost [--out runs/n2000-study]
-    python benches/reference_study.py pack --out runs/ref [--to data/reference-n500/points]
-    python benches/reference_study.py assemble [--points data/reference-n500/points] \
+    python studies/reference_study.py status --out runs/ref
+    python studies/reference_study.py --preset reference-n2000 cost [--out runs/n2000-study]
+    python studies/reference_study.py pack --out runs/ref [--to data/reference-n500/points]
+    python studies/reference_study.py assemble [--points data/reference-n500/points] \
         [--to python/forcespace/data/reference-n500.h5] [--max-snapshots 10]
 
 Each point is ``OUT/points/<point>.h5`` (the pipeline's layout) with a checkpoint every strain

@@ -6,10 +6,10 @@ Z, the fraction of contacts that slide (contact state 3, from snapshots every 0.
 steps per strain and wall time. Each finished setting is written at once to
 ``DIR/<phi>_<sigma>_<integrator>_<disp_max>.json`` (resumable: finished settings are skipped).
 
-    python benches/implicit_convergence.py --out data/convergence --points 0.76:10 0.76:100 \\
+    python studies/implicit_convergence.py --out data/convergence --points 0.76:10 0.76:100 \\
         --settings euler:1e-4 euler:1e-3 implicit:1e-3 implicit:3e-3 implicit:1e-2 --strain 4
-    python benches/implicit_convergence.py --out data/convergence --table     # markdown table
-    python benches/implicit_convergence.py --out data/convergence --figure docs/implicit-convergence.png
+    python studies/implicit_convergence.py --out data/convergence --table     # markdown table
+    python studies/implicit_convergence.py --out data/convergence --figure docs/implicit-convergence.png
 
 The settings follow their own trajectories from the common start, so they agree only
 statistically: a difference within two combined errors is not a discretisation error. Wall

@@ -10,7 +10,7 @@ the less noisy σ/⟨γ̇⟩_γ), P, μ, N1 and Z of LF_DEM are set against the 
 ensemble of our runs (different seeds). A quantity agrees when LF_DEM lies within two ensemble
 standard deviations of the ensemble mean.
 
-    python benches/lfdem_compare.py --seeds 1 2 3 4 5 --workers 2 --out runs/lfdem_compare
+    python studies/lfdem_compare.py --seeds 1 2 3 4 5 --workers 2 --out runs/lfdem_compare
 
 Each run takes ≈ 5–10 min of one core. Results files are kept in --out (a finished seed is not
 rerun); the table is printed as Markdown.
