@@ -14,6 +14,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import _smoke
+
 import numpy as np
 
 import forcespace as fs
@@ -21,6 +23,18 @@ from forcespace.plots.protocols import plot_oscillation, plot_ramp, plot_reversa
 from forcespace.protocols import Oscillation, Ramp, Reversal
 
 PHI, N, SEED = 0.76, 100, 1
+#: The protocols of the figures; --smoke runs tiny ones at N = 24 (seconds).
+FULL = dict(
+    reversal=(Reversal(at=(3.0, 6.0), shear_rate=0.03), 9.0),
+    oscillation=((0.05, 0.4, 4), (0.5, 0.04, 4)),
+    ramp=Ramp(stresses=(0.3, 1.0, 3.0, 10.0, 30.0), hold=2.0),
+)
+SMOKE = dict(
+    reversal=(Reversal(at=(0.1, 0.2), shear_rate=0.03), 0.3),
+    oscillation=((0.02, 0.4, 2),),
+    ramp=Ramp(stresses=(1.0, 3.0), hold=0.1),
+)
+CASES = FULL
 
 
 def _run(out: Path, name: str, **kw):
@@ -29,8 +43,8 @@ def _run(out: Path, name: str, **kw):
 
 
 def reversal(out, figs):
-    proto = Reversal(at=(3.0, 6.0), shear_rate=0.03)
-    r = _run(out, "reversal", stress=10.0, strain=9.0, protocol=proto)
+    proto, strain = CASES["reversal"]
+    r = _run(out, "reversal", stress=10.0, strain=strain, protocol=proto)
     t = r.protocol["reversals"]
     print(f"reversal (rate control 0.03, N = {N}, phi = {PHI}): outcome {r.outcome}, {r.summary['steps']} steps")
     for k in range(len(t["reversal"])):
@@ -53,8 +67,8 @@ def reversal(out, figs):
 
 
 def oscillation(out, figs):
-    for g0, w in ((0.05, 0.4), (0.5, 0.04)):
-        r = _run(out, f"oscillation_g{g0}", stress=1.0, protocol=Oscillation(amplitude=g0, omega=w, cycles=4))
+    for g0, w, cycles in CASES["oscillation"]:
+        r = _run(out, f"oscillation_g{g0}", stress=1.0, protocol=Oscillation(amplitude=g0, omega=w, cycles=cycles))
         p = r.protocol
         print(
             f"oscillation gamma0 = {g0}, omega = {w}: {r.outcome}, {p['n_cycles']} cycles, G' = {p['G_prime']:.4g} ± "
@@ -68,8 +82,8 @@ def oscillation(out, figs):
 
 
 def ramp(out, figs):
-    proto = Ramp(stresses=(0.3, 1.0, 3.0, 10.0, 30.0), hold=2.0)
-    r = _run(out, "ramp", stress=30.0, protocol=proto)
+    proto = CASES["ramp"]
+    r = _run(out, "ramp", stress=max(proto.stresses), protocol=proto)
     t = r.protocol["steps"]
     print(f"ramp: {r.outcome}, {r.summary['steps']} steps")
     for k in range(len(t["step"])):
@@ -86,8 +100,13 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="runs/protocol-figures")
     ap.add_argument("--figures", default="docs")
     ap.add_argument("--only", choices=["reversal", "oscillation", "ramp"], action="append")
+    ap.add_argument("--smoke", action="store_true", help="tiny protocols at N = 24 into a temporary directory (CI)")
     a = ap.parse_args(argv)
     out, figs = Path(a.out), Path(a.figures)
+    if a.smoke:
+        global N, CASES
+        N, CASES = 24, SMOKE
+        out = figs = _smoke.workdir() / "protocols"
     out.mkdir(parents=True, exist_ok=True)
     figs.mkdir(parents=True, exist_ok=True)
     for name, f in (("reversal", reversal), ("oscillation", oscillation), ("ramp", ramp)):

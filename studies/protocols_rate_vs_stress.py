@@ -12,6 +12,7 @@ Both runs are resumable (rerun the same command); each writes its own results fi
 
     nice -n 15 python studies/protocols_rate_vs_stress.py --phi 0.76 --stress 10 --n 500 --strain 8 --seed 1 \\
         --out runs/protocols
+    python studies/protocols_rate_vs_stress.py --smoke     # N = 32, strain 0.3 (CI)
 
 (~2–4 core-minutes per strain unit and run.)
 """
@@ -21,7 +22,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from pathlib import Path
+
+import _smoke
 
 import forcespace as fs
 from forcespace.protocols import RateControl
@@ -47,6 +51,10 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", default="runs/protocols")
     ap.add_argument("--quiet", action="store_true")
+    argv = sys.argv[1:] if argv is None else argv
+    if _smoke.requested(argv):  # N = 32, a short strain
+        argv = ["--n", "32", "--stress", "1", "--strain", "0.3", "--transient", "0.1", "--quiet"]
+        argv += ["--out", str(_smoke.workdir() / "protocols")]
     a = ap.parse_args(argv)
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)

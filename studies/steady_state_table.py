@@ -5,6 +5,7 @@ block-averaging errors after a transient of one third of the strain reached (≥
 
     python studies/steady_state_table.py --out runs/ --workers 2        # run (resumes), then tabulate
     python studies/steady_state_table.py --out runs/ --table-only       # tabulate what exists
+    python studies/steady_state_table.py --smoke                        # N = 32, strain 0.05 (CI)
 
 A point that is still running (or was stopped) is tabulated from the strain it reached, and the
 table says so. Each N = 500, strain-10 run takes about 5–15 minutes of one core.
@@ -14,8 +15,11 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+
+import _smoke
 
 POINTS = [(0.76, 1.0), (0.76, 10.0), (0.76, 100.0), (0.78, 1.0), (0.78, 10.0), (0.78, 100.0)]
 
@@ -70,14 +74,17 @@ def table(out: Path) -> str:
     return "\n".join(lines)
 
 
-def main():
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    if _smoke.requested(argv):  # the six points at N = 32 for a short strain
+        argv = ["--out", str(_smoke.workdir() / "table"), "--n", "32", "--strain", "0.05", "--workers", "2"]
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path("runs"))
     ap.add_argument("--workers", type=int, default=max(1, (os.cpu_count() or 2)))
     ap.add_argument("--strain", type=float, default=10.0)
     ap.add_argument("--n", type=int, default=500)
     ap.add_argument("--table-only", action="store_true")
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     a.out.mkdir(parents=True, exist_ok=True)
     if not a.table_only:
         with ProcessPoolExecutor(a.workers) as ex:

@@ -5,6 +5,7 @@ results file per (setting, φ, σ), and their Markdown table.
     python studies/steady_states.py run --out runs/ss --label lfdem-kn --point 0.76 10 \\
         --set integrator=euler --set kn=1e4 --seed 2 --strain 14
     python studies/steady_states.py table --out runs/ss [--transient 3]
+    python studies/steady_states.py --smoke          # run and table at N = 32, strain 0.05 (CI)
 
 ``--set key=value`` passes any keyword of ``forcespace.simulate`` (numbers are parsed; ``kn``
 may be ``auto``); ``--kn-per-stress`` sets a fixed k_n = 1e4 at σ ≤ 10σ0 and 1e5 above (the
@@ -20,9 +21,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+
+import _smoke
 
 
 def parse_value(v: str):
@@ -134,7 +138,13 @@ def cmd_table(a):
     print("\n".join(rows))
 
 
-def main():
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    if _smoke.requested(argv):  # run (with a --set) then table, N = 32 for a short strain
+        out = str(_smoke.workdir() / "ss")
+        main(["run", "--out", out, "--label", "smoke", "--point", "0.76", "10", "--set", "integrator=euler"]
+             + ["--n", "32", "--strain", "0.05", "--snapshot", "0.05", "--workers", "1"])
+        return main(["table", "--out", out])
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run")
@@ -152,7 +162,7 @@ def main():
     t = sub.add_parser("table")
     t.add_argument("--out", type=Path, required=True)
     t.add_argument("--transient", type=float, default=None)
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     (cmd_run if a.cmd == "run" else cmd_table)(a)
 
 

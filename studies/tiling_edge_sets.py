@@ -10,7 +10,7 @@ virial −Σ/(Lx Ly), in σ0 = F0/(6πa²)) of the total recorded stress. The re
 force carries (the hydrodynamic stresslets beyond the pair lubrication, the contact dashpot's
 part where the recorded total counts it differently, …).
 
-    nice -n 15 python studies/tiling_edge_sets.py [--snapshots 5] [--json OUT.json]
+    nice -n 15 python studies/tiling_edge_sets.py [--snapshots 5] [--json OUT.json] [--smoke]
 
 Prints one Markdown table (means over the snapshots of each point).
 """
@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 import numpy as np
 
@@ -73,12 +74,15 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--snapshots", type=int, default=5, help="steady-state snapshots per study point (default 5)")
     ap.add_argument("--json", default="", help="write every row here")
+    ap.add_argument("--smoke", action="store_true", help="one snapshot of two study points (seconds; CI)")
     args = ap.parse_args(argv)
+    if args.smoke:
+        args.snapshots = 1
     rows = []
-    run = fs.read_lfdem("tests/data/lfdem")
+    run = fs.read_lfdem(Path(__file__).resolve().parent.parent / "tests" / "data" / "lfdem")
     rows += _rows("lfdem (0.78, 10σ0)", run.snapshots, run.timeseries)
     study = fs.reference_study()
-    for phi, sig in study.points:
+    for phi, sig in study.points[:2] if args.smoke else study.points:
         snaps = study.snapshots(phi, sig)
         pick = np.unique(np.linspace(0, len(snaps) - 1, min(args.snapshots, len(snaps))).round().astype(int))
         rows += _rows(f"({phi:g}, {sig:g}σ0)", [snaps[i] for i in pick], study.timeseries(phi, sig))
