@@ -11,6 +11,7 @@ ensemble of our runs (different seeds). A quantity agrees when LF_DEM lies withi
 standard deviations of the ensemble mean.
 
     python studies/lfdem_compare.py --seeds 1 2 3 4 5 --workers 2 --out runs/lfdem_compare
+    python studies/lfdem_compare.py --smoke       # two seeds at N = 32, strain 0.1 (CI)
 
 Each run takes ≈ 5–10 min of one core. Results files are kept in --out (a finished seed is not
 rerun); the table is printed as Markdown.
@@ -20,9 +21,11 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+import _smoke
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -75,14 +78,14 @@ def lfdem_window(lo, hi) -> dict:
 def run_seed(args):
     import forcespace as fs
 
-    seed, out, strain = args
+    seed, out, strain, n = args
     path = Path(out) / f"lfdem_case_seed{seed}.h5"
     done = path.with_suffix(".done")
     if not done.exists():
         fs.simulate(
             phi=0.78,
             stress=10.0,
-            n=500,
+            n=n,
             strain=strain,
             seed=seed,
             integrator="euler",
@@ -118,24 +121,29 @@ def our_window(path, lo, hi) -> dict:
     )
 
 
-def main():
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    if _smoke.requested(argv):  # two seeds at N = 32 to strain 0.1, the window [0.02, 0.1]
+        argv = ["--seeds", "1", "2", "--workers", "2", "--n", "32", "--strain", "0.1", "--window", "0.02", "0.1"]
+        argv += ["--out", str(_smoke.workdir() / "lfdem_compare")]
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4, 5])
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--out", type=Path, default=Path("runs/lfdem_compare"))
     ap.add_argument("--window", type=float, nargs=2, default=(0.3, 1.15), metavar=("LO", "HI"))
     ap.add_argument("--strain", type=float, default=1.15)
-    a = ap.parse_args()
+    ap.add_argument("--n", type=int, default=500, help="particles (the LF_DEM case: 500)")
+    a = ap.parse_args(argv)
     lo, hi = a.window
     a.out.mkdir(parents=True, exist_ok=True)
-    jobs = [(s, str(a.out), a.strain) for s in a.seeds]
+    jobs = [(s, str(a.out), a.strain, a.n) for s in a.seeds]
     with ProcessPoolExecutor(a.workers) as ex:
         paths = list(ex.map(run_seed, jobs))
     ref = lfdem_window(lo, hi)
     ours = [our_window(p, lo, hi) for p in paths]
     print(
         f"Strain window [{lo}, {hi}]: LF_DEM sample ({ref['rows']} rows) against {len(ours)} runs of ours "
-        f"(seeds {', '.join(map(str, a.seeds))}), N = 500, φ = 0.78, σ = 10σ0, Euler, disp_max = 1e-3, k_n = 1e4\n"
+        f"(seeds {', '.join(map(str, a.seeds))}), N = {a.n}, φ = 0.78, σ = 10σ0, Euler, disp_max = 1e-3, k_n = 1e4\n"
     )
     head = (
         "| quantity | LF_DEM | ours: "

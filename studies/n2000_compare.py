@@ -6,6 +6,7 @@ the shipped N = 500 study, through the main job's own stages.
         --snapshot 3.5 --snapshot 4 ... --snapshot 8 --out runs/n2000/phi0.76_s1.h5
     python studies/n2000_compare.py pack --runs runs/n2000          # → data/n2000/<point>.h5
     python studies/n2000_compare.py compare [--out runs/n2000-val]  # the table
+    python studies/n2000_compare.py --smoke     # a tiny run packed and compared (CI)
 
 ``pack`` converts every finished run ``RUNS/*.h5`` (one point each) into a shipped point file
 (:func:`forcespace.store.reference.pack_point`: the series thinned, the summary over strain ≥ the
@@ -24,16 +25,20 @@ import subprocess
 import sys
 from pathlib import Path
 
+import _smoke
 import numpy as np
 
 DATA = Path("data/n2000")
+#: Laid over the pipeline's configuration by ``--smoke``: tiny Monte Carlo sizes.
+SMOKE_TOML = "\n[tiling]\nsnapshots = 2\n\n[potential]\nn_boot = 2\n\n[montecarlo]\nn_vertices = 16\nn_mu = 5\nn_mc = 20\nsweeps = 20\n\n[execution]\nworkers = 1\n"
 
 
 def cmd_pack(a):
     from forcespace import io
     from forcespace.store.reference import pack_point
 
-    DATA.mkdir(parents=True, exist_ok=True)
+    data = Path(a.data)
+    data.mkdir(parents=True, exist_ok=True)
     for src in sorted(Path(a.runs).glob("*.h5")):
         try:
             with io.open_results(src, "r") as f:
@@ -48,7 +53,7 @@ def cmd_pack(a):
         outcome, params = attrs.get("outcome"), attrs.get("params", {})
         if isinstance(params, str):
             params = json.loads(params.removeprefix("json:"))
-        dst = DATA / f"{io.point_name(phi, sig)}.h5"
+        dst = data / f"{io.point_name(phi, sig)}.h5"
         if outcome not in ("finished", "jammed", "stalled") or dst.exists():
             print(f"{src.name}: {outcome or 'running'}{' (packed)' if dst.exists() else ''}")
             continue
@@ -59,7 +64,7 @@ def cmd_pack(a):
         )
 
 
-def _pipeline(input_file, points, out: Path):
+def _pipeline(input_file, points, out: Path, extra: str = ""):
     """The quick preset's stages on ``points`` of ``input_file`` (no live run) into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     phis = sorted({p for p, _ in points})
@@ -67,12 +72,12 @@ def _pipeline(input_file, points, out: Path):
     cfg = out / "n2000-config.toml"
     cfg.write_text(
         f'[study]\nname = "n2000-compare"\nphi = {phis}\nsigma = {sigs}\n\n'
-        f'[input]\nfile = "{input_file}"\n\n[live]\nstrain = 0.0\n'
+        f'[input]\nfile = "{input_file}"\n\n[live]\nstrain = 0.0\n' + extra
     )
     cmd = [str(Path(sys.executable).with_name("forcespace")), "pipeline", "--preset", "quick", "--config", str(cfg)]
     # Exit code 1 when a stage of a point failed (at N = 2000 the Monte Carlo stage refuses: the
     # potential's range exceeds half the force-space box, docs/validation.md); the other stages stand.
-    rc = subprocess.run([*cmd, "--out", str(out / "results")]).returncode
+    rc = subprocess.run([*cmd, "--out", str(out / "results")] + (["--no-plots"] if extra else [])).returncode
     if rc not in (0, 1):
         raise SystemExit(f"forcespace pipeline exited with {rc}")
     return out / "results" / "results.h5"
@@ -101,7 +106,7 @@ def cmd_compare(a):
     from forcespace import io
     from forcespace.store.reference import assemble
 
-    files = sorted(DATA.glob("*.h5"))
+    files = sorted(Path(a.data).glob("*.h5"))
     points = []
     for p in files:
         with io.open_results(p, "r") as f:
@@ -112,8 +117,9 @@ def cmd_compare(a):
     assemble(
         files, study, {"name": "n2000", "phi": sorted({p for p, _ in points}), "sigma": sorted({s for _, s in points})}
     )
-    big = _rows(_pipeline(study.resolve(), points, out / "n2000"), points)
-    small = _rows(_pipeline("reference", points, out / "n500"), points)
+    extra = SMOKE_TOML if getattr(a, "smoke", False) else ""
+    big = _rows(_pipeline(study.resolve(), points, out / "n2000", extra), points)
+    small = _rows(_pipeline("reference", points, out / "n500", extra), points)
     keys = [
         ("viscosity", "η_r", 4),
         ("mu", "μ", 3),
@@ -141,15 +147,35 @@ def cmd_compare(a):
         print(f"| ({pt[0]:g}, {pt[1]:g}σ0) | Δ | " + " | ".join(cells) + " |")
 
 
-def main():
+def smoke() -> int:
+    """A tiny run (N = 32, strain 0.3) packed and compared with the shipped N = 500 point, at
+    tiny Monte Carlo sizes, in a temporary directory."""
+    import forcespace as fs
+
+    w = _smoke.workdir()
+    (w / "runs").mkdir(parents=True, exist_ok=True)
+    fs.simulate(phi=0.76, stress=1.0, n=32, strain=0.3, transient=0.1, snapshot_strains=(0.2, 0.25, 0.3), seed=1,
+                results=str(w / "runs" / "phi0.76_s1.h5"), progress=False)
+    main(["pack", "--runs", str(w / "runs"), "--transient", "0.1", "--data", str(w / "data")])
+    main(["compare", "--out", str(w / "val"), "--data", str(w / "data")], smoke=True)
+    return 0
+
+
+def main(argv=None, smoke=False):
+    argv = sys.argv[1:] if argv is None else argv
+    if _smoke.requested(argv):
+        return globals()["smoke"]()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     p = sub.add_parser("pack")
     p.add_argument("--runs", default="runs/n2000")
     p.add_argument("--transient", type=float, default=3.0, help="strain discarded (the runs' --transient)")
+    p.add_argument("--data", default=str(DATA), help="the packed points' directory (default data/n2000)")
     c = sub.add_parser("compare")
     c.add_argument("--out", default="runs/n2000-val")
-    a = ap.parse_args()
+    c.add_argument("--data", default=str(DATA), help="the packed points' directory (default data/n2000)")
+    a = ap.parse_args(argv)
+    a.smoke = smoke
     {"pack": cmd_pack, "compare": cmd_compare}[a.cmd](a)
 
 
