@@ -7,6 +7,7 @@ box of each ``[montecarlo] box`` at every N = 2000 point against the potential's
     python studies/supplement_units.py fit --phi 0.76 --sigma 10 --jackknife   # H, ξ, I at both N
     python studies/supplement_units.py boxes                             # the four N = 2000 points
     python studies/supplement_units.py pipeline --box data               # the Monte Carlo there
+    python studies/supplement_units.py --smoke          # each subcommand on tiny data (CI)
 
 Heights of the supplement's unit; H [1], ξ and I in that unit. The supplement (Fig. 7, N = 2000,
 (0.76, 10σ0)): H = 45.35, ξ = 0.0595, I = 2.197, N_v ≈ 3000, σ = Γyy = 15.
@@ -15,8 +16,10 @@ Heights of the supplement's unit; H [1], ξ and I in that unit. The supplement (
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
+import _smoke
 import numpy as np
 
 DATA = Path("data/n2000")
@@ -116,7 +119,7 @@ def cmd_boxes(a):
     gc, pc, mc = cfg.g2, cfg.potential, cfg.montecarlo
     print("| point | μ_obs | range | σ / half-width: config (15) | data (σ_F) | supplement (Γyy) |")
     print("|---|---|---|---|---|---|")
-    for p in sorted(DATA.glob("*.h5")):
+    for p in sorted(DATA.glob("*.h5"))[: 1 if getattr(a, "smoke", False) else None]:
         with io.open_results(p, "r") as f:
             phi, sig = io.list_points(f)[0]
         ts = _tilings(_snapshots(2000, phi, sig), "mean")
@@ -146,12 +149,13 @@ def cmd_pipeline(a):
 
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    files = sorted(DATA.glob("*.h5"))
+    smoke = getattr(a, "smoke", False)
+    files = sorted(DATA.glob("*.h5"))[: 1 if smoke else None]
     points = []
     for p in files:
         with io.open_results(p, "r") as f:
             points += [tuple(map(float, q)) for q in io.list_points(f)]
-    study = out / "n2000-study.h5"
+    study = out / ("n2000-smoke.h5" if smoke else "n2000-study.h5")
     if not study.exists():
         phis, sigs = sorted({p for p, _ in points}), sorted({s for _, s in points})
         assemble(files, study, {"name": "n2000", "phi": phis, "sigma": sigs})
@@ -159,8 +163,13 @@ def cmd_pipeline(a):
     cfg.write_text(
         f'[study]\nname = "issue31-{a.box}"\nphi = []\nsigma = []\n\n[input]\nfile = "{study.resolve()}"\n\n'
         f'[live]\nstrain = 0.0\n\n[montecarlo]\nbox = "{a.box}"\n\n[execution]\nplots = false\n'
+        + ("\n[tiling]\nsnapshots = 1\n\n[potential]\nn_boot = 2\n" if smoke else "")
     )
-    res = out / f"box-{a.box}"
+    if smoke:  # tiny Monte Carlo sizes (appended: the [montecarlo] table above is reopened by key)
+        cfg.write_text(
+            cfg.read_text().replace(f'box = "{a.box}"', f'box = "{a.box}"\nn_vertices = 16\nn_mu = 5\nn_mc = 20\nsweeps = 20')
+        )
+    res = out / f"box-{a.box}{'-smoke' if smoke else ''}"
     exe = str(Path(sys.executable).with_name("forcespace"))
     rc = subprocess.run([exe, "pipeline", "--preset", "quick", "--config", str(cfg), "--out", str(res)]).returncode
     print(f"forcespace pipeline exited with {rc}")
@@ -179,7 +188,20 @@ def cmd_pipeline(a):
             )
 
 
-def main():
+def smoke() -> int:
+    """Every subcommand on tiny data: ``fit`` at N = 500 in ⟨|f|⟩, ``boxes`` and ``pipeline`` on the
+    first N = 2000 point (tiny Monte Carlo sizes), output in a temporary directory."""
+    main(["fit", "--n", "500", "--units", "mean"])
+    a = argparse.Namespace(smoke=True)
+    cmd_boxes(a)
+    cmd_pipeline(argparse.Namespace(smoke=True, box="data", out=str(_smoke.workdir() / "issue31")))
+    return 0
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    if _smoke.requested(argv):
+        return smoke()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     f = sub.add_parser("fit")
@@ -194,7 +216,7 @@ def main():
     q = sub.add_parser("pipeline")
     q.add_argument("--box", default="data", choices=["config", "data", "supplement"])
     q.add_argument("--out", default="runs/issue31")
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     {"fit": cmd_fit, "boxes": cmd_boxes, "pipeline": cmd_pipeline}[a.cmd](a)
 
 
