@@ -37,11 +37,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import _smoke
 import numpy as np
 
 import forcespace as fs
 from forcespace.correlation import g2, lobe_angles
 from forcespace.tiling import tile
+
+ROOT = Path(__file__).resolve().parent.parent
 
 #: The supplement's force-box side (Γyy = −Γxx = σ = 15).
 BOX_SIDE = 15.0
@@ -231,14 +234,17 @@ def shell_scan(label, tilings, log, n_theta=N_THETA, smooth=SMOOTH, ring=0.05):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--point", default="data/reference-n500/points/phi=0.7700_sigma=1.h5")
+    ap.add_argument("--point", default=str(ROOT / "data/reference-n500/points/phi=0.7700_sigma=1.h5"))
     ap.add_argument("--phi", type=float, default=0.77)
     ap.add_argument("--sigma", type=float, default=1.0)
     ap.add_argument("--out", default="docs/validation")
     ap.add_argument("--h-max", type=float, default=5.0, help="half side of the maps, mean-edge-force units")
     ap.add_argument("--bins", type=int, default=40)
     ap.add_argument("--dpi", type=int, default=80)
+    ap.add_argument("--smoke", action="store_true", help="2 snapshots, coarse bins, figures to a temporary directory (CI)")
     args = ap.parse_args(argv)
+    if args.smoke:
+        args.out, args.bins, args.dpi = str(_smoke.workdir() / "fig11"), 16, 30
 
     import matplotlib
 
@@ -248,7 +254,9 @@ def main(argv=None):
     from forcespace.plots import save_png
 
     out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
     snaps = fs.reference_study(args.point).snapshots(args.phi, args.sigma)
+    snaps = snaps[-2:] if args.smoke else snaps
     T = {e: [tile(s, edges=e) for s in snaps] for e in ("all", "contact+repulsion")}
     T_rot = [tile(s, convention="rotated") for s in snaps]
     log = print
