@@ -10,6 +10,7 @@ steps per strain and wall time. Each finished setting is written at once to
         --settings euler:1e-4 euler:1e-3 implicit:1e-3 implicit:3e-3 implicit:1e-2 --strain 4
     python studies/implicit_convergence.py --out data/convergence --table     # markdown table
     python studies/implicit_convergence.py --out data/convergence --figure docs/implicit-convergence.png
+    python studies/implicit_convergence.py --smoke      # two settings, tiny strain; table and figure (CI)
 
 The settings follow their own trajectories from the common start, so they agree only
 statistically: a difference within two combined errors is not a discretisation error. Wall
@@ -21,9 +22,11 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 import time
 from pathlib import Path
 
+import _smoke
 import numpy as np
 from _rows import run_rows
 
@@ -373,7 +376,21 @@ def figure(rows: list[dict], path: Path) -> None:
     fig.savefig(path, dpi=120)
 
 
+def smoke() -> int:
+    """Two settings of one point for a tiny strain, then the table and the figure of them and of
+    the stored data/convergence, in a temporary directory."""
+    out = str(_smoke.workdir() / "convergence")
+    main(["--out", out, "--points", "0.76:10", "--settings", "euler:1e-3", "implicit:1e-2"]
+         + ["--strain", "0.01", "--transient", "0.002"])
+    main(["--out", out, "--table", "--figure", str(_smoke.workdir() / "convergence.png")])
+    stored = Path(__file__).resolve().parent.parent / "data" / "convergence"
+    return main(["--out", str(stored), "--table", "--figure", str(_smoke.workdir() / "stored.png")])
+
+
 def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    if _smoke.requested(argv):
+        return smoke()
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=Path, required=True, help="directory of the per-setting JSON files")
     ap.add_argument("--points", type=_point, nargs="*", default=[], help="PHI:SIGMA of the shipped study")
