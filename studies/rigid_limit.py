@@ -11,6 +11,7 @@ time. Every finished row is written at once to ``DIR/<phi>_<sigma>_seed<seed>_<s
     nice python studies/rigid_limit.py --out data/rigid-limit --points 0.76:1 0.78:1 \\
         --settings rule x10 x100 kn1e4 --seeds 11 --strain 12 --transient 3
     python studies/rigid_limit.py --out data/rigid-limit --table      # markdown table
+    python studies/rigid_limit.py --smoke      # two settings at N = 32, strain 0.6; tables (CI)
 
 The settings run their own trajectories from the same packing, so they agree only statistically:
 a difference within two combined errors is not a stiffness effect.
@@ -21,9 +22,11 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 import time
 from pathlib import Path
 
+import _smoke
 import numpy as np
 from _rows import run_rows
 
@@ -215,7 +218,20 @@ def table(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
+def smoke() -> int:
+    """Two settings of one point at N = 32 for a short strain, then the table of them and of the
+    stored data/rigid-limit, in a temporary directory."""
+    out = str(_smoke.workdir() / "rigid")
+    main(["--out", out, "--points", "0.76:1", "--settings", "rule", "x10", "--n", "32"]
+         + ["--strain", "0.6", "--transient", "0.1"])
+    main(["--out", out, "--table"])
+    return main(["--out", str(Path(__file__).resolve().parent.parent / "data" / "rigid-limit"), "--table"])
+
+
 def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    if _smoke.requested(argv):
+        return smoke()
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=Path, required=True, help="directory of the JSON rows")
     ap.add_argument("--points", type=_point, nargs="*", default=[], help="PHI:SIGMA (σ in σ0)")
