@@ -9,6 +9,7 @@ pipeline's own simulation stage (same seeds, same snapshot strains, same keyword
     python studies/reference_study.py pack --out runs/ref [--to data/reference-n500/points]
     python studies/reference_study.py assemble [--points data/reference-n500/points] \
         [--to python/forcespace/data/reference-n500.h5] [--max-snapshots 10]
+    python studies/reference_study.py --smoke      # every subcommand on tiny work (CI)
 
 Each point is ``OUT/points/<point>.h5`` (the pipeline's layout) with a checkpoint every strain
 unit; rerunning continues every unfinished point. ``--max-wall-s`` ends a call of one point
@@ -28,9 +29,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
+
+import _smoke
 
 # The study this call works on (``--preset``): the N = 500 reference study (the default) or the
 # N = 2000 study of the DST region (issue 30); set by main() before any worker starts, and passed
@@ -353,8 +357,33 @@ def cmd_status(a):
         print(f"{phi:.2f}: " + " | ".join(row))
 
 
-def main():
+def smoke() -> int:
+    """Every subcommand on tiny work, in a temporary directory: ``run`` of one point stopped after
+    a second of simulation (``--max-wall-s``, resumable), ``status``, ``cost``, ``pack`` (nothing
+    ended yet), and ``assemble`` and ``table`` of two stored points of data/reference-n500."""
+    import shutil
+
+    w = _smoke.workdir()
+    out = str(w / "ref")
+    main(["run", "--out", out, "--point", "0.76", "1", "--max-wall-s", "1", "--workers", "1"])
+    main(["status", "--out", out])
+    main(["cost", "--out", out])
+    main(["pack", "--out", out, "--to", str(w / "packed")])
+    pts = w / "points"
+    pts.mkdir()
+    stored = Path(__file__).resolve().parent.parent / POINTS["reference"]
+    for name in ("phi=0.7600_sigma=1.h5", "phi=0.7800_sigma=10.h5"):
+        shutil.copy(stored / name, pts / name)
+    main(["assemble", "--points", str(pts), "--to", str(w / "study.h5"), "--max-snapshots", "1"])
+    main(["table", "--points", str(pts)])
+    return 0
+
+
+def main(argv=None):
     global PRESET
+    argv = sys.argv[1:] if argv is None else argv
+    if _smoke.requested(argv):
+        return smoke()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
         "--preset", choices=sorted(EXTRA), default="reference", help="the study (default: reference, N = 500)"
@@ -386,7 +415,7 @@ def main():
     t = sub.add_parser("table")
     t.add_argument("--points", type=Path, default=None, help="default: the preset's points directory")
     t.add_argument("--against", default=None, help="another study (a name of forcespace.reference.STUDIES or a path)")
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     PRESET = a.preset
     for key, table in (("to", ASSEMBLED if a.cmd == "assemble" else POINTS), ("points", POINTS)):
         if getattr(a, key, "") is None:
