@@ -18,6 +18,7 @@ cost: ≈ 5 min per point and reading); its standing verdict is in docs/theory-v
 
     nice -n 15 python studies/theory_readings.py [--out runs-readings] [--snapshots 10] \\
         [--n-mc 300] [--n-mu 15] [--n-boot 50] [--threads 2] [--doc docs/theory-validation.md]
+    python studies/theory_readings.py --smoke     # 3 points, two readings, tiny sizes (CI)
 
 Per-point work is cached in ``OUT/<today|a|b|a+b>/<point>.json``; the study part (null model, LOO
 pressure, verdicts, the table) is redone every call and written between the ``readings``
@@ -31,6 +32,7 @@ import json
 import time
 from pathlib import Path
 
+import _smoke
 import numpy as np
 
 READINGS = {
@@ -246,11 +248,18 @@ def main(argv=None):
     )
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--readings", default=",".join(READINGS))
+    ap.add_argument("--smoke", action="store_true", help="3 points, two readings, tiny sizes, a temporary --out and --doc (CI)")
     args = ap.parse_args(argv)
+    if args.smoke:
+        w = _smoke.workdir()
+        args.out, args.doc, args.readings = str(w / "readings"), str(w / "theory-validation.md"), "today,(b)"
+        args.snapshots, args.n_mc, args.n_mu, args.n_boot, args.threads, args.range_all = 2, 10, 5, 2, 1, 3.0
+        Path(args.doc).write_text("# a copy of the doc's markers\n")
     study = forcespace.reference_study()
     # points with a steady state to tile: a point that shear-jammed before its transient ended
     # has no snapshot (the theory has nothing to read there)
     points = [(p, s) for p, s in study.points if len(study.snapshots(p, s)) > 0]
+    points = points[:3] if args.smoke else points
     skipped = [(p, s) for p, s in study.points if (p, s) not in points]
     if skipped:
         _log("no snapshot (jammed before the steady state): " + ", ".join(_name(p, s) for p, s in skipped))

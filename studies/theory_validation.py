@@ -5,6 +5,7 @@ diagnostics (uncontrolled) and the controlled route (or ``undefined`` and why), 
     python studies/theory_validation.py [--points reference|STUDY.h5|DIR] [--lfdem tests/data/lfdem] \\
         [--out runs-theory] [--doc docs/theory-validation.md] [--threads 2] [--quick]
     python studies/theory_validation.py --readings [options of studies/theory_readings.py]
+    python studies/theory_validation.py --smoke     # the LF_DEM sample and one point, tiny sizes (CI)
 
 ``--points``: ``reference`` (the default) is the study shipped with the package
 (``forcespace.reference_study()``, every point of it); a results file uses every finished
@@ -30,6 +31,7 @@ import sys
 import time
 from pathlib import Path
 
+import _smoke
 import numpy as np
 
 BEGIN, END = "<!-- table:begin -->", "<!-- table:end -->"
@@ -463,7 +465,13 @@ def main(argv=None):
         help="skip: per point only ξ, the spinodal and the controlled route (the paper's route of every "
         "reading is in the readings table, studies/theory_readings.py)",
     )
+    ap.add_argument("--smoke", action="store_true", help="the LF_DEM sample and one study point at tiny sizes, a temporary --out and --doc (CI)")
     args = ap.parse_args(argv)
+    if args.smoke:
+        w = _smoke.workdir()
+        args.out, args.doc, args.max_points, args.threads = str(w / "theory"), str(w / "theory-validation.md"), 2, 1
+        args.lfdem = str(Path(__file__).resolve().parent.parent / "tests" / "data" / "lfdem")
+        args.n_mc, args.paper_sweeps, args.imc_iter, args.imc_sweeps, args.npt_equil, args.npt_sweeps = 10, 20, 0, 40, 10, 20
     out = Path(args.out)
     pdir = out / ("points" if args.edges == "all" else f"points-{args.edges}")
     pdir.mkdir(parents=True, exist_ok=True)
