@@ -138,3 +138,10 @@ def test_no_library_message_points_into_benches():
         if "benches/" in line
     ]
     assert hits == []
+
+
+def test_point_theory_refuses_an_unknown_grid_and_an_empty_range():
+    with pytest.raises(ValueError, match="mu_grid"):
+        PointTheory(16, mu_min=0.3, mu_max=0.5, n_mu=3, n_mc=20, mu_grid="linear")
+    with pytest.raises(ValueError, match="mu_min"):
+        PointTheory(16, mu_min=0.5, mu_max=0.3, n_mu=3, n_mc=20)

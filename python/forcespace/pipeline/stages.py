@@ -6,15 +6,15 @@ writes through the store (docs/pipeline.md).
 g2, lobe angles) → ``fit`` (Eq. 18) → ``potential`` (V2 = −ln g2 + hard core + Fermi cut-off,
 and its spinodal diagnosis ρ_v·B) → ``montecarlo`` (NPT vertex gas) → ``theory`` (the paper's
 route, uncontrolled, with its diagnostics and verdict; optionally the controlled route's fit —
-its μ is study-level: :func:`forcespace.pipeline.study.run_verdict_stage`).
+its μ is study-level: :func:`forcespace.pipeline.study.run_verdict_stage`; the science is
+:class:`forcespace.theory.PointTheory`, the stage its adapter).
 
 A :class:`Stage` is plain data (picklable: module-level functions only), so a stage list can be
 sent to process-pool or Dask workers; tests pass stand-in stages of their own.
 
-Length: about 520 lines, one adapter per stage (read the store → call the engine → write the
-store) and the list that wires them; the theory stage's three routes (the paper's with its
-verdict, the spinodal diagnosis it quotes, the controlled fit) read the same records and are
-kept beside it.
+Length: about 490 lines, one adapter per stage (read the store → call the engine → write the
+store) and the list that wires them; the Monte Carlo box (:func:`box_sigma`) is chosen here,
+where the stages that need it read it.
 """
 
 from __future__ import annotations

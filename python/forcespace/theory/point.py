@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..forcebox import box_area, paper_mu_grid
 from ..freeenergy import TheoryResult
 from ._compute import Compute
@@ -74,7 +75,12 @@ class PointTheory(Compute):
         imc_sweeps: int = 1000,
         seed: int = 0,
     ):
-        self.n_vertices, self.mu_min, self.mu_max, self.n_mu = int(n_vertices), float(mu_min), float(mu_max), n_mu
+        if mu_grid not in ("config", "paper"):
+            raise ParameterError(f"mu_grid must be 'config' or 'paper', got {mu_grid!r}")
+        if not 0 < mu_min < mu_max < 1:
+            raise ParameterError(f"mu_min and mu_max must satisfy 0 < mu_min < mu_max < 1, got {mu_min}, {mu_max}")
+        # the range as given (the stage's message quotes it verbatim)
+        self.n_vertices, self.mu_min, self.mu_max, self.n_mu = int(n_vertices), mu_min, mu_max, int(n_mu)
         self.n_mc, self.mu_grid, self.threads, self.controlled = int(n_mc), mu_grid, int(threads), bool(controlled)
         self.imc_iter, self.imc_sweeps, self.seed = int(imc_iter), int(imc_sweeps), int(seed)
 
