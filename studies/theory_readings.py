@@ -16,8 +16,9 @@ its verdict (``forcespace.verdict.paper_verdict``: (p1) interior minimum, (p2) f
 energies, (p3) ≥ 10 configurations behind Eq. 28). The controlled route is not rerun here (its
 cost: ≈ 5 min per point and reading); its standing verdict is in docs/theory-validation.md.
 
-    nice -n 15 python benches/theory_readings.py [--out runs-readings] [--snapshots 10] \\
+    nice -n 15 python studies/theory_readings.py [--out runs-readings] [--snapshots 10] \\
         [--n-mc 300] [--n-mu 15] [--n-boot 50] [--threads 2] [--doc docs/theory-validation.md]
+    python studies/theory_readings.py --smoke     # 3 points, two readings, tiny sizes (CI)
 
 Per-point work is cached in ``OUT/<today|a|b|a+b>/<point>.json``; the study part (null model, LOO
 pressure, verdicts, the table) is redone every call and written between the ``readings``
@@ -31,6 +32,7 @@ import json
 import time
 from pathlib import Path
 
+import _smoke
 import numpy as np
 
 READINGS = {
@@ -50,13 +52,12 @@ def _log(*a):
 
 def point_record(study, phi, sig, edges, pairs, args, seed):
     """Per-point, per-reading work: tilings, g2, potential, spinodal, Eq. 28 on the paper's grid."""
-    from forcespace import controlled as C
     from forcespace.cell import smallest_width
     from forcespace.correlation import g2
     from forcespace.forcebox import box_area, paper_mu_grid
-    from forcespace.freeenergy import epsilon_eq28
     from forcespace.potential import PairPotential
     from forcespace.spinodal import diagnose
+    from forcespace.theory import DataEnergy, PaperRoute
     from forcespace.tiling import tile
 
     snaps = study.snapshots(phi, sig)
@@ -88,32 +89,30 @@ def point_record(study, phi, sig, edges, pairs, args, seed):
     nv = int(round(rec["rho_v"] * float(box_area(rec["mu_tiling"], sigma))))
     rec.update(mu_grid=mus.tolist(), sigma_box=sigma, n_vertices_eq28=nv)
     t0 = time.time()
-    sc = epsilon_eq28(
-        pot, mus, nv, n_mc=args.n_mc, sigma=sigma, seed=seed, threads=args.threads, progress=False, keep_energies=True
-    )
-    u = np.asarray(sc.energies)
+    # ε by Eq. 28 and its diagnostics only: the pressure is the study's leave-one-out one (study_rows).
+    sc = PaperRoute(nv, n_mc=args.n_mc, seed=seed, threads=args.threads).compute(pot, mus, sigma, None)
     rec.update(
-        eps=np.asarray(sc.eps).tolist(),
-        eq28_gap=np.abs(np.asarray(sc.eps) - (u.min(axis=1) + np.log(u.shape[1]))).tolist(),
-        sd_U=u.std(axis=1).tolist(),
-        n_mc=int(u.shape[1]),
+        eps=sc.epsilon.tolist(),
+        eq28_gap=sc.eq28_gap.tolist(),
+        sd_U=sc.sd_energy.tolist(),
+        n_mc=int(sc.energies.shape[1]),
         eq28_seconds=time.time() - t0,
     )
-    rec["data_energy_max"] = float(np.max(C.data_energy(pot, tilings, nonbonded=pairs == "non-bonded")))
+    rec["data_energy_max"] = DataEnergy(nonbonded=pairs == "non-bonded").compute(pot, tilings).max
     return rec
 
 
 def study_rows(recs, summaries):
     """The study-level part for one reading: null model, LOO pressure route, verdicts."""
-    from forcespace import controlled as C
     from forcespace.forcebox import box_area
     from forcespace.freeenergy import loo_pressure_route
     from forcespace.spinodal import Spinodal
+    from forcespace.theory import NullModel
     from forcespace.verdict import paper_verdict
 
     names = list(recs)  # the study's order (φ, then σ)
     r = [recs[n] for n in names]
-    null = C.null_model([x["rho_v"] for x in r], [x["n_vertices"] for x in r], [x["sigma_F"] for x in r])
+    null = NullModel().compute([x["rho_v"] for x in r], [x["n_vertices"] for x in r], [x["sigma_F"] for x in r])
     pts = [
         dict(
             mus=np.asarray(x["mu_grid"]),
@@ -145,7 +144,7 @@ def study_rows(recs, summaries):
                 "mu_sim_err": summaries[n].get("mu_err"),
                 **{kk: x[kk] for kk in ("mu_tiling", "n_vertices", "sigma_F", "rho_v", "range", "n_vertices_eq28")},
                 "sigma_box": x["sigma_box"],
-                "mu_null": float(null["mu_null"][k]),
+                "mu_null": float(null.mu_null[k]),
                 "rho_v_B": [x["spinodal"]["rho_v_B"], x["spinodal"]["rho_v_B_err"]],
                 "pressure_obs": float(loo["pressure_obs"][k]),
                 "pressure_loo": float(loo["pressure_loo"][k]),
@@ -249,11 +248,18 @@ def main(argv=None):
     )
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--readings", default=",".join(READINGS))
+    ap.add_argument("--smoke", action="store_true", help="3 points, two readings, tiny sizes, a temporary --out and --doc (CI)")
     args = ap.parse_args(argv)
+    if args.smoke:
+        w = _smoke.workdir()
+        args.out, args.doc, args.readings = str(w / "readings"), str(w / "theory-validation.md"), "today,(b)"
+        args.snapshots, args.n_mc, args.n_mu, args.n_boot, args.threads, args.range_all = 2, 10, 5, 2, 1, 3.0
+        Path(args.doc).write_text("# a copy of the doc's markers\n")
     study = forcespace.reference_study()
     # points with a steady state to tile: a point that shear-jammed before its transient ended
     # has no snapshot (the theory has nothing to read there)
     points = [(p, s) for p, s in study.points if len(study.snapshots(p, s)) > 0]
+    points = points[:3] if args.smoke else points
     skipped = [(p, s) for p, s in study.points if (p, s) not in points]
     if skipped:
         _log("no snapshot (jammed before the steady state): " + ", ".join(_name(p, s) for p, s in skipped))
@@ -299,7 +305,7 @@ def main(argv=None):
         body += f"\n{BEGIN}\n{END}\n"
     a, b = body.index(BEGIN) + len(BEGIN), body.index(END)
     stamp = time.strftime("%Y-%m-%d %H:%M")
-    p.write_text(body[:a] + f"\n<!-- generated by benches/theory_readings.py, {stamp} -->\n" + text + body[b:])
+    p.write_text(body[:a] + f"\n<!-- generated by studies/theory_readings.py, {stamp} -->\n" + text + body[b:])
     print(text)
     return 0
 
