@@ -90,3 +90,62 @@ def test_supplement_unit_refuses_a_network_without_positive_shear_stress():
     with pytest.raises(ParameterError, match="force_unit must be > 0"):
         resolve_force_unit(-1.0, mean_force=1.0, gamma_yy=1.0, n_particles=10)
     assert SUPPLEMENT_GAMMA_YY == 15.0
+
+
+# ----------------------------------------------------------------------------- the pipeline's key
+def _tiled_point(tmp_path, unit):
+    """The tiling stage of the pipeline (``[tiling] force_unit = unit``, 2 snapshots) on the
+    shipped N = 500 point (0.76, 10σ0); returns its tilings and summary."""
+    import forcespace
+    from forcespace import io, store
+    from forcespace.config import load_config
+    from forcespace.pipeline import stages
+
+    ref = forcespace.reference_study()
+    path = tmp_path / f"{unit}.h5"
+    ctx = {"phi": 0.76, "sigma": 10.0, "seed": 1, "input_file": str(ref.path)}
+    with io.open_results(path, "a") as f:
+        io.point_group(f, 0.76, 10.0, create=True)
+    stages.import_simulation(path, ctx)
+    cfg = load_config(None, preset="quick", overrides={"tiling": {"force_unit": unit, "snapshots": 2}})
+    with io.open_results(path, "a") as f:
+        point = io.point_group(f, 0.76, 10.0)
+        stages.run_tiling(cfg, point, ctx)
+        grp = io.stage_group(point, "tiling")
+        return store.read_tilings(grp), store.read_tiling_summary(grp)
+
+
+def test_the_pipeline_tiles_in_the_configured_unit_and_records_it(tmp_path):
+    mean, s_mean = _tiled_point(tmp_path, "mean")
+    sup, s_sup = _tiled_point(tmp_path, "supplement")
+    assert [t.unit_name for t in mean] == ["mean"] * 2 and [t.unit_name for t in sup] == ["supplement"] * 2
+    assert s_mean["unit_name"] == "mean" and s_sup["unit_name"] == "supplement"
+    for m, s in zip(mean, sup):
+        assert s.gamma_yy == pytest.approx(7.5, rel=1e-9)  # 15·√(500/2000)
+        # the same tiling, heights scaled by the ratio of the units
+        np.testing.assert_allclose(s.heights, m.heights * m.force_unit / s.force_unit, rtol=1e-8, atol=1e-9)
+        assert s.mu == pytest.approx(m.mu, rel=1e-10) and s.n_vertices == m.n_vertices
+    # the recorded unit [F0] is σ_xy·ℓ: ℓ = L_2000/15 from the box, σ_xy = Γyy[F0]/L of each tiling
+    side = np.sqrt(abs(np.linalg.det(sup[0].cell_matrix)))
+    assert s_sup["unit_length"] == pytest.approx(side * np.sqrt(2000 / 500) / 15, rel=1e-12)
+    assert s_mean["unit_length"] == pytest.approx(s_sup["unit_length"], rel=1e-12)
+    sigma_xy = [t.gamma_yy * t.force_unit / side for t in mean]  # Γyy in F0 over L
+    assert s_sup["force_unit"] == pytest.approx(np.mean(sigma_xy) * s_sup["unit_length"], rel=1e-9)
+    assert s_mean["force_unit"] == pytest.approx(np.mean([t.force_unit for t in mean]), rel=1e-12)
+    # unit-free summaries agree; heights-based ones scale (Γyy: 7.5 against the ⟨|f|⟩ tilings')
+    assert s_sup["mu"] == pytest.approx(s_mean["mu"], rel=1e-10)
+    assert s_sup["n_vertices"] == s_mean["n_vertices"]
+
+
+def test_the_pipeline_unit_key_is_validated():
+    from forcespace.config import TILING_FORCE_UNITS, ConfigError, load_config
+
+    assert TILING_FORCE_UNITS == ("mean", "supplement")
+    with pytest.raises(ConfigError, match=r"tiling\.force_unit = 'F0' must be 'mean'.*or 'supplement'"):
+        load_config(None, preset="smoke", overrides={"tiling": {"force_unit": "F0"}})
+    with pytest.raises(ConfigError, match=r"tiling\.force_unit = 2\.0 must be"):
+        load_config(None, preset="smoke", overrides={"tiling": {"force_unit": 2.0}})
+    # the presets that compare with the supplement at its size use its unit; the others ⟨|f|⟩
+    units = {p: load_config(None, preset=p).tiling.force_unit for p in ("smoke", "quick", "reference", "paper")}
+    assert units == {"smoke": "mean", "quick": "mean", "reference": "mean", "paper": "supplement"}
+    assert load_config(None, preset="reference-n2000").tiling.force_unit == "supplement"

@@ -30,8 +30,10 @@ table.
 ``[tiling]``     ``edges`` (the edge set: "all" | "contact+repulsion" | {threshold = F}, F a
                  fraction of the mean |f|; :func:`forcespace.tiling.tile`), ``kinds`` ("all" or a
                  list of force kinds; only with edges = "all"), ``remove_rattlers``, ``snapshots``
-                 (steady-state snapshots tiled per point, evenly spaced in strain; 0: all)
-``[g2]``         ``h_max`` (largest |h|, mean-force units; clipped to what the box allows),
+                 (steady-state snapshots tiled per point, evenly spaced in strain; 0: all),
+                 ``force_unit`` (the height unit of every height below: "mean" = ⟨|f|⟩ |
+                 "supplement" = σ_xy·L_2000/15; :data:`TILING_FORCE_UNITS`)
+``[g2]``         ``h_max`` (largest |h|, in the tilings' height unit; clipped to what the box allows),
                  ``bins`` (per axis), ``radial_bins`` over ``radial_h_max``, ``fit_h_max`` (Eq. 18)
 ``[potential]``  ``h_hc`` (Eq. 22), ``h_co`` (Eq. 23), ``fermi_steepness``, ``n_boot`` (bootstrap
                  resamples of g2 for the error of the spinodal diagnosis ρ_v·B), ``pairs`` ("all"
@@ -85,6 +87,7 @@ __all__ = [
     "TABLES",
     "REFERENCE_INPUT",
     "REFERENCE_INPUTS",
+    "TILING_FORCE_UNITS",
     "resolve_input",
     "Study",
     "Input",
@@ -109,6 +112,10 @@ SIGMA_RANGE = (1e-4, 1e5)
 #: Shipped presets (``python/forcespace/presets/<name>.toml``); the first (``smoke``) holds every
 #: default and the others are laid over it.
 PRESETS = ("smoke", "quick", "quick-n2000", "reference", "reference-n2000", "paper")
+#: The values of ``[tiling] force_unit``: the named units of :data:`forcespace.tiling.FORCE_UNITS`
+#: whose heights are of order one (``"F0"`` is not offered: the heights of ``[g2]``,
+#: ``[potential]`` and ``[montecarlo]`` are read in the tilings' unit).
+TILING_FORCE_UNITS = ("mean", "supplement")
 #: The value of ``[input] file`` that names the reference study shipped with the package.
 REFERENCE_INPUT = "reference"
 #: The ``[input] file`` values that name a shipped study (:data:`forcespace.reference.STUDIES`).
@@ -211,8 +218,12 @@ class Tiling:
     :func:`forcespace.tiling.tile` as its canonical label ("all", "contact+repulsion",
     "threshold=F"), or with ``edges = "all"`` the explicit ``kinds`` (None = all) — rattler
     removal (``remove_rattlers``: drop the particles with fewer than 2 edges, repeatedly, before
-    tiling) and ``snapshots`` (at most that many steady-state snapshots tiled per point, evenly
-    spaced in the list, the first and last kept; 0: all)."""
+    tiling), ``snapshots`` (at most that many steady-state snapshots tiled per point, evenly
+    spaced in the list, the first and last kept; 0: all) and ``force_unit``, the height unit of
+    the tilings and so of every height of ``[g2]``, ``[potential]`` and ``[montecarlo]``: "mean"
+    (⟨|f|⟩ of the tiled edges) or "supplement" (σ_xy·ℓ, ℓ = L_2000/15: every tiling has
+    Γyy = 15·√(N/2000); :func:`forcespace.tiling.resolve_force_unit`), recorded per tiling
+    (``unit_name``, ``force_unit`` in F0) and in the tiling stage's summary."""
 
     edges: str = _key(
         (str, dict),
@@ -224,17 +235,25 @@ class Tiling:
     )
     remove_rattlers: bool = _key(bool, "true or false")
     snapshots: int = _key(int, "an integer ≥ 0 (snapshots tiled per point; 0: all)", _nonneg)
+    #: the height unit of the tilings, and so of every height below ([g2], [potential],
+    #: [montecarlo]): one of :data:`TILING_FORCE_UNITS` (:func:`forcespace.tiling.resolve_force_unit`).
+    force_unit: str = _key(
+        str,
+        "'mean' (the mean edge force <|f|> of the tiled edges) or 'supplement' "
+        "(sigma_xy*L_2000/15: Gamma_yy = 15*sqrt(N/2000), the supplement's unit)",
+        lambda v: v in TILING_FORCE_UNITS,
+    )
 
 
 @dataclass(frozen=True)
 class G2:
-    """``[g2]``: the g2 histograms (heights in the tilings' unit, the mean edge force ⟨|f|⟩) —
+    """``[g2]``: the g2 histograms (heights in the tilings' unit, ``[tiling] force_unit``) —
     the Cartesian g2 on [−``h_max``, ``h_max``]² (> 0; clipped so that √2·h_max stays below half
     the smallest width of every tiling's box) in ``bins`` × ``bins`` squares (an integer ≥ 4),
     the radial g2 in ``radial_bins`` rings (≥ 4) on |h| < ``radial_h_max`` (> 0; at most the
     clipped h_max), and the Eq. 18 fit of the radial g2 on |h| < ``fit_h_max`` (> 0)."""
 
-    h_max: float = _key(_NUM, "a number > 0 (mean-force units)", _pos, float)
+    h_max: float = _key(_NUM, "a number > 0 (the tilings' height unit)", _pos, float)
     bins: int = _key(int, "an integer ≥ 4", _int_ge(4))
     radial_bins: int = _key(int, "an integer ≥ 4", _int_ge(4))
     radial_h_max: float = _key(_NUM, "a number > 0 (reach of the radial g2)", _pos, float)
@@ -244,9 +263,9 @@ class G2:
 @dataclass(frozen=True)
 class Potential:
     """``[potential]``: V2 = −ln g2 (k_B T) with the hard core (Eq. 22) and the Fermi cut-off
-    (Eq. 23), heights in the tilings' unit (mean edge forces ⟨|f|⟩) — the hard-core height
-    ``h_hc`` (⟨|f|⟩, > 0), the cut-off height ``h_co`` (⟨|f|⟩, > 0) and its ``fermi_steepness``
-    (1/⟨|f|⟩, > 0) (:meth:`forcespace.potential.PairPotential.from_table`); ``n_boot``
+    (Eq. 23), heights in the tilings' unit (``[tiling] force_unit``) — the hard-core height
+    ``h_hc`` (> 0), the cut-off height ``h_co`` (> 0) and its ``fermi_steepness``
+    (1/height unit, > 0) (:meth:`forcespace.potential.PairPotential.from_table`); ``n_boot``
     (bootstrap resamples of the g2 over snapshots for the error of the spinodal diagnosis
     ρ_v·B; 0 or 1: none); ``pairs`` (the vertex pairs that enter g2: "all", Eq. 17, or
     "non-bonded", the pairs of faces sharing an edge left out); ``range`` (the potential's range,
@@ -267,7 +286,7 @@ class Potential:
 @dataclass(frozen=True)
 class MonteCarlo:
     """``[montecarlo]``: the vertex gas (NPT run and the Eq. 28 scan), heights in the tilings'
-    unit (⟨|f|⟩) — ``n_vertices`` (N_v, an integer ≥ 2; checked against the memory available),
+    unit (``[tiling] force_unit``) — ``n_vertices`` (N_v, an integer ≥ 2; checked against the memory available),
     ``sigma_box`` (σ = Γ_yy = −Γ_xx of the Monte Carlo box Γ(μ) when ``box = "config"``, in
     the heights' unit, > 0), ``box`` (where σ comes from,
     :func:`forcespace.pipeline.stages.box_sigma`: "config" = ``sigma_box``; "data" = the point's

@@ -80,6 +80,7 @@ __all__ = [
     "SUPPLEMENT_N",
     "SUPPLEMENT_GAMMA_YY",
     "supplement_gamma_yy",
+    "supplement_length",
     "resolve_force_unit",
 ]
 
@@ -123,6 +124,24 @@ def supplement_gamma_yy(n_particles: int) -> float:
     if n != n_particles or n < 1:
         raise ParameterError(f"n_particles must be an integer >= 1, got {n_particles!r}")
     return SUPPLEMENT_GAMMA_YY * float(np.sqrt(n / SUPPLEMENT_N))
+
+
+def supplement_length(n_particles: int, box_area: float) -> float:
+    """ℓ = L_2000/15 [a], the length of the supplement's height unit σ_xy·ℓ
+    (``force_unit="supplement"``, :func:`resolve_force_unit`): ``L_2000 = L·√(2000/N)`` the side
+    of an N = 2000 box at the same φ, ``L = √(Lx Ly)``.
+
+    Parameters
+    ----------
+    n_particles : int
+        N, the snapshot's number of particles (rattlers included); >= 1.
+    box_area : float
+        Lx·Ly of the snapshot's box [a²] (``|det cell_matrix|``); > 0.
+    """
+    if not (np.isfinite(box_area) and box_area > 0):
+        raise ParameterError(f"box_area must be a finite number > 0 (a^2), got {box_area!r}")
+    # L·√(2000/N)/15 = L / (15·√(N/2000)): σ_xy·ℓ = Γyy[F0] / supplement_gamma_yy(N)
+    return float(np.sqrt(box_area)) / supplement_gamma_yy(n_particles)
 
 
 def _square(gamma, convention: str, cell_matrix) -> np.ndarray:

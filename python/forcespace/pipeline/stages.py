@@ -187,20 +187,24 @@ _TILING_SUMMARY = (
 
 def run_tiling(cfg: Config, point, ctx: dict) -> dict:
     """Tile every steady-state snapshot (at most ``[tiling] snapshots`` of them, evenly spaced;
-    0: all); the summary: means ± standard errors over the tilings."""
+    0: all) with heights in ``[tiling] force_unit``; the summary: means ± standard errors over
+    the tilings, and the unit (``unit_name``, ``force_unit`` [F0] per height unit, mean ± error
+    over the tilings, and ``unit_length`` ℓ = L_2000/15 [a],
+    :func:`forcespace.tiling.supplement_length`: the unit is σ_xy·ℓ for "supplement")."""
     from ..averages import mean_error
-    from ..tiling import tile
+    from ..tiling import supplement_length, tile
 
     kinds = None if cfg.tiling.kinds is None else list(cfg.tiling.kinds)
+    unit = getattr(cfg.tiling, "force_unit", "mean")
     grp = io.stage_group(point, "tiling", create=True)
     store.clear_tilings(grp)
     tilings, failures = [], {}
     for name, snap in _steady_snapshots(cfg, point):
         try:
             if cfg.tiling.edges == "all":
-                t = tile(snap, kinds=kinds, remove_rattlers=cfg.tiling.remove_rattlers)
+                t = tile(snap, kinds=kinds, remove_rattlers=cfg.tiling.remove_rattlers, force_unit=unit)
             else:
-                t = tile(snap, edges=cfg.tiling.edges, remove_rattlers=cfg.tiling.remove_rattlers)
+                t = tile(snap, edges=cfg.tiling.edges, remove_rattlers=cfg.tiling.remove_rattlers, force_unit=unit)
         except ValueError as e:
             failures[name] = str(e)
             continue
@@ -211,6 +215,9 @@ def run_tiling(cfg: Config, point, ctx: dict) -> dict:
     summ = {"n_tilings": len(tilings), "failures": failures}
     for key, fn in _TILING_SUMMARY:
         summ[key], summ[key + "_err"] = mean_error([fn(t) for t in tilings])
+    summ["unit_name"] = tilings[0].unit_name
+    summ["force_unit"], summ["force_unit_err"] = mean_error([t.force_unit for t in tilings])
+    summ["unit_length"] = supplement_length(tilings[0].n_total, abs(float(np.linalg.det(tilings[0].cell_matrix))))
     store.write_tiling_summary(grp, summ)
     return {k: v for k, v in summ.items() if not isinstance(v, dict)}
 
