@@ -302,7 +302,11 @@ class MonteCarlo:
     box is narrower than twice the potential's range dropped; "paper": ``n_mu`` μ on
     [0.15, 0.85], the box grown from that σ until every μ fits the full range and N_v scaled
     with its area,
-    :func:`forcespace.forcebox.paper_mu_grid`)."""
+    :func:`forcespace.forcebox.paper_mu_grid`) and ``images`` (false: the minimum image, a box
+    narrower than twice the range refused and such μ dropped from the Eq. 28 grid; true: the sum
+    over every periodic image within the range, :class:`forcespace.vertexgas.VertexGas`, in the
+    NPT run, the Eq. 28 scan and the controlled route's runs — the supplement's literal box,
+    σ = 15 and h_co = 10, needs it above μ ≈ 0.5)."""
 
     n_vertices: int = _key(int, "an integer ≥ 2", _int_ge(2))
     sigma_box: float = _key(_NUM, "a number > 0", _pos, float)
@@ -324,6 +328,13 @@ class MonteCarlo:
         "'config' (n_mu on [mu_min, mu_max] in the sigma_box box, μ whose box is narrower than twice the range "
         "dropped) or 'paper' (n_mu on [0.15, 0.85], the box grown until every μ fits the full range)",
         lambda v: v in ("config", "paper"),
+    )
+    #: the periodic-image sum of the vertex gas (``VertexGas(..., images=True)``) in every
+    #: Monte Carlo of the pipeline (NPT run, Eq. 28 scan, the controlled route's runs).
+    images: bool = _key(
+        bool,
+        "true or false (true: a box narrower than twice the potential's range runs with the sum over every "
+        "periodic image within the range instead of being refused; false: the minimum image)",
     )
 
 

@@ -278,10 +278,10 @@ def _pmf_start(basis, target, wall):
     return c.ravel()
 
 
-def _nvt_samples(pot, mu, sigma, n_vertices, n_sweeps, every, seed, s0=None):
+def _nvt_samples(pot, mu, sigma, n_vertices, n_sweeps, every, seed, s0=None, images=False):
     from .vertexgas import VertexGas
 
-    vg = VertexGas(pot, mu, n_vertices, s=s0, sigma=sigma, box_every=0, step=0.05, seed=seed, threads=1)
+    vg = VertexGas(pot, mu, n_vertices, s=s0, sigma=sigma, box_every=0, step=0.05, seed=seed, threads=1, images=images)
     vg.run(max(n_sweeps // 4, 100), sample_every=50, tune=True, progress=False)
     tr = vg.run(n_sweeps, sample_every=every, snapshot_every=every, progress=False)
     return vg, tr
@@ -303,6 +303,7 @@ def inverse_monte_carlo(
     start: str = "ideal",
     seed: int = 0,
     progress=None,
+    images: bool = False,
 ):
     """Newton-type inverse Monte Carlo at the data's box ``Γ(mu)`` (σ_F = ``sigma``) and
     ``N_v`` = the data's mean (module docstring). Returns ``(coef, history, last)``: history per
@@ -320,8 +321,10 @@ def inverse_monte_carlo(
     (k_BT; the step is scaled as a whole, and the cap halved when a step makes χ² worse than
     1.5 × the best); ``start``: ``"ideal"`` (V = 0) or ``"pmf"`` (−ln g2_nb projected on the
     basis); ``seed``: of the NVT runs (iteration k uses ``seed + 7919 k``); ``progress``: None
-    or a callable ``progress(iteration, history_entry)`` called after each run. The best
-    iterate (lowest χ²) is returned."""
+    or a callable ``progress(iteration, history_entry)`` called after each run; ``images``: the
+    NVT runs sum every periodic image within the range (:class:`~forcespace.vertexgas.VertexGas`
+    ``images=True``: a data box narrower than twice the range runs instead of being refused).
+    The best iterate (lowest χ²) is returned."""
     n = int(round(float(np.mean(target.n_vertices))))
     s_star = target.mean
     s_err = target.features.std(axis=0, ddof=1) / np.sqrt(len(target.features)) if len(target.features) > 1 else None
@@ -334,7 +337,7 @@ def inverse_monte_carlo(
     step_cap = max_step
     for it in range(n_iter + 1):
         pot = basis.potential(coef, wall)
-        vg, tr = _nvt_samples(pot, mu, sigma, n, n_sweeps, every, seed + 7919 * it, s0)
+        vg, tr = _nvt_samples(pot, mu, sigma, n, n_sweeps, every, seed + 7919 * it, s0, images)
         st = configuration_structure(basis, [(h, vg.gamma) for h in tr.snapshots], target.r_edges)
         mean = st.mean
         err = np.sqrt(
@@ -389,7 +392,8 @@ def pressure_at_data(vg, trace, mu: float, sigma: float, dmu: float = 2e-5) -> d
     :class:`~forcespace.vertexgas.VertexGas` that ran at the data's box (its potential and
     box), ``trace``: that run's trace (its stored configurations ``snapshots``, heights in
     ⟨|f|⟩), ``mu`` and ``sigma`` (σ_F, ⟨|f|⟩): the box, ``dmu``: the half-step in μ of the
-    central difference. Returns ``{"pressure", "pressure_err", "dUdA", "n", "ideal"}``
+    central difference; the probes sum the periodic images as ``vg`` does (``vg.images``).
+    Returns ``{"pressure", "pressure_err", "dUdA", "n", "ideal"}``
     (pressures and dU/dA in k_BT/⟨|f|⟩², ``ideal`` = N_v/A, ``n`` the configurations used)."""
     from .vertexgas import VertexGas
 
@@ -400,7 +404,7 @@ def pressure_at_data(vg, trace, mu: float, sigma: float, dmu: float = 2e-5) -> d
     gam = vg.gamma
     for h in trace.snapshots:
         s = np.mod(np.linalg.solve(gam, np.asarray(h).T).T, 1.0)
-        probe = VertexGas(vg.potential, mu, s=s, sigma=sigma, box_every=0, threads=1)
+        probe = VertexGas(vg.potential, mu, s=s, sigma=sigma, box_every=0, threads=1, images=vg.images)
         up, dn = probe.energy_at(mu - dmu), probe.energy_at(mu + dmu)  # μ − dμ has the larger area
         d = (up - dn) / da
         if np.isfinite(d) and abs(up - dn) < 1e6:
@@ -414,20 +418,34 @@ def pressure_at_data(vg, trace, mu: float, sigma: float, dmu: float = 2e-5) -> d
 
 
 def npt_starts(
-    pot, mu_obs, sigma, n_vertices, pressure, *, offsets=(-0.1, 0.0, 0.1), n_equil=1500, n_sweeps=4000, seed=0, s0=None
+    pot,
+    mu_obs,
+    sigma,
+    n_vertices,
+    pressure,
+    *,
+    offsets=(-0.1, 0.0, 0.1),
+    n_equil=1500,
+    n_sweeps=4000,
+    seed=0,
+    s0=None,
+    images=False,
 ):
     """NPT chains (Π = ``pressure``: f_p* = Π/N_v) from ``mu_obs + offset``, run in parallel
     threads (the engine releases the GIL). Returns per start ``{"mu0", "mu", "mu_err", "u1",
     "u2", "u_err", "trace"}`` (production halves' ⟨U⟩ for the plateau test). A start the gas
-    cannot take (its box at ``mu0`` narrower than twice the potential's range: large μ, small
-    σ_F) is returned with ``mu`` NaN and ``error`` saying why; :func:`criteria` fails (i) on it.
+    cannot take (without ``images``: its box at ``mu0`` narrower than twice the potential's
+    range, large μ, small σ_F; with them: more than 1024 images) is returned with ``mu`` NaN and
+    ``error`` saying why; :func:`criteria` fails (i) on it.
 
     ``pot``: the fitted :class:`~forcespace.potential.PairPotential`; ``sigma``: σ_F (⟨|f|⟩);
     ``n_vertices``: N_v; ``pressure``: Π (k_BT/⟨|f|⟩²); ``offsets``: the μ offsets of the
     starts from ``mu_obs`` (each start clipped to [0.05, 0.95]); ``n_equil``: tuning sweeps,
     ``n_sweeps``: production sweeps (sampled every 10); ``seed``: start k uses
     ``seed + 104729 k``; ``s0``: the starting scaled coordinates ((N_v, 2) in [0, 1)²; None: a
-    uniform random start)."""
+    uniform random start); ``images``: sum every periodic image within the range
+    (:class:`~forcespace.vertexgas.VertexGas` ``images=True``; the box moves of the NPT chains
+    then reach boxes narrower than twice the range)."""
     from .averages import block_mean
     from .vertexgas import VertexGas
 
@@ -445,6 +463,7 @@ def npt_starts(
                 box_step=0.01,
                 seed=seed + 104729 * k,
                 threads=1,
+                images=images,
             )
         except ParameterError as e:  # the box at mu0 cannot hold the potential's range
             nan = float("nan")
@@ -585,7 +604,15 @@ def null_model(rho_v, n_vertices, sigma_f) -> dict:
 
 
 def fit_point(
-    tilings, xi: float, *, n_iter: int = 8, n_sweeps: int = 1000, seed: int = 0, progress=None, basis=None
+    tilings,
+    xi: float,
+    *,
+    n_iter: int = 8,
+    n_sweeps: int = 1000,
+    seed: int = 0,
+    progress=None,
+    basis=None,
+    images: bool = False,
 ) -> dict:
     """The per-point part of the controlled route on one point's ``tilings`` (heights in
     <|f|>): the non-bonded structure, the wall (:func:`data_core`), the inversion at the data's
@@ -596,7 +623,10 @@ def fit_point(
     (dict), ``imc_history``, ``imc_seconds``, ``mu_obs``, ``sigma_F``, ``n_vertices``,
     ``bonded_fraction_below_0.066``, ``mc_energy``, ``s_last``. ``seed``: of the inversion's
     NVT runs; ``progress``: None or ``progress(iteration, history_entry)``, called after each
-    of them; ``basis``: the :class:`PolarBasis` (None: the default knots)."""
+    of them; ``basis``: the :class:`PolarBasis` (None: the default knots); ``images``: every
+    run sums the periodic images within the range (:func:`inverse_monte_carlo`; a data box
+    narrower than twice the range runs instead of raising), recorded as ``images`` so that
+    :func:`predict_point` runs its chains the same way."""
     import time
 
     basis = basis or PolarBasis()
@@ -606,7 +636,16 @@ def fit_point(
     wall = data_core(data)
     t0 = time.time()
     coef, hist, (vg, tr, st, _) = inverse_monte_carlo(
-        basis, data, mu_obs, sig, wall=wall, n_iter=n_iter, n_sweeps=n_sweeps, seed=seed, progress=progress
+        basis,
+        data,
+        mu_obs,
+        sig,
+        wall=wall,
+        n_iter=n_iter,
+        n_sweeps=n_sweeps,
+        seed=seed,
+        progress=progress,
+        images=images,
     )
     pot = basis.potential(coef, wall)
     return {
@@ -623,6 +662,7 @@ def fit_point(
         "mu_obs": mu_obs,
         "sigma_F": sig,
         "n_vertices": int(round(float(np.mean(data.n_vertices)))),
+        "images": bool(images),
     }
 
 
@@ -636,14 +676,23 @@ def predict_point(
     undefined), ``"failed"`` (the failed criteria, each with why), ``"criteria"`` (i, ii, iii,
     spread, plateau) and ``"starts"`` (per start mu0, mu, mu_err, u1, u2, u_err). ``pressure``
     not finite: undefined, "(loo) fewer than two points: no leave-one-out pressure". ``seed``:
-    of the NPT chains (:func:`npt_starts`)."""
+    of the NPT chains (:func:`npt_starts`), which sum the periodic images where the fit did
+    (``fit["images"]``; absent in fits of older versions: the minimum image)."""
     if not np.isfinite(pressure):
         return {"mu": None, "mu_err": None, "failed": ["(loo) fewer than two points: no leave-one-out pressure"]}
     basis = PolarBasis()
     pot = basis.potential(np.asarray(fit["coef"], dtype=float), fit["wall"])
     mu0 = float(fit["mu_obs"] if mu_start is None else mu_start)
     starts = npt_starts(
-        pot, mu0, fit["sigma_F"], int(fit["n_vertices"]), pressure, n_equil=n_equil, n_sweeps=n_sweeps, seed=seed
+        pot,
+        mu0,
+        fit["sigma_F"],
+        int(fit["n_vertices"]),
+        pressure,
+        n_equil=n_equil,
+        n_sweeps=n_sweeps,
+        seed=seed,
+        images=bool(fit.get("images", False)),
     )
     crit = criteria(starts, fit["chi2_ii"], fit["data_energy_nb"])
     return {

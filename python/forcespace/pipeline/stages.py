@@ -294,10 +294,11 @@ def run_potential(cfg: Config, point, ctx: dict) -> dict:
         range=pc.range if pc.range > 0 else None,
     )
     grp = io.stage_group(point, "potential", create=True)
-    store.write_potential(grp, pot)
+    tsum = store.read_tiling_summary(io.stage_group(point, "tiling"))
+    hu = "sigma_xy*L2000/15" if tsum.get("unit_name") == "supplement" else "<|f|>"  # as store.tiling
+    store.write_potential(grp, pot, height_units=hu)
     if pc.pairs == "non-bonded":
         store.write_g2(grp, cart, "g2_nonbonded")
-    tsum = store.read_tiling_summary(io.stage_group(point, "tiling"))
     sp = diagnose(
         pot,
         float(tsum["rho_v"]),
@@ -380,7 +381,8 @@ def box_sigma(cfg: Config, point) -> tuple[float, str]:
 def run_montecarlo(cfg: Config, point, ctx: dict) -> dict:
     """NPT vertex-gas run (box moves in μ) with the point's potential; f_p* = 1/A(μ_obs) in the
     Monte Carlo box (μ_obs: the tilings' mean μ, clipped into [mu_min, mu_max]; σ from
-    ``[montecarlo] box``, :func:`box_sigma`, recorded as ``sigma_box``, ``box``, ``box_how``).
+    ``[montecarlo] box``, :func:`box_sigma`, recorded as ``sigma_box``, ``box``, ``box_how``;
+    with ``[montecarlo] images`` the periodic-image sum, recorded as ``images``).
     Records the stability check of docs/vertex-gas.md: the dilute-gas ⟨U⟩ against the run's."""
     from ..averages import block_mean
     from ..forcebox import box_area
@@ -400,6 +402,7 @@ def run_montecarlo(cfg: Config, point, ctx: dict) -> dict:
         a_obs=float(box_area(mu_obs, sigma)),
         seed=ctx["seed"] % 2**63,
         threads=mc.threads,
+        images=bool(getattr(mc, "images", False)),
     )
     n = mc.sweeps
     vg.run(max(n // 2, 10), sample_every=10, tune=True, progress=False)
@@ -415,6 +418,7 @@ def run_montecarlo(cfg: Config, point, ctx: dict) -> dict:
         "sigma_box": sigma,
         "box": getattr(mc, "box", "config"),
         "box_how": how,
+        "images": vg.images,
         "pressure": vg.pressure,
         "sweeps": n,
     }
@@ -444,6 +448,8 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
       abs(ε − (min U + ln N_MC)): 0 means ε is the lowest sample, an extreme-value statistic),
       ``mu_F_at_grid_edge``, ``data_energy_max`` (the largest U of the data's own vertex
       configurations under the potential: finite or not), ``mu_npt`` and ``npt_collapsing``;
+      with ``[montecarlo] images`` (recorded ``images``) Eq. 28 sums the periodic images and
+      no μ is dropped for a box narrower than twice the range;
       the convergence with N_MC (Fig. 15b);
     * **its verdict** (:func:`forcespace.verdict.paper_verdict`): ``paper_verdict`` (one line:
       "μ = … (uncontrolled; passes p1–p3)" or "undefined: " with the failed criteria (p1) an
@@ -464,6 +470,7 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
     from ..freeenergy import TheoryResult, epsilon_eq28, free_energy, mu_theory
 
     mc = cfg.montecarlo
+    images = bool(getattr(mc, "images", False))  # the image sum: no μ dropped for a narrow box
     _, a = store.read_npt(io.stage_group(point, "montecarlo"))
     out = {
         "mu_npt": float(a["mean_mu"]),
@@ -474,6 +481,7 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
         "method": "undefined: the controlled route is study-level (leave-one-out pressure), "
         "see benches/theory_validation.py; the paper's route below is uncontrolled",
         "route_paper": "uncontrolled",
+        "images": images,
     }
     pot = _load_potential(cfg, point)
     try:
@@ -499,8 +507,9 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
         out.update(mu_grid="paper", sigma_box=sigma, n_vertices_eq28=n_vertices)
     else:
         mus = np.linspace(mc.mu_min, mc.mu_max, mc.n_mu)
-        # Eq. 28 needs the potential's range within half the box width: drop the μ where it is not.
-        mus = np.array([m for m in mus if Cell.from_gamma(gamma_box(m, sigma)).max_cutoff >= rng_h])
+        # Eq. 28 without images needs the range within half the box width: drop the μ where it is not.
+        if not images:
+            mus = np.array([m for m in mus if Cell.from_gamma(gamma_box(m, sigma)).max_cutoff >= rng_h])
     grp = io.stage_group(point, "theory", create=True)
     if len(mus) < 3:
         out["free_energy_route"] = (
@@ -520,6 +529,7 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
         threads=mc.threads,
         progress=False,
         keep_energies=True,
+        images=images,
     )
     u = np.asarray(scan.energies)
     F = free_energy(mus, scan.eps, n_vertices, float(a["pressure"]), sigma)
@@ -594,6 +604,7 @@ def _theory_verdicts(cfg: Config, point, ctx: dict, out: dict, mus, grp) -> None
             n_iter=th.imc_iter,
             n_sweeps=th.imc_sweeps,
             seed=ctx["seed"] % 2**31,
+            images=bool(getattr(mc, "images", False)),
         )
     except (ValueError, RuntimeError) as e:  # no non-bonded pair, no finite dU/dA, …
         out["controlled"] = f"undefined: the per-point fit failed: {e}"

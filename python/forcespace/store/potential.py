@@ -38,16 +38,17 @@ SPINODAL_UNITS = {
 }
 
 
-def write_potential(group, potential: PairPotential) -> None:
+def write_potential(group, potential: PairPotential, *, height_units: str = "<|f|>") -> None:
     """Write a tabulated potential to a ``<point>/potential`` group (docs/results-file.md):
-    datasets ``x_nodes``, ``y_nodes`` [<|f|>], ``v2`` [1] (k_B T), attrs h_hc, h_co, steepness,
-    range (height units), g2_pairs ("all" | "non-bonded": which vertex pairs entered g2),
-    interpolation = "bilinear"."""
+    datasets ``x_nodes``, ``y_nodes`` [``height_units``], ``v2`` [1] (k_B T), attrs h_hc, h_co,
+    steepness, range (height units), g2_pairs ("all" | "non-bonded": which vertex pairs entered
+    g2), interpolation = "bilinear", height_units. ``height_units``: the tilings' height unit
+    (``"<|f|>"``, or ``"sigma_xy*L2000/15"`` for the supplement's, :mod:`forcespace.store.tiling`)."""
     if potential.table is None:
         raise ParameterError("only tabulated potentials can be written (got an analytic one)")
     x, y, v = potential.table
-    io.write_array(group, "x_nodes", x, "<|f|>")
-    io.write_array(group, "y_nodes", y, "<|f|>")
+    io.write_array(group, "x_nodes", x, height_units)
+    io.write_array(group, "y_nodes", y, height_units)
     io.write_array(group, "v2", v, "1")
     d = potential.description
     io.write_attrs(
@@ -61,7 +62,7 @@ def write_potential(group, potential: PairPotential) -> None:
             compiled=bool(d.get("compiled", False)),
             g2_pairs=d.get("g2_pairs", "all"),
             interpolation="bilinear",
-            height_units="<|f|>",
+            height_units=height_units,
         ),
     )
 
