@@ -15,6 +15,7 @@ Heights of the supplement's unit; H [1], ξ and I in that unit. The supplement (
 from __future__ import annotations
 
 import argparse
+import time
 from pathlib import Path
 
 import numpy as np
@@ -179,6 +180,341 @@ def cmd_pipeline(a):
             )
 
 
+# ----------------------------------------------------------------------------- readings
+#: The N = 500 points of the readings (the shipped study): the four (φ, σ) of data/n2000.
+READING_POINTS_500 = ((0.76, 1.0), (0.76, 10.0), (0.78, 1.0), (0.78, 10.0))
+#: The potentials of the readings: V = −ln g2 (Eqs. 22–23) and the anisotropy-only V = −ln[g2/ḡ2(|h|)].
+POTENTIALS = ("g2", "aniso")
+
+
+def _study(n: int, phi: float, sigma: float):
+    """The reference study holding (φ, σ) at N: the shipped N = 500 file, a file of data/n2000,
+    or the shipped N = 2000 file (forcespace.reference_study("n2000"))."""
+    import forcespace
+    from forcespace import io
+
+    if n == 500:
+        return forcespace.reference_study()
+    path = DATA / f"{io.point_name(phi, sigma)}.h5"
+    return forcespace.reference_study(str(path) if path.exists() else "n2000")
+
+
+def _reading_points(n: int):
+    if n == 500:
+        return list(READING_POINTS_500)
+    import forcespace
+    from forcespace import io
+
+    pts = []
+    for p in sorted(DATA.glob("*.h5")):
+        with io.open_results(p, "r") as f:
+            pts += [tuple(map(float, q)) for q in io.list_points(f)]
+    pts += [q for q in forcespace.reference_study("n2000").points if q not in pts]
+    return sorted(pts)
+
+
+def _point_readings(n, phi, sig, unit, a, seed, done=None):
+    """Per point: the tilings in ``unit`` (≤ a.snapshots), V of each of :data:`POTENTIALS`, its
+    spinodal, Eq. 28 with the images on μ ∈ [0.15, 0.85] in the box (unit "supplement": the
+    supplement's literal σ = 15·√(N/2000); "mean": the point's own σ_F) at the data's ρ_v, the
+    data's energies; with a.controlled the controlled route's per-point fit (images on).
+    ``done``: a record of this point without the fit (only the fit is added)."""
+    from forcespace import controlled as C
+
+    study = _study(n, phi, sig)
+    snaps = study.snapshots(phi, sig)
+    pick = np.unique(np.linspace(0, len(snaps) - 1, min(a.snapshots, len(snaps))).round().astype(int))
+    ts = _tilings([snaps[i] for i in pick], unit)
+    if done is not None:
+        rec = done
+    else:
+        rec = _paper_readings(n, phi, sig, unit, a, seed, study, ts)
+    if a.controlled:
+        t0 = time.time()
+        fit = C.fit_point(ts, rec["xi"], n_iter=a.imc_iter, n_sweeps=a.imc_sweeps, seed=seed, images=True)
+        fit.pop("s_last", None)
+        rec["controlled"] = fit
+        print(f"  controlled fit: {time.time() - t0:.0f} s, chi2 {fit['chi2_ii']:.2f}", flush=True)
+    return rec
+
+
+def _paper_readings(n, phi, sig, unit, a, seed, study, ts):
+    """:func:`_point_readings` without the controlled fit."""
+    from forcespace import Cell
+    from forcespace import controlled as C
+    from forcespace.cell import smallest_width
+    from forcespace.correlation import g2, radial_g2
+    from forcespace.fitting import fit_g2
+    from forcespace.forcebox import box_area, gamma_box
+    from forcespace.freeenergy import epsilon_eq28
+    from forcespace.potential import PairPotential
+    from forcespace.spinodal import diagnose
+    from forcespace.tiling import supplement_gamma_yy
+
+    rho = np.array([t.rho_v for t in ts])
+    rec = {
+        "n": n,
+        "unit": unit,
+        "n_tilings": len(ts),
+        "mu_sim": float(study.summary(phi, sig)["mu"]),
+        "mu_sim_err": float(study.summary(phi, sig).get("mu_err", float("nan"))),
+        "mu_tiling": float(np.mean([t.mu for t in ts])),
+        "n_vertices": float(np.mean([t.n_vertices for t in ts])),
+        "sigma_F": float(np.mean([t.sigma for t in ts])),
+        "gamma_yy": float(np.mean([t.gamma_yy for t in ts])),
+        "rho_v": float(rho.mean()),
+        "rho_v_err": float(rho.std(ddof=1) / np.sqrt(len(rho))) if len(rho) > 1 else 0.0,
+        "area": float(np.mean([t.area for t in ts])),
+    }
+    try:
+        rec["xi"] = float(fit_g2(radial_g2(ts, h_max=0.5, bins=50), h_max=0.5, model="ring").summary()["xi"])
+    except ValueError:
+        rec["xi"] = 0.0
+    reach = min(smallest_width(t.gamma) for t in ts) / (2 * np.sqrt(2))
+    cart = g2(ts, grid="cartesian", h_max=float(min(10.0, 0.999 * reach)), bins=40)
+    sigma_box = supplement_gamma_yy(n) if unit == "supplement" else rec["sigma_F"]
+    mus = np.linspace(0.15, 0.85, a.n_mu)
+    nv = int(round(rec["rho_v"] * float(box_area(rec["mu_tiling"], sigma_box))))
+    rec.update(sigma_box=float(sigma_box), n_vertices_eq28=nv, mu_grid=mus.tolist())
+    for kind in POTENTIALS:
+        make = PairPotential.from_g2 if kind == "g2" else PairPotential.from_g2_anisotropy
+        pot = make(cart, h_hc=0.02, h_co=10.0, compile=True)
+        sp = diagnose(pot, rec["rho_v"], rec["rho_v_err"], g2=cart, n_boot=a.n_boot, seed=seed, cell_area=rec["area"])
+        t0 = time.time()
+        sc = epsilon_eq28(
+            pot,
+            mus,
+            nv,
+            n_mc=a.n_mc,
+            sigma=sigma_box,
+            seed=seed,
+            threads=a.threads,
+            progress=False,
+            keep_energies=True,
+            images=True,
+        )
+        u = np.asarray(sc.energies)
+        rec[kind] = {
+            "range": float(pot.range),
+            "half_width_at_mu_tiling": float(Cell.from_gamma(gamma_box(rec["mu_tiling"], sigma_box)).max_cutoff),
+            "spinodal": sp.as_dict(),
+            "eps": np.asarray(sc.eps).tolist(),
+            "eq28_gap": np.abs(np.asarray(sc.eps) - (u.min(axis=1) + np.log(u.shape[1]))).tolist(),
+            "n_mc": int(u.shape[1]),
+            "eq28_seconds": time.time() - t0,
+            "data_energy_max": float(np.max(C.data_energy(pot, ts, nonbonded=False))),
+        }
+        print(f"  {kind}: range {pot.range:.3g}, Eq. 28 {time.time() - t0:.0f} s", flush=True)
+    return rec
+
+
+def _study_rows(recs, a, cache):
+    """The study-level part at one (N, unit): the null model and the paper's route at one
+    leave-one-out pressure over these points, the paper's verdict; the controlled μ at the
+    leave-one-out Π of the other points' Π_obs (its NPT chains cached in ``cache``)."""
+    from forcespace import controlled as C
+    from forcespace.forcebox import box_area
+    from forcespace.freeenergy import loo_pressure_route
+    from forcespace.spinodal import Spinodal
+    from forcespace.verdict import paper_verdict
+
+    names = list(recs)
+    r = [recs[k] for k in names]
+    null = C.null_model([x["rho_v"] for x in r], [x["n_vertices"] for x in r], [x["sigma_F"] for x in r])
+    rows = {k: {"mu_null": float(null["mu_null"][i])} for i, k in enumerate(names)}
+    for kind in POTENTIALS:
+        pts = [
+            dict(
+                mus=np.asarray(x["mu_grid"]),
+                eps=np.asarray(x[kind]["eps"]),
+                n_vertices=x["n_vertices_eq28"],
+                sigma=x["sigma_box"],
+                mu_target=x["mu_tiling"],
+            )
+            for x in r
+        ]
+        loo = loo_pressure_route(pts)
+        for i, (k, x) in enumerate(zip(names, r)):
+            d = x[kind]
+            sp = Spinodal(**{f: d["spinodal"][f] for f in Spinodal.__dataclass_fields__ if f in d["spinodal"]})
+            summ = {
+                "free_energy_route": "done" if np.isfinite(loo["pressure_loo"][i]) else "no leave-one-out pressure",
+                "mu_F_min": float(loo["mu"][i]),
+                "mu_F_at_grid_edge": bool(loo["at_edge"][i]),
+                "data_energy_max": d["data_energy_max"],
+                "eq28_gap": d["eq28_gap"],
+                "n_mc": d["n_mc"],
+            }
+            mus = np.asarray(x["mu_grid"])
+            pv = paper_verdict(summ, mus, box_area(mus, x["sigma_box"]), n_vertices=x["n_vertices_eq28"], spinodal=sp)
+            rows[k][kind] = {
+                "mu_F_min": float(loo["mu"][i]),
+                "defined": pv["mu"] is not None,
+                "failed": [f.split(")")[0] + ")" for f in pv["failed"]],
+                "rho_v_B": d["spinodal"]["rho_v_B"],
+                "rho_v_B_err": d["spinodal"]["rho_v_B_err"],
+            }
+    if all("controlled" in x for x in r):
+        pobs = np.array([x["controlled"]["pressure_obs"]["pressure"] for x in r])
+        pi = C.loo_means(pobs)
+        for i, (k, x) in enumerate(zip(names, r)):
+            key = f"{k}|{pi[i]:.6g}|{a.npt_equil}|{a.npt_sweeps}"
+            if key not in cache:
+                t0 = time.time()
+                pred = C.predict_point(
+                    x["controlled"], float(pi[i]), n_equil=a.npt_equil, n_sweeps=a.npt_sweeps, seed=7
+                )
+                cache[key] = {kk: pred[kk] for kk in ("mu", "mu_err", "failed", "starts")}
+                print(f"  controlled {k}: {time.time() - t0:.0f} s", flush=True)
+            rows[k]["controlled"] = cache[key]
+    return rows
+
+
+def cmd_readings(a):
+    """The final table's readings at one N and unit: per point (cached in OUT/N<n>-<unit>/),
+    then the study-level part over the points of that N (printed, and OUT/N<n>-<unit>/table.json)."""
+    import json
+
+    out = Path(a.out) / f"N{a.n}-{a.unit}"
+    out.mkdir(parents=True, exist_ok=True)
+    pts = [tuple(map(float, p.split(":"))) for p in a.points] if a.points else _reading_points(a.n)
+    recs = {}
+    for k, (phi, sig) in enumerate(pts):
+        f = out / f"phi{phi:g}_sigma{sig:g}.json"
+        done = json.loads(f.read_text()) if f.exists() else None
+        if done is None or (a.controlled and "controlled" not in done):
+            t0 = time.time()
+            print(f"N = {a.n}, {a.unit}: ({phi:g}, {sig:g}σ0)", flush=True)
+            rec = _point_readings(a.n, phi, sig, a.unit, a, seed=1000 + k, done=done)
+            rec.setdefault("seconds", time.time() - t0)
+            f.write_text(json.dumps(rec))
+        recs[f"({phi:g}, {sig:g}σ0)"] = json.loads(f.read_text())
+    cf = out / "controlled_predictions.json"
+    cache = json.loads(cf.read_text()) if cf.exists() else {}
+    rows = _study_rows(recs, a, cache)
+    cf.write_text(json.dumps(cache, default=float))
+    (out / "table.json").write_text(json.dumps(rows, indent=1, default=float))
+    (out / "records.json").write_text(json.dumps(recs, default=float))
+    print(
+        "| point | N_v | σ_F | σ_box | range | μ_sim | μ_tiling | μ_null | reading | ρ_v·B | paper's route | controlled |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for k, x in recs.items():
+        row = rows[k]
+        ctl = row.get("controlled")
+        if ctl is None:
+            ctl_s = "not computed (--controlled off)"
+        elif ctl["mu"] is not None:
+            ctl_s = f"{ctl['mu']:.3f}"
+        else:
+            ctl_s = "undefined: " + ", ".join(f.split(")")[0] + ")" for f in ctl["failed"])
+        for kind in POTENTIALS:
+            p = row[kind]
+            paper = (
+                f"{p['mu_F_min']:.3f}"
+                if p["defined"]
+                else f"undefined: {', '.join(p['failed'])} (F-min {p['mu_F_min']:.3f})"
+            )
+            print(
+                f"| {k} | {x['n_vertices']:.0f} | {x['sigma_F']:.3g} | {x['sigma_box']:.3g} | {x[kind]['range']:.3g} | "
+                f"{x['mu_sim']:.3f} | {x['mu_tiling']:.3f} | {row['mu_null']:.3f} | {kind} | "
+                f"{p['rho_v_B']:.2g} ± {p['rho_v_B_err']:.1g} | {paper} | {ctl_s if kind == 'g2' else '—'} |"
+            )
+
+
+def _rms(a, b):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    ok = np.isfinite(a) & np.isfinite(b)
+    return float(np.sqrt(np.mean((a[ok] - b[ok]) ** 2))) if ok.any() else float("nan")
+
+
+def cmd_table(a):
+    """The final table's computed rows from OUT/N<n>-<unit>/ (run ``readings`` first): per
+    reading, route, unit and N the points, how many give a defined μ, its rms against μ_sim, the
+    uncontrolled F-minimum's rms, the null model's rms and ρ_v·B > 1; then the per-point rows."""
+    import json
+
+    labels = {
+        "g2": "V = −ln g2 (Eqs. 22–23)",
+        "aniso": "4b: V = −ln[g2/ḡ2(|h|)]",
+    }
+    boxes = {"supplement": "literal σ = 15·√(N/2000), images", "mean": "each point's own σ_F, images"}
+    summary, detail = [], []
+    for n in (500, 2000):
+        for unit in ("supplement", "mean"):
+            d = Path(a.out) / f"N{n}-{unit}"
+            if not (d / "records.json").exists():
+                summary.append(f"| (all) | | {unit} | {n} | not computed (no {d}/records.json) |")
+                continue
+            rows = json.loads((d / "table.json").read_text())
+            recs = json.loads((d / "records.json").read_text())
+            sim = [recs[k]["mu_sim"] for k in rows]
+            null = [rows[k]["mu_null"] for k in rows]
+            rn = _rms(null, sim)
+            for kind in POTENTIALS:
+                fmin = [rows[k][kind]["mu_F_min"] for k in rows]
+                dfd = [rows[k][kind]["mu_F_min"] if rows[k][kind]["defined"] else np.nan for k in rows]
+                nd = int(np.sum(np.isfinite(dfd)))
+                close = int(np.sum(np.abs(np.asarray(dfd) - np.asarray(sim)) < 0.03))
+                b = [rows[k][kind]["rho_v_B"] for k in rows]
+                name = ("4a: " if unit == "supplement" else "") + labels[kind] if kind == "g2" else labels[kind]
+                summary.append(
+                    f"| {name} | paper's (Eq. 28, LOO Π) | {unit}; {boxes[unit]} | {n} | {len(rows)} | {nd} | {close} | "
+                    f"{_rms(dfd, sim) if nd else float('nan'):.3f} | {_rms(fmin, sim):.3f} | {rn:.3f} | "
+                    f"{sum(x > 1 for x in b)} of {len(b)} |"
+                )
+            if all("controlled" in rows[k] for k in rows):
+                mu = [rows[k]["controlled"]["mu"] if rows[k]["controlled"]["mu"] is not None else np.nan for k in rows]
+                nd = int(np.sum(np.isfinite(mu)))
+                close = int(np.sum(np.abs(np.asarray(mu, dtype=float) - np.asarray(sim)) < 0.03))
+                summary.append(
+                    f"| controlled (IMC, range 3, wall) | controlled (LOO Π, 3 NPT chains) | {unit}; the data's box, images | {n} | "
+                    f"{len(rows)} | {nd} | {close} | {_rms(mu, sim) if nd else float('nan'):.3f} | — | {rn:.3f} | — |"
+                )
+            else:
+                summary.append(
+                    f"| controlled | controlled | {unit} | {n} | not computed (`readings --controlled` not run at this N and unit) |"
+                )
+            summary.append(
+                f"| null model (ideal gas, LOO ρ*) | — | {unit} | {n} | {len(rows)} | {len(rows)} | "
+                f"{int(np.sum(np.abs(np.asarray(null) - np.asarray(sim)) < 0.03))} | {rn:.3f} | — | {rn:.3f} | — |"
+            )
+            for k in rows:
+                x, r = recs[k], rows[k]
+                cells = []
+                for kind in POTENTIALS:
+                    p = r[kind]
+                    v = (
+                        f"{p['mu_F_min']:.3f}"
+                        if p["defined"]
+                        else f"undef. {','.join(p['failed'])} (F-min {p['mu_F_min']:.3f})"
+                    )
+                    cells.append(f"{v}; ρ_v·B {p['rho_v_B']:.2g} ± {p['rho_v_B_err']:.1g}")
+                ctl = r.get("controlled")
+                if ctl is None:
+                    cs = "not computed"
+                elif ctl["mu"] is not None:
+                    cs = f"{ctl['mu']:.3f}"
+                else:
+                    cs = "undef. " + ",".join(f.split(")")[0] + ")" for f in ctl["failed"])
+                detail.append(
+                    f"| {n} | {unit} | {k} | {x['n_vertices']:.0f} | {x['gamma_yy']:.3g} | {x['sigma_box']:.3g} | "
+                    f"{x['g2']['range']:.3g} / {x['g2']['half_width_at_mu_tiling']:.3g} | {x['mu_sim']:.3f} | "
+                    f"{x['mu_tiling']:.3f} | {r['mu_null']:.3f} | {cells[0]} | {cells[1]} | {cs} |"
+                )
+    print(
+        "| reading | route | unit; box | N | points | defined | within 0.03 of μ_sim | rms (defined) | rms F-min (uncontrolled) | null rms | ρ_v·B > 1 |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("\n".join(summary))
+    print()
+    print(
+        "| N | unit | point | N_v | Γyy | σ_box | range / half-width at μ_tiling | μ_sim | μ_tiling | μ_null | V = −ln g2: paper's μ | 4b anisotropy-only: paper's μ | controlled μ |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("\n".join(detail))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -194,8 +530,31 @@ def main():
     q = sub.add_parser("pipeline")
     q.add_argument("--box", default="data", choices=["config", "data", "supplement"])
     q.add_argument("--out", default="runs/issue31")
+    r = sub.add_parser("readings", help="the final table's readings at one N and unit (docs/theory-validation.md)")
+    r.add_argument("--n", type=int, default=500, choices=[500, 2000])
+    r.add_argument("--unit", default="supplement", choices=["supplement", "mean"])
+    r.add_argument(
+        "--points",
+        nargs="*",
+        default=None,
+        help="phi:sigma ... (default: the four of data/n2000 at N = 500, every N = 2000 point)",
+    )
+    r.add_argument("--snapshots", type=int, default=6)
+    r.add_argument("--n-mu", type=int, default=15)
+    r.add_argument("--n-mc", type=int, default=100)
+    r.add_argument("--n-boot", type=int, default=20)
+    r.add_argument("--threads", type=int, default=1)
+    r.add_argument("--controlled", action="store_true", help="the controlled route too (minutes per point)")
+    r.add_argument("--imc-iter", type=int, default=3)
+    r.add_argument("--imc-sweeps", type=int, default=300)
+    r.add_argument("--npt-equil", type=int, default=300)
+    r.add_argument("--npt-sweeps", type=int, default=800)
+    r.add_argument("--out", default="runs/issue31-readings")
+    t = sub.add_parser("table", help="the final table from the readings' records")
+    t.add_argument("--out", default="runs/issue31-readings")
     a = ap.parse_args()
-    {"fit": cmd_fit, "boxes": cmd_boxes, "pipeline": cmd_pipeline}[a.cmd](a)
+    cmds = {"fit": cmd_fit, "boxes": cmd_boxes, "pipeline": cmd_pipeline, "readings": cmd_readings, "table": cmd_table}
+    cmds[a.cmd](a)
 
 
 if __name__ == "__main__":
