@@ -187,20 +187,24 @@ _TILING_SUMMARY = (
 
 def run_tiling(cfg: Config, point, ctx: dict) -> dict:
     """Tile every steady-state snapshot (at most ``[tiling] snapshots`` of them, evenly spaced;
-    0: all); the summary: means ± standard errors over the tilings."""
+    0: all) with heights in ``[tiling] force_unit``; the summary: means ± standard errors over
+    the tilings, and the unit (``unit_name``, ``force_unit`` [F0] per height unit, mean ± error
+    over the tilings, and ``unit_length`` ℓ = L_2000/15 [a],
+    :func:`forcespace.tiling.supplement_length`: the unit is σ_xy·ℓ for "supplement")."""
     from ..averages import mean_error
-    from ..tiling import tile
+    from ..tiling import supplement_length, tile
 
     kinds = None if cfg.tiling.kinds is None else list(cfg.tiling.kinds)
+    unit = getattr(cfg.tiling, "force_unit", "mean")
     grp = io.stage_group(point, "tiling", create=True)
     store.clear_tilings(grp)
     tilings, failures = [], {}
     for name, snap in _steady_snapshots(cfg, point):
         try:
             if cfg.tiling.edges == "all":
-                t = tile(snap, kinds=kinds, remove_rattlers=cfg.tiling.remove_rattlers)
+                t = tile(snap, kinds=kinds, remove_rattlers=cfg.tiling.remove_rattlers, force_unit=unit)
             else:
-                t = tile(snap, edges=cfg.tiling.edges, remove_rattlers=cfg.tiling.remove_rattlers)
+                t = tile(snap, edges=cfg.tiling.edges, remove_rattlers=cfg.tiling.remove_rattlers, force_unit=unit)
         except ValueError as e:
             failures[name] = str(e)
             continue
@@ -211,6 +215,9 @@ def run_tiling(cfg: Config, point, ctx: dict) -> dict:
     summ = {"n_tilings": len(tilings), "failures": failures}
     for key, fn in _TILING_SUMMARY:
         summ[key], summ[key + "_err"] = mean_error([fn(t) for t in tilings])
+    summ["unit_name"] = tilings[0].unit_name
+    summ["force_unit"], summ["force_unit_err"] = mean_error([t.force_unit for t in tilings])
+    summ["unit_length"] = supplement_length(tilings[0].n_total, abs(float(np.linalg.det(tilings[0].cell_matrix))))
     store.write_tiling_summary(grp, summ)
     return {k: v for k, v in summ.items() if not isinstance(v, dict)}
 
@@ -287,10 +294,11 @@ def run_potential(cfg: Config, point, ctx: dict) -> dict:
         range=pc.range if pc.range > 0 else None,
     )
     grp = io.stage_group(point, "potential", create=True)
-    store.write_potential(grp, pot)
+    tsum = store.read_tiling_summary(io.stage_group(point, "tiling"))
+    hu = "sigma_xy*L2000/15" if tsum.get("unit_name") == "supplement" else "<|f|>"  # as store.tiling
+    store.write_potential(grp, pot, height_units=hu)
     if pc.pairs == "non-bonded":
         store.write_g2(grp, cart, "g2_nonbonded")
-    tsum = store.read_tiling_summary(io.stage_group(point, "tiling"))
     sp = diagnose(
         pot,
         float(tsum["rho_v"]),
@@ -373,7 +381,8 @@ def box_sigma(cfg: Config, point) -> tuple[float, str]:
 def run_montecarlo(cfg: Config, point, ctx: dict) -> dict:
     """NPT vertex-gas run (box moves in μ) with the point's potential; f_p* = 1/A(μ_obs) in the
     Monte Carlo box (μ_obs: the tilings' mean μ, clipped into [mu_min, mu_max]; σ from
-    ``[montecarlo] box``, :func:`box_sigma`, recorded as ``sigma_box``, ``box``, ``box_how``).
+    ``[montecarlo] box``, :func:`box_sigma`, recorded as ``sigma_box``, ``box``, ``box_how``;
+    with ``[montecarlo] images`` the periodic-image sum, recorded as ``images``).
     Records the stability check of docs/vertex-gas.md: the dilute-gas ⟨U⟩ against the run's."""
     from ..averages import block_mean
     from ..forcebox import box_area
@@ -393,6 +402,7 @@ def run_montecarlo(cfg: Config, point, ctx: dict) -> dict:
         a_obs=float(box_area(mu_obs, sigma)),
         seed=ctx["seed"] % 2**63,
         threads=mc.threads,
+        images=bool(getattr(mc, "images", False)),
     )
     n = mc.sweeps
     vg.run(max(n // 2, 10), sample_every=10, tune=True, progress=False)
@@ -408,6 +418,7 @@ def run_montecarlo(cfg: Config, point, ctx: dict) -> dict:
         "sigma_box": sigma,
         "box": getattr(mc, "box", "config"),
         "box_how": how,
+        "images": vg.images,
         "pressure": vg.pressure,
         "sweeps": n,
     }

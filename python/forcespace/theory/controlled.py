@@ -31,14 +31,18 @@ class ControlledFit(Compute):
         Seed of the inversion's NVT runs (≥ 0).
     progress : callable, optional
         ``progress(iteration, history_entry)`` after each NVT run (None: silent).
+    images : bool
+        The inversion's NVT runs and Π_obs sum every periodic image within the range
+        (:func:`forcespace.controlled.fit_point`'s ``images``).
     """
 
-    def __init__(self, *, n_iter: int = 8, n_sweeps: int = 1000, seed: int = 0, progress=None):
+    def __init__(self, *, n_iter: int = 8, n_sweeps: int = 1000, seed: int = 0, progress=None, images: bool = False):
         if int(n_iter) < 0:
             raise ParameterError(f"n_iter must be ≥ 0, got {n_iter}")
         if int(n_sweeps) < 10:
             raise ParameterError(f"n_sweeps must be ≥ 10, got {n_sweeps}")
         self.n_iter, self.n_sweeps, self.seed, self.progress = int(n_iter), int(n_sweeps), int(seed), progress
+        self.images = bool(images)
 
     def compute(self, tilings, xi: float) -> ControlledFit:
         """Fit one point.
@@ -57,7 +61,13 @@ class ControlledFit(Compute):
         """
         self._results = {
             "fit": C.fit_point(
-                tilings, xi, n_iter=self.n_iter, n_sweeps=self.n_sweeps, seed=self.seed, progress=self.progress
+                tilings,
+                xi,
+                n_iter=self.n_iter,
+                n_sweeps=self.n_sweeps,
+                seed=self.seed,
+                progress=self.progress,
+                images=self.images,
             )
         }
         return self

@@ -66,9 +66,21 @@ class PaperRoute(Compute):
     error_draws : int
         Draws of F within ε's standard errors that give ``mu_min_err`` and ``mu_mean_err``
         (0: none, the errors are NaN).
+    images : bool
+        Sum every periodic image within the potential's range (a box narrower than twice the
+        range is then allowed); False: the minimum image, the range within half the box width.
     """
 
-    def __init__(self, n_vertices: int, *, n_mc: int = 1000, seed: int = 0, threads: int = 1, error_draws: int = 400):
+    def __init__(
+        self,
+        n_vertices: int,
+        *,
+        n_mc: int = 1000,
+        seed: int = 0,
+        threads: int = 1,
+        error_draws: int = 400,
+        images: bool = False,
+    ):
         if int(n_vertices) < 2:
             raise ParameterError(f"n_vertices must be ≥ 2, got {n_vertices}")
         if int(n_mc) < 1:
@@ -76,7 +88,7 @@ class PaperRoute(Compute):
         if int(error_draws) < 0:
             raise ParameterError(f"error_draws must be ≥ 0, got {error_draws}")
         self.n_vertices, self.n_mc, self.seed = int(n_vertices), int(n_mc), int(seed)
-        self.threads, self.error_draws = int(threads), int(error_draws)
+        self.threads, self.error_draws, self.images = int(threads), int(error_draws), bool(images)
 
     def compute(self, potential, mu_grid, sigma: float, pressure: float | None, *, epsilon=None) -> PaperRoute:
         """Run the route.
@@ -118,6 +130,7 @@ class PaperRoute(Compute):
                 threads=self.threads,
                 progress=False,
                 keep_energies=True,
+                images=self.images,
             )
             eps, u = np.asarray(scan.eps), np.asarray(scan.energies)
             r.update(

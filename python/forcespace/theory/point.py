@@ -58,6 +58,10 @@ class PointTheory(Compute):
     seed : int
         The point's seed: Eq. 28 and the draws (:class:`PaperRoute`), the inversion
         ``seed % 2**31``.
+    images : bool
+        ``[montecarlo] images``: Eq. 28 and the controlled fit sum every periodic image within
+        the range, so no μ of the grid is dropped for a box narrower than twice the range
+        (recorded as ``images``).
     """
 
     def __init__(
@@ -74,6 +78,7 @@ class PointTheory(Compute):
         imc_iter: int = 8,
         imc_sweeps: int = 1000,
         seed: int = 0,
+        images: bool = False,
     ):
         if mu_grid not in ("config", "paper"):
             raise ParameterError(f"mu_grid must be 'config' or 'paper', got {mu_grid!r}")
@@ -83,6 +88,7 @@ class PointTheory(Compute):
         self.n_vertices, self.mu_min, self.mu_max, self.n_mu = int(n_vertices), mu_min, mu_max, int(n_mu)
         self.n_mc, self.mu_grid, self.threads, self.controlled = int(n_mc), mu_grid, int(threads), bool(controlled)
         self.imc_iter, self.imc_sweeps, self.seed = int(imc_iter), int(imc_sweeps), int(seed)
+        self.images = bool(images)
 
     @classmethod
     def from_config(cls, cfg, seed: int) -> PointTheory:
@@ -101,6 +107,7 @@ class PointTheory(Compute):
             imc_iter=th.imc_iter,
             imc_sweeps=th.imc_sweeps,
             seed=seed,
+            images=bool(getattr(mc, "images", False)),
         )
 
     def compute(self, potential, tilings, npt: dict, sigma: float, *, spinodal=None, xi: float = 0.0, why=None):
@@ -138,6 +145,7 @@ class PointTheory(Compute):
             "mu_theory_err": float("nan"),
             "method": METHOD_AT_POINT,
             "route_paper": "uncontrolled",
+            "images": self.images,
         }
         try:
             if tilings is None:
@@ -155,7 +163,9 @@ class PointTheory(Compute):
             n_vertices = int(round(self.n_vertices * (sigma / sigma0) ** 2))
             out.update(mu_grid="paper", sigma_box=sigma, n_vertices_eq28=n_vertices)
         else:
-            mus = mu_within_range(np.linspace(self.mu_min, self.mu_max, self.n_mu), sigma, rng_h)
+            mus = np.linspace(self.mu_min, self.mu_max, self.n_mu)
+            if not self.images:  # without images the range must fit within half the box width
+                mus = mu_within_range(mus, sigma, rng_h)
         result = TheoryResult(summary=out)
         if len(mus) < 3:
             out["free_energy_route"] = (
@@ -163,7 +173,7 @@ class PointTheory(Compute):
                 f"have a box wider than twice the potential range {rng_h:.3g}"
             )
         else:
-            pr = PaperRoute(n_vertices, n_mc=self.n_mc, seed=self.seed, threads=self.threads)
+            pr = PaperRoute(n_vertices, n_mc=self.n_mc, seed=self.seed, threads=self.threads, images=self.images)
             pr.compute(potential, mus, sigma, float(npt["pressure"]))
             out.update(
                 {
@@ -210,7 +220,9 @@ class PointTheory(Compute):
         try:
             if tilings is None:
                 raise ValueError(f"the point's tilings cannot be read: {why}")
-            cf = ControlledFit(n_iter=self.imc_iter, n_sweeps=self.imc_sweeps, seed=self.seed % 2**31)
+            cf = ControlledFit(
+                n_iter=self.imc_iter, n_sweeps=self.imc_sweeps, seed=self.seed % 2**31, images=self.images
+            )
             fit = cf.compute(tilings, xi if np.isfinite(xi) else 0.0).fit
         except (ValueError, RuntimeError) as e:  # no non-bonded pair, no finite dU/dA, …
             out["controlled"] = f"undefined: the per-point fit failed: {e}"
