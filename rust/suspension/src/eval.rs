@@ -221,6 +221,30 @@ pub struct Context<'a> {
     /// Whether [`solve`] may use the held factorization of an earlier evaluation (only with
     /// [`Params::factor_reuse_tol`] > 0); false: factorize.
     pub factor_reuse: bool,
+    /// Normal contact stiffness k_n of the evaluation (F0/a).
+    pub kn: f64,
+}
+
+/// The configuration an evaluation is taken at.
+#[derive(Debug, Clone, Copy)]
+pub struct Configuration<'a> {
+    /// Positions (a), one per particle.
+    pub x: &'a [Vec2],
+    /// Strain γ of the Lees–Edwards cell.
+    pub strain: f64,
+    /// Tangential spring stretch of each pattern pair (a; None: not in contact).
+    pub stretch: &'a [Option<Vec2>],
+}
+
+/// What an evaluation writes besides its result: the matrix (and its held factorization), the
+/// run's timings and the solves' carried state ([`Reuse`]).
+pub struct Workspace<'a> {
+    /// The block system of the pattern.
+    pub sys: &'a mut BlockSystem,
+    /// Wall seconds by part, accumulated.
+    pub timings: &'a mut Timings,
+    /// The solves' carried state and counters.
+    pub reuse: &'a mut Reuse,
 }
 
 impl Context<'_> {
@@ -253,21 +277,18 @@ pub fn drag(a: f64) -> [f64; 3] {
 /// (smallest-gap) pair `(i, j, h)` for error messages.
 pub type Assembled = (Vec<PairEval>, Rhs, (usize, usize, f64));
 
-/// Evaluates every pattern pair at positions `x` (strain `strain`, stretches `stretch`,
-/// stiffness `kn`) and assembles R_FU into `sys` and the right-hand sides at γ̇ = 1. Returns
-/// the pairs (in `buf`'s allocation, cleared first), the right-hand sides and the worst
-/// (smallest-gap) pair `(i, j, h)`.
+/// Evaluates every pattern pair at configuration `at` (stiffness `ctx.kn`) and assembles R_FU
+/// into `sys` and the right-hand sides at γ̇ = 1. Returns the pairs (in `buf`'s allocation,
+/// cleared first), the right-hand sides and the worst (smallest-gap) pair `(i, j, h)`.
 pub fn assemble(
     ctx: &Context,
     sys: &mut BlockSystem,
-    x: &[Vec2],
-    strain: f64,
-    stretch: &[Option<Vec2>],
-    kn: f64,
+    at: &Configuration,
     buf: Vec<PairEval>,
 ) -> Result<Assembled, SimError> {
-    let cell = Cell::lees_edwards(ctx.lx, ctx.ly, strain)?;
+    let cell = Cell::lees_edwards(ctx.lx, ctx.ly, at.strain)?;
     let radii = ctx.radii;
+    let (x, stretch, kn) = (at.x, at.stretch, ctx.kn);
     let pairs = ctx.map_pairs_into(buf, |k| {
         let (i, j) = ctx.pattern[k];
         let mut pe = evaluate_pair(i, j, x, radii, &cell, ctx.params, kn, stretch[k]);
@@ -275,8 +296,7 @@ pub fn assemble(
         pe
     });
     sys.clear();
-    let n = x.len();
-    let mut rhs = Rhs::new(n);
+    let mut rhs = Rhs::new(x.len());
     for (k, &a) in radii.iter().enumerate() {
         let dg = drag(a);
         sys.add_diag(k, &[[dg[0], 0.0, 0.0], [0.0, dg[1], 0.0], [0.0, 0.0, dg[2]]]);
@@ -290,37 +310,49 @@ pub fn assemble(
         if pe.h < worst.2 {
             worst = (i, j, pe.h);
         }
-        sys.add_diag(i, &pe.blocks.kii);
-        sys.add_diag(j, &pe.blocks.kjj);
-        sys.add_pair(k, &pe.blocks.kij);
-        rhs.add(RATE, i, pe.fe.0);
-        rhs.add(RATE, j, pe.fe.1);
-        if pe.implicit {
-            sys.add_diag(i, &pe.ks.kii);
-            sys.add_diag(j, &pe.ks.kjj);
-            sys.add_pair(k, &pe.ks.kij);
-            rhs.add(RATE, i, pe.fes.0);
-            rhs.add(RATE, j, pe.fes.1);
-        }
-        if pe.in_contact() {
-            let fi = pe.spring_on_i(radii[i]);
-            rhs.add(CONTACT, i, fi);
-            let t = Vec2::new(-pe.n.y, pe.n.x);
-            rhs.add(CONTACT, j, [-fi[0], -fi[1], radii[j] * pe.ft_spring.dot(&t)]);
-        }
-        if pe.f_rep > 0.0 {
-            let f = pe.f_rep * pe.n;
-            rhs.sub(REPULSION, i, [f.x, f.y, 0.0]);
-            rhs.add(REPULSION, j, [f.x, f.y, 0.0]);
-        }
+        add_pair_blocks(sys, &mut rhs, k, (i, j), pe);
+        add_pair_forces(&mut rhs, (i, j), (radii[i], radii[j]), pe);
     }
     Ok((pairs, rhs, worst))
+}
+
+/// Pair `k = (i, j)`'s resistance blocks (and, in an implicit evaluation, its springs'
+/// stiffness blocks) into `sys`, its rate-proportional forces into the [`RATE`] column.
+fn add_pair_blocks(sys: &mut BlockSystem, rhs: &mut Rhs, k: usize, (i, j): (usize, usize), pe: &PairEval) {
+    sys.add_diag(i, &pe.blocks.kii);
+    sys.add_diag(j, &pe.blocks.kjj);
+    sys.add_pair(k, &pe.blocks.kij);
+    rhs.add(RATE, i, pe.fe.0);
+    rhs.add(RATE, j, pe.fe.1);
+    if pe.implicit {
+        sys.add_diag(i, &pe.ks.kii);
+        sys.add_diag(j, &pe.ks.kjj);
+        sys.add_pair(k, &pe.ks.kij);
+        rhs.add(RATE, i, pe.fes.0);
+        rhs.add(RATE, j, pe.fes.1);
+    }
+}
+
+/// Pair `(i, j)`'s spring forces into the [`CONTACT`] column and its repulsion into the
+/// [`REPULSION`] column (radii `(ai, aj)`, a).
+fn add_pair_forces(rhs: &mut Rhs, (i, j): (usize, usize), (ai, aj): (f64, f64), pe: &PairEval) {
+    if pe.in_contact() {
+        let fi = pe.spring_on_i(ai);
+        rhs.add(CONTACT, i, fi);
+        let t = Vec2::new(-pe.n.y, pe.n.x);
+        rhs.add(CONTACT, j, [-fi[0], -fi[1], aj * pe.ft_spring.dot(&t)]);
+    }
+    if pe.f_rep > 0.0 {
+        let f = pe.f_rep * pe.n;
+        rhs.sub(REPULSION, i, [f.x, f.y, 0.0]);
+        rhs.add(REPULSION, j, [f.x, f.y, 0.0]);
+    }
 }
 
 /// Factorizes R_FU and solves the three columns in place; returns the largest relative
 /// residual `|R q − b|/|b|`, recomputed from the pair blocks (independent of the factor), when
 /// `ctx.check_residual` (else None; non-finite velocities are an error either way).
-/// Times the factorization and the solves into `timings`.
+/// Times the factorization and the solves into `ws.timings`.
 ///
 /// Factorization reuse ([`Params::factor_reuse_tol`] > 0 and `ctx.factor_reuse`): when `sys`
 /// holds a factorization (of an earlier evaluation on the same pattern: a new pattern has
@@ -331,65 +363,34 @@ pub fn assemble(
 /// evaluation refactorize; one that did not converge in `factor_reuse_max_iter` is redone by
 /// a factorization and a direct solve. Every decision depends on the evaluations' values
 /// only: bitwise reproducible.
-#[allow(clippy::too_many_arguments)]
 pub fn solve(
     ctx: &Context,
-    sys: &mut BlockSystem,
+    ws: &mut Workspace,
     pairs: &[PairEval],
     rhs: &mut Rhs,
     worst: (usize, usize, f64),
     strain: f64,
-    timings: &mut Timings,
-    reuse: &mut Reuse,
 ) -> Result<Option<f64>, SimError> {
     let b = if ctx.check_residual { Some(rhs.clone()) } else { None };
     let p = ctx.params;
     let reuse_on = ctx.factor_reuse && p.factor_reuse_tol > 0.0;
-    reuse.counts.solves += 1;
+    ws.reuse.counts.solves += 1;
     let mut solved = false;
     let t_start = std::time::Instant::now();
     let mut t1 = t_start;
-    if reuse_on && sys.has_factor() && !reuse.refactor_next {
-        let mut x = reuse.prev.take().unwrap_or_else(|| vec![0.0; rhs.data.len()]);
-        let out = sys.pcg_solve(&rhs.data, &mut x, 3, p.factor_reuse_tol, p.factor_reuse_max_iter as usize);
-        let its = match out {
-            Ok(it) => it,
-            Err(PcgFailure::NotConverged { iterations, .. } | PcgFailure::Breakdown { iterations }) => iterations,
-        };
-        reuse.counts.pcg_iterations += its as u64;
-        if out.is_ok() {
-            rhs.data.copy_from_slice(&x);
-            reuse.counts.pcg_solves += 1;
-            reuse.refactor_next = its > p.factor_reuse_refactor_iter as usize;
-            solved = true;
-        } else {
-            reuse.counts.pcg_failures += 1;
-        }
+    if reuse_on && ws.sys.has_factor() && !ws.reuse.refactor_next {
+        solved = solve_reused(p, ws, rhs);
         t1 = std::time::Instant::now();
         let dt = (t1 - t_start).as_secs_f64();
-        reuse.counts.pcg_seconds += dt;
-        timings.solves += dt;
+        ws.reuse.counts.pcg_seconds += dt;
+        ws.timings.solves += dt;
     }
     if !solved {
-        sys.factor_on(ctx.pool).map_err(|e| SimError::Factorization {
-            step: ctx.step,
-            strain,
-            i: worst.0,
-            j: worst.1,
-            gap: worst.2,
-            detail: e.to_string(),
-        })?;
-        reuse.counts.factorizations += 1;
-        reuse.refactor_next = false;
-        let t2 = std::time::Instant::now();
-        sys.solve(&mut rhs.data, 3);
-        let t3 = std::time::Instant::now();
-        timings.factorization += (t2 - t1).as_secs_f64();
-        timings.solves += (t3 - t2).as_secs_f64();
+        solve_direct(ctx, ws, rhs, worst, strain, t1)?;
     }
     let t2 = std::time::Instant::now();
     if reuse_on {
-        reuse.prev = Some(rhs.data.clone());
+        ws.reuse.prev = Some(rhs.data.clone());
     }
     if rhs.data.iter().any(|v| !v.is_finite()) {
         return Err(SimError::NonFinite { what: "velocity", step: ctx.step, strain });
@@ -397,14 +398,79 @@ pub fn solve(
     let Some(b) = b else {
         return Ok(None);
     };
-    // Residuals of the three columns in one pass over the pairs.
-    let n = ctx.radii.len();
-    let mut r = Rhs::new(n);
+    let r = applied_resistance(ctx, pairs, rhs);
+    let mut residual: f64 = 0.0;
+    let t3 = std::time::Instant::now();
+    for col in 0..3 {
+        let bn: f64 = b.column(col).iter().map(|v| v * v).sum::<f64>().sqrt();
+        if bn > 0.0 {
+            let rn: f64 = r.column(col).iter().zip(b.column(col)).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+            residual = residual.max(rn / bn);
+        }
+    }
+    ws.timings.rest += t3.elapsed().as_secs_f64() + (t3 - t2).as_secs_f64();
+    Ok(Some(residual))
+}
+
+/// Conjugate gradients preconditioned with the held factorization, from the previous solution
+/// (or zero), into `rhs` when they converge; counts the attempt. Returns whether it converged.
+fn solve_reused(p: &Params, ws: &mut Workspace, rhs: &mut Rhs) -> bool {
+    let reuse = &mut *ws.reuse;
+    let mut x = reuse.prev.take().unwrap_or_else(|| vec![0.0; rhs.data.len()]);
+    let out = ws.sys.pcg_solve(&rhs.data, &mut x, 3, p.factor_reuse_tol, p.factor_reuse_max_iter as usize);
+    let its = match out {
+        Ok(it) => it,
+        Err(PcgFailure::NotConverged { iterations, .. } | PcgFailure::Breakdown { iterations }) => iterations,
+    };
+    reuse.counts.pcg_iterations += its as u64;
+    if out.is_ok() {
+        rhs.data.copy_from_slice(&x);
+        reuse.counts.pcg_solves += 1;
+        reuse.refactor_next = its > p.factor_reuse_refactor_iter as usize;
+        true
+    } else {
+        reuse.counts.pcg_failures += 1;
+        false
+    }
+}
+
+/// A numeric factorization and the three back-solves in place (timed from `t1`); a failed
+/// factorization names the worst pair.
+fn solve_direct(
+    ctx: &Context,
+    ws: &mut Workspace,
+    rhs: &mut Rhs,
+    worst: (usize, usize, f64),
+    strain: f64,
+    t1: std::time::Instant,
+) -> Result<(), SimError> {
+    ws.sys.factor_on(ctx.pool).map_err(|e| SimError::Factorization {
+        step: ctx.step,
+        strain,
+        i: worst.0,
+        j: worst.1,
+        gap: worst.2,
+        detail: e.to_string(),
+    })?;
+    ws.reuse.counts.factorizations += 1;
+    ws.reuse.refactor_next = false;
+    let t2 = std::time::Instant::now();
+    ws.sys.solve(&mut rhs.data, 3);
+    let t3 = std::time::Instant::now();
+    ws.timings.factorization += (t2 - t1).as_secs_f64();
+    ws.timings.solves += (t3 - t2).as_secs_f64();
+    Ok(())
+}
+
+/// `R q` for the three solved columns `q`, recomputed from the drag and the pair blocks (the
+/// implicit springs' included), in one pass over the pairs.
+fn applied_resistance(ctx: &Context, pairs: &[PairEval], q: &Rhs) -> Rhs {
+    let mut r = Rhs::new(ctx.radii.len());
     for (k, &a) in ctx.radii.iter().enumerate() {
         let dg = drag(a);
         for col in 0..3 {
-            let q = rhs.get(col, k);
-            r.add(col, k, [dg[0] * q[0], dg[1] * q[1], dg[2] * q[2]]);
+            let qk = q.get(col, k);
+            r.add(col, k, [dg[0] * qk[0], dg[1] * qk[1], dg[2] * qk[2]]);
         }
     }
     let applied = ctx.map_pairs(|k| {
@@ -414,7 +480,7 @@ pub fn solve(
         }
         let (i, j) = ctx.pattern[k];
         Some([0, 1, 2].map(|col| {
-            let (qi, qj) = (rhs.get(col, i), rhs.get(col, j));
+            let (qi, qj) = (q.get(col, i), q.get(col, j));
             let (mut fi, mut fj) = pe.blocks.apply(qi, qj);
             if pe.implicit {
                 let (si, sj) = pe.ks.apply(qi, qj);
@@ -435,17 +501,7 @@ pub fn solve(
             }
         }
     }
-    let mut residual: f64 = 0.0;
-    let t3 = std::time::Instant::now();
-    for col in 0..3 {
-        let bn: f64 = b.column(col).iter().map(|v| v * v).sum::<f64>().sqrt();
-        if bn > 0.0 {
-            let rn: f64 = r.column(col).iter().zip(b.column(col)).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
-            residual = residual.max(rn / bn);
-        }
-    }
-    timings.rest += t3.elapsed().as_secs_f64() + (t3 - t2).as_secs_f64();
-    Ok(Some(residual))
+    r
 }
 
 /// The stresses of the three solved columns, γ̇ from the imposed stress (or the imposed γ̇
@@ -627,30 +683,20 @@ pub fn diagnostics(ctx: &Context, pairs: &mut [PairEval], v: &[[f64; 3]], gdot: 
     }
 }
 
-/// The whole evaluation: [`assemble`] (into `buf`'s allocation, e.g. an earlier
-/// evaluation's `pairs`), [`solve`] (with `reuse`, the solves' carried state), [`stresses`],
-/// [`diagnostics`].
-#[allow(clippy::too_many_arguments)]
-pub fn evaluate(
-    ctx: &Context,
-    sys: &mut BlockSystem,
-    x: &[Vec2],
-    strain: f64,
-    stretch: &[Option<Vec2>],
-    kn: f64,
-    timings: &mut Timings,
-    reuse: &mut Reuse,
-    buf: Vec<PairEval>,
-) -> Result<Eval, SimError> {
+/// The whole evaluation at configuration `at`: [`assemble`] (into `buf`'s allocation, e.g. an
+/// earlier evaluation's `pairs`), [`solve`] (with the workspace's matrix and carried solve
+/// state), [`stresses`], [`diagnostics`].
+pub fn evaluate(ctx: &Context, at: &Configuration, ws: &mut Workspace, buf: Vec<PairEval>) -> Result<Eval, SimError> {
+    let strain = at.strain;
     let t0 = std::time::Instant::now();
-    let (mut pairs, mut rhs, worst) = assemble(ctx, sys, x, strain, stretch, kn, buf)?;
-    timings.assembly += t0.elapsed().as_secs_f64();
-    let residual = solve(ctx, sys, &pairs, &mut rhs, worst, strain, timings, reuse)?;
+    let (mut pairs, mut rhs, worst) = assemble(ctx, ws.sys, at, buf)?;
+    ws.timings.assembly += t0.elapsed().as_secs_f64();
+    let residual = solve(ctx, ws, &pairs, &mut rhs, worst, strain)?;
     let t2 = std::time::Instant::now();
     let ColumnStresses { gdot, v, columns: [sigma_rate, sigma_contact, sigma_rep], dashpot: dashpot_columns, implicit } =
         stresses(ctx, &pairs, &rhs, strain)?;
     let d = diagnostics(ctx, &mut pairs, &v, gdot);
-    timings.rest += t2.elapsed().as_secs_f64();
+    ws.timings.rest += t2.elapsed().as_secs_f64();
     Ok(Eval {
         control: ctx.control,
         gdot,

@@ -11,7 +11,7 @@
 
 use crate::contact::state;
 use crate::error::SimError;
-use crate::eval::{self, Context, Eval, Reuse, SolveCounts, Timings};
+use crate::eval::{self, Configuration, Context, Eval, Reuse, SolveCounts, Timings, Workspace};
 use crate::interaction::PairEval;
 use crate::params::{IMPLICIT_DT_GROWTH, Integrator, Params, SOFTEN_WINDOWS, Stiffness};
 use crate::protocol::{Control, Drive, Protocol};
@@ -488,10 +488,15 @@ impl Simulation {
             check_residual,
             dt_implicit,
             factor_reuse,
+            kn: self.st.kn,
         };
-        let sys = self.system.as_mut().expect("pattern built");
+        let mut ws = Workspace {
+            sys: self.system.as_mut().expect("pattern built"),
+            timings: &mut self.timings,
+            reuse: &mut self.reuse,
+        };
         let buf = self.spare_pairs.pop().unwrap_or_default();
-        eval::evaluate(&ctx, sys, x, strain, stretch, self.st.kn, &mut self.timings, &mut self.reuse, buf)
+        eval::evaluate(&ctx, &Configuration { x, strain, stretch }, &mut ws, buf)
     }
 
     /// Keeps a finished evaluation's per-pair allocation for the next evaluations.
