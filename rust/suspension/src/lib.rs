@@ -24,6 +24,7 @@ pub mod contact_stiffness;
 pub mod dashpot;
 pub mod error;
 pub mod eval;
+pub mod integrator;
 pub mod interaction;
 pub mod ordering;
 pub mod packing;

@@ -12,12 +12,12 @@
 use crate::contact::state;
 use crate::error::SimError;
 use crate::eval::{self, Configuration, Context, Eval, Reuse, SolveCounts, Timings, Workspace};
+use crate::integrator::{self, Evaluator, Increment, Start, Stepped};
 use crate::interaction::PairEval;
-use crate::params::{IMPLICIT_DT_GROWTH, Integrator, Params, SOFTEN_WINDOWS, Stiffness};
+use crate::params::{Params, SOFTEN_WINDOWS, Stiffness};
 use crate::protocol::{Control, Drive, Protocol};
 use crate::solver::BlockSystem;
 use crate::stress::Sym2;
-use crate::timestep;
 use forcespace_cell::{Cell, CellList, Vec2};
 use std::collections::HashMap;
 
@@ -72,7 +72,7 @@ pub struct Pattern {
 pub struct Carry {
     /// The dt the next implicit step is solved with and takes (0: none yet, a fresh start):
     /// the time-step rule on the last step's velocities, at most
-    /// [`IMPLICIT_DT_GROWTH`] times the last dt.
+    /// [`crate::params::IMPLICIT_DT_GROWTH`] times the last dt.
     pub dt_next: f64,
     /// Largest contact slip speed of the previous step ([`crate::params::DtRule::LfdemLagged`]).
     pub prev_max_slip: f64,
@@ -499,27 +499,6 @@ impl Simulation {
         eval::evaluate(&ctx, &Configuration { x, strain, stretch }, &mut ws, buf)
     }
 
-    /// Keeps a finished evaluation's per-pair allocation for the next evaluations.
-    fn recycle(&mut self, e: Eval) {
-        if self.spare_pairs.len() < SPARE_PAIR_BUFFERS {
-            self.spare_pairs.push(e.pairs);
-        }
-    }
-
-    /// A step's evaluation ([`Simulation::evaluate_with`], the held factorization reused where
-    /// the parameters ask for it).
-    fn evaluate(
-        &mut self,
-        x: &[Vec2],
-        strain: f64,
-        stretch: &[Option<Vec2>],
-        control: Control,
-        check_residual: bool,
-        dt_implicit: f64,
-    ) -> Result<Eval, SimError> {
-        self.evaluate_with(x, strain, stretch, control, check_residual, dt_implicit, true)
-    }
-
     /// What the linear solves did so far: factorizations, conjugate-gradient solves of a
     /// reused factorization, their iterations and failures ([`Params::factor_reuse_tol`]).
     pub fn solve_counts(&self) -> SolveCounts {
@@ -571,11 +550,6 @@ impl Simulation {
         });
     }
 
-    /// Moves `x` by `(V + γ̇ y x̂) dt` (no wrapping) and returns the moved copy.
-    fn displaced(x: &[Vec2], v: &[[f64; 3]], gdot: f64, dt: f64) -> Vec<Vec2> {
-        x.iter().zip(v).map(|(p, q)| Vec2::new(p.x + (q[0] + gdot * p.y) * dt, p.y + q[1] * dt)).collect()
-    }
-
     /// One step; returns the evaluation at the start of the step (its solve residual checked)
     /// and the dt taken.
     pub fn step(&mut self) -> Result<(Eval, f64), SimError> {
@@ -583,7 +557,8 @@ impl Simulation {
     }
 
     /// One step, checking the start evaluation's solve residual only if `check_residual` (the
-    /// steps that are recorded; the check costs ~10% of a step).
+    /// steps that are recorded; the check costs ~10% of a step): the integrator's increment
+    /// ([`crate::integrator`]) applied to the state, then the stiffness update.
     fn step_checked(&mut self, check_residual: bool) -> Result<(Eval, f64), SimError> {
         if self.needs_rebuild() {
             self.rebuild()?;
@@ -591,87 +566,32 @@ impl Simulation {
         let x0 = self.st.positions.clone();
         let stretch0 = self.stretch.clone();
         let control0 = self.protocol.control(self.st.time, self.protocol_strain);
-        let implicit = self.params.integrator == Integrator::Implicit;
-        let (e0, dt) = if implicit {
-            self.implicit_evaluation(&x0, &stretch0, control0, check_residual)?
-        } else {
-            let e0 = self.evaluate(&x0, self.st.strain, &stretch0, control0, check_residual, 0.0)?;
-            let slip_for_dt = if self.params.dt_rule == crate::params::DtRule::LfdemLagged {
-                self.st.carry.prev_max_slip
-            } else {
-                e0.max_slip
-            };
-            let dt = timestep::time_step(&self.params, &e0.v, &self.st.radii, slip_for_dt, e0.gdot)
-                .min(self.protocol.dt_limit());
-            (e0, dt)
+        let start = Start {
+            x0: &x0,
+            stretch0: &stretch0,
+            strain: self.st.strain,
+            time: self.st.time,
+            protocol_strain: self.protocol_strain,
+            control0,
+            check_residual,
+            prev_max_slip: self.st.carry.prev_max_slip,
+            dt_next: self.st.carry.dt_next,
         };
+        let Stepped { e0, dt, increment, dt_next } = integrator::step(self.params.integrator, self, &start)?;
+        if let Some(dt_next) = dt_next {
+            self.st.carry.dt_next = dt_next;
+        }
         self.st.carry.prev_max_slip = e0.max_slip;
-        let mu_f = self.params.mu_f;
-        let new_stretch = |e: &Eval, scale_dt: f64| -> Vec<Option<Vec2>> {
-            e.pairs
-                .iter()
-                .map(|b| {
-                    if b.in_contact() && mu_f > 0.0 {
-                        Some(b.xi + b.slip * scale_dt)
-                    } else if b.in_contact() {
-                        Some(Vec2::zeros())
-                    } else {
-                        None
-                    }
-                })
-                .collect()
-        };
-        // The strain increment of the step, dγ; the protocol strain advances by d·dγ with d the
-        // imposed direction at the start of the step (d = 1 for a steady run: Γ = γ bitwise).
-        let (x1, dstrain, stretch1, vbar) = match self.params.integrator {
-            Integrator::Euler | Integrator::Implicit => {
-                let x1 = Self::displaced(&x0, &e0.v, e0.gdot, dt);
-                let s1 = new_stretch(&e0, dt);
-                let vb: Vec<Vec2> = e0.v.iter().map(|q| Vec2::new(q[0], q[1])).collect();
-                (x1, e0.gdot * dt, s1, vb)
-            }
-            Integrator::PredictorCorrector => {
-                let xp = Self::displaced(&x0, &e0.v, e0.gdot, dt);
-                let sp = new_stretch(&e0, dt);
-                let controlp = self
-                    .protocol
-                    .control(self.st.time + dt, self.protocol_strain + control0.direction() * (e0.gdot * dt));
-                let ep = self.evaluate(&xp, self.st.strain + e0.gdot * dt, &sp, controlp, false, 0.0)?;
-                // x1 = x0 + ½(U0(x0) + Up(xp)) dt, with the affine parts at their own positions.
-                let x1: Vec<Vec2> = x0
-                    .iter()
-                    .zip(&xp)
-                    .zip(e0.v.iter().zip(&ep.v))
-                    .map(|((a, b), (q0, qp))| {
-                        let ux = 0.5 * ((q0[0] + e0.gdot * a.y) + (qp[0] + ep.gdot * b.y));
-                        let uy = 0.5 * (q0[1] + qp[1]);
-                        Vec2::new(a.x + ux * dt, a.y + uy * dt)
-                    })
-                    .collect();
-                // Stretch: ξ_c + ½(v_s + v_s^p) dt for pairs in contact at the start or after.
-                let s1: Vec<Option<Vec2>> = e0
-                    .pairs
-                    .iter()
-                    .zip(&ep.pairs)
-                    .map(|(a, b)| {
-                        let c0 = a.in_contact();
-                        let cp = b.in_contact();
-                        if mu_f == 0.0 {
-                            return if c0 || cp { Some(Vec2::zeros()) } else { None };
-                        }
-                        match (c0, cp) {
-                            (false, false) => None,
-                            _ => Some(if c0 { a.xi } else { Vec2::zeros() } + 0.5 * (a.slip + b.slip) * dt),
-                        }
-                    })
-                    .collect();
-                let vb: Vec<Vec2> =
-                    e0.v.iter().zip(&ep.v).map(|(a, b)| 0.5 * Vec2::new(a[0] + b[0], a[1] + b[1])).collect();
-                let dstrain = 0.5 * (e0.gdot + ep.gdot) * dt;
-                self.recycle(ep);
-                (x1, dstrain, s1, vb)
-            }
-        };
+        self.apply(increment, control0, dt)?;
+        self.adapt_stiffness(&e0);
+        Ok((e0, dt))
+    }
+
+    /// Applies a step's increment of length `dt` taken under `control0` (the protocol strain
+    /// advances by d·dγ with d the imposed direction at the start of the step: d = 1 for a
+    /// steady run, Γ = γ bitwise).
+    fn apply(&mut self, inc: Increment, control0: Control, dt: f64) -> Result<(), SimError> {
+        let Increment { x1, dstrain, stretch1, vbar } = inc;
         let strain1 = self.st.strain + dstrain;
         let cell1 = self.cell(strain1)?;
         for (k, p) in x1.iter().enumerate() {
@@ -686,47 +606,7 @@ impl Simulation {
         self.protocol_strain += control0.direction() * dstrain;
         self.st.time += dt;
         self.st.step += 1;
-        self.adapt_stiffness(&e0);
-        Ok((e0, dt))
-    }
-
-    /// The implicit step's evaluation and dt: solved with `dt_m` = the carried `dt_next` (a
-    /// fresh start: the dt the explicit evaluation proposes) and taking exactly that dt, so
-    /// that the springs' step is backward Euler (θ = 1: the overlap of an isolated contact
-    /// shrinks by `1/(1 + λ dt)`, never overshoots). If the solved velocities would move
-    /// something by more than 2·disp_max in that dt, the solve is redone with the rule's dt
-    /// (at most 3 times). The next step's dt is the rule's on these velocities, at most
-    /// [`IMPLICIT_DT_GROWTH`] times this one.
-    fn implicit_evaluation(
-        &mut self,
-        x0: &[Vec2],
-        stretch0: &[Option<Vec2>],
-        control0: Control,
-        check_residual: bool,
-    ) -> Result<(Eval, f64), SimError> {
-        let strain = self.st.strain;
-        let limit = self.protocol.dt_limit();
-        let rule =
-            |p: &Params, e: &Eval, radii: &[f64]| timestep::time_step(p, &e.v, radii, e.max_slip, e.gdot).min(limit);
-        let mut dt_m = self.st.carry.dt_next.min(limit);
-        if dt_m <= 0.0 {
-            let e = self.evaluate(x0, strain, stretch0, control0, false, 0.0)?;
-            dt_m = rule(&self.params, &e, &self.st.radii);
-        }
-        let mut e = self.evaluate(x0, strain, stretch0, control0, check_residual, dt_m)?;
-        let mut dt_rule = rule(&self.params, &e, &self.st.radii);
-        for _ in 0..3 {
-            if dt_rule >= 0.5 * dt_m {
-                break;
-            }
-            dt_m = dt_rule;
-            let redone = self.evaluate(x0, strain, stretch0, control0, check_residual, dt_m)?;
-            let old = std::mem::replace(&mut e, redone);
-            self.recycle(old);
-            dt_rule = rule(&self.params, &e, &self.st.radii);
-        }
-        self.st.carry.dt_next = dt_rule.min(IMPLICIT_DT_GROWTH * dt_m);
-        Ok((e, dt_m))
+        Ok(())
     }
 
     /// The automatic stiffness ([`Stiffness::Auto`]): stiffer at once when a window's largest
@@ -971,5 +851,40 @@ impl Simulation {
     /// Number of particles.
     pub fn n(&self) -> usize {
         self.st.positions.len()
+    }
+}
+
+impl Evaluator for Simulation {
+    /// A step's evaluation ([`Simulation::evaluate_with`], the held factorization reused where
+    /// the parameters ask for it).
+    fn evaluate(
+        &mut self,
+        x: &[Vec2],
+        strain: f64,
+        stretch: &[Option<Vec2>],
+        control: Control,
+        check_residual: bool,
+        dt_implicit: f64,
+    ) -> Result<Eval, SimError> {
+        self.evaluate_with(x, strain, stretch, control, check_residual, dt_implicit, true)
+    }
+
+    /// Keeps a finished evaluation's per-pair allocation for the next evaluations.
+    fn recycle(&mut self, e: Eval) {
+        if self.spare_pairs.len() < SPARE_PAIR_BUFFERS {
+            self.spare_pairs.push(e.pairs);
+        }
+    }
+
+    fn params(&self) -> &Params {
+        &self.params
+    }
+
+    fn radii(&self) -> &[f64] {
+        &self.st.radii
+    }
+
+    fn protocol(&self) -> &Protocol {
+        &self.protocol
     }
 }
