@@ -37,8 +37,11 @@ pub mod repulsion;
 pub mod resistance;
 pub mod sim;
 pub mod solver;
+pub mod state;
 pub mod stress;
 pub mod timestep;
+pub mod updater;
+pub mod writer;
 
 pub use error::SimError;
 pub use eval::{Eval, SolveCounts, StressParts, Timings};

@@ -9,137 +9,27 @@
 //! (spec §0); the solvent contributes `σ_xy = γ̇`. The virial of a pair force `f` of i on j is
 //! `r_ij ⊗ f` (docs/conventions.md); it enters σ with a minus sign (repulsion → P > 0).
 
-use crate::contact::state;
 use crate::error::SimError;
 use crate::eval::{self, Configuration, Context, Eval, Reuse, SolveCounts, Timings, Workspace};
 use crate::integrator::{self, Evaluator, Increment, Start, Stepped};
 use crate::interaction::PairEval;
-use crate::params::{Params, SOFTEN_WINDOWS, Stiffness};
+use crate::params::Params;
 use crate::protocol::{Control, Drive, Protocol};
 use crate::solver::BlockSystem;
-use crate::stress::Sym2;
+use crate::updater::{jamming, stiffness};
+use crate::writer::records::{self, Moment, RecordGrid};
+use crate::writer::snapshot;
 use forcespace_cell::{Cell, CellList, Vec2};
 use std::collections::HashMap;
+
+pub use crate::state::{Carry, Pattern, State};
+pub use crate::writer::records::Record;
+pub use crate::writer::snapshot::Snapshot;
 
 /// How many finished evaluations' per-pair allocations a simulation keeps for reuse (a
 /// predictor–corrector step holds two evaluations at once, an implicit step's redone solve
 /// one more).
 const SPARE_PAIR_BUFFERS: usize = 3;
-
-/// The full state needed to continue a run (also the checkpoint).
-#[derive(Debug, Clone, PartialEq)]
-pub struct State {
-    /// Box (a).
-    pub lx: f64,
-    /// Box (a).
-    pub ly: f64,
-    /// Accumulated strain γ.
-    pub strain: f64,
-    /// Time (6πη0a²/F0).
-    pub time: f64,
-    /// Steps done.
-    pub step: u64,
-    /// Positions in `[0, Lx) × [0, Ly)`.
-    pub positions: Vec<Vec2>,
-    /// Radii.
-    pub radii: Vec<f64>,
-    /// Current normal stiffness.
-    pub kn: f64,
-    /// Contacts with their tangential stretch: `(i, j, ξ)`, `i < j`.
-    pub contacts: Vec<(usize, usize, Vec2)>,
-    /// What the next step depends on besides the configuration (zero for a fresh start).
-    pub carry: Carry,
-    /// The matrix pattern in use (None: built at the first step). A checkpoint holds it so
-    /// that a resumed run keeps the uninterrupted run's pattern, and with it its sums' order.
-    pub pattern: Option<Pattern>,
-}
-
-/// The matrix pattern of a running simulation: its pairs in order, the strain it was built
-/// at, and each particle's non-affine displacement since (which decides the next rebuild).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Pattern {
-    /// Pairs `(i, j)`, `i < j`, in the order of the matrix.
-    pub pairs: Vec<(usize, usize)>,
-    /// Strain at the build.
-    pub strain_at_build: f64,
-    /// Non-affine displacement of each particle since the build (a).
-    pub disp: Vec<Vec2>,
-}
-
-/// The history a step reads (part of the checkpoint, so that a resumed run takes the steps an
-/// uninterrupted one takes).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Carry {
-    /// The dt the next implicit step is solved with and takes (0: none yet, a fresh start):
-    /// the time-step rule on the last step's velocities, at most
-    /// [`crate::params::IMPLICIT_DT_GROWTH`] times the last dt.
-    pub dt_next: f64,
-    /// Largest contact slip speed of the previous step ([`crate::params::DtRule::LfdemLagged`]).
-    pub prev_max_slip: f64,
-    /// Largest overlap so far in the current stiffness window.
-    pub window_overlap: f64,
-    /// Consecutive stiffness windows whose largest overlap stayed below `min_overlap`.
-    pub soften_windows: u64,
-    /// The largest overlap over those windows.
-    pub soften_overlap: f64,
-    /// Consecutive steps that met the jamming criterion.
-    pub jam_count: u64,
-    /// Consecutive steps that met the stall criterion.
-    pub stall_count: u64,
-}
-
-/// One row of the time series.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Record {
-    /// Strain γ.
-    pub strain: f64,
-    /// Time.
-    pub time: f64,
-    /// γ̇ (F0/(6πη0a²)).
-    pub gdot: f64,
-    /// η_r = σ_xy/γ̇ and its four additive parts (η = hydro + dashpot + contact + repulsion):
-    pub eta: f64,
-    /// the rate-proportional response (solvent and lubrication of the flow) without the dashpots;
-    pub eta_hydro: f64,
-    /// the contact springs and the lubrication their forces induce, without the dashpots;
-    pub eta_contact: f64,
-    /// the repulsion and the lubrication it induces, without the dashpots;
-    pub eta_rep: f64,
-    /// the contact dashpots (whatever drives them).
-    pub eta_dashpot: f64,
-    /// Total stress `[xx, xy, yy]` (σ0).
-    pub sigma: Sym2,
-    /// Pressure `−(σxx+σyy)/2`.
-    pub pressure: f64,
-    /// μ = σ_xy/P.
-    pub mu: f64,
-    /// N1 = σ_xx − σ_yy.
-    pub n1: f64,
-    /// Contact number Z = 2 contacts/N.
-    pub z: f64,
-    /// Fraction of contacts that are frictional (tangential force > 0).
-    pub frictional_fraction: f64,
-    /// Largest overlap (reduced).
-    pub max_overlap: f64,
-    /// Smallest reduced gap.
-    pub min_gap: f64,
-    /// Time step taken from here.
-    pub dt: f64,
-    /// k_n.
-    pub kn: f64,
-    /// Largest solve residual.
-    pub residual: f64,
-    /// |σ_xy(recomputed) − σ|/σ.
-    pub stress_error: f64,
-    /// Largest |F_t|/(μ_f F_n).
-    pub coulomb: f64,
-    /// Protocol strain Γ (strain along the imposed direction; = `strain` for a steady run).
-    pub protocol_strain: f64,
-    /// The protocol's clock (Γ, or cycles for oscillatory shear).
-    pub clock: f64,
-    /// The imposed value of the step: σ (σ0) under stress control, γ̇ under rate control.
-    pub imposed: f64,
-}
 
 /// How an `advance` call ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -152,42 +42,6 @@ pub enum Outcome {
     Jammed,
     /// Stalled: γ̇ below `min_shear_rate` for `jam_steps` steps (a crawl near jamming).
     Stalled,
-}
-
-/// A snapshot: every interacting pair with the force of i on j by kind (F0).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Snapshot {
-    /// Strain.
-    pub strain: f64,
-    /// Shear rate.
-    pub gdot: f64,
-    /// `[Lx, Ly, Δ]`.
-    pub cell: [f64; 3],
-    /// Positions.
-    pub positions: Vec<Vec2>,
-    /// Radii.
-    pub radii: Vec<f64>,
-    /// Total velocities (affine included).
-    pub velocities: Vec<Vec2>,
-    /// Total angular velocities.
-    pub omegas: Vec<f64>,
-    /// Pairs `(i, j)`.
-    pub pairs: Vec<(usize, usize)>,
-    /// Normal contact force (spring + dashpot normal part) of i on j.
-    pub contact_normal: Vec<Vec2>,
-    /// Tangential contact force (spring + dashpot tangential part) of i on j.
-    pub contact_tangential: Vec<Vec2>,
-    /// Repulsion of i on j.
-    pub repulsion: Vec<Vec2>,
-    /// Lubrication force of i on j (pairs not in contact).
-    pub lubrication: Vec<Vec2>,
-    /// The dashpot's part of `contact_normal + contact_tangential` (pairs in contact; zero
-    /// otherwise), of i on j.
-    pub dashpot: Vec<Vec2>,
-    /// Contact state (0..3).
-    pub contact_state: Vec<i8>,
-    /// One-body drag force on each particle, `−a_i (U_i − U∞)` (for balance checks).
-    pub drag: Vec<Vec2>,
 }
 
 /// A running simulation.
@@ -214,11 +68,8 @@ pub struct Simulation {
     /// (at most [`SPARE_PAIR_BUFFERS`]).
     spare_pairs: Vec<Vec<PairEval>>,
     records: Vec<Record>,
-    record_every: f64,
-    next_record: f64,
-    /// The regular record grid (every `record_every` of the clock); `next_record` may come
-    /// earlier where the protocol records densely.
-    next_regular: f64,
+    /// Which steps are recorded.
+    grid: RecordGrid,
     /// The shear protocol (default: steady shear at `params.stress`).
     protocol: Protocol,
     /// Protocol strain Γ (crate::protocol).
@@ -316,9 +167,7 @@ impl Simulation {
             reuse: Reuse::default(),
             spare_pairs: Vec::new(),
             records: Vec::new(),
-            record_every,
-            next_record,
-            next_regular: next_record,
+            grid: RecordGrid::new(record_every, next_record),
             protocol,
             protocol_strain,
         })
@@ -334,8 +183,7 @@ impl Simulation {
         crate::error::check_range("protocol_strain", g, g.is_finite(), "finite")?;
         self.protocol = protocol;
         self.protocol_strain = g;
-        self.next_record = self.clock();
-        self.next_regular = self.next_record;
+        self.grid.restart(self.clock());
         Ok(())
     }
 
@@ -361,8 +209,7 @@ impl Simulation {
     /// uninterrupted one would. `next_record` must be finite.
     pub fn set_next_record(&mut self, next_record: f64) -> Result<(), SimError> {
         crate::error::check_range("next_record", next_record, next_record.is_finite(), "finite")?;
-        self.next_record = next_record;
-        self.next_regular = next_record;
+        self.grid.restart(next_record);
         Ok(())
     }
 
@@ -505,51 +352,6 @@ impl Simulation {
         self.reuse.counts
     }
 
-    fn record(&mut self, e: &Eval, dt: f64, strain: f64, time: f64, protocol_strain: f64, clock: f64) {
-        let n = self.st.positions.len() as f64;
-        let sxy = e.sigma_total[1];
-        let pressure = -(e.sigma_total[0] + e.sigma_total[2]) / 2.0;
-        let [d_rate, d_contact, d_rep] = e.dashpot_columns;
-        // The implicit spring increments of each column belong to the contact part.
-        let [i_rate, _, i_rep] = e.implicit_columns;
-        // η_r = σ/γ̇ with σ the imposed stress (stress control) or the measured one (rate
-        // control); the stress error compares the recomputed σ_xy with the imposed stress, or
-        // under rate control with the stress of the three solved columns.
-        let (eta, stress_error) = match e.control {
-            Control::Stress(s) => (s / e.gdot, (sxy - s).abs() / s.abs()),
-            Control::Rate(_) => {
-                let cols = e.gdot * e.sigma_rate[1] + e.sigma_contact[1] + e.sigma_rep[1];
-                (sxy / e.gdot, (sxy - cols).abs() / sxy.abs().max(f64::MIN_POSITIVE))
-            }
-        };
-        self.records.push(Record {
-            strain,
-            time,
-            gdot: e.gdot,
-            eta,
-            eta_hydro: e.sigma_rate[1] - d_rate[1] - i_rate[1],
-            eta_contact: (e.sigma_contact[1] - d_contact[1] + e.gdot * i_rate[1] + i_rep[1]) / e.gdot,
-            eta_rep: (e.sigma_rep[1] - d_rep[1] - i_rep[1]) / e.gdot,
-            eta_dashpot: e.parts.dashpot[1] / e.gdot,
-            sigma: e.sigma_total,
-            pressure,
-            mu: sxy / pressure,
-            n1: e.sigma_total[0] - e.sigma_total[2],
-            z: 2.0 * e.n_contacts as f64 / n,
-            frictional_fraction: if e.n_contacts > 0 { e.n_frictional as f64 / e.n_contacts as f64 } else { 0.0 },
-            max_overlap: e.max_overlap,
-            min_gap: e.min_gap,
-            dt,
-            kn: self.st.kn,
-            residual: e.residual.unwrap_or(f64::NAN),
-            stress_error,
-            coulomb: e.max_coulomb,
-            protocol_strain,
-            clock,
-            imposed: e.control.value(),
-        });
-    }
-
     /// One step; returns the evaluation at the start of the step (its solve residual checked)
     /// and the dt taken.
     pub fn step(&mut self) -> Result<(Eval, f64), SimError> {
@@ -583,7 +385,9 @@ impl Simulation {
         }
         self.st.carry.prev_max_slip = e0.max_slip;
         self.apply(increment, control0, dt)?;
-        self.adapt_stiffness(&e0);
+        if stiffness::update(&self.params, &mut self.st, e0.max_overlap) {
+            self.reuse.request_refactor();
+        }
         Ok((e0, dt))
     }
 
@@ -609,56 +413,6 @@ impl Simulation {
         Ok(())
     }
 
-    /// The automatic stiffness ([`Stiffness::Auto`]): stiffer at once when a window's largest
-    /// overlap passes 0.9·max_overlap, softer when [`SOFTEN_WINDOWS`] windows in a row stay
-    /// below `min_overlap` with contacts present; nothing from `stiffness_freeze_strain` on.
-    fn adapt_stiffness(&mut self, e: &Eval) {
-        let kn0 = self.st.kn;
-        self.adapt_kn(e);
-        if self.st.kn != kn0 {
-            // k_n scales the relaxation dashpot's blocks: a held factorization is stale.
-            self.reuse.request_refactor();
-        }
-    }
-
-    fn adapt_kn(&mut self, e: &Eval) {
-        let Stiffness::Auto { max_overlap, window, .. } = self.params.stiffness else { return };
-        if self.params.stiffness_freeze_strain.is_some_and(|g| self.st.strain >= g) {
-            return;
-        }
-        let c = &mut self.st.carry;
-        c.window_overlap = c.window_overlap.max(e.max_overlap);
-        if self.st.step % window != 0 {
-            return;
-        }
-        let w = c.window_overlap;
-        c.window_overlap = 0.0;
-        if w > 0.9 * max_overlap {
-            let f = (w / (0.6 * max_overlap)).clamp(1.25, 4.0);
-            self.st.kn *= f;
-            c.soften_windows = 0;
-            c.soften_overlap = 0.0;
-            return;
-        }
-        let min_overlap = self.params.min_overlap;
-        if min_overlap > 0.0 && w > 0.0 && w < min_overlap {
-            c.soften_windows += 1;
-            c.soften_overlap = c.soften_overlap.max(w);
-            if c.soften_windows >= SOFTEN_WINDOWS {
-                // The overlap of a contact at a given force scales as 1/k_n.
-                let target = 0.5 * (min_overlap + max_overlap);
-                let f = (c.soften_overlap / target).clamp(0.1, 1.0);
-                // Never below the floor (and never raised by it: k_n ≥ kn_min already).
-                self.st.kn = (self.st.kn * f).max(self.params.kn_min.min(self.st.kn));
-                c.soften_windows = 0;
-                c.soften_overlap = 0.0;
-            }
-        } else {
-            c.soften_windows = 0;
-            c.soften_overlap = 0.0;
-        }
-    }
-
     /// Steps until the strain reaches `target` (first step at or past it), at most `max_steps`
     /// steps, shear jamming or a stall. Records a time-series row at every multiple of
     /// `record_every`.
@@ -678,38 +432,20 @@ impl Simulation {
             }
             let (s0, t0, g0) = (self.st.strain, self.st.time, self.protocol_strain);
             let c0 = self.clock();
-            let recorded = c0 >= self.next_record - 1e-12;
+            let recorded = self.grid.due(c0);
             let (e, dt) = self.step_checked(recorded)?;
             if recorded {
-                self.record(&e, dt, s0, t0, g0, c0);
-                if self.next_regular <= c0 + 1e-12 {
-                    let k = ((c0 + 1e-12 - self.next_regular) / self.record_every).floor() + 1.0;
-                    self.next_regular += k * self.record_every;
-                }
-                self.next_record = self.protocol.next_record(c0, self.next_regular);
+                let at = Moment { strain: s0, time: t0, protocol_strain: g0, clock: c0 };
+                self.records.push(records::row(&e, at, dt, self.st.kn, self.st.positions.len()));
+                self.grid.advance(c0, &self.protocol);
             }
             let (control, gdot, sxy) = (e.control, e.gdot, e.sigma_total[1]);
             self.recycle(e);
             if !self.protocol.detects_jamming() {
                 continue;
             }
-            // Along the imposed direction d: stress control jams when d·γ̇ ≤ |σ|/jam_eta (γ̇ ≈ 0
-            // or backwards), rate control when the stress diverges, d·σ_xy ≥ jam_eta·|γ̇|.
-            let d = control.direction();
-            let (jam, stall) = match control {
-                Control::Stress(s) => {
-                    (d * gdot <= s.abs() / self.params.jam_eta, d * gdot < self.params.min_shear_rate)
-                }
-                Control::Rate(g) => (d * sxy >= self.params.jam_eta * g.abs(), false),
-            };
-            let c = &mut self.st.carry;
-            c.jam_count = if jam { c.jam_count + 1 } else { 0 };
-            c.stall_count = if stall { c.stall_count + 1 } else { 0 };
-            if c.jam_count >= self.params.jam_steps {
-                return Ok(Outcome::Jammed);
-            }
-            if c.stall_count >= self.params.jam_steps {
-                return Ok(Outcome::Stalled);
+            if let Some(end) = jamming::update(&self.params, &mut self.st.carry, control, gdot, sxy) {
+                return Ok(end);
             }
         }
         Ok(if self.clock() >= target { Outcome::Reached } else { Outcome::Steps })
@@ -763,13 +499,8 @@ impl Simulation {
             if !pe.in_contact() || self.params.mu_f == 0.0 || self.params.kt_ratio == 0.0 {
                 continue;
             }
-            let h = pe.hydro_on_j(v[i], v[j], gdot);
-            let hj = Vec2::new(h[0], h[1]);
-            let ht = hj - hj.dot(&pe.n) * pe.n;
-            let ft = f - f.dot(&pe.n) * pe.n;
-            let spring_on_i = ht - ft;
             let half = 0.5 * (self.st.radii[i] + self.st.radii[j]);
-            self.stretch[k] = Some(spring_on_i / (self.params.kt_ratio * self.st.kn * half));
+            self.stretch[k] = Some(snapshot::stretch_from_force(&pe, (v[i], v[j]), gdot, f, self.params.kt_ratio * self.st.kn * half));
             set += 1;
         }
         Ok(set)
@@ -794,48 +525,7 @@ impl Simulation {
     pub fn snapshot(&mut self) -> Result<Snapshot, SimError> {
         let e = self.evaluate_now()?;
         let cell = self.cell(self.st.strain)?;
-        let mut out = Snapshot {
-            strain: self.st.strain,
-            gdot: e.gdot,
-            cell: [self.st.lx, self.st.ly, cell.b().x],
-            positions: self.st.positions.clone(),
-            radii: self.st.radii.clone(),
-            velocities: self.st.positions.iter().zip(&e.v).map(|(p, q)| Vec2::new(q[0] + e.gdot * p.y, q[1])).collect(),
-            omegas: e.v.iter().map(|q| q[2] - 0.5 * e.gdot).collect(),
-            pairs: Vec::new(),
-            contact_normal: Vec::new(),
-            contact_tangential: Vec::new(),
-            repulsion: Vec::new(),
-            lubrication: Vec::new(),
-            dashpot: Vec::new(),
-            contact_state: Vec::new(),
-            drag: self.st.radii.iter().zip(&e.v).map(|(a, q)| -*a * Vec2::new(q[0], q[1])).collect(),
-        };
-        for (k, &(i, j)) in self.pattern.iter().enumerate() {
-            let pe = &e.pairs[k];
-            if !pe.active() {
-                continue;
-            }
-            let hj = pe.hydro_on_j(e.v[i], e.v[j], e.gdot);
-            let hydro_j = Vec2::new(hj[0], hj[1]);
-            out.pairs.push((i, j));
-            out.repulsion.push(pe.f_rep * pe.n);
-            if pe.in_contact() {
-                let hn = hydro_j.dot(&pe.n) * pe.n;
-                out.contact_normal.push(pe.fn_spring * pe.n + hn);
-                out.contact_tangential.push(-pe.ft_spring + (hydro_j - hn));
-                out.lubrication.push(Vec2::zeros());
-                out.dashpot.push(hydro_j);
-                out.contact_state.push(pe.state);
-            } else {
-                out.contact_normal.push(Vec2::zeros());
-                out.contact_tangential.push(Vec2::zeros());
-                out.lubrication.push(hydro_j);
-                out.dashpot.push(Vec2::zeros());
-                out.contact_state.push(state::NONE);
-            }
-        }
-        Ok(out)
+        Ok(snapshot::snapshot(&self.st, &e, &cell, &self.pattern))
     }
 
     /// Stored entries of the matrix and of its Cholesky factor (0 before the first step).
