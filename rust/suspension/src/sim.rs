@@ -500,7 +500,13 @@ impl Simulation {
                 continue;
             }
             let half = 0.5 * (self.st.radii[i] + self.st.radii[j]);
-            self.stretch[k] = Some(snapshot::stretch_from_force(&pe, (v[i], v[j]), gdot, f, self.params.kt_ratio * self.st.kn * half));
+            self.stretch[k] = Some(snapshot::stretch_from_force(
+                &pe,
+                (v[i], v[j]),
+                gdot,
+                f,
+                self.params.kt_ratio * self.st.kn * half,
+            ));
             set += 1;
         }
         Ok(set)

@@ -18,8 +18,7 @@ use crate::timestep;
 pub fn evaluation<E: Evaluator>(ev: &mut E, s: &Start) -> Result<(Eval, f64, f64), SimError> {
     let (x0, strain, stretch0, control0) = (s.x0, s.strain, s.stretch0, s.control0);
     let limit = ev.protocol().dt_limit();
-    let rule =
-        |p: &Params, e: &Eval, radii: &[f64]| timestep::time_step(p, &e.v, radii, e.max_slip, e.gdot).min(limit);
+    let rule = |p: &Params, e: &Eval, radii: &[f64]| timestep::time_step(p, &e.v, radii, e.max_slip, e.gdot).min(limit);
     let mut dt_m = s.dt_next.min(limit);
     if dt_m <= 0.0 {
         let e = ev.evaluate(x0, strain, stretch0, control0, false, 0.0)?;

@@ -25,17 +25,16 @@ pub fn step<E: Evaluator>(ev: &mut E, s: &Start) -> Result<Stepped, SimError> {
 /// `ep` (at positions `xp`).
 fn corrected(s: &Start, xp: &[Vec2], e0: &Eval, ep: &Eval, mu_f: f64, dt: f64) -> Increment {
     // x1 = x0 + ½(U0(x0) + Up(xp)) dt, with the affine parts at their own positions.
-    let x1: Vec<Vec2> = s
-        .x0
-        .iter()
-        .zip(xp)
-        .zip(e0.v.iter().zip(&ep.v))
-        .map(|((a, b), (q0, qp))| {
-            let ux = 0.5 * ((q0[0] + e0.gdot * a.y) + (qp[0] + ep.gdot * b.y));
-            let uy = 0.5 * (q0[1] + qp[1]);
-            Vec2::new(a.x + ux * dt, a.y + uy * dt)
-        })
-        .collect();
+    let x1: Vec<Vec2> =
+        s.x0.iter()
+            .zip(xp)
+            .zip(e0.v.iter().zip(&ep.v))
+            .map(|((a, b), (q0, qp))| {
+                let ux = 0.5 * ((q0[0] + e0.gdot * a.y) + (qp[0] + ep.gdot * b.y));
+                let uy = 0.5 * (q0[1] + qp[1]);
+                Vec2::new(a.x + ux * dt, a.y + uy * dt)
+            })
+            .collect();
     // Stretch: ξ_c + ½(v_s + v_s^p) dt for pairs in contact at the start or after.
     let stretch1: Vec<Option<Vec2>> = e0
         .pairs
