@@ -1,6 +1,7 @@
 //! The state of a running simulation: everything needed to continue a run (also the
 //! checkpoint), the matrix pattern in use and the history a step reads.
 
+use crate::error::SimError;
 use forcespace_cell::Vec2;
 
 /// The full state needed to continue a run (also the checkpoint).
@@ -63,4 +64,74 @@ pub struct Carry {
     pub jam_count: u64,
     /// Consecutive steps that met the stall criterion.
     pub stall_count: u64,
+}
+
+impl State {
+    /// Checks the particles: n ≥ 2, one radius per position, finite positions, positive
+    /// radii, k_n > 0.
+    pub(crate) fn validate_particles(&self) -> Result<(), SimError> {
+        let n = self.positions.len();
+        if n < 2 {
+            return Err(SimError::OutOfRange { name: "n", value: n as f64, allowed: "n >= 2".into() });
+        }
+        if self.radii.len() != n {
+            return Err(SimError::BadLength { name: "radii", got: self.radii.len(), expected: n });
+        }
+        for (k, p) in self.positions.iter().enumerate() {
+            if !(p.x.is_finite() && p.y.is_finite()) {
+                return Err(SimError::OutOfRange {
+                    name: "positions",
+                    value: if p.x.is_finite() { p.y } else { p.x },
+                    allowed: format!("finite (row {k})"),
+                });
+            }
+        }
+        for &a in &self.radii {
+            crate::error::check_range("radii", a, a > 0.0, "radii > 0")?;
+        }
+        crate::error::check_range("kn", self.kn, self.kn > 0.0, "kn > 0")?;
+        Ok(())
+    }
+
+    /// Checks the strain (finite) and the contacts (`i < j < n`, finite stretches).
+    pub(crate) fn validate_contacts(&self) -> Result<(), SimError> {
+        let n = self.positions.len();
+        crate::error::check_range("strain", self.strain, self.strain.is_finite(), "finite")?;
+        for &(i, j, xi) in &self.contacts {
+            if !(i < j && j < n) {
+                return Err(SimError::OutOfRange {
+                    name: "contact_pairs",
+                    value: j as f64,
+                    allowed: format!("0 <= i < j < n = {n}, got ({i}, {j})"),
+                });
+            }
+            crate::error::check_range("contact_stretch", xi.norm(), xi.x.is_finite() && xi.y.is_finite(), "finite")?;
+        }
+        Ok(())
+    }
+
+    /// Checks a carried matrix pattern: one displacement per particle, `i < j < n`, finite
+    /// displacements and build strain.
+    pub(crate) fn validate_pattern(&self) -> Result<(), SimError> {
+        let n = self.positions.len();
+        if let Some(pat) = &self.pattern {
+            if pat.disp.len() != n {
+                return Err(SimError::BadLength { name: "pattern_disp", got: pat.disp.len(), expected: n });
+            }
+            for &(i, j) in &pat.pairs {
+                if !(i < j && j < n) {
+                    return Err(SimError::OutOfRange {
+                        name: "pattern_pairs",
+                        value: j as f64,
+                        allowed: format!("0 <= i < j < n = {n}, got ({i}, {j})"),
+                    });
+                }
+            }
+            for d in &pat.disp {
+                crate::error::check_range("pattern_disp", d.norm(), d.x.is_finite() && d.y.is_finite(), "finite")?;
+            }
+            crate::error::check_range("pattern_strain", pat.strain_at_build, true, "finite")?;
+        }
+        Ok(())
+    }
 }

@@ -16,15 +16,18 @@ use crate::interaction::PairEval;
 use crate::params::Params;
 use crate::protocol::{Control, Drive, Protocol};
 use crate::solver::BlockSystem;
+
 use crate::updater::{jamming, stiffness};
 use crate::writer::records::{self, Moment, RecordGrid};
 use crate::writer::snapshot;
-use forcespace_cell::{Cell, CellList, Vec2};
+use forcespace_cell::{Cell, Vec2};
 use std::collections::HashMap;
 
 pub use crate::state::{Carry, Pattern, State};
 pub use crate::writer::records::Record;
 pub use crate::writer::snapshot::Snapshot;
+
+mod pattern;
 
 /// How many finished evaluations' per-pair allocations a simulation keeps for reuse (a
 /// predictor–corrector step holds two evaluations at once, an implicit step's redone solve
@@ -82,38 +85,10 @@ impl Simulation {
     /// stretch). Validates parameters and positions.
     pub fn new(params: Params, st: State, record_every: f64) -> Result<Simulation, SimError> {
         params.validate()?;
+        st.validate_particles()?;
         let n = st.positions.len();
-        if n < 2 {
-            return Err(SimError::OutOfRange { name: "n", value: n as f64, allowed: "n >= 2".into() });
-        }
-        if st.radii.len() != n {
-            return Err(SimError::BadLength { name: "radii", got: st.radii.len(), expected: n });
-        }
-        for (k, p) in st.positions.iter().enumerate() {
-            if !(p.x.is_finite() && p.y.is_finite()) {
-                return Err(SimError::OutOfRange {
-                    name: "positions",
-                    value: if p.x.is_finite() { p.y } else { p.x },
-                    allowed: format!("finite (row {k})"),
-                });
-            }
-        }
-        for &a in &st.radii {
-            crate::error::check_range("radii", a, a > 0.0, "radii > 0")?;
-        }
-        crate::error::check_range("kn", st.kn, st.kn > 0.0, "kn > 0")?;
         crate::param_table::known("record_every").check_value(record_every)?;
-        crate::error::check_range("strain", st.strain, st.strain.is_finite(), "finite")?;
-        for &(i, j, xi) in &st.contacts {
-            if !(i < j && j < n) {
-                return Err(SimError::OutOfRange {
-                    name: "contact_pairs",
-                    value: j as f64,
-                    allowed: format!("0 <= i < j < n = {n}, got ({i}, {j})"),
-                });
-            }
-            crate::error::check_range("contact_stretch", xi.norm(), xi.x.is_finite() && xi.y.is_finite(), "finite")?;
-        }
+        st.validate_contacts()?;
         let cell = Cell::lees_edwards(st.lx, st.ly, st.strain)?;
         let amax = st.radii.iter().cloned().fold(0.0, f64::max);
         let range = 2.0 * amax * (1.0 + 0.5 * params.h_max) + params.skin;
@@ -131,24 +106,7 @@ impl Simulation {
         } else {
             None
         };
-        if let Some(pat) = &st.pattern {
-            if pat.disp.len() != n {
-                return Err(SimError::BadLength { name: "pattern_disp", got: pat.disp.len(), expected: n });
-            }
-            for &(i, j) in &pat.pairs {
-                if !(i < j && j < n) {
-                    return Err(SimError::OutOfRange {
-                        name: "pattern_pairs",
-                        value: j as f64,
-                        allowed: format!("0 <= i < j < n = {n}, got ({i}, {j})"),
-                    });
-                }
-            }
-            for d in &pat.disp {
-                crate::error::check_range("pattern_disp", d.norm(), d.x.is_finite() && d.y.is_finite(), "finite")?;
-            }
-            crate::error::check_range("pattern_strain", pat.strain_at_build, true, "finite")?;
-        }
+        st.validate_pattern()?;
         let next_record = st.strain;
         let protocol = Protocol::stress(params.stress);
         let protocol_strain = st.strain;
@@ -218,21 +176,6 @@ impl Simulation {
         &self.params
     }
 
-    /// The current state (checkpoint), the matrix pattern in use included.
-    pub fn state(&self) -> State {
-        let mut st = self.st.clone();
-        if self.system.is_some() {
-            st.contacts =
-                self.pattern.iter().zip(&self.stretch).filter_map(|(&(i, j), s)| s.map(|xi| (i, j, xi))).collect();
-            st.pattern = Some(Pattern {
-                pairs: self.pattern.clone(),
-                strain_at_build: self.strain_at_build,
-                disp: self.disp.clone(),
-            });
-        }
-        st
-    }
-
     /// Time-series rows recorded since the last call.
     pub fn take_records(&mut self) -> Vec<Record> {
         std::mem::take(&mut self.records)
@@ -240,73 +183,6 @@ impl Simulation {
 
     fn cell(&self, strain: f64) -> Result<Cell, SimError> {
         Ok(Cell::lees_edwards(self.st.lx, self.st.ly, strain)?)
-    }
-
-    /// Rebuilds the pattern (pairs within the lubrication range + skin) and its symbolic
-    /// factorization, carrying contact stretches over; or, the first time, adopts the pattern
-    /// the state came with (a checkpoint's).
-    fn rebuild(&mut self) -> Result<(), SimError> {
-        if let Some(pat) = self.st.pattern.take() {
-            return self.adopt(pat);
-        }
-        let t0 = std::time::Instant::now();
-        let cell = self.cell(self.st.strain)?;
-        let list = CellList::new(&cell, self.pattern_range, &self.st.positions)?;
-        let mut old: HashMap<(usize, usize), Vec2> = HashMap::new();
-        for (&p, s) in self.pattern.iter().zip(&self.stretch) {
-            if let Some(xi) = s {
-                old.insert(p, *xi);
-            }
-        }
-        for &(i, j, xi) in &self.st.contacts {
-            old.entry((i, j)).or_insert(xi);
-        }
-        self.st.contacts.clear();
-        let r = &self.st.radii;
-        let hm = 0.5 * self.params.h_max;
-        let skin = self.params.skin;
-        self.pattern = list
-            .pairs()
-            .into_iter()
-            .filter(|p| p.r < (r[p.i] + r[p.j]) * (1.0 + hm) + skin)
-            .map(|p| (p.i.min(p.j), p.i.max(p.j)))
-            .collect();
-        self.stretch = self.pattern.iter().map(|p| old.get(p).copied()).collect();
-        let sys = BlockSystem::new(self.st.positions.len(), &self.pattern, 3)
-            .map_err(|e| SimError::SymbolicAnalysis { step: self.st.step, detail: e.to_string() })?;
-        self.system = Some(sys);
-        self.disp.iter_mut().for_each(|d| *d = Vec2::zeros());
-        self.strain_at_build = self.st.strain;
-        self.rebuilds += 1;
-        self.timings.search_symbolic += t0.elapsed().as_secs_f64();
-        Ok(())
-    }
-
-    /// Uses a stored pattern as it was: its pairs in order (the stretches of `st.contacts`
-    /// assigned to them), its build strain and displacements.
-    fn adopt(&mut self, pat: Pattern) -> Result<(), SimError> {
-        let t0 = std::time::Instant::now();
-        let old: HashMap<(usize, usize), Vec2> = self.st.contacts.iter().map(|&(i, j, xi)| ((i, j), xi)).collect();
-        self.st.contacts.clear();
-        self.stretch = pat.pairs.iter().map(|p| old.get(p).copied()).collect();
-        let sys = BlockSystem::new(self.st.positions.len(), &pat.pairs, 3)
-            .map_err(|e| SimError::SymbolicAnalysis { step: self.st.step, detail: e.to_string() })?;
-        self.pattern = pat.pairs;
-        self.system = Some(sys);
-        self.disp = pat.disp;
-        self.strain_at_build = pat.strain_at_build;
-        self.rebuilds += 1;
-        self.timings.search_symbolic += t0.elapsed().as_secs_f64();
-        Ok(())
-    }
-
-    fn needs_rebuild(&self) -> bool {
-        if self.system.is_none() {
-            return true;
-        }
-        let dmax = self.disp.iter().map(|d| d.norm()).fold(0.0, f64::max);
-        let shear = (self.st.strain - self.strain_at_build).abs() * self.pattern_range;
-        2.0 * dmax + shear >= self.params.skin
     }
 
     /// One velocity evaluation at positions `x`, strain `strain`, stretches `stretch`, under
