@@ -49,7 +49,7 @@ def _snapshot_from(d: dict, stress: float, mu_f: float, repulsion: bool) -> Snap
 
 
 class _RecordGrid:
-    """The engine's record rule (``Simulation::advance`` in rust/suspension/src/sim.rs): a row is
+    """The engine's record rule (``RecordGrid`` in rust/suspension/src/writer/records.rs): a row is
     the state at the start of the first step whose strain is at or past the next multiple, which
     then moves past that strain by whole ``every``. The engine starts its grid at the strain it
     is constructed at; a resumed run must go on with the grid of its stored rows instead (else it

@@ -10,8 +10,13 @@
 //! [`packing`] (initial configurations), [`params`], [`dashpot`] (the contact relaxation
 //! dashpot), [`interaction`] (one pair at one evaluation), [`eval`] (one velocity evaluation:
 //! assemble, solve, stresses, diagnostics), [`timestep`] (the dt rules), [`stress`] (tensors,
-//! virial), [`sim`] (the pattern, stepping, jamming, records, snapshots), [`protocol`] (the
-//! shear protocols: steady stress or rate, reversal, oscillation, ramps; one module each).
+//! virial), [`protocol`] (the shear protocols: steady stress or rate, reversal, oscillation,
+//! ramps; one module each).
+//!
+//! The simulation, split as HOOMD-blue splits one: [`state`] (the state, also the checkpoint),
+//! [`sim`] (the `Simulation` object and its pattern lifecycle), [`integrator`] (Euler,
+//! predictor–corrector, implicit: one module each), [`updater`] (stiffness control, jam
+//! detection) and [`writer`] (time series, snapshots).
 //!
 //! Stresslet from rotations: by default this crate uses the YH functions (`R_SU = R_FEᵀ`,
 //! required by the reciprocal theorem); LF_DEM uses YM in that place
