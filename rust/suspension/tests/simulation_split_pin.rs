@@ -1,6 +1,6 @@
 //! The simulation's concepts pinned bitwise across its split into state, integrators,
-//! updaters and writers (issue 33 item 2): for each integrator, the stiffness rule (raised,
-//! softened, floored, frozen), jam and stall detection, factorization reuse, rate control and a
+//! updaters and writers (issue 33 item 2): for each integrator, the stiffness rule (k_n raised;
+//! softened to its floor; a freeze strain), jam and stall detection, factorization reuse, rate control and a
 //! reversal, a checksum of every time-series row, the final state (the pattern and carry
 //! included), the snapshot's force split, the stretch inversion and an evaluation — through
 //! resumes from the checkpoint between `advance` calls. Recorded from commit 98d4ff2, before
@@ -318,4 +318,29 @@ fn soft_is_bitwise_that_of_before_the_split() {
     assert_eq!(steps, 277);
     assert_eq!(outs, ["Reached", "Reached"]);
     assert_eq!(h, 0x445899b8b807ecc7, "checksum {h:#018x}");
+}
+
+#[test]
+fn stiffened_is_bitwise_that_of_before_the_split() {
+    let (h, steps, outs) =
+        run(|p| p.stiffness = Stiffness::Auto { kn: 30.0, max_overlap: 0.03, window: 20 }, None, 0.1, 2);
+    assert_eq!(steps, 263);
+    assert_eq!(outs, ["Reached", "Reached"]);
+    assert_eq!(h, 0x9396f3e1dd729413, "checksum {h:#018x}");
+}
+
+#[test]
+fn softened_is_bitwise_that_of_before_the_split() {
+    let (h, steps, outs) = run(
+        |p| {
+            p.stiffness = Stiffness::Auto { kn: 3e5, max_overlap: 0.03, window: 10 };
+            p.kn_min = 1e5;
+        },
+        None,
+        0.1,
+        2,
+    );
+    assert_eq!(steps, 470);
+    assert_eq!(outs, ["Reached", "Reached"]);
+    assert_eq!(h, 0x2dbb557c42f0f723, "checksum {h:#018x}");
 }
