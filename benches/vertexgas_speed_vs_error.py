@@ -34,7 +34,7 @@ def main():
         scans = []
         for nv in (128, 256, 512, 768, 1024):
             t = time.perf_counter()
-            s = fe.epsilon_eq28(pot, mus, nv, n_mc=2000, threads=a.threads, progress=False)
+            s = fe.epsilon_uniform(pot, mus, nv, n_mc=2000, threads=a.threads, progress=False)
             scans.append(s)
             print(
                 nv,
@@ -74,7 +74,7 @@ def main():
 
     for n_mc in (1000, 10000, 100000):
         t = time.perf_counter()
-        s = fe.epsilon_eq28(pot, [a.mu], a.nv, n_mc=n_mc, threads=a.threads, progress=False)
+        s = fe.epsilon_uniform(pot, [a.mu], a.nv, n_mc=n_mc, threads=a.threads, progress=False)
         row("Eq. 28", f"N_MC = {n_mc}", s, time.perf_counter() - t)
     for n in (250, 1000, 4000):
         t = time.perf_counter()

@@ -53,7 +53,7 @@ def main(argv=None):
         mu_t = float(np.mean([t.mu for t in tl]))
         sf = float(np.mean([t.sigma for t in tl]))
         nv = int(round(np.mean([t.n_vertices for t in tl])))
-        vg = VertexGas(pot, mu_t, nv, sigma=sf, box_every=0, step=0.05, seed=11 + k, threads=2)
+        vg = VertexGas(pot, mu_t, nv, sigma_box=sf, box_every=0, step=0.05, seed=11 + k, threads=2)
         vg.run(z["nvt_equil"], sample_every=10, tune=True, progress=False)
         tr = vg.run(z["nvt_sweeps"], sample_every=10, snapshot_every=z["every"], progress=False)
         pr = C.pressure_at_data(vg, tr, mu_t, sf)

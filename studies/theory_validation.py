@@ -198,7 +198,7 @@ def paper_route(tilings, args, seed):
     basis = C.PolarBasis()
     r_edges = C.R_EDGES
     dat = C.configuration_structure(basis, [(t.heights, t.gamma) for t in tilings], r_edges)
-    vg = VertexGas(pot, mu_obs, nv, sigma=sig, box_every=0, step=0.01, seed=seed, threads=args.threads)
+    vg = VertexGas(pot, mu_obs, nv, sigma_box=sig, box_every=0, step=0.01, seed=seed, threads=args.threads)
     tr = vg.run(args.paper_sweeps, sample_every=10, snapshot_every=max(args.paper_sweeps // 20, 1), progress=False)
     mc = C.configuration_structure(basis, [(h, vg.gamma) for h in tr.snapshots], r_edges)
     out["mc_g2_chi2"] = C.g2_chi2(mc, dat, 2 * xi)

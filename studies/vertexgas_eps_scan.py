@@ -47,7 +47,7 @@ def main(argv=None):
     pot = potential()
 
     t0 = time.perf_counter()
-    big = fe.epsilon_eq28(pot, mus, a.nv, n_mc=a.n_mc, threads=a.threads, seed=a.seed, progress=False)
+    big = fe.epsilon_uniform(pot, mus, a.nv, n_mc=a.n_mc, threads=a.threads, seed=a.seed, progress=False)
     t_big = time.perf_counter() - t0
     print(
         f"N_v = {a.nv}, {len(mus)} μ values, N_MC = {a.n_mc} each, {a.threads} threads: "
@@ -57,7 +57,7 @@ def main(argv=None):
     small = []
     for nv in [int(x) for x in a.small.split(",") if x.strip()]:
         t = time.perf_counter()
-        small.append(fe.epsilon_eq28(pot, mus, nv, n_mc=a.small_n_mc, threads=a.threads, seed=a.seed, progress=False))
+        small.append(fe.epsilon_uniform(pot, mus, nv, n_mc=a.small_n_mc, threads=a.threads, seed=a.seed, progress=False))
         print(f"N_v = {nv}: {time.perf_counter() - t:.1f} s (N_MC = {a.small_n_mc})")
 
     head = "| μ | ε(3000) direct | ± |"

@@ -23,11 +23,11 @@ def main(argv=None):
     pot = PairPotential.anisotropic_gaussian(1.2, 4.0, 1.5, 0.7, 10.0, h_hc=0.02, h_co=10.0)
     mu, nv = 0.8574084277453351, 60 if smoke else 750
     try:
-        VertexGas(pot, mu, nv, sigma=15.0, seed=1)
+        VertexGas(pot, mu, nv, sigma_box=15.0, seed=1)
     except ParameterError as e:
         print("without images:", e)
     for m, images in ((mu, True), (0.45, False), (0.45, True)):
-        vg = VertexGas(pot, m, nv, sigma=15.0, seed=1, images=images, box_every=0, threads=1)
+        vg = VertexGas(pot, m, nv, sigma_box=15.0, seed=1, images=images, box_every=0, threads=1)
         e0 = vg.energy
         vg.run(2, sample_every=1, progress=False)
         t = time.perf_counter()

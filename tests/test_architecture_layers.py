@@ -35,6 +35,9 @@ ANALYSIS = (
     "rheology",
     "params",
     "errors",
+    "lfdem",  # the LF_DEM reader parses foreign text files; its importer is lfdem_import, a driver
+    "deprecation",
+    "_progress",
 )
 #: The only modules that may import h5py.
 H5PY_OWNERS = ("io", "store")
@@ -203,6 +206,7 @@ def test_the_stub_declares_every_name_of_the_compiled_core():
         ("forcespace.freeenergy:write_theory", "forcespace.store.theory:write_free_energy"),
         ("forcespace.io:write_snapshot", "forcespace.store.snapshot:write_snapshot"),
         ("forcespace.io:describe", "forcespace.store.describe:describe"),
+        ("forcespace.lfdem:import_lfdem", "forcespace.lfdem_import:import_lfdem"),
     ],
 )
 def test_moved_names_still_resolve_with_a_deprecation_warning(old, new):

@@ -57,7 +57,7 @@ def test_pressure_at_the_data_box_is_the_ideal_gas_law_for_v_zero():
     basis = C.PolarBasis(np.array([0.0, 0.5, 1.0]))
     pot = basis.potential(np.zeros(basis.n_features), wall=1e-6)
     sigma, mu, n = 8.0, 0.4, 120
-    vg = VertexGas(pot, mu, n, sigma=sigma, box_every=0, step=0.3, seed=3)
+    vg = VertexGas(pot, mu, n, sigma_box=sigma, box_every=0, step=0.3, seed=3)
     tr = vg.run(200, sample_every=20, snapshot_every=20, progress=False)
     p = C.pressure_at_data(vg, tr, mu, sigma)
     assert p["dUdA"] == 0.0
@@ -140,9 +140,9 @@ def test_compiled_table_and_wall_through_the_python_api():
     r = np.hypot(h[:, 0], h[:, 1])
     assert np.all(walled(h)[r < 0.05] == 1e12)
     np.testing.assert_allclose(walled(h)[r >= 0.05], plain(h)[r >= 0.05], atol=1e-12)
-    vg = VertexGas(walled, 0.4, 200, sigma=6.0, box_every=0, seed=1)
+    vg = VertexGas(walled, 0.4, 200, sigma_box=6.0, box_every=0, seed=1)
     vg.run(30, progress=False)
     assert vg.trace.pairs > 0
     # energy_at(mu) is the energy of the same scaled configuration in the box Γ(mu).
-    other = VertexGas(walled, 0.38, s=vg.scaled, sigma=6.0, box_every=0)
+    other = VertexGas(walled, 0.38, s=vg.scaled, sigma_box=6.0, box_every=0)
     assert vg.energy_at(0.38) == pytest.approx(other.full_energy(), rel=1e-12, abs=1e-12)

@@ -41,6 +41,7 @@ DOCUMENTED = (
     "forcespace.params",
     "forcespace.protocols",
     "forcespace.lfdem",
+    "forcespace.lfdem_import",
     "forcespace.cell",
     "forcespace.snapshot",
     "forcespace.tiling",

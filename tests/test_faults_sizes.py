@@ -86,7 +86,7 @@ def test_the_monte_carlo_size_is_bounded_by_memory_in_the_configuration(monkeypa
 
 
 def test_the_vertex_gas_refuses_what_memory_cannot_hold_before_allocating(monkeypatch):
-    from forcespace.freeenergy import epsilon_eq28
+    from forcespace.freeenergy import epsilon_uniform
     from forcespace.potential import PairPotential
     from forcespace.vertexgas import VertexGas
 
@@ -95,7 +95,7 @@ def test_the_vertex_gas_refuses_what_memory_cannot_hold_before_allocating(monkey
     with pytest.raises(ParameterError, match=r"n_vertices = 100000: .*GiB of memory"):
         VertexGas(pot, 0.3, 100_000)
     with pytest.raises(ParameterError, match=r"n_vertices = 100000: .*GiB of memory"):
-        epsilon_eq28(pot, [0.3], 100_000, n_mc=2, progress=False)
+        epsilon_uniform(pot, [0.3], 100_000, n_mc=2, progress=False)
     VertexGas(pot, 0.3, 64)  # small ones still run
 
 

@@ -14,11 +14,10 @@ import pytest
 from lfdem_sample import DATA
 
 import forcespace as fs
-from forcespace import cli, io, store
+from forcespace import cli, import_lfdem, io, store
 from forcespace import pipeline as pl
 from forcespace.config import load_config
 from forcespace.errors import ParameterError
-from forcespace.lfdem import import_lfdem
 
 PHI, SIGMA = 0.78, 10.0  # the LF_DEM sample's point
 SIM = ["simulate", "--phi", "0.78", "--stress", "10", "--n", "48", "--quiet"]

@@ -29,7 +29,7 @@ def test_two_vertices_both_estimators_match_the_quadrature_of_eq26():
     p = pot()
     mus = np.array([0.5, 0.7])
     exact = np.array([eps_two_vertices_quadrature(p, m) for m in mus])
-    e28 = fe.epsilon_eq28(p, mus, 2, n_mc=100_000, threads=2, progress=False)
+    e28 = fe.epsilon_uniform(p, mus, 2, n_mc=100_000, threads=2, progress=False)
     assert np.all(np.abs(exact) > 10 * e28.err)
     assert np.all(np.abs(e28.eps - exact) < 4 * e28.err), (e28.eps, e28.err, exact)
     bar = fe.epsilon_staged(
@@ -62,9 +62,9 @@ def test_free_energy_gives_the_mean_mu_of_the_direct_npt_run():
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if Cell.from_gamma(gamma_box(mid)).max_cutoff >= p.range else (lo, mid)
     mus = np.linspace(0.12, lo, 40)
-    scan = fe.epsilon_eq28(p, mus, nv, n_mc=20_000, threads=2, progress=False)
+    scan = fe.epsilon_uniform(p, mus, nv, n_mc=20_000, threads=2, progress=False)
     F = fe.free_energy(mus, scan.eps, nv, f)
-    th = fe.mu_theory(mus, F, scan.err)
+    th = fe.mu_from_free_energy(mus, F, scan.err)
     gas = VertexGas(p, 0.5, nv, pressure=f, box_every=1, box_step=0.05, step=0.6, mode="sequential", seed=1)
     gas.run(2000, sample_every=2000, tune=True, progress=False)
     tr = gas.run(100_000, progress=False)
@@ -74,7 +74,7 @@ def test_free_energy_gives_the_mean_mu_of_the_direct_npt_run():
     assert outside < 2e-3, f"the μ grid must cover the NPT samples ({outside:.2%} outside)"
     tol = 4 * np.hypot(e, th["mu_mean_err"]) + 0.002  # + trapezoid error of the grid
     assert abs(th["mu_mean"] - m) < tol, (th, m, e)
-    ideal = fe.mu_theory(mus, fe.free_energy(mus, np.zeros_like(mus), nv, f))["mu_mean"]
+    ideal = fe.mu_from_free_energy(mus, fe.free_energy(mus, np.zeros_like(mus), nv, f))["mu_mean"]
     assert abs(ideal - m) > 6 * e, "the NPT run does not resolve the interaction's effect on ⟨μ⟩"
 
 
@@ -93,9 +93,9 @@ def test_scaling_collapse_and_extrapolation_of_eq27():
 def test_bad_input():
     p = pot()
     with pytest.raises(ValueError, match="mu"):
-        fe.epsilon_eq28(p, [0.5, 1.2], 10, progress=False)
+        fe.epsilon_uniform(p, [0.5, 1.2], 10, progress=False)
     with pytest.raises(ValueError, match="n_vertices"):
-        fe.epsilon_eq28(p, [0.5], 1, progress=False)
+        fe.epsilon_uniform(p, [0.5], 1, progress=False)
     with pytest.raises(ValueError, match="lambdas"):
         fe.epsilon_staged(p, [0.5], 4, lambdas=[0.2, 1.0], progress=False)
     with pytest.raises(ValueError, match="join"):
@@ -109,9 +109,9 @@ def test_results_file_stages_and_pictures_round_trip(tmp_path):
 
     p = PairPotential.gaussian(1.0, 1.0, 3.0)
     mus = np.array([0.3, 0.4, 0.5])
-    scan = fe.epsilon_eq28(p, mus, 8, n_mc=500, progress=False)
+    scan = fe.epsilon_uniform(p, mus, 8, n_mc=500, progress=False)
     F = fe.free_energy(mus, scan.eps, 8, 1e-3)
-    th = fe.mu_theory(mus, F, scan.err, n_draws=20)
+    th = fe.mu_from_free_energy(mus, F, scan.err, n_draws=20)
     x = np.linspace(-1, 1, 11)
     tab = PairPotential.from_table(x, x, np.zeros((11, 11)))
     path = tmp_path / "r.h5"

@@ -35,7 +35,7 @@ def test_dilute_gas_eq28_and_mc_energy_match_the_second_virial():
     # 32 vertices in A(0.4) = 1181: B/A ≈ 1.6e-3, neglected cluster terms ~ N³(B/A)²/6 ≈ 0.014.
     p = well(0.15)
     v = fe.second_virial(p, [0.4], 32)
-    e28 = fe.epsilon_eq28(p, [0.4], 32, n_mc=100_000, threads=2, progress=False)
+    e28 = fe.epsilon_uniform(p, [0.4], 32, n_mc=100_000, threads=2, progress=False)
     assert abs(e28.eps[0] - v["eps"][0]) < 4 * e28.err[0] + 0.02, (e28.eps, e28.err, v["eps"])
     g = VertexGas(p, 0.4, 32, box_every=0, step=1.0, seed=3, mode="sequential")
     g.run(1000, progress=False)

@@ -30,8 +30,8 @@ def brute_images(pot, heights, gamma, n=14):
 def test_image_sum_matches_brute_force_in_the_supplements_literal_box(mu):
     pot = lobes()
     with pytest.raises(ParameterError, match="exceeds half the smallest width"):
-        VertexGas(pot, mu, 30, sigma=15.0, seed=1)
-    vg = VertexGas(pot, mu, 30, sigma=15.0, seed=1, images=True, box_every=0, step=0.3)
+        VertexGas(pot, mu, 30, sigma_box=15.0, seed=1)
+    vg = VertexGas(pot, mu, 30, sigma_box=15.0, seed=1, images=True, box_every=0, step=0.3)
     g = gamma_box(mu, 15.0)
     assert vg.energy == pytest.approx(brute_images(pot, vg.heights, g), rel=1e-10, abs=1e-10)
     vg.run(20, sample_every=20)
@@ -40,7 +40,7 @@ def test_image_sum_matches_brute_force_in_the_supplements_literal_box(mu):
 
 def test_unaffordable_image_sum_is_refused_with_numbers():
     with pytest.raises(ParameterError, match=r"mu = 0\.999 needs \d+ periodic images.*at most 1024"):
-        VertexGas(lobes(), 0.999, 10, sigma=15.0, images=True)
+        VertexGas(lobes(), 0.999, 10, sigma_box=15.0, images=True)
 
 
 def _lobed_g2(n=80, half=8.0):

@@ -23,7 +23,7 @@ NOTEBOOK = Path(__file__).resolve().parent.parent / "notebooks" / "analysis.ipyn
 
 @pytest.fixture(scope="module")
 def study_file(tmp_path_factory):
-    from forcespace.lfdem import import_lfdem
+    from forcespace import import_lfdem
 
     tmp = tmp_path_factory.mktemp("notebook")
     src = tmp / "lfdem.h5"

@@ -16,7 +16,7 @@ from forcespace.config import load_config
 
 @pytest.fixture(scope="module")
 def imported(tmp_path_factory):
-    from forcespace.lfdem import import_lfdem
+    from forcespace import import_lfdem
 
     d = tmp_path_factory.mktemp("lf")
     path = d / "lfdem.h5"

@@ -9,8 +9,7 @@ import pytest
 from lfdem_sample import DATA
 
 import forcespace as fs
-from forcespace import cli, io, store
-from forcespace.lfdem import import_lfdem
+from forcespace import cli, import_lfdem, io, store
 from forcespace.simulate import TIMESERIES_UNITS
 
 PHI, SIGMA = 0.76, 1.0

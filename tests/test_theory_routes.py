@@ -43,9 +43,9 @@ def test_paper_route_is_eq28_free_energy_and_its_minimum_bit_for_bit():
     p = PairPotential.anisotropic_gaussian(-1.5, 1.2, 0.7, 0.5, 3.0, h_hc=0.05, h_co=2.5)
     mus, nv, f, sigma, seed = np.linspace(0.3, 0.6, 7), 8, 2e-3, 10.0, 2**40 + 17
     r = PaperRoute(nv, n_mc=300, seed=seed).compute(p, mus, sigma, f)
-    scan = fe.epsilon_eq28(p, mus, nv, n_mc=300, sigma=sigma, seed=seed, progress=False, keep_energies=True)
+    scan = fe.epsilon_uniform(p, mus, nv, n_mc=300, sigma_box=sigma, seed=seed, progress=False, keep_energies=True)
     F = fe.free_energy(mus, scan.eps, nv, f, sigma)
-    th = fe.mu_theory(mus, F, F_err=scan.err, seed=seed % 2**32)
+    th = fe.mu_from_free_energy(mus, F, F_err=scan.err, seed=seed % 2**32)
     assert np.array_equal(r.epsilon, scan.eps) and np.array_equal(r.free_energy, F)
     assert (r.mu_min, r.mu_min_err, r.mu_mean, r.mu_mean_err) == (
         th["mu_min"],

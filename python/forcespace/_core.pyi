@@ -87,7 +87,12 @@ def random_packing(
 class Suspension:
     """A running simulation (steady imposed stress, or a shear ``protocol`` dict of
     :mod:`forcespace.protocols`); ``**params``: the keywords of :func:`simulator_parameters`
-    (absent or None: the engine's default)."""
+    (absent or None: the engine's default).
+
+    Two stiffnesses, two names: the parameter ``kn_fixed`` (``simulate(kn=...)``: a normal
+    stiffness held for the whole run, F0/a; None: adapted) and the state's ``kn`` (this
+    constructor's keyword and ``state()["kn"]``: the engine's *current* stiffness, F0/a, which
+    an adapted run changes; a checkpoint carries it)."""
 
     def __init__(
         self,

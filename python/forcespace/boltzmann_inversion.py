@@ -57,7 +57,7 @@ def iterative_boltzmann_inversion(
         pot = PairPotential.from_table(x, y, v2, h_hc=h_hc, h_co=h_co, steepness=steepness, range=range)
         if it == n_iter:
             break
-        gas = VertexGas(pot, mu, n_vertices, sigma=sigma, box_every=0, seed=seed + it, threads=threads)
+        gas = VertexGas(pot, mu, n_vertices, sigma_box=sigma, box_every=0, seed=seed + it, threads=threads)
         gas.run(n_equil, sample_every=n_equil, tune=True, progress=False)
         snaps = gas.run(
             n_sweeps, sample_every=snapshot_every, snapshot_every=snapshot_every, progress=progress

@@ -282,7 +282,7 @@ def _pmf_start(basis, target, wall):
 def _nvt_samples(pot, mu, sigma, n_vertices, n_sweeps, every, seed, s0=None):
     from .vertexgas import VertexGas
 
-    vg = VertexGas(pot, mu, n_vertices, s=s0, sigma=sigma, box_every=0, step=0.05, seed=seed, threads=1)
+    vg = VertexGas(pot, mu, n_vertices, s=s0, sigma_box=sigma, box_every=0, step=0.05, seed=seed, threads=1)
     vg.run(max(n_sweeps // 4, 100), sample_every=50, tune=True, progress=False)
     tr = vg.run(n_sweeps, sample_every=every, snapshot_every=every, progress=False)
     return vg, tr
@@ -401,7 +401,7 @@ def pressure_at_data(vg, trace, mu: float, sigma: float, dmu: float = 2e-5) -> d
     gam = vg.gamma
     for h in trace.snapshots:
         s = np.mod(np.linalg.solve(gam, np.asarray(h).T).T, 1.0)
-        probe = VertexGas(vg.potential, mu, s=s, sigma=sigma, box_every=0, threads=1)
+        probe = VertexGas(vg.potential, mu, s=s, sigma_box=sigma, box_every=0, threads=1)
         up, dn = probe.energy_at(mu - dmu), probe.energy_at(mu + dmu)  # μ − dμ has the larger area
         d = (up - dn) / da
         if np.isfinite(d) and abs(up - dn) < ENERGY_FINITE:

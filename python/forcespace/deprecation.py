@@ -10,14 +10,19 @@ in the layers, so it cannot import it; its old names are resolved on first use i
 
 ``from forcespace.tiling import write_tiling`` then returns ``forcespace.store.tiling.write_tiling``
 and warns once per name. These aliases go with the next schema version.
+
+Names that were renamed (issue 33, "the public face") keep their old spelling for one release:
+:func:`alias` makes a deprecated second name for a function, :func:`renamed_keyword` accepts a
+keyword's old name (``sigma`` of the vertex-gas box, now ``sigma_box``) with a warning.
 """
 
 from __future__ import annotations
 
+import functools
 import importlib
 import warnings
 
-__all__ = ["moved"]
+__all__ = ["moved", "alias", "renamed_keyword"]
 
 
 def moved(module: str, names: dict[str, str]):
@@ -35,3 +40,40 @@ def moved(module: str, names: dict[str, str]):
         return getattr(importlib.import_module(path), new)
 
     return __getattr__
+
+
+def alias(func, old: str):
+    """A deprecated second name ``old`` for ``func``: calling it warns (``DeprecationWarning``,
+    naming the new name) and returns ``func``'s result unchanged. ``func`` is any callable;
+    ``old`` the name the alias had (the message says ``old`` → ``func.__name__``)."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        warnings.warn(f"{old} is deprecated, use {func.__module__}.{func.__name__}", DeprecationWarning, stacklevel=2)
+        return func(*args, **kwargs)
+
+    wrapper.__name__ = wrapper.__qualname__ = old
+    wrapper.__doc__ = f"Deprecated alias of :func:`{func.__module__}.{func.__name__}` (one release)."
+    return wrapper
+
+
+def renamed_keyword(old: str, new: str):
+    """A decorator: the function accepts its keyword ``new`` under its old name ``old`` too,
+    with a ``DeprecationWarning``; giving both raises ``TypeError``. ``old``, ``new``: the
+    keyword's old and new names."""
+
+    def decorate(func):
+        @functools.wraps(func)
+        def wrapper(*args, **kwargs):
+            if old in kwargs:
+                if new in kwargs:
+                    raise TypeError(f"{func.__name__}() got both {new!r} and its deprecated name {old!r}")
+                warnings.warn(
+                    f"{func.__name__}({old}=...) is deprecated, use {new}=...", DeprecationWarning, stacklevel=2
+                )
+                kwargs[new] = kwargs.pop(old)
+            return func(*args, **kwargs)
+
+        return wrapper
+
+    return decorate

@@ -4,7 +4,7 @@ supplement Eqs. 26–28, Figs. 14–15).
 ``ε(μ, N_v) = −ln ∫_{[0,1)^{2N_v}} Π ds_i exp(−Σ_{i<j} V(Γ(μ)(s_j − s_i)))`` (Eq. 26; each pair once).
 Two estimators, both over a μ grid in parallel (Rust, rayon):
 
-* :func:`epsilon_eq28` — the paper's Eq. 28: ``−ln mean_n e^{−U_n}`` over ``N_MC`` uniform
+* :func:`epsilon_uniform` (formerly ``epsilon_eq28``) — the paper's Eq. 28: ``−ln mean_n e^{−U_n}`` over ``N_MC`` uniform
   configurations (log-sum-exp), bootstrap error, convergence with N_MC (Fig. 15b). It is an
   exponential average dominated by the rare lowest-U configurations: it converges only while
   ``var(U)`` is O(1), i.e. for small N_v; for large N_v it returns ``≈ min_n U_n + ln N_MC`` and
@@ -15,25 +15,28 @@ Two estimators, both over a μ grid in parallel (Rust, rayon):
 
 :func:`scaling_collapse` and :func:`extrapolate` implement Eq. 27 (``ε = N_v³ e(μ)``).
 **[choice, spec §5]** ``F(μ) = ε(μ, N_v) − N_v ln A(μ) + N_v f_p* A(μ) − ln|dA/dμ|`` — the −ln of
-the NPT ensemble's density of μ — and the theory's μ is its minimum (:func:`mu_theory`, which also
+the NPT ensemble's density of μ — and the paper route's μ is its minimum (:func:`mu_from_free_energy`,
+formerly ``mu_theory``, which also
 gives ⟨μ⟩ under e^{−F}; compare with ⟨μ⟩ of a direct NPT run, :class:`forcespace.vertexgas.VertexGas`).
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import _core
-from .deprecation import moved
+from ._progress import show_progress
+from .deprecation import alias, moved, renamed_keyword
 from .errors import ParameterError
 from .forcebox import box_area, darea_dmu
 from .potential import PairPotential
 
 __all__ = [
     "EpsilonScan",
-    "epsilon_eq28",
+    "epsilon_uniform",
     "stationary_pressure",
     "loo_pressure_route",
     "epsilon_staged",
@@ -42,7 +45,7 @@ __all__ = [
     "scaling_collapse",
     "extrapolate",
     "free_energy",
-    "mu_theory",
+    "mu_from_free_energy",
     "TheoryResult",
 ]
 
@@ -51,7 +54,7 @@ __all__ = [
 class EpsilonScan:
     """ε(μ, N_v) on a μ grid ``mus`` (dimensionless) for ``n_vertices`` = N_v vertices: ``eps``
     and its standard error ``err`` (k_B T, one per μ), the estimator ``method`` (``"eq28"``:
-    :func:`epsilon_eq28`; ``"bar"`` or ``"ti"``: :func:`epsilon_staged`'s join) and its
+    :func:`epsilon_uniform`; ``"bar"`` or ``"ti"``: :func:`epsilon_staged`'s join) and its
     ``settings`` (the keyword values used; ``sigma`` in height units); ``convergence`` (eq28 only):
     ``(checkpoints, eps at each N_MC (len(mus), len(checkpoints)))``; ``energies``: the raw
     U samples (eq28: (len(mus), N_MC); staged: (len(mus), K, n_samples))."""
@@ -73,7 +76,7 @@ def _check_common(mus, n_vertices, sigma, threads):
     if int(n_vertices) < 2:
         raise ParameterError(f"n_vertices must be >= 2, got {n_vertices}")
     if not (sigma > 0):
-        raise ParameterError(f"sigma must be > 0, got {sigma}")
+        raise ParameterError(f"sigma_box must be > 0, got {sigma}")
     if int(threads) < 1:
         raise ParameterError(f"threads must be >= 1, got {threads}")
     from .run.size import check_vertex_gas
@@ -100,33 +103,35 @@ def _chunks(n, size):
     return [slice(i, min(i + size, n)) for i in range(0, n, size)]
 
 
-def epsilon_eq28(
+@renamed_keyword("sigma", "sigma_box")
+def epsilon_uniform(
     potential: PairPotential,
     mus,
     n_vertices: int,
     n_mc: int = 25000,
     *,
-    sigma: float = 15.0,
+    sigma_box: float = 15.0,
     seed: int = 0,
     threads: int = 1,
     n_boot: int = 200,
     checkpoints=None,
-    progress: bool = True,
+    progress: bool | None = None,
     keep_energies: bool = False,
     images: bool = False,
 ) -> EpsilonScan:
-    """The paper's Eq. 28 at every μ of ``mus`` (the same seeded uniform configurations at each
-    μ). ``checkpoints``: N_MC values for the convergence curve (default 10 log-spaced).
+    """ε(μ, N_v) by uniform sampling, the paper's Eq. 28, at every μ of ``mus`` (the same seeded
+    uniform configurations at each μ; formerly ``epsilon_eq28``, kept as a deprecated alias). ``checkpoints``: N_MC values for the convergence curve (default 10 log-spaced).
 
     ``potential``: the :class:`~forcespace.potential.PairPotential` (heights in ⟨|f|⟩, V in
-    k_B T); ``n_vertices`` vertices in the box Γ(μ) of side ``sigma`` (σ_F, ⟨|f|⟩);
+    k_B T); ``n_vertices`` vertices in the box Γ(μ) of side ``sigma_box`` (σ_F, ⟨|f|⟩);
     ``n_mc`` uniform configurations per μ; ``seed``; ``threads`` (results identical for any
-    count); ``n_boot`` bootstrap resamples for the errors; ``progress`` bar;
+    count); ``n_boot`` bootstrap resamples for the errors; ``progress``: a bar (None: only
+    when stderr is a terminal);
     ``keep_energies``: keep every configuration's energy U (k_B T) in the result; ``images``
     (False): allow boxes narrower than twice the potential's range with the sum over every
     periodic image within it (:class:`forcespace.vertexgas.VertexGas`), instead of refusing
     them. ε is in k_B T, μ dimensionless."""
-    mus = _check_common(mus, n_vertices, sigma, threads)
+    mus = _check_common(mus, n_vertices, sigma_box, threads)
     if int(n_mc) < 2:
         raise ParameterError(f"n_mc must be >= 2, got {n_mc}")
     if checkpoints is None:
@@ -136,7 +141,7 @@ def epsilon_eq28(
 
     def sample(m):
         return _core.vg_uniform_energies(
-            potential._core, m, float(sigma), int(n_vertices), int(n_mc), int(seed), int(threads), bool(images)
+            potential._core, m, float(sigma_box), int(n_vertices), int(n_mc), int(seed), int(threads), bool(images)
         )
 
     for row in _rows(mus, threads, _bar(progress, len(mus), "eps eq28"), sample):
@@ -152,13 +157,16 @@ def epsilon_eq28(
         np.array(eps),
         np.array(err),
         "eq28",
-        dict(n_mc=int(n_mc), sigma=sigma, seed=seed, n_boot=n_boot),
+        dict(n_mc=int(n_mc), sigma=sigma_box, seed=seed, n_boot=n_boot),
         (checkpoints, np.array(conv)),
         np.array(us) if keep_energies else None,
     )
 
 
-def second_virial(potential: PairPotential, mus, n_vertices: int, *, sigma: float = 15.0, n_grid: int = 2001) -> dict:
+@renamed_keyword("sigma", "sigma_box")
+def second_virial(
+    potential: PairPotential, mus, n_vertices: int, *, sigma_box: float = 15.0, n_grid: int = 2001
+) -> dict:
     """The dilute-gas limit of Eq. 26 (second virial, every pair independent):
     ``B = ∫ (e^{−V(h)} − 1) d²h`` (height units², over the disk |h| < range, midpoint rule on an
     ``n_grid``² Cartesian grid), ``ε ≈ −M ln(1 + B/A(μ))`` and ``⟨U⟩ ≈ M (∫V e^{−V} d²h / A) /
@@ -171,11 +179,11 @@ def second_virial(potential: PairPotential, mus, n_vertices: int, *, sigma: floa
     (docs/vertex-gas.md, "Stability"). Returns ``{"B", "UV", "eps", "U"}`` (``eps``, ``U`` per μ).
 
     ``potential``: the :class:`~forcespace.potential.PairPotential` (V in k_B T; range > 0);
-    ``mus``: the μ grid (dimensionless, 0 < μ < 1); ``n_vertices``: N_v (≥ 2); ``sigma``: σ_F =
+    ``mus``: the μ grid (dimensionless, 0 < μ < 1); ``n_vertices``: N_v (≥ 2); ``sigma_box``: σ_F =
     Γyy of the box Γ(μ), A(μ) = σ²(1/μ² − 1) (height units, those of the potential: ⟨|f|⟩ in the
     pipeline). ``B`` (height units²) and ``UV`` = ∫V e^{−V} d²h (k_B T · height units²) do not
     depend on μ, N_v or σ."""
-    mus = _check_common(mus, n_vertices, sigma, 1)
+    mus = _check_common(mus, n_vertices, sigma_box, 1)
     r = float(potential.range)
     if not (r > 0):
         raise ParameterError("second_virial needs a potential with range > 0 (the ideal gas has B = 0)")
@@ -193,7 +201,7 @@ def second_virial(potential: PairPotential, mus, n_vertices: int, *, sigma: floa
         w = np.exp(-v)
         b += float(np.sum(w - 1.0)) * da
         uv += float(np.sum(v * w)) * da
-    a = box_area(mus, sigma)
+    a = box_area(mus, sigma_box)
     m = int(n_vertices) * (int(n_vertices) - 1) / 2
     return {"B": b, "UV": uv, "eps": -m * np.log1p(b / a), "U": m * (uv / a) / (1.0 + b / a)}
 
@@ -205,6 +213,7 @@ def default_lambdas(k: int = 16, power: float = 3.0) -> np.ndarray:
     return (np.arange(int(k) + 1) / int(k)) ** power
 
 
+@renamed_keyword("sigma", "sigma_box")
 def epsilon_staged(
     potential: PairPotential,
     mus,
@@ -219,10 +228,10 @@ def epsilon_staged(
     block: int | None = None,
     n_boot: int = 100,
     mode: str = "checkerboard",
-    sigma: float = 15.0,
+    sigma_box: float = 15.0,
     seed: int = 0,
     threads: int = 1,
-    progress: bool = True,
+    progress: bool | None = None,
     keep_energies: bool = False,
 ) -> EpsilonScan:
     """λ-staged ε at every μ: chains of ``n_equil`` (step tuned) then ``n_samples`` samples
@@ -230,11 +239,11 @@ def epsilon_staged(
     block-bootstrap error with blocks of ``block`` samples (default n_samples/20).
 
     ``potential`` (V in k_B T, heights in ⟨|f|⟩), ``mus`` (dimensionless), ``n_vertices`` in
-    the box Γ(μ) of side ``sigma`` (⟨|f|⟩); ``lambdas``: the coupling stages 0 … 1 (default
+    the box Γ(μ) of side ``sigma_box`` (⟨|f|⟩); ``lambdas``: the coupling stages 0 … 1 (default
     :func:`default_lambdas`); ``step``: the initial move size (⟨|f|⟩); ``n_boot`` bootstrap resamples;
     ``mode``: the sweep order, "checkerboard" (parallel) or "sequential"; ``seed``,
-    ``threads``, ``progress``; ``keep_energies`` keeps the sampled energies (k_B T)."""
-    mus = _check_common(mus, n_vertices, sigma, threads)
+    ``threads``, ``progress`` (a bar; None: only when stderr is a terminal); ``keep_energies`` keeps the sampled energies (k_B T)."""
+    mus = _check_common(mus, n_vertices, sigma_box, threads)
     if join not in ("bar", "ti"):
         raise ParameterError(f"join must be 'bar' or 'ti', got {join!r}")
     lam = default_lambdas() if lambdas is None else np.asarray(lambdas, dtype=float)
@@ -245,7 +254,7 @@ def epsilon_staged(
         return _core.vg_sample_stages(
             potential._core,
             m,
-            float(sigma),
+            float(sigma_box),
             int(n_vertices),
             lam,
             int(n_equil),
@@ -278,7 +287,7 @@ def epsilon_staged(
             block=block,
             n_boot=n_boot,
             mode=mode,
-            sigma=sigma,
+            sigma=sigma_box,
             seed=seed,
         ),
         None,
@@ -287,7 +296,7 @@ def epsilon_staged(
 
 
 def _bar(progress, total, desc):
-    if not progress:
+    if not show_progress(progress):
         return None
     from tqdm.auto import tqdm
 
@@ -323,18 +332,20 @@ def extrapolate(scans, n_target: int = 3000, use=None):
     return n_target**3 * mean, n_target**3 * np.hypot(stat, spread)
 
 
-def free_energy(mus, eps, n_vertices: int, pressure: float, sigma: float = 15.0) -> np.ndarray:
+@renamed_keyword("sigma", "sigma_box")
+def free_energy(mus, eps, n_vertices: int, pressure: float, sigma_box: float = 15.0) -> np.ndarray:
     """**[choice, spec §5]** ``F(μ) = ε − N_v ln A(μ) + N_v f_p* A(μ) − ln|dA/dμ|`` (k_B T),
     ``|dA/dμ| = 2σ²/μ³``; e^{−F} is the NPT density of μ.
 
     ``mus`` (dimensionless) and ``eps`` (ε of Eq. 28 at each, k_B T), ``n_vertices`` N_v,
-    ``pressure`` f_p* (k_B T per ⟨|f|⟩², the NPT run's), ``sigma`` the box's σ_F (⟨|f|⟩)."""
+    ``pressure`` f_p* (k_B T per ⟨|f|⟩², the NPT run's), ``sigma_box`` the box's σ_F (⟨|f|⟩)."""
     mus = np.asarray(mus, dtype=float)
-    a = box_area(mus, sigma)
-    return np.asarray(eps) - n_vertices * np.log(a) + n_vertices * pressure * a - np.log(darea_dmu(mus, sigma))
+    a = box_area(mus, sigma_box)
+    return np.asarray(eps) - n_vertices * np.log(a) + n_vertices * pressure * a - np.log(darea_dmu(mus, sigma_box))
 
 
-def stationary_pressure(mus, eps, n_vertices: int, sigma: float, mu_target: float, half_width: int = 2) -> float:
+@renamed_keyword("sigma", "sigma_box")
+def stationary_pressure(mus, eps, n_vertices: int, sigma_box: float, mu_target: float, half_width: int = 2) -> float:
     """The pressure ``Π = N_v f_p*`` (k_B T per height unit², heights in <|f|>) at which F(μ)
     (:func:`free_energy`) is stationary at ``mu_target``:
     ``dF/dμ = ε′ − N_v A′/A + Π A′ + 3/μ = 0`` (``A = σ²(1/μ² − 1)``, ``A′ = −2σ²/μ³``,
@@ -344,7 +355,7 @@ def stationary_pressure(mus, eps, n_vertices: int, sigma: float, mu_target: floa
     outside the grid or ε is not finite there.
 
     ``mus``: the increasing μ grid (dimensionless, at least 3 points); ``eps``: ε(μ, N_v) on it
-    (k_B T, e.g. :attr:`EpsilonScan.eps`); ``n_vertices``: N_v of the scan; ``sigma``: σ_F =
+    (k_B T, e.g. :attr:`EpsilonScan.eps`); ``n_vertices``: N_v of the scan; ``sigma_box``: σ_F =
     Γyy of the box Γ(μ) (height units, <|f|> in the pipeline); ``mu_target``: the μ
     (dimensionless) at which F is to be stationary; ``half_width`` as above."""
     mus = np.asarray(mus, dtype=float)
@@ -357,8 +368,8 @@ def stationary_pressure(mus, eps, n_vertices: int, sigma: float, mu_target: floa
         return float("nan")
     c = np.polyfit(mus[k] - m, eps[k], 2)
     de = float(c[1])
-    a = float(box_area(m, sigma))
-    ap = -2.0 * sigma**2 / m**3
+    a = float(box_area(m, sigma_box))
+    ap = -2.0 * sigma_box**2 / m**3
     return (n_vertices * ap / a - de - 3.0 / m) / ap
 
 
@@ -370,7 +381,7 @@ def loo_pressure_route(points) -> dict:
     prediction at point k uses ``Π*_{−k}``, the mean of the other points' Π_j, and
     ``f_p* = Π*_{−k}/N_v,k`` — point k's own μ never enters its prediction. Returns
     ``pressure_obs`` (Π_j), ``pressure_loo`` (Π*_{−k}), ``fp_star_loo`` (f_p*), ``mu`` (the
-    minimum of F_k at it, :func:`mu_theory`), ``at_edge`` (that minimum on the grid's edge:
+    minimum of F_k at it, :func:`mu_from_free_energy`), ``at_edge`` (that minimum on the grid's edge:
     no prediction) and ``pressure_study`` (the mean of all Π_j, the study's one value)."""
     pts = list(points)
     if len(pts) < 2:
@@ -390,7 +401,7 @@ def loo_pressure_route(points) -> dict:
             fp.append(float("nan"))
             continue
         F = free_energy(p["mus"], p["eps"], nv, pi / nv, p["sigma"])
-        r = mu_theory(p["mus"], F)
+        r = mu_from_free_energy(p["mus"], F)
         mu.append(float(r["mu_min"]))
         edge.append(bool(np.argmin(F) in (0, len(F) - 1)))
         fp.append(float(pi / nv))
@@ -404,8 +415,10 @@ def loo_pressure_route(points) -> dict:
     }
 
 
-def mu_theory(mus, F, F_err=None, n_draws: int = 400, seed: int = 0) -> dict:
-    """The theory's μ from F on a grid: ``mu_min`` (parabola through the lowest grid point and
+def mu_from_free_energy(mus, F, F_err=None, n_draws: int = 400, seed: int = 0) -> dict:
+    """The μ of a free-energy curve F(μ) on a grid (the paper's route; formerly ``mu_theory``,
+    kept as a deprecated alias: it is not the controlled μ_theory of
+    :attr:`TheoryResult.mu_controlled`): ``mu_min`` (parabola through the lowest grid point and
     its neighbours) and ``mu_mean`` = ⟨μ⟩ under e^{−F} (trapezoid); with ``F_err`` (independent
     Gaussian errors) their errors by resampling, ``mu_min_err``, ``mu_mean_err``.
 
@@ -441,7 +454,9 @@ class TheoryResult:
     """μ_theory at one (φ, σ) point and the free-energy curve it comes from (``<point>/theory``,
     :mod:`forcespace.store.theory`).
 
-    ``summary``: the scalars — ``mu_theory`` (the value that drives Eq. 1), ``mu_theory_err``,
+    ``summary``: the scalars — ``mu_theory`` (the controlled route's μ, the value that drives
+    Eq. 1: :attr:`mu_controlled`), ``mu_theory_err``, ``mu_paper`` (the paper's uncontrolled
+    route: :attr:`mu_paper_route`),
     ``method``, and the route's ``mu_F_min``, ``mu_F_mean`` (with ``_err``), ``mu_npt``, … (keys in
     docs/pipeline.md, "Stage summaries"). ``mu_grid`` [1], ``epsilon`` and ``epsilon_err``
     (Eq. 28, k_B T), ``free_energy`` (F(μ), k_B T) and ``convergence`` (``(N_MC checkpoints,
@@ -455,10 +470,32 @@ class TheoryResult:
     convergence: tuple | None = None
 
     @property
-    def mu_theory(self) -> float:
-        """The theory's μ at this point (NaN if none)."""
+    def mu_controlled(self) -> float:
+        """The controlled route's μ at this point, the value that drives Eq. 1 (the summary's
+        ``mu_theory``; NaN if none: at the point stage, where the controlled μ is study-level)."""
         return float(self.summary.get("mu_theory", float("nan")))
 
+    @property
+    def mu_paper_route(self) -> float:
+        """The paper's (uncontrolled) route's μ: the minimum of F(μ) (the summary's
+        ``mu_paper``; NaN where the route was not computed)."""
+        return float(self.summary.get("mu_paper", float("nan")))
+
+    @property
+    def mu_theory(self) -> float:
+        """Deprecated name of :attr:`mu_controlled` (one release)."""
+        warnings.warn(
+            "TheoryResult.mu_theory is deprecated, use TheoryResult.mu_controlled (or mu_paper_route)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.mu_controlled
+
+
+#: Deprecated names (one release): the equation number alone, and ``mu_theory``, which read as
+#: the controlled μ_theory of :class:`TheoryResult` but is the paper route's minimum of F.
+epsilon_eq28 = alias(epsilon_uniform, "epsilon_eq28")
+mu_theory = alias(mu_from_free_energy, "mu_theory")
 
 # The results-file records are forcespace.store.montecarlo and forcespace.store.theory (one
 # layout each); the old writers here, routed there:

@@ -45,12 +45,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .deprecation import moved
 from .errors import ParameterError
 from .snapshot import Snapshot
 
 __all__ = [
     "read_lfdem",
-    "import_lfdem",
     "iter_lfdem_snapshots",
     "read_lfdem_timeseries",
     "lfdem_files",
@@ -697,7 +697,8 @@ def read_lfdem(path_or_prefix) -> LFDEMRun:
     directory holding one run. Raises :class:`LFDEMFormatError` (a ``ValueError``) naming file and
     line for malformed or 3D files and missing ``par_``/``int_`` files; warns
     (:class:`LFDEMWarning`) for cut-off last snapshots/rows and missing ``data_``/``st_`` files.
-    For long runs use :func:`iter_lfdem_snapshots` (streaming) or :func:`import_lfdem`.
+    For long runs use :func:`iter_lfdem_snapshots` (streaming) or
+    :func:`forcespace.lfdem_import.import_lfdem`.
     """
     files = lfdem_files(path_or_prefix)
     ts, units = read_lfdem_timeseries(files)
@@ -716,80 +717,6 @@ def _first_header(path: Path) -> LFDEMHeader:
     return next(_read_file(path, *PAR_COLUMNS, blocks=True))
 
 
-def import_lfdem(
-    path_or_prefix,
-    out,
-    *,
-    phi: float | None = None,
-    stress: float | None = None,
-    progress: bool = False,
-    fresh: bool = False,
-) -> str:
-    """Convert the LF_DEM run at ``path_or_prefix`` (as for :func:`read_lfdem`) into the results
-    file ``out`` (created or updated atomically):
-    point ``(phi, stress)`` (default: the header's VF and the snapshots' target stress; σ in
-    σ0), its ``simulation/snapshots/NNNN`` (streamed one at a time), ``simulation/timeseries``
-    and the ``simulation`` attribute ``source``; a provenance record. A point of ``out`` that
-    already holds simulation data (a run of the simulator or another import) is refused with a
-    one-line :class:`~forcespace.errors.ParameterError` and ``out`` left as it was, unless
-    ``fresh``: then its whole ``simulation/`` group is replaced and every stage derived from it
-    (tilings, g2, …, their pipeline records) deleted (:mod:`forcespace.store.lineage`). Ctrl-C
-    leaves ``out`` as it was. ``progress``: show a progress bar (tqdm) of the snapshots
-    written. Returns a one-paragraph summary."""
-    from tqdm import tqdm
-
-    from . import io, store
-
-    if stress is not None and not (np.isfinite(float(stress)) and float(stress) > 0):
-        raise ParameterError(f"stress = {float(stress):g} must be a finite number > 0 (the imposed stress, sigma0)")
-    if phi is not None and not 0 < float(phi) < 1:
-        raise ParameterError(f"phi = {float(phi):g} must be an area fraction in (0, 1)")
-    files = lfdem_files(path_or_prefix)
-    header = _first_header(files["par"])
-    ts, units = read_lfdem_timeseries(files)
-    snaps = iter_lfdem_snapshots(path_or_prefix, files, _interaction_counts(ts))
-    first = next(snaps, None)
-    if first is None:
-        raise LFDEMFormatError(f"{files['par']}: no complete snapshot")
-    phi = header.volume_fraction if phi is None else float(phi)
-    if phi is None:
-        raise LFDEMFormatError(f"{files['par']}: header has no VF; give phi")
-    stress = first.stress if stress is None else float(stress)
-    if not np.isfinite(stress):
-        raise LFDEMFormatError(f"{files['par']}: no target stress in the snapshots; give stress")
-    src = {"program": "LF_DEM", **header.as_dict(), "files": {k: str(v) if v else None for k, v in files.items()}}
-    if not fresh and Path(out).is_file():  # refused before any work (write_import checks it again)
-        with io.open_results(out, "r") as f:
-            if "points" in f and io.point_name(phi, stress) in f["points"]:
-                store.check_replace(io.point_group(f, phi, stress), fresh=False)
-    bar = tqdm(desc="import-lfdem", unit="snapshot", disable=not progress)
-
-    def check(snap):
-        if snap.stress != stress and np.isfinite(snap.stress):
-            warnings.warn(
-                f"{snap.meta['par_file']}:{snap.meta['par_line']}: snapshot target stress "
-                f"{snap.stress:g} differs from the point's {stress:g}",
-                LFDEMWarning,
-                stacklevel=4,
-            )
-        bar.update()
-
-    try:
-        with io.open_results(out, "a") as f:
-            point = io.point_group(f, phi, stress, create=True)
-            n = store.write_import(point, _chain(first, snaps), ts, units, src, on_snapshot=check, fresh=fresh)
-            io.write_provenance(
-                f, {"import": "lfdem", "prefix": str(path_or_prefix), **header.as_dict()}, {}, stage="import-lfdem"
-            )
-    finally:
-        bar.close()
-    rows = len(next(iter(ts.values()))) if ts else 0
-    return (
-        f"imported {n} snapshots and a {rows}-row time series of LF_DEM run {files['par'].name} "
-        f"into {out} at point {io.point_name(phi, stress)}"
-    )
-
-
-def _chain(first, rest):
-    yield first
-    yield from rest
+# The importer writes a results file, so it lives a layer up (docs/architecture.md):
+# forcespace.lfdem_import.import_lfdem, also forcespace.import_lfdem.
+__getattr__ = moved(__name__, {"import_lfdem": "forcespace.lfdem_import"})

@@ -69,7 +69,7 @@ def simulate(
     positions=None, radii=None, box=None, snapshot_strains=(), results=None, resume=False, fresh=False, checkpoint_every=1.0,
     transient=None, record_every=None, integrator=None, disp_max=None, mu_f=None, repulsion=None, lambda_=None,
     delta=None, h_max=None, kt_ratio=None, kn=None, kn_initial=None, max_overlap=None, dt_max=None, skin=None,
-    jam_eta=None, jam_steps=None, progress=True, chunk_steps=200, dashpot=None, contact_relaxation_time=None,
+    jam_eta=None, jam_steps=None, progress=None, chunk_steps=200, dashpot=None, contact_relaxation_time=None,
     dt_rule=None, rotation_stresslet=None, threads=None, min_shear_rate=None, max_wall_s=None, shear_offset=0.0,
     start_strain=None, contacts=None, contact_forces=None, check_only=False, protocol=None,
     **engine,
@@ -88,8 +88,11 @@ def simulate(
     Engine parameters (None: the engine's default; table, ranges and units:
     :data:`forcespace.params.PARAMETERS`; more as ``**engine``), checked before anything runs.
     Physics (:class:`forcespace.run.Physics`): ``stress`` σ_xy (σ0), ``delta``, ``h_max``,
-    ``repulsion``, ``lambda_``, ``mu_f``, ``kt_ratio``, fixed ``kn`` or adapted (``kn_initial``,
-    ``max_overlap``), ``dashpot`` ("relaxation" with ``contact_relaxation_time``, or
+    ``repulsion``, ``lambda_``, ``mu_f``, ``kt_ratio``, fixed ``kn`` (the engine's ``kn_fixed``:
+    the normal contact stiffness held for the whole run, F0/a; None: adapted from ``kn_initial`` to keep the
+    overlaps below ``max_overlap``; not the same as ``_core.Suspension.kn``, the engine's
+    *current* stiffness, which changes during an adapted run: the run's stiffness over time
+    is the time series' ``kn`` column), ``dashpot`` ("relaxation" with ``contact_relaxation_time``, or
     "lubrication"), ``rotation_stresslet`` ("yh" or "ym"). Numerics
     (:class:`forcespace.run.Numerics`): ``integrator``, ``disp_max``, ``dt_rule``, ``dt_max``,
     ``skin``, ``threads`` (the per-pair work and the factorization; results bitwise identical
@@ -109,7 +112,8 @@ def simulate(
     ``resume=True`` continues it, ``fresh=True`` replaces it (else a ParameterError says so);
     ``resume=True`` continues from it (:data:`RESUME_FIXED` must equal the
     checkpoint's; the numerics may change; bitwise the uninterrupted run). Progress bar when
-    ``progress``; Ctrl-C stops cleanly (``outcome = "interrupted"``), writing what was computed.
+    ``progress`` (None, the default: only when stderr is a terminal; ``forcespace simulate``
+    shows it unless ``--quiet``); Ctrl-C stops cleanly (``outcome = "interrupted"``), writing what was computed.
 
     Shear protocol (``protocol``, :mod:`forcespace.protocols`; default steady shear at
     ``stress``): :class:`~forcespace.protocols.RateControl`, :class:`~forcespace.protocols.Reversal`,

@@ -818,18 +818,21 @@ def tile(
     )
 
 
-def tile_all(snapshots, *, progress: bool = True, keep_on_interrupt: bool = True, **kwargs) -> list[Tiling]:
+def tile_all(snapshots, *, progress: bool | None = None, keep_on_interrupt: bool = True, **kwargs) -> list[Tiling]:
     """:func:`tile` every snapshot of ``snapshots`` (an iterable of :class:`forcespace.Snapshot`),
     each with the same keyword arguments ``**kwargs`` of :func:`tile` (``edges``, ``force_unit``,
-    ...), in order, with a tqdm progress bar (``progress=False``: none). On Ctrl-C (``KeyboardInterrupt``) with ``keep_on_interrupt`` the tilings finished so far
+    ...), in order, with a tqdm progress bar when ``progress`` (None, the default: only when
+    stderr is a terminal; False: none). On Ctrl-C (``KeyboardInterrupt``) with ``keep_on_interrupt`` the tilings finished so far
     are returned (a ``RuntimeWarning`` says how many); otherwise the interrupt propagates."""
     import warnings
 
     from tqdm.auto import tqdm
 
+    from ._progress import show_progress
+
     out: list[Tiling] = []
     try:
-        for snap in tqdm(snapshots, desc="tiling", unit="snapshot", disable=not progress):
+        for snap in tqdm(snapshots, desc="tiling", unit="snapshot", disable=not show_progress(progress)):
             out.append(tile(snap, **kwargs))
     except KeyboardInterrupt:
         if not keep_on_interrupt:

@@ -19,11 +19,14 @@ identical results for a seed whatever ``threads``) or sequential.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import _core
+from ._progress import show_progress
+from .deprecation import renamed_keyword
 from .errors import ParameterError
 from .forcebox import box_area, gamma_box, mu_of_area
 from .potential import PairPotential
@@ -87,22 +90,62 @@ def _merge(parts):
 class VertexGas:
     """A vertex-gas Monte Carlo simulation (module docstring for the physics).
 
-    Parameters: ``potential`` (:class:`forcespace.potential.PairPotential`); ``mu`` ∈ (0, 1);
-    ``n_vertices`` (≥ 2, uniform random start) or ``s`` (scaled coordinates (N_v, 2));
-    ``sigma`` (15); ``pressure`` f_p* (default ``1/a_obs``, ``a_obs`` default A(μ));
-    ``lam`` ∈ [0, 1] (weight e^{−λU}); ``step`` (0.01); ``box_step`` (half-width in μ, 0.005);
-    ``box_every`` (10; 0 = fixed box, NVT); ``mode`` "checkerboard" | "sequential"; ``seed``;
-    ``threads`` (rayon threads of this simulation); ``images`` (False): where the potential's
-    range exceeds half the smallest width of the box Γ(μ) (the supplement's literal box, σ = 15
-    and h_CO = 10, at μ > 0.5), sum every periodic image within the range, each vertex's own
-    images included (``(N_v/2) Σ_{L≠0} V(L)``, which depends on the box shape), instead of
-    refusing the box (``ParameterError``) and walling box moves at it; where the range fits,
-    the run is the same bit for bit. Refused (``ParameterError``, with the numbers) only where
-    the image sum would need more than 1024 lattice images. A size whose memory (about
-    :data:`forcespace.run.size.BYTES_PER_VERTEX` per vertex) exceeds the memory available now
-    is refused (``ParameterError``) before anything is allocated.
+    Units: heights h, the box side ``sigma_box`` and the move size ``step`` in the tilings'
+    height unit (the mean edge force ⟨|f|⟩, or the supplement's unit when the potential is
+    in it); areas in height units²; μ, ``box_step``, ``lam`` dimensionless; energies in k_B T
+    (β = 1); the pressure f_p* in k_B T per height unit².
+
+    Parameters
+    ----------
+    potential : forcespace.potential.PairPotential
+        The pair potential V(h) (k_B T, of h in height units).
+    mu : float
+        The starting box shape μ ∈ (0, 1) (dimensionless).
+    n_vertices : int, optional
+        N_v ≥ 2 vertices at uniform random scaled coordinates (from ``seed``); or give ``s``.
+    s : array of shape (N_v, 2), optional
+        Scaled coordinates s ∈ [0, 1)² of the vertices (h = Γ(μ) s).
+    sigma_box : float
+        σ = Γ_yy = −Γ_xx of the box Γ(μ), in height units (15, the supplement's); the same
+        name as ``[montecarlo] sigma_box`` and the stored ``sigma_box`` attribute. Not the
+        shear stress ``stress`` of :func:`forcespace.simulate` (σ0). The old keyword ``sigma``
+        is accepted for one release with a ``DeprecationWarning``.
+    pressure : float, optional
+        f_p* (k_B T per height unit²); default ``1/a_obs``.
+    a_obs : float, optional
+        The observed box area (height units²) for the default pressure; default A(μ).
+    lam : float
+        λ ∈ [0, 1], the weight e^{−λU} (dimensionless).
+    step : float
+        Standard deviation of a vertex move, per component, in height units (0.01; adapted
+        during ``run(tune=True)``).
+    box_step : float
+        Half-width of a box move in μ (dimensionless, 0.005).
+    box_every : int
+        Sweeps between box moves (10; 0 = fixed box, NVT).
+    mode : {"checkerboard", "sequential"}
+        Parallel checkerboard sweeps or sequential ones.
+    seed : int
+        The random generator's seed (identical results whatever ``threads``).
+    threads : int
+        Rayon threads of this simulation (≥ 1).
+    images : bool
+        False (default): a box narrower than twice the potential's range is refused
+        (``ParameterError``) and box moves are walled at it. True: where the potential's range
+        exceeds half the smallest width of Γ(μ) (the supplement's literal box, σ = 15 and
+        h_CO = 10, at μ > 0.5), sum every periodic image within the range, each vertex's own
+        images included (``(N_v/2) Σ_{L≠0} V(L)``, which depends on the box shape); where the
+        range fits, the run is the same bit for bit. Refused (``ParameterError``, with the
+        numbers) only where the image sum would need more than 1024 lattice images.
+
+    Notes
+    -----
+    A size whose memory (about :data:`forcespace.run.size.BYTES_PER_VERTEX` per vertex)
+    exceeds the memory available now is refused (``ParameterError``) before anything is
+    allocated.
     """
 
+    @renamed_keyword("sigma", "sigma_box")
     def __init__(
         self,
         potential: PairPotential,
@@ -110,7 +153,7 @@ class VertexGas:
         n_vertices: int | None = None,
         s=None,
         *,
-        sigma: float = 15.0,
+        sigma_box: float = 15.0,
         pressure: float | None = None,
         a_obs: float | None = None,
         lam: float = 1.0,
@@ -136,20 +179,21 @@ class VertexGas:
         if s.ndim != 2 or s.shape[1] != 2 or len(s) < 2:
             raise ParameterError(f"s must have shape (n_vertices >= 2, 2), got {s.shape}")
         if pressure is None:
-            a = box_area(mu, sigma) if a_obs is None else a_obs
+            a = box_area(mu, sigma_box) if a_obs is None else a_obs
             if not (a > 0):
                 raise ParameterError(f"a_obs must be > 0, got {a}")
             pressure = 1.0 / a
         if int(threads) < 1:
             raise ParameterError(f"threads must be >= 1, got {threads}")
         self.potential = potential
-        self.sigma = float(sigma)
+        #: σ = Γ_yy of the box (height units).
+        self.sigma_box = float(sigma_box)
         self.pressure = float(pressure)
         self._sim = _core.VertexGasSimulation(
             potential._core,
             float(mu),
             s,
-            float(sigma),
+            float(sigma_box),
             float(pressure),
             float(lam),
             float(step),
@@ -165,6 +209,12 @@ class VertexGas:
         self.trace: Trace | None = None
 
     @property
+    def sigma(self) -> float:
+        """Deprecated name of :attr:`sigma_box` (one release)."""
+        warnings.warn("VertexGas.sigma is deprecated, use VertexGas.sigma_box", DeprecationWarning, stacklevel=2)
+        return self.sigma_box
+
+    @property
     def mu(self) -> float:
         """Current μ of the box."""
         return self._sim.mu
@@ -172,12 +222,12 @@ class VertexGas:
     @property
     def gamma(self) -> np.ndarray:
         """Current Γ(μ) (columns Γx, Γy)."""
-        return gamma_box(self.mu, self.sigma)
+        return gamma_box(self.mu, self.sigma_box)
 
     @property
     def area(self) -> float:
         """The current box area A(μ) = |det Γ(μ)| (⟨|f|⟩²)."""
-        return float(box_area(self.mu, self.sigma))
+        return float(box_area(self.mu, self.sigma_box))
 
     @property
     def energy(self) -> float:
@@ -209,17 +259,23 @@ class VertexGas:
         return np.asarray(self._sim.scaled())
 
     def run(
-        self, n_sweeps: int, sample_every: int = 1, tune: bool = False, snapshot_every: int = 0, progress: bool = True
+        self,
+        n_sweeps: int,
+        sample_every: int = 1,
+        tune: bool = False,
+        snapshot_every: int = 0,
+        progress: bool | None = None,
     ) -> Trace:
         """Runs ``n_sweeps`` sweeps (GIL released), sampling every ``sample_every`` sweeps and
         keeping the heights every ``snapshot_every`` sweeps (0: none). ``tune`` adapts the steps
-        (equilibration only); ``progress`` shows a bar. Ctrl-C stops cleanly: the samples so far are kept in ``self.trace``
+        (equilibration only); ``progress`` shows a bar (None, the default: only when stderr is a
+        terminal). Ctrl-C stops cleanly: the samples so far are kept in ``self.trace``
         (``interrupted=True``) and ``KeyboardInterrupt`` is re-raised."""
         n_sweeps, sample_every = int(n_sweeps), int(sample_every)
         if n_sweeps < 0 or sample_every < 1 or snapshot_every < 0:
             raise ParameterError("need n_sweeps >= 0, sample_every >= 1, snapshot_every >= 0")
         bar = None
-        if progress:
+        if show_progress(progress):
             from tqdm.auto import tqdm
 
             bar = tqdm(total=n_sweeps, desc="vertex gas", unit="sweep", leave=False)

@@ -26,7 +26,7 @@ from .registry import CommandError, arg, command
 def _import_lfdem(args) -> int:
     import math
 
-    from ..lfdem import import_lfdem
+    from ..lfdem_import import import_lfdem
 
     if args.stress is not None and not (math.isfinite(args.stress) and args.stress > 0):
         raise CommandError(f"--stress = {args.stress:g} must be a finite number > 0 (the imposed stress, sigma0)")

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import interrupts, io, store
+from .._progress import show_progress
 from ..config import Config, ConfigError
 from .locks import StudyLock, remove_temporaries, wait_for_workers
 from .pool import run_local_pool
@@ -233,7 +234,7 @@ def run_pipeline(
     *,
     stages: list[Stage] | None = None,
     scheduler: str | None = None,
-    progress: bool = True,
+    progress: bool | None = None,
     workers: int | None = None,
     study: bool = True,
     plots: bool | None = None,
@@ -245,7 +246,8 @@ def run_pipeline(
 
     ``stages``: the per-point stages to run (:class:`~forcespace.pipeline.stages.Stage` list;
     None: the default ones, without the simulation for an ``[input] file``); ``progress``: show
-    progress bars; ``log``: called with each line of the report (None: silent);
+    progress bars (None, the default: only when stderr is a terminal; ``forcespace pipeline``
+    shows them); ``log``: called with each line of the report (None: silent);
     ``worker_wait_s``: how long (s) to wait for the local workers of an earlier pipeline on
     ``out_dir`` to end before refusing to start (:class:`PipelineError`).
 
@@ -302,7 +304,7 @@ def _sweep(cfg, out, stages, points, client, n_workers, progress, study, plots, 
     for k, v in report.unavailable.items():
         log(f"stage {k} unavailable: {v}")
     run_id = uuid.uuid4().hex[:12]
-    bars = _Bars([s.name for s in stages], len(points), progress)
+    bars = _Bars([s.name for s in stages], len(points), show_progress(progress))
     data = cfg.data
 
     def merge(p, s):

@@ -411,7 +411,7 @@ def run_montecarlo(cfg: Config, point, ctx: dict) -> dict:
         "pressure": vg.pressure,
         "sweeps": n,
     }
-    u_vir = float(second_virial(pot, [mu_obs], mc.n_vertices, sigma=sigma)["U"][0])
+    u_vir = float(second_virial(pot, [mu_obs], mc.n_vertices, sigma_box=sigma)["U"][0])
     half = np.asarray(tr.energy)[len(tr.energy) // 2 :]
     u_run = float(np.mean(half)) if half.size else float("nan")
     out.update(

@@ -25,6 +25,7 @@ import numpy as np
 
 from .. import params as _params
 from .. import protocols as _protocols
+from .._progress import show_progress
 from ..errors import ParameterError
 from ..params import check_number
 from ..protocols import ends_itself
@@ -277,7 +278,7 @@ def describe(
     checkpoint_every=1.0,
     transient=None,
     record_every=None,
-    progress=True,
+    progress=None,
     chunk_steps=200,
     max_wall_s=None,
     protocol=None,
@@ -322,7 +323,7 @@ def describe(
     :func:`forcespace.trajectory.default_transient`), the results file ``results`` (a str or
     ``os.PathLike`` path; None: none) with a checkpoint every ``checkpoint_every`` (> 0),
     ``resume`` (continue the run stored there), ``fresh`` (replace it), and a progress bar when
-    ``progress``.
+    ``progress`` (None: only when stderr is a terminal, :func:`forcespace._progress.show_progress`).
 
     Length: about 130 lines, the checks in the order :func:`forcespace.simulate` has always made
     them (the first error named is the same), each a line or two."""
@@ -426,7 +427,7 @@ def describe(
             checkpoint_every,
             results,
             bool(resume),
-            bool(progress),
+            show_progress(progress),
             bool(fresh),
         ),
         start=start,

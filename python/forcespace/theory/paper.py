@@ -12,7 +12,7 @@ from .. import controlled as C
 from ..cell import Cell
 from ..errors import ParameterError
 from ..forcebox import gamma_box
-from ..freeenergy import epsilon_eq28, free_energy, mu_theory
+from ..freeenergy import epsilon_uniform, free_energy, mu_from_free_energy
 from ..potential import ENERGY_FINITE
 from ._compute import Compute
 from ._compute import result as _result
@@ -21,7 +21,7 @@ __all__ = ["mu_within_range", "PaperRoute", "DataEnergy"]
 
 #: The stage's seeds are reduced into the engines' ranges: Eq. 28's Monte Carlo (63 bits).
 _SEED_EQ28 = 2**63
-#: … the error draws of :func:`forcespace.freeenergy.mu_theory` (numpy: 32 bits).
+#: … the error draws of :func:`forcespace.freeenergy.mu_from_free_energy` (numpy: 32 bits).
 _SEED_DRAWS = 2**32
 
 
@@ -49,9 +49,9 @@ def mu_within_range(mu_grid, sigma: float, potential_range: float) -> np.ndarray
 
 class PaperRoute(Compute):
     """The paper's route at one point, uncontrolled (docs/theory-validation.md): ε(μ) by Eq. 28
-    (:func:`forcespace.freeenergy.epsilon_eq28`, ``n_mc`` uniform configurations of
+    (:func:`forcespace.freeenergy.epsilon_uniform`, ``n_mc`` uniform configurations of
     ``n_vertices`` vertices per μ), F(μ) (:func:`forcespace.freeenergy.free_energy`) at the
-    pressure f_p*, and its minimum and mean (:func:`forcespace.freeenergy.mu_theory`).
+    pressure f_p*, and its minimum and mean (:func:`forcespace.freeenergy.mu_from_free_energy`).
 
     Parameters
     ----------
@@ -108,12 +108,12 @@ class PaperRoute(Compute):
             raise ParameterError(f"mu_grid needs at least 3 values, got {mus.tolist()}")
         r = dict.fromkeys(("epsilon_err", "energies", "sd_energy", "eq28_gap", "convergence"))
         if epsilon is None:
-            scan = epsilon_eq28(
+            scan = epsilon_uniform(
                 potential,
                 mus,
                 self.n_vertices,
                 n_mc=self.n_mc,
-                sigma=sigma,
+                sigma_box=sigma,
                 seed=self.seed % _SEED_EQ28,
                 threads=self.threads,
                 progress=False,
@@ -138,9 +138,11 @@ class PaperRoute(Compute):
             return self
         F = free_energy(mus, eps, self.n_vertices, float(pressure), sigma)
         if self.error_draws and r["epsilon_err"] is not None:
-            fe = mu_theory(mus, F, F_err=r["epsilon_err"], n_draws=self.error_draws, seed=self.seed % _SEED_DRAWS)
+            fe = mu_from_free_energy(
+                mus, F, F_err=r["epsilon_err"], n_draws=self.error_draws, seed=self.seed % _SEED_DRAWS
+            )
         else:
-            fe = mu_theory(mus, F)
+            fe = mu_from_free_energy(mus, F)
         r.update(
             free_energy=F,
             mu_min=fe["mu_min"],
