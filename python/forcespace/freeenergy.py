@@ -416,9 +416,8 @@ def loo_pressure_route(points) -> dict:
 
 
 def mu_from_free_energy(mus, F, F_err=None, n_draws: int = 400, seed: int = 0) -> dict:
-    """The μ of a free-energy curve F(μ) on a grid (the paper's route; formerly ``mu_theory``,
-    kept as a deprecated alias: it is not the controlled μ_theory of
-    :attr:`TheoryResult.mu_controlled`): ``mu_min`` (parabola through the lowest grid point and
+    """The μ of a free-energy curve F(μ) on a grid, the paper's route (formerly ``mu_theory``;
+    not the controlled μ, :attr:`TheoryResult.mu_controlled`): ``mu_min`` (parabola through the lowest grid point and
     its neighbours) and ``mu_mean`` = ⟨μ⟩ under e^{−F} (trapezoid); with ``F_err`` (independent
     Gaussian errors) their errors by resampling, ``mu_min_err``, ``mu_mean_err``.
 
@@ -484,16 +483,12 @@ class TheoryResult:
     @property
     def mu_theory(self) -> float:
         """Deprecated name of :attr:`mu_controlled` (one release)."""
-        warnings.warn(
-            "TheoryResult.mu_theory is deprecated, use TheoryResult.mu_controlled (or mu_paper_route)",
-            DeprecationWarning,
-            stacklevel=2,
-        )
+        msg = "TheoryResult.mu_theory is deprecated, use TheoryResult.mu_controlled (or mu_paper_route)"
+        warnings.warn(msg, DeprecationWarning, stacklevel=2)
         return self.mu_controlled
 
 
-#: Deprecated names (one release): the equation number alone, and ``mu_theory``, which read as
-#: the controlled μ_theory of :class:`TheoryResult` but is the paper route's minimum of F.
+#: Deprecated (one release): ``epsilon_eq28``, and ``mu_theory``, the paper route's minimum of F.
 epsilon_eq28 = alias(epsilon_uniform, "epsilon_eq28")
 mu_theory = alias(mu_from_free_energy, "mu_theory")
 
