@@ -72,9 +72,9 @@ def test_free_energy_gives_the_mean_mu_of_the_direct_npt_run():
     m, e = b.mean(), b.std(ddof=1) / 5
     outside = np.mean((tr.mu < mus[0]) | (tr.mu > mus[-1]))
     assert outside < 2e-3, f"the μ grid must cover the NPT samples ({outside:.2%} outside)"
-    tol = 4 * np.hypot(e, th["mu_mean_err"]) + 0.002  # + trapezoid error of the grid
-    assert abs(th["mu_mean"] - m) < tol, (th, m, e)
-    ideal = fe.mu_from_free_energy(mus, fe.free_energy(mus, np.zeros_like(mus), nv, f))["mu_mean"]
+    tol = 4 * np.hypot(e, th.mu_mean_err) + 0.002  # + trapezoid error of the grid
+    assert abs(th.mu_mean - m) < tol, (th, m, e)
+    ideal = fe.mu_from_free_energy(mus, fe.free_energy(mus, np.zeros_like(mus), nv, f)).mu_mean
     assert abs(ideal - m) > 6 * e, "the NPT run does not resolve the interaction's effect on ⟨μ⟩"
 
 
@@ -125,7 +125,7 @@ def test_results_file_stages_and_pictures_round_trip(tmp_path):
         eps, units = io.read_array(pt["montecarlo"]["eps_eq28_nv8"], "eps")
         np.testing.assert_array_equal(eps, scan.eps)
         assert units == "1"
-        assert io.read_attrs(pt["theory"])["mu_min"] == th["mu_min"]
+        assert io.read_attrs(pt["theory"])["mu_min"] == th.mu_min
         np.testing.assert_array_equal(io.read_array(pt["potential"], "v2")[0], np.zeros((11, 11)))
     out = pm.save_figure(pm.plot_free_energy(mus, F, th), tmp_path / "F.png")
     assert os.path.getsize(out) > 1000

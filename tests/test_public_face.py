@@ -107,10 +107,31 @@ def test_the_old_names_of_the_eq28_scan_and_of_mu_warn_and_give_the_same_results
     np.testing.assert_array_equal(old.eps, new.eps)
     np.testing.assert_array_equal(old.err, new.err)
     F = fe.free_energy(mus, new.eps, 6, 0.05, 8.0)
+    best = fe.mu_from_free_energy(mus, F, new.err, n_draws=10)
+    assert isinstance(best, fe.FreeEnergyMinimum) and best.mu_min_err > 0
     with pytest.warns(
         DeprecationWarning, match="mu_theory is deprecated, use forcespace.freeenergy.mu_from_free_energy"
     ):
-        assert fe.mu_theory(mus, F, new.err, n_draws=10) == fe.mu_from_free_energy(mus, F, new.err, n_draws=10)
+        legacy = fs.mu_theory(mus, F, new.err, n_draws=10)
+    assert legacy == dict(
+        mu_min=best.mu_min, mu_mean=best.mu_mean, mu_min_err=best.mu_min_err, mu_mean_err=best.mu_mean_err
+    )
+
+
+def test_the_free_energy_minimum_answers_as_the_old_dict_for_one_release_with_a_warning():
+    mus = np.linspace(0.3, 0.7, 9)
+    F = 40.0 * (mus - 0.52) ** 2
+    r = fe.mu_from_free_energy(mus, F)  # no F_err: no errors, as the dict had no such keys
+    assert r.mu_min == pytest.approx(0.52) and r.mu_min_err is None and r.mu_mean_err is None
+    assert r.as_dict() == {"mu_min": r.mu_min, "mu_mean": r.mu_mean}
+    with pytest.warns(DeprecationWarning, match="FreeEnergyMinimum: dict access is deprecated"):
+        assert r["mu_min"] == r.mu_min
+    with pytest.warns(DeprecationWarning):
+        assert r.get("mu_min_err", -1.0) == -1.0
+    with pytest.warns(DeprecationWarning):
+        assert "mu_mean_err" not in r
+    with pytest.raises(AttributeError):  # frozen
+        r.mu_min = 0.0
 
 
 def test_the_box_keyword_sigma_warns_and_means_sigma_box():

@@ -48,10 +48,10 @@ def test_paper_route_is_eq28_free_energy_and_its_minimum_bit_for_bit():
     th = fe.mu_from_free_energy(mus, F, F_err=scan.err, seed=seed % 2**32)
     assert np.array_equal(r.epsilon, scan.eps) and np.array_equal(r.free_energy, F)
     assert (r.mu_min, r.mu_min_err, r.mu_mean, r.mu_mean_err) == (
-        th["mu_min"],
-        th["mu_min_err"],
-        th["mu_mean"],
-        th["mu_mean_err"],
+        th.mu_min,
+        th.mu_min_err,
+        th.mu_mean,
+        th.mu_mean_err,
     )
     u = np.asarray(scan.energies)
     assert np.array_equal(r.sd_energy, u.std(axis=1))

@@ -13,16 +13,19 @@ and warns once per name. These aliases go with the next schema version.
 
 Names that were renamed (issue 33, "the public face") keep their old spelling for one release:
 :func:`alias` makes a deprecated second name for a function, :func:`renamed_keyword` accepts a
-keyword's old name (``sigma`` of the vertex-gas box, now ``sigma_box``) with a warning.
+keyword's old name (``sigma`` of the vertex-gas box, now ``sigma_box``) with a warning;
+:class:`DictAccess` lets a frozen dataclass that replaced a returned dict answer ``r["key"]``
+for one release, with a warning.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import importlib
 import warnings
 
-__all__ = ["moved", "alias", "renamed_keyword"]
+__all__ = ["moved", "alias", "renamed_keyword", "DictAccess"]
 
 
 def moved(module: str, names: dict[str, str]):
@@ -42,18 +45,19 @@ def moved(module: str, names: dict[str, str]):
     return __getattr__
 
 
-def alias(func, old: str):
-    """A deprecated second name ``old`` for ``func``: calling it warns (``DeprecationWarning``,
-    naming the new name) and returns ``func``'s result unchanged. ``func`` is any callable;
-    ``old`` the name the alias had (the message says ``old`` → ``func.__name__``)."""
+def alias(func, old: str, new: str | None = None):
+    """A deprecated second name ``old`` for ``func``: calling it warns (``DeprecationWarning``
+    naming ``new``, by default ``func``'s module and name) and returns ``func``'s result.
+    ``func`` is any callable; ``old`` the name the alias had; ``new`` the name to use instead."""
+    new = new or f"{func.__module__}.{func.__name__}"
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
-        warnings.warn(f"{old} is deprecated, use {func.__module__}.{func.__name__}", DeprecationWarning, stacklevel=2)
+        warnings.warn(f"{old} is deprecated, use {new}", DeprecationWarning, stacklevel=2)
         return func(*args, **kwargs)
 
     wrapper.__name__ = wrapper.__qualname__ = old
-    wrapper.__doc__ = f"Deprecated alias of :func:`{func.__module__}.{func.__name__}` (one release)."
+    wrapper.__doc__ = f"Deprecated alias of :func:`{new}` (one release)."
     return wrapper
 
 
@@ -77,3 +81,36 @@ def renamed_keyword(old: str, new: str):
         return wrapper
 
     return decorate
+
+
+class DictAccess:
+    """A mixin for a frozen dataclass that replaced a returned dict: ``r["key"]``, ``r.get(key,
+    default)``, ``key in r`` and ``r.keys()`` read the fields whose value is not None (a field
+    that is None was a key the dict did not have), each with a ``DeprecationWarning``;
+    :meth:`as_dict` gives that dict without a warning."""
+
+    def as_dict(self) -> dict:
+        """The fields that are not None, in field order (the dict the function used to return)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if getattr(self, f.name) is not None}
+
+    def _warn(self):
+        name = type(self).__name__
+        warnings.warn(f"{name}: dict access is deprecated, use its attributes", DeprecationWarning, stacklevel=3)
+
+    def __getitem__(self, key):
+        self._warn()
+        return self.as_dict()[key]
+
+    def get(self, key, default=None):
+        """``as_dict().get(key, default)``, with a ``DeprecationWarning``."""
+        self._warn()
+        return self.as_dict().get(key, default)
+
+    def __contains__(self, key):
+        self._warn()
+        return key in self.as_dict()
+
+    def keys(self):
+        """``as_dict().keys()``, with a ``DeprecationWarning``."""
+        self._warn()
+        return self.as_dict().keys()

@@ -15,9 +15,13 @@ Two estimators, both over a μ grid in parallel (Rust, rayon):
 
 :func:`scaling_collapse` and :func:`extrapolate` implement Eq. 27 (``ε = N_v³ e(μ)``).
 **[choice, spec §5]** ``F(μ) = ε(μ, N_v) − N_v ln A(μ) + N_v f_p* A(μ) − ln|dA/dμ|`` — the −ln of
-the NPT ensemble's density of μ — and the paper route's μ is its minimum (:func:`mu_from_free_energy`,
-formerly ``mu_theory``, which also
-gives ⟨μ⟩ under e^{−F}; compare with ⟨μ⟩ of a direct NPT run, :class:`forcespace.vertexgas.VertexGas`).
+the NPT ensemble's density of μ — and the paper route's μ is its minimum
+(:func:`mu_from_free_energy`, formerly ``mu_theory``, which also gives ⟨μ⟩ under e^{−F};
+compare with ⟨μ⟩ of a direct NPT run, :class:`forcespace.vertexgas.VertexGas`).
+
+Length: about 520 lines — the two ε estimators share their checks, chunking and progress bar;
+F(μ), its stationary pressure, the leave-one-out route and their result types read each
+other's conventions; the deprecated names of issue 33 sit at the end.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ import numpy as np
 
 from . import _core
 from ._progress import show_progress
-from .deprecation import alias, moved, renamed_keyword
+from .deprecation import DictAccess, alias, moved, renamed_keyword
 from .errors import ParameterError
 from .forcebox import box_area, darea_dmu
 from .potential import PairPotential
@@ -46,6 +50,7 @@ __all__ = [
     "extrapolate",
     "free_energy",
     "mu_from_free_energy",
+    "FreeEnergyMinimum",
     "TheoryResult",
 ]
 
@@ -401,8 +406,7 @@ def loo_pressure_route(points) -> dict:
             fp.append(float("nan"))
             continue
         F = free_energy(p["mus"], p["eps"], nv, pi / nv, p["sigma"])
-        r = mu_from_free_energy(p["mus"], F)
-        mu.append(float(r["mu_min"]))
+        mu.append(float(mu_from_free_energy(p["mus"], F).mu_min))
         edge.append(bool(np.argmin(F) in (0, len(F) - 1)))
         fp.append(float(pi / nv))
     return {
@@ -415,11 +419,25 @@ def loo_pressure_route(points) -> dict:
     }
 
 
-def mu_from_free_energy(mus, F, F_err=None, n_draws: int = 400, seed: int = 0) -> dict:
+@dataclass(frozen=True)
+class FreeEnergyMinimum(DictAccess):
+    """The μ of a free-energy curve (:func:`mu_from_free_energy`), dimensionless: ``mu_min`` (the
+    minimum of F), ``mu_mean`` (⟨μ⟩ under e^{−F}) and their errors ``mu_min_err``,
+    ``mu_mean_err`` (None without ``F_err``). ``r["mu_min"]`` still works for one release, with a
+    ``DeprecationWarning`` (:class:`forcespace.deprecation.DictAccess`; ``as_dict()``)."""
+
+    mu_min: float
+    mu_mean: float
+    mu_min_err: float | None = None
+    mu_mean_err: float | None = None
+
+
+def mu_from_free_energy(mus, F, F_err=None, n_draws: int = 400, seed: int = 0) -> FreeEnergyMinimum:
     """The μ of a free-energy curve F(μ) on a grid, the paper's route (formerly ``mu_theory``;
     not the controlled μ, :attr:`TheoryResult.mu_controlled`): ``mu_min`` (parabola through the lowest grid point and
     its neighbours) and ``mu_mean`` = ⟨μ⟩ under e^{−F} (trapezoid); with ``F_err`` (independent
-    Gaussian errors) their errors by resampling, ``mu_min_err``, ``mu_mean_err``.
+    Gaussian errors) their errors by resampling, ``mu_min_err``, ``mu_mean_err``: a
+    :class:`FreeEnergyMinimum`.
 
     ``mus`` the grid (dimensionless), ``F`` on it (k_B T); ``n_draws`` resamples of ``F_err``
     with generator ``seed``."""
@@ -439,13 +457,11 @@ def mu_from_free_energy(mus, F, F_err=None, n_draws: int = 400, seed: int = 0) -
         return m, mean
 
     m, mean = one(F)
-    out = dict(mu_min=m, mu_mean=mean)
-    if F_err is not None:
-        rng = np.random.default_rng(seed)
-        draws = np.array([one(F + rng.normal(0, 1, F.shape) * np.asarray(F_err)) for _ in range(n_draws)])
-        out["mu_min_err"] = float(draws[:, 0].std(ddof=1))
-        out["mu_mean_err"] = float(draws[:, 1].std(ddof=1))
-    return out
+    if F_err is None:
+        return FreeEnergyMinimum(m, mean)
+    rng = np.random.default_rng(seed)
+    draws = np.array([one(F + rng.normal(0, 1, F.shape) * np.asarray(F_err)) for _ in range(n_draws)])
+    return FreeEnergyMinimum(m, mean, float(draws[:, 0].std(ddof=1)), float(draws[:, 1].std(ddof=1)))
 
 
 @dataclass(frozen=True)
@@ -488,9 +504,14 @@ class TheoryResult:
         return self.mu_controlled
 
 
-#: Deprecated (one release): ``epsilon_eq28``, and ``mu_theory``, the paper route's minimum of F.
+# Deprecated (one release): ``epsilon_eq28``, and ``mu_theory``, the paper route's minimum of F.
+def _mu_theory(mus, F, F_err=None, n_draws: int = 400, seed: int = 0) -> dict:
+    """:func:`mu_from_free_energy` as the dict the old ``mu_theory`` returned."""
+    return mu_from_free_energy(mus, F, F_err, n_draws, seed).as_dict()
+
+
 epsilon_eq28 = alias(epsilon_uniform, "epsilon_eq28")
-mu_theory = alias(mu_from_free_energy, "mu_theory")
+mu_theory = alias(_mu_theory, "mu_theory", "forcespace.freeenergy.mu_from_free_energy")
 
 # The results-file records are forcespace.store.montecarlo and forcespace.store.theory (one
 # layout each); the old writers here, routed there:

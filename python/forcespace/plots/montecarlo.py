@@ -46,14 +46,16 @@ def plot_convergence(scan, ax=None):
 
 
 def plot_free_energy(mus, F, result=None, trace=None, ax=None):
-    """F(μ) − min F, the theory's μ (``result`` of ``freeenergy.mu_theory``), and the normalised
+    """F(μ) − min F, the paper route's μ (``result``: a
+    :class:`~forcespace.freeenergy.FreeEnergyMinimum` of :func:`~forcespace.freeenergy.mu_from_free_energy`), and the normalised
     μ histogram of an NPT ``trace`` on a twin axis beside e^{−F}."""
     plt = _plt()
     fig, ax = (ax.figure, ax) if ax is not None else plt.subplots(figsize=(5, 4))
     F = np.asarray(F, dtype=float)
     ax.plot(mus, F - F.min(), "k-", label=r"$\mathcal{F}(\mu)$")
     if result is not None:
-        ax.axvline(result["mu_min"], color="C1", ls="--", label=r"$\mu_{theory}$")
+        mu = result["mu_min"] if isinstance(result, dict) else result.mu_min  # a dict: the old mu_theory's
+        ax.axvline(mu, color="C1", ls="--", label=r"$\mu_{theory}$")
     ax.set_xlabel(r"$\mu$")
     ax.set_ylabel(r"$\mathcal{F} - \mathcal{F}_{min}$ ($k_BT$)")
     if trace is not None:

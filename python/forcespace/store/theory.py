@@ -59,19 +59,24 @@ def read_mu_theory(point: h5py.Group) -> float | None:
     return v if np.isfinite(v) else None
 
 
-def write_free_energy(stage: h5py.Group, mus, F, result: dict, n_vertices: int, pressure: float) -> None:
+def write_free_energy(stage: h5py.Group, mus, F, result, n_vertices: int, pressure: float) -> None:
     """F(μ) on a grid (``mus`` [1] and ``F`` [kT], same length) and the minimum of
-    :func:`forcespace.freeenergy.mu_theory` (``result``) with ``n_vertices`` and ``pressure``
+    :func:`forcespace.freeenergy.mu_from_free_energy` (``result``: its
+    :class:`~forcespace.freeenergy.FreeEnergyMinimum`, or the dict of the old ``mu_theory``) with ``n_vertices`` and ``pressure``
     as a theory record in ``stage``, the point's ``theory/`` group (the former
     ``forcespace.freeenergy.write_theory``; same layout as :func:`write_theory`)."""
     write_theory(
         stage,
         TheoryResult(
-            summary=dict(result, n_vertices=int(n_vertices), pressure=float(pressure)),
+            summary=dict(_as_dict(result), n_vertices=int(n_vertices), pressure=float(pressure)),
             mu_grid=np.asarray(mus),
             free_energy=np.asarray(F),
         ),
     )
+
+
+def _as_dict(result) -> dict:
+    return result.as_dict() if hasattr(result, "as_dict") else dict(result)
 
 
 def write_controlled(stage: h5py.Group, fit: dict) -> None:

@@ -145,10 +145,10 @@ class PaperRoute(Compute):
             fe = mu_from_free_energy(mus, F)
         r.update(
             free_energy=F,
-            mu_min=fe["mu_min"],
-            mu_min_err=fe.get("mu_min_err", float("nan")),
-            mu_mean=fe["mu_mean"],
-            mu_mean_err=fe.get("mu_mean_err", float("nan")),
+            mu_min=fe.mu_min,
+            mu_min_err=float("nan") if fe.mu_min_err is None else fe.mu_min_err,
+            mu_mean=fe.mu_mean,
+            mu_mean_err=float("nan") if fe.mu_mean_err is None else fe.mu_mean_err,
             at_grid_edge=bool(np.argmin(F) in (0, len(F) - 1)),
         )
         self._results = r
