@@ -440,7 +440,7 @@ def npt_starts(
                 mu0,
                 n_vertices,
                 s=s0,
-                sigma=sigma,
+                sigma_box=sigma,
                 pressure=float(pressure) / n_vertices,
                 step=0.05,
                 box_step=0.01,

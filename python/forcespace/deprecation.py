@@ -67,13 +67,15 @@ def renamed_keyword(old: str, new: str):
     keyword's old and new names."""
 
     def decorate(func):
+        name = func.__qualname__.removesuffix(".__init__")  # a class: its name
+
         @functools.wraps(func)
         def wrapper(*args, **kwargs):
             if old in kwargs:
                 if new in kwargs:
-                    raise TypeError(f"{func.__name__}() got both {new!r} and its deprecated name {old!r}")
+                    raise TypeError(f"{name}() got both {new!r} and its deprecated name {old!r}")
                 warnings.warn(
-                    f"{func.__name__}({old}=...) is deprecated, use {new}=...", DeprecationWarning, stacklevel=2
+                    f"{name}({old}=...) is deprecated, use {new}=...", DeprecationWarning, stacklevel=2
                 )
                 kwargs[new] = kwargs.pop(old)
             return func(*args, **kwargs)

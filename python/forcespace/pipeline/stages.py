@@ -389,7 +389,7 @@ def run_montecarlo(cfg: Config, point, ctx: dict) -> dict:
         pot,
         mu_obs,
         mc.n_vertices,
-        sigma=sigma,
+        sigma_box=sigma,
         a_obs=float(box_area(mu_obs, sigma)),
         seed=ctx["seed"] % 2**63,
         threads=mc.threads,
