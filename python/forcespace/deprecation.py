@@ -74,9 +74,7 @@ def renamed_keyword(old: str, new: str):
             if old in kwargs:
                 if new in kwargs:
                     raise TypeError(f"{name}() got both {new!r} and its deprecated name {old!r}")
-                warnings.warn(
-                    f"{name}({old}=...) is deprecated, use {new}=...", DeprecationWarning, stacklevel=2
-                )
+                warnings.warn(f"{name}({old}=...) is deprecated, use {new}=...", DeprecationWarning, stacklevel=2)
                 kwargs[new] = kwargs.pop(old)
             return func(*args, **kwargs)
 
