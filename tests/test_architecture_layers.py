@@ -219,3 +219,34 @@ def test_moved_names_still_resolve_with_a_deprecation_warning(old, new):
     assert got is getattr(importlib.import_module(nm), nn)
     with pytest.raises(AttributeError):
         _ = importlib.import_module(om).no_such_name
+
+
+def _diagram_row(label: str) -> set[str]:
+    """The module names in the layer ``label`` of docs/architecture.md's diagram (its rows up to
+    the next rule; parenthesised notes dropped, a package's trailing ``/`` too)."""
+    import re
+
+    lines = (PACKAGE.parents[1] / "docs" / "architecture.md").read_text(encoding="utf-8").splitlines()
+    start = next(i for i, line in enumerate(lines) if label in line and "│" in line)
+    names = set()
+    for line in lines[start:]:
+        if line.strip().startswith(("├", "└")):
+            break
+        inner = line[line.index("│") + 1 : line.rindex("│")]
+        for _ in range(3):  # nested notes, innermost first: "(Γ(μ), A(μ))"
+            inner = re.sub(r"\([^()]*\)", " ", inner)
+        inner = re.sub(r"\([^)]*$|^[^(]*\)", " ", inner)  # a note that goes on to the next row
+        names.update(w.rstrip("/").removesuffix(".py") for w in inner.split())
+    return names
+
+
+def test_the_diagrams_analysis_and_foundation_layers_are_the_layer_tests_list():
+    analysis, foundations = _diagram_row("analysis objects"), _diagram_row("foundations")
+    assert "lfdem" in analysis
+    assert analysis | foundations == set(ANALYSIS) - {"boltzmann_inversion"}, (
+        "docs/architecture.md's analysis and foundation layers and ANALYSIS differ"
+    )
+    # boltzmann_inversion obeys the analysis rule although the diagram draws it a floor higher;
+    # the LF_DEM importer writes a results file and is a driver
+    assert "boltzmann_inversion" in _diagram_row("drivers of one") and "lfdem_import" in _diagram_row("drivers of one")
+    assert "lfdem_import" not in ANALYSIS and "forcespace.store" in _graph()["forcespace.lfdem_import"]
