@@ -255,7 +255,7 @@ def _paper_readings(n, phi, sig, unit, a, seed, study, ts):
     from forcespace.correlation import g2, radial_g2
     from forcespace.fitting import fit_g2
     from forcespace.forcebox import box_area, gamma_box
-    from forcespace.freeenergy import epsilon_eq28
+    from forcespace.freeenergy import epsilon_uniform
     from forcespace.potential import PairPotential
     from forcespace.spinodal import diagnose
     from forcespace.tiling import supplement_gamma_yy
@@ -290,12 +290,12 @@ def _paper_readings(n, phi, sig, unit, a, seed, study, ts):
         pot = make(cart, h_hc=0.02, h_co=10.0, compile=True)
         sp = diagnose(pot, rec["rho_v"], rec["rho_v_err"], g2=cart, n_boot=a.n_boot, seed=seed, cell_area=rec["area"])
         t0 = time.time()
-        sc = epsilon_eq28(
+        sc = epsilon_uniform(
             pot,
             mus,
             nv,
             n_mc=a.n_mc,
-            sigma=sigma_box,
+            sigma_box=sigma_box,
             seed=seed,
             threads=a.threads,
             progress=False,
