@@ -30,7 +30,23 @@ import _smoke
 import numpy as np
 from _rows import run_rows
 
-SETTINGS = ("rule", "x10", "x100", "kn1e3", "kn1e4")
+SETTINGS = ("rule", "default", "x10", "x100", "kn1e3", "kn1e4")
+
+#: ``rule``: the first stiffness rule (until 2026-12-25, the engine's default then): k_n softened
+#: until the largest overlap is in [1.5%, 3%], explicit Euler. Spelled out here so that its rows
+#: (and the multiples ``xF`` of its frozen k_n, explicit Euler unless ``:INTEGRATOR``) keep their
+#: meaning whatever the engine's default is; ``default`` runs the engine's defaults as they are.
+RULE_V1 = {"min_overlap": 0.015, "max_overlap": 0.03}
+
+
+def _known(base: str) -> bool:
+    """A stiffness of :data:`SETTINGS`, or any multiple ``xF`` (F > 0) of the rule's frozen k_n."""
+    if base in SETTINGS:
+        return True
+    try:
+        return base.startswith("x") and float(base[1:]) > 0
+    except ValueError:
+        return False
 
 
 def _setting(text):
@@ -38,8 +54,8 @@ def _setting(text):
     ``disp_max`` (the engine's default 1e-3 otherwise) and integrator (explicit Euler otherwise)."""
     base, _, integ = text.partition(":")
     base, _, dm = base.partition("@")
-    if base not in SETTINGS or integ not in ("", "euler", "pc", "implicit"):
-        raise argparse.ArgumentTypeError(f"expected one of {SETTINGS}[@DISP_MAX][:euler|pc|implicit], got {text!r}")
+    if not _known(base) or integ not in ("", "euler", "pc", "implicit"):
+        raise argparse.ArgumentTypeError(f"expected one of {SETTINGS} or xFACTOR[@DISP_MAX][:euler|pc|implicit], got {text!r}")
     if dm:
         float(dm)
     return text
@@ -65,7 +81,7 @@ def _kn(out: Path, phi, sig, seed, setting):
     """The fixed k_n of ``setting`` (None for the rule); a multiple of the rule's frozen k_n reads
     the rule row of the same packing (which must exist)."""
     setting = _split(setting)[0]
-    if setting == "rule":
+    if setting in ("rule", "default"):
         return None
     if setting.startswith("kn"):
         return float(setting[2:])
@@ -78,7 +94,10 @@ def run(out: Path, phi, sig, seed, setting, strain, transient, n) -> dict:
     import forcespace as fs
 
     kn = _kn(out, phi, sig, seed, setting)
-    _, disp_max, integrator = _split(setting)
+    base, disp_max, integrator = _split(setting)
+    rule = RULE_V1 if base == "rule" else {}
+    if base != "default":
+        integrator = integrator or "euler"
     snaps = [transient + 0.5 * k for k in range(0, int((strain - transient) / 0.5) + 1)]
     t = time.perf_counter()
     r = fs.simulate(
@@ -91,6 +110,7 @@ def run(out: Path, phi, sig, seed, setting, strain, transient, n) -> dict:
         kn=kn,
         disp_max=disp_max,
         integrator=integrator,
+        **rule,
         snapshot_strains=[s for s in snaps if s <= strain],
         progress=False,
     )
@@ -120,8 +140,10 @@ def run(out: Path, phi, sig, seed, setting, strain, transient, n) -> dict:
         seed=seed,
         setting=setting,
         disp_max=disp_max if disp_max is not None else 1e-3,
-        integrator=integrator or "euler",
+        integrator=r.params.get("integrator", integrator or "euler"),
         kn=float(s.get("kn_steady", kn if kn is not None else float("nan"))),
+        min_overlap=r.params.get("min_overlap"),
+        max_overlap=r.params.get("max_overlap"),
         strain=strain,
         transient=transient,
         wall_s=wall,
