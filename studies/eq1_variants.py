@@ -1,7 +1,7 @@
 """Eq. 1, η = Kμ(μ − μ_c)⁻², four ways on a study file (issue 30, item 4): on the frictional
 branch (Z ≥ 1) and on the supplement's subset (φ ≥ 0.77, "the larger φ"), with μ_c free and with
 μ_c = the lowest μ of that branch, each with the errors on μ and η together (orthogonal distance
-regression, :func:`forcespace.rheology.fit_eq1` with ``mu_err``); then the pipeline's two
+regression, :func:`forcespace.rheology.fit_viscosity_from_mu` with ``mu_err``); then the pipeline's two
 default fits (μ_c = the lowest μ observed, μ_c free). η in η0, μ dimensionless.
 
     python studies/eq1_variants.py                 # the shipped N = 500 study

@@ -208,7 +208,7 @@ def _synthetic_g2(trial: int):
     h = np.linspace(0.01, 0.5, 25)
     for _ in range(trial + 1):
         c, a, b = rng.uniform(0.01, 10), rng.uniform(0.05, 2), rng.uniform(1, 500)
-        y = fs.fitting.eq18(h, c, a, b)
+        y = fs.fitting.g2_peak(h, c, a, b)
         err = 0.05 * np.abs(y) + rng.uniform(0.01, 0.5)
         y = y + err * rng.normal(size=h.size) * rng.uniform(0, 3)
     return h, y, err
@@ -218,7 +218,7 @@ def test_the_fit_does_not_leak_the_optimizers_overflow():
     h, y, err = _synthetic_g2(69)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # "overflow encountered in dot" (scipy's trf) was a RuntimeWarning
-        fit = fs.fit_eq18(h, y, err)
+        fit = fs.fit_g2_peak(h, y, err)
         s = fit.summary()
     # the fit itself is unchanged: the model's overflow is a step the optimizer shortens
     assert np.allclose(fit.params, [4.46382472e-17, 2.55670130e-02, 2.20739803e-01], rtol=1e-6)
@@ -230,7 +230,7 @@ def test_a_fit_whose_peak_height_overflows_is_refused():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         with pytest.raises(ParameterError, match="degenerate.*peak height"):
-            fs.fit_eq18(h, y, err)
+            fs.fit_g2_peak(h, y, err)
 
 
 # -------------------------------------------------------------------------- a SIGTERM is not a Ctrl-C

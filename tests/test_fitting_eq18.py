@@ -7,10 +7,10 @@ from forcespace.correlation import G2
 from forcespace.fitting import (
     clustering_intensity,
     clustering_length,
-    eq18,
-    eq18_ring_mean,
-    fit_eq18,
     fit_g2,
+    fit_g2_peak,
+    g2_peak,
+    g2_peak_ring_mean,
     peak_height,
 )
 
@@ -27,16 +27,16 @@ def test_fig7_check_values():
 def test_xi_is_where_the_excess_falls_to_half_and_I_is_the_integral():
     c, a, b = FIG7
     xi = clustering_length(a, b)
-    assert eq18(xi, c, a, b) - 1 == pytest.approx(0.5 * peak_height(c, a), rel=1e-12)
-    assert eq18(0.0, c, a, b) - 1 == pytest.approx(peak_height(c, a), rel=1e-12)
+    assert g2_peak(xi, c, a, b) - 1 == pytest.approx(0.5 * peak_height(c, a), rel=1e-12)
+    assert g2_peak(0.0, c, a, b) - 1 == pytest.approx(peak_height(c, a), rel=1e-12)
     h = np.linspace(0, xi, 200001)
-    assert clustering_intensity(c, a, b) == pytest.approx(np.trapezoid(eq18(h, c, a, b), h), rel=1e-8)
+    assert clustering_intensity(c, a, b) == pytest.approx(np.trapezoid(g2_peak(h, c, a, b), h), rel=1e-8)
     # small a stays finite (no overflow of e^{1/a} inside ξ)
     assert np.isfinite(clustering_length(0.002, 10.0))
 
 
 def _synthetic(rng, p, h, rel=0.02, floor=0.05):
-    g = eq18(h, *p)
+    g = g2_peak(h, *p)
     s = rel * g + floor
     return g + rng.normal(size=h.shape) * s, s
 
@@ -47,7 +47,7 @@ def test_fit_of_synthetic_eq18_data_recovers_the_parameters_within_errors():
     pulls = []
     for _ in range(60):
         y, s = _synthetic(rng, FIG7, h)
-        fit = fit_eq18(h, y, s)
+        fit = fit_g2_peak(h, y, s)
         pulls.append((fit.params - np.array(FIG7)) / fit.errors)
     pulls = np.array(pulls)
     assert np.all(np.abs(pulls) < 4.5)
@@ -63,7 +63,7 @@ def test_derived_errors_cover_the_truth():
     pulls = []
     for _ in range(25):
         y, s = _synthetic(rng, FIG7, h)
-        f = fit_eq18(h, y, s)
+        f = fit_g2_peak(h, y, s)
         pulls.append([(v - t) / e for (v, e), t in zip((f.H, f.xi, f.I), truth)])
     pulls = np.array(pulls)
     assert np.all(np.abs(pulls) < 4.5)
@@ -76,7 +76,7 @@ def test_fit_of_a_poisson_histogram_from_eq18():
     edges = np.linspace(0, 0.6, 121)
     ring = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
     density = 4.0e6  # pairs per unit area per unit g2
-    lam = density * ring * eq18_ring_mean(edges, *FIG7)  # a bin holds the ring average
+    lam = density * ring * g2_peak_ring_mean(edges, *FIG7)  # a bin holds the ring average
     counts = rng.poisson(lam)
     g = counts / (density * ring)
     err = g * np.sqrt(1.0 / np.maximum(counts, 1))
@@ -105,11 +105,11 @@ def test_bad_input():
     with pytest.raises(ValueError, match="b must be"):
         clustering_length(0.4, -1.0)
     with pytest.raises(ValueError, match="same length"):
-        fit_eq18(h, h[:5])
+        fit_g2_peak(h, h[:5])
     with pytest.raises(ValueError, match="at least 4"):
-        fit_eq18(h, eq18(h, *FIG7), h_max=0.25)
+        fit_g2_peak(h, g2_peak(h, *FIG7), h_max=0.25)
     with pytest.raises(ValueError, match="h_max"):
-        fit_eq18(h, eq18(h, *FIG7), h_max=-1)
+        fit_g2_peak(h, g2_peak(h, *FIG7), h_max=-1)
 
 
 def _ring_truth(edges):
@@ -119,16 +119,16 @@ def _ring_truth(edges):
 
     out = []
     for r0, r1 in zip(edges[:-1], edges[1:]):
-        v, _ = quad(lambda r: 2 * np.pi * r * float(eq18(r, *FIG7)), r0, r1, epsabs=0, epsrel=1e-12)
+        v, _ = quad(lambda r: 2 * np.pi * r * float(g2_peak(r, *FIG7)), r0, r1, epsabs=0, epsrel=1e-12)
         out.append(v / (np.pi * (r1 * r1 - r0 * r0)))
     return np.array(out)
 
 
 def test_ring_mean_is_the_area_average_of_eq18_over_each_bin():
     edges = np.array([0.0, 0.01, 0.05, 0.1, 0.3, 0.5])
-    np.testing.assert_allclose(eq18_ring_mean(edges, *FIG7), _ring_truth(edges), rtol=1e-9)
+    np.testing.assert_allclose(g2_peak_ring_mean(edges, *FIG7), _ring_truth(edges), rtol=1e-9)
     with pytest.raises(ValueError, match="edges must be an increasing"):
-        eq18_ring_mean([0.1, 0.0], *FIG7)
+        g2_peak_ring_mean([0.1, 0.0], *FIG7)
 
 
 def _radial(counts, edges, density):

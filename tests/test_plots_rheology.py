@@ -41,7 +41,7 @@ def test_phase_diagram_draws_closed_forms_and_points(data, tmp_path):
 def test_eq1_figure_curve_is_the_fit(data):
     P, S, eta = data
     mu = 0.285 + 0.5 / np.sqrt(np.where(np.isfinite(eta), eta, np.nan))
-    fit = rh.fit_eq1(mu, eta)
+    fit = rh.fit_viscosity_from_mu(mu, eta)
     ax = pr.plot_eq1(P, mu, eta, fit)
     line = [ln for ln in ax.get_lines() if ln.get_label().startswith("Eq. 1")][0]
     np.testing.assert_allclose(line.get_ydata(), fit.viscosity(line.get_xdata()))

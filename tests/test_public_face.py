@@ -40,8 +40,9 @@ def test_the_top_level_reads_results_files_the_rheology_and_imports_lfdem():
     assert fs.epsilon_uniform is fe.epsilon_uniform and fs.mu_from_free_energy is fe.mu_from_free_energy
     for name in ("open_results", "list_points", "point_group", "import_lfdem", "epsilon_uniform"):
         assert name in fs.__all__
-    for old in ("epsilon_eq28", "mu_theory"):  # deprecated: importable, not advertised
+    for old in ("epsilon_eq28", "mu_theory", "fit_eq18"):  # deprecated: importable, not advertised
         assert old not in fs.__all__ and callable(getattr(fs, old))
+    assert "fit_g2_peak" in fs.__all__ and fs.fit_g2_peak is fs.fitting.fit_g2_peak
 
 
 def test_an_import_read_back_through_the_top_level_shows_no_bar_off_a_terminal(tmp_path, capsys):
@@ -116,6 +117,64 @@ def test_the_old_names_of_the_eq28_scan_and_of_mu_warn_and_give_the_same_results
     assert legacy == dict(
         mu_min=best.mu_min, mu_mean=best.mu_mean, mu_min_err=best.mu_min_err, mu_mean_err=best.mu_mean_err
     )
+
+
+def test_the_equation_numbered_names_of_the_g2_peak_warn_and_give_the_same_results():
+    from forcespace import fitting
+
+    c, a, b = 5.17576, 0.438877, 43.8752  # Fig. 7
+    edges = np.linspace(0.0, 0.4, 21)
+    h = 0.5 * (edges[1:] + edges[:-1])
+    y = fitting.g2_peak(h, c, a, b) * (1 + 0.02 * np.random.default_rng(4).standard_normal(h.size))
+    err = 0.02 * y
+    new = fitting.fit_g2_peak(h, y, err, edges=edges)
+    for old in (fs.fit_eq18, fitting.fit_eq18):
+        with pytest.warns(DeprecationWarning, match="fit_eq18 is deprecated, use forcespace.fitting.fit_g2_peak"):
+            fit = old(h, y, err, edges=edges)
+        np.testing.assert_array_equal(fit.params, new.params)
+        np.testing.assert_array_equal(fit.cov, new.cov)
+        assert fit.summary() == new.summary()
+    with pytest.warns(DeprecationWarning, match="eq18 is deprecated, use forcespace.fitting.g2_peak"):
+        np.testing.assert_array_equal(fitting.eq18(h, c, a, b), fitting.g2_peak(h, c, a, b))
+    with pytest.warns(DeprecationWarning, match="use forcespace.fitting.g2_peak_ring_mean"):
+        np.testing.assert_array_equal(fitting.eq18_ring_mean(edges, c, a, b), fitting.g2_peak_ring_mean(edges, c, a, b))
+    with pytest.warns(
+        DeprecationWarning, match="forcespace.fitting.Eq18Fit is deprecated, use forcespace.fitting.G2PeakFit"
+    ):
+        from forcespace.fitting import Eq18Fit
+    assert Eq18Fit is fitting.G2PeakFit and isinstance(new, Eq18Fit)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fitting.fit_g2_peak(h, y, err, edges=edges)  # the new names are silent
+        fs.fit_g2_peak(h, y, err)
+
+
+def test_the_equation_numbered_names_of_the_viscosity_law_warn_and_give_the_same_results():
+    from forcespace import rheology as rh
+    from forcespace.rheology import eq1
+
+    mu = np.linspace(0.29, 0.45, 12)
+    eta = rh.viscosity_from_mu(mu, 0.285, 1.3) * np.exp(0.05 * np.random.default_rng(5).standard_normal(mu.size))
+    new = rh.fit_viscosity_from_mu(mu, eta, 0.05 * eta, mu_c="fit")
+    for old in (rh.fit_eq1, eq1.fit_eq1):
+        with pytest.warns(
+            DeprecationWarning, match="fit_eq1 is deprecated, use forcespace.rheology.fit_viscosity_from_mu"
+        ):
+            assert old(mu, eta, 0.05 * eta, mu_c="fit") == new
+    with pytest.warns(
+        DeprecationWarning, match="eq1_viscosity is deprecated, use forcespace.rheology.viscosity_from_mu"
+    ):
+        np.testing.assert_array_equal(rh.eq1_viscosity(mu, 0.3, 2.0), rh.viscosity_from_mu(mu, 0.3, 2.0))
+    for module in ("forcespace.rheology", "forcespace.rheology.eq1"):
+        with pytest.warns(DeprecationWarning, match=f"{module}.Eq1Fit is deprecated, use {module}.ViscosityFromMuFit"):
+            cls = __import__(module, fromlist=["Eq1Fit"]).Eq1Fit
+        assert cls is rh.ViscosityFromMuFit and isinstance(new, cls)
+    for name in ("fit_eq1", "eq1_viscosity", "Eq1Fit"):
+        assert name not in rh.__all__
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        rh.fit_viscosity_from_mu(mu, eta)  # the new names are silent
+        rh.viscosity_from_mu(mu, 0.3)
 
 
 def test_the_free_energy_minimum_answers_as_the_old_dict_for_one_release_with_a_warning():

@@ -1,5 +1,5 @@
 """Eq. 1 with errors on both axes (issue 30, item 4): the errors-in-variables fit (orthogonal
-distance regression, :func:`forcespace.rheology.fit_eq1` with ``mu_err``) recovers a known μ_c and
+distance regression, :func:`forcespace.rheology.fit_viscosity_from_mu` with ``mu_err``) recovers a known μ_c and
 K from synthetic data with errors on μ and η, with honest errors; the ordinary fit (errors on η
 only) on the same data is biased and its χ²_red says the model misses the points."""
 
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from forcespace.errors import ParameterError
-from forcespace.rheology import eq1_viscosity, fit_eq1
+from forcespace.rheology import fit_viscosity_from_mu, viscosity_from_mu
 from forcespace.rheology.fitquality import CHI2_RED_MAX
 
 MU_C, K = 0.32, 0.4
@@ -22,9 +22,9 @@ def _ensemble(n_real=150, seed=7):
     dm = np.full(MU_TRUE.size, D_MU)
     for _ in range(n_real):
         mu = MU_TRUE + rng.normal(size=MU_TRUE.size) * dm
-        eta = eq1_viscosity(MU_TRUE, MU_C, K) * np.exp(rng.normal(size=MU_TRUE.size) * D_LN_ETA)
+        eta = viscosity_from_mu(MU_TRUE, MU_C, K) * np.exp(rng.normal(size=MU_TRUE.size) * D_LN_ETA)
         for out, kw in ((eiv, {"mu_err": dm}), (ols, {})):
-            f = fit_eq1(mu, eta, eta * D_LN_ETA, mu_c="fit", **kw)
+            f = fit_viscosity_from_mu(mu, eta, eta * D_LN_ETA, mu_c="fit", **kw)
             out.append((f.mu_c, f.mu_c_err, f.K, f.K_err, f.chi2_red, f.errors_in_mu))
     return np.array(eiv), np.array(ols)
 
@@ -53,8 +53,8 @@ def test_fixed_mu_c_with_errors_in_mu_recovers_K():
     dm = np.full(MU_TRUE.size, D_MU)
     for _ in range(60):
         mu = MU_TRUE + rng.normal(size=MU_TRUE.size) * dm
-        eta = eq1_viscosity(MU_TRUE, MU_C, K) * np.exp(rng.normal(size=MU_TRUE.size) * D_LN_ETA)
-        f = fit_eq1(mu, eta, eta * D_LN_ETA, mu_c=MU_C, mu_err=dm)
+        eta = viscosity_from_mu(MU_TRUE, MU_C, K) * np.exp(rng.normal(size=MU_TRUE.size) * D_LN_ETA)
+        f = fit_viscosity_from_mu(mu, eta, eta * D_LN_ETA, mu_c=MU_C, mu_err=dm)
         assert f.mu_c == MU_C and f.mu_c_err == 0.0 and f.mu_c_mode == "given"
         ks.append(f.K)
         errs.append(f.K_err)
@@ -64,10 +64,10 @@ def test_fixed_mu_c_with_errors_in_mu_recovers_K():
 
 def test_mu_err_needs_eta_err_and_positive_values():
     mu = MU_TRUE
-    eta = eq1_viscosity(mu, MU_C, K)
+    eta = viscosity_from_mu(mu, MU_C, K)
     with pytest.raises(ParameterError, match="mu_err needs eta_err"):
-        fit_eq1(mu, eta, mu_c="fit", mu_err=np.full(mu.size, 0.01))
+        fit_viscosity_from_mu(mu, eta, mu_c="fit", mu_err=np.full(mu.size, 0.01))
     with pytest.raises(ParameterError, match="mu_err"):
-        fit_eq1(mu, eta, 0.05 * eta, mu_c="fit", mu_err=np.zeros(mu.size))
+        fit_viscosity_from_mu(mu, eta, 0.05 * eta, mu_c="fit", mu_err=np.zeros(mu.size))
     with pytest.raises(ParameterError, match="shape"):
-        fit_eq1(mu, eta, 0.05 * eta, mu_c="fit", mu_err=np.ones(3))
+        fit_viscosity_from_mu(mu, eta, 0.05 * eta, mu_c="fit", mu_err=np.ones(3))

@@ -17,17 +17,17 @@ from forcespace.rheology.study import above_thinning, analyse_study  # noqa: E40
 
 def _eq1_points(rng, rel_err, n=12, mu_c=0.3, K=0.5):
     mu = np.linspace(mu_c + 0.04, 0.6, n)
-    eta = rh.eq1_viscosity(mu, mu_c, K) * np.exp(rel_err * rng.standard_normal(n))
+    eta = rh.viscosity_from_mu(mu, mu_c, K) * np.exp(rel_err * rng.standard_normal(n))
     return mu, eta, rel_err * eta
 
 
 def test_a_fit_that_describes_its_points_is_drawn_with_unscaled_errors():
     mu, eta, err = _eq1_points(np.random.default_rng(4), 0.05)
-    f = rh.fit_eq1(mu, eta, err, mu_c=0.3)
+    f = rh.fit_viscosity_from_mu(mu, eta, err, mu_c=0.3)
     assert f.weighted and f.dof == 11 and f.chi2_red < CHI2_RED_MAX
     assert f.drawn and f.why_not_drawn() == ""
     assert f.K == pytest.approx(0.5, rel=0.05)
-    free = rh.fit_eq1(mu, eta, err, mu_c="fit")
+    free = rh.fit_viscosity_from_mu(mu, eta, err, mu_c="fit")
     assert free.drawn and abs(free.mu_c - 0.3) < 3 * free.mu_c_err + 1e-3
 
 
@@ -35,10 +35,10 @@ def test_a_fit_that_misses_its_points_is_reported_not_drawn_and_its_errors_scale
     rng = np.random.default_rng(5)
     mu, eta, err = _eq1_points(rng, 0.02)
     eta = eta * np.exp(0.4 * np.sin(20 * mu))  # a wiggle Eq. 1 cannot follow, 20× the error bars
-    f = rh.fit_eq1(mu, eta, err, mu_c=0.3)
+    f = rh.fit_viscosity_from_mu(mu, eta, err, mu_c=0.3)
     assert f.chi2_red > CHI2_RED_MAX and not f.drawn
     assert "χ²_red" in f.why_not_drawn()
-    raw = rh.fit_eq1(mu, eta, err * np.sqrt(f.chi2_red), mu_c=0.3)  # errors that explain the scatter
+    raw = rh.fit_viscosity_from_mu(mu, eta, err * np.sqrt(f.chi2_red), mu_c=0.3)  # errors that explain the scatter
     assert f.errors_scaled and f.K_err == pytest.approx(raw.K_err, rel=1e-9)
     ax = pr.plot_eq1(np.full(mu.size, 0.76), mu, eta, fits=[f], eta_err=err)
     assert not [ln for ln in ax.get_lines() if str(ln.get_label()).startswith("Eq. 1")]
@@ -47,7 +47,7 @@ def test_a_fit_that_misses_its_points_is_reported_not_drawn_and_its_errors_scale
 
 def test_an_unweighted_fit_is_not_judged_by_its_chi2():
     mu, eta, _ = _eq1_points(np.random.default_rng(6), 0.5)
-    f = rh.fit_eq1(mu, eta)
+    f = rh.fit_viscosity_from_mu(mu, eta)
     assert not f.weighted and f.drawn
 
 

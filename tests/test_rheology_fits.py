@@ -8,7 +8,7 @@ from forcespace import rheology as rh
 
 def _eq1_data(rng, K=0.8, mu_c=0.285, n=25, noise=0.03):
     mu = np.sort(rng.uniform(mu_c + 0.01, 0.5, n))
-    eta = rh.eq1_viscosity(mu, mu_c, K) * np.exp(noise * rng.standard_normal(n))
+    eta = rh.viscosity_from_mu(mu, mu_c, K) * np.exp(noise * rng.standard_normal(n))
     return mu, eta, noise * eta
 
 
@@ -16,7 +16,7 @@ def test_eq1_fit_with_given_mu_c_recovers_K_within_errors():
     rng = np.random.default_rng(11)
     mu, eta, err = _eq1_data(rng)
     for e in (None, err):
-        fit = rh.fit_eq1(mu, eta, e, mu_c=0.285)
+        fit = rh.fit_viscosity_from_mu(mu, eta, e, mu_c=0.285)
         assert abs(fit.K - 0.8) < 3 * fit.K_err
         assert fit.n_used == mu.size and fit.mu_c_mode == "given"
     assert fit.chi2_red == pytest.approx(1.0, abs=0.6)
@@ -27,7 +27,7 @@ def test_eq1_fit_errors_have_correct_coverage():
     pulls = []
     for _ in range(200):
         mu, eta, err = _eq1_data(rng, n=12)
-        fit = rh.fit_eq1(mu, eta, err, mu_c=0.285)
+        fit = rh.fit_viscosity_from_mu(mu, eta, err, mu_c=0.285)
         pulls.append((fit.K - 0.8) / fit.K_err)
     pulls = np.array(pulls)
     # weighted fit in ln η: ln K estimate is Gaussian, the K error by propagation (first order)
@@ -37,9 +37,9 @@ def test_eq1_fit_errors_have_correct_coverage():
 
 def test_eq1_fit_lowest_mu_is_mu_c_and_that_point_leaves_the_fit():
     mu = np.array([0.285, 0.29, 0.31, 0.35, 0.42])
-    eta = rh.eq1_viscosity(mu, 0.285, 1.3)
+    eta = rh.viscosity_from_mu(mu, 0.285, 1.3)
     eta[0] = 1e7  # a measured (finite) viscosity at the lowest observed μ
-    fit = rh.fit_eq1(mu, eta)
+    fit = rh.fit_viscosity_from_mu(mu, eta)
     assert fit.mu_c == 0.285 and fit.n_used == 4 and fit.mu_c_mode == "lowest"
     assert fit.K == pytest.approx(1.3, rel=1e-12) and fit.K_err == pytest.approx(0, abs=1e-12)
 
@@ -47,7 +47,7 @@ def test_eq1_fit_lowest_mu_is_mu_c_and_that_point_leaves_the_fit():
 def test_eq1_fit_with_free_mu_c_recovers_both():
     rng = np.random.default_rng(2)
     mu, eta, err = _eq1_data(rng, K=0.5, mu_c=0.27, n=30, noise=0.02)
-    fit = rh.fit_eq1(mu, eta, err, mu_c="fit")
+    fit = rh.fit_viscosity_from_mu(mu, eta, err, mu_c="fit")
     assert abs(fit.mu_c - 0.27) < 3 * fit.mu_c_err
     assert abs(fit.K - 0.5) < 3 * fit.K_err
     assert fit.mu_c < mu.min()
@@ -56,13 +56,13 @@ def test_eq1_fit_with_free_mu_c_recovers_both():
 def test_eq1_fit_ignores_jammed_points_and_rejects_bad_input():
     mu = np.array([0.3, 0.32, 0.35, 0.31])
     eta = np.array([np.inf, 500.0, 100.0, 900.0])
-    assert rh.fit_eq1(mu, eta, mu_c=0.28).n_used == 3
+    assert rh.fit_viscosity_from_mu(mu, eta, mu_c=0.28).n_used == 3
     with pytest.raises(ValueError, match="same shape"):
-        rh.fit_eq1(mu, eta[:2])
+        rh.fit_viscosity_from_mu(mu, eta[:2])
     with pytest.raises(ValueError, match="mu_c"):
-        rh.fit_eq1(mu, eta, mu_c="median")
+        rh.fit_viscosity_from_mu(mu, eta, mu_c="median")
     with pytest.raises(ValueError, match="at least 2"):
-        rh.fit_eq1([0.3], [10.0])
+        rh.fit_viscosity_from_mu([0.3], [10.0])
 
 
 TRUE = dict(phi_0=0.84, phi_mu=0.78, sigma_star=1.0, A=1.2)

@@ -94,14 +94,14 @@ def test_boyer_small_iv_limit_is_eq1():
     a_, b_ = 2.5 * b.phi_m, 1 + (b.mu2 - b.mu1) / b.I0
     I = np.array([1e-6, 1e-8, 1e-10])  # the neglected O(I²) term is ~1e-5, 1e-8, 1e-11 relative
     mu = b.mu(I)
-    ratio = (mu / I) / rh.eq1_viscosity(mu, mu_c, K)
+    ratio = (mu / I) / rh.viscosity_from_mu(mu, mu_c, K)
     for r, i, tol in zip(ratio, I, (3e-5, 1e-7, 1e-9)):
         assert r == pytest.approx((1 + (b_ / a_) * np.sqrt(i)) ** 2, rel=tol)
     assert np.all(np.diff(np.abs(ratio - 1)) < 0)
 
 
 def test_eq1_viscosity_diverges_at_mu_c_and_is_inf_below():
-    eta = rh.eq1_viscosity([0.3, 0.29, 0.2851, 0.285, 0.28], 0.285, 2.0)
+    eta = rh.viscosity_from_mu([0.3, 0.29, 0.2851, 0.285, 0.28], 0.285, 2.0)
     assert np.all(np.diff(eta[:3]) > 0)
     assert np.isinf(eta[3]) and np.isinf(eta[4])
     assert eta[0] == pytest.approx(2.0 * 0.3 / 0.015**2)

@@ -15,10 +15,11 @@ The names most scripts need are here (``import forcespace as fs``):
   ``fs.store.read_theory(fs.point_group(f, phi, stress))``, …), and
   :func:`reference_study` (any results file's points, summaries, series and snapshots, by
   (φ, σ), without handling the file);
-* force space: :func:`tile`, :func:`g2`, :func:`radial_g2`, :func:`fit_g2`,
+* force space: :func:`tile`, :func:`g2`, :func:`radial_g2`, :func:`fit_g2` and
+  :func:`fit_g2_peak` (the small-h peak of the radial g2, Eq. 18: H, ξ, I),
   :class:`PairPotential`, :class:`VertexGas`, :func:`epsilon_uniform`, :func:`epsilon_staged`,
   :func:`free_energy`, :func:`mu_from_free_energy` (the paper route's μ of F(μ));
-* the rheology: the subpackage :mod:`forcespace.rheology` (``fs.rheology.fit_eq1``,
+* the rheology: the subpackage :mod:`forcespace.rheology` (``fs.rheology.fit_viscosity_from_mu``,
   ``fs.rheology.steady_state``, …).
 
 Conventions. Units: lengths in the small radius a, forces F0, stresses σ0 = F0/(6πa²),
@@ -46,7 +47,7 @@ except PackageNotFoundError:  # running from a source tree
 from .cell import Cell  # noqa: E402
 from .correlation import g2, lobe_angles, radial_g2  # noqa: E402
 from .errors import ForcespaceError, NumericalError, ParameterError  # noqa: E402
-from .fitting import fit_eq18, fit_g2  # noqa: E402
+from .fitting import fit_g2, fit_g2_peak  # noqa: E402
 from .lfdem import read_lfdem  # noqa: E402
 from .simulate import continue_from, simulate  # noqa: E402
 from .snapshot import FORCE_KINDS, Snapshot  # noqa: E402
@@ -54,7 +55,7 @@ from .tiling import Tiling, tile  # noqa: E402
 
 __all__ = ["Cell", "FORCE_KINDS", "Snapshot", "__version__", "read_lfdem"]
 __all__ += ["ForcespaceError", "ParameterError", "NumericalError"]
-__all__ += ["Tiling", "tile", "g2", "radial_g2", "lobe_angles", "fit_eq18", "fit_g2"]
+__all__ += ["Tiling", "tile", "g2", "radial_g2", "lobe_angles", "fit_g2_peak", "fit_g2"]
 __all__ += ["simulate", "continue_from"]
 from .freeenergy import epsilon_staged, epsilon_uniform, free_energy, mu_from_free_energy  # noqa: E402
 from .potential import PairPotential  # noqa: E402
@@ -71,4 +72,5 @@ __all__ += ["reference_study", "open_results", "list_points", "point_group", "im
 
 # Deprecated top-level names (one release; forcespace.deprecation): the equation number alone,
 # and ``mu_theory``, which read as the controlled μ_theory but is the paper route's minimum of F.
+from .fitting import fit_eq18  # noqa: E402, F401
 from .freeenergy import epsilon_eq28, mu_theory  # noqa: E402, F401

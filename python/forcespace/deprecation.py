@@ -12,7 +12,9 @@ in the layers, so it cannot import it; its old names are resolved on first use i
 and warns once per name. These aliases go with the next schema version.
 
 Names that were renamed (issue 33, "the public face") keep their old spelling for one release:
-:func:`alias` makes a deprecated second name for a function, :func:`renamed_keyword` accepts a
+:func:`alias` makes a deprecated second name for a function, :func:`moved` with a target in the
+module itself one for a class (``moved(__name__, {"Eq18Fit": f"{__name__}:G2PeakFit"})``: the
+old name is the class itself, so ``isinstance`` still works), :func:`renamed_keyword` accepts a
 keyword's old name (``sigma`` of the vertex-gas box, now ``sigma_box``) with a warning;
 :class:`DictAccess` lets a frozen dataclass that replaced a returned dict answer ``r["key"]``
 for one release, with a warning.
@@ -31,7 +33,9 @@ __all__ = ["moved", "alias", "renamed_keyword", "DictAccess"]
 def moved(module: str, names: dict[str, str]):
     """A module ``__getattr__`` resolving each name of ``names`` (old name → new module path,
     optionally ``"path:new_name"``) with a ``DeprecationWarning``; other names raise
-    ``AttributeError`` as usual."""
+    ``AttributeError`` as usual. The warning says ``"<module>.<old> moved to <path>.<new>"``, or,
+    when ``path`` is ``module`` itself (a rename in place), ``"<module>.<old> is deprecated, use
+    <module>.<new>"``."""
 
     def __getattr__(name: str):
         target = names.get(name)
@@ -39,7 +43,8 @@ def moved(module: str, names: dict[str, str]):
             raise AttributeError(f"module {module!r} has no attribute {name!r}")
         path, _, new = target.partition(":")
         new = new or name
-        warnings.warn(f"{module}.{name} moved to {path}.{new}", DeprecationWarning, stacklevel=2)
+        how = "is deprecated, use" if path == module else "moved to"
+        warnings.warn(f"{module}.{name} {how} {path}.{new}", DeprecationWarning, stacklevel=2)
         return getattr(importlib.import_module(path), new)
 
     return __getattr__

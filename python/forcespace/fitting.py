@@ -1,7 +1,9 @@
 """Fits of the radial g2 at small h and the clustering measures H, ξ, I (supplement Eqs. 18–21,
 Figs. 7–10).
 
-* Eq. 18: ``g2(h) = 1 + C (exp(1/(a + b h²)) − 1)``, h = |h| in the heights' unit (below).
+* Eq. 18, the peak of the vertex pair correlation at small h (:func:`g2_peak`, fitted by
+  :func:`fit_g2_peak` → :class:`G2PeakFit`, or from a radial g2 by :func:`fit_g2`):
+  ``g2(h) = 1 + C (exp(1/(a + b h²)) − 1)``, h = |h| in the heights' unit (below).
 * Eq. 19: peak height ``H = g2(0) − 1 = C (e^{1/a} − 1)``.
 * Eq. 20 (implemented as written): ``ξ = √(1 − a L) / √(b L)``, ``L = ln((e^{1/a} + 1)/2)``;
   at ``h = ξ`` the excess ``g2 − 1`` is half its value at 0 (ξ is the half width at half maximum
@@ -12,7 +14,7 @@ Bin bias (issue 31, item 2). A radial histogram's bin holds the **ring average**
 ``⟨g2⟩_ring = ∫ g2 d²h / ring area``, not g2 at the bin centre; near h = 0, where bins of
 0.05 are as wide as ξ, fitting the centre value biases H, ξ, I (H 196 → 268 at (0.78, 10σ0)
 going from 0.05 to 0.01 bins). :func:`fit_g2` therefore fits by default the ring average of
-Eq. 18 over each bin (``model="ring"``, :func:`eq18_ring_mean`: exact, a Gauss–Legendre rule in
+Eq. 18 over each bin (``model="ring"``, :func:`g2_peak_ring_mean`: exact, a Gauss–Legendre rule in
 ``u = h²``, in which the ring area is uniform), on the bins wholly below ``h_max``, so the result
 does not depend on the bin width beyond its statistics; ``model="centre"`` is the old reading.
 
@@ -33,24 +35,25 @@ import numpy as np
 from scipy.integrate import quad
 from scipy.optimize import curve_fit
 
-from .deprecation import moved
+from .deprecation import alias, moved
 from .errors import ParameterError
 
 __all__ = [
-    "eq18",
-    "eq18_ring_mean",
+    "g2_peak",
+    "g2_peak_ring_mean",
     "FIT_MODELS",
     "peak_height",
     "clustering_length",
     "clustering_intensity",
-    "Eq18Fit",
-    "fit_eq18",
+    "G2PeakFit",
+    "fit_g2_peak",
     "fit_g2",
 ]
 
 
-def eq18(h, c, a, b):
-    """Eq. 18: ``1 + C (exp(1/(a + b h²)) − 1)`` at ``h`` = |h| (array-like, height units: ⟨|f|⟩
+def g2_peak(h, c, a, b):
+    """The peak of the vertex pair correlation at small h (supplement Eq. 18, formerly
+    ``eq18``): ``1 + C (exp(1/(a + b h²)) − 1)`` at ``h`` = |h| (array-like, height units: ⟨|f|⟩
     or the supplement's unit), with ``c`` = C [1], ``a`` [1] (> 0) and ``b`` [height units⁻²]
     (> 0). Returns g2 (dimensionless), the shape of ``h``."""
     h = np.asarray(h, dtype=float)
@@ -75,8 +78,8 @@ def _ring_mean(model, edges, c, a, b):
     return np.sum(model(np.sqrt(u), c, a, b) * _GL_W[None, :], axis=1)
 
 
-def eq18_ring_mean(edges, c, a, b):
-    """The ring average of Eq. 18 over each bin ``[edges[k], edges[k+1])`` of a radial
+def g2_peak_ring_mean(edges, c, a, b):
+    """The ring average of the g2 peak (:func:`g2_peak`, Eq. 18; formerly ``eq18_ring_mean``) over each bin ``[edges[k], edges[k+1])`` of a radial
     histogram: ``∫ g2 d²h / (π (r1² − r0²))`` — what a histogram bin estimates.
 
     Parameters
@@ -89,19 +92,19 @@ def eq18_ring_mean(edges, c, a, b):
     Returns
     -------
     array (n,)
-        The ring means [1]; equal to :func:`eq18` at the centres only for bins ≪ ξ.
+        The ring means [1]; equal to :func:`g2_peak` at the centres only for bins ≪ ξ.
     """
     e = np.asarray(edges, dtype=float)
     if e.ndim != 1 or e.size < 2 or np.any(np.diff(e) <= 0) or e[0] < 0:
         raise ParameterError("edges must be an increasing 1-d array of ring radii >= 0 (at least 2)")
-    return _ring_mean(eq18, e, c, a, b)
+    return _ring_mean(g2_peak, e, c, a, b)
 
 
-#: Largest |g2| the fit's model returns as a number (:func:`_eq18_trial`).
+#: Largest |g2| the fit's model returns as a number (:func:`_g2_peak_trial`).
 _TRIAL_CAP = 1e100
 
 
-def _eq18_trial(h, c, a, b):
+def _g2_peak_trial(h, c, a, b):
     """Eq. 18 as the optimizer's model: where a trial step makes it astronomically large (a
     towards 0: ``e^{1/a}`` leaves the float range past a = 1/709, and long before that its
     square in the optimizer's cost, ``0.5 f·f``, overflows: scipy's "overflow encountered in
@@ -141,7 +144,7 @@ def clustering_intensity(c, a, b) -> float:
     from Eq. 18's ``c`` = C [1], ``a`` [1] (> 0) and ``b`` [height units⁻²] (> 0); I in height
     units (those of h: ⟨|f|⟩ or the supplement's unit)."""
     xi = clustering_length(a, b)
-    val, _ = quad(lambda h: float(eq18(h, c, a, b)), 0.0, xi, epsabs=0.0, epsrel=1e-12, limit=200)
+    val, _ = quad(lambda h: float(g2_peak(h, c, a, b)), 0.0, xi, epsabs=0.0, epsrel=1e-12, limit=200)
     return float(val)
 
 
@@ -157,9 +160,10 @@ def _gradient(fun, p, rel=1e-6):
 
 
 @dataclass(frozen=True)
-class Eq18Fit:
-    """Result of :func:`fit_eq18`: parameters (C, a, b), their covariance, χ² and the derived
-    clustering measures with linearly propagated errors.
+class G2PeakFit:
+    """Result of :func:`fit_g2_peak` and :func:`fit_g2` (formerly ``Eq18Fit``): the parameters
+    (C, a, b) of the g2 peak (Eq. 18), their covariance, χ² and the derived clustering measures
+    H, ξ, I with linearly propagated errors.
 
     ``params``: (3,) the fitted (C [1], a [1], b [height units⁻²]); ``cov``: (3, 3) their
     covariance (absolute with errors given; unweighted fits: scaled by χ²/dof); ``chi2``:
@@ -237,14 +241,15 @@ class Eq18Fit:
         }
 
 
-def fit_eq18(h, g2, err=None, h_max=None, p0=None, edges=None) -> Eq18Fit:
-    """Weighted least-squares fit of Eq. 18 to radial g2 values.
+def fit_g2_peak(h, g2, err=None, h_max=None, p0=None, edges=None) -> G2PeakFit:
+    """Weighted least-squares fit of the g2 peak (:func:`g2_peak`, Eq. 18; formerly
+    ``fit_eq18``) to radial g2 values.
 
     ``h``: bin centres (height units); ``g2``; ``err``: standard errors (None: unweighted, the
     covariance then scaled by χ²/dof); ``h_max``: use only ``h < h_max`` (the supplement fits
     small h); ``p0``: starting (C, a, b), by default estimated from the data. ``edges``: None
     (Eq. 18 at ``h``) or the ring edges (n + 1, height units) of the n bins whose centres are
-    ``h``: the model is then the ring average over each bin (:func:`eq18_ring_mean`), which is
+    ``h``: the model is then the ring average over each bin (:func:`g2_peak_ring_mean`), which is
     what a histogram estimates (no bin bias).
     Bounds: a > 0, b > 0. Raises ``ValueError`` on bad input or when the fit fails."""
     h = np.asarray(h, dtype=float).ravel()
@@ -276,13 +281,13 @@ def fit_eq18(h, g2, err=None, h_max=None, p0=None, edges=None) -> Eq18Fit:
     lo_hi = None if ring is None else np.stack([ring[:-1][sel], ring[1:][sel]], axis=1)
     h, y = h[sel], y[sel]
     s = None if err is None else np.asarray(err, dtype=float).ravel()[sel]
-    model = _eq18_trial
+    model = _g2_peak_trial
     if lo_hi is not None:
 
         def model(_h, c, a, b):  # the ring average of each selected bin (the x values are unused)
             u0, u1 = lo_hi[:, 0:1] ** 2, lo_hi[:, 1:2] ** 2
             u = u0 + (u1 - u0) * _GL_X[None, :]
-            return np.sum(_eq18_trial(np.sqrt(u), c, a, b) * _GL_W[None, :], axis=1)
+            return np.sum(_g2_peak_trial(np.sqrt(u), c, a, b) * _GL_W[None, :], axis=1)
 
     if p0 is None:
         excess = max(float(y[np.argmin(h)] - 1.0), 1e-3)
@@ -319,10 +324,10 @@ def fit_eq18(h, g2, err=None, h_max=None, p0=None, edges=None) -> Eq18Fit:
         )
     r = y - model(h, *popt)
     chi2 = float(np.sum((r / s) ** 2)) if s is not None else float(np.sum(r**2))
-    return Eq18Fit(np.asarray(popt), np.asarray(pcov), chi2, int(len(h) - 3), int(len(h)))
+    return G2PeakFit(np.asarray(popt), np.asarray(pcov), chi2, int(len(h) - 3), int(len(h)))
 
 
-def fit_g2(radial, h_max=0.5, p0=None, model="ring") -> Eq18Fit:
+def fit_g2(radial, h_max=0.5, p0=None, model="ring") -> G2PeakFit:
     """Fit Eq. 18 to a radial :class:`forcespace.correlation.G2` (``radial_g2``), weighted by its
     errors.
 
@@ -336,7 +341,7 @@ def fit_g2(radial, h_max=0.5, p0=None, model="ring") -> Eq18Fit:
         Starting parameters; default from the data.
     model : "ring" or "centre"
         ``"ring"`` (default, issue 31): the bins lying wholly below ``h_max``, each fitted by the
-        ring average of Eq. 18 over it (:func:`eq18_ring_mean`) — no bin bias, so H, ξ, I do not
+        ring average of Eq. 18 over it (:func:`g2_peak_ring_mean`) — no bin bias, so H, ξ, I do not
         move when the bins are halved (beyond their statistics); ``"centre"``: the bins with
         centres below ``h_max``, Eq. 18 at the centres (biased for bins not ≪ ξ).
     """
@@ -346,13 +351,22 @@ def fit_g2(radial, h_max=0.5, p0=None, model="ring") -> Eq18Fit:
         raise ParameterError(f"model must be one of {list(FIT_MODELS)}, got {model!r}")
     r = radial.centers[0]
     if model == "centre":
-        return fit_eq18(r, radial.g2[:, 0], radial.err[:, 0], h_max=h_max, p0=p0)
+        return fit_g2_peak(r, radial.g2[:, 0], radial.err[:, 0], h_max=h_max, p0=p0)
     if not (np.isfinite(h_max) and h_max > 0):
         raise ParameterError(f"h_max must be finite and > 0, got {h_max}")
     e = np.asarray(radial.edges[0], dtype=float)
     k = int(np.sum(e[1:] <= h_max * (1 + 1e-9)))  # bins wholly below h_max
-    return fit_eq18(r[:k], radial.g2[:k, 0], radial.err[:k, 0], p0=p0, edges=e[: k + 1])
+    return fit_g2_peak(r[:k], radial.g2[:k, 0], radial.err[:k, 0], p0=p0, edges=e[: k + 1])
 
 
-# The results-file record (fit/<name>) is forcespace.store.fit; the old names here:
-__getattr__ = moved(__name__, {"write_fit": "forcespace.store.fit", "read_fit": "forcespace.store.fit"})
+# Deprecated (one release): the names that were only the equation number.
+eq18 = alias(g2_peak, "eq18")
+eq18_ring_mean = alias(g2_peak_ring_mean, "eq18_ring_mean")
+fit_eq18 = alias(fit_g2_peak, "fit_eq18")
+
+# The results-file record (fit/<name>) is forcespace.store.fit; the old names here (and the
+# result class's old name, a rename within this module):
+__getattr__ = moved(
+    __name__,
+    {"write_fit": "forcespace.store.fit", "read_fit": "forcespace.store.fit", "Eq18Fit": f"{__name__}:G2PeakFit"},
+)

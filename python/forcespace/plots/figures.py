@@ -199,14 +199,14 @@ def _g2_figure(f, number: int):
         for ax in (a1, a2):
             ax.errorbar(h, rad.g2[:, 0], yerr=rad.err[:, 0], fmt=".", ms=4, label="g2 (tilings)")
         if "fit" in g and "eq18" in g["fit"]:
-            from ..fitting import eq18
+            from ..fitting import g2_peak
 
             fit = store.read_fit(g["fit"]["eq18"])
             hf = np.linspace(max(h[0], 1e-3), h[-1], 400)
             for ax in (a1, a2):
                 ax.plot(
                     hf,
-                    eq18(hf, fit.c, fit.a, fit.b),
+                    g2_peak(hf, fit.c, fit.a, fit.b),
                     "r-",
                     label=f"Eq. 18: C = {fit.c:.3g}, a = {fit.a:.3g}, b = {fit.b:.3g}",
                 )

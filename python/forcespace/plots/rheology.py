@@ -40,12 +40,14 @@ def phi_colors(phis) -> dict:
     return {p: cmap(0.9 * k / n) for k, p in enumerate(phis)}
 
 
-def plot_eq1(phi, mu, eta, fit: rh.Eq1Fit | None = None, *, eta_err=None, ax=None, fits=None, z=None, z_min=None):
+def plot_eq1(
+    phi, mu, eta, fit: rh.ViscosityFromMuFit | None = None, *, eta_err=None, ax=None, fits=None, z=None, z_min=None
+):
     """Fig. 1: η vs μ per φ (symbols) and the fitted Eq. 1, η = K μ (μ − μ_c)⁻² (lines).
 
     ``phi``, ``mu``, ``eta`` (η0), optional ``eta_err``: state points (flowing ones are drawn).
-    ``fit`` and/or ``fits`` (a list of :class:`~forcespace.rheology.Eq1Fit`): each is drawn only
-    when :attr:`~forcespace.rheology.Eq1Fit.drawn` (solid for μ_c = lowest μ, dashed for μ_c
+    ``fit`` and/or ``fits`` (a list of :class:`~forcespace.rheology.ViscosityFromMuFit`): each is drawn only
+    when :attr:`~forcespace.rheology.ViscosityFromMuFit.drawn` (solid for μ_c = lowest μ, dashed for μ_c
     fitted; the label carries μ_c, K and χ²_red); a fit that is not drawn is listed in the
     corner with why. With ``z`` and ``z_min``, points off the frictional branch (Z < z_min) are
     drawn open.

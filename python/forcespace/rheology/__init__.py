@@ -7,9 +7,11 @@ anisotropy, dimensionless). Packing fractions φ are area fractions. See docs/rh
 
 Modules (one concept each; every name is importable from ``forcespace.rheology``)
 ------------------------------------------------------------------------------------
-* :mod:`~forcespace.rheology.eq1` — **Eq. 1 of the supplement**, η = K μ (μ − μ_c)⁻²:
-  :func:`eq1_viscosity`, :func:`fit_eq1` (μ_c = the lowest observed μ by default, K fitted with
-  its error; Fig. 1).
+* :mod:`~forcespace.rheology.eq1` — **Eq. 1 of the supplement**, the viscosity from the
+  stress anisotropy, η = K μ (μ − μ_c)⁻²: :func:`viscosity_from_mu`, :func:`fit_viscosity_from_mu`
+  → :class:`ViscosityFromMuFit` (μ_c = the lowest observed μ by default, K fitted with its error;
+  Fig. 1; formerly ``eq1_viscosity``, ``fit_eq1``, ``Eq1Fit``: deprecated aliases for one
+  release).
 * :mod:`~forcespace.rheology.theory` — :func:`theory_flow` (Eq. 1 driven by a theory μ(φ, σ)
   with μ_c = μ(φ = 0.80, σ = 100σ0); Fig. 13).
 * :mod:`~forcespace.rheology.flow` — **flow curves and the DST locus**: :func:`log_slope`
@@ -36,9 +38,10 @@ The DST interpolation (the documented choice) is described in :mod:`forcespace.r
 
 from __future__ import annotations
 
+from ..deprecation import moved
 from .bgp import BoyerGuazzelliPouliquen
 from .divergence import DivergenceFit, divergence_by_stress, divergence_fit, jamming_fractions
-from .eq1 import Eq1Fit, eq1_viscosity, fit_eq1
+from .eq1 import ViscosityFromMuFit, fit_viscosity_from_mu, viscosity_from_mu
 from .flow import (
     DSTCrossings,
     PhaseDiagram,
@@ -58,9 +61,9 @@ __all__ = [
     "divergence_fit",
     "divergence_by_stress",
     "jamming_fractions",
-    "eq1_viscosity",
-    "Eq1Fit",
-    "fit_eq1",
+    "viscosity_from_mu",
+    "ViscosityFromMuFit",
+    "fit_viscosity_from_mu",
     "TheoryFlow",
     "theory_flow",
     "shear_rate",
@@ -83,3 +86,8 @@ __all__ = [
     "flow_row",
     "FLOW_UNITS",
 ]
+
+# Deprecated (one release): the names that were only the equation number (not in ``__all__``).
+from .eq1 import eq1_viscosity, fit_eq1  # noqa: E402, F401
+
+__getattr__ = moved(__name__, {"Eq1Fit": f"{__name__}:ViscosityFromMuFit"})

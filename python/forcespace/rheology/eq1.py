@@ -1,5 +1,8 @@
-"""Eq. 1 of the supplement, η = K μ (μ − μ_c)⁻²: the viscosity and its fit to simulated
-(μ, η) points (μ_c = the lowest observed μ by default, K fitted with its error; Fig. 1).
+"""Eq. 1 of the supplement, η = K μ (μ − μ_c)⁻², the viscosity as a function of the stress
+anisotropy μ: :func:`viscosity_from_mu` and its fit to simulated (μ, η) points,
+:func:`fit_viscosity_from_mu` → :class:`ViscosityFromMuFit` (μ_c = the lowest observed μ by
+default, K fitted with its error; Fig. 1). Formerly ``eq1_viscosity``, ``fit_eq1`` and
+``Eq1Fit``: those names still work for one release, with a ``DeprecationWarning``.
 
 With errors on μ too (``mu_err``), the fit is an errors-in-variables fit by **orthogonal distance
 regression** (the maximum-likelihood fit for Gaussian errors on both axes): each point's true μ
@@ -20,13 +23,15 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize
 
+from ..deprecation import alias, moved
 from ..errors import ParameterError
 from .fitquality import scale_covariance, why_not_drawn
 from .validate import _array
 
 
-def eq1_viscosity(mu, mu_c: float, K: float = 1.0) -> np.ndarray:
-    """Supplement Eq. 1: η = K μ (μ − μ_c)⁻² (relative viscosity, units of η0) at the stress
+def viscosity_from_mu(mu, mu_c: float, K: float = 1.0) -> np.ndarray:
+    """The viscosity from the stress anisotropy, supplement Eq. 1: η = K μ (μ − μ_c)⁻²
+    (relative viscosity, units of η0) at the stress
     anisotropies ``mu`` μ = σ_xy/P (dimensionless, array-like), with the critical anisotropy
     ``mu_c`` μ_c (dimensionless) and the prefactor ``K`` (η0).
 
@@ -39,8 +44,8 @@ def eq1_viscosity(mu, mu_c: float, K: float = 1.0) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class Eq1Fit:
-    """Result of :func:`fit_eq1`.
+class ViscosityFromMuFit:
+    """Result of :func:`fit_viscosity_from_mu`: the fitted η = K μ (μ − μ_c)⁻² (Eq. 1).
 
     ``K`` and ``K_err`` (1σ, from the scatter of ln η about the model, or the given errors —
     then × √χ²_red when χ²_red > 1, ``errors_scaled``), ``mu_c`` (and ``mu_c_err``, 0 unless μ_c
@@ -78,11 +83,12 @@ class Eq1Fit:
 
     def viscosity(self, mu) -> np.ndarray:
         """η(μ) (η0) of the fitted Eq. 1 at the stress anisotropies ``mu`` (dimensionless)."""
-        return eq1_viscosity(mu, self.mu_c, self.K)
+        return viscosity_from_mu(mu, self.mu_c, self.K)
 
 
-def fit_eq1(mu, eta, eta_err=None, *, mu_c: float | str = "lowest", mu_err=None) -> Eq1Fit:
-    """Fit Eq. 1, η = K μ (μ − μ_c)⁻², to simulated (μ, η) pairs (Fig. 1).
+def fit_viscosity_from_mu(mu, eta, eta_err=None, *, mu_c: float | str = "lowest", mu_err=None) -> ViscosityFromMuFit:
+    """Fit the viscosity's law in the stress anisotropy (Eq. 1), η = K μ (μ − μ_c)⁻², to
+    simulated (μ, η) pairs (Fig. 1).
 
     ``mu`` (dimensionless stress anisotropy σ_xy/P) and ``eta`` (relative viscosity, η0) are
     steady-state means over flowing states; points with non-finite η or μ (shear jammed: no steady flowing state) are ignored.
@@ -115,7 +121,7 @@ def fit_eq1(mu, eta, eta_err=None, *, mu_c: float | str = "lowest", mu_err=None)
     ok = np.isfinite(eta) & (eta > 0) & np.isfinite(mu)
     mu, eta, err, merr = mu[ok], eta[ok], err[ok], merr[ok]
     if mu.size < 2:
-        raise ParameterError(f"fit_eq1 needs at least 2 flowing (finite η > 0) points, got {mu.size}")
+        raise ParameterError(f"fit_viscosity_from_mu needs at least 2 flowing (finite η > 0) points, got {mu.size}")
     weighted = eta_err is not None and np.all(np.isfinite(err) & (err > 0))
     sig_ln = err / eta if weighted else np.ones_like(eta)
     if mu_err is not None and weighted and not np.all(np.isfinite(merr) & (merr > 0)):
@@ -160,7 +166,7 @@ def fit_eq1(mu, eta, eta_err=None, *, mu_c: float | str = "lowest", mu_err=None)
         else:
             var_lnK, scaled = ((np.sum((y - lnK) ** 2) / dof / n) if dof > 0 else float("nan")), False
         K = float(np.exp(lnK))
-        return Eq1Fit(
+        return ViscosityFromMuFit(
             K, K * float(np.sqrt(var_lnK)), mc, 0.0, n, chi2, mode, max(dof, 0), bool(scaled), "", bool(weighted)
         )
 
@@ -199,7 +205,7 @@ def fit_eq1(mu, eta, eta_err=None, *, mu_c: float | str = "lowest", mu_err=None)
         cov, scaled = scale_covariance(cov, chi2, weighted)
     lnK, mc = best.x
     K = float(np.exp(lnK))
-    return Eq1Fit(
+    return ViscosityFromMuFit(
         K,
         K * float(np.sqrt(cov[0, 0])),
         float(mc),
@@ -214,7 +220,7 @@ def fit_eq1(mu, eta, eta_err=None, *, mu_c: float | str = "lowest", mu_err=None)
     )
 
 
-def _fit_odr(mu, eta, sig_ln, merr, mu_c, mode) -> Eq1Fit:
+def _fit_odr(mu, eta, sig_ln, merr, mu_c, mode) -> ViscosityFromMuFit:
     """Eq. 1 by orthogonal distance regression: parameters ln K, μ_c (unless ``mu_c`` is given)
     and each point's true μ, written μ_c + e^s so that it stays above μ_c; residuals
     (ln η − ln K − ln μ_true + 2 ln(μ_true − μ_c))/δln η and (μ − μ_true)/δμ. Points at or below
@@ -260,7 +266,7 @@ def _fit_odr(mu, eta, sig_ln, merr, mu_c, mode) -> Eq1Fit:
     cov, scaled = scale_covariance(np.linalg.pinv(best.jac.T @ best.jac), chi2, True)
     lnK, mc, _ = unpack(best.x)
     K = float(np.exp(lnK))
-    return Eq1Fit(
+    return ViscosityFromMuFit(
         K,
         K * float(np.sqrt(cov[0, 0])),
         float(mc),
@@ -274,3 +280,9 @@ def _fit_odr(mu, eta, sig_ln, merr, mu_c, mode) -> Eq1Fit:
         True,
         True,
     )
+
+
+# Deprecated (one release): the names that were only the equation number.
+eq1_viscosity = alias(viscosity_from_mu, "eq1_viscosity", "forcespace.rheology.viscosity_from_mu")
+fit_eq1 = alias(fit_viscosity_from_mu, "fit_eq1", "forcespace.rheology.fit_viscosity_from_mu")
+__getattr__ = moved(__name__, {"Eq1Fit": f"{__name__}:ViscosityFromMuFit"})

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..averages import block_average
 from .divergence import divergence_by_stress, jamming_fractions
-from .eq1 import Eq1Fit, fit_eq1
+from .eq1 import ViscosityFromMuFit, fit_viscosity_from_mu
 from .flow import PhaseDiagram, phase_diagram_from_curves
 from .steady import SteadyState, steady_state
 from .theory import TheoryFlow, theory_flow
@@ -72,8 +72,8 @@ class StudyRheology:
 
     flow: dict
     skipped: dict = field(default_factory=dict)
-    eq1: Eq1Fit | None = None
-    eq1_free: Eq1Fit | None = None
+    eq1: ViscosityFromMuFit | None = None
+    eq1_free: ViscosityFromMuFit | None = None
     wyart_cates: WyartCatesFit | None = None
     diagrams: list = field(default_factory=list)
     theory: TheoryFlow | None = None
@@ -287,13 +287,13 @@ def _errors(flow: dict, mask) -> tuple:
     return out[0], out[1] if out[0] is not None else None
 
 
-def _fit_one(flow: dict, mask, mu_c) -> Eq1Fit:
+def _fit_one(flow: dict, mask, mu_c) -> ViscosityFromMuFit:
     """Eq. 1 on the masked points with both axes' errors where every point has them."""
     eta_err, mu_err = _errors(flow, mask)
-    return fit_eq1(flow["mu"][mask], flow["eta"][mask], eta_err, mu_c=mu_c, mu_err=mu_err)
+    return fit_viscosity_from_mu(flow["mu"][mask], flow["eta"][mask], eta_err, mu_c=mu_c, mu_err=mu_err)
 
 
-def _describe(f: Eq1Fit, free: bool, branch: str) -> str:
+def _describe(f: ViscosityFromMuFit, free: bool, branch: str) -> str:
     c = f"μ_c = {f.mu_c:.4f}" + (f" ± {f.mu_c_err:.2g}" if free else "")
     how = "errors on μ and η (orthogonal distance)" if f.errors_in_mu else "errors on η only"
     head = f"{c}, K = {f.K:.4g} ± {f.K_err:.2g}, χ²_red = {f.chi2_red:.3g} ({how}), on {branch}"
@@ -304,7 +304,7 @@ def eq1_variants(flow: dict, z_min: float = Z_FRICTIONAL, phi_larger: float = PH
     """Eq. 1 four ways (issue 30, item 4), each with the errors on μ and η together: on the whole
     frictional branch (Z ≥ ``z_min``) and on the supplement's subset (φ ≥ ``phi_larger``), with
     μ_c free and μ_c = the lowest μ *of that branch* (whose own point then leaves the fit).
-    Returns ``{(subset, mu_c): Eq1Fit or the reason it was not fitted}`` with subset
+    Returns ``{(subset, mu_c): ViscosityFromMuFit or the reason it was not fitted}`` with subset
     "frictional" or "larger phi" and mu_c "free" or "lowest of branch"."""
     out = {}
     for subset, phi_min in (("frictional", None), ("larger phi", phi_larger)):

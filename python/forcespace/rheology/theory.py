@@ -14,7 +14,7 @@ import numpy as np
 from scipy import interpolate
 
 from ..errors import ParameterError
-from .eq1 import eq1_viscosity
+from .eq1 import viscosity_from_mu
 from .flow import PhaseDiagram, _crossings_of, _phi_dst_from_slopes, shear_rate
 from .validate import _array, _check_method
 
@@ -88,7 +88,7 @@ def theory_flow(
     (the minimum of F(μ), spec §5); NaN marks points without a theory value (a φ keeps its curve
     between its finite points, η NaN outside; fewer than 2 finite points: no curve). ``mu_c="theory"`` takes μ_c = μ(φ = 0.80, σ = 100σ0) (the
     supplement's definition; bilinear in (φ, ln σ)); a float overrides it. ``K`` is the
-    prefactor of Eq. 1 (η0; e.g. from :func:`fit_eq1`, 1 by default: Fig. 13's "∝").
+    prefactor of Eq. 1 (η0; e.g. from :func:`fit_viscosity_from_mu`, 1 by default: Fig. 13's "∝").
     μ is interpolated along ln σ per φ (``method``: ``"spline"`` or ``"pchip"`` as in
     :func:`log_slope`, ``"linear"``; linear for 2 points) onto ``n_fine`` log-spaced stresses; η = K μ (μ − μ_c)⁻², ∞ where μ ≤ μ_c and at
     every larger stress of that φ (no flowing state above the shear-jamming stress).
@@ -138,7 +138,7 @@ def theory_flow(
             c = np.polyfit(xk, mk, 2)
             mu_f[k, inside], dmu_f[k, inside] = np.polyval(c, t), np.polyval(np.polyder(c), t)
     defined = np.isfinite(mu_f)
-    eta = np.where(defined, eq1_viscosity(np.where(defined, mu_f, 1.0), mc, K), np.nan)
+    eta = np.where(defined, viscosity_from_mu(np.where(defined, mu_f, 1.0), mc, K), np.nan)
     # above the first stress without a flowing state there is none (the shear-jamming boundary
     # is the maximal flowing stress, Fig. 2): interpolation wiggles about μ_c do not re-open flow
     for k in range(phi.size):

@@ -11,7 +11,7 @@ module                 group                                   objects
 ``store.protocol``     ``<point>/simulation/protocol/``        a shear protocol's results (dict)
 ``store.tiling``       ``<point>/tiling/NNNN``, summary        :class:`forcespace.tiling.Tiling`
 ``store.g2``           ``<point>/g2/<name>``, summary          :class:`forcespace.correlation.G2`
-``store.fit``          ``<point>/fit/<name>``, summary         :class:`forcespace.fitting.Eq18Fit`
+``store.fit``          ``<point>/fit/<name>``, summary         :class:`forcespace.fitting.G2PeakFit`
 ``store.potential``    ``<point>/potential/``, ``spinodal``    :class:`forcespace.potential.PairPotential`,
                                                                :class:`forcespace.spinodal.Spinodal`
 ``store.montecarlo``   ``<point>/montecarlo/``                 NPT trace and summary, ε scans

@@ -11,7 +11,7 @@ import numpy as np
 
 from .. import io
 from ..errors import ParameterError
-from ..fitting import Eq18Fit
+from ..fitting import G2PeakFit
 from ..io import ResultsFileError
 
 __all__ = ["write_fit", "read_fit", "write_fit_summary", "read_fit_summary"]
@@ -22,14 +22,14 @@ def _fit_units(h: str) -> dict:
     return {"C": "1", "a": "1", "b": f"{h}^-2", "H": "1", "xi": h, "I": h}
 
 
-def write_fit(group, fit: Eq18Fit, name: str = "eq18", height_units: str = "<|f|>"):
-    """Write an :class:`Eq18Fit` as subgroup ``name`` of a point's ``fit/`` stage group: a
+def write_fit(group, fit: G2PeakFit, name: str = "eq18", height_units: str = "<|f|>"):
+    """Write an :class:`G2PeakFit` as subgroup ``name`` of a point's ``fit/`` stage group: a
     one-row table ``values`` (C, a, b, H, ξ, I and their ``*_err``, with units), the covariance
     ``cov`` (3×3, order C, a, b) and attributes ``chi2``, ``dof``, ``n_points``, ``record``.
     ``height_units``: the unit text of the heights the fit was made in (default ``"<|f|>"``,
     the mean edge-force magnitude): ``xi`` and ``I`` are in it, ``b`` in its inverse square."""
-    if not isinstance(fit, Eq18Fit):
-        raise ParameterError(f"fit must be a forcespace.fitting.Eq18Fit, got {type(fit).__name__}")
+    if not isinstance(fit, G2PeakFit):
+        raise ParameterError(f"fit must be a forcespace.fitting.G2PeakFit, got {type(fit).__name__}")
     if name in group:
         del group[name]
     g = group.create_group(name)
@@ -45,7 +45,7 @@ def write_fit(group, fit: Eq18Fit, name: str = "eq18", height_units: str = "<|f|
     return g
 
 
-def read_fit(group) -> Eq18Fit:
+def read_fit(group) -> G2PeakFit:
     """Read the ``fit/<name>`` record ``group`` (an h5py group) written by :func:`write_fit`
     (``ResultsFileError`` if it is not one)."""
     attrs = io.read_attrs(group)
@@ -53,7 +53,7 @@ def read_fit(group) -> Eq18Fit:
         raise ResultsFileError(f"{group.file.filename}: {group.name} is not an Eq. 18 fit record")
     v = io.read_table(group, "values")
     cov, _ = io.read_array(group, "cov")
-    return Eq18Fit(
+    return G2PeakFit(
         params=np.array([v["C"][0], v["a"][0], v["b"][0]]),
         cov=cov,
         chi2=float(attrs["chi2"]),

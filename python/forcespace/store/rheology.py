@@ -25,7 +25,7 @@ import json
 import h5py
 
 from .. import io
-from ..rheology import FLOW_UNITS, Eq1Fit, PhaseDiagram, StudyRheology, TheoryFlow, WyartCates
+from ..rheology import FLOW_UNITS, PhaseDiagram, StudyRheology, TheoryFlow, ViscosityFromMuFit, WyartCates
 
 __all__ = ["write_rheology", "read_rheology"]
 
@@ -132,7 +132,7 @@ def read_rheology(f: h5py.File) -> dict:
     """The ``/rheology`` group of the open study file ``f`` as analysis objects.
 
     Keys: ``flow`` (dict of columns, or None), ``eq1`` and ``eq1_free``
-    (:class:`~forcespace.rheology.Eq1Fit` or None), ``wyart_cates`` (:class:`~forcespace.rheology.WyartCates` or None) and
+    (:class:`~forcespace.rheology.ViscosityFromMuFit` or None), ``wyart_cates`` (:class:`~forcespace.rheology.WyartCates` or None) and
     ``wyart_cates_errors``, ``diagrams`` (source → PhaseDiagram), ``theory``
     (:class:`~forcespace.rheology.TheoryFlow` or None), ``status``.
     """
@@ -160,7 +160,7 @@ def read_rheology(f: h5py.File) -> dict:
             a["errors_scaled"] = bool(a.get("errors_scaled", False))
             a["weighted"] = bool(a.get("weighted", True))
             a["errors_in_mu"] = bool(a.get("errors_in_mu", False))
-            out[name] = Eq1Fit(**_fields(Eq1Fit, a))
+            out[name] = ViscosityFromMuFit(**_fields(ViscosityFromMuFit, a))
     if "wyart_cates" in g:
         a = io.read_attrs(g["wyart_cates"])
         out["wyart_cates"] = WyartCates(**_fields(WyartCates, a))
