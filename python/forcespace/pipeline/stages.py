@@ -447,18 +447,14 @@ def run_theory(cfg: Config, point, ctx: dict) -> dict:
     (:func:`box_sigma`, recorded by the Monte Carlo stage)."""
     from ..theory import PointTheory
 
-    _, npt = store.read_npt(io.stage_group(point, "montecarlo"))
-    try:
-        tilings, why = store.read_tilings(io.stage_group(point, "tiling")), None
-    except (KeyError, ValueError) as e:
-        tilings, why = None, str(e)
-    xi = 0.0  # criterion (ii) of the controlled route starts at 2ξ (Eq. 20); without a fit at 0
-    if cfg.theory.controlled and "fit" in point:
-        xi = float(store.read_fit_summary(point["fit"]).get("xi", 0.0))
-    sp = store.read_spinodal(io.stage_group(point, "potential"))
-    sigma = float(npt.get("sigma_box", cfg.montecarlo.sigma_box))
+    inp = store.read_theory_inputs(
+        point,
+        steepness=cfg.potential.fermi_steepness,
+        default_sigma_box=cfg.montecarlo.sigma_box,
+        with_xi=cfg.theory.controlled,  # ξ only for the controlled route's criterion (ii)
+    )
     th = PointTheory.from_config(cfg, ctx["seed"]).compute(
-        _load_potential(cfg, point), tilings, npt, sigma, spinodal=sp, xi=xi, why=why
+        inp.potential, inp.tilings, inp.npt, inp.sigma_box, spinodal=inp.spinodal, xi=inp.xi, why=inp.why
     )
     grp = io.stage_group(point, "theory", create=True)
     if "controlled" in grp:  # a fit of an earlier run (another configuration) never survives a rerun

@@ -128,28 +128,7 @@ def run_verdict_stage(study_path, cfg: Config, *, log: Callable[[str], None] | N
     line = summary_line(points)
     with io.open_results(study_path, "a") as f:
         store.write_verdict(f, points, line)
-        for p in points:
-            th = io.stage_group(io.point_group(f, p.phi, p.sigma), "theory")
-            io.write_attrs(
-                th,
-                {
-                    "mu_null": p.mu_null,
-                    "mu_null_err": p.mu_null_err,
-                    "rho_star_loo": p.rho_star,
-                    "controlled_verdict": p.controlled,
-                },
-            )
-            if p.mu_controlled is None:
-                continue
-            err = p.mu_controlled_err
-            io.write_attrs(
-                th,
-                {
-                    "mu_theory": p.mu_controlled,
-                    "mu_theory_err": float("nan") if err is None else float(err),
-                    "method": "controlled route at the leave-one-out pressure (study stage): " + p.controlled,
-                },
-            )
+        store.write_theory_verdicts(f, points)
     for p in points:
         log(
             f"theory ({p.phi:g}, {p.sigma:g}σ0): null μ = {p.mu_null:.3f}; paper: {p.paper}; controlled: {p.controlled}"

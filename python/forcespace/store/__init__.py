@@ -60,7 +60,17 @@ from .simulation import (
 )
 from .snapshot import SNAPSHOT_SCALAR_UNITS, list_snapshots, read_snapshot, read_snapshots, write_snapshot
 from .status import read_status, write_status
-from .theory import read_controlled, read_mu_theory, read_theory, write_controlled, write_free_energy, write_theory
+from .theory import (
+    TheoryInputs,
+    read_controlled,
+    read_mu_theory,
+    read_theory,
+    read_theory_inputs,
+    write_controlled,
+    write_free_energy,
+    write_theory,
+    write_theory_verdicts,
+)
 from .tiling import clear_tilings, read_tiling, read_tiling_summary, read_tilings, write_tiling, write_tiling_summary
 from .verdict import read_verdict, write_verdict
 
@@ -117,6 +127,9 @@ __all__ = [
     "read_mu_theory",
     "write_controlled",
     "read_controlled",
+    "TheoryInputs",
+    "read_theory_inputs",
+    "write_theory_verdicts",
     "write_free_energy",
     "write_rheology",
     "read_rheology",

@@ -14,13 +14,32 @@ basis's coefficients), attributes ``wall``, ``sigma_F`` [<|f|>], ``mu_obs``, ``n
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import h5py
 import numpy as np
 
 from .. import io
 from ..freeenergy import TheoryResult
+from ..potential import STEEPNESS, PairPotential
+from ..spinodal import Spinodal
+from ..verdict import PointVerdict
+from .fit import read_fit_summary
+from .montecarlo import read_npt
+from .potential import read_potential, read_spinodal
+from .tiling import read_tilings
 
-__all__ = ["write_theory", "read_theory", "read_mu_theory", "write_free_energy", "write_controlled", "read_controlled"]
+__all__ = [
+    "write_theory",
+    "read_theory",
+    "read_mu_theory",
+    "write_free_energy",
+    "write_controlled",
+    "read_controlled",
+    "TheoryInputs",
+    "read_theory_inputs",
+    "write_theory_verdicts",
+]
 
 _ARRAYS = (("mu_grid", "1"), ("epsilon", "kT"), ("epsilon_err", "kT"), ("free_energy", "kT"))
 
@@ -99,3 +118,95 @@ def read_controlled(stage: h5py.Group) -> dict | None:
     out = io.read_attrs(g)
     out["coef"] = io.read_array(g, "coef")[0].tolist()
     return out
+
+
+@dataclass(frozen=True)
+class TheoryInputs:
+    """What the theory at a point reads from the point's records (:func:`read_theory_inputs`;
+    the arguments of :meth:`forcespace.theory.PointTheory.compute`).
+
+    ``potential``: the point's V2 (:class:`~forcespace.potential.PairPotential`, k_BT, heights
+    in ⟨|f|⟩); ``tilings``: its tilings (list of :class:`~forcespace.tiling.Tiling`), or None
+    when they cannot be read, ``why`` then saying why (else None); ``npt``: the NPT run's summary
+    (``montecarlo/`` attributes); ``sigma_box``: the Monte Carlo box's σ = Γyy [height units]
+    the NPT run used; ``spinodal``: ``potential/spinodal`` (None: not recorded); ``xi``: ξ of the
+    g2 peak fit [height units] where read, else 0."""
+
+    potential: PairPotential
+    tilings: list | None
+    why: str | None
+    npt: dict
+    sigma_box: float
+    spinodal: Spinodal | None
+    xi: float
+
+
+def read_theory_inputs(
+    point: h5py.Group, *, steepness: float = STEEPNESS, default_sigma_box: float, with_xi: bool = False
+) -> TheoryInputs:
+    """The inputs of the theory at one point (the pipeline's theory stage) from the open point
+    group ``point``: the ``montecarlo/`` summary, the tilings (a ``KeyError`` or ``ValueError``
+    reading them is kept as ``why``, not raised), ξ from the ``fit/`` summary, the spinodal
+    record and the potential.
+
+    Parameters
+    ----------
+    point : h5py.Group
+        The point group (its ``montecarlo/`` and ``potential/`` records must exist).
+    steepness : float
+        The Fermi cut-off's steepness [1/⟨|f|⟩] for a potential record that has none (files
+        written before it was stored; the pipeline passes ``[potential] fermi_steepness``).
+    default_sigma_box : float
+        σ of the Monte Carlo box [height units] where the NPT record has no ``sigma_box``
+        (runs before it was recorded; the pipeline passes ``[montecarlo] sigma_box``).
+    with_xi : bool
+        Read ξ (the controlled route's criterion (ii) starts at 2ξ, Eq. 20) from the ``fit/``
+        summary where the point has one; otherwise, and without a fit, ξ = 0.
+
+    Returns
+    -------
+    TheoryInputs
+    """
+    _, npt = read_npt(io.stage_group(point, "montecarlo"))
+    try:
+        tilings, why = read_tilings(io.stage_group(point, "tiling")), None
+    except (KeyError, ValueError) as e:
+        tilings, why = None, str(e)
+    xi = 0.0
+    if with_xi and "fit" in point:
+        xi = float(read_fit_summary(point["fit"]).get("xi", 0.0))
+    stage = io.stage_group(point, "potential")
+    spinodal = read_spinodal(stage)
+    sigma_box = float(npt.get("sigma_box", default_sigma_box))
+    return TheoryInputs(read_potential(stage, steepness=steepness), tilings, why, npt, sigma_box, spinodal, xi)
+
+
+def write_theory_verdicts(f: h5py.File, points: list[PointVerdict]) -> None:
+    """The study stage's verdict of each point of ``points`` (a list of
+    :class:`~forcespace.verdict.PointVerdict`) into that point's ``theory/`` group of the open
+    study file ``f``: attributes ``mu_null``,
+    ``mu_null_err`` [1], ``rho_star_loo`` [<|f|>^-2] (the leave-one-out null model) and
+    ``controlled_verdict``; where the controlled μ is defined also ``mu_theory``,
+    ``mu_theory_err`` [1] (NaN: no error) and ``method`` (that μ then drives Eq. 1)."""
+    for p in points:
+        th = io.stage_group(io.point_group(f, p.phi, p.sigma), "theory")
+        io.write_attrs(
+            th,
+            {
+                "mu_null": p.mu_null,
+                "mu_null_err": p.mu_null_err,
+                "rho_star_loo": p.rho_star,
+                "controlled_verdict": p.controlled,
+            },
+        )
+        if p.mu_controlled is None:
+            continue
+        err = p.mu_controlled_err
+        io.write_attrs(
+            th,
+            {
+                "mu_theory": p.mu_controlled,
+                "mu_theory_err": float("nan") if err is None else float(err),
+                "method": "controlled route at the leave-one-out pressure (study stage): " + p.controlled,
+            },
+        )
