@@ -10,6 +10,8 @@ import pytest
 
 import forcespace as fs
 from forcespace import _core, params
+from forcespace.cli import flowcurve as flowcurve_cli
+from forcespace.cli import simulate as simulate_cli
 
 PACKAGE = pathlib.Path(fs.__file__).parent
 
@@ -18,29 +20,12 @@ PACKAGE = pathlib.Path(fs.__file__).parent
 #: ``n`` are left out of the search: they are also the coordinates of a point and the size of a
 #: system everywhere in the results file, not only the simulator's parameters.
 ALLOWED = {
-    # the commands' ENGINE_OPTIONS: which engine parameters each command offers as options (their
-    # flags, types and help from the table); simulate's report names the jamming criterion and
-    # --kn's help the default max_overlap
-    "cli/simulate.py": {
-        "dashpot",
-        "contact_relaxation_time",
-        "dt_rule",
-        "rotation_stresslet",
-        "threads",
-        "min_shear_rate",
-        "factor_reuse_tol",
-        "factor_reuse_max_iter",
-        "factor_reuse_refactor_iter",
-        "min_overlap",
-        "kn_min",
-        "integrator",
-        "disp_max",
-        "mu_f",
-        "max_overlap",
-        "jam_steps",
-        "jam_eta",
-    },
-    "cli/flowcurve.py": {"mu_f", "integrator", "disp_max", "min_shear_rate"},
+    # the commands' ENGINE_OPTIONS (read from the modules: the list cannot drift from them):
+    # which engine parameters each command offers as options (their flags, types and help from
+    # the table); simulate's report names the jamming criterion and --kn's help the default
+    # max_overlap
+    "cli/simulate.py": {*simulate_cli.ENGINE_OPTIONS, "max_overlap", "jam_steps", "jam_eta"},
+    "cli/flowcurve.py": set(flowcurve_cli.ENGINE_OPTIONS),
     # [simulation.extra]'s `kn` is kn_fixed; [montecarlo] threads is the Monte Carlo's, a homonym
     "config.py": {"kn_fixed", "threads"},
     # the live check continues a stored run at the snapshot's k_n, on its own threads
