@@ -20,7 +20,6 @@ times compare only between settings run on equally loaded cores.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -28,7 +27,8 @@ from pathlib import Path
 
 import _smoke
 import numpy as np
-from _rows import run_rows
+from _rows import fmt as _f
+from _rows import mean_err, measured, read_rows, run_rows, state_fractions
 
 
 def _point(text):
@@ -94,16 +94,7 @@ def run(phi, sig, integ, dm, strain, transient, study=None, kn_factor=1.0, start
         progress=False,
     )
     wall = time.perf_counter() - t
-    s = r.summary
-    sliding = []
-    for sn in r.snapshots:
-        st = np.asarray(sn.contact_state)
-        c = int(np.sum(st >= 1))
-        if c:
-            sliding.append(float(np.sum(st == 3)) / c)
-    steps = int(s["steps"])
-    # A run that shear-jams ends before g0 + strain: its steps per strain are over what it ran.
-    ran = float(s.get("final_strain", g0 + strain)) - g0
+    sliding, sliding_err = mean_err(state_fractions(r.snapshots, (3,))[3])  # snapshots with contacts
     return dict(
         phi=phi,
         sigma=sig,
@@ -114,37 +105,13 @@ def run(phi, sig, integ, dm, strain, transient, study=None, kn_factor=1.0, start
         start_strain=g0,
         strain=strain,
         transient=transient,
-        wall_s=wall,
-        steps=steps,
-        steps_per_strain=steps / ran if ran > 0 else float("nan"),
-        final_strain=g0 + ran,
-        viscosity=s["viscosity"],
-        viscosity_err=s["viscosity_err"],
-        mu=s["mu"],
-        mu_err=s["mu_err"],
-        pressure=s["particle_pressure"],
-        pressure_err=s["particle_pressure_err"],
-        z=s["contact_number"],
-        z_err=s["contact_number_err"],
-        sliding_fraction=float(np.mean(sliding)) if sliding else float("nan"),
-        sliding_fraction_err=float(np.std(sliding, ddof=1) / math.sqrt(len(sliding)))
-        if len(sliding) > 1
-        else float("nan"),
+        **measured(r.summary, wall, g0, strain),
+        sliding_fraction=sliding,
+        sliding_fraction_err=sliding_err,
         max_overlap=float(np.max(r.timeseries["max_overlap"])),
         median_dt=float(np.median(r.timeseries["dt"])),
         outcome=r.outcome,
     )
-
-
-def _rows(out: Path) -> list[dict]:
-    return [json.loads(p.read_text()) for p in sorted(out.glob("*.json"))]
-
-
-def _f(x, e=None, d=3):
-    if x is None or not math.isfinite(x):
-        return "—"
-    s = f"{x:.{d}g}" if abs(x) >= 100 else f"{x:.{d}f}"
-    return s if e is None or not math.isfinite(e) else f"{s} ± {e:.2g}"
 
 
 def _start(row) -> float:
@@ -421,7 +388,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
     a.out.mkdir(parents=True, exist_ok=True)
     if a.table or a.figure:
-        rows = _rows(a.out)
+        rows = read_rows(a.out)
         if a.table:
             print(table(rows))
             pool = pooled(rows)

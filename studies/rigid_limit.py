@@ -28,7 +28,8 @@ from pathlib import Path
 
 import _smoke
 import numpy as np
-from _rows import run_rows
+from _rows import fmt as _f
+from _rows import mean_err, measured, read_rows, run_rows, state_fractions
 
 SETTINGS = ("rule", "x10", "x100", "kn1e3", "kn1e4")
 
@@ -96,21 +97,7 @@ def run(out: Path, phi, sig, seed, setting, strain, transient, n) -> dict:
     )
     wall = time.perf_counter() - t
     s = r.summary
-    fr = {1: [], 2: [], 3: []}
-    for sn in r.snapshots:
-        st = np.asarray(sn.contact_state)
-        c = int(np.sum(st >= 1))
-        for k in fr:
-            fr[k].append(float(np.sum(st == k)) / c if c else 0.0)
-
-    def mean_err(v):
-        if not v:
-            return float("nan"), float("nan")
-        e = float(np.std(v, ddof=1) / math.sqrt(len(v))) if len(v) > 1 else float("nan")
-        return float(np.mean(v)), e
-
-    steps = int(s["steps"])
-    ran = float(s.get("final_strain", strain))
+    fr = state_fractions(r.snapshots, (2, 3), empty=0.0)  # a snapshot without contacts: 0
     stick, stick_e = mean_err(fr[2])
     slide, slide_e = mean_err(fr[3])
     return dict(
@@ -124,18 +111,7 @@ def run(out: Path, phi, sig, seed, setting, strain, transient, n) -> dict:
         kn=float(s.get("kn_steady", kn if kn is not None else float("nan"))),
         strain=strain,
         transient=transient,
-        wall_s=wall,
-        steps=steps,
-        steps_per_strain=steps / ran if ran > 0 else float("nan"),
-        final_strain=ran,
-        viscosity=s.get("viscosity"),
-        viscosity_err=s.get("viscosity_err"),
-        mu=s.get("mu"),
-        mu_err=s.get("mu_err"),
-        pressure=s.get("particle_pressure"),
-        pressure_err=s.get("particle_pressure_err"),
-        z=s.get("contact_number"),
-        z_err=s.get("contact_number_err"),
+        **measured(s, wall, 0.0, strain),
         frictional_fraction=s.get("frictional_fraction"),
         frictional_fraction_err=s.get("frictional_fraction_err"),
         sticking_fraction=stick,
@@ -147,17 +123,6 @@ def run(out: Path, phi, sig, seed, setting, strain, transient, n) -> dict:
         contact_step_ratio=s.get("contact_step_ratio"),
         outcome=r.outcome,
     )
-
-
-def _rows(out: Path) -> list[dict]:
-    return [json.loads(p.read_text()) for p in sorted(out.glob("*.json"))]
-
-
-def _f(x, e=None, d=3):
-    if x is None or not math.isfinite(x):
-        return "—"
-    s = f"{x:.{d}g}" if abs(x) >= 100 else f"{x:.{d}f}"
-    return s if e is None or not math.isfinite(e) else f"{s} ± {e:.2g}"
 
 
 def _resolution(r):
@@ -249,7 +214,7 @@ def main(argv=None):
     ap.add_argument("--table", action="store_true", help="print the markdown table and exit")
     a = ap.parse_args(argv)
     if a.table:
-        print(table(_rows(a.out)))
+        print(table(read_rows(a.out)))
         return
     a.out.mkdir(parents=True, exist_ok=True)
     jobs = []
