@@ -308,26 +308,12 @@ class PairPotential:
         ``"all"`` (Eq. 17, the paper's V2) or ``"non-bonded"`` (issue 22, reading (b): faces
         sharing an edge left out, :func:`forcespace.correlation.g2` ``pairs=``); default: the
         G2's own ``pairs``, else ``"all"``. With a G2 given, a different ``pairs`` is an error."""
-        g2_pairs = "all"
-        if hasattr(edges_x, "g2") and hasattr(edges_x, "edges"):
-            res = edges_x
-            if getattr(res, "grid", "cartesian") != "cartesian":
-                raise ParameterError("the potential needs a Cartesian g2 grid, got a polar one")
-            edges_x, edges_y, g2 = res.edges[0], res.edges[1], res.g2
-            counts = res.counts if counts is None else counts
-            g2_pairs = getattr(res, "pairs", "all")
-            if pairs is not None and pairs != g2_pairs:
-                raise ParameterError(f"pairs={pairs!r} but the g2 given counts {g2_pairs!r} pairs")
-        elif pairs is not None:
-            g2_pairs = pairs
-        if g2_pairs not in ("all", "non-bonded"):
-            raise ParameterError(f"pairs must be 'all' or 'non-bonded', got {g2_pairs!r}")
-        x, y, v2 = v2_from_g2(edges_x, edges_y, g2, counts, min_count, smooth, empty_value)
-        pot = cls.from_table(
-            x, y, v2, h_hc=h_hc, h_co=h_co, steepness=steepness, range=range, wall=wall, compile=compile, levels=levels
+        return cls._from_g2(
+            lambda ex, ey, g, c: v2_from_g2(ex, ey, g, c, min_count, smooth, empty_value),
+            (edges_x, edges_y, g2, counts),
+            pairs,
+            dict(h_hc=h_hc, h_co=h_co, steepness=steepness, range=range, wall=wall, compile=compile, levels=levels),
         )
-        pot.description["g2_pairs"] = g2_pairs
-        return pot
 
     @classmethod
     def from_g2_anisotropy(
@@ -358,7 +344,26 @@ class PairPotential:
         ``empty_value``, ``h_hc``, ``h_co``, ``steepness``, ``range``, ``wall``, ``compile``,
         ``levels``: as :meth:`from_g2`. Recorded as ``description["v2"] = "anisotropy-only"``
         with ``description["radial_mean"]`` = ``mean``."""
-        g2_pairs = "all"
+        return cls._from_g2(
+            lambda ex, ey, g, c: v2_anisotropy_from_g2(ex, ey, g, c, min_count, smooth, empty_value, mean),
+            (edges_x, edges_y, g2, counts),
+            None,
+            dict(h_hc=h_hc, h_co=h_co, steepness=steepness, range=range, wall=wall, compile=compile, levels=levels),
+            v2="anisotropy-only",
+            radial_mean=mean,
+        )
+
+    @classmethod
+    def _from_g2(cls, v2_of, g2_input, pairs, table: dict, **described):
+        """The table of :meth:`from_g2` and :meth:`from_g2_anisotropy`, written once:
+        ``g2_input`` = ``(edges_x, edges_y, g2, counts)`` as they were given — a
+        ``forcespace.correlation.G2`` as ``edges_x`` is unpacked (Cartesian only; its counts
+        unless ``counts`` is given; its ``pairs``, which ``pairs`` must not contradict) —, V2 on
+        the bin centres by ``v2_of(edges_x, edges_y, g2, counts)`` → ``(x, y, v2)``, the potential
+        by :meth:`from_table` with the keywords ``table``, and ``description`` updated with
+        ``g2_pairs`` (the G2's, else ``pairs``, else ``"all"``) and ``described``."""
+        edges_x, edges_y, g2, counts = g2_input
+        g2_pairs = "all" if pairs is None else pairs
         if hasattr(edges_x, "g2") and hasattr(edges_x, "edges"):
             res = edges_x
             if getattr(res, "grid", "cartesian") != "cartesian":
@@ -366,11 +371,12 @@ class PairPotential:
             edges_x, edges_y, g2 = res.edges[0], res.edges[1], res.g2
             counts = res.counts if counts is None else counts
             g2_pairs = getattr(res, "pairs", "all")
-        x, y, v2 = v2_anisotropy_from_g2(edges_x, edges_y, g2, counts, min_count, smooth, empty_value, mean)
-        pot = cls.from_table(
-            x, y, v2, h_hc=h_hc, h_co=h_co, steepness=steepness, range=range, wall=wall, compile=compile, levels=levels
-        )
-        pot.description.update(g2_pairs=g2_pairs, v2="anisotropy-only", radial_mean=mean)
+            if pairs is not None and pairs != g2_pairs:
+                raise ParameterError(f"pairs={pairs!r} but the g2 given counts {g2_pairs!r} pairs")
+        if g2_pairs not in ("all", "non-bonded"):
+            raise ParameterError(f"pairs must be 'all' or 'non-bonded', got {g2_pairs!r}")
+        pot = cls.from_table(*v2_of(edges_x, edges_y, g2, counts), **table)
+        pot.description.update(g2_pairs=g2_pairs, **described)
         return pot
 
     @classmethod
