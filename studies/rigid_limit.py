@@ -28,16 +28,18 @@ from pathlib import Path
 
 import _smoke
 import numpy as np
+from forcespace.params import FIRST_STIFFNESS_RULE
 from _rows import fmt as _f
 from _rows import mean_err, measured, read_rows, run_rows, state_fractions
 
 SETTINGS = ("rule", "default", "x10", "x100", "kn1e3", "kn1e4")
 
-#: ``rule``: the first stiffness rule (until 2026-12-25, the engine's default then): k_n softened
-#: until the largest overlap is in [1.5%, 3%], explicit Euler. Spelled out here so that its rows
-#: (and the multiples ``xF`` of its frozen k_n, explicit Euler unless ``:INTEGRATOR``) keep their
-#: meaning whatever the engine's default is; ``default`` runs the engine's defaults as they are.
-RULE_V1 = {"min_overlap": 0.015, "max_overlap": 0.03}
+#: ``rule``: the first stiffness rule (:data:`forcespace.params.FIRST_STIFFNESS_RULE`, the
+#: engine's default until 2026-12-25): k_n softened until the largest overlap is in [1.5%, 3%].
+#: Its rows, and the multiples ``xF`` of its frozen k_n, run explicit Euler unless
+#: ``:INTEGRATOR`` says otherwise, so they keep their meaning whatever the engine's default is;
+#: ``default`` runs the engine's defaults as they are.
+RULE_V1 = {k: v for k, v in FIRST_STIFFNESS_RULE.items() if k != "integrator"}
 
 
 def _known(base: str) -> bool:
@@ -98,7 +100,7 @@ def run(out: Path, phi, sig, seed, setting, strain, transient, n) -> dict:
     base, disp_max, integrator = _split(setting)
     rule = RULE_V1 if base == "rule" else {}
     if base != "default":
-        integrator = integrator or "euler"
+        integrator = integrator or FIRST_STIFFNESS_RULE["integrator"]
     snaps = [transient + 0.5 * k for k in range(0, int((strain - transient) / 0.5) + 1)]
     t = time.perf_counter()
     r = fs.simulate(

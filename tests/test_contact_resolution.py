@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import forcespace as fs
+from forcespace.params import FIRST_STIFFNESS_RULE
 from forcespace.run.summary import CONTACT_RESOLUTION_MIN, contact_resolution, contacts_unresolved
 
 
@@ -44,14 +45,17 @@ def test_the_overshooting_step_is_beyond_the_contact_relaxation_time():
 def test_stiff_explicit_springs_at_low_stress_chatter_and_are_flagged():
     """At 1 sigma0 and k_n = 1e5 the explicit step is unstable on the contact relaxation and the
     overlaps are a fraction of disp_max: Z reads a fraction of the implicit springs' at the same
-    k_n, and the run says so. Soft springs at 1 sigma0, and the default at 10 sigma0, are not flagged."""
-    stiff, flagged = _run(kn=1e5)
+    k_n, and the run says so. Soft springs at 1 sigma0, and the first rule (explicit) at 10 sigma0,
+    are not flagged; nor is the default (implicit springs, stable at any step)."""
+    stiff, flagged = _run(kn=1e5, integrator="euler")
     s = stiff.summary
     assert s["contact_step_ratio"] > 1 and s["contact_resolution"] < CONTACT_RESOLUTION_MIN and len(flagged) == 1
     implicit, none = _run(kn=1e5, integrator="implicit")
     assert "contact_resolution" not in implicit.summary and not none
     assert s["contact_number"] < 0.5 * implicit.summary["contact_number"]  # the chatter: contacts lost
-    soft, none = _run(kn=60.0)
+    soft, none = _run(kn=60.0, integrator="euler")
     assert soft.summary["contact_resolution"] >= CONTACT_RESOLUTION_MIN and not none
-    fast, none = _run(stress=10.0)
+    fast, none = _run(stress=10.0, **FIRST_STIFFNESS_RULE)
     assert fast.summary["contact_step_ratio"] < 1 and not none
+    default, none = _run()
+    assert default.params["integrator"] == "implicit" and "contact_resolution" not in default.summary and not none

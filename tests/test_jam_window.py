@@ -10,6 +10,7 @@ import pytest
 import forcespace as fs
 from forcespace import flowcurve as fcm
 from forcespace import io, store
+from forcespace.params import FIRST_STIFFNESS_RULE
 from forcespace.run.jamwindow import WindowedJam
 
 
@@ -81,10 +82,21 @@ def test_bad_window_parameters_are_named(kw, needle):
 
 def test_a_crawl_the_consecutive_rule_misses_ends_as_jammed_on_the_window(tmp_path):
     """(0.82, 10σ0), N = 40: the consecutive rule (jam_steps = 300 steps with η_r > 1e4) ran it
-    for 1.96M steps; the window ends it within a few thousand, recorded as such."""
+    for 1.96M steps; the window ends it within a few thousand, recorded as such. The crawl is
+    the first stiffness rule's trajectory (explicit Euler; under today's implicit springs the
+    same packing jams on the consecutive rule)."""
     path = tmp_path / "r.h5"
     res = fs.simulate(
-        0.82, 10.0, n=40, seed=2, strain=20.0, jam_steps=300, jam_eta=1e4, progress=False, results=str(path)
+        0.82,
+        10.0,
+        n=40,
+        seed=2,
+        strain=20.0,
+        jam_steps=300,
+        jam_eta=1e4,
+        progress=False,
+        results=str(path),
+        **FIRST_STIFFNESS_RULE,
     )
     assert res.outcome == "jammed" and res.summary["jam_criterion"] == "window mean"
     assert res.summary["steps"] < 50_000 and res.summary["final_strain"] < 20.0

@@ -48,7 +48,7 @@ def test_table_holds_every_engine_keyword_with_default_range_and_units():
         2.0,
         True,
     )
-    assert t["integrator"].choices == ("pc", "euler", "implicit") and t["integrator"].default == "euler"
+    assert t["integrator"].choices == ("pc", "euler", "implicit") and t["integrator"].default == "implicit"
     assert t["kn_fixed"].default is None and t["kn_fixed"].type == "float or None"
 
 

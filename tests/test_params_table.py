@@ -37,6 +37,9 @@ ALLOWED = {
     # of an unresolved step
     "run/execute.py": {"repulsion", "dashpot", "jam_eta", "jam_steps", "mu_f", "integrator"},
     "run/physics.py": {"kn_fixed"},  # a snapshot's k_n: the fixed one if the run had one
+    # FIRST_STIFFNESS_RULE: the values of the rule that was the default until 2026-12-25 (the
+    # table holds today's defaults; that rule's runs are reproduced with these)
+    "params.py": {"min_overlap", "max_overlap", "integrator"},
     # values of old files written before a parameter existed; the relaxation time not used by
     # the other dashpot
     "run/results.py": {"dashpot", "rotation_stresslet", "min_overlap", "kn_min", "contact_relaxation_time"},
@@ -109,13 +112,19 @@ def test_min_overlap_max_is_relational_to_max_overlap():
 
 
 def test_the_engine_checks_the_relational_end_with_the_other_parameter_in_force():
-    # 0.9 · 0.03 = 0.027: refused before anything runs, with the engine's message
+    # 0.9 · 0.01 (the default max_overlap) = 0.009: refused before anything runs, with the
+    # engine's message; 0.9 · 0.03 = 0.027 with max_overlap = 0.03 (0.009 itself is allowed in
+    # floating point: 0.9 · 0.01 = 0.009000000000000001)
     kw = dict(phi=0.78, stress=10.0, n=40, strain=0.01, progress=False, check_only=True)
+    assert params.PARAMETERS["max_overlap"].default == 0.01
     with pytest.raises(
-        fs.ParameterError, match=r"min_overlap = 0.027 is out of range: 0 <= min_overlap < 0.9 max_overlap"
+        fs.ParameterError, match=r"min_overlap = 0.0091 is out of range: 0 <= min_overlap < 0.9 max_overlap"
     ):
-        fs.simulate(min_overlap=0.027, **kw)
-    fs.simulate(min_overlap=0.026, **kw)
+        fs.simulate(min_overlap=0.0091, **kw)
+    fs.simulate(min_overlap=0.0089, **kw)
+    with pytest.raises(fs.ParameterError, match=r"min_overlap = 0.027 is out of range"):
+        fs.simulate(min_overlap=0.027, max_overlap=0.03, **kw)
+    fs.simulate(min_overlap=0.026, max_overlap=0.03, **kw)
     fs.simulate(min_overlap=0.05, max_overlap=0.1, **kw)  # the end follows max_overlap
     fs.simulate(min_overlap=0.5, kn=100.0, **kw)  # a fixed stiffness: no overlap band
 

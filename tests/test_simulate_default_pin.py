@@ -1,6 +1,9 @@
-"""The default stress-controlled path of :func:`forcespace.simulate` is pinned bitwise: a SHA-256
-of every time-series column and of the final checkpoint, recorded from the code before the shear
-protocols of issue 15 existed (commit e0ed0e8). Same seed → same trajectory, whatever was added."""
+"""The stress-controlled path of :func:`forcespace.simulate` is pinned bitwise: a SHA-256 of every
+time-series column and of the final checkpoint. The first stiffness rule's trajectory
+(:data:`forcespace.params.FIRST_STIFFNESS_RULE`, the default until 2026-12-25) recorded from the
+code before the shear protocols of issue 15 existed (commit e0ed0e8), and today's default
+(implicit springs, overlaps in [0.5%, 1%]) recorded when it became the default. Same seed → same
+trajectory, whatever was added."""
 
 from __future__ import annotations
 
@@ -9,9 +12,13 @@ import hashlib
 import numpy as np
 
 import forcespace as fs
+from forcespace.params import FIRST_STIFFNESS_RULE
 
-#: Recorded at commit e0ed0e8 (before forcespace.protocols): (sha256, steps, rows).
+#: The first rule, recorded at commit e0ed0e8 (before forcespace.protocols): (sha256, steps, rows).
 PINNED = ("58ae8b073fb0a7d157c52eab484e9e00334348f4fc291b96e55919604e1293bc", 7161, 70)
+
+#: Today's default, recorded when it became the default (2026-12-25): (sha256, steps, rows).
+PINNED_DEFAULT = ("25d6add18d59751da66bfb05487d711459c0c616b872c792a99c920cdb3f482e", 1658, 70)
 
 #: The columns that existed at that commit (later columns are not part of the pin).
 PINNED_COLUMNS = (
@@ -57,7 +64,14 @@ def _run(**kw):
     return fs.simulate(phi=0.78, stress=10.0, n=40, strain=0.35, seed=3, progress=False, record_every=0.005, **kw)
 
 
-def test_default_stress_controlled_run_is_bitwise_that_of_before_the_protocols():
-    r = _run()
+def test_the_first_rules_stress_controlled_run_is_bitwise_that_of_before_the_protocols():
+    r = _run(**FIRST_STIFFNESS_RULE)
     assert (int(r.checkpoint["step"]), len(r.timeseries["strain"])) == PINNED[1:]
     assert _digest(r) == PINNED[0]
+
+
+def test_the_default_stress_controlled_run_is_bitwise_as_pinned():
+    r = _run()
+    assert r.params["integrator"] == "implicit" and r.params["max_overlap"] == 0.01
+    assert (int(r.checkpoint["step"]), len(r.timeseries["strain"])) == PINNED_DEFAULT[1:]
+    assert _digest(r) == PINNED_DEFAULT[0]

@@ -76,6 +76,7 @@ def test_the_stiffness_rule_softens_then_freezes_over_the_averaging_window():
         disp_max=3e-3,
         kn_initial=1e5,
         min_overlap=0.015,
+        max_overlap=0.03,
         stiffness_window=50,
         transient=0.8,
     )
@@ -91,11 +92,11 @@ def test_the_stiffness_rule_softens_then_freezes_over_the_averaging_window():
 @pytest.mark.slow
 @pytest.mark.parametrize("sigma", [10.0, 100.0])
 def test_the_stiffness_rule_puts_the_steady_states_largest_overlap_in_its_band(sigma):
-    # The supplement's rule, as the default runs it (N = 500, phi = 0.76, from a packing; k_n
+    # The stiffness rule as the default runs it (N = 500, phi = 0.76, from a packing; k_n
     # adapted over the transient, frozen after): the largest overlap over the averaging window
-    # lies in [1.5%, 3%] (measured: 1.55% at 10 sigma0 with k_n 1580 from 1e4; docs/simulator.md).
+    # lies in the rule's band [min_overlap, max_overlap] = [0.5%, 1%] (docs/simulator.md).
     r = fs.simulate(phi=0.76, stress=sigma, n=500, strain=4.0, seed=1, transient=2.0, progress=False)
     assert r.outcome == "finished"
     assert r.summary["kn_changes_steady"] == 0
-    assert 0.015 <= r.summary["max_overlap_steady"] <= 0.03, r.summary["max_overlap_steady"]
+    assert 0.005 <= r.summary["max_overlap_steady"] <= 0.01, r.summary["max_overlap_steady"]
     assert r.summary["kn_steady"] < 1000.0 * sigma  # softer than the old start

@@ -36,6 +36,7 @@ __all__ = [
     "defaults",
     "keywords_of",
     "packing_shortfall",
+    "FIRST_STIFFNESS_RULE",
 ]
 
 #: Largest area fraction of the random packing generator (``rust/suspension/src/packing.rs``):
@@ -44,6 +45,14 @@ __all__ = [
 #: 13; n = 48, 0 of 3, stopping at 0.806–0.821; n = 16, at 0.74–0.80), so a packing that falls
 #: short says how far it got at that ``n`` and seed (:func:`packing_shortfall`).
 PHI_MAX: float = float(_core.PHI_MAX)
+
+#: The simulator's stiffness rule and integrator until 2026-12-25 (the N = 500 study's points
+#: and the N = 2000 study's first three were run with it): the supplement's own band, k_n softened
+#: until the largest overlap is in [1.5%, 3%] (reduced), with explicit Euler. Not in the rigid
+#: limit at φ = 0.78, 3σ0 (η_r 12% ± 3% low; docs/simulator.md, "The rigid limit where friction
+#: sets in"), hence today's default ([0.5%, 1%], implicit springs). ``forcespace.simulate(...,
+#: **FIRST_STIFFNESS_RULE)`` reruns a trajectory of that rule bitwise.
+FIRST_STIFFNESS_RULE: dict = {"min_overlap": 0.015, "max_overlap": 0.03, "integrator": "euler"}
 
 
 @dataclass(frozen=True)

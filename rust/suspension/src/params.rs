@@ -176,13 +176,15 @@ pub struct Params {
 
 impl Params {
     /// The supplement's parameters at imposed stress `stress` (σ0): δ = 1e-3, λ = 0.02,
-    /// μ_f = 1, k_t = 0.5 k_n with the supplement's stiffness rule (start 1000·max(σ, 1), then
-    /// the softest k_n whose largest overlap stays in [1.5%, 3%]: `min_overlap` = 0.015,
-    /// `max_overlap` = 0.03; `forcespace.simulate` freezes it at the transient),
-    /// LF_DEM's contact relaxation dashpot (t_r = 1e-3), YH rotation stresslet,
-    /// explicit Euler (LF_DEM's sample settings; half the cost of predictor–corrector per step,
-    /// and as accurate at disp_max = 1e-3 within the errors of docs/simulator.md's
-    /// speed-versus-error table), LF_DEM's time-step rule, disp_max = 1e-3, one thread.
+    /// μ_f = 1, k_t = 0.5 k_n, with a stiffness rule in the rigid limit (start 1000·max(σ, 1),
+    /// then the softest k_n whose largest overlap stays in [0.5%, 1%]: `min_overlap` = 0.005,
+    /// `max_overlap` = 0.01; `forcespace.simulate` freezes it at the transient) — three times
+    /// stiffer than the supplement's ceiling of 3% asks, because at φ = 0.78, 3σ0 the springs at
+    /// 2–3% overlap read η_r 14% ± 4% below the rigid limit (docs/simulator.md, "The rigid limit
+    /// where friction sets in") — integrated implicitly (backward Euler for the contact springs:
+    /// an explicit step at these stiffnesses overshoots the contact relaxation time at low shear
+    /// rates), LF_DEM's contact relaxation dashpot (t_r = 1e-3), YH rotation stresslet,
+    /// LF_DEM's time-step rule, disp_max = 1e-3, one thread.
     pub fn new(stress: f64) -> Params {
         Params {
             stress,
@@ -192,13 +194,13 @@ impl Params {
             lambda: 0.02,
             mu_f: 1.0,
             kt_ratio: 0.5,
-            stiffness: Stiffness::Auto { kn: 1000.0 * stress.max(1.0), max_overlap: 0.03, window: 200 },
-            min_overlap: 0.015,
+            stiffness: Stiffness::Auto { kn: 1000.0 * stress.max(1.0), max_overlap: 0.01, window: 200 },
+            min_overlap: 0.005,
             kn_min: KN_MIN_DEFAULT,
             stiffness_freeze_strain: None,
             dashpot: Dashpot::Relaxation { time: 1e-3 },
             rotation_stresslet: RotationStresslet::Yh,
-            integrator: Integrator::Euler,
+            integrator: Integrator::Implicit,
             dt_rule: DtRule::Lfdem,
             disp_max: 1e-3,
             dt_max: 0.05,
