@@ -5,7 +5,7 @@
 //! packing is `crate::packing`.
 
 use forcespace_cell::Vec2;
-use forcespace_suspension::{self as fs, Carry, Outcome, Pattern, Protocol, Simulation, State};
+use forcespace_suspension::{self as fs, Carry, Outcome, Pairs, Pattern, Protocol, Simulation, State};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -83,8 +83,8 @@ impl PySuspension {
             Some(d) => carry_from(d)?,
             None => Carry::default(),
         };
-        let pattern = match (pattern_pairs, pattern_disp, pattern_strain) {
-            (None, None, None) => None,
+        let pairs = match (pattern_pairs, pattern_disp, pattern_strain) {
+            (None, None, None) => Pairs::Contacts(contacts),
             (Some(pp), Some(pd), Some(ps)) => {
                 let (pp, pd) = (pp.as_array(), pd.as_array());
                 if pp.ncols() != 2 || pd.ncols() != 2 {
@@ -99,7 +99,7 @@ impl PySuspension {
                     pairs.push((i as usize, j as usize));
                 }
                 let disp = pd.rows().into_iter().map(|r| Vec2::new(r[0], r[1])).collect();
-                Some(Pattern { pairs, strain_at_build: ps, disp })
+                Pairs::Pattern(Pattern::with_contacts(pairs, &contacts, ps, disp))
             }
             _ => {
                 return Err(Error::parameter(
@@ -107,7 +107,7 @@ impl PySuspension {
                 ));
             }
         };
-        let st = State { lx, ly, strain, time, step, positions: pos, radii: rad, kn: kn0, contacts, carry, pattern };
+        let st = State { lx, ly, strain, time, step, positions: pos, radii: rad, kn: kn0, pairs, carry };
         let mut inner = Simulation::new(p, st, record_every.unwrap_or(fs::param_table::RECORD_EVERY_DEFAULT))?;
         if let Some(d) = protocol {
             inner.set_protocol(protocol_from(d)?, protocol_strain)?;
@@ -215,9 +215,10 @@ impl PySuspension {
         d.set_item("time", st.time)?;
         d.set_item("step", st.step)?;
         d.set_item("kn", st.kn)?;
-        let mut cp = Array2::<i64>::zeros((st.contacts.len(), 2));
-        let mut cs = Array2::<f64>::zeros((st.contacts.len(), 2));
-        for (k, &(i, j, xi)) in st.contacts.iter().enumerate() {
+        let contacts = st.pairs.contacts();
+        let mut cp = Array2::<i64>::zeros((contacts.len(), 2));
+        let mut cs = Array2::<f64>::zeros((contacts.len(), 2));
+        for (k, &(i, j, xi)) in contacts.iter().enumerate() {
             cp[[k, 0]] = i as i64;
             cp[[k, 1]] = j as i64;
             cs[[k, 0]] = xi.x;
@@ -235,7 +236,7 @@ impl PySuspension {
         c.set_item("jam_count", k.jam_count)?;
         c.set_item("stall_count", k.stall_count)?;
         d.set_item("carry", c)?;
-        if let Some(pat) = &st.pattern {
+        if let Some(pat) = st.pairs.pattern() {
             d.set_item("pattern_pairs", pairs_array(&pat.pairs).into_pyarray(py))?;
             d.set_item("pattern_disp", to_array(&pat.disp).into_pyarray(py))?;
             d.set_item("pattern_strain", pat.strain_at_build)?;

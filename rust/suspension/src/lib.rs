@@ -55,7 +55,7 @@ pub use params::{
     Dashpot, DtRule, IMPLICIT_DT_GROWTH, Integrator, KN_MIN_DEFAULT, Params, RotationStresslet, Stiffness,
 };
 pub use protocol::{Control, Drive, Protocol};
-pub use sim::{Carry, Outcome, Pattern, Record, Simulation, Snapshot, State};
+pub use sim::{Carry, Outcome, Pairs, Pattern, Record, Simulation, Snapshot, State};
 pub use solver::SolverError;
 
 /// A fresh state from a packing at stiffness `kn`.
@@ -69,9 +69,8 @@ pub fn initial_state(p: &Packing, kn: f64) -> State {
         positions: p.positions.clone(),
         radii: p.radii.clone(),
         kn,
-        contacts: Vec::new(),
+        pairs: Pairs::Contacts(Vec::new()),
         carry: Carry::default(),
-        pattern: None,
     }
 }
 

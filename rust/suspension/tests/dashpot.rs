@@ -31,9 +31,8 @@ fn pair_state(xi: Vec2, xj: Vec2) -> State {
         positions: vec![xi, xj],
         radii: vec![1.0, 1.0],
         kn: KN,
-        contacts: Vec::new(),
+        pairs: Pairs::Contacts(Vec::new()),
         carry: Carry::default(),
-        pattern: None,
     }
 }
 
@@ -311,7 +310,9 @@ fn stretches_recovered_from_a_snapshot_give_back_its_velocities() {
             .collect();
         assert!(forces.len() > 10);
         let mut st = s.state();
-        st.contacts.clear();
+        if let Pairs::Pattern(p) = &mut st.pairs {
+            p.stretch.iter_mut().for_each(|s| *s = None);
+        }
         let mut fresh = Simulation::new(s.params().clone(), st.clone(), 1.0).unwrap();
         let bare = fresh.evaluate_now().unwrap();
         let mut r = Simulation::new(s.params().clone(), st, 1.0).unwrap();

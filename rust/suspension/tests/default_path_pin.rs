@@ -65,7 +65,7 @@ fn checksum(integrator: Integrator, strain: f64) -> (u64, u64, usize) {
         h.f(q.x);
         h.f(q.y);
     }
-    for &(i, j, xi) in &st.contacts {
+    for &(i, j, xi) in &st.pairs.contacts() {
         h.f(i as f64);
         h.f(j as f64);
         h.f(xi.x);

@@ -31,9 +31,8 @@ fn pair_sim(integrator: Integrator, disp_max: f64) -> Simulation {
         positions: vec![Vec2::new(10.0, 12.0), Vec2::new(11.98, 12.0)],
         radii: vec![1.0, 1.0],
         kn: KN,
-        contacts: Vec::new(),
+        pairs: Pairs::Contacts(Vec::new()),
         carry: Carry::default(),
-        pattern: None,
     };
     Simulation::new(p, st, 1e-12).unwrap()
 }
@@ -193,7 +192,7 @@ fn a_resumed_run_is_bitwise_the_uninterrupted_one() {
         let mut a = mk(None);
         a.advance(f64::INFINITY, 700).unwrap();
         let mid = a.state();
-        assert!(mid.pattern.is_some());
+        assert!(mid.pairs.pattern().is_some());
         a.take_records();
         let r0 = a.rebuilds;
         a.advance(f64::INFINITY, 1500).unwrap();
@@ -205,7 +204,7 @@ fn a_resumed_run_is_bitwise_the_uninterrupted_one() {
         assert_eq!(ra, b.take_records(), "{integ:?}: resumed records");
         assert_eq!(a.state(), b.state(), "{integ:?}: resumed state");
         // Without the history and pattern the resumed run is another trajectory.
-        let mut c = mk(Some(State { carry: Carry::default(), pattern: None, ..mid }));
+        let mut c = mk(Some(State { carry: Carry::default(), pairs: Pairs::Contacts(mid.pairs.contacts()), ..mid }));
         c.advance(f64::INFINITY, 1500).unwrap();
         assert_ne!(ra, c.take_records());
     }

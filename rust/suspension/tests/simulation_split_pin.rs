@@ -60,7 +60,7 @@ fn hash_sim(h: &mut Fnv, s: &mut Simulation) {
     }
     let st = s.state();
     h.v(&st.positions);
-    for &(i, j, xi) in &st.contacts {
+    for &(i, j, xi) in &st.pairs.contacts() {
         h.f(i as f64);
         h.f(j as f64);
         h.f(xi.x);
@@ -77,7 +77,7 @@ fn hash_sim(h: &mut Fnv, s: &mut Simulation) {
     h.f(c.soften_windows as f64);
     h.f(c.jam_count as f64);
     h.f(c.stall_count as f64);
-    if let Some(p) = &st.pattern {
+    if let Some(p) = st.pairs.pattern() {
         for &(i, j) in &p.pairs {
             h.f(i as f64);
             h.f(j as f64);
@@ -143,7 +143,7 @@ fn run(f: impl Fn(&mut Params), proto: Option<Protocol>, strain: f64, chunks: us
     let n = s.set_stretch_from_forces(&v, snap.gdot, &forces).unwrap();
     h.f(n as f64);
     let st = s.state();
-    for &(i, j, xi) in &st.contacts {
+    for &(i, j, xi) in &st.pairs.contacts() {
         h.f(i as f64);
         h.f(j as f64);
         h.f(xi.x);

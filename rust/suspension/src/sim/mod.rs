@@ -23,7 +23,7 @@ use crate::writer::snapshot;
 use forcespace_cell::{Cell, Vec2};
 use std::collections::HashMap;
 
-pub use crate::state::{Carry, Pattern, State};
+pub use crate::state::{Carry, Pairs, Pattern, State};
 pub use crate::writer::records::Record;
 pub use crate::writer::snapshot::Snapshot;
 
@@ -47,18 +47,17 @@ pub enum Outcome {
     Stalled,
 }
 
-/// A running simulation.
+/// A running simulation: its [`State`] (the one copy of everything a step changes), and what
+/// it derives from it and keeps for speed (the symbolic analysis of the state's pattern, the
+/// solves' carried state, spare allocations), its records and its protocol.
 pub struct Simulation {
     params: Params,
     st: State,
-    /// Pattern pairs `(i, j)`, `i < j`: within the lubrication range + skin at the last build.
-    pattern: Vec<(usize, usize)>,
-    /// Stretch of contacts by pattern pair.
-    stretch: Vec<Option<Vec2>>,
+    /// The matrix of the state's pattern and its symbolic analysis (None: not built yet, the
+    /// first evaluation builds it).
     system: Option<BlockSystem>,
-    /// Non-affine displacement of each particle since the pattern was built.
-    disp: Vec<Vec2>,
-    strain_at_build: f64,
+    /// Pairs within this distance (a) at a build are in the pattern: twice the largest radius
+    /// times (1 + h_max/2), plus the skin.
     pattern_range: f64,
     pool: Option<rayon::ThreadPool>,
     /// Number of symbolic factorizations (pattern rebuilds).
@@ -113,11 +112,7 @@ impl Simulation {
         Ok(Simulation {
             params,
             st,
-            pattern: Vec::new(),
-            stretch: Vec::new(),
             system: None,
-            disp: vec![Vec2::zeros(); n],
-            strain_at_build: 0.0,
             pattern_range: range,
             pool,
             rebuilds: 0,
@@ -203,7 +198,7 @@ impl Simulation {
             control,
             params: &self.params,
             radii: &self.st.radii,
-            pattern: &self.pattern,
+            pattern: &self.st.pairs.built().pairs,
             pool: self.pool.as_ref(),
             lx: self.st.lx,
             ly: self.st.ly,
@@ -238,11 +233,9 @@ impl Simulation {
     /// steps that are recorded; the check costs ~10% of a step): the integrator's increment
     /// ([`crate::integrator`]) applied to the state, then the stiffness update.
     fn step_checked(&mut self, check_residual: bool) -> Result<(Eval, f64), SimError> {
-        if self.needs_rebuild() {
-            self.rebuild()?;
-        }
+        self.prepare_pattern()?;
         let x0 = self.st.positions.clone();
-        let stretch0 = self.stretch.clone();
+        let stretch0 = self.st.pairs.built().stretch.clone();
         let control0 = self.protocol.control(self.st.time, self.protocol_strain);
         let start = Start {
             x0: &x0,
@@ -274,14 +267,15 @@ impl Simulation {
         let Increment { x1, dstrain, stretch1, vbar } = inc;
         let strain1 = self.st.strain + dstrain;
         let cell1 = self.cell(strain1)?;
+        let pat = self.st.pairs.built_mut();
         for (k, p) in x1.iter().enumerate() {
             if !(p.x.is_finite() && p.y.is_finite()) {
                 return Err(SimError::NonFinite { what: "position", step: self.st.step, strain: self.st.strain });
             }
             self.st.positions[k] = cell1.wrap_box(*p).0;
-            self.disp[k] += vbar[k] * dt;
+            pat.disp[k] += vbar[k] * dt;
         }
-        self.stretch = stretch1;
+        pat.stretch = stretch1;
         self.st.strain = strain1;
         self.protocol_strain += control0.direction() * dstrain;
         self.st.time += dt;
@@ -346,11 +340,10 @@ impl Simulation {
         if v.len() != n {
             return Err(SimError::BadLength { name: "velocities", got: v.len(), expected: n });
         }
-        if self.needs_rebuild() {
-            self.rebuild()?;
-        }
+        self.prepare_pattern()?;
         let cell = self.cell(self.st.strain)?;
-        let index: HashMap<(usize, usize), usize> = self.pattern.iter().enumerate().map(|(k, &p)| (p, k)).collect();
+        let index: HashMap<(usize, usize), usize> =
+            self.st.pairs.built().pairs.iter().enumerate().map(|(k, &p)| (p, k)).collect();
         let mut set = 0;
         for &(a, b, f) in forces {
             let (i, j, f) = if a < b { (a, b, f) } else { (b, a, -f) };
@@ -376,13 +369,8 @@ impl Simulation {
                 continue;
             }
             let half = 0.5 * (self.st.radii[i] + self.st.radii[j]);
-            self.stretch[k] = Some(snapshot::stretch_from_force(
-                &pe,
-                (v[i], v[j]),
-                gdot,
-                f,
-                self.params.kt_ratio * self.st.kn * half,
-            ));
+            let xi = snapshot::stretch_from_force(&pe, (v[i], v[j]), gdot, f, self.params.kt_ratio * self.st.kn * half);
+            self.st.pairs.built_mut().stretch[k] = Some(xi);
             set += 1;
         }
         Ok(set)
@@ -392,11 +380,9 @@ impl Simulation {
     /// (the springs' forces at the current positions, balanced by the velocities it returns),
     /// whatever the integrator.
     pub fn evaluate_now(&mut self) -> Result<Eval, SimError> {
-        if self.needs_rebuild() {
-            self.rebuild()?;
-        }
+        self.prepare_pattern()?;
         let x = self.st.positions.clone();
-        let s = self.stretch.clone();
+        let s = self.st.pairs.built().stretch.clone();
         let control = self.protocol.control(self.st.time, self.protocol_strain);
         // Always a factorization (exact to the direct solve's precision, whatever the reuse).
         self.evaluate_with(&x, self.st.strain, &s, control, true, 0.0, false)
@@ -407,7 +393,7 @@ impl Simulation {
     pub fn snapshot(&mut self) -> Result<Snapshot, SimError> {
         let e = self.evaluate_now()?;
         let cell = self.cell(self.st.strain)?;
-        Ok(snapshot::snapshot(&self.st, &e, &cell, &self.pattern))
+        Ok(snapshot::snapshot(&self.st, &e, &cell))
     }
 
     /// Stored entries of the matrix and of its Cholesky factor (0 before the first step).
@@ -415,9 +401,10 @@ impl Simulation {
         self.system.as_ref().map(|s| (s.nnz(), s.factor_nnz())).unwrap_or((0, 0))
     }
 
-    /// The block pattern: `(i, j)` pairs of the matrix (for fill statistics).
+    /// The block pattern: `(i, j)` pairs of the matrix (for fill statistics; empty while the
+    /// state has none: before the first step of a fresh start).
     pub fn pattern(&self) -> &[(usize, usize)] {
-        &self.pattern
+        self.st.pairs.pattern().map_or(&[], |p| &p.pairs)
     }
 
     /// Number of particles.

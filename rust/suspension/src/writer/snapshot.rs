@@ -44,9 +44,9 @@ pub struct Snapshot {
     pub drag: Vec<Vec2>,
 }
 
-/// The snapshot of state `st` (cell `cell`, matrix pattern `pattern`) from the evaluation `e`
+/// The snapshot of state `st` (cell `cell`; its matrix pattern built) from the evaluation `e`
 /// at it.
-pub fn snapshot(st: &State, e: &Eval, cell: &Cell, pattern: &[(usize, usize)]) -> Snapshot {
+pub fn snapshot(st: &State, e: &Eval, cell: &Cell) -> Snapshot {
     let mut out = Snapshot {
         strain: st.strain,
         gdot: e.gdot,
@@ -64,7 +64,7 @@ pub fn snapshot(st: &State, e: &Eval, cell: &Cell, pattern: &[(usize, usize)]) -
         contact_state: Vec::new(),
         drag: st.radii.iter().zip(&e.v).map(|(a, q)| -*a * Vec2::new(q[0], q[1])).collect(),
     };
-    for (k, &(i, j)) in pattern.iter().enumerate() {
+    for (k, &(i, j)) in st.pairs.built().pairs.iter().enumerate() {
         let pe = &e.pairs[k];
         if !pe.active() {
             continue;
