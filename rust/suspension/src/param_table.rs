@@ -362,10 +362,7 @@ pub(crate) fn validate(p: &Params) -> Result<(), SimError> {
     PARAMETERS.iter().try_for_each(|q| q.check_in(p))
 }
 
-const INTEGRATORS: &[&str] = &["pc", "euler", "implicit"];
 const DASHPOTS: &[&str] = &["relaxation", "lubrication"];
-const DT_RULES: &[&str] = &["lfdem", "rim", "lfdem-lagged"];
-const ROTATION_STRESSLETS: &[&str] = &["yh", "ym"];
 
 fn float(v: Value) -> f64 {
     match v {
@@ -436,6 +433,38 @@ const fn numerics(
         resume: Resume::Free,
         home: Home::Field { get, set },
     }
+}
+
+/// The entry of an enum-valued parameter: `choice!(numerics, "integrator", "doc",
+/// integrator { "pc" => Integrator::PredictorCorrector, ... })` is `numerics` (or `physics`) of a
+/// [`ParamType::Choice`] of the words, whose get says the word of the field's variant and whose
+/// set stores the variant of a word (the first one for a word not listed). Each word is
+/// written once with its variant. (The dashpot is written out: its variants carry data, and
+/// its set keeps a relaxation time.)
+macro_rules! choice {
+    ($kind:ident, $name:literal, $doc:expr, $field:ident {
+        $first_word:literal => $first:path $(, $word:literal => $variant:path)* $(,)?
+    }) => {
+        $kind(
+            $name,
+            ParamType::Choice(&[$first_word $(, $word)*]),
+            None,
+            "",
+            $doc,
+            |p| Value::Text(match p.$field {
+                $first => $first_word,
+                $($variant => $word,)*
+            }),
+            |p, v| {
+                if let Value::Text(t) = v {
+                    p.$field = match t {
+                        $($word => $variant,)*
+                        _ => $first,
+                    }
+                }
+            },
+        )
+    };
 }
 
 /// Every parameter of a run: first the system's (`stress`, `phi`, `n`), then the keywords of
@@ -661,29 +690,16 @@ pub static PARAMETERS: &[Param] = &[
             },
         )
     },
-    numerics(
+    choice!(
+        numerics,
         "integrator",
-        ParamType::Choice(INTEGRATORS),
-        None,
-        "",
         "time integrator: euler (explicit), pc (predictor-corrector) or implicit (backward Euler for the contact \
          springs)",
-        |p| {
-            Value::Text(match p.integrator {
-                Integrator::PredictorCorrector => "pc",
-                Integrator::Euler => "euler",
-                Integrator::Implicit => "implicit",
-            })
-        },
-        |p, v| {
-            if let Value::Text(t) = v {
-                p.integrator = match t {
-                    "euler" => Integrator::Euler,
-                    "implicit" => Integrator::Implicit,
-                    _ => Integrator::PredictorCorrector,
-                }
-            }
-        },
+        integrator {
+            "pc" => Integrator::PredictorCorrector,
+            "euler" => Integrator::Euler,
+            "implicit" => Integrator::Implicit,
+        }
     ),
     numerics(
         "disp_max",
@@ -769,47 +785,25 @@ pub static PARAMETERS: &[Param] = &[
             }
         },
     ),
-    numerics(
+    choice!(
+        numerics,
         "dt_rule",
-        ParamType::Choice(DT_RULES),
-        None,
-        "",
         "time-step rule: lfdem (non-affine and sliding speeds), rim (rim speeds too) or lfdem-lagged (the sliding \
          speed of the previous step, as LF_DEM's code)",
-        |p| {
-            Value::Text(match p.dt_rule {
-                DtRule::Lfdem => "lfdem",
-                DtRule::RimSpeed => "rim",
-                DtRule::LfdemLagged => "lfdem-lagged",
-            })
-        },
-        |p, v| {
-            if let Value::Text(t) = v {
-                p.dt_rule = match t {
-                    "rim" => DtRule::RimSpeed,
-                    "lfdem-lagged" => DtRule::LfdemLagged,
-                    _ => DtRule::Lfdem,
-                }
-            }
-        },
+        dt_rule {
+            "lfdem" => DtRule::Lfdem,
+            "rim" => DtRule::RimSpeed,
+            "lfdem-lagged" => DtRule::LfdemLagged,
+        }
     ),
-    physics(
+    choice!(
+        physics,
         "rotation_stresslet",
-        ParamType::Choice(ROTATION_STRESSLETS),
-        None,
-        "",
         "rotation term of the lubrication stresslet: yh (reciprocal theorem) or ym (LF_DEM's)",
-        |p| {
-            Value::Text(match p.rotation_stresslet {
-                RotationStresslet::Yh => "yh",
-                RotationStresslet::Ym => "ym",
-            })
-        },
-        |p, v| {
-            if let Value::Text(t) = v {
-                p.rotation_stresslet = if t == "ym" { RotationStresslet::Ym } else { RotationStresslet::Yh }
-            }
-        },
+        rotation_stresslet {
+            "yh" => RotationStresslet::Yh,
+            "ym" => RotationStresslet::Ym,
+        }
     ),
     numerics(
         "min_shear_rate",
