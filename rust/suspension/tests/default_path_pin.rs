@@ -2,75 +2,28 @@
 //! and of the final state, recorded from the code before the shear protocols (issue 15) were
 //! added (commit e0ed0e8). Any change to the trajectory of a stress-controlled run shows here.
 
+mod common;
+
+use common::{Fnv, pinned_start};
 use forcespace_suspension::*;
 
-/// FNV-1a over the bits of every f64 fed to it.
-struct Fnv(u64);
-
-impl Fnv {
-    fn new() -> Fnv {
-        Fnv(0xcbf2_9ce4_8422_2325)
-    }
-    fn f(&mut self, x: f64) {
-        for b in x.to_bits().to_le_bytes() {
-            self.0 ^= b as u64;
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-}
-
 fn checksum(integrator: Integrator, strain: f64) -> (u64, u64, usize) {
-    let p = random_packing(40, 0.78, 3, 5e-3).unwrap();
-    let mut params = Params::new(10.0);
-    params.integrator = integrator;
-    // The pinned path: the stiffness control of commit e0ed0e8 (raised only, never softened;
-    // the default since 2026-12-21 softens it into the supplement's band).
-    params.min_overlap = 0.0;
-    let st = initial_state(&p, initial_kn(&params));
+    let (params, st) = pinned_start(|params| {
+        params.integrator = integrator;
+        // The pinned path: the stiffness control of commit e0ed0e8 (raised only, never
+        // softened; the default since 2026-12-21 softens it into the supplement's band).
+        params.min_overlap = 0.0;
+    });
     let mut s = Simulation::new(params, st, 0.005).unwrap();
     assert_eq!(s.advance(strain, u64::MAX).unwrap(), Outcome::Reached);
     let recs = s.take_records();
     let mut h = Fnv::new();
     for r in &recs {
-        for x in [
-            r.strain,
-            r.time,
-            r.gdot,
-            r.eta,
-            r.eta_hydro,
-            r.eta_contact,
-            r.eta_rep,
-            r.eta_dashpot,
-            r.sigma[0],
-            r.sigma[1],
-            r.sigma[2],
-            r.pressure,
-            r.mu,
-            r.n1,
-            r.z,
-            r.frictional_fraction,
-            r.max_overlap,
-            r.min_gap,
-            r.dt,
-            r.kn,
-            r.residual,
-            r.stress_error,
-            r.coulomb,
-        ] {
-            h.f(x);
-        }
+        h.record(r);
     }
     let st = s.state();
-    for q in &st.positions {
-        h.f(q.x);
-        h.f(q.y);
-    }
-    for &(i, j, xi) in &st.pairs.contacts() {
-        h.f(i as f64);
-        h.f(j as f64);
-        h.f(xi.x);
-        h.f(xi.y);
-    }
+    h.v(&st.positions);
+    h.contacts(&st);
     h.f(st.strain);
     h.f(st.time);
     h.f(st.kn);

@@ -5,67 +5,23 @@
 //! included), the snapshot's force split, the stretch inversion and an evaluation — through
 //! resumes from the checkpoint between `advance` calls. Recorded from commit 98d4ff2, before
 //! the split.
+mod common;
+
+use common::{Fnv, pinned_start};
 use forcespace_cell::Vec2;
 use forcespace_suspension::protocol::reversal::Reversal;
 use forcespace_suspension::*;
 
-struct Fnv(u64);
-impl Fnv {
-    fn f(&mut self, x: f64) {
-        for b in x.to_bits().to_le_bytes() {
-            self.0 ^= b as u64;
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-    fn v(&mut self, v: &[Vec2]) {
-        for q in v {
-            self.f(q.x);
-            self.f(q.y);
-        }
-    }
-}
-
 fn hash_sim(h: &mut Fnv, s: &mut Simulation) {
     for r in s.take_records() {
-        for x in [
-            r.strain,
-            r.time,
-            r.gdot,
-            r.eta,
-            r.eta_hydro,
-            r.eta_contact,
-            r.eta_rep,
-            r.eta_dashpot,
-            r.sigma[0],
-            r.sigma[1],
-            r.sigma[2],
-            r.pressure,
-            r.mu,
-            r.n1,
-            r.z,
-            r.frictional_fraction,
-            r.max_overlap,
-            r.min_gap,
-            r.dt,
-            r.kn,
-            r.residual,
-            r.stress_error,
-            r.coulomb,
-            r.protocol_strain,
-            r.clock,
-            r.imposed,
-        ] {
-            h.f(x);
-        }
+        h.record(&r);
+        h.f(r.protocol_strain);
+        h.f(r.clock);
+        h.f(r.imposed);
     }
     let st = s.state();
     h.v(&st.positions);
-    for &(i, j, xi) in &st.pairs.contacts() {
-        h.f(i as f64);
-        h.f(j as f64);
-        h.f(xi.x);
-        h.f(xi.y);
-    }
+    h.contacts(&st);
     h.f(st.strain);
     h.f(st.time);
     h.f(st.kn);
@@ -92,16 +48,15 @@ fn hash_sim(h: &mut Fnv, s: &mut Simulation) {
 }
 
 fn run(f: impl Fn(&mut Params), proto: Option<Protocol>, strain: f64, chunks: usize) -> (u64, u64, Vec<String>) {
-    let p = random_packing(40, 0.78, 3, 5e-3).unwrap();
-    let mut params = Params::new(10.0);
-    params.jam_steps = 200;
-    f(&mut params);
-    let st = initial_state(&p, initial_kn(&params));
+    let (params, st) = pinned_start(|params| {
+        params.jam_steps = 200;
+        f(params);
+    });
     let mut s = Simulation::new(params.clone(), st, 0.005).unwrap();
     if let Some(pr) = proto {
         s.set_protocol(pr, None).unwrap();
     }
-    let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+    let mut h = Fnv::new();
     let mut outs = Vec::new();
     for c in 1..=chunks {
         let o = s.advance(strain * c as f64 / chunks as f64, 20000).unwrap();
@@ -142,13 +97,7 @@ fn run(f: impl Fn(&mut Params), proto: Option<Protocol>, strain: f64, chunks: us
         snap.pairs.iter().zip(&snap.contact_tangential).map(|(&(i, j), f)| (j, i, -*f)).collect();
     let n = s.set_stretch_from_forces(&v, snap.gdot, &forces).unwrap();
     h.f(n as f64);
-    let st = s.state();
-    for &(i, j, xi) in &st.pairs.contacts() {
-        h.f(i as f64);
-        h.f(j as f64);
-        h.f(xi.x);
-        h.f(xi.y);
-    }
+    h.contacts(&s.state());
     let e = s.evaluate_now().unwrap();
     h.f(e.gdot);
     h.f(e.sigma_total[1]);
