@@ -6,6 +6,7 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import forcespace as fs
@@ -72,6 +73,33 @@ def test_check_names_the_parameter_and_the_engines_range():
         params.check("jam_steps", 2.5)
     with pytest.raises(fs.ParameterError, match="unknown simulator parameter 'warp_drive'"):
         params.check("warp_drive", 1.0)
+
+
+@pytest.mark.parametrize(
+    "name, words",
+    [
+        ("integrator", "pc, euler, implicit"),
+        ("dashpot", "relaxation, lubrication"),
+        ("dt_rule", "lfdem, rim, lfdem-lagged"),
+        ("rotation_stresslet", "yh, ym"),
+    ],
+)
+def test_the_engines_setter_refuses_an_unknown_word_naming_the_parameter_and_its_words(name, words):
+    # the engine's own setter (the binding passes the word on): no fallback to a default
+    x, radii = np.array([[5.0, 5.0], [20.0, 20.0]]), np.ones(2)
+    assert ", ".join(params.PARAMETERS[name].choices) == words
+    for w in words.split(", "):
+        _core.Suspension(10.0, x, radii, 50.0, 50.0, **{name: w})
+    for bogus in ("bogus", "", words.split(", ")[0].upper()):
+        with pytest.raises(ValueError) as e:
+            _core.Suspension(10.0, x, radii, 50.0, 50.0, **{name: bogus})
+        assert isinstance(e.value, fs.ParameterError)
+        assert str(e.value) == f'{name} must be one of {words}, got "{bogus}"'
+
+
+def test_simulate_refuses_an_unknown_integrator_before_running():
+    with pytest.raises(ValueError, match="integrator must be one of pc, euler, implicit, got 'bogus'"):
+        fs.simulate(phi=0.74, stress=10.0, n=40, strain=0.01, progress=False, integrator="bogus")
 
 
 def test_simulate_records_the_engines_defaults_and_refuses_unknown_keywords():

@@ -162,6 +162,7 @@ impl From<SimError> for Error {
     fn from(e: SimError) -> Error {
         match e {
             SimError::OutOfRange { .. }
+            | SimError::NotAChoice { .. }
             | SimError::BadLength { .. }
             | SimError::Overlap { .. }
             | SimError::Cell(_)

@@ -11,7 +11,7 @@ use pyo3::types::{PyDict, PyList};
 use crate::errors::{Error, Result};
 
 /// A parameter value as Python sees it (None for [`Value::Unset`]).
-fn value_py(py: Python<'_>, v: Value) -> PyResult<Bound<'_, PyAny>> {
+fn value_py<'py>(py: Python<'py>, v: Value<'_>) -> PyResult<Bound<'py, PyAny>> {
     Ok(match v {
         Value::Float(x) => x.into_pyobject(py)?.into_any(),
         Value::Int(x) => x.into_pyobject(py)?.into_any(),
@@ -72,7 +72,7 @@ pub fn simulator_parameters<'py>(py: Python<'py>, stress: f64) -> PyResult<Bound
 }
 
 /// The table's keywords of `Suspension` (the fields of `Params`), in the order they are applied.
-fn keywords() -> impl Iterator<Item = (&'static param_table::Param, fn(&mut Params, Value))> {
+fn keywords() -> impl Iterator<Item = (&'static param_table::Param, param_table::Setter)> {
     PARAMETERS.iter().filter_map(|p| match p.home {
         Home::Field { set, .. } => Some((p, set)),
         _ => None,
@@ -80,8 +80,9 @@ fn keywords() -> impl Iterator<Item = (&'static param_table::Param, fn(&mut Para
 }
 
 /// `Params::new(stress)` with the given keywords applied (None or absent: the default). Unknown
-/// keywords and wrong types are a `ParameterError` naming them; ranges are checked by
-/// `Params::validate()` when the simulation is built.
+/// keywords and wrong types are a `ParameterError` naming them, and so is a word that is not
+/// one of a choice's (the engine's setter says so); ranges are checked by `Params::validate()`
+/// when the simulation is built.
 pub fn params_from(stress: f64, kwargs: Option<&Bound<'_, PyDict>>) -> Result<Params> {
     let mut p = Params::new(stress);
     let Some(kw) = kwargs else { return Ok(p) };
@@ -108,25 +109,18 @@ pub fn params_from(stress: f64, kwargs: Option<&Bound<'_, PyDict>>) -> Result<Pa
                 v.repr().map(|r| r.to_string()).unwrap_or_default()
             ))
         };
+        let word: String;
         let value = match row.ty {
             ParamType::Float | ParamType::OptionalFloat => Value::Float(v.extract::<f64>().map_err(|_| bad())?),
             ParamType::Int => Value::Int(v.extract::<u64>().map_err(|_| bad())?),
             ParamType::Bool => Value::Bool(v.extract::<bool>().map_err(|_| bad())?),
-            ParamType::Choice(choices) => {
-                let t: String = v.extract().map_err(|_| bad())?;
-                match choices.iter().find(|c| **c == t) {
-                    Some(c) => Value::Text(c),
-                    None => {
-                        return Err(Error::parameter(format!(
-                            "{} must be one of {}, got {t:?}",
-                            row.name,
-                            choices.join(", ")
-                        )));
-                    }
-                }
+            // a word that is not one of the choices: the engine's error naming them
+            ParamType::Choice(_) => {
+                word = v.extract().map_err(|_| bad())?;
+                Value::Text(&word)
             }
         };
-        set(&mut p, value);
+        set(&mut p, value)?;
     }
     Ok(p)
 }

@@ -15,6 +15,17 @@ pub enum SimError {
         /// The allowed range in words.
         allowed: String,
     },
+    /// A parameter given a word that is not one of its choices (the message names the
+    /// parameter and the allowed words).
+    #[error("{name} must be one of {}, got {got:?}", .choices.join(", "))]
+    NotAChoice {
+        /// The parameter's name as the user spells it.
+        name: &'static str,
+        /// The word given.
+        got: String,
+        /// The allowed words.
+        choices: &'static [&'static str],
+    },
     /// Input arrays have the wrong length.
     #[error("{name} has length {got}, expected {expected}")]
     BadLength {

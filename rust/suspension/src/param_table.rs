@@ -14,23 +14,24 @@ use crate::params::{Dashpot, DtRule, Integrator, Params, RotationStresslet, Stif
 /// [`crate::Simulation::new`], not of [`Params`]).
 pub const RECORD_EVERY_DEFAULT: f64 = 0.01;
 
-/// A parameter's value as a caller gives it.
+/// A parameter's value as a caller gives it (a word borrowed for `'a`; the table's own
+/// values, its defaults, are `Value<'static>`).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Value {
+pub enum Value<'a> {
     /// A real number.
     Float(f64),
     /// A non-negative integer.
     Int(u64),
     /// A switch.
     Bool(bool),
-    /// One of the words of [`ParamType::Choice`].
-    Text(&'static str),
+    /// A word: one of those of [`ParamType::Choice`] (a setter refuses any other).
+    Text(&'a str),
     /// No value: the parameter is not in force (e.g. `kn_fixed` under the automatic stiffness),
     /// or has no default (required).
     Unset,
 }
 
-impl Value {
+impl Value<'_> {
     /// The number (an integer as a float), None for the other kinds.
     pub fn number(self) -> Option<f64> {
         match self {
@@ -234,6 +235,14 @@ impl Range {
     }
 }
 
+/// The value of a parameter that is a field of [`Params`] ([`Value::Unset`]: not in force).
+pub type Getter = fn(&Params) -> Value<'static>;
+
+/// Sets a parameter that is a field of [`Params`] from a value of the parameter's type; a word
+/// that is not one of a choice's is [`SimError::NotAChoice`] (naming the parameter and its
+/// words), and leaves the `Params` as they were.
+pub type Setter = fn(&mut Params, Value<'_>) -> Result<(), SimError>;
+
 /// Where a parameter lives.
 #[derive(Debug, Clone, Copy)]
 pub enum Home {
@@ -241,9 +250,9 @@ pub enum Home {
     /// [`Params::validate`].
     Field {
         /// Its value in a `Params` ([`Value::Unset`]: not in force there).
-        get: fn(&Params) -> Value,
-        /// Sets it (the value of the parameter's type).
-        set: fn(&mut Params, Value),
+        get: Getter,
+        /// Sets it ([`Setter`]).
+        set: Setter,
     },
     /// [`Params::stress`]: given on its own (no default), checked by [`Params::validate`].
     Stress,
@@ -251,7 +260,7 @@ pub enum Home {
     /// no default.
     Packing,
     /// An argument of [`crate::Simulation::new`] beside [`Params`], checked there; its default.
-    Simulation(Value),
+    Simulation(Value<'static>),
 }
 
 impl Home {
@@ -293,7 +302,7 @@ pub struct Param {
 impl Param {
     /// Its default at the parameters `base` (`Params::new(stress)`; [`Value::Unset`]:
     /// required, or the engine's choice).
-    pub fn default_at(&self, base: &Params) -> Value {
+    pub fn default_at(&self, base: &Params) -> Value<'static> {
         match self.home {
             Home::Field { get, .. } => get(base),
             Home::Stress | Home::Packing => Value::Unset,
@@ -336,7 +345,7 @@ impl Param {
     }
 
     /// Its value in `p` (None: not a field of `Params`).
-    fn value_in(&self, p: &Params) -> Option<Value> {
+    fn value_in(&self, p: &Params) -> Option<Value<'static>> {
         match self.home {
             Home::Field { get, .. } => Some(get(p)),
             Home::Stress => Some(Value::Float(p.stress)),
@@ -378,6 +387,21 @@ fn int(v: Value) -> u64 {
     }
 }
 
+/// Stores `x` in `field`: the set of a plain field.
+fn put<T>(field: &mut T, x: T) -> Result<(), SimError> {
+    *field = x;
+    Ok(())
+}
+
+/// The error of choice `name` (words `choices`) given `v`.
+fn not_a_choice(name: &'static str, choices: &'static [&'static str], v: Value) -> SimError {
+    let got = match v {
+        Value::Text(t) => t.to_string(),
+        other => format!("{other:?}"),
+    };
+    SimError::NotAChoice { name, got, choices }
+}
+
 fn auto_fields(p: &mut Params) -> Option<(&mut f64, &mut f64, &mut u64)> {
     match &mut p.stiffness {
         Stiffness::Auto { kn, max_overlap, window } => Some((kn, max_overlap, window)),
@@ -396,8 +420,8 @@ const fn physics(
     range: Option<Range>,
     units: &'static str,
     doc: &'static str,
-    get: fn(&Params) -> Value,
-    set: fn(&mut Params, Value),
+    get: Getter,
+    set: Setter,
 ) -> Param {
     Param {
         name,
@@ -419,8 +443,8 @@ const fn numerics(
     range: Option<Range>,
     units: &'static str,
     doc: &'static str,
-    get: fn(&Params) -> Value,
-    set: fn(&mut Params, Value),
+    get: Getter,
+    set: Setter,
 ) -> Param {
     Param {
         name,
@@ -438,30 +462,26 @@ const fn numerics(
 /// The entry of an enum-valued parameter: `choice!(numerics, "integrator", "doc",
 /// integrator { "pc" => Integrator::PredictorCorrector, ... })` is `numerics` (or `physics`) of a
 /// [`ParamType::Choice`] of the words, whose get says the word of the field's variant and whose
-/// set stores the variant of a word (the first one for a word not listed). Each word is
-/// written once with its variant. (The dashpot is written out: its variants carry data, and
-/// its set keeps a relaxation time.)
+/// set stores the variant of a word (any other is [`SimError::NotAChoice`], naming the
+/// parameter and the words). Each word is written once with its variant. (The dashpot is
+/// written out: its variants carry data, and its set keeps a relaxation time.)
 macro_rules! choice {
-    ($kind:ident, $name:literal, $doc:expr, $field:ident {
-        $first_word:literal => $first:path $(, $word:literal => $variant:path)* $(,)?
-    }) => {
+    ($kind:ident, $name:literal, $doc:expr, $field:ident { $($word:literal => $variant:path),+ $(,)? }) => {
         $kind(
             $name,
-            ParamType::Choice(&[$first_word $(, $word)*]),
+            ParamType::Choice(&[$($word),+]),
             None,
             "",
             $doc,
             |p| Value::Text(match p.$field {
-                $first => $first_word,
-                $($variant => $word,)*
+                $($variant => $word,)+
             }),
             |p, v| {
-                if let Value::Text(t) = v {
-                    p.$field = match t {
-                        $($word => $variant,)*
-                        _ => $first,
-                    }
-                }
+                p.$field = match v {
+                    $(Value::Text($word) => $variant,)+
+                    other => return Err(not_a_choice($name, &[$($word),+], other)),
+                };
+                Ok(())
             },
         )
     };
@@ -515,7 +535,7 @@ pub static PARAMETERS: &[Param] = &[
         "1",
         "lubrication regularization δ of the reduced gap",
         |p| Value::Float(p.delta),
-        |p, v| p.delta = float(v),
+        |p, v| put(&mut p.delta, float(v)),
     ),
     physics(
         "h_max",
@@ -524,7 +544,7 @@ pub static PARAMETERS: &[Param] = &[
         "1",
         "lubrication range: pairs with reduced gap h <= h_max",
         |p| Value::Float(p.h_max),
-        |p, v| p.h_max = float(v),
+        |p, v| put(&mut p.h_max, float(v)),
     ),
     physics(
         "repulsion",
@@ -537,6 +557,7 @@ pub static PARAMETERS: &[Param] = &[
             if let Value::Bool(b) = v {
                 p.repulsion = b
             }
+            Ok(())
         },
     ),
     Param {
@@ -548,7 +569,7 @@ pub static PARAMETERS: &[Param] = &[
             "a",
             "Debye length λ of the repulsion",
             |p| Value::Float(p.lambda),
-            |p, v| p.lambda = float(v),
+            |p, v| put(&mut p.lambda, float(v)),
         )
     },
     physics(
@@ -558,7 +579,7 @@ pub static PARAMETERS: &[Param] = &[
         "1",
         "friction coefficient (0: frictionless, no tangential springs)",
         |p| Value::Float(p.mu_f),
-        |p, v| p.mu_f = float(v),
+        |p, v| put(&mut p.mu_f, float(v)),
     ),
     physics(
         "kt_ratio",
@@ -567,7 +588,7 @@ pub static PARAMETERS: &[Param] = &[
         "1",
         "tangential over normal stiffness k_t/k_n",
         |p| Value::Float(p.kt_ratio),
-        |p, v| p.kt_ratio = float(v),
+        |p, v| put(&mut p.kt_ratio, float(v)),
     ),
     Param {
         label: "kn",
@@ -587,6 +608,7 @@ pub static PARAMETERS: &[Param] = &[
                 if let (Value::Float(x), Some((kn, _, _))) = (v, auto_fields(p)) {
                     *kn = x
                 }
+                Ok(())
             },
         )
     },
@@ -604,6 +626,7 @@ pub static PARAMETERS: &[Param] = &[
             if let Some((_, m, _)) = auto_fields(p) {
                 *m = float(v)
             }
+            Ok(())
         },
     ),
     physics(
@@ -620,6 +643,7 @@ pub static PARAMETERS: &[Param] = &[
             if let Some((_, _, w)) = auto_fields(p) {
                 *w = int(v)
             }
+            Ok(())
         },
     ),
     physics(
@@ -636,7 +660,7 @@ pub static PARAMETERS: &[Param] = &[
         "lower end of the automatic stiffness's overlap band: k_n is softened while the largest overlap stays \
          below it (0: never softened)",
         |p| Value::Float(p.min_overlap),
-        |p, v| p.min_overlap = float(v),
+        |p, v| put(&mut p.min_overlap, float(v)),
     ),
     physics(
         "kn_min",
@@ -651,7 +675,7 @@ pub static PARAMETERS: &[Param] = &[
         "F0/a",
         "floor of the automatic stiffness: softening never takes k_n below it (0: no floor)",
         |p| Value::Float(p.kn_min),
-        |p, v| p.kn_min = float(v),
+        |p, v| put(&mut p.kn_min, float(v)),
     ),
     Param {
         // its default is the run's transient: a resume to a longer strain moves it with the
@@ -668,6 +692,7 @@ pub static PARAMETERS: &[Param] = &[
                 if let Value::Float(x) = v {
                     p.stiffness_freeze_strain = Some(x)
                 }
+                Ok(())
             },
         )
     },
@@ -687,6 +712,7 @@ pub static PARAMETERS: &[Param] = &[
                 if let Value::Float(x) = v {
                     p.stiffness = Stiffness::Fixed(x)
                 }
+                Ok(())
             },
         )
     },
@@ -708,7 +734,7 @@ pub static PARAMETERS: &[Param] = &[
         "a",
         "largest non-affine displacement and strain per step",
         |p| Value::Float(p.disp_max),
-        |p, v| p.disp_max = float(v),
+        |p, v| put(&mut p.disp_max, float(v)),
     ),
     numerics(
         "dt_max",
@@ -717,7 +743,7 @@ pub static PARAMETERS: &[Param] = &[
         "6*pi*eta0*a^2/F0",
         "largest time step",
         |p| Value::Float(p.dt_max),
-        |p, v| p.dt_max = float(v),
+        |p, v| put(&mut p.dt_max, float(v)),
     ),
     numerics(
         "skin",
@@ -726,7 +752,7 @@ pub static PARAMETERS: &[Param] = &[
         "a",
         "Verlet skin of the matrix pattern",
         |p| Value::Float(p.skin),
-        |p, v| p.skin = float(v),
+        |p, v| put(&mut p.skin, float(v)),
     ),
     numerics(
         "jam_eta",
@@ -735,7 +761,7 @@ pub static PARAMETERS: &[Param] = &[
         "eta0",
         "shear jamming: viscosity above which a step counts as jammed",
         |p| Value::Float(p.jam_eta),
-        |p, v| p.jam_eta = float(v),
+        |p, v| put(&mut p.jam_eta, float(v)),
     ),
     numerics(
         "jam_steps",
@@ -744,7 +770,7 @@ pub static PARAMETERS: &[Param] = &[
         "steps",
         "shear jamming: consecutive jammed steps that end the run",
         |p| Value::Int(p.jam_steps),
-        |p, v| p.jam_steps = int(v),
+        |p, v| put(&mut p.jam_steps, int(v)),
     ),
     physics(
         "dashpot",
@@ -759,14 +785,14 @@ pub static PARAMETERS: &[Param] = &[
             })
         },
         |p, v| {
-            if let Value::Text(t) = v {
-                p.dashpot = match (t, p.dashpot) {
-                    ("lubrication", _) => Dashpot::Lubrication,
-                    (_, Dashpot::Relaxation { time }) => Dashpot::Relaxation { time },
-                    // back to the relaxation dashpot: the engine's default time
-                    _ => Params::new(p.stress).dashpot,
-                }
-            }
+            p.dashpot = match (v, p.dashpot) {
+                (Value::Text("lubrication"), _) => Dashpot::Lubrication,
+                (Value::Text("relaxation"), Dashpot::Relaxation { time }) => Dashpot::Relaxation { time },
+                // back to the relaxation dashpot: the engine's default time
+                (Value::Text("relaxation"), Dashpot::Lubrication) => Params::new(p.stress).dashpot,
+                (other, _) => return Err(not_a_choice("dashpot", DASHPOTS, other)),
+            };
+            Ok(())
         },
     ),
     physics(
@@ -783,6 +809,7 @@ pub static PARAMETERS: &[Param] = &[
             if let Dashpot::Relaxation { time } = &mut p.dashpot {
                 *time = float(v)
             }
+            Ok(())
         },
     ),
     choice!(
@@ -812,7 +839,7 @@ pub static PARAMETERS: &[Param] = &[
         "F0/(6*pi*eta0*a^2)",
         "a run whose shear rate stays below this for jam_steps steps ends as stalled (0: off)",
         |p| Value::Float(p.min_shear_rate),
-        |p, v| p.min_shear_rate = float(v),
+        |p, v| put(&mut p.min_shear_rate, float(v)),
     ),
     numerics(
         "threads",
@@ -821,7 +848,7 @@ pub static PARAMETERS: &[Param] = &[
         "",
         "threads of the per-pair work and the factorization (results bitwise identical for any count)",
         |p| Value::Int(p.threads as u64),
-        |p, v| p.threads = int(v) as usize,
+        |p, v| put(&mut p.threads, int(v) as usize),
     ),
     numerics(
         "factor_reuse_tol",
@@ -831,7 +858,7 @@ pub static PARAMETERS: &[Param] = &[
         "factorization reuse: conjugate gradients preconditioned with the last factorization, to this relative \
          residual per solve (0: off, a factorization every evaluation)",
         |p| Value::Float(p.factor_reuse_tol),
-        |p, v| p.factor_reuse_tol = float(v),
+        |p, v| put(&mut p.factor_reuse_tol, float(v)),
     ),
     numerics(
         "factor_reuse_max_iter",
@@ -840,7 +867,7 @@ pub static PARAMETERS: &[Param] = &[
         "iterations",
         "factorization reuse: iterations before a solve is redone by a factorization",
         |p| Value::Int(p.factor_reuse_max_iter),
-        |p, v| p.factor_reuse_max_iter = int(v),
+        |p, v| put(&mut p.factor_reuse_max_iter, int(v)),
     ),
     numerics(
         "factor_reuse_refactor_iter",
@@ -852,7 +879,7 @@ pub static PARAMETERS: &[Param] = &[
         "iterations",
         "factorization reuse: a solve that took more iterations refactorizes at the next evaluation",
         |p| Value::Int(p.factor_reuse_refactor_iter),
-        |p, v| p.factor_reuse_refactor_iter = int(v),
+        |p, v| put(&mut p.factor_reuse_refactor_iter, int(v)),
     ),
     Param {
         name: "record_every",
@@ -1009,6 +1036,34 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_choice_takes_each_of_its_words_and_refuses_any_other_naming_itself_and_its_words() {
+        let mut choices = 0;
+        for q in PARAMETERS {
+            let (ParamType::Choice(words), Home::Field { get, set }) = (q.ty, q.home) else { continue };
+            choices += 1;
+            let base = Params::new(1.0);
+            let mut p = base.clone();
+            for &w in words.iter().chain(words.iter().rev()) {
+                set(&mut p, Value::Text(w)).unwrap();
+                assert_eq!(get(&p), Value::Text(w), "{}", q.name);
+            }
+            // back at the default's word, the parameters are the defaults again (the dashpot's
+            // relaxation time included)
+            set(&mut p, get(&base)).unwrap();
+            assert_eq!(p, base, "{}", q.name);
+            for bad in [Value::Text("bogus"), Value::Text(""), Value::Float(1.0)] {
+                let err = set(&mut p, bad).unwrap_err();
+                assert!(matches!(err, SimError::NotAChoice { name, choices: c, .. } if name == q.name && c == words));
+                assert_eq!(p, base, "{}: changed by a refused value", q.name);
+            }
+        }
+        assert_eq!(choices, 4, "integrator, dashpot, dt_rule, rotation_stresslet");
+        let Home::Field { set, .. } = known("integrator").home else { unreachable!("a field") };
+        let err = set(&mut Params::new(1.0), Value::Text("rk4")).unwrap_err();
+        assert_eq!(err.to_string(), "integrator must be one of pc, euler, implicit, got \"rk4\"");
     }
 
     #[test]
