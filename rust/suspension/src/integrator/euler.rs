@@ -12,7 +12,7 @@ use forcespace_cell::Vec2;
 /// The explicit evaluation at the start of a step and the dt of the time-step rule on it
 /// (the previous step's slip speed under [`DtRule::LfdemLagged`]), at most the protocol's limit.
 pub fn explicit_start<E: Evaluator>(ev: &mut E, s: &Start) -> Result<(Eval, f64), SimError> {
-    let e0 = ev.evaluate(s.x0, s.strain, s.stretch0, s.control0, s.check_residual, 0.0)?;
+    let e0 = ev.evaluate(&s.request(s.check_residual, 0.0))?;
     let slip_for_dt = if ev.params().dt_rule == DtRule::LfdemLagged { s.prev_max_slip } else { e0.max_slip };
     let dt = timestep::time_step(ev.params(), &e0.v, ev.radii(), slip_for_dt, e0.gdot).min(ev.protocol().dt_limit());
     Ok((e0, dt))

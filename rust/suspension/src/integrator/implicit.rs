@@ -16,22 +16,21 @@ use crate::timestep;
 /// next step's dt is the rule's on these velocities, at most [`IMPLICIT_DT_GROWTH`] times this
 /// one. Returns the evaluation, its dt and the next dt.
 pub fn evaluation<E: Evaluator>(ev: &mut E, s: &Start) -> Result<(Eval, f64, f64), SimError> {
-    let (x0, strain, stretch0, control0) = (s.x0, s.strain, s.stretch0, s.control0);
     let limit = ev.protocol().dt_limit();
     let rule = |p: &Params, e: &Eval, radii: &[f64]| timestep::time_step(p, &e.v, radii, e.max_slip, e.gdot).min(limit);
     let mut dt_m = s.dt_next.min(limit);
     if dt_m <= 0.0 {
-        let e = ev.evaluate(x0, strain, stretch0, control0, false, 0.0)?;
+        let e = ev.evaluate(&s.request(false, 0.0))?;
         dt_m = rule(ev.params(), &e, ev.radii());
     }
-    let mut e = ev.evaluate(x0, strain, stretch0, control0, s.check_residual, dt_m)?;
+    let mut e = ev.evaluate(&s.request(s.check_residual, dt_m))?;
     let mut dt_rule = rule(ev.params(), &e, ev.radii());
     for _ in 0..3 {
         if dt_rule >= 0.5 * dt_m {
             break;
         }
         dt_m = dt_rule;
-        let redone = ev.evaluate(x0, strain, stretch0, control0, s.check_residual, dt_m)?;
+        let redone = ev.evaluate(&s.request(s.check_residual, dt_m))?;
         let old = std::mem::replace(&mut e, redone);
         ev.recycle(old);
         dt_rule = rule(ev.params(), &e, ev.radii());

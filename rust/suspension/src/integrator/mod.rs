@@ -5,7 +5,7 @@
 //! step's [`Increment`]; [`crate::sim::Simulation`] applies it to its state.
 
 use crate::error::SimError;
-use crate::eval::Eval;
+use crate::eval::{Configuration, Eval};
 use crate::params::{Integrator, Params};
 use crate::protocol::{Control, Protocol};
 use forcespace_cell::Vec2;
@@ -17,19 +17,8 @@ pub mod predictor_corrector;
 /// What an integrator evaluates through: the velocity evaluations of the running simulation
 /// (on its pattern, with its matrix and solve state) and what the time-step rules read.
 pub trait Evaluator {
-    /// One velocity evaluation at positions `x` (a), cell strain `strain`, tangential spring
-    /// stretches `stretch` (a, by pattern pair) under `control`; `check_residual`: whether the
-    /// solve's residual is checked; `dt_implicit`: the implicit spring step (6πη0a²/F0; 0:
-    /// explicit).
-    fn evaluate(
-        &mut self,
-        x: &[Vec2],
-        strain: f64,
-        stretch: &[Option<Vec2>],
-        control: Control,
-        check_residual: bool,
-        dt_implicit: f64,
-    ) -> Result<Eval, SimError>;
+    /// One velocity evaluation, as `r` asks for it.
+    fn evaluate(&mut self, r: &Request) -> Result<Eval, SimError>;
     /// Hands a finished evaluation's allocations back for reuse.
     fn recycle(&mut self, e: Eval);
     /// The parameters.
@@ -38,6 +27,20 @@ pub trait Evaluator {
     fn radii(&self) -> &[f64];
     /// The shear protocol.
     fn protocol(&self) -> &Protocol;
+}
+
+/// One velocity evaluation an integrator asks for.
+#[derive(Debug, Clone, Copy)]
+pub struct Request<'a> {
+    /// The configuration: positions (a), cell strain γ, tangential spring stretches (a, by
+    /// pattern pair).
+    pub at: Configuration<'a>,
+    /// What is imposed.
+    pub control: Control,
+    /// Whether the solve's residual is checked.
+    pub check_residual: bool,
+    /// The implicit spring step (6πη0a²/F0; 0: explicit).
+    pub dt_implicit: f64,
 }
 
 /// Where a step starts.
@@ -61,6 +64,15 @@ pub struct Start<'a> {
     pub prev_max_slip: f64,
     /// The carried dt of the next implicit step (0: none yet).
     pub dt_next: f64,
+}
+
+impl<'a> Start<'a> {
+    /// The evaluation at the start of the step under what is imposed there, its residual
+    /// checked if `check_residual`, with implicit spring step `dt_implicit` (0: explicit).
+    pub fn request(&self, check_residual: bool, dt_implicit: f64) -> Request<'a> {
+        let at = Configuration { x: self.x0, strain: self.strain, stretch: self.stretch0 };
+        Request { at, control: self.control0, check_residual, dt_implicit }
+    }
 }
 
 /// What one step does to the state.

@@ -2,9 +2,9 @@
 //! configuration, and the step with the mean of the two velocities (and slip velocities).
 
 use super::euler::explicit_start;
-use super::{Evaluator, Increment, Start, Stepped, displaced, new_stretch};
+use super::{Evaluator, Increment, Request, Start, Stepped, displaced, new_stretch};
 use crate::error::SimError;
-use crate::eval::Eval;
+use crate::eval::{Configuration, Eval};
 use crate::protocol::Drive;
 use forcespace_cell::Vec2;
 
@@ -15,7 +15,8 @@ pub fn step<E: Evaluator>(ev: &mut E, s: &Start) -> Result<Stepped, SimError> {
     let xp = displaced(s.x0, &e0.v, e0.gdot, dt);
     let sp = new_stretch(&e0, mu_f, dt);
     let controlp = ev.protocol().control(s.time + dt, s.protocol_strain + s.control0.direction() * (e0.gdot * dt));
-    let ep = ev.evaluate(&xp, s.strain + e0.gdot * dt, &sp, controlp, false, 0.0)?;
+    let at = Configuration { x: &xp, strain: s.strain + e0.gdot * dt, stretch: &sp };
+    let ep = ev.evaluate(&Request { at, control: controlp, check_residual: false, dt_implicit: 0.0 })?;
     let increment = corrected(s, &xp, &e0, &ep, mu_f, dt);
     ev.recycle(ep);
     Ok(Stepped { e0, dt, increment, dt_next: None })

@@ -11,7 +11,7 @@
 
 use crate::error::SimError;
 use crate::eval::{self, Configuration, Context, Eval, Reuse, SolveCounts, Timings, Workspace};
-use crate::integrator::{self, Evaluator, Increment, Start, Stepped};
+use crate::integrator::{self, Evaluator, Increment, Request, Start, Stepped};
 use crate::interaction::PairEval;
 use crate::params::Params;
 use crate::protocol::{Control, Drive, Protocol};
@@ -180,22 +180,11 @@ impl Simulation {
         Ok(Cell::lees_edwards(self.st.lx, self.st.ly, strain)?)
     }
 
-    /// One velocity evaluation at positions `x`, strain `strain`, stretches `stretch`, under
-    /// `control`; `factor_reuse`: whether it may solve with the held factorization
-    /// ([`Params::factor_reuse_tol`]).
-    #[allow(clippy::too_many_arguments)]
-    fn evaluate_with(
-        &mut self,
-        x: &[Vec2],
-        strain: f64,
-        stretch: &[Option<Vec2>],
-        control: Control,
-        check_residual: bool,
-        dt_implicit: f64,
-        factor_reuse: bool,
-    ) -> Result<Eval, SimError> {
+    /// The velocity evaluation `r` asks for; `factor_reuse`: whether it may solve with the
+    /// held factorization ([`Params::factor_reuse_tol`]).
+    fn evaluate_with(&mut self, r: &Request, factor_reuse: bool) -> Result<Eval, SimError> {
         let ctx = Context {
-            control,
+            control: r.control,
             params: &self.params,
             radii: &self.st.radii,
             pattern: &self.st.pairs.built().pairs,
@@ -203,8 +192,8 @@ impl Simulation {
             lx: self.st.lx,
             ly: self.st.ly,
             step: self.st.step,
-            check_residual,
-            dt_implicit,
+            check_residual: r.check_residual,
+            dt_implicit: r.dt_implicit,
             factor_reuse,
             kn: self.st.kn,
         };
@@ -214,7 +203,7 @@ impl Simulation {
             reuse: &mut self.reuse,
         };
         let buf = self.spare_pairs.pop().unwrap_or_default();
-        eval::evaluate(&ctx, &Configuration { x, strain, stretch }, &mut ws, buf)
+        eval::evaluate(&ctx, &r.at, &mut ws, buf)
     }
 
     /// What the linear solves did so far: factorizations, conjugate-gradient solves of a
@@ -382,10 +371,11 @@ impl Simulation {
     pub fn evaluate_now(&mut self) -> Result<Eval, SimError> {
         self.prepare_pattern()?;
         let x = self.st.positions.clone();
-        let s = self.st.pairs.built().stretch.clone();
+        let stretch = self.st.pairs.built().stretch.clone();
+        let at = Configuration { x: &x, strain: self.st.strain, stretch: &stretch };
         let control = self.protocol.control(self.st.time, self.protocol_strain);
         // Always a factorization (exact to the direct solve's precision, whatever the reuse).
-        self.evaluate_with(&x, self.st.strain, &s, control, true, 0.0, false)
+        self.evaluate_with(&Request { at, control, check_residual: true, dt_implicit: 0.0 }, false)
     }
 
     /// A snapshot of the current state: every interacting pair (h ≤ h_max) with the force of i
@@ -416,16 +406,8 @@ impl Simulation {
 impl Evaluator for Simulation {
     /// A step's evaluation ([`Simulation::evaluate_with`], the held factorization reused where
     /// the parameters ask for it).
-    fn evaluate(
-        &mut self,
-        x: &[Vec2],
-        strain: f64,
-        stretch: &[Option<Vec2>],
-        control: Control,
-        check_residual: bool,
-        dt_implicit: f64,
-    ) -> Result<Eval, SimError> {
-        self.evaluate_with(x, strain, stretch, control, check_residual, dt_implicit, true)
+    fn evaluate(&mut self, r: &Request) -> Result<Eval, SimError> {
+        self.evaluate_with(r, true)
     }
 
     /// Keeps a finished evaluation's per-pair allocation for the next evaluations.
