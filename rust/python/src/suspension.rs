@@ -1,18 +1,18 @@
 //! Binding of the suspension engine's simulation: `forcespace._core.Suspension`. No physics
 //! here: numpy ↔ Rust, errors classified once (`crate::errors`), the GIL released around
 //! stepping. Its keywords are the engine's parameter table's (`crate::params`), its protocol is
-//! read by `crate::protocol`, a checkpoint's step history by `crate::checkpoint`; the random
-//! packing is `crate::packing`.
+//! read by `crate::protocol`, a checkpoint (the state written, and its contacts, pattern and
+//! step history read back) by `crate::checkpoint`; the random packing is `crate::packing`.
 
 use forcespace_cell::Vec2;
-use forcespace_suspension::{self as fs, Carry, Outcome, Pairs, Pattern, Protocol, Simulation, State};
-use numpy::ndarray::{Array1, Array2};
+use forcespace_suspension::{self as fs, Carry, Outcome, Protocol, Simulation, State};
+use numpy::ndarray::Array1;
 use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::cell::{pairs_array, points_from, to_array};
-use crate::checkpoint::carry_from;
+use crate::checkpoint::{carry_from, contacts_from, pairs_from, state_dict};
 use crate::errors::{Error, Result};
 use crate::params::params_from;
 use crate::protocol::protocol_from;
@@ -61,52 +61,13 @@ impl PySuspension {
         let p = params_from(stress, params)?;
         let pos = points_from(&positions, "positions")?;
         let rad: Vec<f64> = radii.as_array().iter().copied().collect();
-        let mut contacts = Vec::new();
-        if let (Some(cp), Some(cs)) = (contact_pairs, contact_stretch) {
-            let cp = cp.as_array();
-            let cs = cs.as_array();
-            if cp.nrows() != cs.nrows() || cp.ncols() != 2 || cs.ncols() != 2 {
-                return Err(Error::parameter("contact_pairs and contact_stretch must both have shape (m, 2)"));
-            }
-            for k in 0..cp.nrows() {
-                let (i, j) = (cp[[k, 0]], cp[[k, 1]]);
-                if i < 0 || j < 0 || i as usize >= pos.len() || j as usize >= pos.len() || i >= j {
-                    return Err(Error::parameter(format!(
-                        "contact_pairs[{k}] = ({i}, {j}) must satisfy 0 <= i < j < n"
-                    )));
-                }
-                contacts.push((i as usize, j as usize, Vec2::new(cs[[k, 0]], cs[[k, 1]])));
-            }
-        }
+        let contacts = contacts_from(contact_pairs, contact_stretch, pos.len())?;
         let kn0 = kn.unwrap_or_else(|| fs::initial_kn(&p));
         let carry = match carry {
             Some(d) => carry_from(d)?,
             None => Carry::default(),
         };
-        let pairs = match (pattern_pairs, pattern_disp, pattern_strain) {
-            (None, None, None) => Pairs::Contacts(contacts),
-            (Some(pp), Some(pd), Some(ps)) => {
-                let (pp, pd) = (pp.as_array(), pd.as_array());
-                if pp.ncols() != 2 || pd.ncols() != 2 {
-                    return Err(Error::parameter("pattern_pairs and pattern_disp must have shape (m, 2) and (n, 2)"));
-                }
-                let mut pairs = Vec::with_capacity(pp.nrows());
-                for k in 0..pp.nrows() {
-                    let (i, j) = (pp[[k, 0]], pp[[k, 1]]);
-                    if i < 0 || j < 0 {
-                        return Err(Error::parameter(format!("pattern_pairs[{k}] = ({i}, {j}) must be >= 0")));
-                    }
-                    pairs.push((i as usize, j as usize));
-                }
-                let disp = pd.rows().into_iter().map(|r| Vec2::new(r[0], r[1])).collect();
-                Pairs::Pattern(Pattern::with_contacts(pairs, &contacts, ps, disp))
-            }
-            _ => {
-                return Err(Error::parameter(
-                    "pattern_pairs, pattern_disp and pattern_strain come together (a checkpoint's) or not at all",
-                ));
-            }
-        };
+        let pairs = pairs_from(contacts, pattern_pairs, pattern_disp, pattern_strain)?;
         let st = State { lx, ly, strain, time, step, positions: pos, radii: rad, kn: kn0, pairs, carry };
         let mut inner = Simulation::new(p, st, record_every.unwrap_or(fs::param_table::RECORD_EVERY_DEFAULT))?;
         if let Some(d) = protocol {
@@ -205,43 +166,7 @@ impl PySuspension {
 
     /// The checkpoint: everything needed to continue the run.
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let st = self.inner.state();
-        let d = PyDict::new(py);
-        d.set_item("positions", to_array(&st.positions).into_pyarray(py))?;
-        d.set_item("radii", Array1::from(st.radii.clone()).into_pyarray(py))?;
-        d.set_item("lx", st.lx)?;
-        d.set_item("ly", st.ly)?;
-        d.set_item("strain", st.strain)?;
-        d.set_item("time", st.time)?;
-        d.set_item("step", st.step)?;
-        d.set_item("kn", st.kn)?;
-        let contacts = st.pairs.contacts();
-        let mut cp = Array2::<i64>::zeros((contacts.len(), 2));
-        let mut cs = Array2::<f64>::zeros((contacts.len(), 2));
-        for (k, &(i, j, xi)) in contacts.iter().enumerate() {
-            cp[[k, 0]] = i as i64;
-            cp[[k, 1]] = j as i64;
-            cs[[k, 0]] = xi.x;
-            cs[[k, 1]] = xi.y;
-        }
-        d.set_item("contact_pairs", cp.into_pyarray(py))?;
-        d.set_item("contact_stretch", cs.into_pyarray(py))?;
-        let c = PyDict::new(py);
-        let k = &st.carry;
-        c.set_item("dt_next", k.dt_next)?;
-        c.set_item("prev_max_slip", k.prev_max_slip)?;
-        c.set_item("window_overlap", k.window_overlap)?;
-        c.set_item("soften_windows", k.soften_windows)?;
-        c.set_item("soften_overlap", k.soften_overlap)?;
-        c.set_item("jam_count", k.jam_count)?;
-        c.set_item("stall_count", k.stall_count)?;
-        d.set_item("carry", c)?;
-        if let Some(pat) = st.pairs.pattern() {
-            d.set_item("pattern_pairs", pairs_array(&pat.pairs).into_pyarray(py))?;
-            d.set_item("pattern_disp", to_array(&pat.disp).into_pyarray(py))?;
-            d.set_item("pattern_strain", pat.strain_at_build)?;
-        }
-        Ok(d)
+        state_dict(py, &self.inner.state())
     }
 
     /// Sets the tangential spring stretches of the current contacts from a snapshot's
