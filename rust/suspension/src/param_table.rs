@@ -1071,7 +1071,9 @@ mod tests {
         let p = Params::new(10.0);
         assert_eq!(known("kn_initial").default_at(&p), Value::Float(1e4));
         assert_eq!(known("kn_fixed").default_at(&p), Value::Unset);
-        assert_eq!(known("integrator").default_at(&p), Value::Text("euler"));
+        assert_eq!(known("integrator").default_at(&p), Value::Text("implicit"));
+        assert_eq!(known("max_overlap").default_at(&p), Value::Float(0.01));
+        assert_eq!(known("min_overlap").default_at(&p), Value::Float(0.005));
         assert_eq!(known("stiffness_window").default_at(&p), Value::Int(200));
         assert_eq!(known("record_every").default_at(&p), Value::Float(RECORD_EVERY_DEFAULT));
         assert_eq!(known("stress").default_at(&p), Value::Unset);

@@ -359,8 +359,12 @@ fn the_lagged_lfdem_rule_takes_its_sliding_speed_from_the_previous_step() {
     // its step uses the previous step's largest sliding speed: on the first step none (a larger
     // step than the current-speed rule whenever a contact slides faster than any particle
     // moves), afterwards the one of the step before.
+    // LF_DEM's step is explicit Euler: the state and the steps are those of that integrator.
     let state = {
-        let mut s = dense(60, 1, |p| p.stiffness = Stiffness::Fixed(1e4));
+        let mut s = dense(60, 1, |p| {
+            p.stiffness = Stiffness::Fixed(1e4);
+            p.integrator = Integrator::Euler;
+        });
         s.advance(f64::INFINITY, 300).unwrap();
         // A fresh start from this configuration: no step history (a checkpoint's carry would
         // hand the lagged rule the previous step's sliding speed).
@@ -369,6 +373,7 @@ fn the_lagged_lfdem_rule_takes_its_sliding_speed_from_the_previous_step() {
     let first_dt = |rule| {
         let mut p = Params::new(10.0);
         p.stiffness = Stiffness::Fixed(1e4);
+        p.integrator = Integrator::Euler;
         p.dt_rule = rule;
         let mut s = Simulation::new(p, state.clone(), 1e-12).unwrap();
         let e = s.evaluate_now().unwrap();

@@ -4,12 +4,24 @@
 use forcespace_cell::Vec2;
 use forcespace_suspension::*;
 
+/// The stiffness rule and integrator of `Params::new` until 2026-12-25, with which the pins
+/// were recorded (Python: `forcespace.params.FIRST_STIFFNESS_RULE`): explicit Euler, k_n
+/// softened into overlaps of [1.5%, 3%].
+pub fn first_rule(p: &mut Params) {
+    p.integrator = Integrator::Euler;
+    p.min_overlap = 0.015;
+    if let Stiffness::Auto { max_overlap, .. } = &mut p.stiffness {
+        *max_overlap = 0.03;
+    }
+}
+
 /// The pinned system: 40 particles at φ = 0.78 (packing seed 3) under 10 σ0, with the
-/// parameters `Params::new(10.0)` changed by `f`; returns them and the fresh state at their
-/// initial k_n.
+/// parameters `Params::new(10.0)` under the first rule ([`first_rule`]) changed by `f`;
+/// returns them and the fresh state at their initial k_n.
 pub fn pinned_start(f: impl FnOnce(&mut Params)) -> (Params, State) {
     let p = random_packing(40, 0.78, 3, 5e-3).unwrap();
     let mut params = Params::new(10.0);
+    first_rule(&mut params);
     f(&mut params);
     let st = initial_state(&p, initial_kn(&params));
     (params, st)
