@@ -22,7 +22,14 @@ from forcespace.errors import ParameterError
 from forcespace.reference import reference_study_path
 from forcespace.run import describe, start
 
-POINT = (0.76, 10.0)  # of the shipped study: the rule's k_n went 1e4 -> 1e3, frozen from strain 3
+POINT = (0.76, 10.0)  # of the shipped study: the rule's k_n went 1e4 -> 3.3e3, frozen from strain 3
+
+
+def _stored_kn(phi=POINT[0], sigma=POINT[1]) -> float:
+    """The k_n the rule froze at the shipped point (not the default start 1e3·σ = 1e4)."""
+    kn = float(fs.reference_study().summary(phi, sigma)["kn_steady"])
+    assert kn != 1e4
+    return kn
 
 
 def _stored(phi=POINT[0], sigma=POINT[1]):
@@ -48,12 +55,12 @@ def test_a_cli_continuation_of_the_reference_keeps_its_kn_and_counts_its_transie
     assert g0 == pytest.approx(12.0, abs=1e-3)
     assert summary["transient"] == pytest.approx(g0 + 0.05 / 3, abs=1e-9)
     assert f"steady state after strain {g0 + 0.05 / 3:.2f}" in text, text
-    assert set(np.asarray(ts["kn"]).tolist()) == {1000.0}  # the stored point's, frozen as it was
+    assert set(np.asarray(ts["kn"]).tolist()) == {_stored_kn()}  # the stored point's, frozen as it was
     stored_params, stored = _stored()
     for k in ("mu_f", "kt_ratio", "dashpot", "contact_relaxation_time", "rotation_stresslet", "min_overlap", "delta"):
         assert params[k] == stored_params[k], k
     assert (
-        params["kn_initial"] == 1000.0 and params["stiffness_freeze_strain"] == stored_params["stiffness_freeze_strain"]
+        params["kn_initial"] == _stored_kn() and params["stiffness_freeze_strain"] == stored_params["stiffness_freeze_strain"]
     )
     # the first rows spiked to P = 147 with k_n = 1e4
     assert float(np.max(ts["particle_pressure"])) < 2.0 * stored["particle_pressure"]
@@ -75,9 +82,9 @@ def test_continue_from_keeps_the_stored_physics_from_a_snapshot_or_a_path():
     alike, at the stored k_n, the transient a third of the strain added."""
     snap = fs.reference_study().snapshots(*POINT)[-1]
     phys = start.continued_physics(snap)
-    assert phys["kn_initial"] == 1000.0 and phys["stiffness_freeze_strain"] == 3.0  # as stored: frozen
+    assert phys["kn_initial"] == _stored_kn() and phys["stiffness_freeze_strain"] == 3.0  # as stored: frozen
     a = fs.continue_from(snap, 0.01, progress=False)
-    assert set(np.asarray(a.timeseries["kn"]).tolist()) == {1000.0}
+    assert set(np.asarray(a.timeseries["kn"]).tolist()) == {_stored_kn()}
     assert a.summary["transient"] == pytest.approx(snap.strain + 0.01 / 3)
     b = fs.continue_from(reference_study_path(), 0.01, point=POINT, progress=False)
     c = fs.continue_from("reference", 0.01, point=POINT, index=-1, progress=False)
