@@ -60,7 +60,8 @@ def test_a_cli_continuation_of_the_reference_keeps_its_kn_and_counts_its_transie
     for k in ("mu_f", "kt_ratio", "dashpot", "contact_relaxation_time", "rotation_stresslet", "min_overlap", "delta"):
         assert params[k] == stored_params[k], k
     assert (
-        params["kn_initial"] == _stored_kn() and params["stiffness_freeze_strain"] == stored_params["stiffness_freeze_strain"]
+        params["kn_initial"] == _stored_kn()
+        and params["stiffness_freeze_strain"] == stored_params["stiffness_freeze_strain"]
     )
     # the first rows spiked to P = 147 with k_n = 1e4
     assert float(np.max(ts["particle_pressure"])) < 2.0 * stored["particle_pressure"]
