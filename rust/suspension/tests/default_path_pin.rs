@@ -22,11 +22,7 @@ fn checksum(integrator: Integrator, strain: f64) -> (u64, u64, usize) {
         h.record(r);
     }
     let st = s.state();
-    h.v(&st.positions);
-    h.contacts(&st);
-    h.f(st.strain);
-    h.f(st.time);
-    h.f(st.kn);
+    h.end_state(&st);
     (h.0, st.step, recs.len())
 }
 

@@ -20,11 +20,7 @@ fn hash_sim(h: &mut Fnv, s: &mut Simulation) {
         h.f(r.imposed);
     }
     let st = s.state();
-    h.v(&st.positions);
-    h.contacts(&st);
-    h.f(st.strain);
-    h.f(st.time);
-    h.f(st.kn);
+    h.end_state(&st);
     h.f(st.step as f64);
     let c = st.carry;
     for x in [c.dt_next, c.prev_max_slip, c.window_overlap, c.soften_overlap] {

@@ -92,4 +92,13 @@ impl Fnv {
             self.f(xi.y);
         }
     }
+
+    /// Feeds the end state of a pinned run: positions, contacts, strain, time and k_n.
+    pub fn end_state(&mut self, st: &State) {
+        self.v(&st.positions);
+        self.contacts(st);
+        self.f(st.strain);
+        self.f(st.time);
+        self.f(st.kn);
+    }
 }
