@@ -7,6 +7,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
+import pytest  # noqa: E402
 
 from forcespace import io as fio  # noqa: E402
 from forcespace import store  # noqa: E402
@@ -43,3 +44,43 @@ def test_fig12_leaves_out_badly_identified_lobe_angles(tmp_path):
     assert note.get_text() == "not drawn (error ≥ 10° or unknown): θ1 1 of 3, θ2 1 of 3"
     (png,) = figures.write_figures(path, tmp_path, figures=[12])
     assert png.name == "fig12_lobe_angles.png" and png.stat().st_size > 5_000
+
+
+def _sized(path, xi_by_point, unit_name):
+    """A results file with fit summaries (ξ) and a tiling summary naming the height unit."""
+    with fio.open_results(path, "w") as f:
+        for (phi, sig), xi in xi_by_point.items():
+            pt = fio.point_group(f, phi, sig, create=True)
+            store.write_fit_summary(fio.stage_group(pt, "fit", create=True), dict(xi=xi, xi_err=0.001))
+            store.write_tiling_summary(
+                fio.stage_group(pt, "tiling", create=True), dict(P=3.0, P_err=0.1, unit_name=unit_name)
+            )
+    return path
+
+
+def test_size_figures_draw_every_file_in_its_own_style(tmp_path):
+    small = _sized(tmp_path / "n500.h5", {(0.76, 1.0): 0.10, (0.76, 10.0): 0.06, (0.78, 10.0): 0.05}, "supplement")
+    big = _sized(tmp_path / "n2000.h5", {(0.76, 10.0): 0.07}, "supplement")
+    with fio.open_results(small, "r") as a, fio.open_results(big, "r") as b:
+        fig, why = figures._scalar_figure([("N = 500", a), ("N = 2000", b)], 8)
+        assert why == ""
+        (ax,) = fig.axes
+        lines = {c.get_label(): c.lines[0] for c in ax.containers}
+        assert sorted(lines) == ["ξ, φ = 0.760, N = 2000", "ξ, φ = 0.760, N = 500", "ξ, φ = 0.780, N = 500"]
+        assert list(lines["ξ, φ = 0.760, N = 500"].get_ydata()) == [0.10, 0.06]
+        assert list(lines["ξ, φ = 0.760, N = 2000"].get_ydata()) == [0.07]
+        assert lines["ξ, φ = 0.760, N = 500"].get_linestyle() == "-"
+        assert lines["ξ, φ = 0.760, N = 2000"].get_linestyle() == "--"
+        assert lines["ξ, φ = 0.760, N = 2000"].get_fillstyle() == "none"
+        # the same φ has the same colour at both sizes
+        assert lines["ξ, φ = 0.760, N = 500"].get_color() == lines["ξ, φ = 0.760, N = 2000"].get_color()
+        # heights are labelled in the files' unit, not always in the mean edge force
+        fig3, _ = figures._scalar_figure([("N = 500", a)], 3)
+        assert "supplement's unit" in fig3.axes[0].get_ylabel()
+    with fio.open_results(_sized(tmp_path / "mean.h5", {(0.76, 1.0): 0.1}, "mean"), "r") as m:
+        fig3, _ = figures._scalar_figure(m, 3)
+        assert fig3.axes[0].get_ylabel() == r"$\mathcal{P}$ (mean edge force)"
+    written = figures.write_size_figures({"N = 500": small, "N = 2000": big}, tmp_path / "out", figures=[8, 9])
+    assert [p.name for p in written] == ["fig08_xi_sizes.png"]  # no H in the files: Fig. 9 skipped
+    with pytest.raises(ValueError, match="figures"):
+        figures.write_size_figures({"N = 500": small}, tmp_path / "out", figures=[1])

@@ -47,6 +47,8 @@ __all__ = [
     "SCALAR_FIGURES",
     "FIGURE_NAMES",
     "LOBE_ANGLE_MAX_ERR",
+    "SIZE_FIGURES",
+    "write_size_figures",
 ]
 
 #: Output file stem of each figure.
@@ -94,6 +96,10 @@ LOBE_ANGLE_MAX_ERR = 10.0
 #: below the threshold (the number left out is written in the figure).
 _MAX_ERR = {12: LOBE_ANGLE_MAX_ERR}
 
+#: Figures drawn on a logarithmic y axis: the Eq. 18 parameters span one to two decades over the
+#: grid (H ≈ 1–500, ξ ≈ 0.03–0.25, I ≈ 0.5–10).
+_LOG_Y = {8, 9, 10}
+
 #: The store's reader of each stage summary used by :data:`SCALAR_FIGURES`.
 _SUMMARY_READERS = {"tiling": store.read_tiling_summary, "fit": store.read_fit_summary, "g2": store.read_g2_summary}
 
@@ -119,56 +125,98 @@ def _scalar_series(f, stage: str, key: str):
     return np.array(rows, dtype=float).reshape(-1, 4)
 
 
-def _scalar_figure(f, number: int):
-    """A per-point scalar figure of :data:`SCALAR_FIGURES` vs σ per φ. For the figures of
-    :data:`_MAX_ERR` (Fig. 12: :data:`LOBE_ANGLE_MAX_ERR` = 10° by default) only the values whose
-    error is below the threshold are drawn; how many of each series were left out is written
-    in the figure."""
+#: How a results file's height unit (its tilings' ``unit_name``) is written on an axis.
+_UNIT_LABELS = {"mean": "mean edge force", "supplement": "supplement's unit σ_xy·L₂₀₀₀/15", "F0": "F0"}
+
+
+def _labelled(files) -> list:
+    """``files`` as a list of (label, open results file): one file is ``[("", f)]``."""
+    return list(files) if isinstance(files, (list, tuple)) else [("", files)]
+
+
+def _height_unit(files) -> str:
+    """The axis name of the heights' unit of ``files`` (the first tiling summary's ``unit_name``;
+    the mean edge force for records written before it was stored); several units are joined."""
+    names = []
+    for _, f in _labelled(files):
+        for phi, sig in fio.list_points(f):
+            g = fio.point_group(f, phi, sig)
+            if "tiling" in g:
+                name = str(store.read_tiling_summary(g["tiling"]).get("unit_name", "mean"))
+                names.append(_UNIT_LABELS.get(name, name))
+                break
+    names = list(dict.fromkeys(names)) or [_UNIT_LABELS["mean"]]
+    return " / ".join(names)
+
+
+#: Line style and marker fill of the k-th labelled file of a comparison figure (N = 500 solid
+#: and filled, N = 2000 dashed and open).
+_FILE_STYLES = (("-", "full"), ("--", "none"), (":", "left"))
+
+
+def _scalar_figure(files, number: int):
+    """A per-point scalar figure of :data:`SCALAR_FIGURES` vs σ per φ, from one results file or
+    from several labelled ones (``[(label, f), ...]``: one line style each, the label in the
+    legend). For the figures of :data:`_MAX_ERR` (Fig. 12: :data:`LOBE_ANGLE_MAX_ERR` = 10° by
+    default) only the values whose error is below the threshold are drawn; how many of each
+    series were left out is written in the figure. Heights (Figs. 3, 4) are labelled in the
+    files' unit."""
     import matplotlib.pyplot as plt
 
     from .rheology import phi_colors
 
     stage, keys, ylabel = SCALAR_FIGURES[number]
-    series = [(lab, _scalar_series(f, stage, k)) for k, lab in keys]
-    if not any(s.size for _, s in series):
+    files = _labelled(files)
+    if number in (3, 4):
+        ylabel = ylabel.replace("mean edge force", _height_unit(files))
+    series = [(flab, lab, _scalar_series(f, stage, k)) for flab, f in files for k, lab in keys]
+    if not any(s.size for _, _, s in series):
         return None, f"no {stage}/ attributes {', '.join(k for k, _ in keys)} in the file"
     limit = _MAX_ERR.get(number)
     note = ""
     if limit is not None:
         dropped = []
-        for i, (lab, s) in enumerate(series):
+        for i, (flab, lab, s) in enumerate(series):
             ok = s[:, 3] < limit  # NaN (unknown error) is not below the limit
-            dropped.append(f"{lab} {int((~ok).sum())} of {len(s)}")
-            series[i] = (lab, s[ok])
-        note = f"not drawn (error ≥ {limit:g}° or unknown): " + ", ".join(dropped)
-    fig, ax = plt.subplots(figsize=(5.2, 4.0), constrained_layout=True)
+            dropped.append(f"{lab}{' ' + flab if flab else ''} {int((~ok).sum())} of {len(s)}")
+            series[i] = (flab, lab, s[ok])
+        note = f"not drawn (error ≥ {limit:g}° or unknown): " + (", " if len(files) == 1 else ",\n").join(dropped)
+    fig, ax = plt.subplots(figsize=(5.2 if len(files) == 1 else 7.6, 4.0), constrained_layout=True)
     markers = "os^v"
-    for m, (lab, s) in enumerate(series):
+    cols = phi_colors(np.concatenate([s[:, 0] for _, _, s in series if s.size]))
+    flabels = [flab for flab, _ in files]
+    for m, (flab, lab, s) in enumerate(series):
         if not s.size:
             continue
-        cols = phi_colors(s[:, 0])
-        for p, c in cols.items():
+        ls, fill = _FILE_STYLES[flabels.index(flab) % len(_FILE_STYLES)]
+        for p in sorted(set(s[:, 0])):
             sel = s[:, 0] == p
             o = np.argsort(s[sel, 1])
             ax.errorbar(
                 s[sel, 1][o],
                 s[sel, 2][o],
                 yerr=s[sel, 3][o],
-                fmt=markers[m % 4] + "-",
-                color=c,
+                fmt=markers[(m % len(keys)) % 4] + ls,
+                color=cols[p],
+                fillstyle=fill,
                 ms=5,
                 lw=0.8,
                 capsize=2,
-                label=f"{lab}, φ = {p:.3f}",
+                label=f"{lab}, φ = {p:.3f}" + (f", {flab}" if flab else ""),
             )
     ax.set_xscale("log")
+    if number in _LOG_Y and all((s[:, 2] > 0).all() for _, _, s in series if s.size):
+        ax.set_yscale("log")
     ax.set_xlabel("σ_xy / σ0")
     ax.set_ylabel(ylabel)
-    ax.set_title(f"Fig. {number}")
+    ax.set_title(f"Fig. {number}" + (f" ({', '.join(flabels)})" if any(flabels) else ""))
     if note:
         ax.text(0.02, 0.02, note, transform=ax.transAxes, fontsize=7, va="bottom", gid="left-out")
     if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=7)
+        if len(files) == 1:
+            ax.legend(fontsize=7)
+        else:  # beside the axes: with several sizes the legend would cover the points
+            ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return fig, ""
 
 
@@ -183,41 +231,53 @@ def _nearest_point_with(f, stage: str, record: str, target=(0.76, 10.0)):
     return None if best is None else best[1:]
 
 
-def _g2_figure(f, number: int):
-    """Fig. 7 (radial g2 with the Eq. 18 fit) or Fig. 11 (g2(h_x, h_y)) at the point nearest to
-    φ = 0.76, σ = 10σ0 (the supplement's example points)."""
+def _g2_figure(files, number: int):
+    """Fig. 7 (radial g2 with the Eq. 18 fit, at the point nearest to φ = 0.76, σ = 10σ0; from
+    several labelled files ``[(label, f), ...]`` each file's point, overlaid) or Fig. 11
+    (g2(h_x, h_y) at the point nearest to (0.77, 1σ0), the first file's): the supplement's example
+    points. Heights in the files' unit."""
     import matplotlib.pyplot as plt
 
+    files = _labelled(files)
+    unit = _height_unit(files)
     if number == 7:
-        pt = _nearest_point_with(f, "g2", "radial")
-        if pt is None:
+        found = [(lab, f, _nearest_point_with(f, "g2", "radial")) for lab, f in files]
+        found = [(lab, f, pt) for lab, f, pt in found if pt is not None]
+        if not found:
             return None, "no <point>/g2/radial in the file"
-        g = fio.point_group(f, *pt)
-        rad = store.read_g2(g["g2"]["radial"])
-        h = rad.centers[0]
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.5, 3.8), constrained_layout=True)
-        for ax in (a1, a2):
-            ax.errorbar(h, rad.g2[:, 0], yerr=rad.err[:, 0], fmt=".", ms=4, label="g2 (tilings)")
-        if "fit" in g and "eq18" in g["fit"]:
-            from ..fitting import g2_peak
+        from ..fitting import g2_peak
 
-            fit = store.read_fit(g["fit"]["eq18"])
-            hf = np.linspace(max(h[0], 1e-3), h[-1], 400)
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(9.5, 3.8), constrained_layout=True)
+        for k, (lab, f, pt) in enumerate(found):
+            g = fio.point_group(f, *pt)
+            rad = store.read_g2(g["g2"]["radial"])
+            h = rad.centers[0]
+            tag = f"{lab}: " if lab else ""
+            colour = f"C{k}"
             for ax in (a1, a2):
-                ax.plot(
-                    hf,
-                    g2_peak(hf, fit.c, fit.a, fit.b),
-                    "r-",
-                    label=f"Eq. 18: C = {fit.c:.3g}, a = {fit.a:.3g}, b = {fit.b:.3g}",
+                ax.errorbar(
+                    h, rad.g2[:, 0], yerr=rad.err[:, 0], fmt=".", ms=4, color=colour, label=f"{tag}g2 (tilings)"
                 )
+            if "fit" in g and "eq18" in g["fit"]:
+                fit = store.read_fit(g["fit"]["eq18"])
+                summ = store.read_fit_summary(g["fit"])
+                hf = np.linspace(max(h[0], 1e-3), h[-1], 400)
+                text = f"C = {fit.c:.3g}, a = {fit.a:.3g}, b = {fit.b:.3g}"
+                if len(found) > 1 and all(q in summ for q in ("H", "xi", "I")):
+                    text = f"H = {summ['H']:.3g}, ξ = {summ['xi']:.3g}, I = {summ['I']:.3g}"
+                for ax in (a1, a2):
+                    ax.plot(hf, g2_peak(hf, fit.c, fit.a, fit.b), "-", color=colour, lw=1, label=f"{tag}Eq. 18: {text}")
         a2.set_xscale("log")
         a2.set_yscale("log")
         for ax in (a1, a2):
-            ax.set_xlabel("|h| (mean edge force)")
+            ax.set_xlabel(f"|h| ({unit})")
             ax.set_ylabel("g2(|h|)")
-        a1.set_title(f"Fig. 7: φ = {pt[0]:.3f}, σ = {pt[1]:g}σ0")
+        where = {pt for _, _, pt in found}
+        title = ", ".join(f"φ = {p:.3f}, σ = {s:g}σ0" for p, s in sorted(where))
+        a1.set_title(f"Fig. 7: {title}")
         a1.legend(fontsize=7)
         return fig, ""
+    f = files[0][1]
     pt = _nearest_point_with(f, "g2", "cartesian", (0.77, 1.0))
     if pt is None:
         return None, "no <point>/g2/cartesian in the file"
@@ -234,7 +294,7 @@ def _g2_figure(f, number: int):
     )
     fig.colorbar(m, ax=ax, label="g2")
     ax.set_aspect("equal")
-    ax.set_xlabel("h_x (mean edge force)")
+    ax.set_xlabel(f"h_x ({unit})")
     ax.set_ylabel("h_y")
     ax.set_title(f"Fig. 11: g2(h) at φ = {pt[0]:.3f}, σ = {pt[1]:g}σ0")
     return fig, ""
@@ -462,4 +522,37 @@ def _write_paper_figures(
             save_png(fig, path, dpi)
             written.append(path)
             log(f"Fig. {n}: {path}")
+    return written
+
+
+#: The figures :func:`write_size_figures` draws from several results files.
+SIZE_FIGURES = (7, 8, 9, 10, 12)
+
+
+def write_size_figures(results: dict, out_dir, *, figures=SIZE_FIGURES, dpi: int = 120, log=None) -> list[Path]:
+    """Figs. 7–10 and 12 with several results files on each figure (issue 31: both system sizes
+    in the supplement's unit): ``results`` maps a legend label (e.g. ``"N = 500"``) to a results
+    file; one line style per file (the first solid and filled, the second dashed and open).
+    Written as ``out_dir/<FIGURE_NAMES[n]>_sizes.png``; returns the written paths, each skipped
+    figure logged with its reason."""
+    import contextlib
+
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    log = log or (lambda s: None)
+    bad = [n for n in figures if n not in SIZE_FIGURES]
+    if bad:
+        raise ValueError(f"figures: {bad} not drawn from several files; allowed {list(SIZE_FIGURES)}")
+    out = figure_directory(out_dir)
+    written = []
+    with contextlib.ExitStack() as stack:
+        files = [(label, stack.enter_context(fio.open_results(path, "r"))) for label, path in results.items()]
+        for n in figures:
+            fig, why = _g2_figure(files, n) if n == 7 else _scalar_figure(files, n)
+            if fig is None:
+                log(f"Fig. {n}: skipped ({why})")
+                continue
+            written.append(save_png(fig, out / f"{FIGURE_NAMES[n]}_sizes.png", dpi))
+            log(f"Fig. {n}: {written[-1]}")
     return written
