@@ -22,9 +22,7 @@ from pathlib import Path
 
 import _smoke
 import numpy as np
-
-#: The N = 2000 point directories, later ones win for a point both hold.
-N2000_SOURCES = (Path("data/n2000"), Path("data/reference-n2000/points"))
+from _n2000 import N2000_SOURCES, assemble_n2000
 
 #: Laid over the quick preset (both sizes): the supplement's unit, each point's own Monte Carlo
 #: box with the image sum (the Monte Carlo is not drawn here, but the stages run as the main
@@ -40,6 +38,17 @@ SMOKE = {
     "potential": {"n_boot": 2},
     "montecarlo": {"n_vertices": 16, "n_mu": 5, "n_mc": 20, "sweeps": 20},
 }
+
+
+def _toml(sections: dict) -> str:
+    import json
+
+    out = []
+    for name, keys in sections.items():
+        out.append(f"[{name}]")
+        out += [f"{k} = {json.dumps(v)}" for k, v in keys.items()]
+        out.append("")
+    return "\n".join(out)
 
 
 def _toml(sections: dict) -> str:
@@ -96,19 +105,9 @@ def _run_pipeline(out: Path, input_file, n: int, snapshots: int, workers: int, p
 
 
 def cmd_run(a):
-    from forcespace.store.reference import assemble
-
     out = Path(a.out)
-    pts = n2000_points(a.sources)
-    if not pts:
-        raise SystemExit(f"no N = 2000 point files in {', '.join(map(str, a.sources))}")
-    (out / "n2000").mkdir(parents=True, exist_ok=True)
     study = (out / "n2000" / "input.h5").resolve()
-    assemble(
-        [pts[k] for k in sorted(pts)],
-        study,
-        {"name": "n2000-size-figures", "phi": sorted({p for p, _ in pts}), "sigma": sorted({s for _, s in pts})},
-    )
+    pts = assemble_n2000(study, a.sources, name="n2000-size-figures")
     point = min(pts) if a.smoke else None  # a point both sizes hold
     _run_pipeline(out / "n2000", study, 2000, a.snapshots, a.workers, point)
     _run_pipeline(out / "n500", "reference", 500, a.snapshots, a.workers, point)

@@ -140,51 +140,53 @@ def cmd_boxes(a):
 
 
 def cmd_pipeline(a):
-    """``forcespace pipeline --preset quick`` (no live run) on the N = 2000 points of
-    ``data/n2000`` with ``[montecarlo] box = BOX``; prints each point's Monte Carlo outcome."""
+    """``forcespace pipeline --preset quick`` (no live run) on every N = 2000 point packed so far
+    (``data/n2000`` and the N = 2000 study, :mod:`_n2000`) with heights in ``--unit`` and
+    ``[montecarlo] box = BOX``, the image sum on; prints each point's Monte Carlo outcome."""
     import subprocess
     import sys
 
+    from _n2000 import assemble_n2000
     from forcespace import io, store
-    from forcespace.store.reference import assemble
 
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     smoke = getattr(a, "smoke", False)
-    files = sorted(DATA.glob("*.h5"))[: 1 if smoke else None]
-    points = []
-    for p in files:
-        with io.open_results(p, "r") as f:
-            points += [tuple(map(float, q)) for q in io.list_points(f)]
+    unit = getattr(a, "unit", "supplement")
     study = out / ("n2000-smoke.h5" if smoke else "n2000-study.h5")
-    if not study.exists():
-        phis, sigs = sorted({p for p, _ in points}), sorted({s for _, s in points})
-        assemble(files, study, {"name": "n2000", "phi": phis, "sigma": sigs})
-    cfg = out / f"box-{a.box}.toml"
-    cfg.write_text(
-        f'[study]\nname = "issue31-{a.box}"\nphi = []\nsigma = []\n\n[input]\nfile = "{study.resolve()}"\n\n'
-        f'[live]\nstrain = 0.0\n\n[montecarlo]\nbox = "{a.box}"\n\n[execution]\nplots = false\n'
-        + ("\n[tiling]\nsnapshots = 1\n\n[potential]\nn_boot = 2\n" if smoke else "")
+    points = assemble_n2000(study)
+    if smoke:
+        points = points[:1]
+    tag = f"{a.box}-{unit}"
+    cfg = out / f"box-{tag}.toml"
+    text = (
+        f'[study]\nname = "issue31-{tag}"\nphi = {[points[0][0]] if smoke else []}\n'
+        f"sigma = {[points[0][1]] if smoke else []}\n\n"
+        f'[input]\nfile = "{study.resolve()}"\n\n[simulation]\nn_particles = 2000\n\n'
+        f'[tiling]\nforce_unit = "{unit}"\n'
+        + ("snapshots = 1\n\n[potential]\nn_boot = 2\n" if smoke else "")
+        + f'\n[live]\nstrain = 0.0\n\n[montecarlo]\nbox = "{a.box}"\nimages = true\n'
+        + ("n_vertices = 16\nn_mu = 5\nn_mc = 20\nsweeps = 20\n" if smoke else "")
+        + "\n[execution]\nplots = false\n"
     )
-    if smoke:  # tiny Monte Carlo sizes (appended: the [montecarlo] table above is reopened by key)
-        cfg.write_text(
-            cfg.read_text().replace(f'box = "{a.box}"', f'box = "{a.box}"\nn_vertices = 16\nn_mu = 5\nn_mc = 20\nsweeps = 20')
-        )
-    res = out / f"box-{a.box}{'-smoke' if smoke else ''}"
+    cfg.write_text(text)
+    res = out / f"box-{tag}{'-smoke' if smoke else ''}"
     exe = str(Path(sys.executable).with_name("forcespace"))
-    rc = subprocess.run([exe, "pipeline", "--preset", "quick", "--config", str(cfg), "--out", str(res)]).returncode
+    cmd = [exe, "pipeline", "--preset", "quick", "--config", str(cfg), "--out", str(res), "--yes"]
+    rc = subprocess.run(cmd).returncode
     print(f"forcespace pipeline exited with {rc}")
-    print("| point | box | σ | μ_obs | NPT ⟨μ⟩ | collapsing |")
-    print("|---|---|---|---|---|---|")
+    print("| point | unit | box | σ | μ_obs | NPT ⟨μ⟩ | collapsing |")
+    print("|---|---|---|---|---|---|---|")
     with io.open_results(res / "results.h5", "r") as f:
         for phi, sig in sorted(io.list_points(f)):
             g = io.point_group(f, phi, sig)
             if "montecarlo" not in g or "npt" not in g["montecarlo"]:
-                print(f"| ({phi:g}, {sig:g}σ0) | {a.box} | — | — | not run | |")
+                why = io.read_attrs(g["montecarlo"]).get("reason", "not run") if "montecarlo" in g else "not run"
+                print(f"| ({phi:g}, {sig:g}σ0) | {unit} | {a.box} | — | — | {why} | |")
                 continue
             _, m = store.read_npt(g["montecarlo"])
             print(
-                f"| ({phi:g}, {sig:g}σ0) | {m.get('box')} | {m['sigma_box']:.3g} | {m['mu_obs']:.3f} | "
+                f"| ({phi:g}, {sig:g}σ0) | {unit} | {m.get('box')} | {m['sigma_box']:.3g} | {m['mu_obs']:.3f} | "
                 f"{m['mean_mu']:.3f} ± {m['mean_mu_err']:.3f} | {bool(m.get('collapsing'))} |"
             )
 
@@ -551,6 +553,7 @@ def main(argv=None):
     sub.add_parser("boxes")
     q = sub.add_parser("pipeline")
     q.add_argument("--box", default="data", choices=["config", "data", "supplement"])
+    q.add_argument("--unit", default="supplement", choices=["supplement", "mean"], help="the heights' unit")
     q.add_argument("--out", default="runs/issue31")
     r = sub.add_parser("readings", help="the final table's readings at one N and unit (docs/theory-validation.md)")
     r.add_argument("--n", type=int, default=500, choices=[500, 2000])
