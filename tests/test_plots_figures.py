@@ -84,3 +84,39 @@ def test_size_figures_draw_every_file_in_its_own_style(tmp_path):
     assert [p.name for p in written] == ["fig08_xi_sizes.png"]  # no H in the files: Fig. 9 skipped
     with pytest.raises(ValueError, match="figures"):
         figures.write_size_figures({"N = 500": small}, tmp_path / "out", figures=[1])
+
+
+def _rheology_file(path, phis):
+    """A results file whose /rheology holds a flow table and the simulated phase diagram of a
+    Wyart–Cates viscosity on the grid ``phis`` × 0.1–100σ0."""
+    from forcespace import rheology as rh
+    from forcespace.rheology.study import StudyRheology
+
+    wc = rh.WyartCates(0.84, 0.78, 1.0, A=1.2)
+    sig = np.logspace(-1, 2, 7)
+    P, S = (a.ravel() for a in np.meshgrid(np.asarray(phis), sig, indexing="ij"))
+    eta = wc.viscosity(P, S)
+    flow = dict(phi=P, sigma=S, eta=eta, eta_err=0.02 * eta, mu=np.full(P.size, 0.4), mu_err=np.full(P.size, 0.01))
+    flow |= dict(jammed=np.zeros(P.size), shear_rate=S / eta, pressure=S, contact_number=np.ones(P.size))
+    flow["contact_number_err"] = np.zeros(P.size)
+    d = rh.phase_diagram_from_curves(P, S, eta, phi_j_mu=wc.phi_mu, phi_j_0=wc.phi_0)
+    with fio.open_results(path, "w") as f:
+        store.write_rheology(f, StudyRheology(flow=flow, diagrams=[d]))
+    return path
+
+
+def test_fig2_of_several_sizes_is_one_panel_each_on_common_axes(tmp_path):
+    small = _rheology_file(tmp_path / "n500.h5", [0.70, 0.76, 0.79])
+    big = _rheology_file(tmp_path / "n2000.h5", [0.76, 0.77])
+    with fio.open_results(small, "r") as a, fio.open_results(big, "r") as b:
+        fig, why = figures._stacked_phase_diagrams([("N = 500", a), ("N = 2000", b)])
+    assert why == ""
+    top, bottom = fig.axes
+    assert top.get_title().startswith("Fig. 2, N = 500:") and bottom.get_title().startswith("Fig. 2, N = 2000:")
+    assert top.get_xlim() == bottom.get_xlim() and top.get_ylim() == bottom.get_ylim()
+    assert top.get_xlim()[0] < 0.70 < 0.79 < top.get_xlim()[1]  # the union of both grids
+    (png,) = figures.write_size_figures({"N = 500": small, "N = 2000": big}, tmp_path / "out", figures=[2])
+    assert png.name == "fig02_phase_diagram_sizes.png"
+    empty = _sized(tmp_path / "none.h5", {(0.76, 1.0): 0.1}, "mean")
+    with fio.open_results(empty, "r") as e:
+        assert figures._stacked_phase_diagrams([("N = 500", e)]) == (None, "no phase diagram in /rheology of any file")

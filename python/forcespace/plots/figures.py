@@ -423,6 +423,37 @@ def write_figures(
     return written + _write_paper_figures(results_file, out_dir, figures=figures, dpi=dpi, log=log)
 
 
+def _phase_diagram(r: dict, ax=None, phi_range=None, sigma_range=None):
+    """Fig. 2 from the rheology record ``r`` (:func:`forcespace.store.read_rheology`): the
+    simulated diagram, the theory's and Wyart–Cates', the simulated points, on σ from a fifth of
+    the lowest to five times the highest stress (or ``sigma_range``). Returns (figure, "") or
+    (None, why)."""
+    from . import rheology as pr
+
+    d, flow = r["diagrams"], r["flow"]
+    if not d:
+        return None, "no phase diagram in /rheology"
+    allsig = [flow["sigma"]] if flow is not None else []
+    if r["theory"] is not None:
+        allsig.append(r["theory"].sigma)
+    srange = (1e-2, 1e3)
+    if allsig:
+        s = np.concatenate(allsig)
+        srange = (s.min() / 5, s.max() * 5)
+    srange = srange if sigma_range is None else sigma_range
+    pts = None if flow is None else (flow["phi"], flow["sigma"], flow["jammed"] > 0)
+    ax = pr.plot_phase_diagram(
+        d.get("simulation"),
+        d.get("theory"),
+        r["wyart_cates"],
+        sigma_range=srange,
+        points=pts,
+        ax=ax,
+        phi_range=phi_range,
+    )
+    return ax.figure, ""
+
+
 def _write_paper_figures(
     results_file, out_dir, *, figures=None, dpi: int = 120, log: Callable[[str], None] | None = None
 ) -> list[Path]:
@@ -458,21 +489,7 @@ def _write_paper_figures(
                 else:
                     why = "no Eq. 1 fit in /rheology (needs ≥ 2 flowing points on the frictional branch)"
             elif n == 2:
-                d = r["diagrams"]
-                if d:
-                    allsig = [flow["sigma"]] if flow is not None else []
-                    if r["theory"] is not None:
-                        allsig.append(r["theory"].sigma)
-                    srange = (1e-2, 1e3)
-                    if allsig:
-                        s = np.concatenate(allsig)
-                        srange = (s.min() / 5, s.max() * 5)
-                    pts = None if flow is None else (flow["phi"], flow["sigma"], flow["jammed"] > 0)
-                    fig = pr.plot_phase_diagram(
-                        d.get("simulation"), d.get("theory"), r["wyart_cates"], sigma_range=srange, points=pts
-                    ).figure
-                else:
-                    why = "no phase diagram in /rheology"
+                fig, why = _phase_diagram(r)
             elif n == 6:
                 if flow is not None and np.isfinite(flow["mu"]).any():
                     fig = pr.plot_mu(flow["phi"], flow["sigma"], flow["mu"], flow["mu_err"], theory=r["theory"]).figure
@@ -526,13 +543,14 @@ def _write_paper_figures(
 
 
 #: The figures :func:`write_size_figures` draws from several results files.
-SIZE_FIGURES = (7, 8, 9, 10, 12)
+SIZE_FIGURES = (2, 7, 8, 9, 10, 12)
 
 
 def write_size_figures(results: dict, out_dir, *, figures=SIZE_FIGURES, dpi: int = 120, log=None) -> list[Path]:
     """Figs. 7–10 and 12 with several results files on each figure (issue 31: both system sizes
     in the supplement's unit): ``results`` maps a legend label (e.g. ``"N = 500"``) to a results
     file; one line style per file (the first solid and filled, the second dashed and open).
+    Fig. 2: one panel per file, one above the other, on the same φ range (issue 30, item 5).
     Written as ``out_dir/<FIGURE_NAMES[n]>_sizes.png``; returns the written paths, each skipped
     figure logged with its reason."""
     import contextlib
@@ -549,10 +567,33 @@ def write_size_figures(results: dict, out_dir, *, figures=SIZE_FIGURES, dpi: int
     with contextlib.ExitStack() as stack:
         files = [(label, stack.enter_context(fio.open_results(path, "r"))) for label, path in results.items()]
         for n in figures:
-            fig, why = _g2_figure(files, n) if n == 7 else _scalar_figure(files, n)
+            if n == 2:
+                fig, why = _stacked_phase_diagrams(files)
+            else:
+                fig, why = _g2_figure(files, n) if n == 7 else _scalar_figure(files, n)
             if fig is None:
                 log(f"Fig. {n}: skipped ({why})")
                 continue
             written.append(save_png(fig, out / f"{FIGURE_NAMES[n]}_sizes.png", dpi))
             log(f"Fig. {n}: {written[-1]}")
     return written
+
+
+def _stacked_phase_diagrams(files):
+    """Fig. 2 of each labelled file, one panel each, on a common φ range; (None, why) when no
+    file has a phase diagram."""
+    import matplotlib.pyplot as plt
+
+    recs = [(lab, store.read_rheology(f)) for lab, f in files]
+    recs = [(lab, r) for lab, r in recs if r["diagrams"]]
+    if not recs:
+        return None, "no phase diagram in /rheology of any file"
+    phis = np.concatenate([r["flow"]["phi"] for _, r in recs if r["flow"] is not None] or [np.array([0.70, 0.80])])
+    phi_range = (min(phis.min(), 0.74) - 0.005, max(phis.max() + 0.005, 0.805))
+    sigs = np.concatenate([r["flow"]["sigma"] for _, r in recs if r["flow"] is not None] or [np.array([1.0])])
+    sigma_range = (sigs.min() / 5, sigs.max() * 5)
+    fig, axes = plt.subplots(len(recs), 1, figsize=(7.8, 4.0 * len(recs)), constrained_layout=True, squeeze=False)
+    for ax, (lab, r) in zip(axes[:, 0], recs):
+        _phase_diagram(r, ax=ax, phi_range=phi_range, sigma_range=sigma_range)
+        ax.set_title(f"Fig. 2, {lab}: " + ax.get_title().removeprefix("Fig. 2: "), fontsize=8)
+    return fig, ""
