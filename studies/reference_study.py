@@ -243,11 +243,38 @@ def cmd_assemble(a):
     print(f"{a.to}: {n} points, {a.to.stat().st_size / 1e6:.1f} MB")
 
 
+def point_rule(path) -> str:
+    """Which stiffness rule ran the point file ``path``: "first" (:data:`forcespace.params.
+    FIRST_STIFFNESS_RULE`), "default" (today's defaults of its three keys) or the three values."""
+    import json
+
+    from forcespace import io
+    from forcespace.params import FIRST_STIFFNESS_RULE, PARAMETERS
+
+    with io.open_results(path, "r") as f:
+        (pt,) = io.list_points(f)
+        params = io.read_attrs(io.point_group(f, *pt)["simulation"]).get("params", {})
+    if isinstance(params, str):
+        params = json.loads(params.removeprefix("json:"))
+    got = {k: params.get(k) for k in FIRST_STIFFNESS_RULE}
+    if got == FIRST_STIFFNESS_RULE:
+        return "first"
+    if got == {k: PARAMETERS[k].default for k in FIRST_STIFFNESS_RULE}:
+        return "default"
+    return ", ".join(f"{k} {v}" for k, v in got.items())
+
+
 def cmd_table(a):
     import forcespace as fs
+    from forcespace import io
     from forcespace.store.reference import assemble
 
     paths = sorted(a.points.glob("*.h5"))
+    rules = {}
+    for p in paths:
+        with io.open_results(p, "r") as f:
+            (pt,) = io.list_points(f)
+        rules[tuple(map(float, pt))] = point_rule(p)
     import tempfile
 
     tmp = Path(tempfile.mkdtemp()) / "all.h5"
@@ -264,11 +291,12 @@ def cmd_table(a):
         rows.append(
             f"| {r['phi']:.2f} | {r['sigma']:g} | {r['outcome']} | {r['final_strain']:.2f} | {v('viscosity', 4)} | "
             f"{v('mu')} | {v('particle_pressure')} | {v('N1', 2)} | {v('contact_number')} | {kn:.4g} | "
-            f"{100 * ov:.2f}% | {r.get('seed', '—')} | {steps / 1e3:.0f}k | {cost:.1f} |"
+            f"{100 * ov:.2f}% | {rules.get((float(r['phi']), float(r['sigma'])), '?')} | {r.get('seed', '—')} | "
+            f"{steps / 1e3:.0f}k | {cost:.1f} |"
         )
     print(
-        "| φ | σ/σ0 | outcome | strain | η_r | μ | P/σ0 | N1/σ0 | Z | k_n | largest overlap | seed | steps | wall (core-min) |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "| φ | σ/σ0 | outcome | strain | η_r | μ | P/σ0 | N1/σ0 | Z | k_n | largest overlap | rule | seed | steps | wall (core-min) |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     )
     print("\n".join(rows))
     if a.against:
