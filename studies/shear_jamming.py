@@ -129,7 +129,7 @@ def cmd_table(a):
         per = []
         for k, s in enumerate(st.get("stress", [])):
 
-            def col(name, k=k):
+            def col(name, k=k, st=st):
                 v = st.get(name, [])
                 return v[k] if k < len(v) else float("nan")
 

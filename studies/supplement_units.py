@@ -23,19 +23,11 @@ from pathlib import Path
 import _smoke
 import numpy as np
 
-DATA = Path("data/n2000")
 SUPPLEMENT = {"H": 45.35, "xi": 0.0595, "I": 2.197}
 
 
 def _snapshots(n: int, phi: float, sigma: float):
-    import forcespace
-
-    if n == 500:
-        return forcespace.reference_study().snapshots(phi, sigma)
-    from forcespace import io
-
-    path = DATA / f"{io.point_name(phi, sigma)}.h5"
-    return forcespace.reference_study(str(path)).snapshots(phi, sigma)
+    return _study(n, phi, sigma).snapshots(phi, sigma)
 
 
 def _tilings(snaps, unit):
@@ -109,7 +101,7 @@ def cmd_boxes(a):
     """At each N = 2000 point: μ_obs, the potential's range (the pipeline's quick preset: the
     Cartesian g2 → V2, h_co + 5 capped by the table, ⟨|f|⟩) and the box half-width (the largest
     cut-off of Γ(μ_obs)) of the three boxes, all in ⟨|f|⟩ (the pipeline's unit)."""
-    from forcespace import Cell, io
+    from forcespace import Cell
     from forcespace.config import load_config
     from forcespace.correlation import g2
     from forcespace.forcebox import gamma_box
@@ -120,9 +112,9 @@ def cmd_boxes(a):
     gc, pc, mc = cfg.g2, cfg.potential, cfg.montecarlo
     print("| point | μ_obs | range | σ / half-width: config (15) | data (σ_F) | supplement (Γyy) |")
     print("|---|---|---|---|---|---|")
-    for p in sorted(DATA.glob("*.h5"))[: 1 if getattr(a, "smoke", False) else None]:
-        with io.open_results(p, "r") as f:
-            phi, sig = io.list_points(f)[0]
+    from _n2000 import n2000_points
+
+    for phi, sig in sorted(n2000_points())[: 1 if getattr(a, "smoke", False) else None]:
         ts = _tilings(_snapshots(2000, phi, sig), "mean")
         reach = min(Cell.from_gamma(t.gamma).max_cutoff for t in ts) / np.sqrt(2)
         cart = g2(ts, grid="cartesian", h_max=float(min(gc.h_max, 0.999 * reach)), bins=gc.bins)
@@ -199,29 +191,22 @@ POTENTIALS = ("g2", "aniso")
 
 
 def _study(n: int, phi: float, sigma: float):
-    """The reference study holding (φ, σ) at N: the shipped N = 500 file, a file of data/n2000,
-    or the shipped N = 2000 file (forcespace.reference_study("n2000"))."""
+    """The reference study holding (φ, σ) at N: the shipped N = 500 file, or the N = 2000 point
+    file of :mod:`_n2000` (``data/n2000`` or the N = 2000 study's points, the study's winning)."""
     import forcespace
-    from forcespace import io
+    from _n2000 import n2000_points
 
     if n == 500:
         return forcespace.reference_study()
-    path = DATA / f"{io.point_name(phi, sigma)}.h5"
-    return forcespace.reference_study(str(path) if path.exists() else "n2000")
+    return forcespace.reference_study(str(n2000_points()[(phi, sigma)]))
 
 
 def _reading_points(n: int):
-    if n == 500:
-        return list(READING_POINTS_500)
-    import forcespace
-    from forcespace import io
+    """The points of the readings: :data:`READING_POINTS_500` at N = 500, every packed N = 2000
+    point at N = 2000."""
+    from _n2000 import n2000_points
 
-    pts = []
-    for p in sorted(DATA.glob("*.h5")):
-        with io.open_results(p, "r") as f:
-            pts += [tuple(map(float, q)) for q in io.list_points(f)]
-    pts += [q for q in forcespace.reference_study("n2000").points if q not in pts]
-    return sorted(pts)
+    return list(READING_POINTS_500) if n == 500 else sorted(n2000_points())
 
 
 def _point_readings(n, phi, sig, unit, a, seed, done=None):
