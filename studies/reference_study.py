@@ -326,50 +326,43 @@ def _against(study, other, n_this) -> None:
 
 
 def cmd_cost(a):
-    """The study's cost before it runs (issue 35, item 4): per point, the N = 500 study's steps
-    per strain at the same (φ, σ) and defaults × the measured ratio of steps per strain at this
-    preset's N (``--steps-ratio``) × the preset's strain, at ``--steps-per-s`` per core; and, for
-    the points that ran (``OUT/log.jsonl``), the measured steps and wall. Markdown."""
-    import math
-
-    import forcespace as fs
+    """The study's cost before it runs (issue 35, item 4): per point the simulator's cost model,
+    :func:`forcespace.run.size.point_seconds` (the N = 500 study's steps per strain at the point,
+    interpolated where it has none or jammed, × the steps ratio of this preset's N × the measured
+    seconds per step at N) × the preset's strain; two at a time × TWO_AT_A_TIME; and, for the
+    points that ran (``OUT/log.jsonl``), the measured steps and wall. Markdown."""
+    from forcespace.run import size
 
     cfg = _cfg()
-    ref = fs.reference_study()
-    strain = cfg.simulation.strain
+    n, strain = cfg.simulation.n_particles, cfg.simulation.strain
     cost = _costs(a.out) if a.out else {}
     steps_done = {}
     if a.out and (Path(a.out) / "log.jsonl").exists():
         for line in (Path(a.out) / "log.jsonl").read_text().splitlines():
             r = json.loads(line)
-            steps_done[(r["phi"], r["sigma"])] = (r["steps"], r["strain"], r["outcome"])
+            if r["outcome"] != "wall_limit":
+                steps_done[(r["phi"], r["sigma"])] = (r["steps"], r["strain"], r["outcome"])
     print(
-        f"| φ | σ/σ0 | N = 500 steps/strain | N = 500 outcome | estimate (core-min, {a.steps_per_s:g} steps/s, "
-        f"×{a.steps_ratio:g} steps) | measured steps/strain | measured wall (min) | outcome |"
+        f"| φ | σ/σ0 | steps/strain (N = 500 study, model) | estimate at N = {n} (steps/strain, core-min) | "
+        "measured steps/strain | measured wall (min) | outcome |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|")
     total = 0.0
-    unknown = []
     for phi, sig in sorted(_all_points(cfg)):
-        try:
-            r = ref.summary(phi, sig)
-            sps, out500 = r["steps"] / r["final_strain"], r["outcome"]
-        except Exception:  # not in the N = 500 study
-            sps, out500 = float("nan"), "—"
-        est = sps * a.steps_ratio * strain / a.steps_per_s / 60.0 if out500 == "finished" else float("nan")
-        if math.isfinite(est):
-            total += est
-        else:
-            unknown.append((phi, sig))
+        sps = size.point_steps_per_strain(phi, sig)
+        est = size.point_seconds(phi, sig, n, strain) / 60.0
+        total += est
         done = steps_done.get((phi, sig))
         meas = f"{done[0] / done[1]:.3g}" if done and done[1] > 0 else "—"
         wall = f"{cost[(phi, sig)] / 60:.1f}" if (phi, sig) in cost else "—"
         print(
-            f"| {phi:.2f} | {sig:g} | {sps:.3g} | {out500} | {est:.1f} | {meas} | {wall} | {done[2] if done else '—'} |"
+            f"| {phi:.2f} | {sig:g} | {sps:.3g} | {sps * size.steps_ratio(n):.3g}, {est:.1f} | {meas} | {wall} | "
+            f"{done[2] if done else '—'} |"
         )
     print(
-        f"\nestimated total: {total:.0f} core-min ({total / 60:.1f} core-hours) over {len(_all_points(cfg)) - len(unknown)} "
-        f"points; no estimate (jammed or absent at N = 500): {', '.join(f'({p:g}, {s:g})' for p, s in unknown)}"
+        f"\nestimated total: {total:.0f} core-min ({total / 60:.1f} core-hours) over {len(_all_points(cfg))} points, "
+        f"{1 / size.step_seconds(n):.0f} steps/s per core at N = {n}; two at a time on two cores ≈ "
+        f"{total / 60 / 2 * size.TWO_AT_A_TIME:.1f} hours of wall (a point that jams stops early)"
     )
 
 
@@ -426,10 +419,6 @@ def main(argv=None):
     r.add_argument("--seed-index", type=int, default=0, help="0: the study's seed; k > 0: a (k+1)-th seed (own --out)")
     c = sub.add_parser("cost")
     c.add_argument("--out", type=Path, default=None, help="the run directory (its log.jsonl: measured costs)")
-    c.add_argument("--steps-per-s", type=float, default=100.0, help="steps per second per core at this N")
-    c.add_argument(
-        "--steps-ratio", type=float, default=1.2, help="steps per strain at this N over N = 500's (measured 1.0–1.25)"
-    )
     s = sub.add_parser("status")
     s.add_argument("--out", type=Path, required=True)
     p = sub.add_parser("pack")

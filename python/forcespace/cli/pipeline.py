@@ -56,6 +56,7 @@ def _pipeline(args) -> int:
         points_for,
         run_pipeline,
         stage_availability,
+        wall_seconds,
     )
     from ..pipeline.executors import check_out_dir
 
@@ -71,7 +72,7 @@ def _pipeline(args) -> int:
     est = estimate_cost(cfg)
     if args.workers:
         est["workers"] = args.workers
-        est["wall_s_local"] = (est["total_cpu_s"] - est.get("live_s", 0.0)) / args.workers + est.get("live_s", 0.0)
+        est["wall_s_local"] = wall_seconds(est["total_cpu_s"], est.get("live_s", 0.0), args.workers)
     if cfg.input.file:
         phis, sigmas = sorted({p for p, _ in points}), sorted({s for _, s in points})
         print(

@@ -46,7 +46,7 @@ from __future__ import annotations
 
 from ..config import ConfigError, load_config
 from ..store import read_rheology, read_status
-from .cost import COST_MODEL, estimate_cost, format_cost
+from .cost import COST_MODEL, estimate_cost, format_cost, wall_seconds
 from .executors import SweepReport, points_for, run_pipeline
 from .live import compare_to_series, format_live_check, run_live_check
 from .locks import LOCK_NAME, StudyLock
@@ -75,6 +75,7 @@ __all__ = [
     "compare_to_series",
     "format_live_check",
     "estimate_cost",
+    "wall_seconds",
     "format_cost",
     "COST_MODEL",
     "read_status",

@@ -10,20 +10,22 @@ from ..config import Config
 from ..forcebox import box_area
 from ..run import size as _size
 
-__all__ = ["COST_MODEL", "estimate_cost", "format_cost"]
+__all__ = ["COST_MODEL", "estimate_cost", "format_cost", "wall_seconds"]
 
-#: Constants of :func:`estimate_cost` (rough, stated in docs/pipeline.md): simulator steps per unit
-#: strain (measured with the quick preset, N = 48–64: 8 000 at σ = 1σ0 to 70 000–100 000 at
-#: σ = 100σ0; 3e4 as a grid average) and seconds per step per particle (measured ≈ 1 000
-#: steps/s at N = 64 on one core, assumed linear in N); Monte Carlo seconds per pair evaluation
+#: Constants of :func:`estimate_cost` (rough, stated in docs/pipeline.md). The simulation's are
+#: :mod:`forcespace.run.size`'s (one home): per point the N = 500 study's steps per strain
+#: (:func:`~forcespace.run.size.point_steps_per_strain`) × the steps ratio of N over 500 × the
+#: measured seconds per step at N (:data:`~forcespace.run.size.STEPS_PER_SECOND`); two runs at a
+#: time are :data:`~forcespace.run.size.TWO_AT_A_TIME` slower each. Monte Carlo seconds per pair evaluation
 #: of a vertex move (measured: 0.25 s for 300 sweeps of 64 vertices; 0.9 s for 300 sweeps of 128
 #: in the quick preset, so 7e-7 with its overhead); seconds per particle of a snapshot for
 #: tiling + g2 + fit + potential (measured with the quick preset, N = 500, 10 snapshots: 2.3 s
 #: per point on the shared 2-core machine); seconds per pair evaluation of the Eq. 28 scan's
 #: uniform configurations (quick preset: 1.2 s for 9 × 500 configurations of 128 vertices).
-COST_MODEL = {  # the simulator's two: forcespace.run.size, which forcespace flowcurve's estimate uses too
-    "steps_per_strain": _size.STEPS_PER_STRAIN,
-    "step_seconds_per_particle": _size.SWEEP_STEP_SECONDS_PER_PARTICLE,
+COST_MODEL = {  # the simulator's: forcespace.run.size, which forcespace flowcurve's estimate uses too
+    "steps_per_second": _size.STEPS_PER_SECOND,
+    "steps_ratio_n2000": _size.STEPS_RATIO_N2000,
+    "two_at_a_time": _size.TWO_AT_A_TIME,
     "mc_seconds_per_move": 7.0e-7,
     "tiling_seconds_per_particle": 4.0e-4,
     "eq28_seconds_per_pair": 1.2e-7,
@@ -38,19 +40,19 @@ def estimate_cost(cfg: Config) -> dict:
     ``cfg`` (a :class:`~forcespace.config.Config`), from :data:`COST_MODEL`.
 
     Points: the grid, or the input file's selected points (``[input] file``; no simulation
-    then). Simulation: points × strain × steps_per_strain × N × step_seconds_per_particle; the
-    live check (``[live]``): its strain × the stored point's own cost per strain (its summary's
-    ``cost_s``/``final_strain``, one core) when recorded, else the model. Tiling and g2: points
+    then). Simulation: per point strain × :func:`forcespace.run.size.point_seconds` (the N = 500
+    study's steps per strain at the point × the steps ratio of N × the measured seconds per step
+    at N); the live check (``[live]``): its strain × the stored point's own cost per strain (its
+    summary's ``cost_s``/``final_strain``, one core) when recorded, else the model. Tiling and g2: points
     × snapshots tiled (``[tiling] snapshots`` caps ``[simulation] snapshots``) × N ×
     tiling_seconds_per_particle. Monte Carlo (the NPT run: 1.5 ×
     sweeps): points × 1.5 sweeps × N_v moves × neighbours within h_co (at A(μ = 0.3), Eq. 16) ×
     mc_seconds_per_move (per pair evaluation), plus the Eq. 28 scan: points × n_mu × n_mc × N_v
-    × neighbours × eq28_seconds_per_pair. Divide by the number of workers for wall time (the
-    live check runs alone).
+    × neighbours × eq28_seconds_per_pair. Wall time: divided by the workers, × TWO_AT_A_TIME with
+    two or more (the live check runs alone).
     """
     c = COST_MODEL
     sim, mc = cfg.simulation, cfg.montecarlo
-    step_s = c["steps_per_strain"] * sim.n_particles * c["step_seconds_per_particle"]  # per strain
     t_live = 0.0
     if cfg.input.file:
         from .executors import points_for
@@ -62,10 +64,11 @@ def estimate_cost(cfg: Config) -> dict:
             n_pts = len(cfg.points)
         t_sim = 0.0
         if cfg.live.strain > 0:
-            t_live = cfg.live.strain * _stored_cost_per_strain(cfg, step_s)
+            model = _size.point_seconds(cfg.live.phi, cfg.live.sigma, sim.n_particles, 1.0)
+            t_live = cfg.live.strain * _stored_cost_per_strain(cfg, model)
     else:
         n_pts = len(cfg.points)
-        t_sim = n_pts * sim.strain * step_s
+        t_sim = sum(_size.point_seconds(p, s, sim.n_particles, sim.strain) for p, s in cfg.points)
     n_snap = min(sim.snapshots, cfg.tiling.snapshots) if cfg.tiling.snapshots else sim.snapshots
     t_tile = n_pts * n_snap * sim.n_particles * c["tiling_seconds_per_particle"]
     nv = mc.n_vertices
@@ -82,9 +85,17 @@ def estimate_cost(cfg: Config) -> dict:
         "tiling_g2_s": t_tile,
         "montecarlo_s": t_mc,
         "total_cpu_s": total,
-        "wall_s_local": (total - t_live) / max(workers, 1) + t_live,
+        "wall_s_local": wall_seconds(total, t_live, workers),
         "workers": workers,
     }
+
+
+def wall_seconds(total_cpu_s: float, live_s: float, workers: int) -> float:
+    """Wall seconds of an estimate on ``workers`` local workers: the points' CPU time divided among
+    them, each :data:`~forcespace.run.size.TWO_AT_A_TIME` slower with two or more, then the live
+    check alone."""
+    w = max(int(workers), 1)
+    return (total_cpu_s - live_s) / w * (COST_MODEL["two_at_a_time"] if w > 1 else 1.0) + live_s
 
 
 def _stored_cost_per_strain(cfg: Config, model_s: float) -> float:

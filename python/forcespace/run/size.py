@@ -18,6 +18,13 @@ __all__ = [
     "BYTES_PER_VERTEX",
     "STEPS_PER_STRAIN",
     "SWEEP_STEP_SECONDS_PER_PARTICLE",
+    "STEPS_PER_SECOND",
+    "STEPS_RATIO_N2000",
+    "TWO_AT_A_TIME",
+    "step_seconds",
+    "steps_ratio",
+    "point_steps_per_strain",
+    "point_seconds",
     "run_seconds",
     "size_estimate",
     "check_size",
@@ -54,11 +61,102 @@ def size_estimate(n: int) -> tuple[float, float]:
     return BYTES_PER_PARTICLE * n, STEP_SECONDS_PER_PARTICLE * n
 
 
-def run_seconds(n: int, strain: float) -> float:
-    """One core's seconds a stress-controlled run of ``n`` particles over ``strain`` takes, by
-    the sweep's cost model (:data:`STEPS_PER_STRAIN`, :data:`SWEEP_STEP_SECONDS_PER_PARTICLE`;
-    good to a factor of a few: the steps per strain depend strongly on σ and φ)."""
-    return float(strain) * STEPS_PER_STRAIN * int(n) * SWEEP_STEP_SECONDS_PER_PARTICLE
+#: One core's steps per second of the simulator with its defaults in steady states, measured on
+#: the 2-core development machine (issue 35, item 4): N = 64 ≈ 1 000 (the smoke preset), N = 500
+#: 630 (the median of the N = 500 study's 20 reruns at 1–10σ0, 2026-12-25, two runs at a time),
+#: N = 2000 100 (the N = 2000 study's points two at a time; the steps_per_second example reads
+#: 116 alone and 109 beside another run). :func:`step_seconds` interpolates log-log between them
+#: and extends the last segment's slope beyond (N^1.33: the factor's fill grows with N; a lower
+#: bound there).
+STEPS_PER_SECOND = ((64, 1000.0), (500, 630.0), (2000, 100.0))
+#: Steps per strain at N = 2000 over N = 500 at the same point and defaults, measured
+#: 1.0–1.25 (four points of issue 21 and the N = 2000 study's (0.78, 2σ0): 10.6k against 8.9k):
+#: :func:`steps_ratio` uses 1.2 at N ≥ 2000, 1 at N ≤ 500, log-linear between.
+STEPS_RATIO_N2000 = 1.2
+#: Wall time of two runs at once on two cores over one alone (each run's steps per second,
+#: measured 116 → 109 with the steps_per_second example at N = 2000): memory bandwidth, not cores.
+TWO_AT_A_TIME = 1.06
+
+
+def step_seconds(n: int) -> float:
+    """One core's seconds per simulator step at ``n`` particles (:data:`STEPS_PER_SECOND`)."""
+    import math
+
+    ns = [math.log(a) for a, _ in STEPS_PER_SECOND]
+    ts = [-math.log(r) for _, r in STEPS_PER_SECOND]
+    x = math.log(max(int(n), 2))
+    k = 0 if x <= ns[1] else len(ns) - 2 if x >= ns[-2] else max(i for i in range(len(ns) - 1) if ns[i] <= x)
+    slope = (ts[k + 1] - ts[k]) / (ns[k + 1] - ns[k])
+    return math.exp(ts[k] + slope * (x - ns[k]))
+
+
+def steps_ratio(n: int) -> float:
+    """Steps per strain at ``n`` particles over N = 500 at the same point (:data:`STEPS_RATIO_N2000`)."""
+    import math
+
+    if n <= 500:
+        return 1.0
+    if n >= 2000:
+        return STEPS_RATIO_N2000
+    return math.exp(math.log(STEPS_RATIO_N2000) * math.log(n / 500) / math.log(4))
+
+
+_STUDY_STEPS = None
+
+
+def _study_steps():
+    """The shipped N = 500 study's finished points as (φ, ln σ, ln steps per strain), cached."""
+    global _STUDY_STEPS
+    if _STUDY_STEPS is None:
+        import math
+
+        from ..reference import reference_study
+
+        rows = []
+        for r in reference_study().table():
+            if r.get("outcome") == "finished" and r.get("final_strain", 0) > 0 and r.get("steps", 0) > 0:
+                rows.append((float(r["phi"]), math.log(r["sigma"]), math.log(r["steps"] / r["final_strain"])))
+        _STUDY_STEPS = rows
+    return _STUDY_STEPS
+
+
+def point_steps_per_strain(phi: float, sigma: float) -> float:
+    """Simulator steps per unit strain at (φ, σ/σ0) and N = 500, the defaults: the shipped N = 500
+    study's own count where it ran the point to the end, else interpolated — in ln σ along each
+    of its φ (clamped at the ends), then linearly in φ between the two nearest (clamped). A point
+    that jammed there is interpolated from its flowing neighbours (a run that jams stops early).
+    The N = 500 study spans 1.3e4–4e4 steps per strain at φ ≥ 0.76 (3.9e3 at (0.70, 1σ0))."""
+    import numpy as np
+
+    rows = _study_steps()
+    if not rows:
+        return STEPS_PER_STRAIN
+    by_phi = {}
+    for p, ls, lk in rows:
+        by_phi.setdefault(p, []).append((ls, lk))
+    phis = sorted(by_phi)
+    along = []
+    for p in phis:
+        pts = sorted(by_phi[p])
+        along.append(float(np.interp(np.log(sigma), [a for a, _ in pts], [b for _, b in pts])))
+    return float(np.exp(np.interp(phi, phis, along)))
+
+
+def point_seconds(phi: float, sigma: float, n: int, strain: float) -> float:
+    """One core's seconds a stress-controlled run of ``n`` particles at (φ, σ/σ0) over ``strain``
+    takes with the defaults: :func:`point_steps_per_strain` × :func:`steps_ratio` ×
+    :func:`step_seconds` (issue 35, item 4; good to about a factor of 2: the N = 2000 study's
+    first points took 0.8–1.3× it)."""
+    return float(strain) * point_steps_per_strain(phi, sigma) * steps_ratio(n) * step_seconds(n)
+
+
+def run_seconds(n: int, strain: float, phi: float | None = None, sigma: float | None = None) -> float:
+    """One core's seconds a stress-controlled run of ``n`` particles over ``strain`` takes: at
+    (φ, σ) by :func:`point_seconds`; without them at the grid average :data:`STEPS_PER_STRAIN`
+    steps per strain (good to a factor of a few: the steps per strain depend strongly on σ and φ)."""
+    if phi is not None and sigma is not None:
+        return point_seconds(phi, sigma, n, strain)
+    return float(strain) * STEPS_PER_STRAIN * steps_ratio(n) * step_seconds(n)
 
 
 def available_memory() -> float | None:
