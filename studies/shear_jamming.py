@@ -3,14 +3,15 @@ steady state one stress below a point that jams from a fresh packing, beside the
 studies (their outcome is each point's stored ``outcome``).
 
     # the ramp: the last snapshot of the flowing point (PHI, FROM) continued through the stresses
-    # TO..., each held for HOLD strain (no way back down); the stored run's physics (its frozen k_n)
+    # TO..., each held for HOLD strain (no way back down); the stored run's physics, its k_n adapted
+    # by the stiffness rule through the ramp (--kn frozen: kept at the lower stress's)
     python studies/shear_jamming.py ramp --n 500 --phi 0.79 --from-sigma 3 --to 5 10 --hold 3
     python studies/shear_jamming.py ramp --n 2000 --phi 0.79 --from-sigma 5 --to 10 --hold 3
     python studies/shear_jamming.py table            # the ramps and the fresh runs at both N
     python studies/shear_jamming.py --smoke          # a tiny ramp (CI)
 
 A ramp's flowing start is read from the shipped N = 500 study (N = 500) or from the N = 2000 point
-files (:mod:`_n2000`). Each ramp is one results file ``OUT/n<N>_phi<φ>_from<σ>_to<σ...>.h5``,
+files (:mod:`_n2000`). Each ramp is one results file ``OUT/n<N>_phi<φ>_from<σ>_to<σ...>_<adapt|frozen>.h5``,
 resumable; its protocol record holds each step's means (η_r, μ, Z over the step's second half)
 and the run's outcome says whether it jammed (η_r above ``jam_eta`` for ``jam_steps`` steps) and
 at which protocol strain. The fresh runs' outcomes are read from the studies' point files.
@@ -41,8 +42,8 @@ def _start(n: int, phi: float, sigma: float):
     return str(pts[(phi, sigma)]), (phi, sigma)
 
 
-def _name(n, phi, frm, to) -> str:
-    return f"n{n}_phi{phi:g}_from{frm:g}_to{'-'.join(f'{s:g}' for s in to)}"
+def _name(n, phi, frm, to, kn_mode) -> str:
+    return f"n{n}_phi{phi:g}_from{frm:g}_to{'-'.join(f'{s:g}' for s in to)}_{kn_mode}"
 
 
 def cmd_ramp(a):
@@ -52,9 +53,16 @@ def cmd_ramp(a):
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     src, point = _start(a.n, a.phi, a.from_sigma)
-    res = out / f"{_name(a.n, a.phi, a.from_sigma, a.to)}.h5"
+    res = out / f"{_name(a.n, a.phi, a.from_sigma, a.to, a.kn)}.h5"
     ramp = Ramp(stresses=tuple(a.to), hold=a.hold, down=False, discard=0.5)
-    print(f"ramp {res.name}: from the last snapshot of ({a.phi:g}, {a.from_sigma:g}σ0) in {src}, {ramp.sequence()}")
+    extra = {}
+    if a.kn == "adapt":  # the rule adapts k_n through the ramp, from the flowing point's k_n
+        study = fs.reference_study() if src == "reference" else fs.reference_study(src)
+        extra["kn_initial"] = float(study.summary(*point)["kn_steady"])
+    print(
+        f"ramp {res.name}: from the last snapshot of ({a.phi:g}, {a.from_sigma:g}σ0) in {src}, {ramp.sequence()}, "
+        f"k_n {'adapted by the rule from ' + format(extra['kn_initial'], '.4g') if extra else 'frozen (the stored run)'}"
+    )
     r = fs.continue_from(
         src,
         a.hold * len(ramp.sequence()),  # not used: the ramp ends the run
@@ -64,6 +72,7 @@ def cmd_ramp(a):
         resume=res.exists(),
         max_wall_s=a.max_wall_s,
         progress=False,
+        **extra,
     )
     print(f"{res.name}: {r.outcome} at strain {r.timeseries['strain'][-1]:.3f}")
 
@@ -72,7 +81,7 @@ def _ramp_rows(out: Path) -> list:
     from forcespace import io, store
 
     rows = []
-    for p in sorted(out.glob("n*_phi*_from*_to*.h5")):
+    for p in sorted(out.glob("n*_phi*_from*_to*_*.h5")):
         try:
             with io.open_results(p, "r") as f:
                 (pt,) = io.list_points(f)
@@ -158,6 +167,14 @@ def main(argv=None):
     r.add_argument("--to", type=float, nargs="+", required=True, help="the ramp's stresses (σ0), in order")
     r.add_argument("--hold", type=float, default=3.0, help="strain per step (default 3)")
     r.add_argument("--max-wall-s", type=float, default=None)
+    r.add_argument(
+        "--kn",
+        choices=["adapt", "frozen"],
+        default="adapt",
+        help="adapt: the stiffness rule adapts k_n through the ramp (as a fresh run's does before its "
+        "freeze; default); frozen: the stored run's k_n, frozen at the lower stress (overlaps then grow "
+        "with σ: 5.7%% at 30σ0 from (0.79, 3σ0))",
+    )
     r.add_argument("--out", default="runs/shear-jamming")
     t = sub.add_parser("table")
     t.add_argument("--out", default="runs/shear-jamming")
