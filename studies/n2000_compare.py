@@ -21,12 +21,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
 from pathlib import Path
 
 import _smoke
 import numpy as np
+from _pipeline import run_quick
 
 DATA = Path("data/n2000")
 #: Laid over the pipeline's configuration by ``--smoke``: tiny Monte Carlo sizes.
@@ -74,13 +74,8 @@ def _pipeline(input_file, points, out: Path, extra: str = ""):
         f'[study]\nname = "n2000-compare"\nphi = {phis}\nsigma = {sigs}\n\n'
         f'[input]\nfile = "{input_file}"\n\n[live]\nstrain = 0.0\n' + extra
     )
-    cmd = [str(Path(sys.executable).with_name("forcespace")), "pipeline", "--preset", "quick", "--config", str(cfg)]
-    # Exit code 1 when a stage of a point failed (at N = 2000 the Monte Carlo stage refuses: the
-    # potential's range exceeds half the force-space box, docs/validation.md); the other stages stand.
-    rc = subprocess.run([*cmd, "--out", str(out / "results")] + (["--no-plots"] if extra else [])).returncode
-    if rc not in (0, 1):
-        raise SystemExit(f"forcespace pipeline exited with {rc}")
-    return out / "results" / "results.h5"
+    # At N = 2000 the Monte Carlo stage may refuse a box (exit code 1): the other stages stand.
+    return run_quick(cfg, out / "results", plots=not extra)
 
 
 def _rows(results, points):
@@ -154,8 +149,17 @@ def smoke() -> int:
 
     w = _smoke.workdir()
     (w / "runs").mkdir(parents=True, exist_ok=True)
-    fs.simulate(phi=0.76, stress=1.0, n=32, strain=0.3, transient=0.1, snapshot_strains=(0.2, 0.25, 0.3), seed=1,
-                results=str(w / "runs" / "phi0.76_s1.h5"), progress=False)
+    fs.simulate(
+        phi=0.76,
+        stress=1.0,
+        n=32,
+        strain=0.3,
+        transient=0.1,
+        snapshot_strains=(0.2, 0.25, 0.3),
+        seed=1,
+        results=str(w / "runs" / "phi0.76_s1.h5"),
+        progress=False,
+    )
     main(["pack", "--runs", str(w / "runs"), "--transient", "0.1", "--data", str(w / "data")])
     main(["compare", "--out", str(w / "val"), "--data", str(w / "data")], smoke=True)
     return 0

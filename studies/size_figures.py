@@ -16,13 +16,13 @@ study's wins. Each point records its rule in its stored ``params``; the table na
 from __future__ import annotations
 
 import argparse
-import subprocess
 import sys
 from pathlib import Path
 
 import _smoke
 import numpy as np
 from _n2000 import N2000_SOURCES, assemble_n2000
+from _pipeline import run_quick
 
 #: Laid over the quick preset (both sizes): the supplement's unit, each point's own Monte Carlo
 #: box with the image sum (the Monte Carlo is not drawn here, but the stages run as the main
@@ -51,30 +51,6 @@ def _toml(sections: dict) -> str:
     return "\n".join(out)
 
 
-def _toml(sections: dict) -> str:
-    import json
-
-    out = []
-    for name, keys in sections.items():
-        out.append(f"[{name}]")
-        out += [f"{k} = {json.dumps(v)}" for k, v in keys.items()]
-        out.append("")
-    return "\n".join(out)
-
-
-def n2000_points(sources=N2000_SOURCES) -> dict:
-    """(φ, σ) → the packed point file at N = 2000 (the last source holding it wins)."""
-    from forcespace import io
-
-    found = {}
-    for d in sources:
-        for p in sorted(Path(d).glob("*.h5")):
-            with io.open_results(p, "r") as f:
-                for phi, sig in io.list_points(f):
-                    found[(float(phi), float(sig))] = p
-    return found
-
-
 def _run_pipeline(out: Path, input_file, n: int, snapshots: int, workers: int, point=None) -> Path:
     """The quick preset's stages with :data:`CONFIG` on ``input_file`` (every point, or only
     ``point`` = (φ, σ) with :data:`SMOKE`'s sizes) into ``out/results``."""
@@ -94,14 +70,7 @@ def _run_pipeline(out: Path, input_file, n: int, snapshots: int, workers: int, p
     out.mkdir(parents=True, exist_ok=True)
     cfg = out / "config-size.toml"
     cfg.write_text(_toml(sections))
-    cmd = [str(Path(sys.executable).with_name("forcespace")), "pipeline", "--preset", "quick", "--config", str(cfg)]
-    # Exit code 1: a stage of a point failed (e.g. a Monte Carlo box refused); the force-space
-    # stages drawn here stand. The results file must exist.
-    rc = subprocess.run([*cmd, "--out", str(out / "results"), "--no-plots", "--yes"]).returncode
-    res = out / "results" / "results.h5"
-    if rc not in (0, 1) or not res.exists():
-        raise SystemExit(f"forcespace pipeline exited with {rc}{'' if res.exists() else f', no {res}'}")
-    return res
+    return run_quick(cfg, out / "results")
 
 
 def cmd_run(a):

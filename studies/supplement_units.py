@@ -135,10 +135,8 @@ def cmd_pipeline(a):
     """``forcespace pipeline --preset quick`` (no live run) on every N = 2000 point packed so far
     (``data/n2000`` and the N = 2000 study, :mod:`_n2000`) with heights in ``--unit`` and
     ``[montecarlo] box = BOX``, the image sum on; prints each point's Monte Carlo outcome."""
-    import subprocess
-    import sys
-
     from _n2000 import assemble_n2000
+    from _pipeline import run_quick
     from forcespace import io, store
 
     out = Path(a.out)
@@ -163,10 +161,7 @@ def cmd_pipeline(a):
     )
     cfg.write_text(text)
     res = out / f"box-{tag}{'-smoke' if smoke else ''}"
-    exe = str(Path(sys.executable).with_name("forcespace"))
-    cmd = [exe, "pipeline", "--preset", "quick", "--config", str(cfg), "--out", str(res), "--yes"]
-    rc = subprocess.run(cmd).returncode
-    print(f"forcespace pipeline exited with {rc}")
+    run_quick(cfg, res)
     print("| point | unit | box | σ | μ_obs | NPT ⟨μ⟩ | collapsing |")
     print("|---|---|---|---|---|---|---|")
     with io.open_results(res / "results.h5", "r") as f:
