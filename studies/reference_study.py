@@ -327,10 +327,11 @@ def _against(study, other, n_this) -> None:
 
 def cmd_cost(a):
     """The study's cost before it runs (issue 35, item 4): per point the simulator's cost model,
-    :func:`forcespace.run.size.point_seconds` (the N = 500 study's steps per strain at the point,
+    :func:`forcespace.pipeline.cost.point_seconds` (the N = 500 study's steps per strain at the point,
     interpolated where it has none or jammed, × the steps ratio of this preset's N × the measured
     seconds per step at N) × the preset's strain; two at a time × TWO_AT_A_TIME; and, for the
     points that ran (``OUT/log.jsonl``), the measured steps and wall. Markdown."""
+    from forcespace.pipeline import cost as model
     from forcespace.run import size
 
     cfg = _cfg()
@@ -349,8 +350,8 @@ def cmd_cost(a):
     print("|---|---|---|---|---|---|---|")
     total = 0.0
     for phi, sig in sorted(_all_points(cfg)):
-        sps = size.point_steps_per_strain(phi, sig)
-        est = size.point_seconds(phi, sig, n, strain) / 60.0
+        sps = model.point_steps_per_strain(phi, sig)
+        est = model.point_seconds(phi, sig, n, strain) / 60.0
         total += est
         done = steps_done.get((phi, sig))
         meas = f"{done[0] / done[1]:.3g}" if done and done[1] > 0 else "—"

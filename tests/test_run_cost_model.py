@@ -1,6 +1,6 @@
-"""The simulator's cost model (issue 35, item 4; forcespace.run.size): per point from the shipped
-N = 500 study's own steps per strain, the measured steps per second at N, and the pipeline's
-estimate as their sum."""
+"""The simulator's cost model (issue 35, item 4): per point from the shipped N = 500 study's own
+steps per strain (forcespace.pipeline.cost), the measured steps per second at N
+(forcespace.run.size), and the pipeline's estimate as their sum."""
 
 import math
 
@@ -8,6 +8,7 @@ import pytest
 
 import forcespace as fs
 from forcespace.config import load_config
+from forcespace.pipeline import cost
 from forcespace.pipeline.cost import estimate_cost
 from forcespace.run import size
 
@@ -35,15 +36,15 @@ def test_point_steps_are_the_studys_own_and_interpolated_between_its_points():
     a, b = rows[(0.78, 2.0)], rows[(0.78, 3.0)]
     assert a["outcome"] == b["outcome"] == "finished"
     ka, kb = (r["steps"] / r["final_strain"] for r in (a, b))
-    assert size.point_steps_per_strain(0.78, 2.0) == pytest.approx(ka, rel=1e-12)
+    assert cost.point_steps_per_strain(0.78, 2.0) == pytest.approx(ka, rel=1e-12)
     # between two stresses of one φ: log-linear in σ, so between the two counts
-    mid = size.point_steps_per_strain(0.78, math.sqrt(6.0))
+    mid = cost.point_steps_per_strain(0.78, math.sqrt(6.0))
     assert min(ka, kb) < mid < max(ka, kb)
     assert mid == pytest.approx(math.sqrt(ka * kb), rel=1e-9)
     # between two φ of the study at one stress: linear in φ between the two
     c = rows[(0.77, 2.0)]
     kc = c["steps"] / c["final_strain"]
-    assert size.point_steps_per_strain(0.775, 2.0) == pytest.approx(math.exp(0.5 * (math.log(ka) + math.log(kc))))
+    assert cost.point_steps_per_strain(0.775, 2.0) == pytest.approx(math.exp(0.5 * (math.log(ka) + math.log(kc))))
     # a point that jammed at N = 500 is interpolated from the flowing points, not its jammed
     # run's count: above the highest flowing stress of its φ that stress's count
     jammed = [k for k, r in rows.items() if r["outcome"] == "jammed"]
@@ -51,15 +52,15 @@ def test_point_steps_are_the_studys_own_and_interpolated_between_its_points():
     phi, sig = max(jammed)
     top = max(s for (p, s), r in rows.items() if p == phi and r["outcome"] == "finished" and s < sig)
     if all(not (p == phi and s > top and r["outcome"] == "finished") for (p, s), r in rows.items()):
-        assert size.point_steps_per_strain(phi, sig) == pytest.approx(size.point_steps_per_strain(phi, top))
+        assert cost.point_steps_per_strain(phi, sig) == pytest.approx(cost.point_steps_per_strain(phi, top))
 
 
 def test_the_pipeline_estimate_is_the_sum_of_the_points():
     cfg = load_config(None, preset="reference-n2000")
     est = estimate_cost(cfg)
     n, strain = cfg.simulation.n_particles, cfg.simulation.strain
-    want = sum(size.point_seconds(p, s, n, strain) for p, s in cfg.points)
+    want = sum(cost.point_seconds(p, s, n, strain) for p, s in cfg.points)
     assert est["simulation_s"] == pytest.approx(want, rel=1e-12)
-    assert size.point_seconds(0.78, 2.0, n, strain) == pytest.approx(
-        strain * size.point_steps_per_strain(0.78, 2.0) * size.STEPS_RATIO_N2000 / 100.0
+    assert cost.point_seconds(0.78, 2.0, n, strain) == pytest.approx(
+        strain * cost.point_steps_per_strain(0.78, 2.0) * size.STEPS_RATIO_N2000 / 100.0
     )

@@ -26,6 +26,12 @@ here from ``<point>/g2`` and ``<point>/fit``. Per-point scalars (Figs. 3–5, 8�
 from the stage summaries named in :data:`SCALAR_FIGURES`; Fig. 12 draws only the lobe angles
 whose jackknife error is below :data:`LOBE_ANGLE_MAX_ERR` (10°) and writes in the figure how
 many it left out. Everything is read through :mod:`forcespace.store`.
+
+Length: one module holds every paper figure drawn from results files, from one file
+(:func:`write_figures`) or several labelled ones (:func:`write_size_figures`: both system sizes
+on one figure), because the two share each figure's reader and drawing (``_scalar_figure``,
+``_g2_figure``, ``_phase_diagram``); the per-kind drawing lives in the sibling modules
+(:mod:`.rheology`, :mod:`.montecarlo`, :mod:`.simulation`, :mod:`.protocols`).
 """
 
 from __future__ import annotations

@@ -23,8 +23,6 @@ __all__ = [
     "TWO_AT_A_TIME",
     "step_seconds",
     "steps_ratio",
-    "point_steps_per_strain",
-    "point_seconds",
     "run_seconds",
     "size_estimate",
     "check_size",
@@ -101,61 +99,11 @@ def steps_ratio(n: int) -> float:
     return math.exp(math.log(STEPS_RATIO_N2000) * math.log(n / 500) / math.log(4))
 
 
-_STUDY_STEPS = None
-
-
-def _study_steps():
-    """The shipped N = 500 study's finished points as (φ, ln σ, ln steps per strain), cached."""
-    global _STUDY_STEPS
-    if _STUDY_STEPS is None:
-        import math
-
-        from ..reference import reference_study
-
-        rows = []
-        for r in reference_study().table():
-            if r.get("outcome") == "finished" and r.get("final_strain", 0) > 0 and r.get("steps", 0) > 0:
-                rows.append((float(r["phi"]), math.log(r["sigma"]), math.log(r["steps"] / r["final_strain"])))
-        _STUDY_STEPS = rows
-    return _STUDY_STEPS
-
-
-def point_steps_per_strain(phi: float, sigma: float) -> float:
-    """Simulator steps per unit strain at (φ, σ/σ0) and N = 500, the defaults: the shipped N = 500
-    study's own count where it ran the point to the end, else interpolated — in ln σ along each
-    of its φ (clamped at the ends), then linearly in φ between the two nearest (clamped). A point
-    that jammed there is interpolated from its flowing neighbours (a run that jams stops early).
-    The N = 500 study spans 1.3e4–4e4 steps per strain at φ ≥ 0.76 (3.9e3 at (0.70, 1σ0))."""
-    import numpy as np
-
-    rows = _study_steps()
-    if not rows:
-        return STEPS_PER_STRAIN
-    by_phi = {}
-    for p, ls, lk in rows:
-        by_phi.setdefault(p, []).append((ls, lk))
-    phis = sorted(by_phi)
-    along = []
-    for p in phis:
-        pts = sorted(by_phi[p])
-        along.append(float(np.interp(np.log(sigma), [a for a, _ in pts], [b for _, b in pts])))
-    return float(np.exp(np.interp(phi, phis, along)))
-
-
-def point_seconds(phi: float, sigma: float, n: int, strain: float) -> float:
-    """One core's seconds a stress-controlled run of ``n`` particles at (φ, σ/σ0) over ``strain``
-    takes with the defaults: :func:`point_steps_per_strain` × :func:`steps_ratio` ×
-    :func:`step_seconds` (issue 35, item 4; good to about a factor of 2: the N = 2000 study's
-    first points took 0.8–1.3× it)."""
-    return float(strain) * point_steps_per_strain(phi, sigma) * steps_ratio(n) * step_seconds(n)
-
-
-def run_seconds(n: int, strain: float, phi: float | None = None, sigma: float | None = None) -> float:
-    """One core's seconds a stress-controlled run of ``n`` particles over ``strain`` takes: at
-    (φ, σ) by :func:`point_seconds`; without them at the grid average :data:`STEPS_PER_STRAIN`
-    steps per strain (good to a factor of a few: the steps per strain depend strongly on σ and φ)."""
-    if phi is not None and sigma is not None:
-        return point_seconds(phi, sigma, n, strain)
+def run_seconds(n: int, strain: float) -> float:
+    """One core's seconds a stress-controlled run of ``n`` particles over ``strain`` takes at the
+    grid average :data:`STEPS_PER_STRAIN` steps per strain × :func:`steps_ratio` ×
+    :func:`step_seconds` (good to a factor of a few: the steps per strain depend strongly on σ
+    and φ; per point: :func:`forcespace.pipeline.cost.point_seconds`)."""
     return float(strain) * STEPS_PER_STRAIN * steps_ratio(n) * step_seconds(n)
 
 
