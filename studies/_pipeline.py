@@ -8,6 +8,19 @@ import sys
 from pathlib import Path
 
 
+def toml_text(sections: dict) -> str:
+    """A configuration file's text from ``{section: {key: value}}`` (values as JSON, which TOML
+    reads for numbers, booleans, strings and lists)."""
+    import json
+
+    out = []
+    for name, keys in sections.items():
+        out.append(f"[{name}]")
+        out += [f"{k} = {json.dumps(v)}" for k, v in keys.items()]
+        out.append("")
+    return "\n".join(out)
+
+
 def run_quick(config: Path, out: Path, *, plots: bool = False) -> Path:
     """``forcespace pipeline --preset quick --config CONFIG --out OUT`` (``--no-plots`` unless
     ``plots``; ``--yes``: no cost question). Exit code 1 (a stage failed at some point, e.g. a

@@ -22,7 +22,7 @@ from pathlib import Path
 import _smoke
 import numpy as np
 from _n2000 import N2000_SOURCES, assemble_n2000
-from _pipeline import run_quick
+from _pipeline import run_quick, toml_text
 
 #: Laid over the quick preset (both sizes): the supplement's unit, each point's own Monte Carlo
 #: box with the image sum (the Monte Carlo is not drawn here, but the stages run as the main
@@ -38,17 +38,6 @@ SMOKE = {
     "potential": {"n_boot": 2},
     "montecarlo": {"n_vertices": 16, "n_mu": 5, "n_mc": 20, "sweeps": 20},
 }
-
-
-def _toml(sections: dict) -> str:
-    import json
-
-    out = []
-    for name, keys in sections.items():
-        out.append(f"[{name}]")
-        out += [f"{k} = {json.dumps(v)}" for k, v in keys.items()]
-        out.append("")
-    return "\n".join(out)
 
 
 def _run_pipeline(out: Path, input_file, n: int, snapshots: int, workers: int, point=None) -> Path:
@@ -69,7 +58,7 @@ def _run_pipeline(out: Path, input_file, n: int, snapshots: int, workers: int, p
         sections["montecarlo"].update(SMOKE["montecarlo"])
     out.mkdir(parents=True, exist_ok=True)
     cfg = out / "config-size.toml"
-    cfg.write_text(_toml(sections))
+    cfg.write_text(toml_text(sections))
     return run_quick(cfg, out / "results")
 
 

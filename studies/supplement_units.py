@@ -136,7 +136,7 @@ def cmd_pipeline(a):
     (``data/n2000`` and the N = 2000 study, :mod:`_n2000`) with heights in ``--unit`` and
     ``[montecarlo] box = BOX``, the image sum on; prints each point's Monte Carlo outcome."""
     from _n2000 import assemble_n2000
-    from _pipeline import run_quick
+    from _pipeline import run_quick, toml_text
     from forcespace import io, store
 
     out = Path(a.out)
@@ -149,17 +149,26 @@ def cmd_pipeline(a):
         points = points[:1]
     tag = f"{a.box}-{unit}"
     cfg = out / f"box-{tag}.toml"
-    text = (
-        f'[study]\nname = "issue31-{tag}"\nphi = {[points[0][0]] if smoke else []}\n'
-        f"sigma = {[points[0][1]] if smoke else []}\n\n"
-        f'[input]\nfile = "{study.resolve()}"\n\n[simulation]\nn_particles = 2000\n\n'
-        f'[tiling]\nforce_unit = "{unit}"\n'
-        + ("snapshots = 1\n\n[potential]\nn_boot = 2\n" if smoke else "")
-        + f'\n[live]\nstrain = 0.0\n\n[montecarlo]\nbox = "{a.box}"\nimages = true\n'
-        + ("n_vertices = 16\nn_mu = 5\nn_mc = 20\nsweeps = 20\n" if smoke else "")
-        + "\n[execution]\nplots = false\n"
-    )
-    cfg.write_text(text)
+    sections = {
+        "study": {
+            "name": f"issue31-{tag}",
+            "phi": [points[0][0]] if smoke else [],
+            "sigma": [points[0][1]] if smoke else [],
+        },
+        "input": {"file": str(study.resolve())},
+        "simulation": {"n_particles": 2000},
+        "tiling": {"force_unit": unit, **({"snapshots": 1} if smoke else {})},
+        "live": {"strain": 0.0},
+        "montecarlo": {
+            "box": a.box,
+            "images": True,
+            **(dict(n_vertices=16, n_mu=5, n_mc=20, sweeps=20) if smoke else {}),
+        },
+        "execution": {"plots": False},
+    }
+    if smoke:
+        sections["potential"] = {"n_boot": 2}
+    cfg.write_text(toml_text(sections))
     res = out / f"box-{tag}{'-smoke' if smoke else ''}"
     run_quick(cfg, res)
     print("| point | unit | box | σ | μ_obs | NPT ⟨μ⟩ | collapsing |")
