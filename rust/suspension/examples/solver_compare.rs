@@ -1,6 +1,7 @@
 //! Numeric factorization + 3 solves of the simulator's resistance matrix: our 3×3-block
 //! up-looking Cholesky against faer's scalar sparse Cholesky (simplicial and supernodal), on a
-//! sheared state at φ = 0.78, σ = 10σ0.
+//! sheared state at φ = 0.78, σ = 10σ0 (faer with its scalar AMD, and supernodal with our block
+//! AMD order expanded to the three unknowns of each particle).
 //! `cargo run --release -p forcespace-suspension --example solver_compare -- N`
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::SupernodalThreshold;
@@ -124,15 +125,24 @@ fn main() {
         cp.push(ri.len());
     }
     let sym = SymbolicSparseColMatRef::new_checked(dim, dim, &cp, None, &ri);
-    for (name, thr) in [
-        ("simplicial", SupernodalThreshold::FORCE_SIMPLICIAL),
-        ("supernodal", SupernodalThreshold::FORCE_SUPERNODAL),
-        ("auto", SupernodalThreshold::AUTO),
+    // Our block ordering expanded to the scalar unknowns (3 per particle, in order).
+    let bperm = sys.permutation();
+    let fwd: Vec<usize> = bperm.iter().flat_map(|&o| [3 * o, 3 * o + 1, 3 * o + 2]).collect();
+    let mut inv = vec![0usize; dim];
+    for (new, &old) in fwd.iter().enumerate() {
+        inv[old] = new;
+    }
+    let block_order = faer::perm::PermRef::new_checked(&fwd, &inv, dim);
+    for (name, thr, ordering) in [
+        ("simplicial", SupernodalThreshold::FORCE_SIMPLICIAL, SymmetricOrdering::Amd),
+        ("supernodal", SupernodalThreshold::FORCE_SUPERNODAL, SymmetricOrdering::Amd),
+        ("auto", SupernodalThreshold::AUTO, SymmetricOrdering::Amd),
+        ("supernodal, block order", SupernodalThreshold::FORCE_SUPERNODAL, SymmetricOrdering::Custom(block_order)),
     ] {
         let sy = factorize_symbolic_cholesky(
             sym,
             Side::Upper,
-            SymmetricOrdering::Amd,
+            ordering,
             CholeskySymbolicParams { supernodal_flop_ratio_threshold: thr, ..Default::default() },
         )
         .unwrap();

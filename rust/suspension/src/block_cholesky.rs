@@ -245,6 +245,13 @@ impl BlockCholesky {
 
     /// faer's AMD ordering of the n×n block graph (upper triangle, diagonal included):
     /// `(perm, inverse)`.
+    /// The approximate-minimum-degree elimination order of the block graph of `n` particles
+    /// with the pairs `(i, j)`, `i < j < n` (faer's AMD): `order[new] = old`. The order
+    /// [`BlockCholesky::new`] eliminates in, and [`crate::supernodal::Supernodal`] too.
+    pub fn amd_order(n: usize, pairs: &[(usize, usize)]) -> Result<Vec<usize>, String> {
+        Self::amd(n, pairs).map(|(perm, _)| perm)
+    }
+
     fn amd(n: usize, pairs: &[(usize, usize)]) -> Result<(Vec<usize>, Vec<usize>), String> {
         let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
         for &(i, j) in pairs {
@@ -427,6 +434,11 @@ impl BlockCholesky {
             schedule: None,
             work: vec![vec![ZERO; n]],
         })
+    }
+
+    /// The elimination order, `perm[new] = old` (block, i.e. particle, indices).
+    pub fn permutation(&self) -> &[usize] {
+        &self.perm
     }
 
     /// Off-diagonal blocks of each block column of `L`, in elimination order (the dense

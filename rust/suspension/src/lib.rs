@@ -44,6 +44,7 @@ pub mod sim;
 pub mod solver;
 pub mod state;
 pub mod stress;
+pub mod supernodal;
 pub mod timestep;
 pub mod updater;
 pub mod writer;

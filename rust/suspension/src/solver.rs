@@ -1,6 +1,8 @@
 //! The sparse symmetric positive definite resistance system `R_FU q = b` (spec §2), in a fixed
 //! 3×3-block pattern, factorized `LLᵀ` by the block sparse Cholesky of
-//! [`crate::block_cholesky`].
+//! [`crate::block_cholesky`] below [`SUPERNODAL_FROM_N`] particles and by faer's supernodal
+//! Cholesky ([`crate::supernodal`]) from there on ([`Backend`]; both in the same block AMD
+//! order).
 //!
 //! The block pattern is built once per pair set ([`BlockSystem::new`]): one diagonal block per
 //! particle and one full 3×3 block per pattern pair `i < j` (rows of i, columns of j). The
@@ -19,6 +21,8 @@
 
 use crate::block_cholesky::{Block, BlockCholesky, DenseTail};
 use crate::pcg::{PcgFailure, pcg};
+pub use crate::supernodal::SUPERNODAL_FROM_N;
+use crate::supernodal::Supernodal;
 use thiserror::Error;
 
 /// Why the block system could not be analysed or factorized.
@@ -35,6 +39,28 @@ pub enum SolverError {
     },
 }
 
+/// Which sparse Cholesky factorizes a [`BlockSystem`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Backend {
+    /// The 3×3-block up-looking Cholesky ([`crate::block_cholesky`]) with its dense tail.
+    Block(DenseTail),
+    /// faer's supernodal Cholesky ([`crate::supernodal`]).
+    Supernodal,
+}
+
+impl Backend {
+    /// The faster one for `n` particles (measured; [`crate::supernodal`]): the block Cholesky
+    /// below [`SUPERNODAL_FROM_N`], the supernodal one from there on.
+    pub fn for_size(n: usize) -> Backend {
+        if n >= SUPERNODAL_FROM_N { Backend::Supernodal } else { Backend::Block(DenseTail::Auto) }
+    }
+}
+
+enum Factor {
+    Block(BlockCholesky),
+    Supernodal(Supernodal),
+}
+
 /// The pattern, the values and the reusable factorization.
 pub struct BlockSystem {
     n: usize,
@@ -44,7 +70,9 @@ pub struct BlockSystem {
     off: Vec<Block>,
     /// The pattern pairs `(i, j)` of `off`.
     pairs: Vec<(usize, usize)>,
-    chol: BlockCholesky,
+    chol: Factor,
+    /// The elimination order, `perm[new] = old` (particles).
+    order: Vec<usize>,
     max_rhs: usize,
     /// Whether `chol` holds a successful factorization (of earlier or current values).
     factored: bool,
@@ -52,9 +80,27 @@ pub struct BlockSystem {
 
 impl BlockSystem {
     /// Pattern for `n` particles and the pattern pairs `(i, j)`, `i < j` (each once, any order);
-    /// `max_rhs` right-hand sides per solve at most.
+    /// `max_rhs` right-hand sides per solve at most; factorized by the backend measured
+    /// faster at this size ([`Backend::for_size`]).
     pub fn new(n: usize, pairs: &[(usize, usize)], max_rhs: usize) -> Result<BlockSystem, SolverError> {
-        Self::with_dense_tail(n, pairs, max_rhs, DenseTail::Auto)
+        Self::with_backend(n, pairs, max_rhs, Backend::for_size(n))
+    }
+
+    /// [`BlockSystem::new`] with a choice of the factorization.
+    pub fn with_backend(
+        n: usize,
+        pairs: &[(usize, usize)],
+        max_rhs: usize,
+        backend: Backend,
+    ) -> Result<BlockSystem, SolverError> {
+        match backend {
+            Backend::Block(tail) => Self::with_dense_tail(n, pairs, max_rhs, tail),
+            Backend::Supernodal => {
+                let order = BlockCholesky::amd_order(n, pairs).map_err(SolverError::Symbolic)?;
+                let f = Supernodal::new(n, pairs, &order, max_rhs).map_err(SolverError::Symbolic)?;
+                Ok(Self::from_factor(n, pairs, max_rhs, Factor::Supernodal(f), order))
+            }
+        }
     }
 
     /// [`BlockSystem::new`] with a choice of the dense trailing block of the factor.
@@ -77,15 +123,29 @@ impl BlockSystem {
         perm: Option<&[usize]>,
     ) -> Result<BlockSystem, SolverError> {
         let chol = BlockCholesky::with_ordering(n, pairs, tail, perm).map_err(SolverError::Symbolic)?;
-        Ok(BlockSystem {
+        let order = chol.permutation().to_vec();
+        Ok(Self::from_factor(n, pairs, max_rhs, Factor::Block(chol), order))
+    }
+
+    fn from_factor(n: usize, pairs: &[(usize, usize)], max_rhs: usize, chol: Factor, order: Vec<usize>) -> BlockSystem {
+        BlockSystem {
             n,
             diag: vec![[[0.0; 3]; 3]; n],
             off: vec![[[0.0; 3]; 3]; pairs.len()],
             pairs: pairs.to_vec(),
             chol,
+            order,
             max_rhs,
             factored: false,
-        })
+        }
+    }
+
+    /// Which factorization this system uses.
+    pub fn backend(&self) -> &'static str {
+        match self.chol {
+            Factor::Block(_) => "block",
+            Factor::Supernodal(_) => "supernodal",
+        }
     }
 
     /// Number of particles.
@@ -101,12 +161,24 @@ impl BlockSystem {
     /// Entries of the Cholesky factor (lower triangle: 9 per off-diagonal block, 6 per
     /// diagonal block).
     pub fn factor_nnz(&self) -> usize {
-        9 * self.chol.factor_blocks() - 3 * self.n
+        match &self.chol {
+            Factor::Block(c) => 9 * c.factor_blocks() - 3 * self.n,
+            Factor::Supernodal(s) => s.factor_nnz(),
+        }
     }
 
-    /// Block columns of the dense trailing block of the factor (0: none).
+    /// Block columns of the dense trailing block of the block factor (0: none, and for the
+    /// supernodal backend).
     pub fn dense_tail(&self) -> usize {
-        self.chol.dense_tail().0
+        match &self.chol {
+            Factor::Block(c) => c.dense_tail().0,
+            Factor::Supernodal(_) => 0,
+        }
+    }
+
+    /// The factor's elimination order, `perm[new] = old` (particle indices).
+    pub fn permutation(&self) -> &[usize] {
+        &self.order
     }
 
     /// Sets every value to zero.
@@ -147,12 +219,15 @@ impl BlockSystem {
     }
 
     /// [`BlockSystem::factor`] on a thread pool (`None`: sequential); bitwise the same factor
-    /// for any number of threads ([`BlockCholesky::factor_on`]).
+    /// for any number of threads ([`BlockCholesky::factor_on`]; the supernodal backend is
+    /// sequential).
     pub fn factor_on(&mut self, pool: Option<&rayon::ThreadPool>) -> Result<(), SolverError> {
         self.factored = false;
-        self.chol
-            .factor_on(&self.diag, &self.off, pool)
-            .map_err(|particle| SolverError::NotPositiveDefinite { particle })?;
+        match &mut self.chol {
+            Factor::Block(c) => c.factor_on(&self.diag, &self.off, pool),
+            Factor::Supernodal(s) => s.factor(&self.diag, &self.off),
+        }
+        .map_err(|particle| SolverError::NotPositiveDefinite { particle })?;
         self.factored = true;
         Ok(())
     }
@@ -221,14 +296,21 @@ impl BlockSystem {
     ) -> Result<usize, PcgFailure> {
         assert!(self.factored, "pcg_solve needs a factorization");
         assert!(k <= self.max_rhs && b.len() == 3 * self.n * k);
-        pcg(|v, out, k| self.apply(v, out, k), |v, k| self.chol.solve_in_place(v, k), b, x, k, rel_tol, max_iter)
+        pcg(|v, out, k| self.apply(v, out, k), |v, k| self.triangular_solves(v, k), b, x, k, rel_tol, max_iter)
     }
 
     /// Solves in place, with the last factorization, the `k` right-hand sides stored
     /// column-major in `rhs` (length `3n·k`, `k ≤ max_rhs`).
     pub fn solve(&self, rhs: &mut [f64], k: usize) {
         assert!(k <= self.max_rhs && rhs.len() == 3 * self.n * k);
-        self.chol.solve_in_place(rhs, k);
+        self.triangular_solves(rhs, k);
+    }
+
+    fn triangular_solves(&self, rhs: &mut [f64], k: usize) {
+        match &self.chol {
+            Factor::Block(c) => c.solve_in_place(rhs, k),
+            Factor::Supernodal(s) => s.solve_in_place(rhs, k),
+        }
     }
 
     /// [`BlockSystem::factor`], then [`BlockSystem::solve`].
@@ -541,6 +623,77 @@ mod tests {
         assert!(
             matches!(sys.factor_solve(&mut b, 1), Err(SolverError::NotPositiveDefinite { particle }) if particle < 2)
         );
+    }
+
+    #[test]
+    fn the_supernodal_backend_solves_what_the_block_one_solves() {
+        for (seed, &(n, m)) in [(12usize, 40usize), (200, 700), (400, 3000)].iter().enumerate() {
+            let (pairs, diag, off) = random_system(n, m, 90 + seed as u64);
+            let mut rng = Pcg64::seed_from_u64(17 + seed as u64);
+            let b: Vec<f64> = (0..3 * n * 3).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let mut xr = b.clone();
+            faer_solve(n, &pairs, &diag, &off, &mut xr, 3);
+            let fill = |backend| {
+                let mut sys = BlockSystem::with_backend(n, &pairs, 3, backend).unwrap();
+                for (i, d) in diag.iter().enumerate() {
+                    sys.add_diag(i, d);
+                }
+                for (p, blk) in off.iter().enumerate() {
+                    sys.add_pair(p, blk);
+                }
+                sys
+            };
+            let mut sn = fill(Backend::Supernodal);
+            let bl = fill(Backend::Block(DenseTail::Auto));
+            assert_eq!(sn.backend(), "supernodal");
+            // The same elimination order as the block factor.
+            assert_eq!(sn.permutation(), bl.permutation());
+            let mut x = b.clone();
+            sn.factor_solve(&mut x, 3).unwrap();
+            let e = rel_diff(&x, &xr);
+            assert!(e < 1e-12, "n={n}: relative difference to faer's simplicial solve {e:e}");
+            assert!(residual(&sn, &x, &b, 3) < 1e-12);
+            // Bitwise reproducible: a second factorization of the same values.
+            let mut x2 = b.clone();
+            sn.factor_solve(&mut x2, 3).unwrap();
+            assert_eq!(x, x2);
+            // Its factor preconditions conjugate gradients exactly: one iteration.
+            let mut y = vec![0.0; b.len()];
+            assert_eq!(sn.pcg_solve(&b, &mut y, 3, 1e-11, 10), Ok(1));
+        }
+    }
+
+    #[test]
+    fn the_backend_by_size_is_the_block_one_below_the_crossover() {
+        assert_eq!(Backend::for_size(2000), Backend::Block(DenseTail::Auto));
+        assert_eq!(Backend::for_size(SUPERNODAL_FROM_N - 1), Backend::Block(DenseTail::Auto));
+        assert_eq!(Backend::for_size(SUPERNODAL_FROM_N), Backend::Supernodal);
+        let (pairs, _, _) = random_system(50, 100, 3);
+        assert_eq!(BlockSystem::new(50, &pairs, 1).unwrap().backend(), "block");
+    }
+
+    #[test]
+    fn a_negative_pivot_names_its_particle_in_either_backend() {
+        // Particles 0-1-3 coupled and positive definite; particle 2 alone with a negative pivot:
+        // whatever the order, the only pivot that fails is particle 2's.
+        let pairs = [(0, 1), (1, 3)];
+        let eye = [[4.0, 0.0, 0.0], [0.0, 4.0, 0.0], [0.0, 0.0, 4.0]];
+        let coupling = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        for backend in [Backend::Supernodal, Backend::Block(DenseTail::Off), Backend::Block(DenseTail::Columns(4))] {
+            let mut sys = BlockSystem::with_backend(4, &pairs, 1, backend).unwrap();
+            for i in [0, 1, 3] {
+                sys.add_diag(i, &eye);
+            }
+            sys.add_diag(2, &[[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]);
+            sys.add_pair(0, &coupling);
+            sys.add_pair(1, &coupling);
+            let mut b = vec![1.0; 12];
+            assert_eq!(
+                sys.factor_solve(&mut b, 1),
+                Err(SolverError::NotPositiveDefinite { particle: 2 }),
+                "{backend:?}"
+            );
+        }
     }
 
     #[test]
