@@ -220,8 +220,16 @@ def test_the_fit_does_not_leak_the_optimizers_overflow():
         warnings.simplefilter("error")  # "overflow encountered in dot" (scipy's trf) was a RuntimeWarning
         fit = fs.fit_g2_peak(h, y, err)
         s = fit.summary()
-    # the fit itself is unchanged: the model's overflow is a step the optimizer shortens
-    assert np.allclose(fit.params, [4.46382472e-17, 2.55670130e-02, 2.20739803e-01], rtol=1e-6)
+    # The fit still reaches the least-squares minimum: the model's overflow is a step the
+    # optimizer shortens, not an early stop. The minimum lies in a flat valley: its recorded
+    # parameters (one platform's BLAS) and another platform's differ by 0.1-0.2% at a chi2
+    # equal to 1e-7 relative (41.1920859 there, 41.1920818 on the 2-core EPYC VM), so the
+    # chi2 is the check and the parameters are held to the valley's width.
+    ref = np.array([4.46382472e-17, 2.55670130e-02, 2.20739803e-01])
+    chi2 = lambda p: float(np.sum(((fs.fitting.g2_peak(h, *p) - y) / err) ** 2))  # noqa: E731
+    assert fit.chi2 == pytest.approx(chi2(fit.params), rel=1e-12)
+    assert fit.chi2 <= chi2(ref) * (1 + 1e-7)
+    assert np.allclose(fit.params, ref, rtol=5e-3)
     assert np.isfinite(s["H"]) and np.isfinite(s["I"])
 
 
