@@ -494,7 +494,18 @@ mod tests {
     }
 
     fn filled(n: usize, pairs: &[(usize, usize)], diag: &[Block], off: &[Block], k: usize) -> BlockSystem {
-        let mut sys = BlockSystem::new(n, pairs, k).unwrap();
+        filled_with(Backend::for_size(n), n, pairs, diag, off, k)
+    }
+
+    fn filled_with(
+        backend: Backend,
+        n: usize,
+        pairs: &[(usize, usize)],
+        diag: &[Block],
+        off: &[Block],
+        k: usize,
+    ) -> BlockSystem {
+        let mut sys = BlockSystem::with_backend(n, pairs, k, backend).unwrap();
         for (i, d) in diag.iter().enumerate() {
             sys.add_diag(i, d);
         }
@@ -633,18 +644,8 @@ mod tests {
             let b: Vec<f64> = (0..3 * n * 3).map(|_| rng.random_range(-1.0..1.0)).collect();
             let mut xr = b.clone();
             faer_solve(n, &pairs, &diag, &off, &mut xr, 3);
-            let fill = |backend| {
-                let mut sys = BlockSystem::with_backend(n, &pairs, 3, backend).unwrap();
-                for (i, d) in diag.iter().enumerate() {
-                    sys.add_diag(i, d);
-                }
-                for (p, blk) in off.iter().enumerate() {
-                    sys.add_pair(p, blk);
-                }
-                sys
-            };
-            let mut sn = fill(Backend::Supernodal);
-            let bl = fill(Backend::Block(DenseTail::Auto));
+            let mut sn = filled_with(Backend::Supernodal, n, &pairs, &diag, &off, 3);
+            let bl = filled_with(Backend::Block(DenseTail::Auto), n, &pairs, &diag, &off, 3);
             assert_eq!(sn.backend(), "supernodal");
             // The same elimination order as the block factor.
             assert_eq!(sn.permutation(), bl.permutation());
